@@ -1,0 +1,1 @@
+"""Bring-up of the rz suite: the ``rz`` command, launch files and parameter files."""

@@ -1,0 +1,130 @@
+"""The live boundaries of R_z as a lookup table, for per-sample use.
+
+Solving eqs 6-9 costs a root search; a monitor running at 1 kHz cannot afford
+one per sample.  :class:`BoundaryTable` solves them once on a grid of loads,
+whenever the parameters change, and interpolates: W_s (eqs 10-11) and the
+compaction part of R_mSigma are smooth in R_z, so linear interpolation on a
+fine grid is accurate to well below the model's own uncertainty (a test bounds
+the error against the direct solve).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rz_model.bearing import bearing_capacity
+from rz_model.coupling import static_normal_reaction
+from rz_model.errors import SinkageError
+from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
+from rz_model.sinkage import solve_sinkage
+from rz_model.traction import minimum_normal_reaction, motion_resistance, steering_limit
+
+__all__ = ["BoundaryTable", "Boundaries", "Margins", "margins"]
+
+
+@dataclass(frozen=True)
+class Boundaries:
+    """Boundaries of R_z at a set of samples [N]."""
+
+    bearing_capacity: np.ndarray
+    minimum_reaction: np.ndarray
+    steering_limit: float
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Signed distances to each boundary [N]; negative means the boundary is crossed.
+
+    Attributes:
+        bearing: W_s - R_z.
+        traction: R_z - R_z^min.
+        steering: R_z - 0.2 R_z,s.
+    """
+
+    bearing: np.ndarray
+    traction: np.ndarray
+    steering: np.ndarray
+
+
+class BoundaryTable:
+    """W_s and R_mSigma tabulated against R_z for one corner, tire, soil and traction set.
+
+    Args:
+        corner: Corner (masses, K_t, gravity).
+        tire: Tire geometry.
+        soil: Soil parameters.
+        traction: Grade, acceleration and steering fraction.
+        max_load_factor: The table spans R_z in [0, max_load_factor R_z,s]; loads
+            above it are clamped to the last entry (reported by :meth:`covers`).
+        points: Grid size.
+
+    Loads at which eqs 6-9 put the wheel deeper than its radius are "buried":
+    :attr:`buried_load` is the first such grid load (None if there is none), and
+    the entries from there on repeat the last solvable one.
+    """
+
+    def __init__(self, corner: CornerParams, tire: TireParams, soil: SoilParams, traction: TractionParams,
+                 max_load_factor: float = 4.0, points: int = 801) -> None:
+        self.corner, self.tire, self.soil, self.traction = corner, tire, soil, traction
+        self.static_reaction = static_normal_reaction(corner)
+        self.loads = np.linspace(0.0, max_load_factor * self.static_reaction, points)
+        self.buried_load: float | None = None
+        states = []
+        for load in self.loads:
+            try:
+                states.append(solve_sinkage(float(load), soil, tire, corner.tire_stiffness))
+            except SinkageError:
+                self.buried_load = float(load)  # deeper than the radius from here on: keep the last valid entry
+                break
+        valid = len(states)
+        self.sinkage = np.array([s.sinkage for s in states] + [states[-1].sinkage] * (points - valid))
+        self.contact_length = np.array([s.contact_length for s in states] + [states[-1].contact_length] * (points - valid))
+        self.bearing = np.asarray(bearing_capacity(self.contact_length, self.sinkage, soil, tire))
+        mass = corner.sprung_mass + corner.unsprung_mass
+        self.resistance = np.asarray(motion_resistance(self.sinkage, soil, tire, traction, mass, corner.gravity))
+        self.steering = steering_limit(self.static_reaction, traction)
+
+    @property
+    def max_load(self) -> float:
+        """Largest tabulated R_z [N]."""
+        return float(self.loads[-1])
+
+    def covers(self, normal_reaction: np.ndarray | float) -> np.ndarray:
+        """True where R_z lies inside the tabulated span and the wheel is not buried."""
+        r = np.asarray(normal_reaction)
+        if self.buried_load is None:
+            return (r >= 0.0) & (r <= self.max_load)
+        return (r >= 0.0) & (r < self.buried_load)
+
+    def sinkage_at(self, normal_reaction: np.ndarray | float) -> np.ndarray:
+        """z_w [m] at R_z (0 for a lifted wheel)."""
+        return np.interp(normal_reaction, self.loads, self.sinkage)
+
+    def boundaries(self, normal_reaction: np.ndarray | float, peak_friction: np.ndarray | float) -> Boundaries:
+        """W_s and R_z^min at each sample; a lifted wheel (R_z <= 0) uses the zero-load entry."""
+        r = np.asarray(normal_reaction, dtype=float)
+        capacity = np.interp(r, self.loads, self.bearing)
+        resistance = np.interp(r, self.loads, self.resistance)
+        return Boundaries(
+            bearing_capacity=capacity,
+            minimum_reaction=np.asarray(minimum_normal_reaction(resistance, peak_friction)),
+            steering_limit=self.steering)
+
+    def static_boundaries(self, peak_friction: float) -> tuple[float, float]:
+        """(W_s, R_z^min) [N] at the static load R_z,s, solved directly rather than interpolated."""
+        state = solve_sinkage(self.static_reaction, self.soil, self.tire, self.corner.tire_stiffness)
+        w_s = float(bearing_capacity(state.contact_length, state.sinkage, self.soil, self.tire))
+        mass = self.corner.sprung_mass + self.corner.unsprung_mass
+        r_m = float(motion_resistance(state.sinkage, self.soil, self.tire, self.traction, mass, self.corner.gravity))
+        return w_s, float(minimum_normal_reaction(r_m, peak_friction))
+
+
+def margins(normal_reaction: np.ndarray, bounds: Boundaries) -> Margins:
+    """Distances of R_z to its three boundaries [N]."""
+    r = np.asarray(normal_reaction, dtype=float)
+    return Margins(
+        bearing=bounds.bearing_capacity - r,
+        traction=r - bounds.minimum_reaction,
+        steering=r - bounds.steering_limit)

@@ -1,0 +1,133 @@
+"""Parameters from ROS 2 ``ros__parameters`` YAML files, as ``--params-file`` takes them.
+
+A file maps node names (or the ``/**`` wildcard) to ``ros__parameters``; nested
+maps become dotted names, as rclpy declares them::
+
+    /**:
+      ros__parameters:
+        soil:
+          name: dry_sand
+        suspension:
+          mode: active
+        speed: 11.111
+
+The groups ``corner``, ``tire``, ``suspension``, ``soil``, ``traction`` and
+``terrain`` fill the dataclasses of the same name; ``soil.name`` picks a soil
+from the library and the other ``soil.*`` keys override its values.  Keys
+outside these groups belong to the nodes and are passed through.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from rz_model.errors import ParameterError
+from rz_model.params import CornerParams, SoilParams, SuspensionParams, TireParams, TractionParams
+from rz_model.scenario import Scenario
+from rz_model.soils import soil_by_name
+from rz_model.terrain import TerrainParams
+
+__all__ = ["GROUPS", "flatten", "load_parameters", "scenario_from_parameters", "scenario_to_parameters"]
+
+GROUPS: dict[str, type] = {
+    "corner": CornerParams,
+    "tire": TireParams,
+    "suspension": SuspensionParams,
+    "soil": SoilParams,
+    "traction": TractionParams,
+    "terrain": TerrainParams,
+}
+_SCALARS = ("speed", "rate_hz")
+
+
+def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Turn nested maps into dotted names: ``{"soil": {"n": 1}}`` -> ``{"soil.n": 1}``."""
+    out: dict[str, Any] = {}
+    for key, value in tree.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            out.update(flatten(value, name + "."))
+        else:
+            out[name] = value
+    return out
+
+
+def load_parameters(path: str | Path, node_name: str | None = None) -> dict[str, Any]:
+    """Read a ``ros__parameters`` file and return the dotted parameters that apply to ``node_name``.
+
+    Wildcard sections (``/**``) apply first; a section naming the node (with or
+    without a leading slash or namespace) overrides them, as in rcl.
+
+    Raises:
+        ParameterError: If the file is not a ROS 2 parameter file.
+    """
+    text = Path(path).read_text(encoding="utf-8")
+    doc = yaml.safe_load(text)
+    if not isinstance(doc, Mapping):
+        raise ParameterError("params_file", str(path), "a YAML map of node names to ros__parameters")
+    merged: dict[str, Any] = {}
+    specific: dict[str, Any] = {}
+    for section, body in doc.items():
+        if not isinstance(body, Mapping) or "ros__parameters" not in body:
+            raise ParameterError("params_file", f"{path}: section {section!r}", "a map with a ros__parameters key")
+        params = flatten(body["ros__parameters"] or {})
+        name = str(section)
+        if name in ("/**", "**"):
+            merged.update(params)
+        elif node_name is not None and name.lstrip("/").split("/")[-1] == node_name:
+            specific.update(params)
+    merged.update(specific)
+    return merged
+
+
+def _build(cls: type, prefix: str, values: Mapping[str, Any], base: Any = None) -> Any:
+    known = {f.name for f in dataclasses.fields(cls)}
+    fields = {}
+    for key, value in values.items():
+        if key not in known:
+            raise ParameterError(f"{prefix}.{key}", value, "a known parameter: " + ", ".join(sorted(known)))
+        fields[key] = value
+    return dataclasses.replace(base, **fields) if base is not None else cls(**fields)
+
+
+def scenario_from_parameters(params: Mapping[str, Any], base: Scenario | None = None) -> Scenario:
+    """Build a :class:`Scenario` from dotted parameters, starting from ``base`` (default: the paper's)."""
+    base = Scenario() if base is None else base
+    grouped: dict[str, dict[str, Any]] = {g: {} for g in GROUPS}
+    scalars: dict[str, Any] = {}
+    for name, value in params.items():
+        group, _, field = name.partition(".")
+        if group in GROUPS and field:
+            grouped[group][field] = value
+        elif name in _SCALARS:
+            scalars[name] = value
+    soil_values = dict(grouped["soil"])
+    soil_base = base.soil
+    if "name" in soil_values:
+        soil_base = soil_by_name(str(soil_values.pop("name")))
+    replaced = {g: _build(GROUPS[g], g, v, getattr(base, g) if g != "soil" else soil_base)
+                for g, v in grouped.items() if v or g == "soil"}
+    for name, value in scalars.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ParameterError(name, value, "a number")
+        replaced[name] = float(value)
+    return dataclasses.replace(base, **replaced)
+
+
+def scenario_to_parameters(scenario: Scenario) -> dict[str, Any]:
+    """The dotted parameters that rebuild ``scenario`` (enums as their string values)."""
+    out: dict[str, Any] = {}
+    for group in GROUPS:
+        for f in dataclasses.fields(getattr(scenario, group)):
+            value = getattr(getattr(scenario, group), f.name)
+            out[f"{group}.{f.name}"] = value.value if hasattr(value, "value") else value
+    out["speed"] = scenario.speed
+    out["rate_hz"] = scenario.rate_hz
+    return out
+
+

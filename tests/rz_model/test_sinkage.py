@@ -1,0 +1,53 @@
+"""The flexible-tire sinkage solution (eqs 6-9)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rz_model.errors import NonPhysicalInputError, SinkageError
+from rz_model.params import CornerParams, TireParams
+from rz_model.sinkage import contact_length, curved_portion_reaction, ground_pressure, solve_sinkage
+from rz_model.soils import SOILS
+
+K_T = CornerParams().tire_stiffness
+TIRE = TireParams()
+
+
+@pytest.mark.parametrize("soil_name", sorted(SOILS))
+@pytest.mark.parametrize("load", [100.0, 5000.0, 13751.0, 30000.0])
+def test_solution_satisfies_eq_7(soil_name: str, load: float) -> None:
+    soil = SOILS[soil_name]
+    try:
+        state = solve_sinkage(load, soil, TIRE, K_T)
+    except SinkageError:
+        assert soil_name.startswith("snow") and load >= 5000.0  # the paper's corner sinks through deep snow
+        return
+    length = contact_length(state.deflection, TIRE)
+    carried = ground_pressure(state.sinkage, soil, TIRE) * length * TIRE.width + curved_portion_reaction(
+        state.sinkage, state.deflection, length, soil, TIRE)
+    assert abs(carried - load) / load <= 1e-6  # eq 7 substituted back
+    assert state.deflection == pytest.approx(load / K_T)
+    assert 0.0 < state.sinkage < 0.5 * TIRE.diameter
+
+
+def test_sinkage_grows_monotonically_with_load() -> None:
+    soil = SOILS["norfolk_sandy_loam"]
+    sinkage = [solve_sinkage(load, soil, TIRE, K_T).sinkage for load in np.linspace(100.0, 50000.0, 200)]
+    assert np.all(np.diff(sinkage) > 0)
+
+
+def test_non_physical_input_is_an_error() -> None:
+    soil = SOILS["norfolk_sandy_loam"]
+    for bad in (-1.0, float("nan"), float("inf")):
+        with pytest.raises(NonPhysicalInputError):
+            solve_sinkage(bad, soil, TIRE, K_T)
+    with pytest.raises(SinkageError, match="reaches the tire radius"):
+        solve_sinkage(1e6, soil, TIRE, K_T)
+    with pytest.raises(SinkageError, match="buried"):
+        solve_sinkage(60000.0, SOILS["snow_us"], TIRE, K_T)
+
+
+def test_zero_load_touches_without_sinking() -> None:
+    state = solve_sinkage(0.0, SOILS["norfolk_sandy_loam"], TIRE, K_T)
+    assert (state.sinkage, state.contact_length) == (0.0, 0.0)
