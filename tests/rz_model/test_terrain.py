@@ -63,3 +63,14 @@ def test_bad_terrain_parameters() -> None:
         TerrainParams(terrain_class="Z")
     with pytest.raises(ParameterError, match="Nyquist"):
         TerrainParams(spacing=0.1, max_frequency=10.0)
+
+
+def test_enveloping_averages_out_wavelengths_of_the_contact_length() -> None:
+    profile = generate_terrain(TerrainParams(length=2000.0, seed=1), 0.5)
+    smooth = profile.enveloped(0.35)
+    freq, raw_psd = welch(profile.height, fs=100.0, nperseg=2**14)
+    _, env_psd = welch(smooth.height, fs=100.0, nperseg=2**14)
+    low = (freq > 0.1) & (freq < 0.3)
+    near_null = (freq > 2.7) & (freq < 3.0)  # sinc null at 1/0.35 m = 2.86 cycles/m
+    assert env_psd[low].mean() / raw_psd[low].mean() > 0.98
+    assert env_psd[near_null].mean() / raw_psd[near_null].mean() < 0.01

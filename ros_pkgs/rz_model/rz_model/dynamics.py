@@ -10,9 +10,8 @@ linear modes are integrated without discretisation error:
 * ``active`` without force limit: the ideal actuator ``F_sd = K_s L`` of eq 20,
   also folded in, so the sprung mass is held exactly still.
 
-Both run as vectorised first-order recurrences
-in Schur coordinates (``scipy.signal.lfilter``), for one scenario or a batch sharing the same
-parameters.  The nonlinear modes (``semi_active`` with the clamp of eq 16, and
+Both run as vectorised linear recurrences (:mod:`rz_model.recurrence`), for one
+scenario or a batch sharing the same parameters.  The nonlinear modes (``semi_active`` with the clamp of eq 16, and
 ``active`` with a force limit) are a digital controller: the force is computed
 from the state at each sample and held over the interval (zero-order hold),
 and the rest of the system is still integrated exactly.
@@ -26,19 +25,18 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.linalg import expm, schur
-from scipy.signal import lfilter
+from scipy.linalg import expm
 
 from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
 from rz_model.errors import NonPhysicalInputError, ParameterError
 from rz_model.params import CornerParams, Range, SuspensionMode, SuspensionParams
+from rz_model.recurrence import LinearRecurrence
 
 __all__ = ["RATE_RANGE", "CornerModel", "Trajectory", "equilibrium_state"]
 
 RATE_RANGE = Range(1.0, 1e5)
 """Allowed simulation rates [Hz]."""
 
-_CHUNK = 1 << 18  # samples per vectorised block: bounds the complex temporaries to ~8 MB per mode
 
 
 @dataclass(frozen=True)
@@ -135,7 +133,7 @@ class CornerModel:
         a_open, b_g, b_v, b_f = self._continuous()
         a_sys = a_open + np.outer(b_f, self._feedback) if self.linear else a_open
         self._phi, self._gamma_g, self._gamma_s, self._gamma_f = _discretise(a_sys, b_g, b_v, b_f, self.dt)
-        self._schur = schur(self._phi.astype(complex), output="complex") if self.linear else None
+        self._recurrence = LinearRecurrence(self._phi) if self.linear else None
 
     # -- construction -------------------------------------------------------------------------------------
     def _check_explicit_damper(self) -> None:
@@ -207,33 +205,9 @@ class CornerModel:
         return self._outputs(states, force, g, s, final, batch_shape)
 
     def _run_linear(self, x0: np.ndarray, g: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Vectorised exact recurrence in Schur coordinates ``y = Q^H x``.
-
-        ``Phi = Q T Q^H`` with T upper triangular, so the last coordinate is a scalar
-        first-order recurrence and each one above it is driven by those below:
-        four ``lfilter`` passes, back to front.  Unlike an eigenbasis this stays well
-        conditioned when Phi is defective, as it is for the held-still sprung mass.
-        """
-        tri, unitary = self._schur
-        n_batch, n = g.shape
-        states = np.empty((n_batch, n, 4))
-        y0 = x0 @ unitary.conj()  # y = Q^H x, row-wise
-        f_g = unitary.conj().T @ self._gamma_g
-        f_s = unitary.conj().T @ self._gamma_s
-        for start in range(0, n, _CHUNK):
-            stop = min(start + _CHUNK, n)
-            block = np.empty((n_batch, stop - start, 4), dtype=complex)
-            for i in range(3, -1, -1):
-                forcing = f_g[i] * g[:, start:stop] + f_s[i] * s[:, start:stop]
-                for j in range(i + 1, 4):
-                    forcing = forcing + tri[i, j] * block[:, :, j]
-                nxt, _ = lfilter([1.0], [1.0, -tri[i, i]], forcing, axis=-1, zi=(tri[i, i] * y0[:, i])[:, None])
-                block[:, 0, i] = y0[:, i]
-                block[:, 1:, i] = nxt[:, :-1]
-                y0[:, i] = nxt[:, -1]
-            states[:, start:stop, :] = (block @ unitary.T).real
-        final = (y0 @ unitary.T).real
-        return states, final
+        assert self._recurrence is not None
+        forcing = g[..., None] * self._gamma_g + s[..., None] * self._gamma_s
+        return self._recurrence.run(x0, forcing)
 
     def _run_held_force(self, x0: np.ndarray, g: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if g.shape[0] == 1:

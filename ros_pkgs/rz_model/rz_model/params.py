@@ -133,6 +133,8 @@ class TireParams(_Validated):
 
     diameter: float = _num(0.94, 0.0, 5.0, low_open=True, unit="m", doc="D, unloaded tire diameter")
     width: float = _num(0.32, 0.0, 2.0, low_open=True, unit="m", doc="b, tire section width")
+    enveloping_length: float = _num(
+        0.0, 0.0, 5.0, unit="m", doc="length the tire averages the profile over; 0 = static contact length l_t")
 
 
 class SuspensionMode(str, Enum):

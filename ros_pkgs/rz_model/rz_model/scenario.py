@@ -15,12 +15,19 @@ from rz_model.conventions import paper_from_height
 from rz_model.dynamics import CornerModel, Trajectory
 from rz_model.errors import ParameterError
 from rz_model.params import CornerParams, SoilParams, SuspensionParams, TireParams, TractionParams
-from rz_model.sinkage import solve_sinkage
+from rz_model.sinkage import contact_length as contact_length_for_deflection
+from rz_model.sinkage import solve_sinkage, tire_deflection
+from rz_model.errors import SinkageError
 from rz_model.coupling import static_normal_reaction
 from rz_model.terrain import TerrainParams, TerrainProfile, generate_terrain
 from rz_model.traction import mohr_coulomb_peak_friction
 
 __all__ = ["Drive", "Scenario", "drive", "terrain_for"]
+
+
+def contact_length_on_rigid_ground(load: float, tire: TireParams, tire_stiffness: float) -> float:
+    """l_t [m] of the tire deflected by ``load`` (eq 9 with delta_t = R_z / K_t)."""
+    return contact_length_for_deflection(tire_deflection(load, tire_stiffness), tire)
 
 
 @dataclass(frozen=True)
@@ -51,12 +58,23 @@ class Drive:
     peak_friction: np.ndarray
 
 
-def terrain_for(scenario: Scenario) -> TerrainProfile:
-    """Generate the scenario's terrain; a friction mean of 0 takes the soil's Mohr-Coulomb estimate."""
+def terrain_for(scenario: Scenario, enveloped: bool = True) -> TerrainProfile:
+    """Generate the scenario's terrain as the tire feels it.
+
+    A friction mean of 0 takes the soil's Mohr-Coulomb estimate at the static
+    load.  With ``enveloped`` the profile is averaged over the tire's
+    enveloping length (the static contact length l_t unless set).
+    """
     static = static_normal_reaction(scenario.corner)
-    contact = solve_sinkage(static, scenario.soil, scenario.tire, scenario.corner.tire_stiffness)
-    mean = mohr_coulomb_peak_friction(scenario.soil, contact.contact_length * scenario.tire.width, static)
-    return generate_terrain(scenario.terrain, mean)
+    try:
+        contact_length = solve_sinkage(static, scenario.soil, scenario.tire, scenario.corner.tire_stiffness).contact_length
+    except SinkageError:  # buried in this soil: the tire's own footprint on rigid ground still bounds it
+        contact_length = contact_length_on_rigid_ground(static, scenario.tire, scenario.corner.tire_stiffness)
+    mean = mohr_coulomb_peak_friction(scenario.soil, contact_length * scenario.tire.width, static)
+    profile = generate_terrain(scenario.terrain, mean)
+    if not enveloped:
+        return profile
+    return profile.enveloped(scenario.tire.enveloping_length or contact_length)
 
 
 def drive(scenario: Scenario, duration: float, offset: float = 0.0, profile: TerrainProfile | None = None,

@@ -109,6 +109,22 @@ class TerrainProfile:
         """Height [m] at distance ``x`` along the track, linearly interpolated, wrapping around."""
         return np.interp(x, self.x, self.height, period=self.length)
 
+    def enveloped(self, length: float) -> TerrainProfile:
+        """The profile as a tire with a flat contact of ``length`` metres feels it.
+
+        A tire cannot follow wavelengths shorter than its contact patch; the
+        simplest enveloping model averages the profile (and the friction) over
+        the contact length.  On the periodic grid the moving average is exact
+        in the frequency domain: a multiplication by ``sinc(n * length)``.
+        """
+        if length <= self.spacing:
+            return self
+        n = self.height.size
+        kernel = np.sinc(np.fft.rfftfreq(n, self.spacing) * length)
+        height = np.fft.irfft(np.fft.rfft(self.height) * kernel, n)
+        friction = np.fft.irfft(np.fft.rfft(self.peak_friction) * kernel, n)
+        return TerrainProfile(spacing=self.spacing, height=height, peak_friction=friction)
+
     def friction_at(self, x: np.ndarray | float) -> np.ndarray:
         """mu_px at distance ``x``, linearly interpolated, wrapping around."""
         return np.interp(x, self.x, self.peak_friction, period=self.length)

@@ -1,0 +1,130 @@
+"""A steady-state Kalman filter for linear time-invariant models, live and vectorised.
+
+With a fixed gain the filter is itself a linear recurrence,
+``x[k] = (I - K H)(Phi x[k-1] + Gamma u[k-1]) + K z[k]``, so long blocks run
+through :class:`~rz_model.recurrence.LinearRecurrence` and short ones (a live
+node's few samples per wake-up) through plain float arithmetic.  Both give the
+same numbers up to rounding.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.linalg import expm, solve_discrete_are
+
+from rz_model.recurrence import LinearRecurrence
+
+__all__ = ["SteadyStateKalman", "discretise"]
+
+_VECTOR_THRESHOLD = 64  # blocks at least this long take the vectorised path
+
+
+def discretise(a: np.ndarray, b: np.ndarray, g: np.ndarray, q: float,
+               dt: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact discretisation of ``x' = A x + b u + g w`` with u held over the step and w white of PSD q.
+
+    Returns:
+        (Phi, Gamma, Qd), the process-noise covariance by Van Loan's method.
+    """
+    n = a.shape[0]
+    van_loan = np.zeros((2 * n, 2 * n))
+    van_loan[:n, :n] = -a
+    van_loan[:n, n:] = q * np.outer(g, g)
+    van_loan[n:, n:] = a.T
+    e = expm(van_loan * dt)
+    phi = e[n:, n:].T
+    qd = phi @ e[:n, n:]
+    held = np.zeros((n + 1, n + 1))
+    held[:n, :n] = a
+    held[:n, n] = b
+    gamma = expm(held * dt)[:n, n]
+    return phi, gamma, 0.5 * (qd + qd.T)
+
+
+class SteadyStateKalman:
+    """Fixed-gain Kalman filter measuring the first state component.
+
+    Args:
+        phi: Transition matrix.
+        gamma: Gain of the scalar known input, held over the step.
+        qd: Process-noise covariance per step.
+        r: Measurement-noise variance.
+    """
+
+    def __init__(self, phi: np.ndarray, gamma: np.ndarray, qd: np.ndarray, r: float) -> None:
+        n = phi.shape[0]
+        h = np.zeros((1, n))
+        h[0, 0] = 1.0
+        p_pred = solve_discrete_are(phi.T, h.T, qd, np.array([[r]]))
+        self.gain = (p_pred @ h.T / (h @ p_pred @ h.T + r))[:, 0]
+        correct = np.eye(n) - np.outer(self.gain, h[0])
+        self.transition = correct @ phi
+        self.input_gain = correct @ gamma
+        self._recurrence = LinearRecurrence(self.transition)
+        slowest = float(np.max(np.abs(np.linalg.eigvals(self.transition))))
+        self.settle_samples = int(math.ceil(math.log(1e-3) / math.log(slowest)))  # start-up transient below 1e-3
+        self.dim = n
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the state; the next measurement re-initialises it."""
+        self.state: np.ndarray | None = None
+        self._last_input = 0.0
+        self.count = 0
+
+    def update(self, z: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
+        """Filter a block of measurements (and the inputs applied from each sample on).
+
+        Returns:
+            Posterior states, shape ``(N, n)``.
+        """
+        z = np.asarray(z, dtype=float)
+        u = np.zeros_like(z) if u is None else np.asarray(u, dtype=float)
+        if z.size == 0:
+            return np.empty((0, self.dim))
+        if self.state is None:
+            self.state = np.zeros(self.dim)
+            self.state[0] = z[0]
+            self._last_input = float(u[0])
+            previous = np.concatenate([[u[0]], u[:-1]])
+            first = True
+        else:
+            previous = np.concatenate([[self._last_input], u[:-1]])
+            first = False
+        if z.size >= _VECTOR_THRESHOLD:
+            forcing = previous[:, None] * self.input_gain + z[:, None] * self.gain
+            if first:  # the first sample initialises rather than updates
+                forcing = forcing[1:]
+                states, final = self._recurrence.run(self.state[None, :], forcing[None, :, :])
+                out = np.concatenate([self.state[None, :], states[0, 1:], final], axis=0)
+            else:
+                states, final = self._recurrence.run(self.state[None, :], forcing[None, :, :])
+                out = np.concatenate([states[0, 1:], final], axis=0)
+            self.state = final[0].copy()
+        else:
+            out = self._scalar(z, previous, first)
+        self._last_input = float(u[-1])
+        self.count += z.size
+        return out
+
+    def _scalar(self, z: np.ndarray, previous: np.ndarray, first: bool) -> np.ndarray:
+        a = self.transition.tolist()
+        k = self.gain.tolist()
+        g = self.input_gain.tolist()
+        n = self.dim
+        x = self.state.tolist()  # type: ignore[union-attr]
+        out = np.empty((z.size, n))
+        start = 0
+        if first:
+            out[0] = x
+            start = 1
+        zl, ul = z.tolist(), previous.tolist()
+        rows = range(n)
+        for i in range(start, z.size):
+            zi, ui = zl[i], ul[i]
+            x = [sum(a[r][c] * x[c] for c in rows) + g[r] * ui + k[r] * zi for r in rows]
+            out[i] = x
+        self.state = np.array(x)
+        return out

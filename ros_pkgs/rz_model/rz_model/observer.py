@@ -1,0 +1,143 @@
+"""The normal-reaction observer: R_z from the suspension travel as it arrives (eqs 15, 19).
+
+The default estimator, ``kalman``, is the inverse dynamics inside a Kalman
+filter.  With F = R_z - R_z,s, eq 19 reads
+``L'' = (F - (1 + m_u/m_s)(K_s L - F_sd)) / m_u`` (eq 15 with F_sd = -C_s L'
+for the passive damper), which is a linear model of the travel driven by the
+unknown tire force.  The filter's state is ``[L, L', F, F']`` with F'' white
+noise; it measures L, takes the applied F_sd as a known input, and needs
+neither the tire nor the ground stiffness.
+
+The other estimators differentiate L (:mod:`rz_model.estimators`) and apply
+eq 15 or eq 19 to the result: ``kalman_kinematic`` (white-jerk Kalman),
+``super_twisting`` (Levant's sliding-mode differentiator) and
+``finite_difference`` (the baseline).
+
+Tuning of ``kalman`` comes from the noise model and the physics, not from a
+benchmark: the measurement variance is sigma_L^2; the process noise of F'' is
+of the order of ``(2 pi f)^4 sigma_F^2 / B`` for a dynamic load of standard
+deviation sigma_F ~ 0.1 R_z,s concentrated around the wheel-hop and body
+frequencies f ~ 1-2 Hz with a spread B ~ 5 Hz, which gives 1e10 N^2/s^3.  It
+was checked on one training seed (class D, seed 0) and is evaluated elsewhere.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from rz_model.coupling import static_normal_reaction
+from rz_model.errors import ParameterError
+from rz_model.estimators import DIFFERENTIATORS, make_differentiator
+from rz_model.inverse import normal_reaction_active, normal_reaction_passive
+from rz_model.kalman import SteadyStateKalman, discretise
+from rz_model.params import CornerParams, SuspensionMode, _num, _Validated
+
+__all__ = ["ESTIMATORS", "EstimatorParams", "NormalReactionObserver"]
+
+ESTIMATORS = ("kalman", *DIFFERENTIATORS)
+
+
+@dataclass(frozen=True)
+class EstimatorParams(_Validated):
+    """Which estimator the observer uses, and its tuning."""
+
+    PREFIX: ClassVar[str] = "estimator"
+
+    name: str = "kalman"
+    noise_std: float = _num(5e-5, 1e-8, 0.01, unit="m", doc="sigma_L assumed for the travel sensor")
+    force_process_noise: float = _num(1e10, 1.0, 1e16, unit="N^2/s^3", doc="PSD of F'' in the kalman estimator")
+    bandwidth_hz: float = _num(30.0, 0.1, 1e4, unit="Hz", doc="pole radius of kalman_kinematic")
+    jerk_bound: float = _num(300.0, 1e-3, 1e9, unit="m/s^3", doc="|L'''| bound of super_twisting")
+
+    def _check(self) -> None:
+        if self.name not in ESTIMATORS:
+            raise ParameterError("estimator.name", self.name, "one of " + ", ".join(ESTIMATORS))
+
+
+class NormalReactionObserver:
+    """Streaming R_z estimate for one corner.
+
+    Args:
+        corner: Masses and suspension stiffness and damping (no tire or ground values are used).
+        mode: Suspension mode; passive uses eq 15 with the constant C_s, the
+            others eq 19 with the applied force.
+        estimator: Estimator choice and tuning.
+        rate_hz: Sample rate of the travel [Hz].
+    """
+
+    def __init__(self, corner: CornerParams, mode: SuspensionMode, estimator: EstimatorParams,
+                 rate_hz: float) -> None:
+        self.corner = corner
+        self.mode = SuspensionMode.parse(mode)
+        self.estimator = estimator
+        self.rate_hz = float(rate_hz)
+        self.dt = 1.0 / self.rate_hz
+        self.static_reaction = static_normal_reaction(corner)
+        self._passive = self.mode is SuspensionMode.PASSIVE
+        if estimator.name == "kalman":
+            self._kalman: SteadyStateKalman | None = self._force_kalman()
+            self._differentiator = None
+            self.settle_samples = self._kalman.settle_samples
+        else:
+            self._kalman = None
+            self._differentiator = make_differentiator(
+                estimator.name, self.dt, noise_std=estimator.noise_std, bandwidth_hz=estimator.bandwidth_hz,
+                jerk_bound=estimator.jerk_bound)
+            self.settle_samples = self._differentiator.settle_samples
+        self._count = 0
+
+    def _force_kalman(self) -> SteadyStateKalman:
+        c = self.corner
+        ratio = 1.0 + c.unsprung_mass / c.sprung_mass
+        c_s = c.suspension_damping if self._passive else 0.0
+        a = np.zeros((4, 4))
+        a[0, 1] = 1.0
+        a[1, 0] = -ratio * c.suspension_stiffness / c.unsprung_mass  # eq 19 solved for L''
+        a[1, 1] = -ratio * c_s / c.unsprung_mass  # eq 15's C_s L' term, passive only
+        a[1, 2] = 1.0 / c.unsprung_mass
+        a[2, 3] = 1.0
+        b = np.array([0.0, ratio / c.unsprung_mass, 0.0, 0.0])  # the applied F_sd
+        g = np.array([0.0, 0.0, 0.0, 1.0])
+        phi, gamma, qd = discretise(a, b, g, self.estimator.force_process_noise, self.dt)
+        return SteadyStateKalman(phi, gamma, qd, self.estimator.noise_std**2)
+
+    @property
+    def samples_since_reset(self) -> int:
+        """Samples taken since the last reset."""
+        return self._count
+
+    def reset(self) -> None:
+        """Restart the estimate (after a gap or a rate change)."""
+        if self._kalman is not None:
+            self._kalman.reset()
+        if self._differentiator is not None:
+            self._differentiator.reset()
+        self._count = 0
+
+    def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Estimate R_z at each of a block of consecutive samples.
+
+        Args:
+            travel: L [m].
+            damper_force: F_sd [N] applied from each sample on (ignored in passive mode).
+
+        Returns:
+            (R_z [N], trusted) where ``trusted`` is False while the estimator is
+            still settling after a reset.
+        """
+        travel = np.asarray(travel, dtype=float)
+        force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
+        index = self._count + np.arange(travel.size)
+        self._count += travel.size
+        trusted = index >= self.settle_samples
+        if self._kalman is not None:
+            states = self._kalman.update(travel, force)
+            return self.static_reaction + states[:, 2], trusted
+        assert self._differentiator is not None
+        d = self._differentiator.update(travel)
+        if self._passive:
+            return normal_reaction_passive(self.corner, d.value, d.rate, d.accel), trusted  # eq 15
+        return normal_reaction_active(self.corner, d.value, d.accel, force), trusted  # eq 19

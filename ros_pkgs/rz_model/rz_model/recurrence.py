@@ -1,0 +1,57 @@
+"""Vectorised linear recurrences ``x[k+1] = A x[k] + u[k]``, shared by the dynamics and the estimators."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.linalg import schur
+from scipy.signal import lfilter
+
+__all__ = ["LinearRecurrence"]
+
+_CHUNK = 1 << 18  # samples per block: bounds the complex temporaries
+
+
+class LinearRecurrence:
+    """Run ``x[k+1] = A x[k] + u[k]`` over long inputs at C speed.
+
+    In Schur coordinates ``y = Q^H x`` (``A = Q T Q^H``, T upper triangular) the
+    last coordinate is a scalar first-order recurrence and each one above it is
+    driven by those below, so the whole run is ``n`` ``lfilter`` passes, back to
+    front.  Unlike an eigenbasis this stays well conditioned for a defective A.
+
+    Args:
+        matrix: The n x n transition matrix A.
+    """
+
+    def __init__(self, matrix: np.ndarray) -> None:
+        self.matrix = np.asarray(matrix, dtype=float)
+        self._tri, self._unitary = schur(self.matrix.astype(complex), output="complex")
+
+    def run(self, x0: np.ndarray, forcing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Iterate from ``x0`` under ``forcing``.
+
+        Args:
+            x0: Initial states, shape ``(B, n)``.
+            forcing: u[k], shape ``(B, N, n)``.
+
+        Returns:
+            (states x[0..N-1] of shape ``(B, N, n)``, state x[N] of shape ``(B, n)``).
+        """
+        tri, unitary = self._tri, self._unitary
+        n_batch, n, dim = forcing.shape
+        states = np.empty((n_batch, n, dim))
+        y = np.asarray(x0, dtype=float) @ unitary.conj()
+        for start in range(0, n, _CHUNK):
+            stop = min(start + _CHUNK, n)
+            f = forcing[:, start:stop, :] @ unitary.conj()
+            block = np.empty((n_batch, stop - start, dim), dtype=complex)
+            for i in range(dim - 1, -1, -1):
+                drive = f[:, :, i]
+                for j in range(i + 1, dim):
+                    drive = drive + tri[i, j] * block[:, :, j]
+                nxt, _ = lfilter([1.0], [1.0, -tri[i, i]], drive, axis=-1, zi=(tri[i, i] * y[:, i])[:, None])
+                block[:, 0, i] = y[:, i]
+                block[:, 1:, i] = nxt[:, :-1]
+                y[:, i] = nxt[:, -1]
+            states[:, start:stop, :] = (block @ unitary.T).real
+        return states, (y @ unitary.T).real
