@@ -72,3 +72,14 @@ def test_settling_flags_the_first_samples_after_reset() -> None:
 def test_unknown_estimator_is_refused() -> None:
     with pytest.raises(ParameterError, match="estimator.name must be one of kalman"):
         EstimatorParams(name="magic")
+
+
+@pytest.mark.parametrize("mode", ["passive", "active"])
+def test_single_sample_steps_equal_the_block_path(mode: str) -> None:
+    traj, travel = _noisy_run(mode)
+    block, trusted_block = NormalReactionObserver(CornerParams(), mode, EstimatorParams(), 1000.0).update(
+        travel[:3000], traj.damper_force[:3000])
+    live = NormalReactionObserver(CornerParams(), mode, EstimatorParams(), 1000.0)
+    steps = [live.step(float(x), float(f)) for x, f in zip(travel[:3000], traj.damper_force[:3000])]
+    assert np.allclose([s[0] for s in steps], block, rtol=0, atol=1e-6 * R_ZS)
+    assert [s[1] for s in steps] == trusted_block.tolist()

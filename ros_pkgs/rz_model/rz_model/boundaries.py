@@ -85,6 +85,8 @@ class BoundaryTable:
         mass = corner.sprung_mass + corner.unsprung_mass
         self.resistance = np.asarray(motion_resistance(self.sinkage, soil, tire, traction, mass, corner.gravity))
         self.steering = steering_limit(self.static_reaction, traction)
+        self._bearing_list = self.bearing.tolist()
+        self._resistance_list = self.resistance.tolist()
 
     @property
     def max_load(self) -> float:
@@ -101,6 +103,17 @@ class BoundaryTable:
     def sinkage_at(self, normal_reaction: np.ndarray | float) -> np.ndarray:
         """z_w [m] at R_z (0 for a lifted wheel)."""
         return np.interp(normal_reaction, self.loads, self.sinkage)
+
+    def at(self, normal_reaction: float, peak_friction: float) -> tuple[float, float]:
+        """(W_s, R_z^min) [N] at one sample: the scalar fast path of :meth:`boundaries`, same interpolation."""
+        loads = self.loads
+        step = loads[1] - loads[0]
+        pos = min(max(normal_reaction, 0.0), self.max_load) / step
+        i = min(int(pos), loads.size - 2)
+        frac = pos - i
+        w_s = self._bearing_list[i] * (1.0 - frac) + self._bearing_list[i + 1] * frac
+        r_m = self._resistance_list[i] * (1.0 - frac) + self._resistance_list[i + 1] * frac
+        return w_s, max(r_m, 0.0) / peak_friction  # eq 13
 
     def boundaries(self, normal_reaction: np.ndarray | float, peak_friction: np.ndarray | float) -> Boundaries:
         """W_s and R_z^min at each sample; a lifted wheel (R_z <= 0) uses the zero-load entry."""

@@ -66,6 +66,8 @@ class SteadyStateKalman:
         slowest = float(np.max(np.abs(np.linalg.eigvals(self.transition))))
         self.settle_samples = int(math.ceil(math.log(1e-3) / math.log(slowest)))  # start-up transient below 1e-3
         self.dim = n
+        self._lists = (self.transition.tolist(), self.gain.tolist(), self.input_gain.tolist())
+        self._state_list: list[float] = []
         self.reset()
 
     def reset(self) -> None:
@@ -103,11 +105,32 @@ class SteadyStateKalman:
                 states, final = self._recurrence.run(self.state[None, :], forcing[None, :, :])
                 out = np.concatenate([states[0, 1:], final], axis=0)
             self.state = final[0].copy()
+            self._state_list = self.state.tolist()
         else:
             out = self._scalar(z, previous, first)
         self._last_input = float(u[-1])
         self.count += z.size
         return out
+
+    def step(self, z: float, u: float = 0.0) -> list[float]:
+        """Filter one measurement in plain floats (the live path); same arithmetic as short blocks."""
+        if self.state is None:
+            self.state = np.zeros(self.dim)
+            self.state[0] = z
+            self._last_input = u
+            self.count = 1
+            self._state_list = self.state.tolist()
+            return list(self._state_list)
+        a, k, g = self._lists
+        x = self._state_list
+        ui = self._last_input
+        rows = range(self.dim)
+        x = [sum(a[r][c] * x[c] for c in rows) + g[r] * ui + k[r] * z for r in rows]
+        self._state_list = x
+        self.state = np.array(x)
+        self._last_input = u
+        self.count += 1
+        return x
 
     def _scalar(self, z: np.ndarray, previous: np.ndarray, first: bool) -> np.ndarray:
         a = self.transition.tolist()
@@ -127,4 +150,5 @@ class SteadyStateKalman:
             x = [sum(a[r][c] * x[c] for c in rows) + g[r] * ui + k[r] * zi for r in rows]
             out[i] = x
         self.state = np.array(x)
+        self._state_list = list(x)
         return out

@@ -117,6 +117,20 @@ class NormalReactionObserver:
             self._differentiator.reset()
         self._count = 0
 
+    def step(self, travel: float, damper_force: float = 0.0) -> tuple[float, bool]:
+        """One sample in plain floats, for a live node; equal to :meth:`update` up to rounding.
+
+        Returns:
+            (R_z [N], trusted).
+        """
+        if self._kalman is None:
+            r_z, trusted = self.update(np.array([travel]), np.array([damper_force]))
+            return float(r_z[0]), bool(trusted[0])
+        force = 0.0 if self._passive else damper_force
+        state = self._kalman.step(travel, force)
+        self._count += 1
+        return self.static_reaction + state[2], self._count > self.settle_samples
+
     def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Estimate R_z at each of a block of consecutive samples.
 

@@ -1,0 +1,63 @@
+"""Alarm levels: thresholds, hysteresis, debounce; and the per-sample monitor."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from rz_model.alarms import AlarmParams, BoundaryAlarm, Level, describe
+from rz_model.boundaries import BoundaryTable
+from rz_model.monitor import MarginMonitor, WorstCase
+from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
+
+
+def _feed(alarm: BoundaryAlarm, margins: list[float]) -> list[Level]:
+    return [alarm.update(m) for m in margins]
+
+
+def test_levels_follow_the_margin_with_debounce() -> None:
+    alarm = BoundaryAlarm(warn_margin=100.0, hysteresis=10.0, raise_samples=3, clear_samples=5)
+    levels = _feed(alarm, [500, 50, 50, 50, -1, -1, -1, 200, 200, 200, 200, 200])
+    assert levels == [Level.OK, Level.OK, Level.OK, Level.WARN, Level.WARN, Level.WARN, Level.ERROR,
+                      Level.ERROR, Level.ERROR, Level.ERROR, Level.ERROR, Level.OK]
+
+
+def test_short_spikes_do_not_raise_and_hysteresis_stops_chatter() -> None:
+    alarm = BoundaryAlarm(warn_margin=100.0, hysteresis=20.0, raise_samples=3, clear_samples=2)
+    assert _feed(alarm, [-5, -5, 300, -5, 300]) == [Level.OK] * 5
+    _feed(alarm, [50, 50, 50])
+    assert alarm.level is Level.WARN
+    assert _feed(alarm, [105, 110, 115, 105]) == [Level.WARN] * 4  # within the hysteresis band: stays
+    assert _feed(alarm, [125, 125]) == [Level.WARN, Level.OK]
+
+
+def test_messages_name_the_boundary() -> None:
+    assert describe("bearing", Level.ERROR).startswith("bearing capacity exceeded")
+    assert describe("traction", Level.WARN) == "traction margin low"
+    assert "steering" in describe("steering", Level.ERROR)
+
+
+def test_monitor_step_and_run_agree() -> None:
+    table = BoundaryTable(CornerParams(), TireParams(), SoilParams(), TractionParams())
+    rng = np.random.default_rng(0)
+    r_z = 13751.0 + 5000.0 * np.sin(np.linspace(0.0, 6.0 * np.pi, 3000)) + rng.normal(scale=100.0, size=3000)
+    mu = np.full(r_z.size, 0.27)
+    batch = MarginMonitor(table, AlarmParams(), 1000.0).run(r_z, mu)
+    live = MarginMonitor(table, AlarmParams(), 1000.0)
+    steps = [live.step(float(r), 0.27) for r in r_z]
+    assert np.allclose([s.bearing_capacity for s in steps], batch["bearing_capacity"], rtol=1e-12)
+    assert np.allclose([s.minimum_reaction for s in steps], batch["minimum_reaction"], rtol=1e-12)
+    assert [int(s.levels[0]) for s in steps] == batch["bearing_level"].tolist()
+    assert set(batch["bearing_level"].tolist()) >= {0, 2}  # the walk crosses W_s
+
+
+def test_worst_case_keeps_the_smallest_margins() -> None:
+    table = BoundaryTable(CornerParams(), TireParams(), SoilParams(), TractionParams())
+    monitor = MarginMonitor(table, AlarmParams(), 1000.0)
+    window = WorstCase()
+    for r in (13000.0, 16000.0, 9000.0):
+        window.add(monitor.step(r, 0.3))
+    margins, limits = window.take()
+    assert margins[0] == pytest.approx(table.at(16000.0, 0.3)[0] - 16000.0)
+    assert margins[2] == pytest.approx(9000.0 - table.steering)
+    assert window.count == 0 and window.margins[0] == np.inf
