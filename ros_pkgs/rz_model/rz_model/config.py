@@ -32,7 +32,7 @@ from rz_model.scenario import Scenario
 from rz_model.soils import soil_by_name
 from rz_model.terrain import TerrainParams
 
-__all__ = ["GROUPS", "flatten", "load_parameters", "scenario_from_parameters", "scenario_to_parameters"]
+__all__ = ["GROUPS", "build_group", "flatten", "load_parameters", "scenario_from_parameters", "scenario_to_parameters"]
 
 GROUPS: dict[str, type] = {
     "corner": CornerParams,
@@ -131,3 +131,9 @@ def scenario_to_parameters(scenario: Scenario) -> dict[str, Any]:
     return out
 
 
+
+
+def build_group(cls: type, prefix: str, values: Mapping[str, Any]) -> Any:
+    """Build the dataclass ``cls`` from the dotted parameters under ``prefix`` (missing fields keep defaults)."""
+    fields = {f.name: values[f"{prefix}.{f.name}"] for f in dataclasses.fields(cls) if f"{prefix}.{f.name}" in values}
+    return cls(**fields)

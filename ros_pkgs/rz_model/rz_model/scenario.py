@@ -22,7 +22,7 @@ from rz_model.coupling import static_normal_reaction
 from rz_model.terrain import TerrainParams, TerrainProfile, generate_terrain
 from rz_model.traction import mohr_coulomb_peak_friction
 
-__all__ = ["Drive", "Scenario", "drive", "terrain_for"]
+__all__ = ["Drive", "Scenario", "drive", "static_peak_friction", "terrain_for"]
 
 
 def contact_length_on_rigid_ground(load: float, tire: TireParams, tire_stiffness: float) -> float:
@@ -58,6 +58,22 @@ class Drive:
     peak_friction: np.ndarray
 
 
+def _static_contact_length(scenario: Scenario) -> float:
+    static = static_normal_reaction(scenario.corner)
+    try:
+        return solve_sinkage(static, scenario.soil, scenario.tire, scenario.corner.tire_stiffness).contact_length
+    except SinkageError:  # buried in this soil: the tire's own footprint on rigid ground still bounds it
+        return contact_length_on_rigid_ground(static, scenario.tire, scenario.corner.tire_stiffness)
+
+
+def static_peak_friction(scenario: Scenario) -> float:
+    """The soil's Mohr-Coulomb peak friction at the static load, unless ``terrain.friction_mean`` sets it."""
+    if scenario.terrain.friction_mean:
+        return scenario.terrain.friction_mean
+    static = static_normal_reaction(scenario.corner)
+    return mohr_coulomb_peak_friction(scenario.soil, _static_contact_length(scenario) * scenario.tire.width, static)
+
+
 def terrain_for(scenario: Scenario, enveloped: bool = True) -> TerrainProfile:
     """Generate the scenario's terrain as the tire feels it.
 
@@ -65,16 +81,10 @@ def terrain_for(scenario: Scenario, enveloped: bool = True) -> TerrainProfile:
     load.  With ``enveloped`` the profile is averaged over the tire's
     enveloping length (the static contact length l_t unless set).
     """
-    static = static_normal_reaction(scenario.corner)
-    try:
-        contact_length = solve_sinkage(static, scenario.soil, scenario.tire, scenario.corner.tire_stiffness).contact_length
-    except SinkageError:  # buried in this soil: the tire's own footprint on rigid ground still bounds it
-        contact_length = contact_length_on_rigid_ground(static, scenario.tire, scenario.corner.tire_stiffness)
-    mean = mohr_coulomb_peak_friction(scenario.soil, contact_length * scenario.tire.width, static)
-    profile = generate_terrain(scenario.terrain, mean)
+    profile = generate_terrain(scenario.terrain, static_peak_friction(scenario))
     if not enveloped:
         return profile
-    return profile.enveloped(scenario.tire.enveloping_length or contact_length)
+    return profile.enveloped(scenario.tire.enveloping_length or _static_contact_length(scenario))
 
 
 def drive(scenario: Scenario, duration: float, offset: float = 0.0, profile: TerrainProfile | None = None,

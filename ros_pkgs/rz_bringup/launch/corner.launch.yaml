@@ -1,0 +1,41 @@
+# One vehicle corner: simulated corner, observer and monitor in the corner's namespace.
+# ros2 launch rz_bringup corner.launch.yaml corner:=fl params_file:=<file>
+launch:
+- arg:
+    name: corner
+    default: fl
+    description: corner name and namespace (fl, fr, rl, rr)
+- arg:
+    name: params_file
+    default: $(find-pkg-share rz_bringup)/config/default.yaml
+    description: ros__parameters file shared by the nodes
+- arg:
+    name: wait_for
+    default: '["suspension/travel:2", "ground_truth/normal_reaction:1", "ground_truth/state:1", "peak_friction:2", "normal_reaction:2", "margins:1", "limits:1"]'
+    description: subscriber counts the simulator waits for before its first sample (observer, monitor, recorder)
+- group:
+  - push-ros-namespace:
+      namespace: $(var corner)
+  - node:
+      pkg: rz_monitor
+      exec: monitor
+      name: monitor
+      output: screen
+      param:
+      - from: $(var params_file)
+  - node:
+      pkg: rz_observer
+      exec: observer
+      name: observer
+      output: screen
+      param:
+      - from: $(var params_file)
+  - node:
+      pkg: sim_publisher
+      exec: corner_sim
+      name: corner_sim
+      output: screen
+      param:
+      - from: $(var params_file)
+      - name: wait_for
+        value: $(var wait_for)

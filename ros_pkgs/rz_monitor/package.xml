@@ -1,0 +1,19 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>rz_monitor</name>
+  <version>0.1.0</version>
+  <description>The monitor node: R_z against the live bearing-capacity, traction and steering limits, with margin alarms on /diagnostics.</description>
+  <maintainer email="maintainers@rz.invalid">rz maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>rz_model</exec_depend>
+  <exec_depend>rz_ros</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,1 @@
+"""The margin monitor node."""

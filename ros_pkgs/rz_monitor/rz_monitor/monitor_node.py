@@ -1,0 +1,116 @@
+"""monitor: compares each R_z sample with its live boundaries and raises margin alarms on /diagnostics."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+
+from rz_model.alarms import BOUNDARIES, AlarmParams, Level, describe
+from rz_model.boundaries import BoundaryTable
+from rz_model.config import build_group, scenario_from_parameters
+from rz_model.monitor import MarginMonitor, MonitorSample, WorstCase
+from rz_model.scenario import static_peak_friction
+from rz_ros import topics
+from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
+from rz_ros.parameters import declare_dataclass, declare_scenario, read_parameters, watch_parameters
+from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
+from rz_ros.spin import run_node
+
+TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "steering"}
+
+
+class Monitor(Node):
+    """Margins to W_s, R_z^min and 0.2 R_z,s per sample; worst case per window; alarms with their levels."""
+
+    def __init__(self) -> None:
+        super().__init__("monitor")
+        declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain"))
+        declare_dataclass(self, AlarmParams(), "alarm")
+        self.declare_parameter("margins_rate_hz", 50.0, ParameterDescriptor(
+            description="rate of margins and limits [Hz]; each carries the worst case since the previous one"))
+        self.declare_parameter("peak_friction_default", 0.0, ParameterDescriptor(
+            description="mu_px until peak_friction arrives; 0 = the soil's Mohr-Coulomb value"))
+        self.corner = topics.corner_from_namespace(self.get_namespace())
+        self._configure(self._build(read_parameters(self)))
+        self._window = WorstCase()
+        self._last: MonitorSample | None = None
+        self._last_input = time.monotonic()
+        self._stale = False
+        self._margins_pub = self.create_publisher(Vector3Stamped, topics.MARGINS, WINDOW_QOS)
+        self._limits_pub = self.create_publisher(Vector3Stamped, topics.LIMITS, WINDOW_QOS)
+        self._margins = Vector3Stamped()
+        self._limits = Vector3Stamped()
+        self._margins.header.frame_id = self._limits.header.frame_id = f"{self.corner}_contact"
+        self.diagnostics = DiagnosticsPublisher(self, self.corner, self._report)
+        self.create_subscription(WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS)
+        self.create_subscription(Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS)
+        self.create_timer(0.05, self._check_stale)
+        watch_parameters(self, self._build, self._configure)
+
+    def _build(self, values: dict) -> tuple[MarginMonitor, float, int]:
+        scenario = scenario_from_parameters(values)
+        table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
+        monitor = MarginMonitor(table, build_group(AlarmParams, "alarm", values), scenario.rate_hz)
+        mu = float(values["peak_friction_default"]) or static_peak_friction(scenario)
+        every = max(1, int(round(scenario.rate_hz / float(values["margins_rate_hz"]))))
+        return monitor, mu, every
+
+    def _configure(self, built: tuple[MarginMonitor, float, int]) -> None:
+        self.monitor, self._mu, self._every = built
+
+    def _on_friction(self, msg: Vector3Stamped) -> None:
+        if math.isfinite(msg.vector.x) and msg.vector.x > 0.0:
+            self._mu = msg.vector.x  # the window's minimum: the conservative choice
+
+    def _on_reaction(self, msg: WrenchStamped) -> None:
+        r_z = msg.wrench.force.z
+        if not math.isfinite(r_z):
+            return
+        self._last_input = time.monotonic()
+        before = self.monitor.levels
+        sample = self.monitor.step(r_z, self._mu)
+        self._last = sample
+        self._window.add(sample)
+        if self._window.count >= self._every:
+            margins, limits = self._window.take()
+            self._margins.header.stamp = self._limits.header.stamp = msg.header.stamp
+            self._margins.vector.x, self._margins.vector.y, self._margins.vector.z = margins
+            self._limits.vector.x, self._limits.vector.y, self._limits.vector.z = limits
+            self._margins_pub.publish(self._margins)
+            self._limits_pub.publish(self._limits)
+        if self._stale or sample.levels != before:
+            self._stale = False
+            self.diagnostics.publish()
+
+    def _check_stale(self) -> None:
+        idle = time.monotonic() - self._last_input
+        if not self._stale and idle > self.monitor.alarm_params.stale_timeout:
+            self._stale = True
+            self.diagnostics.publish()
+
+    def _report(self) -> dict[str, StatusReport]:
+        out: dict[str, StatusReport] = {}
+        s = self._last
+        for i, boundary in enumerate(BOUNDARIES):
+            if self._stale or s is None:
+                idle = time.monotonic() - self._last_input
+                out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input for {idle:.2f} s", {})
+                continue
+            out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i]), {
+                "R_z": s.normal_reaction, "W_s": s.bearing_capacity, "R_z_min": s.minimum_reaction,
+                "steering_limit": s.steering_limit, "mu_px": s.peak_friction,
+                "bearing_margin": s.margins[0], "traction_margin": s.margins[1], "steering_margin": s.margins[2]})
+        return out
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run rz_monitor monitor``."""
+    return run_node(Monitor, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

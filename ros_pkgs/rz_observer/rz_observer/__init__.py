@@ -1,0 +1,1 @@
+"""The normal-reaction observer node."""

@@ -1,0 +1,80 @@
+"""observer: turns each suspension-travel sample into an R_z estimate (eq 15 or 19)."""
+
+from __future__ import annotations
+
+import math
+
+from geometry_msgs.msg import WrenchStamped
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from rz_model.config import build_group
+from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.params import CornerParams, SuspensionMode
+from rz_ros import topics
+from rz_ros.parameters import declare_dataclass, declare_scenario, read_parameters, watch_parameters
+from rz_ros.qos import SAMPLE_QOS
+from rz_ros.spin import run_node
+from rz_ros.stamps import ns_from_stamp
+
+
+class Observer(Node):
+    """Subscribes to the travel, publishes R_z with each sample's stamp once the estimate has settled."""
+
+    def __init__(self) -> None:
+        super().__init__("observer")
+        declare_scenario(self, groups=("corner", "suspension"))
+        declare_dataclass(self, EstimatorParams(), "estimator")
+        corner = topics.corner_from_namespace(self.get_namespace())
+        self.declare_parameter("joint_name", f"{corner}_suspension", ParameterDescriptor(
+            description="JointState entry carrying the travel"))
+        self.declare_parameter("frame_id", f"{corner}_contact", ParameterDescriptor(
+            description="frame of the published wrench (z up at the contact patch)"))
+        self.declare_parameter("max_gap", 1.5, ParameterDescriptor(
+            description="a stamp step above this many sample intervals restarts the estimate"))
+        self._configure(self._build(read_parameters(self)))
+        self._publisher = self.create_publisher(WrenchStamped, topics.NORMAL_REACTION, SAMPLE_QOS)
+        self._out = WrenchStamped()
+        self._out.header.frame_id = str(self.get_parameter("frame_id").value)
+        self._joint = str(self.get_parameter("joint_name").value)
+        self._max_gap = float(self.get_parameter("max_gap").value)
+        self.create_subscription(JointState, topics.TRAVEL, self._on_travel, SAMPLE_QOS)
+        watch_parameters(self, self._build, self._configure)
+
+    @staticmethod
+    def _build(values: dict) -> NormalReactionObserver:
+        return NormalReactionObserver(
+            build_group(CornerParams, "corner", values), SuspensionMode.parse(values["suspension.mode"]),
+            build_group(EstimatorParams, "estimator", values), float(values["rate_hz"]))
+
+    def _configure(self, observer: NormalReactionObserver) -> None:
+        self.observer = observer
+        self._last_ns: int | None = None
+        self._dt_ns = 1e9 / observer.rate_hz
+
+    def _on_travel(self, msg: JointState) -> None:
+        if len(msg.position) != 1 or (msg.name and msg.name[0] != self._joint):
+            return
+        travel = msg.position[0]
+        force = msg.effort[0] if msg.effort else 0.0
+        stamp_ns = ns_from_stamp(msg.header.stamp)
+        if not (math.isfinite(travel) and math.isfinite(force)):
+            return
+        if self._last_ns is not None and stamp_ns - self._last_ns > self._max_gap * self._dt_ns:
+            self.observer.reset()
+        self._last_ns = stamp_ns
+        r_z, trusted = self.observer.step(travel, force)
+        if trusted and math.isfinite(r_z):
+            self._out.header.stamp = msg.header.stamp
+            self._out.wrench.force.z = r_z
+            self._publisher.publish(self._out)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point of ``ros2 run rz_observer observer``."""
+    return run_node(Observer, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,141 @@
+"""ROS parameters declared from the model's validated dataclasses.
+
+Each dataclass field becomes a parameter ``<group>.<field>`` with a
+``ParameterDescriptor`` giving its description, unit and allowed range (a
+``FloatingPointRange`` that rclpy enforces; open ends and cross-field rules are
+checked by the dataclass itself).  Values are read back by building the
+dataclass, so a bad value fails with the model's message, naming the
+parameter, the value and the allowed range.  At runtime, a change is accepted
+only if the rebuilt parameter set validates; otherwise it is rejected with that
+reason and the old value stays.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Iterable, Mapping
+from enum import Enum
+from typing import Any
+
+from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+
+from rz_model.config import GROUPS, scenario_from_parameters
+from rz_model.errors import ModelError, ParameterError
+from rz_model.params import Range
+from rz_model.scenario import Scenario
+from rz_model.soils import soil_by_name
+
+__all__ = ["declare_dataclass", "declare_scenario", "read_parameters", "watch_parameters"]
+
+
+def _plain(value: Any) -> Any:
+    return value.value if isinstance(value, Enum) else value
+
+
+def _declare(node: Node, name: str, value: Any, description: str, rng: Range | None = None) -> None:
+    descriptor = ParameterDescriptor(description=description, dynamic_typing=True)
+    if rng is not None and isinstance(value, float) and math.isfinite(rng.low) and math.isfinite(rng.high):
+        descriptor.floating_point_range = [FloatingPointRange(from_value=rng.low, to_value=rng.high, step=0.0)]
+    try:
+        node.declare_parameter(name, value, descriptor)
+    except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
+        raise ParameterError(name, _override_of(exc), str(rng) if rng is not None else "a valid value") from None
+
+
+def _override_of(exc: Exception) -> object:
+    # rclpy puts the rejected value second in the exception's arguments.
+    return exc.args[1] if len(exc.args) > 1 else "?"
+
+
+def declare_dataclass(node: Node, instance: Any, prefix: str, skip: Iterable[str] = ()) -> None:
+    """Declare one parameter per field of ``instance`` under ``prefix``, defaulting to its values."""
+    skipped = set(skip)
+    for f in dataclasses.fields(instance):
+        if f.name in skipped:
+            continue
+        value = _plain(getattr(instance, f.name))
+        doc = f.metadata.get("doc", f.name)
+        unit = f.metadata.get("unit", "")
+        rng = f.metadata.get("range")
+        description = f"{doc}" + (f" [{unit}]" if unit else "") + (f", {rng}" if rng else "")
+        _declare(node, f"{prefix}.{f.name}", value, description, rng)
+
+
+def declare_scenario(node: Node, groups: Iterable[str] = tuple(GROUPS), base: Scenario | None = None) -> None:
+    """Declare the scenario groups a node needs, plus ``speed`` and ``rate_hz``.
+
+    ``soil.name`` is declared first, and the other ``soil.*`` parameters default
+    to that library soil, so ``-p soil.name:=dry_sand`` selects the whole soil.
+    """
+    base = Scenario() if base is None else base
+    for group in groups:
+        instance = getattr(base, group)
+        if group == "soil":
+            _declare(node, "soil.name", instance.name, "soil from the library (snake_case name)")
+            instance = soil_by_name(str(node.get_parameter("soil.name").value))
+            declare_dataclass(node, instance, "soil", skip=("name",))
+        else:
+            declare_dataclass(node, instance, group)
+    _declare(node, "speed", base.speed, "vehicle speed [m/s], in (0, 60]", Range(0.0, 60.0, low_open=True))
+    _declare(node, "rate_hz", base.rate_hz, "sample rate [Hz], in [1, 1e5]", Range(1.0, 1e5))
+
+
+def read_parameters(node: Node, names: Iterable[str] | None = None) -> dict[str, Any]:
+    """Current values of the node's parameters (all, or ``names``)."""
+    chosen = names if names is not None else node._parameters.keys()  # noqa: SLF001 - rclpy has no public list
+    return {name: node.get_parameter(name).value for name in chosen}
+
+
+def watch_parameters(node: Node, rebuild: Callable[[Mapping[str, Any]], Any], apply: Callable[[Any], None]) -> None:
+    """Validate runtime changes by rebuilding; apply the rebuilt object once accepted.
+
+    Args:
+        node: The node.
+        rebuild: Builds the node's configuration from all current values with the
+            change applied; raises :class:`~rz_model.errors.ModelError` if invalid.
+        apply: Called with the rebuilt configuration after the change is in force.
+    """
+    pending: dict[str, Any] = {}
+
+    def validate(params: list[Parameter]) -> SetParametersResult:
+        values = read_parameters(node)
+        changed = {p.name: p.value for p in params}
+        if "soil.name" in changed and changed["soil.name"] != values.get("soil.name"):
+            try:
+                soil = soil_by_name(str(changed["soil.name"]))
+            except ParameterError as err:
+                return SetParametersResult(successful=False, reason=str(err))
+            for f in dataclasses.fields(soil):
+                if f.name != "name" and f"soil.{f.name}" not in changed:
+                    changed[f"soil.{f.name}"] = getattr(soil, f.name)
+        values.update(changed)
+        try:
+            pending["config"] = rebuild(values)
+            pending["soil"] = {k: v for k, v in changed.items() if k.startswith("soil.") and k not in
+                               {p.name for p in params}}
+        except (ModelError, ValueError, TypeError) as err:
+            return SetParametersResult(successful=False, reason=str(err))
+        return SetParametersResult(successful=True)
+
+    def applied(params: list[Parameter]) -> None:
+        follow = pending.pop("soil", {})
+        if follow:  # a new soil name brings its values along
+            node.set_parameters([Parameter(k, value=v) for k, v in follow.items()])
+            return
+        if "config" in pending:
+            apply(pending.pop("config"))
+
+    node.add_on_set_parameters_callback(validate)
+    node.add_post_set_parameters_callback(applied)
+
+
+def scenario_of(values: Mapping[str, Any]) -> Scenario:
+    """Build the scenario from parameter values (model validation applies)."""
+    return scenario_from_parameters(values)
+
+
+__all__.append("scenario_of")

@@ -1,0 +1,24 @@
+"""Topic names, relative to the corner's namespace (``/<corner>/...``)."""
+
+from __future__ import annotations
+
+__all__ = [
+    "CLOCK", "DIAGNOSTICS", "FRICTION", "LIMITS", "MARGINS", "NORMAL_REACTION", "TRAVEL", "TRUE_NORMAL_REACTION",
+    "TRUE_STATE", "corner_from_namespace",
+]
+
+TRAVEL = "suspension/travel"
+TRUE_NORMAL_REACTION = "ground_truth/normal_reaction"
+TRUE_STATE = "ground_truth/state"
+FRICTION = "peak_friction"
+NORMAL_REACTION = "normal_reaction"
+MARGINS = "margins"
+LIMITS = "limits"
+DIAGNOSTICS = "/diagnostics"
+CLOCK = "/clock"
+
+
+def corner_from_namespace(namespace: str, default: str = "fl") -> str:
+    """The corner name is the last namespace component (``/fl`` -> ``fl``)."""
+    parts = [p for p in namespace.split("/") if p]
+    return parts[-1] if parts else default
