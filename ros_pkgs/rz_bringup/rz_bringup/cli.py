@@ -29,6 +29,32 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _graph(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rz_bringup.graph import GraphOptions, run_graph
+
+    opts = GraphOptions(
+        duration=args.duration, bag=Path(args.bag) if args.bag else None,
+        corners=tuple(c.strip() for c in args.corners.split(",") if c.strip()), mode=args.mode, soil=args.soil,
+        speed_kph=args.speed, terrain_class=args.terrain_class, noise_mm=args.noise_mm, seed=args.seed,
+        params=Path(args.params) if args.params else None, real_time_factor=args.real_time_factor)
+    return run_graph(opts)
+
+
+def _node(args: argparse.Namespace) -> int:
+    import importlib
+
+    from rz_bringup.packages import EXECUTABLES
+
+    modules = {exe: module for (_, exe), module in EXECUTABLES.items()}
+    if args.name not in modules:
+        print(f"rz: error: unknown node {args.name!r}; one of {', '.join(sorted(modules))}", file=sys.stderr)
+        return 2
+    main_function = importlib.import_module(modules[args.name]).main
+    return int(main_function([sys.argv[0], *args.ros_args]) or 0)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``rz`` and its subcommands."""
     parser = argparse.ArgumentParser(prog="rz", description="Wheel normal reaction and its limits on soft soil.")
@@ -41,6 +67,26 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--speed", type=float, help="speed [km/h] (default 40)")
     demo.add_argument("--seed", type=int, help="terrain seed")
     demo.set_defaults(func=_demo)
+
+    graph = sub.add_parser("graph", help="run corner_sim, observer, monitor and the recorder; summarise the bag")
+    graph.add_argument("--duration", type=float, default=20.0, help="simulated seconds (default 20)")
+    graph.add_argument("--bag", help="bag directory to create (default bags/rz_<UTC time>)")
+    graph.add_argument("--corners", default="fl", help="comma-separated corners: fl,fr,rl,rr (default fl)")
+    graph.add_argument("--mode", choices=["passive", "semi_active", "active"], help="suspension mode (default passive)")
+    graph.add_argument("--soil", help="soil name from the library (default norfolk_sandy_loam)")
+    graph.add_argument("--speed", type=float, help="speed [km/h] (default 40)")
+    graph.add_argument("--terrain-class", help="ISO 8608 class A..H (default E)")
+    graph.add_argument("--noise-mm", type=float, help="travel sensor noise sigma_L [mm] (default 0.05)")
+    graph.add_argument("--seed", type=int, help="terrain seed (default 0)")
+    graph.add_argument("--params", help="ros__parameters YAML applied before these options")
+    graph.add_argument("--real-time-factor", type=float, default=1.0,
+                       help="simulated seconds per wall second (default 1; >1 runs faster with /clock)")
+    graph.set_defaults(func=_graph)
+
+    node = sub.add_parser("node", help="run one node: corner_sim, observer, monitor or recorder")
+    node.add_argument("name", help="node executable")
+    node.add_argument("ros_args", nargs=argparse.REMAINDER, help="--ros-args ... as for ros2 run")
+    node.set_defaults(func=_node)
     return parser
 
 

@@ -1,0 +1,94 @@
+"""Recorded topics as numpy time series: stamps and the numbers each message type carries.
+
+The graph's messages have fixed meanings (README, "Topics"), so each type maps to a
+small row of floats: JointState -> position, then velocity, then effort;
+WrenchStamped -> force.z; Vector3Stamped -> x, y, z.  DiagnosticArray is kept as
+(stamp, name, level, message) tuples.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import defaultdict
+from collections.abc import Iterable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rz_bag.reader import BagContents, decode, open_bag
+
+__all__ = ["DiagnosticEvent", "Series", "load_series"]
+
+
+@dataclass(frozen=True)
+class Series:
+    """One topic: header stamps [ns] and a row of values per message, in arrival order."""
+
+    topic: str
+    type: str
+    stamps_ns: np.ndarray
+    values: np.ndarray
+    log_times_ns: np.ndarray
+
+    @property
+    def count(self) -> int:
+        """Number of messages."""
+        return int(self.stamps_ns.size)
+
+
+@dataclass(frozen=True)
+class DiagnosticEvent:
+    """One status of one /diagnostics message."""
+
+    stamp_ns: int
+    name: str
+    hardware_id: str
+    level: int
+    message: str
+    values: dict[str, str]
+
+
+def _stamp(header: Any) -> int:
+    return int(header.stamp.sec) * 1_000_000_000 + int(header.stamp.nanosec)
+
+
+def _row(type_name: str, msg: Any) -> list[float]:
+    if type_name == "sensor_msgs/msg/JointState":
+        return [*msg.position, *msg.velocity, *msg.effort]
+    if type_name == "geometry_msgs/msg/WrenchStamped":
+        return [msg.wrench.force.z]
+    if type_name == "geometry_msgs/msg/Vector3Stamped":
+        return [msg.vector.x, msg.vector.y, msg.vector.z]
+    return []
+
+
+def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str] | None = None
+                ) -> tuple[dict[str, Series], list[DiagnosticEvent]]:
+    """Read ``topics`` (default: all) of a bag into :class:`Series`, and the diagnostics events."""
+    contents = bag if isinstance(bag, BagContents) else open_bag(bag)
+    stamps: dict[str, list[int]] = defaultdict(list)
+    logs: dict[str, list[int]] = defaultdict(list)
+    rows: dict[str, list[list[float]]] = defaultdict(list)
+    types: dict[str, str] = {}
+    events: list[DiagnosticEvent] = []
+    for raw in contents.messages(topics):
+        msg = decode(raw.type, raw.data)
+        if raw.type == "diagnostic_msgs/msg/DiagnosticArray":
+            stamp = _stamp(msg.header)
+            events.extend(DiagnosticEvent(stamp, s.name, s.hardware_id, int(s.level), s.message,
+                                          {kv.key: kv.value for kv in s.values}) for s in msg.status)
+            continue
+        types[raw.topic] = raw.type
+        stamps[raw.topic].append(_stamp(msg.header))
+        logs[raw.topic].append(raw.log_time_ns)
+        rows[raw.topic].append(_row(raw.type, msg))
+    series = {}
+    for topic, type_name in types.items():
+        width = max((len(r) for r in rows[topic]), default=0)
+        values = np.full((len(rows[topic]), width), np.nan)
+        for i, r in enumerate(rows[topic]):
+            values[i, : len(r)] = r
+        series[topic] = Series(topic, type_name, np.asarray(stamps[topic], dtype=np.int64), values,
+                               np.asarray(logs[topic], dtype=np.int64))
+    return series, events

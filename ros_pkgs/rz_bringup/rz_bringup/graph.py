@@ -1,0 +1,145 @@
+"""``rz graph``: start the node graph from the YAML launch file, record it, and summarise the drive."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+import yaml
+
+from rz_bag.series import load_series
+from rz_bringup.launch_yaml import parse_launch
+from rz_bringup.packages import find_package_share
+from rz_bringup.processes import ProcessGroup
+from rz_bringup.summary import DriveSummary, summarise
+from rz_model.config import load_parameters, scenario_from_parameters
+from rz_model.errors import ParameterError
+from rz_model.scenario import Scenario
+
+__all__ = ["CORNERS", "GraphOptions", "corner_topics", "run_graph"]
+
+CORNERS = ("fl", "fr", "rl", "rr")
+_CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
+                  "normal_reaction", "margins", "limits")
+_STARTUP_ALLOWANCE = 30.0  # wall seconds for processes to start and discover each other
+
+
+@dataclass(frozen=True)
+class GraphOptions:
+    """The command-line options of ``rz graph``."""
+
+    duration: float = 20.0
+    bag: Path | None = None
+    corners: tuple[str, ...] = ("fl",)
+    mode: str | None = None
+    soil: str | None = None
+    speed_kph: float | None = None
+    terrain_class: str | None = None
+    noise_mm: float | None = None
+    seed: int | None = None
+    params: Path | None = None
+    real_time_factor: float = 1.0
+
+
+def corner_topics(corners: tuple[str, ...]) -> list[str]:
+    """Every topic the graph publishes for ``corners``, plus /diagnostics."""
+    return [f"/{c}/{t}" for c in corners for t in _CORNER_TOPICS] + ["/diagnostics"]
+
+
+def _parameters(opts: GraphOptions) -> dict[str, Any]:
+    values: dict[str, Any] = load_parameters(opts.params) if opts.params else {}
+    overrides = {
+        "suspension.mode": opts.mode, "soil.name": opts.soil, "terrain.terrain_class": opts.terrain_class,
+        "terrain.seed": opts.seed, "speed": None if opts.speed_kph is None else opts.speed_kph / 3.6,
+        "sensor.noise_std": None if opts.noise_mm is None else opts.noise_mm / 1e3,
+    }
+    values.update({k: v for k, v in overrides.items() if v is not None})
+    values["duration"] = float(opts.duration)
+    values["real_time_factor"] = float(opts.real_time_factor)
+    return values
+
+
+def _nest(flat: dict[str, Any]) -> dict[str, Any]:
+    tree: dict[str, Any] = {}
+    for name, value in flat.items():
+        node = tree
+        *parents, leaf = name.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
+    return tree
+
+
+def _check(opts: GraphOptions, values: dict[str, Any]) -> Scenario:
+    bad = [c for c in opts.corners if c not in CORNERS]
+    if bad or not opts.corners:
+        raise ParameterError("--corners", ",".join(opts.corners), "a comma-separated subset of fl,fr,rl,rr")
+    if not opts.duration > 0:
+        raise ParameterError("--duration", opts.duration, "> 0 s")
+    return scenario_from_parameters(values)
+
+
+def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
+    """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
+    values = _parameters(opts)
+    scenario = _check(opts, values)
+    stamp = datetime.now(timezone.utc).strftime("%Y_%m_%d-%H_%M_%S")
+    bag = Path(opts.bag) if opts.bag else Path("bags") / f"rz_{stamp}"
+    if bag.exists():
+        raise ParameterError("--bag", str(bag), "a directory that does not exist yet")
+    work = bag.parent / f".{bag.name}.run"
+    work.mkdir(parents=True, exist_ok=True)
+    params_file = work / "params.yaml"
+    params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": _nest(values)}}, sort_keys=False))
+    arguments = {"bag": str(bag), "params_file": str(params_file.resolve()),
+                 "record_topics": json.dumps(corner_topics(opts.corners))}
+    arguments.update({f"use_{c}": "true" if c in opts.corners else "false" for c in CORNERS})
+    specs = parse_launch(find_package_share("rz_bringup") / "launch" / "graph.launch.yaml", arguments,
+                         find_package_share)
+    stop = {"signal": None}
+
+    def request_stop(signum: int, frame: FrameType | None) -> None:
+        stop["signal"] = signum
+
+    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    print(f"rz graph: {len(specs)} nodes, corners {','.join(opts.corners)}, {opts.duration:g} s -> {bag}", file=out)
+    group = ProcessGroup(logs_dir=work / "logs")
+    try:
+        group.start(specs)
+        sims = [n for n in group.names if n.endswith("/corner_sim")]
+        deadline = time.monotonic() + opts.duration / max(opts.real_time_factor, 1e-3) + _STARTUP_ALLOWANCE
+        while stop["signal"] is None and time.monotonic() < deadline:
+            status = group.poll()
+            if all(status[n] is not None for n in sims) or any(
+                    code not in (None, 0) for code in status.values()):
+                break
+            time.sleep(0.1)
+    finally:
+        endings = group.shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    failed = {n: e for n, e in endings.items() if e.returncode not in (0, None) and e.ending == "exited"}
+    for name, ending in failed.items():
+        print(f"rz graph: {name} exited with {ending.returncode}; log: {group.log_path(name)}", file=out)
+    if not (bag / "metadata.yaml").is_file():
+        print(f"rz graph: no finalized bag at {bag}; logs in {work / 'logs'}", file=out)
+        return 1
+    shutil.copy(params_file, bag / "params.yaml")
+    series, events = load_series(bag)
+    summary = summarise(series, events, scenario, list(opts.corners))
+    _print(summary, bag, out)
+    return 1 if failed else 0
+
+
+def _print(summary: DriveSummary, bag: Path, out: Any) -> None:
+    print(f"bag: {bag}", file=out)
+    for line in summary.lines():
+        print(line, file=out)

@@ -1,0 +1,113 @@
+"""What a recorded drive says: samples, losses, estimator error, time beyond each boundary, alarms."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rz_bag.series import DiagnosticEvent, Series
+from rz_model.alarms import BOUNDARIES, Level
+from rz_model.boundaries import BoundaryTable, margins
+from rz_model.coupling import static_normal_reaction
+from rz_model.scenario import Scenario
+
+__all__ = ["CornerSummary", "DriveSummary", "dropped_from_stamps", "summarise"]
+
+
+def dropped_from_stamps(stamps_ns: np.ndarray) -> int:
+    """Messages missing from a topic published on a fixed stamp grid (the sequence gaps).
+
+    Publishers stamp sample k at ``t0 + k * period``, so a stamp step of n
+    periods means n - 1 messages were lost.  The period is the most common step.
+    """
+    if stamps_ns.size < 3:
+        return 0
+    steps = np.diff(np.sort(stamps_ns))
+    steps = steps[steps > 0]
+    if steps.size == 0:
+        return 0
+    values, counts = np.unique(steps, return_counts=True)
+    period = values[np.argmax(counts)]
+    return int(np.sum(np.maximum(np.rint(steps / period).astype(np.int64) - 1, 0)))
+
+
+@dataclass
+class CornerSummary:
+    """One corner's figures."""
+
+    corner: str
+    samples: int
+    error_rms: float
+    error_peak: float
+    static_reaction: float
+    time_beyond: dict[str, float]
+    alarm_transitions: Counter = field(default_factory=Counter)
+
+
+@dataclass
+class DriveSummary:
+    """The whole drive's figures."""
+
+    corners: list[CornerSummary]
+    dropped: dict[str, int]
+    counts: dict[str, int]
+
+    def lines(self) -> list[str]:
+        """The summary as printable lines."""
+        out = []
+        for c in self.corners:
+            pct = 100.0 / c.static_reaction
+            beyond = ", ".join(f"{k} {v:.3f} s" for k, v in c.time_beyond.items())
+            alarms = ", ".join(f"{Level(k).name} {v}" for k, v in sorted(c.alarm_transitions.items())) or "none"
+            out.append(f"  {c.corner}: {c.samples} samples; R_z error vs ground truth RMS {c.error_rms:.1f} N "
+                       f"({c.error_rms * pct:.2f} % of R_z,s), peak {c.error_peak:.1f} N ({c.error_peak * pct:.2f} %)")
+            out.append(f"      time beyond: {beyond}; alarm transitions: {alarms}")
+        lost = {t: n for t, n in self.dropped.items() if n}
+        out.append("  dropped (stamp gaps): " + (", ".join(f"{t} {n}" for t, n in sorted(lost.items())) or "none"))
+        return out
+
+
+def _match(est: Series, truth: Series) -> tuple[np.ndarray, np.ndarray]:
+    common, i, j = np.intersect1d(est.stamps_ns, truth.stamps_ns, assume_unique=False, return_indices=True)
+    return est.values[i, 0], truth.values[j, 0]
+
+
+def summarise(series: dict[str, Series], events: list[DiagnosticEvent], scenario: Scenario,
+              corners: list[str]) -> DriveSummary:
+    """Figures of a recorded drive, recomputing the boundaries with the library from the recorded R_z and mu_px."""
+    table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
+    r_zs = static_normal_reaction(scenario.corner)
+    dt = 1.0 / scenario.rate_hz
+    out = []
+    for corner in corners:
+        est = series.get(f"/{corner}/normal_reaction")
+        truth = series.get(f"/{corner}/ground_truth/normal_reaction")
+        travel = series.get(f"/{corner}/suspension/travel")
+        friction = series.get(f"/{corner}/peak_friction")
+        rms = peak = float("nan")
+        beyond = {b: 0.0 for b in BOUNDARIES}
+        if est is not None and truth is not None and est.count:
+            e, t = _match(est, truth)
+            err = e - t
+            rms, peak = float(np.sqrt(np.mean(err**2))), float(np.max(np.abs(err)))
+            if friction is not None and friction.count:
+                mu = np.interp(est.stamps_ns, friction.stamps_ns, friction.values[:, 0])
+            else:
+                mu = np.full(est.count, 0.3)
+            m = margins(est.values[:, 0], table.boundaries(est.values[:, 0], mu))
+            beyond = {"bearing": float(np.sum(m.bearing < 0) * dt), "traction": float(np.sum(m.traction < 0) * dt),
+                      "steering": float(np.sum(m.steering < 0) * dt)}
+        transitions: Counter = Counter()
+        last: dict[str, int] = {}
+        for ev in events:
+            if ev.hardware_id != corner:
+                continue
+            if last.get(ev.name) != ev.level:
+                transitions[ev.level] += 1
+                last[ev.name] = ev.level
+        out.append(CornerSummary(corner, travel.count if travel else 0, rms, peak, r_zs, beyond, transitions))
+    dropped = {t: dropped_from_stamps(s.stamps_ns) for t, s in series.items()}
+    counts = {t: s.count for t, s in series.items()}
+    return DriveSummary(out, dropped, counts)
