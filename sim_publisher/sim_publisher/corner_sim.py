@@ -13,6 +13,7 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
+from rz_bag.cdr import encode_joint_state, encode_wrench_stamped
 from rz_model.config import scenario_from_parameters
 from rz_model.params import SuspensionMode
 from rz_model.scenario import terrain_for
@@ -30,8 +31,8 @@ _BLOCK = 1000  # samples simulated at a time
 class CornerSim(Node):
     """Publishes L, the applied damper force and the ground truth of one corner."""
 
-    def __init__(self) -> None:
-        super().__init__("corner_sim")
+    def __init__(self, corner: str | None = None) -> None:
+        super().__init__("corner_sim", namespace=f"/{corner}" if corner else None)
         declare_scenario(self)
         declare_dataclass(self, SensorParams(), "sensor")
         for name, value, text in (
@@ -40,7 +41,7 @@ class CornerSim(Node):
             ("real_time_factor", 1.0, "simulated seconds per wall second; 0 = as fast as possible"),
             ("publish_clock", False, "publish /clock with the sample time"),
             ("duration", 0.0, "stop after this many simulated seconds; 0 = run until stopped"),
-            ("publish_period", 0.005, "wall seconds between wake-ups; the due samples go out together"),
+            ("publish_period", 0.01, "wall seconds between wake-ups; the due samples go out together"),
             ("ground_truth_state_rate_hz", 100.0, "rate of ground_truth/state [Hz]"),
             ("friction_rate_hz", 100.0, "rate of peak_friction, each carrying its window's min/mean/max [Hz]"),
             ("start_delay", 0.3, "wall seconds to wait after wait_for is met"),
@@ -70,9 +71,8 @@ class CornerSim(Node):
         self._state_pub = self.create_publisher(JointState, topics.TRUE_STATE, WINDOW_QOS)
         self._friction_pub = self.create_publisher(Vector3Stamped, topics.FRICTION, WINDOW_QOS)
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS) if self._publish_clock else None
-        self._travel = JointState(name=[f"{self.corner}_suspension"])
-        self._truth = WrenchStamped()
-        self._truth.header.frame_id = f"{self.corner}_contact"
+        self._joint = f"{self.corner}_suspension".encode()
+        self._frame = f"{self.corner}_contact".encode()
         self._state = JointState(name=[f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"])
         self._friction = Vector3Stamped()
         self._friction.header.frame_id = f"{self.corner}_contact"
@@ -138,14 +138,11 @@ class CornerSim(Node):
         i = self._sent - block.first_index
         stamp_ns = self._start_ns + self._sent * self._dt_ns
         lists = self._lists
-        set_stamp(self._travel.header.stamp, stamp_ns)
-        self._travel.position = [self._measured[i]]
-        if self._with_effort:
-            self._travel.effort = [lists["damper_force"][i]]
-        self._travel_pub.publish(self._travel)
-        set_stamp(self._truth.header.stamp, stamp_ns)
-        self._truth.wrench.force.z = lists["normal_reaction"][i]
-        self._truth_pub.publish(self._truth)
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        effort = lists["damper_force"][i] if self._with_effort else None
+        # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
+        self._travel_pub.publish(encode_joint_state(sec, nanosec, b"", self._joint, self._measured[i], effort))
+        self._truth_pub.publish(encode_wrench_stamped(sec, nanosec, self._frame, lists["normal_reaction"][i]))
         self._friction_window.append(self._mu[i])
         if self._sent % self._state_every == 0:
             # REP 103 (z up): heights and their rates are the negated paper displacements.

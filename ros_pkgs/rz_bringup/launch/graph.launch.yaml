@@ -1,45 +1,54 @@
-# The whole graph: up to four corners and the MCAP recorder.
-# ros2 launch rz_bringup graph.launch.yaml bag:=/tmp/drive use_fr:=true record_topics:='[...]'
+# The whole graph: corner_sim, observer and monitor for each corner, and the MCAP recorder.
+# Each role runs as one process hosting one node per corner (/fl/observer, /fr/observer, ...),
+# so that one wake-up serves all corners; see README "Message budget".
+#   ros2 launch rz_bringup graph.launch.yaml bag:=/tmp/drive corners:=fl,fr,rl,rr record_topics:='[...]'
 launch:
 - arg:
     name: bag
     default: rz_bag
     description: bag directory the recorder creates
 - arg:
+    name: corners
+    default: fl
+    description: comma-separated corners (namespaces) among fl, fr, rl, rr
+- arg:
     name: params_file
     default: $(find-pkg-share rz_bringup)/config/default.yaml
-- arg: {name: use_fl, default: "true"}
-- arg: {name: use_fr, default: "false"}
-- arg: {name: use_rl, default: "false"}
-- arg: {name: use_rr, default: "false"}
+    description: ros__parameters file shared by the nodes
+- arg:
+    name: wait_for
+    default: '["suspension/travel:2", "ground_truth/normal_reaction:1", "ground_truth/state:1", "peak_friction:2", "normal_reaction:2", "margins:1", "limits:1"]'
+    description: subscriber counts each simulated corner waits for before its first sample
 - arg:
     name: record_topics
     default: '["/fl/suspension/travel", "/fl/ground_truth/normal_reaction", "/fl/ground_truth/state", "/fl/peak_friction", "/fl/normal_reaction", "/fl/margins", "/fl/limits", "/diagnostics"]'
     description: absolute topic names to record
-- include:
-    file: $(find-pkg-share rz_bringup)/launch/corner.launch.yaml
-    if: $(var use_fl)
-    arg:
-    - {name: corner, value: fl}
-    - {name: params_file, value: $(var params_file)}
-- include:
-    file: $(find-pkg-share rz_bringup)/launch/corner.launch.yaml
-    if: $(var use_fr)
-    arg:
-    - {name: corner, value: fr}
-    - {name: params_file, value: $(var params_file)}
-- include:
-    file: $(find-pkg-share rz_bringup)/launch/corner.launch.yaml
-    if: $(var use_rl)
-    arg:
-    - {name: corner, value: rl}
-    - {name: params_file, value: $(var params_file)}
-- include:
-    file: $(find-pkg-share rz_bringup)/launch/corner.launch.yaml
-    if: $(var use_rr)
-    arg:
-    - {name: corner, value: rr}
-    - {name: params_file, value: $(var params_file)}
+- node:
+    pkg: rz_monitor
+    exec: monitor
+    name: monitor
+    args: --corners $(var corners)
+    output: screen
+    param:
+    - from: $(var params_file)
+- node:
+    pkg: rz_observer
+    exec: observer
+    name: observer
+    args: --corners $(var corners)
+    output: screen
+    param:
+    - from: $(var params_file)
+- node:
+    pkg: sim_publisher
+    exec: corner_sim
+    name: corner_sim
+    args: --corners $(var corners)
+    output: screen
+    param:
+    - from: $(var params_file)
+    - name: wait_for
+      value: $(var wait_for)
 - node:
     pkg: rz_bag
     exec: recorder

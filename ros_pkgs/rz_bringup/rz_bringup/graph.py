@@ -101,7 +101,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": _nest(values)}}, sort_keys=False))
     arguments = {"bag": str(bag), "params_file": str(params_file.resolve()),
                  "record_topics": json.dumps(corner_topics(opts.corners))}
-    arguments.update({f"use_{c}": "true" if c in opts.corners else "false" for c in CORNERS})
+    arguments["corners"] = ",".join(opts.corners)
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / "graph.launch.yaml", arguments,
                          find_package_share)
     stop = {"signal": None}

@@ -9,6 +9,7 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
+from rz_bag.cdr import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level, describe
 from rz_model.boundaries import BoundaryTable
 from rz_model.config import build_group, scenario_from_parameters
@@ -26,8 +27,8 @@ TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "ste
 class Monitor(Node):
     """Margins to W_s, R_z^min and 0.2 R_z,s per sample; worst case per window; alarms with their levels."""
 
-    def __init__(self) -> None:
-        super().__init__("monitor")
+    def __init__(self, corner: str | None = None) -> None:
+        super().__init__("monitor", namespace=f"/{corner}" if corner else None)
         declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain"))
         declare_dataclass(self, AlarmParams(), "alarm")
         self.declare_parameter("margins_rate_hz", 50.0, ParameterDescriptor(
@@ -42,12 +43,10 @@ class Monitor(Node):
         self._stale = False
         self._margins_pub = self.create_publisher(Vector3Stamped, topics.MARGINS, WINDOW_QOS)
         self._limits_pub = self.create_publisher(Vector3Stamped, topics.LIMITS, WINDOW_QOS)
-        self._margins = Vector3Stamped()
-        self._limits = Vector3Stamped()
-        self._margins.header.frame_id = self._limits.header.frame_id = f"{self.corner}_contact"
+        self._frame = f"{self.corner}_contact".encode()
         self.diagnostics = DiagnosticsPublisher(self, self.corner, self._report)
-        self.create_subscription(WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS)
-        self.create_subscription(Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS)
+        self.create_subscription(WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS, raw=True)
+        self.create_subscription(Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True)
         self.create_timer(0.05, self._check_stale)
         watch_parameters(self, self._build, self._configure)
 
@@ -62,12 +61,19 @@ class Monitor(Node):
     def _configure(self, built: tuple[MarginMonitor, float, int]) -> None:
         self.monitor, self._mu, self._every = built
 
-    def _on_friction(self, msg: Vector3Stamped) -> None:
-        if math.isfinite(msg.vector.x) and msg.vector.x > 0.0:
-            self._mu = msg.vector.x  # the window's minimum: the conservative choice
+    def _on_friction(self, data: bytes) -> None:
+        try:
+            _, _, mu_min, _, _ = decode_vector3_stamped(data)
+        except CdrError:
+            return
+        if math.isfinite(mu_min) and mu_min > 0.0:
+            self._mu = mu_min  # the window's minimum: the conservative choice
 
-    def _on_reaction(self, msg: WrenchStamped) -> None:
-        r_z = msg.wrench.force.z
+    def _on_reaction(self, data: bytes) -> None:
+        try:
+            sec, nanosec, r_z = decode_wrench_z(data)
+        except CdrError:
+            return
         if not math.isfinite(r_z):
             return
         self._last_input = time.monotonic()
@@ -77,11 +83,8 @@ class Monitor(Node):
         self._window.add(sample)
         if self._window.count >= self._every:
             margins, limits = self._window.take()
-            self._margins.header.stamp = self._limits.header.stamp = msg.header.stamp
-            self._margins.vector.x, self._margins.vector.y, self._margins.vector.z = margins
-            self._limits.vector.x, self._limits.vector.y, self._limits.vector.z = limits
-            self._margins_pub.publish(self._margins)
-            self._limits_pub.publish(self._limits)
+            self._margins_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *margins))
+            self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *limits))
         if self._stale or sample.levels != before:
             self._stale = False
             self.diagnostics.publish()

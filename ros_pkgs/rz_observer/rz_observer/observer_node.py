@@ -9,6 +9,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from rz_bag.cdr import CdrError, decode_joint_state, encode_wrench_stamped
 from rz_model.config import build_group
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionMode
@@ -16,14 +17,13 @@ from rz_ros import topics
 from rz_ros.parameters import declare_dataclass, declare_scenario, read_parameters, watch_parameters
 from rz_ros.qos import SAMPLE_QOS
 from rz_ros.spin import run_node
-from rz_ros.stamps import ns_from_stamp
 
 
 class Observer(Node):
     """Subscribes to the travel, publishes R_z with each sample's stamp once the estimate has settled."""
 
-    def __init__(self) -> None:
-        super().__init__("observer")
+    def __init__(self, corner: str | None = None) -> None:
+        super().__init__("observer", namespace=f"/{corner}" if corner else None)
         declare_scenario(self, groups=("corner", "suspension"))
         declare_dataclass(self, EstimatorParams(), "estimator")
         corner = topics.corner_from_namespace(self.get_namespace())
@@ -35,11 +35,11 @@ class Observer(Node):
             description="a stamp step above this many sample intervals restarts the estimate"))
         self._configure(self._build(read_parameters(self)))
         self._publisher = self.create_publisher(WrenchStamped, topics.NORMAL_REACTION, SAMPLE_QOS)
-        self._out = WrenchStamped()
-        self._out.header.frame_id = str(self.get_parameter("frame_id").value)
+        self._frame = str(self.get_parameter("frame_id").value).encode()
         self._joint = str(self.get_parameter("joint_name").value)
         self._max_gap = float(self.get_parameter("max_gap").value)
-        self.create_subscription(JointState, topics.TRAVEL, self._on_travel, SAMPLE_QOS)
+        # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
+        self.create_subscription(JointState, topics.TRAVEL, self._on_travel, SAMPLE_QOS, raw=True)
         watch_parameters(self, self._build, self._configure)
 
     @staticmethod
@@ -53,12 +53,16 @@ class Observer(Node):
         self._last_ns: int | None = None
         self._dt_ns = 1e9 / observer.rate_hz
 
-    def _on_travel(self, msg: JointState) -> None:
-        if len(msg.position) != 1 or (msg.name and msg.name[0] != self._joint):
+    def _on_travel(self, data: bytes) -> None:
+        try:
+            sec, nanosec, names, position, _, effort = decode_joint_state(data)
+        except CdrError:
             return
-        travel = msg.position[0]
-        force = msg.effort[0] if msg.effort else 0.0
-        stamp_ns = ns_from_stamp(msg.header.stamp)
+        if len(position) != 1 or (names and names[0] != self._joint):
+            return
+        travel = position[0]
+        force = effort[0] if effort else 0.0
+        stamp_ns = sec * 1_000_000_000 + nanosec
         if not (math.isfinite(travel) and math.isfinite(force)):
             return
         if self._last_ns is not None and stamp_ns - self._last_ns > self._max_gap * self._dt_ns:
@@ -66,9 +70,7 @@ class Observer(Node):
         self._last_ns = stamp_ns
         r_z, trusted = self.observer.step(travel, force)
         if trusted and math.isfinite(r_z):
-            self._out.header.stamp = msg.header.stamp
-            self._out.wrench.force.z = r_z
-            self._publisher.publish(self._out)
+            self._publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, r_z))
 
 
 def main(args: list[str] | None = None) -> int:

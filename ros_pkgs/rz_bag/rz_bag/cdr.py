@@ -1,0 +1,166 @@
+"""Fast CDR encoding and decoding of the graph's fixed-layout messages.
+
+The live nodes handle 1 kHz streams per corner; building rclpy message
+objects costs more than the physics.  These functions read and write the
+serialized bytes directly (little-endian plain CDR with its 4-byte
+encapsulation header, OMG DDS-XTypes XCDR1: each primitive is aligned to its
+size, counted from the first byte after the header), for:
+
+* ``sensor_msgs/msg/JointState`` with one joint;
+* ``geometry_msgs/msg/WrenchStamped``;
+* ``geometry_msgs/msg/Vector3Stamped``.
+
+Tests prove them equal to rclpy's and rosbags' serializers.
+"""
+
+from __future__ import annotations
+
+import struct
+
+__all__ = [
+    "CdrError",
+    "decode_joint_state",
+    "decode_vector3_stamped",
+    "decode_wrench_z",
+    "encode_joint_state",
+    "encode_vector3_stamped",
+    "encode_wrench_stamped",
+]
+
+_HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
+_U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<iI")
+_F64 = struct.Struct("<d")
+
+
+class CdrError(ValueError):
+    """Bytes that are not the expected message."""
+
+
+def _pad(n: int, align: int) -> int:
+    return (-n) % align
+
+
+def _string(text: bytes, offset: int) -> bytes:
+    """A CDR string at payload ``offset`` (already 4-aligned): length with NUL, bytes, NUL."""
+    return _U32.pack(len(text) + 1) + text + b"\x00"
+
+
+def _header(sec: int, nanosec: int, frame_id: bytes) -> bytes:
+    return _STAMP.pack(sec, nanosec) + _string(frame_id, 8)
+
+
+def encode_joint_state(sec: int, nanosec: int, frame_id: bytes, name: bytes, position: float,
+                       effort: float | None = None) -> bytes:
+    """One-joint JointState: position set, velocity empty, effort set or empty."""
+    out = bytearray(_header(sec, nanosec, frame_id))
+    out += b"\x00" * _pad(len(out), 4)
+    out += _U32.pack(1)
+    out += _string(name, len(out))
+    out += b"\x00" * _pad(len(out), 4)
+    out += _U32.pack(1)
+    out += b"\x00" * _pad(len(out), 8)
+    out += _F64.pack(position)
+    out += _U32.pack(0)  # velocity: empty (offset is 4-aligned after a double)
+    if effort is None:
+        out += _U32.pack(0)
+    else:
+        out += _U32.pack(1)
+        out += b"\x00" * _pad(len(out), 8)
+        out += _F64.pack(effort)
+    return _HEADER + bytes(out)
+
+
+def encode_wrench_stamped(sec: int, nanosec: int, frame_id: bytes, force_z: float) -> bytes:
+    """WrenchStamped with only force.z set."""
+    out = bytearray(_header(sec, nanosec, frame_id))
+    out += b"\x00" * _pad(len(out), 8)
+    out += struct.pack("<6d", 0.0, 0.0, force_z, 0.0, 0.0, 0.0)
+    return _HEADER + bytes(out)
+
+
+def encode_vector3_stamped(sec: int, nanosec: int, frame_id: bytes, x: float, y: float, z: float) -> bytes:
+    """Vector3Stamped."""
+    out = bytearray(_header(sec, nanosec, frame_id))
+    out += b"\x00" * _pad(len(out), 8)
+    out += struct.pack("<3d", x, y, z)
+    return _HEADER + bytes(out)
+
+
+def _check(data: bytes, minimum: int) -> None:
+    if len(data) < 4 + minimum or data[0:2] != b"\x00\x01":
+        raise CdrError(f"not a little-endian CDR message of at least {minimum} bytes: {bytes(data[:8])!r}")
+
+
+def _skip_header(payload: memoryview) -> tuple[int, int, int]:
+    sec, nanosec = _STAMP.unpack_from(payload, 0)
+    (length,) = _U32.unpack_from(payload, 8)
+    end = 12 + length
+    if end > len(payload):
+        raise CdrError(f"frame_id length {length} runs past the message")
+    return sec, nanosec, end
+
+
+def decode_wrench_z(data: bytes) -> tuple[int, int, float]:
+    """(sec, nanosec, force.z) of a serialized WrenchStamped."""
+    _check(data, 12)
+    payload = memoryview(data)[4:]
+    sec, nanosec, end = _skip_header(payload)
+    end += _pad(end, 8)
+    if end + 48 > len(payload):
+        raise CdrError("WrenchStamped is shorter than its wrench")
+    return sec, nanosec, _F64.unpack_from(payload, end + 16)[0]
+
+
+def decode_vector3_stamped(data: bytes) -> tuple[int, int, float, float, float]:
+    """(sec, nanosec, x, y, z) of a serialized Vector3Stamped."""
+    _check(data, 12)
+    payload = memoryview(data)[4:]
+    sec, nanosec, end = _skip_header(payload)
+    end += _pad(end, 8)
+    if end + 24 > len(payload):
+        raise CdrError("Vector3Stamped is shorter than its vector")
+    x, y, z = struct.unpack_from("<3d", payload, end)
+    return sec, nanosec, x, y, z
+
+
+def _doubles(payload: memoryview, offset: int) -> tuple[list[float], int]:
+    offset += _pad(offset, 4)
+    (count,) = _U32.unpack_from(payload, offset)
+    offset += 4
+    if count:
+        offset += _pad(offset, 8)
+    end = offset + 8 * count
+    if end > len(payload):
+        raise CdrError(f"float64 sequence of {count} runs past the message")
+    return list(struct.unpack_from(f"<{count}d", payload, offset)), end
+
+
+def decode_joint_state(data: bytes) -> tuple[int, int, list[str], list[float], list[float], list[float]]:
+    """(sec, nanosec, names, positions, velocities, efforts) of a serialized JointState."""
+    _check(data, 12)
+    payload = memoryview(data)[4:]
+    try:
+        sec, nanosec, offset = _skip_header(payload)
+        offset += _pad(offset, 4)
+        (count,) = _U32.unpack_from(payload, offset)
+        offset += 4
+        if count > len(payload):
+            raise CdrError(f"name sequence of {count} cannot fit in {len(payload)} bytes")
+        names = []
+        for _ in range(count):
+            offset += _pad(offset, 4)
+            (length,) = _U32.unpack_from(payload, offset)
+            start = offset + 4
+            offset = start + length
+            if offset > len(payload) or length == 0:
+                raise CdrError(f"name string of length {length} is malformed")
+            names.append(bytes(payload[start:offset - 1]).decode("utf-8"))
+        position, offset = _doubles(payload, offset)
+        velocity, offset = _doubles(payload, offset)
+        effort, offset = _doubles(payload, offset)
+    except struct.error as err:
+        raise CdrError(f"JointState truncated: {err}") from None
+    except UnicodeDecodeError as err:
+        raise CdrError(f"JointState name is not UTF-8: {err}") from None
+    return sec, nanosec, names, position, velocity, effort
