@@ -1,0 +1,24 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>rz_bag</name>
+  <version>0.1.0</version>
+  <description>rosbag2 (metadata v9) MCAP bags in one place: the recorder node, a chunked MCAP writer,
+    a reader that recovers truncated recordings, and the metadata.yaml conversions.</description>
+  <maintainer email="maintainers@rz.invalid">rz maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <!-- mcap (with zstandard) and rosbags come from PyPI through the top-level pyproject.toml;
+       no rosdep key for them was verified, so none is listed. -->
+
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,20 @@
+"""rosbag2 bags (metadata v9, MCAP storage) in one place.
+
+Module map:
+
+* :mod:`rz_bag.metadata`: pure conversions between typed bag metadata and the rosbag2 v9
+  ``metadata.yaml`` layout (also embedded in the MCAP ``rosbag2`` metadata record).
+* :mod:`rz_bag.schemas`: message definitions (``ros2msg`` text) and RIHS01 type hashes.
+* :mod:`rz_bag.writer`: :class:`~rz_bag.writer.BagWriter`, the chunked MCAP writer.
+* :mod:`rz_bag.reader`: :func:`~rz_bag.reader.open_bag`, reading and truncation recovery.
+* :mod:`rz_bag.endpoints`: rclpy-side conversions (offered QoS, subscription QoS, message classes).
+* :mod:`rz_bag.recorder_node`: the ``recorder`` node.
+
+Only :mod:`rz_bag.endpoints` and :mod:`rz_bag.recorder_node` import rclpy.
+"""
+
+from __future__ import annotations
+
+from rz_bag._version import __version__
+
+__all__ = ["__version__"]

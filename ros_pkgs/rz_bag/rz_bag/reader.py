@@ -1,0 +1,348 @@
+"""Read rosbag2 MCAP bags, including recordings that were cut short.
+
+:func:`open_bag` takes a bag directory (or one ``.mcap`` file). The metadata comes from
+``metadata.yaml`` if present, else from the MCAP summary (Statistics, Channel and Schema
+records, as rosbag2's MCAP plugin does), else from a scan of the file.
+
+A finished file is read with mcap's seeking reader (chunk index, log-time order). A file
+without a valid footer, as left by a killed recorder, is read sequentially instead: every
+message of every complete chunk is recovered, and the bag carries a :class:`Truncation`
+per damaged file (where reading stopped, what was recovered) instead of raising.
+"""
+
+from __future__ import annotations
+
+import heapq
+import io
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, NamedTuple
+
+from mcap.exceptions import EndOfFile, McapError
+from mcap.reader import make_reader
+from mcap.records import Channel, Chunk, Footer, Message, Schema, Statistics
+from mcap.stream_reader import StreamReader, breakup_chunk
+from rosbags.serde import SerdeError
+
+from rz_bag.errors import BagError, BagReadError
+from rz_bag.metadata import METADATA_FILENAME, BagInfo, FileInfo, TopicInfo, load_metadata, qos_from_yaml_string
+from rz_bag.schemas import ensure_type, typestore
+
+if TYPE_CHECKING:
+    import os
+    from collections.abc import Iterable, Iterator
+
+    from mcap.summary import Summary
+
+__all__ = ["BagContents", "RawMessage", "Truncation", "decode", "open_bag", "topic_counts"]
+
+_MAGIC = b"\x89MCAP0\r\n"
+_ENCAPSULATION = 4  # CDR header: representation id (2 bytes), options (2 bytes)
+# What a damaged tail can raise while records are parsed or chunks decompressed
+# (zstandard.ZstdError and CRCValidationError are ValueErrors; lz4 raises RuntimeError).
+_DAMAGE = (McapError, struct.error, ValueError, RuntimeError, EOFError)
+
+
+class RawMessage(NamedTuple):
+    """One serialized message as stored (CDR with its encapsulation header)."""
+
+    topic: str
+    type: str
+    log_time_ns: int
+    data: bytes
+
+
+class Truncation(NamedTuple):
+    """A storage file that ends before its footer (or is damaged), and what was recovered.
+
+    Attributes:
+        file: The MCAP file.
+        offset: Byte offset where reading stopped: the end of the last complete record.
+        messages_recovered: Messages read from the complete chunks before ``offset``.
+        bytes_unread: File bytes from ``offset`` to the end (a partial chunk, at most).
+        reason: What was found at ``offset``.
+    """
+
+    file: Path
+    offset: int
+    messages_recovered: int
+    bytes_unread: int
+    reason: str
+
+
+@dataclass(frozen=True)
+class BagContents:
+    """An opened bag: its metadata, storage files and any truncations found."""
+
+    directory: Path
+    info: BagInfo
+    files: tuple[Path, ...]
+    truncations: tuple[Truncation, ...] = field(default=())
+
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
+        """Yield the messages in log-time order, optionally only those of ``topics``."""
+        wanted = None if topics is None else frozenset(topics)
+        damaged = {t.file for t in self.truncations}
+        streams = [_scan(f, wanted).messages if f in damaged else _indexed(f, wanted) for f in self.files]
+        if len(streams) == 1:
+            yield from streams[0]
+        else:
+            yield from heapq.merge(*streams, key=lambda m: m.log_time_ns)
+
+    def topic_counts(self) -> dict[str, int]:
+        """Messages per topic (recovered ones, for a truncated file without metadata.yaml)."""
+        return {t.name: t.message_count for t in self.info.topics}
+
+
+def open_bag(path: str | os.PathLike[str]) -> BagContents:
+    """Open a bag directory (or a single ``.mcap`` file).
+
+    Raises:
+        BagReadError: No metadata.yaml and no .mcap file, a listed file is missing, the
+            storage is not MCAP, or a file is not MCAP at all.
+    """
+    path = Path(path)
+    files: tuple[Path, ...]
+    if path.is_file():
+        directory, files, info = path.parent, (path,), None
+    elif (path / METADATA_FILENAME).is_file():
+        directory, info = path, load_metadata(path)
+        if info.storage_identifier != "mcap":
+            raise BagReadError(f"bag {path} uses storage {info.storage_identifier!r}; only 'mcap' is supported")
+        files = tuple(path / p for p in info.relative_file_paths)
+        missing = [str(f) for f in files if not f.is_file()]
+        if missing:
+            raise BagReadError(f"bag {path} lists storage files that do not exist: {', '.join(missing)}")
+    elif path.is_dir():
+        directory, info, files = path, None, tuple(sorted(path.glob("*.mcap")))
+        if not files:
+            raise BagReadError(f"bag directory {path} has neither {METADATA_FILENAME} nor any .mcap file")
+    else:
+        raise BagReadError(f"bag {path} does not exist")
+    parts = [_inspect(f) for f in files]
+    truncations = tuple(p.truncation for p in parts if p.truncation is not None)
+    return BagContents(directory, info or _merge_infos(parts), files, truncations)
+
+
+def topic_counts(path: str | os.PathLike[str]) -> dict[str, int]:
+    """Messages per topic of a bag (see :meth:`BagContents.topic_counts`)."""
+    return open_bag(path).topic_counts()
+
+
+def decode(type_name: str, data: bytes) -> object:
+    """Deserialize CDR bytes (with the 4-byte encapsulation header) into a rosbags message.
+
+    Bytes after the end of the message are ignored, as rclpy's ``deserialize_message`` does:
+    rclpy's ``serialize_message`` (Fast DDS) can append up to 8 bytes past the message, so
+    bags written through rosbag2_py with it carry them. Raw subscription bytes are exact.
+
+    Raises:
+        BagReadError: The type is unknown, or the bytes are not a valid message of it.
+    """
+    if len(data) < _ENCAPSULATION or bytes(data[:2]) not in (b"\x00\x00", b"\x00\x01"):
+        raise BagReadError(f"cannot decode {type_name}: {bytes(data[:4])!r} is not a plain CDR encapsulation header")
+    try:
+        ensure_type(type_name)
+        store = typestore()
+        msgdef = store.get_msgdef(type_name)
+        deserialize = msgdef.deserialize_cdr_le if data[1] else msgdef.deserialize_cdr_be
+        message, _ = deserialize(memoryview(data)[_ENCAPSULATION:], 0, msgdef.cls, store)
+    except (BagError, SerdeError, struct.error, IndexError, UnicodeDecodeError, ValueError) as err:
+        raise BagReadError(f"cannot decode {len(data)} bytes as {type_name}: {err}") from err
+    return message
+
+
+# --------------------------------------------------------------------------- finished files
+
+
+def _indexed(file: Path, topics: frozenset[str] | None) -> Iterator[RawMessage]:
+    with file.open("rb") as stream:
+        reader = make_reader(stream)
+        for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=True):
+            yield RawMessage(channel.topic, schema.name if schema else "", message.log_time, message.data)
+
+
+def _finished_summary(file: Path) -> tuple[bool, Summary | None]:
+    """Return (whether the file ends with a valid footer and magic, its summary if any)."""
+    try:
+        with file.open("rb") as stream:
+            if file.stat().st_size < 2 * len(_MAGIC) or _tail(stream) != _MAGIC:
+                return False, None
+            return True, make_reader(stream).get_summary()
+    except _DAMAGE:
+        return False, None
+
+
+def _tail(stream: io.BufferedReader) -> bytes:
+    stream.seek(-len(_MAGIC), io.SEEK_END)
+    return stream.read(len(_MAGIC))
+
+
+# --------------------------------------------------------------------------- sequential scan
+
+
+@dataclass
+class _Scan:
+    """What a sequential read of one file found."""
+
+    schemas: dict[int, Schema] = field(default_factory=dict)
+    channels: dict[int, Channel] = field(default_factory=dict)
+    messages: list[RawMessage] = field(default_factory=list)
+    counts: dict[int, int] = field(default_factory=dict)
+    first_ns: int = -1
+    last_ns: int = -1
+    truncation: Truncation | None = None
+
+
+def _scan(file: Path, topics: frozenset[str] | None, *, keep: bool = True) -> _Scan:
+    """Read ``file`` record by record, stopping (not raising) at the first damaged record.
+
+    Messages of a chunk are taken only once the whole chunk is read, decompressed and its
+    CRC checked. Kept messages are sorted by log time (stable: file order breaks ties).
+    """
+    scan = _Scan()
+    offset, footer, error = 0, False, None
+    with file.open("rb") as stream:
+        head = stream.read(len(_MAGIC))
+        if len(head) == len(_MAGIC) and head != _MAGIC:
+            raise BagReadError(f"{file} is not an MCAP file (magic {head!r})")
+        stream.seek(0)
+        try:
+            for record in StreamReader(stream, emit_chunks=True).records:
+                for inner in breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]:
+                    _take(scan, inner, topics, keep=keep)
+                offset = stream.tell()
+                footer = footer or isinstance(record, Footer)
+            offset = stream.tell()  # after the closing magic
+        except _DAMAGE as err:
+            error = err
+        size = file.stat().st_size
+        at_end = stream.tell() >= size
+    if error is not None or offset != size:
+        reason = _reason(error, footer=footer, at_end=at_end, clean_cut=offset == size)
+        scan.truncation = Truncation(file, offset, sum(scan.counts.values()), size - offset, reason)
+    scan.messages.sort(key=lambda m: m.log_time_ns)
+    return scan
+
+
+def _reason(error: BaseException | None, *, footer: bool, at_end: bool, clean_cut: bool) -> str:
+    if error is None:
+        return "data after the closing magic"
+    if isinstance(error, EndOfFile) or at_end:
+        if footer:
+            return "the file ends inside the closing magic"
+        return "the file ends after a complete record (no footer)" if clean_cut else "the file ends inside a record"
+    return f"damaged record: {type(error).__name__}: {error}"
+
+
+def _take(scan: _Scan, record: object, topics: frozenset[str] | None, *, keep: bool) -> None:
+    if isinstance(record, Schema):
+        scan.schemas[record.id] = record
+    elif isinstance(record, Channel):
+        scan.channels[record.id] = record
+    elif isinstance(record, Message):
+        channel = scan.channels.get(record.channel_id)
+        if channel is None:
+            raise McapError(f"message on unknown channel {record.channel_id}")
+        scan.counts[channel.id] = scan.counts.get(channel.id, 0) + 1
+        scan.last_ns = max(scan.last_ns, record.log_time)
+        if record.log_time < scan.first_ns or scan.first_ns < 0:
+            scan.first_ns = record.log_time
+        if keep and (topics is None or channel.topic in topics):
+            schema = scan.schemas.get(channel.schema_id)
+            scan.messages.append(RawMessage(channel.topic, schema.name if schema else "", record.log_time, record.data))
+
+
+# --------------------------------------------------------------------------- metadata without yaml
+
+
+class _Part(NamedTuple):
+    info: BagInfo
+    truncation: Truncation | None
+
+
+def _inspect(file: Path) -> _Part:
+    try:
+        finished, summary = _finished_summary(file)
+        if finished and summary is not None and summary.statistics is not None:
+            return _Part(_info_from_records(file, summary.schemas, summary.channels, summary.statistics), None)
+        scan = _scan(file, None, keep=False)
+    except OSError as err:
+        raise BagReadError(f"cannot read bag file {file}: {err.strerror or err}") from err
+    stats = Statistics(
+        attachment_count=0,
+        channel_count=len(scan.channels),
+        channel_message_counts=dict(scan.counts),
+        chunk_count=0,
+        message_count=sum(scan.counts.values()),
+        message_end_time=max(scan.last_ns, 0),
+        message_start_time=max(scan.first_ns, 0),
+        metadata_count=0,
+        schema_count=len(scan.schemas),
+    )
+    return _Part(_info_from_records(file, scan.schemas, scan.channels, stats), scan.truncation)
+
+
+def _info_from_records(
+    file: Path, schemas: dict[int, Schema], channels: dict[int, Channel], stats: Statistics
+) -> BagInfo:
+    topics = []
+    for channel in channels.values():
+        schema = schemas.get(channel.schema_id)
+        try:
+            profiles = qos_from_yaml_string(channel.metadata.get("offered_qos_profiles", ""))
+        except BagError:
+            profiles = []
+        topics.append(
+            TopicInfo(
+                name=channel.topic,
+                type=schema.name if schema else "",
+                serialization_format=channel.message_encoding,
+                offered_qos_profiles=profiles,
+                type_description_hash=channel.metadata.get("topic_type_hash", ""),
+                message_count=stats.channel_message_counts.get(channel.id, 0),
+            )
+        )
+    start = stats.message_start_time if stats.message_count else 0
+    duration = stats.message_end_time - start if stats.message_count else 0
+    name = file.name
+    return BagInfo(
+        duration_ns=duration,
+        starting_time_ns=start,
+        message_count=stats.message_count,
+        topics=topics,
+        relative_file_paths=[name],
+        files=[FileInfo(name, start, duration, stats.message_count)],
+    )
+
+
+def _merge_infos(parts: list[_Part]) -> BagInfo:
+    """One BagInfo for several files: topics merged by name, counts and times combined."""
+    if len(parts) == 1:
+        return parts[0].info
+    topics: dict[str, TopicInfo] = {}
+    for part in parts:
+        for topic in part.info.topics:
+            seen = topics.get(topic.name)
+            count = topic.message_count + (seen.message_count if seen else 0)
+            topics[topic.name] = TopicInfo(
+                topic.name,
+                topic.type,
+                topic.serialization_format,
+                topic.offered_qos_profiles,
+                topic.type_description_hash,
+                count,
+            )
+    files = [f for part in parts for f in part.info.files]
+    counted = [f for f in files if f.message_count]
+    start = min((f.starting_time_ns for f in counted), default=0)
+    end = max((f.starting_time_ns + f.duration_ns for f in counted), default=0)
+    return BagInfo(
+        duration_ns=end - start,
+        starting_time_ns=start,
+        message_count=sum(f.message_count for f in files),
+        topics=list(topics.values()),
+        relative_file_paths=[f.path for f in files],
+        files=files,
+    )

@@ -1,0 +1,166 @@
+"""Reader: finished bags, bags without metadata.yaml, truncated files, and a killed writer."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import JointState
+
+from rz_bag.errors import BagReadError
+from rz_bag.metadata import QosProfile, TopicInfo
+from rz_bag.reader import RawMessage, decode, open_bag, topic_counts
+from rz_bag.writer import BagWriter
+
+HERE = Path(__file__).parent
+TOPICS = {"/a/x": "sensor_msgs/msg/JointState", "/a/y": "sensor_msgs/msg/JointState", "/s": "std_msgs/msg/String"}
+
+
+def string_cdr(text: str) -> bytes:
+    raw = text.encode() + b"\x00"
+    return b"\x00\x01\x00\x00" + len(raw).to_bytes(4, "little") + raw
+
+
+def write_bag(directory: Path, n: int, *, compression: str = "zstd", chunk_size: int = 4096) -> list[RawMessage]:
+    """Write n rounds over TOPICS (strictly increasing times); return what was written, in order."""
+    written = []
+    with BagWriter(directory, chunk_size=chunk_size, compression=compression) as writer:
+        offered = [QosProfile()]
+        channels = {t: writer.add_topic(TopicInfo(t, ty, offered_qos_profiles=offered)) for t, ty in TOPICS.items()}
+        for i in range(n):
+            for k, topic in enumerate(TOPICS):
+                if topic == "/s":
+                    data = string_cdr(f"s{i}")
+                else:
+                    data = serialize_message(JointState(name=[topic], position=[float(i)]))
+                stamp = 1_000_000 + 3 * i + k
+                writer.write(channels[topic], stamp, data)
+                written.append(RawMessage(topic, TOPICS[topic], stamp, data))
+    return written
+
+
+def test_finished_bag_reads_in_log_time_order_with_topic_filter(tmp_path: Path) -> None:
+    written = write_bag(tmp_path / "b", 200)
+    bag = open_bag(tmp_path / "b")
+    assert bag.truncations == ()
+    assert list(bag.messages()) == written
+    assert list(bag.messages(["/a/y"])) == [m for m in written if m.topic == "/a/y"]
+    assert topic_counts(tmp_path / "b") == {"/a/x": 200, "/a/y": 200, "/s": 200}
+
+
+def test_without_metadata_yaml_the_summary_gives_the_metadata(tmp_path: Path) -> None:
+    written = write_bag(tmp_path / "b", 50)
+    with_yaml = open_bag(tmp_path / "b").info
+    (tmp_path / "b" / "metadata.yaml").unlink()
+    bag = open_bag(tmp_path / "b")
+    assert bag.truncations == ()
+    assert bag.info == with_yaml  # topics, QoS, hashes, counts and times all come back
+    assert list(bag.messages()) == written
+    assert open_bag(tmp_path / "b" / "b_0.mcap").info == with_yaml
+
+
+@pytest.mark.parametrize("compression", ["zstd", "none"])
+def test_truncated_file_yields_every_complete_chunk_and_reports_the_cut(tmp_path: Path, compression: str) -> None:
+    directory = tmp_path / "b"
+    written = write_bag(directory, 600, compression=compression)
+    file = directory / "b_0.mcap"
+    with file.open("rb") as stream:
+        chunks = make_reader(stream).get_summary().chunk_indexes  # type: ignore[union-attr]
+    assert len(chunks) > 6
+    cut_chunk = chunks[len(chunks) // 2]
+    cut = cut_chunk.chunk_start_offset + cut_chunk.chunk_length // 2  # in the middle of the data section
+    (directory / "metadata.yaml").unlink()  # a killed recorder never writes it
+    os.truncate(file, cut)
+    survivors = [m for m in written if m.log_time_ns < cut_chunk.message_start_time]
+    assert 0 < len(survivors) < len(written)
+
+    bag = open_bag(directory)
+    [truncation] = bag.truncations
+    assert truncation.file == file
+    assert truncation.offset == cut_chunk.chunk_start_offset  # just after the last complete chunk's index
+    assert truncation.messages_recovered == len(survivors)
+    assert truncation.bytes_unread == cut - cut_chunk.chunk_start_offset
+    assert "ends inside a record" in truncation.reason
+    assert list(bag.messages()) == survivors
+    assert list(bag.messages(["/s"])) == [m for m in survivors if m.topic == "/s"]
+    assert bag.info.message_count == len(survivors)
+    assert bag.topic_counts() == {t: sum(m.topic == t for m in survivors) for t in TOPICS}
+    assert bag.info.starting_time_ns == survivors[0].log_time_ns
+    assert bag.info.duration_ns == survivors[-1].log_time_ns - survivors[0].log_time_ns
+    assert [t.offered_qos_profiles for t in bag.info.topics] == [[QosProfile()]] * 3
+    last = decode(survivors[-1].type, survivors[-1].data)
+    assert survivors[-1].topic != "/s" or last.data == f"s{(len(survivors) - 1) // 3}"
+
+
+def test_truncation_is_reported_even_with_metadata_yaml(tmp_path: Path) -> None:
+    written = write_bag(tmp_path / "b", 100)
+    file = tmp_path / "b" / "b_0.mcap"
+    os.truncate(file, file.stat().st_size - 3)  # inside the closing magic
+    bag = open_bag(tmp_path / "b")
+    assert bag.info.message_count == len(written)  # from metadata.yaml
+    assert [t.reason for t in bag.truncations] == ["the file ends inside the closing magic"]
+    assert list(bag.messages()) == written
+
+
+def test_file_cut_before_any_chunk_recovers_nothing(tmp_path: Path) -> None:
+    write_bag(tmp_path / "b", 10)
+    (tmp_path / "b" / "metadata.yaml").unlink()
+    os.truncate(tmp_path / "b" / "b_0.mcap", 5)
+    bag = open_bag(tmp_path / "b")
+    assert bag.truncations[0].offset == 0 and bag.truncations[0].messages_recovered == 0
+    assert list(bag.messages()) == []
+
+
+def test_not_a_bag_raises(tmp_path: Path) -> None:
+    with pytest.raises(BagReadError, match=r"neither metadata\.yaml nor any \.mcap"):
+        open_bag(tmp_path)
+    (tmp_path / "x.mcap").write_bytes(b"NOTMCAP!" + bytes(100))
+    with pytest.raises(BagReadError, match="not an MCAP file"):
+        open_bag(tmp_path)
+    with pytest.raises(BagReadError, match="does not exist"):
+        open_bag(tmp_path / "nope")
+
+
+def test_missing_listed_file_raises(tmp_path: Path) -> None:
+    write_bag(tmp_path / "b", 3)
+    (tmp_path / "b" / "b_0.mcap").unlink()
+    with pytest.raises(BagReadError, match="do not exist"):
+        open_bag(tmp_path / "b")
+
+
+def test_decode_accepts_rclpy_serialize_message_padding() -> None:
+    data = serialize_message(JointState(name=["a", "b"], position=[1.5, -2.0]))
+    msg = decode("sensor_msgs/msg/JointState", data)
+    assert list(msg.name) == ["a", "b"] and list(msg.position) == [1.5, -2.0]  # type: ignore[attr-defined]
+    with pytest.raises(BagReadError, match="cannot decode"):
+        decode("sensor_msgs/msg/JointState", data[:20])
+    with pytest.raises(BagReadError, match="encapsulation"):
+        decode("std_msgs/msg/String", b"\x07\x07\x00\x00")
+
+
+def test_killed_writer_loses_at_most_the_chunk_in_progress(tmp_path: Path) -> None:
+    directory, count, chunk_size = tmp_path / "killed", 5000, 4096
+    proc = subprocess.Popen(
+        [sys.executable, str(HERE / "killed_writer.py"), str(directory), str(count), str(chunk_size)],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert proc.stdout is not None
+        assert proc.stdout.readline().strip() == f"written {count}"
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+    bag = open_bag(directory)
+    [truncation] = bag.truncations
+    record = 9 + 22 + len(string_cdr("message 000000"))  # MCAP message record: opcode+length, fields, data
+    lost = count - truncation.messages_recovered
+    assert 0 <= lost <= chunk_size // record + 1
+    texts = [decode(m.type, m.data).data for m in bag.messages()]  # type: ignore[attr-defined]
+    assert texts == [f"message {i:06d}" for i in range(truncation.messages_recovered)]
