@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/rz demo
+	$(BIN)/rz graph --mode active --duration 20
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

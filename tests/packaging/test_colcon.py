@@ -15,8 +15,14 @@ BIN = Path(sys.executable).parent
 # package -> executables that `ros2 run <package> <executable>` must find
 EXPECTED = {
     "rz_model": [],
+    "rz_ros": [],
     "rz_bringup": ["rz"],
+    "rz_observer": ["observer"],
+    "rz_monitor": ["monitor"],
+    "rz_bag": ["recorder"],
+    "sim_publisher": ["corner_sim"],
 }
+SHARE_FILES = {"rz_bringup": ["launch/graph.launch.yaml", "launch/corner.launch.yaml", "config/default.yaml"]}
 
 
 @pytest.fixture(scope="module")
@@ -50,6 +56,8 @@ def test_colcon_build_installs_share_files_and_executables(workspace: Path) -> N
         share = install / package / "share"
         assert (share / package / "package.xml").is_file()
         assert (share / "ament_index" / "resource_index" / "packages" / package).is_file()
+        for name in SHARE_FILES.get(package, []):
+            assert (share / package / name).is_file(), name
         for exe in executables:
             path = install / package / "lib" / package / exe
             assert path.is_file() and os.access(path, os.X_OK), path

@@ -30,6 +30,7 @@ CORNERS = ("fl", "fr", "rl", "rr")
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
                   "normal_reaction", "margins", "limits")
 _STARTUP_ALLOWANCE = 30.0  # wall seconds for processes to start and discover each other
+_DRAIN = 2.0  # wall seconds between the last sample and the shutdown
 
 
 @dataclass(frozen=True)
@@ -118,8 +119,10 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         deadline = time.monotonic() + opts.duration / max(opts.real_time_factor, 1e-3) + _STARTUP_ALLOWANCE
         while stop["signal"] is None and time.monotonic() < deadline:
             status = group.poll()
-            if all(status[n] is not None for n in sims) or any(
-                    code not in (None, 0) for code in status.values()):
+            if any(code not in (None, 0) for code in status.values()):
+                break
+            if all(status[n] is not None for n in sims):
+                time.sleep(_DRAIN)  # let the observer, monitor and recorder work off their queues
                 break
             time.sleep(0.1)
     finally:

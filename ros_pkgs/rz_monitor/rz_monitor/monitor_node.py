@@ -40,7 +40,7 @@ class Monitor(Node):
         self._window = WorstCase()
         self._last: MonitorSample | None = None
         self._last_input = time.monotonic()
-        self._stale = False
+        self._stale = True  # no input yet
         self._margins_pub = self.create_publisher(Vector3Stamped, topics.MARGINS, WINDOW_QOS)
         self._limits_pub = self.create_publisher(Vector3Stamped, topics.LIMITS, WINDOW_QOS)
         self._frame = f"{self.corner}_contact".encode()

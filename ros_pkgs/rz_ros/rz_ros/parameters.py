@@ -14,12 +14,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 from collections.abc import Callable, Iterable, Mapping
 from enum import Enum
 from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+from rclpy.exceptions import (
+    InvalidParameterTypeException,
+    InvalidParameterValueException,
+    ParameterUninitializedException,
+)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -47,8 +52,13 @@ def _declare(node: Node, name: str, value: Any, description: str, rng: Range | N
 
 
 def _override_of(exc: Exception) -> object:
-    # rclpy puts the rejected value second in the exception's arguments.
-    return exc.args[1] if len(exc.args) > 1 else "?"
+    # rclpy only carries the rejected value inside its message text.
+    found = re.search(r"value \((.*)\) for parameter|to '(.*)' of type", str(exc))
+    text = next((g for g in found.groups() if g is not None), "?") if found else "?"
+    try:
+        return float(text)
+    except ValueError:
+        return text
 
 
 def declare_dataclass(node: Node, instance: Any, prefix: str, skip: Iterable[str] = ()) -> None:
@@ -86,8 +96,14 @@ def declare_scenario(node: Node, groups: Iterable[str] = tuple(GROUPS), base: Sc
 
 def read_parameters(node: Node, names: Iterable[str] | None = None) -> dict[str, Any]:
     """Current values of the node's parameters (all, or ``names``)."""
-    chosen = names if names is not None else node._parameters.keys()  # noqa: SLF001 - rclpy has no public list
-    return {name: node.get_parameter(name).value for name in chosen}
+    chosen = names if names is not None else list(node._parameters)  # noqa: SLF001 - rclpy has no public list
+    values = {}
+    for name in chosen:
+        try:
+            values[name] = node.get_parameter(name).value
+        except ParameterUninitializedException:  # declared by type only, not set: absent
+            values[name] = None
+    return values
 
 
 def watch_parameters(node: Node, rebuild: Callable[[Mapping[str, Any]], Any], apply: Callable[[Any], None]) -> None:

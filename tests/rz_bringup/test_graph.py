@@ -1,0 +1,123 @@
+"""The graph end to end: rz graph with 1 and 4 corners, read back with rosbags and mcap."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from rosbags.highlevel import AnyReader
+
+from graph_helpers import ros_env, rz
+from rz_bag.series import load_series
+from rz_bringup.graph import corner_topics
+from rz_bringup.summary import dropped_from_stamps
+from rz_model.coupling import static_normal_reaction
+from rz_model.params import CornerParams
+
+TYPES = {
+    "suspension/travel": "sensor_msgs/msg/JointState",
+    "ground_truth/normal_reaction": "geometry_msgs/msg/WrenchStamped",
+    "ground_truth/state": "sensor_msgs/msg/JointState",
+    "peak_friction": "geometry_msgs/msg/Vector3Stamped",
+    "normal_reaction": "geometry_msgs/msg/WrenchStamped",
+    "margins": "geometry_msgs/msg/Vector3Stamped",
+    "limits": "geometry_msgs/msg/Vector3Stamped",
+}
+DURATION = 5.0
+R_ZS = static_normal_reaction(CornerParams())
+
+
+def _run(tmp_path: Path, corners: str) -> Path:
+    bag = tmp_path / "drive"
+    done = rz("graph", "--duration", str(DURATION), "--bag", str(bag), "--corners", corners, "--mode", "active",
+              "--terrain-class", "E", "--seed", "0")
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert f"bag: {bag}" in done.stdout
+    return bag
+
+
+def _check_bag(bag: Path, corners: list[str]) -> None:
+    expected = {f"/{c}/{t}": ty for c in corners for t, ty in TYPES.items()}
+    expected["/diagnostics"] = "diagnostic_msgs/msg/DiagnosticArray"
+    with AnyReader([bag]) as reader:
+        found = {c.topic: c.msgtype for c in reader.connections}
+        assert found == expected
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        for conn, _, raw in reader.messages([c for c in reader.connections if c.topic == "/diagnostics"]):
+            reader.deserialize(raw, conn.msgtype)  # every message deserializes
+    with (bag / "drive_0.mcap").open("rb") as f:
+        mcap = make_reader(f)
+        summary = mcap.get_summary()
+        assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
+        assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
+        assert "rosbag2" in {m.name for m in mcap.iter_metadata()}
+        assert summary.statistics.message_count == sum(counts.values())
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9
+    assert {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]} == counts
+
+    series, events = load_series(bag)
+    samples = int(DURATION * 1000)
+    for corner in corners:
+        for topic in ("suspension/travel", "ground_truth/normal_reaction"):
+            s = series[f"/{corner}/{topic}"]
+            assert s.count == samples
+            assert np.all(np.diff(s.stamps_ns) == 1_000_000)  # monotonic, on the 1 kHz grid, no gap
+        est = series[f"/{corner}/normal_reaction"]
+        assert est.count >= samples - 200  # the estimate starts once it has settled
+        assert np.all(np.diff(est.stamps_ns) > 0)
+        for name in TYPES:
+            assert dropped_from_stamps(series[f"/{corner}/{name}"].stamps_ns) == 0, (corner, name)
+        truth = series[f"/{corner}/ground_truth/normal_reaction"]
+        _, i, j = np.intersect1d(est.stamps_ns, truth.stamps_ns, return_indices=True)
+        err = est.values[i, 0] - truth.values[j, 0]
+        assert np.sqrt(np.mean(err**2)) < 0.04 * R_ZS  # R_z tracks the truth within 4 % of R_z,s RMS
+        assert series[f"/{corner}/ground_truth/state"].count == pytest.approx(samples / 10, abs=2)
+        assert series[f"/{corner}/peak_friction"].count == pytest.approx(samples / 10, abs=2)
+        assert series[f"/{corner}/margins"].count == pytest.approx(est.count / 20, abs=2)
+    # The active scenario crosses the bearing capacity, and /diagnostics says so.
+    for corner in corners:
+        margins = series[f"/{corner}/margins"]
+        assert (margins.values[:, 0] < 0).any()
+        errors = [e for e in events if e.hardware_id == corner and e.level == 2]
+        assert any(e.message.startswith("bearing capacity exceeded") and e.name == "monitor: bearing capacity"
+                   for e in errors)
+
+
+def test_one_corner(tmp_path: Path) -> None:
+    bag = _run(tmp_path, "fl")
+    _check_bag(bag, ["fl"])
+
+
+def test_four_corners(tmp_path: Path) -> None:
+    bag = _run(tmp_path, "fl,fr,rl,rr")
+    _check_bag(bag, ["fl", "fr", "rl", "rr"])
+
+
+def test_topic_list_matches_the_documented_topics() -> None:
+    assert corner_topics(("fl",)) == [f"/fl/{t}" for t in TYPES] + ["/diagnostics"]
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_signal_leaves_a_finalized_bag(tmp_path: Path, signum: signal.Signals) -> None:
+    bag = tmp_path / "drive"
+    proc = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "graph", "--duration", "60", "--bag", str(bag)],
+                            env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    time.sleep(8.0)
+    proc.send_signal(signum)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0, out
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    with AnyReader([bag]) as reader:
+        actual = {c.topic: sum(1 for _ in reader.messages([c])) for c in reader.connections}
+    recorded = {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]}
+    assert recorded == actual
+    assert actual["/fl/suspension/travel"] > 1000
+    assert meta["message_count"] == sum(actual.values())
