@@ -13,7 +13,7 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from rz_bag.cdr import encode_joint_state, encode_wrench_stamped
+from rz_ros.cdr import encode_joint_state, encode_wrench_stamped
 from rz_model.config import scenario_from_parameters
 from rz_model.params import SuspensionMode
 from rz_model.scenario import terrain_for

@@ -8,16 +8,13 @@ shutdown. If the bag cannot be created, the node logs why and exits with status 
 
 from __future__ import annotations
 
-import signal
 import sys
+import time
 from functools import partial
 from typing import Any
 
-import rclpy
 from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.exceptions import NameValidationException, ParameterException
-from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.validate_full_topic_name import validate_full_topic_name
@@ -26,6 +23,7 @@ from rz_bag.endpoints import message_class, offered_profile, subscription_qos
 from rz_bag.errors import BagError
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
+from rz_ros.spin import run_node
 
 
 class Recorder(Node):
@@ -87,42 +85,22 @@ class Recorder(Node):
             self._timer.cancel()
 
     def _record(self, channel: int, data: bytes) -> None:
-        self._writer.write(channel, self.get_clock().now().nanoseconds, data)
+        self._writer.write(channel, time.time_ns(), data)  # receive time on the system clock, as rosbag2
 
     def close(self) -> None:
-        """Finalize the bag (idempotent)."""
-        info = self._writer.close()
+        """Finalize the bag (idempotent); a bag that cannot be finalized sets exit code 1."""
+        try:
+            info = self._writer.close()
+        except BagError as err:
+            self.get_logger().error(str(err))
+            self.exit_code = 1
+            return
         self.get_logger().info(f"closed {self._writer.directory}: {info.message_count} messages")
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = Recorder()
-    except (BagError, ParameterException) as err:
-        rclpy.logging.get_logger("recorder").error(str(err))
-        rclpy.try_shutdown()
-        return 1
-    executor = EventsExecutor()
-    executor.add_node(node)
-    stop: list[int] = []
-    for signum in (signal.SIGINT, signal.SIGTERM):  # after the executor, which installs its own
-        signal.signal(signum, lambda sig, _frame: stop.append(sig))
-    status = 0
-    try:
-        while rclpy.ok() and not stop:
-            executor.spin_once(timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        try:
-            node.close()
-        except BagError as err:
-            node.get_logger().error(str(err))
-            status = 1
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    """Entry point of ``ros2 run rz_bag recorder``; exit status 1 if the bag cannot be created or closed."""
+    return run_node(lambda _corner: Recorder(), args, startup_errors=(BagError, ParameterException), startup_status=1)
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from rz_bag.cdr import CdrError, decode_joint_state, encode_wrench_stamped
+from rz_ros.cdr import CdrError, decode_joint_state, encode_wrench_stamped
 from rz_model.config import build_group
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionMode

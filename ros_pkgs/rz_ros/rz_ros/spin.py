@@ -1,8 +1,10 @@
-"""Running a node: the EventsExecutor, clean shutdown on SIGINT and SIGTERM, one-line start-up errors.
+"""Running nodes: the EventsExecutor, clean shutdown on SIGINT and SIGTERM, one-line start-up errors.
 
 ``EventsExecutor.spin()`` in this rclpy (7.1.6 wheels) blocks without
-dispatching, so the node is spun with ``spin_once`` in a loop, which works and
-costs nothing measurable at a 0.1 s timeout.
+dispatching.  ``spin_until_future_complete`` works, and keeps the event loop
+in C++: about 10 us per message cheaper than calling ``spin_once`` in a
+Python loop.  It runs in 0.2 s slices so that a signal or a finished node is
+noticed promptly.
 """
 
 from __future__ import annotations
@@ -14,8 +16,10 @@ from collections.abc import Callable, Sequence
 from types import FrameType
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
+from rclpy.task import Future
 from rclpy.utilities import remove_ros_args
 
 from rz_model.errors import ModelError
@@ -39,38 +43,42 @@ def corners_from_args(args: Sequence[str] | None) -> list[str | None]:
     return list(names) if names else [None]
 
 
-def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None = None) -> int:
+def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None = None,
+             startup_errors: tuple[type[Exception], ...] = (ModelError,), startup_status: int = 2) -> int:
     """Create the node once per corner of ``--corners`` (or once) and spin until SIGINT, SIGTERM or shutdown.
 
     Args:
         factory: Builds the node for a corner name, or for None (namespace from ``--ros-args``).
         args: The command line, as for ``rclpy.init``.
+        startup_errors: Exceptions from ``factory`` that mean "refused to start".
+        startup_status: Exit status for those.
 
     Returns:
-        The process exit code: 0, or 2 with a one-line error if a node's
-        parameters are invalid.
+        The process exit code: 0, the largest ``exit_code`` of the nodes, or
+        ``startup_status`` with a one-line error if a node refused to start.
     """
     rclpy.init(args=args)
     try:
         nodes = [factory(corner) for corner in corners_from_args(args)]
-    except ModelError as err:
+    except startup_errors as err:
         print(f"error: {err}", file=sys.stderr)
         rclpy.try_shutdown()
-        return 2
+        return startup_status
     executor = EventsExecutor()
     for node in nodes:
         executor.add_node(node)
-    stop = {"requested": False}
+    stopped = Future()
 
     def request_stop(signum: int, frame: FrameType | None) -> None:
-        stop["requested"] = True
+        if not stopped.done():
+            stopped.set_result(signum)
 
-    signal.signal(signal.SIGINT, request_stop)
+    signal.signal(signal.SIGINT, request_stop)  # after creating the executor, which installs its own
     signal.signal(signal.SIGTERM, request_stop)
     try:
-        while rclpy.ok() and not stop["requested"] and not all(getattr(n, "finished", False) for n in nodes):
-            executor.spin_once(timeout_sec=0.1)
-    except KeyboardInterrupt:
+        while rclpy.ok() and not stopped.done() and not all(getattr(n, "finished", False) for n in nodes):
+            executor.spin_until_future_complete(stopped, timeout_sec=0.2)
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
         for node in nodes:

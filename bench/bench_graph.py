@@ -1,0 +1,73 @@
+"""CPU budget of the live graph: per-process and total CPU, and the machine's idle share.
+
+Runs ``rz graph`` for 1 and 4 corners at 1 kHz and samples /proc over a steady window
+(after start-up, before the drive ends). Usage: ``python bench/bench_graph.py [duration]``.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+TICK = os.sysconf("SC_CLK_TCK")
+
+
+def _machine() -> tuple[int, int]:
+    fields = [int(v) for v in Path("/proc/stat").read_text().splitlines()[0].split()[1:]]
+    return sum(fields), fields[3] + fields[4]  # total, idle + iowait
+
+
+def _children(pid: int) -> dict[int, str]:
+    out = {}
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit():
+            try:
+                stat = (proc / "stat").read_text()
+                if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                    cmd = (proc / "cmdline").read_bytes().split(b"\0")
+                    out[int(proc.name)] = next((c.decode() for c in cmd if c.startswith(b"rz_") or
+                                                c.startswith(b"sim_")), cmd[0].decode())
+            except (OSError, IndexError, ValueError):
+                continue
+    return out
+
+
+def _cpu(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / TICK
+
+
+def measure(corners: str, duration: float) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
+        rz = str(Path(sys.executable).parent / "rz")
+        proc = subprocess.Popen([rz, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
+                                 "--bag", f"{tmp}/bag"], env=env, stdout=subprocess.PIPE, text=True)
+        time.sleep(8.0)
+        kids = _children(proc.pid)
+        t0, (m0, i0) = time.monotonic(), _machine()
+        c0 = {p: _cpu(p) for p in kids}
+        time.sleep(max(duration - 6.0, 2.0))
+        t1, (m1, i1) = time.monotonic(), _machine()
+        c1 = {p: _cpu(p) for p in kids}
+        out, _ = proc.communicate(timeout=120)
+    wall = t1 - t0
+    print(f"corners {corners}: steady window {wall:.1f} s")
+    total = 0.0
+    for p, name in kids.items():
+        used = (c1[p] - c0[p]) / wall
+        total += used
+        print(f"  {name:<28}{100 * used:6.1f} % of a core")
+    print(f"  {'all nodes':<28}{100 * total:6.1f} % of a core ({100 * total / os.cpu_count():.1f} % of the machine)")
+    print(f"  machine idle {100 * (i1 - i0) / (m1 - m0):.1f} % (target >= 33.3 %)")
+    print("  " + "\n  ".join(line for line in out.splitlines() if "dropped" in line or "samples" in line))
+
+
+if __name__ == "__main__":
+    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
+    for corners in ("fl", "fl,fr,rl,rr"):
+        measure(corners, seconds)
