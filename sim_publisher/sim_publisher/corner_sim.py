@@ -10,22 +10,24 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from rz_ros.cdr import encode_joint_state, encode_wrench_stamped
+from rz_ros.cdr import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 from rz_model.config import scenario_from_parameters
 from rz_model.params import SuspensionMode
 from rz_model.scenario import terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.stream import Block, CornerStream
+from rz_model.dynamics import Trajectory
+from rz_model.stream import CornerStream
 from rz_ros import topics
 from rz_ros.parameters import declare_dataclass, declare_scenario, read_parameters
 from rz_ros.qos import CLOCK_QOS, SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.stamps import set_stamp
 
-_BLOCK = 1000  # samples simulated at a time
+_BLOCK = 250  # samples simulated and serialized at a time: small enough not to stall the 1 kHz stream
 
 
 class CornerSim(Node):
@@ -73,11 +75,10 @@ class CornerSim(Node):
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS) if self._publish_clock else None
         self._joint = f"{self.corner}_suspension".encode()
         self._frame = f"{self.corner}_contact".encode()
-        self._state = JointState(name=[f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"])
-        self._friction = Vector3Stamped()
-        self._friction.header.frame_id = f"{self.corner}_contact"
+        self._state_names = [f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"]
         self._friction_window: list[float] = []
-        self._block: Block | None = None
+        self._queue: list[list[tuple[Publisher, object]]] = []
+        self._queue_index = 0
         self._sent = 0
         self._matched_at: float | None = None
         self._start_wall: float | None = None
@@ -127,38 +128,55 @@ class CornerSim(Node):
             self.finished = True
 
     def _publish_sample(self) -> None:
-        block = self._block
-        if block is None or self._sent >= block.first_index + block.height.size:
-            block = self._block = self.stream.next_block(_BLOCK)
-            self._measured = self.sensor.measure(block.trajectory.travel).tolist()
-            self._lists = {name: getattr(block.trajectory, name).tolist() for name in (
-                "normal_reaction", "damper_force", "z_s", "z_u", "v_s", "v_u", "a_s", "a_u", "zg_dot")}
-            self._height = block.height.tolist()
-            self._mu = block.peak_friction.tolist()
-        i = self._sent - block.first_index
-        stamp_ns = self._start_ns + self._sent * self._dt_ns
-        lists = self._lists
-        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-        effort = lists["damper_force"][i] if self._with_effort else None
-        # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
-        self._travel_pub.publish(encode_joint_state(sec, nanosec, b"", self._joint, self._measured[i], effort))
-        self._truth_pub.publish(encode_wrench_stamped(sec, nanosec, self._frame, lists["normal_reaction"][i]))
-        self._friction_window.append(self._mu[i])
-        if self._sent % self._state_every == 0:
-            # REP 103 (z up): heights and their rates are the negated paper displacements.
-            set_stamp(self._state.header.stamp, stamp_ns)
-            self._state.position = [-lists["z_s"][i], -lists["z_u"][i], self._height[i]]
-            self._state.velocity = [-lists["v_s"][i], -lists["v_u"][i], -lists["zg_dot"][i]]
-            self._state.effort = [-lists["a_s"][i], -lists["a_u"][i], 0.0]
-            self._state_pub.publish(self._state)
-        if (self._sent + 1) % self._friction_every == 0:
-            window = self._friction_window
-            set_stamp(self._friction.header.stamp, stamp_ns)
-            v = self._friction.vector
-            v.x, v.y, v.z = min(window), float(np.mean(window)), max(window)
-            self._friction_pub.publish(self._friction)
-            self._friction_window = []
+        if self._queue_index >= len(self._queue):
+            self._queue = self._prepare_block()
+            self._queue_index = 0
+        for publisher, message in self._queue[self._queue_index]:
+            publisher.publish(message)
+        self._queue_index += 1
         self._sent += 1
+
+    def _prepare_block(self) -> list[list[tuple[Publisher, object]]]:
+        """Simulate the next block and serialize everything it will publish, sample by sample.
+
+        Doing the per-sample Python work once per block keeps the 1 kHz path down to
+        the publish calls themselves.
+        """
+        block = self.stream.next_block(_BLOCK)
+        traj = block.trajectory
+        first = block.first_index
+        measured = self.sensor.measure(traj.travel).tolist()
+        truth = traj.normal_reaction.tolist()
+        effort = traj.damper_force.tolist() if self._with_effort else [None] * len(truth)
+        mu = block.peak_friction.tolist()
+        queue: list[list[tuple[Publisher, object]]] = []
+        for i in range(len(truth)):
+            k = first + i
+            stamp_ns = self._start_ns + k * self._dt_ns
+            sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+            # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
+            out: list[tuple[Publisher, object]] = [
+                (self._travel_pub, encode_joint_state(sec, nanosec, b"", self._joint, measured[i], effort[i])),
+                (self._truth_pub, encode_wrench_stamped(sec, nanosec, self._frame, truth[i]))]
+            if k % self._state_every == 0:
+                out.append((self._state_pub, self._state_message(stamp_ns, traj, block.height, i)))
+            self._friction_window.append(mu[i])
+            if (k + 1) % self._friction_every == 0:
+                w = self._friction_window
+                out.append((self._friction_pub, encode_vector3_stamped(
+                    sec, nanosec, self._frame, min(w), sum(w) / len(w), max(w))))
+                self._friction_window = []
+            queue.append(out)
+        return queue
+
+    def _state_message(self, stamp_ns: int, traj: Trajectory, height: np.ndarray, i: int) -> JointState:
+        # REP 103 (z up): heights and their rates are the negated paper displacements.
+        msg = JointState(name=self._state_names)
+        set_stamp(msg.header.stamp, stamp_ns)
+        msg.position = [-float(traj.z_s[i]), -float(traj.z_u[i]), float(height[i])]
+        msg.velocity = [-float(traj.v_s[i]), -float(traj.v_u[i]), -float(traj.zg_dot[i])]
+        msg.effort = [-float(traj.a_s[i]), -float(traj.a_u[i]), 0.0]
+        return msg
 
 
 def main(args: list[str] | None = None) -> int:

@@ -77,7 +77,7 @@ class Monitor(Node):
         if not math.isfinite(r_z):
             return
         self._last_input = time.monotonic()
-        before = self.monitor.levels
+        before = self._last.levels if self._last is not None else None
         sample = self.monitor.step(r_z, self._mu)
         self._last = sample
         self._window.add(sample)
