@@ -99,6 +99,11 @@ def test_one_corner(tmp_path: Path) -> None:
 def test_four_corners(tmp_path: Path) -> None:
     bag = _run(tmp_path, "fl,fr,rl,rr")
     _check_bag(bag, ["fl", "fr", "rl", "rr"])
+    series, _ = load_series(bag, [f"/{c}/ground_truth/state" for c in ("fl", "fr", "rl")])
+    ground = {c: series[f"/{c}/ground_truth/state"].values[:, 2] for c in ("fl", "fr", "rl")}
+    delay = round(3.0 / (40 / 3.6) * 1000 / 10)  # wheelbase / speed, in 100 Hz state samples
+    assert np.allclose(ground["rl"][delay:], ground["fl"][:-delay], atol=1e-9)  # rear follows the front track
+    assert not np.allclose(ground["fr"], ground["fl"], atol=1e-3)  # the right wheels have their own track
 
 
 def test_topic_list_matches_the_documented_topics() -> None:

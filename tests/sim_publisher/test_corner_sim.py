@@ -1,0 +1,51 @@
+"""corner_sim alone: defaults, faster than real time with /clock."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from graph_helpers import ros_env
+from rz_ros.qos import CLOCK_QOS, SAMPLE_QOS
+
+
+def test_faster_than_real_time_publishes_clock() -> None:
+    env = ros_env()
+    context = Context()
+    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
+    stamps: list[int] = []
+    clock: list[int] = []
+    try:
+        node = rclpy.create_node("listener", context=context)
+        node.create_subscription(JointState, "/fl/suspension/travel",
+                                 lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
+                                 SAMPLE_QOS)
+        node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
+                                 CLOCK_QOS)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        sim = subprocess.Popen(
+            [sys.executable, "-m", "sim_publisher.corner_sim", "--ros-args", "-r", "__ns:=/fl",
+             "-p", "real_time_factor:=4.0", "-p", "publish_clock:=true", "-p", "duration:=4.0",
+             "-p", 'wait_for:=["suspension/travel:1"]'], env=env)
+        deadline = time.monotonic() + 40.0
+        first = None
+        while len(stamps) < 4000 and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.01)
+            if first is None and stamps:
+                first = time.monotonic()
+        wall = time.monotonic() - first
+        assert sim.wait(timeout=20) == 0
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert len(stamps) == 4000
+    assert all(b - a == 1_000_000 for a, b in zip(stamps, stamps[1:]))
+    assert wall < 3.0  # 4 simulated seconds at 4x real time take about 1 s
+    assert clock and clock[-1] == stamps[-1] and clock == sorted(clock)
