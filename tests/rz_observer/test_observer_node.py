@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import subprocess
+from pathlib import Path
 import sys
 
 import pytest
@@ -28,3 +29,13 @@ def test_bad_parameter_exits_with_a_one_line_error(module: str, override: str, m
     assert done.returncode == 2
     lines = [line for line in done.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and message in lines[0], done.stderr
+
+
+def test_rz_node_reads_a_params_file_and_refuses_its_bad_value(tmp_path: Path) -> None:
+    params = tmp_path / "bad.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    soil:\n      n: -0.8\n")
+    done = subprocess.run([str(Path(sys.executable).parent / "rz"), "node", "monitor",
+                           "--ros-args", "-r", "__ns:=/rr", "--params-file", str(params)],
+                          env=ros_env(), capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert "soil.n must be in (0, 2], got -0.8" in done.stderr
