@@ -8,7 +8,7 @@ from scipy.signal import lfilter
 
 __all__ = ["LinearRecurrence"]
 
-_CHUNK = 1 << 18  # samples per block: bounds the complex temporaries
+_CHUNK = 1 << 18  # samples x scenarios per block: bounds the complex temporaries to ~16 MB
 
 
 class LinearRecurrence:
@@ -41,8 +41,9 @@ class LinearRecurrence:
         n_batch, n, dim = forcing.shape
         states = np.empty((n_batch, n, dim))
         y = np.asarray(x0, dtype=float) @ unitary.conj()
-        for start in range(0, n, _CHUNK):
-            stop = min(start + _CHUNK, n)
+        chunk = max(4096, _CHUNK // n_batch)  # same temporaries whatever the batch size
+        for start in range(0, n, chunk):
+            stop = min(start + chunk, n)
             f = forcing[:, start:stop, :] @ unitary.conj()
             block = np.empty((n_batch, stop - start, dim), dtype=complex)
             for i in range(dim - 1, -1, -1):
