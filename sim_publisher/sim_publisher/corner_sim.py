@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-import dataclasses
 import time
+from dataclasses import dataclass, field
 
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
@@ -17,12 +17,14 @@ from sensor_msgs.msg import JointState
 from rz_ros.cdr import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 from rz_model.config import scenario_from_parameters
 from rz_model.params import SuspensionMode
-from rz_model.scenario import terrain_for
+from rz_model.conventions import height_from_paper
+from rz_model.params import Range
+from rz_model.scenario import corner_scenario, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.dynamics import Trajectory
 from rz_model.stream import CornerStream
 from rz_ros import topics
-from rz_ros.parameters import declare_dataclass, declare_scenario, read_parameters
+from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings, read_parameters
 from rz_ros.qos import CLOCK_QOS, SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.stamps import set_stamp
@@ -30,27 +32,43 @@ from rz_ros.stamps import set_stamp
 _BLOCK = 250  # samples simulated and serialized at a time: small enough not to stall the 1 kHz stream
 
 
+@dataclass
+class _StartGate:
+    """The common start of the corners one process hosts."""
+
+    nodes: list[Node] = field(default_factory=list)
+    wall: float | None = None
+    ns: int = 0
+
+
+_START = _StartGate()
+
+
 class CornerSim(Node):
     """Publishes L, the applied damper force and the ground truth of one corner."""
 
     def __init__(self, corner: str | None = None) -> None:
         super().__init__("corner_sim", namespace=f"/{corner}" if corner else None)
-        declare_scenario(self)
-        declare_dataclass(self, SensorParams(), "sensor")
-        for name, value, text in (
-            ("corner", topics.corner_from_namespace(self.get_namespace()), "corner name: fl, fr, rl or rr"),
-            ("wheelbase", 3.0, "front-to-rear axle distance [m]; rear corners run on the front track"),
-            ("real_time_factor", 1.0, "simulated seconds per wall second; 0 = as fast as possible"),
-            ("publish_clock", False, "publish /clock with the sample time"),
-            ("duration", 0.0, "stop after this many simulated seconds; 0 = run until stopped"),
-            ("publish_period", 0.01, "wall seconds between wake-ups; the due samples go out together"),
-            ("ground_truth_state_rate_hz", 100.0, "rate of ground_truth/state [Hz]"),
-            ("friction_rate_hz", 100.0, "rate of peak_friction, each carrying its window's min/mean/max [Hz]"),
-            ("start_delay", 0.3, "wall seconds to wait after wait_for is met"),
-        ):
-            self.declare_parameter(name, value, ParameterDescriptor(description=text))
+        # A running simulation cannot change its scenario, so every parameter is read-only.
+        declare_scenario(self, read_only=True)
+        declare_dataclass(self, SensorParams(), "sensor", read_only=True)
+        declare_settings(self, (
+            ("corner", topics.corner_from_namespace(self.get_namespace()), "corner name: fl, fr, rl or rr", None),
+            ("wheelbase", 3.0, "front-to-rear axle distance [m]; rear corners run on the front track",
+             Range(0.0, 20.0)),
+            ("real_time_factor", 1.0, "simulated seconds per wall second; 0 = as fast as possible",
+             Range(0.0, 100.0)),
+            ("publish_clock", False, "publish /clock with the sample time", None),
+            ("duration", 0.0, "stop after this many simulated seconds; 0 = run until stopped", Range(0.0, 1e7)),
+            ("publish_period", 0.01, "wall seconds between wake-ups; the due samples go out together",
+             Range(0.0, 1.0, low_open=True)),
+            ("ground_truth_state_rate_hz", 100.0, "rate of ground_truth/state [Hz]", Range(0.0, 1e5, low_open=True)),
+            ("friction_rate_hz", 100.0, "rate of peak_friction, each carrying its window's min/mean/max [Hz]",
+             Range(0.0, 1e5, low_open=True)),
+            ("start_delay", 0.3, "wall seconds to wait after wait_for is met", Range(0.0, 60.0)),
+        ), read_only=True)
         self.declare_parameter("wait_for", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
-            description="'topic:count' entries; start once each topic has that many subscribers"))
+            description="'topic:count' entries; start once each topic has that many subscribers", read_only=True))
         values = read_parameters(self)
         self.scenario = scenario_from_parameters(values)
         self.sensor = TravelSensor(SensorParams(**{k: values[f"sensor.{k}"] for k in ("noise_std", "resolution", "seed")}))
@@ -84,14 +102,12 @@ class CornerSim(Node):
         self._start_wall: float | None = None
         self._start_ns = 0
         self.finished = False
+        _START.nodes.append(self)
         self.create_timer(self._period, self._tick)
 
     def _stream(self, wheelbase: float) -> CornerStream:
-        # Left and right wheels run on their own tracks; a rear wheel follows its front wheel.
-        side = 1 if self.corner.endswith("r") else 0
-        terrain = dataclasses.replace(self.scenario.terrain, seed=self.scenario.terrain.seed + side)
-        profile = terrain_for(dataclasses.replace(self.scenario, terrain=terrain))
-        return CornerStream(self.scenario, profile, offset=-wheelbase if self.corner.startswith("r") else 0.0)
+        scenario, offset = corner_scenario(self.scenario, self.corner, wheelbase)
+        return CornerStream(scenario, terrain_for(scenario), offset=offset)
 
     def _ready(self) -> bool:
         for entry in self._wait_for:
@@ -106,10 +122,13 @@ class CornerSim(Node):
         if self.finished:
             return
         if self._start_wall is None:
-            if not self._ready():
+            self._ready_now = self._ready()
+            # Corners hosted in one process start together, so their stamps share one grid.
+            if not all(getattr(n, "_ready_now", False) for n in _START.nodes):
                 return
-            self._start_wall = time.monotonic()
-            self._start_ns = self.get_clock().now().nanoseconds
+            if _START.wall is None:
+                _START.wall, _START.ns = time.monotonic(), time.time_ns()
+            self._start_wall, self._start_ns = _START.wall, _START.ns
             self.get_logger().info(f"publishing {self.corner} at {self.scenario.rate_hz:g} Hz")
         if self._rtf > 0.0:
             due = int((time.monotonic() - self._start_wall) * self._rtf * self.scenario.rate_hz) + 1
@@ -170,12 +189,12 @@ class CornerSim(Node):
         return queue
 
     def _state_message(self, stamp_ns: int, traj: Trajectory, height: np.ndarray, i: int) -> JointState:
-        # REP 103 (z up): heights and their rates are the negated paper displacements.
+        up = height_from_paper  # REP 103: heights and their rates are the negated paper displacements
         msg = JointState(name=self._state_names)
         set_stamp(msg.header.stamp, stamp_ns)
-        msg.position = [-float(traj.z_s[i]), -float(traj.z_u[i]), float(height[i])]
-        msg.velocity = [-float(traj.v_s[i]), -float(traj.v_u[i]), -float(traj.zg_dot[i])]
-        msg.effort = [-float(traj.a_s[i]), -float(traj.a_u[i]), 0.0]
+        msg.position = [up(float(traj.z_s[i])), up(float(traj.z_u[i])), float(height[i])]
+        msg.velocity = [up(float(traj.v_s[i])), up(float(traj.v_u[i])), up(float(traj.zg_dot[i]))]
+        msg.effort = [up(float(traj.a_s[i])), up(float(traj.a_u[i])), 0.0]
         return msg
 
 

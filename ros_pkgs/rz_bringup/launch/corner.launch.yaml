@@ -11,8 +11,8 @@ launch:
     description: ros__parameters file shared by the nodes
 - arg:
     name: wait_for
-    default: '["suspension/travel:2", "ground_truth/normal_reaction:1", "ground_truth/state:1", "peak_friction:2", "normal_reaction:2", "margins:1", "limits:1"]'
-    description: subscriber counts the simulator waits for before its first sample (observer, monitor, recorder)
+    default: '["suspension/travel:1", "peak_friction:1", "normal_reaction:1"]'
+    description: subscriber counts the simulator waits for before its first sample (observer and monitor; no recorder here)
 - group:
   - push-ros-namespace:
       namespace: $(var corner)

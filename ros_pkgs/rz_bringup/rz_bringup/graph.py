@@ -55,16 +55,34 @@ def corner_topics(corners: tuple[str, ...]) -> list[str]:
     return [f"/{c}/{t}" for c in corners for t in _CORNER_TOPICS] + ["/diagnostics"]
 
 
+def _user_parameters(path: Path) -> dict[str, Any]:
+    """The ``/**`` section of the user's file; a node-specific section is refused rather than ignored."""
+    doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    others = [str(k) for k in (doc or {}) if str(k) not in ("/**", "**")]
+    if others:
+        raise ParameterError("--params", str(path), f"a file whose only section is /** (found {', '.join(others)})")
+    return load_parameters(path)
+
+
 def _parameters(opts: GraphOptions) -> dict[str, Any]:
-    values: dict[str, Any] = load_parameters(opts.params) if opts.params else {}
+    values: dict[str, Any] = _user_parameters(opts.params) if opts.params else {}
+    noise = None if opts.noise_mm is None else opts.noise_mm / 1e3
     overrides = {
         "suspension.mode": opts.mode, "soil.name": opts.soil, "terrain.terrain_class": opts.terrain_class,
         "terrain.seed": opts.seed, "speed": None if opts.speed_kph is None else opts.speed_kph / 3.6,
-        "sensor.noise_std": None if opts.noise_mm is None else opts.noise_mm / 1e3,
+        "sensor.noise_std": noise,
     }
     values.update({k: v for k, v in overrides.items() if v is not None})
+    if "estimator.noise_std" not in values:
+        # The observer assumes the sensor's noise: white noise plus quantisation (variance step^2 / 12).
+        sigma = float(values.get("sensor.noise_std", 5e-5))
+        step = float(values.get("sensor.resolution", 0.0))
+        values["estimator.noise_std"] = max((sigma**2 + step**2 / 12.0) ** 0.5, 1e-8)
     values["duration"] = float(opts.duration)
     values["real_time_factor"] = float(opts.real_time_factor)
+    if opts.real_time_factor != 1.0:  # off wall-clock time: every node follows the simulator's /clock
+        values["publish_clock"] = True
+        values["use_sim_time"] = True
     return values
 
 
@@ -137,7 +155,9 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         return 1
     shutil.copy(params_file, bag / "params.yaml")
     series, events = load_series(bag)
-    summary = summarise(series, events, scenario, list(opts.corners))
+    finished = stop["signal"] is None  # a stopped drive is short by design, not by loss
+    expected = int(round(opts.duration * scenario.rate_hz)) if finished else None
+    summary = summarise(series, events, scenario, list(opts.corners), expected)
     _print(summary, bag, out)
     return 1 if failed else 0
 

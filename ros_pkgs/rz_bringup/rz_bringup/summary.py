@@ -11,7 +11,7 @@ from rz_bag.series import DiagnosticEvent, Series
 from rz_model.alarms import BOUNDARIES, Level
 from rz_model.boundaries import BoundaryTable, margins
 from rz_model.coupling import static_normal_reaction
-from rz_model.scenario import Scenario
+from rz_model.scenario import Scenario, static_peak_friction
 
 __all__ = ["CornerSummary", "DriveSummary", "dropped_from_stamps", "summarise"]
 
@@ -75,8 +75,12 @@ def _match(est: Series, truth: Series) -> tuple[np.ndarray, np.ndarray]:
 
 
 def summarise(series: dict[str, Series], events: list[DiagnosticEvent], scenario: Scenario,
-              corners: list[str]) -> DriveSummary:
-    """Figures of a recorded drive, recomputing the boundaries with the library from the recorded R_z and mu_px."""
+              corners: list[str], expected_samples: int | None = None) -> DriveSummary:
+    """Figures of a recorded drive, recomputing the boundaries with the library from the recorded R_z and mu_px.
+
+    With ``expected_samples`` (the drive's length), sample-rate topics that end short
+    also count the missing tail as dropped, which stamp gaps alone cannot show.
+    """
     table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
     r_zs = static_normal_reaction(scenario.corner)
     dt = 1.0 / scenario.rate_hz
@@ -95,7 +99,7 @@ def summarise(series: dict[str, Series], events: list[DiagnosticEvent], scenario
             if friction is not None and friction.count:
                 mu = np.interp(est.stamps_ns, friction.stamps_ns, friction.values[:, 0])
             else:
-                mu = np.full(est.count, 0.3)
+                mu = np.full(est.count, static_peak_friction(scenario))
             m = margins(est.values[:, 0], table.boundaries(est.values[:, 0], mu))
             beyond = {"bearing": float(np.sum(m.bearing < 0) * dt), "traction": float(np.sum(m.traction < 0) * dt),
                       "steering": float(np.sum(m.steering < 0) * dt)}
@@ -109,5 +113,9 @@ def summarise(series: dict[str, Series], events: list[DiagnosticEvent], scenario
                 last[ev.name] = ev.level
         out.append(CornerSummary(corner, travel.count if travel else 0, rms, peak, r_zs, beyond, transitions))
     dropped = {t: dropped_from_stamps(s.stamps_ns) for t, s in series.items()}
+    if expected_samples is not None:
+        for topic in [f"/{c}/{t}" for c in corners for t in ("suspension/travel", "ground_truth/normal_reaction")]:
+            count = series[topic].count if topic in series else 0
+            dropped[topic] = max(dropped.get(topic, 0), expected_samples - count)
     counts = {t: s.count for t, s in series.items()}
     return DriveSummary(out, dropped, counts)

@@ -113,7 +113,7 @@ class BoundaryTable:
         frac = pos - i
         w_s = self._bearing_list[i] * (1.0 - frac) + self._bearing_list[i + 1] * frac
         r_m = self._resistance_list[i] * (1.0 - frac) + self._resistance_list[i + 1] * frac
-        return w_s, max(r_m, 0.0) / peak_friction  # eq 13
+        return w_s, minimum_normal_reaction(r_m, peak_friction)
 
     def boundaries(self, normal_reaction: np.ndarray | float, peak_friction: np.ndarray | float) -> Boundaries:
         """W_s and R_z^min at each sample; a lifted wheel (R_z <= 0) uses the zero-load entry."""

@@ -142,7 +142,7 @@ class SuperTwistingDifferentiator:
 
     LAMBDAS = (1.1, 1.5, 2.0)  # Levant (2003), recommended for the second-order differentiator
 
-    def __init__(self, dt: float, jerk_bound: float = 2000.0) -> None:
+    def __init__(self, dt: float, jerk_bound: float = 300.0) -> None:
         if not jerk_bound > 0.0:
             raise ParameterError("estimator.jerk_bound", jerk_bound, "> 0 m/s^3")
         self.dt = dt
@@ -177,7 +177,7 @@ class SuperTwistingDifferentiator:
             z2 = z2 - dt * c0 * math.copysign(1.0, z2 - v1)
             z1 = z1 + dt * v1
             z0 = z0 + dt * v0
-            out[i] = (z0, v0, v1)
+            out[i] = (z0, z1, z2)  # z1 -> L', z2 -> L'' (Levant's estimates, not the injection terms)
         self._state = (z0, z1, z2)
         self._count += z.size
         return Derivatives(out[:, 0], out[:, 1], out[:, 2])
@@ -187,7 +187,7 @@ DIFFERENTIATORS = ("kalman_kinematic", "super_twisting", "finite_difference")
 
 
 def make_differentiator(name: str, dt: float, noise_std: float = 5e-5, bandwidth_hz: float = 30.0,
-                        jerk_bound: float = 2000.0) -> Differentiator:
+                        jerk_bound: float = 300.0) -> Differentiator:
     """Build the differentiator called ``name`` (one of :data:`DIFFERENTIATORS`)."""
     if name == "kalman_kinematic":
         return KalmanDifferentiator(dt, noise_std=noise_std, bandwidth_hz=bandwidth_hz)

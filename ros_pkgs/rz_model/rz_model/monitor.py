@@ -12,6 +12,7 @@ import numpy as np
 
 from rz_model.alarms import BOUNDARIES, AlarmParams, BoundaryAlarm, Level
 from rz_model.boundaries import BoundaryTable
+from rz_model.boundaries import margins as margins_of
 
 __all__ = ["MarginMonitor", "MonitorSample", "WorstCase"]
 
@@ -53,7 +54,11 @@ class MarginMonitor:
         """Evaluate one sample."""
         w_s, r_min = self.table.at(normal_reaction, peak_friction)
         steer = self.table.steering
-        margins = (w_s - normal_reaction, normal_reaction - r_min, normal_reaction - steer)
+        bearing = w_s - normal_reaction
+        buried = self.table.buried_load
+        if buried is not None and normal_reaction >= buried:  # eqs 6-9 put the wheel deeper than its radius
+            bearing = min(bearing, buried - normal_reaction - 1.0)
+        margins = (bearing, normal_reaction - r_min, normal_reaction - steer)
         levels = tuple(self.alarms[b].update(m) for b, m in zip(BOUNDARIES, margins))
         return MonitorSample(normal_reaction, w_s, r_min, steer, peak_friction, margins, levels)  # type: ignore[arg-type]
 
@@ -62,11 +67,11 @@ class MarginMonitor:
         r = np.asarray(normal_reaction, dtype=float)
         mu = np.broadcast_to(np.asarray(peak_friction, dtype=float), r.shape)
         bounds = self.table.boundaries(r, mu)
-        margins = {
-            "bearing": bounds.bearing_capacity - r,
-            "traction": r - bounds.minimum_reaction,
-            "steering": r - bounds.steering_limit,
-        }
+        m = margins_of(r, bounds)
+        bearing = m.bearing
+        if self.table.buried_load is not None:
+            bearing = np.where(r >= self.table.buried_load, np.minimum(bearing, self.table.buried_load - r - 1.0), bearing)
+        margins = {"bearing": bearing, "traction": m.traction, "steering": m.steering}
         out: dict[str, np.ndarray] = {"bearing_capacity": bounds.bearing_capacity,
                                       "minimum_reaction": bounds.minimum_reaction}
         for b in BOUNDARIES:

@@ -1,17 +1,17 @@
 """A corner driven over a terrain at constant speed: the model end to end, without ROS.
 
-This is the one place that turns a terrain profile into a ground history for the
-dynamics, so the live simulator, offline analysis and batch sweeps drive the
-corner the same way.
+Both this batch path and the live simulator go through
+:class:`~rz_model.stream.CornerStream`, the one place that turns a terrain profile
+into a ground history for the dynamics, so they drive the corner the same way.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from rz_model.conventions import paper_from_height
 from rz_model.dynamics import CornerModel, Trajectory
 from rz_model.errors import ParameterError
 from rz_model.params import CornerParams, SoilParams, SuspensionParams, TireParams, TractionParams
@@ -22,7 +22,7 @@ from rz_model.coupling import static_normal_reaction
 from rz_model.terrain import TerrainParams, TerrainProfile, generate_terrain
 from rz_model.traction import mohr_coulomb_peak_friction
 
-__all__ = ["Drive", "Scenario", "drive", "static_peak_friction", "terrain_for"]
+__all__ = ["Drive", "Scenario", "corner_scenario", "drive", "static_peak_friction", "terrain_for"]
 
 
 def contact_length_on_rigid_ground(load: float, tire: TireParams, tire_stiffness: float) -> float:
@@ -87,6 +87,21 @@ def terrain_for(scenario: Scenario, enveloped: bool = True) -> TerrainProfile:
     return profile.enveloped(scenario.tire.enveloping_length or _static_contact_length(scenario))
 
 
+def corner_scenario(scenario: Scenario, corner: str, wheelbase: float) -> tuple[Scenario, float]:
+    """The scenario and track offset of one corner of a four-wheeled vehicle.
+
+    Left (``*l``) and right (``*r``) wheels run on their own tracks (terrain seed
+    + 0 and + 1); a rear wheel (``r*``) runs on its front wheel's track,
+    ``wheelbase`` metres behind, so it meets each bump wheelbase / speed later.
+
+    Returns:
+        (the corner's scenario, its track position at t = 0 [m]).
+    """
+    side = 1 if corner.endswith("r") else 0
+    terrain = dataclasses.replace(scenario.terrain, seed=scenario.terrain.seed + side)
+    return dataclasses.replace(scenario, terrain=terrain), (-wheelbase if corner.startswith("r") else 0.0)
+
+
 def drive(scenario: Scenario, duration: float, offset: float = 0.0, profile: TerrainProfile | None = None,
           model: CornerModel | None = None) -> Drive:
     """Simulate ``duration`` seconds of the scenario's corner.
@@ -101,11 +116,12 @@ def drive(scenario: Scenario, duration: float, offset: float = 0.0, profile: Ter
     """
     if not duration > 0.0:
         raise ParameterError("duration", duration, "> 0 s")
+    from rz_model.stream import CornerStream  # the one place that turns a track into a ground history
+
     profile = terrain_for(scenario) if profile is None else profile
-    model = CornerModel(scenario.corner, scenario.suspension, scenario.rate_hz) if model is None else model
+    stream = CornerStream(scenario, profile, offset, model=model)
     n = int(round(duration * scenario.rate_hz))
-    position = offset + scenario.speed * np.arange(n + 1) / scenario.rate_hz
-    height = profile.height_at(position)
-    trajectory = model.simulate(paper_from_height(height))
-    return Drive(trajectory=trajectory, position=position[:-1], height=height[:-1],
-                 peak_friction=profile.friction_at(position[:-1]))
+    block = stream.next_block(n)
+    position = offset + scenario.speed * np.arange(n) / scenario.rate_hz
+    return Drive(trajectory=block.trajectory, position=position, height=block.height,
+                 peak_friction=block.peak_friction)

@@ -43,13 +43,15 @@ class CornerStream:
         scenario: Corner, control and speed.
         profile: The terrain (already enveloped) the tire runs over.
         offset: Track position at the first sample [m]; a rear corner uses ``-wheelbase``.
+        model: A pre-built model of the scenario (saves the discretisation in sweeps).
     """
 
-    def __init__(self, scenario: Scenario, profile: TerrainProfile, offset: float = 0.0) -> None:
+    def __init__(self, scenario: Scenario, profile: TerrainProfile, offset: float = 0.0,
+                 model: CornerModel | None = None) -> None:
         self.scenario = scenario
         self.profile = profile
         self.offset = offset
-        self.model = CornerModel(scenario.corner, scenario.suspension, scenario.rate_hz)
+        self.model = CornerModel(scenario.corner, scenario.suspension, scenario.rate_hz) if model is None else model
         self._next = 0
         self._state: np.ndarray | None = None
 

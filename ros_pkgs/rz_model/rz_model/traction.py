@@ -35,6 +35,8 @@ def minimum_normal_reaction(motion_resistance_n: np.ndarray | float,
     From eq 13, ``mu_px R_z^min = R_mSigma``.  A negative resistance (downhill)
     needs no traction, so the limit is floored at 0.
     """
+    if isinstance(motion_resistance_n, float) and isinstance(peak_friction, float):  # the per-sample path
+        return max(motion_resistance_n, 0.0) / peak_friction  # eq 13
     out = np.maximum(np.asarray(motion_resistance_n, dtype=float), 0.0) / np.asarray(peak_friction, dtype=float)  # eq 13
     return float(out) if out.ndim == 0 else out
 

@@ -6,18 +6,25 @@ import math
 import time
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from rz_ros.cdr import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level, describe
 from rz_model.boundaries import BoundaryTable
 from rz_model.config import build_group, scenario_from_parameters
+from rz_model.errors import ParameterError
+from rz_model.params import Range
 from rz_model.monitor import MarginMonitor, MonitorSample, WorstCase
 from rz_model.scenario import static_peak_friction
 from rz_ros import topics
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
-from rz_ros.parameters import declare_dataclass, declare_scenario, read_parameters, watch_parameters
+from rz_ros.parameters import (
+    declare_dataclass,
+    declare_scenario,
+    declare_settings,
+    read_parameters,
+    watch_parameters,
+)
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 
@@ -31,11 +38,14 @@ class Monitor(Node):
         super().__init__("monitor", namespace=f"/{corner}" if corner else None)
         declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain"))
         declare_dataclass(self, AlarmParams(), "alarm")
-        self.declare_parameter("margins_rate_hz", 50.0, ParameterDescriptor(
-            description="rate of margins and limits [Hz]; each carries the worst case since the previous one"))
-        self.declare_parameter("peak_friction_default", 0.0, ParameterDescriptor(
-            description="mu_px until peak_friction arrives; 0 = the soil's Mohr-Coulomb value"))
+        declare_settings(self, (
+            ("margins_rate_hz", 50.0, "rate of margins and limits [Hz], at most rate_hz; each carries the worst "
+             "case since the previous one", Range(0.0, 1e5, low_open=True)),
+            ("peak_friction_default", 0.0, "mu_px until peak_friction arrives; 0 = the soil's Mohr-Coulomb value",
+             Range(0.0, 3.0)),
+        ))
         self.corner = topics.corner_from_namespace(self.get_namespace())
+        self._friction_seen = False
         self._configure(self._build(read_parameters(self)))
         self._window = WorstCase()
         self._last: MonitorSample | None = None
@@ -55,11 +65,15 @@ class Monitor(Node):
         table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
         monitor = MarginMonitor(table, build_group(AlarmParams, "alarm", values), scenario.rate_hz)
         mu = float(values["peak_friction_default"]) or static_peak_friction(scenario)
-        every = max(1, int(round(scenario.rate_hz / float(values["margins_rate_hz"]))))
-        return monitor, mu, every
+        margins_rate = float(values["margins_rate_hz"])
+        if not 0.0 < margins_rate <= scenario.rate_hz:
+            raise ParameterError("margins_rate_hz", margins_rate, f"in (0, rate_hz = {scenario.rate_hz:g}]")
+        return monitor, mu, max(1, int(round(scenario.rate_hz / margins_rate)))
 
     def _configure(self, built: tuple[MarginMonitor, float, int]) -> None:
-        self.monitor, self._mu, self._every = built
+        self.monitor, default_mu, self._every = built
+        if not self._friction_seen:  # a live mu_px survives a parameter change
+            self._mu = default_mu
 
     def _on_friction(self, data: bytes) -> None:
         try:
@@ -68,6 +82,7 @@ class Monitor(Node):
             return
         if math.isfinite(mu_min) and mu_min > 0.0:
             self._mu = mu_min  # the window's minimum: the conservative choice
+            self._friction_seen = True
 
     def _on_reaction(self, data: bytes) -> None:
         try:
@@ -93,6 +108,8 @@ class Monitor(Node):
         idle = time.monotonic() - self._last_input
         if not self._stale and idle > self.monitor.alarm_params.stale_timeout:
             self._stale = True
+            for alarm in self.monitor.alarms.values():  # levels restart from OK when input returns
+                alarm.reset()
             self.diagnostics.publish()
 
     def _report(self) -> dict[str, StatusReport]:

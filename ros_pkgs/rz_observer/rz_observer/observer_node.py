@@ -5,16 +5,21 @@ from __future__ import annotations
 import math
 
 from geometry_msgs.msg import WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from rz_ros.cdr import CdrError, decode_joint_state, encode_wrench_stamped
 from rz_model.config import build_group
 from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.params import CornerParams, SuspensionMode
+from rz_model.params import CornerParams, Range, SuspensionMode
 from rz_ros import topics
-from rz_ros.parameters import declare_dataclass, declare_scenario, read_parameters, watch_parameters
+from rz_ros.parameters import (
+    declare_dataclass,
+    declare_scenario,
+    declare_settings,
+    read_parameters,
+    watch_parameters,
+)
 from rz_ros.qos import SAMPLE_QOS
 from rz_ros.spin import run_node
 
@@ -27,12 +32,12 @@ class Observer(Node):
         declare_scenario(self, groups=("corner", "suspension"))
         declare_dataclass(self, EstimatorParams(), "estimator")
         corner = topics.corner_from_namespace(self.get_namespace())
-        self.declare_parameter("joint_name", f"{corner}_suspension", ParameterDescriptor(
-            description="JointState entry carrying the travel"))
-        self.declare_parameter("frame_id", f"{corner}_contact", ParameterDescriptor(
-            description="frame of the published wrench (z up at the contact patch)"))
-        self.declare_parameter("max_gap", 1.5, ParameterDescriptor(
-            description="a stamp step above this many sample intervals restarts the estimate"))
+        declare_settings(self, (
+            ("joint_name", f"{corner}_suspension", "JointState entry carrying the travel", None),
+            ("frame_id", f"{corner}_contact", "frame of the published wrench (z up at the contact patch)", None),
+            ("max_gap", 1.5, "a stamp step above this many sample intervals restarts the estimate",
+             Range(1.0, 1e6, low_open=True)),
+        ), read_only=True)
         self._configure(self._build(read_parameters(self)))
         self._publisher = self.create_publisher(WrenchStamped, topics.NORMAL_REACTION, SAMPLE_QOS)
         self._frame = str(self.get_parameter("frame_id").value).encode()

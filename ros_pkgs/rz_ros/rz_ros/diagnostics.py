@@ -46,10 +46,11 @@ class DiagnosticsPublisher:
         self.hardware_id = hardware_id
         period = node.declare_parameter(
             "diagnostic_updater.period", 1.0,
-            ParameterDescriptor(description="period of the /diagnostics publication [s]")).value
+            ParameterDescriptor(description="period of the /diagnostics publication [s]", read_only=True)).value
         use_fqn = node.declare_parameter(
             "diagnostic_updater.use_fqn", False,
-            ParameterDescriptor(description="prefix status names with the fully qualified node name")).value
+            ParameterDescriptor(description="prefix status names with the fully qualified node name",
+                                read_only=True)).value
         self.prefix = node.get_fully_qualified_name() if use_fqn else node.get_name()
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, DIAGNOSTICS_QOS)
         self._timer = node.create_timer(float(period), self.publish)

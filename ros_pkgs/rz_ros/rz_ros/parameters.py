@@ -34,21 +34,25 @@ from rz_model.params import Range
 from rz_model.scenario import Scenario
 from rz_model.soils import soil_by_name
 
-__all__ = ["declare_dataclass", "declare_scenario", "read_parameters", "watch_parameters"]
+__all__ = ["declare_dataclass", "declare_scenario", "declare_settings", "read_parameters", "watch_parameters"]
 
 
 def _plain(value: Any) -> Any:
     return value.value if isinstance(value, Enum) else value
 
 
-def _declare(node: Node, name: str, value: Any, description: str, rng: Range | None = None) -> None:
-    descriptor = ParameterDescriptor(description=description, dynamic_typing=True)
+def _declare(node: Node, name: str, value: Any, description: str, rng: Range | None = None,
+             read_only: bool = False) -> None:
+    descriptor = ParameterDescriptor(description=description, dynamic_typing=True, read_only=read_only)
     if rng is not None and isinstance(value, float) and math.isfinite(rng.low) and math.isfinite(rng.high):
         descriptor.floating_point_range = [FloatingPointRange(from_value=rng.low, to_value=rng.high, step=0.0)]
     try:
-        node.declare_parameter(name, value, descriptor)
+        declared = node.declare_parameter(name, value, descriptor).value
     except (InvalidParameterValueException, InvalidParameterTypeException) as exc:
         raise ParameterError(name, _override_of(exc), str(rng) if rng is not None else "a valid value") from None
+    if rng is not None and not isinstance(declared, bool) and isinstance(declared, (int, float)) \
+            and not rng.contains(float(declared)):
+        raise ParameterError(name, declared, str(rng))
 
 
 def _override_of(exc: Exception) -> object:
@@ -61,7 +65,13 @@ def _override_of(exc: Exception) -> object:
         return text
 
 
-def declare_dataclass(node: Node, instance: Any, prefix: str, skip: Iterable[str] = ()) -> None:
+def declare_settings(node: Node, settings: Iterable[tuple[str, Any, str, Range | None]], read_only: bool = False) -> None:
+    """Declare a node's own parameters: ``(name, default, description, allowed range or None)``."""
+    for name, value, description, rng in settings:
+        _declare(node, name, value, description + (f", {rng}" if rng else ""), rng, read_only)
+
+
+def declare_dataclass(node: Node, instance: Any, prefix: str, skip: Iterable[str] = (), read_only: bool = False) -> None:
     """Declare one parameter per field of ``instance`` under ``prefix``, defaulting to its values."""
     skipped = set(skip)
     for f in dataclasses.fields(instance):
@@ -72,10 +82,11 @@ def declare_dataclass(node: Node, instance: Any, prefix: str, skip: Iterable[str
         unit = f.metadata.get("unit", "")
         rng = f.metadata.get("range")
         description = f"{doc}" + (f" [{unit}]" if unit else "") + (f", {rng}" if rng else "")
-        _declare(node, f"{prefix}.{f.name}", value, description, rng)
+        _declare(node, f"{prefix}.{f.name}", value, description, rng, read_only)
 
 
-def declare_scenario(node: Node, groups: Iterable[str] = tuple(GROUPS), base: Scenario | None = None) -> None:
+def declare_scenario(node: Node, groups: Iterable[str] = tuple(GROUPS), base: Scenario | None = None,
+                     read_only: bool = False) -> None:
     """Declare the scenario groups a node needs, plus ``speed`` and ``rate_hz``.
 
     ``soil.name`` is declared first, and the other ``soil.*`` parameters default
@@ -85,13 +96,13 @@ def declare_scenario(node: Node, groups: Iterable[str] = tuple(GROUPS), base: Sc
     for group in groups:
         instance = getattr(base, group)
         if group == "soil":
-            _declare(node, "soil.name", instance.name, "soil from the library (snake_case name)")
+            _declare(node, "soil.name", instance.name, "soil from the library (snake_case name)", None, read_only)
             instance = soil_by_name(str(node.get_parameter("soil.name").value))
-            declare_dataclass(node, instance, "soil", skip=("name",))
+            declare_dataclass(node, instance, "soil", skip=("name",), read_only=read_only)
         else:
-            declare_dataclass(node, instance, group)
-    _declare(node, "speed", base.speed, "vehicle speed [m/s], in (0, 60]", Range(0.0, 60.0, low_open=True))
-    _declare(node, "rate_hz", base.rate_hz, "sample rate [Hz], in [1, 1e5]", Range(1.0, 1e5))
+            declare_dataclass(node, instance, group, read_only=read_only)
+    _declare(node, "speed", base.speed, "vehicle speed [m/s], in (0, 60]", Range(0.0, 60.0, low_open=True), read_only)
+    _declare(node, "rate_hz", base.rate_hz, "sample rate [Hz], in [1, 1e5]", Range(1.0, 1e5), read_only)
 
 
 def read_parameters(node: Node, names: Iterable[str] | None = None) -> dict[str, Any]:
