@@ -7,6 +7,7 @@ import sys
 from collections.abc import Sequence
 
 from rz_model.config import load_parameters, scenario_from_parameters
+from rz_bag.errors import BagError
 from rz_model.errors import ModelError
 
 __all__ = ["main"]
@@ -55,6 +56,19 @@ def _node(args: argparse.Namespace) -> int:
     return int(main_function([sys.argv[0], *args.ros_args]) or 0)
 
 
+def _analyze(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rz_bringup.analyze import analyze_bag, print_summary, write_json
+
+    result = analyze_bag(Path(args.bag), params=Path(args.params) if args.params else None, soil=args.soil,
+                         estimator=args.estimator)
+    print_summary(result)
+    if args.json:
+        write_json(result, Path(args.json))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``rz`` and its subcommands."""
     parser = argparse.ArgumentParser(prog="rz", description="Wheel normal reaction and its limits on soft soil.")
@@ -83,6 +97,14 @@ def build_parser() -> argparse.ArgumentParser:
                        help="simulated seconds per wall second (default 1; >1 runs faster with /clock)")
     graph.set_defaults(func=_graph)
 
+    analyze = sub.add_parser("analyze", help="rerun the observer and monitor over a bag, offline; print and write JSON")
+    analyze.add_argument("bag", help="bag directory (or .mcap file)")
+    analyze.add_argument("--params", help="ros__parameters YAML applied over the bag's own params.yaml")
+    analyze.add_argument("--soil", help="re-read the drive as if on this library soil")
+    analyze.add_argument("--estimator", help="kalman, kalman_kinematic, super_twisting or finite_difference")
+    analyze.add_argument("--json", help="write the full result here")
+    analyze.set_defaults(func=_analyze)
+
     node = sub.add_parser("node", help="run one node: corner_sim, observer, monitor or recorder")
     node.add_argument("name", help="node executable")
     node.add_argument("ros_args", nargs=argparse.REMAINDER, help="--ros-args ... as for ros2 run")
@@ -95,7 +117,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ModelError as exc:
+    except (ModelError, BagError) as exc:
         print(f"rz: error: {exc}", file=sys.stderr)
         return 2
 

@@ -25,6 +25,8 @@ __all__ = [
     "encode_joint_state",
     "encode_vector3_stamped",
     "encode_wrench_stamped",
+    "joint_state_layout",
+    "stamped_double_offset",
 ]
 
 _HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
@@ -164,3 +166,40 @@ def decode_joint_state(data: bytes) -> tuple[int, int, list[str], list[float], l
     except UnicodeDecodeError as err:
         raise CdrError(f"JointState name is not UTF-8: {err}") from None
     return sec, nanosec, names, position, velocity, effort
+
+
+def joint_state_layout(data: bytes) -> tuple[int, int, int | None]:
+    """(length, byte offset of position[0], byte offset of effort[0] or None) of a one-joint JointState.
+
+    Offsets count from the start of ``data`` (encapsulation header included), so every
+    message of a topic with the same length and names shares them: the basis of bulk decoding.
+    """
+    _check(data, 12)
+    payload = memoryview(data)[4:]
+    _, _, offset = _skip_header(payload)
+    offset += _pad(offset, 4)
+    (count,) = _U32.unpack_from(payload, offset)
+    offset += 4
+    for _ in range(count):
+        offset += _pad(offset, 4)
+        (length,) = _U32.unpack_from(payload, offset)
+        offset += 4 + length
+    starts = []
+    for _ in range(3):  # position, velocity, effort
+        offset += _pad(offset, 4)
+        (n,) = _U32.unpack_from(payload, offset)
+        offset += 4
+        if n:
+            offset += _pad(offset, 8)
+        starts.append(offset if n == 1 else None)
+        offset += 8 * n
+    if starts[0] is None:
+        raise CdrError("JointState does not carry exactly one position")
+    return len(data), 4 + starts[0], None if starts[2] is None else 4 + starts[2]
+
+
+def stamped_double_offset(data: bytes, index: int) -> int:
+    """Byte offset of the ``index``-th float64 after the header of a WrenchStamped or Vector3Stamped."""
+    _check(data, 12)
+    _, _, end = _skip_header(memoryview(data)[4:])
+    return 4 + end + _pad(end, 8) + 8 * index

@@ -1,0 +1,120 @@
+"""Bulk decoding of the graph's fixed-layout topics into numpy columns.
+
+One hour at 1 kHz is 3.6 M messages per topic; decoding them one by one in
+Python costs more than reading them.  Every message of a graph topic has the
+same length and layout (one joint, fixed names and frame), so the payloads are
+stacked into one byte matrix and each field is read as a strided view at the
+offset found in the first message.  A topic whose messages differ in length
+falls back to the per-message decoder.  Tests prove both equal to rosbags'.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+from rosbags.rosbag2 import Reader
+
+from rz_bag.reader import BagContents
+from rz_ros.cdr import (
+    decode_joint_state,
+    decode_vector3_stamped,
+    decode_wrench_z,
+    joint_state_layout,
+    stamped_double_offset,
+)
+
+__all__ = ["Columns", "read_columns"]
+
+_JOINT_STATE = "sensor_msgs/msg/JointState"
+_WRENCH = "geometry_msgs/msg/WrenchStamped"
+_VECTOR3 = "geometry_msgs/msg/Vector3Stamped"
+_COLUMNS = {_JOINT_STATE: ("position", "effort"), _WRENCH: ("force_z",), _VECTOR3: ("x", "y", "z")}
+
+
+@dataclass(frozen=True)
+class Columns:
+    """One topic as columns: header stamps [ns] and named float64 fields (NaN where absent)."""
+
+    topic: str
+    type: str
+    stamps_ns: np.ndarray
+    fields: dict[str, np.ndarray]
+
+    @property
+    def count(self) -> int:
+        """Number of messages."""
+        return int(self.stamps_ns.size)
+
+
+def _stamps(matrix: np.ndarray) -> np.ndarray:
+    sec = matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
+    nanosec = matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
+    return sec * 1_000_000_000 + nanosec
+
+
+def _doubles(matrix: np.ndarray, offset: int) -> np.ndarray:
+    return matrix[:, offset:offset + 8].copy().view("<f8")[:, 0]
+
+
+def _bulk(type_name: str, datas: list[bytes]) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    first = datas[0]
+    length = len(first)
+    if any(len(d) != length for d in datas):
+        return None
+    matrix = np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), length)
+    if type_name == _JOINT_STATE:
+        _, pos, eff = joint_state_layout(first)
+        # The bytes before the position (stamp aside) hold the frame, the name and the counts: all equal.
+        if not (matrix[:, 12:pos] == matrix[0, 12:pos]).all():
+            return None
+        effort = _doubles(matrix, eff) if eff is not None else np.full(len(datas), np.nan)
+        return _stamps(matrix), {"position": _doubles(matrix, pos), "effort": effort}
+    names = _COLUMNS[type_name]
+    return _stamps(matrix), {n: _doubles(matrix, stamped_double_offset(first, i + (2 if type_name == _WRENCH else 0)))
+                             for i, n in enumerate(names)}
+
+
+def _one_by_one(type_name: str, datas: list[bytes]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    stamps = np.empty(len(datas), dtype=np.int64)
+    fields = {n: np.full(len(datas), np.nan) for n in _COLUMNS[type_name]}
+    for i, data in enumerate(datas):
+        if type_name == _JOINT_STATE:
+            sec, nanosec, _, position, _, effort = decode_joint_state(data)
+            fields["position"][i] = position[0] if position else np.nan
+            fields["effort"][i] = effort[0] if effort else np.nan
+        elif type_name == _WRENCH:
+            sec, nanosec, fields["force_z"][i] = decode_wrench_z(data)
+        else:
+            sec, nanosec, fields["x"][i], fields["y"][i], fields["z"][i] = decode_vector3_stamped(data)
+        stamps[i] = sec * 1_000_000_000 + nanosec
+    return stamps, fields
+
+
+def _raw_messages(contents: BagContents, topics: frozenset[str]) -> Iterable[tuple[str, str, bytes]]:
+    """(topic, type, data) in log-time order: rosbags' reader (~3x faster) for an intact bag, ours otherwise."""
+    if not contents.truncations and (contents.directory / "metadata.yaml").is_file():
+        with Reader(contents.directory) as reader:
+            connections = [c for c in reader.connections if c.topic in topics]
+            for connection, _, data in reader.messages(connections=connections):
+                yield connection.topic, connection.msgtype, data
+        return
+    for msg in contents.messages(topics):
+        yield msg.topic, msg.type, msg.data
+
+
+def read_columns(contents: BagContents, topics: Iterable[str]) -> dict[str, Columns]:
+    """Read ``topics`` (JointState, WrenchStamped or Vector3Stamped) of a bag into columns."""
+    raw: dict[str, list[bytes]] = defaultdict(list)
+    types: dict[str, str] = {}
+    for topic, type_name, data in _raw_messages(contents, frozenset(topics)):
+        if type_name in _COLUMNS:
+            raw[topic].append(data)
+            types[topic] = type_name
+    out = {}
+    for topic, datas in raw.items():
+        decoded = _bulk(types[topic], datas) or _one_by_one(types[topic], datas)
+        out[topic] = Columns(topic, types[topic], *decoded)
+    return out

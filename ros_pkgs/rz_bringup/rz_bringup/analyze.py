@@ -1,0 +1,157 @@
+"""``rz analyze``: rerun the observer and the monitor over a recorded drive, offline, with any parameters.
+
+The same library code as the live nodes (:class:`~rz_model.observer.NormalReactionObserver`,
+:class:`~rz_model.monitor.MarginMonitor`) runs over whole arrays, so a bag can be
+re-read as if it had been driven on another soil or with another estimator.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rz_bag.columns import Columns, read_columns
+from rz_bag.reader import open_bag
+from rz_model.alarms import BOUNDARIES, AlarmParams, Level
+from rz_model.boundaries import BoundaryTable
+from rz_model.config import build_group, load_parameters, scenario_from_parameters
+from rz_model.coupling import static_normal_reaction
+from rz_model.metrics import detection_quality, excursions
+from rz_model.monitor import MarginMonitor
+from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.scenario import Scenario, static_peak_friction
+from rz_model.spectrum import dominant_peaks
+
+__all__ = ["analyze_bag", "corners_in", "print_summary", "write_json"]
+
+_MAX_GAP = 1.5  # sample intervals, as the live observer's default
+
+
+def corners_in(topics: list[str]) -> list[str]:
+    """Corners that have a travel topic in the bag."""
+    return sorted(t.split("/")[1] for t in topics if t.endswith("/suspension/travel"))
+
+
+def _settings(bag: Path, params: Path | None, soil: str | None, estimator: str | None
+              ) -> tuple[Scenario, EstimatorParams, AlarmParams]:
+    values: dict[str, Any] = load_parameters(bag / "params.yaml") if (bag / "params.yaml").is_file() else {}
+    if params is not None:
+        values.update(load_parameters(params))
+    if soil:
+        values["soil.name"] = soil
+        for key in [k for k in values if k.startswith("soil.") and k != "soil.name"]:
+            del values[key]  # the new soil comes whole
+    if estimator:
+        values["estimator.name"] = estimator
+    return (scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values),
+            build_group(AlarmParams, "alarm", values))
+
+
+def _segments(stamps_ns: np.ndarray, dt_ns: float) -> list[slice]:
+    """Runs of consecutive samples; a stamp step above the live observer's max_gap starts a new one."""
+    breaks = np.flatnonzero(np.diff(stamps_ns) > _MAX_GAP * dt_ns) + 1
+    edges = [0, *breaks.tolist(), stamps_ns.size]
+    return [slice(a, b) for a, b in zip(edges, edges[1:]) if b > a]
+
+
+def _mu_at(stamps_ns: np.ndarray, friction: Columns | None, default: float) -> np.ndarray:
+    """The mu_px the live monitor had at each sample: the latest window minimum, else the default."""
+    if friction is None or friction.count == 0:
+        return np.full(stamps_ns.size, default)
+    idx = np.searchsorted(friction.stamps_ns, stamps_ns, side="right") - 1
+    return np.where(idx >= 0, friction.fields["x"][np.maximum(idx, 0)], default)
+
+
+def _corner(corner: str, cols: dict[str, Columns], scenario: Scenario, estimator: EstimatorParams,
+            alarm: AlarmParams) -> dict[str, Any]:
+    travel = cols[f"/{corner}/suspension/travel"]
+    truth = cols.get(f"/{corner}/ground_truth/normal_reaction")
+    r_zs = static_normal_reaction(scenario.corner)
+    dt = 1.0 / scenario.rate_hz
+    force = np.nan_to_num(travel.fields["effort"], nan=0.0)
+    r_z = np.empty(travel.count)
+    trusted = np.zeros(travel.count, dtype=bool)
+    observer = NormalReactionObserver(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz)
+    for seg in _segments(travel.stamps_ns, dt * 1e9):
+        observer.reset()
+        r_z[seg], trusted[seg] = observer.update(travel.fields["position"][seg], force[seg])
+    stamps, r_z = travel.stamps_ns[trusted], r_z[trusted]
+    table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
+    mu = _mu_at(stamps, cols.get(f"/{corner}/peak_friction"), static_peak_friction(scenario))
+    run = MarginMonitor(table, alarm, scenario.rate_hz).run(r_z, mu)
+    out: dict[str, Any] = {
+        "samples": travel.count, "estimated": int(r_z.size),
+        "r_z": {"mean_n": float(r_z.mean()), "std_n": float(r_z.std()), "min_n": float(r_z.min()),
+                "max_n": float(r_z.max()), "p1_n": float(np.quantile(r_z, 0.01)), "p99_n": float(np.quantile(r_z, 0.99))},
+        "excursions": {b: excursions(run[f"{b}_margin"], dt).as_dict() for b in BOUNDARIES},
+        "alarm_samples": {b: {Level(v).name: int(np.sum(run[f"{b}_level"] == v)) for v in range(3)} for b in BOUNDARIES},
+        "dominant": [{"frequency_hz": p.frequency, "amplitude_n": p.amplitude}
+                     for p in dominant_peaks(r_z, scenario.rate_hz, count=3, resolution_hz=max(0.05, 1.0 / (r_z.size * dt)))],
+    }
+    if truth is not None and truth.count:
+        _, i, j = np.intersect1d(stamps, truth.stamps_ns, return_indices=True)
+        err = r_z[i] - truth.fields["force_z"][j]
+        out["error"] = {"rms_n": float(np.sqrt(np.mean(err**2))), "peak_n": float(np.max(np.abs(err))),
+                        "rms_percent": float(100 * np.sqrt(np.mean(err**2)) / r_zs),
+                        "peak_percent": float(100 * np.max(np.abs(err)) / r_zs)}
+        true_r = truth.fields["force_z"][j]
+        true_run = MarginMonitor(table, alarm, scenario.rate_hz).run(true_r, mu[i])
+        out["detection"] = {b: detection_quality(true_run[f"{b}_margin"], run[f"{b}_level"][i] == Level.ERROR,
+                                                 dt).as_dict() for b in BOUNDARIES}
+    return out
+
+
+def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
+                estimator: str | None = None) -> dict[str, Any]:
+    """The analysis of a bag as a JSON-ready dict."""
+    contents = open_bag(bag)
+    scenario, estimator_params, alarm = _settings(Path(contents.directory), params, soil, estimator)
+    names = [t.name for t in contents.info.topics]
+    corners = corners_in(names)
+    wanted = [f"/{c}/{t}" for c in corners for t in ("suspension/travel", "ground_truth/normal_reaction", "peak_friction")]
+    cols = read_columns(contents, [t for t in wanted if t in names])
+    return {
+        "bag": str(bag),
+        "scenario": {"mode": scenario.suspension.mode.value, "soil": scenario.soil.name,
+                     "speed_kph": scenario.speed * 3.6, "rate_hz": scenario.rate_hz,
+                     "estimator": estimator_params.name},
+        "truncations": [{"file": str(t.file), "offset": t.offset, "messages_recovered": t.messages_recovered,
+                         "bytes_unread": t.bytes_unread, "reason": t.reason} for t in contents.truncations],
+        "corners": {c: _corner(c, cols, scenario, estimator_params, alarm) for c in corners
+                    if f"/{c}/suspension/travel" in cols},
+    }
+
+
+def print_summary(result: dict[str, Any], out: Any = sys.stdout) -> None:
+    """A short human-readable summary of :func:`analyze_bag`'s result."""
+    s = result["scenario"]
+    print(f"{result['bag']}: {s['mode']}, {s['soil']}, {s['speed_kph']:.0f} km/h, estimator {s['estimator']}", file=out)
+    for t in result["truncations"]:
+        print(f"  truncated: {t['file']} at byte {t['offset']} ({t['bytes_unread']} bytes unread); "
+              f"{t['messages_recovered']} messages recovered; {t['reason']}", file=out)
+    for corner, c in result["corners"].items():
+        r = c["r_z"]
+        print(f"  {corner}: {c['estimated']}/{c['samples']} samples; R_z mean {r['mean_n']:.0f} N, std {r['std_n']:.0f}, "
+              f"min {r['min_n']:.0f}, max {r['max_n']:.0f}", file=out)
+        print("      beyond: " + ", ".join(f"{b} {e['time_s']:.3f} s in {e['count']}" for b, e in c["excursions"].items()),
+              file=out)
+        print("      peaks: " + ", ".join(f"{p['frequency_hz']:.2f} Hz {p['amplitude_n']:.0f} N" for p in c["dominant"]),
+              file=out)
+        if "error" in c:
+            e = c["error"]
+            print(f"      error vs truth: RMS {e['rms_n']:.1f} N ({e['rms_percent']:.2f} %), peak {e['peak_n']:.1f} N",
+                  file=out)
+            for b, d in c["detection"].items():
+                if d["true_crossings"] or d["alarms"]:
+                    delay = "-" if d["delay_median_s"] is None else f"{1e3 * d['delay_median_s']:.1f} ms"
+                    print(f"      {b} alarms: recall {d['recall']:.2f}, precision {d['precision']:.2f}, "
+                          f"median delay {delay}", file=out)
+
+
+def write_json(result: dict[str, Any], path: Path) -> None:
+    """Write the result as indented JSON."""
+    path.write_text(json.dumps(result, indent=2))
