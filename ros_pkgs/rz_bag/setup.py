@@ -16,5 +16,5 @@ setup(
     maintainer_email="maintainers@rz.invalid",
     description="rosbag2 v9 MCAP recorder, writer and reader",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["recorder = rz_bag.recorder_node:main"]},
+    entry_points={"console_scripts": ["recorder = rz_bag.recorder_node:main", "player = rz_bag.player_node:main"]},
 )

@@ -1,0 +1,171 @@
+"""The ``player`` node: republishes a bag's raw CDR messages with their recorded timing and QoS.
+
+The schedule comes from :mod:`rz_bag.playback`; a 2 ms timer publishes every message that is
+due (a few per wake-up at 1 kHz), as raw bytes, so nothing is deserialized.
+
+QoS per output topic, from the bag's offered profiles (:func:`playback_qos`): reliable if
+every recorded publisher was reliable (or nothing was recorded), else best effort;
+transient local if every one was, else volatile; keep last 1000 when reliable, so a
+subscriber that falls behind for up to a second at 1 kHz loses nothing, else the recorded
+depth (10 when the bag has none).
+
+Start: with ``wait_for_subscribers`` N > 0, the first message goes out once every reliable
+output topic has at least N matched subscriptions, plus ``start_delay`` for the other side of
+the match to settle, or after ``wait_timeout`` seconds with a warning naming the topics that
+were short. End: once the last message is out, the node waits up to 5 s for reliable
+subscribers to acknowledge everything, then finishes (exit status 0); with ``loop`` it never
+ends. With ``clock``, ``/clock`` (best effort, keep last 1) carries the bag time being played,
+every 5 ms while playing.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import TYPE_CHECKING, Any
+
+from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.duration import Duration
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+
+from rz_bag.endpoints import message_class
+from rz_bag.errors import BagError
+from rz_bag.playback import PlaybackOptions, Schedule, ScheduledMessage, parse_remap
+from rz_bag.reader import open_bag
+from rz_ros.qos import CLOCK_QOS
+from rz_ros.spin import run_node
+
+if TYPE_CHECKING:
+    from collections.abc import Sequence
+
+    from rclpy.publisher import Publisher
+
+    from rz_bag.metadata import QosProfile
+
+__all__ = ["RELIABLE_DEPTH", "Player", "main", "playback_qos"]
+
+RELIABLE_DEPTH = 1000
+_TICK_S = 0.002
+_CLOCK_PERIOD_S = 0.005
+_ACK_TIMEOUT_S = 5.0
+
+
+def playback_qos(offered: Sequence[QosProfile]) -> QoSProfile:
+    """The publisher QoS that replays a topic recorded with these offered profiles (see the module doc)."""
+    reliable = not offered or all(p.reliability == "reliable" for p in offered)
+    transient = bool(offered) and all(p.durability == "transient_local" for p in offered)
+    depth = RELIABLE_DEPTH if reliable else max((p.depth for p in offered), default=0) or 10
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
+
+
+class Player(Node):
+    """Plays the bag ``bag`` (parameters below; ``overrides`` sets them in-process)."""
+
+    def __init__(self, overrides: Sequence[Parameter] = ()) -> None:
+        super().__init__("player", parameter_overrides=list(overrides))
+        path = self._declare("bag", Parameter.Type.STRING, "bag directory or .mcap file to play")
+        rate = self._declare("rate", 1.0, "bag seconds per wall second", _floats(1e-6, 1e6))
+        offset = self._declare("start_offset", 0.0, "bag seconds to skip from the start", _floats(0.0, 1e9))
+        topics = self._declare("topics", Parameter.Type.STRING_ARRAY, "topics to play; unset plays all")
+        remaps = self._declare("remaps", Parameter.Type.STRING_ARRAY, "'from:=to' output topic renames")
+        loop = self._declare("loop", False, "repeat the bag forever")  # noqa: FBT003
+        clock = self._declare("clock", False, "publish the bag time on /clock")  # noqa: FBT003
+        self._wait_count = int(self._declare("wait_for_subscribers", 0, "subscriptions each reliable output "
+                                             "topic needs before the first message", IntegerRange(
+                                                 from_value=0, to_value=1000, step=1)))
+        self._wait_timeout = float(self._declare("wait_timeout", 10.0, "seconds to wait for them at most",
+                                                 _floats(0.0, 3600.0)))
+        self._start_delay = float(self._declare("start_delay", 0.3, "seconds after the wait is met (only when "
+                                                "wait_for_subscribers > 0)", _floats(0.0, 60.0)))
+        if not path:
+            raise BagError("parameter 'bag' is required: the bag directory or .mcap file to play")
+        options = PlaybackOptions(rate=float(rate), start_offset=float(offset), topics=tuple(topics or ()),
+                                  remaps=dict(parse_remap(r) for r in remaps or ()), loop=bool(loop))
+        self.schedule = Schedule(open_bag(str(path)), options)
+        self._outputs: dict[str, Publisher] = {}
+        self._reliable: list[Publisher] = []
+        for out in self.schedule.outputs:
+            qos = playback_qos(out.offered_qos_profiles)
+            self._outputs[out.name] = self.create_publisher(message_class(out.type), out.name, qos)
+            if qos.reliability == ReliabilityPolicy.RELIABLE:
+                self._reliable.append(self._outputs[out.name])
+        self._clock_pub = self.create_publisher(Clock, "/clock", CLOCK_QOS) if clock else None
+        self._messages = iter(self.schedule)
+        self._next: ScheduledMessage | None = next(self._messages, None)
+        self._deadline = time.monotonic() + self._wait_timeout
+        self._t0: float | None = None
+        self._last_clock = -1.0
+        self.published = 0
+        self.finished = False
+        self.exit_code = 0
+        self.get_logger().info(f"playing {path}: {', '.join(self._outputs) or 'nothing'} at rate {rate:g}")
+        self._tick_timer = self.create_timer(_TICK_S, self._tick)
+
+    def _declare(self, name: str, default: object, description: str,
+                 value_range: FloatingPointRange | IntegerRange | None = None) -> Any:
+        descriptor = ParameterDescriptor(description=description, read_only=True)
+        if isinstance(value_range, FloatingPointRange):
+            descriptor.floating_point_range = [value_range]
+        elif isinstance(value_range, IntegerRange):
+            descriptor.integer_range = [value_range]
+        return self.declare_parameter(name, default, descriptor).value
+
+    def _tick(self) -> None:
+        now = time.monotonic()
+        if self._t0 is None and not self._start(now):
+            return
+        assert self._t0 is not None
+        elapsed = now - self._t0
+        if elapsed < 0.0:
+            return
+        while self._next is not None and self._next.wall_offset_s <= elapsed:
+            self._outputs[self._next.topic].publish(self._next.data)  # raw CDR, header included
+            self.published += 1
+            self._next = next(self._messages, None)
+        if self._clock_pub is not None and now - self._last_clock >= _CLOCK_PERIOD_S:
+            sec, nanosec = divmod(self.schedule.bag_time_ns(elapsed), 1_000_000_000)
+            self._clock_pub.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
+            self._last_clock = now
+        if self._next is None:
+            self._finish()
+
+    def _start(self, now: float) -> bool:
+        """Whether playback may start; sets the start time once the subscribers are there or the wait ran out."""
+        short = [p.topic_name for p in self._reliable if p.get_subscription_count() < self._wait_count]
+        if short and now < self._deadline:
+            return False
+        if short:
+            self.get_logger().warning(f"starting after {self._wait_timeout:g} s without {self._wait_count} "
+                                      f"subscriber(s) on {', '.join(short)}")
+        self._t0 = now + (self._start_delay if self._wait_count > 0 and not short else 0.0)
+        return True
+
+    def _finish(self) -> None:
+        self._tick_timer.cancel()
+        for publisher in self._reliable:
+            if not publisher.wait_for_all_acked(Duration(seconds=_ACK_TIMEOUT_S)):
+                self.get_logger().warning(f"{publisher.topic_name}: not every message was acknowledged")
+        self.get_logger().info(f"played {self.published} messages")
+        self.finished = True
+
+
+def _floats(low: float, high: float) -> FloatingPointRange:
+    return FloatingPointRange(from_value=low, to_value=high, step=0.0)
+
+
+def main(args: list[str] | None = None, overrides: Sequence[Parameter] = ()) -> int:
+    """Entry point of ``ros2 run rz_bag player --ros-args -p bag:=DIR``; exit status 1 if it cannot play."""
+    return run_node(lambda _corner: Player(overrides), args, startup_errors=(BagError, ParameterException),
+                    startup_status=1)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
