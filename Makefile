@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench clean
+.PHONY: run test bench bags clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,3 +24,9 @@ bench: $(STAMP)
 
 clean:
 	rm -rf $(VENV) build install log
+
+# The sample bags in bags/samples/: 10 s of one corner on Norfolk sandy loam at 40 km/h, passive and active.
+bags: $(STAMP)
+	rm -rf bags/samples/passive bags/samples/active
+	$(BIN)/rz graph --mode passive --duration 10 --bag bags/samples/passive
+	$(BIN)/rz graph --mode active --duration 10 --bag bags/samples/active

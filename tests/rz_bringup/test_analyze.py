@@ -81,3 +81,14 @@ def test_truncated_bag_is_analysed_as_far_as_it_can_be_read(drive: Path, tmp_pat
     assert 1000 < fl["samples"] < 5000
     done = rz("analyze", str(cut))
     assert done.returncode == 0 and "truncated:" in done.stdout
+
+
+@pytest.mark.parametrize("name", ["passive", "active"])
+def test_sample_bags_analyse(name: str) -> None:
+    bag = Path(__file__).parents[2] / "bags" / "samples" / name
+    result = analyze_bag(bag)
+    fl = result["corners"]["fl"]
+    assert result["scenario"]["mode"] == name and fl["samples"] == 10000
+    assert fl["error"]["rms_percent"] < 4.0
+    peak = fl["dominant"][0]["frequency_hz"]
+    assert (0.5 < peak < 1.1) if name == "passive" else (1.7 < peak < 2.6)
