@@ -1,0 +1,321 @@
+"""``rz report BAG --out DIR``: the paper's figs 5-13 from a recorded drive, as PNGs and one HTML page.
+
+The bag holds one drive in one suspension mode.  What the paper compares
+(passive beside variable damping, the damping that holds the sprung mass still)
+needs the other mode too: it is simulated with the library from the bag's
+``params.yaml`` over the same terrain, and labelled "simulated" wherever it is
+shown.  The boundaries are recomputed with :class:`~rz_model.boundaries.BoundaryTable`
+from the recorded R_z and mu_px, as the monitor does.
+"""
+
+from __future__ import annotations
+
+import base64
+import dataclasses
+import html
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from rz_bag.errors import BagError, BagReadError
+from rz_bag.series import Series, load_series
+from rz_model.boundaries import BoundaryTable
+from rz_model.config import load_parameters, scenario_from_parameters
+from rz_model.inverse import RequiredDamping, required_damping
+from rz_model.params import SuspensionMode
+from rz_model.scenario import Drive, Scenario, corner_scenario, drive, static_peak_friction
+from rz_model.spectrum import Peak, dominant_peaks
+
+if TYPE_CHECKING:
+    import argparse
+
+__all__ = ["ReportData", "Run", "add_report_parser", "load_report_data", "render_report"]
+
+HELD_STILL_DURATION = 10.0
+"""Length of the simulated active drive of figs 6-8 [s], as in the paper."""
+DEFAULT_WHEELBASE = 3.0
+"""corner_sim's default wheelbase [m] (rear corners run on the front track this far behind)."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """One drive in one suspension mode, recorded or simulated, on a common time axis from the drive's start.
+
+    Attributes:
+        mode: Suspension mode name.
+        simulated: True if simulated with the library, False if read from the bag.
+        time: Sample times of ``r_z`` [s].
+        r_z: R_z [N]: the estimate of a recorded run, the true R_z of eq 5 of a simulated one.
+        truth_time: Sample times of ``truth`` [s].
+        truth: Ground-truth R_z [N] (the bag's, or the simulated one again).
+        accel_time: Sample times of the accelerations [s].
+        sprung_accel: Sprung-mass acceleration [m/s^2], z up.
+        unsprung_accel: Unsprung-mass acceleration [m/s^2], z up.
+        bearing: W_s at each ``r_z`` sample [N].
+        minimum: R_z^min at each ``r_z`` sample, from the recorded mu_px [N].
+    """
+
+    mode: str
+    simulated: bool
+    time: np.ndarray
+    r_z: np.ndarray
+    truth_time: np.ndarray
+    truth: np.ndarray
+    accel_time: np.ndarray
+    sprung_accel: np.ndarray
+    unsprung_accel: np.ndarray
+    bearing: np.ndarray
+    minimum: np.ndarray
+
+    @property
+    def label(self) -> str:
+        """Legend label: the mode and where it comes from."""
+        return f"{self.mode.replace('_', '-')} ({'simulated' if self.simulated else 'recorded'})"
+
+
+@dataclass(frozen=True)
+class ReportData:
+    """Everything the figures and the table show.
+
+    Attributes:
+        bag: The bag directory.
+        corner: Corner name (``fl``, ...).
+        scenario: The corner's scenario from ``params.yaml``.
+        rate_hz: Sample rate [Hz].
+        offset: Track position at t = 0 [m].
+        profile: A simulated drive of the recorded mode (terrain under the tire at 1 kHz, for fig 5).
+        recorded_ground: (distance [m], ground height [m] z up) from the bag's ground truth state.
+        recorded_friction: (distance [m], mu_px rows min/mean/max) from the bag.
+        passive: The passive run.
+        variable: The semi-active or active run.
+        held_still: Required C_s (eq 16) and F_sd (eq 20) over the simulated active drive.
+        held_still_dt: Sample interval of ``held_still`` [s].
+        static_bearing: W_s at R_z,s [N].
+        static_minimum: R_z^min at R_z,s and the static mu_px [N].
+        steering_limit: 0.2 R_z,s [N].
+        static_reaction: R_z,s [N].
+        estimator_rms: RMS of estimate - ground truth [N] (NaN without both).
+        replay_error: Largest |library R_z - bag ground truth| of the recorded mode [N].
+    """
+
+    bag: Path
+    corner: str
+    scenario: Scenario
+    rate_hz: float
+    offset: float
+    profile: Drive
+    recorded_ground: tuple[np.ndarray, np.ndarray]
+    recorded_friction: tuple[np.ndarray, np.ndarray]
+    passive: Run
+    variable: Run
+    held_still: RequiredDamping
+    held_still_dt: float
+    static_bearing: float
+    static_minimum: float
+    steering_limit: float
+    static_reaction: float
+    estimator_rms: float
+    replay_error: float
+
+    @property
+    def runs(self) -> tuple[Run, Run]:
+        """(passive, variable)."""
+        return self.passive, self.variable
+
+
+def _series(series: dict[str, Series], topic: str, bag: Path) -> Series:
+    found = series.get(topic)
+    if found is None or found.count == 0:
+        raise BagReadError(f"{bag}: topic {topic} is missing or empty; a report needs it (topics: "
+                           f"{', '.join(sorted(series)) or 'none'})")
+    return found
+
+
+def _find_corner(series: dict[str, Series], bag: Path) -> str:
+    corners = sorted(t.split("/")[1] for t in series if t.endswith("/ground_truth/state"))
+    if not corners:
+        raise BagReadError(f"{bag}: no /<corner>/ground_truth/state topic; topics: {', '.join(sorted(series))}")
+    return "fl" if "fl" in corners else corners[0]
+
+
+def _with_mode(scenario: Scenario, mode: SuspensionMode) -> Scenario:
+    return dataclasses.replace(scenario, suspension=dataclasses.replace(scenario.suspension, mode=mode))
+
+
+def _simulated_run(scenario: Scenario, table: BoundaryTable, sim: Drive, mu_time: np.ndarray,
+                   mu: np.ndarray) -> Run:
+    traj = sim.trajectory
+    t = traj.time
+    mu_t = np.interp(t, mu_time, mu)
+    bounds = table.boundaries(traj.normal_reaction, mu_t)
+    return Run(scenario.suspension.mode.value, True, t, traj.normal_reaction, t, traj.normal_reaction, t,
+               -traj.a_s, -traj.a_u, bounds.bearing_capacity, bounds.minimum_reaction)  # paper z down -> z up
+
+
+def load_report_data(bag: Path, corner: str | None = None) -> ReportData:
+    """Read the bag and its ``params.yaml``, and simulate what the bag does not hold.
+
+    Raises:
+        BagReadError: If ``params.yaml`` or a needed topic is missing.
+    """
+    params_file = bag / "params.yaml"
+    if not params_file.is_file():
+        raise BagReadError(f"{bag}: no params.yaml; a report needs the scenario the graph ran")
+    params = load_parameters(params_file, "corner_sim")
+    series, _ = load_series(bag)
+    corner = corner or _find_corner(series, bag)
+    scenario, offset = corner_scenario(scenario_from_parameters(params), corner,
+                                       float(params.get("wheelbase", DEFAULT_WHEELBASE)))
+    truth = _series(series, f"/{corner}/ground_truth/normal_reaction", bag)
+    est = series.get(f"/{corner}/normal_reaction") or truth
+    state = _series(series, f"/{corner}/ground_truth/state", bag)
+    friction = _series(series, f"/{corner}/peak_friction", bag)
+    t0 = int(truth.stamps_ns[0])
+
+    def seconds(s: Series) -> np.ndarray:
+        return (s.stamps_ns - t0) * 1e-9
+
+    rate = scenario.rate_hz
+    duration = truth.count / rate
+    table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
+    mu_time, mu = seconds(friction), friction.values[:, 0]  # the worst (lowest) mu_px of each window, as the monitor
+    t_est, r_est = seconds(est), est.values[:, 0]
+    bounds = table.boundaries(r_est, np.interp(t_est, mu_time, mu))
+    mode = scenario.suspension.mode
+    recorded = Run(mode.value, False, t_est, r_est, seconds(truth), truth.values[:, 0], seconds(state),
+                   state.values[:, 6], state.values[:, 7], bounds.bearing_capacity, bounds.minimum_reaction)
+    profile = drive(scenario, duration, offset)
+    other_mode = SuspensionMode.ACTIVE if mode is SuspensionMode.PASSIVE else SuspensionMode.PASSIVE
+    other_scenario = _with_mode(scenario, other_mode)
+    other = _simulated_run(other_scenario, table, drive(other_scenario, duration, offset), mu_time, mu)
+    passive, variable = (recorded, other) if mode is SuspensionMode.PASSIVE else (other, recorded)
+
+    active = dataclasses.replace(scenario, suspension=dataclasses.replace(
+        scenario.suspension, mode=SuspensionMode.ACTIVE, active_force_limit=0.0))
+    still = drive(active, HELD_STILL_DURATION, offset).trajectory
+    _, common_est, common_truth = np.intersect1d(est.stamps_ns, truth.stamps_ns, return_indices=True)
+    err = est.values[common_est, 0] - truth.values[common_truth, 0]
+    distance = offset + scenario.speed * seconds(state)
+    static_mu = static_peak_friction(scenario)
+    w_s, r_min = table.static_boundaries(static_mu)
+    return ReportData(
+        bag=bag, corner=corner, scenario=scenario, rate_hz=rate, offset=offset, profile=profile,
+        recorded_ground=(distance, state.values[:, 2]),
+        recorded_friction=(offset + scenario.speed * mu_time, friction.values[:, :3]),
+        passive=passive, variable=variable,
+        held_still=required_damping(scenario.corner, still.travel, still.travel_rate), held_still_dt=still.dt,
+        static_bearing=w_s, static_minimum=r_min, steering_limit=table.steering,
+        static_reaction=table.static_reaction,
+        estimator_rms=float(np.sqrt(np.mean(err**2))) if err.size and est is not truth else float("nan"),
+        replay_error=float(np.max(np.abs(profile.trajectory.normal_reaction[: truth.count] - truth.values[:, 0]))))
+
+
+# -- summary table --------------------------------------------------------------------------------------
+
+def peaks_of(run: Run, rate_hz: float) -> list[Peak]:
+    """The two dominant spectral peaks of a run's ground-truth R_z (fig 13)."""
+    return dominant_peaks(run.truth, rate_hz, count=2)
+
+
+def _run_rows(data: ReportData) -> list[tuple[str, ...]]:
+    dt = 1.0 / data.rate_hz
+    rows = []
+    for run in data.runs:
+        r = run.r_z
+        peaks = "; ".join(f"{p.frequency:.2f} Hz: {p.amplitude / 1e3:.2f} kN" for p in peaks_of(run, data.rate_hz))
+        rows.append((
+            html.escape(run.label) + ("" if run.simulated else " estimate"),
+            f"{r.mean() / 1e3:.3f}", f"{r.std() / 1e3:.3f}", f"{r.min() / 1e3:.3f}", f"{r.max() / 1e3:.3f}",
+            f"{np.sum(r > run.bearing) * dt:.3f}", f"{np.sum(r < run.minimum) * dt:.3f}",
+            f"{np.sum(r < data.steering_limit) * dt:.3f}", peaks))
+    return rows
+
+
+def summary_html(data: ReportData) -> str:
+    """The summary tables as HTML."""
+    head = ("run", "mean [kN]", "std [kN]", "min [kN]", "max [kN]", "time above W_s [s]",
+            "time below R_z^min [s]", "time below 0.2 R_z,s [s]", "dominant peaks of true R_z")
+    rows = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in _run_rows(data))
+    statics = [
+        ("static normal reaction R_z,s", f"{data.static_reaction / 1e3:.3f} kN"),
+        ("bearing capacity W_s at R_z,s (eq 10)", f"{data.static_bearing / 1e3:.3f} kN"),
+        ("R_z^min at R_z,s and the static mu_px (eq 13)", f"{data.static_minimum / 1e3:.3f} kN"),
+        ("steering limit 0.2 R_z,s", f"{data.steering_limit / 1e3:.3f} kN"),
+        ("estimator RMS error vs ground truth",
+         f"{data.estimator_rms:.1f} N ({100 * data.estimator_rms / data.static_reaction:.2f} % of R_z,s)"),
+        ("library replay vs bag ground truth (max |dR_z|)", f"{data.replay_error:.3g} N"),
+    ]
+    static_rows = "".join(f"<tr><th>{html.escape(k)}</th><td>{v}</td></tr>" for k, v in statics)
+    return (f'<table class="summary"><tr>{"".join(f"<th>{h}</th>" for h in head)}</tr>{rows}</table>\n'
+            f'<table class="static">{static_rows}</table>')
+
+
+def _html_page(data: ReportData, figures: list[tuple[Path, str]]) -> str:
+    sc = data.scenario
+    blocks = []
+    for path, caption in figures:
+        b64 = base64.b64encode(path.read_bytes()).decode("ascii")
+        blocks.append(f'<figure id="{path.stem}"><img alt="{path.stem}" src="data:image/png;base64,{b64}">'
+                      f"<figcaption><b>{path.stem}</b>: {html.escape(caption)}</figcaption></figure>")
+    title = f"rz report: {data.bag.name}, corner {data.corner}"
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>
+<style>body{{font-family:sans-serif;max-width:1100px;margin:auto}} table{{border-collapse:collapse;margin:1em 0}}
+td,th{{border:1px solid #999;padding:3px 6px;text-align:right}} img{{max-width:100%}} figure{{margin:1.5em 0}}</style>
+</head><body><h1>{html.escape(title)}</h1>
+<p>Recorded mode: {html.escape(sc.suspension.mode.value)}; soil {html.escape(sc.soil.name)}; speed
+{sc.speed * 3.6:.1f} km/h; terrain class {html.escape(str(sc.terrain.terrain_class))}, seed {sc.terrain.seed};
+{data.passive.time[-1] if data.passive.simulated else data.variable.time[-1]:.1f} s at {data.rate_hz:g} Hz.
+Runs marked "simulated" are the library driven from the bag's params.yaml over the same terrain.</p>
+<h2>Summary</h2>
+{summary_html(data)}
+<h2>Figures</h2>
+{"".join(blocks)}
+</body></html>
+"""
+
+
+def render_report(bag: Path, out: Path, corner: str | None = None) -> list[Path]:
+    """Write figs 5-13 as PNGs and ``index.html`` into ``out``; return their paths (the HTML last).
+
+    Raises:
+        BagReadError: If the bag lacks ``params.yaml`` or a needed topic.
+    """
+    from rz_bringup.report_figures import FIGURES
+
+    data = load_report_data(Path(bag), corner)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = []
+    for name, (draw, caption) in FIGURES.items():
+        path = out / f"{name}.png"
+        draw(data).savefig(path, dpi=100)
+        figures.append((path, caption))
+    index = out / "index.html"
+    index.write_text(_html_page(data, figures), encoding="utf-8")
+    return [p for p, _ in figures] + [index]
+
+
+def _report(args: argparse.Namespace) -> int:
+    import sys
+
+    try:
+        paths = render_report(Path(args.bag), Path(args.out), args.corner)
+    except BagError as exc:
+        print(f"rz report: error: {exc}", file=sys.stderr)
+        return 2
+    for path in paths:
+        print(path)
+    return 0
+
+
+def add_report_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
+    """Register ``report BAG --out DIR [--corner C]`` on the ``rz`` subparsers."""
+    report = subparsers.add_parser("report", help="figures 5-13 of the paper and a summary page from a bag")
+    report.add_argument("bag", help="bag directory written by rz graph (with params.yaml)")
+    report.add_argument("--out", required=True, help="output directory for the PNGs and index.html")
+    report.add_argument("--corner", help="corner to report (default fl, or the first in the bag)")
+    report.set_defaults(func=_report)
+    return report

@@ -1,0 +1,114 @@
+"""``rz report``: figs 5-13 and the HTML page from a bag recorded by the real graph."""
+
+from __future__ import annotations
+
+import argparse
+import base64
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from graph_helpers import ros_env
+from matplotlib.figure import Figure
+from matplotlib.image import imread
+
+from rz_bringup.report import add_report_parser, render_report
+from rz_bringup.report_figures import FIGURES
+
+MIN_WIDTH, MIN_HEIGHT = 400, 300
+MIN_INK = 0.02
+"""Fraction of pixels darker than light grey: empty labelled axes with a grid have under 0.9 %."""
+MIN_COLOURED = 0.003
+"""Fraction of saturated pixels: data are drawn in colour, while axes, text and grid are grey (empty: 0)."""
+
+
+def image_problems(path: Path) -> list[str]:
+    """Why the PNG at ``path`` is not a real figure (empty list: it is one)."""
+    if path.read_bytes()[:8] != b"\x89PNG\r\n\x1a\n":
+        return [f"{path.name} is not a PNG"]
+    pixels = imread(path)
+    height, width = pixels.shape[:2]
+    problems = []
+    if width < MIN_WIDTH or height < MIN_HEIGHT:
+        problems.append(f"{path.name} is {width}x{height}, below {MIN_WIDTH}x{MIN_HEIGHT}")
+    rgb = pixels[..., :3]
+    ink = float(np.mean(rgb.min(axis=-1) < 0.9))
+    coloured = float(np.mean(rgb.max(axis=-1) - rgb.min(axis=-1) > 0.15))
+    if ink <= MIN_INK:
+        problems.append(f"{path.name} has ink on {100 * ink:.2f} % of its pixels, not more than {100 * MIN_INK} %")
+    if coloured <= MIN_COLOURED:
+        problems.append(f"{path.name} has colour on {100 * coloured:.2f} % of its pixels, "
+                        f"not more than {100 * MIN_COLOURED} %")
+    return problems
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    tmp = tmp_path_factory.mktemp("report")
+    bag = tmp / "drive"
+    rz = Path(sys.executable).parent / "rz"
+    done = subprocess.run([str(rz), "graph", "--duration", "4", "--mode", "active", "--bag", str(bag)],
+                          env=ros_env(), capture_output=True, text=True, timeout=240)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return render_report(bag, tmp / "out")
+
+
+def test_every_figure_is_a_non_trivial_png(report: list[Path]) -> None:
+    pngs = [p for p in report if p.suffix == ".png"]
+    assert [p.stem for p in pngs] == list(FIGURES)
+    for path in pngs:
+        assert path.is_file()
+        assert image_problems(path) == []
+
+
+def test_an_empty_figure_fails_the_check(tmp_path: Path) -> None:
+    empty = tmp_path / "empty.png"
+    fig = Figure(figsize=(10, 5))
+    ax = fig.add_subplot()  # what a figure without data still has: axes, grid, labels, title
+    ax.grid(True, alpha=0.3)
+    ax.set(title="Dynamic normal reaction", xlabel="time [s]", ylabel="normal reaction R_z [kN]")
+    fig.savefig(empty, dpi=100)
+    blank = tmp_path / "blank.png"
+    Figure(figsize=(10, 5)).savefig(blank, dpi=100)
+    small = tmp_path / "small.png"
+    Figure(figsize=(2, 2)).savefig(small, dpi=100)
+    for path in (empty, blank):
+        problems = " ".join(image_problems(path))
+        assert "ink on" in problems and "colour on" in problems
+    assert any("below 400x300" in p for p in image_problems(small))
+
+
+def test_html_embeds_every_image_and_the_summary_table(report: list[Path]) -> None:
+    index = report[-1]
+    assert index.name == "index.html"
+    page = index.read_text(encoding="utf-8")
+    embedded = re.findall(r'src="data:image/png;base64,([A-Za-z0-9+/=]+)"', page)
+    pngs = [p for p in report if p.suffix == ".png"]
+    assert [base64.b64decode(e) for e in embedded] == [p.read_bytes() for p in pngs]
+    assert not re.search(r'(src|href)="(?!data:)', page), "the page must need no external file"
+    for heading in ("mean [kN]", "std [kN]", "min [kN]", "max [kN]", "time above W_s [s]", "time below R_z^min [s]",
+                    "time below 0.2 R_z,s [s]", "dominant peaks", "bearing capacity W_s at R_z,s",
+                    "R_z^min at R_z,s", "steering limit 0.2 R_z,s", "estimator RMS error vs ground truth"):
+        assert heading in page
+    assert "active (recorded) estimate" in page and "passive (simulated)" in page
+    rms = re.search(r"estimator RMS error vs ground truth</th><td>([0-9.]+) N", page)
+    assert rms is not None and 0.0 < float(rms.group(1)) < 2000.0
+
+
+def test_parser_registers_report() -> None:
+    parser = argparse.ArgumentParser(prog="rz")
+    add_report_parser(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["report", "some/bag", "--out", "dir"])
+    assert (args.bag, args.out, args.corner) == ("some/bag", "dir", None)
+    with pytest.raises(SystemExit):
+        parser.parse_args(["report", "some/bag"])
+
+
+def test_a_bag_without_params_is_refused(tmp_path: Path) -> None:
+    from rz_bag.errors import BagReadError
+
+    with pytest.raises(BagReadError, match="params.yaml"):
+        render_report(tmp_path, tmp_path / "out")
