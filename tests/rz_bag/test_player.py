@@ -1,0 +1,215 @@
+"""rz replay with real processes: a recorded drive feeds a fresh observer and monitor; rate, topics, remap, clock.
+
+The replay runs through ``rz_bringup.replay_cli`` (the ``rz replay`` parser and handler) in a
+child process; the test's own rclpy context, in the same isolated domain, collects what comes out.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rosgraph_msgs.msg import Clock
+
+from graph_helpers import ros_env, rz
+from rz_bag.reader import decode, open_bag
+from rz_ros.qos import CLOCK_QOS, DIAGNOSTICS_QOS, SAMPLE_QOS, WINDOW_QOS
+
+STATIC_LOAD = 13751.0  # R_z,s [N]
+TOLERANCE = 1e-6 * STATIC_LOAD  # the estimator's float tolerance
+STALE = 3
+REPLAY = ("import argparse, sys\n"
+          "from rz_bringup.replay_cli import add_replay_parser\n"
+          "parser = argparse.ArgumentParser(prog='rz')\n"
+          "add_replay_parser(parser.add_subparsers(dest='command', required=True))\n"
+          "args = parser.parse_args(sys.argv[1:])\n"
+          "sys.exit(args.func(args))\n")
+
+
+@pytest.fixture(scope="module")
+def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    bag = tmp_path_factory.mktemp("replay") / "drive"
+    done = rz("graph", "--duration", "4", "--mode", "active", "--bag", str(bag))
+    assert done.returncode == 0, done.stdout + done.stderr
+    return bag
+
+
+class Collector:
+    """A node in its own context and domain that keeps (wall time, message) per topic."""
+
+    def __init__(self, env: dict[str, str], topics: dict[str, tuple[type, Any]]) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
+        self.node = rclpy.create_node("replay_collector", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.received: dict[str, list[tuple[float, Any]]] = {t: [] for t in topics}
+        self.subscriptions = {t: self.node.create_subscription(cls, t, self._keeper(t), qos)
+                              for t, (cls, qos) in topics.items()}
+
+    def _keeper(self, topic: str):  # noqa: ANN202
+        return lambda msg: self.received[topic].append((time.monotonic(), msg))
+
+    def spin_until(self, done, timeout: float) -> None:  # noqa: ANN001
+        deadline = time.monotonic() + timeout
+        while not done() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.01)
+
+    def spin_for(self, seconds: float) -> None:
+        self.spin_until(lambda: False, seconds)
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def replay(collector: Collector, env: dict[str, str], *args: str, timeout: float = 60.0) -> float:
+    """Run ``rz replay ARGS`` while spinning the collector; return its wall time; drain 1 s after."""
+    start = time.monotonic()
+    proc = subprocess.Popen([sys.executable, "-c", REPLAY, "replay", *args], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        collector.spin_until(lambda: proc.poll() is not None, timeout)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        out = proc.communicate()[0]
+    elapsed = time.monotonic() - start
+    assert proc.returncode == 0, out
+    collector.spin_for(1.0)
+    return elapsed
+
+
+def stamp_ns(msg: Any) -> int:
+    return int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)
+
+
+def level_changes(arrays: list[Any], hardware_id: str) -> dict[str, list[int]]:
+    """Per status name, the levels in order with repeats collapsed."""
+    out: dict[str, list[int]] = {}
+    for array in arrays:
+        for status in array.status:
+            if status.hardware_id != hardware_id:
+                continue
+            level = status.level if isinstance(status.level, int) else status.level[0]  # rclpy: one byte
+            seen = out.setdefault(status.name, [])
+            if not seen or seen[-1] != level:
+                seen.append(level)
+    return out
+
+
+def without_stale_ends(levels: list[int]) -> list[int]:
+    """Drop the leading and trailing STALE entries: before the first and after the last input."""
+    start, end = 0, len(levels)
+    while start < end and levels[start] == STALE:
+        start += 1
+    while end > start and levels[end - 1] == STALE:
+        end -= 1
+    return levels[start:end]
+
+
+def recorded(bag: Path, topic: str) -> list[Any]:
+    return [decode(m.type, m.data) for m in open_bag(bag).messages([topic])]
+
+
+def test_travel_and_friction_reproduce_normal_reaction_and_alarms(drive: Path) -> None:
+    env = ros_env()
+    nodes = [subprocess.Popen([sys.executable, "-m", module, "--ros-args", "-r", "__ns:=/fl",
+                               "--params-file", str(drive / "params.yaml")], env=env)
+             for module in ("rz_observer.observer_node", "rz_monitor.monitor_node")]
+    collector = Collector(env, {"/fl/normal_reaction": (WrenchStamped, SAMPLE_QOS),
+                                "/diagnostics": (DiagnosticArray, DIAGNOSTICS_QOS)})
+    try:
+        subs = collector.subscriptions.values()
+        collector.spin_until(lambda: all(s.get_publisher_count() >= 1 for s in subs), 30.0)
+        assert all(s.get_publisher_count() >= 1 for s in subs), "observer or monitor did not come up"
+        replay(collector, env, str(drive), "--topics", "/fl/suspension/travel", "/fl/peak_friction",
+               "--wait-for-subscribers", "1")
+    finally:
+        for proc in nodes:
+            proc.terminate()
+        for proc in nodes:
+            proc.wait(timeout=20)
+        collector.close()
+
+    expected = {stamp_ns(m): m.wrench.force.z for m in recorded(drive, "/fl/normal_reaction")}
+    replayed = {stamp_ns(m): m.wrench.force.z for _, m in collector.received["/fl/normal_reaction"]}
+    assert len(expected) > 3000
+    missing = sorted(set(expected) - set(replayed))
+    assert not missing, f"{len(missing)} recorded stamps not replayed, first {missing[:3]}"
+    worst = max(abs(replayed[s] - v) for s, v in expected.items())
+    print(f"normal_reaction: {len(expected)} stamps, max |replayed - recorded| = {worst:.3g} N")
+    assert worst <= TOLERANCE
+
+    before = level_changes(recorded(drive, "/diagnostics"), "fl")
+    after = level_changes([m for _, m in collector.received["/diagnostics"]], "fl")
+    assert set(before) == set(after) == {"monitor: bearing capacity", "monitor: traction", "monitor: steering"}
+    for name, levels in before.items():
+        print(f"{name}: recorded {levels}, replayed {after[name]}")
+        assert without_stale_ends(after[name]) == without_stale_ends(levels), name
+    assert len(without_stale_ends(before["monitor: bearing capacity"])) > 2  # the drive crosses W_s
+
+
+def test_rate_two_plays_in_half_the_time(drive: Path) -> None:
+    env = ros_env()
+    collector = Collector(env, {"/fl/peak_friction": (Vector3Stamped, WINDOW_QOS)})
+    try:
+        replay(collector, env, str(drive), "--topics", "/fl/peak_friction", "--rate", "2",
+               "--wait-for-subscribers", "1")
+    finally:
+        collector.close()
+    log = [m.log_time_ns for m in open_bag(drive).messages(["/fl/peak_friction"])]
+    got = collector.received["/fl/peak_friction"]
+    assert len(got) == len(log)
+    recorded_span = (log[-1] - log[0]) / 1e9
+    wall_span = got[-1][0] - got[0][0]
+    print(f"rate 2: recorded span {recorded_span:.3f} s, replayed in {wall_span:.3f} s")
+    assert wall_span == pytest.approx(recorded_span / 2, rel=0.05)
+
+
+def test_topics_and_remap_select_and_rename(drive: Path) -> None:
+    env = ros_env()
+    collector = Collector(env, {t: (Vector3Stamped, WINDOW_QOS)
+                                for t in ("/replayed/mu", "/fl/peak_friction", "/fl/margins", "/fl/limits")})
+    try:
+        replay(collector, env, str(drive), "--topics", "/fl/peak_friction", "/fl/margins", "--rate", "4",
+               "--remap", "/fl/peak_friction:=/replayed/mu", "--wait-for-subscribers", "1")
+    finally:
+        collector.close()
+    got = {t: [(stamp_ns(m), m.vector.x, m.vector.y, m.vector.z) for _, m in v]
+           for t, v in collector.received.items()}
+    want = {t: [(stamp_ns(m), m.vector.x, m.vector.y, m.vector.z) for m in recorded(drive, t)]
+            for t in ("/fl/peak_friction", "/fl/margins")}
+    assert got["/replayed/mu"] == want["/fl/peak_friction"] and len(got["/replayed/mu"]) > 300
+    assert got["/fl/margins"] == want["/fl/margins"] and len(got["/fl/margins"]) > 150
+    assert got["/fl/peak_friction"] == [] and got["/fl/limits"] == []
+
+
+def test_clock_publishes_the_bag_time_monotonically(drive: Path) -> None:
+    env = ros_env()
+    collector = Collector(env, {"/clock": (Clock, CLOCK_QOS), "/fl/peak_friction": (Vector3Stamped, WINDOW_QOS)})
+    try:
+        wall = replay(collector, env, str(drive), "--topics", "/fl/peak_friction", "--rate", "2", "--clock",
+                      "--wait-for-subscribers", "1")
+    finally:
+        collector.close()
+    info = open_bag(drive).info
+    last = max(m.log_time_ns for m in open_bag(drive).messages(["/fl/peak_friction"]))
+    clock = [int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec) for _, m in collector.received["/clock"]]
+    arrivals = [t for t, _ in collector.received["/clock"]]
+    steps = [b - a for a, b in zip(clock, clock[1:])]
+    gaps = sorted(b - a for a, b in zip(arrivals, arrivals[1:]))
+    print(f"/clock: {len(clock)} messages in {wall:.2f} s, median gap {gaps[len(gaps) // 2] * 1e3:.1f} ms")
+    assert len(clock) > info.duration_ns / 1e9 / 2 / 0.01  # at least every 10 ms while playing the ~3 s
+    assert all(s > 0 for s in steps)
+    assert info.starting_time_ns <= clock[0] < info.starting_time_ns + 0.5e9
+    assert clock[-1] == pytest.approx(last, abs=0.05e9)  # up to the last message played
