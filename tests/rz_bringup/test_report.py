@@ -14,7 +14,6 @@ import pytest
 from graph_helpers import ros_env
 from matplotlib.figure import Figure
 from matplotlib.image import imread
-
 from rz_bringup.report import add_report_parser, render_report
 from rz_bringup.report_figures import FIGURES
 
@@ -51,7 +50,7 @@ def report(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
     bag = tmp / "drive"
     rz = Path(sys.executable).parent / "rz"
     done = subprocess.run([str(rz), "graph", "--duration", "4", "--mode", "active", "--bag", str(bag)],
-                          env=ros_env(), capture_output=True, text=True, timeout=240)
+                          env=ros_env(), capture_output=True, text=True, timeout=240, check=False)
     assert done.returncode == 0, done.stdout + done.stderr
     return render_report(bag, tmp / "out")
 

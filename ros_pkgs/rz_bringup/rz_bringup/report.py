@@ -18,7 +18,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
-
 from rz_bag.errors import BagError, BagReadError
 from rz_bag.series import Series, load_series
 from rz_model.boundaries import BoundaryTable
@@ -55,6 +54,7 @@ class Run:
         unsprung_accel: Unsprung-mass acceleration [m/s^2], z up.
         bearing: W_s at each ``r_z`` sample [N].
         minimum: R_z^min at each ``r_z`` sample, from the recorded mu_px [N].
+        peaks: The two dominant spectral peaks of ``truth`` (fig 13).
     """
 
     mode: str
@@ -68,6 +68,7 @@ class Run:
     unsprung_accel: np.ndarray
     bearing: np.ndarray
     minimum: np.ndarray
+    peaks: tuple[Peak, ...] = ()
 
     @property
     def label(self) -> str:
@@ -190,6 +191,8 @@ def load_report_data(bag: Path, corner: str | None = None) -> ReportData:
     other_mode = SuspensionMode.ACTIVE if mode is SuspensionMode.PASSIVE else SuspensionMode.PASSIVE
     other_scenario = _with_mode(scenario, other_mode)
     other = _simulated_run(other_scenario, table, drive(other_scenario, duration, offset), mu_time, mu)
+    recorded, other = (dataclasses.replace(r, peaks=tuple(dominant_peaks(r.truth, rate, count=2)))
+                       for r in (recorded, other))
     passive, variable = (recorded, other) if mode is SuspensionMode.PASSIVE else (other, recorded)
 
     active = dataclasses.replace(scenario, suspension=dataclasses.replace(
@@ -214,17 +217,12 @@ def load_report_data(bag: Path, corner: str | None = None) -> ReportData:
 
 # -- summary table --------------------------------------------------------------------------------------
 
-def peaks_of(run: Run, rate_hz: float) -> list[Peak]:
-    """The two dominant spectral peaks of a run's ground-truth R_z (fig 13)."""
-    return dominant_peaks(run.truth, rate_hz, count=2)
-
-
 def _run_rows(data: ReportData) -> list[tuple[str, ...]]:
     dt = 1.0 / data.rate_hz
-    rows = []
+    rows: list[tuple[str, ...]] = []
     for run in data.runs:
         r = run.r_z
-        peaks = "; ".join(f"{p.frequency:.2f} Hz: {p.amplitude / 1e3:.2f} kN" for p in peaks_of(run, data.rate_hz))
+        peaks = "; ".join(f"{p.frequency:.2f} Hz: {p.amplitude / 1e3:.2f} kN" for p in run.peaks)
         rows.append((
             html.escape(run.label) + ("" if run.simulated else " estimate"),
             f"{r.mean() / 1e3:.3f}", f"{r.std() / 1e3:.3f}", f"{r.min() / 1e3:.3f}", f"{r.max() / 1e3:.3f}",
@@ -267,7 +265,7 @@ td,th{{border:1px solid #999;padding:3px 6px;text-align:right}} img{{max-width:1
 </head><body><h1>{html.escape(title)}</h1>
 <p>Recorded mode: {html.escape(sc.suspension.mode.value)}; soil {html.escape(sc.soil.name)}; speed
 {sc.speed * 3.6:.1f} km/h; terrain class {html.escape(str(sc.terrain.terrain_class))}, seed {sc.terrain.seed};
-{data.passive.time[-1] if data.passive.simulated else data.variable.time[-1]:.1f} s at {data.rate_hz:g} Hz.
+{data.passive.truth_time.size / data.rate_hz:.1f} s at {data.rate_hz:g} Hz.
 Runs marked "simulated" are the library driven from the bag's params.yaml over the same terrain.</p>
 <h2>Summary</h2>
 {summary_html(data)}

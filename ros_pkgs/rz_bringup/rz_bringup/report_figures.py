@@ -11,7 +11,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
-
 from rz_model.spectrum import amplitude_spectrum
 
 if TYPE_CHECKING:
@@ -200,14 +199,12 @@ def reaction_variable(data: ReportData) -> Figure:
 
 def reaction_spectrum(data: ReportData) -> Figure:
     """Fig 13: amplitude spectrum of the true R_z, 0-5 Hz, with the dominant peaks annotated."""
-    from rz_bringup.report import peaks_of
-
     fig, (ax,) = _figure()
     for run in data.runs:
         freq, amp = amplitude_spectrum(run.truth, data.rate_hz)
         keep = freq <= SPECTRUM_MAX_HZ
         ax.plot(freq[keep], amp[keep] / 1e3, marker=".", lw=1.0, color=_colour(run), label=run.label)
-        for rank, peak in enumerate(peaks_of(run, data.rate_hz)):
+        for rank, peak in enumerate(run.peaks):
             ax.axvline(peak.frequency, color=_colour(run), ls=":", lw=1.0)
             ax.annotate(f"{peak.frequency:.2f} Hz\n{peak.amplitude / 1e3:.2f} kN", (peak.frequency, 1.0),
                         xycoords=("data", "axes fraction"), xytext=(4, -14 - 26 * rank - 56 * (run is data.variable)),
@@ -224,31 +221,32 @@ def reaction_spectrum(data: ReportData) -> Figure:
 
 FIGURES: dict[str, tuple[Callable[[ReportData], Figure], str]] = {
     "fig05_profile_friction": (profile_and_friction,
-        "Height profile and peak friction mu_px over the first 10 m of the drive: lines regenerated with the "
+        ("Height profile and peak friction mu_px over the first 10 m of the drive: lines regenerated with the "
         "library from params.yaml (the terrain under the tire, 1 kHz); markers and band from the bag "
-        "(ground_truth/state ground height and peak_friction at 100 Hz, placed by the speed from params.yaml)."),
+        "(ground_truth/state ground height and peak_friction at 100 Hz, placed by the speed from params.yaml).")),
     "fig06_required_damping": (required_semi_active,
-        "Semi-active damping coefficient C_s of eq 16 that holds the sprung mass still (z_s'' = 0), simulated with "
+        ("Semi-active damping coefficient C_s of eq 16 that holds the sprung mass still (z_s'' = 0), simulated with "
         "the library from params.yaml in ideal active mode over the same terrain, 10 s; the band is the "
-        "semi-active damper's range, values beyond the 2-98 % percentiles are off scale (L' near 0)."),
+        "semi-active damper's range, values beyond the 2-98 % percentiles are off scale (L' near 0).")),
     "fig07_required_force": (required_active,
-        "Active suspension force F_sd of eq 20 that holds the sprung mass still, simulated with the library from "
-        "params.yaml in ideal active mode over the same terrain, 10 s."),
+        ("Active suspension force F_sd of eq 20 that holds the sprung mass still, simulated with the library from "
+        "params.yaml in ideal active mode over the same terrain, 10 s.")),
     "fig08_required_histograms": (required_histograms,
         "Histograms of the required C_s (left, within its 2-98 % percentiles) and F_sd (right) of figs 6 and 7."),
     "fig09_sprung_acceleration": (sprung_acceleration,
-        "Sprung-mass acceleration (z up): the bag's mode from its ground_truth/state (100 Hz), the other mode "
-        "simulated with the library from params.yaml over the same terrain (1 kHz, dashed)."),
+        ("Sprung-mass acceleration (z up): the bag's mode from its ground_truth/state (100 Hz), the other mode "
+        "simulated with the library from params.yaml over the same terrain (1 kHz, dashed).")),
     "fig10_unsprung_acceleration": (unsprung_acceleration,
-        "Unsprung-mass acceleration (z up): the bag's mode from its ground_truth/state (100 Hz), the other mode "
-        "simulated with the library from params.yaml over the same terrain (1 kHz, dashed)."),
+        ("Unsprung-mass acceleration (z up): the bag's mode from its ground_truth/state (100 Hz), the other mode "
+        "simulated with the library from params.yaml over the same terrain (1 kHz, dashed).")),
     "fig11_reaction_passive": (reaction_passive,
-        "R_z with passive damping and its boundaries W_s (at each R_z), R_z^min (from the recorded mu_px, the "
-        "window minimum) and 0.2 R_z,s; recorded if the bag is passive (estimate and ground truth), else simulated."),
+        ("R_z with passive damping and its boundaries W_s (at each R_z), R_z^min (from the recorded mu_px, the "
+        "window minimum) and 0.2 R_z,s; recorded if the bag is passive (estimate and ground truth), else simulated.")),
     "fig12_reaction_variable": (reaction_variable,
-        "R_z with variable (semi-active or active) damping and the same three boundaries; recorded if the bag is "
-        "in that mode (estimate and ground truth), else simulated with the library (ideal active)."),
+        ("R_z with variable (semi-active or active) damping and the same three boundaries; recorded if the bag is "
+        "in that mode (estimate and ground truth), else simulated with the library in active mode (with the "
+        "params.yaml force limit; 0 = ideal).")),
     "fig13_reaction_spectrum": (reaction_spectrum,
-        "Amplitude spectrum of the true R_z (bag ground truth, or simulated), 0-5 Hz, symlog scale; annotations "
-        "are the two dominant peaks from rz_model.spectrum.dominant_peaks (Welch RMS-equivalent amplitude)."),
+        ("Amplitude spectrum of the true R_z (bag ground truth, or simulated), 0-5 Hz, log scale; the dotted lines "
+        "are the two dominant peaks from rz_model.spectrum.dominant_peaks (Welch RMS-equivalent amplitude).")),
 }
