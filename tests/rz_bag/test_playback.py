@@ -10,7 +10,7 @@ import pytest
 from rz_bag.errors import BagError
 from rz_bag.metadata import QosProfile, TopicInfo
 from rz_bag.playback import PlaybackOptions, Schedule, parse_remap
-from rz_bag.reader import open_bag
+from rz_bag.reader import BagContents, open_bag
 from rz_bag.writer import BagWriter
 
 T0 = 1_700_000_000_000_000_000
@@ -35,11 +35,11 @@ def write_bag(directory: Path) -> Path:
 
 
 @pytest.fixture
-def bag(tmp_path: Path):  # noqa: ANN201
+def bag(tmp_path: Path) -> BagContents:
     return open_bag(write_bag(tmp_path / "bag"))
 
 
-def test_all_topics_in_log_time_order_at_rate_one(bag) -> None:  # noqa: ANN001
+def test_all_topics_in_log_time_order_at_rate_one(bag: BagContents) -> None:
     out = list(Schedule(bag, PlaybackOptions()))
     assert len(out) == 16
     assert [m.log_time_ns for m in out] == sorted(m.log_time_ns for m in out)
@@ -50,7 +50,7 @@ def test_all_topics_in_log_time_order_at_rate_one(bag) -> None:  # noqa: ANN001
     assert {m.topic: m.type for m in out} == TYPES
 
 
-def test_rate_divides_the_offsets(bag) -> None:  # noqa: ANN001
+def test_rate_divides_the_offsets(bag: BagContents) -> None:
     one = list(Schedule(bag, PlaybackOptions()))
     two = list(Schedule(bag, PlaybackOptions(rate=2.0)))
     half = list(Schedule(bag, PlaybackOptions(rate=0.5)))
@@ -59,7 +59,7 @@ def test_rate_divides_the_offsets(bag) -> None:  # noqa: ANN001
     assert [m.data for m in one] == [m.data for m in two]
 
 
-def test_start_offset_skips_and_shifts(bag) -> None:  # noqa: ANN001
+def test_start_offset_skips_and_shifts(bag: BagContents) -> None:
     out = list(Schedule(bag, PlaybackOptions(start_offset=0.3, rate=2.0)))
     assert min(m.log_time_ns for m in out) == T0 + 300_000_000
     assert len(out) == 8 + 3 + 1  # /a 0.3..1.0, /b 0.3 0.55 0.8, /c
@@ -70,7 +70,7 @@ def test_start_offset_skips_and_shifts(bag) -> None:  # noqa: ANN001
     assert schedule.bag_time_ns(99.0) == T0 + 1_000_000_000
 
 
-def test_topics_filter_and_remap(bag) -> None:  # noqa: ANN001
+def test_topics_filter_and_remap(bag: BagContents) -> None:
     schedule = Schedule(bag, PlaybackOptions(topics=("/b", "/c"), remaps={"/b": "/x/b", "/a": "/unused"}))
     out = list(schedule)
     assert [m.topic for m in out] == ["/x/b"] * 4 + ["/c"]
@@ -80,7 +80,7 @@ def test_topics_filter_and_remap(bag) -> None:  # noqa: ANN001
     assert schedule.outputs[0].offered_qos_profiles[0].depth == 7
 
 
-def test_unknown_topic_and_conflicting_remap_are_refused(bag) -> None:  # noqa: ANN001
+def test_unknown_topic_and_conflicting_remap_are_refused(bag: BagContents) -> None:
     with pytest.raises(BagError, match="/nope"):
         Schedule(bag, PlaybackOptions(topics=("/a", "/nope")))
     with pytest.raises(BagError, match="already carries"):
@@ -90,7 +90,7 @@ def test_unknown_topic_and_conflicting_remap_are_refused(bag) -> None:  # noqa: 
     assert len(merged.outputs[0].offered_qos_profiles) == 2
 
 
-def test_loop_repeats_the_window_back_to_back(bag) -> None:  # noqa: ANN001
+def test_loop_repeats_the_window_back_to_back(bag: BagContents) -> None:
     schedule = Schedule(bag, PlaybackOptions(loop=True, rate=2.0, start_offset=0.5))
     once = list(Schedule(bag, PlaybackOptions(rate=2.0, start_offset=0.5)))
     assert schedule.period_s == pytest.approx(0.25)
@@ -104,7 +104,7 @@ def test_loop_repeats_the_window_back_to_back(bag) -> None:  # noqa: ANN001
     assert schedule.bag_time_ns(0.3) == T0 + 600_000_000  # 0.05 s into the second pass, at rate 2
 
 
-def test_loop_over_nothing_ends(bag) -> None:  # noqa: ANN001
+def test_loop_over_nothing_ends(bag: BagContents) -> None:
     assert list(Schedule(bag, PlaybackOptions(loop=True, start_offset=5.0))) == []
 
 

@@ -6,9 +6,11 @@ child process; the test's own rclpy context, in the same isolated domain, collec
 
 from __future__ import annotations
 
+import itertools
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -56,10 +58,10 @@ class Collector:
         self.subscriptions = {t: self.node.create_subscription(cls, t, self._keeper(t), qos)
                               for t, (cls, qos) in topics.items()}
 
-    def _keeper(self, topic: str):  # noqa: ANN202
+    def _keeper(self, topic: str) -> Callable[[Any], None]:
         return lambda msg: self.received[topic].append((time.monotonic(), msg))
 
-    def spin_until(self, done, timeout: float) -> None:  # noqa: ANN001
+    def spin_until(self, done: Callable[[], bool], timeout: float) -> None:
         deadline = time.monotonic() + timeout
         while not done() and time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.01)
@@ -206,8 +208,8 @@ def test_clock_publishes_the_bag_time_monotonically(drive: Path) -> None:
     last = max(m.log_time_ns for m in open_bag(drive).messages(["/fl/peak_friction"]))
     clock = [int(m.clock.sec) * 1_000_000_000 + int(m.clock.nanosec) for _, m in collector.received["/clock"]]
     arrivals = [t for t, _ in collector.received["/clock"]]
-    steps = [b - a for a, b in zip(clock, clock[1:])]
-    gaps = sorted(b - a for a, b in zip(arrivals, arrivals[1:]))
+    steps = [b - a for a, b in itertools.pairwise(clock)]
+    gaps = sorted(b - a for a, b in itertools.pairwise(arrivals))
     print(f"/clock: {len(clock)} messages in {wall:.2f} s, median gap {gaps[len(gaps) // 2] * 1e3:.1f} ms")
     assert len(clock) > info.duration_ns / 1e9 / 2 / 0.01  # at least every 10 ms while playing the ~3 s
     assert all(s > 0 for s in steps)

@@ -76,8 +76,8 @@ class Player(Node):
         offset = self._declare("start_offset", 0.0, "bag seconds to skip from the start", _floats(0.0, 1e9))
         topics = self._declare("topics", Parameter.Type.STRING_ARRAY, "topics to play; unset plays all")
         remaps = self._declare("remaps", Parameter.Type.STRING_ARRAY, "'from:=to' output topic renames")
-        loop = self._declare("loop", False, "repeat the bag forever")  # noqa: FBT003
-        clock = self._declare("clock", False, "publish the bag time on /clock")  # noqa: FBT003
+        loop = self._declare("loop", False, "repeat the bag forever")
+        clock = self._declare("clock", False, "publish the bag time on /clock")
         self._wait_count = int(self._declare("wait_for_subscribers", 0, "subscriptions each reliable output "
                                              "topic needs before the first message", IntegerRange(
                                                  from_value=0, to_value=1000, step=1)))
