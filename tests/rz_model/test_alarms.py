@@ -61,3 +61,14 @@ def test_worst_case_keeps_the_smallest_margins() -> None:
     assert margins[0] == pytest.approx(table.at(16000.0, 0.3)[0] - 16000.0)
     assert margins[2] == pytest.approx(9000.0 - table.steering)
     assert window.count == 0 and window.margins[0] == np.inf
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_run_fast_forward_equals_sample_by_sample(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    margins = np.repeat(rng.normal(300.0, 400.0, size=400), rng.integers(1, 60, size=400))
+    fast = BoundaryAlarm(warn_margin=200.0, hysteresis=30.0, raise_samples=3, clear_samples=25)
+    slow = BoundaryAlarm(warn_margin=200.0, hysteresis=30.0, raise_samples=3, clear_samples=25)
+    expected = [int(slow.update(float(m))) for m in margins]
+    assert fast.run(margins).tolist() == expected
+    assert len(set(expected)) == 3

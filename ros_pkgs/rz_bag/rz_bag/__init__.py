@@ -9,8 +9,10 @@ Module map:
 * :mod:`rz_bag.reader`: :func:`~rz_bag.reader.open_bag`, reading and truncation recovery.
 * :mod:`rz_bag.endpoints`: rclpy-side conversions (offered QoS, subscription QoS, message classes).
 * :mod:`rz_bag.recorder_node`: the ``recorder`` node.
+* :mod:`rz_bag.series`, :mod:`rz_bag.columns`: recorded topics as numpy series (bulk CDR decoding).
+* :mod:`rz_bag.playback`: the replay schedule; :mod:`rz_bag.player_node`: the ``player`` node.
 
-Only :mod:`rz_bag.endpoints` and :mod:`rz_bag.recorder_node` import rclpy.
+Only :mod:`rz_bag.endpoints`, :mod:`rz_bag.recorder_node` and :mod:`rz_bag.player_node` import rclpy.
 """
 
 from __future__ import annotations

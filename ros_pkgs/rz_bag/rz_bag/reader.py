@@ -169,6 +169,7 @@ def _finished_summary(file: Path) -> tuple[bool, Summary | None]:
         with file.open("rb") as stream:
             if file.stat().st_size < 2 * len(_MAGIC) or _tail(stream) != _MAGIC:
                 return False, None
+            stream.seek(0)  # the reader starts from the stream's position
             return True, make_reader(stream).get_summary()
     except _DAMAGE:
         return False, None

@@ -105,6 +105,12 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.add_argument("--json", help="write the full result here")
     analyze.set_defaults(func=_analyze)
 
+    from rz_bringup.replay_cli import add_replay_parser
+    from rz_bringup.report import add_report_parser
+
+    add_replay_parser(sub)
+    add_report_parser(sub)
+
     node = sub.add_parser("node", help="run one node: corner_sim, observer, monitor or recorder")
     node.add_argument("name", help="node executable")
     node.add_argument("ros_args", nargs=argparse.REMAINDER, help="--ros-args ... as for ros2 run")

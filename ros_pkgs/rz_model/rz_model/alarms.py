@@ -21,6 +21,8 @@ from dataclasses import dataclass
 from enum import IntEnum
 from typing import ClassVar
 
+import numpy as np
+
 from rz_model.params import _num, _Validated
 
 __all__ = ["BOUNDARIES", "AlarmParams", "BoundaryAlarm", "Level", "describe"]
@@ -124,6 +126,44 @@ class BoundaryAlarm:
         else:
             self._up = self._down = 0
         return self.level
+
+    def run(self, margins: np.ndarray) -> np.ndarray:
+        """Levels after each of a series of margins; the same as calling :meth:`update` on each.
+
+        Samples clear of every threshold (margin >= warn + hysteresis) can only hold OK or count
+        down towards it, so such stretches are filled in one step; only the samples near a
+        threshold go through :meth:`update`.
+        """
+        m = np.asarray(margins, dtype=float)
+        levels = np.empty(m.size, dtype=np.int8)
+        quiet = m >= self.warn_margin + self.hysteresis
+        edges = np.flatnonzero(np.diff(np.concatenate([[False], quiet, [False]]).view(np.int8)))
+        starts, stops = edges[0::2], edges[1::2]
+        position = 0
+        for start, stop in zip(starts.tolist(), stops.tolist()):
+            for k in range(position, start):  # near a threshold: sample by sample
+                levels[k] = self.update(float(m[k]))
+            self._quiet(levels, start, stop)
+            position = stop
+        for k in range(position, m.size):
+            levels[k] = self.update(float(m[k]))
+        return levels
+
+    def _quiet(self, levels: np.ndarray, start: int, stop: int) -> None:
+        """A stretch where the candidate is OK throughout."""
+        if self.level is Level.OK:
+            levels[start:stop] = Level.OK
+            self._up = self._down = 0
+            return
+        self._up = 0
+        switch = start + self.clear_samples - self._down - 1  # the sample at which the level drops to OK
+        if switch >= stop:
+            levels[start:stop] = self.level
+            self._down += stop - start
+            return
+        levels[start:switch] = self.level
+        levels[switch:stop] = Level.OK
+        self.level, self._down = Level.OK, 0
 
     def reset(self) -> None:
         """Back to OK with no pending change."""

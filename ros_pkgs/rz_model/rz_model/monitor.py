@@ -75,10 +75,8 @@ class MarginMonitor:
         out: dict[str, np.ndarray] = {"bearing_capacity": bounds.bearing_capacity,
                                       "minimum_reaction": bounds.minimum_reaction}
         for b in BOUNDARIES:
-            alarm = self.alarms[b]
-            update = alarm.update
             out[f"{b}_margin"] = margins[b]
-            out[f"{b}_level"] = np.fromiter((update(m) for m in margins[b].tolist()), dtype=np.int8, count=r.size)
+            out[f"{b}_level"] = self.alarms[b].run(margins[b])
         return out
 
 

@@ -1,0 +1,82 @@
+"""Throughput of ``rz analyze`` on one hour of 1 kHz single-corner data, beside raw reads of the same bag.
+
+The bag is written with the graph's own encoders and writer from a library simulation
+(travel and ground truth at 1 kHz, peak friction at 100 Hz), so it has the layout of a
+recorded drive without an hour of wall time. Usage: ``python bench/bench_analyze.py [seconds]``.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+from mcap.reader import make_reader
+from rosbags.rosbag2 import Reader
+
+from rz_bag.metadata import TopicInfo
+from rz_bag.writer import BagWriter
+from rz_bringup.analyze import analyze_bag
+from rz_model.params import SuspensionParams
+from rz_model.scenario import Scenario, drive
+from rz_model.sensor import SensorParams, TravelSensor
+from rz_model.terrain import TerrainParams
+from rz_ros.cdr import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+
+
+def write_bag(bag: Path, seconds: float) -> int:
+    scenario = Scenario(suspension=SuspensionParams(mode="active"),
+                        terrain=TerrainParams(length=seconds * 40 / 3.6 + 100.0))
+    run = drive(scenario, seconds)
+    travel = TravelSensor(SensorParams()).measure(run.trajectory.travel).tolist()
+    force = run.trajectory.damper_force.tolist()
+    truth = run.trajectory.normal_reaction.tolist()
+    mu = run.peak_friction
+    t0 = 1_800_000_000_000_000_000
+    with BagWriter(bag) as writer:
+        ch_travel = writer.add_topic(TopicInfo("/fl/suspension/travel", "sensor_msgs/msg/JointState"))
+        ch_truth = writer.add_topic(TopicInfo("/fl/ground_truth/normal_reaction", "geometry_msgs/msg/WrenchStamped"))
+        ch_mu = writer.add_topic(TopicInfo("/fl/peak_friction", "geometry_msgs/msg/Vector3Stamped"))
+        for k in range(len(truth)):
+            ns = t0 + k * 1_000_000
+            sec, nanosec = divmod(ns, 1_000_000_000)
+            writer.write(ch_travel, ns, encode_joint_state(sec, nanosec, b"", b"fl_suspension", travel[k], force[k]))
+            writer.write(ch_truth, ns, encode_wrench_stamped(sec, nanosec, b"fl_contact", truth[k]))
+            if (k + 1) % 10 == 0:
+                w = mu[k - 9:k + 1]
+                writer.write(ch_mu, ns, encode_vector3_stamped(sec, nanosec, b"fl_contact", w.min(), w.mean(), w.max()))
+        count = writer.message_count
+    params = {"/**": {"ros__parameters": {"suspension": {"mode": "active"}}}}
+    (bag / "params.yaml").write_text(yaml.safe_dump(params))
+    return count
+
+
+def main() -> None:
+    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 3600.0
+    with tempfile.TemporaryDirectory() as tmp:
+        bag = Path(tmp) / "hour"
+        start = time.perf_counter()
+        count = write_bag(bag, seconds)
+        print(f"wrote {count} messages ({seconds:g} s of one corner) in {time.perf_counter() - start:.1f} s")
+        mcap_file = next(bag.glob("*.mcap"))
+        start = time.perf_counter()
+        with mcap_file.open("rb") as f:
+            n = sum(1 for _ in make_reader(f).iter_messages())
+        mcap_s = time.perf_counter() - start
+        start = time.perf_counter()
+        with Reader(bag) as reader:
+            m = sum(1 for _ in reader.messages())
+        rosbags_s = time.perf_counter() - start
+        start = time.perf_counter()
+        result = analyze_bag(bag)
+        analyze_s = time.perf_counter() - start
+        assert n == m == count and result["corners"]["fl"]["samples"] == int(seconds * 1000)
+    print(f"{'path':<28}{'wall s':>8}{'msg/s':>12}{'x real time':>13}{'vs mcap read':>14}")
+    for name, wall in (("mcap raw read", mcap_s), ("rosbags raw read", rosbags_s), ("rz analyze", analyze_s)):
+        print(f"{name:<28}{wall:>8.1f}{count / wall:>12.0f}{seconds / wall:>13.0f}{mcap_s / wall:>14.2f}")
+
+
+if __name__ == "__main__":
+    main()
