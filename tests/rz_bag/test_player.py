@@ -211,7 +211,26 @@ def test_clock_publishes_the_bag_time_monotonically(drive: Path) -> None:
     steps = [b - a for a, b in itertools.pairwise(clock)]
     gaps = sorted(b - a for a, b in itertools.pairwise(arrivals))
     print(f"/clock: {len(clock)} messages in {wall:.2f} s, median gap {gaps[len(gaps) // 2] * 1e3:.1f} ms")
-    assert len(clock) > info.duration_ns / 1e9 / 2 / 0.01  # at least every 10 ms while playing the ~3 s
+    # Published every 5 ms; /clock is best effort (keep last 1), so a loaded machine may drop some:
+    # require a median gap under 15 ms and at least 60 % of one message per 10 ms of playback.
+    assert gaps[len(gaps) // 2] < 0.015
+    assert len(clock) > 0.6 * info.duration_ns / 1e9 / 2 / 0.01
     assert all(s > 0 for s in steps)
     assert info.starting_time_ns <= clock[0] < info.starting_time_ns + 0.5e9
     assert clock[-1] == pytest.approx(last, abs=0.05e9)  # up to the last message played
+
+
+@pytest.mark.parametrize("name", ["passive", "active"])
+def test_sample_bags_replay(name: str) -> None:
+    bag = Path(__file__).parents[2] / "bags" / "samples" / name
+    env = ros_env()
+    collector = Collector(env, {"/fl/margins": (Vector3Stamped, WINDOW_QOS),
+                                "/fl/normal_reaction": (WrenchStamped, SAMPLE_QOS)})
+    try:
+        replay(collector, env, str(bag), "--topics", "/fl/margins", "/fl/normal_reaction", "--rate", "5",
+               "--wait-for-subscribers", "1")
+    finally:
+        collector.close()
+    for topic in ("/fl/margins", "/fl/normal_reaction"):
+        got = [stamp_ns(m) for _, m in collector.received[topic]]
+        assert got == [stamp_ns(m) for m in recorded(bag, topic)] and len(got) > 100
