@@ -14,7 +14,12 @@ from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+import struct
+from pathlib import Path
+
 import numpy as np
+import zstandard
+from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 
 from rz_bag.reader import BagContents
@@ -31,6 +36,7 @@ __all__ = ["Columns", "read_columns"]
 _JOINT_STATE = "sensor_msgs/msg/JointState"
 _WRENCH = "geometry_msgs/msg/WrenchStamped"
 _VECTOR3 = "geometry_msgs/msg/Vector3Stamped"
+_ZSTD = zstandard.ZstdDecompressor()
 _COLUMNS = {_JOINT_STATE: ("position", "effort"), _WRENCH: ("force_z",), _VECTOR3: ("x", "y", "z")}
 
 
@@ -59,18 +65,21 @@ def _doubles(matrix: np.ndarray, offset: int) -> np.ndarray:
     return matrix[:, offset:offset + 8].copy().view("<f8")[:, 0]
 
 
-def _bulk(type_name: str, datas: list[bytes]) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+def _bulk(type_name: str, datas: list[bytes], matrix: np.ndarray | None = None
+          ) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
     first = datas[0]
     length = len(first)
-    if any(len(d) != length for d in datas):
-        return None
-    matrix = np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), length)
+    if matrix is None:
+        if any(len(d) != length for d in datas):
+            return None
+        matrix = np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), length)
+    count = matrix.shape[0]
     if type_name == _JOINT_STATE:
         _, pos, eff = joint_state_layout(first)
         # The bytes before the position (stamp aside) hold the frame, the name and the counts: all equal.
         if not (matrix[:, 12:pos] == matrix[0, 12:pos]).all():
             return None
-        effort = _doubles(matrix, eff) if eff is not None else np.full(len(datas), np.nan)
+        effort = _doubles(matrix, eff) if eff is not None else np.full(count, np.nan)
         return _stamps(matrix), {"position": _doubles(matrix, pos), "effort": effort}
     names = _COLUMNS[type_name]
     return _stamps(matrix), {n: _doubles(matrix, stamped_double_offset(first, i + (2 if type_name == _WRENCH else 0)))
@@ -93,6 +102,53 @@ def _one_by_one(type_name: str, datas: list[bytes]) -> tuple[np.ndarray, dict[st
     return stamps, fields
 
 
+def _chunk_columns(file: Path, topics: frozenset[str]) -> dict[str, tuple[str, list[np.ndarray]]] | None:
+    """Per topic, its message payloads as byte matrices, gathered chunk by chunk with the MCAP message indexes.
+
+    Each chunk's MessageIndex gives every message's offset in the decompressed records; when
+    all of a topic's messages in a chunk have the same length (the graph's always do), numpy
+    gathers them in one step.  Returns None where this does not apply (no summary, an
+    unknown compression, varying lengths); the caller then reads message by message.
+    """
+    with file.open("rb") as stream:
+        try:
+            summary = make_reader(stream).get_summary()
+        except Exception:  # noqa: BLE001 - any unreadable summary means: take the general path
+            return None
+        if summary is None or not summary.chunk_indexes:
+            return None
+        wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
+        types = {cid: summary.schemas[ch.schema_id].name for cid, ch in summary.channels.items() if cid in wanted}
+        parts: dict[str, tuple[str, list[np.ndarray]]] = {t: (types[c], []) for c, t in wanted.items()}
+        for index in sorted(summary.chunk_indexes, key=lambda i: i.message_start_time):
+            if index.compression not in ("zstd", "") or not set(index.message_index_offsets) & set(wanted):
+                if index.compression not in ("zstd", ""):
+                    return None
+                continue
+            stream.seek(index.chunk_start_offset)
+            record = stream.read(index.chunk_length + 9)
+            (name_len,) = struct.unpack_from("<I", record, 9 + 28)
+            start = 9 + 32 + name_len + 8
+            data = record[start:start + index.compressed_size]
+            raw = _ZSTD.decompress(data, max_output_size=index.uncompressed_size) if index.compression else data
+            chunk = np.frombuffer(raw, dtype=np.uint8)
+            for cid, offset in index.message_index_offsets.items():
+                if cid not in wanted:
+                    continue
+                stream.seek(offset)
+                head = stream.read(15)
+                (pairs_len,) = struct.unpack_from("<I", head, 11)
+                pairs = np.frombuffer(stream.read(pairs_len), dtype="<u8").reshape(-1, 2)
+                at = pairs[:, 1].astype(np.int64)
+                lengths = chunk[(at + 1)[:, None] + np.arange(8)].copy().view("<u8")[:, 0]
+                if at.size and not (lengths == lengths[0]).all():
+                    return None
+                if at.size:
+                    size = int(lengths[0]) - 22  # channel, sequence, log and publish times precede the data
+                    parts[wanted[cid]][1].append(chunk[(at + 31)[:, None] + np.arange(size)])
+        return parts
+
+
 def _raw_messages(contents: BagContents, topics: frozenset[str]) -> Iterable[tuple[str, str, bytes]]:
     """(topic, type, data) in log-time order: rosbags' reader (~3x faster) for an intact bag, ours otherwise."""
     if not contents.truncations and (contents.directory / "metadata.yaml").is_file():
@@ -105,11 +161,30 @@ def _raw_messages(contents: BagContents, topics: frozenset[str]) -> Iterable[tup
         yield msg.topic, msg.type, msg.data
 
 
+def _from_matrix(type_name: str, matrix: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    return _bulk(type_name, [bytes(matrix[0])], matrix=matrix)
+
+
 def read_columns(contents: BagContents, topics: Iterable[str]) -> dict[str, Columns]:
     """Read ``topics`` (JointState, WrenchStamped or Vector3Stamped) of a bag into columns."""
+    wanted = frozenset(topics)
+    if not contents.truncations and len(contents.files) == 1:
+        parts = _chunk_columns(contents.files[0], wanted)
+        if parts is not None:
+            out = {}
+            for topic, (type_name, blocks) in parts.items():
+                if type_name not in _COLUMNS or not blocks:
+                    continue
+                matrix = np.concatenate(blocks) if len(blocks) > 1 else blocks[0]
+                decoded = _from_matrix(type_name, matrix)
+                if decoded is None:
+                    break
+                out[topic] = Columns(topic, type_name, *decoded)
+            else:
+                return out
     raw: dict[str, list[bytes]] = defaultdict(list)
     types: dict[str, str] = {}
-    for topic, type_name, data in _raw_messages(contents, frozenset(topics)):
+    for topic, type_name, data in _raw_messages(contents, wanted):
         if type_name in _COLUMNS:
             raw[topic].append(data)
             types[topic] = type_name
