@@ -28,11 +28,12 @@ class Excursions:
     durations: list[float]
 
     def as_dict(self) -> dict[str, object]:
-        """JSON-ready form (durations summarised: max and median)."""
+        """JSON-ready form: totals, max and median duration, and every duration."""
         d = np.asarray(self.durations)
         return {"time_s": self.time, "count": self.count,
                 "max_duration_s": float(d.max()) if d.size else 0.0,
-                "median_duration_s": float(np.median(d)) if d.size else 0.0}
+                "median_duration_s": float(np.median(d)) if d.size else 0.0,
+                "durations_s": [round(x, 6) for x in self.durations]}
 
 
 def excursions(margin: np.ndarray, dt: float) -> Excursions:
