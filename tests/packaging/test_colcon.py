@@ -19,7 +19,7 @@ EXPECTED = {
     "rz_bringup": ["rz"],
     "rz_observer": ["observer"],
     "rz_monitor": ["monitor"],
-    "rz_bag": ["recorder"],
+    "rz_bag": ["recorder", "player"],
     "sim_publisher": ["corner_sim"],
 }
 SHARE_FILES = {"rz_bringup": ["launch/graph.launch.yaml", "launch/corner.launch.yaml", "config/default.yaml"]}
