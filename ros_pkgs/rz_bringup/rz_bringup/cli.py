@@ -69,6 +69,18 @@ def _analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    import os
+    from pathlib import Path
+
+    from rz_bringup.sweep import run_sweep
+
+    workers = args.workers or os.cpu_count() or 1
+    added = run_sweep(Path(args.grid), Path(args.db), workers, limit=args.limit, filters=args.where)
+    print(f"rz sweep: {added} rows added to {args.db}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``rz`` and its subcommands."""
     parser = argparse.ArgumentParser(prog="rz", description="Wheel normal reaction and its limits on soft soil.")
@@ -104,6 +116,15 @@ def build_parser() -> argparse.ArgumentParser:
     analyze.add_argument("--estimator", help="kalman, kalman_kinematic, super_twisting or finite_difference")
     analyze.add_argument("--json", help="write the full result here")
     analyze.set_defaults(func=_analyze)
+
+    sweep = sub.add_parser("sweep", help="evaluate a grid of scenarios into the SQLite reference-value database")
+    sweep.add_argument("grid", help="grid YAML: axes soil, terrain_class, speed_kph, mode, vehicle_scale, "
+                       "estimator, noise_mm, seed; scalars duration_s, rate_hz")
+    sweep.add_argument("--db", default="reference_values.sqlite", help="database file (default reference_values.sqlite)")
+    sweep.add_argument("--workers", type=int, default=0, help="local worker processes (default: all cores)")
+    sweep.add_argument("--limit", type=int, help="run at most this many missing points")
+    sweep.add_argument("--where", action="append", default=[], help="key=value filter on grid points (repeatable)")
+    sweep.set_defaults(func=_sweep)
 
     from rz_bringup.replay_cli import add_replay_parser
     from rz_bringup.report import add_report_parser

@@ -1,0 +1,58 @@
+"""rz sweep: into SQLite, resumable after a kill, never corrupt."""
+
+from __future__ import annotations
+
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from graph_helpers import rz
+from rz_bringup.sweep_db import ReferenceDb
+
+GRID = "soil: [norfolk_sandy_loam, dry_sand]\nmode: [passive, active]\nseed: [0, 1, 2, 3, 4]\nvehicle_scale: [0.5, 1.0]\nduration_s: 4\n"
+
+
+def test_sweep_fills_the_database_and_a_rerun_adds_nothing(tmp_path: Path) -> None:
+    grid = tmp_path / "grid.yaml"
+    grid.write_text(GRID)
+    db = tmp_path / "ref.sqlite"
+    done = rz("sweep", str(grid), "--db", str(db), "--workers", "2", "--limit", "8")
+    assert done.returncode == 0, done.stderr
+    assert len(ReferenceDb(db).rows()) == 8
+    done = rz("sweep", str(grid), "--db", str(db), "--where", "mode=active")
+    assert done.returncode == 0, done.stderr
+    rows = ReferenceDb(db).rows()
+    assert len([r for r in rows if r["mode"] == "active"]) == 20  # 2 soils x 2 scales x 5 seeds
+    assert len(rows) == 28  # the 8 passive rows of the first run stay
+    again = rz("sweep", str(grid), "--db", str(db), "--where", "mode=active")
+    assert "0 rows added" in again.stdout
+
+
+def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path: Path) -> None:
+    grid = tmp_path / "grid.yaml"
+    grid.write_text(GRID)
+    db = tmp_path / "ref.sqlite"
+    proc = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "sweep", str(grid), "--db", str(db),
+                             "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        time.sleep(0.2)
+        if db.exists():
+            with sqlite3.connect(db) as c:
+                if c.execute("SELECT COUNT(*) FROM reference_values").fetchone()[0] >= 5:
+                    break
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    with sqlite3.connect(db) as c:
+        assert c.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+        partial = c.execute("SELECT COUNT(*) FROM reference_values").fetchone()[0]
+    assert 5 <= partial < 40
+    done = rz("sweep", str(grid), "--db", str(db), "--workers", "2")
+    assert done.returncode == 0, done.stderr
+    rows = ReferenceDb(db).rows()
+    keys = {(r["soil"], r["mode"], r["seed"], r["vehicle_scale"]) for r in rows}
+    assert len(rows) == len(keys) == 40
+    assert f"{40 - partial} rows added" in done.stdout
