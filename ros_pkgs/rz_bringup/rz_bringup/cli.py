@@ -76,8 +76,53 @@ def _sweep(args: argparse.Namespace) -> int:
     from rz_bringup.sweep import run_sweep
 
     workers = args.workers or os.cpu_count() or 1
-    added = run_sweep(Path(args.grid), Path(args.db), workers, limit=args.limit, filters=args.where)
+    if args.scheduler:
+        from distributed import Client  # a Dask cluster through its concurrent.futures executor
+
+        with Client(args.scheduler) as client:
+            workers = max(1, sum(client.nthreads().values()))
+            added = run_sweep(Path(args.grid), Path(args.db), workers, limit=args.limit, filters=args.where,
+                              executor=client.get_executor())
+    else:
+        added = run_sweep(Path(args.grid), Path(args.db), workers, limit=args.limit, filters=args.where)
     print(f"rz sweep: {added} rows added to {args.db}")
+    return 0
+
+
+def _db(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rz_bringup import reference
+    from rz_bringup.sweep_db import ReferenceDb
+
+    if not Path(args.db).is_file():
+        print(f"rz: error: no database at {args.db}", file=sys.stderr)
+        return 2
+    db = ReferenceDb(args.db)
+    try:
+        if args.db_command == "query":
+            filters = {"soil": args.soil, "speed_kph": args.speed, "mode": args.mode,
+                       "terrain_class": args.terrain_class, "vehicle_scale": args.vehicle_scale}
+            rows = reference.query(db, filters)
+            columns = ["soil", "terrain_class", "speed_kph", "mode", "vehicle_scale", "seed", "r_z_p1_n",
+                       "r_z_p99_n", "static_bearing_capacity_n", "bearing_exceedance_fraction",
+                       "dominant_frequency_hz"]
+            print(" ".join(f"{c:>14.14}" for c in columns))
+            for row in rows:
+                print(" ".join(f"{row[c]:>14.6g}" if isinstance(row[c], float) else f"{str(row[c]):>14.14}"
+                               for c in columns))
+            print(f"{len(rows)} rows")
+        elif args.db_command == "limits":
+            fixed = {"terrain_class": args.terrain_class, "vehicle_scale": args.vehicle_scale}
+            limits = reference.interpolate_limits(db, args.soil, args.speed, args.mode,
+                                                  {k: v for k, v in fixed.items() if v is not None})
+            for key, value in limits.items():
+                print(f"{key:<32}{value:.6g}")
+        else:
+            for path in reference.plot(db, Path(args.out)):
+                print(path)
+    finally:
+        db.close()
     return 0
 
 
@@ -124,7 +169,25 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--workers", type=int, default=0, help="local worker processes (default: all cores)")
     sweep.add_argument("--limit", type=int, help="run at most this many missing points")
     sweep.add_argument("--where", action="append", default=[], help="key=value filter on grid points (repeatable)")
+    sweep.add_argument("--scheduler", help="Dask scheduler address (tcp://host:port) to run the points on")
     sweep.set_defaults(func=_sweep)
+
+    db = sub.add_parser("db", help="query, interpolate and plot the reference-value database")
+    db_sub = db.add_subparsers(dest="db_command", required=True)
+    for name, text in (("query", "print the matching rows"),
+                       ("limits", "interpolate the reference values at a speed (linear between grid speeds)"),
+                       ("plot", "exceedance against speed per soil, R_z quantiles against vehicle scale (PNG)")):
+        cmd = db_sub.add_parser(name, help=text)
+        cmd.add_argument("--db", default="reference_values.sqlite", help="database file")
+        if name == "plot":
+            cmd.add_argument("--out", default="reference_plots", help="output directory")
+            continue
+        cmd.add_argument("--soil", required=name == "limits")
+        cmd.add_argument("--speed", type=float, required=name == "limits", help="[km/h]")
+        cmd.add_argument("--mode", required=name == "limits")
+        cmd.add_argument("--terrain-class")
+        cmd.add_argument("--vehicle-scale", type=float)
+    db.set_defaults(func=_db)
 
     from rz_bringup.replay_cli import add_replay_parser
     from rz_bringup.report import add_report_parser

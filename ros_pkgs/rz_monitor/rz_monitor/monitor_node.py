@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.node import Node
@@ -15,7 +16,7 @@ from rz_model.config import build_group, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.params import Range
 from rz_model.monitor import MarginMonitor, MonitorSample, WorstCase
-from rz_model.scenario import static_peak_friction
+from rz_model.scenario import Scenario, static_peak_friction
 from rz_ros import topics
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
 from rz_ros.parameters import (
@@ -31,18 +32,36 @@ from rz_ros.spin import run_node
 TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "steering"}
 
 
+def _reference_warn(path: str, scenario: Scenario) -> dict[str, float]:
+    from rz_bringup.reference import interpolate_limits, warn_fractions
+    from rz_bringup.sweep_db import ReferenceDb
+
+    if not Path(path).is_file():
+        raise ParameterError("reference_db", path, "an existing rz sweep database")
+    db = ReferenceDb(path)
+    try:
+        limits = interpolate_limits(db, scenario.soil.name, scenario.speed * 3.6, scenario.suspension.mode.value)
+    except ParameterError as err:
+        raise ParameterError("reference_db", path, f"a database covering this soil, mode and speed ({err})") from None
+    finally:
+        db.close()
+    return warn_fractions(limits)
+
+
 class Monitor(Node):
     """Margins to W_s, R_z^min and 0.2 R_z,s per sample; worst case per window; alarms with their levels."""
 
     def __init__(self, corner: str | None = None) -> None:
         super().__init__("monitor", namespace=f"/{corner}" if corner else None)
-        declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain"))
+        declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain", "suspension"))
         declare_dataclass(self, AlarmParams(), "alarm")
         declare_settings(self, (
             ("margins_rate_hz", 50.0, "rate of margins and limits [Hz], at most rate_hz; each carries the worst "
              "case since the previous one", Range(0.0, 1e5, low_open=True)),
             ("peak_friction_default", 0.0, "mu_px until peak_friction arrives; 0 = the soil's Mohr-Coulomb value",
              Range(0.0, 3.0)),
+            ("reference_db", "", "reference-value database (rz sweep); if set, the WARN margins come from its "
+             "1-99 % R_z band for this soil, speed and mode", None),
         ))
         self.corner = topics.corner_from_namespace(self.get_namespace())
         self._friction_seen = False
@@ -63,6 +82,8 @@ class Monitor(Node):
     def _build(self, values: dict) -> tuple[MarginMonitor, float, int]:
         scenario = scenario_from_parameters(values)
         table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
+        if values.get("reference_db"):
+            values = {**values, **_reference_warn(str(values["reference_db"]), scenario)}
         monitor = MarginMonitor(table, build_group(AlarmParams, "alarm", values), scenario.rate_hz)
         mu = float(values["peak_friction_default"]) or static_peak_friction(scenario)
         margins_rate = float(values["margins_rate_hz"])

@@ -1,0 +1,79 @@
+"""The reference-value database: queries, interpolated limits, plots, Dask, and the monitor's WARN margins."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from distributed import Client, LocalCluster
+
+from graph_helpers import ros_env
+from rz_bringup import reference
+from rz_bringup.sweep import run_sweep
+from rz_bringup.sweep_db import ReferenceDb
+from rz_model.errors import ParameterError
+
+GRID = "soil: [norfolk_sandy_loam, dry_sand]\nspeed_kph: [20, 40]\nmode: [passive, active]\nseed: [0, 1]\nduration_s: 3\n"
+
+
+@pytest.fixture(scope="module")
+def db_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    tmp = tmp_path_factory.mktemp("reference")
+    grid = tmp / "grid.yaml"
+    grid.write_text(GRID)
+    path = tmp / "ref.sqlite"
+    assert run_sweep(grid, path, workers=2) == 16
+    return path
+
+
+def test_query_and_interpolated_limits(db_path: Path) -> None:
+    db = ReferenceDb(db_path)
+    rows = reference.query(db, {"soil": "dry_sand", "mode": "active", "speed_kph": 20})
+    assert len(rows) == 2 and {r["seed"] for r in rows} == {0, 1}
+    at20 = reference.interpolate_limits(db, "dry_sand", 20.0, "active")
+    at40 = reference.interpolate_limits(db, "dry_sand", 40.0, "active")
+    mid = reference.interpolate_limits(db, "dry_sand", 30.0, "active")
+    assert at20["r_z_p99_n"] == pytest.approx(sum(r["r_z_p99_n"] for r in rows) / 2)
+    assert mid["r_z_p99_n"] == pytest.approx((at20["r_z_p99_n"] + at40["r_z_p99_n"]) / 2)
+    with pytest.raises(ParameterError, match=r"hull \[20, 40\]"):
+        reference.interpolate_limits(db, "dry_sand", 55.0, "active")
+    with pytest.raises(ParameterError, match="present in the database"):
+        reference.interpolate_limits(db, "snow_us", 30.0, "active")
+    fractions = reference.warn_fractions(mid)
+    assert all(0.01 <= v <= 1.0 for v in fractions.values())
+    db.close()
+
+
+def test_plots(db_path: Path, tmp_path: Path) -> None:
+    db = ReferenceDb(db_path)
+    paths = reference.plot(db, tmp_path)
+    db.close()
+    assert [p.name for p in paths] == ["exceedance_vs_speed.png", "quantiles_vs_scale.png"]
+    assert all(p.stat().st_size > 10_000 for p in paths)
+
+
+def test_dask_cluster_gives_the_local_rows(db_path: Path, tmp_path: Path) -> None:
+    grid = tmp_path / "grid.yaml"
+    grid.write_text(GRID)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        added = run_sweep(grid, tmp_path / "dask.sqlite", workers=2, executor=client.get_executor())
+    assert added == 16
+    local, remote = ReferenceDb(db_path).rows(), ReferenceDb(tmp_path / "dask.sqlite").rows()
+    assert remote == local  # deterministic: same grid and seeds, same rows
+
+
+def test_monitor_takes_warn_margins_from_the_database(db_path: Path) -> None:
+    base = [sys.executable, "-m", "rz_monitor.monitor_node", "--ros-args", "-p", f"reference_db:={db_path}",
+            "-p", "soil.name:=dry_sand", "-p", "suspension.mode:=active"]
+    outside = subprocess.run([*base, "-p", "speed:=20.0"], env=ros_env(), capture_output=True, text=True, timeout=60)
+    assert outside.returncode == 2 and "reference_db" in outside.stderr and "hull" in outside.stderr
+    inside = subprocess.Popen([*base, "-p", "speed:=8.333"], env=ros_env(), stderr=subprocess.PIPE, text=True)
+    try:
+        with pytest.raises(subprocess.TimeoutExpired):
+            inside.wait(timeout=4)  # it starts and runs
+    finally:
+        inside.terminate()
+        inside.wait(timeout=20)
