@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 import sys
 from importlib.metadata import PackageNotFoundError, version
 from collections.abc import Mapping
@@ -32,6 +34,18 @@ def _evaluate_with_version(point: Mapping[str, Any]) -> dict[str, Any]:
     return row
 
 
+def _local_pool(workers: int) -> ProcessPoolExecutor:
+    """Worker processes with one BLAS thread each.
+
+    A point's small matrix work (expm, Schur, Riccati) gains nothing from BLAS threads,
+    which otherwise spin on every core and stop the workers from scaling; the workers are
+    spawned so that they start with the limit in their environment.
+    """
+    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(name, "1")
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"))
+
+
 def filter_points(points: list[dict[str, Any]], filters: list[str]) -> list[dict[str, Any]]:
     """Keep the points matching every ``key=value`` filter (values compared as text)."""
     wanted = []
@@ -59,7 +73,7 @@ def run_sweep(grid_file: Path, db_file: Path, workers: int, limit: int | None = 
     todo = db.missing(points)[:limit] if limit is not None else db.missing(points)
     print(f"rz sweep: {len(points)} points, {len(points) - len(db.missing(points))} already in {db_file}, "
           f"{len(todo)} to run on {workers} worker(s)", file=out)
-    pool = executor or ProcessPoolExecutor(max_workers=workers)
+    pool = executor or _local_pool(workers)
     added = 0
     try:
         with tqdm(total=len(todo), unit="pt", file=out, dynamic_ncols=True) as bar:

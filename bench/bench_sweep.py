@@ -1,0 +1,36 @@
+"""Grid points per minute of ``rz sweep`` (10 s of 1 kHz simulation per point), with 1 and 2 workers.
+
+Usage: ``python bench/bench_sweep.py [points]``.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from rz_bringup.sweep import run_sweep
+
+
+def main() -> None:
+    points = int(sys.argv[1]) if len(sys.argv) > 1 else 120
+    seeds = list(range(points // 8))
+    grid = ("soil: [norfolk_sandy_loam, dry_sand]\nmode: [passive, active]\nspeed_kph: [20, 40]\n"
+            f"seed: {seeds}\nduration_s: 10\n")
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "grid.yaml"
+        path.write_text(grid)
+        for workers in (1, 2):
+            start = time.perf_counter()
+            added = run_sweep(path, Path(tmp) / f"w{workers}.sqlite", workers, out=open("/dev/null", "w"))
+            results[workers] = added / (time.perf_counter() - start) * 60.0
+    print(f"{'workers':<10}{'points/min':>12}")
+    for workers, rate in results.items():
+        print(f"{workers:<10}{rate:>12.0f}")
+    print(f"scaling 1 -> 2 workers: {results[2] / results[1]:.2f}x (target: >= 60 points/min)")
+
+
+if __name__ == "__main__":
+    main()
