@@ -33,7 +33,10 @@ def _equal(stored: Any, wanted: Any) -> bool:
 
 def interpolate_limits(db: ReferenceDb, soil: str, speed_kph: float, mode: str,
                        fixed: Mapping[str, Any] | None = None) -> dict[str, float]:
-    """Reference values at ``speed_kph``, linear in speed between the grid's speeds, mean over seeds.
+    """Reference values at ``speed_kph``, linear in speed between the grid's speeds.
+
+    At each grid speed the value is the mean over the matching rows: over the seeds, and over
+    any axis not fixed by ``fixed`` (terrain class, vehicle scale, ...).
 
     Raises:
         ParameterError: If no rows match, or the speed lies outside the grid's speeds.
