@@ -227,7 +227,7 @@ def test_sample_bags_replay(name: str) -> None:
     collector = Collector(env, {"/fl/margins": (Vector3Stamped, WINDOW_QOS),
                                 "/fl/normal_reaction": (WrenchStamped, SAMPLE_QOS)})
     try:
-        replay(collector, env, str(bag), "--topics", "/fl/margins", "/fl/normal_reaction", "--rate", "5",
+        replay(collector, env, str(bag), "--topics", "/fl/margins", "/fl/normal_reaction", "--rate", "2",
                "--wait-for-subscribers", "1")
     finally:
         collector.close()

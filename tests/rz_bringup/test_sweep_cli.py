@@ -31,10 +31,17 @@ def test_sweep_fills_the_database_and_a_rerun_adds_nothing(tmp_path: Path) -> No
     assert "0 rows added" in again.stdout
 
 
+def _workers() -> set[str]:
+    """Process ids of running multiprocessing workers."""
+    found = subprocess.run(["pgrep", "-f", "multiprocessing.spawn"], capture_output=True, text=True).stdout
+    return set(found.split())
+
+
 def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path: Path) -> None:
     grid = tmp_path / "grid.yaml"
     grid.write_text(GRID)
     db = tmp_path / "ref.sqlite"
+    workers_before = _workers()
     proc = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "sweep", str(grid), "--db", str(db),
                              "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 60
@@ -46,6 +53,8 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path: Path) -> None
                     break
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+    time.sleep(1.0)  # its workers die with it (PR_SET_PDEATHSIG): nothing keeps computing in the background
+    assert _workers() == workers_before
     with sqlite3.connect(db) as c:
         assert c.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
         partial = c.execute("SELECT COUNT(*) FROM reference_values").fetchone()[0]
