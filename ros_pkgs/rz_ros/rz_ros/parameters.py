@@ -28,7 +28,7 @@ from rclpy.exceptions import (
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from rz_model.config import GROUPS, scenario_from_parameters
+from rz_model.config import GROUPS
 from rz_model.errors import ModelError, ParameterError
 from rz_model.params import Range
 from rz_model.scenario import Scenario
@@ -158,11 +158,3 @@ def watch_parameters(node: Node, rebuild: Callable[[Mapping[str, Any]], Any], ap
 
     node.add_on_set_parameters_callback(validate)
     node.add_post_set_parameters_callback(applied)
-
-
-def scenario_of(values: Mapping[str, Any]) -> Scenario:
-    """Build the scenario from parameter values (model validation applies)."""
-    return scenario_from_parameters(values)
-
-
-__all__.append("scenario_of")
