@@ -20,6 +20,7 @@ from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.boundaries import BoundaryTable
 from rz_model.config import build_group, load_parameters, scenario_from_parameters
 from rz_model.coupling import static_normal_reaction
+from rz_model.input_guard import InputLimits
 from rz_model.metrics import detection_quality, excursions
 from rz_model.monitor import MarginMonitor
 from rz_model.observer import EstimatorParams, NormalReactionObserver
@@ -28,7 +29,7 @@ from rz_model.spectrum import dominant_peaks
 
 __all__ = ["analyze_bag", "corners_in", "print_summary", "write_json"]
 
-_MAX_GAP = 1.5  # sample intervals, as the live observer's default
+_MAX_GAP = InputLimits().max_gap  # sample intervals, as the live observer's default
 
 
 def corners_in(topics: list[str]) -> list[str]:

@@ -1,0 +1,236 @@
+"""Checks on the travel samples an observer receives, and on the estimates it would publish.
+
+A vehicle stack acts on R_z, so a sample the observer cannot vouch for is
+refused rather than estimated from.  :class:`TravelInputGuard` judges each
+sample (its joint entry, its values, and its stamp against the previous
+accepted one) and says whether to use it and whether the estimator must
+restart first; :class:`InputHealth` keeps the record that becomes the
+observer's ``/diagnostics`` status.  Both are plain Python, driven by the node
+and by the tests alike.
+
+Rules (the stamp step ``s`` is measured from the last accepted sample, ``dt`` = 1 / rate_hz):
+
+* a missing or non-matching joint name, an empty position, a non-finite travel
+  or damper force, ``|L| > travel_limit``, a zero or negative stamp, and a
+  stamp equal to or before the last accepted one are refused;
+* ``s > max_gap * dt`` is a dropout: the sample is used, after a restart;
+* a shorter step more than ``rate_tolerance * dt`` off ``dt``, or the same
+  off-grid step twice in a row (a slower sender), means the sender's rate is
+  not ``rate_hz``: a rate mismatch, and the sample is used after a restart
+  (the discretised model holds for ``dt`` only, so nothing from a foreign rate
+  settles into a published estimate);
+* an estimate with ``|R_z - R_z,s| > reaction_limit * R_z,s`` or non-finite is
+  not published, and the estimator restarts.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+from enum import Enum
+from typing import ClassVar, NamedTuple
+
+from rz_model.alarms import Level
+from rz_model.params import _num, _Validated
+
+__all__ = ["Fault", "InputHealth", "InputLimits", "TravelInputGuard", "Verdict", "select_joint"]
+
+
+class Fault(Enum):
+    """Why a sample was refused, or why the estimate restarted."""
+
+    MALFORMED = "malformed message"
+    NO_POSITION = "empty position array"
+    NO_JOINT_NAME = "missing joint name"
+    WRONG_JOINT = "wrong joint name"
+    NON_FINITE = "non-finite value"
+    OUT_OF_RANGE = "travel out of range"
+    ZERO_STAMP = "zero or negative stamp"
+    DUPLICATE_STAMP = "duplicate stamp"
+    BACKWARDS_STAMP = "stamp went backwards"
+    GAP = "dropout"
+    RATE_MISMATCH = "sample-rate mismatch"
+    IMPLAUSIBLE_ESTIMATE = "implausible estimate"
+
+
+#: Faults after which the sample is still used (the estimator restarts first).
+RESTARTS = frozenset({Fault.GAP, Fault.RATE_MISMATCH})
+
+
+@dataclass(frozen=True)
+class InputLimits(_Validated):
+    """What the observer accepts as a travel sample, and as an estimate worth publishing."""
+
+    PREFIX: ClassVar[str] = "input"
+
+    max_gap: float = _num(1.5, 1.0, 1e6, low_open=True, unit="samples",
+                          doc="a stamp step above this many sample intervals is a dropout: restart")
+    rate_tolerance: float = _num(0.1, 0.0, 0.5, low_open=True, unit="1",
+                                 doc="a stamp step off 1/rate_hz by more than this fraction restarts")
+    travel_limit: float = _num(0.5, 0.0, 10.0, low_open=True, unit="m",
+                               doc="|L| above this is not a physical travel: refused")
+    reaction_limit: float = _num(10.0, 0.0, 1e3, low_open=True, unit="1",
+                                 doc="|R_z - R_z,s| above this many R_z,s is not believed: withheld")
+    stale_timeout: float = _num(0.5, 0.01, 60.0, unit="s", doc="no accepted sample for this long -> STALE")
+    fault_hold: float = _num(1.0, 0.0, 60.0, unit="s", doc="a fault keeps the status at WARN for this long")
+
+
+class Verdict(NamedTuple):
+    """What to do with one sample."""
+
+    use: bool
+    restart: bool
+    fault: Fault | None
+    detail: str
+
+
+_OK = Verdict(True, False, None, "")
+
+
+def select_joint(names: list[str], position: list[float], effort: list[float],
+                 joint: str) -> tuple[float, float] | Verdict:
+    """The (travel, damper force) of ``joint`` in a JointState's arrays, or the refusing verdict.
+
+    A JointState may carry several joints; the entry is found by name, and a
+    message without names is refused, since nothing says which joint it measures.
+    """
+    if not position:
+        return Verdict(False, False, Fault.NO_POSITION, "JointState has no position")
+    if not names:
+        return Verdict(False, False, Fault.NO_JOINT_NAME, f"JointState has no name; expected '{joint}'")
+    try:
+        i = names.index(joint)
+    except ValueError:
+        shown = ", ".join(repr(n[:40]) for n in names[:3]) + (", ..." if len(names) > 3 else "")
+        return Verdict(False, False, Fault.WRONG_JOINT, f"JointState names {shown}, expected '{joint}'")
+    if i >= len(position):
+        return Verdict(False, False, Fault.NO_POSITION,
+                       f"JointState has {len(position)} positions for {len(names)} names")
+    force = effort[i] if i < len(effort) else 0.0
+    return position[i], force
+
+
+class TravelInputGuard:
+    """Judges each travel sample of one corner against the previous accepted one.
+
+    Args:
+        limits: The acceptance rules.
+        rate_hz: The sample rate the estimator was built for [Hz].
+    """
+
+    def __init__(self, limits: InputLimits, rate_hz: float) -> None:
+        self.limits = limits
+        self.rate_hz = float(rate_hz)
+        self._dt_ns = 1e9 / self.rate_hz
+        self._gap_ns = limits.max_gap * self._dt_ns
+        self._tolerance_ns = limits.rate_tolerance * self._dt_ns
+        self.last_ns: int | None = None
+        self._off_step: int | None = None  # the last accepted step, if it was off the configured interval
+
+    def forget(self) -> None:
+        """Forget the last stamp (after a reconfiguration); the next sample starts afresh."""
+        self.last_ns = None
+        self._off_step = None
+
+    def check(self, stamp_ns: int, travel: float, force: float) -> Verdict:
+        """Judge one sample; an accepted one becomes the reference for the next stamp step."""
+        if not (math.isfinite(travel) and math.isfinite(force)):
+            return Verdict(False, False, Fault.NON_FINITE, f"travel {travel!r} m, damper force {force!r} N")
+        if abs(travel) > self.limits.travel_limit:
+            return Verdict(False, False, Fault.OUT_OF_RANGE,
+                           f"travel {travel:.6g} m outside +-{self.limits.travel_limit:g} m")
+        if stamp_ns <= 0:
+            return Verdict(False, False, Fault.ZERO_STAMP, f"stamp {stamp_ns / 1e9:.9f} s")
+        last = self.last_ns
+        if last is None:
+            self.last_ns = stamp_ns
+            return _OK
+        step = stamp_ns - last
+        if step == 0:
+            return Verdict(False, False, Fault.DUPLICATE_STAMP, f"stamp {stamp_ns / 1e9:.9f} s repeated")
+        if step < 0:
+            return Verdict(False, False, Fault.BACKWARDS_STAMP,
+                           f"stamp {stamp_ns / 1e9:.9f} s is {-step / 1e6:.3f} ms before the last")
+        self.last_ns = stamp_ns
+        if abs(step - self._dt_ns) <= self._tolerance_ns:
+            self._off_step = None
+            return _OK
+        repeated = self._off_step is not None and abs(step - self._off_step) <= self._tolerance_ns
+        self._off_step = step
+        if step > self._gap_ns and not repeated:
+            return Verdict(True, True, Fault.GAP,
+                           f"{round(step / self._dt_ns) - 1} samples missing before {stamp_ns / 1e9:.6f} s")
+        return Verdict(True, True, Fault.RATE_MISMATCH,
+                       f"sample interval {step / 1e6:.3f} ms, rate_hz {self.rate_hz:g} expects "
+                       f"{self._dt_ns / 1e6:.3f} ms")
+
+    def check_estimate(self, r_z: float, static_reaction: float) -> Verdict:
+        """Judge an estimate before it is published."""
+        if math.isfinite(r_z) and abs(r_z - static_reaction) <= self.limits.reaction_limit * static_reaction:
+            return _OK
+        return Verdict(False, True, Fault.IMPLAUSIBLE_ESTIMATE,
+                       f"R_z {r_z:.6g} N outside R_z,s +- {self.limits.reaction_limit:g} R_z,s")
+
+
+class InputHealth:
+    """The observer's record of its input: counts, the latest fault, and the status they give.
+
+    Times are the caller's monotonic clock [s], so the record is testable without waiting.
+
+    Status:
+        STALE when no sample was ever accepted, or none for ``stale_timeout``
+        (ERROR instead, naming the fault, if samples keep arriving and are all refused);
+        WARN for ``fault_hold`` after any fault; ERROR while the rate mismatches;
+        OK otherwise, saying whether the estimate is settling after a restart.
+    """
+
+    def __init__(self, limits: InputLimits) -> None:
+        self.limits = limits
+        self.counts: Counter[Fault] = Counter()
+        self.accepted = 0
+        self.published = 0
+        self.restarts = 0
+        self.last_fault: tuple[Fault, str, float] | None = None
+        self._last_accepted: float | None = None
+
+    def accept(self, now: float) -> None:
+        """A sample was used."""
+        self.accepted += 1
+        self._last_accepted = now
+
+    def fault(self, verdict: Verdict, now: float) -> None:
+        """Record a fault; counts restarts separately."""
+        assert verdict.fault is not None
+        self.counts[verdict.fault] += 1
+        self.last_fault = (verdict.fault, verdict.detail, now)
+        if verdict.restart:
+            self.restarts += 1
+
+    def level(self, now: float, settling: bool = False) -> Level:
+        """The status level at ``now``."""
+        return self.status(now, settling)[0]
+
+    def status(self, now: float, settling: bool = False) -> tuple[Level, str]:
+        """(level, message) at ``now``."""
+        fault = self.last_fault
+        recent = fault is not None and now - fault[2] <= self.limits.fault_hold
+        since = None if self._last_accepted is None else now - self._last_accepted
+        if since is None or since > self.limits.stale_timeout:
+            if recent and fault is not None and fault[0] not in RESTARTS:
+                return Level.ERROR, f"all travel input refused: {fault[0].value}: {fault[1]}"
+            if since is None:
+                return Level.STALE, "no travel input yet"
+            return Level.STALE, f"no travel input for {since:.2f} s"
+        if recent and fault is not None:
+            level = Level.ERROR if fault[0] is Fault.RATE_MISMATCH else Level.WARN
+            return level, f"{fault[0].value}: {fault[1]}"
+        if settling:
+            return Level.OK, "estimate settling after a restart"
+        return Level.OK, "estimating R_z"
+
+    def values(self) -> dict[str, int]:
+        """Counters for the status's key-value list."""
+        out = {"accepted": self.accepted, "published": self.published, "restarts": self.restarts}
+        out.update({f"refused: {f.value}" if f not in RESTARTS else f.value: self.counts.get(f, 0) for f in Fault})
+        return out

@@ -1,0 +1,164 @@
+"""The observer's input rules: each bad sample is named, dropouts restart, and output stays believable."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rz_model.alarms import Level
+from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, select_joint
+from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.params import CornerParams, SuspensionMode
+from rz_model.scenario import Scenario, drive
+
+MS = 1_000_000
+
+
+def _guard() -> TravelInputGuard:
+    guard = TravelInputGuard(InputLimits(), 1000.0)
+    assert guard.check(1000 * MS, 0.0, 0.0).use
+    return guard
+
+
+@pytest.mark.parametrize(
+    ("names", "position", "fault"),
+    [(["fl_suspension"], [], Fault.NO_POSITION), ([], [0.01], Fault.NO_JOINT_NAME),
+     (["fr_suspension"], [0.01], Fault.WRONG_JOINT), (["a", "fl_suspension"], [0.01], Fault.NO_POSITION)],
+)
+def test_a_joint_state_without_our_joint_is_refused(names: list[str], position: list[float], fault: Fault) -> None:
+    verdict = select_joint(names, position, [], "fl_suspension")
+    assert isinstance(verdict, Verdict) and not verdict.use and verdict.fault is fault
+
+
+def test_the_joint_is_found_by_name_among_several() -> None:
+    assert select_joint(["fr_suspension", "fl_suspension"], [0.1, 0.02], [5.0, 7.0], "fl_suspension") == (0.02, 7.0)
+    assert select_joint(["fl_suspension"], [0.02], [], "fl_suspension") == (0.02, 0.0)
+
+
+@pytest.mark.parametrize(
+    ("stamp_ms", "travel", "force", "fault", "use", "restart"),
+    [(1001, math.nan, 0.0, Fault.NON_FINITE, False, False),
+     (1001, 0.0, math.inf, Fault.NON_FINITE, False, False),
+     (1001, 3.0, 0.0, Fault.OUT_OF_RANGE, False, False),
+     (0, 0.0, 0.0, Fault.ZERO_STAMP, False, False),
+     (1000, 0.0, 0.0, Fault.DUPLICATE_STAMP, False, False),
+     (999, 0.0, 0.0, Fault.BACKWARDS_STAMP, False, False),
+     (1051, 0.0, 0.0, Fault.GAP, True, True),
+     (1001, 0.0, 0.0, None, True, False)],
+)
+def test_each_sample_fault_is_classified(stamp_ms: int, travel: float, force: float, fault: Fault | None,
+                                         use: bool, restart: bool) -> None:
+    verdict = _guard().check(stamp_ms * MS, travel, force)
+    assert (verdict.fault, verdict.use, verdict.restart) == (fault, use, restart)
+    assert (fault is None) == (verdict.detail == "")
+
+
+def test_a_gap_names_the_missing_samples() -> None:
+    assert _guard().check(1051 * MS, 0.0, 0.0).detail.startswith("50 samples missing")
+
+
+def test_a_refused_sample_does_not_move_the_reference_stamp() -> None:
+    guard = _guard()
+    assert guard.check(999 * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP
+    assert guard.check(1001 * MS, 0.0, 0.0).fault is None
+
+
+def test_a_slower_sender_is_a_rate_mismatch_not_a_string_of_gaps() -> None:
+    guard = _guard()
+    faults = [guard.check((1000 + 2 * k) * MS, 0.0, 0.0).fault for k in range(1, 6)]
+    assert faults == [Fault.GAP] + [Fault.RATE_MISMATCH] * 4
+    assert "2.000 ms" in guard.check(1012 * MS, 0.0, 0.0).detail
+    assert guard.check(1013 * MS, 0.0, 0.0).fault is None  # the configured rate is back
+
+
+def test_a_faster_sender_is_a_rate_mismatch_at_once() -> None:
+    guard = _guard()
+    verdict = guard.check(1000 * MS + 500_000, 0.0, 0.0)
+    assert verdict.fault is Fault.RATE_MISMATCH and verdict.use and verdict.restart
+
+
+def test_two_separate_dropouts_are_two_gaps() -> None:
+    guard = _guard()
+    assert guard.check(1011 * MS, 0.0, 0.0).fault is Fault.GAP
+    assert guard.check(1041 * MS, 0.0, 0.0).fault is Fault.GAP
+
+
+def test_an_implausible_estimate_is_withheld() -> None:
+    guard = _guard()
+    assert guard.check_estimate(14e3, 13751.0).use
+    for value in (math.nan, -math.inf, 13751.0 * 12):
+        verdict = guard.check_estimate(value, 13751.0)
+        assert not verdict.use and verdict.fault is Fault.IMPLAUSIBLE_ESTIMATE
+
+
+def test_health_goes_stale_warns_on_faults_and_recovers() -> None:
+    health = InputHealth(InputLimits(stale_timeout=0.5, fault_hold=1.0))
+    assert health.status(0.0) == (Level.STALE, "no travel input yet")
+    health.accept(0.0)
+    assert health.level(0.1) is Level.OK
+    health.fault(Verdict(False, False, Fault.NON_FINITE, "travel nan m"), 0.2)
+    level, message = health.status(0.3)
+    assert level is Level.WARN and message == "non-finite value: travel nan m"
+    health.accept(1.25)
+    assert health.level(1.3) is Level.OK  # the fault has aged past fault_hold
+    assert health.status(2.0) == (Level.STALE, "no travel input for 0.75 s")
+    health.fault(Verdict(False, False, Fault.WRONG_JOINT, "names 'x'"), 2.1)
+    assert health.status(2.2) == (Level.ERROR, "all travel input refused: wrong joint name: names 'x'")
+    health.fault(Verdict(True, True, Fault.RATE_MISMATCH, "interval"), 2.3)
+    health.accept(2.3)
+    assert health.level(2.4) is Level.ERROR
+    assert health.values()["refused: non-finite value"] == 1 and health.restarts == 1
+
+
+def _observer() -> tuple[NormalReactionObserver, TravelInputGuard]:
+    observer = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
+    return observer, TravelInputGuard(InputLimits(), 1000.0)
+
+
+_values = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
+                    st.floats(-0.6, 0.6), st.sampled_from([0.0, 1e300, -1e-300, 0.49]))
+_samples = st.lists(st.tuples(st.integers(-5, 60), _values, _values), min_size=1, max_size=400)
+
+
+@settings(max_examples=200, deadline=None)
+@given(_samples)
+def test_whatever_arrives_the_output_is_absent_or_finite_and_bounded(samples: list[tuple[int, float, float]]) -> None:
+    observer, guard = _observer()
+    stamp = 1000 * MS
+    r_zs = observer.static_reaction
+    for step_ms, travel, force in samples:
+        stamp += step_ms * MS // 4  # steps of 0.25 ms: backwards, duplicate, on-grid, off-grid and gaps
+        verdict = guard.check(stamp, travel, force)
+        if not verdict.use:
+            continue
+        if verdict.restart:
+            observer.reset()
+        r_z, trusted = observer.step(travel, force)
+        if trusted and guard.check_estimate(r_z, r_zs).use:
+            assert math.isfinite(r_z) and abs(r_z - r_zs) <= 10.0 * r_zs
+
+
+def test_the_estimate_after_a_dropout_restarts_clean() -> None:
+    scenario = Scenario(suspension=dataclasses.replace(Scenario().suspension, mode=SuspensionMode.ACTIVE))
+    run = drive(scenario, 3.0).trajectory
+    travel, force = run.travel, run.damper_force
+    observer, guard = _observer()
+    after_gap = []
+    for k in range(travel.size):
+        if 1000 <= k < 1300:  # a 0.3 s dropout
+            continue
+        verdict = guard.check((1000 + k) * MS, float(travel[k]), float(force[k]))
+        if verdict.restart:
+            assert k == 1300 and verdict.fault is Fault.GAP
+            observer.reset()
+        r_z, trusted = observer.step(float(travel[k]), float(force[k]))
+        if k >= 1300:
+            after_gap.append((r_z, trusted))
+    fresh, _ = _observer()
+    expected = [fresh.step(float(travel[k]), float(force[k])) for k in range(1300, travel.size)]
+    assert after_gap == expected  # nothing of the state before the gap survives
+    assert [t for _, t in after_gap].count(False) == fresh.settle_samples  # it settles again before it is trusted

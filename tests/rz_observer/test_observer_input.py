@@ -1,0 +1,246 @@
+"""Bad travel input into a live observer: refused, named on /diagnostics, never published; recovery after."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import JointState
+
+from graph_helpers import ros_env
+from rz_model.input_guard import InputLimits, TravelInputGuard
+from rz_model.params import SuspensionMode
+from rz_model.terrain import TerrainParams
+from rz_model.scenario import Scenario, drive
+from rz_model.sensor import SensorParams, TravelSensor
+from rz_ros.cdr import encode_joint_state
+from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
+
+T0_NS = 1_000_000_000_000  # stamps start at 1000 s
+MS = 1_000_000
+JOINT = "fl_suspension"
+STATUS = "observer: travel input"
+SPACING = 300  # good samples after each one-off fault
+
+
+class ObserverLink:
+    """A live observer process for /fl, and a test node that feeds it and listens to it."""
+
+    def __init__(self) -> None:
+        env = ros_env()
+        self.process = subprocess.Popen(
+            [sys.executable, "-m", "rz_observer.observer_node", "--ros-args", "-r", "__ns:=/fl",
+             "-p", "suspension.mode:=active", "-p", "diagnostic_updater.period:=0.2"], env=env)
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
+        self.node = rclpy.create_node("travel_source", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.travel = self.node.create_publisher(JointState, "/fl/suspension/travel", SAMPLE_QOS)
+        self.outputs: list[tuple[int, float]] = []
+        self.statuses: list[tuple[int, str, dict[str, str]]] = []
+        self.node.create_subscription(WrenchStamped, "/fl/normal_reaction", self._on_output, SAMPLE_QOS)
+        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_status, DIAGNOSTICS_QOS)
+        self.spin_until(lambda: self.travel.get_subscription_count() >= 1 and self.statuses, 30.0)
+        assert self.statuses, "observer did not come up"
+
+    def _on_output(self, msg: WrenchStamped) -> None:
+        self.outputs.append((msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.wrench.force.z))
+
+    def _on_status(self, msg: DiagnosticArray) -> None:
+        for s in msg.status:
+            if s.name == STATUS and s.hardware_id == "fl":
+                self.statuses.append((s.level[0], s.message, {kv.key: kv.value for kv in s.values}))
+
+    def spin_until(self, done, timeout: float) -> None:
+        deadline = time.monotonic() + timeout
+        while not done() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+
+    def send(self, messages: list[object], rate_hz: float = 1000.0) -> None:
+        """Publish at about ``rate_hz`` wall rate, spinning in between."""
+        start = time.monotonic()
+        for k, message in enumerate(messages):
+            self.travel.publish(message)
+            while time.monotonic() - start < (k + 1) / rate_hz:
+                self.executor.spin_once(timeout_sec=0.0005)
+
+    def close(self) -> int | None:
+        alive = self.process.poll()
+        self.process.terminate()
+        self.process.wait(timeout=20)
+        rclpy.try_shutdown(context=self.context)
+        return alive
+
+
+@pytest.fixture
+def link() -> Iterator[ObserverLink]:
+    link = ObserverLink()
+    try:
+        yield link
+    finally:
+        link.close()
+
+
+def _sample(k: int, travel: float, force: float) -> bytes:
+    sec, nanosec = divmod(T0_NS + k * MS, 1_000_000_000)
+    return encode_joint_state(sec, nanosec, b"", JOINT.encode(), travel, force)
+
+
+def _joint_state(stamp_ns: int, names: list[str], position: list[float], effort: list[float]) -> JointState:
+    msg = JointState(name=names, position=position, effort=effort)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
+    return msg
+
+
+def _script(travel: np.ndarray, force: np.ndarray) -> tuple[list[object], list[tuple[int, float, float] | None]]:
+    """The faulty stream, and what each message carries (stamp, L, F_sd) for the guard to judge."""
+    messages: list[object] = []
+    carried: list[tuple[int, float, float] | None] = []
+
+    def good(k: int) -> None:
+        messages.append(_sample(k, float(travel[k]), float(force[k])))
+        carried.append((T0_NS + k * MS, float(travel[k]), float(force[k])))
+
+    def bad(message: object, content: tuple[int, float, float] | None) -> None:
+        messages.append(message)
+        carried.append(content)
+
+    stamp = lambda k: T0_NS + k * MS  # noqa: E731
+    faults = [
+        lambda k: bad(_sample(k, math.nan, 0.0), (stamp(k), math.nan, 0.0)),
+        lambda k: bad(_sample(k, 0.0, math.inf), (stamp(k), 0.0, math.inf)),
+        lambda k: bad(_joint_state(stamp(k), [JOINT], [], []), None),
+        lambda k: bad(_joint_state(stamp(k), ["fr_suspension"], [0.0], []), None),
+        lambda k: bad(_joint_state(stamp(k), [], [0.0], []), None),
+        lambda k: bad(encode_joint_state(0, 0, b"", JOINT.encode(), float(travel[k]), 0.0), (0, float(travel[k]), 0.0)),
+        lambda k: bad(_sample(k - 1, float(travel[k]), float(force[k])), (stamp(k - 1), 0.0, 0.0)),
+        lambda k: bad(_sample(k - 40, float(travel[k]), float(force[k])), (stamp(k - 40), 0.0, 0.0)),
+        lambda k: bad(_sample(k, 4.0, 0.0), (stamp(k), 4.0, 0.0)),
+        lambda k: bad(b"\x00\x01\x00\x00garbage", None),
+    ]
+    k = 0
+    while k < 1000:  # settle
+        good(k)
+        k += 1
+    for fault in faults:  # one of each, far enough apart for each to be reported
+        fault(k)
+        k += 1
+        for _ in range(SPACING):
+            good(k)
+            k += 1
+    k += 300  # a 0.3 s dropout
+    for _ in range(800):
+        good(k)
+        k += 1
+    for _ in range(250):  # the sender runs at 500 Hz for 0.5 s
+        good(k)
+        k += 2
+    for _ in range(1000):  # and back at 1 kHz
+        good(k)
+        k += 1
+    return messages, carried
+
+
+def _expected_use(carried: list[tuple[int, float, float] | None]) -> list[bool]:
+    """Which messages the library's own guard would use."""
+    guard = TravelInputGuard(InputLimits(), 1000.0)
+    return [c is not None and guard.check(*c).use for c in carried]
+
+
+def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -> None:
+    scenario = Scenario(terrain=TerrainParams(terrain_class="D"),
+                        suspension=dataclasses.replace(Scenario().suspension, mode=SuspensionMode.ACTIVE))
+    run = drive(scenario, 8.0).trajectory
+    travel = TravelSensor(SensorParams(noise_std=5e-5)).measure(run.travel)
+    messages, carried = _script(travel, run.damper_force)
+    link.send(messages)
+    link.spin_until(lambda: False, 1.0)
+    assert link.close() is None, "the observer died"
+
+    stamps = np.array([s for s, _ in link.outputs])
+    values = np.array([v for _, v in link.outputs])
+    assert np.isfinite(values).all()
+    used = {c[0] for c, u in zip(carried, _expected_use(carried)) if u}
+    assert set(stamps.tolist()) <= used  # nothing is published for a refused sample
+    k = (stamps - T0_NS) // MS
+    truth = run.normal_reaction[k]
+    error = np.abs(values - truth) / 13750.677
+    assert np.sqrt(np.mean(error**2)) < 0.02 and error.max() < 0.08
+    # Output resumes after the one-off faults, after the dropout, and once the rate is right again.
+    rate_from = T0_NS + (1000 + 10 * (SPACING + 1) + 300 + 800) * MS
+    rate_to = rate_from + 500 * MS
+    assert not ((stamps >= rate_from + 2 * MS) & (stamps < rate_to)).any()  # no estimate at a foreign rate
+    assert ((stamps > rate_to) & (stamps < rate_to + 1000 * MS)).sum() >= 1000 - 140
+    assert ((stamps > rate_from - 800 * MS) & (stamps < rate_from)).sum() >= 800 - 136
+
+    messages_seen = [m for _, m, _ in link.statuses]
+    for phrase in ("non-finite value", "empty position array", "wrong joint name", "missing joint name",
+                   "zero or negative stamp", "duplicate stamp", "stamp went backwards", "travel out of range",
+                   "malformed message", "dropout: 300 samples missing", "sample-rate mismatch: sample interval 2.000 ms"):
+        assert any(phrase in m for m in messages_seen), (phrase, messages_seen)
+    level, message, counts = [s for s in link.statuses if s[0] != 3][-1]  # before the input stopped
+    assert (level, message) == (0, "estimating R_z")  # recovered by itself
+    assert counts["refused: non-finite value"] == "2" and counts["refused: stamp went backwards"] == "1"
+    assert counts["refused: malformed message"] == "1" and counts["published"] == str(len(values))
+
+
+def test_a_status_goes_stale_when_travel_stops(link: ObserverLink) -> None:
+    link.send([_sample(k, 0.0, 0.0) for k in range(300)])
+    stopped = time.monotonic()
+    link.spin_until(lambda: link.statuses[-1][0] == 3, 3.0)
+    assert link.statuses[-1][0] == 3 and time.monotonic() - stopped < 1.0
+    assert link.statuses[-1][1].startswith("no travel input for")
+
+
+_floats = st.one_of(st.floats(width=64), st.sampled_from([0.0, 0.01, -0.3, 1e308]))
+_joint_states = st.builds(
+    lambda sec, ns, names, pos, eff: _joint_state(sec * 1_000_000_000 + ns, names, pos, eff),
+    st.integers(0, 2000), st.integers(0, 999_999_999),
+    st.lists(st.sampled_from([JOINT, "fr_suspension", "", "fl_suspension\u00e9"]), max_size=3),
+    st.lists(_floats, max_size=3), st.lists(_floats, max_size=2))
+_garbage = st.binary(max_size=120).map(lambda b: b"\x00\x01\x00\x00" + b)
+_streams = st.lists(st.one_of(_joint_states, _garbage,
+                              st.builds(_sample, st.integers(-5, 3000), _floats, _floats)), min_size=1, max_size=30)
+
+
+@pytest.fixture(scope="module")
+def shared_link() -> Iterator[ObserverLink]:
+    link = ObserverLink()
+    try:
+        yield link
+    finally:
+        link.close()
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(_streams)
+def test_random_malformed_joint_states_give_no_output_or_a_bounded_one(shared_link: ObserverLink,
+                                                                      stream: list[object]) -> None:
+    shared_link.send(stream, rate_hz=2000.0)
+    shared_link.spin_until(lambda: False, 0.02)
+    assert shared_link.process.poll() is None, "the observer died"
+    for _, value in shared_link.outputs:
+        assert math.isfinite(value) and abs(value - 13750.677) <= 10.0 * 13750.677
+
+
+def test_after_the_fuzzing_good_input_is_estimated_again(shared_link: ObserverLink) -> None:
+    before = len(shared_link.outputs)
+    base = 10_000_000  # far ahead of anything the fuzzer sent
+    shared_link.send([_sample(base + k, 0.0, 0.0) for k in range(400)])
+    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - 136, 3.0)
+    assert len(shared_link.outputs) - before >= 400 - 136
+    assert all(abs(v - 13750.677) < 50.0 for _, v in shared_link.outputs[before:])
