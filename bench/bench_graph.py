@@ -13,32 +13,9 @@ import tempfile
 import time
 from pathlib import Path
 
-TICK = os.sysconf("SC_CLK_TCK")
-
-
-def _machine() -> tuple[int, int]:
-    fields = [int(v) for v in Path("/proc/stat").read_text().splitlines()[0].split()[1:]]
-    return sum(fields), fields[3] + fields[4]  # total, idle + iowait
-
-
-def _children(pid: int) -> dict[int, str]:
-    out = {}
-    for proc in Path("/proc").iterdir():
-        if proc.name.isdigit():
-            try:
-                stat = (proc / "stat").read_text()
-                if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-                    cmd = (proc / "cmdline").read_bytes().split(b"\0")
-                    out[int(proc.name)] = next((c.decode() for c in cmd if c.startswith(b"rz_") or
-                                                c.startswith(b"sim_")), cmd[0].decode())
-            except (OSError, IndexError, ValueError):
-                continue
-    return out
-
-
-def _cpu(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / TICK
+from procstat import children as _children
+from procstat import cpu_seconds as _cpu
+from procstat import machine_times as _machine
 
 
 def measure(corners: str, duration: float) -> None:

@@ -1,0 +1,182 @@
+"""Latency and CPU of the live graph, beside the raw rclpy floor measured in the same run.
+
+1. The floor: ``latency_nodes.py`` source -> sink (one hop) and source -> relay -> sink
+   (two hops) at 1 kHz, EventsExecutor, the graph's sample QoS.
+2. The graph: ``rz graph`` for 1 and 4 corners at 1 kHz with the same probe (the sink)
+   subscribed to fl's travel (one hop), normal_reaction (two hops: sim -> observer) and
+   margins (three hops: sim -> observer -> monitor, 50 Hz).
+
+Latency is the probe's receipt time minus the sample's stamp. Both senders release each
+sample when it is due (``publish_period`` 1 ms), so the figures include the same pacing.
+CPU per process comes from /proc over a steady window; loss from ``rz graph``'s summary.
+
+Usage: ``python bench/bench_latency.py [duration_s]``; :func:`run` serves ``bench/run.py``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from latency_nodes import load_delays  # noqa: E402
+from procstat import children, cpu_seconds, machine_times  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+RZ = str(Path(sys.executable).parent / "rz")
+WARMUP = 1.0  # s of receipts dropped after the first one: discovery and start-up
+
+
+def _env() -> dict[str, str]:
+    domain = os.environ.get("RZ_BENCH_DOMAIN", str(150 + os.getpid() % 70))
+    return dict(os.environ, ROS_DOMAIN_ID=domain, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+
+
+def stats(delays_s: np.ndarray) -> dict[str, float]:
+    """p50, p99 and max [ms] and the count."""
+    if delays_s.size == 0:
+        return {"count": 0, "p50_ms": float("nan"), "p99_ms": float("nan"), "max_ms": float("nan")}
+    p50, p99 = np.percentile(delays_s, [50, 99])
+    return {"count": int(delays_s.size), "p50_ms": 1e3 * float(p50), "p99_ms": 1e3 * float(p99),
+            "max_ms": 1e3 * float(delays_s.max())}
+
+
+def _steady(delay: np.ndarray, received: np.ndarray) -> np.ndarray:
+    return delay[received >= received.min() + WARMUP] if received.size else delay
+
+
+def _node(role: str, env: dict[str, str], *params: str) -> subprocess.Popen[bytes]:
+    args = [sys.executable, str(HERE / "latency_nodes.py"), role, "--ros-args"]
+    for p in params:
+        args += ["-p", p]
+    return subprocess.Popen(args, env=env)
+
+
+def _stop(*processes: subprocess.Popen[Any]) -> None:
+    for p in processes:
+        if p.poll() is None:
+            p.send_signal(signal.SIGINT)
+    for p in processes:
+        p.wait(timeout=30)
+
+
+class CpuWindow:
+    """CPU of a set of processes, and of the machine, between :meth:`begin` and :meth:`end`."""
+
+    def begin(self, pids: dict[int, str]) -> None:
+        self.pids = pids
+        self.t0, self.machine0 = time.monotonic(), machine_times()
+        self.cpu0 = {p: cpu_seconds(p) for p in pids}
+
+    def end(self) -> dict[str, Any]:
+        wall = time.monotonic() - self.t0
+        (m1, i1), (m0, i0) = machine_times(), self.machine0
+        used = {self.pids[p]: (cpu_seconds(p) - self.cpu0[p]) / wall for p in self.pids}
+        return {"window_s": wall, "cpu_percent": {k: 100 * v for k, v in used.items()},
+                "total_percent": 100 * sum(used.values()), "machine_idle_percent": 100 * (i1 - i0) / (m1 - m0)}
+
+
+def raw_floor(duration: float, tmp: Path) -> dict[str, Any]:
+    """One- and two-hop latency, and CPU per message, of the minimal rclpy nodes."""
+    env = _env()
+    out = tmp / "raw.npz"
+    sink = _node("sink", env, f"output:={out}",
+                 'topics:=["/raw/travel:sensor_msgs/msg/JointState", "/raw/relayed:geometry_msgs/msg/WrenchStamped"]')
+    relay = _node("relay", env)
+    source = _node("source", env, f"duration:={duration}", "wait_subscribers:=2")
+    window = CpuWindow()
+    time.sleep(min(4.0, duration / 2))
+    window.begin({p.pid: n for p, n in ((source, "source"), (relay, "relay"), (sink, "sink"))})
+    time.sleep(max(duration - 6.0, 1.0))
+    cpu = window.end()
+    source.wait(timeout=duration + 60)
+    time.sleep(0.5)
+    _stop(relay, sink)
+    delays = load_delays(str(out))
+    one, two = (_steady(*delays[t]) for t in ("/raw/travel", "/raw/relayed"))
+    rate = 1000.0
+    # CPU per message: the source sends, the relay receives and sends, the sink receives two streams.
+    per_message = {"source_send_us": cpu["cpu_percent"]["source"] / 100 / rate * 1e6,
+                   "relay_receive_and_send_us": cpu["cpu_percent"]["relay"] / 100 / rate * 1e6,
+                   "sink_receive_us": cpu["cpu_percent"]["sink"] / 100 / (2 * rate) * 1e6}
+    return {"one_hop": stats(one), "two_hop": stats(two), "cpu": cpu, "cpu_per_message": per_message}
+
+
+def graph(corners: str, duration: float, tmp: Path) -> dict[str, Any]:
+    """Latency at the probe, CPU per process and loss of ``rz graph`` (active, 1 kHz, recording)."""
+    env = _env()
+    out = tmp / f"graph_{corners.count(',') + 1}.npz"
+    params = tmp / "params.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    publish_period: 0.001\n")
+    sink = _node("sink", env, f"output:={out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
+                 '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
+    bag = tmp / f"bag_{corners.count(',') + 1}"
+    proc = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
+                             "--params", str(params), "--bag", str(bag)], env=env, stdout=subprocess.PIPE, text=True)
+    time.sleep(8.0)
+    window = CpuWindow()
+    window.begin(children(proc.pid))
+    time.sleep(max(duration - 6.0, 1.0))
+    cpu = window.end()
+    summary, _ = proc.communicate(timeout=duration + 120)
+    _stop(sink)
+    delays = load_delays(str(out))
+    hops = {"travel_one_hop": "/fl/suspension/travel", "normal_reaction_two_hops": "/fl/normal_reaction",
+            "margins_three_hops": "/fl/margins"}
+    dropped = [line.strip() for line in summary.splitlines() if "dropped" in line]
+    return {"corners": corners, **{k: stats(_steady(*delays[t])) for k, t in hops.items()}, "cpu": cpu,
+            "loss": dropped, "exit_status": proc.returncode}
+
+
+def run(quick: bool = False, duration: float | None = None) -> dict[str, Any]:
+    """The whole latency section: the floor, then 1 and 4 corners (``quick``: 1 corner, short)."""
+    seconds = duration or (6.0 if quick else 20.0)
+    with tempfile.TemporaryDirectory() as tmp:
+        result: dict[str, Any] = {"duration_s": seconds, "floor": raw_floor(seconds, Path(tmp))}
+        result["graph"] = [graph(c, seconds, Path(tmp)) for c in (("fl",) if quick else ("fl", "fl,fr,rl,rr"))]
+    floor = result["floor"]["two_hop"]["p99_ms"]
+    for g in result["graph"]:
+        g["p99_ratio_to_raw_two_hop"] = g["normal_reaction_two_hops"]["p99_ms"] / floor
+        g["meets_target_1.5x"] = g["p99_ratio_to_raw_two_hop"] <= 1.5
+    return result
+
+
+def report(result: dict[str, Any]) -> list[str]:
+    """The section as table lines."""
+    f = result["floor"]
+    lines = ["| path | p50 ms | p99 ms | max ms | p99 / raw two-hop p99 |", "|---|---|---|---|---|"]
+    for name, s in (("raw one hop", f["one_hop"]), ("raw two hops", f["two_hop"])):
+        lines.append(f"| {name} | {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | {s['max_ms']:.2f} | "
+                     f"{s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
+    for g in result["graph"]:
+        n = g["corners"].count(",") + 1
+        for key, label in (("travel_one_hop", "travel"), ("normal_reaction_two_hops", "R_z"),
+                           ("margins_three_hops", "margins")):
+            s = g[key]
+            lines.append(f"| {n} corner{'s' if n > 1 else ''}: {label} | {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | "
+                         f"{s['max_ms']:.2f} | {s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
+    lines.append("")
+    per = f["cpu_per_message"]
+    lines.append(f"raw pair CPU per message: send {per['source_send_us']:.1f} us, relay {per['relay_receive_and_send_us']:.1f}"
+                 f" us, receive {per['sink_receive_us']:.1f} us")
+    for g in result["graph"]:
+        cpu = g["cpu"]
+        parts = ", ".join(f"{k} {v:.0f} %" for k, v in sorted(cpu["cpu_percent"].items()))
+        lines.append(f"{g['corners']}: {cpu['total_percent']:.0f} % of a core ({parts}); machine idle "
+                     f"{cpu['machine_idle_percent']:.0f} %; " + "; ".join(g["loss"]))
+    return lines
+
+
+if __name__ == "__main__":
+    result = run(duration=float(sys.argv[1]) if len(sys.argv) > 1 else None)
+    print("\n".join(report(result)))
+    print(json.dumps(result, indent=1))

@@ -1,0 +1,141 @@
+"""Soak: the whole graph for a long drive; loss per topic, memory per node and latency, start against end.
+
+Runs ``rz graph`` (4 corners at 1 kHz, active, recording, default configuration) with the
+latency probe of ``latency_nodes.py`` on fl's travel, normal_reaction and margins.
+
+* Loss per recorded topic from the bag: stamp-grid gaps (every publisher stamps sample k at
+  t0 + k / rate; see README "Reliability" on why these stand in for sequence numbers), plus,
+  for the sample-rate topics, the tail missing against the drive's length.
+* Resident memory of each process shortly after the drive starts and shortly before it ends.
+* Latency p50/p99 at the probe over the first and the last window (a fifth of the drive, at most 60 s).
+
+Usage: ``python bench/soak.py [--duration 600] [--corners fl,fr,rl,rr] [--json FILE]``.
+Exit status 0 when no message was lost and no process grew by 5 % or more, else 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_latency import RZ, _env, _node, _stop, stats  # noqa: E402
+from latency_nodes import load_delays  # noqa: E402
+from procstat import children, resident_bytes  # noqa: E402
+
+from rz_bag.columns import read_columns  # noqa: E402
+from rz_bag.reader import open_bag  # noqa: E402
+from rz_bringup.summary import dropped_from_stamps  # noqa: E402
+
+SAMPLE_TOPICS = ("suspension/travel", "ground_truth/normal_reaction")
+GROWTH_LIMIT = 0.05
+
+
+def _memory(pids: dict[int, str]) -> dict[str, int]:
+    out = {}
+    for pid, name in pids.items():
+        try:
+            out[f"{name} [{pid}]"] = resident_bytes(pid)
+        except OSError:
+            out[f"{name} [{pid}]"] = -1  # gone: shows as a failure below
+    return out
+
+
+def _loss(bag: Path, corners: list[str], expected: int) -> tuple[dict[str, int], dict[str, int]]:
+    contents = open_bag(bag)
+    topics = [t.name for t in contents.info.topics if t.name != "/diagnostics"]
+    columnar = [t for t in topics if not t.endswith("/ground_truth/state")]  # one joint per message only
+    columns = read_columns(contents, columnar)
+    stamps = {t: c.stamps_ns for t, c in columns.items()}
+    others: dict[str, list[int]] = {t: [] for t in topics if t not in columnar}
+    for msg in contents.messages(list(others)):
+        sec, nanosec = struct.unpack_from("<iI", msg.data, 4)
+        others[msg.topic].append(sec * 1_000_000_000 + nanosec)
+    stamps.update({t: np.array(v, dtype=np.int64) for t, v in others.items()})
+    lost = {t: dropped_from_stamps(s) for t, s in stamps.items()}
+    for topic in [f"/{c}/{t}" for c in corners for t in SAMPLE_TOPICS]:
+        count = columns[topic].count if topic in columns else 0
+        lost[topic] = max(lost.get(topic, 0), expected - count)
+    return lost, {t: int(s.size) for t, s in stamps.items()}
+
+
+def soak(duration: float, corners: str, workdir: Path) -> dict[str, Any]:
+    """Run the soak and return its figures."""
+    env = _env()
+    probe_out = workdir / "probe.npz"
+    probe = _node("sink", env, f"output:={probe_out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
+                  '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
+    bag = workdir / "bag"
+    graph = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
+                              "--bag", str(bag)], env=env, stdout=subprocess.PIPE, text=True)
+    started = time.monotonic()
+    margin = min(10.0, duration / 4)
+    time.sleep(8.0 + margin)  # start-up (discovery, wait_for), then the first seconds of the drive
+    pids = children(graph.pid)
+    pids[probe.pid] = "latency probe"
+    first = _memory(pids)
+    time.sleep(max(duration - 2 * margin, 1.0))
+    last = _memory(pids)
+    output, _ = graph.communicate(timeout=duration + 600)
+    _stop(probe)
+    wall = time.monotonic() - started
+    growth = {k: (last[k] - first[k]) / first[k] if first[k] > 0 and last[k] > 0 else float("inf") for k in first}
+    lost, counts = _loss(bag, corners.split(","), int(round(duration * 1000)))
+    window = min(60.0, duration / 5)
+    latency = {}
+    for topic, (delay, received) in load_delays(str(probe_out)).items():
+        t0, t1 = received.min() + 1.0, received.max()
+        latency[topic] = {"start": stats(delay[(received >= t0) & (received < t0 + window)]),
+                          "end": stats(delay[received >= t1 - window])}
+    return {"duration_s": duration, "corners": corners, "wall_s": wall, "graph_exit_status": graph.returncode,
+            "lost": lost, "lost_total": int(sum(lost.values())), "counts": counts,
+            "memory_start_bytes": first, "memory_end_bytes": last, "memory_growth": growth,
+            "memory_growth_max": max(growth.values()), "latency": latency, "latency_window_s": window,
+            "graph_summary": output.splitlines()[-8:]}
+
+
+def report(r: dict[str, Any]) -> list[str]:
+    """The figures as lines."""
+    lines = [f"soak: {r['corners']} at 1 kHz for {r['duration_s']:g} s (wall {r['wall_s']:.0f} s), "
+             f"rz graph exit {r['graph_exit_status']}",
+             f"messages lost: {r['lost_total']} of {sum(r['counts'].values())} recorded"
+             + "".join(f"\n  {t}: {n}" for t, n in sorted(r["lost"].items()) if n)]
+    lines.append("resident memory, start -> end:")
+    for name, start in r["memory_start_bytes"].items():
+        end = r["memory_end_bytes"][name]
+        lines.append(f"  {name:<40}{start / 2**20:8.1f} -> {end / 2**20:8.1f} MiB ({100 * r['memory_growth'][name]:+.1f} %)")
+    lines.append(f"latency at the probe, first vs last {r['latency_window_s']:g} s (p50 / p99 / max ms):")
+    for topic, s in r["latency"].items():
+        a, b = s["start"], s["end"]
+        lines.append(f"  {topic:<24} {a['p50_ms']:.2f} / {a['p99_ms']:.2f} / {a['max_ms']:.1f}  ->  "
+                     f"{b['p50_ms']:.2f} / {b['p99_ms']:.2f} / {b['max_ms']:.1f}")
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--duration", type=float, default=600.0, help="simulated = wall seconds of driving")
+    parser.add_argument("--corners", default="fl,fr,rl,rr")
+    parser.add_argument("--json", type=Path, help="write the figures here")
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory() as tmp:
+        result = soak(args.duration, args.corners, Path(tmp))
+    print("\n".join(report(result)))
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(result, indent=1))
+    ok = result["lost_total"] == 0 and result["memory_growth_max"] < GROWTH_LIMIT and result["graph_exit_status"] == 0
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

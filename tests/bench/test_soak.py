@@ -1,0 +1,33 @@
+"""The soak script's CI variant: 30 s of 4 corners at 1 kHz, no loss, flat memory, latency measured."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+from graph_helpers import ros_env
+
+SOAK = Path(__file__).resolve().parents[2] / "bench" / "soak.py"
+
+
+def test_thirty_second_soak_loses_nothing_and_memory_stays_flat(tmp_path: Path) -> None:
+    env = ros_env()
+    env["RZ_BENCH_DOMAIN"] = env["ROS_DOMAIN_ID"]
+    out = tmp_path / "soak.json"
+    done = subprocess.run([sys.executable, str(SOAK), "--duration", "30", "--json", str(out)], env=env,
+                          capture_output=True, text=True, timeout=400)
+    print(done.stdout)
+    result = json.loads(out.read_text())
+    assert result["graph_exit_status"] == 0, done.stdout[-2000:]
+    assert result["counts"]["/fl/suspension/travel"] == 30000 and result["counts"]["/rr/normal_reaction"] > 29000
+    assert result["lost_total"] == 0, result["lost"]
+    assert len(result["memory_growth"]) == 5  # monitor, observer, corner_sim, recorder, probe
+    assert result["memory_growth_max"] < 0.05, result["memory_growth"]
+    for topic in ("/fl/suspension/travel", "/fl/normal_reaction", "/fl/margins"):
+        for part in ("start", "end"):
+            figures = result["latency"][topic][part]
+            assert figures["count"] > 0 and math.isfinite(figures["p99_ms"])
+    assert done.returncode == 0
