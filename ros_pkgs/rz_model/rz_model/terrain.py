@@ -107,7 +107,17 @@ class TerrainProfile:
 
     def height_at(self, x: np.ndarray | float) -> np.ndarray:
         """Height [m] at distance ``x`` along the track, linearly interpolated, wrapping around."""
-        return np.interp(x, self.x, self.height, period=self.length)
+        return self._periodic(self.height, x)
+
+    def _periodic(self, values: np.ndarray, x: np.ndarray | float) -> np.ndarray:
+        # The grid is uniform, so the interval is found by division: O(len(x)), where np.interp
+        # with ``period`` sorts the whole profile on every call (the live simulator's hot spot).
+        pos = np.asarray(x, dtype=float) / self.spacing
+        base = np.floor(pos)
+        frac = pos - base
+        i = base.astype(np.int64) % values.size
+        j = np.where(i + 1 == values.size, 0, i + 1)
+        return values[i] * (1.0 - frac) + values[j] * frac
 
     def enveloped(self, length: float) -> TerrainProfile:
         """The profile as a tire with a flat contact of ``length`` metres feels it.
@@ -127,7 +137,7 @@ class TerrainProfile:
 
     def friction_at(self, x: np.ndarray | float) -> np.ndarray:
         """mu_px at distance ``x``, linearly interpolated, wrapping around."""
-        return np.interp(x, self.x, self.peak_friction, period=self.length)
+        return self._periodic(self.peak_friction, x)
 
 
 def _sum_of_sinusoids(params: TerrainParams, rng: np.random.Generator) -> np.ndarray:
