@@ -18,11 +18,11 @@ import struct
 from pathlib import Path
 
 import numpy as np
-import zstandard
-from mcap.reader import make_reader
-from rosbags.rosbag2 import Reader
+from rosbags.rosbag2 import Reader, ReaderError
 
+from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents
+from rz_bag.storage import DAMAGE, BoundedFile, checked_summary, decompressed, read_chunk
 from rz_ros.cdr import (
     decode_joint_state,
     decode_vector3_stamped,
@@ -36,7 +36,6 @@ __all__ = ["Columns", "read_columns"]
 _JOINT_STATE = "sensor_msgs/msg/JointState"
 _WRENCH = "geometry_msgs/msg/WrenchStamped"
 _VECTOR3 = "geometry_msgs/msg/Vector3Stamped"
-_ZSTD = zstandard.ZstdDecompressor()
 _COLUMNS = {_JOINT_STATE: ("position", "effort"), _WRENCH: ("force_z",), _VECTOR3: ("x", "y", "z")}
 
 
@@ -107,55 +106,64 @@ def _chunk_columns(file: Path, topics: frozenset[str]) -> dict[str, tuple[str, l
 
     Each chunk's MessageIndex gives every message's offset in the decompressed records; when
     all of a topic's messages in a chunk have the same length (the graph's always do), numpy
-    gathers them in one step.  Returns None where this does not apply (no summary, an
-    unknown compression, varying lengths); the caller then reads message by message.
+    gathers them in one step.  Returns None where this does not apply (no usable summary, an
+    unknown compression, varying lengths, anything malformed); the caller then reads message
+    by message, which reports damage properly.
     """
-    with file.open("rb") as stream:
+    with BoundedFile(file) as stream:
         try:
-            summary = make_reader(stream).get_summary()
-        except Exception:  # noqa: BLE001 - any unreadable summary means: take the general path
+            return _gather(stream, topics)
+        except DAMAGE:
             return None
-        if summary is None or not summary.chunk_indexes:
+
+
+def _gather(stream: BoundedFile, topics: frozenset[str]) -> dict[str, tuple[str, list[np.ndarray]]] | None:
+    summary = checked_summary(stream)
+    if summary is None or not summary.chunk_indexes:
+        return None
+    wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
+    types = {cid: summary.schemas[ch.schema_id].name for cid, ch in summary.channels.items() if cid in wanted}
+    parts: dict[str, tuple[str, list[np.ndarray]]] = {t: (types[c], []) for c, t in wanted.items()}
+    for index in sorted(summary.chunk_indexes, key=lambda i: i.message_start_time):
+        if index.compression not in ("zstd", ""):
             return None
-        wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
-        types = {cid: summary.schemas[ch.schema_id].name for cid, ch in summary.channels.items() if cid in wanted}
-        parts: dict[str, tuple[str, list[np.ndarray]]] = {t: (types[c], []) for c, t in wanted.items()}
-        for index in sorted(summary.chunk_indexes, key=lambda i: i.message_start_time):
-            if index.compression not in ("zstd", "") or not set(index.message_index_offsets) & set(wanted):
-                if index.compression not in ("zstd", ""):
-                    return None
+        if not set(index.message_index_offsets) & set(wanted):
+            continue
+        chunk = np.frombuffer(decompressed(read_chunk(stream, index)), dtype=np.uint8)
+        for cid, offset in index.message_index_offsets.items():
+            if cid not in wanted:
                 continue
-            stream.seek(index.chunk_start_offset)
-            record = stream.read(index.chunk_length + 9)
-            (name_len,) = struct.unpack_from("<I", record, 9 + 28)
-            start = 9 + 32 + name_len + 8
-            data = record[start:start + index.compressed_size]
-            raw = _ZSTD.decompress(data, max_output_size=index.uncompressed_size) if index.compression else data
-            chunk = np.frombuffer(raw, dtype=np.uint8)
-            for cid, offset in index.message_index_offsets.items():
-                if cid not in wanted:
-                    continue
-                stream.seek(offset)
-                head = stream.read(15)
-                (pairs_len,) = struct.unpack_from("<I", head, 11)
-                pairs = np.frombuffer(stream.read(pairs_len), dtype="<u8").reshape(-1, 2)
-                at = pairs[:, 1].astype(np.int64)
-                lengths = chunk[(at + 1)[:, None] + np.arange(8)].copy().view("<u8")[:, 0]
-                if at.size and not (lengths == lengths[0]).all():
-                    return None
-                if at.size:
-                    size = int(lengths[0]) - 22  # channel, sequence, log and publish times precede the data
-                    parts[wanted[cid]][1].append(chunk[(at + 31)[:, None] + np.arange(size)])
-        return parts
+            stream.seek(offset)
+            head = stream.read(15)
+            (pairs_len,) = struct.unpack_from("<I", head, 11)
+            if pairs_len % 16:
+                return None
+            pairs = np.frombuffer(stream.read(pairs_len), dtype="<u8").reshape(-1, 2)
+            at = pairs[:, 1].astype(np.int64)
+            if not at.size:
+                continue
+            if at.min() < 0 or at.max() + 31 > chunk.size:
+                return None  # an offset outside the chunk
+            lengths = chunk[(at + 1)[:, None] + np.arange(8)].copy().view("<u8")[:, 0]
+            if not (lengths == lengths[0]).all() or not 22 <= int(lengths[0]) <= chunk.size:
+                return None
+            size = int(lengths[0]) - 22  # channel, sequence, log and publish times precede the data
+            if at.max() + 31 + size > chunk.size:
+                return None
+            parts[wanted[cid]][1].append(chunk[(at + 31)[:, None] + np.arange(size)])
+    return parts
 
 
 def _raw_messages(contents: BagContents, topics: frozenset[str]) -> Iterable[tuple[str, str, bytes]]:
     """(topic, type, data) in log-time order: rosbags' reader (~3x faster) for an intact bag, ours otherwise."""
-    if not contents.truncations and (contents.directory / "metadata.yaml").is_file():
-        with Reader(contents.directory) as reader:
-            connections = [c for c in reader.connections if c.topic in topics]
-            for connection, _, data in reader.messages(connections=connections):
-                yield connection.topic, connection.msgtype, data
+    if not contents.truncations and not contents.sequential and (contents.directory / "metadata.yaml").is_file():
+        try:
+            with Reader(contents.directory) as reader:
+                connections = [c for c in reader.connections if c.topic in topics]
+                for connection, _, data in reader.messages(connections=connections):
+                    yield connection.topic, connection.msgtype, data
+        except (ReaderError, *DAMAGE) as err:
+            raise BagReadError(f"cannot read bag {contents.directory}: {type(err).__name__}: {err}") from err
         return
     for msg in contents.messages(topics):
         yield msg.topic, msg.type, msg.data
@@ -165,18 +173,40 @@ def _from_matrix(type_name: str, matrix: np.ndarray) -> tuple[np.ndarray, dict[s
     return _bulk(type_name, [bytes(matrix[0])], matrix=matrix)
 
 
+def _all_chunk_columns(contents: BagContents, topics: frozenset[str]) -> dict[str, tuple[str, list[np.ndarray]]] | None:
+    """:func:`_chunk_columns` over every file of the bag, in file order (a split bag's files follow in time)."""
+    merged: dict[str, tuple[str, list[np.ndarray]]] = {}
+    for file in contents.files:
+        parts = _chunk_columns(file, topics)
+        if parts is None:
+            return None
+        for topic, (type_name, blocks) in parts.items():
+            seen = merged.setdefault(topic, (type_name, []))
+            if seen[0] != type_name:
+                return None
+            seen[1].extend(blocks)
+    return merged
+
+
 def read_columns(contents: BagContents, topics: Iterable[str]) -> dict[str, Columns]:
-    """Read ``topics`` (JointState, WrenchStamped or Vector3Stamped) of a bag into columns."""
+    """Read ``topics`` (JointState, WrenchStamped or Vector3Stamped) of a bag into columns.
+
+    Raises:
+        BagReadError: The bag or a message in it cannot be read.
+    """
     wanted = frozenset(topics)
-    if not contents.truncations and len(contents.files) == 1:
-        parts = _chunk_columns(contents.files[0], wanted)
+    if not contents.truncations and not contents.sequential:
+        parts = _all_chunk_columns(contents, wanted)
         if parts is not None:
             out = {}
             for topic, (type_name, blocks) in parts.items():
                 if type_name not in _COLUMNS or not blocks:
                     continue
-                matrix = np.concatenate(blocks) if len(blocks) > 1 else blocks[0]
-                decoded = _from_matrix(type_name, matrix)
+                try:
+                    matrix = np.concatenate(blocks) if len(blocks) > 1 else blocks[0]
+                    decoded = _from_matrix(type_name, matrix)
+                except DAMAGE:  # malformed payloads: the general path says which
+                    decoded = None
                 if decoded is None:
                     break
                 out[topic] = Columns(topic, type_name, *decoded)
@@ -190,6 +220,9 @@ def read_columns(contents: BagContents, topics: Iterable[str]) -> dict[str, Colu
             types[topic] = type_name
     out = {}
     for topic, datas in raw.items():
-        decoded = _bulk(types[topic], datas) or _one_by_one(types[topic], datas)
+        try:
+            decoded = _bulk(types[topic], datas) or _one_by_one(types[topic], datas)
+        except (*DAMAGE, ArithmeticError) as err:  # CdrError is a ValueError
+            raise BagReadError(f"cannot decode {topic} [{types[topic]}] in {contents.directory}: {err}") from err
         out[topic] = Columns(topic, types[topic], *decoded)
     return out

@@ -6,10 +6,14 @@ The same map appears twice in a bag: wrapped in ``rosbag2_bagfile_information`` 
 QoS enums are lowercase strings and QoS durations ``{sec, nsec}`` maps, as in v9.
 
 Everything here is pure apart from :func:`load_metadata`, which reads one file. No rclpy.
+Metadata is untrusted input: it is parsed with YAML's safe loader (no tags that build
+objects), limited to :data:`MAX_METADATA_BYTES`, and values quoted in error messages are
+shortened, so a hostile file gives a short, clear error.
 """
 
 from __future__ import annotations
 
+import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath, PureWindowsPath
 from typing import TYPE_CHECKING, Any
@@ -27,6 +31,7 @@ __all__ = [
     "HISTORY",
     "INFINITE_NS",
     "LIVELINESS",
+    "MAX_METADATA_BYTES",
     "METADATA_FILENAME",
     "METADATA_VERSION",
     "RELIABILITY",
@@ -46,6 +51,8 @@ __all__ = [
 ]
 
 METADATA_FILENAME = "metadata.yaml"
+#: Largest metadata.yaml read (a 4-corner bag's is about 10 KB).
+MAX_METADATA_BYTES = 16 * 1024 * 1024
 METADATA_VERSION = 9
 TOP_KEY = "rosbag2_bagfile_information"
 #: rmw's infinite duration, written ``{sec: 9223372036, nsec: 854775807}``.
@@ -86,13 +93,13 @@ class QosProfile:
         ):
             value = getattr(self, name)
             if value not in allowed:
-                raise BagError(f"qos.{name} must be one of {', '.join(allowed)}, got {value!r}")
+                raise BagError(f"qos.{name} must be one of {', '.join(allowed)}, got {_show(value)}")
         _check_int("qos.depth", self.depth, 0, 2**32 - 1)
         for name in ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns"):
             _check_int(f"qos.{name}", getattr(self, name), 0, INFINITE_NS)
         if not isinstance(self.avoid_ros_namespace_conventions, bool):
             raise BagError(
-                f"qos.avoid_ros_namespace_conventions must be a bool, got {self.avoid_ros_namespace_conventions!r}"
+                f"qos.avoid_ros_namespace_conventions must be a bool, got {_show(self.avoid_ros_namespace_conventions)}"
             )
 
 
@@ -257,13 +264,14 @@ def load_metadata(path: str | os.PathLike[str]) -> BagInfo:
     if file.is_dir():
         file = file / METADATA_FILENAME
     try:
-        text = file.read_text(encoding="utf-8")
+        with file.open("rb") as stream:
+            raw = stream.read(MAX_METADATA_BYTES + 1)
+        if len(raw) > MAX_METADATA_BYTES:
+            raise BagReadError(f"bag metadata {file} is larger than {MAX_METADATA_BYTES} bytes")
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as err:
         raise BagReadError(f"cannot read bag metadata {file}: {err}") from err
-    try:
-        document = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise BagReadError(f"bag metadata {file} is not valid YAML: {err}") from err
+    document = _safe_yaml(text, f"bag metadata {file}", BagReadError)
     if not isinstance(document, dict) or not isinstance(document.get(TOP_KEY), dict):
         raise BagReadError(f"bag metadata {file} has no '{TOP_KEY}' map at the top")
     try:
@@ -290,7 +298,7 @@ def from_metadata_dict(data: Mapping[str, Any]) -> BagInfo:
     if custom is not None and not (
         isinstance(custom, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in custom.items())
     ):
-        raise BagError(f"custom_data must be ~ or a map of strings, got {custom!r}")
+        raise BagError(f"custom_data must be ~ or a map of strings, got {_show(custom)}")
     return BagInfo(
         version=version,
         storage_identifier=_str(data, "storage_identifier", ""),
@@ -330,12 +338,12 @@ def qos_from_dict(data: Mapping[str, Any], where: str = "qos") -> QosProfile:
 
 def _topic(entry: object, where: str) -> TopicInfo:
     if not isinstance(entry, dict):
-        raise BagError(f"{where} must be a map, got {entry!r}")
+        raise BagError(f"{where} must be a map, got {_show(entry)}")
     meta = _map(entry, "topic_metadata", where)
     where_meta = f"{where}.topic_metadata"
     profiles = meta.get("offered_qos_profiles")
     if not isinstance(profiles, list):
-        raise BagError(f"{where_meta}.offered_qos_profiles must be a YAML sequence (v9), got {profiles!r}")
+        raise BagError(f"{where_meta}.offered_qos_profiles must be a YAML sequence (v9), got {_show(profiles)}")
     return TopicInfo(
         name=_str(meta, "name", where_meta),
         type=_str(meta, "type", where_meta),
@@ -352,15 +360,36 @@ def qos_from_yaml_string(text: str) -> list[QosProfile]:
     Raises:
         BagError: The text is not a YAML sequence of v9 QoS maps.
     """
-    try:
-        profiles = yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        raise BagError(f"offered_qos_profiles is not valid YAML: {err}") from err
+    if len(text) > MAX_METADATA_BYTES:
+        raise BagError(f"offered_qos_profiles is longer than {MAX_METADATA_BYTES} characters")
+    profiles = _safe_yaml(text, "offered_qos_profiles", BagError)
     if profiles is None:
         return []
     if not isinstance(profiles, list):
-        raise BagError(f"offered_qos_profiles must be a YAML sequence (v9), got {profiles!r}")
+        raise BagError(f"offered_qos_profiles must be a YAML sequence (v9), got {_show(profiles)}")
     return [_qos_entry(p, f"offered_qos_profiles[{i}]") for i, p in enumerate(profiles)]
+
+
+_SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+_SHORT = reprlib.Repr()
+_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlevel = 80, 80, 3
+
+
+def _show(value: object) -> str:
+    """A short repr for error messages: a hostile value (huge, deeply nested, aliased) stays short."""
+    return _SHORT.repr(value)
+
+
+def _safe_yaml(text: str, what: str, error: type[BagError]) -> Any:
+    """Parse YAML with the safe loader; any tag that would build an object is an error."""
+    try:
+        return yaml.load(text, Loader=_SafeLoader)  # noqa: S506 - the safe loader
+    except yaml.YAMLError as err:
+        raise error(f"{what} is not valid YAML (safe subset): {str(err)[:300]}") from err
+    except RecursionError:
+        raise error(f"{what} is nested too deeply") from None
+    except (ValueError, TypeError, OverflowError) as err:  # e.g. an integer of more than 4300 digits
+        raise error(f"{what} holds a value that cannot be read: {str(err)[:200]}") from None
 
 
 def _qos_entry(entry: object, where: str) -> QosProfile:
@@ -379,13 +408,13 @@ def _file(entry: object, where: str) -> FileInfo:
 
 def _safe_path(value: object, where: str) -> str:
     """Accept only a relative path that stays inside the bag directory."""
-    if not isinstance(value, str) or not value:
-        raise BagError(f"{where} must be a non-empty relative path, got {value!r}")
+    if not isinstance(value, str) or not value or any(ord(c) < 32 for c in value):
+        raise BagError(f"{where} must be a non-empty relative path without control characters, got {_show(value)}")
     posix, windows = PurePosixPath(value), PureWindowsPath(value)
     if posix.is_absolute() or windows.is_absolute() or windows.drive or windows.root:
-        raise BagError(f"{where} must be relative to the bag directory, got absolute path {value!r}")
+        raise BagError(f"{where} must be relative to the bag directory, got absolute path {_show(value)}")
     if ".." in posix.parts or ".." in windows.parts:
-        raise BagError(f"{where} must stay inside the bag directory, got {value!r}")
+        raise BagError(f"{where} must stay inside the bag directory, got {_show(value)}")
     return value
 
 
@@ -405,31 +434,31 @@ def _map(data: Mapping[str, Any], key: str, where: str) -> dict[str, Any]:
 
 def _as_map(value: object, where: str) -> dict[str, Any]:
     if not isinstance(value, dict):
-        raise BagError(f"{where} must be a map, got {value!r}")
+        raise BagError(f"{where} must be a map, got {_show(value)}")
     return value
 
 
 def _list(data: Mapping[str, Any], key: str, where: str) -> list[Any]:
     value = data.get(key)
     if not isinstance(value, list):
-        raise BagError(f"{_key(where, key)} must be a sequence, got {value!r}")
+        raise BagError(f"{_key(where, key)} must be a sequence, got {_show(value)}")
     return value
 
 
 def _str(data: Mapping[str, Any], key: str, where: str) -> str:
     value = data.get(key)
     if not isinstance(value, str):
-        raise BagError(f"{_key(where, key)} must be a string, got {value!r}")
+        raise BagError(f"{_key(where, key)} must be a string, got {_show(value)}")
     return value
 
 
 def _int(data: Mapping[str, Any], key: str, where: str) -> int:
     value = data.get(key)
     if not isinstance(value, int) or isinstance(value, bool) or value < 0:
-        raise BagError(f"{_key(where, key)} must be a non-negative integer, got {value!r}")
+        raise BagError(f"{_key(where, key)} must be a non-negative integer, got {_show(value)}")
     return value
 
 
 def _check_int(name: str, value: object, low: int, high: int) -> None:
     if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
-        raise BagError(f"{name} must be an integer in [{low}, {high}], got {value!r}")
+        raise BagError(f"{name} must be an integer in [{low}, {high}], got {_show(value)}")

@@ -4,30 +4,38 @@
 ``metadata.yaml`` if present, else from the MCAP summary (Statistics, Channel and Schema
 records, as rosbag2's MCAP plugin does), else from a scan of the file.
 
-A finished file is read with mcap's seeking reader (chunk index, log-time order). A file
-without a valid footer, as left by a killed recorder, is read sequentially instead: every
-message of every complete chunk is recovered, and the bag carries a :class:`Truncation`
-per damaged file (where reading stopped, what was recovered) instead of raising.
+A finished file is read through its chunk index, in log-time order. A file without a valid
+footer, as left by a killed recorder, is read sequentially instead: every message of every
+complete chunk is recovered, and the bag carries a :class:`Truncation` per damaged file
+(where reading stopped, what was recovered) instead of raising. A bag split into several
+files (``<name>_0.mcap``, ``<name>_1.mcap``, ...) is read as one, in file order.
+
+A bag is untrusted data: storage files are opened only inside the bag directory (no
+absolute or ``..`` paths, no symbolic link leading out), and every byte-level read goes
+through :mod:`rz_bag.storage`, which bounds memory by the file size. Malformed content
+ends in a :class:`~rz_bag.errors.BagReadError` naming the file and what was wrong, or in a
+:class:`Truncation` where complete chunks could still be recovered.
 """
 
 from __future__ import annotations
 
 import heapq
-import io
+import itertools
+import re
 import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from mcap.exceptions import EndOfFile, McapError
-from mcap.reader import make_reader
 from mcap.records import Channel, Chunk, Footer, Message, Schema, Statistics
-from mcap.stream_reader import StreamReader, breakup_chunk
+from mcap.stream_reader import StreamReader
 from rosbags.serde import SerdeError
 
 from rz_bag.errors import BagError, BagReadError
 from rz_bag.metadata import METADATA_FILENAME, BagInfo, FileInfo, TopicInfo, load_metadata, qos_from_yaml_string
 from rz_bag.schemas import ensure_type, typestore
+from rz_bag.storage import DAMAGE, MAGIC, BoundedFile, checked_summary, chunk_records, read_chunk
 
 if TYPE_CHECKING:
     import os
@@ -37,11 +45,8 @@ if TYPE_CHECKING:
 
 __all__ = ["BagContents", "RawMessage", "Truncation", "decode", "open_bag", "topic_counts"]
 
-_MAGIC = b"\x89MCAP0\r\n"
 _ENCAPSULATION = 4  # CDR header: representation id (2 bytes), options (2 bytes)
-# What a damaged tail can raise while records are parsed or chunks decompressed
-# (zstandard.ZstdError and CRCValidationError are ValueErrors; lz4 raises RuntimeError).
-_DAMAGE = (McapError, struct.error, ValueError, RuntimeError, EOFError)
+_INDEX = re.compile(r"_(\d+)\.mcap$")
 
 
 class RawMessage(NamedTuple):
@@ -73,18 +78,32 @@ class Truncation(NamedTuple):
 
 @dataclass(frozen=True)
 class BagContents:
-    """An opened bag: its metadata, storage files and any truncations found."""
+    """An opened bag: its metadata, storage files and any truncations found.
+
+    Attributes:
+        directory: The bag directory.
+        info: Its metadata (from metadata.yaml, else from the files).
+        files: Storage files, in order.
+        truncations: One per file that ends early or is damaged.
+        sequential: Files to read record by record (damaged, or without a usable index).
+    """
 
     directory: Path
     info: BagInfo
     files: tuple[Path, ...]
     truncations: tuple[Truncation, ...] = field(default=())
+    sequential: frozenset[Path] = field(default=frozenset())
 
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
-        """Yield the messages in log-time order, optionally only those of ``topics``."""
+        """Yield the messages in log-time order, optionally only those of ``topics``.
+
+        Raises:
+            BagReadError: A chunk of a finished file is damaged (its CRC, compression or
+                records do not check out).
+        """
         wanted = None if topics is None else frozenset(topics)
-        damaged = {t.file for t in self.truncations}
-        streams = [_scan(f, wanted).messages if f in damaged else _indexed(f, wanted) for f in self.files]
+        sequential = self.sequential | {t.file for t in self.truncations}
+        streams = [_scan(f, wanted).messages if f in sequential else _indexed(f, wanted) for f in self.files]
         if len(streams) == 1:
             yield from streams[0]
         else:
@@ -109,20 +128,38 @@ def open_bag(path: str | os.PathLike[str]) -> BagContents:
     elif (path / METADATA_FILENAME).is_file():
         directory, info = path, load_metadata(path)
         if info.storage_identifier != "mcap":
-            raise BagReadError(f"bag {path} uses storage {info.storage_identifier!r}; only 'mcap' is supported")
-        files = tuple(path / p for p in info.relative_file_paths)
+            raise BagReadError(
+                f"bag {path} uses storage {info.storage_identifier[:40]!r}; only 'mcap' is supported")
+        files = tuple(_inside(path, p) for p in info.relative_file_paths)
         missing = [str(f) for f in files if not f.is_file()]
         if missing:
-            raise BagReadError(f"bag {path} lists storage files that do not exist: {', '.join(missing)}")
+            raise BagReadError(f"bag {path} lists storage files that do not exist: {', '.join(missing[:5])}")
     elif path.is_dir():
-        directory, info, files = path, None, tuple(sorted(path.glob("*.mcap")))
+        found = sorted(path.glob("*.mcap"), key=_file_order)
+        directory, info, files = path, None, tuple(_inside(path, f.name) for f in found)
         if not files:
             raise BagReadError(f"bag directory {path} has neither {METADATA_FILENAME} nor any .mcap file")
     else:
         raise BagReadError(f"bag {path} does not exist")
     parts = [_inspect(f) for f in files]
     truncations = tuple(p.truncation for p in parts if p.truncation is not None)
-    return BagContents(directory, info or _merge_infos(parts), files, truncations)
+    sequential = frozenset(f for f, p in zip(files, parts, strict=True) if not p.indexed)
+    return BagContents(directory, info or _merge_infos(parts), files, truncations, sequential)
+
+
+def _file_order(file: Path) -> tuple[str, int, str]:
+    """``b_2.mcap`` before ``b_10.mcap``: the split index as a number, as rosbag2 numbers them."""
+    match = _INDEX.search(file.name)
+    return (file.name[: match.start()], int(match.group(1)), "") if match else (file.name, -1, file.name)
+
+
+def _inside(directory: Path, relative: str) -> Path:
+    """``directory / relative``, refused if it resolves (through symbolic links) outside the directory."""
+    file = directory / relative
+    root = directory.resolve()
+    if not file.resolve().is_relative_to(root):
+        raise BagReadError(f"bag {directory}: storage file {relative[:200]!r} leads outside the bag directory")
+    return file
 
 
 def topic_counts(path: str | os.PathLike[str]) -> dict[str, int]:
@@ -157,27 +194,53 @@ def decode(type_name: str, data: bytes) -> object:
 
 
 def _indexed(file: Path, topics: frozenset[str] | None) -> Iterator[RawMessage]:
-    with file.open("rb") as stream:
-        reader = make_reader(stream)
-        for schema, channel, message in reader.iter_messages(topics=topics, log_time_order=True):
-            yield RawMessage(channel.topic, schema.name if schema else "", message.log_time, message.data)
+    """A finished file's messages in log-time order, chunk by chunk through its chunk index.
+
+    Chunks are visited by start time; a message is yielded once no later chunk can hold an
+    earlier one, so overlapping chunks still come out in order (ties in file order).
+    """
+    with BoundedFile(file) as stream:
+        try:
+            summary = checked_summary(stream)
+        except DAMAGE as err:
+            raise BagReadError(f"cannot read the index of {file}: {type(err).__name__}: {err}") from err
+        if summary is None:
+            raise BagReadError(f"{file} has no usable chunk index")
+        channels = {cid: ch for cid, ch in summary.channels.items() if topics is None or ch.topic in topics}
+        types = {cid: summary.schemas[ch.schema_id].name if ch.schema_id else "" for cid, ch in channels.items()}
+        pending: list[tuple[int, int, RawMessage]] = []
+        order = itertools.count()
+        for index in sorted(summary.chunk_indexes, key=lambda i: (i.message_start_time, i.chunk_start_offset)):
+            if index.message_index_offsets and not set(index.message_index_offsets) & set(channels):
+                continue
+            while pending and pending[0][0] < index.message_start_time:
+                yield heapq.heappop(pending)[2]
+            try:
+                records = chunk_records(read_chunk(stream, index))
+            except DAMAGE as err:
+                raise BagReadError(f"damaged chunk at byte {index.chunk_start_offset} of {file}: "
+                                   f"{type(err).__name__}: {err}; `rz bag repair` keeps the intact chunks") from err
+            for record in records:
+                if isinstance(record, Message) and record.channel_id in channels:
+                    message = RawMessage(channels[record.channel_id].topic, types[record.channel_id],
+                                         record.log_time, record.data)
+                    heapq.heappush(pending, (record.log_time, next(order), message))
+        while pending:
+            yield heapq.heappop(pending)[2]
 
 
 def _finished_summary(file: Path) -> tuple[bool, Summary | None]:
-    """Return (whether the file ends with a valid footer and magic, its summary if any)."""
-    try:
-        with file.open("rb") as stream:
-            if file.stat().st_size < 2 * len(_MAGIC) or _tail(stream) != _MAGIC:
-                return False, None
-            stream.seek(0)  # the reader starts from the stream's position
-            return True, make_reader(stream).get_summary()
-    except _DAMAGE:
-        return False, None
-
-
-def _tail(stream: io.BufferedReader) -> bytes:
-    stream.seek(-len(_MAGIC), io.SEEK_END)
-    return stream.read(len(_MAGIC))
+    """Return (whether the file ends with a valid footer and magic, its summary if usable)."""
+    with BoundedFile(file) as stream:
+        if stream.size < 2 * len(MAGIC):
+            return False, None
+        stream.seek(stream.size - len(MAGIC))
+        if stream.read(len(MAGIC)) != MAGIC:
+            return False, None
+        try:
+            return True, checked_summary(stream)
+        except DAMAGE:
+            return False, None
 
 
 # --------------------------------------------------------------------------- sequential scan
@@ -204,21 +267,21 @@ def _scan(file: Path, topics: frozenset[str] | None, *, keep: bool = True) -> _S
     """
     scan = _Scan()
     offset, footer, error = 0, False, None
-    with file.open("rb") as stream:
-        head = stream.read(len(_MAGIC))
-        if len(head) == len(_MAGIC) and head != _MAGIC:
+    with BoundedFile(file) as stream:
+        head = stream.read(len(MAGIC))
+        if len(head) == len(MAGIC) and head != MAGIC:
             raise BagReadError(f"{file} is not an MCAP file (magic {head!r})")
         stream.seek(0)
         try:
             for record in StreamReader(stream, emit_chunks=True).records:
-                for inner in breakup_chunk(record, validate_crc=True) if isinstance(record, Chunk) else [record]:
+                for inner in chunk_records(record) if isinstance(record, Chunk) else [record]:
                     _take(scan, inner, topics, keep=keep)
                 offset = stream.tell()
                 footer = footer or isinstance(record, Footer)
             offset = stream.tell()  # after the closing magic
-        except _DAMAGE as err:
+        except DAMAGE as err:
             error = err
-        size = file.stat().st_size
+        size = stream.size
         at_end = stream.tell() >= size
     if error is not None or offset != size:
         reason = _reason(error, footer=footer, at_end=at_end, clean_cut=offset == size)
@@ -234,7 +297,7 @@ def _reason(error: BaseException | None, *, footer: bool, at_end: bool, clean_cu
         if footer:
             return "the file ends inside the closing magic"
         return "the file ends after a complete record (no footer)" if clean_cut else "the file ends inside a record"
-    return f"damaged record: {type(error).__name__}: {error}"
+    return f"damaged record: {type(error).__name__}: {str(error)[:200]}"
 
 
 def _take(scan: _Scan, record: object, topics: frozenset[str] | None, *, keep: bool) -> None:
@@ -261,13 +324,14 @@ def _take(scan: _Scan, record: object, topics: frozenset[str] | None, *, keep: b
 class _Part(NamedTuple):
     info: BagInfo
     truncation: Truncation | None
+    indexed: bool
 
 
 def _inspect(file: Path) -> _Part:
     try:
         finished, summary = _finished_summary(file)
         if finished and summary is not None and summary.statistics is not None:
-            return _Part(_info_from_records(file, summary.schemas, summary.channels, summary.statistics), None)
+            return _Part(_info_from_records(file, summary.schemas, summary.channels, summary.statistics), None, True)
         scan = _scan(file, None, keep=False)
     except OSError as err:
         raise BagReadError(f"cannot read bag file {file}: {err.strerror or err}") from err
@@ -282,7 +346,7 @@ def _inspect(file: Path) -> _Part:
         metadata_count=0,
         schema_count=len(scan.schemas),
     )
-    return _Part(_info_from_records(file, scan.schemas, scan.channels, stats), scan.truncation)
+    return _Part(_info_from_records(file, scan.schemas, scan.channels, stats), scan.truncation, False)
 
 
 def _info_from_records(

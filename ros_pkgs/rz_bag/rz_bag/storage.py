@@ -1,0 +1,169 @@
+"""Byte-level access to MCAP storage files that may be damaged or hostile.
+
+Everything that touches the bytes of a ``.mcap`` file for reading goes through here, with
+two guarantees whatever the file holds:
+
+* **Bounded memory.** A declared length is never trusted: :class:`BoundedFile` never asks
+  the OS for more bytes than remain in the file, so a record claiming 2**60 bytes reads what
+  is there and then fails as a short record. A chunk is decompressed only if its declared
+  uncompressed size is at most :data:`MAX_CHUNK_BYTES` and the compressed frame does not
+  claim more than that, so no allocation exceeds the file size or that cap.
+* **Clear failure.** Whatever the parsers raise on malformed bytes is one of
+  :data:`DAMAGE`; callers turn it into a truncation report or a
+  :class:`~rz_bag.errors.BagReadError`.
+
+:func:`checked_summary` returns a finished file's summary only once its chunk index points
+inside the file; :func:`chunk_records` decompresses and splits one chunk.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import struct
+from typing import TYPE_CHECKING, Self
+
+import zstandard
+from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.records import Channel, Chunk, ChunkIndex, Message, Schema
+from mcap.stream_reader import breakup_chunk
+
+if TYPE_CHECKING:
+    from pathlib import Path
+
+    from mcap.records import McapRecord
+    from mcap.summary import Summary
+
+__all__ = ["DAMAGE", "MAGIC", "MAX_CHUNK_BYTES", "BoundedFile", "checked_summary", "chunk_records", "read_chunk"]
+
+MAGIC = b"\x89MCAP0\r\n"
+#: Largest uncompressed chunk accepted (the recorder writes at most 64 MiB plus one message).
+MAX_CHUNK_BYTES = 256 * 1024 * 1024
+_CHUNK_OPCODE = 0x06
+# What malformed bytes make the mcap parsers, the decompressors and struct raise
+# (zstandard.ZstdError and CRCValidationError are ValueErrors; lz4 raises RuntimeError).
+DAMAGE = (McapError, struct.error, ValueError, RuntimeError, EOFError, KeyError, IndexError, OverflowError)
+_ZSTD = zstandard.ZstdDecompressor()
+
+
+class BoundedFile:
+    """A read-only, seekable view of a file whose reads stop at the end of the file.
+
+    ``read(n)`` asks the OS for at most the bytes left, so no length read from the file
+    can make it allocate more than the file's size. (Not an ``io.RawIOBase``: mcap would
+    wrap that in a ``BufferedReader``, whose ``read(n)`` allocates ``n`` bytes up front.)
+    """
+
+    def __init__(self, path: Path) -> None:
+        self._raw = io.FileIO(path, "rb")
+        self.size = os.fstat(self._raw.fileno()).st_size
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return True
+
+    def seek(self, offset: int, whence: int = io.SEEK_SET) -> int:
+        return self._raw.seek(offset, whence)
+
+    def tell(self) -> int:
+        return self._raw.tell()
+
+    def read(self, size: int | None = -1) -> bytes:
+        left = max(self.size - self._raw.tell(), 0)
+        wanted = left if size is None or size < 0 else min(size, left)
+        return self._raw.read(wanted) or b""
+
+    def close(self) -> None:
+        self._raw.close()
+
+
+def checked_summary(stream: BoundedFile) -> Summary | None:
+    """The summary of a finished file, or None if it has none or it points outside the file.
+
+    Raises:
+        One of :data:`DAMAGE` if the footer or summary records are malformed.
+    """
+    stream.seek(0)
+    summary = make_reader(stream).get_summary()
+    if summary is None:
+        return None
+    for index in summary.chunk_indexes:
+        end = index.chunk_start_offset + index.chunk_length
+        if end > stream.size or index.uncompressed_size > MAX_CHUNK_BYTES:
+            return None
+        if any(not index.chunk_start_offset < at < stream.size for at in index.message_index_offsets.values()):
+            return None
+    if any(ch.schema_id not in summary.schemas for ch in summary.channels.values() if ch.schema_id):
+        return None
+    return summary
+
+
+def read_chunk(stream: BoundedFile, index: ChunkIndex) -> Chunk:
+    """The chunk record an index entry points to.
+
+    Raises:
+        McapError: No chunk record at that offset; or another of :data:`DAMAGE`.
+    """
+    stream.seek(index.chunk_start_offset)
+    data = ReadDataStream(stream)
+    opcode = data.read1()
+    if opcode != _CHUNK_OPCODE:
+        raise McapError(f"no chunk record at offset {index.chunk_start_offset} (opcode {opcode:#04x})")
+    data.read8()
+    return Chunk.read(data)
+
+
+def decompressed(chunk: Chunk) -> bytes:
+    """A chunk's records, decompressed within :data:`MAX_CHUNK_BYTES`.
+
+    Raises:
+        McapError: The declared sizes are out of bounds or the compression is unknown.
+        ValueError: The data does not decompress.
+    """
+    size = chunk.uncompressed_size
+    if size > MAX_CHUNK_BYTES:
+        raise McapError(f"chunk declares {size} uncompressed bytes; at most {MAX_CHUNK_BYTES} are accepted")
+    if chunk.compression == "":
+        if len(chunk.data) != size:
+            raise McapError(f"uncompressed chunk holds {len(chunk.data)} bytes but declares {size}")
+        return chunk.data
+    if chunk.compression == "zstd":
+        claimed = zstandard.frame_content_size(chunk.data)
+        if claimed > size:  # -1 when the frame does not say; then max_output_size bounds it
+            raise McapError(f"zstd frame claims {claimed} bytes, the chunk declares {size}")
+        raw = _ZSTD.decompress(chunk.data, max_output_size=size)
+    elif chunk.compression == "lz4":
+        import lz4.frame  # noqa: PLC0415 - optional, rarely used
+
+        claimed = lz4.frame.get_frame_info(chunk.data).get("content_size", 0)
+        if claimed > size:
+            raise McapError(f"lz4 frame claims {claimed} bytes, the chunk declares {size}")
+        raw = lz4.frame.decompress(chunk.data)
+    else:
+        raise McapError(f"unknown chunk compression {chunk.compression[:40]!r}")
+    if len(raw) != size:
+        raise McapError(f"chunk decompresses to {len(raw)} bytes but declares {size}")
+    return raw
+
+
+def chunk_records(chunk: Chunk, *, validate_crc: bool = True) -> list[McapRecord]:
+    """The Schema, Channel and Message records of one chunk, CRC checked.
+
+    Raises:
+        One of :data:`DAMAGE`.
+    """
+    plain = Chunk(compression="", data=decompressed(chunk), message_end_time=chunk.message_end_time,
+                  message_start_time=chunk.message_start_time, uncompressed_crc=chunk.uncompressed_crc,
+                  uncompressed_size=chunk.uncompressed_size)
+    records = breakup_chunk(plain, validate_crc=validate_crc)
+    return [r for r in records if isinstance(r, (Schema, Channel, Message))]
