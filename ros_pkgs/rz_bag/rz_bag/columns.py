@@ -18,7 +18,6 @@ import struct
 from pathlib import Path
 
 import numpy as np
-from rosbags.rosbag2 import Reader, ReaderError
 
 from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents
@@ -155,16 +154,7 @@ def _gather(stream: BoundedFile, topics: frozenset[str]) -> dict[str, tuple[str,
 
 
 def _raw_messages(contents: BagContents, topics: frozenset[str]) -> Iterable[tuple[str, str, bytes]]:
-    """(topic, type, data) in log-time order: rosbags' reader (~3x faster) for an intact bag, ours otherwise."""
-    if not contents.truncations and not contents.sequential and (contents.directory / "metadata.yaml").is_file():
-        try:
-            with Reader(contents.directory) as reader:
-                connections = [c for c in reader.connections if c.topic in topics]
-                for connection, _, data in reader.messages(connections=connections):
-                    yield connection.topic, connection.msgtype, data
-        except (ReaderError, *DAMAGE) as err:
-            raise BagReadError(f"cannot read bag {contents.directory}: {type(err).__name__}: {err}") from err
-        return
+    """(topic, type, data) in log-time order, through :mod:`rz_bag.reader` (bounded, damage-reporting)."""
     for msg in contents.messages(topics):
         yield msg.topic, msg.type, msg.data
 

@@ -43,8 +43,9 @@ MAGIC = b"\x89MCAP0\r\n"
 MAX_CHUNK_BYTES = 256 * 1024 * 1024
 _CHUNK_OPCODE = 0x06
 # What malformed bytes make the mcap parsers, the decompressors and struct raise
-# (zstandard.ZstdError and CRCValidationError are ValueErrors; lz4 raises RuntimeError).
-DAMAGE = (McapError, struct.error, ValueError, RuntimeError, EOFError, KeyError, IndexError, OverflowError)
+# (CRCValidationError and UnicodeDecodeError are ValueErrors; lz4 raises RuntimeError).
+DAMAGE = (McapError, zstandard.ZstdError, struct.error, ValueError, RuntimeError, EOFError, KeyError, IndexError,
+          OverflowError)
 _ZSTD = zstandard.ZstdDecompressor()
 
 
