@@ -1,7 +1,7 @@
-"""Write a rosbag2 bag: one chunked MCAP file plus ``metadata.yaml`` (v9), as Jazzy does.
+"""Write a rosbag2 bag: chunked MCAP files plus ``metadata.yaml`` (v9), as Jazzy does.
 
-Layout of a bag directory ``<dir>``: ``<dir>/<dirname>_0.mcap`` and ``<dir>/metadata.yaml``.
-The MCAP file has profile ``ros2``, one ``ros2msg`` schema per message type, one ``cdr``
+Layout of a bag directory ``<dir>``: ``<dir>/<dirname>_0.mcap`` and ``<dir>/metadata.yaml``;
+a split bag continues in ``<dirname>_1.mcap``, ``<dirname>_2.mcap``, ... Each MCAP file has profile ``ros2``, one ``ros2msg`` schema per message type, one ``cdr``
 channel per topic (metadata ``offered_qos_profiles`` and ``topic_type_hash``) and the
 metadata record ``rosbag2`` (``serialized_metadata``), written at open with zero counts and
 again at close, as rosbag2 does; the last one is the valid one.
@@ -14,6 +14,18 @@ at most the chunk in progress, i.e. at most ``chunk_size`` bytes of messages, is
 (statistics, chunk index) and ``metadata.yaml`` exist only after :meth:`BagWriter.close`.
 ``metadata.yaml`` is written to a temporary file and renamed, so it is either whole or absent.
 
+Splitting, as ``ros2 bag record --max-bag-size/--max-bag-duration`` does: before a message is
+written, the current file is finished and the next one opened if the file has reached
+``max_bag_size`` bytes on disk (completed chunks; so a file exceeds it by at most one chunk
+and its summary) or if the message's log time is more than ``max_bag_duration`` after the
+file's first message. Every file is a complete MCAP file with every schema and channel;
+``relative_file_paths`` and ``files`` (start, duration and count per file) list them in
+order; topic counts are totals. MCAP sequence numbers count each channel's messages across
+the whole bag, so consecutive numbers across files show that nothing was lost at a split.
+
+A failed write (disk full, file size limit: ``OSError``) raises :class:`BagWriteError` and the
+writer stops: what was written before stays readable and :mod:`rz_bag.repair` can rewrite it.
+
 Chunk compression (zstd) is MCAP-internal: ``compression_format`` and ``compression_mode``
 stay ``""`` in the metadata, as rosbag2's MCAP plugin leaves them (a non-empty value would
 make rosbag2 try to decompress the whole file).
@@ -22,6 +34,7 @@ make rosbag2 try to decompress the whole file).
 from __future__ import annotations
 
 import dataclasses
+import errno
 import io
 import os
 from importlib.metadata import PackageNotFoundError, version
@@ -46,9 +59,12 @@ from rz_bag.schemas import message_definition
 if TYPE_CHECKING:
     from types import TracebackType
 
-__all__ = ["COMPRESSIONS", "DEFAULT_CHUNK_SIZE", "BagWriter"]
+__all__ = ["COMPRESSIONS", "DEFAULT_CHUNK_SIZE", "MAX_BAG_SIZE", "MIN_BAG_SIZE", "BagWriter"]
 
 DEFAULT_CHUNK_SIZE = 262_144
+#: Smallest ``max_bag_size`` accepted (other than 0, no splitting), and the largest.
+MIN_BAG_SIZE = 65_536
+MAX_BAG_SIZE = 2**53
 _NO_TIME = 2**64
 COMPRESSIONS = {"zstd": CompressionType.ZSTD, "none": CompressionType.NONE}
 
@@ -70,16 +86,18 @@ class _UnbufferedFile:
 
     def __init__(self, path: Path) -> None:
         self._raw = io.FileIO(path, "xb")
+        self.written = 0
 
     def write(self, data: bytes | bytearray | memoryview) -> int:
         view = memoryview(data)
         while view:
-            written = self._raw.write(view)
-            view = view[written or 0 :]
+            written = self._raw.write(view) or 0
+            self.written += written
+            view = view[written:]
         return len(data)
 
     def tell(self) -> int:
-        return self._raw.tell()
+        return self.written
 
     def flush(self) -> None:
         """Nothing is buffered here."""
@@ -103,6 +121,9 @@ class BagWriter:
         directory: Bag directory to create; it must not exist or be empty.
         chunk_size: Uncompressed chunk size in bytes; a chunk is written once it exceeds this.
         compression: ``"zstd"`` or ``"none"`` (per chunk).
+        max_bag_size: Split when a file reaches this many bytes; 0 = never, else at least
+            :data:`MIN_BAG_SIZE`.
+        max_bag_duration_ns: Split when a message is more than this after the file's first; 0 = never.
 
     Raises:
         BagWriteError: Bad option, the directory exists and is not empty, or it cannot be
@@ -115,42 +136,88 @@ class BagWriter:
         *,
         chunk_size: int = DEFAULT_CHUNK_SIZE,
         compression: str = "zstd",
+        max_bag_size: int = 0,
+        max_bag_duration_ns: int = 0,
     ) -> None:
-        if not isinstance(chunk_size, int) or isinstance(chunk_size, bool) or chunk_size <= 0:
+        if not _is_int(chunk_size) or chunk_size <= 0:
             raise BagWriteError(f"chunk_size must be a positive number of bytes, got {chunk_size!r}")
         if compression not in COMPRESSIONS:
             raise BagWriteError(f"compression must be one of {', '.join(COMPRESSIONS)}, got {compression!r}")
+        if not _is_int(max_bag_size) or not (max_bag_size == 0 or MIN_BAG_SIZE <= max_bag_size <= MAX_BAG_SIZE):
+            raise BagWriteError(f"max_bag_size must be 0 (no splitting) or in [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes, "
+                                f"got {max_bag_size!r}")
+        if not _is_int(max_bag_duration_ns) or max_bag_duration_ns < 0:
+            raise BagWriteError(f"max_bag_duration must be 0 (no splitting) or > 0 s, got {max_bag_duration_ns!r} ns")
         self.directory = Path(directory)
-        self.file_name = f"{self.directory.resolve().name}_0.mcap"
-        self.file_path = self.directory / self.file_name
-        self._file = self._create()
-        mode = COMPRESSIONS[compression]
-        self._mcap = Writer(self._file, chunk_size=chunk_size, compression=mode)  # type: ignore[arg-type]
+        self._stem = self.directory.resolve().name
+        self._chunk_size, self._compression = chunk_size, COMPRESSIONS[compression]
+        self._split_size = max_bag_size or _NO_TIME
+        self._max_duration_ns = max_bag_duration_ns
         self._topics: dict[int, TopicInfo] = {}
         self._names: set[str] = set()
-        self._schemas: dict[str, int] = {}
         self._sequences: dict[int, int] = {}  # channel id -> messages written = next MCAP sequence
         self._first_ns = _NO_TIME  # min and max log time written
         self._last_ns = -1
+        self._closed_files: list[FileInfo] = []
         self._final: BagInfo | None = None  # set by close()
-        self._add_message = self._mcap.add_message
-        try:
-            self._mcap.start(profile="ros2", library=_library())
-            self._write_rosbag2_record()
-        except OSError as err:
-            self._file.close()
-            raise BagWriteError(f"cannot write bag file {self.file_path}: {err.strerror}") from err
+        self._failed: BagWriteError | None = None  # set when a write fails
+        self._check_directory()
+        self._open_file()
 
-    def _create(self) -> _UnbufferedFile:
+    def _check_directory(self) -> None:
         directory = self.directory
         try:
             if directory.exists() and (not directory.is_dir() or any(directory.iterdir())):
                 what = "is not empty" if directory.is_dir() else "exists and is not a directory"
                 raise BagWriteError(f"bag directory {directory} {what}; choose a new output directory")
             directory.mkdir(parents=True, exist_ok=True)
-            return _UnbufferedFile(self.file_path)
+        except OSError as err:
+            raise BagWriteError(f"cannot create bag {directory / f'{self._stem}_0.mcap'}: "
+                                f"{err.strerror or err}") from err
+
+    def _open_file(self) -> None:
+        """Start the next storage file, with every schema and channel registered so far."""
+        self.file_name = f"{self._stem}_{len(self._closed_files)}.mcap"
+        self.file_path = self.directory / self.file_name
+        try:
+            self._file = _UnbufferedFile(self.file_path)
         except OSError as err:
             raise BagWriteError(f"cannot create bag {self.file_path}: {err.strerror or err}") from err
+        self._mcap = Writer(self._file, chunk_size=self._chunk_size, compression=self._compression)  # type: ignore[arg-type]
+        self._add_message = self._mcap.add_message
+        self._schemas: dict[str, int] = {}
+        self._ids: dict[int, int] = {}  # channel id -> this file's MCAP channel id
+        self._file_count, self._file_first_ns, self._file_last_ns = 0, _NO_TIME, -1
+        self._split_after_ns = _NO_TIME
+        try:
+            self._mcap.start(profile="ros2", library=_library())
+            self._write_rosbag2_record()
+            for channel_id, topic in self._topics.items():
+                self._register(channel_id, topic)
+        except OSError as err:
+            self._file.close()
+            raise self._fail(err) from err
+
+    def _register(self, channel_id: int, topic: TopicInfo) -> None:
+        definition, _ = message_definition(topic.type)
+        if topic.type not in self._schemas:
+            self._schemas[topic.type] = self._mcap.register_schema(topic.type, "ros2msg", definition.encode())
+        self._ids[channel_id] = self._mcap.register_channel(
+            topic.name,
+            "cdr",
+            self._schemas[topic.type],
+            {"offered_qos_profiles": qos_yaml_string(topic.offered_qos_profiles),
+             "topic_type_hash": topic.type_description_hash},
+        )
+
+    def _fail(self, err: OSError) -> BagWriteError:
+        """Stop writing after an OS error; every later write and close raises the same error."""
+        code = errno.errorcode.get(err.errno or 0, "")
+        self._failed = BagWriteError(f"cannot write bag file {self.file_path}: {err.strerror or err}"
+                                     f"{f' ({code})' if code else ''}; writing stopped")
+        self._counts_at_failure = dict(self._sequences)
+        self._sequences = {}
+        return self._failed
 
     def __enter__(self) -> Self:
         return self
@@ -187,16 +254,15 @@ class BagWriter:
             definition, known_hash = message_definition(topic.type)
         except BagError as err:
             raise BagWriteError(f"cannot register topic {topic.name}: {err}") from err
-        type_hash = topic.type_description_hash or known_hash
-        if topic.type not in self._schemas:
-            self._schemas[topic.type] = self._mcap.register_schema(topic.type, "ros2msg", definition.encode())
-        channel_id = self._mcap.register_channel(
-            topic.name,
-            "cdr",
-            self._schemas[topic.type],
-            {"offered_qos_profiles": qos_yaml_string(topic.offered_qos_profiles), "topic_type_hash": type_hash},
-        )
-        self._topics[channel_id] = dataclasses.replace(topic, type_description_hash=type_hash, message_count=0)
+        del definition
+        registered = dataclasses.replace(topic, type_description_hash=topic.type_description_hash or known_hash,
+                                         message_count=0)
+        channel_id = len(self._topics) + 1
+        try:
+            self._register(channel_id, registered)
+        except OSError as err:
+            raise self._fail(err) from err
+        self._topics[channel_id] = registered
         self._names.add(topic.name)
         self._sequences[channel_id] = 0
         return channel_id
@@ -211,7 +277,8 @@ class BagWriter:
             publish_time_ns: Send time; the log time if unknown.
 
         Raises:
-            BagWriteError: Unknown channel, or the bag is closed.
+            BagWriteError: Unknown channel, the bag is closed, or the file cannot be written
+                (then writing stops; see the module doc).
         """
         sequences = self._sequences
         try:
@@ -219,14 +286,47 @@ class BagWriter:
         except KeyError:
             self._check_open()
             raise BagWriteError(f"channel {channel_id!r} is not registered in {self.file_path}") from None
+        if self._file.written >= self._split_size or log_time_ns > self._split_after_ns:
+            self._split()
         sequences[channel_id] = sequence + 1
         # Plain comparisons: this is the hot path, and min()/max() calls cost more.
         if log_time_ns > self._last_ns:  # noqa: PLR1730
             self._last_ns = log_time_ns
         if log_time_ns < self._first_ns:  # noqa: PLR1730
             self._first_ns = log_time_ns
+        if log_time_ns > self._file_last_ns:  # noqa: PLR1730
+            self._file_last_ns = log_time_ns
+        if log_time_ns < self._file_first_ns:
+            self._file_first_ns = log_time_ns
+            if self._max_duration_ns:
+                self._split_after_ns = log_time_ns + self._max_duration_ns
+        self._file_count += 1
         publish = log_time_ns if publish_time_ns is None else publish_time_ns
-        self._add_message(channel_id, log_time_ns, data, publish, sequence & 0xFFFFFFFF)  # MCAP sequence is u32
+        try:
+            self._add_message(self._ids[channel_id], log_time_ns, data, publish, sequence & 0xFFFFFFFF)  # u32
+        except OSError as err:
+            raise self._fail(err) from err
+
+    def _split(self) -> None:
+        """Finish the current file and continue in the next one."""
+        self._finish_file(self.info())
+        self._closed_files.append(self._current_file())
+        self._open_file()
+
+    def _finish_file(self, info: BagInfo) -> None:
+        try:
+            self._write_rosbag2_record(info)
+            self._mcap.finish()
+            self._file.sync()
+        except OSError as err:
+            raise self._fail(err) from err
+        finally:
+            self._file.close()
+
+    def _current_file(self) -> FileInfo:
+        if not self._file_count:
+            return FileInfo(self.file_name, 0, 0, 0)
+        return FileInfo(self.file_name, self._file_first_ns, self._file_last_ns - self._file_first_ns, self._file_count)
 
     def info(self) -> BagInfo:
         """Return the bag metadata as of now (counts of the messages written so far)."""
@@ -235,13 +335,14 @@ class BagWriter:
         start = self._first_ns if total else 0
         duration = self._last_ns - self._first_ns if total else 0
         topics = [dataclasses.replace(t, message_count=counts[ch]) for ch, t in self._topics.items()]
+        files = [*self._closed_files, self._current_file()]
         return BagInfo(
             duration_ns=duration,
             starting_time_ns=start,
             message_count=total,
             topics=topics,
-            relative_file_paths=[self.file_name],
-            files=[FileInfo(self.file_name, start, duration, total)],
+            relative_file_paths=[f.path for f in files],
+            files=files,
         )
 
     def close(self) -> BagInfo:
@@ -250,27 +351,28 @@ class BagWriter:
         Safe to call twice; the second call only returns the metadata.
 
         Raises:
-            BagWriteError: The file or the metadata cannot be written.
+            BagWriteError: The file or the metadata cannot be written, or an earlier write
+                failed: then the files are left as written, without metadata.yaml, for
+                :func:`rz_bag.repair.repair_bag`.
         """
         if self._final is not None:
             return self._final
         info = self.info()
         self._final = info
-        self._sequences = {}  # write() now fails with "closed"
-        try:
-            self._write_rosbag2_record(info)
-            self._mcap.finish()
-            self._file.sync()
-        except OSError as err:
-            raise BagWriteError(f"cannot finish bag file {self.file_path}: {err.strerror}") from err
-        finally:
+        if self._failed is not None:
             self._file.close()
+            raise BagWriteError(f"{self._failed}; bag {self.directory} is not finalized: "
+                                f"`rz bag repair {self.directory}` rewrites what was written")
+        self._sequences = {}  # write() now fails with "closed"
+        self._finish_file(info)
         self._write_metadata_yaml(info)
         return info
 
     def _counts(self) -> dict[int, int]:
         if self._final is not None:
             return {ch: t.message_count for ch, t in zip(self._topics, self._final.topics, strict=True)}
+        if self._failed is not None:
+            return dict(self._counts_at_failure)
         return dict(self._sequences)
 
     def _write_rosbag2_record(self, info: BagInfo | None = None) -> None:
@@ -294,5 +396,11 @@ class BagWriter:
         return self._final is not None
 
     def _check_open(self) -> None:
+        if self._failed is not None:
+            raise self._failed
         if self._final is not None:
             raise BagWriteError(f"bag {self.file_path} is closed")
+
+
+def _is_int(value: object) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
