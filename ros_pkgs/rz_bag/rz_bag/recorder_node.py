@@ -3,7 +3,13 @@
 Each topic is subscribed once its first publisher shows up in the graph (polled every
 0.1 s), with the QoS of :func:`rz_bag.endpoints.subscription_qos`, and registered with the
 publishers' offered QoS and type hash. The bag is finalized on SIGINT, SIGTERM and rclpy
-shutdown. If the bag cannot be created, the node logs why and exits with status 1.
+shutdown, and split as ``ros2 bag record`` does with ``max_bag_size`` / ``max_bag_duration``
+(:mod:`rz_bag.writer`). If the bag cannot be created, the node logs why and exits with status 1.
+
+If writing fails later (disk full, file size limit), the node logs one line (what, which
+file, why), reports ERROR ``recorder: bag`` on ``/diagnostics`` at once and every
+``diagnostic_updater.period``, drops further messages, and keeps running so that nothing
+else in the graph is disturbed; it exits with status 1, leaving the bag for ``rz bag repair``.
 """
 
 from __future__ import annotations
@@ -13,7 +19,8 @@ import time
 from functools import partial
 from typing import Any
 
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
+from diagnostic_msgs.msg import DiagnosticStatus
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -22,8 +29,11 @@ from rclpy.validate_full_topic_name import validate_full_topic_name
 from rz_bag.endpoints import message_class, offered_profile, subscription_qos
 from rz_bag.errors import BagError
 from rz_bag.metadata import TopicInfo
-from rz_bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
+from rz_bag.writer import DEFAULT_CHUNK_SIZE, MAX_BAG_SIZE, MIN_BAG_SIZE, BagWriter
+from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
 from rz_ros.spin import run_node
+
+_OK, _ERROR = int.from_bytes(DiagnosticStatus.OK), int.from_bytes(DiagnosticStatus.ERROR)
 
 
 class Recorder(Node):
@@ -40,6 +50,15 @@ class Recorder(Node):
             "MCAP chunk size in bytes; a killed recorder loses at most one chunk",
             IntegerRange(from_value=4096, to_value=67_108_864, step=1),
         )
+        max_size = self._declare(
+            "max_bag_size", 0, f"split the bag when a file reaches this many bytes; 0 = no splitting, "
+            f"else at least {MIN_BAG_SIZE}", IntegerRange(from_value=0, to_value=MAX_BAG_SIZE, step=1))
+        max_duration = self._declare(
+            "max_bag_duration", 0.0, "split the bag when a file spans more than this many seconds; 0 = no splitting",
+            FloatingPointRange(from_value=0.0, to_value=1e9, step=0.0))
+        if max_size and max_size < MIN_BAG_SIZE:
+            raise BagError(f"max_bag_size must be 0 (no splitting) or in [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes, "
+                           f"got {max_size}")
         if not output:
             raise BagError("parameter 'output' is required: the bag directory to create")
         if not topics:
@@ -49,15 +68,23 @@ class Recorder(Node):
                 validate_full_topic_name(topic)
             except NameValidationException as err:
                 raise BagError(f"parameter 'topics': {topic!r} is not an absolute topic name: {err}") from None
-        self._writer = BagWriter(str(output), chunk_size=int(chunk_size), compression=str(compression))
+        self._writer = BagWriter(str(output), chunk_size=int(chunk_size), compression=str(compression),
+                                 max_bag_size=int(max_size), max_bag_duration_ns=round(float(max_duration) * 1e9))
+        self._write = self._writer.write
+        self._failure: str | None = None
+        self.exit_code = 0
+        self._diagnostics = DiagnosticsPublisher(self, "", self._report)
         self._pending: list[str] = sorted(set(topics))
         self.get_logger().info(f"recording {', '.join(self._pending)} to {self._writer.directory}")
         self._timer = self.create_timer(0.1, self._discover)
 
-    def _declare(self, name: str, default: object, description: str, int_range: IntegerRange | None = None) -> Any:
+    def _declare(self, name: str, default: object, description: str,
+                 value_range: IntegerRange | FloatingPointRange | None = None) -> Any:
         descriptor = ParameterDescriptor(description=description, read_only=True)
-        if int_range is not None:
-            descriptor.integer_range = [int_range]
+        if isinstance(value_range, IntegerRange):
+            descriptor.integer_range = [value_range]
+        elif isinstance(value_range, FloatingPointRange):
+            descriptor.floating_point_range = [value_range]
         return self.declare_parameter(name, default, descriptor).value
 
     def _discover(self) -> None:
@@ -85,17 +112,39 @@ class Recorder(Node):
             self._timer.cancel()
 
     def _record(self, channel: int, data: bytes) -> None:
-        self._writer.write(channel, time.time_ns(), data)  # receive time on the system clock, as rosbag2
+        try:
+            self._write(channel, time.time_ns(), data)  # receive time on the system clock, as rosbag2
+        except BagError as err:
+            self._fail(str(err))
+
+    def _fail(self, reason: str) -> None:
+        """Stop recording after a write error: log it once, report it, drop what follows."""
+        self._write = _drop
+        self._failure = reason
+        self.exit_code = 1
+        self.get_logger().error(f"recording stopped: {reason}")
+        self._diagnostics.publish()
+
+    def _report(self) -> dict[str, StatusReport]:
+        if self._failure is not None:
+            return {"bag": (_ERROR, f"recording stopped: {self._failure}", {"bag": str(self._writer.directory)})}
+        return {"bag": (_OK, "recording", {"bag": str(self._writer.directory), "messages": self._writer.message_count,
+                                           "files": len(self._writer.info().files)})}
 
     def close(self) -> None:
         """Finalize the bag (idempotent); a bag that cannot be finalized sets exit code 1."""
         try:
             info = self._writer.close()
         except BagError as err:
-            self.get_logger().error(str(err))
+            if self._failure is None or "rz bag repair" in str(err):
+                self.get_logger().error(str(err))
             self.exit_code = 1
             return
         self.get_logger().info(f"closed {self._writer.directory}: {info.message_count} messages")
+
+
+def _drop(channel: int, log_time_ns: int, data: bytes) -> None:
+    """What recording becomes after a failure."""
 
 
 def main(args: list[str] | None = None) -> int:

@@ -20,6 +20,14 @@ launch:
     default: '["suspension/travel:2", "ground_truth/normal_reaction:1", "ground_truth/state:1", "peak_friction:2", "normal_reaction:2", "margins:1", "limits:1"]'
     description: subscriber counts each simulated corner waits for before its first sample
 - arg:
+    name: max_bag_size
+    default: "0"
+    description: recorder splits the bag when a file reaches this many bytes (0 = no splitting)
+- arg:
+    name: max_bag_duration
+    default: "0.0"
+    description: recorder splits the bag when a file spans more than this many seconds (0 = no splitting)
+- arg:
     name: record_topics
     default: '["/fl/suspension/travel", "/fl/ground_truth/normal_reaction", "/fl/ground_truth/state", "/fl/peak_friction", "/fl/normal_reaction", "/fl/margins", "/fl/limits", "/diagnostics"]'
     description: absolute topic names to record
@@ -58,3 +66,5 @@ launch:
     - from: $(var params_file)
     - {name: output, value: $(var bag)}
     - {name: topics, value: $(var record_topics)}
+    - {name: max_bag_size, value: $(var max_bag_size)}
+    - {name: max_bag_duration, value: $(var max_bag_duration)}

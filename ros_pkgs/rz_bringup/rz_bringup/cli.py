@@ -39,7 +39,8 @@ def _graph(args: argparse.Namespace) -> int:
         duration=args.duration, bag=Path(args.bag) if args.bag else None,
         corners=tuple(c.strip() for c in args.corners.split(",") if c.strip()), mode=args.mode, soil=args.soil,
         speed_kph=args.speed, terrain_class=args.terrain_class, noise_mm=args.noise_mm, seed=args.seed,
-        params=Path(args.params) if args.params else None, real_time_factor=args.real_time_factor)
+        params=Path(args.params) if args.params else None, real_time_factor=args.real_time_factor,
+        max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration)
     return run_graph(opts)
 
 
@@ -152,6 +153,10 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--params", help="ros__parameters YAML applied before these options")
     graph.add_argument("--real-time-factor", type=float, default=1.0,
                        help="simulated seconds per wall second (default 1; >1 runs faster with /clock)")
+    graph.add_argument("--max-bag-size", "-b", type=int, default=0,
+                       help="split the bag when a file reaches this many bytes (default 0: no splitting)")
+    graph.add_argument("--max-bag-duration", "-d", type=float, default=0.0,
+                       help="split the bag when a file spans more than this many seconds (default 0: no splitting)")
     graph.set_defaults(func=_graph)
 
     analyze = sub.add_parser("analyze", help="rerun the observer and monitor over a bag, offline; print and write JSON")
@@ -189,11 +194,13 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--vehicle-scale", type=float)
     db.set_defaults(func=_db)
 
+    from rz_bringup.bag_cli import add_bag_parser
     from rz_bringup.replay_cli import add_replay_parser
     from rz_bringup.report import add_report_parser
 
     add_replay_parser(sub)
     add_report_parser(sub)
+    add_bag_parser(sub)
 
     node = sub.add_parser("node", help="run one node: corner_sim, observer, monitor or recorder")
     node.add_argument("name", help="node executable")

@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from rz_bag.series import load_series
+from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
 from rz_bringup.launch_yaml import parse_launch
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
@@ -48,6 +49,8 @@ class GraphOptions:
     seed: int | None = None
     params: Path | None = None
     real_time_factor: float = 1.0
+    max_bag_size: int = 0
+    max_bag_duration: float = 0.0
 
 
 def corner_topics(corners: tuple[str, ...]) -> list[str]:
@@ -103,6 +106,10 @@ def _check(opts: GraphOptions, values: dict[str, Any]) -> Scenario:
         raise ParameterError("--corners", ",".join(opts.corners), "a comma-separated subset of fl,fr,rl,rr")
     if not opts.duration > 0:
         raise ParameterError("--duration", opts.duration, "> 0 s")
+    if not (opts.max_bag_size == 0 or MIN_BAG_SIZE <= opts.max_bag_size <= MAX_BAG_SIZE):
+        raise ParameterError("--max-bag-size", opts.max_bag_size, f"0 (no splitting) or [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes")
+    if not 0.0 <= opts.max_bag_duration <= 1e9:
+        raise ParameterError("--max-bag-duration", opts.max_bag_duration, "0 (no splitting) or (0, 1e9] s")
     return scenario_from_parameters(values)
 
 
@@ -115,12 +122,18 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     if bag.exists():
         raise ParameterError("--bag", str(bag), "a directory that does not exist yet")
     work = bag.parent / f".{bag.name}.run"
-    work.mkdir(parents=True, exist_ok=True)
     params_file = work / "params.yaml"
-    params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": _nest(values)}}, sort_keys=False))
+    try:
+        work.mkdir(parents=True, exist_ok=True)
+        params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": _nest(values)}}, sort_keys=False))
+    except OSError as err:  # an unwritable bag location: say so before any node starts
+        raise ParameterError("--bag", str(bag), f"a location where a directory can be written ({work}: "
+                             f"{err.strerror or err})") from err
     arguments = {"bag": str(bag), "params_file": str(params_file.resolve()),
                  "record_topics": json.dumps(corner_topics(opts.corners))}
     arguments["corners"] = ",".join(opts.corners)
+    arguments["max_bag_size"] = str(int(opts.max_bag_size))
+    arguments["max_bag_duration"] = repr(float(opts.max_bag_duration))
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / "graph.launch.yaml", arguments,
                          find_package_share)
     stop = {"signal": None}
@@ -137,7 +150,8 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         deadline = time.monotonic() + opts.duration / max(opts.real_time_factor, 1e-3) + _STARTUP_ALLOWANCE
         while stop["signal"] is None and time.monotonic() < deadline:
             status = group.poll()
-            if any(code not in (None, 0) for code in status.values()):
+            # A failed recorder stops only the recording: the nodes that raise alarms keep running.
+            if any(code not in (None, 0) for name, code in status.items() if not name.endswith("/recorder")):
                 break
             if all(status[n] is not None for n in sims):
                 time.sleep(_DRAIN)  # let the observer, monitor and recorder work off their queues
@@ -147,11 +161,15 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         endings = group.shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)
-    failed = {n: e for n, e in endings.items() if e.returncode not in (0, None) and e.ending == "exited"}
+    failed = {n: e for n, e in endings.items()
+              if e.returncode not in (0, None) and (e.how == "exited" or n.endswith("/recorder"))}
     for name, ending in failed.items():
         print(f"rz graph: {name} exited with {ending.returncode}; log: {group.log_path(name)}", file=out)
+        if name.endswith("/recorder"):
+            print(f"rz graph: recorder failed: {_last_error(group.log_path(name))}", file=out)
     if not (bag / "metadata.yaml").is_file():
-        print(f"rz graph: no finalized bag at {bag}; logs in {work / 'logs'}", file=out)
+        repair = f"; `rz bag repair {bag}` rewrites what was recorded" if any(bag.glob("*.mcap")) else ""
+        print(f"rz graph: no finalized bag at {bag}{repair}; logs in {work / 'logs'}", file=out)
         return 1
     shutil.copy(params_file, bag / "params.yaml")
     series, events = load_series(bag)
@@ -160,6 +178,14 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     summary = summarise(series, events, scenario, list(opts.corners), expected)
     _print(summary, bag, out)
     return 1 if failed else 0
+
+
+def _last_error(log: Path | None) -> str:
+    """The recorder's last error line, for the summary."""
+    if log is None or not log.is_file():
+        return "see its log"
+    lines = [ln for ln in log.read_text(errors="replace").splitlines() if "ERROR" in ln or ln.startswith("error:")]
+    return lines[-1].split("]: ", 1)[-1] if lines else "see its log"
 
 
 def _print(summary: DriveSummary, bag: Path, out: Any) -> None:

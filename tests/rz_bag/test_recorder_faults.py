@@ -1,0 +1,174 @@
+"""The recorder under faults, as real processes: SIGKILL mid-write, splitting under rz graph, a full disk.
+
+Figures these tests print (run with -s) are the ones in README "Reliability".
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+from mcap.reader import make_reader
+
+from graph_helpers import ros_env, rz
+from rz_bag.metadata import load_metadata
+from rz_bag.reader import decode, open_bag
+from rz_bag.series import load_series
+
+HERE = Path(__file__).parent
+TOPICS = ["/k/x", "/k/y"]
+CHUNK = 16_384
+
+
+def per_file_sequences(bag: Path) -> dict[str, list[int]]:
+    """Each topic's MCAP sequence numbers, file after file in metadata order."""
+    seqs: dict[str, list[int]] = {}
+    for name in load_metadata(bag).relative_file_paths:
+        with (bag / name).open("rb") as f:
+            for _, channel, message in make_reader(f).iter_messages(log_time_order=False):
+                seqs.setdefault(channel.topic, []).append(message.sequence)
+    return seqs
+
+
+def check_counts_match_the_mcap(bag: Path) -> None:
+    info = load_metadata(bag)
+    total: dict[str, int] = {}
+    for file in info.files:
+        with (bag / file.path).open("rb") as f:
+            summary = make_reader(f).get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.statistics.message_count == file.message_count, file
+        for cid, n in summary.statistics.channel_message_counts.items():
+            topic = summary.channels[cid].topic
+            total[topic] = total.get(topic, 0) + n
+    assert {t.name: t.message_count for t in info.topics} == total
+    assert info.message_count == sum(total.values())
+
+
+def test_sigkilled_recorder_loses_at_most_one_chunk_and_repair_finalizes(tmp_path: Path) -> None:
+    bag, count = tmp_path / "killed", 3000
+    env = ros_env()
+    rec = subprocess.Popen([sys.executable, "-m", "rz_bag.recorder_node", "--ros-args", "-p", f"output:={bag}",
+                            "-p", f"topics:=[{','.join(TOPICS)}]", "-p", f"chunk_size:={CHUNK}"],
+                           env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        source = subprocess.run([sys.executable, str(HERE / "joint_state_source.py"), str(count), *TOPICS],
+                                env=env, capture_output=True, text=True, timeout=120, check=False)
+        assert source.returncode == 0, source.stdout + source.stderr
+        time.sleep(0.5)  # every message acknowledged: all of them reached the writer
+    finally:
+        rec.send_signal(signal.SIGKILL)
+        rec.communicate(timeout=30)
+    assert not (bag / "metadata.yaml").exists()
+
+    contents = open_bag(bag)  # what rz analyze and rz replay see
+    [truncation] = contents.truncations
+    recovered = list(contents.messages())
+    assert len(recovered) == truncation.messages_recovered
+    record = 9 + 22 + len(recovered[0].data)  # one message record in a chunk
+    lost = 2 * count - len(recovered)
+    print(f"SIGKILL: {lost} of {2 * count} messages lost, chunk {CHUNK} B = {CHUNK // record + 1} records")
+    assert 0 <= lost <= CHUNK // record + 1
+    for topic in TOPICS:  # what survives is a gap-free prefix of each topic
+        positions = [decode(m.type, m.data).position[0] for m in recovered if m.topic == topic]  # type: ignore[attr-defined]
+        assert positions == [float(i) for i in range(len(positions))]
+
+    out = tmp_path / "fixed"
+    done = rz("bag", "repair", str(bag), "--output", str(out))
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "the file ends" in done.stdout and f"{len(recovered)} messages" in done.stdout  # the cut is reported
+    assert sorted(p.name for p in out.iterdir()) == ["fixed_0.mcap", "metadata.yaml"]
+    check_counts_match_the_mcap(out)
+    fixed = open_bag(out)
+    assert fixed.truncations == ()
+    assert list(fixed.messages()) == sorted(recovered, key=lambda m: m.log_time_ns)
+    again = rz("bag", "repair", str(bag), "--output", str(out))  # never into an existing bag
+    assert again.returncode == 2 and "not empty" in again.stderr
+
+
+def test_rz_graph_splits_without_losing_a_message(tmp_path: Path) -> None:
+    bag = tmp_path / "split"
+    done = rz("graph", "--duration", "5", "--bag", str(bag), "--mode", "active", "--max-bag-size", "65536")
+    assert done.returncode == 0, done.stdout + done.stderr
+    info = load_metadata(bag)
+    files = info.relative_file_paths
+    print(f"split: {len(files)} files of at most 65536 B + one chunk; sizes "
+          f"{[(bag / f).stat().st_size for f in files]}")
+    assert len(files) >= 3 and files == [f"split_{i}.mcap" for i in range(len(files))]
+    check_counts_match_the_mcap(bag)
+    for topic, seqs in per_file_sequences(bag).items():
+        assert seqs == list(range(len(seqs))), topic  # consecutive across every split
+    series, _ = load_series(bag)
+    for topic in ("/fl/suspension/travel", "/fl/ground_truth/normal_reaction"):
+        stamps = series[topic].stamps_ns
+        assert stamps.size == 5000 and np.all(np.diff(stamps) == 1_000_000), topic  # contiguous on the grid
+    analyzed = rz("analyze", str(bag), "--json", str(tmp_path / "a.json"))
+    assert analyzed.returncode == 0, analyzed.stderr
+    assert json.loads((tmp_path / "a.json").read_text())["corners"]["fl"]["samples"] == 5000
+    refused = rz("graph", "--duration", "1", "--bag", str(tmp_path / "x"), "--max-bag-size", "1000")
+    assert refused.returncode == 2 and "--max-bag-size" in refused.stderr and "65536" in refused.stderr
+
+
+def _recorder_pid(parent: int, timeout: float = 30.0) -> int:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        for entry in Path("/proc").iterdir():
+            if not entry.name.isdigit():
+                continue
+            try:
+                stat = (entry / "stat").read_text()
+                cmdline = (entry / "cmdline").read_bytes().split(b"\0")
+            except OSError:
+                continue
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            if ppid == parent and any(b"recorder" in part for part in cmdline):
+                return int(entry.name)
+        time.sleep(0.1)
+    raise AssertionError("no recorder process")
+
+
+def test_full_disk_stops_only_the_recording_and_alarms_go_on(tmp_path: Path) -> None:
+    bag, limit = tmp_path / "full", 300_000
+    env = ros_env()
+    listener = subprocess.Popen([sys.executable, str(HERE / "diagnostics_listener.py"), "40"], env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    graph = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "graph", "--duration", "14", "--bag", str(bag),
+                              "--mode", "active"], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        recorder = _recorder_pid(graph.pid)
+        resource.prlimit(recorder, resource.RLIMIT_FSIZE, (limit, limit))  # the recorder's "disk" is full at 300 kB
+        out, _ = graph.communicate(timeout=120)
+    finally:
+        graph.kill()
+        listener.send_signal(signal.SIGINT)
+        lines, _ = listener.communicate(timeout=30)
+    assert graph.returncode == 1, out
+    assert "rz graph: recorder failed: recording stopped: cannot write bag file" in out, out
+    assert "File too large (EFBIG)" in out and f"rz bag repair {bag}" in out, out
+    statuses = [json.loads(line) for line in lines.splitlines() if line.startswith("{")]
+    failed = [s for s in statuses if s["name"] == "recorder: bag" and s["level"] == 2]
+    assert failed and "File too large" in failed[0]["message"]
+    after = [s for s in statuses if s["name"].startswith("monitor: ") and s["t"] > failed[0]["t"] + 1.0]
+    print(f"full disk: recorder ERROR at +0 s; {len(after)} monitor statuses after it, "
+          f"{sum(s['level'] == 2 for s in after)} of them ERROR")
+    assert any(s["level"] == 2 and s["name"] == "monitor: bearing capacity" for s in after)  # alarms still go out
+    repaired = rz("bag", "repair", str(bag), "--output", str(tmp_path / "rescued"))
+    assert repaired.returncode == 0, repaired.stderr
+    check_counts_match_the_mcap(tmp_path / "rescued")
+    assert open_bag(tmp_path / "rescued").info.message_count > 1000
+
+
+def test_unwritable_bag_location_is_refused_before_any_node_starts(tmp_path: Path) -> None:
+    (tmp_path / "plain_file").write_text("x")  # root ignores chmod: a path under a regular file is unwritable
+    done = rz("graph", "--duration", "1", "--bag", str(tmp_path / "plain_file" / "bag"))
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert "--bag" in done.stderr and "Not a directory" in done.stderr and "Traceback" not in done.stderr
+    assert os.listdir(tmp_path) == ["plain_file"]
