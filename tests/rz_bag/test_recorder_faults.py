@@ -151,7 +151,7 @@ def test_full_disk_stops_only_the_recording_and_alarms_go_on(tmp_path: Path) -> 
         listener.send_signal(signal.SIGINT)
         lines, _ = listener.communicate(timeout=30)
     assert graph.returncode == 1, out
-    assert "rz graph: recorder failed: recording stopped: cannot write bag file" in out, out
+    assert "rz graph: recorder failed: cannot write bag file" in out, out
     assert "File too large (EFBIG)" in out and f"rz bag repair {bag}" in out, out
     statuses = [json.loads(line) for line in lines.splitlines() if line.startswith("{")]
     failed = [s for s in statuses if s["name"] == "recorder: bag" and s["level"] == 2]
