@@ -154,7 +154,10 @@ def test_travel_and_friction_reproduce_normal_reaction_and_alarms(drive: Path) -
 
     before = level_changes(recorded(drive, "/diagnostics"), "fl")
     after = level_changes([m for _, m in collector.received["/diagnostics"]], "fl")
-    assert set(before) == set(after) == {"monitor: bearing capacity", "monitor: traction", "monitor: steering"}
+    assert set(before) == set(after) == {"monitor: bearing capacity", "monitor: traction", "monitor: steering",
+                                         "observer: travel input"}
+    assert without_stale_ends(after["observer: travel input"]) == [0]  # the replayed input is clean
+    del before["observer: travel input"]
     for name, levels in before.items():
         print(f"{name}: recorded {levels}, replayed {after[name]}")
         assert without_stale_ends(after[name]) == without_stale_ends(levels), name
