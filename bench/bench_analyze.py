@@ -11,6 +11,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import yaml
 from mcap.reader import make_reader
@@ -53,13 +54,13 @@ def write_bag(bag: Path, seconds: float) -> int:
     return count
 
 
-def main() -> None:
-    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 3600.0
+def run(seconds: float = 3600.0) -> dict[str, Any]:
+    """Write a bag of ``seconds`` of one corner, then time the raw reads and ``rz analyze`` on it, in one run."""
     with tempfile.TemporaryDirectory() as tmp:
-        bag = Path(tmp) / "hour"
+        bag = Path(tmp) / "drive"
         start = time.perf_counter()
         count = write_bag(bag, seconds)
-        print(f"wrote {count} messages ({seconds:g} s of one corner) in {time.perf_counter() - start:.1f} s")
+        write_s = time.perf_counter() - start
         mcap_file = next(bag.glob("*.mcap"))
         start = time.perf_counter()
         with mcap_file.open("rb") as f:
@@ -72,10 +73,23 @@ def main() -> None:
         start = time.perf_counter()
         result = analyze_bag(bag)
         analyze_s = time.perf_counter() - start
-        assert n == m == count and result["corners"]["fl"]["samples"] == int(seconds * 1000)
+        samples = result["corners"]["fl"]["samples"]
+        assert n == m == count and samples == int(seconds * 1000)
+    paths = {}
+    for name, wall in (("mcap_raw_read", mcap_s), ("rosbags_raw_read", rosbags_s), ("rz_analyze", analyze_s)):
+        paths[name] = {"wall_s": wall, "msg_per_s": count / wall, "samples_per_s": samples / wall,
+                       "x_real_time": seconds / wall, "vs_mcap_raw_read": mcap_s / wall}
+    return {"simulated_s": seconds, "messages": count, "samples": samples, "write_s": write_s, "paths": paths}
+
+
+def main() -> None:
+    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 3600.0
+    result = run(seconds)
+    print(f"wrote {result['messages']} messages ({seconds:g} s of one corner) in {result['write_s']:.1f} s")
     print(f"{'path':<28}{'wall s':>8}{'msg/s':>12}{'x real time':>13}{'vs mcap read':>14}")
-    for name, wall in (("mcap raw read", mcap_s), ("rosbags raw read", rosbags_s), ("rz analyze", analyze_s)):
-        print(f"{name:<28}{wall:>8.1f}{count / wall:>12.0f}{seconds / wall:>13.0f}{mcap_s / wall:>14.2f}")
+    for name, r in result["paths"].items():
+        print(f"{name.replace('_', ' '):<28}{r['wall_s']:>8.1f}{r['msg_per_s']:>12.0f}{r['x_real_time']:>13.0f}"
+              f"{r['vs_mcap_raw_read']:>14.2f}")
 
 
 if __name__ == "__main__":

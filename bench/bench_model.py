@@ -1,14 +1,17 @@
 """Benchmark of the forward model: one simulated hour of one corner at 1 kHz, and batches.
 
 Prints wall time and simulated seconds per wall second, side by side for each mode, and
-the batch path against the same scenarios run one by one. Run with ``make bench``.
+the batch path against the same scenarios run one by one (both measured in the same run).
+Run with ``python bench/bench_model.py [--quick]``; ``bench/run.py`` calls :func:`run`.
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import platform
 import time
+from typing import Any, Callable, TypeVar
 
 import numpy as np
 
@@ -18,48 +21,66 @@ from rz_model.params import SuspensionParams
 from rz_model.scenario import Scenario, drive, terrain_for
 from rz_model.terrain import TerrainParams
 
+__all__ = ["run"]
 
-def _timed(fn):
+T = TypeVar("T")
+
+
+def _timed(fn: Callable[[], T]) -> tuple[float, T]:
     start = time.perf_counter()
     out = fn()
     return time.perf_counter() - start, out
 
 
-def main() -> None:
-    hour = 3600.0
-    base = Scenario(terrain=TerrainParams(length=hour * 40 / 3.6 + 100.0))
+def run(quick: bool = False) -> dict[str, Any]:
+    """Simulated seconds per wall second: one corner per mode, and batches against one-by-one calls.
+
+    Args:
+        quick: 60 s instead of one hour (the batch is 16 x 3.75 s instead of 16 x 225 s).
+    """
+    seconds = 60.0 if quick else 3600.0
+    base = Scenario(terrain=TerrainParams(length=seconds * 40 / 3.6 + 100.0))
     terrain_s, profile = _timed(lambda: terrain_for(base))
-    print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}")
-    print(f"terrain generation, {profile.length / 1e3:.1f} km at {base.terrain.spacing} m: {terrain_s:.2f} s")
-    print(f"{'one corner, 3600 s at 1 kHz':<34}{'wall s':>8}{'sim s / wall s':>16}")
+    out: dict[str, Any] = {"simulated_s": seconds, "rate_hz": base.rate_hz, "terrain_generation_s": terrain_s,
+                           "one_corner": {}, "batch": {}}
     for mode in ("passive", "active", "semi_active"):
         scenario = dataclasses.replace(base, suspension=SuspensionParams(mode=mode))
-        wall, run = _timed(lambda: drive(scenario, hour, profile=profile))
-        assert run.trajectory.normal_reaction.size == int(hour * 1000)
-        print(f"{mode:<34}{wall:>8.2f}{hour / wall:>16.0f}")
-
-    batch, each = 16, 225.0  # 16 scenarios x 225 s = one simulated hour
-    rate = base.rate_hz
-    n = int(each * rate)
+        wall, result = _timed(lambda: drive(scenario, seconds, profile=profile))
+        assert result.trajectory.normal_reaction.size == int(seconds * base.rate_hz)
+        out["one_corner"][mode] = {"wall_s": wall, "sim_s_per_wall_s": seconds / wall}
+    batch, each = 16, seconds / 16  # 16 scenarios sharing the simulated time
+    n = int(each * base.rate_hz)
     grounds = np.empty((batch, n + 1))
     for b in range(batch):
-        offset = 1000.0 * b  # 16 different stretches of track
-        x = offset + base.speed * np.arange(n + 1) / rate
+        x = each * base.speed * b + base.speed * np.arange(n + 1) / base.rate_hz  # 16 different stretches of track
         grounds[b] = paper_from_height(profile.height_at(x))
-    print(f"{'batch of 16 x 225 s (passive)':<34}{'wall s':>8}{'sim s / wall s':>16}")
-    model = CornerModel(base.corner, base.suspension, rate)
-    wall_batch, _ = _timed(lambda: model.simulate(grounds))
-    wall_loop, _ = _timed(lambda: [model.simulate(g) for g in grounds])
-    print(f"{'one vectorised call':<34}{wall_batch:>8.2f}{batch * each / wall_batch:>16.0f}")
-    print(f"{'16 calls one by one':<34}{wall_loop:>8.2f}{batch * each / wall_loop:>16.0f}")
-    print(f"batch / one-by-one speed ratio: {wall_loop / wall_batch:.2f}")
-    semi = CornerModel(base.corner, SuspensionParams(mode="semi_active"), rate)
-    print(f"{'batch of 16 x 225 s (semi_active)':<34}{'wall s':>8}{'sim s / wall s':>16}")
-    wall_batch, _ = _timed(lambda: semi.simulate(grounds))
-    wall_loop, _ = _timed(lambda: [semi.simulate(g) for g in grounds])
-    print(f"{'one vectorised call':<34}{wall_batch:>8.2f}{batch * each / wall_batch:>16.0f}")
-    print(f"{'16 calls one by one':<34}{wall_loop:>8.2f}{batch * each / wall_loop:>16.0f}")
-    print(f"batch / one-by-one speed ratio: {wall_loop / wall_batch:.2f}")
+    for mode in ("passive", "semi_active"):
+        model = CornerModel(base.corner, SuspensionParams(mode=mode), base.rate_hz)
+        wall_batch, _ = _timed(lambda: model.simulate(grounds))
+        wall_loop, _ = _timed(lambda: [model.simulate(g) for g in grounds])
+        out["batch"][mode] = {"scenarios": batch, "each_s": each, "wall_s": wall_batch, "one_by_one_wall_s": wall_loop,
+                              "sim_s_per_wall_s": batch * each / wall_batch,
+                              "one_by_one_sim_s_per_wall_s": batch * each / wall_loop,
+                              "speedup": wall_loop / wall_batch}
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description="forward-model throughput")
+    parser.add_argument("--quick", action="store_true", help="60 s instead of one hour")
+    result = run(parser.parse_args().quick)
+    seconds = result["simulated_s"]
+    print(f"machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}")
+    print(f"terrain generation: {result['terrain_generation_s']:.2f} s")
+    print(f"{f'one corner, {seconds:g} s at 1 kHz':<34}{'wall s':>8}{'sim s / wall s':>16}")
+    for mode, r in result["one_corner"].items():
+        print(f"{mode:<34}{r['wall_s']:>8.2f}{r['sim_s_per_wall_s']:>16.0f}")
+    for mode, r in result["batch"].items():
+        title = f"batch of 16 x {r['each_s']:g} s ({mode})"
+        print(f"{title:<34}{'wall s':>8}{'sim s / wall s':>16}")
+        print(f"{'one vectorised call':<34}{r['wall_s']:>8.2f}{r['sim_s_per_wall_s']:>16.0f}")
+        print(f"{'16 calls one by one':<34}{r['one_by_one_wall_s']:>8.2f}{r['one_by_one_sim_s_per_wall_s']:>16.0f}")
+        print(f"batch / one-by-one speed ratio: {r['speedup']:.2f}")
 
 
 if __name__ == "__main__":
