@@ -1,0 +1,239 @@
+"""The benchmark runner behind ``make bench``: accuracy, simulation and analysis throughput, latency.
+
+Each section measures its figures in this run, beside their reference in the same run,
+and the table shows every figure as a raw value and as a ratio (to its reference, or to
+its target), with PASS or MISS where the issue sets a target. The whole result is
+written as JSON to ``bench/results/<UTC time>.json`` and ``bench/results/latest.json``.
+
+Usage: ``python bench/run.py [--quick] [--sections accuracy,simulation,analysis,latency]
+[--results-dir DIR]``. ``--quick`` runs a tiny version of each section (well under a
+minute) and is what the smoke test runs.
+
+The ``latency`` section is ``bench/bench_latency.py``'s ``run(quick: bool) -> dict`` when
+that module exists; otherwise it is skipped with a note.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import importlib
+import json
+import math
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+if str(HERE) not in sys.path:  # the sibling bench modules, also when imported from elsewhere
+    sys.path.insert(0, str(HERE))
+
+import bench_analyze  # noqa: E402
+import bench_model  # noqa: E402
+import bench_observer  # noqa: E402
+
+SECTIONS = ("accuracy", "simulation", "analysis", "latency")
+ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; the README's hour is `bench_analyze.py 3600`
+
+
+class Line(NamedTuple):
+    """One line of the summary table."""
+
+    section: str
+    figure: str
+    value: float | None
+    unit: str
+    reference: str  # what the ratio is taken against
+    ratio: float | None
+    verdict: str  # PASS, MISS, n/a or "" (no target)
+
+
+def _accuracy_lines(acc: dict[str, Any]) -> list[Line]:
+    lines: list[Line] = []
+    units = {"rms_pct": "% R_z,s", "p99_pct": "% R_z,s", "lag_ms": "ms", "recall": "-", "precision": "-",
+             "delay_median_ms": "ms"}
+    for t in acc["targets"]:
+        name = f"{t['mode']} D kalman {t['metric']}"
+        target = f"target {t['op']} {t['target']:g}"
+        value = t["value"]
+        ratio = value / t["target"] if value is not None and t["target"] else None
+        lines.append(Line("accuracy", name, value, units[t["metric"]], target, ratio, t["verdict"]))
+        if t["metric"] in ("rms_pct", "p99_pct") and t.get("finite_difference") is not None:
+            lines.append(Line("accuracy", f"{t['mode']} D finite_difference {t['metric']}", t["finite_difference"],
+                              units[t["metric"]], "x kalman", t["finite_difference"] / value, ""))
+        if t.get("oracle") is not None:
+            lines.append(Line("accuracy", f"{t['mode']} D oracle floor {t['metric']}", t["oracle"], units[t["metric"]],
+                              "kalman / oracle", value / t["oracle"] if t["oracle"] else None, ""))
+        if "class_e_value" in t:
+            e_value = t["class_e_value"]
+            lines.append(Line("accuracy", f"{t['mode']} E kalman {t['metric']} ({t['class_e_true_crossings']} crossings)",
+                              e_value, units[t["metric"]], target,
+                              e_value / t["target"] if e_value is not None and t["target"] else None,
+                              t["class_e_verdict"]))
+    lines.append(Line("accuracy", f"grid of {acc['config']['runs']} runs, {acc['config']['duration_s']:g} s each",
+                      acc["wall_s"], "wall s", "", None, ""))
+    return lines
+
+
+def _simulation_lines(sim: dict[str, Any]) -> list[Line]:
+    lines = [Line("simulation", f"one corner {mode}, {sim['simulated_s']:g} s at 1 kHz", r["sim_s_per_wall_s"],
+                  "sim s / wall s", "x real time", r["sim_s_per_wall_s"], "")
+             for mode, r in sim["one_corner"].items()]
+    for mode, r in sim["batch"].items():
+        lines.append(Line("simulation", f"batch {r['scenarios']} x {r['each_s']:g} s {mode}", r["sim_s_per_wall_s"],
+                          "sim s / wall s", "x one-by-one", r["speedup"], ""))
+    return lines
+
+
+def _analysis_lines(ana: dict[str, Any]) -> list[Line]:
+    return [Line("analysis", f"{name.replace('_', ' ')}, {ana['simulated_s']:g} s bag", r["samples_per_s"],
+                 "samples/s", "x mcap raw read", r["vs_mcap_raw_read"], "")
+            for name, r in ana["paths"].items()]
+
+
+def _latency_lines(lat: dict[str, Any]) -> list[Line]:
+    if "skipped" in lat:
+        return [Line("latency", lat["skipped"], None, "", "", None, "")]
+    return [Line("latency", key, float(value), "", "", None, "") for key, value in _flat_numbers(lat).items()]
+
+
+def _flat_numbers(d: dict[str, Any], prefix: str = "") -> dict[str, float]:
+    out: dict[str, float] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat_numbers(v, f"{prefix}{k}."))
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            out[prefix + k] = float(v)
+    return out
+
+
+def run_latency(quick: bool) -> dict[str, Any]:
+    """``bench_latency.run(quick)`` if the module is there, else a note saying it was skipped."""
+    try:
+        module = importlib.import_module("bench_latency")
+    except ModuleNotFoundError as exc:
+        if exc.name != "bench_latency":
+            raise
+        return {"skipped": "latency: bench/bench_latency.py not present, section skipped"}
+    return dict(module.run(quick=quick))
+
+
+def _fmt(x: float | None) -> str:
+    if x is None:
+        return "-"
+    if abs(x) >= 1000:
+        return f"{x:,.0f}"
+    return f"{x:.3g}" if abs(x) < 10 else f"{x:.1f}"
+
+
+def print_summary(lines: list[Line]) -> None:
+    """The table of every figure: raw value, what the ratio is against, the ratio, the verdict."""
+    width = max(len(line.figure) for line in lines) + 2
+    print(f"{'section':<11}{'figure':<{width}}{'value':>12} {'unit':<15}{'ratio':>9}  {'against':<18}{'verdict'}")
+    for line in lines:
+        print(f"{line.section:<11}{line.figure:<{width}}{_fmt(line.value):>12} {line.unit:<15}"
+              f"{_fmt(line.ratio):>9}  {line.reference:<18}{line.verdict}")
+
+
+def print_accuracy_detail(acc: dict[str, Any]) -> None:
+    """The grid at the target rate and class, every noise, mode and estimator; alarms per boundary at class E."""
+    rows = [r for r in acc["rows"] if r["rate_hz"] == 1000.0 and r["terrain_class"] == "D"]
+    print("\naccuracy at 1 kHz, class D (mean over seeds; alarms pooled over seeds and boundaries):")
+    bench_observer.print_table({"rows": rows})
+    rows = [r for r in acc["rows"] if r["rate_hz"] == 1000.0 and r["noise_m"] == 5e-5 and r["terrain_class"] == "E"]
+    print("\nalarms at 1 kHz, sigma_L 0.05 mm, class E, per boundary (true crossings >= 20 ms / alarm episodes):")
+    print(f"{'estimator':<18}{'mode':>8}{'boundary':>10}{'cross':>6}{'alarms':>7}{'recall':>7}{'prec':>6}"
+          f"{'d50 ms':>7}{'d95 ms':>7}")
+    for r in sorted(rows, key=lambda r: (r["mode"], r["estimator"])):
+        for b, a in r["alarms"].items():
+            if b == "all":
+                continue
+            print(f"{r['estimator']:<18}{r['mode']:>8}{b:>10}{a['true_crossings']:>6}{a['alarms']:>7}"
+                  f"{_fmt(a['recall']):>7}{_fmt(a['precision']):>6}{_fmt(a['delay_median_ms']):>7}"
+                  f"{_fmt(a['delay_p95_ms']):>7}")
+
+
+def machine() -> dict[str, Any]:
+    """Where the figures were measured."""
+    import os
+
+    info: dict[str, Any] = {"machine": platform.machine(), "cpus": os.cpu_count(),
+                            "python": f"{platform.python_implementation()} {platform.python_version()}",
+                            "numpy": np.__version__, "niceness": os.nice(0)}
+    try:
+        from importlib.metadata import version
+
+        info["rclpy"] = version("ros-jazzy-rclpy")
+    except Exception:  # noqa: BLE001 - the benchmarks do not need rclpy; the version is only recorded
+        info["rclpy"] = None
+    return info
+
+
+def _finite(obj: Any) -> Any:
+    """JSON cannot hold NaN or inf: they become null."""
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, dict):
+        return {k: _finite(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_finite(v) for v in obj]
+    return obj
+
+
+def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
+    """Run the chosen sections in order; return the JSON-ready result."""
+    result: dict[str, Any] = {"started_utc": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+                              "quick": quick, "command": " ".join([Path(sys.executable).name, *sys.argv]),
+                              "machine": machine(), "sections": {}}
+    lines: list[Line] = []
+    for section in sections:
+        start = time.perf_counter()
+        print(f"[{section}] running ...", flush=True)
+        if section == "accuracy":
+            out = bench_observer.run(quick=quick)
+            lines += _accuracy_lines(out)
+        elif section == "simulation":
+            out = bench_model.run(quick=quick)
+            lines += _simulation_lines(out)
+        elif section == "analysis":
+            out = bench_analyze.run(ANALYSIS_SECONDS[quick])
+            lines += _analysis_lines(out)
+        else:
+            out = run_latency(quick)
+            lines += _latency_lines(out)
+        out["section_wall_s"] = time.perf_counter() - start
+        result["sections"][section] = out
+    result["summary"] = [line._asdict() for line in lines]
+    print()
+    print_summary(lines)
+    if "accuracy" in result["sections"]:
+        print_accuracy_detail(result["sections"]["accuracy"])
+    return result
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description="rz benchmarks: print a table, write JSON")
+    parser.add_argument("--quick", action="store_true", help="a tiny version of every section")
+    parser.add_argument("--sections", default=",".join(SECTIONS), help=f"comma-separated subset of {','.join(SECTIONS)}")
+    parser.add_argument("--results-dir", type=Path, default=HERE / "results")
+    args = parser.parse_args(argv)
+    sections = tuple(s for s in args.sections.split(",") if s)
+    unknown = [s for s in sections if s not in SECTIONS]
+    if unknown:
+        parser.error(f"--sections: unknown {', '.join(unknown)}; allowed: {', '.join(SECTIONS)}")
+    result = _finite(run(args.quick, sections))
+    args.results_dir.mkdir(parents=True, exist_ok=True)
+    stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H-%M-%SZ")
+    text = json.dumps(result, indent=1)
+    (args.results_dir / f"{stamp}.json").write_text(text, encoding="utf-8")
+    (args.results_dir / "latest.json").write_text(text, encoding="utf-8")
+    print(f"\nwrote {args.results_dir / (stamp + '.json')} and latest.json")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
