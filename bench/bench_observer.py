@@ -42,7 +42,7 @@ from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.boundaries import BoundaryTable
 from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
 from rz_model.kalman import SteadyStateKalman, discretise
-from rz_model.metrics import detection_quality
+from rz_model.metrics import detection_quality, runs
 from rz_model.monitor import MarginMonitor
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionParams
@@ -117,13 +117,36 @@ def _error_figures(estimate: np.ndarray, truth: np.ndarray, dt: float, r_zs: flo
 
 def _alarm_counts(monitor_est: dict[str, np.ndarray], monitor_true: dict[str, np.ndarray], dt: float,
                   keep: np.ndarray) -> dict[str, dict[str, Any]]:
+    """Per boundary: the library's detection counts, plus two figures it does not give.
+
+    ``already_alarmed`` counts the scored crossings whose alarm was already at ERROR when
+    they began (held on from an earlier, short crossing or a false alarm): their delay is
+    0 by definition, so ``fresh_delays_s`` lists the delays of the others. ``alarm_s`` and
+    ``crossed_s`` are the total time at ERROR and beyond the boundary: an alarm stuck at
+    ERROR has an episode precision of 1 but an alarm-time ratio far above 1.
+    """
     out: dict[str, dict[str, Any]] = {}
     for b in BOUNDARIES:
         alarmed = monitor_est[f"{b}_level"][keep] == Level.ERROR
-        d = detection_quality(monitor_true[f"{b}_margin"][keep], alarmed, dt, MIN_CROSSING_S)
+        true_margin = monitor_true[f"{b}_margin"][keep]
+        d = detection_quality(true_margin, alarmed, dt, MIN_CROSSING_S)
+        crossings = runs(true_margin < 0.0)
+        scored = crossings[(crossings[:, 1] - crossings[:, 0]) * dt >= MIN_CROSSING_S]
+        already = [bool(alarmed[start]) for start, _ in scored.tolist()]
+        # detection_quality lists delays in the order of the scored crossings it detected
+        detected = [i for i, (start, stop) in enumerate(scored.tolist())
+                    if _overlaps(alarmed, start, stop + int(round(0.1 / dt)))]
+        fresh = [delay for i, delay in zip(detected, d.delays) if not already[i]]
         out[b] = {"true_crossings": d.true_crossings, "detected": d.detected, "alarms": d.alarms,
-                  "false_alarms": d.false_alarms, "delays_s": d.delays}
+                  "false_alarms": d.false_alarms, "delays_s": d.delays, "already_alarmed": sum(already),
+                  "fresh_delays_s": fresh, "alarm_s": float(alarmed.sum() * dt),
+                  "crossed_s": float((true_margin < 0.0).sum() * dt)}
     return out
+
+
+def _overlaps(alarmed: np.ndarray, start: int, stop: int) -> bool:
+    """Whether an alarm episode overlaps samples [start, stop), as detection_quality matches them."""
+    return bool(alarmed[start:min(stop, alarmed.size)].any())
 
 
 def oracle_observer(scenario: Scenario, noise_m: float) -> tuple[SteadyStateKalman, np.ndarray]:
@@ -249,22 +272,30 @@ def _aggregate_errors(runs: list[dict[str, Any]], keys: tuple[str, ...]) -> list
 
 
 def _pool_alarms(members: list[dict[str, Any]], boundaries: tuple[str, ...]) -> dict[str, Any]:
-    n_true = detected = alarms = false = 0
+    totals = dict.fromkeys(("true_crossings", "detected", "alarms", "false_alarms", "already_alarmed"), 0)
     delays: list[float] = []
+    fresh: list[float] = []
+    alarm_s = crossed_s = 0.0
     for m in members:
         for b in boundaries:
             a = m["alarms"][b]
-            n_true += a["true_crossings"]
-            detected += a["detected"]
-            alarms += a["alarms"]
-            false += a["false_alarms"]
+            for k in totals:
+                totals[k] += a[k]
             delays += a["delays_s"]
-    d = np.asarray(delays)
-    return {"true_crossings": n_true, "detected": detected, "alarms": alarms, "false_alarms": false,
-            "recall": detected / n_true if n_true else None,
-            "precision": (alarms - false) / alarms if alarms else None,
+            fresh += a["fresh_delays_s"]
+            alarm_s += a["alarm_s"]
+            crossed_s += a["crossed_s"]
+    d, f = np.asarray(delays), np.asarray(fresh)
+    n_true, n_alarm = totals["true_crossings"], totals["alarms"]
+    return {**totals,
+            "recall": totals["detected"] / n_true if n_true else None,
+            "precision": (n_alarm - totals["false_alarms"]) / n_alarm if n_alarm else None,
             "delay_median_ms": 1e3 * float(np.median(d)) if d.size else None,
-            "delay_p95_ms": 1e3 * float(np.quantile(d, 0.95)) if d.size else None}
+            "delay_p95_ms": 1e3 * float(np.quantile(d, 0.95)) if d.size else None,
+            "fresh_delay_median_ms": 1e3 * float(np.median(f)) if f.size else None,
+            "fresh_delay_p95_ms": 1e3 * float(np.quantile(f, 0.95)) if f.size else None,
+            "alarm_s": alarm_s, "crossed_s": crossed_s,
+            "alarm_time_ratio": alarm_s / crossed_s if crossed_s else None}
 
 
 def aggregate(per_run: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -312,8 +343,12 @@ def check_targets(rows: list[dict[str, Any]], oracle: list[dict[str, Any]]) -> l
                 entry["value"] = row["alarms"]["all"][metric]
                 entry["true_crossings"] = row["alarms"]["all"]["true_crossings"]
                 entry["finite_difference"] = fd["alarms"]["all"][metric] if fd else None
+                if metric == "delay_median_ms":
+                    entry["fresh_value"] = row["alarms"]["all"]["fresh_delay_median_ms"]
                 e_row = find("kalman", "E")
                 if e_row is not None:
+                    if metric == "delay_median_ms":
+                        entry["class_e_fresh_value"] = e_row["alarms"]["all"]["fresh_delay_median_ms"]
                     entry["class_e_value"] = e_row["alarms"]["all"][metric]
                     entry["class_e_true_crossings"] = e_row["alarms"]["all"]["true_crossings"]
                     entry["class_e_verdict"] = _verdict(entry["class_e_value"], op, limit)

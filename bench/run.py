@@ -68,12 +68,19 @@ def _accuracy_lines(acc: dict[str, Any]) -> list[Line]:
         if t.get("oracle") is not None:
             lines.append(Line("accuracy", f"{t['mode']} D oracle floor {t['metric']}", t["oracle"], units[t["metric"]],
                               "kalman / oracle", value / t["oracle"] if t["oracle"] else None, ""))
+        if t.get("fresh_value") is not None:
+            lines.append(Line("accuracy", f"{t['mode']} D kalman {t['metric']}, alarm not already on", t["fresh_value"],
+                              units[t["metric"]], target, t["fresh_value"] / t["target"], ""))
         if "class_e_value" in t:
             e_value = t["class_e_value"]
             lines.append(Line("accuracy", f"{t['mode']} E kalman {t['metric']} ({t['class_e_true_crossings']} crossings)",
                               e_value, units[t["metric"]], target,
                               e_value / t["target"] if e_value is not None and t["target"] else None,
                               t["class_e_verdict"]))
+            if t.get("class_e_fresh_value") is not None:
+                lines.append(Line("accuracy", f"{t['mode']} E kalman {t['metric']}, alarm not already on",
+                                  t["class_e_fresh_value"], units[t["metric"]], target,
+                                  t["class_e_fresh_value"] / t["target"], ""))
     lines.append(Line("accuracy", f"grid of {acc['config']['runs']} runs, {acc['config']['duration_s']:g} s each",
                       acc["wall_s"], "wall s", "", None, ""))
     return lines
@@ -145,16 +152,18 @@ def print_accuracy_detail(acc: dict[str, Any]) -> None:
     print("\naccuracy at 1 kHz, class D (mean over seeds; alarms pooled over seeds and boundaries):")
     bench_observer.print_table({"rows": rows})
     rows = [r for r in acc["rows"] if r["rate_hz"] == 1000.0 and r["noise_m"] == 5e-5 and r["terrain_class"] == "E"]
-    print("\nalarms at 1 kHz, sigma_L 0.05 mm, class E, per boundary (true crossings >= 20 ms / alarm episodes):")
-    print(f"{'estimator':<18}{'mode':>8}{'boundary':>10}{'cross':>6}{'alarms':>7}{'recall':>7}{'prec':>6}"
-          f"{'d50 ms':>7}{'d95 ms':>7}")
+    print("\nalarms at 1 kHz, sigma_L 0.05 mm, class E, per boundary (cross: true crossings >= 20 ms; on: of those, "
+          "alarm already at ERROR when they began; fresh: delays of the others):")
+    print(f"{'estimator':<18}{'mode':>8}{'boundary':>10}{'cross':>6}{'alarms':>7}{'false':>6}{'recall':>7}{'prec':>6}"
+          f"{'d50 ms':>7}{'d95 ms':>7}{'on':>5}{'fresh d50':>10}{'fresh d95':>10}{'t_alarm/t_cross':>16}")
     for r in sorted(rows, key=lambda r: (r["mode"], r["estimator"])):
         for b, a in r["alarms"].items():
             if b == "all":
                 continue
             print(f"{r['estimator']:<18}{r['mode']:>8}{b:>10}{a['true_crossings']:>6}{a['alarms']:>7}"
-                  f"{_fmt(a['recall']):>7}{_fmt(a['precision']):>6}{_fmt(a['delay_median_ms']):>7}"
-                  f"{_fmt(a['delay_p95_ms']):>7}")
+                  f"{a['false_alarms']:>6}{_fmt(a['recall']):>7}{_fmt(a['precision']):>6}{_fmt(a['delay_median_ms']):>7}"
+                  f"{_fmt(a['delay_p95_ms']):>7}{a['already_alarmed']:>5}{_fmt(a['fresh_delay_median_ms']):>10}"
+                  f"{_fmt(a['fresh_delay_p95_ms']):>10}{_fmt(a['alarm_time_ratio']):>16}")
 
 
 def machine() -> dict[str, Any]:
