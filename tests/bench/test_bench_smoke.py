@@ -1,0 +1,85 @@
+"""Smoke test of ``bench/run.py --quick``: it runs, and its JSON has every section's figures, finite.
+
+Timings are not asserted; only that the runner produces what the README table is built from.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+RUNNER = Path(__file__).resolve().parents[2] / "bench" / "run.py"
+
+
+def _numbers(obj: Any) -> list[float]:
+    if isinstance(obj, bool):
+        return []
+    if isinstance(obj, (int, float)):
+        return [float(obj)]
+    if isinstance(obj, dict):
+        return [x for v in obj.values() for x in _numbers(v)]
+    if isinstance(obj, list):
+        return [x for v in obj for x in _numbers(v)]
+    return []
+
+
+@pytest.fixture(scope="module")
+def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    out = tmp_path_factory.mktemp("results")
+    done = subprocess.run([sys.executable, str(RUNNER), "--quick", "--results-dir", str(out)],
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert "PASS" in done.stdout or "MISS" in done.stdout  # the table carries verdicts
+    stamped = [p for p in out.glob("*.json") if p.name != "latest.json"]
+    assert len(stamped) == 1
+    latest = json.loads((out / "latest.json").read_text(encoding="utf-8"))
+    assert latest == json.loads(stamped[0].read_text(encoding="utf-8"))
+    return latest
+
+
+def test_every_section_is_present(result: dict[str, Any]) -> None:
+    assert set(result["sections"]) == {"accuracy", "simulation", "analysis", "latency"}
+    assert result["machine"]["python"] and result["command"]
+
+
+def test_accuracy_covers_the_grid_and_the_targets(result: dict[str, Any]) -> None:
+    acc = result["sections"]["accuracy"]
+    grid = acc["config"]
+    expected = (len(grid["estimators"]) * len(grid["noise_m"]) * len(grid["rates_hz"]) * len(grid["modes"])
+                * len(grid["terrain_classes"]) * len(grid["seeds"]))
+    assert grid["runs"] == expected
+    assert {r["estimator"] for r in acc["rows"]} == {"finite_difference", "kalman", "super_twisting"}
+    assert grid["tuning_seed"] not in grid["seeds"]
+    for row in acc["rows"]:
+        for key in ("rms_n", "p99_n", "rms_pct", "p99_pct", "lag_ms"):
+            assert math.isfinite(row[key])
+        assert row["rms_pct"] > 0.0 and row["p99_n"] > 0.0
+        assert set(row["alarms"]) == {"bearing", "traction", "steering", "all"}
+    metrics = {t["metric"] for t in acc["targets"]}
+    assert metrics == {"rms_pct", "p99_pct", "lag_ms", "recall", "precision", "delay_median_ms"}
+    assert all(t["verdict"] in ("PASS", "MISS", "n/a") for t in acc["targets"])
+    assert {o["mode"] for o in acc["oracle"]} == set(grid["modes"])
+
+
+def test_throughput_sections_carry_raw_values_and_ratios(result: dict[str, Any]) -> None:
+    sim = result["sections"]["simulation"]
+    assert set(sim["one_corner"]) == {"passive", "active", "semi_active"}
+    for r in sim["one_corner"].values():
+        assert r["wall_s"] > 0.0 and r["sim_s_per_wall_s"] > 0.0
+    for r in sim["batch"].values():
+        assert r["speedup"] > 0.0
+    paths = result["sections"]["analysis"]["paths"]
+    assert paths["mcap_raw_read"]["vs_mcap_raw_read"] == pytest.approx(1.0)
+    assert paths["rz_analyze"]["samples_per_s"] > 0.0
+
+
+def test_every_number_is_finite(result: dict[str, Any]) -> None:
+    numbers = _numbers(result)
+    assert numbers and all(math.isfinite(x) for x in numbers)
+    assert all(line["verdict"] in ("", "PASS", "MISS", "n/a") for line in result["summary"])
