@@ -103,23 +103,33 @@ def raw_floor(duration: float, tmp: Path) -> dict[str, Any]:
     _stop(relay, sink)
     delays = load_delays(str(out))
     one, two = (_steady(*delays[t]) for t in ("/raw/travel", "/raw/relayed"))
+    steady = {t: (d[r >= r.min() + WARMUP], r[r >= r.min() + WARMUP]) for t, (d, r) in delays.items()}
+    relay_added = added(steady["/raw/relayed"], steady["/raw/travel"])
     rate = 1000.0
     # CPU per message: the source sends, the relay receives and sends, the sink receives two streams.
     per_message = {"source_send_us": cpu["cpu_percent"]["source"] / 100 / rate * 1e6,
                    "relay_receive_and_send_us": cpu["cpu_percent"]["relay"] / 100 / rate * 1e6,
                    "sink_receive_us": cpu["cpu_percent"]["sink"] / 100 / (2 * rate) * 1e6}
-    return {"one_hop": stats(one), "two_hop": stats(two), "cpu": cpu, "cpu_per_message": per_message}
+    return {"one_hop": stats(one), "two_hop": stats(two), "relay_added": stats(relay_added), "cpu": cpu,
+            "cpu_per_message": per_message}
 
 
-def graph(corners: str, duration: float, tmp: Path) -> dict[str, Any]:
+def added(later: tuple[np.ndarray, np.ndarray], earlier: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Per sample, how much later the ``later`` topic arrived than the ``earlier`` one [s] (matched by stamp)."""
+    stamps = [np.rint((received - delay) * 1e9).astype(np.int64) // 1000 for delay, received in (later, earlier)]
+    common, i, j = np.intersect1d(stamps[0], stamps[1], return_indices=True)
+    return later[1][i] - earlier[1][j]
+
+
+def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.001) -> dict[str, Any]:
     """Latency at the probe, CPU per process and loss of ``rz graph`` (active, 1 kHz, recording)."""
     env = _env()
-    out = tmp / f"graph_{corners.count(',') + 1}.npz"
+    out = tmp / f"graph_{corners.count(',') + 1}_{publish_period:g}.npz"
     params = tmp / "params.yaml"
-    params.write_text("/**:\n  ros__parameters:\n    publish_period: 0.001\n")
+    params.write_text(f"/**:\n  ros__parameters:\n    publish_period: {publish_period}\n")
     sink = _node("sink", env, f"output:={out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
                  '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
-    bag = tmp / f"bag_{corners.count(',') + 1}"
+    bag = tmp / f"bag_{corners.count(',') + 1}_{publish_period:g}"
     proc = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
                              "--params", str(params), "--bag", str(bag)], env=env, stdout=subprocess.PIPE, text=True)
     time.sleep(8.0)
@@ -133,8 +143,11 @@ def graph(corners: str, duration: float, tmp: Path) -> dict[str, Any]:
     hops = {"travel_one_hop": "/fl/suspension/travel", "normal_reaction_two_hops": "/fl/normal_reaction",
             "margins_three_hops": "/fl/margins"}
     dropped = [line.strip() for line in summary.splitlines() if "dropped" in line]
-    return {"corners": corners, **{k: stats(_steady(*delays[t])) for k, t in hops.items()}, "cpu": cpu,
-            "loss": dropped, "exit_status": proc.returncode}
+    steady = {t: (d[r >= r.min() + WARMUP], r[r >= r.min() + WARMUP]) for t, (d, r) in delays.items()}
+    return {"corners": corners, "publish_period_s": publish_period,
+            **{k: stats(steady[t][0]) for k, t in hops.items()},
+            "observer_added": stats(added(steady["/fl/normal_reaction"], steady["/fl/suspension/travel"])),
+            "cpu": cpu, "loss": dropped, "exit_status": proc.returncode}
 
 
 def run(quick: bool = False, duration: float | None = None) -> dict[str, Any]:
@@ -142,7 +155,8 @@ def run(quick: bool = False, duration: float | None = None) -> dict[str, Any]:
     seconds = duration or (6.0 if quick else 20.0)
     with tempfile.TemporaryDirectory() as tmp:
         result: dict[str, Any] = {"duration_s": seconds, "floor": raw_floor(seconds, Path(tmp))}
-        result["graph"] = [graph(c, seconds, Path(tmp)) for c in (("fl",) if quick else ("fl", "fl,fr,rl,rr"))]
+        runs = [("fl", 0.001)] if quick else [("fl", 0.001), ("fl,fr,rl,rr", 0.001), ("fl,fr,rl,rr", 0.01)]
+        result["graph"] = [graph(c, seconds, Path(tmp), period) for c, period in runs]
     floor = result["floor"]["two_hop"]["p99_ms"]
     for g in result["graph"]:
         g["p99_ratio_to_raw_two_hop"] = g["normal_reaction_two_hops"]["p99_ms"] / floor
@@ -154,15 +168,16 @@ def report(result: dict[str, Any]) -> list[str]:
     """The section as table lines."""
     f = result["floor"]
     lines = ["| path | p50 ms | p99 ms | max ms | p99 / raw two-hop p99 |", "|---|---|---|---|---|"]
-    for name, s in (("raw one hop", f["one_hop"]), ("raw two hops", f["two_hop"])):
+    for name, s in (("raw one hop", f["one_hop"]), ("raw two hops", f["two_hop"]),
+                    ("raw relay: added hop", f["relay_added"])):
         lines.append(f"| {name} | {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | {s['max_ms']:.2f} | "
                      f"{s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
     for g in result["graph"]:
         n = g["corners"].count(",") + 1
         for key, label in (("travel_one_hop", "travel"), ("normal_reaction_two_hops", "R_z"),
-                           ("margins_three_hops", "margins")):
+                           ("margins_three_hops", "margins"), ("observer_added", "observer: added hop")):
             s = g[key]
-            lines.append(f"| {n} corner{'s' if n > 1 else ''}: {label} | {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | "
+            lines.append(f"| {n} corner{'s' if n > 1 else ''}, {1e3 * g['publish_period_s']:g} ms wake: {label} | {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | "
                          f"{s['max_ms']:.2f} | {s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
     lines.append("")
     per = f["cpu_per_message"]
@@ -171,7 +186,7 @@ def report(result: dict[str, Any]) -> list[str]:
     for g in result["graph"]:
         cpu = g["cpu"]
         parts = ", ".join(f"{k} {v:.0f} %" for k, v in sorted(cpu["cpu_percent"].items()))
-        lines.append(f"{g['corners']}: {cpu['total_percent']:.0f} % of a core ({parts}); machine idle "
+        lines.append(f"{g['corners']} ({1e3 * g['publish_period_s']:g} ms wake): {cpu['total_percent']:.0f} % of a core ({parts}); machine idle "
                      f"{cpu['machine_idle_percent']:.0f} %; " + "; ".join(g["loss"]))
     return lines
 

@@ -10,6 +10,7 @@ noticed promptly.
 from __future__ import annotations
 
 import argparse
+import gc
 import signal
 import sys
 from collections.abc import Callable, Sequence
@@ -67,6 +68,10 @@ def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None =
     executor = EventsExecutor()
     for node in nodes:
         executor.add_node(node)
+    # What start-up built (modules, the model, message types) lives as long as the process:
+    # taking it out of the collector's reach keeps full collections short on the 1 kHz path.
+    gc.collect()
+    gc.freeze()
     stopped = Future()
 
     def request_stop(signum: int, frame: FrameType | None) -> None:
