@@ -22,7 +22,7 @@ test: $(STAMP)
 # Benchmarks (not part of the tests): accuracy grid, simulation and analysis throughput, latency.
 # Prints the table and writes bench/results/<UTC time>.json and latest.json; about 6 min on 2 cores.
 bench: $(STAMP)
-	nice -n 19 $(BIN)/python bench/run.py
+	$(BIN)/python bench/run.py
 
 clean:
 	rm -rf $(VENV) build install log

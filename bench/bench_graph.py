@@ -46,5 +46,5 @@ def measure(corners: str, duration: float) -> None:
 
 if __name__ == "__main__":
     seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 20.0
-    for corners in ("fl", "fl,fr,rl,rr"):
+    for corners in sys.argv[2:] or ("fl", "fl,fr,rl,rr"):
         measure(corners, seconds)

@@ -105,17 +105,22 @@ def _analysis_lines(ana: dict[str, Any]) -> list[Line]:
 def _latency_lines(lat: dict[str, Any]) -> list[Line]:
     if "skipped" in lat:
         return [Line("latency", lat["skipped"], None, "", "", None, "")]
-    return [Line("latency", key, float(value), "", "", None, "") for key, value in _flat_numbers(lat).items()]
-
-
-def _flat_numbers(d: dict[str, Any], prefix: str = "") -> dict[str, float]:
-    out: dict[str, float] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat_numbers(v, f"{prefix}{k}."))
-        elif isinstance(v, (int, float)) and not isinstance(v, bool):
-            out[prefix + k] = float(v)
-    return out
+    floor = lat["floor"]
+    raw = floor["two_hop"]["p99_ms"]
+    lines = [Line("latency", "raw rclpy one hop p99", floor["one_hop"]["p99_ms"], "ms", "x raw two-hop p99",
+                  floor["one_hop"]["p99_ms"] / raw, ""),
+             Line("latency", "raw rclpy two hops p99", raw, "ms", "x raw two-hop p99", 1.0, "")]
+    for g in lat["graph"]:
+        where = f"{g['corners'].count(',') + 1} corner(s), {1e3 * g['publish_period_s']:g} ms wake"
+        for key, label in (("normal_reaction_two_hops", "R_z p99"), ("margins_three_hops", "margins p99")):
+            value = g[key]["p99_ms"]
+            verdict = ("PASS" if value / raw <= 1.5 else "MISS") if key == "normal_reaction_two_hops" else ""
+            lines.append(Line("latency", f"{where}: {label}", value, "ms", "x raw two-hop p99", value / raw, verdict))
+        lines.append(Line("latency", f"{where}: CPU all nodes", g["cpu"]["total_percent"], "% of a core", "", None, ""))
+        lost = [entry for entry in g["loss"] if not entry.endswith("none")]
+        lines.append(Line("latency", f"{where}: messages lost", float(len(lost)), "topics with loss", "", None,
+                          "PASS" if not lost else "MISS"))
+    return lines
 
 
 def run_latency(quick: bool) -> dict[str, Any]:
@@ -214,6 +219,8 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
         else:
             out = run_latency(quick)
             lines += _latency_lines(out)
+            if "skipped" not in out:
+                print("\n".join(importlib.import_module("bench_latency").report(out)))
         out["section_wall_s"] = time.perf_counter() - start
         result["sections"][section] = out
     result["summary"] = [line._asdict() for line in lines]

@@ -6,7 +6,9 @@ latency probe of ``latency_nodes.py`` on fl's travel, normal_reaction and margin
 * Loss per recorded topic from the bag: stamp-grid gaps (every publisher stamps sample k at
   t0 + k / rate; see README "Reliability" on why these stand in for sequence numbers), plus,
   for the sample-rate topics, the tail missing against the drive's length.
-* Resident memory of each process shortly after the drive starts and shortly before it ends.
+* Resident memory of each graph process shortly after the drive starts and shortly before it
+  ends. The recorder's grows with the bag: the MCAP summary written at the end holds one chunk
+  index per chunk (about 0.9 MiB a minute at 4 corners); ``--max-bag-duration`` bounds it.
 * Latency p50/p99 at the probe over the first and the last window (a fifth of the drive, at most 60 s).
 
 Usage: ``python bench/soak.py [--duration 600] [--corners fl,fr,rl,rr] [--json FILE]``.
@@ -68,21 +70,21 @@ def _loss(bag: Path, corners: list[str], expected: int) -> tuple[dict[str, int],
     return lost, {t: int(s.size) for t, s in stamps.items()}
 
 
-def soak(duration: float, corners: str, workdir: Path) -> dict[str, Any]:
+def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0) -> dict[str, Any]:
     """Run the soak and return its figures."""
     env = _env()
     probe_out = workdir / "probe.npz"
     probe = _node("sink", env, f"output:={probe_out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
                   '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
     bag = workdir / "bag"
+    split = ["--max-bag-duration", str(split_s)] if split_s else []
     graph = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
-                              "--bag", str(bag)], env=env, stdout=subprocess.PIPE, text=True)
+                              "--bag", str(bag), *split], env=env, stdout=subprocess.PIPE, text=True)
     started = time.monotonic()
     margin = min(10.0, duration / 4)
     time.sleep(8.0 + margin)  # start-up (discovery, wait_for), then the first seconds of the drive
     pids = children(graph.pid)
-    pids[probe.pid] = "latency probe"
-    first = _memory(pids)
+    first = _memory(pids)  # the graph's processes; the probe stores every delay it measures, so it grows
     time.sleep(max(duration - 2 * margin, 1.0))
     last = _memory(pids)
     output, _ = graph.communicate(timeout=duration + 600)
@@ -96,7 +98,7 @@ def soak(duration: float, corners: str, workdir: Path) -> dict[str, Any]:
         t0, t1 = received.min() + 1.0, received.max()
         latency[topic] = {"start": stats(delay[(received >= t0) & (received < t0 + window)]),
                           "end": stats(delay[received >= t1 - window])}
-    return {"duration_s": duration, "corners": corners, "wall_s": wall, "graph_exit_status": graph.returncode,
+    return {"duration_s": duration, "corners": corners, "max_bag_duration_s": split_s, "wall_s": wall, "graph_exit_status": graph.returncode,
             "lost": lost, "lost_total": int(sum(lost.values())), "counts": counts,
             "memory_start_bytes": first, "memory_end_bytes": last, "memory_growth": growth,
             "memory_growth_max": max(growth.values()), "latency": latency, "latency_window_s": window,
@@ -105,7 +107,8 @@ def soak(duration: float, corners: str, workdir: Path) -> dict[str, Any]:
 
 def report(r: dict[str, Any]) -> list[str]:
     """The figures as lines."""
-    lines = [f"soak: {r['corners']} at 1 kHz for {r['duration_s']:g} s (wall {r['wall_s']:.0f} s), "
+    split = f", bag split every {r['max_bag_duration_s']:g} s" if r["max_bag_duration_s"] else ""
+    lines = [f"soak: {r['corners']} at 1 kHz for {r['duration_s']:g} s{split} (wall {r['wall_s']:.0f} s), "
              f"rz graph exit {r['graph_exit_status']}",
              f"messages lost: {r['lost_total']} of {sum(r['counts'].values())} recorded"
              + "".join(f"\n  {t}: {n}" for t, n in sorted(r["lost"].items()) if n)]
@@ -125,10 +128,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--duration", type=float, default=600.0, help="simulated = wall seconds of driving")
     parser.add_argument("--corners", default="fl,fr,rl,rr")
+    parser.add_argument("--max-bag-duration", type=float, default=0.0,
+                        help="split the bag every this many seconds (bounds the recorder's index memory)")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        result = soak(args.duration, args.corners, Path(tmp))
+        result = soak(args.duration, args.corners, Path(tmp), args.max_bag_duration)
     print("\n".join(report(result)))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -14,6 +14,8 @@ from typing import Any
 
 import pytest
 
+from graph_helpers import ros_env
+
 RUNNER = Path(__file__).resolve().parents[2] / "bench" / "run.py"
 
 
@@ -32,7 +34,9 @@ def _numbers(obj: Any) -> list[float]:
 @pytest.fixture(scope="module")
 def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     out = tmp_path_factory.mktemp("results")
-    done = subprocess.run([sys.executable, str(RUNNER), "--quick", "--results-dir", str(out)],
+    env = ros_env()
+    env["RZ_BENCH_DOMAIN"] = env["ROS_DOMAIN_ID"]  # the latency section's processes stay in this test's domain
+    done = subprocess.run([sys.executable, str(RUNNER), "--quick", "--results-dir", str(out)], env=env,
                           capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "PASS" in done.stdout or "MISS" in done.stdout  # the table carries verdicts
@@ -77,6 +81,15 @@ def test_throughput_sections_carry_raw_values_and_ratios(result: dict[str, Any])
     paths = result["sections"]["analysis"]["paths"]
     assert paths["mcap_raw_read"]["vs_mcap_raw_read"] == pytest.approx(1.0)
     assert paths["rz_analyze"]["samples_per_s"] > 0.0
+
+
+def test_latency_has_the_floor_and_the_graph_side_by_side(result: dict[str, Any]) -> None:
+    lat = result["sections"]["latency"]
+    assert lat["floor"]["one_hop"]["count"] > 0 and lat["floor"]["two_hop"]["count"] > 0
+    (graph,) = lat["graph"]
+    assert graph["exit_status"] == 0 and graph["normal_reaction_two_hops"]["count"] > 0
+    assert graph["p99_ratio_to_raw_two_hop"] > 0 and set(graph["cpu"]["cpu_percent"]) >= {
+        "rz_observer.observer_node", "rz_monitor.monitor_node", "sim_publisher.corner_sim", "rz_bag.recorder_node"}
 
 
 def test_every_number_is_finite(result: dict[str, Any]) -> None:

@@ -53,7 +53,7 @@ class Observer(Node):
         self.diagnostics = DiagnosticsPublisher(self, corner, self._report)
         # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
         self.create_subscription(JointState, topics.TRAVEL, self._on_travel, SAMPLE_QOS, raw=True)
-        self.create_timer(0.05, self._check_level)  # staleness and the end of a fault's hold
+        self.create_timer(0.25, self._check_level)  # staleness and the end of a fault's hold
         watch_parameters(self, self._build, self._configure)
 
     @staticmethod
