@@ -86,13 +86,15 @@ class ObserverLink:
         return alive
 
 
-@pytest.fixture
-def link() -> Iterator[ObserverLink]:
+def _running_link() -> Iterator[ObserverLink]:
     link = ObserverLink()
     try:
         yield link
     finally:
         link.close()
+
+
+link = pytest.fixture(_running_link, name="link")
 
 
 def _sample(k: int, travel: float, force: float) -> bytes:
@@ -217,13 +219,7 @@ _streams = st.lists(st.one_of(_joint_states, _garbage,
                               st.builds(_sample, st.integers(-5, 3000), _floats, _floats)), min_size=1, max_size=30)
 
 
-@pytest.fixture(scope="module")
-def shared_link() -> Iterator[ObserverLink]:
-    link = ObserverLink()
-    try:
-        yield link
-    finally:
-        link.close()
+shared_link = pytest.fixture(_running_link, scope="module", name="shared_link")
 
 
 @settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
