@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from latency_nodes import load_delays  # noqa: E402
+from latency_nodes import load_delays, load_receipts  # noqa: E402
 from procstat import children, cpu_seconds, machine_times  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
@@ -54,6 +54,13 @@ def _steady(delay: np.ndarray, received: np.ndarray) -> np.ndarray:
     return delay[received >= received.min() + WARMUP] if received.size else delay
 
 
+def _cpu_or_none(pid: int) -> float | None:
+    try:
+        return cpu_seconds(pid)
+    except OSError:  # the process has ended
+        return None
+
+
 def _node(role: str, env: dict[str, str], *params: str) -> subprocess.Popen[bytes]:
     args = [sys.executable, str(HERE / "latency_nodes.py"), role, "--ros-args"]
     for p in params:
@@ -75,12 +82,15 @@ class CpuWindow:
     def begin(self, pids: dict[int, str]) -> None:
         self.pids = pids
         self.t0, self.machine0 = time.monotonic(), machine_times()
-        self.cpu0 = {p: cpu_seconds(p) for p in pids}
+        self.cpu0 = {p: _cpu_or_none(p) for p in pids}
 
     def end(self) -> dict[str, Any]:
         wall = time.monotonic() - self.t0
         (m1, i1), (m0, i0) = machine_times(), self.machine0
-        used = {self.pids[p]: (cpu_seconds(p) - self.cpu0[p]) / wall for p in self.pids}
+        now = {p: _cpu_or_none(p) for p in self.pids}
+        # A process that ended inside the window counts as nothing rather than failing the run.
+        used = {self.pids[p]: (now[p] - self.cpu0[p]) / wall if now[p] is not None and self.cpu0[p] is not None
+                else 0.0 for p in self.pids}
         return {"window_s": wall, "cpu_percent": {k: 100 * v for k, v in used.items()},
                 "total_percent": 100 * sum(used.values()), "machine_idle_percent": 100 * (i1 - i0) / (m1 - m0)}
 
@@ -103,8 +113,7 @@ def raw_floor(duration: float, tmp: Path) -> dict[str, Any]:
     _stop(relay, sink)
     delays = load_delays(str(out))
     one, two = (_steady(*delays[t]) for t in ("/raw/travel", "/raw/relayed"))
-    steady = {t: (d[r >= r.min() + WARMUP], r[r >= r.min() + WARMUP]) for t, (d, r) in delays.items()}
-    relay_added = added(steady["/raw/relayed"], steady["/raw/travel"])
+    relay_added = added(load_receipts(str(out)), "/raw/relayed", "/raw/travel")
     rate = 1000.0
     # CPU per message: the source sends, the relay receives and sends, the sink receives two streams.
     per_message = {"source_send_us": cpu["cpu_percent"]["source"] / 100 / rate * 1e6,
@@ -114,11 +123,13 @@ def raw_floor(duration: float, tmp: Path) -> dict[str, Any]:
             "cpu_per_message": per_message}
 
 
-def added(later: tuple[np.ndarray, np.ndarray], earlier: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """Per sample, how much later the ``later`` topic arrived than the ``earlier`` one [s] (matched by stamp)."""
-    stamps = [np.rint((received - delay) * 1e9).astype(np.int64) // 1000 for delay, received in (later, earlier)]
-    common, i, j = np.intersect1d(stamps[0], stamps[1], return_indices=True)
-    return later[1][i] - earlier[1][j]
+def added(receipts: dict[str, tuple[np.ndarray, np.ndarray]], later: str, earlier: str) -> np.ndarray:
+    """Per sample, how much later topic ``later`` arrived than ``earlier`` [s], matched by exact stamp."""
+    (s1, r1), (s2, r2) = receipts[later], receipts[earlier]
+    start = min(r1.min(), r2.min()) + int(WARMUP * 1e9) if r1.size and r2.size else 0
+    _, i, j = np.intersect1d(s1, s2, return_indices=True)
+    keep = (r1[i] >= start) & (r2[j] >= start)
+    return (r1[i][keep] - r2[j][keep]) / 1e9
 
 
 def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.001) -> dict[str, Any]:
@@ -143,10 +154,9 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
     hops = {"travel_one_hop": "/fl/suspension/travel", "normal_reaction_two_hops": "/fl/normal_reaction",
             "margins_three_hops": "/fl/margins"}
     dropped = [line.strip() for line in summary.splitlines() if "dropped" in line]
-    steady = {t: (d[r >= r.min() + WARMUP], r[r >= r.min() + WARMUP]) for t, (d, r) in delays.items()}
     return {"corners": corners, "publish_period_s": publish_period,
-            **{k: stats(steady[t][0]) for k, t in hops.items()},
-            "observer_added": stats(added(steady["/fl/normal_reaction"], steady["/fl/suspension/travel"])),
+            **{k: stats(_steady(*delays[t])) for k, t in hops.items()},
+            "observer_added": stats(added(load_receipts(str(out)), "/fl/normal_reaction", "/fl/suspension/travel")),
             "cpu": cpu, "loss": dropped, "exit_status": proc.returncode}
 
 

@@ -8,7 +8,7 @@
 * ``relay``: republishes each ``/raw/travel`` sample as a WrenchStamped on ``/raw/relayed``,
   raw bytes in and out, as the observer does (less its arithmetic);
 * ``sink``: subscribes to ``topics`` (``name:pkg/msg/Type`` entries) and stores, per message,
-  its receipt time minus its header stamp [ns]; on shutdown it writes them to ``output`` (.npz).
+  its header stamp and its receipt time [ns]; on shutdown it writes them to ``output`` (.npz).
 
 All run on the EventsExecutor through :func:`rz_ros.spin.run_node`, with the graph's
 sample QoS, so the graph's figures and these are measured alike.
@@ -87,34 +87,39 @@ class Sink(Node):
             "topics", ["/raw/travel:sensor_msgs/msg/JointState"],
             ParameterDescriptor(description="name:pkg/msg/Type entries")).value
         self.output = str(self.declare_parameter("output", "latency.npz").value)
-        self.delays: dict[str, array] = {}
+        self.stamps_ns: dict[str, array] = {}
         self.received_ns: dict[str, array] = {}
         for entry in entries:
             topic, _, type_name = entry.partition(":")
-            self.delays[topic], self.received_ns[topic] = array("q"), array("q")
+            self.stamps_ns[topic], self.received_ns[topic] = array("q"), array("q")
             self.create_subscription(message_class(type_name), topic, partial(self._on, topic), SAMPLE_QOS, raw=True)
 
     def _on(self, topic: str, data: bytes) -> None:
         now = time.time_ns()
         sec, nanosec = _STAMP.unpack_from(data, 4)
-        self.delays[topic].append(now - (sec * 1_000_000_000 + nanosec))
+        self.stamps_ns[topic].append(sec * 1_000_000_000 + nanosec)
         self.received_ns[topic].append(now)
 
     def close(self) -> None:
-        """Write the delays [ns] and receipt times [ns] per topic."""
+        """Write the header stamps [ns] and receipt times [ns] per topic."""
         arrays = {}
-        for i, topic in enumerate(self.delays):
+        for i, topic in enumerate(self.stamps_ns):
             arrays[f"topic{i}"] = np.array(topic)
-            arrays[f"delay{i}"] = np.frombuffer(self.delays[topic], dtype=np.int64)
+            arrays[f"stamp{i}"] = np.frombuffer(self.stamps_ns[topic], dtype=np.int64)
             arrays[f"received{i}"] = np.frombuffer(self.received_ns[topic], dtype=np.int64)
         np.savez(self.output, **arrays)
 
 
-def load_delays(path: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """{topic: (delay [s], receipt time [s since epoch])} from a sink's output file."""
+def load_receipts(path: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """{topic: (header stamp [ns], receipt time [ns])} from a sink's output file."""
     with np.load(path) as data:
         n = sum(1 for k in data.files if k.startswith("topic"))
-        return {str(data[f"topic{i}"]): (data[f"delay{i}"] / 1e9, data[f"received{i}"] / 1e9) for i in range(n)}
+        return {str(data[f"topic{i}"]): (data[f"stamp{i}"], data[f"received{i}"]) for i in range(n)}
+
+
+def load_delays(path: str) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """{topic: (delay [s], receipt time [s since epoch])} from a sink's output file."""
+    return {t: ((received - stamp) / 1e9, received / 1e9) for t, (stamp, received) in load_receipts(path).items()}
 
 
 ROLES = {"source": Source, "relay": Relay, "sink": Sink}

@@ -118,8 +118,9 @@ def _latency_lines(lat: dict[str, Any]) -> list[Line]:
             lines.append(Line("latency", f"{where}: {label}", value, "ms", "x raw two-hop p99", value / raw, verdict))
         lines.append(Line("latency", f"{where}: CPU all nodes", g["cpu"]["total_percent"], "% of a core", "", None, ""))
         lost = [entry for entry in g["loss"] if not entry.endswith("none")]
+        counted = g["exit_status"] == 0 and bool(g["loss"])  # no summary means nothing was counted
         lines.append(Line("latency", f"{where}: messages lost", float(len(lost)), "topics with loss", "", None,
-                          "PASS" if not lost else "MISS"))
+                          "PASS" if counted and not lost else "MISS"))
     return lines
 
 

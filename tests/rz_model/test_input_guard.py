@@ -36,7 +36,13 @@ def test_a_joint_state_without_our_joint_is_refused(names: list[str], position: 
 
 def test_the_joint_is_found_by_name_among_several() -> None:
     assert select_joint(["fr_suspension", "fl_suspension"], [0.1, 0.02], [5.0, 7.0], "fl_suspension") == (0.02, 7.0)
-    assert select_joint(["fl_suspension"], [0.02], [], "fl_suspension") == (0.02, 0.0)
+    assert select_joint(["fl_suspension"], [0.02], [], "fl_suspension") == (0.02, 0.0)  # passive: no F_sd
+
+
+def test_a_mode_that_needs_the_damper_force_refuses_a_sample_without_it() -> None:
+    verdict = select_joint(["fl_suspension"], [0.02], [], "fl_suspension", needs_force=True)
+    assert isinstance(verdict, Verdict) and verdict.fault is Fault.NO_EFFORT and not verdict.use
+    assert select_joint(["fl_suspension"], [0.02], [3.0], "fl_suspension", needs_force=True) == (0.02, 3.0)
 
 
 @pytest.mark.parametrize(
@@ -75,10 +81,38 @@ def test_a_slower_sender_is_a_rate_mismatch_not_a_string_of_gaps() -> None:
     assert guard.check(1013 * MS, 0.0, 0.0).fault is None  # the configured rate is back
 
 
-def test_a_faster_sender_is_a_rate_mismatch_at_once() -> None:
+def test_a_faster_sender_is_a_rate_mismatch_from_its_second_step() -> None:
     guard = _guard()
-    verdict = guard.check(1000 * MS + 500_000, 0.0, 0.0)
+    assert guard.check(1000 * MS + 500_000, 0.0, 0.0) == (True, False, None, "")  # one off-grid step: jitter
+    verdict = guard.check(1001 * MS, 0.0, 0.0)
     assert verdict.fault is Fault.RATE_MISMATCH and verdict.use and verdict.restart
+
+
+def test_a_jittered_stamp_is_neither_a_fault_nor_a_restart() -> None:
+    guard = _guard()
+    assert guard.check(1001 * MS + 300_000, 0.0, 0.0).fault is None  # 1.3 ms late
+    assert guard.check(1002 * MS, 0.0, 0.0).fault is None  # and 0.7 ms after: the grid holds
+    assert guard.check(1003 * MS, 0.0, 0.0).fault is None and guard.jitter == 1
+
+
+def test_a_sender_whose_clock_restarts_is_followed_after_a_restart() -> None:
+    guard = _guard()
+    faults = [guard.check((500 + k) * MS, 0.0, 0.0).fault for k in range(12)]  # 500 s back, e.g. a looped bag
+    assert faults == [Fault.BACKWARDS_STAMP] * 9 + [Fault.TIMELINE_RESET, None, None]
+
+
+def test_one_stamp_far_in_the_future_does_not_lock_the_input_out() -> None:
+    guard = _guard()
+    assert guard.check(2**31 * 1_000_000_000 - 1, 0.0, 0.0).fault is Fault.GAP  # accepted as a long dropout
+    faults = [guard.check((1001 + k) * MS, 0.0, 0.0).fault for k in range(11)]
+    assert faults[:9] == [Fault.BACKWARDS_STAMP] * 9 and faults[9:] == [Fault.TIMELINE_RESET, None]
+
+
+def test_scattered_old_stamps_are_refused_without_a_resync() -> None:
+    guard = _guard()
+    for k in range(1, 40):
+        assert guard.check((1000 + k) * MS, 0.0, 0.0).fault is None
+        assert guard.check((900 + 3 * k) * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP  # no grid of their own
 
 
 def test_two_separate_dropouts_are_two_gaps() -> None:
@@ -126,10 +160,12 @@ _samples = st.lists(st.tuples(st.integers(-5, 60), _values, _values), min_size=1
 
 @settings(max_examples=200, deadline=None)
 @given(_samples)
-def test_whatever_arrives_the_output_is_absent_or_finite_and_bounded(samples: list[tuple[int, float, float]]) -> None:
+def test_whatever_arrives_only_sound_samples_reach_the_output(samples: list[tuple[int, float, float]]) -> None:
     observer, guard = _observer()
     stamp = 1000 * MS
     r_zs = observer.static_reaction
+    published: list[int] = []
+    since_restart: list[tuple[float, float]] = []
     for step_ms, travel, force in samples:
         stamp += step_ms * MS // 4  # steps of 0.25 ms: backwards, duplicate, on-grid, off-grid and gaps
         verdict = guard.check(stamp, travel, force)
@@ -137,9 +173,24 @@ def test_whatever_arrives_the_output_is_absent_or_finite_and_bounded(samples: li
             continue
         if verdict.restart:
             observer.reset()
+            since_restart = []
+        if verdict.fault is Fault.TIMELINE_RESET:
+            published = []  # a new timeline may start before the old one's last stamp
+        since_restart.append((travel, force))
         r_z, trusted = observer.step(travel, force)
-        if trusted and guard.check_estimate(r_z, r_zs).use:
-            assert math.isfinite(r_z) and abs(r_z - r_zs) <= 10.0 * r_zs
+        if not trusted:
+            continue
+        estimate = guard.check_estimate(r_z, r_zs)
+        if estimate.restart:
+            observer.reset()
+            since_restart = []
+            continue
+        published.append(stamp)
+        # What the node would publish: finite, bounded, and built only from sound samples.
+        assert math.isfinite(r_z) and abs(r_z - r_zs) <= 10.0 * r_zs
+        assert all(math.isfinite(l) and math.isfinite(f) and abs(l) <= 0.5 for l, f in since_restart)
+        assert len(since_restart) > observer.settle_samples
+    assert all(b > a for a, b in zip(published, published[1:]))  # within a timeline, stamps only move forward
 
 
 def test_the_estimate_after_a_dropout_restarts_clean() -> None:

@@ -176,6 +176,7 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     stamps = np.array([s for s, _ in link.outputs])
     values = np.array([v for _, v in link.outputs])
     assert np.isfinite(values).all()
+    assert (np.diff(stamps) > 0).all()  # no duplicated or backwards sample went out
     used = {c[0] for c, u in zip(carried, _expected_use(carried)) if u}
     assert set(stamps.tolist()) <= used  # nothing is published for a refused sample
     k = (stamps - T0_NS) // MS
@@ -209,9 +210,17 @@ def test_a_status_goes_stale_when_travel_stops(link: ObserverLink) -> None:
 
 
 _floats = st.one_of(st.floats(width=64), st.sampled_from([0.0, 0.01, -0.3, 1e308]))
+def _fuzzed_joint_state(sec: int, nanosec: int, names: list[str], position: list[float],
+                        effort: list[float]) -> JointState:
+    msg = JointState(name=names, position=position, effort=effort)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+    return msg
+
+
 _joint_states = st.builds(
-    lambda sec, ns, names, pos, eff: _joint_state(sec * 1_000_000_000 + ns, names, pos, eff),
-    st.integers(0, 2000), st.integers(0, 999_999_999),
+    _fuzzed_joint_state,
+    st.one_of(st.integers(0, 2000), st.sampled_from([-(2**31), -1, 2**31 - 1])),
+    st.one_of(st.integers(0, 999_999_999), st.sampled_from([1_000_000_000, 2**32 - 1])),
     st.lists(st.sampled_from([JOINT, "fr_suspension", "", "fl_suspension\u00e9"]), max_size=3),
     st.lists(_floats, max_size=3), st.lists(_floats, max_size=2))
 _garbage = st.binary(max_size=120).map(lambda b: b"\x00\x01\x00\x00" + b)
@@ -235,8 +244,9 @@ def test_random_malformed_joint_states_give_no_output_or_a_bounded_one(shared_li
 
 def test_after_the_fuzzing_good_input_is_estimated_again(shared_link: ObserverLink) -> None:
     before = len(shared_link.outputs)
-    base = 10_000_000  # far ahead of anything the fuzzer sent
-    shared_link.send([_sample(base + k, 0.0, 0.0) for k in range(400)])
-    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - 136, 3.0)
-    assert len(shared_link.outputs) - before >= 400 - 136
+    # Stamps from 1000 s on: behind whatever the fuzzer left as the last stamp (up to 2^31 s),
+    # so the observer has to take them up as a new timeline (10 samples), then settle.
+    shared_link.send([_sample(k, 0.0, 0.0) for k in range(400)])
+    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - 10 - 136, 3.0)
+    assert len(shared_link.outputs) - before >= 400 - 10 - 136
     assert all(abs(v - 13750.677) < 50.0 for _, v in shared_link.outputs[before:])

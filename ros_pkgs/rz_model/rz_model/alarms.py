@@ -69,7 +69,7 @@ class AlarmParams(_Validated):
     hysteresis_fraction: float = _num(0.01, 0.0, 0.5, unit="1", doc="margin to clear a threshold by, x R_z,s")
     raise_debounce: float = _num(0.003, 0.0, 1.0, unit="s", doc="time a higher level must hold before it is raised")
     clear_hold: float = _num(0.1, 0.0, 10.0, unit="s", doc="time a lower level must hold before it is lowered")
-    stale_timeout: float = _num(0.25, 0.01, 10.0, unit="s", doc="no input for this long -> STALE")
+    stale_timeout: float = _num(0.2, 0.01, 10.0, unit="s", doc="no input for this long -> STALE")
 
     def warn_margin(self, boundary: str, static_reaction: float) -> float:
         """WARN threshold of ``boundary`` [N]."""

@@ -10,15 +10,20 @@ and by the tests alike.
 
 Rules (the stamp step ``s`` is measured from the last accepted sample, ``dt`` = 1 / rate_hz):
 
-* a missing or non-matching joint name, an empty position, a non-finite travel
+* a missing or non-matching joint name, an empty position, a missing damper
+  force where the mode needs it, a non-finite travel
   or damper force, ``|L| > travel_limit``, a zero or negative stamp, and a
   stamp equal to or before the last accepted one are refused;
 * ``s > max_gap * dt`` is a dropout: the sample is used, after a restart;
-* a shorter step more than ``rate_tolerance * dt`` off ``dt``, or the same
-  off-grid step twice in a row (a slower sender), means the sender's rate is
-  not ``rate_hz``: a rate mismatch, and the sample is used after a restart
-  (the discretised model holds for ``dt`` only, so nothing from a foreign rate
-  settles into a published estimate);
+* one step more than ``rate_tolerance * dt`` off ``dt`` is used as is, and an
+  off-grid step followed by one that makes up for it is jitter; the same
+  off-grid step twice in a row means the sender's rate is not ``rate_hz``: a
+  rate mismatch, and the sample is used after a restart (the discretised model
+  holds for ``dt`` only, so nothing from a foreign rate settles into a
+  published estimate);
+* ``RESYNC`` refused stamps in a row that keep a grid of their own (a sender
+  whose clock restarted, or a last accepted stamp far in the future) become
+  the new timeline, after a restart;
 * an estimate with ``|R_z - R_z,s| > reaction_limit * R_z,s`` or non-finite is
   not published, and the estimator restarts.
 """
@@ -49,13 +54,18 @@ class Fault(Enum):
     ZERO_STAMP = "zero or negative stamp"
     DUPLICATE_STAMP = "duplicate stamp"
     BACKWARDS_STAMP = "stamp went backwards"
+    NO_EFFORT = "missing damper force"
     GAP = "dropout"
     RATE_MISMATCH = "sample-rate mismatch"
+    TIMELINE_RESET = "stamps restarted"
     IMPLAUSIBLE_ESTIMATE = "implausible estimate"
 
 
 #: Faults after which the sample is still used (the estimator restarts first).
-RESTARTS = frozenset({Fault.GAP, Fault.RATE_MISMATCH})
+RESTARTS = frozenset({Fault.GAP, Fault.RATE_MISMATCH, Fault.TIMELINE_RESET})
+
+#: Consecutive samples on a grid of their own, behind the last accepted stamp, that make a new timeline.
+RESYNC = 10
 
 
 @dataclass(frozen=True)
@@ -67,7 +77,7 @@ class InputLimits(_Validated):
     max_gap: float = _num(1.5, 1.0, 1e6, low_open=True, unit="samples",
                           doc="a stamp step above this many sample intervals is a dropout: restart")
     rate_tolerance: float = _num(0.1, 0.0, 0.5, low_open=True, unit="1",
-                                 doc="a stamp step off 1/rate_hz by more than this fraction restarts")
+                                 doc="a stamp step off 1/rate_hz by more than this fraction is off-grid")
     travel_limit: float = _num(0.5, 0.0, 10.0, low_open=True, unit="m",
                                doc="|L| above this is not a physical travel: refused")
     reaction_limit: float = _num(10.0, 0.0, 1e3, low_open=True, unit="1",
@@ -89,11 +99,13 @@ _OK = Verdict(True, False, None, "")
 
 
 def select_joint(names: list[str], position: list[float], effort: list[float],
-                 joint: str) -> tuple[float, float] | Verdict:
+                 joint: str, needs_force: bool = False) -> tuple[float, float] | Verdict:
     """The (travel, damper force) of ``joint`` in a JointState's arrays, or the refusing verdict.
 
     A JointState may carry several joints; the entry is found by name, and a
     message without names is refused, since nothing says which joint it measures.
+    With ``needs_force`` (semi-active and active suspensions, whose eq 19 needs the
+    applied F_sd) a missing effort is refused too; otherwise it reads as 0 N.
     """
     if not position:
         return Verdict(False, False, Fault.NO_POSITION, "JointState has no position")
@@ -107,8 +119,12 @@ def select_joint(names: list[str], position: list[float], effort: list[float],
     if i >= len(position):
         return Verdict(False, False, Fault.NO_POSITION,
                        f"JointState has {len(position)} positions for {len(names)} names")
-    force = effort[i] if i < len(effort) else 0.0
-    return position[i], force
+    if i < len(effort):
+        return position[i], effort[i]
+    if needs_force:
+        return Verdict(False, False, Fault.NO_EFFORT,
+                       f"JointState has {len(effort)} efforts for {len(names)} names; the applied F_sd is needed")
+    return position[i], 0.0
 
 
 class TravelInputGuard:
@@ -126,12 +142,22 @@ class TravelInputGuard:
         self._gap_ns = limits.max_gap * self._dt_ns
         self._tolerance_ns = limits.rate_tolerance * self._dt_ns
         self.last_ns: int | None = None
+        self.jitter = 0  # off-grid stamps taken as jitter (the next step made up for them)
         self._off_step: int | None = None  # the last accepted step, if it was off the configured interval
+        self._behind: list[int] = []  # refused earlier stamps that keep a grid of their own
 
     def forget(self) -> None:
-        """Forget the last stamp (after a reconfiguration); the next sample starts afresh."""
+        """Forget the last stamp; the next sample starts afresh."""
         self.last_ns = None
         self._off_step = None
+        self._behind = []
+
+    def continue_from(self, other: TravelInputGuard) -> None:
+        """Take over another guard's reference stamp (after a reconfiguration)."""
+        self.last_ns, self._off_step, self.jitter = other.last_ns, other._off_step, other.jitter
+
+    def _on_grid(self, step: int) -> bool:
+        return abs(step - self._dt_ns) <= self._tolerance_ns
 
     def check(self, stamp_ns: int, travel: float, force: float) -> Verdict:
         """Judge one sample; an accepted one becomes the reference for the next stamp step."""
@@ -147,23 +173,48 @@ class TravelInputGuard:
             self.last_ns = stamp_ns
             return _OK
         step = stamp_ns - last
-        if step == 0:
-            return Verdict(False, False, Fault.DUPLICATE_STAMP, f"stamp {stamp_ns / 1e9:.9f} s repeated")
-        if step < 0:
-            return Verdict(False, False, Fault.BACKWARDS_STAMP,
-                           f"stamp {stamp_ns / 1e9:.9f} s is {-step / 1e6:.3f} ms before the last")
+        if step <= 0:
+            return self._behind_last(stamp_ns, step)
+        self._behind = []
         self.last_ns = stamp_ns
-        if abs(step - self._dt_ns) <= self._tolerance_ns:
+        if self._on_grid(step):
             self._off_step = None
             return _OK
-        repeated = self._off_step is not None and abs(step - self._off_step) <= self._tolerance_ns
-        self._off_step = step
-        if step > self._gap_ns and not repeated:
+        previous, self._off_step = self._off_step, step
+        if previous is not None and abs(previous + step - 2 * self._dt_ns) <= self._tolerance_ns:
+            self._off_step = None  # a late stamp and an early one: jitter, the interval is right
+            return _OK
+        repeated = previous is not None and abs(step - previous) <= self._tolerance_ns
+        if repeated:
+            return Verdict(True, True, Fault.RATE_MISMATCH,
+                           f"sample interval {step / 1e6:.3f} ms, rate_hz {self.rate_hz:g} expects "
+                           f"{self._dt_ns / 1e6:.3f} ms")
+        if step > self._gap_ns:
             return Verdict(True, True, Fault.GAP,
                            f"{round(step / self._dt_ns) - 1} samples missing before {stamp_ns / 1e9:.6f} s")
-        return Verdict(True, True, Fault.RATE_MISMATCH,
-                       f"sample interval {step / 1e6:.3f} ms, rate_hz {self.rate_hz:g} expects "
-                       f"{self._dt_ns / 1e6:.3f} ms")
+        self.jitter += 1  # one off-grid step: used as is; a second alike is a rate mismatch
+        return _OK
+
+    def _behind_last(self, stamp_ns: int, step: int) -> Verdict:
+        """A stamp at or before the last accepted one: refused, unless it starts a timeline of its own.
+
+        A sender that restarts its clock (a simulator restart, a looped bag), or one stamp far in
+        the future, would otherwise lock every later sample out; ``RESYNC`` samples in a row on a
+        grid of their own are taken as the new timeline, after a restart.
+        """
+        behind = self._behind
+        if behind and not self._on_grid(stamp_ns - behind[-1]):
+            behind.clear()
+        behind.append(stamp_ns)
+        if len(behind) >= RESYNC:
+            behind.clear()
+            self.last_ns, self._off_step = stamp_ns, None
+            return Verdict(True, True, Fault.TIMELINE_RESET,
+                           f"stamps restarted {-step / 1e9:.6f} s earlier, at {stamp_ns / 1e9:.6f} s")
+        if step == 0:
+            return Verdict(False, False, Fault.DUPLICATE_STAMP, f"stamp {stamp_ns / 1e9:.9f} s repeated")
+        return Verdict(False, False, Fault.BACKWARDS_STAMP,
+                       f"stamp {stamp_ns / 1e9:.9f} s is {-step / 1e6:.3f} ms before the last")
 
     def check_estimate(self, r_z: float, static_reaction: float) -> Verdict:
         """Judge an estimate before it is published."""

@@ -76,7 +76,8 @@ class Monitor(Node):
         self.diagnostics = DiagnosticsPublisher(self, self.corner, self._report)
         self.create_subscription(WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS, raw=True)
         self.create_subscription(Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True)
-        self.create_timer(0.05, self._check_stale)
+        # 0.2 s + one 20 ms tick leaves room for a one-off ~0.3 s DDS stall within the 0.5 s promise.
+        self.create_timer(0.02, self._check_stale)
         watch_parameters(self, self._build, self._configure)
 
     def _build(self, values: dict) -> tuple[MarginMonitor, float, int]:

@@ -65,7 +65,11 @@ class Observer(Node):
 
     def _configure(self, built: tuple[NormalReactionObserver, InputLimits]) -> None:
         self.observer, limits = built
+        previous = getattr(self, "guard", None)
         self.guard = TravelInputGuard(limits, self.observer.rate_hz)
+        if previous is not None and previous.rate_hz == self.guard.rate_hz:
+            self.guard.continue_from(previous)  # the stamp checks go on across a parameter change
+        self._needs_force = self.observer.mode is not SuspensionMode.PASSIVE
         if not hasattr(self, "health"):
             self.health = InputHealth(limits)
         self.health.limits = limits  # a reconfiguration keeps the record
@@ -76,16 +80,18 @@ class Observer(Node):
             sec, nanosec, names, position, _, effort = decode_joint_state(data)
         except CdrError as err:
             return self._refuse(Verdict(False, False, Fault.MALFORMED, str(err)), now)
-        picked = select_joint(names, position, effort, self._joint)
+        if nanosec >= 1_000_000_000:
+            return self._refuse(Verdict(False, False, Fault.MALFORMED, f"stamp nanosec {nanosec} >= 1e9"), now)
+        picked = select_joint(names, position, effort, self._joint, self._needs_force)
         if isinstance(picked, Verdict):
             return self._refuse(picked, now)
         verdict = self.guard.check(sec * 1_000_000_000 + nanosec, *picked)
         if not verdict.use:
             return self._refuse(verdict, now)
+        self.health.accept(now)
         if verdict.restart:
             self.observer.reset()
             self._refuse(verdict, now)
-        self.health.accept(now)
         r_z, trusted = self.observer.step(*picked)
         if not trusted:
             return None
@@ -104,11 +110,11 @@ class Observer(Node):
         self._check_level()
 
     def _check_level(self) -> None:
-        """Publish at once when the level changes, and (at most 20 times a second) when the fault does."""
+        """Publish at once (at most 20 times a second) when the level or the kind of fault changes."""
         now = time.monotonic()
         level = self.health.level(now, self._settling())
         fault = self.health.last_fault[0] if self.health.last_fault is not None else None
-        if level is not self._level or (fault is not self._fault and now - self._published_at >= 0.05):
+        if (level is not self._level or fault is not self._fault) and now - self._published_at >= 0.05:
             self._level, self._fault, self._published_at = level, fault, now
             self.diagnostics.publish()
 
@@ -117,7 +123,7 @@ class Observer(Node):
 
     def _report(self) -> dict[str, StatusReport]:
         level, message = self.health.status(time.monotonic(), self._settling())
-        return {"travel input": (level, message, self.health.values())}
+        return {"travel input": (level, message, {**self.health.values(), "off-grid stamps": self.guard.jitter})}
 
 
 def main(args: list[str] | None = None) -> int:
