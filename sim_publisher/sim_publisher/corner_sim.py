@@ -29,6 +29,7 @@ from rz_ros.qos import CLOCK_QOS, SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.stamps import set_stamp
 
+_LINGER = 0.3  # wall seconds between the last sample and the node's exit
 _BLOCK = 250  # samples simulated and serialized at a time: small enough not to stall the 1 kHz stream
 
 
@@ -102,6 +103,7 @@ class CornerSim(Node):
         self._start_wall: float | None = None
         self._start_ns = 0
         self.finished = False
+        self._done_at: float | None = None
         _START.nodes.append(self)
         self.create_timer(self._period, self._tick)
 
@@ -119,7 +121,10 @@ class CornerSim(Node):
         return time.monotonic() - self._matched_at >= (self._start_delay if self._wait_for else 0.0)
 
     def _tick(self) -> None:
-        if self.finished:
+        if self._done_at is not None:
+            # Linger a moment so the last best-effort /clock and the writers' last samples leave
+            # before the process does.
+            self.finished = time.monotonic() - self._done_at >= _LINGER
             return
         if self._start_wall is None:
             self._ready_now = self._ready()
@@ -144,7 +149,7 @@ class CornerSim(Node):
             self._clock_pub.publish(clock)
         if self._total is not None and self._sent >= self._total:
             self.get_logger().info(f"published {self._sent} samples; done")
-            self.finished = True
+            self._done_at = time.monotonic()
 
     def _publish_sample(self) -> None:
         if self._queue_index >= len(self._queue):
