@@ -146,12 +146,6 @@ class TravelInputGuard:
         self._off_step: int | None = None  # the last accepted step, if it was off the configured interval
         self._behind: list[int] = []  # refused earlier stamps that keep a grid of their own
 
-    def forget(self) -> None:
-        """Forget the last stamp; the next sample starts afresh."""
-        self.last_ns = None
-        self._off_step = None
-        self._behind = []
-
     def continue_from(self, other: TravelInputGuard) -> None:
         """Take over another guard's reference stamp (after a reconfiguration)."""
         self.last_ns, self._off_step, self.jitter = other.last_ns, other._off_step, other.jitter
