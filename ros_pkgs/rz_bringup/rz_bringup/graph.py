@@ -13,8 +13,6 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
-import yaml
-
 from rz_bag.series import load_series
 from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
 from rz_bringup.launch_yaml import parse_launch
@@ -23,6 +21,7 @@ from rz_bringup.processes import ProcessGroup
 from rz_bringup.summary import DriveSummary, summarise
 from rz_model.config import load_parameters, scenario_from_parameters
 from rz_model.errors import ParameterError
+from rz_model.param_yaml import dump_parameter_yaml, load_parameter_yaml
 from rz_model.scenario import Scenario
 
 __all__ = ["CORNERS", "GraphOptions", "corner_topics", "run_graph"]
@@ -60,7 +59,7 @@ def corner_topics(corners: tuple[str, ...]) -> list[str]:
 
 def _user_parameters(path: Path) -> dict[str, Any]:
     """The ``/**`` section of the user's file; a node-specific section is refused rather than ignored."""
-    doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    doc = load_parameter_yaml(Path(path).read_text(encoding="utf-8"), str(path))
     others = [str(k) for k in (doc or {}) if str(k) not in ("/**", "**")]
     if others:
         raise ParameterError("--params", str(path), f"a file whose only section is /** (found {', '.join(others)})")
@@ -125,7 +124,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     params_file = work / "params.yaml"
     try:
         work.mkdir(parents=True, exist_ok=True)
-        params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": _nest(values)}}, sort_keys=False))
+        params_file.write_text(dump_parameter_yaml({"/**": {"ros__parameters": _nest(values)}}), encoding="utf-8")
     except OSError as err:  # an unwritable bag location: say so before any node starts
         raise ParameterError("--bag", str(bag), f"a location where a directory can be written ({work}: "
                              f"{err.strerror or err})") from err

@@ -15,6 +15,9 @@ The groups ``corner``, ``tire``, ``suspension``, ``soil``, ``traction`` and
 ``terrain`` fill the dataclasses of the same name; ``soil.name`` picks a soil
 from the library and the other ``soil.*`` keys override its values.  Keys
 outside these groups belong to the nodes and are passed through.
+
+Files are read as rcl reads them (:mod:`rz_model.param_yaml`): ``5e-05`` is a number, as
+it is to the nodes.
 """
 
 from __future__ import annotations
@@ -24,15 +27,15 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from rz_model.errors import ParameterError
+from rz_model.param_yaml import load_parameter_yaml
 from rz_model.params import CornerParams, SoilParams, SuspensionParams, TireParams, TractionParams
 from rz_model.scenario import Scenario
 from rz_model.soils import soil_by_name
 from rz_model.terrain import TerrainParams
 
-__all__ = ["GROUPS", "build_group", "flatten", "load_parameters", "scenario_from_parameters", "scenario_to_parameters"]
+__all__ = ["GROUPS", "build_group", "flatten", "load_parameters", "parse_parameters", "scenario_from_parameters",
+           "scenario_to_parameters"]
 
 GROUPS: dict[str, type] = {
     "corner": CornerParams,
@@ -66,15 +69,23 @@ def load_parameters(path: str | Path, node_name: str | None = None) -> dict[str,
     Raises:
         ParameterError: If the file is not a ROS 2 parameter file.
     """
-    text = Path(path).read_text(encoding="utf-8")
-    doc = yaml.safe_load(text)
+    return parse_parameters(Path(path).read_text(encoding="utf-8"), str(path), node_name)
+
+
+def parse_parameters(text: str, source: str, node_name: str | None = None) -> dict[str, Any]:
+    """:func:`load_parameters` for a file's text (``source`` names it in errors).
+
+    Raises:
+        ParameterError: If the text is not a ROS 2 parameter file.
+    """
+    doc = load_parameter_yaml(text, source)
     if not isinstance(doc, Mapping):
-        raise ParameterError("params_file", str(path), "a YAML map of node names to ros__parameters")
+        raise ParameterError("params_file", source, "a YAML map of node names to ros__parameters")
     merged: dict[str, Any] = {}
     specific: dict[str, Any] = {}
     for section, body in doc.items():
         if not isinstance(body, Mapping) or "ros__parameters" not in body:
-            raise ParameterError("params_file", f"{path}: section {section!r}", "a map with a ros__parameters key")
+            raise ParameterError("params_file", f"{source}: section {section!r}", "a map with a ros__parameters key")
         params = flatten(body["ros__parameters"] or {})
         name = str(section)
         if name in ("/**", "**"):
