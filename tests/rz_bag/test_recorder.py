@@ -14,9 +14,11 @@ import time
 from pathlib import Path
 
 import pytest
+from mcap.reader import make_reader
 
 from rz_bag.metadata import load_metadata
 from rz_bag.reader import decode, open_bag
+from rz_bag.scenario import embedded_scenario
 
 HERE = Path(__file__).parent
 TOPICS = ["/a/x", "/a/y"]
@@ -100,4 +102,41 @@ def test_bad_parameters_exit_non_zero_with_a_clear_error(tmp_path: Path) -> None
         rec = recorder(tmp_path / "bag", "-p", f"topics:={topics}")
         log, _ = rec.communicate(timeout=30)
         assert rec.returncode == 1 and "is not an absolute topic name" in log and "Traceback" not in log, log
+    assert not (tmp_path / "bag").exists()
+
+
+def test_recorder_keeps_the_scenario_file_from_the_start(tmp_path: Path) -> None:
+    scenario = tmp_path / "run" / "params.yaml"
+    scenario.parent.mkdir()
+    scenario.write_text("/**:\n  ros__parameters:\n    suspension:\n      mode: active\n")
+    output = tmp_path / "rec"
+    rec = recorder(output, "-p", f"scenario_file:={scenario}")
+    try:
+        deadline = time.monotonic() + 60
+        while not (output / "rec_0.mcap").is_file() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        # Before any message: the directory copy, and the attachment in what a kill would leave.
+        assert (output / "params.yaml").read_text() == scenario.read_text()
+        early = embedded_scenario(output / "rec_0.mcap")
+        assert early is not None and early.text == scenario.read_text()
+        assert early.code_version.startswith("rz-suite ")
+        source = subprocess.run([sys.executable, str(HERE / "joint_state_source.py"), "50", *TOPICS],
+                                env=dict(os.environ), capture_output=True, text=True, timeout=120, check=False)
+        assert source.returncode == 0, source.stdout + source.stderr
+        rec.send_signal(signal.SIGINT)
+        log, _ = rec.communicate(timeout=30)
+    finally:
+        rec.kill()
+    assert rec.returncode == 0, log
+    with (output / "rec_0.mcap").open("rb") as f:
+        reader = make_reader(f)  # the mcap library's own reader of the finished file
+        assert [(a.name, a.data) for a in reader.iter_attachments()] == [("params.yaml", scenario.read_bytes())]
+        [meta] = [m.metadata for m in reader.iter_metadata() if m.name == "rz_scenario"]
+        assert meta["code_version"] == early.code_version
+
+
+def test_a_scenario_file_that_cannot_be_read_is_refused(tmp_path: Path) -> None:
+    rec = recorder(tmp_path / "bag", "-p", f"scenario_file:={tmp_path / 'missing.yaml'}")
+    log, _ = rec.communicate(timeout=30)
+    assert rec.returncode == 1 and "parameter 'scenario_file': cannot read" in log and "Traceback" not in log, log
     assert not (tmp_path / "bag").exists()

@@ -34,7 +34,7 @@ def test_offline_rerun_reproduces_the_live_observer(drive: Path) -> None:
     from rz_bringup.analyze import _settings  # noqa: PLC0415 - the same settings the analysis used
     from rz_model.observer import NormalReactionObserver
 
-    scenario, estimator, _ = _settings(drive, None, None, None)
+    scenario, estimator, _, _ = _settings(open_bag(drive), None, None, None)
     observer = NormalReactionObserver(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz)
     travel = cols["/fl/suspension/travel"]
     r_z, trusted = observer.update(travel.fields["position"], travel.fields["effort"])
@@ -92,3 +92,32 @@ def test_sample_bags_analyse(name: str) -> None:
     assert fl["error"]["rms_percent"] < 4.0
     peak = fl["dominant"][0]["frequency_hz"]
     assert (0.5 < peak < 1.1) if name == "passive" else (1.7 < peak < 2.6)
+
+
+def test_the_mcap_copy_of_the_scenario_is_used_when_the_directory_has_none(drive: Path, tmp_path: Path) -> None:
+    bare = tmp_path / "bare"
+    shutil.copytree(drive, bare)
+    (bare / "params.yaml").unlink()
+    result = analyze_bag(bare)
+    assert result["scenario"]["mode"] == "active"
+    assert "from the MCAP" in result["scenario"]["source"] and "recorded by rz-suite" in result["scenario"]["source"]
+    assert result["corners"] == analyze_bag(drive)["corners"]
+    done = rz("analyze", str(bare))
+    assert done.returncode == 0 and "scenario: params.yaml from the MCAP" in done.stdout, done.stderr
+
+
+def test_a_bag_without_a_scenario_is_refused_unless_told_what_to_assume(tmp_path: Path) -> None:
+    bare = tmp_path / "bare"
+    shutil.copytree(Path(__file__).parents[2] / "bags" / "samples" / "active", bare)  # recorded before the attachment
+    (bare / "params.yaml").unlink()
+    refused = rz("analyze", str(bare))
+    assert refused.returncode == 2 and refused.stdout == ""
+    assert refused.stderr == (f"rz: error: bag {bare} has no scenario (params.yaml in the directory or in the MCAP); "
+                              "`--params FILE` or `--assume-defaults` analyses it anyway\n")
+    defaults = rz("analyze", str(bare), "--assume-defaults")
+    assert defaults.returncode == 0 and "scenario: the defaults (--assume-defaults)" in defaults.stdout
+    assert "passive" in defaults.stdout.splitlines()[0]  # what the defaults say, not what was driven
+    params = tmp_path / "active.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    suspension:\n      mode: active\n")
+    given = analyze_bag(bare, params=params)
+    assert given["scenario"]["mode"] == "active" and given["scenario"]["source"].endswith("the bag has no scenario")

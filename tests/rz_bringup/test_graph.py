@@ -59,6 +59,12 @@ def _check_bag(bag: Path, corners: list[str]) -> None:
         assert {c.message_encoding for c in summary.channels.values()} == {"cdr"}
         assert "rosbag2" in {m.name for m in mcap.iter_metadata()}
         assert summary.statistics.message_count == sum(counts.values())
+        # The scenario every node read is in the bag: beside the files and in the MCAP, with the code version.
+        scenario = (bag.parent / f".{bag.name}.run" / "params.yaml").read_bytes()
+        assert (bag / "params.yaml").read_bytes() == scenario
+        assert [(a.name, a.data) for a in mcap.iter_attachments()] == [("params.yaml", scenario)]
+        [recorded] = [m.metadata for m in mcap.iter_metadata() if m.name == "rz_scenario"]
+        assert recorded["code_version"].startswith("rz-suite ")
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["version"] == 9
     assert {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]} == counts

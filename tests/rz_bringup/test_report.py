@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import base64
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -14,7 +15,7 @@ import pytest
 from graph_helpers import ros_env
 from matplotlib.figure import Figure
 from matplotlib.image import imread
-from rz_bringup.report import add_report_parser, render_report
+from rz_bringup.report import add_report_parser, load_report_data, render_report
 from rz_bringup.report_figures import FIGURES
 
 MIN_WIDTH, MIN_HEIGHT = 400, 300
@@ -45,14 +46,18 @@ def image_problems(path: Path) -> list[str]:
 
 
 @pytest.fixture(scope="module")
-def report(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
-    tmp = tmp_path_factory.mktemp("report")
-    bag = tmp / "drive"
+def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    bag = tmp_path_factory.mktemp("report") / "drive"
     rz = Path(sys.executable).parent / "rz"
     done = subprocess.run([str(rz), "graph", "--duration", "4", "--mode", "active", "--bag", str(bag)],
                           env=ros_env(), capture_output=True, text=True, timeout=240, check=False)
     assert done.returncode == 0, done.stdout + done.stderr
-    return render_report(bag, tmp / "out")
+    return bag
+
+
+@pytest.fixture(scope="module")
+def report(drive: Path) -> list[Path]:
+    return render_report(drive, drive.parent / "out")
 
 
 def test_every_figure_is_a_non_trivial_png(report: list[Path]) -> None:
@@ -109,5 +114,16 @@ def test_parser_registers_report() -> None:
 def test_a_bag_without_params_is_refused(tmp_path: Path) -> None:
     from rz_bag.errors import BagReadError
 
-    with pytest.raises(BagReadError, match="params.yaml"):
-        render_report(tmp_path, tmp_path / "out")
+    bare = tmp_path / "bare"
+    shutil.copytree(Path(__file__).parents[2] / "bags" / "samples" / "active", bare)  # recorded before the attachment
+    (bare / "params.yaml").unlink()
+    with pytest.raises(BagReadError, match=r"no scenario \(params.yaml in the directory or in the MCAP\)"):
+        render_report(bare, tmp_path / "out")
+
+
+def test_the_scenario_is_read_from_the_mcap_when_the_directory_has_none(drive: Path, tmp_path: Path) -> None:
+    bare = tmp_path / "bare"
+    shutil.copytree(drive, bare)
+    (bare / "params.yaml").unlink()
+    assert load_report_data(bare).scenario == load_report_data(drive).scenario
+    assert load_report_data(bare).scenario.suspension.mode.value == "active"

@@ -6,6 +6,11 @@ publishers' offered QoS and type hash. The bag is finalized on SIGINT, SIGTERM a
 shutdown, and split as ``ros2 bag record`` does with ``max_bag_size`` / ``max_bag_duration``
 (:mod:`rz_bag.writer`). If the bag cannot be created, the node logs why and exits with status 1.
 
+``scenario_file`` names the parameter file the graph runs with (``rz graph`` and
+``graph.launch.yaml`` pass the one every node reads): it is in the bag, as ``params.yaml`` and
+in every MCAP file, before the first message (:mod:`rz_bag.scenario`), with the code version.
+Without it (a standalone recorder) the bag carries no scenario.
+
 If writing fails later (disk full, file size limit), the node logs one line (what, which
 file, why), reports ERROR ``recorder: bag`` on ``/diagnostics`` at once and every
 ``diagnostic_updater.period``, drops further messages, and keeps running so that nothing
@@ -29,6 +34,7 @@ from rclpy.validate_full_topic_name import validate_full_topic_name
 from rz_bag.endpoints import message_class, offered_profile, subscription_qos
 from rz_bag.errors import BagError
 from rz_bag.metadata import TopicInfo
+from rz_bag.scenario import MAX_SCENARIO_BYTES, code_version
 from rz_bag.writer import DEFAULT_CHUNK_SIZE, MAX_BAG_SIZE, MIN_BAG_SIZE, BagWriter
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
 from rz_ros.spin import run_node
@@ -56,6 +62,8 @@ class Recorder(Node):
         max_duration = self._declare(
             "max_bag_duration", 0.0, "split the bag when a file spans more than this many seconds; 0 = no splitting",
             FloatingPointRange(from_value=0.0, to_value=1e9, step=0.0))
+        scenario_file = self._declare("scenario_file", "", "parameter file the graph runs with, kept in the bag as "
+                                      "params.yaml (directory and MCAP); '' = none")
         if max_size and max_size < MIN_BAG_SIZE:
             raise BagError(f"max_bag_size must be 0 (no splitting) or in [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes, "
                            f"got {max_size}")
@@ -68,8 +76,10 @@ class Recorder(Node):
                 validate_full_topic_name(topic)
             except NameValidationException as err:
                 raise BagError(f"parameter 'topics': {topic!r} is not an absolute topic name: {err}") from None
+        scenario = _read_scenario(str(scenario_file)) if scenario_file else None
         self._writer = BagWriter(str(output), chunk_size=int(chunk_size), compression=str(compression),
-                                 max_bag_size=int(max_size), max_bag_duration_ns=round(float(max_duration) * 1e9))
+                                 max_bag_size=int(max_size), max_bag_duration_ns=round(float(max_duration) * 1e9),
+                                 scenario=scenario, code_version=code_version() if scenario is not None else "")
         self._write = self._writer.write
         self._failure: str | None = None
         self.exit_code = 0
@@ -141,6 +151,19 @@ class Recorder(Node):
             self.exit_code = 1
             return
         self.get_logger().info(f"closed {self._writer.directory}: {info.message_count} messages")
+
+
+def _read_scenario(path: str) -> str:
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_SCENARIO_BYTES + 1)
+        if len(data) > MAX_SCENARIO_BYTES:
+            raise BagError(f"parameter 'scenario_file': {path} is larger than {MAX_SCENARIO_BYTES} bytes")
+        return data.decode("utf-8")
+    except OSError as err:
+        raise BagError(f"parameter 'scenario_file': cannot read {path}: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise BagError(f"parameter 'scenario_file': {path} is not UTF-8 text: {err}") from None
 
 
 def _drop(channel: int, log_time_ns: int, data: bytes) -> None:

@@ -6,28 +6,27 @@ new bag with :class:`rz_bag.writer.BagWriter`, and so gets a fresh ``metadata.ya
 counts are those of its MCAP file. Topics keep their type, offered QoS and type hash.
 
 Output paths come only from the chosen output directory: the new storage file is
-``<output>/<output name>_0.mcap``, whatever the source's metadata says. ``params.yaml`` (the
-parameters the nodes ran with) is copied when the source has one. MCAP sequence numbers are
-renumbered per channel from 0.
+``<output>/<output name>_0.mcap``, whatever the source's metadata says. The scenario (the
+parameters the nodes ran with, :mod:`rz_bag.scenario`) is kept: from the source's
+``params.yaml``, else from the attachment its MCAP files carry (a killed recorder wrote it
+first), into the new bag's ``params.yaml`` and its MCAP, with the recording's code version.
+MCAP sequence numbers are renumbered per channel from 0.
 """
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from rz_bag.errors import BagError, BagWriteError
 from rz_bag.reader import Truncation, open_bag
+from rz_bag.scenario import bag_scenario
 from rz_bag.writer import BagWriter
 
 if TYPE_CHECKING:
     import os
 
 __all__ = ["RepairReport", "default_output", "repair_bag"]
-
-_PARAMS = "params.yaml"
-
 
 class RepairReport(NamedTuple):
     """What a repair did.
@@ -38,6 +37,7 @@ class RepairReport(NamedTuple):
         messages: Messages written to the new bag.
         topics: Messages per topic.
         truncations: What was found damaged in the source (empty if it was intact).
+        scenario: Where the scenario kept in the new bag came from (None: the source has none).
     """
 
     source: Path
@@ -45,6 +45,7 @@ class RepairReport(NamedTuple):
     messages: int
     topics: dict[str, int]
     truncations: tuple[Truncation, ...]
+    scenario: Path | None = None
 
 
 def default_output(source: str | os.PathLike[str]) -> Path:
@@ -72,8 +73,10 @@ def repair_bag(source: str | os.PathLike[str], output: str | os.PathLike[str] | 
     if target.resolve() == contents.directory.resolve():
         raise BagWriteError(f"output {target} is the source bag; choose a new output directory")
     options = {} if chunk_size is None else {"chunk_size": chunk_size}
+    scenario = bag_scenario(contents)
     counts: dict[str, int] = {}
-    with BagWriter(target, **options) as writer:
+    with BagWriter(target, **options, scenario=None if scenario is None else scenario.text,
+                   code_version="" if scenario is None else scenario.code_version) as writer:
         channels = {}
         for topic in contents.info.topics:
             try:
@@ -86,7 +89,5 @@ def repair_bag(source: str | os.PathLike[str], output: str | os.PathLike[str] | 
                 continue
             writer.write(channel, message.log_time_ns, message.data)
             counts[message.topic] = counts.get(message.topic, 0) + 1
-    params = contents.directory / _PARAMS
-    if params.is_file() and not params.is_symlink():
-        shutil.copyfile(params, target / _PARAMS)
-    return RepairReport(Path(source), target, sum(counts.values()), counts, contents.truncations)
+    return RepairReport(Path(source), target, sum(counts.values()), counts, contents.truncations,
+                        None if scenario is None else scenario.source)

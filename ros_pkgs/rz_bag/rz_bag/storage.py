@@ -13,7 +13,8 @@ two guarantees whatever the file holds:
   :class:`~rz_bag.errors.BagReadError`.
 
 :func:`checked_summary` returns a finished file's summary only once its chunk index points
-inside the file; :func:`chunk_records` decompresses and splits one chunk.
+inside the file; :func:`chunk_records` decompresses and splits one chunk;
+:func:`top_level_records` finds the attachments and metadata records of a file, finished or cut short.
 """
 
 from __future__ import annotations
@@ -21,13 +22,15 @@ from __future__ import annotations
 import io
 import os
 import struct
+import zlib
 from typing import TYPE_CHECKING, Self
 
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, ChunkIndex, Message, Schema
+from mcap.opcode import Opcode
+from mcap.records import Attachment, Channel, Chunk, ChunkIndex, Message, Metadata, Schema
 from mcap.stream_reader import breakup_chunk
 
 if TYPE_CHECKING:
@@ -36,7 +39,8 @@ if TYPE_CHECKING:
     from mcap.records import McapRecord
     from mcap.summary import Summary
 
-__all__ = ["DAMAGE", "MAGIC", "MAX_CHUNK_BYTES", "BoundedFile", "checked_summary", "chunk_records", "read_chunk"]
+__all__ = ["DAMAGE", "MAGIC", "MAX_CHUNK_BYTES", "BoundedFile", "checked_summary", "chunk_records", "read_chunk",
+           "top_level_records"]
 
 MAGIC = b"\x89MCAP0\r\n"
 #: Largest uncompressed chunk accepted (the recorder writes at most 64 MiB plus one message).
@@ -168,3 +172,40 @@ def chunk_records(chunk: Chunk, *, validate_crc: bool = True) -> list[McapRecord
                   uncompressed_size=chunk.uncompressed_size)
     records = breakup_chunk(plain, validate_crc=validate_crc)
     return [r for r in records if isinstance(r, (Schema, Channel, Message))]
+
+
+def top_level_records(stream: BoundedFile, max_bytes: int) -> list[Attachment | Metadata]:
+    """The Attachment and Metadata records of the data section, in file order.
+
+    Walks the record framing (opcode, length) from the start and seeks past every other
+    record, so a large file costs one small read per record. It stops at the end of the data
+    section, at the end of the file or at the first frame that runs past it: what was
+    written before a cut is found. Records longer than ``max_bytes`` are skipped, and so is
+    an attachment whose CRC does not match its bytes.
+    """
+    found: list[Attachment | Metadata] = []
+    stream.seek(0)
+    if stream.read(len(MAGIC)) != MAGIC:
+        return found
+    at = len(MAGIC)
+    while at + 9 <= stream.size:
+        stream.seek(at)
+        opcode, length = struct.unpack("<BQ", stream.read(9))
+        body_at, at = at + 9, at + 9 + length
+        if opcode in (Opcode.FOOTER, Opcode.DATA_END) or at > stream.size:
+            break
+        if opcode not in (Opcode.ATTACHMENT, Opcode.METADATA) or length > max_bytes:
+            continue
+        stream.seek(body_at)
+        body = stream.read(length)
+        try:
+            if opcode == Opcode.METADATA:
+                found.append(Metadata.read(ReadDataStream(io.BytesIO(body))))
+                continue
+            attachment = Attachment.read(ReadDataStream(io.BytesIO(body)))
+        except DAMAGE:
+            continue
+        crc = struct.unpack("<I", body[-4:])[0]
+        if crc in (0, zlib.crc32(body[:-4])):  # 0: the writer did not compute one
+            found.append(attachment)
+    return found

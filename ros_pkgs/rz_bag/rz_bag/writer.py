@@ -26,6 +26,11 @@ the whole bag, so consecutive numbers across files show that nothing was lost at
 A failed write (disk full, file size limit: ``OSError``) raises :class:`BagWriteError` and the
 writer stops: what was written before stays readable and :mod:`rz_bag.repair` can rewrite it.
 
+The scenario (``scenario``: the ``ros__parameters`` file the nodes run with) is written before
+any message: ``<dir>/params.yaml`` first (temporary file, fsync, rename), then in every MCAP
+file an attachment and a metadata record right after the header (:mod:`rz_bag.scenario`), so
+a bag cut short at any point still carries it.
+
 Chunk compression (zstd) is MCAP-internal: ``compression_format`` and ``compression_mode``
 stay ``""`` in the metadata, as rosbag2's MCAP plugin leaves them (a non-empty value would
 make rosbag2 try to decompress the whole file).
@@ -37,6 +42,7 @@ import dataclasses
 import errno
 import io
 import os
+import time
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import TYPE_CHECKING, Self
@@ -53,6 +59,13 @@ from rz_bag.metadata import (
     dump_metadata_yaml,
     qos_yaml_string,
     serialized_metadata,
+)
+from rz_bag.scenario import (
+    MAX_SCENARIO_BYTES,
+    SCENARIO_FILENAME,
+    SCENARIO_MEDIA_TYPE,
+    SCENARIO_METADATA,
+    scenario_metadata,
 )
 from rz_bag.schemas import message_definition
 
@@ -124,6 +137,9 @@ class BagWriter:
         max_bag_size: Split when a file reaches this many bytes; 0 = never, else at least
             :data:`MIN_BAG_SIZE`.
         max_bag_duration_ns: Split when a message is more than this after the file's first; 0 = never.
+        scenario: Text of the parameter file the drive runs with, kept as ``params.yaml`` in
+            the directory and in every MCAP file; None = none.
+        code_version: What recorded it (:func:`rz_bag.scenario.code_version`), kept with the scenario.
 
     Raises:
         BagWriteError: Bad option, the directory exists and is not empty, or it cannot be
@@ -138,6 +154,8 @@ class BagWriter:
         compression: str = "zstd",
         max_bag_size: int = 0,
         max_bag_duration_ns: int = 0,
+        scenario: str | None = None,
+        code_version: str = "",
     ) -> None:
         if not _is_int(chunk_size) or chunk_size <= 0:
             raise BagWriteError(f"chunk_size must be a positive number of bytes, got {chunk_size!r}")
@@ -148,6 +166,11 @@ class BagWriter:
                                 f"got {max_bag_size!r}")
         if not _is_int(max_bag_duration_ns) or max_bag_duration_ns < 0:
             raise BagWriteError(f"max_bag_duration must be 0 (no splitting) or > 0 s, got {max_bag_duration_ns!r} ns")
+        scenario_bytes = None if scenario is None else scenario.encode("utf-8")
+        if scenario_bytes is not None and len(scenario_bytes) > MAX_SCENARIO_BYTES:
+            raise BagWriteError(f"scenario must be at most {MAX_SCENARIO_BYTES} bytes, got {len(scenario_bytes)}")
+        self._scenario = scenario_bytes
+        self._scenario_record = None if scenario_bytes is None else scenario_metadata(scenario_bytes, code_version)
         self.directory = Path(directory)
         self._stem = self.directory.resolve().name
         self._chunk_size, self._compression = chunk_size, COMPRESSIONS[compression]
@@ -162,6 +185,7 @@ class BagWriter:
         self._final: BagInfo | None = None  # set by close()
         self._failed: BagWriteError | None = None  # set when a write fails
         self._check_directory()
+        self._write_scenario_file()
         self._open_file()
 
     def _check_directory(self) -> None:
@@ -192,6 +216,10 @@ class BagWriter:
         try:
             self._mcap.start(profile="ros2", library=_library())
             self._write_rosbag2_record()
+            if self._scenario is not None and self._scenario_record is not None:
+                now = time.time_ns()
+                self._mcap.add_attachment(now, now, SCENARIO_FILENAME, SCENARIO_MEDIA_TYPE, self._scenario)
+                self._mcap.add_metadata(SCENARIO_METADATA, self._scenario_record)
             for channel_id, topic in self._topics.items():
                 self._register(channel_id, topic)
         except OSError as err:
@@ -377,6 +405,20 @@ class BagWriter:
 
     def _write_rosbag2_record(self, info: BagInfo | None = None) -> None:
         self._mcap.add_metadata("rosbag2", {"serialized_metadata": serialized_metadata(info or self.info())})
+
+    def _write_scenario_file(self) -> None:
+        if self._scenario is None:
+            return
+        final = self.directory / SCENARIO_FILENAME
+        temporary = final.with_name(SCENARIO_FILENAME + ".tmp")
+        try:
+            with temporary.open("wb") as out:
+                out.write(self._scenario)
+                out.flush()
+                os.fsync(out.fileno())
+            temporary.replace(final)
+        except OSError as err:
+            raise BagWriteError(f"cannot write the scenario {final}: {err.strerror or err}") from err
 
     def _write_metadata_yaml(self, info: BagInfo) -> None:
         final = self.directory / METADATA_FILENAME

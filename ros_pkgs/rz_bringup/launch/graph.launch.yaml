@@ -68,3 +68,4 @@ launch:
     - {name: topics, value: $(var record_topics)}
     - {name: max_bag_size, value: $(var max_bag_size)}
     - {name: max_bag_duration, value: $(var max_bag_duration)}
+    - {name: scenario_file, value: $(var params_file)}

@@ -3,6 +3,11 @@
 The same library code as the live nodes (:class:`~rz_model.observer.NormalReactionObserver`,
 :class:`~rz_model.monitor.MarginMonitor`) runs over whole arrays, so a bag can be
 re-read as if it had been driven on another soil or with another estimator.
+
+The parameters are the bag's scenario (:func:`rz_bag.scenario.bag_scenario`: ``params.yaml``
+in the directory, else the copy in the MCAP), then ``--params`` over it. A bag without a
+scenario is refused unless ``--params`` or ``assume_defaults`` says what to analyse it with:
+the defaults are another drive (passive, not the active one recorded, say), not a guess.
 """
 
 from __future__ import annotations
@@ -15,10 +20,12 @@ from typing import Any
 import numpy as np
 
 from rz_bag.columns import Columns, read_columns
-from rz_bag.reader import open_bag
+from rz_bag.errors import BagReadError
+from rz_bag.reader import BagContents, open_bag
+from rz_bag.scenario import bag_scenario
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.boundaries import BoundaryTable
-from rz_model.config import build_group, load_parameters, scenario_from_parameters
+from rz_model.config import build_group, load_parameters, parse_parameters, scenario_from_parameters
 from rz_model.coupling import static_normal_reaction
 from rz_model.input_guard import InputLimits
 from rz_model.metrics import detection_quality, excursions
@@ -37,11 +44,26 @@ def corners_in(topics: list[str]) -> list[str]:
     return sorted(t.split("/")[1] for t in topics if t.endswith("/suspension/travel"))
 
 
-def _settings(bag: Path, params: Path | None, soil: str | None, estimator: str | None
-              ) -> tuple[Scenario, EstimatorParams, AlarmParams]:
-    values: dict[str, Any] = load_parameters(bag / "params.yaml") if (bag / "params.yaml").is_file() else {}
+def _settings(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
+              assume_defaults: bool = False) -> tuple[Scenario, EstimatorParams, AlarmParams, str]:
+    """The parameters to analyse with, and a line saying where they came from."""
+    recorded = bag_scenario(contents)
+    values: dict[str, Any] = {}
+    if recorded is not None:
+        values = parse_parameters(recorded.text, str(recorded.source))
+        source = (f"params.yaml from the MCAP {recorded.source} (the bag directory has none)" if recorded.embedded
+                  else f"params.yaml in {contents.directory}")
+        source += f", recorded by {recorded.code_version}" if recorded.code_version else ""
+    elif params is not None:
+        source = f"{params} only: the bag has no scenario"
+    elif assume_defaults:
+        source = "the defaults (--assume-defaults): the bag has no scenario"
+    else:
+        raise BagReadError(f"bag {contents.directory} has no scenario (params.yaml in the directory or in the MCAP); "
+                           "`--params FILE` or `--assume-defaults` analyses it anyway")
     if params is not None:
         values.update(load_parameters(params))
+        source += f", then {params}" if recorded is not None else ""
     if soil:
         values["soil.name"] = soil
         for key in [k for k in values if k.startswith("soil.") and k != "soil.name"]:
@@ -49,7 +71,7 @@ def _settings(bag: Path, params: Path | None, soil: str | None, estimator: str |
     if estimator:
         values["estimator.name"] = estimator
     return (scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values),
-            build_group(AlarmParams, "alarm", values))
+            build_group(AlarmParams, "alarm", values), source)
 
 
 def _segments(stamps_ns: np.ndarray, dt_ns: float) -> list[slice]:
@@ -107,10 +129,15 @@ def _corner(corner: str, cols: dict[str, Columns], scenario: Scenario, estimator
 
 
 def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
-                estimator: str | None = None) -> dict[str, Any]:
-    """The analysis of a bag as a JSON-ready dict."""
+                estimator: str | None = None, *, assume_defaults: bool = False) -> dict[str, Any]:
+    """The analysis of a bag as a JSON-ready dict.
+
+    Raises:
+        BagReadError: The bag cannot be read, or it has no scenario and neither ``params``
+            nor ``assume_defaults`` is given.
+    """
     contents = open_bag(bag)
-    scenario, estimator_params, alarm = _settings(Path(contents.directory), params, soil, estimator)
+    scenario, estimator_params, alarm, source = _settings(contents, params, soil, estimator, assume_defaults)
     names = [t.name for t in contents.info.topics]
     corners = corners_in(names)
     wanted = [f"/{c}/{t}" for c in corners for t in ("suspension/travel", "ground_truth/normal_reaction", "peak_friction")]
@@ -119,7 +146,7 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
         "bag": str(bag),
         "scenario": {"mode": scenario.suspension.mode.value, "soil": scenario.soil.name,
                      "speed_kph": scenario.speed * 3.6, "rate_hz": scenario.rate_hz,
-                     "estimator": estimator_params.name},
+                     "estimator": estimator_params.name, "source": source},
         "truncations": [{"file": str(t.file), "offset": t.offset, "messages_recovered": t.messages_recovered,
                          "bytes_unread": t.bytes_unread, "reason": t.reason} for t in contents.truncations],
         "corners": {c: _corner(c, cols, scenario, estimator_params, alarm) for c in corners
@@ -131,6 +158,7 @@ def print_summary(result: dict[str, Any], out: Any = sys.stdout) -> None:
     """A short human-readable summary of :func:`analyze_bag`'s result."""
     s = result["scenario"]
     print(f"{result['bag']}: {s['mode']}, {s['soil']}, {s['speed_kph']:.0f} km/h, estimator {s['estimator']}", file=out)
+    print(f"  scenario: {s['source']}", file=out)
     for t in result["truncations"]:
         print(f"  truncated: {t['file']} at byte {t['offset']} ({t['bytes_unread']} bytes unread); "
               f"{t['messages_recovered']} messages recovered; {t['reason']}", file=out)

@@ -31,5 +31,7 @@ def bag_command(args: argparse.Namespace, out: Any = sys.stdout) -> int:
     for t in report.truncations:
         print(f"{t.file}: {t.reason} at byte {t.offset}; {t.messages_recovered} messages recovered, "
               f"{t.bytes_unread} bytes dropped", file=out)
-    print(f"rz bag repair: {report.messages} messages in {len(report.topics)} topics -> {report.output}", file=out)
+    kept = "no scenario (params.yaml)" if report.scenario is None else f"scenario from {report.scenario}"
+    print(f"rz bag repair: {report.messages} messages in {len(report.topics)} topics, {kept} -> {report.output}",
+          file=out)
     return 0

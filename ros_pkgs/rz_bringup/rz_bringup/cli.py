@@ -63,7 +63,7 @@ def _analyze(args: argparse.Namespace) -> int:
     from rz_bringup.analyze import analyze_bag, print_summary, write_json
 
     result = analyze_bag(Path(args.bag), params=Path(args.params) if args.params else None, soil=args.soil,
-                         estimator=args.estimator)
+                         estimator=args.estimator, assume_defaults=args.assume_defaults)
     print_summary(result)
     if args.json:
         write_json(result, Path(args.json))
@@ -161,7 +161,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     analyze = sub.add_parser("analyze", help="rerun the observer and monitor over a bag, offline; print and write JSON")
     analyze.add_argument("bag", help="bag directory (or .mcap file)")
-    analyze.add_argument("--params", help="ros__parameters YAML applied over the bag's own params.yaml")
+    analyze.add_argument("--params", help="ros__parameters YAML applied over the bag's own params.yaml "
+                         "(the whole scenario if the bag has none)")
+    analyze.add_argument("--assume-defaults", action="store_true",
+                         help="analyse a bag without a scenario (params.yaml) with the default parameters")
     analyze.add_argument("--soil", help="re-read the drive as if on this library soil")
     analyze.add_argument("--estimator", help="kalman, kalman_kinematic, super_twisting or finite_difference")
     analyze.add_argument("--json", help="write the full result here")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import shutil
 import signal
 import sys
 import time
@@ -170,7 +169,6 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         repair = f"; `rz bag repair {bag}` rewrites what was recorded" if any(bag.glob("*.mcap")) else ""
         print(f"rz graph: no finalized bag at {bag}{repair}; logs in {work / 'logs'}", file=out)
         return 1
-    shutil.copy(params_file, bag / "params.yaml")
     series, events = load_series(bag)
     finished = stop["signal"] is None  # a stopped drive is short by design, not by loss
     expected = int(round(opts.duration * scenario.rate_hz)) if finished else None

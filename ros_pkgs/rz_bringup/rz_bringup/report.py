@@ -3,8 +3,8 @@
 The bag holds one drive in one suspension mode.  What the paper compares
 (passive beside variable damping, the damping that holds the sprung mass still)
 needs the other mode too: it is simulated with the library from the bag's
-``params.yaml`` over the same terrain, and labelled "simulated" wherever it is
-shown.  The boundaries are recomputed with :class:`~rz_model.boundaries.BoundaryTable`
+``params.yaml`` (in the directory, else the copy in the MCAP) over the same terrain, and
+labelled "simulated" wherever it is shown.  The boundaries are recomputed with :class:`~rz_model.boundaries.BoundaryTable`
 from the recorded R_z and mu_px, as the monitor does.
 """
 
@@ -19,9 +19,11 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from rz_bag.errors import BagError, BagReadError
+from rz_bag.reader import open_bag
+from rz_bag.scenario import bag_scenario
 from rz_bag.series import Series, load_series
 from rz_model.boundaries import BoundaryTable
-from rz_model.config import load_parameters, scenario_from_parameters
+from rz_model.config import parse_parameters, scenario_from_parameters
 from rz_model.inverse import RequiredDamping, required_damping
 from rz_model.params import SuspensionMode
 from rz_model.scenario import Drive, Scenario, corner_scenario, drive, static_peak_friction
@@ -159,12 +161,14 @@ def load_report_data(bag: Path, corner: str | None = None) -> ReportData:
     """Read the bag and its ``params.yaml``, and simulate what the bag does not hold.
 
     Raises:
-        BagReadError: If ``params.yaml`` or a needed topic is missing.
+        BagReadError: If the scenario (``params.yaml`` in the directory or in the MCAP) or a
+            needed topic is missing.
     """
-    params_file = bag / "params.yaml"
-    if not params_file.is_file():
-        raise BagReadError(f"{bag}: no params.yaml; a report needs the scenario the graph ran")
-    params = load_parameters(params_file, "corner_sim")
+    recorded = bag_scenario(open_bag(bag))
+    if recorded is None:
+        raise BagReadError(f"{bag}: no scenario (params.yaml in the directory or in the MCAP); "
+                           "a report needs the scenario the graph ran")
+    params = parse_parameters(recorded.text, str(recorded.source), "corner_sim")
     series, _ = load_series(bag)
     corner = corner or _find_corner(series, bag)
     scenario, offset = corner_scenario(scenario_from_parameters(params), corner,
