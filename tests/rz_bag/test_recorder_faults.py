@@ -1,4 +1,5 @@
-"""The recorder under faults, as real processes: SIGKILL mid-write, splitting under rz graph, a full disk.
+"""The recorder under faults, as real processes: SIGKILL mid-write (alone and under rz graph), splitting
+under rz graph, a full disk.
 
 Figures these tests print (run with -s) are the ones in README "Reliability".
 """
@@ -21,6 +22,7 @@ from mcap.reader import make_reader
 from graph_helpers import ros_env, rz
 from rz_bag.metadata import load_metadata
 from rz_bag.reader import decode, open_bag
+from rz_bag.scenario import embedded_scenario
 from rz_bag.series import load_series
 
 HERE = Path(__file__).parent
@@ -129,10 +131,59 @@ def _recorder_pid(parent: int, timeout: float = 30.0) -> int:
             except OSError:
                 continue
             ppid = int(stat.rsplit(")", 1)[1].split()[1])
-            if ppid == parent and any(b"recorder" in part for part in cmdline):
+            if ppid == parent and b"rz_bag.recorder_node" in cmdline:  # python -m rz_bag.recorder_node
                 return int(entry.name)
         time.sleep(0.1)
     raise AssertionError("no recorder process")
+
+
+def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(tmp_path: Path) -> None:
+    """The scenario is written before the first message, so a drive cut by SIGKILL is still that drive.
+
+    Before, the bag of a killed recorder had no params.yaml and rz analyze silently took the
+    defaults: "passive", and an "error" of 297 % of R_z,s for an active drive.
+    """
+    bag, duration = tmp_path / "killed", 16
+    graph = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "graph", "--duration", str(duration),
+                              "--bag", str(bag), "--mode", "active"],
+                             env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        recorder = _recorder_pid(graph.pid)
+        mcap = bag / "killed_0.mcap"
+        deadline = time.monotonic() + 120
+        while not (mcap.is_file() and mcap.stat().st_size > 900_000) and time.monotonic() < deadline:
+            time.sleep(0.05)  # about 6 s of the 16 s drive recorded: kill it midway
+        os.kill(recorder, signal.SIGKILL)
+        out, _ = graph.communicate(timeout=180)
+    finally:
+        graph.kill()
+    assert graph.returncode == 1 and f"rz bag repair {bag}" in out, out
+    assert not (bag / "metadata.yaml").exists()
+    ran = (tmp_path / ".killed.run" / "params.yaml").read_text()  # the file every node read
+    assert (bag / "params.yaml").read_text() == ran
+    (bag / "params.yaml").unlink()  # lose the directory copy too: the MCAP's must do
+
+    done = rz("analyze", str(bag), "--json", str(tmp_path / "killed.json"))
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "scenario: params.yaml from the MCAP" in done.stdout and "truncated:" in done.stdout, done.stdout
+    result = json.loads((tmp_path / "killed.json").read_text())
+    fl = result["corners"]["fl"]
+    print(f"SIGKILL under rz graph: {fl['samples']} of {duration * 1000} samples kept, "
+          f"R_z error vs truth {fl['error']['rms_percent']:.2f} % of R_z,s RMS")
+    assert result["scenario"]["mode"] == "active"
+    assert 2000 < fl["samples"] < duration * 1000  # cut midway
+    assert fl["error"]["rms_percent"] < 5.0  # a normal run's figure, not the defaults' 297 %
+
+    fixed = tmp_path / "fixed"
+    repaired = rz("bag", "repair", str(bag), "--output", str(fixed))
+    assert repaired.returncode == 0 and f"scenario from {mcap}" in repaired.stdout, repaired.stdout + repaired.stderr
+    assert (fixed / "params.yaml").read_text() == ran
+    kept = embedded_scenario(fixed / "fixed_0.mcap")
+    assert kept is not None and kept.text == ran and kept.code_version.startswith("rz-suite ")
+    check_counts_match_the_mcap(fixed)
+    again = rz("analyze", str(fixed), "--json", str(tmp_path / "fixed.json"))
+    assert again.returncode == 0, again.stderr
+    assert json.loads((tmp_path / "fixed.json").read_text())["corners"] == result["corners"]
 
 
 def test_full_disk_stops_only_the_recording_and_alarms_go_on(tmp_path: Path) -> None:
