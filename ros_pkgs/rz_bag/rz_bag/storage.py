@@ -175,37 +175,52 @@ def chunk_records(chunk: Chunk, *, validate_crc: bool = True) -> list[McapRecord
 
 
 def top_level_records(stream: BoundedFile, max_bytes: int) -> list[Attachment | Metadata]:
-    """The Attachment and Metadata records of the data section, in file order.
+    """The Attachment and Metadata records of a file, in file order.
 
-    Walks the record framing (opcode, length) from the start and seeks past every other
-    record, so a large file costs one small read per record. It stops at the end of the data
-    section, at the end of the file or at the first frame that runs past it: what was
-    written before a cut is found. Records longer than ``max_bytes`` are skipped, and so is
-    an attachment whose CRC does not match its bytes.
+    A finished file's summary indexes them, and only the indexed records are read. Without a
+    usable summary (a file cut short) the record framing (opcode, length) is walked from the
+    start, seeking past every other record, up to the end of the data section, the end of
+    the file or the first frame that runs past it: what was written before a cut is found.
+    Records longer than ``max_bytes`` are skipped, and so is an attachment whose CRC does not
+    match its bytes.
     """
+    try:
+        summary = checked_summary(stream) if stream.size >= 2 * len(MAGIC) else None
+    except DAMAGE:
+        summary = None
+    if summary is not None:
+        offsets = sorted([i.offset for i in summary.attachment_indexes] + [i.offset for i in summary.metadata_indexes])
+        records = (_frame(stream, at, max_bytes)[1] for at in offsets)
+        return [r for r in records if r is not None]
     found: list[Attachment | Metadata] = []
     stream.seek(0)
     if stream.read(len(MAGIC)) != MAGIC:
         return found
-    at = len(MAGIC)
-    while at + 9 <= stream.size:
-        stream.seek(at)
-        opcode, length = struct.unpack("<BQ", stream.read(9))
-        body_at, at = at + 9, at + 9 + length
-        if opcode in (Opcode.FOOTER, Opcode.DATA_END) or at > stream.size:
-            break
-        if opcode not in (Opcode.ATTACHMENT, Opcode.METADATA) or length > max_bytes:
-            continue
-        stream.seek(body_at)
-        body = stream.read(length)
-        try:
-            if opcode == Opcode.METADATA:
-                found.append(Metadata.read(ReadDataStream(io.BytesIO(body))))
-                continue
-            attachment = Attachment.read(ReadDataStream(io.BytesIO(body)))
-        except DAMAGE:
-            continue
-        crc = struct.unpack("<I", body[-4:])[0]
-        if crc in (0, zlib.crc32(body[:-4])):  # 0: the writer did not compute one
-            found.append(attachment)
+    at: int | None = len(MAGIC)
+    while at is not None:
+        at, record = _frame(stream, at, max_bytes)
+        if record is not None:
+            found.append(record)
     return found
+
+
+def _frame(stream: BoundedFile, at: int, max_bytes: int) -> tuple[int | None, Attachment | Metadata | None]:
+    """The record framed at ``at``: (where the next one starts, or None at the end; the record if wanted)."""
+    if at + 9 > stream.size:
+        return None, None
+    stream.seek(at)
+    opcode, length = struct.unpack("<BQ", stream.read(9))
+    end = at + 9 + length
+    if opcode in (Opcode.FOOTER, Opcode.DATA_END) or end > stream.size:
+        return None, None
+    if opcode not in (Opcode.ATTACHMENT, Opcode.METADATA) or length > max_bytes:
+        return end, None
+    body = stream.read(length)
+    try:
+        if opcode == Opcode.METADATA:
+            return end, Metadata.read(ReadDataStream(io.BytesIO(body)))
+        attachment = Attachment.read(ReadDataStream(io.BytesIO(body)))
+    except DAMAGE:
+        return end, None
+    crc = struct.unpack("<I", body[-4:])[0]
+    return end, attachment if crc in (0, zlib.crc32(body[:-4])) else None  # 0: the writer computed none
