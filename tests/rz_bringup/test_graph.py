@@ -121,7 +121,10 @@ def test_signal_leaves_a_finalized_bag(tmp_path: Path, signum: signal.Signals) -
     bag = tmp_path / "drive"
     proc = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "graph", "--duration", "60", "--bag", str(bag)],
                             env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    time.sleep(8.0)
+    mcap, deadline = bag / "drive_0.mcap", time.monotonic() + 120
+    while not (mcap.is_file() and mcap.stat().st_size > 10_000) and time.monotonic() < deadline:
+        time.sleep(0.1)  # the drive is under way: a first chunk (about 2 s of it) is written
+    time.sleep(2.0)
     proc.send_signal(signum)
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0, out
