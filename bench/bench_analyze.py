@@ -24,7 +24,7 @@ from rz_model.params import SuspensionParams
 from rz_model.scenario import Scenario, drive
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import TerrainParams
-from rz_ros.cdr import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 
 
 def write_bag(bag: Path, seconds: float) -> int:

@@ -29,7 +29,7 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from rz_bag.endpoints import message_class
-from rz_ros.cdr import decode_joint_state, encode_joint_state, encode_wrench_stamped
+from rz_cdr.codec import decode_joint_state, encode_joint_state, encode_wrench_stamped
 from rz_ros.qos import SAMPLE_QOS
 from rz_ros.spin import run_node
 

@@ -8,6 +8,7 @@
   <maintainer email="maintainers@rz.invalid">rz maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>rz_cdr</exec_depend>
   <exec_depend>rz_ros</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>

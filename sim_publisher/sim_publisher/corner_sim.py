@@ -14,7 +14,7 @@ from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from rz_ros.cdr import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 from rz_model.config import scenario_from_parameters
 from rz_model.params import SuspensionMode
 from rz_model.conventions import height_from_paper

@@ -15,6 +15,7 @@ BIN = Path(sys.executable).parent
 # package -> executables that `ros2 run <package> <executable>` must find
 EXPECTED = {
     "rz_model": [],
+    "rz_cdr": [],
     "rz_ros": [],
     "rz_bringup": ["rz"],
     "rz_observer": ["observer"],

@@ -10,7 +10,7 @@ from rz_bag.columns import read_columns
 from rz_bag.metadata import TopicInfo
 from rz_bag.reader import decode, open_bag
 from rz_bag.writer import BagWriter
-from rz_ros.cdr import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 
 
 def test_bulk_decoding_equals_the_generic_decoder(tmp_path: Path) -> None:

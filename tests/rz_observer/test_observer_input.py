@@ -26,7 +26,7 @@ from rz_model.params import SuspensionMode
 from rz_model.terrain import TerrainParams
 from rz_model.scenario import Scenario, drive
 from rz_model.sensor import SensorParams, TravelSensor
-from rz_ros.cdr import encode_joint_state
+from rz_cdr.codec import encode_joint_state
 from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
 
 T0_NS = 1_000_000_000_000  # stamps start at 1000 s

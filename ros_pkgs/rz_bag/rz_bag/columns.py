@@ -22,7 +22,7 @@ import numpy as np
 from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents
 from rz_bag.storage import DAMAGE, BoundedFile, checked_summary, decompressed, read_chunk
-from rz_ros.cdr import (
+from rz_cdr.codec import (
     decode_joint_state,
     decode_vector3_stamped,
     decode_wrench_z,

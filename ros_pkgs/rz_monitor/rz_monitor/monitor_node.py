@@ -9,7 +9,7 @@ from pathlib import Path
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.node import Node
 
-from rz_ros.cdr import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
+from rz_cdr.codec import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level, describe
 from rz_model.boundaries import BoundaryTable
 from rz_model.config import build_group, scenario_from_parameters

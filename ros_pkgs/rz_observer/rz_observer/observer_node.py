@@ -13,7 +13,7 @@ from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from rz_ros.cdr import CdrError, decode_joint_state, encode_wrench_stamped
+from rz_cdr.codec import CdrError, decode_joint_state, encode_wrench_stamped
 from rz_model.alarms import Level
 from rz_model.config import build_group
 from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, select_joint

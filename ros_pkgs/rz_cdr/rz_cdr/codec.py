@@ -6,11 +6,11 @@ serialized bytes directly (little-endian plain CDR with its 4-byte
 encapsulation header, OMG DDS-XTypes XCDR1: each primitive is aligned to its
 size, counted from the first byte after the header), for:
 
-* ``sensor_msgs/msg/JointState`` with one joint;
+* ``sensor_msgs/msg/JointState`` (encoded with one joint, decoded with any number);
 * ``geometry_msgs/msg/WrenchStamped``;
 * ``geometry_msgs/msg/Vector3Stamped``.
 
-Tests prove them equal to rclpy's and rosbags' serializers.
+``tests/rz_cdr/test_codec.py`` proves them equal to rclpy's serializers, both ways.
 """
 
 from __future__ import annotations
@@ -155,8 +155,10 @@ def decode_joint_state(data: bytes) -> tuple[int, int, list[str], list[float], l
             (length,) = _U32.unpack_from(payload, offset)
             start = offset + 4
             offset = start + length
-            if offset > len(payload) or length == 0:
-                raise CdrError(f"name string of length {length} is malformed")
+            if offset > len(payload):
+                raise CdrError(f"name string of length {length} runs past the message")
+            if length == 0:
+                raise CdrError("name string of length 0 is malformed (no NUL terminator)")
             names.append(bytes(payload[start:offset - 1]).decode("utf-8"))
         position, offset = _doubles(payload, offset)
         velocity, offset = _doubles(payload, offset)
@@ -173,33 +175,52 @@ def joint_state_layout(data: bytes) -> tuple[int, int, int | None]:
 
     Offsets count from the start of ``data`` (encapsulation header included), so every
     message of a topic with the same length and names shares them: the basis of bulk decoding.
+
+    Raises:
+        CdrError: If the bytes are not a whole JointState, or it does not carry exactly one position.
     """
     _check(data, 12)
     payload = memoryview(data)[4:]
-    _, _, offset = _skip_header(payload)
-    offset += _pad(offset, 4)
-    (count,) = _U32.unpack_from(payload, offset)
-    offset += 4
-    for _ in range(count):
+    try:
+        _, _, offset = _skip_header(payload)
         offset += _pad(offset, 4)
-        (length,) = _U32.unpack_from(payload, offset)
-        offset += 4 + length
-    starts = []
-    for _ in range(3):  # position, velocity, effort
-        offset += _pad(offset, 4)
-        (n,) = _U32.unpack_from(payload, offset)
+        (count,) = _U32.unpack_from(payload, offset)
         offset += 4
-        if n:
-            offset += _pad(offset, 8)
-        starts.append(offset if n == 1 else None)
-        offset += 8 * n
+        if count > len(payload):
+            raise CdrError(f"name sequence of {count} cannot fit in {len(payload)} bytes")
+        for _ in range(count):
+            offset += _pad(offset, 4)
+            (length,) = _U32.unpack_from(payload, offset)
+            offset += 4 + length
+            if offset > len(payload):
+                raise CdrError(f"name string of length {length} runs past the message")
+        starts = []
+        for _ in range(3):  # position, velocity, effort
+            offset += _pad(offset, 4)
+            (n,) = _U32.unpack_from(payload, offset)
+            offset += 4
+            if n:
+                offset += _pad(offset, 8)
+            starts.append(offset if n == 1 else None)
+            offset += 8 * n
+            if offset > len(payload):
+                raise CdrError(f"float64 sequence of {n} runs past the message")
+    except struct.error as err:
+        raise CdrError(f"JointState truncated: {err}") from None
     if starts[0] is None:
         raise CdrError("JointState does not carry exactly one position")
     return len(data), 4 + starts[0], None if starts[2] is None else 4 + starts[2]
 
 
 def stamped_double_offset(data: bytes, index: int) -> int:
-    """Byte offset of the ``index``-th float64 after the header of a WrenchStamped or Vector3Stamped."""
+    """Byte offset of the ``index``-th float64 after the header of a WrenchStamped or Vector3Stamped.
+
+    Raises:
+        CdrError: If the message ends before that float64.
+    """
     _check(data, 12)
     _, _, end = _skip_header(memoryview(data)[4:])
-    return 4 + end + _pad(end, 8) + 8 * index
+    offset = 4 + end + _pad(end, 8) + 8 * index
+    if offset + 8 > len(data):
+        raise CdrError(f"a message of {len(data)} bytes ends before float64 {index} after its header")
+    return offset
