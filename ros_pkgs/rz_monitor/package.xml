@@ -13,7 +13,6 @@
   <exec_depend>rz_ros</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
-  <exec_depend>rz_bringup</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -10,10 +10,10 @@ import pytest
 from distributed import Client, LocalCluster
 
 from graph_helpers import ros_env
-from rz_bringup import reference
+from rz_bringup.reference_plots import plot
 from rz_bringup.sweep import run_sweep
-from rz_bringup.sweep_db import ReferenceDb
 from rz_model.errors import ParameterError
+from rz_model.reference_db import ReferenceDb, interpolate_limits, query, warn_fractions
 
 GRID = "soil: [norfolk_sandy_loam, dry_sand]\nspeed_kph: [20, 40]\nmode: [passive, active]\nseed: [0, 1]\nduration_s: 3\n"
 
@@ -30,25 +30,25 @@ def db_path(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_query_and_interpolated_limits(db_path: Path) -> None:
     db = ReferenceDb(db_path)
-    rows = reference.query(db, {"soil": "dry_sand", "mode": "active", "speed_kph": 20})
+    rows = query(db, {"soil": "dry_sand", "mode": "active", "speed_kph": 20})
     assert len(rows) == 2 and {r["seed"] for r in rows} == {0, 1}
-    at20 = reference.interpolate_limits(db, "dry_sand", 20.0, "active")
-    at40 = reference.interpolate_limits(db, "dry_sand", 40.0, "active")
-    mid = reference.interpolate_limits(db, "dry_sand", 30.0, "active")
+    at20 = interpolate_limits(db, "dry_sand", 20.0, "active")
+    at40 = interpolate_limits(db, "dry_sand", 40.0, "active")
+    mid = interpolate_limits(db, "dry_sand", 30.0, "active")
     assert at20["r_z_p99_n"] == pytest.approx(sum(r["r_z_p99_n"] for r in rows) / 2)
     assert mid["r_z_p99_n"] == pytest.approx((at20["r_z_p99_n"] + at40["r_z_p99_n"]) / 2)
     with pytest.raises(ParameterError, match=r"hull \[20, 40\]"):
-        reference.interpolate_limits(db, "dry_sand", 55.0, "active")
+        interpolate_limits(db, "dry_sand", 55.0, "active")
     with pytest.raises(ParameterError, match="present in the database"):
-        reference.interpolate_limits(db, "snow_us", 30.0, "active")
-    fractions = reference.warn_fractions(mid)
+        interpolate_limits(db, "snow_us", 30.0, "active")
+    fractions = warn_fractions(mid)
     assert all(0.01 <= v <= 1.0 for v in fractions.values())
     db.close()
 
 
 def test_plots(db_path: Path, tmp_path: Path) -> None:
     db = ReferenceDb(db_path)
-    paths = reference.plot(db, tmp_path)
+    paths = plot(db, tmp_path)
     db.close()
     assert [p.name for p in paths] == ["exceedance_vs_speed.png", "quantiles_vs_scale.png"]
     assert all(p.stat().st_size > 10_000 for p in paths)

@@ -93,8 +93,8 @@ def _sweep(args: argparse.Namespace) -> int:
 def _db(args: argparse.Namespace) -> int:
     from pathlib import Path
 
-    from rz_bringup import reference
-    from rz_bringup.sweep_db import ReferenceDb
+    from rz_bringup.reference_plots import plot
+    from rz_model.reference_db import ReferenceDb, interpolate_limits, query
 
     if not Path(args.db).is_file():
         print(f"rz: error: no database at {args.db}", file=sys.stderr)
@@ -104,7 +104,7 @@ def _db(args: argparse.Namespace) -> int:
         if args.db_command == "query":
             filters = {"soil": args.soil, "speed_kph": args.speed, "mode": args.mode,
                        "terrain_class": args.terrain_class, "vehicle_scale": args.vehicle_scale}
-            rows = reference.query(db, filters)
+            rows = query(db, filters)
             columns = ["soil", "terrain_class", "speed_kph", "mode", "vehicle_scale", "seed", "r_z_p1_n",
                        "r_z_p99_n", "static_bearing_capacity_n", "bearing_exceedance_fraction",
                        "dominant_frequency_hz"]
@@ -115,12 +115,12 @@ def _db(args: argparse.Namespace) -> int:
             print(f"{len(rows)} rows")
         elif args.db_command == "limits":
             fixed = {"terrain_class": args.terrain_class, "vehicle_scale": args.vehicle_scale}
-            limits = reference.interpolate_limits(db, args.soil, args.speed, args.mode,
-                                                  {k: v for k, v in fixed.items() if v is not None})
+            limits = interpolate_limits(db, args.soil, args.speed, args.mode,
+                                        {k: v for k, v in fixed.items() if v is not None})
             for key, value in limits.items():
                 print(f"{key:<32}{value:.6g}")
         else:
-            for path in reference.plot(db, Path(args.out)):
+            for path in plot(db, Path(args.out)):
                 print(path)
     finally:
         db.close()

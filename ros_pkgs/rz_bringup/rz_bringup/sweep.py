@@ -17,8 +17,8 @@ from typing import Any
 import yaml
 from tqdm import tqdm
 
-from rz_bringup.sweep_db import ReferenceDb
 from rz_model.errors import ParameterError
+from rz_model.reference_db import ReferenceDb
 from rz_model.sweep import evaluate, grid_points
 
 __all__ = ["filter_points", "run_sweep"]

@@ -33,19 +33,9 @@ TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "ste
 
 
 def _reference_warn(path: str, scenario: Scenario) -> dict[str, float]:
-    from rz_bringup.reference import interpolate_limits, warn_fractions
-    from rz_bringup.sweep_db import ReferenceDb
+    from rz_model.reference_db import reference_warn_fractions
 
-    if not Path(path).is_file():
-        raise ParameterError("reference_db", path, "an existing rz sweep database")
-    db = ReferenceDb(path)
-    try:
-        limits = interpolate_limits(db, scenario.soil.name, scenario.speed * 3.6, scenario.suspension.mode.value)
-    except ParameterError as err:
-        raise ParameterError("reference_db", path, f"a database covering this soil, mode and speed ({err})") from None
-    finally:
-        db.close()
-    return warn_fractions(limits)
+    return reference_warn_fractions(path, scenario)
 
 
 class Monitor(Node):
