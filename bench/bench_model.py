@@ -16,9 +16,10 @@ from typing import Any, Callable, TypeVar
 import numpy as np
 
 from rz_model.conventions import paper_from_height
+from rz_model.drive import drive
 from rz_model.dynamics import CornerModel
 from rz_model.params import SuspensionParams
-from rz_model.scenario import Scenario, drive, terrain_for
+from rz_model.scenario import Scenario, terrain_for
 from rz_model.terrain import TerrainParams
 
 __all__ = ["run"]

@@ -41,12 +41,13 @@ import numpy as np
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.boundaries import BoundaryTable
 from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
+from rz_model.drive import drive
 from rz_model.kalman import SteadyStateKalman, discretise
 from rz_model.metrics import detection_quality, runs
 from rz_model.monitor import MarginMonitor
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionParams
-from rz_model.scenario import Scenario, _static_contact_length, drive, terrain_for
+from rz_model.scenario import Scenario, _static_contact_length, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import ISO_8608_CLASSES, TerrainParams
 

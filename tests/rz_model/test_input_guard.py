@@ -10,10 +10,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rz_model.alarms import Level
+from rz_model.drive import drive
 from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, select_joint
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionMode
-from rz_model.scenario import Scenario, drive
+from rz_model.scenario import Scenario
 
 MS = 1_000_000
 

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
+from rz_model.drive import drive
 from rz_model.inverse import normal_reaction_active, normal_reaction_passive, required_damping
 from rz_model.params import CornerParams, SuspensionParams
-from rz_model.scenario import Scenario, drive
+from rz_model.scenario import Scenario
 from rz_model.terrain import TerrainParams
 
 R_ZS = static_normal_reaction(CornerParams())

@@ -8,10 +8,11 @@ import numpy as np
 import pytest
 
 from rz_model.coupling import static_normal_reaction
+from rz_model.drive import drive
 from rz_model.errors import ParameterError
 from rz_model.observer import ESTIMATORS, EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionParams
-from rz_model.scenario import Scenario, drive
+from rz_model.scenario import Scenario
 from rz_model.terrain import TerrainParams
 
 R_ZS = static_normal_reaction(CornerParams())

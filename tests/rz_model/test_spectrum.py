@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from rz_model.drive import drive
 from rz_model.params import SuspensionParams
-from rz_model.scenario import Scenario, drive
+from rz_model.scenario import Scenario
 from rz_model.spectrum import amplitude_spectrum, dominant_peaks
 
 

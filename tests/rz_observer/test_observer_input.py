@@ -21,10 +21,11 @@ from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
 from graph_helpers import ros_env
+from rz_model.drive import drive
 from rz_model.input_guard import InputLimits, TravelInputGuard
 from rz_model.params import SuspensionMode
 from rz_model.terrain import TerrainParams
-from rz_model.scenario import Scenario, drive
+from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_cdr.codec import encode_joint_state
 from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS

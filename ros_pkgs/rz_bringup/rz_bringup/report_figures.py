@@ -16,7 +16,7 @@ from rz_model.spectrum import amplitude_spectrum
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
 
-    from rz_bringup.report import ReportData, Run
+    from rz_bringup.report_data import ReportData, Run
 
 __all__ = ["FIGURES", "SECTION_LENGTH", "SPECTRUM_MAX_HZ"]
 

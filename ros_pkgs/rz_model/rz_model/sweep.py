@@ -21,12 +21,13 @@ import numpy as np
 from rz_model.alarms import AlarmParams
 from rz_model.boundaries import BoundaryTable
 from rz_model.coupling import static_normal_reaction
+from rz_model.drive import drive
 from rz_model.errors import ParameterError, SinkageError
 from rz_model.metrics import excursions
 from rz_model.monitor import MarginMonitor
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import SuspensionMode
-from rz_model.scenario import Scenario, drive, static_peak_friction
+from rz_model.scenario import Scenario, static_peak_friction
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.soils import soil_by_name
 from rz_model.spectrum import dominant_peaks
