@@ -36,7 +36,8 @@ RZ = str(Path(sys.executable).parent / "rz")
 WARMUP = 1.0  # s of receipts dropped after the first one: discovery and start-up
 
 
-def _env() -> dict[str, str]:
+def bench_env() -> dict[str, str]:
+    """The environment of the benchmark's processes: their own ROS domain (``RZ_BENCH_DOMAIN``), localhost only."""
     domain = os.environ.get("RZ_BENCH_DOMAIN", str(150 + os.getpid() % 70))
     return dict(os.environ, ROS_DOMAIN_ID=domain, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
 
@@ -61,14 +62,16 @@ def _cpu_or_none(pid: int) -> float | None:
         return None
 
 
-def _node(role: str, env: dict[str, str], *params: str) -> subprocess.Popen[bytes]:
+def start_node(role: str, env: dict[str, str], *params: str) -> subprocess.Popen[bytes]:
+    """Start one of ``latency_nodes.py``'s minimal rclpy nodes (``source``, ``relay``, ``sink``) with ``-p`` params."""
     args = [sys.executable, str(HERE / "latency_nodes.py"), role, "--ros-args"]
     for p in params:
         args += ["-p", p]
     return subprocess.Popen(args, env=env)
 
 
-def _stop(*processes: subprocess.Popen[Any]) -> None:
+def stop_processes(*processes: subprocess.Popen[Any]) -> None:
+    """SIGINT every process still running, then wait up to 30 s for each."""
     for p in processes:
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
@@ -97,12 +100,12 @@ class CpuWindow:
 
 def raw_floor(duration: float, tmp: Path) -> dict[str, Any]:
     """One- and two-hop latency, and CPU per message, of the minimal rclpy nodes."""
-    env = _env()
+    env = bench_env()
     out = tmp / "raw.npz"
-    sink = _node("sink", env, f"output:={out}",
-                 'topics:=["/raw/travel:sensor_msgs/msg/JointState", "/raw/relayed:geometry_msgs/msg/WrenchStamped"]')
-    relay = _node("relay", env)
-    source = _node("source", env, f"duration:={duration}", "wait_subscribers:=2")
+    sink = start_node("sink", env, f"output:={out}",
+                      'topics:=["/raw/travel:sensor_msgs/msg/JointState", "/raw/relayed:geometry_msgs/msg/WrenchStamped"]')
+    relay = start_node("relay", env)
+    source = start_node("source", env, f"duration:={duration}", "wait_subscribers:=2")
     window = CpuWindow()
     time.sleep(min(4.0, duration / 2))
     window.begin({p.pid: n for p, n in ((source, "source"), (relay, "relay"), (sink, "sink"))})
@@ -110,7 +113,7 @@ def raw_floor(duration: float, tmp: Path) -> dict[str, Any]:
     cpu = window.end()
     source.wait(timeout=duration + 60)
     time.sleep(0.5)
-    _stop(relay, sink)
+    stop_processes(relay, sink)
     delays = load_delays(str(out))
     one, two = (_steady(*delays[t]) for t in ("/raw/travel", "/raw/relayed"))
     relay_added = added(load_receipts(str(out)), "/raw/relayed", "/raw/travel")
@@ -134,12 +137,12 @@ def added(receipts: dict[str, tuple[np.ndarray, np.ndarray]], later: str, earlie
 
 def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.001) -> dict[str, Any]:
     """Latency at the probe, CPU per process and loss of ``rz graph`` (active, 1 kHz, recording)."""
-    env = _env()
+    env = bench_env()
     out = tmp / f"graph_{corners.count(',') + 1}_{publish_period:g}.npz"
     params = tmp / "params.yaml"
     params.write_text(f"/**:\n  ros__parameters:\n    publish_period: {publish_period}\n")
-    sink = _node("sink", env, f"output:={out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
-                 '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
+    sink = start_node("sink", env, f"output:={out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
+                      '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
     bag = tmp / f"bag_{corners.count(',') + 1}_{publish_period:g}"
     proc = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
                              "--params", str(params), "--bag", str(bag)], env=env, stdout=subprocess.PIPE, text=True)
@@ -149,7 +152,7 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
     time.sleep(max(duration - 6.0, 1.0))
     cpu = window.end()
     summary, _ = proc.communicate(timeout=duration + 120)
-    _stop(sink)
+    stop_processes(sink)
     delays = load_delays(str(out))
     hops = {"travel_one_hop": "/fl/suspension/travel", "normal_reaction_two_hops": "/fl/normal_reaction",
             "margins_three_hops": "/fl/margins"}

@@ -47,7 +47,7 @@ from rz_model.metrics import detection_quality, runs
 from rz_model.monitor import MarginMonitor
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionParams
-from rz_model.scenario import Scenario, _static_contact_length, terrain_for
+from rz_model.scenario import Scenario, static_contact_length, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import ISO_8608_CLASSES, TerrainParams
 
@@ -165,7 +165,7 @@ def oracle_observer(scenario: Scenario, noise_m: float) -> tuple[SteadyStateKalm
     m_s, m_u, k_s, c_s = c.sprung_mass, c.unsprung_mass, c.suspension_stiffness, c.suspension_damping
     k_tg, c_tg = tire_ground_stiffness(c), tire_ground_damping(c)
     v = scenario.speed
-    l_t = scenario.tire.enveloping_length or _static_contact_length(scenario)
+    l_t = scenario.tire.enveloping_length or static_contact_length(scenario)
     beta = 2.0 * math.pi * 0.443 * v / l_t
     t = scenario.terrain
     g_v = (2.0 * math.pi * t.reference_frequency) ** 2 * ISO_8608_CLASSES[t.terrain_class] * v  # one-sided [m^2/s]

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_latency import RZ, _env, _node, _stop, stats  # noqa: E402
+from bench_latency import RZ, bench_env, start_node, stats, stop_processes  # noqa: E402
 from latency_nodes import load_delays  # noqa: E402
 from procstat import children, resident_bytes  # noqa: E402
 
@@ -72,10 +72,11 @@ def _loss(bag: Path, corners: list[str], expected: int) -> tuple[dict[str, int],
 
 def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0) -> dict[str, Any]:
     """Run the soak and return its figures."""
-    env = _env()
+    env = bench_env()
     probe_out = workdir / "probe.npz"
-    probe = _node("sink", env, f"output:={probe_out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
-                  '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
+    probe = start_node("sink", env, f"output:={probe_out}",
+                       'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
+                       '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
     bag = workdir / "bag"
     split = ["--max-bag-duration", str(split_s)] if split_s else []
     graph = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
@@ -88,7 +89,7 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0) -> 
     time.sleep(max(duration - 2 * margin, 1.0))
     last = _memory(pids)
     output, _ = graph.communicate(timeout=duration + 600)
-    _stop(probe)
+    stop_processes(probe)
     wall = time.monotonic() - started
     growth = {k: (last[k] - first[k]) / first[k] if first[k] > 0 and last[k] > 0 else float("inf") for k in first}
     lost, counts = _loss(bag, corners.split(","), int(round(duration * 1000)))

@@ -91,14 +91,14 @@ def test_bad_split_options_are_refused(tmp_path: Path, option: str, value: objec
 
 def test_a_failed_write_stops_the_writer_and_leaves_a_repairable_bag(tmp_path: Path,
                                                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    real = writer_module._UnbufferedFile.write
+    real = writer_module.UnbufferedFile.write
 
-    def full_disk(self: writer_module._UnbufferedFile, data: bytes) -> int:
+    def full_disk(self: writer_module.UnbufferedFile, data: bytes) -> int:
         if self.written + len(data) > 40_000:
             raise OSError(errno.ENOSPC, "No space left on device")
         return real(self, data)
 
-    monkeypatch.setattr(writer_module._UnbufferedFile, "write", full_disk)
+    monkeypatch.setattr(writer_module.UnbufferedFile, "write", full_disk)
     directory = tmp_path / "full"
     bag = BagWriter(directory, chunk_size=4096, compression="none")
     channel = bag.add_topic(TopicInfo("/a", "std_msgs/msg/String"))

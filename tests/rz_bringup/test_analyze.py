@@ -31,10 +31,10 @@ def test_offline_rerun_reproduces_the_live_observer(drive: Path) -> None:
     assert fl["samples"] == 5000 and fl["estimated"] > 4800
     live, _ = load_series(drive, ["/fl/normal_reaction"])
     cols = read_columns(open_bag(drive), ["/fl/suspension/travel"])
-    from rz_bringup.analyze import _settings  # noqa: PLC0415 - the same settings the analysis used
+    from rz_bringup.analyze import analysis_settings  # noqa: PLC0415 - the same settings the analysis used
     from rz_model.observer import NormalReactionObserver
 
-    scenario, estimator, _ = _settings(drive, None, None, None)
+    scenario, estimator, _ = analysis_settings(drive, None, None, None)
     observer = NormalReactionObserver(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz)
     travel = cols["/fl/suspension/travel"]
     r_z, trusted = observer.update(travel.fields["position"], travel.fields["effort"])

@@ -59,7 +59,7 @@ from rz_bag.schemas import message_definition
 if TYPE_CHECKING:
     from types import TracebackType
 
-__all__ = ["COMPRESSIONS", "DEFAULT_CHUNK_SIZE", "MAX_BAG_SIZE", "MIN_BAG_SIZE", "BagWriter"]
+__all__ = ["COMPRESSIONS", "DEFAULT_CHUNK_SIZE", "MAX_BAG_SIZE", "MIN_BAG_SIZE", "BagWriter", "UnbufferedFile"]
 
 DEFAULT_CHUNK_SIZE = 262_144
 #: Smallest ``max_bag_size`` accepted (other than 0, no splitting), and the largest.
@@ -77,7 +77,7 @@ def _library() -> str:
     return f"rz_bag {__version__}; mcap {mcap_version}"
 
 
-class _UnbufferedFile:
+class UnbufferedFile:
     """A write-only file that hands every write to the OS at once (no Python-side buffer).
 
     The mcap writer writes whole records (a finished chunk, its message index, ...), so
@@ -180,7 +180,7 @@ class BagWriter:
         self.file_name = f"{self._stem}_{len(self._closed_files)}.mcap"
         self.file_path = self.directory / self.file_name
         try:
-            self._file = _UnbufferedFile(self.file_path)
+            self._file = UnbufferedFile(self.file_path)
         except OSError as err:
             raise BagWriteError(f"cannot create bag {self.file_path}: {err.strerror or err}") from err
         self._mcap = Writer(self._file, chunk_size=self._chunk_size, compression=self._compression)  # type: ignore[arg-type]

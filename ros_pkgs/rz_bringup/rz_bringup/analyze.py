@@ -27,7 +27,7 @@ from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.scenario import Scenario, static_peak_friction
 from rz_model.spectrum import dominant_peaks
 
-__all__ = ["analyze_bag", "corners_in", "print_summary", "write_json"]
+__all__ = ["analysis_settings", "analyze_bag", "corners_in", "print_summary", "write_json"]
 
 _MAX_GAP = InputLimits().max_gap  # sample intervals, as the live observer's default
 
@@ -37,8 +37,13 @@ def corners_in(topics: list[str]) -> list[str]:
     return sorted(t.split("/")[1] for t in topics if t.endswith("/suspension/travel"))
 
 
-def _settings(bag: Path, params: Path | None, soil: str | None, estimator: str | None
-              ) -> tuple[Scenario, EstimatorParams, AlarmParams]:
+def analysis_settings(bag: Path, params: Path | None, soil: str | None, estimator: str | None
+                      ) -> tuple[Scenario, EstimatorParams, AlarmParams]:
+    """The scenario, estimator and alarm settings ``rz analyze`` reruns a bag with.
+
+    The bag's ``params.yaml`` (if any), then ``params`` over it; ``soil`` replaces the soil
+    whole (its other ``soil.*`` values are dropped), ``estimator`` the estimator's name.
+    """
     values: dict[str, Any] = load_parameters(bag / "params.yaml") if (bag / "params.yaml").is_file() else {}
     if params is not None:
         values.update(load_parameters(params))
@@ -110,7 +115,7 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
                 estimator: str | None = None) -> dict[str, Any]:
     """The analysis of a bag as a JSON-ready dict."""
     contents = open_bag(bag)
-    scenario, estimator_params, alarm = _settings(Path(contents.directory), params, soil, estimator)
+    scenario, estimator_params, alarm = analysis_settings(Path(contents.directory), params, soil, estimator)
     names = [t.name for t in contents.info.topics]
     corners = corners_in(names)
     wanted = [f"/{c}/{t}" for c in corners for t in ("suspension/travel", "ground_truth/normal_reaction", "peak_friction")]

@@ -23,7 +23,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from rz_model.params import _num, _Validated
+from rz_model.params import ValidatedParams, ranged
 
 __all__ = ["BOUNDARIES", "AlarmParams", "BoundaryAlarm", "Level", "describe"]
 
@@ -58,18 +58,18 @@ def describe(boundary: str, level: Level) -> str:
 
 
 @dataclass(frozen=True)
-class AlarmParams(_Validated):
+class AlarmParams(ValidatedParams):
     """Thresholds, hysteresis, debounce and staleness of the margin alarms."""
 
     PREFIX: ClassVar[str] = "alarm"
 
-    bearing_warn_fraction: float = _num(0.05, 0.0, 1.0, unit="1", doc="WARN below this bearing margin, x R_z,s")
-    traction_warn_fraction: float = _num(0.05, 0.0, 1.0, unit="1", doc="WARN below this traction margin, x R_z,s")
-    steering_warn_fraction: float = _num(0.05, 0.0, 1.0, unit="1", doc="WARN below this steering margin, x R_z,s")
-    hysteresis_fraction: float = _num(0.01, 0.0, 0.5, unit="1", doc="margin to clear a threshold by, x R_z,s")
-    raise_debounce: float = _num(0.003, 0.0, 1.0, unit="s", doc="time a higher level must hold before it is raised")
-    clear_hold: float = _num(0.1, 0.0, 10.0, unit="s", doc="time a lower level must hold before it is lowered")
-    stale_timeout: float = _num(0.2, 0.01, 10.0, unit="s", doc="no input for this long -> STALE")
+    bearing_warn_fraction: float = ranged(0.05, 0.0, 1.0, unit="1", doc="WARN below this bearing margin, x R_z,s")
+    traction_warn_fraction: float = ranged(0.05, 0.0, 1.0, unit="1", doc="WARN below this traction margin, x R_z,s")
+    steering_warn_fraction: float = ranged(0.05, 0.0, 1.0, unit="1", doc="WARN below this steering margin, x R_z,s")
+    hysteresis_fraction: float = ranged(0.01, 0.0, 0.5, unit="1", doc="margin to clear a threshold by, x R_z,s")
+    raise_debounce: float = ranged(0.003, 0.0, 1.0, unit="s", doc="time a higher level must hold before it is raised")
+    clear_hold: float = ranged(0.1, 0.0, 10.0, unit="s", doc="time a lower level must hold before it is lowered")
+    stale_timeout: float = ranged(0.2, 0.01, 10.0, unit="s", doc="no input for this long -> STALE")
 
     def warn_margin(self, boundary: str, static_reaction: float) -> float:
         """WARN threshold of ``boundary`` [N]."""

@@ -37,7 +37,7 @@ from enum import Enum
 from typing import ClassVar, NamedTuple
 
 from rz_model.alarms import Level
-from rz_model.params import _num, _Validated
+from rz_model.params import ValidatedParams, ranged
 
 __all__ = ["Fault", "InputHealth", "InputLimits", "TravelInputGuard", "Verdict", "select_joint"]
 
@@ -69,21 +69,21 @@ RESYNC = 10
 
 
 @dataclass(frozen=True)
-class InputLimits(_Validated):
+class InputLimits(ValidatedParams):
     """What the observer accepts as a travel sample, and as an estimate worth publishing."""
 
     PREFIX: ClassVar[str] = "input"
 
-    max_gap: float = _num(1.5, 1.0, 1e6, low_open=True, unit="samples",
-                          doc="a stamp step above this many sample intervals is a dropout: restart")
-    rate_tolerance: float = _num(0.1, 0.0, 0.5, low_open=True, unit="1",
-                                 doc="a stamp step off 1/rate_hz by more than this fraction is off-grid")
-    travel_limit: float = _num(0.5, 0.0, 10.0, low_open=True, unit="m",
-                               doc="|L| above this is not a physical travel: refused")
-    reaction_limit: float = _num(10.0, 0.0, 1e3, low_open=True, unit="1",
-                                 doc="|R_z - R_z,s| above this many R_z,s is not believed: withheld")
-    stale_timeout: float = _num(0.5, 0.01, 60.0, unit="s", doc="no accepted sample for this long -> STALE")
-    fault_hold: float = _num(1.0, 0.0, 60.0, unit="s", doc="a fault keeps the status at WARN for this long")
+    max_gap: float = ranged(1.5, 1.0, 1e6, low_open=True, unit="samples",
+                            doc="a stamp step above this many sample intervals is a dropout: restart")
+    rate_tolerance: float = ranged(0.1, 0.0, 0.5, low_open=True, unit="1",
+                                   doc="a stamp step off 1/rate_hz by more than this fraction is off-grid")
+    travel_limit: float = ranged(0.5, 0.0, 10.0, low_open=True, unit="m",
+                                 doc="|L| above this is not a physical travel: refused")
+    reaction_limit: float = ranged(10.0, 0.0, 1e3, low_open=True, unit="1",
+                                   doc="|R_z - R_z,s| above this many R_z,s is not believed: withheld")
+    stale_timeout: float = ranged(0.5, 0.01, 60.0, unit="s", doc="no accepted sample for this long -> STALE")
+    fault_hold: float = ranged(1.0, 0.0, 60.0, unit="s", doc="a fault keeps the status at WARN for this long")
 
 
 class Verdict(NamedTuple):

@@ -33,7 +33,7 @@ from rz_model.errors import ParameterError
 from rz_model.estimators import DIFFERENTIATORS, make_differentiator
 from rz_model.inverse import normal_reaction_active, normal_reaction_passive
 from rz_model.kalman import SteadyStateKalman, discretise
-from rz_model.params import CornerParams, SuspensionMode, _num, _Validated
+from rz_model.params import CornerParams, SuspensionMode, ValidatedParams, ranged
 
 __all__ = ["ESTIMATORS", "EstimatorParams", "NormalReactionObserver"]
 
@@ -41,18 +41,18 @@ ESTIMATORS = ("kalman", *DIFFERENTIATORS)
 
 
 @dataclass(frozen=True)
-class EstimatorParams(_Validated):
+class EstimatorParams(ValidatedParams):
     """Which estimator the observer uses, and its tuning."""
 
     PREFIX: ClassVar[str] = "estimator"
 
     name: str = "kalman"
-    noise_std: float = _num(5e-5, 1e-8, 0.01, unit="m", doc="sigma_L assumed for the travel sensor")
-    force_process_noise: float = _num(1e10, 1.0, 1e16, unit="N^2/s^3", doc="PSD of F'' in the kalman estimator")
-    bandwidth_hz: float = _num(30.0, 0.1, 1e4, unit="Hz", doc="pole radius of kalman_kinematic")
-    jerk_bound: float = _num(300.0, 1e-3, 1e9, unit="m/s^3", doc="|L'''| bound of super_twisting")
+    noise_std: float = ranged(5e-5, 1e-8, 0.01, unit="m", doc="sigma_L assumed for the travel sensor")
+    force_process_noise: float = ranged(1e10, 1.0, 1e16, unit="N^2/s^3", doc="PSD of F'' in the kalman estimator")
+    bandwidth_hz: float = ranged(30.0, 0.1, 1e4, unit="Hz", doc="pole radius of kalman_kinematic")
+    jerk_bound: float = ranged(300.0, 1e-3, 1e9, unit="m/s^3", doc="|L'''| bound of super_twisting")
 
-    def _check(self) -> None:
+    def cross_check(self) -> None:
         if self.name not in ESTIMATORS:
             raise ParameterError("estimator.name", self.name, "one of " + ", ".join(ESTIMATORS))
 

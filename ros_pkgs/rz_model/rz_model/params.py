@@ -25,7 +25,9 @@ __all__ = [
     "SuspensionParams",
     "TireParams",
     "TractionParams",
+    "ValidatedParams",
     "describe_ranges",
+    "ranged",
 ]
 
 
@@ -56,16 +58,38 @@ def _fmt(value: float) -> str:
     return "inf" if math.isinf(value) else f"{value:g}"
 
 
-def _num(default: float, low: float, high: float, *, low_open: bool = False, high_open: bool = False,
-         unit: str = "", doc: str = "") -> Any:
-    """Declare a numeric dataclass field with its allowed range, unit and description."""
+def ranged(default: float, low: float, high: float, *, low_open: bool = False, high_open: bool = False,
+           unit: str = "", doc: str = "") -> Any:
+    """A numeric dataclass field with its allowed range, unit and description.
+
+    Use it for the fields of a :class:`ValidatedParams` dataclass: the range is checked on
+    construction, and :func:`describe_ranges` (the README table, the ROS parameter
+    descriptors) reads the range, unit and description back from the field's metadata.
+
+    Args:
+        default: The default value.
+        low, high: The ends of the allowed interval.
+        low_open, high_open: Whether that end is excluded.
+        unit: SI unit, as shown to users (``"N s/m"``, ``"1"`` for dimensionless).
+        doc: One-line description.
+
+    Returns:
+        A :func:`dataclasses.field` with ``default`` and the metadata ``range``, ``unit`` and ``doc``.
+    """
     return field(default=default, metadata={"range": Range(low, high, low_open, high_open), "unit": unit, "doc": doc})
 
 
-class _Validated:
-    """Mixin: validate every ranged field after construction."""
+class ValidatedParams:
+    """Base of the frozen parameter dataclasses: every :func:`ranged` field is checked after construction.
+
+    A value that is not a number, or outside its field's range, raises
+    :class:`~rz_model.errors.ParameterError` with the field's name (prefixed by
+    :attr:`PREFIX` and a dot, if set), the value and the range; in-range ints become floats.
+    Then :meth:`cross_check` runs, for the checks that involve several fields.
+    """
 
     PREFIX: ClassVar[str] = ""
+    """The group's ROS parameter prefix (``"soil"`` names ``soil.n``), or empty."""
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
@@ -78,13 +102,17 @@ class _Validated:
             if not rng.contains(float(value)):
                 raise ParameterError(self._qualified(f.name), value, str(rng))
             object.__setattr__(self, f.name, float(value))
-        self._check()
+        self.cross_check()
 
     def _qualified(self, name: str) -> str:
         return f"{self.PREFIX}.{name}" if self.PREFIX else name
 
-    def _check(self) -> None:
-        """Cross-field checks; subclasses override."""
+    def cross_check(self) -> None:
+        """Checks across fields, after each field passed its own range; subclasses override it.
+
+        Raises:
+            ParameterError: A combination of values is not allowed.
+        """
 
 
 def describe_ranges(cls: type) -> dict[str, tuple[str, str, str]]:
@@ -98,7 +126,7 @@ def describe_ranges(cls: type) -> dict[str, tuple[str, str, str]]:
 
 
 @dataclass(frozen=True)
-class CornerParams(_Validated):
+class CornerParams(ValidatedParams):
     """The two-mass vehicle corner of Fig. 1, Table 1 values in SI units.
 
     ``ground_damping`` is 346.67 N s/m: Table 1 prints 0.3467 kN s/m, rounded;
@@ -109,19 +137,19 @@ class CornerParams(_Validated):
 
     PREFIX: ClassVar[str] = "corner"
 
-    sprung_mass: float = _num(1221.7, 0.0, 1e6, low_open=True, unit="kg", doc="m_s, sprung mass")
-    unsprung_mass: float = _num(180.0, 0.0, 1e5, low_open=True, unit="kg", doc="m_u, unsprung mass")
-    suspension_stiffness: float = _num(200e3, 0.0, 1e8, low_open=True, unit="N/m", doc="K_s")
-    suspension_damping: float = _num(50e3, 0.0, 1e7, unit="N s/m", doc="C_s of the passive damper")
-    tire_stiffness: float = _num(397.45e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_t")
-    tire_damping: float = _num(3974.5, 0.0, 1e7, low_open=True, unit="N s/m", doc="C_t")
-    ground_stiffness: float = _num(34.667e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_g")
-    ground_damping: float = _num(346.67, 0.0, 1e7, low_open=True, unit="N s/m", doc="C_g")
-    gravity: float = _num(9.81, 0.0, 100.0, low_open=True, unit="m/s^2", doc="g")
+    sprung_mass: float = ranged(1221.7, 0.0, 1e6, low_open=True, unit="kg", doc="m_s, sprung mass")
+    unsprung_mass: float = ranged(180.0, 0.0, 1e5, low_open=True, unit="kg", doc="m_u, unsprung mass")
+    suspension_stiffness: float = ranged(200e3, 0.0, 1e8, low_open=True, unit="N/m", doc="K_s")
+    suspension_damping: float = ranged(50e3, 0.0, 1e7, unit="N s/m", doc="C_s of the passive damper")
+    tire_stiffness: float = ranged(397.45e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_t")
+    tire_damping: float = ranged(3974.5, 0.0, 1e7, low_open=True, unit="N s/m", doc="C_t")
+    ground_stiffness: float = ranged(34.667e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_g")
+    ground_damping: float = ranged(346.67, 0.0, 1e7, low_open=True, unit="N s/m", doc="C_g")
+    gravity: float = ranged(9.81, 0.0, 100.0, low_open=True, unit="m/s^2", doc="g")
 
 
 @dataclass(frozen=True)
-class TireParams(_Validated):
+class TireParams(ValidatedParams):
     """Tire geometry, which the paper does not give.
 
     D = 0.94 m and b = 0.32 m describe a 12.5R20-class off-road tire (about
@@ -131,9 +159,9 @@ class TireParams(_Validated):
 
     PREFIX: ClassVar[str] = "tire"
 
-    diameter: float = _num(0.94, 0.0, 5.0, low_open=True, unit="m", doc="D, unloaded tire diameter")
-    width: float = _num(0.32, 0.0, 2.0, low_open=True, unit="m", doc="b, tire section width")
-    enveloping_length: float = _num(
+    diameter: float = ranged(0.94, 0.0, 5.0, low_open=True, unit="m", doc="D, unloaded tire diameter")
+    width: float = ranged(0.32, 0.0, 2.0, low_open=True, unit="m", doc="b, tire section width")
+    enveloping_length: float = ranged(
         0.0, 0.0, 5.0, unit="m", doc="length the tire averages the profile over; 0 = static contact length l_t")
 
 
@@ -155,7 +183,7 @@ class SuspensionMode(str, Enum):
 
 
 @dataclass(frozen=True)
-class SuspensionParams(_Validated):
+class SuspensionParams(ValidatedParams):
     """Suspension control: passive, semi-active (eq 16) or active (eq 20).
 
     ``active_force_limit`` of 0 means the ideal actuator of eq 20 without limit.
@@ -164,17 +192,17 @@ class SuspensionParams(_Validated):
     PREFIX: ClassVar[str] = "suspension"
 
     mode: SuspensionMode = SuspensionMode.PASSIVE
-    semi_active_min_damping: float = _num(1000.0, 0.0, 1e7, unit="N s/m", doc="C_min of the semi-active damper")
-    semi_active_max_damping: float = _num(50e3, 0.0, 1e7, unit="N s/m", doc="C_max of the semi-active damper")
-    semi_active_velocity_deadband: float = _num(
+    semi_active_min_damping: float = ranged(1000.0, 0.0, 1e7, unit="N s/m", doc="C_min of the semi-active damper")
+    semi_active_max_damping: float = ranged(50e3, 0.0, 1e7, unit="N s/m", doc="C_max of the semi-active damper")
+    semi_active_velocity_deadband: float = ranged(
         1e-3, 0.0, 10.0, unit="m/s", doc="|L'| below which the semi-active damper stays at C_min")
-    active_force_limit: float = _num(0.0, 0.0, 1e7, unit="N", doc="|F_sd| limit of the active actuator, 0 = none")
+    active_force_limit: float = ranged(0.0, 0.0, 1e7, unit="N", doc="|F_sd| limit of the active actuator, 0 = none")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", SuspensionMode.parse(self.mode))
         super().__post_init__()
 
-    def _check(self) -> None:
+    def cross_check(self) -> None:
         if self.semi_active_max_damping < self.semi_active_min_damping:
             raise ParameterError(
                 "suspension.semi_active_max_damping", self.semi_active_max_damping,
@@ -182,7 +210,7 @@ class SuspensionParams(_Validated):
 
 
 @dataclass(frozen=True)
-class SoilParams(_Validated):
+class SoilParams(ValidatedParams):
     """Bekker pressure-sinkage and Mohr-Coulomb strength parameters, in SI.
 
     Units: k_c in N/m^(n+1), k_phi in N/m^(n+2), cohesion in Pa, unit weight in
@@ -193,12 +221,13 @@ class SoilParams(_Validated):
     PREFIX: ClassVar[str] = "soil"
 
     name: str = "norfolk_sandy_loam"
-    cohesion: float = _num(15.06e3, 0.0, 1e6, unit="Pa", doc="c")
-    friction_angle_deg: float = _num(8.37, 0.0, 50.0, high_open=True, unit="deg", doc="phi, internal friction angle")
-    k_c: float = _num(5.27e3, 0.0, 1e9, unit="N/m^(n+1)", doc="cohesive modulus of deformation")
-    k_phi: float = _num(1015.04e3, 0.0, 1e10, low_open=True, unit="N/m^(n+2)", doc="frictional modulus of deformation")
-    n: float = _num(0.8, 0.0, 2.0, low_open=True, unit="1", doc="pressure-sinkage exponent")
-    unit_weight: float = _num(11.8701e3, 0.0, 5e4, low_open=True, unit="N/m^3", doc="gamma, unit weight of soil")
+    cohesion: float = ranged(15.06e3, 0.0, 1e6, unit="Pa", doc="c")
+    friction_angle_deg: float = ranged(8.37, 0.0, 50.0, high_open=True, unit="deg", doc="phi, internal friction angle")
+    k_c: float = ranged(5.27e3, 0.0, 1e9, unit="N/m^(n+1)", doc="cohesive modulus of deformation")
+    k_phi: float = ranged(1015.04e3, 0.0, 1e10, low_open=True, unit="N/m^(n+2)",
+                          doc="frictional modulus of deformation")
+    n: float = ranged(0.8, 0.0, 2.0, low_open=True, unit="1", doc="pressure-sinkage exponent")
+    unit_weight: float = ranged(11.8701e3, 0.0, 5e4, low_open=True, unit="N/m^3", doc="gamma, unit weight of soil")
 
     @property
     def friction_angle(self) -> float:
@@ -207,11 +236,11 @@ class SoilParams(_Validated):
 
 
 @dataclass(frozen=True)
-class TractionParams(_Validated):
+class TractionParams(ValidatedParams):
     """Inputs to the motion resistance R_mSigma of eq 13 beyond compaction resistance."""
 
     PREFIX: ClassVar[str] = "traction"
 
-    grade: float = _num(0.0, -0.7, 0.7, unit="rad", doc="road grade angle, uphill positive")
-    longitudinal_acceleration: float = _num(0.0, -20.0, 20.0, unit="m/s^2", doc="wheel longitudinal acceleration")
-    steering_fraction: float = _num(0.2, 0.0, 1.0, unit="1", doc="steerability limit as a fraction of R_z,s")
+    grade: float = ranged(0.0, -0.7, 0.7, unit="rad", doc="road grade angle, uphill positive")
+    longitudinal_acceleration: float = ranged(0.0, -20.0, 20.0, unit="m/s^2", doc="wheel longitudinal acceleration")
+    steering_fraction: float = ranged(0.2, 0.0, 1.0, unit="1", doc="steerability limit as a fraction of R_z,s")

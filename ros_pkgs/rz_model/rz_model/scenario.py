@@ -21,7 +21,7 @@ from rz_model.coupling import static_normal_reaction
 from rz_model.terrain import TerrainParams, TerrainProfile, generate_terrain
 from rz_model.traction import mohr_coulomb_peak_friction
 
-__all__ = ["Scenario", "corner_scenario", "static_peak_friction", "terrain_for"]
+__all__ = ["Scenario", "corner_scenario", "static_contact_length", "static_peak_friction", "terrain_for"]
 
 
 def contact_length_on_rigid_ground(load: float, tire: TireParams, tire_stiffness: float) -> float:
@@ -47,7 +47,8 @@ class Scenario:
             raise ParameterError("speed", self.speed, "in (0, 60] m/s")
 
 
-def _static_contact_length(scenario: Scenario) -> float:
+def static_contact_length(scenario: Scenario) -> float:
+    """l_t [m] at the static load R_z,s: on the soil (eqs 6-9), or on rigid ground where the soil buries the tire."""
     static = static_normal_reaction(scenario.corner)
     try:
         return solve_sinkage(static, scenario.soil, scenario.tire, scenario.corner.tire_stiffness).contact_length
@@ -60,7 +61,7 @@ def static_peak_friction(scenario: Scenario) -> float:
     if scenario.terrain.friction_mean:
         return scenario.terrain.friction_mean
     static = static_normal_reaction(scenario.corner)
-    return mohr_coulomb_peak_friction(scenario.soil, _static_contact_length(scenario) * scenario.tire.width, static)
+    return mohr_coulomb_peak_friction(scenario.soil, static_contact_length(scenario) * scenario.tire.width, static)
 
 
 def terrain_for(scenario: Scenario, enveloped: bool = True) -> TerrainProfile:
@@ -73,7 +74,7 @@ def terrain_for(scenario: Scenario, enveloped: bool = True) -> TerrainProfile:
     profile = generate_terrain(scenario.terrain, static_peak_friction(scenario))
     if not enveloped:
         return profile
-    return profile.enveloped(scenario.tire.enveloping_length or _static_contact_length(scenario))
+    return profile.enveloped(scenario.tire.enveloping_length or static_contact_length(scenario))
 
 
 def corner_scenario(scenario: Scenario, corner: str, wheelbase: float) -> tuple[Scenario, float]:

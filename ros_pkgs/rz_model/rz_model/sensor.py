@@ -8,22 +8,22 @@ from typing import ClassVar
 import numpy as np
 
 from rz_model.errors import ParameterError
-from rz_model.params import _num, _Validated
+from rz_model.params import ValidatedParams, ranged
 
 __all__ = ["SensorParams", "TravelSensor"]
 
 
 @dataclass(frozen=True)
-class SensorParams(_Validated):
+class SensorParams(ValidatedParams):
     """Travel-sensor imperfections (an LVDT or linear potentiometer on the damper)."""
 
     PREFIX: ClassVar[str] = "sensor"
 
-    noise_std: float = _num(5e-5, 0.0, 0.01, unit="m", doc="white noise sigma_L")
-    resolution: float = _num(0.0, 0.0, 0.01, unit="m", doc="quantisation step, 0 = none (12 bit on 100 mm: 2.4e-5)")
+    noise_std: float = ranged(5e-5, 0.0, 0.01, unit="m", doc="white noise sigma_L")
+    resolution: float = ranged(0.0, 0.0, 0.01, unit="m", doc="quantisation step, 0 = none (12 bit on 100 mm: 2.4e-5)")
     seed: int = 1
 
-    def _check(self) -> None:
+    def cross_check(self) -> None:
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("sensor.seed", self.seed, "an integer >= 0")
 

@@ -28,7 +28,7 @@ from typing import ClassVar
 import numpy as np
 
 from rz_model.errors import ParameterError
-from rz_model.params import _num, _Validated
+from rz_model.params import ValidatedParams, ranged
 
 __all__ = ["ISO_8608_CLASSES", "TerrainParams", "TerrainProfile", "generate_terrain", "iso8608_psd"]
 
@@ -40,25 +40,25 @@ ISO_8608_CLASSES: dict[str, float] = {
 
 
 @dataclass(frozen=True)
-class TerrainParams(_Validated):
+class TerrainParams(ValidatedParams):
     """Roughness class, spectral shape, grid and friction statistics of a terrain."""
 
     PREFIX: ClassVar[str] = "terrain"
 
     terrain_class: str = "E"
-    reference_frequency: float = _num(0.1, 0.0, 10.0, low_open=True, unit="cycles/m", doc="n0 of ISO 8608")
-    waviness: float = _num(2.0, 0.5, 4.0, unit="1", doc="w, PSD slope exponent")
-    min_frequency: float = _num(0.05, 0.0, 100.0, low_open=True, unit="cycles/m", doc="lowest spatial frequency")
-    max_frequency: float = _num(10.0, 0.0, 1000.0, low_open=True, unit="cycles/m", doc="highest spatial frequency")
-    spacing: float = _num(0.01, 1e-4, 1.0, unit="m", doc="grid step of the generated profile")
-    length: float = _num(2000.0, 1.0, 1e7, unit="m", doc="profile length before it repeats")
+    reference_frequency: float = ranged(0.1, 0.0, 10.0, low_open=True, unit="cycles/m", doc="n0 of ISO 8608")
+    waviness: float = ranged(2.0, 0.5, 4.0, unit="1", doc="w, PSD slope exponent")
+    min_frequency: float = ranged(0.05, 0.0, 100.0, low_open=True, unit="cycles/m", doc="lowest spatial frequency")
+    max_frequency: float = ranged(10.0, 0.0, 1000.0, low_open=True, unit="cycles/m", doc="highest spatial frequency")
+    spacing: float = ranged(0.01, 1e-4, 1.0, unit="m", doc="grid step of the generated profile")
+    length: float = ranged(2000.0, 1.0, 1e7, unit="m", doc="profile length before it repeats")
     seed: int = 0
-    friction_mean: float = _num(0.0, 0.0, 3.0, unit="1",
-                                doc="mean peak friction mu_px; 0 derives it from the soil (Mohr-Coulomb)")
-    friction_variation: float = _num(0.2, 0.0, 0.95, unit="1", doc="relative half-range of mu_px")
-    friction_height_correlation: float = _num(0.8, 0.0, 1.0, unit="1", doc="rho between mu_px and height")
+    friction_mean: float = ranged(0.0, 0.0, 3.0, unit="1",
+                                  doc="mean peak friction mu_px; 0 derives it from the soil (Mohr-Coulomb)")
+    friction_variation: float = ranged(0.2, 0.0, 0.95, unit="1", doc="relative half-range of mu_px")
+    friction_height_correlation: float = ranged(0.8, 0.0, 1.0, unit="1", doc="rho between mu_px and height")
 
-    def _check(self) -> None:
+    def cross_check(self) -> None:
         if self.terrain_class not in ISO_8608_CLASSES:
             raise ParameterError("terrain.terrain_class", self.terrain_class, "one of " + ", ".join(ISO_8608_CLASSES))
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
