@@ -10,15 +10,22 @@
 
   <exec_depend>rz_cdr</exec_depend>
   <exec_depend>rz_ros</exec_depend>
+  <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
-  <!-- mcap (with zstandard) and rosbags come from PyPI through the top-level pyproject.toml;
-       no rosdep key for them was verified, so none is listed. -->
+  <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->
+  <exec_depend>python3-lz4-pip</exec_depend>
+  <exec_depend>python3-mcap-pip</exec_depend>
+  <exec_depend>python3-zstandard-pip</exec_depend>
 
-  <test_depend>python3-pytest</test_depend>
-  <test_depend>sensor_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
-  <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>sensor_msgs</test_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

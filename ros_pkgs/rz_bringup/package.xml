@@ -8,9 +8,23 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rz_model</exec_depend>
+  <exec_depend>rz_bag</exec_depend>
+  <exec_depend>rz_observer</exec_depend>
+  <exec_depend>rz_monitor</exec_depend>
+  <exec_depend>sim_publisher</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->
+  <exec_depend>python3-distributed-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
+  <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->
+  <test_depend>python3-mcap-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

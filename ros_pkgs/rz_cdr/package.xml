@@ -9,10 +9,13 @@
   <maintainer email="maintainers@rz.invalid">rz maintainers</maintainer>
   <license>Apache-2.0</license>
 
-  <test_depend>python3-pytest</test_depend>
+  <test_depend>geometry_msgs</test_depend>
   <test_depend>rclpy</test_depend>
   <test_depend>sensor_msgs</test_depend>
-  <test_depend>geometry_msgs</test_depend>
+  <test_depend>python3-hypothesis</test_depend>
+  <test_depend>python3-numpy</test_depend>
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>
