@@ -4,7 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from project_imports import REPO, find_cycles, import_graph, private_uses, project_modules
+from project_imports import REPO, Module, find_cycles, import_graph, is_ros, package_dirs, private_uses, project_modules
+
+# The dependency picture of the README: imports go only to a lower layer, never sideways or up.
+LAYERS = {
+    "rz_model": 0, "rz_cdr": 0,  # pure: numpy / stdlib, no ROS
+    "rz_ros": 1,  # the rclpy glue
+    "rz_bag": 2, "rz_observer": 2, "rz_monitor": 2, "sim_publisher": 2,  # nodes (rz_bag: also the offline reader)
+    "rz_bringup": 3,  # the `rz` command, launch files
+}
 
 
 def test_cycle_finder_finds_cycles_and_only_cycles() -> None:
@@ -59,3 +67,55 @@ def test_no_module_takes_a_private_name_from_another() -> None:
              for name, path in sorted(files.items()) for line, what in private_uses(path, name)]
     assert not found, "private names used across modules (make them public, with a docstring and in __all__):\n" \
         + "\n".join(found)
+
+
+def test_every_package_has_a_layer() -> None:
+    assert set(LAYERS) == set(package_dirs())
+
+
+def test_imports_go_only_to_lower_layers() -> None:
+    """rz_model and rz_cdr import no other rz package; nodes import neither each other nor rz_bringup."""
+    wrong = [f"{ref.where()}: {module.package} (layer {LAYERS[module.package]}) imports {ref.target} "
+             f"(layer {LAYERS[ref.top]})"
+             for module in project_modules().values() for ref in module.imports
+             if ref.top in LAYERS and ref.top != module.package and LAYERS[ref.top] >= LAYERS[module.package]]
+    assert not wrong, "imports against the layers:\n" + "\n".join(wrong)
+
+
+def test_nothing_below_rz_bringup_imports_it() -> None:
+    wrong = [ref.where() for module in project_modules().values() if module.package != "rz_bringup"
+             for ref in module.imports if ref.top == "rz_bringup"]
+    assert not wrong, wrong
+
+
+def test_the_pure_packages_import_no_ros() -> None:
+    """rz_model and rz_cdr: no rclpy, no message package, nothing from a ROS wheel; not even for types."""
+    wrong = [f"{ref.where()} imports {ref.target}" for module in project_modules().values()
+             if module.package in ("rz_model", "rz_cdr") for ref in module.imports if is_ros(ref.target)]
+    assert not wrong, wrong
+
+
+def _reaches_ros(modules: dict[str, Module]) -> set[str]:
+    """Modules that import ROS (or rz_ros), directly or through other project modules, by any import."""
+    graph = import_graph(modules)
+    direct = {name for name, m in modules.items() if any(is_ros(r.target) or r.top == "rz_ros" for r in m.imports)}
+    reaching, changed = set(direct), True
+    while changed:
+        changed = False
+        for name, targets in graph.items():
+            if name not in reaching and reaching & set(targets):
+                reaching.add(name)
+                changed = True
+    return reaching
+
+
+def test_rz_bags_offline_modules_need_neither_rclpy_nor_rz_ros() -> None:
+    """Only the nodes (``*_node``) and their rclpy conversions (``endpoints``) reach rclpy; the reader,
+    writer, columns, repair, ... stay usable without ROS, as ``rz analyze`` and ``rz bag repair`` use them."""
+    modules = project_modules()
+    bag = {name for name, m in modules.items() if m.package == "rz_bag"}
+    online = {name for name in bag if name.endswith("_node") or name == "rz_bag.endpoints"}
+    assert len(online) >= 3 and len(bag - online) >= 8
+    reaching = _reaches_ros(modules) & bag
+    assert reaching - online == set(), f"offline rz_bag modules that reach rclpy or rz_ros: {sorted(reaching - online)}"
+    assert online <= reaching  # the split is real: the node side does need ROS
