@@ -1,14 +1,30 @@
-"""The YAML launch subset: every construct, and every way a file is rejected."""
+"""The YAML launch subset: the shipped files parsed and run, every construct, every refusal."""
 
 from __future__ import annotations
 
 import json
+import math
 import textwrap
+import time
 from pathlib import Path
 
 import pytest
+import rclpy
+import yaml
+from geometry_msgs.msg import WrenchStamped
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
 
+from graph_helpers import ros_env
 from rz_bringup.launch_yaml import LaunchError, NodeSpec, parse_launch
+from rz_bringup.packages import find_package_share
+from rz_bringup.processes import ProcessGroup
+from rz_model.coupling import static_normal_reaction
+from rz_model.params import CornerParams
+from rz_ros.qos import SAMPLE_QOS
+
+LAUNCH = find_package_share("rz_bringup") / "launch"
+DEFAULT_PARAMS = find_package_share("rz_bringup") / "config" / "default.yaml"
 
 
 @pytest.fixture
@@ -29,368 +45,249 @@ def write(path: Path, text: str) -> Path:
     return path
 
 
-def parse(path: Path, share, arguments: dict[str, str] | None = None,
-          environ: dict[str, str] | None = None) -> list[NodeSpec]:
-    return parse_launch(path, arguments or {}, share, environ=environ or {})
-
-
-def error(path: Path, share, arguments: dict[str, str] | None = None,
-          environ: dict[str, str] | None = None) -> str:
+def error(path: Path, share, arguments: dict[str, str] | None = None) -> str:
     with pytest.raises(LaunchError) as err:
-        parse(path, share, arguments, environ)
+        parse_launch(path, arguments or {}, share)
     return str(err.value)
 
 
-# --------------------------------------------------------------------------- the reference example
+# --------------------------------------------------------------------------- the shipped files
 
 
-def test_research_example_parses_to_exact_specs(tmp_path: Path, share) -> None:
-    params = write(tmp_path / "share" / "my_pkg" / "config" / "params.yaml", "/**:\n  ros__parameters: {}\n")
-    launch = write(tmp_path / "example.launch.yaml", """\
-        launch:
-        - arg:
-            name: "robot_ns"
-            default: "robot1"
-        - arg:
-            name: "params_file"
-            default: "$(find-pkg-share my_pkg)/config/params.yaml"
-        - let:
-            name: "rate"
-            value: "50.0"
-
-        - node:
-            pkg: "my_pkg"
-            exec: "recorder"
-            name: "recorder"
-            namespace: "$(var robot_ns)"
-            output: "screen"
-            args: "--verbose"
-            ros_args: "--log-level info"
-            param:
-            - from: "$(var params_file)"
-            - name: "rate_hz"
-              value: "$(var rate)"
-            - name: "topics"
-              value: ["/joint_states", "/diagnostics"]
-            remap:
-            - from: "input"
-              to: "/joint_states"
-
-        - group:
-          - push-ros-namespace:
-              namespace: "$(var robot_ns)/sim"
-          - node:
-              pkg: "turtlesim"
-              exec: "turtlesim_node"
-              name: "sim"
-              param:
-              - name: "background_r"
-                value: 0
-        """)
-    assert parse(launch, share) == [
-        NodeSpec(
-            pkg="my_pkg", executable="recorder", name="recorder", namespace="/robot1",
-            args=("--verbose",), params_files=(params,),
-            params={"rate_hz": 50.0, "topics": ["/joint_states", "/diagnostics"]},
-            remaps=(("input", "/joint_states"),), ros_args=("--log-level", "info"), output="screen",
-        ),
-        NodeSpec(pkg="turtlesim", executable="turtlesim_node", name="sim", namespace="/robot1/sim",
-                 params={"background_r": 0}),
+def test_graph_launch_file_gives_the_nodes_rz_graph_starts(tmp_path: Path) -> None:
+    params = write(tmp_path / "params.yaml", "/**:\n  ros__parameters: {}\n")
+    topics = ["/fl/normal_reaction", "/fr/normal_reaction", "/diagnostics"]
+    specs = parse_launch(LAUNCH / "graph.launch.yaml", {
+        "bag": "/tmp/drive", "params_file": str(params), "record_topics": json.dumps(topics),
+        "corners": "fl,fr", "max_bag_size": "65536", "max_bag_duration": "2.5"}, find_package_share)
+    corners = ("--corners", "fl,fr")
+    wait_for = ["suspension/travel:2", "ground_truth/normal_reaction:1", "ground_truth/state:1", "peak_friction:2",
+                "normal_reaction:2", "margins:1", "limits:1"]
+    assert specs == [
+        NodeSpec("rz_monitor", "monitor", name="monitor", args=corners, params_files=(params,), output="screen"),
+        NodeSpec("rz_observer", "observer", name="observer", args=corners, params_files=(params,), output="screen"),
+        NodeSpec("sim_publisher", "corner_sim", name="corner_sim", args=corners, params_files=(params,),
+                 params={"wait_for": wait_for}, output="screen"),
+        NodeSpec("rz_bag", "recorder", name="recorder", params_files=(params,), output="screen",
+                 params={"output": "/tmp/drive", "topics": topics, "max_bag_size": 65536, "max_bag_duration": 2.5}),
     ]
-    assert type(parse(launch, share)[0].params["rate_hz"]) is float
+    assert type(specs[3].params["max_bag_size"]) is int and type(specs[3].params["max_bag_duration"]) is float
+    defaults = parse_launch(LAUNCH / "graph.launch.yaml", {}, find_package_share)
+    assert defaults[0].args == ("--corners", "fl") and defaults[0].params_files == (DEFAULT_PARAMS,)
+    assert defaults[3].params["output"] == "rz_bag" and defaults[3].params["max_bag_size"] == 0
 
 
-def test_minimal_node_has_defaults_and_fqn(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", "launch:\n- node: {pkg: p, exec: e}\n")
-    [spec] = parse(launch, share)
+def test_corner_launch_file_puts_the_three_nodes_in_the_corner_namespace() -> None:
+    wait_for = {"wait_for": ["suspension/travel:1", "peak_friction:1", "normal_reaction:1"]}
+    assert parse_launch(LAUNCH / "corner.launch.yaml", {}, find_package_share) == [
+        NodeSpec("rz_monitor", "monitor", name="monitor", namespace="/fl", params_files=(DEFAULT_PARAMS,),
+                 output="screen"),
+        NodeSpec("rz_observer", "observer", name="observer", namespace="/fl", params_files=(DEFAULT_PARAMS,),
+                 output="screen"),
+        NodeSpec("sim_publisher", "corner_sim", name="corner_sim", namespace="/fl", params_files=(DEFAULT_PARAMS,),
+                 params=wait_for, output="screen"),
+    ]
+    rear = parse_launch(LAUNCH / "corner.launch.yaml", {"corner": "rr"}, find_package_share)
+    assert [s.fqn for s in rear] == ["/rr/monitor", "/rr/observer", "/rr/corner_sim"]
+
+
+def test_corner_launch_file_runs_a_short_drive_that_publishes_r_z(tmp_path: Path) -> None:
+    seconds = 3.0
+    params = tmp_path / "params.yaml"
+    tree = yaml.safe_load(DEFAULT_PARAMS.read_text())
+    tree["/**"]["ros__parameters"]["duration"] = seconds
+    params.write_text(yaml.safe_dump(tree))
+    specs = parse_launch(LAUNCH / "corner.launch.yaml", {  # the simulator waits for this test's subscriber too
+        "params_file": str(params), "wait_for": '["suspension/travel:1", "peak_friction:1", "normal_reaction:2"]'},
+        find_package_share)
+    env = ros_env()
+    context = Context()
+    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
+    received: list[tuple[int, float]] = []
+    try:
+        node = rclpy.create_node("r_z_listener", context=context)
+        node.create_subscription(WrenchStamped, "/fl/normal_reaction", lambda m: received.append(
+            (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.wrench.force.z)), SAMPLE_QOS)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        with ProcessGroup(tmp_path / "logs", env=env) as group:
+            group.start(specs)
+            names: set[tuple[str, str]] = set()
+            deadline = time.monotonic() + 90.0
+            while time.monotonic() < deadline and (group.poll()["/fl/corner_sim"] is None or len(received) < 2800):
+                executor.spin_once(timeout_sec=0.05)
+                names |= set(node.get_node_names_and_namespaces())
+                if any(code not in (None, 0) for code in group.poll().values()):
+                    break
+            status = group.poll()
+        logs = {name: group.log_path(name).read_text(errors="replace")[-2000:] for name in group.names}  # type: ignore[union-attr]
+    finally:
+        rclpy.try_shutdown(context=context)
+    assert status == {"/fl/monitor": None, "/fl/observer": None, "/fl/corner_sim": 0}, logs
+    assert {("monitor", "/fl"), ("observer", "/fl"), ("corner_sim", "/fl")} <= names
+    samples = int(seconds * 1000)
+    assert samples - 200 <= len(received) <= samples, logs  # the estimate starts once it has settled
+    print(f"corner.launch.yaml: {len(received)} R_z samples on /fl/normal_reaction, nodes {sorted(names)}")
+    stamps = [s for s, _ in received]
+    assert stamps == sorted(set(stamps))
+    values = [v for _, v in received]
+    assert all(math.isfinite(v) for v in values)
+    assert sum(values) / len(values) == pytest.approx(static_normal_reaction(CornerParams()), rel=0.05)
+
+
+# --------------------------------------------------------------------------- every construct
+
+
+def test_every_construct_of_the_subset(tmp_path: Path, share, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    local = write(tmp_path / "local.yaml", "/**:\n  ros__parameters: {x: 1}\n")
+    shared = write(tmp_path / "share" / "demo" / "config" / "p.yaml", "/**:\n  ros__parameters: {y: 1}\n")
+    launch = write(tmp_path / "a.launch.yaml", """\
+        launch:
+        - arg: {name: corner, default: fl, description: which wheel}
+        - arg: {name: words, default: "two words"}
+        - arg: {name: rate, default: "50.0"}
+        - arg: {name: topics, default: '["/a", "/b"]'}
+        - arg: {name: given}
+        - arg: {name: config, default: $(find-pkg-share demo)/config}
+        - node:
+            pkg: p
+            exec: e
+            name: first
+            output: screen
+            args: "--corner $(var corner)   --say $(var words) pre$(var words)post"
+            param:
+            - from: local.yaml
+            - from: $(var config)/p.yaml
+            - {name: rate, value: $(var rate)}
+            - {name: topics, value: $(var topics)}
+            - {name: topic, value: /$(var corner)/travel}
+            - {name: text, value: "50.0"}
+            - {name: count, value: 5}
+            - {name: gains.kp, value: 1.5}
+            - {name: enabled, value: false}
+        - group:
+          - push-ros-namespace: {namespace: $(var corner)}
+          - node: {pkg: p, exec: a}
+          - group:
+            - push-ros-namespace: {namespace: sim/}
+            - node: {pkg: p, exec: b, name: $(var given)}
+          - group:
+            - push-ros-namespace: {namespace: /abs}
+            - node: {pkg: p, exec: c, output: log}
+          - node: {pkg: p, exec: d, output: both}
+        - node: {pkg: p, exec: e}
+        """)
+    specs = parse_launch(launch, {"given": "g", "corner": "rr"}, share)
+    assert specs[0] == NodeSpec(
+        "p", "e", name="first", output="screen", args=("--corner", "rr", "--say", "two words", "pretwo wordspost"),
+        params_files=(local, shared),
+        params={"rate": 50.0, "topics": ["/a", "/b"], "topic": "/rr/travel", "text": "50.0", "count": 5,
+                "gains.kp": 1.5, "enabled": False})
+    assert [type(v) for v in specs[0].params.values()] == [float, list, str, str, int, float, bool]
+    assert [(s.fqn, s.namespace, s.output) for s in specs[1:]] == [
+        ("/rr/a", "/rr", "log"), ("/rr/sim/g", "/rr/sim", "log"), ("/abs/c", "/abs", "log"), ("/rr/d", "/rr", "both"),
+        ("/e", None, "log")]  # a group's pushes end with the group
+
+
+def test_minimal_node_and_empty_file(tmp_path: Path, share) -> None:
+    [spec] = parse_launch(write(tmp_path / "a.launch.yaml", "launch:\n- node: {pkg: p, exec: e}\n"), {}, share)
     assert spec == NodeSpec(pkg="p", executable="e")
     assert (spec.name, spec.namespace, spec.output, spec.fqn) == (None, None, "log", "/e")
-    assert NodeSpec(pkg="p", executable="e", name="n", namespace="/fl/sim").fqn == "/fl/sim/n"
+    assert parse_launch(write(tmp_path / "b.launch.yaml", "launch: []\n"), {}, share) == []
 
 
-def test_empty_launch_list_starts_nothing(tmp_path: Path, share) -> None:
-    assert parse(write(tmp_path / "a.launch.yaml", "launch: []\n"), share) == []
-
-
-# --------------------------------------------------------------------------- arg and let
-
-
-def test_caller_arguments_override_defaults_and_reach_undeclared_vars(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - arg: {name: ns, default: fl, description: corner}
-        - node: {pkg: p, exec: e, name: $(var extra), namespace: $(var ns)}
-        """)
-    assert parse(launch, share, {"ns": "rr", "extra": "x"}) == [NodeSpec("p", "e", name="x", namespace="/rr")]
-    assert parse(launch, share, {"extra": "y"}) == [NodeSpec("p", "e", name="y", namespace="/fl")]
-
-
-def test_required_arg_without_value_is_an_error_naming_it(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - arg: {name: corner, description: which wheel}
-        - node: {pkg: p, exec: e, name: $(var corner)}
-        """)
-    assert error(launch, share, {"other": "1"}) == (
-        f"{launch}: launch[0].arg: missing required argument 'corner' (description: 'which wheel'), given: [other]")
-    assert parse(launch, share, {"corner": "fl"}) == [NodeSpec("p", "e", name="fl")]
-
-
-def test_required_arg_inside_conditional_group_fails_only_when_unset(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - let: {name: corner, value: fl}
-        - group:
-            if: "true"
-            children:
-            - arg: {name: corner}
-            - arg: {name: side}
-        """)
-    assert error(launch, share) == (
-        f"{launch}: launch[1].group[1].arg: required argument 'side' (description: 'no description given') "
-        "was not provided")
-
-
-def test_let_sets_and_overrides_configurations_in_order(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - arg: {name: a, default: one}
-        - let: {name: b, value: "$(var a)-two"}
-        - let: {name: a, value: three}
-        - node: {pkg: p, exec: e, name: n, args: "$(var a) $(var b)"}
-        """)
-    assert parse(launch, share) == [NodeSpec("p", "e", name="n", args=("three", "one-two"))]
-
-
-def test_arg_default_does_not_replace_an_existing_value(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - let: {name: a, value: set}
-        - arg: {name: a, default: default}
-        - node: {pkg: p, exec: e, name: $(var a)}
-        """)
-    assert parse(launch, share) == [NodeSpec("p", "e", name="set")]
-
-
-# --------------------------------------------------------------------------- substitutions
-
-
-def test_substitutions_nest_and_concatenate(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "dir" / "a.launch.yaml", """\
-        launch:
-        - let: {name: which, value: inner}
-        - let: {name: inner, value: deep}
-        - node:
-            pkg: p
-            exec: e
-            args: >-
-              a$(var which)b$(env HOME_X)c
-              $(var $(var which))
-              $(env MISSING fallback)
-              $(env MISSING 'two words')
-              $(var unset "dflt $(var which)")
-              \\$(dirname)
-              $(find-pkg-share demo)/config
-              $(dirname)
-        """)
-    [spec] = parse(launch, share, environ={"HOME_X": "H"})
-    assert spec.args == ("ainnerbHc", "deep", "fallback", "two words", "dflt inner", "$(dirname)",
-                         f"{tmp_path}/share/demo/config", str(tmp_path / "dir"))
-
-
-def test_missing_var_and_env_are_errors(tmp_path: Path, share) -> None:
-    var = write(tmp_path / "var.launch.yaml",
-                "launch:\n- let: {name: a, value: x}\n- node: {pkg: p, exec: $(var nope)}\n")
-    assert error(var, share) == (
-        f"{var}: launch[1].node: $(var nope): launch configuration 'nope' does not exist; set here: a")
-    env = write(tmp_path / "env.launch.yaml", "launch:\n- node: {pkg: p, exec: $(env NOPE)}\n")
-    assert error(env, share) == (
-        f"{env}: launch[0].node: $(env NOPE): environment variable 'NOPE' is not set and has no default")
-
-
-def test_unknown_package_is_reported_where_used(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", "launch:\n- node: {pkg: p, exec: $(find-pkg-share missing_pkg)}\n")
-    assert error(launch, share) == (
-        f"{launch}: launch[0].node: $(find-pkg-share missing_pkg): package 'missing_pkg' not found")
+# --------------------------------------------------------------------------- refusals
 
 
 @pytest.mark.parametrize(
-    ("text", "message"),
+    ("body", "where", "message"),
     [
-        ("$(anon x)", "in '$(anon x)': unsupported substitution '$(anon ...)'; supported: $(var ...), $(env ...), "
-                      "$(find-pkg-share ...), $(dirname ...)"),
-        ("$(find-pkg-share)", "in '$(find-pkg-share)': '$(find-pkg-share)' takes 1 argument(s), got 0"),
-        ("$(var a b c)", "in '$(var a b c)': '$(var)' takes 1 or 2 argument(s), got 3"),
-        ("$(dirname x)", "in '$(dirname x)': '$(dirname)' takes 0 argument(s), got 1"),
-        ("cost $5", "in 'cost $5' at column 5: '$' must start a substitution '$(...)' or be escaped as '\\$'"),
-        ("$(var", "in '$(var' at column 5: expected ')' closing '$(var' opened at column 0 "
-                  "(arguments are separated by single spaces)"),
-        ("$(var  a)", "in '$(var  a)' at column 6: empty substitution argument"),
-        ("$(env X 'a b)", "in \"$(env X 'a b)\" at column 13: unterminated ' quote opened at column 8"),
-        ("$(var a(b)", "in '$(var a(b)' at column 7: unexpected '(' in a substitution argument; "
-                       "quote the argument or escape it with '\\'"),
-        ("$(1x)", "in '$(1x)' at column 2: expected a substitution name after '$('"),
+        # entities the shipped files do not use
+        ("- let: {name: a, value: b}", "launch[0].let",
+         "unsupported entity 'let'; supported here: arg, group, node, push-ros-namespace"),
+        ("- include: {file: x.launch.yaml}", "launch[0].include",
+         "unsupported entity 'include'; supported here: arg, group, node, push-ros-namespace"),
+        ("- executable: {cmd: ls}", "launch[0].executable",
+         "unsupported entity 'executable'; supported here: arg, group, node, push-ros-namespace"),
+        ("- push_ros_namespace: {namespace: a}", "launch[0].push_ros_namespace",
+         "unsupported entity 'push_ros_namespace'; supported here: arg, group, node, push-ros-namespace"),
+        ("- group: [arg: {name: a, default: b}]", "launch[0].group[0].arg",
+         "unsupported entity 'arg' ('arg' only at the top level); supported here: group, node, push-ros-namespace"),
+        ("- group: {if: 'true', children: []}", "launch[0].group",
+         "expected a list of entities, got dict {'if': 'true', 'children': []}"),
+        # keys
+        ("- node: {pkg: p, exec: e, if: 'true'}", "launch[0].node",
+         "unknown key(s) 'if'; allowed keys: args, exec, name, output, param, pkg"),
+        ("- node: {pkg: p, exec: e, namespace: a, remap: [], ros_args: x, unless: 'false'}", "launch[0].node",
+         "unknown key(s) 'namespace', 'remap', 'ros_args', 'unless'; allowed keys: args, exec, name, output, param, "
+         "pkg"),
+        ("- arg: {name: a, default: b, choices: [b]}", "launch[0].arg",
+         "unknown key(s) 'choices'; allowed keys: default, description, name"),
+        ("- push-ros-namespace: {ns: a}", "launch[0].push-ros-namespace",
+         "unknown key(s) 'ns'; allowed keys: namespace"),
+        ("- node: {pkg: p}", "launch[0].node", "missing required key 'exec'"),
+        ("- node: {exec: e}", "launch[0].node", "missing required key 'pkg'"),
+        ("- node: [pkg, p]", "launch[0].node", "expected a mapping of attributes, got list ['pkg', 'p']"),
+        ("- arg: {name: rate, default: 5}", "launch[0].arg",
+         "attribute 'default' must be a string, got int 5; quote it in the YAML, e.g. default: \"5\""),
+        ("- arg: {name: a, default: x}\n- arg: {name: a, default: y}", "launch[1].arg",
+         "argument 'a' is declared twice"),
+        ("- {node: {pkg: p, exec: e}, arg: {name: a}}", "launch[0]",
+         "each entity must be a mapping with exactly one key (its type), "
+         "got {'node': {'pkg': 'p', 'exec': 'e'}, 'arg': {'name': 'a'}}"),
+        # substitutions
+        ("- node: {pkg: p, exec: $(env HOME)}", "launch[0].node",
+         "in '$(env HOME)': unsupported substitution '$(env HOME)'; supported: $(var NAME), $(find-pkg-share PKG)"),
+        ("- node: {pkg: p, exec: $(dirname)/x}", "launch[0].node",
+         "in '$(dirname)/x': unsupported substitution '$(dirname)'; supported: $(var NAME), $(find-pkg-share PKG)"),
+        ("- arg: {name: a, default: $(var b c)}", "launch[0].arg",
+         "in '$(var b c)': unsupported substitution '$(var b c)'; supported: $(var NAME), $(find-pkg-share PKG)"),
+        ("- arg: {name: a, default: x}\n- node: {pkg: p, exec: $(var $(var a))}", "launch[1].node",
+         "in '$(var $(var a))': '$' outside a substitution, or a nested substitution; "
+         "supported: $(var NAME), $(find-pkg-share PKG)"),
+        ("- node: {pkg: p, exec: cost $5}", "launch[0].node",
+         "in 'cost $5': '$' outside a substitution, or a nested substitution; "
+         "supported: $(var NAME), $(find-pkg-share PKG)"),
+        ("- node: {pkg: p, exec: $(var nope)}", "launch[0].node",
+         "$(var nope): no argument 'nope' is declared above; declared: none"),
+        ("- node: {pkg: p, exec: $(var late)}\n- arg: {name: late, default: x}", "launch[0].node",
+         "$(var late): no argument 'late' is declared above; declared: none"),
+        ("- node: {pkg: p, exec: $(find-pkg-share missing_pkg)}", "launch[0].node",
+         "$(find-pkg-share missing_pkg): package 'missing_pkg' not found"),
+        # node attributes
+        ("- node: {pkg: p, exec: e, output: own_log}", "launch[0].node",
+         "output 'own_log' is not supported; allowed: screen, log, both"),
+        ("- node: {pkg: p, exec: e, name: 1bad}", "launch[0].node",
+         "invalid node name '1bad': letters, digits and '_', not starting with a digit"),
+        ("- push-ros-namespace: {namespace: a//b}", "launch[0].push-ros-namespace",
+         "invalid namespace '/a//b': tokens separated by single '/', each of letters, digits and '_' not starting "
+         "with a digit, at most 255 characters"),
+        ("- node: {pkg: p, exec: e, args: \"--msg 'hello world'\"}", "launch[0].node",
+         "args \"--msg 'hello world'\": quotes and backslashes are not supported; words are separated by spaces"),
+        ("- node: {pkg: p, exec: e, args: [a, b]}", "launch[0].node",
+         "attribute 'args' must be a string, got list ['a', 'b']; quote it in the YAML, e.g. args: \"['a', 'b']\""),
+        # parameters
+        ("- node: {pkg: p, exec: e, param: []}", "launch[0].node",
+         "'param' must be a non-empty list of mappings, got []"),
+        ("- node: {pkg: p, exec: e, param: [{name: x, value: [1, 2]}]}", "launch[0].node.param[0]",
+         "parameter 'x': a value must be a string, integer, float or boolean (a list only through a substitution), "
+         "got list [1, 2]"),
+        ("- node: {pkg: p, exec: e, param: [{name: x, param: [{name: y, value: 1}]}]}", "launch[0].node.param[0]",
+         "unknown key(s) 'param'; allowed keys: name, value"),
+        ("- node: {pkg: p, exec: e, param: [{name: x}]}", "launch[0].node.param[0]", "missing required key 'value'"),
+        ("- node: {pkg: p, exec: e, param: [{name: a..b, value: 1}]}", "launch[0].node.param[0]",
+         "invalid parameter name 'a..b'"),
+        ("- node: {pkg: p, exec: e, param: [{from: f.yaml, allow_substs: 'true'}]}", "launch[0].node.param[0]",
+         "unknown key(s) 'allow_substs'; allowed keys: from"),
+        ("- node: {pkg: p, exec: e, param: [{name: x, value: 1}, {from: f.yaml}]}", "launch[0].node.param[1]",
+         "a parameter file after a name/value parameter; write the files first"),
     ],
 )
-def test_bad_substitution_syntax(tmp_path: Path, share, text: str, message: str) -> None:
-    launch = tmp_path / "a.launch.yaml"
-    launch.write_text(f"launch:\n- let: {{name: x, value: {json.dumps(text)}}}\n")
-    assert error(launch, share) == f"{launch}: launch[0].let: {message}"
-
-
-# --------------------------------------------------------------------------- node attributes
-
-
-def test_args_split_like_launch_keeping_substitutions_whole(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - let: {name: two, value: "a b"}
-        - node:
-            pkg: p
-            exec: e
-            args: "--name $(var two) --msg 'hello world' pre$(var two)post"
-            ros_args: "--log-level   debug"
-        """)
-    [spec] = parse(launch, share)
-    assert spec.args == ("--name", "a b", "--msg", "hello world", "prea bpost")
-    assert spec.ros_args == ("--log-level", "debug")
-
-
-def test_remaps_keep_order_and_substitute(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - arg: {name: corner, default: fl}
-        - node:
-            pkg: p
-            exec: e
-            remap:
-            - {from: travel, to: /$(var corner)/travel}
-            - {from: /diagnostics, to: diag}
-        """)
-    [spec] = parse(launch, share)
-    assert spec.remaps == (("travel", "/fl/travel"), ("/diagnostics", "diag"))
-
-
-@pytest.mark.parametrize("output", ["screen", "log", "both"])
-def test_output_values(tmp_path: Path, share, output: str) -> None:
-    launch = write(tmp_path / "a.launch.yaml", f"launch:\n- node: {{pkg: p, exec: e, output: {output}}}\n")
-    assert parse(launch, share)[0].output == output
-
-
-def test_invalid_output_name_and_namespace(tmp_path: Path, share) -> None:
-    out = write(tmp_path / "o.launch.yaml", "launch:\n- node: {pkg: p, exec: e, output: own_log}\n")
-    assert error(out, share) == f"{out}: launch[0].node: output 'own_log' is not supported; allowed: screen, log, both"
-    name = write(tmp_path / "n.launch.yaml", "launch:\n- node: {pkg: p, exec: e, name: 1bad}\n")
-    assert error(name, share) == (
-        f"{name}: launch[0].node: invalid node name '1bad': letters, digits and '_', not starting with a digit")
-    ns = write(tmp_path / "s.launch.yaml", "launch:\n- node: {pkg: p, exec: e, namespace: a//b}\n")
-    assert error(ns, share) == (
-        f"{ns}: launch[0].node: invalid namespace '/a//b': tokens separated by single '/', each of letters, "
-        "digits and '_' not starting with a digit, at most 255 characters")
-
-
-# --------------------------------------------------------------------------- parameters
-
-
-def test_param_values_keep_yaml_types_and_substitutions_are_inferred(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - let: {name: rate, value: "50.0"}
-        - let: {name: flag, value: "true"}
-        - let: {name: pair, value: "[a, b]"}
-        - let: {name: count, value: "7"}
-        - let: {name: word, value: "fl"}
-        - node:
-            pkg: p
-            exec: e
-            param:
-            - {name: literal_str, value: "50.0"}
-            - {name: literal_list_text, value: "[a, b]"}
-            - {name: int, value: 5}
-            - {name: float, value: 2.5}
-            - {name: bool, value: false}
-            - {name: floats, value: [1.0, 2.0]}
-            - {name: rate, value: $(var rate)}
-            - {name: flag, value: $(var flag)}
-            - {name: pair, value: $(var pair)}
-            - {name: count, value: $(var count)}
-            - {name: word, value: $(var word)}
-            - {name: topic, value: /$(var word)/travel}
-            - {name: mixed_items, value: ["$(var count)", 8]}
-        """)
-    [spec] = parse(launch, share)
-    assert spec.params == {
-        "literal_str": "50.0", "literal_list_text": "[a, b]", "int": 5, "float": 2.5, "bool": False,
-        "floats": [1.0, 2.0], "rate": 50.0, "flag": True, "pair": ["a", "b"], "count": 7, "word": "fl",
-        "topic": "/fl/travel", "mixed_items": [7, 8],
-    }
-    assert {name: type(value) for name, value in spec.params.items()} == {
-        "literal_str": str, "literal_list_text": str, "int": int, "float": float, "bool": bool, "floats": list,
-        "rate": float, "flag": bool, "pair": list, "count": int, "word": str, "topic": str, "mixed_items": list,
-    }
-
-
-def test_nested_params_become_dotted_names_and_later_wins(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - let: {name: group, value: gains}
-        - node:
-            pkg: p
-            exec: e
-            param:
-            - name: $(var group)
-              param:
-              - {name: kp, value: 1.5}
-              - name: inner
-                param: [{name: ki, value: 2}]
-            - {name: gains.kp, value: 3.0}
-        """)
-    assert parse(launch, share)[0].params == {"gains.kp": 3.0, "gains.inner.ki": 2}
-
-
-def test_param_files_resolve_against_cwd_and_must_exist(tmp_path: Path, share, monkeypatch) -> None:
-    monkeypatch.chdir(tmp_path)
-    write(tmp_path / "config" / "a.yaml", "/**:\n  ros__parameters: {x: 1}\n")
-    write(tmp_path / "share" / "demo" / "b.yaml", "/**:\n  ros__parameters: {y: 1}\n")
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - node:
-            pkg: p
-            exec: e
-            param:
-            - from: config/a.yaml
-            - from: $(find-pkg-share demo)/b.yaml
-        """)
-    assert parse(launch, share)[0].params_files == (tmp_path / "config" / "a.yaml", tmp_path / "share/demo/b.yaml")
-    missing = write(tmp_path / "m.launch.yaml", "launch:\n- node: {pkg: p, exec: e, param: [{from: nope.yaml}]}\n")
-    assert error(missing, share) == (
-        f"{missing}: launch[0].node.param[0]: parameter file '{tmp_path / 'nope.yaml'}' does not exist")
-
-
-@pytest.mark.parametrize(
-    ("param", "where", "message"),
-    [
-        ("{name: x, value: [1, 2.5]}", "param[0]",
-         "list param values must be uniform, got a mix of float, int: [1, 2.5]"),
-        ("{name: x, value: [true, 1]}", "param[0]", "list param values must be uniform, got a mix of bool, int: "
-                                                    "[True, 1]"),
-        ("{name: x, value: []}", "param[0]", "a param value cannot be an empty list (ROS cannot tell its type)"),
-        ("{name: x, value: {a: 1}}", "param[0]",
-         "a param value must be a string, integer, float, boolean or a list of them, got dict {'a': 1}"),
-        ("{name: x}", "param[0]", "a named param needs exactly one of 'value' or nested 'param'"),
-        ("{name: x, value: 1, param: [{name: y, value: 2}]}", "param[0]",
-         "a named param needs exactly one of 'value' or nested 'param'"),
-        ("{name: x, from: f.yaml}", "param[0]", "'name' and 'from' are mutually exclusive in a param"),
-        ("{from: f.yaml, allow_substs: true}", "param[0]", "unknown key(s) 'allow_substs'; allowed keys: from"),
-        ("{value: 1}", "param[0]", "a param needs 'name' (with 'value' or nested 'param') or 'from', got {'value': 1}"),
-        ("{name: x, value: 1, type: int}", "param[0]", "unknown key(s) 'type'; allowed keys: name, param, value"),
-        ("{name: x, param: [{from: f.yaml}]}", "param[0].param[0]",
-         "unknown key(s) 'from'; allowed keys: name, param, value"),
-    ],
-)
-def test_invalid_params(tmp_path: Path, share, param: str, where: str, message: str) -> None:
-    launch = write(tmp_path / "a.launch.yaml", f"launch:\n- node: {{pkg: p, exec: e, param: [{param}]}}\n")
-    assert error(launch, share) == f"{launch}: launch[0].node.{where}: {message}"
+def test_refusals_name_the_file_the_entity_and_what_is_allowed(tmp_path: Path, share, body: str, where: str,
+                                                                message: str) -> None:
+    launch = write(tmp_path / "a.launch.yaml", f"launch:\n{body}\n")
+    assert error(launch, share) == f"{launch}: {where}: {message}"
 
 
 @pytest.mark.parametrize(
@@ -403,10 +300,10 @@ def test_invalid_params(tmp_path: Path, share, param: str, where: str, message: 
         ("[a", "is not valid YAML"),
     ],
 )
-def test_substituted_values_must_infer_to_a_ros_type(tmp_path: Path, share, value: str, message: str) -> None:
+def test_substituted_values_must_type_as_a_ros_parameter(tmp_path: Path, share, value: str, message: str) -> None:
     launch = write(tmp_path / "a.launch.yaml", f"""\
         launch:
-        - let: {{name: v, value: {json.dumps(value)}}}
+        - arg: {{name: v, default: {json.dumps(value)}}}
         - node: {{pkg: p, exec: e, param: [{{name: x, value: $(var v)}}]}}
         """)
     text = error(launch, share)
@@ -414,249 +311,26 @@ def test_substituted_values_must_infer_to_a_ros_type(tmp_path: Path, share, valu
     assert message in text
 
 
-# --------------------------------------------------------------------------- groups and namespaces
-
-
-def test_group_scopes_lets_args_and_namespace(tmp_path: Path, share) -> None:
+def test_arguments_from_the_caller(tmp_path: Path, share) -> None:
     launch = write(tmp_path / "a.launch.yaml", """\
         launch:
-        - let: {name: side, value: left}
-        - group:
-          - let: {name: side, value: right}
-          - arg: {name: inner, default: only_here}
-          - push-ros-namespace: {namespace: fl}
-          - node: {pkg: p, exec: e, name: $(var side)_$(var inner)}
-        - node: {pkg: p, exec: e, name: $(var side)}
-        - node: {pkg: p, exec: e, name: x, args: $(var inner)}
+        - arg: {name: corner, description: which wheel}
+        - node: {pkg: p, exec: e, name: $(var corner)}
         """)
-    with pytest.raises(LaunchError) as err:
-        parse(launch, share)
-    assert str(err.value) == (
-        f"{launch}: launch[3].node: $(var inner): launch configuration 'inner' does not exist; set here: side")
-    launch.write_text(launch.read_text().rsplit("- node: {pkg: p, exec: e, name: x", 1)[0])
-    assert parse(launch, share) == [NodeSpec("p", "e", name="right_only_here", namespace="/fl"),
-                                    NodeSpec("p", "e", name="left")]
+    assert parse_launch(launch, {"corner": "fl"}, share) == [NodeSpec("p", "e", name="fl")]
+    assert error(launch, share, {"other": "1"}) == (
+        f"{launch}: launch[0].arg: missing required argument 'corner' (description: 'which wheel'), given: [other]")
+    assert error(launch, share, {"corner": "fl", "cornr": "fr"}) == (
+        f"{launch}: launch argument(s) 'cornr' not declared by the file; declared: corner")
+    with pytest.raises(LaunchError, match=r"^launch argument 'rate' must be a string, got int 5$"):
+        parse_launch(launch, {"rate": 5}, share)  # type: ignore[dict-item]
 
 
-def test_nested_groups_compose_namespaces(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - group:
-          - push-ros-namespace: {namespace: /fl}
-          - node: {pkg: p, exec: a}
-          - node: {pkg: p, exec: b, namespace: rel}
-          - node: {pkg: p, exec: c, namespace: /abs}
-          - group:
-            - push_ros_namespace: {namespace: sim}
-            - node: {pkg: p, exec: d}
-            - group:
-              - push-ros-namespace: {namespace: /other}
-              - node: {pkg: p, exec: e}
-          - node: {pkg: p, exec: f}
-        - group:
-          - push-ros-namespace: {namespace: /}
-          - push-ros-namespace: {namespace: top/}
-          - node: {pkg: p, exec: g}
-        - node: {pkg: p, exec: h, namespace: plain}
-        """)
-    assert [(s.executable, s.namespace) for s in parse(launch, share)] == [
-        ("a", "/fl"), ("b", "/fl/rel"), ("c", "/abs"), ("d", "/fl/sim"), ("e", "/other"), ("f", "/fl"),
-        ("g", "/top"), ("h", "/plain"),
-    ]
-
-
-def test_push_ros_namespace_outside_a_group_stays_set(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - push-ros-namespace: {namespace: fl}
-        - node: {pkg: p, exec: e, args: $(var ros_namespace)}
-        """)
-    assert parse(launch, share) == [NodeSpec("p", "e", namespace="/fl", args=("/fl",))]
-
-
-def test_group_mapping_form_needs_children(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", "launch:\n- group: {if: 'true'}\n")
-    assert error(launch, share) == (
-        f"{launch}: launch[0].group: a group is a list of entities, or a mapping with 'children' (and 'if'/'unless')")
-    scoped = write(tmp_path / "s.launch.yaml", "launch:\n- group: {scoped: 'false', children: []}\n")
-    assert error(scoped, share) == (
-        f"{scoped}: launch[0].group: unknown key(s) 'scoped'; allowed keys: children, if, unless")
-
-
-# --------------------------------------------------------------------------- include
-
-
-def test_include_passes_args_and_contributes_nodes_in_order(tmp_path: Path, share) -> None:
-    write(tmp_path / "share" / "demo" / "launch" / "corner.launch.yaml", """\
-        launch:
-        - arg: {name: corner}
-        - arg: {name: rate, default: "100"}
-        - node:
-            pkg: p
-            exec: sim
-            name: sim_$(var corner)
-            param: [{name: rate_hz, value: $(var rate)}]
-        """)
-    launch = write(tmp_path / "top.launch.yaml", """\
-        launch:
-        - node: {pkg: p, exec: first}
-        - group:
-          - push-ros-namespace: {namespace: fl}
-          - include:
-              file: $(find-pkg-share demo)/launch/corner.launch.yaml
-              arg: [{name: corner, value: fl}, {name: rate, value: "50.0"}]
-        - include:
-            file: $(find-pkg-share demo)/launch/corner.launch.yaml
-            arg: [{name: corner, value: rr}]
-        - node: {pkg: p, exec: last}
-        """)
-    assert parse(launch, share) == [
-        NodeSpec("p", "first"),
-        NodeSpec("p", "sim", name="sim_fl", namespace="/fl", params={"rate_hz": 50.0}),
-        NodeSpec("p", "sim", name="sim_rr", params={"rate_hz": 100}),
-        NodeSpec("p", "last"),
-    ]
-
-
-def test_included_file_requires_its_args_from_the_include(tmp_path: Path, share) -> None:
-    inner = write(tmp_path / "inner.launch.yaml", "launch:\n- arg: {name: corner}\n")
-    launch = write(tmp_path / "top.launch.yaml", """\
-        launch:
-        - let: {name: corner, value: fl}
-        - include: {file: $(dirname)/inner.launch.yaml}
-        """)
-    assert error(launch, share) == (
-        f"{inner}: launch[0].arg: missing required argument 'corner' (description: 'no description given'), given: []")
-
-
-def test_include_is_not_scoped_like_ros2_launch(tmp_path: Path, share) -> None:
-    write(tmp_path / "inner.launch.yaml", """\
-        launch:
-        - let: {name: from_inner, value: leaked}
-        - push-ros-namespace: {namespace: inner_ns}
-        """)
-    launch = write(tmp_path / "top.launch.yaml", """\
-        launch:
-        - include: {file: $(dirname)/inner.launch.yaml, arg: [{name: given, value: too}]}
-        - node: {pkg: p, exec: e, args: $(var from_inner) $(var given)}
-        """)
-    assert parse(launch, share) == [NodeSpec("p", "e", namespace="/inner_ns", args=("leaked", "too"))]
-
-
-def test_relative_include_is_relative_to_cwd(tmp_path: Path, share, monkeypatch) -> None:
-    write(tmp_path / "sub" / "inner.launch.yaml", "launch:\n- node: {pkg: p, exec: inner}\n")
-    launch = write(tmp_path / "sub" / "top.launch.yaml", "launch:\n- include: {file: sub/inner.launch.yaml}\n")
+def test_parameter_files_must_exist(tmp_path: Path, share, monkeypatch) -> None:
     monkeypatch.chdir(tmp_path)
-    assert parse(launch, share) == [NodeSpec("p", "inner")]
-    monkeypatch.chdir(tmp_path / "sub")
-    assert "cannot read the launch file" in error(launch, share)
-
-
-def test_include_errors(tmp_path: Path, share) -> None:
-    cycle = write(tmp_path / "cycle.launch.yaml", "launch:\n- include: {file: $(dirname)/cycle.launch.yaml}\n")
-    assert error(cycle, share) == f"{cycle}: launch[0].include: include cycle: {cycle} -> {cycle}"
-    python = write(tmp_path / "py.launch.yaml", "launch:\n- include: {file: $(dirname)/x.launch.py}\n")
-    assert error(python, share) == (
-        f"{python}: launch[0].include: cannot include '{tmp_path / 'x.launch.py'}': "
-        "only YAML launch files are supported")
-    bad_arg = write(tmp_path / "arg.launch.yaml", "launch:\n- include: {file: x.yaml, arg: [{name: a}]}\n")
-    assert error(bad_arg, share) == f"{bad_arg}: launch[0].include.arg[0]: missing required key 'value'"
-
-
-# --------------------------------------------------------------------------- if / unless
-
-
-def test_if_and_unless_on_node_group_include_let(tmp_path: Path, share) -> None:
-    write(tmp_path / "inner.launch.yaml", "launch:\n- node: {pkg: p, exec: included}\n")
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - arg: {name: "on", default: "True"}
-        - arg: {name: "off", default: "0"}
-        - node: {pkg: p, exec: a, if: $(var on)}
-        - node: {pkg: p, exec: b, if: $(var off)}
-        - node: {pkg: p, exec: c, unless: $(var off)}
-        - node: {pkg: p, exec: d, unless: " TRUE "}
-        - group:
-            if: "1"
-            children: [node: {pkg: p, exec: e}]
-        - group:
-            unless: $(var on)
-            children: [node: {pkg: p, exec: f}]
-        - include: {file: $(dirname)/inner.launch.yaml, if: "FALSE"}
-        - include: {file: $(dirname)/missing.launch.yaml, if: "false"}
-        - include: {file: $(dirname)/inner.launch.yaml, unless: "false"}
-        - let: {name: picked, value: yes_branch, if: $(var on)}
-        - let: {name: picked, value: no_branch, if: $(var off)}
-        - node: {pkg: p, exec: g, name: $(var picked)}
-        """)
-    assert [s.executable for s in parse(launch, share)] == ["a", "c", "e", "included", "g"]
-    assert parse(launch, share)[-1].name == "yes_branch"
-    flipped = parse(launch, share, {"on": "false", "off": "true"})
-    assert [s.executable for s in flipped] == ["b", "e", "f", "included", "g"]
-    assert flipped[-1].name == "no_branch"
-
-
-def test_condition_errors(tmp_path: Path, share) -> None:
-    word = write(tmp_path / "w.launch.yaml", "launch:\n- node: {pkg: p, exec: e, if: 'yes'}\n")
-    assert error(word, share) == (
-        f"{word}: launch[0].node: if 'yes' evaluated to 'yes'; allowed: true, false, 1, 0 (case-insensitive)")
-    both = write(tmp_path / "b.launch.yaml", "launch:\n- node: {pkg: p, exec: e, if: 'true', unless: 'true'}\n")
-    assert error(both, share) == f"{both}: launch[0].node: 'if' and 'unless' cannot be used together"
-    native = write(tmp_path / "n.launch.yaml", "launch:\n- group: {if: true, children: []}\n")
-    assert error(native, share) == (
-        f"{native}: launch[0].group: attribute 'if' must be a string, got bool True; "
-        "quote it in the YAML, e.g. if: \"True\"")
-
-
-def test_errors_in_a_disabled_branch_are_still_reported(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", """\
-        launch:
-        - group:
-            if: "false"
-            children:
-            - node: {pkg: p, exec: e, respawn: "true"}
-        """)
-    assert error(launch, share).startswith(f"{launch}: launch[0].group[0].node: unknown key(s) 'respawn'")
-
-
-# --------------------------------------------------------------------------- structural errors
-
-
-@pytest.mark.parametrize(
-    ("body", "where", "message"),
-    [
-        ("- executable: {cmd: ls}", "launch[0].executable",
-         "unsupported entity 'executable'; supported: arg, let, node, group, include, push-ros-namespace, "
-         "push_ros_namespace"),
-        ("- node: {pkg: p, exec: e, respawn: 'true', exec_name: x}", "launch[0].node",
-         "unknown key(s) 'exec_name', 'respawn'; allowed keys: args, exec, if, name, namespace, output, param, "
-         "pkg, remap, ros_args, unless"),
-        ("- node: {pkg: p}", "launch[0].node", "missing required key 'exec'"),
-        ("- node: {exec: e}", "launch[0].node", "missing required key 'pkg'"),
-        ("- node: [pkg, p]", "launch[0].node", "expected a mapping of attributes, got list ['pkg', 'p']"),
-        ("- node: {pkg: p, exec: e, args: [a, b]}", "launch[0].node",
-         "attribute 'args' must be a string, got list ['a', 'b']; quote it in the YAML, e.g. args: \"['a', 'b']\""),
-        ("- arg: {name: rate, default: 5}", "launch[0].arg",
-         "attribute 'default' must be a string, got int 5; quote it in the YAML, e.g. default: \"5\""),
-        ("- arg: {name: a, choices: [x]}", "launch[0].arg",
-         "unknown key(s) 'choices'; allowed keys: default, description, if, name, unless"),
-        ("- let: {name: a}", "launch[0].let", "missing required key 'value'"),
-        ("- push-ros-namespace: {ns: a}", "launch[0].push-ros-namespace",
-         "unknown key(s) 'ns'; allowed keys: if, namespace, unless"),
-        ("- node: {pkg: p, exec: e, param: []}", "launch[0].node",
-         "'param' must be a non-empty list of mappings, got []"),
-        ("- node: {pkg: p, exec: e, remap: [{from: a, to: b, x: c}]}", "launch[0].node.remap[0]",
-         "unknown key(s) 'x'; allowed keys: from, to"),
-        ("- {node: {pkg: p, exec: e}, let: {name: a, value: b}}", "launch[0]",
-         "each entity must be a mapping with exactly one key (its type), "
-         "got {'node': {'pkg': 'p', 'exec': 'e'}, 'let': {'name': 'a', 'value': 'b'}}"),
-        ("- group: {children: {node: {}}}", "launch[0].group", "expected a list of entities, got dict {'node': {}}"),
-    ],
-)
-def test_structural_errors_name_file_entity_and_allowed(tmp_path: Path, share, body: str, where: str,
-                                                        message: str) -> None:
-    launch = write(tmp_path / "a.launch.yaml", f"launch:\n{body}\n")
-    assert error(launch, share) == f"{launch}: {where}: {message}"
+    launch = write(tmp_path / "a.launch.yaml", "launch:\n- node: {pkg: p, exec: e, param: [{from: nope.yaml}]}\n")
+    assert error(launch, share) == (
+        f"{launch}: launch[0].node.param[0]: parameter file '{tmp_path / 'nope.yaml'}' does not exist")
 
 
 @pytest.mark.parametrize(
@@ -665,16 +339,12 @@ def test_structural_errors_name_file_entity_and_allowed(tmp_path: Path, share, b
         ("nodes: []\n", "the root must be a mapping with the single key 'launch', got ['nodes']"),
         ("launch: []\nextra: 1\n", "the root must be a mapping with the single key 'launch', got ['extra', 'launch']"),
         ("- node: {}\n", "the root must be a mapping with the single key 'launch', got list"),
+        ("launch: {node: {}}\n", "launch: expected a list of entities, got dict {'node': {}}"),
     ],
 )
-def test_root_must_be_launch(tmp_path: Path, share, text: str, message: str) -> None:
+def test_root_must_be_a_launch_list(tmp_path: Path, share, text: str, message: str) -> None:
     launch = write(tmp_path / "a.launch.yaml", text)
     assert error(launch, share) == f"{launch}: {message}"
-
-
-def test_root_value_must_be_a_list(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", "launch: {node: {}}\n")
-    assert error(launch, share) == f"{launch}: launch: expected a list of entities, got dict {{'node': {{}}}}"
 
 
 def test_unreadable_and_invalid_yaml(tmp_path: Path, share) -> None:
@@ -682,9 +352,3 @@ def test_unreadable_and_invalid_yaml(tmp_path: Path, share) -> None:
         f"{tmp_path / 'none.launch.yaml'}: cannot read the launch file: ")
     broken = write(tmp_path / "b.launch.yaml", "launch: [\n")
     assert error(broken, share).startswith(f"{broken}: not valid YAML: ")
-
-
-def test_non_string_caller_argument_is_rejected(tmp_path: Path, share) -> None:
-    launch = write(tmp_path / "a.launch.yaml", "launch: []\n")
-    with pytest.raises(LaunchError, match=r"^launch argument 'rate' must be a string, got int 5$"):
-        parse_launch(launch, {"rate": 5}, share)  # type: ignore[dict-item]

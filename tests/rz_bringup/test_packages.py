@@ -21,7 +21,6 @@ def test_command_for_full_spec_is_launch_ros_shaped() -> None:
         pkg="rz_observer", executable="observer", name="observer", namespace="/fl",
         args=("--verbose", "two words"), params_files=(Path("/cfg/a.yaml"), Path("/cfg/b.yaml")),
         params={"rate_hz": 50.0, "mode": "active", "enabled": True, "topics": ["/a", "/b"], "window": 8},
-        remaps=(("travel", "/fl/travel"), ("/diagnostics", "diag")), ros_args=("--log-level", "debug"),
     )
     assert command_for(spec) == [
         sys.executable, "-m", "rz_observer.observer_node", "--verbose", "two words",
@@ -30,8 +29,6 @@ def test_command_for_full_spec_is_launch_ros_shaped() -> None:
         "--params-file", "/cfg/a.yaml", "--params-file", "/cfg/b.yaml",
         "-p", "rate_hz:=50.0", "-p", 'mode:="active"', "-p", "enabled:=true", "-p", 'topics:=["/a", "/b"]',
         "-p", "window:=8",
-        "-r", "travel:=/fl/travel", "-r", "/diagnostics:=diag",
-        "--log-level", "debug",
     ]
 
 

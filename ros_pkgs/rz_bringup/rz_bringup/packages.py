@@ -114,8 +114,8 @@ def command_for(spec: NodeSpec) -> list[str]:
     """The command line that runs a node the way ``ros2 launch`` would start it.
 
     ``[python, -m, module, *args, --ros-args, -r __node:=name, -r __ns:=namespace,
-    --params-file f ..., -p name:=value ..., -r from:=to ..., *ros_args]``; the name
-    and namespace remaps are left out when the spec does not set them.
+    --params-file f ..., -p name:=value ...]``; the name and namespace remaps are left
+    out when the spec does not set them.
 
     Raises:
         LaunchError: No module is known for the spec's ``(pkg, exec)``.
@@ -133,7 +133,4 @@ def command_for(spec: NodeSpec) -> list[str]:
         cmd += ["--params-file", str(path)]
     for name, value in spec.params.items():
         cmd += ["-p", f"{name}:={param_yaml(value)}"]
-    for src, dst in spec.remaps:
-        cmd += ["-r", f"{src}:={dst}"]
-    cmd += spec.ros_args
     return cmd
