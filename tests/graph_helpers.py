@@ -2,22 +2,40 @@
 
 from __future__ import annotations
 
-import itertools
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-_DOMAINS = itertools.count(int(os.environ["ROS_DOMAIN_ID"]) + 1)
+from ros_domains import MAX_DOMAIN, DomainLease, lease_domain
+
+_RUN_DOMAIN = int(os.environ["ROS_DOMAIN_ID"])
+_leases: list[DomainLease] = []
+_next = _RUN_DOMAIN % MAX_DOMAIN + 1
 
 
 def ros_env() -> dict[str, str]:
-    """Environment for a child process: a fresh ROS domain (below 232), localhost-only discovery."""
+    """Environment for a child process: a fresh ROS domain no other run holds, localhost-only discovery.
+
+    Domains count up from the run's own; each stays leased until :func:`release_domains`.
+    """
+    global _next
+    lease = lease_domain(_next)
+    _leases.append(lease)
+    _next = lease.domain % MAX_DOMAIN + 1
     env = dict(os.environ)
-    env["ROS_DOMAIN_ID"] = str(next(_DOMAINS) % 232)
+    env["ROS_DOMAIN_ID"] = str(lease.domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
     env["PYTHONUNBUFFERED"] = "1"
     return env
+
+
+def release_domains() -> None:
+    """Free every domain :func:`ros_env` has handed out (call once their processes have ended)."""
+    global _next
+    _next = _RUN_DOMAIN % MAX_DOMAIN + 1
+    while _leases:
+        _leases.pop().release()
 
 
 def rz(*args: str, env: dict[str, str] | None = None, timeout: float = 180.0) -> subprocess.CompletedProcess[str]:
