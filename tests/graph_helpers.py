@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 
 from ros_domains import MAX_DOMAIN, DomainLease, lease_domain
@@ -42,3 +44,39 @@ def rz(*args: str, env: dict[str, str] | None = None, timeout: float = 180.0) ->
     """Run the rz command and return its completed process."""
     return subprocess.run([str(Path(sys.executable).parent / "rz"), *args], env=env or ros_env(),
                           capture_output=True, text=True, timeout=timeout)
+
+
+def wait_for_status(env: dict[str, str], name: str, done: Callable[[dict[str, str]], bool],
+                    timeout: float = 60.0) -> dict[str, str] | None:
+    """Listen to /diagnostics in ``env``'s domain until status ``name`` has values that satisfy ``done``.
+
+    Returns those values (key -> value), or None if none did within ``timeout`` seconds.
+    """
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from rz_ros.qos import DIAGNOSTICS_QOS
+
+    found: list[dict[str, str]] = []
+
+    def on_status(msg: DiagnosticArray) -> None:
+        for status in msg.status:
+            values = {kv.key: kv.value for kv in status.values}
+            if status.name == name and done(values):
+                found.append(values)
+
+    context = Context()
+    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
+    try:
+        node = rclpy.create_node("status_watch", context=context)
+        node.create_subscription(DiagnosticArray, "/diagnostics", on_status, DIAGNOSTICS_QOS)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + timeout
+        while not found and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        rclpy.try_shutdown(context=context)
+    return found[0] if found else None

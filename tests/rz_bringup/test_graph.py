@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -14,22 +14,32 @@ import yaml
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from graph_helpers import ros_env, rz
+from graph_helpers import ros_env, rz, wait_for_status
 from rz_bag.series import load_series
 from rz_bringup.graph import corner_topics
 from rz_bringup.summary import dropped_from_stamps
 from rz_model.coupling import static_normal_reaction
 from rz_model.params import CornerParams
 
-TYPES = {
-    "suspension/travel": "sensor_msgs/msg/JointState",
-    "ground_truth/normal_reaction": "geometry_msgs/msg/WrenchStamped",
-    "ground_truth/state": "sensor_msgs/msg/JointState",
-    "peak_friction": "geometry_msgs/msg/Vector3Stamped",
-    "normal_reaction": "geometry_msgs/msg/WrenchStamped",
-    "margins": "geometry_msgs/msg/Vector3Stamped",
-    "limits": "geometry_msgs/msg/Vector3Stamped",
-}
+README = Path(__file__).resolve().parents[2] / "README.md"
+_ROW = re.compile(r"^\| `(?P<topic>[^`]+)` \| `(?P<type>[^`/]+)/(?P<name>[^`/]+)` \|.*\| (?P<qos>[^|]+) \|$")
+
+
+def documented_topics() -> dict[str, tuple[str, str]]:
+    """README's Topics table: topic (``/<c>/`` kept) -> (type as a bag names it, reliability)."""
+    section = README.read_text(encoding="utf-8").split("\n## Topics\n", 1)[1].split("\n## ", 1)[0]
+    rows = {}
+    for line in section.splitlines():
+        if (row := _ROW.match(line)) is not None:
+            reliability = "best_effort" if row["qos"].startswith("best effort") else "reliable"
+            rows[row["topic"]] = (f"{row['type']}/msg/{row['name']}", reliability)
+    assert "/diagnostics" in rows and "/<c>/normal_reaction" in rows, f"no Topics table parsed from {README}"
+    return rows
+
+
+DOCUMENTED = documented_topics()
+DURING_A_DRIVE = {t: v for t, v in DOCUMENTED.items() if t != "/clock"}  # /clock only with publish_clock
+CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DOCUMENTED if t.startswith("/<c>/")]
 DURATION = 5.0
 R_ZS = static_normal_reaction(CornerParams())
 
@@ -43,12 +53,17 @@ def _run(tmp_path: Path, corners: str) -> Path:
     return bag
 
 
+def _documented_for(corners: list[str]) -> dict[str, tuple[str, str]]:
+    """The documented topics of a drive with these corners, ``/<c>/`` filled in."""
+    return {topic.replace("/<c>/", f"/{c}/"): row for topic, row in DURING_A_DRIVE.items() for c in corners}
+
+
 def _check_bag(bag: Path, corners: list[str]) -> None:
-    expected = {f"/{c}/{t}": ty for c in corners for t, ty in TYPES.items()}
-    expected["/diagnostics"] = "diagnostic_msgs/msg/DiagnosticArray"
+    documented = _documented_for(corners)
+    expected = {topic: msgtype for topic, (msgtype, _) in documented.items()}
     with AnyReader([bag]) as reader:
         found = {c.topic: c.msgtype for c in reader.connections}
-        assert found == expected
+        assert found == expected  # the README's Topics table, topic and type
         counts = {c.topic: c.msgcount for c in reader.connections}
         for conn, _, raw in reader.messages([c for c in reader.connections if c.topic == "/diagnostics"]):
             reader.deserialize(raw, conn.msgtype)  # every message deserializes
@@ -62,6 +77,9 @@ def _check_bag(bag: Path, corners: list[str]) -> None:
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     assert meta["version"] == 9
     assert {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]} == counts
+    offered = {t["topic_metadata"]["name"]: {q["reliability"] for q in t["topic_metadata"]["offered_qos_profiles"]}
+               for t in meta["topics_with_message_count"]}
+    assert offered == {topic: {reliability} for topic, (_, reliability) in documented.items()}  # and its QoS column
 
     series, events = load_series(bag)
     samples = int(DURATION * 1000)
@@ -73,7 +91,7 @@ def _check_bag(bag: Path, corners: list[str]) -> None:
         est = series[f"/{corner}/normal_reaction"]
         assert est.count >= samples - 200  # the estimate starts once it has settled
         assert np.all(np.diff(est.stamps_ns) > 0)
-        for name in TYPES:
+        for name in CORNER_TOPICS:
             assert dropped_from_stamps(series[f"/{corner}/{name}"].stamps_ns) == 0, (corner, name)
         truth = series[f"/{corner}/ground_truth/normal_reaction"]
         _, i, j = np.intersect1d(est.stamps_ns, truth.stamps_ns, return_indices=True)
@@ -107,17 +125,21 @@ def test_four_corners(tmp_path: Path) -> None:
 
 
 def test_topic_list_matches_the_documented_topics() -> None:
-    assert corner_topics(("fl",)) == [f"/fl/{t}" for t in TYPES] + ["/diagnostics"]
+    assert corner_topics(("fl", "rr")) == [f"/{c}/{t}" for c in ("fl", "rr") for t in CORNER_TOPICS] + ["/diagnostics"]
+    assert set(DOCUMENTED) - set(DURING_A_DRIVE) == {"/clock"}
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_signal_leaves_a_finalized_bag(tmp_path: Path, signum: signal.Signals) -> None:
     bag = tmp_path / "drive"
+    env = ros_env()
     proc = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "graph", "--duration", "60", "--bag", str(bag)],
-                            env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    time.sleep(8.0)
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    # Mid-drive: once the recorder reports 10 000 messages (about 3 s of the drive, travel a third of them).
+    recording = wait_for_status(env, "recorder: bag", lambda values: int(values.get("messages", 0)) >= 10_000, 90.0)
     proc.send_signal(signum)
     out, _ = proc.communicate(timeout=60)
+    assert recording is not None, out
     assert proc.returncode == 0, out
     meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
     with AnyReader([bag]) as reader:
