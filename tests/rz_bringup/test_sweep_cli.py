@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import contextlib
 import signal
 import sqlite3
 import subprocess
 import sys
 import time
 from pathlib import Path
+
+import psutil
 
 from graph_helpers import rz
 from rz_bringup.sweep_db import ReferenceDb
@@ -31,30 +34,35 @@ def test_sweep_fills_the_database_and_a_rerun_adds_nothing(tmp_path: Path) -> No
     assert "0 rows added" in again.stdout
 
 
-def _workers() -> set[str]:
-    """Process ids of running multiprocessing workers."""
-    found = subprocess.run(["pgrep", "-f", "multiprocessing.spawn"], capture_output=True, text=True).stdout
-    return set(found.split())
-
-
 def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path: Path) -> None:
     grid = tmp_path / "grid.yaml"
     grid.write_text(GRID)
     db = tmp_path / "ref.sqlite"
-    workers_before = _workers()
     proc = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "sweep", str(grid), "--db", str(db),
                              "--workers", "1"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 60
+    sweep = psutil.Process(proc.pid)
+    workers: dict[psutil.Process, str] = {}  # this sweep's own descendants, whatever else runs on the machine
+
+    def look() -> None:
+        for child in sweep.children(recursive=True):
+            with contextlib.suppress(psutil.Error):
+                workers.setdefault(child, " ".join(child.cmdline()))
+
+    deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         time.sleep(0.2)
+        look()
         if db.exists():
             with sqlite3.connect(db) as c:
                 if c.execute("SELECT COUNT(*) FROM reference_values").fetchone()[0] >= 5:
                     break
+    look()
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    time.sleep(1.0)  # its workers die with it (PR_SET_PDEATHSIG): nothing keeps computing in the background
-    assert _workers() == workers_before
+    assert any("multiprocessing.spawn" in cmdline for cmdline in workers.values()), workers  # a worker was seen
+    # Its workers die with it (PR_SET_PDEATHSIG): nothing keeps computing in the background.
+    _, alive = psutil.wait_procs(list(workers), timeout=30)
+    assert not alive, [(w.pid, workers[w]) for w in alive]
     with sqlite3.connect(db) as c:
         assert c.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
         partial = c.execute("SELECT COUNT(*) FROM reference_values").fetchone()[0]
