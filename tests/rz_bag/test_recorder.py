@@ -10,11 +10,11 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
+from graph_helpers import wait_for_status
 from rz_bag.metadata import load_metadata
 from rz_bag.reader import decode, open_bag
 
@@ -49,11 +49,13 @@ def test_recorder_finalizes_the_bag_on_signal(tmp_path: Path, signum: signal.Sig
             env=dict(os.environ), capture_output=True, text=True, timeout=120, check=False,
         )
         assert source.returncode == 0, source.stdout + source.stderr
-        time.sleep(0.5)  # every message is acknowledged; let the recorder's callbacks run
+        # Every message is acknowledged; signal once the recorder's callbacks have written them all.
+        written = wait_for_status(dict(os.environ), "recorder: bag", lambda v: v.get("messages") == str(2 * COUNT))
         rec.send_signal(signum)
         log, _ = rec.communicate(timeout=30)
     finally:
         rec.kill()
+    assert written is not None, log
     assert rec.returncode == 0, log
     assert f"recording /a/x, /a/y to {output}" in log
     assert f"closed {output}: {2 * COUNT} messages" in log

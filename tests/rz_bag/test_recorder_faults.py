@@ -18,7 +18,7 @@ import numpy as np
 import yaml
 from mcap.reader import make_reader
 
-from graph_helpers import ros_env, rz
+from graph_helpers import ros_env, rz, wait_for_status
 from rz_bag.metadata import load_metadata
 from rz_bag.reader import decode, open_bag
 from rz_bag.series import load_series
@@ -63,10 +63,12 @@ def test_sigkilled_recorder_loses_at_most_one_chunk_and_repair_finalizes(tmp_pat
         source = subprocess.run([sys.executable, str(HERE / "joint_state_source.py"), str(count), *TOPICS],
                                 env=env, capture_output=True, text=True, timeout=120, check=False)
         assert source.returncode == 0, source.stdout + source.stderr
-        time.sleep(0.5)  # every message acknowledged: all of them reached the writer
+        # Every message acknowledged; kill once the recorder reports all of them written.
+        written = wait_for_status(env, "recorder: bag", lambda v: v.get("messages") == str(2 * count))
     finally:
         rec.send_signal(signal.SIGKILL)
         rec.communicate(timeout=30)
+    assert written is not None, "the recorder never reported every message written"
     assert not (bag / "metadata.yaml").exists()
 
     contents = open_bag(bag)  # what rz analyze and rz replay see

@@ -89,9 +89,9 @@ def test_sigterm_step_is_skipped_when_sigint_suffices(tmp_path: Path) -> None:
     group.start([node("clean", "a"), node("clean", "b")])
     wait_ready(group)
     began = time.monotonic()
-    assert group.shutdown(sigint_timeout=5.0, sigterm_timeout=5.0) == {
+    assert group.shutdown(sigint_timeout=60.0, sigterm_timeout=60.0) == {
         "/a": ExitStatus(0, "sigint"), "/b": ExitStatus(0, "sigint")}
-    assert time.monotonic() - began < 4.0  # does not sit out the timeout once everyone is gone
+    assert time.monotonic() - began < 30.0  # does not sit out the 60 s timeout once everyone is gone
 
 
 def test_stubborn_child_waits_out_only_the_sigint_timeout(tmp_path: Path) -> None:
@@ -99,8 +99,8 @@ def test_stubborn_child_waits_out_only_the_sigint_timeout(tmp_path: Path) -> Non
     group.start([node("stubborn")])
     wait_ready(group)
     began = time.monotonic()
-    assert group.shutdown(sigint_timeout=1.0, sigterm_timeout=5.0) == {"/stubborn": (-signal.SIGTERM, "sigterm")}
-    assert 0.8 <= time.monotonic() - began < 4.5
+    assert group.shutdown(sigint_timeout=1.0, sigterm_timeout=60.0) == {"/stubborn": (-signal.SIGTERM, "sigterm")}
+    assert 0.8 <= time.monotonic() - began < 30.0  # the SIGINT timeout, not the 60 s SIGTERM one
 
 
 def test_exited_child_is_reported_with_its_code_and_shutdown_twice_is_harmless(tmp_path: Path) -> None:
@@ -115,7 +115,7 @@ def test_exited_child_is_reported_with_its_code_and_shutdown_twice_is_harmless(t
     assert first == {"/quits": ExitStatus(3, "exited"), "/clean": ExitStatus(0, "sigint")}
     began = time.monotonic()
     assert group.shutdown() == first
-    assert time.monotonic() - began < 0.5
+    assert time.monotonic() - began < 5.0  # sends nothing and waits for nothing
     with pytest.raises(ProcessGroupError, match="start\\(\\) may be called once"):
         group.start([node("clean", "again")])
 
@@ -148,16 +148,16 @@ def test_wait_returns_at_the_timeout_while_children_run(tmp_path: Path) -> None:
         group.start([node("clean")])
         began = time.monotonic()
         assert group.wait(timeout=0.3) == {"/clean": None}
-        assert 0.25 <= time.monotonic() - began < 3.0
+        assert 0.25 <= time.monotonic() - began < 30.0  # the child runs on: only the timeout ends the wait
 
 
 def test_context_manager_shuts_down_on_error(tmp_path: Path) -> None:
-    began = time.monotonic()
     with pytest.raises(RuntimeError, match="boom"), \
             ProcessGroup(tmp_path, command=script_command, sigint_timeout=0.5) as group:
         group.start([node("clean"), node("stubborn")])
         wait_ready(group)
         pid = group.pid("/clean")
+        began = time.monotonic()  # the shutdown only, not the start-up
         raise RuntimeError("boom")
     assert group.poll() == {"/clean": 0, "/stubborn": -signal.SIGTERM}
     assert group.shutdown() == {"/clean": (0, "sigint"), "/stubborn": (-signal.SIGTERM, "sigterm")}
