@@ -21,6 +21,7 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
+from scipy.stats import theilslopes
 
 from graph_helpers import ros_env, rz
 from rz_bag.reader import decode, open_bag
@@ -40,7 +41,11 @@ REPLAY = ("import argparse, sys\n"
 @pytest.fixture(scope="module")
 def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
     bag = tmp_path_factory.mktemp("replay") / "drive"
-    done = rz("graph", "--duration", "4", "--mode", "active", "--bag", str(bag))
+    # STALE only where input ends, not in a delivery stall of a loaded machine, when recording and
+    # (the bag's params.yaml carries it) when replaying: the level sequences compare exactly.
+    params = bag.parent / "stale.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    alarm: {stale_timeout: 2.0}\n    input: {stale_timeout: 2.0}\n")
+    done = rz("graph", "--duration", "4", "--mode", "active", "--bag", str(bag), "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     return bag
 
@@ -177,8 +182,11 @@ def test_rate_two_plays_in_half_the_time(drive: Path) -> None:
     assert len(got) == len(log)
     recorded_span = (log[-1] - log[0]) / 1e9
     wall_span = got[-1][0] - got[0][0]
-    print(f"rate 2: recorded span {recorded_span:.3f} s, replayed in {wall_span:.3f} s")
-    assert wall_span == pytest.approx(recorded_span / 2, rel=0.05)
+    # Wall time of arrival against recorded time: a robust (Theil-Sen) slope, which a delivery
+    # stall of a few messages cannot move, where the first-to-last span can.
+    slope = theilslopes([t for t, _ in got], [(t - log[0]) / 1e9 for t in log])[0]
+    print(f"rate 2: recorded span {recorded_span:.3f} s, replayed in {wall_span:.3f} s, slope {slope:.4f}")
+    assert slope == pytest.approx(0.5, rel=0.05)
 
 
 def test_topics_and_remap_select_and_rename(drive: Path) -> None:

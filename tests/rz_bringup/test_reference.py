@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 from distributed import Client, LocalCluster
 
-from graph_helpers import ros_env
+from graph_helpers import ros_env, wait_for_status
 from rz_bringup import reference
 from rz_bringup.sweep import run_sweep
 from rz_bringup.sweep_db import ReferenceDb
@@ -70,10 +70,11 @@ def test_monitor_takes_warn_margins_from_the_database(db_path: Path) -> None:
             "-p", "soil.name:=dry_sand", "-p", "suspension.mode:=active"]
     outside = subprocess.run([*base, "-p", "speed:=20.0"], env=ros_env(), capture_output=True, text=True, timeout=60)
     assert outside.returncode == 2 and "reference_db" in outside.stderr and "hull" in outside.stderr
-    inside = subprocess.Popen([*base, "-p", "speed:=8.333"], env=ros_env(), stderr=subprocess.PIPE, text=True)
-    try:
-        with pytest.raises(subprocess.TimeoutExpired):
-            inside.wait(timeout=4)  # it starts and runs
+    env = ros_env()
+    inside = subprocess.Popen([*base, "-p", "speed:=8.333"], env=env, stderr=subprocess.PIPE, text=True)
+    try:  # it starts and runs: its status arrives on /diagnostics, and it is still running after
+        assert wait_for_status(env, "monitor: bearing capacity", lambda values: True, 60.0) is not None
+        assert inside.poll() is None
     finally:
         inside.terminate()
         inside.wait(timeout=20)

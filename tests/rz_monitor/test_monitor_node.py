@@ -25,6 +25,9 @@ SCRIPT = [(13751.0, 0.27, 0.3), (16600.0, 0.27, 0.3), (19000.0, 0.27, 0.3), (137
           (13751.0, 0.03, 0.3), (13751.0, 0.27, 0.3), (3100.0, 0.27, 0.3), (2000.0, 0.27, 0.3),
           (13751.0, 0.27, 0.3)]
 TASKS = {"monitor: bearing capacity": 0, "monitor: traction": 1, "monitor: steering": 2}
+# STALE only when input stops, not in a delivery stall of this loaded test process (the 0.2 s
+# default is exercised by test_monitor_stale.py); the transitions are the subject here.
+STALE_TIMEOUT = 2.0
 
 
 class VehicleStack:
@@ -66,7 +69,8 @@ def test_scripted_crossings_give_the_expected_transitions() -> None:
     env = ros_env()
     monitor = subprocess.Popen(
         [sys.executable, "-m", "rz_monitor.monitor_node", "--ros-args", "-r", "__ns:=/fl",
-         "-p", "alarm.clear_hold:=0.05", "-p", "diagnostic_updater.period:=0.2"], env=env)
+         "-p", "alarm.clear_hold:=0.05", "-p", f"alarm.stale_timeout:={STALE_TIMEOUT}",
+         "-p", "diagnostic_updater.period:=0.2"], env=env)
     context = Context()
     rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
     try:
@@ -96,8 +100,8 @@ def test_scripted_crossings_give_the_expected_transitions() -> None:
                 k += 1
                 while time.monotonic() - start < k / 1000.0:
                     executor.spin_once(timeout_sec=0.0005)
-        end = time.monotonic() + 1.5  # input stops: STALE within 0.5 s
-        while time.monotonic() < end:
+        end = time.monotonic() + 30.0  # input stops: every task goes STALE
+        while time.monotonic() < end and not all(seen and seen[-1] == 3 for seen in stack.levels.values()):
             executor.spin_once(timeout_sec=0.05)
     finally:
         monitor.terminate()

@@ -56,7 +56,7 @@ def test_monitor_goes_stale_when_the_observer_dies_and_recovers() -> None:
         wait_until(lambda: False, 1.0)  # a steady second
         killed = time.monotonic()
         processes["observer"].send_signal(signal.SIGKILL)
-        assert wait_until(lambda: all(seen[-1][1] == STALE for seen in levels.values()), 3.0)
+        assert wait_until(lambda: all(seen[-1][1] == STALE for seen in levels.values()), 30.0), levels
         stale_after = max(next(t for t, lv in seen if t >= killed and lv == STALE) for seen in levels.values()) - killed
         assert stale_after <= 0.5, f"STALE {stale_after:.3f} s after the observer died"
         processes["observer"] = _start("rz_observer.observer_node", env)

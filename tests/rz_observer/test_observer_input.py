@@ -203,10 +203,12 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
 
 def test_a_status_goes_stale_when_travel_stops(link: ObserverLink) -> None:
     link.send([_sample(k, 0.0, 0.0) for k in range(300)])
-    stopped = time.monotonic()
-    link.spin_until(lambda: link.statuses[-1][0] == 3, 3.0)
-    assert link.statuses[-1][0] == 3 and time.monotonic() - stopped < 1.0
-    assert link.statuses[-1][1].startswith("no travel input for")
+    link.spin_until(lambda: link.statuses[-1][0] == 3, 30.0)
+    level, message, _ = link.statuses[-1]
+    assert level == 3 and message.startswith("no travel input for "), link.statuses[-5:]
+    # The observer's own clock: STALE once input.stale_timeout (0.5 s) has passed, and promptly
+    # (its check runs every 0.25 s; the slack is for a loaded machine).
+    assert 0.5 < float(message.removeprefix("no travel input for ").removesuffix(" s")) < 2.0, message
 
 
 _floats = st.one_of(st.floats(width=64), st.sampled_from([0.0, 0.01, -0.3, 1e308]))

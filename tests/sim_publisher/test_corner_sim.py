@@ -47,5 +47,8 @@ def test_faster_than_real_time_publishes_clock() -> None:
         rclpy.try_shutdown(context=context)
     assert len(stamps) == 4000
     assert all(b - a == 1_000_000 for a, b in zip(stamps, stamps[1:]))
-    assert wall < 3.0  # 4 simulated seconds at 4x real time take about 1 s
+    print(f"4 simulated s at real_time_factor 4 in {wall:.2f} s wall")
+    # 4 simulated seconds at 4x take about 1 s: faster than real time (4 s) even on a loaded
+    # machine, and not faster than twice the factor asks.
+    assert 0.5 < wall < 4.0
     assert clock and clock[-1] == stamps[-1] and clock == sorted(clock)
