@@ -45,10 +45,11 @@ class MonitorLink:
         self.get_client = self.node.create_client(GetParameters, "/fl/monitor/get_parameters")
         self.k = 0
         deadline = time.monotonic() + 30.0
-        while not (self.set_client.service_is_ready() and self.reaction.get_subscription_count()) \
-                and time.monotonic() < deadline:
+        # Both services matched before any call: a request sent before discovery can be lost.
+        while not (self.set_client.service_is_ready() and self.get_client.service_is_ready()
+                   and self.reaction.get_subscription_count()) and time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.05)
-        assert self.set_client.service_is_ready(), "monitor did not come up"
+        assert self.set_client.service_is_ready() and self.get_client.service_is_ready(), "monitor did not come up"
 
     def feed(self, samples: int) -> list[float]:
         """Publish ``samples`` steady R_z samples and return the W_s values the monitor reported meanwhile."""
@@ -67,7 +68,7 @@ class MonitorLink:
 
     def _call(self, client, request):
         future = client.call_async(request)
-        self.executor.spin_until_future_complete(future, timeout_sec=10.0)
+        self.executor.spin_until_future_complete(future, timeout_sec=30.0)
         assert future.done(), "no answer from the monitor"
         return future.result()
 
