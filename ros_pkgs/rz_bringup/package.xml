@@ -21,6 +21,10 @@
   <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->
   <exec_depend>python3-distributed-pip</exec_depend>
 
+  <test_depend>rz_ros</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>python3-psutil</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>
   <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->

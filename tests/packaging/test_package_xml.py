@@ -29,6 +29,7 @@ ROSDEP_KEYS = {
     "tqdm": "python3-tqdm",
     "pytest": "python3-pytest",
     "hypothesis": "python3-hypothesis",
+    "psutil": "python3-psutil",
     "rosbags": "python3-rosbags-pip",  # rosdistro's own key for rosbags is a pip key
     # No key in rosdistro for these: rosdep's pip convention, python3-<pip name>-pip (to be added upstream,
     # or in a local rosdep source, before `rosdep install` can resolve them).
