@@ -13,6 +13,7 @@ import ctypes
 import ctypes.util
 import json
 import math
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -21,7 +22,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from graph_helpers import ros_env
 from rz_model.config import build_group, load_parameters, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.observer import EstimatorParams
@@ -182,7 +182,7 @@ def test_a_real_rclpy_node_reads_the_same_values(tmp_path: Path) -> None:
     body = dump_parameter_yaml({"/**": {"ros__parameters": dumped}}).split("ros__parameters:\n", 1)[1]
     path.write_text(document(entries) + body)
     done = subprocess.run([sys.executable, str(HERE / "param_echo.py"), "--ros-args", "--params-file", str(path)],
-                          env=ros_env(), capture_output=True, text=True, timeout=60, check=False)
+                          env=dict(os.environ), capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 0, done.stderr
     rcl = json.loads(done.stdout.strip().splitlines()[-1])
     ours = load_parameters(path)

@@ -34,7 +34,7 @@ from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.scenario import Scenario, static_peak_friction
 from rz_model.spectrum import dominant_peaks
 
-__all__ = ["analyze_bag", "corners_in", "print_summary", "write_json"]
+__all__ = ["analysis_settings", "analyze_bag", "corners_in", "print_summary", "write_json"]
 
 _MAX_GAP = InputLimits().max_gap  # sample intervals, as the live observer's default
 
@@ -44,9 +44,17 @@ def corners_in(topics: list[str]) -> list[str]:
     return sorted(t.split("/")[1] for t in topics if t.endswith("/suspension/travel"))
 
 
-def _settings(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
-              assume_defaults: bool = False) -> tuple[Scenario, EstimatorParams, AlarmParams, str]:
-    """The parameters to analyse with, and a line saying where they came from."""
+def analysis_settings(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
+                      assume_defaults: bool = False) -> tuple[Scenario, EstimatorParams, AlarmParams, str]:
+    """The scenario, estimator and alarm settings ``rz analyze`` reruns a bag with, and where they came from.
+
+    The bag's scenario (``params.yaml`` in the directory, else the copy in the MCAP), then
+    ``params`` over it; ``soil`` replaces the soil whole (its other ``soil.*`` values are
+    dropped), ``estimator`` the estimator's name.
+
+    Raises:
+        BagReadError: The bag has no scenario and neither ``params`` nor ``assume_defaults`` is given.
+    """
     recorded = bag_scenario(contents)
     values: dict[str, Any] = {}
     if recorded is not None:
@@ -137,7 +145,7 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
             nor ``assume_defaults`` is given.
     """
     contents = open_bag(bag)
-    scenario, estimator_params, alarm, source = _settings(contents, params, soil, estimator, assume_defaults)
+    scenario, estimator_params, alarm, source = analysis_settings(contents, params, soil, estimator, assume_defaults)
     names = [t.name for t in contents.info.topics]
     corners = corners_in(names)
     wanted = [f"/{c}/{t}" for c in corners for t in ("suspension/travel", "ground_truth/normal_reaction", "peak_friction")]
