@@ -69,7 +69,8 @@ def test_graph_launch_file_gives_the_nodes_rz_graph_starts(tmp_path: Path) -> No
         NodeSpec("sim_publisher", "corner_sim", name="corner_sim", args=corners, params_files=(params,),
                  params={"wait_for": wait_for}, output="screen"),
         NodeSpec("rz_bag", "recorder", name="recorder", params_files=(params,), output="screen",
-                 params={"output": "/tmp/drive", "topics": topics, "max_bag_size": 65536, "max_bag_duration": 2.5}),
+                 params={"output": "/tmp/drive", "topics": topics, "max_bag_size": 65536, "max_bag_duration": 2.5,
+                         "scenario_file": str(params)}),  # the recorder keeps the file every node reads
     ]
     assert type(specs[3].params["max_bag_size"]) is int and type(specs[3].params["max_bag_duration"]) is float
     defaults = parse_launch(LAUNCH / "graph.launch.yaml", {}, find_package_share)
