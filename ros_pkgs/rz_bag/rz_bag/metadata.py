@@ -5,7 +5,9 @@ The same map appears twice in a bag: wrapped in ``rosbag2_bagfile_information`` 
 ``serialized_metadata``). Keys are emitted in the order rosbag2's encoder writes them;
 QoS enums are lowercase strings and QoS durations ``{sec, nsec}`` maps, as in v9.
 
-Everything here is pure apart from :func:`load_metadata`, which reads one file. No rclpy.
+Everything here is pure apart from :func:`load_metadata` and :func:`load_storage_layout`, which
+read one file. No rclpy. :func:`load_storage_layout` also accepts the older versions 1-8 (Foxy
+to Iron), for the little it needs: where the storage files are and what they are.
 Metadata is untrusted input: it is parsed with YAML's safe loader (no tags that build
 objects), limited to :data:`MAX_METADATA_BYTES`, and values quoted in error messages are
 shortened, so a hostile file gives a short, clear error.
@@ -16,7 +18,7 @@ from __future__ import annotations
 import reprlib
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath, PureWindowsPath
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import yaml
 
@@ -38,10 +40,12 @@ __all__ = [
     "BagInfo",
     "FileInfo",
     "QosProfile",
+    "StorageLayout",
     "TopicInfo",
     "dump_metadata_yaml",
     "from_metadata_dict",
     "load_metadata",
+    "load_storage_layout",
     "qos_from_dict",
     "qos_from_yaml_string",
     "qos_to_dict",
@@ -247,6 +251,57 @@ def _duration(ns: int) -> dict[str, int]:
 # --------------------------------------------------------------------------- from YAML
 
 
+class StorageLayout(NamedTuple):
+    """What ``metadata.yaml`` of any version says about a bag's storage.
+
+    Attributes:
+        version: The metadata version (9 for Jazzy; 4-8 for Foxy to Iron).
+        storage_identifier: ``mcap`` or ``sqlite3`` (not checked here).
+        relative_file_paths: The storage files, relative to the bag directory.
+        compression_mode: ``""`` or ``none`` for uncompressed files, else ``file`` or ``message``.
+        info: The whole metadata, for version 9; None for older versions.
+    """
+
+    version: int
+    storage_identifier: str
+    relative_file_paths: tuple[str, ...]
+    compression_mode: str
+    info: BagInfo | None
+
+
+def load_storage_layout(path: str | os.PathLike[str]) -> StorageLayout:
+    """Read ``metadata.yaml`` of any version 1-9: where the storage files are, and for v9 everything.
+
+    Older versions listed the files with the bag directory's name in front (``bag/bag_0.db3``);
+    as rosbag2 and rosbags do, only the file name counts there.
+
+    Raises:
+        BagReadError: As :func:`load_metadata`, or the version is not an integer in 1-9.
+    """
+    file = _metadata_file(path)
+    data = _load_document(file)
+    version = data.get("version")
+    if not isinstance(version, int) or isinstance(version, bool) or not 1 <= version <= METADATA_VERSION:
+        raise BagReadError(f"bag metadata {file}: version must be an integer from 1 to {METADATA_VERSION}, "
+                           f"got {_show(version)}")
+    try:
+        if version == METADATA_VERSION:
+            info = from_metadata_dict(data)
+            return StorageLayout(version, info.storage_identifier, tuple(info.relative_file_paths),
+                                 info.compression_mode, info)
+        names = []
+        for i, entry in enumerate(_list(data, "relative_file_paths", "")):
+            where = f"relative_file_paths[{i}]"
+            if not isinstance(entry, str):
+                raise BagError(f"{where} must be a string, got {_show(entry)}")
+            names.append(_safe_path(PurePosixPath(entry.replace("\\", "/")).name, where))
+        mode = data.get("compression_mode", "")
+        return StorageLayout(version, _str(data, "storage_identifier", ""), tuple(names),
+                             mode if isinstance(mode, str) else "", None)
+    except BagError as err:
+        raise BagReadError(f"bag metadata {file}: {err}") from err
+
+
 def load_metadata(path: str | os.PathLike[str]) -> BagInfo:
     """Read ``metadata.yaml`` (v9) of a bag.
 
@@ -260,9 +315,20 @@ def load_metadata(path: str | os.PathLike[str]) -> BagInfo:
         BagReadError: The file cannot be read, is not YAML, is not v9-shaped, or names a
             storage file that is absolute or outside the bag directory.
     """
+    file = _metadata_file(path)
+    try:
+        return from_metadata_dict(_load_document(file))
+    except BagError as err:
+        raise BagReadError(f"bag metadata {file}: {err}") from err
+
+
+def _metadata_file(path: str | os.PathLike[str]) -> Path:
     file = Path(path)
-    if file.is_dir():
-        file = file / METADATA_FILENAME
+    return file / METADATA_FILENAME if file.is_dir() else file
+
+
+def _load_document(file: Path) -> dict[str, Any]:
+    """The ``rosbag2_bagfile_information`` map of a metadata file: bounded size, safe YAML."""
     try:
         with file.open("rb") as stream:
             raw = stream.read(MAX_METADATA_BYTES + 1)
@@ -274,10 +340,7 @@ def load_metadata(path: str | os.PathLike[str]) -> BagInfo:
     document = _safe_yaml(text, f"bag metadata {file}", BagReadError)
     if not isinstance(document, dict) or not isinstance(document.get(TOP_KEY), dict):
         raise BagReadError(f"bag metadata {file} has no '{TOP_KEY}' map at the top")
-    try:
-        return from_metadata_dict(document[TOP_KEY])
-    except BagError as err:
-        raise BagReadError(f"bag metadata {file}: {err}") from err
+    return document[TOP_KEY]
 
 
 def from_metadata_dict(data: Mapping[str, Any]) -> BagInfo:

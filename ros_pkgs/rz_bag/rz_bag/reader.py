@@ -1,8 +1,21 @@
-"""Read rosbag2 MCAP bags, including recordings that were cut short.
+"""Read rosbag2 bags (MCAP and sqlite3), including recordings that were cut short.
 
-:func:`open_bag` takes a bag directory (or one ``.mcap`` file). The metadata comes from
-``metadata.yaml`` if present, else from the MCAP summary (Statistics, Channel and Schema
-records, as rosbag2's MCAP plugin does), else from a scan of the file.
+:func:`open_bag` takes a bag directory (or one storage file). The metadata comes from
+``metadata.yaml`` if present (version 9; for older versions only the file list is used),
+else from the storage files: the MCAP summary (Statistics, Channel and Schema records, as
+rosbag2's MCAP plugin does), a scan of the file, or rosbags.
+
+Two paths, chosen per storage file:
+
+* **The fast path** (this module, :mod:`rz_bag.storage`, :mod:`rz_bag.columns`) reads what it
+  can prove it handles: MCAP files whose header names :data:`~rz_bag.storage.WRITER_LIBRARY`
+  (written by :class:`~rz_bag.writer.BagWriter`: profile ``ros2``, every message in a chunk
+  with a message index, zstd or no compression, CDR), and any MCAP file without a usable
+  footer and summary (only its sequential scan can recover a cut recording; it reads every
+  record in file order, whatever the layout). A file whose header cannot be read at all is
+  damaged, and stays here too, so that the damage is reported with bounded reads.
+* **The general path** (:mod:`rz_bag.rosbags_reader`) reads everything else with rosbags:
+  sqlite3 files and finished MCAP files from other writers (rosbag2, rosbags, Foxglove).
 
 A finished file is read through its chunk index, in log-time order. A file without a valid
 footer, as left by a killed recorder, is read sequentially instead: every message of every
@@ -28,14 +41,24 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from mcap.exceptions import EndOfFile, McapError
-from mcap.records import Channel, Chunk, Footer, Message, Schema, Statistics
+from mcap.records import Channel, Chunk, ChunkIndex, Footer, Message, Schema, Statistics
 from mcap.stream_reader import StreamReader
 from rosbags.serde import SerdeError
 
 from rz_bag.errors import BagError, BagReadError
-from rz_bag.metadata import METADATA_FILENAME, BagInfo, FileInfo, TopicInfo, load_metadata, qos_from_yaml_string
+from rz_bag.metadata import METADATA_FILENAME, BagInfo, FileInfo, TopicInfo, load_storage_layout, qos_from_yaml_string
+from rz_bag.rosbags_reader import file_info, file_messages, is_sqlite
 from rz_bag.schemas import ensure_type, typestore
-from rz_bag.storage import DAMAGE, MAGIC, BoundedFile, checked_summary, chunk_records, read_chunk
+from rz_bag.storage import (
+    DAMAGE,
+    MAGIC,
+    WRITER_LIBRARY,
+    BoundedFile,
+    checked_summary,
+    chunk_records,
+    read_chunk,
+    read_header,
+)
 
 if TYPE_CHECKING:
     import os
@@ -43,10 +66,13 @@ if TYPE_CHECKING:
 
     from mcap.summary import Summary
 
-__all__ = ["BagContents", "RawMessage", "Truncation", "decode", "open_bag", "topic_counts"]
+__all__ = ["STORAGES", "BagContents", "DamagedChunk", "RawMessage", "Truncation", "damaged_chunk", "decode", "open_bag",
+           "topic_counts"]
 
+#: Storage identifiers in ``metadata.yaml`` that can be read.
+STORAGES = ("mcap", "sqlite3")
 _ENCAPSULATION = 4  # CDR header: representation id (2 bytes), options (2 bytes)
-_INDEX = re.compile(r"_(\d+)\.mcap$")
+_INDEX = re.compile(r"_(\d+)\.(mcap|db3)$")
 
 
 class RawMessage(NamedTuple):
@@ -76,6 +102,26 @@ class Truncation(NamedTuple):
     reason: str
 
 
+class DamagedChunk(NamedTuple):
+    """A chunk of a finished file that failed its CRC or did not decompress, and was skipped.
+
+    Attributes:
+        file: The MCAP file.
+        offset: Byte offset of the chunk record.
+        length: Length of the chunk record [bytes].
+        message_start_ns: First log time the chunk index gives for it.
+        message_end_ns: Last log time the chunk index gives for it.
+        reason: What was wrong.
+    """
+
+    file: Path
+    offset: int
+    length: int
+    message_start_ns: int
+    message_end_ns: int
+    reason: str
+
+
 @dataclass(frozen=True)
 class BagContents:
     """An opened bag: its metadata, storage files and any truncations found.
@@ -86,6 +132,7 @@ class BagContents:
         files: Storage files, in order.
         truncations: One per file that ends early or is damaged.
         sequential: Files to read record by record (damaged, or without a usable index).
+        general: Files read with rosbags (sqlite3, or another writer's MCAP; see the module doc).
     """
 
     directory: Path
@@ -93,17 +140,26 @@ class BagContents:
     files: tuple[Path, ...]
     truncations: tuple[Truncation, ...] = field(default=())
     sequential: frozenset[Path] = field(default=frozenset())
+    general: frozenset[Path] = field(default=frozenset())
 
-    def messages(self, topics: Iterable[str] | None = None) -> Iterator[RawMessage]:
+    def messages(self, topics: Iterable[str] | None = None, *,
+                 damaged: list[DamagedChunk] | None = None) -> Iterator[RawMessage]:
         """Yield the messages in log-time order, optionally only those of ``topics``.
+
+        Args:
+            topics: Topics to read; None reads all.
+            damaged: If given, a damaged chunk of a finished file is appended here and skipped
+                (the fast path only: rosbags raises).
 
         Raises:
             BagReadError: A chunk of a finished file is damaged (its CRC, compression or
-                records do not check out).
+                records do not check out) and ``damaged`` is None; or rosbags cannot read a file.
         """
         wanted = None if topics is None else frozenset(topics)
         sequential = self.sequential | {t.file for t in self.truncations}
-        streams = [_scan(f, wanted).messages if f in sequential else _indexed(f, wanted) for f in self.files]
+        streams = [(RawMessage(*m) for m in file_messages(f, wanted)) if f in self.general
+                   else _scan(f, wanted).messages if f in sequential else _indexed(f, wanted, damaged)
+                   for f in self.files]
         if len(streams) == 1:
             yield from streams[0]
         else:
@@ -115,40 +171,46 @@ class BagContents:
 
 
 def open_bag(path: str | os.PathLike[str]) -> BagContents:
-    """Open a bag directory (or a single ``.mcap`` file).
+    """Open a bag directory (or a single ``.mcap`` or ``.db3`` file).
 
     Raises:
-        BagReadError: No metadata.yaml and no .mcap file, a listed file is missing, the
-            storage is not MCAP, or a file is not MCAP at all.
+        BagReadError: No metadata.yaml and no storage file, a listed file is missing, the
+            storage is neither MCAP nor sqlite3 or is compressed per file or message, a file
+            is neither, or rosbags cannot open a file of the general path.
     """
     path = Path(path)
     files: tuple[Path, ...]
     if path.is_file():
         directory, files, info = path.parent, (path,), None
     elif (path / METADATA_FILENAME).is_file():
-        directory, info = path, load_metadata(path)
-        if info.storage_identifier != "mcap":
-            raise BagReadError(
-                f"bag {path} uses storage {info.storage_identifier[:40]!r}; only 'mcap' is supported")
-        files = tuple(_inside(path, p) for p in info.relative_file_paths)
+        layout = load_storage_layout(path)
+        if layout.storage_identifier not in STORAGES:
+            raise BagReadError(f"bag {path} uses storage {layout.storage_identifier[:40]!r}; "
+                               f"{' and '.join(repr(s) for s in STORAGES)} can be read")
+        if layout.compression_mode.lower() not in ("", "none"):
+            raise BagReadError(f"bag {path} is compressed per {layout.compression_mode[:40]!r}; decompress it "
+                               f"first, e.g. `rosbags-convert --src {path} --dst NEW_BAG`")
+        directory, info = path, layout.info
+        files = tuple(_inside(path, p) for p in layout.relative_file_paths)
         missing = [str(f) for f in files if not f.is_file()]
         if missing:
             raise BagReadError(f"bag {path} lists storage files that do not exist: {', '.join(missing[:5])}")
     elif path.is_dir():
-        found = sorted(path.glob("*.mcap"), key=_file_order)
+        found = sorted(path.glob("*.mcap"), key=_file_order) or sorted(path.glob("*.db3"), key=_file_order)
         directory, info, files = path, None, tuple(_inside(path, f.name) for f in found)
         if not files:
-            raise BagReadError(f"bag directory {path} has neither {METADATA_FILENAME} nor any .mcap file")
+            raise BagReadError(f"bag directory {path} has neither {METADATA_FILENAME} nor any .mcap or .db3 file")
     else:
         raise BagReadError(f"bag {path} does not exist")
     parts = [_inspect(f) for f in files]
     truncations = tuple(p.truncation for p in parts if p.truncation is not None)
-    sequential = frozenset(f for f, p in zip(files, parts, strict=True) if not p.indexed)
-    return BagContents(directory, info or _merge_infos(parts), files, truncations, sequential)
+    sequential = frozenset(f for f, p in zip(files, parts, strict=True) if not p.indexed and not p.general)
+    general = frozenset(f for f, p in zip(files, parts, strict=True) if p.general)
+    return BagContents(directory, info or _merge_infos(parts), files, truncations, sequential, general)
 
 
 def _file_order(file: Path) -> tuple[str, int, str]:
-    """``b_2.mcap`` before ``b_10.mcap``: the split index as a number, as rosbag2 numbers them."""
+    """``b_2.mcap`` before ``b_10.mcap`` (``.db3`` alike): the split index as a number, as rosbag2 numbers them."""
     match = _INDEX.search(file.name)
     return (file.name[: match.start()], int(match.group(1)), "") if match else (file.name, -1, file.name)
 
@@ -193,11 +255,13 @@ def decode(type_name: str, data: bytes) -> object:
 # --------------------------------------------------------------------------- finished files
 
 
-def _indexed(file: Path, topics: frozenset[str] | None) -> Iterator[RawMessage]:
+def _indexed(file: Path, topics: frozenset[str] | None,
+             damaged: list[DamagedChunk] | None = None) -> Iterator[RawMessage]:
     """A finished file's messages in log-time order, chunk by chunk through its chunk index.
 
     Chunks are visited by start time; a message is yielded once no later chunk can hold an
-    earlier one, so overlapping chunks still come out in order (ties in file order).
+    earlier one, so overlapping chunks still come out in order (ties in file order). A
+    damaged chunk raises, or with ``damaged`` is listed there and skipped.
     """
     with BoundedFile(file) as stream:
         try:
@@ -218,8 +282,12 @@ def _indexed(file: Path, topics: frozenset[str] | None) -> Iterator[RawMessage]:
             try:
                 records = chunk_records(read_chunk(stream, index))
             except DAMAGE as err:
-                raise BagReadError(f"damaged chunk at byte {index.chunk_start_offset} of {file}: "
-                                   f"{type(err).__name__}: {err}; `rz bag repair` keeps the intact chunks") from err
+                if damaged is None:
+                    raise BagReadError(f"damaged chunk at byte {index.chunk_start_offset} of {file}: "
+                                       f"{type(err).__name__}: {err}; `rz bag repair` keeps the intact chunks"
+                                       ) from err
+                damaged.append(damaged_chunk(file, index, err))
+                continue
             for record in records:
                 if isinstance(record, Message) and record.channel_id in channels:
                     message = RawMessage(channels[record.channel_id].topic, types[record.channel_id],
@@ -229,18 +297,31 @@ def _indexed(file: Path, topics: frozenset[str] | None) -> Iterator[RawMessage]:
             yield heapq.heappop(pending)[2]
 
 
-def _finished_summary(file: Path) -> tuple[bool, Summary | None]:
-    """Return (whether the file ends with a valid footer and magic, its summary if usable)."""
+def damaged_chunk(file: Path, index: ChunkIndex, err: BaseException) -> DamagedChunk:
+    """The report of a chunk that failed to read, decompress or match its CRC."""
+    return DamagedChunk(file, index.chunk_start_offset, index.chunk_length, index.message_start_time,
+                        index.message_end_time, f"{type(err).__name__}: {str(err)[:200]}")
+
+
+class _Probe(NamedTuple):
+    finished: bool  # the file ends with a valid footer and magic
+    summary: Summary | None  # its summary, if usable
+    library: str | None  # the first word of the header's library; None without a readable header
+
+
+def _probe(file: Path) -> _Probe:
     with BoundedFile(file) as stream:
+        header = read_header(stream)
+        library = header.library.split(" ", 1)[0] if header is not None else None
         if stream.size < 2 * len(MAGIC):
-            return False, None
+            return _Probe(False, None, library)
         stream.seek(stream.size - len(MAGIC))
         if stream.read(len(MAGIC)) != MAGIC:
-            return False, None
+            return _Probe(False, None, library)
         try:
-            return True, checked_summary(stream)
+            return _Probe(True, checked_summary(stream), library)
         except DAMAGE:
-            return False, None
+            return _Probe(False, None, library)
 
 
 # --------------------------------------------------------------------------- sequential scan
@@ -325,11 +406,17 @@ class _Part(NamedTuple):
     info: BagInfo
     truncation: Truncation | None
     indexed: bool
+    general: bool = False  # read with rosbags
 
 
 def _inspect(file: Path) -> _Part:
+    """How to read one storage file (the module doc's two paths), and its metadata."""
     try:
-        finished, summary = _finished_summary(file)
+        if is_sqlite(file):
+            return _Part(file_info(file), None, indexed=False, general=True)
+        finished, summary, library = _probe(file)
+        if library is not None and library != WRITER_LIBRARY and finished and summary is not None:
+            return _Part(file_info(file), None, indexed=False, general=True)
         if finished and summary is not None and summary.statistics is not None:
             return _Part(_info_from_records(file, summary.schemas, summary.channels, summary.statistics), None, True)
         scan = _scan(file, None, keep=False)

@@ -13,7 +13,9 @@ two guarantees whatever the file holds:
   :class:`~rz_bag.errors.BagReadError`.
 
 :func:`checked_summary` returns a finished file's summary only once its chunk index points
-inside the file; :func:`chunk_records` decompresses and splits one chunk.
+inside the file; :func:`verified` decompresses one chunk and checks its CRC, :func:`chunk_records`
+also splits it into records. :func:`read_header` says which library wrote a file: the reader
+takes the fast path only for :data:`WRITER_LIBRARY`'s own files (see :mod:`rz_bag.reader`).
 """
 
 from __future__ import annotations
@@ -21,14 +23,15 @@ from __future__ import annotations
 import io
 import os
 import struct
+import zlib
 from typing import TYPE_CHECKING, Self
 
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, ChunkIndex, Message, Schema
-from mcap.stream_reader import breakup_chunk
+from mcap.records import Channel, Chunk, ChunkIndex, Header, Message, Schema
+from mcap.stream_reader import CRCValidationError, breakup_chunk
 
 if TYPE_CHECKING:
     from pathlib import Path
@@ -36,11 +39,17 @@ if TYPE_CHECKING:
     from mcap.records import McapRecord
     from mcap.summary import Summary
 
-__all__ = ["DAMAGE", "MAGIC", "MAX_CHUNK_BYTES", "BoundedFile", "checked_summary", "chunk_records", "read_chunk"]
+__all__ = ["DAMAGE", "MAGIC", "MAX_CHUNK_BYTES", "WRITER_LIBRARY", "BoundedFile", "checked_summary", "chunk_records",
+           "decompressed", "read_chunk", "read_header", "verified"]
 
 MAGIC = b"\x89MCAP0\r\n"
 #: Largest uncompressed chunk accepted (the recorder writes at most 64 MiB plus one message).
 MAX_CHUNK_BYTES = 256 * 1024 * 1024
+#: First word of the MCAP header's ``library`` in files written by :class:`rz_bag.writer.BagWriter`.
+WRITER_LIBRARY = "rz_bag"
+#: Largest header record read (profile and library strings; ours is under 40 bytes).
+MAX_HEADER_BYTES = 4096
+_HEADER_OPCODE = 0x01
 _CHUNK_OPCODE = 0x06
 # What malformed bytes make the mcap parsers, the decompressors and struct raise
 # (CRCValidationError and UnicodeDecodeError are ValueErrors; lz4 raises RuntimeError).
@@ -109,6 +118,26 @@ def checked_summary(stream: BoundedFile) -> Summary | None:
     return summary
 
 
+def read_header(stream: BoundedFile) -> Header | None:
+    """The file's Header record (profile, library), or None if the file does not start with a readable one."""
+    stream.seek(0)
+    if stream.read(len(MAGIC)) != MAGIC:
+        return None
+    head = stream.read(9)
+    if len(head) != 9 or head[0] != _HEADER_OPCODE:
+        return None
+    (length,) = struct.unpack_from("<Q", head, 1)
+    if length > MAX_HEADER_BYTES:
+        return None
+    body = stream.read(length)
+    if len(body) != length:
+        return None
+    try:
+        return Header.read(ReadDataStream(io.BytesIO(body)))
+    except DAMAGE:
+        return None
+
+
 def read_chunk(stream: BoundedFile, index: ChunkIndex) -> Chunk:
     """The chunk record an index entry points to.
 
@@ -154,6 +183,24 @@ def decompressed(chunk: Chunk) -> bytes:
         raise McapError(f"unknown chunk compression {chunk.compression[:40]!r}")
     if len(raw) != size:
         raise McapError(f"chunk decompresses to {len(raw)} bytes but declares {size}")
+    return raw
+
+
+def verified(chunk: Chunk) -> bytes:
+    """A chunk's records, decompressed (as :func:`decompressed`) and checked against its CRC.
+
+    A chunk whose ``uncompressed_crc`` is 0 carries no CRC (the MCAP specification) and is
+    returned unchecked.
+
+    Raises:
+        CRCValidationError: The records do not match the CRC (a ValueError, in :data:`DAMAGE`).
+        McapError, ValueError: As :func:`decompressed`.
+    """
+    raw = decompressed(chunk)
+    if chunk.uncompressed_crc:
+        actual = zlib.crc32(raw)
+        if actual != chunk.uncompressed_crc:
+            raise CRCValidationError(expected=chunk.uncompressed_crc, actual=actual, record=chunk)
     return raw
 
 

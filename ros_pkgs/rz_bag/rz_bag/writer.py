@@ -55,6 +55,7 @@ from rz_bag.metadata import (
     serialized_metadata,
 )
 from rz_bag.schemas import message_definition
+from rz_bag.storage import WRITER_LIBRARY
 
 if TYPE_CHECKING:
     from types import TracebackType
@@ -74,7 +75,7 @@ def _library() -> str:
         mcap_version = version("mcap")
     except PackageNotFoundError:
         mcap_version = "unknown"
-    return f"rz_bag {__version__}; mcap {mcap_version}"
+    return f"{WRITER_LIBRARY} {__version__}; mcap {mcap_version}"
 
 
 class _UnbufferedFile:
