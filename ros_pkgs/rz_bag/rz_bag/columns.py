@@ -2,26 +2,33 @@
 
 One hour at 1 kHz is 3.6 M messages per topic; decoding them one by one in
 Python costs more than reading them.  Every message of a graph topic has the
-same length and layout (one joint, fixed names and frame), so the payloads are
+same length and layout (fixed joint names and frame), so the payloads are
 stacked into one byte matrix and each field is read as a strided view at the
 offset found in the first message.  A topic whose messages differ in length
 falls back to the per-message decoder.  Tests prove both equal to rosbags'.
+
+The byte matrices are gathered chunk by chunk only from files of the fast path
+(:mod:`rz_bag.reader`); every chunk is checked against its CRC first, and a
+chunk that fails (or does not decompress) is skipped and reported as a
+:class:`~rz_bag.reader.DamagedChunk`, never decoded.  Files of the general path
+(rosbags), truncated files and anything unexpected are read message by message.
+
+A JointState may carry several joints: ``joints`` names the entry per topic
+(rz analyze ``--joint``); without a name the message must carry exactly one.
 """
 
 from __future__ import annotations
 
-from collections import defaultdict
-from collections.abc import Iterable
-from dataclasses import dataclass
-
 import struct
-from pathlib import Path
+from collections import defaultdict
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rz_bag.errors import BagReadError
-from rz_bag.reader import BagContents
-from rz_bag.storage import DAMAGE, BoundedFile, checked_summary, decompressed, read_chunk
+from rz_bag.reader import BagContents, DamagedChunk, damaged_chunk
+from rz_bag.storage import DAMAGE, BoundedFile, checked_summary, read_chunk, verified
 from rz_ros.cdr import (
     decode_joint_state,
     decode_vector3_stamped,
@@ -29,6 +36,10 @@ from rz_ros.cdr import (
     joint_state_layout,
     stamped_double_offset,
 )
+
+if TYPE_CHECKING:
+    from collections.abc import Iterable, Mapping
+    from pathlib import Path
 
 __all__ = ["Columns", "read_columns"]
 
@@ -63,8 +74,30 @@ def _doubles(matrix: np.ndarray, offset: int) -> np.ndarray:
     return matrix[:, offset:offset + 8].copy().view("<f8")[:, 0]
 
 
-def _bulk(type_name: str, datas: list[bytes], matrix: np.ndarray | None = None
-          ) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+def _joint_index(topic: str, names: tuple[str, ...] | list[str], positions: int, joint: str | None) -> int | None:
+    """Which entry of a JointState to read: ``joint`` by name, else the only one; None if it is absent.
+
+    Raises:
+        BagReadError: No joint is named and the message carries more than one.
+    """
+    if joint is None:
+        if positions > 1:
+            shown = ", ".join(repr(n[:40]) for n in names[:5]) + (", ..." if len(names) > 5 else "")
+            raise BagReadError(f"{topic} carries {positions} joints ({shown}); name the one with the travel "
+                               "(rz analyze --joint NAME)")
+        return 0 if positions == 1 else None
+    if joint in names and names.index(joint) < positions:
+        return names.index(joint)
+    return None
+
+
+def _no_joint(topic: str, joint: str, names: tuple[str, ...] | list[str]) -> BagReadError:
+    shown = ", ".join(repr(n[:40]) for n in names[:5]) + (", ..." if len(names) > 5 else "")
+    return BagReadError(f"{topic} has no joint {joint!r} with a position (its joints: {shown or 'none'})")
+
+
+def _bulk(topic: str, type_name: str, datas: list[bytes], matrix: np.ndarray | None = None,
+          joint: str | None = None) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
     first = datas[0]
     length = len(first)
     if matrix is None:
@@ -73,50 +106,66 @@ def _bulk(type_name: str, datas: list[bytes], matrix: np.ndarray | None = None
         matrix = np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), length)
     count = matrix.shape[0]
     if type_name == _JOINT_STATE:
-        _, pos, eff = joint_state_layout(first)
-        # The bytes before the position (stamp aside) hold the frame, the name and the counts: all equal.
-        if not (matrix[:, 12:pos] == matrix[0, 12:pos]).all():
+        layout = joint_state_layout(first)
+        # The frame, the names and the three counts (the stamp and the values aside) fix the layout: all equal.
+        fixed = [slice(12, layout.count_offsets[0] + 4), *(slice(o, o + 4) for o in layout.count_offsets[1:])]
+        if not all((matrix[:, f] == matrix[0, f]).all() for f in fixed):
             return None
-        effort = _doubles(matrix, eff) if eff is not None else np.full(count, np.nan)
-        return _stamps(matrix), {"position": _doubles(matrix, pos), "effort": effort}
+        i = _joint_index(topic, layout.names, layout.counts[0], joint)
+        if i is None and joint is not None:
+            raise _no_joint(topic, joint, layout.names)
+        nan = np.full(count, np.nan)
+        position = _doubles(matrix, layout.position + 8 * i) if i is not None else nan
+        effort = _doubles(matrix, layout.effort + 8 * i) if i is not None and i < layout.counts[2] else nan
+        return _stamps(matrix), {"position": position, "effort": effort}
     names = _COLUMNS[type_name]
     return _stamps(matrix), {n: _doubles(matrix, stamped_double_offset(first, i + (2 if type_name == _WRENCH else 0)))
                              for i, n in enumerate(names)}
 
 
-def _one_by_one(type_name: str, datas: list[bytes]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+def _one_by_one(topic: str, type_name: str, datas: list[bytes], joint: str | None = None
+                ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     stamps = np.empty(len(datas), dtype=np.int64)
     fields = {n: np.full(len(datas), np.nan) for n in _COLUMNS[type_name]}
+    found, names = False, []
     for i, data in enumerate(datas):
         if type_name == _JOINT_STATE:
-            sec, nanosec, _, position, _, effort = decode_joint_state(data)
-            fields["position"][i] = position[0] if position else np.nan
-            fields["effort"][i] = effort[0] if effort else np.nan
+            sec, nanosec, names, position, _, effort = decode_joint_state(data)
+            k = _joint_index(topic, names, len(position), joint)
+            if k is not None:
+                found = True
+                fields["position"][i] = position[k]
+                fields["effort"][i] = effort[k] if k < len(effort) else np.nan
         elif type_name == _WRENCH:
             sec, nanosec, fields["force_z"][i] = decode_wrench_z(data)
         else:
             sec, nanosec, fields["x"][i], fields["y"][i], fields["z"][i] = decode_vector3_stamped(data)
         stamps[i] = sec * 1_000_000_000 + nanosec
+    if type_name == _JOINT_STATE and joint is not None and not found and datas:
+        raise _no_joint(topic, joint, names)
     return stamps, fields
 
 
-def _chunk_columns(file: Path, topics: frozenset[str]) -> dict[str, tuple[str, list[np.ndarray]]] | None:
+def _chunk_columns(file: Path, topics: frozenset[str], damaged: list[DamagedChunk]
+                   ) -> dict[str, tuple[str, list[np.ndarray]]] | None:
     """Per topic, its message payloads as byte matrices, gathered chunk by chunk with the MCAP message indexes.
 
     Each chunk's MessageIndex gives every message's offset in the decompressed records; when
     all of a topic's messages in a chunk have the same length (the graph's always do), numpy
-    gathers them in one step.  Returns None where this does not apply (no usable summary, an
-    unknown compression, varying lengths, anything malformed); the caller then reads message
-    by message, which reports damage properly.
+    gathers them in one step.  A chunk that does not decompress or fails its CRC is added to
+    ``damaged`` and skipped.  Returns None where this does not apply (no usable summary, an
+    unknown compression, varying lengths, a chunk without message index, anything else
+    malformed); the caller then reads message by message, which reports damage properly.
     """
     with BoundedFile(file) as stream:
         try:
-            return _gather(stream, topics)
+            return _gather(file, stream, topics, damaged)
         except DAMAGE:
             return None
 
 
-def _gather(stream: BoundedFile, topics: frozenset[str]) -> dict[str, tuple[str, list[np.ndarray]]] | None:
+def _gather(file: Path, stream: BoundedFile, topics: frozenset[str], damaged: list[DamagedChunk]
+            ) -> dict[str, tuple[str, list[np.ndarray]]] | None:
     summary = checked_summary(stream)
     if summary is None or not summary.chunk_indexes:
         return None
@@ -124,11 +173,15 @@ def _gather(stream: BoundedFile, topics: frozenset[str]) -> dict[str, tuple[str,
     types = {cid: summary.schemas[ch.schema_id].name for cid, ch in summary.channels.items() if cid in wanted}
     parts: dict[str, tuple[str, list[np.ndarray]]] = {t: (types[c], []) for c, t in wanted.items()}
     for index in sorted(summary.chunk_indexes, key=lambda i: i.message_start_time):
-        if index.compression not in ("zstd", ""):
+        if index.compression not in ("zstd", "") or not index.message_index_offsets:
             return None
         if not set(index.message_index_offsets) & set(wanted):
             continue
-        chunk = np.frombuffer(decompressed(read_chunk(stream, index)), dtype=np.uint8)
+        try:
+            chunk = np.frombuffer(verified(read_chunk(stream, index)), dtype=np.uint8)
+        except DAMAGE as err:
+            damaged.append(damaged_chunk(file, index, err))
+            continue
         for cid, offset in index.message_index_offsets.items():
             if cid not in wanted:
                 continue
@@ -153,21 +206,24 @@ def _gather(stream: BoundedFile, topics: frozenset[str]) -> dict[str, tuple[str,
     return parts
 
 
-def _raw_messages(contents: BagContents, topics: frozenset[str]) -> Iterable[tuple[str, str, bytes]]:
+def _from_matrix(topic: str, type_name: str, matrix: np.ndarray, joint: str | None
+                 ) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
+    return _bulk(topic, type_name, [bytes(matrix[0])], matrix=matrix, joint=joint)
+
+
+def _raw_messages(contents: BagContents, topics: frozenset[str], damaged: list[DamagedChunk] | None
+                  ) -> Iterable[tuple[str, str, bytes]]:
     """(topic, type, data) in log-time order, through :mod:`rz_bag.reader` (bounded, damage-reporting)."""
-    for msg in contents.messages(topics):
+    for msg in contents.messages(topics, damaged=damaged):
         yield msg.topic, msg.type, msg.data
 
 
-def _from_matrix(type_name: str, matrix: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]] | None:
-    return _bulk(type_name, [bytes(matrix[0])], matrix=matrix)
-
-
-def _all_chunk_columns(contents: BagContents, topics: frozenset[str]) -> dict[str, tuple[str, list[np.ndarray]]] | None:
+def _all_chunk_columns(contents: BagContents, topics: frozenset[str], damaged: list[DamagedChunk]
+                       ) -> dict[str, tuple[str, list[np.ndarray]]] | None:
     """:func:`_chunk_columns` over every file of the bag, in file order (a split bag's files follow in time)."""
     merged: dict[str, tuple[str, list[np.ndarray]]] = {}
     for file in contents.files:
-        parts = _chunk_columns(file, topics)
+        parts = _chunk_columns(file, topics, damaged)
         if parts is None:
             return None
         for topic, (type_name, blocks) in parts.items():
@@ -178,15 +234,31 @@ def _all_chunk_columns(contents: BagContents, topics: frozenset[str]) -> dict[st
     return merged
 
 
-def read_columns(contents: BagContents, topics: Iterable[str]) -> dict[str, Columns]:
+def read_columns(contents: BagContents, topics: Iterable[str], *, joints: Mapping[str, str] | None = None,
+                 damaged: list[DamagedChunk] | None = None) -> dict[str, Columns]:
     """Read ``topics`` (JointState, WrenchStamped or Vector3Stamped) of a bag into columns.
 
+    Args:
+        contents: The opened bag.
+        topics: Topics to read; those of other types are left out.
+        joints: Per JointState topic, the joint to read (position, effort); a topic not
+            listed must carry exactly one joint. A message without the joint gives NaN.
+        damaged: If given, damaged chunks (CRC mismatch, not decompressible) are listed here
+            and skipped; else the first one raises.
+
     Raises:
-        BagReadError: The bag or a message in it cannot be read.
+        BagReadError: The bag or a message in it cannot be read, a JointState carries several
+            joints and none is named, or the named joint is in none of its messages.
     """
     wanted = frozenset(topics)
-    if not contents.truncations and not contents.sequential:
-        parts = _all_chunk_columns(contents, wanted)
+    joints = joints or {}
+    if not contents.truncations and not contents.sequential and not contents.general:
+        found: list[DamagedChunk] = []
+        parts = _all_chunk_columns(contents, wanted, found)
+        if parts is not None and found and damaged is None:
+            first = found[0]
+            raise BagReadError(f"damaged chunk at byte {first.offset} of {first.file}: {first.reason}; "
+                               "`rz analyze` skips it and says so")
         if parts is not None:
             out = {}
             for topic, (type_name, blocks) in parts.items():
@@ -194,24 +266,27 @@ def read_columns(contents: BagContents, topics: Iterable[str]) -> dict[str, Colu
                     continue
                 try:
                     matrix = np.concatenate(blocks) if len(blocks) > 1 else blocks[0]
-                    decoded = _from_matrix(type_name, matrix)
+                    decoded = _from_matrix(topic, type_name, matrix, joints.get(topic))
                 except DAMAGE:  # malformed payloads: the general path says which
                     decoded = None
                 if decoded is None:
                     break
                 out[topic] = Columns(topic, type_name, *decoded)
             else:
+                if damaged is not None:
+                    damaged.extend(found)
                 return out
     raw: dict[str, list[bytes]] = defaultdict(list)
     types: dict[str, str] = {}
-    for topic, type_name, data in _raw_messages(contents, wanted):
+    for topic, type_name, data in _raw_messages(contents, wanted, damaged):
         if type_name in _COLUMNS:
             raw[topic].append(data)
             types[topic] = type_name
     out = {}
     for topic, datas in raw.items():
+        joint = joints.get(topic)
         try:
-            decoded = _bulk(types[topic], datas) or _one_by_one(types[topic], datas)
+            decoded = _bulk(topic, types[topic], datas, joint=joint) or _one_by_one(topic, types[topic], datas, joint)
         except (*DAMAGE, ArithmeticError) as err:  # CdrError is a ValueError
             raise BagReadError(f"cannot decode {topic} [{types[topic]}] in {contents.directory}: {err}") from err
         out[topic] = Columns(topic, types[topic], *decoded)

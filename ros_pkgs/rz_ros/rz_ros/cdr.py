@@ -6,7 +6,7 @@ serialized bytes directly (little-endian plain CDR with its 4-byte
 encapsulation header, OMG DDS-XTypes XCDR1: each primitive is aligned to its
 size, counted from the first byte after the header), for:
 
-* ``sensor_msgs/msg/JointState`` with one joint;
+* ``sensor_msgs/msg/JointState`` (encoding one joint; decoding any number);
 * ``geometry_msgs/msg/WrenchStamped``;
 * ``geometry_msgs/msg/Vector3Stamped``.
 
@@ -16,9 +16,11 @@ Tests prove them equal to rclpy's and rosbags' serializers.
 from __future__ import annotations
 
 import struct
+from typing import NamedTuple
 
 __all__ = [
     "CdrError",
+    "JointStateLayout",
     "decode_joint_state",
     "decode_vector3_stamped",
     "decode_wrench_z",
@@ -168,34 +170,58 @@ def decode_joint_state(data: bytes) -> tuple[int, int, list[str], list[float], l
     return sec, nanosec, names, position, velocity, effort
 
 
-def joint_state_layout(data: bytes) -> tuple[int, int, int | None]:
-    """(length, byte offset of position[0], byte offset of effort[0] or None) of a one-joint JointState.
+class JointStateLayout(NamedTuple):
+    """Where the arrays of a serialized JointState lie.
 
-    Offsets count from the start of ``data`` (encapsulation header included), so every
-    message of a topic with the same length and names shares them: the basis of bulk decoding.
+    Offsets count from the start of ``data`` (encapsulation header included). Every message
+    of a topic with the same bytes from the frame id to the position count, and the same
+    velocity and effort counts, shares them: the basis of bulk decoding.
+
+    Attributes:
+        length: Bytes in the message.
+        names: The joint names.
+        counts: Elements of position, velocity and effort.
+        count_offsets: Byte offsets of those three uint32 counts.
+        position: Byte offset of position[0] (meaningful if ``counts[0]``).
+        effort: Byte offset of effort[0] (meaningful if ``counts[2]``).
     """
-    _check(data, 12)
+
+    length: int
+    names: tuple[str, ...]
+    counts: tuple[int, int, int]
+    count_offsets: tuple[int, int, int]
+    position: int
+    effort: int
+
+
+def joint_state_layout(data: bytes) -> JointStateLayout:
+    """The :class:`JointStateLayout` of one serialized JointState.
+
+    Raises:
+        CdrError: The bytes are not a JointState.
+    """
+    names = tuple(decode_joint_state(data)[2])  # checks every length against the message
     payload = memoryview(data)[4:]
     _, _, offset = _skip_header(payload)
     offset += _pad(offset, 4)
-    (count,) = _U32.unpack_from(payload, offset)
     offset += 4
-    for _ in range(count):
+    for _ in names:
         offset += _pad(offset, 4)
         (length,) = _U32.unpack_from(payload, offset)
         offset += 4 + length
-    starts = []
+    counts, count_offsets, starts = [], [], []
     for _ in range(3):  # position, velocity, effort
         offset += _pad(offset, 4)
         (n,) = _U32.unpack_from(payload, offset)
+        count_offsets.append(4 + offset)
         offset += 4
         if n:
             offset += _pad(offset, 8)
-        starts.append(offset if n == 1 else None)
+        counts.append(n)
+        starts.append(4 + offset)
         offset += 8 * n
-    if starts[0] is None:
-        raise CdrError("JointState does not carry exactly one position")
-    return len(data), 4 + starts[0], None if starts[2] is None else 4 + starts[2]
+    return JointStateLayout(len(data), names, (counts[0], counts[1], counts[2]),
+                            (count_offsets[0], count_offsets[1], count_offsets[2]), starts[0], starts[2])
 
 
 def stamped_double_offset(data: bytes, index: int) -> int:
