@@ -3,6 +3,11 @@
 The same library code as the live nodes (:class:`~rz_model.observer.NormalReactionObserver`,
 :class:`~rz_model.monitor.MarginMonitor`) runs over whole arrays, so a bag can be
 re-read as if it had been driven on another soil or with another estimator.
+
+Any rosbag2 bag can be read (:mod:`rz_bag.reader`: MCAP or sqlite3), and its topics need not
+carry the graph's names: a :class:`~rz_bringup.topic_selection.TopicSelection` says which topic
+plays which role (travel, ground truth, friction), for which corner, and which JointState entry
+holds the travel.
 """
 
 from __future__ import annotations
@@ -15,7 +20,8 @@ from typing import Any
 import numpy as np
 
 from rz_bag.columns import Columns, read_columns
-from rz_bag.reader import open_bag
+from rz_bag.reader import DamagedChunk, open_bag
+from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_topics
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.boundaries import BoundaryTable
 from rz_model.config import build_group, load_parameters, scenario_from_parameters
@@ -107,23 +113,38 @@ def _corner(corner: str, cols: dict[str, Columns], scenario: Scenario, estimator
 
 
 def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
-                estimator: str | None = None) -> dict[str, Any]:
-    """The analysis of a bag as a JSON-ready dict."""
+                estimator: str | None = None, topics: TopicSelection | None = None) -> dict[str, Any]:
+    """The analysis of a bag as a JSON-ready dict.
+
+    Raises:
+        BagReadError: The bag cannot be read, or the selected topics are missing or of the wrong type.
+    """
+    selection = topics or TopicSelection()
     contents = open_bag(bag)
     scenario, estimator_params, alarm = _settings(Path(contents.directory), params, soil, estimator)
-    names = [t.name for t in contents.info.topics]
-    corners = corners_in(names)
-    wanted = [f"/{c}/{t}" for c in corners for t in ("suspension/travel", "ground_truth/normal_reaction", "peak_friction")]
-    cols = read_columns(contents, [t for t in wanted if t in names])
+    chosen = chosen_topics(contents, selection)
+    joints = {names["travel"]: joint for c, names in chosen.items()
+              if "travel" in names and (joint := selection.joint_of(c)) is not None}
+    damaged: list[DamagedChunk] = []
+    cols = read_columns(contents, {t for names in chosen.values() for t in names.values()}, joints=joints,
+                        damaged=damaged)
+    # _corner reads each role under its graph name
+    by_corner = {c: {ROLES[role][0].replace(CORNER, c): cols[t] for role, t in names.items() if t in cols}
+                 for c, names in chosen.items()}
     return {
         "bag": str(bag),
         "scenario": {"mode": scenario.suspension.mode.value, "soil": scenario.soil.name,
                      "speed_kph": scenario.speed * 3.6, "rate_hz": scenario.rate_hz,
                      "estimator": estimator_params.name},
+        "read_with_rosbags": [str(f) for f in contents.files if f in contents.general],
         "truncations": [{"file": str(t.file), "offset": t.offset, "messages_recovered": t.messages_recovered,
                          "bytes_unread": t.bytes_unread, "reason": t.reason} for t in contents.truncations],
-        "corners": {c: _corner(c, cols, scenario, estimator_params, alarm) for c in corners
-                    if f"/{c}/suspension/travel" in cols},
+        "damaged_chunks": [{"file": str(d.file), "offset": d.offset, "length": d.length,
+                            "message_start_ns": d.message_start_ns, "message_end_ns": d.message_end_ns,
+                            "reason": d.reason} for d in damaged],
+        "topics": chosen,
+        "corners": {c: _corner(c, by_corner[c], scenario, estimator_params, alarm) for c in chosen
+                    if "travel" in chosen[c] and chosen[c]["travel"] in cols},
     }
 
 
@@ -131,9 +152,14 @@ def print_summary(result: dict[str, Any], out: Any = sys.stdout) -> None:
     """A short human-readable summary of :func:`analyze_bag`'s result."""
     s = result["scenario"]
     print(f"{result['bag']}: {s['mode']}, {s['soil']}, {s['speed_kph']:.0f} km/h, estimator {s['estimator']}", file=out)
+    for file in result.get("read_with_rosbags", []):
+        print(f"  read with rosbags (not written by rz_bag): {file}", file=out)
     for t in result["truncations"]:
         print(f"  truncated: {t['file']} at byte {t['offset']} ({t['bytes_unread']} bytes unread); "
               f"{t['messages_recovered']} messages recovered; {t['reason']}", file=out)
+    for d in result.get("damaged_chunks", []):
+        print(f"  damaged chunk skipped: {d['file']} at byte {d['offset']} ({d['length']} bytes, log time "
+              f"{d['message_start_ns'] / 1e9:.3f}-{d['message_end_ns'] / 1e9:.3f} s); {d['reason']}", file=out)
     for corner, c in result["corners"].items():
         r = c["r_z"]
         print(f"  {corner}: {c['estimated']}/{c['samples']} samples; R_z mean {r['mean_n']:.0f} N, std {r['std_n']:.0f}, "

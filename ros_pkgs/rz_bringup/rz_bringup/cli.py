@@ -8,6 +8,7 @@ from collections.abc import Sequence
 
 from rz_model.config import load_parameters, scenario_from_parameters
 from rz_bag.errors import BagError
+from rz_bringup.topic_selection import topic_option
 from rz_model.errors import ModelError
 
 __all__ = ["main"]
@@ -61,9 +62,11 @@ def _analyze(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from rz_bringup.analyze import analyze_bag, print_summary, write_json
+    from rz_bringup.topic_selection import TopicSelection
 
+    topics = TopicSelection(dict(args.topic), args.corner, args.joint)
     result = analyze_bag(Path(args.bag), params=Path(args.params) if args.params else None, soil=args.soil,
-                         estimator=args.estimator)
+                         estimator=args.estimator, topics=topics)
     print_summary(result)
     if args.json:
         write_json(result, Path(args.json))
@@ -160,10 +163,18 @@ def build_parser() -> argparse.ArgumentParser:
     graph.set_defaults(func=_graph)
 
     analyze = sub.add_parser("analyze", help="rerun the observer and monitor over a bag, offline; print and write JSON")
-    analyze.add_argument("bag", help="bag directory (or .mcap file)")
+    analyze.add_argument("bag", help="bag directory (or .mcap or .db3 file), MCAP or sqlite3")
     analyze.add_argument("--params", help="ros__parameters YAML applied over the bag's own params.yaml")
     analyze.add_argument("--soil", help="re-read the drive as if on this library soil")
     analyze.add_argument("--estimator", help="kalman, kalman_kinematic, super_twisting or finite_difference")
+    analyze.add_argument("--corner", help="analyse only this corner (default: every corner with a travel topic; "
+                         "fl when --topic travel= names one topic)")
+    analyze.add_argument("--topic", action="append", default=[], type=topic_option, metavar="ROLE=TOPIC",
+                         help="read ROLE (travel, truth or friction) from TOPIC instead of the graph's "
+                         "/<corner>/suspension/travel, /<corner>/ground_truth/normal_reaction, /<corner>/peak_friction; "
+                         "{corner} in TOPIC stands for the corner (repeatable)")
+    analyze.add_argument("--joint", help="JointState entry holding the travel ({corner} allowed; "
+                         "default: the message's only entry)")
     analyze.add_argument("--json", help="write the full result here")
     analyze.set_defaults(func=_analyze)
 
