@@ -351,7 +351,7 @@ def _scan(file: Path, topics: frozenset[str] | None, *, keep: bool = True) -> _S
     with BoundedFile(file) as stream:
         head = stream.read(len(MAGIC))
         if len(head) == len(MAGIC) and head != MAGIC:
-            raise BagReadError(f"{file} is not an MCAP file (magic {head!r})")
+            raise BagReadError(f"{file} is not an MCAP file (magic {head!r}) nor a sqlite3 database")
         stream.seek(0)
         try:
             for record in StreamReader(stream, emit_chunks=True).records:
