@@ -1,12 +1,16 @@
-"""Bulk column decoding equals rosbags' generic deserializer."""
+"""Bulk column decoding equals rosbags' generic deserializer; damaged chunks are skipped; joints chosen by name."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
 import numpy as np
+import pytest
+from mcap.reader import make_reader
+from rosbags.typesys import Stores, get_typestore
 
 from rz_bag.columns import read_columns
+from rz_bag.errors import BagReadError
 from rz_bag.metadata import TopicInfo
 from rz_bag.reader import decode, open_bag
 from rz_bag.writer import BagWriter
@@ -55,3 +59,82 @@ def test_messages_of_varying_layout_fall_back_to_one_by_one(tmp_path: Path) -> N
     assert cols.fields["position"].tolist() == [0.0, 1.0, 2.0]
     assert cols.fields["effort"].tolist() == [0.0, 2.0, 4.0]
     assert cols.stamps_ns.tolist() == [0, 1_000_000_000, 2_000_000_000]
+
+
+TRAVEL = "/fl/suspension/travel"
+
+
+def write_travel(bag: Path, count: int, *, varying: bool = False, chunk_size: int = 16384) -> None:
+    """``count`` one-joint travel samples at 1 kHz, uncompressed chunks (frame ids of two lengths if ``varying``)."""
+    with BagWriter(bag, chunk_size=chunk_size, compression="none") as writer:
+        topic = writer.add_topic(TopicInfo(TRAVEL, "sensor_msgs/msg/JointState"))
+        for k in range(count):
+            sec, nanosec = divmod(1_700_000_000_000_000_000 + k * 1_000_000, 1_000_000_000)
+            frame = b"base" if varying and k % 2 else b""
+            writer.write(topic, 1_700_000_000_000_000_000 + k * 1_000_000,
+                         encode_joint_state(sec, nanosec, frame, b"fl_suspension", 1e-3 * k, float(k)))
+
+
+@pytest.mark.parametrize("varying", [False, True], ids=["bulk", "one_by_one"])
+def test_a_chunk_failing_its_crc_is_reported_and_skipped(tmp_path: Path, varying: bool) -> None:
+    bag = tmp_path / "b"
+    write_travel(bag, 3000, varying=varying)
+    mcap = next(bag.glob("*.mcap"))
+    with mcap.open("rb") as stream:  # the mcap library, not ours, says where the chunk and its messages are
+        reader = make_reader(stream)
+        index = sorted(reader.get_summary().chunk_indexes, key=lambda i: i.chunk_start_offset)[3]
+        in_chunk = [m for _, _, m in reader.iter_messages() if
+                    index.message_start_time <= m.log_time <= index.message_end_time]
+    clean = read_columns(open_bag(bag), [TRAVEL])[TRAVEL]
+    data = bytearray(mcap.read_bytes())
+    victim = in_chunk[len(in_chunk) // 2].data
+    at = data.find(victim, index.chunk_start_offset)
+    assert index.chunk_start_offset < at < index.chunk_start_offset + index.chunk_length
+    data[at + len(victim) - 2] ^= 0x40  # the effort's exponent: a plausible, wrong number
+    mcap.write_bytes(bytes(data))
+
+    damaged: list = []
+    cols = read_columns(open_bag(bag), [TRAVEL], damaged=damaged)[TRAVEL]
+    assert [(d.file, d.offset, d.length) for d in damaged] == [(mcap, index.chunk_start_offset, index.chunk_length)]
+    assert "CRCValidationError" in damaged[0].reason
+    lost = {m.log_time for m in in_chunk}
+    keep = ~np.isin(clean.stamps_ns, list(lost))  # header stamps equal log times here
+    assert cols.count == clean.count - len(lost) and 50 < len(lost) < 500
+    assert np.array_equal(cols.stamps_ns, clean.stamps_ns[keep])
+    assert np.array_equal(cols.fields["effort"], clean.fields["effort"][keep])
+    with pytest.raises(BagReadError, match=f"damaged chunk at byte {index.chunk_start_offset}"):
+        read_columns(open_bag(bag), [TRAVEL])
+
+
+def joint_states(names: list[str], count: int, *, varying: bool) -> list[bytes]:
+    """Multi-joint JointStates serialized by rosbags (the oracle), joint j of sample k at position k + j / 10."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = store.types
+    out = []
+    for k in range(count):
+        header = types["std_msgs/msg/Header"](stamp=types["builtin_interfaces/msg/Time"](sec=k, nanosec=0),
+                                              frame_id="base" * (k % 2 if varying else 1))
+        msg = types["sensor_msgs/msg/JointState"](
+            header=header, name=names, position=np.array([k + j / 10 for j in range(len(names))]),
+            velocity=np.array([], dtype=np.float64), effort=np.array([-k - j / 10 for j in range(len(names))]))
+        out.append(bytes(store.serialize_cdr(msg, "sensor_msgs/msg/JointState")))
+    return out
+
+
+@pytest.mark.parametrize("varying", [False, True], ids=["bulk", "one_by_one"])
+def test_the_named_joint_of_a_multi_joint_state_is_read(tmp_path: Path, varying: bool) -> None:
+    bag = tmp_path / "j"
+    names = ["steer", "fl_shock", "drive"]
+    with BagWriter(bag) as writer:
+        topic = writer.add_topic(TopicInfo("/vehicle/joints", "sensor_msgs/msg/JointState"))
+        for k, data in enumerate(joint_states(names, 500, varying=varying)):
+            writer.write(topic, k, data)
+    contents = open_bag(bag)
+    cols = read_columns(contents, ["/vehicle/joints"], joints={"/vehicle/joints": "fl_shock"})["/vehicle/joints"]
+    k = np.arange(500)
+    assert np.array_equal(cols.fields["position"], k + 0.1) and np.array_equal(cols.fields["effort"], -k - 0.1)
+    assert np.array_equal(cols.stamps_ns, k * 1_000_000_000)
+    with pytest.raises(BagReadError, match=r"carries 3 joints \('steer', 'fl_shock', 'drive'\); name the one"):
+        read_columns(contents, ["/vehicle/joints"])
+    with pytest.raises(BagReadError, match="has no joint 'fl_suspension'"):
+        read_columns(contents, ["/vehicle/joints"], joints={"/vehicle/joints": "fl_suspension"})

@@ -237,3 +237,24 @@ def test_sample_bags_replay(name: str) -> None:
     for topic in ("/fl/margins", "/fl/normal_reaction"):
         got = [stamp_ns(m) for _, m in collector.received[topic]]
         assert got == [stamp_ns(m) for m in recorded(bag, topic)] and len(got) > 100
+
+
+def test_a_sqlite3_bag_replays(tmp_path: Path) -> None:
+    """The sample bag rewritten as sqlite3 by rosbags plays what the MCAP original holds, with its QoS."""
+    from converted_bags import SAMPLES, converted_sample
+
+    bag = converted_sample("passive", tmp_path, "sqlite3")
+    assert open_bag(bag).general  # read through rosbags
+    env = ros_env()
+    collector = Collector(env, {"/fl/margins": (Vector3Stamped, WINDOW_QOS),
+                                "/fl/normal_reaction": (WrenchStamped, SAMPLE_QOS)})
+    try:
+        replay(collector, env, str(bag), "--topics", "/fl/margins", "/fl/normal_reaction", "--rate", "2",
+               "--wait-for-subscribers", "1")
+    finally:
+        collector.close()
+    for topic in ("/fl/margins", "/fl/normal_reaction"):
+        got = [stamp_ns(m) for _, m in collector.received[topic]]
+        assert got == [stamp_ns(m) for m in recorded(SAMPLES / "passive", topic)] and len(got) > 100
+    forces = [m.wrench.force.z for _, m in collector.received["/fl/normal_reaction"]]
+    assert forces == [m.wrench.force.z for m in recorded(SAMPLES / "passive", "/fl/normal_reaction")]

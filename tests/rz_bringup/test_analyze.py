@@ -2,18 +2,25 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import shutil
 from pathlib import Path
 
 import numpy as np
 import pytest
+from mcap.reader import make_reader
+from rosbags.typesys import Stores, get_typestore
 
+from converted_bags import converted_sample
 from graph_helpers import rz
 from rz_bag.columns import read_columns
-from rz_bag.reader import open_bag
+from rz_bag.errors import BagReadError
+from rz_bag.reader import decode, open_bag
 from rz_bag.series import load_series
+from rz_bag.writer import BagWriter
 from rz_bringup.analyze import analyze_bag
+from rz_bringup.topic_selection import TopicSelection
 
 
 @pytest.fixture(scope="module")
@@ -92,3 +99,120 @@ def test_sample_bags_analyse(name: str) -> None:
     assert fl["error"]["rms_percent"] < 4.0
     peak = fl["dominant"][0]["frequency_hz"]
     assert (0.5 < peak < 1.1) if name == "passive" else (1.7 < peak < 2.6)
+
+
+SAMPLES = Path(__file__).parents[2] / "bags" / "samples"
+
+
+def figures(result: dict) -> dict:
+    """What a re-read bag must reproduce: every corner's figures."""
+    return result["corners"]
+
+
+@pytest.mark.parametrize("storage", ["sqlite3", "mcap"])
+@pytest.mark.parametrize("name", ["passive", "active"])
+def test_a_bag_rewritten_by_rosbags_gives_the_same_figures(tmp_path: Path, name: str, storage: str) -> None:
+    bag = converted_sample(name, tmp_path, storage)
+    original, rewritten = analyze_bag(SAMPLES / name), analyze_bag(bag)
+    assert rewritten["read_with_rosbags"] == [str(next(bag.glob("*.db3" if storage == "sqlite3" else "*.mcap")))]
+    assert original["read_with_rosbags"] == []
+    assert figures(rewritten) == figures(original)
+    fl = rewritten["corners"]["fl"]
+    assert fl["samples"] == 10000 and fl["error"]["rms_percent"] < 4.0
+    done = rz("analyze", str(bag))
+    assert done.returncode == 0 and "read with rosbags" in done.stdout and "error vs truth" in done.stdout
+
+
+def rewrite(source: Path, target: Path, *, skip: frozenset[tuple[str, int]] = frozenset(),
+            rename: dict[str, str] | None = None, joints: list[str] | None = None) -> Path:
+    """``source`` rewritten by our BagWriter, chunks uncompressed, without the ``skip`` (topic, log time) messages;
+    topics renamed by ``rename``; with ``joints``, the travel becomes a JointState of those joints (rosbags-serialized),
+    the recorded one under ``joints[1]``."""
+    rename = rename or {}
+    store = get_typestore(Stores.ROS2_JAZZY)
+    contents = open_bag(source)
+    with BagWriter(target, compression="none") as writer:
+        channels = {t.name: writer.add_topic(dataclasses.replace(t, name=rename.get(t.name, t.name)))
+                    for t in contents.info.topics}
+        for m in contents.messages():
+            if (m.topic, m.log_time_ns) in skip:
+                continue
+            data = m.data
+            if joints and m.topic.endswith("/suspension/travel"):
+                msg = decode(m.type, m.data)
+                others = np.arange(1.0, len(joints))  # other joints' values, none the travel
+                msg = store.types[m.type](header=msg.header, name=joints,
+                                          position=np.insert(others, 1, msg.position[0]),
+                                          velocity=np.array([], dtype=np.float64),
+                                          effort=np.insert(-others, 1, msg.effort[0]))
+                data = bytes(store.serialize_cdr(msg, m.type))
+            writer.write(channels[m.topic], m.log_time_ns, data)
+    shutil.copy(source / "params.yaml", target / "params.yaml")
+    return target
+
+
+def test_a_chunk_failing_its_crc_is_reported_skipped_and_never_used(tmp_path: Path) -> None:
+    """A flipped byte in a travel message of an uncompressed chunk: the figures are those of the bag without
+    that chunk, not of the wrong number."""
+    bag = rewrite(SAMPLES / "active", tmp_path / "flipped")
+    mcap = next(bag.glob("*.mcap"))
+    with mcap.open("rb") as stream:  # the mcap library says where the chunk and its messages are
+        reader = make_reader(stream)
+        index = sorted(reader.get_summary().chunk_indexes, key=lambda i: i.chunk_start_offset)[5]
+        in_chunk = [(ch.topic, m) for _, ch, m in reader.iter_messages()
+                    if index.message_start_time <= m.log_time <= index.message_end_time]
+    chunk = mcap.read_bytes()[index.chunk_start_offset : index.chunk_start_offset + index.chunk_length]
+    members = [(t, m) for t, m in in_chunk if chunk.find(m.data) >= 0]
+    victim = next(m for t, m in members if t == "/fl/suspension/travel")
+    data = bytearray(mcap.read_bytes())
+    at = data.find(victim.data, index.chunk_start_offset)
+    data[at + len(victim.data) - 10] ^= 0x08  # the travel's exponent: a plausible, wrong number
+    mcap.write_bytes(bytes(data))
+    without = rewrite(SAMPLES / "active", tmp_path / "without", skip=frozenset((t, m.log_time) for t, m in members))
+
+    result, expected = analyze_bag(bag), analyze_bag(without)
+    assert [(d["file"], d["offset"]) for d in result["damaged_chunks"]] == [(str(mcap), index.chunk_start_offset)]
+    assert expected["damaged_chunks"] == [] and expected["corners"]["fl"]["samples"] < 10000
+    assert figures(result) == figures(expected)
+    assert figures(result) != figures(analyze_bag(SAMPLES / "active"))
+    done = rz("analyze", str(bag))
+    assert done.returncode == 0 and f"damaged chunk skipped: {mcap} at byte {index.chunk_start_offset}" in done.stdout
+
+
+def test_a_vehicles_own_topic_and_joint_names(tmp_path: Path) -> None:
+    names = {"/fl/suspension/travel": "/vehicle/front_left/shock", "/fl/ground_truth/normal_reaction":
+             "/bench/front_left/load", "/fl/peak_friction": "/estimates/front_left/mu"}
+    bag = rewrite(SAMPLES / "active", tmp_path / "own", rename=names, joints=["steer", "fl_shock", "drive"])
+    expected = figures(analyze_bag(SAMPLES / "active"))
+    assert analyze_bag(bag)["corners"] == {}  # nothing under the graph's names
+    one = TopicSelection({"travel": "/vehicle/front_left/shock", "truth": "/bench/front_left/load",
+                          "friction": "/estimates/front_left/mu"}, corner="fl", joint="fl_shock")
+    assert figures(analyze_bag(bag, topics=one)) == expected
+    found = TopicSelection({"travel": "/vehicle/{corner}/shock", "truth": "/bench/{corner}/load",
+                            "friction": "/estimates/{corner}/mu"}, joint="fl_shock")
+    result = analyze_bag(bag, topics=found)
+    assert list(result["corners"]) == ["front_left"] and result["corners"]["front_left"] == expected["fl"]
+    assert result["topics"] == {"front_left": {"travel": "/vehicle/front_left/shock", "truth": "/bench/front_left/load",
+                                               "friction": "/estimates/front_left/mu"}}
+    with pytest.raises(BagReadError, match="carries 3 joints"):
+        analyze_bag(bag, topics=TopicSelection({"travel": "/vehicle/front_left/shock"}))
+    done = rz("analyze", str(bag), "--corner", "fl", "--topic", "travel=/vehicle/front_left/shock", "--topic",
+              "truth=/bench/front_left/load", "--topic", "friction=/estimates/front_left/mu", "--joint", "fl_shock")
+    assert done.returncode == 0, done.stderr
+    assert "fl: 9865/10000 samples" in done.stdout and "error vs truth" in done.stdout
+    refused = rz("analyze", str(bag), "--topic", "travel=/vehicle/rear/shock")
+    assert refused.returncode == 2 and "has no topic /vehicle/rear/shock (travel of corner fl)" in refused.stderr
+    wrong = rz("analyze", str(bag), "--topic", "travel=/bench/front_left/load")
+    assert wrong.returncode == 2 and "a travel topic must be sensor_msgs/msg/JointState" in wrong.stderr
+    bad_role = rz("analyze", str(bag), "--topic", "speed=/x")
+    assert bad_role.returncode == 2 and "ROLE one of travel, truth, friction" in bad_role.stderr
+
+
+def test_a_damaged_sqlite3_bag_is_a_clear_error_without_traceback(tmp_path: Path) -> None:
+    bag = converted_sample("passive", tmp_path, "sqlite3")
+    db3 = next(bag.glob("*.db3"))
+    data = db3.read_bytes()
+    db3.write_bytes(data[: len(data) // 2])
+    done = rz("analyze", str(bag))
+    assert done.returncode == 2 and "Traceback" not in done.stderr
+    assert done.stderr.startswith(f"rz: error: cannot open {db3} with rosbags: ") and "malformed" in done.stderr

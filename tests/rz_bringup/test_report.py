@@ -111,3 +111,21 @@ def test_a_bag_without_params_is_refused(tmp_path: Path) -> None:
 
     with pytest.raises(BagReadError, match="params.yaml"):
         render_report(tmp_path, tmp_path / "out")
+
+
+def test_a_sqlite3_bag_gives_the_same_report(tmp_path: Path) -> None:
+    """The sample bag rewritten as sqlite3 by rosbags: the same numbers, and every figure drawn."""
+    from converted_bags import SAMPLES, converted_sample
+    from rz_bringup.report import load_report_data, summary_html
+
+    bag = converted_sample("active", tmp_path, "sqlite3")
+    original, rewritten = load_report_data(SAMPLES / "active"), load_report_data(bag)
+    assert rewritten.estimator_rms == original.estimator_rms and 0.0 < rewritten.estimator_rms < 2000.0
+    assert rewritten.replay_error == original.replay_error
+    for mine, theirs in zip(rewritten.runs, original.runs, strict=True):
+        assert np.array_equal(mine.r_z, theirs.r_z) and np.array_equal(mine.time, theirs.time)
+    assert summary_html(rewritten) == summary_html(original)
+    paths = render_report(bag, tmp_path / "out")
+    assert [p.stem for p in paths if p.suffix == ".png"] == list(FIGURES)
+    for path in paths[:-1]:
+        assert image_problems(path) == []
