@@ -258,3 +258,16 @@ def test_a_sqlite3_bag_replays(tmp_path: Path) -> None:
         assert got == [stamp_ns(m) for m in recorded(SAMPLES / "passive", topic)] and len(got) > 100
     forces = [m.wrench.force.z for _, m in collector.received["/fl/normal_reaction"]]
     assert forces == [m.wrench.force.z for m in recorded(SAMPLES / "passive", "/fl/normal_reaction")]
+
+
+def test_a_damaged_chunk_ends_the_replay_with_status_one(tmp_path: Path) -> None:
+    """No traceback: the player logs where the bag turned unreadable and exits 1."""
+    from test_reader import flip_in_chunk, write_bag
+
+    write_bag(tmp_path / "b", 400, compression="none")
+    flip_in_chunk(tmp_path / "b", 2)
+    done = subprocess.run([sys.executable, "-c", REPLAY, "replay", str(tmp_path / "b"), "--rate", "50"],
+                          env=ros_env(), capture_output=True, text=True, timeout=60, check=False)
+    out = done.stdout + done.stderr
+    assert done.returncode == 1, out
+    assert "stopped after" in out and "damaged chunk at byte" in out and "Traceback" not in out

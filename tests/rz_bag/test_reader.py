@@ -16,6 +16,7 @@ from sensor_msgs.msg import JointState
 from rz_bag.errors import BagReadError
 from rz_bag.metadata import QosProfile, TopicInfo
 from rz_bag.reader import RawMessage, decode, open_bag, topic_counts
+from rz_bag.repair import repair_bag
 from rz_bag.writer import BagWriter
 
 HERE = Path(__file__).parent
@@ -164,3 +165,32 @@ def test_killed_writer_loses_at_most_the_chunk_in_progress(tmp_path: Path) -> No
     assert 0 <= lost <= chunk_size // record + 1
     texts = [decode(m.type, m.data).data for m in bag.messages()]  # type: ignore[attr-defined]
     assert texts == [f"message {i:06d}" for i in range(truncation.messages_recovered)]
+
+
+def flip_in_chunk(bag: Path, which: int) -> tuple[int, set[tuple[str, int]]]:
+    """Flip one byte in the middle of the ``which``-th (uncompressed) chunk; return its offset and its messages.
+
+    The mcap library, not ours, says where the chunk is and which (topic, log time) it holds.
+    """
+    mcap = next(bag.glob("*.mcap"))
+    with mcap.open("rb") as stream:
+        reader = make_reader(stream)
+        index = sorted(reader.get_summary().chunk_indexes, key=lambda i: i.chunk_start_offset)[which]
+        data = bytearray(mcap.read_bytes())
+        chunk = bytes(data[index.chunk_start_offset : index.chunk_start_offset + index.chunk_length])
+        members = {(ch.topic, m.log_time) for _, ch, m in reader.iter_messages()
+                   if index.message_start_time <= m.log_time <= index.message_end_time and chunk.find(m.data) >= 0}
+    data[index.chunk_start_offset + index.chunk_length // 2] ^= 0x01
+    mcap.write_bytes(bytes(data))
+    return index.chunk_start_offset, members
+
+
+def test_repair_leaves_out_a_chunk_failing_its_crc(tmp_path: Path) -> None:
+    written = write_bag(tmp_path / "b", 400, compression="none")
+    offset, lost = flip_in_chunk(tmp_path / "b", 2)
+    with pytest.raises(BagReadError, match=f"damaged chunk at byte {offset}"):
+        list(open_bag(tmp_path / "b").messages())
+    report = repair_bag(tmp_path / "b", tmp_path / "fixed")
+    assert [d.offset for d in report.damaged_chunks] == [offset] and len(lost) > 20
+    kept = [m for m in written if (m.topic, m.log_time_ns) not in lost]
+    assert list(open_bag(tmp_path / "fixed").messages()) == kept and report.messages == len(kept)

@@ -14,7 +14,8 @@ output topic has at least N matched subscriptions, plus ``start_delay`` for the 
 the match to settle, or after ``wait_timeout`` seconds with a warning naming the topics that
 were short. End: once the last message is out, the node waits up to 5 s for reliable
 subscribers to acknowledge everything, then finishes (exit status 0); with ``loop`` it never
-ends. With ``clock``, ``/clock`` (best effort, keep last 1) carries the bag time being played,
+ends. A bag that turns out unreadable part-way (a damaged chunk) ends the replay there, with
+the error logged and exit status 1. With ``clock``, ``/clock`` (best effort, keep last 1) carries the bag time being played,
 every 5 ms while playing.
 """
 
@@ -129,13 +130,22 @@ class Player(Node):
         while self._next is not None and self._next.wall_offset_s <= elapsed:
             self._outputs[self._next.topic].publish(self._next.data)  # raw CDR, header included
             self.published += 1
-            self._next = next(self._messages, None)
+            self._next = self._following()
         if self._clock_pub is not None and now - self._last_clock >= _CLOCK_PERIOD_S:
             sec, nanosec = divmod(self.schedule.bag_time_ns(elapsed), 1_000_000_000)
             self._clock_pub.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
             self._last_clock = now
         if self._next is None:
             self._finish()
+
+    def _following(self) -> ScheduledMessage | None:
+        """The next message; None at the end, or where the bag turns out unreadable (then exit status 1)."""
+        try:
+            return next(self._messages, None)
+        except BagError as err:  # a damaged chunk, or rosbags failing, in the middle of the bag
+            self.get_logger().error(f"stopped after {self.published} messages: {err}")
+            self.exit_code = 1
+            return None
 
     def _start(self, now: float) -> bool:
         """Whether playback may start; sets the start time once the subscribers are there or the wait ran out."""

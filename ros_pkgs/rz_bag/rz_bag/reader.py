@@ -284,8 +284,8 @@ def _indexed(file: Path, topics: frozenset[str] | None,
             except DAMAGE as err:
                 if damaged is None:
                     raise BagReadError(f"damaged chunk at byte {index.chunk_start_offset} of {file}: "
-                                       f"{type(err).__name__}: {err}; `rz bag repair` keeps the intact chunks"
-                                       ) from err
+                                       f"{type(err).__name__}: {err}; `rz bag repair` keeps the intact chunks, "
+                                       "`rz analyze` skips it") from err
                 damaged.append(damaged_chunk(file, index, err))
                 continue
             for record in records:

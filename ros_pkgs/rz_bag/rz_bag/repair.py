@@ -1,7 +1,8 @@
 """Rewrite what survives of a damaged bag (killed recorder, full disk) as a valid, finalized bag.
 
 :func:`repair_bag` reads every file of the source with :func:`rz_bag.reader.open_bag`
-(every complete chunk of a truncated file), writes every message, in log-time order, into a
+(every complete chunk of a truncated file; a chunk of a finished file that fails its CRC or
+does not decompress is left out and reported), writes every message, in log-time order, into a
 new bag with :class:`rz_bag.writer.BagWriter`, and so gets a fresh ``metadata.yaml`` whose
 counts are those of its MCAP file. Topics keep their type, offered QoS and type hash.
 
@@ -18,7 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from rz_bag.errors import BagError, BagWriteError
-from rz_bag.reader import Truncation, open_bag
+from rz_bag.reader import DamagedChunk, Truncation, open_bag
 from rz_bag.writer import BagWriter
 
 if TYPE_CHECKING:
@@ -38,6 +39,7 @@ class RepairReport(NamedTuple):
         messages: Messages written to the new bag.
         topics: Messages per topic.
         truncations: What was found damaged in the source (empty if it was intact).
+        damaged_chunks: Chunks of finished files left out (CRC mismatch, not decompressible).
     """
 
     source: Path
@@ -45,6 +47,7 @@ class RepairReport(NamedTuple):
     messages: int
     topics: dict[str, int]
     truncations: tuple[Truncation, ...]
+    damaged_chunks: tuple[DamagedChunk, ...] = ()
 
 
 def default_output(source: str | os.PathLike[str]) -> Path:
@@ -73,6 +76,7 @@ def repair_bag(source: str | os.PathLike[str], output: str | os.PathLike[str] | 
         raise BagWriteError(f"output {target} is the source bag; choose a new output directory")
     options = {} if chunk_size is None else {"chunk_size": chunk_size}
     counts: dict[str, int] = {}
+    damaged: list[DamagedChunk] = []
     with BagWriter(target, **options) as writer:
         channels = {}
         for topic in contents.info.topics:
@@ -80,7 +84,7 @@ def repair_bag(source: str | os.PathLike[str], output: str | os.PathLike[str] | 
                 channels[topic.name] = writer.add_topic(topic)
             except BagError as err:
                 raise BagWriteError(f"cannot repair {source}: {err}") from err
-        for message in contents.messages():
+        for message in contents.messages(damaged=damaged):
             channel = channels.get(message.topic)
             if channel is None:  # a channel the metadata did not list
                 continue
@@ -89,4 +93,4 @@ def repair_bag(source: str | os.PathLike[str], output: str | os.PathLike[str] | 
     params = contents.directory / _PARAMS
     if params.is_file() and not params.is_symlink():
         shutil.copyfile(params, target / _PARAMS)
-    return RepairReport(Path(source), target, sum(counts.values()), counts, contents.truncations)
+    return RepairReport(Path(source), target, sum(counts.values()), counts, contents.truncations, tuple(damaged))

@@ -31,5 +31,7 @@ def bag_command(args: argparse.Namespace, out: Any = sys.stdout) -> int:
     for t in report.truncations:
         print(f"{t.file}: {t.reason} at byte {t.offset}; {t.messages_recovered} messages recovered, "
               f"{t.bytes_unread} bytes dropped", file=out)
+    for d in report.damaged_chunks:
+        print(f"{d.file}: damaged chunk at byte {d.offset} ({d.length} bytes) left out; {d.reason}", file=out)
     print(f"rz bag repair: {report.messages} messages in {len(report.topics)} topics -> {report.output}", file=out)
     return 0
