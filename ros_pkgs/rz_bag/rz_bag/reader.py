@@ -497,4 +497,5 @@ def _merge_infos(parts: list[_Part]) -> BagInfo:
         topics=list(topics.values()),
         relative_file_paths=[f.path for f in files],
         files=files,
+        storage_identifier=parts[0].info.storage_identifier,
     )

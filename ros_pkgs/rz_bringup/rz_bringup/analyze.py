@@ -141,6 +141,8 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
                          "bytes_unread": t.bytes_unread, "reason": t.reason} for t in contents.truncations],
         "damaged_chunks": [{"file": str(d.file), "offset": d.offset, "length": d.length,
                             "message_start_ns": d.message_start_ns, "message_end_ns": d.message_end_ns,
+                            "start_s": (d.message_start_ns - contents.info.starting_time_ns) / 1e9,
+                            "end_s": (d.message_end_ns - contents.info.starting_time_ns) / 1e9,
                             "reason": d.reason} for d in damaged],
         "topics": chosen,
         "corners": {c: _corner(c, by_corner[c], scenario, estimator_params, alarm) for c in chosen
@@ -158,8 +160,8 @@ def print_summary(result: dict[str, Any], out: Any = sys.stdout) -> None:
         print(f"  truncated: {t['file']} at byte {t['offset']} ({t['bytes_unread']} bytes unread); "
               f"{t['messages_recovered']} messages recovered; {t['reason']}", file=out)
     for d in result.get("damaged_chunks", []):
-        print(f"  damaged chunk skipped: {d['file']} at byte {d['offset']} ({d['length']} bytes, log time "
-              f"{d['message_start_ns'] / 1e9:.3f}-{d['message_end_ns'] / 1e9:.3f} s); {d['reason']}", file=out)
+        print(f"  damaged chunk skipped: {d['file']} at byte {d['offset']} ({d['length']} bytes, "
+              f"{d['start_s']:.3f}-{d['end_s']:.3f} s into the bag); {d['reason']}", file=out)
     for corner, c in result["corners"].items():
         r = c["r_z"]
         print(f"  {corner}: {c['estimated']}/{c['samples']} samples; R_z mean {r['mean_n']:.0f} N, std {r['std_n']:.0f}, "
