@@ -15,8 +15,8 @@ the match to settle, or after ``wait_timeout`` seconds with a warning naming the
 were short. End: once the last message is out, the node waits up to 5 s for reliable
 subscribers to acknowledge everything, then finishes (exit status 0); with ``loop`` it never
 ends. A bag that turns out unreadable part-way (a damaged chunk) ends the replay there, with
-the error logged and exit status 1. With ``clock``, ``/clock`` (best effort, keep last 1) carries the bag time being played,
-every 5 ms while playing.
+the error logged and exit status 1. With ``clock``, ``/clock`` (best effort, keep last 1)
+carries the bag time being played, every 5 ms while playing.
 """
 
 from __future__ import annotations

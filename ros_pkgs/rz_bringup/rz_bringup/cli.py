@@ -171,8 +171,8 @@ def build_parser() -> argparse.ArgumentParser:
                          "fl when --topic travel= names one topic)")
     analyze.add_argument("--topic", action="append", default=[], type=topic_option, metavar="ROLE=TOPIC",
                          help="read ROLE (travel, truth or friction) from TOPIC instead of the graph's "
-                         "/<corner>/suspension/travel, /<corner>/ground_truth/normal_reaction, /<corner>/peak_friction; "
-                         "{corner} in TOPIC stands for the corner (repeatable)")
+                         "/<corner>/suspension/travel, /<corner>/ground_truth/normal_reaction, "
+                         "/<corner>/peak_friction; {corner} in TOPIC stands for the corner (repeatable)")
     analyze.add_argument("--joint", help="JointState entry holding the travel ({corner} allowed; "
                          "default: the message's only entry)")
     analyze.add_argument("--json", help="write the full result here")
