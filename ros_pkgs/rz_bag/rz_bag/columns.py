@@ -29,7 +29,7 @@ import numpy as np
 from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents, DamagedChunk, damaged_chunk
 from rz_bag.storage import DAMAGE, BoundedFile, checked_summary, read_chunk, verified
-from rz_ros.cdr import (
+from rz_cdr.codec import (
     decode_joint_state,
     decode_vector3_stamped,
     decode_wrench_z,

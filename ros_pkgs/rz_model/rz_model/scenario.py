@@ -1,8 +1,10 @@
-"""A corner driven over a terrain at constant speed: the model end to end, without ROS.
+"""One simulated run of one corner: its parameters, speed and rate, and what follows from them statically.
 
-Both this batch path and the live simulator go through
-:class:`~rz_model.stream.CornerStream`, the one place that turns a terrain profile
-into a ground history for the dynamics, so they drive the corner the same way.
+The :class:`Scenario` is the data type the whole library shares; the terrain the tire feels
+(:func:`terrain_for`), the static peak friction and a four-wheeled vehicle's corners derive
+from it here.  Driving it is elsewhere: :mod:`rz_model.stream` block by block (the live
+simulator), :mod:`rz_model.drive` in one go (the batch path), both over the same
+:class:`~rz_model.stream.CornerStream`.
 """
 
 from __future__ import annotations
@@ -10,9 +12,6 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from rz_model.dynamics import CornerModel, Trajectory
 from rz_model.errors import ParameterError
 from rz_model.params import CornerParams, SoilParams, SuspensionParams, TireParams, TractionParams
 from rz_model.sinkage import contact_length as contact_length_for_deflection
@@ -22,7 +21,7 @@ from rz_model.coupling import static_normal_reaction
 from rz_model.terrain import TerrainParams, TerrainProfile, generate_terrain
 from rz_model.traction import mohr_coulomb_peak_friction
 
-__all__ = ["Drive", "Scenario", "corner_scenario", "drive", "static_peak_friction", "terrain_for"]
+__all__ = ["Scenario", "corner_scenario", "static_contact_length", "static_peak_friction", "terrain_for"]
 
 
 def contact_length_on_rigid_ground(load: float, tire: TireParams, tire_stiffness: float) -> float:
@@ -48,17 +47,8 @@ class Scenario:
             raise ParameterError("speed", self.speed, "in (0, 60] m/s")
 
 
-@dataclass(frozen=True)
-class Drive:
-    """A simulated run: the trajectory, and the terrain under the tire at each sample."""
-
-    trajectory: Trajectory
-    position: np.ndarray
-    height: np.ndarray
-    peak_friction: np.ndarray
-
-
-def _static_contact_length(scenario: Scenario) -> float:
+def static_contact_length(scenario: Scenario) -> float:
+    """l_t [m] at the static load R_z,s: on the soil (eqs 6-9), or on rigid ground where the soil buries the tire."""
     static = static_normal_reaction(scenario.corner)
     try:
         return solve_sinkage(static, scenario.soil, scenario.tire, scenario.corner.tire_stiffness).contact_length
@@ -71,7 +61,7 @@ def static_peak_friction(scenario: Scenario) -> float:
     if scenario.terrain.friction_mean:
         return scenario.terrain.friction_mean
     static = static_normal_reaction(scenario.corner)
-    return mohr_coulomb_peak_friction(scenario.soil, _static_contact_length(scenario) * scenario.tire.width, static)
+    return mohr_coulomb_peak_friction(scenario.soil, static_contact_length(scenario) * scenario.tire.width, static)
 
 
 def terrain_for(scenario: Scenario, enveloped: bool = True) -> TerrainProfile:
@@ -84,7 +74,7 @@ def terrain_for(scenario: Scenario, enveloped: bool = True) -> TerrainProfile:
     profile = generate_terrain(scenario.terrain, static_peak_friction(scenario))
     if not enveloped:
         return profile
-    return profile.enveloped(scenario.tire.enveloping_length or _static_contact_length(scenario))
+    return profile.enveloped(scenario.tire.enveloping_length or static_contact_length(scenario))
 
 
 def corner_scenario(scenario: Scenario, corner: str, wheelbase: float) -> tuple[Scenario, float]:
@@ -100,28 +90,3 @@ def corner_scenario(scenario: Scenario, corner: str, wheelbase: float) -> tuple[
     side = 1 if corner.endswith("r") else 0
     terrain = dataclasses.replace(scenario.terrain, seed=scenario.terrain.seed + side)
     return dataclasses.replace(scenario, terrain=terrain), (-wheelbase if corner.startswith("r") else 0.0)
-
-
-def drive(scenario: Scenario, duration: float, offset: float = 0.0, profile: TerrainProfile | None = None,
-          model: CornerModel | None = None) -> Drive:
-    """Simulate ``duration`` seconds of the scenario's corner.
-
-    Args:
-        scenario: Corner, control, soil and terrain.
-        duration: Simulated time [s].
-        offset: Track position of the tire at t = 0 [m]; a rear corner uses
-            ``-wheelbase`` to run over the front corner's track.
-        profile: Terrain to use instead of generating the scenario's.
-        model: A pre-built model of the scenario (saves the discretisation in sweeps).
-    """
-    if not duration > 0.0:
-        raise ParameterError("duration", duration, "> 0 s")
-    from rz_model.stream import CornerStream  # the one place that turns a track into a ground history
-
-    profile = terrain_for(scenario) if profile is None else profile
-    stream = CornerStream(scenario, profile, offset, model=model)
-    n = int(round(duration * scenario.rate_hz))
-    block = stream.next_block(n)
-    position = offset + scenario.speed * np.arange(n) / scenario.rate_hz
-    return Drive(trajectory=block.trajectory, position=position, height=block.height,
-                 peak_friction=block.peak_friction)

@@ -6,11 +6,11 @@ serialized bytes directly (little-endian plain CDR with its 4-byte
 encapsulation header, OMG DDS-XTypes XCDR1: each primitive is aligned to its
 size, counted from the first byte after the header), for:
 
-* ``sensor_msgs/msg/JointState`` (encoding one joint; decoding any number);
+* ``sensor_msgs/msg/JointState`` (encoded with one joint, decoded with any number);
 * ``geometry_msgs/msg/WrenchStamped``;
 * ``geometry_msgs/msg/Vector3Stamped``.
 
-Tests prove them equal to rclpy's and rosbags' serializers.
+``tests/rz_cdr/test_codec.py`` proves them equal to rclpy's serializers, both ways.
 """
 
 from __future__ import annotations
@@ -157,8 +157,10 @@ def decode_joint_state(data: bytes) -> tuple[int, int, list[str], list[float], l
             (length,) = _U32.unpack_from(payload, offset)
             start = offset + 4
             offset = start + length
-            if offset > len(payload) or length == 0:
-                raise CdrError(f"name string of length {length} is malformed")
+            if offset > len(payload):
+                raise CdrError(f"name string of length {length} runs past the message")
+            if length == 0:
+                raise CdrError("name string of length 0 is malformed (no NUL terminator)")
             names.append(bytes(payload[start:offset - 1]).decode("utf-8"))
         position, offset = _doubles(payload, offset)
         velocity, offset = _doubles(payload, offset)
@@ -225,7 +227,14 @@ def joint_state_layout(data: bytes) -> JointStateLayout:
 
 
 def stamped_double_offset(data: bytes, index: int) -> int:
-    """Byte offset of the ``index``-th float64 after the header of a WrenchStamped or Vector3Stamped."""
+    """Byte offset of the ``index``-th float64 after the header of a WrenchStamped or Vector3Stamped.
+
+    Raises:
+        CdrError: If the message ends before that float64.
+    """
     _check(data, 12)
     _, _, end = _skip_header(memoryview(data)[4:])
-    return 4 + end + _pad(end, 8) + 8 * index
+    offset = 4 + end + _pad(end, 8) + 8 * index
+    if offset + 8 > len(data):
+        raise CdrError(f"a message of {len(data)} bytes ends before float64 {index} after its header")
+    return offset
