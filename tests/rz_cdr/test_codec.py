@@ -234,19 +234,24 @@ def test_encode_joint_state_property(stamp: tuple[int, int], frame_id: str, name
 def test_joint_state_layout_points_at_rclpys_position_and_effort(frame_id: str, names: list[str],
                                                                  velocity: list[float], effort: list[float]) -> None:
     data = serialize_message(joint_state(1, 2, frame_id, names, [-0.03125], velocity, effort))
-    length, position_at, effort_at = joint_state_layout(data)
-    assert length == len(data)
-    assert struct.unpack_from("<d", data, position_at) == (-0.03125,)
+    layout = joint_state_layout(data)
+    assert layout.length == len(data) and layout.names == tuple(names)
+    assert layout.counts == (1, len(velocity), len(effort))
+    assert [struct.unpack_from("<I", data, at)[0] for at in layout.count_offsets] == list(layout.counts)
+    assert struct.unpack_from("<d", data, layout.position) == (-0.03125,)
     if effort:
-        assert effort_at is not None and struct.unpack_from("<d", data, effort_at) == (7.5,)
-    else:
-        assert effort_at is None
+        assert struct.unpack_from("<d", data, layout.effort) == (7.5,)
 
 
-@pytest.mark.parametrize("position", [[], [1.0, 2.0]])
-def test_joint_state_layout_refuses_other_than_one_position(position: list[float]) -> None:
-    with pytest.raises(CdrError, match="exactly one position"):
-        joint_state_layout(serialize_message(joint_state(1, 2, "", ["a"], position)))
+@pytest.mark.parametrize("position", [[], [1.0, 2.0], [1.0, 2.0, -3.5]])
+def test_joint_state_layout_of_any_number_of_joints(position: list[float]) -> None:
+    names = [f"j{i}" for i in range(len(position))]
+    effort = [-p for p in position]
+    data = serialize_message(joint_state(1, 2, "base", names, position, [], effort))
+    layout = joint_state_layout(data)
+    assert layout.names == tuple(names) and layout.counts == (len(position), 0, len(position))
+    assert [struct.unpack_from("<d", data, layout.position + 8 * i)[0] for i in range(len(position))] == position
+    assert [struct.unpack_from("<d", data, layout.effort + 8 * i)[0] for i in range(len(position))] == effort
 
 
 # --- WrenchStamped and Vector3Stamped -------------------------------------------------------------------
