@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test bench bags clean
+.PHONY: run test lint bench bags clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -16,8 +16,13 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/rz graph --mode active --duration 20
 
-test: $(STAMP)
+# ruff and strict mypy first (their settings are in pyproject.toml), then the whole test suite.
+test: lint
 	$(BIN)/python -m pytest
+
+lint: $(STAMP)
+	$(BIN)/ruff check ros_pkgs sim_publisher tests bench
+	$(BIN)/mypy
 
 # Benchmarks (not part of the tests): accuracy grid, simulation and analysis throughput, latency.
 # Prints the table and writes bench/results/<UTC time>.json and latest.json; about 6 min on 2 cores.

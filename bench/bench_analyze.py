@@ -20,12 +20,12 @@ from rosbags.rosbag2 import Reader
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
 from rz_bringup.analyze import analyze_bag
+from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 from rz_model.drive import drive
 from rz_model.params import SuspensionParams
 from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import TerrainParams
-from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 
 
 def write_bag(bag: Path, seconds: float) -> int:

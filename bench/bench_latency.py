@@ -28,8 +28,8 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from latency_nodes import load_delays, load_receipts  # noqa: E402
-from procstat import children, cpu_seconds, machine_times  # noqa: E402
+from latency_nodes import load_delays, load_receipts
+from procstat import children, cpu_seconds, machine_times
 
 HERE = Path(__file__).resolve().parent
 RZ = str(Path(sys.executable).parent / "rz")

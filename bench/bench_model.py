@@ -11,7 +11,8 @@ import argparse
 import dataclasses
 import platform
 import time
-from typing import Any, Callable, TypeVar
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 

@@ -183,7 +183,7 @@ def machine() -> dict[str, Any]:
         from importlib.metadata import version
 
         info["rclpy"] = version("ros-jazzy-rclpy")
-    except Exception:  # noqa: BLE001 - the benchmarks do not need rclpy; the version is only recorded
+    except Exception:
         info["rclpy"] = None
     return info
 
@@ -201,7 +201,7 @@ def _finite(obj: Any) -> Any:
 
 def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
     """Run the chosen sections in order; return the JSON-ready result."""
-    result: dict[str, Any] = {"started_utc": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"),
+    result: dict[str, Any] = {"started_utc": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
                               "quick": quick, "command": " ".join([Path(sys.executable).name, *sys.argv]),
                               "machine": machine(), "sections": {}}
     lines: list[Line] = []
@@ -244,7 +244,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--sections: unknown {', '.join(unknown)}; allowed: {', '.join(SECTIONS)}")
     result = _finite(run(args.quick, sections))
     args.results_dir.mkdir(parents=True, exist_ok=True)
-    stamp = dt.datetime.now(dt.timezone.utc).strftime("%Y-%m-%dT%H-%M-%SZ")
+    stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%dT%H-%M-%SZ")
     text = json.dumps(result, indent=1)
     (args.results_dir / f"{stamp}.json").write_text(text, encoding="utf-8")
     (args.results_dir / "latest.json").write_text(text, encoding="utf-8")

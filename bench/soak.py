@@ -30,13 +30,13 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_latency import RZ, bench_env, start_node, stats, stop_processes  # noqa: E402
-from latency_nodes import load_delays  # noqa: E402
-from procstat import children, resident_bytes  # noqa: E402
+from bench_latency import RZ, bench_env, start_node, stats, stop_processes
+from latency_nodes import load_delays
+from procstat import children, resident_bytes
 
-from rz_bag.columns import read_columns  # noqa: E402
-from rz_bag.reader import open_bag  # noqa: E402
-from rz_bringup.summary import dropped_from_stamps  # noqa: E402
+from rz_bag.columns import read_columns
+from rz_bag.reader import open_bag
+from rz_bringup.summary import dropped_from_stamps
 
 SAMPLE_TOPICS = ("suspension/travel", "ground_truth/normal_reaction")
 GROWTH_LIMIT = 0.05

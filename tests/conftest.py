@@ -11,7 +11,6 @@ import os
 from collections.abc import Iterator
 
 import pytest
-
 from ros_domains import lease_domain
 
 # Before any rclpy import: every test process and every child it starts inherits these.

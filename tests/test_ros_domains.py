@@ -7,7 +7,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from ros_domains import MAX_DOMAIN, lease_domain
 
 TESTS = Path(__file__).parent

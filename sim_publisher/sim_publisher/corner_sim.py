@@ -16,12 +16,11 @@ from sensor_msgs.msg import JointState
 
 from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 from rz_model.config import scenario_from_parameters
-from rz_model.params import SuspensionMode
 from rz_model.conventions import height_from_paper
-from rz_model.params import Range
+from rz_model.dynamics import Trajectory
+from rz_model.params import Range, SuspensionMode
 from rz_model.scenario import corner_scenario, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.dynamics import Trajectory
 from rz_model.stream import CornerStream
 from rz_ros import topics
 from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings, read_parameters

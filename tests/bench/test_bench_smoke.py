@@ -13,7 +13,6 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-
 from graph_helpers import ros_env
 
 RUNNER = Path(__file__).resolve().parents[2] / "bench" / "run.py"

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from project_imports import REPO, ImportRef, file_imports, is_ros, is_stdlib, package_dirs, project_modules
+
 from rz_bringup.packages import EXECUTABLES
 
 # Top-level Python module -> rosdep key, from ros/rosdistro rosdep/python.yaml (checked 2026-08).

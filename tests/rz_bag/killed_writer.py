@@ -12,6 +12,7 @@ import time
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
 
+
 # std_msgs/msg/String "message <i>": CDR header, length, text, NUL
 def payload(i: int) -> bytes:
     text = f"message {i:06d}".encode() + b"\x00"

@@ -18,7 +18,6 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
-
 from bag_consumer import consume
 
 HERE = Path(__file__).parent

@@ -18,12 +18,12 @@ import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from graph_helpers import ros_env, rz
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from scipy.stats import theilslopes
 
-from graph_helpers import ros_env, rz
 from rz_bag.reader import decode, open_bag
 from rz_ros.qos import CLOCK_QOS, DIAGNOSTICS_QOS, SAMPLE_QOS, WINDOW_QOS
 
@@ -191,8 +191,7 @@ def test_rate_two_plays_in_half_the_time(drive: Path) -> None:
 
 def test_topics_and_remap_select_and_rename(drive: Path) -> None:
     env = ros_env()
-    collector = Collector(env, {t: (Vector3Stamped, WINDOW_QOS)
-                                for t in ("/replayed/mu", "/fl/peak_friction", "/fl/margins", "/fl/limits")})
+    collector = Collector(env, dict.fromkeys(("/replayed/mu", "/fl/peak_friction", "/fl/margins", "/fl/limits"), (Vector3Stamped, WINDOW_QOS)))
     try:
         replay(collector, env, str(drive), "--topics", "/fl/peak_friction", "/fl/margins", "--rate", "4",
                "--remap", "/fl/peak_friction:=/replayed/mu", "--wait-for-subscribers", "1")

@@ -12,11 +12,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from bag_consumer import consume
+from converted_bags import SAMPLES, convert, converted_sample
 from mcap.reader import make_reader
 from mcap.writer import Writer
 
-from bag_consumer import consume
-from converted_bags import SAMPLES, convert, converted_sample
 from rz_bag.errors import BagReadError
 from rz_bag.metadata import QosProfile, qos_yaml_string
 from rz_bag.reader import open_bag

@@ -12,10 +12,10 @@ import pytest
 import rclpy
 import yaml
 from geometry_msgs.msg import WrenchStamped
+from graph_helpers import ros_env
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from graph_helpers import ros_env
 from rz_bringup.launch_yaml import LaunchError, NodeSpec, parse_launch
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup

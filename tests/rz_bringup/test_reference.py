@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 from distributed import Client, LocalCluster
-
 from graph_helpers import ros_env, wait_for_status
+
 from rz_bringup.reference_plots import plot
 from rz_bringup.sweep import run_sweep
 from rz_model.errors import ParameterError

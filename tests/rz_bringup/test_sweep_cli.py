@@ -11,8 +11,8 @@ import time
 from pathlib import Path
 
 import psutil
-
 from graph_helpers import rz
+
 from rz_model.reference_db import ReferenceDb
 
 GRID = "soil: [norfolk_sandy_loam, dry_sand]\nmode: [passive, active]\nseed: [0, 1, 2, 3, 4]\nvehicle_scale: [0.5, 1.0]\nduration_s: 4\n"

@@ -109,7 +109,7 @@ def ignored_bytes(data: bytes, cls: type) -> set[int]:
         flipped[i] ^= 0xFF
         try:
             back = deserialize_message(bytes(flipped), cls)
-        except Exception:  # noqa: BLE001 - rclpy raises plain RuntimeError-like errors for a bad length
+        except Exception:
             continue
         if canon(back) == reference:
             ignored.add(i)

@@ -9,10 +9,10 @@ import time
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from graph_helpers import ros_env
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from graph_helpers import ros_env
 from rz_model.alarms import AlarmParams
 from rz_model.boundaries import BoundaryTable
 from rz_model.monitor import MarginMonitor

@@ -10,13 +10,13 @@ from collections.abc import Iterator
 import pytest
 import rclpy
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from graph_helpers import ros_env
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from graph_helpers import ros_env
 from rz_model.boundaries import BoundaryTable
 from rz_model.params import CornerParams, TireParams, TractionParams
 from rz_model.soils import soil_by_name

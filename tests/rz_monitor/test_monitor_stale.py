@@ -9,10 +9,10 @@ import time
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
+from graph_helpers import ros_env
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from graph_helpers import ros_env
 from rz_ros.qos import DIAGNOSTICS_QOS
 
 TASKS = ("monitor: bearing capacity", "monitor: traction", "monitor: steering")

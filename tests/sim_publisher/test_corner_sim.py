@@ -7,12 +7,12 @@ import sys
 import time
 
 import rclpy
+from graph_helpers import ros_env
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from graph_helpers import ros_env
 from rz_ros.qos import CLOCK_QOS, SAMPLE_QOS
 
 

@@ -65,7 +65,7 @@ def message_class(type_name: str) -> type:
         BagError: The name is malformed or the class cannot be imported.
     """
     parts = type_name.split("/")
-    if len(parts) != 3 or parts[1] != "msg":  # noqa: PLR2004  (pkg, "msg", Type)
+    if len(parts) != 3 or parts[1] != "msg":
         raise BagError(f"message type must be 'pkg/msg/Type', got {type_name!r}")
     package, kind, name = parts
     try:

@@ -221,7 +221,7 @@ def qos_yaml_string(profiles: Sequence[QosProfile]) -> str:
 class _Dumper(yaml.SafeDumper):
     """yaml-cpp-like block style: sequences indented under their key, ``~`` for null, ``""``."""
 
-    def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:  # noqa: FBT001, FBT002
+    def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
         del indentless
         super().increase_indent(flow, indentless=False)
 
@@ -446,7 +446,7 @@ def _show(value: object) -> str:
 def _safe_yaml(text: str, what: str, error: type[BagError]) -> Any:
     """Parse YAML with the safe loader; any tag that would build an object is an error."""
     try:
-        return yaml.load(text, Loader=_SafeLoader)  # noqa: S506 - the safe loader
+        return yaml.load(text, Loader=_SafeLoader)
     except yaml.YAMLError as err:
         raise error(f"{what} is not valid YAML (safe subset): {str(err)[:300]}") from err
     except RecursionError:

@@ -80,7 +80,7 @@ def _rosbags_errors(file: Path, doing: str) -> Iterator[None]:
         yield
     except BagError:
         raise
-    except Exception as err:  # noqa: BLE001 - rosbags' failure modes are not documented; this is the boundary
+    except Exception as err:
         text = str(err) or repr(err)
         raise BagReadError(f"cannot {doing} {file} with rosbags: {type(err).__name__}: {text[:300]}") from err
 

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib.figure import Figure
+
 from rz_model.spectrum import amplitude_spectrum
 
 if TYPE_CHECKING:

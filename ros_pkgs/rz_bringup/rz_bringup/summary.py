@@ -91,7 +91,7 @@ def summarise(series: dict[str, Series], events: list[DiagnosticEvent], scenario
         travel = series.get(f"/{corner}/suspension/travel")
         friction = series.get(f"/{corner}/peak_friction")
         rms = peak = float("nan")
-        beyond = {b: 0.0 for b in BOUNDARIES}
+        beyond = dict.fromkeys(BOUNDARIES, 0.0)
         if est is not None and truth is not None and est.count:
             e, t = _match(est, truth)
             err = e - t

@@ -8,9 +8,9 @@ import multiprocessing
 import os
 import signal
 import sys
-from importlib.metadata import PackageNotFoundError, version
 from collections.abc import Mapping
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
+from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 

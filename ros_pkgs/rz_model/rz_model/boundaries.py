@@ -21,7 +21,7 @@ from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
 from rz_model.sinkage import solve_sinkage
 from rz_model.traction import minimum_normal_reaction, motion_resistance, steering_limit
 
-__all__ = ["BoundaryTable", "Boundaries", "Margins", "margins"]
+__all__ = ["Boundaries", "BoundaryTable", "Margins", "margins"]
 
 
 @dataclass(frozen=True)

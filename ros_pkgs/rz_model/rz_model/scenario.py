@@ -12,12 +12,11 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from rz_model.errors import ParameterError
+from rz_model.coupling import static_normal_reaction
+from rz_model.errors import ParameterError, SinkageError
 from rz_model.params import CornerParams, SoilParams, SuspensionParams, TireParams, TractionParams
 from rz_model.sinkage import contact_length as contact_length_for_deflection
 from rz_model.sinkage import solve_sinkage, tire_deflection
-from rz_model.errors import SinkageError
-from rz_model.coupling import static_normal_reaction
 from rz_model.terrain import TerrainParams, TerrainProfile, generate_terrain
 from rz_model.traction import mohr_coulomb_peak_friction
 

@@ -107,7 +107,7 @@ def declare_scenario(node: Node, groups: Iterable[str] = tuple(GROUPS), base: Sc
 
 def read_parameters(node: Node, names: Iterable[str] | None = None) -> dict[str, Any]:
     """Current values of the node's parameters (all, or ``names``)."""
-    chosen = names if names is not None else list(node._parameters)  # noqa: SLF001 - rclpy has no public list
+    chosen = names if names is not None else list(node._parameters)
     values = {}
     for name in chosen:
         try:
