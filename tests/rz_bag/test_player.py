@@ -18,12 +18,12 @@ import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from graph_helpers import ros_env, rz
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rosgraph_msgs.msg import Clock
 from scipy.stats import theilslopes
 
-from graph_helpers import ros_env, rz
 from rz_bag.reader import decode, open_bag
 from rz_ros.qos import CLOCK_QOS, DIAGNOSTICS_QOS, SAMPLE_QOS, WINDOW_QOS
 
@@ -191,8 +191,7 @@ def test_rate_two_plays_in_half_the_time(drive: Path) -> None:
 
 def test_topics_and_remap_select_and_rename(drive: Path) -> None:
     env = ros_env()
-    collector = Collector(env, {t: (Vector3Stamped, WINDOW_QOS)
-                                for t in ("/replayed/mu", "/fl/peak_friction", "/fl/margins", "/fl/limits")})
+    collector = Collector(env, dict.fromkeys(("/replayed/mu", "/fl/peak_friction", "/fl/margins", "/fl/limits"), (Vector3Stamped, WINDOW_QOS)))
     try:
         replay(collector, env, str(drive), "--topics", "/fl/peak_friction", "/fl/margins", "--rate", "4",
                "--remap", "/fl/peak_friction:=/replayed/mu", "--wait-for-subscribers", "1")
@@ -245,3 +244,37 @@ def test_sample_bags_replay(name: str) -> None:
     for topic in ("/fl/margins", "/fl/normal_reaction"):
         got = [stamp_ns(m) for _, m in collector.received[topic]]
         assert got == [stamp_ns(m) for m in recorded(bag, topic)] and len(got) > 100
+
+
+def test_a_sqlite3_bag_replays(tmp_path: Path) -> None:
+    """The sample bag rewritten as sqlite3 by rosbags plays what the MCAP original holds, with its QoS."""
+    from converted_bags import SAMPLES, converted_sample
+
+    bag = converted_sample("passive", tmp_path, "sqlite3")
+    assert open_bag(bag).general  # read through rosbags
+    env = ros_env()
+    collector = Collector(env, {"/fl/margins": (Vector3Stamped, WINDOW_QOS),
+                                "/fl/normal_reaction": (WrenchStamped, SAMPLE_QOS)})
+    try:
+        replay(collector, env, str(bag), "--topics", "/fl/margins", "/fl/normal_reaction", "--rate", "2",
+               "--wait-for-subscribers", "1")
+    finally:
+        collector.close()
+    for topic in ("/fl/margins", "/fl/normal_reaction"):
+        got = [stamp_ns(m) for _, m in collector.received[topic]]
+        assert got == [stamp_ns(m) for m in recorded(SAMPLES / "passive", topic)] and len(got) > 100
+    forces = [m.wrench.force.z for _, m in collector.received["/fl/normal_reaction"]]
+    assert forces == [m.wrench.force.z for m in recorded(SAMPLES / "passive", "/fl/normal_reaction")]
+
+
+def test_a_damaged_chunk_ends_the_replay_with_status_one(tmp_path: Path) -> None:
+    """No traceback: the player logs where the bag turned unreadable and exits 1."""
+    from test_reader import flip_in_chunk, write_bag
+
+    write_bag(tmp_path / "b", 400, compression="none")
+    flip_in_chunk(tmp_path / "b", 2)
+    done = subprocess.run([sys.executable, "-c", REPLAY, "replay", str(tmp_path / "b"), "--rate", "50"],
+                          env=ros_env(), capture_output=True, text=True, timeout=60, check=False)
+    out = done.stdout + done.stderr
+    assert done.returncode == 1, out
+    assert "stopped after" in out and "damaged chunk at byte" in out and "Traceback" not in out

@@ -127,3 +127,21 @@ def test_the_scenario_is_read_from_the_mcap_when_the_directory_has_none(drive: P
     (bare / "params.yaml").unlink()
     assert load_report_data(bare).scenario == load_report_data(drive).scenario
     assert load_report_data(bare).scenario.suspension.mode.value == "active"
+
+
+def test_a_sqlite3_bag_gives_the_same_report(tmp_path: Path) -> None:
+    """The sample bag rewritten as sqlite3 by rosbags: the same numbers, and every figure drawn."""
+    from converted_bags import SAMPLES, converted_sample
+    from rz_bringup.report import summary_html
+
+    bag = converted_sample("active", tmp_path, "sqlite3")
+    original, rewritten = load_report_data(SAMPLES / "active"), load_report_data(bag)
+    assert rewritten.estimator_rms == original.estimator_rms and 0.0 < rewritten.estimator_rms < 2000.0
+    assert rewritten.replay_error == original.replay_error
+    for mine, theirs in zip(rewritten.runs, original.runs, strict=True):
+        assert np.array_equal(mine.r_z, theirs.r_z) and np.array_equal(mine.time, theirs.time)
+    assert summary_html(rewritten) == summary_html(original)
+    paths = render_report(bag, tmp_path / "out")
+    assert [p.stem for p in paths if p.suffix == ".png"] == list(FIGURES)
+    for path in paths[:-1]:
+        assert image_problems(path) == []

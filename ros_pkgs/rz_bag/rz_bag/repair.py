@@ -1,7 +1,8 @@
 """Rewrite what survives of a damaged bag (killed recorder, full disk) as a valid, finalized bag.
 
 :func:`repair_bag` reads every file of the source with :func:`rz_bag.reader.open_bag`
-(every complete chunk of a truncated file), writes every message, in log-time order, into a
+(every complete chunk of a truncated file; a chunk of a finished file that fails its CRC or
+does not decompress is left out and reported), writes every message, in log-time order, into a
 new bag with :class:`rz_bag.writer.BagWriter`, and so gets a fresh ``metadata.yaml`` whose
 counts are those of its MCAP file. Topics keep their type, offered QoS and type hash.
 
@@ -19,7 +20,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, NamedTuple
 
 from rz_bag.errors import BagError, BagWriteError
-from rz_bag.reader import Truncation, open_bag
+from rz_bag.reader import DamagedChunk, Truncation, open_bag
 from rz_bag.scenario import bag_scenario
 from rz_bag.writer import BagWriter
 
@@ -27,6 +28,7 @@ if TYPE_CHECKING:
     import os
 
 __all__ = ["RepairReport", "default_output", "repair_bag"]
+
 
 class RepairReport(NamedTuple):
     """What a repair did.
@@ -37,6 +39,7 @@ class RepairReport(NamedTuple):
         messages: Messages written to the new bag.
         topics: Messages per topic.
         truncations: What was found damaged in the source (empty if it was intact).
+        damaged_chunks: Chunks of finished files left out (CRC mismatch, not decompressible).
         scenario: Where the scenario kept in the new bag came from (None: the source has none).
     """
 
@@ -45,6 +48,7 @@ class RepairReport(NamedTuple):
     messages: int
     topics: dict[str, int]
     truncations: tuple[Truncation, ...]
+    damaged_chunks: tuple[DamagedChunk, ...] = ()
     scenario: Path | None = None
 
 
@@ -75,6 +79,7 @@ def repair_bag(source: str | os.PathLike[str], output: str | os.PathLike[str] | 
     options = {} if chunk_size is None else {"chunk_size": chunk_size}
     scenario = bag_scenario(contents)
     counts: dict[str, int] = {}
+    damaged: list[DamagedChunk] = []
     with BagWriter(target, **options, scenario=None if scenario is None else scenario.text,
                    code_version="" if scenario is None else scenario.code_version) as writer:
         channels = {}
@@ -83,11 +88,11 @@ def repair_bag(source: str | os.PathLike[str], output: str | os.PathLike[str] | 
                 channels[topic.name] = writer.add_topic(topic)
             except BagError as err:
                 raise BagWriteError(f"cannot repair {source}: {err}") from err
-        for message in contents.messages():
+        for message in contents.messages(damaged=damaged):
             channel = channels.get(message.topic)
             if channel is None:  # a channel the metadata did not list
                 continue
             writer.write(channel, message.log_time_ns, message.data)
             counts[message.topic] = counts.get(message.topic, 0) + 1
-    return RepairReport(Path(source), target, sum(counts.values()), counts, contents.truncations,
+    return RepairReport(Path(source), target, sum(counts.values()), counts, contents.truncations, tuple(damaged),
                         None if scenario is None else scenario.source)
