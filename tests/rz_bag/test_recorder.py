@@ -14,9 +14,9 @@ import time
 from pathlib import Path
 
 import pytest
+from graph_helpers import wait_for_status
 from mcap.reader import make_reader
 
-from graph_helpers import wait_for_status
 from rz_bag.metadata import load_metadata
 from rz_bag.reader import decode, open_bag
 from rz_bag.scenario import embedded_scenario

@@ -16,10 +16,9 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
+from graph_helpers import ros_env, rz, wait_for_status
 from mcap.reader import make_reader
 
-from graph_helpers import ros_env, rz, wait_for_status
 from rz_bag.metadata import load_metadata
 from rz_bag.reader import decode, open_bag
 from rz_bag.scenario import embedded_scenario

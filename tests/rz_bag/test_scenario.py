@@ -52,7 +52,7 @@ def streamed(data: bytes) -> list[Attachment | Metadata]:
         for record in StreamReader(io.BytesIO(data), emit_chunks=True).records:
             if isinstance(record, (Attachment, Metadata)):
                 found.append(record)
-    except Exception:  # noqa: BLE001 - the cut: the streaming reader stops there, as expected
+    except Exception:
         pass
     return found
 

@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from graph_helpers import ros_env, rz, wait_for_status
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
-from graph_helpers import ros_env, rz, wait_for_status
 from rz_bag.series import load_series
 from rz_bringup.graph import corner_topics
 from rz_bringup.summary import dropped_from_stamps

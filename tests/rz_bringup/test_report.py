@@ -15,6 +15,7 @@ import pytest
 from graph_helpers import ros_env
 from matplotlib.figure import Figure
 from matplotlib.image import imread
+
 from rz_bringup.report import add_report_parser, load_report_data, render_report
 from rz_bringup.report_figures import FIGURES
 
@@ -132,6 +133,7 @@ def test_the_scenario_is_read_from_the_mcap_when_the_directory_has_none(drive: P
 def test_a_sqlite3_bag_gives_the_same_report(tmp_path: Path) -> None:
     """The sample bag rewritten as sqlite3 by rosbags: the same numbers, and every figure drawn."""
     from converted_bags import SAMPLES, converted_sample
+
     from rz_bringup.report import summary_html
 
     bag = converted_sample("active", tmp_path, "sqlite3")

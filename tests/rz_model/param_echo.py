@@ -25,8 +25,10 @@ def _plain(value: object) -> object:
 def main() -> None:
     rclpy.init(args=sys.argv)
     node = Node("param_echo", automatically_declare_parameters_from_overrides=True)
-    names = [n for n in node.get_parameters_by_prefix("") if n not in ("use_sim_time", "start_type_description_service")]
-    print(json.dumps({name: [p.type_.name, _plain(p.value)] for name, p in zip(names, node.get_parameters(names))}))
+    builtin = ("use_sim_time", "start_type_description_service")
+    names = [n for n in node.get_parameters_by_prefix("") if n not in builtin]
+    values = node.get_parameters(names)
+    print(json.dumps({name: [p.type_.name, _plain(p.value)] for name, p in zip(names, values, strict=True)}))
     node.destroy_node()
     rclpy.try_shutdown()
 

@@ -92,7 +92,7 @@ ERRORS = [
 
 def same(a: object, b: object) -> bool:
     if isinstance(a, list) and isinstance(b, list):
-        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b))
+        return len(a) == len(b) and all(same(x, y) for x, y in zip(a, b, strict=True))
     if isinstance(a, float) and isinstance(b, float) and math.isnan(a):
         return math.isnan(b)
     return type(a) is type(b) and a == b
@@ -189,7 +189,8 @@ def test_a_real_rclpy_node_reads_the_same_values(tmp_path: Path) -> None:
     assert set(rcl) == set(ours)
     kinds = {bool: "BOOL", int: "INTEGER", float: "DOUBLE", str: "STRING"}
     for name, value in ours.items():
-        kind = kinds[type(value[0] if isinstance(value, list) else value)] + ("_ARRAY" if isinstance(value, list) else "")
+        array = isinstance(value, list)
+        kind = kinds[type(value[0] if array else value)] + ("_ARRAY" if array else "")
         shown = [repr(v) if isinstance(v, float) and not math.isfinite(v) else v
                  for v in (value if isinstance(value, list) else [value])]
         assert rcl[name] == [kind, shown if isinstance(value, list) else shown[0]], name

@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING, NamedTuple
 from rz_bag.errors import BagError, BagWriteError
 from rz_bag.reader import DamagedChunk, Truncation, open_bag
 from rz_bag.scenario import bag_scenario
-from rz_bag.writer import BagWriter
+from rz_bag.writer import DEFAULT_CHUNK_SIZE, BagWriter
 
 if TYPE_CHECKING:
     import os
@@ -76,11 +76,11 @@ def repair_bag(source: str | os.PathLike[str], output: str | os.PathLike[str] | 
     target = Path(output) if output is not None else default_output(source)
     if target.resolve() == contents.directory.resolve():
         raise BagWriteError(f"output {target} is the source bag; choose a new output directory")
-    options = {} if chunk_size is None else {"chunk_size": chunk_size}
     scenario = bag_scenario(contents)
     counts: dict[str, int] = {}
     damaged: list[DamagedChunk] = []
-    with BagWriter(target, **options, scenario=None if scenario is None else scenario.text,
+    with BagWriter(target, chunk_size=DEFAULT_CHUNK_SIZE if chunk_size is None else chunk_size,
+                   scenario=None if scenario is None else scenario.text,
                    code_version="" if scenario is None else scenario.code_version) as writer:
         channels = {}
         for topic in contents.info.topics:

@@ -129,8 +129,8 @@ def find_scenario(directory: Path, files: Iterable[Path]) -> BagScenario | None:
         except UnicodeDecodeError as err:
             raise BagReadError(f"{copy} is not UTF-8 text: {err}") from None
         embedded = next((s for s in map(embedded_scenario, files) if s is not None), None)
-        same = embedded is not None and embedded.text == text
-        return BagScenario(text, copy, embedded=False, code_version=embedded.code_version if same else "")
+        recorded_by = embedded.code_version if embedded is not None and embedded.text == text else ""
+        return BagScenario(text, copy, embedded=False, code_version=recorded_by)
     for file in files:
         found = embedded_scenario(file)
         if found is not None:

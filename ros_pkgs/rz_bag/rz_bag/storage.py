@@ -30,8 +30,8 @@ from typing import TYPE_CHECKING, Self
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
-from mcap.reader import make_reader
 from mcap.opcode import Opcode
+from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Chunk, ChunkIndex, Header, Message, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, breakup_chunk
 
@@ -175,7 +175,7 @@ def decompressed(chunk: Chunk) -> bytes:
             raise McapError(f"zstd frame claims {claimed} bytes, the chunk declares {size}")
         raw = _ZSTD.decompress(chunk.data, max_output_size=size)
     elif chunk.compression == "lz4":
-        import lz4.frame  # noqa: PLC0415 - optional, rarely used
+        import lz4.frame
 
         claimed = lz4.frame.get_frame_info(chunk.data).get("content_size", 0)
         if claimed > size:

@@ -1,10 +1,11 @@
 """Write a rosbag2 bag: chunked MCAP files plus ``metadata.yaml`` (v9), as Jazzy does.
 
 Layout of a bag directory ``<dir>``: ``<dir>/<dirname>_0.mcap`` and ``<dir>/metadata.yaml``;
-a split bag continues in ``<dirname>_1.mcap``, ``<dirname>_2.mcap``, ... Each MCAP file has profile ``ros2``, one ``ros2msg`` schema per message type, one ``cdr``
-channel per topic (metadata ``offered_qos_profiles`` and ``topic_type_hash``) and the
-metadata record ``rosbag2`` (``serialized_metadata``), written at open with zero counts and
-again at close, as rosbag2 does; the last one is the valid one.
+a split bag continues in ``<dirname>_1.mcap``, ``<dirname>_2.mcap``, ... Each MCAP file has
+profile ``ros2``, one ``ros2msg`` schema per message type, one ``cdr`` channel per topic
+(metadata ``offered_qos_profiles`` and ``topic_type_hash``) and the metadata record
+``rosbag2`` (``serialized_metadata``), written at open with zero counts and again at close,
+as rosbag2 does; the last one is the valid one.
 
 Durability: messages are collected in memory into chunks of ``chunk_size`` bytes (default
 256 KiB) and each finished chunk is handed to the operating system whole, with its message
@@ -319,11 +320,11 @@ class BagWriter:
             self._split()
         sequences[channel_id] = sequence + 1
         # Plain comparisons: this is the hot path, and min()/max() calls cost more.
-        if log_time_ns > self._last_ns:  # noqa: PLR1730
+        if log_time_ns > self._last_ns:
             self._last_ns = log_time_ns
-        if log_time_ns < self._first_ns:  # noqa: PLR1730
+        if log_time_ns < self._first_ns:
             self._first_ns = log_time_ns
-        if log_time_ns > self._file_last_ns:  # noqa: PLR1730
+        if log_time_ns > self._file_last_ns:
             self._file_last_ns = log_time_ns
         if log_time_ns < self._file_first_ns:
             self._file_first_ns = log_time_ns

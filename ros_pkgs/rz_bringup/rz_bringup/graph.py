@@ -7,7 +7,7 @@ import signal
 import sys
 import time
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from types import FrameType
 from typing import Any
@@ -105,7 +105,8 @@ def _check(opts: GraphOptions, values: dict[str, Any]) -> Scenario:
     if not opts.duration > 0:
         raise ParameterError("--duration", opts.duration, "> 0 s")
     if not (opts.max_bag_size == 0 or MIN_BAG_SIZE <= opts.max_bag_size <= MAX_BAG_SIZE):
-        raise ParameterError("--max-bag-size", opts.max_bag_size, f"0 (no splitting) or [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes")
+        raise ParameterError("--max-bag-size", opts.max_bag_size,
+                             f"0 (no splitting) or [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes")
     if not 0.0 <= opts.max_bag_duration <= 1e9:
         raise ParameterError("--max-bag-duration", opts.max_bag_duration, "0 (no splitting) or (0, 1e9] s")
     return scenario_from_parameters(values)
@@ -115,7 +116,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
     values = _parameters(opts)
     scenario = _check(opts, values)
-    stamp = datetime.now(timezone.utc).strftime("%Y_%m_%d-%H_%M_%S")
+    stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
     bag = Path(opts.bag) if opts.bag else Path("bags") / f"rz_{stamp}"
     if bag.exists():
         raise ParameterError("--bag", str(bag), "a directory that does not exist yet")
@@ -171,7 +172,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         return 1
     series, events = load_series(bag)
     finished = stop["signal"] is None  # a stopped drive is short by design, not by loss
-    expected = int(round(opts.duration * scenario.rate_hz)) if finished else None
+    expected = round(opts.duration * scenario.rate_hz) if finished else None
     summary = summarise(series, events, scenario, list(opts.corners), expected)
     _print(summary, bag, out)
     return 1 if failed else 0

@@ -4,8 +4,8 @@ The bag holds one drive in one suspension mode.  What the paper compares
 (passive beside variable damping, the damping that holds the sprung mass still)
 needs the other mode too: it is simulated with the library from the bag's
 ``params.yaml`` (in the directory, else the copy in the MCAP) over the same terrain, and
-labelled "simulated" wherever it is shown.  The boundaries are recomputed with :class:`~rz_model.boundaries.BoundaryTable`
-from the recorded R_z and mu_px, as the monitor does.
+labelled "simulated" wherever it is shown.  The boundaries are recomputed with
+:class:`~rz_model.boundaries.BoundaryTable` from the recorded R_z and mu_px, as the monitor does.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
 from rz_bag.errors import BagError, BagReadError
 from rz_bag.reader import open_bag
 from rz_bag.scenario import bag_scenario
@@ -77,11 +78,11 @@ def load_report_data(bag: Path, corner: str | None = None) -> ReportData:
         BagReadError: If the scenario (``params.yaml`` in the directory or in the MCAP) or a
             needed topic is missing.
     """
-    recorded = bag_scenario(open_bag(bag))
-    if recorded is None:
+    ran = bag_scenario(open_bag(bag))
+    if ran is None:
         raise BagReadError(f"{bag}: no scenario (params.yaml in the directory or in the MCAP); "
                            "a report needs the scenario the graph ran")
-    params = parse_parameters(recorded.text, str(recorded.source), "corner_sim")
+    params = parse_parameters(ran.text, str(ran.source), "corner_sim")
     series, _ = load_series(bag)
     corner = corner or _find_corner(series, bag)
     scenario, offset = corner_scenario(scenario_from_parameters(params), corner,

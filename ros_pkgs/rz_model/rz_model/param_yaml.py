@@ -17,7 +17,7 @@ from __future__ import annotations
 import re
 import sys
 from fractions import Fraction
-from typing import Any
+from typing import Any, ClassVar
 
 import yaml
 
@@ -139,24 +139,32 @@ class ParameterYamlLoader(yaml.SafeLoader):
     should be of same type"). Map keys are their text.
     """
 
-    yaml_constructors: dict[Any, Any] = {}  # noqa: RUF012 - PyYAML's registry, replaced rather than inherited
+    yaml_constructors: ClassVar[dict[Any, Any]] = {}  # PyYAML's registry, replaced rather than inherited
 
     def resolve(self, kind: type[yaml.Node], value: str, implicit: tuple[bool, bool]) -> str:
-        """Untagged scalars get one tag and are typed in construction, where their style is known."""
+        """Untagged scalars get one tag and are typed in construction, where their style is known.
+
+        Sequences and maps get YAML's default tags (implicit resolvers only ever apply to scalars).
+        """
         if kind is yaml.ScalarNode:
             return _RCL_SCALAR
-        return str(super().resolve(kind, value, implicit))
+        return _SEQ_TAG if kind is yaml.SequenceNode else _MAP_TAG
 
-    def compose_node(self, parent: yaml.Node | None, index: object) -> yaml.Node | None:
+    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
         if self.check_event(yaml.AliasEvent):
-            event = self.peek_event()
+            event = self.peek_event()  # type: ignore[no-untyped-call]
             raise yaml.composer.ComposerError(None, None, "aliases are not supported in ROS parameter files "
                                               "(rcl_yaml_param_parser refuses them)", event.start_mark)
-        return super().compose_node(parent, index)  # type: ignore[no-any-return]
+        return super().compose_node(parent, index)
 
 
 def _error(node: yaml.Node, message: str) -> yaml.constructor.ConstructorError:
     return yaml.constructor.ConstructorError(None, None, message, node.start_mark)
+
+
+def _construct_str(loader: ParameterYamlLoader, node: yaml.ScalarNode) -> str:
+    """``!!str``: rcl keeps the text whatever it looks like."""
+    return str(node.value)
 
 
 def _construct_scalar(loader: ParameterYamlLoader, node: yaml.ScalarNode) -> ScalarValue:
@@ -199,7 +207,7 @@ def _construct_any(loader: ParameterYamlLoader, node: yaml.Node) -> Any:
     return _construct_scalar(loader, node)  # type: ignore[arg-type]
 
 
-ParameterYamlLoader.add_constructor(_STR_TAG, yaml.SafeLoader.construct_yaml_str)
+ParameterYamlLoader.add_constructor(_STR_TAG, _construct_str)
 ParameterYamlLoader.add_constructor(_RCL_SCALAR, _construct_scalar)
 ParameterYamlLoader.add_constructor(_SEQ_TAG, _construct_sequence)
 ParameterYamlLoader.add_constructor(_MAP_TAG, _construct_mapping)
@@ -213,7 +221,7 @@ def load_parameter_yaml(text: str, source: str = "params_file") -> Any:
         ParameterError: The text is not valid YAML or breaks one of rcl's rules (named with ``source``).
     """
     try:
-        return yaml.load(text, Loader=ParameterYamlLoader)  # noqa: S506 - a SafeLoader subclass
+        return yaml.load(text, Loader=ParameterYamlLoader)  # a SafeLoader subclass: no arbitrary objects
     except yaml.YAMLError as err:
         raise ParameterError("params_file", source, f"a ROS 2 parameter file ({' '.join(str(err).split())})") \
             from None
@@ -223,11 +231,13 @@ class _ParameterYamlDumper(yaml.SafeDumper):
     """Writes a scalar plain only if rcl reads the plain text back as the same type."""
 
     def resolve(self, kind: type[yaml.Node], value: str, implicit: tuple[bool, bool]) -> str:
-        if kind is yaml.ScalarNode and implicit[0]:
-            typed = ros_scalar(value) if value else None
-            return {bool: "tag:yaml.org,2002:bool", int: "tag:yaml.org,2002:int",
-                    float: "tag:yaml.org,2002:float", str: _STR_TAG}.get(type(typed), "tag:yaml.org,2002:null")
-        return str(super().resolve(kind, value, implicit))
+        if kind is not yaml.ScalarNode:
+            return _SEQ_TAG if kind is yaml.SequenceNode else _MAP_TAG
+        if not implicit[0]:  # quoted: a string to rcl
+            return _STR_TAG
+        typed = ros_scalar(value) if value else None
+        return {bool: "tag:yaml.org,2002:bool", int: "tag:yaml.org,2002:int",
+                float: "tag:yaml.org,2002:float", str: _STR_TAG}.get(type(typed), "tag:yaml.org,2002:null")
 
 
 def dump_parameter_yaml(document: Any) -> str:
