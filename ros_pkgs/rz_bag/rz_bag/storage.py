@@ -16,6 +16,7 @@ two guarantees whatever the file holds:
 inside the file; :func:`verified` decompresses one chunk and checks its CRC, :func:`chunk_records`
 also splits it into records. :func:`read_header` says which library wrote a file: the reader
 takes the fast path only for :data:`WRITER_LIBRARY`'s own files (see :mod:`rz_bag.reader`).
+:func:`top_level_records` finds the attachments and metadata records of a file, finished or cut short.
 """
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ from typing import TYPE_CHECKING, Self
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
+from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Channel, Chunk, ChunkIndex, Header, Message, Schema
+from mcap.records import Attachment, Channel, Chunk, ChunkIndex, Header, Message, Metadata, Schema
 from mcap.stream_reader import CRCValidationError, breakup_chunk
 
 if TYPE_CHECKING:
@@ -40,7 +42,7 @@ if TYPE_CHECKING:
     from mcap.summary import Summary
 
 __all__ = ["DAMAGE", "MAGIC", "MAX_CHUNK_BYTES", "WRITER_LIBRARY", "BoundedFile", "checked_summary", "chunk_records",
-           "decompressed", "read_chunk", "read_header", "verified"]
+           "decompressed", "read_chunk", "read_header", "top_level_records", "verified"]
 
 MAGIC = b"\x89MCAP0\r\n"
 #: Largest uncompressed chunk accepted (the recorder writes at most 64 MiB plus one message).
@@ -173,7 +175,7 @@ def decompressed(chunk: Chunk) -> bytes:
             raise McapError(f"zstd frame claims {claimed} bytes, the chunk declares {size}")
         raw = _ZSTD.decompress(chunk.data, max_output_size=size)
     elif chunk.compression == "lz4":
-        import lz4.frame  # noqa: PLC0415 - optional, rarely used
+        import lz4.frame
 
         claimed = lz4.frame.get_frame_info(chunk.data).get("content_size", 0)
         if claimed > size:
@@ -215,3 +217,55 @@ def chunk_records(chunk: Chunk, *, validate_crc: bool = True) -> list[McapRecord
                   uncompressed_size=chunk.uncompressed_size)
     records = breakup_chunk(plain, validate_crc=validate_crc)
     return [r for r in records if isinstance(r, (Schema, Channel, Message))]
+
+
+def top_level_records(stream: BoundedFile, max_bytes: int) -> list[Attachment | Metadata]:
+    """The Attachment and Metadata records of a file, in file order.
+
+    A finished file's summary indexes them, and only the indexed records are read. Without a
+    usable summary (a file cut short) the record framing (opcode, length) is walked from the
+    start, seeking past every other record, up to the end of the data section, the end of
+    the file or the first frame that runs past it: what was written before a cut is found.
+    Records longer than ``max_bytes`` are skipped, and so is an attachment whose CRC does not
+    match its bytes.
+    """
+    stream.seek(0)
+    if stream.read(len(MAGIC)) != MAGIC:
+        return []
+    try:
+        summary = checked_summary(stream) if stream.size >= 2 * len(MAGIC) else None
+    except DAMAGE:
+        summary = None
+    if summary is not None:
+        offsets = sorted([i.offset for i in summary.attachment_indexes] + [i.offset for i in summary.metadata_indexes])
+        records = (_frame(stream, at, max_bytes)[1] for at in offsets)
+        return [r for r in records if r is not None]
+    found: list[Attachment | Metadata] = []
+    at: int | None = len(MAGIC)
+    while at is not None:
+        at, record = _frame(stream, at, max_bytes)
+        if record is not None:
+            found.append(record)
+    return found
+
+
+def _frame(stream: BoundedFile, at: int, max_bytes: int) -> tuple[int | None, Attachment | Metadata | None]:
+    """The record framed at ``at``: (where the next one starts, or None at the end; the record if wanted)."""
+    if at + 9 > stream.size:
+        return None, None
+    stream.seek(at)
+    opcode, length = struct.unpack("<BQ", stream.read(9))
+    end = at + 9 + length
+    if opcode in (Opcode.FOOTER, Opcode.DATA_END) or end > stream.size:
+        return None, None
+    if opcode not in (Opcode.ATTACHMENT, Opcode.METADATA) or length > max_bytes:
+        return end, None
+    body = stream.read(length)
+    try:
+        if opcode == Opcode.METADATA:
+            return end, Metadata.read(ReadDataStream(io.BytesIO(body)))
+        attachment = Attachment.read(ReadDataStream(io.BytesIO(body)))
+    except DAMAGE:
+        return end, None
+    crc = struct.unpack("<I", body[-4:])[0]
+    return end, attachment if crc in (0, zlib.crc32(body[:-4])) else None  # 0: the writer computed none

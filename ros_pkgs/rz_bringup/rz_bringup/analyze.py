@@ -8,6 +8,11 @@ Any rosbag2 bag can be read (:mod:`rz_bag.reader`: MCAP or sqlite3), and its top
 carry the graph's names: a :class:`~rz_bringup.topic_selection.TopicSelection` says which topic
 plays which role (travel, ground truth, friction), for which corner, and which JointState entry
 holds the travel.
+
+The parameters are the bag's scenario (:func:`rz_bag.scenario.bag_scenario`: ``params.yaml``
+in the directory, else the copy in the MCAP), then ``--params`` over it. A bag without a
+scenario is refused unless ``--params`` or ``assume_defaults`` says what to analyse it with:
+the defaults are another drive (passive, not the active one recorded, say), not a guess.
 """
 
 from __future__ import annotations
@@ -20,11 +25,13 @@ from typing import Any
 import numpy as np
 
 from rz_bag.columns import Columns, read_columns
-from rz_bag.reader import DamagedChunk, open_bag
+from rz_bag.errors import BagReadError
+from rz_bag.reader import BagContents, DamagedChunk, open_bag
+from rz_bag.scenario import bag_scenario
 from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_topics
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.boundaries import BoundaryTable
-from rz_model.config import build_group, load_parameters, scenario_from_parameters
+from rz_model.config import build_group, load_parameters, parse_parameters, scenario_from_parameters
 from rz_model.coupling import static_normal_reaction
 from rz_model.input_guard import InputLimits
 from rz_model.metrics import detection_quality, excursions
@@ -43,16 +50,34 @@ def corners_in(topics: list[str]) -> list[str]:
     return sorted(t.split("/")[1] for t in topics if t.endswith("/suspension/travel"))
 
 
-def analysis_settings(bag: Path, params: Path | None, soil: str | None, estimator: str | None
-                      ) -> tuple[Scenario, EstimatorParams, AlarmParams]:
-    """The scenario, estimator and alarm settings ``rz analyze`` reruns a bag with.
+def analysis_settings(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
+                      assume_defaults: bool = False) -> tuple[Scenario, EstimatorParams, AlarmParams, str]:
+    """The scenario, estimator and alarm settings ``rz analyze`` reruns a bag with, and where they came from.
 
-    The bag's ``params.yaml`` (if any), then ``params`` over it; ``soil`` replaces the soil
-    whole (its other ``soil.*`` values are dropped), ``estimator`` the estimator's name.
+    The bag's scenario (``params.yaml`` in the directory, else the copy in the MCAP), then
+    ``params`` over it; ``soil`` replaces the soil whole (its other ``soil.*`` values are
+    dropped), ``estimator`` the estimator's name.
+
+    Raises:
+        BagReadError: The bag has no scenario and neither ``params`` nor ``assume_defaults`` is given.
     """
-    values: dict[str, Any] = load_parameters(bag / "params.yaml") if (bag / "params.yaml").is_file() else {}
+    recorded = bag_scenario(contents)
+    values: dict[str, Any] = {}
+    if recorded is not None:
+        values = parse_parameters(recorded.text, str(recorded.source))
+        source = (f"params.yaml from the MCAP {recorded.source} (the bag directory has none)" if recorded.embedded
+                  else f"params.yaml in {contents.directory}")
+        source += f", recorded by {recorded.code_version}" if recorded.code_version else ""
+    elif params is not None:
+        source = f"{params} only: the bag has no scenario"
+    elif assume_defaults:
+        source = "the defaults (--assume-defaults): the bag has no scenario"
+    else:
+        raise BagReadError(f"bag {contents.directory} has no scenario (params.yaml in the directory or in the MCAP); "
+                           "`--params FILE` or `--assume-defaults` analyses it anyway")
     if params is not None:
         values.update(load_parameters(params))
+        source += f", then {params}" if recorded is not None else ""
     if soil:
         values["soil.name"] = soil
         for key in [k for k in values if k.startswith("soil.") and k != "soil.name"]:
@@ -60,7 +85,7 @@ def analysis_settings(bag: Path, params: Path | None, soil: str | None, estimato
     if estimator:
         values["estimator.name"] = estimator
     return (scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values),
-            build_group(AlarmParams, "alarm", values))
+            build_group(AlarmParams, "alarm", values), source)
 
 
 def _segments(stamps_ns: np.ndarray, dt_ns: float) -> list[slice]:
@@ -118,15 +143,17 @@ def _corner(corner: str, cols: dict[str, Columns], scenario: Scenario, estimator
 
 
 def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
-                estimator: str | None = None, topics: TopicSelection | None = None) -> dict[str, Any]:
+                estimator: str | None = None, topics: TopicSelection | None = None, *,
+                assume_defaults: bool = False) -> dict[str, Any]:
     """The analysis of a bag as a JSON-ready dict.
 
     Raises:
-        BagReadError: The bag cannot be read, or the selected topics are missing or of the wrong type.
+        BagReadError: The bag cannot be read, the selected topics are missing or of the wrong
+            type, or the bag has no scenario and neither ``params`` nor ``assume_defaults`` is given.
     """
     selection = topics or TopicSelection()
     contents = open_bag(bag)
-    scenario, estimator_params, alarm = analysis_settings(Path(contents.directory), params, soil, estimator)
+    scenario, estimator_params, alarm, source = analysis_settings(contents, params, soil, estimator, assume_defaults)
     chosen = chosen_topics(contents, selection)
     joints = {names["travel"]: joint for c, names in chosen.items()
               if "travel" in names and (joint := selection.joint_of(c)) is not None}
@@ -140,7 +167,7 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
         "bag": str(bag),
         "scenario": {"mode": scenario.suspension.mode.value, "soil": scenario.soil.name,
                      "speed_kph": scenario.speed * 3.6, "rate_hz": scenario.rate_hz,
-                     "estimator": estimator_params.name},
+                     "estimator": estimator_params.name, "source": source},
         "read_with_rosbags": [str(f) for f in contents.files if f in contents.general],
         "truncations": [{"file": str(t.file), "offset": t.offset, "messages_recovered": t.messages_recovered,
                          "bytes_unread": t.bytes_unread, "reason": t.reason} for t in contents.truncations],
@@ -159,6 +186,7 @@ def print_summary(result: dict[str, Any], out: Any = sys.stdout) -> None:
     """A short human-readable summary of :func:`analyze_bag`'s result."""
     s = result["scenario"]
     print(f"{result['bag']}: {s['mode']}, {s['soil']}, {s['speed_kph']:.0f} km/h, estimator {s['estimator']}", file=out)
+    print(f"  scenario: {s['source']}", file=out)
     for file in result.get("read_with_rosbags", []):
         print(f"  read with rosbags (not written by rz_bag): {file}", file=out)
     for t in result["truncations"]:

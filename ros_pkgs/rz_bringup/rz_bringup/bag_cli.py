@@ -33,5 +33,7 @@ def bag_command(args: argparse.Namespace, out: Any = sys.stdout) -> int:
               f"{t.bytes_unread} bytes dropped", file=out)
     for d in report.damaged_chunks:
         print(f"{d.file}: damaged chunk at byte {d.offset} ({d.length} bytes) left out; {d.reason}", file=out)
-    print(f"rz bag repair: {report.messages} messages in {len(report.topics)} topics -> {report.output}", file=out)
+    kept = "no scenario (params.yaml)" if report.scenario is None else f"scenario from {report.scenario}"
+    print(f"rz bag repair: {report.messages} messages in {len(report.topics)} topics, {kept} -> {report.output}",
+          file=out)
     return 0

@@ -66,7 +66,7 @@ def _analyze(args: argparse.Namespace) -> int:
 
     topics = TopicSelection(dict(args.topic), args.corner, args.joint)
     result = analyze_bag(Path(args.bag), params=Path(args.params) if args.params else None, soil=args.soil,
-                         estimator=args.estimator, topics=topics)
+                         estimator=args.estimator, topics=topics, assume_defaults=args.assume_defaults)
     print_summary(result)
     if args.json:
         write_json(result, Path(args.json))
@@ -164,7 +164,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     analyze = sub.add_parser("analyze", help="rerun the observer and monitor over a bag, offline; print and write JSON")
     analyze.add_argument("bag", help="bag directory (or .mcap or .db3 file), MCAP or sqlite3")
-    analyze.add_argument("--params", help="ros__parameters YAML applied over the bag's own params.yaml")
+    analyze.add_argument("--params", help="ros__parameters YAML applied over the bag's own params.yaml "
+                         "(the whole scenario if the bag has none)")
+    analyze.add_argument("--assume-defaults", action="store_true",
+                         help="analyse a bag without a scenario (params.yaml) with the default parameters")
     analyze.add_argument("--soil", help="re-read the drive as if on this library soil")
     analyze.add_argument("--estimator", help="kalman, kalman_kinematic, super_twisting or finite_difference")
     analyze.add_argument("--corner", help="analyse only this corner (default: every corner with a travel topic; "

@@ -3,17 +3,14 @@
 from __future__ import annotations
 
 import json
-import shutil
 import signal
 import sys
 import time
 from dataclasses import dataclass
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from types import FrameType
 from typing import Any
-
-import yaml
 
 from rz_bag.series import load_series
 from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
@@ -23,6 +20,7 @@ from rz_bringup.processes import ProcessGroup
 from rz_bringup.summary import DriveSummary, summarise
 from rz_model.config import load_parameters, scenario_from_parameters
 from rz_model.errors import ParameterError
+from rz_model.param_yaml import dump_parameter_yaml, load_parameter_yaml
 from rz_model.scenario import Scenario
 
 __all__ = ["CORNERS", "GraphOptions", "corner_topics", "run_graph"]
@@ -60,7 +58,7 @@ def corner_topics(corners: tuple[str, ...]) -> list[str]:
 
 def _user_parameters(path: Path) -> dict[str, Any]:
     """The ``/**`` section of the user's file; a node-specific section is refused rather than ignored."""
-    doc = yaml.safe_load(Path(path).read_text(encoding="utf-8"))
+    doc = load_parameter_yaml(Path(path).read_text(encoding="utf-8"), str(path))
     others = [str(k) for k in (doc or {}) if str(k) not in ("/**", "**")]
     if others:
         raise ParameterError("--params", str(path), f"a file whose only section is /** (found {', '.join(others)})")
@@ -107,7 +105,8 @@ def _check(opts: GraphOptions, values: dict[str, Any]) -> Scenario:
     if not opts.duration > 0:
         raise ParameterError("--duration", opts.duration, "> 0 s")
     if not (opts.max_bag_size == 0 or MIN_BAG_SIZE <= opts.max_bag_size <= MAX_BAG_SIZE):
-        raise ParameterError("--max-bag-size", opts.max_bag_size, f"0 (no splitting) or [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes")
+        raise ParameterError("--max-bag-size", opts.max_bag_size,
+                             f"0 (no splitting) or [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes")
     if not 0.0 <= opts.max_bag_duration <= 1e9:
         raise ParameterError("--max-bag-duration", opts.max_bag_duration, "0 (no splitting) or (0, 1e9] s")
     return scenario_from_parameters(values)
@@ -117,7 +116,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
     values = _parameters(opts)
     scenario = _check(opts, values)
-    stamp = datetime.now(timezone.utc).strftime("%Y_%m_%d-%H_%M_%S")
+    stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
     bag = Path(opts.bag) if opts.bag else Path("bags") / f"rz_{stamp}"
     if bag.exists():
         raise ParameterError("--bag", str(bag), "a directory that does not exist yet")
@@ -125,7 +124,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     params_file = work / "params.yaml"
     try:
         work.mkdir(parents=True, exist_ok=True)
-        params_file.write_text(yaml.safe_dump({"/**": {"ros__parameters": _nest(values)}}, sort_keys=False))
+        params_file.write_text(dump_parameter_yaml({"/**": {"ros__parameters": _nest(values)}}), encoding="utf-8")
     except OSError as err:  # an unwritable bag location: say so before any node starts
         raise ParameterError("--bag", str(bag), f"a location where a directory can be written ({work}: "
                              f"{err.strerror or err})") from err
@@ -171,10 +170,9 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         repair = f"; `rz bag repair {bag}` rewrites what was recorded" if any(bag.glob("*.mcap")) else ""
         print(f"rz graph: no finalized bag at {bag}{repair}; logs in {work / 'logs'}", file=out)
         return 1
-    shutil.copy(params_file, bag / "params.yaml")
     series, events = load_series(bag)
     finished = stop["signal"] is None  # a stopped drive is short by design, not by loss
-    expected = int(round(opts.duration * scenario.rate_hz)) if finished else None
+    expected = round(opts.duration * scenario.rate_hz) if finished else None
     summary = summarise(series, events, scenario, list(opts.corners), expected)
     _print(summary, bag, out)
     return 1 if failed else 0
