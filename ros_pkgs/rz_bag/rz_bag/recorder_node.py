@@ -21,12 +21,14 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
 from functools import partial
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import NameValidationException, ParameterException
+from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.validate_full_topic_name import validate_full_topic_name
@@ -80,12 +82,14 @@ class Recorder(Node):
         self._writer = BagWriter(str(output), chunk_size=int(chunk_size), compression=str(compression),
                                  max_bag_size=int(max_size), max_bag_duration_ns=round(float(max_duration) * 1e9),
                                  scenario=scenario, code_version=code_version() if scenario is not None else "")
-        self._write = self._writer.write
+        self._write: Callable[[int, int, bytes], None] = self._writer.write
         self._failure: str | None = None
         self.exit_code = 0
         self._diagnostics = DiagnosticsPublisher(self, "", self._report)
         self._pending: list[str] = sorted(set(topics))
-        self.get_logger().info(f"recording {', '.join(self._pending)} to {self._writer.directory}")
+        # Node.get_logger, not self.get_logger: mypy's untyped_calls_exclude misses inherited methods.
+        self._log: RcutilsLogger = Node.get_logger(self)
+        self._log.info(f"recording {', '.join(self._pending)} to {self._writer.directory}")
         self._timer = self.create_timer(0.1, self._discover)
 
     def _declare(self, name: str, default: object, description: str,
@@ -113,11 +117,11 @@ class Recorder(Node):
                 channel = self._writer.add_topic(info)
                 cls = message_class(type_name)
             except BagError as err:
-                self.get_logger().error(f"not recording {topic}: {err}")
+                self._log.error(f"not recording {topic}: {err}")
                 continue
             qos = subscription_qos(offered)
             self.create_subscription(cls, topic, partial(self._record, channel), qos, raw=True)
-            self.get_logger().debug(f"subscribed to {topic} [{type_name}], {qos.reliability.name.lower()}")
+            self._log.debug(f"subscribed to {topic} [{type_name}], {qos.reliability.name.lower()}")
         if not self._pending:
             self._timer.cancel()
 
@@ -132,7 +136,7 @@ class Recorder(Node):
         self._write = _drop
         self._failure = reason
         self.exit_code = 1
-        self.get_logger().error(f"recording stopped: {reason}")
+        self._log.error(f"recording stopped: {reason}")
         self._diagnostics.publish()
 
     def _report(self) -> dict[str, StatusReport]:
@@ -147,10 +151,10 @@ class Recorder(Node):
             info = self._writer.close()
         except BagError as err:
             if self._failure is None or "rz bag repair" in str(err):
-                self.get_logger().error(str(err))
+                self._log.error(str(err))
             self.exit_code = 1
             return
-        self.get_logger().info(f"closed {self._writer.directory}: {info.message_count} messages")
+        self._log.info(f"closed {self._writer.directory}: {info.message_count} messages")
 
 
 def _read_scenario(path: str) -> str:
@@ -166,7 +170,7 @@ def _read_scenario(path: str) -> str:
         raise BagError(f"parameter 'scenario_file': {path} is not UTF-8 text: {err}") from None
 
 
-def _drop(channel: int, log_time_ns: int, data: bytes) -> None:
+def _drop(channel_id: int, log_time_ns: int, data: bytes, publish_time_ns: int | None = None) -> None:
     """What recording becomes after a failure."""
 
 

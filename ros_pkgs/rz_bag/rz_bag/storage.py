@@ -25,7 +25,7 @@ import io
 import os
 import struct
 import zlib
-from typing import TYPE_CHECKING, Self
+from typing import IO, TYPE_CHECKING, Self, cast
 
 import zstandard
 from mcap.data_stream import ReadDataStream
@@ -106,7 +106,7 @@ def checked_summary(stream: BoundedFile) -> Summary | None:
         One of :data:`DAMAGE` if the footer or summary records are malformed.
     """
     stream.seek(0)
-    summary = make_reader(stream).get_summary()
+    summary = make_reader(cast("IO[bytes]", stream)).get_summary()  # it only reads, seeks and tells
     if summary is None:
         return None
     for index in summary.chunk_indexes:
@@ -135,7 +135,8 @@ def read_header(stream: BoundedFile) -> Header | None:
     if len(body) != length:
         return None
     try:
-        return Header.read(ReadDataStream(io.BytesIO(body)))
+        header: Header = Header.read(ReadDataStream(io.BytesIO(body)))
+        return header
     except DAMAGE:
         return None
 
@@ -147,12 +148,13 @@ def read_chunk(stream: BoundedFile, index: ChunkIndex) -> Chunk:
         McapError: No chunk record at that offset; or another of :data:`DAMAGE`.
     """
     stream.seek(index.chunk_start_offset)
-    data = ReadDataStream(stream)
+    data = ReadDataStream(cast("IO[bytes]", stream))  # it only reads
     opcode = data.read1()
     if opcode != _CHUNK_OPCODE:
         raise McapError(f"no chunk record at offset {index.chunk_start_offset} (opcode {opcode:#04x})")
     data.read8()
-    return Chunk.read(data)
+    chunk: Chunk = Chunk.read(data)
+    return chunk
 
 
 def decompressed(chunk: Chunk) -> bytes:

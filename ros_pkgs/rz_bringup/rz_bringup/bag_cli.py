@@ -9,7 +9,7 @@ from typing import Any
 __all__ = ["add_bag_parser", "bag_command"]
 
 
-def add_bag_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
+def add_bag_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     """Register ``bag`` (subcommand ``repair``) on the ``rz`` subparsers; the handler is ``args.func``."""
     parser = subparsers.add_parser("bag", help="bag maintenance: repair")
     commands = parser.add_subparsers(dest="bag_command", required=True)

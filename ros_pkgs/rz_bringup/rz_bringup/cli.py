@@ -6,9 +6,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from rz_model.config import load_parameters, scenario_from_parameters
 from rz_bag.errors import BagError
 from rz_bringup.topic_selection import topic_option
+from rz_model.config import load_parameters, scenario_from_parameters
 from rz_model.errors import ModelError
 
 __all__ = ["main"]
@@ -113,7 +113,7 @@ def _db(args: argparse.Namespace) -> int:
                        "dominant_frequency_hz"]
             print(" ".join(f"{c:>14.14}" for c in columns))
             for row in rows:
-                print(" ".join(f"{row[c]:>14.6g}" if isinstance(row[c], float) else f"{str(row[c]):>14.14}"
+                print(" ".join(f"{row[c]:>14.6g}" if isinstance(row[c], float) else f"{row[c]!s:>14.14}"
                                for c in columns))
             print(f"{len(rows)} rows")
         elif args.db_command == "limits":
@@ -184,7 +184,8 @@ def build_parser() -> argparse.ArgumentParser:
     sweep = sub.add_parser("sweep", help="evaluate a grid of scenarios into the SQLite reference-value database")
     sweep.add_argument("grid", help="grid YAML: axes soil, terrain_class, speed_kph, mode, vehicle_scale, "
                        "estimator, noise_mm, seed; scalars duration_s, rate_hz")
-    sweep.add_argument("--db", default="reference_values.sqlite", help="database file (default reference_values.sqlite)")
+    sweep.add_argument("--db", default="reference_values.sqlite",
+                       help="database file (default reference_values.sqlite)")
     sweep.add_argument("--workers", type=int, default=0, help="local worker processes (default: all cores)")
     sweep.add_argument("--limit", type=int, help="run at most this many missing points")
     sweep.add_argument("--where", action="append", default=[], help="key=value filter on grid points (repeatable)")

@@ -135,7 +135,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     arguments["max_bag_duration"] = repr(float(opts.max_bag_duration))
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / "graph.launch.yaml", arguments,
                          find_package_share)
-    stop = {"signal": None}
+    stop: dict[str, int | None] = {"signal": None}
 
     def request_stop(signum: int, frame: FrameType | None) -> None:
         stop["signal"] = signum

@@ -227,7 +227,7 @@ def _report(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_report_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
+def add_report_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     """Register ``report BAG --out DIR [--corner C]`` on the ``rz`` subparsers."""
     report = subparsers.add_parser("report", help="figures 5-13 of the paper and a summary page from a bag")
     report.add_argument("bag", help="bag directory written by rz graph (with params.yaml)")
