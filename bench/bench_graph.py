@@ -20,7 +20,8 @@ from procstat import machine_times as _machine
 
 def measure(corners: str, duration: float) -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
         rz = str(Path(sys.executable).parent / "rz")
         proc = subprocess.Popen([rz, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
                                  "--bag", f"{tmp}/bag"], env=env, stdout=subprocess.PIPE, text=True)

@@ -103,7 +103,8 @@ def raw_floor(duration: float, tmp: Path) -> dict[str, Any]:
     env = bench_env()
     out = tmp / "raw.npz"
     sink = start_node("sink", env, f"output:={out}",
-                      'topics:=["/raw/travel:sensor_msgs/msg/JointState", "/raw/relayed:geometry_msgs/msg/WrenchStamped"]')
+                      'topics:=["/raw/travel:sensor_msgs/msg/JointState", '
+                      '"/raw/relayed:geometry_msgs/msg/WrenchStamped"]')
     relay = start_node("relay", env)
     source = start_node("source", env, f"duration:={duration}", "wait_subscribers:=2")
     window = CpuWindow()
@@ -142,7 +143,8 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
     params = tmp / "params.yaml"
     params.write_text(f"/**:\n  ros__parameters:\n    publish_period: {publish_period}\n")
     sink = start_node("sink", env, f"output:={out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
-                      '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
+                      '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", '
+                      '"/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
     bag = tmp / f"bag_{corners.count(',') + 1}_{publish_period:g}"
     proc = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
                              "--params", str(params), "--bag", str(bag)], env=env, stdout=subprocess.PIPE, text=True)
@@ -190,17 +192,19 @@ def report(result: dict[str, Any]) -> list[str]:
         for key, label in (("travel_one_hop", "travel"), ("normal_reaction_two_hops", "R_z"),
                            ("margins_three_hops", "margins"), ("observer_added", "observer: added hop")):
             s = g[key]
-            lines.append(f"| {n} corner{'s' if n > 1 else ''}, {1e3 * g['publish_period_s']:g} ms wake: {label} | {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | "
-                         f"{s['max_ms']:.2f} | {s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
+            lines.append(f"| {n} corner{'s' if n > 1 else ''}, {1e3 * g['publish_period_s']:g} ms wake: {label} "
+                         f"| {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | {s['max_ms']:.2f} "
+                         f"| {s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
     lines.append("")
     per = f["cpu_per_message"]
-    lines.append(f"raw pair CPU per message: send {per['source_send_us']:.1f} us, relay {per['relay_receive_and_send_us']:.1f}"
-                 f" us, receive {per['sink_receive_us']:.1f} us")
+    lines.append(f"raw pair CPU per message: send {per['source_send_us']:.1f} us, "
+                 f"relay {per['relay_receive_and_send_us']:.1f} us, receive {per['sink_receive_us']:.1f} us")
     for g in result["graph"]:
         cpu = g["cpu"]
         parts = ", ".join(f"{k} {v:.0f} %" for k, v in sorted(cpu["cpu_percent"].items()))
-        lines.append(f"{g['corners']} ({1e3 * g['publish_period_s']:g} ms wake): {cpu['total_percent']:.0f} % of a core ({parts}); machine idle "
-                     f"{cpu['machine_idle_percent']:.0f} %; " + "; ".join(g["loss"]))
+        lines.append(f"{g['corners']} ({1e3 * g['publish_period_s']:g} ms wake): "
+                     f"{cpu['total_percent']:.0f} % of a core ({parts}); "
+                     f"machine idle {cpu['machine_idle_percent']:.0f} %; " + "; ".join(g["loss"]))
     return lines
 
 

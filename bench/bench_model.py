@@ -47,7 +47,7 @@ def run(quick: bool = False) -> dict[str, Any]:
                            "one_corner": {}, "batch": {}}
     for mode in ("passive", "active", "semi_active"):
         scenario = dataclasses.replace(base, suspension=SuspensionParams(mode=mode))
-        wall, result = _timed(lambda: drive(scenario, seconds, profile=profile))
+        wall, result = _timed(lambda scenario=scenario: drive(scenario, seconds, profile=profile))
         assert result.trajectory.normal_reaction.size == int(seconds * base.rate_hz)
         out["one_corner"][mode] = {"wall_s": wall, "sim_s_per_wall_s": seconds / wall}
     batch, each = 16, seconds / 16  # 16 scenarios sharing the simulated time
@@ -58,8 +58,8 @@ def run(quick: bool = False) -> dict[str, Any]:
         grounds[b] = paper_from_height(profile.height_at(x))
     for mode in ("passive", "semi_active"):
         model = CornerModel(base.corner, SuspensionParams(mode=mode), base.rate_hz)
-        wall_batch, _ = _timed(lambda: model.simulate(grounds))
-        wall_loop, _ = _timed(lambda: [model.simulate(g) for g in grounds])
+        wall_batch, _ = _timed(lambda model=model: model.simulate(grounds))
+        wall_loop, _ = _timed(lambda model=model: [model.simulate(g) for g in grounds])
         out["batch"][mode] = {"scenarios": batch, "each_s": each, "wall_s": wall_batch, "one_by_one_wall_s": wall_loop,
                               "sim_s_per_wall_s": batch * each / wall_batch,
                               "one_by_one_sim_s_per_wall_s": batch * each / wall_loop,

@@ -5,6 +5,7 @@ Usage: ``python bench/bench_sweep.py [points]``.
 
 from __future__ import annotations
 
+import os
 import sys
 import tempfile
 import time
@@ -19,12 +20,12 @@ def main() -> None:
     grid = ("soil: [norfolk_sandy_loam, dry_sand]\nmode: [passive, active]\nspeed_kph: [20, 40]\n"
             f"seed: {seeds}\nduration_s: 10\n")
     results = {}
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, open(os.devnull, "w") as devnull:
         path = Path(tmp) / "grid.yaml"
         path.write_text(grid)
         for workers in (1, 2):
             start = time.perf_counter()
-            added = run_sweep(path, Path(tmp) / f"w{workers}.sqlite", workers, out=open("/dev/null", "w"))
+            added = run_sweep(path, Path(tmp) / f"w{workers}.sqlite", workers, out=devnull)
             results[workers] = added / (time.perf_counter() - start) * 60.0
     print(f"{'workers':<10}{'points/min':>12}")
     for workers, rate in results.items():

@@ -73,7 +73,8 @@ def _accuracy_lines(acc: dict[str, Any]) -> list[Line]:
                               units[t["metric"]], target, t["fresh_value"] / t["target"], ""))
         if "class_e_value" in t:
             e_value = t["class_e_value"]
-            lines.append(Line("accuracy", f"{t['mode']} E kalman {t['metric']} ({t['class_e_true_crossings']} crossings)",
+            lines.append(Line("accuracy",
+                              f"{t['mode']} E kalman {t['metric']} ({t['class_e_true_crossings']} crossings)",
                               e_value, units[t["metric"]], target,
                               e_value / t["target"] if e_value is not None and t["target"] else None,
                               t["class_e_verdict"]))
@@ -235,7 +236,8 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="rz benchmarks: print a table, write JSON")
     parser.add_argument("--quick", action="store_true", help="a tiny version of every section")
-    parser.add_argument("--sections", default=",".join(SECTIONS), help=f"comma-separated subset of {','.join(SECTIONS)}")
+    parser.add_argument("--sections", default=",".join(SECTIONS),
+                        help=f"comma-separated subset of {','.join(SECTIONS)}")
     parser.add_argument("--results-dir", type=Path, default=HERE / "results")
     args = parser.parse_args(argv)
     sections = tuple(s for s in args.sections.split(",") if s)

@@ -76,7 +76,8 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0) -> 
     probe_out = workdir / "probe.npz"
     probe = start_node("sink", env, f"output:={probe_out}",
                        'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
-                       '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", "/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
+                       '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", '
+                       '"/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
     bag = workdir / "bag"
     split = ["--max-bag-duration", str(split_s)] if split_s else []
     graph = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
@@ -92,14 +93,15 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0) -> 
     stop_processes(probe)
     wall = time.monotonic() - started
     growth = {k: (last[k] - first[k]) / first[k] if first[k] > 0 and last[k] > 0 else float("inf") for k in first}
-    lost, counts = _loss(bag, corners.split(","), int(round(duration * 1000)))
+    lost, counts = _loss(bag, corners.split(","), round(duration * 1000))
     window = min(60.0, duration / 5)
     latency = {}
     for topic, (delay, received) in load_delays(str(probe_out)).items():
         t0, t1 = received.min() + 1.0, received.max()
         latency[topic] = {"start": stats(delay[(received >= t0) & (received < t0 + window)]),
                           "end": stats(delay[received >= t1 - window])}
-    return {"duration_s": duration, "corners": corners, "max_bag_duration_s": split_s, "wall_s": wall, "graph_exit_status": graph.returncode,
+    return {"duration_s": duration, "corners": corners, "max_bag_duration_s": split_s, "wall_s": wall,
+            "graph_exit_status": graph.returncode,
             "lost": lost, "lost_total": int(sum(lost.values())), "counts": counts,
             "memory_start_bytes": first, "memory_end_bytes": last, "memory_growth": growth,
             "memory_growth_max": max(growth.values()), "latency": latency, "latency_window_s": window,
@@ -116,7 +118,8 @@ def report(r: dict[str, Any]) -> list[str]:
     lines.append("resident memory, start -> end:")
     for name, start in r["memory_start_bytes"].items():
         end = r["memory_end_bytes"][name]
-        lines.append(f"  {name:<40}{start / 2**20:8.1f} -> {end / 2**20:8.1f} MiB ({100 * r['memory_growth'][name]:+.1f} %)")
+        growth = 100 * r["memory_growth"][name]
+        lines.append(f"  {name:<40}{start / 2**20:8.1f} -> {end / 2**20:8.1f} MiB ({growth:+.1f} %)")
     lines.append(f"latency at the probe, first vs last {r['latency_window_s']:g} s (p50 / p99 / max ms):")
     for topic, s in r["latency"].items():
         a, b = s["start"], s["end"]
