@@ -59,7 +59,7 @@ def test_a_released_domain_is_reused_and_the_search_wraps(tmp_path: Path) -> Non
 def test_every_domain_held_is_an_error(tmp_path: Path) -> None:
     held = [lease_domain(1, tmp_path) for _ in range(MAX_DOMAIN)]
     assert sorted(h.domain for h in held) == list(range(1, MAX_DOMAIN + 1))
-    with pytest.raises(RuntimeError, match="every ROS domain 1..232 is held by another run"):
+    with pytest.raises(RuntimeError, match=r"every ROS domain 1\.\.232 is held by another run"):
         lease_domain(5, tmp_path)
     for lease in held:
         lease.release()

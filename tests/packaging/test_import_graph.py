@@ -52,8 +52,8 @@ def _loose_files() -> dict[str, Path]:
 
 def test_private_name_finder(tmp_path: Path) -> None:
     sample = tmp_path / "sample.py"
-    sample.write_text("from rz_model.params import Range, _fmt\nimport rz_model.params\nfrom rz_bag import writer as w\n"
-                      "from rz_bag._version import __version__\n"
+    sample.write_text("from rz_model.params import Range, _fmt\nimport rz_model.params\n"
+                      "from rz_bag import writer as w\nfrom rz_bag._version import __version__\n"
                       "x = rz_model.params._fmt(1.0), w._library(), w.BagWriter, rz_model.params.__all__\n")
     assert sorted(what for _, what in private_uses(sample, "sample")) == [
         "private module rz_bag._version", "rz_bag.writer._library", "rz_model.params._fmt", "rz_model.params._fmt"]

@@ -132,7 +132,8 @@ HOSTILE_METADATA = {
     "not_a_map": "- just\n- a list\n",
     "deep_nesting": "rosbag2_bagfile_information: " + "[" * 100_000 + "]" * 100_000 + "\n",
     "billion_laughs": "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
-        f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
+        f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n"
+        for p, c in zip("abcdefgh", "bcdefghi", strict=True))
         + "rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: *i\n",
     "huge_integer": "rosbag2_bagfile_information:\n  version: " + "9" * 5000 + "\n",
 }

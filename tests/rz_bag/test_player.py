@@ -191,7 +191,8 @@ def test_rate_two_plays_in_half_the_time(drive: Path) -> None:
 
 def test_topics_and_remap_select_and_rename(drive: Path) -> None:
     env = ros_env()
-    collector = Collector(env, dict.fromkeys(("/replayed/mu", "/fl/peak_friction", "/fl/margins", "/fl/limits"), (Vector3Stamped, WINDOW_QOS)))
+    topics = ("/replayed/mu", "/fl/peak_friction", "/fl/margins", "/fl/limits")
+    collector = Collector(env, dict.fromkeys(topics, (Vector3Stamped, WINDOW_QOS)))
     try:
         replay(collector, env, str(drive), "--topics", "/fl/peak_friction", "/fl/margins", "--rate", "4",
                "--remap", "/fl/peak_friction:=/replayed/mu", "--wait-for-subscribers", "1")

@@ -96,7 +96,7 @@ def test_older_metadata_versions_give_the_file_list(converted: dict[tuple[str, s
 def test_a_bag_compressed_per_file_is_refused_with_a_hint(tmp_path: Path) -> None:
     bag = convert(SAMPLES / "passive", tmp_path / "z", "--dst-storage", "sqlite3", "--compress", "zstd",
                   "--compress-mode", "file")
-    with pytest.raises(BagReadError, match="compressed per 'file'.*rosbags-convert"):
+    with pytest.raises(BagReadError, match=r"compressed per 'file'.*rosbags-convert"):
         open_bag(bag)
 
 

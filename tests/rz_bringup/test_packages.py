@@ -124,7 +124,7 @@ def test_find_package_share_unknown_and_invalid_names(monkeypatch) -> None:
     assert str(err.value).startswith("package 'no_such_pkg' not found: ament_index_python is not importable (")
     assert str(err.value).endswith(f"and not in the source tree (looked in {REPO / 'ros_pkgs' / 'no_such_pkg'})")
     for name in ("../etc", "Bad", "", "tests/x"):
-        with pytest.raises(LaunchError, match="^invalid package name"):
+        with pytest.raises(LaunchError, match=r"^invalid package name"):
             find_package_share(name)
 
 

@@ -172,7 +172,7 @@ def test_duplicate_names_are_refused_before_anything_starts(tmp_path: Path) -> N
     assert str(err.value) == ("two nodes are named '/fl/x' (test/deaf and test/clean); give them distinct names "
                               "or namespaces")
     assert group.names == []
-    with pytest.raises(ProcessGroupError, match="would share the log file 'a_b_c.log'"):
+    with pytest.raises(ProcessGroupError, match=r"would share the log file 'a_b_c\.log'"):
         ProcessGroup(tmp_path, command=script_command).start([node("clean", "b_c", "/a"), node("clean", "c", "/a_b")])
 
 
@@ -183,7 +183,7 @@ def test_failed_start_stops_the_children_already_started(tmp_path: Path) -> None
         return script_command(spec)
 
     group = ProcessGroup(tmp_path, command=command)
-    with pytest.raises(ProcessGroupError, match="^cannot start node '/missing': "):
+    with pytest.raises(ProcessGroupError, match=r"^cannot start node '/missing': "):
         group.start([node("clean"), node("missing")])
     assert group.poll()["/clean"] is not None  # already stopped
     assert group.shutdown() == {"/clean": group.shutdown()["/clean"]}
@@ -191,7 +191,7 @@ def test_failed_start_stops_the_children_already_started(tmp_path: Path) -> None
 
 def test_unknown_executable_starts_nothing(tmp_path: Path) -> None:
     group = ProcessGroup(tmp_path)  # the real command_for
-    with pytest.raises(LaunchError, match="^no runnable module for pkg 'test' exec 'clean'"):
+    with pytest.raises(LaunchError, match=r"^no runnable module for pkg 'test' exec 'clean'"):
         group.start([NodeSpec("rz_bag", "recorder"), node("clean")])
     assert group.names == []
     assert list(tmp_path.iterdir()) == []

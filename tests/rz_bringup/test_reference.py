@@ -15,7 +15,8 @@ from rz_bringup.sweep import run_sweep
 from rz_model.errors import ParameterError
 from rz_model.reference_db import ReferenceDb, interpolate_limits, query, warn_fractions
 
-GRID = "soil: [norfolk_sandy_loam, dry_sand]\nspeed_kph: [20, 40]\nmode: [passive, active]\nseed: [0, 1]\nduration_s: 3\n"
+GRID = ("soil: [norfolk_sandy_loam, dry_sand]\nspeed_kph: [20, 40]\nmode: [passive, active]\nseed: [0, 1]\n"
+        "duration_s: 3\n")
 
 
 @pytest.fixture(scope="module")

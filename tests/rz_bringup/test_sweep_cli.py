@@ -15,7 +15,8 @@ from graph_helpers import rz
 
 from rz_model.reference_db import ReferenceDb
 
-GRID = "soil: [norfolk_sandy_loam, dry_sand]\nmode: [passive, active]\nseed: [0, 1, 2, 3, 4]\nvehicle_scale: [0.5, 1.0]\nduration_s: 4\n"
+GRID = ("soil: [norfolk_sandy_loam, dry_sand]\nmode: [passive, active]\nseed: [0, 1, 2, 3, 4]\n"
+        "vehicle_scale: [0.5, 1.0]\nduration_s: 4\n")
 
 
 def test_sweep_fills_the_database_and_a_rerun_adds_nothing(tmp_path: Path) -> None:

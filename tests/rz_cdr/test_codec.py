@@ -53,7 +53,7 @@ TEXTS = ["", "a", "fl", "abc", "wxyz", "fl_su", "rear_l", "contact", "fl_susp", 
 
 def cases(text: str, *columns: Sequence[Any]) -> list[tuple[Any, ...]]:
     """Rows of value combinations; one row for a long text (its byte-by-byte check costs ~0.3 s a row)."""
-    rows = list(zip(*columns))
+    rows = list(zip(*columns, strict=False))  # the shortest column sets the row count
     return rows if len(text) < 100 else rows[3:4]
 # Doubles: signed zeros, extremes, subnormal, infinities and NaN.
 DOUBLES = [0.0, -0.0, 0.0123, -13751.0, 5e-324, 1.7976931348623157e308, math.inf, -math.inf, math.nan]

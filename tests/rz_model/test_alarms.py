@@ -57,7 +57,7 @@ def test_worst_case_keeps_the_smallest_margins() -> None:
     window = WorstCase()
     for r in (13000.0, 16000.0, 9000.0):
         window.add(monitor.step(r, 0.3))
-    margins, limits = window.take()
+    margins, _ = window.take()
     assert margins[0] == pytest.approx(table.at(16000.0, 0.3)[0] - 16000.0)
     assert margins[2] == pytest.approx(9000.0 - table.steering)
     assert window.count == 0 and window.margins[0] == np.inf

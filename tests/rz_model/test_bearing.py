@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import re
 from pathlib import Path
 
@@ -21,7 +22,7 @@ TEXTBOOK = {0: (5.7, 1.0, 0.0), 10: (9.6, 2.7, 1.2), 20: (17.7, 7.4, 5.0), 30: (
 @pytest.mark.parametrize("phi", sorted(TEXTBOOK))
 def test_terzaghi_factors_match_the_textbook(phi: int) -> None:
     got = terzaghi_factors(float(phi))
-    for value, expected in zip(got, TEXTBOOK[phi]):
+    for value, expected in zip(got, TEXTBOOK[phi], strict=True):
         # The table prints one decimal; a value agrees when within 3 % or when it rounds to the printed digit.
         assert value == pytest.approx(expected, rel=0.03) or round(value, 1) == expected
 
@@ -34,8 +35,8 @@ def test_closed_forms_at_23_degrees() -> None:
 
 def test_factors_grow_with_friction_angle() -> None:
     values = [terzaghi_factors(p) for p in range(0, 50, 2)]
-    for a, b in zip(values, values[1:]):
-        assert all(y > x for x, y in zip(a[:2], b[:2])) and b.n_gamma >= a.n_gamma
+    for a, b in itertools.pairwise(values):
+        assert all(y > x for x, y in zip(a[:2], b[:2], strict=True)) and b.n_gamma >= a.n_gamma
 
 
 def _static_capacity() -> float:

@@ -50,7 +50,8 @@ def test_held_still_free_response_is_the_damped_unsprung_oscillator() -> None:
     zeta = c / (2.0 * np.sqrt(k * m))
     omega_d = omega_n * np.sqrt(1.0 - zeta**2)
     t = np.arange(n) / RATE
-    analytic = z0 * np.exp(-zeta * omega_n * t) * (np.cos(omega_d * t) + zeta / np.sqrt(1 - zeta**2) * np.sin(omega_d * t))
+    analytic = z0 * np.exp(-zeta * omega_n * t) * (
+        np.cos(omega_d * t) + zeta / np.sqrt(1 - zeta**2) * np.sin(omega_d * t))
     assert np.abs(traj.z_u - analytic).max() <= 1e-9 * z0
     assert np.abs(traj.z_s).max() == 0.0
     assert np.abs(traj.a_s).max() <= 1e-9
@@ -80,7 +81,8 @@ def test_linear_modes_match_an_independent_integrator(mode: str) -> None:
     ground = 0.02 * np.sin(2 * np.pi * 1.3 * k / RATE) + 0.004 * np.sin(2 * np.pi * 17.0 * k / RATE)
     model = CornerModel(CORNER, SuspensionParams(mode=mode), RATE)
     traj = model.simulate(ground)
-    m_s, m_u, k_s, c_s = CORNER.sprung_mass, CORNER.unsprung_mass, CORNER.suspension_stiffness, CORNER.suspension_damping
+    m_s, m_u = CORNER.sprung_mass, CORNER.unsprung_mass
+    k_s, c_s = CORNER.suspension_stiffness, CORNER.suspension_damping
     k_tg, c_tg = tire_ground_stiffness(CORNER), tire_ground_damping(CORNER)
 
     def rhs(t: float, x: np.ndarray) -> np.ndarray:

@@ -38,7 +38,8 @@ def test_semi_active_limits_must_be_ordered() -> None:
 
 def test_defaults_are_the_papers_tables() -> None:
     c, s = CornerParams(), SoilParams()
-    assert (c.sprung_mass, c.unsprung_mass, c.suspension_stiffness, c.suspension_damping) == (1221.7, 180.0, 200e3, 50e3)
+    assert (c.sprung_mass, c.unsprung_mass) == (1221.7, 180.0)
+    assert (c.suspension_stiffness, c.suspension_damping) == (200e3, 50e3)
     assert (c.tire_stiffness, c.ground_stiffness) == (397.45e3, 34.667e3)
     assert (s.cohesion, s.friction_angle_deg, s.k_c, s.k_phi, s.n, s.unit_weight) == (
         15.06e3, 8.37, 5.27e3, 1015.04e3, 0.8, 11.8701e3)
@@ -48,7 +49,7 @@ def test_soil_library_has_the_required_soils() -> None:
     assert soil_by_name("norfolk_sandy_loam") == SoilParams()
     assert {"dry_sand", "heavy_clay_40", "snow_us"} <= set(SOILS)
     assert len(SOILS) >= 5
-    with pytest.raises(ParameterError, match="soil.name must be one of"):
+    with pytest.raises(ParameterError, match=r"soil\.name must be one of"):
         soil_by_name("moon_dust")
 
 
@@ -71,7 +72,7 @@ def test_scenario_loads_from_ros_parameters_file(tmp_path: Path) -> None:
 def test_unknown_or_invalid_file_parameter_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "params.yaml"
     path.write_text("/**:\n  ros__parameters:\n    soil:\n      nn: 0.5\n")
-    with pytest.raises(ParameterError, match="soil.nn"):
+    with pytest.raises(ParameterError, match=r"soil\.nn"):
         scenario_from_parameters(load_parameters(path))
     path.write_text("/**:\n  ros__parameters:\n    soil:\n      n: 3.0\n")
     with pytest.raises(ParameterError, match=r"soil.n must be in \(0, 2\], got 3.0"):

@@ -101,6 +101,6 @@ def test_reference_warn_fractions_for_a_scenario(db: ReferenceDb, tmp_path: Path
                                              r"\(speed_kph must be inside the grid's hull"):
         reference_warn_fractions(db.path, dataclasses.replace(scenario, speed=70.0 / 3.6))
     missing = tmp_path / "none.sqlite"
-    with pytest.raises(ParameterError, match="^reference_db must be an existing rz sweep database"):
+    with pytest.raises(ParameterError, match=r"^reference_db must be an existing rz sweep database"):
         reference_warn_fractions(missing, scenario)
     assert not missing.exists()  # looking did not create it

@@ -15,7 +15,7 @@ def test_full_product_with_defaults_and_scalars() -> None:
     assert {p["speed_kph"] for p in points} == {40.0} and {p["duration_s"] for p in points} == {4}
     assert points == grid_points({"soil": ["dry_sand", "snow_us"], "mode": ["passive", "active"],
                                   "seed": [0, 1, 2], "duration_s": 4})
-    with pytest.raises(ParameterError, match="grid.spede"):
+    with pytest.raises(ParameterError, match=r"grid\.spede"):
         grid_points({"spede": [1]})
 
 

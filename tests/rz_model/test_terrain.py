@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.signal import welch
@@ -16,7 +18,7 @@ def test_profile_psd_matches_the_class_over_the_band(terrain_class: str) -> None
     profile = generate_terrain(params, 0.5)
     freq, psd = welch(profile.height, fs=1.0 / params.spacing, nperseg=2**15)
     edges = np.geomspace(params.min_frequency, params.max_frequency, 13)  # half-octave bands
-    for lo, hi in zip(edges, edges[1:]):
+    for lo, hi in itertools.pairwise(edges):
         band = (freq >= lo) & (freq < hi)
         ratio = psd[band].mean() / iso8608_psd(freq[band], terrain_class).mean()
         assert 1 / 1.5 <= ratio <= 1.5, (lo, hi, ratio)
@@ -59,7 +61,7 @@ def test_fig_5_section() -> None:
 
 
 def test_bad_terrain_parameters() -> None:
-    with pytest.raises(ParameterError, match="terrain.terrain_class must be one of"):
+    with pytest.raises(ParameterError, match=r"terrain\.terrain_class must be one of"):
         TerrainParams(terrain_class="Z")
     with pytest.raises(ParameterError, match="Nyquist"):
         TerrainParams(spacing=0.1, max_frequency=10.0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import subprocess
 import sys
 import time
@@ -46,7 +47,7 @@ def test_faster_than_real_time_publishes_clock() -> None:
     finally:
         rclpy.try_shutdown(context=context)
     assert len(stamps) == 4000
-    assert all(b - a == 1_000_000 for a, b in zip(stamps, stamps[1:]))
+    assert all(b - a == 1_000_000 for a, b in itertools.pairwise(stamps))
     print(f"4 simulated s at real_time_factor 4 in {wall:.2f} s wall")
     # 4 simulated seconds at 4x take about 1 s: faster than real time (4 s) even on a loaded
     # machine, and not faster than twice the factor asks.
