@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
@@ -49,6 +50,9 @@ class CornerSim(Node):
 
     def __init__(self, corner: str | None = None) -> None:
         super().__init__("corner_sim", namespace=f"/{corner}" if corner else None)
+        # Through Node: mypy names an inherited method after the subclass, which rclpy's
+        # untyped_calls_exclude does not cover; this is the same logger object.
+        self._log: RcutilsLogger = Node.get_logger(self)
         # A running simulation cannot change its scenario, so every parameter is read-only.
         declare_scenario(self, read_only=True)
         declare_dataclass(self, SensorParams(), "sensor", read_only=True)
@@ -71,19 +75,20 @@ class CornerSim(Node):
             description="'topic:count' entries; start once each topic has that many subscribers", read_only=True))
         values = read_parameters(self)
         self.scenario = scenario_from_parameters(values)
-        self.sensor = TravelSensor(SensorParams(**{k: values[f"sensor.{k}"] for k in ("noise_std", "resolution", "seed")}))
+        sensor = {k: values[f"sensor.{k}"] for k in ("noise_std", "resolution", "seed")}
+        self.sensor = TravelSensor(SensorParams(**sensor))
         self.corner = str(values["corner"])
         self._wait_for = [str(w) for w in (values["wait_for"] or [])]
         self._rtf = float(values["real_time_factor"])
         self._period = float(values["publish_period"])
-        self._total = int(round(float(values["duration"]) * self.scenario.rate_hz)) or None
+        self._total = round(float(values["duration"]) * self.scenario.rate_hz) or None
         self._start_delay = float(values["start_delay"])
         self._publish_clock = bool(values["publish_clock"])
         self.stream = self._stream(float(values["wheelbase"]))
         rate = self.scenario.rate_hz
-        self._dt_ns = int(round(1e9 / rate))
-        self._state_every = max(1, int(round(rate / float(values["ground_truth_state_rate_hz"]))))
-        self._friction_every = max(1, int(round(rate / float(values["friction_rate_hz"]))))
+        self._dt_ns = round(1e9 / rate)
+        self._state_every = max(1, round(rate / float(values["ground_truth_state_rate_hz"])))
+        self._friction_every = max(1, round(rate / float(values["friction_rate_hz"])))
         self._with_effort = self.scenario.suspension.mode is not SuspensionMode.PASSIVE
 
         self._travel_pub = self.create_publisher(JointState, topics.TRAVEL, SAMPLE_QOS)
@@ -133,7 +138,7 @@ class CornerSim(Node):
             if _START.wall is None:
                 _START.wall, _START.ns = time.monotonic(), time.time_ns()
             self._start_wall, self._start_ns = _START.wall, _START.ns
-            self.get_logger().info(f"publishing {self.corner} at {self.scenario.rate_hz:g} Hz")
+            self._log.info(f"publishing {self.corner} at {self.scenario.rate_hz:g} Hz")
         if self._rtf > 0.0:
             due = int((time.monotonic() - self._start_wall) * self._rtf * self.scenario.rate_hz) + 1
         else:
@@ -147,7 +152,7 @@ class CornerSim(Node):
             set_stamp(clock.clock, self._start_ns + (self._sent - 1) * self._dt_ns)
             self._clock_pub.publish(clock)
         if self._total is not None and self._sent >= self._total:
-            self.get_logger().info(f"published {self._sent} samples; done")
+            self._log.info(f"published {self._sent} samples; done")
             self._done_at = time.monotonic()
 
     def _publish_sample(self) -> None:

@@ -340,7 +340,8 @@ def _load_document(file: Path) -> dict[str, Any]:
     document = _safe_yaml(text, f"bag metadata {file}", BagReadError)
     if not isinstance(document, dict) or not isinstance(document.get(TOP_KEY), dict):
         raise BagReadError(f"bag metadata {file} has no '{TOP_KEY}' map at the top")
-    return document[TOP_KEY]
+    top: dict[str, Any] = document[TOP_KEY]
+    return top
 
 
 def from_metadata_dict(data: Mapping[str, Any]) -> BagInfo:

@@ -44,6 +44,7 @@ from rz_ros.spin import run_node
 if TYPE_CHECKING:
     from collections.abc import Sequence
 
+    from rclpy.impl.rcutils_logger import RcutilsLogger
     from rclpy.publisher import Publisher
 
     from rz_bag.metadata import QosProfile
@@ -72,6 +73,9 @@ class Player(Node):
 
     def __init__(self, overrides: Sequence[Parameter] = ()) -> None:
         super().__init__("player", parameter_overrides=list(overrides))
+        # Through Node: mypy names an inherited method after the subclass, which rclpy's
+        # untyped_calls_exclude does not cover; this is the same logger object.
+        self._log: RcutilsLogger = Node.get_logger(self)
         path = self._declare("bag", Parameter.Type.STRING, "bag directory or .mcap file to play")
         rate = self._declare("rate", 1.0, "bag seconds per wall second", _floats(1e-6, 1e6))
         offset = self._declare("start_offset", 0.0, "bag seconds to skip from the start", _floats(0.0, 1e9))
@@ -107,7 +111,7 @@ class Player(Node):
         self.published = 0
         self.finished = False
         self.exit_code = 0
-        self.get_logger().info(f"playing {path}: {', '.join(self._outputs) or 'nothing'} at rate {rate:g}")
+        self._log.info(f"playing {path}: {', '.join(self._outputs) or 'nothing'} at rate {rate:g}")
         self._tick_timer = self.create_timer(_TICK_S, self._tick)
 
     def _declare(self, name: str, default: object, description: str,
@@ -143,7 +147,7 @@ class Player(Node):
         try:
             return next(self._messages, None)
         except BagError as err:  # a damaged chunk, or rosbags failing, in the middle of the bag
-            self.get_logger().error(f"stopped after {self.published} messages: {err}")
+            self._log.error(f"stopped after {self.published} messages: {err}")
             self.exit_code = 1
             return None
 
@@ -153,7 +157,7 @@ class Player(Node):
         if short and now < self._deadline:
             return False
         if short:
-            self.get_logger().warning(f"starting after {self._wait_timeout:g} s without {self._wait_count} "
+            self._log.warning(f"starting after {self._wait_timeout:g} s without {self._wait_count} "
                                       f"subscriber(s) on {', '.join(short)}")
         self._t0 = now + (self._start_delay if self._wait_count > 0 and not short else 0.0)
         return True
@@ -162,8 +166,8 @@ class Player(Node):
         self._tick_timer.cancel()
         for publisher in self._reliable:
             if not publisher.wait_for_all_acked(Duration(seconds=_ACK_TIMEOUT_S)):
-                self.get_logger().warning(f"{publisher.topic_name}: not every message was acknowledged")
-        self.get_logger().info(f"played {self.published} messages")
+                self._log.warning(f"{publisher.topic_name}: not every message was acknowledged")
+        self._log.info(f"played {self.published} messages")
         self.finished = True
 
 

@@ -354,7 +354,9 @@ def _scan(file: Path, topics: frozenset[str] | None, *, keep: bool = True) -> _S
             raise BagReadError(f"{file} is not an MCAP file (magic {head!r}) nor a sqlite3 database")
         stream.seek(0)
         try:
-            for record in StreamReader(stream, emit_chunks=True).records:
+            # mcap annotates concrete IO classes but only calls read, seek and tell, which
+            # BoundedFile has (it is deliberately no io.RawIOBase; see rz_bag.storage).
+            for record in StreamReader(stream, emit_chunks=True).records:  # type: ignore[arg-type]
                 for inner in chunk_records(record) if isinstance(record, Chunk) else [record]:
                     _take(scan, inner, topics, keep=keep)
                 offset = stream.tell()

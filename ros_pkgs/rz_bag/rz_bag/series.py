@@ -73,7 +73,7 @@ def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str]
     types: dict[str, str] = {}
     events: list[DiagnosticEvent] = []
     for raw in contents.messages(topics):
-        msg = decode(raw.type, raw.data)
+        msg: Any = decode(raw.type, raw.data)  # a rosbags message of raw.type, its class built at run time
         if raw.type == "diagnostic_msgs/msg/DiagnosticArray":
             stamp = _stamp(msg.header)
             events.extend(DiagnosticEvent(stamp, s.name, s.hardware_id, int(s.level), s.message,

@@ -38,13 +38,12 @@ import re
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Union
 
 import yaml
 
 __all__ = ["LaunchError", "NodeSpec", "ParamValue", "parse_launch"]
 
-ParamValue = Union[bool, int, float, str, list[bool], list[int], list[float], list[str]]
+ParamValue = bool | int | float | str | list[bool] | list[int] | list[float] | list[str]
 """A ROS parameter value: a scalar or a uniform, non-empty list of scalars."""
 
 _TOP_LEVEL = ("arg", "group", "node", "push-ros-namespace")
@@ -215,11 +214,13 @@ class _Reader:
 
     def params(self, attrs: dict[str, object], where: str) -> tuple[tuple[Path, ...], dict[str, ParamValue]]:
         items = attrs.get("param", [])
-        if "param" in attrs and not (isinstance(items, list) and items and all(isinstance(i, dict) for i in items)):
+        # No 'param' key gives the empty list; a 'param' key must hold a non-empty list of mappings.
+        if (not isinstance(items, list) or ("param" in attrs and not items)
+                or not all(isinstance(i, dict) for i in items)):
             raise self.error(where, f"'param' must be a non-empty list of mappings, got {items!r}")
         files: list[Path] = []
         values: dict[str, ParamValue] = {}
-        for index, item in enumerate(items):  # type: ignore[arg-type]
+        for index, item in enumerate(items):
             at = f"{where}.param[{index}]"
             if "from" in item:
                 self.attrs(item, at, ("from",))

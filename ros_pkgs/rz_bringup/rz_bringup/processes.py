@@ -17,6 +17,7 @@ environment sets it, as launch does, so Python nodes' logs are not held back.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -208,10 +209,8 @@ class ProcessGroup:
         running = [child for child in self._children.values() if child.process.poll() is None]
         for child in running:
             child.how = how
-            try:
+            with contextlib.suppress(ProcessLookupError):  # exited between poll and signal
                 child.process.send_signal(signum)
-            except ProcessLookupError:  # exited between poll and signal
-                pass
         return running
 
     def shutdown(self, sigint_timeout: float | None = None,

@@ -23,7 +23,7 @@ def plot(db: ReferenceDb, out: Path) -> list[Path]:
     paths = []
     fig, axes = plt.subplots(1, 3, figsize=(15, 4.5), sharey=True)
     for ax, boundary, label in zip(axes, ("bearing", "traction", "steering"),
-                                   ("above W_s", "below R_z^min", "below 0.2 R_z,s")):
+                                   ("above W_s", "below R_z^min", "below 0.2 R_z,s"), strict=True):
         for soil in sorted({r["soil"] for r in rows}):
             for mode in sorted({r["mode"] for r in rows}):
                 sel = [r for r in rows if r["soil"] == soil and r["mode"] == mode]

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
 __all__ = ["add_replay_parser", "player_parameters", "replay"]
 
 
-def add_replay_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
+def add_replay_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
     """Register ``replay`` on the ``rz`` subparsers; the handler is ``args.func``."""
     parser = subparsers.add_parser("replay", help="republish a bag with its recorded timing and QoS",
                                    description="Republish the recorded topics of a rosbag2 MCAP bag with their "

@@ -43,7 +43,7 @@ class CornerSummary:
     error_peak: float
     static_reaction: float
     time_beyond: dict[str, float]
-    alarm_transitions: Counter = field(default_factory=Counter)
+    alarm_transitions: Counter[int] = field(default_factory=Counter)
 
 
 @dataclass
@@ -70,7 +70,7 @@ class DriveSummary:
 
 
 def _match(est: Series, truth: Series) -> tuple[np.ndarray, np.ndarray]:
-    common, i, j = np.intersect1d(est.stamps_ns, truth.stamps_ns, assume_unique=False, return_indices=True)
+    _, i, j = np.intersect1d(est.stamps_ns, truth.stamps_ns, assume_unique=False, return_indices=True)
     return est.values[i, 0], truth.values[j, 0]
 
 
@@ -103,7 +103,7 @@ def summarise(series: dict[str, Series], events: list[DiagnosticEvent], scenario
             m = margins(est.values[:, 0], table.boundaries(est.values[:, 0], mu))
             beyond = {"bearing": float(np.sum(m.bearing < 0) * dt), "traction": float(np.sum(m.traction < 0) * dt),
                       "steering": float(np.sum(m.steering < 0) * dt)}
-        transitions: Counter = Counter()
+        transitions: Counter[int] = Counter()
         last: dict[str, int] = {}
         for ev in events:
             if ev.hardware_id != corner:

@@ -73,7 +73,8 @@ class AlarmParams(ValidatedParams):
 
     def warn_margin(self, boundary: str, static_reaction: float) -> float:
         """WARN threshold of ``boundary`` [N]."""
-        return getattr(self, f"{boundary}_warn_fraction") * static_reaction
+        fraction: float = getattr(self, f"{boundary}_warn_fraction")
+        return fraction * static_reaction
 
 
 class BoundaryAlarm:
@@ -99,7 +100,7 @@ class BoundaryAlarm:
     def for_boundary(cls, boundary: str, params: AlarmParams, static_reaction: float, rate_hz: float) -> BoundaryAlarm:
         """The alarm of ``boundary`` with thresholds scaled by R_z,s and debounce in samples at ``rate_hz``."""
         return cls(params.warn_margin(boundary, static_reaction), params.hysteresis_fraction * static_reaction,
-                   int(math.ceil(params.raise_debounce * rate_hz)), int(math.ceil(params.clear_hold * rate_hz)))
+                   math.ceil(params.raise_debounce * rate_hz), math.ceil(params.clear_hold * rate_hz))
 
     def _candidate(self, margin: float) -> Level:
         h = self.hysteresis
@@ -140,7 +141,7 @@ class BoundaryAlarm:
         edges = np.flatnonzero(np.diff(np.concatenate([[False], quiet, [False]]).view(np.int8)))
         starts, stops = edges[0::2], edges[1::2]
         position = 0
-        for start, stop in zip(starts.tolist(), stops.tolist()):
+        for start, stop in zip(starts.tolist(), stops.tolist(), strict=True):
             for k in range(position, start):  # near a threshold: sample by sample
                 levels[k] = self.update(float(m[k]))
             self._quiet(levels, start, stop)

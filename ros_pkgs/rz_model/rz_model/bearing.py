@@ -61,5 +61,6 @@ def bearing_capacity(contact_length: np.ndarray | float, sinkage: np.ndarray | f
     f = terzaghi_factors(soil.friction_angle_deg)
     area = np.multiply(contact_length, tire.width)
     surcharge = soil.unit_weight * np.asarray(sinkage)  # eq 11
-    capacity = area * (soil.cohesion * f.n_c + surcharge * f.n_q + 0.5 * soil.unit_weight * tire.width * f.n_gamma)  # eq 10
+    # eq 10
+    capacity = area * (soil.cohesion * f.n_c + surcharge * f.n_q + 0.5 * soil.unit_weight * tire.width * f.n_gamma)
     return float(capacity) if np.ndim(capacity) == 0 else capacity

@@ -80,13 +80,14 @@ class BoundaryTable:
                 break
         valid = len(states)
         self.sinkage = np.array([s.sinkage for s in states] + [states[-1].sinkage] * (points - valid))
-        self.contact_length = np.array([s.contact_length for s in states] + [states[-1].contact_length] * (points - valid))
+        self.contact_length = np.array(
+            [s.contact_length for s in states] + [states[-1].contact_length] * (points - valid))
         self.bearing = np.asarray(bearing_capacity(self.contact_length, self.sinkage, soil, tire))
         mass = corner.sprung_mass + corner.unsprung_mass
         self.resistance = np.asarray(motion_resistance(self.sinkage, soil, tire, traction, mass, corner.gravity))
         self.steering = steering_limit(self.static_reaction, traction)
-        self._bearing_list = self.bearing.tolist()
-        self._resistance_list = self.resistance.tolist()
+        self._bearing_list: list[float] = self.bearing.tolist()
+        self._resistance_list: list[float] = self.resistance.tolist()
 
     @property
     def max_load(self) -> float:
@@ -102,7 +103,8 @@ class BoundaryTable:
 
     def sinkage_at(self, normal_reaction: np.ndarray | float) -> np.ndarray:
         """z_w [m] at R_z (0 for a lifted wheel)."""
-        return np.interp(normal_reaction, self.loads, self.sinkage)
+        sinkage: np.ndarray = np.interp(normal_reaction, self.loads, self.sinkage)
+        return sinkage
 
     def at(self, normal_reaction: float, peak_friction: float) -> tuple[float, float]:
         """(W_s, R_z^min) [N] at one sample: the scalar fast path of :meth:`boundaries`, same interpolation."""

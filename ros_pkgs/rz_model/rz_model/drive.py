@@ -46,7 +46,7 @@ def drive(scenario: Scenario, duration: float, offset: float = 0.0, profile: Ter
         raise ParameterError("duration", duration, "> 0 s")
     profile = terrain_for(scenario) if profile is None else profile
     stream = CornerStream(scenario, profile, offset, model=model)
-    n = int(round(duration * scenario.rate_hz))
+    n = round(duration * scenario.rate_hz)
     block = stream.next_block(n)
     position = offset + scenario.speed * np.arange(n) / scenario.rate_hz
     return Drive(trajectory=block.trajectory, position=position, height=block.height,

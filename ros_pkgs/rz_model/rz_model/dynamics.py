@@ -76,17 +76,20 @@ class Trajectory:
     @property
     def travel(self) -> np.ndarray:
         """Suspension travel L = z_s - z_u [m], compression positive."""
-        return self.z_s - self.z_u  # eq 14
+        length: np.ndarray = self.z_s - self.z_u  # eq 14
+        return length
 
     @property
     def travel_rate(self) -> np.ndarray:
         """L' [m/s]."""
-        return self.v_s - self.v_u
+        rate: np.ndarray = self.v_s - self.v_u
+        return rate
 
     @property
     def travel_acceleration(self) -> np.ndarray:
         """L'' [m/s^2]."""
-        return self.a_s - self.a_u
+        accel: np.ndarray = self.a_s - self.a_u
+        return accel
 
     @property
     def time(self) -> np.ndarray:
@@ -186,7 +189,8 @@ class CornerModel:
         """
         g_all = np.asarray(ground, dtype=float)
         if g_all.ndim == 0 or g_all.shape[-1] < 2:
-            raise NonPhysicalInputError(f"ground must have at least 2 samples along its last axis, got shape {g_all.shape}")
+            raise NonPhysicalInputError(
+                f"ground must have at least 2 samples along its last axis, got shape {g_all.shape}")
         if not np.all(np.isfinite(g_all)):
             raise NonPhysicalInputError("ground contains NaN or inf")
         batch_shape = g_all.shape[:-1]
@@ -209,7 +213,8 @@ class CornerModel:
         forcing = g[..., None] * self._gamma_g + s[..., None] * self._gamma_s
         return self._recurrence.run(x0, forcing)
 
-    def _run_held_force(self, x0: np.ndarray, g: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _run_held_force(
+            self, x0: np.ndarray, g: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if g.shape[0] == 1:
             return self._run_held_force_scalar(x0[0], g[0], s[0])
         n_batch, n = g.shape
@@ -221,7 +226,8 @@ class CornerModel:
             states[:, k] = x
             f = self._force_law_vector(x)
             force[:, k] = f
-            x = x @ phi_t + np.outer(g[:, k], self._gamma_g) + np.outer(s[:, k], self._gamma_s) + np.outer(f, self._gamma_f)
+            x = (x @ phi_t + np.outer(g[:, k], self._gamma_g) + np.outer(s[:, k], self._gamma_s)
+                 + np.outer(f, self._gamma_f))
         return states, force, x
 
     def _force_law_vector(self, x: np.ndarray) -> np.ndarray:
@@ -230,16 +236,19 @@ class CornerModel:
         travel = x[:, 0] - x[:, 1]
         if sp.mode is SuspensionMode.ACTIVE:
             lim = sp.active_force_limit
-            return np.clip(k_s * travel, -lim, lim)  # eq 20, saturated
+            saturated: np.ndarray = np.clip(k_s * travel, -lim, lim)  # eq 20, saturated
+            return saturated
         rate = x[:, 2] - x[:, 3]
         with np.errstate(divide="ignore", invalid="ignore"):
             required = -k_s * travel / rate  # eq 16 with z_s'' = 0
         damping = np.where(
             (np.abs(rate) <= sp.semi_active_velocity_deadband) | ~(required > sp.semi_active_min_damping),
             sp.semi_active_min_damping, np.minimum(required, sp.semi_active_max_damping))
-        return -damping * rate
+        force: np.ndarray = -damping * rate
+        return force
 
-    def _run_held_force_scalar(self, x0: np.ndarray, g: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _run_held_force_scalar(
+            self, x0: np.ndarray, g: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One scenario of a nonlinear mode, in plain floats: several times faster than per-step numpy."""
         n = g.shape[0]
         p = self._phi.tolist()

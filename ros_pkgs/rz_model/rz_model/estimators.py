@@ -111,7 +111,8 @@ class KalmanDifferentiator:
         if not noise_std > 0.0:
             raise ParameterError("estimator.noise_std", noise_std, "> 0 m")
         if not 0.0 < bandwidth_hz < 0.25 / dt:
-            raise ParameterError("estimator.bandwidth_hz", bandwidth_hz, f"in (0, {0.25 / dt:g}) Hz (a quarter of the rate)")
+            raise ParameterError("estimator.bandwidth_hz", bandwidth_hz,
+                                 f"in (0, {0.25 / dt:g}) Hz (a quarter of the rate)")
         self.dt = dt
         r = noise_std**2
         q = r * dt * (2.0 * math.pi * bandwidth_hz) ** 6  # Butterworth placement, see module docstring
@@ -147,7 +148,7 @@ class SuperTwistingDifferentiator:
             raise ParameterError("estimator.jerk_bound", jerk_bound, "> 0 m/s^3")
         self.dt = dt
         self.jerk_bound = jerk_bound
-        self.settle_samples = int(round(0.2 / dt))
+        self.settle_samples = round(0.2 / dt)
         self.reset()
 
     def reset(self) -> None:

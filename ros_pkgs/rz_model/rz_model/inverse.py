@@ -24,7 +24,8 @@ __all__ = [
 
 def travel(z_s: np.ndarray, z_u: np.ndarray) -> np.ndarray:
     """L = z_s - z_u [m] in paper coordinates (compression positive)."""
-    return z_s - z_u  # eq 14
+    length: np.ndarray = z_s - z_u  # eq 14
+    return length
 
 
 def normal_reaction_passive(corner: CornerParams, travel_m: np.ndarray, travel_rate: np.ndarray,
@@ -40,7 +41,9 @@ def normal_reaction_passive(corner: CornerParams, travel_m: np.ndarray, travel_r
     """
     c_s = corner.suspension_damping if damping is None else damping
     m_s, m_u, k_s = corner.sprung_mass, corner.unsprung_mass, corner.suspension_stiffness
-    return static_normal_reaction(corner) + m_u * travel_accel + (m_u / m_s + 1.0) * (c_s * travel_rate + k_s * travel_m)  # eq 15
+    r_z: np.ndarray = (static_normal_reaction(corner) + m_u * travel_accel
+                       + (m_u / m_s + 1.0) * (c_s * travel_rate + k_s * travel_m))  # eq 15
+    return r_z
 
 
 def normal_reaction_active(corner: CornerParams, travel_m: np.ndarray, travel_accel: np.ndarray,
@@ -51,7 +54,9 @@ def normal_reaction_active(corner: CornerParams, travel_m: np.ndarray, travel_ac
     applied force is known.
     """
     m_s, m_u, k_s = corner.sprung_mass, corner.unsprung_mass, corner.suspension_stiffness
-    return static_normal_reaction(corner) + m_u * travel_accel + (m_u / m_s + 1.0) * (k_s * travel_m - damper_force)  # eq 19
+    r_z: np.ndarray = (static_normal_reaction(corner) + m_u * travel_accel
+                       + (m_u / m_s + 1.0) * (k_s * travel_m - damper_force))  # eq 19
+    return r_z
 
 
 @dataclass(frozen=True)
@@ -80,7 +85,8 @@ def required_damping(corner: CornerParams, travel_m: np.ndarray, travel_rate: np
     """
     k_s, m_s = corner.suspension_stiffness, corner.sprung_mass
     with np.errstate(divide="ignore", invalid="ignore"):
-        damping = np.where(travel_rate != 0.0, (np.asarray(sprung_accel) * m_s - k_s * travel_m) / travel_rate, np.nan)  # eq 16
+        damping = np.where(travel_rate != 0.0,
+                           (np.asarray(sprung_accel) * m_s - k_s * travel_m) / travel_rate, np.nan)  # eq 16
     force = k_s * np.asarray(travel_m) + m_s * np.asarray(sprung_accel)  # eq 20 (eq 17 solved for F_sd)
     finite = damping[np.isfinite(damping)]
     return RequiredDamping(

@@ -64,7 +64,7 @@ class SteadyStateKalman:
         self.input_gain = correct @ gamma
         self._recurrence = LinearRecurrence(self.transition)
         slowest = float(np.max(np.abs(np.linalg.eigvals(self.transition))))
-        self.settle_samples = int(math.ceil(math.log(1e-3) / math.log(slowest)))  # start-up transient below 1e-3
+        self.settle_samples = math.ceil(math.log(1e-3) / math.log(slowest))  # start-up transient below 1e-3
         self.dim = n
         self._lists = (self.transition.tolist(), self.gain.tolist(), self.input_gain.tolist())
         self._state_list: list[float] = []

@@ -89,7 +89,7 @@ def detection_quality(true_margin: np.ndarray, alarmed: np.ndarray, dt: float,
     long_enough = truth[(truth[:, 1] - truth[:, 0]) * dt >= min_duration]
     delays = []
     for start, stop in long_enough:
-        hits = alarm[(alarm[:, 1] > start) & (alarm[:, 0] < stop + int(round(0.1 / dt)))]
+        hits = alarm[(alarm[:, 1] > start) & (alarm[:, 0] < stop + round(0.1 / dt))]
         if hits.size:
             delays.append(max(0.0, (hits[0, 0] - start) * dt))
     false_alarms = sum(1 for a, b in alarm if not ((truth[:, 1] > a) & (truth[:, 0] < b)).any())

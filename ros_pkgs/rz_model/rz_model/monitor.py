@@ -59,7 +59,7 @@ class MarginMonitor:
         if buried is not None and normal_reaction >= buried:  # eqs 6-9 put the wheel deeper than its radius
             bearing = min(bearing, buried - normal_reaction - 1.0)
         margins = (bearing, normal_reaction - r_min, normal_reaction - steer)
-        levels = tuple(self.alarms[b].update(m) for b, m in zip(BOUNDARIES, margins))
+        levels = tuple(self.alarms[b].update(m) for b, m in zip(BOUNDARIES, margins, strict=True))
         return MonitorSample(normal_reaction, w_s, r_min, steer, peak_friction, margins, levels)  # type: ignore[arg-type]
 
     def run(self, normal_reaction: np.ndarray, peak_friction: np.ndarray) -> dict[str, np.ndarray]:
@@ -70,7 +70,8 @@ class MarginMonitor:
         m = margins_of(r, bounds)
         bearing = m.bearing
         if self.table.buried_load is not None:
-            bearing = np.where(r >= self.table.buried_load, np.minimum(bearing, self.table.buried_load - r - 1.0), bearing)
+            bearing = np.where(r >= self.table.buried_load,
+                               np.minimum(bearing, self.table.buried_load - r - 1.0), bearing)
         margins = {"bearing": bearing, "traction": m.traction, "steering": m.steering}
         out: dict[str, np.ndarray] = {"bearing_capacity": bounds.bearing_capacity,
                                       "minimum_reaction": bounds.minimum_reaction}

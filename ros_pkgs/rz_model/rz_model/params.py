@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Any, ClassVar
 
 from rz_model.errors import ParameterError
@@ -165,7 +165,7 @@ class TireParams(ValidatedParams):
         0.0, 0.0, 5.0, unit="m", doc="length the tire averages the profile over; 0 = static contact length l_t")
 
 
-class SuspensionMode(str, Enum):
+class SuspensionMode(StrEnum):
     """How the suspension force between the two masses is produced."""
 
     PASSIVE = "passive"
@@ -175,11 +175,13 @@ class SuspensionMode(str, Enum):
     @classmethod
     def parse(cls, value: object, name: str = "suspension.mode") -> SuspensionMode:
         """Return the mode named ``value`` or raise :class:`ParameterError`."""
-        try:
-            return cls(value)
-        except ValueError:
-            allowed = "one of " + ", ".join(m.value for m in cls)
-            raise ParameterError(name, value, allowed) from None
+        if isinstance(value, str):  # every mode's value is a string
+            try:
+                return cls(value)
+            except ValueError:
+                pass
+        allowed = "one of " + ", ".join(m.value for m in cls)
+        raise ParameterError(name, value, allowed)
 
 
 @dataclass(frozen=True)

@@ -94,7 +94,7 @@ class ReferenceDb:
         """Every row as a dict, in key order."""
         cursor = self.connection.execute(f"SELECT * FROM reference_values ORDER BY {', '.join(KEY_COLUMNS)}")
         names = [d[0] for d in cursor.description]
-        return [dict(zip(names, r)) for r in cursor]
+        return [dict(zip(names, r, strict=True)) for r in cursor]
 
     def close(self) -> None:
         """Close the connection."""

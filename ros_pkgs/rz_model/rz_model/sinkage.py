@@ -59,7 +59,8 @@ def _modulus(soil: SoilParams, tire: TireParams) -> float:
 
 def ground_pressure(sinkage: float, soil: SoilParams, tire: TireParams) -> float:
     """p_gr [Pa] that sinks a plate of the tire's width by ``sinkage`` (eq 6 inverted)."""
-    return _modulus(soil, tire) * sinkage ** soil.n  # eq 6
+    pressure: float = _modulus(soil, tire) * sinkage ** soil.n  # eq 6
+    return pressure
 
 
 def tire_deflection(normal_reaction: float, stiffness: float) -> float:
@@ -81,7 +82,8 @@ def curved_portion_reaction(sinkage: float, deflection: float, length: float, so
     if total <= 0.0:
         return 0.0
     bracket = ((3.0 - n) * total ** 1.5 - (3.0 - n) * deflection ** 1.5 - 3.0 * sinkage * math.sqrt(deflection))
-    return length * _modulus(soil, tire) * math.sqrt(tire.diameter) * total ** (n - 1.0) * bracket / 3.0  # eq 8
+    load: float = length * _modulus(soil, tire) * math.sqrt(tire.diameter) * total ** (n - 1.0) * bracket / 3.0  # eq 8
+    return load
 
 
 def _residual(sinkage: float, load: float, deflection: float, length: float, soil: SoilParams,

@@ -48,7 +48,7 @@ def dominant_peaks(signal: np.ndarray, rate_hz: float, count: int = 2, min_frequ
         resolution_hz: Frequency resolution of the average [Hz].
     """
     x = np.asarray(signal, dtype=float)
-    nperseg = min(x.size, int(round(rate_hz / resolution_hz)))
+    nperseg = min(x.size, round(rate_hz / resolution_hz))
     freq, psd = welch(x - x.mean(), fs=rate_hz, nperseg=nperseg)
     keep = freq >= min_frequency
     freq, psd = freq[keep], psd[keep]

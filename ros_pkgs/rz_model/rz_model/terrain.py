@@ -141,7 +141,7 @@ class TerrainProfile:
 
 
 def _sum_of_sinusoids(params: TerrainParams, rng: np.random.Generator) -> np.ndarray:
-    n_points = int(round(params.length / params.spacing))
+    n_points = round(params.length / params.spacing)
     n_points += n_points % 2
     length = n_points * params.spacing
     freq = np.arange(n_points // 2 + 1) / length

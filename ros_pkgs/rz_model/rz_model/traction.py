@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
 
 from rz_model.params import SoilParams, TireParams, TractionParams
@@ -28,6 +30,15 @@ def motion_resistance(sinkage: np.ndarray | float, soil: SoilParams, tire: TireP
     return float(out) if out.ndim == 0 else out
 
 
+@overload
+def minimum_normal_reaction(motion_resistance_n: float, peak_friction: float) -> float: ...
+
+
+@overload
+def minimum_normal_reaction(motion_resistance_n: np.ndarray | float,
+                            peak_friction: np.ndarray | float) -> np.ndarray | float: ...
+
+
 def minimum_normal_reaction(motion_resistance_n: np.ndarray | float,
                             peak_friction: np.ndarray | float) -> np.ndarray | float:
     """R_z^min [N] that lets the wheel develop R_mSigma at peak friction mu_px.
@@ -37,7 +48,8 @@ def minimum_normal_reaction(motion_resistance_n: np.ndarray | float,
     """
     if isinstance(motion_resistance_n, float) and isinstance(peak_friction, float):  # the per-sample path
         return max(motion_resistance_n, 0.0) / peak_friction  # eq 13
-    out = np.maximum(np.asarray(motion_resistance_n, dtype=float), 0.0) / np.asarray(peak_friction, dtype=float)  # eq 13
+    # eq 13
+    out = np.maximum(np.asarray(motion_resistance_n, dtype=float), 0.0) / np.asarray(peak_friction, dtype=float)
     return float(out) if out.ndim == 0 else out
 
 
@@ -52,4 +64,5 @@ def mohr_coulomb_peak_friction(soil: SoilParams, contact_area: float, load: floa
     This is the maximum thrust of a contact patch of area A under load W
     (Bekker 1956; Wong, Theory of Ground Vehicles, ch. 2), divided by the load.
     """
-    return (contact_area * soil.cohesion + load * np.tan(soil.friction_angle)) / load
+    friction: float = (contact_area * soil.cohesion + load * np.tan(soil.friction_angle)) / load
+    return friction

@@ -65,13 +65,15 @@ def _override_of(exc: Exception) -> object:
         return text
 
 
-def declare_settings(node: Node, settings: Iterable[tuple[str, Any, str, Range | None]], read_only: bool = False) -> None:
+def declare_settings(node: Node, settings: Iterable[tuple[str, Any, str, Range | None]],
+                     read_only: bool = False) -> None:
     """Declare a node's own parameters: ``(name, default, description, allowed range or None)``."""
     for name, value, description, rng in settings:
         _declare(node, name, value, description + (f", {rng}" if rng else ""), rng, read_only)
 
 
-def declare_dataclass(node: Node, instance: Any, prefix: str, skip: Iterable[str] = (), read_only: bool = False) -> None:
+def declare_dataclass(node: Node, instance: Any, prefix: str, skip: Iterable[str] = (),
+                      read_only: bool = False) -> None:
     """Declare one parameter per field of ``instance`` under ``prefix``, defaulting to its values."""
     skipped = set(skip)
     for f in dataclasses.fields(instance):

@@ -18,10 +18,10 @@ from types import FrameType
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
+from rclpy.experimental.events_executor import EventsExecutor
 from rclpy.node import Node
 from rclpy.task import Future
-from rclpy.utilities import remove_ros_args
+from rclpy.utilities import ok, remove_ros_args, try_shutdown
 
 from rz_model.errors import ModelError
 
@@ -58,12 +58,12 @@ def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None =
         The process exit code: 0, the largest ``exit_code`` of the nodes, or
         ``startup_status`` with a one-line error if a node refused to start.
     """
-    rclpy.init(args=args)
+    rclpy.init(args=None if args is None else list(args))
     try:
         nodes = [factory(corner) for corner in corners_from_args(args)]
     except startup_errors as err:
         print(f"error: {err}", file=sys.stderr)
-        rclpy.try_shutdown()
+        try_shutdown()
         return startup_status
     executor = EventsExecutor()
     for node in nodes:
@@ -81,7 +81,7 @@ def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None =
     signal.signal(signal.SIGINT, request_stop)  # after creating the executor, which installs its own
     signal.signal(signal.SIGTERM, request_stop)
     try:
-        while rclpy.ok() and not stopped.done() and not all(getattr(n, "finished", False) for n in nodes):
+        while ok() and not stopped.done() and not all(getattr(n, "finished", False) for n in nodes):
             executor.spin_until_future_complete(stopped, timeout_sec=0.2)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
@@ -92,5 +92,5 @@ def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None =
                 close()
             executor.remove_node(node)
             node.destroy_node()
-        rclpy.try_shutdown()
+        try_shutdown()
     return max(int(getattr(n, "exit_code", 0)) for n in nodes)
