@@ -56,7 +56,7 @@ def test_live_blocks_give_the_offline_numbers(name: str) -> None:
     offline, _ = NormalReactionObserver(CornerParams(), "semi_active", params, 1000.0).update(travel, traj.damper_force)
     live = NormalReactionObserver(CornerParams(), "semi_active", params, 1000.0)
     blocks = [live.update(travel[i:i + 5], traj.damper_force[i:i + 5])[0] for i in range(0, 4000, 5)]
-    assert np.allclose(np.concatenate(blocks), offline[:4000], rtol=0, atol=1e-6 * R_ZS)
+    assert np.allclose(np.concatenate(blocks), offline[:4000], rtol=0, atol=1e-9 * R_ZS)
 
 
 def test_settling_flags_the_first_samples_after_reset() -> None:
@@ -74,12 +74,16 @@ def test_unknown_estimator_is_refused() -> None:
         EstimatorParams(name="magic")
 
 
+@pytest.mark.parametrize("name", ESTIMATORS)
 @pytest.mark.parametrize("mode", ["passive", "active"])
-def test_single_sample_steps_equal_the_block_path(mode: str) -> None:
+def test_single_sample_steps_equal_the_block_path(mode: str, name: str) -> None:
     traj, travel = _noisy_run(mode)
-    block, trusted_block = NormalReactionObserver(CornerParams(), mode, EstimatorParams(), 1000.0).update(
+    params = EstimatorParams(name=name)
+    block, trusted_block = NormalReactionObserver(CornerParams(), mode, params, 1000.0).update(
         travel[:3000], traj.damper_force[:3000])
-    live = NormalReactionObserver(CornerParams(), mode, EstimatorParams(), 1000.0)
+    live = NormalReactionObserver(CornerParams(), mode, params, 1000.0)
     steps = [live.step(float(x), float(f)) for x, f in zip(travel[:3000], traj.damper_force[:3000])]
-    assert np.allclose([s[0] for s in steps], block, rtol=0, atol=1e-6 * R_ZS)
+    # The vectorised recurrence runs on a balanced state (a travel in m beside a force rate in N/s),
+    # so it keeps to rounding of the sample-by-sample loop: 1e-9 of R_z,s is ~1e4 times that.
+    assert np.allclose([s[0] for s in steps], block, rtol=0, atol=1e-9 * R_ZS)
     assert [s[1] for s in steps] == trusted_block.tolist()

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import schur
+from scipy.linalg import matrix_balance, schur
 from scipy.signal import lfilter
 
 __all__ = ["LinearRecurrence"]
@@ -17,7 +17,11 @@ class LinearRecurrence:
     In Schur coordinates ``y = Q^H x`` (``A = Q T Q^H``, T upper triangular) the
     last coordinate is a scalar first-order recurrence and each one above it is
     driven by those below, so the whole run is ``n`` ``lfilter`` passes, back to
-    front.  Unlike an eigenbasis this stays well conditioned for a defective A.
+    front.  Unlike an eigenbasis this stays well conditioned for a defective A.  The state is
+    first scaled by powers of two (``scipy.linalg.matrix_balance``), which is exact, so that
+    components of very different magnitude (a travel in m beside a force rate in N/s) do not
+    lose the small ones to the rounding of the large: for the observer's Kalman filter this
+    takes the difference to a sample-by-sample loop from ~1e-7 to ~1e-13 of R_z.
 
     Args:
         matrix: The n x n transition matrix A.
@@ -25,7 +29,8 @@ class LinearRecurrence:
 
     def __init__(self, matrix: np.ndarray) -> None:
         self.matrix = np.asarray(matrix, dtype=float)
-        self._tri, self._unitary = schur(self.matrix.astype(complex), output="complex")
+        balanced, (self._scale, _) = matrix_balance(self.matrix, permute=False, separate=True)
+        self._tri, self._unitary = schur(balanced.astype(complex), output="complex")
 
     def run(self, x0: np.ndarray, forcing: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Iterate from ``x0`` under ``forcing``.
@@ -40,11 +45,12 @@ class LinearRecurrence:
         tri, unitary = self._tri, self._unitary
         n_batch, n, dim = forcing.shape
         states = np.empty((n_batch, n, dim))
-        y = np.asarray(x0, dtype=float) @ unitary.conj()
+        scale = self._scale
+        y = (np.asarray(x0, dtype=float) / scale) @ unitary.conj()
         chunk = max(4096, _CHUNK // n_batch)  # same temporaries whatever the batch size
         for start in range(0, n, chunk):
             stop = min(start + chunk, n)
-            f = forcing[:, start:stop, :] @ unitary.conj()
+            f = (forcing[:, start:stop, :] / scale) @ unitary.conj()
             block = np.empty((n_batch, stop - start, dim), dtype=complex)
             for i in range(dim - 1, -1, -1):
                 drive = f[:, :, i]
@@ -54,5 +60,5 @@ class LinearRecurrence:
                 block[:, 0, i] = y[:, i]
                 block[:, 1:, i] = nxt[:, :-1]
                 y[:, i] = nxt[:, -1]
-            states[:, start:stop, :] = (block @ unitary.T).real
-        return states, (y @ unitary.T).real
+            states[:, start:stop, :] = (block @ unitary.T).real * scale
+        return states, (y @ unitary.T).real * scale
