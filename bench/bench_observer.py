@@ -5,13 +5,14 @@ The grid is estimator x sigma_L x rate x damping mode x terrain class x seed. Ea
 Norfolk sandy loam, the default corner), then every sensor noise and estimator is
 run over the same true travel. Per run:
 
-* R_z error over the trusted samples after a 1 s warm-up: RMS and 99th percentile of
-  |error|, in N and in % of R_z,s;
+* R_z error over the samples the observer publishes (its pipeline,
+  :class:`~rz_model.observer_pipeline.ObserverPipeline`, as the live node runs it) after a
+  1 s warm-up: RMS and 99th percentile of |error|, in N and in % of R_z,s;
 * lag: the shift of the estimate that maximises its correlation with the true R_z,
   refined to a fraction of a sample by a parabola through the peak;
-* alarm quality: :class:`~rz_model.monitor.MarginMonitor` runs over the estimated
-  R_z (its ERROR level is the alarm) and over the true R_z (its margins are the
-  truth); :func:`~rz_model.metrics.detection_quality` scores each boundary
+* alarm quality: the monitor's pipeline (:class:`~rz_model.monitor_pipeline.MonitorPipeline`)
+  runs over the published R_z (its ERROR level is the alarm) and over the true R_z (its
+  margins are the truth); :func:`~rz_model.metrics.detection_quality` scores each boundary
   (bearing, traction, steering) for true crossings lasting at least 20 ms.
 
 Seeds: terrain seed s and sensor-noise seed 1000 + s for s in :data:`EVALUATION_SEEDS`.
@@ -39,12 +40,13 @@ from typing import Any
 import numpy as np
 
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
-from rz_model.boundaries import BoundaryTable
 from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
 from rz_model.kalman import SteadyStateKalman, discretise
+from rz_model.input_guard import InputLimits
 from rz_model.metrics import detection_quality, runs
-from rz_model.monitor import MarginMonitor
-from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.monitor_pipeline import MonitorPipeline
+from rz_model.observer import EstimatorParams
+from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
 from rz_model.params import CornerParams, SuspensionParams
 from rz_model.scenario import Scenario, _static_contact_length, drive, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
@@ -113,6 +115,16 @@ def _error_figures(estimate: np.ndarray, truth: np.ndarray, dt: float, r_zs: flo
     p99 = float(np.quantile(np.abs(err), 0.99))
     return {"rms_n": rms, "p99_n": p99, "rms_pct": 100.0 * rms / r_zs, "p99_pct": 100.0 * p99 / r_zs,
             "lag_ms": 1e3 * correlation_lag(estimate, truth, dt)}
+
+
+def _on_all_samples(monitor: dict[str, np.ndarray], published: np.ndarray) -> dict[str, np.ndarray]:
+    """A monitor run over the published samples, laid out over all samples (OK where nothing was published)."""
+    out = {}
+    for key, values in monitor.items():
+        full = np.zeros(published.size, dtype=values.dtype)
+        full[published] = values
+        out[key] = full
+    return out
 
 
 def _alarm_counts(monitor_est: dict[str, np.ndarray], monitor_true: dict[str, np.ndarray], dt: float,
@@ -198,7 +210,6 @@ def run(quick: bool = False, grid: Grid | None = None, log: bool = True) -> dict
     corner = CornerParams()
     r_zs = static_normal_reaction(corner)
     base = Scenario(terrain=TerrainParams(length=grid.duration_s * 40 / 3.6 + 100.0))
-    table = BoundaryTable(base.corner, base.tire, base.soil, base.traction)
     alarm = AlarmParams()
     per_run: list[dict[str, Any]] = []
     oracle: list[dict[str, Any]] = []
@@ -215,19 +226,24 @@ def run(quick: bool = False, grid: Grid | None = None, log: bool = True) -> dict
                     truth = tr.normal_reaction
                     dt = tr.dt
                     warm = int(round(WARM_UP_S * rate))
-                    true_mon = MarginMonitor(table, alarm, rate).run(truth, d.peak_friction)
+                    stamps = grid_stamps(truth.size, rate)
+                    true_mon = MonitorPipeline(sc, alarm, rate).run(stamps, truth, stamps, d.peak_friction)
+                    force = None if mode == "passive" else tr.damper_force  # a passive corner sends no F_sd
                     for noise in grid.noise_m:
                         travel = TravelSensor(SensorParams(noise_std=noise, seed=1000 + seed)).measure(tr.travel)
                         for name in grid.estimators:
                             est = EstimatorParams(name=name, noise_std=max(noise, NOISE_FLOOR_M))
-                            obs = NormalReactionObserver(corner, mode, est, rate)
-                            r_z, trusted = obs.update(travel, tr.damper_force)
-                            keep = trusted.copy()
+                            obs = ObserverPipeline(corner, mode, est, rate, InputLimits(), "fl_suspension")
+                            out = obs.run(stamps, travel, force)
+                            keep = out.published.copy()
                             keep[:warm] = False
                             row = {"estimator": name, "noise_m": noise, "rate_hz": rate, "mode": mode,
                                    "terrain_class": cls, "seed": seed}
-                            row.update(_error_figures(r_z[keep], truth[keep], dt, r_zs))
-                            est_mon = MarginMonitor(table, alarm, rate).run(r_z, d.peak_friction)
+                            row.update(_error_figures(out.r_z[keep], truth[keep], dt, r_zs))
+                            # what is withheld (implausible, then a restart) is lost to a vehicle stack too
+                            row["published_pct"] = 100.0 * float(keep.sum()) / max(1, truth.size - warm)
+                            est_mon = _on_all_samples(MonitorPipeline(sc, alarm, rate).run(
+                                stamps[out.published], out.r_z[out.published], stamps, d.peak_friction), out.published)
                             row["alarms"] = _alarm_counts(est_mon, true_mon, dt, keep)
                             per_run.append(row)
                         if (cls, noise, rate) == (TARGET_SETTING["terrain_class"], TARGET_SETTING["noise_m"],
@@ -263,7 +279,9 @@ def _aggregate_errors(runs: list[dict[str, Any]], keys: tuple[str, ...]) -> list
     for key, members in groups.items():
         row: dict[str, Any] = dict(zip(keys, key))
         row["seeds"] = [m["seed"] for m in members]
-        for f in ("rms_n", "p99_n", "rms_pct", "p99_pct", "lag_ms"):
+        for f in ("rms_n", "p99_n", "rms_pct", "p99_pct", "lag_ms", "published_pct"):
+            if f not in members[0]:
+                continue
             values = np.array([m[f] for m in members])
             row[f] = float(values.mean())  # mean over seeds
             row[f + "_max"] = float(values.max())

@@ -6,6 +6,10 @@ same length and layout (one joint, fixed names and frame), so the payloads are
 stacked into one byte matrix and each field is read as a strided view at the
 offset found in the first message.  A topic whose messages differ in length
 falls back to the per-message decoder.  Tests prove both equal to rosbags'.
+
+:func:`read_joint_states` keeps what an observer needs to judge each travel message as the
+live node does: the names and the array lengths of every message (in blocks of consecutive
+messages that share them) and the messages that are not a JointState at all.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from __future__ import annotations
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import struct
 from pathlib import Path
@@ -23,6 +28,7 @@ from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents
 from rz_bag.storage import DAMAGE, BoundedFile, checked_summary, decompressed, read_chunk
 from rz_ros.cdr import (
+    CdrError,
     decode_joint_state,
     decode_vector3_stamped,
     decode_wrench_z,
@@ -30,7 +36,7 @@ from rz_ros.cdr import (
     stamped_double_offset,
 )
 
-__all__ = ["Columns", "read_columns"]
+__all__ = ["Columns", "JointStates", "Undecodable", "read_columns", "read_joint_states"]
 
 _JOINT_STATE = "sensor_msgs/msg/JointState"
 _WRENCH = "geometry_msgs/msg/WrenchStamped"
@@ -216,3 +222,106 @@ def read_columns(contents: BagContents, topics: Iterable[str]) -> dict[str, Colu
             raise BagReadError(f"cannot decode {topic} [{types[topic]}] in {contents.directory}: {err}") from err
         out[topic] = Columns(topic, types[topic], *decoded)
     return out
+
+
+class JointStates(NamedTuple):
+    """Consecutive JointState messages of one topic that share their names and array lengths."""
+
+    sec: np.ndarray  # int64, shape (N,)
+    nanosec: np.ndarray  # int64, shape (N,)
+    names: tuple[str, ...]
+    position: np.ndarray  # shape (N, P)
+    effort: np.ndarray  # shape (N, E)
+
+
+class Undecodable(NamedTuple):
+    """A message of a JointState topic that does not decode as one."""
+
+    reason: str
+
+
+def _uniform_joint_states(matrix: np.ndarray) -> JointStates | None:
+    """All rows as one block, if every byte but the stamp, the position and the effort is the same; else None."""
+    first = bytes(matrix[0])
+    try:
+        length, pos, eff = joint_state_layout(first)
+        _, _, names, position, _, effort = decode_joint_state(first)
+    except CdrError:
+        return None
+    if len(effort) > 1:
+        return None
+    end = eff if eff is not None else length
+    for a, b in ((0, 4), (12, pos), (pos + 8, end), (end + 8 if eff is not None else end, length)):
+        if not (matrix[:, a:b] == matrix[0, a:b]).all():
+            return None
+    count = matrix.shape[0]
+    sec = matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
+    nanosec = matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
+    return JointStates(sec, nanosec, tuple(names), _doubles(matrix, pos)[:, None],
+                       _doubles(matrix, eff)[:, None] if eff is not None else np.zeros((count, 0)))
+
+
+def _one_block(rows: list[tuple[int, int, list[float], list[float]]], names: tuple[str, ...]) -> JointStates:
+    sec, nanosec, position, effort = zip(*rows)
+    count = len(rows)
+    return JointStates(np.array(sec, dtype=np.int64), np.array(nanosec, dtype=np.int64), names,
+                       np.array(position, dtype=float).reshape(count, len(position[0])),
+                       np.array(effort, dtype=float).reshape(count, len(effort[0])))
+
+
+def _grouped(datas: list[bytes]) -> list[JointStates | Undecodable]:
+    """Message by message: runs of equal names and lengths become blocks; what does not decode is named."""
+    out: list[JointStates | Undecodable] = []
+    rows: list[tuple[int, int, list[float], list[float]]] = []
+    key: tuple[tuple[str, ...], int, int] | None = None
+    for data in datas:
+        try:
+            sec, nanosec, names, position, _, effort = decode_joint_state(data)
+        except CdrError as err:
+            if rows:
+                out.append(_one_block(rows, key[0]))  # type: ignore[index]
+            rows, key = [], None
+            out.append(Undecodable(str(err)))
+            continue
+        this = (tuple(names), len(position), len(effort))
+        if this != key and rows:
+            out.append(_one_block(rows, key[0]))  # type: ignore[index]
+            rows = []
+        key = this
+        rows.append((sec, nanosec, position, effort))
+    if rows:
+        out.append(_one_block(rows, key[0]))  # type: ignore[index]
+    return out
+
+
+def read_joint_states(contents: BagContents, topic: str) -> list[JointStates | Undecodable]:
+    """Every message of a JointState topic, in order, as an observer judges them.
+
+    The graph's topics (one joint, the same names and lengths throughout) come back as one
+    block, gathered in bulk as :func:`read_columns` does; any other topic is decoded message
+    by message.  A message that does not decode is an :class:`Undecodable` in its place,
+    not an error: the live observer refuses such a message and goes on, and so does analysis.
+
+    Raises:
+        BagReadError: The bag itself cannot be read.
+    """
+    wanted = frozenset([topic])
+    if not contents.truncations and not contents.sequential:
+        parts = _all_chunk_columns(contents, wanted)
+        if parts is not None and topic in parts:
+            type_name, blocks = parts[topic]
+            if type_name != _JOINT_STATE:
+                return []
+            if not blocks:
+                return []
+            uniform = _uniform_joint_states(np.concatenate(blocks) if len(blocks) > 1 else blocks[0])
+            if uniform is not None:
+                return [uniform]
+    datas = [data for _, type_name, data in _raw_messages(contents, wanted) if type_name == _JOINT_STATE]
+    if not datas:
+        return []
+    if all(len(d) == len(datas[0]) for d in datas):
+        uniform = _uniform_joint_states(np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), -1))
+        if uniform is not None:
+            return [uniform]
+    return _grouped(datas)

@@ -1,8 +1,11 @@
 """``rz analyze``: rerun the observer and the monitor over a recorded drive, offline, with any parameters.
 
-The same library code as the live nodes (:class:`~rz_model.observer.NormalReactionObserver`,
-:class:`~rz_model.monitor.MarginMonitor`) runs over whole arrays, so a bag can be
-re-read as if it had been driven on another soil or with another estimator.
+The live nodes' own pipelines run over the bag: :class:`~rz_model.observer_pipeline.ObserverPipeline`
+takes every travel message as the observer node does (the same input checks, restarts and
+plausibility check, so a NaN, a dropout or a malformed message is refused or restarts the
+estimate exactly as live) and :class:`~rz_model.monitor_pipeline.MonitorPipeline` reads its
+output against the boundaries.  A bag can so be re-read as if it had been driven on another
+soil or with another estimator.
 """
 
 from __future__ import annotations
@@ -14,22 +17,20 @@ from typing import Any
 
 import numpy as np
 
-from rz_bag.columns import Columns, read_columns
-from rz_bag.reader import open_bag
+from rz_bag.columns import Columns, Undecodable, read_columns, read_joint_states
+from rz_bag.reader import BagContents, open_bag
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
-from rz_model.boundaries import BoundaryTable
 from rz_model.config import build_group, load_parameters, scenario_from_parameters
 from rz_model.coupling import static_normal_reaction
 from rz_model.input_guard import InputLimits
 from rz_model.metrics import detection_quality, excursions
-from rz_model.monitor import MarginMonitor
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.scenario import Scenario, static_peak_friction
+from rz_model.monitor_pipeline import MonitorPipeline
+from rz_model.observer import EstimatorParams
+from rz_model.observer_pipeline import Estimates, ObserverPipeline
+from rz_model.scenario import Scenario
 from rz_model.spectrum import dominant_peaks
 
-__all__ = ["analyze_bag", "corners_in", "print_summary", "write_json"]
-
-_MAX_GAP = InputLimits().max_gap  # sample intervals, as the live observer's default
+__all__ = ["analyze_bag", "corners_in", "observer_output", "print_summary", "write_json"]
 
 
 def corners_in(topics: list[str]) -> list[str]:
@@ -38,7 +39,7 @@ def corners_in(topics: list[str]) -> list[str]:
 
 
 def _settings(bag: Path, params: Path | None, soil: str | None, estimator: str | None
-              ) -> tuple[Scenario, EstimatorParams, AlarmParams]:
+              ) -> tuple[dict[str, Any], Scenario, EstimatorParams]:
     values: dict[str, Any] = load_parameters(bag / "params.yaml") if (bag / "params.yaml").is_file() else {}
     if params is not None:
         values.update(load_parameters(params))
@@ -48,59 +49,77 @@ def _settings(bag: Path, params: Path | None, soil: str | None, estimator: str |
             del values[key]  # the new soil comes whole
     if estimator:
         values["estimator.name"] = estimator
-    return (scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values),
-            build_group(AlarmParams, "alarm", values))
+    return values, scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values)
 
 
-def _segments(stamps_ns: np.ndarray, dt_ns: float) -> list[slice]:
-    """Runs of consecutive samples; a stamp step above the live observer's max_gap starts a new one."""
-    breaks = np.flatnonzero(np.diff(stamps_ns) > _MAX_GAP * dt_ns) + 1
-    edges = [0, *breaks.tolist(), stamps_ns.size]
-    return [slice(a, b) for a, b in zip(edges, edges[1:]) if b > a]
+def _observe(contents: BagContents, corner: str, values: dict[str, Any], scenario: Scenario,
+             estimator: EstimatorParams) -> tuple[np.ndarray, Estimates, dict[str, int]]:
+    """Every travel message of ``corner`` through the observer's pipeline, as the live node takes them.
+
+    Returns:
+        (each message's stamp [ns], -1 for one that does not decode; what was published for
+        each; the input's counts, as the node's status lists them).
+    """
+    pipeline = ObserverPipeline(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz,
+                                build_group(InputLimits, "input", values), f"{corner}_suspension")
+    stamps: list[np.ndarray] = []
+    parts: list[Estimates] = []
+    for block in read_joint_states(contents, f"/{corner}/suspension/travel"):
+        if isinstance(block, Undecodable):
+            pipeline.malformed(block.reason, 0.0)
+            stamps.append(np.full(1, -1, dtype=np.int64))
+            parts.append(Estimates(np.zeros(1, dtype=bool), np.full(1, np.nan)))
+        else:
+            stamps.append(block.sec * 1_000_000_000 + block.nanosec)
+            parts.append(pipeline.run_block(*block))
+    counts = pipeline.status(0.0)[2]
+    return (np.concatenate(stamps) if stamps else np.zeros(0, dtype=np.int64)), Estimates.concatenate(parts), counts
 
 
-def _mu_at(stamps_ns: np.ndarray, friction: Columns | None, default: float) -> np.ndarray:
-    """The mu_px the live monitor had at each sample: the latest window minimum, else the default."""
-    if friction is None or friction.count == 0:
-        return np.full(stamps_ns.size, default)
-    idx = np.searchsorted(friction.stamps_ns, stamps_ns, side="right") - 1
-    return np.where(idx >= 0, friction.fields["x"][np.maximum(idx, 0)], default)
+def observer_output(bag: Path, corner: str = "fl", params: Path | None = None, soil: str | None = None,
+                    estimator: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(stamps [ns], R_z [N]) of what the live observer of ``corner`` publishes for the bag's travel."""
+    contents = open_bag(bag)
+    values, scenario, estimator_params = _settings(Path(contents.directory), params, soil, estimator)
+    stamps, estimates, _ = _observe(contents, corner, values, scenario, estimator_params)
+    return stamps[estimates.published], estimates.r_z[estimates.published]
 
 
-def _corner(corner: str, cols: dict[str, Columns], scenario: Scenario, estimator: EstimatorParams,
-            alarm: AlarmParams) -> dict[str, Any]:
-    travel = cols[f"/{corner}/suspension/travel"]
+def _corner(contents: BagContents, corner: str, cols: dict[str, Columns], values: dict[str, Any],
+            scenario: Scenario, estimator: EstimatorParams) -> dict[str, Any]:
+    all_stamps, estimates, counts = _observe(contents, corner, values, scenario, estimator)
+    stamps, r_z = all_stamps[estimates.published], estimates.r_z[estimates.published]
+    out: dict[str, Any] = {"samples": int(all_stamps.size), "estimated": int(r_z.size), "input": counts}
+    if not r_z.size:
+        return out
     truth = cols.get(f"/{corner}/ground_truth/normal_reaction")
+    friction = cols.get(f"/{corner}/peak_friction")
+    f_stamps, f_min = (friction.stamps_ns, friction.fields["x"]) if friction is not None else (None, None)
+    alarm = build_group(AlarmParams, "alarm", values)
+
+    def monitor(at: np.ndarray, reaction: np.ndarray) -> dict[str, np.ndarray]:
+        # A bulk run publishes no windows, so their rate plays no part: one per sample is always valid.
+        return MonitorPipeline(scenario, alarm, scenario.rate_hz, float(values.get("peak_friction_default", 0.0))
+                               ).run(at, reaction, f_stamps, f_min)
+
     r_zs = static_normal_reaction(scenario.corner)
     dt = 1.0 / scenario.rate_hz
-    force = np.nan_to_num(travel.fields["effort"], nan=0.0)
-    r_z = np.empty(travel.count)
-    trusted = np.zeros(travel.count, dtype=bool)
-    observer = NormalReactionObserver(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz)
-    for seg in _segments(travel.stamps_ns, dt * 1e9):
-        observer.reset()
-        r_z[seg], trusted[seg] = observer.update(travel.fields["position"][seg], force[seg])
-    stamps, r_z = travel.stamps_ns[trusted], r_z[trusted]
-    table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
-    mu = _mu_at(stamps, cols.get(f"/{corner}/peak_friction"), static_peak_friction(scenario))
-    run = MarginMonitor(table, alarm, scenario.rate_hz).run(r_z, mu)
-    out: dict[str, Any] = {
-        "samples": travel.count, "estimated": int(r_z.size),
+    run = monitor(stamps, r_z)
+    out.update({
         "r_z": {"mean_n": float(r_z.mean()), "std_n": float(r_z.std()), "min_n": float(r_z.min()),
                 "max_n": float(r_z.max()), "p1_n": float(np.quantile(r_z, 0.01)), "p99_n": float(np.quantile(r_z, 0.99))},
         "excursions": {b: excursions(run[f"{b}_margin"], dt).as_dict() for b in BOUNDARIES},
         "alarm_samples": {b: {Level(v).name: int(np.sum(run[f"{b}_level"] == v)) for v in range(3)} for b in BOUNDARIES},
         "dominant": [{"frequency_hz": p.frequency, "amplitude_n": p.amplitude}
                      for p in dominant_peaks(r_z, scenario.rate_hz, count=3, resolution_hz=max(0.05, 1.0 / (r_z.size * dt)))],
-    }
+    })
     if truth is not None and truth.count:
         _, i, j = np.intersect1d(stamps, truth.stamps_ns, return_indices=True)
         err = r_z[i] - truth.fields["force_z"][j]
         out["error"] = {"rms_n": float(np.sqrt(np.mean(err**2))), "peak_n": float(np.max(np.abs(err))),
                         "rms_percent": float(100 * np.sqrt(np.mean(err**2)) / r_zs),
                         "peak_percent": float(100 * np.max(np.abs(err)) / r_zs)}
-        true_r = truth.fields["force_z"][j]
-        true_run = MarginMonitor(table, alarm, scenario.rate_hz).run(true_r, mu[i])
+        true_run = monitor(stamps[i], truth.fields["force_z"][j])
         out["detection"] = {b: detection_quality(true_run[f"{b}_margin"], run[f"{b}_level"][i] == Level.ERROR,
                                                  dt).as_dict() for b in BOUNDARIES}
     return out
@@ -110,10 +129,10 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
                 estimator: str | None = None) -> dict[str, Any]:
     """The analysis of a bag as a JSON-ready dict."""
     contents = open_bag(bag)
-    scenario, estimator_params, alarm = _settings(Path(contents.directory), params, soil, estimator)
+    values, scenario, estimator_params = _settings(Path(contents.directory), params, soil, estimator)
     names = [t.name for t in contents.info.topics]
     corners = corners_in(names)
-    wanted = [f"/{c}/{t}" for c in corners for t in ("suspension/travel", "ground_truth/normal_reaction", "peak_friction")]
+    wanted = [f"/{c}/{t}" for c in corners for t in ("ground_truth/normal_reaction", "peak_friction")]
     cols = read_columns(contents, [t for t in wanted if t in names])
     return {
         "bag": str(bag),
@@ -122,8 +141,7 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
                      "estimator": estimator_params.name},
         "truncations": [{"file": str(t.file), "offset": t.offset, "messages_recovered": t.messages_recovered,
                          "bytes_unread": t.bytes_unread, "reason": t.reason} for t in contents.truncations],
-        "corners": {c: _corner(c, cols, scenario, estimator_params, alarm) for c in corners
-                    if f"/{c}/suspension/travel" in cols},
+        "corners": {c: _corner(contents, c, cols, values, scenario, estimator_params) for c in corners},
     }
 
 
@@ -135,9 +153,15 @@ def print_summary(result: dict[str, Any], out: Any = sys.stdout) -> None:
         print(f"  truncated: {t['file']} at byte {t['offset']} ({t['bytes_unread']} bytes unread); "
               f"{t['messages_recovered']} messages recovered; {t['reason']}", file=out)
     for corner, c in result["corners"].items():
+        refused = {k: v for k, v in c["input"].items() if v and k not in ("accepted", "published")}
+        if "r_z" not in c:
+            print(f"  {corner}: 0/{c['samples']} samples estimated; input: {refused}", file=out)
+            continue
         r = c["r_z"]
         print(f"  {corner}: {c['estimated']}/{c['samples']} samples; R_z mean {r['mean_n']:.0f} N, std {r['std_n']:.0f}, "
               f"min {r['min_n']:.0f}, max {r['max_n']:.0f}", file=out)
+        if refused:
+            print("      input: " + ", ".join(f"{k} {v}" for k, v in refused.items()), file=out)
         print("      beyond: " + ", ".join(f"{b} {e['time_s']:.3f} s in {e['count']}" for b, e in c["excursions"].items()),
               file=out)
         print("      peaks: " + ", ".join(f"{p['frequency_hz']:.2f} Hz {p['amplitude_n']:.0f} N" for p in c["dominant"]),

@@ -5,8 +5,9 @@ refused rather than estimated from.  :class:`TravelInputGuard` judges each
 sample (its joint entry, its values, and its stamp against the previous
 accepted one) and says whether to use it and whether the estimator must
 restart first; :class:`InputHealth` keeps the record that becomes the
-observer's ``/diagnostics`` status.  Both are plain Python, driven by the node
-and by the tests alike.
+observer's ``/diagnostics`` status.  Both are plain Python, driven by
+:class:`rz_model.observer_pipeline.ObserverPipeline`, which the node, ``rz analyze``,
+the sweeps and the tests all call.
 
 Rules (the stamp step ``s`` is measured from the last accepted sample, ``dt`` = 1 / rate_hz):
 
@@ -32,14 +33,17 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from collections.abc import Sequence
 from dataclasses import dataclass
 from enum import Enum
 from typing import ClassVar, NamedTuple
 
+import numpy as np
+
 from rz_model.alarms import Level
 from rz_model.params import _num, _Validated
 
-__all__ = ["Fault", "InputHealth", "InputLimits", "TravelInputGuard", "Verdict", "select_joint"]
+__all__ = ["Fault", "InputHealth", "InputLimits", "TravelInputGuard", "Verdict", "joint_index", "select_joint"]
 
 
 class Fault(Enum):
@@ -98,33 +102,51 @@ class Verdict(NamedTuple):
 _OK = Verdict(True, False, None, "")
 
 
-def select_joint(names: list[str], position: list[float], effort: list[float],
-                 joint: str, needs_force: bool = False) -> tuple[float, float] | Verdict:
-    """The (travel, damper force) of ``joint`` in a JointState's arrays, or the refusing verdict.
+def joint_index(names: Sequence[str], positions: int, efforts: int, joint: str,
+                needs_force: bool = False) -> tuple[int, int | None] | Verdict:
+    """Where ``joint``'s travel and damper force sit in a JointState's arrays, or the refusing verdict.
 
     A JointState may carry several joints; the entry is found by name, and a
     message without names is refused, since nothing says which joint it measures.
     With ``needs_force`` (semi-active and active suspensions, whose eq 19 needs the
-    applied F_sd) a missing effort is refused too; otherwise it reads as 0 N.
+    applied F_sd) a missing effort is refused too; otherwise the force index is None
+    and the force reads as 0 N.  Only the names and the array lengths decide, so one
+    answer holds for every message of a block that shares them.
+
+    Args:
+        names: The message's joint names.
+        positions: Length of its position array.
+        efforts: Length of its effort array.
+        joint: The joint this observer estimates.
+        needs_force: Whether the mode needs the applied damper force.
     """
-    if not position:
+    if not positions:
         return Verdict(False, False, Fault.NO_POSITION, "JointState has no position")
     if not names:
         return Verdict(False, False, Fault.NO_JOINT_NAME, f"JointState has no name; expected '{joint}'")
     try:
-        i = names.index(joint)
+        i = list(names).index(joint)
     except ValueError:
         shown = ", ".join(repr(n[:40]) for n in names[:3]) + (", ..." if len(names) > 3 else "")
         return Verdict(False, False, Fault.WRONG_JOINT, f"JointState names {shown}, expected '{joint}'")
-    if i >= len(position):
-        return Verdict(False, False, Fault.NO_POSITION,
-                       f"JointState has {len(position)} positions for {len(names)} names")
-    if i < len(effort):
-        return position[i], effort[i]
+    if i >= positions:
+        return Verdict(False, False, Fault.NO_POSITION, f"JointState has {positions} positions for {len(names)} names")
+    if i < efforts:
+        return i, i
     if needs_force:
         return Verdict(False, False, Fault.NO_EFFORT,
-                       f"JointState has {len(effort)} efforts for {len(names)} names; the applied F_sd is needed")
-    return position[i], 0.0
+                       f"JointState has {efforts} efforts for {len(names)} names; the applied F_sd is needed")
+    return i, None
+
+
+def select_joint(names: Sequence[str], position: Sequence[float], effort: Sequence[float],
+                 joint: str, needs_force: bool = False) -> tuple[float, float] | Verdict:
+    """The (travel, damper force) of ``joint`` in a JointState's arrays, or the refusing verdict (see :func:`joint_index`)."""
+    index = joint_index(names, len(position), len(effort), joint, needs_force)
+    if isinstance(index, Verdict):
+        return index
+    i, j = index
+    return position[i], (0.0 if j is None else effort[j])
 
 
 class TravelInputGuard:
@@ -210,6 +232,28 @@ class TravelInputGuard:
         return Verdict(False, False, Fault.BACKWARDS_STAMP,
                        f"stamp {stamp_ns / 1e9:.9f} s is {-step / 1e6:.3f} ms before the last")
 
+    def clean(self, stamps_ns: np.ndarray, travel: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """Per sample of a series: whether :meth:`check` accepts it without a fault once the one before it was accepted.
+
+        That holds for a finite travel within ``travel_limit``, a finite force, and a stamp step
+        from the previous sample on the configured interval: :meth:`check` then returns no fault
+        and leaves nothing but the new reference stamp behind.  The first sample is never clean
+        (it has no previous one here).  This is the fast path of a bulk run: a stretch of clean
+        samples after an accepted one is accepted whole, then :meth:`accept_clean` records it.
+        """
+        travel = np.asarray(travel, dtype=float)
+        force = np.asarray(force, dtype=float)
+        ok = np.isfinite(travel) & np.isfinite(force) & (np.abs(travel) <= self.limits.travel_limit)
+        step = np.diff(np.asarray(stamps_ns, dtype=np.int64)).astype(float)
+        ok[1:] &= np.abs(step - self._dt_ns) <= self._tolerance_ns
+        ok[:1] = False
+        return ok
+
+    def accept_clean(self, last_ns: int) -> None:
+        """Record a stretch of clean samples (see :meth:`clean`) ending at ``last_ns``, as :meth:`check` would."""
+        self.last_ns, self._off_step = int(last_ns), None
+        self._behind = []
+
     def check_estimate(self, r_z: float, static_reaction: float) -> Verdict:
         """Judge an estimate before it is published."""
         if math.isfinite(r_z) and abs(r_z - static_reaction) <= self.limits.reaction_limit * static_reaction:
@@ -239,9 +283,9 @@ class InputHealth:
         self.last_fault: tuple[Fault, str, float] | None = None
         self._last_accepted: float | None = None
 
-    def accept(self, now: float) -> None:
-        """A sample was used."""
-        self.accepted += 1
+    def accept(self, now: float, count: int = 1) -> None:
+        """``count`` samples were used, the last at ``now``."""
+        self.accepted += count
         self._last_accepted = now
 
     def fault(self, verdict: Verdict, now: float) -> None:

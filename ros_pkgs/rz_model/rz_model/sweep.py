@@ -4,8 +4,9 @@ A grid is a YAML map of axes (``soil``, ``terrain_class``, ``speed_kph``, ``mode
 ``vehicle_scale``, ``estimator``, ``noise_mm``, ``seed``) and scalars that apply to every
 point (``duration_s``, ``rate_hz``).  An axis may be one value or a list; one left out takes
 its default.  :func:`grid_points` expands the full product; :func:`evaluate` runs one point
-through the same library code as the live graph (simulated corner, travel sensor, observer,
-monitor) and returns its row of reference values.
+through the same library code as the live graph (simulated corner, travel sensor, then the
+observer's and the monitor's pipelines, :class:`~rz_model.observer_pipeline.ObserverPipeline`
+and :class:`~rz_model.monitor_pipeline.MonitorPipeline`) and returns its row of reference values.
 """
 
 from __future__ import annotations
@@ -22,9 +23,11 @@ from rz_model.alarms import AlarmParams
 from rz_model.boundaries import BoundaryTable
 from rz_model.coupling import static_normal_reaction
 from rz_model.errors import ParameterError, SinkageError
+from rz_model.input_guard import InputLimits
 from rz_model.metrics import excursions
-from rz_model.monitor import MarginMonitor
-from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.monitor_pipeline import MonitorPipeline
+from rz_model.observer import EstimatorParams
+from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
 from rz_model.params import SuspensionMode
 from rz_model.scenario import Scenario, drive, static_peak_friction
 from rz_model.sensor import SensorParams, TravelSensor
@@ -92,15 +95,21 @@ def evaluate(point: Mapping[str, Any]) -> dict[str, Any]:
     noise = float(point["noise_mm"]) / 1e3
     sensor = TravelSensor(SensorParams(noise_std=noise, seed=int(point["seed"]) + 1))
     estimator = EstimatorParams(name=str(point["estimator"]), noise_std=max(noise, 1e-8))
-    observer = NormalReactionObserver(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz)
-    r_z, trusted = observer.update(sensor.measure(traj.travel), traj.damper_force)
-    r_z, truth, mu = r_z[trusted], traj.normal_reaction[trusted], run.peak_friction[trusted]
+    observer = ObserverPipeline(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz,
+                                InputLimits(), "fl_suspension")
+    stamps = grid_stamps(traj.travel.size, scenario.rate_hz)
+    passive = scenario.suspension.mode is SuspensionMode.PASSIVE  # a passive corner sends no F_sd, as live
+    estimates = observer.run(stamps, sensor.measure(traj.travel), None if passive else traj.damper_force)
+    published = estimates.published
+    r_z, truth = estimates.r_z[published], traj.normal_reaction[published]
     table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
     try:
         w_s, r_min = table.static_boundaries(static_peak_friction(scenario))
     except SinkageError:  # buried at its static load (deep snow): no static boundary exists
         w_s = r_min = None
-    margins = MarginMonitor(table, AlarmParams(), scenario.rate_hz).run(r_z, mu)
+    # mu_px as the monitor would have it: the value under the tire from each sample on.
+    margins = MonitorPipeline(scenario, AlarmParams(), scenario.rate_hz).run(stamps[published], r_z, stamps,
+                                                                           run.peak_friction)
     dt = 1.0 / scenario.rate_hz
     peak = dominant_peaks(r_z, scenario.rate_hz, count=1, resolution_hz=max(0.05, 1.0 / (r_z.size * dt)))[0]
     row: dict[str, Any] = dict(point)

@@ -1,8 +1,12 @@
-"""monitor: compares each R_z sample with its live boundaries and raises margin alarms on /diagnostics."""
+"""monitor: compares each R_z sample with its live boundaries and raises margin alarms on /diagnostics.
+
+The node decodes each R_z and peak-friction message and hands it to
+:class:`rz_model.monitor_pipeline.MonitorPipeline`, which gives the windows to publish and
+says when the diagnostics must go out.
+"""
 
 from __future__ import annotations
 
-import math
 import time
 from pathlib import Path
 
@@ -10,13 +14,12 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.node import Node
 
 from rz_ros.cdr import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
-from rz_model.alarms import BOUNDARIES, AlarmParams, Level, describe
-from rz_model.boundaries import BoundaryTable
-from rz_model.config import build_group, scenario_from_parameters
+from rz_model.alarms import AlarmParams
+from rz_model.config import scenario_from_parameters
 from rz_model.errors import ParameterError
+from rz_model.monitor_pipeline import MonitorPipeline
 from rz_model.params import Range
-from rz_model.monitor import MarginMonitor, MonitorSample, WorstCase
-from rz_model.scenario import Scenario, static_peak_friction
+from rz_model.scenario import Scenario
 from rz_ros import topics
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
 from rz_ros.parameters import (
@@ -29,10 +32,9 @@ from rz_ros.parameters import (
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 
-TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "steering"}
-
 
 def _reference_warn(path: str, scenario: Scenario) -> dict[str, float]:
+    """The WARN fractions from a reference database (the node's one call into it, in :meth:`Monitor._build`)."""
     from rz_bringup.reference import interpolate_limits, warn_fractions
     from rz_bringup.sweep_db import ReferenceDb
 
@@ -64,12 +66,7 @@ class Monitor(Node):
              "1-99 % R_z band for this soil, speed and mode", None),
         ))
         self.corner = topics.corner_from_namespace(self.get_namespace())
-        self._friction_seen = False
-        self._configure(self._build(read_parameters(self)))
-        self._window = WorstCase()
-        self._last: MonitorSample | None = None
-        self._last_input = time.monotonic()
-        self._stale = True  # no input yet
+        self.pipeline = self._build(read_parameters(self))
         self._margins_pub = self.create_publisher(Vector3Stamped, topics.MARGINS, WINDOW_QOS)
         self._limits_pub = self.create_publisher(Vector3Stamped, topics.LIMITS, WINDOW_QOS)
         self._frame = f"{self.corner}_contact".encode()
@@ -80,73 +77,40 @@ class Monitor(Node):
         self.create_timer(0.02, self._check_stale)
         watch_parameters(self, self._build, self._configure)
 
-    def _build(self, values: dict) -> tuple[MarginMonitor, float, int]:
-        scenario = scenario_from_parameters(values)
-        table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
+    def _build(self, values: dict) -> MonitorPipeline:
         if values.get("reference_db"):
-            values = {**values, **_reference_warn(str(values["reference_db"]), scenario)}
-        monitor = MarginMonitor(table, build_group(AlarmParams, "alarm", values), scenario.rate_hz)
-        mu = float(values["peak_friction_default"]) or static_peak_friction(scenario)
-        margins_rate = float(values["margins_rate_hz"])
-        if not 0.0 < margins_rate <= scenario.rate_hz:
-            raise ParameterError("margins_rate_hz", margins_rate, f"in (0, rate_hz = {scenario.rate_hz:g}]")
-        return monitor, mu, max(1, int(round(scenario.rate_hz / margins_rate)))
+            values = {**values, **_reference_warn(str(values["reference_db"]), scenario_from_parameters(values))}
+        return MonitorPipeline.from_parameters(values, time.monotonic())
 
-    def _configure(self, built: tuple[MarginMonitor, float, int]) -> None:
-        self.monitor, default_mu, self._every = built
-        if not self._friction_seen:  # a live mu_px survives a parameter change
-            self._mu = default_mu
+    def _configure(self, pipeline: MonitorPipeline) -> None:
+        pipeline.continue_from(self.pipeline)  # a live mu_px, the window and the silence carry over
+        self.pipeline = pipeline
 
     def _on_friction(self, data: bytes) -> None:
         try:
             _, _, mu_min, _, _ = decode_vector3_stamped(data)
         except CdrError:
             return
-        if math.isfinite(mu_min) and mu_min > 0.0:
-            self._mu = mu_min  # the window's minimum: the conservative choice
-            self._friction_seen = True
+        self.pipeline.friction(mu_min)
 
     def _on_reaction(self, data: bytes) -> None:
         try:
             sec, nanosec, r_z = decode_wrench_z(data)
         except CdrError:
             return
-        if not math.isfinite(r_z):
-            return
-        self._last_input = time.monotonic()
-        before = self._last.levels if self._last is not None else None
-        sample = self.monitor.step(r_z, self._mu)
-        self._last = sample
-        self._window.add(sample)
-        if self._window.count >= self._every:
-            margins, limits = self._window.take()
-            self._margins_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *margins))
-            self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *limits))
-        if self._stale or sample.levels != before:
-            self._stale = False
+        window, changed = self.pipeline.reaction(sec, nanosec, r_z, time.monotonic())
+        if window is not None:
+            self._margins_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.margins))
+            self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.limits))
+        if changed:
             self.diagnostics.publish()
 
     def _check_stale(self) -> None:
-        idle = time.monotonic() - self._last_input
-        if not self._stale and idle > self.monitor.alarm_params.stale_timeout:
-            self._stale = True
-            for alarm in self.monitor.alarms.values():  # levels restart from OK when input returns
-                alarm.reset()
+        if self.pipeline.check_stale(time.monotonic()):
             self.diagnostics.publish()
 
     def _report(self) -> dict[str, StatusReport]:
-        out: dict[str, StatusReport] = {}
-        s = self._last
-        for i, boundary in enumerate(BOUNDARIES):
-            if self._stale or s is None:
-                idle = time.monotonic() - self._last_input
-                out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input for {idle:.2f} s", {})
-                continue
-            out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i]), {
-                "R_z": s.normal_reaction, "W_s": s.bearing_capacity, "R_z_min": s.minimum_reaction,
-                "steering_limit": s.steering_limit, "mu_px": s.peak_friction,
-                "bearing_margin": s.margins[0], "traction_margin": s.margins[1], "steering_margin": s.margins[2]})
-        return out
+        return self.pipeline.report(time.monotonic())
 
 
 def main(args: list[str] | None = None) -> int:

@@ -1,0 +1,176 @@
+"""The monitor's whole per-sample path, in one object: the live node, ``rz analyze``, the sweeps and the benchmarks call it.
+
+For each R_z sample :class:`MonitorPipeline` evaluates the margins to W_s, R_z^min and the
+steering limit with the latest mu_px (:class:`~rz_model.monitor.MarginMonitor`), folds the
+sample into the publishing window (:class:`~rz_model.monitor.WorstCase`) and returns the
+window's worst case once it is full, with the stamp of the sample that closed it; and it
+says when ``/diagnostics`` must go out at once: on the first sample after silence, and on
+any change of level.  With no R_z for ``alarm.stale_timeout`` (judged on the caller's
+clock, passed in as ``now``) every status is STALE and the alarms restart from OK.
+
+:meth:`MonitorPipeline.run` evaluates a whole recorded series, where a stamp step above
+``stale_timeout`` is the silence that restarts the alarms: the same levels as feeding the
+samples one at a time with ``now`` = the stamp.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from rz_model.alarms import BOUNDARIES, AlarmParams, Level, describe
+from rz_model.boundaries import BoundaryTable
+from rz_model.config import build_group, scenario_from_parameters
+from rz_model.errors import ParameterError
+from rz_model.monitor import MarginMonitor, MonitorSample, WorstCase
+from rz_model.scenario import Scenario, static_peak_friction
+
+__all__ = ["TASKS", "MonitorPipeline", "Window"]
+
+#: The diagnostics task of each boundary.
+TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "steering"}
+_NS = 1_000_000_000
+
+
+class Window(NamedTuple):
+    """The worst case of one publishing window, stamped with the sample that closed it."""
+
+    sec: int
+    nanosec: int
+    margins: list[float]  # bearing, traction, steering [N]
+    limits: list[float]  # W_s, R_z^min, steering limit at the worst samples [N]
+
+
+class MonitorPipeline:
+    """One corner's monitor: margins, alarm levels, publishing windows and staleness.
+
+    Args:
+        scenario: Corner, tire, soil, traction and rate.
+        alarm: Alarm thresholds (``stale_timeout`` included).
+        margins_rate_hz: Rate of the margins and limits windows [Hz], in (0, rate_hz].
+        peak_friction_default: mu_px until a measured one arrives; 0 = the soil's Mohr-Coulomb value.
+        now: The caller's clock at start [s]: silence is counted from here until the first sample.
+    """
+
+    def __init__(self, scenario: Scenario, alarm: AlarmParams, margins_rate_hz: float = 50.0,
+                 peak_friction_default: float = 0.0, now: float = 0.0) -> None:
+        table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
+        self.monitor = MarginMonitor(table, alarm, scenario.rate_hz)
+        if not 0.0 < margins_rate_hz <= scenario.rate_hz:
+            raise ParameterError("margins_rate_hz", margins_rate_hz, f"in (0, rate_hz = {scenario.rate_hz:g}]")
+        self.every = max(1, int(round(scenario.rate_hz / margins_rate_hz)))
+        self.peak_friction = float(peak_friction_default) or static_peak_friction(scenario)
+        self.friction_seen = False
+        self.last: MonitorSample | None = None
+        self.stale = True  # no input yet
+        self._window = WorstCase()
+        self._last_input = now
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any], now: float = 0.0) -> MonitorPipeline:
+        """Build from the node's dotted parameters (the scenario groups, ``alarm.*``, ``margins_rate_hz``,
+        ``peak_friction_default``)."""
+        return cls(scenario_from_parameters(values), build_group(AlarmParams, "alarm", values),
+                   float(values.get("margins_rate_hz", 50.0)), float(values.get("peak_friction_default", 0.0)), now)
+
+    def continue_from(self, previous: MonitorPipeline) -> None:
+        """Take over after a reconfiguration: a measured mu_px, the open window, the last sample and the silence.
+
+        The alarm levels start from OK under the new boundaries.
+        """
+        if previous.friction_seen:
+            self.peak_friction, self.friction_seen = previous.peak_friction, True
+        self.last, self.stale = previous.last, previous.stale
+        self._window, self._last_input = previous._window, previous._last_input
+
+    def friction(self, mu_min: float) -> None:
+        """A peak-friction window arrived: its minimum, the conservative choice, holds from now on."""
+        if math.isfinite(mu_min) and mu_min > 0.0:
+            self.peak_friction, self.friction_seen = mu_min, True
+
+    def reaction(self, sec: int, nanosec: int, r_z: float, now: float) -> tuple[Window | None, bool]:
+        """Take one R_z sample [N] at ``now``.
+
+        Returns:
+            (the window to publish now, or None; whether to publish the diagnostics now).
+            A non-finite R_z is ignored.
+        """
+        if not math.isfinite(r_z):
+            return None, False
+        self._last_input = now
+        before = self.last.levels if self.last is not None else None
+        sample = self.monitor.step(r_z, self.peak_friction)
+        self.last = sample
+        self._window.add(sample)
+        window = None
+        if self._window.count >= self.every:
+            margins, limits = self._window.take()
+            window = Window(sec, nanosec, margins, limits)
+        changed = self.stale or sample.levels != before
+        self.stale = False
+        return window, changed
+
+    def check_stale(self, now: float) -> bool:
+        """Whether the input fell silent just now (more than ``stale_timeout``): then publish the diagnostics."""
+        if self.stale or now - self._last_input <= self.monitor.alarm_params.stale_timeout:
+            return False
+        self.stale = True
+        for alarm in self.monitor.alarms.values():  # levels restart from OK when input returns
+            alarm.reset()
+        return True
+
+    def report(self, now: float) -> dict[str, tuple[Level, str, dict[str, float]]]:
+        """The status of each boundary's task at ``now``."""
+        out: dict[str, tuple[Level, str, dict[str, float]]] = {}
+        s = self.last
+        for i, boundary in enumerate(BOUNDARIES):
+            if self.stale or s is None:
+                out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input for {now - self._last_input:.2f} s", {})
+                continue
+            out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i]), {
+                "R_z": s.normal_reaction, "W_s": s.bearing_capacity, "R_z_min": s.minimum_reaction,
+                "steering_limit": s.steering_limit, "mu_px": s.peak_friction,
+                "bearing_margin": s.margins[0], "traction_margin": s.margins[1], "steering_margin": s.margins[2]})
+        return out
+
+    def run(self, stamps_ns: np.ndarray, r_z: np.ndarray, friction_stamps_ns: np.ndarray | None = None,
+            friction: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Evaluate a recorded series; the levels equal :meth:`reaction` fed one sample at a time.
+
+        Args:
+            stamps_ns: Stamps of the R_z samples [ns], increasing.
+            r_z: R_z [N]; non-finite samples are ignored, as live.
+            friction_stamps_ns: Stamps of the peak-friction windows [ns].
+            friction: Their minimum mu_px; each holds from its stamp on.
+
+        Returns:
+            ``stamps_ns``, ``normal_reaction`` and ``peak_friction`` of the samples evaluated, with
+            :meth:`~rz_model.monitor.MarginMonitor.run`'s boundaries, margins and levels.
+        """
+        stamps = np.asarray(stamps_ns, dtype=np.int64)
+        r = np.asarray(r_z, dtype=float)
+        keep = np.isfinite(r)
+        stamps, r = stamps[keep], r[keep]
+        mu = np.full(r.size, self.peak_friction)
+        if friction is not None and friction_stamps_ns is not None:
+            f_stamps = np.asarray(friction_stamps_ns, dtype=np.int64)
+            f = np.asarray(friction, dtype=float)
+            usable = np.isfinite(f) & (f > 0.0)
+            f_stamps, f = f_stamps[usable], f[usable]
+            at = np.searchsorted(f_stamps, stamps, side="right") - 1
+            mu = np.where(at >= 0, f[np.maximum(at, 0)], mu)
+            if f.size:
+                self.peak_friction, self.friction_seen = float(f[-1]), True
+        timeout_ns = self.monitor.alarm_params.stale_timeout * _NS
+        edges = [0, *(np.flatnonzero(np.diff(stamps) > timeout_ns) + 1).tolist(), r.size]
+        parts = []
+        for a, b in zip(edges, edges[1:]):
+            if a > 0:  # silence: the alarms restart from OK
+                for alarm in self.monitor.alarms.values():
+                    alarm.reset()
+            parts.append(self.monitor.run(r[a:b], mu[a:b]))
+        out = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+        return {"stamps_ns": stamps, "normal_reaction": r, "peak_friction": mu, **out}

@@ -1,0 +1,267 @@
+"""The observer's whole per-sample path, in one object: the live node, ``rz analyze``, the sweeps and the tests call it.
+
+For each decoded travel sample (a JointState's stamp, names, positions and efforts, or the
+reason it could not be decoded) :class:`ObserverPipeline`
+
+1. refuses a stamp whose nanosec is not below 1e9 and picks the joint's entry
+   (:func:`~rz_model.input_guard.joint_index`);
+2. judges the sample with :class:`~rz_model.input_guard.TravelInputGuard`: refused, used, or
+   used after a restart of the estimate (dropout, rate mismatch, new timeline);
+3. steps :class:`~rz_model.observer.NormalReactionObserver` (eq 15 or 19);
+4. withholds an estimate that is still settling, or implausible (then restarts);
+5. returns the R_z to publish with the sample's stamp, or None,
+
+and keeps :class:`~rz_model.input_guard.InputHealth`, the record behind the node's
+``/diagnostics`` status, with :meth:`ObserverPipeline.status_due` saying when a change of
+level or fault must be published at once (at most 20 times a second).  Times are the caller's
+monotonic clock [s]; nothing here reads a clock.
+
+:meth:`ObserverPipeline.run_block` takes a block of samples that share names and array
+lengths (a bag's travel topic) and gives, sample for sample, what feeding them one at a time
+gives: samples on the configured grid after an accepted one are accepted whole and
+estimated by the vectorised filter; every other sample takes the per-sample path.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from rz_model.alarms import Level
+from rz_model.config import build_group
+from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
+from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.params import CornerParams, SuspensionMode
+
+__all__ = ["STATUS_MIN_INTERVAL", "Estimates", "ObserverPipeline", "grid_stamps"]
+
+#: Shortest time between two immediate status publications [s].
+STATUS_MIN_INTERVAL = 0.05
+_NS = 1_000_000_000
+
+
+class Estimates(NamedTuple):
+    """What the observer published for a series of samples, one entry per sample fed."""
+
+    published: np.ndarray  # bool: an R_z went out with this sample's stamp
+    r_z: np.ndarray  # [N]; NaN where nothing was published
+
+    @classmethod
+    def concatenate(cls, parts: Sequence[Estimates]) -> Estimates:
+        """The estimates of consecutive series, as one."""
+        if not parts:
+            return cls(np.zeros(0, dtype=bool), np.zeros(0))
+        return cls(np.concatenate([p.published for p in parts]), np.concatenate([p.r_z for p in parts]))
+
+
+def _nanosec_verdict(nanosec: int) -> Verdict:
+    return Verdict(False, False, Fault.MALFORMED, f"stamp nanosec {nanosec} >= 1e9")
+
+
+def grid_stamps(count: int, rate_hz: float, start_ns: int = _NS) -> np.ndarray:
+    """Stamps [ns] of ``count`` samples on the grid of ``rate_hz``, from ``start_ns``: for simulated series."""
+    return start_ns + np.round(np.arange(count) * (1e9 / rate_hz)).astype(np.int64)
+
+
+class ObserverPipeline:
+    """One corner's observer: input checks, restarts, estimate, plausibility, and the input's health.
+
+    Args:
+        corner: Masses, stiffness and damping of the corner.
+        mode: Suspension mode (passive: eq 15; semi-active and active: eq 19 with the applied F_sd).
+        estimator: Estimator choice and tuning.
+        rate_hz: Sample rate the estimate is built for [Hz].
+        limits: What is accepted as a sample and as an estimate.
+        joint: The JointState entry that carries this corner's travel.
+    """
+
+    def __init__(self, corner: CornerParams, mode: SuspensionMode | str, estimator: EstimatorParams,
+                 rate_hz: float, limits: InputLimits, joint: str) -> None:
+        self.observer = NormalReactionObserver(corner, mode, estimator, rate_hz)
+        self.guard = TravelInputGuard(limits, self.observer.rate_hz)
+        self.health = InputHealth(limits)
+        self.joint = joint
+        self.needs_force = self.observer.mode is not SuspensionMode.PASSIVE
+        self._level: Level = Level.STALE
+        self._fault: Fault | None = None
+        self._reported_at = -math.inf
+        self._attention = False
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any], joint: str) -> ObserverPipeline:
+        """Build from the node's dotted parameters (``corner.*``, ``suspension.mode``, ``estimator.*``, ``input.*``, ``rate_hz``)."""
+        return cls(build_group(CornerParams, "corner", values), SuspensionMode.parse(values["suspension.mode"]),
+                   build_group(EstimatorParams, "estimator", values), float(values["rate_hz"]),
+                   build_group(InputLimits, "input", values), joint)
+
+    def continue_from(self, previous: ObserverPipeline) -> None:
+        """Take over after a reconfiguration: the input's record, and the stamp checks if the rate is unchanged.
+
+        The estimate itself starts afresh, since the model it was built on changed.
+        """
+        if previous.guard.rate_hz == self.guard.rate_hz:
+            self.guard.continue_from(previous.guard)
+        limits = self.health.limits
+        self.health = previous.health
+        self.health.limits = limits
+        self._level, self._fault, self._reported_at = previous._level, previous._fault, previous._reported_at
+
+    # One sample at a time (the live node).
+
+    def sample(self, sec: int, nanosec: int, names: Sequence[str], position: Sequence[float],
+               effort: Sequence[float], now: float) -> float | None:
+        """Take one decoded JointState; return the R_z [N] to publish with its stamp, or None."""
+        if nanosec >= _NS:
+            return self._refuse(_nanosec_verdict(nanosec), now)
+        index = joint_index(names, len(position), len(effort), self.joint, self.needs_force)
+        if isinstance(index, Verdict):
+            return self._refuse(index, now)
+        i, j = index
+        return self._estimate(sec * _NS + nanosec, position[i], 0.0 if j is None else effort[j], now)
+
+    def malformed(self, reason: str, now: float) -> None:
+        """A message that could not be decoded as a JointState."""
+        self._refuse(Verdict(False, False, Fault.MALFORMED, reason), now)
+
+    def _estimate(self, stamp_ns: int, travel: float, force: float, now: float) -> float | None:
+        verdict = self.guard.check(stamp_ns, travel, force)
+        if not verdict.use:
+            return self._refuse(verdict, now)
+        self.health.accept(now)
+        if verdict.restart:
+            self.observer.reset()
+            self._refuse(verdict, now)
+        r_z, trusted = self.observer.step(travel, force)
+        if not trusted:
+            return None
+        plausible = self.guard.check_estimate(r_z, self.observer.static_reaction)
+        if plausible.fault is not None:
+            self.observer.reset()
+            return self._refuse(plausible, now)
+        self.health.published += 1
+        if self._level is not Level.OK:
+            self._attention = True
+        return r_z
+
+    def _refuse(self, verdict: Verdict, now: float) -> None:
+        self.health.fault(verdict, now)
+        self._attention = True
+
+    # The status.
+
+    @property
+    def settling(self) -> bool:
+        """Whether the estimate is still settling after a (re)start."""
+        return self.observer.samples_since_reset <= self.observer.settle_samples
+
+    def status_due(self, now: float, poll: bool = False) -> bool:
+        """Whether the status must be published now: its level or kind of fault changed, and the last went out
+        at least :data:`STATUS_MIN_INTERVAL` ago.
+
+        Looked at only after a refusal or an estimate while the level is not OK, or with ``poll``
+        (a periodic check, for staleness and the end of a fault's hold); cheap otherwise.
+        """
+        if not (poll or self._attention):
+            return False
+        self._attention = False
+        level = self.health.level(now, self.settling)
+        fault = self.health.last_fault[0] if self.health.last_fault is not None else None
+        if (level is not self._level or fault is not self._fault) and now - self._reported_at >= STATUS_MIN_INTERVAL:
+            self._level, self._fault, self._reported_at = level, fault, now
+            return True
+        return False
+
+    def status(self, now: float) -> tuple[Level, str, dict[str, int]]:
+        """(level, message, values) of the "travel input" status at ``now``."""
+        level, message = self.health.status(now, self.settling)
+        return level, message, {**self.health.values(), "off-grid stamps": self.guard.jitter}
+
+    # Whole blocks (rz analyze, sweeps, benchmarks).
+
+    def run(self, stamps_ns: np.ndarray, travel: np.ndarray, force: np.ndarray | None = None,
+            now: float = 0.0) -> Estimates:
+        """:meth:`run_block` for one joint's series: the JointStates carry only ``joint`` (and F_sd if given)."""
+        stamps = np.asarray(stamps_ns, dtype=np.int64)
+        sec, nanosec = np.divmod(stamps, _NS)
+        position = np.asarray(travel, dtype=float)[:, None]
+        effort = np.zeros((stamps.size, 0)) if force is None else np.asarray(force, dtype=float)[:, None]
+        return self.run_block(sec, nanosec, (self.joint,), position, effort, now)
+
+    def run_block(self, sec: np.ndarray, nanosec: np.ndarray, names: Sequence[str], position: np.ndarray,
+                  effort: np.ndarray, now: float = 0.0) -> Estimates:
+        """Consecutive samples that share ``names`` and array lengths, as :meth:`sample` takes them one by one.
+
+        Args:
+            sec, nanosec: Stamps, shape ``(N,)``.
+            names: The joint names of every sample.
+            position: Positions, shape ``(N, P)``.
+            effort: Efforts, shape ``(N, E)``.
+            now: The clock value recorded for the whole block.
+
+        Returns:
+            Per sample, whether an R_z was published and its value: the same as :meth:`sample`
+            sample for sample (up to the rounding of the vectorised filter, ~1e-12 relative).
+        """
+        sec = np.asarray(sec, dtype=np.int64)
+        nanosec = np.asarray(nanosec, dtype=np.int64)
+        count = sec.size
+        published = np.zeros(count, dtype=bool)
+        r_z = np.full(count, np.nan)
+        index = joint_index(names, position.shape[1], effort.shape[1], self.joint, self.needs_force)
+        if isinstance(index, Verdict):
+            for ns in nanosec.tolist():
+                self._refuse(_nanosec_verdict(ns) if ns >= _NS else index, now)
+            return Estimates(published, r_z)
+        i, j = index
+        travel = np.asarray(position[:, i], dtype=float)
+        force = np.zeros(count) if j is None else np.asarray(effort[:, j], dtype=float)
+        stamps = sec * _NS + nanosec
+        off_range = nanosec >= _NS
+        clean = self.guard.clean(stamps, travel, force) & ~off_range
+        slow = np.flatnonzero(~clean)  # the samples that take the per-sample path
+        stamp_list = stamps.tolist()
+        k = 0
+        while k < count:
+            if off_range[k]:
+                self._refuse(_nanosec_verdict(int(nanosec[k])), now)
+            else:
+                out = self._estimate(stamp_list[k], float(travel[k]), float(force[k]), now)
+                if out is not None:
+                    published[k], r_z[k] = True, out
+            k += 1
+            if k < count and clean[k] and self.guard.last_ns == stamp_list[k - 1]:
+                after = int(np.searchsorted(slow, k))
+                stop = int(slow[after]) if after < slow.size else count
+                self._clean_run(travel, force, k, stop, published, r_z, now)
+                self.guard.accept_clean(stamp_list[stop - 1])
+                k = stop
+        return Estimates(published, r_z)
+
+    def _clean_run(self, travel: np.ndarray, force: np.ndarray, start: int, stop: int,
+                   published: np.ndarray, r_z: np.ndarray, now: float) -> None:
+        """Samples [start, stop) that the guard accepts without a fault: vectorised estimate and plausibility."""
+        self.health.accept(now, stop - start)
+        static = self.observer.static_reaction
+        bound = self.guard.limits.reaction_limit * static
+        while start < stop:
+            values, trusted = self.observer.update(travel[start:stop], force[start:stop])
+            with np.errstate(invalid="ignore"):
+                implausible = trusted & ~(np.abs(values - static) <= bound)
+            end = stop
+            bad = np.flatnonzero(implausible)
+            if bad.size:
+                end = start + int(bad[0])
+            good = trusted[:end - start]
+            published[start:end] = good
+            r_z[start:end][good] = values[:end - start][good]
+            self.health.published += int(good.sum())
+            if good.any() and self._level is not Level.OK:
+                self._attention = True
+            if end == stop:
+                return
+            self.observer.reset()
+            self._refuse(self.guard.check_estimate(float(values[end - start]), static), now)
+            start = end + 1
