@@ -9,11 +9,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from faulty_drive import EXPECTED_FAULTS, TRAVEL, write_faulty_drive
 from graph_helpers import rz
-from rz_bag.columns import read_columns
-from rz_bag.reader import open_bag
+from rz_bag.errors import BagReadError
+from rz_bag.reader import decode, open_bag
 from rz_bag.series import load_series
-from rz_bringup.analyze import analyze_bag
+from rz_bringup.analyze import analyze_bag, observer_output
+from rz_model.input_guard import InputLimits
+from rz_model.observer import EstimatorParams
+from rz_model.observer_pipeline import ObserverPipeline
+from rz_model.params import CornerParams
 
 
 @pytest.fixture(scope="module")
@@ -25,26 +30,62 @@ def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_offline_rerun_reproduces_the_live_observer(drive: Path) -> None:
-    """The same library code: the offline R_z equals what the live node published, stamp for stamp."""
+    """The analysis reads exactly what the live observer published: its R_z is in the bag, as the oracle."""
     result = analyze_bag(drive)
     fl = result["corners"]["fl"]
-    assert fl["samples"] == 5000 and fl["estimated"] > 4800
-    live, _ = load_series(drive, ["/fl/normal_reaction"])
-    cols = read_columns(open_bag(drive), ["/fl/suspension/travel"])
-    from rz_bringup.analyze import _settings  # noqa: PLC0415 - the same settings the analysis used
-    from rz_model.observer import NormalReactionObserver
-
-    scenario, estimator, _ = _settings(drive, None, None, None)
-    observer = NormalReactionObserver(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz)
-    travel = cols["/fl/suspension/travel"]
-    r_z, trusted = observer.update(travel.fields["position"], travel.fields["effort"])
-    recorded = live["/fl/normal_reaction"]
-    assert np.array_equal(travel.stamps_ns[trusted], recorded.stamps_ns)
-    assert np.allclose(r_z[trusted], recorded.values[:, 0], rtol=0, atol=1e-6 * 13751)
+    recorded = load_series(drive, ["/fl/normal_reaction"])[0]["/fl/normal_reaction"]
+    live = recorded.values[:, 0]
+    assert fl["samples"] == 5000 and fl["estimated"] == live.size > 4800
+    assert fl["input"]["published"] == live.size and fl["input"]["accepted"] == 5000
+    assert fl["input"]["restarts"] == 0 and not any(v for k, v in fl["input"].items() if k.startswith("refused"))
+    for key, value in (("mean_n", live.mean()), ("std_n", live.std()), ("min_n", live.min()), ("max_n", live.max()),
+                       ("p1_n", np.quantile(live, 0.01)), ("p99_n", np.quantile(live, 0.99))):
+        assert fl["r_z"][key] == pytest.approx(value, rel=1e-9, abs=1e-9 * 13751), key
+    stamps, r_z = observer_output(drive)  # what the analysis above was computed from
+    assert np.array_equal(stamps, recorded.stamps_ns)
+    assert np.allclose(r_z, live, rtol=1e-9, atol=0)
     assert fl["error"]["rms_percent"] < 4.0
     assert fl["excursions"]["bearing"]["count"] > 0  # active mode on class E crosses W_s
     assert fl["detection"]["bearing"]["recall"] > 0.5
     assert 1.5 < fl["dominant"][0]["frequency_hz"] < 3.0  # the held-still wheel hops near 2.1 Hz
+
+
+@pytest.fixture(scope="module")
+def faulty(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    bag = tmp_path_factory.mktemp("faulty") / "drive"
+    write_faulty_drive(bag)
+    return bag
+
+
+def test_faulty_travel_is_refused_as_live(faulty: Path) -> None:
+    """NaN, malformed and out-of-order input is refused (not read as 0), dropouts and rate changes restart."""
+    fl = analyze_bag(faulty)["corners"]["fl"]
+    counts = fl["input"]
+    assert all(counts[k] >= n for k, n in EXPECTED_FAULTS.items()), counts
+    assert counts["refused: non-finite value"] == 2  # the NaN travel and the NaN damper force
+    assert counts["accepted"] + sum(v for k, v in counts.items() if k.startswith("refused:")) == fl["samples"]
+    assert 0 < fl["estimated"] < counts["accepted"] and fl["error"]["rms_percent"] < 4.0
+
+
+def test_the_bulk_analysis_equals_the_pipeline_fed_one_message_at_a_time(faulty: Path) -> None:
+    """Oracle: every message decoded by rosbags and fed to a fresh pipeline one at a time, as the node does."""
+    stamps, r_z = observer_output(faulty)
+    pipeline = ObserverPipeline(CornerParams(), "active", EstimatorParams(), 1000.0, InputLimits(), "fl_suspension")
+    expected: dict[int, float] = {}
+    for message in open_bag(faulty).messages([TRAVEL]):
+        try:
+            msg = decode(message.type, message.data)
+        except BagReadError as err:
+            pipeline.malformed(str(err), 0.0)
+            continue
+        sec, nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
+        out = pipeline.sample(sec, nanosec, list(msg.name), msg.position.tolist(), msg.effort.tolist(), 0.0)
+        if out is not None:
+            expected[sec * 1_000_000_000 + nanosec] = out
+    assert stamps.tolist() == list(expected)
+    assert np.allclose(r_z, list(expected.values()), rtol=1e-9, atol=0)
+    fl = analyze_bag(faulty)["corners"]["fl"]
+    assert fl["input"] == pipeline.status(0.0)[2]
 
 
 def test_other_parameters_change_the_reading(drive: Path, tmp_path: Path) -> None:
