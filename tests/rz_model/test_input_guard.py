@@ -1,4 +1,8 @@
-"""The observer's input rules: each bad sample is named, dropouts restart, and output stays believable."""
+"""The observer's input rules: each bad sample is named, dropouts restart, and output stays believable.
+
+The rules are :mod:`rz_model.input_guard`'s; the property tests drive them through
+:class:`~rz_model.observer_pipeline.ObserverPipeline`, the object the node runs.
+"""
 
 from __future__ import annotations
 
@@ -10,8 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rz_model.alarms import Level
-from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, select_joint
+from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
 from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.observer_pipeline import ObserverPipeline
 from rz_model.params import CornerParams, SuspensionMode
 from rz_model.scenario import Scenario, drive
 
@@ -30,19 +35,19 @@ def _guard() -> TravelInputGuard:
      (["fr_suspension"], [0.01], Fault.WRONG_JOINT), (["a", "fl_suspension"], [0.01], Fault.NO_POSITION)],
 )
 def test_a_joint_state_without_our_joint_is_refused(names: list[str], position: list[float], fault: Fault) -> None:
-    verdict = select_joint(names, position, [], "fl_suspension")
+    verdict = joint_index(names, len(position), 0, "fl_suspension")
     assert isinstance(verdict, Verdict) and not verdict.use and verdict.fault is fault
 
 
 def test_the_joint_is_found_by_name_among_several() -> None:
-    assert select_joint(["fr_suspension", "fl_suspension"], [0.1, 0.02], [5.0, 7.0], "fl_suspension") == (0.02, 7.0)
-    assert select_joint(["fl_suspension"], [0.02], [], "fl_suspension") == (0.02, 0.0)  # passive: no F_sd
+    assert joint_index(["fr_suspension", "fl_suspension"], 2, 2, "fl_suspension") == (1, 1)
+    assert joint_index(["fl_suspension"], 1, 0, "fl_suspension") == (0, None)  # passive: no F_sd, read as 0 N
 
 
 def test_a_mode_that_needs_the_damper_force_refuses_a_sample_without_it() -> None:
-    verdict = select_joint(["fl_suspension"], [0.02], [], "fl_suspension", needs_force=True)
+    verdict = joint_index(["fl_suspension"], 1, 0, "fl_suspension", needs_force=True)
     assert isinstance(verdict, Verdict) and verdict.fault is Fault.NO_EFFORT and not verdict.use
-    assert select_joint(["fl_suspension"], [0.02], [3.0], "fl_suspension", needs_force=True) == (0.02, 3.0)
+    assert joint_index(["fl_suspension"], 1, 1, "fl_suspension", needs_force=True) == (0, 0)
 
 
 @pytest.mark.parametrize(
@@ -148,68 +153,101 @@ def test_health_goes_stale_warns_on_faults_and_recovers() -> None:
     assert health.values()["refused: non-finite value"] == 1 and health.restarts == 1
 
 
-def _observer() -> tuple[NormalReactionObserver, TravelInputGuard]:
-    observer = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
-    return observer, TravelInputGuard(InputLimits(), 1000.0)
+def _pipeline() -> ObserverPipeline:
+    return ObserverPipeline(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0, InputLimits(), JOINT)
 
 
+JOINT = "fl_suspension"
 _values = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
                     st.floats(-0.6, 0.6), st.sampled_from([0.0, 1e300, -1e-300, 0.49]))
-_samples = st.lists(st.tuples(st.integers(-5, 60), _values, _values), min_size=1, max_size=400)
+# A random sample is either an extra message between two sound ones, its stamp a number of 0.25 ms
+# steps from the last sound one (backwards, duplicate, off-grid, ahead), or it takes the place of
+# the next sound one after such a step (a dropout, a rate change, a jump back: the timeline moves).
+# Steps near the grid (up to 1.5 ms) are weighted up, so that most examples go on publishing after
+# their random samples begin and the bound is checked on estimates those samples reached.
+_samples = st.lists(st.tuples(st.booleans(), st.one_of(st.integers(-5, 6), st.integers(-5, 6), st.integers(-5, 60)),
+                              _values, _values), min_size=1, max_size=200)
+_PREFIX = 150  # sound samples before and after the random ones: more than the 135 the estimate needs to settle
 
 
-@settings(max_examples=200, deadline=None)
-@given(_samples)
-def test_whatever_arrives_only_sound_samples_reach_the_output(samples: list[tuple[int, float, float]]) -> None:
-    observer, guard = _observer()
-    stamp = 1000 * MS
-    r_zs = observer.static_reaction
-    published: list[int] = []
-    since_restart: list[tuple[float, float]] = []
-    for step_ms, travel, force in samples:
-        stamp += step_ms * MS // 4  # steps of 0.25 ms: backwards, duplicate, on-grid, off-grid and gaps
-        verdict = guard.check(stamp, travel, force)
-        if not verdict.use:
-            continue
-        if verdict.restart:
-            observer.reset()
-            since_restart = []
-        if verdict.fault is Fault.TIMELINE_RESET:
-            published = []  # a new timeline may start before the old one's last stamp
-        since_restart.append((travel, force))
-        r_z, trusted = observer.step(travel, force)
-        if not trusted:
-            continue
-        estimate = guard.check_estimate(r_z, r_zs)
-        if estimate.restart:
-            observer.reset()
-            since_restart = []
-            continue
-        published.append(stamp)
-        # What the node would publish: finite, bounded, and built only from sound samples.
-        assert math.isfinite(r_z) and abs(r_z - r_zs) <= 10.0 * r_zs
-        assert all(math.isfinite(l) and math.isfinite(f) and abs(l) <= 0.5 for l, f in since_restart)
-        assert len(since_restart) > observer.settle_samples
-    assert all(b > a for a, b in zip(published, published[1:]))  # within a timeline, stamps only move forward
+def _sound(k: int) -> tuple[float, float]:
+    return 0.001 * math.sin(k / 30), 50.0
+
+
+def test_whatever_arrives_only_sound_samples_reach_the_output() -> None:
+    """What the pipeline publishes is finite, bounded, and exactly a fresh estimate over sound samples since its restart."""
+    reached: list[bool] = []  # per example: whether an estimate that had taken random samples was published
+    shadow = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
+
+    @settings(max_examples=200, deadline=None)
+    @given(_samples)
+    def check(samples: list[tuple[bool, int, float, float]]) -> None:
+        pipeline = _pipeline()
+        r_zs = pipeline.observer.static_reaction
+        since = 0  # samples the estimate has taken since its last restart ...
+        sound = True  # ... whether all of them were sound ...
+        random = False  # ... and whether any came from the random ones
+        expected: tuple[float, bool] | None = None  # a fresh estimate over exactly those samples
+        published: list[int] = []
+        reached.append(False)
+        for stamp, travel, force, is_random in _stream(samples):
+            before = (pipeline.health.accepted, pipeline.health.counts[Fault.TIMELINE_RESET])
+            r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
+            if pipeline.health.accepted > before[0]:  # the sample was used
+                if pipeline.observer.samples_since_reset == 1:  # ... right after a restart
+                    shadow.reset()
+                    since, sound, random = 0, True, False
+                since += 1
+                sound = sound and math.isfinite(travel) and math.isfinite(force) and abs(travel) <= 0.5
+                random = random or is_random
+                expected = shadow.step(travel, force)
+            if pipeline.health.counts[Fault.TIMELINE_RESET] > before[1]:
+                published = []  # a new timeline may start before the old one's last stamp
+            if r_z is None:
+                continue
+            published.append(stamp)
+            reached[-1] = reached[-1] or random
+            # What the node would publish: finite, bounded, and built only from sound samples since the restart.
+            assert math.isfinite(r_z) and abs(r_z - r_zs) <= 10.0 * r_zs
+            assert since > pipeline.observer.settle_samples and sound
+            assert expected == (r_z, True)  # nothing from before the restart
+        assert all(b > a for a, b in zip(published, published[1:]))  # within a timeline, stamps only move forward
+
+    check()
+    assert sum(reached) >= len(reached) // 4, f"only {sum(reached)} of {len(reached)} examples"
+
+
+def _stream(samples: list[tuple[bool, int, float, float]]) -> list[tuple[int, float, float, bool]]:
+    """(stamp, L, F_sd, random) of an example: sound samples to settle, the random ones among sound ones, sound ones."""
+    stream = [(1000 * MS + k * MS, *_sound(k), False) for k in range(_PREFIX)]
+    grid = 1000 * MS + _PREFIX * MS  # the next sound sample's stamp
+    for extra, quarters, travel, force in samples:
+        if not extra:
+            grid += (quarters - 4) * MS // 4
+        stream.append((grid - MS + quarters * MS // 4 if extra else grid, travel, force, True))
+        if extra:
+            stream.append((grid, *_sound(len(stream)), False))
+        grid += MS
+    stream += [(grid + k * MS, *_sound(len(stream) + k), False) for k in range(_PREFIX)]
+    return stream
 
 
 def test_the_estimate_after_a_dropout_restarts_clean() -> None:
     scenario = Scenario(suspension=dataclasses.replace(Scenario().suspension, mode=SuspensionMode.ACTIVE))
     run = drive(scenario, 3.0).trajectory
     travel, force = run.travel, run.damper_force
-    observer, guard = _observer()
+    pipeline = _pipeline()
     after_gap = []
     for k in range(travel.size):
         if 1000 <= k < 1300:  # a 0.3 s dropout
             continue
-        verdict = guard.check((1000 + k) * MS, float(travel[k]), float(force[k]))
-        if verdict.restart:
-            assert k == 1300 and verdict.fault is Fault.GAP
-            observer.reset()
-        r_z, trusted = observer.step(float(travel[k]), float(force[k]))
+        stamp = (1000 + k) * MS
+        r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(travel[k])],
+                              [float(force[k])], 0.0)
         if k >= 1300:
-            after_gap.append((r_z, trusted))
-    fresh, _ = _observer()
+            after_gap.append(r_z)
+    assert pipeline.health.counts == {Fault.GAP: 1} and pipeline.health.restarts == 1
+    fresh = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
     expected = [fresh.step(float(travel[k]), float(force[k])) for k in range(1300, travel.size)]
-    assert after_gap == expected  # nothing of the state before the gap survives
-    assert [t for _, t in after_gap].count(False) == fresh.settle_samples  # it settles again before it is trusted
+    assert after_gap == [r if trusted else None for r, trusted in expected]  # nothing of before the gap survives
+    assert after_gap.count(None) == fresh.settle_samples  # it settles again before it is published

@@ -43,7 +43,7 @@ import numpy as np
 from rz_model.alarms import Level
 from rz_model.params import _num, _Validated
 
-__all__ = ["Fault", "InputHealth", "InputLimits", "TravelInputGuard", "Verdict", "joint_index", "select_joint"]
+__all__ = ["Fault", "InputHealth", "InputLimits", "TravelInputGuard", "Verdict", "joint_index"]
 
 
 class Fault(Enum):
@@ -137,16 +137,6 @@ def joint_index(names: Sequence[str], positions: int, efforts: int, joint: str,
         return Verdict(False, False, Fault.NO_EFFORT,
                        f"JointState has {efforts} efforts for {len(names)} names; the applied F_sd is needed")
     return i, None
-
-
-def select_joint(names: Sequence[str], position: Sequence[float], effort: Sequence[float],
-                 joint: str, needs_force: bool = False) -> tuple[float, float] | Verdict:
-    """The (travel, damper force) of ``joint`` in a JointState's arrays, or the refusing verdict (see :func:`joint_index`)."""
-    index = joint_index(names, len(position), len(effort), joint, needs_force)
-    if isinstance(index, Verdict):
-        return index
-    i, j = index
-    return position[i], (0.0 if j is None else effort[j])
 
 
 class TravelInputGuard:

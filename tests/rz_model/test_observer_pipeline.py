@@ -1,0 +1,164 @@
+"""The observer's pipeline: a bulk run equals feeding the samples one at a time, faults and all; status and reconfiguration."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from rz_model.alarms import Level
+from rz_model.input_guard import Fault, InputLimits
+from rz_model.observer import EstimatorParams
+from rz_model.observer_pipeline import Estimates, ObserverPipeline, grid_stamps
+from rz_model.params import CornerParams, SuspensionMode
+from rz_model.scenario import Scenario, drive
+from rz_model.sensor import SensorParams, TravelSensor
+
+MS = 1_000_000
+JOINT = "fl_suspension"
+_RUN = drive(Scenario(suspension=dataclasses.replace(Scenario().suspension, mode=SuspensionMode.ACTIVE)), 3.0).trajectory
+TRAVEL = TravelSensor(SensorParams(noise_std=5e-5, seed=3)).measure(_RUN.travel)
+FORCE = _RUN.damper_force
+
+
+def _pipeline(mode: str = "active", estimator: str = "kalman") -> ObserverPipeline:
+    return ObserverPipeline(CornerParams(), mode, EstimatorParams(name=estimator), 1000.0, InputLimits(), JOINT)
+
+
+# One event of a stream: (kind, size). Clean stretches dominate, so the fast path carries most samples.
+_events = st.lists(st.one_of(
+    st.tuples(st.just("clean"), st.integers(1, 400)),
+    st.tuples(st.sampled_from(["nan_travel", "nan_force", "inf_force", "out_of_range", "spike", "jitter",
+                               "duplicate", "nanosec", "early"]), st.just(1)),
+    st.tuples(st.sampled_from(["gap", "slow", "fast", "backwards", "clock_restart"]), st.integers(1, 40)),
+), min_size=1, max_size=25)
+
+
+def _stream(events: list[tuple[str, int]]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(sec, nanosec, travel, force) of the messages the events describe, on a 1 kHz grid from 1000 s."""
+    sec, nanosec, travel, force = [], [], [], []
+    stamp, k = 1000 * 1000 * MS, 0
+
+    def emit(at: int, l: float | None = None, f: float | None = None, ns_over: bool = False) -> None:
+        nonlocal k
+        s, n = divmod(at, 1_000_000_000)
+        sec.append(s)
+        nanosec.append(n + 1_000_000_000 if ns_over else n)
+        travel.append(float(TRAVEL[k % TRAVEL.size]) if l is None else l)
+        force.append(float(FORCE[k % FORCE.size]) if f is None else f)
+        k += 1
+
+    for kind, size in events:
+        step = {"slow": 2 * MS, "fast": MS // 2}.get(kind, MS)
+        if kind in ("clean", "slow", "fast"):
+            for _ in range(size):
+                stamp += step
+                emit(stamp)
+        elif kind == "gap":
+            stamp += (size + 1) * MS
+            emit(stamp)
+        elif kind in ("backwards", "clock_restart"):
+            back = size * MS if kind == "backwards" else 500_000 * MS
+            for j in range(12 if kind == "clock_restart" else 1):
+                emit(stamp - back + j * MS)
+        elif kind == "duplicate":
+            emit(stamp)
+        elif kind == "jitter":
+            stamp += MS
+            emit(stamp + 300_000)
+        elif kind == "early":
+            emit(stamp + 400_000)
+        else:
+            stamp += MS
+            emit(stamp, l={"nan_travel": math.nan, "out_of_range": 0.7, "spike": 0.45}.get(kind),
+                 f={"nan_force": math.nan, "inf_force": math.inf}.get(kind), ns_over=kind == "nanosec")
+    return (np.array(sec, dtype=np.int64), np.array(nanosec, dtype=np.int64), np.array(travel), np.array(force))
+
+
+def _one_at_a_time(pipeline: ObserverPipeline, sec: np.ndarray, nanosec: np.ndarray, travel: np.ndarray,
+                   force: np.ndarray | None) -> Estimates:
+    published, values = [], []
+    for i in range(sec.size):
+        effort = [] if force is None else [float(force[i])]
+        out = pipeline.sample(int(sec[i]), int(nanosec[i]), [JOINT], [float(travel[i])], effort, 0.0)
+        published.append(out is not None)
+        values.append(math.nan if out is None else out)
+    return Estimates(np.array(published, dtype=bool), np.array(values))
+
+
+@settings(max_examples=80, deadline=None)
+@given(_events, st.lists(st.integers(0, 4000), max_size=6), st.sampled_from(["active", "passive"]),
+       st.sampled_from(["kalman", "kalman_kinematic", "super_twisting"]))
+def test_a_bulk_run_equals_the_samples_fed_one_at_a_time(events: list[tuple[str, int]], cuts: list[int], mode: str,
+                                                        estimator: str) -> None:
+    sec, nanosec, travel, force = _stream(events)
+    effort = force[:, None] if mode == "active" else np.zeros((sec.size, 0))  # passive: no F_sd sent
+    live = _pipeline(mode, estimator)
+    expected = _one_at_a_time(live, sec, nanosec, travel, force if mode == "active" else None)
+    bulk = _pipeline(mode, estimator)
+    edges = sorted({0, sec.size, *[c for c in cuts if c < sec.size]})  # blocks of any length, as a bag may split
+    got = Estimates.concatenate([bulk.run_block(sec[a:b], nanosec[a:b], (JOINT,), travel[a:b, None], effort[a:b])
+                                 for a, b in zip(edges, edges[1:])])
+    assert np.array_equal(got.published, expected.published)
+    assert np.allclose(got.r_z[got.published], expected.r_z[expected.published], rtol=1e-9, atol=0)
+    assert bulk.status(0.0) == live.status(0.0)  # every count, the off-grid stamps and the message
+    assert bulk.guard.last_ns == live.guard.last_ns and bulk.settling == live.settling
+
+
+def test_a_long_clean_drive_takes_the_fast_path_and_settles_once() -> None:
+    pipeline = _pipeline()
+    out = pipeline.run(grid_stamps(TRAVEL.size, 1000.0), TRAVEL, FORCE)
+    settle = pipeline.observer.settle_samples
+    assert not out.published[:settle].any() and out.published[settle:].all()
+    assert np.isnan(out.r_z[:settle]).all() and np.isfinite(out.r_z[settle:]).all()
+    values = pipeline.status(0.0)[2]
+    assert values["accepted"] == TRAVEL.size and values["published"] == TRAVEL.size - settle
+    assert values["restarts"] == 0
+
+
+@pytest.mark.parametrize(("names", "effort", "fault"), [(("fr_suspension",), 1, Fault.WRONG_JOINT),
+                                                        ((), 1, Fault.NO_JOINT_NAME), ((JOINT,), 0, Fault.NO_EFFORT)])
+def test_a_block_without_our_joint_is_refused_whole(names: tuple[str, ...], effort: int, fault: Fault) -> None:
+    pipeline = _pipeline()
+    sec = np.full(5, 1000)
+    nanosec = np.array([1, 2, 1_000_000_000, 4, 5])  # one stamp with nanosec 1e9
+    out = pipeline.run_block(sec, nanosec, names, np.zeros((5, 1)), np.zeros((5, effort)))
+    assert not out.published.any()
+    assert pipeline.health.counts[fault] == 4 and pipeline.health.counts[Fault.MALFORMED] == 1
+
+
+def test_the_status_is_due_on_a_change_at_most_every_50_ms() -> None:
+    pipeline = _pipeline()
+    assert not pipeline.status_due(0.0, poll=True)  # still STALE, no fault: nothing new
+    pipeline.malformed("garbage", 1.0)
+    assert pipeline.status_due(1.0)  # a fault changes the kind of fault: due at once
+    assert pipeline.status(1.0)[:2] == (Level.ERROR, "all travel input refused: malformed message: garbage")
+    pipeline.sample(1, 0, ["fr_suspension"], [0.0], [0.0], 1.01)
+    assert not pipeline.status_due(1.01)  # another kind of fault, 10 ms later: held back ...
+    assert pipeline.status_due(1.06, poll=True)  # ... until the periodic check after 50 ms
+    assert not pipeline.status_due(1.2)  # nothing happened since
+
+
+def test_the_first_status_is_due_after_the_first_sample() -> None:
+    pipeline = _pipeline()
+    assert pipeline.sample(1000, 0, [JOINT], [0.0], [0.0], 0.0) is None
+    assert not pipeline.status_due(0.0)  # accepted and settling: no fault, nothing to look at
+    assert pipeline.status_due(0.0, poll=True) and pipeline.status(0.0)[:2] == (
+        Level.OK, "estimate settling after a restart")
+
+
+def test_a_reconfiguration_keeps_the_record_and_the_stamp_checks() -> None:
+    old = _pipeline()
+    old.run(grid_stamps(300, 1000.0), TRAVEL[:300], FORCE[:300])
+    new = _pipeline(estimator="finite_difference")
+    new.continue_from(old)
+    assert new.health.accepted == 300 and new.settling  # the record goes on; the estimate restarts
+    assert new.sample(1, 0, [JOINT], [0.0], [0.0], 0.0) is None
+    assert new.health.counts[Fault.BACKWARDS_STAMP] == 1  # the stamp before the last is still refused
+    faster = ObserverPipeline(CornerParams(), "active", EstimatorParams(), 2000.0, InputLimits(), JOINT)
+    faster.continue_from(old)
+    assert faster.guard.last_ns is None  # another rate: the stamp grid starts afresh
