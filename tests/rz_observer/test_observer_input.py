@@ -14,15 +14,17 @@ import pytest
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
 from graph_helpers import ros_env
-from rz_model.input_guard import InputLimits, TravelInputGuard
-from rz_model.params import SuspensionMode
+from rz_model.input_guard import InputLimits
+from rz_model.observer import EstimatorParams
+from rz_model.observer_pipeline import ObserverPipeline
+from rz_model.params import CornerParams, SuspensionMode
 from rz_model.terrain import TerrainParams
 from rz_model.scenario import Scenario, drive
 from rz_model.sensor import SensorParams, TravelSensor
@@ -157,10 +159,22 @@ def _script(travel: np.ndarray, force: np.ndarray) -> tuple[list[object], list[t
     return messages, carried
 
 
-def _expected_use(carried: list[tuple[int, float, float] | None]) -> list[bool]:
-    """Which messages the library's own guard would use."""
-    guard = TravelInputGuard(InputLimits(), 1000.0)
-    return [c is not None and guard.check(*c).use for c in carried]
+def _expected(carried: list[tuple[int, float, float] | None]) -> tuple[list[bool], dict[int, float]]:
+    """Which messages the library's pipeline uses, and what it publishes (stamp: R_z).
+
+    The messages without our joint's entry are refused before the stamp checks, so they are left out.
+    """
+    pipeline = ObserverPipeline(CornerParams(), "active", EstimatorParams(), 1000.0, InputLimits(), JOINT)
+    used, published = [], {}
+    for c in carried:
+        before = pipeline.health.accepted
+        if c is not None:
+            stamp, travel, force = c
+            r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
+            if r_z is not None:
+                published[stamp] = r_z
+        used.append(pipeline.health.accepted > before)
+    return used, published
 
 
 def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -> None:
@@ -177,8 +191,11 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     values = np.array([v for _, v in link.outputs])
     assert np.isfinite(values).all()
     assert (np.diff(stamps) > 0).all()  # no duplicated or backwards sample went out
-    used = {c[0] for c, u in zip(carried, _expected_use(carried)) if u}
+    use, expected = _expected(carried)
+    used = {c[0] for c, u in zip(carried, use) if u}
     assert set(stamps.tolist()) <= used  # nothing is published for a refused sample
+    assert stamps.tolist() == list(expected)  # exactly what the library's pipeline publishes
+    assert np.allclose(values, list(expected.values()), rtol=1e-9, atol=0)
     k = (stamps - T0_NS) // MS
     truth = run.normal_reaction[k]
     error = np.abs(values - truth) / 13750.677
@@ -224,22 +241,60 @@ _joint_states = st.builds(
     st.lists(st.sampled_from([JOINT, "fr_suspension", "", "fl_suspension\u00e9"]), max_size=3),
     st.lists(_floats, max_size=3), st.lists(_floats, max_size=2))
 _garbage = st.binary(max_size=120).map(lambda b: b"\x00\x01\x00\x00" + b)
-_streams = st.lists(st.one_of(_joint_states, _garbage,
-                              st.builds(_sample, st.integers(-5, 3000), _floats, _floats)), min_size=1, max_size=30)
+# A random message: one of ours with its stamp some 0.25 ms steps from the last sound sample
+# (backwards, duplicate, off-grid, a dropout ahead) and random values, or any JointState, or garbage.
+_near = st.tuples(st.one_of(st.integers(-5, 6), st.integers(-5, 60)), _floats, _floats)
+_streams = st.lists(st.one_of(_near, _near, _joint_states, _garbage), min_size=1, max_size=30)
+FUZZ_T0_NS = 3_000 * 1_000_000_000  # after the fuzzed JointStates' own stamps (up to 2000 s), mostly
+FUZZ_PREFIX = 200  # sound samples that settle the estimate (after a resync, if the last example left one)
 
 
 shared_link = pytest.fixture(_running_link, scope="module", name="shared_link")
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(_streams)
-def test_random_malformed_joint_states_give_no_output_or_a_bounded_one(shared_link: ObserverLink,
-                                                                      stream: list[object]) -> None:
-    shared_link.send(stream, rate_hz=2000.0)
-    shared_link.spin_until(lambda: False, 0.02)
+def test_random_malformed_joint_states_give_no_output_or_a_bounded_one(shared_link: ObserverLink) -> None:
+    """Each example settles the estimate, then sends random messages each followed by a sound sample.
+
+    Every output must be finite and within 10 R_z,s; and the check must see estimates that the
+    random messages could have reached: outputs for the sound samples among them.
+    """
+    cursor = FUZZ_T0_NS
+    among: list[set[int]] = []  # per example: the stamps of the sound samples among its random messages
+
+    @settings(max_examples=40, deadline=None)
+    @given(_streams)
+    def check(stream: list[object]) -> None:
+        nonlocal cursor
+        messages: list[object] = []
+        for _ in range(FUZZ_PREFIX):
+            cursor += MS
+            messages.append(_stamped(cursor, 0.0, 0.0))
+        among.append(set())
+        for item in stream:
+            if isinstance(item, tuple):
+                quarters, travel, force = item
+                item = _stamped(cursor + quarters * MS // 4, travel, force)
+            messages.append(item)
+            cursor += MS
+            messages.append(_stamped(cursor, 0.0, 0.0))
+            among[-1].add(cursor)
+        cursor += 100 * MS
+        shared_link.send(messages, rate_hz=5000.0)
+        assert shared_link.process.poll() is None, "the observer died"
+
+    check()
+    shared_link.spin_until(lambda: False, 0.5)
     assert shared_link.process.poll() is None, "the observer died"
     for _, value in shared_link.outputs:
         assert math.isfinite(value) and abs(value - 13750.677) <= 10.0 * 13750.677
+    published = {stamp for stamp, _ in shared_link.outputs}
+    reached = sum(1 for stamps in among if stamps & published)
+    assert reached >= len(among) // 4, f"only {reached} of {len(among)} examples published among their random messages"
+
+
+def _stamped(stamp_ns: int, travel: float, force: float) -> bytes:
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return encode_joint_state(sec, nanosec, b"", JOINT.encode(), travel, force)
 
 
 def test_after_the_fuzzing_good_input_is_estimated_again(shared_link: ObserverLink) -> None:
