@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import numpy as np
 
-from rz_bag.columns import read_columns
+from rz_bag.columns import JointStates, read_columns, read_joint_states
+from rz_bag.errors import BagReadError
 from rz_bag.metadata import TopicInfo
 from rz_bag.reader import decode, open_bag
 from rz_bag.writer import BagWriter
@@ -55,3 +57,59 @@ def test_messages_of_varying_layout_fall_back_to_one_by_one(tmp_path: Path) -> N
     assert cols.fields["position"].tolist() == [0.0, 1.0, 2.0]
     assert cols.fields["effort"].tolist() == [0.0, 2.0, 4.0]
     assert cols.stamps_ns.tolist() == [0, 1_000_000_000, 2_000_000_000]
+
+
+def _as_generic(block: JointStates) -> list[tuple[int, int, list[str], list[float], list[float]]]:
+    return [(int(block.sec[i]), int(block.nanosec[i]), list(block.names), block.position[i].tolist(),
+             block.effort[i].tolist()) for i in range(block.sec.size)]
+
+
+def _written(bag: Path, datas: list[bytes]) -> None:
+    with BagWriter(bag) as writer:
+        topic = writer.add_topic(TopicInfo("/fl/suspension/travel", "sensor_msgs/msg/JointState"))
+        for k, data in enumerate(datas):
+            writer.write(topic, k, data)
+
+
+def _rosbags(bag: Path) -> list[tuple[int, int, list[str], list[float], list[float]] | None]:
+    out = []
+    for msg in open_bag(bag).messages(["/fl/suspension/travel"]):
+        try:
+            g = decode(msg.type, msg.data)
+        except BagReadError:
+            out.append(None)
+            continue
+        out.append((g.header.stamp.sec, g.header.stamp.nanosec, list(g.name), g.position.tolist(), g.effort.tolist()))
+    return out
+
+
+def test_joint_states_of_the_graph_come_back_as_one_block_equal_to_the_generic_decoder(tmp_path: Path) -> None:
+    bag = tmp_path / "uniform"
+    rng = np.random.default_rng(1)
+    for effort in (True, False):  # active and passive corners (no F_sd)
+        _written(bag, [encode_joint_state(1000 + k // 1000, (k % 1000) * 1_000_000, b"", b"fl_suspension",
+                                          float(rng.normal()), float(rng.normal()) if effort else None)
+                       for k in range(2500)])
+        blocks = read_joint_states(open_bag(bag), "/fl/suspension/travel")
+        assert len(blocks) == 1 and blocks[0].effort.shape == (2500, 1 if effort else 0)
+        assert _as_generic(blocks[0]) == _rosbags(bag)
+        shutil.rmtree(bag)
+
+
+def test_joint_states_of_mixed_layout_keep_every_message_in_order(tmp_path: Path) -> None:
+    """Names, lengths and stamps as sent, so an observer can judge each one; what does not decode is kept in place."""
+    bag = tmp_path / "mixed"
+    datas = [encode_joint_state(5, k, b"", b"fl_suspension", 0.1 * k, 1.0) for k in range(3)]
+    datas += [encode_joint_state(6, 0, b"", b"fl_suspension", 0.5, None), b"\x00\x01\x00\x00garbage",
+              encode_joint_state(6, 1_000_000_000, b"", b"fr_suspension", float("nan"), 2.0)]
+    datas += [encode_joint_state(7, k, b"", b"fl_suspension", 0.2 * k, 3.0) for k in range(2)]
+    _written(bag, datas)
+    parts = read_joint_states(open_bag(bag), "/fl/suspension/travel")
+    assert [type(p).__name__ for p in parts] == ["JointStates", "JointStates", "Undecodable", "JointStates",
+                                                 "JointStates"]
+    assert "not a little-endian CDR message" in parts[2].reason
+    flat = [row for p in parts for row in (_as_generic(p) if isinstance(p, JointStates) else [None])]
+    generic = _rosbags(bag)
+    assert len(flat) == len(generic) == len(datas)
+    for mine, theirs in zip(flat, generic):  # NaN == NaN as the same bits
+        assert (mine is None) == (theirs is None) and repr(mine) == repr(theirs)
