@@ -15,14 +15,19 @@ chunk that fails (or does not decompress) is skipped and reported as a
 
 A JointState may carry several joints: ``joints`` names the entry per topic
 (rz analyze ``--joint``); without a name the message must carry exactly one.
+
+:func:`read_joint_states` keeps what an observer needs to judge each travel message as the
+live node does: the names and the array lengths of every message (in blocks of consecutive
+messages that share them) and the messages that are not a JointState at all.
 """
 
 from __future__ import annotations
 
 import struct
 from collections import defaultdict
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
@@ -30,6 +35,7 @@ from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents, DamagedChunk, damaged_chunk
 from rz_bag.storage import DAMAGE, BoundedFile, checked_summary, read_chunk, verified
 from rz_cdr.codec import (
+    CdrError,
     decode_joint_state,
     decode_vector3_stamped,
     decode_wrench_z,
@@ -38,10 +44,10 @@ from rz_cdr.codec import (
 )
 
 if TYPE_CHECKING:
-    from collections.abc import Iterable, Mapping
+    from collections.abc import Mapping
     from pathlib import Path
 
-__all__ = ["Columns", "read_columns"]
+__all__ = ["Columns", "JointStates", "Undecodable", "read_columns", "read_joint_states"]
 
 _JOINT_STATE = "sensor_msgs/msg/JointState"
 _WRENCH = "geometry_msgs/msg/WrenchStamped"
@@ -291,3 +297,119 @@ def read_columns(contents: BagContents, topics: Iterable[str], *, joints: Mappin
             raise BagReadError(f"cannot decode {topic} [{types[topic]}] in {contents.directory}: {err}") from err
         out[topic] = Columns(topic, types[topic], *decoded)
     return out
+
+
+class JointStates(NamedTuple):
+    """Consecutive JointState messages of one topic that share their names and array lengths."""
+
+    sec: np.ndarray  # int64, shape (N,)
+    nanosec: np.ndarray  # int64, shape (N,)
+    names: tuple[str, ...]
+    position: np.ndarray  # shape (N, P)
+    effort: np.ndarray  # shape (N, E)
+
+
+class Undecodable(NamedTuple):
+    """A message of a JointState topic that does not decode as one."""
+
+    reason: str
+
+
+def _uniform_joint_states(matrix: np.ndarray) -> JointStates | None:
+    """All rows as one block, if every byte but the stamp, the position and the effort is the same; else None."""
+    first = bytes(matrix[0])
+    try:
+        layout = joint_state_layout(first)
+    except CdrError:
+        return None
+    n_position, _, n_effort = layout.counts
+    if n_position != 1 or n_effort > 1:
+        return None
+    length, pos = layout.length, layout.position
+    eff = layout.effort if n_effort else None
+    end = eff if eff is not None else length
+    for a, b in ((0, 4), (12, pos), (pos + 8, end), (end + 8 if eff is not None else end, length)):
+        if not (matrix[:, a:b] == matrix[0, a:b]).all():
+            return None
+    count = matrix.shape[0]
+    sec = matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
+    nanosec = matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
+    return JointStates(sec, nanosec, layout.names, _doubles(matrix, pos)[:, None],
+                       _doubles(matrix, eff)[:, None] if eff is not None else np.zeros((count, 0)))
+
+
+def _one_block(rows: list[tuple[int, int, list[float], list[float]]], names: tuple[str, ...]) -> JointStates:
+    sec, nanosec, position, effort = zip(*rows, strict=True)
+    count = len(rows)
+    return JointStates(np.array(sec, dtype=np.int64), np.array(nanosec, dtype=np.int64), names,
+                       np.array(position, dtype=float).reshape(count, len(position[0])),
+                       np.array(effort, dtype=float).reshape(count, len(effort[0])))
+
+
+def _grouped(datas: list[bytes]) -> list[JointStates | Undecodable]:
+    """Message by message: runs of equal names and lengths become blocks; what does not decode is named."""
+    out: list[JointStates | Undecodable] = []
+    rows: list[tuple[int, int, list[float], list[float]]] = []
+    key: tuple[tuple[str, ...], int, int] | None = None
+    for data in datas:
+        try:
+            sec, nanosec, names, position, _, effort = decode_joint_state(data)
+        except CdrError as err:
+            if rows:
+                out.append(_one_block(rows, key[0]))  # type: ignore[index]
+            rows, key = [], None
+            out.append(Undecodable(str(err)))
+            continue
+        this = (tuple(names), len(position), len(effort))
+        if this != key and rows:
+            out.append(_one_block(rows, key[0]))  # type: ignore[index]
+            rows = []
+        key = this
+        rows.append((sec, nanosec, position, effort))
+    if rows:
+        out.append(_one_block(rows, key[0]))  # type: ignore[index]
+    return out
+
+
+def read_joint_states(contents: BagContents, topic: str, *, damaged: list[DamagedChunk] | None = None
+                      ) -> list[JointStates | Undecodable]:
+    """Every message of a JointState topic, in order, as an observer judges them.
+
+    The graph's topics (one joint, the same names and lengths throughout) come back as one
+    block, gathered in bulk as :func:`read_columns` does; any other topic is decoded message
+    by message.  A message that does not decode is an :class:`Undecodable` in its place,
+    not an error: the live observer refuses such a message and goes on, and so does analysis.
+
+    Args:
+        contents: The opened bag.
+        topic: The JointState topic.
+        damaged: If given, damaged chunks are listed here and skipped; else the first one raises.
+
+    Raises:
+        BagReadError: The bag itself cannot be read.
+    """
+    wanted = frozenset([topic])
+    if not contents.truncations and not contents.sequential and not contents.general:
+        found: list[DamagedChunk] = []
+        parts = _all_chunk_columns(contents, wanted, found)
+        if parts is not None and found and damaged is None:
+            first = found[0]
+            raise BagReadError(f"damaged chunk at byte {first.offset} of {first.file}: {first.reason}; "
+                               "`rz analyze` skips it and says so")
+        if parts is not None:
+            type_name, blocks = parts.get(topic, (_JOINT_STATE, []))
+            uniform = None
+            if type_name == _JOINT_STATE and blocks:
+                uniform = _uniform_joint_states(np.concatenate(blocks) if len(blocks) > 1 else blocks[0])
+            if uniform is not None or type_name != _JOINT_STATE or not blocks:
+                if damaged is not None:
+                    damaged.extend(found)
+                return [uniform] if uniform is not None else []
+    datas = [data for _, type_name, data in _raw_messages(contents, wanted, damaged) if type_name == _JOINT_STATE]
+    if not datas:
+        return []
+    if all(len(d) == len(datas[0]) for d in datas):
+        uniform = _uniform_joint_states(np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), -1))
+        if uniform is not None:
+            return [uniform]
+    return _grouped(datas)

@@ -1,8 +1,11 @@
 """``rz analyze``: rerun the observer and the monitor over a recorded drive, offline, with any parameters.
 
-The same library code as the live nodes (:class:`~rz_model.observer.NormalReactionObserver`,
-:class:`~rz_model.monitor.MarginMonitor`) runs over whole arrays, so a bag can be
-re-read as if it had been driven on another soil or with another estimator.
+The live nodes' own pipelines run over the bag: :class:`~rz_model.observer_pipeline.ObserverPipeline`
+takes every travel message as the observer node does (the same input checks, restarts and
+plausibility check, so a NaN, a dropout or a malformed message is refused or restarts the
+estimate exactly as live) and :class:`~rz_model.monitor_pipeline.MonitorPipeline` reads its
+output against the boundaries.  A bag can so be re-read as if it had been driven on another
+soil or with another estimator.
 
 Any rosbag2 bag can be read (:mod:`rz_bag.reader`: MCAP or sqlite3), and its topics need not
 carry the graph's names: a :class:`~rz_bringup.topic_selection.TopicSelection` says which topic
@@ -24,25 +27,23 @@ from typing import Any
 
 import numpy as np
 
-from rz_bag.columns import Columns, read_columns
+from rz_bag.columns import Columns, Undecodable, read_columns, read_joint_states
 from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents, DamagedChunk, open_bag
 from rz_bag.scenario import bag_scenario
 from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_topics
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
-from rz_model.boundaries import BoundaryTable
 from rz_model.config import build_group, load_parameters, parse_parameters, scenario_from_parameters
 from rz_model.coupling import static_normal_reaction
 from rz_model.input_guard import InputLimits
 from rz_model.metrics import detection_quality, excursions
-from rz_model.monitor import MarginMonitor
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.scenario import Scenario, static_peak_friction
+from rz_model.monitor_pipeline import MonitorPipeline
+from rz_model.observer import EstimatorParams
+from rz_model.observer_pipeline import Estimates, ObserverPipeline
+from rz_model.scenario import Scenario
 from rz_model.spectrum import dominant_peaks
 
-__all__ = ["analysis_settings", "analyze_bag", "corners_in", "print_summary", "write_json"]
-
-_MAX_GAP = InputLimits().max_gap  # sample intervals, as the live observer's default
+__all__ = ["analysis_settings", "analyze_bag", "corners_in", "observer_output", "print_summary", "write_json"]
 
 
 def corners_in(topics: list[str]) -> list[str]:
@@ -50,9 +51,9 @@ def corners_in(topics: list[str]) -> list[str]:
     return sorted(t.split("/")[1] for t in topics if t.endswith("/suspension/travel"))
 
 
-def analysis_settings(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
-                      assume_defaults: bool = False) -> tuple[Scenario, EstimatorParams, AlarmParams, str]:
-    """The scenario, estimator and alarm settings ``rz analyze`` reruns a bag with, and where they came from.
+def analysis_values(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
+                    assume_defaults: bool = False) -> tuple[dict[str, Any], str]:
+    """The parameter values ``rz analyze`` reruns a bag with, and where they came from.
 
     The bag's scenario (``params.yaml`` in the directory, else the copy in the MCAP), then
     ``params`` over it; ``soil`` replaces the soil whole (its other ``soil.*`` values are
@@ -84,59 +85,88 @@ def analysis_settings(contents: BagContents, params: Path | None, soil: str | No
             del values[key]  # the new soil comes whole
     if estimator:
         values["estimator.name"] = estimator
+    return values, source
+
+
+def analysis_settings(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
+                      assume_defaults: bool = False) -> tuple[Scenario, EstimatorParams, AlarmParams, str]:
+    """The scenario, estimator and alarm settings of :func:`analysis_values`, and where they came from."""
+    values, source = analysis_values(contents, params, soil, estimator, assume_defaults)
     return (scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values),
             build_group(AlarmParams, "alarm", values), source)
 
 
-def _segments(stamps_ns: np.ndarray, dt_ns: float) -> list[slice]:
-    """Runs of consecutive samples; a stamp step above the live observer's max_gap starts a new one."""
-    breaks = np.flatnonzero(np.diff(stamps_ns) > _MAX_GAP * dt_ns) + 1
-    edges = [0, *breaks.tolist(), stamps_ns.size]
-    return [slice(a, b) for a, b in zip(edges, edges[1:]) if b > a]
+def _observe(contents: BagContents, travel: str, joint: str, values: dict[str, Any], scenario: Scenario,
+             estimator: EstimatorParams, damaged: list[DamagedChunk] | None = None
+             ) -> tuple[np.ndarray, Estimates, dict[str, int]]:
+    """Every message of the ``travel`` topic through the observer's pipeline, as the live node takes them.
+
+    Returns:
+        (each message's stamp [ns], -1 for one that does not decode; what was published for
+        each; the input's counts, as the node's status lists them).
+    """
+    pipeline = ObserverPipeline(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz,
+                                build_group(InputLimits, "input", values), joint)
+    stamps: list[np.ndarray] = []
+    parts: list[Estimates] = []
+    for block in read_joint_states(contents, travel, damaged=damaged):
+        if isinstance(block, Undecodable):
+            pipeline.malformed(block.reason, 0.0)
+            stamps.append(np.full(1, -1, dtype=np.int64))
+            parts.append(Estimates(np.zeros(1, dtype=bool), np.full(1, np.nan)))
+        else:
+            stamps.append(block.sec * 1_000_000_000 + block.nanosec)
+            parts.append(pipeline.run_block(*block))
+    counts = pipeline.status(0.0)[2]
+    return (np.concatenate(stamps) if stamps else np.zeros(0, dtype=np.int64)), Estimates.concatenate(parts), counts
 
 
-def _mu_at(stamps_ns: np.ndarray, friction: Columns | None, default: float) -> np.ndarray:
-    """The mu_px the live monitor had at each sample: the latest window minimum, else the default."""
-    if friction is None or friction.count == 0:
-        return np.full(stamps_ns.size, default)
-    idx = np.searchsorted(friction.stamps_ns, stamps_ns, side="right") - 1
-    return np.where(idx >= 0, friction.fields["x"][np.maximum(idx, 0)], default)
+def observer_output(bag: Path, corner: str = "fl", params: Path | None = None, soil: str | None = None,
+                    estimator: str | None = None, *, assume_defaults: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(stamps [ns], R_z [N]) of what the live observer of ``corner`` publishes for the bag's travel."""
+    contents = open_bag(bag)
+    values, _ = analysis_values(contents, params, soil, estimator, assume_defaults)
+    stamps, estimates, _ = _observe(contents, f"/{corner}/suspension/travel", f"{corner}_suspension", values,
+                                    scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values))
+    return stamps[estimates.published], estimates.r_z[estimates.published]
 
 
-def _corner(corner: str, cols: dict[str, Columns], scenario: Scenario, estimator: EstimatorParams,
-            alarm: AlarmParams) -> dict[str, Any]:
-    travel = cols[f"/{corner}/suspension/travel"]
+def _corner(contents: BagContents, corner: str, travel: str, joint: str, cols: dict[str, Columns],
+            values: dict[str, Any], scenario: Scenario, estimator: EstimatorParams,
+            damaged: list[DamagedChunk]) -> dict[str, Any]:
+    all_stamps, estimates, counts = _observe(contents, travel, joint, values, scenario, estimator, damaged)
+    stamps, r_z = all_stamps[estimates.published], estimates.r_z[estimates.published]
+    out: dict[str, Any] = {"samples": int(all_stamps.size), "estimated": int(r_z.size), "input": counts}
+    if not r_z.size:
+        return out
     truth = cols.get(f"/{corner}/ground_truth/normal_reaction")
+    friction = cols.get(f"/{corner}/peak_friction")
+    f_stamps, f_min = (friction.stamps_ns, friction.fields["x"]) if friction is not None else (None, None)
+    alarm = build_group(AlarmParams, "alarm", values)
+
+    def monitor(at: np.ndarray, reaction: np.ndarray) -> dict[str, np.ndarray]:
+        # A bulk run publishes no windows, so their rate plays no part: one per sample is always valid.
+        return MonitorPipeline(scenario, alarm, scenario.rate_hz, float(values.get("peak_friction_default", 0.0))
+                               ).run(at, reaction, f_stamps, f_min)
+
     r_zs = static_normal_reaction(scenario.corner)
     dt = 1.0 / scenario.rate_hz
-    force = np.nan_to_num(travel.fields["effort"], nan=0.0)
-    r_z = np.empty(travel.count)
-    trusted = np.zeros(travel.count, dtype=bool)
-    observer = NormalReactionObserver(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz)
-    for seg in _segments(travel.stamps_ns, dt * 1e9):
-        observer.reset()
-        r_z[seg], trusted[seg] = observer.update(travel.fields["position"][seg], force[seg])
-    stamps, r_z = travel.stamps_ns[trusted], r_z[trusted]
-    table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
-    mu = _mu_at(stamps, cols.get(f"/{corner}/peak_friction"), static_peak_friction(scenario))
-    run = MarginMonitor(table, alarm, scenario.rate_hz).run(r_z, mu)
-    out: dict[str, Any] = {
-        "samples": travel.count, "estimated": int(r_z.size),
+    run = monitor(stamps, r_z)
+    out.update({
         "r_z": {"mean_n": float(r_z.mean()), "std_n": float(r_z.std()), "min_n": float(r_z.min()),
                 "max_n": float(r_z.max()), "p1_n": float(np.quantile(r_z, 0.01)), "p99_n": float(np.quantile(r_z, 0.99))},
         "excursions": {b: excursions(run[f"{b}_margin"], dt).as_dict() for b in BOUNDARIES},
         "alarm_samples": {b: {Level(v).name: int(np.sum(run[f"{b}_level"] == v)) for v in range(3)} for b in BOUNDARIES},
         "dominant": [{"frequency_hz": p.frequency, "amplitude_n": p.amplitude}
                      for p in dominant_peaks(r_z, scenario.rate_hz, count=3, resolution_hz=max(0.05, 1.0 / (r_z.size * dt)))],
-    }
+    })
     if truth is not None and truth.count:
         _, i, j = np.intersect1d(stamps, truth.stamps_ns, return_indices=True)
         err = r_z[i] - truth.fields["force_z"][j]
         out["error"] = {"rms_n": float(np.sqrt(np.mean(err**2))), "peak_n": float(np.max(np.abs(err))),
                         "rms_percent": float(100 * np.sqrt(np.mean(err**2)) / r_zs),
                         "peak_percent": float(100 * np.max(np.abs(err)) / r_zs)}
-        true_r = truth.fields["force_z"][j]
-        true_run = MarginMonitor(table, alarm, scenario.rate_hz).run(true_r, mu[i])
+        true_run = monitor(stamps[i], truth.fields["force_z"][j])
         out["detection"] = {b: detection_quality(true_run[f"{b}_margin"], run[f"{b}_level"][i] == Level.ERROR,
                                                  dt).as_dict() for b in BOUNDARIES}
     return out
@@ -153,16 +183,20 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     """
     selection = topics or TopicSelection()
     contents = open_bag(bag)
-    scenario, estimator_params, alarm, source = analysis_settings(contents, params, soil, estimator, assume_defaults)
+    values, source = analysis_values(contents, params, soil, estimator, assume_defaults)
+    scenario = scenario_from_parameters(values)
+    estimator_params = build_group(EstimatorParams, "estimator", values)
     chosen = chosen_topics(contents, selection)
-    joints = {names["travel"]: joint for c, names in chosen.items()
-              if "travel" in names and (joint := selection.joint_of(c)) is not None}
     damaged: list[DamagedChunk] = []
-    cols = read_columns(contents, {t for names in chosen.values() for t in names.values()}, joints=joints,
+    cols = read_columns(contents, {t for names in chosen.values() for role, t in names.items() if role != "travel"},
                         damaged=damaged)
     # _corner reads each role under its graph name
     by_corner = {c: {ROLES[role][0].replace(CORNER, c): cols[t] for role, t in names.items() if t in cols}
                  for c, names in chosen.items()}
+    corners = {c: _corner(contents, c, chosen[c]["travel"], selection.joint_of(c) or f"{c}_suspension",
+                          by_corner[c], values, scenario, estimator_params, damaged)
+               for c in chosen if "travel" in chosen[c]}
+    unique = {(d.file, d.offset): d for d in damaged}.values()  # each read that crosses a chunk reports it
     return {
         "bag": str(bag),
         "scenario": {"mode": scenario.suspension.mode.value, "soil": scenario.soil.name,
@@ -175,10 +209,9 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
                             "message_start_ns": d.message_start_ns, "message_end_ns": d.message_end_ns,
                             "start_s": (d.message_start_ns - contents.info.starting_time_ns) / 1e9,
                             "end_s": (d.message_end_ns - contents.info.starting_time_ns) / 1e9,
-                            "reason": d.reason} for d in damaged],
+                            "reason": d.reason} for d in sorted(unique, key=lambda d: (str(d.file), d.offset))],
         "topics": chosen,
-        "corners": {c: _corner(c, by_corner[c], scenario, estimator_params, alarm) for c in chosen
-                    if "travel" in chosen[c] and chosen[c]["travel"] in cols},
+        "corners": corners,
     }
 
 
@@ -196,9 +229,15 @@ def print_summary(result: dict[str, Any], out: Any = sys.stdout) -> None:
         print(f"  damaged chunk skipped: {d['file']} at byte {d['offset']} ({d['length']} bytes, "
               f"{d['start_s']:.3f}-{d['end_s']:.3f} s into the bag); {d['reason']}", file=out)
     for corner, c in result["corners"].items():
+        refused = {k: v for k, v in c["input"].items() if v and k not in ("accepted", "published")}
+        if "r_z" not in c:
+            print(f"  {corner}: 0/{c['samples']} samples estimated; input: {refused}", file=out)
+            continue
         r = c["r_z"]
         print(f"  {corner}: {c['estimated']}/{c['samples']} samples; R_z mean {r['mean_n']:.0f} N, std {r['std_n']:.0f}, "
               f"min {r['min_n']:.0f}, max {r['max_n']:.0f}", file=out)
+        if refused:
+            print("      input: " + ", ".join(f"{k} {v}" for k, v in refused.items()), file=out)
         print("      beyond: " + ", ".join(f"{b} {e['time_s']:.3f} s in {e['count']}" for b, e in c["excursions"].items()),
               file=out)
         print("      peaks: " + ", ".join(f"{p['frequency_hz']:.2f} Hz {p['amplitude_n']:.0f} N" for p in c["dominant"]),
