@@ -98,7 +98,7 @@ def correlation_lag(estimate: np.ndarray, truth: np.ndarray, dt: float, max_lag:
     e = estimate - estimate.mean()
     t = truth - truth.mean()
     n = e.size
-    k_max = max(1, int(round(max_lag / dt)))
+    k_max = max(1, round(max_lag / dt))
     lags = np.arange(-k_max, k_max + 1)
     corr = np.array([np.dot(e[k:], t[:n - k]) if k >= 0 else np.dot(e[:n + k], t[-k:]) for k in lags.tolist()])
     i = int(np.argmax(corr))
@@ -148,8 +148,8 @@ def _alarm_counts(monitor_est: dict[str, np.ndarray], monitor_true: dict[str, np
         already = [bool(alarmed[start]) for start, _ in scored.tolist()]
         # detection_quality lists delays in the order of the scored crossings it detected
         detected = [i for i, (start, stop) in enumerate(scored.tolist())
-                    if _overlaps(alarmed, start, stop + int(round(0.1 / dt)))]
-        fresh = [delay for i, delay in zip(detected, d.delays) if not already[i]]
+                    if _overlaps(alarmed, start, stop + round(0.1 / dt))]
+        fresh = [delay for i, delay in zip(detected, d.delays, strict=False) if not already[i]]
         out[b] = {"true_crossings": d.true_crossings, "detected": d.detected, "alarms": d.alarms,
                   "false_alarms": d.false_alarms, "delays_s": d.delays, "already_alarmed": sum(already),
                   "fresh_delays_s": fresh, "alarm_s": float(alarmed.sum() * dt),
@@ -226,7 +226,7 @@ def run(quick: bool = False, grid: Grid | None = None, log: bool = True) -> dict
                     tr = d.trajectory
                     truth = tr.normal_reaction
                     dt = tr.dt
-                    warm = int(round(WARM_UP_S * rate))
+                    warm = round(WARM_UP_S * rate)
                     stamps = grid_stamps(truth.size, rate)
                     true_mon = MonitorPipeline(sc, alarm, rate).run(stamps, truth, stamps, d.peak_friction)
                     force = None if mode == "passive" else tr.damper_force  # a passive corner sends no F_sd
@@ -278,7 +278,7 @@ def _aggregate_errors(runs: list[dict[str, Any]], keys: tuple[str, ...]) -> list
         groups.setdefault(tuple(r[k] for k in keys), []).append(r)
     out = []
     for key, members in groups.items():
-        row: dict[str, Any] = dict(zip(keys, key))
+        row: dict[str, Any] = dict(zip(keys, key, strict=False))
         row["seeds"] = [m["seed"] for m in members]
         for f in ("rms_n", "p99_n", "rms_pct", "p99_pct", "lag_ms", "published_pct"):
             if f not in members[0]:
@@ -343,7 +343,7 @@ def check_targets(rows: list[dict[str, Any]], oracle: list[dict[str, Any]]) -> l
     out = []
     s = TARGET_SETTING
     for mode in sorted({r["mode"] for r in rows}):
-        def find(estimator: str, cls: str) -> dict[str, Any] | None:
+        def find(estimator: str, cls: str, mode: str = mode) -> dict[str, Any] | None:
             return next((r for r in rows if r["estimator"] == estimator and r["mode"] == mode
                          and r["terrain_class"] == cls and r["noise_m"] == s["noise_m"]
                          and r["rate_hz"] == s["rate_hz"]), None)

@@ -193,5 +193,5 @@ def test_joint_states_of_mixed_layout_keep_every_message_in_order(tmp_path: Path
     flat = [row for p in parts for row in (_as_generic(p) if isinstance(p, JointStates) else [None])]
     generic = _rosbags(bag)
     assert len(flat) == len(generic) == len(datas)
-    for mine, theirs in zip(flat, generic):  # NaN == NaN as the same bits
+    for mine, theirs in zip(flat, generic, strict=False):  # NaN == NaN as the same bits
         assert (mine is None) == (theirs is None) and repr(mine) == repr(theirs)

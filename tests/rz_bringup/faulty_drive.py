@@ -16,12 +16,12 @@ from pathlib import Path
 
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
+from rz_cdr.codec import encode_joint_state, encode_wrench_stamped
 from rz_model.drive import drive
 from rz_model.params import SuspensionMode
 from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import TerrainParams
-from rz_ros.cdr import encode_joint_state, encode_wrench_stamped
 
 T0_NS = 1_700_000_000 * 1_000_000_000
 MS = 1_000_000
@@ -75,7 +75,8 @@ def write_faulty_drive(bag: Path, seconds: float = 4.0) -> int:
         messages.append((stamp(k), _joint_state(replaced.get(k, stamp(k)), travel[k], force[k])))
     with BagWriter(bag) as writer:
         channel = writer.add_topic(TopicInfo(TRAVEL, "sensor_msgs/msg/JointState"))
-        truth_channel = writer.add_topic(TopicInfo("/fl/ground_truth/normal_reaction", "geometry_msgs/msg/WrenchStamped"))
+        truth_channel = writer.add_topic(TopicInfo("/fl/ground_truth/normal_reaction",
+                                                   "geometry_msgs/msg/WrenchStamped"))
         for log_ns, data in messages:
             writer.write(channel, log_ns, data)
         for k, value in enumerate(truth):

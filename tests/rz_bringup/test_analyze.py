@@ -263,8 +263,11 @@ def test_a_vehicles_own_topic_and_joint_names(tmp_path: Path) -> None:
     assert list(result["corners"]) == ["front_left"] and result["corners"]["front_left"] == expected["fl"]
     assert result["topics"] == {"front_left": {"travel": "/vehicle/front_left/shock", "truth": "/bench/front_left/load",
                                                "friction": "/estimates/front_left/mu"}}
-    with pytest.raises(BagReadError, match="carries 3 joints"):
-        analyze_bag(bag, topics=TopicSelection({"travel": "/vehicle/front_left/shock"}))
+    # Without --joint the analysis looks for fl_suspension, as the live observer's joint_name default does,
+    # and refuses every message as the live node would, saying why.
+    unnamed = analyze_bag(bag, topics=TopicSelection({"travel": "/vehicle/front_left/shock"}))["corners"]["fl"]
+    assert unnamed["estimated"] == 0 and "r_z" not in unnamed
+    assert unnamed["input"]["refused: wrong joint name"] == unnamed["samples"] == 10000, unnamed["input"]
     done = rz("analyze", str(bag), "--corner", "fl", "--topic", "travel=/vehicle/front_left/shock", "--topic",
               "truth=/bench/front_left/load", "--topic", "friction=/estimates/front_left/mu", "--joint", "fl_shock")
     assert done.returncode == 0, done.stderr

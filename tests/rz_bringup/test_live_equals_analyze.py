@@ -100,7 +100,8 @@ def test_the_live_observer_publishes_what_analyze_computes(tmp_path: Path) -> No
     stamps, r_z = observer_output(bag)
     assert listener.duplicates == 0
     live = np.array(sorted(listener.outputs))
-    missing, extra = sorted(set(stamps.tolist()) - set(live.tolist())), sorted(set(live.tolist()) - set(stamps.tolist()))
+    missing = sorted(set(stamps.tolist()) - set(live.tolist()))
+    extra = sorted(set(live.tolist()) - set(stamps.tolist()))
     assert not missing and not extra, f"{len(missing)} missing (first {missing[:3]}), {len(extra)} extra ({extra[:3]})"
     assert np.allclose([listener.outputs[s] for s in stamps.tolist()], r_z, rtol=1e-9, atol=0)
     assert listener.counts == {k: str(v) for k, v in expected.items()}  # the same judgement of every message

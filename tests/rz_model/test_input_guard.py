@@ -7,6 +7,7 @@ The rules are :mod:`rz_model.input_guard`'s; the property tests drive them throu
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import pytest
@@ -176,7 +177,8 @@ def _sound(k: int) -> tuple[float, float]:
 
 
 def test_whatever_arrives_only_sound_samples_reach_the_output() -> None:
-    """What the pipeline publishes is finite, bounded, and exactly a fresh estimate over sound samples since its restart."""
+    """What the pipeline publishes is finite, bounded, and exactly a fresh estimate over sound samples since
+    its restart."""
     reached: list[bool] = []  # per example: whether an estimate that had taken random samples was published
     shadow = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
 
@@ -212,7 +214,7 @@ def test_whatever_arrives_only_sound_samples_reach_the_output() -> None:
             assert math.isfinite(r_z) and abs(r_z - r_zs) <= 10.0 * r_zs
             assert since > pipeline.observer.settle_samples and sound
             assert expected == (r_z, True)  # nothing from before the restart
-        assert all(b > a for a, b in zip(published, published[1:]))  # within a timeline, stamps only move forward
+        assert all(b > a for a, b in itertools.pairwise(published))  # within a timeline, stamps only move forward
 
     check()
     assert sum(reached) >= len(reached) // 4, f"only {sum(reached)} of {len(reached)} examples"

@@ -15,7 +15,8 @@ R_ZS = 13750.677
 
 
 def _script() -> tuple[np.ndarray, np.ndarray]:
-    """Stamps [ns] and R_z [N]: nominal, over W_s, a 0.3 s silence while over it, over again, under the steering limit."""
+    """Stamps [ns] and R_z [N]: nominal, over W_s, a 0.3 s silence while over it, over again, under the
+    steering limit."""
     parts = [(13751.0, 300), (19000.0, 200), (None, 300), (19000.0, 100), (13751.0, 300), (2000.0, 150),
              (None, 250), (13751.0, 200), (16600.0, 100), (np.nan, 5), (16600.0, 100)]
     stamps, values, k = [], [], 0
@@ -45,7 +46,7 @@ def test_a_bulk_run_equals_the_samples_fed_one_at_a_time() -> None:
     live = MonitorPipeline(Scenario(), AlarmParams(), now=stamps[0] / 1e9)
     levels, margins, used_mu = [], [], []
     j = 0
-    for stamp, value in zip(stamps.tolist(), r_z.tolist()):
+    for stamp, value in zip(stamps.tolist(), r_z.tolist(), strict=False):
         while j < f_stamps.size and f_stamps[j] <= stamp:  # friction windows that arrived before this sample
             live.friction(float(mu[j]))
             j += 1

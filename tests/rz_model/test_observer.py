@@ -20,7 +20,8 @@ NOISE = 5e-5
 
 
 def _noisy_run(mode: str, seed: int = 3):
-    run = drive(Scenario(suspension=SuspensionParams(mode=mode), terrain=TerrainParams(terrain_class="D", seed=seed)), 30.0)
+    scenario = Scenario(suspension=SuspensionParams(mode=mode), terrain=TerrainParams(terrain_class="D", seed=seed))
+    run = drive(scenario, 30.0)
     traj = run.trajectory
     return traj, traj.travel + np.random.default_rng(seed).normal(scale=NOISE, size=traj.travel.size)
 
@@ -44,7 +45,8 @@ def test_default_estimator_tracks_ground_truth_and_beats_finite_differences(mode
 
 def test_observer_does_not_use_tire_or_ground_stiffness() -> None:
     traj, travel = _noisy_run("active")
-    soft = dataclasses.replace(CornerParams(), tire_stiffness=1e5, ground_stiffness=1e3, tire_damping=1.0, ground_damping=1.0)
+    soft = dataclasses.replace(CornerParams(), tire_stiffness=1e5, ground_stiffness=1e3, tire_damping=1.0,
+                               ground_damping=1.0)
     a = NormalReactionObserver(CornerParams(), "active", EstimatorParams(), 1000.0).update(travel, traj.damper_force)[0]
     b = NormalReactionObserver(soft, "active", EstimatorParams(), 1000.0).update(travel, traj.damper_force)[0]
     assert np.array_equal(a, b)
@@ -61,7 +63,7 @@ def test_live_blocks_give_the_offline_numbers(name: str) -> None:
 
 
 def test_settling_flags_the_first_samples_after_reset() -> None:
-    traj, travel = _noisy_run("passive")
+    _traj, travel = _noisy_run("passive")
     observer = NormalReactionObserver(CornerParams(), "passive", EstimatorParams(), 1000.0)
     _, trusted = observer.update(travel[:500])
     assert not trusted[: observer.settle_samples].any() and trusted[observer.settle_samples:].all()
@@ -71,7 +73,7 @@ def test_settling_flags_the_first_samples_after_reset() -> None:
 
 
 def test_unknown_estimator_is_refused() -> None:
-    with pytest.raises(ParameterError, match="estimator.name must be one of kalman"):
+    with pytest.raises(ParameterError, match=r"estimator\.name must be one of kalman"):
         EstimatorParams(name="magic")
 
 
@@ -83,7 +85,7 @@ def test_single_sample_steps_equal_the_block_path(mode: str, name: str) -> None:
     block, trusted_block = NormalReactionObserver(CornerParams(), mode, params, 1000.0).update(
         travel[:3000], traj.damper_force[:3000])
     live = NormalReactionObserver(CornerParams(), mode, params, 1000.0)
-    steps = [live.step(float(x), float(f)) for x, f in zip(travel[:3000], traj.damper_force[:3000])]
+    steps = [live.step(float(x), float(f)) for x, f in zip(travel[:3000], traj.damper_force[:3000], strict=False)]
     # The vectorised recurrence runs on a balanced state (a travel in m beside a force rate in N/s),
     # so it keeps to rounding of the sample-by-sample loop: 1e-9 of R_z,s is ~1e4 times that.
     assert np.allclose([s[0] for s in steps], block, rtol=0, atol=1e-9 * R_ZS)

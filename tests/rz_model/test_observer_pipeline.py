@@ -1,8 +1,12 @@
-"""The observer's pipeline: a bulk run equals feeding the samples one at a time, faults and all; status and reconfiguration."""
+"""The observer's pipeline: a bulk run equals feeding the samples one at a time, faults and all.
+
+Also its status and reconfiguration.
+"""
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import numpy as np
@@ -21,7 +25,8 @@ from rz_model.sensor import SensorParams, TravelSensor
 
 MS = 1_000_000
 JOINT = "fl_suspension"
-_RUN = drive(Scenario(suspension=dataclasses.replace(Scenario().suspension, mode=SuspensionMode.ACTIVE)), 3.0).trajectory
+_ACTIVE = Scenario(suspension=dataclasses.replace(Scenario().suspension, mode=SuspensionMode.ACTIVE))
+_RUN = drive(_ACTIVE, 3.0).trajectory
 TRAVEL = TravelSensor(SensorParams(noise_std=5e-5, seed=3)).measure(_RUN.travel)
 FORCE = _RUN.damper_force
 
@@ -44,12 +49,12 @@ def _stream(events: list[tuple[str, int]]) -> tuple[np.ndarray, np.ndarray, np.n
     sec, nanosec, travel, force = [], [], [], []
     stamp, k = 1000 * 1000 * MS, 0
 
-    def emit(at: int, l: float | None = None, f: float | None = None, ns_over: bool = False) -> None:
+    def emit(at: int, length: float | None = None, f: float | None = None, ns_over: bool = False) -> None:
         nonlocal k
         s, n = divmod(at, 1_000_000_000)
         sec.append(s)
         nanosec.append(n + 1_000_000_000 if ns_over else n)
-        travel.append(float(TRAVEL[k % TRAVEL.size]) if l is None else l)
+        travel.append(float(TRAVEL[k % TRAVEL.size]) if length is None else length)
         force.append(float(FORCE[k % FORCE.size]) if f is None else f)
         k += 1
 
@@ -75,7 +80,7 @@ def _stream(events: list[tuple[str, int]]) -> tuple[np.ndarray, np.ndarray, np.n
             emit(stamp + 400_000)
         else:
             stamp += MS
-            emit(stamp, l={"nan_travel": math.nan, "out_of_range": 0.7, "spike": 0.45}.get(kind),
+            emit(stamp, length={"nan_travel": math.nan, "out_of_range": 0.7, "spike": 0.45}.get(kind),
                  f={"nan_force": math.nan, "inf_force": math.inf}.get(kind), ns_over=kind == "nanosec")
     return (np.array(sec, dtype=np.int64), np.array(nanosec, dtype=np.int64), np.array(travel), np.array(force))
 
@@ -103,7 +108,7 @@ def test_a_bulk_run_equals_the_samples_fed_one_at_a_time(events: list[tuple[str,
     bulk = _pipeline(mode, estimator)
     edges = sorted({0, sec.size, *[c for c in cuts if c < sec.size]})  # blocks of any length, as a bag may split
     got = Estimates.concatenate([bulk.run_block(sec[a:b], nanosec[a:b], (JOINT,), travel[a:b, None], effort[a:b])
-                                 for a, b in zip(edges, edges[1:])])
+                                 for a, b in itertools.pairwise(edges)])
     assert np.array_equal(got.published, expected.published)
     assert np.allclose(got.r_z[got.published], expected.r_z[expected.published], rtol=1e-9, atol=0)
     assert bulk.status(0.0) == live.status(0.0)  # every count, the off-grid stamps and the message

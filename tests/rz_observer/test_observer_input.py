@@ -193,7 +193,7 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     assert np.isfinite(values).all()
     assert (np.diff(stamps) > 0).all()  # no duplicated or backwards sample went out
     use, expected = _expected(carried)
-    used = {c[0] for c, u in zip(carried, use) if u}
+    used = {c[0] for c, u in zip(carried, use, strict=False) if u}
     assert set(stamps.tolist()) <= used  # nothing is published for a refused sample
     assert stamps.tolist() == list(expected)  # exactly what the library's pipeline publishes
     assert np.allclose(values, list(expected.values()), rtol=1e-9, atol=0)
@@ -211,7 +211,8 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     messages_seen = [m for _, m, _ in link.statuses]
     for phrase in ("non-finite value", "empty position array", "wrong joint name", "missing joint name",
                    "zero or negative stamp", "duplicate stamp", "stamp went backwards", "travel out of range",
-                   "malformed message", "dropout: 300 samples missing", "sample-rate mismatch: sample interval 2.000 ms"):
+                   "malformed message", "dropout: 300 samples missing",
+                   "sample-rate mismatch: sample interval 2.000 ms"):
         assert any(phrase in m for m in messages_seen), (phrase, messages_seen)
     level, message, counts = [s for s in link.statuses if s[0] != 3][-1]  # before the input stopped
     assert (level, message) == (0, "estimating R_z")  # recovered by itself

@@ -133,7 +133,7 @@ def _one_by_one(topic: str, type_name: str, datas: list[bytes], joint: str | Non
                 ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     stamps = np.empty(len(datas), dtype=np.int64)
     fields = {n: np.full(len(datas), np.nan) for n in _COLUMNS[type_name]}
-    found, names = False, []
+    found, names = False, list[str]()
     for i, data in enumerate(datas):
         if type_name == _JOINT_STATE:
             sec, nanosec, names, position, _, effort = decode_joint_state(data)

@@ -154,11 +154,14 @@ def _corner(contents: BagContents, corner: str, travel: str, joint: str, cols: d
     run = monitor(stamps, r_z)
     out.update({
         "r_z": {"mean_n": float(r_z.mean()), "std_n": float(r_z.std()), "min_n": float(r_z.min()),
-                "max_n": float(r_z.max()), "p1_n": float(np.quantile(r_z, 0.01)), "p99_n": float(np.quantile(r_z, 0.99))},
+                "max_n": float(r_z.max()), "p1_n": float(np.quantile(r_z, 0.01)),
+                "p99_n": float(np.quantile(r_z, 0.99))},
         "excursions": {b: excursions(run[f"{b}_margin"], dt).as_dict() for b in BOUNDARIES},
-        "alarm_samples": {b: {Level(v).name: int(np.sum(run[f"{b}_level"] == v)) for v in range(3)} for b in BOUNDARIES},
+        "alarm_samples": {b: {Level(v).name: int(np.sum(run[f"{b}_level"] == v)) for v in range(3)}
+                          for b in BOUNDARIES},
         "dominant": [{"frequency_hz": p.frequency, "amplitude_n": p.amplitude}
-                     for p in dominant_peaks(r_z, scenario.rate_hz, count=3, resolution_hz=max(0.05, 1.0 / (r_z.size * dt)))],
+                     for p in dominant_peaks(r_z, scenario.rate_hz, count=3,
+                                             resolution_hz=max(0.05, 1.0 / (r_z.size * dt)))],
     })
     if truth is not None and truth.count:
         _, i, j = np.intersect1d(stamps, truth.stamps_ns, return_indices=True)
@@ -234,13 +237,16 @@ def print_summary(result: dict[str, Any], out: Any = sys.stdout) -> None:
             print(f"  {corner}: 0/{c['samples']} samples estimated; input: {refused}", file=out)
             continue
         r = c["r_z"]
-        print(f"  {corner}: {c['estimated']}/{c['samples']} samples; R_z mean {r['mean_n']:.0f} N, std {r['std_n']:.0f}, "
+        print(f"  {corner}: {c['estimated']}/{c['samples']} samples; R_z mean {r['mean_n']:.0f} N, "
+              f"std {r['std_n']:.0f}, "
               f"min {r['min_n']:.0f}, max {r['max_n']:.0f}", file=out)
         if refused:
             print("      input: " + ", ".join(f"{k} {v}" for k, v in refused.items()), file=out)
-        print("      beyond: " + ", ".join(f"{b} {e['time_s']:.3f} s in {e['count']}" for b, e in c["excursions"].items()),
+        print("      beyond: "
+              + ", ".join(f"{b} {e['time_s']:.3f} s in {e['count']}" for b, e in c["excursions"].items()),
               file=out)
-        print("      peaks: " + ", ".join(f"{p['frequency_hz']:.2f} Hz {p['amplitude_n']:.0f} N" for p in c["dominant"]),
+        print("      peaks: "
+              + ", ".join(f"{p['frequency_hz']:.2f} Hz {p['amplitude_n']:.0f} N" for p in c["dominant"]),
               file=out)
         if "error" in c:
             e = c["error"]

@@ -237,7 +237,8 @@ class TravelInputGuard:
         step = np.diff(np.asarray(stamps_ns, dtype=np.int64)).astype(float)
         ok[1:] &= np.abs(step - self._dt_ns) <= self._tolerance_ns
         ok[:1] = False
-        return ok
+        result: np.ndarray = ok
+        return result
 
     def accept_clean(self, last_ns: int) -> None:
         """Record a stretch of clean samples (see :meth:`clean`) ending at ``last_ns``, as :meth:`check` would."""

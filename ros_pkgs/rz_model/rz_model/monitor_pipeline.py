@@ -1,4 +1,6 @@
-"""The monitor's whole per-sample path, in one object: the live node, ``rz analyze``, the sweeps and the benchmarks call it.
+"""The monitor's whole per-sample path, in one object.
+
+The live node, ``rz analyze``, the sweeps and the benchmarks call it.
 
 For each R_z sample :class:`MonitorPipeline` evaluates the margins to W_s, R_z^min and the
 steering limit with the latest mu_px (:class:`~rz_model.monitor.MarginMonitor`), folds the
@@ -15,6 +17,7 @@ samples one at a time with ``now`` = the stamp.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping
 from typing import Any, NamedTuple
@@ -61,7 +64,7 @@ class MonitorPipeline:
         self.monitor = MarginMonitor(table, alarm, scenario.rate_hz)
         if not 0.0 < margins_rate_hz <= scenario.rate_hz:
             raise ParameterError("margins_rate_hz", margins_rate_hz, f"in (0, rate_hz = {scenario.rate_hz:g}]")
-        self.every = max(1, int(round(scenario.rate_hz / margins_rate_hz)))
+        self.every = max(1, round(scenario.rate_hz / margins_rate_hz))
         self.peak_friction = float(peak_friction_default) or static_peak_friction(scenario)
         self.friction_seen = False
         self.last: MonitorSample | None = None
@@ -167,7 +170,7 @@ class MonitorPipeline:
         timeout_ns = self.monitor.alarm_params.stale_timeout * _NS
         edges = [0, *(np.flatnonzero(np.diff(stamps) > timeout_ns) + 1).tolist(), r.size]
         parts = []
-        for a, b in zip(edges, edges[1:]):
+        for a, b in itertools.pairwise(edges):
             if a > 0:  # silence: the alarms restart from OK
                 for alarm in self.monitor.alarms.values():
                     alarm.reset()

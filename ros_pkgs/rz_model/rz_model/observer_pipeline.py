@@ -80,7 +80,7 @@ class ObserverPipeline:
 
     def __init__(self, corner: CornerParams, mode: SuspensionMode | str, estimator: EstimatorParams,
                  rate_hz: float, limits: InputLimits, joint: str) -> None:
-        self.observer = NormalReactionObserver(corner, mode, estimator, rate_hz)
+        self.observer = NormalReactionObserver(corner, SuspensionMode.parse(mode), estimator, rate_hz)
         self.guard = TravelInputGuard(limits, self.observer.rate_hz)
         self.health = InputHealth(limits)
         self.joint = joint
@@ -92,7 +92,10 @@ class ObserverPipeline:
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], joint: str) -> ObserverPipeline:
-        """Build from the node's dotted parameters (``corner.*``, ``suspension.mode``, ``estimator.*``, ``input.*``, ``rate_hz``)."""
+        """Build from the node's dotted parameters.
+
+        These are ``corner.*``, ``suspension.mode``, ``estimator.*``, ``input.*`` and ``rate_hz``.
+        """
         return cls(build_group(CornerParams, "corner", values), SuspensionMode.parse(values["suspension.mode"]),
                    build_group(EstimatorParams, "estimator", values), float(values["rate_hz"]),
                    build_group(InputLimits, "input", values), joint)
@@ -146,9 +149,10 @@ class ObserverPipeline:
             self._attention = True
         return r_z
 
-    def _refuse(self, verdict: Verdict, now: float) -> None:
+    def _refuse(self, verdict: Verdict, now: float) -> float | None:
         self.health.fault(verdict, now)
         self._attention = True
+        return None  # nothing to publish for a refused sample
 
     # The status.
 

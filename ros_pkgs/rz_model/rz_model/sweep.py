@@ -63,7 +63,7 @@ def grid_points(grid: Mapping[str, Any]) -> list[dict[str, Any]]:
                              "an axis (" + ", ".join(AXES) + ") or a scalar (" + ", ".join(SCALARS) + ")")
     axes = {k: (grid[k] if isinstance(grid.get(k), list) else [grid.get(k, default)]) for k, default in AXES.items()}
     scalars = {k: grid.get(k, default) for k, default in SCALARS.items()}
-    return [dict(zip(axes, values), **scalars) for values in itertools.product(*axes.values())]
+    return [dict(zip(axes, values, strict=False), **scalars) for values in itertools.product(*axes.values())]
 
 
 def scaled_scenario(point: Mapping[str, Any]) -> Scenario:
@@ -79,7 +79,8 @@ def scaled_scenario(point: Mapping[str, Any]) -> Scenario:
     base = Scenario()
     corner = dataclasses.replace(base.corner, **{
         f.name: getattr(base.corner, f.name) * s for f in dataclasses.fields(base.corner) if f.name != "gravity"})
-    tire = dataclasses.replace(base.tire, diameter=base.tire.diameter * s ** (1 / 3), width=base.tire.width * s ** (1 / 3))
+    tire = dataclasses.replace(base.tire, diameter=base.tire.diameter * s ** (1 / 3),
+                               width=base.tire.width * s ** (1 / 3))
     return dataclasses.replace(
         base, corner=corner, tire=tire, soil=soil_by_name(str(point["soil"])),
         suspension=dataclasses.replace(base.suspension, mode=SuspensionMode.parse(point["mode"])),
@@ -104,6 +105,8 @@ def evaluate(point: Mapping[str, Any]) -> dict[str, Any]:
     published = estimates.published
     r_z, truth = estimates.r_z[published], traj.normal_reaction[published]
     table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
+    w_s: float | None
+    r_min: float | None
     try:
         w_s, r_min = table.static_boundaries(static_peak_friction(scenario))
     except SinkageError:  # buried at its static load (deep snow): no static boundary exists

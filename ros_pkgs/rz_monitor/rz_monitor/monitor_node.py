@@ -8,6 +8,8 @@ says when the diagnostics must go out.
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
+from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.node import Node
@@ -64,7 +66,7 @@ class Monitor(Node):
         self.create_timer(0.02, self._check_stale)
         watch_parameters(self, self._build, self._configure)
 
-    def _build(self, values: dict) -> MonitorPipeline:
+    def _build(self, values: Mapping[str, Any]) -> MonitorPipeline:
         if values.get("reference_db"):
             values = {**values, **_reference_warn(str(values["reference_db"]), scenario_from_parameters(values))}
         return MonitorPipeline.from_parameters(values, time.monotonic())
@@ -97,7 +99,7 @@ class Monitor(Node):
             self.diagnostics.publish()
 
     def _report(self) -> dict[str, StatusReport]:
-        return self.pipeline.report(time.monotonic())
+        return dict(self.pipeline.report(time.monotonic()))
 
 
 def main(args: list[str] | None = None) -> int:

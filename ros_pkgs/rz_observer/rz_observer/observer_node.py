@@ -9,6 +9,8 @@ the estimate), estimates, and returns only settled, plausible estimates. What wa
 from __future__ import annotations
 
 import time
+from collections.abc import Mapping
+from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
 from rclpy.node import Node
@@ -53,7 +55,7 @@ class Observer(Node):
         self.create_timer(0.25, self._poll)  # staleness and the end of a fault's hold
         watch_parameters(self, self._build, self._configure)
 
-    def _build(self, values: dict) -> ObserverPipeline:
+    def _build(self, values: Mapping[str, Any]) -> ObserverPipeline:
         return ObserverPipeline.from_parameters(values, str(values["joint_name"]))
 
     def _configure(self, pipeline: ObserverPipeline) -> None:
