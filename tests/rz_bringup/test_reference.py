@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -79,3 +80,67 @@ def test_monitor_takes_warn_margins_from_the_database(db_path: Path) -> None:
     finally:
         inside.terminate()
         inside.wait(timeout=20)
+
+
+def test_reference_warn_margin_decides_the_steering_level(db_path: Path) -> None:
+    """With the database, a steady R_z between the default and the database's steering WARN margin warns.
+
+    The default margin (0.05 R_z,s) would say OK there, so a WARN proves the database's margin is in use.
+    """
+    import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
+    from geometry_msgs.msg import WrenchStamped
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from rz_model.coupling import static_normal_reaction
+    from rz_model.params import SuspensionMode, SuspensionParams
+    from rz_model.reference_db import reference_warn_fractions
+    from rz_model.scenario import Scenario
+    from rz_model.soils import soil_by_name
+    from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
+
+    scenario = Scenario(soil=soil_by_name("dry_sand"), speed=8.333,
+                        suspension=SuspensionParams(mode=SuspensionMode.ACTIVE))
+    fraction = reference_warn_fractions(db_path, scenario)["alarm.steering_warn_fraction"]
+    assert fraction > 0.05 + 0.05, "the database must move the steering margin well past the default"
+    r_zs = static_normal_reaction(scenario.corner)
+    margin = (0.05 + fraction) / 2 * r_zs  # below the database's WARN margin, above the default's
+    r_z = 0.2 * r_zs + margin
+    env = ros_env()
+    monitor = subprocess.Popen([sys.executable, "-m", "rz_monitor.monitor_node", "--ros-args", "-r", "__ns:=/fl",
+                                "-p", f"reference_db:={db_path}", "-p", "soil.name:=dry_sand",
+                                "-p", "suspension.mode:=active", "-p", "speed:=8.333"], env=env)
+    context = Context()
+    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
+    seen: list[tuple[int, dict[str, str]]] = []
+    try:
+        node = rclpy.create_node("reference_feeder", context=context)
+        publisher = node.create_publisher(WrenchStamped, "/fl/normal_reaction", SAMPLE_QOS)
+
+        def on_status(msg: DiagnosticArray) -> None:
+            seen.extend((status.level[0], {kv.key: kv.value for kv in status.values})
+                        for status in msg.status if status.name == "monitor: steering")
+
+        node.create_subscription(DiagnosticArray, "/diagnostics", on_status, DIAGNOSTICS_QOS)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + 60.0
+        while not publisher.get_subscription_count() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        msg = WrenchStamped()
+        msg.wrench.force.z = r_z
+        k = 0
+        while not any(level == 1 for level, _ in seen) and time.monotonic() < deadline:
+            k += 1
+            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+            publisher.publish(msg)
+            executor.spin_once(timeout_sec=0.001)
+        warns = [values for level, values in seen if level == 1]
+        assert warns, f"no WARN on the steering status; levels seen {sorted({level for level, _ in seen})}"
+        assert float(warns[0]["steering_margin [N]" if "steering_margin [N]" in warns[0] else "steering_margin"]) \
+            == pytest.approx(margin, rel=1e-6)
+    finally:
+        monitor.terminate()
+        monitor.wait(timeout=20)
+        rclpy.try_shutdown(context=context)
