@@ -54,8 +54,9 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path: Path) -> None
         time.sleep(0.2)
         look()
         if db.exists():
-            with sqlite3.connect(db) as c:
-                if c.execute("SELECT COUNT(*) FROM reference_values").fetchone()[0] >= 5:
+            with sqlite3.connect(db) as c:  # the file exists a moment before its table does
+                tables = c.execute("SELECT name FROM sqlite_master WHERE name = 'reference_values'").fetchall()
+                if tables and c.execute("SELECT COUNT(*) FROM reference_values").fetchone()[0] >= 5:
                     break
     look()
     proc.send_signal(signal.SIGKILL)
