@@ -138,8 +138,7 @@ def test_reference_warn_margin_decides_the_steering_level(db_path: Path) -> None
             executor.spin_once(timeout_sec=0.001)
         warns = [values for level, values in seen if level == 1]
         assert warns, f"no WARN on the steering status; levels seen {sorted({level for level, _ in seen})}"
-        assert float(warns[0]["steering_margin [N]" if "steering_margin [N]" in warns[0] else "steering_margin"]) \
-            == pytest.approx(margin, rel=1e-6)
+        assert float(warns[0]["steering_margin [N]"]) == pytest.approx(margin, rel=1e-6)
     finally:
         monitor.terminate()
         monitor.wait(timeout=20)

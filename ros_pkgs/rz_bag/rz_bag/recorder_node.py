@@ -140,10 +140,11 @@ class Recorder(Node):
         self._diagnostics.publish()
 
     def _report(self) -> dict[str, StatusReport]:
+        # Values are bare numbers (counts here); the bag's directory is text, so it is in the message.
         if self._failure is not None:
-            return {"bag": (_ERROR, f"recording stopped: {self._failure}", {"bag": str(self._writer.directory)})}
-        return {"bag": (_OK, "recording", {"bag": str(self._writer.directory), "messages": self._writer.message_count,
-                                           "files": len(self._writer.info().files)})}
+            return {"bag": (_ERROR, f"recording to {self._writer.directory} stopped: {self._failure}", {})}
+        return {"bag": (_OK, f"recording to {self._writer.directory}", {
+            "messages": self._writer.message_count, "files": len(self._writer.info().files)})}
 
     def close(self) -> None:
         """Finalize the bag (idempotent); a bag that cannot be finalized sets exit code 1."""

@@ -134,9 +134,10 @@ class MonitorPipeline:
                 out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input for {now - self._last_input:.2f} s", {})
                 continue
             out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i]), {
-                "R_z": s.normal_reaction, "W_s": s.bearing_capacity, "R_z_min": s.minimum_reaction,
-                "steering_limit": s.steering_limit, "mu_px": s.peak_friction,
-                "bearing_margin": s.margins[0], "traction_margin": s.margins[1], "steering_margin": s.margins[2]})
+                "R_z [N]": s.normal_reaction, "W_s [N]": s.bearing_capacity, "R_z_min [N]": s.minimum_reaction,
+                "steering_limit [N]": s.steering_limit, "mu_px [-]": s.peak_friction,
+                "bearing_margin [N]": s.margins[0], "traction_margin [N]": s.margins[1],
+                "steering_margin [N]": s.margins[2]})
         return out
 
     def run(self, stamps_ns: np.ndarray, r_z: np.ndarray, friction_stamps_ns: np.ndarray | None = None,

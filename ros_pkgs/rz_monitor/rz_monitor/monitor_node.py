@@ -3,6 +3,9 @@
 The node decodes each R_z and peak-friction message and hands it to
 :class:`rz_model.monitor_pipeline.MonitorPipeline`, which gives the windows to publish and
 says when the diagnostics must go out.
+
+A managed node (:mod:`rz_ros.lifecycle`): configure builds the pipeline and the publishers,
+activate subscribes; with ``autostart`` (the default) it starts active.
 """
 
 from __future__ import annotations
@@ -12,7 +15,6 @@ from collections.abc import Mapping
 from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from rclpy.node import Node
 
 from rz_cdr.codec import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
 from rz_model.alarms import AlarmParams
@@ -22,14 +24,9 @@ from rz_model.params import Range
 from rz_model.reference_db import reference_warn_fractions
 from rz_model.scenario import Scenario
 from rz_ros import topics
-from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
-from rz_ros.parameters import (
-    declare_dataclass,
-    declare_scenario,
-    declare_settings,
-    read_parameters,
-    watch_parameters,
-)
+from rz_ros.diagnostics import StatusReport
+from rz_ros.lifecycle import ManagedNode
+from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 
@@ -39,11 +36,11 @@ def _reference_warn(path: str, scenario: Scenario) -> dict[str, float]:
     return reference_warn_fractions(path, scenario)
 
 
-class Monitor(Node):
+class Monitor(ManagedNode[MonitorPipeline]):
     """Margins to W_s, R_z^min and 0.2 R_z,s per sample; worst case per window; alarms with their levels."""
 
     def __init__(self, corner: str | None = None) -> None:
-        super().__init__("monitor", namespace=f"/{corner}" if corner else None)
+        super().__init__("monitor", corner)
         declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain", "suspension"))
         declare_dataclass(self, AlarmParams(), "alarm")
         declare_settings(self, (
@@ -54,26 +51,25 @@ class Monitor(Node):
             ("reference_db", "", "reference-value database (rz sweep); if set, the WARN margins come from its "
              "1-99 % R_z band for this soil, speed and mode", None),
         ))
-        self.corner = topics.corner_from_namespace(self.get_namespace())
-        self.pipeline = self._build(read_parameters(self))
-        self._margins_pub = self.create_publisher(Vector3Stamped, topics.MARGINS, WINDOW_QOS)
-        self._limits_pub = self.create_publisher(Vector3Stamped, topics.LIMITS, WINDOW_QOS)
         self._frame = f"{self.corner}_contact".encode()
-        self.diagnostics = DiagnosticsPublisher(self, self.corner, self._report)
-        self.create_subscription(WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS, raw=True)
-        self.create_subscription(Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True)
-        # 0.2 s + one 20 ms tick leaves room for a one-off ~0.3 s DDS stall within the 0.5 s promise.
-        self.create_timer(0.02, self._check_stale)
-        watch_parameters(self, self._build, self._configure)
+        self.watch()  # a runtime change carries a live mu_px, the window and the silence over
 
-    def _build(self, values: Mapping[str, Any]) -> MonitorPipeline:
+    def build(self, values: Mapping[str, Any]) -> MonitorPipeline:
         if values.get("reference_db"):
             values = {**values, **_reference_warn(str(values["reference_db"]), scenario_from_parameters(values))}
         return MonitorPipeline.from_parameters(values, time.monotonic())
 
-    def _configure(self, pipeline: MonitorPipeline) -> None:
-        pipeline.continue_from(self.pipeline)  # a live mu_px, the window and the silence carry over
-        self.pipeline = pipeline
+    def on_configured(self) -> None:
+        self._margins_pub = self.create_data_publisher(Vector3Stamped, topics.MARGINS, WINDOW_QOS)
+        self._limits_pub = self.create_data_publisher(Vector3Stamped, topics.LIMITS, WINDOW_QOS)
+
+    def on_activated(self) -> None:
+        self.while_active(self.create_subscription(
+            WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS, raw=True))
+        self.while_active(self.create_subscription(
+            Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True))
+        # 0.2 s + one 20 ms tick leaves room for a one-off ~0.3 s DDS stall within the 0.5 s promise.
+        self.while_active(self.create_timer(0.02, self._check_stale))
 
     def _on_friction(self, data: bytes) -> None:
         try:
@@ -98,7 +94,7 @@ class Monitor(Node):
         if self.pipeline.check_stale(time.monotonic()):
             self.diagnostics.publish()
 
-    def _report(self) -> dict[str, StatusReport]:
+    def report(self) -> dict[str, StatusReport]:
         return dict(self.pipeline.report(time.monotonic()))
 
 

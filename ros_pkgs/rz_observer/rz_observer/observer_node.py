@@ -4,6 +4,9 @@ The node decodes each JointState and hands it to :class:`rz_model.observer_pipel
 which judges it (a refused sample is never estimated from, a dropout or rate change restarts
 the estimate), estimates, and returns only settled, plausible estimates. What was wrong is on
 ``/diagnostics`` as "observer: travel input".
+
+A managed node (:mod:`rz_ros.lifecycle`): configure builds the pipeline and the publisher,
+activate subscribes; with ``autostart`` (the default) it starts active.
 """
 
 from __future__ import annotations
@@ -13,7 +16,6 @@ from collections.abc import Mapping
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from rz_cdr.codec import CdrError, decode_joint_state, encode_wrench_stamped
@@ -21,65 +23,58 @@ from rz_model.input_guard import InputLimits
 from rz_model.observer import EstimatorParams
 from rz_model.observer_pipeline import ObserverPipeline
 from rz_ros import topics
-from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
-from rz_ros.parameters import (
-    declare_dataclass,
-    declare_scenario,
-    declare_settings,
-    read_parameters,
-    watch_parameters,
-)
+from rz_ros.diagnostics import StatusReport
+from rz_ros.lifecycle import ManagedNode
+from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings
 from rz_ros.qos import SAMPLE_QOS
 from rz_ros.spin import run_node
 
 
-class Observer(Node):
+class Observer(ManagedNode[ObserverPipeline]):
     """Subscribes to the travel, publishes R_z with each sample's stamp once the estimate has settled."""
 
     def __init__(self, corner: str | None = None) -> None:
-        super().__init__("observer", namespace=f"/{corner}" if corner else None)
+        super().__init__("observer", corner)
         declare_scenario(self, groups=("corner", "suspension"))
         declare_dataclass(self, EstimatorParams(), "estimator")
         declare_dataclass(self, InputLimits(), "input")
-        corner = topics.corner_from_namespace(self.get_namespace())
         declare_settings(self, (
-            ("joint_name", f"{corner}_suspension", "JointState entry carrying the travel", None),
-            ("frame_id", f"{corner}_contact", "frame of the published wrench (z up at the contact patch)", None),
+            ("joint_name", f"{self.corner}_suspension", "JointState entry carrying the travel", None),
+            ("frame_id", f"{self.corner}_contact", "frame of the published wrench (z up at the contact patch)", None),
         ), read_only=True)
         self._frame = str(self.get_parameter("frame_id").value).encode()
-        self.pipeline = self._build(read_parameters(self))
-        self._publisher = self.create_publisher(WrenchStamped, topics.NORMAL_REACTION, SAMPLE_QOS)
-        self.diagnostics = DiagnosticsPublisher(self, corner, self._report)
-        # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
-        self.create_subscription(JointState, topics.TRAVEL, self._on_travel, SAMPLE_QOS, raw=True)
-        self.create_timer(0.25, self._poll)  # staleness and the end of a fault's hold
-        watch_parameters(self, self._build, self._configure)
+        self.watch()
 
-    def _build(self, values: Mapping[str, Any]) -> ObserverPipeline:
+    def build(self, values: Mapping[str, Any]) -> ObserverPipeline:
         return ObserverPipeline.from_parameters(values, str(values["joint_name"]))
 
-    def _configure(self, pipeline: ObserverPipeline) -> None:
-        pipeline.continue_from(self.pipeline)  # the record and the stamp checks go on
-        self.pipeline = pipeline
+    def on_configured(self) -> None:
+        self._publisher = self.create_data_publisher(WrenchStamped, topics.NORMAL_REACTION, SAMPLE_QOS)
+
+    def on_activated(self) -> None:
+        # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
+        self.while_active(self.create_subscription(JointState, topics.TRAVEL, self._on_travel, SAMPLE_QOS, raw=True))
+        self.while_active(self.create_timer(0.25, self._poll))  # staleness and the end of a fault's hold
 
     def _on_travel(self, data: bytes) -> None:
         now = time.monotonic()
+        pipeline = self.pipeline
         try:
             sec, nanosec, names, position, _, effort = decode_joint_state(data)
         except CdrError as err:
-            self.pipeline.malformed(str(err), now)
+            pipeline.malformed(str(err), now)
         else:
-            r_z = self.pipeline.sample(sec, nanosec, names, position, effort, now)
+            r_z = pipeline.sample(sec, nanosec, names, position, effort, now)
             if r_z is not None:
                 self._publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, r_z))
-        if self.pipeline.status_due(now):
+        if pipeline.status_due(now):
             self.diagnostics.publish()
 
     def _poll(self) -> None:
         if self.pipeline.status_due(time.monotonic(), poll=True):
             self.diagnostics.publish()
 
-    def _report(self) -> dict[str, StatusReport]:
+    def report(self) -> dict[str, StatusReport]:
         return {"travel input": self.pipeline.status(time.monotonic())}
 
 

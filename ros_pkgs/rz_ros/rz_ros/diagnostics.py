@@ -7,15 +7,22 @@
 * Every task is published periodically (``diagnostic_updater.period``, default
   1 s) and, unlike the stock updater, at once whenever any task's level
   changes, which is what a vehicle stack acting on alarms needs.
+* Every value is a bare number (PlotJuggler and Foxglove plot only those) under a key
+  ``"<quantity> [<unit>]"``: ``R_z [N]``, ``mu_px [-]``, ``accepted [count]``. What is text
+  (a bag's directory, a reason) goes in the message.
+* A managed node's publisher runs only while the node is active; on deactivate it
+  publishes every task once as STALE, "inactive", then nothing until activated again.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rclpy.timer import Timer
 
 from rz_ros.qos import DIAGNOSTICS_QOS
 from rz_ros.topics import DIAGNOSTICS
@@ -23,11 +30,20 @@ from rz_ros.topics import DIAGNOSTICS
 __all__ = ["DiagnosticsPublisher", "StatusReport"]
 
 
-def _value_text(value: float | int | str) -> str:
+def _value_text(key: str, value: float | int) -> str:
+    """A bare number: ``%.6g`` for a float, decimal for an int."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise TypeError(f"diagnostic value {key!r} must be a number, got {value!r}")
     return f"{value:.6g}" if isinstance(value, float) else str(value)
 
 
-StatusReport = tuple[int, str, Mapping[str, float | int | str]]
+def _key_values(values: Mapping[str, float | int]) -> list[KeyValue]:
+    """The values as KeyValues; a non-finite float is left out (never publish NaN or inf)."""
+    return [KeyValue(key=k, value=_value_text(k, v)) for k, v in values.items()
+            if not (isinstance(v, float) and not math.isfinite(v))]
+
+
+StatusReport = tuple[int, str, Mapping[str, float | int]]
 
 
 class DiagnosticsPublisher:
@@ -38,9 +54,12 @@ class DiagnosticsPublisher:
         hardware_id: Written into every status.
         report: Returns ``{task: (level, message, values)}``; called for every publication,
             so per-sample work never builds messages.
+        periodic: Start the periodic publication now (a plain node); a managed node passes
+            False and calls :meth:`start` on activate.
     """
 
-    def __init__(self, node: Node, hardware_id: str, report: Callable[[], Mapping[str, StatusReport]]) -> None:
+    def __init__(self, node: Node, hardware_id: str, report: Callable[[], Mapping[str, StatusReport]],
+                 periodic: bool = True) -> None:
         self._node = node
         self._report = report
         self.hardware_id = hardware_id
@@ -52,16 +71,31 @@ class DiagnosticsPublisher:
             ParameterDescriptor(description="prefix status names with the fully qualified node name",
                                 read_only=True)).value
         self.prefix = node.get_fully_qualified_name() if use_fqn else node.get_name()
+        self._period = float(period)
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, DIAGNOSTICS_QOS)
-        self._timer = node.create_timer(float(period), self.publish)
+        if periodic:
+            self.start()
+
+    def start(self) -> Timer:
+        """Publish now and then every period; returns the timer (a managed node destroys it on deactivate)."""
+        self.publish()
+        return self._node.create_timer(self._period, self.publish)
 
     def publish(self) -> None:
         """Publish every task's current status now (call it at once when a level changes)."""
+        self._send({task: (int(level), message, values) for task, (level, message, values) in self._report().items()})
+
+    def publish_inactive(self) -> None:
+        """Publish every task once as STALE, "inactive" (a managed node leaving the active state)."""
+        self._send({task: (int.from_bytes(DiagnosticStatus.STALE), "inactive (lifecycle)", {})
+                    for task in self._report()})
+
+    def _send(self, statuses: Mapping[str, StatusReport]) -> None:
         msg = DiagnosticArray()
         msg.header.stamp = self._node.get_clock().now().to_msg()
-        for task, (level, message, values) in self._report().items():
+        for task, (level, message, values) in statuses.items():
             msg.status.append(DiagnosticStatus(
-                level=bytes([int(level)]), name=f"{self.prefix}: {task}", message=message,
+                level=bytes([level]), name=f"{self.prefix}: {task}", message=message,
                 hardware_id=self.hardware_id,
-                values=[KeyValue(key=k, value=_value_text(v)) for k, v in values.items()]))
+                values=_key_values(values)))
         self._publisher.publish(msg)

@@ -24,6 +24,7 @@ from rclpy.task import Future
 from rclpy.utilities import ok, remove_ros_args, try_shutdown
 
 from rz_model.errors import ModelError
+from rz_ros.lifecycle import ManagedNode
 
 __all__ = ["corners_from_args", "run_node"]
 
@@ -48,6 +49,9 @@ def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None =
              startup_errors: tuple[type[Exception], ...] = (ModelError,), startup_status: int = 2) -> int:
     """Create the node once per corner of ``--corners`` (or once) and spin until SIGINT, SIGTERM or shutdown.
 
+    A managed node (:class:`~rz_ros.lifecycle.ManagedNode`) with ``autostart`` is configured and
+    activated before spinning; a refused configuration is a start-up error like one of ``factory``.
+
     Args:
         factory: Builds the node for a corner name, or for None (namespace from ``--ros-args``).
         args: The command line, as for ``rclpy.init``.
@@ -63,6 +67,13 @@ def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None =
         nodes = [factory(corner) for corner in corners_from_args(args)]
     except startup_errors as err:
         print(f"error: {err}", file=sys.stderr)
+        try_shutdown()
+        return startup_status
+    refused = [n for n in nodes if isinstance(n, ManagedNode) and not n.start()]
+    if refused:
+        print(f"error: {refused[0].configure_error or 'configure failed'}", file=sys.stderr)
+        for node in nodes:
+            node.destroy_node()
         try_shutdown()
         return startup_status
     executor = EventsExecutor()
