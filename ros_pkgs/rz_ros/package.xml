@@ -4,7 +4,8 @@
   <name>rz_ros</name>
   <version>0.1.0</version>
   <description>rclpy glue shared by the rz nodes: parameters from the model's dataclasses, QoS profiles,
-    the diagnostic_updater-compatible publisher, message conversions and the spin loop.</description>
+    the diagnostic_updater-compatible publisher, the managed-node (lifecycle) base, message conversions
+    and the spin loop.</description>
   <maintainer email="maintainers@rz.invalid">rz maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -13,6 +14,11 @@
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>
+
+  <test_depend>geometry_msgs</test_depend>
+  <test_depend>lifecycle_msgs</test_depend>
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>sensor_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -16,6 +16,8 @@ The contract, the same for every managed rz node (``observer``, ``monitor``):
   the node before spinning, so ``rz graph``, ``ros2 launch`` and ``python -m`` get a running node
   as before. ``autostart:=false`` leaves it unconfigured for a lifecycle manager (Nav2's
   ``lifecycle_manager`` with its own ``autostart``) to drive through ``~/change_state``.
+* **shutdown** (from any primary state) finalizes the node; its process ends once every node
+  it hosts is finalized.
 """
 
 from __future__ import annotations
@@ -75,6 +77,7 @@ class ManagedNode(LifecycleNode, Generic[P]):
         self._active: list[Subscription | Timer] = []
         self.configure_error: str | None = None
         self._starting = False
+        self._finalized = False
 
     # What a subclass provides.
 
@@ -100,6 +103,11 @@ class ManagedNode(LifecycleNode, Generic[P]):
         if self._pipeline is None:
             raise RuntimeError(f"{self.get_fully_qualified_name()} is not configured")
         return self._pipeline
+
+    @property
+    def finished(self) -> bool:
+        """Shut down (finalized): :func:`rz_ros.spin.run_node` ends once every node of the process is."""
+        return bool(self._finalized)
 
     def watch(self) -> None:
         """Validate runtime parameter changes in every state; apply them while configured."""
@@ -166,6 +174,7 @@ class ManagedNode(LifecycleNode, Generic[P]):
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._stop()
         self._unbuild()
+        self._finalized = True
         return super().on_shutdown(state)
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:

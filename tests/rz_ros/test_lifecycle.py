@@ -1,0 +1,220 @@
+"""observer and monitor driven as Nav2's lifecycle manager would: from a separate process, through the services.
+
+The two nodes start with ``autostart:=false``. This test process is the manager: it calls
+``~/change_state``, checks ``~/get_state`` and ``~/get_available_transitions`` after each step,
+and keeps travel and R_z flowing all along, so that "silent" means silent with input present.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+
+import pytest
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from graph_helpers import ros_env
+from lifecycle_msgs.msg import State, Transition
+from lifecycle_msgs.srv import ChangeState, GetAvailableTransitions, GetState
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rcl_interfaces.msg import ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import JointState
+
+from rz_model.boundaries import BoundaryTable
+from rz_model.params import CornerParams, TireParams, TractionParams
+from rz_model.soils import soil_by_name
+from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS, WINDOW_QOS
+
+NODES = ("/fl/observer", "/fl/monitor")
+R_ZS = 13750.677  # the fed R_z [N]: the default corner's static load
+FED_FRAME = "lifecycle_test"  # our R_z; the observer's carry fl_contact
+
+# The transitions the standard state machine offers in each primary state (lifecycle_msgs ids).
+OFFERED = {
+    State.PRIMARY_STATE_UNCONFIGURED: {Transition.TRANSITION_CONFIGURE, Transition.TRANSITION_UNCONFIGURED_SHUTDOWN},
+    State.PRIMARY_STATE_INACTIVE: {Transition.TRANSITION_CLEANUP, Transition.TRANSITION_ACTIVATE,
+                                   Transition.TRANSITION_INACTIVE_SHUTDOWN},
+    State.PRIMARY_STATE_ACTIVE: {Transition.TRANSITION_DEACTIVATE, Transition.TRANSITION_ACTIVE_SHUTDOWN},
+}
+
+
+class Manager:
+    """The lifecycle manager's side: service clients, the input feed and what the data topics carried."""
+
+    def __init__(self, env: dict[str, str]) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
+        self.node = rclpy.create_node("lifecycle_manager_test", context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        n = self.node
+        self.change = {name: n.create_client(ChangeState, f"{name}/change_state") for name in NODES}
+        self.state = {name: n.create_client(GetState, f"{name}/get_state") for name in NODES}
+        self.offered = {name: n.create_client(GetAvailableTransitions, f"{name}/get_available_transitions")
+                        for name in NODES}
+        self.set_client = n.create_client(SetParameters, "/fl/monitor/set_parameters")
+        self.travel = n.create_publisher(JointState, "/fl/suspension/travel", SAMPLE_QOS)
+        self.reaction = n.create_publisher(WrenchStamped, "/fl/normal_reaction", SAMPLE_QOS)
+        self.seen: dict[str, list[float]] = {"/fl/normal_reaction": [], "/fl/margins": [], "/fl/limits": []}
+        self.statuses: list[tuple[str, int, str]] = []
+
+        def estimate(msg: WrenchStamped) -> None:
+            if msg.header.frame_id != FED_FRAME:
+                self.seen["/fl/normal_reaction"].append(msg.wrench.force.z)
+
+        n.create_subscription(WrenchStamped, "/fl/normal_reaction", estimate, SAMPLE_QOS)
+        for topic in ("/fl/margins", "/fl/limits"):
+            n.create_subscription(Vector3Stamped, topic, lambda m, t=topic: self.seen[t].append(m.vector.x),
+                                  WINDOW_QOS)
+        n.create_subscription(DiagnosticArray, "/diagnostics", lambda m: self.statuses.extend(
+            (s.name, s.level[0], s.message) for s in m.status), DIAGNOSTICS_QOS)
+        self.k = 0
+
+    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
+        deadline = time.monotonic() + timeout
+        while not done() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.02)
+        return done()
+
+    def call(self, client, request):
+        assert self.spin_until(client.service_is_ready, 60.0), f"{client.srv_name} never came up"
+        future = client.call_async(request)
+        self.executor.spin_until_future_complete(future, timeout_sec=30.0)
+        assert future.done(), f"no answer from {client.srv_name}"
+        return future.result()
+
+    def transition(self, name: str, transition: int) -> bool:
+        return bool(self.call(self.change[name], ChangeState.Request(transition=Transition(id=transition))).success)
+
+    def check_state(self, name: str, expected: int) -> None:
+        state = self.call(self.state[name], GetState.Request()).current_state
+        assert state.id == expected, f"{name} is {state.label}, expected state {expected}"
+        if expected in OFFERED:
+            offered = self.call(self.offered[name], GetAvailableTransitions.Request()).available_transitions
+            assert {t.transition.id for t in offered} == OFFERED[expected], (name, state.label, offered)
+
+    def set_parameter(self, name: str, value: str) -> tuple[bool, str]:
+        pv = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=value)
+        result = self.call(self.set_client, SetParameters.Request(parameters=[ParameterMsg(name=name, value=pv)]))
+        return result.results[0].successful, result.results[0].reason
+
+    def feed(self, seconds: float, travel: bool = True, reaction: bool = True) -> None:
+        """Publish travel (0 m, the static position) and R_z on a 1 kHz stamp grid for ``seconds`` of wall time."""
+        joint = JointState(name=["fl_suspension"], position=[0.0], effort=[0.0])
+        wrench = WrenchStamped()
+        wrench.header.frame_id = FED_FRAME
+        wrench.wrench.force.z = R_ZS
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.k += 1
+            sec, nanosec = divmod(self.k * 1_000_000, 1_000_000_000)
+            for msg, on, pub in ((joint, travel, self.travel), (wrench, reaction, self.reaction)):
+                if on:
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+                    pub.publish(msg)
+            self.executor.spin_once(timeout_sec=0.0005)
+
+    def counts(self) -> dict[str, int]:
+        return {t: len(v) for t, v in self.seen.items()}
+
+    def clear(self) -> None:
+        for values in self.seen.values():
+            values.clear()
+        self.statuses.clear()
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def managed() -> Iterator[tuple[Manager, list[subprocess.Popen[bytes]]]]:
+    env = ros_env()
+    procs = [subprocess.Popen([sys.executable, "-m", module, "--ros-args", "-r", "__ns:=/fl", "-p", "autostart:=false"],
+                              env=env) for module in ("rz_observer.observer_node", "rz_monitor.monitor_node")]
+    manager = Manager(env)
+    try:
+        yield manager, procs
+    finally:
+        manager.close()
+        for p in procs:
+            if p.poll() is None:
+                p.terminate()
+            p.wait(timeout=20)
+
+
+def _bearing(soil: str) -> float:
+    return BoundaryTable(CornerParams(), TireParams(), soil_by_name(soil), TractionParams()).at(R_ZS, 0.27)[0]
+
+
+def _silent(m: Manager, what: str) -> None:
+    m.feed(0.3)  # what was in flight before the transition arrives
+    m.clear()
+    m.feed(1.5)
+    m.spin_until(lambda: False, 0.3)
+    assert m.counts() == dict.fromkeys(m.seen, 0), f"published while {what}: {m.counts()}"
+    ours = [s for s in m.statuses if s[0].startswith(("observer:", "monitor:"))]
+    assert not ours, f"/diagnostics while {what}: {ours[:3]}"
+
+
+def test_every_transition_through_the_services_and_publication_only_while_active(managed) -> None:
+    m, procs = managed
+    unconfigured, inactive, active = (State.PRIMARY_STATE_UNCONFIGURED, State.PRIMARY_STATE_INACTIVE,
+                                      State.PRIMARY_STATE_ACTIVE)
+    for name in NODES:
+        m.check_state(name, unconfigured)
+    _silent(m, "unconfigured")
+
+    for name in NODES:
+        assert m.transition(name, Transition.TRANSITION_CONFIGURE)
+        m.check_state(name, inactive)
+    _silent(m, "inactive")
+
+    for name in NODES:
+        assert m.transition(name, Transition.TRANSITION_ACTIVATE)
+        m.check_state(name, active)
+    m.clear()
+    m.feed(2.0)
+    assert m.spin_until(lambda: all(m.counts().values()), 10.0), f"active but not publishing: {m.counts()}"
+    assert any(s[0] == "observer: travel input" for s in m.statuses)
+    assert any(s[0].startswith("monitor: ") for s in m.statuses)
+
+    m.clear()
+    for name in NODES:
+        assert m.transition(name, Transition.TRANSITION_DEACTIVATE)
+        m.check_state(name, inactive)
+    # Leaving active is said once on /diagnostics: every task STALE, "inactive".
+    assert m.spin_until(lambda: {s[0].split(":")[0] for s in m.statuses if s[1] == 3 and "inactive" in s[2]}
+                        >= {"observer", "monitor"}, 10.0), m.statuses
+    _silent(m, "deactivated")
+
+    # A parameter changed while inactive takes effect through cleanup and configure.
+    m.clear()
+    assert m.set_parameter("soil.name", "heavy_clay_40") == (True, "")
+    for name in NODES:
+        assert m.transition(name, Transition.TRANSITION_CLEANUP)
+        m.check_state(name, unconfigured)
+    _silent(m, "cleaned up")
+    for name in NODES:
+        assert m.transition(name, Transition.TRANSITION_CONFIGURE)
+        assert m.transition(name, Transition.TRANSITION_ACTIVATE)
+        m.check_state(name, active)
+    m.clear()
+    m.feed(1.0, travel=False)
+    assert m.spin_until(lambda: bool(m.seen["/fl/limits"]), 10.0)
+    expected, before = _bearing("heavy_clay_40"), _bearing("norfolk_sandy_loam")
+    assert abs(m.seen["/fl/limits"][-1] - expected) < 1.0 and abs(expected - before) > 1000.0
+
+    # Shutdown from active (the observer) and from inactive (the monitor).
+    assert m.transition("/fl/observer", Transition.TRANSITION_ACTIVE_SHUTDOWN)
+    assert m.transition("/fl/monitor", Transition.TRANSITION_DEACTIVATE)
+    m.check_state("/fl/monitor", inactive)
+    assert m.transition("/fl/monitor", Transition.TRANSITION_INACTIVE_SHUTDOWN)
+    for p in procs:  # a process whose nodes are all finalized ends by itself
+        assert p.wait(timeout=30) == 0
