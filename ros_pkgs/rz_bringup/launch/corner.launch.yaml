@@ -13,6 +13,10 @@ launch:
     name: wait_for
     default: '["suspension/travel:1", "peak_friction:1", "normal_reaction:1"]'
     description: subscriber counts the simulator waits for before its first sample (observer and monitor; no recorder here)
+- arg:
+    name: autostart
+    default: "true"
+    description: observer and monitor configure and activate themselves; false leaves them unconfigured for a lifecycle manager (then the simulator waits for their subscriptions)
 - group:
   - push-ros-namespace:
       namespace: $(var corner)
@@ -23,6 +27,7 @@ launch:
       output: screen
       param:
       - from: $(var params_file)
+      - {name: autostart, value: $(var autostart)}
   - node:
       pkg: rz_observer
       exec: observer
@@ -30,6 +35,7 @@ launch:
       output: screen
       param:
       - from: $(var params_file)
+      - {name: autostart, value: $(var autostart)}
   - node:
       pkg: sim_publisher
       exec: corner_sim

@@ -31,6 +31,10 @@ launch:
     name: record_topics
     default: '["/fl/suspension/travel", "/fl/ground_truth/normal_reaction", "/fl/ground_truth/state", "/fl/peak_friction", "/fl/normal_reaction", "/fl/margins", "/fl/limits", "/diagnostics"]'
     description: absolute topic names to record
+- arg:
+    name: autostart
+    default: "true"
+    description: observer and monitor configure and activate themselves; false leaves them unconfigured for a lifecycle manager (then the simulator waits for their subscriptions)
 - node:
     pkg: rz_monitor
     exec: monitor
@@ -39,6 +43,7 @@ launch:
     output: screen
     param:
     - from: $(var params_file)
+    - {name: autostart, value: $(var autostart)}
 - node:
     pkg: rz_observer
     exec: observer
@@ -47,6 +52,7 @@ launch:
     output: screen
     param:
     - from: $(var params_file)
+    - {name: autostart, value: $(var autostart)}
 - node:
     pkg: sim_publisher
     exec: corner_sim
