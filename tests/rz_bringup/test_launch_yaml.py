@@ -63,9 +63,12 @@ def test_graph_launch_file_gives_the_nodes_rz_graph_starts(tmp_path: Path) -> No
     corners = ("--corners", "fl,fr")
     wait_for = ["suspension/travel:2", "ground_truth/normal_reaction:1", "ground_truth/state:1", "peak_friction:2",
                 "normal_reaction:2", "margins:1", "limits:1"]
+    managed = {"autostart": True}  # configure and activate themselves (README "Managed nodes")
     assert specs == [
-        NodeSpec("rz_monitor", "monitor", name="monitor", args=corners, params_files=(params,), output="screen"),
-        NodeSpec("rz_observer", "observer", name="observer", args=corners, params_files=(params,), output="screen"),
+        NodeSpec("rz_monitor", "monitor", name="monitor", args=corners, params_files=(params,), params=managed,
+                 output="screen"),
+        NodeSpec("rz_observer", "observer", name="observer", args=corners, params_files=(params,), params=managed,
+                 output="screen"),
         NodeSpec("sim_publisher", "corner_sim", name="corner_sim", args=corners, params_files=(params,),
                  params={"wait_for": wait_for}, output="screen"),
         NodeSpec("rz_bag", "recorder", name="recorder", params_files=(params,), output="screen",
@@ -76,15 +79,17 @@ def test_graph_launch_file_gives_the_nodes_rz_graph_starts(tmp_path: Path) -> No
     defaults = parse_launch(LAUNCH / "graph.launch.yaml", {}, find_package_share)
     assert defaults[0].args == ("--corners", "fl") and defaults[0].params_files == (DEFAULT_PARAMS,)
     assert defaults[3].params["output"] == "rz_bag" and defaults[3].params["max_bag_size"] == 0
+    manual = parse_launch(LAUNCH / "graph.launch.yaml", {"autostart": "false"}, find_package_share)
+    assert [s.params.get("autostart") for s in manual[:2]] == [False, False]  # left to a lifecycle manager
 
 
 def test_corner_launch_file_puts_the_three_nodes_in_the_corner_namespace() -> None:
     wait_for = {"wait_for": ["suspension/travel:1", "peak_friction:1", "normal_reaction:1"]}
     assert parse_launch(LAUNCH / "corner.launch.yaml", {}, find_package_share) == [
         NodeSpec("rz_monitor", "monitor", name="monitor", namespace="/fl", params_files=(DEFAULT_PARAMS,),
-                 output="screen"),
+                 params={"autostart": True}, output="screen"),
         NodeSpec("rz_observer", "observer", name="observer", namespace="/fl", params_files=(DEFAULT_PARAMS,),
-                 output="screen"),
+                 params={"autostart": True}, output="screen"),
         NodeSpec("sim_publisher", "corner_sim", name="corner_sim", namespace="/fl", params_files=(DEFAULT_PARAMS,),
                  params=wait_for, output="screen"),
     ]
