@@ -77,8 +77,7 @@ class DiagnosticsPublisher:
             self.start()
 
     def start(self) -> Timer:
-        """Publish now and then every period; returns the timer (a managed node destroys it on deactivate)."""
-        self.publish()
+        """Publish every period from now on; returns the timer (a managed node destroys it on deactivate)."""
         return self._node.create_timer(self._period, self.publish)
 
     def publish(self) -> None:
