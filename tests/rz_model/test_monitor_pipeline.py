@@ -124,3 +124,14 @@ def test_measured_friction_survives_a_reconfiguration_and_bad_values_are_ignored
 def test_a_window_rate_above_the_sample_rate_is_refused() -> None:
     with pytest.raises(ParameterError, match=r"margins_rate_hz must be in \(0, rate_hz = 1000\], got 2000.0"):
         MonitorPipeline(Scenario(), AlarmParams(), margins_rate_hz=2000.0)
+
+
+def test_a_friction_topic_without_one_usable_value_leaves_the_default() -> None:
+    stamps, r_z = _script()
+    f_stamps = stamps[::10]
+    default = MonitorPipeline(Scenario(), AlarmParams()).run(stamps, r_z)
+    for junk in (np.full(f_stamps.size, np.nan), np.zeros(f_stamps.size)):
+        pipeline = MonitorPipeline(Scenario(), AlarmParams())
+        run = pipeline.run(stamps, r_z, f_stamps, junk)
+        assert np.array_equal(run["peak_friction"], default["peak_friction"])
+        assert not pipeline.friction_seen

@@ -163,9 +163,9 @@ class MonitorPipeline:
             f = np.asarray(friction, dtype=float)
             usable = np.isfinite(f) & (f > 0.0)
             f_stamps, f = f_stamps[usable], f[usable]
-            at = np.searchsorted(f_stamps, stamps, side="right") - 1
-            mu = np.where(at >= 0, f[np.maximum(at, 0)], mu)
-            if f.size:
+            if f.size:  # none usable: the default holds throughout, as live
+                at = np.searchsorted(f_stamps, stamps, side="right") - 1
+                mu = np.where(at >= 0, f[np.maximum(at, 0)], mu)
                 self.peak_friction, self.friction_seen = float(f[-1]), True
         timeout_ns = self.monitor.alarm_params.stale_timeout * _NS
         edges = [0, *(np.flatnonzero(np.diff(stamps) > timeout_ns) + 1).tolist(), r.size]
