@@ -40,15 +40,11 @@ from rz_model.metrics import detection_quality, excursions
 from rz_model.monitor_pipeline import MonitorPipeline
 from rz_model.observer import EstimatorParams
 from rz_model.observer_pipeline import Estimates, ObserverPipeline
+from rz_model.reference_db import reference_warn_fractions
 from rz_model.scenario import Scenario
 from rz_model.spectrum import dominant_peaks
 
-__all__ = ["analysis_settings", "analyze_bag", "corners_in", "observer_output", "print_summary", "write_json"]
-
-
-def corners_in(topics: list[str]) -> list[str]:
-    """Corners that have a travel topic in the bag."""
-    return sorted(t.split("/")[1] for t in topics if t.endswith("/suspension/travel"))
+__all__ = ["analysis_values", "analyze_bag", "observer_output", "print_summary", "write_json"]
 
 
 def analysis_values(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
@@ -86,14 +82,6 @@ def analysis_values(contents: BagContents, params: Path | None, soil: str | None
     if estimator:
         values["estimator.name"] = estimator
     return values, source
-
-
-def analysis_settings(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
-                      assume_defaults: bool = False) -> tuple[Scenario, EstimatorParams, AlarmParams, str]:
-    """The scenario, estimator and alarm settings of :func:`analysis_values`, and where they came from."""
-    values, source = analysis_values(contents, params, soil, estimator, assume_defaults)
-    return (scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values),
-            build_group(AlarmParams, "alarm", values), source)
 
 
 def _observe(contents: BagContents, travel: str, joint: str, values: dict[str, Any], scenario: Scenario,
@@ -142,6 +130,8 @@ def _corner(contents: BagContents, corner: str, travel: str, joint: str, cols: d
     truth = cols.get(f"/{corner}/ground_truth/normal_reaction")
     friction = cols.get(f"/{corner}/peak_friction")
     f_stamps, f_min = (friction.stamps_ns, friction.fields["x"]) if friction is not None else (None, None)
+    if values.get("reference_db"):  # the WARN margins the live monitor takes from the database
+        values = {**values, **reference_warn_fractions(str(values["reference_db"]), scenario)}
     alarm = build_group(AlarmParams, "alarm", values)
 
     def monitor(at: np.ndarray, reaction: np.ndarray) -> dict[str, np.ndarray]:
@@ -196,7 +186,9 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     # _corner reads each role under its graph name
     by_corner = {c: {ROLES[role][0].replace(CORNER, c): cols[t] for role, t in names.items() if t in cols}
                  for c, names in chosen.items()}
-    corners = {c: _corner(contents, c, chosen[c]["travel"], selection.joint_of(c) or f"{c}_suspension",
+    # The joint as the live observer takes it: --joint, else the scenario's joint_name, else its default.
+    corners = {c: _corner(contents, c, chosen[c]["travel"],
+                          selection.joint_of(c) or str(values.get("joint_name") or f"{c}_suspension"),
                           by_corner[c], values, scenario, estimator_params, damaged)
                for c in chosen if "travel" in chosen[c]}
     unique = {(d.file, d.offset): d for d in damaged}.values()  # each read that crosses a chunk reports it

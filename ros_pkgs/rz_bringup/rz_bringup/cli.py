@@ -177,7 +177,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "/<corner>/suspension/travel, /<corner>/ground_truth/normal_reaction, "
                          "/<corner>/peak_friction; {corner} in TOPIC stands for the corner (repeatable)")
     analyze.add_argument("--joint", help="JointState entry holding the travel ({corner} allowed; "
-                         "default: the message's only entry)")
+                         "default: the scenario's joint_name, else <corner>_suspension, as the live observer)")
     analyze.add_argument("--json", help="write the full result here")
     analyze.set_defaults(func=_analyze)
 

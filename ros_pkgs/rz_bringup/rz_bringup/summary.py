@@ -8,10 +8,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rz_bag.series import DiagnosticEvent, Series
-from rz_model.alarms import BOUNDARIES, Level
-from rz_model.boundaries import BoundaryTable, margins
+from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.coupling import static_normal_reaction
-from rz_model.scenario import Scenario, static_peak_friction
+from rz_model.monitor_pipeline import MonitorPipeline
+from rz_model.scenario import Scenario
 
 __all__ = ["CornerSummary", "DriveSummary", "dropped_from_stamps", "summarise"]
 
@@ -81,7 +81,6 @@ def summarise(series: dict[str, Series], events: list[DiagnosticEvent], scenario
     With ``expected_samples`` (the drive's length), sample-rate topics that end short
     also count the missing tail as dropped, which stamp gaps alone cannot show.
     """
-    table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
     r_zs = static_normal_reaction(scenario.corner)
     dt = 1.0 / scenario.rate_hz
     out = []
@@ -96,13 +95,11 @@ def summarise(series: dict[str, Series], events: list[DiagnosticEvent], scenario
             e, t = _match(est, truth)
             err = e - t
             rms, peak = float(np.sqrt(np.mean(err**2))), float(np.max(np.abs(err)))
-            if friction is not None and friction.count:
-                mu = np.interp(est.stamps_ns, friction.stamps_ns, friction.values[:, 0])
-            else:
-                mu = np.full(est.count, static_peak_friction(scenario))
-            m = margins(est.values[:, 0], table.boundaries(est.values[:, 0], mu))
-            beyond = {"bearing": float(np.sum(m.bearing < 0) * dt), "traction": float(np.sum(m.traction < 0) * dt),
-                      "steering": float(np.sum(m.steering < 0) * dt)}
+            # The monitor's own pipeline: the latest usable window minimum of mu_px, as live.
+            run = MonitorPipeline(scenario, AlarmParams(), scenario.rate_hz).run(
+                est.stamps_ns, est.values[:, 0], *((friction.stamps_ns, friction.values[:, 0])
+                                                   if friction is not None and friction.count else (None, None)))
+            beyond = {b: float(np.sum(run[f"{b}_margin"] < 0) * dt) for b in BOUNDARIES}
         transitions: Counter[int] = Counter()
         last: dict[str, int] = {}
         for ev in events:

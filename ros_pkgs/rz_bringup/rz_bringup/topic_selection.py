@@ -47,7 +47,8 @@ class TopicSelection:
         corner: Analyse only this corner. Without it, the corners are those whose travel topic is
             in the bag, if the travel topic has ``{corner}`` in it; else the one corner is ``fl``.
         joint: The JointState entry that holds the travel (``{corner}`` allowed, as the live
-            observer's ``joint_name``); None: the message's only entry.
+            observer's ``joint_name``); None: the scenario's ``joint_name``, else ``<corner>_suspension``,
+            as the live observer.
     """
 
     topics: Mapping[str, str] = field(default_factory=dict)
@@ -69,7 +70,7 @@ class TopicSelection:
         return self.topics.get(role, ROLES[role][0]).replace(CORNER, corner)
 
     def joint_of(self, corner: str) -> str | None:
-        """The JointState entry to read for ``corner`` (None: the only one)."""
+        """The JointState entry to read for ``corner`` (None: not chosen; the observer's default applies)."""
         return None if self.joint is None else self.joint.replace(CORNER, corner)
 
     def corners(self, names: Iterable[str]) -> list[str]:
