@@ -47,7 +47,7 @@ if TYPE_CHECKING:
     from collections.abc import Mapping
     from pathlib import Path
 
-__all__ = ["Columns", "JointStates", "Undecodable", "read_columns", "read_joint_states"]
+__all__ = ["Columns", "JointStates", "Undecodable", "read_columns", "read_joint_state_topics", "read_joint_states"]
 
 _JOINT_STATE = "sensor_msgs/msg/JointState"
 _WRENCH = "geometry_msgs/msg/WrenchStamped"
@@ -240,6 +240,24 @@ def _all_chunk_columns(contents: BagContents, topics: frozenset[str], damaged: l
     return merged
 
 
+def _fast_parts(contents: BagContents, wanted: frozenset[str], damaged: list[DamagedChunk] | None
+                ) -> tuple[dict[str, tuple[str, list[np.ndarray]]] | None, list[DamagedChunk]]:
+    """The fast path's byte matrices of ``wanted`` and the damaged chunks met, or (None, []) off the fast path.
+
+    Raises:
+        BagReadError: A chunk is damaged and ``damaged`` is None (the caller did not ask to skip).
+    """
+    if contents.truncations or contents.sequential or contents.general:
+        return None, []
+    found: list[DamagedChunk] = []
+    parts = _all_chunk_columns(contents, wanted, found)
+    if parts is not None and found and damaged is None:
+        first = found[0]
+        raise BagReadError(f"damaged chunk at byte {first.offset} of {first.file}: {first.reason}; "
+                           "`rz analyze` skips it and says so")
+    return parts, found
+
+
 def read_columns(contents: BagContents, topics: Iterable[str], *, joints: Mapping[str, str] | None = None,
                  damaged: list[DamagedChunk] | None = None) -> dict[str, Columns]:
     """Read ``topics`` (JointState, WrenchStamped or Vector3Stamped) of a bag into columns.
@@ -258,30 +276,24 @@ def read_columns(contents: BagContents, topics: Iterable[str], *, joints: Mappin
     """
     wanted = frozenset(topics)
     joints = joints or {}
-    if not contents.truncations and not contents.sequential and not contents.general:
-        found: list[DamagedChunk] = []
-        parts = _all_chunk_columns(contents, wanted, found)
-        if parts is not None and found and damaged is None:
-            first = found[0]
-            raise BagReadError(f"damaged chunk at byte {first.offset} of {first.file}: {first.reason}; "
-                               "`rz analyze` skips it and says so")
-        if parts is not None:
-            out = {}
-            for topic, (type_name, blocks) in parts.items():
-                if type_name not in _COLUMNS or not blocks:
-                    continue
-                try:
-                    matrix = np.concatenate(blocks) if len(blocks) > 1 else blocks[0]
-                    decoded = _from_matrix(topic, type_name, matrix, joints.get(topic))
-                except DAMAGE:  # malformed payloads: the general path says which
-                    decoded = None
-                if decoded is None:
-                    break
-                out[topic] = Columns(topic, type_name, *decoded)
-            else:
-                if damaged is not None:
-                    damaged.extend(found)
-                return out
+    parts, found = _fast_parts(contents, wanted, damaged)
+    if parts is not None:
+        out = {}
+        for topic, (type_name, blocks) in parts.items():
+            if type_name not in _COLUMNS or not blocks:
+                continue
+            try:
+                matrix = np.concatenate(blocks) if len(blocks) > 1 else blocks[0]
+                decoded = _from_matrix(topic, type_name, matrix, joints.get(topic))
+            except DAMAGE:  # malformed payloads: the general path says which
+                decoded = None
+            if decoded is None:
+                break
+            out[topic] = Columns(topic, type_name, *decoded)
+        else:
+            if damaged is not None:
+                damaged.extend(found)
+            return out
     raw: dict[str, list[bytes]] = defaultdict(list)
     types: dict[str, str] = {}
     for topic, type_name, data in _raw_messages(contents, wanted, damaged):
@@ -388,28 +400,38 @@ def read_joint_states(contents: BagContents, topic: str, *, damaged: list[Damage
     Raises:
         BagReadError: The bag itself cannot be read.
     """
-    wanted = frozenset([topic])
-    if not contents.truncations and not contents.sequential and not contents.general:
-        found: list[DamagedChunk] = []
-        parts = _all_chunk_columns(contents, wanted, found)
-        if parts is not None and found and damaged is None:
-            first = found[0]
-            raise BagReadError(f"damaged chunk at byte {first.offset} of {first.file}: {first.reason}; "
-                               "`rz analyze` skips it and says so")
-        if parts is not None:
+    return read_joint_state_topics(contents, [topic], damaged=damaged)[topic]
+
+
+def read_joint_state_topics(contents: BagContents, topics: Iterable[str], *,
+                            damaged: list[DamagedChunk] | None = None) -> dict[str, list[JointStates | Undecodable]]:
+    """:func:`read_joint_states` of several topics in one pass over the bag (one per corner's travel)."""
+    wanted = frozenset(topics)
+    out: dict[str, list[JointStates | Undecodable]] = {}
+    parts, found = _fast_parts(contents, wanted, damaged)
+    if parts is not None:
+        for topic in wanted:
             type_name, blocks = parts.get(topic, (_JOINT_STATE, []))
+            if type_name != _JOINT_STATE or not blocks:
+                out[topic] = []
+                continue
+            uniform = _uniform_joint_states(np.concatenate(blocks) if len(blocks) > 1 else blocks[0])
+            if uniform is not None:
+                out[topic] = [uniform]
+        if damaged is not None:
+            damaged.extend(found)
+    rest = wanted - out.keys()
+    if rest:
+        raw: dict[str, list[bytes]] = defaultdict(list)
+        # Damage the fast pass met is listed already; a second read of it is not listed again.
+        again = damaged if parts is None else ([] if damaged is not None else None)
+        for topic, type_name, data in _raw_messages(contents, frozenset(rest), again):
+            if type_name == _JOINT_STATE:
+                raw[topic].append(data)
+        for topic in rest:
+            datas = raw.get(topic, [])
             uniform = None
-            if type_name == _JOINT_STATE and blocks:
-                uniform = _uniform_joint_states(np.concatenate(blocks) if len(blocks) > 1 else blocks[0])
-            if uniform is not None or type_name != _JOINT_STATE or not blocks:
-                if damaged is not None:
-                    damaged.extend(found)
-                return [uniform] if uniform is not None else []
-    datas = [data for _, type_name, data in _raw_messages(contents, wanted, damaged) if type_name == _JOINT_STATE]
-    if not datas:
-        return []
-    if all(len(d) == len(datas[0]) for d in datas):
-        uniform = _uniform_joint_states(np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), -1))
-        if uniform is not None:
-            return [uniform]
-    return _grouped(datas)
+            if datas and all(len(d) == len(datas[0]) for d in datas):
+                uniform = _uniform_joint_states(np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), -1))
+            out[topic] = [uniform] if uniform is not None else (_grouped(datas) if datas else [])
+    return out

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from rz_bag.columns import Columns, Undecodable, read_columns, read_joint_states
+from rz_bag.columns import Columns, JointStates, Undecodable, read_columns, read_joint_state_topics, read_joint_states
 from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents, DamagedChunk, open_bag
 from rz_bag.scenario import bag_scenario
@@ -84,10 +84,10 @@ def analysis_values(contents: BagContents, params: Path | None, soil: str | None
     return values, source
 
 
-def _observe(contents: BagContents, travel: str, joint: str, values: dict[str, Any], scenario: Scenario,
-             estimator: EstimatorParams, damaged: list[DamagedChunk] | None = None
-             ) -> tuple[np.ndarray, Estimates, dict[str, int]]:
-    """Every message of the ``travel`` topic through the observer's pipeline, as the live node takes them.
+def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[str, Any], scenario: Scenario,
+             estimator: EstimatorParams) -> tuple[np.ndarray, Estimates, dict[str, int]]:
+    """Every message of a travel topic (:func:`~rz_bag.columns.read_joint_states`) through the observer's
+    pipeline, as the live node takes them.
 
     Returns:
         (each message's stamp [ns], -1 for one that does not decode; what was published for
@@ -97,7 +97,7 @@ def _observe(contents: BagContents, travel: str, joint: str, values: dict[str, A
                                 build_group(InputLimits, "input", values), joint)
     stamps: list[np.ndarray] = []
     parts: list[Estimates] = []
-    for block in read_joint_states(contents, travel, damaged=damaged):
+    for block in blocks:
         if isinstance(block, Undecodable):
             pipeline.malformed(block.reason, 0.0)
             stamps.append(np.full(1, -1, dtype=np.int64))
@@ -114,15 +114,15 @@ def observer_output(bag: Path, corner: str = "fl", params: Path | None = None, s
     """(stamps [ns], R_z [N]) of what the live observer of ``corner`` publishes for the bag's travel."""
     contents = open_bag(bag)
     values, _ = analysis_values(contents, params, soil, estimator, assume_defaults)
-    stamps, estimates, _ = _observe(contents, f"/{corner}/suspension/travel", f"{corner}_suspension", values,
+    stamps, estimates, _ = _observe(read_joint_states(contents, f"/{corner}/suspension/travel"),
+                                    str(values.get("joint_name") or f"{corner}_suspension"), values,
                                     scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values))
     return stamps[estimates.published], estimates.r_z[estimates.published]
 
 
-def _corner(contents: BagContents, corner: str, travel: str, joint: str, cols: dict[str, Columns],
-            values: dict[str, Any], scenario: Scenario, estimator: EstimatorParams,
-            damaged: list[DamagedChunk]) -> dict[str, Any]:
-    all_stamps, estimates, counts = _observe(contents, travel, joint, values, scenario, estimator, damaged)
+def _corner(corner: str, travel: list[JointStates | Undecodable], joint: str, cols: dict[str, Columns],
+            values: dict[str, Any], scenario: Scenario, estimator: EstimatorParams) -> dict[str, Any]:
+    all_stamps, estimates, counts = _observe(travel, joint, values, scenario, estimator)
     stamps, r_z = all_stamps[estimates.published], estimates.r_z[estimates.published]
     out: dict[str, Any] = {"samples": int(all_stamps.size), "estimated": int(r_z.size), "input": counts}
     if not r_z.size:
@@ -187,9 +187,11 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     by_corner = {c: {ROLES[role][0].replace(CORNER, c): cols[t] for role, t in names.items() if t in cols}
                  for c, names in chosen.items()}
     # The joint as the live observer takes it: --joint, else the scenario's joint_name, else its default.
-    corners = {c: _corner(contents, c, chosen[c]["travel"],
+    travel = read_joint_state_topics(contents, [names["travel"] for names in chosen.values() if "travel" in names],
+                                     damaged=damaged)  # every corner's travel in one pass
+    corners = {c: _corner(c, travel[chosen[c]["travel"]],
                           selection.joint_of(c) or str(values.get("joint_name") or f"{c}_suspension"),
-                          by_corner[c], values, scenario, estimator_params, damaged)
+                          by_corner[c], values, scenario, estimator_params)
                for c in chosen if "travel" in chosen[c]}
     unique = {(d.file, d.offset): d for d in damaged}.values()  # each read that crosses a chunk reports it
     return {
