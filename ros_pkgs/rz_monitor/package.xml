@@ -12,6 +12,7 @@
   <exec_depend>rz_ros</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_srvs</exec_depend>
 
   <test_depend>diagnostic_msgs</test_depend>
   <test_depend>rcl_interfaces</test_depend>

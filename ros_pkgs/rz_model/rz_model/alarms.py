@@ -1,28 +1,36 @@
-"""Margin alarms: levels per boundary with thresholds, hysteresis and debounce.
+"""Margin alarms: levels per boundary with confidence, look-ahead, hysteresis, delays and a latch.
 
 Levels follow ``diagnostic_msgs/DiagnosticStatus``: OK, WARN, ERROR and STALE
 (0-3).  For each boundary the margin m is the signed distance to it [N]
-(:class:`~rz_model.boundaries.Margins`):
+(:class:`~rz_model.boundaries.Margins`) and dm/dt its rate [N/s].  With sigma the
+1-sigma uncertainty of the estimated R_z and z the one-sided normal quantile of
+``alarm.confidence``:
 
-* ERROR when m < 0 (the boundary is crossed);
-* WARN when m < the warning margin;
+* ERROR when m < -z sigma: the boundary is crossed, with confidence;
+* WARN when m < max(warn margin, z sigma) (near the boundary, or within the estimate's
+  uncertainty of it), or when m + dm/dt T < 0 with T = ``alarm.lead_time`` (a crossing is
+  expected within T);
 * OK otherwise.
 
-A level is raised only after the higher candidate has held for
-``raise_debounce`` seconds, and lowered only after the lower candidate has held
-for ``clear_hold`` seconds; leaving a level also needs the margin to clear the
-threshold by ``hysteresis``.  STALE is decided by the caller (no input).
+A level is raised only after the higher candidate has held for ``raise_debounce``
+seconds (the on-delay), and lowered only after the lower candidate has held for
+``clear_hold`` seconds (the off-delay) and the level has been on for ``min_on_time``;
+leaving a level also needs the margin to clear its threshold by ``hysteresis`` (the
+deadband).  With ``latch`` an ERROR stays until :meth:`BoundaryAlarm.release`.
+STALE is decided by the caller (no input).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from statistics import NormalDist
 from enum import IntEnum
 from typing import ClassVar
 
 import numpy as np
 
+from rz_model.errors import ParameterError
 from rz_model.params import ValidatedParams, ranged
 
 __all__ = ["BOUNDARIES", "AlarmParams", "BoundaryAlarm", "Level", "describe"]
@@ -52,14 +60,23 @@ _MESSAGES = {
 }
 
 
-def describe(boundary: str, level: Level) -> str:
-    """The status message naming the boundary and its state."""
-    return _MESSAGES[(boundary, Level(level))]
+def describe(boundary: str, level: Level, lead_time: float | None = None) -> str:
+    """The status message naming the boundary and its state.
+
+    ``lead_time`` [s], given with a WARN that the margin's rate raised, adds "crossing expected within T".
+    """
+    text = _MESSAGES[(boundary, Level(level))]
+    if lead_time is not None and Level(level) is Level.WARN:
+        text += f"; crossing expected within {lead_time:.2f} s"
+    return text
 
 
 @dataclass(frozen=True)
 class AlarmParams(ValidatedParams):
-    """Thresholds, hysteresis, debounce and staleness of the margin alarms."""
+    """Thresholds, confidence, look-ahead, hysteresis, delays, latch and staleness of the margin alarms.
+
+    The defaults and how they were measured are in the README (Alarms: policy).
+    """
 
     PREFIX: ClassVar[str] = "alarm"
 
@@ -67,9 +84,31 @@ class AlarmParams(ValidatedParams):
     traction_warn_fraction: float = ranged(0.05, 0.0, 1.0, unit="1", doc="WARN below this traction margin, x R_z,s")
     steering_warn_fraction: float = ranged(0.05, 0.0, 1.0, unit="1", doc="WARN below this steering margin, x R_z,s")
     hysteresis_fraction: float = ranged(0.01, 0.0, 0.5, unit="1", doc="margin to clear a threshold by, x R_z,s")
-    raise_debounce: float = ranged(0.003, 0.0, 1.0, unit="s", doc="time a higher level must hold before it is raised")
-    clear_hold: float = ranged(0.1, 0.0, 10.0, unit="s", doc="time a lower level must hold before it is lowered")
+    raise_debounce: float = ranged(0.003, 0.0, 1.0, unit="s", doc="on-delay: time a higher level must hold before "
+                                   "it is raised")
+    clear_hold: float = ranged(2.0, 0.0, 60.0, unit="s", doc="off-delay: time a lower level must hold before it is "
+                               "lowered")
+    min_on_time: float = ranged(0.5, 0.0, 60.0, unit="s", doc="a raised level stays at least this long")
     stale_timeout: float = ranged(0.2, 0.01, 10.0, unit="s", doc="no input for this long -> STALE")
+    confidence: float = ranged(0.9, 0.5, 0.999999, unit="1", doc="one-sided confidence that an ERROR boundary is "
+                               "crossed: ERROR below -z sigma, z its normal quantile")
+    reaction_sigma: float = ranged(0.0, 0.0, 1e6, unit="N", doc="1-sigma uncertainty of the R_z estimate; 0 = the "
+                                   "kalman filter's steady-state sigma (estimator.*) with the model-error allowance")
+    model_error_fraction: float = ranged(0.0175, 0.0, 1.0, unit="1", doc="model-error allowance added in quadrature "
+                                         "to the filter's sigma when reaction_sigma is 0, x R_z,s")
+    lead_time: float = ranged(0.05, 0.0, 10.0, unit="s", doc="predictive WARN when the margin at its current rate "
+                              "crosses within this time; 0 = off")
+    rate_window: float = ranged(0.02, 0.0, 1.0, unit="s", doc="least-squares window of the margin rate")
+    latch: bool = False  # an ERROR stays until the reset service (~/reset_alarms) is called
+
+    def cross_check(self) -> None:
+        if not isinstance(self.latch, bool):
+            raise ParameterError("alarm.latch", self.latch, "true or false")
+
+    @property
+    def z(self) -> float:
+        """The one-sided normal quantile of ``confidence``."""
+        return NormalDist().inv_cdf(self.confidence)
 
     def warn_margin(self, boundary: str, static_reaction: float) -> float:
         """WARN threshold of ``boundary`` [N]."""
@@ -82,91 +121,143 @@ class BoundaryAlarm:
 
     Args:
         warn_margin: Margin below which the level is WARN [N].
-        hysteresis: Extra margin needed to leave a level [N].
-        raise_samples: Consecutive samples a higher candidate must hold.
-        clear_samples: Consecutive samples a lower candidate must hold.
+        hysteresis: Extra margin needed to leave a level [N] (the deadband).
+        raise_samples: Consecutive samples a higher candidate must hold (the on-delay).
+        clear_samples: Consecutive samples a lower candidate must hold (the off-delay).
+        error_margin: z sigma [N]: ERROR below -error_margin, WARN at least up to +error_margin.
+        lead_time: Predictive WARN when margin + rate x lead_time < 0 [s]; 0 = off.
+        min_on_samples: Samples a level stays on at least once entered.
+        latch: An ERROR stays until :meth:`release`.
     """
 
-    def __init__(self, warn_margin: float, hysteresis: float, raise_samples: int, clear_samples: int) -> None:
-        self.warn_margin = warn_margin
+    def __init__(self, warn_margin: float, hysteresis: float, raise_samples: int, clear_samples: int,
+                 error_margin: float = 0.0, lead_time: float = 0.0, min_on_samples: int = 0,
+                 latch: bool = False) -> None:
+        self.error_margin = error_margin
+        self.warn_margin = max(warn_margin, error_margin)
         self.hysteresis = hysteresis
         self.raise_samples = max(1, raise_samples)
         self.clear_samples = max(1, clear_samples)
+        self.lead_time = lead_time
+        self.min_on_samples = max(0, min_on_samples)
+        self.latch = latch
         self.level = Level.OK
+        self.predicting = False  # the last candidate was WARN only because of the look-ahead
         self._up = 0
         self._down = 0
+        self._on = 0
+        self._latched = False
 
     @classmethod
-    def for_boundary(cls, boundary: str, params: AlarmParams, static_reaction: float, rate_hz: float) -> BoundaryAlarm:
-        """The alarm of ``boundary`` with thresholds scaled by R_z,s and debounce in samples at ``rate_hz``."""
+    def for_boundary(cls, boundary: str, params: AlarmParams, static_reaction: float, rate_hz: float,
+                     sigma: float = 0.0) -> BoundaryAlarm:
+        """The alarm of ``boundary`` with thresholds scaled by R_z,s, delays in samples at ``rate_hz`` and the
+        confidence band z ``sigma`` [N]."""
         return cls(params.warn_margin(boundary, static_reaction), params.hysteresis_fraction * static_reaction,
-                   math.ceil(params.raise_debounce * rate_hz), math.ceil(params.clear_hold * rate_hz))
+                   math.ceil(params.raise_debounce * rate_hz), math.ceil(params.clear_hold * rate_hz),
+                   params.z * sigma if sigma > 0.0 else 0.0, params.lead_time,
+                   math.ceil(params.min_on_time * rate_hz), params.latch)
 
-    def _candidate(self, margin: float) -> Level:
+    def _candidate(self, margin: float, rate: float) -> Level:
         h = self.hysteresis
         level = self.level
-        if margin < 0.0 or (level is Level.ERROR and margin < h):
+        self.predicting = False
+        if margin < -self.error_margin or (level is Level.ERROR and margin < h - self.error_margin):
             return Level.ERROR
-        if margin < self.warn_margin or (level >= Level.WARN and margin < self.warn_margin + h):
+        held = level >= Level.WARN
+        if margin < self.warn_margin or (held and margin < self.warn_margin + h):
+            return Level.WARN
+        if rate < 0.0 and margin + rate * self.lead_time < (h if held else 0.0):  # crossing expected within T
+            self.predicting = True
             return Level.WARN
         return Level.OK
 
-    def update(self, margin: float) -> Level:
-        """Feed one sample's margin [N]; return the level after it."""
-        candidate = self._candidate(margin)
+    def _enter(self, level: Level) -> None:
+        self.level = level
+        self._up = self._down = self._on = 0
+        self._latched = self.latch and level is Level.ERROR
+
+    def update(self, margin: float, rate: float = 0.0) -> Level:
+        """Feed one sample's margin [N] and its rate [N/s]; return the level after it."""
+        candidate = self._candidate(margin, rate)
+        self._on += 1
         if candidate > self.level:
             self._up += 1
             self._down = 0
             if self._up >= self.raise_samples:
-                self.level, self._up = candidate, 0
+                self._enter(candidate)
         elif candidate < self.level:
             self._down += 1
             self._up = 0
-            if self._down >= self.clear_samples:
-                self.level, self._down = candidate, 0
+            if self._down >= self.clear_samples and self._on >= self.min_on_samples and not self._latched:
+                self._enter(candidate)
         else:
             self._up = self._down = 0
         return self.level
 
-    def run(self, margins: np.ndarray) -> np.ndarray:
-        """Levels after each of a series of margins; the same as calling :meth:`update` on each.
+    def quiet(self, margins: np.ndarray, rates: np.ndarray) -> np.ndarray:
+        """Where the candidate is OK whatever the current level: clear of every threshold and of the look-ahead."""
+        clear = self.warn_margin + self.hysteresis
+        return (margins >= clear) & (margins + np.minimum(rates, 0.0) * self.lead_time >= self.hysteresis)
 
-        Samples clear of every threshold (margin >= warn + hysteresis) can only hold OK or count
-        down towards it, so such stretches are filled in one step; only the samples near a
-        threshold go through :meth:`update`.
+    def run(self, margins: np.ndarray, rates: np.ndarray | None = None) -> np.ndarray:
+        """Levels after each of a series of margins (and rates); the same as calling :meth:`update` on each.
+
+        Samples where the candidate is OK whatever the level (:meth:`quiet`) can only hold OK
+        or count down towards it, so such stretches are filled in one step; only the samples
+        near a threshold go through :meth:`update`.
         """
         m = np.asarray(margins, dtype=float)
+        v = np.zeros_like(m) if rates is None else np.asarray(rates, dtype=float)
         levels = np.empty(m.size, dtype=np.int8)
-        quiet = m >= self.warn_margin + self.hysteresis
+        quiet = self.quiet(m, v)
         edges = np.flatnonzero(np.diff(np.concatenate([[False], quiet, [False]]).view(np.int8)))
         starts, stops = edges[0::2], edges[1::2]
         position = 0
         for start, stop in zip(starts.tolist(), stops.tolist(), strict=True):
             for k in range(position, start):  # near a threshold: sample by sample
-                levels[k] = self.update(float(m[k]))
+                levels[k] = self.update(float(m[k]), float(v[k]))
             self._quiet(levels, start, stop)
             position = stop
         for k in range(position, m.size):
-            levels[k] = self.update(float(m[k]))
+            levels[k] = self.update(float(m[k]), float(v[k]))
         return levels
 
     def _quiet(self, levels: np.ndarray, start: int, stop: int) -> None:
         """A stretch where the candidate is OK throughout."""
+        n = stop - start
+        self.predicting = False
+        self._up = 0
         if self.level is Level.OK:
             levels[start:stop] = Level.OK
-            self._up = self._down = 0
+            self._down = 0
+            self._on += n
             return
-        self._up = 0
-        switch = start + self.clear_samples - self._down - 1  # the sample at which the level drops to OK
-        if switch >= stop:
+        # the first sample of the stretch at which both delays are met
+        wait = max(self.clear_samples - self._down - 1, self.min_on_samples - self._on - 1, 0)
+        if self._latched or wait >= n:
             levels[start:stop] = self.level
-            self._down += stop - start
+            self._down += n
+            self._on += n
             return
-        levels[start:switch] = self.level
-        levels[switch:stop] = Level.OK
-        self.level, self._down = Level.OK, 0
+        levels[start:start + wait] = self.level
+        levels[start + wait:stop] = Level.OK
+        self._enter(Level.OK)
+        self._on = n - wait - 1
+
+    def release(self) -> bool:
+        """Reset a latched ERROR: it may now clear as usual. Returns whether one was latched."""
+        was, self._latched = self._latched, False
+        return was
+
+    def restart(self) -> None:
+        """After silence: back to OK with no pending change, except that a latched ERROR stays latched."""
+        if self._latched:
+            self._up = self._down = 0  # the off-delay counts afresh; the time on is kept
+            return
+        self.reset()
 
     def reset(self) -> None:
-        """Back to OK with no pending change."""
-        self.level = Level.OK
-        self._up = self._down = 0
+        """Back to OK with no pending change (a latch released too)."""
+        self._enter(Level.OK)
+        self.predicting = False

@@ -60,6 +60,7 @@ class SteadyStateKalman:
         p_pred = solve_discrete_are(phi.T, h.T, qd, np.array([[r]]))
         self.gain = (p_pred @ h.T / (h @ p_pred @ h.T + r))[:, 0]
         correct = np.eye(n) - np.outer(self.gain, h[0])
+        self.covariance = correct @ p_pred  # steady-state posterior covariance of the state error
         self.transition = correct @ phi
         self.input_gain = correct @ gamma
         self._recurrence = LinearRecurrence(self.transition)

@@ -6,6 +6,8 @@ analysis runs over a whole bag: one code path.
 
 from __future__ import annotations
 
+import math
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -14,7 +16,7 @@ from rz_model.alarms import BOUNDARIES, AlarmParams, BoundaryAlarm, Level
 from rz_model.boundaries import BoundaryTable
 from rz_model.boundaries import margins as margins_of
 
-__all__ = ["MarginMonitor", "MonitorSample", "WorstCase"]
+__all__ = ["MarginMonitor", "MarginRate", "MonitorSample", "WorstCase"]
 
 
 @dataclass(frozen=True)
@@ -28,22 +30,80 @@ class MonitorSample:
     peak_friction: float
     margins: tuple[float, float, float]  # bearing, traction, steering
     levels: tuple[Level, Level, Level]
+    rates: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the margins' least-squares rates [N/s]
+
+
+class MarginRate:
+    """The least-squares slope of a margin over its last ``n`` samples [N/s]; 0 until ``n`` have arrived.
+
+    :meth:`step` and :meth:`run` keep the same history, so a series fed in blocks or one at a
+    time gives the same rates.
+    """
+
+    def __init__(self, n: int, rate_hz: float) -> None:
+        self.n = max(2, n)
+        k = np.arange(self.n, dtype=float)
+        k -= k.mean()
+        self.weights = k * rate_hz / float(np.sum(k * k))
+        self._weights = self.weights.tolist()
+        self.history: deque[float] = deque(maxlen=self.n)
+
+    def step(self, margin: float) -> float:
+        """Take one margin [N]; return the slope of the window that ends with it."""
+        self.history.append(margin)
+        if len(self.history) < self.n:
+            return 0.0
+        slope = 0.0
+        for w, x in zip(self._weights, self.history, strict=True):  # the order run() sums in
+            slope += w * x
+        return slope
+
+    def run(self, margins: np.ndarray) -> np.ndarray:
+        """The slope at each of a series of margins; the same as :meth:`step` on each."""
+        m = np.asarray(margins, dtype=float)
+        before = len(self.history)
+        full = np.concatenate([np.fromiter(self.history, float, before), m])
+        out = np.zeros(m.size)
+        if full.size >= self.n:
+            count = full.size - self.n + 1  # windows that end at each sample from the n-th on
+            slopes = np.zeros(count)
+            for k, w in enumerate(self._weights):  # term by term, in step()'s order: the same rounding
+                slopes += w * full[k:k + count]
+            first = self.n - 1 - before  # the first sample of m whose window is full
+            out[max(0, first):] = slopes[max(0, -first):]
+        self.history.extend(m[-self.n:].tolist())
+        return out
+
+    def reset(self) -> None:
+        """Forget the history."""
+        self.history.clear()
 
 
 class MarginMonitor:
-    """Boundaries, margins and alarm levels of one corner, sample by sample.
+    """Boundaries, margins, their rates and alarm levels of one corner, sample by sample.
 
     Args:
         table: Boundary table of the corner, tire, soil and traction parameters.
         alarm: Alarm thresholds.
         rate_hz: Sample rate of R_z [Hz], which converts debounce times to samples.
+        sigma: 1-sigma uncertainty of the R_z estimate [N] (0: the point estimate is taken as exact).
     """
 
-    def __init__(self, table: BoundaryTable, alarm: AlarmParams, rate_hz: float) -> None:
+    def __init__(self, table: BoundaryTable, alarm: AlarmParams, rate_hz: float, sigma: float = 0.0) -> None:
         self.table = table
         self.alarm_params = alarm
         self.rate_hz = rate_hz
-        self.alarms = {b: BoundaryAlarm.for_boundary(b, alarm, table.static_reaction, rate_hz) for b in BOUNDARIES}
+        self.sigma = sigma
+        self.alarms = {b: BoundaryAlarm.for_boundary(b, alarm, table.static_reaction, rate_hz, sigma)
+                       for b in BOUNDARIES}
+        n = math.ceil(alarm.rate_window * rate_hz)
+        self.rates = {b: MarginRate(n, rate_hz) for b in BOUNDARIES}
+
+    def restart(self) -> None:
+        """After silence: the alarms restart (a latched ERROR stays) and the rates forget their history."""
+        for b in BOUNDARIES:
+            self.alarms[b].restart()
+            self.rates[b].reset()
 
     @property
     def levels(self) -> tuple[Level, Level, Level]:
@@ -59,8 +119,10 @@ class MarginMonitor:
         if buried is not None and normal_reaction >= buried:  # eqs 6-9 put the wheel deeper than its radius
             bearing = min(bearing, buried - normal_reaction - 1.0)
         margins = (bearing, normal_reaction - r_min, normal_reaction - steer)
-        levels = tuple(self.alarms[b].update(m) for b, m in zip(BOUNDARIES, margins, strict=True))
-        return MonitorSample(normal_reaction, w_s, r_min, steer, peak_friction, margins, levels)  # type: ignore[arg-type]
+        rates = tuple(self.rates[b].step(m) for b, m in zip(BOUNDARIES, margins, strict=True))
+        levels = tuple(self.alarms[b].update(m, v) for b, m, v in zip(BOUNDARIES, margins, rates, strict=True))
+        return MonitorSample(normal_reaction, w_s, r_min, steer, peak_friction, margins, levels,  # type: ignore[arg-type]
+                             rates)  # type: ignore[arg-type]
 
     def run(self, normal_reaction: np.ndarray, peak_friction: np.ndarray) -> dict[str, np.ndarray]:
         """Evaluate a whole series; returns arrays of boundaries, margins and levels."""
@@ -76,8 +138,10 @@ class MarginMonitor:
         out: dict[str, np.ndarray] = {"bearing_capacity": bounds.bearing_capacity,
                                       "minimum_reaction": bounds.minimum_reaction}
         for b in BOUNDARIES:
+            rates = self.rates[b].run(margins[b])
             out[f"{b}_margin"] = margins[b]
-            out[f"{b}_level"] = self.alarms[b].run(margins[b])
+            out[f"{b}_rate"] = rates
+            out[f"{b}_level"] = self.alarms[b].run(margins[b], rates)
         return out
 
 

@@ -8,7 +8,13 @@ sample into the publishing window (:class:`~rz_model.monitor.WorstCase`) and ret
 window's worst case once it is full, with the stamp of the sample that closed it; and it
 says when ``/diagnostics`` must go out at once: on the first sample after silence, and on
 any change of level.  With no R_z for ``alarm.stale_timeout`` (judged on the caller's
-clock, passed in as ``now``) every status is STALE and the alarms restart from OK.
+clock, passed in as ``now``) every status is STALE and the alarms restart from OK (a
+latched ERROR stays latched).
+
+The uncertainty sigma of R_z behind the alarms' confidence band is ``alarm.reaction_sigma``
+or, when that is 0, :func:`reaction_sigma`: the kalman filter's steady-state sigma for the
+same corner, mode, rate and ``estimator.*`` tuning, with the model-error allowance added in
+quadrature.
 
 :meth:`MonitorPipeline.run` evaluates a whole recorded series, where a stamp step above
 ``stale_timeout`` is the silence that restarts the alarms: the same levels as feeding the
@@ -29,9 +35,10 @@ from rz_model.boundaries import BoundaryTable
 from rz_model.config import build_group, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.monitor import MarginMonitor, MonitorSample, WorstCase
+from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.scenario import Scenario, static_peak_friction
 
-__all__ = ["TASKS", "MonitorPipeline", "Window"]
+__all__ = ["TASKS", "MonitorPipeline", "Window", "reaction_sigma"]
 
 #: The diagnostics task of each boundary.
 TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "steering"}
@@ -47,6 +54,22 @@ class Window(NamedTuple):
     limits: list[float]  # W_s, R_z^min, steering limit at the worst samples [N]
 
 
+def reaction_sigma(scenario: Scenario, alarm: AlarmParams, estimator: EstimatorParams | None = None) -> float:
+    """The 1-sigma uncertainty of the estimated R_z [N] the alarms allow for.
+
+    ``alarm.reaction_sigma`` if set; otherwise the steady-state sigma of F in the observer's
+    kalman filter (:attr:`~rz_model.observer.NormalReactionObserver.force_sigma`, from
+    ``estimator``, by default the default tuning) and ``alarm.model_error_fraction`` x R_z,s
+    in quadrature.  With a non-kalman estimator only the allowance remains.
+    """
+    if alarm.reaction_sigma > 0.0:
+        return alarm.reaction_sigma
+    observer = NormalReactionObserver(scenario.corner, scenario.suspension.mode, estimator or EstimatorParams(),
+                                      scenario.rate_hz)
+    model = alarm.model_error_fraction * observer.static_reaction
+    return math.hypot(observer.force_sigma or 0.0, model)
+
+
 class MonitorPipeline:
     """One corner's monitor: margins, alarm levels, publishing windows and staleness.
 
@@ -56,12 +79,15 @@ class MonitorPipeline:
         margins_rate_hz: Rate of the margins and limits windows [Hz], in (0, rate_hz].
         peak_friction_default: mu_px until a measured one arrives; 0 = the soil's Mohr-Coulomb value.
         now: The caller's clock at start [s]: silence is counted from here until the first sample.
+        estimator: The observer's estimator tuning, for :func:`reaction_sigma` (default: the default tuning).
     """
 
     def __init__(self, scenario: Scenario, alarm: AlarmParams, margins_rate_hz: float = 50.0,
-                 peak_friction_default: float = 0.0, now: float = 0.0) -> None:
+                 peak_friction_default: float = 0.0, now: float = 0.0,
+                 estimator: EstimatorParams | None = None) -> None:
         table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
-        self.monitor = MarginMonitor(table, alarm, scenario.rate_hz)
+        self.sigma = reaction_sigma(scenario, alarm, estimator)
+        self.monitor = MarginMonitor(table, alarm, scenario.rate_hz, self.sigma)
         if not 0.0 < margins_rate_hz <= scenario.rate_hz:
             raise ParameterError("margins_rate_hz", margins_rate_hz, f"in (0, rate_hz = {scenario.rate_hz:g}]")
         self.every = max(1, round(scenario.rate_hz / margins_rate_hz))
@@ -75,9 +101,10 @@ class MonitorPipeline:
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], now: float = 0.0) -> MonitorPipeline:
         """Build from the node's dotted parameters (the scenario groups, ``alarm.*``, ``margins_rate_hz``,
-        ``peak_friction_default``)."""
+        ``peak_friction_default``, and ``estimator.*`` where given)."""
         return cls(scenario_from_parameters(values), build_group(AlarmParams, "alarm", values),
-                   float(values.get("margins_rate_hz", 50.0)), float(values.get("peak_friction_default", 0.0)), now)
+                   float(values.get("margins_rate_hz", 50.0)), float(values.get("peak_friction_default", 0.0)), now,
+                   build_group(EstimatorParams, "estimator", values))
 
     def continue_from(self, previous: MonitorPipeline) -> None:
         """Take over after a reconfiguration: a measured mu_px, the open window, the last sample and the silence.
@@ -121,9 +148,16 @@ class MonitorPipeline:
         if self.stale or now - self._last_input <= self.monitor.alarm_params.stale_timeout:
             return False
         self.stale = True
-        for alarm in self.monitor.alarms.values():  # levels restart from OK when input returns
-            alarm.reset()
+        self.monitor.restart()  # levels restart from OK when input returns
         return True
+
+    def release_latches(self) -> int:
+        """The reset of latched ERRORs (``alarm.latch``): each may clear as usual from the next sample on.
+
+        Returns:
+            How many boundaries were latched.
+        """
+        return sum(alarm.release() for alarm in self.monitor.alarms.values())
 
     def report(self, now: float) -> dict[str, tuple[Level, str, dict[str, float]]]:
         """The status of each boundary's task at ``now``."""
@@ -133,7 +167,9 @@ class MonitorPipeline:
             if self.stale or s is None:
                 out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input for {now - self._last_input:.2f} s", {})
                 continue
-            out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i]), {
+            alarm = self.monitor.alarms[boundary]
+            lead = alarm.lead_time if alarm.predicting and s.levels[i] is Level.WARN else None
+            out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i], lead), {
                 "R_z": s.normal_reaction, "W_s": s.bearing_capacity, "R_z_min": s.minimum_reaction,
                 "steering_limit": s.steering_limit, "mu_px": s.peak_friction,
                 "bearing_margin": s.margins[0], "traction_margin": s.margins[1], "steering_margin": s.margins[2]})
@@ -172,8 +208,7 @@ class MonitorPipeline:
         parts = []
         for a, b in itertools.pairwise(edges):
             if a > 0:  # silence: the alarms restart from OK
-                for alarm in self.monitor.alarms.values():
-                    alarm.reset()
+                self.monitor.restart()
             parts.append(self.monitor.run(r[a:b], mu[a:b]))
         out = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
         return {"stamps_ns": stamps, "normal_reaction": r, "peak_friction": mu, **out}

@@ -105,6 +105,16 @@ class NormalReactionObserver:
         return SteadyStateKalman(phi, gamma, qd, self.estimator.noise_std**2)
 
     @property
+    def force_sigma(self) -> float | None:
+        """The kalman filter's steady-state 1-sigma of F = R_z - R_z,s [N]; None for the other estimators.
+
+        This is what the model itself believes; the true error adds whatever the model leaves out.
+        """
+        if self._kalman is None:
+            return None
+        return float(np.sqrt(self._kalman.covariance[2, 2]))
+
+    @property
     def samples_since_reset(self) -> int:
         """Samples taken since the last reset."""
         return self._count

@@ -13,6 +13,7 @@ from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.node import Node
+from std_srvs.srv import Trigger
 
 from rz_cdr.codec import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
 from rz_model.alarms import AlarmParams
@@ -64,6 +65,7 @@ class Monitor(Node):
         self.create_subscription(Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True)
         # 0.2 s + one 20 ms tick leaves room for a one-off ~0.3 s DDS stall within the 0.5 s promise.
         self.create_timer(0.02, self._check_stale)
+        self.create_service(Trigger, "~/reset_alarms", self._reset_alarms)  # releases latched ERRORs (alarm.latch)
         watch_parameters(self, self._build, self._configure)
 
     def _build(self, values: Mapping[str, Any]) -> MonitorPipeline:
@@ -93,6 +95,12 @@ class Monitor(Node):
             self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.limits))
         if changed:
             self.diagnostics.publish()
+
+    def _reset_alarms(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        count = self.pipeline.release_latches()
+        response.success = True
+        response.message = f"released {count} latched alarm(s); each clears once its condition has cleared"
+        return response
 
     def _check_stale(self) -> None:
         if self.pipeline.check_stale(time.monotonic()):
