@@ -5,7 +5,7 @@ and the table shows every figure as a raw value and as a ratio (to its reference
 its target), with PASS or MISS where the issue sets a target. The whole result is
 written as JSON to ``bench/results/<UTC time>.json`` and ``bench/results/latest.json``.
 
-Usage: ``python bench/run.py [--quick] [--sections accuracy,simulation,analysis,latency]
+Usage: ``python bench/run.py [--quick] [--sections accuracy,alarms,simulation,analysis,latency]
 [--results-dir DIR]``. ``--quick`` runs a tiny version of each section (well under a
 minute) and is what the smoke test runs.
 
@@ -32,11 +32,12 @@ HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:  # the sibling bench modules, also when imported from elsewhere
     sys.path.insert(0, str(HERE))
 
+import bench_alarms  # noqa: E402
 import bench_analyze  # noqa: E402
 import bench_model  # noqa: E402
 import bench_observer  # noqa: E402
 
-SECTIONS = ("accuracy", "simulation", "analysis", "latency")
+SECTIONS = ("accuracy", "alarms", "simulation", "analysis", "latency")
 ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; the README's hour is `bench_analyze.py 3600`
 
 
@@ -84,6 +85,19 @@ def _accuracy_lines(acc: dict[str, Any]) -> list[Line]:
                                   t["class_e_fresh_value"] / t["target"], ""))
     lines.append(Line("accuracy", f"grid of {acc['config']['runs']} runs, {acc['config']['duration_s']:g} s each",
                       acc["wall_s"], "wall s", "", None, ""))
+    return lines
+
+
+def _alarm_lines(ala: dict[str, Any]) -> list[Line]:
+    units = {"recall": "-", "precision": "-", "delay_median_ms": "ms", "lead_median_ms": "ms",
+             "changes_per_min": "changes/min"}
+    lines = []
+    for t in ala["targets"]:
+        where = "default drive worst status" if t["metric"] == "changes_per_min" else "worst case x boundary"
+        value = t["worst"]
+        lines.append(Line("alarms", f"{t['metric']}, {where} ({t['passing_rows']}/{t['rows']} pass)", value,
+                          units[t["metric"]], f"target {t['op']} {t['target']:g}",
+                          value / t["target"] if value is not None else None, t["verdict"]))
     return lines
 
 
@@ -212,6 +226,12 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
         if section == "accuracy":
             out = bench_observer.run(quick=quick)
             lines += _accuracy_lines(out)
+        elif section == "alarms":
+            out = bench_alarms.run(quick=quick)
+            lines += _alarm_lines(out)
+            bench_alarms.print_table(out)
+            if bench_alarms.plot_pr(out, HERE / "results" / "alarm_pr.png"):
+                print(f"wrote {HERE / 'results' / 'alarm_pr.png'}")
         elif section == "simulation":
             out = bench_model.run(quick=quick)
             lines += _simulation_lines(out)

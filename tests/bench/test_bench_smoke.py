@@ -47,8 +47,18 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
-    assert set(result["sections"]) == {"accuracy", "simulation", "analysis", "latency"}
+    assert set(result["sections"]) == {"accuracy", "alarms", "simulation", "analysis", "latency"}
     assert result["machine"]["python"] and result["command"]
+
+
+def test_alarms_score_every_boundary_and_the_confidence_curve(result: dict[str, Any]) -> None:
+    ala = result["sections"]["alarms"]
+    assert {r["boundary"] for r in ala["rows"]} == {"bearing", "traction", "steering"}
+    assert {t["metric"] for t in ala["targets"]} == {"recall", "precision", "delay_median_ms", "lead_median_ms",
+                                                     "changes_per_min"}
+    assert not set(ala["config"]["seeds"]) & set(ala["config"]["training_seeds"])
+    assert [p["confidence"] for p in ala["pr_curve"]] == sorted(p["confidence"] for p in ala["pr_curve"])
+    assert any(line["section"] == "alarms" and line["verdict"] in ("PASS", "MISS") for line in result["summary"])
 
 
 def test_accuracy_covers_the_grid_and_the_targets(result: dict[str, Any]) -> None:

@@ -43,8 +43,10 @@ def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
     bag = tmp_path_factory.mktemp("replay") / "drive"
     # STALE only where input ends, not in a delivery stall of a loaded machine, when recording and
     # (the bag's params.yaml carries it) when replaying: the level sequences compare exactly.
+    # A short off-delay gives the 4 s drive several level changes to compare (the 2 s default merges them).
     params = bag.parent / "stale.yaml"
-    params.write_text("/**:\n  ros__parameters:\n    alarm: {stale_timeout: 2.0}\n    input: {stale_timeout: 2.0}\n")
+    params.write_text("/**:\n  ros__parameters:\n    alarm: {stale_timeout: 2.0, clear_hold: 0.1}\n"
+                      "    input: {stale_timeout: 2.0}\n")
     done = rz("graph", "--duration", "4", "--mode", "active", "--bag", str(bag), "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     return bag

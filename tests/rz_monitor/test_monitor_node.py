@@ -16,7 +16,9 @@ from rclpy.executors import SingleThreadedExecutor
 from rz_model.alarms import AlarmParams
 from rz_model.boundaries import BoundaryTable
 from rz_model.monitor import MarginMonitor
+from rz_model.monitor_pipeline import reaction_sigma
 from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
+from rz_model.scenario import Scenario
 from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS, WINDOW_QOS
 
 # (R_z [N], mu_px, seconds): nominal, near and over W_s, traction lost on low friction,
@@ -28,6 +30,8 @@ TASKS = {"monitor: bearing capacity": 0, "monitor: traction": 1, "monitor: steer
 # STALE only when input stops, not in a delivery stall of this loaded test process (the 0.2 s
 # default is exercised by test_monitor_stale.py); the transitions are the subject here.
 STALE_TIMEOUT = 2.0
+# Short delays, and no look-ahead: the script's steps are unphysical (a 5 kN step in 1 ms predicts a crossing of
+# every boundary); the predictive WARN and the default delays are tested in tests/rz_model/test_alarm_policy.py.
 
 
 class VehicleStack:
@@ -57,7 +61,8 @@ def _expected() -> dict[str, list[int]]:
         n = int(seconds * 1000)
         r_z += [value] * n
         mu += [friction] * n
-    run = MarginMonitor(table, AlarmParams(clear_hold=0.05), 1000.0).run(r_z, mu)
+    params = AlarmParams(clear_hold=0.05, min_on_time=0.05, lead_time=0.0)
+    run = MarginMonitor(table, params, 1000.0, reaction_sigma(Scenario(), params)).run(r_z, mu)
     out = {}
     for name, i in TASKS.items():
         levels = run[("bearing", "traction", "steering")[i] + "_level"].tolist()
@@ -69,7 +74,8 @@ def test_scripted_crossings_give_the_expected_transitions() -> None:
     env = ros_env()
     monitor = subprocess.Popen(
         [sys.executable, "-m", "rz_monitor.monitor_node", "--ros-args", "-r", "__ns:=/fl",
-         "-p", "alarm.clear_hold:=0.05", "-p", f"alarm.stale_timeout:={STALE_TIMEOUT}",
+         "-p", "alarm.clear_hold:=0.05", "-p", "alarm.min_on_time:=0.05", "-p", "alarm.lead_time:=0.0",
+         "-p", f"alarm.stale_timeout:={STALE_TIMEOUT}",
          "-p", "diagnostic_updater.period:=0.2"], env=env)
     context = Context()
     rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
