@@ -94,7 +94,7 @@ def test_a_train_of_crossings_is_one_error_episode_with_the_clear_delay(frequenc
 
 
 def test_min_on_time_holds_a_short_alarm() -> None:
-    alarm, params = _alarm(clear_hold=0.01, min_on_time=0.5)
+    alarm, _ = _alarm(clear_hold=0.01, min_on_time=0.5)
     margins = np.concatenate([np.full(100, 3000.0), np.full(30, -2000.0), np.full(1000, 3000.0)])
     episodes = runs(_levels(alarm, margins) == Level.ERROR)
     assert len(episodes) == 1 and episodes[0, 1] - episodes[0, 0] == pytest.approx(0.5 * RATE, abs=2)

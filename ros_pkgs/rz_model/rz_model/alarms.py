@@ -24,8 +24,8 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from statistics import NormalDist
 from enum import IntEnum
+from statistics import NormalDist
 from typing import ClassVar
 
 import numpy as np
@@ -198,7 +198,8 @@ class BoundaryAlarm:
     def quiet(self, margins: np.ndarray, rates: np.ndarray) -> np.ndarray:
         """Where the candidate is OK whatever the current level: clear of every threshold and of the look-ahead."""
         clear = self.warn_margin + self.hysteresis
-        return (margins >= clear) & (margins + np.minimum(rates, 0.0) * self.lead_time >= self.hysteresis)
+        out: np.ndarray = (margins >= clear) & (margins + np.minimum(rates, 0.0) * self.lead_time >= self.hysteresis)
+        return out
 
     def run(self, margins: np.ndarray, rates: np.ndarray | None = None) -> np.ndarray:
         """Levels after each of a series of margins (and rates); the same as calling :meth:`update` on each.

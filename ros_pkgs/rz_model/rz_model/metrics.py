@@ -84,7 +84,8 @@ def significant(true_margin: np.ndarray, dt: float, min_duration: float, min_dep
     if not deep.size:
         return truth[:0]
     at = np.searchsorted(truth[:, 0], deep[:, 0], side="right") - 1  # the excursion holding each deep run
-    return truth[np.unique(at)]
+    out: np.ndarray = truth[np.unique(at)]
+    return out
 
 
 def detection_quality(true_margin: np.ndarray, alarmed: np.ndarray, dt: float,
