@@ -30,7 +30,11 @@ from rz_model.params import CornerParams
 @pytest.fixture(scope="module")
 def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
     bag = tmp_path_factory.mktemp("analyze") / "drive"
-    done = rz("graph", "--duration", "5", "--mode", "active", "--bag", str(bag))
+    # The 5 s drive's W_s crossings are shallower than the default ERROR band (z sigma, about 360 N), where
+    # ERROR rightly stays off; confidence 0.5 (ERROR at a negative margin) keeps them scorable here.
+    params = bag.parent / "alarm.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
+    done = rz("graph", "--duration", "5", "--mode", "active", "--bag", str(bag), "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     return bag
 

@@ -46,8 +46,12 @@ R_ZS = static_normal_reaction(CornerParams())
 
 def _run(tmp_path: Path, corners: str) -> Path:
     bag = tmp_path / "drive"
+    # The 5 s drive crosses W_s by less than the default ERROR band (z sigma, about 360 N); confidence 0.5
+    # (ERROR at a negative margin) lets /diagnostics show the crossing this test looks for.
+    params = tmp_path / "alarm.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
     done = rz("graph", "--duration", str(DURATION), "--bag", str(bag), "--corners", corners, "--mode", "active",
-              "--terrain-class", "E", "--seed", "0")
+              "--terrain-class", "E", "--seed", "0", "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     assert f"bag: {bag}" in done.stdout
     return bag
