@@ -225,9 +225,9 @@ def test_a_status_goes_stale_when_travel_stops(link: ObserverLink) -> None:
     link.spin_until(lambda: link.statuses[-1][0] == 3, 30.0)
     level, message, _ = link.statuses[-1]
     assert level == 3 and message.startswith("no travel input for "), link.statuses[-5:]
-    # The observer's own clock: STALE once input.stale_timeout (0.5 s) has passed, and promptly
+    # The observer's own clock: STALE once input.stale_timeout (0.5 s) has passed (printed to 10 ms, so 0.50),
     # (its check runs every 0.25 s; the slack is for a loaded machine).
-    assert 0.5 < float(message.removeprefix("no travel input for ").removesuffix(" s")) < 2.0, message
+    assert 0.5 <= float(message.removeprefix("no travel input for ").removesuffix(" s")) < 2.0, message
 
 
 _floats = st.one_of(st.floats(width=64), st.sampled_from([0.0, 0.01, -0.3, 1e308]))
