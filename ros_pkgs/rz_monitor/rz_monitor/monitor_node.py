@@ -15,6 +15,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+from std_srvs.srv import Trigger
 
 from rz_cdr.codec import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
 from rz_model.alarms import AlarmParams
@@ -52,6 +53,8 @@ class Monitor(ManagedNode[MonitorPipeline]):
              "1-99 % R_z band for this soil, speed and mode", None),
         ))
         self._frame = f"{self.corner}_contact".encode()
+        # Releases latched ERRORs (alarm.latch); offered in every state, like the lifecycle services.
+        self.create_service(Trigger, "~/reset_alarms", self._reset_alarms)
         self.watch()  # a runtime change carries a live mu_px, the window and the silence over
 
     def build(self, values: Mapping[str, Any]) -> MonitorPipeline:
@@ -89,6 +92,16 @@ class Monitor(ManagedNode[MonitorPipeline]):
             self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.limits))
         if changed:
             self.diagnostics.publish()
+
+    def _reset_alarms(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        if not self.configured:
+            response.success = False
+            response.message = "unconfigured: no alarm to release"
+            return response
+        count = self.pipeline.release_latches()
+        response.success = True
+        response.message = f"released {count} latched alarm(s); each clears once its condition has cleared"
+        return response
 
     def _check_stale(self) -> None:
         if self.pipeline.check_stale(time.monotonic()):

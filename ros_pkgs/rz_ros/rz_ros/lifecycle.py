@@ -105,6 +105,11 @@ class ManagedNode(LifecycleNode, Generic[P]):
         return self._pipeline
 
     @property
+    def configured(self) -> bool:
+        """True while inactive or active (a pipeline is built)."""
+        return self._pipeline is not None
+
+    @property
     def finished(self) -> bool:
         """Shut down (finalized): :func:`rz_ros.spin.run_node` ends once every node of the process is."""
         return bool(self._finalized)
