@@ -14,6 +14,7 @@ from collections.abc import Callable, Iterator
 
 import pytest
 import rclpy
+from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from graph_helpers import ros_env
@@ -44,6 +45,10 @@ OFFERED = {
 }
 
 
+def _ns(stamp: Time) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
 class Manager:
     """The lifecycle manager's side: service clients, the input feed and what the data topics carried."""
 
@@ -61,19 +66,25 @@ class Manager:
         self.set_client = n.create_client(SetParameters, "/fl/monitor/set_parameters")
         self.travel = n.create_publisher(JointState, "/fl/suspension/travel", SAMPLE_QOS)
         self.reaction = n.create_publisher(WrenchStamped, "/fl/normal_reaction", SAMPLE_QOS)
-        self.seen: dict[str, list[float]] = {"/fl/normal_reaction": [], "/fl/margins": [], "/fl/limits": []}
-        self.statuses: list[tuple[str, int, str]] = []
+        # Per data topic: (stamp [ns], value) received. Every output carries the stamp of the input
+        # sample it came from, so an output stamped after the last sample fed before a transition
+        # was published after it, however late this process reads it.
+        self.seen: dict[str, list[tuple[int, float]]] = {"/fl/normal_reaction": [], "/fl/margins": [],
+                                                         "/fl/limits": []}
+        self.statuses: list[tuple[int, str, int, str]] = []  # (header stamp [ns], name, level, message)
 
         def estimate(msg: WrenchStamped) -> None:
             if msg.header.frame_id != FED_FRAME:
-                self.seen["/fl/normal_reaction"].append(msg.wrench.force.z)
+                self.seen["/fl/normal_reaction"].append((_ns(msg.header.stamp), msg.wrench.force.z))
+
+        def status(msg: DiagnosticArray) -> None:
+            self.statuses.extend((_ns(msg.header.stamp), s.name, s.level[0], s.message) for s in msg.status)
 
         n.create_subscription(WrenchStamped, "/fl/normal_reaction", estimate, SAMPLE_QOS)
         for topic in ("/fl/margins", "/fl/limits"):
-            n.create_subscription(Vector3Stamped, topic, lambda m, t=topic: self.seen[t].append(m.vector.x),
-                                  WINDOW_QOS)
-        n.create_subscription(DiagnosticArray, "/diagnostics", lambda m: self.statuses.extend(
-            (s.name, s.level[0], s.message) for s in m.status), DIAGNOSTICS_QOS)
+            n.create_subscription(Vector3Stamped, topic, lambda m, t=topic: self.seen[t].append(
+                (_ns(m.header.stamp), m.vector.x)), WINDOW_QOS)
+        n.create_subscription(DiagnosticArray, "/diagnostics", status, DIAGNOSTICS_QOS)
         self.k = 0
 
     def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
@@ -120,8 +131,8 @@ class Manager:
                     pub.publish(msg)
             self.executor.spin_once(timeout_sec=0.0005)
 
-    def counts(self) -> dict[str, int]:
-        return {t: len(v) for t, v in self.seen.items()}
+    def counts(self, after_ns: int = -1) -> dict[str, int]:
+        return {t: sum(1 for stamp, _ in v if stamp > after_ns) for t, v in self.seen.items()}
 
     def clear(self) -> None:
         for values in self.seen.values():
@@ -154,12 +165,13 @@ def _bearing(soil: str) -> float:
 
 
 def _silent(m: Manager, what: str) -> None:
-    m.feed(0.3)  # what was in flight before the transition arrives
-    m.clear()
-    m.feed(1.5)
-    m.spin_until(lambda: False, 0.3)
-    assert m.counts() == dict.fromkeys(m.seen, 0), f"published while {what}: {m.counts()}"
-    ours = [s for s in m.statuses if s[0].startswith(("observer:", "monitor:"))]
+    """Feed input for 2 s after a transition and check that nothing came out of it after the transition."""
+    fed_ns, wall_ns = m.k * 1_000_000, time.time_ns()  # the last sample fed before, and the time
+    m.feed(2.0)
+    m.spin_until(lambda: False, 0.5)
+    assert m.counts(fed_ns) == dict.fromkeys(m.seen, 0), f"published while {what}: {m.counts(fed_ns)}"
+    ours = [s for s in m.statuses if s[0] > wall_ns and s[1].startswith(("observer:", "monitor:"))
+            and not (s[2] == 3 and "inactive" in s[3])]
     assert not ours, f"/diagnostics while {what}: {ours[:3]}"
 
 
@@ -182,15 +194,14 @@ def test_every_transition_through_the_services_and_publication_only_while_active
     m.clear()
     m.feed(2.0)
     assert m.spin_until(lambda: all(m.counts().values()), 10.0), f"active but not publishing: {m.counts()}"
-    assert any(s[0] == "observer: travel input" for s in m.statuses)
-    assert any(s[0].startswith("monitor: ") for s in m.statuses)
+    assert m.spin_until(lambda: {s[1].split(":")[0] for s in m.statuses} >= {"observer", "monitor"}, 10.0)
 
     m.clear()
     for name in NODES:
         assert m.transition(name, Transition.TRANSITION_DEACTIVATE)
         m.check_state(name, inactive)
     # Leaving active is said once on /diagnostics: every task STALE, "inactive".
-    assert m.spin_until(lambda: {s[0].split(":")[0] for s in m.statuses if s[1] == 3 and "inactive" in s[2]}
+    assert m.spin_until(lambda: {s[1].split(":")[0] for s in m.statuses if s[2] == 3 and "inactive" in s[3]}
                         >= {"observer", "monitor"}, 10.0), m.statuses
     _silent(m, "deactivated")
 
@@ -209,7 +220,7 @@ def test_every_transition_through_the_services_and_publication_only_while_active
     m.feed(1.0, travel=False)
     assert m.spin_until(lambda: bool(m.seen["/fl/limits"]), 10.0)
     expected, before = _bearing("heavy_clay_40"), _bearing("norfolk_sandy_loam")
-    assert abs(m.seen["/fl/limits"][-1] - expected) < 1.0 and abs(expected - before) > 1000.0
+    assert abs(m.seen["/fl/limits"][-1][1] - expected) < 1.0 and abs(expected - before) > 1000.0
 
     # Shutdown from active (the observer) and from inactive (the monitor).
     assert m.transition("/fl/observer", Transition.TRANSITION_ACTIVE_SHUTDOWN)
