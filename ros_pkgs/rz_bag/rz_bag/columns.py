@@ -47,7 +47,8 @@ if TYPE_CHECKING:
     from collections.abc import Mapping
     from pathlib import Path
 
-__all__ = ["Columns", "JointStates", "Undecodable", "read_columns", "read_joint_state_topics", "read_joint_states"]
+__all__ = ["Columns", "JointStates", "Undecodable", "read_columns", "read_drive", "read_joint_state_topics",
+           "read_joint_states"]
 
 _JOINT_STATE = "sensor_msgs/msg/JointState"
 _WRENCH = "geometry_msgs/msg/WrenchStamped"
@@ -275,12 +276,18 @@ def read_columns(contents: BagContents, topics: Iterable[str], *, joints: Mappin
             joints and none is named, or the named joint is in none of its messages.
     """
     wanted = frozenset(topics)
-    joints = joints or {}
     parts, found = _fast_parts(contents, wanted, damaged)
+    return _columns(contents, wanted, joints or {}, parts, found, damaged)
+
+
+def _columns(contents: BagContents, wanted: frozenset[str], joints: Mapping[str, str],
+             parts: dict[str, tuple[str, list[np.ndarray]]] | None, found: list[DamagedChunk],
+             damaged: list[DamagedChunk] | None) -> dict[str, Columns]:
+    """:func:`read_columns` from a fast pass already made (``parts``, None off the fast path)."""
     if parts is not None:
         out = {}
         for topic, (type_name, blocks) in parts.items():
-            if type_name not in _COLUMNS or not blocks:
+            if topic not in wanted or type_name not in _COLUMNS or not blocks:
                 continue
             try:
                 matrix = np.concatenate(blocks) if len(blocks) > 1 else blocks[0]
@@ -407,8 +414,29 @@ def read_joint_state_topics(contents: BagContents, topics: Iterable[str], *,
                             damaged: list[DamagedChunk] | None = None) -> dict[str, list[JointStates | Undecodable]]:
     """:func:`read_joint_states` of several topics in one pass over the bag (one per corner's travel)."""
     wanted = frozenset(topics)
-    out: dict[str, list[JointStates | Undecodable]] = {}
     parts, found = _fast_parts(contents, wanted, damaged)
+    return _joint_states(contents, wanted, parts, found, damaged)
+
+
+def read_drive(contents: BagContents, columns: Iterable[str], travel: Iterable[str], *,
+               damaged: list[DamagedChunk] | None = None
+               ) -> tuple[dict[str, Columns], dict[str, list[JointStates | Undecodable]]]:
+    """:func:`read_columns` of ``columns`` and :func:`read_joint_state_topics` of ``travel``, in one pass."""
+    column_topics, travel_topics = frozenset(columns), frozenset(travel)
+    parts, found = _fast_parts(contents, column_topics | travel_topics, damaged)
+    cols = _columns(contents, column_topics, {}, parts, found, damaged)
+    seen = list(damaged) if damaged is not None else None
+    states = _joint_states(contents, travel_topics, parts, found, seen)
+    if damaged is not None and seen is not None:
+        damaged.extend(d for d in seen[len(damaged):] if d not in damaged)
+    return cols, states
+
+
+def _joint_states(contents: BagContents, wanted: frozenset[str], parts: dict[str, tuple[str, list[np.ndarray]]] | None,
+                  found: list[DamagedChunk], damaged: list[DamagedChunk] | None
+                  ) -> dict[str, list[JointStates | Undecodable]]:
+    """:func:`read_joint_state_topics` from a fast pass already made (``parts``, None off the fast path)."""
+    out: dict[str, list[JointStates | Undecodable]] = {}
     if parts is not None:
         for topic in wanted:
             type_name, blocks = parts.get(topic, (_JOINT_STATE, []))

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from rz_bag.columns import Columns, JointStates, Undecodable, read_columns, read_joint_state_topics, read_joint_states
+from rz_bag.columns import Columns, JointStates, Undecodable, read_drive, read_joint_states
 from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents, DamagedChunk, open_bag
 from rz_bag.scenario import bag_scenario
@@ -181,14 +181,13 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     estimator_params = build_group(EstimatorParams, "estimator", values)
     chosen = chosen_topics(contents, selection)
     damaged: list[DamagedChunk] = []
-    cols = read_columns(contents, {t for names in chosen.values() for role, t in names.items() if role != "travel"},
-                        damaged=damaged)
+    cols, travel = read_drive(  # one pass over the bag for every corner and role
+        contents, {t for names in chosen.values() for role, t in names.items() if role != "travel"},
+        [names["travel"] for names in chosen.values() if "travel" in names], damaged=damaged)
     # _corner reads each role under its graph name
     by_corner = {c: {ROLES[role][0].replace(CORNER, c): cols[t] for role, t in names.items() if t in cols}
                  for c, names in chosen.items()}
     # The joint as the live observer takes it: --joint, else the scenario's joint_name, else its default.
-    travel = read_joint_state_topics(contents, [names["travel"] for names in chosen.values() if "travel" in names],
-                                     damaged=damaged)  # every corner's travel in one pass
     corners = {c: _corner(c, travel[chosen[c]["travel"]],
                           selection.joint_of(c) or str(values.get("joint_name") or f"{c}_suspension"),
                           by_corner[c], values, scenario, estimator_params)
