@@ -158,8 +158,7 @@ def test_the_mcap_copy_of_the_scenario_is_used_when_the_directory_has_none(drive
 
 
 def test_a_bag_without_a_scenario_is_refused_unless_told_what_to_assume(tmp_path: Path) -> None:
-    bare = tmp_path / "bare"
-    shutil.copytree(Path(__file__).parents[2] / "bags" / "samples" / "active", bare)  # recorded before the attachment
+    bare = converted_sample("active", tmp_path, "mcap")  # another writer's MCAP: no scenario inside
     (bare / "params.yaml").unlink()
     refused = rz("analyze", str(bare))
     assert refused.returncode == 2 and refused.stdout == ""

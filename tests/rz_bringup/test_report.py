@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from converted_bags import converted_sample
 from graph_helpers import ros_env
 from matplotlib.figure import Figure
 from matplotlib.image import imread
@@ -115,8 +116,7 @@ def test_parser_registers_report() -> None:
 def test_a_bag_without_params_is_refused(tmp_path: Path) -> None:
     from rz_bag.errors import BagReadError
 
-    bare = tmp_path / "bare"
-    shutil.copytree(Path(__file__).parents[2] / "bags" / "samples" / "active", bare)  # recorded before the attachment
+    bare = converted_sample("active", tmp_path, "mcap")  # another writer's MCAP: no scenario inside
     (bare / "params.yaml").unlink()
     with pytest.raises(BagReadError, match=r"no scenario \(params.yaml in the directory or in the MCAP\)"):
         render_report(bare, tmp_path / "out")
