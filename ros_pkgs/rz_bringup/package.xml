@@ -9,6 +9,7 @@
 
   <exec_depend>rz_model</exec_depend>
   <exec_depend>rz_bag</exec_depend>
+  <exec_depend>rz_bridge</exec_depend>
   <exec_depend>rz_observer</exec_depend>
   <exec_depend>rz_monitor</exec_depend>
   <exec_depend>sim_publisher</exec_depend>

@@ -37,6 +37,8 @@ ROSDEP_KEYS = {
     "zstandard": "python3-zstandard-pip",
     "lz4": "python3-lz4-pip",
     "distributed": "python3-distributed-pip",
+    "foxglove": "python3-foxglove-sdk-pip",
+    "selenium": "python3-selenium",
 }
 PACKAGES = sorted(package_dirs())
 

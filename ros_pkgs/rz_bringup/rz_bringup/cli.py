@@ -7,6 +7,7 @@ import sys
 from collections.abc import Sequence
 
 from rz_bag.errors import BagError
+from rz_bridge.errors import BridgeError
 from rz_bringup.topic_selection import topic_option
 from rz_model.config import load_parameters, scenario_from_parameters
 from rz_model.errors import ModelError
@@ -41,8 +42,20 @@ def _graph(args: argparse.Namespace) -> int:
         corners=tuple(c.strip() for c in args.corners.split(",") if c.strip()), mode=args.mode, soil=args.soil,
         speed_kph=args.speed, terrain_class=args.terrain_class, noise_mm=args.noise_mm, seed=args.seed,
         params=Path(args.params) if args.params else None, real_time_factor=args.real_time_factor,
-        max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration)
+        max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration, foxglove=args.foxglove)
     return run_graph(opts)
+
+
+def _bridge(args: argparse.Namespace) -> int:
+    from rz_bridge import bridge_node
+    from rz_bridge.address import parse_address
+    from rz_bringup.packages import param_yaml
+
+    address = parse_address(args.address)
+    ros_args = ["--ros-args", "-p", f"host:={param_yaml(address.host)}", "-p", f"port:={address.port}"]
+    if args.topics:
+        ros_args += ["-p", f"topics:={param_yaml(list(args.topics))}"]
+    return bridge_node.main([sys.argv[0], *ros_args])
 
 
 def _node(args: argparse.Namespace) -> int:
@@ -160,7 +173,16 @@ def build_parser() -> argparse.ArgumentParser:
                        help="split the bag when a file reaches this many bytes (default 0: no splitting)")
     graph.add_argument("--max-bag-duration", "-d", type=float, default=0.0,
                        help="split the bag when a file spans more than this many seconds (default 0: no splitting)")
+    graph.add_argument("--foxglove", metavar="[HOST:]PORT",
+                       help="also serve the live graph to Foxglove on this address (default host 127.0.0.1; "
+                       "the protocol has no authentication)")
     graph.set_defaults(func=_graph)
+
+    bridge = sub.add_parser("bridge", help="serve a running graph's topics to Foxglove (WebSocket, as foxglove_bridge)")
+    bridge.add_argument("--address", default="127.0.0.1:8765", metavar="[HOST:]PORT",
+                        help="where to listen (default 127.0.0.1:8765; the protocol has no authentication)")
+    bridge.add_argument("--topics", nargs="+", metavar="TOPIC", help="serve only these topics (default: every topic)")
+    bridge.set_defaults(func=_bridge)
 
     analyze = sub.add_parser("analyze", help="rerun the observer and monitor over a bag, offline; print and write JSON")
     analyze.add_argument("bag", help="bag directory (or .mcap or .db3 file), MCAP or sqlite3")
@@ -229,7 +251,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (ModelError, BagError) as exc:
+    except (ModelError, BagError, BridgeError) as exc:
         print(f"rz: error: {exc}", file=sys.stderr)
         return 2
 

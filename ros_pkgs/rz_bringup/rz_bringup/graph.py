@@ -14,7 +14,8 @@ from typing import Any
 
 from rz_bag.series import load_series
 from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
-from rz_bringup.launch_yaml import parse_launch
+from rz_bridge.address import parse_address
+from rz_bringup.launch_yaml import NodeSpec, parse_launch
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
 from rz_bringup.summary import DriveSummary, summarise
@@ -49,6 +50,7 @@ class GraphOptions:
     real_time_factor: float = 1.0
     max_bag_size: int = 0
     max_bag_duration: float = 0.0
+    foxglove: str | None = None  # [HOST:]PORT of the live Foxglove bridge, or no bridge
 
 
 def corner_topics(corners: tuple[str, ...]) -> list[str]:
@@ -116,6 +118,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
     values = _parameters(opts)
     scenario = _check(opts, values)
+    bridge = parse_address(opts.foxglove) if opts.foxglove is not None else None
     stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
     bag = Path(opts.bag) if opts.bag else Path("bags") / f"rz_{stamp}"
     if bag.exists():
@@ -135,6 +138,9 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     arguments["max_bag_duration"] = repr(float(opts.max_bag_duration))
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / "graph.launch.yaml", arguments,
                          find_package_share)
+    if bridge is not None:  # a failed bridge stops only itself, as a failed recorder does
+        specs.append(NodeSpec("rz_bridge", "bridge", "foxglove_bridge", output="screen",
+                              params={"host": bridge.host, "port": bridge.port}))
     stop: dict[str, int | None] = {"signal": None}
 
     def request_stop(signum: int, frame: FrameType | None) -> None:
@@ -150,7 +156,8 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         while stop["signal"] is None and time.monotonic() < deadline:
             status = group.poll()
             # A failed recorder stops only the recording: the nodes that raise alarms keep running.
-            if any(code not in (None, 0) for name, code in status.items() if not name.endswith("/recorder")):
+            if any(code not in (None, 0) for name, code in status.items()
+                   if not name.endswith(("/recorder", "/foxglove_bridge"))):
                 break
             if all(status[n] is not None for n in sims):
                 time.sleep(_DRAIN)  # let the observer, monitor and recorder work off their queues

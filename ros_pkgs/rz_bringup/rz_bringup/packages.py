@@ -36,6 +36,7 @@ EXECUTABLES: dict[tuple[str, str], str] = {
     ("rz_observer", "observer"): "rz_observer.observer_node",
     ("rz_monitor", "monitor"): "rz_monitor.monitor_node",
     ("rz_bag", "recorder"): "rz_bag.recorder_node",
+    ("rz_bridge", "bridge"): "rz_bridge.bridge_node",
 }
 
 _PACKAGE_NAME = re.compile(r"[a-z][a-z0-9_]*")  # REP 144

@@ -1,0 +1,81 @@
+// A Foxglove WebSocket client built from Foxglove's own packages, for tests/rz_bridge.
+//
+//   node foxglove_client.js listen URL SECONDS TOPIC...   print every advertised channel, subscribe to
+//       TOPIC..., decode each message with @foxglove/rosmsg2-serialization using the advertised schema,
+//       one JSON line per event on stdout
+//   node foxglove_client.js cycles URL N                  N times: connect, subscribe to every channel,
+//       wait for one message, disconnect; prints {"cycles": N, "messages": ...}
+//
+// The SDK server speaks "foxglove.sdk.v1", the client library "foxglove.websocket.v1": offer both,
+// as the Foxglove app does.
+"use strict";
+const { FoxgloveClient } = require("@foxglove/ws-protocol");
+const { parse } = require("@foxglove/rosmsg");
+const { MessageReader } = require("@foxglove/rosmsg2-serialization");
+const WebSocket = require("ws");
+
+const SUBPROTOCOLS = [FoxgloveClient.SUPPORTED_SUBPROTOCOL, "foxglove.sdk.v1"];
+
+function emit(obj) {
+  process.stdout.write(JSON.stringify(obj, (_k, v) => (typeof v === "bigint" ? Number(v) : v)) + "\n");
+}
+
+function connect(url) {
+  return new FoxgloveClient({ ws: new WebSocket(url, SUBPROTOCOLS) });
+}
+
+function listen(url, seconds, topics) {
+  const client = connect(url);
+  const readers = new Map(); // subscription id -> [topic, reader]
+  const wanted = new Set(topics);
+  client.on("open", () => emit({ event: "open" }));
+  client.on("error", (err) => emit({ event: "error", message: String(err && err.message) }));
+  client.on("advertise", (channels) => {
+    for (const ch of channels) {
+      emit({ event: "channel", topic: ch.topic, encoding: ch.encoding, schemaName: ch.schemaName,
+             schemaEncoding: ch.schemaEncoding, schemaLength: ch.schema.length });
+      if (wanted.has(ch.topic)) {
+        wanted.delete(ch.topic);
+        const reader = new MessageReader(parse(ch.schema, { ros2: true }));
+        readers.set(client.subscribe(ch.id), [ch.topic, reader]);
+      }
+    }
+  });
+  client.on("message", ({ subscriptionId, timestamp, data }) => {
+    const entry = readers.get(subscriptionId);
+    if (!entry) return;
+    const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
+    emit({ event: "message", topic: entry[0], receive_ns: Number(timestamp), wall_ns: Date.now() * 1e6,
+           value: entry[1].readMessage(bytes) });
+  });
+  setTimeout(() => { client.close(); emit({ event: "done" }); process.exit(0); }, seconds * 1000);
+}
+
+async function cycles(url, n) {
+  let messages = 0;
+  for (let i = 0; i < n; i++) {
+    await new Promise((resolve, reject) => {
+      const client = connect(url);
+      const timer = setTimeout(() => reject(new Error(`cycle ${i}: no message within 20 s`)), 20000);
+      client.on("error", (err) => reject(err));
+      client.on("advertise", (channels) => { for (const ch of channels) client.subscribe(ch.id); });
+      client.on("message", () => {
+        messages += 1;
+        clearTimeout(timer);
+        client.close();
+        resolve();
+      });
+    });
+  }
+  emit({ cycles: n, messages });
+}
+
+const [mode, url, arg, ...rest] = process.argv.slice(2);
+if (mode === "listen") {
+  listen(url, Number(arg), rest);
+} else if (mode === "cycles") {
+  cycles(url, Number(arg)).then(() => process.exit(0), (err) => { console.error(String(err)); process.exit(1); });
+} else {
+  console.error("usage: node foxglove_client.js listen URL SECONDS TOPIC... | cycles URL N");
+  process.exit(2);
+}
