@@ -15,7 +15,10 @@
   <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 
+  <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>python3-psutil</test_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -29,6 +29,7 @@
   <test_depend>python3-psutil</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-selenium</test_depend>
   <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->
   <test_depend>python3-mcap-pip</test_depend>
 

@@ -1,7 +1,8 @@
 // A Foxglove WebSocket client built from Foxglove's own packages, for tests/rz_bridge.
 //
 //   node foxglove_client.js listen URL SECONDS TOPIC...   print every advertised channel, subscribe to
-//       TOPIC..., decode each message with @foxglove/rosmsg2-serialization using the advertised schema,
+//       TOPIC..., for SECONDS from the first message
+//       of the first TOPIC decode each message with @foxglove/rosmsg2-serialization using the advertised schema,
 //       one JSON line per event on stdout
 //   node foxglove_client.js cycles URL N                  N times: connect, subscribe to every channel,
 //       wait for one message, disconnect; prints {"cycles": N, "messages": ...}
@@ -41,14 +42,17 @@ function listen(url, seconds, topics) {
       }
     }
   });
+  const finish = () => { client.close(); emit({ event: "done" }); process.exit(0); };
+  let started = false;
   client.on("message", ({ subscriptionId, timestamp, data }) => {
     const entry = readers.get(subscriptionId);
     if (!entry) return;
+    if (!started && entry[0] === topics[0]) { started = true; setTimeout(finish, seconds * 1000); }
     const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
     emit({ event: "message", topic: entry[0], receive_ns: Number(timestamp), wall_ns: Date.now() * 1e6,
            value: entry[1].readMessage(bytes) });
   });
-  setTimeout(() => { client.close(); emit({ event: "done" }); process.exit(0); }, seconds * 1000);
+  setTimeout(finish, 60000); // no message at all: give up
 }
 
 async function cycles(url, n) {
@@ -59,7 +63,10 @@ async function cycles(url, n) {
       const timer = setTimeout(() => reject(new Error(`cycle ${i}: no message within 20 s`)), 20000);
       client.on("error", (err) => reject(err));
       client.on("advertise", (channels) => { for (const ch of channels) client.subscribe(ch.id); });
+      let done = false;
       client.on("message", () => {
+        if (done) return; // messages already on the wire when the client closes
+        done = true;
         messages += 1;
         clearTimeout(timer);
         client.close();

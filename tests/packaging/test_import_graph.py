@@ -11,7 +11,8 @@ LAYERS = {
     "rz_model": 0, "rz_cdr": 0,  # pure: numpy / stdlib, no ROS
     "rz_ros": 1,  # the rclpy glue
     "rz_bag": 2, "rz_observer": 2, "rz_monitor": 2, "sim_publisher": 2,  # nodes (rz_bag: also the offline reader)
-    "rz_bringup": 3,  # the `rz` command, launch files
+    "rz_bridge": 3,  # the Foxglove bridge node, over rz_bag's schemas and QoS
+    "rz_bringup": 4,  # the `rz` command, launch files
 }
 
 

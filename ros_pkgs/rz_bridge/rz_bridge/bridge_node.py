@@ -40,7 +40,7 @@ _TICK = 0.05  # s between applying client (un)subscriptions
 _DISCOVER_EVERY = 10  # ticks between graph polls
 
 
-class _Listener:
+class _Listener(foxglove.websocket.ServerListener):
     """The server's callbacks (its own thread): only count, the node applies."""
 
     def __init__(self, demand: Demand) -> None:
