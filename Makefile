@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test lint bench bags clean
+.PHONY: run test test-deps lint bench bags clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,8 +17,22 @@ run: $(STAMP)
 	$(BIN)/rz graph --mode active --duration 20
 
 # ruff and strict mypy first (their settings are in pyproject.toml), then the whole test suite.
-test: lint
+test: lint test-deps
 	$(BIN)/python -m pytest
+
+# What the tests need beyond Python: Foxglove's own protocol client and ROS 2 decoders from npm
+# (tests/js/package.json, pinned by its package-lock.json; needs node and npm), and a real browser
+# for the report (Debian's chromium and chromium-driver, installed with apt-get only when missing;
+# as root, as CI runs, or through sudo). Quick when everything is there.
+JS_DIR := tests/js
+test-deps: $(JS_DIR)/node_modules/.installed
+	@command -v chromium >/dev/null && command -v chromedriver >/dev/null || { \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update && $$SUDO apt-get install -y --no-install-recommends chromium chromium-driver; }
+
+$(JS_DIR)/node_modules/.installed: $(JS_DIR)/package.json $(JS_DIR)/package-lock.json
+	cd $(JS_DIR) && npm ci --no-audit --no-fund
+	touch $@
 
 lint: $(STAMP)
 	$(BIN)/ruff check ros_pkgs sim_publisher tests bench
