@@ -4,6 +4,9 @@
 //       TOPIC..., for SECONDS from the first message
 //       of the first TOPIC decode each message with @foxglove/rosmsg2-serialization using the advertised schema,
 //       one JSON line per event on stdout
+//   node foxglove_client.js bench URL SECONDS OUT        subscribe to every channel, count messages per topic
+//       for SECONDS after a 1 s warm-up, and write to OUT (JSON) each stamped message's delay
+//       (receipt minus header stamp, read from the CDR bytes) for the topics of the fl corner
 //   node foxglove_client.js cycles URL N                  N times: connect, subscribe to every channel,
 //       wait for one message, disconnect; prints {"cycles": N, "messages": ...}
 //
@@ -77,9 +80,42 @@ async function cycles(url, n) {
   emit({ cycles: n, messages });
 }
 
+function bench(url, seconds, out) {
+  const client = connect(url);
+  const topics = new Map(); // subscription id -> topic
+  const counts = {};
+  const delays = {};
+  let t0 = null;
+  const now = () => performance.timeOrigin + performance.now(); // ms since the epoch, sub-ms resolution
+  client.on("advertise", (channels) => {
+    for (const ch of channels) topics.set(client.subscribe(ch.id), ch.topic);
+  });
+  client.on("message", ({ subscriptionId, data }) => {
+    const received = now();
+    if (t0 === null) t0 = received;
+    if (received < t0 + 1000) return;
+    const topic = topics.get(subscriptionId);
+    counts[topic] = (counts[topic] || 0) + 1;
+    if (topic.startsWith("/fl/") && data.byteLength >= 12) { // a std_msgs/Header first: sec, nanosec after 4 bytes
+      const sec = data.getInt32(4, true), nanosec = data.getUint32(8, true);
+      (delays[topic] = delays[topic] || []).push(received - (sec * 1e3 + nanosec / 1e6));
+    }
+  });
+  const finish = () => {
+    require("fs").writeFileSync(out, JSON.stringify({ window_s: seconds, counts, delays_ms: delays }));
+    client.close();
+    process.exit(0);
+  };
+  client.on("error", (err) => { console.error(String(err && err.message)); process.exit(1); });
+  setTimeout(() => { console.error("no message within 60 s"); process.exit(1); }, 60000 + seconds * 1000);
+  const wait = setInterval(() => { if (t0 !== null) { clearInterval(wait); setTimeout(finish, 1000 + seconds * 1000); } }, 50);
+}
+
 const [mode, url, arg, ...rest] = process.argv.slice(2);
 if (mode === "listen") {
   listen(url, Number(arg), rest);
+} else if (mode === "bench") {
+  bench(url, Number(arg), rest[0]);
 } else if (mode === "cycles") {
   cycles(url, Number(arg)).then(() => process.exit(0), (err) => { console.error(String(err)); process.exit(1); });
 } else {
