@@ -45,6 +45,7 @@ def test_executables_table() -> None:
         ("rz_observer", "observer"): "rz_observer.observer_node",
         ("rz_monitor", "monitor"): "rz_monitor.monitor_node",
         ("rz_bag", "recorder"): "rz_bag.recorder_node",
+        ("rz_bridge", "bridge"): "rz_bridge.bridge_node",
     }
     assert command_for(NodeSpec("rz_monitor", "monitor"))[2] == "rz_monitor.monitor_node"
 
@@ -53,7 +54,7 @@ def test_unknown_executable_lists_the_known_ones() -> None:
     with pytest.raises(LaunchError) as err:
         command_for(NodeSpec("turtlesim", "turtlesim_node"))
     assert str(err.value) == (
-        "no runnable module for pkg 'turtlesim' exec 'turtlesim_node'; known: rz_bag/recorder, "
+        "no runnable module for pkg 'turtlesim' exec 'turtlesim_node'; known: rz_bag/recorder, rz_bridge/bridge, "
         "rz_monitor/monitor, rz_observer/observer, sim_publisher/corner_sim")
 
 
