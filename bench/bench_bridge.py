@@ -26,12 +26,16 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_latency import RZ, WARMUP, CpuWindow, _steady, bench_env, start_node, stats, stop_processes
+from bench_latency import RZ, WARMUP, CpuWindow, bench_env, start_node, stats, stop_processes
 from latency_nodes import load_delays
 from procstat import children
 
 CLIENT = Path(__file__).resolve().parents[1] / "tests" / "js" / "foxglove_client.js"
 TRAVEL = "/fl/suspension/travel"
+
+
+def _after_warmup(delay: np.ndarray, received: np.ndarray) -> np.ndarray:
+    return delay[received >= received.min() + WARMUP] if received.size else delay
 
 
 def _free_port() -> int:
@@ -75,7 +79,7 @@ def measure(corners: str, duration: float, tmp: Path, client: bool = True, bridg
     result: dict[str, Any] = {
         "corners": corners, "bridge": bridge, "client": client, "bridge_cpu_percent": bridge_cpu, "cpu": cpu,
         "loss": [ln.strip() for ln in summary.splitlines() if "dropped" in ln], "exit_status": proc.returncode,
-        "raw_rclpy_hop": stats(_steady(*load_delays(str(probe_out))[TRAVEL]))}
+        "raw_rclpy_hop": stats(_after_warmup(*load_delays(str(probe_out))[TRAVEL]))}
     if node is not None:
         got = json.loads(client_out.read_text())
         result["delivered_per_s"] = sum(got["counts"].values()) / got["window_s"]
