@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from rz_bag.columns import Columns, Undecodable, read_columns, read_joint_states
+from rz_bag.columns import Columns, JointStates, Undecodable, read_columns, read_joint_state_topics, read_joint_states
 from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents, DamagedChunk, open_bag
 from rz_bag.scenario import bag_scenario
@@ -40,15 +40,11 @@ from rz_model.metrics import detection_quality, excursions
 from rz_model.monitor_pipeline import MonitorPipeline
 from rz_model.observer import EstimatorParams
 from rz_model.observer_pipeline import Estimates, ObserverPipeline
+from rz_model.reference_db import reference_warn_fractions
 from rz_model.scenario import Scenario
 from rz_model.spectrum import dominant_peaks
 
-__all__ = ["analysis_settings", "analyze_bag", "corners_in", "observer_output", "print_summary", "write_json"]
-
-
-def corners_in(topics: list[str]) -> list[str]:
-    """Corners that have a travel topic in the bag."""
-    return sorted(t.split("/")[1] for t in topics if t.endswith("/suspension/travel"))
+__all__ = ["analysis_values", "analyze_bag", "observer_output", "print_summary", "write_json"]
 
 
 def analysis_values(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
@@ -88,18 +84,10 @@ def analysis_values(contents: BagContents, params: Path | None, soil: str | None
     return values, source
 
 
-def analysis_settings(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
-                      assume_defaults: bool = False) -> tuple[Scenario, EstimatorParams, AlarmParams, str]:
-    """The scenario, estimator and alarm settings of :func:`analysis_values`, and where they came from."""
-    values, source = analysis_values(contents, params, soil, estimator, assume_defaults)
-    return (scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values),
-            build_group(AlarmParams, "alarm", values), source)
-
-
-def _observe(contents: BagContents, travel: str, joint: str, values: dict[str, Any], scenario: Scenario,
-             estimator: EstimatorParams, damaged: list[DamagedChunk] | None = None
-             ) -> tuple[np.ndarray, Estimates, dict[str, int]]:
-    """Every message of the ``travel`` topic through the observer's pipeline, as the live node takes them.
+def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[str, Any], scenario: Scenario,
+             estimator: EstimatorParams) -> tuple[np.ndarray, Estimates, dict[str, int]]:
+    """Every message of a travel topic (:func:`~rz_bag.columns.read_joint_states`) through the observer's
+    pipeline, as the live node takes them.
 
     Returns:
         (each message's stamp [ns], -1 for one that does not decode; what was published for
@@ -109,7 +97,7 @@ def _observe(contents: BagContents, travel: str, joint: str, values: dict[str, A
                                 build_group(InputLimits, "input", values), joint)
     stamps: list[np.ndarray] = []
     parts: list[Estimates] = []
-    for block in read_joint_states(contents, travel, damaged=damaged):
+    for block in blocks:
         if isinstance(block, Undecodable):
             pipeline.malformed(block.reason, 0.0)
             stamps.append(np.full(1, -1, dtype=np.int64))
@@ -126,15 +114,15 @@ def observer_output(bag: Path, corner: str = "fl", params: Path | None = None, s
     """(stamps [ns], R_z [N]) of what the live observer of ``corner`` publishes for the bag's travel."""
     contents = open_bag(bag)
     values, _ = analysis_values(contents, params, soil, estimator, assume_defaults)
-    stamps, estimates, _ = _observe(contents, f"/{corner}/suspension/travel", f"{corner}_suspension", values,
+    stamps, estimates, _ = _observe(read_joint_states(contents, f"/{corner}/suspension/travel"),
+                                    str(values.get("joint_name") or f"{corner}_suspension"), values,
                                     scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values))
     return stamps[estimates.published], estimates.r_z[estimates.published]
 
 
-def _corner(contents: BagContents, corner: str, travel: str, joint: str, cols: dict[str, Columns],
-            values: dict[str, Any], scenario: Scenario, estimator: EstimatorParams,
-            damaged: list[DamagedChunk]) -> dict[str, Any]:
-    all_stamps, estimates, counts = _observe(contents, travel, joint, values, scenario, estimator, damaged)
+def _corner(corner: str, travel: list[JointStates | Undecodable], joint: str, cols: dict[str, Columns],
+            values: dict[str, Any], scenario: Scenario, estimator: EstimatorParams) -> dict[str, Any]:
+    all_stamps, estimates, counts = _observe(travel, joint, values, scenario, estimator)
     stamps, r_z = all_stamps[estimates.published], estimates.r_z[estimates.published]
     out: dict[str, Any] = {"samples": int(all_stamps.size), "estimated": int(r_z.size), "input": counts}
     if not r_z.size:
@@ -142,6 +130,8 @@ def _corner(contents: BagContents, corner: str, travel: str, joint: str, cols: d
     truth = cols.get(f"/{corner}/ground_truth/normal_reaction")
     friction = cols.get(f"/{corner}/peak_friction")
     f_stamps, f_min = (friction.stamps_ns, friction.fields["x"]) if friction is not None else (None, None)
+    if values.get("reference_db"):  # the WARN margins the live monitor takes from the database
+        values = {**values, **reference_warn_fractions(str(values["reference_db"]), scenario)}
     alarm = build_group(AlarmParams, "alarm", values)
 
     def monitor(at: np.ndarray, reaction: np.ndarray) -> dict[str, np.ndarray]:
@@ -196,8 +186,12 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     # _corner reads each role under its graph name
     by_corner = {c: {ROLES[role][0].replace(CORNER, c): cols[t] for role, t in names.items() if t in cols}
                  for c, names in chosen.items()}
-    corners = {c: _corner(contents, c, chosen[c]["travel"], selection.joint_of(c) or f"{c}_suspension",
-                          by_corner[c], values, scenario, estimator_params, damaged)
+    # The joint as the live observer takes it: --joint, else the scenario's joint_name, else its default.
+    travel = read_joint_state_topics(contents, [names["travel"] for names in chosen.values() if "travel" in names],
+                                     damaged=damaged)  # every corner's travel in one pass
+    corners = {c: _corner(c, travel[chosen[c]["travel"]],
+                          selection.joint_of(c) or str(values.get("joint_name") or f"{c}_suspension"),
+                          by_corner[c], values, scenario, estimator_params)
                for c in chosen if "travel" in chosen[c]}
     unique = {(d.file, d.offset): d for d in damaged}.values()  # each read that crosses a chunk reports it
     return {
