@@ -28,8 +28,10 @@ class Address(NamedTuple):
         return f"[{self.host}]:{self.port}" if ":" in self.host else f"{self.host}:{self.port}"
 
 
-def parse_address(text: str) -> Address:
+def parse_address(text: str, option: str = "--foxglove") -> Address:
     """Parse ``PORT``, ``HOST:PORT`` or ``[IPv6]:PORT``; the host defaults to 127.0.0.1.
+
+    ``option`` names the option in the error message.
 
     Raises:
         BridgeError: No valid port in 0..65535 (0 = any free port), or an empty host.
@@ -41,13 +43,13 @@ def parse_address(text: str) -> Address:
     elif host.startswith("[") and host.endswith("]"):
         host = host[1:-1]
     if not host or ("]" in host or "[" in host):
-        raise BridgeError(f"--foxglove: bad host in {text!r}; allowed: [HOST:]PORT, e.g. 8765 or 127.0.0.1:8765")
+        raise BridgeError(f"{option}: bad host in {text!r}; allowed: [HOST:]PORT, e.g. 8765 or 127.0.0.1:8765")
     try:
         port = int(port_text)
     except ValueError:
         port = -1
     if not 0 <= port <= 65535:
-        raise BridgeError(f"--foxglove: port must be an integer in [0, 65535] (0 = any free port), got {text!r}")
+        raise BridgeError(f"{option}: port must be an integer in [0, 65535] (0 = any free port), got {text!r}")
     return Address(host, port)
 
 

@@ -51,7 +51,7 @@ def _bridge(args: argparse.Namespace) -> int:
     from rz_bridge.address import parse_address
     from rz_bringup.packages import param_yaml
 
-    address = parse_address(args.address)
+    address = parse_address(args.address, "--address")
     ros_args = ["--ros-args", "-p", f"host:={param_yaml(address.host)}", "-p", f"port:={address.port}"]
     if args.topics:
         ros_args += ["-p", f"topics:={param_yaml(list(args.topics))}"]
