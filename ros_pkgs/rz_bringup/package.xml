@@ -9,6 +9,7 @@
 
   <exec_depend>rz_model</exec_depend>
   <exec_depend>rz_bag</exec_depend>
+  <exec_depend>rz_bridge</exec_depend>
   <exec_depend>rz_observer</exec_depend>
   <exec_depend>rz_monitor</exec_depend>
   <exec_depend>sim_publisher</exec_depend>
@@ -28,6 +29,7 @@
   <test_depend>python3-psutil</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>python3-selenium</test_depend>
   <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->
   <test_depend>python3-mcap-pip</test_depend>
 
