@@ -17,10 +17,11 @@ run: $(STAMP)
 	$(BIN)/rz graph --mode active --duration 20
 
 # ruff and strict mypy first (their settings are in pyproject.toml), then the whole test suite on
-# two pytest-xdist workers, a test file per worker at a time (module fixtures stay in one process;
-# each worker leases ROS domains of its own, tests/ros_domains.py): 5.6 min instead of 10.9 serially.
+# two pytest-xdist workers: each test file is a group that one worker runs whole (module fixtures
+# stay in one process), and the files that run whole graphs at 1 kHz share one group
+# (tests/conftest.py: HEAVY); each worker leases ROS domains of its own (tests/ros_domains.py).
 test: lint test-deps
-	$(BIN)/python -m pytest -n 2 --dist loadfile
+	$(BIN)/python -m pytest -n 2 --dist loadgroup
 
 # What the tests need beyond Python: Foxglove's own protocol client and ROS 2 decoders from npm
 # (tests/js/package.json, pinned by its package-lock.json; needs node and npm), and a real browser

@@ -27,3 +27,16 @@ def _release_child_domains() -> Iterator[None]:
     """A module's processes have ended with its fixtures: free the domains it used."""
     yield
     graph_helpers.release_domains()
+
+
+# Files whose tests run whole graphs at 1 kHz (four corners, long drives, the soak): under
+# `pytest -n 2 --dist loadgroup` they share one worker, so two of them never compete for the two
+# cores; every other file is a group of its own (its module fixtures stay in one process).
+HEAVY = frozenset({"tests/bench/test_soak.py", "tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_graph.py",
+                   "tests/rz_bridge/test_bridge.py", "tests/rz_bag/test_recorder_faults.py"})
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        path = item.nodeid.split("::", 1)[0]
+        item.add_marker(pytest.mark.xdist_group("heavy" if path in HEAVY else path))

@@ -116,9 +116,15 @@ class CornerSim(Node):
         return CornerStream(scenario, terrain_for(scenario), offset=offset)
 
     def _ready(self) -> bool:
+        own = {p.topic_name: p for p in (self._travel_pub, self._truth_pub, self._state_pub, self._friction_pub)}
         for entry in self._wait_for:
             topic, _, count = entry.rpartition(":")
-            if self.count_subscribers(self.resolve_topic_name(topic)) < int(count):
+            name = self.resolve_topic_name(topic)
+            # On our own topics, readers matched to our writer (the graph can list a subscription
+            # before its reader is matched, and what is published meanwhile never reaches it);
+            # on others' topics (an observer's output), the graph's count.
+            found = own[name].get_subscription_count() if name in own else self.count_subscribers(name)
+            if found < int(count):
                 return False
         if self._matched_at is None:
             self._matched_at = time.monotonic()

@@ -15,13 +15,15 @@ from geometry_msgs.msg import WrenchStamped
 from graph_helpers import ros_env
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
 
 from rz_bringup.launch_yaml import LaunchError, NodeSpec, parse_launch
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
 from rz_model.coupling import static_normal_reaction
 from rz_model.params import CornerParams
-from rz_ros.qos import SAMPLE_QOS
+
+DEEP_QOS = QoSProfile(depth=10_000)  # reliable, keep last 10 000: more than the drive publishes
 
 LAUNCH = find_package_share("rz_bringup") / "launch"
 DEFAULT_PARAMS = find_package_share("rz_bringup") / "config" / "default.yaml"
@@ -102,6 +104,10 @@ def test_corner_launch_file_runs_a_short_drive_that_publishes_r_z(tmp_path: Path
     params = tmp_path / "params.yaml"
     tree = yaml.safe_load(DEFAULT_PARAMS.read_text())
     tree["/**"]["ros__parameters"]["duration"] = seconds
+    # The simulator counts subscribers from the ROS graph, which can list the observer's output
+    # before DDS has matched it with this test's reader (seen: 1.6 s late); what the observer
+    # publishes before the match never arrives (volatile). Give the match time before the drive.
+    tree["/**"]["ros__parameters"]["start_delay"] = 3.0
     params.write_text(yaml.safe_dump(tree))
     specs = parse_launch(LAUNCH / "corner.launch.yaml", {  # the simulator waits for this test's subscriber too
         "params_file": str(params), "wait_for": '["suspension/travel:1", "peak_friction:1", "normal_reaction:2"]'},
@@ -112,17 +118,22 @@ def test_corner_launch_file_runs_a_short_drive_that_publishes_r_z(tmp_path: Path
     received: list[tuple[int, float]] = []
     try:
         node = rclpy.create_node("r_z_listener", context=context)
+        # A reader history deeper than the drive: this Python listener may fall behind at 1 kHz on a
+        # loaded machine, and keep-last would then drop what it has not taken yet.
         node.create_subscription(WrenchStamped, "/fl/normal_reaction", lambda m: received.append(
-            (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.wrench.force.z)), SAMPLE_QOS)
+            (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.wrench.force.z)), DEEP_QOS)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         with ProcessGroup(tmp_path / "logs", env=env) as group:
             group.start(specs)
             names: set[tuple[str, str]] = set()
             deadline = time.monotonic() + 90.0
+            looked = 0.0
             while time.monotonic() < deadline and (group.poll()["/fl/corner_sim"] is None or len(received) < 2800):
                 executor.spin_once(timeout_sec=0.05)
-                names |= set(node.get_node_names_and_namespaces())
+                if time.monotonic() - looked > 0.5:  # a graph query per message would starve the listener
+                    names |= set(node.get_node_names_and_namespaces())
+                    looked = time.monotonic()
                 if any(code not in (None, 0) for code in group.poll().values()):
                     break
             status = group.poll()

@@ -11,10 +11,11 @@ import rclpy
 from graph_helpers import ros_env
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from rz_ros.qos import CLOCK_QOS, SAMPLE_QOS
+from rz_ros.qos import CLOCK_QOS
 
 
 def test_faster_than_real_time_publishes_clock() -> None:
@@ -27,7 +28,7 @@ def test_faster_than_real_time_publishes_clock() -> None:
         node = rclpy.create_node("listener", context=context)
         node.create_subscription(JointState, "/fl/suspension/travel",
                                  lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
-                                 SAMPLE_QOS)
+                                 QoSProfile(depth=10_000))  # deeper than the drive: this listener may lag at 4 kHz
         node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
                                  CLOCK_QOS)
         executor = SingleThreadedExecutor(context=context)
