@@ -67,10 +67,16 @@ class MonitorLink:
         return self.limits[start:]
 
     def _call(self, client, request):
-        future = client.call_async(request)
-        self.executor.spin_until_future_complete(future, timeout_sec=30.0)
-        assert future.done(), "no answer from the monitor"
-        return future.result()
+        # A service can drop its first response while DDS has not yet matched its response writer
+        # with this client ("failed to send response (timeout)", seen once in a fresh clone);
+        # these requests are safe to repeat (a get, or a set that is refused or sets the same value).
+        for _ in range(3):
+            future = client.call_async(request)
+            self.executor.spin_until_future_complete(future, timeout_sec=10.0)
+            if future.done():
+                return future.result()
+            client.remove_pending_request(future)
+        raise AssertionError("no answer from the monitor to 3 requests of 10 s each")
 
     def set(self, name: str, value: float | str) -> tuple[bool, str]:
         if isinstance(value, str):
