@@ -178,7 +178,8 @@ class LoadBalance:
         now: The caller's clock at start [s].
     """
 
-    def __init__(self, params: BalanceParams, shares: Sequence[float] | np.ndarray, sample_sigma: float, now: float = 0.0) -> None:
+    def __init__(self, params: BalanceParams, shares: Sequence[float] | np.ndarray, sample_sigma: float,
+                 now: float = 0.0) -> None:
         self.params = params
         self.shares = np.asarray(shares, dtype=float)
         self.weight = float(self.shares.sum())
@@ -325,4 +326,7 @@ class LoadBalance:
                     "or a parameter every corner shares")
         if v.level is Level.ERROR:
             return f"{reading}; the sum carries {v.residual:+.0f} N: {name}'s travel sensor or parameters"
-        return f"{reading} (sum {v.residual:+.0f} N)"
+        if abs(v.residual) < abs(d) / 2.0:
+            return (f"{reading}; the sum balances ({v.residual:+.0f} N): load moved between corners, or the shares "
+                    "(balance.*, traction.*) are not this vehicle's")
+        return f"{reading}; the sum carries {v.residual:+.0f} N"
