@@ -144,11 +144,11 @@ def test_silent_corners_then_input_back() -> None:
     _feed(check, stamps, r_z)
     assert check.report(5.0)[0] is Level.OK
     later = _constant([share] * 4, 0.5)
-    for k, stamp in enumerate(later[0].tolist()):  # rr falls silent
+    for k in range(later[0].size):  # rr falls silent
         for i in range(3):
             check.reaction(i, int(stamps[-1]) + 1_000_000 * (k + 1), float(later[1][i][k]), 5.0 + k / RATE)
     assert check.check_stale(5.6)
-    level, message, values = check.report(5.6)
+    level, message, _ = check.report(5.6)
     assert level is Level.ERROR and message.startswith("no normal_reaction from rr for ")
     assert check.check_stale(7.0)  # now all are silent
     assert check.report(7.0)[0] is Level.STALE
