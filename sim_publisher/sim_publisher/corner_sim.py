@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -75,8 +76,8 @@ class CornerSim(Node):
             description="'topic:count' entries; start once each topic has that many subscribers", read_only=True))
         values = read_parameters(self)
         self.scenario = scenario_from_parameters(values)
-        sensor = {k: values[f"sensor.{k}"] for k in ("noise_std", "resolution", "seed")}
-        self.sensor = TravelSensor(SensorParams(**sensor))
+        sensor = {f.name: values[f"sensor.{f.name}"] for f in dataclasses.fields(SensorParams)}
+        self.sensor = TravelSensor(SensorParams(**sensor), self.scenario.rate_hz)
         self.corner = str(values["corner"])
         self._wait_for = [str(w) for w in (values["wait_for"] or [])]
         self._rtf = float(values["real_time_factor"])
@@ -179,7 +180,12 @@ class CornerSim(Node):
         block = self.stream.next_block(_BLOCK)
         traj = block.trajectory
         first = block.first_index
-        measured = self.sensor.measure(traj.travel).tolist()
+        # The sensor's samples only (every plant sample unless sensor.rate_hz is slower), stamped
+        # with their own sample times.
+        read_at, readings = self.sensor.sample(traj.travel, first)
+        measured: list[float | None] = [None] * traj.travel.size
+        for j, value in zip(read_at.tolist(), readings.tolist(), strict=True):
+            measured[j] = value
         truth = traj.normal_reaction.tolist()
         effort = traj.damper_force.tolist() if self._with_effort else [None] * len(truth)
         mu = block.peak_friction.tolist()
@@ -190,8 +196,11 @@ class CornerSim(Node):
             sec, nanosec = divmod(stamp_ns, 1_000_000_000)
             # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
             out: list[tuple[Publisher, object]] = [
-                (self._travel_pub, encode_joint_state(sec, nanosec, b"", self._joint, measured[i], effort[i])),
                 (self._truth_pub, encode_wrench_stamped(sec, nanosec, self._frame, truth[i]))]
+            reading = measured[i]
+            if reading is not None:
+                out.insert(0, (self._travel_pub,
+                               encode_joint_state(sec, nanosec, b"", self._joint, reading, effort[i])))
             if k % self._state_every == 0:
                 out.append((self._state_pub, self._state_message(stamp_ns, traj, block.height, i)))
             self._friction_window.append(mu[i])

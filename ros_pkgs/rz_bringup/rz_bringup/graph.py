@@ -19,10 +19,12 @@ from rz_bringup.launch_yaml import NodeSpec, parse_launch
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
 from rz_bringup.summary import DriveSummary, summarise
-from rz_model.config import load_parameters, scenario_from_parameters
+from rz_model.config import build_group, flatten, load_parameters, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.param_yaml import dump_parameter_yaml, load_parameter_yaml
+from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario
+from rz_model.sensor import SensorParams
 
 __all__ = ["CORNERS", "GraphOptions", "corner_topics", "run_graph"]
 
@@ -58,17 +60,55 @@ def corner_topics(corners: tuple[str, ...]) -> list[str]:
     return [f"/{c}/{t}" for c in corners for t in _CORNER_TOPICS] + ["/diagnostics"]
 
 
-def _user_parameters(path: Path) -> dict[str, Any]:
-    """The ``/**`` section of the user's file; a node-specific section is refused rather than ignored."""
+#: Parameter groups only the simulator reads: a per-corner section may set them (see :func:`_user_parameters`).
+_SIMULATOR_ONLY = ("sensor", "plant")
+
+
+def _user_parameters(path: Path) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """The user's file: its ``/**`` section, and per-corner simulator sections.
+
+    A section ``/<corner>/corner_sim`` (corner among fl, fr, rl, rr) overrides, for that corner's
+    simulator only, parameters of the simulator-only groups ``sensor.*`` and ``plant.*``: a
+    plant imperfection the observer and the monitor must not be told, such as a 2 mm travel-sensor
+    bias on one corner. Any other section, or another key in such a section, is refused rather
+    than ignored.
+
+    Returns:
+        (the ``/**`` parameters; ``{corner: its simulator's dotted overrides}``).
+    """
     doc = load_parameter_yaml(Path(path).read_text(encoding="utf-8"), str(path))
-    others = [str(k) for k in (doc or {}) if str(k) not in ("/**", "**")]
+    per_corner: dict[str, dict[str, Any]] = {}
+    others = []
+    for key in doc or {}:
+        name = str(key)
+        parts = name.strip("/").split("/")
+        if name in ("/**", "**"):
+            continue
+        if len(parts) == 2 and parts[0] in CORNERS and parts[1] == "corner_sim":
+            per_corner[parts[0]] = _section(doc, key, str(path))
+        else:
+            others.append(name)
     if others:
-        raise ParameterError("--params", str(path), f"a file whose only section is /** (found {', '.join(others)})")
-    return load_parameters(path)
+        raise ParameterError("--params", str(path), "a file whose sections are /** and /<corner>/corner_sim "
+                             f"(found {', '.join(others)})")
+    for corner, values in per_corner.items():
+        for name, value in values.items():
+            if name.partition(".")[0] not in _SIMULATOR_ONLY or "." not in name:
+                allowed = "a simulator-only parameter: " + ", ".join(f"{g}.*" for g in _SIMULATOR_ONLY)
+                raise ParameterError(f"/{corner}/corner_sim: {name}", value, allowed)
+    return load_parameters(path), per_corner
 
 
-def _parameters(opts: GraphOptions) -> dict[str, Any]:
-    values: dict[str, Any] = _user_parameters(opts.params) if opts.params else {}
+def _section(doc: Any, key: Any, source: str) -> dict[str, Any]:
+    """The dotted parameters of one section of a loaded parameter file."""
+    body = doc[key]
+    if not isinstance(body, dict) or "ros__parameters" not in body:
+        raise ParameterError("--params", f"{source}: section {key!r}", "a map with a ros__parameters key")
+    return flatten(body["ros__parameters"] or {})
+
+
+def _parameters(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    values, per_corner = _user_parameters(opts.params) if opts.params else ({}, {})
     noise = None if opts.noise_mm is None else opts.noise_mm / 1e3
     overrides = {
         "suspension.mode": opts.mode, "soil.name": opts.soil, "terrain.terrain_class": opts.terrain_class,
@@ -86,7 +126,7 @@ def _parameters(opts: GraphOptions) -> dict[str, Any]:
     if opts.real_time_factor != 1.0:  # off wall-clock time: every node follows the simulator's /clock
         values["publish_clock"] = True
         values["use_sim_time"] = True
-    return values
+    return values, per_corner
 
 
 def _nest(flat: dict[str, Any]) -> dict[str, Any]:
@@ -100,10 +140,18 @@ def _nest(flat: dict[str, Any]) -> dict[str, Any]:
     return tree
 
 
-def _check(opts: GraphOptions, values: dict[str, Any]) -> Scenario:
+def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dict[str, Any]]) -> Scenario:
     bad = [c for c in opts.corners if c not in CORNERS]
     if bad or not opts.corners:
         raise ParameterError("--corners", ",".join(opts.corners), "a comma-separated subset of fl,fr,rl,rr")
+    unused = [c for c in per_corner if c not in opts.corners]
+    if unused:
+        raise ParameterError("--params", f"section /{unused[0]}/corner_sim",
+                             f"a corner of --corners ({','.join(opts.corners)})")
+    for overrides in [{}, *per_corner.values()]:  # the simulator's own checks, before any node starts
+        merged = {**values, **overrides}
+        build_group(SensorParams, "sensor", merged).decimation(float(merged.get("rate_hz", 1000.0)))
+        build_group(PlantParams, "plant", merged)
     if not opts.duration > 0:
         raise ParameterError("--duration", opts.duration, "> 0 s")
     if not (opts.max_bag_size == 0 or MIN_BAG_SIZE <= opts.max_bag_size <= MAX_BAG_SIZE):
@@ -116,8 +164,8 @@ def _check(opts: GraphOptions, values: dict[str, Any]) -> Scenario:
 
 def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
-    values = _parameters(opts)
-    scenario = _check(opts, values)
+    values, per_corner = _parameters(opts)
+    scenario = _check(opts, values, per_corner)
     bridge = parse_address(opts.foxglove) if opts.foxglove is not None else None
     stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
     bag = Path(opts.bag) if opts.bag else Path("bags") / f"rz_{stamp}"
@@ -127,7 +175,9 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     params_file = work / "params.yaml"
     try:
         work.mkdir(parents=True, exist_ok=True)
-        params_file.write_text(dump_parameter_yaml({"/**": {"ros__parameters": _nest(values)}}), encoding="utf-8")
+        sections = {"/**": {"ros__parameters": _nest(values)}}
+        sections.update({f"/{c}/corner_sim": {"ros__parameters": _nest(v)} for c, v in per_corner.items()})
+        params_file.write_text(dump_parameter_yaml(sections), encoding="utf-8")
     except OSError as err:  # an unwritable bag location: say so before any node starts
         raise ParameterError("--bag", str(bag), f"a location where a directory can be written ({work}: "
                              f"{err.strerror or err})") from err
