@@ -14,7 +14,8 @@ setup(
     zip_safe=True,
     maintainer="rz maintainers",
     maintainer_email="maintainers@rz.invalid",
-    description="The monitor node",
+    description="The monitor node and the vehicle load-balance check",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["monitor = rz_monitor.monitor_node:main"]},
+    entry_points={"console_scripts": ["monitor = rz_monitor.monitor_node:main",
+                                    "load_balance = rz_monitor.load_balance_node:main"]},
 )

@@ -143,31 +143,57 @@ def test_silent_corners_then_input_back() -> None:
     check = _check()
     _feed(check, stamps, r_z)
     assert check.report(5.0)[0] is Level.OK
-    later = _constant([share] * 4, 0.5)
+    later = _constant([share] * 4, 1.5)
     for k in range(later[0].size):  # rr falls silent
         for i in range(3):
             check.reaction(i, int(stamps[-1]) + 1_000_000 * (k + 1), float(later[1][i][k]), 5.0 + k / RATE)
-    assert check.check_stale(5.6)
-    level, message, _ = check.report(5.6)
-    assert level is Level.ERROR and message.startswith("no normal_reaction from rr for ")
-    assert check.check_stale(7.0)  # now all are silent
-    assert check.report(7.0)[0] is Level.STALE
-    assert check.report(7.0)[1].startswith("no normal_reaction input for ")
-    assert not check.check_stale(7.1)
-    assert check.reaction(0, int(stamps[-1]) + 2_000_000_000, share, 7.2)  # back: publish at once
-    level, message, _ = check.report(7.2)
-    assert level is Level.ERROR  # three corners still silent
+    assert check.check_stale(6.5)
+    level, message, _ = check.report(6.5)
+    assert level is Level.ERROR and message.startswith("no normal_reaction from rr for 1.5")
+    assert check.check_stale(8.0)  # now all are silent
+    assert check.report(8.0)[0] is Level.STALE
+    assert check.report(8.0)[1].startswith("no normal_reaction input for ")
+    assert not check.check_stale(8.1)
+    assert check.reaction(0, int(stamps[-1]) + 3_000_000_000, share, 8.2)  # back: publish at once
+    assert check.report(8.2)[0] is Level.ERROR  # three corners still silent
     for i in range(1, 4):
-        check.reaction(i, int(stamps[-1]) + 2_000_000_000, share, 7.2)
-    level, message, _ = check.report(7.2)
-    assert level is Level.OK and message.startswith("window filling")
+        check.reaction(i, int(stamps[-1]) + 3_000_000_000, share, 8.2)
+    assert check.report(8.2)[0] is Level.OK
+
+
+def test_a_corner_never_heard_counts_from_the_first_input() -> None:
+    check = _check()
+    assert check.check_stale(5.0)
+    assert check.report(5.0)[0] is Level.STALE  # nothing yet: STALE, not ERROR
+    for t in (5.0, 6.0, 6.5):
+        for i in range(3):
+            check.reaction(i, round(t * 1e9), 13750.0, t)
+    assert check.report(5.5)[0] is Level.OK  # rr has had 0.5 s since the drive began
+    assert check.report(6.5)[0] is Level.ERROR
+    assert check.report(6.5)[1].startswith("no normal_reaction from rr for 1.50 s")
+
+
+def test_samples_held_up_in_transport_land_in_their_bins() -> None:
+    share = MASS * G / 4
+    stamps, r_z = _constant([share] * 4, 6.0)
+    check = _check(**{"balance.reaction_sigma": 1.0})
+    for k, stamp in enumerate(stamps.tolist()):  # rr arrives in 0.5 s bursts; the others at once
+        for i in range(3):
+            check.reaction(i, stamp, float(r_z[i][k]), k / RATE)
+        if k % 500 == 499:
+            for j in range(k - 499, k + 1):
+                check.reaction(3, int(stamps[j]), float(r_z[3][j]), k / RATE)
+    level, message, values = check.report(6.0)
+    assert level is Level.OK and message.startswith("load balance ok")
+    assert abs(values["rr_deviation [N]"]) < 10.0
 
 
 def test_no_input_at_all_is_stale() -> None:
     check = _check()
     assert check.report(0.1)[0] is Level.OK  # not yet late
-    assert check.check_stale(1.0)
-    assert check.report(1.0)[0] is Level.STALE
+    assert not check.check_stale(0.9)
+    assert check.check_stale(1.1)
+    assert check.report(1.1)[0] is Level.STALE
 
 
 def test_thresholds_are_checked() -> None:

@@ -35,6 +35,7 @@ EXECUTABLES: dict[tuple[str, str], str] = {
     ("sim_publisher", "corner_sim"): "sim_publisher.corner_sim",
     ("rz_observer", "observer"): "rz_observer.observer_node",
     ("rz_monitor", "monitor"): "rz_monitor.monitor_node",
+    ("rz_monitor", "load_balance"): "rz_monitor.load_balance_node",
     ("rz_bag", "recorder"): "rz_bag.recorder_node",
     ("rz_bridge", "bridge"): "rz_bridge.bridge_node",
 }

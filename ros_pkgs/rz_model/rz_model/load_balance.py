@@ -22,7 +22,12 @@ mean:
 * ERROR when |d_suspect| > ``balance.error_sigmas`` sigma_w and the sum carries at least half
   of it (r has d's sign and |r| > |d| / 2): that corner's reading is wrong;
 * a level is left once its statistic is ``balance.hysteresis_sigmas`` below its threshold;
-* OK otherwise, and while the window is still filling.
+* OK otherwise, and while the window is still filling (each corner must have samples in
+  ``balance.min_fill`` of its bins).
+
+The bins are indexed by the samples' stamps, so samples that transport held up still land
+where they belong, and a bin a dropout left empty weighs nothing.  A corner silent for
+``balance.stale_timeout`` (wall clock) makes the check ERROR, naming it; all four, STALE.
 
 sigma_w combines the observer's uncertainty, averaged by the window, and the dynamic load
 the window leaves in: ``hypot(sigma_e sqrt(3 tau / T), balance.motion_allowance)`` with
@@ -95,7 +100,10 @@ class BalanceParams(ValidatedParams):
                                  "with the sum confirming")
     hysteresis_sigmas: float = ranged(0.5, 0.0, 10.0, unit="1", doc="a level is left this many sigma_w below its "
                                       "threshold")
-    stale_timeout: float = ranged(0.5, 0.01, 60.0, unit="s", doc="a corner silent this long: ERROR (all: STALE)")
+    stale_timeout: float = ranged(1.0, 0.01, 60.0, unit="s", doc="a corner silent this long (wall clock): ERROR; "
+                                  "all of them: STALE")
+    min_fill: float = ranged(0.8, 0.1, 1.0, unit="1", doc="share of the window's bins each corner must fill "
+                             "before it is judged")
 
     def cross_check(self) -> None:
         if self.error_sigmas < self.warn_sigmas:
@@ -161,7 +169,10 @@ class _CornerBins:
             if self.count:
                 self.bins.append((self.current, self.total, self.count))
             self.current, self.total, self.count = index, value, 1
-        # an older stamp than the open bin: out of order, left out
+        elif index < self.current - (self.bins.maxlen or 0):  # the stamps restarted far back: a new timeline
+            self.bins.clear()
+            self.current, self.total, self.count = index, value, 1
+        # otherwise an older stamp than the open bin: out of order, left out
 
     def closed(self) -> int:
         """The last bin that can no longer grow (the one before the open bin)."""
@@ -196,6 +207,7 @@ class LoadBalance:
         self.means: np.ndarray | None = None
         self.fill = 0.0  # seconds of the window filled, at the last evaluation
         self._silent: tuple[int, ...] = ()
+        self._first_input: float | None = None
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], now: float = 0.0) -> LoadBalance:
@@ -216,7 +228,7 @@ class LoadBalance:
     def continue_from(self, previous: LoadBalance) -> None:
         """Take over after a parameter change: the window's samples and the silence; the level restarts."""
         self._corners, self._evaluated, self._started = previous._corners, previous._evaluated, previous._started
-        self._silent = previous._silent
+        self._silent, self._first_input = previous._silent, previous._first_input
         self.level = Level.STALE if self._silent else Level.OK
         for c in self._corners:
             c.bins = deque(c.bins, maxlen=self.bins_per_window + 4)
@@ -231,32 +243,39 @@ class LoadBalance:
             return False
         bins = self._corners[corner]
         bins.last_input = now
+        if self._first_input is None:
+            self._first_input = now
         bins.add(stamp_ns // round(BIN * _NS), r_z)
         if self._silent and corner in self._silent:  # input back: say so at once
             self._silent = tuple(self.stale_corners(now))
             if not self._silent:
-                self.level = Level.OK
+                self.level = self.verdict.level if self.verdict is not None else Level.OK
             return True
         return self._evaluate()
 
     def stale_corners(self, now: float) -> list[int]:
         """The corners silent for more than ``stale_timeout`` (all of them before any input)."""
         timeout = self.params.stale_timeout
-        return [i for i, c in enumerate(self._corners)
-                if (now - self._started if c.last_input is None else now - c.last_input) > timeout]
+        return [i for i, c in enumerate(self._corners) if now - self._heard(c) > timeout]
+
+    def _heard(self, bins: _CornerBins) -> float:
+        """When the corner last delivered; one not heard yet counts from the first input of any corner."""
+        if bins.last_input is not None:
+            return bins.last_input
+        return self._first_input if self._first_input is not None else self._started
 
     def check_stale(self, now: float) -> bool:
-        """Whether the set of silent corners changed just now: then publish. A silence empties the windows."""
+        """Whether the set of silent corners changed just now: then publish.
+
+        The windows are kept: they are indexed by the samples' stamps, so samples held up in
+        transport still land in their bins, and bins a silence left empty weigh nothing.
+        """
         stale = tuple(self.stale_corners(now))
         if stale == self._silent:
             return False
         self._silent = stale
         if stale:
             self.level = Level.STALE
-            for c in self._corners:  # a gap would bias the means: start the windows afresh
-                c.bins.clear()
-                c.current, c.total, c.count = -1, 0.0, 0
-            self._evaluated, self.verdict, self.means, self.fill = -1, None, None, 0.0
         return True
 
     def _evaluate(self) -> bool:
@@ -284,7 +303,7 @@ class LoadBalance:
         self.fill = min(fills) * BIN
         self.means = means
         before = self.level
-        if min(fills) < self.bins_per_window:  # still filling: no judgement yet
+        if min(fills) < self.params.min_fill * self.bins_per_window:  # still filling: no judgement yet
             self.level = Level.OK
             self.verdict = None
             return before is not Level.OK
@@ -298,7 +317,7 @@ class LoadBalance:
         stale = self.stale_corners(now)
         if stale:
             silent = ", ".join(CORNERS[i] for i in stale)
-            ages = [now - (self._corners[i].last_input or self._started) for i in stale]
+            ages = [now - self._heard(self._corners[i]) for i in stale]
             if len(stale) == len(CORNERS):
                 return Level.STALE, f"no normal_reaction input for {min(ages):.2f} s", {}
             return (Level.ERROR, f"no normal_reaction from {silent} for {min(ages):.2f} s: the load balance "
