@@ -11,6 +11,7 @@ activate subscribes; with ``autostart`` (the default) it starts active.
 
 from __future__ import annotations
 
+import functools
 import time
 from collections.abc import Mapping
 from typing import Any
@@ -61,7 +62,7 @@ class VehicleLoadBalance(ManagedNode[LoadBalance]):
         for index, corner in enumerate(corners):
             self.while_active(self.create_subscription(
                 WrenchStamped, f"/{corner}/{topics.NORMAL_REACTION}",
-                lambda data, i=index: self._on_reaction(i, data), SAMPLE_QOS, raw=True))
+                functools.partial(self._on_reaction, index), SAMPLE_QOS, raw=True))
         self.while_active(self.create_timer(0.05, self._check_stale))
 
     def _on_reaction(self, corner: int, data: bytes) -> None:
