@@ -209,3 +209,18 @@ def test_sigma_from_the_observer_and_the_window() -> None:
     assert check.sigma == pytest.approx(192.3 * math.sqrt(3 * 0.005 / 4.0), rel=0.01)
     assert _check(**{"balance.reaction_sigma": 100.0, "balance.motion_allowance": 0.0}).sigma == pytest.approx(
         100.0 * math.sqrt(3 * 0.005 / 4.0))
+
+
+def test_the_end_of_a_drive_is_stale_not_a_fault() -> None:
+    share = MASS * G / 4
+    stamps, r_z = _constant([share] * 4, 5.0)
+    check = _check()
+    _feed(check, stamps, r_z)
+    for i in range(3):  # rr stopped at 5.0 s, the others 50 ms later
+        check.reaction(i, int(stamps[-1]) + 50_000_000, share, 5.05)
+    levels = set()
+    for k in range(1, 60):
+        now = 5.0 + 0.05 * k
+        check.check_stale(now)
+        levels.add(check.report(now)[0])
+    assert levels == {Level.OK, Level.STALE}

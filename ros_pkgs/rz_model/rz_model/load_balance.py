@@ -27,7 +27,8 @@ mean:
 
 The bins are indexed by the samples' stamps, so samples that transport held up still land
 where they belong, and a bin a dropout left empty weighs nothing.  A corner silent for
-``balance.stale_timeout`` (wall clock) makes the check ERROR, naming it; all four, STALE.
+``balance.stale_timeout`` (wall clock) while another still delivers makes the check ERROR,
+naming it; with none delivering (within half the timeout) it is STALE.
 
 sigma_w combines the observer's uncertainty, averaged by the window, and the dynamic load
 the window leaves in: ``hypot(sigma_e sqrt(3 tau / T), balance.motion_allowance)`` with
@@ -100,8 +101,8 @@ class BalanceParams(ValidatedParams):
                                  "with the sum confirming")
     hysteresis_sigmas: float = ranged(0.5, 0.0, 10.0, unit="1", doc="a level is left this many sigma_w below its "
                                       "threshold")
-    stale_timeout: float = ranged(1.0, 0.01, 60.0, unit="s", doc="a corner silent this long (wall clock): ERROR; "
-                                  "all of them: STALE")
+    stale_timeout: float = ranged(1.0, 0.01, 60.0, unit="s", doc="a corner silent this long (wall clock) while "
+                                  "another delivers: ERROR; none delivering: STALE")
     min_fill: float = ranged(0.8, 0.1, 1.0, unit="1", doc="share of the window's bins each corner must fill "
                              "before it is judged")
 
@@ -208,6 +209,7 @@ class LoadBalance:
         self.fill = 0.0  # seconds of the window filled, at the last evaluation
         self._silent: tuple[int, ...] = ()
         self._first_input: float | None = None
+        self._delivering = False
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], now: float = 0.0) -> LoadBalance:
@@ -258,6 +260,11 @@ class LoadBalance:
         timeout = self.params.stale_timeout
         return [i for i, c in enumerate(self._corners) if now - self._heard(c) > timeout]
 
+    def _others_delivering(self, now: float) -> bool:
+        """Whether some corner delivered within the last half ``stale_timeout``: a silent corner is then a fault,
+        not the end of the drive (the corners stop a few ms apart)."""
+        return any(now - self._heard(c) <= self.params.stale_timeout / 2.0 for c in self._corners)
+
     def _heard(self, bins: _CornerBins) -> float:
         """When the corner last delivered; one not heard yet counts from the first input of any corner."""
         if bins.last_input is not None:
@@ -271,9 +278,10 @@ class LoadBalance:
         transport still land in their bins, and bins a silence left empty weigh nothing.
         """
         stale = tuple(self.stale_corners(now))
-        if stale == self._silent:
+        delivering = bool(stale) and self._others_delivering(now)
+        if stale == self._silent and delivering == self._delivering:
             return False
-        self._silent = stale
+        self._silent, self._delivering = stale, delivering
         if stale:
             self.level = Level.STALE
         return True
@@ -318,7 +326,7 @@ class LoadBalance:
         if stale:
             silent = ", ".join(CORNERS[i] for i in stale)
             ages = [now - self._heard(self._corners[i]) for i in stale]
-            if len(stale) == len(CORNERS):
+            if not self._others_delivering(now):
                 return Level.STALE, f"no normal_reaction input for {min(ages):.2f} s", {}
             return (Level.ERROR, f"no normal_reaction from {silent} for {min(ages):.2f} s: the load balance "
                     "cannot be checked", {})
