@@ -200,7 +200,8 @@ class LoadBalance:
                                 params.motion_allowance)
         self.sigma = max(self.sigma, 1e-9)
         self._taper = np.hanning(self.bins_per_window + 2)[1:-1]  # no zero-weight end bins
-        self._corners = [_CornerBins(self.bins_per_window + 4) for _ in CORNERS]
+        # a window and a little more: a corner whose samples arrive up to a window late is still judged whole
+        self._corners = [_CornerBins(2 * self.bins_per_window + 4) for _ in CORNERS]
         self._evaluated = -1
         self._started = now
         self.verdict: BalanceVerdict | None = None
@@ -233,7 +234,7 @@ class LoadBalance:
         self._silent, self._first_input = previous._silent, previous._first_input
         self.level = Level.STALE if self._silent else Level.OK
         for c in self._corners:
-            c.bins = deque(c.bins, maxlen=self.bins_per_window + 4)
+            c.bins = deque(c.bins, maxlen=2 * self.bins_per_window + 4)
 
     def reaction(self, corner: int, stamp_ns: int, r_z: float, now: float) -> bool:
         """Take one R_z sample [N] of corner ``corner`` (index into :data:`CORNERS`) at ``now``.

@@ -1,0 +1,75 @@
+"""The load-balance check live: a 4-corner rz graph drive stays OK; a 2 mm bias on rr's travel sensor is named.
+
+The statuses are read back from the recorded bag with rosbags (not our reader).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from graph_helpers import rz
+from rosbags.highlevel import AnyReader
+
+from rz_model.load_balance import CORNERS
+
+NAME = "vehicle: load balance"
+DURATION = 10.0
+
+
+def _drive(tmp_path: Path, params: str | None = None) -> tuple[list[tuple[float, int, str, dict[str, str]]], float]:
+    """Run the graph; return the check's statuses (wall stamp [s], level, message, values) and the first R_z
+    sample's stamp [s]."""
+    bag = tmp_path / "drive"
+    args = ["graph", "--duration", str(DURATION), "--bag", str(bag), "--corners", ",".join(CORNERS)]
+    if params is not None:
+        path = tmp_path / "params.yaml"
+        path.write_text(params)
+        args += ["--params", str(path)]
+    done = rz(*args)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "rz graph: 5 nodes" in done.stdout  # monitor, observer, corner_sim, recorder and the check
+    statuses = []
+    first = math.inf
+    with AnyReader([bag]) as reader:
+        diagnostics = [c for c in reader.connections if c.topic == "/diagnostics"]
+        for conn, _, raw in reader.messages(diagnostics):
+            msg = reader.deserialize(raw, conn.msgtype)
+            stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            for s in msg.status:
+                if s.name == NAME:
+                    assert s.hardware_id == "vehicle"
+                    values = {kv.key: kv.value for kv in s.values}
+                    assert all(math.isfinite(float(v)) for v in values.values())  # bare numbers, never NaN
+                    statuses.append((stamp, int.from_bytes(s.level) if isinstance(s.level, bytes) else int(s.level),
+                                     s.message, values))
+        reactions = [c for c in reader.connections if c.topic == "/rr/normal_reaction"]
+        for conn, _, raw in reader.messages(reactions):
+            msg = reader.deserialize(raw, conn.msgtype)
+            first = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+            break
+    assert statuses, "no vehicle: load balance status recorded"
+    return statuses, first
+
+
+def test_a_correct_drive_stays_ok(tmp_path: Path) -> None:
+    statuses, _ = _drive(tmp_path)
+    judged = [s for s in statuses if s[2].startswith("load balance ok") or " reads " in s[2]]
+    assert len(judged) >= 3  # the window filled and was judged, once a second at least
+    assert {level for _, level, _, _ in judged} == {0}, [s[2] for s in judged if s[1]]
+    worst = max(abs(float(values[f"{c}_deviation [N]"])) for _, _, _, values in judged for c in CORNERS)
+    sigma = float(judged[0][3]["sigma_w [N]"])
+    print(f"worst corner deviation {worst:.0f} N, sigma_w {sigma:.0f} N")
+    assert worst < 4.0 * sigma
+
+
+def test_a_biased_travel_sensor_on_rr_is_named(tmp_path: Path) -> None:
+    params = "/rr/corner_sim:\n  ros__parameters:\n    sensor:\n      bias: 0.002\n"
+    statuses, first = _drive(tmp_path, params)
+    flagged = [s for s in statuses if s[1] in (1, 2) and s[2].startswith("rr reads +")]
+    assert flagged, [s[2] for s in statuses]
+    after = flagged[0][0] - first
+    print(f"rr flagged {after:.2f} s after its first R_z: {flagged[0][2]}")
+    assert after < 8.0  # the 4 s window, filled to 80 %, plus transport under load
+    assert float(flagged[-1][3]["rr_deviation [N]"]) > 300.0  # eq 15: 459 N for 2 mm
+    assert not any(s[1] in (1, 2) and " reads " in s[2] and not s[2].startswith("rr ") for s in statuses)
