@@ -3,7 +3,7 @@
 <package format="3">
   <name>rz_monitor</name>
   <version>0.1.0</version>
-  <description>The monitor node: R_z against the live bearing-capacity, traction and steering limits, with margin alarms on /diagnostics.</description>
+  <description>The monitor node: R_z against the live bearing-capacity, traction and steering limits, with margin alarms on /diagnostics; and the vehicle's load-balance check over the four corners' R_z.</description>
   <maintainer email="maintainers@rz.invalid">rz maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -14,6 +14,7 @@
   <exec_depend>std_srvs</exec_depend>
 
   <test_depend>diagnostic_msgs</test_depend>
+  <test_depend>python3-numpy</test_depend>
   <test_depend>rcl_interfaces</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>rclpy</test_depend>

@@ -96,9 +96,10 @@ def statuses(tmp_path_factory: pytest.TempPathFactory) -> list[Status]:
     return out
 
 
-def test_the_aggregator_yaml_groups_each_corner_and_the_recorder(leaves: list[Leaf]) -> None:
+def test_the_aggregator_yaml_groups_each_corner_the_recorder_and_the_vehicle(leaves: list[Leaf]) -> None:
     groups = {leaf.path.split("/")[1] for leaf in leaves}
-    assert groups == {"fl", "fr", "rl", "rr", "recorder"}
+    assert groups == {"fl", "fr", "rl", "rr", "recorder", "vehicle"}
+    assert [leaf.path for leaf in leaves if matches(leaf, "/vehicle: load balance")] == ["rz/vehicle"]
     for corner in ("fl", "fr", "rl", "rr"):
         assert {leaf.path for leaf in leaves if leaf.path.startswith(f"rz/{corner}/")} == {
             f"rz/{corner}/{part}" for part in ("observer input", "bearing", "traction", "steering")}

@@ -11,10 +11,14 @@ from pathlib import Path
 from graph_helpers import rz
 from rosbags.highlevel import AnyReader
 
+from rz_bringup.graph import load_balance_specs
+from rz_bringup.launch_yaml import NodeSpec
+from rz_bringup.packages import command_for, find_package_share
 from rz_model.load_balance import CORNERS
 
 NAME = "vehicle: load balance"
 DURATION = 10.0
+DEFAULT_PARAMS = find_package_share("rz_bringup") / "config" / "default.yaml"
 
 
 def _drive(tmp_path: Path, params: str | None = None) -> tuple[list[tuple[float, int, str, dict[str, str]]], float]:
@@ -73,3 +77,10 @@ def test_a_biased_travel_sensor_on_rr_is_named(tmp_path: Path) -> None:
     assert after < 8.0  # the 4 s window, filled to 80 %, plus transport under load
     assert float(flagged[-1][3]["rr_deviation [N]"]) > 300.0  # eq 15: 459 N for 2 mm
     assert not any(s[1] in (1, 2) and " reads " in s[2] and not s[2].startswith("rr ") for s in statuses)
+
+
+def test_the_launch_file_starts_the_check_as_vehicle() -> None:
+    specs = load_balance_specs(DEFAULT_PARAMS)
+    assert specs == [NodeSpec("rz_monitor", "load_balance", "vehicle", params_files=(DEFAULT_PARAMS,),
+                              params={"autostart": True}, output="screen")]
+    assert command_for(specs[0])[1:3] == ["-m", "rz_monitor.load_balance_node"]

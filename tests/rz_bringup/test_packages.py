@@ -44,6 +44,7 @@ def test_executables_table() -> None:
         ("sim_publisher", "corner_sim"): "sim_publisher.corner_sim",
         ("rz_observer", "observer"): "rz_observer.observer_node",
         ("rz_monitor", "monitor"): "rz_monitor.monitor_node",
+        ("rz_monitor", "load_balance"): "rz_monitor.load_balance_node",
         ("rz_bag", "recorder"): "rz_bag.recorder_node",
         ("rz_bridge", "bridge"): "rz_bridge.bridge_node",
     }
@@ -55,7 +56,7 @@ def test_unknown_executable_lists_the_known_ones() -> None:
         command_for(NodeSpec("turtlesim", "turtlesim_node"))
     assert str(err.value) == (
         "no runnable module for pkg 'turtlesim' exec 'turtlesim_node'; known: rz_bag/recorder, rz_bridge/bridge, "
-        "rz_monitor/monitor, rz_observer/observer, sim_publisher/corner_sim")
+        "rz_monitor/load_balance, rz_monitor/monitor, rz_observer/observer, sim_publisher/corner_sim")
 
 
 @pytest.mark.parametrize(

@@ -1,11 +1,13 @@
-# diagnostic_aggregator analyzers for the rz graph: one group per corner, and the recorder.
+# diagnostic_aggregator analyzers for the rz graph: one group per corner, the recorder, and the
+# vehicle-level load-balance check (4 corners only).
 #   ros2 run diagnostic_aggregator aggregator_node --ros-args --params-file diagnostic_aggregator.yaml
 # (the aggregator node is named "analyzers"; it reads /diagnostics and publishes /diagnostics_agg).
 #
 # The aggregator matches status *names* only (never hardware_id). Every rz corner publishes the same
 # bare names ("monitor: bearing capacity"), so grouping per corner needs the nodes to run with
 # diagnostic_updater.use_fqn: true, which makes the names "<fully qualified node>: <task>":
-# "/fl/monitor: bearing capacity", "/fl/observer: travel input", "/recorder: bag".
+# "/fl/monitor: bearing capacity", "/fl/observer: travel input", "/recorder: bag",
+# "/vehicle: load balance".
 # `rz graph --params` with that setting, or the launch files' params_file, gives them.
 #
 # Each leaf lists its statuses under `expected` (exact names; the aggregator also reports an
@@ -98,3 +100,7 @@ analyzers:
       type: diagnostic_aggregator/GenericAnalyzer
       path: recorder
       expected: ['/recorder: bag']
+    vehicle:
+      type: diagnostic_aggregator/GenericAnalyzer
+      path: vehicle
+      expected: ['/vehicle: load balance']

@@ -26,7 +26,7 @@ from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams
 
-__all__ = ["CORNERS", "GraphOptions", "corner_topics", "load_balance_spec", "run_graph"]
+__all__ = ["CORNERS", "GraphOptions", "corner_topics", "load_balance_specs", "run_graph"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
@@ -55,9 +55,11 @@ class GraphOptions:
     foxglove: str | None = None  # [HOST:]PORT of the live Foxglove bridge, or no bridge
 
 
-def load_balance_spec(params_file: Path) -> NodeSpec:
-    """The vehicle's load-balance check (``/vehicle``, status ``vehicle: load balance``) over fl, fr, rl, rr."""
-    return NodeSpec("rz_monitor", "load_balance", "vehicle", output="screen", params_files=(params_file,))
+def load_balance_specs(params_file: Path) -> list[NodeSpec]:
+    """The vehicle's load-balance check over fl, fr, rl, rr (``/vehicle``, status ``vehicle: load balance``),
+    from ``load_balance.launch.yaml``."""
+    return parse_launch(find_package_share("rz_bringup") / "launch" / "load_balance.launch.yaml",
+                        {"params_file": str(params_file)}, find_package_share)
 
 
 def corner_topics(corners: tuple[str, ...]) -> list[str]:
@@ -194,7 +196,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / "graph.launch.yaml", arguments,
                          find_package_share)
     if set(opts.corners) == set(CORNERS):  # the vehicle-level check needs all four corners
-        specs.append(load_balance_spec(params_file.resolve()))
+        specs += load_balance_specs(params_file.resolve())
     if bridge is not None:  # a failed bridge stops only itself, as a failed recorder does
         specs.append(NodeSpec("rz_bridge", "bridge", "foxglove_bridge", output="screen",
                               params={"host": bridge.host, "port": bridge.port}))
