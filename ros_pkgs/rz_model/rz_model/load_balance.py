@@ -73,6 +73,7 @@ TASK = "load balance"
 #: Width of the bins the window is kept in [s].
 BIN = 0.05
 _NS = 1_000_000_000
+_BIN_NS = round(BIN * _NS)
 
 
 @dataclass(frozen=True)
@@ -162,18 +163,22 @@ class _CornerBins:
         self.count = 0
         self.last_input: float | None = None
 
-    def add(self, index: int, value: float) -> None:
+    def add(self, index: int, value: float) -> bool:
+        """Add a sample to bin ``index``; True when it closed the open bin (a new one opened)."""
         if index == self.current:
             self.total += value
             self.count += 1
-        elif index > self.current:
+            return False
+        if index > self.current:
             if self.count:
                 self.bins.append((self.current, self.total, self.count))
             self.current, self.total, self.count = index, value, 1
-        elif index < self.current - (self.bins.maxlen or 0):  # the stamps restarted far back: a new timeline
+            return True
+        if index < self.current - (self.bins.maxlen or 0):  # the stamps restarted far back: a new timeline
             self.bins.clear()
             self.current, self.total, self.count = index, value, 1
-        # otherwise an older stamp than the open bin: out of order, left out
+            return True
+        return False  # an older stamp than the open bin: out of order, left out
 
     def closed(self) -> int:
         """The last bin that can no longer grow (the one before the open bin)."""
@@ -248,13 +253,13 @@ class LoadBalance:
         bins.last_input = now
         if self._first_input is None:
             self._first_input = now
-        bins.add(stamp_ns // round(BIN * _NS), r_z)
+        opened = bins.add(stamp_ns // _BIN_NS, r_z)
         if self._silent and corner in self._silent:  # input back: say so at once
             self._silent = tuple(self.stale_corners(now))
             if not self._silent:
                 self.level = self.verdict.level if self.verdict is not None else Level.OK
             return True
-        return self._evaluate()
+        return opened and self._evaluate()  # a window can only move when a bin closes
 
     def stale_corners(self, now: float) -> list[int]:
         """The corners silent for more than ``stale_timeout`` (all of them before any input)."""
