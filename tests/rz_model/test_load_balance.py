@@ -224,3 +224,24 @@ def test_the_end_of_a_drive_is_stale_not_a_fault() -> None:
         check.check_stale(now)
         levels.add(check.report(now)[0])
     assert levels == {Level.OK, Level.STALE}
+
+
+def test_a_gap_in_a_corner_holds_the_verdict_until_it_has_left_the_window() -> None:
+    stamps, r_z = _drive(14.0, bias={"rr": 0.002})
+    r_z[0][6000:6300] = np.nan  # fl: a 0.3 s dropout at 6 s
+    check = _check()
+    judged: list[float] = []  # when a new verdict came out
+    last = None
+    for k, stamp in enumerate(stamps.tolist()):
+        for i in range(len(CORNERS)):
+            value = float(r_z[i][k])
+            if math.isfinite(value):
+                check.reaction(i, stamp, value, k / RATE)
+        if check.verdict is not None and check.verdict is not last:
+            judged.append(k / RATE)
+        last = check.verdict
+    gap = [t for t in judged if 6.0 <= t < 10.3]  # windows that hold part of the gap are not judged
+    assert gap == [] or max(gap) < 6.06
+    assert max(judged) > 13.9  # judged again once the gap has left the window
+    level, message, _ = check.report(14.0)
+    assert level is Level.ERROR and message.startswith("rr reads +")  # held through the gap, named after it

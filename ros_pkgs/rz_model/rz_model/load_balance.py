@@ -22,11 +22,16 @@ mean:
 * ERROR when |d_suspect| > ``balance.error_sigmas`` sigma_w and the sum carries at least half
   of it (r has d's sign and |r| > |d| / 2): that corner's reading is wrong;
 * a level is left once its statistic is ``balance.hysteresis_sigmas`` below its threshold;
-* OK otherwise, and while the window is still filling (each corner must have samples in
-  ``balance.min_fill`` of its bins).
+* OK otherwise, and while the window is still filling.
+
+A window is judged only when each corner has samples in ``balance.min_fill`` (all) of its
+bins: a hole in the taper lets the dynamic load through (one empty 50 ms bin in the middle
+of a 4 s window: 57 N 1-sigma, up to 171 N on class E), so across a gap in a corner's
+samples (a dropout, the observer settling after a restart) the last verdict holds until the
+gap has left the window.
 
 The bins are indexed by the samples' stamps, so samples that transport held up still land
-where they belong, and a bin a dropout left empty weighs nothing.  A corner silent for
+where they belong.  A corner silent for
 ``balance.stale_timeout`` (wall clock) while another still delivers makes the check ERROR,
 naming it; with none delivering (within half the timeout) it is STALE.
 
@@ -104,7 +109,7 @@ class BalanceParams(ValidatedParams):
                                       "threshold")
     stale_timeout: float = ranged(1.0, 0.01, 60.0, unit="s", doc="a corner silent this long (wall clock) while "
                                   "another delivers: ERROR; none delivering: STALE")
-    min_fill: float = ranged(0.8, 0.1, 1.0, unit="1", doc="share of the window's bins each corner must fill "
+    min_fill: float = ranged(1.0, 0.1, 1.0, unit="1", doc="share of the window's bins each corner must fill "
                              "before it is judged")
 
     def cross_check(self) -> None:
@@ -317,10 +322,10 @@ class LoadBalance:
         self.fill = min(fills) * BIN
         self.means = means
         before = self.level
-        if min(fills) < self.params.min_fill * self.bins_per_window:  # still filling: no judgement yet
-            self.level = Level.OK
-            self.verdict = None
-            return before is not Level.OK
+        if min(fills) < self.params.min_fill * self.bins_per_window:
+            # Filling, or a gap in a corner's samples: a hole in the taper lets the dynamic load
+            # through (one empty 50 ms bin: 57 N 1-sigma on class E), so the last verdict holds.
+            return False
         previous = before if before is not Level.STALE else Level.OK
         self.verdict = judge(means - self.shares, float(means.sum() - self.weight), self.sigma, self.params, previous)
         self.level = self.verdict.level
