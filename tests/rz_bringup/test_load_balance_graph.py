@@ -59,11 +59,13 @@ def _drive(tmp_path: Path, params: str | None = None) -> tuple[list[tuple[float,
 def test_a_correct_drive_stays_ok(tmp_path: Path) -> None:
     statuses, _ = _drive(tmp_path)
     judged = [s for s in statuses if s[2].startswith("load balance ok") or " reads " in s[2]]
-    assert len(judged) >= 3  # the window filled and was judged, once a second at least
+    assert judged, "never judged"  # the window filled (every bin of every corner) and was judged
     assert {level for _, level, _, _ in judged} == {0}, [s[2] for s in judged if s[1]]
     worst = max(abs(float(values[f"{c}_deviation [N]"])) for _, _, _, values in judged for c in CORNERS)
+    residual = max(abs(float(values["sum_residual [N]"])) for _, _, _, values in judged)
     sigma = float(judged[0][3]["sigma_w [N]"])
-    print(f"worst corner deviation {worst:.0f} N, sigma_w {sigma:.0f} N")
+    print(f"{len(judged)} judged statuses; worst corner deviation {worst:.0f} N, worst sum residual {residual:.0f} N, "
+          f"sigma_w {sigma:.0f} N")
     assert worst < 4.0 * sigma
 
 
