@@ -233,9 +233,8 @@ def test_clock_publishes_the_bag_time_monotonically(drive: Path) -> None:
     assert clock[-1] == pytest.approx(last, abs=0.05e9)  # up to the last message played
 
 
-@pytest.mark.parametrize("name", ["passive", "active"])
-def test_sample_bags_replay(name: str) -> None:
-    bag = Path(__file__).parents[2] / "bags" / "samples" / name
+def replay_outputs(bag: Path) -> dict[str, list[tuple[float, Any]]]:
+    """What ``rz replay`` of ``bag`` publishes on fl's margins and normal_reaction, at twice the recorded rate."""
     env = ros_env()
     collector = Collector(env, {"/fl/margins": (Vector3Stamped, WINDOW_QOS),
                                 "/fl/normal_reaction": (WrenchStamped, SAMPLE_QOS)})
@@ -244,8 +243,15 @@ def test_sample_bags_replay(name: str) -> None:
                "--wait-for-subscribers", "1")
     finally:
         collector.close()
+    return collector.received
+
+
+@pytest.mark.parametrize("name", ["passive", "active"])
+def test_sample_bags_replay(name: str) -> None:
+    bag = Path(__file__).parents[2] / "bags" / "samples" / name
+    received = replay_outputs(bag)
     for topic in ("/fl/margins", "/fl/normal_reaction"):
-        got = [stamp_ns(m) for _, m in collector.received[topic]]
+        got = [stamp_ns(m) for _, m in received[topic]]
         assert got == [stamp_ns(m) for m in recorded(bag, topic)] and len(got) > 100
 
 
@@ -255,18 +261,11 @@ def test_a_sqlite3_bag_replays(tmp_path: Path) -> None:
 
     bag = converted_sample("passive", tmp_path, "sqlite3")
     assert open_bag(bag).general  # read through rosbags
-    env = ros_env()
-    collector = Collector(env, {"/fl/margins": (Vector3Stamped, WINDOW_QOS),
-                                "/fl/normal_reaction": (WrenchStamped, SAMPLE_QOS)})
-    try:
-        replay(collector, env, str(bag), "--topics", "/fl/margins", "/fl/normal_reaction", "--rate", "2",
-               "--wait-for-subscribers", "1")
-    finally:
-        collector.close()
+    received = replay_outputs(bag)
     for topic in ("/fl/margins", "/fl/normal_reaction"):
-        got = [stamp_ns(m) for _, m in collector.received[topic]]
+        got = [stamp_ns(m) for _, m in received[topic]]
         assert got == [stamp_ns(m) for m in recorded(SAMPLES / "passive", topic)] and len(got) > 100
-    forces = [m.wrench.force.z for _, m in collector.received["/fl/normal_reaction"]]
+    forces = [m.wrench.force.z for _, m in received["/fl/normal_reaction"]]
     assert forces == [m.wrench.force.z for m in recorded(SAMPLES / "passive", "/fl/normal_reaction")]
 
 

@@ -31,6 +31,11 @@ def test_sweep_fills_the_database_and_a_rerun_adds_nothing(tmp_path: Path) -> No
     rows = ReferenceDb(db).rows()
     assert len([r for r in rows if r["mode"] == "active"]) == 20  # 2 soils x 2 scales x 5 seeds
     assert len(rows) == 28  # the 8 passive rows of the first run stay
+    # Each row names the code that computed it as a bag does: the release, and the commit when run from git.
+    release = subprocess.run([sys.executable, "-m", "pip", "show", "rz-suite"], capture_output=True, text=True,
+                             check=True).stdout.split("Version: ")[1].split()[0]
+    versions = {r["code_version"] for r in rows}
+    assert len(versions) == 1 and versions.pop().startswith(f"rz-suite {release}")
     again = rz("sweep", str(grid), "--db", str(db), "--where", "mode=active")
     assert "0 rows added" in again.stdout
 

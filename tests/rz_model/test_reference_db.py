@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import sqlite3
 from pathlib import Path
 from typing import Any
 
@@ -104,3 +105,19 @@ def test_reference_warn_fractions_for_a_scenario(db: ReferenceDb, tmp_path: Path
     with pytest.raises(ParameterError, match=r"^reference_db must be an existing rz sweep database"):
         reference_warn_fractions(missing, scenario)
     assert not missing.exists()  # looking did not create it
+
+
+def test_a_reader_opens_the_database_read_only(db: ReferenceDb, tmp_path: Path) -> None:
+    """The monitor and ``rz db`` read a database a sweep may be writing: they never write or create one."""
+    before = db.path.read_bytes()
+    reader = ReferenceDb(db.path, read_only=True)
+    try:
+        assert reader.rows() == db.rows()
+        with pytest.raises(sqlite3.OperationalError, match="readonly"):
+            reader.add(row(seed=42))
+    finally:
+        reader.close()
+    assert db.path.read_bytes() == before
+    with pytest.raises(sqlite3.OperationalError):
+        ReferenceDb(tmp_path / "none.sqlite", read_only=True)
+    assert not (tmp_path / "none.sqlite").exists()

@@ -115,7 +115,7 @@ def _db(args: argparse.Namespace) -> int:
     if not Path(args.db).is_file():
         print(f"rz: error: no database at {args.db}", file=sys.stderr)
         return 2
-    db = ReferenceDb(args.db)
+    db = ReferenceDb(args.db, read_only=True)
     try:
         if args.db_command == "query":
             filters = {"soil": args.soil, "speed_kph": args.speed, "mode": args.mode,

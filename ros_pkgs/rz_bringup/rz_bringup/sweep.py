@@ -10,13 +10,14 @@ import signal
 import sys
 from collections.abc import Mapping
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
-from importlib.metadata import PackageNotFoundError, version
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import yaml
 from tqdm import tqdm
 
+from rz_bag.scenario import code_version
 from rz_model.errors import ParameterError
 from rz_model.reference_db import ReferenceDb
 from rz_model.sweep import evaluate, grid_points
@@ -24,16 +25,9 @@ from rz_model.sweep import evaluate, grid_points
 __all__ = ["filter_points", "run_sweep"]
 
 
-def _code_version() -> str:
-    try:
-        return version("rz-suite")
-    except PackageNotFoundError:
-        return "unknown"
-
-
-def _evaluate_with_version(point: Mapping[str, Any]) -> dict[str, Any]:
+def _evaluate_with_version(point: Mapping[str, Any], version: str) -> dict[str, Any]:
     row = evaluate(point)
-    row["code_version"] = _code_version()
+    row["code_version"] = version  # what a bag records too (rz_bag.scenario.code_version)
     return row
 
 
@@ -85,13 +79,14 @@ def run_sweep(grid_file: Path, db_file: Path, workers: int, limit: int | None = 
     print(f"rz sweep: {len(points)} points, {len(points) - len(db.missing(points))} already in {db_file}, "
           f"{len(todo)} to run on {workers} worker(s)", file=out)
     pool = executor or _local_pool(workers)
+    task = partial(_evaluate_with_version, version=code_version())  # taken once, in this process
     added = 0
     try:
         with tqdm(total=len(todo), unit="pt", file=out, dynamic_ncols=True) as bar:
             pending = set()
             queue = iter(todo)
             for point in queue:
-                pending.add(pool.submit(_evaluate_with_version, point))
+                pending.add(pool.submit(task, point))
                 if len(pending) >= 2 * workers:
                     break
             while pending:
@@ -102,7 +97,7 @@ def run_sweep(grid_file: Path, db_file: Path, workers: int, limit: int | None = 
                     bar.update(1)
                     nxt = next(queue, None)
                     if nxt is not None:
-                        pending.add(pool.submit(_evaluate_with_version, nxt))
+                        pending.add(pool.submit(task, nxt))
     finally:
         if executor is None:
             pool.shutdown(cancel_futures=True)

@@ -58,10 +58,21 @@ def _key(point: Mapping[str, Any]) -> tuple[Any, ...]:
 
 
 class ReferenceDb:
-    """An open reference-value database (created if missing)."""
+    """An open reference-value database.
 
-    def __init__(self, path: str | Path) -> None:
+    Args:
+        path: The SQLite file; created with its table if missing, unless ``read_only``.
+        read_only: Open an existing file for reading only (``mode=ro``): what a reader
+            such as the monitor or ``rz db`` needs, so that it never creates, migrates or
+            locks a database that a sweep may be writing.
+    """
+
+    def __init__(self, path: str | Path, read_only: bool = False) -> None:
         self.path = Path(path)
+        self.read_only = read_only
+        if read_only:
+            self.connection = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True)
+            return
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.connection = sqlite3.connect(self.path)
         self.connection.execute("PRAGMA journal_mode=WAL")
@@ -173,7 +184,7 @@ def reference_warn_fractions(path: str | Path, scenario: Scenario) -> dict[str, 
     """
     if not Path(path).is_file():
         raise ParameterError("reference_db", str(path), "an existing rz sweep database")
-    db = ReferenceDb(path)
+    db = ReferenceDb(path, read_only=True)
     try:
         limits = interpolate_limits(db, scenario.soil.name, scenario.speed * 3.6, scenario.suspension.mode.value)
     except ParameterError as err:
