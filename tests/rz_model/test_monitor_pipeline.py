@@ -92,7 +92,8 @@ def test_windows_carry_the_worst_case_and_the_closing_stamp() -> None:
 def test_stale_on_the_clock_passed_in_then_live_again() -> None:
     pipeline = MonitorPipeline(Scenario(), AlarmParams(stale_timeout=0.2), now=10.0)
     assert all(level is Level.STALE for level, _, _ in pipeline.report(10.1).values())
-    assert pipeline.report(10.1)["traction"][1] == "no normal_reaction input for 0.10 s"
+    assert pipeline.report(10.1)["traction"][1] == ("no normal_reaction input for 0.10 s; mu_px from the soil "
+                                                    "(Mohr-Coulomb at R_z,s), no peak_friction topic yet")
     _, changed = pipeline.reaction(1, 0, 19000.0, 10.2)
     assert changed and pipeline.report(10.2)["bearing capacity"][0] is Level.OK  # first sample: report at once
     for k in range(1, 10):
@@ -119,6 +120,24 @@ def test_measured_friction_survives_a_reconfiguration_and_bad_values_are_ignored
     fresh = MonitorPipeline.from_parameters({"peak_friction_default": 0.5})
     fresh.continue_from(MonitorPipeline(Scenario(), AlarmParams()))
     assert fresh.peak_friction == 0.5  # no measured value yet: the new default holds
+
+
+def test_the_traction_status_says_where_mu_px_comes_from() -> None:
+    soil = MonitorPipeline(Scenario(), AlarmParams())
+    parameter = MonitorPipeline.from_parameters({"peak_friction_default": 0.4})
+    mean = MonitorPipeline.from_parameters({"terrain.friction_mean": 0.6})
+    assert (soil.friction_source, parameter.friction_source, mean.friction_source) == ("soil", "parameter",
+                                                                                       "parameter")
+    assert (parameter.peak_friction, mean.peak_friction) == (0.4, 0.6)
+    soil.reaction(1, 0, 13751.0, 0.0)
+    assert soil.report(0.0)["traction"][1].endswith("mu_px from the soil (Mohr-Coulomb at R_z,s), no peak_friction "
+                                                    "topic yet")
+    assert "mu_px" not in soil.report(0.0)["bearing capacity"][1]
+    soil.friction(0.3)
+    soil.reaction(1, MS, 13751.0, 0.001)
+    assert soil.friction_source == "topic"
+    assert soil.report(0.0)["traction"][1].endswith("; mu_px from the peak_friction topic")
+    assert float(soil.report(0.0)["traction"][2]["mu_px [-]"]) == 0.3
 
 
 def test_a_window_rate_above_the_sample_rate_is_refused() -> None:

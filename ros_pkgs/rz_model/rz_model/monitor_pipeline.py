@@ -16,6 +16,12 @@ or, when that is 0, :func:`reaction_sigma`: the kalman filter's steady-state sig
 same corner, mode, rate and ``estimator.*`` tuning, with the model-error allowance added in
 quadrature.
 
+mu_px comes from the ``peak_friction`` topic once a window has arrived; until then from the
+``peak_friction_default`` parameter, else ``terrain.friction_mean``, else the soil's
+Mohr-Coulomb value at R_z,s. :attr:`MonitorPipeline.friction_source` says which (one of
+:data:`FRICTION_SOURCES`), and the traction status's message carries it, so a vehicle without a
+friction estimator shows on ``/diagnostics`` what its traction limit rests on.
+
 :meth:`MonitorPipeline.run` evaluates a whole recorded series, where a stamp step above
 ``stale_timeout`` is the silence that restarts the alarms: the same levels as feeding the
 samples one at a time with ``now`` = the stamp.
@@ -38,10 +44,16 @@ from rz_model.monitor import MarginMonitor, MonitorSample, WorstCase
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.scenario import Scenario, static_peak_friction
 
-__all__ = ["TASKS", "MonitorPipeline", "Window", "reaction_sigma"]
+__all__ = ["FRICTION_SOURCES", "TASKS", "MonitorPipeline", "Window", "reaction_sigma"]
 
 #: The diagnostics task of each boundary.
 TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "steering"}
+#: Where mu_px comes from: the topic, a parameter (``peak_friction_default`` or ``terrain.friction_mean``),
+#: or the soil's Mohr-Coulomb value at R_z,s.
+FRICTION_SOURCES = ("topic", "parameter", "soil")
+_SOURCE_TEXT = {"topic": "mu_px from the peak_friction topic", "parameter": "mu_px from a parameter, no "
+                "peak_friction topic yet", "soil": "mu_px from the soil (Mohr-Coulomb at R_z,s), no peak_friction "
+                "topic yet"}
 _NS = 1_000_000_000
 
 
@@ -93,6 +105,7 @@ class MonitorPipeline:
         self.every = max(1, round(scenario.rate_hz / margins_rate_hz))
         self.peak_friction = float(peak_friction_default) or static_peak_friction(scenario)
         self.friction_seen = False
+        self._default_source = "parameter" if peak_friction_default or scenario.terrain.friction_mean else "soil"
         self.last: MonitorSample | None = None
         self.stale = True  # no input yet
         self._window = WorstCase()
@@ -115,6 +128,11 @@ class MonitorPipeline:
             self.peak_friction, self.friction_seen = previous.peak_friction, True
         self.last, self.stale = previous.last, previous.stale
         self._window, self._last_input = previous._window, previous._last_input
+
+    @property
+    def friction_source(self) -> str:
+        """Where the mu_px in use comes from: ``topic``, ``parameter`` or ``soil`` (:data:`FRICTION_SOURCES`)."""
+        return "topic" if self.friction_seen else self._default_source
 
     def friction(self, mu_min: float) -> None:
         """A peak-friction window arrived: its minimum, the conservative choice, holds from now on."""
@@ -163,13 +181,16 @@ class MonitorPipeline:
         """The status of each boundary's task at ``now``."""
         out: dict[str, tuple[Level, str, dict[str, float]]] = {}
         s = self.last
+        source = _SOURCE_TEXT[self.friction_source]
         for i, boundary in enumerate(BOUNDARIES):
+            suffix = f"; {source}" if boundary == "traction" else ""
             if self.stale or s is None:
-                out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input for {now - self._last_input:.2f} s", {})
+                out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input for {now - self._last_input:.2f} s"
+                                        + suffix, {})
                 continue
             alarm = self.monitor.alarms[boundary]
             lead = alarm.lead_time if alarm.predicting and s.levels[i] is Level.WARN else None
-            out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i], lead), {
+            out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i], lead) + suffix, {
                 "R_z [N]": s.normal_reaction, "W_s [N]": s.bearing_capacity, "R_z_min [N]": s.minimum_reaction,
                 "steering_limit [N]": s.steering_limit, "mu_px [-]": s.peak_friction,
                 "bearing_margin [N]": s.margins[0], "traction_margin [N]": s.margins[1],

@@ -16,9 +16,12 @@ from collections.abc import Mapping
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
+from rclpy.exceptions import InvalidTopicNameException
+from rclpy.validate_topic_name import validate_topic_name
 from sensor_msgs.msg import JointState
 
 from rz_cdr.codec import CdrError, decode_joint_state, encode_wrench_stamped
+from rz_model.errors import ParameterError
 from rz_model.input_guard import InputLimits
 from rz_model.observer import EstimatorParams
 from rz_model.observer_pipeline import ObserverPipeline
@@ -40,9 +43,16 @@ class Observer(ManagedNode[ObserverPipeline]):
         declare_dataclass(self, InputLimits(), "input")
         declare_settings(self, (
             ("joint_name", f"{self.corner}_suspension", "JointState entry carrying the travel", None),
+            ("travel_topic", topics.TRAVEL, "JointState topic of the travel sensor; a relative name is in the "
+             "corner's namespace (a vehicle's own driver: its topic)", None),
             ("frame_id", f"{self.corner}_contact", "frame of the published wrench (z up at the contact patch)", None),
         ), read_only=True)
         self._frame = str(self.get_parameter("frame_id").value).encode()
+        self._travel_topic = str(self.get_parameter("travel_topic").value)
+        try:
+            validate_topic_name(self._travel_topic)
+        except InvalidTopicNameException:
+            raise ParameterError("travel_topic", self._travel_topic, "a ROS topic name") from None
         self.watch()
 
     def build(self, values: Mapping[str, Any]) -> ObserverPipeline:
@@ -53,7 +63,8 @@ class Observer(ManagedNode[ObserverPipeline]):
 
     def on_activated(self) -> None:
         # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
-        self.while_active(self.create_subscription(JointState, topics.TRAVEL, self._on_travel, SAMPLE_QOS, raw=True))
+        self.while_active(self.create_subscription(
+            JointState, self._travel_topic, self._on_travel, SAMPLE_QOS, raw=True))
         self.while_active(self.create_timer(0.25, self._poll))  # staleness and the end of a fault's hold
 
     def _on_travel(self, data: bytes) -> None:
