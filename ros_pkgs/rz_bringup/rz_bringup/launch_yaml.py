@@ -17,6 +17,7 @@ here than there.  The subset::
           name: observer
           args: --corners $(var corners)         # split at spaces; a substitution's value stays one word
           output: screen                         # screen | log | both (default log)
+          if: $(var record)                      # or unless: started only if true (false); true/false/1/0
           param:                                 # files first, then name/value
           - from: $(find-pkg-share rz_bringup)/config/default.yaml
           - {name: wait_for, value: $(var wait_for)}
@@ -48,7 +49,8 @@ ParamValue = bool | int | float | str | list[bool] | list[int] | list[float] | l
 
 _TOP_LEVEL = ("arg", "group", "node", "push-ros-namespace")
 _IN_GROUP = ("group", "node", "push-ros-namespace")
-_NODE_KEYS = ("pkg", "exec", "name", "args", "output", "param")
+_NODE_KEYS = ("pkg", "exec", "name", "args", "output", "param", "if", "unless")
+_CONDITIONS = {"true": True, "1": True, "false": False, "0": False}  # launch's evaluate_condition_expression
 _OUTPUTS = ("screen", "log", "both")
 _SUPPORTED = "$(var NAME), $(find-pkg-share PKG)"
 _SUBSTITUTION = re.compile(r"\$\(([^()]*)\)")
@@ -163,7 +165,9 @@ class _Reader:
                 attrs = self.attrs(body, at, ("namespace",))
                 namespace = self.push(namespace, self.substitute(self.required(attrs, "namespace", at), at), at)
             else:
-                self.nodes.append(self.node(body, at, namespace))
+                spec = self.node(body, at, namespace)
+                if self.condition(self.attrs(body, at, _NODE_KEYS), at):
+                    self.nodes.append(spec)
 
     def arg(self, body: object, where: str) -> None:
         attrs = self.attrs(body, where, ("name", "default", "description"))
@@ -211,6 +215,19 @@ class _Reader:
             params=params,
             output=output,
         )
+
+    def condition(self, attrs: dict[str, object], where: str) -> bool:
+        """A node's ``if`` / ``unless``: as launch's IfCondition, ``true``/``1`` or ``false``/``0``, any case."""
+        started = True
+        for key, wanted in (("if", True), ("unless", False)):
+            text = self.string(attrs, key, where)
+            if text is None:
+                continue
+            value = self.substitute(text, where)
+            if value.lower() not in _CONDITIONS:
+                raise self.error(where, f"{key}: {value!r} is not a condition; allowed: true, false, 1, 0 (any case)")
+            started = started and _CONDITIONS[value.lower()] is wanted
+        return started
 
     def params(self, attrs: dict[str, object], where: str) -> tuple[tuple[Path, ...], dict[str, ParamValue]]:
         items = attrs.get("param", [])
