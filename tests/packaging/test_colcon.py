@@ -23,7 +23,8 @@ EXPECTED = {
     "rz_bag": ["recorder", "player"],
     "sim_publisher": ["corner_sim"],
 }
-SHARE_FILES = {"rz_bringup": ["launch/graph.launch.yaml", "launch/corner.launch.yaml", "config/default.yaml"]}
+SHARE_FILES = {"rz_bringup": ["launch/graph.launch.yaml", "launch/corner.launch.yaml", "launch/vehicle.launch.yaml",
+                              "config/default.yaml", "config/vehicle_template.yaml"]}
 
 
 @pytest.fixture(scope="module")

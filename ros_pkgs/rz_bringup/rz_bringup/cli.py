@@ -46,6 +46,28 @@ def _graph(args: argparse.Namespace) -> int:
     return run_graph(opts)
 
 
+def _vehicle(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rz_bringup.vehicle import VehicleOptions, run_vehicle
+    from rz_bringup.vehicle_params import corners_of
+
+    opts = VehicleOptions(
+        params=Path(args.params), corners=corners_of(args.corners), record=Path(args.record) if args.record else None,
+        duration=args.duration, travel_topic=args.travel_topic, joint=args.joint, rate_hz=args.rate,
+        max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration)
+    return run_vehicle(opts)
+
+
+def _check_params(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from rz_bringup.check_params import check_params
+    from rz_bringup.vehicle_params import corners_of
+
+    return check_params(Path(args.file), corners_of(args.corner, "--corner") if args.corner else None)
+
+
 def _bridge(args: argparse.Namespace) -> int:
     from rz_bridge import bridge_node
     from rz_bridge.address import parse_address
@@ -177,6 +199,35 @@ def build_parser() -> argparse.ArgumentParser:
                        help="also serve the live graph to Foxglove on this address (default host 127.0.0.1; "
                        "the protocol has no authentication)")
     graph.set_defaults(func=_graph)
+
+    vehicle = sub.add_parser("vehicle", help="run observer, monitor and (--record) the recorder on a real vehicle's "
+                             "own travel sensors; no simulator")
+    vehicle.add_argument("--params", required=True, help="the vehicle's ros__parameters YAML: a /** section and "
+                         "optional /<corner>/** sections (template: config/vehicle_template.yaml)")
+    vehicle.add_argument("--corners", default="fl,fr,rl,rr", help="comma-separated corners (default fl,fr,rl,rr)")
+    vehicle.add_argument("--record", metavar="DIR", help="record into this new bag directory (default: no recording)")
+    vehicle.add_argument("--duration", type=float, default=0.0,
+                         help="stop after this many wall seconds (default 0: run until Ctrl-C)")
+    vehicle.add_argument("--travel-topic", metavar="TOPIC", help="the driver's JointState topic, {corner} for the "
+                         "corner, e.g. '/driver/{corner}/travel' (default: the file's travel_topic, else "
+                         "/<corner>/suspension/travel)")
+    vehicle.add_argument("--joint", metavar="NAME", help="JointState entry holding the travel, {corner} allowed "
+                         "(default: the file's joint_name, else <corner>_suspension)")
+    vehicle.add_argument("--rate", type=float, metavar="HZ",
+                         help="the driver's sample rate [Hz] (default: the file's rate_hz, else 1000)")
+    vehicle.add_argument("--max-bag-size", "-b", type=int, default=0,
+                         help="split the bag when a file reaches this many bytes (default 0: no size limit)")
+    vehicle.add_argument("--max-bag-duration", "-d", type=float, default=600.0,
+                         help="split the bag when a file spans more than this many seconds (default 600; "
+                         "0: no splitting)")
+    vehicle.set_defaults(func=_vehicle)
+
+    check = sub.add_parser("check-params", help="validate a vehicle's parameter file as the nodes do and print "
+                           "R_z,s, W_s, R_z^min, the steering limit and the body and wheel-hop frequencies")
+    check.add_argument("file", help="ros__parameters YAML (/** and /<corner>/** sections)")
+    check.add_argument("--corner", help="check these corners, comma-separated (default: each corner the file "
+                       "has a section for, else fl)")
+    check.set_defaults(func=_check_params)
 
     bridge = sub.add_parser("bridge", help="serve a running graph's topics to Foxglove (WebSocket, as foxglove_bridge)")
     bridge.add_argument("--address", default="127.0.0.1:8765", metavar="[HOST:]PORT",

@@ -1,0 +1,196 @@
+"""``rz vehicle``: the observer, the monitor and the recorder on a real vehicle, fed by its own sensor driver.
+
+No simulator: the observer of each corner subscribes to the driver's travel topic. The run's
+parameter file (the user's ``/**`` and ``/<corner>/**`` sections, with the command-line options
+written into each corner's section) goes to ``vehicle.launch.yaml``, and the nodes run on the
+same process runner as ``rz graph``. It runs until SIGINT or SIGTERM (or ``--duration`` wall
+seconds), then stops every node the way ``ros2 launch`` does, which finalizes the bag.
+
+Discovery: a vehicle's computers often share the graph (a driver on one, the observer on
+another), so unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set the nodes run with ``SUBNET``
+(the ROS default); on one computer set it to ``LOCALHOST``. The banner prints the domain and
+the range the nodes run with.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
+from rz_bringup.launch_yaml import parse_launch
+from rz_bringup.packages import find_package_share
+from rz_bringup.processes import ProcessGroup
+from rz_bringup.vehicle_params import (
+    check_corner,
+    corner_section,
+    corner_values,
+    placeholders,
+    read_vehicle_file,
+    travel_topic,
+)
+from rz_model.errors import ParameterError
+from rz_model.param_yaml import dump_parameter_yaml
+
+__all__ = ["DEFAULT_SPLIT_S", "VehicleOptions", "record_topics", "run_vehicle", "vehicle_discovery"]
+
+DEFAULT_SPLIT_S = 600.0
+"""A recording on the vehicle starts a new file every 10 minutes unless told otherwise."""
+_OUTPUTS = ("normal_reaction", "normal_reaction_sigma", "peak_friction", "margins", "limits")
+
+
+@dataclass(frozen=True)
+class VehicleOptions:
+    """The command-line options of ``rz vehicle``."""
+
+    params: Path
+    corners: tuple[str, ...] = ("fl", "fr", "rl", "rr")
+    record: Path | None = None
+    duration: float = 0.0  # wall seconds; 0 = until SIGINT or SIGTERM
+    travel_topic: str | None = None  # {corner} stands for the corner
+    joint: str | None = None  # {corner} stands for the corner
+    rate_hz: float | None = None
+    max_bag_size: int = 0
+    max_bag_duration: float = DEFAULT_SPLIT_S
+
+
+def record_topics(corner_params: dict[str, dict[str, Any]]) -> list[str]:
+    """What the recorder takes: each corner's travel (the driver's topic), R_z, mu_px, margins, limits; /diagnostics."""
+    topics = [travel_topic(values, c) for c, values in corner_params.items()]
+    topics += [f"/{c}/{t}" for c in corner_params for t in _OUTPUTS]
+    return [*topics, "/diagnostics"]
+
+
+def vehicle_discovery(env: dict[str, str]) -> dict[str, str]:
+    """The environment the nodes run with: the user's ``ROS_AUTOMATIC_DISCOVERY_RANGE``, else ``SUBNET``."""
+    out = dict(env)
+    out.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
+    out.setdefault("ROS_DOMAIN_ID", "0")
+    return out
+
+
+def _corner_parameters(opts: VehicleOptions) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
+    """Each corner's dotted parameters (the file's sections and the options), and the file's shared section."""
+    sections = read_vehicle_file(opts.params)
+    topics, joints = placeholders(opts.travel_topic, opts.corners), placeholders(opts.joint, opts.corners)
+    out: dict[str, dict[str, Any]] = {}
+    for corner in opts.corners:
+        values = corner_values(sections, corner)
+        if corner in topics:
+            values["travel_topic"] = topics[corner]
+        if corner in joints:
+            values["joint_name"] = joints[corner]
+        if opts.rate_hz is not None:
+            values["rate_hz"] = float(opts.rate_hz)
+        out[corner] = values
+    return out, dict(sections.get("/**", {}))
+
+
+def _check(opts: VehicleOptions) -> None:
+    if not 0.0 <= opts.duration <= 1e9:
+        raise ParameterError("--duration", opts.duration, "0 (until stopped) or (0, 1e9] s")
+    if not (opts.max_bag_size == 0 or MIN_BAG_SIZE <= opts.max_bag_size <= MAX_BAG_SIZE):
+        raise ParameterError("--max-bag-size", opts.max_bag_size, f"0 (no size limit) or in [{MIN_BAG_SIZE}, "
+                             f"{MAX_BAG_SIZE}] bytes")
+    if not 0.0 <= opts.max_bag_duration <= 1e9:
+        raise ParameterError("--max-bag-duration", opts.max_bag_duration, "0 (no splitting) or (0, 1e9] s")
+    if opts.record is not None and opts.record.exists():
+        raise ParameterError("--record", str(opts.record), "a directory that does not exist yet")
+
+
+def _nest(flat: dict[str, Any]) -> dict[str, Any]:
+    tree: dict[str, Any] = {}
+    for name, value in flat.items():
+        node = tree
+        *parents, leaf = name.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
+    return tree
+
+
+def _run_file(corner_params: dict[str, dict[str, Any]], shared: dict[str, Any]) -> str:
+    """The run's parameter file: ``/**`` as the user wrote it, then each corner's full, checked section."""
+    doc: dict[str, Any] = {"/**": {"ros__parameters": _nest(shared)}}
+    for corner, values in corner_params.items():
+        check_corner(values, corner)
+        own = {k: v for k, v in values.items() if k not in shared or shared[k] != v}
+        if own:
+            doc[corner_section(corner)] = {"ros__parameters": _nest(own)}
+    return dump_parameter_yaml(doc)
+
+
+def run_vehicle(opts: VehicleOptions, out: Any = sys.stdout) -> int:
+    """Run the vehicle's nodes until SIGINT, SIGTERM or ``opts.duration``; 0 if every node ended cleanly."""
+    _check(opts)
+    corner_params, shared = _corner_parameters(opts)
+    text = _run_file(corner_params, shared)  # checks every corner before anything starts
+    stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
+    work = (opts.record.parent / f".{opts.record.name}.run") if opts.record else Path(f".rz_vehicle_{stamp}.run")
+    params_file = work / "params.yaml"
+    try:
+        work.mkdir(parents=True, exist_ok=True)
+        params_file.write_text(text, encoding="utf-8")
+    except OSError as err:
+        raise ParameterError("--record", str(opts.record or work), f"a location where a directory can be written "
+                             f"({work}: {err.strerror or err})") from err
+    arguments = {"params_file": str(params_file.resolve()), "corners": ",".join(opts.corners),
+                 "record": "true" if opts.record else "false",
+                 "record_topics": json.dumps(record_topics(corner_params)),
+                 "max_bag_size": str(int(opts.max_bag_size)), "max_bag_duration": repr(float(opts.max_bag_duration))}
+    if opts.record:
+        arguments["bag"] = str(opts.record)
+    specs = parse_launch(find_package_share("rz_bringup") / "launch" / "vehicle.launch.yaml", arguments,
+                         find_package_share)
+    # Hook for the vehicle-level load-balance check (issue 15, part 4): with all four corners,
+    # its node joins these specs once it ships (see README "On your vehicle").
+    env = vehicle_discovery(dict(os.environ))
+    stop: dict[str, int | None] = {"signal": None}
+
+    def request_stop(signum: int, frame: FrameType | None) -> None:
+        stop["signal"] = signum
+
+    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    until = f"{opts.duration:g} s" if opts.duration else "until Ctrl-C"
+    print(f"rz vehicle: {len(specs)} nodes, corners {','.join(opts.corners)}, {until}"
+          f"{f' -> {opts.record}' if opts.record else ', not recording'}", file=out)
+    print(f"rz vehicle: ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, ROS_AUTOMATIC_DISCOVERY_RANGE="
+          f"{env['ROS_AUTOMATIC_DISCOVERY_RANGE']}; logs in {work / 'logs'}", file=out)
+    for corner, values in corner_params.items():
+        print(f"  {corner}: travel {travel_topic(values, corner)} joint "
+              f"{values.get('joint_name', f'{corner}_suspension')} at {float(values.get('rate_hz', 1000.0)):g} Hz",
+              file=out)
+    out.flush()
+    group = ProcessGroup(logs_dir=work / "logs", env=env)
+    try:
+        group.start(specs)
+        deadline = time.monotonic() + opts.duration if opts.duration else float("inf")
+        while stop["signal"] is None and time.monotonic() < deadline:
+            status = group.poll()
+            if any(code is not None for name, code in status.items() if not name.endswith("/recorder")):
+                break  # an observer or monitor ended by itself: nothing estimates any more
+            time.sleep(0.1)
+    finally:
+        endings = group.shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    failed = {n: e for n, e in endings.items() if e.returncode not in (0, None) and
+              (e.how == "exited" or n.endswith("/recorder"))}
+    for name, ending in failed.items():
+        print(f"rz vehicle: {name} exited with {ending.returncode}; log: {group.log_path(name)}", file=out)
+    if opts.record:
+        finalized = (opts.record / "metadata.yaml").is_file()
+        files = sorted(p.name for p in opts.record.glob("*.mcap")) if opts.record.is_dir() else []
+        state = "finalized" if finalized else f"NOT finalized; `rz bag repair {opts.record}` rewrites what was recorded"
+        print(f"rz vehicle: bag {opts.record}: {len(files)} file(s), {state}", file=out)
+        if not finalized:
+            return 1
+    return 1 if failed else 0
