@@ -29,9 +29,10 @@ from rclpy.validate_topic_name import validate_topic_name
 
 from rz_model.alarms import AlarmParams
 from rz_model.config import GROUPS, flatten, scenario_from_parameters, scenario_to_parameters
+from rz_model.dynamics import RATE_RANGE
 from rz_model.errors import ParameterError
 from rz_model.input_guard import InputLimits
-from rz_model.monitor_pipeline import MonitorPipeline
+from rz_model.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
 from rz_model.observer import EstimatorParams
 from rz_model.observer_pipeline import ObserverPipeline
 from rz_model.param_yaml import load_parameter_yaml
@@ -69,7 +70,7 @@ def read_vehicle_file(path: Path) -> dict[str, dict[str, Any]]:
     for name, body in doc.items():
         key = "/**" if str(name) in _SHARED else str(name)
         if key not in allowed:
-            raise ParameterError("params_file", f"{path}: section {name!r}", f"one of {', '.join(allowed)}")
+            raise ParameterError(f"{path}: section", str(name), f"one of {', '.join(allowed)}")
         if not isinstance(body, Mapping) or "ros__parameters" not in body:
             raise ParameterError("params_file", f"{path}: section {name!r}", "a map with a ros__parameters key")
         sections[key] = flatten(body["ros__parameters"] or {})
@@ -116,6 +117,11 @@ def check_corner(values: Mapping[str, Any], corner: str) -> Scenario:
         ParameterError: A value breaks a rule, named with the value and what is allowed.
     """
     _check_names(values)
+    # The ranges the nodes declare for their own settings (rz_ros.parameters, the monitor node).
+    for name, rng, default in (("rate_hz", RATE_RANGE, 1000.0), ("peak_friction_default", PEAK_FRICTION_RANGE, 0.0)):
+        value = values.get(name, default)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not rng.contains(float(value)):
+            raise ParameterError(name, value, str(rng))
     scenario = scenario_from_parameters(values)
     full = {**values, **scenario_to_parameters(scenario)}  # every parameter, its default where not given
     joint = values.get("joint_name", f"{corner}_suspension")

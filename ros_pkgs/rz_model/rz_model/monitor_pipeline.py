@@ -42,15 +42,18 @@ from rz_model.config import build_group, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.monitor import MarginMonitor, MonitorSample, WorstCase
 from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.params import Range
 from rz_model.scenario import Scenario, static_peak_friction
 
-__all__ = ["FRICTION_SOURCES", "TASKS", "MonitorPipeline", "Window", "reaction_sigma"]
+__all__ = ["FRICTION_SOURCES", "PEAK_FRICTION_RANGE", "TASKS", "MonitorPipeline", "Window", "reaction_sigma"]
 
 #: The diagnostics task of each boundary.
 TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "steering"}
 #: Where mu_px comes from: the topic, a parameter (``peak_friction_default`` or ``terrain.friction_mean``),
 #: or the soil's Mohr-Coulomb value at R_z,s.
 FRICTION_SOURCES = ("topic", "parameter", "soil")
+#: The allowed ``peak_friction_default`` (0 = the soil's value).
+PEAK_FRICTION_RANGE = Range(0.0, 3.0)
 _SOURCE_TEXT = {"topic": "mu_px from the peak_friction topic", "parameter": "mu_px from a parameter, no "
                 "peak_friction topic yet", "soil": "mu_px from the soil (Mohr-Coulomb at R_z,s), no peak_friction "
                 "topic yet"}

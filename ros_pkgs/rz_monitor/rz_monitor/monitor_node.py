@@ -20,7 +20,7 @@ from std_srvs.srv import Trigger
 from rz_cdr.codec import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
 from rz_model.alarms import AlarmParams
 from rz_model.config import scenario_from_parameters
-from rz_model.monitor_pipeline import MonitorPipeline
+from rz_model.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
 from rz_model.params import Range
 from rz_model.reference_db import reference_warn_fractions
 from rz_model.scenario import Scenario
@@ -48,7 +48,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
             ("margins_rate_hz", 50.0, "rate of margins and limits [Hz], at most rate_hz; each carries the worst "
              "case since the previous one", Range(0.0, 1e5, low_open=True)),
             ("peak_friction_default", 0.0, "mu_px until peak_friction arrives; 0 = the soil's Mohr-Coulomb value",
-             Range(0.0, 3.0)),
+             PEAK_FRICTION_RANGE),
             ("reference_db", "", "reference-value database (rz sweep); if set, the WARN margins come from its "
              "1-99 % R_z band for this soil, speed and mode", None),
         ))

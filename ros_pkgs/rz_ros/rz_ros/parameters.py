@@ -29,6 +29,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from rz_model.config import GROUPS
+from rz_model.dynamics import RATE_RANGE
 from rz_model.errors import ModelError, ParameterError
 from rz_model.params import Range
 from rz_model.scenario import Scenario
@@ -104,7 +105,7 @@ def declare_scenario(node: Node, groups: Iterable[str] = tuple(GROUPS), base: Sc
         else:
             declare_dataclass(node, instance, group, read_only=read_only)
     _declare(node, "speed", base.speed, "vehicle speed [m/s], in (0, 60]", Range(0.0, 60.0, low_open=True), read_only)
-    _declare(node, "rate_hz", base.rate_hz, "sample rate [Hz], in [1, 1e5]", Range(1.0, 1e5), read_only)
+    _declare(node, "rate_hz", base.rate_hz, f"sample rate [Hz], {RATE_RANGE}", RATE_RANGE, read_only)
 
 
 def read_parameters(node: Node, names: Iterable[str] | None = None) -> dict[str, Any]:

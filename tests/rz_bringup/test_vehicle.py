@@ -1,0 +1,167 @@
+"""rz vehicle end to end: the observer, monitor and recorder fed by a stand-in travel driver, no simulator.
+
+The driver is a plain rclpy publisher written here: JointState on its own topic
+(``/driver/<c>/shock_travel``) under its own joint name (``<c>_shock``) at 500 Hz, for two
+corners. The bag is read back with the independent ``rosbags`` reader.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import rclpy
+import yaml
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import WrenchStamped
+from graph_helpers import ros_env
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile
+from rosbags.highlevel import AnyReader
+from sensor_msgs.msg import JointState
+
+from rz_bringup.launch_yaml import parse_launch
+from rz_bringup.packages import find_package_share
+from rz_bringup.vehicle import DEFAULT_SPLIT_S
+from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
+
+CORNERS = ("fl", "rr")
+RATE = 500.0
+SPRUNG = {"fl": 1221.7, "rr": 1000.0}  # the rear corner's own sprung mass, from its section
+UNSPRUNG, G = 180.0, 9.81
+DEEP_QOS = QoSProfile(depth=20_000)
+
+PARAMS = f"""\
+/**:
+  ros__parameters:
+    rate_hz: {RATE}
+    soil:
+      name: norfolk_sandy_loam
+/fl/**:
+  ros__parameters:
+    joint_name: fl_shock
+    peak_friction_default: 0.5
+/rr/**:
+  ros__parameters:
+    joint_name: rr_shock
+    corner:
+      sprung_mass: {SPRUNG["rr"]}
+"""
+
+
+def _travel(k: int) -> float:
+    """2 mm at 1.5 Hz around the static position: the mean R_z is the static one."""
+    return 0.002 * math.sin(2.0 * math.pi * 1.5 * k / RATE)
+
+
+def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Path) -> None:
+    params = tmp_path / "my_vehicle.yaml"
+    params.write_text(PARAMS)
+    bag = tmp_path / "drive"
+    env = ros_env()
+    proc = subprocess.Popen(
+        [str(Path(sys.executable).parent / "rz"), "vehicle", "--corners", ",".join(CORNERS), "--params", str(params),
+         "--travel-topic", "/driver/{corner}/shock_travel", "--record", str(bag), "--max-bag-duration", "3"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    context = Context()
+    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
+    reactions: dict[str, list[float]] = {c: [] for c in CORNERS}
+    statuses: dict[tuple[str, str], str] = {}
+    published = 0
+    try:
+        node = rclpy.create_node("stand_in_driver", context=context)
+        publishers = {c: node.create_publisher(JointState, f"/driver/{c}/shock_travel", SAMPLE_QOS) for c in CORNERS}
+        for c in CORNERS:
+            node.create_subscription(WrenchStamped, f"/{c}/normal_reaction",
+                                     lambda m, c=c: reactions[c].append(m.wrench.force.z), DEEP_QOS)
+
+        def on_diagnostics(msg: DiagnosticArray) -> None:
+            for status in msg.status:
+                statuses[(status.name, status.hardware_id)] = status.message
+
+        node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, DIAGNOSTICS_QOS)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        # Wait until the observers subscribe to the driver's topics and the recorder is up.
+        deadline = time.monotonic() + 90.0
+        while time.monotonic() < deadline and not all(p.get_subscription_count() >= 2 for p in publishers.values()):
+            executor.spin_once(timeout_sec=0.05)
+            assert proc.poll() is None, proc.communicate()[0]
+        time.sleep(2.0)  # DDS matching lags the graph: let the observers' readers match the writers
+        start_ns = time.time_ns()
+        start = time.monotonic()
+        # 8 s of 500 Hz samples, stamped on a grid, published as they fall due.
+        while published < 8 * RATE:
+            due = min(int((time.monotonic() - start) * RATE) + 1, int(8 * RATE))
+            for k in range(published, due):
+                stamp = start_ns + round(k * 1e9 / RATE)
+                for c, pub in publishers.items():
+                    msg = JointState(name=[f"{c}_shock"], position=[_travel(k)])
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 10**9)
+                    pub.publish(msg)
+            published = due
+            executor.spin_once(timeout_sec=0.002)
+        end = time.monotonic() + 5.0  # the last estimates and the periodic diagnostics
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        rclpy.try_shutdown(context=context)
+        running = proc.poll() is None
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=90)
+    print(out)
+    assert running, out
+    assert proc.returncode == 0, out
+    assert "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST" in out  # the user's setting is kept
+    # R_z estimated for each corner, around its own static load.
+    for c in CORNERS:
+        assert len(reactions[c]) > 0.8 * published, (c, len(reactions[c]), out)
+        mean = sum(reactions[c]) / len(reactions[c])
+        assert abs(mean - (SPRUNG[c] + UNSPRUNG) * G) < 0.05 * (SPRUNG[c] + UNSPRUNG) * G, (c, mean)
+    # Alarms on /diagnostics, per corner; the traction status names where mu_px comes from.
+    for c in CORNERS:
+        assert {("monitor: bearing capacity", c), ("monitor: steering", c), ("observer: travel input", c)} <= set(
+            statuses), statuses
+    assert statuses[("monitor: traction", "fl")].endswith("mu_px from a parameter, no peak_friction topic yet")
+    assert statuses[("monitor: traction", "rr")].endswith(
+        "mu_px from the soil (Mohr-Coulomb at R_z,s), no peak_friction topic yet")
+    # A finalized bag that rosbags reads: the driver's own topic is in it, split into several files.
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert len(meta["relative_file_paths"]) >= 2 and len(list(bag.glob("*.mcap"))) >= 2
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: sum(1 for _ in reader.messages([c])) for c in reader.connections}
+        types = {c.topic: c.msgtype for c in reader.connections}
+        first = next(m for c, _, raw in reader.messages() if c.topic == "/driver/rr/shock_travel"
+                     for m in [reader.deserialize(raw, c.msgtype)])
+    for c in CORNERS:
+        assert types[f"/driver/{c}/shock_travel"] == "sensor_msgs/msg/JointState"
+        assert counts[f"/driver/{c}/shock_travel"] >= 0.9 * published, counts
+        assert counts[f"/{c}/normal_reaction"] >= 0.8 * published, counts
+    assert list(first.name) == ["rr_shock"]
+    means = {c: round(sum(r) / len(r)) for c, r in reactions.items()}
+    print(f"rz vehicle: {published} samples per corner published at {RATE:g} Hz; R_z received "
+          f"{ {c: len(r) for c, r in reactions.items()} }, mean {means} N; "
+          f"bag files {len(meta['relative_file_paths'])}, counts {counts}")
+    assert counts["/diagnostics"] > 0
+    assert "/fl/suspension/travel" not in counts  # nothing publishes the simulator's topic
+
+
+def test_vehicle_launch_file_runs_without_a_simulator_and_records_on_request(tmp_path: Path) -> None:
+    params = tmp_path / "p.yaml"
+    params.write_text(PARAMS)
+    launch = find_package_share("rz_bringup") / "launch" / "vehicle.launch.yaml"
+    specs = parse_launch(launch, {"params_file": str(params), "corners": "fl,rr"}, find_package_share)
+    assert [(s.pkg, s.executable, s.args) for s in specs] == [
+        ("rz_monitor", "monitor", ("--corners", "fl,rr")), ("rz_observer", "observer", ("--corners", "fl,rr"))]
+    recording = parse_launch(launch, {"params_file": str(params), "record": "true", "bag": "/tmp/b"},
+                             find_package_share)
+    recorder = recording[-1]
+    assert (recorder.pkg, recorder.executable) == ("rz_bag", "recorder")
+    assert recorder.params["max_bag_duration"] == DEFAULT_SPLIT_S == 600.0  # a day's drive is split by default
+    assert recorder.params["output"] == "/tmp/b" and recorder.params["scenario_file"] == str(params)
+    assert "sim_publisher" not in {s.pkg for s in recording}
