@@ -207,6 +207,22 @@ def test_every_construct_of_the_subset(tmp_path: Path, share, monkeypatch) -> No
         ("/e", None, "log")]  # a group's pushes end with the group
 
 
+@pytest.mark.parametrize(("record", "started"), [("true", ["a", "c"]), ("True", ["a", "c"]), ("1", ["a", "c"]),
+                                                 ("false", ["a", "b"]), ("FALSE", ["a", "b"]), ("0", ["a", "b"])])
+def test_if_and_unless_start_a_node_as_launch_evaluates_them(tmp_path: Path, share, record: str,
+                                                            started: list[str]) -> None:
+    launch = write(tmp_path / "c.launch.yaml", """\
+        launch:
+        - arg: {name: record, default: "false"}
+        - node: {pkg: p, exec: a}
+        - node: {pkg: p, exec: b, unless: $(var record)}
+        - node: {pkg: p, exec: c, if: $(var record)}
+        """)
+    assert [s.executable for s in parse_launch(launch, {"record": record}, share)] == started
+    message = error(launch, share, {"record": "yes"})
+    assert "launch[2].node: unless: 'yes' is not a condition; allowed: true, false, 1, 0 (any case)" in message
+
+
 def test_minimal_node_and_empty_file(tmp_path: Path, share) -> None:
     [spec] = parse_launch(write(tmp_path / "a.launch.yaml", "launch:\n- node: {pkg: p, exec: e}\n"), {}, share)
     assert spec == NodeSpec(pkg="p", executable="e")
@@ -234,11 +250,11 @@ def test_minimal_node_and_empty_file(tmp_path: Path, share) -> None:
         ("- group: {if: 'true', children: []}", "launch[0].group",
          "expected a list of entities, got dict {'if': 'true', 'children': []}"),
         # keys
-        ("- node: {pkg: p, exec: e, if: 'true'}", "launch[0].node",
-         "unknown key(s) 'if'; allowed keys: args, exec, name, output, param, pkg"),
+        ("- node: {pkg: p, exec: e, if: 'maybe'}", "launch[0].node",
+         "if: 'maybe' is not a condition; allowed: true, false, 1, 0 (any case)"),
         ("- node: {pkg: p, exec: e, namespace: a, remap: [], ros_args: x, unless: 'false'}", "launch[0].node",
-         "unknown key(s) 'namespace', 'remap', 'ros_args', 'unless'; allowed keys: args, exec, name, output, param, "
-         "pkg"),
+         "unknown key(s) 'namespace', 'remap', 'ros_args'; allowed keys: args, exec, if, name, output, param, "
+         "pkg, unless"),
         ("- arg: {name: a, default: b, choices: [b]}", "launch[0].arg",
          "unknown key(s) 'choices'; allowed keys: default, description, name"),
         ("- push-ros-namespace: {ns: a}", "launch[0].push-ros-namespace",
