@@ -126,6 +126,7 @@ def test_two_separate_dropouts_are_two_gaps() -> None:
     guard = _guard()
     assert guard.check(1011 * MS, 0.0, 0.0).fault is Fault.GAP
     assert guard.check(1041 * MS, 0.0, 0.0).fault is Fault.GAP
+    assert guard.missing == 10 + 29  # the samples the two gaps left out, for the observer's status
 
 
 def test_an_implausible_estimate_is_withheld() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import time
@@ -15,9 +16,12 @@ from typing import Any
 from rz_bag.series import load_series
 from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
 from rz_bridge.address import parse_address
+from rz_bringup.discovery import discovery_environment
 from rz_bringup.launch_yaml import NodeSpec, parse_launch
+from rz_bringup.live_status import LiveStatus
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
+from rz_bringup.status_line import LEGEND
 from rz_bringup.summary import DriveSummary, summarise
 from rz_model.config import load_parameters, scenario_from_parameters
 from rz_model.errors import ParameterError
@@ -51,6 +55,8 @@ class GraphOptions:
     max_bag_size: int = 0
     max_bag_duration: float = 0.0
     foxglove: str | None = None  # [HOST:]PORT of the live Foxglove bridge, or no bridge
+    quiet: bool = False  # no live status line
+    domain_id: int | None = None  # ROS_DOMAIN_ID of every node, or keep the environment's
 
 
 def corner_topics(corners: tuple[str, ...]) -> list[str]:
@@ -118,6 +124,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
     values = _parameters(opts)
     scenario = _check(opts, values)
+    discovery = discovery_environment(os.environ, "LOCALHOST", opts.domain_id)  # a simulation: this computer only
     bridge = parse_address(opts.foxglove) if opts.foxglove is not None else None
     stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
     bag = Path(opts.bag) if opts.bag else Path("bags") / f"rz_{stamp}"
@@ -146,9 +153,13 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     def request_stop(signum: int, frame: FrameType | None) -> None:
         stop["signal"] = signum
 
+    # The listener joins the graph's domain first, so that it has met the nodes when they start.
+    live = LiveStatus(opts.corners, out, discovery, duration=opts.duration, rate_hz=scenario.rate_hz, bag=bag,
+                      quiet=opts.quiet)
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     print(f"rz graph: {len(specs)} nodes, corners {','.join(opts.corners)}, {opts.duration:g} s -> {bag}", file=out)
-    group = ProcessGroup(logs_dir=work / "logs")
+    print(f"rz graph: {discovery.banner()}" + ("" if opts.quiet else f"; {LEGEND}"), file=out, flush=True)
+    group = ProcessGroup(logs_dir=work / "logs", env={**os.environ, **discovery.environment})
     try:
         group.start(specs)
         sims = [n for n in group.names if n.endswith("/corner_sim")]
@@ -160,10 +171,11 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
                    if not name.endswith(("/recorder", "/foxglove_bridge"))):
                 break
             if all(status[n] is not None for n in sims):
-                time.sleep(_DRAIN)  # let the observer, monitor and recorder work off their queues
+                live.wait(_DRAIN)  # let the observer, monitor and recorder work off their queues
                 break
-            time.sleep(0.1)
+            live.wait(0.1)
     finally:
+        live.close()
         endings = group.shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)

@@ -155,12 +155,14 @@ class TravelInputGuard:
         self._tolerance_ns = limits.rate_tolerance * self._dt_ns
         self.last_ns: int | None = None
         self.jitter = 0  # off-grid stamps taken as jitter (the next step made up for them)
+        self.missing = 0  # samples missing in the dropouts (stamp gaps) seen so far
         self._off_step: int | None = None  # the last accepted step, if it was off the configured interval
         self._behind: list[int] = []  # refused earlier stamps that keep a grid of their own
 
     def continue_from(self, other: TravelInputGuard) -> None:
         """Take over another guard's reference stamp (after a reconfiguration)."""
         self.last_ns, self._off_step, self.jitter = other.last_ns, other._off_step, other.jitter
+        self.missing = other.missing
 
     def _on_grid(self, step: int) -> bool:
         return abs(step - self._dt_ns) <= self._tolerance_ns
@@ -196,8 +198,9 @@ class TravelInputGuard:
                            f"sample interval {step / 1e6:.3f} ms, rate_hz {self.rate_hz:g} expects "
                            f"{self._dt_ns / 1e6:.3f} ms")
         if step > self._gap_ns:
-            return Verdict(True, True, Fault.GAP,
-                           f"{round(step / self._dt_ns) - 1} samples missing before {stamp_ns / 1e9:.6f} s")
+            missing = max(round(step / self._dt_ns) - 1, 0)
+            self.missing += missing
+            return Verdict(True, True, Fault.GAP, f"{missing} samples missing before {stamp_ns / 1e9:.6f} s")
         self.jitter += 1  # one off-grid step: used as is; a second alike is a rate mismatch
         return _OK
 

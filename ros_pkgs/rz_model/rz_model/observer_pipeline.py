@@ -181,7 +181,8 @@ class ObserverPipeline:
     def status(self, now: float) -> tuple[Level, str, dict[str, int]]:
         """(level, message, values) of the "travel input" status at ``now``."""
         level, message = self.health.status(now, self.settling)
-        return level, message, {**self.health.values(), "off-grid stamps": self.guard.jitter}
+        return level, message, {**self.health.values(), "off-grid stamps": self.guard.jitter,
+                                "missing samples": self.guard.missing}
 
     # Whole blocks (rz analyze, sweeps, benchmarks).
 
