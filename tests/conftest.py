@@ -33,7 +33,8 @@ def _release_child_domains() -> Iterator[None]:
 # `pytest -n 2 --dist loadgroup` they share one worker, so two of them never compete for the two
 # cores; every other file is a group of its own (its module fixtures stay in one process).
 HEAVY = frozenset({"tests/bench/test_soak.py", "tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_graph.py",
-                   "tests/rz_bridge/test_bridge.py", "tests/rz_bag/test_recorder_faults.py"})
+                   "tests/rz_bringup/test_graph_console.py", "tests/rz_bridge/test_bridge.py",
+                   "tests/rz_bag/test_recorder_faults.py"})
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
