@@ -25,9 +25,10 @@ from rclpy.qos import QoSProfile
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import JointState
 
+from rz_bringup.discovery import discovery_environment
 from rz_bringup.launch_yaml import parse_launch
 from rz_bringup.packages import find_package_share
-from rz_bringup.vehicle import DEFAULT_SPLIT_S
+from rz_bringup.vehicle import DEFAULT_RANGE, DEFAULT_SPLIT_S
 from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
 
 CORNERS = ("fl", "rr")
@@ -92,6 +93,7 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
         while time.monotonic() < deadline and not all(p.get_subscription_count() >= 2 for p in publishers.values()):
             executor.spin_once(timeout_sec=0.05)
             assert proc.poll() is None, proc.communicate()[0]
+        children = _children_environ(proc.pid)
         time.sleep(2.0)  # DDS matching lags the graph: let the observers' readers match the writers
         start_ns = time.time_ns()
         start = time.monotonic()
@@ -117,7 +119,13 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
     print(out)
     assert running, out
     assert proc.returncode == 0, out
-    assert "ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST" in out  # the user's setting is kept
+    # The user's discovery settings are kept, printed, and every node runs with them.
+    domain = env["ROS_DOMAIN_ID"]
+    assert f"domain {domain} (ROS_DOMAIN_ID), discovery LOCALHOST (ROS_AUTOMATIC_DISCOVERY_RANGE)" in out, out
+    assert len(children) == 3, children  # observer, monitor, recorder: no simulator
+    for environ in children.values():
+        assert (environ["ROS_DOMAIN_ID"], environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]) == (domain, "LOCALHOST")
+    assert "status:" in out  # piped: the live status as plain lines
     # R_z estimated for each corner, around its own static load.
     for c in CORNERS:
         assert len(reactions[c]) > 0.8 * published, (c, len(reactions[c]), out)
@@ -149,6 +157,26 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
           f"bag files {len(meta['relative_file_paths'])}, counts {counts}")
     assert counts["/diagnostics"] > 0
     assert "/fl/suspension/travel" not in counts  # nothing publishes the simulator's topic
+
+
+def _children_environ(pid: int) -> dict[int, dict[str, str]]:
+    """The environment of each child process of ``pid`` (the nodes rz vehicle started)."""
+    out = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+            if int(fields[1]) == pid:
+                raw = (stat.parent / "environ").read_bytes().decode(errors="replace")
+                out[int(stat.parent.name)] = dict(p.split("=", 1) for p in raw.split("\0") if "=" in p)
+        except (OSError, IndexError, ValueError):
+            continue
+    return out
+
+
+def test_the_vehicle_discovers_its_subnet_unless_the_user_says_otherwise() -> None:
+    assert discovery_environment({}, DEFAULT_RANGE).environment == {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
+    one_computer = discovery_environment({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}, DEFAULT_RANGE)
+    assert (one_computer.range, one_computer.environment) == ("LOCALHOST", {})
 
 
 def test_vehicle_launch_file_runs_without_a_simulator_and_records_on_request(tmp_path: Path) -> None:

@@ -56,7 +56,8 @@ def _vehicle(args: argparse.Namespace) -> int:
     opts = VehicleOptions(
         params=Path(args.params), corners=corners_of(args.corners), record=Path(args.record) if args.record else None,
         duration=args.duration, travel_topic=args.travel_topic, joint=args.joint, rate_hz=args.rate,
-        max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration)
+        max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration, quiet=args.quiet,
+        domain_id=args.domain_id)
     return run_vehicle(opts)
 
 
@@ -226,6 +227,12 @@ def build_parser() -> argparse.ArgumentParser:
     vehicle.add_argument("--max-bag-duration", "-d", type=float, default=600.0,
                          help="split the bag when a file spans more than this many seconds (default 600; "
                          "0: no splitting)")
+    vehicle.add_argument("--quiet", "-q", action="store_true",
+                         help="no live status line (by default one line a second on a terminal, every 10 s otherwise)")
+    vehicle.add_argument("--domain-id", type=int, metavar="N",
+                         help="ROS_DOMAIN_ID of every node, 0..232 (default: the environment's, else 0); discovery "
+                         "reaches the subnet (the vehicle's other computers) unless ROS_AUTOMATIC_DISCOVERY_RANGE "
+                         "is set")
     vehicle.set_defaults(func=_vehicle)
 
     check = sub.add_parser("check-params", help="validate a vehicle's parameter file as the nodes do and print "

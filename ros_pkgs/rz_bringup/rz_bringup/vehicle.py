@@ -6,10 +6,12 @@ written into each corner's section) goes to ``vehicle.launch.yaml``, and the nod
 same process runner as ``rz graph``. It runs until SIGINT or SIGTERM (or ``--duration`` wall
 seconds), then stops every node the way ``ros2 launch`` does, which finalizes the bag.
 
-Discovery: a vehicle's computers often share the graph (a driver on one, the observer on
-another), so unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set the nodes run with ``SUBNET``
-(the ROS default); on one computer set it to ``LOCALHOST``. The banner prints the domain and
-the range the nodes run with.
+Discovery (:mod:`rz_bringup.discovery`): a vehicle's computers often share one graph (the
+driver on one, the observer on another), so unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set
+the nodes run with ``SUBNET``, the ROS default; on one computer, set it to ``LOCALHOST``.
+``--domain-id`` sets ``ROS_DOMAIN_ID``. The banner prints both. While it runs, the live status
+line of ``rz graph`` (:mod:`rz_bringup.live_status`) shows samples, losses and alarm levels per
+corner and the bag's size; ``--quiet`` turns it off.
 """
 
 from __future__ import annotations
@@ -26,9 +28,12 @@ from types import FrameType
 from typing import Any
 
 from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
+from rz_bringup.discovery import discovery_environment
 from rz_bringup.launch_yaml import parse_launch
+from rz_bringup.live_status import LiveStatus
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
+from rz_bringup.status_line import LEGEND
 from rz_bringup.vehicle_params import (
     check_corner,
     corner_section,
@@ -40,10 +45,12 @@ from rz_bringup.vehicle_params import (
 from rz_model.errors import ParameterError
 from rz_model.param_yaml import dump_parameter_yaml
 
-__all__ = ["DEFAULT_SPLIT_S", "VehicleOptions", "record_topics", "run_vehicle", "vehicle_discovery"]
+__all__ = ["DEFAULT_RANGE", "DEFAULT_SPLIT_S", "VehicleOptions", "record_topics", "run_vehicle"]
 
 DEFAULT_SPLIT_S = 600.0
 """A recording on the vehicle starts a new file every 10 minutes unless told otherwise."""
+DEFAULT_RANGE = "SUBNET"
+"""The vehicle's discovery range when the user has set none: a multi-computer vehicle's graph."""
 _OUTPUTS = ("normal_reaction", "normal_reaction_sigma", "peak_friction", "margins", "limits")
 
 
@@ -60,6 +67,8 @@ class VehicleOptions:
     rate_hz: float | None = None
     max_bag_size: int = 0
     max_bag_duration: float = DEFAULT_SPLIT_S
+    quiet: bool = False  # no live status line
+    domain_id: int | None = None  # ROS_DOMAIN_ID of every node, or keep the environment's
 
 
 def record_topics(corner_params: dict[str, dict[str, Any]]) -> list[str]:
@@ -67,14 +76,6 @@ def record_topics(corner_params: dict[str, dict[str, Any]]) -> list[str]:
     topics = [travel_topic(values, c) for c, values in corner_params.items()]
     topics += [f"/{c}/{t}" for c in corner_params for t in _OUTPUTS]
     return [*topics, "/diagnostics"]
-
-
-def vehicle_discovery(env: dict[str, str]) -> dict[str, str]:
-    """The environment the nodes run with: the user's ``ROS_AUTOMATIC_DISCOVERY_RANGE``, else ``SUBNET``."""
-    out = dict(env)
-    out.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "SUBNET")
-    out.setdefault("ROS_DOMAIN_ID", "0")
-    return out
 
 
 def _corner_parameters(opts: VehicleOptions) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
@@ -131,6 +132,7 @@ def _run_file(corner_params: dict[str, dict[str, Any]], shared: dict[str, Any]) 
 def run_vehicle(opts: VehicleOptions, out: Any = sys.stdout) -> int:
     """Run the vehicle's nodes until SIGINT, SIGTERM or ``opts.duration``; 0 if every node ended cleanly."""
     _check(opts)
+    discovery = discovery_environment(os.environ, DEFAULT_RANGE, opts.domain_id)
     corner_params, shared = _corner_parameters(opts)
     text = _run_file(corner_params, shared)  # checks every corner before anything starts
     stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
@@ -152,24 +154,24 @@ def run_vehicle(opts: VehicleOptions, out: Any = sys.stdout) -> int:
                          find_package_share)
     # Hook for the vehicle-level load-balance check (issue 15, part 4): with all four corners,
     # its node joins these specs once it ships (see README "On your vehicle").
-    env = vehicle_discovery(dict(os.environ))
     stop: dict[str, int | None] = {"signal": None}
 
     def request_stop(signum: int, frame: FrameType | None) -> None:
         stop["signal"] = signum
 
+    # The listener joins the graph's domain first, so that it has met the nodes when they start.
+    live = LiveStatus(opts.corners, out, discovery, duration=opts.duration or None, bag=opts.record,
+                      quiet=opts.quiet)
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     until = f"{opts.duration:g} s" if opts.duration else "until Ctrl-C"
     print(f"rz vehicle: {len(specs)} nodes, corners {','.join(opts.corners)}, {until}"
-          f"{f' -> {opts.record}' if opts.record else ', not recording'}", file=out)
-    print(f"rz vehicle: ROS_DOMAIN_ID={env['ROS_DOMAIN_ID']}, ROS_AUTOMATIC_DISCOVERY_RANGE="
-          f"{env['ROS_AUTOMATIC_DISCOVERY_RANGE']}; logs in {work / 'logs'}", file=out)
+          f"{f' -> {opts.record}' if opts.record else ', not recording'}; logs in {work / 'logs'}", file=out)
     for corner, values in corner_params.items():
         print(f"  {corner}: travel {travel_topic(values, corner)} joint "
               f"{values.get('joint_name', f'{corner}_suspension')} at {float(values.get('rate_hz', 1000.0)):g} Hz",
               file=out)
-    out.flush()
-    group = ProcessGroup(logs_dir=work / "logs", env=env)
+    print(f"rz vehicle: {discovery.banner()}" + ("" if opts.quiet else f"; {LEGEND}"), file=out, flush=True)
+    group = ProcessGroup(logs_dir=work / "logs", env={**os.environ, **discovery.environment})
     try:
         group.start(specs)
         deadline = time.monotonic() + opts.duration if opts.duration else float("inf")
@@ -177,8 +179,9 @@ def run_vehicle(opts: VehicleOptions, out: Any = sys.stdout) -> int:
             status = group.poll()
             if any(code is not None for name, code in status.items() if not name.endswith("/recorder")):
                 break  # an observer or monitor ended by itself: nothing estimates any more
-            time.sleep(0.1)
+            live.wait(0.1)
     finally:
+        live.close()
         endings = group.shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)
