@@ -7,6 +7,7 @@ corners. The bag is read back with the independent ``rosbags`` reader.
 
 from __future__ import annotations
 
+import json
 import math
 import signal
 import subprocess
@@ -14,6 +15,7 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
@@ -151,12 +153,22 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
         assert counts[f"/driver/{c}/shock_travel"] >= 0.9 * published, counts
         assert counts[f"/{c}/normal_reaction"] >= 0.8 * published, counts
     assert list(first.name) == ["rr_shock"]
-    means = {c: round(sum(r) / len(r)) for c, r in reactions.items()}
+    means = {c: sum(r) / len(r) for c, r in reactions.items()}
     print(f"rz vehicle: {published} samples per corner published at {RATE:g} Hz; R_z received "
-          f"{ {c: len(r) for c, r in reactions.items()} }, mean {means} N; "
+          f"{ {c: len(r) for c, r in reactions.items()} }, mean { {c: round(m) for c, m in means.items()} } N; "
           f"bag files {len(meta['relative_file_paths'])}, counts {counts}")
     assert counts["/diagnostics"] > 0
     assert "/fl/suspension/travel" not in counts  # nothing publishes the simulator's topic
+    # Offline, the bag's own parameter file (each corner's section included) gives the live figures.
+    done = subprocess.run([str(Path(sys.executable).parent / "rz"), "analyze", str(bag), "--topic",
+                           "travel=/driver/{corner}/shock_travel", "--json", str(tmp_path / "a.json")],
+                          capture_output=True, text=True, timeout=180)
+    assert done.returncode == 0, done.stderr
+    offline = json.loads((tmp_path / "a.json").read_text())["corners"]
+    for c in CORNERS:
+        # the same estimates (a live reader matched late could miss a few: hence not exact)
+        assert abs(offline[c]["estimated"] - counts[f"/{c}/normal_reaction"]) <= 5, (c, offline[c]["estimated"])
+        assert offline[c]["r_z"]["mean_n"] == pytest.approx(means[c], rel=1e-3)
 
 
 def _children_environ(pid: int) -> dict[int, dict[str, str]]:

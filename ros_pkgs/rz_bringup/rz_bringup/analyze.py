@@ -48,12 +48,13 @@ __all__ = ["analysis_values", "analyze_bag", "observer_output", "print_summary",
 
 
 def analysis_values(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
-                    assume_defaults: bool = False) -> tuple[dict[str, Any], str]:
-    """The parameter values ``rz analyze`` reruns a bag with, and where they came from.
+                    assume_defaults: bool = False, corner: str | None = None) -> tuple[dict[str, Any], str]:
+    """The parameter values ``rz analyze`` reruns a bag (or one ``corner`` of it) with, and where they came from.
 
     The bag's scenario (``params.yaml`` in the directory, else the copy in the MCAP), then
     ``params`` over it; ``soil`` replaces the soil whole (its other ``soil.*`` values are
-    dropped), ``estimator`` the estimator's name.
+    dropped), ``estimator`` the estimator's name. With ``corner``, each file's ``/<corner>/**``
+    section (``rz vehicle``'s per-corner values) applies over its ``/**``.
 
     Raises:
         BagReadError: The bag has no scenario and neither ``params`` nor ``assume_defaults`` is given.
@@ -61,7 +62,7 @@ def analysis_values(contents: BagContents, params: Path | None, soil: str | None
     recorded = bag_scenario(contents)
     values: dict[str, Any] = {}
     if recorded is not None:
-        values = parse_parameters(recorded.text, str(recorded.source))
+        values = parse_parameters(recorded.text, str(recorded.source), corner=corner)
         source = (f"params.yaml from the MCAP {recorded.source} (the bag directory has none)" if recorded.embedded
                   else f"params.yaml in {contents.directory}")
         source += f", recorded by {recorded.code_version}" if recorded.code_version else ""
@@ -73,7 +74,7 @@ def analysis_values(contents: BagContents, params: Path | None, soil: str | None
         raise BagReadError(f"bag {contents.directory} has no scenario (params.yaml in the directory or in the MCAP); "
                            "`--params FILE` or `--assume-defaults` analyses it anyway")
     if params is not None:
-        values.update(load_parameters(params))
+        values.update(load_parameters(params, corner=corner))
         source += f", then {params}" if recorded is not None else ""
     if soil:
         values["soil.name"] = soil
@@ -187,11 +188,14 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     # _corner reads each role under its graph name
     by_corner = {c: {ROLES[role][0].replace(CORNER, c): cols[t] for role, t in names.items() if t in cols}
                  for c, names in chosen.items()}
-    # The joint as the live observer takes it: --joint, else the scenario's joint_name, else its default.
-    corners = {c: _corner(c, travel[chosen[c]["travel"]],
-                          selection.joint_of(c) or str(values.get("joint_name") or f"{c}_suspension"),
-                          by_corner[c], values, scenario, estimator_params)
-               for c in chosen if "travel" in chosen[c]}
+    corners = {}
+    for c in (c for c in chosen if "travel" in chosen[c]):
+        own, _ = analysis_values(contents, params, soil, estimator, assume_defaults, corner=c)  # its /<c>/** too
+        # The joint as the live observer takes it: --joint, else the scenario's joint_name, else its default.
+        corners[c] = _corner(c, travel[chosen[c]["travel"]],
+                             selection.joint_of(c) or str(own.get("joint_name") or f"{c}_suspension"),
+                             by_corner[c], own, scenario_from_parameters(own),
+                             build_group(EstimatorParams, "estimator", own))
     unique = {(d.file, d.offset): d for d in damaged}.values()  # each read that crosses a chunk reports it
     return {
         "bag": str(bag),

@@ -60,19 +60,21 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def load_parameters(path: str | Path, node_name: str | None = None) -> dict[str, Any]:
+def load_parameters(path: str | Path, node_name: str | None = None, corner: str | None = None) -> dict[str, Any]:
     """Read a ``ros__parameters`` file and return the dotted parameters that apply to ``node_name``.
 
-    Wildcard sections (``/**``) apply first; a section naming the node (with or
+    Wildcard sections (``/**``) apply first; with ``corner``, a corner's section (``/<corner>/**``,
+    as a vehicle's file has, see ``rz check-params``) next; a section naming the node (with or
     without a leading slash or namespace) overrides them, as in rcl.
 
     Raises:
         ParameterError: If the file is not a ROS 2 parameter file.
     """
-    return parse_parameters(Path(path).read_text(encoding="utf-8"), str(path), node_name)
+    return parse_parameters(Path(path).read_text(encoding="utf-8"), str(path), node_name, corner)
 
 
-def parse_parameters(text: str, source: str, node_name: str | None = None) -> dict[str, Any]:
+def parse_parameters(text: str, source: str, node_name: str | None = None,
+                     corner: str | None = None) -> dict[str, Any]:
     """:func:`load_parameters` for a file's text (``source`` names it in errors).
 
     Raises:
@@ -82,6 +84,7 @@ def parse_parameters(text: str, source: str, node_name: str | None = None) -> di
     if not isinstance(doc, Mapping):
         raise ParameterError("params_file", source, "a YAML map of node names to ros__parameters")
     merged: dict[str, Any] = {}
+    of_corner: dict[str, Any] = {}
     specific: dict[str, Any] = {}
     for section, body in doc.items():
         if not isinstance(body, Mapping) or "ros__parameters" not in body:
@@ -90,8 +93,11 @@ def parse_parameters(text: str, source: str, node_name: str | None = None) -> di
         name = str(section)
         if name in ("/**", "**"):
             merged.update(params)
+        elif corner is not None and name.lstrip("/") == f"{corner}/**":
+            of_corner.update(params)
         elif node_name is not None and name.lstrip("/").split("/")[-1] == node_name:
             specific.update(params)
+    merged.update(of_corner)
     merged.update(specific)
     return merged
 
