@@ -118,5 +118,6 @@ def test_scripted_crossings_give_the_expected_transitions() -> None:
     assert expected["monitor: bearing capacity"][1:5] == [0, 1, 2, 0]
     assert 2 in expected["monitor: traction"] and expected["monitor: steering"][1:5] == [0, 1, 2, 0]
     assert any(m.startswith("bearing capacity exceeded") for m in stack.messages["monitor: bearing capacity"])
-    assert "traction lost: R_z below R_z^min" in stack.messages["monitor: traction"]
+    # the traction status names where mu_px comes from: here the peak_friction topic
+    assert "traction lost: R_z below R_z^min; mu_px from the peak_friction topic" in stack.messages["monitor: traction"]
     assert any(m.startswith("no normal_reaction input") for m in stack.messages["monitor: steering"])
