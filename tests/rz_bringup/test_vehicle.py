@@ -205,3 +205,23 @@ def test_vehicle_launch_file_runs_without_a_simulator_and_records_on_request(tmp
     assert recorder.params["max_bag_duration"] == DEFAULT_SPLIT_S == 600.0  # a day's drive is split by default
     assert recorder.params["output"] == "/tmp/b" and recorder.params["scenario_file"] == str(params)
     assert "sim_publisher" not in {s.pkg for s in recording}
+
+
+def test_a_bad_vehicle_file_or_option_is_refused_before_any_node_starts(tmp_path: Path) -> None:
+    rz = str(Path(sys.executable).parent / "rz")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    rate_hz: 500.0\n/rr/**:\n  ros__parameters:\n"
+                   "    corner: {sprung_mass: 0.0}\n")
+    done = subprocess.run([rz, "vehicle", "--params", str(bad), "--corners", "fl,rr", "--record",
+                           str(tmp_path / "b")], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 2 and "corner.sprung_mass must be in (0, 1e+06], got 0.0" in done.stderr
+    assert "nodes" not in done.stdout and not (tmp_path / "b").exists() and not (tmp_path / ".b.run").exists()
+    good = tmp_path / "good.yaml"
+    good.write_text(PARAMS)
+    for args, message in ((["--corners", "fl,xx"], "--corners must be a comma-separated subset of fl,fr,rl,rr"),
+                          (["--record", str(tmp_path)], "--record must be a directory that does not exist yet"),
+                          (["--max-bag-duration", "-1"], "--max-bag-duration must be 0 (no splitting)"),
+                          (["--travel-topic", "{corner} travel"], "travel_topic must be a ROS topic name")):
+        done = subprocess.run([rz, "vehicle", "--params", str(good), *args], capture_output=True, text=True,
+                              timeout=120)
+        assert done.returncode == 2 and message in done.stderr, (args, done.stderr)
