@@ -35,6 +35,7 @@ from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
 from rz_bringup.status_line import LEGEND
 from rz_bringup.vehicle_params import (
+    CORNERS,
     check_corner,
     corner_section,
     corner_values,
@@ -152,8 +153,11 @@ def run_vehicle(opts: VehicleOptions, out: Any = sys.stdout) -> int:
         arguments["bag"] = str(opts.record)
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / "vehicle.launch.yaml", arguments,
                          find_package_share)
-    # Hook for the vehicle-level load-balance check (issue 15, part 4): with all four corners,
-    # its node joins these specs once it ships (see README "On your vehicle").
+    # The vehicle-level load-balance check (issue 15, part 4) needs all four corners; its launch
+    # file comes with the `balance` branch, and joins the vehicle's nodes once it is installed.
+    balance = find_package_share("rz_bringup") / "launch" / "load_balance.launch.yaml"
+    if set(opts.corners) == set(CORNERS) and balance.is_file():
+        specs += parse_launch(balance, {"params_file": str(params_file.resolve())}, find_package_share)
     stop: dict[str, int | None] = {"signal": None}
 
     def request_stop(signum: int, frame: FrameType | None) -> None:
