@@ -15,6 +15,8 @@
   <exec_depend>sim_publisher</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rz_ros</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
@@ -23,8 +25,6 @@
   <exec_depend>python3-distributed-pip</exec_depend>
 
   <test_depend>rz_cdr</test_depend>
-  <test_depend>rz_ros</test_depend>
-  <test_depend>diagnostic_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>python3-psutil</test_depend>
   <test_depend>python3-pytest</test_depend>
