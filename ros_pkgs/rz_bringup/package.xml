@@ -13,10 +13,10 @@
   <exec_depend>rz_observer</exec_depend>
   <exec_depend>rz_monitor</exec_depend>
   <exec_depend>sim_publisher</exec_depend>
-  <exec_depend>rz_ros</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>rz_ros</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-tqdm</exec_depend>
