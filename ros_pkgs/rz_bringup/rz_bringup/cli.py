@@ -180,7 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, help="terrain seed")
     demo.set_defaults(func=_demo)
 
-    graph = sub.add_parser("graph", help="run corner_sim, observer, monitor and the recorder; summarise the bag")
+    graph = sub.add_parser("graph", help="run corner_sim, observer, monitor, the recorder and, with 4 "
+                           "corners, the load balance; summarise the bag")
     graph.add_argument("--duration", type=float, default=20.0, help="simulated seconds (default 20)")
     graph.add_argument("--bag", help="bag directory to create (default bags/rz_<UTC time>)")
     graph.add_argument("--corners", default="fl", help="comma-separated corners: fl,fr,rl,rr (default fl)")
