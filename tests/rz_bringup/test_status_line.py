@@ -54,7 +54,7 @@ def test_the_line_of_a_finite_drive_has_a_progress_bar() -> None:
 
 def test_the_load_balance_and_a_failed_recorder_are_shown() -> None:
     state = _state()
-    state.update(Reading("vehicle: load balance", "rr", WARN, {}))
+    state.update(Reading("vehicle: load balance", "vehicle", WARN, {}))  # as the load_balance node reports
     state.update(Reading("recorder: bag", "", ERROR, {}))
     line = status_line(state, 5.0, None, 900, 2)
     assert line.startswith("5 s | fl ")  # a drive until stopped: no bar
