@@ -75,24 +75,24 @@ def _drive(tmp_path: Path, *extra: str) -> list[str]:
 def test_a_terminal_gets_one_status_line_rewritten_in_place(tmp_path: Path) -> None:
     code, out = _under_pty(_drive(tmp_path), _env())
     assert code == 0, out
-    head, _, rest = out.partition("\r")
-    assert "status: corner, samples used, -lost, alarm levels bearing/traction/steering" in head
-    status, _, summary = rest.partition("\n")  # the status line ends with one newline, before the summary
-    assert summary.startswith("bag: "), out
-    assert "fl: 3000 samples" in summary
-    frames = status.split("\r")
-    assert len(frames) >= 3, frames  # once a second, through start-up and the drive
-    assert all(f.endswith("\x1b[K") for f in frames)  # each erases what is left of the one before
-    last = frames[-1].removesuffix("\x1b[K")
-    assert STATUS.match(last), last
+    assert "status: corner, samples used, -lost, alarm levels bearing/traction/steering" in out.partition("\r")[0]
+    # Each frame: a carriage return, the line, erase to the end of the line (what is left of the one before).
+    frames = re.findall(r"\r([^\r\n]*)\x1b\[K", out)
+    assert len(frames) >= 3, out  # once a second, through start-up and the drive
+    last = frames[-1]
+    ended = out.rindex(f"\r{last}\x1b[K") + len(last) + 4
+    assert out[ended] == "\n", out  # the line is ended by a newline ...
+    assert "\nbag: " in out[ended:] and "fl: 3000 samples" in out[ended:], out  # ... before the summary
+    assert "\r" not in out[ended:], out  # and not written again
+    assert STATUS.match(last), out
     corners = {m["corner"]: m for m in CORNER.finditer(last)}
-    assert set(corners) == {"fl", "rr"}, last
+    assert set(corners) == {"fl", "rr"}, out
     for m in corners.values():
-        assert int(m["samples"]) + int(m["lost"]) == 3000, last  # used or counted lost: the whole drive
-        assert "-" not in m["levels"].split("/"), last  # every alarm has reported a level
-    assert re.search(r"\| bag \d+\.\d (?:KiB|MiB), 1 file$", last), last
+        assert int(m["samples"]) + int(m["lost"]) == 3000, out  # used or counted lost: the whole drive
+        assert "-" not in m["levels"].split("/"), out  # every alarm has reported a level
+    assert re.search(r"\| bag \d+\.\d (?:KiB|MiB), 1 file$", last), out
     with_counts = [f for f in frames if (m := CORNER.search(f)) and m["samples"] != "0"]
-    assert len(with_counts) >= 2  # the counts grew while it ran
+    assert len(with_counts) >= 2, out  # the counts grew while it ran
 
 
 def test_quiet_prints_no_status_on_a_terminal(tmp_path: Path) -> None:
