@@ -23,7 +23,7 @@ from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
 from rz_bringup.status_line import LEGEND
 from rz_bringup.summary import DriveSummary, summarise
-from rz_model.config import build_group, flatten, load_parameters, scenario_from_parameters
+from rz_model.config import build_group, flatten, load_parameters, nest, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.param_yaml import dump_parameter_yaml, load_parameter_yaml
 from rz_model.plant import PlantParams
@@ -142,17 +142,6 @@ def _parameters(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, dict[str,
     return values, per_corner
 
 
-def _nest(flat: dict[str, Any]) -> dict[str, Any]:
-    tree: dict[str, Any] = {}
-    for name, value in flat.items():
-        node = tree
-        *parents, leaf = name.split(".")
-        for p in parents:
-            node = node.setdefault(p, {})
-        node[leaf] = value
-    return tree
-
-
 def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dict[str, Any]]) -> Scenario:
     bad = [c for c in opts.corners if c not in CORNERS]
     if bad or not opts.corners:
@@ -189,8 +178,8 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     params_file = work / "params.yaml"
     try:
         work.mkdir(parents=True, exist_ok=True)
-        sections = {"/**": {"ros__parameters": _nest(values)}}
-        sections.update({f"/{c}/corner_sim": {"ros__parameters": _nest(v)} for c, v in per_corner.items()})
+        sections = {"/**": {"ros__parameters": nest(values)}}
+        sections.update({f"/{c}/corner_sim": {"ros__parameters": nest(v)} for c, v in per_corner.items()})
         params_file.write_text(dump_parameter_yaml(sections), encoding="utf-8")
     except OSError as err:  # an unwritable bag location: say so before any node starts
         raise ParameterError("--bag", str(bag), f"a location where a directory can be written ({work}: "

@@ -29,6 +29,7 @@ from typing import Any
 
 from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
 from rz_bringup.discovery import discovery_environment
+from rz_bringup.graph import load_balance_specs
 from rz_bringup.launch_yaml import parse_launch
 from rz_bringup.live_status import LiveStatus
 from rz_bringup.packages import find_package_share
@@ -43,6 +44,7 @@ from rz_bringup.vehicle_params import (
     read_vehicle_file,
     travel_topic,
 )
+from rz_model.config import nest
 from rz_model.errors import ParameterError
 from rz_model.param_yaml import dump_parameter_yaml
 
@@ -108,25 +110,14 @@ def _check(opts: VehicleOptions) -> None:
         raise ParameterError("--record", str(opts.record), "a directory that does not exist yet")
 
 
-def _nest(flat: dict[str, Any]) -> dict[str, Any]:
-    tree: dict[str, Any] = {}
-    for name, value in flat.items():
-        node = tree
-        *parents, leaf = name.split(".")
-        for p in parents:
-            node = node.setdefault(p, {})
-        node[leaf] = value
-    return tree
-
-
 def _run_file(corner_params: dict[str, dict[str, Any]], shared: dict[str, Any]) -> str:
     """The run's parameter file: ``/**`` as the user wrote it, then each corner's full, checked section."""
-    doc: dict[str, Any] = {"/**": {"ros__parameters": _nest(shared)}}
+    doc: dict[str, Any] = {"/**": {"ros__parameters": nest(shared)}}
     for corner, values in corner_params.items():
         check_corner(values, corner)
         own = {k: v for k, v in values.items() if k not in shared or shared[k] != v}
         if own:
-            doc[corner_section(corner)] = {"ros__parameters": _nest(own)}
+            doc[corner_section(corner)] = {"ros__parameters": nest(own)}
     return dump_parameter_yaml(doc)
 
 
@@ -153,11 +144,8 @@ def run_vehicle(opts: VehicleOptions, out: Any = sys.stdout) -> int:
         arguments["bag"] = str(opts.record)
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / "vehicle.launch.yaml", arguments,
                          find_package_share)
-    # The vehicle-level load-balance check (issue 15, part 4) needs all four corners; its launch
-    # file comes with the `balance` branch, and joins the vehicle's nodes once it is installed.
-    balance = find_package_share("rz_bringup") / "launch" / "load_balance.launch.yaml"
-    if set(opts.corners) == set(CORNERS) and balance.is_file():
-        specs += parse_launch(balance, {"params_file": str(params_file.resolve())}, find_package_share)
+    if set(opts.corners) == set(CORNERS):  # the vehicle-level load-balance check needs all four corners
+        specs += load_balance_specs(params_file.resolve())
     stop: dict[str, int | None] = {"signal": None}
 
     def request_stop(signum: int, frame: FrameType | None) -> None:

@@ -34,8 +34,8 @@ from rz_model.scenario import Scenario
 from rz_model.soils import soil_by_name
 from rz_model.terrain import TerrainParams
 
-__all__ = ["GROUPS", "build_group", "flatten", "load_parameters", "parse_parameters", "scenario_from_parameters",
-           "scenario_to_parameters"]
+__all__ = ["GROUPS", "build_group", "flatten", "load_parameters", "nest", "parse_parameters",
+           "scenario_from_parameters", "scenario_to_parameters"]
 
 GROUPS: dict[str, type] = {
     "corner": CornerParams,
@@ -58,6 +58,18 @@ def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
         else:
             out[name] = value
     return out
+
+
+def nest(flat: Mapping[str, Any]) -> dict[str, Any]:
+    """The inverse of :func:`flatten`: ``{"soil.n": 1}`` -> ``{"soil": {"n": 1}}``."""
+    tree: dict[str, Any] = {}
+    for name, value in flat.items():
+        node = tree
+        *parents, leaf = name.split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
+    return tree
 
 
 def load_parameters(path: str | Path, node_name: str | None = None, corner: str | None = None) -> dict[str, Any]:
