@@ -28,10 +28,11 @@ from rclpy.exceptions import InvalidTopicNameException
 from rclpy.validate_topic_name import validate_topic_name
 
 from rz_model.alarms import AlarmParams
-from rz_model.config import GROUPS, flatten, scenario_from_parameters, scenario_to_parameters
+from rz_model.config import GROUPS, build_group, flatten, scenario_from_parameters, scenario_to_parameters
 from rz_model.dynamics import RATE_RANGE
 from rz_model.errors import ParameterError
 from rz_model.input_guard import InputLimits
+from rz_model.load_balance import BalanceParams
 from rz_model.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
 from rz_model.observer import EstimatorParams
 from rz_model.observer_pipeline import ObserverPipeline
@@ -43,7 +44,8 @@ __all__ = ["CORNERS", "check_corner", "corner_section", "corner_values", "corner
 
 CORNERS = ("fl", "fr", "rl", "rr")
 _SHARED = ("/**", "**")
-_NODE_GROUPS: dict[str, type] = {**GROUPS, "alarm": AlarmParams, "estimator": EstimatorParams, "input": InputLimits}
+_NODE_GROUPS: dict[str, type] = {**GROUPS, "alarm": AlarmParams, "estimator": EstimatorParams, "input": InputLimits,
+                                 "balance": BalanceParams}
 
 
 def corner_section(corner: str) -> str:
@@ -130,6 +132,7 @@ def check_corner(values: Mapping[str, Any], corner: str) -> Scenario:
     travel_topic(values, corner)
     ObserverPipeline.from_parameters(full, joint)
     MonitorPipeline.from_parameters(full)
+    build_group(BalanceParams, "balance", values)  # the load balance's own rules (it reads /**)
     return scenario
 
 
