@@ -30,7 +30,10 @@ from sensor_msgs.msg import JointState
 from rz_bringup.discovery import discovery_environment
 from rz_bringup.launch_yaml import parse_launch
 from rz_bringup.packages import find_package_share
-from rz_bringup.vehicle import DEFAULT_RANGE, DEFAULT_SPLIT_S
+from rz_bringup.vehicle import DEFAULT_RANGE, DEFAULT_SPLIT_S, record_topics
+from rz_model.config import load_parameters
+from rz_model.load_balance import CORNERS as BALANCE_CORNERS
+from rz_model.load_balance import LoadBalance
 from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
 
 CORNERS = ("fl", "rr")
@@ -185,6 +188,21 @@ def _children_environ(pid: int) -> dict[int, dict[str, str]]:
     return out
 
 
+def test_four_corners_of_their_own_masses_give_the_load_balance_their_own_shares(tmp_path: Path) -> None:
+    # The load balance (/vehicle) reads only /**: rz vehicle writes there the split of the corners' own R_z,s.
+    params = tmp_path / "four.yaml"
+    params.write_text(PARAMS.replace("/fl/**:", "/rl/**:\n  ros__parameters:\n    corner:\n"
+                                     f"      sprung_mass: {SPRUNG['rr']}\n/fl/**:"))
+    done = subprocess.run([str(Path(sys.executable).parent / "rz"), "vehicle", "--params", str(params), "--quiet",
+                           "--duration", "0.5"], cwd=tmp_path, env=ros_env(), capture_output=True, text=True,
+                          timeout=180)
+    assert "rz vehicle: 3 nodes" in done.stdout, done.stdout + done.stderr  # observer, monitor, load balance
+    (run,) = tmp_path.glob(".rz_vehicle_*.run")
+    check = LoadBalance.from_parameters(load_parameters(run / "params.yaml", "vehicle"))
+    static = [(SPRUNG["fl"] if c[0] == "f" else SPRUNG["rr"]) + UNSPRUNG for c in BALANCE_CORNERS]
+    assert check.shares == pytest.approx([m * G for m in static], rel=1e-9)
+
+
 def test_the_vehicle_discovers_its_subnet_unless_the_user_says_otherwise() -> None:
     assert discovery_environment({}, DEFAULT_RANGE).environment == {"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"}
     one_computer = discovery_environment({"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}, DEFAULT_RANGE)
@@ -205,6 +223,8 @@ def test_vehicle_launch_file_runs_without_a_simulator_and_records_on_request(tmp
     assert recorder.params["max_bag_duration"] == DEFAULT_SPLIT_S == 600.0  # a day's drive is split by default
     assert recorder.params["output"] == "/tmp/b" and recorder.params["scenario_file"] == str(params)
     assert "sim_publisher" not in {s.pkg for s in recording}
+    # ros2 launch without record_topics records what rz vehicle does for the default topics.
+    assert sorted(recorder.params["topics"]) == sorted(record_topics({c: {} for c in ("fl", "fr", "rl", "rr")}))
 
 
 def test_a_bad_vehicle_file_or_option_is_refused_before_any_node_starts(tmp_path: Path) -> None:

@@ -14,9 +14,10 @@ from rz_model.alarms import Level
 from rz_model.config import scenario_to_parameters
 from rz_model.errors import ParameterError
 from rz_model.input_guard import InputLimits
-from rz_model.load_balance import CORNERS, BalanceParams, LoadBalance
+from rz_model.load_balance import CORNERS, BalanceParams, LoadBalance, expected_shares, geometry_from_static
 from rz_model.observer import EstimatorParams
 from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
+from rz_model.params import TractionParams
 from rz_model.scenario import Scenario, corner_scenario, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.stream import CornerStream
@@ -135,6 +136,16 @@ def test_load_transfer_moves_load_without_changing_the_sum() -> None:
     assert abs(int(found[2])) == pytest.approx(transfer, abs=30.0)
     assert (found[1][0] == "r") == (int(found[2]) > 0)  # the rear reads more, the front less
     assert "the sum balances" in message and "load moved between corners" in message
+
+
+def test_corners_of_their_own_masses_get_their_own_shares() -> None:
+    static = [(m_s + 45.0) * G for m_s in (520.0, 520.0, 380.0, 380.0)]  # a heavy front axle
+    geometry = geometry_from_static(static, G)
+    assert geometry["balance.vehicle_mass"] == pytest.approx(2 * 565.0 + 2 * 425.0)
+    assert geometry["balance.front_fraction"] == pytest.approx(565.0 / 990.0)
+    assert geometry["balance.left_fraction"] == pytest.approx(0.5)
+    params = BalanceParams(**{k.split(".")[1]: v for k, v in geometry.items()})
+    assert expected_shares(geometry["balance.vehicle_mass"], G, TractionParams(), params) == pytest.approx(static)
 
 
 def test_silent_corners_then_input_back() -> None:

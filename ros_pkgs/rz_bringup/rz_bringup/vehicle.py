@@ -45,7 +45,9 @@ from rz_bringup.vehicle_params import (
     travel_topic,
 )
 from rz_model.config import nest
+from rz_model.coupling import static_normal_reaction
 from rz_model.errors import ParameterError
+from rz_model.load_balance import GEOMETRY, geometry_from_static
 from rz_model.param_yaml import dump_parameter_yaml
 
 __all__ = ["DEFAULT_RANGE", "DEFAULT_SPLIT_S", "VehicleOptions", "record_topics", "run_vehicle"]
@@ -111,10 +113,19 @@ def _check(opts: VehicleOptions) -> None:
 
 
 def _run_file(corner_params: dict[str, dict[str, Any]], shared: dict[str, Any]) -> str:
-    """The run's parameter file: ``/**`` as the user wrote it, then each corner's full, checked section."""
+    """The run's parameter file: ``/**`` as the user wrote it, then each corner's full, checked section.
+
+    The load balance (``/vehicle``) reads ``/**`` only; with four corners and none of its
+    :data:`~rz_model.load_balance.GEOMETRY` given, ``/**`` gets the split of the corners' own
+    R_z,s, so that corners with masses of their own are not flagged for them.
+    """
+    scenarios = {corner: check_corner(values, corner) for corner, values in corner_params.items()}
+    shared = dict(shared)
+    if set(scenarios) == set(CORNERS) and not any(k in shared for k in GEOMETRY):
+        corners = [scenarios[c].corner for c in CORNERS]
+        shared.update(geometry_from_static([static_normal_reaction(c) for c in corners], corners[0].gravity))
     doc: dict[str, Any] = {"/**": {"ros__parameters": nest(shared)}}
     for corner, values in corner_params.items():
-        check_corner(values, corner)
         own = {k: v for k, v in values.items() if k not in shared or shared[k] != v}
         if own:
             doc[corner_section(corner)] = {"ros__parameters": nest(own)}

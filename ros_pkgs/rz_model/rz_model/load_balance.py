@@ -69,7 +69,8 @@ from rz_model.errors import ParameterError
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionMode, TractionParams, ValidatedParams, ranged
 
-__all__ = ["BIN", "CORNERS", "TASK", "BalanceParams", "BalanceVerdict", "LoadBalance", "expected_shares", "judge"]
+__all__ = ["BIN", "CORNERS", "GEOMETRY", "TASK", "BalanceParams", "BalanceVerdict", "LoadBalance", "expected_shares",
+           "geometry_from_static", "judge"]
 
 #: The corners in their fixed roles: front-left, front-right, rear-left, rear-right.
 CORNERS = ("fl", "fr", "rl", "rr")
@@ -127,6 +128,23 @@ def expected_shares(mass: float, gravity: float, traction: TractionParams, param
     rear = normal * (1.0 - params.front_fraction) + transfer
     left = params.left_fraction
     return np.array([front * left, front * (1.0 - left), rear * left, rear * (1.0 - left)])
+
+
+#: The parameters that set the static split; :func:`geometry_from_static` derives them.
+GEOMETRY = ("balance.vehicle_mass", "balance.front_fraction", "balance.left_fraction")
+
+
+def geometry_from_static(static: Sequence[float], gravity: float) -> dict[str, float]:
+    """:data:`GEOMETRY` from each corner's R_z,s [N] (fl, fr, rl, rr): m = sum / g, the front share, the left share.
+
+    With corners of their own masses (front and rear differ) this makes each expected share E_c
+    its observer's R_z,s; the one left/right split serves both axles, so a left/right
+    difference that differs between the axles is left to the allowance.
+    """
+    fl, fr, rl, rr = (float(r) for r in static)
+    total = fl + fr + rl + rr
+    return {"balance.vehicle_mass": total / gravity, "balance.front_fraction": (fl + fr) / total,
+            "balance.left_fraction": (fl + rl) / total}
 
 
 class BalanceVerdict(NamedTuple):
