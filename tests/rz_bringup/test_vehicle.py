@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import signal
 import subprocess
 import sys
@@ -130,7 +131,12 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
     assert len(children) == 3, children  # observer, monitor, recorder: no simulator
     for environ in children.values():
         assert (environ["ROS_DOMAIN_ID"], environ["ROS_AUTOMATIC_DISCOVERY_RANGE"]) == (domain, "LOCALHOST")
-    assert "status:" in out  # piped: the live status as plain lines
+    # Piped: the live status as plain lines (wall seconds, no bar: a drive until stopped), the last before the summary.
+    lines = [ln for ln in out.splitlines() if re.match(r"^\d+ s \| fl \d", ln)]
+    assert lines and "\r" not in out and "\x1b[" not in out, out
+    final = re.search(r"\| rr (\d+) -(\d+) (?:OK|WARN|ERROR|STALE)/\S+(?: input \w+)? \| bag [\d.]+ (?:B|KiB|MiB), "
+                      r"\d+ files?$", lines[-1])
+    assert final and int(final[1]) + int(final[2]) == published, out  # every sample used or counted lost
     # R_z estimated for each corner, around its own static load.
     for c in CORNERS:
         assert len(reactions[c]) > 0.8 * published, (c, len(reactions[c]), out)
