@@ -19,10 +19,15 @@ of the order of ``(2 pi f)^4 sigma_F^2 / B`` for a dynamic load of standard
 deviation sigma_F ~ 0.1 R_z,s concentrated around the wheel-hop and body
 frequencies f ~ 1-2 Hz with a spread B ~ 5 Hz, which gives 1e10 N^2/s^3.  It
 was checked on one training seed (class D, seed 0) and is evaluated elsewhere.
+
+With ``fusion`` enabled (:mod:`rz_model.fusion`), an unsprung-mass accelerometer sample
+passed with the travel gives the fused estimate instead; a sample without one (or while
+the fused filter settles) gets the estimator's, which keeps running beside it.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -31,6 +36,7 @@ import numpy as np
 from rz_model.coupling import static_normal_reaction
 from rz_model.errors import ParameterError
 from rz_model.estimators import DIFFERENTIATORS, make_differentiator
+from rz_model.fusion import FusedKalman, FusionParams
 from rz_model.inverse import normal_reaction_active, normal_reaction_passive
 from rz_model.kalman import SteadyStateKalman, discretise
 from rz_model.params import CornerParams, SuspensionMode, ValidatedParams, ranged
@@ -66,10 +72,11 @@ class NormalReactionObserver:
             others eq 19 with the applied force.
         estimator: Estimator choice and tuning.
         rate_hz: Sample rate of the travel [Hz].
+        fusion: Accelerometer fusion; None or not enabled: the travel alone, exactly as without it.
     """
 
     def __init__(self, corner: CornerParams, mode: SuspensionMode, estimator: EstimatorParams,
-                 rate_hz: float) -> None:
+                 rate_hz: float, fusion: FusionParams | None = None) -> None:
         self.corner = corner
         self.mode = SuspensionMode.parse(mode)
         self.estimator = estimator
@@ -88,6 +95,15 @@ class NormalReactionObserver:
                 jerk_bound=estimator.jerk_bound)
             self.settle_samples = self._differentiator.settle_samples
         self._count = 0
+        self._fused = (FusedKalman(corner, self.mode, fusion, estimator.noise_std, self.rate_hz)
+                       if fusion is not None and fusion.enabled else None)
+        self.fused_samples = 0  # estimates given by the fused filter since construction
+        self.last_fused = False  # whether the last estimate was the fused one
+
+    @property
+    def fused(self) -> FusedKalman | None:
+        """The accelerometer-fused filter, if fusion is enabled."""
+        return self._fused
 
     def _force_kalman(self) -> SteadyStateKalman:
         c = self.corner
@@ -109,7 +125,11 @@ class NormalReactionObserver:
         """The kalman filter's steady-state 1-sigma of F = R_z - R_z,s [N]; None for the other estimators.
 
         This is what the model itself believes; the true error adds whatever the model leaves out.
+        With fusion, and the last estimate a fused one, it is the fused filter's
+        (:attr:`rz_model.fusion.FusedKalman.force_sigma`).
         """
+        if self._fused is not None and self.last_fused:
+            return self._fused.force_sigma
         if self._kalman is None:
             return None
         return float(np.sqrt(self._kalman.covariance[2, 2]))
@@ -125,28 +145,46 @@ class NormalReactionObserver:
             self._kalman.reset()
         if self._differentiator is not None:
             self._differentiator.reset()
+        if self._fused is not None:
+            self._fused.reset()
         self._count = 0
 
-    def step(self, travel: float, damper_force: float = 0.0) -> tuple[float, bool]:
+    def step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> tuple[float, bool]:
         """One sample in plain floats, for a live node; equal to :meth:`update` up to rounding.
+
+        ``accel`` is the accelerometer's f_z [m/s^2] of this sample (NaN: none), used only with fusion.
 
         Returns:
             (R_z [N], trusted).
         """
+        if self._fused is not None:
+            r_z, trusted = self._travel_step(travel, damper_force)
+            fused = self._fused.step(travel, 0.0 if self._passive else damper_force, accel)
+            self.last_fused = fused is not None
+            if fused is None:
+                return r_z, trusted
+            self.fused_samples += 1
+            return self.static_reaction + fused, True
+        return self._travel_step(travel, damper_force)
+
+    def _travel_step(self, travel: float, damper_force: float) -> tuple[float, bool]:
         if self._kalman is None:
-            r_z, trusted = self.update(np.array([travel]), np.array([damper_force]))
+            r_z, trusted = self._travel_update(np.array([travel]), np.array([0.0 if self._passive else damper_force]))
             return float(r_z[0]), bool(trusted[0])
         force = 0.0 if self._passive else damper_force
         state = self._kalman.step(travel, force)
         self._count += 1
         return self.static_reaction + state[2], self._count > self.settle_samples
 
-    def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
+               accel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Estimate R_z at each of a block of consecutive samples.
 
         Args:
             travel: L [m].
             damper_force: F_sd [N] applied from each sample on (ignored in passive mode).
+            accel: The accelerometer's f_z [m/s^2] at each sample, NaN where there is none
+                (used only with fusion; None: none at all).
 
         Returns:
             (R_z [N], trusted) where ``trusted`` is False while the estimator is
@@ -154,6 +192,17 @@ class NormalReactionObserver:
         """
         travel = np.asarray(travel, dtype=float)
         force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
+        if self._fused is not None:
+            r_z, trusted = self._travel_update(travel, force)
+            a = np.full(travel.size, math.nan) if accel is None else np.asarray(accel, dtype=float)
+            fused, ok = self._fused.update(travel, force, a)
+            if travel.size:
+                self.last_fused = bool(ok[-1])
+            self.fused_samples += int(ok.sum())
+            return np.where(ok, self.static_reaction + fused, r_z), trusted | ok
+        return self._travel_update(travel, force)
+
+    def _travel_update(self, travel: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         index = self._count + np.arange(travel.size)
         self._count += travel.size
         trusted = index >= self.settle_samples

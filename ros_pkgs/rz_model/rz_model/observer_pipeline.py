@@ -20,6 +20,12 @@ monotonic clock [s]; nothing here reads a clock.
 lengths (a bag's travel topic) and gives, sample for sample, what feeding them one at a time
 gives: samples on the configured grid after an accepted one are accepted whole and
 estimated by the vectorised filter; every other sample takes the per-sample path.
+
+With ``fusion`` enabled, each travel sample is paired by stamp with the unsprung
+accelerometer's (:class:`~rz_model.fusion.ImuPairing`: :meth:`ObserverPipeline.travel_paired`
+and :meth:`ObserverPipeline.imu`), or given the accelerometer series aligned with the travel
+(:meth:`ObserverPipeline.run`'s ``accel``); a sample without one is estimated from the travel
+alone, and :meth:`ObserverPipeline.accelerometer_status` says which is in use.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ import numpy as np
 
 from rz_model.alarms import Level
 from rz_model.config import build_group
+from rz_model.fusion import FusionParams, ImuPairing
 from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionMode
@@ -76,11 +83,18 @@ class ObserverPipeline:
         rate_hz: Sample rate the estimate is built for [Hz].
         limits: What is accepted as a sample and as an estimate.
         joint: The JointState entry that carries this corner's travel.
+        fusion: Accelerometer fusion; None or not enabled: the travel alone.
     """
 
     def __init__(self, corner: CornerParams, mode: SuspensionMode | str, estimator: EstimatorParams,
-                 rate_hz: float, limits: InputLimits, joint: str) -> None:
-        self.observer = NormalReactionObserver(corner, SuspensionMode.parse(mode), estimator, rate_hz)
+                 rate_hz: float, limits: InputLimits, joint: str, fusion: FusionParams | None = None) -> None:
+        self.observer = NormalReactionObserver(corner, SuspensionMode.parse(mode), estimator, rate_hz, fusion)
+        self.fusion = fusion if fusion is not None and fusion.enabled else None
+        self.pairing: ImuPairing[tuple[int, float, float]] | None = (
+            ImuPairing(rate_hz, round(self.fusion.hold * rate_hz)) if self.fusion is not None else None)
+        self.imu_received = 0
+        self.imu_refused = 0
+        self._imu_at = -math.inf
         self.guard = TravelInputGuard(limits, self.observer.rate_hz)
         self.health = InputHealth(limits)
         self.joint = joint
@@ -94,11 +108,13 @@ class ObserverPipeline:
     def from_parameters(cls, values: Mapping[str, Any], joint: str) -> ObserverPipeline:
         """Build from the node's dotted parameters.
 
-        These are ``corner.*``, ``suspension.mode``, ``estimator.*``, ``input.*`` and ``rate_hz``.
+        These are ``corner.*``, ``suspension.mode``, ``estimator.*``, ``input.*`` and ``rate_hz``,
+        and ``fusion.*`` if given.
         """
+        fusion = build_group(FusionParams, "fusion", values) if "fusion.enabled" in values else None
         return cls(build_group(CornerParams, "corner", values), SuspensionMode.parse(values["suspension.mode"]),
                    build_group(EstimatorParams, "estimator", values), float(values["rate_hz"]),
-                   build_group(InputLimits, "input", values), joint)
+                   build_group(InputLimits, "input", values), joint, fusion)
 
     def continue_from(self, previous: ObserverPipeline) -> None:
         """Take over after a reconfiguration: the input's record, and the stamp checks if the rate is unchanged.
@@ -129,7 +145,67 @@ class ObserverPipeline:
         """A message that could not be decoded as a JointState."""
         self._refuse(Verdict(False, False, Fault.MALFORMED, reason), now)
 
-    def _estimate(self, stamp_ns: int, travel: float, force: float, now: float) -> float | None:
+    # Fusion, live: travel and accelerometer samples paired by stamp.
+
+    def travel_paired(self, sec: int, nanosec: int, names: Sequence[str], position: Sequence[float],
+                      effort: Sequence[float], now: float) -> list[tuple[int, float]]:
+        """:meth:`sample` with fusion: the (stamp [ns], R_z [N]) pairs to publish now, in stamp order.
+
+        A sample may wait (up to ``fusion.hold``) for its accelerometer sample, so it may come
+        out with a later call of this or of :meth:`imu`.
+        """
+        if self.pairing is None:
+            r_z = self.sample(sec, nanosec, names, position, effort, now)
+            return [] if r_z is None else [(sec * _NS + nanosec, r_z)]
+        if nanosec >= _NS:
+            self._refuse(_nanosec_verdict(nanosec), now)
+            return []
+        index = joint_index(names, len(position), len(effort), self.joint, self.needs_force)
+        if isinstance(index, Verdict):
+            self._refuse(index, now)
+            return []
+        i, j = index
+        stamp = sec * _NS + nanosec
+        return self._paired(self.pairing.travel(stamp, (stamp, position[i], 0.0 if j is None else effort[j])), now)
+
+    def imu(self, sec: int, nanosec: int, accel_z: float, now: float) -> list[tuple[int, float]]:
+        """One accelerometer sample (f_z [m/s^2] along REP 103 z); returns the (stamp, R_z) pairs released."""
+        if self.pairing is None:
+            return []
+        if nanosec >= _NS or not math.isfinite(accel_z):
+            self.imu_refused += 1
+            return []
+        self.imu_received += 1
+        self._imu_at = now
+        return self._paired(self.pairing.imu(sec * _NS + nanosec, accel_z), now)
+
+    def imu_malformed(self) -> None:
+        """An accelerometer message that could not be decoded."""
+        self.imu_refused += 1
+
+    def _paired(self, released: list[tuple[tuple[int, float, float], float]], now: float) -> list[tuple[int, float]]:
+        out = []
+        for (stamp, travel, force), accel in released:
+            r_z = self._estimate(stamp, travel, force, now, accel)
+            if r_z is not None:
+                out.append((stamp, r_z))
+        return out
+
+    def accelerometer_status(self, now: float) -> tuple[Level, str, dict[str, int]]:
+        """(level, message, values) of the "accelerometer input" status: OK while fusing, WARN on travel alone."""
+        values = {"accelerometer samples": self.imu_received, "refused": self.imu_refused,
+                  "fused estimates": self.observer.fused_samples,
+                  "unpaired travel samples": 0 if self.pairing is None else self.pairing.unpaired}
+        silent = now - self._imu_at
+        if self.observer.last_fused:
+            return Level.OK, "fusing the accelerometer", values
+        if silent > 0.5:
+            heard = "never heard" if math.isinf(silent) else f"silent for {silent:.1f} s"
+            return Level.WARN, f"accelerometer {heard}: estimating from the travel alone", values
+        return Level.OK, "accelerometer heard, fused estimate settling: travel alone meanwhile", values
+
+    def _estimate(self, stamp_ns: int, travel: float, force: float, now: float,
+                  accel: float = math.nan) -> float | None:
         verdict = self.guard.check(stamp_ns, travel, force)
         if not verdict.use:
             return self._refuse(verdict, now)
@@ -137,7 +213,7 @@ class ObserverPipeline:
         if verdict.restart:
             self.observer.reset()
             self._refuse(verdict, now)
-        r_z, trusted = self.observer.step(travel, force)
+        r_z, trusted = self.observer.step(travel, force, accel)
         if not trusted:
             return None
         plausible = self.guard.check_estimate(r_z, self.observer.static_reaction)
@@ -186,16 +262,19 @@ class ObserverPipeline:
     # Whole blocks (rz analyze, sweeps, benchmarks).
 
     def run(self, stamps_ns: np.ndarray, travel: np.ndarray, force: np.ndarray | None = None,
-            now: float = 0.0) -> Estimates:
-        """:meth:`run_block` for one joint's series: the JointStates carry only ``joint`` (and F_sd if given)."""
+            now: float = 0.0, accel: np.ndarray | None = None) -> Estimates:
+        """:meth:`run_block` for one joint's series: the JointStates carry only ``joint`` (and F_sd if given).
+
+        ``accel``: the accelerometer's f_z at each travel sample (NaN where none), for fusion.
+        """
         stamps = np.asarray(stamps_ns, dtype=np.int64)
         sec, nanosec = np.divmod(stamps, _NS)
         position = np.asarray(travel, dtype=float)[:, None]
         effort = np.zeros((stamps.size, 0)) if force is None else np.asarray(force, dtype=float)[:, None]
-        return self.run_block(sec, nanosec, (self.joint,), position, effort, now)
+        return self.run_block(sec, nanosec, (self.joint,), position, effort, now, accel)
 
     def run_block(self, sec: np.ndarray, nanosec: np.ndarray, names: Sequence[str], position: np.ndarray,
-                  effort: np.ndarray, now: float = 0.0) -> Estimates:
+                  effort: np.ndarray, now: float = 0.0, accel: np.ndarray | None = None) -> Estimates:
         """Consecutive samples that share ``names`` and array lengths, as :meth:`sample` takes them one by one.
 
         Args:
@@ -204,6 +283,8 @@ class ObserverPipeline:
             position: Positions, shape ``(N, P)``.
             effort: Efforts, shape ``(N, E)``.
             now: The clock value recorded for the whole block.
+            accel: With fusion, the accelerometer's f_z paired with each sample, shape ``(N,)``
+                (NaN where there is none); None: none.
 
         Returns:
             Per sample, whether an R_z was published and its value: the same as :meth:`sample`
@@ -222,6 +303,11 @@ class ObserverPipeline:
         i, j = index
         travel = np.asarray(position[:, i], dtype=float)
         force = np.zeros(count) if j is None else np.asarray(effort[:, j], dtype=float)
+        acc = np.full(count, math.nan) if accel is None or self.fusion is None else np.asarray(accel, dtype=float)
+        if accel is not None and self.fusion is not None:
+            self.imu_received += int(np.isfinite(acc).sum())
+            if np.isfinite(acc).any():
+                self._imu_at = now
         stamps = sec * _NS + nanosec
         off_range = nanosec >= _NS
         clean = self.guard.clean(stamps, travel, force) & ~off_range
@@ -232,26 +318,26 @@ class ObserverPipeline:
             if off_range[k]:
                 self._refuse(_nanosec_verdict(int(nanosec[k])), now)
             else:
-                out = self._estimate(stamp_list[k], float(travel[k]), float(force[k]), now)
+                out = self._estimate(stamp_list[k], float(travel[k]), float(force[k]), now, float(acc[k]))
                 if out is not None:
                     published[k], r_z[k] = True, out
             k += 1
             if k < count and clean[k] and self.guard.last_ns == stamp_list[k - 1]:
                 after = int(np.searchsorted(slow, k))
                 stop = int(slow[after]) if after < slow.size else count
-                self._clean_run(travel, force, k, stop, published, r_z, now)
+                self._clean_run(travel, force, k, stop, published, r_z, now, acc)
                 self.guard.accept_clean(stamp_list[stop - 1])
                 k = stop
         return Estimates(published, r_z)
 
     def _clean_run(self, travel: np.ndarray, force: np.ndarray, start: int, stop: int,
-                   published: np.ndarray, r_z: np.ndarray, now: float) -> None:
+                   published: np.ndarray, r_z: np.ndarray, now: float, accel: np.ndarray) -> None:
         """Samples [start, stop) that the guard accepts without a fault: vectorised estimate and plausibility."""
         self.health.accept(now, stop - start)
         static = self.observer.static_reaction
         bound = self.guard.limits.reaction_limit * static
         while start < stop:
-            values, trusted = self.observer.update(travel[start:stop], force[start:stop])
+            values, trusted = self.observer.update(travel[start:stop], force[start:stop], accel[start:stop])
             with np.errstate(invalid="ignore"):
                 implausible = trusted & ~(np.abs(values - static) <= bound)
             end = stop
