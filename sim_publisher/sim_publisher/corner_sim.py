@@ -13,9 +13,10 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
-from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+from rz_cdr.codec import encode_imu_accel_z, encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+from rz_model.accelerometer import Accelerometer, AccelerometerParams
 from rz_model.config import scenario_from_parameters
 from rz_model.conventions import height_from_paper
 from rz_model.dynamics import Trajectory
@@ -96,6 +97,7 @@ class CornerSim(Node):
         self._state_pub = self.create_publisher(JointState, topics.TRUE_STATE, WINDOW_QOS)
         self._friction_pub = self.create_publisher(Vector3Stamped, topics.FRICTION, WINDOW_QOS)
         self._clock_pub = self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS) if self._publish_clock else None
+        self._init_accelerometer()
         self._joint = f"{self.corner}_suspension".encode()
         self._frame = f"{self.corner}_contact".encode()
         self._state_names = [f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"]
@@ -111,12 +113,28 @@ class CornerSim(Node):
         _START.nodes.append(self)
         self.create_timer(self._period, self._tick)
 
+    def _init_accelerometer(self) -> None:
+        """The optional unsprung-mass accelerometer: sensor_msgs/Imu on unsprung/imu at the sample rate.
+
+        Frame ``<corner>_unsprung`` (the wheel carrier, REP 103 axes, z up); only
+        linear_acceleration.z is measured (specific force, +g at rest), the rest is marked unknown.
+        """
+        declare_dataclass(self, AccelerometerParams(), "accelerometer", read_only=True)
+        fields = ("enabled", "noise_density", "bias", "seed")
+        values = {k: self.get_parameter(f"accelerometer.{k}").value for k in fields}
+        params = AccelerometerParams(**values)
+        self._accelerometer = (Accelerometer(params, self.scenario.rate_hz, self.scenario.corner.gravity)
+                               if params.enabled else None)
+        self._imu_pub = self.create_publisher(Imu, topics.UNSPRUNG_IMU, SAMPLE_QOS) if params.enabled else None
+        self._imu_frame = f"{self.corner}_unsprung".encode()
+
     def _stream(self, wheelbase: float) -> CornerStream:
         scenario, offset = corner_scenario(self.scenario, self.corner, wheelbase)
         return CornerStream(scenario, terrain_for(scenario), offset=offset)
 
     def _ready(self) -> bool:
-        own = {p.topic_name: p for p in (self._travel_pub, self._truth_pub, self._state_pub, self._friction_pub)}
+        own = {p.topic_name: p for p in (self._travel_pub, self._truth_pub, self._state_pub, self._friction_pub,
+                                         self._imu_pub) if p is not None}
         for entry in self._wait_for:
             topic, _, count = entry.rpartition(":")
             name = self.resolve_topic_name(topic)
@@ -183,6 +201,7 @@ class CornerSim(Node):
         truth = traj.normal_reaction.tolist()
         effort = traj.damper_force.tolist() if self._with_effort else [None] * len(truth)
         mu = block.peak_friction.tolist()
+        accel = self._accelerometer.measure(traj.a_u).tolist() if self._accelerometer is not None else None
         queue: list[list[tuple[Publisher, object]]] = []
         for i in range(len(truth)):
             k = first + i
@@ -192,6 +211,9 @@ class CornerSim(Node):
             out: list[tuple[Publisher, object]] = [
                 (self._travel_pub, encode_joint_state(sec, nanosec, b"", self._joint, measured[i], effort[i])),
                 (self._truth_pub, encode_wrench_stamped(sec, nanosec, self._frame, truth[i]))]
+            if accel is not None and self._imu_pub is not None and self._accelerometer is not None:
+                out.append((self._imu_pub, encode_imu_accel_z(
+                    sec, nanosec, self._imu_frame, accel[i], self._accelerometer.variance)))
             if k % self._state_every == 0:
                 out.append((self._state_pub, self._state_message(stamp_ns, traj, block.height, i)))
             self._friction_window.append(mu[i])

@@ -8,7 +8,9 @@ size, counted from the first byte after the header), for:
 
 * ``sensor_msgs/msg/JointState`` (encoded with one joint, decoded with any number);
 * ``geometry_msgs/msg/WrenchStamped``;
-* ``geometry_msgs/msg/Vector3Stamped``.
+* ``geometry_msgs/msg/Vector3Stamped``;
+* ``sensor_msgs/msg/Imu`` with only ``linear_acceleration`` known (orientation and angular
+  velocity marked unknown, covariance[0] = -1, as the message documents).
 
 ``tests/rz_cdr/test_codec.py`` proves them equal to rclpy's serializers, both ways.
 """
@@ -21,9 +23,11 @@ from typing import NamedTuple
 __all__ = [
     "CdrError",
     "JointStateLayout",
+    "decode_imu_accel_z",
     "decode_joint_state",
     "decode_vector3_stamped",
     "decode_wrench_z",
+    "encode_imu_accel_z",
     "encode_joint_state",
     "encode_vector3_stamped",
     "encode_wrench_stamped",
@@ -89,6 +93,41 @@ def encode_vector3_stamped(sec: int, nanosec: int, frame_id: bytes, x: float, y:
     out += b"\x00" * _pad(len(out), 8)
     out += struct.pack("<3d", x, y, z)
     return _HEADER + bytes(out)
+
+
+_IMU_BODY = struct.Struct("<4d9d3d9d3d9d")  # orientation, its covariance, angular velocity, ..., acceleration, ...
+_UNKNOWN = (-1.0,) + (0.0,) * 8  # sensor_msgs/Imu: covariance[0] = -1 marks the estimate as unknown
+
+
+def encode_imu_accel_z(sec: int, nanosec: int, frame_id: bytes, accel_z: float, variance: float) -> bytes:
+    """Imu with linear_acceleration = (0, 0, accel_z), its covariance diag(variance), the rest unknown.
+
+    The orientation is the identity quaternion (a valid value) flagged unknown like the angular velocity.
+    """
+    out = bytearray(_header(sec, nanosec, frame_id))
+    out += b"\x00" * _pad(len(out), 8)
+    out += _IMU_BODY.pack(0.0, 0.0, 0.0, 1.0, *_UNKNOWN, 0.0, 0.0, 0.0, *_UNKNOWN, 0.0, 0.0, accel_z,
+                          variance, 0.0, 0.0, 0.0, variance, 0.0, 0.0, 0.0, variance)
+    return _HEADER + bytes(out)
+
+
+def decode_imu_accel_z(data: bytes) -> tuple[int, int, float, float]:
+    """(sec, nanosec, linear_acceleration.z, its variance) of a serialized Imu.
+
+    Raises:
+        CdrError: Not an Imu, or its linear acceleration is marked unknown (covariance[0] = -1).
+    """
+    _check(data, 12)
+    payload = memoryview(data)[4:]
+    sec, nanosec, end = _skip_header(payload)
+    end += _pad(end, 8)
+    if end + _IMU_BODY.size > len(payload):
+        raise CdrError("Imu is shorter than its fields")
+    fields = _IMU_BODY.unpack_from(payload, end)
+    accel_cov = fields[28:37]
+    if accel_cov[0] == -1.0:
+        raise CdrError("Imu linear_acceleration is marked unknown (covariance[0] = -1)")
+    return sec, nanosec, fields[27], accel_cov[8]
 
 
 def _check(data: bytes, minimum: int) -> None:

@@ -188,7 +188,7 @@ class FusedKalman:
             self._advance(travel, force, u)
         x = self._x
         ro = self._lists[3]
-        value = ro[0] * x[0] + ro[1] * x[1] + ro[2] * x[2] + self._m_u * u - (0.0 if self.passive else force)
+        value: float = ro[0] * x[0] + ro[1] * x[1] + ro[2] * x[2] + self._m_u * u - (0.0 if self.passive else force)
         if self.count <= self._settle or not math.isfinite(value):
             return None
         if self.count > self.settle_samples:

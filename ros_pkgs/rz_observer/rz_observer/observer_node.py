@@ -7,6 +7,11 @@ the estimate), estimates, and returns only settled, plausible estimates. What wa
 
 A managed node (:mod:`rz_ros.lifecycle`): configure builds the pipeline and the publisher,
 activate subscribes; with ``autostart`` (the default) it starts active.
+
+With ``fusion.enabled`` (read-only, off by default) it also subscribes to the unsprung
+accelerometer (``unsprung/imu``, sensor_msgs/Imu), pairs it with the travel by stamp and
+publishes the fused estimate; while the accelerometer is missing it estimates from the
+travel alone and says so on ``/diagnostics`` as "observer: accelerometer input".
 """
 
 from __future__ import annotations
@@ -16,9 +21,11 @@ from collections.abc import Mapping
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
-from rz_cdr.codec import CdrError, decode_joint_state, encode_wrench_stamped
+from rz_cdr.codec import CdrError, decode_imu_accel_z, decode_joint_state, encode_wrench_stamped
+from rz_model.alarms import Level
+from rz_model.fusion import FusionParams
 from rz_model.input_guard import InputLimits
 from rz_model.observer import EstimatorParams
 from rz_model.observer_pipeline import ObserverPipeline
@@ -38,11 +45,13 @@ class Observer(ManagedNode[ObserverPipeline]):
         declare_scenario(self, groups=("corner", "suspension"))
         declare_dataclass(self, EstimatorParams(), "estimator")
         declare_dataclass(self, InputLimits(), "input")
+        declare_dataclass(self, FusionParams(), "fusion", read_only=True)  # its subscription is made once
         declare_settings(self, (
             ("joint_name", f"{self.corner}_suspension", "JointState entry carrying the travel", None),
             ("frame_id", f"{self.corner}_contact", "frame of the published wrench (z up at the contact patch)", None),
         ), read_only=True)
         self._frame = str(self.get_parameter("frame_id").value).encode()
+        self._accel_level: Level | None = None
         self.watch()
 
     def build(self, values: Mapping[str, Any]) -> ObserverPipeline:
@@ -53,7 +62,12 @@ class Observer(ManagedNode[ObserverPipeline]):
 
     def on_activated(self) -> None:
         # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
-        self.while_active(self.create_subscription(JointState, topics.TRAVEL, self._on_travel, SAMPLE_QOS, raw=True))
+        if self.pipeline.fusion is not None:  # first, so that a wake-up takes the accelerometer before the travel
+            self.while_active(self.create_subscription(Imu, topics.UNSPRUNG_IMU, self._on_imu, SAMPLE_QOS, raw=True))
+            travel = self._on_travel_fused
+        else:
+            travel = self._on_travel
+        self.while_active(self.create_subscription(JointState, topics.TRAVEL, travel, SAMPLE_QOS, raw=True))
         self.while_active(self.create_timer(0.25, self._poll))  # staleness and the end of a fault's hold
 
     def _on_travel(self, data: bytes) -> None:
@@ -70,12 +84,47 @@ class Observer(ManagedNode[ObserverPipeline]):
         if pipeline.status_due(now):
             self.diagnostics.publish()
 
+    def _on_travel_fused(self, data: bytes) -> None:
+        now = time.monotonic()
+        pipeline = self.pipeline
+        try:
+            sec, nanosec, names, position, _, effort = decode_joint_state(data)
+        except CdrError as err:
+            pipeline.malformed(str(err), now)
+        else:
+            self._publish_all(pipeline.travel_paired(sec, nanosec, names, position, effort, now))
+        if pipeline.status_due(now):
+            self.diagnostics.publish()
+
+    def _on_imu(self, data: bytes) -> None:
+        try:
+            sec, nanosec, accel_z, _ = decode_imu_accel_z(data)
+        except CdrError:
+            self.pipeline.imu_malformed()
+            return
+        self._publish_all(self.pipeline.imu(sec, nanosec, accel_z, time.monotonic()))
+
+    def _publish_all(self, estimates: list[tuple[int, float]]) -> None:
+        for stamp, r_z in estimates:
+            sec, nanosec = divmod(stamp, 1_000_000_000)
+            self._publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, r_z))
+
     def _poll(self) -> None:
-        if self.pipeline.status_due(time.monotonic(), poll=True):
+        now = time.monotonic()
+        due = self.pipeline.status_due(now, poll=True)
+        if self.pipeline.fusion is not None:
+            level = self.pipeline.accelerometer_status(now)[0]
+            due = due or level is not self._accel_level
+            self._accel_level = level
+        if due:
             self.diagnostics.publish()
 
     def report(self) -> dict[str, StatusReport]:
-        return {"travel input": self.pipeline.status(time.monotonic())}
+        now = time.monotonic()
+        out: dict[str, StatusReport] = {"travel input": self.pipeline.status(now)}
+        if self.pipeline.fusion is not None:
+            out["accelerometer input"] = self.pipeline.accelerometer_status(now)
+        return out
 
 
 def main(args: list[str] | None = None) -> int:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 __all__ = [
     "CLOCK", "DIAGNOSTICS", "FRICTION", "LIMITS", "MARGINS", "NORMAL_REACTION", "TRAVEL", "TRUE_NORMAL_REACTION",
-    "TRUE_STATE", "corner_from_namespace",
+    "TRUE_STATE", "UNSPRUNG_IMU", "corner_from_namespace",
 ]
 
 TRAVEL = "suspension/travel"
 TRUE_NORMAL_REACTION = "ground_truth/normal_reaction"
 TRUE_STATE = "ground_truth/state"
+UNSPRUNG_IMU = "unsprung/imu"
 FRICTION = "peak_friction"
 NORMAL_REACTION = "normal_reaction"
 MARGINS = "margins"
