@@ -5,7 +5,7 @@ and the table shows every figure as a raw value and as a ratio (to its reference
 its target), with PASS or MISS where the issue sets a target. The whole result is
 written as JSON to ``bench/results/<UTC time>.json`` and ``bench/results/latest.json``.
 
-Usage: ``python bench/run.py [--quick] [--sections accuracy,alarms,simulation,analysis,latency]
+Usage: ``python bench/run.py [--quick] [--sections accuracy,alarms,fusion,simulation,analysis,latency]
 [--results-dir DIR]``. ``--quick`` runs a tiny version of each section (well under a
 minute) and is what the smoke test runs.
 
@@ -34,10 +34,11 @@ if str(HERE) not in sys.path:  # the sibling bench modules, also when imported f
 
 import bench_alarms  # noqa: E402
 import bench_analyze  # noqa: E402
+import bench_fusion  # noqa: E402
 import bench_model  # noqa: E402
 import bench_observer  # noqa: E402
 
-SECTIONS = ("accuracy", "alarms", "simulation", "analysis", "latency")
+SECTIONS = ("accuracy", "alarms", "fusion", "simulation", "analysis", "latency")
 ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; the README's hour is `bench_analyze.py 3600`
 
 
@@ -98,6 +99,24 @@ def _alarm_lines(ala: dict[str, Any]) -> list[Line]:
         lines.append(Line("alarms", f"{t['metric']}, {where} ({t['passing_rows']}/{t['rows']} pass)", value,
                           units[t["metric"]], f"target {t['op']} {t['target']:g}",
                           value / t["target"] if value is not None else None, t["verdict"]))
+    return lines
+
+
+def _fusion_lines(fus: dict[str, Any]) -> list[Line]:
+    """Per class and mode: fused RMS beside the not-fused one (ratio), the class-D target, the CPU."""
+    target = {t["mode"]: t for t in fus["targets"]}
+    lines = []
+    for r in fus["rows"]:
+        name = f"{r['mode']} {r['terrain_class']} fused RMS"
+        if r["terrain_class"] == bench_fusion.TARGET[0]:
+            t = target[r["mode"]]
+            lines.append(Line("fusion", name, r["fused_rms_pct"], "% R_z,s", f"target <= {t['target']:g}",
+                              r["fused_rms_pct"] / t["target"], t["verdict"]))
+        lines.append(Line("fusion", name if r["terrain_class"] != bench_fusion.TARGET[0] else f"{name} vs not fused",
+                          r["fused_rms_pct"], "% R_z,s", f"x not fused ({r['not_fused_rms_pct']:.2f})", r["ratio"], ""))
+    cpu = fus["cpu"]
+    lines.append(Line("fusion", "CPU per sample, fused (live path)", cpu["fused_us"], "us",
+                      f"x not fused ({cpu['not_fused_us']:.1f})", cpu["ratio"], ""))
     return lines
 
 
@@ -232,6 +251,10 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
             bench_alarms.print_table(out)
             if bench_alarms.plot_pr(out, HERE / "results" / "alarm_pr.png"):
                 print(f"wrote {HERE / 'results' / 'alarm_pr.png'}")
+        elif section == "fusion":
+            out = bench_fusion.run(quick=quick)
+            lines += _fusion_lines(out)
+            bench_fusion.print_table(out)
         elif section == "simulation":
             out = bench_model.run(quick=quick)
             lines += _simulation_lines(out)

@@ -47,7 +47,7 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
-    assert set(result["sections"]) == {"accuracy", "alarms", "simulation", "analysis", "latency"}
+    assert set(result["sections"]) == {"accuracy", "alarms", "fusion", "simulation", "analysis", "latency"}
     assert result["machine"]["python"] and result["command"]
 
 
@@ -105,3 +105,14 @@ def test_every_number_is_finite(result: dict[str, Any]) -> None:
     numbers = _numbers(result)
     assert numbers and all(math.isfinite(x) for x in numbers)
     assert all(line["verdict"] in ("", "PASS", "MISS", "n/a") for line in result["summary"])
+
+
+def test_fusion_has_fused_and_not_fused_side_by_side(result: dict[str, Any]) -> None:
+    fus = result["sections"]["fusion"]
+    assert {(r["terrain_class"], r["mode"]) for r in fus["rows"]} >= {("D", "passive"), ("D", "active")}
+    for r in fus["rows"]:
+        assert r["fused_rms_n"] > 0.0 and r["not_fused_rms_n"] > 0.0
+        assert r["ratio"] == pytest.approx(r["fused_rms_n"] / r["not_fused_rms_n"])
+    assert {t["mode"] for t in fus["targets"]} == {"passive", "active"}
+    assert fus["cpu"]["fused_us"] > 0.0 and fus["cpu"]["not_fused_us"] > 0.0
+    assert any(line["section"] == "fusion" and line["verdict"] in ("PASS", "MISS") for line in result["summary"])

@@ -1,0 +1,177 @@
+"""Accelerometer fusion (issue 13, part 5): R_z error fused and not fused, side by side, and the CPU it costs.
+
+For each terrain class C-F, damping mode and evaluation seed, one drive (40 km/h, the
+default corner, 1 kHz) is observed twice over the *same* travel samples (sigma_L 0.05 mm,
+noise seed 1000 + s): by the default observer on the travel alone, and by the same
+pipeline with ``fusion.enabled`` given the unsprung accelerometer
+(:class:`~rz_model.accelerometer.Accelerometer`: 100 ug/sqrt(Hz), a constant bias of
+0.2 m/s^2, about 20 mg as from an uncalibrated MEMS part, noise seed 2000 + s). Both run
+through :class:`~rz_model.observer_pipeline.ObserverPipeline`, as the live node does.
+
+R_z error: RMS over the samples published after a warm-up of :data:`WARM_UP_S` (the fused
+filter learns the bias in its first 1.5 s; both are scored over the same samples), in N
+and in % of R_z,s. Seeds: :data:`bench_observer.EVALUATION_SEEDS`; the fusion's tuning
+comes from the sensor's data-sheet noise and was checked on seed 101's class D only.
+
+CPU: the live per-sample path (one JointState's decoded values, and for fusion one
+accelerometer value, through the pipeline's pairing) in microseconds per sample, fused
+and not fused, on one core of this machine.
+
+Usage: ``python bench/bench_fusion.py [--quick] [--duration S]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from typing import Any
+
+import numpy as np
+from bench_observer import EVALUATION_SEEDS
+
+from rz_model.accelerometer import Accelerometer, AccelerometerParams
+from rz_model.coupling import static_normal_reaction
+from rz_model.drive import drive
+from rz_model.fusion import FusionParams
+from rz_model.input_guard import InputLimits
+from rz_model.observer import EstimatorParams
+from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
+from rz_model.params import CornerParams, SuspensionParams
+from rz_model.scenario import Scenario, terrain_for
+from rz_model.sensor import SensorParams, TravelSensor
+from rz_model.terrain import TerrainParams
+
+__all__ = ["BIAS", "TARGET", "WARM_UP_S", "run"]
+
+WARM_UP_S = 2.0
+BIAS = 0.2  # m/s^2
+NOISE_M = 5e-5
+TARGET = ("D", 0.3)  # class D, at most 0.3 % of R_z,s RMS fused
+_JOINT = "fl_suspension"
+
+
+def _pipeline(corner: CornerParams, mode: str, fused: bool) -> ObserverPipeline:
+    return ObserverPipeline(corner, mode, EstimatorParams(noise_std=NOISE_M), 1000.0, InputLimits(), _JOINT,
+                            FusionParams(enabled=True) if fused else None)
+
+
+def _rms(estimate: np.ndarray, truth: np.ndarray) -> float:
+    return float(np.sqrt(np.mean((estimate - truth) ** 2)))
+
+
+def cpu_per_sample(samples: int = 20_000) -> dict[str, float]:
+    """Live per-sample cost [us]: ``sample`` not fused; ``imu`` then ``travel_paired`` fused (best of 3)."""
+    corner = CornerParams()
+    sc = Scenario(terrain=TerrainParams(length=samples / 1000.0 * 40 / 3.6 + 100.0, terrain_class="D", seed=101))
+    tr = drive(sc, samples / 1000.0).trajectory
+    travel = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1101)).measure(tr.travel).tolist()
+    accel = Accelerometer(AccelerometerParams(bias=BIAS, seed=2101), 1000.0, corner.gravity).measure(tr.a_u).tolist()
+    stamps = [divmod(int(s), 1_000_000_000) for s in grid_stamps(samples, 1000.0)]
+    names = [_JOINT]
+    best = {"not_fused_us": float("inf"), "fused_us": float("inf")}
+    for _ in range(3):  # interleaved repeats, the fastest of each: the machine is shared
+        plain = _pipeline(corner, "passive", False)
+        start = time.perf_counter()
+        for (sec, ns), z in zip(stamps, travel, strict=True):
+            plain.sample(sec, ns, names, [z], [], 0.0)
+        best["not_fused_us"] = min(best["not_fused_us"], 1e6 * (time.perf_counter() - start) / samples)
+        fused = _pipeline(corner, "passive", True)
+        start = time.perf_counter()
+        for (sec, ns), z, a in zip(stamps, travel, accel, strict=True):
+            fused.imu(sec, ns, a, 0.0)
+            fused.travel_paired(sec, ns, names, [z], [], 0.0)
+        best["fused_us"] = min(best["fused_us"], 1e6 * (time.perf_counter() - start) / samples)
+    out = dict(best)
+    out["ratio"] = out["fused_us"] / out["not_fused_us"]
+    return out
+
+
+def run(quick: bool = False, duration_s: float | None = None, log: bool = True) -> dict[str, Any]:
+    """Fused and not fused per (class, mode), mean over seeds; the class-D target; the CPU per sample."""
+    started = time.perf_counter()
+    classes = ("D", "F") if quick else ("C", "D", "E", "F")
+    seeds = EVALUATION_SEEDS[:1] if quick else EVALUATION_SEEDS
+    duration = duration_s or (8.0 if quick else 60.0)
+    corner = CornerParams()
+    r_zs = static_normal_reaction(corner)
+    base = Scenario(terrain=TerrainParams(length=duration * 40 / 3.6 + 100.0))
+    per_run = []
+    for cls in classes:
+        for seed in seeds:
+            terrain = dataclasses.replace(base.terrain, terrain_class=cls, seed=seed)
+            profile = terrain_for(dataclasses.replace(base, terrain=terrain))
+            for mode in ("passive", "active"):
+                sc = dataclasses.replace(base, terrain=terrain, suspension=SuspensionParams(mode=mode))
+                tr = drive(sc, duration, profile=profile).trajectory
+                truth = tr.normal_reaction
+                stamps = grid_stamps(truth.size, 1000.0)
+                travel = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed)).measure(tr.travel)
+                accel = Accelerometer(AccelerometerParams(bias=BIAS, seed=2000 + seed), 1000.0,
+                                      corner.gravity).measure(tr.a_u)
+                force = None if mode == "passive" else tr.damper_force
+                plain = _pipeline(corner, mode, False).run(stamps, travel, force)
+                fused_pipe = _pipeline(corner, mode, True)
+                fused = fused_pipe.run(stamps, travel, force, accel=accel)
+                keep = plain.published & fused.published
+                keep[:round(WARM_UP_S * 1000)] = False
+                row = {"terrain_class": cls, "mode": mode, "seed": seed,
+                       "not_fused_rms_n": _rms(plain.r_z[keep], truth[keep]),
+                       "fused_rms_n": _rms(fused.r_z[keep], truth[keep]),
+                       "fused_share": fused_pipe.observer.fused_samples / max(1, int(fused.published.sum())),
+                       "bias_estimate": fused_pipe.observer.fused.bias if fused_pipe.observer.fused else None}
+                per_run.append(row)
+            if log:
+                print(f"  fusion: class {cls} seed {seed} done, {time.perf_counter() - started:.0f} s", flush=True)
+    rows = []
+    for cls in classes:
+        for mode in ("passive", "active"):
+            members = [r for r in per_run if r["terrain_class"] == cls and r["mode"] == mode]
+            fused_n = float(np.mean([m["fused_rms_n"] for m in members]))
+            plain_n = float(np.mean([m["not_fused_rms_n"] for m in members]))
+            rows.append({"terrain_class": cls, "mode": mode, "seeds": [m["seed"] for m in members],
+                         "fused_rms_n": fused_n, "fused_rms_pct": 100.0 * fused_n / r_zs,
+                         "fused_rms_pct_max": 100.0 * max(m["fused_rms_n"] for m in members) / r_zs,
+                         "not_fused_rms_n": plain_n, "not_fused_rms_pct": 100.0 * plain_n / r_zs,
+                         "ratio": fused_n / plain_n})
+    targets = [{"mode": r["mode"], "value": r["fused_rms_pct"], "target": TARGET[1],
+                "verdict": "PASS" if r["fused_rms_pct"] <= TARGET[1] else "MISS"}
+               for r in rows if r["terrain_class"] == TARGET[0]]
+    cpu = cpu_per_sample(5_000 if quick else 20_000)
+    return {"config": {"classes": list(classes), "seeds": list(seeds), "duration_s": duration, "noise_m": NOISE_M,
+                       "rate_hz": 1000.0, "accel_bias_m_s2": BIAS, "accel": dataclasses.asdict(AccelerometerParams()),
+                       "fusion": dataclasses.asdict(FusionParams(enabled=True)), "warm_up_s": WARM_UP_S,
+                       "static_reaction_n": r_zs},
+            "rows": rows, "per_run": per_run, "targets": targets, "cpu": cpu,
+            "wall_s": time.perf_counter() - started}
+
+
+def print_table(result: dict[str, Any]) -> None:
+    """One line per (class, mode): not fused, fused, their ratio; then the CPU per sample."""
+    print(f"{'cls':<5}{'mode':<9}{'not fused %':>12}{'fused %':>9}{'fused N':>9}{'fused/not':>10}")
+    for r in result["rows"]:
+        print(f"{r['terrain_class']:<5}{r['mode']:<9}{r['not_fused_rms_pct']:>12.3f}{r['fused_rms_pct']:>9.3f}"
+              f"{r['fused_rms_n']:>9.1f}{r['ratio']:>10.3f}")
+    cpu = result["cpu"]
+    print(f"CPU per sample: not fused {cpu['not_fused_us']:.1f} us, fused {cpu['fused_us']:.1f} us "
+          f"({cpu['ratio']:.2f}x)")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--duration", type=float, default=None, help="simulated seconds per run")
+    parser.add_argument("--json", default=None, help="write the result here")
+    args = parser.parse_args()
+    result = run(quick=args.quick, duration_s=args.duration)
+    print_table(result)
+    for t in result["targets"]:
+        print(t)
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as f:
+            json.dump(result, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
