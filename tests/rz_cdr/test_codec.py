@@ -28,13 +28,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from rclpy.serialization import deserialize_message, serialize_message
 from rosbags.typesys import Stores, get_typestore
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
 from rz_cdr.codec import (
     CdrError,
+    decode_imu_accel_z,
     decode_joint_state,
     decode_vector3_stamped,
     decode_wrench_z,
+    encode_imu_accel_z,
     encode_joint_state,
     encode_vector3_stamped,
     encode_wrench_stamped,
@@ -72,6 +74,10 @@ def canon(msg: Any) -> tuple[Any, ...]:
     if isinstance(msg, WrenchStamped):
         f, t = msg.wrench.force, msg.wrench.torque
         return (*head, bits([f.x, f.y, f.z, t.x, t.y, t.z]))
+    if isinstance(msg, Imu):
+        o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+        return (*head, bits([o.x, o.y, o.z, o.w, *msg.orientation_covariance, w.x, w.y, w.z,
+                             *msg.angular_velocity_covariance, a.x, a.y, a.z, *msg.linear_acceleration_covariance]))
     v = msg.vector
     return (*head, bits([v.x, v.y, v.z]))
 
@@ -143,6 +149,15 @@ def rosbags_message(msg: Any, type_name: str) -> Any:
         f, t = msg.wrench.force, msg.wrench.torque
         return types[type_name](header=header, wrench=types["geometry_msgs/msg/Wrench"](
             force=v3(x=f.x, y=f.y, z=f.z), torque=v3(x=t.x, y=t.y, z=t.z)))
+    if isinstance(msg, Imu):
+        o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+        return types[type_name](
+            header=header, orientation=types["geometry_msgs/msg/Quaternion"](x=o.x, y=o.y, z=o.z, w=o.w),
+            orientation_covariance=np.array(msg.orientation_covariance, dtype=float),
+            angular_velocity=v3(x=w.x, y=w.y, z=w.z),
+            angular_velocity_covariance=np.array(msg.angular_velocity_covariance, dtype=float),
+            linear_acceleration=v3(x=a.x, y=a.y, z=a.z),
+            linear_acceleration_covariance=np.array(msg.linear_acceleration_covariance, dtype=float))
     return types[type_name](header=header, vector=v3(x=msg.vector.x, y=msg.vector.y, z=msg.vector.z))
 
 
@@ -280,6 +295,39 @@ def test_vector3_stamped_both_ways(frame_id: str) -> None:
         got = decode_vector3_stamped(data)
         assert got[:2] == (sec, nanosec) and bits(got[2:]) == bits(xyz)
         assert bits([struct.unpack_from("<d", data, stamped_double_offset(data, i))[0] for i in range(3)]) == bits(xyz)
+
+
+# --- Imu -----------------------------------------------------------------------------------------------------
+
+
+def imu(sec: int, nanosec: int, frame_id: str, accel_z: float, variance: float) -> Imu:
+    msg = Imu()
+    msg.header.stamp.sec, msg.header.stamp.nanosec, msg.header.frame_id = sec, nanosec, frame_id
+    msg.orientation.w = 1.0
+    msg.orientation_covariance[0] = -1.0  # unknown, as sensor_msgs/Imu documents
+    msg.angular_velocity_covariance[0] = -1.0
+    msg.linear_acceleration.z = accel_z
+    for i in (0, 4, 8):
+        msg.linear_acceleration_covariance[i] = variance
+    return msg
+
+
+@pytest.mark.parametrize("frame_id", TEXTS)
+def test_imu_both_ways(frame_id: str) -> None:
+    for (sec, nanosec), accel_z in cases(frame_id, STAMPS * 2, DOUBLES):
+        ours = encode_imu_accel_z(sec, nanosec, frame_id.encode(), accel_z, 4.8e-4)
+        msg = imu(sec, nanosec, frame_id, accel_z, 4.8e-4)
+        assert_same_bytes(ours, msg, "sensor_msgs/msg/Imu")
+        got = decode_imu_accel_z(serialize_message(msg))
+        assert got[:2] == (sec, nanosec) and bits(got[2:]) == bits([accel_z, 4.8e-4])
+
+
+def test_imu_with_unknown_acceleration_is_refused() -> None:
+    msg = imu(1, 2, "fl_unsprung", 9.81, 0.0)
+    msg.linear_acceleration_covariance[0] = -1.0
+    with pytest.raises(CdrError, match="marked unknown"):
+        decode_imu_accel_z(serialize_message(msg))
+    assert_prefixes_refused(encode_imu_accel_z(1, 2, b"fl_unsprung", 9.81, 1e-4), decode_imu_accel_z)
 
 
 # --- damaged bytes ----------------------------------------------------------------------------------------
