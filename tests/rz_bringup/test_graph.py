@@ -38,8 +38,10 @@ def documented_topics() -> dict[str, tuple[str, str]]:
 
 
 DOCUMENTED = documented_topics()
-DURING_A_DRIVE = {t: v for t, v in DOCUMENTED.items() if t != "/clock"}  # /clock only with publish_clock
-CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DOCUMENTED if t.startswith("/<c>/")]
+OPTIONAL = {"/clock", "/<c>/unsprung/imu"}  # only with publish_clock, only with accelerometer.enabled
+DURING_A_DRIVE = {t: v for t, v in DOCUMENTED.items() if t not in OPTIONAL}
+CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DURING_A_DRIVE if t.startswith("/<c>/")]
+RECORDED_CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DOCUMENTED if t.startswith("/<c>/")]
 DURATION = 5.0
 R_ZS = static_normal_reaction(CornerParams())
 
@@ -135,8 +137,9 @@ def test_four_corners(tmp_path: Path) -> None:
 
 
 def test_topic_list_matches_the_documented_topics() -> None:
-    assert corner_topics(("fl", "rr")) == [f"/{c}/{t}" for c in ("fl", "rr") for t in CORNER_TOPICS] + ["/diagnostics"]
-    assert set(DOCUMENTED) - set(DURING_A_DRIVE) == {"/clock"}
+    assert corner_topics(("fl", "rr")) == [f"/{c}/{t}" for c in ("fl", "rr")
+                                           for t in RECORDED_CORNER_TOPICS] + ["/diagnostics"]
+    assert set(DOCUMENTED) - set(DURING_A_DRIVE) == OPTIONAL
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])

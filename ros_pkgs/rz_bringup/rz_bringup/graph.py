@@ -27,8 +27,9 @@ from rz_model.scenario import Scenario
 __all__ = ["CORNERS", "GraphOptions", "corner_topics", "run_graph"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
+# unsprung/imu exists only with accelerometer.enabled; the recorder subscribes to a topic once it has a publisher.
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
-                  "normal_reaction", "margins", "limits")
+                  "unsprung/imu", "normal_reaction", "margins", "limits")
 _STARTUP_ALLOWANCE = 30.0  # wall seconds for processes to start and discover each other
 _DRAIN = 2.0  # wall seconds between the last sample and the shutdown
 
