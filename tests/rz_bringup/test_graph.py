@@ -161,3 +161,20 @@ def test_signal_leaves_a_finalized_bag(tmp_path: Path, signum: signal.Signals) -
     assert recorded == actual
     assert actual["/fl/suspension/travel"] > 1000
     assert meta["message_count"] == sum(actual.values())
+
+
+def test_accelerometer_is_recorded_and_fused_when_enabled(tmp_path: Path) -> None:
+    bag = tmp_path / "drive"
+    params = tmp_path / "accel.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    accelerometer: {enabled: true}\n    fusion: {enabled: true}\n")
+    done = rz("graph", "--duration", "4", "--bag", str(bag), "--terrain-class", "D", "--params", str(params))
+    assert done.returncode == 0, done.stdout + done.stderr
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: (c.msgtype, c.msgcount) for c in reader.connections}
+    assert counts["/fl/unsprung/imu"] == ("sensor_msgs/msg/Imu", 4000)
+    series, _ = load_series(bag, ["/fl/normal_reaction", "/fl/ground_truth/normal_reaction"])
+    est, truth = series["/fl/normal_reaction"], series["/fl/ground_truth/normal_reaction"]
+    _, i, j = np.intersect1d(est.stamps_ns, truth.stamps_ns, return_indices=True)
+    late = est.stamps_ns[i] >= truth.stamps_ns[0] + 2_500_000_000  # the fused estimate, once its bias is learnt
+    err = (est.values[i, 0] - truth.values[j, 0])[late]
+    assert late.sum() >= 1000 and np.sqrt(np.mean(err**2)) < 0.005 * R_ZS  # travel alone: about 1.3 %
