@@ -231,3 +231,13 @@ def test_pairing_releases_unmatched_samples() -> None:
     assert pairing.imu(9_000_000, 9.0) == [] and pairing.present
     assert pairing.travel(9_000_000, 9) == [(9, 9.0)]
     assert pairing.unpaired == 6
+
+
+def test_a_reconfiguration_keeps_the_waiting_samples() -> None:
+    old = _pipeline("passive", ON)
+    assert old.travel_paired(1, 0, [JOINT], [0.001], [], 0.0) == []  # waits for its accelerometer sample
+    new = _pipeline("passive", ON)
+    new.continue_from(old)
+    assert new.imu(1, 0, 9.81, 0.0) == []  # released and estimated by the new pipeline (still settling)
+    assert new.observer.samples_since_reset == 1 and new.observer.fused is not None
+    assert new.observer.fused.count == 1 and new.imu_received == 1

@@ -127,6 +127,10 @@ class ObserverPipeline:
         self.health = previous.health
         self.health.limits = limits
         self._level, self._fault, self._reported_at = previous._level, previous._fault, previous._reported_at
+        if self.pairing is not None and previous.pairing is not None:  # travel samples waiting for their f_z
+            self.pairing = previous.pairing
+        self.imu_received, self.imu_refused = previous.imu_received, previous.imu_refused
+        self._imu_at = previous._imu_at
 
     # One sample at a time (the live node).
 
