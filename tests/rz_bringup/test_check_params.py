@@ -118,6 +118,8 @@ def test_the_shipped_template_is_valid_for_every_corner() -> None:
     ("/**:\n  ros__parameters:\n    travel_topic: 'shock travel'\n",
      "travel_topic must be a ROS topic name, absolute or relative to /<corner>, got 'shock travel'"),
     ("/**:\n  ros__parameters:\n    rate_hz: .nan\n", "rate_hz must be in [1, 100000], got nan"),
+    ("/**:\n  ros__parameters:\n    fusion: {enable: true}\n", "fusion.enable must be a known parameter of fusion: "),
+    ("/**:\n  ros__parameters:\n    fusion: {enabled: true, hold: 5.0}\n", "fusion.hold must be in [0, 1], got 5.0"),
 ])
 def test_a_bad_file_is_refused_with_the_parameter_named(tmp_path: Path, body: str, message: str) -> None:
     path = tmp_path / "bad.yaml"

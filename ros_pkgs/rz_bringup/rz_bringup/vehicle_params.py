@@ -31,6 +31,7 @@ from rz_model.alarms import AlarmParams
 from rz_model.config import GROUPS, flatten, scenario_from_parameters, scenario_to_parameters
 from rz_model.dynamics import RATE_RANGE
 from rz_model.errors import ParameterError
+from rz_model.fusion import FusionParams
 from rz_model.input_guard import InputLimits
 from rz_model.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
 from rz_model.observer import EstimatorParams
@@ -43,7 +44,8 @@ __all__ = ["CORNERS", "check_corner", "corner_section", "corner_values", "corner
 
 CORNERS = ("fl", "fr", "rl", "rr")
 _SHARED = ("/**", "**")
-_NODE_GROUPS: dict[str, type] = {**GROUPS, "alarm": AlarmParams, "estimator": EstimatorParams, "input": InputLimits}
+_NODE_GROUPS: dict[str, type] = {**GROUPS, "alarm": AlarmParams, "estimator": EstimatorParams, "input": InputLimits,
+                                  "fusion": FusionParams}
 
 
 def corner_section(corner: str) -> str:
