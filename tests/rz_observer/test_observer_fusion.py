@@ -26,20 +26,21 @@ STATUS = "observer: accelerometer input"
 SECONDS = 8.0
 
 
-def _drive(accelerometer: bool) -> tuple[dict[int, float], dict[int, float], list[tuple[int, str]]]:
+def _drive(accelerometer: bool) -> tuple[dict[int, float], dict[int, float], list[tuple[int, str, dict[str, str]]]]:
     """corner_sim (class D, passive, real time) and an observer with fusion.enabled; what came out."""
     env = ros_env()
     context = Context()
     rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
     estimates: dict[int, float] = {}
     truth: dict[int, float] = {}
-    statuses: list[tuple[int, str]] = []
+    statuses: list[tuple[int, str, dict[str, str]]] = []
 
     def stamp(msg: WrenchStamped) -> int:
         return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
 
     def on_status(msg: DiagnosticArray) -> None:
-        statuses.extend((s.level[0], s.message) for s in msg.status if s.name == STATUS and s.hardware_id == "fl")
+        statuses.extend((s.level[0], s.message, {kv.key: kv.value for kv in s.values})
+                        for s in msg.status if s.name == STATUS and s.hardware_id == "fl")
 
     procs: list[subprocess.Popen[bytes]] = []
     try:
@@ -93,7 +94,8 @@ def test_live_fused_estimate() -> None:
     print(f"live fused R_z RMS {rms:.1f} N = {100 * rms / R_ZS:.3f} % of R_z,s over {count} samples")
     assert count >= 4000
     assert rms < 0.005 * R_ZS  # fused: about 0.1 % of R_z,s; the travel alone gives about 1.3 %
-    assert (0, "fusing the accelerometer") in statuses
+    print("last status", statuses[-1])
+    assert any(level == 0 and message == "fusing the accelerometer" for level, message, _ in statuses)
 
 
 @pytest.mark.xdist_group("graph")
@@ -104,4 +106,4 @@ def test_without_the_accelerometer_the_travel_alone_and_a_warning() -> None:
     print(f"live travel-alone R_z RMS {rms:.1f} N = {100 * rms / R_ZS:.3f} % of R_z,s over {count} samples")
     assert count >= 5000  # still estimating, every sample
     assert rms < 0.04 * R_ZS
-    assert any(level == 1 and "estimating from the travel alone" in message for level, message in statuses)
+    assert any(level == 1 and "estimating from the travel alone" in message for level, message, _ in statuses)

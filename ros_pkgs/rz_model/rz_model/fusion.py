@@ -67,7 +67,7 @@ class FusionParams(ValidatedParams):
                               doc="PSD of the accelerometer bias' random walk (sets how fast the bias is learnt)")
     max_gap: float = ranged(0.05, 0.0, 10.0, unit="s",
                             doc="an accelerometer gap longer than this restarts the fused estimate")
-    hold: float = ranged(0.05, 0.0, 1.0, unit="s",
+    hold: float = ranged(0.3, 0.0, 1.0, unit="s",
                          doc="how long a travel sample waits for its accelerometer sample (live pairing)")
 
     def cross_check(self) -> None:
