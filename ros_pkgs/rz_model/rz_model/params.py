@@ -26,6 +26,7 @@ __all__ = [
     "TireParams",
     "TractionParams",
     "ValidatedParams",
+    "choice",
     "describe_ranges",
     "ranged",
 ]
@@ -79,12 +80,22 @@ def ranged(default: float, low: float, high: float, *, low_open: bool = False, h
     return field(default=default, metadata={"range": Range(low, high, low_open, high_open), "unit": unit, "doc": doc})
 
 
+def choice(default: str, allowed: tuple[str, ...], doc: str = "") -> Any:
+    """A string dataclass field with a fixed set of allowed values, checked like a :func:`ranged` one.
+
+    Returns:
+        A :func:`dataclasses.field` with ``default`` and the metadata ``choices`` and ``doc``.
+    """
+    return field(default=default, metadata={"choices": allowed, "doc": doc})
+
+
 class ValidatedParams:
     """Base of the frozen parameter dataclasses: every :func:`ranged` field is checked after construction.
 
     A value that is not a number, or outside its field's range, raises
     :class:`~rz_model.errors.ParameterError` with the field's name (prefixed by
     :attr:`PREFIX` and a dot, if set), the value and the range; in-range ints become floats.
+    A :func:`choice` field must hold one of its allowed strings.
     Then :meth:`cross_check` runs, for the checks that involve several fields.
     """
 
@@ -94,6 +105,9 @@ class ValidatedParams:
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):  # type: ignore[arg-type]
             value = getattr(self, f.name)
+            choices: tuple[str, ...] | None = f.metadata.get("choices")
+            if choices is not None and value not in choices:
+                raise ParameterError(self._qualified(f.name), value, "one of " + ", ".join(choices))
             rng: Range | None = f.metadata.get("range")
             if rng is None:
                 continue
@@ -122,6 +136,8 @@ def describe_ranges(cls: type) -> dict[str, tuple[str, str, str]]:
         rng = f.metadata.get("range")
         if rng is not None:
             out[f.name] = (str(rng), f.metadata.get("unit", ""), f.metadata.get("doc", ""))
+        elif "choices" in f.metadata:
+            out[f.name] = ("one of " + ", ".join(f.metadata["choices"]), "", f.metadata.get("doc", ""))
     return out
 
 
@@ -133,6 +149,11 @@ class CornerParams(ValidatedParams):
     K_g / 100 = 346.67 N s/m is the value that reproduces the printed
     C_tg = 0.31886 kN s/m through eq 2.  ``gravity`` is 9.81 m/s^2 because that
     is what reproduces the paper's R_z,s = 13.751 kN (9.80665 gives 13.746 kN).
+
+    ``contact`` is how the ground holds the tire: ``unilateral`` (the default) can only push,
+    so the wheel lifts off and R_z >= 0; ``linear`` is the paper's eq 5 as it stands, a
+    bilateral spring and damper that also pulls (R_z < 0 on rough ground).  Only the simulated
+    plant reads it (:mod:`rz_model.dynamics`); the observer needs no tire model.
     """
 
     PREFIX: ClassVar[str] = "corner"
@@ -146,6 +167,7 @@ class CornerParams(ValidatedParams):
     ground_stiffness: float = ranged(34.667e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_g")
     ground_damping: float = ranged(346.67, 0.0, 1e7, low_open=True, unit="N s/m", doc="C_g")
     gravity: float = ranged(9.81, 0.0, 100.0, low_open=True, unit="m/s^2", doc="g")
+    contact: str = choice("unilateral", ("unilateral", "linear"), doc="tire-ground contact: unilateral (lifts off) or linear (eq 5)")
 
 
 @dataclass(frozen=True)
