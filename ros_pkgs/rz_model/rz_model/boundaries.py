@@ -6,6 +6,13 @@ whenever the parameters change, and interpolates: W_s (eqs 10-11) and the
 compaction part of R_mSigma are smooth in R_z, so linear interpolation on a
 fine grid is accurate to well below the model's own uncertainty (a test bounds
 the error against the direct solve).
+
+**A wheel in the air has lost traction and steering.**  Both lower limits are at least the
+contact load ``traction.contact_load_fraction`` x R_z,s (:attr:`BoundaryTable.contact_load`):
+R_z^min = max(R_mSigma / mu_px, contact load) (eq 13) and the steering limit
+max(0.2 R_z,s, contact load).  At R_z = 0 the traction margin is then -contact load < 0 rather
+than 0, so flight counts as crossed for both; the monitor, ``rz analyze`` and the sweeps all
+read these limits from here.
 """
 
 from __future__ import annotations
@@ -85,7 +92,8 @@ class BoundaryTable:
         self.bearing = np.asarray(bearing_capacity(self.contact_length, self.sinkage, soil, tire))
         mass = corner.sprung_mass + corner.unsprung_mass
         self.resistance = np.asarray(motion_resistance(self.sinkage, soil, tire, traction, mass, corner.gravity))
-        self.steering = steering_limit(self.static_reaction, traction)
+        self.contact_load = traction.contact_load_fraction * self.static_reaction
+        self.steering = max(steering_limit(self.static_reaction, traction), self.contact_load)
         self._bearing_list: list[float] = self.bearing.tolist()
         self._resistance_list: list[float] = self.resistance.tolist()
 
@@ -115,16 +123,20 @@ class BoundaryTable:
         frac = pos - i
         w_s = self._bearing_list[i] * (1.0 - frac) + self._bearing_list[i + 1] * frac
         r_m = self._resistance_list[i] * (1.0 - frac) + self._resistance_list[i + 1] * frac
-        return w_s, minimum_normal_reaction(r_m, peak_friction)
+        return w_s, max(minimum_normal_reaction(r_m, peak_friction), self.contact_load)
 
     def boundaries(self, normal_reaction: np.ndarray | float, peak_friction: np.ndarray | float) -> Boundaries:
-        """W_s and R_z^min at each sample; a lifted wheel (R_z <= 0) uses the zero-load entry."""
+        """W_s and R_z^min at each sample; a lifted wheel (R_z <= 0) uses the zero-load entry.
+
+        R_z^min is at least :attr:`contact_load`, so a wheel in the air has a negative traction margin.
+        """
         r = np.asarray(normal_reaction, dtype=float)
         capacity = np.interp(r, self.loads, self.bearing)
         resistance = np.interp(r, self.loads, self.resistance)
         return Boundaries(
             bearing_capacity=capacity,
-            minimum_reaction=np.asarray(minimum_normal_reaction(resistance, peak_friction)),
+            minimum_reaction=np.maximum(np.asarray(minimum_normal_reaction(resistance, peak_friction)),
+                                        self.contact_load),
             steering_limit=self.steering)
 
     def static_boundaries(self, peak_friction: float) -> tuple[float, float]:
@@ -133,7 +145,7 @@ class BoundaryTable:
         w_s = float(bearing_capacity(state.contact_length, state.sinkage, self.soil, self.tire))
         mass = self.corner.sprung_mass + self.corner.unsprung_mass
         r_m = float(motion_resistance(state.sinkage, self.soil, self.tire, self.traction, mass, self.corner.gravity))
-        return w_s, float(minimum_normal_reaction(r_m, peak_friction))
+        return w_s, max(float(minimum_normal_reaction(r_m, peak_friction)), self.contact_load)
 
 
 def margins(normal_reaction: np.ndarray, bounds: Boundaries) -> Margins:

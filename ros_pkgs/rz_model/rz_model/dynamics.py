@@ -417,9 +417,10 @@ class CornerModel:
             bad |= (start < -eps) | (end < -eps)
         for limit, side in ((self.plant.bump_stop_compression, 1.0), (self.plant.bump_stop_rebound, -1.0)):
             if limit > 0.0:
-                bad |= (side * (states[..., 0] - states[..., 1]) > limit) | (side * (after[..., 0] - after[..., 1]) > limit)
-        found = bad.any(axis=1)
-        return np.where(found, bad.argmax(axis=1), n)
+                before_l, after_l = states[..., 0] - states[..., 1], after[..., 0] - after[..., 1]
+                bad |= (side * before_l > limit) | (side * after_l > limit)
+        first: np.ndarray = np.where(bad.any(axis=1), bad.argmax(axis=1), n)
+        return first
 
     def _initial_mode(self, y: np.ndarray) -> _Mode:
         contact = not (self.unilateral and y[4] > 0.0)
@@ -432,8 +433,8 @@ class CornerModel:
             stop = -1
         return _Mode(contact, damper, stop)
 
-    def _run_switching(self, b: int, k0: int, x0: np.ndarray, g_all: np.ndarray, s: np.ndarray,
-                       states: np.ndarray, force: np.ndarray, contact: np.ndarray, stop_force: np.ndarray) -> np.ndarray:
+    def _run_switching(self, b: int, k0: int, x0: np.ndarray, g_all: np.ndarray, s: np.ndarray, states: np.ndarray,
+                       force: np.ndarray, contact: np.ndarray, stop_force: np.ndarray) -> np.ndarray:
         """Run ``b`` from sample ``k0`` on, piece by piece; fills the output rows and returns the final state."""
         n = s.size
         y = np.zeros(9)
@@ -498,12 +499,7 @@ class CornerModel:
             m = self._matrix(mode)
             best, first = left, crossed[0]
             for gd in crossed:
-                def excess(tau: float, gd: _Guard = gd) -> float:
-                    return gd.sign * float(gd.w @ (_expm(m * tau) @ y)) - gd.eps
-                if excess(0.0) >= 0.0:
-                    tau = 0.0
-                else:
-                    tau = float(brentq(excess, 0.0, left, xtol=1e-12, rtol=1e-12))
+                tau = self._crossing(m, y, gd, left)
                 if tau < best:
                     best, first = tau, gd
             y = _expm(m * best) @ y if best > 0.0 else y.copy()
@@ -512,6 +508,13 @@ class CornerModel:
             if left <= 0.0:
                 return y, mode
         return _expm(self._matrix(mode) * left) @ y, mode
+
+    @staticmethod
+    def _crossing(m: np.ndarray, y: np.ndarray, guard: _Guard, left: float) -> float:
+        """The time [s] in (0, left] at which ``guard`` is crossed along y(t) = exp(m t) y (crossed at ``left``)."""
+        def excess(tau: float) -> float:
+            return guard.sign * float(guard.w @ (_expm(m * tau) @ y)) - guard.eps
+        return 0.0 if excess(0.0) >= 0.0 else float(brentq(excess, 0.0, left, xtol=1e-12, rtol=1e-12))
 
     def _run_held_force(
             self, x0: np.ndarray, g: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -167,7 +167,8 @@ class CornerParams(ValidatedParams):
     ground_stiffness: float = ranged(34.667e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_g")
     ground_damping: float = ranged(346.67, 0.0, 1e7, low_open=True, unit="N s/m", doc="C_g")
     gravity: float = ranged(9.81, 0.0, 100.0, low_open=True, unit="m/s^2", doc="g")
-    contact: str = choice("unilateral", ("unilateral", "linear"), doc="tire-ground contact: unilateral (lifts off) or linear (eq 5)")
+    contact: str = choice("unilateral", ("unilateral", "linear"),
+                          doc="tire-ground contact: unilateral (lifts off) or linear (eq 5)")
 
 
 @dataclass(frozen=True)
@@ -261,10 +262,21 @@ class SoilParams(ValidatedParams):
 
 @dataclass(frozen=True)
 class TractionParams(ValidatedParams):
-    """Inputs to the motion resistance R_mSigma of eq 13 beyond compaction resistance."""
+    """Inputs to the motion resistance R_mSigma of eq 13 beyond compaction resistance, and the lower limits.
+
+    ``contact_load_fraction``: a wheel in the air (R_z = 0) develops no circumferential or
+    lateral force at all, yet eq 13 gives R_z^min = 0 there (no sinkage, no compaction
+    resistance), a traction margin of exactly 0, never crossed.  Both lower limits are
+    therefore at least ``contact_load_fraction`` x R_z,s (the default 0.05 is 688 N for the
+    paper's corner): in flight the traction margin is -0.05 R_z,s and the steering margin
+    -0.2 R_z,s, both crossed, deeper than the alarms' confidence band (1.28 sigma, ~390 N).
+    """
 
     PREFIX: ClassVar[str] = "traction"
 
     grade: float = ranged(0.0, -0.7, 0.7, unit="rad", doc="road grade angle, uphill positive")
     longitudinal_acceleration: float = ranged(0.0, -20.0, 20.0, unit="m/s^2", doc="wheel longitudinal acceleration")
     steering_fraction: float = ranged(0.2, 0.0, 1.0, unit="1", doc="steerability limit as a fraction of R_z,s")
+    contact_load_fraction: float = ranged(
+        0.05, 0.0, 1.0, unit="1",
+        doc="least load for any traction or steering force, x R_z,s: both limits are at least this (0 = off)")
