@@ -21,6 +21,7 @@ from rz_model.config import scenario_from_parameters
 from rz_model.conventions import height_from_paper
 from rz_model.dynamics import Trajectory
 from rz_model.params import Range, SuspensionMode
+from rz_model.plant import PlantParams
 from rz_model.scenario import corner_scenario, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.stream import CornerStream
@@ -57,6 +58,7 @@ class CornerSim(Node):
         # A running simulation cannot change its scenario, so every parameter is read-only.
         declare_scenario(self, read_only=True)
         declare_dataclass(self, SensorParams(), "sensor", read_only=True)
+        declare_dataclass(self, PlantParams(), "plant", read_only=True)  # the true plant; the observer never sees it
         declare_settings(self, (
             ("corner", topics.corner_from_namespace(self.get_namespace()), "corner name: fl, fr, rl or rr", None),
             ("wheelbase", 3.0, "front-to-rear axle distance [m]; rear corners run on the front track",
@@ -78,6 +80,7 @@ class CornerSim(Node):
         self.scenario = scenario_from_parameters(values)
         sensor = {f.name: values[f"sensor.{f.name}"] for f in dataclasses.fields(SensorParams)}
         self.sensor = TravelSensor(SensorParams(**sensor), self.scenario.rate_hz)
+        self.plant = PlantParams(**{f.name: values[f"plant.{f.name}"] for f in dataclasses.fields(PlantParams)})
         self.corner = str(values["corner"])
         self._wait_for = [str(w) for w in (values["wait_for"] or [])]
         self._rtf = float(values["real_time_factor"])
@@ -114,7 +117,7 @@ class CornerSim(Node):
 
     def _stream(self, wheelbase: float) -> CornerStream:
         scenario, offset = corner_scenario(self.scenario, self.corner, wheelbase)
-        return CornerStream(scenario, terrain_for(scenario), offset=offset)
+        return CornerStream(scenario, terrain_for(scenario), offset=offset, plant=self.plant)
 
     def _ready(self) -> bool:
         own = {p.topic_name: p for p in (self._travel_pub, self._truth_pub, self._state_pub, self._friction_pub)}

@@ -13,6 +13,7 @@ import numpy as np
 
 from rz_model.dynamics import CornerModel, Trajectory
 from rz_model.errors import ParameterError
+from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario, terrain_for
 from rz_model.stream import CornerStream
 from rz_model.terrain import TerrainProfile
@@ -31,7 +32,7 @@ class Drive:
 
 
 def drive(scenario: Scenario, duration: float, offset: float = 0.0, profile: TerrainProfile | None = None,
-          model: CornerModel | None = None) -> Drive:
+          model: CornerModel | None = None, plant: PlantParams | None = None) -> Drive:
     """Simulate ``duration`` seconds of the scenario's corner.
 
     Args:
@@ -41,11 +42,15 @@ def drive(scenario: Scenario, duration: float, offset: float = 0.0, profile: Ter
             ``-wheelbase`` to run over the front corner's track.
         profile: Terrain to use instead of generating the scenario's.
         model: A pre-built model of the scenario (saves the discretisation in sweeps).
+        plant: The simulated plant's departures from ``scenario.corner``
+            (:class:`~rz_model.plant.PlantParams`: mass, stiffness and damping mismatch, an
+            asymmetric damper, bump stops); the observer keeps the scenario's nominal values.
+            Ignored when ``model`` is given (build it with the plant).
     """
     if not duration > 0.0:
         raise ParameterError("duration", duration, "> 0 s")
     profile = terrain_for(scenario) if profile is None else profile
-    stream = CornerStream(scenario, profile, offset, model=model)
+    stream = CornerStream(scenario, profile, offset, model=model, plant=plant)
     n = round(duration * scenario.rate_hz)
     block = stream.next_block(n)
     position = offset + scenario.speed * np.arange(n) / scenario.rate_hz

@@ -13,6 +13,7 @@ import numpy as np
 
 from rz_model.conventions import paper_from_height
 from rz_model.dynamics import CornerModel, Trajectory
+from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario
 from rz_model.terrain import TerrainProfile
 
@@ -44,14 +45,16 @@ class CornerStream:
         profile: The terrain (already enveloped) the tire runs over.
         offset: Track position at the first sample [m]; a rear corner uses ``-wheelbase``.
         model: A pre-built model of the scenario (saves the discretisation in sweeps).
+        plant: The true plant's departures from the scenario's corner (ignored with ``model``).
     """
 
     def __init__(self, scenario: Scenario, profile: TerrainProfile, offset: float = 0.0,
-                 model: CornerModel | None = None) -> None:
+                 model: CornerModel | None = None, plant: PlantParams | None = None) -> None:
         self.scenario = scenario
         self.profile = profile
         self.offset = offset
-        self.model = CornerModel(scenario.corner, scenario.suspension, scenario.rate_hz) if model is None else model
+        self.model = CornerModel(scenario.corner, scenario.suspension, scenario.rate_hz, plant) \
+            if model is None else model
         self._next = 0
         self._state: np.ndarray | None = None
 

@@ -1,0 +1,137 @@
+"""The mismatched plant (plant.*): scaled masses, stiffness and damping, an asymmetric damper, bump stops.
+
+Each against ``solve_ivp`` on the same first-order-hold ground, with the right-hand side
+written here from the module's stated definitions, independently of the library.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+from rz_model.conventions import paper_from_height
+from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
+from rz_model.drive import drive
+from rz_model.dynamics import CornerModel
+from rz_model.errors import ParameterError
+from rz_model.params import CornerParams, SuspensionParams
+from rz_model.plant import PlantParams
+from rz_model.scenario import Scenario, terrain_for
+from rz_model.terrain import TerrainParams
+
+NOMINAL = CornerParams()
+RATE = 1000.0
+N = 1500
+K, C = tire_ground_stiffness(NOMINAL), tire_ground_damping(NOMINAL)
+
+
+def _ground(terrain_class: str = "E") -> np.ndarray:
+    scenario = Scenario(terrain=TerrainParams(terrain_class=terrain_class, length=200.0))
+    x = scenario.speed * np.arange(N + 1) / RATE
+    return paper_from_height(terrain_for(scenario).height_at(x))
+
+
+def _oracle(ground: np.ndarray, plant: PlantParams, mode: str) -> np.ndarray:
+    """z_s, z_u, v_s, v_u at the samples, bilateral contact (eq 5), by solve_ivp."""
+    m_s = NOMINAL.sprung_mass * plant.sprung_mass_scale
+    m_u = NOMINAL.unsprung_mass * plant.unsprung_mass_scale
+    k_s = NOMINAL.suspension_stiffness * plant.stiffness_scale
+    c_mean = NOMINAL.suspension_damping * plant.damping_scale
+    r = plant.damper_rebound_ratio
+    c_comp, c_reb = 2 * c_mean / (1 + r), 2 * c_mean * r / (1 + r)
+
+    def rhs(t: float, x: np.ndarray) -> np.ndarray:
+        i = min(int(t * RATE), N - 1)
+        slope = (ground[i + 1] - ground[i]) * RATE
+        g = ground[i] + slope * (t - i / RATE)
+        z_s, z_u, v_s, v_u = x
+        travel, rate = z_s - z_u, v_s - v_u
+        if mode == "passive":
+            force = -(c_comp if rate > 0 else c_reb) * rate
+        else:
+            force = NOMINAL.suspension_stiffness * travel  # eq 20 with the controller's nominal K_s
+        stop = 0.0
+        if plant.bump_stop_compression and travel > plant.bump_stop_compression:
+            stop = -plant.bump_stop_stiffness * (travel - plant.bump_stop_compression)
+        if plant.bump_stop_rebound and travel < -plant.bump_stop_rebound:
+            stop = -plant.bump_stop_stiffness * (travel + plant.bump_stop_rebound)
+        between = k_s * (z_u - z_s) + force + stop  # on the sprung mass, down positive
+        tire = K * (g - z_u) + C * (slope - v_u)
+        return np.array([v_s, v_u, between / m_s, (-between + tire) / m_u])
+
+    t = np.arange(N) / RATE
+    ref = solve_ivp(rhs, (0.0, t[-1]), [ground[0], ground[0], 0, 0], t_eval=t, rtol=1e-10, atol=1e-13,
+                    max_step=1e-4)
+    return ref.y
+
+
+CASES = {
+    "masses +10 %, K_s -10 %, C_s +20 %": (PlantParams(sprung_mass_scale=1.1, unsprung_mass_scale=1.1,
+                                                       stiffness_scale=0.9, damping_scale=1.2), "passive"),
+    "K_s +10 % under the nominal eq 20": (PlantParams(stiffness_scale=1.1, sprung_mass_scale=0.9), "active"),
+    "damper 1:2 compression:rebound": (PlantParams(damper_rebound_ratio=2.0), "passive"),
+    "bump stops at +-12 mm": (PlantParams(bump_stop_compression=0.012, bump_stop_rebound=0.012,
+                                          bump_stop_stiffness=4e5), "passive"),
+}
+
+
+@pytest.mark.parametrize("case", list(CASES))
+def test_the_mismatched_plant_matches_solve_ivp(case: str) -> None:
+    plant, mode = CASES[case]
+    ground = _ground()
+    corner = dataclasses.replace(NOMINAL, contact="linear")
+    traj = CornerModel(corner, SuspensionParams(mode=mode), RATE, plant).simulate(ground)
+    ref = _oracle(ground, plant, mode)
+    for i, name in enumerate(("z_s", "z_u", "v_s", "v_u")):
+        scale = np.abs(ref[i]).max()
+        assert np.abs(getattr(traj, name) - ref[i]).max() <= 2e-6 * scale, name
+    true_static = static_normal_reaction(plant.true_corner(NOMINAL))
+    eq5 = true_static + K * (traj.z_u - traj.z_g) + C * (traj.v_u - traj.zg_dot)
+    assert np.allclose(traj.normal_reaction, eq5, rtol=0, atol=1e-6)
+    # Newton for the whole corner with the true masses: (m_s a_s + m_u a_u) = R_z,s' - R_z
+    true = plant.true_corner(NOMINAL)
+    newton = true_static - true.sprung_mass * traj.a_s - true.unsprung_mass * traj.a_u
+    assert np.allclose(newton, traj.normal_reaction, rtol=0, atol=1e-6 * true_static)
+    if case.startswith("bump"):
+        assert np.abs(traj.travel).max() > 0.012  # the stops were reached
+    if case.startswith("damper"):
+        c_comp, c_reb = plant.damper_coefficients(NOMINAL.suspension_damping)
+        assert (c_comp, c_reb) == pytest.approx((2 * 50e3 / 3, 4 * 50e3 / 3))
+
+
+def test_mismatch_through_drive_with_lift_off_keeps_r_z_non_negative() -> None:
+    scenario = Scenario(terrain=TerrainParams(terrain_class="G", length=200.0))
+    plant = PlantParams(sprung_mass_scale=1.1, damping_scale=0.8, damper_rebound_ratio=2.0,
+                        bump_stop_compression=0.05, bump_stop_rebound=0.05)
+    run = drive(scenario, 8.0, plant=plant).trajectory
+    nominal = drive(scenario, 8.0).trajectory
+    assert run.normal_reaction.min() >= 0.0 and not run.in_contact.all()
+    assert run.normal_reaction.mean() == pytest.approx(static_normal_reaction(plant.true_corner(NOMINAL)), rel=0.03)
+    assert np.abs(run.normal_reaction - nominal.normal_reaction).max() > 500.0
+
+
+def test_the_default_plant_is_the_nominal_corner() -> None:
+    ground = _ground("D")
+    a = CornerModel(NOMINAL, SuspensionParams(), RATE).simulate(ground)
+    b = CornerModel(NOMINAL, SuspensionParams(), RATE, PlantParams()).simulate(ground)
+    assert PlantParams().nominal
+    assert np.array_equal(a.normal_reaction, b.normal_reaction)
+
+
+@pytest.mark.parametrize(("field", "value", "message"), [
+    ("sprung_mass_scale", 0.0, r"plant.sprung_mass_scale must be in \[0.1, 10\], got 0"),
+    ("damper_rebound_ratio", 20.0, r"plant.damper_rebound_ratio must be in \[0.1, 10\], got 20"),
+    ("bump_stop_compression", -0.01, r"plant.bump_stop_compression must be in \[0, 1\], got -0.01"),
+    ("bump_stop_stiffness", 0.0, r"plant.bump_stop_stiffness must be in \(0, 1e\+08\], got 0"),
+])
+def test_plant_parameters_are_validated(field: str, value: float, message: str) -> None:
+    with pytest.raises(ParameterError, match=message):
+        PlantParams(**{field: value})
+
+
+def test_contact_is_validated() -> None:
+    with pytest.raises(ParameterError, match="corner.contact must be one of unilateral, linear, got 'rigid'"):
+        CornerParams(contact="rigid")
