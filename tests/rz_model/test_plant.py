@@ -49,10 +49,8 @@ def _oracle(ground: np.ndarray, plant: PlantParams, mode: str) -> np.ndarray:
         g = ground[i] + slope * (t - i / RATE)
         z_s, z_u, v_s, v_u = x
         travel, rate = z_s - z_u, v_s - v_u
-        if mode == "passive":
-            force = -(c_comp if rate > 0 else c_reb) * rate
-        else:
-            force = NOMINAL.suspension_stiffness * travel  # eq 20 with the controller's nominal K_s
+        # the passive damper, or eq 20 with the controller's nominal K_s
+        force = -(c_comp if rate > 0 else c_reb) * rate if mode == "passive" else NOMINAL.suspension_stiffness * travel
         stop = 0.0
         if plant.bump_stop_compression and travel > plant.bump_stop_compression:
             stop = -plant.bump_stop_stiffness * (travel - plant.bump_stop_compression)
@@ -73,7 +71,7 @@ CASES = {
                                                        stiffness_scale=0.9, damping_scale=1.2), "passive"),
     "K_s +10 % under the nominal eq 20": (PlantParams(stiffness_scale=1.1, sprung_mass_scale=0.9), "active"),
     "damper 1:2 compression:rebound": (PlantParams(damper_rebound_ratio=2.0), "passive"),
-    "bump stops at +-12 mm": (PlantParams(bump_stop_compression=0.012, bump_stop_rebound=0.012,
+    "bump stops at +5 mm and -3 mm": (PlantParams(bump_stop_compression=0.005, bump_stop_rebound=0.003,
                                           bump_stop_stiffness=4e5), "passive"),
 }
 
@@ -96,7 +94,7 @@ def test_the_mismatched_plant_matches_solve_ivp(case: str) -> None:
     newton = true_static - true.sprung_mass * traj.a_s - true.unsprung_mass * traj.a_u
     assert np.allclose(newton, traj.normal_reaction, rtol=0, atol=1e-6 * true_static)
     if case.startswith("bump"):
-        assert np.abs(traj.travel).max() > 0.012  # the stops were reached
+        assert traj.travel.max() > 0.005 and traj.travel.min() < -0.003  # both stops were reached
     if case.startswith("damper"):
         c_comp, c_reb = plant.damper_coefficients(NOMINAL.suspension_damping)
         assert (c_comp, c_reb) == pytest.approx((2 * 50e3 / 3, 4 * 50e3 / 3))
@@ -133,5 +131,5 @@ def test_plant_parameters_are_validated(field: str, value: float, message: str) 
 
 
 def test_contact_is_validated() -> None:
-    with pytest.raises(ParameterError, match="corner.contact must be one of unilateral, linear, got 'rigid'"):
+    with pytest.raises(ParameterError, match=r"corner.contact must be one of unilateral, linear, got 'rigid'"):
         CornerParams(contact="rigid")
