@@ -219,6 +219,7 @@ class CornerModel:
         self._matrices: dict[_Mode, np.ndarray] = {}
         self._steps: dict[_Mode, np.ndarray] = {}
         self._guards: dict[_Mode, list[_Guard]] = {}
+        self._recurrences: dict[_Mode, LinearRecurrence] = {}
 
     # -- construction -------------------------------------------------------------------------------------
     def _check_explicit_damper(self) -> None:
@@ -422,6 +423,30 @@ class CornerModel:
         first: np.ndarray = np.where(bad.any(axis=1), bad.argmax(axis=1), n)
         return first
 
+    def _run_piece(self, mode: _Mode, x0: np.ndarray, g: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """States ``[z_s, z_u, v_s, v_u, delta_t]`` over a stretch in one piece (linear control only)."""
+        if mode not in self._recurrences:
+            self._recurrences[mode] = LinearRecurrence(self._step(mode)[:5, :5])
+        e = self._step(mode)
+        forcing = g[:, None] * e[:5, _ZG] + s[:, None] * e[:5, _SLOPE] + e[:5, _ONE]
+        states, end = self._recurrences[mode].run(x0[None, :], forcing[None])
+        return states[0], end[0]
+
+    def _piece_ends(self, mode: _Mode, part: np.ndarray, end: np.ndarray, g_all: np.ndarray, s: np.ndarray) -> int:
+        """The first interval of a stretch whose start or end crosses one of the piece's switching functions."""
+        n = part.shape[0]
+        after = np.concatenate([part[1:], end[None]])
+        first = n
+        for gd in self._mode_guards(mode):
+            w = gd.w
+            base = w[_SLOPE] * s + w[_ONE]
+            start = part @ w[:5] + w[_ZG] * g_all[:-1] + base
+            finish = after @ w[:5] + w[_ZG] * g_all[1:] + base
+            crossed = (gd.sign * start > gd.eps) | (gd.sign * finish > gd.eps)
+            if crossed.any():
+                first = min(first, int(crossed.argmax()))
+        return first
+
     def _initial_mode(self, y: np.ndarray) -> _Mode:
         contact = not (self.unilateral and y[4] > 0.0)
         damper = (1 if y[2] - y[3] >= 0.0 else -1) if self.asymmetric else 0
@@ -444,23 +469,26 @@ class CornerModel:
         block = _FIRST_BLOCK
         k = k0
         while k < n:
-            if self._vectorised and mode == self._default:
+            if self.linear:  # a stretch in one piece, vectorised, up to its first switch
                 stop = min(n, k + block)
-                part, end = self._run_linear(y[None, :4], g_all[None, k:stop], s[None, k:stop])
-                j = int(self._first_switch(part, end, g_all[None, k:stop + 1], s[None, k:stop])[0])
-                states[b, k:k + j] = part[0, :j]
-                force[b, k:k + j] = part[0, :j] @ self._feedback
+                part, end = self._run_piece(mode, y[:5], g_all[k:stop], s[k:stop])
+                j = self._piece_ends(mode, part, end, g_all[k:stop + 1], s[k:stop])
+                states[b, k:k + j] = part[:j, :4]
+                contact[b, k:k + j] = mode.contact
+                force[b, k:k + j] = part[:j, :4] @ self._linear_feedback(mode)
+                gain, const = self._stop_force(mode.stop)
+                stop_force[b, k:k + j] = part[:j, :4] @ gain + const
                 if j == stop - k:
-                    y[:4], y[_ZG] = end[0], g_all[stop]
+                    y[:5], y[_ZG] = end, g_all[stop]
                     k, block = stop, min(2 * block, _MAX_BLOCK)
                     continue
                 k += j
-                y[:4], y[_ZG] = part[0, j], g_all[k]
+                y[:5], y[_ZG] = part[j], g_all[k]
                 block = _FIRST_BLOCK
             y[_SLOPE] = s[k]
             y[_ZG] = g_all[k]
             if not self.linear:
-                y[_FORCE] = float(self._force_law_vector(y[None, :4])[0])
+                y[_FORCE] = self._force_law_scalar(float(y[0]), float(y[1]), float(y[2]), float(y[3]))
             mode = self._settle(mode, y)
             states[b, k] = y[:4]
             contact[b, k] = mode.contact
@@ -550,6 +578,24 @@ class CornerModel:
         force: np.ndarray = -damping * rate
         return force
 
+    def _force_law_scalar(self, z_s: float, z_u: float, v_s: float, v_u: float) -> float:
+        """The held force of a nonlinear mode at one state, in plain floats (:meth:`_force_law_vector`'s law)."""
+        sp = self.suspension
+        k_s = self.corner.suspension_stiffness  # the controller's nominal K_s
+        travel = z_s - z_u
+        if sp.mode is SuspensionMode.SEMI_ACTIVE:
+            rate = v_s - v_u
+            c_min = sp.semi_active_min_damping
+            c = c_min
+            if abs(rate) > sp.semi_active_velocity_deadband:
+                req = -k_s * travel / rate  # eq 16 with z_s'' = 0
+                if req > c_min:
+                    c = min(req, sp.semi_active_max_damping)
+            return -c * rate
+        lim = sp.active_force_limit
+        f = k_s * travel  # eq 20
+        return lim if f > lim else (-lim if f < -lim else f)
+
     def _run_held_force_scalar(
             self, x0: np.ndarray, g: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """One scenario of a nonlinear mode, in plain floats: several times faster than per-step numpy."""
@@ -558,29 +604,14 @@ class CornerModel:
         gg = self._gamma_g.tolist()
         gs = self._gamma_s.tolist()
         gf = self._gamma_f.tolist()
-        sp = self.suspension
-        k_s = self.corner.suspension_stiffness
-        semi = sp.mode is SuspensionMode.SEMI_ACTIVE
-        c_min, c_max = sp.semi_active_min_damping, sp.semi_active_max_damping
-        deadband, lim = sp.semi_active_velocity_deadband, sp.active_force_limit
         out = np.empty((n, 5))
         z_s, z_u, v_s, v_u = (float(v) for v in x0)
         g_list = g.tolist()
         s_list = s.tolist()
         rows = out.tolist()
+        law = self._force_law_scalar
         for k in range(n):
-            travel = z_s - z_u
-            if semi:
-                rate = v_s - v_u
-                c = c_min
-                if abs(rate) > deadband:
-                    req = -k_s * travel / rate  # eq 16 with z_s'' = 0
-                    if req > c_min:
-                        c = req if req < c_max else c_max
-                f = -c * rate
-            else:
-                f = k_s * travel  # eq 20
-                f = lim if f > lim else (-lim if f < -lim else f)
+            f = law(z_s, z_u, v_s, v_u)
             rows[k] = [z_s, z_u, v_s, v_u, f]
             gk, sk = g_list[k], s_list[k]
             z_s, z_u, v_s, v_u = (
