@@ -1,4 +1,8 @@
-"""Eqs 15 and 19 recover eq 5 from the travel alone: the proof of the sign convention."""
+"""Eqs 15 and 19 recover eq 5 from the travel alone: the proof of the sign convention.
+
+The paper's identities are about its linear (bilateral) contact, so these drives use
+``corner.contact: linear`` explicitly; ``test_contact.py`` checks them through lift-off.
+"""
 
 from __future__ import annotations
 
@@ -19,8 +23,11 @@ def _rms_percent(error: np.ndarray) -> float:
     return float(100.0 * np.sqrt(np.mean(error**2)) / R_ZS)
 
 
+LINEAR = CornerParams(contact="linear")
+
+
 def _run(mode: str, **kwargs: object):
-    return drive(Scenario(suspension=SuspensionParams(mode=mode), **kwargs), 60.0).trajectory
+    return drive(Scenario(corner=LINEAR, suspension=SuspensionParams(mode=mode), **kwargs), 60.0).trajectory
 
 
 @pytest.mark.parametrize("mode", ["passive", "semi_active", "active"])

@@ -69,6 +69,16 @@ class DriveSummary:
         return out
 
 
+def _sample_step(stamps_ns: np.ndarray, dt: float) -> int:
+    """How many plant samples apart a topic's messages are (its most common stamp step / dt)."""
+    steps = np.diff(np.sort(stamps_ns))
+    steps = steps[steps > 0]
+    if steps.size == 0:
+        return 1
+    values, counts = np.unique(steps, return_counts=True)
+    return max(1, round(float(values[np.argmax(counts)]) * 1e-9 / dt))
+
+
 def _match(est: Series, truth: Series) -> tuple[np.ndarray, np.ndarray]:
     _, i, j = np.intersect1d(est.stamps_ns, truth.stamps_ns, assume_unique=False, return_indices=True)
     return est.values[i, 0], truth.values[j, 0]
@@ -113,6 +123,8 @@ def summarise(series: dict[str, Series], events: list[DiagnosticEvent], scenario
     if expected_samples is not None:
         for topic in [f"/{c}/{t}" for c in corners for t in ("suspension/travel", "ground_truth/normal_reaction")]:
             count = series[topic].count if topic in series else 0
-            dropped[topic] = max(dropped.get(topic, 0), expected_samples - count)
+            # A travel sensor slower than the plant (sensor.rate_hz) publishes every n-th sample.
+            every = _sample_step(series[topic].stamps_ns, dt) if topic in series else 1
+            dropped[topic] = max(dropped.get(topic, 0), expected_samples // every - count)
     counts = {t: s.count for t, s in series.items()}
     return DriveSummary(out, dropped, counts)

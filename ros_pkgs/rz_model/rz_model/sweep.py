@@ -78,7 +78,8 @@ def scaled_scenario(point: Mapping[str, Any]) -> Scenario:
         raise ParameterError("vehicle_scale", s, "in [0.05, 20]")
     base = Scenario()
     corner = dataclasses.replace(base.corner, **{
-        f.name: getattr(base.corner, f.name) * s for f in dataclasses.fields(base.corner) if f.name != "gravity"})
+        f.name: getattr(base.corner, f.name) * s for f in dataclasses.fields(base.corner)
+        if "range" in f.metadata and f.name != "gravity"})  # the numbers; not g, not the contact model
     tire = dataclasses.replace(base.tire, diameter=base.tire.diameter * s ** (1 / 3),
                                width=base.tire.width * s ** (1 / 3))
     return dataclasses.replace(
