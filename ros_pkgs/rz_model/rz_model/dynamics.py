@@ -434,9 +434,8 @@ class CornerModel:
 
     def _piece_ends(self, mode: _Mode, part: np.ndarray, end: np.ndarray, g_all: np.ndarray, s: np.ndarray) -> int:
         """The first interval of a stretch whose start or end crosses one of the piece's switching functions."""
-        n = part.shape[0]
+        first: int = part.shape[0]
         after = np.concatenate([part[1:], end[None]])
-        first = n
         for gd in self._mode_guards(mode):
             w = gd.w
             base = w[_SLOPE] * s + w[_ONE]
