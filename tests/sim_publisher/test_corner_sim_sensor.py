@@ -14,11 +14,11 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
+from geometry_msgs.msg import WrenchStamped
 from graph_helpers import ros_env, rz
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile
-from geometry_msgs.msg import WrenchStamped
 from sensor_msgs.msg import JointState
 
 from rz_model.coupling import static_normal_reaction
