@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import time
@@ -15,9 +16,12 @@ from typing import Any
 from rz_bag.series import load_series
 from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
 from rz_bridge.address import parse_address
+from rz_bringup.discovery import discovery_environment
 from rz_bringup.launch_yaml import NodeSpec, parse_launch
+from rz_bringup.live_status import LiveStatus
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
+from rz_bringup.status_line import LEGEND
 from rz_bringup.summary import DriveSummary, summarise
 from rz_model.config import build_group, flatten, load_parameters, scenario_from_parameters
 from rz_model.errors import ParameterError
@@ -26,7 +30,7 @@ from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams
 
-__all__ = ["CORNERS", "GraphOptions", "corner_topics", "run_graph"]
+__all__ = ["CORNERS", "GraphOptions", "corner_topics", "load_balance_specs", "run_graph"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
@@ -53,6 +57,15 @@ class GraphOptions:
     max_bag_size: int = 0
     max_bag_duration: float = 0.0
     foxglove: str | None = None  # [HOST:]PORT of the live Foxglove bridge, or no bridge
+    quiet: bool = False  # no live status line
+    domain_id: int | None = None  # ROS_DOMAIN_ID of every node, or keep the environment's
+
+
+def load_balance_specs(params_file: Path) -> list[NodeSpec]:
+    """The vehicle's load-balance check over fl, fr, rl, rr (``/vehicle``, status ``vehicle: load balance``),
+    from ``load_balance.launch.yaml``."""
+    return parse_launch(find_package_share("rz_bringup") / "launch" / "load_balance.launch.yaml",
+                        {"params_file": str(params_file)}, find_package_share)
 
 
 def corner_topics(corners: tuple[str, ...]) -> list[str]:
@@ -166,6 +179,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
     values, per_corner = _parameters(opts)
     scenario = _check(opts, values, per_corner)
+    discovery = discovery_environment(os.environ, "LOCALHOST", opts.domain_id)  # a simulation: this computer only
     bridge = parse_address(opts.foxglove) if opts.foxglove is not None else None
     stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
     bag = Path(opts.bag) if opts.bag else Path("bags") / f"rz_{stamp}"
@@ -188,6 +202,8 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     arguments["max_bag_duration"] = repr(float(opts.max_bag_duration))
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / "graph.launch.yaml", arguments,
                          find_package_share)
+    if set(opts.corners) == set(CORNERS):  # the vehicle-level check needs all four corners
+        specs += load_balance_specs(params_file.resolve())
     if bridge is not None:  # a failed bridge stops only itself, as a failed recorder does
         specs.append(NodeSpec("rz_bridge", "bridge", "foxglove_bridge", output="screen",
                               params={"host": bridge.host, "port": bridge.port}))
@@ -196,9 +212,13 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     def request_stop(signum: int, frame: FrameType | None) -> None:
         stop["signal"] = signum
 
+    # The listener joins the graph's domain first, so that it has met the nodes when they start.
+    live = LiveStatus(opts.corners, out, discovery, duration=opts.duration, rate_hz=scenario.rate_hz, bag=bag,
+                      quiet=opts.quiet)
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     print(f"rz graph: {len(specs)} nodes, corners {','.join(opts.corners)}, {opts.duration:g} s -> {bag}", file=out)
-    group = ProcessGroup(logs_dir=work / "logs")
+    print(f"rz graph: {discovery.banner()}" + ("" if opts.quiet else f"; {LEGEND}"), file=out, flush=True)
+    group = ProcessGroup(logs_dir=work / "logs", env={**os.environ, **discovery.environment})
     try:
         group.start(specs)
         sims = [n for n in group.names if n.endswith("/corner_sim")]
@@ -210,10 +230,11 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
                    if not name.endswith(("/recorder", "/foxglove_bridge"))):
                 break
             if all(status[n] is not None for n in sims):
-                time.sleep(_DRAIN)  # let the observer, monitor and recorder work off their queues
+                live.wait(_DRAIN)  # let the observer, monitor and recorder work off their queues
                 break
-            time.sleep(0.1)
+            live.wait(0.1)
     finally:
+        live.close()
         endings = group.shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)
