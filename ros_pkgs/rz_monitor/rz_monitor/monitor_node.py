@@ -47,8 +47,8 @@ class Monitor(ManagedNode[MonitorPipeline]):
         declare_settings(self, (
             ("margins_rate_hz", 50.0, "rate of margins and limits [Hz], at most rate_hz; each carries the worst "
              "case since the previous one", Range(0.0, 1e5, low_open=True)),
-            ("peak_friction_default", 0.0, "mu_px until peak_friction arrives; 0 = the soil's Mohr-Coulomb value",
-             PEAK_FRICTION_RANGE),
+            ("peak_friction_default", 0.0, "mu_px until peak_friction arrives; 0 = terrain.friction_mean if set, "
+             "else the soil's Mohr-Coulomb value", PEAK_FRICTION_RANGE),
             ("reference_db", "", "reference-value database (rz sweep); if set, the WARN margins come from its "
              "1-99 % R_z band for this soil, speed and mode", None),
         ))
