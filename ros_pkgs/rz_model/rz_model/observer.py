@@ -23,21 +23,24 @@ was checked on one training seed (class D, seed 0) and is evaluated elsewhere.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+from scipy.signal import lfilter
 
 from rz_model.coupling import static_normal_reaction
 from rz_model.errors import ParameterError
 from rz_model.estimators import DIFFERENTIATORS, make_differentiator
 from rz_model.inverse import normal_reaction_active, normal_reaction_passive
 from rz_model.kalman import SteadyStateKalman, discretise
+from rz_model.kalman_bank import KalmanBank
 from rz_model.params import CornerParams, SuspensionMode, ValidatedParams, ranged
 
 __all__ = ["ESTIMATORS", "EstimatorParams", "NormalReactionObserver"]
 
-ESTIMATORS = ("kalman", *DIFFERENTIATORS)
+ESTIMATORS = ("adaptive", "kalman", *DIFFERENTIATORS)
 
 
 @dataclass(frozen=True)
@@ -46,15 +49,32 @@ class EstimatorParams(ValidatedParams):
 
     PREFIX: ClassVar[str] = "estimator"
 
-    name: str = "kalman"
+    name: str = "adaptive"
     noise_std: float = ranged(5e-5, 1e-8, 0.01, unit="m", doc="sigma_L assumed for the travel sensor")
     force_process_noise: float = ranged(1e10, 1.0, 1e16, unit="N^2/s^3", doc="PSD of F'' in the kalman estimator")
+    bank_min_noise: float = ranged(1e9, 1.0, 1e16, unit="N^2/s^3", doc="lowest PSD of F'' in the adaptive bank")
+    bank_max_noise: float = ranged(1e12, 1.0, 1e16, unit="N^2/s^3", doc="highest PSD of F'' in the adaptive bank")
+    bank_size: float = ranged(7, 1, 32, unit="1", doc="filters in the adaptive bank (a whole number), log-spaced "
+                              "in PSD")
+    bank_window: float = ranged(0.2, 1e-3, 60.0, unit="s", doc="forgetting time of the bank's innovation "
+                                "likelihoods")
+    model_error_floor: float = ranged(0.0, 0.0, 1.0, unit="1", doc="model-error allowance in the published sigma, "
+                                      "x R_z,s (adaptive)")
+    model_error_gain: float = ranged(0.0, 0.0, 10.0, unit="1", doc="model-error allowance in the published sigma, "
+                                     "x the forgotten RMS of the dynamic load (adaptive)")
+    model_error_window: float = ranged(1.0, 1e-3, 600.0, unit="s", doc="forgetting time of the dynamic load's RMS "
+                                       "behind model_error_gain")
     bandwidth_hz: float = ranged(30.0, 0.1, 1e4, unit="Hz", doc="pole radius of kalman_kinematic")
     jerk_bound: float = ranged(300.0, 1e-3, 1e9, unit="m/s^3", doc="|L'''| bound of super_twisting")
 
     def cross_check(self) -> None:
         if self.name not in ESTIMATORS:
             raise ParameterError("estimator.name", self.name, "one of " + ", ".join(ESTIMATORS))
+        if self.bank_size != int(self.bank_size):
+            raise ParameterError("estimator.bank_size", self.bank_size, "a whole number in [1, 32]")
+        if self.bank_max_noise < self.bank_min_noise:
+            raise ParameterError("estimator.bank_max_noise", self.bank_max_noise,
+                                 f">= estimator.bank_min_noise = {self.bank_min_noise:g}")
 
 
 class NormalReactionObserver:
@@ -77,19 +97,29 @@ class NormalReactionObserver:
         self.dt = 1.0 / self.rate_hz
         self.static_reaction = static_normal_reaction(corner)
         self._passive = self.mode is SuspensionMode.PASSIVE
+        self._kalman: SteadyStateKalman | None = None
+        self._bank: KalmanBank | None = None
+        self._differentiator = None
         if estimator.name == "kalman":
-            self._kalman: SteadyStateKalman | None = self._force_kalman()
-            self._differentiator = None
+            self._kalman = self._force_kalman(estimator.force_process_noise)
             self.settle_samples = self._kalman.settle_samples
+        elif estimator.name == "adaptive":
+            noises = np.geomspace(estimator.bank_min_noise, estimator.bank_max_noise, int(estimator.bank_size))
+            self._bank = KalmanBank([self._force_kalman(float(q)) for q in noises], estimator.noise_std**2,
+                                    math.exp(-self.dt / estimator.bank_window), component=2)
+            self.settle_samples = self._bank.settle_samples
         else:
-            self._kalman = None
             self._differentiator = make_differentiator(
                 estimator.name, self.dt, noise_std=estimator.noise_std, bandwidth_hz=estimator.bandwidth_hz,
                 jerk_bound=estimator.jerk_bound)
             self.settle_samples = self._differentiator.settle_samples
+        self._load_forget = math.exp(-self.dt / estimator.model_error_window)
+        self._floor_var = (estimator.model_error_floor * self.static_reaction) ** 2
+        self._gain_sq = estimator.model_error_gain**2
+        self._load_ms = 0.0  # forgotten mean square of the dynamic load F, behind model_error_gain
         self._count = 0
 
-    def _force_kalman(self) -> SteadyStateKalman:
+    def _force_kalman(self, process_noise: float) -> SteadyStateKalman:
         c = self.corner
         ratio = 1.0 + c.unsprung_mass / c.sprung_mass
         c_s = c.suspension_damping if self._passive else 0.0
@@ -101,18 +131,27 @@ class NormalReactionObserver:
         a[2, 3] = 1.0
         b = np.array([0.0, ratio / c.unsprung_mass, 0.0, 0.0])  # the applied F_sd
         g = np.array([0.0, 0.0, 0.0, 1.0])
-        phi, gamma, qd = discretise(a, b, g, self.estimator.force_process_noise, self.dt)
+        phi, gamma, qd = discretise(a, b, g, process_noise, self.dt)
         return SteadyStateKalman(phi, gamma, qd, self.estimator.noise_std**2)
 
     @property
     def force_sigma(self) -> float | None:
-        """The kalman filter's steady-state 1-sigma of F = R_z - R_z,s [N]; None for the other estimators.
+        """The steady-state 1-sigma of F = R_z - R_z,s [N] of a kalman filter at ``force_process_noise``.
 
-        This is what the model itself believes; the true error adds whatever the model leaves out.
+        For ``kalman`` it is that filter's; for ``adaptive`` the filter of the same tuning, the
+        fixed value the alarms fall back on when no per-sample sigma arrives; None for the
+        differentiators.  This is what the model itself believes; the true error adds whatever
+        the model leaves out.
         """
-        if self._kalman is None:
+        if self._kalman is None and self._bank is None:
             return None
-        return float(np.sqrt(self._kalman.covariance[2, 2]))
+        kalman = self._kalman or self._force_kalman(self.estimator.force_process_noise)
+        return float(np.sqrt(kalman.covariance[2, 2]))
+
+    @property
+    def has_sigma(self) -> bool:
+        """Whether this estimator gives a per-sample 1-sigma (``adaptive`` and ``kalman``)."""
+        return self._kalman is not None or self._bank is not None
 
     @property
     def samples_since_reset(self) -> int:
@@ -123,8 +162,11 @@ class NormalReactionObserver:
         """Restart the estimate (after a gap or a rate change)."""
         if self._kalman is not None:
             self._kalman.reset()
+        if self._bank is not None:
+            self._bank.reset()
         if self._differentiator is not None:
             self._differentiator.reset()
+        self._load_ms = 0.0
         self._count = 0
 
     def step(self, travel: float, damper_force: float = 0.0) -> tuple[float, bool]:
@@ -133,13 +175,26 @@ class NormalReactionObserver:
         Returns:
             (R_z [N], trusted).
         """
-        if self._kalman is None:
-            r_z, trusted = self.update(np.array([travel]), np.array([damper_force]))
-            return float(r_z[0]), bool(trusted[0])
+        r_z, _, trusted = self.step_sigma(travel, damper_force)
+        return r_z, trusted
+
+    def step_sigma(self, travel: float, damper_force: float = 0.0) -> tuple[float, float, bool]:
+        """:meth:`step` with the estimate's 1-sigma [N] (NaN for the differentiators)."""
         force = 0.0 if self._passive else damper_force
+        if self._bank is not None:
+            mean, variance = self._bank.step(travel, force)
+            self._count += 1
+            lam = self._load_forget
+            self._load_ms = lam * self._load_ms + (1.0 - lam) * mean * mean
+            sigma = math.sqrt(variance + self._floor_var + self._gain_sq * self._load_ms)
+            return max(0.0, self.static_reaction + mean), sigma, self._count > self.settle_samples
+        if self._kalman is None:
+            r_z, sigmas, trusted = self.update_sigma(np.array([travel]), np.array([damper_force]))
+            return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
         state = self._kalman.step(travel, force)
         self._count += 1
-        return self.static_reaction + state[2], self._count > self.settle_samples
+        sigma = math.sqrt(self._kalman.covariance[2, 2] + self._floor_var)
+        return self.static_reaction + state[2], sigma, self._count > self.settle_samples
 
     def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Estimate R_z at each of a block of consecutive samples.
@@ -152,16 +207,34 @@ class NormalReactionObserver:
             (R_z [N], trusted) where ``trusted`` is False while the estimator is
             still settling after a reset.
         """
+        r_z, _, trusted = self.update_sigma(travel, damper_force)
+        return r_z, trusted
+
+    def update_sigma(self, travel: np.ndarray,
+                     damper_force: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`update` with each estimate's 1-sigma [N] (NaN for the differentiators)."""
         travel = np.asarray(travel, dtype=float)
         force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
         index = self._count + np.arange(travel.size)
         self._count += travel.size
         trusted = index >= self.settle_samples
+        if self._bank is not None:
+            out = self._bank.update(travel, force)
+            lam = self._load_forget
+            if travel.size:
+                load_ms = lfilter([1.0 - lam], [1.0, -lam], out.mean**2, zi=[lam * self._load_ms])[0]
+                self._load_ms = float(load_ms[-1])
+            else:
+                load_ms = np.zeros(0)
+            sigma = np.sqrt(out.variance + self._floor_var + self._gain_sq * load_ms)
+            return np.maximum(0.0, self.static_reaction + out.mean), sigma, trusted
         if self._kalman is not None:
             states = self._kalman.update(travel, force)
-            return self.static_reaction + states[:, 2], trusted
+            sigma = np.full(travel.size, math.sqrt(self._kalman.covariance[2, 2] + self._floor_var))
+            return self.static_reaction + states[:, 2], sigma, trusted
         assert self._differentiator is not None
+        nan = np.full(travel.size, np.nan)
         d = self._differentiator.update(travel)
         if self._passive:
-            return normal_reaction_passive(self.corner, d.value, d.rate, d.accel), trusted  # eq 15
-        return normal_reaction_active(self.corner, d.value, d.accel, force), trusted  # eq 19
+            return normal_reaction_passive(self.corner, d.value, d.rate, d.accel), nan, trusted  # eq 15
+        return normal_reaction_active(self.corner, d.value, d.accel, force), nan, trusted  # eq 19

@@ -1,0 +1,126 @@
+"""A bank of steady-state Kalman filters weighted by their recent innovations (multiple-model adaptive estimation).
+
+Every member is a :class:`~rz_model.kalman.SteadyStateKalman` on the same model and the
+same measurements, with its own process noise q_i.  Member i's innovation follows from its
+posterior, ``e_i[k] = (z[k] - x_i[k][0]) / (1 - K_i[0])``, and has the steady-state variance
+``S_i = r / (1 - K_i[0])``.  Its exponentially forgotten innovation energy
+``J_i[k] = lambda J_i[k-1] + e_i[k]^2`` and the forgotten sample count
+``n[k] = lambda n[k-1] + 1`` are first-order linear recurrences; the member's log-likelihood
+over that window, ``-(J_i / S_i + n log S_i) / 2``, gives the weights by a softmax.  The
+estimate is the weighted mean of the members' states and its variance the mixture's,
+``sum w_i (P_i + (x_i - x)^2)``.
+
+Members never exchange state (no interaction, as in the IMM), so each is a linear
+recurrence and a block runs vectorised (:class:`~rz_model.recurrence.LinearRecurrence`, one
+``lfilter`` per statistic); :meth:`KalmanBank.step` does the same arithmetic one sample at a
+time in plain floats.  Both agree to rounding.  Because the weights are recomputed from a
+forgotten window rather than multiplied up, no member is ever locked out.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import NamedTuple
+
+import numpy as np
+from scipy.signal import lfilter
+
+from rz_model.kalman import SteadyStateKalman
+
+__all__ = ["BankOutput", "KalmanBank"]
+
+
+class BankOutput(NamedTuple):
+    """The bank's estimate of one component at each sample of a block."""
+
+    mean: np.ndarray  # weighted mean of the members' posterior component
+    variance: np.ndarray  # mixture variance of that component
+    weights: np.ndarray  # shape (N, members)
+
+
+class KalmanBank:
+    """Steady-state Kalman filters side by side, combined by their forgotten innovation likelihoods.
+
+    Args:
+        members: The filters (same model and measurement, different process noise).
+        r: Their measurement-noise variance.
+        forgetting: lambda in (0, 1): the innovation window is 1 / (1 - lambda) samples long.
+        component: The state component estimated (its mean and mixture variance are returned).
+    """
+
+    def __init__(self, members: Sequence[SteadyStateKalman], r: float, forgetting: float, component: int) -> None:
+        self.members = list(members)
+        self.forgetting = float(forgetting)
+        self.component = component
+        k0 = np.array([m.gain[0] for m in self.members])
+        self._inv_gain = 1.0 / (1.0 - k0)  # innovation = (z - posterior L) / (1 - K0)
+        self._s = r * self._inv_gain  # steady-state innovation variances
+        self._log_s = np.log(self._s)
+        self._var = np.array([m.covariance[component, component] for m in self.members])
+        self.settle_samples = max(m.settle_samples for m in self.members)
+        self._floats = (self._inv_gain.tolist(), (1.0 / self._s).tolist(), self._log_s.tolist(), self._var.tolist())
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the states and the innovation statistics."""
+        for m in self.members:
+            m.reset()
+        self._energy = [0.0] * len(self.members)
+        self._count = 0.0
+
+    def _weights(self, energy: np.ndarray, count: np.ndarray) -> np.ndarray:
+        log_like = -0.5 * (energy / self._s + count[:, None] * self._log_s)
+        log_like -= log_like.max(axis=1, keepdims=True)
+        w = np.exp(log_like)
+        out: np.ndarray = w / w.sum(axis=1, keepdims=True)
+        return out
+
+    def update(self, z: np.ndarray, u: np.ndarray | None = None) -> BankOutput:
+        """Filter a block; same numbers as :meth:`step` on each sample."""
+        z = np.asarray(z, dtype=float)
+        fresh = self.members[0].state is None
+        states = [m.update(z, u) for m in self.members]
+        if z.size == 0:
+            empty = np.empty(0)
+            return BankOutput(empty, empty, np.empty((0, len(self.members))))
+        lam = self.forgetting
+        x_c = np.stack([s[:, self.component] for s in states], axis=1)
+        e = np.stack([(z - s[:, 0]) for s in states], axis=1) * self._inv_gain
+        if fresh:
+            e[0] = 0.0  # the first sample initialises; it carries no innovation
+        energy = lfilter([1.0], [1.0, -lam], e * e, axis=0, zi=(lam * np.asarray(self._energy))[None, :])[0]
+        count = lfilter([1.0], [1.0, -lam], np.ones(z.size), zi=[lam * self._count])[0]
+        self._energy = energy[-1].tolist()
+        self._count = float(count[-1])
+        w = self._weights(energy, count)
+        mean = np.sum(w * x_c, axis=1)
+        variance = np.sum(w * (self._var + (x_c - mean[:, None]) ** 2), axis=1)
+        return BankOutput(mean, variance, w)
+
+    def step(self, z: float, u: float = 0.0) -> tuple[float, float]:
+        """One sample in plain floats (the live path).
+
+        Returns:
+            (mean, mixture variance) of the component.
+        """
+        fresh = self.members[0].state is None
+        inv_gain, inv_s, log_s, var = self._floats
+        lam = self.forgetting
+        count = lam * self._count + 1.0
+        self._count = count
+        comps = []
+        log_like = []
+        energy = self._energy
+        for i, m in enumerate(self.members):
+            x = m.step(z, u)
+            e = 0.0 if fresh else (z - x[0]) * inv_gain[i]
+            energy[i] = lam * energy[i] + e * e
+            comps.append(x[self.component])
+            log_like.append(-0.5 * (energy[i] * inv_s[i] + count * log_s[i]))
+        top = max(log_like)
+        w = [math.exp(v - top) for v in log_like]
+        total = sum(w)
+        mean = sum(wi * c for wi, c in zip(w, comps, strict=True)) / total
+        variance = sum(wi * (vi + (c - mean) ** 2) for wi, vi, c in zip(w, var, comps, strict=True)) / total
+        return mean, variance
