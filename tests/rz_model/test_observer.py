@@ -73,7 +73,7 @@ def test_settling_flags_the_first_samples_after_reset() -> None:
 
 
 def test_unknown_estimator_is_refused() -> None:
-    with pytest.raises(ParameterError, match=r"estimator\.name must be one of kalman"):
+    with pytest.raises(ParameterError, match=r"estimator\.name must be one of adaptive, kalman"):
         EstimatorParams(name="magic")
 
 

@@ -124,6 +124,7 @@ def _corner(corner: str, travel: list[JointStates | Undecodable], joint: str, co
             values: dict[str, Any], scenario: Scenario, estimator: EstimatorParams) -> dict[str, Any]:
     all_stamps, estimates, counts = _observe(travel, joint, values, scenario, estimator)
     stamps, r_z = all_stamps[estimates.published], estimates.r_z[estimates.published]
+    sigma = estimates.sigmas[estimates.published]  # what the live observer publishes beside each R_z
     out: dict[str, Any] = {"samples": int(all_stamps.size), "estimated": int(r_z.size), "input": counts}
     if not r_z.size:
         return out
@@ -134,14 +135,14 @@ def _corner(corner: str, travel: list[JointStates | Undecodable], joint: str, co
         values = {**values, **reference_warn_fractions(str(values["reference_db"]), scenario)}
     alarm = build_group(AlarmParams, "alarm", values)
 
-    def monitor(at: np.ndarray, reaction: np.ndarray) -> dict[str, np.ndarray]:
+    def monitor(at: np.ndarray, reaction: np.ndarray, sigmas: np.ndarray | None = None) -> dict[str, np.ndarray]:
         # A bulk run publishes no windows, so their rate plays no part: one per sample is always valid.
         return MonitorPipeline(scenario, alarm, scenario.rate_hz, float(values.get("peak_friction_default", 0.0))
-                               ).run(at, reaction, f_stamps, f_min)
+                               ).run(at, reaction, f_stamps, f_min, sigmas)
 
     r_zs = static_normal_reaction(scenario.corner)
     dt = 1.0 / scenario.rate_hz
-    run = monitor(stamps, r_z)
+    run = monitor(stamps, r_z, sigma)
     out.update({
         "r_z": {"mean_n": float(r_z.mean()), "std_n": float(r_z.std()), "min_n": float(r_z.min()),
                 "max_n": float(r_z.max()), "p1_n": float(np.quantile(r_z, 0.01)),

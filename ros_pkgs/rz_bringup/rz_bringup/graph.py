@@ -28,7 +28,7 @@ __all__ = ["CORNERS", "GraphOptions", "corner_topics", "run_graph"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
-                  "normal_reaction", "margins", "limits")
+                  "normal_reaction", "normal_reaction_sigma", "margins", "limits")
 _STARTUP_ALLOWANCE = 30.0  # wall seconds for processes to start and discover each other
 _DRAIN = 2.0  # wall seconds between the last sample and the shutdown
 

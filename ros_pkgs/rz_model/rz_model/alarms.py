@@ -7,6 +7,8 @@ Levels follow ``diagnostic_msgs/DiagnosticStatus``: OK, WARN, ERROR and STALE
 ``alarm.confidence``:
 
 * ERROR when m < -z sigma: the boundary is crossed, with confidence;
+Sigma is either one fixed value or given with each sample (the observer's per-sample 1-sigma).
+
 * WARN when m < max(warn margin, z sigma) (near the boundary, or within the estimate's
   uncertainty of it), or when m + dm/dt T < 0 with T = ``alarm.lead_time`` (a crossing is
   expected within T);
@@ -133,6 +135,7 @@ class BoundaryAlarm:
     def __init__(self, warn_margin: float, hysteresis: float, raise_samples: int, clear_samples: int,
                  error_margin: float = 0.0, lead_time: float = 0.0, min_on_samples: int = 0,
                  latch: bool = False) -> None:
+        self.base_warn_margin = warn_margin
         self.error_margin = error_margin
         self.warn_margin = max(warn_margin, error_margin)
         self.hysteresis = hysteresis
@@ -177,8 +180,15 @@ class BoundaryAlarm:
         self._up = self._down = self._on = 0
         self._latched = self.latch and level is Level.ERROR
 
-    def update(self, margin: float, rate: float = 0.0) -> Level:
-        """Feed one sample's margin [N] and its rate [N/s]; return the level after it."""
+    def set_error_margin(self, error_margin: float) -> None:
+        """The confidence band z sigma [N] from this sample on (a per-sample sigma)."""
+        self.error_margin = error_margin
+        self.warn_margin = max(self.base_warn_margin, error_margin)
+
+    def update(self, margin: float, rate: float = 0.0, error_margin: float | None = None) -> Level:
+        """Feed one sample's margin [N] and its rate [N/s] (and its z sigma [N], if per sample); return the level."""
+        if error_margin is not None:
+            self.set_error_margin(error_margin)
         candidate = self._candidate(margin, rate)
         self._on += 1
         if candidate > self.level:
@@ -195,14 +205,17 @@ class BoundaryAlarm:
             self._up = self._down = 0
         return self.level
 
-    def quiet(self, margins: np.ndarray, rates: np.ndarray) -> np.ndarray:
+    def quiet(self, margins: np.ndarray, rates: np.ndarray, error_margins: np.ndarray | None = None) -> np.ndarray:
         """Where the candidate is OK whatever the current level: clear of every threshold and of the look-ahead."""
-        clear = self.warn_margin + self.hysteresis
+        warn = self.warn_margin if error_margins is None else np.maximum(self.base_warn_margin, error_margins)
+        clear = warn + self.hysteresis
         out: np.ndarray = (margins >= clear) & (margins + np.minimum(rates, 0.0) * self.lead_time >= self.hysteresis)
         return out
 
-    def run(self, margins: np.ndarray, rates: np.ndarray | None = None) -> np.ndarray:
-        """Levels after each of a series of margins (and rates); the same as calling :meth:`update` on each.
+    def run(self, margins: np.ndarray, rates: np.ndarray | None = None,
+            error_margins: np.ndarray | None = None) -> np.ndarray:
+        """Levels after each of a series of margins (and rates, and per-sample z sigma); the same as calling
+        :meth:`update` on each.
 
         Samples where the candidate is OK whatever the level (:meth:`quiet`) can only hold OK
         or count down towards it, so such stretches are filled in one step; only the samples
@@ -211,17 +224,20 @@ class BoundaryAlarm:
         m = np.asarray(margins, dtype=float)
         v = np.zeros_like(m) if rates is None else np.asarray(rates, dtype=float)
         levels = np.empty(m.size, dtype=np.int8)
-        quiet = self.quiet(m, v)
+        em = None if error_margins is None else np.asarray(error_margins, dtype=float).tolist()
+        quiet = self.quiet(m, v, None if error_margins is None else np.asarray(error_margins, dtype=float))
         edges = np.flatnonzero(np.diff(np.concatenate([[False], quiet, [False]]).view(np.int8)))
         starts, stops = edges[0::2], edges[1::2]
         position = 0
         for start, stop in zip(starts.tolist(), stops.tolist(), strict=True):
             for k in range(position, start):  # near a threshold: sample by sample
-                levels[k] = self.update(float(m[k]), float(v[k]))
+                levels[k] = self.update(float(m[k]), float(v[k]), None if em is None else em[k])
             self._quiet(levels, start, stop)
             position = stop
         for k in range(position, m.size):
-            levels[k] = self.update(float(m[k]), float(v[k]))
+            levels[k] = self.update(float(m[k]), float(v[k]), None if em is None else em[k])
+        if em:  # the band of the last sample holds on, as after update()
+            self.set_error_margin(em[-1])
         return levels
 
     def _quiet(self, levels: np.ndarray, start: int, stop: int) -> None:

@@ -110,8 +110,8 @@ class MarginMonitor:
         """Current level of each boundary."""
         return tuple(self.alarms[b].level for b in BOUNDARIES)  # type: ignore[return-value]
 
-    def step(self, normal_reaction: float, peak_friction: float) -> MonitorSample:
-        """Evaluate one sample."""
+    def step(self, normal_reaction: float, peak_friction: float, sigma: float | None = None) -> MonitorSample:
+        """Evaluate one sample; ``sigma`` [N] is its own 1-sigma (None: the fixed ``sigma``)."""
         w_s, r_min = self.table.at(normal_reaction, peak_friction)
         steer = self.table.steering
         bearing = w_s - normal_reaction
@@ -120,12 +120,14 @@ class MarginMonitor:
             bearing = min(bearing, buried - normal_reaction - 1.0)
         margins = (bearing, normal_reaction - r_min, normal_reaction - steer)
         rates = tuple(self.rates[b].step(m) for b, m in zip(BOUNDARIES, margins, strict=True))
-        levels = tuple(self.alarms[b].update(m, v) for b, m, v in zip(BOUNDARIES, margins, rates, strict=True))
+        band = None if sigma is None else self.alarm_params.z * sigma
+        levels = tuple(self.alarms[b].update(m, v, band) for b, m, v in zip(BOUNDARIES, margins, rates, strict=True))
         return MonitorSample(normal_reaction, w_s, r_min, steer, peak_friction, margins, levels,  # type: ignore[arg-type]
                              rates)  # type: ignore[arg-type]
 
-    def run(self, normal_reaction: np.ndarray, peak_friction: np.ndarray) -> dict[str, np.ndarray]:
-        """Evaluate a whole series; returns arrays of boundaries, margins and levels."""
+    def run(self, normal_reaction: np.ndarray, peak_friction: np.ndarray,
+            sigma: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Evaluate a whole series (``sigma``: each sample's own 1-sigma [N]); returns boundaries, margins, levels."""
         r = np.asarray(normal_reaction, dtype=float)
         mu = np.broadcast_to(np.asarray(peak_friction, dtype=float), r.shape)
         bounds = self.table.boundaries(r, mu)
@@ -141,7 +143,8 @@ class MarginMonitor:
             rates = self.rates[b].run(margins[b])
             out[f"{b}_margin"] = margins[b]
             out[f"{b}_rate"] = rates
-            out[f"{b}_level"] = self.alarms[b].run(margins[b], rates)
+            band = None if sigma is None else self.alarm_params.z * np.asarray(sigma, dtype=float)
+            out[f"{b}_level"] = self.alarms[b].run(margins[b], rates, band)
         return out
 
 

@@ -12,9 +12,12 @@ clock, passed in as ``now``) every status is STALE and the alarms restart from O
 latched ERROR stays latched).
 
 The uncertainty sigma of R_z behind the alarms' confidence band is ``alarm.reaction_sigma``
-or, when that is 0, :func:`reaction_sigma`: the kalman filter's steady-state sigma for the
-same corner, mode, rate and ``estimator.*`` tuning, with the model-error allowance added in
-quadrature.
+if set; otherwise each sample's own 1-sigma, as the observer publishes it on
+``normal_reaction_sigma`` with the same stamp (:meth:`MonitorPipeline.sigma_sample` holds the
+latest few by stamp and :meth:`MonitorPipeline.reaction` joins them); for a sample whose
+sigma has not arrived, the fixed fallback :func:`reaction_sigma` (the kalman filter's
+steady-state sigma for the same corner, mode, rate and ``estimator.*`` tuning, with the
+model-error allowance added in quadrature), counted and named in the report.
 
 :meth:`MonitorPipeline.run` evaluates a whole recorded series, where a stamp step above
 ``stale_timeout`` is the silence that restarts the alarms: the same levels as feeding the
@@ -25,6 +28,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections import OrderedDict
 from collections.abc import Mapping
 from typing import Any, NamedTuple
 
@@ -43,6 +47,7 @@ __all__ = ["TASKS", "MonitorPipeline", "Window", "reaction_sigma"]
 #: The diagnostics task of each boundary.
 TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "steering"}
 _NS = 1_000_000_000
+_SIGMA_HOLD = 64  # per-sample sigmas held for the join by stamp (a sigma is published just before its R_z)
 
 
 class Window(NamedTuple):
@@ -97,6 +102,10 @@ class MonitorPipeline:
         self.stale = True  # no input yet
         self._window = WorstCase()
         self._last_input = now
+        self.fixed_sigma = alarm.reaction_sigma > 0.0  # a set alarm.reaction_sigma overrides the per-sample one
+        self._sigmas: OrderedDict[tuple[int, int], float] = OrderedDict()
+        self.sigma_fallbacks = 0  # samples that took the fixed sigma because none arrived with their stamp
+        self.last_sigma: float | None = None  # the per-sample sigma of the last sample, None if it fell back
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], now: float = 0.0) -> MonitorPipeline:
@@ -121,8 +130,32 @@ class MonitorPipeline:
         if math.isfinite(mu_min) and mu_min > 0.0:
             self.peak_friction, self.friction_seen = mu_min, True
 
-    def reaction(self, sec: int, nanosec: int, r_z: float, now: float) -> tuple[Window | None, bool]:
-        """Take one R_z sample [N] at ``now``.
+    def sigma_sample(self, sec: int, nanosec: int, sigma: float) -> None:
+        """Take the 1-sigma [N] of the R_z stamped (sec, nanosec), for :meth:`reaction` to join by stamp.
+
+        A non-finite or negative sigma is ignored; only the latest few are held.
+        """
+        if not (math.isfinite(sigma) and sigma >= 0.0):
+            return
+        self._sigmas[(sec, nanosec)] = sigma
+        while len(self._sigmas) > _SIGMA_HOLD:
+            self._sigmas.popitem(last=False)
+
+    def _joined_sigma(self, sec: int, nanosec: int, sigma: float | None) -> float | None:
+        if sigma is None:
+            sigma = self._sigmas.pop((sec, nanosec), None)
+        if self.fixed_sigma:
+            return None
+        if sigma is None or not (math.isfinite(sigma) and sigma >= 0.0):
+            self.sigma_fallbacks += 1
+            self.last_sigma = None
+            return None
+        self.last_sigma = sigma
+        return sigma
+
+    def reaction(self, sec: int, nanosec: int, r_z: float, now: float,
+                 sigma: float | None = None) -> tuple[Window | None, bool]:
+        """Take one R_z sample [N] at ``now``, with its 1-sigma [N] (None: the one held for its stamp, if any).
 
         Returns:
             (the window to publish now, or None; whether to publish the diagnostics now).
@@ -132,7 +165,7 @@ class MonitorPipeline:
             return None, False
         self._last_input = now
         before = self.last.levels if self.last is not None else None
-        sample = self.monitor.step(r_z, self.peak_friction)
+        sample = self.monitor.step(r_z, self.peak_friction, self._joined_sigma(sec, nanosec, sigma))
         self.last = sample
         self._window.add(sample)
         window = None
@@ -169,7 +202,12 @@ class MonitorPipeline:
                 continue
             alarm = self.monitor.alarms[boundary]
             lead = alarm.lead_time if alarm.predicting and s.levels[i] is Level.WARN else None
-            out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i], lead), {
+            text = describe(boundary, s.levels[i], lead)
+            if not self.fixed_sigma and self.last_sigma is None:
+                text += f"; no normal_reaction_sigma: fixed sigma {self.sigma:.0f} N"
+            out[TASKS[boundary]] = (s.levels[i], text, {
+                "sigma [N]": self.sigma if self.last_sigma is None else self.last_sigma,
+                "sigma_fallbacks [-]": float(self.sigma_fallbacks),
                 "R_z [N]": s.normal_reaction, "W_s [N]": s.bearing_capacity, "R_z_min [N]": s.minimum_reaction,
                 "steering_limit [N]": s.steering_limit, "mu_px [-]": s.peak_friction,
                 "bearing_margin [N]": s.margins[0], "traction_margin [N]": s.margins[1],
@@ -177,7 +215,7 @@ class MonitorPipeline:
         return out
 
     def run(self, stamps_ns: np.ndarray, r_z: np.ndarray, friction_stamps_ns: np.ndarray | None = None,
-            friction: np.ndarray | None = None) -> dict[str, np.ndarray]:
+            friction: np.ndarray | None = None, sigma: np.ndarray | None = None) -> dict[str, np.ndarray]:
         """Evaluate a recorded series; the levels equal :meth:`reaction` fed one sample at a time.
 
         Args:
@@ -185,6 +223,8 @@ class MonitorPipeline:
             r_z: R_z [N]; non-finite samples are ignored, as live.
             friction_stamps_ns: Stamps of the peak-friction windows [ns].
             friction: Their minimum mu_px; each holds from its stamp on.
+            sigma: Each R_z sample's 1-sigma [N]; a non-finite one (or none given) takes the fixed
+                sigma, as live.
 
         Returns:
             ``stamps_ns``, ``normal_reaction`` and ``peak_friction`` of the samples evaluated, with
@@ -194,6 +234,15 @@ class MonitorPipeline:
         r = np.asarray(r_z, dtype=float)
         keep = np.isfinite(r)
         stamps, r = stamps[keep], r[keep]
+        band: np.ndarray | None = None
+        if not self.fixed_sigma:
+            s = np.full(keep.size, np.nan) if sigma is None else np.asarray(sigma, dtype=float)
+            s = s[keep]
+            given = np.isfinite(s) & (s >= 0.0)
+            self.sigma_fallbacks += int(np.count_nonzero(~given))
+            band = np.where(given, s, self.sigma)
+            if band.size:
+                self.last_sigma = float(s[-1]) if given[-1] else None
         mu = np.full(r.size, self.peak_friction)
         if friction is not None and friction_stamps_ns is not None:
             f_stamps = np.asarray(friction_stamps_ns, dtype=np.int64)
@@ -210,6 +259,6 @@ class MonitorPipeline:
         for a, b in itertools.pairwise(edges):
             if a > 0:  # silence: the alarms restart from OK
                 self.monitor.restart()
-            parts.append(self.monitor.run(r[a:b], mu[a:b]))
+            parts.append(self.monitor.run(r[a:b], mu[a:b], None if band is None else band[a:b]))
         out = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
         return {"stamps_ns": stamps, "normal_reaction": r, "peak_friction": mu, **out}

@@ -9,7 +9,8 @@ reason it could not be decoded) :class:`ObserverPipeline`
    used after a restart of the estimate (dropout, rate mismatch, new timeline);
 3. steps :class:`~rz_model.observer.NormalReactionObserver` (eq 15 or 19);
 4. withholds an estimate that is still settling, or implausible (then restarts);
-5. returns the R_z to publish with the sample's stamp, or None,
+5. returns the R_z to publish with the sample's stamp, or None, and keeps its 1-sigma in
+   :attr:`ObserverPipeline.last_sigma` (published beside it),
 
 and keeps :class:`~rz_model.input_guard.InputHealth`, the record behind the node's
 ``/diagnostics`` status, with :meth:`ObserverPipeline.status_due` saying when a change of
@@ -48,13 +49,20 @@ class Estimates(NamedTuple):
 
     published: np.ndarray  # bool: an R_z went out with this sample's stamp
     r_z: np.ndarray  # [N]; NaN where nothing was published
+    sigma: np.ndarray | None = None  # its 1-sigma [N]; NaN where none was published (None: not given)
+
+    @property
+    def sigmas(self) -> np.ndarray:
+        """``sigma``, NaN throughout where it was not given."""
+        return np.full(self.r_z.shape, np.nan) if self.sigma is None else self.sigma
 
     @classmethod
     def concatenate(cls, parts: Sequence[Estimates]) -> Estimates:
         """The estimates of consecutive series, as one."""
         if not parts:
-            return cls(np.zeros(0, dtype=bool), np.zeros(0))
-        return cls(np.concatenate([p.published for p in parts]), np.concatenate([p.r_z for p in parts]))
+            return cls(np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0))
+        return cls(np.concatenate([p.published for p in parts]), np.concatenate([p.r_z for p in parts]),
+                   np.concatenate([p.sigmas for p in parts]))
 
 
 def _nanosec_verdict(nanosec: int) -> Verdict:
@@ -89,6 +97,8 @@ class ObserverPipeline:
         self._fault: Fault | None = None
         self._reported_at = -math.inf
         self._attention = False
+        #: The 1-sigma [N] of the R_z :meth:`sample` returned last, or None (none, or the estimator gives none).
+        self.last_sigma: float | None = None
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], joint: str) -> ObserverPipeline:
@@ -130,6 +140,7 @@ class ObserverPipeline:
         self._refuse(Verdict(False, False, Fault.MALFORMED, reason), now)
 
     def _estimate(self, stamp_ns: int, travel: float, force: float, now: float) -> float | None:
+        self.last_sigma = None
         verdict = self.guard.check(stamp_ns, travel, force)
         if not verdict.use:
             return self._refuse(verdict, now)
@@ -137,7 +148,7 @@ class ObserverPipeline:
         if verdict.restart:
             self.observer.reset()
             self._refuse(verdict, now)
-        r_z, trusted = self.observer.step(travel, force)
+        r_z, sigma, trusted = self.observer.step_sigma(travel, force)
         if not trusted:
             return None
         plausible = self.guard.check_estimate(r_z, self.observer.static_reaction)
@@ -147,9 +158,11 @@ class ObserverPipeline:
         self.health.published += 1
         if self._level is not Level.OK:
             self._attention = True
+        self.last_sigma = sigma if math.isfinite(sigma) else None
         return r_z
 
     def _refuse(self, verdict: Verdict, now: float) -> float | None:
+        self.last_sigma = None
         self.health.fault(verdict, now)
         self._attention = True
         return None  # nothing to publish for a refused sample
@@ -214,11 +227,12 @@ class ObserverPipeline:
         count = sec.size
         published = np.zeros(count, dtype=bool)
         r_z = np.full(count, np.nan)
+        sigma = np.full(count, np.nan)
         index = joint_index(names, position.shape[1], effort.shape[1], self.joint, self.needs_force)
         if isinstance(index, Verdict):
             for ns in nanosec.tolist():
                 self._refuse(_nanosec_verdict(ns) if ns >= _NS else index, now)
-            return Estimates(published, r_z)
+            return Estimates(published, r_z, sigma)
         i, j = index
         travel = np.asarray(position[:, i], dtype=float)
         force = np.zeros(count) if j is None else np.asarray(effort[:, j], dtype=float)
@@ -235,23 +249,24 @@ class ObserverPipeline:
                 out = self._estimate(stamp_list[k], float(travel[k]), float(force[k]), now)
                 if out is not None:
                     published[k], r_z[k] = True, out
+                    sigma[k] = np.nan if self.last_sigma is None else self.last_sigma
             k += 1
             if k < count and clean[k] and self.guard.last_ns == stamp_list[k - 1]:
                 after = int(np.searchsorted(slow, k))
                 stop = int(slow[after]) if after < slow.size else count
-                self._clean_run(travel, force, k, stop, published, r_z, now)
+                self._clean_run(travel, force, k, stop, published, r_z, sigma, now)
                 self.guard.accept_clean(stamp_list[stop - 1])
                 k = stop
-        return Estimates(published, r_z)
+        return Estimates(published, r_z, sigma)
 
     def _clean_run(self, travel: np.ndarray, force: np.ndarray, start: int, stop: int,
-                   published: np.ndarray, r_z: np.ndarray, now: float) -> None:
+                   published: np.ndarray, r_z: np.ndarray, sigma: np.ndarray, now: float) -> None:
         """Samples [start, stop) that the guard accepts without a fault: vectorised estimate and plausibility."""
         self.health.accept(now, stop - start)
         static = self.observer.static_reaction
         bound = self.guard.limits.reaction_limit * static
         while start < stop:
-            values, trusted = self.observer.update(travel[start:stop], force[start:stop])
+            values, sigmas, trusted = self.observer.update_sigma(travel[start:stop], force[start:stop])
             with np.errstate(invalid="ignore"):
                 implausible = trusted & ~(np.abs(values - static) <= bound)
             end = stop
@@ -261,6 +276,7 @@ class ObserverPipeline:
             good = trusted[:end - start]
             published[start:end] = good
             r_z[start:end][good] = values[:end - start][good]
+            sigma[start:end][good] = sigmas[:end - start][good]
             self.health.published += int(good.sum())
             if good.any() and self._level is not Level.OK:
                 self._attention = True

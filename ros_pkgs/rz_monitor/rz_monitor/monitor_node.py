@@ -1,6 +1,6 @@
 """monitor: compares each R_z sample with its live boundaries and raises margin alarms on /diagnostics.
 
-The node decodes each R_z and peak-friction message and hands it to
+The node decodes each R_z, its 1-sigma and each peak-friction message and hands them to
 :class:`rz_model.monitor_pipeline.MonitorPipeline`, which gives the windows to publish and
 says when the diagnostics must go out.
 
@@ -67,6 +67,10 @@ class Monitor(ManagedNode[MonitorPipeline]):
         self._limits_pub = self.create_data_publisher(Vector3Stamped, topics.LIMITS, WINDOW_QOS)
 
     def on_activated(self) -> None:
+        # The sigma first: with both ready in one wait, the executor serves them in creation order, so the
+        # sigma (published just before its R_z) is held when the R_z it belongs to is joined by stamp.
+        self.while_active(self.create_subscription(
+            WrenchStamped, topics.NORMAL_REACTION_SIGMA, self._on_sigma, SAMPLE_QOS, raw=True))
         self.while_active(self.create_subscription(
             WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS, raw=True))
         self.while_active(self.create_subscription(
@@ -80,6 +84,13 @@ class Monitor(ManagedNode[MonitorPipeline]):
         except CdrError:
             return
         self.pipeline.friction(mu_min)
+
+    def _on_sigma(self, data: bytes) -> None:
+        try:
+            sec, nanosec, sigma = decode_wrench_z(data)
+        except CdrError:
+            return
+        self.pipeline.sigma_sample(sec, nanosec, sigma)
 
     def _on_reaction(self, data: bytes) -> None:
         try:

@@ -2,7 +2,8 @@
 
 The node decodes each JointState and hands it to :class:`rz_model.observer_pipeline.ObserverPipeline`,
 which judges it (a refused sample is never estimated from, a dropout or rate change restarts
-the estimate), estimates, and returns only settled, plausible estimates. What was wrong is on
+the estimate), estimates, and returns only settled, plausible estimates, each published with
+its 1-sigma on ``normal_reaction_sigma`` under the same stamp. What was wrong is on
 ``/diagnostics`` as "observer: travel input".
 
 A managed node (:mod:`rz_ros.lifecycle`): configure builds the pipeline and the publisher,
@@ -50,6 +51,7 @@ class Observer(ManagedNode[ObserverPipeline]):
 
     def on_configured(self) -> None:
         self._publisher = self.create_data_publisher(WrenchStamped, topics.NORMAL_REACTION, SAMPLE_QOS)
+        self._sigma_publisher = self.create_data_publisher(WrenchStamped, topics.NORMAL_REACTION_SIGMA, SAMPLE_QOS)
 
     def on_activated(self) -> None:
         # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
@@ -66,6 +68,9 @@ class Observer(ManagedNode[ObserverPipeline]):
         else:
             r_z = pipeline.sample(sec, nanosec, names, position, effort, now)
             if r_z is not None:
+                sigma = pipeline.last_sigma
+                if sigma is not None:  # first, so a monitor joining by stamp usually holds it when R_z arrives
+                    self._sigma_publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, sigma))
                 self._publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, r_z))
         if pipeline.status_due(now):
             self.diagnostics.publish()

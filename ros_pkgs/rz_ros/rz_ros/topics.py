@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 __all__ = [
-    "CLOCK", "DIAGNOSTICS", "FRICTION", "LIMITS", "MARGINS", "NORMAL_REACTION", "TRAVEL", "TRUE_NORMAL_REACTION",
+    "CLOCK", "DIAGNOSTICS", "FRICTION", "LIMITS", "MARGINS", "NORMAL_REACTION", "NORMAL_REACTION_SIGMA", "TRAVEL",
+    "TRUE_NORMAL_REACTION",
     "TRUE_STATE", "corner_from_namespace",
 ]
 
@@ -12,6 +13,7 @@ TRUE_NORMAL_REACTION = "ground_truth/normal_reaction"
 TRUE_STATE = "ground_truth/state"
 FRICTION = "peak_friction"
 NORMAL_REACTION = "normal_reaction"
+NORMAL_REACTION_SIGMA = "normal_reaction_sigma"
 MARGINS = "margins"
 LIMITS = "limits"
 DIAGNOSTICS = "/diagnostics"
