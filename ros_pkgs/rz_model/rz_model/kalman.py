@@ -113,6 +113,11 @@ class SteadyStateKalman:
         self.count += z.size
         return out
 
+    @property
+    def state_list(self) -> list[float]:
+        """The posterior state after the last sample, in plain floats (the live path's copy)."""
+        return self._state_list
+
     def step(self, z: float, u: float = 0.0) -> list[float]:
         """Filter one measurement in plain floats (the live path); same arithmetic as short blocks."""
         if self.state is None:

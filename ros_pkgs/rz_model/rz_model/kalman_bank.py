@@ -28,7 +28,20 @@ from scipy.signal import lfilter
 
 from rz_model.kalman import SteadyStateKalman
 
-__all__ = ["BankOutput", "KalmanBank"]
+__all__ = ["BankOutput", "FlightModel", "KalmanBank"]
+
+
+class FlightModel(NamedTuple):
+    """The hypothesis that the component is pinned at ``value`` (a wheel in the air: R_z = 0).
+
+    ``filter`` tracks the measurement under that hypothesis with the input ``u + input_offset``;
+    its innovations over a short window (``forgetting``) are weighed against the bank's.
+    """
+
+    filter: SteadyStateKalman
+    input_offset: float
+    value: float
+    forgetting: float
 
 
 class BankOutput(NamedTuple):
@@ -49,8 +62,14 @@ class KalmanBank:
         component: The state component estimated (its mean and mixture variance are returned).
     """
 
-    def __init__(self, members: Sequence[SteadyStateKalman], r: float, forgetting: float, component: int) -> None:
+    def __init__(self, members: Sequence[SteadyStateKalman], r: float, forgetting: float, component: int,
+                 flight: FlightModel | None = None) -> None:
         self.members = list(members)
+        self.flight = flight
+        if flight is not None:
+            self._f_inv_gain = 1.0 / (1.0 - flight.filter.gain[0])
+            self._f_log_s = math.log(r * self._f_inv_gain)
+            self._f_inv_s = 1.0 / (r * self._f_inv_gain)
         self.forgetting = float(forgetting)
         self.component = component
         k0 = np.array([m.gain[0] for m in self.members])
@@ -68,6 +87,11 @@ class KalmanBank:
             m.reset()
         self._energy = [0.0] * len(self.members)
         self._count = 0.0
+        self._short = [0.0] * len(self.members)  # short-window energies, for the flight test
+        self._f_energy = 0.0
+        self._f_count = 0.0
+        if self.flight is not None:
+            self.flight.filter.reset()
 
     def _weights(self, energy: np.ndarray, count: np.ndarray) -> np.ndarray:
         log_like = -0.5 * (energy / self._s + count[:, None] * self._log_s)
@@ -96,7 +120,34 @@ class KalmanBank:
         w = self._weights(energy, count)
         mean = np.sum(w * x_c, axis=1)
         variance = np.sum(w * (self._var + (x_c - mean[:, None]) ** 2), axis=1)
+        if self.flight is not None:
+            mean, variance = self._flight_block(z, u, e, w, mean, variance)
         return BankOutput(mean, variance, w)
+
+    def _flight_block(self, z: np.ndarray, u: np.ndarray | None, e: np.ndarray, w: np.ndarray, mean: np.ndarray,
+                      variance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        fl = self.flight
+        assert fl is not None
+        lam = fl.forgetting
+        uf = (np.zeros_like(z) if u is None else np.asarray(u, dtype=float)) + fl.input_offset
+        fresh = fl.filter.state is None
+        xf = fl.filter.update(z, uf)
+        ef = (z - xf[:, 0]) * self._f_inv_gain
+        if fresh:
+            ef[0] = 0.0
+        short = lfilter([1.0], [1.0, -lam], e * e, axis=0, zi=(lam * np.asarray(self._short))[None, :])[0]
+        f_energy = lfilter([1.0], [1.0, -lam], ef * ef, zi=[lam * self._f_energy])[0]
+        f_count = lfilter([1.0], [1.0, -lam], np.ones(z.size), zi=[lam * self._f_count])[0]
+        self._short = short[-1].tolist()
+        self._f_energy, self._f_count = float(f_energy[-1]), float(f_count[-1])
+        contact = -0.5 * (short / self._s + f_count[:, None] * self._log_s) + np.log(np.maximum(w, 1e-300))
+        top = contact.max(axis=1)
+        contact_ll = top + np.log(np.sum(np.exp(contact - top[:, None]), axis=1))
+        flight_ll = -0.5 * (f_energy * self._f_inv_s + f_count * self._f_log_s)
+        p = 0.5 * (1.0 + np.tanh(0.5 * np.clip(flight_ll - contact_ll, -700.0, 700.0)))  # the logistic, overflow-free
+        out = (1.0 - p) * mean + p * fl.value
+        var = (1.0 - p) * (variance + (mean - out) ** 2) + p * (fl.value - out) ** 2
+        return out, var
 
     def step(self, z: float, u: float = 0.0) -> tuple[float, float]:
         """One sample in plain floats (the live path).
@@ -123,4 +174,23 @@ class KalmanBank:
         total = sum(w)
         mean = sum(wi * c for wi, c in zip(w, comps, strict=True)) / total
         variance = sum(wi * (vi + (c - mean) ** 2) for wi, vi, c in zip(w, var, comps, strict=True)) / total
-        return mean, variance
+        fl = self.flight
+        if fl is None:
+            return mean, variance
+        lam = fl.forgetting
+        xf = fl.filter.step(z, u + fl.input_offset)
+        ef = 0.0 if fresh else (z - xf[0]) * self._f_inv_gain
+        self._f_energy = lam * self._f_energy + ef * ef
+        self._f_count = f_count = lam * self._f_count + 1.0
+        flight_ll = -0.5 * (self._f_energy * self._f_inv_s + f_count * self._f_log_s)
+        short = self._short
+        contact = []
+        for i, m in enumerate(self.members):
+            e = 0.0 if fresh else (z - m.state_list[0]) * inv_gain[i]
+            short[i] = lam * short[i] + e * e
+            contact.append(-0.5 * (short[i] * inv_s[i] + f_count * log_s[i]) + math.log(max(w[i] / total, 1e-300)))
+        top = max(contact)
+        contact_ll = top + math.log(sum(math.exp(v - top) for v in contact))
+        p = 0.5 * (1.0 + math.tanh(0.5 * max(-700.0, min(700.0, flight_ll - contact_ll))))
+        out = (1.0 - p) * mean + p * fl.value
+        return out, (1.0 - p) * (variance + (mean - out) ** 2) + p * (fl.value - out) ** 2

@@ -35,7 +35,7 @@ from rz_model.errors import ParameterError
 from rz_model.estimators import DIFFERENTIATORS, make_differentiator
 from rz_model.inverse import normal_reaction_active, normal_reaction_passive
 from rz_model.kalman import SteadyStateKalman, discretise
-from rz_model.kalman_bank import KalmanBank
+from rz_model.kalman_bank import FlightModel, KalmanBank
 from rz_model.params import CornerParams, SuspensionMode, ValidatedParams, ranged
 
 __all__ = ["ESTIMATORS", "EstimatorParams", "NormalReactionObserver"]
@@ -58,9 +58,13 @@ class EstimatorParams(ValidatedParams):
                               "in PSD")
     bank_window: float = ranged(0.2, 1e-3, 60.0, unit="s", doc="forgetting time of the bank's innovation "
                                 "likelihoods")
-    model_error_floor: float = ranged(0.0, 0.0, 1.0, unit="1", doc="model-error allowance in the published sigma, "
+    flight_window: float = ranged(0.01, 0.0, 1.0, unit="s", doc="forgetting time of the lift-off test (the wheel "
+                                  "in the air, R_z = 0, against the bank); 0 = no lift-off test")
+    flight_noise: float = ranged(0.1, 1e-6, 1e6, unit="m^2/s^3", doc="PSD of the travel's unmodelled acceleration "
+                                 "in the lift-off hypothesis's filter")
+    model_error_floor: float = ranged(0.003, 0.0, 1.0, unit="1", doc="model-error allowance in the published sigma, "
                                       "x R_z,s (adaptive)")
-    model_error_gain: float = ranged(0.0, 0.0, 10.0, unit="1", doc="model-error allowance in the published sigma, "
+    model_error_gain: float = ranged(0.04, 0.0, 10.0, unit="1", doc="model-error allowance in the published sigma, "
                                      "x the forgotten RMS of the dynamic load (adaptive)")
     model_error_window: float = ranged(1.0, 1e-3, 600.0, unit="s", doc="forgetting time of the dynamic load's RMS "
                                        "behind model_error_gain")
@@ -106,7 +110,8 @@ class NormalReactionObserver:
         elif estimator.name == "adaptive":
             noises = np.geomspace(estimator.bank_min_noise, estimator.bank_max_noise, int(estimator.bank_size))
             self._bank = KalmanBank([self._force_kalman(float(q)) for q in noises], estimator.noise_std**2,
-                                    math.exp(-self.dt / estimator.bank_window), component=2)
+                                    math.exp(-self.dt / estimator.bank_window), component=2,
+                                    flight=self._flight_model() if estimator.flight_window > 0.0 else None)
             self.settle_samples = self._bank.settle_samples
         else:
             self._differentiator = make_differentiator(
@@ -133,6 +138,19 @@ class NormalReactionObserver:
         g = np.array([0.0, 0.0, 0.0, 1.0])
         phi, gamma, qd = discretise(a, b, g, process_noise, self.dt)
         return SteadyStateKalman(phi, gamma, qd, self.estimator.noise_std**2)
+
+    def _flight_model(self) -> FlightModel:
+        """The wheel in the air: R_z = 0, so F = -R_z,s and eq 19 drives the travel with no unknown force."""
+        c = self.corner
+        ratio = 1.0 + c.unsprung_mass / c.sprung_mass
+        c_s = c.suspension_damping if self._passive else 0.0
+        a = np.array([[0.0, 1.0], [-ratio * c.suspension_stiffness / c.unsprung_mass,  # eq 19 with R_z = 0
+                                   -ratio * c_s / c.unsprung_mass]])
+        b = np.array([0.0, ratio / c.unsprung_mass])
+        phi, gamma, qd = discretise(a, b, np.array([0.0, 1.0]), self.estimator.flight_noise, self.dt)
+        return FlightModel(SteadyStateKalman(phi, gamma, qd, self.estimator.noise_std**2),
+                           -self.static_reaction / ratio, -self.static_reaction,
+                           math.exp(-self.dt / self.estimator.flight_window))
 
     @property
     def force_sigma(self) -> float | None:

@@ -1,0 +1,288 @@
+"""The observer on rough ground (issue 13): one default tuning against a per-class tuned filter, plant
+mismatch, coverage of the published sigma, and the live path's CPU per sample.
+
+Each drive is the library's own (40 km/h, Norfolk sandy loam, 1 kHz, sigma_L 0.05 mm), observed
+through :class:`~rz_model.observer_pipeline.ObserverPipeline` as the live node runs it, scored on
+the samples it publishes after a 1 s warm-up. Figures, all measured side by side in one run:
+
+* **RMS** per class C-G x passive/active: the default ``adaptive`` estimator against (a) the
+  per-class tuned filter, the same model class (``kalman``: it knows m_s, m_u, K_s, C_s, not
+  the tire or the ground) with ``force_process_noise`` chosen per class and mode from the
+  truth on :data:`TRAINING_SEEDS` over :data:`TUNING_GRID`, and (b) the oracle of
+  ``bench_observer`` (which also knows K_tg, C_tg and the road spectrum; report only).
+* **Mismatch**: each case of :data:`CASES` (the simulated plant differs from what the observer
+  assumes) against nominal, classes C-F x both modes.
+* **Coverage**: the share of published samples whose true R_z lies within +-2 sigma, per case,
+  class and mode (target 93-97 %).
+* **CPU**: the live per-sample path (``NormalReactionObserver.step_sigma``) of ``kalman`` and of
+  ``adaptive``, in us per sample and % of one core at 1 kHz, timed back to back.
+
+Evaluation seeds (terrain s, sensor 1000 + s) are :data:`EVALUATION_SEEDS`; the per-class tuning
+and the model-error allowance of ``estimator.*`` were fitted on :data:`TRAINING_SEEDS`.
+
+Usage: ``python bench/bench_rough.py [--quick] [--duration S] [--json FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rz_model.coupling import static_normal_reaction
+from rz_model.drive import drive
+from rz_model.input_guard import InputLimits
+from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
+from rz_model.params import CornerParams, SuspensionParams
+from rz_model.scenario import Scenario, terrain_for
+from rz_model.sensor import SensorParams, TravelSensor
+from rz_model.terrain import TerrainParams
+
+HERE = Path(__file__).resolve().parent
+if str(HERE) not in sys.path:
+    sys.path.insert(0, str(HERE))
+
+import bench_observer  # noqa: E402
+
+__all__ = ["CASES", "EVALUATION_SEEDS", "TRAINING_SEEDS", "Case", "run"]
+
+EVALUATION_SEEDS = (101, 102)
+TRAINING_SEEDS = (11, 12)
+RMS_CLASSES = ("C", "D", "E", "F", "G")
+COVERAGE_CLASSES = ("C", "D", "E", "F")
+MODES = ("passive", "active")
+NOISE_M = 5e-5
+RATE_HZ = 1000.0
+WARM_UP_S = 1.0
+TUNING_GRID = tuple(float(q) for q in np.geomspace(1e8, 1e13, 21))  # 4 per decade
+RMS_TARGET = 1.05
+MISMATCH_TARGET = 1.5
+COVERAGE_TARGET = (0.93, 0.97)
+NOMINAL = CornerParams()
+R_ZS = static_normal_reaction(NOMINAL)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One way the simulated plant (or its sensor) differs from what the observer assumes."""
+
+    name: str
+    corner: dict[str, float] = field(default_factory=dict)  # factors on the plant's CornerParams fields
+    bias_m: float = 0.0  # constant travel-sensor bias
+    drift_m_per_sqrt_s: float = 0.0  # random-walk drift of the travel sensor
+    rate_hz: float = RATE_HZ  # sensor (and observer) rate
+    targeted: bool = False  # the <= 1.5x nominal target applies (+-10 % mass and stiffness)
+
+    def plant(self) -> CornerParams:
+        """The simulated corner."""
+        return dataclasses.replace(NOMINAL, **{k: getattr(NOMINAL, k) * f for k, f in self.corner.items()})
+
+
+CASES = (
+    Case("nominal"),
+    Case("m_s +10 %", {"sprung_mass": 1.1}, targeted=True),
+    Case("m_s -10 %", {"sprung_mass": 0.9}, targeted=True),
+    Case("m_u +10 %", {"unsprung_mass": 1.1}, targeted=True),
+    Case("m_u -10 %", {"unsprung_mass": 0.9}, targeted=True),
+    Case("K_s +10 %", {"suspension_stiffness": 1.1}, targeted=True),
+    Case("K_s -10 %", {"suspension_stiffness": 0.9}, targeted=True),
+    Case("C_s +20 %", {"suspension_damping": 1.2}),
+    Case("C_s -20 %", {"suspension_damping": 0.8}),
+    Case("bias 0.2 mm", bias_m=2e-4),
+    Case("drift 0.1 mm/sqrt(s)", drift_m_per_sqrt_s=1e-4),
+    Case("sensor 500 Hz", rate_hz=500.0),
+    Case("sensor 200 Hz", rate_hz=200.0),
+)
+
+
+@dataclass
+class Series:
+    """One simulated, sensed drive."""
+
+    truth: np.ndarray
+    travel: np.ndarray
+    force: np.ndarray | None
+    rate_hz: float
+    scenario: Scenario
+
+
+def simulate(cls: str, mode: str, seed: int, duration: float, case: Case = CASES[0]) -> Series:
+    """The drive of ``case`` on class ``cls`` terrain, seed ``seed``, with its sensed travel."""
+    base = Scenario(terrain=TerrainParams(length=duration * 40 / 3.6 + 100.0, terrain_class=cls, seed=seed),
+                    suspension=SuspensionParams(mode=mode), rate_hz=case.rate_hz, corner=case.plant())
+    d = drive(base, duration, profile=terrain_for(base))
+    tr = d.trajectory
+    travel = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed)).measure(tr.travel)
+    if case.bias_m:
+        travel = travel + case.bias_m
+    if case.drift_m_per_sqrt_s:
+        steps = np.random.default_rng(2000 + seed).normal(0.0, case.drift_m_per_sqrt_s / np.sqrt(case.rate_hz),
+                                                          travel.size)
+        travel = travel + np.cumsum(steps)
+    return Series(tr.normal_reaction, travel, None if mode == "passive" else tr.damper_force, case.rate_hz, base)
+
+
+def observe(series: Series, mode: str, estimator: EstimatorParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(error, sigma, kept) of the observer pipeline on the published samples after the warm-up."""
+    pipeline = ObserverPipeline(NOMINAL, mode, estimator, series.rate_hz, InputLimits(), "fl_suspension")
+    out = pipeline.run(grid_stamps(series.truth.size, series.rate_hz), series.travel, series.force)
+    keep = out.published.copy()
+    keep[:round(WARM_UP_S * series.rate_hz)] = False
+    return (out.r_z - series.truth)[keep], out.sigmas[keep], keep
+
+
+def _rms(errors: list[np.ndarray]) -> float:
+    return float(np.sqrt(np.mean(np.concatenate(errors) ** 2)))
+
+
+def _kalman(q: float) -> EstimatorParams:
+    return EstimatorParams(name="kalman", noise_std=NOISE_M, force_process_noise=q)
+
+
+def tune(cls: str, mode: str, duration: float) -> float:
+    """The ``force_process_noise`` of least RMS error on the training seeds: the per-class tuned filter."""
+    runs = [simulate(cls, mode, seed, duration) for seed in TRAINING_SEEDS]
+    rms = [_rms([observe(s, mode, _kalman(q))[0] for s in runs]) for q in TUNING_GRID]
+    return TUNING_GRID[int(np.argmin(rms))]
+
+
+def _oracle_rms(series: Series, noise: float) -> np.ndarray:
+    kf, readout = bench_observer.oracle_observer(series.scenario, noise)
+    r = R_ZS + kf.update(series.travel) @ readout
+    return (r - series.truth)[round(WARM_UP_S * series.rate_hz):]
+
+
+def rms_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ...],
+              log: Callable[[str], None]) -> list[dict[str, Any]]:
+    """Per class and mode: the adaptive estimator's RMS, the tuned filter's, the oracle's, and the ratios."""
+    rows = []
+    for cls in classes:
+        for mode in MODES:
+            q = tune(cls, mode, duration)
+            runs = [simulate(cls, mode, seed, duration) for seed in seeds]
+            adaptive = _rms([observe(s, mode, EstimatorParams(noise_std=NOISE_M))[0] for s in runs])
+            tuned = _rms([observe(s, mode, _kalman(q))[0] for s in runs])
+            fixed = _rms([observe(s, mode, _kalman(EstimatorParams().force_process_noise))[0] for s in runs])
+            oracle = _rms([_oracle_rms(s, NOISE_M) for s in runs])
+            rows.append({"terrain_class": cls, "mode": mode, "tuned_q": q, "adaptive_n": adaptive, "tuned_n": tuned,
+                         "fixed_1e10_n": fixed, "oracle_n": oracle, "adaptive_pct": 100 * adaptive / R_ZS,
+                         "ratio_tuned": adaptive / tuned, "ratio_fixed": fixed / tuned, "ratio_oracle": adaptive / oracle,
+                         "verdict": "PASS" if adaptive / tuned <= RMS_TARGET else "MISS"})
+            log(f"  rough rms: class {cls} {mode} done")
+    return rows
+
+
+def case_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ...], cases: tuple[Case, ...],
+               log: Callable[[str], None]) -> list[dict[str, Any]]:
+    """Per case, class and mode: RMS (and its ratio to nominal) and the +-2 sigma coverage."""
+    rows = []
+    nominal: dict[tuple[str, str], float] = {}
+    for case in cases:
+        for cls in classes:
+            for mode in MODES:
+                errs, inside = [], []
+                for seed in seeds:
+                    e, s, _ = observe(simulate(cls, mode, seed, duration, case), mode, EstimatorParams(noise_std=NOISE_M))
+                    errs.append(e)
+                    inside.append(np.abs(e) <= 2.0 * s)
+                rms = _rms(errs)
+                if case.name == "nominal":
+                    nominal[(cls, mode)] = rms
+                coverage = float(np.mean(np.concatenate(inside)))
+                ratio = rms / nominal[(cls, mode)] if (cls, mode) in nominal else None
+                lo, hi = COVERAGE_TARGET
+                rows.append({"case": case.name, "terrain_class": cls, "mode": mode, "rms_n": rms,
+                             "rms_pct": 100 * rms / R_ZS, "ratio_nominal": ratio, "coverage": coverage,
+                             "mismatch_verdict": ("PASS" if ratio is not None and ratio <= MISMATCH_TARGET else "MISS")
+                             if case.targeted else "",
+                             "coverage_verdict": "PASS" if lo <= coverage <= hi else "MISS"})
+        log(f"  rough cases: {case.name} done")
+    return rows
+
+
+def cpu_cost(samples: int = 20000) -> dict[str, Any]:
+    """The live path's CPU per sample, ``kalman`` (before) and ``adaptive`` (after), back to back."""
+    series = simulate("D", "active", EVALUATION_SEEDS[0], samples / RATE_HZ)
+    travel, force = series.travel.tolist(), (series.force if series.force is not None else np.zeros(samples)).tolist()
+    out: dict[str, Any] = {}
+    for name in ("kalman", "adaptive"):
+        best = float("inf")
+        for _ in range(3):  # best of three: the least disturbed by the other processes on the machine
+            obs = NormalReactionObserver(NOMINAL, "active", EstimatorParams(name=name, noise_std=NOISE_M), RATE_HZ)
+            step = obs.step_sigma
+            start = time.process_time()
+            for z, f in zip(travel, force, strict=True):
+                step(z, f)
+            best = min(best, (time.process_time() - start) / samples)
+        out[name] = {"us_per_sample": 1e6 * best, "core_pct_at_1khz": 100.0 * best * RATE_HZ}
+    out["ratio"] = out["adaptive"]["us_per_sample"] / out["kalman"]["us_per_sample"]
+    out["four_corners_core_pct"] = 4 * out["adaptive"]["core_pct_at_1khz"]
+    return out
+
+
+def run(quick: bool = False, duration_s: float | None = None, log: bool = True) -> dict[str, Any]:
+    """Every table of this benchmark (JSON-ready)."""
+    start = time.perf_counter()
+    duration = duration_s or (6.0 if quick else 20.0)
+
+    def say(text: str) -> None:
+        if log:
+            print(text, flush=True)
+
+    seeds = EVALUATION_SEEDS[:1] if quick else EVALUATION_SEEDS
+    rms_classes = ("D", "F") if quick else RMS_CLASSES
+    cov_classes = ("D",) if quick else COVERAGE_CLASSES
+    cases = CASES[:2] if quick else CASES
+    result: dict[str, Any] = {
+        "config": {"evaluation_seeds": list(seeds), "training_seeds": list(TRAINING_SEEDS), "duration_s": duration,
+                   "noise_m": NOISE_M, "static_reaction_n": R_ZS, "estimator": dataclasses.asdict(EstimatorParams()),
+                   "tuning_grid": [TUNING_GRID[0], TUNING_GRID[-1], len(TUNING_GRID)]},
+        "rms": rms_table(duration, rms_classes, seeds, say),
+        "cases": case_table(duration, cov_classes, seeds, cases, say),
+        "cpu": cpu_cost(2000 if quick else 20000),
+    }
+    result["wall_s"] = time.perf_counter() - start
+    return result
+
+
+def print_table(result: dict[str, Any]) -> None:
+    """The three tables and the CPU figures."""
+    print(f"{'cls':<4}{'mode':<8}{'tuned q':>9}{'adaptive %':>11}{'x tuned':>8}{'1e10 x tuned':>13}{'x oracle':>9}")
+    for r in result["rms"]:
+        print(f"{r['terrain_class']:<4}{r['mode']:<8}{r['tuned_q']:>9.1e}{r['adaptive_pct']:>11.2f}"
+              f"{r['ratio_tuned']:>8.3f}{r['ratio_fixed']:>13.3f}{r['ratio_oracle']:>9.2f}  {r['verdict']}")
+    print(f"{'case':<22}{'cls':<4}{'mode':<8}{'RMS %':>7}{'x nominal':>10}{'coverage':>9}")
+    for r in result["cases"]:
+        ratio = "-" if r["ratio_nominal"] is None else f"{r['ratio_nominal']:.2f}"
+        print(f"{r['case']:<22}{r['terrain_class']:<4}{r['mode']:<8}{r['rms_pct']:>7.2f}{ratio:>10}"
+              f"{100 * r['coverage']:>8.1f}%  {r['mismatch_verdict']:<5}{r['coverage_verdict']}")
+    c = result["cpu"]
+    print(f"live path per sample: kalman {c['kalman']['us_per_sample']:.1f} us, adaptive "
+          f"{c['adaptive']['us_per_sample']:.1f} us ({c['ratio']:.1f}x); 4 corners at 1 kHz: "
+          f"{c['four_corners_core_pct']:.0f} % of a core")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--duration", type=float, default=None, help="simulated seconds per drive")
+    parser.add_argument("--json", default=None, help="write the result here")
+    args = parser.parse_args()
+    result = run(args.quick, args.duration)
+    print_table(result)
+    print(f"{result['wall_s']:.1f} s")
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1), encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
