@@ -175,7 +175,8 @@ def rms_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ...],
             oracle = _rms([_oracle_rms(s, NOISE_M) for s in runs])
             rows.append({"terrain_class": cls, "mode": mode, "tuned_q": q, "adaptive_n": adaptive, "tuned_n": tuned,
                          "fixed_1e10_n": fixed, "oracle_n": oracle, "adaptive_pct": 100 * adaptive / R_ZS,
-                         "ratio_tuned": adaptive / tuned, "ratio_fixed": fixed / tuned, "ratio_oracle": adaptive / oracle,
+                         "ratio_tuned": adaptive / tuned, "ratio_fixed": fixed / tuned,
+                         "ratio_oracle": adaptive / oracle,
                          "verdict": "PASS" if adaptive / tuned <= RMS_TARGET else "MISS"})
             log(f"  rough rms: class {cls} {mode} done")
     return rows
@@ -191,7 +192,8 @@ def case_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ...]
             for mode in MODES:
                 errs, inside = [], []
                 for seed in seeds:
-                    e, s, _ = observe(simulate(cls, mode, seed, duration, case), mode, EstimatorParams(noise_std=NOISE_M))
+                    series = simulate(cls, mode, seed, duration, case)
+                    e, s, _ = observe(series, mode, EstimatorParams(noise_std=NOISE_M))
                     errs.append(e)
                     inside.append(np.abs(e) <= 2.0 * s)
                 rms = _rms(errs)

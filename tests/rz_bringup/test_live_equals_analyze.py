@@ -25,7 +25,7 @@ from graph_helpers import ros_env
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
-from rz_bringup.analyze import analyze_bag, observer_output
+from rz_bringup.analyze import analyze_bag, observer_output, observer_sigma_output
 from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
 
 STATUS = "observer: travel input"
@@ -41,11 +41,16 @@ class Listener:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.outputs: dict[int, float] = {}
+        self.sigmas: dict[int, float] = {}
         self.duplicates = 0
         self.counts: dict[str, str] = {}
         self.reaction = self.node.create_subscription(WrenchStamped, "/fl/normal_reaction", self._on_output,
                                                       SAMPLE_QOS)
+        self.node.create_subscription(WrenchStamped, "/fl/normal_reaction_sigma", self._on_sigma, SAMPLE_QOS)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_status, DIAGNOSTICS_QOS)
+
+    def _on_sigma(self, msg: WrenchStamped) -> None:
+        self.sigmas[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg.wrench.force.z
 
     def _on_output(self, msg: WrenchStamped) -> None:
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
@@ -105,4 +110,9 @@ def test_the_live_observer_publishes_what_analyze_computes(tmp_path: Path) -> No
     assert not missing and not extra, f"{len(missing)} missing (first {missing[:3]}), {len(extra)} extra ({extra[:3]})"
     assert np.allclose([listener.outputs[s] for s in stamps.tolist()], r_z, rtol=1e-9, atol=0)
     assert listener.counts == {k: str(v) for k, v in expected.items()}  # the same judgement of every message
+    # Each estimate's 1-sigma, with the same stamps and values as analyze's pipeline gives.
+    sigma_stamps, sigma = observer_sigma_output(bag)
+    assert np.array_equal(sigma_stamps, stamps)
+    assert sorted(listener.sigmas) == sorted(stamps.tolist())
+    assert np.allclose([listener.sigmas[s] for s in stamps.tolist()], sigma, rtol=1e-9, atol=0)
     assert all(expected[k] >= n for k, n in EXPECTED_FAULTS.items()), expected

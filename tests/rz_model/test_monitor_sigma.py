@@ -49,13 +49,13 @@ def test_a_bulk_run_with_sigmas_equals_the_samples_joined_by_stamp_one_at_a_time
 
 
 def test_a_missing_sigma_falls_back_to_the_fixed_value_and_says_so() -> None:
-    stamps, r_z, sigma = _series()
+    stamps, r_z, _ = _series()
     live = MonitorPipeline(Scenario(), AlarmParams(), now=stamps[0] / 1e9)
     sec, nanosec = divmod(int(stamps[0]), 1_000_000_000)
     live.sigma_sample(sec, nanosec + 1, 300.0)  # another stamp: no join
     live.reaction(sec, nanosec, float(r_z[0]), stamps[0] / 1e9)
     assert live.sigma_fallbacks == 1 and live.last_sigma is None
-    level, message, values = live.report(stamps[0] / 1e9)["steering"]
+    _, message, values = live.report(stamps[0] / 1e9)["steering"]
     assert f"no normal_reaction_sigma: fixed sigma {live.sigma:.0f} N" in message
     assert values["sigma [N]"] == live.sigma and values["sigma_fallbacks [-]"] == 1.0
     live.sigma_sample(sec, nanosec + MS, 250.0)

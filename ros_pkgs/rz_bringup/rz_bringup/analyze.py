@@ -44,7 +44,7 @@ from rz_model.reference_db import reference_warn_fractions
 from rz_model.scenario import Scenario
 from rz_model.spectrum import dominant_peaks
 
-__all__ = ["analysis_values", "analyze_bag", "observer_output", "print_summary", "write_json"]
+__all__ = ["analysis_values", "analyze_bag", "observer_output", "observer_sigma_output", "print_summary", "write_json"]
 
 
 def analysis_values(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
@@ -112,12 +112,28 @@ def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[s
 def observer_output(bag: Path, corner: str = "fl", params: Path | None = None, soil: str | None = None,
                     estimator: str | None = None, *, assume_defaults: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(stamps [ns], R_z [N]) of what the live observer of ``corner`` publishes for the bag's travel."""
+    stamps, estimates = _observed(bag, corner, params, soil, estimator, assume_defaults)
+    return stamps[estimates.published], estimates.r_z[estimates.published]
+
+
+def observer_sigma_output(bag: Path, corner: str = "fl", params: Path | None = None, soil: str | None = None,
+                          estimator: str | None = None, *,
+                          assume_defaults: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(stamps [ns], 1-sigma [N]) of what the live observer of ``corner`` publishes on ``normal_reaction_sigma``."""
+    stamps, estimates = _observed(bag, corner, params, soil, estimator, assume_defaults)
+    sigma = estimates.sigmas
+    keep = estimates.published & np.isfinite(sigma)
+    return stamps[keep], sigma[keep]
+
+
+def _observed(bag: Path, corner: str, params: Path | None, soil: str | None, estimator: str | None,
+              assume_defaults: bool) -> tuple[np.ndarray, Estimates]:
     contents = open_bag(bag)
     values, _ = analysis_values(contents, params, soil, estimator, assume_defaults)
     stamps, estimates, _ = _observe(read_joint_states(contents, f"/{corner}/suspension/travel"),
                                     str(values.get("joint_name") or f"{corner}_suspension"), values,
                                     scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values))
-    return stamps[estimates.published], estimates.r_z[estimates.published]
+    return stamps, estimates
 
 
 def _corner(corner: str, travel: list[JointStates | Undecodable], joint: str, cols: dict[str, Columns],
