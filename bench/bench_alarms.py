@@ -4,7 +4,8 @@ Classes C, D, E and F x passive and active, each drive simulated with the librar
 drive (40 km/h, Norfolk sandy loam, the default corner, 1 kHz, sigma_L 0.05 mm), observed
 by the default estimator through :class:`~rz_model.observer_pipeline.ObserverPipeline` and
 monitored by :class:`~rz_model.monitor_pipeline.MonitorPipeline` with the default
-``alarm.*``. The truth is the same monitor's margins over the true R_z. Per boundary
+``alarm.*`` and each estimate's own 1-sigma (as the live monitor joins it from
+``normal_reaction_sigma``). The truth is the same monitor's margins over the true R_z. Per boundary
 (bearing, traction, steering) and case, pooled over the seeds:
 
 * recall of significant crossings: true R_z beyond the boundary by >= 1 % of R_z,s for
@@ -125,7 +126,8 @@ def run(quick: bool = False, seeds: tuple[int, ...] = EVALUATION_SEEDS, duration
                 for params, sink in [(alarm, None), *((dataclasses.replace(alarm, confidence=c), c)
                                                       for c in confidences)]:
                     est = MonitorPipeline(sc, params, RATE_HZ).run(stamps[out.published], out.r_z[out.published],
-                                                                   stamps, d.peak_friction)
+                                                                   stamps, d.peak_friction,
+                                                                   out.sigmas[out.published])
                     for b in BOUNDARIES:
                         levels = np.zeros(keep.size, dtype=np.int8)
                         levels[out.published] = est[f"{b}_level"]

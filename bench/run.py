@@ -5,7 +5,7 @@ and the table shows every figure as a raw value and as a ratio (to its reference
 its target), with PASS or MISS where the issue sets a target. The whole result is
 written as JSON to ``bench/results/<UTC time>.json`` and ``bench/results/latest.json``.
 
-Usage: ``python bench/run.py [--quick] [--sections accuracy,alarms,simulation,analysis,latency]
+Usage: ``python bench/run.py [--quick] [--sections accuracy,rough,alarms,simulation,analysis,latency]
 [--results-dir DIR]``. ``--quick`` runs a tiny version of each section (well under a
 minute) and is what the smoke test runs.
 
@@ -36,8 +36,9 @@ import bench_alarms  # noqa: E402
 import bench_analyze  # noqa: E402
 import bench_model  # noqa: E402
 import bench_observer  # noqa: E402
+import bench_rough  # noqa: E402
 
-SECTIONS = ("accuracy", "alarms", "simulation", "analysis", "latency")
+SECTIONS = ("accuracy", "rough", "alarms", "simulation", "analysis", "latency")
 ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; the README's hour is `bench_analyze.py 3600`
 
 
@@ -98,6 +99,27 @@ def _alarm_lines(ala: dict[str, Any]) -> list[Line]:
         lines.append(Line("alarms", f"{t['metric']}, {where} ({t['passing_rows']}/{t['rows']} pass)", value,
                           units[t["metric"]], f"target {t['op']} {t['target']:g}",
                           value / t["target"] if value is not None else None, t["verdict"]))
+    return lines
+
+
+def _rough_lines(rough: dict[str, Any]) -> list[Line]:
+    lines = [Line("rough", f"{r['terrain_class']} {r['mode']} adaptive RMS", r["adaptive_pct"], "% R_z,s",
+                  f"x tuned (q {r['tuned_q']:.1e})", r["ratio_tuned"], r["verdict"]) for r in rough["rms"]]
+    lines += [Line("rough", f"{r['terrain_class']} {r['mode']} adaptive RMS", r["adaptive_pct"], "% R_z,s",
+                   "x oracle", r["ratio_oracle"], "") for r in rough["rms"]]
+    for r in rough["cases"]:
+        where = f"{r['case']}, {r['terrain_class']} {r['mode']}"
+        if r["ratio_nominal"] is not None and r["case"] != "nominal":
+            lines.append(Line("rough", f"{where}: RMS", r["rms_pct"], "% R_z,s", "x nominal", r["ratio_nominal"],
+                              r["mismatch_verdict"]))
+        lines.append(Line("rough", f"{where}: within 2 sigma", 100 * r["coverage"], "%", "target 93-97 %", None,
+                          r["coverage_verdict"]))
+    c = rough["cpu"]
+    lines.append(Line("rough", "live path per sample, kalman (before)", c["kalman"]["us_per_sample"], "us", "", None,
+                      ""))
+    lines.append(Line("rough", "live path per sample, adaptive (after)", c["adaptive"]["us_per_sample"], "us",
+                      "x kalman", c["ratio"], ""))
+    lines.append(Line("rough", "adaptive, 4 corners at 1 kHz", c["four_corners_core_pct"], "% of a core", "", None, ""))
     return lines
 
 
@@ -226,6 +248,10 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
         if section == "accuracy":
             out = bench_observer.run(quick=quick)
             lines += _accuracy_lines(out)
+        elif section == "rough":
+            out = bench_rough.run(quick=quick)
+            lines += _rough_lines(out)
+            bench_rough.print_table(out)
         elif section == "alarms":
             out = bench_alarms.run(quick=quick)
             lines += _alarm_lines(out)

@@ -68,12 +68,26 @@ class SteadyStateKalman:
         self.settle_samples = math.ceil(math.log(1e-3) / math.log(slowest))  # start-up transient below 1e-3
         self.dim = n
         self._lists = (self.transition.tolist(), self.gain.tolist(), self.input_gain.tolist())
+        self._rows = list(zip(self._lists[0], self._lists[2], self._lists[1], strict=True))  # (a_r, g_r, k_r)
         self._state_list: list[float] = []
+        self._array: np.ndarray | None = None
         self.reset()
+
+    @property
+    def state(self) -> np.ndarray | None:
+        """The posterior state after the last sample, or None before the first (a copy made on demand)."""
+        if self._array is None and self._state_list:
+            self._array = np.array(self._state_list)
+        return self._array
+
+    @state.setter
+    def state(self, value: np.ndarray | None) -> None:
+        self._array = None if value is None else np.asarray(value, dtype=float)
+        self._state_list = [] if value is None else self._array.tolist()
 
     def reset(self) -> None:
         """Forget the state; the next measurement re-initialises it."""
-        self.state: np.ndarray | None = None
+        self.state = None
         self._last_input = 0.0
         self.count = 0
 
@@ -87,9 +101,10 @@ class SteadyStateKalman:
         u = np.zeros_like(z) if u is None else np.asarray(u, dtype=float)
         if z.size == 0:
             return np.empty((0, self.dim))
-        if self.state is None:
-            self.state = np.zeros(self.dim)
-            self.state[0] = z[0]
+        if not self._state_list:
+            start = np.zeros(self.dim)
+            start[0] = z[0]
+            self.state = start
             self._last_input = float(u[0])
             previous = np.concatenate([[u[0]], u[:-1]])
             first = True
@@ -120,20 +135,24 @@ class SteadyStateKalman:
 
     def step(self, z: float, u: float = 0.0) -> list[float]:
         """Filter one measurement in plain floats (the live path); same arithmetic as short blocks."""
-        if self.state is None:
-            self.state = np.zeros(self.dim)
-            self.state[0] = z
+        if not self._state_list:
+            start = np.zeros(self.dim)
+            start[0] = z
+            self.state = start
             self._last_input = u
             self.count = 1
             self._state_list = self.state.tolist()
             return list(self._state_list)
-        a, k, g = self._lists
         x = self._state_list
         ui = self._last_input
-        rows = range(self.dim)
-        x = [sum(a[r][c] * x[c] for c in rows) + g[r] * ui + k[r] * z for r in rows]
+        if self.dim == 4:  # unrolled, in the order sum() adds: the same rounding as _scalar
+            x0, x1, x2, x3 = x
+            x = [a[0] * x0 + a[1] * x1 + a[2] * x2 + a[3] * x3 + g * ui + k * z for a, g, k in self._rows]
+        else:
+            rows = range(self.dim)
+            x = [sum(a[c] * x[c] for c in rows) + g * ui + k * z for a, g, k in self._rows]
         self._state_list = x
-        self.state = np.array(x)
+        self._array = None
         self._last_input = u
         self.count += 1
         return x

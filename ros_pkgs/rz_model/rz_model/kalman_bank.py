@@ -155,7 +155,7 @@ class KalmanBank:
         Returns:
             (mean, mixture variance) of the component.
         """
-        fresh = self.members[0].state is None
+        fresh = not self.members[0].state_list
         inv_gain, inv_s, log_s, var = self._floats
         lam = self.forgetting
         count = lam * self._count + 1.0

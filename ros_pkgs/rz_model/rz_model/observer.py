@@ -1,24 +1,47 @@
-"""The normal-reaction observer: R_z from the suspension travel as it arrives (eqs 15, 19).
+"""The normal-reaction observer: R_z from the suspension travel as it arrives (eqs 15, 19), with its 1-sigma.
 
-The default estimator, ``kalman``, is the inverse dynamics inside a Kalman
-filter.  With F = R_z - R_z,s, eq 19 reads
-``L'' = (F - (1 + m_u/m_s)(K_s L - F_sd)) / m_u`` (eq 15 with F_sd = -C_s L'
-for the passive damper), which is a linear model of the travel driven by the
-unknown tire force.  The filter's state is ``[L, L', F, F']`` with F'' white
-noise; it measures L, takes the applied F_sd as a known input, and needs
-neither the tire nor the ground stiffness.
+Both Kalman estimators put the inverse dynamics inside a Kalman filter.  With
+F = R_z - R_z,s, eq 19 reads ``L'' = (F - (1 + m_u/m_s)(K_s L - F_sd)) / m_u`` (eq 15 with
+F_sd = -C_s L' for the passive damper), which is a linear model of the travel driven by the
+unknown tire force.  A filter's state is ``[L, L', F, F']`` with F'' white noise; it
+measures L, takes the applied F_sd as a known input, and needs neither the tire nor the
+ground stiffness.
 
-The other estimators differentiate L (:mod:`rz_model.estimators`) and apply
-eq 15 or eq 19 to the result: ``kalman_kinematic`` (white-jerk Kalman),
-``super_twisting`` (Levant's sliding-mode differentiator) and
-``finite_difference`` (the baseline).
+``adaptive`` (the default) serves every road class without tuning.  The one tuning knob of
+that filter, the PSD q of F'', wants ~1e9 on class C and ~3e11 on class G (the per-class best
+on training seeds 11 and 12; q follows the road's force spectrum, which grows ~3x per class).
+So ``bank_size`` (7) steady-state filters run side by side, q log-spaced from
+``bank_min_noise`` (1e9) to ``bank_max_noise`` (1e12), and are weighted by their innovation
+likelihoods over an exponentially forgotten window of ``bank_window`` (0.2 s)
+(multiple-model adaptive estimation, :mod:`rz_model.kalman_bank`).  Why a bank rather than
+one filter whose q adapts from its innovations (a covariance-matching or Sage-Husa filter):
+each member stays a fixed-gain linear recurrence, so a bag still runs vectorised and equals
+the live per-sample path to rounding; the weights are recomputed from a forgotten window
+each sample, so no member is locked out, and the mixture's variance is the sigma the filter
+knows, including the members' disagreement.  Its cost is ~7x the single filter per sample.
 
-Tuning of ``kalman`` comes from the noise model and the physics, not from a
-benchmark: the measurement variance is sigma_L^2; the process noise of F'' is
-of the order of ``(2 pi f)^4 sigma_F^2 / B`` for a dynamic load of standard
-deviation sigma_F ~ 0.1 R_z,s concentrated around the wheel-hop and body
-frequencies f ~ 1-2 Hz with a spread B ~ 5 Hz, which gives 1e10 N^2/s^3.  It
-was checked on one training seed (class D, seed 0) and is evaluated elsewhere.
+A wheel in the air has R_z = 0, so F = -R_z,s and eq 19 then drives the travel with no
+unknown force at all: that hypothesis (:class:`~rz_model.kalman_bank.FlightModel`, a
+2-state filter with its own small acceleration noise ``flight_noise``) is weighed against the
+bank over a short window ``flight_window`` (10 ms), and the estimate moves to 0 N as soon as
+the travel shows it (about 3-5 ms after lift-off: the travel's departure, R_z,s / m_u x t^2 /
+2, needs that long to exceed sigma_L).  **The adaptive estimator never publishes R_z < 0**:
+a tire cannot pull, so the mean is clamped at 0 N, which can only shrink the error against a
+physical (unilateral) truth; the sigma is the unclamped mixture's.  ``kalman``, the single
+filter at ``force_process_noise``, is kept as it was (no clamp), for comparison and for the
+paper's linear-plant identities.
+
+The published 1-sigma is ``sqrt(mixture variance + (model_error_floor R_z,s)^2 +
+model_error_gain^2 <F^2>)`` with <F^2> the dynamic load's mean square forgotten over
+``model_error_window`` (1 s): model error (masses, stiffness, damping, sensor rate) grows
+with the load the corner carries, so the allowance scales with it.  Floor 0.003 and gain
+0.04 were fitted on training seeds 11 and 12 only (classes C-F, both modes, nominal plant,
+sensor bias, drift, 500 and 200 Hz), as the values that put the most cases inside 93-97 %
+coverage of +-2 sigma; ``bench/bench_rough.py`` measures the coverage on evaluation seeds.
+
+The other estimators differentiate L (:mod:`rz_model.estimators`) and apply eq 15 or eq 19
+to the result: ``kalman_kinematic`` (white-jerk Kalman), ``super_twisting`` (Levant's
+sliding-mode differentiator) and ``finite_difference`` (the baseline); they give no sigma.
 """
 
 from __future__ import annotations
