@@ -82,8 +82,11 @@ class SteadyStateKalman:
 
     @state.setter
     def state(self, value: np.ndarray | None) -> None:
-        self._array = None if value is None else np.asarray(value, dtype=float)
-        self._state_list = [] if value is None else self._array.tolist()
+        if value is None:
+            self._array, self._state_list = None, []
+        else:
+            self._array = np.asarray(value, dtype=float)
+            self._state_list = self._array.tolist()
 
     def reset(self) -> None:
         """Forget the state; the next measurement re-initialises it."""
@@ -113,12 +116,13 @@ class SteadyStateKalman:
             first = False
         if z.size >= _VECTOR_THRESHOLD:
             forcing = previous[:, None] * self.input_gain + z[:, None] * self.gain
+            x0 = np.array(self._state_list)
             if first:  # the first sample initialises rather than updates
                 forcing = forcing[1:]
-                states, final = self._recurrence.run(self.state[None, :], forcing[None, :, :])
-                out = np.concatenate([self.state[None, :], states[0, 1:], final], axis=0)
+                states, final = self._recurrence.run(x0[None, :], forcing[None, :, :])
+                out = np.concatenate([x0[None, :], states[0, 1:], final], axis=0)
             else:
-                states, final = self._recurrence.run(self.state[None, :], forcing[None, :, :])
+                states, final = self._recurrence.run(x0[None, :], forcing[None, :, :])
                 out = np.concatenate([states[0, 1:], final], axis=0)
             self.state = final[0].copy()
             self._state_list = self.state.tolist()
