@@ -93,12 +93,13 @@ class KalmanBank:
         if self.flight is not None:
             self.flight.filter.reset()
 
-    def _weights(self, energy: np.ndarray, count: np.ndarray) -> np.ndarray:
+    def _log_weights(self, energy: np.ndarray, count: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(weights, log weights) from the forgotten innovation energies and counts."""
         log_like = -0.5 * (energy / self._s + count[:, None] * self._log_s)
-        log_like -= log_like.max(axis=1, keepdims=True)
-        w = np.exp(log_like)
-        out: np.ndarray = w / w.sum(axis=1, keepdims=True)
-        return out
+        top = log_like.max(axis=1, keepdims=True)
+        w = np.exp(log_like - top)
+        total = w.sum(axis=1, keepdims=True)
+        return w / total, log_like - (top + np.log(total))
 
     def update(self, z: np.ndarray, u: np.ndarray | None = None) -> BankOutput:
         """Filter a block; same numbers as :meth:`step` on each sample."""
@@ -117,14 +118,14 @@ class KalmanBank:
         count = lfilter([1.0], [1.0, -lam], np.ones(z.size), zi=[lam * self._count])[0]
         self._energy = energy[-1].tolist()
         self._count = float(count[-1])
-        w = self._weights(energy, count)
+        w, log_w = self._log_weights(energy, count)
         mean = np.sum(w * x_c, axis=1)
         variance = np.sum(w * (self._var + (x_c - mean[:, None]) ** 2), axis=1)
         if self.flight is not None:
-            mean, variance = self._flight_block(z, u, e, w, mean, variance)
+            mean, variance = self._flight_block(z, u, e, log_w, mean, variance)
         return BankOutput(mean, variance, w)
 
-    def _flight_block(self, z: np.ndarray, u: np.ndarray | None, e: np.ndarray, w: np.ndarray, mean: np.ndarray,
+    def _flight_block(self, z: np.ndarray, u: np.ndarray | None, e: np.ndarray, log_w: np.ndarray, mean: np.ndarray,
                       variance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         fl = self.flight
         assert fl is not None
@@ -140,7 +141,7 @@ class KalmanBank:
         f_count = lfilter([1.0], [1.0, -lam], np.ones(z.size), zi=[lam * self._f_count])[0]
         self._short = short[-1].tolist()
         self._f_energy, self._f_count = float(f_energy[-1]), float(f_count[-1])
-        contact = -0.5 * (short / self._s + f_count[:, None] * self._log_s) + np.log(np.maximum(w, 1e-300))
+        contact = -0.5 * (short / self._s + f_count[:, None] * self._log_s) + log_w
         top = contact.max(axis=1)
         contact_ll = top + np.log(np.sum(np.exp(contact - top[:, None]), axis=1))
         flight_ll = -0.5 * (f_energy * self._f_inv_s + f_count * self._f_log_s)
@@ -160,35 +161,37 @@ class KalmanBank:
         lam = self.forgetting
         count = lam * self._count + 1.0
         self._count = count
+        fl = self.flight
+        lam_f = fl.forgetting if fl is not None else 0.0
+        f_count = lam_f * self._f_count + 1.0
         comps = []
         log_like = []
-        energy = self._energy
+        short_ll = []
+        energy, short = self._energy, self._short
         for i, m in enumerate(self.members):
             x = m.step(z, u)
             e = 0.0 if fresh else (z - x[0]) * inv_gain[i]
-            energy[i] = lam * energy[i] + e * e
+            e2 = e * e
+            energy[i] = lam * energy[i] + e2
             comps.append(x[self.component])
             log_like.append(-0.5 * (energy[i] * inv_s[i] + count * log_s[i]))
+            if fl is not None:
+                short[i] = lam_f * short[i] + e2
+                short_ll.append(-0.5 * (short[i] * inv_s[i] + f_count * log_s[i]))
         top = max(log_like)
         w = [math.exp(v - top) for v in log_like]
         total = sum(w)
         mean = sum(wi * c for wi, c in zip(w, comps, strict=True)) / total
         variance = sum(wi * (vi + (c - mean) ** 2) for wi, vi, c in zip(w, var, comps, strict=True)) / total
-        fl = self.flight
         if fl is None:
             return mean, variance
-        lam = fl.forgetting
         xf = fl.filter.step(z, u + fl.input_offset)
         ef = 0.0 if fresh else (z - xf[0]) * self._f_inv_gain
-        self._f_energy = lam * self._f_energy + ef * ef
-        self._f_count = f_count = lam * self._f_count + 1.0
+        self._f_energy = lam_f * self._f_energy + ef * ef
+        self._f_count = f_count
         flight_ll = -0.5 * (self._f_energy * self._f_inv_s + f_count * self._f_log_s)
-        short = self._short
-        contact = []
-        for i, m in enumerate(self.members):
-            e = 0.0 if fresh else (z - m.state_list[0]) * inv_gain[i]
-            short[i] = lam * short[i] + e * e
-            contact.append(-0.5 * (short[i] * inv_s[i] + f_count * log_s[i]) + math.log(max(w[i] / total, 1e-300)))
+        norm = top + math.log(total)  # log w_i = log_like_i - norm
+        contact = [s_ll + ll - norm for s_ll, ll in zip(short_ll, log_like, strict=True)]
         top = max(contact)
         contact_ll = top + math.log(sum(math.exp(v - top) for v in contact))
         p = 0.5 * (1.0 + math.tanh(0.5 * max(-700.0, min(700.0, flight_ll - contact_ll))))
