@@ -47,7 +47,7 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
-    assert set(result["sections"]) == {"accuracy", "alarms", "simulation", "analysis", "latency"}
+    assert set(result["sections"]) == {"accuracy", "rough", "alarms", "simulation", "analysis", "latency"}
     assert result["machine"]["python"] and result["command"]
 
 
@@ -59,6 +59,16 @@ def test_alarms_score_every_boundary_and_the_confidence_curve(result: dict[str, 
     assert not set(ala["config"]["seeds"]) & set(ala["config"]["training_seeds"])
     assert [p["confidence"] for p in ala["pr_curve"]] == sorted(p["confidence"] for p in ala["pr_curve"])
     assert any(line["section"] == "alarms" and line["verdict"] in ("PASS", "MISS") for line in result["summary"])
+
+
+def test_rough_ground_reports_ratios_coverage_and_cost(result: dict[str, Any]) -> None:
+    rough = result["sections"]["rough"]
+    assert not set(rough["config"]["evaluation_seeds"]) & set(rough["config"]["training_seeds"])
+    for row in rough["rms"]:
+        assert row["verdict"] in ("PASS", "MISS") and row["ratio_tuned"] > 0.0 and row["ratio_oracle"] > 0.0
+    assert {r["case"] for r in rough["cases"]} >= {"nominal"}
+    assert all(0.0 <= r["coverage"] <= 1.0 for r in rough["cases"])
+    assert rough["cpu"]["kalman"]["us_per_sample"] > 0.0 and rough["cpu"]["adaptive"]["us_per_sample"] > 0.0
 
 
 def test_accuracy_covers_the_grid_and_the_targets(result: dict[str, Any]) -> None:
