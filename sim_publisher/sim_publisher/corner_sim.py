@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -20,6 +21,7 @@ from rz_model.config import scenario_from_parameters
 from rz_model.conventions import height_from_paper
 from rz_model.dynamics import Trajectory
 from rz_model.params import Range, SuspensionMode
+from rz_model.plant import PlantParams
 from rz_model.scenario import corner_scenario, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.stream import CornerStream
@@ -56,6 +58,7 @@ class CornerSim(Node):
         # A running simulation cannot change its scenario, so every parameter is read-only.
         declare_scenario(self, read_only=True)
         declare_dataclass(self, SensorParams(), "sensor", read_only=True)
+        declare_dataclass(self, PlantParams(), "plant", read_only=True)  # the true plant; the observer never sees it
         declare_settings(self, (
             ("corner", topics.corner_from_namespace(self.get_namespace()), "corner name: fl, fr, rl or rr", None),
             ("wheelbase", 3.0, "front-to-rear axle distance [m]; rear corners run on the front track",
@@ -75,8 +78,9 @@ class CornerSim(Node):
             description="'topic:count' entries; start once each topic has that many subscribers", read_only=True))
         values = read_parameters(self)
         self.scenario = scenario_from_parameters(values)
-        sensor = {k: values[f"sensor.{k}"] for k in ("noise_std", "resolution", "seed")}
-        self.sensor = TravelSensor(SensorParams(**sensor))
+        sensor = {f.name: values[f"sensor.{f.name}"] for f in dataclasses.fields(SensorParams)}
+        self.sensor = TravelSensor(SensorParams(**sensor), self.scenario.rate_hz)
+        self.plant = PlantParams(**{f.name: values[f"plant.{f.name}"] for f in dataclasses.fields(PlantParams)})
         self.corner = str(values["corner"])
         self._wait_for = [str(w) for w in (values["wait_for"] or [])]
         self._rtf = float(values["real_time_factor"])
@@ -113,7 +117,7 @@ class CornerSim(Node):
 
     def _stream(self, wheelbase: float) -> CornerStream:
         scenario, offset = corner_scenario(self.scenario, self.corner, wheelbase)
-        return CornerStream(scenario, terrain_for(scenario), offset=offset)
+        return CornerStream(scenario, terrain_for(scenario), offset=offset, plant=self.plant)
 
     def _ready(self) -> bool:
         own = {p.topic_name: p for p in (self._travel_pub, self._truth_pub, self._state_pub, self._friction_pub)}
@@ -179,7 +183,12 @@ class CornerSim(Node):
         block = self.stream.next_block(_BLOCK)
         traj = block.trajectory
         first = block.first_index
-        measured = self.sensor.measure(traj.travel).tolist()
+        # The sensor's samples only (every plant sample unless sensor.rate_hz is slower), stamped
+        # with their own sample times.
+        read_at, readings = self.sensor.sample(traj.travel, first)
+        measured: list[float | None] = [None] * traj.travel.size
+        for j, value in zip(read_at.tolist(), readings.tolist(), strict=True):
+            measured[j] = value
         truth = traj.normal_reaction.tolist()
         effort = traj.damper_force.tolist() if self._with_effort else [None] * len(truth)
         mu = block.peak_friction.tolist()
@@ -190,8 +199,11 @@ class CornerSim(Node):
             sec, nanosec = divmod(stamp_ns, 1_000_000_000)
             # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
             out: list[tuple[Publisher, object]] = [
-                (self._travel_pub, encode_joint_state(sec, nanosec, b"", self._joint, measured[i], effort[i])),
                 (self._truth_pub, encode_wrench_stamped(sec, nanosec, self._frame, truth[i]))]
+            reading = measured[i]
+            if reading is not None:
+                out.insert(0, (self._travel_pub,
+                               encode_joint_state(sec, nanosec, b"", self._joint, reading, effort[i])))
             if k % self._state_every == 0:
                 out.append((self._state_pub, self._state_message(stamp_ns, traj, block.height, i)))
             self._friction_window.append(mu[i])
