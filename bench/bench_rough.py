@@ -10,8 +10,9 @@ the samples it publishes after a 1 s warm-up. Figures, all measured side by side
   the tire or the ground) with ``force_process_noise`` chosen per class and mode from the
   truth on :data:`TRAINING_SEEDS` over :data:`TUNING_GRID`, and (b) the oracle of
   ``bench_observer`` (which also knows K_tg, C_tg and the road spectrum; report only).
-* **Mismatch**: each case of :data:`CASES` (the simulated plant differs from what the observer
-  assumes) against nominal, classes C-F x both modes.
+* **Mismatch**: each case of :data:`CASES` (the simulated plant, ``plant.*``, or its sensor,
+  ``sensor.*``, differs from what the observer assumes) against nominal, classes C-F x both modes.
+  The plant is unilateral (the wheel lifts off) in every case.
 * **Coverage**: the share of published samples whose true R_z lies within +-2 sigma, per case,
   class and mode (target 93-97 %).
 * **CPU**: the live per-sample path (``NormalReactionObserver.step_sigma``) of ``kalman`` and of
@@ -43,6 +44,7 @@ from rz_model.input_guard import InputLimits
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
 from rz_model.params import CornerParams, SuspensionParams
+from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import TerrainParams
@@ -73,40 +75,42 @@ R_ZS = static_normal_reaction(NOMINAL)
 
 @dataclass(frozen=True)
 class Case:
-    """One way the simulated plant (or its sensor) differs from what the observer assumes."""
+    """One way the simulated plant (``plant.*``) or its travel sensor (``sensor.*``) differs from what the
+    observer assumes."""
 
     name: str
-    corner: dict[str, float] = field(default_factory=dict)  # factors on the plant's CornerParams fields
-    bias_m: float = 0.0  # constant travel-sensor bias
-    drift_m_per_sqrt_s: float = 0.0  # random-walk drift of the travel sensor
-    rate_hz: float = RATE_HZ  # sensor (and observer) rate
+    plant: PlantParams = field(default_factory=PlantParams)
+    sensor: dict[str, float] = field(default_factory=dict)  # SensorParams fields: bias, drift, rate_hz
     targeted: bool = False  # the <= 1.5x nominal target applies (+-10 % mass and stiffness)
 
-    def plant(self) -> CornerParams:
-        """The simulated corner."""
-        return dataclasses.replace(NOMINAL, **{k: getattr(NOMINAL, k) * f for k, f in self.corner.items()})
+    @property
+    def rate_hz(self) -> float:
+        """The sensor's (and the observer's) rate."""
+        return self.sensor.get("rate_hz", 0.0) or RATE_HZ
 
 
 CASES = (
     Case("nominal"),
-    Case("m_s +10 %", {"sprung_mass": 1.1}, targeted=True),
-    Case("m_s -10 %", {"sprung_mass": 0.9}, targeted=True),
-    Case("m_u +10 %", {"unsprung_mass": 1.1}, targeted=True),
-    Case("m_u -10 %", {"unsprung_mass": 0.9}, targeted=True),
-    Case("K_s +10 %", {"suspension_stiffness": 1.1}, targeted=True),
-    Case("K_s -10 %", {"suspension_stiffness": 0.9}, targeted=True),
-    Case("C_s +20 %", {"suspension_damping": 1.2}),
-    Case("C_s -20 %", {"suspension_damping": 0.8}),
-    Case("bias 0.2 mm", bias_m=2e-4),
-    Case("drift 0.1 mm/sqrt(s)", drift_m_per_sqrt_s=1e-4),
-    Case("sensor 500 Hz", rate_hz=500.0),
-    Case("sensor 200 Hz", rate_hz=200.0),
+    Case("m_s +10 %", PlantParams(sprung_mass_scale=1.1), targeted=True),
+    Case("m_s -10 %", PlantParams(sprung_mass_scale=0.9), targeted=True),
+    Case("m_u +10 %", PlantParams(unsprung_mass_scale=1.1), targeted=True),
+    Case("m_u -10 %", PlantParams(unsprung_mass_scale=0.9), targeted=True),
+    Case("K_s +10 %", PlantParams(stiffness_scale=1.1), targeted=True),
+    Case("K_s -10 %", PlantParams(stiffness_scale=0.9), targeted=True),
+    Case("C_s +20 %", PlantParams(damping_scale=1.2)),
+    Case("C_s -20 %", PlantParams(damping_scale=0.8)),
+    Case("damper 1:2", PlantParams(damper_rebound_ratio=2.0)),
+    Case("bump stops 40 mm", PlantParams(bump_stop_compression=0.04, bump_stop_rebound=0.04)),
+    Case("bias 0.2 mm", sensor={"bias": 2e-4}),
+    Case("drift 0.1 mm/sqrt(s)", sensor={"drift": 1e-4}),
+    Case("sensor 500 Hz", sensor={"rate_hz": 500.0}),
+    Case("sensor 200 Hz", sensor={"rate_hz": 200.0}),
 )
 
 
 @dataclass
 class Series:
-    """One simulated, sensed drive."""
+    """One simulated, sensed drive, at the sensor's samples."""
 
     truth: np.ndarray
     travel: np.ndarray
@@ -116,19 +120,15 @@ class Series:
 
 
 def simulate(cls: str, mode: str, seed: int, duration: float, case: Case = CASES[0]) -> Series:
-    """The drive of ``case`` on class ``cls`` terrain, seed ``seed``, with its sensed travel."""
+    """The drive of ``case`` on class ``cls`` terrain, seed ``seed``, with its sensed travel (1 kHz plant)."""
     base = Scenario(terrain=TerrainParams(length=duration * 40 / 3.6 + 100.0, terrain_class=cls, seed=seed),
-                    suspension=SuspensionParams(mode=mode), rate_hz=case.rate_hz, corner=case.plant())
-    d = drive(base, duration, profile=terrain_for(base))
+                    suspension=SuspensionParams(mode=mode), rate_hz=RATE_HZ)
+    d = drive(base, duration, profile=terrain_for(base), plant=case.plant)
     tr = d.trajectory
-    travel = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed)).measure(tr.travel)
-    if case.bias_m:
-        travel = travel + case.bias_m
-    if case.drift_m_per_sqrt_s:
-        steps = np.random.default_rng(2000 + seed).normal(0.0, case.drift_m_per_sqrt_s / np.sqrt(case.rate_hz),
-                                                          travel.size)
-        travel = travel + np.cumsum(steps)
-    return Series(tr.normal_reaction, travel, None if mode == "passive" else tr.damper_force, case.rate_hz, base)
+    sensor = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed, **case.sensor), RATE_HZ)
+    at, travel = sensor.sample(tr.travel)
+    return Series(tr.normal_reaction[at], travel, None if mode == "passive" else tr.damper_force[at], case.rate_hz,
+                  dataclasses.replace(base, rate_hz=case.rate_hz))
 
 
 def observe(series: Series, mode: str, estimator: EstimatorParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
