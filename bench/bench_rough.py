@@ -211,6 +211,37 @@ def case_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ...]
     return rows
 
 
+def flight_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ...]) -> list[dict[str, Any]]:
+    """Per class and mode: the share of in-flight samples (true R_z = 0) estimated within 3 % of R_z,s of 0 N.
+
+    ``within_after_5ms`` leaves out each flight's first 5 ms, when the travel cannot show it yet
+    (R_z,s / m_u x t^2 / 2 < sigma_L).
+    """
+    rows = []
+    for cls in classes:
+        for mode in MODES:
+            within, after, flights, samples = [], [], 0, 0
+            for seed in seeds:
+                series = simulate(cls, mode, seed, duration)
+                err, _, keep = observe(series, mode, EstimatorParams(noise_std=NOISE_M))
+                airborne = series.truth[keep] == 0.0
+                estimate = err[airborne]  # truth 0: the error is the estimate
+                late = np.zeros(airborne.size, dtype=bool)
+                starts = np.flatnonzero(np.diff(np.concatenate([[False], airborne]).astype(np.int8)) == 1)
+                for k in starts.tolist():
+                    stop = k + int(np.argmin(airborne[k:])) if not airborne[k:].all() else airborne.size
+                    late[k + 5:stop] = True
+                    flights += 1
+                within.append(np.abs(estimate) <= 0.03 * R_ZS)
+                after.append(np.abs(err[late]) <= 0.03 * R_ZS)
+                samples += int(airborne.sum())
+            w, a = np.concatenate(within), np.concatenate(after)
+            rows.append({"terrain_class": cls, "mode": mode, "flights": flights, "flight_samples": samples,
+                         "within": float(w.mean()) if w.size else None,
+                         "within_after_5ms": float(a.mean()) if a.size else None})
+    return rows
+
+
 def cpu_cost(samples: int = 20000) -> dict[str, Any]:
     """The live path's CPU per sample, ``kalman`` (before) and ``adaptive`` (after), back to back."""
     series = simulate("D", "active", EVALUATION_SEEDS[0], samples / RATE_HZ)
@@ -250,6 +281,7 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
                    "tuning_grid": [TUNING_GRID[0], TUNING_GRID[-1], len(TUNING_GRID)]},
         "rms": rms_table(duration, rms_classes, seeds, say),
         "cases": case_table(duration, cov_classes, seeds, cases, say),
+        "flight": flight_table(duration, ("G",) if quick else ("F", "G", "H"), seeds),
         "cpu": cpu_cost(2000 if quick else 20000),
     }
     result["wall_s"] = time.perf_counter() - start
@@ -267,6 +299,11 @@ def print_table(result: dict[str, Any]) -> None:
         ratio = "-" if r["ratio_nominal"] is None else f"{r['ratio_nominal']:.2f}"
         print(f"{r['case']:<22}{r['terrain_class']:<4}{r['mode']:<8}{r['rms_pct']:>7.2f}{ratio:>10}"
               f"{100 * r['coverage']:>8.1f}%  {r['mismatch_verdict']:<5}{r['coverage_verdict']}")
+    for r in result["flight"]:
+        if r["within"] is not None:
+            print(f"in flight {r['terrain_class']} {r['mode']}: {r['flights']} flights, {r['flight_samples']} samples, "
+                  f"{100 * r['within']:.1f} % within 3 % R_z,s of 0 N ({100 * (r['within_after_5ms'] or 0):.1f} % "
+                  "from 5 ms after lift-off)")
     c = result["cpu"]
     print(f"live path per sample: kalman {c['kalman']['us_per_sample']:.1f} us, adaptive "
           f"{c['adaptive']['us_per_sample']:.1f} us ({c['ratio']:.1f}x); 4 corners at 1 kHz: "

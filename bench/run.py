@@ -114,6 +114,11 @@ def _rough_lines(rough: dict[str, Any]) -> list[Line]:
                               r["mismatch_verdict"]))
         lines.append(Line("rough", f"{where}: within 2 sigma", 100 * r["coverage"], "%", "target 93-97 %", None,
                           r["coverage_verdict"]))
+    for r in rough["flight"]:
+        if r["within"] is not None:
+            lines.append(Line("rough", f"{r['terrain_class']} {r['mode']} in flight within 3 % R_z,s of 0 N",
+                              100 * r["within"], "%", "target >= 99 %", None,
+                              "PASS" if r["within"] >= 0.99 else "MISS"))
     c = rough["cpu"]
     lines.append(Line("rough", "live path per sample, kalman (before)", c["kalman"]["us_per_sample"], "us", "", None,
                       ""))
