@@ -48,20 +48,19 @@ def test_a_bulk_run_with_sigmas_equals_the_samples_joined_by_stamp_one_at_a_time
     assert not np.array_equal(fixed["steering_level"], bulk["steering_level"])
 
 
-def test_a_missing_sigma_falls_back_to_the_fixed_value_and_says_so() -> None:
+def test_a_missing_sigma_falls_back_to_the_fixed_value_and_counts_it() -> None:
     stamps, r_z, _ = _series()
     live = MonitorPipeline(Scenario(), AlarmParams(), now=stamps[0] / 1e9)
     sec, nanosec = divmod(int(stamps[0]), 1_000_000_000)
     live.sigma_sample(sec, nanosec + 1, 300.0)  # another stamp: no join
     live.reaction(sec, nanosec, float(r_z[0]), stamps[0] / 1e9)
     assert live.sigma_fallbacks == 1 and live.last_sigma is None
-    _, message, values = live.report(stamps[0] / 1e9)["steering"]
-    assert f"no normal_reaction_sigma: fixed sigma {live.sigma:.0f} N" in message
-    assert values["sigma [N]"] == live.sigma and values["sigma_fallbacks [-]"] == 1.0
+    _, _, values = live.report(stamps[0] / 1e9)["steering"]
+    assert values["sigma [N]"] == live.sigma and values["sigma_fallbacks [-]"] == 1.0  # the fixed one, counted
     live.sigma_sample(sec, nanosec + MS, 250.0)
     live.reaction(sec, nanosec + MS, float(r_z[1]), stamps[1] / 1e9)
-    _, message, values = live.report(stamps[1] / 1e9)["steering"]
-    assert "fixed sigma" not in message and values["sigma [N]"] == 250.0
+    _, _, values = live.report(stamps[1] / 1e9)["steering"]
+    assert values["sigma [N]"] == 250.0 and values["sigma_fallbacks [-]"] == 1.0
     # Bulk: a NaN sigma is a missing one, as live.
     bulk = MonitorPipeline(Scenario(), AlarmParams())
     bulk.run(stamps[:10], r_z[:10], sigma=np.where(np.arange(10) < 3, np.nan, 250.0))

@@ -77,7 +77,7 @@ class KalmanBank:
         self._s = r * self._inv_gain  # steady-state innovation variances
         self._log_s = np.log(self._s)
         self._var = np.array([m.covariance[component, component] for m in self.members])
-        self.settle_samples = max(m.settle_samples for m in self.members)
+        self.settle_samples = max(m.settle_samples for m in self.members)  # the slowest start-up transient
         self._floats = (self._inv_gain.tolist(), (1.0 / self._s).tolist(), self._log_s.tolist(), self._var.tolist())
         self.reset()
 
@@ -85,8 +85,13 @@ class KalmanBank:
         """Forget the states and the innovation statistics."""
         for m in self.members:
             m.reset()
-        self._energy = [0.0] * len(self.members)
-        self._count = 0.0
+        # The prior: a full window of innovations at the middle member's variance, so a restart begins
+        # by trusting the middle of the bank, not all members equally; the data take over within a window.
+        prior = 1.0 / (1.0 - self.forgetting)
+        middle = float(np.sort(self._s)[len(self.members) // 2])
+        self._energy = [prior * middle] * len(self.members)
+        self._count = prior
+        self._since = 0  # samples since the reset: the likelihoods wait for every member's start-up transient
         self._short = [0.0] * len(self.members)  # short-window energies, for the flight test
         self._f_energy = 0.0
         self._f_count = 0.0
@@ -114,8 +119,15 @@ class KalmanBank:
         e = np.stack([(z - s[:, 0]) for s in states], axis=1) * self._inv_gain
         if fresh:
             e[0] = 0.0  # the first sample initialises; it carries no innovation
-        energy = lfilter([1.0], [1.0, -lam], e * e, axis=0, zi=(lam * np.asarray(self._energy))[None, :])[0]
-        count = lfilter([1.0], [1.0, -lam], np.ones(z.size), zi=[lam * self._count])[0]
+        held = min(z.size, max(0, self.settle_samples - self._since))  # samples that keep the prior
+        self._since += z.size
+        energy = np.empty_like(e)
+        count = np.empty(z.size)
+        energy[:held], count[:held] = self._energy, self._count
+        if held < z.size:
+            energy[held:] = lfilter([1.0], [1.0, -lam], e[held:] ** 2, axis=0,
+                                    zi=(lam * np.asarray(self._energy))[None, :])[0]
+            count[held:] = lfilter([1.0], [1.0, -lam], np.ones(z.size - held), zi=[lam * self._count])[0]
         self._energy = energy[-1].tolist()
         self._count = float(count[-1])
         w, log_w = self._log_weights(energy, count)
@@ -159,7 +171,9 @@ class KalmanBank:
         fresh = not self.members[0].state_list
         inv_gain, inv_s, log_s, var = self._floats
         lam = self.forgetting
-        count = lam * self._count + 1.0
+        learning = self._since >= self.settle_samples
+        self._since += 1
+        count = lam * self._count + 1.0 if learning else self._count
         self._count = count
         fl = self.flight
         lam_f = fl.forgetting if fl is not None else 0.0
@@ -172,7 +186,8 @@ class KalmanBank:
             x = m.step(z, u)
             e = 0.0 if fresh else (z - x[0]) * inv_gain[i]
             e2 = e * e
-            energy[i] = lam * energy[i] + e2
+            if learning:
+                energy[i] = lam * energy[i] + e2
             comps.append(x[self.component])
             log_like.append(-0.5 * (energy[i] * inv_s[i] + count * log_s[i]))
             if fl is not None:

@@ -17,7 +17,7 @@ if set; otherwise each sample's own 1-sigma, as the observer publishes it on
 latest few by stamp and :meth:`MonitorPipeline.reaction` joins them); for a sample whose
 sigma has not arrived, the fixed fallback :func:`reaction_sigma` (the kalman filter's
 steady-state sigma for the same corner, mode, rate and ``estimator.*`` tuning, with the
-model-error allowance added in quadrature), counted and named in the report.
+model-error allowance added in quadrature), counted in the report (``sigma_fallbacks``).
 
 :meth:`MonitorPipeline.run` evaluates a whole recorded series, where a stamp step above
 ``stale_timeout`` is the silence that restarts the alarms: the same levels as feeding the
@@ -202,10 +202,7 @@ class MonitorPipeline:
                 continue
             alarm = self.monitor.alarms[boundary]
             lead = alarm.lead_time if alarm.predicting and s.levels[i] is Level.WARN else None
-            text = describe(boundary, s.levels[i], lead)
-            if not self.fixed_sigma and self.last_sigma is None:
-                text += f"; no normal_reaction_sigma: fixed sigma {self.sigma:.0f} N"
-            out[TASKS[boundary]] = (s.levels[i], text, {
+            out[TASKS[boundary]] = (s.levels[i], describe(boundary, s.levels[i], lead), {
                 "sigma [N]": self.sigma if self.last_sigma is None else self.last_sigma,
                 "sigma_fallbacks [-]": float(self.sigma_fallbacks),
                 "R_z [N]": s.normal_reaction, "W_s [N]": s.bearing_capacity, "R_z_min [N]": s.minimum_reaction,
