@@ -169,7 +169,7 @@ _values = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
 # their random samples begin and the bound is checked on estimates those samples reached.
 _samples = st.lists(st.tuples(st.booleans(), st.one_of(st.integers(-5, 6), st.integers(-5, 6), st.integers(-5, 60)),
                               _values, _values), min_size=1, max_size=200)
-_PREFIX = 150  # sound samples before and after the random ones: more than the 135 the estimate needs to settle
+_PREFIX = 250  # sound samples before and after the random ones: more than the 182 the estimate needs to settle
 
 
 def _sound(k: int) -> tuple[float, float]:

@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState
 from rz_cdr.codec import encode_joint_state
 from rz_model.drive import drive
 from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams
+from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.observer_pipeline import ObserverPipeline
 from rz_model.params import CornerParams, SuspensionMode
 from rz_model.scenario import Scenario
@@ -37,6 +37,8 @@ MS = 1_000_000
 JOINT = "fl_suspension"
 STATUS = "observer: travel input"
 SPACING = 300  # good samples after each one-off fault
+# Samples the default estimator withholds after a restart (182 for the adaptive bank, active, 1 kHz).
+SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0).settle_samples
 
 
 class ObserverLink:
@@ -205,8 +207,8 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     rate_from = T0_NS + (1000 + 10 * (SPACING + 1) + 300 + 800) * MS
     rate_to = rate_from + 500 * MS
     assert not ((stamps >= rate_from + 2 * MS) & (stamps < rate_to)).any()  # no estimate at a foreign rate
-    assert ((stamps > rate_to) & (stamps < rate_to + 1000 * MS)).sum() >= 1000 - 140
-    assert ((stamps > rate_from - 800 * MS) & (stamps < rate_from)).sum() >= 800 - 136
+    assert ((stamps > rate_to) & (stamps < rate_to + 1000 * MS)).sum() >= 1000 - SETTLE - 4
+    assert ((stamps > rate_from - 800 * MS) & (stamps < rate_from)).sum() >= 800 - SETTLE
 
     messages_seen = [m for _, m, _ in link.statuses]
     for phrase in ("non-finite value", "empty position array", "wrong joint name", "missing joint name",
@@ -306,6 +308,6 @@ def test_after_the_fuzzing_good_input_is_estimated_again(shared_link: ObserverLi
     # Stamps from 1000 s on: behind whatever the fuzzer left as the last stamp (up to 2^31 s),
     # so the observer has to take them up as a new timeline (10 samples), then settle.
     shared_link.send([_sample(k, 0.0, 0.0) for k in range(400)])
-    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - 10 - 136, 3.0)
-    assert len(shared_link.outputs) - before >= 400 - 10 - 136
+    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - 10 - SETTLE, 3.0)
+    assert len(shared_link.outputs) - before >= 400 - 10 - SETTLE
     assert all(abs(v - 13750.677) < 50.0 for _, v in shared_link.outputs[before:])

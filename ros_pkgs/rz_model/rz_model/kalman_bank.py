@@ -197,7 +197,8 @@ class KalmanBank:
         w = [math.exp(v - top) for v in log_like]
         total = sum(w)
         mean = sum(wi * c for wi, c in zip(w, comps, strict=True)) / total
-        variance = sum(wi * (vi + (c - mean) ** 2) for wi, vi, c in zip(w, var, comps, strict=True)) / total
+        # d * d, not d ** 2: a float power raises OverflowError where a product gives inf (refused downstream)
+        variance = sum(wi * (vi + (c - mean) * (c - mean)) for wi, vi, c in zip(w, var, comps, strict=True)) / total
         if fl is None:
             return mean, variance
         xf = fl.filter.step(z, u + fl.input_offset)
@@ -211,4 +212,4 @@ class KalmanBank:
         contact_ll = top + math.log(sum(math.exp(v - top) for v in contact))
         p = 0.5 * (1.0 + math.tanh(0.5 * max(-700.0, min(700.0, flight_ll - contact_ll))))
         out = (1.0 - p) * mean + p * fl.value
-        return out, (1.0 - p) * (variance + (mean - out) ** 2) + p * (fl.value - out) ** 2
+        return out, (1.0 - p) * (variance + (mean - out) * (mean - out)) + p * (fl.value - out) * (fl.value - out)
