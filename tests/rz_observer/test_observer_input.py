@@ -186,7 +186,10 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     run = drive(scenario, 8.0).trajectory
     travel = TravelSensor(SensorParams(noise_std=5e-5)).measure(run.travel)
     messages, carried = _script(travel, run.damper_force)
+    use, expected = _expected(carried)
     link.send(messages)
+    # Until every expected estimate is in (generous: the observer may lag under load), then 1 s for any extra.
+    link.spin_until(lambda: len(link.outputs) >= len(expected), 60.0)
     link.spin_until(lambda: False, 1.0)
     assert link.close() is None, "the observer died"
 
@@ -194,7 +197,6 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     values = np.array([v for _, v in link.outputs])
     assert np.isfinite(values).all()
     assert (np.diff(stamps) > 0).all()  # no duplicated or backwards sample went out
-    use, expected = _expected(carried)
     used = {c[0] for c, u in zip(carried, use, strict=False) if u}
     assert set(stamps.tolist()) <= used  # nothing is published for a refused sample
     assert stamps.tolist() == list(expected)  # exactly what the library's pipeline publishes
