@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState
 from rz_cdr.codec import encode_joint_state
 from rz_model.drive import drive
 from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams
+from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.observer_pipeline import ObserverPipeline
 from rz_model.params import CornerParams, SuspensionMode
 from rz_model.scenario import Scenario
@@ -37,6 +37,8 @@ MS = 1_000_000
 JOINT = "fl_suspension"
 STATUS = "observer: travel input"
 SPACING = 300  # good samples after each one-off fault
+# Samples the default estimator withholds after a restart (182 for the adaptive bank, active, 1 kHz).
+SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0).settle_samples
 
 
 class ObserverLink:
@@ -184,7 +186,10 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     run = drive(scenario, 8.0).trajectory
     travel = TravelSensor(SensorParams(noise_std=5e-5)).measure(run.travel)
     messages, carried = _script(travel, run.damper_force)
+    use, expected = _expected(carried)
     link.send(messages)
+    # Until every expected estimate is in (generous: the observer may lag under load), then 1 s for any extra.
+    link.spin_until(lambda: len(link.outputs) >= len(expected), 60.0)
     link.spin_until(lambda: False, 1.0)
     assert link.close() is None, "the observer died"
 
@@ -192,7 +197,6 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     values = np.array([v for _, v in link.outputs])
     assert np.isfinite(values).all()
     assert (np.diff(stamps) > 0).all()  # no duplicated or backwards sample went out
-    use, expected = _expected(carried)
     used = {c[0] for c, u in zip(carried, use, strict=False) if u}
     assert set(stamps.tolist()) <= used  # nothing is published for a refused sample
     assert stamps.tolist() == list(expected)  # exactly what the library's pipeline publishes
@@ -205,8 +209,8 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     rate_from = T0_NS + (1000 + 10 * (SPACING + 1) + 300 + 800) * MS
     rate_to = rate_from + 500 * MS
     assert not ((stamps >= rate_from + 2 * MS) & (stamps < rate_to)).any()  # no estimate at a foreign rate
-    assert ((stamps > rate_to) & (stamps < rate_to + 1000 * MS)).sum() >= 1000 - 140
-    assert ((stamps > rate_from - 800 * MS) & (stamps < rate_from)).sum() >= 800 - 136
+    assert ((stamps > rate_to) & (stamps < rate_to + 1000 * MS)).sum() >= 1000 - SETTLE - 4
+    assert ((stamps > rate_from - 800 * MS) & (stamps < rate_from)).sum() >= 800 - SETTLE
 
     messages_seen = [m for _, m, _ in link.statuses]
     for phrase in ("non-finite value", "empty position array", "wrong joint name", "missing joint name",
@@ -306,6 +310,6 @@ def test_after_the_fuzzing_good_input_is_estimated_again(shared_link: ObserverLi
     # Stamps from 1000 s on: behind whatever the fuzzer left as the last stamp (up to 2^31 s),
     # so the observer has to take them up as a new timeline (10 samples), then settle.
     shared_link.send([_sample(k, 0.0, 0.0) for k in range(400)])
-    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - 10 - 136, 3.0)
-    assert len(shared_link.outputs) - before >= 400 - 10 - 136
+    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - 10 - SETTLE, 3.0)
+    assert len(shared_link.outputs) - before >= 400 - 10 - SETTLE
     assert all(abs(v - 13750.677) < 50.0 for _, v in shared_link.outputs[before:])

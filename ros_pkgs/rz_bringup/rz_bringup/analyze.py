@@ -44,7 +44,7 @@ from rz_model.reference_db import reference_warn_fractions
 from rz_model.scenario import Scenario
 from rz_model.spectrum import dominant_peaks
 
-__all__ = ["analysis_values", "analyze_bag", "observer_output", "print_summary", "write_json"]
+__all__ = ["analysis_values", "analyze_bag", "observer_output", "observer_sigma_output", "print_summary", "write_json"]
 
 
 def analysis_values(contents: BagContents, params: Path | None, soil: str | None, estimator: str | None,
@@ -113,18 +113,35 @@ def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[s
 def observer_output(bag: Path, corner: str = "fl", params: Path | None = None, soil: str | None = None,
                     estimator: str | None = None, *, assume_defaults: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """(stamps [ns], R_z [N]) of what the live observer of ``corner`` publishes for the bag's travel."""
+    stamps, estimates = _observed(bag, corner, params, soil, estimator, assume_defaults)
+    return stamps[estimates.published], estimates.r_z[estimates.published]
+
+
+def observer_sigma_output(bag: Path, corner: str = "fl", params: Path | None = None, soil: str | None = None,
+                          estimator: str | None = None, *,
+                          assume_defaults: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(stamps [ns], 1-sigma [N]) of what the live observer of ``corner`` publishes on ``normal_reaction_sigma``."""
+    stamps, estimates = _observed(bag, corner, params, soil, estimator, assume_defaults)
+    sigma = estimates.sigmas
+    keep = estimates.published & np.isfinite(sigma)
+    return stamps[keep], sigma[keep]
+
+
+def _observed(bag: Path, corner: str, params: Path | None, soil: str | None, estimator: str | None,
+              assume_defaults: bool) -> tuple[np.ndarray, Estimates]:
     contents = open_bag(bag)
     values, _ = analysis_values(contents, params, soil, estimator, assume_defaults)
     stamps, estimates, _ = _observe(read_joint_states(contents, f"/{corner}/suspension/travel"),
                                     str(values.get("joint_name") or f"{corner}_suspension"), values,
                                     scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values))
-    return stamps[estimates.published], estimates.r_z[estimates.published]
+    return stamps, estimates
 
 
 def _corner(corner: str, travel: list[JointStates | Undecodable], joint: str, cols: dict[str, Columns],
             values: dict[str, Any], scenario: Scenario, estimator: EstimatorParams) -> dict[str, Any]:
     all_stamps, estimates, counts = _observe(travel, joint, values, scenario, estimator)
     stamps, r_z = all_stamps[estimates.published], estimates.r_z[estimates.published]
+    sigma = estimates.sigmas[estimates.published]  # what the live observer publishes beside each R_z
     out: dict[str, Any] = {"samples": int(all_stamps.size), "estimated": int(r_z.size), "input": counts}
     if not r_z.size:
         return out
@@ -135,14 +152,14 @@ def _corner(corner: str, travel: list[JointStates | Undecodable], joint: str, co
         values = {**values, **reference_warn_fractions(str(values["reference_db"]), scenario)}
     alarm = build_group(AlarmParams, "alarm", values)
 
-    def monitor(at: np.ndarray, reaction: np.ndarray) -> dict[str, np.ndarray]:
+    def monitor(at: np.ndarray, reaction: np.ndarray, sigmas: np.ndarray | None = None) -> dict[str, np.ndarray]:
         # A bulk run publishes no windows, so their rate plays no part: one per sample is always valid.
         return MonitorPipeline(scenario, alarm, scenario.rate_hz, float(values.get("peak_friction_default", 0.0))
-                               ).run(at, reaction, f_stamps, f_min)
+                               ).run(at, reaction, f_stamps, f_min, sigmas)
 
     r_zs = static_normal_reaction(scenario.corner)
     dt = 1.0 / scenario.rate_hz
-    run = monitor(stamps, r_z)
+    run = monitor(stamps, r_z, sigma)
     out.update({
         "r_z": {"mean_n": float(r_z.mean()), "std_n": float(r_z.std()), "min_n": float(r_z.min()),
                 "max_n": float(r_z.max()), "p1_n": float(np.quantile(r_z, 0.01)),

@@ -2,7 +2,8 @@
 
 The node decodes each JointState and hands it to :class:`rz_model.observer_pipeline.ObserverPipeline`,
 which judges it (a refused sample is never estimated from, a dropout or rate change restarts
-the estimate), estimates, and returns only settled, plausible estimates. What was wrong is on
+the estimate), estimates, and returns only settled, plausible estimates, each published with
+its 1-sigma on ``normal_reaction_sigma`` under the same stamp. What was wrong is on
 ``/diagnostics`` as "observer: travel input".
 
 A managed node (:mod:`rz_ros.lifecycle`): configure builds the pipeline and the publisher,
@@ -69,6 +70,7 @@ class Observer(ManagedNode[ObserverPipeline]):
 
     def on_configured(self) -> None:
         self._publisher = self.create_data_publisher(WrenchStamped, topics.NORMAL_REACTION, SAMPLE_QOS)
+        self._sigma_publisher = self.create_data_publisher(WrenchStamped, topics.NORMAL_REACTION_SIGMA, SAMPLE_QOS)
 
     def on_activated(self) -> None:
         # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
@@ -90,7 +92,7 @@ class Observer(ManagedNode[ObserverPipeline]):
         else:
             r_z = pipeline.sample(sec, nanosec, names, position, effort, now)
             if r_z is not None:
-                self._publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, r_z))
+                self._publish(sec, nanosec, r_z, pipeline.last_sigma)
         if pipeline.status_due(now):
             self.diagnostics.publish()
 
@@ -114,10 +116,14 @@ class Observer(ManagedNode[ObserverPipeline]):
             return
         self._publish_all(self.pipeline.imu(sec, nanosec, accel_z, time.monotonic()))
 
-    def _publish_all(self, estimates: list[tuple[int, float]]) -> None:
-        for stamp, r_z in estimates:
-            sec, nanosec = divmod(stamp, 1_000_000_000)
-            self._publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, r_z))
+    def _publish_all(self, estimates: list[tuple[int, float, float | None]]) -> None:
+        for stamp, r_z, sigma in estimates:
+            self._publish(*divmod(stamp, 1_000_000_000), r_z, sigma)
+
+    def _publish(self, sec: int, nanosec: int, r_z: float, sigma: float | None) -> None:
+        if sigma is not None:  # first, so a monitor joining by stamp usually holds it when R_z arrives
+            self._sigma_publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, sigma))
+        self._publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, r_z))
 
     def _poll(self) -> None:
         now = time.monotonic()

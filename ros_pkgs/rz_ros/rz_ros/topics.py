@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 __all__ = [
-    "CLOCK", "DIAGNOSTICS", "FRICTION", "LIMITS", "MARGINS", "NORMAL_REACTION", "TRAVEL", "TRUE_NORMAL_REACTION",
-    "TRUE_STATE", "UNSPRUNG_IMU", "corner_from_namespace",
+    "CLOCK", "DIAGNOSTICS", "FRICTION", "LIMITS", "MARGINS", "NORMAL_REACTION", "NORMAL_REACTION_SIGMA", "TRAVEL",
+    "TRUE_NORMAL_REACTION", "TRUE_STATE", "UNSPRUNG_IMU", "corner_from_namespace",
 ]
 
 TRAVEL = "suspension/travel"
@@ -13,6 +13,7 @@ TRUE_STATE = "ground_truth/state"
 UNSPRUNG_IMU = "unsprung/imu"
 FRICTION = "peak_friction"
 NORMAL_REACTION = "normal_reaction"
+NORMAL_REACTION_SIGMA = "normal_reaction_sigma"
 MARGINS = "margins"
 LIMITS = "limits"
 DIAGNOSTICS = "/diagnostics"
