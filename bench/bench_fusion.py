@@ -119,6 +119,9 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
                 row = {"terrain_class": cls, "mode": mode, "seed": seed,
                        "not_fused_rms_n": _rms(plain.r_z[keep], truth[keep]),
                        "fused_rms_n": _rms(fused.r_z[keep], truth[keep]),
+                       # the share of fused estimates whose +-2 sigma (the fused filter's) holds the truth
+                       "fused_coverage": float(np.mean(np.abs(fused.r_z[keep] - truth[keep])
+                                                       <= 2.0 * fused.sigma[keep])),
                        "fused_share": fused_pipe.observer.fused_samples / max(1, int(fused.published.sum())),
                        "bias_estimate": fused_pipe.observer.fused.bias if fused_pipe.observer.fused else None}
                 per_run.append(row)
@@ -134,7 +137,8 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
                          "fused_rms_n": fused_n, "fused_rms_pct": 100.0 * fused_n / r_zs,
                          "fused_rms_pct_max": 100.0 * max(m["fused_rms_n"] for m in members) / r_zs,
                          "not_fused_rms_n": plain_n, "not_fused_rms_pct": 100.0 * plain_n / r_zs,
-                         "ratio": fused_n / plain_n})
+                         "ratio": fused_n / plain_n,
+                         "fused_coverage": float(np.mean([m["fused_coverage"] for m in members]))})
     targets = [{"mode": r["mode"], "value": r["fused_rms_pct"], "target": TARGET[1],
                 "verdict": "PASS" if r["fused_rms_pct"] <= TARGET[1] else "MISS"}
                for r in rows if r["terrain_class"] == TARGET[0]]
@@ -149,10 +153,10 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
 
 def print_table(result: dict[str, Any]) -> None:
     """One line per (class, mode): not fused, fused, their ratio; then the CPU per sample."""
-    print(f"{'cls':<5}{'mode':<9}{'not fused %':>12}{'fused %':>9}{'fused N':>9}{'fused/not':>10}")
+    print(f"{'cls':<5}{'mode':<9}{'not fused %':>12}{'fused %':>9}{'fused N':>9}{'fused/not':>10}{'in 2 sigma':>11}")
     for r in result["rows"]:
         print(f"{r['terrain_class']:<5}{r['mode']:<9}{r['not_fused_rms_pct']:>12.3f}{r['fused_rms_pct']:>9.3f}"
-              f"{r['fused_rms_n']:>9.1f}{r['ratio']:>10.3f}")
+              f"{r['fused_rms_n']:>9.1f}{r['ratio']:>10.3f}{100 * r['fused_coverage']:>10.1f}%")
     cpu = result["cpu"]
     print(f"CPU per sample: not fused {cpu['not_fused_us']:.1f} us, fused {cpu['fused_us']:.1f} us "
           f"({cpu['ratio']:.2f}x)")

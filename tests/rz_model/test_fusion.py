@@ -119,6 +119,9 @@ def test_fused_beats_travel_alone_on_class_d(mode: str) -> None:
     err_fused = np.sqrt(np.mean((fused.r_z - tr.normal_reaction)[keep] ** 2))
     assert err_fused < 0.3 * err_plain  # measured 0.03-0.06x
     assert err_fused < 0.005 * R_ZS  # the target is 0.3 %; measured 0.03-0.09 %
+    # The fused sigma is calibrated too: the truth inside +-2 sigma for most samples (the bench reports the figure).
+    inside = np.mean(np.abs(fused.r_z - tr.normal_reaction)[keep] <= 2.0 * fused.sigma[keep])
+    assert 0.85 <= inside <= 0.99, inside
 
 
 def test_the_bias_is_learnt() -> None:
@@ -176,8 +179,8 @@ def test_accelerometer_stopping_falls_back_to_the_travel_and_says_so() -> None:
         sec, ns = divmod(int(stamps[k]), 1_000_000_000)
         now = k * 1e-3
         if k < 5000:  # the accelerometer stops after 5 s
-            out.update(live.imu(sec, ns, float(accel[k]), now))
-        out.update(live.travel_paired(sec, ns, names, [float(travel[k])], [], now))
+            out.update((t, r) for t, r, _ in live.imu(sec, ns, float(accel[k]), now))
+        out.update((t, r) for t, r, _ in live.travel_paired(sec, ns, names, [float(travel[k])], [], now))
         if k == 4999:
             assert live.accelerometer_status(now)[0] is Level.OK
             assert live.accelerometer_status(now)[1] == "fusing the accelerometer"
@@ -199,19 +202,22 @@ def test_pairing_in_any_order_gives_the_block_result() -> None:
     live = _pipeline("passive", ON)
     rng = np.random.default_rng(0)
     pending_imu: list[int] = []
-    out: dict[int, float] = {}
+    out: dict[int, tuple[float, float | None]] = {}
     for k in range(travel.size):
         sec, ns = divmod(int(stamps[k]), 1_000_000_000)
         pending_imu.append(k)
         if rng.random() < 0.5:  # the accelerometer's samples arrive before or up to a few samples after
             for j in pending_imu:
                 s, n = divmod(int(stamps[j]), 1_000_000_000)
-                out.update(live.imu(s, n, float(accel[j]), 0.0))
+                out.update((t, (r, e)) for t, r, e in live.imu(s, n, float(accel[j]), 0.0))
             pending_imu = []
-        out.update(live.travel_paired(sec, ns, [JOINT], [float(travel[k])], [], 0.0))
-    got = np.array([out.get(int(s), math.nan) for s in stamps[:-50]])
+        out.update((t, (r, e)) for t, r, e in live.travel_paired(sec, ns, [JOINT], [float(travel[k])], [], 0.0))
+    got = np.array([out.get(int(s), (math.nan, None))[0] for s in stamps[:-50]])
     assert np.array_equal(np.isfinite(got), block.published[:-50])
     assert np.nanmax(np.abs(got - block.r_z[:-50])) < 1e-6
+    sigma = np.array([np.nan if (e := out.get(int(s), (0.0, None))[1]) is None else e for s in stamps[:-50]])
+    assert np.array_equal(np.isfinite(sigma), block.published[:-50])  # a sigma with every estimate, live and block
+    assert np.nanmax(np.abs(sigma - block.sigma[:-50])) < 1e-6
 
 
 def test_pairing_releases_unmatched_samples() -> None:

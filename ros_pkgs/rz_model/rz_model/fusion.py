@@ -69,6 +69,11 @@ class FusionParams(ValidatedParams):
                             doc="an accelerometer gap longer than this restarts the fused estimate")
     hold: float = ranged(0.3, 0.0, 1.0, unit="s",
                          doc="how long a travel sample waits for its accelerometer sample (live pairing)")
+    model_error_gain: float = ranged(0.009, 0.0, 10.0, unit="1",
+                                     doc="model-error allowance in the fused sigma, x the forgotten RMS of the "
+                                     "fused dynamic load, with the passive damper's C_s L' in the readout")
+    model_error_gain_applied: float = ranged(0.0015, 0.0, 10.0, unit="1",
+                                             doc="the same with an applied F_sd (semi-active, active)")
 
     def cross_check(self) -> None:
         if not isinstance(self.enabled, bool):

@@ -46,7 +46,11 @@ sliding-mode differentiator) and ``finite_difference`` (the baseline); they give
 With ``fusion`` enabled (:mod:`rz_model.fusion`), an unsprung-mass accelerometer sample
 passed with the travel gives the fused estimate instead; a sample without one (or while
 the fused filter settles) gets the estimator's, which keeps running beside it.  The fused
-estimate is clamped at 0 N as the adaptive one is; its sigma is the fused filter's.
+estimate is clamped at 0 N as the adaptive one is.  Its 1-sigma is the fused filter's plus
+``fusion.model_error_gain`` x the forgotten RMS of the fused dynamic load (0.009 with the passive
+damper, whose C_s L' the readout carries; 0.0015 with an applied F_sd), fitted on training seeds
+11 and 12 (classes C-F, 20 s) to 94-97 % coverage of +-2 sigma; ``bench/bench_fusion.py``
+measures it on the evaluation seeds.
 """
 
 from __future__ import annotations
@@ -156,6 +160,9 @@ class NormalReactionObserver:
         self._fused = (FusedKalman(corner, self.mode, fusion, estimator.noise_std, self.rate_hz)
                        if fusion is not None and fusion.enabled else None)
         self.fused_samples = 0  # estimates given by the fused filter since construction
+        gain = (fusion.model_error_gain if self._passive else fusion.model_error_gain_applied) if fusion else 0.0
+        self._fused_gain_sq = gain**2
+        self._fused_load_ms = 0.0  # forgotten mean square of the fused F, behind the fused allowance
         self.last_fused = False  # whether the last estimate was the fused one
 
     @property
@@ -229,6 +236,7 @@ class NormalReactionObserver:
         if self._fused is not None:
             self._fused.reset()
         self._load_ms = 0.0
+        self._fused_load_ms = 0.0
         self._count = 0
 
     def step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> tuple[float, bool]:
@@ -251,7 +259,10 @@ class NormalReactionObserver:
             self.last_fused = fused is not None
             if fused is not None:
                 self.fused_samples += 1
-                return max(0.0, self.static_reaction + fused), self._fused.force_sigma, True
+                lam = self._load_forget
+                self._fused_load_ms = lam * self._fused_load_ms + (1.0 - lam) * fused * fused
+                sigma = math.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * self._fused_load_ms)
+                return max(0.0, self.static_reaction + fused), sigma, True
         return r_z, sigma, trusted
 
     def _travel_step(self, travel: float, damper_force: float) -> tuple[float, float, bool]:
@@ -301,8 +312,14 @@ class NormalReactionObserver:
         if travel.size:
             self.last_fused = bool(ok[-1])
         self.fused_samples += int(ok.sum())
+        fused_sigma = np.zeros(travel.size)
+        if ok.any():  # the allowance's mean square runs over the fused samples only, as in step_sigma
+            lam = self._load_forget
+            load_ms = lfilter([1.0 - lam], [1.0, -lam], fused[ok] ** 2, zi=[lam * self._fused_load_ms])[0]
+            self._fused_load_ms = float(load_ms[-1])
+            fused_sigma[ok] = np.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * load_ms)
         return (np.where(ok, np.maximum(0.0, self.static_reaction + fused), r_z),
-                np.where(ok, self._fused.force_sigma, sigma), trusted | ok)
+                np.where(ok, fused_sigma, sigma), trusted | ok)
 
     def _travel_update(self, travel: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         index = self._count + np.arange(travel.size)
