@@ -136,18 +136,29 @@ def added(receipts: dict[str, tuple[np.ndarray, np.ndarray]], later: str, earlie
     return (r1[i][keep] - r2[j][keep]) / 1e9
 
 
-def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.001) -> dict[str, Any]:
-    """Latency at the probe, CPU per process and loss of ``rz graph`` (active, 1 kHz, recording)."""
+def target_ratio(corners: str) -> float:
+    """The issue's p99 target against the raw two-hop p99: 1.5x at 1 corner, 3x at 4."""
+    return 1.5 if corners.count(",") == 0 else 3.0
+
+
+CPU_TARGET = 100.0  # % of one core, for the whole 4-corner graph with recording
+
+
+def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.001,
+          layout: str = "processes") -> dict[str, Any]:
+    """Latency at the probe, CPU per process and loss of ``rz graph --layout`` (active, 1 kHz, recording)."""
     env = bench_env()
-    out = tmp / f"graph_{corners.count(',') + 1}_{publish_period:g}.npz"
+    tag = f"{corners.count(',') + 1}_{publish_period:g}_{layout}"
+    out = tmp / f"graph_{tag}.npz"
     params = tmp / "params.yaml"
     params.write_text(f"/**:\n  ros__parameters:\n    publish_period: {publish_period}\n")
     sink = start_node("sink", env, f"output:={out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
                       '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", '
                       '"/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
-    bag = tmp / f"bag_{corners.count(',') + 1}_{publish_period:g}"
+    bag = tmp / f"bag_{tag}"
     proc = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
-                             "--params", str(params), "--bag", str(bag)], env=env, stdout=subprocess.PIPE, text=True)
+                             "--params", str(params), "--bag", str(bag), "--layout", layout],
+                            env=env, stdout=subprocess.PIPE, text=True)
     time.sleep(8.0)
     window = CpuWindow()
     window.begin(children(proc.pid))
@@ -159,7 +170,7 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
     hops = {"travel_one_hop": "/fl/suspension/travel", "normal_reaction_two_hops": "/fl/normal_reaction",
             "margins_three_hops": "/fl/margins"}
     dropped = [line.strip() for line in summary.splitlines() if "dropped" in line]
-    return {"corners": corners, "publish_period_s": publish_period,
+    return {"corners": corners, "publish_period_s": publish_period, "layout": layout,
             **{k: stats(_steady(*delays[t])) for k, t in hops.items()},
             "observer_added": stats(added(load_receipts(str(out)), "/fl/normal_reaction", "/fl/suspension/travel")),
             "cpu": cpu, "loss": dropped, "exit_status": proc.returncode}
@@ -170,12 +181,17 @@ def run(quick: bool = False, duration: float | None = None) -> dict[str, Any]:
     seconds = duration or (6.0 if quick else 20.0)
     with tempfile.TemporaryDirectory() as tmp:
         result: dict[str, Any] = {"duration_s": seconds, "floor": raw_floor(seconds, Path(tmp))}
-        runs = [("fl", 0.001)] if quick else [("fl", 0.001), ("fl,fr,rl,rr", 0.001), ("fl,fr,rl,rr", 0.01)]
-        result["graph"] = [graph(c, seconds, Path(tmp), period) for c, period in runs]
+        runs = [("fl", 0.001, "processes")] if quick else [
+            ("fl", 0.001, "processes"), ("fl", 0.001, "composed"), ("fl,fr,rl,rr", 0.001, "processes"),
+            ("fl,fr,rl,rr", 0.001, "composed"), ("fl,fr,rl,rr", 0.01, "processes")]
+        result["graph"] = [graph(c, seconds, Path(tmp), period, layout) for c, period, layout in runs]
     floor = result["floor"]["two_hop"]["p99_ms"]
     for g in result["graph"]:
         g["p99_ratio_to_raw_two_hop"] = g["normal_reaction_two_hops"]["p99_ms"] / floor
-        g["meets_target_1.5x"] = g["p99_ratio_to_raw_two_hop"] <= 1.5
+        g["target_ratio"] = target_ratio(g["corners"])
+        g["meets_latency_target"] = g["p99_ratio_to_raw_two_hop"] <= g["target_ratio"]
+        if g["corners"].count(",") == 3:
+            g["meets_cpu_target"] = g["cpu"]["total_percent"] <= CPU_TARGET
     return result
 
 
@@ -192,7 +208,8 @@ def report(result: dict[str, Any]) -> list[str]:
         for key, label in (("travel_one_hop", "travel"), ("normal_reaction_two_hops", "R_z"),
                            ("margins_three_hops", "margins"), ("observer_added", "observer: added hop")):
             s = g[key]
-            lines.append(f"| {n} corner{'s' if n > 1 else ''}, {1e3 * g['publish_period_s']:g} ms wake: {label} "
+            lines.append(f"| {n} corner{'s' if n > 1 else ''}, {1e3 * g['publish_period_s']:g} ms wake, "
+                         f"{g.get('layout', 'processes')}: {label} "
                          f"| {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | {s['max_ms']:.2f} "
                          f"| {s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
     lines.append("")
@@ -202,7 +219,7 @@ def report(result: dict[str, Any]) -> list[str]:
     for g in result["graph"]:
         cpu = g["cpu"]
         parts = ", ".join(f"{k} {v:.0f} %" for k, v in sorted(cpu["cpu_percent"].items()))
-        lines.append(f"{g['corners']} ({1e3 * g['publish_period_s']:g} ms wake): "
+        lines.append(f"{g['corners']} ({1e3 * g['publish_period_s']:g} ms wake, {g.get('layout', 'processes')}): "
                      f"{cpu['total_percent']:.0f} % of a core ({parts}); "
                      f"machine idle {cpu['machine_idle_percent']:.0f} %; " + "; ".join(g["loss"]))
     return lines

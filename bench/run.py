@@ -126,12 +126,16 @@ def _latency_lines(lat: dict[str, Any]) -> list[Line]:
                   floor["one_hop"]["p99_ms"] / raw, ""),
              Line("latency", "raw rclpy two hops p99", raw, "ms", "x raw two-hop p99", 1.0, "")]
     for g in lat["graph"]:
-        where = f"{g['corners'].count(',') + 1} corner(s), {1e3 * g['publish_period_s']:g} ms wake"
+        where = (f"{g['corners'].count(',') + 1} corner(s), {1e3 * g['publish_period_s']:g} ms wake, "
+                 f"{g.get('layout', 'processes')}")
+        target = g.get("target_ratio", 1.5)
         for key, label in (("normal_reaction_two_hops", "R_z p99"), ("margins_three_hops", "margins p99")):
             value = g[key]["p99_ms"]
-            verdict = ("PASS" if value / raw <= 1.5 else "MISS") if key == "normal_reaction_two_hops" else ""
+            verdict = ("PASS" if value / raw <= target else "MISS") if key == "normal_reaction_two_hops" else ""
             lines.append(Line("latency", f"{where}: {label}", value, "ms", "x raw two-hop p99", value / raw, verdict))
-        lines.append(Line("latency", f"{where}: CPU all nodes", g["cpu"]["total_percent"], "% of a core", "", None, ""))
+        cpu_verdict = "" if "meets_cpu_target" not in g else "PASS" if g["meets_cpu_target"] else "MISS"
+        lines.append(Line("latency", f"{where}: CPU all nodes", g["cpu"]["total_percent"], "% of a core", "", None,
+                          cpu_verdict))
         lost = [entry for entry in g["loss"] if not entry.endswith("none")]
         counted = g["exit_status"] == 0 and bool(g["loss"])  # no summary means nothing was counted
         lines.append(Line("latency", f"{where}: messages lost", float(len(lost)), "topics with loss", "", None,

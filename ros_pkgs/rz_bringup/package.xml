@@ -8,6 +8,7 @@
   <license>Apache-2.0</license>
 
   <exec_depend>rz_model</exec_depend>
+  <exec_depend>rz_ros</exec_depend>
   <exec_depend>rz_bag</exec_depend>
   <exec_depend>rz_bridge</exec_depend>
   <exec_depend>rz_observer</exec_depend>
@@ -23,7 +24,6 @@
   <exec_depend>python3-distributed-pip</exec_depend>
 
   <test_depend>rz_cdr</test_depend>
-  <test_depend>rz_ros</test_depend>
   <test_depend>diagnostic_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>python3-psutil</test_depend>

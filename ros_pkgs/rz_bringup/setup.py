@@ -20,5 +20,5 @@ setup(
     maintainer_email="maintainers@rz.invalid",
     description="The rz command, launch and parameter files",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["rz = rz_bringup.cli:main"]},
+    entry_points={"console_scripts": ["rz = rz_bringup.cli:main", "composed = rz_bringup.composed:main"]},
 )

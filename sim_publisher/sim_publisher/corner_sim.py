@@ -35,11 +35,16 @@ _BLOCK = 250  # samples simulated and serialized at a time: small enough not to 
 
 @dataclass
 class _StartGate:
-    """The common start of the corners one process hosts."""
+    """The common start, and the common wake-up, of the corners one process hosts."""
 
-    nodes: list[Node] = field(default_factory=list)
+    nodes: list[CornerSim] = field(default_factory=list)
     wall: float | None = None
     ns: int = 0
+
+    def tick(self) -> None:
+        """One wake-up releases every corner's due samples: one timer callback, not one per corner."""
+        for node in self.nodes:
+            node._tick()
 
 
 _START = _StartGate()
@@ -109,7 +114,8 @@ class CornerSim(Node):
         self.finished = False
         self._done_at: float | None = None
         _START.nodes.append(self)
-        self.create_timer(self._period, self._tick)
+        if len(_START.nodes) == 1:  # the process's first corner carries the wake-up of them all
+            self.create_timer(self._period, _START.tick)
 
     def _stream(self, wheelbase: float) -> CornerStream:
         scenario, offset = corner_scenario(self.scenario, self.corner, wheelbase)

@@ -44,14 +44,14 @@ DURATION = 5.0
 R_ZS = static_normal_reaction(CornerParams())
 
 
-def _run(tmp_path: Path, corners: str) -> Path:
+def _run(tmp_path: Path, corners: str, layout: str = "processes") -> Path:
     bag = tmp_path / "drive"
     # The 5 s drive crosses W_s by less than the default ERROR band (z sigma, about 360 N); confidence 0.5
     # (ERROR at a negative margin) lets /diagnostics show the crossing this test looks for.
     params = tmp_path / "alarm.yaml"
     params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
     done = rz("graph", "--duration", str(DURATION), "--bag", str(bag), "--corners", corners, "--mode", "active",
-              "--terrain-class", "E", "--seed", "0", "--params", str(params))
+              "--terrain-class", "E", "--seed", "0", "--params", str(params), "--layout", layout)
     assert done.returncode == 0, done.stdout + done.stderr
     assert f"bag: {bag}" in done.stdout
     return bag
@@ -132,6 +132,16 @@ def test_four_corners(tmp_path: Path) -> None:
     delay = round(3.0 / (40 / 3.6) * 1000 / 10)  # wheelbase / speed, in 100 Hz state samples
     assert np.allclose(ground["rl"][delay:], ground["fl"][:-delay], atol=1e-9)  # rear follows the front track
     assert not np.allclose(ground["fr"], ground["fl"], atol=1e-3)  # the right wheels have their own track
+
+
+def test_four_corners_in_one_process(tmp_path: Path) -> None:
+    """``--layout composed``: every role in one process records the same bag as one process per role."""
+    bag = _run(tmp_path, "fl,fr,rl,rr", "composed")
+    _check_bag(bag, ["fl", "fr", "rl", "rr"])
+    logs = tmp_path / ".drive.run" / "logs"
+    assert [p.name for p in logs.iterdir()] == ["composed.log"]  # one process ran the whole graph
+    text = (logs / "composed.log").read_text()
+    assert all(f"publishing {c} at 1000 Hz" in text for c in ("fl", "fr", "rl", "rr")) and "[recorder]" in text
 
 
 def test_topic_list_matches_the_documented_topics() -> None:

@@ -85,6 +85,19 @@ def test_graph_launch_file_gives_the_nodes_rz_graph_starts(tmp_path: Path) -> No
     assert [s.params.get("autostart") for s in manual[:2]] == [False, False]  # left to a lifecycle manager
 
 
+def test_composed_launch_file_gives_one_process_the_parameters_of_every_role(tmp_path: Path) -> None:
+    params = write(tmp_path / "params.yaml", "/**:\n  ros__parameters: {}\n")
+    arguments = {"bag": "/tmp/drive", "params_file": str(params), "record_topics": '["/fl/margins"]',
+                 "corners": "fl,fr", "max_bag_size": "65536", "max_bag_duration": "2.5"}
+    [composed] = parse_launch(LAUNCH / "graph_composed.launch.yaml", arguments, find_package_share)
+    processes = parse_launch(LAUNCH / "graph.launch.yaml", arguments, find_package_share)
+    assert (composed.pkg, composed.executable, composed.name) == ("rz_bringup", "composed", None)
+    assert composed.args == ("--roles", "corner_sim,observer,monitor,recorder", "--corners", "fl,fr")
+    assert composed.params_files == (params,)
+    # The union of what graph.launch.yaml gives its four processes: no role loses a parameter.
+    assert composed.params == {k: v for spec in processes for k, v in spec.params.items()}
+
+
 def test_corner_launch_file_puts_the_three_nodes_in_the_corner_namespace() -> None:
     wait_for = {"wait_for": ["suspension/travel:1", "peak_friction:1", "normal_reaction:1"]}
     assert parse_launch(LAUNCH / "corner.launch.yaml", {}, find_package_share) == [

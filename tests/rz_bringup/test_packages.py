@@ -46,6 +46,7 @@ def test_executables_table() -> None:
         ("rz_monitor", "monitor"): "rz_monitor.monitor_node",
         ("rz_bag", "recorder"): "rz_bag.recorder_node",
         ("rz_bridge", "bridge"): "rz_bridge.bridge_node",
+        ("rz_bringup", "composed"): "rz_bringup.composed",
     }
     assert command_for(NodeSpec("rz_monitor", "monitor"))[2] == "rz_monitor.monitor_node"
 
@@ -55,7 +56,7 @@ def test_unknown_executable_lists_the_known_ones() -> None:
         command_for(NodeSpec("turtlesim", "turtlesim_node"))
     assert str(err.value) == (
         "no runnable module for pkg 'turtlesim' exec 'turtlesim_node'; known: rz_bag/recorder, rz_bridge/bridge, "
-        "rz_monitor/monitor, rz_observer/observer, sim_publisher/corner_sim")
+        "rz_bringup/composed, rz_monitor/monitor, rz_observer/observer, sim_publisher/corner_sim")
 
 
 @pytest.mark.parametrize(

@@ -42,7 +42,8 @@ def _graph(args: argparse.Namespace) -> int:
         corners=tuple(c.strip() for c in args.corners.split(",") if c.strip()), mode=args.mode, soil=args.soil,
         speed_kph=args.speed, terrain_class=args.terrain_class, noise_mm=args.noise_mm, seed=args.seed,
         params=Path(args.params) if args.params else None, real_time_factor=args.real_time_factor,
-        max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration, foxglove=args.foxglove)
+        max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration, foxglove=args.foxglove,
+        layout=args.layout)
     return run_graph(opts)
 
 
@@ -176,6 +177,9 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--foxglove", metavar="[HOST:]PORT",
                        help="also serve the live graph to Foxglove on this address (default host 127.0.0.1; "
                        "the protocol has no authentication)")
+    graph.add_argument("--layout", choices=["processes", "composed"], default="processes",
+                       help="processes: one process per role (default); composed: every role in one process, "
+                       "about half the CPU at 4 corners, at most one core (README \"Message budget\")")
     graph.set_defaults(func=_graph)
 
     bridge = sub.add_parser("bridge", help="serve a running graph's topics to Foxglove (WebSocket, as foxglove_bridge)")

@@ -24,9 +24,11 @@ from rz_model.errors import ParameterError
 from rz_model.param_yaml import dump_parameter_yaml, load_parameter_yaml
 from rz_model.scenario import Scenario
 
-__all__ = ["CORNERS", "GraphOptions", "corner_topics", "run_graph"]
+__all__ = ["CORNERS", "LAYOUTS", "GraphOptions", "corner_topics", "run_graph"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
+LAYOUTS = {"processes": "graph.launch.yaml", "composed": "graph_composed.launch.yaml"}
+"""``--layout``: one process per role, or every role in one process (README "Message budget")."""
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
                   "normal_reaction", "margins", "limits")
 _STARTUP_ALLOWANCE = 30.0  # wall seconds for processes to start and discover each other
@@ -51,6 +53,7 @@ class GraphOptions:
     max_bag_size: int = 0
     max_bag_duration: float = 0.0
     foxglove: str | None = None  # [HOST:]PORT of the live Foxglove bridge, or no bridge
+    layout: str = "processes"  # a key of LAYOUTS
 
 
 def corner_topics(corners: tuple[str, ...]) -> list[str]:
@@ -109,6 +112,8 @@ def _check(opts: GraphOptions, values: dict[str, Any]) -> Scenario:
     if not (opts.max_bag_size == 0 or MIN_BAG_SIZE <= opts.max_bag_size <= MAX_BAG_SIZE):
         raise ParameterError("--max-bag-size", opts.max_bag_size,
                              f"0 (no splitting) or [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes")
+    if opts.layout not in LAYOUTS:
+        raise ParameterError("--layout", opts.layout, " or ".join(LAYOUTS))
     if not 0.0 <= opts.max_bag_duration <= 1e9:
         raise ParameterError("--max-bag-duration", opts.max_bag_duration, "0 (no splitting) or (0, 1e9] s")
     return scenario_from_parameters(values)
@@ -136,7 +141,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     arguments["corners"] = ",".join(opts.corners)
     arguments["max_bag_size"] = str(int(opts.max_bag_size))
     arguments["max_bag_duration"] = repr(float(opts.max_bag_duration))
-    specs = parse_launch(find_package_share("rz_bringup") / "launch" / "graph.launch.yaml", arguments,
+    specs = parse_launch(find_package_share("rz_bringup") / "launch" / LAYOUTS[opts.layout], arguments,
                          find_package_share)
     if bridge is not None:  # a failed bridge stops only itself, as a failed recorder does
         specs.append(NodeSpec("rz_bridge", "bridge", "foxglove_bridge", output="screen",
@@ -151,7 +156,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     group = ProcessGroup(logs_dir=work / "logs")
     try:
         group.start(specs)
-        sims = [n for n in group.names if n.endswith("/corner_sim")]
+        sims = [n for n in group.names if n.endswith(("/corner_sim", "/composed"))]  # they end with the drive
         deadline = time.monotonic() + opts.duration / max(opts.real_time_factor, 1e-3) + _STARTUP_ALLOWANCE
         while stop["signal"] is None and time.monotonic() < deadline:
             status = group.poll()

@@ -37,6 +37,7 @@ EXECUTABLES: dict[tuple[str, str], str] = {
     ("rz_monitor", "monitor"): "rz_monitor.monitor_node",
     ("rz_bag", "recorder"): "rz_bag.recorder_node",
     ("rz_bridge", "bridge"): "rz_bridge.bridge_node",
+    ("rz_bringup", "composed"): "rz_bringup.composed",
 }
 
 _PACKAGE_NAME = re.compile(r"[a-z][a-z0-9_]*")  # REP 144

@@ -45,9 +45,14 @@ def corners_from_args(args: Sequence[str] | None) -> list[str | None]:
     return list(names) if names else [None]
 
 
-def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None = None,
+def run_node(factory: Callable[[str | None], Node | Sequence[Node]], args: Sequence[str] | None = None,
              startup_errors: tuple[type[Exception], ...] = (ModelError,), startup_status: int = 2) -> int:
     """Create the node once per corner of ``--corners`` (or once) and spin until SIGINT, SIGTERM or shutdown.
+
+    ``factory`` may build several nodes for a corner (``rz_bringup.composed`` hosts every role
+    of the graph in one process); all of them share one executor. The process ends by itself
+    once every node that has a ``finished`` attribute (a simulator) has finished; a process of
+    nodes that never finish runs until stopped.
 
     A managed node (:class:`~rz_ros.lifecycle.ManagedNode`) with ``autostart`` is configured and
     activated before spinning; a refused configuration is a start-up error like one of ``factory``.
@@ -64,11 +69,13 @@ def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None =
     """
     rclpy.init(args=None if args is None else list(args))
     try:
-        nodes = [factory(corner) for corner in corners_from_args(args)]
+        built = [factory(corner) for corner in corners_from_args(args)]
     except startup_errors as err:
         print(f"error: {err}", file=sys.stderr)
         try_shutdown()
         return startup_status
+    nodes = [n for b in built for n in ([b] if isinstance(b, Node) else b)]
+    finishing = [n for n in nodes if hasattr(n, "finished")]
     refused = [n for n in nodes if isinstance(n, ManagedNode) and not n.start()]
     if refused:
         print(f"error: {refused[0].configure_error or 'configure failed'}", file=sys.stderr)
@@ -92,7 +99,7 @@ def run_node(factory: Callable[[str | None], Node], args: Sequence[str] | None =
     signal.signal(signal.SIGINT, request_stop)  # after creating the executor, which installs its own
     signal.signal(signal.SIGTERM, request_stop)
     try:
-        while ok() and not stopped.done() and not all(getattr(n, "finished", False) for n in nodes):
+        while ok() and not stopped.done() and not (finishing and all(n.finished for n in finishing)):
             executor.spin_until_future_complete(stopped, timeout_sec=0.2)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

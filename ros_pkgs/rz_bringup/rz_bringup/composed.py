@@ -1,0 +1,80 @@
+"""composed: several roles of the graph in one process, on one executor (``rz graph --layout composed``).
+
+``python -m rz_bringup.composed --roles corner_sim,observer,monitor,recorder --corners fl,fr
+--ros-args ...`` builds, for each corner of ``--corners``, the simulator, the observer and the
+monitor named in ``--roles`` (each in its corner's namespace, with its usual node name), and one
+recorder. They are the same node classes as in their own processes, with the same topics, QoS
+and messages; what changes is the transport. A writer and a reader in one process are served by
+Fast DDS's intra-process delivery: a sample is handed to the reader's history in the publishing
+call, and the executor takes it next, with no shared-memory segment, no wake-up of another
+process and no context switch. At 4 corners x 1 kHz that halves the graph's CPU (README
+"Message budget"). The cost: one Python thread serves every node, so the graph uses at most one
+core, and a recorder that cannot create its bag stops the whole process before the first sample.
+
+Every ``-p`` and ``--params-file`` reaches every node; each node reads only the parameters it
+declares (the recorder's ``output`` and ``topics``, the simulator's ``wait_for``, ...).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable, Sequence
+
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+from rclpy.utilities import remove_ros_args
+
+from rz_bag.errors import BagError
+from rz_bag.recorder_node import Recorder
+from rz_model.errors import ModelError, ParameterError
+from rz_monitor.monitor_node import Monitor
+from rz_observer.observer_node import Observer
+from rz_ros.spin import run_node
+from sim_publisher.corner_sim import CornerSim
+
+__all__ = ["CORNER_ROLES", "ROLES", "main", "roles_from_args"]
+
+CORNER_ROLES: dict[str, Callable[[str | None], Node]] = {
+    "corner_sim": CornerSim, "observer": Observer, "monitor": Monitor}
+"""The roles built once per corner, in the order they are created."""
+
+ROLES = (*CORNER_ROLES, "recorder")
+"""Every role this process can host; ``recorder`` is built once, whatever the corners."""
+
+
+def roles_from_args(args: Sequence[str] | None) -> list[str]:
+    """The ``--roles a,b`` program option (before ``--ros-args``), checked against :data:`ROLES`."""
+    argv = remove_ros_args(list(sys.argv if args is None else args))[1:]
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument("--roles", default=",".join(ROLES))
+    known, _ = parser.parse_known_args(argv)
+    roles = [r.strip() for r in known.roles.split(",") if r.strip()]
+    bad = [r for r in roles if r not in ROLES]
+    if bad or not roles:
+        raise ParameterError("--roles", known.roles, f"a comma-separated subset of {','.join(ROLES)}")
+    return roles
+
+
+def main(args: list[str] | None = None) -> int:
+    """Entry point: the nodes of ``--roles`` for every corner of ``--corners``, spun together."""
+    try:
+        roles = roles_from_args(args)
+    except ModelError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    recorder = ["recorder" in roles]
+
+    def build(corner: str | None) -> list[Node]:
+        nodes = [CORNER_ROLES[r](corner) for r in CORNER_ROLES if r in roles]
+        if recorder[0]:  # one recorder for the process, built with the first corner
+            recorder[0] = False
+            nodes.append(Recorder())
+        return nodes
+
+    # A bag that cannot be created exits 1, as the recorder's own process does.
+    return run_node(build, args, startup_errors=(ModelError, BagError, ParameterException), startup_status=1)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
