@@ -31,6 +31,11 @@ from rz_ros.stamps import set_stamp
 
 _LINGER = 0.3  # wall seconds between the last sample and the node's exit
 _BLOCK = 250  # samples simulated and serialized at a time: small enough not to stall the 1 kHz stream
+# At most this many samples per corner per wake-up. A late wake-up catches up in bursts that stay
+# well inside the sample topics' depth (1000, rz_ros.qos): a reader served in the same thread
+# (rz graph --layout composed) takes nothing until the burst has been published, and a deeper
+# burst would overwrite its own start in that reader's keep-last history.
+_MAX_BURST = 200
 
 
 @dataclass
@@ -154,10 +159,10 @@ class CornerSim(Node):
         if self._rtf > 0.0:
             due = int((time.monotonic() - self._start_wall) * self._rtf * self.scenario.rate_hz) + 1
         else:
-            due = self._sent + 200
+            due = self._sent + _MAX_BURST
         if self._total is not None:
             due = min(due, self._total)
-        for _ in range(min(due - self._sent, 2000)):
+        for _ in range(min(due - self._sent, _MAX_BURST)):
             self._publish_sample()
         if self._clock_pub is not None and self._sent:
             clock = Clock()
