@@ -162,7 +162,9 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
     time.sleep(8.0)
     window = CpuWindow()
     window.begin(children(proc.pid))
-    time.sleep(max(duration - 6.0, 1.0))
+    # The window closes before the drive ends: the simulator (with --layout composed, the whole
+    # graph) exits at the end of the drive, and a process that ended inside it would count as 0.
+    time.sleep(max(duration - 8.0, 1.0))
     cpu = window.end()
     summary, _ = proc.communicate(timeout=duration + 120)
     stop_processes(sink)

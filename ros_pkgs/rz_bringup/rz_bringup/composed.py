@@ -72,8 +72,13 @@ def main(args: list[str] | None = None) -> int:
             nodes.append(Recorder())
         return nodes
 
+    def drive_over(nodes: Sequence[Node]) -> bool:  # the process ends with its simulators' drive
+        sims = [n for n in nodes if isinstance(n, CornerSim)]
+        return bool(sims) and all(n.finished for n in sims)
+
     # A bag that cannot be created exits 1, as the recorder's own process does.
-    return run_node(build, args, startup_errors=(ModelError, BagError, ParameterException), startup_status=1)
+    return run_node(build, args, startup_errors=(ModelError, BagError, ParameterException), startup_status=1,
+                    done=drive_over)
 
 
 if __name__ == "__main__":

@@ -45,14 +45,17 @@ def corners_from_args(args: Sequence[str] | None) -> list[str | None]:
     return list(names) if names else [None]
 
 
+def _all_finished(nodes: Sequence[Node]) -> bool:
+    return all(getattr(n, "finished", False) for n in nodes)
+
+
 def run_node(factory: Callable[[str | None], Node | Sequence[Node]], args: Sequence[str] | None = None,
-             startup_errors: tuple[type[Exception], ...] = (ModelError,), startup_status: int = 2) -> int:
+             startup_errors: tuple[type[Exception], ...] = (ModelError,), startup_status: int = 2,
+             done: Callable[[Sequence[Node]], bool] | None = None) -> int:
     """Create the node once per corner of ``--corners`` (or once) and spin until SIGINT, SIGTERM or shutdown.
 
     ``factory`` may build several nodes for a corner (``rz_bringup.composed`` hosts every role
-    of the graph in one process); all of them share one executor. The process ends by itself
-    once every node that has a ``finished`` attribute (a simulator) has finished; a process of
-    nodes that never finish runs until stopped.
+    of the graph in one process); all of them share one executor.
 
     A managed node (:class:`~rz_ros.lifecycle.ManagedNode`) with ``autostart`` is configured and
     activated before spinning; a refused configuration is a start-up error like one of ``factory``.
@@ -62,6 +65,8 @@ def run_node(factory: Callable[[str | None], Node | Sequence[Node]], args: Seque
         args: The command line, as for ``rclpy.init``.
         startup_errors: Exceptions from ``factory`` that mean "refused to start".
         startup_status: Exit status for those.
+        done: Says, given the nodes, when the process has finished its work; by default once every
+            node has a true ``finished`` (a simulator at the end of its drive, a finalized managed node).
 
     Returns:
         The process exit code: 0, the largest ``exit_code`` of the nodes, or
@@ -75,7 +80,7 @@ def run_node(factory: Callable[[str | None], Node | Sequence[Node]], args: Seque
         try_shutdown()
         return startup_status
     nodes = [n for b in built for n in ([b] if isinstance(b, Node) else b)]
-    finishing = [n for n in nodes if hasattr(n, "finished")]
+    finished = done or _all_finished
     refused = [n for n in nodes if isinstance(n, ManagedNode) and not n.start()]
     if refused:
         print(f"error: {refused[0].configure_error or 'configure failed'}", file=sys.stderr)
@@ -99,7 +104,7 @@ def run_node(factory: Callable[[str | None], Node | Sequence[Node]], args: Seque
     signal.signal(signal.SIGINT, request_stop)  # after creating the executor, which installs its own
     signal.signal(signal.SIGTERM, request_stop)
     try:
-        while ok() and not stopped.done() and not (finishing and all(n.finished for n in finishing)):
+        while ok() and not stopped.done() and not finished(nodes):
             executor.spin_until_future_complete(stopped, timeout_sec=0.2)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
