@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
@@ -36,6 +37,19 @@ _BLOCK = 250  # samples simulated and serialized at a time: small enough not to 
 # (rz graph --layout composed) takes nothing until the burst has been published, and a deeper
 # burst would overwrite its own start in that reader's keep-last history.
 _MAX_BURST = 200
+
+
+class _Block(NamedTuple):
+    """A simulated block, waiting to be published sample by sample."""
+
+    first: int
+    length: int
+    trajectory: Trajectory
+    height: np.ndarray
+    measured: list[float]
+    truth: list[float]
+    effort: list[float] | list[None]
+    friction: list[float]
 
 
 @dataclass
@@ -110,7 +124,7 @@ class CornerSim(Node):
         self._frame = f"{self.corner}_contact".encode()
         self._state_names = [f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"]
         self._friction_window: list[float] = []
-        self._queue: list[list[tuple[Publisher, object]]] = []
+        self._queue: _Block | None = None
         self._queue_index = 0
         self._sent = 0
         self._matched_at: float | None = None
@@ -173,46 +187,46 @@ class CornerSim(Node):
             self._done_at = time.monotonic()
 
     def _publish_sample(self) -> None:
-        if self._queue_index >= len(self._queue):
+        if self._queue is None or self._queue_index >= self._queue.length:
             self._queue = self._prepare_block()
             self._queue_index = 0
-        for publisher, message in self._queue[self._queue_index]:
+        for publisher, message in self._sample_messages(self._queue, self._queue_index):
             publisher.publish(message)
         self._queue_index += 1
         self._sent += 1
 
-    def _prepare_block(self) -> list[list[tuple[Publisher, object]]]:
-        """Simulate the next block and serialize everything it will publish, sample by sample.
+    def _prepare_block(self) -> _Block:
+        """Simulate the next block; its messages are serialized one sample at a time, when due.
 
-        Doing the per-sample Python work once per block keeps the 1 kHz path down to
-        the publish calls themselves.
+        Serializing a whole 250-sample block at once took about 1 ms: a stall that every corner of
+        a process met on the same sample, since they share the stamp grid.
         """
         block = self.stream.next_block(_BLOCK)
         traj = block.trajectory
-        first = block.first_index
         measured = self.sensor.measure(traj.travel).tolist()
         truth = traj.normal_reaction.tolist()
         effort = traj.damper_force.tolist() if self._with_effort else [None] * len(truth)
-        mu = block.peak_friction.tolist()
-        queue: list[list[tuple[Publisher, object]]] = []
-        for i in range(len(truth)):
-            k = first + i
-            stamp_ns = self._start_ns + k * self._dt_ns
-            sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-            # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
-            out: list[tuple[Publisher, object]] = [
-                (self._travel_pub, encode_joint_state(sec, nanosec, b"", self._joint, measured[i], effort[i])),
-                (self._truth_pub, encode_wrench_stamped(sec, nanosec, self._frame, truth[i]))]
-            if k % self._state_every == 0:
-                out.append((self._state_pub, self._state_message(stamp_ns, traj, block.height, i)))
-            self._friction_window.append(mu[i])
-            if (k + 1) % self._friction_every == 0:
-                w = self._friction_window
-                out.append((self._friction_pub, encode_vector3_stamped(
-                    sec, nanosec, self._frame, min(w), sum(w) / len(w), max(w))))
-                self._friction_window = []
-            queue.append(out)
-        return queue
+        return _Block(block.first_index, len(truth), traj, block.height, measured, truth, effort,
+                      block.peak_friction.tolist())
+
+    def _sample_messages(self, b: _Block, i: int) -> list[tuple[Publisher, object]]:
+        """Everything sample ``i`` of block ``b`` publishes, serialized."""
+        k = b.first + i
+        stamp_ns = self._start_ns + k * self._dt_ns
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
+        out: list[tuple[Publisher, object]] = [
+            (self._travel_pub, encode_joint_state(sec, nanosec, b"", self._joint, b.measured[i], b.effort[i])),
+            (self._truth_pub, encode_wrench_stamped(sec, nanosec, self._frame, b.truth[i]))]
+        if k % self._state_every == 0:
+            out.append((self._state_pub, self._state_message(stamp_ns, b.trajectory, b.height, i)))
+        self._friction_window.append(b.friction[i])
+        if (k + 1) % self._friction_every == 0:
+            w = self._friction_window
+            out.append((self._friction_pub, encode_vector3_stamped(
+                sec, nanosec, self._frame, min(w), sum(w) / len(w), max(w))))
+            self._friction_window = []
+        return out
 
     def _state_message(self, stamp_ns: int, traj: Trajectory, height: np.ndarray, i: int) -> JointState:
         up = height_from_paper  # REP 103: heights and their rates are the negated paper displacements
