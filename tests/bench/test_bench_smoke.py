@@ -47,7 +47,7 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
-    assert set(result["sections"]) == {"accuracy", "alarms", "simulation", "analysis", "latency"}
+    assert set(result["sections"]) == {"accuracy", "rough", "alarms", "fusion", "simulation", "analysis", "latency"}
     assert result["machine"]["python"] and result["command"]
 
 
@@ -59,6 +59,16 @@ def test_alarms_score_every_boundary_and_the_confidence_curve(result: dict[str, 
     assert not set(ala["config"]["seeds"]) & set(ala["config"]["training_seeds"])
     assert [p["confidence"] for p in ala["pr_curve"]] == sorted(p["confidence"] for p in ala["pr_curve"])
     assert any(line["section"] == "alarms" and line["verdict"] in ("PASS", "MISS") for line in result["summary"])
+
+
+def test_rough_ground_reports_ratios_coverage_and_cost(result: dict[str, Any]) -> None:
+    rough = result["sections"]["rough"]
+    assert not set(rough["config"]["evaluation_seeds"]) & set(rough["config"]["training_seeds"])
+    for row in rough["rms"]:
+        assert row["verdict"] in ("PASS", "MISS") and row["ratio_tuned"] > 0.0 and row["ratio_oracle"] > 0.0
+    assert {r["case"] for r in rough["cases"]} >= {"nominal"}
+    assert all(0.0 <= r["coverage"] <= 1.0 for r in rough["cases"])
+    assert rough["cpu"]["kalman"]["us_per_sample"] > 0.0 and rough["cpu"]["adaptive"]["us_per_sample"] > 0.0
 
 
 def test_accuracy_covers_the_grid_and_the_targets(result: dict[str, Any]) -> None:
@@ -105,3 +115,14 @@ def test_every_number_is_finite(result: dict[str, Any]) -> None:
     numbers = _numbers(result)
     assert numbers and all(math.isfinite(x) for x in numbers)
     assert all(line["verdict"] in ("", "PASS", "MISS", "n/a") for line in result["summary"])
+
+
+def test_fusion_has_fused_and_not_fused_side_by_side(result: dict[str, Any]) -> None:
+    fus = result["sections"]["fusion"]
+    assert {(r["terrain_class"], r["mode"]) for r in fus["rows"]} >= {("D", "passive"), ("D", "active")}
+    for r in fus["rows"]:
+        assert r["fused_rms_n"] > 0.0 and r["not_fused_rms_n"] > 0.0
+        assert r["ratio"] == pytest.approx(r["fused_rms_n"] / r["not_fused_rms_n"])
+    assert {t["mode"] for t in fus["targets"]} == {"passive", "active"}
+    assert fus["cpu"]["fused_us"] > 0.0 and fus["cpu"]["not_fused_us"] > 0.0
+    assert any(line["section"] == "fusion" and line["verdict"] in ("PASS", "MISS") for line in result["summary"])

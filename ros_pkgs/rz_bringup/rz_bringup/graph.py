@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import time
@@ -15,22 +16,28 @@ from typing import Any
 from rz_bag.series import load_series
 from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
 from rz_bridge.address import parse_address
+from rz_bringup.discovery import discovery_environment
 from rz_bringup.launch_yaml import NodeSpec, parse_launch
+from rz_bringup.live_status import LiveStatus
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
+from rz_bringup.status_line import LEGEND
 from rz_bringup.summary import DriveSummary, summarise
-from rz_model.config import load_parameters, scenario_from_parameters
+from rz_model.config import build_group, flatten, load_parameters, nest, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.param_yaml import dump_parameter_yaml, load_parameter_yaml
+from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario
+from rz_model.sensor import SensorParams
 
-__all__ = ["CORNERS", "LAYOUTS", "GraphOptions", "corner_topics", "run_graph"]
+__all__ = ["CORNERS", "LAYOUTS", "GraphOptions", "corner_topics", "load_balance_specs", "run_graph"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
 LAYOUTS = {"processes": "graph.launch.yaml", "composed": "graph_composed.launch.yaml"}
 """``--layout``: one process per role, or every role in one process (README "Message budget")."""
+# unsprung/imu exists only with accelerometer.enabled; the recorder subscribes to a topic once it has a publisher.
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
-                  "normal_reaction", "margins", "limits")
+                  "unsprung/imu", "normal_reaction", "normal_reaction_sigma", "margins", "limits")
 _STARTUP_ALLOWANCE = 30.0  # wall seconds for processes to start and discover each other
 _DRAIN = 2.0  # wall seconds between the last sample and the shutdown
 
@@ -54,6 +61,15 @@ class GraphOptions:
     max_bag_duration: float = 0.0
     foxglove: str | None = None  # [HOST:]PORT of the live Foxglove bridge, or no bridge
     layout: str = "processes"  # a key of LAYOUTS
+    quiet: bool = False  # no live status line
+    domain_id: int | None = None  # ROS_DOMAIN_ID of every node, or keep the environment's
+
+
+def load_balance_specs(params_file: Path) -> list[NodeSpec]:
+    """The vehicle's load-balance check over fl, fr, rl, rr (``/vehicle``, status ``vehicle: load balance``),
+    from ``load_balance.launch.yaml``."""
+    return parse_launch(find_package_share("rz_bringup") / "launch" / "load_balance.launch.yaml",
+                        {"params_file": str(params_file)}, find_package_share)
 
 
 def corner_topics(corners: tuple[str, ...]) -> list[str]:
@@ -61,17 +77,55 @@ def corner_topics(corners: tuple[str, ...]) -> list[str]:
     return [f"/{c}/{t}" for c in corners for t in _CORNER_TOPICS] + ["/diagnostics"]
 
 
-def _user_parameters(path: Path) -> dict[str, Any]:
-    """The ``/**`` section of the user's file; a node-specific section is refused rather than ignored."""
+#: Parameter groups only the simulator reads: a per-corner section may set them (see :func:`_user_parameters`).
+_SIMULATOR_ONLY = ("sensor", "plant")
+
+
+def _user_parameters(path: Path) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    """The user's file: its ``/**`` section, and per-corner simulator sections.
+
+    A section ``/<corner>/corner_sim`` (corner among fl, fr, rl, rr) overrides, for that corner's
+    simulator only, parameters of the simulator-only groups ``sensor.*`` and ``plant.*``: a
+    plant imperfection the observer and the monitor must not be told, such as a 2 mm travel-sensor
+    bias on one corner. Any other section, or another key in such a section, is refused rather
+    than ignored.
+
+    Returns:
+        (the ``/**`` parameters; ``{corner: its simulator's dotted overrides}``).
+    """
     doc = load_parameter_yaml(Path(path).read_text(encoding="utf-8"), str(path))
-    others = [str(k) for k in (doc or {}) if str(k) not in ("/**", "**")]
+    per_corner: dict[str, dict[str, Any]] = {}
+    others = []
+    for key in doc or {}:
+        name = str(key)
+        parts = name.strip("/").split("/")
+        if name in ("/**", "**"):
+            continue
+        if len(parts) == 2 and parts[0] in CORNERS and parts[1] == "corner_sim":
+            per_corner[parts[0]] = _section(doc, key, str(path))
+        else:
+            others.append(name)
     if others:
-        raise ParameterError("--params", str(path), f"a file whose only section is /** (found {', '.join(others)})")
-    return load_parameters(path)
+        raise ParameterError("--params", str(path), "a file whose sections are /** and /<corner>/corner_sim "
+                             f"(found {', '.join(others)})")
+    for corner, values in per_corner.items():
+        for name, value in values.items():
+            if name.partition(".")[0] not in _SIMULATOR_ONLY or "." not in name:
+                allowed = "a simulator-only parameter: " + ", ".join(f"{g}.*" for g in _SIMULATOR_ONLY)
+                raise ParameterError(f"/{corner}/corner_sim: {name}", value, allowed)
+    return load_parameters(path), per_corner
 
 
-def _parameters(opts: GraphOptions) -> dict[str, Any]:
-    values: dict[str, Any] = _user_parameters(opts.params) if opts.params else {}
+def _section(doc: Any, key: Any, source: str) -> dict[str, Any]:
+    """The dotted parameters of one section of a loaded parameter file."""
+    body = doc[key]
+    if not isinstance(body, dict) or "ros__parameters" not in body:
+        raise ParameterError("--params", f"{source}: section {key!r}", "a map with a ros__parameters key")
+    return flatten(body["ros__parameters"] or {})
+
+
+def _parameters(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:
+    values, per_corner = _user_parameters(opts.params) if opts.params else ({}, {})
     noise = None if opts.noise_mm is None else opts.noise_mm / 1e3
     overrides = {
         "suspension.mode": opts.mode, "soil.name": opts.soil, "terrain.terrain_class": opts.terrain_class,
@@ -89,24 +143,21 @@ def _parameters(opts: GraphOptions) -> dict[str, Any]:
     if opts.real_time_factor != 1.0:  # off wall-clock time: every node follows the simulator's /clock
         values["publish_clock"] = True
         values["use_sim_time"] = True
-    return values
+    return values, per_corner
 
 
-def _nest(flat: dict[str, Any]) -> dict[str, Any]:
-    tree: dict[str, Any] = {}
-    for name, value in flat.items():
-        node = tree
-        *parents, leaf = name.split(".")
-        for p in parents:
-            node = node.setdefault(p, {})
-        node[leaf] = value
-    return tree
-
-
-def _check(opts: GraphOptions, values: dict[str, Any]) -> Scenario:
+def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dict[str, Any]]) -> Scenario:
     bad = [c for c in opts.corners if c not in CORNERS]
     if bad or not opts.corners:
         raise ParameterError("--corners", ",".join(opts.corners), "a comma-separated subset of fl,fr,rl,rr")
+    unused = [c for c in per_corner if c not in opts.corners]
+    if unused:
+        raise ParameterError("--params", f"section /{unused[0]}/corner_sim",
+                             f"a corner of --corners ({','.join(opts.corners)})")
+    for overrides in [{}, *per_corner.values()]:  # the simulator's own checks, before any node starts
+        merged = {**values, **overrides}
+        build_group(SensorParams, "sensor", merged).decimation(float(merged.get("rate_hz", 1000.0)))
+        build_group(PlantParams, "plant", merged)
     if not opts.duration > 0:
         raise ParameterError("--duration", opts.duration, "> 0 s")
     if not (opts.max_bag_size == 0 or MIN_BAG_SIZE <= opts.max_bag_size <= MAX_BAG_SIZE):
@@ -121,8 +172,9 @@ def _check(opts: GraphOptions, values: dict[str, Any]) -> Scenario:
 
 def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
-    values = _parameters(opts)
-    scenario = _check(opts, values)
+    values, per_corner = _parameters(opts)
+    scenario = _check(opts, values, per_corner)
+    discovery = discovery_environment(os.environ, "LOCALHOST", opts.domain_id)  # a simulation: this computer only
     bridge = parse_address(opts.foxglove) if opts.foxglove is not None else None
     stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
     bag = Path(opts.bag) if opts.bag else Path("bags") / f"rz_{stamp}"
@@ -132,7 +184,9 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     params_file = work / "params.yaml"
     try:
         work.mkdir(parents=True, exist_ok=True)
-        params_file.write_text(dump_parameter_yaml({"/**": {"ros__parameters": _nest(values)}}), encoding="utf-8")
+        sections = {"/**": {"ros__parameters": nest(values)}}
+        sections.update({f"/{c}/corner_sim": {"ros__parameters": nest(v)} for c, v in per_corner.items()})
+        params_file.write_text(dump_parameter_yaml(sections), encoding="utf-8")
     except OSError as err:  # an unwritable bag location: say so before any node starts
         raise ParameterError("--bag", str(bag), f"a location where a directory can be written ({work}: "
                              f"{err.strerror or err})") from err
@@ -143,6 +197,8 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     arguments["max_bag_duration"] = repr(float(opts.max_bag_duration))
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / LAYOUTS[opts.layout], arguments,
                          find_package_share)
+    if set(opts.corners) == set(CORNERS):  # the vehicle-level check needs all four corners
+        specs += load_balance_specs(params_file.resolve())
     if bridge is not None:  # a failed bridge stops only itself, as a failed recorder does
         specs.append(NodeSpec("rz_bridge", "bridge", "foxglove_bridge", output="screen",
                               params={"host": bridge.host, "port": bridge.port}))
@@ -151,9 +207,13 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     def request_stop(signum: int, frame: FrameType | None) -> None:
         stop["signal"] = signum
 
+    # The listener joins the graph's domain first, so that it has met the nodes when they start.
+    live = LiveStatus(opts.corners, out, discovery, duration=opts.duration, rate_hz=scenario.rate_hz, bag=bag,
+                      quiet=opts.quiet)
     previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     print(f"rz graph: {len(specs)} nodes, corners {','.join(opts.corners)}, {opts.duration:g} s -> {bag}", file=out)
-    group = ProcessGroup(logs_dir=work / "logs")
+    print(f"rz graph: {discovery.banner()}" + ("" if opts.quiet else f"; {LEGEND}"), file=out, flush=True)
+    group = ProcessGroup(logs_dir=work / "logs", env={**os.environ, **discovery.environment})
     try:
         group.start(specs)
         sims = [n for n in group.names if n.endswith(("/corner_sim", "/composed"))]  # they end with the drive
@@ -165,10 +225,11 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
                    if not name.endswith(("/recorder", "/foxglove_bridge"))):
                 break
             if all(status[n] is not None for n in sims):
-                time.sleep(_DRAIN)  # let the observer, monitor and recorder work off their queues
+                live.wait(_DRAIN)  # let the observer, monitor and recorder work off their queues
                 break
-            time.sleep(0.1)
+            live.wait(0.1)
     finally:
+        live.close()
         endings = group.shutdown()
         for s, handler in previous.items():
             signal.signal(s, handler)

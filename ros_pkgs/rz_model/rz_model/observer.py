@@ -1,43 +1,75 @@
-"""The normal-reaction observer: R_z from the suspension travel as it arrives (eqs 15, 19).
+"""The normal-reaction observer: R_z from the suspension travel as it arrives (eqs 15, 19), with its 1-sigma.
 
-The default estimator, ``kalman``, is the inverse dynamics inside a Kalman
-filter.  With F = R_z - R_z,s, eq 19 reads
-``L'' = (F - (1 + m_u/m_s)(K_s L - F_sd)) / m_u`` (eq 15 with F_sd = -C_s L'
-for the passive damper), which is a linear model of the travel driven by the
-unknown tire force.  The filter's state is ``[L, L', F, F']`` with F'' white
-noise; it measures L, takes the applied F_sd as a known input, and needs
-neither the tire nor the ground stiffness.
+Both Kalman estimators put the inverse dynamics inside a Kalman filter.  With
+F = R_z - R_z,s, eq 19 reads ``L'' = (F - (1 + m_u/m_s)(K_s L - F_sd)) / m_u`` (eq 15 with
+F_sd = -C_s L' for the passive damper), which is a linear model of the travel driven by the
+unknown tire force.  A filter's state is ``[L, L', F, F']`` with F'' white noise; it
+measures L, takes the applied F_sd as a known input, and needs neither the tire nor the
+ground stiffness.
 
-The other estimators differentiate L (:mod:`rz_model.estimators`) and apply
-eq 15 or eq 19 to the result: ``kalman_kinematic`` (white-jerk Kalman),
-``super_twisting`` (Levant's sliding-mode differentiator) and
-``finite_difference`` (the baseline).
+``adaptive`` (the default) serves every road class without tuning.  The one tuning knob of
+that filter, the PSD q of F'', wants ~1e9 on class C and ~3e11 on class G (the per-class best
+on training seeds 11 and 12; q follows the road's force spectrum, which grows ~3x per class).
+So ``bank_size`` (7) steady-state filters run side by side, q log-spaced from
+``bank_min_noise`` (1e9) to ``bank_max_noise`` (1e12), and are weighted by their innovation
+likelihoods over an exponentially forgotten window of ``bank_window`` (0.2 s)
+(multiple-model adaptive estimation, :mod:`rz_model.kalman_bank`).  Why a bank rather than
+one filter whose q adapts from its innovations (a covariance-matching or Sage-Husa filter):
+each member stays a fixed-gain linear recurrence, so a bag still runs vectorised and equals
+the live per-sample path to rounding; the weights are recomputed from a forgotten window
+each sample, so no member is locked out, and the mixture's variance is the sigma the filter
+knows, including the members' disagreement.  Its cost is ~7x the single filter per sample.
 
-Tuning of ``kalman`` comes from the noise model and the physics, not from a
-benchmark: the measurement variance is sigma_L^2; the process noise of F'' is
-of the order of ``(2 pi f)^4 sigma_F^2 / B`` for a dynamic load of standard
-deviation sigma_F ~ 0.1 R_z,s concentrated around the wheel-hop and body
-frequencies f ~ 1-2 Hz with a spread B ~ 5 Hz, which gives 1e10 N^2/s^3.  It
-was checked on one training seed (class D, seed 0) and is evaluated elsewhere.
+A wheel in the air has R_z = 0, so F = -R_z,s and eq 19 then drives the travel with no
+unknown force at all: that hypothesis (:class:`~rz_model.kalman_bank.FlightModel`, a
+2-state filter with its own small acceleration noise ``flight_noise``) is weighed against the
+bank over a short window ``flight_window`` (10 ms), and the estimate moves to 0 N as soon as
+the travel shows it (about 3-5 ms after lift-off: the travel's departure, R_z,s / m_u x t^2 /
+2, needs that long to exceed sigma_L).  **The adaptive estimator never publishes R_z < 0**:
+a tire cannot pull, so the mean is clamped at 0 N, which can only shrink the error against a
+physical (unilateral) truth; the sigma is the unclamped mixture's.  ``kalman``, the single
+filter at ``force_process_noise``, is kept as it was (no clamp), for comparison and for the
+paper's linear-plant identities.
+
+The published 1-sigma is ``sqrt(mixture variance + (model_error_floor R_z,s)^2 +
+model_error_gain^2 <F^2>)`` with <F^2> the dynamic load's mean square forgotten over
+``model_error_window`` (1 s): model error (masses, stiffness, damping, sensor rate) grows
+with the load the corner carries, so the allowance scales with it.  Floor 0.003 and gain
+0.04 were fitted on training seeds 11 and 12 only (classes C-F, both modes, nominal plant,
+sensor bias, drift, 500 and 200 Hz), as the values that put the most cases inside 93-97 %
+coverage of +-2 sigma; ``bench/bench_rough.py`` measures the coverage on evaluation seeds.
+
+The other estimators differentiate L (:mod:`rz_model.estimators`) and apply eq 15 or eq 19
+to the result: ``kalman_kinematic`` (white-jerk Kalman), ``super_twisting`` (Levant's
+sliding-mode differentiator) and ``finite_difference`` (the baseline); they give no sigma.
+
+With ``fusion`` enabled (:mod:`rz_model.fusion`), an unsprung-mass accelerometer sample
+passed with the travel gives the fused estimate instead; a sample without one (or while
+the fused filter settles) gets the estimator's, which keeps running beside it.  The fused
+estimate is clamped at 0 N as the adaptive one is; its sigma is the fused filter's.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
 import numpy as np
+from scipy.signal import lfilter
 
 from rz_model.coupling import static_normal_reaction
 from rz_model.errors import ParameterError
 from rz_model.estimators import DIFFERENTIATORS, make_differentiator
+from rz_model.fusion import FusedKalman, FusionParams
 from rz_model.inverse import normal_reaction_active, normal_reaction_passive
 from rz_model.kalman import SteadyStateKalman, discretise
+from rz_model.kalman_bank import FlightModel, KalmanBank
 from rz_model.params import CornerParams, SuspensionMode, ValidatedParams, ranged
 
 __all__ = ["ESTIMATORS", "EstimatorParams", "NormalReactionObserver"]
 
-ESTIMATORS = ("kalman", *DIFFERENTIATORS)
+ESTIMATORS = ("adaptive", "kalman", *DIFFERENTIATORS)
 
 
 @dataclass(frozen=True)
@@ -46,15 +78,36 @@ class EstimatorParams(ValidatedParams):
 
     PREFIX: ClassVar[str] = "estimator"
 
-    name: str = "kalman"
+    name: str = "adaptive"
     noise_std: float = ranged(5e-5, 1e-8, 0.01, unit="m", doc="sigma_L assumed for the travel sensor")
     force_process_noise: float = ranged(1e10, 1.0, 1e16, unit="N^2/s^3", doc="PSD of F'' in the kalman estimator")
+    bank_min_noise: float = ranged(1e9, 1.0, 1e16, unit="N^2/s^3", doc="lowest PSD of F'' in the adaptive bank")
+    bank_max_noise: float = ranged(1e12, 1.0, 1e16, unit="N^2/s^3", doc="highest PSD of F'' in the adaptive bank")
+    bank_size: float = ranged(7, 1, 32, unit="1", doc="filters in the adaptive bank (a whole number), log-spaced "
+                              "in PSD")
+    bank_window: float = ranged(0.2, 1e-3, 60.0, unit="s", doc="forgetting time of the bank's innovation "
+                                "likelihoods")
+    flight_window: float = ranged(0.01, 0.0, 1.0, unit="s", doc="forgetting time of the lift-off test (the wheel "
+                                  "in the air, R_z = 0, against the bank); 0 = no lift-off test")
+    flight_noise: float = ranged(0.1, 1e-6, 1e6, unit="m^2/s^3", doc="PSD of the travel's unmodelled acceleration "
+                                 "in the lift-off hypothesis's filter")
+    model_error_floor: float = ranged(0.003, 0.0, 1.0, unit="1", doc="model-error allowance in the published sigma, "
+                                      "x R_z,s (adaptive)")
+    model_error_gain: float = ranged(0.04, 0.0, 10.0, unit="1", doc="model-error allowance in the published sigma, "
+                                     "x the forgotten RMS of the dynamic load (adaptive)")
+    model_error_window: float = ranged(1.0, 1e-3, 600.0, unit="s", doc="forgetting time of the dynamic load's RMS "
+                                       "behind model_error_gain")
     bandwidth_hz: float = ranged(30.0, 0.1, 1e4, unit="Hz", doc="pole radius of kalman_kinematic")
     jerk_bound: float = ranged(300.0, 1e-3, 1e9, unit="m/s^3", doc="|L'''| bound of super_twisting")
 
     def cross_check(self) -> None:
         if self.name not in ESTIMATORS:
             raise ParameterError("estimator.name", self.name, "one of " + ", ".join(ESTIMATORS))
+        if self.bank_size != int(self.bank_size):
+            raise ParameterError("estimator.bank_size", self.bank_size, "a whole number in [1, 32]")
+        if self.bank_max_noise < self.bank_min_noise:
+            raise ParameterError("estimator.bank_max_noise", self.bank_max_noise,
+                                 f">= estimator.bank_min_noise = {self.bank_min_noise:g}")
 
 
 class NormalReactionObserver:
@@ -66,10 +119,11 @@ class NormalReactionObserver:
             others eq 19 with the applied force.
         estimator: Estimator choice and tuning.
         rate_hz: Sample rate of the travel [Hz].
+        fusion: Accelerometer fusion; None or not enabled: the travel alone, exactly as without it.
     """
 
     def __init__(self, corner: CornerParams, mode: SuspensionMode, estimator: EstimatorParams,
-                 rate_hz: float) -> None:
+                 rate_hz: float, fusion: FusionParams | None = None) -> None:
         self.corner = corner
         self.mode = SuspensionMode.parse(mode)
         self.estimator = estimator
@@ -77,19 +131,39 @@ class NormalReactionObserver:
         self.dt = 1.0 / self.rate_hz
         self.static_reaction = static_normal_reaction(corner)
         self._passive = self.mode is SuspensionMode.PASSIVE
+        self._kalman: SteadyStateKalman | None = None
+        self._bank: KalmanBank | None = None
+        self._differentiator = None
         if estimator.name == "kalman":
-            self._kalman: SteadyStateKalman | None = self._force_kalman()
-            self._differentiator = None
+            self._kalman = self._force_kalman(estimator.force_process_noise)
             self.settle_samples = self._kalman.settle_samples
+        elif estimator.name == "adaptive":
+            noises = np.geomspace(estimator.bank_min_noise, estimator.bank_max_noise, int(estimator.bank_size))
+            self._bank = KalmanBank([self._force_kalman(float(q)) for q in noises], estimator.noise_std**2,
+                                    math.exp(-self.dt / estimator.bank_window), component=2,
+                                    flight=self._flight_model() if estimator.flight_window > 0.0 else None)
+            self.settle_samples = self._bank.settle_samples
         else:
-            self._kalman = None
             self._differentiator = make_differentiator(
                 estimator.name, self.dt, noise_std=estimator.noise_std, bandwidth_hz=estimator.bandwidth_hz,
                 jerk_bound=estimator.jerk_bound)
             self.settle_samples = self._differentiator.settle_samples
+        self._load_forget = math.exp(-self.dt / estimator.model_error_window)
+        self._floor_var = (estimator.model_error_floor * self.static_reaction) ** 2
+        self._gain_sq = estimator.model_error_gain**2
+        self._load_ms = 0.0  # forgotten mean square of the dynamic load F, behind model_error_gain
         self._count = 0
+        self._fused = (FusedKalman(corner, self.mode, fusion, estimator.noise_std, self.rate_hz)
+                       if fusion is not None and fusion.enabled else None)
+        self.fused_samples = 0  # estimates given by the fused filter since construction
+        self.last_fused = False  # whether the last estimate was the fused one
 
-    def _force_kalman(self) -> SteadyStateKalman:
+    @property
+    def fused(self) -> FusedKalman | None:
+        """The accelerometer-fused filter, if fusion is enabled."""
+        return self._fused
+
+    def _force_kalman(self, process_noise: float) -> SteadyStateKalman:
         c = self.corner
         ratio = 1.0 + c.unsprung_mass / c.sprung_mass
         c_s = c.suspension_damping if self._passive else 0.0
@@ -101,18 +175,43 @@ class NormalReactionObserver:
         a[2, 3] = 1.0
         b = np.array([0.0, ratio / c.unsprung_mass, 0.0, 0.0])  # the applied F_sd
         g = np.array([0.0, 0.0, 0.0, 1.0])
-        phi, gamma, qd = discretise(a, b, g, self.estimator.force_process_noise, self.dt)
+        phi, gamma, qd = discretise(a, b, g, process_noise, self.dt)
         return SteadyStateKalman(phi, gamma, qd, self.estimator.noise_std**2)
+
+    def _flight_model(self) -> FlightModel:
+        """The wheel in the air: R_z = 0, so F = -R_z,s and eq 19 drives the travel with no unknown force."""
+        c = self.corner
+        ratio = 1.0 + c.unsprung_mass / c.sprung_mass
+        c_s = c.suspension_damping if self._passive else 0.0
+        a = np.array([[0.0, 1.0], [-ratio * c.suspension_stiffness / c.unsprung_mass,  # eq 19 with R_z = 0
+                                   -ratio * c_s / c.unsprung_mass]])
+        b = np.array([0.0, ratio / c.unsprung_mass])
+        phi, gamma, qd = discretise(a, b, np.array([0.0, 1.0]), self.estimator.flight_noise, self.dt)
+        return FlightModel(SteadyStateKalman(phi, gamma, qd, self.estimator.noise_std**2),
+                           -self.static_reaction / ratio, -self.static_reaction,
+                           math.exp(-self.dt / self.estimator.flight_window))
 
     @property
     def force_sigma(self) -> float | None:
-        """The kalman filter's steady-state 1-sigma of F = R_z - R_z,s [N]; None for the other estimators.
+        """The steady-state 1-sigma of F = R_z - R_z,s [N] of a kalman filter at ``force_process_noise``.
 
-        This is what the model itself believes; the true error adds whatever the model leaves out.
+        For ``kalman`` it is that filter's; for ``adaptive`` the filter of the same tuning, the
+        fixed value the alarms fall back on when no per-sample sigma arrives; None for the
+        differentiators.  With fusion, and the last estimate a fused one, it is the fused
+        filter's (:attr:`rz_model.fusion.FusedKalman.force_sigma`).  This is what the model
+        itself believes; the true error adds whatever the model leaves out.
         """
-        if self._kalman is None:
+        if self._fused is not None and self.last_fused:
+            return self._fused.force_sigma
+        if self._kalman is None and self._bank is None:
             return None
-        return float(np.sqrt(self._kalman.covariance[2, 2]))
+        kalman = self._kalman or self._force_kalman(self.estimator.force_process_noise)
+        return float(np.sqrt(kalman.covariance[2, 2]))
+
+    @property
+    def has_sigma(self) -> bool:
+        """Whether this estimator gives a per-sample 1-sigma (``adaptive`` and ``kalman``)."""
+        return self._kalman is not None or self._bank is not None
 
     @property
     def samples_since_reset(self) -> int:
@@ -123,45 +222,109 @@ class NormalReactionObserver:
         """Restart the estimate (after a gap or a rate change)."""
         if self._kalman is not None:
             self._kalman.reset()
+        if self._bank is not None:
+            self._bank.reset()
         if self._differentiator is not None:
             self._differentiator.reset()
+        if self._fused is not None:
+            self._fused.reset()
+        self._load_ms = 0.0
         self._count = 0
 
-    def step(self, travel: float, damper_force: float = 0.0) -> tuple[float, bool]:
+    def step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> tuple[float, bool]:
         """One sample in plain floats, for a live node; equal to :meth:`update` up to rounding.
+
+        ``accel`` is the accelerometer's f_z [m/s^2] of this sample (NaN: none), used only with fusion.
 
         Returns:
             (R_z [N], trusted).
         """
-        if self._kalman is None:
-            r_z, trusted = self.update(np.array([travel]), np.array([damper_force]))
-            return float(r_z[0]), bool(trusted[0])
+        r_z, _, trusted = self.step_sigma(travel, damper_force, accel)
+        return r_z, trusted
+
+    def step_sigma(self, travel: float, damper_force: float = 0.0,
+                   accel: float = math.nan) -> tuple[float, float, bool]:
+        """:meth:`step` with the estimate's 1-sigma [N] (NaN for the differentiators)."""
+        r_z, sigma, trusted = self._travel_step(travel, damper_force)
+        if self._fused is not None:
+            fused = self._fused.step(travel, 0.0 if self._passive else damper_force, accel)
+            self.last_fused = fused is not None
+            if fused is not None:
+                self.fused_samples += 1
+                return max(0.0, self.static_reaction + fused), self._fused.force_sigma, True
+        return r_z, sigma, trusted
+
+    def _travel_step(self, travel: float, damper_force: float) -> tuple[float, float, bool]:
         force = 0.0 if self._passive else damper_force
+        if self._bank is not None:
+            mean, variance = self._bank.step(travel, force)
+            self._count += 1
+            lam = self._load_forget
+            self._load_ms = lam * self._load_ms + (1.0 - lam) * mean * mean
+            sigma = math.sqrt(variance + self._floor_var + self._gain_sq * self._load_ms)
+            return max(0.0, self.static_reaction + mean), sigma, self._count > self.settle_samples
+        if self._kalman is None:
+            r_z, sigmas, trusted = self._travel_update(np.array([travel]), np.array([force]))
+            return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
         state = self._kalman.step(travel, force)
         self._count += 1
-        return self.static_reaction + state[2], self._count > self.settle_samples
+        sigma = math.sqrt(self._kalman.covariance[2, 2] + self._floor_var)
+        return self.static_reaction + state[2], sigma, self._count > self.settle_samples
 
-    def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
+               accel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Estimate R_z at each of a block of consecutive samples.
 
         Args:
             travel: L [m].
             damper_force: F_sd [N] applied from each sample on (ignored in passive mode).
+            accel: The accelerometer's f_z [m/s^2] at each sample, NaN where there is none
+                (used only with fusion; None: none at all).
 
         Returns:
             (R_z [N], trusted) where ``trusted`` is False while the estimator is
             still settling after a reset.
         """
+        r_z, _, trusted = self.update_sigma(travel, damper_force, accel)
+        return r_z, trusted
+
+    def update_sigma(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
+                     accel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`update` with each estimate's 1-sigma [N] (NaN for the differentiators)."""
         travel = np.asarray(travel, dtype=float)
         force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
+        r_z, sigma, trusted = self._travel_update(travel, force)
+        if self._fused is None:
+            return r_z, sigma, trusted
+        a = np.full(travel.size, math.nan) if accel is None else np.asarray(accel, dtype=float)
+        fused, ok = self._fused.update(travel, force, a)
+        if travel.size:
+            self.last_fused = bool(ok[-1])
+        self.fused_samples += int(ok.sum())
+        return (np.where(ok, np.maximum(0.0, self.static_reaction + fused), r_z),
+                np.where(ok, self._fused.force_sigma, sigma), trusted | ok)
+
+    def _travel_update(self, travel: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         index = self._count + np.arange(travel.size)
         self._count += travel.size
         trusted = index >= self.settle_samples
+        if self._bank is not None:
+            out = self._bank.update(travel, force)
+            lam = self._load_forget
+            if travel.size:
+                load_ms = lfilter([1.0 - lam], [1.0, -lam], out.mean**2, zi=[lam * self._load_ms])[0]
+                self._load_ms = float(load_ms[-1])
+            else:
+                load_ms = np.zeros(0)
+            sigma = np.sqrt(out.variance + self._floor_var + self._gain_sq * load_ms)
+            return np.maximum(0.0, self.static_reaction + out.mean), sigma, trusted
         if self._kalman is not None:
             states = self._kalman.update(travel, force)
-            return self.static_reaction + states[:, 2], trusted
+            sigma = np.full(travel.size, math.sqrt(self._kalman.covariance[2, 2] + self._floor_var))
+            return self.static_reaction + states[:, 2], sigma, trusted
         assert self._differentiator is not None
+        nan = np.full(travel.size, np.nan)
         d = self._differentiator.update(travel)
         if self._passive:
-            return normal_reaction_passive(self.corner, d.value, d.rate, d.accel), trusted  # eq 15
-        return normal_reaction_active(self.corner, d.value, d.accel, force), trusted  # eq 19
+            return normal_reaction_passive(self.corner, d.value, d.rate, d.accel), nan, trusted  # eq 15
+        return normal_reaction_active(self.corner, d.value, d.accel, force), nan, trusted  # eq 19

@@ -9,7 +9,8 @@ reason it could not be decoded) :class:`ObserverPipeline`
    used after a restart of the estimate (dropout, rate mismatch, new timeline);
 3. steps :class:`~rz_model.observer.NormalReactionObserver` (eq 15 or 19);
 4. withholds an estimate that is still settling, or implausible (then restarts);
-5. returns the R_z to publish with the sample's stamp, or None,
+5. returns the R_z to publish with the sample's stamp, or None, and keeps its 1-sigma in
+   :attr:`ObserverPipeline.last_sigma` (published beside it),
 
 and keeps :class:`~rz_model.input_guard.InputHealth`, the record behind the node's
 ``/diagnostics`` status, with :meth:`ObserverPipeline.status_due` saying when a change of
@@ -20,6 +21,12 @@ monotonic clock [s]; nothing here reads a clock.
 lengths (a bag's travel topic) and gives, sample for sample, what feeding them one at a time
 gives: samples on the configured grid after an accepted one are accepted whole and
 estimated by the vectorised filter; every other sample takes the per-sample path.
+
+With ``fusion`` enabled, each travel sample is paired by stamp with the unsprung
+accelerometer's (:class:`~rz_model.fusion.ImuPairing`: :meth:`ObserverPipeline.travel_paired`
+and :meth:`ObserverPipeline.imu`), or given the accelerometer series aligned with the travel
+(:meth:`ObserverPipeline.run`'s ``accel``); a sample without one is estimated from the travel
+alone, and :meth:`ObserverPipeline.accelerometer_status` says which is in use.
 """
 
 from __future__ import annotations
@@ -32,6 +39,7 @@ import numpy as np
 
 from rz_model.alarms import Level
 from rz_model.config import build_group
+from rz_model.fusion import FusionParams, ImuPairing
 from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionMode
@@ -48,13 +56,20 @@ class Estimates(NamedTuple):
 
     published: np.ndarray  # bool: an R_z went out with this sample's stamp
     r_z: np.ndarray  # [N]; NaN where nothing was published
+    sigma: np.ndarray | None = None  # its 1-sigma [N]; NaN where none was published (None: not given)
+
+    @property
+    def sigmas(self) -> np.ndarray:
+        """``sigma``, NaN throughout where it was not given."""
+        return np.full(self.r_z.shape, np.nan) if self.sigma is None else self.sigma
 
     @classmethod
     def concatenate(cls, parts: Sequence[Estimates]) -> Estimates:
         """The estimates of consecutive series, as one."""
         if not parts:
-            return cls(np.zeros(0, dtype=bool), np.zeros(0))
-        return cls(np.concatenate([p.published for p in parts]), np.concatenate([p.r_z for p in parts]))
+            return cls(np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0))
+        return cls(np.concatenate([p.published for p in parts]), np.concatenate([p.r_z for p in parts]),
+                   np.concatenate([p.sigmas for p in parts]))
 
 
 def _nanosec_verdict(nanosec: int) -> Verdict:
@@ -76,11 +91,18 @@ class ObserverPipeline:
         rate_hz: Sample rate the estimate is built for [Hz].
         limits: What is accepted as a sample and as an estimate.
         joint: The JointState entry that carries this corner's travel.
+        fusion: Accelerometer fusion; None or not enabled: the travel alone.
     """
 
     def __init__(self, corner: CornerParams, mode: SuspensionMode | str, estimator: EstimatorParams,
-                 rate_hz: float, limits: InputLimits, joint: str) -> None:
-        self.observer = NormalReactionObserver(corner, SuspensionMode.parse(mode), estimator, rate_hz)
+                 rate_hz: float, limits: InputLimits, joint: str, fusion: FusionParams | None = None) -> None:
+        self.observer = NormalReactionObserver(corner, SuspensionMode.parse(mode), estimator, rate_hz, fusion)
+        self.fusion = fusion if fusion is not None and fusion.enabled else None
+        self.pairing: ImuPairing[tuple[int, float, float]] | None = (
+            ImuPairing(rate_hz, round(self.fusion.hold * rate_hz)) if self.fusion is not None else None)
+        self.imu_received = 0
+        self.imu_refused = 0
+        self._imu_at = -math.inf
         self.guard = TravelInputGuard(limits, self.observer.rate_hz)
         self.health = InputHealth(limits)
         self.joint = joint
@@ -89,16 +111,20 @@ class ObserverPipeline:
         self._fault: Fault | None = None
         self._reported_at = -math.inf
         self._attention = False
+        #: The 1-sigma [N] of the R_z :meth:`sample` returned last, or None (none, or the estimator gives none).
+        self.last_sigma: float | None = None
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], joint: str) -> ObserverPipeline:
         """Build from the node's dotted parameters.
 
-        These are ``corner.*``, ``suspension.mode``, ``estimator.*``, ``input.*`` and ``rate_hz``.
+        These are ``corner.*``, ``suspension.mode``, ``estimator.*``, ``input.*`` and ``rate_hz``,
+        and ``fusion.*`` if given.
         """
+        fusion = build_group(FusionParams, "fusion", values) if "fusion.enabled" in values else None
         return cls(build_group(CornerParams, "corner", values), SuspensionMode.parse(values["suspension.mode"]),
                    build_group(EstimatorParams, "estimator", values), float(values["rate_hz"]),
-                   build_group(InputLimits, "input", values), joint)
+                   build_group(InputLimits, "input", values), joint, fusion)
 
     def continue_from(self, previous: ObserverPipeline) -> None:
         """Take over after a reconfiguration: the input's record, and the stamp checks if the rate is unchanged.
@@ -111,6 +137,10 @@ class ObserverPipeline:
         self.health = previous.health
         self.health.limits = limits
         self._level, self._fault, self._reported_at = previous._level, previous._fault, previous._reported_at
+        if self.pairing is not None and previous.pairing is not None:  # travel samples waiting for their f_z
+            self.pairing = previous.pairing
+        self.imu_received, self.imu_refused = previous.imu_received, previous.imu_refused
+        self._imu_at = previous._imu_at
 
     # One sample at a time (the live node).
 
@@ -129,7 +159,69 @@ class ObserverPipeline:
         """A message that could not be decoded as a JointState."""
         self._refuse(Verdict(False, False, Fault.MALFORMED, reason), now)
 
-    def _estimate(self, stamp_ns: int, travel: float, force: float, now: float) -> float | None:
+    # Fusion, live: travel and accelerometer samples paired by stamp.
+
+    def travel_paired(self, sec: int, nanosec: int, names: Sequence[str], position: Sequence[float],
+                      effort: Sequence[float], now: float) -> list[tuple[int, float, float | None]]:
+        """:meth:`sample` with fusion: the (stamp [ns], R_z [N], 1-sigma [N] or None) to publish now, in stamp order.
+
+        A sample may wait (up to ``fusion.hold``) for its accelerometer sample, so it may come
+        out with a later call of this or of :meth:`imu`.
+        """
+        if self.pairing is None:
+            r_z = self.sample(sec, nanosec, names, position, effort, now)
+            return [] if r_z is None else [(sec * _NS + nanosec, r_z, self.last_sigma)]
+        if nanosec >= _NS:
+            self._refuse(_nanosec_verdict(nanosec), now)
+            return []
+        index = joint_index(names, len(position), len(effort), self.joint, self.needs_force)
+        if isinstance(index, Verdict):
+            self._refuse(index, now)
+            return []
+        i, j = index
+        stamp = sec * _NS + nanosec
+        return self._paired(self.pairing.travel(stamp, (stamp, position[i], 0.0 if j is None else effort[j])), now)
+
+    def imu(self, sec: int, nanosec: int, accel_z: float, now: float) -> list[tuple[int, float, float | None]]:
+        """One accelerometer sample (f_z [m/s^2] along REP 103 z); returns the (stamp, R_z, sigma) released."""
+        if self.pairing is None:
+            return []
+        if nanosec >= _NS or not math.isfinite(accel_z):
+            self.imu_refused += 1
+            return []
+        self.imu_received += 1
+        self._imu_at = now
+        return self._paired(self.pairing.imu(sec * _NS + nanosec, accel_z), now)
+
+    def imu_malformed(self) -> None:
+        """An accelerometer message that could not be decoded."""
+        self.imu_refused += 1
+
+    def _paired(self, released: list[tuple[tuple[int, float, float], float]],
+                now: float) -> list[tuple[int, float, float | None]]:
+        out = []
+        for (stamp, travel, force), accel in released:
+            r_z = self._estimate(stamp, travel, force, now, accel)
+            if r_z is not None:
+                out.append((stamp, r_z, self.last_sigma))
+        return out
+
+    def accelerometer_status(self, now: float) -> tuple[Level, str, dict[str, int]]:
+        """(level, message, values) of the "accelerometer input" status: OK while fusing, WARN on travel alone."""
+        values = {"accelerometer samples": self.imu_received, "refused": self.imu_refused,
+                  "fused estimates": self.observer.fused_samples,
+                  "unpaired travel samples": 0 if self.pairing is None else self.pairing.unpaired}
+        silent = now - self._imu_at
+        if self.observer.last_fused:
+            return Level.OK, "fusing the accelerometer", values
+        if silent > 0.5:
+            heard = "never heard" if math.isinf(silent) else f"silent for {silent:.1f} s"
+            return Level.WARN, f"accelerometer {heard}: estimating from the travel alone", values
+        return Level.OK, "accelerometer heard, fused estimate settling: travel alone meanwhile", values
+
+    def _estimate(self, stamp_ns: int, travel: float, force: float, now: float,
+                  accel: float = math.nan) -> float | None:
+        self.last_sigma = None
         verdict = self.guard.check(stamp_ns, travel, force)
         if not verdict.use:
             return self._refuse(verdict, now)
@@ -137,7 +229,7 @@ class ObserverPipeline:
         if verdict.restart:
             self.observer.reset()
             self._refuse(verdict, now)
-        r_z, trusted = self.observer.step(travel, force)
+        r_z, sigma, trusted = self.observer.step_sigma(travel, force, accel)
         if not trusted:
             return None
         plausible = self.guard.check_estimate(r_z, self.observer.static_reaction)
@@ -147,9 +239,11 @@ class ObserverPipeline:
         self.health.published += 1
         if self._level is not Level.OK:
             self._attention = True
+        self.last_sigma = sigma if math.isfinite(sigma) else None
         return r_z
 
     def _refuse(self, verdict: Verdict, now: float) -> float | None:
+        self.last_sigma = None
         self.health.fault(verdict, now)
         self._attention = True
         return None  # nothing to publish for a refused sample
@@ -181,21 +275,25 @@ class ObserverPipeline:
     def status(self, now: float) -> tuple[Level, str, dict[str, int]]:
         """(level, message, values) of the "travel input" status at ``now``."""
         level, message = self.health.status(now, self.settling)
-        return level, message, {**self.health.values(), "off-grid stamps": self.guard.jitter}
+        return level, message, {**self.health.values(), "off-grid stamps": self.guard.jitter,
+                                "missing samples": self.guard.missing}
 
     # Whole blocks (rz analyze, sweeps, benchmarks).
 
     def run(self, stamps_ns: np.ndarray, travel: np.ndarray, force: np.ndarray | None = None,
-            now: float = 0.0) -> Estimates:
-        """:meth:`run_block` for one joint's series: the JointStates carry only ``joint`` (and F_sd if given)."""
+            now: float = 0.0, accel: np.ndarray | None = None) -> Estimates:
+        """:meth:`run_block` for one joint's series: the JointStates carry only ``joint`` (and F_sd if given).
+
+        ``accel``: the accelerometer's f_z at each travel sample (NaN where none), for fusion.
+        """
         stamps = np.asarray(stamps_ns, dtype=np.int64)
         sec, nanosec = np.divmod(stamps, _NS)
         position = np.asarray(travel, dtype=float)[:, None]
         effort = np.zeros((stamps.size, 0)) if force is None else np.asarray(force, dtype=float)[:, None]
-        return self.run_block(sec, nanosec, (self.joint,), position, effort, now)
+        return self.run_block(sec, nanosec, (self.joint,), position, effort, now, accel)
 
     def run_block(self, sec: np.ndarray, nanosec: np.ndarray, names: Sequence[str], position: np.ndarray,
-                  effort: np.ndarray, now: float = 0.0) -> Estimates:
+                  effort: np.ndarray, now: float = 0.0, accel: np.ndarray | None = None) -> Estimates:
         """Consecutive samples that share ``names`` and array lengths, as :meth:`sample` takes them one by one.
 
         Args:
@@ -204,6 +302,8 @@ class ObserverPipeline:
             position: Positions, shape ``(N, P)``.
             effort: Efforts, shape ``(N, E)``.
             now: The clock value recorded for the whole block.
+            accel: With fusion, the accelerometer's f_z paired with each sample, shape ``(N,)``
+                (NaN where there is none); None: none.
 
         Returns:
             Per sample, whether an R_z was published and its value: the same as :meth:`sample`
@@ -214,14 +314,20 @@ class ObserverPipeline:
         count = sec.size
         published = np.zeros(count, dtype=bool)
         r_z = np.full(count, np.nan)
+        sigma = np.full(count, np.nan)
         index = joint_index(names, position.shape[1], effort.shape[1], self.joint, self.needs_force)
         if isinstance(index, Verdict):
             for ns in nanosec.tolist():
                 self._refuse(_nanosec_verdict(ns) if ns >= _NS else index, now)
-            return Estimates(published, r_z)
+            return Estimates(published, r_z, sigma)
         i, j = index
         travel = np.asarray(position[:, i], dtype=float)
         force = np.zeros(count) if j is None else np.asarray(effort[:, j], dtype=float)
+        acc = np.full(count, math.nan) if accel is None or self.fusion is None else np.asarray(accel, dtype=float)
+        if accel is not None and self.fusion is not None:
+            self.imu_received += int(np.isfinite(acc).sum())
+            if np.isfinite(acc).any():
+                self._imu_at = now
         stamps = sec * _NS + nanosec
         off_range = nanosec >= _NS
         clean = self.guard.clean(stamps, travel, force) & ~off_range
@@ -232,26 +338,29 @@ class ObserverPipeline:
             if off_range[k]:
                 self._refuse(_nanosec_verdict(int(nanosec[k])), now)
             else:
-                out = self._estimate(stamp_list[k], float(travel[k]), float(force[k]), now)
+                out = self._estimate(stamp_list[k], float(travel[k]), float(force[k]), now, float(acc[k]))
                 if out is not None:
                     published[k], r_z[k] = True, out
+                    sigma[k] = np.nan if self.last_sigma is None else self.last_sigma
             k += 1
             if k < count and clean[k] and self.guard.last_ns == stamp_list[k - 1]:
                 after = int(np.searchsorted(slow, k))
                 stop = int(slow[after]) if after < slow.size else count
-                self._clean_run(travel, force, k, stop, published, r_z, now)
+                self._clean_run(travel, force, k, stop, published, r_z, sigma, now, acc)
                 self.guard.accept_clean(stamp_list[stop - 1])
                 k = stop
-        return Estimates(published, r_z)
+        return Estimates(published, r_z, sigma)
 
     def _clean_run(self, travel: np.ndarray, force: np.ndarray, start: int, stop: int,
-                   published: np.ndarray, r_z: np.ndarray, now: float) -> None:
+                   published: np.ndarray, r_z: np.ndarray, sigma: np.ndarray, now: float,
+                   accel: np.ndarray) -> None:
         """Samples [start, stop) that the guard accepts without a fault: vectorised estimate and plausibility."""
         self.health.accept(now, stop - start)
         static = self.observer.static_reaction
         bound = self.guard.limits.reaction_limit * static
         while start < stop:
-            values, trusted = self.observer.update(travel[start:stop], force[start:stop])
+            values, sigmas, trusted = self.observer.update_sigma(travel[start:stop], force[start:stop],
+                                                                 accel[start:stop])
             with np.errstate(invalid="ignore"):
                 implausible = trusted & ~(np.abs(values - static) <= bound)
             end = stop
@@ -261,6 +370,7 @@ class ObserverPipeline:
             good = trusted[:end - start]
             published[start:end] = good
             r_z[start:end][good] = values[:end - start][good]
+            sigma[start:end][good] = sigmas[:end - start][good]
             self.health.published += int(good.sum())
             if good.any() and self._level is not Level.OK:
                 self._attention = True

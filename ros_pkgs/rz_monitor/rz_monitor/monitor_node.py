@@ -1,6 +1,6 @@
 """monitor: compares each R_z sample with its live boundaries and raises margin alarms on /diagnostics.
 
-The node decodes each R_z and peak-friction message and hands it to
+The node decodes each R_z, its 1-sigma and each peak-friction message and hands them to
 :class:`rz_model.monitor_pipeline.MonitorPipeline`, which gives the windows to publish and
 says when the diagnostics must go out.
 
@@ -20,7 +20,7 @@ from std_srvs.srv import Trigger
 from rz_cdr.codec import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
 from rz_model.alarms import AlarmParams
 from rz_model.config import scenario_from_parameters
-from rz_model.monitor_pipeline import MonitorPipeline
+from rz_model.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
 from rz_model.params import Range
 from rz_model.reference_db import reference_warn_fractions
 from rz_model.scenario import Scenario
@@ -47,8 +47,8 @@ class Monitor(ManagedNode[MonitorPipeline]):
         declare_settings(self, (
             ("margins_rate_hz", 50.0, "rate of margins and limits [Hz], at most rate_hz; each carries the worst "
              "case since the previous one", Range(0.0, 1e5, low_open=True)),
-            ("peak_friction_default", 0.0, "mu_px until peak_friction arrives; 0 = the soil's Mohr-Coulomb value",
-             Range(0.0, 3.0)),
+            ("peak_friction_default", 0.0, "mu_px until peak_friction arrives; 0 = terrain.friction_mean if set, "
+             "else the soil's Mohr-Coulomb value", PEAK_FRICTION_RANGE),
             ("reference_db", "", "reference-value database (rz sweep); if set, the WARN margins come from its "
              "1-99 % R_z band for this soil, speed and mode", None),
         ))
@@ -67,6 +67,10 @@ class Monitor(ManagedNode[MonitorPipeline]):
         self._limits_pub = self.create_data_publisher(Vector3Stamped, topics.LIMITS, WINDOW_QOS)
 
     def on_activated(self) -> None:
+        # The sigma first: with both ready in one wait, the executor serves them in creation order, so the
+        # sigma (published just before its R_z) is held when the R_z it belongs to is joined by stamp.
+        self.while_active(self.create_subscription(
+            WrenchStamped, topics.NORMAL_REACTION_SIGMA, self._on_sigma, SAMPLE_QOS, raw=True))
         self.while_active(self.create_subscription(
             WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS, raw=True))
         self.while_active(self.create_subscription(
@@ -80,6 +84,13 @@ class Monitor(ManagedNode[MonitorPipeline]):
         except CdrError:
             return
         self.pipeline.friction(mu_min)
+
+    def _on_sigma(self, data: bytes) -> None:
+        try:
+            sec, nanosec, sigma = decode_wrench_z(data)
+        except CdrError:
+            return
+        self.pipeline.sigma_sample(sec, nanosec, sigma)
 
     def _on_reaction(self, data: bytes) -> None:
         try:
