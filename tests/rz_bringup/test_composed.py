@@ -19,7 +19,8 @@ def test_roles_default_to_the_whole_graph_and_ignore_ros_args() -> None:
 
 
 def test_an_unknown_role_is_refused_with_the_option_named() -> None:
-    with pytest.raises(ParameterError, match=r"--roles must be .*corner_sim,observer,monitor,recorder, got 'observer,bridge'"):
+    allowed = "corner_sim,observer,monitor,recorder"
+    with pytest.raises(ParameterError, match=rf"--roles must be .*{allowed}, got 'observer,bridge'"):
         roles_from_args(["composed", "--roles", "observer,bridge"])
 
 
