@@ -141,7 +141,8 @@ def test_four_corners_in_one_process(tmp_path: Path) -> None:
     bag = _run(tmp_path, "fl,fr,rl,rr", "composed")
     _check_bag(bag, ["fl", "fr", "rl", "rr"])
     logs = tmp_path / ".drive.run" / "logs"
-    assert [p.name for p in logs.iterdir()] == ["composed.log"]  # one process ran the whole graph
+    # One process ran the whole graph; the 4-corner load-balance check runs beside it, as in both layouts.
+    assert sorted(p.name for p in logs.iterdir()) == ["composed.log", "vehicle.log"]
     text = (logs / "composed.log").read_text()
     assert all(f"publishing {c} at 1000 Hz" in text for c in ("fl", "fr", "rl", "rr")) and "[recorder]" in text
 
