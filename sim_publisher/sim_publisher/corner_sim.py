@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import time
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
@@ -34,15 +35,39 @@ from rz_ros.stamps import set_stamp
 
 _LINGER = 0.3  # wall seconds between the last sample and the node's exit
 _BLOCK = 250  # samples simulated and serialized at a time: small enough not to stall the 1 kHz stream
+# At most this many samples per corner per wake-up. A late wake-up catches up in bursts that stay
+# well inside the sample topics' depth (1000, rz_ros.qos): a reader served in the same thread
+# (rz graph --layout composed) takes nothing until the burst has been published, and a deeper
+# burst would overwrite its own start in that reader's keep-last history.
+_MAX_BURST = 200
+
+
+class _Block(NamedTuple):
+    """A simulated block, waiting to be published sample by sample."""
+
+    first: int
+    length: int
+    trajectory: Trajectory
+    height: np.ndarray
+    measured: list[float | None]
+    truth: list[float]
+    effort: list[float] | list[None]
+    friction: list[float]
+    accel: list[float] | None
 
 
 @dataclass
 class _StartGate:
-    """The common start of the corners one process hosts."""
+    """The common start, and the common wake-up, of the corners one process hosts."""
 
-    nodes: list[Node] = field(default_factory=list)
+    nodes: list[CornerSim] = field(default_factory=list)
     wall: float | None = None
     ns: int = 0
+
+    def tick(self) -> None:
+        """One wake-up releases every corner's due samples: one timer callback, not one per corner."""
+        for node in self.nodes:
+            node._tick()
 
 
 _START = _StartGate()
@@ -106,7 +131,7 @@ class CornerSim(Node):
         self._frame = f"{self.corner}_contact".encode()
         self._state_names = [f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"]
         self._friction_window: list[float] = []
-        self._queue: list[list[tuple[Publisher, object]]] = []
+        self._queue: _Block | None = None
         self._queue_index = 0
         self._sent = 0
         self._matched_at: float | None = None
@@ -115,7 +140,8 @@ class CornerSim(Node):
         self.finished = False
         self._done_at: float | None = None
         _START.nodes.append(self)
-        self.create_timer(self._period, self._tick)
+        if len(_START.nodes) == 1:  # the process's first corner carries the wake-up of them all
+            self.create_timer(self._period, _START.tick)
 
     def _init_accelerometer(self) -> None:
         """The optional unsprung-mass accelerometer: sensor_msgs/Imu on unsprung/imu at the sample rate.
@@ -170,10 +196,10 @@ class CornerSim(Node):
         if self._rtf > 0.0:
             due = int((time.monotonic() - self._start_wall) * self._rtf * self.scenario.rate_hz) + 1
         else:
-            due = self._sent + 200
+            due = self._sent + _MAX_BURST
         if self._total is not None:
             due = min(due, self._total)
-        for _ in range(min(due - self._sent, 2000)):
+        for _ in range(min(due - self._sent, _MAX_BURST)):
             self._publish_sample()
         if self._clock_pub is not None and self._sent:
             clock = Clock()
@@ -184,59 +210,58 @@ class CornerSim(Node):
             self._done_at = time.monotonic()
 
     def _publish_sample(self) -> None:
-        if self._queue_index >= len(self._queue):
+        if self._queue is None or self._queue_index >= self._queue.length:
             self._queue = self._prepare_block()
             self._queue_index = 0
-        for publisher, message in self._queue[self._queue_index]:
+        for publisher, message in self._sample_messages(self._queue, self._queue_index):
             publisher.publish(message)
         self._queue_index += 1
         self._sent += 1
 
-    def _prepare_block(self) -> list[list[tuple[Publisher, object]]]:
-        """Simulate the next block and serialize everything it will publish, sample by sample.
+    def _prepare_block(self) -> _Block:
+        """Simulate the next block; its messages are serialized one sample at a time, when due.
 
-        Doing the per-sample Python work once per block keeps the 1 kHz path down to
-        the publish calls themselves.
+        Serializing a whole 250-sample block at once took about 1 ms: a stall that every corner of
+        a process met on the same sample, since they share the stamp grid.
         """
         block = self.stream.next_block(_BLOCK)
         traj = block.trajectory
-        first = block.first_index
         # The sensor's samples only (every plant sample unless sensor.rate_hz is slower), stamped
         # with their own sample times.
-        read_at, readings = self.sensor.sample(traj.travel, first)
+        read_at, readings = self.sensor.sample(traj.travel, block.first_index)
         measured: list[float | None] = [None] * traj.travel.size
         for j, value in zip(read_at.tolist(), readings.tolist(), strict=True):
             measured[j] = value
         truth = traj.normal_reaction.tolist()
         effort = traj.damper_force.tolist() if self._with_effort else [None] * len(truth)
-        mu = block.peak_friction.tolist()
         accel = self._accelerometer.measure(traj.a_u).tolist() if self._accelerometer is not None else None
-        queue: list[list[tuple[Publisher, object]]] = []
-        for i in range(len(truth)):
-            k = first + i
-            stamp_ns = self._start_ns + k * self._dt_ns
-            sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-            # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
-            out: list[tuple[Publisher, object]] = [
-                (self._truth_pub, encode_wrench_stamped(sec, nanosec, self._frame, truth[i]))]
-            reading = measured[i]
-            if reading is not None:
-                out.insert(0, (self._travel_pub,
-                               encode_joint_state(sec, nanosec, b"", self._joint, reading, effort[i])))
-            if accel is not None and self._imu_pub is not None and self._accelerometer is not None:
-                # Before the travel sample, so an observer that fuses both has the pair when the travel arrives.
-                out.insert(0, (self._imu_pub, encode_imu_accel_z(
-                    sec, nanosec, self._imu_frame, accel[i], self._accelerometer.variance)))
-            if k % self._state_every == 0:
-                out.append((self._state_pub, self._state_message(stamp_ns, traj, block.height, i)))
-            self._friction_window.append(mu[i])
-            if (k + 1) % self._friction_every == 0:
-                w = self._friction_window
-                out.append((self._friction_pub, encode_vector3_stamped(
-                    sec, nanosec, self._frame, min(w), sum(w) / len(w), max(w))))
-                self._friction_window = []
-            queue.append(out)
-        return queue
+        return _Block(block.first_index, len(truth), traj, block.height, measured, truth, effort,
+                      block.peak_friction.tolist(), accel)
+
+    def _sample_messages(self, b: _Block, i: int) -> list[tuple[Publisher, object]]:
+        """Everything sample ``i`` of block ``b`` publishes, serialized."""
+        k = b.first + i
+        stamp_ns = self._start_ns + k * self._dt_ns
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
+        out: list[tuple[Publisher, object]] = [
+            (self._truth_pub, encode_wrench_stamped(sec, nanosec, self._frame, b.truth[i]))]
+        reading = b.measured[i]
+        if reading is not None:
+            out.insert(0, (self._travel_pub, encode_joint_state(sec, nanosec, b"", self._joint, reading, b.effort[i])))
+        if b.accel is not None and self._imu_pub is not None and self._accelerometer is not None:
+            # Before the travel sample, so an observer that fuses both has the pair when the travel arrives.
+            out.insert(0, (self._imu_pub, encode_imu_accel_z(
+                sec, nanosec, self._imu_frame, b.accel[i], self._accelerometer.variance)))
+        if k % self._state_every == 0:
+            out.append((self._state_pub, self._state_message(stamp_ns, b.trajectory, b.height, i)))
+        self._friction_window.append(b.friction[i])
+        if (k + 1) % self._friction_every == 0:
+            w = self._friction_window
+            out.append((self._friction_pub, encode_vector3_stamped(
+                sec, nanosec, self._frame, min(w), sum(w) / len(w), max(w))))
+            self._friction_window = []
+        return out
 
     def _state_message(self, stamp_ns: int, traj: Trajectory, height: np.ndarray, i: int) -> JointState:
         up = height_from_paper  # REP 103: heights and their rates are the negated paper displacements

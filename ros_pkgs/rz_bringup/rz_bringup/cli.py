@@ -43,7 +43,7 @@ def _graph(args: argparse.Namespace) -> int:
         speed_kph=args.speed, terrain_class=args.terrain_class, noise_mm=args.noise_mm, seed=args.seed,
         params=Path(args.params) if args.params else None, real_time_factor=args.real_time_factor,
         max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration, foxglove=args.foxglove,
-        quiet=args.quiet, domain_id=args.domain_id)
+        quiet=args.quiet, domain_id=args.domain_id, layout=args.layout)
     return run_graph(opts)
 
 
@@ -201,6 +201,9 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--foxglove", metavar="[HOST:]PORT",
                        help="also serve the live graph to Foxglove on this address (default host 127.0.0.1; "
                        "the protocol has no authentication)")
+    graph.add_argument("--layout", choices=["processes", "composed"], default="processes",
+                       help="processes: one process per role (default); composed: every role in one process, "
+                       "about half the CPU at 4 corners, at most one core (README \"Message budget\")")
     graph.add_argument("--quiet", "-q", action="store_true",
                        help="no live status line (by default one line a second on a terminal, every 10 s otherwise)")
     graph.add_argument("--domain-id", type=int, metavar="N",
