@@ -274,7 +274,8 @@ def test_a_vehicles_own_topic_and_joint_names(tmp_path: Path) -> None:
     done = rz("analyze", str(bag), "--corner", "fl", "--topic", "travel=/vehicle/front_left/shock", "--topic",
               "truth=/bench/front_left/load", "--topic", "friction=/estimates/front_left/mu", "--joint", "fl_shock")
     assert done.returncode == 0, done.stderr
-    assert "fl: 9865/10000 samples" in done.stdout and "error vs truth" in done.stdout
+    estimated = expected["fl"]["estimated"]  # what the library's analysis of the original bag publishes
+    assert f"fl: {estimated}/10000 samples" in done.stdout and "error vs truth" in done.stdout
     refused = rz("analyze", str(bag), "--topic", "travel=/vehicle/rear/shock")
     assert refused.returncode == 2 and "has no topic /vehicle/rear/shock (travel of corner fl)" in refused.stderr
     wrong = rz("analyze", str(bag), "--topic", "travel=/bench/front_left/load")
