@@ -24,7 +24,9 @@ def test_thirty_second_soak_loses_nothing_and_memory_stays_flat(tmp_path: Path) 
     assert result["graph_exit_status"] == 0, done.stdout[-2000:]
     assert result["counts"]["/fl/suspension/travel"] == 30000 and result["counts"]["/rr/normal_reaction"] > 29000
     assert result["lost_total"] == 0, result["lost"]
-    assert len(result["memory_growth"]) == 4  # monitor, observer, corner_sim, recorder
+    roles = {name.split(" [")[0] for name in result["memory_growth"]}
+    assert roles == {"rz_monitor.monitor_node", "rz_observer.observer_node", "sim_publisher.corner_sim",
+                     "rz_bag.recorder_node", "rz_monitor.load_balance_node"}, result["memory_growth"]
     assert result["memory_growth_max"] < 0.05, result["memory_growth"]
     for topic in ("/fl/suspension/travel", "/fl/normal_reaction", "/fl/margins"):
         for part in ("start", "end"):
