@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import sys
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 from rz_bag.series import load_series
@@ -20,7 +18,7 @@ from rz_bringup.discovery import discovery_environment
 from rz_bringup.launch_yaml import NodeSpec, parse_launch
 from rz_bringup.live_status import LiveStatus
 from rz_bringup.packages import find_package_share
-from rz_bringup.processes import ProcessGroup
+from rz_bringup.processes import ProcessGroup, failed_nodes, supervise
 from rz_bringup.status_line import LEGEND
 from rz_bringup.summary import DriveSummary, summarise
 from rz_model.config import build_group, flatten, load_parameters, nest, scenario_from_parameters
@@ -202,39 +200,26 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     if bridge is not None:  # a failed bridge stops only itself, as a failed recorder does
         specs.append(NodeSpec("rz_bridge", "bridge", "foxglove_bridge", output="screen",
                               params={"host": bridge.host, "port": bridge.port}))
-    stop: dict[str, int | None] = {"signal": None}
-
-    def request_stop(signum: int, frame: FrameType | None) -> None:
-        stop["signal"] = signum
-
     # The listener joins the graph's domain first, so that it has met the nodes when they start.
     live = LiveStatus(opts.corners, out, discovery, duration=opts.duration, rate_hz=scenario.rate_hz, bag=bag,
                       quiet=opts.quiet)
-    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     print(f"rz graph: {len(specs)} nodes, corners {','.join(opts.corners)}, {opts.duration:g} s -> {bag}", file=out)
     print(f"rz graph: {discovery.banner()}" + ("" if opts.quiet else f"; {LEGEND}"), file=out, flush=True)
     group = ProcessGroup(logs_dir=work / "logs", env={**os.environ, **discovery.environment})
-    try:
-        group.start(specs)
-        sims = [n for n in group.names if n.endswith(("/corner_sim", "/composed"))]  # they end with the drive
-        deadline = time.monotonic() + opts.duration / max(opts.real_time_factor, 1e-3) + _STARTUP_ALLOWANCE
-        while stop["signal"] is None and time.monotonic() < deadline:
-            status = group.poll()
-            # A failed recorder stops only the recording: the nodes that raise alarms keep running.
-            if any(code not in (None, 0) for name, code in status.items()
-                   if not name.endswith(("/recorder", "/foxglove_bridge"))):
-                break
-            if all(status[n] is not None for n in sims):
-                live.wait(_DRAIN)  # let the observer, monitor and recorder work off their queues
-                break
-            live.wait(0.1)
-    finally:
-        live.close()
-        endings = group.shutdown()
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-    failed = {n: e for n, e in endings.items()
-              if e.returncode not in (0, None) and (e.how == "exited" or n.endswith("/recorder"))}
+    deadline = time.monotonic() + opts.duration / max(opts.real_time_factor, 1e-3) + _STARTUP_ALLOWANCE
+
+    def over(status: dict[str, int | None]) -> bool:
+        # A failed recorder stops only the recording: the nodes that raise alarms keep running.
+        if time.monotonic() >= deadline or any(code not in (None, 0) for name, code in status.items()
+                                               if not name.endswith(("/recorder", "/foxglove_bridge"))):
+            return True
+        if all(code is not None for name, code in status.items() if name.endswith(("/corner_sim", "/composed"))):
+            live.wait(_DRAIN)  # the drive is over: let the observer, monitor and recorder work off their queues
+            return True
+        return False
+
+    endings, stopped_by = supervise(group, specs, over, live.wait, live.close)
+    failed = failed_nodes(endings)
     for name, ending in failed.items():
         print(f"rz graph: {name} exited with {ending.returncode}; log: {group.log_path(name)}", file=out)
         if name.endswith("/recorder"):
@@ -244,8 +229,8 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         print(f"rz graph: no finalized bag at {bag}{repair}; logs in {work / 'logs'}", file=out)
         return 1
     series, events = load_series(bag)
-    finished = stop["signal"] is None  # a stopped drive is short by design, not by loss
-    expected = round(opts.duration * scenario.rate_hz) if finished else None
+    completed = stopped_by is None  # a stopped drive is short by design, not by loss
+    expected = round(opts.duration * scenario.rate_hz) if completed else None
     summary = summarise(series, events, scenario, list(opts.corners), expected)
     _print(summary, bag, out)
     return 1 if failed else 0

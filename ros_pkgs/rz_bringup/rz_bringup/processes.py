@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 
     from rz_bringup.launch_yaml import NodeSpec
 
-__all__ = ["ExitStatus", "ProcessGroup", "ProcessGroupError", "log_file_name"]
+__all__ = ["ExitStatus", "ProcessGroup", "ProcessGroupError", "failed_nodes", "log_file_name", "supervise"]
 
 Ending = Literal["exited", "sigint", "sigterm", "sigkill"]
 _KILL_REAP_TIMEOUT = 10.0
@@ -240,3 +240,37 @@ class ProcessGroup:
                     child.log.close()
         self._result = {key: ExitStatus(child.process.poll(), child.how) for key, child in self._children.items()}
         return dict(self._result)
+
+
+def supervise(group: ProcessGroup, specs: Sequence[NodeSpec], finished: Callable[[dict[str, int | None]], bool],
+              wait: Callable[[float], object], close: Callable[[], object]) -> tuple[dict[str, ExitStatus], int | None]:
+    """Run ``specs`` in ``group`` until SIGINT or SIGTERM, or until ``finished(group.poll())``; then stop them.
+
+    ``wait(seconds)`` paces the loop (a live status listener's wait, which also prints), and
+    ``close()`` ends it before the shutdown; the previous signal handlers are restored after.
+
+    Returns:
+        (each child's ending, the signal that stopped the run or None).
+    """
+    stop: dict[str, int | None] = {"signal": None}
+
+    def request_stop(signum: int, frame: object) -> None:
+        stop["signal"] = signum
+
+    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        group.start(specs)
+        while stop["signal"] is None and not finished(group.poll()):
+            wait(0.1)
+    finally:
+        close()
+        endings = group.shutdown()
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    return endings, stop["signal"]
+
+
+def failed_nodes(endings: Mapping[str, ExitStatus]) -> dict[str, ExitStatus]:
+    """The children that failed: exited by themselves with an error, or a recorder that did not end cleanly."""
+    return {n: e for n, e in endings.items()
+            if e.returncode not in (0, None) and (e.how == "exited" or n.endswith("/recorder"))}

@@ -18,13 +18,11 @@ from __future__ import annotations
 
 import json
 import os
-import signal
 import sys
 import time
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from types import FrameType
 from typing import Any
 
 from rz_bag.writer import MAX_BAG_SIZE, MIN_BAG_SIZE
@@ -33,7 +31,7 @@ from rz_bringup.graph import load_balance_specs
 from rz_bringup.launch_yaml import parse_launch
 from rz_bringup.live_status import LiveStatus
 from rz_bringup.packages import find_package_share
-from rz_bringup.processes import ProcessGroup
+from rz_bringup.processes import ProcessGroup, failed_nodes, supervise
 from rz_bringup.status_line import LEGEND
 from rz_bringup.vehicle_params import (
     CORNERS,
@@ -157,15 +155,9 @@ def run_vehicle(opts: VehicleOptions, out: Any = sys.stdout) -> int:
                          find_package_share)
     if set(opts.corners) == set(CORNERS):  # the vehicle-level load-balance check needs all four corners
         specs += load_balance_specs(params_file.resolve())
-    stop: dict[str, int | None] = {"signal": None}
-
-    def request_stop(signum: int, frame: FrameType | None) -> None:
-        stop["signal"] = signum
-
     # The listener joins the graph's domain first, so that it has met the nodes when they start.
     live = LiveStatus(opts.corners, out, discovery, duration=opts.duration or None, bag=opts.record,
                       quiet=opts.quiet)
-    previous = {s: signal.signal(s, request_stop) for s in (signal.SIGINT, signal.SIGTERM)}
     until = f"{opts.duration:g} s" if opts.duration else "until Ctrl-C"
     print(f"rz vehicle: {len(specs)} nodes, corners {','.join(opts.corners)}, {until}"
           f"{f' -> {opts.record}' if opts.record else ', not recording'}; logs in {work / 'logs'}", file=out)
@@ -175,21 +167,15 @@ def run_vehicle(opts: VehicleOptions, out: Any = sys.stdout) -> int:
               file=out)
     print(f"rz vehicle: {discovery.banner()}" + ("" if opts.quiet else f"; {LEGEND}"), file=out, flush=True)
     group = ProcessGroup(logs_dir=work / "logs", env={**os.environ, **discovery.environment})
-    try:
-        group.start(specs)
-        deadline = time.monotonic() + opts.duration if opts.duration else float("inf")
-        while stop["signal"] is None and time.monotonic() < deadline:
-            status = group.poll()
-            if any(code is not None for name, code in status.items() if not name.endswith("/recorder")):
-                break  # an observer or monitor ended by itself: nothing estimates any more
-            live.wait(0.1)
-    finally:
-        live.close()
-        endings = group.shutdown()
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-    failed = {n: e for n, e in endings.items() if e.returncode not in (0, None) and
-              (e.how == "exited" or n.endswith("/recorder"))}
+    deadline = time.monotonic() + opts.duration if opts.duration else float("inf")
+
+    def finished(status: dict[str, int | None]) -> bool:
+        # An observer or monitor that ended by itself leaves nothing estimating.
+        return time.monotonic() >= deadline or any(code is not None for name, code in status.items()
+                                                   if not name.endswith("/recorder"))
+
+    endings, _ = supervise(group, specs, finished, live.wait, live.close)
+    failed = failed_nodes(endings)
     for name, ending in failed.items():
         print(f"rz vehicle: {name} exited with {ending.returncode}; log: {group.log_path(name)}", file=out)
     if opts.record:

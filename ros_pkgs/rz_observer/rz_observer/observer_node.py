@@ -76,10 +76,8 @@ class Observer(ManagedNode[ObserverPipeline]):
         # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
         if self.pipeline.fusion is not None:  # first, so that a wake-up takes the accelerometer before the travel
             self.while_active(self.create_subscription(Imu, topics.UNSPRUNG_IMU, self._on_imu, SAMPLE_QOS, raw=True))
-            travel = self._on_travel_fused
-        else:
-            travel = self._on_travel
-        self.while_active(self.create_subscription(JointState, self._travel_topic, travel, SAMPLE_QOS, raw=True))
+        self.while_active(self.create_subscription(JointState, self._travel_topic, self._on_travel, SAMPLE_QOS,
+                                                   raw=True))
         self.while_active(self.create_timer(0.25, self._poll))  # staleness and the end of a fault's hold
 
     def _on_travel(self, data: bytes) -> None:
@@ -89,21 +87,7 @@ class Observer(ManagedNode[ObserverPipeline]):
             sec, nanosec, names, position, _, effort = decode_joint_state(data)
         except CdrError as err:
             pipeline.malformed(str(err), now)
-        else:
-            r_z = pipeline.sample(sec, nanosec, names, position, effort, now)
-            if r_z is not None:
-                self._publish(sec, nanosec, r_z, pipeline.last_sigma)
-        if pipeline.status_due(now):
-            self.diagnostics.publish()
-
-    def _on_travel_fused(self, data: bytes) -> None:
-        now = time.monotonic()
-        pipeline = self.pipeline
-        try:
-            sec, nanosec, names, position, _, effort = decode_joint_state(data)
-        except CdrError as err:
-            pipeline.malformed(str(err), now)
-        else:
+        else:  # with fusion, a sample may wait for its accelerometer sample, and earlier ones come out with it
             self._publish_all(pipeline.travel_paired(sec, nanosec, names, position, effort, now))
         if pipeline.status_due(now):
             self.diagnostics.publish()
