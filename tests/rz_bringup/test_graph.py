@@ -189,3 +189,22 @@ def test_accelerometer_is_recorded_and_fused_when_enabled(tmp_path: Path) -> Non
     late = est.stamps_ns[i] >= truth.stamps_ns[0] + 2_500_000_000  # the fused estimate, once its bias is learnt
     err = (est.values[i, 0] - truth.values[j, 0])[late]
     assert late.sum() >= 1000 and np.sqrt(np.mean(err**2)) < 0.005 * R_ZS  # travel alone: about 1.3 %
+
+
+def test_a_travel_sensor_slower_than_the_plant(tmp_path: Path) -> None:
+    """sensor.rate_hz 500 on fr only: its observer runs at 500 Hz live and in rz analyze; fl stays at 1 kHz."""
+    bag = tmp_path / "drive"
+    params = tmp_path / "slow.yaml"
+    params.write_text("/fr/corner_sim:\n  ros__parameters:\n    sensor: {rate_hz: 500.0}\n")
+    done = rz("graph", "--duration", "4", "--corners", "fl,fr", "--bag", str(bag), "--params", str(params), "--quiet")
+    assert done.returncode == 0, done.stdout + done.stderr
+    live = dict(re.findall(r"(f[lr]): \d+ samples; R_z error vs ground truth RMS ([\d.]+) N", done.stdout))
+    assert set(live) == {"fl", "fr"}, done.stdout
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/fl/suspension/travel"] == 4000 and counts["/fr/suspension/travel"] == 2000
+    assert 1500 < counts["/fr/normal_reaction"] <= 2000  # every sensor sample estimated once settled
+    offline = rz("analyze", str(bag))
+    assert offline.returncode == 0, offline.stderr
+    again = dict(re.findall(r"(f[lr]): \d+/\d+ samples.*?error vs truth: RMS ([\d.]+) N", offline.stdout, re.S))
+    assert again == live, offline.stdout  # the bag's /fr/** section gives rz analyze the sensor's rate

@@ -168,6 +168,27 @@ def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dic
     return scenario_from_parameters(values)
 
 
+def _sections(values: dict[str, Any], per_corner: dict[str, dict[str, Any]],
+              corners: tuple[str, ...]) -> dict[str, dict[str, Any]]:
+    """The run's parameter file: ``/**``, then a corner's own observer rate, then its simulator's overrides.
+
+    A travel sensor slower than the plant (``sensor.rate_hz``) sets, for that corner's observer,
+    monitor and recorder, ``rate_hz`` to the sensor's rate in ``/<corner>/**`` (which ``rz analyze``
+    applies too); the corner's ``/<corner>/corner_sim`` section, later in the file, keeps the plant
+    at ``rate_hz``.
+    """
+    plant_rate = float(values.get("rate_hz", 1000.0))
+    sections: dict[str, dict[str, Any]] = {"/**": {"ros__parameters": nest(values)}}
+    sims = {c: dict(v) for c, v in per_corner.items()}
+    for c in corners:
+        sensor_rate = float({**values, **per_corner.get(c, {})}.get("sensor.rate_hz", 0.0))
+        if sensor_rate and sensor_rate != plant_rate:
+            sections[f"/{c}/**"] = {"ros__parameters": {"rate_hz": sensor_rate}}
+            sims.setdefault(c, {})["rate_hz"] = plant_rate
+    sections.update({f"/{c}/corner_sim": {"ros__parameters": nest(v)} for c, v in sims.items()})
+    return sections
+
+
 def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
     values, per_corner = _parameters(opts)
@@ -182,8 +203,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     params_file = work / "params.yaml"
     try:
         work.mkdir(parents=True, exist_ok=True)
-        sections = {"/**": {"ros__parameters": nest(values)}}
-        sections.update({f"/{c}/corner_sim": {"ros__parameters": nest(v)} for c, v in per_corner.items()})
+        sections = _sections(values, per_corner, opts.corners)
         params_file.write_text(dump_parameter_yaml(sections), encoding="utf-8")
     except OSError as err:  # an unwritable bag location: say so before any node starts
         raise ParameterError("--bag", str(bag), f"a location where a directory can be written ({work}: "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -61,8 +62,13 @@ class DriveSummary:
             pct = 100.0 / c.static_reaction
             beyond = ", ".join(f"{k} {v:.3f} s" for k, v in c.time_beyond.items())
             alarms = ", ".join(f"{Level(k).name} {v}" for k, v in sorted(c.alarm_transitions.items())) or "none"
-            out.append(f"  {c.corner}: {c.samples} samples; R_z error vs ground truth RMS {c.error_rms:.1f} N "
-                       f"({c.error_rms * pct:.2f} % of R_z,s), peak {c.error_peak:.1f} N ({c.error_peak * pct:.2f} %)")
+            if math.isfinite(c.error_rms):
+                out.append(f"  {c.corner}: {c.samples} samples; R_z error vs ground truth RMS {c.error_rms:.1f} N "
+                           f"({c.error_rms * pct:.2f} % of R_z,s), peak {c.error_peak:.1f} N "
+                           f"({c.error_peak * pct:.2f} %)")
+            else:  # nothing to compare: no estimate (the observer refused every sample) or no ground truth
+                out.append(f"  {c.corner}: {c.samples} samples; no R_z estimate matched to ground truth: "
+                           "see the observer's log and its travel input status")
             out.append(f"      time beyond: {beyond}; alarm transitions: {alarms}")
         lost = {t: n for t, n in self.dropped.items() if n}
         out.append("  dropped (stamp gaps): " + (", ".join(f"{t} {n}" for t, n in sorted(lost.items())) or "none"))
