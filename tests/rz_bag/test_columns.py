@@ -15,7 +15,7 @@ from rz_bag.errors import BagReadError
 from rz_bag.metadata import TopicInfo
 from rz_bag.reader import decode, open_bag
 from rz_bag.writer import BagWriter
-from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+from rz_cdr.codec import encode_imu_accel_z, encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 
 
 def test_bulk_decoding_equals_the_generic_decoder(tmp_path: Path) -> None:
@@ -195,3 +195,29 @@ def test_joint_states_of_mixed_layout_keep_every_message_in_order(tmp_path: Path
     assert len(flat) == len(generic) == len(datas)
     for mine, theirs in zip(flat, generic, strict=False):  # NaN == NaN as the same bits
         assert (mine is None) == (theirs is None) and repr(mine) == repr(theirs)
+
+
+@pytest.mark.parametrize("varying", [False, True])
+def test_imu_accelerations_equal_rosbags_and_unknown_ones_are_nan(tmp_path: Path, varying: bool) -> None:
+    """linear_acceleration.z of sensor_msgs/Imu, in bulk and one by one (frames of varying length)."""
+    bag = tmp_path / "b"
+    rng = np.random.default_rng(1)
+    with BagWriter(bag) as writer:
+        imu = writer.add_topic(TopicInfo("/fl/unsprung/imu", "sensor_msgs/msg/Imu"))
+        for k in range(500):
+            sec, nanosec = divmod(1_700_000_000_000_000_000 + k * 1_000_000, 1_000_000_000)
+            frame = b"fl_unsprung" + (b"x" * (k % 3) if varying else b"")
+            data = bytearray(encode_imu_accel_z(sec, nanosec, frame, float(rng.normal(9.81, 0.1)), 4.8e-4))
+            if k == 7:  # linear_acceleration_covariance[0] = -1: the acceleration is marked unknown
+                at = data.rindex(np.float64(4.8e-4).tobytes()) - 8 * 8
+                data[at:at + 8] = np.float64(-1.0).tobytes()
+            writer.write(imu, k, bytes(data))
+    contents = open_bag(bag)
+    col = read_columns(contents, ["/fl/unsprung/imu"])["/fl/unsprung/imu"]
+    store = get_typestore(Stores.ROS2_JAZZY)
+    generic = [store.deserialize_cdr(m.data, m.type) for m in contents.messages()]
+    assert col.count == 500
+    assert list(col.stamps_ns) == [g.header.stamp.sec * 10**9 + g.header.stamp.nanosec for g in generic]
+    assert generic[7].linear_acceleration_covariance[0] == -1.0 and np.isnan(col.fields["accel_z"][7])
+    keep = np.arange(500) != 7
+    assert np.array_equal(col.fields["accel_z"][keep], [g.linear_acceleration.z for g in np.array(generic)[keep]])

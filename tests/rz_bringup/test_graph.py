@@ -16,6 +16,7 @@ from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
 from rz_bag.series import load_series
+from rz_bringup.analyze import observer_output
 from rz_bringup.graph import corner_topics
 from rz_bringup.summary import dropped_from_stamps
 from rz_model.coupling import static_normal_reaction
@@ -189,6 +190,10 @@ def test_accelerometer_is_recorded_and_fused_when_enabled(tmp_path: Path) -> Non
     late = est.stamps_ns[i] >= truth.stamps_ns[0] + 2_500_000_000  # the fused estimate, once its bias is learnt
     err = (est.values[i, 0] - truth.values[j, 0])[late]
     assert late.sum() >= 1000 and np.sqrt(np.mean(err**2)) < 0.005 * R_ZS  # travel alone: about 1.3 %
+    # rz analyze pairs the recorded Imu with the travel and fuses as the live observer did: the same estimates.
+    stamps, r_z = observer_output(bag)
+    _, a, b = np.intersect1d(stamps, est.stamps_ns, return_indices=True)
+    assert a.size >= 0.99 * est.count and np.median(np.abs(r_z[a] - est.values[b, 0])) < 1e-6
 
 
 def test_a_travel_sensor_slower_than_the_plant(tmp_path: Path) -> None:

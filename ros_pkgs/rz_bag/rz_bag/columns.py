@@ -53,7 +53,11 @@ __all__ = ["Columns", "JointStates", "Undecodable", "read_columns", "read_drive"
 _JOINT_STATE = "sensor_msgs/msg/JointState"
 _WRENCH = "geometry_msgs/msg/WrenchStamped"
 _VECTOR3 = "geometry_msgs/msg/Vector3Stamped"
-_COLUMNS = {_JOINT_STATE: ("position", "effort"), _WRENCH: ("force_z",), _VECTOR3: ("x", "y", "z")}
+_IMU = "sensor_msgs/msg/Imu"
+_COLUMNS = {_JOINT_STATE: ("position", "effort"), _WRENCH: ("force_z",), _VECTOR3: ("x", "y", "z"),
+            _IMU: ("accel_z",)}
+_FIRST_DOUBLE = {_WRENCH: 2, _VECTOR3: 0, _IMU: 27}  # float64s after the header before the first column
+_IMU_ACCEL_COVARIANCE = 28  # linear_acceleration_covariance[0]: -1 marks the acceleration unknown
 
 
 @dataclass(frozen=True)
@@ -126,8 +130,12 @@ def _bulk(topic: str, type_name: str, datas: list[bytes], matrix: np.ndarray | N
         effort = _doubles(matrix, layout.effort + 8 * i) if i is not None and i < layout.counts[2] else nan
         return _stamps(matrix), {"position": position, "effort": effort}
     names = _COLUMNS[type_name]
-    return _stamps(matrix), {n: _doubles(matrix, stamped_double_offset(first, i + (2 if type_name == _WRENCH else 0)))
-                             for i, n in enumerate(names)}
+    fields = {n: _doubles(matrix, stamped_double_offset(first, i + _FIRST_DOUBLE[type_name]))
+              for i, n in enumerate(names)}
+    if type_name == _IMU:  # an acceleration marked unknown is no value, as decode_imu_accel_z refuses it
+        unknown = _doubles(matrix, stamped_double_offset(first, _IMU_ACCEL_COVARIANCE)) == -1.0
+        fields["accel_z"] = np.where(unknown, np.nan, fields["accel_z"])
+    return _stamps(matrix), fields
 
 
 def _one_by_one(topic: str, type_name: str, datas: list[bytes], joint: str | None = None
@@ -145,6 +153,11 @@ def _one_by_one(topic: str, type_name: str, datas: list[bytes], joint: str | Non
                 fields["effort"][i] = effort[k] if k < len(effort) else np.nan
         elif type_name == _WRENCH:
             sec, nanosec, fields["force_z"][i] = decode_wrench_z(data)
+        elif type_name == _IMU:  # linear_acceleration.z, NaN where marked unknown (covariance[0] = -1)
+            (covariance,) = struct.unpack_from("<d", data, stamped_double_offset(data, _IMU_ACCEL_COVARIANCE))
+            (accel,) = struct.unpack_from("<d", data, stamped_double_offset(data, _FIRST_DOUBLE[_IMU]))
+            sec, nanosec = struct.unpack_from("<iI", data, 4)
+            fields["accel_z"][i] = np.nan if covariance == -1.0 else accel
         else:
             sec, nanosec, fields["x"][i], fields["y"][i], fields["z"][i] = decode_vector3_stamped(data)
         stamps[i] = sec * 1_000_000_000 + nanosec
@@ -261,7 +274,7 @@ def _fast_parts(contents: BagContents, wanted: frozenset[str], damaged: list[Dam
 
 def read_columns(contents: BagContents, topics: Iterable[str], *, joints: Mapping[str, str] | None = None,
                  damaged: list[DamagedChunk] | None = None) -> dict[str, Columns]:
-    """Read ``topics`` (JointState, WrenchStamped or Vector3Stamped) of a bag into columns.
+    """Read ``topics`` (JointState, WrenchStamped, Vector3Stamped or Imu) of a bag into columns.
 
     Args:
         contents: The opened bag.

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from rz_bag.columns import Columns, JointStates, Undecodable, read_drive, read_joint_states
+from rz_bag.columns import Columns, JointStates, Undecodable, read_columns, read_drive, read_joint_states
 from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents, DamagedChunk, open_bag
 from rz_bag.scenario import bag_scenario
@@ -35,6 +35,7 @@ from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_top
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.config import build_group, load_parameters, parse_parameters, scenario_from_parameters
 from rz_model.coupling import static_normal_reaction
+from rz_model.fusion import FusionParams
 from rz_model.input_guard import InputLimits
 from rz_model.metrics import detection_quality, excursions
 from rz_model.monitor_pipeline import MonitorPipeline
@@ -85,17 +86,31 @@ def analysis_values(contents: BagContents, params: Path | None, soil: str | None
     return values, source
 
 
+def _accel_at(imu: Columns, stamps_ns: np.ndarray) -> np.ndarray:
+    """The accelerometer's f_z at each travel stamp (the sample of the same stamp, as the live pairing takes it)."""
+    out = np.full(stamps_ns.size, np.nan)
+    if imu.count == 0:
+        return out
+    order = np.argsort(imu.stamps_ns, kind="stable")
+    at = imu.stamps_ns[order]
+    i = np.minimum(np.searchsorted(at, stamps_ns), at.size - 1)
+    found = at[i] == stamps_ns
+    out[found] = imu.fields["accel_z"][order][i[found]]
+    return out
+
+
 def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[str, Any], scenario: Scenario,
-             estimator: EstimatorParams) -> tuple[np.ndarray, Estimates, dict[str, int]]:
+             estimator: EstimatorParams, imu: Columns | None = None) -> tuple[np.ndarray, Estimates, dict[str, int]]:
     """Every message of a travel topic (:func:`~rz_bag.columns.read_joint_states`) through the observer's
-    pipeline, as the live node takes them.
+    pipeline, as the live node takes them; with ``fusion.enabled``, paired with the ``imu`` samples by stamp.
 
     Returns:
         (each message's stamp [ns], -1 for one that does not decode; what was published for
         each; the input's counts, as the node's status lists them).
     """
+    fusion = build_group(FusionParams, "fusion", values) if values.get("fusion.enabled") is True else None
     pipeline = ObserverPipeline(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz,
-                                build_group(InputLimits, "input", values), joint)
+                                build_group(InputLimits, "input", values), joint, fusion)
     stamps: list[np.ndarray] = []
     parts: list[Estimates] = []
     for block in blocks:
@@ -104,8 +119,10 @@ def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[s
             stamps.append(np.full(1, -1, dtype=np.int64))
             parts.append(Estimates(np.zeros(1, dtype=bool), np.full(1, np.nan)))
         else:
-            stamps.append(block.sec * 1_000_000_000 + block.nanosec)
-            parts.append(pipeline.run_block(*block))
+            at = block.sec * 1_000_000_000 + block.nanosec
+            stamps.append(at)
+            accel = _accel_at(imu, at) if fusion is not None and imu is not None else None
+            parts.append(pipeline.run_block(*block, accel=accel))
     counts = pipeline.status(0.0)[2]
     return (np.concatenate(stamps) if stamps else np.zeros(0, dtype=np.int64)), Estimates.concatenate(parts), counts
 
@@ -131,15 +148,19 @@ def _observed(bag: Path, corner: str, params: Path | None, soil: str | None, est
               assume_defaults: bool) -> tuple[np.ndarray, Estimates]:
     contents = open_bag(bag)
     values, _ = analysis_values(contents, params, soil, estimator, assume_defaults)
+    imu_topic = ROLES["imu"][0].replace(CORNER, corner)
+    imu = read_columns(contents, [imu_topic]).get(imu_topic) if values.get("fusion.enabled") is True else None
     stamps, estimates, _ = _observe(read_joint_states(contents, f"/{corner}/suspension/travel"),
                                     str(values.get("joint_name") or f"{corner}_suspension"), values,
-                                    scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values))
+                                    scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values),
+                                    imu)
     return stamps, estimates
 
 
 def _corner(corner: str, travel: list[JointStates | Undecodable], joint: str, cols: dict[str, Columns],
             values: dict[str, Any], scenario: Scenario, estimator: EstimatorParams) -> dict[str, Any]:
-    all_stamps, estimates, counts = _observe(travel, joint, values, scenario, estimator)
+    all_stamps, estimates, counts = _observe(travel, joint, values, scenario, estimator,
+                                             cols.get(ROLES["imu"][0].replace(CORNER, corner)))
     stamps, r_z = all_stamps[estimates.published], estimates.r_z[estimates.published]
     sigma = estimates.sigmas[estimates.published]  # what the live observer publishes beside each R_z
     out: dict[str, Any] = {"samples": int(all_stamps.size), "estimated": int(r_z.size), "input": counts}
