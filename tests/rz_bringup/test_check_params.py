@@ -122,6 +122,13 @@ def test_the_shipped_template_is_valid_for_every_corner() -> None:
     ("/**:\n  ros__parameters:\n    balance: {windw: 2.0}\n", "balance.windw must be a known parameter of balance: "),
     ("/**:\n  ros__parameters:\n    fusion: {enable: true}\n", "fusion.enable must be a known parameter of fusion: "),
     ("/**:\n  ros__parameters:\n    fusion: {enabled: true, hold: 5.0}\n", "fusion.hold must be in [0, 1], got 5.0"),
+    # Names no node declares (asked of the nodes): rcl would read them and every node ignore them.
+    ("/**:\n  ros__parameters:\n    travel_topc: /driver/fl\n",
+     "travel_topc must be a parameter of the observer, monitor or load balance (no node reads it)"),
+    ("/fl/**:\n  ros__parameters:\n    joint_nme: fl_shock\n",
+     "joint_nme must be a parameter of the observer, monitor or load balance (no node reads it)"),
+    ("/**:\n  ros__parameters:\n    sensor: {bias: 0.002}\n",  # a simulator's parameter: no vehicle node has it
+     "sensor.bias must be a parameter of the observer, monitor or load balance (no node reads it)"),
 ])
 def test_a_bad_file_is_refused_with_the_parameter_named(tmp_path: Path, body: str, message: str) -> None:
     path = tmp_path / "bad.yaml"

@@ -27,6 +27,7 @@ from typing import Any
 from rclpy.exceptions import InvalidTopicNameException
 from rclpy.validate_topic_name import validate_topic_name
 
+from rz_bringup.node_parameters import declared_parameters
 from rz_model.alarms import AlarmParams
 from rz_model.config import GROUPS, build_group, flatten, scenario_from_parameters, scenario_to_parameters
 from rz_model.dynamics import RATE_RANGE
@@ -102,15 +103,19 @@ def travel_topic(values: Mapping[str, Any], corner: str) -> str:
 
 
 def _check_names(values: Mapping[str, Any]) -> None:
-    """A name inside a node's parameter group must be one of its fields (a node would ignore a misspelt one)."""
+    """Every name must be one that a corner node declares: a node would silently ignore a misspelt one."""
+    declared = declared_parameters()
     for name, value in values.items():
         group, _, field = name.partition(".")
         cls = _NODE_GROUPS.get(group)
-        if cls is None or not field:
-            continue
-        known = sorted(f.name for f in dataclasses.fields(cls))
-        if field not in known:
-            raise ParameterError(name, value, f"a known parameter of {group}: {', '.join(known)}")
+        if cls is not None and field:
+            known = sorted(f.name for f in dataclasses.fields(cls))
+            if field not in known:
+                raise ParameterError(name, value, f"a known parameter of {group}: {', '.join(known)}")
+        if name not in declared:
+            top = sorted({n.partition(".")[0] for n in declared if n != "start_type_description_service"})
+            raise ParameterError(name, value, "a parameter of the observer, monitor or load balance (no node reads "
+                                 f"it); names and groups: {', '.join(top)}")
 
 
 def check_corner(values: Mapping[str, Any], corner: str) -> Scenario:
