@@ -19,9 +19,11 @@ run: $(STAMP)
 # ruff and strict mypy first (their settings are in pyproject.toml), then the whole test suite on
 # two pytest-xdist workers: each test file is a group that one worker runs whole (module fixtures
 # stay in one process), and the files that run whole graphs at 1 kHz share one group
-# (tests/conftest.py: HEAVY); each worker leases ROS domains of its own (tests/ros_domains.py).
+# (tests/conftest.py: HEAVY); each worker leases ROS domains of its own (tests/ros_domains.py). The
+# files marked solo (4-corner graphs, which need both cores) run afterwards, one at a time.
 test: lint test-deps
-	$(BIN)/python -m pytest -n 2 --dist loadgroup
+	$(BIN)/python -m pytest -n 2 --dist loadgroup -m "not solo"
+	$(BIN)/python -m pytest -m solo
 
 # What the tests need beyond Python: Foxglove's own protocol client and ROS 2 decoders from npm
 # (tests/js/package.json, pinned by its package-lock.json; needs node and npm), and a real browser

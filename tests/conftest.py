@@ -29,15 +29,21 @@ def _release_child_domains() -> Iterator[None]:
     graph_helpers.release_domains()
 
 
-# Files whose tests run whole graphs at 1 kHz (four corners, long drives, the soak): under
-# `pytest -n 2 --dist loadgroup` they share one worker, so two of them never compete for the two
-# cores; every other file is a group of its own (its module fixtures stay in one process).
-HEAVY = frozenset({"tests/bench/test_soak.py", "tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_graph.py",
-                   "tests/rz_bringup/test_graph_console.py", "tests/rz_bridge/test_bridge.py",
-                   "tests/rz_bag/test_recorder_faults.py", "tests/rz_bringup/test_load_balance_graph.py"})
+# Files whose tests run whole graphs at 1 kHz: under `pytest -n 2 --dist loadgroup` they share one
+# worker, so two of them never compete for the two cores; every other file is a group of its own
+# (its module fixtures stay in one process).
+HEAVY = frozenset({"tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_graph_console.py",
+                   "tests/rz_bag/test_recorder_faults.py"})
+# Files whose 4-corner (or vehicle) graphs need most of both cores: marked ``solo``, and `make test`
+# runs them after the rest, one at a time with nothing beside them (the 4-corner graph takes about
+# 160 % of a core since the adaptive estimator, README "Performance").
+SOLO = frozenset({"tests/bench/test_soak.py", "tests/rz_bringup/test_graph.py", "tests/rz_bridge/test_bridge.py",
+                  "tests/rz_bringup/test_load_balance_graph.py", "tests/rz_bringup/test_vehicle.py"})
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         path = item.nodeid.split("::", 1)[0]
-        item.add_marker(pytest.mark.xdist_group("heavy" if path in HEAVY else path))
+        if path in SOLO:
+            item.add_marker(pytest.mark.solo)
+        item.add_marker(pytest.mark.xdist_group("heavy" if path in HEAVY | SOLO else path))
