@@ -38,7 +38,9 @@ HEAVY = frozenset({"tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_gra
 # runs them after the rest, one at a time with nothing beside them (the 4-corner graph takes about
 # 160 % of a core since the adaptive estimator, README "Performance").
 SOLO = frozenset({"tests/bench/test_soak.py", "tests/rz_bringup/test_graph.py", "tests/rz_bridge/test_bridge.py",
-                  "tests/rz_bringup/test_load_balance_graph.py", "tests/rz_bringup/test_vehicle.py"})
+                  "tests/rz_bringup/test_load_balance_graph.py", "tests/rz_bringup/test_vehicle.py",
+                  # live replays into running nodes, compared stamp for stamp: they failed beside the other worker
+                  "tests/rz_bag/test_player.py"})
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
