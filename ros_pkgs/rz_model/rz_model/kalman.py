@@ -91,7 +91,7 @@ class SteadyStateKalman:
     def reset(self) -> None:
         """Forget the state; the next measurement re-initialises it."""
         self.state = None
-        self._last_input = 0.0
+        self.last_input = 0.0  # the input applied from the last sample on (it drives the next step)
         self.count = 0
 
     def update(self, z: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
@@ -108,11 +108,11 @@ class SteadyStateKalman:
             start = np.zeros(self.dim)
             start[0] = z[0]
             self.state = start
-            self._last_input = float(u[0])
+            self.last_input = float(u[0])
             previous = np.concatenate([[u[0]], u[:-1]])
             first = True
         else:
-            previous = np.concatenate([[self._last_input], u[:-1]])
+            previous = np.concatenate([[self.last_input], u[:-1]])
             first = False
         if z.size >= _VECTOR_THRESHOLD:
             forcing = previous[:, None] * self.input_gain + z[:, None] * self.gain
@@ -128,7 +128,7 @@ class SteadyStateKalman:
             self._state_list = self.state.tolist()
         else:
             out = self._scalar(z, previous, first)
-        self._last_input = float(u[-1])
+        self.last_input = float(u[-1])
         self.count += z.size
         return out
 
@@ -143,12 +143,12 @@ class SteadyStateKalman:
             start = np.zeros(self.dim)
             start[0] = z
             self.state = start
-            self._last_input = u
+            self.last_input = u
             self.count = 1
             self._state_list = self.state.tolist()
             return list(self._state_list)
         x = self._state_list
-        ui = self._last_input
+        ui = self.last_input
         if self.dim == 4:  # unrolled, in the order sum() adds: the same rounding as _scalar
             x0, x1, x2, x3 = x
             x = [a[0] * x0 + a[1] * x1 + a[2] * x2 + a[3] * x3 + g * ui + k * z for a, g, k in self._rows]
@@ -157,7 +157,7 @@ class SteadyStateKalman:
             x = [sum(a[c] * x[c] for c in rows) + g * ui + k * z for a, g, k in self._rows]
         self._state_list = x
         self._array = None
-        self._last_input = u
+        self.last_input = u
         self.count += 1
         return x
 
