@@ -94,7 +94,8 @@ def load_report_data(bag: Path, corner: str | None = None) -> ReportData:
     t0 = int(truth.stamps_ns[0])
 
     def seconds(s: Series) -> np.ndarray:
-        return (s.stamps_ns - t0) * 1e-9
+        t: np.ndarray = (s.stamps_ns - t0) * 1e-9
+        return t
 
     rate = scenario.rate_hz
     duration = truth.count / rate

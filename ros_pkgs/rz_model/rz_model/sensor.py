@@ -91,7 +91,7 @@ class TravelSensor:
         (:meth:`sample` picks them); the others are what the sensor would have read then.
         """
         true = np.asarray(travel, dtype=float)
-        reading = true + self.params.bias + self._rng.normal(0.0, self.params.noise_std, np.shape(true))
+        reading: np.ndarray = true + self.params.bias + self._rng.normal(0.0, self.params.noise_std, np.shape(true))
         if self.params.drift > 0.0 and true.size:
             steps = self._drift_rng.normal(0.0, self.params.drift / math.sqrt(self.plant_rate_hz), np.shape(true))
             walk = self._drift + np.cumsum(steps, axis=-1)

@@ -78,7 +78,9 @@ class TerrainParams(ValidatedParams):
 def iso8608_psd(spatial_frequency: np.ndarray | float, terrain_class: str, reference_frequency: float = 0.1,
                 waviness: float = 2.0) -> np.ndarray:
     """One-sided displacement PSD G_d(n) [m^3] of an ISO 8608 class: G_d(n0) (n / n0)^-w."""
-    return ISO_8608_CLASSES[terrain_class] * (np.asarray(spatial_frequency) / reference_frequency) ** (-waviness)
+    ratio = np.asarray(spatial_frequency, dtype=float) / reference_frequency
+    psd: np.ndarray = ISO_8608_CLASSES[terrain_class] * ratio ** (-waviness)
+    return psd
 
 
 @dataclass(frozen=True)
@@ -117,7 +119,8 @@ class TerrainProfile:
         frac = pos - base
         i = base.astype(np.int64) % values.size
         j = np.where(i + 1 == values.size, 0, i + 1)
-        return values[i] * (1.0 - frac) + values[j] * frac
+        height: np.ndarray = values[i] * (1.0 - frac) + values[j] * frac
+        return height
 
     def enveloped(self, length: float) -> TerrainProfile:
         """The profile as a tire with a flat contact of ``length`` metres feels it.
