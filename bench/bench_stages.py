@@ -24,7 +24,7 @@ from typing import Any
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
 from rz_cdr.codec import (
-    decode_joint_state,
+    JointStateDecoder,
     decode_wrench_z,
     encode_joint_state,
     encode_vector3_stamped,
@@ -77,10 +77,11 @@ def run(samples: int = 20000) -> dict[str, float]:
     result = {"sim_block_us": _per_call_us(time.process_time() - t0, n)}
 
     observer = ObserverPipeline.from_parameters(values, "fl_suspension")
+    decode = JointStateDecoder()
     estimates: list[bytes] = []
     t0 = time.process_time()
     for k, data in enumerate(travel):
-        sec, nanosec, names, position, _, effort = decode_joint_state(data)
+        sec, nanosec, names, position, _, effort = decode(data)
         r_z = observer.sample(sec, nanosec, names, position, effort, k * 1e-3)
         if r_z is not None:
             estimates.append(encode_wrench_stamped(sec, nanosec, b"fl_contact", r_z))

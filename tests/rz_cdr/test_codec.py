@@ -32,6 +32,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from rz_cdr.codec import (
     CdrError,
+    JointStateDecoder,
     decode_imu_accel_z,
     decode_joint_state,
     decode_vector3_stamped,
@@ -256,6 +257,34 @@ def test_joint_state_layout_points_at_rclpys_position_and_effort(frame_id: str, 
     assert struct.unpack_from("<d", data, layout.position) == (-0.03125,)
     if effort:
         assert struct.unpack_from("<d", data, layout.effort) == (7.5,)
+
+
+def test_a_stream_decoder_gives_what_decode_joint_state_gives_message_by_message() -> None:
+    """Same layouts repeated with new stamps and values, layout changes, truncations, a flipped header."""
+    stream: list[bytes] = []
+    for msg in JOINT_STATES:
+        data = serialize_message(msg)
+        stream += [data, data]
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 77, 88
+        msg.position = [v + 1.0 for v in msg.position]
+        msg.effort = [-v for v in msg.effort]
+        same_layout = serialize_message(msg)
+        stream += [same_layout, same_layout[:-9], b"\x00\x00" + same_layout[2:], same_layout]
+    stream += [encode_joint_state(k, 5, b"fl", b"fl_suspension", 1e-3 * k, None if k % 3 else 2.0 * k)
+               for k in range(40)]
+    decoder = JointStateDecoder()
+    for data in stream:
+        try:
+            expected: Any = decode_joint_state(data)
+        except CdrError as err:
+            expected = type(err)
+        try:
+            got: Any = decoder(data)
+        except CdrError as err:
+            got = type(err)
+        assert got == expected if isinstance(expected, type) else (
+            got[:3] == expected[:3] and [bits(v) for v in got[3:]] == [bits(v) for v in expected[3:]])
+    assert decoder.fast_reads > len(JOINT_STATES)  # the fixed-offset path did serve the repeated layouts
 
 
 @pytest.mark.parametrize("position", [[], [1.0, 2.0], [1.0, 2.0, -3.5]])

@@ -6,7 +6,8 @@ serialized bytes directly (little-endian plain CDR with its 4-byte
 encapsulation header, OMG DDS-XTypes XCDR1: each primitive is aligned to its
 size, counted from the first byte after the header), for:
 
-* ``sensor_msgs/msg/JointState`` (encoded with one joint, decoded with any number);
+* ``sensor_msgs/msg/JointState`` (encoded with one joint, decoded with any number; a
+  :class:`JointStateDecoder` reads a stream whose messages keep one layout at fixed offsets);
 * ``geometry_msgs/msg/WrenchStamped``;
 * ``geometry_msgs/msg/Vector3Stamped``;
 * ``sensor_msgs/msg/Imu`` with only ``linear_acceleration`` known (orientation and angular
@@ -22,6 +23,7 @@ from typing import NamedTuple
 
 __all__ = [
     "CdrError",
+    "JointStateDecoder",
     "JointStateLayout",
     "decode_imu_accel_z",
     "decode_joint_state",
@@ -225,6 +227,7 @@ class JointStateLayout(NamedTuple):
         count_offsets: Byte offsets of those three uint32 counts.
         position: Byte offset of position[0] (meaningful if ``counts[0]``).
         effort: Byte offset of effort[0] (meaningful if ``counts[2]``).
+        velocity: Byte offset of velocity[0] (meaningful if ``counts[1]``).
     """
 
     length: int
@@ -233,6 +236,7 @@ class JointStateLayout(NamedTuple):
     count_offsets: tuple[int, int, int]
     position: int
     effort: int
+    velocity: int
 
 
 def joint_state_layout(data: bytes) -> JointStateLayout:
@@ -262,7 +266,8 @@ def joint_state_layout(data: bytes) -> JointStateLayout:
         starts.append(4 + offset)
         offset += 8 * n
     return JointStateLayout(len(data), names, (counts[0], counts[1], counts[2]),
-                            (count_offsets[0], count_offsets[1], count_offsets[2]), starts[0], starts[2])
+                            (count_offsets[0], count_offsets[1], count_offsets[2]), starts[0], starts[2],
+                            starts[1])
 
 
 def stamped_double_offset(data: bytes, index: int) -> int:
@@ -277,3 +282,43 @@ def stamped_double_offset(data: bytes, index: int) -> int:
     if offset + 8 > len(data):
         raise CdrError(f"a message of {len(data)} bytes ends before float64 {index} after its header")
     return offset
+
+
+class JointStateDecoder:
+    """:func:`decode_joint_state` for a stream, reading a message of the last one's layout at fixed offsets.
+
+    A sensor driver's messages usually differ only in the stamp and the values.  A message of
+    the same length whose encapsulation header, bytes from the frame id to the position count, and
+    velocity and effort counts equal the last fully decoded one's is read with three precompiled unpacks;
+    any other is decoded in full (and its layout becomes the reference).  Same results as
+    :func:`decode_joint_state` for every input, valid or not.
+    """
+
+    def __init__(self) -> None:
+        self._length = -1
+        self._shape = self._head = b""
+        self._shape_end = 0
+        self._names: tuple[str, ...] = ()
+        self._counts: list[tuple[int, bytes]] = []
+        self._arrays: list[tuple[struct.Struct, int]] = []
+        self.fast_reads = 0  # messages read at the reference layout's offsets
+
+    def __call__(self, data: bytes) -> tuple[int, int, list[str], list[float], list[float], list[float]]:
+        if (len(data) == self._length and data[12:self._shape_end] == self._shape and data[:4] == self._head
+                and all(data[o:o + 4] == c for o, c in self._counts)):
+            sec, nanosec = _STAMP.unpack_from(data, 4)
+            self.fast_reads += 1
+            (pos, p_at), (vel, v_at), (eff, e_at) = self._arrays
+            return (sec, nanosec, list(self._names), list(pos.unpack_from(data, p_at)),
+                    list(vel.unpack_from(data, v_at)), list(eff.unpack_from(data, e_at)))
+        decoded = decode_joint_state(data)  # raises CdrError for anything that is not a JointState
+        layout = joint_state_layout(data)
+        self._length = layout.length
+        self._shape_end = layout.count_offsets[0] + 4
+        self._shape = bytes(data[12:self._shape_end])
+        self._head = bytes(data[:4])
+        self._names = layout.names
+        self._counts = [(o, bytes(data[o:o + 4])) for o in layout.count_offsets[1:]]
+        self._arrays = [(struct.Struct(f"<{n}d"), at)
+                        for n, at in zip(layout.counts, (layout.position, layout.velocity, layout.effort), strict=True)]
+        return decoded

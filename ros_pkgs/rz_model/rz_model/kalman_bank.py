@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from operator import mul
 from typing import NamedTuple
 
 import numpy as np
@@ -235,9 +236,10 @@ class KalmanBank:
         top = max(ll)
         w = [math.exp(a - top) for a in ll]
         total = sum(w)
-        mean = sum(a * c for a, c in zip(w, comps, strict=True)) / total
-        # d * d, not d ** 2: a float power raises OverflowError where a product gives inf (refused downstream)
-        variance = sum(a * (b + (c - mean) * (c - mean)) for a, b, c in zip(w, self._var, comps, strict=True)) / total
+        mean = sum(map(mul, w, comps)) / total
+        # sum w (P + x^2) / sum w - mean^2; products, not powers: a float power raises OverflowError where a
+        # product gives inf (refused downstream)
+        variance = (sum(map(mul, w, self._var)) + sum(map(mul, w, map(mul, comps, comps)))) / total - mean * mean
         fl = self.flight
         if fl is None:
             return mean, variance
@@ -249,7 +251,7 @@ class KalmanBank:
         norm = top + math.log(total)  # log w_i = ll_i - norm
         contact = [a + b for a, b in zip(short, ll, strict=True)]
         top = max(contact)
-        contact_ll = top + math.log(sum(math.exp(a - top) for a in contact)) - norm
+        contact_ll = top + math.log(sum(map(math.exp, [a - top for a in contact]))) - norm
         p = 0.5 * (1.0 + math.tanh(0.5 * max(-700.0, min(700.0, flight_ll - contact_ll))))
         out_mean = (1.0 - p) * mean + p * fl.value
         d_mean, d_value = mean - out_mean, fl.value - out_mean

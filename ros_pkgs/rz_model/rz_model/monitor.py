@@ -9,6 +9,8 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
+from operator import mul
+from typing import NamedTuple
 
 import numpy as np
 
@@ -19,9 +21,8 @@ from rz_model.boundaries import margins as margins_of
 __all__ = ["MarginMonitor", "MarginRate", "MonitorSample", "WorstCase"]
 
 
-@dataclass(frozen=True)
-class MonitorSample:
-    """The monitor's reading of one R_z sample [N]."""
+class MonitorSample(NamedTuple):
+    """The monitor's reading of one R_z sample [N] (a named tuple: built at every sample of the live path)."""
 
     normal_reaction: float
     bearing_capacity: float
@@ -50,13 +51,11 @@ class MarginRate:
 
     def step(self, margin: float) -> float:
         """Take one margin [N]; return the slope of the window that ends with it."""
-        self.history.append(margin)
-        if len(self.history) < self.n:
+        history = self.history
+        history.append(margin)
+        if len(history) < self.n:
             return 0.0
-        slope = 0.0
-        for w, x in zip(self._weights, self.history, strict=True):  # the order run() sums in
-            slope += w * x
-        return slope
+        return sum(map(mul, self._weights, history), 0.0)  # left to right from 0.0: the order run() sums in
 
     def run(self, margins: np.ndarray) -> np.ndarray:
         """The slope at each of a series of margins; the same as :meth:`step` on each."""
@@ -98,6 +97,7 @@ class MarginMonitor:
                        for b in BOUNDARIES}
         n = math.ceil(alarm.rate_window * rate_hz)
         self.rates = {b: MarginRate(n, rate_hz) for b in BOUNDARIES}
+        self._in_order = tuple((self.rates[b], self.alarms[b]) for b in BOUNDARIES)  # the live path's
 
     def restart(self) -> None:
         """After silence: the alarms restart (a latched ERROR stays) and the rates forget their history."""
@@ -118,12 +118,14 @@ class MarginMonitor:
         buried = self.table.buried_load
         if buried is not None and normal_reaction >= buried:  # eqs 6-9 put the wheel deeper than its radius
             bearing = min(bearing, buried - normal_reaction - 1.0)
-        margins = (bearing, normal_reaction - r_min, normal_reaction - steer)
-        rates = tuple(self.rates[b].step(m) for b, m in zip(BOUNDARIES, margins, strict=True))
+        traction, steering = normal_reaction - r_min, normal_reaction - steer
+        (rate_b, alarm_b), (rate_t, alarm_t), (rate_s, alarm_s) = self._in_order
+        v_b, v_t, v_s = rate_b.step(bearing), rate_t.step(traction), rate_s.step(steering)
         band = None if sigma is None else self.alarm_params.z * sigma
-        levels = tuple(self.alarms[b].update(m, v, band) for b, m, v in zip(BOUNDARIES, margins, rates, strict=True))
-        return MonitorSample(normal_reaction, w_s, r_min, steer, peak_friction, margins, levels,  # type: ignore[arg-type]
-                             rates)  # type: ignore[arg-type]
+        levels = (alarm_b.update(bearing, v_b, band), alarm_t.update(traction, v_t, band),
+                  alarm_s.update(steering, v_s, band))
+        return MonitorSample(normal_reaction, w_s, r_min, steer, peak_friction, (bearing, traction, steering), levels,
+                             (v_b, v_t, v_s))
 
     def run(self, normal_reaction: np.ndarray, peak_friction: np.ndarray,
             sigma: np.ndarray | None = None) -> dict[str, np.ndarray]:

@@ -26,7 +26,7 @@ from rclpy.exceptions import InvalidTopicNameException
 from rclpy.validate_topic_name import validate_topic_name
 from sensor_msgs.msg import Imu, JointState
 
-from rz_cdr.codec import CdrError, decode_imu_accel_z, decode_joint_state, encode_wrench_stamped
+from rz_cdr.codec import CdrError, JointStateDecoder, decode_imu_accel_z, encode_wrench_stamped
 from rz_model.alarms import Level
 from rz_model.errors import ParameterError
 from rz_model.fusion import FusionParams
@@ -57,6 +57,7 @@ class Observer(ManagedNode[ObserverPipeline]):
             ("frame_id", f"{self.corner}_contact", "frame of the published wrench (z up at the contact patch)", None),
         ), read_only=True)
         self._frame = str(self.get_parameter("frame_id").value).encode()
+        self._decode = JointStateDecoder()
         self._accel_level: Level | None = None
         self._travel_topic = str(self.get_parameter("travel_topic").value)
         try:
@@ -84,7 +85,7 @@ class Observer(ManagedNode[ObserverPipeline]):
         now = time.monotonic()
         pipeline = self.pipeline
         try:
-            sec, nanosec, names, position, _, effort = decode_joint_state(data)
+            sec, nanosec, names, position, _, effort = self._decode(data)
         except CdrError as err:
             pipeline.malformed(str(err), now)
         else:
