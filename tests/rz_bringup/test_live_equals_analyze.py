@@ -23,7 +23,9 @@ from faulty_drive import EXPECTED_FAULTS, TRAVEL, write_faulty_drive
 from geometry_msgs.msg import WrenchStamped
 from graph_helpers import ros_env
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental.events_executor import EventsExecutor
+from rclpy.serialization import deserialize_message
+from rclpy.task import Future
 
 from rz_bringup.analyze import analyze_bag, observer_output, observer_sigma_output
 from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
@@ -32,30 +34,43 @@ STATUS = "observer: travel input"
 
 
 class Listener:
-    """The observer's R_z and its input status, in a context of the test's own."""
+    """The observer's R_z and its input status, in a context of the test's own.
+
+    The 1 kHz topics are taken raw on the EventsExecutor and decoded by rclpy once the drive is
+    over: a listener that deserialized each message as it came fell more than the publisher's
+    1000-sample history behind on a busy machine, and lost estimates the observer did publish.
+    """
 
     def __init__(self, env: dict[str, str]) -> None:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
         self.node = rclpy.create_node("pipeline_listener", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
-        self.outputs: dict[int, float] = {}
-        self.sigmas: dict[int, float] = {}
-        self.duplicates = 0
+        self.raw_outputs: list[bytes] = []
+        self.raw_sigmas: list[bytes] = []
         self.counts: dict[str, str] = {}
-        self.reaction = self.node.create_subscription(WrenchStamped, "/fl/normal_reaction", self._on_output,
-                                                      SAMPLE_QOS)
-        self.node.create_subscription(WrenchStamped, "/fl/normal_reaction_sigma", self._on_sigma, SAMPLE_QOS)
+        self.reaction = self.node.create_subscription(WrenchStamped, "/fl/normal_reaction", self.raw_outputs.append,
+                                                      SAMPLE_QOS, raw=True)
+        self.node.create_subscription(WrenchStamped, "/fl/normal_reaction_sigma", self.raw_sigmas.append, SAMPLE_QOS,
+                                      raw=True)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_status, DIAGNOSTICS_QOS)
 
-    def _on_sigma(self, msg: WrenchStamped) -> None:
-        self.sigmas[msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec] = msg.wrench.force.z
+    @staticmethod
+    def _decoded(raw: list[bytes]) -> list[tuple[int, float]]:
+        out = []
+        for data in raw:
+            msg = deserialize_message(data, WrenchStamped)
+            out.append((msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.wrench.force.z))
+        return out
 
-    def _on_output(self, msg: WrenchStamped) -> None:
-        stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
-        self.duplicates += stamp in self.outputs
-        self.outputs[stamp] = msg.wrench.force.z
+    def outputs(self) -> list[tuple[int, float]]:
+        """(stamp [ns], R_z [N]) of every estimate received, in arrival order."""
+        return self._decoded(self.raw_outputs)
+
+    def sigmas(self) -> dict[int, float]:
+        """Each received sigma by stamp."""
+        return dict(self._decoded(self.raw_sigmas))
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         for s in msg.status:
@@ -64,8 +79,9 @@ class Listener:
 
     def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
         deadline = time.monotonic() + timeout
+        never = Future()
         while not done() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
+            self.executor.spin_until_future_complete(never, timeout_sec=0.05)
         return done()
 
     def close(self) -> None:
@@ -93,7 +109,7 @@ def test_the_live_observer_publishes_what_analyze_computes(tmp_path: Path) -> No
         expected = analyze_bag(bag)["corners"]["fl"]["input"]
         # Done when the observer's status shows every message judged and the listener has every estimate.
         listener.spin_until(lambda: listener.counts.get("published") == str(expected["published"])
-                            and len(listener.outputs) == expected["published"], 20.0)
+                            and len(listener.raw_outputs) == expected["published"], 20.0)
         assert observer.poll() is None, "the observer died"
     finally:
         if replay is not None and replay.poll() is None:
@@ -103,16 +119,19 @@ def test_the_live_observer_publishes_what_analyze_computes(tmp_path: Path) -> No
         listener.close()
 
     stamps, r_z = observer_output(bag)
-    assert listener.duplicates == 0
-    live = np.array(sorted(listener.outputs))
+    received = listener.outputs()
+    outputs = dict(received)
+    assert len(outputs) == len(received), "an estimate came twice"
+    live = np.array(sorted(outputs))
     missing = sorted(set(stamps.tolist()) - set(live.tolist()))
     extra = sorted(set(live.tolist()) - set(stamps.tolist()))
     assert not missing and not extra, f"{len(missing)} missing (first {missing[:3]}), {len(extra)} extra ({extra[:3]})"
-    assert np.allclose([listener.outputs[s] for s in stamps.tolist()], r_z, rtol=1e-9, atol=0)
+    assert np.allclose([outputs[s] for s in stamps.tolist()], r_z, rtol=1e-9, atol=0)
     assert listener.counts == {k: str(v) for k, v in expected.items()}  # the same judgement of every message
     # Each estimate's 1-sigma, with the same stamps and values as analyze's pipeline gives.
     sigma_stamps, sigma = observer_sigma_output(bag)
     assert np.array_equal(sigma_stamps, stamps)
-    assert sorted(listener.sigmas) == sorted(stamps.tolist())
-    assert np.allclose([listener.sigmas[s] for s in stamps.tolist()], sigma, rtol=1e-9, atol=0)
+    sigmas = listener.sigmas()
+    assert sorted(sigmas) == sorted(stamps.tolist())
+    assert np.allclose([sigmas[s] for s in stamps.tolist()], sigma, rtol=1e-9, atol=0)
     assert all(expected[k] >= n for k, n in EXPECTED_FAULTS.items()), expected
