@@ -10,17 +10,13 @@ import itertools
 import subprocess
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from graph_helpers import ros_env, rz
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from graph_helpers import Collector, ros_env, rz
 from rosgraph_msgs.msg import Clock
 from scipy.stats import theilslopes
 
@@ -50,35 +46,6 @@ def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
     done = rz("graph", "--duration", "4", "--mode", "active", "--bag", str(bag), "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     return bag
-
-
-class Collector:
-    """A node in its own context and domain that keeps (wall time, message) per topic."""
-
-    def __init__(self, env: dict[str, str], topics: dict[str, tuple[type, Any]]) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
-        self.node = rclpy.create_node("replay_collector", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self.received: dict[str, list[tuple[float, Any]]] = {t: [] for t in topics}
-        self.subscriptions = {t: self.node.create_subscription(cls, t, self._keeper(t), qos)
-                              for t, (cls, qos) in topics.items()}
-
-    def _keeper(self, topic: str) -> Callable[[Any], None]:
-        return lambda msg: self.received[topic].append((time.monotonic(), msg))
-
-    def spin_until(self, done: Callable[[], bool], timeout: float) -> None:
-        deadline = time.monotonic() + timeout
-        while not done() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.01)
-
-    def spin_for(self, seconds: float) -> None:
-        self.spin_until(lambda: False, seconds)
-
-    def close(self) -> None:
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
 
 
 def replay(collector: Collector, env: dict[str, str], *args: str, timeout: float = 60.0) -> float:
