@@ -33,14 +33,14 @@ def _release_child_domains() -> Iterator[None]:
 # worker, so two of them never compete for the two cores; every other file is a group of its own
 # (its module fixtures stay in one process).
 HEAVY = frozenset({"tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_graph_console.py",
-                   "tests/rz_bag/test_recorder_faults.py"})
+                   "tests/rz_bag/test_recorder_faults.py",
+                   # live replays into running nodes, compared stamp for stamp (collected raw: tests/graph_helpers.py)
+                   "tests/rz_bag/test_player.py"})
 # Files whose 4-corner (or vehicle) graphs need most of both cores: marked ``solo``, and `make test`
 # runs them after the rest, one at a time with nothing beside them (the 4-corner graph takes about
 # 160 % of a core since the adaptive estimator, README "Performance").
 SOLO = frozenset({"tests/bench/test_soak.py", "tests/rz_bringup/test_graph.py", "tests/rz_bridge/test_bridge.py",
-                  "tests/rz_bringup/test_load_balance_graph.py", "tests/rz_bringup/test_vehicle.py",
-                  # live replays into running nodes, compared stamp for stamp: they failed beside the other worker
-                  "tests/rz_bag/test_player.py"})
+                  "tests/rz_bringup/test_load_balance_graph.py", "tests/rz_bringup/test_vehicle.py"})
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
