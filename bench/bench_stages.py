@@ -3,8 +3,8 @@
 For one corner at 1 kHz (active, the default configuration), on this machine:
 
 * ``sim_block``: ``corner_sim`` simulating and serializing its next 250-sample block, per sample;
-* ``observer``: decode one travel message, ``ObserverPipeline.sample``, encode R_z (the node's
-  ``_on_travel`` less the publish call);
+* ``observer``: decode one travel message, ``ObserverPipeline.sample``, encode R_z and its sigma
+  (the node's ``_on_travel`` less the publish calls);
 * ``monitor``: decode one R_z message and ``MonitorPipeline.reaction``, encoding its 50 Hz windows;
 * ``recorder``: ``BagWriter.write`` of one message (zstd chunks), per message.
 
@@ -26,9 +26,9 @@ from rz_bag.writer import BagWriter
 from rz_cdr.codec import (
     JointStateDecoder,
     decode_wrench_z,
-    encode_joint_state,
     encode_vector3_stamped,
-    encode_wrench_stamped,
+    joint_state_encoder,
+    wrench_stamped_encoder,
 )
 from rz_model.config import load_parameters
 from rz_model.monitor_pipeline import MonitorPipeline
@@ -61,6 +61,7 @@ def run(samples: int = 20000) -> dict[str, float]:
     stream = CornerStream(scenario, terrain_for(scenario))
     sensor = TravelSensor(SensorParams())
     # The simulator's block: simulate, then serialize the two sample-rate messages per sample.
+    encode_travel, encode_truth = joint_state_encoder(b"", b"fl_suspension"), wrench_stamped_encoder(b"fl_contact")
     t0 = time.process_time()
     travel, truth = [], []
     for _ in range(samples // BLOCK):
@@ -71,20 +72,22 @@ def run(samples: int = 20000) -> dict[str, float]:
         for i in range(len(measured)):
             k = block.first_index + i
             sec, nanosec = divmod(k * 1_000_000, 1_000_000_000)
-            travel.append(encode_joint_state(sec, nanosec, b"", b"fl_suspension", measured[i], force[i]))
-            truth.append(encode_wrench_stamped(sec, nanosec, b"fl_contact", reaction[i]))
+            travel.append(encode_travel(sec, nanosec, measured[i], force[i]))
+            truth.append(encode_truth(sec, nanosec, reaction[i]))
     n = len(travel)
     result = {"sim_block_us": _per_call_us(time.process_time() - t0, n)}
 
     observer = ObserverPipeline.from_parameters(values, "fl_suspension")
-    decode = JointStateDecoder()
+    decode, encode_estimate = JointStateDecoder(), wrench_stamped_encoder(b"fl_contact")
     estimates: list[bytes] = []
     t0 = time.process_time()
     for k, data in enumerate(travel):
         sec, nanosec, names, position, _, effort = decode(data)
         r_z = observer.sample(sec, nanosec, names, position, effort, k * 1e-3)
         if r_z is not None:
-            estimates.append(encode_wrench_stamped(sec, nanosec, b"fl_contact", r_z))
+            if observer.last_sigma is not None:
+                encode_estimate(sec, nanosec, observer.last_sigma)
+            estimates.append(encode_estimate(sec, nanosec, r_z))
         observer.status_due(k * 1e-3)
     result["observer_us"] = _per_call_us(time.process_time() - t0, n)
 

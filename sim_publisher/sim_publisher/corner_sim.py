@@ -17,7 +17,7 @@ from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 
-from rz_cdr.codec import encode_imu_accel_z, encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+from rz_cdr.codec import encode_imu_accel_z, encode_vector3_stamped, joint_state_encoder, wrench_stamped_encoder
 from rz_model.accelerometer import Accelerometer, AccelerometerParams
 from rz_model.config import scenario_from_parameters
 from rz_model.conventions import height_from_paper
@@ -129,6 +129,8 @@ class CornerSim(Node):
         self._init_accelerometer()
         self._joint = f"{self.corner}_suspension".encode()
         self._frame = f"{self.corner}_contact".encode()
+        self._encode_travel = joint_state_encoder(b"", self._joint)
+        self._encode_truth = wrench_stamped_encoder(self._frame)
         self._state_names = [f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"]
         self._friction_window: list[float] = []
         self._queue: _Block | None = None
@@ -245,10 +247,10 @@ class CornerSim(Node):
         sec, nanosec = divmod(stamp_ns, 1_000_000_000)
         # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
         out: list[tuple[Publisher, object]] = [
-            (self._truth_pub, encode_wrench_stamped(sec, nanosec, self._frame, b.truth[i]))]
+            (self._truth_pub, self._encode_truth(sec, nanosec, b.truth[i]))]
         reading = b.measured[i]
         if reading is not None:
-            out.insert(0, (self._travel_pub, encode_joint_state(sec, nanosec, b"", self._joint, reading, b.effort[i])))
+            out.insert(0, (self._travel_pub, self._encode_travel(sec, nanosec, reading, b.effort[i])))
         if b.accel is not None and self._imu_pub is not None and self._accelerometer is not None:
             # Before the travel sample, so an observer that fuses both has the pair when the travel arrives.
             out.insert(0, (self._imu_pub, encode_imu_accel_z(

@@ -41,8 +41,10 @@ from rz_cdr.codec import (
     encode_joint_state,
     encode_vector3_stamped,
     encode_wrench_stamped,
+    joint_state_encoder,
     joint_state_layout,
     stamped_double_offset,
+    wrench_stamped_encoder,
 )
 
 STORE = get_typestore(Stores.ROS2_JAZZY)
@@ -242,6 +244,25 @@ def test_encode_joint_state_property(stamp: tuple[int, int], frame_id: str, name
     ours = encode_joint_state(*stamp, frame_id.encode(), name.encode(), position, effort)
     msg = joint_state(*stamp, frame_id, [name], [position], [], [] if effort is None else [effort])
     assert_same_bytes(ours, msg, "sensor_msgs/msg/JointState")
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    stamp=st.tuples(st.integers(INT32_MIN, INT32_MAX), st.integers(0, UINT32_MAX)),
+    frame_id=st.text(st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=30),
+    name=st.text(st.characters(blacklist_categories=("Cs",), blacklist_characters="\x00"), max_size=30),
+    values=st.lists(st.tuples(st.floats(allow_nan=True, allow_infinity=True),
+                              st.none() | st.floats(allow_nan=True, allow_infinity=True)), min_size=1, max_size=4),
+)
+def test_the_precompiled_encoders_write_the_same_bytes(stamp: tuple[int, int], frame_id: str, name: str,
+                                                       values: list[tuple[float, float | None]]) -> None:
+    """A stream's encoders (the simulator's and the observer's hot path) against the checked encoders above."""
+    travel = joint_state_encoder(frame_id.encode(), name.encode())
+    wrench = wrench_stamped_encoder(frame_id.encode())
+    for position, effort in values:
+        assert travel(*stamp, position, effort) == encode_joint_state(*stamp, frame_id.encode(), name.encode(),
+                                                                      position, effort)
+        assert wrench(*stamp, position) == encode_wrench_stamped(*stamp, frame_id.encode(), position)
 
 
 @pytest.mark.parametrize("frame_id", ["", "fl", "räder/vorn-links", "n" * 10_000])

@@ -19,6 +19,7 @@ size, counted from the first byte after the header), for:
 from __future__ import annotations
 
 import struct
+from collections.abc import Callable
 from typing import NamedTuple
 
 __all__ = [
@@ -33,8 +34,10 @@ __all__ = [
     "encode_joint_state",
     "encode_vector3_stamped",
     "encode_wrench_stamped",
+    "joint_state_encoder",
     "joint_state_layout",
     "stamped_double_offset",
+    "wrench_stamped_encoder",
 ]
 
 _HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
@@ -87,6 +90,53 @@ def encode_wrench_stamped(sec: int, nanosec: int, frame_id: bytes, force_z: floa
     out += b"\x00" * _pad(len(out), 8)
     out += struct.pack("<6d", 0.0, 0.0, force_z, 0.0, 0.0, 0.0)
     return _HEADER + bytes(out)
+
+
+def _fixed_layout(template: bytes, doubles: list[int]) -> struct.Struct:
+    """A Struct that writes ``template`` with the stamp (payload offset 0) and the float64s at ``doubles`` replaced.
+
+    Every other byte (header, frame id, names, counts, padding) is a byte-string field before, between
+    and after them (possibly empty), packed from the template's own bytes.
+    """
+    fields, at = ["<"], 0
+    for offset, code in [(4, "iI"), *((o, "d") for o in doubles)]:
+        fields += [f"{offset - at}s", code]
+        at = offset + 8
+    fields.append(f"{len(template) - at}s")
+    return struct.Struct("".join(fields))
+
+
+def wrench_stamped_encoder(frame_id: bytes) -> Callable[[int, int, float], bytes]:
+    """:func:`encode_wrench_stamped` for one frame id: one precompiled pack per message, the same bytes."""
+    template = encode_wrench_stamped(0, 0, frame_id, 0.0)
+    force_z = stamped_double_offset(template, 2)
+    layout = _fixed_layout(template, [force_z])
+    head, tail = template[:4], template[force_z + 8:]
+    middle = template[12:force_z]
+    pack = layout.pack
+    return lambda sec, nanosec, value: pack(head, sec, nanosec, middle, value, tail)
+
+
+def joint_state_encoder(frame_id: bytes, name: bytes) -> Callable[[int, int, float, float | None], bytes]:
+    """:func:`encode_joint_state` for one frame id and joint name: a precompiled pack per message, the same bytes."""
+    packs = {}
+    for with_effort in (False, True):
+        template = encode_joint_state(0, 0, frame_id, name, 0.0, 0.0 if with_effort else None)
+        layout = joint_state_layout(template)
+        offsets = [layout.position, *([layout.effort] if with_effort else [])]
+        pieces = [template[:4], template[12:offsets[0]]]
+        if with_effort:
+            pieces.append(template[offsets[0] + 8:offsets[1]])
+        pieces.append(template[offsets[-1] + 8:])
+        packs[with_effort] = (_fixed_layout(template, offsets).pack, pieces)
+    (plain, (h0, m0, t0)), (forced, (h1, m1, g1, t1)) = packs[False], packs[True]
+
+    def encode(sec: int, nanosec: int, position: float, effort: float | None = None) -> bytes:
+        if effort is None:
+            return plain(h0, sec, nanosec, m0, position, t0)
+        return forced(h1, sec, nanosec, m1, position, g1, effort, t1)
+
+    return encode
 
 
 def encode_vector3_stamped(sec: int, nanosec: int, frame_id: bytes, x: float, y: float, z: float) -> bytes:

@@ -26,7 +26,7 @@ from rclpy.exceptions import InvalidTopicNameException
 from rclpy.validate_topic_name import validate_topic_name
 from sensor_msgs.msg import Imu, JointState
 
-from rz_cdr.codec import CdrError, JointStateDecoder, decode_imu_accel_z, encode_wrench_stamped
+from rz_cdr.codec import CdrError, JointStateDecoder, decode_imu_accel_z, wrench_stamped_encoder
 from rz_model.alarms import Level
 from rz_model.errors import ParameterError
 from rz_model.fusion import FusionParams
@@ -56,7 +56,7 @@ class Observer(ManagedNode[ObserverPipeline]):
              "corner's namespace (a vehicle's own driver: its topic)", None),
             ("frame_id", f"{self.corner}_contact", "frame of the published wrench (z up at the contact patch)", None),
         ), read_only=True)
-        self._frame = str(self.get_parameter("frame_id").value).encode()
+        self._encode = wrench_stamped_encoder(str(self.get_parameter("frame_id").value).encode())
         self._decode = JointStateDecoder()
         self._accel_level: Level | None = None
         self._travel_topic = str(self.get_parameter("travel_topic").value)
@@ -112,8 +112,8 @@ class Observer(ManagedNode[ObserverPipeline]):
 
     def _publish(self, sec: int, nanosec: int, r_z: float, sigma: float | None) -> None:
         if sigma is not None:  # first, so a monitor joining by stamp usually holds it when R_z arrives
-            self._sigma_publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, sigma))
-        self._publisher.publish(encode_wrench_stamped(sec, nanosec, self._frame, r_z))
+            self._sigma_publisher.publish(self._encode(sec, nanosec, sigma))
+        self._publisher.publish(self._encode(sec, nanosec, r_z))
 
     def _poll(self) -> None:
         now = time.monotonic()
