@@ -29,23 +29,24 @@ def _release_child_domains() -> Iterator[None]:
     graph_helpers.release_domains()
 
 
-# Files whose tests run whole graphs at 1 kHz: under `pytest -n 2 --dist loadgroup` they share one
-# worker, so two of them never compete for the two cores; every other file is a group of its own
-# (its module fixtures stay in one process).
+# Files whose tests run whole graphs at 1 kHz (one corner, or two at a slower rate): under
+# `pytest -n 2 --dist loadgroup` they share one worker, so two of them never compete for the two
+# cores; every other file is a group of its own (its module fixtures stay in one process).
 HEAVY = frozenset({"tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_graph_console.py",
-                   "tests/rz_bag/test_recorder_faults.py",
+                   "tests/rz_bag/test_recorder_faults.py", "tests/rz_bridge/test_bridge.py",
+                   "tests/rz_bringup/test_graph.py", "tests/rz_bringup/test_vehicle.py",
                    # live replays into running nodes, compared stamp for stamp (collected raw: tests/graph_helpers.py)
                    "tests/rz_bag/test_player.py"})
-# Files whose 4-corner (or vehicle) graphs need most of both cores: marked ``solo``, and `make test`
-# runs them after the rest, one at a time with nothing beside them (the 4-corner graph takes about
-# 160 % of a core since the adaptive estimator, README "Performance").
-SOLO = frozenset({"tests/bench/test_soak.py", "tests/rz_bringup/test_graph.py", "tests/rz_bridge/test_bridge.py",
-                  "tests/rz_bringup/test_load_balance_graph.py", "tests/rz_bringup/test_vehicle.py"})
+# Tests whose 4-corner graphs need most of both cores (a file, or one test of a file): marked ``solo``,
+# and `make test` runs them after the rest, one at a time with nothing beside them.
+SOLO = frozenset({"tests/bench/test_soak.py", "tests/rz_bringup/test_load_balance_graph.py",
+                  "tests/rz_bringup/test_graph.py::test_four_corners",
+                  "tests/rz_bringup/test_graph.py::test_four_corners_in_one_process"})
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         path = item.nodeid.split("::", 1)[0]
-        if path in SOLO:
+        if path in SOLO or item.nodeid.split("[", 1)[0] in SOLO:
             item.add_marker(pytest.mark.solo)
         item.add_marker(pytest.mark.xdist_group("heavy" if path in HEAVY | SOLO else path))
