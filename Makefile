@@ -20,7 +20,7 @@ run: $(STAMP)
 # two pytest-xdist workers: each test file is a group that one worker runs whole (module fixtures
 # stay in one process), and the files that run whole graphs at 1 kHz share one group
 # (tests/conftest.py: HEAVY); each worker leases ROS domains of its own (tests/ros_domains.py). The
-# files marked solo (4-corner graphs, which need both cores) run afterwards, one at a time.
+# tests marked solo (4-corner graphs, which need both cores) run afterwards, one at a time.
 test: lint test-deps
 	$(BIN)/python -m pytest -n 2 --dist loadgroup -m "not solo"
 	$(BIN)/python -m pytest -m solo

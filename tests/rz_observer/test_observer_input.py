@@ -306,6 +306,11 @@ def _stamped(stamp_ns: int, travel: float, force: float) -> bytes:
 
 
 def test_after_the_fuzzing_good_input_is_estimated_again(shared_link: ObserverLink) -> None:
+    # The fuzzing's last estimates first: on a busy machine the observer may still be working through it.
+    drained = -1
+    while drained != len(shared_link.outputs):
+        drained = len(shared_link.outputs)
+        shared_link.spin_until(lambda seen=drained: len(shared_link.outputs) > seen, 1.0)
     before = len(shared_link.outputs)
     # Stamps from 1000 s on: behind whatever the fuzzer left as the last stamp (up to 2^31 s),
     # so the observer has to take them up as a new timeline (10 samples), then settle.
