@@ -1,4 +1,5 @@
-"""The observer's input rules: each bad sample is named, dropouts restart, and output stays believable.
+"""The observer's input rules: each bad sample is named, dropouts restart (short ones are bridged), and output
+stays believable.
 
 The rules are :mod:`rz_model.input_guard`'s; the property tests drive them through
 :class:`~rz_model.observer_pipeline.ObserverPipeline`, the object the node runs.
@@ -10,12 +11,14 @@ import dataclasses
 import itertools
 import math
 
+import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rz_model.alarms import Level
 from rz_model.drive import drive
+from rz_model.errors import ParameterError
 from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.observer_pipeline import ObserverPipeline
@@ -255,3 +258,74 @@ def test_the_estimate_after_a_dropout_restarts_clean() -> None:
     expected = [fresh.step(float(travel[k]), float(force[k])) for k in range(1300, travel.size)]
     assert after_gap == [r if trusted else None for r, trusted in expected]  # nothing of before the gap survives
     assert after_gap.count(None) == fresh.settle_samples  # it settles again before it is published
+
+
+def _drive_with_gaps(gaps: dict[int, int], limits: InputLimits, estimator: EstimatorParams | None = None,
+                     per_sample: bool = True) -> tuple[ObserverPipeline, dict[int, float], dict[int, float]]:
+    """Class E active drive of 3 s with ``gaps`` (first missing sample -> how many) left out.
+
+    Returns the pipeline and its published R_z and sigma by sample index (one sample at a time, or one block).
+    """
+    scenario = Scenario(suspension=dataclasses.replace(Scenario().suspension, mode=SuspensionMode.ACTIVE))
+    run = drive(scenario, 3.0).trajectory
+    missing = {k for first, n in gaps.items() for k in range(first, first + n)}
+    kept = [k for k in range(run.travel.size) if k not in missing]
+    pipeline = ObserverPipeline(CornerParams(), SuspensionMode.ACTIVE, estimator or EstimatorParams(), 1000.0,
+                                limits, JOINT)
+    r_z: dict[int, float] = {}
+    sigma: dict[int, float] = {}
+    if per_sample:
+        for k in kept:
+            stamp = (1000 + k) * MS
+            out = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(run.travel[k])],
+                                  [float(run.damper_force[k])], 0.0)
+            if out is not None:
+                r_z[k] = out
+                if pipeline.last_sigma is not None:  # the differentiators have none
+                    sigma[k] = pipeline.last_sigma
+    else:
+        index = np.array(kept)
+        block = pipeline.run((1000 + index) * MS, run.travel[index], run.damper_force[index])
+        r_z = {int(k): float(v) for k, v, p in zip(index, block.r_z, block.published, strict=True) if p}
+        sigma = {int(k): float(v) for k, v, p in zip(index, block.sigmas, block.published, strict=True) if p}
+    return pipeline, r_z, sigma
+
+
+def test_a_short_dropout_is_bridged_by_prediction_without_a_restart() -> None:
+    gaps = {1000: 1, 1500: 3, 2000: 5}
+    pipeline, r_z, sigma = _drive_with_gaps(gaps, InputLimits())
+    _, undisturbed, _ = _drive_with_gaps({}, InputLimits())
+    assert pipeline.health.counts == {Fault.GAP: 3} and pipeline.health.restarts == 0
+    assert pipeline.guard.missing == 9
+    assert "bridged by prediction" in pipeline.health.last_fault[1]  # type: ignore[index]
+    for first, n in gaps.items():  # the sample after each gap is published, close to the undisturbed estimate
+        after = first + n
+        assert after in r_z and abs(r_z[after] - undisturbed[after]) < 2.0 * sigma[after]
+    assert set(r_z) == set(undisturbed) - {k for first, n in gaps.items() for k in range(first, first + n)}
+
+
+def test_bridging_is_the_same_one_sample_at_a_time_and_in_a_block() -> None:
+    gaps = {1000: 1, 1500: 3, 2000: 5, 2500: 40}
+    live, r_live, s_live = _drive_with_gaps(gaps, InputLimits())
+    bulk, r_bulk, s_bulk = _drive_with_gaps(gaps, InputLimits(), per_sample=False)
+    assert set(r_live) == set(r_bulk) and live.health.values() == bulk.health.values()
+    assert max(abs(r_live[k] - r_bulk[k]) for k in r_live) < 1e-6
+    assert max(abs(s_live[k] - s_bulk[k]) for k in s_live) < 1e-6
+
+
+@pytest.mark.parametrize(("gap", "limits", "estimator"), [
+    (6, InputLimits(), EstimatorParams()),  # longer than bridge_time (5 ms)
+    (1, InputLimits(bridge_time=0.0), EstimatorParams()),  # bridging off
+    (2, InputLimits(), EstimatorParams(name="finite_difference")),  # a differentiator cannot predict
+])
+def test_a_dropout_restarts_when_it_cannot_be_bridged(gap: int, limits: InputLimits,
+                                                      estimator: EstimatorParams) -> None:
+    pipeline, r_z, _ = _drive_with_gaps({1500: gap}, limits, estimator)
+    assert pipeline.health.counts == {Fault.GAP: 1} and pipeline.health.restarts == 1
+    assert "bridged" not in pipeline.health.last_fault[1]  # type: ignore[index]
+    assert 1500 + gap not in r_z  # withheld while the estimate settles again
+
+
+def test_bridge_time_is_validated_by_name() -> None:
+    with pytest.raises(ParameterError, match=r"input.bridge_time .*\[0, 1\]"):
+        InputLimits(bridge_time=-0.001)

@@ -15,7 +15,10 @@ Rules (the stamp step ``s`` is measured from the last accepted sample, ``dt`` = 
   force where the mode needs it, a non-finite travel
   or damper force, ``|L| > travel_limit``, a zero or negative stamp, and a
   stamp equal to or before the last accepted one are refused;
-* ``s > max_gap * dt`` is a dropout: the sample is used, after a restart;
+* ``s > max_gap * dt`` is a dropout: the sample is used, after a restart; a dropout of at most
+  ``bridge_time`` whose step stays on the grid (a whole number of samples missing) is bridged
+  instead: the estimator predicts through the missing samples and goes on (a Kalman filter
+  needs no restart for a few lost messages; a restart withholds the estimate while it settles);
 * one step more than ``rate_tolerance * dt`` off ``dt`` is used as is, and an
   off-grid step followed by one that makes up for it is jitter; the same
   off-grid step twice in a row means the sender's rate is not ``rate_hz``: a
@@ -80,6 +83,9 @@ class InputLimits(ValidatedParams):
 
     max_gap: float = ranged(1.5, 1.0, 1e6, low_open=True, unit="samples",
                             doc="a stamp step above this many sample intervals is a dropout: restart")
+    bridge_time: float = ranged(0.005, 0.0, 1.0, unit="s",
+                                doc="a dropout of at most this long (whole samples missing) is bridged by "
+                                    "prediction instead of a restart; 0: every dropout restarts")
     rate_tolerance: float = ranged(0.1, 0.0, 0.5, low_open=True, unit="1",
                                    doc="a stamp step off 1/rate_hz by more than this fraction is off-grid")
     travel_limit: float = ranged(0.5, 0.0, 10.0, low_open=True, unit="m",
@@ -97,6 +103,7 @@ class Verdict(NamedTuple):
     restart: bool
     fault: Fault | None
     detail: str
+    bridge: int = 0  # missing samples to predict through before this one (a bridged dropout)
 
 
 _OK = Verdict(True, False, None, "")
@@ -152,6 +159,7 @@ class TravelInputGuard:
         self.rate_hz = float(rate_hz)
         self._dt_ns = 1e9 / self.rate_hz
         self._gap_ns = limits.max_gap * self._dt_ns
+        self._bridge_ns = limits.bridge_time * 1e9 + 1.0  # a nanosecond of slack for the float
         self._tolerance_ns = limits.rate_tolerance * self._dt_ns
         self.last_ns: int | None = None
         self.jitter = 0  # off-grid stamps taken as jitter (the next step made up for them)
@@ -200,7 +208,11 @@ class TravelInputGuard:
         if step > self._gap_ns:
             missing = max(round(step / self._dt_ns) - 1, 0)
             self.missing += missing
-            return Verdict(True, True, Fault.GAP, f"{missing} samples missing before {stamp_ns / 1e9:.6f} s")
+            where = f"{missing} samples missing before {stamp_ns / 1e9:.6f} s"
+            if (missing * self._dt_ns <= self._bridge_ns
+                    and abs(step - (missing + 1) * self._dt_ns) <= self._tolerance_ns):
+                return Verdict(True, False, Fault.GAP, f"{where}, bridged by prediction", missing)
+            return Verdict(True, True, Fault.GAP, where)
         self.jitter += 1  # one off-grid step: used as is; a second alike is a rate mismatch
         return _OK
 

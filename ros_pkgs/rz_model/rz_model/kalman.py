@@ -60,6 +60,7 @@ class SteadyStateKalman:
         p_pred = solve_discrete_are(phi.T, h.T, qd, np.array([[r]]))
         self.gain = (p_pred @ h.T / (h @ p_pred @ h.T + r))[:, 0]
         correct = np.eye(n) - np.outer(self.gain, h[0])
+        self.phi, self.gamma = phi, gamma  # the model, for predicting through missing samples
         self.covariance = correct @ p_pred  # steady-state posterior covariance of the state error
         self.transition = correct @ phi
         self.input_gain = correct @ gamma
@@ -160,6 +161,18 @@ class SteadyStateKalman:
         self.last_input = u
         self.count += 1
         return x
+
+    def predict(self, steps: int) -> None:
+        """Carry the state over ``steps`` samples that never came: the model alone, the last input held.
+
+        The next measurement then corrects the prediction as usual.  Nothing to do before the first.
+        """
+        if not self._state_list or steps <= 0:
+            return
+        x = np.array(self._state_list)
+        for _ in range(steps):
+            x = self.phi @ x + self.gamma * self.last_input
+        self.state = x
 
     def _scalar(self, z: np.ndarray, previous: np.ndarray, first: bool) -> np.ndarray:
         a = self.transition.tolist()

@@ -147,6 +147,15 @@ class KalmanBank:
             self.flight.filter.last_input = u + self.flight.input_offset
         self._stacked = False
 
+    def predict(self, steps: int) -> None:
+        """Carry every filter over ``steps`` missing samples (:meth:`SteadyStateKalman.predict`).
+
+        The likelihoods see no innovation there, so they stay as they were.
+        """
+        self._unstack()
+        for f in self._filters:
+            f.predict(steps)
+
     def update(self, z: np.ndarray, u: np.ndarray | None = None) -> BankOutput:
         """Filter a block; same numbers as :meth:`step` on each sample."""
         z = np.asarray(z, dtype=float)

@@ -225,6 +225,21 @@ class NormalReactionObserver:
         """Samples taken since the last reset."""
         return self._count
 
+    def bridge(self, steps: int) -> bool:
+        """Predict through ``steps`` samples that never came (a short dropout), instead of restarting.
+
+        Returns:
+            Whether the estimator can: the Kalman estimators can; the differentiators and the fused
+            filter cannot, and the caller restarts instead.
+        """
+        if self._fused is not None or (self._bank is None and self._kalman is None):
+            return False
+        if self._bank is not None:
+            self._bank.predict(steps)
+        if self._kalman is not None:
+            self._kalman.predict(steps)
+        return True
+
     def reset(self) -> None:
         """Restart the estimate (after a gap or a rate change)."""
         if self._kalman is not None:

@@ -226,9 +226,14 @@ class ObserverPipeline:
         if not verdict.use:
             return self._refuse(verdict, now)
         self.health.accept(now)
+        if verdict.bridge and not self.observer.bridge(verdict.bridge):  # this estimator cannot: restart
+            verdict = verdict._replace(restart=True, bridge=0, detail=verdict.detail.split(", bridged")[0])
         if verdict.restart:
             self.observer.reset()
             self._refuse(verdict, now)
+        elif verdict.fault is not None:  # bridged: counted and shown, and the estimate goes on
+            self.health.fault(verdict, now)
+            self._attention = True
         r_z, sigma, trusted = self.observer.step_sigma(travel, force, accel)
         if not trusted:
             return None
