@@ -93,7 +93,7 @@ def test_a_slower_sender_is_a_rate_mismatch_not_a_string_of_gaps() -> None:
 
 def test_a_faster_sender_is_a_rate_mismatch_from_its_second_step() -> None:
     guard = _guard()
-    assert guard.check(1000 * MS + 500_000, 0.0, 0.0) == (True, False, None, "")  # one off-grid step: jitter
+    assert guard.check(1000 * MS + 500_000, 0.0, 0.0) == Verdict(True, False, None, "")  # one off-grid step: jitter
     verdict = guard.check(1001 * MS, 0.0, 0.0)
     assert verdict.fault is Fault.RATE_MISMATCH and verdict.use and verdict.restart
 
@@ -182,7 +182,7 @@ def _sound(k: int) -> tuple[float, float]:
 
 def test_whatever_arrives_only_sound_samples_reach_the_output() -> None:
     """What the pipeline publishes is finite, bounded, and exactly a fresh estimate over sound samples since
-    its restart."""
+    its restart (predicted through the short dropouts it bridged)."""
     reached: list[bool] = []  # per example: whether an estimate that had taken random samples was published
     shadow = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
 
@@ -198,12 +198,14 @@ def test_whatever_arrives_only_sound_samples_reach_the_output() -> None:
         published: list[int] = []
         reached.append(False)
         for stamp, travel, force, is_random in _stream(samples):
-            before = (pipeline.health.accepted, pipeline.health.counts[Fault.TIMELINE_RESET])
+            before = (pipeline.health.accepted, pipeline.health.counts[Fault.TIMELINE_RESET], pipeline.guard.missing)
             r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
             if pipeline.health.accepted > before[0]:  # the sample was used
                 if pipeline.observer.samples_since_reset == 1:  # ... right after a restart
                     shadow.reset()
                     since, sound, random = 0, True, False
+                elif pipeline.guard.missing > before[2]:  # ... after a dropout it bridged
+                    assert shadow.bridge(pipeline.guard.missing - before[2])
                 since += 1
                 sound = sound and math.isfinite(travel) and math.isfinite(force) and abs(travel) <= 0.5
                 random = random or is_random

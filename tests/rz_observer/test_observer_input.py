@@ -208,7 +208,9 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     # Output resumes after the one-off faults, after the dropout, and once the rate is right again.
     rate_from = T0_NS + (1000 + 10 * (SPACING + 1) + 300 + 800) * MS
     rate_to = rate_from + 500 * MS
-    assert not ((stamps >= rate_from + 2 * MS) & (stamps < rate_to)).any()  # no estimate at a foreign rate
+    # No estimate at a foreign rate: the first 2 ms step cannot be told from a one-sample dropout and is
+    # bridged (its estimate is the model's over the real 2 ms); the second reveals the rate.
+    assert not ((stamps >= rate_from + 3 * MS) & (stamps < rate_to)).any()
     assert ((stamps > rate_to) & (stamps < rate_to + 1000 * MS)).sum() >= 1000 - SETTLE - 4
     assert ((stamps > rate_from - 800 * MS) & (stamps < rate_from)).sum() >= 800 - SETTLE
 
@@ -317,4 +319,11 @@ def test_after_the_fuzzing_good_input_is_estimated_again(shared_link: ObserverLi
     shared_link.send([_sample(k, 0.0, 0.0) for k in range(400)])
     shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - 10 - SETTLE, 3.0)
     assert len(shared_link.outputs) - before >= 400 - 10 - SETTLE
-    assert all(abs(v - 13750.677) < 50.0 for _, v in shared_link.outputs[before:])
+    # Those may continue a timeline a fuzzed example left a few ms before 1000 s, bridged across the
+    # gap from what that example fed in; after 10 s of silence (a restart) the estimate is the static load.
+    before = len(shared_link.outputs)
+    shared_link.send([_sample(k, 0.0, 0.0) for k in range(10_400, 10_800)])
+    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - SETTLE, 3.0)
+    assert len(shared_link.outputs) - before >= 400 - SETTLE
+    bad = [(s, v) for s, v in shared_link.outputs[before:] if not abs(v - 13750.677) < 50.0]
+    assert not bad, (len(bad), bad[:5])
