@@ -44,7 +44,8 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 # Benchmarks (not part of the tests): accuracy grid, simulation and analysis throughput, latency.
-# Prints the table and writes bench/results/<UTC time>.json and latest.json; about 6 min on 2 cores.
+# Prints the table and writes bench/results/<UTC time>.json and latest.json; about 38 min on the
+# 2-core machine of 2026-12-15.
 bench: $(STAMP)
 	$(BIN)/python bench/run.py
 
