@@ -115,12 +115,15 @@ def test_recorder_keeps_the_scenario_file_from_the_start(tmp_path: Path) -> None
     output = tmp_path / "rec"
     rec = recorder(output, "-p", f"scenario_file:={scenario}")
     try:
+        # Before any message: the directory copy, and the attachment in what a kill would leave (the file
+        # exists a moment before its first records are written: wait for them, not only for the file).
         deadline = time.monotonic() + 60
-        while not (output / "rec_0.mcap").is_file() and time.monotonic() < deadline:
+        early = None
+        while early is None and time.monotonic() < deadline:
             time.sleep(0.05)
-        # Before any message: the directory copy, and the attachment in what a kill would leave.
+            if (output / "rec_0.mcap").is_file():
+                early = embedded_scenario(output / "rec_0.mcap")
         assert (output / "params.yaml").read_text() == scenario.read_text()
-        early = embedded_scenario(output / "rec_0.mcap")
         assert early is not None and early.text == scenario.read_text()
         assert early.code_version.startswith("rz-suite ")
         source = subprocess.run([sys.executable, str(HERE / "joint_state_source.py"), "50", *TOPICS],
