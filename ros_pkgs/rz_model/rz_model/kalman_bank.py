@@ -246,9 +246,9 @@ class KalmanBank:
         w = [math.exp(a - top) for a in ll]
         total = sum(w)
         mean = sum(map(mul, w, comps)) / total
-        # sum w (P + x^2) / sum w - mean^2; products, not powers: a float power raises OverflowError where a
-        # product gives inf (refused downstream)
-        variance = (sum(map(mul, w, self._var)) + sum(map(mul, w, map(mul, comps, comps)))) / total - mean * mean
+        # sum w (P + (x - mean)^2) / sum w, as the block path: no cancellation, no inf - inf. Products, not
+        # powers: a float power raises OverflowError where a product gives inf (refused downstream)
+        variance = sum([a * (b + (c - mean) * (c - mean)) for a, b, c in zip(w, self._var, comps, strict=True)]) / total
         fl = self.flight
         if fl is None:
             return mean, variance

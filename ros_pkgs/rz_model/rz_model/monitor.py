@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass, field
-from operator import mul
 from typing import NamedTuple
 
 import numpy as np
@@ -55,7 +54,10 @@ class MarginRate:
         history.append(margin)
         if len(history) < self.n:
             return 0.0
-        return sum(map(mul, self._weights, history), 0.0)  # left to right from 0.0: the order run() sums in
+        slope = 0.0
+        for w, x in zip(self._weights, history, strict=True):  # the order run() sums in (not sum(): from
+            slope += w * x  # CPython 3.12 it compensates, and live and bulk rates would differ in the last bit)
+        return slope
 
     def run(self, margins: np.ndarray) -> np.ndarray:
         """The slope at each of a series of margins; the same as :meth:`step` on each."""
