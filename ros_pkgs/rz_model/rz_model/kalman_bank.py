@@ -77,6 +77,7 @@ class KalmanBank:
         s = r * inv_gain  # steady-state innovation variances
         self._inv_gain = inv_gain[:len(self.members)]
         self._s = s[:len(self.members)]
+        self._flight_s = float(s[-1])  # the flight filter's innovation variance (meaningful with a flight model)
         self._half_log_s = (0.5 * np.log(s)).tolist()  # each sample's -log S / 2 in the likelihood
         self._var = [float(m.covariance[component, component]) for m in self.members]
         self.settle_samples = max(m.settle_samples for m in self.members)  # the slowest start-up transient
@@ -200,9 +201,8 @@ class KalmanBank:
         ef = (z - xf[:, 0]) / (1.0 - fl.filter.gain[0])
         if fresh:
             ef[0] = 0.0
-        s_f = math.exp(2.0 * self._half_log_s[-1])
         short = lfilter([1.0], [1.0, -lam], gain, axis=0, zi=(lam * np.asarray(self._short_ll))[None, :])[0]
-        flight_ll = lfilter([1.0], [1.0, -lam], -0.5 * ef * ef / s_f - self._half_log_s[-1],
+        flight_ll = lfilter([1.0], [1.0, -lam], -0.5 * ef * ef / self._flight_s - self._half_log_s[-1],
                             zi=[lam * self._f_ll])[0]
         self._short_ll = short[-1].tolist()
         self._f_ll = float(flight_ll[-1])
