@@ -16,13 +16,19 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/rz graph --mode active --duration 20
 
-# ruff and strict mypy first (their settings are in pyproject.toml), then the whole test suite on
-# two pytest-xdist workers: each test file is a group that one worker runs whole (module fixtures
-# stay in one process), and the files that run whole graphs at 1 kHz share one group
-# (tests/conftest.py: HEAVY); each worker leases ROS domains of its own (tests/ros_domains.py). The
-# tests marked solo (4-corner graphs, which need both cores) run afterwards, one at a time.
+# ruff and strict mypy first (their settings are in pyproject.toml), then the tests in two steps.
+# First, two pytests side by side: the files that run whole graphs at 1 kHz (marked graph in
+# tests/conftest.py), one at a time, and every other test on two pytest-xdist workers at nice 10,
+# so that a CPU-hungry test takes only what the graph leaves (each file is a group that one worker
+# runs whole, so module fixtures stay in one process); the graphs' output is printed after theirs.
+# Each pytest leases ROS domains of its own (tests/ros_domains.py). Then the tests marked solo
+# (4-corner graphs, which need both cores), one at a time with nothing beside them.
+GRAPH_LOG := .pytest-graphs.log
 test: lint test-deps
-	$(BIN)/python -m pytest -n 2 --dist loadgroup -m "not solo"
+	@$(BIN)/python -m pytest -m "graph and not solo" > $(GRAPH_LOG) 2>&1 & graphs=$$!; \
+	nice -n 10 $(BIN)/python -m pytest -n 2 --dist loadgroup -m "not graph and not solo"; others=$$?; \
+	wait $$graphs; status=$$?; echo "== the graph tests (run beside the above) =="; cat $(GRAPH_LOG); \
+	[ $$others -eq 0 ] && [ $$status -eq 0 ]
 	$(BIN)/python -m pytest -m solo
 
 # What the tests need beyond Python: Foxglove's own protocol client and ROS 2 decoders from npm

@@ -29,9 +29,11 @@ def _release_child_domains() -> Iterator[None]:
     graph_helpers.release_domains()
 
 
-# Files whose tests run whole graphs at 1 kHz (one corner, or two at a slower rate): under
-# `pytest -n 2 --dist loadgroup` they share one worker, so two of them never compete for the two
-# cores; every other file is a group of its own (its module fixtures stay in one process).
+# Files whose tests run whole graphs at 1 kHz (one corner, or two at a slower rate): marked ``graph``;
+# `make test` runs them one at a time in a pytest of their own, beside the other tests, which run
+# at a lower priority (nice 10) so that a CPU-hungry test never starves a graph of its samples.
+# Under `pytest -n 2 --dist loadgroup` they share one worker; every other file is a group of its
+# own (its module fixtures stay in one process).
 HEAVY = frozenset({"tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_graph_console.py",
                    "tests/rz_bag/test_recorder_faults.py", "tests/rz_bridge/test_bridge.py",
                    "tests/rz_bringup/test_graph.py", "tests/rz_bringup/test_vehicle.py",
@@ -49,4 +51,6 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
         path = item.nodeid.split("::", 1)[0]
         if path in SOLO or item.nodeid.split("[", 1)[0] in SOLO:
             item.add_marker(pytest.mark.solo)
+        elif path in HEAVY:
+            item.add_marker(pytest.mark.graph)
         item.add_marker(pytest.mark.xdist_group("heavy" if path in HEAVY | SOLO else path))
