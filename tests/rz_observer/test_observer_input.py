@@ -18,7 +18,9 @@ from graph_helpers import ros_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.experimental.events_executor import EventsExecutor
+from rclpy.serialization import deserialize_message
+from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
 from rz_cdr.codec import encode_joint_state
@@ -42,7 +44,12 @@ SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, Estimator
 
 
 class ObserverLink:
-    """A live observer process for /fl, and a test node that feeds it and listens to it."""
+    """A live observer process for /fl, and a test node that feeds it and listens to it.
+
+    The node spins on the EventsExecutor and takes the 1 kHz R_z raw, deserialized by rclpy only
+    when :attr:`outputs` is read: a ``spin_once`` loop that deserialized each message fell more
+    than the observer's 1000-sample history behind on a busy machine (tests/graph_helpers.py).
+    """
 
     def __init__(self) -> None:
         env = ros_env()
@@ -52,18 +59,26 @@ class ObserverLink:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
         self.node = rclpy.create_node("travel_source", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor = EventsExecutor(context=self.context)
         self.executor.add_node(self.node)
+        self._never = Future()
         self.travel = self.node.create_publisher(JointState, "/fl/suspension/travel", SAMPLE_QOS)
-        self.outputs: list[tuple[int, float]] = []
+        self._raw_outputs: list[bytes] = []
+        self._outputs: list[tuple[int, float]] = []
         self.statuses: list[tuple[int, str, dict[str, str]]] = []
-        self.node.create_subscription(WrenchStamped, "/fl/normal_reaction", self._on_output, SAMPLE_QOS)
+        self.node.create_subscription(WrenchStamped, "/fl/normal_reaction", self._raw_outputs.append, SAMPLE_QOS,
+                                      raw=True)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_status, DIAGNOSTICS_QOS)
         self.spin_until(lambda: self.travel.get_subscription_count() >= 1 and self.statuses, 30.0)
         assert self.statuses, "observer did not come up"
 
-    def _on_output(self, msg: WrenchStamped) -> None:
-        self.outputs.append((msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.wrench.force.z))
+    @property
+    def outputs(self) -> list[tuple[int, float]]:
+        """(stamp [ns], R_z [N]) of every estimate received, in arrival order."""
+        for data in self._raw_outputs[len(self._outputs):]:
+            msg = deserialize_message(data, WrenchStamped)
+            self._outputs.append((msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.wrench.force.z))
+        return self._outputs
 
     def _on_status(self, msg: DiagnosticArray) -> None:
         for s in msg.status:
@@ -73,15 +88,16 @@ class ObserverLink:
     def spin_until(self, done, timeout: float) -> None:
         deadline = time.monotonic() + timeout
         while not done() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.02)
+            self.executor.spin_until_future_complete(self._never, timeout_sec=0.02)
 
     def send(self, messages: list[object], rate_hz: float = 1000.0) -> None:
         """Publish at about ``rate_hz`` wall rate, spinning in between."""
         start = time.monotonic()
         for k, message in enumerate(messages):
             self.travel.publish(message)
-            while time.monotonic() - start < (k + 1) / rate_hz:
-                self.executor.spin_once(timeout_sec=0.0005)
+            wait = start + (k + 1) / rate_hz - time.monotonic()
+            if wait > 0 or k % 20 == 0:  # behind schedule, still take what arrived every 20 messages
+                self.executor.spin_until_future_complete(self._never, timeout_sec=max(wait, 0.001))
 
     def close(self) -> int | None:
         alive = self.process.poll()
