@@ -32,6 +32,7 @@ from rz_ros.parameters import declare_dataclass, declare_scenario, declare_setti
 from rz_ros.qos import CLOCK_QOS, SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.stamps import set_stamp
+from rz_ros.timers import steady_timer
 
 _LINGER = 0.3  # wall seconds between the last sample and the node's exit
 _BLOCK = 250  # samples simulated and serialized at a time: small enough not to stall the 1 kHz stream
@@ -143,7 +144,7 @@ class CornerSim(Node):
         self._done_at: float | None = None
         _START.nodes.append(self)
         if len(_START.nodes) == 1:  # the process's first corner carries the wake-up of them all
-            self.create_timer(self._period, _START.tick)
+            steady_timer(self, self._period, _START.tick)
 
     def _init_accelerometer(self) -> None:
         """The optional unsprung-mass accelerometer: sensor_msgs/Imu on unsprung/imu at the sample rate.

@@ -154,6 +154,20 @@ def test_four_corners_in_one_process(tmp_path: Path) -> None:
     assert all(f"publishing {c} at 500 Hz" in text for c in ("fl", "fr", "rl", "rr")) and "[recorder]" in text
 
 
+def test_off_wall_clock_time_every_node_follows_the_simulators_clock(tmp_path: Path) -> None:
+    """--real-time-factor 0.5: the nodes run on /clock (use_sim_time), their discovery and staleness
+    timers on the steady clock; the drive is recorded and estimated whole."""
+    bag = tmp_path / "drive"
+    done = rz("graph", "--duration", "3", "--bag", str(bag), "--real-time-factor", "0.5", "--quiet")
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "dropped (stamp gaps): none" in done.stdout, done.stdout
+    assert "use_sim_time: true" in (bag / "params.yaml").read_text()
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert counts["/fl/suspension/travel"] == 3000
+    assert 3000 - 200 <= counts["/fl/normal_reaction"] < 3000  # every sample once the estimate has settled
+
+
 def test_topic_list_matches_the_documented_topics() -> None:
     assert corner_topics(("fl", "rr")) == [f"/{c}/{t}" for c in ("fl", "rr")
                                            for t in RECORDED_CORNER_TOPICS] + ["/diagnostics"]

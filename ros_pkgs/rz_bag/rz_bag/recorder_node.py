@@ -40,6 +40,7 @@ from rz_bag.scenario import MAX_SCENARIO_BYTES, code_version
 from rz_bag.writer import DEFAULT_CHUNK_SIZE, MAX_BAG_SIZE, MIN_BAG_SIZE, BagWriter
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
 from rz_ros.spin import run_node
+from rz_ros.timers import steady_timer
 
 _OK, _ERROR = int.from_bytes(DiagnosticStatus.OK), int.from_bytes(DiagnosticStatus.ERROR)
 
@@ -90,7 +91,7 @@ class Recorder(Node):
         # Node.get_logger, not self.get_logger: mypy's untyped_calls_exclude misses inherited methods.
         self._log: RcutilsLogger = Node.get_logger(self)
         self._log.info(f"recording {', '.join(self._pending)} to {self._writer.directory}")
-        self._timer = self.create_timer(0.1, self._discover)
+        self._timer = steady_timer(self, 0.1, self._discover)
 
     def _declare(self, name: str, default: object, description: str,
                  value_range: IntegerRange | FloatingPointRange | None = None) -> Any:

@@ -28,6 +28,7 @@ from rz_ros.lifecycle import ManagedNode
 from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings
 from rz_ros.qos import SAMPLE_QOS
 from rz_ros.spin import run_node
+from rz_ros.timers import steady_timer
 
 _NS = 1_000_000_000
 
@@ -63,7 +64,7 @@ class VehicleLoadBalance(ManagedNode[LoadBalance]):
             self.while_active(self.create_subscription(
                 WrenchStamped, f"/{corner}/{topics.NORMAL_REACTION}",
                 functools.partial(self._on_reaction, index), SAMPLE_QOS, raw=True))
-        self.while_active(self.create_timer(0.05, self._check_stale))
+        self.while_active(steady_timer(self, 0.05, self._check_stale))
 
     def _on_reaction(self, corner: int, data: bytes) -> None:
         try:

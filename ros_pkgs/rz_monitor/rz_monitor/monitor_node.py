@@ -30,6 +30,7 @@ from rz_ros.lifecycle import ManagedNode
 from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
+from rz_ros.timers import steady_timer
 
 
 def _reference_warn(path: str, scenario: Scenario) -> dict[str, float]:
@@ -76,7 +77,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
         self.while_active(self.create_subscription(
             Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True))
         # 0.2 s + one 20 ms tick leaves room for a one-off ~0.3 s DDS stall within the 0.5 s promise.
-        self.while_active(self.create_timer(0.02, self._check_stale))
+        self.while_active(steady_timer(self, 0.02, self._check_stale))
 
     def _on_friction(self, data: bytes) -> None:
         try:

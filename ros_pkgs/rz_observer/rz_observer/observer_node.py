@@ -39,6 +39,7 @@ from rz_ros.lifecycle import ManagedNode
 from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings
 from rz_ros.qos import SAMPLE_QOS
 from rz_ros.spin import run_node
+from rz_ros.timers import steady_timer
 
 
 class Observer(ManagedNode[ObserverPipeline]):
@@ -79,7 +80,7 @@ class Observer(ManagedNode[ObserverPipeline]):
             self.while_active(self.create_subscription(Imu, topics.UNSPRUNG_IMU, self._on_imu, SAMPLE_QOS, raw=True))
         self.while_active(self.create_subscription(JointState, self._travel_topic, self._on_travel, SAMPLE_QOS,
                                                    raw=True))
-        self.while_active(self.create_timer(0.25, self._poll))  # staleness and the end of a fault's hold
+        self.while_active(steady_timer(self, 0.25, self._poll))  # staleness and the end of a fault's hold
 
     def _on_travel(self, data: bytes) -> None:
         now = time.monotonic()

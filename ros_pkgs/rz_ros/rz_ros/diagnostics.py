@@ -25,6 +25,7 @@ from rclpy.node import Node
 from rclpy.timer import Timer
 
 from rz_ros.qos import DIAGNOSTICS_QOS
+from rz_ros.timers import steady_timer
 from rz_ros.topics import DIAGNOSTICS
 
 __all__ = ["DiagnosticsPublisher", "StatusReport"]
@@ -78,7 +79,7 @@ class DiagnosticsPublisher:
 
     def start(self) -> Timer:
         """Publish every period from now on; returns the timer (a managed node destroys it on deactivate)."""
-        return self._node.create_timer(self._period, self.publish)
+        return steady_timer(self._node, self._period, self.publish)
 
     def publish(self) -> None:
         """Publish every task's current status now (call it at once when a level changes)."""
