@@ -38,7 +38,12 @@ HEAVY = frozenset({"tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_gra
                    "tests/rz_bag/test_recorder_faults.py", "tests/rz_bridge/test_bridge.py",
                    "tests/rz_bringup/test_graph.py", "tests/rz_bringup/test_vehicle.py",
                    # live replays into running nodes, compared stamp for stamp (collected raw: tests/graph_helpers.py)
-                   "tests/rz_bag/test_player.py"})
+                   "tests/rz_bag/test_player.py",
+                   # a live graph (in a module fixture, or one test) whose every estimate is checked; at nice 10
+                   # beside the others, two of these lost estimates in a fresh clone on 2026-12-22
+                   "tests/rz_bringup/test_analyze.py", "tests/rz_bringup/test_launch_yaml.py",
+                   "tests/rz_bringup/test_live_equals_analyze.py", "tests/rz_bringup/test_report.py",
+                   "tests/rz_bringup/test_diagnostics_contract.py", "tests/rz_observer/test_observer_input.py"})
 # Tests whose 4-corner graphs need most of both cores (a file, or one test of a file): marked ``solo``,
 # and `make test` runs them after the rest, one at a time with nothing beside them.
 SOLO = frozenset({"tests/bench/test_soak.py", "tests/rz_bringup/test_load_balance_graph.py",
