@@ -124,6 +124,8 @@ class KalmanBank:
     def reset(self) -> None:
         """Forget the states and the innovation statistics."""
         self._stacked = False
+        self._v[:self._n + 1] = 0.0  # states and input: the start matrix reads only z and the 1, but a stale
+        # inf times its zero column would be NaN, for good
         for f in self._filters:
             f.reset()
         # The prior: a full window of innovations at the middle member's variance, so a restart begins

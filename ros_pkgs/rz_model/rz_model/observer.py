@@ -76,6 +76,12 @@ __all__ = ["ESTIMATORS", "EstimatorParams", "NormalReactionObserver"]
 ESTIMATORS = ("adaptive", "kalman", *DIFFERENTIATORS)
 
 
+def _unilateral(r_z: float) -> float:
+    """A unilateral contact's R_z: never below 0 N, and a NaN stays NaN (``max(0.0, nan)`` is 0.0), so
+    the plausibility check refuses it instead of publishing a believable 0 N; ``np.maximum`` alike."""
+    return 0.0 if r_z < 0.0 else r_z
+
+
 @dataclass(frozen=True)
 class EstimatorParams(ValidatedParams):
     """Which estimator the observer uses, and its tuning."""
@@ -277,7 +283,7 @@ class NormalReactionObserver:
                 lam = self._load_forget
                 self._fused_load_ms = lam * self._fused_load_ms + (1.0 - lam) * fused * fused
                 sigma = math.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * self._fused_load_ms)
-                return max(0.0, self.static_reaction + fused), sigma, True
+                return _unilateral(self.static_reaction + fused), sigma, True
         return r_z, sigma, trusted
 
     def _travel_step(self, travel: float, damper_force: float) -> tuple[float, float, bool]:
@@ -288,7 +294,7 @@ class NormalReactionObserver:
             lam = self._load_forget
             self._load_ms = lam * self._load_ms + (1.0 - lam) * mean * mean
             sigma = math.sqrt(variance + self._floor_var + self._gain_sq * self._load_ms)
-            return max(0.0, self.static_reaction + mean), sigma, self._count > self.settle_samples
+            return _unilateral(self.static_reaction + mean), sigma, self._count > self.settle_samples
         if self._kalman is None:
             r_z, sigmas, trusted = self._travel_update(np.array([travel]), np.array([force]))
             return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
