@@ -17,16 +17,16 @@ run: $(STAMP)
 	$(BIN)/rz graph --mode active --duration 20
 
 # ruff and strict mypy first (their settings are in pyproject.toml), then the tests in two steps.
-# First, two pytests side by side: the files that run whole graphs at 1 kHz (marked graph in
-# tests/conftest.py), one at a time, and every other test on two pytest-xdist workers at nice 10,
-# so that a CPU-hungry test takes only what the graph leaves (each file is a group that one worker
-# runs whole, so module fixtures stay in one process); the graphs' output is printed after theirs.
-# Each pytest leases ROS domains of its own (tests/ros_domains.py). Then the tests marked solo
-# (4-corner graphs, which need both cores), one at a time with nothing beside them.
+# First, two pytests side by side, one per core: the files that run live graphs at 1 kHz (marked
+# graph in tests/conftest.py), one at a time, and every other test, one at a time at nice 10, so
+# that a CPU-hungry test takes only what the graph leaves (two workers beside the graphs starved
+# the live nodes of the other tests); the graphs' output is printed after the others'. Each pytest
+# leases ROS domains of its own (tests/ros_domains.py). Then the tests marked solo (4-corner
+# graphs, which need both cores), one at a time with nothing beside them.
 GRAPH_LOG := .pytest-graphs.log
 test: lint test-deps
 	@$(BIN)/python -m pytest -m "graph and not solo" > $(GRAPH_LOG) 2>&1 & graphs=$$!; \
-	nice -n 10 $(BIN)/python -m pytest -n 2 --dist loadgroup -m "not graph and not solo"; others=$$?; \
+	nice -n 10 $(BIN)/python -m pytest -m "not graph and not solo"; others=$$?; \
 	wait $$graphs; status=$$?; echo "== the graph tests (run beside the above) =="; cat $(GRAPH_LOG); \
 	[ $$others -eq 0 ] && [ $$status -eq 0 ]
 	$(BIN)/python -m pytest -m solo

@@ -31,7 +31,7 @@ def _release_child_domains() -> Iterator[None]:
 
 # Files whose tests run whole graphs at 1 kHz (one corner, or two at a slower rate): marked ``graph``;
 # `make test` runs them one at a time in a pytest of their own, beside the other tests, which run
-# at a lower priority (nice 10) so that a CPU-hungry test never starves a graph of its samples.
+# one at a time at a lower priority (nice 10) so that a CPU-hungry test never starves a graph of its samples.
 # Under `pytest -n 2 --dist loadgroup` they share one worker; every other file is a group of its
 # own (its module fixtures stay in one process).
 HEAVY = frozenset({"tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_graph_console.py",
