@@ -26,6 +26,7 @@ run: $(STAMP)
 GRAPH_LOG := .pytest-graphs.log
 test: lint test-deps
 	@$(BIN)/python -m pytest -m "graph and not solo" > $(GRAPH_LOG) 2>&1 & graphs=$$!; \
+	trap 'kill $$graphs 2>/dev/null; exit 130' INT TERM; \
 	nice -n 10 $(BIN)/python -m pytest -m "not graph and not solo"; others=$$?; \
 	wait $$graphs; status=$$?; echo "== the graph tests (run beside the above) =="; cat $(GRAPH_LOG); \
 	[ $$others -eq 0 ] && [ $$status -eq 0 ]

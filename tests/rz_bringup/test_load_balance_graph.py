@@ -25,14 +25,16 @@ def _drive(tmp_path: Path, params: str | None = None) -> tuple[list[tuple[float,
     """Run the graph; return the check's statuses (wall stamp [s], level, message, values) and the first R_z
     sample's stamp [s]."""
     bag = tmp_path / "drive"
-    args = ["graph", "--duration", str(DURATION), "--bag", str(bag), "--corners", ",".join(CORNERS)]
-    if params is not None:
-        path = tmp_path / "params.yaml"
-        path.write_text(params)
-        args += ["--params", str(path)]
+    # Composed and at 500 Hz: the check's behaviour, not whether the machine has the CPU for 4 corners
+    # at 1 kHz in real time (tests/rz_bringup/test_graph.py); the check is the same node in both layouts.
+    args = ["graph", "--duration", str(DURATION), "--bag", str(bag), "--corners", ",".join(CORNERS),
+            "--layout", "composed"]
+    path = tmp_path / "params.yaml"
+    path.write_text("/**:\n  ros__parameters:\n    rate_hz: 500.0\n" + (params or ""))
+    args += ["--params", str(path)]
     done = rz(*args)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "rz graph: 5 nodes" in done.stdout  # monitor, observer, corner_sim, recorder and the check
+    assert "rz graph: 2 nodes" in done.stdout  # the composed graph and the check
     statuses = []
     first = math.inf
     with AnyReader([bag]) as reader:

@@ -170,7 +170,8 @@ def test_a_reconfiguration_keeps_the_record_and_the_stamp_checks() -> None:
     assert faster.guard.last_ns is None  # another rate: the stamp grid starts afresh
 
 
-def test_an_overflowing_input_restarts_the_estimate_and_it_recovers() -> None:
+@pytest.mark.parametrize("at", [10, 300])  # in the start-up transient (the stale states are inf), and settled
+def test_an_overflowing_input_restarts_the_estimate_and_it_recovers(at: int) -> None:
     """A damper force that is finite but absurd (1e308 N) overflows the adaptive bank. The NaN it leaves
     is refused as an implausible estimate, never published as a believable 0 N, and the restart
     starts from the measurement alone, so the estimate of a wheel at rest settles on R_z,s again.
@@ -181,11 +182,11 @@ def test_an_overflowing_input_restarts_the_estimate_and_it_recovers() -> None:
     published: list[tuple[int, float]] = []
     for k in range(2000):
         stamp = 1_000_000_000_000 + k * 1_000_000
-        force = 1e308 if k == 300 else 0.0
+        force = 1e308 if k == at else 0.0
         r_z = pipeline.sample(stamp // 10**9, stamp % 10**9, ["fl_suspension"], [0.0], [force], 0.0)
         if r_z is not None:
             published.append((k, r_z))
     assert pipeline.health.counts[Fault.IMPLAUSIBLE_ESTIMATE] >= 1
-    after = [r_z for k, r_z in published if k > 300]
-    assert len(after) >= 2000 - 301 - 2 * pipeline.observer.settle_samples
+    after = [r_z for k, r_z in published if k > at]
+    assert len(after) >= 2000 - at - 1 - 2 * pipeline.observer.settle_samples
     assert all(abs(r_z - static) < 1.0 for r_z in after), after[:3]
