@@ -1,10 +1,15 @@
 """The live bridge with real clients: Foxglove's own ``@foxglove/ws-protocol`` client (run with node)
-against the bridge of a live 1-corner ``rz graph --foxglove``.
+against the bridge of a live 1-corner ``rz graph --foxglove``, at 500 Hz.
 
 One graph serves every test of the module (one start-up on a loaded machine): while it runs, the
 client listens and decodes with ``@foxglove/rosmsg2-serialization`` from the advertised schema, a
 second bridge tries the same port, and a client connects and disconnects 100 times. The bag the
 graph records (read with rosbags, an independent reader) is the oracle for the values and for loss.
+
+The graph runs at 500 Hz, not the default 1 kHz: with the client decoding every estimate, a second
+bridge starting and 100 connections, the 1 kHz graph took most of both cores, and beside the other
+tests (CI, 2026-12-22) its observer fell more than its 1 s reader history behind and lost 1915 and 205
+estimates in two runs. What is tested, every sample relayed in order, does not depend on the rate.
 """
 
 from __future__ import annotations
@@ -29,7 +34,8 @@ JS = Path(__file__).resolve().parents[1] / "js"
 CLIENT = JS / "foxglove_client.js"
 RZ = str(Path(sys.executable).parent / "rz")
 DURATION = 30.0  # simulated = wall seconds of the drive
-RATE = 1000.0
+RATE = 500.0  # Hz
+STEP_NS = round(1e9 / RATE)
 CYCLES = 100
 SAMPLE_TOPICS = ("/fl/suspension/travel", "/fl/ground_truth/normal_reaction", "/fl/normal_reaction")
 TYPES = {
@@ -91,7 +97,10 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
     bag = tmp_path_factory.mktemp("bridge") / "bag"
     port = _free_port()
     env = ros_env()
-    graph = subprocess.Popen([RZ, "graph", "--duration", str(DURATION), "--bag", str(bag), "--foxglove", str(port)],
+    params = bag.parent / "rate.yaml"
+    params.write_text(f"/**:\n  ros__parameters:\n    rate_hz: {RATE}\n")
+    graph = subprocess.Popen([RZ, "graph", "--duration", str(DURATION), "--bag", str(bag), "--foxglove", str(port),
+                              "--params", str(params)],
                              env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         _wait_listening(port, time.monotonic() + 60)
@@ -129,13 +138,13 @@ def test_graph_ran_whole_and_lost_nothing(run: Run) -> None:
     assert run.graph.returncode == 0, run.graph.stdout
     assert "dropped (stamp gaps): none" in run.graph.stdout
     travel: list[int] = []
-    for topic in SAMPLE_TOPICS:  # reliable 1 kHz topics, through every client connect and disconnect
+    for topic in SAMPLE_TOPICS:  # reliable per-sample topics, through every client connect and disconnect
         stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in _bag(run.bag, topic)]
         travel = travel or stamps
-        # every sample from the first to the simulator's last, 1 ms apart (the observer starts
+        # every sample from the first to the simulator's last, one period apart (the observer starts
         # publishing after its warm-up, so its first stamp is later)
         assert stamps[-1] == travel[-1], topic
-        assert {b - a for a, b in itertools.pairwise(stamps)} == {1_000_000}, topic
+        assert {b - a for a, b in itertools.pairwise(stamps)} == {STEP_NS}, topic
     assert len(travel) == round(DURATION * RATE)
 
 
@@ -150,10 +159,10 @@ def test_channels_are_advertised_with_their_schemas(run: Run) -> None:
 
 def test_messages_arrive_at_the_published_rate_and_equal_the_bag(run: Run) -> None:
     got = [e for e in run.listened if e["event"] == "message" and e["topic"] == "/fl/normal_reaction"]
-    assert len(got) > 2000, f"{len(got)} messages of /fl/normal_reaction in 4 s"
+    assert len(got) > 2 * RATE, f"{len(got)} messages of /fl/normal_reaction in 4 s"
     stamps = [_stamp(e["value"]["header"]) for e in got]
     steps = {b - a for a, b in itertools.pairwise(stamps)}
-    assert steps == {1_000_000}, f"not every 1 ms sample arrived in order: steps {sorted(steps)[:5]} ns"
+    assert steps == {STEP_NS}, f"not every {STEP_NS} ns sample arrived in order: steps {sorted(steps)[:5]} ns"
     span = (got[-1]["receive_ns"] - got[0]["receive_ns"]) / 1e9
     assert (len(got) - 1) / span == pytest.approx(RATE, rel=0.2)
     truth = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m for m in _bag(run.bag, "/fl/normal_reaction")}
