@@ -16,7 +16,7 @@ from rz_model.drive import drive
 from rz_model.dynamics import CornerModel
 from rz_model.errors import ParameterError
 from rz_model.fusion import FusedKalman, FusionParams, ImuPairing
-from rz_model.input_guard import InputLimits
+from rz_model.input_guard import Fault, InputLimits
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
 from rz_model.params import CornerParams, SuspensionMode, SuspensionParams
@@ -247,3 +247,32 @@ def test_a_reconfiguration_keeps_the_waiting_samples() -> None:
     assert new.imu(1, 0, 9.81, 0.0) == []  # released and estimated by the new pipeline (still settling)
     assert new.observer.samples_since_reset == 1 and new.observer.fused is not None
     assert new.observer.fused.count == 1 and new.imu_received == 1
+
+
+@pytest.mark.parametrize("absurd", [1e300, 1e6])
+def test_an_absurd_accelerometer_sample_restarts_once_and_live_equals_block(absurd: float) -> None:
+    """One absurd f_z sample spoils the fused estimate, which is refused as implausible; that restart
+    forgets the learnt bias too (it may be what the sample spoilt), so the estimate settles once and
+    stays on R_z,s, and the live and block paths publish the same estimates and count the same fused
+    ones. (Keeping the bias, 1e300 m/s^2 restarted the estimate 10 times and withheld 2/3 of the
+    3 s after it; 1e6 left the block path's bias 186 N off the live path's, and the block path
+    counted the samples it re-estimated after each restart again: 7179 fused of 6000.)"""
+    n, at = 6000, 3000
+    stamps = 1_000_000_000_000 + np.arange(n, dtype=np.int64) * 1_000_000
+    accel = np.full(n, STANDARD_GRAVITY)  # at rest the specific force is +g along z (REP 103)
+    accel[at] = absurd
+    params = {"suspension.mode": "passive", "rate_hz": 1000.0, "fusion.enabled": True}
+    live, block = (ObserverPipeline.from_parameters(params, JOINT) for _ in range(2))
+    released = []
+    for s, a in zip(stamps.tolist(), accel.tolist(), strict=True):
+        released += live.travel_paired(s // 10**9, s % 10**9, [JOINT], [0.0], [], 0.0)
+        released += live.imu(s // 10**9, s % 10**9, a, 0.0)
+    out = block.run(stamps, np.zeros(n), None, 0.0, accel)
+    assert [r[0] for r in released] == stamps[out.published].tolist()
+    np.testing.assert_allclose([r[1] for r in released], out.r_z[out.published], rtol=1e-9)
+    for pipeline in (live, block):
+        assert pipeline.health.counts[Fault.IMPLAUSIBLE_ESTIMATE] == 1
+    assert live.observer.fused_samples == block.observer.fused_samples <= n
+    after = out.r_z[out.published & (np.arange(n) > at)]
+    assert after.size >= n - at - 2 * block.observer.settle_samples
+    assert np.all(np.abs(after - R_ZS) < 1e-3 * R_ZS)

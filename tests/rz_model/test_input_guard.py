@@ -26,10 +26,11 @@ from rz_model.params import CornerParams, SuspensionMode
 from rz_model.scenario import Scenario
 
 MS = 1_000_000
+STATIC = 10_000.0  # R_z,s [N], the scale of input.force_limit
 
 
 def _guard() -> TravelInputGuard:
-    guard = TravelInputGuard(InputLimits(), 1000.0)
+    guard = TravelInputGuard(InputLimits(), 1000.0, STATIC)
     assert guard.check(1000 * MS, 0.0, 0.0).use
     return guard
 
@@ -60,6 +61,9 @@ def test_a_mode_that_needs_the_damper_force_refuses_a_sample_without_it() -> Non
     [(1001, math.nan, 0.0, Fault.NON_FINITE, False, False),
      (1001, 0.0, math.inf, Fault.NON_FINITE, False, False),
      (1001, 3.0, 0.0, Fault.OUT_OF_RANGE, False, False),
+     (1001, 0.0, 1.0001e6, Fault.FORCE_OUT_OF_RANGE, False, False),
+     (1001, 0.0, -1.0001e6, Fault.FORCE_OUT_OF_RANGE, False, False),
+     (1001, 0.0, -1e6, None, True, False),
      (0, 0.0, 0.0, Fault.ZERO_STAMP, False, False),
      (1000, 0.0, 0.0, Fault.DUPLICATE_STAMP, False, False),
      (999, 0.0, 0.0, Fault.BACKWARDS_STAMP, False, False),

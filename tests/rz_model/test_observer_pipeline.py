@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from rz_model.alarms import Level
 from rz_model.drive import drive
 from rz_model.input_guard import Fault, InputLimits
-from rz_model.observer import EstimatorParams
+from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.observer_pipeline import Estimates, ObserverPipeline, grid_stamps
 from rz_model.params import CornerParams, SuspensionMode
 from rz_model.scenario import Scenario
@@ -171,22 +171,68 @@ def test_a_reconfiguration_keeps_the_record_and_the_stamp_checks() -> None:
 
 
 @pytest.mark.parametrize("at", [10, 300])  # in the start-up transient (the stale states are inf), and settled
-def test_an_overflowing_input_restarts_the_estimate_and_it_recovers(at: int) -> None:
-    """A damper force that is finite but absurd (1e308 N) overflows the adaptive bank. The NaN it leaves
-    is refused as an implausible estimate, never published as a believable 0 N, and the restart
-    starts from the measurement alone, so the estimate of a wheel at rest settles on R_z,s again.
-    (Found by the live fuzzing test: a restart's first step read the stale overflowed states, and
-    every later estimate came out as 0 N.)"""
-    pipeline = ObserverPipeline.from_parameters({"suspension.mode": "active", "rate_hz": 1000.0}, "fl_suspension")
+def test_a_restart_after_an_overflow_starts_afresh(at: int) -> None:
+    """A damper force that is finite but absurd (1e308 N) overflows the adaptive bank; the restart that
+    follows must start from the measurement alone, so the estimate of a wheel at rest settles on R_z,s
+    again. (Found by the live fuzzing test: a restart's first step read the stale overflowed states,
+    and every later estimate came out as 0 N.) The observer pipeline now refuses such a force before
+    the estimator sees it (input.force_limit), so the estimator is driven here directly."""
+    observer = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
+    static = observer.static_reaction
+    for _ in range(at):
+        observer.estimate_step(0.0, 0.0)
+    overflowed = [observer.estimate_step(0.0, 1e308 if k == 0 else 0.0).unclipped for k in range(5)]
+    assert not all(math.isfinite(v) for v in overflowed), overflowed
+    observer.reset()
+    after = [observer.estimate_step(0.0, 0.0) for _ in range(2000)]
+    settled = [e.value for e in after if e.trusted]
+    assert len(settled) >= 2000 - observer.settle_samples
+    assert all(abs(v - static) < 1.0 for v in settled), settled[:3]
+
+
+def _at_rest_with_one_force(path: str, force: float, at: int, values: dict[str, float] | None = None,
+                            n: int = 2000) -> tuple[ObserverPipeline, list[tuple[int, float]]]:
+    """An active corner at rest (L = 0) whose applied F_sd is ``force`` at sample ``at`` only, fed one
+    sample at a time as the node does, or as one block as ``rz analyze`` does: (pipeline, published)."""
+    pipeline = ObserverPipeline.from_parameters({"suspension.mode": "active", "rate_hz": 1000.0, **(values or {})},
+                                                "fl_suspension")
+    forces = np.zeros(n)
+    forces[at] = force
+    stamps = 1_000_000_000_000 + np.arange(n, dtype=np.int64) * 1_000_000
+    if path == "sample":
+        out = [pipeline.sample(int(s) // 10**9, int(s) % 10**9, ["fl_suspension"], [0.0], [float(f)], 0.0)
+               for s, f in zip(stamps, forces, strict=True)]
+        return pipeline, [(k, v) for k, v in enumerate(out) if v is not None]
+    block = pipeline.run(stamps, np.zeros(n), forces)
+    return pipeline, [(int(k), float(block.r_z[k])) for k in np.flatnonzero(block.published)]
+
+
+@pytest.mark.parametrize("force", [-1e14, -1.4e6, 1.4e6, 1e14])
+@pytest.mark.parametrize("path", ["sample", "run"])
+def test_a_damper_force_beyond_its_limit_is_refused(force: float, path: str) -> None:
+    """|F_sd| above input.force_limit (100) x R_z,s (1.375 MN here) is no actuator's force: the sample is
+    refused by name, and the estimate goes on through it (a one-sample dropout, bridged), live or block
+    by block."""
+    pipeline, published = _at_rest_with_one_force(path, force, 300)
     static = pipeline.observer.static_reaction
-    published: list[tuple[int, float]] = []
-    for k in range(2000):
-        stamp = 1_000_000_000_000 + k * 1_000_000
-        force = 1e308 if k == at else 0.0
-        r_z = pipeline.sample(stamp // 10**9, stamp % 10**9, ["fl_suspension"], [0.0], [force], 0.0)
-        if r_z is not None:
-            published.append((k, r_z))
+    assert pipeline.health.counts[Fault.FORCE_OUT_OF_RANGE] == 1
+    assert pipeline.health.counts[Fault.IMPLAUSIBLE_ESTIMATE] == 0
+    assert [k for k, _ in published] == [k for k in range(pipeline.observer.settle_samples, 2000) if k != 300]
+    assert all(abs(v - static) < 1e-6 * static for _, v in published)
+
+
+@pytest.mark.parametrize("force", [-1.3e7, 1e6, 1e7, 1.3e7])
+@pytest.mark.parametrize("path", ["sample", "run"])
+def test_an_absurd_estimate_is_judged_before_the_0_n_clamp(force: float, path: str) -> None:
+    """With the force limit opened (input.force_limit 1000), an absurd F_sd drives the estimate far outside
+    R_z,s +- 10 R_z,s. Downwards, the adaptive estimator's 0 N clamp would make it a believable lift-off,
+    so the plausibility check judges the unclamped estimate: within 4 samples it is refused and the
+    estimate restarts, and nothing published after that is far from R_z,s (the corner is at rest).
+    (In those 4 samples the bank's lift-off hypothesis explains the force best: 1-4 estimates of 0 N.
+    Judging the clamped value, 1e7 N published 114 estimates of 0 N and no refusal.)"""
+    pipeline, published = _at_rest_with_one_force(path, force, 300, {"input.force_limit": 1000.0})
+    static = pipeline.observer.static_reaction
     assert pipeline.health.counts[Fault.IMPLAUSIBLE_ESTIMATE] >= 1
-    after = [r_z for k, r_z in published if k > at]
-    assert len(after) >= 2000 - at - 1 - 2 * pipeline.observer.settle_samples
-    assert all(abs(r_z - static) < 1.0 for r_z in after), after[:3]
+    after = [v for k, v in published if k > 300 + 4]
+    assert all(abs(v - static) < 0.01 * static for v in after), min(after)
+    assert len(after) >= 2000 - 305 - 2 * pipeline.observer.settle_samples

@@ -13,7 +13,7 @@ Rules (the stamp step ``s`` is measured from the last accepted sample, ``dt`` = 
 
 * a missing or non-matching joint name, an empty position, a missing damper
   force where the mode needs it, a non-finite travel
-  or damper force, ``|L| > travel_limit``, a zero or negative stamp, and a
+  or damper force, ``|L| > travel_limit``, ``|F_sd| > force_limit * R_z,s``, a zero or negative stamp, and a
   stamp equal to or before the last accepted one are refused;
 * ``s > max_gap * dt`` is a dropout: the sample is used, after a restart; a dropout of at most
   ``bridge_time`` whose step stays on the grid (a whole number of samples missing) is bridged
@@ -58,6 +58,7 @@ class Fault(Enum):
     WRONG_JOINT = "wrong joint name"
     NON_FINITE = "non-finite value"
     OUT_OF_RANGE = "travel out of range"
+    FORCE_OUT_OF_RANGE = "damper force out of range"
     ZERO_STAMP = "zero or negative stamp"
     DUPLICATE_STAMP = "duplicate stamp"
     BACKWARDS_STAMP = "stamp went backwards"
@@ -90,6 +91,9 @@ class InputLimits(ValidatedParams):
                                    doc="a stamp step off 1/rate_hz by more than this fraction is off-grid")
     travel_limit: float = ranged(0.5, 0.0, 10.0, low_open=True, unit="m",
                                  doc="|L| above this is not a physical travel: refused")
+    # The ideal actuator of eq 20 (no force limit) reaches 39 R_z,s on class H at 80 km/h (20 s, seed 0).
+    force_limit: float = ranged(100.0, 0.0, 1e3, low_open=True, unit="1",
+                                doc="|F_sd| above this many R_z,s is not a physical applied damper force: refused")
     reaction_limit: float = ranged(10.0, 0.0, 1e3, low_open=True, unit="1",
                                    doc="|R_z - R_z,s| above this many R_z,s is not believed: withheld")
     stale_timeout: float = ranged(0.5, 0.01, 60.0, unit="s", doc="no accepted sample for this long -> STALE")
@@ -152,11 +156,13 @@ class TravelInputGuard:
     Args:
         limits: The acceptance rules.
         rate_hz: The sample rate the estimator was built for [Hz].
+        static_reaction: The corner's R_z,s [N], the scale of ``force_limit``.
     """
 
-    def __init__(self, limits: InputLimits, rate_hz: float) -> None:
+    def __init__(self, limits: InputLimits, rate_hz: float, static_reaction: float) -> None:
         self.limits = limits
         self.rate_hz = float(rate_hz)
+        self.force_bound = limits.force_limit * float(static_reaction)  # [N]
         self._dt_ns = 1e9 / self.rate_hz
         self._gap_ns = limits.max_gap * self._dt_ns
         self._bridge_ns = limits.bridge_time * 1e9 + 1.0  # a nanosecond of slack for the float
@@ -182,6 +188,10 @@ class TravelInputGuard:
         if abs(travel) > self.limits.travel_limit:
             return Verdict(False, False, Fault.OUT_OF_RANGE,
                            f"travel {travel:.6g} m outside +-{self.limits.travel_limit:g} m")
+        if abs(force) > self.force_bound:
+            return Verdict(False, False, Fault.FORCE_OUT_OF_RANGE,
+                           f"damper force {force:.6g} N outside +-{self.limits.force_limit:g} R_z,s "
+                           f"= +-{self.force_bound:.6g} N")
         if stamp_ns <= 0:
             return Verdict(False, False, Fault.ZERO_STAMP, f"stamp {stamp_ns / 1e9:.9f} s")
         last = self.last_ns
@@ -240,7 +250,8 @@ class TravelInputGuard:
     def clean(self, stamps_ns: np.ndarray, travel: np.ndarray, force: np.ndarray) -> np.ndarray:
         """Per sample of a series: whether :meth:`check` accepts it without a fault once the one before it was accepted.
 
-        That holds for a finite travel within ``travel_limit``, a finite force, and a stamp step
+        That holds for a finite travel within ``travel_limit``, a finite force within
+        ``force_limit``, and a stamp step
         from the previous sample on the configured interval: :meth:`check` then returns no fault
         and leaves nothing but the new reference stamp behind.  The first sample is never clean
         (it has no previous one here).  This is the fast path of a bulk run: a stretch of clean
@@ -248,7 +259,8 @@ class TravelInputGuard:
         """
         travel = np.asarray(travel, dtype=float)
         force = np.asarray(force, dtype=float)
-        ok = np.isfinite(travel) & np.isfinite(force) & (np.abs(travel) <= self.limits.travel_limit)
+        ok = (np.isfinite(travel) & np.isfinite(force) & (np.abs(travel) <= self.limits.travel_limit)
+              & (np.abs(force) <= self.force_bound))
         step = np.diff(np.asarray(stamps_ns, dtype=np.int64)).astype(float)
         ok[1:] &= np.abs(step - self._dt_ns) <= self._tolerance_ns
         ok[:1] = False

@@ -27,7 +27,9 @@ bank over a short window ``flight_window`` (10 ms), and the estimate moves to 0 
 the travel shows it (about 3-5 ms after lift-off: the travel's departure, R_z,s / m_u x t^2 /
 2, needs that long to exceed sigma_L).  **The adaptive estimator never publishes R_z < 0**:
 a tire cannot pull, so the mean is clamped at 0 N, which can only shrink the error against a
-physical (unilateral) truth; the sigma is the unclamped mixture's.  ``kalman``, the single
+physical (unilateral) truth; the sigma is the unclamped mixture's, and the observer pipeline's
+plausibility check judges the unclamped mean (an absurd -1e9 N is refused, not published as
+0 N).  ``kalman``, the single
 filter at ``force_process_noise``, is kept as it was (no clamp), for comparison and for the
 paper's linear-plant identities.
 
@@ -57,7 +59,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 from scipy.signal import lfilter
@@ -71,15 +73,38 @@ from rz_model.kalman import SteadyStateKalman, discretise
 from rz_model.kalman_bank import FlightModel, KalmanBank
 from rz_model.params import CornerParams, SuspensionMode, ValidatedParams, ranged
 
-__all__ = ["ESTIMATORS", "EstimatorParams", "NormalReactionObserver"]
+__all__ = ["ESTIMATORS", "BlockEstimate", "EstimatorParams", "NormalReactionObserver", "StepEstimate"]
 
 ESTIMATORS = ("adaptive", "kalman", *DIFFERENTIATORS)
 
 
 def _unilateral(r_z: float) -> float:
-    """A unilateral contact's R_z: never below 0 N, and a NaN stays NaN (``max(0.0, nan)`` is 0.0), so
-    the plausibility check refuses it instead of publishing a believable 0 N; ``np.maximum`` alike."""
+    """A unilateral contact's R_z: never below 0 N, and a NaN stays NaN (``max(0.0, nan)`` is 0.0);
+    ``np.maximum`` alike."""
     return 0.0 if r_z < 0.0 else r_z
+
+
+class StepEstimate(NamedTuple):
+    """One sample's estimate: ``value`` [N] is what is published (clamped at 0 N by the estimators
+    that clamp), ``unclipped`` [N] the estimator's own number, which a plausibility check must judge
+    (an absurd negative estimate clamps to a believable 0 N); ``sigma`` [N] its 1-sigma (NaN: none);
+    ``trusted`` False while the estimator settles after a reset; ``fused`` whether it is the fused one."""
+
+    value: float
+    unclipped: float
+    sigma: float
+    trusted: bool
+    fused: bool = False
+
+
+class BlockEstimate(NamedTuple):
+    """:class:`StepEstimate` for a block of consecutive samples, each field an array of shape ``(N,)``."""
+
+    value: np.ndarray
+    unclipped: np.ndarray
+    sigma: np.ndarray
+    trusted: np.ndarray
+    fused: np.ndarray  # bool
 
 
 @dataclass(frozen=True)
@@ -246,8 +271,13 @@ class NormalReactionObserver:
             self._kalman.predict(steps)
         return True
 
-    def reset(self) -> None:
-        """Restart the estimate (after a gap or a rate change)."""
+    def reset(self, keep_bias: bool = True) -> None:
+        """Restart the estimate (after a gap or a rate change).
+
+        ``keep_bias`` False forgets the fused filter's accelerometer bias too, for a restart after
+        an implausible estimate: the bias may be what went wrong (an absurd accelerometer sample
+        learnt into it), and a kept one would spoil every restart after it.
+        """
         if self._kalman is not None:
             self._kalman.reset()
         if self._bank is not None:
@@ -255,7 +285,10 @@ class NormalReactionObserver:
         if self._differentiator is not None:
             self._differentiator.reset()
         if self._fused is not None:
-            self._fused.reset()
+            if keep_bias:
+                self._fused.reset()
+            else:
+                self._fused.forget_bias()
         self._load_ms = 0.0
         self._fused_load_ms = 0.0
         self._count = 0
@@ -274,6 +307,11 @@ class NormalReactionObserver:
     def step_sigma(self, travel: float, damper_force: float = 0.0,
                    accel: float = math.nan) -> tuple[float, float, bool]:
         """:meth:`step` with the estimate's 1-sigma [N] (NaN for the differentiators)."""
+        out = self.estimate_step(travel, damper_force, accel)
+        return out.value, out.sigma, out.trusted
+
+    def estimate_step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> StepEstimate:
+        """:meth:`step_sigma` with the unclamped estimate beside the published one."""
         r_z, sigma, trusted = self._travel_step(travel, damper_force)
         if self._fused is not None:
             fused = self._fused.step(travel, 0.0 if self._passive else damper_force, accel)
@@ -283,10 +321,12 @@ class NormalReactionObserver:
                 lam = self._load_forget
                 self._fused_load_ms = lam * self._fused_load_ms + (1.0 - lam) * fused * fused
                 sigma = math.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * self._fused_load_ms)
-                return _unilateral(self.static_reaction + fused), sigma, True
-        return r_z, sigma, trusted
+                raw = self.static_reaction + fused
+                return StepEstimate(_unilateral(raw), raw, sigma, True, True)
+        return StepEstimate(_unilateral(r_z) if self._bank is not None else r_z, r_z, sigma, trusted)
 
     def _travel_step(self, travel: float, damper_force: float) -> tuple[float, float, bool]:
+        """The travel estimator's unclamped estimate."""
         force = 0.0 if self._passive else damper_force
         if self._bank is not None:
             mean, variance = self._bank.step(travel, force)
@@ -294,7 +334,7 @@ class NormalReactionObserver:
             lam = self._load_forget
             self._load_ms = lam * self._load_ms + (1.0 - lam) * mean * mean
             sigma = math.sqrt(variance + self._floor_var + self._gain_sq * self._load_ms)
-            return _unilateral(self.static_reaction + mean), sigma, self._count > self.settle_samples
+            return self.static_reaction + mean, sigma, self._count > self.settle_samples
         if self._kalman is None:
             r_z, sigmas, trusted = self._travel_update(np.array([travel]), np.array([force]))
             return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
@@ -323,11 +363,18 @@ class NormalReactionObserver:
     def update_sigma(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
                      accel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """:meth:`update` with each estimate's 1-sigma [N] (NaN for the differentiators)."""
+        out = self.estimate_block(travel, damper_force, accel)
+        return out.value, out.sigma, out.trusted
+
+    def estimate_block(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
+                       accel: np.ndarray | None = None) -> BlockEstimate:
+        """:meth:`update_sigma` with the unclamped estimates beside the published ones."""
         travel = np.asarray(travel, dtype=float)
         force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
         r_z, sigma, trusted = self._travel_update(travel, force)
+        value = np.maximum(0.0, r_z) if self._bank is not None else r_z
         if self._fused is None:
-            return r_z, sigma, trusted
+            return BlockEstimate(value, r_z, sigma, trusted, np.zeros(travel.size, dtype=bool))
         a = np.full(travel.size, math.nan) if accel is None else np.asarray(accel, dtype=float)
         fused, ok = self._fused.update(travel, force, a)
         if travel.size:
@@ -336,13 +383,16 @@ class NormalReactionObserver:
         fused_sigma = np.zeros(travel.size)
         if ok.any():  # the allowance's mean square runs over the fused samples only, as in step_sigma
             lam = self._load_forget
-            load_ms = lfilter([1.0 - lam], [1.0, -lam], fused[ok] ** 2, zi=[lam * self._fused_load_ms])[0]
+            with np.errstate(over="ignore"):  # an absurd accelerometer sample: refused as implausible downstream
+                load_ms = lfilter([1.0 - lam], [1.0, -lam], fused[ok] ** 2, zi=[lam * self._fused_load_ms])[0]
             self._fused_load_ms = float(load_ms[-1])
             fused_sigma[ok] = np.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * load_ms)
-        return (np.where(ok, np.maximum(0.0, self.static_reaction + fused), r_z),
-                np.where(ok, fused_sigma, sigma), trusted | ok)
+        raw = self.static_reaction + fused
+        return BlockEstimate(np.where(ok, np.maximum(0.0, raw), value), np.where(ok, raw, r_z),
+                             np.where(ok, fused_sigma, sigma), trusted | ok, ok)
 
     def _travel_update(self, travel: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The travel estimator's unclamped estimates."""
         index = self._count + np.arange(travel.size)
         self._count += travel.size
         trusted = index >= self.settle_samples
@@ -355,7 +405,7 @@ class NormalReactionObserver:
             else:
                 load_ms = np.zeros(0)
             sigma = np.sqrt(out.variance + self._floor_var + self._gain_sq * load_ms)
-            return np.maximum(0.0, self.static_reaction + out.mean), sigma, trusted
+            return self.static_reaction + out.mean, sigma, trusted
         if self._kalman is not None:
             states = self._kalman.update(travel, force)
             sigma = np.full(travel.size, math.sqrt(self._kalman.covariance[2, 2] + self._floor_var))

@@ -103,7 +103,7 @@ class ObserverPipeline:
         self.imu_received = 0
         self.imu_refused = 0
         self._imu_at = -math.inf
-        self.guard = TravelInputGuard(limits, self.observer.rate_hz)
+        self.guard = TravelInputGuard(limits, self.observer.rate_hz, self.observer.static_reaction)
         self.health = InputHealth(limits)
         self.joint = joint
         self.needs_force = self.observer.mode is not SuspensionMode.PASSIVE
@@ -234,12 +234,12 @@ class ObserverPipeline:
         elif verdict.fault is not None:  # bridged: counted and shown, and the estimate goes on
             self.health.fault(verdict, now)
             self._attention = True
-        r_z, sigma, trusted = self.observer.step_sigma(travel, force, accel)
+        r_z, unclipped, sigma, trusted, _ = self.observer.estimate_step(travel, force, accel)
         if not trusted:
             return None
-        plausible = self.guard.check_estimate(r_z, self.observer.static_reaction)
+        plausible = self.guard.check_estimate(unclipped, self.observer.static_reaction)  # not the 0 N clamp's
         if plausible.fault is not None:
-            self.observer.reset()
+            self.observer.reset(keep_bias=False)
             return self._refuse(plausible, now)
         self.health.published += 1
         if self._level is not Level.OK:
@@ -364,10 +364,10 @@ class ObserverPipeline:
         static = self.observer.static_reaction
         bound = self.guard.limits.reaction_limit * static
         while start < stop:
-            values, sigmas, trusted = self.observer.update_sigma(travel[start:stop], force[start:stop],
-                                                                 accel[start:stop])
-            with np.errstate(invalid="ignore"):
-                implausible = trusted & ~(np.abs(values - static) <= bound)
+            values, unclipped, sigmas, trusted, fused = self.observer.estimate_block(
+                travel[start:stop], force[start:stop], accel[start:stop])
+            with np.errstate(invalid="ignore"):  # judged unclamped, as in _estimate
+                implausible = trusted & ~(np.abs(unclipped - static) <= bound)
             end = stop
             bad = np.flatnonzero(implausible)
             if bad.size:
@@ -381,6 +381,8 @@ class ObserverPipeline:
                 self._attention = True
             if end == stop:
                 return
-            self.observer.reset()
-            self._refuse(self.guard.check_estimate(float(values[end - start]), static), now)
+            # The samples after the refused one were estimated, and are estimated again after the restart.
+            self.observer.fused_samples -= int(fused[end - start + 1:].sum())
+            self.observer.reset(keep_bias=False)
+            self._refuse(self.guard.check_estimate(float(unclipped[end - start]), static), now)
             start = end + 1
