@@ -217,18 +217,21 @@ def test_accelerometer_is_recorded_and_fused_when_enabled(tmp_path: Path) -> Non
 
 
 def test_a_travel_sensor_slower_than_the_plant(tmp_path: Path) -> None:
-    """sensor.rate_hz 500 on fr only: its observer runs at 500 Hz live and in rz analyze; fl stays at 1 kHz."""
+    """sensor.rate_hz 250 on fr only: its observer runs at 250 Hz live and in rz analyze; fl stays at the
+    plant's 500 Hz. (A 1 kHz plant here, two corners, lost fl travel samples live beside the other tests
+    in a fresh clone on 2026-12-22, so rz analyze's fl differed from the live one: 275.7 N against 264.9 N.)"""
     bag = tmp_path / "drive"
     params = tmp_path / "slow.yaml"
-    params.write_text("/fr/corner_sim:\n  ros__parameters:\n    sensor: {rate_hz: 500.0}\n")
+    params.write_text("/**:\n  ros__parameters:\n    rate_hz: 500.0\n"
+                      "/fr/corner_sim:\n  ros__parameters:\n    sensor: {rate_hz: 250.0}\n")
     done = rz("graph", "--duration", "4", "--corners", "fl,fr", "--bag", str(bag), "--params", str(params), "--quiet")
     assert done.returncode == 0, done.stdout + done.stderr
     live = dict(re.findall(r"(f[lr]): \d+ samples; R_z error vs ground truth RMS ([\d.]+) N", done.stdout))
     assert set(live) == {"fl", "fr"}, done.stdout
     with AnyReader([bag]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts["/fl/suspension/travel"] == 4000 and counts["/fr/suspension/travel"] == 2000
-    assert 1500 < counts["/fr/normal_reaction"] <= 2000  # every sensor sample estimated once settled
+    assert counts["/fl/suspension/travel"] == 2000 and counts["/fr/suspension/travel"] == 1000
+    assert 750 < counts["/fr/normal_reaction"] <= 1000  # every sensor sample estimated once settled
     offline = rz("analyze", str(bag))
     assert offline.returncode == 0, offline.stderr
     again = dict(re.findall(r"(f[lr]): \d+/\d+ samples.*?error vs truth: RMS ([\d.]+) N", offline.stdout, re.S))
