@@ -20,7 +20,8 @@ from rz_bringup.analyze import observer_output
 from rz_bringup.graph import corner_topics
 from rz_bringup.summary import dropped_from_stamps
 from rz_model.coupling import static_normal_reaction
-from rz_model.params import CornerParams
+from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.params import CornerParams, SuspensionMode
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 _ROW = re.compile(r"^\| `(?P<topic>[^`]+)` \| `(?P<type>[^`/]+)/(?P<name>[^`/]+)` \|.*\| (?P<qos>[^|]+) \|$")
@@ -45,6 +46,8 @@ CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DURING_A_DRIVE if t.startswith
 RECORDED_CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DOCUMENTED if t.startswith("/<c>/")]
 DURATION = 5.0
 R_ZS = static_normal_reaction(CornerParams())
+SETTLE = {rate: NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), rate).settle_samples
+          for rate in (200.0, 1000.0)}  # samples before the first estimate (182 at 1 kHz)
 
 
 def _run(tmp_path: Path, corners: str, layout: str = "processes", rate_hz: float = 1000.0) -> Path:
@@ -102,7 +105,7 @@ def _check_bag(bag: Path, corners: list[str], rate_hz: float = 1000.0) -> None:
             assert s.count == samples
             assert np.all(np.diff(s.stamps_ns) == round(1e9 / rate_hz))  # monotonic, on the sample grid, no gap
         est = series[f"/{corner}/normal_reaction"]
-        assert est.count >= samples - 200  # the estimate starts once it has settled
+        assert est.count >= samples - SETTLE[rate_hz] - 20  # the estimate starts once it has settled
         assert np.all(np.diff(est.stamps_ns) > 0)
         for name in CORNER_TOPICS:
             assert dropped_from_stamps(series[f"/{corner}/{name}"].stamps_ns) == 0, (corner, name)
@@ -127,10 +130,11 @@ def test_one_corner(tmp_path: Path) -> None:
     _check_bag(bag, ["fl"])
 
 
-# The 4-corner drives sample at 500 Hz: they check what a 4-corner graph does, not whether the machine
-# has the CPU to do it at 1 kHz in real time (on the machine of 2026-12-22 it has not, in either layout);
-# bench/bench_graph.py and bench/soak.py measure that and print the figures.
-FOUR_CORNER_RATE = 500.0
+# The 4-corner drives sample at 200 Hz: they check what a 4-corner graph does, not whether the machine
+# has the CPU to do it at 1 kHz in real time (on the machine of 2026-12-22 it has not, in either layout;
+# at 500 Hz in separate processes fl's observer fell behind and 1752 of at least 2300 estimates came,
+# alone in a fresh clone); bench/bench_graph.py and bench/soak.py measure that and print the figures.
+FOUR_CORNER_RATE = 200.0
 
 
 def test_four_corners(tmp_path: Path) -> None:
@@ -151,7 +155,8 @@ def test_four_corners_in_one_process(tmp_path: Path) -> None:
     # One process ran the whole graph; the 4-corner load-balance check runs beside it, as in both layouts.
     assert sorted(p.name for p in logs.iterdir()) == ["composed.log", "vehicle.log"]
     text = (logs / "composed.log").read_text()
-    assert all(f"publishing {c} at 500 Hz" in text for c in ("fl", "fr", "rl", "rr")) and "[recorder]" in text
+    assert all(f"publishing {c} at {FOUR_CORNER_RATE:g} Hz" in text for c in ("fl", "fr", "rl", "rr"))
+    assert "[recorder]" in text
 
 
 def test_off_wall_clock_time_every_node_follows_the_simulators_clock(tmp_path: Path) -> None:
