@@ -249,19 +249,21 @@ def test_a_reconfiguration_keeps_the_waiting_samples() -> None:
     assert new.observer.fused.count == 1 and new.imu_received == 1
 
 
-@pytest.mark.parametrize("absurd", [1e300, 1e6])
+@pytest.mark.parametrize("absurd", [1999.0, 9.9e4])
 def test_an_absurd_accelerometer_sample_restarts_once_and_live_equals_block(absurd: float) -> None:
-    """One absurd f_z sample spoils the fused estimate, which is refused as implausible; that restart
-    forgets the learnt bias too (it may be what the sample spoilt), so the estimate settles once and
-    stays on R_z,s, and the live and block paths publish the same estimates and count the same fused
-    ones. (Keeping the bias, 1e300 m/s^2 restarted the estimate 10 times and withheld 2/3 of the
-    3 s after it; 1e6 left the block path's bias 186 N off the live path's, and the block path
-    counted the samples it re-estimated after each restart again: 7179 fused of 6000.)"""
+    """One absurd f_z sample within fusion.accel_limit (opened to its top, 1e5 m/s^2) spoils the fused
+    estimate, which is refused as implausible; that restart forgets the learnt bias too (it may be
+    what the sample spoilt), so the estimate settles once and stays on R_z,s, and the live and block
+    paths publish the same estimates and count the same fused ones. (Keeping the bias, before the
+    limit: 1e300 m/s^2 restarted the estimate 10 times and withheld 2/3 of the 3 s after it; 1e6 left
+    the block path's bias 186 N off the live path's, and the block path counted the samples it
+    re-estimated after each restart again: 7179 fused of 6000. Keeping it now: 2230 of 5601
+    estimates differ between the paths.)"""
     n, at = 6000, 3000
     stamps = 1_000_000_000_000 + np.arange(n, dtype=np.int64) * 1_000_000
     accel = np.full(n, STANDARD_GRAVITY)  # at rest the specific force is +g along z (REP 103)
     accel[at] = absurd
-    params = {"suspension.mode": "passive", "rate_hz": 1000.0, "fusion.enabled": True}
+    params = {"suspension.mode": "passive", "rate_hz": 1000.0, "fusion.enabled": True, "fusion.accel_limit": 1e5}
     live, block = (ObserverPipeline.from_parameters(params, JOINT) for _ in range(2))
     released = []
     for s, a in zip(stamps.tolist(), accel.tolist(), strict=True):
@@ -276,3 +278,41 @@ def test_an_absurd_accelerometer_sample_restarts_once_and_live_equals_block(absu
     after = out.r_z[out.published & (np.arange(n) > at)]
     assert after.size >= n - at - 2 * block.observer.settle_samples
     assert np.all(np.abs(after - R_ZS) < 1e-3 * R_ZS)
+
+
+@pytest.mark.parametrize("absurd", [1e308, -1e308, 2001.0, math.inf])
+@pytest.mark.parametrize("path", ["live", "block"])
+def test_an_accelerometer_sample_beyond_its_limit_is_refused(absurd: float, path: str) -> None:
+    """|f_z| above fusion.accel_limit (2000 m/s^2) is no accelerometer's sample: refused and counted, the
+    travel sample it pairs with estimated as without one, the fused estimate left unspoilt: nothing
+    implausible, live or block. (1e308 m/s^2 made the fused value inf, which the fused filter dropped
+    silently, and its bias could stay inf through every restart.)"""
+    n, at = 4000, 2500
+    stamps = 1_000_000_000_000 + np.arange(n, dtype=np.int64) * 1_000_000
+    accel = np.full(n, STANDARD_GRAVITY)
+    accel[at] = absurd
+    pipeline = ObserverPipeline.from_parameters({"suspension.mode": "passive", "rate_hz": 1000.0,
+                                                 "fusion.enabled": True}, JOINT)
+    if path == "live":
+        got = []
+        for s, a in zip(stamps.tolist(), accel.tolist(), strict=True):
+            got += pipeline.travel_paired(s // 10**9, s % 10**9, [JOINT], [0.0], [], 0.0)
+            got += pipeline.imu(s // 10**9, s % 10**9, a, 0.0)
+        values = np.array([r[1] for r in got])
+    else:
+        out = pipeline.run(stamps, np.zeros(n), None, 0.0, accel)
+        values = out.r_z[out.published]
+    assert pipeline.imu_refused == 1 and pipeline.imu_received == n - 1
+    assert pipeline.health.counts[Fault.IMPLAUSIBLE_ESTIMATE] == 0
+    assert values.size >= n - pipeline.observer.settle_samples and np.all(np.abs(values - R_ZS) < 1e-3 * R_ZS)
+
+
+def test_a_restart_never_keeps_a_bias_that_is_not_finite() -> None:
+    kf = FusedKalman(CORNER, SuspensionMode.PASSIVE, ON, 5e-5, 1000.0)
+    kf.bias = 0.3
+    kf.reset()
+    assert kf.bias == 0.3  # a gap's restart keeps a learnt bias
+    for spoilt in (math.nan, math.inf):
+        kf.bias = spoilt
+        kf.reset()
+        assert kf.bias == 0.0

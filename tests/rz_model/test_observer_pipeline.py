@@ -221,7 +221,7 @@ def test_a_damper_force_beyond_its_limit_is_refused(force: float, path: str) -> 
     assert all(abs(v - static) < 1e-6 * static for _, v in published)
 
 
-@pytest.mark.parametrize("force", [-1.3e7, 1e6, 1e7, 1.3e7])
+@pytest.mark.parametrize("force", [1e6, 3e6, 1e7, 1.3e7])  # each drives the estimate downwards
 @pytest.mark.parametrize("path", ["sample", "run"])
 def test_an_absurd_estimate_is_judged_before_the_0_n_clamp(force: float, path: str) -> None:
     """With the force limit opened (input.force_limit 1000), an absurd F_sd drives the estimate far outside
@@ -232,7 +232,8 @@ def test_an_absurd_estimate_is_judged_before_the_0_n_clamp(force: float, path: s
     Judging the clamped value, 1e7 N published 114 estimates of 0 N and no refusal.)"""
     pipeline, published = _at_rest_with_one_force(path, force, 300, {"input.force_limit": 1000.0})
     static = pipeline.observer.static_reaction
-    assert pipeline.health.counts[Fault.IMPLAUSIBLE_ESTIMATE] >= 1
+    assert pipeline.health.counts[Fault.IMPLAUSIBLE_ESTIMATE] == 1
+    assert {k for k, v in published if v <= 0.0} <= {301, 302, 303, 304}
     after = [v for k, v in published if k > 300 + 4]
     assert all(abs(v - static) < 0.01 * static for v in after), min(after)
     assert len(after) >= 2000 - 305 - 2 * pipeline.observer.settle_samples

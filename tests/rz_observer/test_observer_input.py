@@ -39,6 +39,7 @@ MS = 1_000_000
 JOINT = "fl_suspension"
 STATUS = "observer: travel input"
 SPACING = 300  # good samples after each one-off fault
+FAULTS = 11  # one-off faults in the stream (_script)
 # Samples the default estimator withholds after a restart (182 for the adaptive bank, active, 1 kHz).
 SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0).settle_samples
 
@@ -153,12 +154,14 @@ def _script(travel: np.ndarray, force: np.ndarray) -> tuple[list[object], list[t
         lambda k: bad(_sample(k - 1, float(travel[k]), float(force[k])), (stamp(k - 1), 0.0, 0.0)),
         lambda k: bad(_sample(k - 40, float(travel[k]), float(force[k])), (stamp(k - 40), 0.0, 0.0)),
         lambda k: bad(_sample(k, 4.0, 0.0), (stamp(k), 4.0, 0.0)),
+        lambda k: bad(_sample(k, float(travel[k]), 2e7), (stamp(k), float(travel[k]), 2e7)),  # > 100 R_z,s
         lambda k: bad(b"\x00\x01\x00\x00garbage", None),
     ]
     k = 0
     while k < 1000:  # settle
         good(k)
         k += 1
+    assert len(faults) == FAULTS
     for fault in faults:  # one of each, far enough apart for each to be reported
         fault(k)
         k += 1
@@ -222,7 +225,7 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     error = np.abs(values - truth) / 13750.677
     assert np.sqrt(np.mean(error**2)) < 0.02 and error.max() < 0.08
     # Output resumes after the one-off faults, after the dropout, and once the rate is right again.
-    rate_from = T0_NS + (1000 + 10 * (SPACING + 1) + 300 + 800) * MS
+    rate_from = T0_NS + (1000 + FAULTS * (SPACING + 1) + 300 + 800) * MS
     rate_to = rate_from + 500 * MS
     # No estimate at a foreign rate: the first 2 ms step cannot be told from a one-sample dropout and is
     # bridged (its estimate is the model's over the real 2 ms); the second reveals the rate.
@@ -233,6 +236,7 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     messages_seen = [m for _, m, _ in link.statuses]
     for phrase in ("non-finite value", "empty position array", "wrong joint name", "missing joint name",
                    "zero or negative stamp", "duplicate stamp", "stamp went backwards", "travel out of range",
+                   "damper force out of range: damper force 2e+07 N outside +-100 R_z,s",
                    "malformed message", "dropout: 300 samples missing",
                    "sample-rate mismatch: sample interval 2.000 ms"):
         assert any(phrase in m for m in messages_seen), (phrase, messages_seen)

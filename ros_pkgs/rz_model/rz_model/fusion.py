@@ -65,6 +65,9 @@ class FusionParams(ValidatedParams):
                                   doc="accelerometer noise density the filter assumes")
     bias_walk: float = ranged(1e-5, 1e-12, 1.0, unit="(m/s^2)^2/s",
                               doc="PSD of the accelerometer bias' random walk (sets how fast the bias is learnt)")
+    accel_limit: float = ranged(2000.0, 1.0, 1e5, unit="m/s^2",
+                                doc="|f_z| above this (about 200 g, beyond a shock accelerometer's range) is not a "
+                                "physical sample: refused")
     max_gap: float = ranged(0.05, 0.0, 10.0, unit="s",
                             doc="an accelerometer gap longer than this restarts the fused estimate")
     hold: float = ranged(0.3, 0.0, 1.0, unit="s",
@@ -149,7 +152,10 @@ class FusedKalman:
         self.reset()
 
     def reset(self) -> None:
-        """Forget L and L' (the bias estimate is kept); the next sample with an acceleration re-initialises."""
+        """Forget L and L' (the bias estimate is kept, unless it is not finite); the next sample with an
+        acceleration re-initialises."""
+        if not math.isfinite(self.bias):
+            self.bias, self._bias_known = 0.0, False
         self._x: list[float] | None = None
         self._last_u = 0.0
         self._last_f = 0.0

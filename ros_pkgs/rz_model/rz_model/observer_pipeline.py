@@ -98,6 +98,7 @@ class ObserverPipeline:
                  rate_hz: float, limits: InputLimits, joint: str, fusion: FusionParams | None = None) -> None:
         self.observer = NormalReactionObserver(corner, SuspensionMode.parse(mode), estimator, rate_hz, fusion)
         self.fusion = fusion if fusion is not None and fusion.enabled else None
+        self.accel_limit = math.inf if self.fusion is None else self.fusion.accel_limit  # |f_z| [m/s^2]
         self.pairing: ImuPairing[tuple[int, float, float]] | None = (
             ImuPairing(rate_hz, round(self.fusion.hold * rate_hz)) if self.fusion is not None else None)
         self.imu_received = 0
@@ -186,7 +187,7 @@ class ObserverPipeline:
         """One accelerometer sample (f_z [m/s^2] along REP 103 z); returns the (stamp, R_z, sigma) released."""
         if self.pairing is None:
             return []
-        if nanosec >= _NS or not math.isfinite(accel_z):
+        if nanosec >= _NS or not abs(accel_z) <= self.accel_limit:  # NaN and inf fail too
             self.imu_refused += 1
             return []
         self.imu_received += 1
@@ -330,6 +331,10 @@ class ObserverPipeline:
         force = np.zeros(count) if j is None else np.asarray(effort[:, j], dtype=float)
         acc = np.full(count, math.nan) if accel is None or self.fusion is None else np.asarray(accel, dtype=float)
         if accel is not None and self.fusion is not None:
+            absurd = np.abs(acc) > self.accel_limit  # refused as imu() refuses them; NaN: no sample
+            if absurd.any():
+                self.imu_refused += int(absurd.sum())
+                acc = np.where(absurd, math.nan, acc)
             self.imu_received += int(np.isfinite(acc).sum())
             if np.isfinite(acc).any():
                 self._imu_at = now
