@@ -1,8 +1,10 @@
 """Hostile and damaged bags: mutated copies of bags/samples/{passive,active}.
 
 Every case must end in success or a :class:`~rz_bag.errors.BagError` with a message, within
-:data:`CASE_SECONDS`; the worst cases (inflated length fields) run again in a child process
-whose address space is capped at :data:`ADDRESS_SPACE`, which proves the memory bound.
+:data:`CASE_CPU_SECONDS` of this process's CPU time (a bound on the work a hostile file can cause,
+which, unlike wall time, a busy neighbour does not stretch); the worst cases (inflated length
+fields) run again in a child process whose address space is capped at :data:`ADDRESS_SPACE`,
+which proves the memory bound.
 The RNG is seeded, so a failing case can be rerun by its id.
 """
 
@@ -22,7 +24,7 @@ from bag_consumer import consume
 
 HERE = Path(__file__).parent
 SAMPLES = HERE.parents[1] / "bags" / "samples"
-CASE_SECONDS = 10.0
+CASE_CPU_SECONDS = 10.0  # typical cases take well under 1 s
 ADDRESS_SPACE = 768 * 1024 * 1024  # the reader's imports take ~180 MB of it
 SEED = 20261212
 MCAP_MAGIC = b"\x89MCAP0\r\n"
@@ -94,9 +96,9 @@ def write_case(root: Path, sample: Path, name: str, mcap: bytes | None = None, m
 
 
 def timed(bag: Path) -> tuple[str, float]:
-    start = time.monotonic()
+    start = time.process_time()
     outcome = consume(bag)
-    return outcome, time.monotonic() - start
+    return outcome, time.process_time() - start
 
 
 def check(outcome: str, elapsed: float, name: str) -> None:
@@ -104,7 +106,7 @@ def check(outcome: str, elapsed: float, name: str) -> None:
     if outcome.startswith("BagError"):
         assert len(outcome) > len("BagError ") + 10, (name, outcome)  # a message, not an empty error
         assert len(outcome) < 2000, (name, outcome[:300])  # a hostile value is not echoed whole
-    assert elapsed < CASE_SECONDS, (name, elapsed)
+    assert elapsed < CASE_CPU_SECONDS, (name, elapsed)
 
 
 @pytest.mark.parametrize("sample_name", ["passive", "active"])
@@ -121,7 +123,7 @@ def test_mutated_mcap_files_end_in_success_or_a_bag_error(tmp_path: Path, sample
         outcomes[outcome.split(" ", 1)[0]] += 1
         worst = max(worst, elapsed)
         shutil.rmtree(bag)
-    print(f"{sample_name}: {sum(outcomes.values())} cases, {dict(outcomes)}, slowest {worst:.2f} s")
+    print(f"{sample_name}: {sum(outcomes.values())} cases, {dict(outcomes)}, slowest {worst:.2f} s of CPU")
     assert outcomes["ok"] > 0 and outcomes["BagError"] > 0  # the cases both survive and refuse
 
 

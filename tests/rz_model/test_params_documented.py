@@ -1,0 +1,33 @@
+"""Every parameter the model's dataclasses declare is documented in the README (the guide: every
+parameter is), by its full dotted name in backticks, as the parameter tables write it."""
+
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import inspect
+import pkgutil
+from pathlib import Path
+
+import rz_model
+from rz_model.params import ValidatedParams
+
+README = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+
+
+def _parameter_classes() -> list[type[ValidatedParams]]:
+    found: dict[str, type[ValidatedParams]] = {}
+    for module in pkgutil.iter_modules(rz_model.__path__):
+        for _, cls in inspect.getmembers(importlib.import_module(f"rz_model.{module.name}"), inspect.isclass):
+            if issubclass(cls, ValidatedParams) and cls is not ValidatedParams:
+                found[f"{cls.__module__}.{cls.__qualname__}"] = cls
+    return list(found.values())
+
+
+def test_every_model_parameter_is_in_the_readme() -> None:
+    classes = _parameter_classes()
+    assert len(classes) >= 10, [c.__name__ for c in classes]  # the walk found the parameter groups
+    names = [f"{c.PREFIX}.{f.name}" if c.PREFIX else f.name for c in classes for f in dataclasses.fields(c)]
+    assert "input.force_limit" in names and "fusion.accel_limit" in names
+    missing = [n for n in names if f"`{n}`" not in README]
+    assert not missing, f"not in README.md: {missing}"
