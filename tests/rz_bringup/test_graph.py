@@ -115,7 +115,13 @@ def _check_bag(bag: Path, corners: list[str], rate_hz: float = 1000.0) -> None:
         assert np.sqrt(np.mean(err**2)) < 0.04 * R_ZS  # R_z tracks the truth within 4 % of R_z,s RMS
         assert series[f"/{corner}/ground_truth/state"].count == pytest.approx(DURATION * 100, abs=2)  # 100 Hz
         assert series[f"/{corner}/peak_friction"].count == pytest.approx(DURATION * 100, abs=2)
-        assert series[f"/{corner}/margins"].count == pytest.approx(est.count * 50 / rate_hz, abs=2)  # 50 Hz
+        # Margins at 50 Hz of the estimates, from the monitor's first on: on a loaded machine its R_z
+        # subscription can match the observer after the simulator has started (fresh clone, 2026-12-22:
+        # 547 ms after the first estimate; the simulator's start_delay of 0.3 s covers it otherwise).
+        margins = series[f"/{corner}/margins"].stamps_ns
+        assert margins[0] - est.stamps_ns[0] < 2e9
+        judged = np.count_nonzero(est.stamps_ns > margins[0] - 20_000_000)
+        assert margins.size == pytest.approx(judged * 50 / rate_hz, abs=2)  # 50 Hz
     # The active scenario crosses the bearing capacity, and /diagnostics says so.
     for corner in corners:
         margins = series[f"/{corner}/margins"]
