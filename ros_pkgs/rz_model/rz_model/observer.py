@@ -88,17 +88,17 @@ class StepEstimate(NamedTuple):
     """One sample's estimate: ``value`` [N] is what is published (clamped at 0 N by the estimators
     that clamp), ``unclipped`` [N] the estimator's own number, which a plausibility check must judge
     (an absurd negative estimate clamps to a believable 0 N); ``sigma`` [N] its 1-sigma (NaN: none);
-    ``trusted`` False while the estimator settles after a reset; ``fused`` whether it is the fused one."""
+    ``trusted`` False while the estimator settles after a reset."""
 
     value: float
     unclipped: float
     sigma: float
     trusted: bool
-    fused: bool = False
 
 
 class BlockEstimate(NamedTuple):
-    """:class:`StepEstimate` for a block of consecutive samples, each field an array of shape ``(N,)``."""
+    """:class:`StepEstimate` for a block of consecutive samples, each field an array of shape ``(N,)``,
+    and ``fused``: whether each is the fused estimate (the pipeline uncounts those it estimates again)."""
 
     value: np.ndarray
     unclipped: np.ndarray
@@ -322,7 +322,7 @@ class NormalReactionObserver:
                 self._fused_load_ms = lam * self._fused_load_ms + (1.0 - lam) * fused * fused
                 sigma = math.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * self._fused_load_ms)
                 raw = self.static_reaction + fused
-                return StepEstimate(_unilateral(raw), raw, sigma, True, True)
+                return StepEstimate(_unilateral(raw), raw, sigma, True)
         return StepEstimate(_unilateral(r_z) if self._bank is not None else r_z, r_z, sigma, trusted)
 
     def _travel_step(self, travel: float, damper_force: float) -> tuple[float, float, bool]:

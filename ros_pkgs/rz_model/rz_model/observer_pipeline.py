@@ -235,7 +235,7 @@ class ObserverPipeline:
         elif verdict.fault is not None:  # bridged: counted and shown, and the estimate goes on
             self.health.fault(verdict, now)
             self._attention = True
-        r_z, unclipped, sigma, trusted, _ = self.observer.estimate_step(travel, force, accel)
+        r_z, unclipped, sigma, trusted = self.observer.estimate_step(travel, force, accel)
         if not trusted:
             return None
         plausible = self.guard.check_estimate(unclipped, self.observer.static_reaction)  # not the 0 N clamp's
