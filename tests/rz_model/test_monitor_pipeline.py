@@ -92,7 +92,7 @@ def test_windows_carry_the_worst_case_and_the_closing_stamp() -> None:
 def test_stale_on_the_clock_passed_in_then_live_again() -> None:
     pipeline = MonitorPipeline(Scenario(), AlarmParams(stale_timeout=0.2), now=10.0)
     assert all(level is Level.STALE for level, _, _ in pipeline.report(10.1).values())
-    assert pipeline.report(10.1)["traction"][1] == ("no normal_reaction input for 0.10 s; mu_px from the soil "
+    assert pipeline.report(10.1)["traction"][1] == ("no normal_reaction input yet; mu_px from the soil "
                                                     "(Mohr-Coulomb at R_z,s), no peak_friction topic yet")
     _, changed = pipeline.reaction(1, 0, 19000.0, 10.2)
     assert changed and pipeline.report(10.2)["bearing capacity"][0] is Level.OK  # first sample: report at once

@@ -11,6 +11,12 @@ shutdown, and split as ``ros2 bag record`` does with ``max_bag_size`` / ``max_ba
 in every MCAP file, before the first message (:mod:`rz_bag.scenario`), with the code version.
 Without it (a standalone recorder) the bag carries no scenario.
 
+In lockstep (``lockstep.enabled``) the recorder follows the progress of every node whose topics
+it records (``lockstep.upstream``, :mod:`rz_ros.lockstep`) and publishes its own once it has
+written what came before; it is ready for the first sample once every topic that has a
+publisher is subscribed and matched. Under ``use_sim_time`` a message's log time is its receive
+time on the node's (simulated) clock, as ``ros2 bag record --use-sim-time`` records it.
+
 If writing fails later (disk full, file size limit), the node logs one line (what, which
 file, why), reports ERROR ``recorder: bag`` on ``/diagnostics`` at once and every
 ``diagnostic_updater.period``, drops further messages, and keeps running so that nothing
@@ -31,6 +37,7 @@ from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.subscription import Subscription
 from rclpy.validate_full_topic_name import validate_full_topic_name
 
 from rz_bag.endpoints import message_class, offered_profile, subscription_qos
@@ -38,7 +45,10 @@ from rz_bag.errors import BagError
 from rz_bag.metadata import TopicInfo
 from rz_bag.scenario import MAX_SCENARIO_BYTES, code_version
 from rz_bag.writer import DEFAULT_CHUNK_SIZE, MAX_BAG_SIZE, MIN_BAG_SIZE, BagWriter
+from rz_model.config import build_group
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
+from rz_ros.lockstep import Follower, LockstepParams, inputs_matched
+from rz_ros.parameters import declare_dataclass, read_parameters
 from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
 
@@ -88,10 +98,21 @@ class Recorder(Node):
         self.exit_code = 0
         self._diagnostics = DiagnosticsPublisher(self, "", self._report)
         self._pending: list[str] = sorted(set(topics))
+        self._recorded: list[Subscription] = []
         # Node.get_logger, not self.get_logger: mypy's untyped_calls_exclude misses inherited methods.
         self._log: RcutilsLogger = Node.get_logger(self)
         self._log.info(f"recording {', '.join(self._pending)} to {self._writer.directory}")
         self._timer = steady_timer(self, 0.1, self._discover)
+        declare_dataclass(self, LockstepParams(), "lockstep", read_only=True)
+        upstream = self._declare("lockstep.upstream", ["/clock"], "progress topics of the nodes whose topics are "
+                                 "recorded, followed in lockstep (the slowest counts)")
+        self._follower = (Follower(self, [str(t) for t in upstream], self._ready, lambda _now: None)
+                          if build_group(LockstepParams, "lockstep", read_parameters(self)).enabled else None)
+        if self.get_parameter("use_sim_time").value:
+            clock = self.get_clock()
+            self._now_ns: Callable[[], int] = lambda: clock.now().nanoseconds
+        else:
+            self._now_ns = time.time_ns  # receive time on the system clock, as rosbag2
 
     def _declare(self, name: str, default: object, description: str,
                  value_range: IntegerRange | FloatingPointRange | None = None) -> Any:
@@ -121,14 +142,21 @@ class Recorder(Node):
                 self._log.error(f"not recording {topic}: {err}")
                 continue
             qos = subscription_qos(offered)
-            self.create_subscription(cls, topic, partial(self._record, channel), qos, raw=True)
+            self._recorded.append(self.create_subscription(cls, topic, partial(self._record, channel), qos,
+                                                                raw=True))
             self._log.debug(f"subscribed to {topic} [{type_name}], {qos.reliability.name.lower()}")
         if not self._pending:
             self._timer.cancel()
 
+    def _ready(self) -> bool:
+        """In lockstep, ready for the first sample: every topic with a publisher is subscribed, and matched."""
+        if any(self.count_publishers(topic) for topic in self._pending):
+            return False
+        return inputs_matched(self, self._recorded)
+
     def _record(self, channel: int, data: bytes) -> None:
         try:
-            self._write(channel, time.time_ns(), data)  # receive time on the system clock, as rosbag2
+            self._write(channel, self._now_ns(), data)
         except BagError as err:
             self._fail(str(err))
 

@@ -32,6 +32,22 @@ launch:
     default: '["/fl/suspension/travel", "/fl/ground_truth/normal_reaction", "/fl/ground_truth/state", "/fl/peak_friction", "/fl/normal_reaction", "/fl/margins", "/fl/limits", "/diagnostics"]'
     description: absolute topic names to record
 - arg:
+    name: lockstep
+    default: "false"
+    description: run in lockstep (every node's lockstep.enabled); the simulator publishes a sample only once every consumer has finished with the ones before it
+- arg:
+    name: use_sim_time
+    default: "false"
+    description: every node follows the simulator's /clock (with lockstep, or a real_time_factor other than 1)
+- arg:
+    name: lockstep_consumers
+    default: '["/fl/observer", "/fl/monitor", "/recorder"]'
+    description: in lockstep, the nodes the simulator waits for, upstream first
+- arg:
+    name: lockstep_upstream
+    default: '["/clock", "/fl/observer/progress", "/fl/monitor/progress"]'
+    description: in lockstep, the progress topics the recorder follows (every node whose topics it records)
+- arg:
     name: autostart
     default: "true"
     description: observer and monitor configure and activate themselves; false leaves them unconfigured for a lifecycle manager (then the simulator waits for their subscriptions)
@@ -44,6 +60,8 @@ launch:
     param:
     - from: $(var params_file)
     - {name: autostart, value: $(var autostart)}
+    - {name: lockstep.enabled, value: $(var lockstep)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: rz_observer
     exec: observer
@@ -53,6 +71,8 @@ launch:
     param:
     - from: $(var params_file)
     - {name: autostart, value: $(var autostart)}
+    - {name: lockstep.enabled, value: $(var lockstep)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
 - node:
     pkg: sim_publisher
     exec: corner_sim
@@ -63,6 +83,10 @@ launch:
     - from: $(var params_file)
     - name: wait_for
       value: $(var wait_for)
+    - {name: lockstep.enabled, value: $(var lockstep)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
+    - name: lockstep.consumers
+      value: $(var lockstep_consumers)
 - node:
     pkg: rz_bag
     exec: recorder
@@ -75,3 +99,7 @@ launch:
     - {name: max_bag_size, value: $(var max_bag_size)}
     - {name: max_bag_duration, value: $(var max_bag_duration)}
     - {name: scenario_file, value: $(var params_file)}
+    - {name: lockstep.enabled, value: $(var lockstep)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
+    - name: lockstep.upstream
+      value: $(var lockstep_upstream)

@@ -34,6 +34,14 @@ launch:
     default: '["/fl/suspension/travel", "/fl/ground_truth/normal_reaction", "/fl/ground_truth/state", "/fl/peak_friction", "/fl/normal_reaction", "/fl/margins", "/fl/limits", "/diagnostics"]'
     description: absolute topic names to record
 - arg:
+    name: lockstep
+    default: "false"
+    description: run in lockstep (every node's lockstep.enabled); the consumers and the recorder's upstream come from params_file (lockstep.consumers in /**, lockstep.upstream in /recorder)
+- arg:
+    name: use_sim_time
+    default: "false"
+    description: every node follows the simulator's /clock (with lockstep, or a real_time_factor other than 1)
+- arg:
     name: autostart
     default: "true"
     description: observer and monitor configure and activate themselves; false leaves them unconfigured for a lifecycle manager (then the simulator waits for their subscriptions)
@@ -45,6 +53,8 @@ launch:
     param:
     - from: $(var params_file)
     - {name: autostart, value: $(var autostart)}
+    - {name: lockstep.enabled, value: $(var lockstep)}
+    - {name: use_sim_time, value: $(var use_sim_time)}
     - name: wait_for
       value: $(var wait_for)
     - {name: output, value: $(var bag)}

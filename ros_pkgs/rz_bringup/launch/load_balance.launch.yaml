@@ -11,6 +11,14 @@ launch:
     name: autostart
     default: "true"
     description: configure and activate at start-up; false leaves it unconfigured for a lifecycle manager
+- arg:
+    name: lockstep
+    default: "false"
+    description: follow the four observers' progress in lockstep (lockstep.enabled)
+- arg:
+    name: use_sim_time
+    default: "false"
+    description: follow the simulator's /clock
 - node:
     pkg: rz_monitor
     exec: load_balance
@@ -19,3 +27,5 @@ launch:
     param:
     - from: $(var params_file)
     - {name: autostart, value: $(var autostart)}
+    - {name: lockstep.enabled, value: $(var lockstep)}
+    - {name: use_sim_time, value: $(var use_sim_time)}

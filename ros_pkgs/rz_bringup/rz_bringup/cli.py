@@ -43,7 +43,7 @@ def _graph(args: argparse.Namespace) -> int:
         speed_kph=args.speed, terrain_class=args.terrain_class, noise_mm=args.noise_mm, seed=args.seed,
         params=Path(args.params) if args.params else None, real_time_factor=args.real_time_factor,
         max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration, foxglove=args.foxglove,
-        quiet=args.quiet, domain_id=args.domain_id, layout=args.layout)
+        quiet=args.quiet, domain_id=args.domain_id, layout=args.layout, lockstep=args.lockstep)
     return run_graph(opts)
 
 
@@ -193,7 +193,12 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--seed", type=int, help="terrain seed (default 0)")
     graph.add_argument("--params", help="ros__parameters YAML applied before these options")
     graph.add_argument("--real-time-factor", type=float, default=1.0,
-                       help="simulated seconds per wall second (default 1; >1 runs faster with /clock)")
+                       help="simulated seconds per wall second (default 1; >1 runs faster with /clock); with "
+                       "--lockstep a cap, 0 = none")
+    graph.add_argument("--lockstep", action="store_true",
+                       help="the simulator publishes a sample only once every node has finished with the ones "
+                       "before it: nothing is lost at any CPU speed, the drive runs as fast as the slowest node "
+                       "(README \"Lockstep\")")
     graph.add_argument("--max-bag-size", "-b", type=int, default=0,
                        help="split the bag when a file reaches this many bytes (default 0: no splitting)")
     graph.add_argument("--max-bag-duration", "-d", type=float, default=0.0,

@@ -32,11 +32,11 @@ from rz_monitor.monitor_node import Monitor
 from rz_observer.observer_node import Observer
 from rz_ros.spin import run_node
 from sim_publisher.corner_sim import CornerSim
+from sim_publisher.simulation import Simulation
 
 __all__ = ["CORNER_ROLES", "ROLES", "main", "roles_from_args"]
 
-CORNER_ROLES: dict[str, Callable[[str | None], Node]] = {
-    "corner_sim": CornerSim, "observer": Observer, "monitor": Monitor}
+CORNER_ROLES = ("corner_sim", "observer", "monitor")
 """The roles built once per corner, in the order they are created."""
 
 ROLES = (*CORNER_ROLES, "recorder")
@@ -64,9 +64,11 @@ def main(args: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     recorder = ["recorder" in roles]
+    factories: dict[str, Callable[[str | None], Node]] = {
+        "corner_sim": Simulation().corner, "observer": Observer, "monitor": Monitor}
 
     def build(corner: str | None) -> list[Node]:
-        nodes = [CORNER_ROLES[r](corner) for r in CORNER_ROLES if r in roles]
+        nodes = [factories[r](corner) for r in CORNER_ROLES if r in roles]
         if recorder[0]:  # one recorder for the process, built with the first corner
             recorder[0] = False
             nodes.append(Recorder())

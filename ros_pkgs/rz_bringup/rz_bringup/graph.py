@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import sys
 import time
@@ -28,7 +29,7 @@ from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams
 
-__all__ = ["CORNERS", "LAYOUTS", "GraphOptions", "corner_topics", "load_balance_specs", "run_graph"]
+__all__ = ["CORNERS", "LAYOUTS", "GraphOptions", "corner_topics", "load_balance_specs", "lockstep_nodes", "run_graph"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
 LAYOUTS = {"processes": "graph.launch.yaml", "composed": "graph_composed.launch.yaml"}
@@ -38,6 +39,7 @@ _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_t
                   "unsprung/imu", "normal_reaction", "normal_reaction_sigma", "margins", "limits")
 _STARTUP_ALLOWANCE = 30.0  # wall seconds for processes to start and discover each other
 _DRAIN = 2.0  # wall seconds between the last sample and the shutdown
+_LOCKSTEP_DRAIN = 0.2  # the same in lockstep, where every node has caught up when the simulator ends
 
 
 @dataclass(frozen=True)
@@ -61,13 +63,16 @@ class GraphOptions:
     layout: str = "processes"  # a key of LAYOUTS
     quiet: bool = False  # no live status line
     domain_id: int | None = None  # ROS_DOMAIN_ID of every node, or keep the environment's
+    lockstep: bool = False  # the simulator waits for every consumer (README "Lockstep")
 
 
-def load_balance_specs(params_file: Path) -> list[NodeSpec]:
+def load_balance_specs(params_file: Path, lockstep: bool = False, use_sim_time: bool = False) -> list[NodeSpec]:
     """The vehicle's load-balance check over fl, fr, rl, rr (``/vehicle``, status ``vehicle: load balance``),
     from ``load_balance.launch.yaml``."""
+    flags = {"lockstep": lockstep, "use_sim_time": use_sim_time}
     return parse_launch(find_package_share("rz_bringup") / "launch" / "load_balance.launch.yaml",
-                        {"params_file": str(params_file)}, find_package_share)
+                        {"params_file": str(params_file), **{k: str(v).lower() for k, v in flags.items()}},
+                        find_package_share)
 
 
 def corner_topics(corners: tuple[str, ...]) -> list[str]:
@@ -138,10 +143,27 @@ def _parameters(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, dict[str,
         values["estimator.noise_std"] = max((sigma**2 + step**2 / 12.0) ** 0.5, 1e-8)
     values["duration"] = float(opts.duration)
     values["real_time_factor"] = float(opts.real_time_factor)
-    if opts.real_time_factor != 1.0:  # off wall-clock time: every node follows the simulator's /clock
+    if opts.lockstep:
+        values["lockstep.enabled"] = True
+    if opts.real_time_factor != 1.0 or values.get("lockstep.enabled"):
+        # off wall-clock time: every node follows the simulator's /clock
         values["publish_clock"] = True
         values["use_sim_time"] = True
     return values, per_corner
+
+
+def lockstep_nodes(corners: tuple[str, ...], bridge: bool = False) -> tuple[list[str], list[str]]:
+    """The nodes the simulator waits for in lockstep, upstream first, and the progress topics the recorder follows.
+
+    Every corner's observer, then its monitor; the vehicle's load balance with all four corners;
+    the recorder; the Foxglove bridge if it runs. The recorder (and the bridge) follow every
+    other node's progress, and ``/clock``.
+    """
+    producers = [f"/{c}/observer" for c in corners] + [f"/{c}/monitor" for c in corners]
+    if set(corners) == set(CORNERS):
+        producers.append("/vehicle")
+    consumers = [*producers, "/recorder"] + (["/foxglove_bridge"] if bridge else [])
+    return consumers, ["/clock"] + [f"{p}/progress" for p in producers]
 
 
 def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dict[str, Any]]) -> Scenario:
@@ -169,8 +191,11 @@ def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dic
 
 
 def _sections(values: dict[str, Any], per_corner: dict[str, dict[str, Any]],
-              corners: tuple[str, ...]) -> dict[str, dict[str, Any]]:
+              corners: tuple[str, ...], bridge: bool = False) -> dict[str, dict[str, Any]]:
     """The run's parameter file: ``/**``, then a corner's own observer rate, then its simulator's overrides.
+
+    In lockstep ``/**`` names the nodes the simulator waits for (``lockstep.consumers``), and a
+    ``/recorder`` section (and a ``/foxglove_bridge`` one) the progress topics it follows.
 
     A travel sensor slower than the plant (``sensor.rate_hz``) sets, for that corner's observer,
     monitor and recorder, ``rate_hz`` to the sensor's rate in ``/<corner>/**`` (which ``rz analyze``
@@ -178,6 +203,12 @@ def _sections(values: dict[str, Any], per_corner: dict[str, dict[str, Any]],
     at ``rate_hz``.
     """
     plant_rate = float(values.get("rate_hz", 1000.0))
+    followers: dict[str, dict[str, Any]] = {}
+    if values.get("lockstep.enabled"):
+        consumers, upstream = lockstep_nodes(corners, bridge)
+        values = {**values, "lockstep.consumers": consumers}
+        followers = {f"/{name}": {"ros__parameters": {"lockstep": {"upstream": upstream}}}
+                     for name in ("recorder", "foxglove_bridge")[:1 + bridge]}
     sections: dict[str, dict[str, Any]] = {"/**": {"ros__parameters": nest(values)}}
     sims = {c: dict(v) for c, v in per_corner.items()}
     for c in corners:
@@ -186,6 +217,7 @@ def _sections(values: dict[str, Any], per_corner: dict[str, dict[str, Any]],
             sections[f"/{c}/**"] = {"ros__parameters": {"rate_hz": sensor_rate}}
             sims.setdefault(c, {})["rate_hz"] = plant_rate
     sections.update({f"/{c}/corner_sim": {"ros__parameters": nest(v)} for c, v in sims.items()})
+    sections.update(followers)
     return sections
 
 
@@ -203,7 +235,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     params_file = work / "params.yaml"
     try:
         work.mkdir(parents=True, exist_ok=True)
-        sections = _sections(values, per_corner, opts.corners)
+        sections = _sections(values, per_corner, opts.corners, bridge is not None)
         params_file.write_text(dump_parameter_yaml(sections), encoding="utf-8")
     except OSError as err:  # an unwritable bag location: say so before any node starts
         raise ParameterError("--bag", str(bag), f"a location where a directory can be written ({work}: "
@@ -211,12 +243,18 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     arguments = {"bag": str(bag), "params_file": str(params_file.resolve()),
                  "record_topics": json.dumps(corner_topics(opts.corners))}
     arguments["corners"] = ",".join(opts.corners)
+    lockstep = bool(values.get("lockstep.enabled"))
+    arguments["lockstep"] = "true" if lockstep else "false"
+    arguments["use_sim_time"] = "true" if values.get("use_sim_time") else "false"
+    if lockstep and opts.layout == "processes":
+        consumers, upstream = lockstep_nodes(opts.corners, bridge is not None)
+        arguments["lockstep_consumers"], arguments["lockstep_upstream"] = json.dumps(consumers), json.dumps(upstream)
     arguments["max_bag_size"] = str(int(opts.max_bag_size))
     arguments["max_bag_duration"] = repr(float(opts.max_bag_duration))
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / LAYOUTS[opts.layout], arguments,
                          find_package_share)
     if set(opts.corners) == set(CORNERS):  # the vehicle-level check needs all four corners
-        specs += load_balance_specs(params_file.resolve())
+        specs += load_balance_specs(params_file.resolve(), lockstep, bool(values.get("use_sim_time")))
     if bridge is not None:  # a failed bridge stops only itself, as a failed recorder does
         specs.append(NodeSpec("rz_bridge", "bridge", "foxglove_bridge", output="screen",
                               params={"host": bridge.host, "port": bridge.port}))
@@ -226,7 +264,9 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
     print(f"rz graph: {len(specs)} nodes, corners {','.join(opts.corners)}, {opts.duration:g} s -> {bag}", file=out)
     print(f"rz graph: {discovery.banner()}" + ("" if opts.quiet else f"; {LEGEND}"), file=out, flush=True)
     group = ProcessGroup(logs_dir=work / "logs", env={**os.environ, **discovery.environment})
-    deadline = time.monotonic() + opts.duration / max(opts.real_time_factor, 1e-3) + _STARTUP_ALLOWANCE
+    # In lockstep the drive takes as long as the slowest node needs; the simulator's lockstep.timeout bounds a stall.
+    deadline = math.inf if lockstep else (time.monotonic() + opts.duration / max(opts.real_time_factor, 1e-3)
+                                          + _STARTUP_ALLOWANCE)
 
     def over(status: dict[str, int | None]) -> bool:
         # A failed recorder stops only the recording: the nodes that raise alarms keep running.
@@ -234,7 +274,9 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
                                                if not name.endswith(("/recorder", "/foxglove_bridge"))):
             return True
         if all(code is not None for name, code in status.items() if name.endswith(("/corner_sim", "/composed"))):
-            live.wait(_DRAIN)  # the drive is over: let the observer, monitor and recorder work off their queues
+            # The drive is over: let the observer, monitor and recorder work off their queues (in lockstep
+            # the simulator ended once every node had caught up).
+            live.wait(_LOCKSTEP_DRAIN if lockstep else _DRAIN)
             return True
         return False
 
@@ -244,6 +286,8 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         print(f"rz graph: {name} exited with {ending.returncode}; log: {group.log_path(name)}", file=out)
         if name.endswith("/recorder"):
             print(f"rz graph: recorder failed: {_last_error(group.log_path(name))}", file=out)
+        elif name.endswith(("/corner_sim", "/composed")) and ending.returncode == 1:
+            print(f"rz graph: {_last_error(group.log_path(name))}", file=out)  # the lockstep stop, in one line
     if not (bag / "metadata.yaml").is_file():
         repair = f"; `rz bag repair {bag}` rewrites what was recorded" if any(bag.glob("*.mcap")) else ""
         print(f"rz graph: no finalized bag at {bag}{repair}; logs in {work / 'logs'}", file=out)

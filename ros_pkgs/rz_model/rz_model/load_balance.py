@@ -356,7 +356,8 @@ class LoadBalance:
             silent = ", ".join(CORNERS[i] for i in stale)
             ages = [now - self._heard(self._corners[i]) for i in stale]
             if not self._others_delivering(now):
-                return Level.STALE, f"no normal_reaction input for {min(ages):.2f} s", {}
+                silence = "yet" if self._first_input is None else f"for {min(ages):.2f} s"
+                return Level.STALE, f"no normal_reaction input {silence}", {}
             return (Level.ERROR, f"no normal_reaction from {silent} for {min(ages):.2f} s: the load balance "
                     "cannot be checked", {})
         values: dict[str, float] = {"sigma_w [N]": self.sigma, "window_filled [s]": self.fill}

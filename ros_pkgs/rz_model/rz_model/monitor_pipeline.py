@@ -221,8 +221,8 @@ class MonitorPipeline:
         for i, boundary in enumerate(BOUNDARIES):
             suffix = f"; {source}" if boundary == "traction" else ""
             if self.stale or s is None:
-                out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input for {now - self._last_input:.2f} s"
-                                        + suffix, {})
+                silence = "yet" if s is None else f"for {now - self._last_input:.2f} s"
+                out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input {silence}" + suffix, {})
                 continue
             alarm = self.monitor.alarms[boundary]
             lead = alarm.lead_time if alarm.predicting and s.levels[i] is Level.WARN else None

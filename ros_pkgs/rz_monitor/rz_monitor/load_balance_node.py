@@ -6,13 +6,13 @@ when the diagnostics must go out.  Its status is ``vehicle: load balance`` (the 
 ``vehicle``, in the root namespace), ``hardware_id`` ``vehicle``.
 
 A managed node (:mod:`rz_ros.lifecycle`), like the monitor: configure builds the check,
-activate subscribes; with ``autostart`` (the default) it starts active.
+activate subscribes; with ``autostart`` (the default) it starts active. In lockstep it follows
+the four observers' progress (``/<corner>/observer/progress``) and judges silence on it.
 """
 
 from __future__ import annotations
 
 import functools
-import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -37,7 +37,7 @@ class VehicleLoadBalance(ManagedNode[LoadBalance]):
     """The sum of the corners' R_z against the vehicle's weight; the corner whose reading drifts, named."""
 
     def __init__(self, corner: str | None = None) -> None:
-        super().__init__("vehicle", None)
+        super().__init__("vehicle", None, upstream=[f"/{c}/observer/progress" for c in CORNERS])
         self.corner = "vehicle"
         self.diagnostics.hardware_id = "vehicle"
         declare_scenario(self, groups=("corner", "traction", "suspension"))
@@ -56,14 +56,14 @@ class VehicleLoadBalance(ManagedNode[LoadBalance]):
                         for c in corners)):
             raise ParameterError("corners", corners, "4 distinct namespace names: front-left, front-right, "
                                  "rear-left, rear-right")
-        return LoadBalance.from_parameters(values, time.monotonic())
+        return LoadBalance.from_parameters(values, self.now())
 
     def on_activated(self) -> None:
         corners = [str(c) for c in self.get_parameter("corners").value]
         for index, corner in enumerate(corners):
             self.while_active(self.create_subscription(
                 WrenchStamped, f"/{corner}/{topics.NORMAL_REACTION}",
-                functools.partial(self._on_reaction, index), SAMPLE_QOS, raw=True))
+                functools.partial(self._on_reaction, index), SAMPLE_QOS, raw=True), required=True)
         self.while_active(steady_timer(self, 0.05, self._check_stale))
 
     def _on_reaction(self, corner: int, data: bytes) -> None:
@@ -71,15 +71,18 @@ class VehicleLoadBalance(ManagedNode[LoadBalance]):
             sec, nanosec, r_z = decode_wrench_z(data)
         except CdrError:
             return
-        if self.pipeline.reaction(corner, sec * _NS + nanosec, r_z, time.monotonic()):
+        if self.pipeline.reaction(corner, sec * _NS + nanosec, r_z, self.now()):
             self.diagnostics.publish()
 
+    def on_clock(self, now: float) -> None:
+        self._check_stale()
+
     def _check_stale(self) -> None:
-        if self.pipeline.check_stale(time.monotonic()):
+        if self.pipeline.check_stale(self.now()):
             self.diagnostics.publish()
 
     def report(self) -> dict[str, StatusReport]:
-        return {TASK: self.pipeline.report(time.monotonic())}
+        return {TASK: self.pipeline.report(self.now())}
 
 
 def main(args: list[str] | None = None) -> int:

@@ -5,12 +5,12 @@ The node decodes each R_z, its 1-sigma and each peak-friction message and hands 
 says when the diagnostics must go out.
 
 A managed node (:mod:`rz_ros.lifecycle`): configure builds the pipeline and the publishers,
-activate subscribes; with ``autostart`` (the default) it starts active.
+activate subscribes; with ``autostart`` (the default) it starts active. In lockstep it follows
+its observer's progress (``observer/progress``) and judges the silence of R_z on it.
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -42,7 +42,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
     """Margins to W_s, R_z^min and 0.2 R_z,s per sample; worst case per window; alarms with their levels."""
 
     def __init__(self, corner: str | None = None) -> None:
-        super().__init__("monitor", corner)
+        super().__init__("monitor", corner, upstream=("observer/progress",))
         declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain", "suspension"))
         declare_dataclass(self, AlarmParams(), "alarm")
         declare_settings(self, (
@@ -61,7 +61,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
     def build(self, values: Mapping[str, Any]) -> MonitorPipeline:
         if values.get("reference_db"):
             values = {**values, **_reference_warn(str(values["reference_db"]), scenario_from_parameters(values))}
-        return MonitorPipeline.from_parameters(values, time.monotonic())
+        return MonitorPipeline.from_parameters(values, self.now())
 
     def on_configured(self) -> None:
         self._margins_pub = self.create_data_publisher(Vector3Stamped, topics.MARGINS, WINDOW_QOS)
@@ -73,7 +73,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
         self.while_active(self.create_subscription(
             WrenchStamped, topics.NORMAL_REACTION_SIGMA, self._on_sigma, SAMPLE_QOS, raw=True))
         self.while_active(self.create_subscription(
-            WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS, raw=True))
+            WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS, raw=True), required=True)
         self.while_active(self.create_subscription(
             Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True))
         # 0.2 s + one 20 ms tick leaves room for a one-off ~0.3 s DDS stall within the 0.5 s promise.
@@ -98,7 +98,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
             sec, nanosec, r_z = decode_wrench_z(data)
         except CdrError:
             return
-        window, changed = self.pipeline.reaction(sec, nanosec, r_z, time.monotonic())
+        window, changed = self.pipeline.reaction(sec, nanosec, r_z, self.now())
         if window is not None:
             self._margins_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.margins))
             self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.limits))
@@ -115,12 +115,15 @@ class Monitor(ManagedNode[MonitorPipeline]):
         response.message = f"released {count} latched alarm(s); each clears once its condition has cleared"
         return response
 
+    def on_clock(self, now: float) -> None:
+        self._check_stale()
+
     def _check_stale(self) -> None:
-        if self.pipeline.check_stale(time.monotonic()):
+        if self.pipeline.check_stale(self.now()):
             self.diagnostics.publish()
 
     def report(self) -> dict[str, StatusReport]:
-        return dict(self.pipeline.report(time.monotonic()))
+        return dict(self.pipeline.report(self.now()))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -7,7 +7,8 @@ its 1-sigma on ``normal_reaction_sigma`` under the same stamp. What was wrong is
 ``/diagnostics`` as "observer: travel input".
 
 A managed node (:mod:`rz_ros.lifecycle`): configure builds the pipeline and the publisher,
-activate subscribes; with ``autostart`` (the default) it starts active.
+activate subscribes; with ``autostart`` (the default) it starts active. In lockstep it follows
+``/clock`` and judges its input's staleness on it.
 
 With ``fusion.enabled`` (read-only, off by default) it also subscribes to the unsprung
 accelerometer (``unsprung/imu``, sensor_msgs/Imu), pairs it with the travel by stamp and
@@ -17,7 +18,6 @@ travel alone and says so on ``/diagnostics`` as "observer: accelerometer input".
 
 from __future__ import annotations
 
-import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -79,11 +79,11 @@ class Observer(ManagedNode[ObserverPipeline]):
         if self.pipeline.fusion is not None:  # first, so that a wake-up takes the accelerometer before the travel
             self.while_active(self.create_subscription(Imu, topics.UNSPRUNG_IMU, self._on_imu, SAMPLE_QOS, raw=True))
         self.while_active(self.create_subscription(JointState, self._travel_topic, self._on_travel, SAMPLE_QOS,
-                                                   raw=True))
+                                                   raw=True), required=True)
         self.while_active(steady_timer(self, 0.25, self._poll))  # staleness and the end of a fault's hold
 
     def _on_travel(self, data: bytes) -> None:
-        now = time.monotonic()
+        now = self.now()
         pipeline = self.pipeline
         try:
             sec, nanosec, names, position, _, effort = self._decode(data)
@@ -105,7 +105,7 @@ class Observer(ManagedNode[ObserverPipeline]):
         except CdrError:
             self.pipeline.imu_malformed()
             return
-        self._publish_all(self.pipeline.imu(sec, nanosec, accel_z, time.monotonic()))
+        self._publish_all(self.pipeline.imu(sec, nanosec, accel_z, self.now()))
 
     def _publish_all(self, estimates: list[tuple[int, float, float | None]]) -> None:
         for stamp, r_z, sigma in estimates:
@@ -116,8 +116,11 @@ class Observer(ManagedNode[ObserverPipeline]):
             self._sigma_publisher.publish(self._encode(sec, nanosec, sigma))
         self._publisher.publish(self._encode(sec, nanosec, r_z))
 
+    def on_clock(self, now: float) -> None:
+        self._poll()
+
     def _poll(self) -> None:
-        now = time.monotonic()
+        now = self.now()
         due = self.pipeline.status_due(now, poll=True)
         if self.pipeline.fusion is not None:
             level = self.pipeline.accelerometer_status(now)[0]
@@ -127,7 +130,7 @@ class Observer(ManagedNode[ObserverPipeline]):
             self.diagnostics.publish()
 
     def report(self) -> dict[str, StatusReport]:
-        now = time.monotonic()
+        now = self.now()
         out: dict[str, StatusReport] = {"travel input": self.pipeline.status(now)}
         if self.pipeline.fusion is not None:
             out["accelerometer input"] = self.pipeline.accelerometer_status(now)

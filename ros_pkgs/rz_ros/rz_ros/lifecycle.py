@@ -18,20 +18,27 @@ The contract, the same for every managed rz node (``observer``, ``monitor``):
   ``lifecycle_manager`` with its own ``autostart``) to drive through ``~/change_state``.
 * **shutdown** (from any primary state) finalizes the node; its process ends once every node
   it hosts is finalized.
+* **lockstep** (``lockstep.enabled``, read-only): activate also starts following the node's
+  upstream progress (``lockstep.upstream``, :class:`rz_ros.lockstep.Follower`); the node judges
+  time on that simulated clock (:meth:`ManagedNode.now`) and :meth:`ManagedNode.on_clock` runs
+  whenever it moves on.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import time
+from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Generic, Protocol, Self, TypeVar
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.timer import Timer
 
+from rz_model.config import build_group
 from rz_model.errors import ModelError
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
-from rz_ros.parameters import read_parameters, watch_parameters
+from rz_ros.lockstep import Follower, LockstepParams, inputs_matched
+from rz_ros.parameters import declare_dataclass, read_parameters, watch_parameters
 from rz_ros.topics import corner_from_namespace
 
 if TYPE_CHECKING:
@@ -60,16 +67,29 @@ class ManagedNode(LifecycleNode, Generic[P]):
     :meth:`on_configured` (publishers, with :meth:`create_data_publisher`) and :meth:`on_activated`
     (subscriptions and timers, with :meth:`while_active`).
 
+    Args:
+        name: The node name.
+        corner: The corner (namespace), or None.
+        upstream: The progress topics the node follows in lockstep, by default (``lockstep.upstream``).
+
     Attributes:
         corner: The corner, from the namespace; the ``hardware_id`` of every status.
         diagnostics: The node's /diagnostics publisher, periodic while active.
+        lockstep: The ``lockstep.*`` parameters.
     """
 
-    def __init__(self, name: str, corner: str | None) -> None:
+    def __init__(self, name: str, corner: str | None, upstream: Sequence[str] = ("/clock",)) -> None:
         super().__init__(name, namespace=f"/{corner}" if corner else None)
         self.autostart = bool(self.declare_parameter("autostart", True, ParameterDescriptor(
             description="configure and activate at start-up; false waits unconfigured for a lifecycle manager",
             read_only=True)).value)
+        declare_dataclass(self, LockstepParams(), "lockstep", read_only=True)
+        self.lockstep: LockstepParams = build_group(LockstepParams, "lockstep", read_parameters(self))
+        self.declare_parameter("lockstep.upstream", list(upstream), ParameterDescriptor(
+            description="progress topics this node follows in lockstep (the slowest counts)", read_only=True))
+        self._follower: Follower | None = None
+        self._inputs: list[Subscription] = []
+        self._required: list[Subscription] = []
         self._pipeline: P | None = None
         self.corner = corner_from_namespace(self.get_namespace())
         self.diagnostics = DiagnosticsPublisher(self, self.corner, self.report, periodic=False)
@@ -94,6 +114,13 @@ class ManagedNode(LifecycleNode, Generic[P]):
 
     def on_activated(self) -> None:
         """Create the subscriptions and timers (registered with :meth:`while_active`)."""
+
+    def on_clock(self, now: float) -> None:
+        """In lockstep, the simulated clock moved on to ``now`` [s]: judge staleness (publish what changed)."""
+
+    def now(self) -> float:
+        """The clock every judgement of time uses [s]: the simulated one followed in lockstep, else the steady one."""
+        return time.monotonic() if self._follower is None else self._follower.now()
 
     # Helpers for subclasses.
 
@@ -125,9 +152,17 @@ class ManagedNode(LifecycleNode, Generic[P]):
         self._configured.append(publisher)
         return publisher
 
-    def while_active(self, entity: Subscription | Timer) -> None:
-        """Destroy ``entity`` (a subscription or a timer) on deactivate and shutdown."""
+    def while_active(self, entity: Subscription | Timer, required: bool | None = None) -> None:
+        """Destroy ``entity`` (a subscription or a timer) on deactivate and shutdown.
+
+        A subscription is a data input: in lockstep the node is ready for the first sample once
+        each is matched to the publishers the graph shows (a ``required`` one to one at least).
+        """
         self._active.append(entity)
+        if not isinstance(entity, Timer):
+            self._inputs.append(entity)
+            if required:
+                self._required.append(entity)
 
     def start(self) -> bool:
         """Configure and activate if ``autostart``; False (reason in ``configure_error``) if configure failed."""
@@ -166,6 +201,10 @@ class ManagedNode(LifecycleNode, Generic[P]):
         result = super().on_activate(state)  # enables the lifecycle publishers
         self.on_activated()
         self.while_active(self.diagnostics.start())
+        if self.lockstep.enabled:
+            upstream = [str(t) for t in self.get_parameter("lockstep.upstream").value]
+            self._follower = Follower(self, upstream, lambda: inputs_matched(self, self._inputs, self._required),
+                                      self.on_clock)
         return result
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
@@ -190,6 +229,9 @@ class ManagedNode(LifecycleNode, Generic[P]):
 
     def _stop(self) -> None:
         """Unsubscribe and stop the timers; tell /diagnostics once that the node is inactive."""
+        if self._follower is not None:
+            self._follower.destroy()
+            self._follower = None
         if not self._active:
             return
         for entity in self._active:
@@ -198,6 +240,8 @@ class ManagedNode(LifecycleNode, Generic[P]):
             else:
                 self.destroy_subscription(entity)
         self._active.clear()
+        self._inputs.clear()
+        self._required.clear()
         if self._pipeline is not None:
             self.diagnostics.publish_inactive()
 
