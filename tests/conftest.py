@@ -1,8 +1,13 @@
-"""Shared test set-up: a ROS domain of the run's own, localhost-only discovery.
+"""Shared test set-up: a ROS domain of the run's own, localhost-only discovery, the test tiers and the ``peer`` fixture.
 
-The run's domain is leased (tests/ros_domains.py) from ROS_DOMAIN_ID if it is set,
-else from a pid-derived start, and held until the run ends, so two runs on one
-machine never share a domain; graph_helpers.ros_env() leases the child domains.
+The run's domain is leased (tests/ros_domains.py) from ROS_DOMAIN_ID if it is set, else from a
+pid-derived start, and held until the run ends, so two runs (or two xdist workers) on one machine
+never share a domain; graph_helpers.ros_env() leases the child domains.
+
+Every test file declares its tier with ``pytestmark`` (tests/README.md): ``offline`` (in-process, or files),
+``node`` (real node processes, driven through lockstep where they take a stream), ``graph``
+(whole graphs, in lockstep) or ``realtime`` (real time is the behaviour under test). A test with
+no tier, or two, is a collection error.
 """
 
 from __future__ import annotations
@@ -21,6 +26,8 @@ os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 
 import graph_helpers  # noqa: E402 - reads the run's domain
 
+TIERS = ("offline", "node", "graph", "realtime")
+
 
 @pytest.fixture(autouse=True, scope="module")
 def _release_child_domains() -> Iterator[None]:
@@ -29,33 +36,19 @@ def _release_child_domains() -> Iterator[None]:
     graph_helpers.release_domains()
 
 
-# Files whose tests run whole graphs at 1 kHz (one corner, or two at a slower rate): marked ``graph``;
-# `make test` runs them one at a time in a pytest of their own, beside the other tests, which run
-# one at a time at a lower priority (nice 10) so that a CPU-hungry test never starves a graph of its samples.
-# Under `pytest -n 2 --dist loadgroup` they share one worker; every other file is a group of its
-# own (its module fixtures stay in one process).
-HEAVY = frozenset({"tests/bench/test_bench_smoke.py", "tests/rz_bringup/test_graph_console.py",
-                   "tests/rz_bag/test_recorder_faults.py", "tests/rz_bridge/test_bridge.py",
-                   "tests/rz_bringup/test_graph.py", "tests/rz_bringup/test_vehicle.py",
-                   # live replays into running nodes, compared stamp for stamp (collected raw: tests/graph_helpers.py)
-                   "tests/rz_bag/test_player.py",
-                   # a live graph (in a module fixture, or one test) whose every estimate is checked; at nice 10
-                   # beside the others, two of these lost estimates in a fresh clone on 2026-12-22
-                   "tests/rz_bringup/test_analyze.py", "tests/rz_bringup/test_launch_yaml.py",
-                   "tests/rz_bringup/test_live_equals_analyze.py", "tests/rz_bringup/test_report.py",
-                   "tests/rz_bringup/test_diagnostics_contract.py", "tests/rz_observer/test_observer_input.py"})
-# Tests whose 4-corner graphs need most of both cores (a file, or one test of a file): marked ``solo``,
-# and `make test` runs them after the rest, one at a time with nothing beside them.
-SOLO = frozenset({"tests/bench/test_soak.py", "tests/rz_bringup/test_load_balance_graph.py",
-                  "tests/rz_bringup/test_graph.py::test_four_corners",
-                  "tests/rz_bringup/test_graph.py::test_four_corners_in_one_process"})
+@pytest.fixture
+def peer() -> Iterator[graph_helpers.Peer]:
+    """The test's own node in a fresh ROS domain (``peer.env`` starts children in it)."""
+    node = graph_helpers.Peer(graph_helpers.ros_env())
+    try:
+        yield node
+    finally:
+        node.close()
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
-        path = item.nodeid.split("::", 1)[0]
-        if path in SOLO or item.nodeid.split("[", 1)[0] in SOLO:
-            item.add_marker(pytest.mark.solo)
-        elif path in HEAVY:
-            item.add_marker(pytest.mark.graph)
-        item.add_marker(pytest.mark.xdist_group("heavy" if path in HEAVY | SOLO else path))
+        tiers = [m.name for m in item.iter_markers() if m.name in TIERS]
+        if len(tiers) != 1:
+            raise pytest.UsageError(f"{item.nodeid}: declare exactly one tier with pytestmark "
+                                    f"(one of {', '.join(TIERS)}), found {tiers or 'none'}")

@@ -1,4 +1,19 @@
-"""Helpers for tests that run real ROS processes: isolated domains and the rz command."""
+"""Helpers for tests that run real ROS processes: isolated domains, the rz command, and the test's own node.
+
+* :func:`ros_env` gives a child process a ROS domain of its own (localhost discovery).
+* :class:`Peer` is the test's own node, in its own context on that domain, spun on the
+  EventsExecutor (what the live nodes use): :meth:`Peer.spin_until` is the one way a test waits.
+  It keeps the messages of the topics it is asked to (:meth:`Peer.keep`) as serialized bytes,
+  deserialized only when read, so it never falls behind a 1 kHz topic.
+* :class:`Diagnostics` is the one ``/diagnostics`` listener: statuses as they arrived, and the
+  level transitions per status name and hardware id.
+* :class:`Lockstep` drives a node under test through lockstep (README "Lockstep"): the test plays
+  its upstream, publishes a stretch of input and the upstream progress, and waits until the node
+  answers with its own, so that nothing the test sends can be lost and the node's clock is the
+  one the test sets.
+
+The ``peer`` fixture (``tests/conftest.py``) gives a test a :class:`Peer` in a fresh domain.
+"""
 
 from __future__ import annotations
 
@@ -6,15 +21,16 @@ import os
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from ros_domains import MAX_DOMAIN, DomainLease, lease_domain
 
 _RUN_DOMAIN = int(os.environ["ROS_DOMAIN_ID"])
 _leases: list[DomainLease] = []
 _next = _RUN_DOMAIN % MAX_DOMAIN + 1
+NS = 1_000_000_000
 
 
 def ros_env() -> dict[str, str]:
@@ -41,10 +57,216 @@ def release_domains() -> None:
         _leases.pop().release()
 
 
+RZ = str(Path(sys.executable).parent / "rz")
+
+
 def rz(*args: str, env: dict[str, str] | None = None, timeout: float = 180.0) -> subprocess.CompletedProcess[str]:
     """Run the rz command and return its completed process."""
-    return subprocess.run([str(Path(sys.executable).parent / "rz"), *args], env=env or ros_env(),
-                          capture_output=True, text=True, timeout=timeout)
+    return subprocess.run([RZ, *args], env=env or ros_env(), capture_output=True, text=True, timeout=timeout)
+
+
+def drive(*args: str, env: dict[str, str] | None = None, timeout: float = 600.0) -> subprocess.CompletedProcess[str]:
+    """``rz graph --lockstep --real-time-factor 0 --quiet ARGS``: a drive that loses nothing, as fast as it can."""
+    return rz("graph", "--lockstep", "--real-time-factor", "0", "--quiet", *args, env=env, timeout=timeout)
+
+
+def node_process(module: str, env: dict[str, str], *ros_args: str, namespace: str = "/fl",
+                 lockstep: bool = False) -> subprocess.Popen[bytes]:
+    """``python -m MODULE --ros-args -r __ns:=NAMESPACE [-p lockstep.enabled:=true] ROS_ARGS``, in ``env``'s domain."""
+    extra = ["-p", "lockstep.enabled:=true"] if lockstep else []
+    return subprocess.Popen([sys.executable, "-m", module, "--ros-args", "-r", f"__ns:={namespace}", *extra,
+                             *ros_args], env=env)
+
+
+def stamp_ns(stamp: Any) -> int:
+    """A ``builtin_interfaces/Time`` in nanoseconds."""
+    return int(stamp.sec) * NS + int(stamp.nanosec)
+
+
+class Peer:
+    """The test's own node, in its own context on ``env``'s domain, spun on the EventsExecutor.
+
+    Args:
+        env: The environment whose ``ROS_DOMAIN_ID`` the node joins (children started with it meet it).
+        name: The node's name.
+    """
+
+    def __init__(self, env: dict[str, str], name: str = "test_peer") -> None:
+        import rclpy
+        from rclpy.context import Context
+        from rclpy.experimental.events_executor import EventsExecutor
+        from rclpy.task import Future
+
+        self.env = env
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
+        self.node = rclpy.create_node(name, context=self.context)
+        self.executor = EventsExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self._never = Future()
+        self._types: dict[str, type] = {}
+        self.raw: dict[str, list[tuple[float, bytes]]] = {}
+
+    def keep(self, topic: str, msg_type: type, qos: Any) -> None:
+        """Keep every message of ``topic``, with its arrival time (cheap: deserialized only when read)."""
+        self._types[topic] = msg_type
+        kept = self.raw.setdefault(topic, [])
+        keep, clock = kept.append, time.monotonic
+        self.node.create_subscription(msg_type, topic, lambda data: keep((clock(), data)), qos, raw=True)
+
+    def count(self, topic: str) -> int:
+        """Messages kept on ``topic`` so far."""
+        return len(self.raw[topic])
+
+    def messages(self, topic: str) -> list[Any]:
+        """The messages kept on ``topic``, deserialized, in arrival order."""
+        from rclpy.serialization import deserialize_message
+
+        return [deserialize_message(data, self._types[topic]) for _, data in self.raw[topic]]
+
+    @property
+    def received(self) -> dict[str, list[tuple[float, Any]]]:
+        """Per kept topic, (arrival time, message) in arrival order."""
+        from rclpy.serialization import deserialize_message
+
+        return {t: [(at, deserialize_message(data, self._types[t])) for at, data in kept]
+                for t, kept in self.raw.items()}
+
+    def spin_until(self, done: Callable[[], object], timeout: float) -> bool:
+        """Spin until ``done()`` is true or ``timeout`` seconds have passed; return whether it is true."""
+        deadline = time.monotonic() + timeout
+        while not done() and time.monotonic() < deadline:
+            self.executor.spin_until_future_complete(self._never, timeout_sec=0.02)
+        return bool(done())
+
+    def spin_for(self, seconds: float) -> None:
+        """Spin for ``seconds``."""
+        self.spin_until(lambda: False, seconds)
+
+    def call(self, client: Any, request: Any, timeout: float = 30.0) -> Any:
+        """Call a service once it is ready; the response (the test fails if none comes)."""
+        assert self.spin_until(client.service_is_ready, 60.0), f"{client.srv_name} never came up"
+        future = client.call_async(request)
+        self.executor.spin_until_future_complete(future, timeout_sec=timeout)
+        assert future.done(), f"no answer from {client.srv_name}"
+        return future.result()
+
+    def close(self) -> None:
+        import rclpy
+
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+class Status(NamedTuple):
+    """One status of a ``/diagnostics`` message, as it arrived."""
+
+    at: float  # arrival time (monotonic) [s]
+    stamp_ns: int  # the message's header stamp
+    name: str
+    hardware_id: str
+    level: int
+    message: str
+    values: dict[str, str]
+
+
+class Diagnostics:
+    """The ``/diagnostics`` listener of a :class:`Peer`: every status, in arrival order."""
+
+    def __init__(self, peer: Peer) -> None:
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        from rz_ros.qos import DIAGNOSTICS_QOS
+
+        self.statuses: list[Status] = []
+        peer.node.create_subscription(DiagnosticArray, "/diagnostics", self._on, DIAGNOSTICS_QOS)
+
+    def _on(self, msg: Any) -> None:
+        at, stamp = time.monotonic(), stamp_ns(msg.header.stamp)
+        self.statuses.extend(Status(at, stamp, s.name, s.hardware_id, s.level[0], s.message,
+                                    {kv.key: kv.value for kv in s.values}) for s in msg.status)
+
+    def of(self, name: str, hardware_id: str | None = None) -> list[Status]:
+        """The statuses named ``name`` (of ``hardware_id``, if given)."""
+        return [s for s in self.statuses if s.name == name and hardware_id in (None, s.hardware_id)]
+
+    def last(self, name: str, hardware_id: str | None = None) -> Status | None:
+        """The latest status named ``name``, or None."""
+        found = self.of(name, hardware_id)
+        return found[-1] if found else None
+
+    def levels(self, name: str, hardware_id: str | None = None) -> list[int]:
+        """The levels ``name`` went through: each change once, in order."""
+        out: list[int] = []
+        for s in self.of(name, hardware_id):
+            if not out or out[-1] != s.level:
+                out.append(s.level)
+        return out
+
+    def transitions(self, name: str, hardware_id: str | None = None) -> list[Status]:
+        """The statuses at which ``name`` changed level (the first one included)."""
+        out: list[Status] = []
+        for s in self.of(name, hardware_id):
+            if not out or out[-1].level != s.level:
+                out.append(s)
+        return out
+
+
+class Lockstep:
+    """Drive a node under test through lockstep: the test plays its upstream.
+
+    Args:
+        peer: The test's node.
+        upstream: The progress topic(s) the node follows (``/clock`` for an observer,
+            ``/fl/observer/progress`` for a monitor, the four observers' for the load balance).
+        consumer: The node's fully qualified name; it answers on ``<consumer>/progress``.
+    """
+
+    def __init__(self, peer: Peer, upstream: str | list[str], consumer: str) -> None:
+        from rosgraph_msgs.msg import Clock
+
+        from rz_ros.lockstep import PROGRESS_QOS
+
+        self.peer = peer
+        self._msg = Clock()
+        self.publishers = [peer.node.create_publisher(Clock, topic, PROGRESS_QOS)
+                           for topic in ([upstream] if isinstance(upstream, str) else upstream)]
+        self.answered: int | None = None
+        peer.node.create_subscription(Clock, f"{consumer}/progress", self._on, PROGRESS_QOS)
+
+    def _publish(self, clock_ns: int) -> None:
+        self._msg.clock.sec, self._msg.clock.nanosec = divmod(clock_ns, NS)
+        for publisher in self.publishers:
+            publisher.publish(self._msg)
+
+    def _on(self, msg: Any) -> None:
+        self.answered = stamp_ns(msg.clock)
+
+    def advance(self, clock_ns: int, timeout: float = 60.0) -> None:
+        """Publish the upstream progress ``clock_ns`` and wait until the node has caught up with it."""
+        self._publish(clock_ns)
+        assert self.peer.spin_until(lambda: self.answered is not None and self.answered >= clock_ns, timeout), \
+            f"no lockstep progress to {clock_ns} ns within {timeout} s (last {self.answered})"
+
+    def ready(self, clock_ns: int, timeout: float = 60.0) -> None:
+        """Ask until the node answers ``clock_ns`` (it answers the first once its inputs are matched)."""
+        deadline = time.monotonic() + timeout
+        while self.answered is None and time.monotonic() < deadline:
+            self._publish(clock_ns)
+            self.peer.spin_for(0.05)
+        assert self.answered is not None and self.answered >= clock_ns, f"no lockstep answer within {timeout} s"
+
+    def feed(self, publish: Callable[[object], None], messages: Iterable[tuple[int, object]], every: int = 50,
+             timeout: float = 60.0) -> None:
+        """Publish ``(clock_ns, message)`` pairs, advancing the clock to the last one's every ``every`` messages."""
+        last: int | None = None
+        for i, (clock_ns, message) in enumerate(messages, 1):
+            publish(message)
+            last = clock_ns
+            if i % every == 0:
+                self.advance(clock_ns, timeout)
+        if last is not None:
+            self.advance(last, timeout)
 
 
 def wait_for_status(env: dict[str, str], name: str, done: Callable[[dict[str, str]], bool],
@@ -53,92 +275,11 @@ def wait_for_status(env: dict[str, str], name: str, done: Callable[[dict[str, st
 
     Returns those values (key -> value), or None if none did within ``timeout`` seconds.
     """
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-
-    from rz_ros.qos import DIAGNOSTICS_QOS
-
-    found: list[dict[str, str]] = []
-
-    def on_status(msg: DiagnosticArray) -> None:
-        for status in msg.status:
-            values = {kv.key: kv.value for kv in status.values}
-            if status.name == name and done(values):
-                found.append(values)
-
-    context = Context()
-    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
+    peer = Peer(env, "status_watch")
     try:
-        node = rclpy.create_node("status_watch", context=context)
-        node.create_subscription(DiagnosticArray, "/diagnostics", on_status, DIAGNOSTICS_QOS)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        deadline = time.monotonic() + timeout
-        while not found and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
+        diagnostics = Diagnostics(peer)
+        matching = lambda: next((s.values for s in diagnostics.of(name) if done(s.values)), None)  # noqa: E731
+        peer.spin_until(matching, timeout)
+        return matching()
     finally:
-        rclpy.try_shutdown(context=context)
-    return found[0] if found else None
-
-
-class Collector:
-    """A node in its own context and domain that keeps (wall time, message) per topic, at any rate.
-
-    Subscriptions take the serialized bytes on the EventsExecutor (what the live nodes do); the
-    messages are deserialized by rclpy only when :attr:`received` is read. A listener that
-    deserialized each message in a Python ``spin_once`` loop fell more than a publisher's
-    1000-sample history behind on a busy machine, and lost messages that had been published.
-    """
-
-    def __init__(self, env: dict[str, str], topics: dict[str, tuple[type, Any]], name: str = "collector") -> None:
-        import rclpy
-        from rclpy.context import Context
-        from rclpy.experimental.events_executor import EventsExecutor
-
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
-        self.node = rclpy.create_node(name, context=self.context)
-        self.executor = EventsExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._types = {t: cls for t, (cls, _) in topics.items()}
-        self.raw: dict[str, list[tuple[float, bytes]]] = {t: [] for t in topics}
-        self.subscriptions = {t: self.node.create_subscription(cls, t, self._keeper(t), qos, raw=True)
-                              for t, (cls, qos) in topics.items()}
-
-    def _keeper(self, topic: str) -> Callable[[bytes], None]:
-        keep = self.raw[topic].append
-        clock = time.monotonic
-        return lambda data: keep((clock(), data))
-
-    def count(self, topic: str) -> int:
-        """Messages received on ``topic`` so far (cheap: nothing is decoded)."""
-        return len(self.raw[topic])
-
-    @property
-    def received(self) -> dict[str, list[tuple[float, Any]]]:
-        """Per topic, (wall time, message) in arrival order."""
-        from rclpy.serialization import deserialize_message
-
-        return {t: [(at, deserialize_message(data, self._types[t])) for at, data in kept]
-                for t, kept in self.raw.items()}
-
-    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
-        """Spin until ``done()`` or ``timeout`` seconds; return ``done()``."""
-        from rclpy.task import Future
-
-        deadline = time.monotonic() + timeout
-        never = Future()
-        while not done() and time.monotonic() < deadline:
-            self.executor.spin_until_future_complete(never, timeout_sec=0.05)
-        return done()
-
-    def spin_for(self, seconds: float) -> None:
-        self.spin_until(lambda: False, seconds)
-
-    def close(self) -> None:
-        import rclpy
-
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
+        peer.close()

@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 from ros_domains import MAX_DOMAIN, lease_domain
 
+pytestmark = pytest.mark.offline
+
 TESTS = Path(__file__).parent
 HOLDER = """
 import sys

@@ -136,7 +136,7 @@ class Simulation:
                 self._finish(now, f"published {self.sent} samples; done")
             return
         if over and gate.caught_up(self.sent - 1):
-            self._finish(now, f"published {self.samples} samples and {self.sent - (self.samples or 0)} of tail; "
+            self._finish(now, f"published {self.samples} samples and {self.sent - (self.samples or 0)} of tail, "
                          "every consumer has caught up; done")
         elif gate.stalled(now):
             name, index = gate.waiting_on()
@@ -195,7 +195,9 @@ class Simulation:
 
     def _finish(self, now: float, message: str) -> None:
         assert self._host is not None
-        self._host.log.info(message)
+        wall = now - (self._start_wall or now)
+        simulated = self.sent / self._host.scenario.rate_hz
+        self._host.log.info(f"{message}: {simulated:g} s simulated in {wall:.2f} s of wall time")
         self._done_at = now
 
     def _stop(self, now: float, reason: str) -> None:

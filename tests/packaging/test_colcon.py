@@ -10,6 +10,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.offline
+
 ROOT = Path(__file__).parents[2]
 BIN = Path(sys.executable).parent
 # package -> executables that `ros2 run <package> <executable>` must find

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from project_imports import REPO, Module, find_cycles, import_graph, is_ros, package_dirs, private_uses, project_modules
+
+pytestmark = pytest.mark.offline
 
 # The dependency picture of the README: imports go only to a lower layer, never sideways or up.
 LAYERS = {

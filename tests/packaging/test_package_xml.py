@@ -5,6 +5,8 @@ exec_depend (``<depend>`` counts too) must equal the packages the package's own 
 plus the packages whose nodes it starts (launch files' ``pkg:``, ``rz_bringup.packages.EXECUTABLES``).
 test_depend must equal what the package's tests (``tests/<package>/`` and the helpers they import)
 import beyond that, plus pytest.  Processes the tests start are not counted.
+
+pytestmark = pytest.mark.offline
 """
 
 from __future__ import annotations

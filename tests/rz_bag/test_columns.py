@@ -17,6 +17,8 @@ from rz_bag.reader import decode, open_bag
 from rz_bag.writer import BagWriter
 from rz_cdr.codec import encode_imu_accel_z, encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
 
+pytestmark = pytest.mark.offline
+
 
 def test_bulk_decoding_equals_the_generic_decoder(tmp_path: Path) -> None:
     bag = tmp_path / "b"

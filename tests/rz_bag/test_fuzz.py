@@ -22,6 +22,8 @@ from pathlib import Path
 import pytest
 from bag_consumer import consume
 
+pytestmark = pytest.mark.offline
+
 HERE = Path(__file__).parent
 SAMPLES = HERE.parents[1] / "bags" / "samples"
 CASE_CPU_SECONDS = 10.0  # typical cases take well under 1 s

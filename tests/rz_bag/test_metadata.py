@@ -22,6 +22,8 @@ from rz_bag.metadata import (
     to_metadata_dict,
 )
 
+pytestmark = pytest.mark.offline
+
 JOINT_HASH = "RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e"
 DIAG_HASH = "RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e"
 INF = """\

@@ -13,6 +13,8 @@ from rz_bag.playback import PlaybackOptions, Schedule, parse_remap
 from rz_bag.reader import BagContents, open_bag
 from rz_bag.writer import BagWriter
 
+pytestmark = pytest.mark.offline
+
 T0 = 1_700_000_000_000_000_000
 TYPES = {"/a": "std_msgs/msg/String", "/b": "std_msgs/msg/String", "/c": "std_msgs/msg/Int32"}
 

@@ -19,6 +19,8 @@ from rz_bag.reader import RawMessage, decode, open_bag, topic_counts
 from rz_bag.repair import repair_bag
 from rz_bag.writer import BagWriter
 
+pytestmark = pytest.mark.offline
+
 HERE = Path(__file__).parent
 TOPICS = {"/a/x": "sensor_msgs/msg/JointState", "/a/y": "sensor_msgs/msg/JointState", "/s": "std_msgs/msg/String"}
 

@@ -22,6 +22,8 @@ from rz_bag.metadata import QosProfile, qos_yaml_string
 from rz_bag.reader import open_bag
 from rz_bag.schemas import message_definition
 
+pytestmark = pytest.mark.offline
+
 STORAGES = ("sqlite3", "mcap")
 
 

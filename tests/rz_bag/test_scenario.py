@@ -24,6 +24,8 @@ from rz_bag.repair import repair_bag
 from rz_bag.scenario import MAX_SCENARIO_BYTES, bag_scenario, code_version, embedded_scenario, find_scenario
 from rz_bag.writer import MIN_BAG_SIZE, BagWriter
 
+pytestmark = pytest.mark.offline
+
 T0 = 1_718_000_000_000_000_000
 SCENARIO = "/**:\n  ros__parameters:\n    suspension:\n      mode: active\n    estimator:\n      noise_std: 5e-05\n"
 VERSION = "rz-suite 0.1.0, git 0123456789ab"

@@ -11,6 +11,8 @@ import pytest
 from rz_bag.errors import BagError
 from rz_bag.schemas import message_definition, type_hash
 
+pytestmark = pytest.mark.offline
+
 TYPES = ["sensor_msgs/msg/JointState", "geometry_msgs/msg/WrenchStamped", "diagnostic_msgs/msg/DiagnosticArray"]
 DELIMITER = "\n" + "=" * 80 + "\n"
 

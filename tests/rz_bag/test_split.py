@@ -15,6 +15,8 @@ from rz_bag.metadata import TopicInfo, load_metadata
 from rz_bag.reader import open_bag
 from rz_bag.writer import MIN_BAG_SIZE, BagWriter
 
+pytestmark = pytest.mark.offline
+
 T0 = 1_718_000_000_000_000_000
 TOPICS = ("/a", "/b")
 

@@ -22,6 +22,8 @@ from rz_bag.errors import BagWriteError
 from rz_bag.metadata import QosProfile, TopicInfo, load_metadata
 from rz_bag.writer import BagWriter
 
+pytestmark = pytest.mark.offline
+
 T0 = 1_718_000_000_000_000_000
 STORE = get_typestore(Stores.ROS2_JAZZY)
 TOPICS = {

@@ -10,6 +10,8 @@ from rz_bridge.address import Address, is_loopback, parse_address
 from rz_bridge.demand import Demand
 from rz_bridge.errors import BridgeError
 
+pytestmark = pytest.mark.offline
+
 
 @pytest.mark.parametrize(("text", "expected"), [
     ("8765", Address("127.0.0.1", 8765)),

@@ -8,6 +8,10 @@ import json
 from pathlib import Path
 from typing import Any
 
+import pytest
+
+pytestmark = pytest.mark.offline
+
 LAYOUT = Path(__file__).resolve().parents[2] / "ros_pkgs" / "rz_bridge" / "layouts" / "rz_corners.json"
 CORNERS = ("fl", "fr", "rl", "rr")
 TYPES = {  # the graph's topics (README "Topics")

@@ -20,6 +20,8 @@ import pytest
 from rz_model.boundaries import BoundaryTable
 from rz_model.config import scenario_from_parameters
 
+pytestmark = pytest.mark.offline
+
 RZ = str(Path(sys.executable).parent / "rz")
 TEMPLATE = Path(__file__).resolve().parents[2] / "ros_pkgs" / "rz_bringup" / "config" / "vehicle_template.yaml"
 

@@ -7,6 +7,8 @@ import pytest
 from rz_bringup.discovery import discovery_environment
 from rz_model.errors import ParameterError
 
+pytestmark = pytest.mark.offline
+
 
 def test_an_unset_range_gets_the_commands_default() -> None:
     d = discovery_environment({}, "LOCALHOST")

@@ -1,17 +1,16 @@
-"""The graph end to end: rz graph with 1 and 4 corners, read back with rosbags and mcap."""
+"""The graph end to end: rz graph with 1 and 4 corners, in lockstep at 1 kHz, read back with rosbags and mcap."""
 
 from __future__ import annotations
 
 import re
 import signal
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
-from graph_helpers import ros_env, rz, wait_for_status
+from graph_helpers import RZ, drive, ros_env, rz, wait_for_status
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
@@ -22,6 +21,8 @@ from rz_bringup.summary import dropped_from_stamps
 from rz_model.coupling import static_normal_reaction
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionMode
+
+pytestmark = pytest.mark.graph
 
 README = Path(__file__).resolve().parents[2] / "README.md"
 _ROW = re.compile(r"^\| `(?P<topic>[^`]+)` \| `(?P<type>[^`/]+)/(?P<name>[^`/]+)` \|.*\| (?P<qos>[^|]+) \|$")
@@ -46,18 +47,18 @@ CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DURING_A_DRIVE if t.startswith
 RECORDED_CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DOCUMENTED if t.startswith("/<c>/")]
 DURATION = 5.0
 R_ZS = static_normal_reaction(CornerParams())
-SETTLE = {rate: NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), rate).settle_samples
-          for rate in (200.0, 1000.0)}  # samples before the first estimate (182 at 1 kHz)
+SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0).settle_samples
+RATE = 1000.0
 
 
-def _run(tmp_path: Path, corners: str, layout: str = "processes", rate_hz: float = 1000.0) -> Path:
+def _run(tmp_path: Path, corners: str, layout: str = "processes") -> Path:
     bag = tmp_path / "drive"
     # The 5 s drive crosses W_s by less than the default ERROR band (z sigma, about 360 N); confidence 0.5
     # (ERROR at a negative margin) lets /diagnostics show the crossing this test looks for.
     params = tmp_path / "alarm.yaml"
-    params.write_text(f"/**:\n  ros__parameters:\n    alarm: {{confidence: 0.5}}\n    rate_hz: {rate_hz!r}\n")
-    done = rz("graph", "--duration", str(DURATION), "--bag", str(bag), "--corners", corners, "--mode", "active",
-              "--terrain-class", "E", "--seed", "0", "--params", str(params), "--layout", layout)
+    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
+    done = drive("--duration", str(DURATION), "--bag", str(bag), "--corners", corners, "--mode", "active",
+                 "--terrain-class", "E", "--seed", "0", "--params", str(params), "--layout", layout)
     assert done.returncode == 0, done.stdout + done.stderr
     assert f"bag: {bag}" in done.stdout
     return bag
@@ -68,7 +69,7 @@ def _documented_for(corners: list[str]) -> dict[str, tuple[str, str]]:
     return {topic.replace("/<c>/", f"/{c}/"): row for topic, row in DURING_A_DRIVE.items() for c in corners}
 
 
-def _check_bag(bag: Path, corners: list[str], rate_hz: float = 1000.0) -> None:
+def _check_bag(bag: Path, corners: list[str]) -> None:
     documented = _documented_for(corners)
     expected = {topic: msgtype for topic, (msgtype, _) in documented.items()}
     with AnyReader([bag]) as reader:
@@ -98,15 +99,17 @@ def _check_bag(bag: Path, corners: list[str], rate_hz: float = 1000.0) -> None:
     assert offered == {topic: {reliability} for topic, (_, reliability) in documented.items()}  # and its QoS column
 
     series, events = load_series(bag)
-    samples = round(DURATION * rate_hz)
+    samples = round(DURATION * RATE)
     for corner in corners:
         for topic in ("suspension/travel", "ground_truth/normal_reaction"):
             s = series[f"/{corner}/{topic}"]
             assert s.count == samples
-            assert np.all(np.diff(s.stamps_ns) == round(1e9 / rate_hz))  # monotonic, on the sample grid, no gap
+            assert np.all(np.diff(s.stamps_ns) == round(1e9 / RATE))  # monotonic, on the sample grid, no gap
         est = series[f"/{corner}/normal_reaction"]
-        assert est.count >= samples - SETTLE[rate_hz] - 20  # the estimate starts once it has settled
-        assert np.all(np.diff(est.stamps_ns) > 0)
+        travel = series[f"/{corner}/suspension/travel"]
+        # Every sample is estimated once the estimate has settled (a last settled sample included).
+        assert est.count in (samples - SETTLE, samples - SETTLE - 1)
+        assert np.array_equal(est.stamps_ns, travel.stamps_ns[samples - est.count:])
         for name in CORNER_TOPICS:
             assert dropped_from_stamps(series[f"/{corner}/{name}"].stamps_ns) == 0, (corner, name)
         truth = series[f"/{corner}/ground_truth/normal_reaction"]
@@ -115,13 +118,9 @@ def _check_bag(bag: Path, corners: list[str], rate_hz: float = 1000.0) -> None:
         assert np.sqrt(np.mean(err**2)) < 0.04 * R_ZS  # R_z tracks the truth within 4 % of R_z,s RMS
         assert series[f"/{corner}/ground_truth/state"].count == pytest.approx(DURATION * 100, abs=2)  # 100 Hz
         assert series[f"/{corner}/peak_friction"].count == pytest.approx(DURATION * 100, abs=2)
-        # Margins at 50 Hz of the estimates, from the monitor's first on: on a loaded machine its R_z
-        # subscription can match the observer after the simulator has started (fresh clone, 2026-12-22:
-        # 547 ms after the first estimate; the simulator's start_delay of 0.3 s covers it otherwise).
+        # One margins message per 20 estimates (50 Hz), from the first estimate on, stamped with its window's last.
         margins = series[f"/{corner}/margins"].stamps_ns
-        assert margins[0] - est.stamps_ns[0] < 2e9
-        judged = np.count_nonzero(est.stamps_ns > margins[0] - 20_000_000)
-        assert margins.size == pytest.approx(judged * 50 / rate_hz, abs=2)  # 50 Hz
+        assert np.array_equal(margins, est.stamps_ns[19::20])
     # The active scenario crosses the bearing capacity, and /diagnostics says so.
     for corner in corners:
         margins = series[f"/{corner}/margins"]
@@ -136,16 +135,9 @@ def test_one_corner(tmp_path: Path) -> None:
     _check_bag(bag, ["fl"])
 
 
-# The 4-corner drives sample at 200 Hz: they check what a 4-corner graph does, not whether the machine
-# has the CPU to do it at 1 kHz in real time (on the machine of 2026-12-22 it has not, in either layout;
-# at 500 Hz in separate processes fl's observer fell behind and 1752 of at least 2300 estimates came,
-# alone in a fresh clone); bench/bench_graph.py and bench/soak.py measure that and print the figures.
-FOUR_CORNER_RATE = 200.0
-
-
 def test_four_corners(tmp_path: Path) -> None:
-    bag = _run(tmp_path, "fl,fr,rl,rr", rate_hz=FOUR_CORNER_RATE)
-    _check_bag(bag, ["fl", "fr", "rl", "rr"], FOUR_CORNER_RATE)
+    bag = _run(tmp_path, "fl,fr,rl,rr")
+    _check_bag(bag, ["fl", "fr", "rl", "rr"])
     series, _ = load_series(bag, [f"/{c}/ground_truth/state" for c in ("fl", "fr", "rl")])
     ground = {c: series[f"/{c}/ground_truth/state"].values[:, 2] for c in ("fl", "fr", "rl")}
     delay = round(3.0 / (40 / 3.6) * 1000 / 10)  # wheelbase / speed, in 100 Hz state samples
@@ -155,28 +147,14 @@ def test_four_corners(tmp_path: Path) -> None:
 
 def test_four_corners_in_one_process(tmp_path: Path) -> None:
     """``--layout composed``: every role in one process records the same bag as one process per role."""
-    bag = _run(tmp_path, "fl,fr,rl,rr", "composed", FOUR_CORNER_RATE)
-    _check_bag(bag, ["fl", "fr", "rl", "rr"], FOUR_CORNER_RATE)
+    bag = _run(tmp_path, "fl,fr,rl,rr", "composed")
+    _check_bag(bag, ["fl", "fr", "rl", "rr"])
     logs = tmp_path / ".drive.run" / "logs"
     # One process ran the whole graph; the 4-corner load-balance check runs beside it, as in both layouts.
     assert sorted(p.name for p in logs.iterdir()) == ["composed.log", "vehicle.log"]
     text = (logs / "composed.log").read_text()
-    assert all(f"publishing {c} at {FOUR_CORNER_RATE:g} Hz" in text for c in ("fl", "fr", "rl", "rr"))
+    assert all(f"publishing {c} at 1000 Hz, in lockstep" in text for c in ("fl", "fr", "rl", "rr"))
     assert "[recorder]" in text
-
-
-def test_off_wall_clock_time_every_node_follows_the_simulators_clock(tmp_path: Path) -> None:
-    """--real-time-factor 0.5: the nodes run on /clock (use_sim_time), their discovery and staleness
-    timers on the steady clock; the drive is recorded and estimated whole."""
-    bag = tmp_path / "drive"
-    done = rz("graph", "--duration", "3", "--bag", str(bag), "--real-time-factor", "0.5", "--quiet")
-    assert done.returncode == 0, done.stdout + done.stderr
-    assert "dropped (stamp gaps): none" in done.stdout, done.stdout
-    assert "use_sim_time: true" in (bag / "params.yaml").read_text()
-    with AnyReader([bag]) as reader:
-        counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts["/fl/suspension/travel"] == 3000
-    assert 3000 - 200 <= counts["/fl/normal_reaction"] < 3000  # every sample once the estimate has settled
 
 
 def test_topic_list_matches_the_documented_topics() -> None:
@@ -189,8 +167,8 @@ def test_topic_list_matches_the_documented_topics() -> None:
 def test_signal_leaves_a_finalized_bag(tmp_path: Path, signum: signal.Signals) -> None:
     bag = tmp_path / "drive"
     env = ros_env()
-    proc = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "graph", "--duration", "60", "--bag", str(bag)],
-                            env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    proc = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0", "--duration", "60", "--bag",
+                             str(bag)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     # Mid-drive: once the recorder reports 10 000 messages (about 3 s of the drive, travel a third of them).
     recording = wait_for_status(env, "recorder: bag", lambda values: int(values.get("messages", 0)) >= 10_000, 90.0)
     proc.send_signal(signum)
@@ -210,12 +188,14 @@ def test_accelerometer_is_recorded_and_fused_when_enabled(tmp_path: Path) -> Non
     bag = tmp_path / "drive"
     params = tmp_path / "accel.yaml"
     params.write_text("/**:\n  ros__parameters:\n    accelerometer: {enabled: true}\n    fusion: {enabled: true}\n")
-    done = rz("graph", "--duration", "4", "--bag", str(bag), "--terrain-class", "D", "--params", str(params))
+    done = drive("--duration", "4", "--bag", str(bag), "--terrain-class", "D", "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     with AnyReader([bag]) as reader:
         counts = {c.topic: (c.msgtype, c.msgcount) for c in reader.connections}
     assert counts["/fl/unsprung/imu"] == ("sensor_msgs/msg/Imu", 4000)
-    series, _ = load_series(bag, ["/fl/normal_reaction", "/fl/ground_truth/normal_reaction"])
+    series, events = load_series(bag, ["/fl/normal_reaction", "/fl/ground_truth/normal_reaction", "/diagnostics"])
+    fusing = [e.message for e in events if e.name == "observer: accelerometer input" and e.level == 0]
+    assert "fusing the accelerometer" in fusing
     est, truth = series["/fl/normal_reaction"], series["/fl/ground_truth/normal_reaction"]
     _, i, j = np.intersect1d(est.stamps_ns, truth.stamps_ns, return_indices=True)
     late = est.stamps_ns[i] >= truth.stamps_ns[0] + 2_500_000_000  # the fused estimate, once its bias is learnt
@@ -228,21 +208,19 @@ def test_accelerometer_is_recorded_and_fused_when_enabled(tmp_path: Path) -> Non
 
 
 def test_a_travel_sensor_slower_than_the_plant(tmp_path: Path) -> None:
-    """sensor.rate_hz 250 on fr only: its observer runs at 250 Hz live and in rz analyze; fl stays at the
-    plant's 500 Hz. (A 1 kHz plant here, two corners, lost fl travel samples live beside the other tests
-    in a fresh clone on 2026-12-22, so rz analyze's fl differed from the live one: 275.7 N against 264.9 N.)"""
+    """sensor.rate_hz 250 on fr only: its observer runs at 250 Hz live and in rz analyze; fl at the plant's 1 kHz."""
     bag = tmp_path / "drive"
     params = tmp_path / "slow.yaml"
-    params.write_text("/**:\n  ros__parameters:\n    rate_hz: 500.0\n"
-                      "/fr/corner_sim:\n  ros__parameters:\n    sensor: {rate_hz: 250.0}\n")
-    done = rz("graph", "--duration", "4", "--corners", "fl,fr", "--bag", str(bag), "--params", str(params), "--quiet")
+    params.write_text("/fr/corner_sim:\n  ros__parameters:\n    sensor: {rate_hz: 250.0}\n")
+    done = drive("--duration", "4", "--corners", "fl,fr", "--bag", str(bag), "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     live = dict(re.findall(r"(f[lr]): \d+ samples; R_z error vs ground truth RMS ([\d.]+) N", done.stdout))
     assert set(live) == {"fl", "fr"}, done.stdout
     with AnyReader([bag]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts["/fl/suspension/travel"] == 2000 and counts["/fr/suspension/travel"] == 1000
-    assert 750 < counts["/fr/normal_reaction"] <= 1000  # every sensor sample estimated once settled
+    assert counts["/fl/suspension/travel"] == 4000 and counts["/fr/suspension/travel"] == 1000
+    settle = NormalReactionObserver(CornerParams(), SuspensionMode.PASSIVE, EstimatorParams(), 250.0).settle_samples
+    assert counts["/fr/normal_reaction"] in (1000 - settle, 1000 - settle - 1)  # every sensor sample once settled
     offline = rz("analyze", str(bag))
     assert offline.returncode == 0, offline.stderr
     again = dict(re.findall(r"(f[lr]): \d+/\d+ samples.*?error vs truth: RMS ([\d.]+) N", offline.stdout, re.S))

@@ -11,6 +11,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 from graph_helpers import rz
 
 from rz_bag.metadata import TopicInfo
@@ -24,6 +25,8 @@ from rz_model.params import CornerParams, TractionParams
 from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import TerrainParams
+
+pytestmark = pytest.mark.offline
 
 SECONDS = 8.0
 T0_NS = 1_700_000_000 * 1_000_000_000

@@ -13,6 +13,8 @@ from rz_bringup import packages
 from rz_bringup.launch_yaml import LaunchError, NodeSpec
 from rz_bringup.packages import EXECUTABLES, command_for, find_package_share, param_yaml
 
+pytestmark = pytest.mark.offline
+
 REPO = Path(__file__).resolve().parents[2]
 
 

@@ -12,6 +12,8 @@ import pytest
 from rz_bringup.launch_yaml import LaunchError, NodeSpec
 from rz_bringup.processes import ExitStatus, ProcessGroup, ProcessGroupError, log_file_name
 
+pytestmark = pytest.mark.offline
+
 # Each script installs its handlers, then says "ready"; signalling earlier would hit the default handlers.
 SCRIPTS = {
     "clean": """

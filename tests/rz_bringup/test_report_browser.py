@@ -23,6 +23,8 @@ from selenium.webdriver.support.ui import WebDriverWait
 
 from rz_bringup.report_figures import FIGURES
 
+pytestmark = pytest.mark.offline
+
 SAMPLE = Path(__file__).resolve().parents[2] / "bags" / "samples" / "active"
 CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update", "--disable-sync",

@@ -4,7 +4,11 @@ from __future__ import annotations
 
 import io
 
+import pytest
+
 from rz_bringup.status_line import LiveState, Reading, StatusPrinter, progress_bar, status_line
+
+pytestmark = pytest.mark.offline
 
 OK, WARN, ERROR, STALE = 0, 1, 2, 3
 

@@ -47,6 +47,8 @@ from rz_cdr.codec import (
     wrench_stamped_encoder,
 )
 
+pytestmark = pytest.mark.offline
+
 STORE = get_typestore(Stores.ROS2_JAZZY)
 INT32_MIN, INT32_MAX, UINT32_MAX = -(2**31), 2**31 - 1, 2**32 - 1
 # Stamps: zero, negative, the int32/uint32 extremes, a 2023 wall clock.

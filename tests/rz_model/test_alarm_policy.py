@@ -16,6 +16,8 @@ from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams
 from rz_model.scenario import Scenario
 
+pytestmark = pytest.mark.offline
+
 RATE = 1000.0
 R_ZS = 13750.677
 SIGMA = 300.0  # [N], as set by alarm.reaction_sigma below

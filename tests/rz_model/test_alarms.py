@@ -10,6 +10,8 @@ from rz_model.boundaries import BoundaryTable
 from rz_model.monitor import MarginMonitor, WorstCase
 from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
 
+pytestmark = pytest.mark.offline
+
 
 def _feed(alarm: BoundaryAlarm, margins: list[float]) -> list[Level]:
     return [alarm.update(m) for m in margins]

@@ -14,6 +14,8 @@ from rz_model.coupling import static_normal_reaction
 from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
 from rz_model.sinkage import solve_sinkage
 
+pytestmark = pytest.mark.offline
+
 # Terzaghi's general-shear factors as tabulated in Das, Principles of Foundation Engineering (N_c, N_q)
 # and Bowles, Foundation Analysis and Design, Table 4-2 (N_gamma, from Terzaghi's chart), one decimal.
 TEXTBOOK = {0: (5.7, 1.0, 0.0), 10: (9.6, 2.7, 1.2), 20: (17.7, 7.4, 5.0), 30: (37.2, 22.5, 19.7)}

@@ -11,6 +11,8 @@ from rz_model.sinkage import solve_sinkage
 from rz_model.soils import SOILS, soil_by_name
 from rz_model.traction import compaction_resistance
 
+pytestmark = pytest.mark.offline
+
 
 def _table(soil: str = "norfolk_sandy_loam") -> BoundaryTable:
     return BoundaryTable(CornerParams(), TireParams(), soil_by_name(soil), TractionParams())

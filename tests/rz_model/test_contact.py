@@ -22,6 +22,8 @@ from rz_model.params import CornerParams, SuspensionParams
 from rz_model.scenario import Scenario
 from rz_model.terrain import TerrainParams
 
+pytestmark = pytest.mark.offline
+
 CORNER = CornerParams()
 RATE = 1000.0
 M_S, M_U = CORNER.sprung_mass, CORNER.unsprung_mass

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import pytest
+
 from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
 from rz_model.params import CornerParams
+
+pytestmark = pytest.mark.offline
 
 
 def test_series_stiffness_matches_table_1() -> None:

@@ -11,6 +11,8 @@ from rz_model.dynamics import CornerModel
 from rz_model.errors import NonPhysicalInputError, ParameterError
 from rz_model.params import CornerParams, SuspensionParams
 
+pytestmark = pytest.mark.offline
+
 CORNER = CornerParams()
 RATE = 1000.0
 

@@ -24,6 +24,8 @@ from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import TerrainParams
 
+pytestmark = pytest.mark.offline
+
 CORNER = CornerParams()
 R_ZS = static_normal_reaction(CORNER)
 JOINT = "fl_suspension"

@@ -25,6 +25,8 @@ from rz_model.observer_pipeline import ObserverPipeline
 from rz_model.params import CornerParams, SuspensionMode
 from rz_model.scenario import Scenario
 
+pytestmark = pytest.mark.offline
+
 MS = 1_000_000
 STATIC = 10_000.0  # R_z,s [N], the scale of input.force_limit
 

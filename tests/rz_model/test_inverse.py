@@ -16,6 +16,8 @@ from rz_model.params import CornerParams, SuspensionParams
 from rz_model.scenario import Scenario
 from rz_model.terrain import TerrainParams
 
+pytestmark = pytest.mark.offline
+
 R_ZS = static_normal_reaction(CornerParams())
 
 

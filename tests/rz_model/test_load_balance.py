@@ -22,6 +22,8 @@ from rz_model.scenario import Scenario, corner_scenario, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.stream import CornerStream
 
+pytestmark = pytest.mark.offline
+
 RATE = 1000.0
 MASS = 4 * (1221.7 + 180.0)
 G = 9.81

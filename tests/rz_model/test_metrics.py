@@ -7,6 +7,8 @@ import pytest
 
 from rz_model.metrics import detection_quality, excursions, runs
 
+pytestmark = pytest.mark.offline
+
 
 def test_runs_and_excursions() -> None:
     margin = np.array([1, -1, -1, 2, -3, 4, -1, -1, -1], dtype=float)

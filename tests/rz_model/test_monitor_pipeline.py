@@ -10,6 +10,8 @@ from rz_model.errors import ParameterError
 from rz_model.monitor_pipeline import MonitorPipeline
 from rz_model.scenario import Scenario
 
+pytestmark = pytest.mark.offline
+
 MS = 1_000_000
 R_ZS = 13750.677
 
@@ -39,7 +41,10 @@ def _friction(stamps: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return f_stamps, mu
 
 
-def test_a_bulk_run_equals_the_samples_fed_one_at_a_time() -> None:
+@pytest.mark.parametrize("ahead", [0, 50], ids=["in order", "friction 50 samples ahead"])
+def test_a_bulk_run_equals_the_samples_fed_one_at_a_time(ahead: int) -> None:
+    """Each friction window holds from its stamp on, however early it arrived (the simulator's windows reach
+    the monitor before the R_z the observer makes of the same samples, by up to the lockstep window)."""
     stamps, r_z = _script()
     f_stamps, mu = _friction(stamps)
     bulk = MonitorPipeline(Scenario(), AlarmParams()).run(stamps, r_z, f_stamps, mu)
@@ -47,8 +52,8 @@ def test_a_bulk_run_equals_the_samples_fed_one_at_a_time() -> None:
     levels, margins, used_mu = [], [], []
     j = 0
     for stamp, value in zip(stamps.tolist(), r_z.tolist(), strict=False):
-        while j < f_stamps.size and f_stamps[j] <= stamp:  # friction windows that arrived before this sample
-            live.friction(float(mu[j]))
+        while j < f_stamps.size and f_stamps[j] <= stamp + ahead * MS:  # the windows that arrived before this sample
+            live.friction(*divmod(int(f_stamps[j]), 1_000_000_000), float(mu[j]))
             j += 1
         live.check_stale(stamp / 1e9)  # the node's timer, on the bag's clock
         live.reaction(stamp // 1_000_000_000, stamp % 1_000_000_000, value, stamp / 1e9)
@@ -110,9 +115,11 @@ def test_measured_friction_survives_a_reconfiguration_and_bad_values_are_ignored
     old = MonitorPipeline(Scenario(), AlarmParams())
     default = old.peak_friction
     for bad in (np.nan, 0.0, -1.0, np.inf):
-        old.friction(bad)
+        old.friction(1, 0, bad)
+    old.reaction(1, MS, 13751.0, 0.0)
     assert old.peak_friction == default and not old.friction_seen
-    old.friction(0.12)
+    old.friction(1, 2 * MS, 0.12)
+    old.reaction(1, 2 * MS, 13751.0, 0.0)
     new = MonitorPipeline.from_parameters({"soil.name": "heavy_clay_40", "margins_rate_hz": 50.0,
                                            "peak_friction_default": 0.5})
     new.continue_from(old)
@@ -133,7 +140,7 @@ def test_the_traction_status_says_where_mu_px_comes_from() -> None:
     assert soil.report(0.0)["traction"][1].endswith("mu_px from the soil (Mohr-Coulomb at R_z,s), no peak_friction "
                                                     "topic yet")
     assert "mu_px" not in soil.report(0.0)["bearing capacity"][1]
-    soil.friction(0.3)
+    soil.friction(1, MS, 0.3)
     soil.reaction(1, MS, 13751.0, 0.001)
     assert soil.friction_source == "topic"
     assert soil.report(0.0)["traction"][1].endswith("; mu_px from the peak_friction topic")

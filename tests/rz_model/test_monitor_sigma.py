@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from rz_model.alarms import AlarmParams, BoundaryAlarm, Level
 from rz_model.monitor_pipeline import MonitorPipeline
 from rz_model.scenario import Scenario
+
+pytestmark = pytest.mark.offline
 
 MS = 1_000_000
 R_ZS = 13750.677

@@ -23,6 +23,8 @@ from rz_model.params import CornerParams, SuspensionMode
 from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams, TravelSensor
 
+pytestmark = pytest.mark.offline
+
 MS = 1_000_000
 JOINT = "fl_suspension"
 _ACTIVE = Scenario(suspension=dataclasses.replace(Scenario().suspension, mode=SuspensionMode.ACTIVE))

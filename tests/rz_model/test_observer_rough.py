@@ -17,6 +17,8 @@ from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import TerrainParams
 
+pytestmark = pytest.mark.offline
+
 CORNER = CornerParams()
 R_ZS = static_normal_reaction(CORNER)
 NOISE = 5e-5

@@ -27,6 +27,8 @@ from rz_model.errors import ParameterError
 from rz_model.observer import EstimatorParams
 from rz_model.param_yaml import dump_parameter_yaml, load_parameter_yaml, ros_scalar
 
+pytestmark = pytest.mark.offline
+
 HERE = Path(__file__).parent
 INF, NAN = float("inf"), float("nan")
 

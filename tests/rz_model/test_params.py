@@ -12,6 +12,8 @@ from rz_model.params import CornerParams, SoilParams, SuspensionMode, Suspension
 from rz_model.scenario import Scenario
 from rz_model.soils import SOILS, soil_by_name
 
+pytestmark = pytest.mark.offline
+
 
 @pytest.mark.parametrize(
     ("factory", "message"),

@@ -9,8 +9,12 @@ import inspect
 import pkgutil
 from pathlib import Path
 
+import pytest
+
 import rz_model
 from rz_model.params import ValidatedParams
+
+pytestmark = pytest.mark.offline
 
 README = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
 

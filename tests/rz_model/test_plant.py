@@ -22,6 +22,8 @@ from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario, terrain_for
 from rz_model.terrain import TerrainParams
 
+pytestmark = pytest.mark.offline
+
 NOMINAL = CornerParams()
 RATE = 1000.0
 N = 1500

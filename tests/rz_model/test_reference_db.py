@@ -22,6 +22,8 @@ from rz_model.reference_db import (
 )
 from rz_model.scenario import Scenario
 
+pytestmark = pytest.mark.offline
+
 POINT = {"soil": "norfolk_sandy_loam", "terrain_class": "E", "speed_kph": 20.0, "mode": "passive",
          "vehicle_scale": 1.0, "estimator": "kalman", "noise_mm": 0.05, "seed": 0, "duration_s": 10.0,
          "rate_hz": 1000.0}

@@ -8,6 +8,8 @@ import pytest
 from rz_model.errors import ParameterError
 from rz_model.sensor import SensorParams, TravelSensor
 
+pytestmark = pytest.mark.offline
+
 
 def test_defaults_read_as_before() -> None:
     travel = np.linspace(-0.01, 0.01, 1000)

@@ -10,6 +10,8 @@ from rz_model.params import CornerParams, TireParams
 from rz_model.sinkage import contact_length, curved_portion_reaction, ground_pressure, solve_sinkage
 from rz_model.soils import SOILS
 
+pytestmark = pytest.mark.offline
+
 K_T = CornerParams().tire_stiffness
 TIRE = TireParams()
 

@@ -10,6 +10,8 @@ from rz_model.params import SuspensionParams
 from rz_model.scenario import Scenario
 from rz_model.spectrum import amplitude_spectrum, dominant_peaks
 
+pytestmark = pytest.mark.offline
+
 
 @pytest.mark.parametrize(("mode", "expected_hz"), [("passive", 0.80), ("active", 2.10)])
 def test_dominant_frequency_matches_the_paper(mode: str, expected_hz: float) -> None:

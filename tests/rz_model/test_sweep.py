@@ -7,6 +7,8 @@ import pytest
 from rz_model.errors import ParameterError
 from rz_model.sweep import evaluate, grid_points, scaled_scenario
 
+pytestmark = pytest.mark.offline
+
 
 def test_full_product_with_defaults_and_scalars() -> None:
     points = grid_points({"soil": ["dry_sand", "snow_us"], "mode": ["passive", "active"], "seed": [0, 1, 2],

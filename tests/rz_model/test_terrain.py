@@ -11,6 +11,8 @@ from scipy.signal import welch
 from rz_model.errors import ParameterError
 from rz_model.terrain import ISO_8608_CLASSES, TerrainParams, generate_terrain, iso8608_psd
 
+pytestmark = pytest.mark.offline
+
 
 @pytest.mark.parametrize("terrain_class", ["A", "D", "E", "H"])
 def test_profile_psd_matches_the_class_over_the_band(terrain_class: str) -> None:

@@ -15,6 +15,8 @@ from rz_model.traction import (
     steering_limit,
 )
 
+pytestmark = pytest.mark.offline
+
 SOIL, TIRE = SoilParams(), TireParams()
 
 

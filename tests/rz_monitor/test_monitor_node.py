@@ -1,17 +1,15 @@
-"""Alarm correctness: a scripted R_z crosses each boundary; a /diagnostics consumer sees the right transitions."""
+"""Alarm correctness: a scripted R_z crosses each boundary; a /diagnostics consumer sees the right transitions.
+
+The test plays the observer in lockstep (tests/graph_helpers.py, ``Lockstep``): it publishes 50 samples,
+then the observer's progress, and waits for the monitor's, so every sample is judged and the
+monitor's clock is the samples' own.
+"""
 
 from __future__ import annotations
 
-import subprocess
-import sys
-import time
-
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+import pytest
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from graph_helpers import ros_env
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from graph_helpers import Diagnostics, Lockstep, Peer, node_process
 
 from rz_model.alarms import AlarmParams
 from rz_model.boundaries import BoundaryTable
@@ -19,7 +17,9 @@ from rz_model.monitor import MarginMonitor
 from rz_model.monitor_pipeline import reaction_sigma
 from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
 from rz_model.scenario import Scenario
-from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS, WINDOW_QOS
+from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
+
+pytestmark = pytest.mark.node
 
 # (R_z [N], mu_px, seconds): nominal, near and over W_s, traction lost on low friction,
 # near and under the steering limit, back to nominal.
@@ -27,31 +27,10 @@ SCRIPT = [(13751.0, 0.27, 0.3), (16600.0, 0.27, 0.3), (19000.0, 0.27, 0.3), (137
           (13751.0, 0.03, 0.3), (13751.0, 0.27, 0.3), (3100.0, 0.27, 0.3), (2000.0, 0.27, 0.3),
           (13751.0, 0.27, 0.3)]
 TASKS = {"monitor: bearing capacity": 0, "monitor: traction": 1, "monitor: steering": 2}
-# STALE only when input stops, not in a delivery stall of this loaded test process (the 0.2 s
-# default is exercised by test_monitor_stale.py); the transitions are the subject here.
-STALE_TIMEOUT = 2.0
+T0_NS = 1_000_000_000_000  # the samples' stamps start at 1000 s
+MS = 1_000_000
 # Short delays, and no look-ahead: the script's steps are unphysical (a 5 kN step in 1 ms predicts a crossing of
 # every boundary); the predictive WARN and the default delays are tested in tests/rz_model/test_alarm_policy.py.
-
-
-class VehicleStack:
-    """Consumes /diagnostics the way a vehicle stack would: level changes per (name, hardware_id)."""
-
-    def __init__(self, node: rclpy.node.Node, hardware_id: str) -> None:
-        self.hardware_id = hardware_id
-        self.levels: dict[str, list[int]] = {name: [] for name in TASKS}
-        self.messages: dict[str, list[str]] = {name: [] for name in TASKS}
-        node.create_subscription(DiagnosticArray, "/diagnostics", self._on, DIAGNOSTICS_QOS)
-
-    def _on(self, msg: DiagnosticArray) -> None:
-        for status in msg.status:
-            if status.hardware_id != self.hardware_id or status.name not in self.levels:
-                continue
-            level = status.level[0]  # a one-byte bytes value in rclpy
-            seen = self.levels[status.name]
-            if not seen or seen[-1] != level:
-                seen.append(level)
-                self.messages[status.name].append(status.message)
 
 
 def _expected() -> dict[str, list[int]]:
@@ -70,33 +49,24 @@ def _expected() -> dict[str, list[int]]:
     return out
 
 
-def test_scripted_crossings_give_the_expected_transitions() -> None:
-    env = ros_env()
-    monitor = subprocess.Popen(
-        [sys.executable, "-m", "rz_monitor.monitor_node", "--ros-args", "-r", "__ns:=/fl",
-         "-p", "alarm.clear_hold:=0.05", "-p", "alarm.min_on_time:=0.05", "-p", "alarm.lead_time:=0.0",
-         "-p", f"alarm.stale_timeout:={STALE_TIMEOUT}",
-         "-p", "diagnostic_updater.period:=0.2"], env=env)
-    context = Context()
-    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
+def test_scripted_crossings_give_the_expected_transitions(peer: Peer) -> None:
+    monitor = node_process("rz_monitor.monitor_node", peer.env, "-p", "alarm.clear_hold:=0.05",
+                           "-p", "alarm.min_on_time:=0.05", "-p", "alarm.lead_time:=0.0",
+                           "-p", "diagnostic_updater.period:=0.2", lockstep=True)
     try:
-        node = rclpy.create_node("scripted_vehicle", context=context)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        stack = VehicleStack(node, "fl")
-        reaction = node.create_publisher(WrenchStamped, "/fl/normal_reaction", SAMPLE_QOS)
-        friction = node.create_publisher(Vector3Stamped, "/fl/peak_friction", WINDOW_QOS)
-        deadline = time.monotonic() + 20.0
-        while (reaction.get_subscription_count() < 1 or friction.get_subscription_count() < 1
-               or not any(stack.levels.values())) and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        assert reaction.get_subscription_count() >= 1, "monitor did not subscribe"
+        diagnostics = Diagnostics(peer)
+        reaction = peer.node.create_publisher(WrenchStamped, "/fl/normal_reaction", SAMPLE_QOS)
+        friction = peer.node.create_publisher(Vector3Stamped, "/fl/peak_friction", WINDOW_QOS)
+        step = Lockstep(peer, "/fl/observer/progress", "/fl/monitor")
+        assert peer.spin_until(lambda: reaction.get_subscription_count() and friction.get_subscription_count()
+                               and diagnostics.of("monitor: steering", "fl"), 30.0), "monitor did not come up"
+        step.ready(T0_NS - MS)
         msg, mu_msg = WrenchStamped(), Vector3Stamped()
         k = 0
-        start = time.monotonic()
         for value, mu, seconds in SCRIPT:
             for _ in range(int(seconds * 1000)):
-                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+                stamp = T0_NS + k * MS
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
                 if k % 10 == 0:
                     mu_msg.header.stamp = msg.header.stamp
                     mu_msg.vector.x = mu_msg.vector.y = mu_msg.vector.z = mu
@@ -104,20 +74,22 @@ def test_scripted_crossings_give_the_expected_transitions() -> None:
                 msg.wrench.force.z = value
                 reaction.publish(msg)
                 k += 1
-                while time.monotonic() - start < k / 1000.0:
-                    executor.spin_once(timeout_sec=0.0005)
-        end = time.monotonic() + 30.0  # input stops: every task goes STALE
-        while time.monotonic() < end and not all(seen and seen[-1] == 3 for seen in stack.levels.values()):
-            executor.spin_once(timeout_sec=0.05)
+                if k % 50 == 0:
+                    step.advance(stamp)
+        step.advance(T0_NS + (k + 300) * MS)  # input stops: 0.3 s later (alarm.stale_timeout 0.2 s) every task is STALE
+        assert peer.spin_until(lambda: all(diagnostics.levels(name, "fl")[-1:] == [3] for name in TASKS), 10.0)
     finally:
         monitor.terminate()
         monitor.wait(timeout=20)
-        rclpy.try_shutdown(context=context)
+    levels = {name: diagnostics.levels(name, "fl") for name in TASKS}
+    messages = {name: [s.message for s in diagnostics.transitions(name, "fl")] for name in TASKS}
     expected = _expected()
-    assert stack.levels == expected
+    assert levels == expected
     assert expected["monitor: bearing capacity"][1:5] == [0, 1, 2, 0]
     assert 2 in expected["monitor: traction"] and expected["monitor: steering"][1:5] == [0, 1, 2, 0]
-    assert any(m.startswith("bearing capacity exceeded") for m in stack.messages["monitor: bearing capacity"])
+    assert any(m.startswith("bearing capacity exceeded") for m in messages["monitor: bearing capacity"])
     # the traction status names where mu_px comes from: here the peak_friction topic
-    assert "traction lost: R_z below R_z^min; mu_px from the peak_friction topic" in stack.messages["monitor: traction"]
-    assert any(m.startswith("no normal_reaction input") for m in stack.messages["monitor: steering"])
+    assert "traction lost: R_z below R_z^min; mu_px from the peak_friction topic" in messages["monitor: traction"]
+    # STALE on the simulated clock the monitor follows in lockstep, which moved in steps of 50 samples: the last
+    # R_z was taken at 2.649 s (the step before it), the silence judged at 3.0 s
+    assert messages["monitor: steering"][-1] == "no normal_reaction input for 0.35 s"

@@ -2,68 +2,61 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
 
 import pytest
-import rclpy
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from graph_helpers import ros_env
+from graph_helpers import Lockstep, Peer, node_process
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 
 from rz_model.boundaries import BoundaryTable
 from rz_model.params import CornerParams, TireParams, TractionParams
 from rz_model.soils import soil_by_name
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 
+pytestmark = pytest.mark.node
+
 R_ZS = 13750.677
+T0_NS = 1_000_000_000_000
 
 
 class MonitorLink:
-    """A live monitor for /fl fed a steady R_z, with its limits and its parameter services."""
+    """A live monitor for /fl fed a steady R_z in lockstep, with its limits and its parameter services."""
 
-    def __init__(self) -> None:
-        env = ros_env()
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "rz_monitor.monitor_node", "--ros-args", "-r", "__ns:=/fl"], env=env)
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
-        self.node = rclpy.create_node("parameter_client", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+    def __init__(self, peer: Peer) -> None:
+        self.peer = peer
+        self.process = node_process("rz_monitor.monitor_node", peer.env, lockstep=True)
+        self.node = peer.node
+        self.executor = peer.executor
         self.reaction = self.node.create_publisher(WrenchStamped, "/fl/normal_reaction", SAMPLE_QOS)
         self.limits: list[float] = []
         self.node.create_subscription(Vector3Stamped, "/fl/limits", lambda m: self.limits.append(m.vector.x),
                                       WINDOW_QOS)
         self.set_client = self.node.create_client(SetParameters, "/fl/monitor/set_parameters")
         self.get_client = self.node.create_client(GetParameters, "/fl/monitor/get_parameters")
+        self.step = Lockstep(peer, "/fl/observer/progress", "/fl/monitor")
         self.k = 0
-        deadline = time.monotonic() + 30.0
         # Both services matched before any call: a request sent before discovery can be lost.
-        while not (self.set_client.service_is_ready() and self.get_client.service_is_ready()
-                   and self.reaction.get_subscription_count()) and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.05)
-        assert self.set_client.service_is_ready() and self.get_client.service_is_ready(), "monitor did not come up"
+        assert peer.spin_until(lambda: self.set_client.service_is_ready() and self.get_client.service_is_ready()
+                               and self.reaction.get_subscription_count(), 30.0), "monitor did not come up"
+        self.step.ready(T0_NS)
 
     def feed(self, samples: int) -> list[float]:
         """Publish ``samples`` steady R_z samples and return the W_s values the monitor reported meanwhile."""
         start = len(self.limits)
         msg = WrenchStamped()
         msg.wrench.force.z = R_ZS
-        for _ in range(samples):
-            self.k += 1
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(self.k * 1_000_000, 1_000_000_000)
-            self.reaction.publish(msg)
-            self.executor.spin_once(timeout_sec=0.0005)
-        end = time.monotonic() + 0.5
-        while time.monotonic() < end:
-            self.executor.spin_once(timeout_sec=0.02)
+
+        def stream():
+            for _ in range(samples):
+                self.k += 1
+                stamp = T0_NS + self.k * 1_000_000
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 1_000_000_000)
+                yield stamp, msg
+
+        self.step.feed(self.reaction.publish, stream())
         return self.limits[start:]
 
     def _call(self, client, request):
@@ -92,12 +85,11 @@ class MonitorLink:
     def close(self) -> None:
         self.process.terminate()
         self.process.wait(timeout=20)
-        rclpy.try_shutdown(context=self.context)
 
 
 @pytest.fixture
-def monitor() -> Iterator[MonitorLink]:
-    link = MonitorLink()
+def monitor(peer: Peer) -> Iterator[MonitorLink]:
+    link = MonitorLink(peer)
     try:
         yield link
     finally:

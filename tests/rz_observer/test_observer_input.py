@@ -4,23 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
 
 import numpy as np
 import pytest
-import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from graph_helpers import ros_env
+from graph_helpers import Diagnostics, Lockstep, Peer, node_process, ros_env, stamp_ns
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from rclpy.context import Context
-from rclpy.experimental.events_executor import EventsExecutor
-from rclpy.serialization import deserialize_message
-from rclpy.task import Future
 from sensor_msgs.msg import JointState
 
 from rz_cdr.codec import encode_joint_state
@@ -32,9 +23,12 @@ from rz_model.params import CornerParams, SuspensionMode
 from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.terrain import TerrainParams
-from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
+from rz_ros.qos import SAMPLE_QOS
+
+pytestmark = pytest.mark.node
 
 T0_NS = 1_000_000_000_000  # stamps start at 1000 s
+CLOCK0_NS = 10_000_000_000_000  # the observer's clock (the test's /clock) starts at 10 000 s
 MS = 1_000_000
 JOINT = "fl_suspension"
 STATUS = "observer: travel input"
@@ -45,71 +39,63 @@ SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, Estimator
 
 
 class ObserverLink:
-    """A live observer process for /fl, and a test node that feeds it and listens to it.
+    """A live observer process for /fl in lockstep, fed and heard by the test's node (tests/graph_helpers.py).
 
-    The node spins on the EventsExecutor and takes the 1 kHz R_z raw, deserialized by rclpy only
-    when :attr:`outputs` is read: a ``spin_once`` loop that deserialized each message fell more
-    than the observer's 1000-sample history behind on a busy machine (tests/graph_helpers.py).
+    The test plays the simulator: it publishes up to 50 travel messages, then ``/clock``, and waits
+    for the observer's progress, so nothing it sends can be lost and the observer's clock is the
+    test's: 1 ms per message sent, whatever stamps the messages carry.
     """
 
-    def __init__(self) -> None:
-        env = ros_env()
-        self.process = subprocess.Popen(
-            [sys.executable, "-m", "rz_observer.observer_node", "--ros-args", "-r", "__ns:=/fl",
-             "-p", "suspension.mode:=active", "-p", "diagnostic_updater.period:=0.2"], env=env)
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
-        self.node = rclpy.create_node("travel_source", context=self.context)
-        self.executor = EventsExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        self._never = Future()
-        self.travel = self.node.create_publisher(JointState, "/fl/suspension/travel", SAMPLE_QOS)
-        self._raw_outputs: list[bytes] = []
+    def __init__(self, peer: Peer) -> None:
+        self.peer = peer
+        self.process = node_process("rz_observer.observer_node", peer.env, "-p", "suspension.mode:=active",
+                                    "-p", "diagnostic_updater.period:=0.2", lockstep=True)
+        self.travel = peer.node.create_publisher(JointState, "/fl/suspension/travel", SAMPLE_QOS)
+        peer.keep("/fl/normal_reaction", WrenchStamped, SAMPLE_QOS)
+        self.diagnostics = Diagnostics(peer)
+        self.step = Lockstep(peer, "/clock", "/fl/observer")
+        self.clock_ns = CLOCK0_NS
         self._outputs: list[tuple[int, float]] = []
-        self.statuses: list[tuple[int, str, dict[str, str]]] = []
-        self.node.create_subscription(WrenchStamped, "/fl/normal_reaction", self._raw_outputs.append, SAMPLE_QOS,
-                                      raw=True)
-        self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_status, DIAGNOSTICS_QOS)
-        self.spin_until(lambda: self.travel.get_subscription_count() >= 1 and self.statuses, 30.0)
-        assert self.statuses, "observer did not come up"
+        assert peer.spin_until(lambda: self.travel.get_subscription_count() >= 1 and self.statuses, 30.0), \
+            "observer did not come up"
+        self.step.ready(self.clock_ns)
+
+    @property
+    def statuses(self) -> list[tuple[int, str, dict[str, str]]]:
+        """(level, message, values) of every "observer: travel input" status, in arrival order."""
+        return [(s.level, s.message, s.values) for s in self.diagnostics.of(STATUS, "fl")]
 
     @property
     def outputs(self) -> list[tuple[int, float]]:
         """(stamp [ns], R_z [N]) of every estimate received, in arrival order."""
-        for data in self._raw_outputs[len(self._outputs):]:
-            msg = deserialize_message(data, WrenchStamped)
-            self._outputs.append((msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, msg.wrench.force.z))
+        for msg in self.peer.messages("/fl/normal_reaction")[len(self._outputs):]:
+            self._outputs.append((stamp_ns(msg.header.stamp), msg.wrench.force.z))
         return self._outputs
 
-    def _on_status(self, msg: DiagnosticArray) -> None:
-        for s in msg.status:
-            if s.name == STATUS and s.hardware_id == "fl":
-                self.statuses.append((s.level[0], s.message, {kv.key: kv.value for kv in s.values}))
+    def send(self, messages: list[object]) -> None:
+        """Publish in lockstep: the clock moves on 1 ms per message."""
 
-    def spin_until(self, done, timeout: float) -> None:
-        deadline = time.monotonic() + timeout
-        while not done() and time.monotonic() < deadline:
-            self.executor.spin_until_future_complete(self._never, timeout_sec=0.02)
+        def timed() -> Iterator[tuple[int, object]]:
+            for message in messages:
+                self.clock_ns += MS
+                yield self.clock_ns, message
 
-    def send(self, messages: list[object], rate_hz: float = 1000.0) -> None:
-        """Publish at about ``rate_hz`` wall rate, spinning in between."""
-        start = time.monotonic()
-        for k, message in enumerate(messages):
-            self.travel.publish(message)
-            wait = start + (k + 1) / rate_hz - time.monotonic()
-            if wait > 0 or k % 20 == 0:  # behind schedule, still take what arrived every 20 messages
-                self.executor.spin_until_future_complete(self._never, timeout_sec=max(wait, 0.001))
+        self.step.feed(self.travel.publish, timed())
+
+    def wait(self, seconds: float) -> None:
+        """Let ``seconds`` pass on the observer's clock, with no input."""
+        self.clock_ns += round(seconds * 1e9)
+        self.step.advance(self.clock_ns)
 
     def close(self) -> int | None:
         alive = self.process.poll()
         self.process.terminate()
         self.process.wait(timeout=20)
-        rclpy.try_shutdown(context=self.context)
         return alive
 
 
-def _running_link() -> Iterator[ObserverLink]:
-    link = ObserverLink()
+def _running_link(peer: Peer) -> Iterator[ObserverLink]:
+    link = ObserverLink(peer)
     try:
         yield link
     finally:
@@ -207,9 +193,7 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
     messages, carried = _script(travel, run.damper_force)
     use, expected = _expected(carried)
     link.send(messages)
-    # Until every expected estimate is in (generous: the observer may lag under load), then 1 s for any extra.
-    link.spin_until(lambda: len(link.outputs) >= len(expected), 60.0)
-    link.spin_until(lambda: False, 1.0)
+    link.wait(1.0)  # the input stops: one more second on the observer's clock
     assert link.close() is None, "the observer died"
 
     stamps = np.array([s for s, _ in link.outputs])
@@ -248,12 +232,13 @@ def test_bad_samples_are_refused_named_and_never_published(link: ObserverLink) -
 
 def test_a_status_goes_stale_when_travel_stops(link: ObserverLink) -> None:
     link.send([_sample(k, 0.0, 0.0) for k in range(300)])
-    link.spin_until(lambda: link.statuses[-1][0] == 3, 30.0)
+    # STALE once input.stale_timeout (0.5 s) has passed on the observer's clock, the test's in lockstep. That
+    # clock moved in steps of 50 messages: the last samples were taken at the step before them, 50 ms earlier.
+    link.wait(0.44)
+    assert link.statuses[-1][0] != 3, link.statuses[-3:]
+    link.wait(0.02)
     level, message, _ = link.statuses[-1]
-    assert level == 3 and message.startswith("no travel input for "), link.statuses[-5:]
-    # The observer's own clock: STALE once input.stale_timeout (0.5 s) has passed (printed to 10 ms, so 0.50),
-    # (its check runs every 0.25 s; the slack is for a loaded machine).
-    assert 0.5 <= float(message.removeprefix("no travel input for ").removesuffix(" s")) < 2.0, message
+    assert (level, message) == (3, "no travel input for 0.51 s"), link.statuses[-3:]
 
 
 _floats = st.one_of(st.floats(width=64), st.sampled_from([0.0, 0.01, -0.3, 1e308]))
@@ -279,7 +264,13 @@ FUZZ_T0_NS = 3_000 * 1_000_000_000  # after the fuzzed JointStates' own stamps (
 FUZZ_PREFIX = 200  # sound samples that settle the estimate (after a resync, if the last example left one)
 
 
-shared_link = pytest.fixture(_running_link, scope="module", name="shared_link")
+@pytest.fixture(scope="module")
+def shared_link() -> Iterator[ObserverLink]:
+    peer = Peer(ros_env())
+    try:
+        yield from _running_link(peer)
+    finally:
+        peer.close()
 
 
 def test_random_malformed_joint_states_give_no_output_or_a_bounded_one(shared_link: ObserverLink) -> None:
@@ -309,11 +300,10 @@ def test_random_malformed_joint_states_give_no_output_or_a_bounded_one(shared_li
             messages.append(_stamped(cursor, 0.0, 0.0))
             among[-1].add(cursor)
         cursor += 100 * MS
-        shared_link.send(messages, rate_hz=5000.0)
+        shared_link.send(messages)
         assert shared_link.process.poll() is None, "the observer died"
 
     check()
-    shared_link.spin_until(lambda: False, 0.5)
     assert shared_link.process.poll() is None, "the observer died"
     for _, value in shared_link.outputs:
         assert math.isfinite(value) and abs(value - 13750.677) <= 10.0 * 13750.677
@@ -328,22 +318,15 @@ def _stamped(stamp_ns: int, travel: float, force: float) -> bytes:
 
 
 def test_after_the_fuzzing_good_input_is_estimated_again(shared_link: ObserverLink) -> None:
-    # The fuzzing's last estimates first: on a busy machine the observer may still be working through it.
-    drained = -1
-    while drained != len(shared_link.outputs):
-        drained = len(shared_link.outputs)
-        shared_link.spin_until(lambda seen=drained: len(shared_link.outputs) > seen, 1.0)
     before = len(shared_link.outputs)
     # Stamps from 1000 s on: behind whatever the fuzzer left as the last stamp (up to 2^31 s),
     # so the observer has to take them up as a new timeline (10 samples), then settle.
     shared_link.send([_sample(k, 0.0, 0.0) for k in range(400)])
-    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - 10 - SETTLE, 3.0)
     assert len(shared_link.outputs) - before >= 400 - 10 - SETTLE
     # Those may continue a timeline a fuzzed example left a few ms before 1000 s, bridged across the
     # gap from what that example fed in; after 10 s of silence (a restart) the estimate is the static load.
     before = len(shared_link.outputs)
     shared_link.send([_sample(k, 0.0, 0.0) for k in range(10_400, 10_800)])
-    shared_link.spin_until(lambda: len(shared_link.outputs) - before >= 400 - SETTLE, 3.0)
     assert len(shared_link.outputs) - before >= 400 - SETTLE
     bad = [(s, v) for s, v in shared_link.outputs[before:] if not abs(v - 13750.677) < 50.0]
     assert not bad, (len(bad), bad[:5])

@@ -9,6 +9,8 @@ from pathlib import Path
 import pytest
 from graph_helpers import ros_env
 
+pytestmark = pytest.mark.node
+
 
 @pytest.mark.parametrize(
     ("module", "override", "message"),

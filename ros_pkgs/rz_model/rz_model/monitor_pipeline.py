@@ -19,7 +19,9 @@ sigma has not arrived, the fixed fallback :func:`reaction_sigma` (the kalman fil
 steady-state sigma for the same corner, mode, rate and ``estimator.*`` tuning, with the
 model-error allowance added in quadrature), counted in the report (``sigma_fallbacks``).
 
-mu_px comes from the ``peak_friction`` topic once a window has arrived; until then from the
+mu_px comes from the ``peak_friction`` topic once a window has arrived, each window holding from
+its stamp on: it is held until the first R_z sample stamped at or after it (so which mu_px an R_z
+sample meets depends on the stamps only, not on which message arrived first); until then from the
 ``peak_friction_default`` parameter, else ``terrain.friction_mean``, else the soil's
 Mohr-Coulomb value at R_z,s. :attr:`MonitorPipeline.friction_source` says which (one of
 :data:`FRICTION_SOURCES`), and the traction status's message carries it, so a vehicle without a
@@ -34,7 +36,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections import OrderedDict
+from collections import OrderedDict, deque
 from collections.abc import Mapping
 from typing import Any, NamedTuple
 
@@ -63,6 +65,7 @@ _SOURCE_TEXT = {"topic": "mu_px from the peak_friction topic", "parameter": "mu_
                 "topic yet"}
 _NS = 1_000_000_000
 _SIGMA_HOLD = 64  # per-sample sigmas held for the join by stamp (a sigma is published just before its R_z)
+_FRICTION_HOLD = 64  # peak-friction windows held until the R_z sample they precede (the oldest is applied beyond)
 
 
 class Window(NamedTuple):
@@ -113,6 +116,7 @@ class MonitorPipeline:
         self.every = max(1, round(scenario.rate_hz / margins_rate_hz))
         self.peak_friction = float(peak_friction_default) or static_peak_friction(scenario)
         self.friction_seen = False
+        self._frictions: deque[tuple[int, float]] = deque()  # (stamp [ns], mu_px) not yet reached by an R_z sample
         self._default_source = "parameter" if peak_friction_default or scenario.terrain.friction_mean else "soil"
         self.last: MonitorSample | None = None
         self.stale = True  # no input yet
@@ -138,6 +142,7 @@ class MonitorPipeline:
         """
         if previous.friction_seen:
             self.peak_friction, self.friction_seen = previous.peak_friction, True
+        self._frictions = previous._frictions
         self.last, self.stale = previous.last, previous.stale
         self._window, self._last_input = previous._window, previous._last_input
 
@@ -146,10 +151,20 @@ class MonitorPipeline:
         """Where the mu_px in use comes from: ``topic``, ``parameter`` or ``soil`` (:data:`FRICTION_SOURCES`)."""
         return "topic" if self.friction_seen else self._default_source
 
-    def friction(self, mu_min: float) -> None:
-        """A peak-friction window arrived: its minimum, the conservative choice, holds from now on."""
-        if math.isfinite(mu_min) and mu_min > 0.0:
-            self.peak_friction, self.friction_seen = mu_min, True
+    def friction(self, sec: int, nanosec: int, mu_min: float) -> None:
+        """A peak-friction window stamped (sec, nanosec) arrived: its minimum, the conservative choice, holds from
+        the first R_z sample stamped at or after it. A non-finite or non-positive one is ignored."""
+        if not (math.isfinite(mu_min) and mu_min > 0.0):
+            return
+        self._frictions.append((sec * _NS + nanosec, mu_min))
+        if len(self._frictions) > _FRICTION_HOLD:
+            self._use_friction(self._frictions[0][0])
+
+    def _use_friction(self, stamp_ns: int) -> None:
+        """Apply the held peak-friction windows stamped at or before ``stamp_ns``."""
+        while self._frictions and self._frictions[0][0] <= stamp_ns:
+            _, mu = self._frictions.popleft()
+            self.peak_friction, self.friction_seen = mu, True
 
     def sigma_sample(self, sec: int, nanosec: int, sigma: float) -> None:
         """Take the 1-sigma [N] of the R_z stamped (sec, nanosec), for :meth:`reaction` to join by stamp.
@@ -185,6 +200,8 @@ class MonitorPipeline:
         if not math.isfinite(r_z):
             return None, False
         self._last_input = now
+        if self._frictions:
+            self._use_friction(sec * _NS + nanosec)
         before = self.last.levels if self.last is not None else None
         sample = self.monitor.step(r_z, self.peak_friction, self._joined_sigma(sec, nanosec, sigma))
         self.last = sample

@@ -81,10 +81,10 @@ class Monitor(ManagedNode[MonitorPipeline]):
 
     def _on_friction(self, data: bytes) -> None:
         try:
-            _, _, mu_min, _, _ = decode_vector3_stamped(data)
+            sec, nanosec, mu_min, _, _ = decode_vector3_stamped(data)
         except CdrError:
             return
-        self.pipeline.friction(mu_min)
+        self.pipeline.friction(sec, nanosec, mu_min)
 
     def _on_sigma(self, data: bytes) -> None:
         try:

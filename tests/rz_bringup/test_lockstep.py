@@ -1,0 +1,159 @@
+"""Lockstep (rz graph --lockstep): nothing lost under load, the same drive whatever the load, and a bounded stop.
+
+Oracles: the bag read back (every stamp on the grid, each travel sample estimated), and ``rz
+analyze`` of the same bag (the observer and monitor rerun offline, sample for sample).
+"""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+
+import numpy as np
+import psutil
+import pytest
+import yaml
+from graph_helpers import RZ, drive, ros_env, wait_for_status
+from rosbags.highlevel import AnyReader
+
+from rz_bag.series import load_series
+from rz_bringup.analyze import observer_output
+from rz_bringup.summary import dropped_from_stamps
+
+pytestmark = pytest.mark.graph
+
+CORNERS = ("fl", "fr", "rl", "rr")
+BUSY = "while True: pass"
+
+
+@contextmanager
+def busy(processes: int) -> Iterator[None]:
+    """``processes`` CPU-bound processes at normal priority beside the block."""
+    hogs = [subprocess.Popen([sys.executable, "-c", BUSY]) for _ in range(processes)]
+    try:
+        yield
+    finally:
+        for hog in hogs:
+            hog.kill()
+            hog.wait()
+
+
+def _every_sample_estimated(bag: Path, corners: tuple[str, ...], samples: int) -> None:
+    series, _ = load_series(bag)
+    for topic, s in series.items():
+        assert dropped_from_stamps(s.stamps_ns) == 0, topic  # no stamp gap in any topic
+    for corner in corners:
+        travel = series[f"/{corner}/suspension/travel"]
+        est = series[f"/{corner}/normal_reaction"]
+        assert travel.count == samples and series[f"/{corner}/ground_truth/normal_reaction"].count == samples
+        assert est.count >= samples - 200
+        assert np.array_equal(est.stamps_ns, travel.stamps_ns[samples - est.count:])  # each one once settled
+        stamps, r_z = observer_output(bag, corner)  # rz analyze's observer over the recorded travel
+        assert np.array_equal(stamps, est.stamps_ns)
+        assert np.allclose(r_z, est.values[:, 0], rtol=0, atol=1e-6)
+
+
+@pytest.mark.parametrize("corners", [("fl",), CORNERS], ids=["1 corner", "4 corners"])
+def test_nothing_is_lost_beside_three_busy_processes(tmp_path: Path, corners: tuple[str, ...]) -> None:
+    bag = tmp_path / "drive"
+    with busy(3):
+        done = drive("--duration", "3", "--corners", ",".join(corners), "--mode", "active", "--bag", str(bag))
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert "dropped (stamp gaps): none" in done.stdout
+    _every_sample_estimated(bag, corners, 3000)
+
+
+def test_a_loaded_machine_changes_no_estimate_and_no_alarm(tmp_path: Path) -> None:
+    """The same seed in lockstep, with and without load: the same travel, estimates and alarm transitions."""
+    runs = {}
+    for loaded in (False, True):
+        bag = tmp_path / f"drive_{loaded}"
+        with busy(3 if loaded else 0):
+            done = drive("--duration", "4", "--mode", "active", "--terrain-class", "E", "--bag", str(bag))
+        assert done.returncode == 0, done.stdout + done.stderr
+        series, events = load_series(bag)
+        start = series["/fl/suspension/travel"].stamps_ns[0]
+        transitions, last = [], {}
+        for e in events:
+            if e.name.startswith("monitor:") and last.get(e.name) != e.level:
+                last[e.name] = e.level
+                transitions.append((e.name, e.level, e.message, e.values.get("R_z [N]")))
+        runs[loaded] = {topic: (s.stamps_ns - start, s.values) for topic, s in series.items()
+                        if topic.startswith("/fl/")}, transitions
+    (quiet, quiet_alarms), (loaded, loaded_alarms) = runs[False], runs[True]
+    assert quiet.keys() == loaded.keys()
+    for topic in quiet:
+        assert np.array_equal(quiet[topic][0], loaded[topic][0]), topic  # the same samples, stamp for stamp
+        assert np.array_equal(quiet[topic][1], loaded[topic][1]), topic  # and values, to the bit
+    assert [t for t in quiet_alarms if t[1] != 3] == [t for t in loaded_alarms if t[1] != 3]
+    assert any(level == 1 for _, level, _, _ in quiet_alarms)  # the drive raises an alarm to compare
+
+
+def _graph(bag: Path, params: Path | None = None) -> tuple[subprocess.Popen[str], dict[str, str]]:
+    env = ros_env()
+    args = [RZ, "graph", "--lockstep", "--real-time-factor", "0", "--duration", "60", "--quiet", "--bag", str(bag)]
+    if params is not None:
+        args += ["--params", str(params)]
+    proc = subprocess.Popen(args, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    return proc, env
+
+
+def _observer(graph: subprocess.Popen[str]) -> psutil.Process:
+    for child in psutil.Process(graph.pid).children(recursive=True):
+        if "rz_observer.observer_node" in " ".join(child.cmdline()):
+            return child
+    raise AssertionError("no observer process")
+
+
+def _readable(bag: Path) -> int:
+    """The finalized bag's travel count (metadata and MCAP agree)."""
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    with AnyReader([bag]) as reader:
+        counts = {c.topic: c.msgcount for c in reader.connections}
+    assert {t["topic_metadata"]["name"]: t["message_count"] for t in meta["topics_with_message_count"]} == counts
+    return counts["/fl/suspension/travel"]
+
+
+def test_a_killed_observer_stops_the_drive_at_once_and_leaves_a_readable_bag(tmp_path: Path) -> None:
+    bag = tmp_path / "drive"
+    graph, env = _graph(bag)
+    recording = wait_for_status(env, "recorder: bag", lambda values: int(values.get("messages", 0)) >= 5000, 90.0)
+    assert recording is not None
+    _observer(graph).kill()
+    killed = time.monotonic()
+    out, _ = graph.communicate(timeout=60)
+    print(f"rz graph ended {time.monotonic() - killed:.1f} s after the kill")
+    assert graph.returncode == 1, out
+    assert "rz graph: /observer exited with -9" in out, out
+    assert _readable(bag) > 1000
+
+
+def test_a_hung_observer_stops_the_drive_after_the_lockstep_timeout_naming_it(tmp_path: Path) -> None:
+    """SIGSTOP: the observer's process is there but makes no progress; the simulator gives up after
+    lockstep.timeout (2 s here) and names it, and the drive stops with a finalized bag."""
+    bag = tmp_path / "drive"
+    params = tmp_path / "timeout.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    lockstep: {timeout: 2.0}\n")
+    graph, env = _graph(bag, params)
+    recording = wait_for_status(env, "recorder: bag", lambda values: int(values.get("messages", 0)) >= 5000, 90.0)
+    assert recording is not None
+    observer = _observer(graph)
+    observer.send_signal(signal.SIGSTOP)
+    stopped = time.monotonic()
+    try:
+        out, _ = graph.communicate(timeout=60)
+    finally:
+        if observer.is_running():
+            observer.send_signal(signal.SIGCONT)
+    took = time.monotonic() - stopped
+    print(f"rz graph ended {took:.1f} s after the observer stopped")
+    assert graph.returncode == 1, out
+    reason = [line for line in out.splitlines() if "lockstep:" in line]
+    assert len(reason) == 1 and "lockstep: /fl/observer made no progress for 2." in reason[0], out
+    assert reason[0].endswith(": stopping the drive")
+    assert _readable(bag) > 1000
