@@ -1,15 +1,13 @@
 """The live bridge with real clients: Foxglove's own ``@foxglove/ws-protocol`` client (run with node)
-against the bridge of a live 1-corner ``rz graph --foxglove``, at 500 Hz.
+against the bridge of a live 1-corner ``rz graph --foxglove --lockstep`` at 1 kHz, paced at real time.
 
 One graph serves every test of the module (one start-up on a loaded machine): while it runs, the
 client listens and decodes with ``@foxglove/rosmsg2-serialization`` from the advertised schema, a
 second bridge tries the same port, and a client connects and disconnects 100 times. The bag the
 graph records (read with rosbags, an independent reader) is the oracle for the values and for loss.
-
-The graph runs at 500 Hz, not the default 1 kHz: with the client decoding every estimate, a second
-bridge starting and 100 connections, the 1 kHz graph took most of both cores, and beside the other
-tests (CI, 2026-12-22) its observer fell more than its 1 s reader history behind and lost 1915 and 205
-estimates in two runs. What is tested, every sample relayed in order, does not depend on the rate.
+In lockstep the bridge is one of the consumers the simulator waits for, so neither the graph nor
+the bridge loses a sample however busy the machine; how fast a bridge relays in real time is a
+figure of ``bench/bench_bridge.py``.
 """
 
 from __future__ import annotations
@@ -30,11 +28,13 @@ import pytest
 from graph_helpers import ros_env
 from rosbags.highlevel import AnyReader
 
+pytestmark = pytest.mark.graph
+
 JS = Path(__file__).resolve().parents[1] / "js"
 CLIENT = JS / "foxglove_client.js"
 RZ = str(Path(sys.executable).parent / "rz")
-DURATION = 30.0  # simulated = wall seconds of the drive
-RATE = 500.0  # Hz
+DURATION = 30.0  # simulated seconds of the drive (wall seconds, unless the machine is too busy for real time)
+RATE = 1000.0  # Hz
 STEP_NS = round(1e9 / RATE)
 CYCLES = 100
 SAMPLE_TOPICS = ("/fl/suspension/travel", "/fl/ground_truth/normal_reaction", "/fl/normal_reaction")
@@ -97,11 +97,9 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
     bag = tmp_path_factory.mktemp("bridge") / "bag"
     port = _free_port()
     env = ros_env()
-    params = bag.parent / "rate.yaml"
-    params.write_text(f"/**:\n  ros__parameters:\n    rate_hz: {RATE}\n")
-    graph = subprocess.Popen([RZ, "graph", "--duration", str(DURATION), "--bag", str(bag), "--foxglove", str(port),
-                              "--params", str(params)],
-                             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--duration", str(DURATION), "--bag", str(bag),
+                              "--foxglove", str(port)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                             text=True)
     try:
         _wait_listening(port, time.monotonic() + 60)
         url = f"ws://127.0.0.1:{port}"
@@ -115,7 +113,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
         cycles = _node("cycles", url, str(CYCLES), timeout=120)
         time.sleep(0.5)  # the last unsubscription reaches the node within a tick
         after = _usage(bridge)
-        out, _ = graph.communicate(timeout=DURATION + 120)
+        out, _ = graph.communicate(timeout=600)
     finally:
         if graph.poll() is None:
             graph.kill()
@@ -157,14 +155,12 @@ def test_channels_are_advertised_with_their_schemas(run: Run) -> None:
         assert ch["schemaLength"] > 0
 
 
-def test_messages_arrive_at_the_published_rate_and_equal_the_bag(run: Run) -> None:
+def test_messages_arrive_in_order_without_a_gap_and_equal_the_bag(run: Run) -> None:
     got = [e for e in run.listened if e["event"] == "message" and e["topic"] == "/fl/normal_reaction"]
-    assert len(got) > 2 * RATE, f"{len(got)} messages of /fl/normal_reaction in 4 s"
+    assert len(got) >= 100, f"{len(got)} messages of /fl/normal_reaction in 4 s"
     stamps = [_stamp(e["value"]["header"]) for e in got]
     steps = {b - a for a, b in itertools.pairwise(stamps)}
     assert steps == {STEP_NS}, f"not every {STEP_NS} ns sample arrived in order: steps {sorted(steps)[:5]} ns"
-    span = (got[-1]["receive_ns"] - got[0]["receive_ns"]) / 1e9
-    assert (len(got) - 1) / span == pytest.approx(RATE, rel=0.2)
     truth = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m for m in _bag(run.bag, "/fl/normal_reaction")}
     for e in got:
         recorded = truth[_stamp(e["value"]["header"])]
@@ -172,11 +168,19 @@ def test_messages_arrive_at_the_published_rate_and_equal_the_bag(run: Run) -> No
         assert e["value"]["header"]["frame_id"] == recorded.header.frame_id
 
 
+def _statuses(statuses: list[Any]) -> list[tuple[Any, ...]]:
+    return [(int.from_bytes(s.level) if isinstance(s.level, bytes) else int(s.level), s.message, s.hardware_id,
+             [(v.key, v.value) for v in s.values]) for s in statuses]
+
+
 def test_diagnostics_decode_to_the_bags(run: Run) -> None:
     got = [e["value"] for e in run.listened if e["event"] == "message" and e["topic"] == "/diagnostics"]
     assert got, "no /diagnostics message"
-    recorded = {(_s := m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, tuple(s.name for s in m.status)): m
-                for m in _bag(run.bag, "/diagnostics")}
+    # By (stamp, status names): on the simulated clock of lockstep several messages can share a stamp.
+    recorded: dict[tuple[int, tuple[str, ...]], list[list[tuple[Any, ...]]]] = {}
+    for m in _bag(run.bag, "/diagnostics"):
+        key = (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, tuple(s.name for s in m.status))
+        recorded.setdefault(key, []).append(_statuses(m.status))
     # Each publisher's statuses from its first recorded one on: one the bridge passed on before the
     # recorder had discovered that publisher (DDS discovery on a busy machine) is not the bag's to hold.
     first: dict[tuple[str, ...], int] = {}
@@ -188,12 +192,9 @@ def test_diagnostics_decode_to_the_bags(run: Run) -> None:
         if key[0] < first.get(key[1], 2**63):
             continue
         checked += 1
-        assert key in recorded
-        mine = recorded[key]
-        assert [(s["level"], s["message"], s["hardware_id"], [(v["key"], v["value"]) for v in s["values"]])
-                for s in value["status"]] == [
-                    (int.from_bytes(s.level) if isinstance(s.level, bytes) else int(s.level), s.message, s.hardware_id,
-                     [(v.key, v.value) for v in s.values]) for s in mine.status]
+        decoded = [(s["level"], s["message"], s["hardware_id"], [(v["key"], v["value"]) for v in s["values"]])
+                   for s in value["status"]]
+        assert decoded in recorded.get(key, []), key
     assert checked >= len(got) // 2, f"only {checked} of {len(got)} statuses after the recorder heard their publisher"
 
 

@@ -15,14 +15,14 @@ import re
 import select
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
-from graph_helpers import ros_env, rz
+from graph_helpers import RZ, ros_env, rz
 
-RZ = str(Path(sys.executable).parent / "rz")
+pytestmark = pytest.mark.realtime
+
 NODES = 4  # monitor, observer, corner_sim, recorder
 LEVEL = r"(?:OK|WARN|ERROR|STALE|-)"
 CORNER = re.compile(rf"(?P<corner>fl|rr) (?P<samples>[\d.]+k?) -(?P<lost>\d+) (?P<levels>{LEVEL}/{LEVEL}/{LEVEL})")
@@ -69,7 +69,8 @@ def _under_pty(args: list[str], env: dict[str, str], timeout: float = 180.0) -> 
 
 
 def _drive(tmp_path: Path, *extra: str) -> list[str]:
-    return ["graph", "--duration", "3", "--corners", "fl,rr", "--bag", str(tmp_path / "drive"), *extra]
+    # In lockstep, paced at real time: the status line is a real-time behaviour, the counts must be whole.
+    return ["graph", "--lockstep", "--duration", "3", "--corners", "fl,rr", "--bag", str(tmp_path / "drive"), *extra]
 
 
 def test_a_terminal_gets_one_status_line_rewritten_in_place(tmp_path: Path) -> None:
@@ -88,7 +89,7 @@ def test_a_terminal_gets_one_status_line_rewritten_in_place(tmp_path: Path) -> N
     corners = {m["corner"]: m for m in CORNER.finditer(last)}
     assert set(corners) == {"fl", "rr"}, out
     for m in corners.values():
-        assert int(m["samples"]) + int(m["lost"]) == 3000, out  # used or counted lost: the whole drive
+        assert (int(m["samples"]), int(m["lost"])) == (3000, 0), out  # the whole drive, nothing lost
         assert "-" not in m["levels"].split("/"), out  # every alarm has reported a level
     assert re.search(r"\| bag \d+\.\d (?:KiB|MiB), 1 file$", last), out
     with_counts = [f for f in frames if (m := CORNER.search(f)) and m["samples"] != "0"]
@@ -151,10 +152,10 @@ def test_piped_status_is_plain_lines_and_every_node_runs_in_the_domain_on_localh
         assert environ.get("ROS_AUTOMATIC_DISCOVERY_RANGE") == "LOCALHOST", module
     assert "\r" not in out and "\x1b[" not in out
     lines = [ln for ln in out.splitlines() if STATUS.match(ln)]
-    # Every 10 s and once at the end: a 3 s drive (under 30 s with start-up and drain) has 1 to 3.
+    # Every 10 s and once at the end: a 3 s drive and its 2 s tail (under 30 s with start-up) has 1 to 3.
     assert 1 <= len(lines) <= 3, out
     final = {m["corner"]: m for m in CORNER.finditer(lines[-1])}
-    assert {c: int(m["samples"]) + int(m["lost"]) for c, m in final.items()} == {"fl": 3000, "rr": 3000}, lines
+    assert {c: (int(m["samples"]), int(m["lost"])) for c, m in final.items()} == {"fl": (3000, 0), "rr": (3000, 0)}
     assert out.index(lines[-1]) < out.index("bag: ")
 
 

@@ -176,6 +176,14 @@ def test_dump_reads_back_as_written_and_quotes_what_rcl_would_retype() -> None:
             dump_parameter_yaml({"/**": {"ros__parameters": {"v": bad}}})
 
 
+def test_one_object_in_two_sections_is_written_twice_not_aliased() -> None:
+    shared = {"lockstep": {"upstream": ["/clock", "/fl/observer/progress"]}}
+    text = dump_parameter_yaml({"/recorder": {"ros__parameters": shared}, "/bridge": {"ros__parameters": shared}})
+    assert "&" not in text and "*" not in text  # rcl: "Will not support aliasing"
+    loaded = load_parameter_yaml(text)
+    assert loaded["/recorder"] == loaded["/bridge"] == {"ros__parameters": shared}
+
+
 def test_a_real_rclpy_node_reads_the_same_values(tmp_path: Path) -> None:
     """rclpy's --params-file goes through rcl_yaml_param_parser itself: the same file, the same values."""
     entries = [(f"p{i}", text) for i, (text, _, _) in enumerate(CASES + ARRAYS)]

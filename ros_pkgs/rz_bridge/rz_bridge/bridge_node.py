@@ -8,7 +8,12 @@ with the recorder's QoS, and its serialized CDR bytes are forwarded unchanged: n
 re-encode. The log time is the receive time on the system clock.
 
 The server listens on ``host``:``port`` (127.0.0.1:8765 by default; the protocol has no
-authentication). A port in use is refused with one line on stderr and exit status 1.
+authentication). A port in use is refused with one line on stderr and exit status 1. Each client
+gets up to ``message_backlog`` messages buffered before the oldest is dropped.
+
+In lockstep (``lockstep.enabled``) the bridge follows the progress of every node whose topics it
+may serve (``lockstep.upstream``, :mod:`rz_ros.lockstep`), so the simulator never runs further
+ahead of it than the lockstep window.
 """
 
 from __future__ import annotations
@@ -32,7 +37,11 @@ from rz_bag.schemas import message_definition
 from rz_bridge.address import DEFAULT_HOST, DEFAULT_PORT, Address, is_loopback
 from rz_bridge.demand import Demand
 from rz_bridge.errors import BridgeError
+from rz_model.config import build_group
+from rz_ros.lockstep import Follower, LockstepParams
+from rz_ros.parameters import declare_dataclass, read_parameters
 from rz_ros.spin import run_node
+from rz_ros.timers import steady_timer
 
 __all__ = ["Bridge", "main"]
 
@@ -61,6 +70,9 @@ class Bridge(Node):
         host = str(self._declare("host", DEFAULT_HOST, "address to listen on; the protocol has no authentication"))
         port = int(self._declare("port", DEFAULT_PORT, "TCP port; 0 = any free port",
                                  IntegerRange(from_value=0, to_value=65535, step=1)))
+        backlog = int(self._declare("message_backlog", 100_000, "messages buffered per client before the oldest is "
+                                    "dropped (about 10 MB of the graph's messages, foxglove_bridge's default buffer)",
+                                    IntegerRange(from_value=16, to_value=10_000_000, step=1)))
         topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
             description="absolute names of the topics to serve; unset = every topic", read_only=True)).value
         self._only: set[str] | None = set(topics) if topics else None
@@ -74,7 +86,7 @@ class Bridge(Node):
         try:
             self._server = foxglove.start_server(
                 name="rz", host=host, port=port, context=self._foxglove, server_listener=_Listener(self._demand),
-                supported_encodings=["cdr"])
+                supported_encodings=["cdr"], message_backlog_size=backlog)
         except RuntimeError as err:
             reason = str(err).removeprefix("FoxgloveError: ")
             raise BridgeError(f"foxglove bridge: cannot listen on {address}: {reason}") from None
@@ -85,7 +97,12 @@ class Bridge(Node):
         self._log.info(f"foxglove bridge on ws://{Address(host, self.port)}")
         self._ticks = 0
         self._discover()
-        self._timer = self.create_timer(_TICK, self._tick)
+        self._timer = steady_timer(self, _TICK, self._tick)
+        declare_dataclass(self, LockstepParams(), "lockstep", read_only=True)
+        upstream = self.declare_parameter("lockstep.upstream", ["/clock"], ParameterDescriptor(
+            description="progress topics of the nodes whose topics are served, followed in lockstep", read_only=True))
+        self._follower = (Follower(self, [str(t) for t in upstream.value], lambda: True, lambda _now: None)
+                          if build_group(LockstepParams, "lockstep", read_parameters(self)).enabled else None)
 
     def _declare(self, name: str, default: object, description: str, value_range: IntegerRange | None = None) -> Any:
         descriptor = ParameterDescriptor(description=description, read_only=True)

@@ -257,6 +257,7 @@ def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
         specs += load_balance_specs(params_file.resolve(), lockstep, bool(values.get("use_sim_time")))
     if bridge is not None:  # a failed bridge stops only itself, as a failed recorder does
         specs.append(NodeSpec("rz_bridge", "bridge", "foxglove_bridge", output="screen",
+                              params_files=(params_file.resolve(),),
                               params={"host": bridge.host, "port": bridge.port}))
     # The listener joins the graph's domain first, so that it has met the nodes when they start.
     live = LiveStatus(opts.corners, out, discovery, duration=opts.duration, rate_hz=scenario.rate_hz, bag=bag,

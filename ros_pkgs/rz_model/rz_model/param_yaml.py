@@ -228,7 +228,10 @@ def load_parameter_yaml(text: str, source: str = "params_file") -> Any:
 
 
 class _ParameterYamlDumper(yaml.SafeDumper):
-    """Writes a scalar plain only if rcl reads the plain text back as the same type."""
+    """Writes a scalar plain only if rcl reads the plain text back as the same type, and no alias (rcl has none)."""
+
+    def ignore_aliases(self, data: Any) -> bool:
+        return True
 
     def resolve(self, kind: type[yaml.Node], value: str, implicit: tuple[bool, bool]) -> str:
         if kind is not yaml.ScalarNode:
