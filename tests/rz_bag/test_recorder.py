@@ -1,12 +1,11 @@
-"""The recorder as a real process: 2 x 500 JointState at 1 kHz, then SIGINT or SIGTERM.
+"""The recorder as a real process: 2 x 500 JointState fed in lockstep, then SIGINT or SIGTERM.
 
-Every process inherits tests/conftest.py's environment (own ROS_DOMAIN_ID, localhost only).
+Every process runs in the test's own ROS domain (the ``peer`` fixture), localhost only.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -14,23 +13,25 @@ import time
 from pathlib import Path
 
 import pytest
-from graph_helpers import wait_for_status
+from graph_helpers import Diagnostics, Peer, feed_joint_states
 from mcap.reader import make_reader
 
 from rz_bag.metadata import load_metadata
 from rz_bag.reader import decode, open_bag
 from rz_bag.scenario import embedded_scenario
 
-HERE = Path(__file__).parent
+pytestmark = pytest.mark.node
+
 TOPICS = ["/a/x", "/a/y"]
 COUNT = 500
 
 
-def recorder(output: Path, *params: str) -> subprocess.Popen[str]:
-    args = ["-p", f"output:={output}", "-p", f"topics:=[{','.join(TOPICS)}]", *params]
+def recorder(output: Path, *params: str, env: dict[str, str] | None = None) -> subprocess.Popen[str]:
+    """The recorder of TOPICS into ``output``, in lockstep (its upstream: ``/clock``)."""
+    args = ["-p", f"output:={output}", "-p", f"topics:=[{','.join(TOPICS)}]", "-p", "lockstep.enabled:=true", *params]
     return subprocess.Popen(
         [sys.executable, "-m", "rz_bag.recorder_node", "--ros-args", *args],
-        env=dict(os.environ),
+        env=env,
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
@@ -43,22 +44,19 @@ def joint_state_hash() -> str:
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_recorder_finalizes_the_bag_on_signal(tmp_path: Path, signum: signal.Signals) -> None:
+def test_recorder_finalizes_the_bag_on_signal(tmp_path: Path, signum: signal.Signals, peer: Peer) -> None:
     output = tmp_path / "rec"
-    rec = recorder(output)
+    rec = recorder(output, "-p", "diagnostic_updater.period:=0.2", env=peer.env)
     try:
-        source = subprocess.run(
-            [sys.executable, str(HERE / "joint_state_source.py"), str(COUNT), *TOPICS],
-            env=dict(os.environ), capture_output=True, text=True, timeout=120, check=False,
-        )
-        assert source.returncode == 0, source.stdout + source.stderr
-        # Every message is acknowledged; signal once the recorder's callbacks have written them all.
-        written = wait_for_status(dict(os.environ), "recorder: bag", lambda v: v.get("messages") == str(2 * COUNT))
+        diagnostics = Diagnostics(peer)
+        feed_joint_states(peer, TOPICS, COUNT)  # the recorder has written them all when this returns
+        written = peer.spin_until(lambda: any(s.values.get("messages") == str(2 * COUNT)
+                                              for s in diagnostics.of("recorder: bag")), 10.0)
         rec.send_signal(signum)
         log, _ = rec.communicate(timeout=30)
     finally:
         rec.kill()
-    assert written is not None, log
+    assert written, log
     assert rec.returncode == 0, log
     assert f"recording /a/x, /a/y to {output}" in log
     assert f"closed {output}: {2 * COUNT} messages" in log
@@ -108,12 +106,12 @@ def test_bad_parameters_exit_non_zero_with_a_clear_error(tmp_path: Path) -> None
     assert not (tmp_path / "bag").exists()
 
 
-def test_recorder_keeps_the_scenario_file_from_the_start(tmp_path: Path) -> None:
+def test_recorder_keeps_the_scenario_file_from_the_start(tmp_path: Path, peer: Peer) -> None:
     scenario = tmp_path / "run" / "params.yaml"
     scenario.parent.mkdir()
     scenario.write_text("/**:\n  ros__parameters:\n    suspension:\n      mode: active\n")
     output = tmp_path / "rec"
-    rec = recorder(output, "-p", f"scenario_file:={scenario}")
+    rec = recorder(output, "-p", f"scenario_file:={scenario}", env=peer.env)
     try:
         # Before any message: the directory copy, and the attachment in what a kill would leave (the file
         # exists a moment before its first records are written: wait for them, not only for the file).
@@ -126,9 +124,7 @@ def test_recorder_keeps_the_scenario_file_from_the_start(tmp_path: Path) -> None
         assert (output / "params.yaml").read_text() == scenario.read_text()
         assert early is not None and early.text == scenario.read_text()
         assert early.code_version.startswith("rz-suite ")
-        source = subprocess.run([sys.executable, str(HERE / "joint_state_source.py"), "50", *TOPICS],
-                                env=dict(os.environ), capture_output=True, text=True, timeout=120, check=False)
-        assert source.returncode == 0, source.stdout + source.stderr
+        feed_joint_states(peer, TOPICS, 50)
         rec.send_signal(signal.SIGINT)
         log, _ = rec.communicate(timeout=30)
     finally:

@@ -1,5 +1,5 @@
 """The recorder under faults, as real processes: SIGKILL mid-write (alone and under rz graph), splitting
-under rz graph, a full disk.
+under rz graph, a full disk. The graphs run in lockstep (the recorder is one of the consumers).
 
 Figures these tests print (run with -s) are the ones in README "Reliability".
 """
@@ -11,12 +11,12 @@ import os
 import resource
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
-from graph_helpers import ros_env, rz, wait_for_status
+import pytest
+from graph_helpers import RZ, Diagnostics, Peer, drive, feed_joint_states, node_process, ros_env, rz
 from mcap.reader import make_reader
 
 from rz_bag.metadata import load_metadata
@@ -24,7 +24,8 @@ from rz_bag.reader import decode, open_bag
 from rz_bag.scenario import embedded_scenario
 from rz_bag.series import load_series
 
-HERE = Path(__file__).parent
+pytestmark = pytest.mark.graph
+
 TOPICS = ["/k/x", "/k/y"]
 CHUNK = 16_384
 
@@ -54,22 +55,20 @@ def check_counts_match_the_mcap(bag: Path) -> None:
     assert info.message_count == sum(total.values())
 
 
-def test_sigkilled_recorder_loses_at_most_one_chunk_and_repair_finalizes(tmp_path: Path) -> None:
+def test_sigkilled_recorder_loses_at_most_one_chunk_and_repair_finalizes(tmp_path: Path, peer: Peer) -> None:
     bag, count = tmp_path / "killed", 3000
-    env = ros_env()
-    rec = subprocess.Popen([sys.executable, "-m", "rz_bag.recorder_node", "--ros-args", "-p", f"output:={bag}",
-                            "-p", f"topics:=[{','.join(TOPICS)}]", "-p", f"chunk_size:={CHUNK}"],
-                           env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    rec = node_process("rz_bag.recorder_node", peer.env, "-p", f"output:={bag}", "-p", f"topics:=[{','.join(TOPICS)}]",
+                       "-p", f"chunk_size:={CHUNK}", "-p", "diagnostic_updater.period:=0.2", namespace="/",
+                       lockstep=True)
     try:
-        source = subprocess.run([sys.executable, str(HERE / "joint_state_source.py"), str(count), *TOPICS],
-                                env=env, capture_output=True, text=True, timeout=120, check=False)
-        assert source.returncode == 0, source.stdout + source.stderr
-        # Every message acknowledged; kill once the recorder reports all of them written.
-        written = wait_for_status(env, "recorder: bag", lambda v: v.get("messages") == str(2 * count))
+        diagnostics = Diagnostics(peer)
+        feed_joint_states(peer, TOPICS, count)  # in lockstep: written, every one, when this returns
+        written = peer.spin_until(lambda: any(s.values.get("messages") == str(2 * count)
+                                              for s in diagnostics.of("recorder: bag")), 10.0)
     finally:
         rec.send_signal(signal.SIGKILL)
         rec.communicate(timeout=30)
-    assert written is not None, "the recorder never reported every message written"
+    assert written, "the recorder never reported every message written"
     assert not (bag / "metadata.yaml").exists()
 
     contents = open_bag(bag)  # what rz analyze and rz replay see
@@ -99,7 +98,7 @@ def test_sigkilled_recorder_loses_at_most_one_chunk_and_repair_finalizes(tmp_pat
 
 def test_rz_graph_splits_without_losing_a_message(tmp_path: Path) -> None:
     bag = tmp_path / "split"
-    done = rz("graph", "--duration", "5", "--bag", str(bag), "--mode", "active", "--max-bag-size", "65536")
+    done = drive("--duration", "5", "--bag", str(bag), "--mode", "active", "--max-bag-size", "65536")
     assert done.returncode == 0, done.stdout + done.stderr
     info = load_metadata(bag)
     files = info.relative_file_paths
@@ -142,11 +141,14 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
     """The scenario is written before the first message, so a drive cut by SIGKILL is still that drive.
 
     Before, the bag of a killed recorder had no params.yaml and rz analyze silently took the
-    defaults: "passive", and an "error" of 297 % of R_z,s for an active drive.
+    defaults: "passive", and an "error" of 297 % of R_z,s for an active drive. In lockstep the
+    simulator waits for the dead recorder for lockstep.timeout (2 s here), then stops the drive.
     """
     bag, duration = tmp_path / "killed", 16
-    graph = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "graph", "--duration", str(duration),
-                              "--bag", str(bag), "--mode", "active"],
+    params = tmp_path / "timeout.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    lockstep: {timeout: 2.0}\n")
+    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--duration", str(duration), "--bag", str(bag), "--mode",
+                              "active", "--params", str(params)],
                              env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         recorder = _recorder_pid(graph.pid)
@@ -159,6 +161,7 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
     finally:
         graph.kill()
     assert graph.returncode == 1 and f"rz bag repair {bag}" in out, out
+    assert "lockstep: /recorder made no progress for 2." in out, out
     assert not (bag / "metadata.yaml").exists()
     ran = (tmp_path / ".killed.run" / "params.yaml").read_text()  # the file every node read
     assert (bag / "params.yaml").read_text() == ran
@@ -187,31 +190,30 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
     assert json.loads((tmp_path / "fixed.json").read_text())["corners"] == result["corners"]
 
 
-def test_full_disk_stops_only_the_recording_and_alarms_go_on(tmp_path: Path) -> None:
+def test_full_disk_stops_only_the_recording_and_alarms_go_on(tmp_path: Path, peer: Peer) -> None:
+    """The recorder drops what it cannot write and keeps answering in lockstep: the drive goes on to its end."""
     bag, limit = tmp_path / "full", 300_000
-    env = ros_env()
-    listener = subprocess.Popen([sys.executable, str(HERE / "diagnostics_listener.py"), "40"], env=env,
-                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    graph = subprocess.Popen([str(Path(sys.executable).parent / "rz"), "graph", "--duration", "14", "--bag", str(bag),
-                              "--mode", "active"], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    diagnostics = Diagnostics(peer)
+    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0", "--duration", "14", "--bag",
+                              str(bag), "--mode", "active"], env=peer.env, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
     try:
         recorder = _recorder_pid(graph.pid)
         resource.prlimit(recorder, resource.RLIMIT_FSIZE, (limit, limit))  # the recorder's "disk" is full at 300 kB
+        peer.spin_until(lambda: graph.poll() is not None, 300.0)
         out, _ = graph.communicate(timeout=120)
     finally:
         graph.kill()
-        listener.send_signal(signal.SIGINT)
-        lines, _ = listener.communicate(timeout=30)
     assert graph.returncode == 1, out
     assert "rz graph: recorder failed: cannot write bag file" in out, out
     assert "File too large (EFBIG)" in out and f"rz bag repair {bag}" in out, out
-    statuses = [json.loads(line) for line in lines.splitlines() if line.startswith("{")]
-    failed = [s for s in statuses if s["name"] == "recorder: bag" and s["level"] == 2]
-    assert failed and "File too large" in failed[0]["message"]
-    after = [s for s in statuses if s["name"].startswith("monitor: ") and s["t"] > failed[0]["t"] + 1.0]
+    assert "published 14000 samples" in (tmp_path / ".full.run" / "logs" / "corner_sim.log").read_text()
+    failed = [s for s in diagnostics.of("recorder: bag") if s.level == 2]
+    assert failed and "File too large" in failed[0].message
+    after = [s for s in diagnostics.statuses if s.name.startswith("monitor: ") and s.stamp_ns > failed[0].stamp_ns]
     print(f"full disk: recorder ERROR at +0 s; {len(after)} monitor statuses after it, "
-          f"{sum(s['level'] == 2 for s in after)} of them ERROR")
-    assert any(s["level"] == 2 and s["name"] == "monitor: bearing capacity" for s in after)  # alarms still go out
+          f"{sum(s.level == 2 for s in after)} of them ERROR")
+    assert any(s.level == 2 and s.name == "monitor: bearing capacity" for s in after)  # alarms still go out
     repaired = rz("bag", "repair", str(bag), "--output", str(tmp_path / "rescued"))
     assert repaired.returncode == 0, repaired.stderr
     check_counts_match_the_mcap(tmp_path / "rescued")
