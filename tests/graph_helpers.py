@@ -65,7 +65,8 @@ def rz(*args: str, env: dict[str, str] | None = None, timeout: float = 180.0) ->
     return subprocess.run([RZ, *args], env=env or ros_env(), capture_output=True, text=True, timeout=timeout)
 
 
-def drive(*args: str, env: dict[str, str] | None = None, timeout: float = 600.0) -> subprocess.CompletedProcess[str]:
+def lockstep_graph(*args: str, env: dict[str, str] | None = None,
+                   timeout: float = 600.0) -> subprocess.CompletedProcess[str]:
     """``rz graph --lockstep --real-time-factor 0 --quiet ARGS``: a drive that loses nothing, as fast as it can."""
     return rz("graph", "--lockstep", "--real-time-factor", "0", "--quiet", *args, env=env, timeout=timeout)
 

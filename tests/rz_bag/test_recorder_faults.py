@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import RZ, Diagnostics, Peer, drive, feed_joint_states, node_process, ros_env, rz
+from graph_helpers import RZ, Diagnostics, Peer, feed_joint_states, lockstep_graph, node_process, ros_env, rz
 from mcap.reader import make_reader
 
 from rz_bag.metadata import load_metadata
@@ -98,7 +98,7 @@ def test_sigkilled_recorder_loses_at_most_one_chunk_and_repair_finalizes(tmp_pat
 
 def test_rz_graph_splits_without_losing_a_message(tmp_path: Path) -> None:
     bag = tmp_path / "split"
-    done = drive("--duration", "5", "--bag", str(bag), "--mode", "active", "--max-bag-size", "65536")
+    done = lockstep_graph("--duration", "5", "--bag", str(bag), "--mode", "active", "--max-bag-size", "65536")
     assert done.returncode == 0, done.stdout + done.stderr
     info = load_metadata(bag)
     files = info.relative_file_paths

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from graph_helpers import RZ, drive, ros_env, rz, wait_for_status
+from graph_helpers import RZ, lockstep_graph, ros_env, rz, wait_for_status
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
@@ -57,7 +57,7 @@ def _run(tmp_path: Path, corners: str, layout: str = "processes") -> Path:
     # (ERROR at a negative margin) lets /diagnostics show the crossing this test looks for.
     params = tmp_path / "alarm.yaml"
     params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
-    done = drive("--duration", str(DURATION), "--bag", str(bag), "--corners", corners, "--mode", "active",
+    done = lockstep_graph("--duration", str(DURATION), "--bag", str(bag), "--corners", corners, "--mode", "active",
                  "--terrain-class", "E", "--seed", "0", "--params", str(params), "--layout", layout)
     assert done.returncode == 0, done.stdout + done.stderr
     assert f"bag: {bag}" in done.stdout
@@ -188,7 +188,7 @@ def test_accelerometer_is_recorded_and_fused_when_enabled(tmp_path: Path) -> Non
     bag = tmp_path / "drive"
     params = tmp_path / "accel.yaml"
     params.write_text("/**:\n  ros__parameters:\n    accelerometer: {enabled: true}\n    fusion: {enabled: true}\n")
-    done = drive("--duration", "4", "--bag", str(bag), "--terrain-class", "D", "--params", str(params))
+    done = lockstep_graph("--duration", "4", "--bag", str(bag), "--terrain-class", "D", "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     with AnyReader([bag]) as reader:
         counts = {c.topic: (c.msgtype, c.msgcount) for c in reader.connections}
@@ -212,7 +212,7 @@ def test_a_travel_sensor_slower_than_the_plant(tmp_path: Path) -> None:
     bag = tmp_path / "drive"
     params = tmp_path / "slow.yaml"
     params.write_text("/fr/corner_sim:\n  ros__parameters:\n    sensor: {rate_hz: 250.0}\n")
-    done = drive("--duration", "4", "--corners", "fl,fr", "--bag", str(bag), "--params", str(params))
+    done = lockstep_graph("--duration", "4", "--corners", "fl,fr", "--bag", str(bag), "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     live = dict(re.findall(r"(f[lr]): \d+ samples; R_z error vs ground truth RMS ([\d.]+) N", done.stdout))
     assert set(live) == {"fl", "fr"}, done.stdout

@@ -18,7 +18,7 @@ import numpy as np
 import psutil
 import pytest
 import yaml
-from graph_helpers import RZ, drive, ros_env, wait_for_status
+from graph_helpers import RZ, lockstep_graph, ros_env, wait_for_status
 from rosbags.highlevel import AnyReader
 
 from rz_bag.series import load_series
@@ -62,7 +62,7 @@ def _every_sample_estimated(bag: Path, corners: tuple[str, ...], samples: int) -
 def test_nothing_is_lost_beside_three_busy_processes(tmp_path: Path, corners: tuple[str, ...]) -> None:
     bag = tmp_path / "drive"
     with busy(3):
-        done = drive("--duration", "3", "--corners", ",".join(corners), "--mode", "active", "--bag", str(bag))
+        done = lockstep_graph("--duration", "3", "--corners", ",".join(corners), "--mode", "active", "--bag", str(bag))
     assert done.returncode == 0, done.stdout + done.stderr
     assert "dropped (stamp gaps): none" in done.stdout
     _every_sample_estimated(bag, corners, 3000)
@@ -74,7 +74,7 @@ def test_a_loaded_machine_changes_no_estimate_and_no_alarm(tmp_path: Path) -> No
     for loaded in (False, True):
         bag = tmp_path / f"drive_{loaded}"
         with busy(3 if loaded else 0):
-            done = drive("--duration", "4", "--mode", "active", "--terrain-class", "E", "--bag", str(bag))
+            done = lockstep_graph("--duration", "4", "--mode", "active", "--terrain-class", "E", "--bag", str(bag))
         assert done.returncode == 0, done.stdout + done.stderr
         series, events = load_series(bag)
         start = series["/fl/suspension/travel"].stamps_ns[0]

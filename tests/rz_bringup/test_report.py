@@ -6,14 +6,12 @@ import argparse
 import base64
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from converted_bags import converted_sample
-from graph_helpers import ros_env
+from graph_helpers import lockstep_graph
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 
@@ -25,6 +23,8 @@ MIN_INK = 0.02
 """Fraction of pixels darker than light grey: empty labelled axes with a grid have under 0.9 %."""
 MIN_COLOURED = 0.003
 """Fraction of saturated pixels: data are drawn in colour, while axes, text and grid are grey (empty: 0)."""
+
+pytestmark = pytest.mark.graph
 
 
 def image_problems(path: Path) -> list[str]:
@@ -50,9 +50,7 @@ def image_problems(path: Path) -> list[str]:
 @pytest.fixture(scope="module")
 def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
     bag = tmp_path_factory.mktemp("report") / "drive"
-    rz = Path(sys.executable).parent / "rz"
-    done = subprocess.run([str(rz), "graph", "--duration", "4", "--mode", "active", "--bag", str(bag)],
-                          env=ros_env(), capture_output=True, text=True, timeout=240, check=False)
+    done = lockstep_graph("--duration", "4", "--mode", "active", "--bag", str(bag))
     assert done.returncode == 0, done.stdout + done.stderr
     return bag
 
