@@ -152,6 +152,16 @@ class Peer:
         assert future.done(), f"no answer from {client.srv_name}"
         return future.result()
 
+    def follow(self, upstream: list[str]) -> None:
+        """Take part in lockstep as a consumer: answer on ``/<name>/progress`` once the upstream's data is taken.
+
+        The simulator then never runs further ahead of this node than the lockstep window (list
+        ``/<name>`` in its ``lockstep.consumers``).
+        """
+        from rz_ros.lockstep import Follower
+
+        self._follower = Follower(self.node, upstream, lambda: True, lambda _now: None)
+
     def close(self) -> None:
         import rclpy
 

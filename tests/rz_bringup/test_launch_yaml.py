@@ -5,25 +5,22 @@ from __future__ import annotations
 import json
 import math
 import textwrap
-import time
 from pathlib import Path
 
+import numpy as np
 import pytest
-import rclpy
 import yaml
 from geometry_msgs.msg import WrenchStamped
-from graph_helpers import ros_env
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile
+from graph_helpers import Peer, stamp_ns
 
 from rz_bringup.launch_yaml import LaunchError, NodeSpec, parse_launch
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
 from rz_model.coupling import static_normal_reaction
 from rz_model.params import CornerParams
+from rz_ros.qos import SAMPLE_QOS
 
-DEEP_QOS = QoSProfile(depth=10_000)  # reliable, keep last 10 000: more than the drive publishes
+pytestmark = pytest.mark.graph
 
 LAUNCH = find_package_share("rz_bringup") / "launch"
 DEFAULT_PARAMS = find_package_share("rz_bringup") / "config" / "default.yaml"
@@ -65,18 +62,24 @@ def test_graph_launch_file_gives_the_nodes_rz_graph_starts(tmp_path: Path) -> No
     corners = ("--corners", "fl,fr")
     wait_for = ["suspension/travel:2", "ground_truth/normal_reaction:1", "ground_truth/state:1", "peak_friction:2",
                 "normal_reaction:2", "margins:1", "limits:1"]
-    managed = {"autostart": True}  # configure and activate themselves (README "Managed nodes")
+    clock = {"lockstep.enabled": False, "use_sim_time": False}  # real time unless asked (README "Lockstep")
+    managed = {"autostart": True, **clock}  # configure and activate themselves (README "Managed nodes")
     assert specs == [
         NodeSpec("rz_monitor", "monitor", name="monitor", args=corners, params_files=(params,), params=managed,
                  output="screen"),
         NodeSpec("rz_observer", "observer", name="observer", args=corners, params_files=(params,), params=managed,
                  output="screen"),
         NodeSpec("sim_publisher", "corner_sim", name="corner_sim", args=corners, params_files=(params,),
-                 params={"wait_for": wait_for}, output="screen"),
+                 params={"wait_for": wait_for, **clock,
+                         "lockstep.consumers": ["/fl/observer", "/fl/monitor", "/recorder"]}, output="screen"),
         NodeSpec("rz_bag", "recorder", name="recorder", params_files=(params,), output="screen",
                  params={"output": "/tmp/drive", "topics": topics, "max_bag_size": 65536, "max_bag_duration": 2.5,
-                         "scenario_file": str(params)}),  # the recorder keeps the file every node reads
+                         "scenario_file": str(params),  # the recorder keeps the file every node reads
+                         **clock, "lockstep.upstream": ["/clock", "/fl/observer/progress", "/fl/monitor/progress"]}),
     ]
+    stepped = parse_launch(LAUNCH / "graph.launch.yaml", {"lockstep": "true", "use_sim_time": "true"},
+                           find_package_share)
+    assert {(s.params["lockstep.enabled"], s.params["use_sim_time"]) for s in stepped} == {(True, True)}
     assert type(specs[3].params["max_bag_size"]) is int and type(specs[3].params["max_bag_duration"]) is float
     defaults = parse_launch(LAUNCH / "graph.launch.yaml", {}, find_package_share)
     assert defaults[0].args == ("--corners", "fl") and defaults[0].params_files == (DEFAULT_PARAMS,)
@@ -94,72 +97,61 @@ def test_composed_launch_file_gives_one_process_the_parameters_of_every_role(tmp
     assert (composed.pkg, composed.executable, composed.name) == ("rz_bringup", "composed", None)
     assert composed.args == ("--roles", "corner_sim,observer,monitor,recorder", "--corners", "fl,fr")
     assert composed.params_files == (params,)
-    # The union of what graph.launch.yaml gives its four processes: no role loses a parameter.
-    assert composed.params == {k: v for spec in processes for k, v in spec.params.items()}
+    # The union of what graph.launch.yaml gives its four processes: no role loses a parameter. The lockstep
+    # topology (each role's own lockstep.consumers or lockstep.upstream) comes from params_file's sections
+    # instead: a -p would reach every node of the process.
+    union = {k: v for spec in processes for k, v in spec.params.items()}
+    assert composed.params == {k: v for k, v in union.items() if k not in ("lockstep.consumers", "lockstep.upstream")}
 
 
 def test_corner_launch_file_puts_the_three_nodes_in_the_corner_namespace() -> None:
-    wait_for = {"wait_for": ["suspension/travel:1", "peak_friction:1", "normal_reaction:1"]}
+    clock = {"lockstep.enabled": False, "use_sim_time": False}
+    sim = {"wait_for": ["suspension/travel:1", "peak_friction:1", "normal_reaction:1"], **clock,
+           "lockstep.consumers": ["observer", "monitor"]}
     assert parse_launch(LAUNCH / "corner.launch.yaml", {}, find_package_share) == [
         NodeSpec("rz_monitor", "monitor", name="monitor", namespace="/fl", params_files=(DEFAULT_PARAMS,),
-                 params={"autostart": True}, output="screen"),
+                 params={"autostart": True, **clock}, output="screen"),
         NodeSpec("rz_observer", "observer", name="observer", namespace="/fl", params_files=(DEFAULT_PARAMS,),
-                 params={"autostart": True}, output="screen"),
+                 params={"autostart": True, **clock}, output="screen"),
         NodeSpec("sim_publisher", "corner_sim", name="corner_sim", namespace="/fl", params_files=(DEFAULT_PARAMS,),
-                 params=wait_for, output="screen"),
+                 params=sim, output="screen"),
     ]
     rear = parse_launch(LAUNCH / "corner.launch.yaml", {"corner": "rr"}, find_package_share)
     assert [s.fqn for s in rear] == ["/rr/monitor", "/rr/observer", "/rr/corner_sim"]
 
 
-def test_corner_launch_file_runs_a_short_drive_that_publishes_r_z(tmp_path: Path) -> None:
+def test_corner_launch_file_runs_a_short_drive_that_publishes_r_z(tmp_path: Path, peer: Peer) -> None:
+    """corner.launch.yaml with lockstep:=true, this test's node one of the consumers: every R_z arrives."""
     seconds = 3.0
     params = tmp_path / "params.yaml"
     tree = yaml.safe_load(DEFAULT_PARAMS.read_text())
-    tree["/**"]["ros__parameters"]["duration"] = seconds
-    # The simulator counts subscribers from the ROS graph, which can list the observer's output
-    # before DDS has matched it with this test's reader (seen: 1.6 s late); what the observer
-    # publishes before the match never arrives (volatile). Give the match time before the drive.
-    tree["/**"]["ros__parameters"]["start_delay"] = 3.0
+    tree["/**"]["ros__parameters"].update(duration=seconds, real_time_factor=0.0)
     params.write_text(yaml.safe_dump(tree))
-    specs = parse_launch(LAUNCH / "corner.launch.yaml", {  # the simulator waits for this test's subscriber too
-        "params_file": str(params), "wait_for": '["suspension/travel:1", "peak_friction:1", "normal_reaction:2"]'},
-        find_package_share)
-    env = ros_env()
-    context = Context()
-    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
-    received: list[tuple[int, float]] = []
-    try:
-        node = rclpy.create_node("r_z_listener", context=context)
-        # A reader history deeper than the drive: this Python listener may fall behind at 1 kHz on a
-        # loaded machine, and keep-last would then drop what it has not taken yet.
-        node.create_subscription(WrenchStamped, "/fl/normal_reaction", lambda m: received.append(
-            (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, m.wrench.force.z)), DEEP_QOS)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        with ProcessGroup(tmp_path / "logs", env=env) as group:
-            group.start(specs)
-            names: set[tuple[str, str]] = set()
-            deadline = time.monotonic() + 90.0
-            looked = 0.0
-            while time.monotonic() < deadline and (group.poll()["/fl/corner_sim"] is None or len(received) < 2800):
-                executor.spin_once(timeout_sec=0.05)
-                if time.monotonic() - looked > 0.5:  # a graph query per message would starve the listener
-                    names |= set(node.get_node_names_and_namespaces())
-                    looked = time.monotonic()
-                if any(code not in (None, 0) for code in group.poll().values()):
-                    break
-            status = group.poll()
+    specs = parse_launch(LAUNCH / "corner.launch.yaml", {  # the simulator waits for this test's node too
+        "params_file": str(params), "lockstep": "true", "use_sim_time": "true",
+        "wait_for": '["suspension/travel:1", "peak_friction:1", "normal_reaction:2"]',
+        "lockstep_consumers": '["observer", "monitor", "/test_peer"]'}, find_package_share)
+    peer.keep("/fl/normal_reaction", WrenchStamped, SAMPLE_QOS)
+    peer.follow(["/fl/observer/progress"])
+    with ProcessGroup(tmp_path / "logs", env=peer.env) as group:
+        group.start(specs)
+        names: set[tuple[str, str]] = set()
+
+        def over() -> bool:
+            names.update(peer.node.get_node_names_and_namespaces())
+            return any(code is not None for code in group.poll().values())
+
+        peer.spin_until(over, 120.0)
+        status = group.poll()
         logs = {name: group.log_path(name).read_text(errors="replace")[-2000:] for name in group.names}  # type: ignore[union-attr]
-    finally:
-        rclpy.try_shutdown(context=context)
     assert status == {"/fl/monitor": None, "/fl/observer": None, "/fl/corner_sim": 0}, logs
     assert {("monitor", "/fl"), ("observer", "/fl"), ("corner_sim", "/fl")} <= names
+    received = [(stamp_ns(m.header.stamp), m.wrench.force.z) for m in peer.messages("/fl/normal_reaction")]
     samples = int(seconds * 1000)
-    assert samples - 200 <= len(received) <= samples, logs  # the estimate starts once it has settled
+    assert samples - 200 <= len(received) < samples, logs  # every sample once the estimate has settled
     print(f"corner.launch.yaml: {len(received)} R_z samples on /fl/normal_reaction, nodes {sorted(names)}")
     stamps = [s for s, _ in received]
-    assert stamps == sorted(set(stamps))
+    assert stamps == sorted(set(stamps)) and len(set(np.diff(stamps))) == 1  # in order, no gap
     values = [v for _, v in received]
     assert all(math.isfinite(v) for v in values)
     assert sum(values) / len(values) == pytest.approx(static_normal_reaction(CornerParams()), rel=0.05)

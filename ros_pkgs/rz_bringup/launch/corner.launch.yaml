@@ -14,6 +14,18 @@ launch:
     default: '["suspension/travel:1", "peak_friction:1", "normal_reaction:1"]'
     description: subscriber counts the simulator waits for before its first sample (observer and monitor; no recorder here)
 - arg:
+    name: lockstep
+    default: "false"
+    description: run in lockstep (every node's lockstep.enabled); the simulator publishes a sample only once every consumer has finished with the ones before it
+- arg:
+    name: use_sim_time
+    default: "false"
+    description: every node follows the simulator's /clock (with lockstep, or a real_time_factor other than 1)
+- arg:
+    name: lockstep_consumers
+    default: '["observer", "monitor"]'
+    description: in lockstep, the nodes the simulator waits for, upstream first (relative names are in the corner's namespace)
+- arg:
     name: autostart
     default: "true"
     description: observer and monitor configure and activate themselves; false leaves them unconfigured for a lifecycle manager (then the simulator waits for their subscriptions)
@@ -28,6 +40,8 @@ launch:
       param:
       - from: $(var params_file)
       - {name: autostart, value: $(var autostart)}
+      - {name: lockstep.enabled, value: $(var lockstep)}
+      - {name: use_sim_time, value: $(var use_sim_time)}
   - node:
       pkg: rz_observer
       exec: observer
@@ -36,6 +50,8 @@ launch:
       param:
       - from: $(var params_file)
       - {name: autostart, value: $(var autostart)}
+      - {name: lockstep.enabled, value: $(var lockstep)}
+      - {name: use_sim_time, value: $(var use_sim_time)}
   - node:
       pkg: sim_publisher
       exec: corner_sim
@@ -45,3 +61,7 @@ launch:
       - from: $(var params_file)
       - name: wait_for
         value: $(var wait_for)
+      - {name: lockstep.enabled, value: $(var lockstep)}
+      - {name: use_sim_time, value: $(var use_sim_time)}
+      - name: lockstep.consumers
+        value: $(var lockstep_consumers)
