@@ -182,20 +182,33 @@ class Status(NamedTuple):
 
 
 class Diagnostics:
-    """The ``/diagnostics`` listener of a :class:`Peer`: every status, in arrival order."""
+    """The ``/diagnostics`` listener of a :class:`Peer` (every status, in arrival order), or a bag's, with
+    :meth:`recorded`."""
 
-    def __init__(self, peer: Peer) -> None:
+    def __init__(self, peer: Peer | None) -> None:
         from diagnostic_msgs.msg import DiagnosticArray
 
         from rz_ros.qos import DIAGNOSTICS_QOS
 
         self.statuses: list[Status] = []
-        peer.node.create_subscription(DiagnosticArray, "/diagnostics", self._on, DIAGNOSTICS_QOS)
+        if peer is not None:
+            peer.node.create_subscription(DiagnosticArray, "/diagnostics", self._on, DIAGNOSTICS_QOS)
 
-    def _on(self, msg: Any) -> None:
-        at, stamp = time.monotonic(), stamp_ns(msg.header.stamp)
-        self.statuses.extend(Status(at, stamp, s.name, s.hardware_id, s.level[0], s.message,
-                                    {kv.key: kv.value for kv in s.values}) for s in msg.status)
+    @classmethod
+    def recorded(cls, bag: Path) -> Diagnostics:
+        """The statuses of a bag's ``/diagnostics``, in log-time order (``at`` is the log time)."""
+        from rz_bag.reader import decode, open_bag
+
+        out = cls(None)
+        for raw in open_bag(bag).messages(["/diagnostics"]):
+            out._on(decode(raw.type, raw.data), raw.log_time_ns / NS)
+        return out
+
+    def _on(self, msg: Any, at: float | None = None) -> None:
+        at, stamp = time.monotonic() if at is None else at, stamp_ns(msg.header.stamp)
+        self.statuses.extend(Status(at, stamp, s.name, s.hardware_id, s.level if isinstance(s.level, int)
+                                    else s.level[0], s.message, {kv.key: kv.value for kv in s.values})
+                             for s in msg.status)
 
     def of(self, name: str, hardware_id: str | None = None) -> list[Status]:
         """The statuses named ``name`` (of ``hardware_id``, if given)."""
