@@ -136,8 +136,8 @@ class Peer:
     def spin_until(self, done: Callable[[], object], timeout: float) -> bool:
         """Spin until ``done()`` is true or ``timeout`` seconds have passed; return whether it is true."""
         deadline = time.monotonic() + timeout
-        while not done() and time.monotonic() < deadline:
-            self.executor.spin_until_future_complete(self._never, timeout_sec=0.02)
+        while not done() and (left := deadline - time.monotonic()) > 0:
+            self.executor.spin_until_future_complete(self._never, timeout_sec=min(0.02, left))
         return bool(done())
 
     def spin_for(self, seconds: float) -> None:

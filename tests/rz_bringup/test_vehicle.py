@@ -1,8 +1,9 @@
 """rz vehicle end to end: the observer, monitor and recorder fed by a stand-in travel driver, no simulator.
 
-The driver is a plain rclpy publisher written here: JointState on its own topic
-(``/driver/<c>/shock_travel``) under its own joint name (``<c>_shock``) at 500 Hz, for two
-corners. The bag is read back with the independent ``rosbags`` reader.
+The driver is the test's own node: JointState on its own topic (``/driver/<c>/shock_travel``)
+under its own joint name (``<c>_shock``) at 500 Hz of wall time, for two corners. A vehicle has
+no simulator to wait for, so this is real time, and what a busy machine loses is counted, not
+ruled out. The bag is read back with the independent ``rosbags`` reader.
 """
 
 from __future__ import annotations
@@ -17,14 +18,10 @@ import time
 from pathlib import Path
 
 import pytest
-import rclpy
 import yaml
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from graph_helpers import ros_env
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile
+from graph_helpers import Peer, ros_env
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import JointState
 
@@ -37,11 +34,12 @@ from rz_model.load_balance import CORNERS as BALANCE_CORNERS
 from rz_model.load_balance import LoadBalance
 from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
 
+pytestmark = pytest.mark.realtime
+
 CORNERS = ("fl", "rr")
 RATE = 500.0
 SPRUNG = {"fl": 1221.7, "rr": 1000.0}  # the rear corner's own sprung mass, from its section
 UNSPRUNG, G = 180.0, 9.81
-DEEP_QOS = QoSProfile(depth=20_000)
 
 PARAMS = f"""\
 /**:
@@ -66,41 +64,34 @@ def _travel(k: int) -> float:
     return 0.002 * math.sin(2.0 * math.pi * 1.5 * k / RATE)
 
 
-def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Path) -> None:
+def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Path, peer: Peer) -> None:
     params = tmp_path / "my_vehicle.yaml"
     params.write_text(PARAMS)
     bag = tmp_path / "drive"
-    env = ros_env()
+    env = peer.env
     proc = subprocess.Popen(
         [str(Path(sys.executable).parent / "rz"), "vehicle", "--corners", ",".join(CORNERS), "--params", str(params),
          "--travel-topic", "/driver/{corner}/shock_travel", "--record", str(bag), "--max-bag-duration", "3"],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    context = Context()
-    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
-    reactions: dict[str, list[float]] = {c: [] for c in CORNERS}
     statuses: dict[tuple[str, str], str] = {}
     published = 0
     try:
-        node = rclpy.create_node("stand_in_driver", context=context)
-        publishers = {c: node.create_publisher(JointState, f"/driver/{c}/shock_travel", SAMPLE_QOS) for c in CORNERS}
+        publishers = {c: peer.node.create_publisher(JointState, f"/driver/{c}/shock_travel", SAMPLE_QOS)
+                      for c in CORNERS}
         for c in CORNERS:
-            node.create_subscription(WrenchStamped, f"/{c}/normal_reaction",
-                                     lambda m, c=c: reactions[c].append(m.wrench.force.z), DEEP_QOS)
+            peer.keep(f"/{c}/normal_reaction", WrenchStamped, SAMPLE_QOS)
 
         def on_diagnostics(msg: DiagnosticArray) -> None:
             for status in msg.status:
                 statuses[(status.name, status.hardware_id)] = status.message
 
-        node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, DIAGNOSTICS_QOS)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
+        peer.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, DIAGNOSTICS_QOS)
         # Wait until the observers subscribe to the driver's topics and the recorder is up.
-        deadline = time.monotonic() + 90.0
-        while time.monotonic() < deadline and not all(p.get_subscription_count() >= 2 for p in publishers.values()):
-            executor.spin_once(timeout_sec=0.05)
-            assert proc.poll() is None, proc.communicate()[0]
+        assert peer.spin_until(lambda: proc.poll() is not None or all(p.get_subscription_count() >= 2
+                                                                      for p in publishers.values()), 90.0)
+        assert proc.poll() is None, proc.communicate()[0]
         children = _children_environ(proc.pid)
-        time.sleep(2.0)  # DDS matching lags the graph: let the observers' readers match the writers
+        peer.spin_for(2.0)  # DDS matching lags the graph: let the observers' readers match the writers
         start_ns = time.time_ns()
         start = time.monotonic()
         # 8 s of 500 Hz samples, stamped on a grid, published as they fall due.
@@ -113,12 +104,9 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
                     msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(stamp, 10**9)
                     pub.publish(msg)
             published = due
-            executor.spin_once(timeout_sec=0.002)
-        end = time.monotonic() + 5.0  # the last estimates and the periodic diagnostics
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.05)
+            peer.spin_for(0.002)
+        peer.spin_for(5.0)  # the last estimates and the periodic diagnostics
     finally:
-        rclpy.try_shutdown(context=context)
         running = proc.poll() is None
         proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=90)
@@ -138,6 +126,7 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
                       r"\d+ files?$", lines[-1])
     assert final and int(final[1]) + int(final[2]) == published, out  # every sample used or counted lost
     # R_z estimated for each corner, around its own static load.
+    reactions = {c: [m.wrench.force.z for m in peer.messages(f"/{c}/normal_reaction")] for c in CORNERS}
     for c in CORNERS:
         assert len(reactions[c]) > 0.8 * published, (c, len(reactions[c]), out)
         mean = sum(reactions[c]) / len(reactions[c])
