@@ -11,8 +11,10 @@ latency probe of ``latency_nodes.py`` on fl's travel, normal_reaction and margin
   index per chunk (about 0.9 MiB a minute at 4 corners); ``--max-bag-duration`` bounds it.
 * Latency p50/p99 at the probe over the first and the last window (a fifth of the drive, at most 60 s).
 
-Usage: ``python bench/soak.py [--duration 600] [--corners fl,fr,rl,rr] [--json FILE]``.
-Exit status 0 when no message was lost and no process grew by 5 % or more, else 1.
+Usage: ``python bench/soak.py [--duration 600] [--corners fl,fr,rl,rr] [--lockstep] [--json FILE]``.
+Exit status 0 when no message was lost and no process grew by 5 % or more, else 1. In real time (the
+default) the figures say whether this machine sustains the graph; with ``--lockstep`` (paced at
+real time, never faster) nothing can be lost, and the memory figures say whether a node leaks.
 """
 
 from __future__ import annotations
@@ -70,7 +72,7 @@ def _loss(bag: Path, corners: list[str], expected: int) -> tuple[dict[str, int],
     return lost, {t: int(s.size) for t, s in stamps.items()}
 
 
-def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0) -> dict[str, Any]:
+def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, lockstep: bool = False) -> dict[str, Any]:
     """Run the soak and return its figures."""
     env = bench_env()
     probe_out = workdir / "probe.npz"
@@ -80,8 +82,9 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0) -> 
                        '"/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
     bag = workdir / "bag"
     split = ["--max-bag-duration", str(split_s)] if split_s else []
+    step = ["--lockstep"] if lockstep else []
     graph = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
-                              "--bag", str(bag), *split], env=env, stdout=subprocess.PIPE, text=True)
+                              "--bag", str(bag), *split, *step], env=env, stdout=subprocess.PIPE, text=True)
     started = time.monotonic()
     margin = min(10.0, duration / 4)
     time.sleep(8.0 + margin)  # start-up (discovery, wait_for), then the first seconds of the drive
@@ -100,7 +103,8 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0) -> 
         t0, t1 = received.min() + 1.0, received.max()
         latency[topic] = {"start": stats(delay[(received >= t0) & (received < t0 + window)]),
                           "end": stats(delay[received >= t1 - window])}
-    return {"duration_s": duration, "corners": corners, "max_bag_duration_s": split_s, "wall_s": wall,
+    return {"duration_s": duration, "corners": corners, "max_bag_duration_s": split_s, "lockstep": lockstep,
+            "wall_s": wall,
             "graph_exit_status": graph.returncode,
             "lost": lost, "lost_total": int(sum(lost.values())), "counts": counts,
             "memory_start_bytes": first, "memory_end_bytes": last, "memory_growth": growth,
@@ -111,7 +115,8 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0) -> 
 def report(r: dict[str, Any]) -> list[str]:
     """The figures as lines."""
     split = f", bag split every {r['max_bag_duration_s']:g} s" if r["max_bag_duration_s"] else ""
-    lines = [f"soak: {r['corners']} at 1 kHz for {r['duration_s']:g} s{split} (wall {r['wall_s']:.0f} s), "
+    mode = " in lockstep" if r.get("lockstep") else " in real time"
+    lines = [f"soak: {r['corners']} at 1 kHz{mode} for {r['duration_s']:g} s{split} (wall {r['wall_s']:.0f} s), "
              f"rz graph exit {r['graph_exit_status']}",
              f"messages lost: {r['lost_total']} of {sum(r['counts'].values())} recorded"
              + "".join(f"\n  {t}: {n}" for t, n in sorted(r["lost"].items()) if n)]
@@ -134,10 +139,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--corners", default="fl,fr,rl,rr")
     parser.add_argument("--max-bag-duration", type=float, default=0.0,
                         help="split the bag every this many seconds (bounds the recorder's index memory)")
+    parser.add_argument("--lockstep", action="store_true", help="rz graph --lockstep, paced at real time")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        result = soak(args.duration, args.corners, Path(tmp), args.max_bag_duration)
+        result = soak(args.duration, args.corners, Path(tmp), args.max_bag_duration, args.lockstep)
     print("\n".join(report(result)))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

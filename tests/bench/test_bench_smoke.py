@@ -15,6 +15,8 @@ from typing import Any
 import pytest
 from graph_helpers import ros_env
 
+pytestmark = pytest.mark.graph
+
 RUNNER = Path(__file__).resolve().parents[2] / "bench" / "run.py"
 
 

@@ -1,9 +1,8 @@
-"""The soak script's CI variant: 30 s of 1 corner at 1 kHz in real time, no loss, flat memory, latency measured.
+"""The soak script's CI variant: 30 s of 1 corner at 1 kHz in lockstep, no loss, flat memory, latency measured.
 
-One corner, not four: on the machine of 2026-12-22 (about 3x slower than that of 2026-12-15) four
-corners in real time need more than its two cores in either layout, a capacity figure that
-``bench/soak.py`` (4 corners by default, ``make bench``) prints; this test checks that the graph
-loses nothing and does not grow while the machine keeps up.
+In lockstep, paced at real time: whether this machine sustains the graph in real time is the figure
+``bench/soak.py`` prints without ``--lockstep`` (4 corners by default); this test checks that no node
+leaks and nothing is lost, whatever the machine.
 """
 
 from __future__ import annotations
@@ -14,7 +13,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from graph_helpers import ros_env
+
+pytestmark = pytest.mark.graph
 
 SOAK = Path(__file__).resolve().parents[2] / "bench" / "soak.py"
 
@@ -23,13 +25,14 @@ def test_thirty_second_soak_loses_nothing_and_memory_stays_flat(tmp_path: Path) 
     env = ros_env()
     env["RZ_BENCH_DOMAIN"] = env["ROS_DOMAIN_ID"]
     out = tmp_path / "soak.json"
-    done = subprocess.run([sys.executable, str(SOAK), "--duration", "30", "--corners", "fl", "--json", str(out)],
+    done = subprocess.run([sys.executable, str(SOAK), "--duration", "30", "--corners", "fl", "--lockstep",
+                           "--json", str(out)],
                           env=env,
                           capture_output=True, text=True, timeout=400)
     print(done.stdout)
     result = json.loads(out.read_text())
     assert result["graph_exit_status"] == 0, done.stdout[-2000:]
-    assert result["counts"]["/fl/suspension/travel"] == 30000 and result["counts"]["/fl/normal_reaction"] > 29000
+    assert result["counts"]["/fl/suspension/travel"] == 30000 and result["counts"]["/fl/normal_reaction"] > 29700
     assert result["lost_total"] == 0, result["lost"]
     roles = {name.split(" [")[0] for name in result["memory_growth"]}
     assert roles == {"rz_monitor.monitor_node", "rz_observer.observer_node", "sim_publisher.corner_sim",

@@ -1,6 +1,7 @@
 """The load-balance check live: a 4-corner rz graph drive stays OK; a 2 mm bias on rr's travel sensor is named.
 
-The statuses are read back from the recorded bag with rosbags (not our reader).
+The drives run in lockstep at 1 kHz, so the check's windows and staleness follow the simulated clock (the
+statuses' stamps); the statuses are read back from the recorded bag with rosbags (not our reader).
 """
 
 from __future__ import annotations
@@ -8,7 +9,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from graph_helpers import rz
+import pytest
+from graph_helpers import lockstep_graph
 from rosbags.highlevel import AnyReader
 
 from rz_bringup.graph import load_balance_specs
@@ -16,25 +18,25 @@ from rz_bringup.launch_yaml import NodeSpec
 from rz_bringup.packages import command_for, find_package_share
 from rz_model.load_balance import CORNERS
 
+pytestmark = pytest.mark.graph
+
 NAME = "vehicle: load balance"
 DURATION = 10.0
 DEFAULT_PARAMS = find_package_share("rz_bringup") / "config" / "default.yaml"
 
 
 def _drive(tmp_path: Path, params: str | None = None) -> tuple[list[tuple[float, int, str, dict[str, str]]], float]:
-    """Run the graph; return the check's statuses (wall stamp [s], level, message, values) and the first R_z
+    """Run the graph; return the check's statuses (simulated stamp [s], level, message, values) and the first R_z
     sample's stamp [s]."""
     bag = tmp_path / "drive"
-    # Composed and at 500 Hz: the check's behaviour, not whether the machine has the CPU for 4 corners
-    # at 1 kHz in real time (tests/rz_bringup/test_graph.py); the check is the same node in both layouts.
-    args = ["graph", "--duration", str(DURATION), "--bag", str(bag), "--corners", ",".join(CORNERS),
-            "--layout", "composed"]
-    path = tmp_path / "params.yaml"
-    path.write_text("/**:\n  ros__parameters:\n    rate_hz: 500.0\n" + (params or ""))
-    args += ["--params", str(path)]
-    done = rz(*args)
+    args = ["--duration", str(DURATION), "--bag", str(bag), "--corners", ",".join(CORNERS)]
+    if params:
+        path = tmp_path / "params.yaml"
+        path.write_text(params)
+        args += ["--params", str(path)]
+    done = lockstep_graph(*args)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "rz graph: 2 nodes" in done.stdout  # the composed graph and the check
+    assert "rz graph: 5 nodes" in done.stdout  # the four roles and the check
     statuses = []
     first = math.inf
     with AnyReader([bag]) as reader:
@@ -78,7 +80,7 @@ def test_a_biased_travel_sensor_on_rr_is_named(tmp_path: Path) -> None:
     assert flagged, [s[2] for s in statuses]
     after = flagged[0][0] - first
     print(f"rr flagged {after:.2f} s after its first R_z: {flagged[0][2]}")
-    assert after < 8.0  # the 4 s window, filled to 80 %, plus transport under load
+    assert after < 6.0  # the 4 s window, filled, on the simulated clock
     assert float(flagged[-1][3]["rr_deviation [N]"]) > 300.0  # eq 15: 459 N for 2 mm
     assert not any(s[1] in (1, 2) and " reads " in s[2] and not s[2].startswith("rr ") for s in statuses)
 
@@ -86,5 +88,6 @@ def test_a_biased_travel_sensor_on_rr_is_named(tmp_path: Path) -> None:
 def test_the_launch_file_starts_the_check_as_vehicle() -> None:
     specs = load_balance_specs(DEFAULT_PARAMS)
     assert specs == [NodeSpec("rz_monitor", "load_balance", "vehicle", params_files=(DEFAULT_PARAMS,),
-                              params={"autostart": True}, output="screen")]
+                              params={"autostart": True, "lockstep.enabled": False, "use_sim_time": False},
+                              output="screen")]
     assert command_for(specs[0])[1:3] == ["-m", "rz_monitor.load_balance_node"]
