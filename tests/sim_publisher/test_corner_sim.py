@@ -1,52 +1,34 @@
-"""corner_sim alone: defaults, faster than real time with /clock."""
+"""corner_sim alone: faster than real time with /clock (the pace is the behaviour: real time)."""
 
 from __future__ import annotations
 
 import itertools
-import subprocess
-import sys
-import time
 
-import rclpy
-from graph_helpers import ros_env
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile
+import pytest
+from graph_helpers import Peer, node_process, stamp_ns
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 
-from rz_ros.qos import CLOCK_QOS
+from rz_ros.qos import CLOCK_QOS, SAMPLE_QOS
+
+pytestmark = pytest.mark.realtime
 
 
-def test_faster_than_real_time_publishes_clock() -> None:
-    env = ros_env()
-    context = Context()
-    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
-    stamps: list[int] = []
-    clock: list[int] = []
+def test_faster_than_real_time_publishes_clock(peer: Peer) -> None:
+    peer.keep("/fl/suspension/travel", JointState, SAMPLE_QOS)
+    peer.keep("/clock", Clock, CLOCK_QOS)
+    sim = node_process("sim_publisher.corner_sim", peer.env, "-p", "real_time_factor:=4.0",
+                       "-p", "publish_clock:=true", "-p", "duration:=4.0", "-p", 'wait_for:=["suspension/travel:1"]')
     try:
-        node = rclpy.create_node("listener", context=context)
-        node.create_subscription(JointState, "/fl/suspension/travel",
-                                 lambda m: stamps.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec),
-                                 QoSProfile(depth=10_000))  # deeper than the drive: this listener may lag at 4 kHz
-        node.create_subscription(Clock, "/clock", lambda m: clock.append(m.clock.sec * 10**9 + m.clock.nanosec),
-                                 CLOCK_QOS)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        sim = subprocess.Popen(
-            [sys.executable, "-m", "sim_publisher.corner_sim", "--ros-args", "-r", "__ns:=/fl",
-             "-p", "real_time_factor:=4.0", "-p", "publish_clock:=true", "-p", "duration:=4.0",
-             "-p", 'wait_for:=["suspension/travel:1"]'], env=env)
-        deadline = time.monotonic() + 40.0
-        first = None
-        while len(stamps) < 4000 and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.01)
-            if first is None and stamps:
-                first = time.monotonic()
-        wall = time.monotonic() - first
+        assert peer.spin_until(lambda: peer.count("/fl/suspension/travel") >= 4000 or sim.poll() is not None, 40.0)
         assert sim.wait(timeout=20) == 0
     finally:
-        rclpy.try_shutdown(context=context)
+        if sim.poll() is None:
+            sim.kill()
+    arrivals = [at for at, _ in peer.raw["/fl/suspension/travel"]]
+    wall = arrivals[-1] - arrivals[0]
+    stamps = [stamp_ns(m.header.stamp) for m in peer.messages("/fl/suspension/travel")]
+    clock = [stamp_ns(m.clock) for m in peer.messages("/clock")]
     assert len(stamps) == 4000
     assert all(b - a == 1_000_000 for a, b in itertools.pairwise(stamps))
     print(f"4 simulated s at real_time_factor 4 in {wall:.2f} s wall")

@@ -1,59 +1,47 @@
-"""corner_sim's optional unsprung accelerometer: sensor_msgs/Imu on /<c>/unsprung/imu, off by default."""
+"""corner_sim's optional unsprung accelerometer: sensor_msgs/Imu on /<c>/unsprung/imu, off by default.
+
+The simulator runs in lockstep with the test's node as its consumer: nothing it publishes can be lost.
+"""
 
 from __future__ import annotations
 
 import math
 import subprocess
 import sys
-import time
 
 import numpy as np
-import rclpy
-from graph_helpers import ros_env
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile
+import pytest
+from graph_helpers import Peer, node_process, ros_env
 from sensor_msgs.msg import Imu, JointState
 
 from rz_model.accelerometer import sample_sigma
+from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
+
+pytestmark = pytest.mark.node
 
 DENSITY = 9.80665e-4
 
 
 def _drive(*overrides: str, seconds: float = 2.0) -> tuple[list[Imu], list[JointState], list[int], int]:
-    """Run corner_sim at 4x for ``seconds``; return the Imu messages, the state messages, the travel stamps, rc."""
-    env = ros_env()
-    context = Context()
-    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
-    imus: list[Imu] = []
-    states: list[JointState] = []
-    travel: list[int] = []
-    samples = round(seconds * 1000)
+    """Run corner_sim in lockstep for ``seconds``; return the Imu and state messages, the travel stamps, rc."""
+    peer = Peer(ros_env())
     try:
-        node = rclpy.create_node("listener", context=context)
-        deep = QoSProfile(depth=10_000)
-        node.create_subscription(Imu, "/fl/unsprung/imu", imus.append, deep)
-        node.create_subscription(JointState, "/fl/ground_truth/state", states.append, deep)
-        node.create_subscription(JointState, "/fl/suspension/travel",
-                                 lambda m: travel.append(m.header.stamp.sec * 10**9 + m.header.stamp.nanosec), deep)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
+        peer.keep("/fl/unsprung/imu", Imu, SAMPLE_QOS)
+        peer.keep("/fl/ground_truth/state", JointState, WINDOW_QOS)
+        peer.keep("/fl/suspension/travel", JointState, SAMPLE_QOS)
+        peer.follow(["/clock"])
         wait = '["suspension/travel:1"]' if "accelerometer.enabled:=false" in overrides else \
             '["suspension/travel:1", "unsprung/imu:1"]'
-        sim = subprocess.Popen(
-            [sys.executable, "-m", "sim_publisher.corner_sim", "--ros-args", "-r", "__ns:=/fl",
-             "-p", "real_time_factor:=4.0", "-p", f"duration:={seconds}", "-p", f"wait_for:={wait}",
-             *[a for o in overrides for a in ("-p", o)]], env=env)
-        deadline = time.monotonic() + 60.0
-        while len(travel) < samples and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.01)
-        end = time.monotonic() + 1.0  # the last of the other topics
-        while time.monotonic() < end:
-            executor.spin_once(timeout_sec=0.01)
+        sim = node_process("sim_publisher.corner_sim", peer.env, "-p", "real_time_factor:=0.0",
+                           "-p", f"duration:={seconds}", "-p", f"wait_for:={wait}",
+                           "-p", 'lockstep.consumers:=["/test_peer"]', *[a for o in overrides for a in ("-p", o)],
+                           lockstep=True)
+        peer.spin_until(lambda: sim.poll() is not None, 60.0)
         rc = sim.wait(timeout=30)
+        travel = [_stamp(m) for m in peer.messages("/fl/suspension/travel")]
+        return peer.messages("/fl/unsprung/imu"), peer.messages("/fl/ground_truth/state"), travel, rc
     finally:
-        rclpy.try_shutdown(context=context)
-    return imus, states, travel, rc
+        peer.close()
 
 
 def _stamp(msg: Imu | JointState) -> int:

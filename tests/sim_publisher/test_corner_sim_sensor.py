@@ -2,29 +2,29 @@
 on one corner only.
 
 The parameter file has the shape ``rz graph`` writes: a ``/**`` section for every node and a
-``/<corner>/corner_sim`` section with that corner's simulator-only overrides.
+``/<corner>/corner_sim`` section with that corner's simulator-only overrides. The simulator runs in
+lockstep with the test's node as its consumer: nothing it publishes can be lost.
 """
 
 from __future__ import annotations
 
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
-import rclpy
+import pytest
 from geometry_msgs.msg import WrenchStamped
-from graph_helpers import ros_env, rz
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile
+from graph_helpers import Peer, rz
 from sensor_msgs.msg import JointState
 
 from rz_model.coupling import static_normal_reaction
 from rz_model.param_yaml import dump_parameter_yaml
 from rz_model.params import CornerParams
 from rz_model.plant import PlantParams
+from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
+
+pytestmark = pytest.mark.node
 
 BIAS = 0.002
 SECONDS = 2.0
@@ -34,45 +34,32 @@ def _stamp(msg: JointState) -> int:
     return msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec
 
 
-def test_bias_on_one_corner_and_a_500_hz_sensor(tmp_path: Path) -> None:
+def test_bias_on_one_corner_and_a_500_hz_sensor(tmp_path: Path, peer: Peer) -> None:
     params = tmp_path / "params.yaml"
     params.write_text(dump_parameter_yaml({
         "/**": {"ros__parameters": {"sensor": {"noise_std": 0.0}, "terrain": {"terrain_class": "E"},
-                                    "duration": SECONDS, "real_time_factor": 1.0}},
+                                    "duration": SECONDS, "real_time_factor": 0.0,
+                                    "lockstep": {"enabled": True, "consumers": ["/test_peer"]}}},
         "/fr/corner_sim": {"ros__parameters": {"sensor": {"bias": BIAS, "rate_hz": 500.0},
                                                "plant": {"sprung_mass_scale": 1.2}}},
     }), encoding="utf-8")
-    env = ros_env()
-    context = Context()
-    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
-    travel: dict[str, dict[int, float]] = {"fl": {}, "fr": {}}
-    truth: dict[str, dict[int, float]] = {"fl": {}, "fr": {}}
-    reaction: dict[str, list[float]] = {"fl": [], "fr": []}
-    try:
-        node = rclpy.create_node("listener", context=context)
-        for c in ("fl", "fr"):
-            node.create_subscription(JointState, f"/{c}/suspension/travel",
-                                     lambda m, c=c: travel[c].__setitem__(_stamp(m), m.position[0]),
-                                     QoSProfile(depth=10_000))
-            # L = z_s - z_u in paper coordinates = unsprung height - sprung height (z up)
-            node.create_subscription(JointState, f"/{c}/ground_truth/state",
-                                     lambda m, c=c: truth[c].__setitem__(_stamp(m), m.position[1] - m.position[0]),
-                                     QoSProfile(depth=1000))
-            node.create_subscription(WrenchStamped, f"/{c}/ground_truth/normal_reaction",
-                                     lambda m, c=c: reaction[c].append(m.wrench.force.z), QoSProfile(depth=10_000))
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        sim = subprocess.Popen(
-            [sys.executable, "-m", "sim_publisher.corner_sim", "--corners", "fl,fr", "--ros-args",
-             "--params-file", str(params), "-p",
-             'wait_for:=["suspension/travel:1", "ground_truth/state:1"]'], env=env)
-        deadline = time.monotonic() + 60.0
-        while (len(travel["fl"]) < 2000 or len(travel["fr"]) < 1000 or len(truth["fr"]) < 200
-               or min(len(r) for r in reaction.values()) < 2000) and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.01)
-        assert sim.wait(timeout=30) == 0
-    finally:
-        rclpy.try_shutdown(context=context)
+    for c in ("fl", "fr"):
+        peer.keep(f"/{c}/suspension/travel", JointState, SAMPLE_QOS)
+        peer.keep(f"/{c}/ground_truth/state", JointState, WINDOW_QOS)
+        peer.keep(f"/{c}/ground_truth/normal_reaction", WrenchStamped, SAMPLE_QOS)
+    peer.follow(["/clock"])
+    sim = subprocess.Popen(
+        [sys.executable, "-m", "sim_publisher.corner_sim", "--corners", "fl,fr", "--ros-args",
+         "--params-file", str(params), "-p", 'wait_for:=["suspension/travel:1", "ground_truth/state:1"]'],
+        env=peer.env)
+    peer.spin_until(lambda: sim.poll() is not None, 60.0)
+    assert sim.wait(timeout=30) == 0
+    travel = {c: {_stamp(m): m.position[0] for m in peer.messages(f"/{c}/suspension/travel")} for c in ("fl", "fr")}
+    # L = z_s - z_u in paper coordinates = unsprung height - sprung height (z up)
+    truth = {c: {_stamp(m): m.position[1] - m.position[0] for m in peer.messages(f"/{c}/ground_truth/state")}
+             for c in ("fl", "fr")}
+    reaction = {c: [m.wrench.force.z for m in peer.messages(f"/{c}/ground_truth/normal_reaction")]
+                for c in ("fl", "fr")}
     assert len(travel["fl"]) == 2000
     assert len(travel["fr"]) == 1000  # 500 Hz for 2 s
     fl, fr = sorted(travel["fl"]), sorted(travel["fr"])
