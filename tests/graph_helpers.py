@@ -144,13 +144,21 @@ class Peer:
         """Spin for ``seconds``."""
         self.spin_until(lambda: False, seconds)
 
-    def call(self, client: Any, request: Any, timeout: float = 30.0) -> Any:
-        """Call a service once it is ready; the response (the test fails if none comes)."""
+    def call(self, client: Any, request: Any, timeout: float = 30.0, attempts: int = 1) -> Any:
+        """Call a service once it is ready; the response, or None if none came in ``attempts`` of ``timeout`` s.
+
+        A service can drop a response while DDS has not yet matched its response writer with this
+        client ("failed to send response (timeout)"); a request that is safe to repeat may be sent
+        ``attempts`` times.
+        """
         assert self.spin_until(client.service_is_ready, 60.0), f"{client.srv_name} never came up"
-        future = client.call_async(request)
-        self.executor.spin_until_future_complete(future, timeout_sec=timeout)
-        assert future.done(), f"no answer from {client.srv_name}"
-        return future.result()
+        for _ in range(attempts):
+            future = client.call_async(request)
+            self.executor.spin_until_future_complete(future, timeout_sec=timeout)
+            if future.done():
+                return future.result()
+            client.remove_pending_request(future)
+        return None
 
     def follow(self, upstream: list[str]) -> None:
         """Take part in lockstep as a consumer: answer on ``/<name>/progress`` once the upstream's data is taken.

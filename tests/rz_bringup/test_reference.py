@@ -4,17 +4,18 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 from distributed import Client, LocalCluster
-from graph_helpers import ros_env, wait_for_status
+from graph_helpers import Diagnostics, Lockstep, Peer, node_process, ros_env
 
 from rz_bringup.reference_plots import plot
 from rz_bringup.sweep import run_sweep
 from rz_model.errors import ParameterError
 from rz_model.reference_db import ReferenceDb, interpolate_limits, query, warn_fractions
+
+pytestmark = pytest.mark.node
 
 GRID = ("soil: [norfolk_sandy_loam, dry_sand]\nspeed_kph: [20, 40]\nmode: [passive, active]\nseed: [0, 1]\n"
         "duration_s: 3\n")
@@ -67,38 +68,35 @@ def test_dask_cluster_gives_the_local_rows(db_path: Path, tmp_path: Path) -> Non
     assert remote == local  # deterministic: same grid and seeds, same rows
 
 
-def test_monitor_takes_warn_margins_from_the_database(db_path: Path) -> None:
+def test_monitor_takes_warn_margins_from_the_database(db_path: Path, peer: Peer) -> None:
     base = [sys.executable, "-m", "rz_monitor.monitor_node", "--ros-args", "-p", f"reference_db:={db_path}",
             "-p", "soil.name:=dry_sand", "-p", "suspension.mode:=active"]
     outside = subprocess.run([*base, "-p", "speed:=20.0"], env=ros_env(), capture_output=True, text=True, timeout=60)
     assert outside.returncode == 2 and "reference_db" in outside.stderr and "hull" in outside.stderr
-    env = ros_env()
-    inside = subprocess.Popen([*base, "-p", "speed:=8.333"], env=env, stderr=subprocess.PIPE, text=True)
+    inside = subprocess.Popen([*base, "-p", "speed:=8.333"], env=peer.env, stderr=subprocess.PIPE, text=True)
     try:  # it starts and runs: its status arrives on /diagnostics, and it is still running after
-        assert wait_for_status(env, "monitor: bearing capacity", lambda values: True, 60.0) is not None
+        diagnostics = Diagnostics(peer)
+        assert peer.spin_until(lambda: diagnostics.of("monitor: bearing capacity"), 60.0)
         assert inside.poll() is None
     finally:
         inside.terminate()
         inside.wait(timeout=20)
 
 
-def test_reference_warn_margin_decides_the_steering_level(db_path: Path) -> None:
+def test_reference_warn_margin_decides_the_steering_level(db_path: Path, peer: Peer) -> None:
     """With the database, a steady R_z between the default and the database's steering WARN margin warns.
 
     The default margin (0.05 R_z,s) would say OK there, so a WARN proves the database's margin is in use.
+    The test plays the observer in lockstep.
     """
-    import rclpy
-    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import WrenchStamped
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
 
     from rz_model.coupling import static_normal_reaction
     from rz_model.params import SuspensionMode, SuspensionParams
     from rz_model.reference_db import reference_warn_fractions
     from rz_model.scenario import Scenario
     from rz_model.soils import soil_by_name
-    from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
+    from rz_ros.qos import SAMPLE_QOS
 
     scenario = Scenario(soil=soil_by_name("dry_sand"), speed=8.333,
                         suspension=SuspensionParams(mode=SuspensionMode.ACTIVE))
@@ -107,39 +105,27 @@ def test_reference_warn_margin_decides_the_steering_level(db_path: Path) -> None
     r_zs = static_normal_reaction(scenario.corner)
     margin = (0.05 + fraction) / 2 * r_zs  # below the database's WARN margin, above the default's
     r_z = 0.2 * r_zs + margin
-    env = ros_env()
-    monitor = subprocess.Popen([sys.executable, "-m", "rz_monitor.monitor_node", "--ros-args", "-r", "__ns:=/fl",
-                                "-p", f"reference_db:={db_path}", "-p", "soil.name:=dry_sand",
-                                "-p", "suspension.mode:=active", "-p", "speed:=8.333"], env=env)
-    context = Context()
-    rclpy.init(context=context, domain_id=int(env["ROS_DOMAIN_ID"]))
-    seen: list[tuple[int, dict[str, str]]] = []
+    monitor = node_process("rz_monitor.monitor_node", peer.env, "-p", f"reference_db:={db_path}",
+                           "-p", "soil.name:=dry_sand", "-p", "suspension.mode:=active", "-p", "speed:=8.333",
+                           lockstep=True)
     try:
-        node = rclpy.create_node("reference_feeder", context=context)
-        publisher = node.create_publisher(WrenchStamped, "/fl/normal_reaction", SAMPLE_QOS)
-
-        def on_status(msg: DiagnosticArray) -> None:
-            seen.extend((status.level[0], {kv.key: kv.value for kv in status.values})
-                        for status in msg.status if status.name == "monitor: steering")
-
-        node.create_subscription(DiagnosticArray, "/diagnostics", on_status, DIAGNOSTICS_QOS)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        deadline = time.monotonic() + 60.0
-        while not publisher.get_subscription_count() and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
+        publisher = peer.node.create_publisher(WrenchStamped, "/fl/normal_reaction", SAMPLE_QOS)
+        diagnostics = Diagnostics(peer)
+        step = Lockstep(peer, "/fl/observer/progress", "/fl/monitor")
+        assert peer.spin_until(publisher.get_subscription_count, 60.0)
+        step.ready(0)
         msg = WrenchStamped()
         msg.wrench.force.z = r_z
-        k = 0
-        while not any(level == 1 for level, _ in seen) and time.monotonic() < deadline:
-            k += 1
-            msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
-            publisher.publish(msg)
-            executor.spin_once(timeout_sec=0.001)
-        warns = [values for level, values in seen if level == 1]
-        assert warns, f"no WARN on the steering status; levels seen {sorted({level for level, _ in seen})}"
-        assert float(warns[0]["steering_margin [N]"]) == pytest.approx(margin, rel=1e-6)
+
+        def samples():
+            for k in range(1, 501):
+                msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+                yield k * 1_000_000, msg
+
+        step.feed(publisher.publish, samples())
+        warns = [s for s in diagnostics.of("monitor: steering") if s.level == 1]
+        assert warns, f"no WARN on the steering status; levels seen {diagnostics.levels('monitor: steering')}"
+        assert float(warns[0].values["steering_margin [N]"]) == pytest.approx(margin, rel=1e-6)
     finally:
         monitor.terminate()
         monitor.wait(timeout=20)
-        rclpy.try_shutdown(context=context)

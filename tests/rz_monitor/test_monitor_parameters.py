@@ -60,16 +60,10 @@ class MonitorLink:
         return self.limits[start:]
 
     def _call(self, client, request):
-        # A service can drop its first response while DDS has not yet matched its response writer
-        # with this client ("failed to send response (timeout)", seen once in a fresh clone);
-        # these requests are safe to repeat (a get, or a set that is refused or sets the same value).
-        for _ in range(3):
-            future = client.call_async(request)
-            self.executor.spin_until_future_complete(future, timeout_sec=10.0)
-            if future.done():
-                return future.result()
-            client.remove_pending_request(future)
-        raise AssertionError("no answer from the monitor to 3 requests of 10 s each")
+        # These requests are safe to repeat (a get, or a set that is refused or sets the same value).
+        response = self.peer.call(client, request, timeout=10.0, attempts=3)
+        assert response is not None, "no answer from the monitor to 3 requests of 10 s each"
+        return response
 
     def set(self, name: str, value: float | str) -> tuple[bool, str]:
         if isinstance(value, str):

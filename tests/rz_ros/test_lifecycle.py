@@ -1,36 +1,36 @@
 """observer and monitor driven as Nav2's lifecycle manager would: from a separate process, through the services.
 
-The two nodes start with ``autostart:=false``. This test process is the manager: it calls
-``~/change_state``, checks ``~/get_state`` and ``~/get_available_transitions`` after each step,
-and keeps travel and R_z flowing all along, so that "silent" means silent with input present.
+The two nodes start with ``autostart:=false`` and ``lockstep.enabled``. This test process is the
+manager: it calls ``~/change_state``, checks ``~/get_state`` and ``~/get_available_transitions``
+after each step, and keeps travel and R_z flowing all along, so that "silent" means silent with
+input present. While the nodes are active it feeds them in lockstep (it plays the simulator): what
+they publish for the samples fed is all in when a feed returns.
 """
 
 from __future__ import annotations
 
 import subprocess
-import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 
 import pytest
-import rclpy
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from graph_helpers import ros_env
+from graph_helpers import Lockstep, Peer, node_process
 from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetAvailableTransitions, GetState
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import JointState
 
 from rz_model.boundaries import BoundaryTable
 from rz_model.params import CornerParams, TireParams, TractionParams
 from rz_model.soils import soil_by_name
 from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS, WINDOW_QOS
+
+pytestmark = pytest.mark.node
 
 NODES = ("/fl/observer", "/fl/monitor")
 R_ZS = 13750.677  # the fed R_z [N]: the default corner's static load
@@ -45,6 +45,15 @@ OFFERED = {
 }
 
 
+# The state each transition leads to (lifecycle_msgs ids).
+GOES_TO = {Transition.TRANSITION_CONFIGURE: State.PRIMARY_STATE_INACTIVE,
+           Transition.TRANSITION_ACTIVATE: State.PRIMARY_STATE_ACTIVE,
+           Transition.TRANSITION_DEACTIVATE: State.PRIMARY_STATE_INACTIVE,
+           Transition.TRANSITION_CLEANUP: State.PRIMARY_STATE_UNCONFIGURED,
+           Transition.TRANSITION_ACTIVE_SHUTDOWN: State.PRIMARY_STATE_FINALIZED,
+           Transition.TRANSITION_INACTIVE_SHUTDOWN: State.PRIMARY_STATE_FINALIZED}
+
+
 def _ns(stamp: Time) -> int:
     return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
@@ -52,13 +61,9 @@ def _ns(stamp: Time) -> int:
 class Manager:
     """The lifecycle manager's side: service clients, the input feed and what the data topics carried."""
 
-    def __init__(self, env: dict[str, str]) -> None:
-        self.context = Context()
-        rclpy.init(context=self.context, domain_id=int(env["ROS_DOMAIN_ID"]))
-        self.node = rclpy.create_node("lifecycle_manager_test", context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
-        n = self.node
+    def __init__(self, peer: Peer) -> None:
+        self.peer = peer
+        n = self.node = peer.node
         self.change = {name: n.create_client(ChangeState, f"{name}/change_state") for name in NODES}
         self.state = {name: n.create_client(GetState, f"{name}/get_state") for name in NODES}
         self.offered = {name: n.create_client(GetAvailableTransitions, f"{name}/get_available_transitions")
@@ -66,6 +71,7 @@ class Manager:
         self.set_client = n.create_client(SetParameters, "/fl/monitor/set_parameters")
         self.travel = n.create_publisher(JointState, "/fl/suspension/travel", SAMPLE_QOS)
         self.reaction = n.create_publisher(WrenchStamped, "/fl/normal_reaction", SAMPLE_QOS)
+        self.step = Lockstep(peer, "/clock", "/fl/monitor")  # the monitor follows the observer, which follows /clock
         # Per data topic: (stamp [ns], value) received. Every output carries the stamp of the input
         # sample it came from, so an output stamped after the last sample fed before a transition
         # was published after it, however late this process reads it.
@@ -78,7 +84,7 @@ class Manager:
                 self.seen["/fl/normal_reaction"].append((_ns(msg.header.stamp), msg.wrench.force.z))
 
         def status(msg: DiagnosticArray) -> None:
-            self.statuses.extend((_ns(msg.header.stamp), s.name, s.level[0], s.message) for s in msg.status)
+            self.statuses.extend((time.time_ns(), s.name, s.level[0], s.message) for s in msg.status)
 
         n.create_subscription(WrenchStamped, "/fl/normal_reaction", estimate, SAMPLE_QOS)
         for topic in ("/fl/margins", "/fl/limits"):
@@ -87,21 +93,21 @@ class Manager:
         n.create_subscription(DiagnosticArray, "/diagnostics", status, DIAGNOSTICS_QOS)
         self.k = 0
 
-    def spin_until(self, done: Callable[[], bool], timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        while not done() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.02)
-        return done()
+    def spin_until(self, done, timeout: float) -> bool:
+        return self.peer.spin_until(done, timeout)
 
     def call(self, client, request):
-        assert self.spin_until(client.service_is_ready, 60.0), f"{client.srv_name} never came up"
-        future = client.call_async(request)
-        self.executor.spin_until_future_complete(future, timeout_sec=30.0)
-        assert future.done(), f"no answer from {client.srv_name}"
-        return future.result()
+        """A request safe to repeat (a query, or a parameter set to the same value)."""
+        response = self.peer.call(client, request, timeout=10.0, attempts=3)
+        assert response is not None, f"no answer from {client.srv_name} to 3 requests"
+        return response
 
     def transition(self, name: str, transition: int) -> bool:
-        return bool(self.call(self.change[name], ChangeState.Request(transition=Transition(id=transition))).success)
+        response = self.peer.call(self.change[name], ChangeState.Request(transition=Transition(id=transition)),
+                                  timeout=10.0)
+        if response is None:  # the answer was lost, not the request: the state says whether it happened
+            return bool(self.call(self.state[name], GetState.Request()).current_state.id == GOES_TO[transition])
+        return bool(response.success)
 
     def check_state(self, name: str, expected: int) -> None:
         state = self.call(self.state[name], GetState.Request()).current_state
@@ -115,21 +121,34 @@ class Manager:
         result = self.call(self.set_client, SetParameters.Request(parameters=[ParameterMsg(name=name, value=pv)]))
         return result.results[0].successful, result.results[0].reason
 
-    def feed(self, seconds: float, travel: bool = True, reaction: bool = True) -> None:
-        """Publish travel (0 m, the static position) and R_z on a 1 kHz stamp grid for ``seconds`` of wall time."""
+    def feed(self, samples: int, travel: bool = True, reaction: bool = True, active: bool = True) -> None:
+        """Publish travel (0 m, the static position) and R_z on a 1 kHz stamp grid, ``samples`` of each.
+
+        Active nodes are fed in lockstep (each stretch of 50 samples taken before the next); inactive
+        ones answer no progress, so then the samples only go out, and the feed spins 0.5 s after.
+        """
         joint = JointState(name=["fl_suspension"], position=[0.0], effort=[0.0])
         wrench = WrenchStamped()
         wrench.header.frame_id = FED_FRAME
         wrench.wrench.force.z = R_ZS
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
+        if active and self.step.answered is None:
+            self.step.ready(self.k * 1_000_000)
+        for _ in range(samples):
             self.k += 1
             sec, nanosec = divmod(self.k * 1_000_000, 1_000_000_000)
             for msg, on, pub in ((joint, travel, self.travel), (wrench, reaction, self.reaction)):
                 if on:
                     msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
                     pub.publish(msg)
-            self.executor.spin_once(timeout_sec=0.0005)
+            if self.k % 50 == 0:
+                if active:
+                    self.step.advance(self.k * 1_000_000)
+                else:
+                    self.step._publish(self.k * 1_000_000)
+        if active:
+            self.step.advance(self.k * 1_000_000)
+        else:
+            self.peer.spin_for(0.5)
 
     def counts(self, after_ns: int = -1) -> dict[str, int]:
         return {t: sum(1 for stamp, _ in v if stamp > after_ns) for t, v in self.seen.items()}
@@ -139,21 +158,15 @@ class Manager:
             values.clear()
         self.statuses.clear()
 
-    def close(self) -> None:
-        self.node.destroy_node()
-        rclpy.try_shutdown(context=self.context)
-
 
 @pytest.fixture
-def managed() -> Iterator[tuple[Manager, list[subprocess.Popen[bytes]]]]:
-    env = ros_env()
-    procs = [subprocess.Popen([sys.executable, "-m", module, "--ros-args", "-r", "__ns:=/fl", "-p", "autostart:=false"],
-                              env=env) for module in ("rz_observer.observer_node", "rz_monitor.monitor_node")]
-    manager = Manager(env)
+def managed(peer: Peer) -> Iterator[tuple[Manager, list[subprocess.Popen[bytes]]]]:
+    procs = [node_process(module, peer.env, "-p", "autostart:=false", lockstep=True)
+             for module in ("rz_observer.observer_node", "rz_monitor.monitor_node")]
+    manager = Manager(peer)
     try:
         yield manager, procs
     finally:
-        manager.close()
         for p in procs:
             if p.poll() is None:
                 p.terminate()
@@ -165,10 +178,9 @@ def _bearing(soil: str) -> float:
 
 
 def _silent(m: Manager, what: str) -> None:
-    """Feed input for 2 s after a transition and check that nothing came out of it after the transition."""
+    """Feed 500 samples after a transition and check that nothing came out of it after the transition."""
     fed_ns, wall_ns = m.k * 1_000_000, time.time_ns()  # the last sample fed before, and the time
-    m.feed(2.0)
-    m.spin_until(lambda: False, 0.5)
+    m.feed(500, active=False)
     assert m.counts(fed_ns) == dict.fromkeys(m.seen, 0), f"published while {what}: {m.counts(fed_ns)}"
     ours = [s for s in m.statuses if s[0] > wall_ns and s[1].startswith(("observer:", "monitor:"))
             and not (s[2] == 3 and "inactive" in s[3])]
@@ -192,8 +204,8 @@ def test_every_transition_through_the_services_and_publication_only_while_active
         assert m.transition(name, Transition.TRANSITION_ACTIVATE)
         m.check_state(name, active)
     m.clear()
-    m.feed(2.0)
-    assert m.spin_until(lambda: all(m.counts().values()), 10.0), f"active but not publishing: {m.counts()}"
+    m.feed(500)
+    assert all(m.counts().values()), f"active but not publishing: {m.counts()}"
     assert m.spin_until(lambda: {s[1].split(":")[0] for s in m.statuses} >= {"observer", "monitor"}, 10.0)
 
     m.clear()
@@ -217,8 +229,8 @@ def test_every_transition_through_the_services_and_publication_only_while_active
         assert m.transition(name, Transition.TRANSITION_ACTIVATE)
         m.check_state(name, active)
     m.clear()
-    m.feed(1.0, travel=False)
-    assert m.spin_until(lambda: bool(m.seen["/fl/limits"]), 10.0)
+    m.feed(500)
+    assert m.seen["/fl/limits"]
     expected, before = _bearing("heavy_clay_40"), _bearing("norfolk_sandy_loam")
     assert abs(m.seen["/fl/limits"][-1][1] - expected) < 1.0 and abs(expected - before) > 1000.0
 
