@@ -16,21 +16,13 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	$(BIN)/rz graph --mode active --duration 20
 
-# ruff and strict mypy first (their settings are in pyproject.toml), then the tests in two steps.
-# First, two pytests side by side, one per core: the files that run live graphs at 1 kHz (marked
-# graph in tests/conftest.py), one at a time, and every other test, one at a time at nice 10, so
-# that a CPU-hungry test takes only what the graph leaves (two workers beside the graphs starved
-# the live nodes of the other tests); the graphs' output is printed after the others'. Each pytest
-# leases ROS domains of its own (tests/ros_domains.py). Then the tests marked solo (4-corner
-# graphs, which need both cores), one at a time with nothing beside them.
-GRAPH_LOG := .pytest-graphs.log
+# ruff and strict mypy first (their settings are in pyproject.toml), then the tests in two steps
+# (tests/README.md): every test but the realtime ones on two workers, one per core (the simulated
+# graphs run in lockstep, so a busy core only slows them down), then the realtime ones, whose
+# behaviour is real time itself, one at a time.
 test: lint test-deps
-	@$(BIN)/python -m pytest -m "graph and not solo" > $(GRAPH_LOG) 2>&1 & graphs=$$!; \
-	trap 'kill $$graphs 2>/dev/null; exit 130' INT TERM; \
-	nice -n 10 $(BIN)/python -m pytest -m "not graph and not solo"; others=$$?; \
-	wait $$graphs; status=$$?; echo "== the graph tests (run beside the above) =="; cat $(GRAPH_LOG); \
-	[ $$others -eq 0 ] && [ $$status -eq 0 ]
-	$(BIN)/python -m pytest -m solo
+	$(BIN)/python -m pytest -n 2 --dist loadscope -m "not realtime"
+	$(BIN)/python -m pytest -m realtime
 
 # What the tests need beyond Python: Foxglove's own protocol client and ROS 2 decoders from npm
 # (tests/js/package.json, pinned by its package-lock.json; needs node and npm), and a real browser

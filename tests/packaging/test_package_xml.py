@@ -21,6 +21,8 @@ from project_imports import REPO, ImportRef, file_imports, is_ros, is_stdlib, pa
 
 from rz_bringup.packages import EXECUTABLES
 
+pytestmark = pytest.mark.offline
+
 # Top-level Python module -> rosdep key, from ros/rosdistro rosdep/python.yaml (checked 2026-08).
 # A ROS package's key is its own name (found by project_imports.is_ros); ours are their names.
 ROSDEP_KEYS = {

@@ -10,6 +10,8 @@ import pytest
 from rz_bringup.composed import ROLES, roles_from_args
 from rz_model.errors import ParameterError
 
+pytestmark = pytest.mark.offline
+
 
 def test_roles_default_to_the_whole_graph_and_ignore_ros_args() -> None:
     assert ROLES == ("corner_sim", "observer", "monitor", "recorder")
