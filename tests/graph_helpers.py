@@ -203,13 +203,11 @@ class Diagnostics:
             peer.node.create_subscription(DiagnosticArray, "/diagnostics", self._on, DIAGNOSTICS_QOS)
 
     @classmethod
-    def recorded(cls, bag: Path) -> Diagnostics:
-        """The statuses of a bag's ``/diagnostics``, in log-time order (``at`` is the log time)."""
-        from rz_bag.reader import decode, open_bag
-
+    def recorded(cls, messages: Iterable[tuple[float, Any]]) -> Diagnostics:
+        """The statuses of recorded ``/diagnostics`` messages: (log time [s], message) in log-time order."""
         out = cls(None)
-        for raw in open_bag(bag).messages(["/diagnostics"]):
-            out._on(decode(raw.type, raw.data), raw.log_time_ns / NS)
+        for at, msg in messages:
+            out._on(msg, at)
         return out
 
     def _on(self, msg: Any, at: float | None = None) -> None:
@@ -299,27 +297,6 @@ class Lockstep:
                 self.advance(clock_ns, timeout)
         if last is not None:
             self.advance(last, timeout)
-
-
-def feed_joint_states(peer: Peer, topics: list[str], count: int, consumer: str = "/recorder") -> None:
-    """Publish ``count`` JointStates on each topic (message ``i``: name ``[topic]``, position ``[i]``) in lockstep
-    with ``consumer``, which has taken every one of them when this returns."""
-    from sensor_msgs.msg import JointState
-
-    from rz_ros.qos import SAMPLE_QOS
-
-    publishers = [peer.node.create_publisher(JointState, topic, SAMPLE_QOS) for topic in topics]
-    step = Lockstep(peer, "/clock", consumer)
-    assert peer.spin_until(lambda: all(p.get_subscription_count() for p in publishers), 30.0), "no subscription"
-    step.ready(0)
-
-    def messages() -> Iterable[tuple[int, None]]:
-        for i in range(count):
-            for topic, publisher in zip(topics, publishers, strict=True):
-                publisher.publish(JointState(name=[topic], position=[float(i)]))
-            yield (i + 1) * 1_000_000, None
-
-    step.feed(lambda _message: None, messages())
 
 
 def wait_for_status(env: dict[str, str], name: str, done: Callable[[dict[str, str]], bool],

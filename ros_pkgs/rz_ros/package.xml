@@ -9,6 +9,7 @@
   <maintainer email="maintainers@rz.invalid">rz maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rz_model</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>

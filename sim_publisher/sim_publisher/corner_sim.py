@@ -29,11 +29,12 @@ from rz_model.scenario import corner_scenario, terrain_for
 from rz_model.sensor import SensorParams, TravelSensor
 from rz_model.stream import CornerStream
 from rz_ros import topics
-from rz_ros.lockstep import LockstepParams
+from rz_ros.lockstep import LockstepParams, declare_lockstep
 from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings, read_parameters
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.stamps import set_stamp
+from sim_publisher.simulation import Simulation
 
 __all__ = ["CornerSim", "main"]
 
@@ -66,7 +67,7 @@ class CornerSim(Node):
         declare_scenario(self, read_only=True)
         declare_dataclass(self, SensorParams(), "sensor", read_only=True)
         declare_dataclass(self, PlantParams(), "plant", read_only=True)  # the true plant; the observer never sees it
-        declare_dataclass(self, LockstepParams(), "lockstep", read_only=True)
+        self.lockstep: LockstepParams = declare_lockstep(self)
         declare_settings(self, (
             ("corner", topics.corner_from_namespace(self.get_namespace()), "corner name: fl, fr, rl or rr", None),
             ("wheelbase", 3.0, "front-to-rear axle distance [m]; rear corners run on the front track",
@@ -90,7 +91,6 @@ class CornerSim(Node):
         values = read_parameters(self)
         self.values = values
         self.scenario = scenario_from_parameters(values)
-        self.lockstep: LockstepParams = build_group(LockstepParams, "lockstep", values)
         self.sensor = TravelSensor(build_group(SensorParams, "sensor", values), self.scenario.rate_hz)
         self.plant: PlantParams = build_group(PlantParams, "plant", values)
         self.corner = str(values["corner"])
@@ -218,9 +218,7 @@ class CornerSim(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Entry point of ``ros2 run sim_publisher corner_sim``."""
-    from sim_publisher.simulation import Simulation
-
-    return run_node(Simulation().corner, args)
+    return run_node(Simulation(CornerSim).corner, args)
 
 
 if __name__ == "__main__":

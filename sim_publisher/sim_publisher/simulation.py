@@ -1,7 +1,7 @@
 """The corners one process simulates, driven together: one start, one wake-up, one ``/clock``, one lockstep gate.
 
-``run_node(Simulation().corner, args)`` builds a :class:`~sim_publisher.corner_sim.CornerSim` per
-corner of ``--corners``; the first hosts the wake-up timer, ``/clock`` and, in lockstep, the
+``run_node(Simulation(CornerSim).corner, args)`` builds a :class:`~sim_publisher.corner_sim.CornerSim`
+per corner of ``--corners``; the first hosts the wake-up timer, ``/clock`` and, in lockstep, the
 consumers' progress subscriptions. Every wake-up publishes each corner's due samples, sample by
 sample, so the corners share one stamp grid. What is due comes from :mod:`sim_publisher.schedule`.
 
@@ -18,17 +18,73 @@ from __future__ import annotations
 
 import functools
 import time
+from collections.abc import Callable, Mapping
+from typing import Any, Protocol
 
+from rclpy.clock import Clock as RosClock
+from rclpy.clock_type import ClockType
+from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
 
 from rz_model.errors import ParameterError
-from rz_ros.lockstep import PROGRESS_QOS
+from rz_model.scenario import Scenario
+from rz_ros.lockstep import PROGRESS_QOS, LockstepParams
 from rz_ros.qos import CLOCK_QOS
 from rz_ros.stamps import set_stamp
-from rz_ros.timers import steady_timer
-from sim_publisher.corner_sim import CornerSim
 from sim_publisher.schedule import LockstepGate, Pace, sample_index, window_samples
+
+
+class Corner(Protocol):
+    """What the simulation asks of a corner's node (:class:`sim_publisher.corner_sim.CornerSim`)."""
+
+    start_ns: int  # the stamp of sample 0, set by the simulation
+    finished: bool  # set by the simulation: the process may end
+    exit_code: int
+
+    @property
+    def values(self) -> Mapping[str, Any]:
+        """Its parameters."""
+
+    @property
+    def scenario(self) -> Scenario:
+        """Its scenario."""
+
+    @property
+    def lockstep(self) -> LockstepParams:
+        """Its ``lockstep.*`` parameters."""
+
+    @property
+    def corner(self) -> str:
+        """Its corner's name."""
+
+    @property
+    def wait_for(self) -> list[str]:
+        """Its ``wait_for`` entries."""
+
+    @property
+    def log(self) -> RcutilsLogger:
+        """Its logger."""
+
+    @property
+    def step_ns(self) -> int:
+        """Nanoseconds between samples."""
+
+    def ready(self) -> bool:
+        """Its ``wait_for`` is met."""
+
+    def publish_sample(self, k: int) -> None:
+        """Publish sample ``k``."""
+
+    def create_publisher(self, msg_type: Any, topic: str, qos_profile: Any) -> Any:
+        """As :meth:`rclpy.node.Node.create_publisher`."""
+
+    def create_subscription(self, msg_type: Any, topic: str, callback: Any, qos_profile: Any) -> Any:
+        """As :meth:`rclpy.node.Node.create_subscription`."""
+
+    def create_timer(self, timer_period_sec: float, callback: Any, callback_group: Any = None,
+                     clock: Any = None) -> Any:
+        """As :meth:`rclpy.node.Node.create_timer`."""
 
 __all__ = ["Simulation"]
 
@@ -43,12 +99,17 @@ _DEPTH = 1000  # the sample topics' history (rz_ros.qos.SAMPLE_QOS)
 
 
 class Simulation:
-    """Drives the corners of one process; :meth:`corner` is the node factory for :func:`rz_ros.spin.run_node`."""
+    """Drives the corners of one process; :meth:`corner` is the node factory for :func:`rz_ros.spin.run_node`.
 
-    def __init__(self) -> None:
-        self.corners: list[CornerSim] = []
+    Args:
+        factory: Builds a corner's simulator node (:class:`~sim_publisher.corner_sim.CornerSim`).
+    """
+
+    def __init__(self, factory: Callable[[str | None], Corner]) -> None:
+        self._factory = factory
+        self.corners: list[Corner] = []
         self.sent = 0
-        self._host: CornerSim | None = None
+        self._host: Corner | None = None
         self._gate: LockstepGate | None = None
         self._clock_pub: Publisher | None = None
         self._clock = Clock()
@@ -58,15 +119,15 @@ class Simulation:
         self._start_wall: float | None = None
         self._done_at: float | None = None
 
-    def corner(self, name: str | None) -> CornerSim:
+    def corner(self, name: str | None) -> Any:
         """Build the simulator of corner ``name``; the first one hosts the wake-up, /clock and the lockstep gate."""
-        node = CornerSim(name)
+        node = self._factory(name)
         self.corners.append(node)
         if self._host is None:
             self._attach(node)
         return node
 
-    def _attach(self, host: CornerSim) -> None:
+    def _attach(self, host: Corner) -> None:
         self._host = host
         values, lockstep = host.values, host.lockstep
         rate = host.scenario.rate_hz
@@ -91,7 +152,8 @@ class Simulation:
                                          functools.partial(self._on_progress, consumer), PROGRESS_QOS)
         if lockstep.enabled or values["publish_clock"]:
             self._clock_pub = host.create_publisher(Clock, "/clock", PROGRESS_QOS if lockstep.enabled else CLOCK_QOS)
-        steady_timer(host, self._period, self.tick)
+        # On the steady clock: the wake-up follows the wall even when the node follows /clock (rz_ros.timers).
+        host.create_timer(self._period, self.tick, clock=RosClock(clock_type=ClockType.STEADY_TIME))
 
     # The consumers' progress (lockstep).
 

@@ -13,7 +13,8 @@ import time
 from pathlib import Path
 
 import pytest
-from graph_helpers import Diagnostics, Peer, feed_joint_states
+from feed import feed_joint_states
+from graph_helpers import Diagnostics, Peer
 from mcap.reader import make_reader
 
 from rz_bag.metadata import load_metadata

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import RZ, Diagnostics, Peer, feed_joint_states, lockstep_graph, node_process, ros_env, rz
+from feed import feed_joint_states
+from graph_helpers import RZ, Diagnostics, Peer, lockstep_graph, node_process, ros_env, rz
 from mcap.reader import make_reader
 
 from rz_bag.metadata import load_metadata

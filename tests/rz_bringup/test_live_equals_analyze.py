@@ -130,7 +130,8 @@ def test_recorded_travel_and_friction_reproduce_normal_reaction_and_alarms(tmp_p
     worst = max(abs(replayed[s] - v) for s, v in expected.items())
     print(f"normal_reaction: {len(expected)} stamps, max |live again - recorded| = {worst:.3g} N")
     assert worst <= TOLERANCE
-    recorded = Diagnostics.recorded(bag)
+    recorded = Diagnostics.recorded((r.log_time_ns / NS, decode(r.type, r.data))
+                                    for r in open_bag(bag).messages(["/diagnostics"]))
     names = ("monitor: bearing capacity", "monitor: traction", "monitor: steering")
     for name in names:
         before, after = recorded.levels(name, "fl"), diagnostics.levels(name, "fl")

@@ -45,10 +45,8 @@ from rz_bag.errors import BagError
 from rz_bag.metadata import TopicInfo
 from rz_bag.scenario import MAX_SCENARIO_BYTES, code_version
 from rz_bag.writer import DEFAULT_CHUNK_SIZE, MAX_BAG_SIZE, MIN_BAG_SIZE, BagWriter
-from rz_model.config import build_group
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
-from rz_ros.lockstep import Follower, LockstepParams, inputs_matched
-from rz_ros.parameters import declare_dataclass, read_parameters
+from rz_ros.lockstep import Follower, declare_lockstep, inputs_matched, upstream_of
 from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
 
@@ -103,11 +101,9 @@ class Recorder(Node):
         self._log: RcutilsLogger = Node.get_logger(self)
         self._log.info(f"recording {', '.join(self._pending)} to {self._writer.directory}")
         self._timer = steady_timer(self, 0.1, self._discover)
-        declare_dataclass(self, LockstepParams(), "lockstep", read_only=True)
-        upstream = self._declare("lockstep.upstream", ["/clock"], "progress topics of the nodes whose topics are "
-                                 "recorded, followed in lockstep (the slowest counts)")
-        self._follower = (Follower(self, [str(t) for t in upstream], self._ready, lambda _now: None)
-                          if build_group(LockstepParams, "lockstep", read_parameters(self)).enabled else None)
+        # lockstep.upstream: the progress topics of the nodes whose topics are recorded
+        lockstep = declare_lockstep(self, ["/clock"])
+        self._follower = Follower(self, upstream_of(self), self._ready, lambda _now: None) if lockstep.enabled else None
         if self.get_parameter("use_sim_time").value:
             clock = self.get_clock()
             self._now_ns: Callable[[], int] = lambda: clock.now().nanoseconds

@@ -37,9 +37,7 @@ from rz_bag.schemas import message_definition
 from rz_bridge.address import DEFAULT_HOST, DEFAULT_PORT, Address, is_loopback
 from rz_bridge.demand import Demand
 from rz_bridge.errors import BridgeError
-from rz_model.config import build_group
-from rz_ros.lockstep import Follower, LockstepParams
-from rz_ros.parameters import declare_dataclass, read_parameters
+from rz_ros.lockstep import Follower, declare_lockstep, upstream_of
 from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
 
@@ -98,11 +96,10 @@ class Bridge(Node):
         self._ticks = 0
         self._discover()
         self._timer = steady_timer(self, _TICK, self._tick)
-        declare_dataclass(self, LockstepParams(), "lockstep", read_only=True)
-        upstream = self.declare_parameter("lockstep.upstream", ["/clock"], ParameterDescriptor(
-            description="progress topics of the nodes whose topics are served, followed in lockstep", read_only=True))
-        self._follower = (Follower(self, [str(t) for t in upstream.value], lambda: True, lambda _now: None)
-                          if build_group(LockstepParams, "lockstep", read_parameters(self)).enabled else None)
+        # lockstep.upstream: the progress topics of the nodes whose topics are served
+        lockstep = declare_lockstep(self, ["/clock"])
+        self._follower = (Follower(self, upstream_of(self), lambda: True, lambda _now: None)
+                          if lockstep.enabled else None)
 
     def _declare(self, name: str, default: object, description: str, value_range: IntegerRange | None = None) -> Any:
         descriptor = ParameterDescriptor(description=description, read_only=True)

@@ -65,7 +65,7 @@ def main(args: list[str] | None = None) -> int:
         return 2
     recorder = ["recorder" in roles]
     factories: dict[str, Callable[[str | None], Node]] = {
-        "corner_sim": Simulation().corner, "observer": Observer, "monitor": Monitor}
+        "corner_sim": Simulation(CornerSim).corner, "observer": Observer, "monitor": Monitor}
 
     def build(corner: str | None) -> list[Node]:
         nodes = [factories[r](corner) for r in CORNER_ROLES if r in roles]

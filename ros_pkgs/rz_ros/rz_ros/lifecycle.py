@@ -34,11 +34,10 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.timer import Timer
 
-from rz_model.config import build_group
 from rz_model.errors import ModelError
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
-from rz_ros.lockstep import Follower, LockstepParams, inputs_matched
-from rz_ros.parameters import declare_dataclass, read_parameters, watch_parameters
+from rz_ros.lockstep import Follower, LockstepParams, declare_lockstep, inputs_matched, upstream_of
+from rz_ros.parameters import read_parameters, watch_parameters
 from rz_ros.topics import corner_from_namespace
 
 if TYPE_CHECKING:
@@ -83,10 +82,7 @@ class ManagedNode(LifecycleNode, Generic[P]):
         self.autostart = bool(self.declare_parameter("autostart", True, ParameterDescriptor(
             description="configure and activate at start-up; false waits unconfigured for a lifecycle manager",
             read_only=True)).value)
-        declare_dataclass(self, LockstepParams(), "lockstep", read_only=True)
-        self.lockstep: LockstepParams = build_group(LockstepParams, "lockstep", read_parameters(self))
-        self.declare_parameter("lockstep.upstream", list(upstream), ParameterDescriptor(
-            description="progress topics this node follows in lockstep (the slowest counts)", read_only=True))
+        self.lockstep: LockstepParams = declare_lockstep(self, upstream)
         self._follower: Follower | None = None
         self._inputs: list[Subscription] = []
         self._required: list[Subscription] = []
@@ -202,9 +198,8 @@ class ManagedNode(LifecycleNode, Generic[P]):
         self.on_activated()
         self.while_active(self.diagnostics.start())
         if self.lockstep.enabled:
-            upstream = [str(t) for t in self.get_parameter("lockstep.upstream").value]
-            self._follower = Follower(self, upstream, lambda: inputs_matched(self, self._inputs, self._required),
-                                      self.on_clock)
+            self._follower = Follower(self, upstream_of(self),
+                                      lambda: inputs_matched(self, self._inputs, self._required), self.on_clock)
         return result
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:

@@ -30,18 +30,22 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from rz_model.config import build_group
 from rz_model.params import ValidatedParams, ranged
+from rz_ros.parameters import declare_dataclass, read_parameters
 from rz_ros.stamps import set_stamp
 
 if TYPE_CHECKING:
     from rclpy.publisher import Publisher
     from rclpy.subscription import Subscription
 
-__all__ = ["PROGRESS", "PROGRESS_QOS", "Follower", "LockstepParams", "inputs_matched"]
+__all__ = ["PROGRESS", "PROGRESS_QOS", "Follower", "LockstepParams", "declare_lockstep", "inputs_matched",
+           "upstream_of"]
 
 #: A consumer's progress topic, in its own namespace (``/fl/observer/progress``).
 PROGRESS = "~/progress"
@@ -67,6 +71,25 @@ class LockstepParams(ValidatedParams):
                                   "consumer to be ready for the first sample")
     tail: float = ranged(2.0, 0.0, 600.0, unit="s", doc="simulated time the clock runs on after the last sample, "
                          "so that the nodes judge the silence at the end of the drive as in real time")
+
+
+def declare_lockstep(node: Node, upstream: Sequence[str] | None = None) -> LockstepParams:
+    """Declare ``lockstep.*`` on ``node`` (read-only), and ``lockstep.upstream`` with this default if given.
+
+    Returns:
+        The values the node was started with.
+    """
+    declare_dataclass(node, LockstepParams(), "lockstep", read_only=True)
+    if upstream is not None:
+        node.declare_parameter("lockstep.upstream", list(upstream), ParameterDescriptor(
+            description="progress topics this node follows in lockstep (the slowest counts)", read_only=True))
+    params: LockstepParams = build_group(LockstepParams, "lockstep", read_parameters(node))
+    return params
+
+
+def upstream_of(node: Node) -> list[str]:
+    """The node's ``lockstep.upstream``."""
+    return [str(t) for t in node.get_parameter("lockstep.upstream").value]
 
 
 def inputs_matched(node: Node, subscriptions: Sequence[Subscription], required: Sequence[Subscription] = ()) -> bool:
