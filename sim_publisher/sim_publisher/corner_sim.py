@@ -111,7 +111,9 @@ class CornerSim(Node):
         self._encode_truth = wrench_stamped_encoder(self._frame)
         self._state_names = [f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"]
         self._friction_window: list[float] = []
-        self._queue: _Block | None = None
+        # The first block now, before any sample is due: its simulation loads what it needs (scipy.signal, ~2 s)
+        # while the graph is still starting, not in the middle of the first wake-ups.
+        self._queue: _Block | None = self._prepare_block()
         self._queue_index = 0
         self.start_ns = 0
         self.step_ns = round(1e9 / rate)

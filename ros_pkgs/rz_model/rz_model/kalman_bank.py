@@ -27,7 +27,6 @@ from operator import mul
 from typing import NamedTuple
 
 import numpy as np
-from scipy.signal import lfilter
 
 from rz_model.kalman import SteadyStateKalman
 
@@ -161,6 +160,7 @@ class KalmanBank:
 
     def update(self, z: np.ndarray, u: np.ndarray | None = None) -> BankOutput:
         """Filter a block; same numbers as :meth:`step` on each sample."""
+        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         z = np.asarray(z, dtype=float)
         self._unstack()
         fresh = self.members[0].state is None
@@ -194,6 +194,7 @@ class KalmanBank:
 
     def _flight_block(self, z: np.ndarray, u: np.ndarray | None, gain: np.ndarray, log_w: np.ndarray,
                       mean: np.ndarray, variance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         fl = self.flight
         assert fl is not None
         lam = fl.forgetting

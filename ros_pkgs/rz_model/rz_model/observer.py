@@ -62,7 +62,6 @@ from dataclasses import dataclass
 from typing import ClassVar, NamedTuple
 
 import numpy as np
-from scipy.signal import lfilter
 
 from rz_model.coupling import static_normal_reaction
 from rz_model.errors import ParameterError
@@ -369,6 +368,7 @@ class NormalReactionObserver:
     def estimate_block(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
                        accel: np.ndarray | None = None) -> BlockEstimate:
         """:meth:`update_sigma` with the unclamped estimates beside the published ones."""
+        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         travel = np.asarray(travel, dtype=float)
         force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
         r_z, sigma, trusted = self._travel_update(travel, force)
@@ -400,6 +400,7 @@ class NormalReactionObserver:
             out = self._bank.update(travel, force)
             lam = self._load_forget
             if travel.size:
+                from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
                 load_ms = lfilter([1.0 - lam], [1.0, -lam], out.mean**2, zi=[lam * self._load_ms])[0]
                 self._load_ms = float(load_ms[-1])
             else:

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.linalg import matrix_balance, schur
-from scipy.signal import lfilter
 
 __all__ = ["LinearRecurrence"]
 
@@ -42,6 +41,7 @@ class LinearRecurrence:
         Returns:
             (states x[0..N-1] of shape ``(B, N, n)``, state x[N] of shape ``(B, n)``).
         """
+        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         tri, unitary = self._tri, self._unitary
         n_batch, n, dim = forcing.shape
         states = np.empty((n_batch, n, dim))
