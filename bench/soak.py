@@ -6,15 +6,16 @@ latency probe of ``latency_nodes.py`` on fl's travel, normal_reaction and margin
 * Loss per recorded topic from the bag: stamp-grid gaps (every publisher stamps sample k at
   t0 + k / rate; see README "Reliability" on why these stand in for sequence numbers), plus,
   for the sample-rate topics, the tail missing against the drive's length.
-* Resident memory of each graph process shortly after the drive starts and shortly before it
-  ends. The recorder's grows with the bag: the MCAP summary written at the end holds one chunk
+* Resident memory of each graph process a fifth into the drive and shortly before it ends
+  (sampled every 0.5 s). The recorder's grows with the bag: the MCAP summary written at the end holds one chunk
   index per chunk (about 0.9 MiB a minute at 4 corners); ``--max-bag-duration`` bounds it.
 * Latency p50/p99 at the probe over the first and the last window (a fifth of the drive, at most 60 s).
 
 Usage: ``python bench/soak.py [--duration 600] [--corners fl,fr,rl,rr] [--lockstep] [--json FILE]``.
 Exit status 0 when no message was lost and no process grew by 5 % or more, else 1. In real time (the
 default) the figures say whether this machine sustains the graph; with ``--lockstep`` (paced at
-real time, never faster) nothing can be lost, and the memory figures say whether a node leaks.
+real time, never faster, or with ``--real-time-factor``: 0 = as fast as the nodes go) nothing can be
+lost, and the memory figures say whether a node leaks.
 """
 
 from __future__ import annotations
@@ -72,7 +73,8 @@ def _loss(bag: Path, corners: list[str], expected: int) -> tuple[dict[str, int],
     return lost, {t: int(s.size) for t, s in stamps.items()}
 
 
-def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, lockstep: bool = False) -> dict[str, Any]:
+def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, lockstep: bool = False,
+         real_time_factor: float = 1.0) -> dict[str, Any]:
     """Run the soak and return its figures."""
     env = bench_env()
     probe_out = workdir / "probe.npz"
@@ -82,19 +84,28 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, loc
                        '"/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
     bag = workdir / "bag"
     split = ["--max-bag-duration", str(split_s)] if split_s else []
-    step = ["--lockstep"] if lockstep else []
+    step = ["--lockstep", "--real-time-factor", f"{real_time_factor:g}"] if lockstep else []
     graph = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
                               "--bag", str(bag), *split, *step], env=env, stdout=subprocess.PIPE, text=True)
     started = time.monotonic()
-    margin = min(10.0, duration / 4)
-    time.sleep(8.0 + margin)  # start-up (discovery, wait_for), then the first seconds of the drive
+    # Resident memory of the graph's processes every 0.5 s while they all run (the probe stores every
+    # delay it measures, so it grows: it is not among them): "start" is a fifth into that span, "end"
+    # the last but one, before the simulator's exit starts the shutdown.
+    time.sleep(4.0)
     pids = children(graph.pid)
-    first = _memory(pids)  # the graph's processes; the probe stores every delay it measures, so it grows
-    time.sleep(max(duration - 2 * margin, 1.0))
-    last = _memory(pids)
+    samples: list[dict[str, int]] = []
+    while graph.poll() is None:
+        memory = _memory(pids)
+        if any(v < 0 for v in memory.values()):
+            break
+        samples.append(memory)
+        time.sleep(0.5)
     output, _ = graph.communicate(timeout=duration + 600)
     stop_processes(probe)
     wall = time.monotonic() - started
+    if len(samples) < 3:
+        raise RuntimeError(f"the drive ended before its memory could be sampled: {len(samples)} samples")
+    first, last = samples[len(samples) // 5], samples[-2]
     growth = {k: (last[k] - first[k]) / first[k] if first[k] > 0 and last[k] > 0 else float("inf") for k in first}
     lost, counts = _loss(bag, corners.split(","), round(duration * 1000))
     window = min(60.0, duration / 5)
@@ -139,11 +150,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--corners", default="fl,fr,rl,rr")
     parser.add_argument("--max-bag-duration", type=float, default=0.0,
                         help="split the bag every this many seconds (bounds the recorder's index memory)")
-    parser.add_argument("--lockstep", action="store_true", help="rz graph --lockstep, paced at real time")
+    parser.add_argument("--lockstep", action="store_true", help="rz graph --lockstep")
+    parser.add_argument("--real-time-factor", type=float, default=1.0, help="with --lockstep: the cap, 0 = none")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        result = soak(args.duration, args.corners, Path(tmp), args.max_bag_duration, args.lockstep)
+        result = soak(args.duration, args.corners, Path(tmp), args.max_bag_duration, args.lockstep,
+                      args.real_time_factor)
     print("\n".join(report(result)))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

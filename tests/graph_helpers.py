@@ -65,6 +65,11 @@ def rz(*args: str, env: dict[str, str] | None = None, timeout: float = 180.0) ->
     return subprocess.run([RZ, *args], env=env or ros_env(), capture_output=True, text=True, timeout=timeout)
 
 
+#: ``rz graph --layout composed``: every role in one process, about half the CPU of one process per role. For
+#: the drives whose layout is not what the test is about (tests/rz_bringup/test_graph.py runs both).
+COMPOSED = ("--layout", "composed")
+
+
 def lockstep_graph(*args: str, env: dict[str, str] | None = None,
                    timeout: float = 600.0) -> subprocess.CompletedProcess[str]:
     """``rz graph --lockstep --real-time-factor 0 --quiet ARGS``: a drive that loses nothing, as fast as it can."""

@@ -1,6 +1,6 @@
 """The soak script's CI variant: 30 s of 1 corner at 1 kHz in lockstep, no loss, flat memory, latency measured.
 
-In lockstep, paced at real time: whether this machine sustains the graph in real time is the figure
+In lockstep, as fast as the nodes go: whether this machine sustains the graph in real time is the figure
 ``bench/soak.py`` prints without ``--lockstep`` (4 corners by default); this test checks that no node
 leaks and nothing is lost, whatever the machine.
 """
@@ -26,7 +26,7 @@ def test_thirty_second_soak_loses_nothing_and_memory_stays_flat(tmp_path: Path) 
     env["RZ_BENCH_DOMAIN"] = env["ROS_DOMAIN_ID"]
     out = tmp_path / "soak.json"
     done = subprocess.run([sys.executable, str(SOAK), "--duration", "30", "--corners", "fl", "--lockstep",
-                           "--json", str(out)],
+                           "--real-time-factor", "0", "--json", str(out)],
                           env=env,
                           capture_output=True, text=True, timeout=400)
     print(done.stdout)

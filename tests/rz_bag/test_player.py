@@ -18,7 +18,7 @@ from typing import Any
 
 import pytest
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from graph_helpers import Peer, lockstep_graph, ros_env, stamp_ns
+from graph_helpers import COMPOSED, Peer, lockstep_graph, ros_env, stamp_ns
 from rosgraph_msgs.msg import Clock
 from scipy.stats import theilslopes
 
@@ -38,7 +38,7 @@ REPLAY = ("import argparse, sys\n"
 @pytest.fixture(scope="module")
 def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
     bag = tmp_path_factory.mktemp("replay") / "drive"
-    done = lockstep_graph("--duration", "4", "--mode", "active", "--bag", str(bag))
+    done = lockstep_graph(*COMPOSED, "--duration", "4", "--mode", "active", "--bag", str(bag))
     assert done.returncode == 0, done.stdout + done.stderr
     return bag
 

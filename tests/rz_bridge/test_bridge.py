@@ -1,5 +1,7 @@
 """The live bridge with real clients: Foxglove's own ``@foxglove/ws-protocol`` client (run with node)
-against the bridge of a live 1-corner ``rz graph --foxglove --lockstep`` at 1 kHz, paced at real time.
+against the bridge of a live 1-corner ``rz graph --foxglove --lockstep`` at 1 kHz, paced at half real time
+(``--real-time-factor 0.5``: 30 s of wall time for the client, the second bridge and the connection cycles
+to happen in, at half the CPU of real time).
 
 One graph serves every test of the module (one start-up on a loaded machine): while it runs, the
 client listens and decodes with ``@foxglove/rosmsg2-serialization`` from the advertised schema, a
@@ -33,7 +35,7 @@ pytestmark = pytest.mark.graph
 JS = Path(__file__).resolve().parents[1] / "js"
 CLIENT = JS / "foxglove_client.js"
 RZ = str(Path(sys.executable).parent / "rz")
-DURATION = 30.0  # simulated seconds of the drive (wall seconds, unless the machine is too busy for real time)
+DURATION = 15.0  # simulated seconds of the drive: 30 s of wall time at half real time, unless the machine is slower
 RATE = 1000.0  # Hz
 STEP_NS = round(1e9 / RATE)
 CYCLES = 100
@@ -97,9 +99,9 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
     bag = tmp_path_factory.mktemp("bridge") / "bag"
     port = _free_port()
     env = ros_env()
-    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--duration", str(DURATION), "--bag", str(bag),
-                              "--foxglove", str(port)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                             text=True)
+    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0.5", "--duration", str(DURATION),
+                              "--bag", str(bag), "--foxglove", str(port)], env=env, stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True)
     try:
         _wait_listening(port, time.monotonic() + 60)
         url = f"ws://127.0.0.1:{port}"

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from converted_bags import converted_sample
 from faulty_drive import EXPECTED_FAULTS, TRAVEL, write_faulty_drive
-from graph_helpers import lockstep_graph, rz
+from graph_helpers import COMPOSED, lockstep_graph, rz
 from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 
@@ -36,7 +36,7 @@ def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
     # ERROR rightly stays off; confidence 0.5 (ERROR at a negative margin) keeps them scorable here.
     params = bag.parent / "alarm.yaml"
     params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
-    done = lockstep_graph("--duration", "5", "--mode", "active", "--bag", str(bag), "--params", str(params))
+    done = lockstep_graph(*COMPOSED, "--duration", "5", "--mode", "active", "--bag", str(bag), "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     return bag
 

@@ -20,7 +20,7 @@ from typing import Any, NamedTuple
 
 import pytest
 import yaml
-from graph_helpers import lockstep_graph
+from graph_helpers import COMPOSED, lockstep_graph
 from rosbags.highlevel import AnyReader
 
 from rz_bringup.packages import find_package_share
@@ -86,7 +86,8 @@ def statuses(tmp_path_factory: pytest.TempPathFactory) -> list[Status]:
     work = tmp_path_factory.mktemp("contract")
     params = work / "fqn.yaml"
     params.write_text("/**:\n  ros__parameters:\n    diagnostic_updater:\n      use_fqn: true\n")
-    done = lockstep_graph("--corners", "fl,fr", "--duration", "3", "--bag", str(work / "bag"), "--params", str(params))
+    done = lockstep_graph(*COMPOSED, "--corners", "fl,fr", "--duration", "3", "--bag", str(work / "bag"),
+                          "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     out: list[Status] = []
     with AnyReader([work / "bag"]) as reader:

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 from faulty_drive import EXPECTED_FAULTS, TRAVEL, write_faulty_drive
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from graph_helpers import NS, Diagnostics, Lockstep, Peer, lockstep_graph, node_process, stamp_ns
+from graph_helpers import COMPOSED, NS, Diagnostics, Lockstep, Peer, lockstep_graph, node_process, stamp_ns
 from sensor_msgs.msg import JointState
 
 from rz_bag.reader import decode, open_bag
@@ -98,7 +98,7 @@ def test_recorded_travel_and_friction_reproduce_normal_reaction_and_alarms(tmp_p
     # A short off-delay gives the 4 s drive several level changes to compare (the 2 s default merges them).
     params = tmp_path / "clear.yaml"
     params.write_text("/**:\n  ros__parameters:\n    alarm: {clear_hold: 0.1}\n")
-    done = lockstep_graph("--duration", "4", "--mode", "active", "--bag", str(bag), "--params", str(params))
+    done = lockstep_graph(*COMPOSED, "--duration", "4", "--mode", "active", "--bag", str(bag), "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     nodes = [node_process(module, peer.env, "--params-file", str(bag / "params.yaml"), lockstep=True)
              for module in ("rz_observer.observer_node", "rz_monitor.monitor_node")]

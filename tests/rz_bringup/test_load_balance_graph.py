@@ -1,7 +1,8 @@
 """The load-balance check live: a 4-corner rz graph drive stays OK; a 2 mm bias on rr's travel sensor is named.
 
-The drives run in lockstep at 1 kHz, so the check's windows and staleness follow the simulated clock (the
-statuses' stamps); the statuses are read back from the recorded bag with rosbags (not our reader).
+The drives run in lockstep at 1 kHz (composed: the check is its own process in both layouts), so
+the check's windows and staleness follow the simulated clock (the statuses' stamps); the statuses are
+read back from the recorded bag with rosbags (not our reader).
 """
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import math
 from pathlib import Path
 
 import pytest
-from graph_helpers import lockstep_graph
+from graph_helpers import COMPOSED, lockstep_graph
 from rosbags.highlevel import AnyReader
 
 from rz_bringup.graph import load_balance_specs
@@ -21,7 +22,7 @@ from rz_model.load_balance import CORNERS
 pytestmark = pytest.mark.graph
 
 NAME = "vehicle: load balance"
-DURATION = 10.0
+DURATION = 6.0  # the 4 s window filled, then 2 s judged
 DEFAULT_PARAMS = find_package_share("rz_bringup") / "config" / "default.yaml"
 
 
@@ -29,14 +30,14 @@ def _drive(tmp_path: Path, params: str | None = None) -> tuple[list[tuple[float,
     """Run the graph; return the check's statuses (simulated stamp [s], level, message, values) and the first R_z
     sample's stamp [s]."""
     bag = tmp_path / "drive"
-    args = ["--duration", str(DURATION), "--bag", str(bag), "--corners", ",".join(CORNERS)]
+    args = [*COMPOSED, "--duration", str(DURATION), "--bag", str(bag), "--corners", ",".join(CORNERS)]
     if params:
         path = tmp_path / "params.yaml"
         path.write_text(params)
         args += ["--params", str(path)]
     done = lockstep_graph(*args)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "rz graph: 5 nodes" in done.stdout  # the four roles and the check
+    assert "rz graph: 2 nodes" in done.stdout  # the composed graph and the check
     statuses = []
     first = math.inf
     with AnyReader([bag]) as reader:

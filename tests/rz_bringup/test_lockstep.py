@@ -13,6 +13,7 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import psutil
@@ -43,6 +44,26 @@ def busy(processes: int) -> Iterator[None]:
             hog.wait()
 
 
+class Drives(NamedTuple):
+    quiet: Path  # 1 corner, nothing beside it
+    loaded: Path  # the same drive beside three busy processes
+    loaded_four: Path  # 4 corners beside three busy processes
+
+
+@pytest.fixture(scope="module")
+def drives(tmp_path_factory: pytest.TempPathFactory) -> Drives:
+    """The same 1-corner drive (active, class E, 3 s) quiet and beside three busy processes; 4 corners loaded."""
+    tmp = tmp_path_factory.mktemp("lockstep")
+    bags = Drives(tmp / "quiet", tmp / "loaded", tmp / "loaded_four")
+    args = ("--duration", "3", "--mode", "active", "--terrain-class", "E")
+    for bag, corners, load in ((bags.quiet, "fl", 0), (bags.loaded, "fl", 3), (bags.loaded_four, "fl,fr,rl,rr", 3)):
+        with busy(load):
+            done = lockstep_graph(*args, "--corners", corners, "--bag", str(bag))
+        assert done.returncode == 0, done.stdout + done.stderr
+        assert "dropped (stamp gaps): none" in done.stdout
+    return bags
+
+
 def _every_sample_estimated(bag: Path, corners: tuple[str, ...], samples: int) -> None:
     series, _ = load_series(bag)
     for topic, s in series.items():
@@ -58,34 +79,27 @@ def _every_sample_estimated(bag: Path, corners: tuple[str, ...], samples: int) -
         assert np.allclose(r_z, est.values[:, 0], rtol=0, atol=1e-6)
 
 
-@pytest.mark.parametrize("corners", [("fl",), CORNERS], ids=["1 corner", "4 corners"])
-def test_nothing_is_lost_beside_three_busy_processes(tmp_path: Path, corners: tuple[str, ...]) -> None:
-    bag = tmp_path / "drive"
-    with busy(3):
-        done = lockstep_graph("--duration", "3", "--corners", ",".join(corners), "--mode", "active", "--bag", str(bag))
-    assert done.returncode == 0, done.stdout + done.stderr
-    assert "dropped (stamp gaps): none" in done.stdout
-    _every_sample_estimated(bag, corners, 3000)
+def test_nothing_is_lost_beside_three_busy_processes(drives: Drives) -> None:
+    _every_sample_estimated(drives.loaded, ("fl",), 3000)
+    _every_sample_estimated(drives.loaded_four, CORNERS, 3000)
 
 
-def test_a_loaded_machine_changes_no_estimate_and_no_alarm(tmp_path: Path) -> None:
+def _drive_record(bag: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], list[tuple[str, int, str, str | None]]]:
+    """Per /fl topic (stamps from the first travel sample, values); the monitor's level transitions."""
+    series, events = load_series(bag)
+    start = series["/fl/suspension/travel"].stamps_ns[0]
+    transitions, last = [], {}
+    for e in events:
+        if e.name.startswith("monitor:") and last.get(e.name) != e.level:
+            last[e.name] = e.level
+            transitions.append((e.name, e.level, e.message, e.values.get("R_z [N]")))
+    return {topic: (s.stamps_ns - start, s.values) for topic, s in series.items() if topic.startswith("/fl/")}, \
+        transitions
+
+
+def test_a_loaded_machine_changes_no_estimate_and_no_alarm(drives: Drives) -> None:
     """The same seed in lockstep, with and without load: the same travel, estimates and alarm transitions."""
-    runs = {}
-    for loaded in (False, True):
-        bag = tmp_path / f"drive_{loaded}"
-        with busy(3 if loaded else 0):
-            done = lockstep_graph("--duration", "4", "--mode", "active", "--terrain-class", "E", "--bag", str(bag))
-        assert done.returncode == 0, done.stdout + done.stderr
-        series, events = load_series(bag)
-        start = series["/fl/suspension/travel"].stamps_ns[0]
-        transitions, last = [], {}
-        for e in events:
-            if e.name.startswith("monitor:") and last.get(e.name) != e.level:
-                last[e.name] = e.level
-                transitions.append((e.name, e.level, e.message, e.values.get("R_z [N]")))
-        runs[loaded] = {topic: (s.stamps_ns - start, s.values) for topic, s in series.items()
-                        if topic.startswith("/fl/")}, transitions
-    (quiet, quiet_alarms), (loaded, loaded_alarms) = runs[False], runs[True]
+    (quiet, quiet_alarms), (loaded, loaded_alarms) = _drive_record(drives.quiet), _drive_record(drives.loaded)
     assert quiet.keys() == loaded.keys()
     for topic in quiet:
         assert np.array_equal(quiet[topic][0], loaded[topic][0]), topic  # the same samples, stamp for stamp

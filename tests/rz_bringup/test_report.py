@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from converted_bags import converted_sample
-from graph_helpers import lockstep_graph
+from graph_helpers import COMPOSED, lockstep_graph
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 
@@ -50,7 +50,7 @@ def image_problems(path: Path) -> list[str]:
 @pytest.fixture(scope="module")
 def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
     bag = tmp_path_factory.mktemp("report") / "drive"
-    done = lockstep_graph("--duration", "4", "--mode", "active", "--bag", str(bag))
+    done = lockstep_graph(*COMPOSED, "--duration", "4", "--mode", "active", "--bag", str(bag))
     assert done.returncode == 0, done.stdout + done.stderr
     return bag
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import lockstep_graph
+from graph_helpers import COMPOSED, lockstep_graph
 
 from rz_bag.series import load_series
 from rz_model.coupling import static_normal_reaction
@@ -27,7 +27,8 @@ def test_without_the_accelerometer_the_travel_alone_and_a_warning(tmp_path: Path
     bag = tmp_path / "drive"
     params = tmp_path / "fusion.yaml"
     params.write_text("/**:\n  ros__parameters:\n    fusion: {enabled: true}\n")
-    done = lockstep_graph("--duration", "6", "--terrain-class", "D", "--bag", str(bag), "--params", str(params))
+    done = lockstep_graph(*COMPOSED, "--duration", "6", "--terrain-class", "D", "--bag", str(bag),
+                          "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     series, events = load_series(bag, ["/fl/normal_reaction", "/fl/ground_truth/normal_reaction", "/diagnostics"])
     est, truth = series["/fl/normal_reaction"], series["/fl/ground_truth/normal_reaction"]
