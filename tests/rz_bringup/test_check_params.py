@@ -8,6 +8,8 @@ figures solve the sinkage at R_z,s directly).
 
 from __future__ import annotations
 
+import contextlib
+import io
 import math
 import os
 import re
@@ -17,6 +19,7 @@ from pathlib import Path
 
 import pytest
 
+from rz_bringup.cli import main
 from rz_model.boundaries import BoundaryTable
 from rz_model.config import scenario_from_parameters
 
@@ -47,8 +50,21 @@ GOOD = """\
 
 
 def check(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([RZ, "check-params", *args], capture_output=True, text=True, timeout=120,
+    """``rz check-params ARGS``, through the command's own entry point in this process (what the console
+    script calls; ``test_the_console_script_exits_2_with_one_line`` runs the script itself)."""
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = main(["check-params", *args])
+    return subprocess.CompletedProcess(["rz", "check-params", *args], code, out.getvalue(), err.getvalue())
+
+
+def test_the_console_script_exits_2_with_one_line(tmp_path: Path) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text("/**:\n  ros__parameters:\n    corner:\n      sprung_mass: -3.0\n")
+    done = subprocess.run([RZ, "check-params", str(path)], capture_output=True, text=True, timeout=120,
                           env=dict(os.environ))
+    assert done.returncode == 2 and done.stdout == f"rz check-params: {path}\n"
+    assert done.stderr == "rz: error: corner.sprung_mass must be in (0, 1e+06], got -3.0\n"
 
 
 def figures(out: str) -> dict[str, dict[str, float]]:

@@ -253,8 +253,9 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     }
 
 
-def print_summary(result: dict[str, Any], out: Any = sys.stdout) -> None:
+def print_summary(result: dict[str, Any], out: Any = None) -> None:
     """A short human-readable summary of :func:`analyze_bag`'s result."""
+    out = sys.stdout if out is None else out  # at call time, so that a redirected stdout is used
     s = result["scenario"]
     print(f"{result['bag']}: {s['mode']}, {s['soil']}, {s['speed_kph']:.0f} km/h, estimator {s['estimator']}", file=out)
     print(f"  scenario: {s['source']}", file=out)

@@ -23,8 +23,9 @@ def add_bag_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParse
     return parser
 
 
-def bag_command(args: argparse.Namespace, out: Any = sys.stdout) -> int:
+def bag_command(args: argparse.Namespace, out: Any = None) -> int:
     """Run ``rz bag repair``; errors (rz_bag.errors.BagError) are reported by ``rz`` with status 2."""
+    out = sys.stdout if out is None else out  # at call time, so that a redirected stdout is used
     from rz_bag.repair import repair_bag
 
     report = repair_bag(args.bag, args.output)

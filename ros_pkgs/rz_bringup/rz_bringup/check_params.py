@@ -18,12 +18,13 @@ from rz_model.static_figures import static_figures
 __all__ = ["check_params"]
 
 
-def check_params(path: Path, corners: tuple[str, ...] | None = None, out: Any = sys.stdout) -> int:
+def check_params(path: Path, corners: tuple[str, ...] | None = None, out: Any = None) -> int:
     """Check ``path`` for ``corners`` (default: each corner the file names, or ``fl``); print the figures.
 
     Raises:
         ParameterError: The file or a value in it is refused (``rz`` prints it and exits with 2).
     """
+    out = sys.stdout if out is None else out  # at call time, so that a redirected stdout is used
     sections = read_vehicle_file(path)
     chosen = corners or tuple(c for c in CORNERS if corner_section(c) in sections) or ("fl",)
     print(f"rz check-params: {path}", file=out)

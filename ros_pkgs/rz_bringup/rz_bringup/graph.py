@@ -221,8 +221,9 @@ def _sections(values: dict[str, Any], per_corner: dict[str, dict[str, Any]],
     return sections
 
 
-def run_graph(opts: GraphOptions, out: Any = sys.stdout) -> int:
+def run_graph(opts: GraphOptions, out: Any = None) -> int:
     """Run the graph for ``opts.duration`` simulated seconds (or until SIGINT/SIGTERM) and print the summary."""
+    out = sys.stdout if out is None else out  # at call time, so that a redirected stdout is used
     values, per_corner = _parameters(opts)
     scenario = _check(opts, values, per_corner)
     discovery = discovery_environment(os.environ, "LOCALHOST", opts.domain_id)  # a simulation: this computer only

@@ -130,8 +130,9 @@ def _run_file(corner_params: dict[str, dict[str, Any]], shared: dict[str, Any]) 
     return dump_parameter_yaml(doc)
 
 
-def run_vehicle(opts: VehicleOptions, out: Any = sys.stdout) -> int:
+def run_vehicle(opts: VehicleOptions, out: Any = None) -> int:
     """Run the vehicle's nodes until SIGINT, SIGTERM or ``opts.duration``; 0 if every node ended cleanly."""
+    out = sys.stdout if out is None else out  # at call time, so that a redirected stdout is used
     _check(opts)
     discovery = discovery_environment(os.environ, DEFAULT_RANGE, opts.domain_id)
     corner_params, shared = _corner_parameters(opts)
