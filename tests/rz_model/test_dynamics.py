@@ -78,7 +78,7 @@ def test_passive_settles_to_a_step_in_the_ground() -> None:
 
 @pytest.mark.parametrize("mode", ["passive", "active"])
 def test_linear_modes_match_an_independent_integrator(mode: str) -> None:
-    n = 3000
+    n = 1500  # 1.5 s: the transient and more than a period of the body mode
     k = np.arange(n + 1)
     ground = 0.02 * np.sin(2 * np.pi * 1.3 * k / RATE) + 0.004 * np.sin(2 * np.pi * 17.0 * k / RATE)
     model = CornerModel(CORNER, SuspensionParams(mode=mode), RATE)
