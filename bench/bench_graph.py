@@ -1,14 +1,23 @@
-"""CPU budget of the live graph: per-process and total CPU, and the machine's idle share.
+"""What the live graph costs: in real time its CPU per process; in lockstep its throughput.
 
-Runs ``rz graph`` for 1 and 4 corners at 1 kHz and samples /proc over a steady window
-(after start-up, before the drive ends). Usage:
-``python bench/bench_graph.py [duration] [corners ...] [--layout processes|composed]``.
+Real time (the default): ``rz graph`` for 1 and 4 corners at 1 kHz, /proc sampled over a steady
+window (after start-up, before the drive ends): per-process and total CPU, the machine's idle
+share, and what was lost (whether this machine sustains the graph in real time).
+
+``--lockstep``: ``rz graph --lockstep --real-time-factor 0`` (as fast as the nodes go), which
+loses nothing by construction: the samples per second of wall time the drive ran at (from the
+simulator's own log line), and the CPU seconds the whole run took (every process, start-up and
+summary included) per simulated second.
+
+Usage: ``python bench/bench_graph.py [duration] [corners ...] [--layout processes|composed] [--lockstep]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
+import resource
 import subprocess
 import sys
 import tempfile
@@ -47,11 +56,46 @@ def measure(corners: str, duration: float, layout: str = "processes") -> None:
     print("  " + "\n  ".join(line for line in out.splitlines() if "dropped" in line or "samples" in line))
 
 
+def lockstep(corners: str, duration: float, layout: str = "processes") -> dict[str, float]:
+    """One lockstep drive as fast as the nodes go: its throughput and the CPU of the whole run."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
+        rz = str(Path(sys.executable).parent / "rz")
+        before = resource.getrusage(resource.RUSAGE_CHILDREN)
+        started = time.monotonic()
+        done = subprocess.run([rz, "graph", "--lockstep", "--real-time-factor", "0", "--quiet", "--duration",
+                               str(duration), "--corners", corners, "--mode", "active", "--bag", f"{tmp}/bag",
+                               "--layout", layout], env=env, capture_output=True, text=True, check=False)
+        total = time.monotonic() - started
+        after = resource.getrusage(resource.RUSAGE_CHILDREN)
+        logs = Path(tmp) / ".bag.run" / "logs"
+        log = (logs / ("composed.log" if layout == "composed" else "corner_sim.log")).read_text()
+    found = re.search(r"published (\d+) samples and (\d+) of tail.*: ([\d.]+) s simulated in ([\d.]+) s of wall", log)
+    if done.returncode != 0 or found is None:
+        raise RuntimeError(f"rz graph --lockstep failed: {done.stdout[-2000:]}{done.stderr[-2000:]}")
+    samples, tail, wall = int(found[1]), int(found[2]), float(found[4])
+    cpu = (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime)
+    n = corners.count(",") + 1
+    out = {"corners": n, "samples": samples, "wall_s": wall, "samples_per_wall_s": (samples + tail) / wall,
+           "real_time_factor": (samples + tail) / 1000.0 / wall, "run_wall_s": total,
+           "cpu_s_per_simulated_s": cpu / (samples / 1000.0)}
+    print(f"lockstep, {n} corner(s), layout {layout}: {samples} samples (+{tail} of tail) in {wall:.2f} s of wall "
+          f"time = {out['samples_per_wall_s']:.0f} samples/s per corner ({out['real_time_factor']:.2f}x real time); "
+          f"the whole run {total:.1f} s, {cpu:.1f} s of CPU = {out['cpu_s_per_simulated_s']:.2f} CPU s per "
+          f"simulated s; {'no loss' if 'dropped (stamp gaps): none' in done.stdout else 'LOSS'}")
+    return out
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("duration", nargs="?", type=float, default=20.0)
     parser.add_argument("corners", nargs="*", default=["fl", "fl,fr,rl,rr"])
     parser.add_argument("--layout", default="processes", choices=("processes", "composed"))
+    parser.add_argument("--lockstep", action="store_true", help="the throughput in lockstep, as fast as it goes")
     options = parser.parse_args()
     for corners in options.corners:
-        measure(corners, options.duration, options.layout)
+        if options.lockstep:
+            lockstep(corners, options.duration, options.layout)
+        else:
+            measure(corners, options.duration, options.layout)

@@ -41,7 +41,8 @@ def documented_topics() -> dict[str, tuple[str, str]]:
 
 
 DOCUMENTED = documented_topics()
-OPTIONAL = {"/clock", "/<c>/unsprung/imu"}  # only with publish_clock, only with accelerometer.enabled
+# Not recorded: /clock (publish_clock, lockstep) and the lockstep progress; only with accelerometer.enabled
+OPTIONAL = {"/clock", "/<node>/progress", "/<c>/unsprung/imu"}
 DURING_A_DRIVE = {t: v for t, v in DOCUMENTED.items() if t not in OPTIONAL}
 CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DURING_A_DRIVE if t.startswith("/<c>/")]
 RECORDED_CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DOCUMENTED if t.startswith("/<c>/")]

@@ -59,7 +59,6 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg import expm
-from scipy.optimize import brentq
 
 from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
 from rz_model.errors import NonPhysicalInputError, ParameterError
@@ -541,6 +540,8 @@ class CornerModel:
         """The time [s] in (0, left] at which ``guard`` is crossed along y(t) = exp(m t) y (crossed at ``left``)."""
         def excess(tau: float) -> float:
             return guard.sign * float(guard.w @ (_expm(m * tau) @ y)) - guard.eps
+        from scipy.optimize import brentq  # here: scipy.optimize is needed only where a wheel leaves the ground
+
         return 0.0 if excess(0.0) >= 0.0 else float(brentq(excess, 0.0, left, xtol=1e-12, rtol=1e-12))
 
     def _run_held_force(

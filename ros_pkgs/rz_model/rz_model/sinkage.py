@@ -15,8 +15,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 from rz_model.errors import NonPhysicalInputError, SinkageError
 from rz_model.params import SoilParams, TireParams
 
@@ -123,6 +121,8 @@ def solve_sinkage(normal_reaction: float, soil: SoilParams, tire: TireParams, ti
         raise SinkageError(
             f"no sinkage up to the tire radius {radius:g} m carries R_z={normal_reaction:.6g} N on soil "
             f"{soil.name!r}: the wheel is buried")
+    from scipy.optimize import brentq  # here, not at import: only the boundaries solve eqs 6-9
+
     sinkage = brentq(_residual, 0.0, radius, args=(normal_reaction, deflection, length, soil, tire),
                      xtol=1e-300, rtol=_RELATIVE_TOLERANCE, maxiter=500)
     residual = _residual(sinkage, normal_reaction, deflection, length, soil, tire)

@@ -5,7 +5,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.signal import find_peaks, welch
 
 __all__ = ["Peak", "amplitude_spectrum", "dominant_peaks"]
 
@@ -49,6 +48,8 @@ def dominant_peaks(signal: np.ndarray, rate_hz: float, count: int = 2, min_frequ
     """
     x = np.asarray(signal, dtype=float)
     nperseg = min(x.size, round(rate_hz / resolution_hz))
+    from scipy.signal import find_peaks, welch  # here, not at import: scipy.signal takes ~2 s to load
+
     freq, psd = welch(x - x.mean(), fs=rate_hz, nperseg=nperseg)
     keep = freq >= min_frequency
     freq, psd = freq[keep], psd[keep]
