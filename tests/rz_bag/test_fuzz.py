@@ -1,4 +1,8 @@
-"""Hostile and damaged bags: mutated copies of bags/samples/{passive,active}.
+"""Hostile and damaged bags: mutated copies of bags/samples/{passive,active}, their first 2 s.
+
+The mutations work on a short copy of each sample bag (its first complete chunks, rewritten as a
+finalized bag by :func:`rz_bag.repair.repair_bag`: the same records, the same writer, the
+scenario kept), so that reading each case back takes a fifth of the time the whole 10 s bag does.
 
 Every case must end in success or a :class:`~rz_bag.errors.BagError` with a message, within
 :data:`CASE_CPU_SECONDS` of this process's CPU time (a bound on the work a hostile file can cause,
@@ -21,6 +25,8 @@ from pathlib import Path
 
 import pytest
 from bag_consumer import consume
+
+from rz_bag.repair import repair_bag
 
 pytestmark = pytest.mark.offline
 
@@ -111,9 +117,26 @@ def check(outcome: str, elapsed: float, name: str) -> None:
     assert elapsed < CASE_CPU_SECONDS, (name, elapsed)
 
 
+@pytest.fixture(scope="module")
+def short(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """Per sample bag, its first 2 s or so: the complete chunks of its first fifth, finalized."""
+    root = tmp_path_factory.mktemp("short")
+    out = {}
+    for name in ("passive", "active"):
+        mcap = next((SAMPLES / name).glob("*.mcap")).read_bytes()
+        cut = root / f"{name}_cut"
+        cut.mkdir()
+        (cut / f"{name}_cut_0.mcap").write_bytes(mcap[: len(mcap) // 5])
+        shutil.copy(SAMPLES / name / "params.yaml", cut / "params.yaml")
+        out[name] = root / name
+        repair_bag(cut, out[name])
+    return out
+
+
 @pytest.mark.parametrize("sample_name", ["passive", "active"])
-def test_mutated_mcap_files_end_in_success_or_a_bag_error(tmp_path: Path, sample_name: str) -> None:
-    sample = SAMPLES / sample_name
+def test_mutated_mcap_files_end_in_success_or_a_bag_error(tmp_path: Path, sample_name: str,
+                                                          short: dict[str, Path]) -> None:
+    sample = short[sample_name]
     rng = random.Random(f"{SEED}-{sample_name}")
     data = next(sample.glob("*.mcap")).read_bytes()
     outcomes: Counter[str] = Counter()
@@ -184,8 +207,8 @@ def test_without_metadata_a_symlink_out_of_the_bag_is_refused(tmp_path: Path) ->
     assert consume(bag).startswith("BagError") and "leads outside the bag directory" in consume(bag)
 
 
-def test_inflated_lengths_read_within_a_capped_address_space(tmp_path: Path) -> None:
-    sample = SAMPLES / "active"
+def test_inflated_lengths_read_within_a_capped_address_space(tmp_path: Path, short: dict[str, Path]) -> None:
+    sample = short["active"]
     data = next(sample.glob("*.mcap")).read_bytes()
     rng = random.Random(SEED)
     worst = [c for c in mcap_mutations(data, rng) if c[0].startswith(("record_length", "chunk_"))]

@@ -52,10 +52,10 @@ class Drives(NamedTuple):
 
 @pytest.fixture(scope="module")
 def drives(tmp_path_factory: pytest.TempPathFactory) -> Drives:
-    """The same 1-corner drive (active, class E, 3 s) quiet and beside three busy processes; 4 corners loaded."""
+    """The same 1-corner drive (active, class E, 2 s) quiet and beside three busy processes; 4 corners loaded."""
     tmp = tmp_path_factory.mktemp("lockstep")
     bags = Drives(tmp / "quiet", tmp / "loaded", tmp / "loaded_four")
-    args = ("--duration", "3", "--mode", "active", "--terrain-class", "E")
+    args = ("--duration", "2", "--mode", "active", "--terrain-class", "E")
     for bag, corners, load in ((bags.quiet, "fl", 0), (bags.loaded, "fl", 3), (bags.loaded_four, "fl,fr,rl,rr", 3)):
         with busy(load):
             done = lockstep_graph(*args, "--corners", corners, "--bag", str(bag))
@@ -80,8 +80,8 @@ def _every_sample_estimated(bag: Path, corners: tuple[str, ...], samples: int) -
 
 
 def test_nothing_is_lost_beside_three_busy_processes(drives: Drives) -> None:
-    _every_sample_estimated(drives.loaded, ("fl",), 3000)
-    _every_sample_estimated(drives.loaded_four, CORNERS, 3000)
+    _every_sample_estimated(drives.loaded, ("fl",), 2000)
+    _every_sample_estimated(drives.loaded_four, CORNERS, 2000)
 
 
 def _drive_record(bag: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], list[tuple[str, int, str, str | None]]]:
@@ -159,15 +159,19 @@ def test_a_hung_observer_stops_the_drive_after_the_lockstep_timeout_naming_it(tm
     observer = _observer(graph)
     observer.send_signal(signal.SIGSTOP)
     stopped = time.monotonic()
+    log = tmp_path / ".drive.run" / "logs" / "corner_sim.log"
     try:
-        out, _ = graph.communicate(timeout=60)
-    finally:
-        if observer.is_running():
-            observer.send_signal(signal.SIGCONT)
-    took = time.monotonic() - stopped
-    print(f"rz graph ended {took:.1f} s after the observer stopped")
+        while "lockstep:" not in log.read_text() and time.monotonic() - stopped < 60.0:
+            time.sleep(0.1)
+        gave_up = time.monotonic() - stopped
+    finally:  # the stopped observer would answer the shutdown's SIGINT only after 5 s of SIGTERM escalation
+        observer.send_signal(signal.SIGCONT)
+    out, _ = graph.communicate(timeout=60)
+    print(f"the simulator gave up {gave_up:.1f} s after the observer stopped; rz graph ended "
+          f"{time.monotonic() - stopped:.1f} s after")
     assert graph.returncode == 1, out
     reason = [line for line in out.splitlines() if "lockstep:" in line]
-    assert len(reason) == 1 and "lockstep: /fl/observer made no progress for 2." in reason[0], out
+    # The simulator's own measure of its wait: lockstep.timeout, and at most one wake-up (10 ms) more.
+    assert len(reason) == 1 and "lockstep: /fl/observer made no progress for 2.0 s" in reason[0], out
     assert reason[0].endswith(": stopping the drive")
     assert _readable(bag) > 1000
