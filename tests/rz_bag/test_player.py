@@ -117,17 +117,28 @@ def test_clock_publishes_the_bag_time_monotonically(drive: Path, peer: Peer) -> 
     assert clock[-1] == pytest.approx(last, abs=0.05e9)  # up to the last message played
 
 
+OFFSET = 7.0  # bag seconds the replays of the 10 s sample bags skip (--start-offset): their last 3 s are enough
+
+
 def replay_outputs(bag: Path) -> dict[str, list[tuple[float, Any]]]:
-    """What ``rz replay`` of ``bag`` publishes on fl's margins and normal_reaction, at twice the recorded rate."""
+    """What ``rz replay`` of ``bag`` from ``OFFSET`` on publishes on fl's margins and normal_reaction, at twice the
+    recorded rate."""
     collector = Peer(ros_env())
     try:
         collector.keep("/fl/margins", Vector3Stamped, WINDOW_QOS)
         collector.keep("/fl/normal_reaction", WrenchStamped, SAMPLE_QOS)
         replay(collector, str(bag), "--topics", "/fl/margins", "/fl/normal_reaction", "--rate", "2",
-               "--wait-for-subscribers", "1")
+               "--start-offset", str(OFFSET), "--wait-for-subscribers", "1")
         return collector.received
     finally:
         collector.close()
+
+
+def recorded_after(bag: Path, topic: str, offset: float) -> list[Any]:
+    """The messages of ``topic`` logged ``offset`` s or more after the bag's start."""
+    contents = open_bag(bag)
+    start = contents.info.starting_time_ns + round(offset * 1e9)
+    return [decode(m.type, m.data) for m in contents.messages([topic]) if m.log_time_ns >= start]
 
 
 @pytest.mark.parametrize("name", ["passive", "active"])
@@ -136,7 +147,7 @@ def test_sample_bags_replay(name: str) -> None:
     received = replay_outputs(bag)
     for topic in ("/fl/margins", "/fl/normal_reaction"):
         got = [stamp_ns(m.header.stamp) for _, m in received[topic]]
-        assert got == [stamp_ns(m.header.stamp) for m in recorded(bag, topic)] and len(got) > 100
+        assert got == [stamp_ns(m.header.stamp) for m in recorded_after(bag, topic, OFFSET)] and len(got) > 100
 
 
 def test_a_sqlite3_bag_replays(tmp_path: Path) -> None:
@@ -148,9 +159,10 @@ def test_a_sqlite3_bag_replays(tmp_path: Path) -> None:
     received = replay_outputs(bag)
     for topic in ("/fl/margins", "/fl/normal_reaction"):
         got = [stamp_ns(m.header.stamp) for _, m in received[topic]]
-        assert got == [stamp_ns(m.header.stamp) for m in recorded(SAMPLES / "passive", topic)] and len(got) > 100
+        want = recorded_after(SAMPLES / "passive", topic, OFFSET)
+        assert got == [stamp_ns(m.header.stamp) for m in want] and len(got) > 100
     forces = [m.wrench.force.z for _, m in received["/fl/normal_reaction"]]
-    assert forces == [m.wrench.force.z for m in recorded(SAMPLES / "passive", "/fl/normal_reaction")]
+    assert forces == [m.wrench.force.z for m in recorded_after(SAMPLES / "passive", "/fl/normal_reaction", OFFSET)]
 
 
 def test_a_damaged_chunk_ends_the_replay_with_status_one(tmp_path: Path) -> None:

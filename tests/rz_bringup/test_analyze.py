@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from converted_bags import converted_sample
 from faulty_drive import EXPECTED_FAULTS, TRAVEL, write_faulty_drive
-from graph_helpers import COMPOSED, lockstep_graph, rz
+from graph_helpers import COMPOSED, lockstep_graph, rz_here
 from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 
@@ -114,7 +114,7 @@ def test_other_parameters_change_the_reading(drive: Path, tmp_path: Path) -> Non
 
 def test_cli_prints_and_writes_json(drive: Path, tmp_path: Path) -> None:
     out = tmp_path / "a.json"
-    done = rz("analyze", str(drive), "--json", str(out))
+    done = rz_here("analyze", str(drive), "--json", str(out))
     assert done.returncode == 0, done.stderr
     assert "error vs truth" in done.stdout
     data = json.loads(out.read_text())
@@ -132,7 +132,7 @@ def test_truncated_bag_is_analysed_as_far_as_it_can_be_read(drive: Path, tmp_pat
     assert result["truncations"] and result["truncations"][0]["bytes_unread"] > 0
     fl = result["corners"]["fl"]
     assert 1000 < fl["samples"] < 5000
-    done = rz("analyze", str(cut))
+    done = rz_here("analyze", str(cut))
     assert done.returncode == 0 and "truncated:" in done.stdout
 
 
@@ -155,18 +155,18 @@ def test_the_mcap_copy_of_the_scenario_is_used_when_the_directory_has_none(drive
     assert result["scenario"]["mode"] == "active"
     assert "from the MCAP" in result["scenario"]["source"] and "recorded by rz-suite" in result["scenario"]["source"]
     assert result["corners"] == analyze_bag(drive)["corners"]
-    done = rz("analyze", str(bare))
+    done = rz_here("analyze", str(bare))
     assert done.returncode == 0 and "scenario: params.yaml from the MCAP" in done.stdout, done.stderr
 
 
 def test_a_bag_without_a_scenario_is_refused_unless_told_what_to_assume(tmp_path: Path) -> None:
     bare = converted_sample("active", tmp_path, "mcap")  # another writer's MCAP: no scenario inside
     (bare / "params.yaml").unlink()
-    refused = rz("analyze", str(bare))
+    refused = rz_here("analyze", str(bare))
     assert refused.returncode == 2 and refused.stdout == ""
     assert refused.stderr == (f"rz: error: bag {bare} has no scenario (params.yaml in the directory or in the MCAP); "
                               "`--params FILE` or `--assume-defaults` analyses it anyway\n")
-    defaults = rz("analyze", str(bare), "--assume-defaults")
+    defaults = rz_here("analyze", str(bare), "--assume-defaults")
     assert defaults.returncode == 0 and "scenario: the defaults (--assume-defaults)" in defaults.stdout
     assert "passive" in defaults.stdout.splitlines()[0]  # what the defaults say, not what was driven
     params = tmp_path / "active.yaml"
@@ -193,7 +193,7 @@ def test_a_bag_rewritten_by_rosbags_gives_the_same_figures(tmp_path: Path, name:
     assert figures(rewritten) == figures(original)
     fl = rewritten["corners"]["fl"]
     assert fl["samples"] == 10000 and fl["error"]["rms_percent"] < 4.0
-    done = rz("analyze", str(bag))
+    done = rz_here("analyze", str(bag))
     assert done.returncode == 0 and "read with rosbags" in done.stdout and "error vs truth" in done.stdout
 
 
@@ -249,7 +249,7 @@ def test_a_chunk_failing_its_crc_is_reported_skipped_and_never_used(tmp_path: Pa
     assert expected["damaged_chunks"] == [] and expected["corners"]["fl"]["samples"] < 10000
     assert figures(result) == figures(expected)
     assert figures(result) != figures(analyze_bag(SAMPLES / "active"))
-    done = rz("analyze", str(bag))
+    done = rz_here("analyze", str(bag))
     assert done.returncode == 0 and f"damaged chunk skipped: {mcap} at byte {index.chunk_start_offset}" in done.stdout
 
 
@@ -273,16 +273,16 @@ def test_a_vehicles_own_topic_and_joint_names(tmp_path: Path) -> None:
     unnamed = analyze_bag(bag, topics=TopicSelection({"travel": "/vehicle/front_left/shock"}))["corners"]["fl"]
     assert unnamed["estimated"] == 0 and "r_z" not in unnamed
     assert unnamed["input"]["refused: wrong joint name"] == unnamed["samples"] == 10000, unnamed["input"]
-    done = rz("analyze", str(bag), "--corner", "fl", "--topic", "travel=/vehicle/front_left/shock", "--topic",
+    done = rz_here("analyze", str(bag), "--corner", "fl", "--topic", "travel=/vehicle/front_left/shock", "--topic",
               "truth=/bench/front_left/load", "--topic", "friction=/estimates/front_left/mu", "--joint", "fl_shock")
     assert done.returncode == 0, done.stderr
     estimated = expected["fl"]["estimated"]  # what the library's analysis of the original bag publishes
     assert f"fl: {estimated}/10000 samples" in done.stdout and "error vs truth" in done.stdout
-    refused = rz("analyze", str(bag), "--topic", "travel=/vehicle/rear/shock")
+    refused = rz_here("analyze", str(bag), "--topic", "travel=/vehicle/rear/shock")
     assert refused.returncode == 2 and "has no topic /vehicle/rear/shock (travel of corner fl)" in refused.stderr
-    wrong = rz("analyze", str(bag), "--topic", "travel=/bench/front_left/load")
+    wrong = rz_here("analyze", str(bag), "--topic", "travel=/bench/front_left/load")
     assert wrong.returncode == 2 and "a travel topic must be sensor_msgs/msg/JointState" in wrong.stderr
-    bad_role = rz("analyze", str(bag), "--topic", "speed=/x")
+    bad_role = rz_here("analyze", str(bag), "--topic", "speed=/x")
     assert bad_role.returncode == 2 and "ROLE one of travel, truth, friction" in bad_role.stderr
 
 
@@ -291,6 +291,6 @@ def test_a_damaged_sqlite3_bag_is_a_clear_error_without_traceback(tmp_path: Path
     db3 = next(bag.glob("*.db3"))
     data = db3.read_bytes()
     db3.write_bytes(data[: len(data) // 2])
-    done = rz("analyze", str(bag))
+    done = rz_here("analyze", str(bag))
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert done.stderr.startswith(f"rz: error: cannot open {db3} with rosbags: ") and "malformed" in done.stderr

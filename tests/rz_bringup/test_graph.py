@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from graph_helpers import RZ, lockstep_graph, ros_env, rz, wait_for_status
+from graph_helpers import RZ, lockstep_graph, ros_env, rz_here, wait_for_status
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
@@ -222,7 +222,7 @@ def test_a_travel_sensor_slower_than_the_plant(tmp_path: Path) -> None:
     assert counts["/fl/suspension/travel"] == 4000 and counts["/fr/suspension/travel"] == 1000
     settle = NormalReactionObserver(CornerParams(), SuspensionMode.PASSIVE, EstimatorParams(), 250.0).settle_samples
     assert counts["/fr/normal_reaction"] in (1000 - settle, 1000 - settle - 1)  # every sensor sample once settled
-    offline = rz("analyze", str(bag))
+    offline = rz_here("analyze", str(bag))
     assert offline.returncode == 0, offline.stderr
     again = dict(re.findall(r"(f[lr]): \d+/\d+ samples.*?error vs truth: RMS ([\d.]+) N", offline.stdout, re.S))
     assert again == live, offline.stdout  # the bag's /fr/** section gives rz analyze the sensor's rate

@@ -69,7 +69,8 @@ def _under_pty(args: list[str], env: dict[str, str], timeout: float = 180.0) -> 
 
 
 def _drive(tmp_path: Path, *extra: str) -> list[str]:
-    # In lockstep, paced at real time: the status line is a real-time behaviour, the counts must be whole.
+    # In lockstep, so that the counts are whole; paced at real time where the rewriting once a second is the
+    # behaviour (extra: --real-time-factor 0 elsewhere).
     return ["graph", "--lockstep", "--duration", "3", "--corners", "fl,rr", "--bag", str(tmp_path / "drive"), *extra]
 
 
@@ -97,7 +98,7 @@ def test_a_terminal_gets_one_status_line_rewritten_in_place(tmp_path: Path) -> N
 
 
 def test_quiet_prints_no_status_on_a_terminal(tmp_path: Path) -> None:
-    code, out = _under_pty(_drive(tmp_path, "--quiet"), _env())
+    code, out = _under_pty(_drive(tmp_path, "--quiet", "--real-time-factor", "0"), _env())
     assert code == 0, out
     assert "\r" not in out and "\x1b[K" not in out
     assert "status:" not in out and not CORNER.search(out)
@@ -138,7 +139,8 @@ def _node_environments(proc: subprocess.Popen[str], timeout: float = 60.0) -> di
 def test_piped_status_is_plain_lines_and_every_node_runs_in_the_domain_on_localhost(tmp_path: Path) -> None:
     env = _env()
     domain = env.pop("ROS_DOMAIN_ID")  # the leased domain, given only as --domain-id
-    proc = subprocess.Popen([RZ, *_drive(tmp_path, "--domain-id", domain)], env=env, stdout=subprocess.PIPE,
+    proc = subprocess.Popen([RZ, *_drive(tmp_path, "--domain-id", domain, "--real-time-factor", "0")], env=env,
+                            stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     try:
         nodes = _node_environments(proc)

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import rz
+from graph_helpers import rz_here
 
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
@@ -73,7 +73,7 @@ def test_rz_analyze_counts_flight_as_lost_traction(tmp_path: Path) -> None:
     (bag / "params.yaml").write_text("/**:\n  ros__parameters:\n    terrain:\n      terrain_class: H\n"
                                      "      length: 200.0\n")
     out = tmp_path / "analysis.json"
-    done = rz("analyze", str(bag), "--json", str(out))
+    done = rz_here("analyze", str(bag), "--json", str(out))
     assert done.returncode == 0, done.stdout + done.stderr
     corner = json.loads(out.read_text())["corners"]["fl"]
     flying = ~traj.in_contact
