@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from feed import feed_joint_states
-from graph_helpers import RZ, Diagnostics, Peer, lockstep_graph, node_process, ros_env, rz, rz_here
+from graph_helpers import RZ, Diagnostics, Peer, lockstep_graph, node_process, ros_env, rz
 from mcap.reader import make_reader
 
 from rz_bag.metadata import load_metadata
@@ -85,7 +85,7 @@ def test_sigkilled_recorder_loses_at_most_one_chunk_and_repair_finalizes(tmp_pat
         assert positions == [float(i) for i in range(len(positions))]
 
     out = tmp_path / "fixed"
-    done = rz_here("bag", "repair", str(bag), "--output", str(out))
+    done = rz("bag", "repair", str(bag), "--output", str(out))
     assert done.returncode == 0, done.stdout + done.stderr
     assert "the file ends" in done.stdout and f"{len(recovered)} messages" in done.stdout  # the cut is reported
     assert sorted(p.name for p in out.iterdir()) == ["fixed_0.mcap", "metadata.yaml"]
@@ -93,7 +93,7 @@ def test_sigkilled_recorder_loses_at_most_one_chunk_and_repair_finalizes(tmp_pat
     fixed = open_bag(out)
     assert fixed.truncations == ()
     assert list(fixed.messages()) == sorted(recovered, key=lambda m: m.log_time_ns)
-    again = rz_here("bag", "repair", str(bag), "--output", str(out))  # never into an existing bag
+    again = rz("bag", "repair", str(bag), "--output", str(out))  # never into an existing bag
     assert again.returncode == 2 and "not empty" in again.stderr
 
 
@@ -113,7 +113,7 @@ def test_rz_graph_splits_without_losing_a_message(tmp_path: Path) -> None:
     for topic in ("/fl/suspension/travel", "/fl/ground_truth/normal_reaction"):
         stamps = series[topic].stamps_ns
         assert stamps.size == 5000 and np.all(np.diff(stamps) == 1_000_000), topic  # contiguous on the grid
-    analyzed = rz_here("analyze", str(bag), "--json", str(tmp_path / "a.json"))
+    analyzed = rz("analyze", str(bag), "--json", str(tmp_path / "a.json"))
     assert analyzed.returncode == 0, analyzed.stderr
     assert json.loads((tmp_path / "a.json").read_text())["corners"]["fl"]["samples"] == 5000
     refused = rz("graph", "--duration", "1", "--bag", str(tmp_path / "x"), "--max-bag-size", "1000")
@@ -168,7 +168,7 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
     assert (bag / "params.yaml").read_text() == ran
     (bag / "params.yaml").unlink()  # lose the directory copy too: the MCAP's must do
 
-    done = rz_here("analyze", str(bag), "--json", str(tmp_path / "killed.json"))
+    done = rz("analyze", str(bag), "--json", str(tmp_path / "killed.json"))
     assert done.returncode == 0, done.stdout + done.stderr
     assert "scenario: params.yaml from the MCAP" in done.stdout and "truncated:" in done.stdout, done.stdout
     result = json.loads((tmp_path / "killed.json").read_text())
@@ -180,13 +180,13 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
     assert fl["error"]["rms_percent"] < 5.0  # a normal run's figure, not the defaults' 297 %
 
     fixed = tmp_path / "fixed"
-    repaired = rz_here("bag", "repair", str(bag), "--output", str(fixed))
+    repaired = rz("bag", "repair", str(bag), "--output", str(fixed))
     assert repaired.returncode == 0 and f"scenario from {mcap}" in repaired.stdout, repaired.stdout + repaired.stderr
     assert (fixed / "params.yaml").read_text() == ran
     kept = embedded_scenario(fixed / "fixed_0.mcap")
     assert kept is not None and kept.text == ran and kept.code_version.startswith("rz-suite ")
     check_counts_match_the_mcap(fixed)
-    again = rz_here("analyze", str(fixed), "--json", str(tmp_path / "fixed.json"))
+    again = rz("analyze", str(fixed), "--json", str(tmp_path / "fixed.json"))
     assert again.returncode == 0, again.stderr
     assert json.loads((tmp_path / "fixed.json").read_text())["corners"] == result["corners"]
 
@@ -215,7 +215,7 @@ def test_full_disk_stops_only_the_recording_and_alarms_go_on(tmp_path: Path, pee
     print(f"full disk: recorder ERROR at +0 s; {len(after)} monitor statuses after it, "
           f"{sum(s.level == 2 for s in after)} of them ERROR")
     assert any(s.level == 2 and s.name == "monitor: bearing capacity" for s in after)  # alarms still go out
-    repaired = rz_here("bag", "repair", str(bag), "--output", str(tmp_path / "rescued"))
+    repaired = rz("bag", "repair", str(bag), "--output", str(tmp_path / "rescued"))
     assert repaired.returncode == 0, repaired.stderr
     check_counts_match_the_mcap(tmp_path / "rescued")
     assert open_bag(tmp_path / "rescued").info.message_count > 1000

@@ -9,9 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from cli_here import rz_here
 from converted_bags import converted_sample
 from faulty_drive import EXPECTED_FAULTS, TRAVEL, write_faulty_drive
-from graph_helpers import COMPOSED, lockstep_graph, rz_here
+from graph_helpers import COMPOSED, lockstep_graph
 from mcap.reader import make_reader
 from rosbags.typesys import Stores, get_typestore
 

@@ -8,8 +8,6 @@ figures solve the sinkage at R_z,s directly).
 
 from __future__ import annotations
 
-import contextlib
-import io
 import math
 import os
 import re
@@ -18,8 +16,8 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_here import rz_here
 
-from rz_bringup.cli import main
 from rz_model.boundaries import BoundaryTable
 from rz_model.config import scenario_from_parameters
 
@@ -50,12 +48,9 @@ GOOD = """\
 
 
 def check(*args: str) -> subprocess.CompletedProcess[str]:
-    """``rz check-params ARGS``, through the command's own entry point in this process (what the console
-    script calls; ``test_the_console_script_exits_2_with_one_line`` runs the script itself)."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(["check-params", *args])
-    return subprocess.CompletedProcess(["rz", "check-params", *args], code, out.getvalue(), err.getvalue())
+    """``rz check-params ARGS`` in this process (``test_the_console_script_exits_2_with_one_line`` runs the
+    console script itself)."""
+    return rz_here("check-params", *args)
 
 
 def test_the_console_script_exits_2_with_one_line(tmp_path: Path) -> None:

@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from graph_helpers import RZ, lockstep_graph, ros_env, rz_here, wait_for_status
+from cli_here import rz_here
+from graph_helpers import RZ, lockstep_graph, ros_env, wait_for_status
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from graph_helpers import rz_here
+from cli_here import rz_here
 
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter

@@ -6,17 +6,15 @@ runs the nodes to write the file the load balance reads.
 
 from __future__ import annotations
 
-import contextlib
-import io
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from cli_here import rz_here
 from graph_helpers import ros_env
 from vehicle_file import PARAMS, SPRUNG, UNSPRUNG, G
 
-from rz_bringup.cli import main
 from rz_bringup.discovery import discovery_environment
 from rz_bringup.launch_yaml import parse_launch
 from rz_bringup.packages import find_package_share
@@ -68,11 +66,9 @@ def test_vehicle_launch_file_runs_without_a_simulator_and_records_on_request(tmp
 
 
 def _vehicle(*args: str) -> tuple[int, str, str]:
-    """``rz vehicle ARGS`` through the command's entry point in this process: (status, stdout, stderr)."""
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        code = main(["vehicle", *args])
-    return code, out.getvalue(), err.getvalue()
+    """``rz vehicle ARGS`` in this process, for what is refused before any node starts: (status, stdout, stderr)."""
+    done = rz_here("vehicle", *args)
+    return done.returncode, done.stdout, done.stderr
 
 
 def test_a_bad_vehicle_file_or_option_is_refused_before_any_node_starts(tmp_path: Path) -> None:
