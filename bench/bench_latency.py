@@ -98,7 +98,7 @@ class CpuWindow:
                 "total_percent": 100 * sum(used.values()), "machine_idle_percent": 100 * (i1 - i0) / (m1 - m0)}
 
 
-def raw_floor(duration: float, tmp: Path) -> dict[str, Any]:
+def raw_floor(duration: float, tmp: Path, settle: float = 4.0) -> dict[str, Any]:
     """One- and two-hop latency, and CPU per message, of the minimal rclpy nodes."""
     env = bench_env()
     out = tmp / "raw.npz"
@@ -108,9 +108,9 @@ def raw_floor(duration: float, tmp: Path) -> dict[str, Any]:
     relay = start_node("relay", env)
     source = start_node("source", env, f"duration:={duration}", "wait_subscribers:=2")
     window = CpuWindow()
-    time.sleep(min(4.0, duration / 2))
+    time.sleep(min(settle, duration / 2))
     window.begin({p.pid: n for p, n in ((source, "source"), (relay, "relay"), (sink, "sink"))})
-    time.sleep(max(duration - 6.0, 1.0))
+    time.sleep(max(duration - settle - 2.0, 1.0))
     cpu = window.end()
     source.wait(timeout=duration + 60)
     time.sleep(0.5)
@@ -145,7 +145,7 @@ CPU_TARGET = 100.0  # % of one core, for the whole 4-corner graph with recording
 
 
 def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.001,
-          layout: str = "processes") -> dict[str, Any]:
+          layout: str = "processes", settle: float = 8.0) -> dict[str, Any]:
     """Latency at the probe, CPU per process and loss of ``rz graph --layout`` (active, 1 kHz, recording)."""
     env = bench_env()
     tag = f"{corners.count(',') + 1}_{publish_period:g}_{layout}"
@@ -159,12 +159,12 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
     proc = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
                              "--params", str(params), "--bag", str(bag), "--layout", layout],
                             env=env, stdout=subprocess.PIPE, text=True)
-    time.sleep(8.0)
+    time.sleep(settle)  # start-up: processes, discovery, the simulator's wait_for
     window = CpuWindow()
     window.begin(children(proc.pid))
     # The window closes before the drive ends: the simulator (with --layout composed, the whole
     # graph) exits at the end of the drive, and a process that ended inside it would count as 0.
-    time.sleep(max(duration - 8.0, 1.0))
+    time.sleep(max(duration - settle, 1.0))
     cpu = window.end()
     summary, _ = proc.communicate(timeout=duration + 120)
     stop_processes(sink)
@@ -179,14 +179,17 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
 
 
 def run(quick: bool = False, duration: float | None = None) -> dict[str, Any]:
-    """The whole latency section: the floor, then 1 and 4 corners (``quick``: 1 corner, short)."""
-    seconds = duration or (6.0 if quick else 20.0)
+    """The whole latency section: the floor, then 1 and 4 corners (``quick``: 1 corner, short: the figures
+    only show that the section runs)."""
+    seconds = duration or (4.0 if quick else 20.0)
+    settle = 3.0 if quick else 8.0
     with tempfile.TemporaryDirectory() as tmp:
-        result: dict[str, Any] = {"duration_s": seconds, "floor": raw_floor(seconds, Path(tmp))}
+        result: dict[str, Any] = {"duration_s": seconds, "floor": raw_floor(seconds, Path(tmp), min(settle, 4.0))}
         runs = [("fl", 0.001, "processes")] if quick else [
             ("fl", 0.001, "processes"), ("fl", 0.001, "composed"), ("fl,fr,rl,rr", 0.001, "processes"),
             ("fl,fr,rl,rr", 0.001, "composed"), ("fl,fr,rl,rr", 0.01, "processes")]
-        result["graph"] = [graph(c, seconds, Path(tmp), period, layout) for c, period, layout in runs]
+        result["graph"] = [graph(c, seconds + settle if quick else seconds, Path(tmp), period, layout, settle)
+                           for c, period, layout in runs]
     floor = result["floor"]["two_hop"]["p99_ms"]
     for g in result["graph"]:
         g["p99_ratio_to_raw_two_hop"] = g["normal_reaction_two_hops"]["p99_ms"] / floor

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from feed import feed_joint_states
-from graph_helpers import RZ, Diagnostics, Peer, lockstep_graph, node_process, ros_env, rz
+from graph_helpers import COMPOSED, RZ, Diagnostics, Peer, lockstep_graph, node_process, ros_env, rz
 from mcap.reader import make_reader
 
 from rz_bag.metadata import load_metadata
@@ -99,7 +99,8 @@ def test_sigkilled_recorder_loses_at_most_one_chunk_and_repair_finalizes(tmp_pat
 
 def test_rz_graph_splits_without_losing_a_message(tmp_path: Path) -> None:
     bag = tmp_path / "split"
-    done = lockstep_graph("--duration", "5", "--bag", str(bag), "--mode", "active", "--max-bag-size", "65536")
+    done = lockstep_graph(*COMPOSED, "--duration", "5", "--bag", str(bag), "--mode", "active",
+                          "--max-bag-size", "65536")
     assert done.returncode == 0, done.stdout + done.stderr
     info = load_metadata(bag)
     files = info.relative_file_paths
@@ -145,7 +146,7 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
     defaults: "passive", and an "error" of 297 % of R_z,s for an active drive. In lockstep the
     simulator waits for the dead recorder for lockstep.timeout (2 s here), then stops the drive.
     """
-    bag, duration = tmp_path / "killed", 16
+    bag, duration = tmp_path / "killed", 8
     params = tmp_path / "timeout.yaml"
     params.write_text("/**:\n  ros__parameters:\n    lockstep: {timeout: 2.0}\n")
     graph = subprocess.Popen([RZ, "graph", "--lockstep", "--duration", str(duration), "--bag", str(bag), "--mode",
@@ -155,8 +156,8 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
         recorder = _recorder_pid(graph.pid)
         mcap = bag / "killed_0.mcap"
         deadline = time.monotonic() + 120
-        while not (mcap.is_file() and mcap.stat().st_size > 900_000) and time.monotonic() < deadline:
-            time.sleep(0.05)  # about 6 s of the 16 s drive recorded: kill it midway
+        while not (mcap.is_file() and mcap.stat().st_size > 500_000) and time.monotonic() < deadline:
+            time.sleep(0.05)  # about 3 s of the 8 s drive recorded: kill it midway
         os.kill(recorder, signal.SIGKILL)
         out, _ = graph.communicate(timeout=180)
     finally:
@@ -195,9 +196,12 @@ def test_full_disk_stops_only_the_recording_and_alarms_go_on(tmp_path: Path, pee
     """The recorder drops what it cannot write and keeps answering in lockstep: the drive goes on to its end."""
     bag, limit = tmp_path / "full", 300_000
     diagnostics = Diagnostics(peer)
-    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0", "--duration", "14", "--bag",
-                              str(bag), "--mode", "active"], env=peer.env, stdout=subprocess.PIPE,
-                             stderr=subprocess.STDOUT, text=True)
+    # confidence 0.5: ERROR as soon as the margin is negative, so the 8 s drive raises several after the failure
+    params = tmp_path / "alarm.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
+    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0", "--duration", "8", "--bag",
+                              str(bag), "--mode", "active", "--params", str(params)], env=peer.env,
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
         recorder = _recorder_pid(graph.pid)
         resource.prlimit(recorder, resource.RLIMIT_FSIZE, (limit, limit))  # the recorder's "disk" is full at 300 kB
@@ -208,7 +212,7 @@ def test_full_disk_stops_only_the_recording_and_alarms_go_on(tmp_path: Path, pee
     assert graph.returncode == 1, out
     assert "rz graph: recorder failed: cannot write bag file" in out, out
     assert "File too large (EFBIG)" in out and f"rz bag repair {bag}" in out, out
-    assert "published 14000 samples" in (tmp_path / ".full.run" / "logs" / "corner_sim.log").read_text()
+    assert "published 8000 samples" in (tmp_path / ".full.run" / "logs" / "corner_sim.log").read_text()
     failed = [s for s in diagnostics.of("recorder: bag") if s.level == 2]
     assert failed and "File too large" in failed[0].message
     after = [s for s in diagnostics.statuses if s.name.startswith("monitor: ") and s.stamp_ns > failed[0].stamp_ns]
