@@ -24,6 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_latency import bench_env
 from procstat import children as _children
 from procstat import cpu_seconds as _cpu
 from procstat import machine_times as _machine
@@ -59,8 +60,7 @@ def measure(corners: str, duration: float, layout: str = "processes") -> None:
 def lockstep(corners: str, duration: float, layout: str = "processes") -> dict[str, float]:
     """One lockstep drive as fast as the nodes go: its throughput and the CPU of the whole run."""
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                   ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
+        env = bench_env()
         rz = str(Path(sys.executable).parent / "rz")
         before = resource.getrusage(resource.RUSAGE_CHILDREN)
         started = time.monotonic()

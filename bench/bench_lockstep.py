@@ -14,7 +14,6 @@ Exit status 0 when the bags agree, 1 otherwise.
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import tempfile
@@ -22,14 +21,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from bench_latency import bench_env
 
 from rz_bag.series import load_series
 from rz_bringup.summary import dropped_from_stamps
 
 
 def _drive(bag: Path, duration: float, corners: str, layout: str, lockstep: bool) -> str:
-    env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-               ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "62"))
+    env = bench_env()
     rz = str(Path(sys.executable).parent / "rz")
     step = ["--lockstep", "--real-time-factor", "0"] if lockstep else []
     done = subprocess.run([rz, "graph", *step, "--quiet", "--duration", str(duration), "--corners", corners,
@@ -78,26 +77,31 @@ def compare(real: Path, stepped: Path) -> list[str]:
     return problems
 
 
+def run(duration: float, corners: str = "fl", layout: str = "processes") -> list[str]:
+    """Both drives, compared; print the verdict; return the differences (empty: none)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        real, stepped = Path(tmp) / "real_time", Path(tmp) / "lockstep"
+        _drive(real, duration, corners, layout, lockstep=False)
+        _drive(stepped, duration, corners, layout, lockstep=True)
+        problems = compare(real, stepped)
+        series, _ = load_series(stepped)
+        counted = {t: s.count for t, s in series.items() if t.split("/")[-1] in ("travel", "normal_reaction")}
+    print(f"lockstep against real time, {corners} for {duration:g} s ({layout}): "
+          + ("the same travel, ground truth, estimates, sigmas, margins and alarm transitions, sample for sample"
+             if not problems else f"{len(problems)} differences"))
+    print("  samples: " + ", ".join(f"{t} {n}" for t, n in sorted(counted.items())))
+    for line in problems:
+        print(f"  {line}")
+    return problems
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("duration", nargs="?", type=float, default=10.0)
     parser.add_argument("--corners", default="fl")
     parser.add_argument("--layout", default="processes", choices=("processes", "composed"))
     args = parser.parse_args(argv)
-    with tempfile.TemporaryDirectory() as tmp:
-        real, stepped = Path(tmp) / "real_time", Path(tmp) / "lockstep"
-        _drive(real, args.duration, args.corners, args.layout, lockstep=False)
-        _drive(stepped, args.duration, args.corners, args.layout, lockstep=True)
-        problems = compare(real, stepped)
-        series, _ = load_series(stepped)
-        counted = {t: s.count for t, s in series.items() if t.split("/")[-1] in ("travel", "normal_reaction")}
-    print(f"lockstep against real time, {args.corners} for {args.duration:g} s ({args.layout}): "
-          + ("the same travel, ground truth, estimates, sigmas, margins and alarm transitions, sample for sample"
-             if not problems else f"{len(problems)} differences"))
-    print("  samples: " + ", ".join(f"{t} {n}" for t, n in sorted(counted.items())))
-    for line in problems:
-        print(f"  {line}")
-    return 0 if not problems else 1
+    return 0 if not run(args.duration, args.corners, args.layout) else 1
 
 
 if __name__ == "__main__":

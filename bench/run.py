@@ -35,11 +35,14 @@ if str(HERE) not in sys.path:  # the sibling bench modules, also when imported f
 import bench_alarms  # noqa: E402
 import bench_analyze  # noqa: E402
 import bench_fusion  # noqa: E402
+import bench_graph  # noqa: E402
+import bench_lockstep  # noqa: E402
 import bench_model  # noqa: E402
 import bench_observer  # noqa: E402
 import bench_rough  # noqa: E402
 
-SECTIONS = ("accuracy", "rough", "alarms", "fusion", "simulation", "analysis", "latency")
+SECTIONS = ("accuracy", "rough", "alarms", "fusion", "simulation", "analysis", "latency", "lockstep")
+LOCKSTEP_SECONDS = {False: 20.0, True: 1.0}  # simulated seconds of each lockstep drive
 ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; the README's hour is `bench_analyze.py 3600`
 
 
@@ -189,6 +192,31 @@ def _latency_lines(lat: dict[str, Any]) -> list[Line]:
     return lines
 
 
+def run_lockstep(quick: bool) -> dict[str, Any]:
+    """Lockstep's throughput (1 and 4 corners, both layouts; quick: 1 corner composed) and its drive against the
+    same seed in real time (1 corner)."""
+    seconds = LOCKSTEP_SECONDS[quick]
+    runs = [("fl", "composed")] if quick else [("fl", "processes"), ("fl", "composed"), ("fl,fr,rl,rr", "processes"),
+                                                 ("fl,fr,rl,rr", "composed")]
+    throughput = [{**bench_graph.lockstep(corners, seconds, layout), "layout": layout} for corners, layout in runs]
+    problems = bench_lockstep.run(min(seconds, 10.0), "fl", "processes")
+    return {"simulated_s": seconds, "throughput": throughput, "equal_to_real_time": not problems,
+            "differences": problems}
+
+
+def _lockstep_lines(lock: dict[str, Any]) -> list[Line]:
+    lines = []
+    for t in lock["throughput"]:
+        where = f"{t['corners']} corner(s), {t['layout']}"
+        lines.append(Line("lockstep", f"{where}: samples per wall s", t["samples_per_wall_s"], "samples/s",
+                          "x real time", t["real_time_factor"], ""))
+        lines.append(Line("lockstep", f"{where}: CPU per simulated s", t["cpu_s_per_simulated_s"], "CPU s", "", None,
+                          ""))
+    lines.append(Line("lockstep", "differences from real time, 1 corner", float(len(lock["differences"])),
+                      "differences", "", None, "PASS" if lock["equal_to_real_time"] else "MISS"))
+    return lines
+
+
 def run_latency(quick: bool) -> dict[str, Any]:
     """``bench_latency.run(quick)`` if the module is there, else a note saying it was skipped."""
     try:
@@ -296,6 +324,9 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
         elif section == "analysis":
             out = bench_analyze.run(ANALYSIS_SECONDS[quick])
             lines += _analysis_lines(out)
+        elif section == "lockstep":
+            out = run_lockstep(quick)
+            lines += _lockstep_lines(out)
         else:
             out = run_latency(quick)
             lines += _latency_lines(out)

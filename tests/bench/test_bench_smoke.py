@@ -49,7 +49,8 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
-    assert set(result["sections"]) == {"accuracy", "rough", "alarms", "fusion", "simulation", "analysis", "latency"}
+    assert set(result["sections"]) == {"accuracy", "rough", "alarms", "fusion", "simulation", "analysis", "latency",
+                                       "lockstep"}
     assert result["machine"]["python"] and result["command"]
 
 
