@@ -159,7 +159,11 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
     proc = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
                              "--params", str(params), "--bag", str(bag), "--layout", layout],
                             env=env, stdout=subprocess.PIPE, text=True)
-    time.sleep(settle)  # start-up: processes, discovery, the simulator's wait_for
+    started = time.monotonic()
+    expected = 1 if layout == "composed" else 4  # the processes rz graph starts (the load balance aside)
+    while len(children(proc.pid)) < expected and proc.poll() is None and time.monotonic() - started < 60.0:
+        time.sleep(0.1)
+    time.sleep(settle)  # then start-up: discovery, the simulator's wait_for
     window = CpuWindow()
     window.begin(children(proc.pid))
     # The window closes before the drive ends: the simulator (with --layout composed, the whole

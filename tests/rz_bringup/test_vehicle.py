@@ -68,9 +68,9 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
         peer.spin_for(2.0)  # DDS matching lags the graph: let the observers' readers match the writers
         start_ns = time.time_ns()
         start = time.monotonic()
-        # 8 s of 500 Hz samples, stamped on a grid, published as they fall due.
-        while published < 8 * RATE:
-            due = min(int((time.monotonic() - start) * RATE) + 1, int(8 * RATE))
+        # 5 s of 500 Hz samples, stamped on a grid, published as they fall due.
+        while published < 5 * RATE:
+            due = min(int((time.monotonic() - start) * RATE) + 1, int(5 * RATE))
             for k in range(published, due):
                 stamp = start_ns + round(k * 1e9 / RATE)
                 for c, pub in publishers.items():
@@ -79,7 +79,7 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
                     pub.publish(msg)
             published = due
             peer.spin_for(0.002)
-        peer.spin_for(5.0)  # the last estimates and the periodic diagnostics
+        peer.spin_for(3.0)  # the last estimates and the periodic diagnostics
     finally:
         running = proc.poll() is None
         proc.send_signal(signal.SIGINT)

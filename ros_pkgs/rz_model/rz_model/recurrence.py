@@ -8,6 +8,7 @@ from scipy.linalg import matrix_balance, schur
 __all__ = ["LinearRecurrence"]
 
 _CHUNK = 1 << 18  # samples x scenarios per block: bounds the complex temporaries to ~16 MB
+_LOOP = 1024  # samples x scenarios up to which a run steps sample by sample instead of through lfilter
 
 
 class LinearRecurrence:
@@ -21,6 +22,10 @@ class LinearRecurrence:
     components of very different magnitude (a travel in m beside a force rate in N/s) do not
     lose the small ones to the rounding of the large: for the observer's Kalman filter this
     takes the difference to a sample-by-sample loop from ~1e-7 to ~1e-13 of R_z.
+
+    A short run (at most ``_LOOP`` samples x scenarios: the live simulator's 250-sample blocks)
+    steps the same triangular recurrence sample by sample instead, which is as fast there and
+    needs no ``scipy.signal`` (about 2 s of CPU to import); the two agree to rounding.
 
     Args:
         matrix: The n x n transition matrix A.
@@ -41,12 +46,21 @@ class LinearRecurrence:
         Returns:
             (states x[0..N-1] of shape ``(B, N, n)``, state x[N] of shape ``(B, n)``).
         """
-        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         tri, unitary = self._tri, self._unitary
         n_batch, n, dim = forcing.shape
         states = np.empty((n_batch, n, dim))
         scale = self._scale
         y = (np.asarray(x0, dtype=float) / scale) @ unitary.conj()
+        if n * n_batch <= _LOOP:
+            f = (np.asarray(forcing) / scale) @ unitary.conj()
+            block = np.empty((n_batch, n, dim), dtype=complex)
+            step = tri.T
+            for k in range(n):
+                block[:, k, :] = y
+                y = y @ step + f[:, k, :]
+            return (block @ unitary.T).real * scale, (y @ unitary.T).real * scale
+        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
+
         chunk = max(4096, _CHUNK // n_batch)  # same temporaries whatever the batch size
         for start in range(0, n, chunk):
             stop = min(start + chunk, n)
