@@ -21,7 +21,7 @@ run: $(STAMP)
 # graphs run in lockstep, so a busy core only slows them down), then the realtime ones, whose
 # behaviour is real time itself, one at a time.
 test: lint test-deps
-	$(BIN)/python -m pytest -n 2 --dist loadscope -m "not realtime"
+	$(BIN)/python -m pytest -n 3 --dist loadscope -m "not realtime"
 	$(BIN)/python -m pytest -m realtime
 
 # What the tests need beyond Python: Foxglove's own protocol client and ROS 2 decoders from npm
