@@ -15,9 +15,8 @@ from collections.abc import Iterator
 
 import pytest
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from graph_helpers import Lockstep, Peer, node_process
+from graph_helpers import Diagnostics, Lockstep, Peer, node_process
 from lifecycle_msgs.msg import State, Transition
 from lifecycle_msgs.srv import ChangeState, GetAvailableTransitions, GetState
 from rcl_interfaces.msg import Parameter as ParameterMsg
@@ -28,7 +27,7 @@ from sensor_msgs.msg import JointState
 from rz_model.boundaries import BoundaryTable
 from rz_model.params import CornerParams, TireParams, TractionParams
 from rz_model.soils import soil_by_name
-from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS, WINDOW_QOS
+from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 
 pytestmark = pytest.mark.node
 
@@ -77,24 +76,17 @@ class Manager:
         # was published after it, however late this process reads it.
         self.seen: dict[str, list[tuple[int, float]]] = {"/fl/normal_reaction": [], "/fl/margins": [],
                                                          "/fl/limits": []}
-        self.statuses: list[tuple[int, str, int, str]] = []  # (header stamp [ns], name, level, message)
+        self.diagnostics = Diagnostics(peer)
 
         def estimate(msg: WrenchStamped) -> None:
             if msg.header.frame_id != FED_FRAME:
                 self.seen["/fl/normal_reaction"].append((_ns(msg.header.stamp), msg.wrench.force.z))
 
-        def status(msg: DiagnosticArray) -> None:
-            self.statuses.extend((time.time_ns(), s.name, s.level[0], s.message) for s in msg.status)
-
         n.create_subscription(WrenchStamped, "/fl/normal_reaction", estimate, SAMPLE_QOS)
         for topic in ("/fl/margins", "/fl/limits"):
             n.create_subscription(Vector3Stamped, topic, lambda m, t=topic: self.seen[t].append(
                 (_ns(m.header.stamp), m.vector.x)), WINDOW_QOS)
-        n.create_subscription(DiagnosticArray, "/diagnostics", status, DIAGNOSTICS_QOS)
         self.k = 0
-
-    def spin_until(self, done, timeout: float) -> bool:
-        return self.peer.spin_until(done, timeout)
 
     def call(self, client, request):
         """A request safe to repeat (a query, or a parameter set to the same value)."""
@@ -156,7 +148,7 @@ class Manager:
     def clear(self) -> None:
         for values in self.seen.values():
             values.clear()
-        self.statuses.clear()
+        self.diagnostics.statuses.clear()
 
 
 @pytest.fixture
@@ -179,11 +171,11 @@ def _bearing(soil: str) -> float:
 
 def _silent(m: Manager, what: str) -> None:
     """Feed 500 samples after a transition and check that nothing came out of it after the transition."""
-    fed_ns, wall_ns = m.k * 1_000_000, time.time_ns()  # the last sample fed before, and the time
+    fed_ns, since = m.k * 1_000_000, time.monotonic()  # the last sample fed before, and the time
     m.feed(500, active=False)
     assert m.counts(fed_ns) == dict.fromkeys(m.seen, 0), f"published while {what}: {m.counts(fed_ns)}"
-    ours = [s for s in m.statuses if s[0] > wall_ns and s[1].startswith(("observer:", "monitor:"))
-            and not (s[2] == 3 and "inactive" in s[3])]
+    ours = [s for s in m.diagnostics.statuses if s.at > since and s.name.startswith(("observer:", "monitor:"))
+            and not (s.level == 3 and "inactive" in s.message)]
     assert not ours, f"/diagnostics while {what}: {ours[:3]}"
 
 
@@ -206,15 +198,17 @@ def test_every_transition_through_the_services_and_publication_only_while_active
     m.clear()
     m.feed(500)
     assert all(m.counts().values()), f"active but not publishing: {m.counts()}"
-    assert m.spin_until(lambda: {s[1].split(":")[0] for s in m.statuses} >= {"observer", "monitor"}, 10.0)
+    assert m.peer.spin_until(lambda: {s.name.split(":")[0] for s in m.diagnostics.statuses} >= {"observer", "monitor"},
+                             10.0)
 
     m.clear()
     for name in NODES:
         assert m.transition(name, Transition.TRANSITION_DEACTIVATE)
         m.check_state(name, inactive)
     # Leaving active is said once on /diagnostics: every task STALE, "inactive".
-    assert m.spin_until(lambda: {s[1].split(":")[0] for s in m.statuses if s[2] == 3 and "inactive" in s[3]}
-                        >= {"observer", "monitor"}, 10.0), m.statuses
+    assert m.peer.spin_until(lambda: {s.name.split(":")[0] for s in m.diagnostics.statuses
+                                      if s.level == 3 and "inactive" in s.message} >= {"observer", "monitor"}, 10.0), \
+        m.diagnostics.statuses[-5:]
     _silent(m, "deactivated")
 
     # A parameter changed while inactive takes effect through cleanup and configure.

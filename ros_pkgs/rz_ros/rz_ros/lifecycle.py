@@ -148,7 +148,7 @@ class ManagedNode(LifecycleNode, Generic[P]):
         self._configured.append(publisher)
         return publisher
 
-    def while_active(self, entity: Subscription | Timer, required: bool | None = None) -> None:
+    def while_active(self, entity: Subscription | Timer, required: bool = False) -> None:
         """Destroy ``entity`` (a subscription or a timer) on deactivate and shutdown.
 
         A subscription is a data input: in lockstep the node is ready for the first sample once
