@@ -19,14 +19,13 @@ from pathlib import Path
 
 import pytest
 import yaml
-from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import WrenchStamped
-from graph_helpers import Peer
+from graph_helpers import Diagnostics, Peer
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import JointState
 from vehicle_file import PARAMS, RATE, SPRUNG, UNSPRUNG, G
 
-from rz_ros.qos import DIAGNOSTICS_QOS, SAMPLE_QOS
+from rz_ros.qos import SAMPLE_QOS
 
 pytestmark = pytest.mark.realtime
 
@@ -47,7 +46,6 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
         [str(Path(sys.executable).parent / "rz"), "vehicle", "--corners", ",".join(CORNERS), "--params", str(params),
          "--travel-topic", "/driver/{corner}/shock_travel", "--record", str(bag), "--max-bag-duration", "3"],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    statuses: dict[tuple[str, str], str] = {}
     published = 0
     try:
         publishers = {c: peer.node.create_publisher(JointState, f"/driver/{c}/shock_travel", SAMPLE_QOS)
@@ -55,11 +53,7 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
         for c in CORNERS:
             peer.keep(f"/{c}/normal_reaction", WrenchStamped, SAMPLE_QOS)
 
-        def on_diagnostics(msg: DiagnosticArray) -> None:
-            for status in msg.status:
-                statuses[(status.name, status.hardware_id)] = status.message
-
-        peer.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, DIAGNOSTICS_QOS)
+        diagnostics = Diagnostics(peer)
         # Wait until the observers subscribe to the driver's topics and the recorder is up.
         assert peer.spin_until(lambda: proc.poll() is not None or all(p.get_subscription_count() >= 2
                                                                       for p in publishers.values()), 90.0)
@@ -106,6 +100,7 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
         mean = sum(reactions[c]) / len(reactions[c])
         assert abs(mean - (SPRUNG[c] + UNSPRUNG) * G) < 0.05 * (SPRUNG[c] + UNSPRUNG) * G, (c, mean)
     # Alarms on /diagnostics, per corner; the traction status names where mu_px comes from.
+    statuses = {(s.name, s.hardware_id): s.message for s in diagnostics.statuses}
     for c in CORNERS:
         assert {("monitor: bearing capacity", c), ("monitor: steering", c), ("observer: travel input", c)} <= set(
             statuses), statuses
