@@ -17,12 +17,13 @@ run: $(STAMP)
 	$(BIN)/rz graph --mode active --duration 20
 
 # ruff and strict mypy first (their settings are in pyproject.toml), then the tests in two steps
-# (tests/README.md): every test but the realtime ones on two workers, one per core (the simulated
-# graphs run in lockstep, so a busy core only slows them down), then the realtime ones, whose
-# behaviour is real time itself, one at a time.
+# (tests/README.md): every test but the realtime ones on three workers (the simulated graphs run in
+# lockstep, so a busy core only slows them down, and one test's waits are another's CPU), then the
+# realtime ones, whose behaviour is real time itself, one at a time. Each step lists its slowest tests.
+PYTEST_ARGS ?= --durations=15
 test: lint test-deps
-	$(BIN)/python -m pytest -n 3 --dist loadscope -m "not realtime"
-	$(BIN)/python -m pytest -m realtime
+	$(BIN)/python -m pytest -n 3 --dist loadscope -m "not realtime" $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -m realtime $(PYTEST_ARGS)
 
 # What the tests need beyond Python: Foxglove's own protocol client and ROS 2 decoders from npm
 # (tests/js/package.json, pinned by its package-lock.json; needs node and npm), and a real browser
