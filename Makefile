@@ -19,8 +19,9 @@ run: $(STAMP)
 # ruff and strict mypy first (their settings are in pyproject.toml), then the tests in two steps
 # (tests/README.md): every test but the realtime ones on three workers (the simulated graphs run in
 # lockstep, so a busy core only slows them down, and one test's waits are another's CPU), then the
-# realtime ones, whose behaviour is real time itself, one at a time. Each step lists its slowest tests.
-PYTEST_ARGS ?= --durations=15
+# realtime ones, whose behaviour is real time itself, one at a time. pytest lists the slowest tests (addopts);
+# PYTEST_ARGS adds options to both steps.
+PYTEST_ARGS ?=
 test: lint test-deps
 	$(BIN)/python -m pytest -n 3 --dist loadscope -m "not realtime" $(PYTEST_ARGS)
 	$(BIN)/python -m pytest -m realtime $(PYTEST_ARGS)
