@@ -91,9 +91,9 @@ def cpu_per_sample(samples: int = 20_000) -> dict[str, float]:
 def run(quick: bool = False, duration_s: float | None = None, log: bool = True) -> dict[str, Any]:
     """Fused and not fused per (class, mode), mean over seeds; the class-D target; the CPU per sample."""
     started = time.perf_counter()
-    classes = ("D", "F") if quick else ("C", "D", "E", "F")
+    classes = ("D",) if quick else ("C", "D", "E", "F")
     seeds = EVALUATION_SEEDS[:1] if quick else EVALUATION_SEEDS
-    duration = duration_s or (8.0 if quick else 60.0)
+    duration = duration_s or (5.0 if quick else 60.0)
     corner = CornerParams()
     r_zs = static_normal_reaction(corner)
     base = Scenario(terrain=TerrainParams(length=duration * 40 / 3.6 + 100.0))

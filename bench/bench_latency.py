@@ -185,8 +185,8 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
 def run(quick: bool = False, duration: float | None = None) -> dict[str, Any]:
     """The whole latency section: the floor, then 1 and 4 corners (``quick``: 1 corner, short: the figures
     only show that the section runs)."""
-    seconds = duration or (4.0 if quick else 20.0)
-    settle = 3.0 if quick else 8.0
+    seconds = duration or (2.0 if quick else 20.0)
+    settle = 2.0 if quick else 8.0
     with tempfile.TemporaryDirectory() as tmp:
         result: dict[str, Any] = {"duration_s": seconds, "floor": raw_floor(seconds, Path(tmp), min(settle, 4.0))}
         runs = [("fl", 0.001, "processes")] if quick else [

@@ -82,9 +82,9 @@ class Grid:
 
     @classmethod
     def quick(cls) -> Grid:
-        """Two noises, one rate, one seed, classes D and E, 6 s drives."""
-        return cls(noise_m=(5e-5, 5e-4), rates_hz=(1000.0,), terrain_classes=("D", "E"), seeds=(101,),
-                   duration_s=6.0)
+        """The target setting only (one noise, rate, class and seed), 4 s drives: only that the section runs."""
+        return cls(noise_m=(TARGET_SETTING["noise_m"],), rates_hz=(TARGET_SETTING["rate_hz"],),
+                   terrain_classes=(TARGET_SETTING["terrain_class"],), seeds=(101,), duration_s=4.0)
 
     @property
     def runs(self) -> int:

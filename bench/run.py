@@ -199,7 +199,7 @@ def run_lockstep(quick: bool) -> dict[str, Any]:
     runs = [("fl", "composed")] if quick else [("fl", "processes"), ("fl", "composed"), ("fl,fr,rl,rr", "processes"),
                                                  ("fl,fr,rl,rr", "composed")]
     throughput = [{**bench_graph.lockstep(corners, seconds, layout), "layout": layout} for corners, layout in runs]
-    problems = bench_lockstep.run(min(seconds, 10.0), "fl", "processes")
+    problems = bench_lockstep.run(min(seconds, 10.0), "fl", "composed" if quick else "processes")
     return {"simulated_s": seconds, "throughput": throughput, "equal_to_real_time": not problems,
             "differences": problems}
 

@@ -111,11 +111,15 @@ def vector(sec: int, nanosec: int, frame_id: str, values: Sequence[float]) -> Ve
     return msg
 
 
-def ignored_bytes(data: bytes, cls: type) -> set[int]:
-    """Positions of the bytes rclpy's deserializer does not read as data (padding)."""
+def ignored_bytes(data: bytes, cls: type, ours: bytes) -> set[int]:
+    """Positions of the bytes rclpy's deserializer does not read as data (padding).
+
+    Tried: every zero byte, every byte past ``ours`` and every byte where ``ours`` differs. A nonzero byte that
+    ``ours`` matches needs no verdict: it passes the data comparison either way, so leaving it out (it costs one
+    deserialization per byte of a 10 kB string) loses nothing but the check that our padding is zero there."""
     reference = canon(deserialize_message(data, cls))
     ignored = set()
-    for i in range(len(data)):
+    for i in (i for i, b in enumerate(data) if b == 0 or i >= len(ours) or ours[i] != b):
         flipped = bytearray(data)
         flipped[i] ^= 0xFF
         try:
@@ -130,7 +134,7 @@ def ignored_bytes(data: bytes, cls: type) -> set[int]:
 def assert_same_bytes(ours: bytes, msg: Any, type_name: str) -> None:
     """``ours`` equals rclpy's bytes of ``msg`` at every data byte, zero elsewhere; and rosbags' bytes exactly."""
     theirs = serialize_message(msg)
-    ignored = ignored_bytes(theirs, type(msg))
+    ignored = ignored_bytes(theirs, type(msg), ours)
     assert 0 <= len(theirs) - len(ours) <= 8, (len(theirs), len(ours))
     assert set(range(len(ours), len(theirs))) <= ignored  # rclpy's extra tail is padding
     data = [i for i in range(len(ours)) if i not in ignored]

@@ -87,20 +87,24 @@ def test_linear_modes_match_an_independent_integrator(mode: str) -> None:
     k_s, c_s = CORNER.suspension_stiffness, CORNER.suspension_damping
     k_tg, c_tg = tire_ground_stiffness(CORNER), tire_ground_damping(CORNER)
 
-    def rhs(t: float, x: np.ndarray) -> np.ndarray:
-        i = min(int(t * RATE), n - 1)
+    def rhs(t: float, x: np.ndarray, i: int) -> list[float]:
         slope = (ground[i + 1] - ground[i]) * RATE
         g = ground[i] + slope * (t - i / RATE)
         z_s, z_u, v_s, v_u = x
         force = c_s * (v_u - v_s) if mode == "passive" else k_s * (z_s - z_u)  # eq 3 damper / eq 20
         a_s = (k_s * (z_u - z_s) + force) / m_s
         a_u = (-k_s * (z_u - z_s) - force + k_tg * (g - z_u) + c_tg * (slope - v_u)) / m_u
-        return np.array([v_s, v_u, a_s, a_u])
+        return [v_s, v_u, a_s, a_u]
 
-    t_eval = np.arange(n) / RATE
-    ref = solve_ivp(rhs, (0.0, t_eval[-1]), [0, 0, 0, 0], t_eval=t_eval, rtol=1e-11, atol=1e-14, max_step=2.5e-4)
-    assert np.abs(ref.y[1] - traj.z_u).max() <= 1e-6 * np.abs(ref.y[1]).max()
-    assert np.abs(ref.y[0] - traj.z_s).max() <= 1e-6 * max(np.abs(ref.y[0]).max(), 1e-3)
+    # one solve per sample interval, where the first-order-hold ground is one straight piece (no kinks inside)
+    states = [np.zeros(4)]
+    for i in range(n - 1):
+        step = solve_ivp(rhs, (i / RATE, (i + 1) / RATE), states[-1], method="DOP853", args=(i,), rtol=1e-11,
+                         atol=1e-14)
+        states.append(step.y[:, -1])
+    ref = np.array(states).T
+    assert np.abs(ref[1] - traj.z_u).max() <= 1e-6 * np.abs(ref[1]).max()
+    assert np.abs(ref[0] - traj.z_s).max() <= 1e-6 * max(np.abs(ref[0]).max(), 1e-3)
 
 
 def test_semi_active_damper_respects_its_clamp() -> None:

@@ -45,8 +45,7 @@ def _oracle(ground: np.ndarray, plant: PlantParams, mode: str) -> np.ndarray:
     r = plant.damper_rebound_ratio
     c_comp, c_reb = 2 * c_mean / (1 + r), 2 * c_mean * r / (1 + r)
 
-    def rhs(t: float, x: np.ndarray) -> np.ndarray:
-        i = min(int(t * RATE), N - 1)
+    def rhs(t: float, x: np.ndarray, i: int) -> list[float]:
         slope = (ground[i + 1] - ground[i]) * RATE
         g = ground[i] + slope * (t - i / RATE)
         z_s, z_u, v_s, v_u = x
@@ -60,12 +59,16 @@ def _oracle(ground: np.ndarray, plant: PlantParams, mode: str) -> np.ndarray:
             stop = -plant.bump_stop_stiffness * (travel + plant.bump_stop_rebound)
         between = k_s * (z_u - z_s) + force + stop  # on the sprung mass, down positive
         tire = K * (g - z_u) + C * (slope - v_u)
-        return np.array([v_s, v_u, between / m_s, (-between + tire) / m_u])
+        return [v_s, v_u, between / m_s, (-between + tire) / m_u]
 
-    t = np.arange(N) / RATE
-    ref = solve_ivp(rhs, (0.0, t[-1]), [ground[0], ground[0], 0, 0], t_eval=t, rtol=1e-10, atol=1e-13,
-                    max_step=1e-4)
-    return ref.y
+    # One solve per sample interval, where the ground is one straight piece: the integrator never steps
+    # across the kinks of the first-order hold (10x faster than one solve with a small max_step).
+    states = [np.array([ground[0], ground[0], 0.0, 0.0])]
+    for i in range(N - 1):
+        step = solve_ivp(rhs, (i / RATE, (i + 1) / RATE), states[-1], method="DOP853", args=(i,), rtol=1e-10,
+                         atol=1e-13)
+        states.append(step.y[:, -1])
+    return np.array(states).T
 
 
 CASES = {
