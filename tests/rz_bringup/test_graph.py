@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 from cli_here import rz_here
-from graph_helpers import RZ, lockstep_graph, ros_env, wait_for_status
+from graph_helpers import COMPOSED, RZ, lockstep_graph, ros_env, wait_for_status
 from mcap.reader import make_reader
 from rosbags.highlevel import AnyReader
 
@@ -47,7 +47,7 @@ OPTIONAL = {"/clock", "/<node>/progress", "/<c>/unsprung/imu"}
 DURING_A_DRIVE = {t: v for t, v in DOCUMENTED.items() if t not in OPTIONAL}
 CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DURING_A_DRIVE if t.startswith("/<c>/")]
 RECORDED_CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DOCUMENTED if t.startswith("/<c>/")]
-DURATION = 5.0
+DURATION = 3.0
 R_ZS = static_normal_reaction(CornerParams())
 SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0).settle_samples
 RATE = 1000.0
@@ -55,12 +55,13 @@ RATE = 1000.0
 
 def _run(tmp_path: Path, corners: str, layout: str = "processes") -> Path:
     bag = tmp_path / "drive"
-    # The 5 s drive crosses W_s by less than the default ERROR band (z sigma, about 360 N); confidence 0.5
-    # (ERROR at a negative margin) lets /diagnostics show the crossing this test looks for.
+    # Seed 7 puts every corner over W_s within its first 1.2 s (by ground truth; seed 0 only after 3 s), by less
+    # than the default ERROR band (z sigma, about 360 N); confidence 0.5 (ERROR at a negative margin) lets
+    # /diagnostics show the crossing this test looks for.
     params = tmp_path / "alarm.yaml"
     params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
     done = lockstep_graph("--duration", str(DURATION), "--bag", str(bag), "--corners", corners, "--mode", "active",
-                 "--terrain-class", "E", "--seed", "0", "--params", str(params), "--layout", layout)
+                 "--terrain-class", "E", "--seed", "7", "--params", str(params), "--layout", layout)
     assert done.returncode == 0, done.stdout + done.stderr
     assert f"bag: {bag}" in done.stdout
     return bag
@@ -171,8 +172,8 @@ def test_signal_leaves_a_finalized_bag(tmp_path: Path, signum: signal.Signals) -
     env = ros_env()
     proc = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0", "--duration", "60", "--bag",
                              str(bag)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    # Mid-drive: once the recorder reports 10 000 messages (about 3 s of the drive, travel a third of them).
-    recording = wait_for_status(env, "recorder: bag", lambda values: int(values.get("messages", 0)) >= 10_000, 90.0)
+    # Mid-drive: once the recorder reports 4 000 messages (over 1 s of the drive, travel a third of them).
+    recording = wait_for_status(env, "recorder: bag", lambda values: int(values.get("messages", 0)) >= 4_000, 90.0)
     proc.send_signal(signum)
     out, _ = proc.communicate(timeout=60)
     assert recording is not None, out
@@ -190,7 +191,8 @@ def test_accelerometer_is_recorded_and_fused_when_enabled(tmp_path: Path) -> Non
     bag = tmp_path / "drive"
     params = tmp_path / "accel.yaml"
     params.write_text("/**:\n  ros__parameters:\n    accelerometer: {enabled: true}\n    fusion: {enabled: true}\n")
-    done = lockstep_graph("--duration", "4", "--bag", str(bag), "--terrain-class", "D", "--params", str(params))
+    done = lockstep_graph(*COMPOSED, "--duration", "4", "--bag", str(bag), "--terrain-class", "D", "--params",
+                          str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     with AnyReader([bag]) as reader:
         counts = {c.topic: (c.msgtype, c.msgcount) for c in reader.connections}
@@ -214,15 +216,16 @@ def test_a_travel_sensor_slower_than_the_plant(tmp_path: Path) -> None:
     bag = tmp_path / "drive"
     params = tmp_path / "slow.yaml"
     params.write_text("/fr/corner_sim:\n  ros__parameters:\n    sensor: {rate_hz: 250.0}\n")
-    done = lockstep_graph("--duration", "4", "--corners", "fl,fr", "--bag", str(bag), "--params", str(params))
+    done = lockstep_graph(*COMPOSED, "--duration", "3", "--corners", "fl,fr", "--bag", str(bag), "--params",
+                          str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     live = dict(re.findall(r"(f[lr]): \d+ samples; R_z error vs ground truth RMS ([\d.]+) N", done.stdout))
     assert set(live) == {"fl", "fr"}, done.stdout
     with AnyReader([bag]) as reader:
         counts = {c.topic: c.msgcount for c in reader.connections}
-    assert counts["/fl/suspension/travel"] == 4000 and counts["/fr/suspension/travel"] == 1000
+    assert counts["/fl/suspension/travel"] == 3000 and counts["/fr/suspension/travel"] == 750
     settle = NormalReactionObserver(CornerParams(), SuspensionMode.PASSIVE, EstimatorParams(), 250.0).settle_samples
-    assert counts["/fr/normal_reaction"] in (1000 - settle, 1000 - settle - 1)  # every sensor sample once settled
+    assert counts["/fr/normal_reaction"] in (750 - settle, 750 - settle - 1)  # every sensor sample once settled
     offline = rz_here("analyze", str(bag))
     assert offline.returncode == 0, offline.stderr
     again = dict(re.findall(r"(f[lr]): \d+/\d+ samples.*?error vs truth: RMS ([\d.]+) N", offline.stdout, re.S))
