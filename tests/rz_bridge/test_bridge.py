@@ -1,7 +1,7 @@
 """The live bridge with real clients: Foxglove's own ``@foxglove/ws-protocol`` client (run with node)
-against the bridge of a live 1-corner ``rz graph --foxglove --lockstep`` at 1 kHz, paced at half real time
-(``--real-time-factor 0.5``: 30 s of wall time for the client, the second bridge and the connection cycles
-to happen in, at half the CPU of real time).
+against the bridge of a live 1-corner ``rz graph --foxglove --lockstep`` at 1 kHz, paced at 0.3 of real time
+(``--real-time-factor 0.3``: 6 simulated seconds in 20 s of wall time, for the client, the second bridge and
+the connection cycles to happen in, at a third of the CPU of real time).
 
 One graph serves every test of the module (one start-up on a loaded machine): while it runs, the
 client listens and decodes with ``@foxglove/rosmsg2-serialization`` from the advertised schema, a
@@ -35,7 +35,7 @@ pytestmark = pytest.mark.graph
 JS = Path(__file__).resolve().parents[1] / "js"
 CLIENT = JS / "foxglove_client.js"
 RZ = str(Path(sys.executable).parent / "rz")
-DURATION = 15.0  # simulated seconds of the drive: 30 s of wall time at half real time, unless the machine is slower
+DURATION = 6.0  # simulated seconds of the drive: 20 s of wall time at 0.3 of real time, unless the machine is slower
 RATE = 1000.0  # Hz
 STEP_NS = round(1e9 / RATE)
 CYCLES = 100
@@ -99,7 +99,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
     bag = tmp_path_factory.mktemp("bridge") / "bag"
     port = _free_port()
     env = ros_env()
-    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0.5", "--duration", str(DURATION),
+    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0.3", "--duration", str(DURATION),
                               "--bag", str(bag), "--foxglove", str(port)], env=env, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True)
     try:
@@ -115,6 +115,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
         cycles = _node("cycles", url, str(CYCLES), timeout=120)
         time.sleep(0.5)  # the last unsubscription reaches the node within a tick
         after = _usage(bridge)
+        assert graph.poll() is None, "the drive ended before the clients did: the checks below need a longer DURATION"
         out, _ = graph.communicate(timeout=600)
     finally:
         if graph.poll() is None:
