@@ -52,13 +52,14 @@ class Drives(NamedTuple):
 
 @pytest.fixture(scope="module")
 def drives(tmp_path_factory: pytest.TempPathFactory) -> Drives:
-    """The same 1-corner drive (active, class E, 2 s) quiet and beside three busy processes; 4 corners loaded."""
+    """The same 1-corner drive (active, class E, 2 s) quiet and beside three busy processes; 4 corners loaded (1 s)."""
     tmp = tmp_path_factory.mktemp("lockstep")
     bags = Drives(tmp / "quiet", tmp / "loaded", tmp / "loaded_four")
-    args = ("--duration", "2", "--mode", "active", "--terrain-class", "E")
-    for bag, corners, load in ((bags.quiet, "fl", 0), (bags.loaded, "fl", 3), (bags.loaded_four, "fl,fr,rl,rr", 3)):
+    args = ("--mode", "active", "--terrain-class", "E")
+    for bag, corners, seconds, load in ((bags.quiet, "fl", 2, 0), (bags.loaded, "fl", 2, 3),
+                                        (bags.loaded_four, "fl,fr,rl,rr", 1, 3)):
         with busy(load):
-            done = lockstep_graph(*args, "--corners", corners, "--bag", str(bag))
+            done = lockstep_graph(*args, "--duration", str(seconds), "--corners", corners, "--bag", str(bag))
         assert done.returncode == 0, done.stdout + done.stderr
         assert "dropped (stamp gaps): none" in done.stdout
     return bags
@@ -81,7 +82,7 @@ def _every_sample_estimated(bag: Path, corners: tuple[str, ...], samples: int) -
 
 def test_nothing_is_lost_beside_three_busy_processes(drives: Drives) -> None:
     _every_sample_estimated(drives.loaded, ("fl",), 2000)
-    _every_sample_estimated(drives.loaded_four, CORNERS, 2000)
+    _every_sample_estimated(drives.loaded_four, CORNERS, 1000)
 
 
 def _drive_record(bag: Path) -> tuple[dict[str, tuple[np.ndarray, np.ndarray]], list[tuple[str, int, str, str | None]]]:

@@ -7,6 +7,7 @@ The rules are :mod:`rz_model.input_guard`'s; the property tests drive them throu
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import itertools
 import math
@@ -186,47 +187,63 @@ def _sound(k: int) -> tuple[float, float]:
     return 0.001 * math.sin(k / 30), 50.0
 
 
-def test_whatever_arrives_only_sound_samples_reach_the_output() -> None:
-    """What the pipeline publishes is finite, bounded, and exactly a fresh estimate over sound samples since
-    its restart (predicted through the short dropouts it bridged)."""
-    reached: list[bool] = []  # per example: whether an estimate that had taken random samples was published
-    shadow = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
+@dataclasses.dataclass
+class _Run:
+    """A pipeline fed a stream, with what an independent shadow observer says it may publish."""
 
-    @settings(max_examples=200, deadline=None)
-    @given(_samples)
-    def check(samples: list[tuple[bool, int, float, float]]) -> None:
-        pipeline = _pipeline()
+    pipeline: ObserverPipeline = dataclasses.field(default_factory=_pipeline)
+    shadow: NormalReactionObserver = dataclasses.field(default_factory=lambda: NormalReactionObserver(
+        CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0))
+    since: int = 0  # samples the estimate has taken since its last restart ...
+    sound: bool = True  # ... whether all of them were sound ...
+    random: bool = False  # ... and whether any came from the random ones
+    expected: tuple[float, bool] | None = None  # a fresh estimate over exactly those samples
+    published: list[int] = dataclasses.field(default_factory=list)
+    reached: bool = False  # whether an estimate that had taken random samples was published
+
+    def feed(self, stream: list[tuple[int, float, float, bool]]) -> None:
+        pipeline, shadow = self.pipeline, self.shadow
         r_zs = pipeline.observer.static_reaction
-        since = 0  # samples the estimate has taken since its last restart ...
-        sound = True  # ... whether all of them were sound ...
-        random = False  # ... and whether any came from the random ones
-        expected: tuple[float, bool] | None = None  # a fresh estimate over exactly those samples
-        published: list[int] = []
-        reached.append(False)
-        for stamp, travel, force, is_random in _stream(samples):
+        for stamp, travel, force, is_random in stream:
             before = (pipeline.health.accepted, pipeline.health.counts[Fault.TIMELINE_RESET], pipeline.guard.missing)
             r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
             if pipeline.health.accepted > before[0]:  # the sample was used
                 if pipeline.observer.samples_since_reset == 1:  # ... right after a restart
                     shadow.reset()
-                    since, sound, random = 0, True, False
+                    self.since, self.sound, self.random = 0, True, False
                 elif pipeline.guard.missing > before[2]:  # ... after a dropout it bridged
                     assert shadow.bridge(pipeline.guard.missing - before[2])
-                since += 1
-                sound = sound and math.isfinite(travel) and math.isfinite(force) and abs(travel) <= 0.5
-                random = random or is_random
-                expected = shadow.step(travel, force)
+                self.since += 1
+                self.sound = self.sound and math.isfinite(travel) and math.isfinite(force) and abs(travel) <= 0.5
+                self.random = self.random or is_random
+                self.expected = shadow.step(travel, force)
             if pipeline.health.counts[Fault.TIMELINE_RESET] > before[1]:
-                published = []  # a new timeline may start before the old one's last stamp
+                self.published = []  # a new timeline may start before the old one's last stamp
             if r_z is None:
                 continue
-            published.append(stamp)
-            reached[-1] = reached[-1] or random
+            self.published.append(stamp)
+            self.reached = self.reached or self.random
             # What the node would publish: finite, bounded, and built only from sound samples since the restart.
             assert math.isfinite(r_z) and abs(r_z - r_zs) <= 10.0 * r_zs
-            assert since > pipeline.observer.settle_samples and sound
-            assert expected == (r_z, True)  # nothing from before the restart
-        assert all(b > a for a, b in itertools.pairwise(published))  # within a timeline, stamps only move forward
+            assert self.since > pipeline.observer.settle_samples and self.sound
+            assert self.expected == (r_z, True)  # nothing from before the restart
+        assert all(b > a for a, b in itertools.pairwise(self.published))  # within a timeline, stamps only move forward
+
+
+def test_whatever_arrives_only_sound_samples_reach_the_output() -> None:
+    """What the pipeline publishes is finite, bounded, and exactly a fresh estimate over sound samples since
+    its restart (predicted through the short dropouts it bridged)."""
+    reached: list[bool] = []  # per example
+    settled = _Run()
+    settled.feed(_stream([])[:_PREFIX])  # the sound samples every example starts with, fed once
+
+    @settings(max_examples=200, deadline=None)
+    @given(_samples)
+    def check(samples: list[tuple[bool, int, float, float]]) -> None:
+        run = copy.deepcopy(settled)
+        reached.append(False)
+        run.feed(_stream(samples)[_PREFIX:])
+        reached[-1] = run.reached
 
     check()
     assert sum(reached) >= len(reached) // 4, f"only {sum(reached)} of {len(reached)} examples"
