@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from rz_model.errors import NonPhysicalInputError, SinkageError
 from rz_model.params import CornerParams, TireParams
-from rz_model.sinkage import contact_length, curved_portion_reaction, ground_pressure, solve_sinkage
+from rz_model.sinkage import contact_length, curved_portion_reaction, ground_pressure, solve_sinkage, solve_sinkage_grid
 from rz_model.soils import SOILS
 
 pytestmark = pytest.mark.offline
@@ -53,3 +54,36 @@ def test_non_physical_input_is_an_error() -> None:
 def test_zero_load_touches_without_sinking() -> None:
     state = solve_sinkage(0.0, SOILS["norfolk_sandy_loam"], TIRE, K_T)
     assert (state.sinkage, state.contact_length) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("soil_name", sorted(SOILS))
+def test_the_grid_bisection_is_brents_root_to_a_few_ulp(soil_name: str) -> None:
+    """The boundary table's grid solve against scipy's brentq on eq 7 written from the module's own terms."""
+    soil, radius = SOILS[soil_name], 0.5 * TIRE.diameter
+    loads = np.linspace(0.0, 4 * 13751.0, 801)
+    grid = solve_sinkage_grid(loads, soil, TIRE, K_T)
+    buried = None
+    for i, load in enumerate(loads[1:], start=1):
+        deflection = load / K_T
+        length = contact_length(deflection, TIRE)
+
+        def eq7(z: float, load: float = load, deflection: float = deflection, length: float = length) -> float:
+            return (ground_pressure(z, soil, TIRE) * length * TIRE.width
+                    + curved_portion_reaction(z, deflection, length, soil, TIRE) - load)
+
+        if deflection >= radius or eq7(radius) < 0.0:
+            buried = i
+            break
+        z = brentq(eq7, 0.0, radius, xtol=1e-300, rtol=1e-15, maxiter=500)
+        assert grid.sinkage[i] == pytest.approx(z, rel=1e-14, abs=0.0), load
+        assert grid.contact_length[i] == length
+    assert grid.buried == (loads.size if buried is None else buried)
+    assert grid.sinkage[0] == 0.0 and grid.contact_length[0] == 0.0
+    assert solve_sinkage_grid(loads[:1], soil, TIRE, K_T).sinkage.tolist() == [0.0]
+
+
+def test_the_grid_refuses_loads_it_cannot_bisect() -> None:
+    soil = SOILS["norfolk_sandy_loam"]
+    for bad in ([-1.0, 2.0], [1.0, float("nan")], [2.0, 1.0], [[1.0]]):
+        with pytest.raises(NonPhysicalInputError, match="finite, >= 0 N and increasing"):
+            solve_sinkage_grid(np.array(bad), soil, TIRE, K_T)

@@ -23,9 +23,8 @@ import numpy as np
 
 from rz_model.bearing import bearing_capacity
 from rz_model.coupling import static_normal_reaction
-from rz_model.errors import SinkageError
 from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
-from rz_model.sinkage import solve_sinkage
+from rz_model.sinkage import solve_sinkage, solve_sinkage_grid
 from rz_model.traction import minimum_normal_reaction, motion_resistance, steering_limit
 
 __all__ = ["Boundaries", "BoundaryTable", "Margins", "margins"]
@@ -77,18 +76,11 @@ class BoundaryTable:
         self.corner, self.tire, self.soil, self.traction = corner, tire, soil, traction
         self.static_reaction = static_normal_reaction(corner)
         self.loads = np.linspace(0.0, max_load_factor * self.static_reaction, points)
-        self.buried_load: float | None = None
-        states = []
-        for load in self.loads:
-            try:
-                states.append(solve_sinkage(float(load), soil, tire, corner.tire_stiffness))
-            except SinkageError:
-                self.buried_load = float(load)  # deeper than the radius from here on: keep the last valid entry
-                break
-        valid = len(states)
-        self.sinkage = np.array([s.sinkage for s in states] + [states[-1].sinkage] * (points - valid))
-        self.contact_length = np.array(
-            [s.contact_length for s in states] + [states[-1].contact_length] * (points - valid))
+        grid = solve_sinkage_grid(self.loads, soil, tire, corner.tire_stiffness)
+        valid = grid.buried  # deeper than the radius from there on: keep the last valid entry
+        self.buried_load: float | None = float(self.loads[valid]) if valid < points else None
+        self.sinkage = np.concatenate([grid.sinkage, np.full(points - valid, grid.sinkage[-1])])
+        self.contact_length = np.concatenate([grid.contact_length, np.full(points - valid, grid.contact_length[-1])])
         self.bearing = np.asarray(bearing_capacity(self.contact_length, self.sinkage, soil, tire))
         mass = corner.sprung_mass + corner.unsprung_mass
         self.resistance = np.asarray(motion_resistance(self.sinkage, soil, tire, traction, mass, corner.gravity))

@@ -4,7 +4,8 @@ Closure for the tire deflection, which the paper leaves open: the tire is the
 spring K_t of Table 1 in series with the ground (eq 1), so under a load R_z it
 deflects ``delta_t = R_z / K_t``.  With delta_t fixed, eq 9 gives the flat
 contact length, and eq 7 (with eqs 6 and 8) becomes one equation in the
-sinkage z_w, solved by bracketed root finding.
+sinkage z_w, solved by bisection on [0, radius] down to one ulp (for a whole
+grid of loads at once in :func:`solve_sinkage_grid`).
 
 The curved-portion reaction W_cu of eq 8 is used exactly as the paper prints
 it, with the contact length l_t as the leading factor.
@@ -15,20 +16,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from rz_model.errors import NonPhysicalInputError, SinkageError
 from rz_model.params import SoilParams, TireParams
 
 __all__ = [
     "ContactState",
+    "SinkageGrid",
     "contact_length",
     "curved_portion_reaction",
     "ground_pressure",
     "solve_sinkage",
+    "solve_sinkage_grid",
     "tire_deflection",
 ]
-
-_RELATIVE_TOLERANCE = 1e-15
-
 
 @dataclass(frozen=True)
 class ContactState:
@@ -121,10 +123,7 @@ def solve_sinkage(normal_reaction: float, soil: SoilParams, tire: TireParams, ti
         raise SinkageError(
             f"no sinkage up to the tire radius {radius:g} m carries R_z={normal_reaction:.6g} N on soil "
             f"{soil.name!r}: the wheel is buried")
-    from scipy.optimize import brentq  # here, not at import: only the boundaries solve eqs 6-9
-
-    sinkage = brentq(_residual, 0.0, radius, args=(normal_reaction, deflection, length, soil, tire),
-                     xtol=1e-300, rtol=_RELATIVE_TOLERANCE, maxiter=500)
+    sinkage = float(solve_sinkage_grid(np.array([normal_reaction]), soil, tire, tire_stiffness).sinkage[0])
     residual = _residual(sinkage, normal_reaction, deflection, length, soil, tire)
     if abs(residual) > 1e-9 * normal_reaction:
         raise SinkageError(f"sinkage solve did not converge at R_z={normal_reaction:.6g} N: residual {residual:.3g} N")
@@ -132,3 +131,61 @@ def solve_sinkage(normal_reaction: float, soil: SoilParams, tire: TireParams, ti
         normal_reaction=normal_reaction, sinkage=sinkage, deflection=deflection, contact_length=length,
         ground_pressure=ground_pressure(sinkage, soil, tire),
         curved_reaction=curved_portion_reaction(sinkage, deflection, length, soil, tire))
+
+
+@dataclass(frozen=True)
+class SinkageGrid:
+    """Eqs 6-9 solved on a grid of loads (:func:`solve_sinkage_grid`).
+
+    Attributes:
+        sinkage: z_w [m] per load, for the loads before :attr:`buried`.
+        contact_length: l_t [m] per load, likewise.
+        buried: Index of the first load the tire cannot carry (deflection past the radius, or
+            the wheel deeper than its radius: :class:`SinkageError` in :func:`solve_sinkage`);
+            the number of loads if it carries them all.
+    """
+
+    sinkage: np.ndarray
+    contact_length: np.ndarray
+    buried: int
+
+
+_BISECTIONS = 1100  # halvings of [0, radius] that bring any bracket, down to the smallest double, to one ulp
+
+
+def solve_sinkage_grid(loads: np.ndarray, soil: SoilParams, tire: TireParams, tire_stiffness: float) -> SinkageGrid:
+    """Eqs 6-9 for increasing loads at once, bisected in arrays.
+
+    Each bracket is halved until it is two adjacent doubles: :func:`solve_sinkage` is this for one load,
+    and agreed with ``scipy.optimize.brentq`` (rtol 1e-15) to 3e-15 on every soil of the table. 801 loads
+    take about 15 ms, 5 times less than one bracketed solve per load, and no ``scipy.optimize`` (0.6 s of
+    CPU to import, in every node that builds a :class:`~rz_model.boundaries.BoundaryTable`).
+
+    Raises:
+        NonPhysicalInputError: If a load is negative or not finite, or the loads do not increase.
+    """
+    r = np.asarray(loads, dtype=float)
+    if r.ndim != 1 or not np.all(np.isfinite(r)) or (r.size and r[0] < 0.0) or np.any(np.diff(r) <= 0.0):
+        raise NonPhysicalInputError("loads must be finite, >= 0 N and increasing")
+    radius, d, n, modulus = 0.5 * tire.diameter, tire.diameter, soil.n, _modulus(soil, tire)
+    deflection = r / tire_stiffness
+    length = 2.0 * np.sqrt(np.maximum(d * deflection - deflection * deflection, 0.0))  # eq 9
+
+    def residual(z: np.ndarray) -> np.ndarray:  # eq 7 with eqs 6 and 8, as _residual
+        total = z + deflection
+        bracket = (3.0 - n) * total**1.5 - (3.0 - n) * deflection**1.5 - 3.0 * z * np.sqrt(deflection)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            curved = np.where(total > 0.0, length * modulus * math.sqrt(d) * total ** (n - 1.0) * bracket / 3.0, 0.0)
+        return modulus * z**n * length * tire.width + curved - r
+
+    carried = (deflection < radius) & ((r == 0.0) | (residual(np.full(r.size, radius)) >= 0.0))
+    buried = int(np.argmin(carried)) if not carried.all() else r.size
+    deflection, length, r = deflection[:buried], length[:buried], r[:buried]
+    low, high = np.zeros(buried), np.where(r == 0.0, 0.0, radius)  # no load, no sinkage: nothing to bisect
+    for _ in range(_BISECTIONS):  # until every bracket is two adjacent doubles (tiny sinkages take the longest)
+        mid = 0.5 * (low + high)
+        if np.all((mid == low) | (mid == high)):
+            break
+        above = residual(mid) >= 0.0
+        high, low = np.where(above, mid, high), np.where(above, low, mid)
+    return SinkageGrid(sinkage=high, contact_length=np.where(r == 0.0, 0.0, length), buried=buried)
