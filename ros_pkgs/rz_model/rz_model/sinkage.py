@@ -176,7 +176,8 @@ def solve_sinkage_grid(loads: np.ndarray, soil: SoilParams, tire: TireParams, ti
         bracket = (3.0 - n) * total**1.5 - (3.0 - n) * deflection**1.5 - 3.0 * z * np.sqrt(deflection)
         with np.errstate(divide="ignore", invalid="ignore"):
             curved = np.where(total > 0.0, length * modulus * math.sqrt(d) * total ** (n - 1.0) * bracket / 3.0, 0.0)
-        return modulus * z**n * length * tire.width + curved - r
+        out: np.ndarray = modulus * z**n * length * tire.width + curved - r
+        return out
 
     carried = (deflection < radius) & ((r == 0.0) | (residual(np.full(r.size, radius)) >= 0.0))
     buried = int(np.argmin(carried)) if not carried.all() else r.size
