@@ -15,7 +15,8 @@ from graph_helpers import COMPOSED, lockstep_graph
 from matplotlib.figure import Figure
 from matplotlib.image import imread
 
-from rz_bringup.report import add_report_parser, load_report_data, render_report
+from rz_bringup.report import load_report_data, render_report
+from rz_bringup.report_cli import add_report_parser
 from rz_bringup.report_figures import FIGURES
 
 MIN_WIDTH, MIN_HEIGHT = 400, 300

@@ -306,7 +306,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     from rz_bringup.bag_cli import add_bag_parser
     from rz_bringup.replay_cli import add_replay_parser
-    from rz_bringup.report import add_report_parser
+    from rz_bringup.report_cli import add_report_parser
 
     add_replay_parser(sub)
     add_report_parser(sub)

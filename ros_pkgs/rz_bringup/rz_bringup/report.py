@@ -14,11 +14,10 @@ import base64
 import dataclasses
 import html
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from rz_bag.errors import BagError, BagReadError
+from rz_bag.errors import BagReadError
 from rz_bag.reader import open_bag
 from rz_bag.scenario import bag_scenario
 from rz_bag.series import Series, load_series
@@ -31,10 +30,7 @@ from rz_model.params import SuspensionMode
 from rz_model.scenario import Scenario, corner_scenario, static_peak_friction
 from rz_model.spectrum import dominant_peaks
 
-if TYPE_CHECKING:
-    import argparse
-
-__all__ = ["add_report_parser", "load_report_data", "render_report"]
+__all__ = ["load_report_data", "render_report"]
 
 HELD_STILL_DURATION = 10.0
 """Length of the simulated active drive of figs 6-8 [s], as in the paper."""
@@ -213,26 +209,3 @@ def render_report(bag: Path, out: Path, corner: str | None = None) -> list[Path]
     index = out / "index.html"
     index.write_text(_html_page(data, figures), encoding="utf-8")
     return [p for p, _ in figures] + [index]
-
-
-def _report(args: argparse.Namespace) -> int:
-    import sys
-
-    try:
-        paths = render_report(Path(args.bag), Path(args.out), args.corner)
-    except BagError as exc:
-        print(f"rz report: error: {exc}", file=sys.stderr)
-        return 2
-    for path in paths:
-        print(path)
-    return 0
-
-
-def add_report_parser(subparsers: argparse._SubParsersAction[argparse.ArgumentParser]) -> argparse.ArgumentParser:
-    """Register ``report BAG --out DIR [--corner C]`` on the ``rz`` subparsers."""
-    report = subparsers.add_parser("report", help="figures 5-13 of the paper and a summary page from a bag")
-    report.add_argument("bag", help="bag directory written by rz graph (with params.yaml)")
-    report.add_argument("--out", required=True, help="output directory for the PNGs and index.html")
-    report.add_argument("--corner", help="corner to report (default fl, or the first in the bag)")
-    report.set_defaults(func=_report)
-    return report
