@@ -6,7 +6,9 @@ says when the diagnostics must go out.
 
 A managed node (:mod:`rz_ros.lifecycle`): configure builds the pipeline and the publishers,
 activate subscribes; with ``autostart`` (the default) it starts active. In lockstep it follows
-its observer's progress (``observer/progress``) and judges the silence of R_z on it.
+its observer's progress (``observer/progress``) and judges the silence of R_z on it, and takes
+each R_z only once its sigma and the friction up to its stamp are in
+(:class:`rz_model.stamp_join.StampJoin`), so that the machine's load cannot reorder the join.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from rz_model.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
 from rz_model.params import Range
 from rz_model.reference_db import reference_warn_fractions
 from rz_model.scenario import Scenario
+from rz_model.stamp_join import StampJoin
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode
@@ -31,6 +34,8 @@ from rz_ros.parameters import declare_dataclass, declare_scenario, declare_setti
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
+
+_NS = 1_000_000_000
 
 
 def _reference_warn(path: str, scenario: Scenario) -> dict[str, float]:
@@ -42,6 +47,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
     """Margins to W_s, R_z^min and 0.2 R_z,s per sample; worst case per window; alarms with their levels."""
 
     def __init__(self, corner: str | None = None) -> None:
+        self._join: StampJoin | None = None  # lockstep: the inputs in stamp order (set on activate)
         super().__init__("monitor", corner, upstream=("observer/progress",))
         declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain", "suspension"))
         declare_dataclass(self, AlarmParams(), "alarm")
@@ -68,14 +74,17 @@ class Monitor(ManagedNode[MonitorPipeline]):
         self._limits_pub = self.create_data_publisher(Vector3Stamped, topics.LIMITS, WINDOW_QOS)
 
     def on_activated(self) -> None:
+        self._join = StampJoin() if self.lockstep.enabled else None
         # The sigma first: with both ready in one wait, the executor serves them in creation order, so the
         # sigma (published just before its R_z) is held when the R_z it belongs to is joined by stamp.
-        self.while_active(self.create_subscription(
-            WrenchStamped, topics.NORMAL_REACTION_SIGMA, self._on_sigma, SAMPLE_QOS, raw=True))
+        self._sigma_sub = self.create_subscription(
+            WrenchStamped, topics.NORMAL_REACTION_SIGMA, self._on_sigma, SAMPLE_QOS, raw=True)
+        self.while_active(self._sigma_sub)
         self.while_active(self.create_subscription(
             WrenchStamped, topics.NORMAL_REACTION, self._on_reaction, SAMPLE_QOS, raw=True), required=True)
-        self.while_active(self.create_subscription(
-            Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True))
+        self._friction_sub = self.create_subscription(
+            Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True)
+        self.while_active(self._friction_sub)
         # 0.2 s + one 20 ms tick leaves room for a one-off ~0.3 s DDS stall within the 0.5 s promise.
         self.while_active(steady_timer(self, 0.02, self._check_stale))
 
@@ -85,6 +94,8 @@ class Monitor(ManagedNode[MonitorPipeline]):
         except CdrError:
             return
         self.pipeline.friction(sec, nanosec, mu_min)
+        if self._join is not None:
+            self._take(self._join.friction(sec * _NS + nanosec, *self._expected()))
 
     def _on_sigma(self, data: bytes) -> None:
         try:
@@ -92,16 +103,32 @@ class Monitor(ManagedNode[MonitorPipeline]):
         except CdrError:
             return
         self.pipeline.sigma_sample(sec, nanosec, sigma)
+        if self._join is not None:
+            self._take(self._join.sigma(sec * _NS + nanosec, *self._expected()))
 
     def _on_reaction(self, data: bytes) -> None:
         try:
             sec, nanosec, r_z = decode_wrench_z(data)
         except CdrError:
             return
-        window, changed = self.pipeline.reaction(sec, nanosec, r_z, self.now())
-        if window is not None:
-            self._margins_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.margins))
-            self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.limits))
+        if self._join is None:
+            self._take([(sec * _NS + nanosec, r_z)])
+        else:
+            self._take(self._join.reaction(sec * _NS + nanosec, r_z, *self._expected()))
+
+    def _expected(self) -> tuple[bool, bool]:
+        """Whether a sigma and friction publisher are there to wait for."""
+        return self._sigma_sub.get_publisher_count() > 0, self._friction_sub.get_publisher_count() > 0
+
+    def _take(self, samples: list[tuple[int, float]]) -> None:
+        changed = False
+        for stamp_ns, r_z in samples:
+            sec, nanosec = divmod(stamp_ns, _NS)
+            window, now_changed = self.pipeline.reaction(sec, nanosec, r_z, self.now())
+            if window is not None:
+                self._margins_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.margins))
+                self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.limits))
+            changed = changed or now_changed
         if changed:
             self.diagnostics.publish()
 
@@ -116,6 +143,8 @@ class Monitor(ManagedNode[MonitorPipeline]):
         return response
 
     def on_clock(self, now: float) -> None:
+        if self._join is not None:
+            self._take(self._join.clock(round(now * _NS), *self._expected()))
         self._check_stale()
 
     def _check_stale(self) -> None:
