@@ -10,9 +10,10 @@ the machine.
 
 :class:`StampJoin` holds each R_z sample until its inputs are in: the sigma of its stamp, and a
 friction window stamped at or after it (the friction topic is in order, so every window before
-it is in too). A side stream with no publisher is not waited for. A sample whose inputs never
-come (the friction of a drive's last few samples) goes on once the followed clock is
-``flush_after`` past its stamp. :class:`~rz_model.monitor_pipeline.MonitorPipeline` then sees
+it is in too). A side stream is waited for once it has begun (its first message is in) and while
+it has a publisher (the node says which, each call). A sample whose inputs never come (the
+friction of a drive's last few samples) goes on once the followed clock is ``flush_after`` past
+its stamp. :class:`~rz_model.monitor_pipeline.MonitorPipeline` then sees
 exactly what the block path (``rz analyze``) computes from the bag. Lockstep only: in real
 time, holding a sample for the next friction window would add up to one window (10 ms) of
 latency to the margins.
@@ -41,6 +42,7 @@ class StampJoin:
         self._held: deque[_Held] = deque()
         self._sigmas: set[int] = set()  # stamps whose sigma arrived while their R_z is held or not yet in
         self.friction_ns: int | None = None  # the latest friction window's stamp
+        self.sigma_seen = False  # whether a sigma has arrived
         self.flushed = 0  # samples released by the clock, without their inputs
 
     @property
@@ -57,6 +59,7 @@ class StampJoin:
     def sigma(self, stamp_ns: int, sigma_expected: bool, friction_expected: bool) -> list[tuple[int, float]]:
         """The sigma of ``stamp_ns`` arrived (hand it to the pipeline before the samples released here)."""
         self._sigmas.add(stamp_ns)
+        self.sigma_seen = True
         return self._release(sigma_expected, friction_expected)
 
     def friction(self, stamp_ns: int, sigma_expected: bool, friction_expected: bool) -> list[tuple[int, float]]:

@@ -117,20 +117,20 @@ class Monitor(ManagedNode[MonitorPipeline]):
             self._take(self._join.reaction(sec * _NS + nanosec, r_z, *self._expected()))
 
     def _expected(self) -> tuple[bool, bool]:
-        """Whether a sigma and friction publisher are there to wait for."""
-        return self._sigma_sub.get_publisher_count() > 0, self._friction_sub.get_publisher_count() > 0
+        """Whether to wait for a sigma and a friction window: each once its publisher is there and has begun."""
+        assert self._join is not None
+        return (self._join.sigma_seen and self._sigma_sub.get_publisher_count() > 0,
+                self._join.friction_ns is not None and self._friction_sub.get_publisher_count() > 0)
 
     def _take(self, samples: list[tuple[int, float]]) -> None:
-        changed = False
         for stamp_ns, r_z in samples:
             sec, nanosec = divmod(stamp_ns, _NS)
-            window, now_changed = self.pipeline.reaction(sec, nanosec, r_z, self.now())
+            window, changed = self.pipeline.reaction(sec, nanosec, r_z, self.now())
             if window is not None:
                 self._margins_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.margins))
                 self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.limits))
-            changed = changed or now_changed
-        if changed:
-            self.diagnostics.publish()
+            if changed:  # at the sample that changed a level: its values go out with it
+                self.diagnostics.publish()
 
     def _reset_alarms(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if not self.configured:
