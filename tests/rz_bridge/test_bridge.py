@@ -1,7 +1,8 @@
 """The live bridge with real clients: Foxglove's own ``@foxglove/ws-protocol`` client (run with node)
-against the bridge of a live 1-corner ``rz graph --foxglove --lockstep`` at 1 kHz, paced at 0.3 of real time
-(``--real-time-factor 0.3``: 6 simulated seconds in 20 s of wall time, for the client, the second bridge and
-the connection cycles to happen in, at a third of the CPU of real time).
+against the bridge of a live 1-corner ``rz graph --foxglove --lockstep`` at 1 kHz, paced at a quarter of real
+time (``--real-time-factor 0.25``: 8 simulated seconds in 32 s of wall time, for the client, the second bridge
+and the connection cycles to happen in, at a quarter of the CPU of real time; 20 s of wall time was too short
+for them on a loaded machine).
 
 One graph serves every test of the module (one start-up on a loaded machine): while it runs, the
 client listens and decodes with ``@foxglove/rosmsg2-serialization`` from the advertised schema, a
@@ -35,7 +36,7 @@ pytestmark = pytest.mark.graph
 JS = Path(__file__).resolve().parents[1] / "js"
 CLIENT = JS / "foxglove_client.js"
 RZ = str(Path(sys.executable).parent / "rz")
-DURATION = 6.0  # simulated seconds of the drive: 20 s of wall time at 0.3 of real time, unless the machine is slower
+DURATION = 8.0  # simulated seconds of the drive: 32 s of wall time at a quarter of real time, unless the machine is slower
 RATE = 1000.0  # Hz
 STEP_NS = round(1e9 / RATE)
 CYCLES = 100
@@ -99,7 +100,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
     bag = tmp_path_factory.mktemp("bridge") / "bag"
     port = _free_port()
     env = ros_env()
-    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0.3", "--duration", str(DURATION),
+    graph = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0.25", "--duration", str(DURATION),
                               "--bag", str(bag), "--foxglove", str(port)], env=env, stdout=subprocess.PIPE,
                              stderr=subprocess.STDOUT, text=True)
     try:
