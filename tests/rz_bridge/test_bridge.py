@@ -121,7 +121,7 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
     finally:
         if graph.poll() is None:
             graph.kill()
-            graph.wait()
+            print(graph.communicate()[0])  # what rz graph said, shown with a failure of the clients
     yield Run(bag, subprocess.CompletedProcess(graph.args, graph.returncode, out, ""), listened, second, cycles,
               before, after)
 
