@@ -203,7 +203,9 @@ class CornerSim(Node):
         self._friction_window.append(b.friction[i])
         if (k + 1) % self._friction_every == 0:
             w = self._friction_window
-            out.append((self._friction_pub, encode_vector3_stamped(
+            # First of all: the monitor applies a window from the R_z of its stamp on, and that R_z comes a hop
+            # later (through the observer), so in real time too the window is in before the R_z it precedes.
+            out.insert(0, (self._friction_pub, encode_vector3_stamped(
                 sec, nanosec, self._frame, min(w), sum(w) / len(w), max(w))))
             self._friction_window = []
         return out
