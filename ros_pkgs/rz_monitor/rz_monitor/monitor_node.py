@@ -48,6 +48,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
 
     def __init__(self, corner: str | None = None) -> None:
         self._join: StampJoin | None = None  # lockstep: the inputs in stamp order (set on activate)
+        self._side_publishers = (False, False)  # whether the sigma and the friction topic have a publisher
         super().__init__("monitor", corner, upstream=("observer/progress",))
         declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain", "suspension"))
         declare_dataclass(self, AlarmParams(), "alarm")
@@ -85,6 +86,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
         self._friction_sub = self.create_subscription(
             Vector3Stamped, topics.FRICTION, self._on_friction, WINDOW_QOS, raw=True)
         self.while_active(self._friction_sub)
+        self._count_publishers()
         # 0.2 s + one 20 ms tick leaves room for a one-off ~0.3 s DDS stall within the 0.5 s promise.
         self.while_active(steady_timer(self, 0.02, self._check_stale))
 
@@ -117,10 +119,15 @@ class Monitor(ManagedNode[MonitorPipeline]):
             self._take(self._join.reaction(sec * _NS + nanosec, r_z, *self._expected()))
 
     def _expected(self) -> tuple[bool, bool]:
-        """Whether to wait for a sigma and a friction window: each once its publisher is there and has begun."""
+        """Whether to wait for a sigma and a friction window: each once it has begun and while it has a publisher
+        (counted on each clock step, not per message)."""
         assert self._join is not None
-        return (self._join.sigma_seen and self._sigma_sub.get_publisher_count() > 0,
-                self._join.friction_ns is not None and self._friction_sub.get_publisher_count() > 0)
+        sigma, friction = self._side_publishers
+        return self._join.sigma_seen and sigma, self._join.friction_ns is not None and friction
+
+    def _count_publishers(self) -> None:
+        sigma, friction = self._sigma_sub.get_publisher_count(), self._friction_sub.get_publisher_count()
+        self._side_publishers = (sigma > 0, friction > 0)
 
     def _take(self, samples: list[tuple[int, float]]) -> None:
         for stamp_ns, r_z in samples:
@@ -144,6 +151,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
 
     def on_clock(self, now: float) -> None:
         if self._join is not None:
+            self._count_publishers()
             self._take(self._join.clock(round(now * _NS), *self._expected()))
         self._check_stale()
 
