@@ -9,7 +9,8 @@ latency probe of ``latency_nodes.py`` on fl's travel, normal_reaction and margin
 * Resident memory of each graph process a fifth into the drive and shortly before it ends
   (sampled every 0.5 s). The recorder's grows with the bag: the MCAP summary written at the end holds one chunk
   index per chunk (about 0.9 MiB a minute at 4 corners); ``--max-bag-duration`` bounds it.
-* Latency p50/p99 at the probe over the first and the last window (a fifth of the drive, at most 60 s).
+* Latency p50/p99 at the probe over the first and the last window (a fifth of the drive, at most 60 s);
+  in real time only: in lockstep the stamps are simulated time.
 
 Usage: ``python bench/soak.py [--duration 600] [--corners fl,fr,rl,rr] [--lockstep] [--json FILE]``.
 Exit status 0 when no message was lost and no process grew by 5 % or more, else 1. In real time (the
@@ -78,10 +79,11 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, loc
     """Run the soak and return its figures."""
     env = bench_env()
     probe_out = workdir / "probe.npz"
-    probe = start_node("sink", env, f"output:={probe_out}",
-                       'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
-                       '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", '
-                       '"/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
+    probe = None if lockstep else start_node(
+        "sink", env, f"output:={probe_out}",
+        'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
+        '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", '
+        '"/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
     bag = workdir / "bag"
     split = ["--max-bag-duration", str(split_s)] if split_s else []
     step = ["--lockstep", "--real-time-factor", f"{real_time_factor:g}"] if lockstep else []
@@ -101,16 +103,21 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, loc
         samples.append(memory)
         time.sleep(0.5)
     output, _ = graph.communicate(timeout=duration + 600)
-    stop_processes(probe)
+    if probe is not None:
+        stop_processes(probe)
     wall = time.monotonic() - started
-    if len(samples) < 3:
-        raise RuntimeError(f"the drive ended before its memory could be sampled: {len(samples)} samples")
+    if len(samples) < 3:  # a drive too short to sample, or a process gone at once: counts as growth
+        samples = [{k: -1 for k in _memory(pids)}] * 3
     first, last = samples[len(samples) // 5], samples[-2]
     growth = {k: (last[k] - first[k]) / first[k] if first[k] > 0 and last[k] > 0 else float("inf") for k in first}
     lost, counts = _loss(bag, corners.split(","), round(duration * 1000))
     window = min(60.0, duration / 5)
-    latency = {}
-    for topic, (delay, received) in load_delays(str(probe_out)).items():
+    latency: dict[str, dict[str, dict[str, float]]] = {}
+    # In lockstep the stamps are simulated time, paced by the slowest node: receipt minus stamp is no delay.
+    for topic, (delay, received) in ({} if lockstep else load_delays(str(probe_out))).items():
+        if received.size == 0:
+            latency[topic] = {"start": stats(delay), "end": stats(delay)}
+            continue
         t0, t1 = received.min() + 1.0, received.max()
         latency[topic] = {"start": stats(delay[(received >= t0) & (received < t0 + window)]),
                           "end": stats(delay[received >= t1 - window])}
@@ -136,6 +143,9 @@ def report(r: dict[str, Any]) -> list[str]:
         end = r["memory_end_bytes"][name]
         growth = 100 * r["memory_growth"][name]
         lines.append(f"  {name:<40}{start / 2**20:8.1f} -> {end / 2**20:8.1f} MiB ({growth:+.1f} %)")
+    if not r["latency"]:
+        lines.append("latency: not measured in lockstep (the stamps are simulated time)")
+        return lines
     lines.append(f"latency at the probe, first vs last {r['latency_window_s']:g} s (p50 / p99 / max ms):")
     for topic, s in r["latency"].items():
         a, b = s["start"], s["end"]

@@ -1,4 +1,4 @@
-"""The soak script's CI variant: 30 s of 1 corner at 1 kHz in lockstep, no loss, flat memory, latency measured.
+"""The soak script's CI variant: 30 s of 1 corner at 1 kHz in lockstep, no loss, flat memory.
 
 In lockstep, as fast as the nodes go: whether this machine sustains the graph in real time is the figure
 ``bench/soak.py`` prints without ``--lockstep`` (4 corners by default); this test checks that no node
@@ -8,7 +8,6 @@ leaks and nothing is lost, whatever the machine.
 from __future__ import annotations
 
 import json
-import math
 import subprocess
 import sys
 from pathlib import Path
@@ -30,6 +29,7 @@ def test_thirty_second_soak_loses_nothing_and_memory_stays_flat(tmp_path: Path) 
                           env=env,
                           capture_output=True, text=True, timeout=400)
     print(done.stdout)
+    assert out.exists(), f"soak.py wrote no figures (exit {done.returncode}):\n{done.stderr[-4000:]}"
     result = json.loads(out.read_text())
     assert result["graph_exit_status"] == 0, done.stdout[-2000:]
     assert result["counts"]["/fl/suspension/travel"] == 30000 and result["counts"]["/fl/normal_reaction"] > 29700
@@ -38,8 +38,5 @@ def test_thirty_second_soak_loses_nothing_and_memory_stays_flat(tmp_path: Path) 
     assert roles == {"rz_monitor.monitor_node", "rz_observer.observer_node", "sim_publisher.corner_sim",
                      "rz_bag.recorder_node"}, result["memory_growth"]
     assert result["memory_growth_max"] < 0.05, result["memory_growth"]
-    for topic in ("/fl/suspension/travel", "/fl/normal_reaction", "/fl/margins"):
-        for part in ("start", "end"):
-            figures = result["latency"][topic][part]
-            assert figures["count"] > 0 and math.isfinite(figures["p99_ms"])
+    assert result["latency"] == {}, "in lockstep the stamps are simulated time: no latency to measure"
     assert done.returncode == 0

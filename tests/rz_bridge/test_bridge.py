@@ -185,15 +185,16 @@ def test_diagnostics_decode_to_the_bags(run: Run) -> None:
     for m in _bag(run.bag, "/diagnostics"):
         key = (m.header.stamp.sec * 10**9 + m.header.stamp.nanosec, tuple(s.name for s in m.status))
         recorded.setdefault(key, []).append(_statuses(m.status))
-    # Each publisher's statuses from its first recorded one on: one the bridge passed on before the
-    # recorder had discovered that publisher (DDS discovery on a busy machine) is not the bag's to hold.
+    # Each publisher's statuses after the stamp of its first recorded one: one the bridge passed on
+    # before the recorder had discovered that publisher (DDS discovery on a busy machine) is not the
+    # bag's to hold, and in lockstep such a message can share its stamp with the first recorded one.
     first: dict[tuple[str, ...], int] = {}
     for stamp, names in sorted(recorded):
         first.setdefault(names, stamp)
     checked = 0
     for value in got:
         key = (_stamp(value["header"]), tuple(s["name"] for s in value["status"]))
-        if key[0] < first.get(key[1], 2**63):
+        if key[0] <= first.get(key[1], 2**63):
             continue
         checked += 1
         decoded = [(s["level"], s["message"], s["hardware_id"], [(v["key"], v["value"]) for v in s["values"]])
