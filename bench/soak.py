@@ -107,7 +107,7 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, loc
         stop_processes(probe)
     wall = time.monotonic() - started
     if len(samples) < 3:  # a drive too short to sample, or a process gone at once: counts as growth
-        samples = [{k: -1 for k in _memory(pids)}] * 3
+        samples = [dict.fromkeys(_memory(pids), -1)] * 3
     first, last = samples[len(samples) // 5], samples[-2]
     growth = {k: (last[k] - first[k]) / first[k] if first[k] > 0 and last[k] > 0 else float("inf") for k in first}
     lost, counts = _loss(bag, corners.split(","), round(duration * 1000))
