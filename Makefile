@@ -10,10 +10,18 @@ STAMP  := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade "pip>=23"
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+	$(BIN)/python -m pip install --quiet -e ".[interfaces,test]"
 	touch $(STAMP)
 
-run: $(STAMP)
+# Our message package (ament_cmake + rosidl), built into the venv with cmake from the ROS wheels:
+# ros_pkgs/rz_interfaces/venv_build.py says how. Rebuilt when a source changes.
+IFACE_DIR := ros_pkgs/rz_interfaces
+IFACE     := $(VENV)/.rz_interfaces
+$(IFACE): $(STAMP) $(IFACE_DIR)/CMakeLists.txt $(IFACE_DIR)/package.xml $(wildcard $(IFACE_DIR)/msg/*.msg)
+	$(BIN)/python $(IFACE_DIR)/venv_build.py --force
+	touch $(IFACE)
+
+run: $(IFACE)
 	$(BIN)/rz graph --mode active --duration 20
 
 # ruff and strict mypy first (their settings are in pyproject.toml), then the tests in two steps
@@ -22,7 +30,7 @@ run: $(STAMP)
 # realtime ones, whose behaviour is real time itself, one at a time. pytest lists the slowest tests (addopts);
 # PYTEST_ARGS adds options to both steps.
 PYTEST_ARGS ?=
-test: lint test-deps
+test: lint test-deps $(IFACE)
 	$(BIN)/python -m pytest -n 3 --dist loadscope -m "not realtime" $(PYTEST_ARGS)
 	$(BIN)/python -m pytest -m realtime $(PYTEST_ARGS)
 
@@ -47,14 +55,14 @@ lint: $(STAMP)
 # Benchmarks (not part of the tests): accuracy grid, simulation and analysis throughput, latency.
 # Prints the table and writes bench/results/<UTC time>.json and latest.json; about 38 min on the
 # 2-core machine of 2026-12-15.
-bench: $(STAMP)
+bench: $(IFACE)
 	$(BIN)/python bench/run.py
 
 clean:
 	rm -rf $(VENV) build install log
 
 # The sample bags in bags/samples/: 10 s of one corner on Norfolk sandy loam at 40 km/h, passive and active.
-bags: $(STAMP)
+bags: $(IFACE)
 	rm -rf bags/samples/passive bags/samples/active
 	$(BIN)/rz graph --mode passive --duration 10 --bag bags/samples/passive
 	$(BIN)/rz graph --mode active --duration 10 --bag bags/samples/active
