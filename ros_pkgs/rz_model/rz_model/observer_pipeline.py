@@ -114,6 +114,8 @@ class ObserverPipeline:
         self._attention = False
         #: The 1-sigma [N] of the R_z :meth:`sample` returned last, or None (none, or the estimator gives none).
         self.last_sigma: float | None = None
+        #: Whether the last sample was refused (rather than estimated, or withheld while settling).
+        self.last_refused = False
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], joint: str) -> ObserverPipeline:
@@ -149,16 +151,18 @@ class ObserverPipeline:
                effort: Sequence[float], now: float) -> float | None:
         """Take one decoded JointState; return the R_z [N] to publish with its stamp, or None."""
         if nanosec >= _NS:
-            return self._refuse(_nanosec_verdict(nanosec), now)
+            self.refuse(_nanosec_verdict(nanosec), now)
+            return None
         index = joint_index(names, len(position), len(effort), self.joint, self.needs_force)
         if isinstance(index, Verdict):
-            return self._refuse(index, now)
+            self.refuse(index, now)
+            return None
         i, j = index
-        return self._estimate(sec * _NS + nanosec, position[i], 0.0 if j is None else effort[j], now)
+        return self.estimate(sec * _NS + nanosec, position[i], 0.0 if j is None else effort[j], now)
 
     def malformed(self, reason: str, now: float) -> None:
         """A message that could not be decoded as a JointState."""
-        self._refuse(Verdict(False, False, Fault.MALFORMED, reason), now)
+        self.refuse(Verdict(False, False, Fault.MALFORMED, reason), now)
 
     # Fusion, live: travel and accelerometer samples paired by stamp.
 
@@ -173,11 +177,11 @@ class ObserverPipeline:
             r_z = self.sample(sec, nanosec, names, position, effort, now)
             return [] if r_z is None else [(sec * _NS + nanosec, r_z, self.last_sigma)]
         if nanosec >= _NS:
-            self._refuse(_nanosec_verdict(nanosec), now)
+            self.refuse(_nanosec_verdict(nanosec), now)
             return []
         index = joint_index(names, len(position), len(effort), self.joint, self.needs_force)
         if isinstance(index, Verdict):
-            self._refuse(index, now)
+            self.refuse(index, now)
             return []
         i, j = index
         stamp = sec * _NS + nanosec
@@ -202,7 +206,7 @@ class ObserverPipeline:
                 now: float) -> list[tuple[int, float, float | None]]:
         out = []
         for (stamp, travel, force), accel in released:
-            r_z = self._estimate(stamp, travel, force, now, accel)
+            r_z = self.estimate(stamp, travel, force, now, accel)
             if r_z is not None:
                 out.append((stamp, r_z, self.last_sigma))
         return out
@@ -220,18 +224,26 @@ class ObserverPipeline:
             return Level.WARN, f"accelerometer {heard}: estimating from the travel alone", values
         return Level.OK, "accelerometer heard, fused estimate settling: travel alone meanwhile", values
 
-    def _estimate(self, stamp_ns: int, travel: float, force: float, now: float,
-                  accel: float = math.nan) -> float | None:
+    def estimate(self, stamp_ns: int, travel: float, force: float, now: float,
+                 accel: float = math.nan) -> float | None:
+        """One sample's values, its joint already found: the R_z [N] to publish at ``stamp_ns``, or None.
+
+        None with :attr:`last_refused` set: the sample was refused; without: the estimate is withheld
+        (settling after a (re)start).
+        """
         self.last_sigma = None
+        self.last_refused = False
         verdict = self.guard.check(stamp_ns, travel, force)
         if not verdict.use:
-            return self._refuse(verdict, now)
+            self.refuse(verdict, now)
+            return None
         self.health.accept(now)
         if verdict.bridge and not self.observer.bridge(verdict.bridge):  # this estimator cannot: restart
             verdict = verdict._replace(restart=True, bridge=0, detail=verdict.detail.split(", bridged")[0])
         if verdict.restart:
             self.observer.reset()
-            self._refuse(verdict, now)
+            self.refuse(verdict, now)
+            self.last_refused = False  # used, after the restart
         elif verdict.fault is not None:  # bridged: counted and shown, and the estimate goes on
             self.health.fault(verdict, now)
             self._attention = True
@@ -241,18 +253,20 @@ class ObserverPipeline:
         plausible = self.guard.check_estimate(unclipped, self.observer.static_reaction)  # not the 0 N clamp's
         if plausible.fault is not None:
             self.observer.reset(keep_bias=False)
-            return self._refuse(plausible, now)
+            self.refuse(plausible, now)
+            return None
         self.health.published += 1
         if self._level is not Level.OK:
             self._attention = True
         self.last_sigma = sigma if math.isfinite(sigma) else None
         return r_z
 
-    def _refuse(self, verdict: Verdict, now: float) -> float | None:
+    def refuse(self, verdict: Verdict, now: float) -> None:
+        """Count and report a refused sample (nothing is published for it)."""
         self.last_sigma = None
+        self.last_refused = True
         self.health.fault(verdict, now)
         self._attention = True
-        return None  # nothing to publish for a refused sample
 
     # The status.
 
@@ -324,7 +338,7 @@ class ObserverPipeline:
         index = joint_index(names, position.shape[1], effort.shape[1], self.joint, self.needs_force)
         if isinstance(index, Verdict):
             for ns in nanosec.tolist():
-                self._refuse(_nanosec_verdict(ns) if ns >= _NS else index, now)
+                self.refuse(_nanosec_verdict(ns) if ns >= _NS else index, now)
             return Estimates(published, r_z, sigma)
         i, j = index
         travel = np.asarray(position[:, i], dtype=float)
@@ -346,9 +360,9 @@ class ObserverPipeline:
         k = 0
         while k < count:
             if off_range[k]:
-                self._refuse(_nanosec_verdict(int(nanosec[k])), now)
+                self.refuse(_nanosec_verdict(int(nanosec[k])), now)
             else:
-                out = self._estimate(stamp_list[k], float(travel[k]), float(force[k]), now, float(acc[k]))
+                out = self.estimate(stamp_list[k], float(travel[k]), float(force[k]), now, float(acc[k]))
                 if out is not None:
                     published[k], r_z[k] = True, out
                     sigma[k] = np.nan if self.last_sigma is None else self.last_sigma
@@ -389,5 +403,5 @@ class ObserverPipeline:
             # The samples after the refused one were estimated, and are estimated again after the restart.
             self.observer.fused_samples -= int(fused[end - start + 1:].sum())
             self.observer.reset(keep_bias=False)
-            self._refuse(self.guard.check_estimate(float(unclipped[end - start]), static), now)
+            self.refuse(self.guard.check_estimate(float(unclipped[end - start]), static), now)
             start = end + 1
