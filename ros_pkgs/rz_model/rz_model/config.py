@@ -34,8 +34,8 @@ from rz_model.scenario import Scenario
 from rz_model.soils import soil_by_name
 from rz_model.terrain import TerrainParams
 
-__all__ = ["GROUPS", "build_group", "flatten", "load_parameters", "nest", "parse_parameters",
-           "scenario_from_parameters", "scenario_to_parameters"]
+__all__ = ["CORNER_OVERRIDES", "GROUPS", "build_group", "corner_values", "flatten", "load_parameters", "nest",
+           "parse_parameters", "scenario_from_parameters", "scenario_to_parameters"]
 
 GROUPS: dict[str, type] = {
     "corner": CornerParams,
@@ -46,6 +46,8 @@ GROUPS: dict[str, type] = {
     "terrain": TerrainParams,
 }
 _SCALARS = ("speed", "rate_hz")
+#: The groups a vehicle-level node takes per corner, as ``<corner>.<group>.<field>`` over the shared ``<group>.<field>``.
+CORNER_OVERRIDES: tuple[str, ...] = ("corner", "suspension")
 
 
 def flatten(tree: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -166,3 +168,19 @@ def build_group(cls: type, prefix: str, values: Mapping[str, Any]) -> Any:
     """Build the dataclass ``cls`` from the dotted parameters under ``prefix`` (missing fields keep defaults)."""
     fields = {f.name: values[f"{prefix}.{f.name}"] for f in dataclasses.fields(cls) if f"{prefix}.{f.name}" in values}
     return cls(**fields)
+
+
+def corner_values(values: Mapping[str, Any], corner: str, groups: tuple[str, ...] = CORNER_OVERRIDES
+                  ) -> dict[str, Any]:
+    """One corner's parameters from a vehicle node's: ``<corner>.<group>.<field>`` where set (not None), else shared.
+
+    A vehicle's corners differ (front and rear masses, an active rear axle): a node serving them
+    all takes the shared ``corner.sprung_mass`` and, for ``rl``, ``rl.corner.sprung_mass`` in its place.
+    """
+    out = dict(values)
+    prefix = f"{corner}."
+    for name, value in values.items():
+        if value is not None and name.startswith(prefix) and name[len(prefix):].partition(".")[0] in groups:
+            out[name[len(prefix):]] = value
+    return out
+

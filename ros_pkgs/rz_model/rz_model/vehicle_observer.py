@@ -24,12 +24,14 @@ cost this object removes).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from enum import IntFlag
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
+from rz_model.config import corner_values
+from rz_model.errors import ParameterError
 from rz_model.input_guard import Verdict, joint_index
 from rz_model.observer_pipeline import ObserverPipeline
 
@@ -82,6 +84,26 @@ class VehicleObserver:
         self.corners = tuple(corners)
         self.pipelines = tuple(pipelines)
         self._lookups: dict[tuple[tuple[str, ...], int, int], list[tuple[int, int | None] | Verdict]] = {}
+
+    @classmethod
+    def from_parameters(cls, values: Mapping[str, Any], corners: Sequence[str],
+                        joints: Sequence[str]) -> VehicleObserver:
+        """Build from a vehicle node's dotted parameters: the shared ones, with each corner's overrides
+        (``<corner>.corner.*``, ``<corner>.suspension.*``: :func:`rz_model.config.corner_values`)."""
+        if len(joints) != len(corners):
+            raise ParameterError("joint_names", list(joints), f"one joint name per corner ({len(corners)})")
+        pipelines = []
+        for corner, joint in zip(corners, joints, strict=True):
+            try:
+                pipelines.append(ObserverPipeline.from_parameters(corner_values(values, corner), joint))
+            except ParameterError as err:
+                if values.get(f"{corner}.{err.name}") is not None:
+                    raise ParameterError(f"{corner}.{err.name}", err.value, err.allowed) from None
+                raise
+        try:
+            return cls(corners, pipelines)
+        except ValueError as err:
+            raise ParameterError("corners", list(corners), f"distinct corners reading distinct joints ({err})") from None
 
     def continue_from(self, previous: VehicleObserver) -> None:
         """After a reconfiguration: each corner takes over its predecessor's input record (by corner name)."""

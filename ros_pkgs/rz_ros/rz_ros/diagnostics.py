@@ -28,7 +28,7 @@ from rz_ros.qos import DIAGNOSTICS_QOS
 from rz_ros.timers import steady_timer
 from rz_ros.topics import DIAGNOSTICS
 
-__all__ = ["DiagnosticsPublisher", "StatusReport"]
+__all__ = ["DiagnosticsPublisher", "Reports", "StatusReport"]
 
 
 def _value_text(key: str, value: float | int) -> str:
@@ -45,6 +45,8 @@ def _key_values(values: Mapping[str, float | int]) -> list[KeyValue]:
 
 
 StatusReport = tuple[int, str, Mapping[str, float | int]]
+#: ``{task: report}``, or ``{(task, hardware_id): report}`` for a node that reports on several corners.
+Reports = Mapping[str, StatusReport] | Mapping[tuple[str, str], StatusReport]
 
 
 class DiagnosticsPublisher:
@@ -54,12 +56,13 @@ class DiagnosticsPublisher:
         node: The owning node (declares ``diagnostic_updater.period`` and ``diagnostic_updater.use_fqn``).
         hardware_id: Written into every status.
         report: Returns ``{task: (level, message, values)}``; called for every publication,
-            so per-sample work never builds messages.
+            so per-sample work never builds messages. A task given as ``(task, hardware_id)``
+            is published with that hardware_id (one status per corner of a vehicle-level node).
         periodic: Start the periodic publication now (a plain node); a managed node passes
             False and calls :meth:`start` on activate.
     """
 
-    def __init__(self, node: Node, hardware_id: str, report: Callable[[], Mapping[str, StatusReport]],
+    def __init__(self, node: Node, hardware_id: str, report: Callable[[], Reports],
                  periodic: bool = True) -> None:
         self._node = node
         self._report = report
@@ -90,12 +93,13 @@ class DiagnosticsPublisher:
         self._send({task: (int.from_bytes(DiagnosticStatus.STALE), "inactive (lifecycle)", {})
                     for task in self._report()})
 
-    def _send(self, statuses: Mapping[str, StatusReport]) -> None:
+    def _send(self, statuses: Mapping[str | tuple[str, str], StatusReport]) -> None:
         msg = DiagnosticArray()
         msg.header.stamp = self._node.get_clock().now().to_msg()
         for task, (level, message, values) in statuses.items():
+            name, hardware_id = (task, self.hardware_id) if isinstance(task, str) else task
             msg.status.append(DiagnosticStatus(
-                level=bytes([level]), name=f"{self.prefix}: {task}", message=message,
-                hardware_id=self.hardware_id,
+                level=bytes([level]), name=f"{self.prefix}: {name}", message=message,
+                hardware_id=hardware_id,
                 values=_key_values(values)))
         self._publisher.publish(msg)

@@ -35,7 +35,7 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from rclpy.timer import Timer
 
 from rz_model.errors import ModelError
-from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
+from rz_ros.diagnostics import DiagnosticsPublisher, Reports
 from rz_ros.lockstep import Follower, LockstepParams, declare_lockstep, inputs_matched, upstream_of
 from rz_ros.parameters import read_parameters, watch_parameters
 from rz_ros.topics import corner_from_namespace
@@ -101,7 +101,7 @@ class ManagedNode(LifecycleNode, Generic[P]):
         """The pipeline for these parameter values; raises ModelError for a value it refuses."""
         raise NotImplementedError
 
-    def report(self) -> Mapping[str, StatusReport]:
+    def report(self) -> Reports:
         """``{task: (level, message, values)}`` for /diagnostics (called only while configured)."""
         raise NotImplementedError
 

@@ -35,7 +35,8 @@ from rz_model.params import Range
 from rz_model.scenario import Scenario
 from rz_model.soils import soil_by_name
 
-__all__ = ["declare_dataclass", "declare_scenario", "declare_settings", "read_parameters", "watch_parameters"]
+__all__ = ["declare_corner_overrides", "declare_dataclass", "declare_scenario", "declare_settings", "read_parameters",
+           "watch_parameters"]
 
 
 def _plain(value: Any) -> Any:
@@ -86,6 +87,21 @@ def declare_dataclass(node: Node, instance: Any, prefix: str, skip: Iterable[str
         rng = f.metadata.get("range")
         description = f"{doc}" + (f" [{unit}]" if unit else "") + (f", {rng}" if rng else "")
         _declare(node, f"{prefix}.{f.name}", value, description, rng, read_only)
+
+
+def declare_corner_overrides(node: Node, corners: Iterable[str], groups: Iterable[str], read_only: bool = False) -> None:
+    """Declare ``<corner>.<group>.<field>`` for a vehicle-level node, unset: where given, it replaces the shared value.
+
+    Unset parameters read as None (:func:`read_parameters`), which
+    :func:`rz_model.config.corner_values` skips; a given one is validated with its corner's group.
+    """
+    for corner in corners:
+        for group in groups:
+            for f in dataclasses.fields(GROUPS[group]):
+                descriptor = ParameterDescriptor(
+                    description=f"{corner} only: replaces {group}.{f.name} ({f.metadata.get('doc', f.name)})",
+                    dynamic_typing=True, read_only=read_only)
+                node.declare_parameter(f"{corner}.{group}.{f.name}", None, descriptor)
 
 
 def declare_scenario(node: Node, groups: Iterable[str] = tuple(GROUPS), base: Scenario | None = None,

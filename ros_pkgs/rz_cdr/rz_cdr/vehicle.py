@@ -1,0 +1,217 @@
+"""CDR of the vehicle-level messages: ``rz_interfaces/msg/WheelLoads``, ``WheelMargins``, and a
+``sensor_msgs/JointState`` carrying every corner's joint.
+
+As in :mod:`rz_cdr.codec`: little-endian CDR with its 4-byte encapsulation header, each primitive
+aligned to its size from the start of the payload, a sequence as a uint32 count followed by its
+elements (a float64 sequence aligned to 8 only when it has elements). Everything that does not
+change from sample to sample (the frame id, the corner names, the counts) is serialized once per
+encoder; a sample packs only its stamp and numbers. Byte-equality with rclpy's own serialization
+is tested (``tests/rz_cdr/test_vehicle_codec.py``).
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from rz_cdr.codec import CdrError
+
+__all__ = ["decode_wheel_loads", "decode_wheel_margins", "joint_states_encoder", "wheel_loads_encoder",
+           "wheel_margins_encoder"]
+
+_HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
+_U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<iI")
+
+
+class _Writer:
+    """Builds the constant parts of a message around the slots of its numbers."""
+
+    def __init__(self) -> None:
+        self.parts: list[bytes] = []
+        self.size = 0  # payload offset
+
+    def raw(self, data: bytes) -> None:
+        self.parts.append(data)
+        self.size += len(data)
+
+    def align(self, n: int) -> None:
+        self.raw(b"\x00" * ((-self.size) % n))
+
+    def string(self, text: str) -> None:
+        data = text.encode("utf-8")
+        self.align(4)
+        self.raw(_U32.pack(len(data) + 1) + data + b"\x00")
+
+    def strings(self, texts: Sequence[str]) -> None:
+        self.align(4)
+        self.raw(_U32.pack(len(texts)))
+        for text in texts:
+            self.string(text)
+
+    def count(self, n: int, element: int) -> None:
+        """A sequence's count, then the alignment of its first element (none when it is empty)."""
+        self.align(4)
+        self.raw(_U32.pack(n))
+        if n:
+            self.align(element)
+
+    def take(self) -> bytes:
+        out = b"".join(self.parts)
+        self.parts = []
+        return out
+
+
+def _header_tail(w: _Writer, frame_id: str) -> None:
+    w.size = 8  # after the stamp
+    w.string(frame_id)
+
+
+def wheel_loads_encoder(frame_id: str, corners: Sequence[str]
+                        ) -> Callable[[int, int, np.ndarray, np.ndarray, np.ndarray], bytes]:
+    """``encode(sec, nanosec, r_z, sigma, state)``: a WheelLoads for these corners (arrays of len(corners))."""
+    n = len(corners)
+    w = _Writer()
+    _header_tail(w, frame_id)
+    w.strings(corners)
+    w.count(n, 8)
+    before_r = w.take()
+    w.size += 8 * n
+    w.count(n, 8)
+    before_sigma = w.take()
+    w.size += 8 * n
+    w.count(n, 1)
+    before_state = w.take()
+    pack = struct.Struct(f"<iI{len(before_r)}s{n}d{len(before_sigma)}s{n}d{len(before_state)}s{n}B").pack
+
+    def encode(sec: int, nanosec: int, r_z: np.ndarray, sigma: np.ndarray, state: np.ndarray) -> bytes:
+        return _HEADER + pack(sec, nanosec, before_r, *r_z.tolist(), before_sigma, *sigma.tolist(), before_state,
+                              *state.tolist())
+
+    return encode
+
+
+def wheel_margins_encoder(frame_id: str, corners: Sequence[str]
+                          ) -> Callable[[int, int, np.ndarray, np.ndarray, np.ndarray], bytes]:
+    """``encode(sec, nanosec, valid, margins, limits)``: a WheelMargins; ``margins`` and ``limits`` are (3, N)
+    (bearing, traction, steering), ``valid`` is N booleans."""
+    n = len(corners)
+    w = _Writer()
+    _header_tail(w, frame_id)
+    w.strings(corners)
+    w.count(n, 1)
+    pieces = [w.take()]
+    w.size += n
+    for _ in range(6):
+        w.count(n, 8)
+        pieces.append(w.take())
+        w.size += 8 * n
+    fmt = f"<iI{len(pieces[0])}s{n}B" + "".join(f"{len(p)}s{n}d" for p in pieces[1:])
+    pack = struct.Struct(fmt).pack
+
+    def encode(sec: int, nanosec: int, valid: np.ndarray, margins: np.ndarray, limits: np.ndarray) -> bytes:
+        values: list[object] = [sec, nanosec, pieces[0], *[1 if v else 0 for v in valid.tolist()]]
+        for piece, row in zip(pieces[1:], [*margins, *limits], strict=True):
+            values.append(piece)
+            values.extend(row.tolist())
+        return _HEADER + pack(*values)
+
+    return encode
+
+
+def joint_states_encoder(frame_id: str, names: Sequence[str], with_effort: bool
+                         ) -> Callable[[int, int, Sequence[float], Sequence[float] | None], bytes]:
+    """``encode(sec, nanosec, position, effort)``: a JointState of these joints (no velocity; effort if asked)."""
+    n = len(names)
+    w = _Writer()
+    _header_tail(w, frame_id)
+    w.strings(names)
+    w.count(n, 8)
+    before_position = w.take()
+    w.size += 8 * n
+    w.count(0, 8)  # velocity: empty
+    m = n if with_effort else 0
+    w.count(m, 8)
+    before_effort = w.take()
+    pack = struct.Struct(f"<iI{len(before_position)}s{n}d{len(before_effort)}s{m}d").pack
+
+    def encode(sec: int, nanosec: int, position: Sequence[float], effort: Sequence[float] | None = None) -> bytes:
+        return _HEADER + pack(sec, nanosec, before_position, *position, before_effort,
+                              *(effort if with_effort and effort is not None else ()))
+
+    return encode
+
+
+class _Reader:
+    def __init__(self, data: bytes) -> None:
+        if len(data) < 12 or data[:2] != b"\x00\x01":
+            raise CdrError(f"not a little-endian CDR message ({len(data)} bytes)")
+        self.payload = memoryview(data)[4:]
+        self.offset = 8
+
+    def align(self, n: int) -> None:
+        self.offset += (-self.offset) % n
+
+    def u32(self) -> int:
+        self.align(4)
+        (value,) = _U32.unpack_from(self.payload, self.offset)
+        self.offset += 4
+        return int(value)
+
+    def string(self) -> str:
+        length = self.u32()
+        end = self.offset + length
+        if length == 0 or end > len(self.payload):
+            raise CdrError(f"string of length {length} at {self.offset} is malformed")
+        text = bytes(self.payload[self.offset:end - 1]).decode("utf-8")
+        self.offset = end
+        return text
+
+    def strings(self) -> list[str]:
+        count = self.u32()
+        if count > len(self.payload):
+            raise CdrError(f"string sequence of {count} cannot fit in {len(self.payload)} bytes")
+        return [self.string() for _ in range(count)]
+
+    def array(self, dtype: str, size: int, expected: int) -> np.ndarray:
+        count = self.u32()
+        if count != expected:
+            raise CdrError(f"sequence of {count} for {expected} corners")
+        if count:
+            self.align(size)
+        end = self.offset + size * count
+        if end > len(self.payload):
+            raise CdrError(f"sequence of {count} runs past the message")
+        out = np.frombuffer(self.payload, dtype=dtype, count=count, offset=self.offset).copy()
+        self.offset = end
+        return out
+
+
+def decode_wheel_loads(data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """(sec, nanosec, corners, r_z, sigma, state) of a serialized WheelLoads."""
+    r = _Reader(data)
+    try:
+        sec, nanosec = _STAMP.unpack_from(r.payload, 0)
+        r.string()  # frame_id
+        corners = r.strings()
+        n = len(corners)
+        return sec, nanosec, corners, r.array("<f8", 8, n), r.array("<f8", 8, n), r.array("u1", 1, n)
+    except (struct.error, UnicodeDecodeError) as err:
+        raise CdrError(f"WheelLoads malformed: {err}") from None
+
+
+def decode_wheel_margins(data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """(sec, nanosec, corners, valid, margins (3, N), limits (3, N)) of a serialized WheelMargins."""
+    r = _Reader(data)
+    try:
+        sec, nanosec = _STAMP.unpack_from(r.payload, 0)
+        r.string()
+        corners = r.strings()
+        n = len(corners)
+        valid = r.array("u1", 1, n).astype(bool)
+        rows = [r.array("<f8", 8, n) for _ in range(6)]
+        return sec, nanosec, corners, valid, np.array(rows[:3]), np.array(rows[3:])
+    except (struct.error, UnicodeDecodeError) as err:
+        raise CdrError(f"WheelMargins malformed: {err}") from None

@@ -1,0 +1,135 @@
+"""The vehicle messages' CDR against two oracles, for 1 to 8 corners.
+
+* rosbags' serializer (it zeroes its padding; the types registered from the installed .msg files
+  by rosbags' own parser) must give exactly our bytes;
+* rclpy's ``deserialize_message`` must read our bytes back to the message we meant. (rclpy's own
+  bytes are not comparable as a whole: Fast CDR leaves its padding uninitialised; see test_codec.py.)
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from rz_cdr.codec import CdrError, decode_joint_state
+from rz_cdr.vehicle import (
+    decode_wheel_loads,
+    decode_wheel_margins,
+    joint_states_encoder,
+    wheel_loads_encoder,
+    wheel_margins_encoder,
+)
+
+pytestmark = pytest.mark.offline
+
+
+def _store() -> Any:
+    store = get_typestore(Stores.ROS2_JAZZY)
+    share = Path(sys.prefix) / "share" / "rz_interfaces" / "msg"
+    for name in ("WheelLoads", "WheelMargins"):
+        store.register(get_types_from_msg((share / f"{name}.msg").read_text(), f"rz_interfaces/msg/{name}"))
+    return store
+
+
+STORE = _store()
+
+_names = st.lists(st.text(alphabet="abcdefghijklmnopqrstuvwxyz_0123456789", min_size=1, max_size=12),
+                  min_size=1, max_size=8, unique=True)
+_frames = st.text(alphabet="abcdefghijklmnopqrstuvwxyz_", max_size=11)
+_stamps = st.tuples(st.integers(0, 2**31 - 1), st.integers(0, 999_999_999))
+
+
+def _floats(rng: np.random.Generator, n: int) -> np.ndarray:
+    return rng.normal(0.0, 1e4, n)
+
+
+@settings(max_examples=60, deadline=None)
+@given(_names, _frames, _stamps, st.integers(0, 2**32 - 1))
+def test_wheel_loads_bytes_equal_rclpys(corners: list[str], frame: str, stamp: tuple[int, int], seed: int) -> None:
+    from rclpy.serialization import deserialize_message
+    from rz_interfaces.msg import WheelLoads
+
+    rng = np.random.default_rng(seed)
+    n = len(corners)
+    r_z, sigma, state = _floats(rng, n), np.abs(_floats(rng, n)), rng.integers(0, 64, n).astype(np.uint8)
+    data = wheel_loads_encoder(frame, corners)(*stamp, r_z, sigma, state)
+    t = STORE.types
+    theirs = t["rz_interfaces/msg/WheelLoads"](
+        header=t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=stamp[0], nanosec=stamp[1]),
+                                        frame_id=frame),
+        corner=corners, normal_reaction=r_z, sigma=sigma, state=state)
+    assert data == bytes(STORE.serialize_cdr(theirs, "rz_interfaces/msg/WheelLoads"))
+    back = deserialize_message(data, WheelLoads)
+    assert (back.header.stamp.sec, back.header.stamp.nanosec, back.header.frame_id) == (*stamp, frame)
+    assert list(back.corner) == corners and list(back.normal_reaction) == r_z.tolist()
+    assert list(back.sigma) == sigma.tolist() and list(back.state) == state.tolist()
+    sec, nanosec, got_corners, got_r, got_sigma, got_state = decode_wheel_loads(data)
+    assert (sec, nanosec, got_corners) == (*stamp, corners)
+    assert got_r.tolist() == r_z.tolist() and got_sigma.tolist() == sigma.tolist()
+    assert got_state.tolist() == state.tolist()
+
+
+@settings(max_examples=60, deadline=None)
+@given(_names, _frames, _stamps, st.integers(0, 2**32 - 1))
+def test_wheel_margins_bytes_equal_rclpys(corners: list[str], frame: str, stamp: tuple[int, int], seed: int) -> None:
+    from rclpy.serialization import deserialize_message
+    from rz_interfaces.msg import WheelMargins
+
+    rng = np.random.default_rng(seed)
+    n = len(corners)
+    valid = rng.integers(0, 2, n).astype(bool)
+    margins, limits = rng.normal(0, 1e3, (3, n)), rng.normal(0, 1e3, (3, n))
+    data = wheel_margins_encoder(frame, corners)(*stamp, valid, margins, limits)
+    t = STORE.types
+    fields = dict(zip(["bearing_margin", "traction_margin", "steering_margin", "bearing_capacity", "traction_limit",
+                       "steering_limit"], [*margins, *limits], strict=True))
+    theirs = t["rz_interfaces/msg/WheelMargins"](
+        header=t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=stamp[0], nanosec=stamp[1]),
+                                        frame_id=frame),
+        corner=corners, valid=valid, **fields)
+    assert data == bytes(STORE.serialize_cdr(theirs, "rz_interfaces/msg/WheelMargins"))
+    back = deserialize_message(data, WheelMargins)
+    assert list(back.corner) == corners and list(back.valid) == valid.tolist()
+    assert list(back.steering_limit) == limits[2].tolist() and list(back.bearing_margin) == margins[0].tolist()
+    sec, nanosec, got_corners, got_valid, got_margins, got_limits = decode_wheel_margins(data)
+    assert (sec, nanosec, got_corners, got_valid.tolist()) == (*stamp, corners, valid.tolist())
+    assert got_margins.tolist() == margins.tolist() and got_limits.tolist() == limits.tolist()
+
+
+@settings(max_examples=60, deadline=None)
+@given(_names, _stamps, st.booleans(), st.integers(0, 2**32 - 1))
+def test_joint_states_bytes_equal_rclpys(names: list[str], stamp: tuple[int, int], with_effort: bool,
+                                         seed: int) -> None:
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    rng = np.random.default_rng(seed)
+    position, effort = _floats(rng, len(names)).tolist(), _floats(rng, len(names)).tolist()
+    data = joint_states_encoder("", names, with_effort)(*stamp, position, effort)
+    t = STORE.types
+    theirs = t["sensor_msgs/msg/JointState"](
+        header=t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=stamp[0], nanosec=stamp[1]),
+                                        frame_id=""),
+        name=names, position=np.array(position), velocity=np.zeros(0),
+        effort=np.array(effort if with_effort else [], dtype=float))
+    assert data == bytes(STORE.serialize_cdr(theirs, "sensor_msgs/msg/JointState"))
+    back = deserialize_message(data, JointState)
+    assert list(back.name) == names and list(back.position) == position
+    assert list(back.effort) == (effort if with_effort else [])
+    assert decode_joint_state(data) == (*stamp, names, position, [], effort if with_effort else [])
+
+
+def test_truncated_or_foreign_bytes_are_refused() -> None:
+    data = wheel_loads_encoder("base_link", ["fl", "fr"])(1, 2, np.ones(2), np.ones(2), np.ones(2, dtype=np.uint8))
+    for cut in (3, 12, 20, len(data) - 1):
+        with pytest.raises(CdrError):
+            decode_wheel_loads(data[:cut])
+    with pytest.raises(CdrError):
+        decode_wheel_margins(data)
