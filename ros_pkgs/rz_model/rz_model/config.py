@@ -46,7 +46,7 @@ GROUPS: dict[str, type] = {
     "terrain": TerrainParams,
 }
 _SCALARS = ("speed", "rate_hz")
-#: The groups a vehicle-level node takes per corner, as ``<corner>.<group>.<field>`` over the shared ``<group>.<field>``.
+#: The groups a vehicle-level node takes per corner: ``<corner>.<group>.<field>`` over the shared ``<group>.<field>``.
 CORNER_OVERRIDES: tuple[str, ...] = ("corner", "suspension")
 
 

@@ -103,7 +103,8 @@ class VehicleObserver:
         try:
             return cls(corners, pipelines)
         except ValueError as err:
-            raise ParameterError("corners", list(corners), f"distinct corners reading distinct joints ({err})") from None
+            raise ParameterError("corners", list(corners),
+                                 f"distinct corners reading distinct joints ({err})") from None
 
     def continue_from(self, previous: VehicleObserver) -> None:
         """After a reconfiguration: each corner takes over its predecessor's input record (by corner name)."""

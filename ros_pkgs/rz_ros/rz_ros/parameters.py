@@ -89,7 +89,8 @@ def declare_dataclass(node: Node, instance: Any, prefix: str, skip: Iterable[str
         _declare(node, f"{prefix}.{f.name}", value, description, rng, read_only)
 
 
-def declare_corner_overrides(node: Node, corners: Iterable[str], groups: Iterable[str], read_only: bool = False) -> None:
+def declare_corner_overrides(node: Node, corners: Iterable[str], groups: Iterable[str],
+                             read_only: bool = False) -> None:
     """Declare ``<corner>.<group>.<field>`` for a vehicle-level node, unset: where given, it replaces the shared value.
 
     Unset parameters read as None (:func:`read_parameters`), which
