@@ -16,5 +16,6 @@ setup(
     maintainer_email="maintainers@rz.invalid",
     description="The observer node",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["observer = rz_observer.observer_node:main"]},
+    entry_points={"console_scripts": ["observer = rz_observer.observer_node:main",
+                                      "vehicle_observer = rz_observer.vehicle_observer_node:main"]},
 )

@@ -21,7 +21,7 @@ EXPECTED = {
     "rz_cdr": [],
     "rz_ros": [],
     "rz_bringup": ["rz"],
-    "rz_observer": ["observer"],
+    "rz_observer": ["observer", "vehicle_observer"],
     "rz_monitor": ["monitor"],
     "rz_bag": ["recorder", "player"],
     "sim_publisher": ["corner_sim"],

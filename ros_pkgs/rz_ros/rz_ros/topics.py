@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 __all__ = [
-    "CLOCK", "DIAGNOSTICS", "FRICTION", "LIMITS", "MARGINS", "NORMAL_REACTION", "NORMAL_REACTION_SIGMA", "TRAVEL",
+    "CLOCK", "DIAGNOSTICS", "FRICTION", "JOINT_STATES", "LIMITS", "MARGINS", "NORMAL_REACTION", "NORMAL_REACTION_SIGMA", "TRAVEL",
     "TRUE_NORMAL_REACTION", "TRUE_STATE", "UNSPRUNG_IMU", "corner_from_namespace",
 ]
 
@@ -17,6 +17,8 @@ NORMAL_REACTION_SIGMA = "normal_reaction_sigma"
 MARGINS = "margins"
 LIMITS = "limits"
 DIAGNOSTICS = "/diagnostics"
+#: A vehicle's joint states, every joint in one JointState (ros2_control's joint_state_broadcaster).
+JOINT_STATES = "/joint_states"
 CLOCK = "/clock"
 
 
