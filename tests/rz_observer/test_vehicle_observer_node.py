@@ -44,7 +44,8 @@ def _travel() -> dict[str, np.ndarray]:
     for k, c in enumerate(CORNERS):
         base = Scenario()
         scenario = Scenario(corner=_corner(c), terrain=dataclasses.replace(base.terrain, seed=30 + k))
-        out[c] = TravelSensor(SensorParams(noise_std=5e-5, seed=k)).measure(drive(scenario, COUNT / 1000).trajectory.travel)
+        travel = drive(scenario, COUNT / 1000).trajectory.travel
+        out[c] = TravelSensor(SensorParams(noise_std=5e-5, seed=k)).measure(travel)
     return out
 
 
