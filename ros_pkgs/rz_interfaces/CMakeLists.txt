@@ -8,6 +8,7 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/WheelLoads.msg"
   "msg/WheelMargins.msg"
+  "msg/WheelFriction.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -3,7 +3,7 @@
 <package format="3">
   <name>rz_interfaces</name>
   <version>0.1.0</version>
-  <description>Messages of the rz suite that no standard message holds: every wheel's normal reaction with its 1-sigma and state, and every wheel's margins and limits, at one stamp for the whole vehicle.</description>
+  <description>Messages of the rz suite that no standard message holds: every wheel's normal reaction with its 1-sigma and state, every wheel's margins and limits, and every wheel's peak friction, at one stamp for the whole vehicle.</description>
   <maintainer email="maintainers@rz.invalid">rz maintainers</maintainer>
   <license>Apache-2.0</license>
 

@@ -13,7 +13,7 @@ Steps:
    found), builds and installs: the C and C++ type support libraries into ``<venv>/lib``, the
    Python message modules into the venv's site-packages, the .msg/.idl files and the ament index
    entries into ``<venv>/share``, as the ROS wheels themselves lay out.
-3. Nothing is done when the installed package is newer than every source file.
+3. Nothing is done when the last build is newer than every source file (unless ``--force``).
 
 Exit status 0 on success; otherwise cmake's output and status 1.
 """
@@ -61,13 +61,20 @@ def _newest_source() -> float:
     return max(p.stat().st_mtime for p in files if p.is_file())
 
 
-def up_to_date(prefix: Path) -> bool:
-    """Whether the installed package is newer than its sources."""
+def _installed(prefix: Path) -> bool:
     marker = prefix / "share" / "ament_index" / "resource_index" / "packages" / "rz_interfaces"
     python_module = Path(sysconfig.get_paths()["purelib"]) / "rz_interfaces" / "msg" / "__init__.py"
-    if not (marker.exists() and python_module.exists()):
-        return False
-    return min(marker.stat().st_mtime, python_module.stat().st_mtime) >= _newest_source()
+    return marker.exists() and python_module.exists()
+
+
+def _stamp(prefix: Path) -> Path:
+    return prefix / "share" / "rz_interfaces" / "venv_build.stamp"
+
+
+def up_to_date(prefix: Path) -> bool:
+    """Whether the package is installed and was built after its sources last changed."""
+    stamp = _stamp(prefix)
+    return _installed(prefix) and stamp.exists() and stamp.stat().st_mtime >= _newest_source()
 
 
 def build(prefix: Path, build_dir: Path) -> int:
@@ -86,9 +93,10 @@ def build(prefix: Path, build_dir: Path) -> int:
         if done.returncode != 0:
             sys.stderr.write(f"error: {' '.join(step)} failed (exit {done.returncode}):\n{done.stdout}{done.stderr}")
             return 1
-    if not up_to_date(prefix):
+    if not _installed(prefix):
         sys.stderr.write("error: rz_interfaces installed, but its index entry or Python module is missing\n")
         return 1
+    _stamp(prefix).write_text("built by venv_build.py\n")
     return 0
 
 

@@ -20,9 +20,11 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from rz_cdr.codec import CdrError, decode_joint_state
 from rz_cdr.vehicle import (
+    decode_wheel_friction,
     decode_wheel_loads,
     decode_wheel_margins,
     joint_states_encoder,
+    wheel_friction_encoder,
     wheel_loads_encoder,
     wheel_margins_encoder,
 )
@@ -33,7 +35,7 @@ pytestmark = pytest.mark.offline
 def _store() -> Any:
     store = get_typestore(Stores.ROS2_JAZZY)
     share = Path(sys.prefix) / "share" / "rz_interfaces" / "msg"
-    for name in ("WheelLoads", "WheelMargins"):
+    for name in ("WheelLoads", "WheelMargins", "WheelFriction"):
         store.register(get_types_from_msg((share / f"{name}.msg").read_text(), f"rz_interfaces/msg/{name}"))
     return store
 
@@ -101,6 +103,27 @@ def test_wheel_margins_bytes_equal_rclpys(corners: list[str], frame: str, stamp:
     sec, nanosec, got_corners, got_valid, got_margins, got_limits = decode_wheel_margins(data)
     assert (sec, nanosec, got_corners, got_valid.tolist()) == (*stamp, corners, valid.tolist())
     assert got_margins.tolist() == margins.tolist() and got_limits.tolist() == limits.tolist()
+
+
+@settings(max_examples=40, deadline=None)
+@given(_names, _frames, _stamps, st.integers(0, 2**32 - 1))
+def test_wheel_friction_bytes_equal_rosbags(corners: list[str], frame: str, stamp: tuple[int, int], seed: int) -> None:
+    from rclpy.serialization import deserialize_message
+    from rz_interfaces.msg import WheelFriction
+
+    rng = np.random.default_rng(seed)
+    rows = rng.uniform(0.0, 1.0, (3, len(corners)))
+    data = wheel_friction_encoder(frame, corners)(*stamp, *rows)
+    t = STORE.types
+    theirs = t["rz_interfaces/msg/WheelFriction"](
+        header=t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=stamp[0], nanosec=stamp[1]),
+                                        frame_id=frame),
+        corner=corners, minimum=rows[0], mean=rows[1], maximum=rows[2])
+    assert data == bytes(STORE.serialize_cdr(theirs, "rz_interfaces/msg/WheelFriction"))
+    back = deserialize_message(data, WheelFriction)
+    assert list(back.corner) == corners and list(back.maximum) == rows[2].tolist()
+    sec, nanosec, got_corners, *got = decode_wheel_friction(data)
+    assert (sec, nanosec, got_corners) == (*stamp, corners) and [g.tolist() for g in got] == rows.tolist()
 
 
 @settings(max_examples=60, deadline=None)

@@ -1,4 +1,4 @@
-"""CDR of the vehicle-level messages: ``rz_interfaces/msg/WheelLoads``, ``WheelMargins``, and a
+"""CDR of the vehicle-level messages: ``rz_interfaces/msg/WheelLoads``, ``WheelMargins``, ``WheelFriction``, and a
 ``sensor_msgs/JointState`` carrying every corner's joint.
 
 As in :mod:`rz_cdr.codec`: little-endian CDR with its 4-byte encapsulation header, each primitive
@@ -18,8 +18,8 @@ import numpy as np
 
 from rz_cdr.codec import CdrError
 
-__all__ = ["decode_wheel_loads", "decode_wheel_margins", "joint_states_encoder", "wheel_loads_encoder",
-           "wheel_margins_encoder"]
+__all__ = ["decode_wheel_friction", "decode_wheel_loads", "decode_wheel_margins", "joint_states_encoder",
+           "wheel_friction_encoder", "wheel_loads_encoder", "wheel_margins_encoder"]
 
 _HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
 _U32 = struct.Struct("<I")
@@ -121,6 +121,27 @@ def wheel_margins_encoder(frame_id: str, corners: Sequence[str]
     return encode
 
 
+def wheel_friction_encoder(frame_id: str, corners: Sequence[str]
+                           ) -> Callable[[int, int, np.ndarray, np.ndarray, np.ndarray], bytes]:
+    """``encode(sec, nanosec, minimum, mean, maximum)``: a WheelFriction (arrays of len(corners))."""
+    n = len(corners)
+    w = _Writer()
+    _header_tail(w, frame_id)
+    w.strings(corners)
+    pieces = []
+    for _ in range(3):
+        w.count(n, 8)
+        pieces.append(w.take())
+        w.size += 8 * n
+    pack = struct.Struct("<iI" + "".join(f"{len(p)}s{n}d" for p in pieces)).pack
+
+    def encode(sec: int, nanosec: int, minimum: np.ndarray, mean: np.ndarray, maximum: np.ndarray) -> bytes:
+        return _HEADER + pack(sec, nanosec, pieces[0], *minimum.tolist(), pieces[1], *mean.tolist(), pieces[2],
+                              *maximum.tolist())
+
+    return encode
+
+
 def joint_states_encoder(frame_id: str, names: Sequence[str], with_effort: bool
                          ) -> Callable[[int, int, Sequence[float], Sequence[float] | None], bytes]:
     """``encode(sec, nanosec, position, effort)``: a JointState of these joints (no velocity; effort if asked)."""
@@ -215,3 +236,16 @@ def decode_wheel_margins(data: bytes) -> tuple[int, int, list[str], np.ndarray, 
         return sec, nanosec, corners, valid, np.array(rows[:3]), np.array(rows[3:])
     except (struct.error, UnicodeDecodeError) as err:
         raise CdrError(f"WheelMargins malformed: {err}") from None
+
+
+def decode_wheel_friction(data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """(sec, nanosec, corners, minimum, mean, maximum) of a serialized WheelFriction."""
+    r = _Reader(data)
+    try:
+        sec, nanosec = _STAMP.unpack_from(r.payload, 0)
+        r.string()
+        corners = r.strings()
+        n = len(corners)
+        return sec, nanosec, corners, r.array("<f8", 8, n), r.array("<f8", 8, n), r.array("<f8", 8, n)
+    except (struct.error, UnicodeDecodeError) as err:
+        raise CdrError(f"WheelFriction malformed: {err}") from None

@@ -126,6 +126,9 @@ class MonitorPipeline:
         self._sigmas: OrderedDict[tuple[int, int], float] = OrderedDict()
         self.sigma_fallbacks = 0  # samples that took the fixed sigma because none arrived with their stamp
         self.last_sigma: float | None = None  # the per-sample sigma of the last sample, None if it fell back
+        #: Whether :meth:`reaction` closes the window after ``every`` samples; a vehicle monitor, which
+        #: closes every corner's at once on its own count, sets it False and calls :meth:`take_window`.
+        self.closes_windows = True
 
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], now: float = 0.0) -> MonitorPipeline:
@@ -207,12 +210,18 @@ class MonitorPipeline:
         self.last = sample
         self._window.add(sample)
         window = None
-        if self._window.count >= self.every:
-            margins, limits = self._window.take()
-            window = Window(sec, nanosec, margins, limits)
+        if self.closes_windows and self._window.count >= self.every:
+            window = self.take_window(sec, nanosec)
         changed = self.stale or sample.levels != before
         self.stale = False
         return window, changed
+
+    def take_window(self, sec: int, nanosec: int) -> Window | None:
+        """Close the window now, stamped (sec, nanosec); None if no sample fell in it."""
+        if self._window.count == 0:
+            return None
+        margins, limits = self._window.take()
+        return Window(sec, nanosec, margins, limits)
 
     def check_stale(self, now: float) -> bool:
         """Whether the input fell silent just now (more than ``stale_timeout``): then publish the diagnostics."""
