@@ -17,5 +17,6 @@ setup(
     description="The monitor node and the vehicle load-balance check",
     license="Apache-2.0",
     entry_points={"console_scripts": ["monitor = rz_monitor.monitor_node:main",
-                                    "load_balance = rz_monitor.load_balance_node:main"]},
+                                    "load_balance = rz_monitor.load_balance_node:main",
+                                    "vehicle_monitor = rz_monitor.vehicle_monitor_node:main"]},
 )

@@ -22,7 +22,7 @@ EXPECTED = {
     "rz_ros": [],
     "rz_bringup": ["rz"],
     "rz_observer": ["observer", "vehicle_observer"],
-    "rz_monitor": ["monitor"],
+    "rz_monitor": ["monitor", "load_balance", "vehicle_monitor"],
     "rz_bag": ["recorder", "player"],
     "sim_publisher": ["corner_sim"],
 }
