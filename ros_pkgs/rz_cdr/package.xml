@@ -9,11 +9,12 @@
   <maintainer email="maintainers@rz.invalid">rz maintainers</maintainer>
   <license>Apache-2.0</license>
 
+  <exec_depend>python3-numpy</exec_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>rclpy</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <test_depend>python3-hypothesis</test_depend>
-  <test_depend>python3-numpy</test_depend>
+  <test_depend>rz_interfaces</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-rosbags-pip</test_depend>
 
