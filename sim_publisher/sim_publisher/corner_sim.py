@@ -23,6 +23,7 @@ from rz_model.accelerometer import Accelerometer, AccelerometerParams
 from rz_model.config import build_group, scenario_from_parameters
 from rz_model.conventions import height_from_paper
 from rz_model.dynamics import Trajectory
+from rz_model.errors import ParameterError
 from rz_model.params import Range, SuspensionMode
 from rz_model.plant import PlantParams
 from rz_model.scenario import corner_scenario, terrain_for
@@ -35,6 +36,7 @@ from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.stamps import set_stamp
 from sim_publisher.simulation import Simulation
+from sim_publisher.vehicle_streams import SampleValues
 
 __all__ = ["CornerSim", "main"]
 
@@ -82,6 +84,8 @@ class CornerSim(Node):
             ("friction_rate_hz", 100.0, "rate of peak_friction, each carrying its window's min/mean/max [Hz]",
              Range(0.0, 1e5, low_open=True)),
             ("start_delay", 0.3, "wall seconds to wait after wait_for is met", Range(0.0, 60.0)),
+            ("streams", "corner", "'corner': each corner's topics in its namespace; 'vehicle': every corner in one "
+             "message per stream (/joint_states, /vehicle/ground_truth/*, /vehicle/peak_friction)", None),
         ), read_only=True)
         for name, doc in (("wait_for", "'topic:count' entries; start once each topic has that many subscribers"),
                           ("lockstep.consumers", "fully qualified names of the nodes the simulator waits for in "
@@ -94,17 +98,23 @@ class CornerSim(Node):
         self.sensor = TravelSensor(build_group(SensorParams, "sensor", values), self.scenario.rate_hz)
         self.plant: PlantParams = build_group(PlantParams, "plant", values)
         self.corner = str(values["corner"])
+        self.streams = str(values["streams"])
+        if self.streams not in ("corner", "vehicle"):
+            raise ParameterError("streams", self.streams, "'corner' or 'vehicle'")
         self.wait_for = [str(w) for w in (values["wait_for"] or [])]
         self.stream = self._stream(float(values["wheelbase"]))
         rate = self.scenario.rate_hz
         self._state_every = max(1, round(rate / float(values["ground_truth_state_rate_hz"])))
         self._friction_every = max(1, round(rate / float(values["friction_rate_hz"])))
         self._with_effort = self.scenario.suspension.mode is not SuspensionMode.PASSIVE
+        self.with_effort = self._with_effort
 
-        self._travel_pub = self.create_publisher(JointState, topics.TRAVEL, SAMPLE_QOS)
-        self._truth_pub = self.create_publisher(WrenchStamped, topics.TRUE_NORMAL_REACTION, SAMPLE_QOS)
-        self._state_pub = self.create_publisher(JointState, topics.TRUE_STATE, WINDOW_QOS)
-        self._friction_pub = self.create_publisher(Vector3Stamped, topics.FRICTION, WINDOW_QOS)
+        per_corner = self.streams == "corner"  # else the simulation publishes every corner's samples together
+        self._travel_pub = self.create_publisher(JointState, topics.TRAVEL, SAMPLE_QOS) if per_corner else None
+        self._truth_pub = (self.create_publisher(WrenchStamped, topics.TRUE_NORMAL_REACTION, SAMPLE_QOS)
+                           if per_corner else None)
+        self._state_pub = self.create_publisher(JointState, topics.TRUE_STATE, WINDOW_QOS) if per_corner else None
+        self._friction_pub = self.create_publisher(Vector3Stamped, topics.FRICTION, WINDOW_QOS) if per_corner else None
         self._init_accelerometer()
         self._frame = f"{self.corner}_contact".encode()
         self._encode_travel = joint_state_encoder(b"", f"{self.corner}_suspension".encode())
@@ -155,13 +165,43 @@ class CornerSim(Node):
 
     def publish_sample(self, k: int) -> None:
         """Publish everything sample ``k`` (the next one) publishes, stamped ``start_ns + k * step_ns``."""
+        for publisher, message in self._sample_messages(self._next_block(k), self._queue_index):
+            publisher.publish(message)
+        self._queue_index += 1
+
+    def sample_values(self, k: int) -> SampleValues:
+        """Sample ``k``'s values, for a simulation that publishes every corner together (``streams: vehicle``).
+
+        The accelerometer, if enabled, is still published here, on this corner's own topic.
+        """
+        b = self._next_block(k)
+        i = self._queue_index
+        self._queue_index += 1
+        stamp_ns = self.start_ns + k * self.step_ns
+        if b.accel is not None and self._imu_pub is not None and self._accelerometer is not None:
+            sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+            self._imu_pub.publish(encode_imu_accel_z(sec, nanosec, self._imu_frame, b.accel[i],
+                                                     self._accelerometer.variance))
+        friction = None
+        self._friction_window.append(b.friction[i])
+        if (k + 1) % self._friction_every == 0:
+            w = self._friction_window
+            friction = (min(w), sum(w) / len(w), max(w))
+            self._friction_window = []
+        state = None
+        if k % self._state_every == 0:
+            up, t = height_from_paper, b.trajectory
+            state = ((up(float(t.z_s[i])), up(float(t.z_u[i])), float(b.height[i])),
+                     (up(float(t.v_s[i])), up(float(t.v_u[i])), up(float(t.zg_dot[i]))),
+                     (up(float(t.a_s[i])), up(float(t.a_u[i])), 0.0))
+        return SampleValues(b.measured[i], b.effort[i], b.truth[i], friction, state)
+
+    def _next_block(self, k: int) -> _Block:
         if self._queue is None or self._queue_index >= self._queue.length:
             self._queue = self._prepare_block()
             self._queue_index = 0
         assert self._queue.first + self._queue_index == k, "samples are published in order"
-        for publisher, message in self._sample_messages(self._queue, self._queue_index):
-            publisher.publish(message)
-        self._queue_index += 1
+        return self._queue
 
     def _prepare_block(self) -> _Block:
         """Simulate the next block; its messages are serialized one sample at a time, when due.
@@ -188,6 +228,7 @@ class CornerSim(Node):
         k = b.first + i
         stamp_ns = self.start_ns + k * self.step_ns
         sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        assert self._truth_pub and self._travel_pub and self._state_pub and self._friction_pub, "streams: corner"
         # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
         out: list[tuple[Publisher, object]] = [
             (self._truth_pub, self._encode_truth(sec, nanosec, b.truth[i]))]

@@ -33,6 +33,7 @@ from rz_ros.lockstep import PROGRESS_QOS, LockstepParams
 from rz_ros.qos import CLOCK_QOS
 from rz_ros.stamps import set_stamp
 from sim_publisher.schedule import LockstepGate, Pace, sample_index, window_samples
+from sim_publisher.vehicle_streams import VehicleStreams
 
 
 class Corner(Protocol):
@@ -69,6 +70,17 @@ class Corner(Protocol):
     @property
     def step_ns(self) -> int:
         """Nanoseconds between samples."""
+
+    @property
+    def streams(self) -> str:
+        """``corner`` (its own topics) or ``vehicle`` (the simulation publishes every corner together)."""
+
+    @property
+    def with_effort(self) -> bool:
+        """Whether its travel carries the applied damper force."""
+
+    def sample_values(self, k: int) -> Any:
+        """Sample ``k``'s values (``streams: vehicle``)."""
 
     def ready(self) -> bool:
         """Its ``wait_for`` is met."""
@@ -118,6 +130,7 @@ class Simulation:
         self._matched_at: float | None = None
         self._start_wall: float | None = None
         self._done_at: float | None = None
+        self._vehicle: VehicleStreams | None = None
 
     def corner(self, name: str | None) -> Any:
         """Build the simulator of corner ``name``; the first one hosts the wake-up, /clock and the lockstep gate."""
@@ -170,6 +183,9 @@ class Simulation:
     def tick(self) -> None:
         """Publish what is due; start, end or stop the drive when it is time."""
         now = time.monotonic()
+        if self._vehicle is None and self._host is not None and self._host.streams == "vehicle":
+            # At the first wake-up every corner's node exists: one publisher per stream for them all.
+            self._vehicle = VehicleStreams(self._host, self.corners, self._host.with_effort)
         if self._done_at is not None:
             # Linger a moment so the last /clock and the writers' last samples leave before the process does.
             if now - self._done_at >= _LINGER:
@@ -184,8 +200,11 @@ class Simulation:
             count = min(count, gate.limit() - self.sent)
         for _ in range(max(0, count)):
             if self.samples is None or self.sent < self.samples:  # past the last sample: the tail, clock only
-                for node in self.corners:
-                    node.publish_sample(self.sent)
+                if self._vehicle is not None:
+                    self._vehicle.publish(self.sent)
+                else:
+                    for node in self.corners:
+                        node.publish_sample(self.sent)
             self.sent += 1
             if gate is not None and self.sent % self._clock_every == 0:
                 self._publish_clock(self.sent - 1)

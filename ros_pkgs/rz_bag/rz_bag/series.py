@@ -3,7 +3,8 @@
 The graph's messages have fixed meanings (README, "Topics"), so each type maps to a
 small row of floats: JointState -> position, then velocity, then effort;
 WrenchStamped -> force.z; Vector3Stamped -> x, y, z.  DiagnosticArray is kept as
-(stamp, name, level, message) tuples.
+(stamp, name, level, message) tuples.  A vehicle-stream topic (``rz graph --streams vehicle``)
+becomes the per-corner series it stands for (:mod:`rz_bag.vehicle_split`).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from rz_bag.reader import BagContents, decode, open_bag
+from rz_bag.vehicle_split import corner_rows, is_vehicle_topic
 
 __all__ = ["DiagnosticEvent", "Series", "load_series"]
 
@@ -78,6 +80,14 @@ def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str]
             stamp = _stamp(msg.header)
             events.extend(DiagnosticEvent(stamp, s.name, s.hardware_id, int(s.level), s.message,
                                           {kv.key: kv.value for kv in s.values}) for s in msg.status)
+            continue
+        if is_vehicle_topic(raw.topic, raw.type):  # the per-corner topics it stands for (rz_bag.vehicle_split)
+            stamp = _stamp(msg.header)
+            for topic, type_name, row in corner_rows(raw.topic, msg):
+                types[topic] = type_name
+                stamps[topic].append(stamp)
+                logs[topic].append(raw.log_time_ns)
+                rows[topic].append(row)
             continue
         types[raw.topic] = raw.type
         stamps[raw.topic].append(_stamp(msg.header))

@@ -43,7 +43,8 @@ def _graph(args: argparse.Namespace) -> int:
         speed_kph=args.speed, terrain_class=args.terrain_class, noise_mm=args.noise_mm, seed=args.seed,
         params=Path(args.params) if args.params else None, real_time_factor=args.real_time_factor,
         max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration, foxglove=args.foxglove,
-        quiet=args.quiet, domain_id=args.domain_id, layout=args.layout, lockstep=args.lockstep)
+        quiet=args.quiet, domain_id=args.domain_id, layout=args.layout, lockstep=args.lockstep,
+        streams=args.streams)
     return run_graph(opts)
 
 
@@ -209,6 +210,10 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--layout", choices=["processes", "composed"], default="processes",
                        help="processes: one process per role (default); composed: every role in one process, "
                        "about half the CPU at 4 corners, at most one core (README \"Message budget\")")
+    graph.add_argument("--streams", choices=["corner", "vehicle"], default="corner",
+                       help="corner: each corner's topics in its namespace (default); vehicle: one message per "
+                       "stream and sample for the whole vehicle (/joint_states, /vehicle/*), one process per "
+                       "role for any number of corners (README \"Topics\")")
     graph.add_argument("--quiet", "-q", action="store_true",
                        help="no live status line (by default one line a second on a terminal, every 10 s otherwise)")
     graph.add_argument("--domain-id", type=int, metavar="N",

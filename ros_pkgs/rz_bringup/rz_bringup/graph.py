@@ -29,11 +29,18 @@ from rz_model.plant import PlantParams
 from rz_model.scenario import Scenario
 from rz_model.sensor import SensorParams
 
-__all__ = ["CORNERS", "LAYOUTS", "GraphOptions", "corner_topics", "load_balance_specs", "lockstep_nodes", "run_graph"]
+__all__ = ["CORNERS", "LAYOUTS", "STREAMS", "VEHICLE_TOPICS", "GraphOptions", "corner_topics", "load_balance_specs",
+           "lockstep_nodes", "run_graph"]
 
 CORNERS = ("fl", "fr", "rl", "rr")
 LAYOUTS = {"processes": "graph.launch.yaml", "composed": "graph_composed.launch.yaml"}
 """``--layout``: one process per role, or every role in one process (README "Message budget")."""
+STREAMS = ("corner", "vehicle")
+"""``--streams``: each corner's topics in its namespace, or one message per stream for the whole vehicle."""
+#: What the graph publishes with ``--streams vehicle`` (one process per role, any number of corners).
+VEHICLE_TOPICS = ("/joint_states", "/vehicle/ground_truth/normal_reaction", "/vehicle/ground_truth/state",
+                  "/vehicle/peak_friction", "/vehicle/normal_reaction", "/vehicle/margins", "/diagnostics")
+_VEHICLE_LAUNCH = "graph_vehicle.launch.yaml"
 # unsprung/imu exists only with accelerometer.enabled; the recorder subscribes to a topic once it has a publisher.
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
                   "unsprung/imu", "normal_reaction", "normal_reaction_sigma", "margins", "limits")
@@ -64,6 +71,7 @@ class GraphOptions:
     quiet: bool = False  # no live status line
     domain_id: int | None = None  # ROS_DOMAIN_ID of every node, or keep the environment's
     lockstep: bool = False  # the simulator waits for every consumer (README "Lockstep")
+    streams: str = "corner"  # a value of STREAMS
 
 
 def load_balance_specs(params_file: Path, lockstep: bool = False, use_sim_time: bool = False) -> list[NodeSpec]:
@@ -152,7 +160,8 @@ def _parameters(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, dict[str,
     return values, per_corner
 
 
-def lockstep_nodes(corners: tuple[str, ...], bridge: bool = False) -> tuple[list[str], list[str]]:
+def lockstep_nodes(corners: tuple[str, ...], bridge: bool = False, streams: str = "corner"
+                   ) -> tuple[list[str], list[str]]:
     """The nodes the simulator waits for in lockstep, upstream first, and the progress topics the recorder follows.
 
     Every corner's observer, then its monitor; the vehicle's load balance with all four corners;
@@ -160,15 +169,28 @@ def lockstep_nodes(corners: tuple[str, ...], bridge: bool = False) -> tuple[list
     other node's progress, and ``/clock``.
     """
     producers = [f"/{c}/observer" for c in corners] + [f"/{c}/monitor" for c in corners]
-    if set(corners) == set(CORNERS):
+    if streams == "vehicle":
+        producers = ["/vehicle/observer", "/vehicle/monitor"]
+    elif set(corners) == set(CORNERS):
         producers.append("/vehicle")
     consumers = [*producers, "/recorder"] + (["/foxglove_bridge"] if bridge else [])
     return consumers, ["/clock"] + [f"{p}/progress" for p in producers]
 
 
 def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dict[str, Any]]) -> Scenario:
+    if opts.streams not in STREAMS:
+        raise ParameterError("--streams", opts.streams, " or ".join(STREAMS))
+    if opts.streams == "vehicle":
+        if not opts.corners or len(set(opts.corners)) != len(opts.corners) or not all(
+                c.isidentifier() and c.islower() and c[-1] in "lr" for c in opts.corners):
+            raise ParameterError("--corners", ",".join(opts.corners), "distinct lowercase names, left ones ending in "
+                                 "l and right ones in r (fl,fr,ml,mr,rl,rr)")
+        if opts.layout != "processes":
+            raise ParameterError("--layout", opts.layout, "processes with --streams vehicle (one process per role)")
+        if opts.foxglove is not None:
+            raise ParameterError("--foxglove", opts.foxglove, "unset with --streams vehicle (not yet bridged)")
     bad = [c for c in opts.corners if c not in CORNERS]
-    if bad or not opts.corners:
+    if opts.streams == "corner" and (bad or not opts.corners):
         raise ParameterError("--corners", ",".join(opts.corners), "a comma-separated subset of fl,fr,rl,rr")
     unused = [c for c in per_corner if c not in opts.corners]
     if unused:
@@ -191,7 +213,7 @@ def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dic
 
 
 def _sections(values: dict[str, Any], per_corner: dict[str, dict[str, Any]],
-              corners: tuple[str, ...], bridge: bool = False) -> dict[str, dict[str, Any]]:
+              corners: tuple[str, ...], bridge: bool = False, streams: str = "corner") -> dict[str, dict[str, Any]]:
     """The run's parameter file: ``/**``, then a corner's own observer rate, then its simulator's overrides.
 
     In lockstep ``/**`` names the nodes the simulator waits for (``lockstep.consumers``), and a
@@ -205,7 +227,7 @@ def _sections(values: dict[str, Any], per_corner: dict[str, dict[str, Any]],
     plant_rate = float(values.get("rate_hz", 1000.0))
     followers: dict[str, dict[str, Any]] = {}
     if values.get("lockstep.enabled"):
-        consumers, upstream = lockstep_nodes(corners, bridge)
+        consumers, upstream = lockstep_nodes(corners, bridge, streams)
         values = {**values, "lockstep.consumers": consumers}
         followers = {f"/{name}": {"ros__parameters": {"lockstep": {"upstream": upstream}}}
                      for name in ("recorder", "foxglove_bridge")[:1 + bridge]}
@@ -236,25 +258,28 @@ def run_graph(opts: GraphOptions, out: Any = None) -> int:
     params_file = work / "params.yaml"
     try:
         work.mkdir(parents=True, exist_ok=True)
-        sections = _sections(values, per_corner, opts.corners, bridge is not None)
+        sections = _sections(values, per_corner, opts.corners, bridge is not None, opts.streams)
         params_file.write_text(dump_parameter_yaml(sections), encoding="utf-8")
     except OSError as err:  # an unwritable bag location: say so before any node starts
         raise ParameterError("--bag", str(bag), f"a location where a directory can be written ({work}: "
                              f"{err.strerror or err})") from err
+    vehicle = opts.streams == "vehicle"
     arguments = {"bag": str(bag), "params_file": str(params_file.resolve()),
-                 "record_topics": json.dumps(corner_topics(opts.corners))}
-    arguments["corners"] = ",".join(opts.corners)
+                 "record_topics": json.dumps(list(VEHICLE_TOPICS) if vehicle else corner_topics(opts.corners))}
+    arguments["corners"] = json.dumps(list(opts.corners)) if vehicle else ",".join(opts.corners)
+    if vehicle:
+        arguments["sim_corners"] = ",".join(opts.corners)
     lockstep = bool(values.get("lockstep.enabled"))
     arguments["lockstep"] = "true" if lockstep else "false"
     arguments["use_sim_time"] = "true" if values.get("use_sim_time") else "false"
     if lockstep and opts.layout == "processes":
-        consumers, upstream = lockstep_nodes(opts.corners, bridge is not None)
+        consumers, upstream = lockstep_nodes(opts.corners, bridge is not None, opts.streams)
         arguments["lockstep_consumers"], arguments["lockstep_upstream"] = json.dumps(consumers), json.dumps(upstream)
     arguments["max_bag_size"] = str(int(opts.max_bag_size))
     arguments["max_bag_duration"] = repr(float(opts.max_bag_duration))
-    specs = parse_launch(find_package_share("rz_bringup") / "launch" / LAYOUTS[opts.layout], arguments,
-                         find_package_share)
-    if set(opts.corners) == set(CORNERS):  # the vehicle-level check needs all four corners
+    launch = _VEHICLE_LAUNCH if vehicle else LAYOUTS[opts.layout]
+    specs = parse_launch(find_package_share("rz_bringup") / "launch" / launch, arguments, find_package_share)
+    if not vehicle and set(opts.corners) == set(CORNERS):  # the vehicle-level check needs all four corners
         specs += load_balance_specs(params_file.resolve(), lockstep, bool(values.get("use_sim_time")))
     if bridge is not None:  # a failed bridge stops only itself, as a failed recorder does
         specs.append(NodeSpec("rz_bridge", "bridge", "foxglove_bridge", output="screen",

@@ -34,6 +34,8 @@ REPO_ROOT = Path(__file__).resolve().parents[3]
 EXECUTABLES: dict[tuple[str, str], str] = {
     ("sim_publisher", "corner_sim"): "sim_publisher.corner_sim",
     ("rz_observer", "observer"): "rz_observer.observer_node",
+    ("rz_observer", "vehicle_observer"): "rz_observer.vehicle_observer_node",
+    ("rz_monitor", "vehicle_monitor"): "rz_monitor.vehicle_monitor_node",
     ("rz_monitor", "monitor"): "rz_monitor.monitor_node",
     ("rz_monitor", "load_balance"): "rz_monitor.load_balance_node",
     ("rz_bag", "recorder"): "rz_bag.recorder_node",
