@@ -7,10 +7,11 @@ corner's own sigma (a corner without one takes the fixed fallback, counted, as t
 monitor does). With four corners (fl, fr, rl, rr) the :class:`~rz_model.load_balance.LoadBalance`
 check takes the same samples in the same call: no separate process or subscription.
 
-Windows: every ``every`` vehicle samples (``margins_rate_hz``) every corner's worst case since the
-last window goes out at once, stamped with the sample that closed it, as one
-``rz_interfaces/msg/WheelMargins``; a corner with no value in the window is marked not valid.
-With every corner valid at every sample this is each corner's own window, sample for sample.
+Windows: every ``every`` vehicle samples that carry a value for some corner (``margins_rate_hz``),
+every corner's worst case since the last window goes out at once, stamped with the sample that
+closed it, as one ``rz_interfaces/msg/WheelMargins``; a corner with no value in the window is
+marked not valid. With every corner valid at the same samples (they settle together) these are
+each corner's own windows, stamp for stamp.
 
 Peak friction: one window for all corners (``WheelFriction``); each corner's minimum goes to its
 pipeline. Staleness is each corner's own: a corner without a value for ``alarm.stale_timeout`` is
@@ -110,15 +111,19 @@ class VehicleMonitor:
         changed = False
         stamp = sec * _NS + nanosec
         values, sigmas, states = r_z.tolist(), sigma.tolist(), state.tolist()
+        counted = False
         for c, pipeline in enumerate(self.pipelines):
             bits = states[c]
             if not bits & _VALID:
                 continue
+            counted = True
             _, level_changed = pipeline.reaction(sec, nanosec, values[c], now,
                                                  sigmas[c] if bits & _HAS_SIGMA else None)
             changed |= level_changed
             if self.balance is not None and self._balance_index[c] >= 0:
                 changed |= self.balance.reaction(self._balance_index[c], stamp, values[c], now)
+        if not counted:  # no corner has a value (every estimate settling): no window counts this sample
+            return None, changed
         self._count += 1
         if self._count < self.every:
             return None, changed

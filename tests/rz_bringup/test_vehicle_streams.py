@@ -1,0 +1,100 @@
+"""rz graph --streams vehicle: one message per stream and sample for the whole vehicle, in lockstep at 1 kHz.
+
+* 1, 2, 4 and 8 corners (a four-axle truck): every sample of every corner in /joint_states and the
+  ground truth, every one from the estimate's settling on estimated, the margins windows whole,
+  no stamp gap anywhere; one process per role whatever the number of corners.
+* The same drive as the per-corner graph (same seed): R_z, its sigma, the margins and limits of
+  every corner equal sample for sample (the vehicle bag read through rz_bag.vehicle_split), and
+  the same alarm levels on /diagnostics, per corner and boundary.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from graph_helpers import lockstep_graph
+from rosbags.highlevel import AnyReader
+
+from rz_bag.series import load_series
+from rz_bringup.graph import VEHICLE_TOPICS
+from rz_bringup.summary import dropped_from_stamps
+from rz_model.observer import EstimatorParams, NormalReactionObserver
+from rz_model.params import CornerParams, SuspensionMode
+
+pytestmark = pytest.mark.graph
+
+RATE = 1000.0
+SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), RATE).settle_samples
+VALID = 1
+
+
+def _drive(tmp_path: Path, corners: str, duration: float, *extra: str) -> Path:
+    bag = tmp_path / f"drive_{corners.replace(',', '_')}_{len(extra)}"
+    done = lockstep_graph("--duration", str(duration), "--bag", str(bag), "--corners", corners, "--mode", "active",
+                          "--terrain-class", "E", "--seed", "7", *extra)
+    assert done.returncode == 0, done.stdout + done.stderr
+    return bag
+
+
+@pytest.mark.parametrize("corners", ["fl", "fl,fr", "fl,fr,rl,rr", "fl,fr,sl,sr,tl,tr,rl,rr"],
+                         ids=["1", "2", "4", "8"])
+def test_every_sample_of_every_corner_is_there(tmp_path: Path, corners: str) -> None:
+    duration = 1.5
+    names = corners.split(",")
+    samples = round(duration * RATE)
+    bag = _drive(tmp_path, corners, duration, "--streams", "vehicle")
+    with AnyReader([bag]) as reader:
+        assert {c.topic for c in reader.connections} == set(VEHICLE_TOPICS)
+        counts = {c.topic: c.msgcount for c in reader.connections}
+        loads = [reader.deserialize(raw, c.msgtype) for c, _t, raw in
+                 reader.messages([c for c in reader.connections if c.topic == "/vehicle/normal_reaction"])]
+        travel = [reader.deserialize(raw, c.msgtype) for c, _t, raw in
+                  reader.messages([c for c in reader.connections if c.topic == "/joint_states"])]
+    assert counts["/joint_states"] == counts["/vehicle/ground_truth/normal_reaction"] == samples
+    assert counts["/vehicle/normal_reaction"] == samples  # one per sample, whatever each corner's state
+    assert counts["/vehicle/peak_friction"] == samples // 10 and counts["/vehicle/ground_truth/state"] == samples // 10
+    assert sorted(travel[0].name) == sorted(f"{c}_suspension" for c in names)
+    assert all(len(m.position) == len(m.effort) == len(names) for m in travel)  # active: F_sd beside L
+    states = np.array([m.state for m in loads])
+    assert all(list(m.corner) == names for m in loads)
+    valid = (states & VALID) > 0
+    assert not valid[:SETTLE].any() and valid[SETTLE + 1:].all(), np.argwhere(~valid[SETTLE + 1:])[:5]
+    assert counts["/vehicle/margins"] == (samples - SETTLE - 1) // 20
+    series, _events = load_series(bag)
+    for topic in ("suspension/travel", "ground_truth/normal_reaction", "normal_reaction"):
+        for c in names:
+            assert dropped_from_stamps(series[f"/{c}/{topic}"].stamps_ns) == 0, (c, topic)
+
+
+def test_the_same_drive_as_the_per_corner_graph(tmp_path: Path) -> None:
+    corners = "fl,fr,rl,rr"
+    per_corner = load_series(_drive(tmp_path, corners, 2.0))
+    vehicle = load_series(_drive(tmp_path, corners, 2.0, "--streams", "vehicle"))
+    # Stamps from each drive's first sample (a drive's clock starts at the wall time it started).
+    t0 = [int(s[0]["/fl/suspension/travel"].stamps_ns[0]) for s in (per_corner, vehicle)]
+    for c in corners.split(","):
+        for topic in ("suspension/travel", "ground_truth/normal_reaction", "normal_reaction", "normal_reaction_sigma",
+                      "peak_friction", "margins", "limits", "ground_truth/state"):
+            a, b = per_corner[0][f"/{c}/{topic}"], vehicle[0][f"/{c}/{topic}"]
+            assert (a.stamps_ns - t0[0]).tolist() == (b.stamps_ns - t0[1]).tolist(), (c, topic)
+            assert a.values.tolist() == b.values.tolist(), (c, topic)
+
+    def levels(events: list[Any]) -> dict[tuple[str, str], list[tuple[int, str | None]]]:
+        """Each status's level changes with the R_z of the sample that made them (a status's header stamp is
+        the node's clock when it went out, which the layouts step differently)."""
+        out: dict[tuple[str, str], list[tuple[int, str | None]]] = {}
+        for e in events:
+            if e.name.startswith("monitor: ") and e.name != "monitor: load balance" and e.level != 3:
+                trail = out.setdefault((e.name, e.hardware_id), [])
+                if not trail or trail[-1][0] != e.level:
+                    trail.append((e.level, e.values.get("R_z [N]")))
+        return out
+
+    # The same level changes at the same samples, per corner and boundary (STALE at start and end aside).
+    a, b = levels(per_corner[1]), levels(vehicle[1])
+    assert set(a) == set(b) and len(a) == 12
+    for key in a:
+        assert a[key] == b[key], key
