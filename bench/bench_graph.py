@@ -9,12 +9,18 @@ loses nothing by construction: the samples per second of wall time the drive ran
 simulator's own log line), and the CPU seconds the whole run took (every process, start-up and
 summary included) per simulated second.
 
-Usage: ``python bench/bench_graph.py [duration] [corners ...] [--layout processes|composed] [--lockstep]``.
+Both count the **message ends per sample** (one publish plus one take per subscriber, for every
+recorded message, over the drive's samples): the subscribers of each topic are counted on the live
+graph (``count_subscribers``, by a node that subscribes to nothing), the messages from the bag.
+
+Usage: ``python bench/bench_graph.py [duration] [corners ...] [--layout processes|composed] [--lockstep]
+[--streams corner|vehicle]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import resource
@@ -23,41 +29,75 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from bench_latency import bench_env
 from procstat import children as _children
 from procstat import cpu_seconds as _cpu
 from procstat import machine_times as _machine
 
+from rz_bag.metadata import load_metadata
+from rz_bringup.graph import VEHICLE_TOPICS, corner_topics
 
-def measure(corners: str, duration: float, layout: str = "processes") -> None:
+
+def _subscribers(env: dict[str, str], topics: list[str]) -> dict[str, int]:
+    """Subscribers of each topic on the live graph of ``env``'s domain (waits until every topic has one)."""
+    code = ("import json, sys, time, rclpy\nrclpy.init()\nnode = rclpy.create_node('rz_bench_count')\n"
+            "topics = json.loads(sys.argv[1])\ncounts = {}\nend = time.monotonic() + 10\n"
+            "while time.monotonic() < end:\n    counts = {t: node.count_subscribers(t) for t in topics}\n"
+            "    if all(counts.values()):\n        break\n    time.sleep(0.2)\nprint(json.dumps(counts))\n")
+    done = subprocess.run([sys.executable, "-c", code, json.dumps(topics)], env=env, capture_output=True, text=True,
+                          timeout=60, check=True)
+    return {str(k): int(v) for k, v in json.loads(done.stdout.splitlines()[-1]).items()}
+
+
+def message_ends(bag: Path, subscribers: dict[str, int], samples: int) -> tuple[float, dict[str, float]]:
+    """Message ends per sample: each recorded message's publish and its takes, over the drive's samples."""
+    info = load_metadata(bag)
+    per_topic = {t.name: t.message_count * (1 + subscribers.get(t.name, 1)) / samples for t in info.topics}
+    return sum(per_topic.values()), per_topic
+
+
+def measure(corners: str, duration: float, layout: str = "processes", streams: str = "corner") -> dict[str, Any]:
+    """One real-time drive: CPU per process over a steady window, the machine's idle share, loss, message ends."""
     with tempfile.TemporaryDirectory() as tmp:
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
                    ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
         rz = str(Path(sys.executable).parent / "rz")
         proc = subprocess.Popen([rz, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
-                                 "--bag", f"{tmp}/bag", "--layout", layout], env=env, stdout=subprocess.PIPE, text=True)
+                                 "--bag", f"{tmp}/bag", "--layout", layout, "--streams", streams, "--quiet"],
+                                env=env, stdout=subprocess.PIPE, text=True)
         time.sleep(8.0)
         kids = _children(proc.pid)
         t0, (m0, i0) = time.monotonic(), _machine()
         c0 = {p: _cpu(p) for p in kids}
-        time.sleep(max(duration - 6.0, 2.0))
+        time.sleep(max(duration - 10.0, 2.0))
         t1, (m1, i1) = time.monotonic(), _machine()
         c1 = {p: _cpu(p) for p in kids}
+        topics = list(VEHICLE_TOPICS) if streams == "vehicle" else corner_topics(tuple(corners.split(",")))
+        subscribers = _subscribers(env, [t for t in topics if "imu" not in t])
         out, _ = proc.communicate(timeout=120)
+        ends, per_topic = message_ends(Path(tmp) / "bag", subscribers, round(duration * 1000))
     wall = t1 - t0
-    print(f"corners {corners}, layout {layout}: steady window {wall:.1f} s")
+    print(f"corners {corners}, layout {layout}, streams {streams}: steady window {wall:.1f} s")
     total = 0.0
+    cpu = {}
     for p, name in kids.items():
         used = (c1[p] - c0[p]) / wall
         total += used
+        cpu[name] = used
         print(f"  {name:<28}{100 * used:6.1f} % of a core")
     print(f"  {'all nodes':<28}{100 * total:6.1f} % of a core ({100 * total / os.cpu_count():.1f} % of the machine)")
     print(f"  machine idle {100 * (i1 - i0) / (m1 - m0):.1f} % (target >= 33.3 %)")
+    print(f"  message ends per sample: {ends:.2f} ("
+          + ", ".join(f"{t} {v:.2f}" for t, v in sorted(per_topic.items(), key=lambda kv: -kv[1]) if v >= 0.01) + ")")
+    lost = [line.strip() for line in out.splitlines() if "dropped" in line]
     print("  " + "\n  ".join(line for line in out.splitlines() if "dropped" in line or "samples" in line))
+    return {"corners": corners, "layout": layout, "streams": streams, "cpu": cpu, "cpu_total": total,
+            "message_ends_per_sample": ends, "lost": lost}
 
 
-def lockstep(corners: str, duration: float, layout: str = "processes") -> dict[str, float]:
+def lockstep(corners: str, duration: float, layout: str = "processes", streams: str = "corner") -> dict[str, float]:
     """One lockstep drive as fast as the nodes go: its throughput and the CPU of the whole run."""
     with tempfile.TemporaryDirectory() as tmp:
         env = bench_env()
@@ -66,7 +106,8 @@ def lockstep(corners: str, duration: float, layout: str = "processes") -> dict[s
         started = time.monotonic()
         done = subprocess.run([rz, "graph", "--lockstep", "--real-time-factor", "0", "--quiet", "--duration",
                                str(duration), "--corners", corners, "--mode", "active", "--bag", f"{tmp}/bag",
-                               "--layout", layout], env=env, capture_output=True, text=True, check=False)
+                               "--layout", layout, "--streams", streams], env=env, capture_output=True, text=True,
+                              check=False)
         total = time.monotonic() - started
         after = resource.getrusage(resource.RUSAGE_CHILDREN)
         logs = Path(tmp) / ".bag.run" / "logs"
@@ -80,7 +121,7 @@ def lockstep(corners: str, duration: float, layout: str = "processes") -> dict[s
     out = {"corners": n, "samples": samples, "wall_s": wall, "samples_per_wall_s": (samples + tail) / wall,
            "real_time_factor": (samples + tail) / 1000.0 / wall, "run_wall_s": total,
            "cpu_s_per_simulated_s": cpu / (samples / 1000.0)}
-    print(f"lockstep, {n} corner(s), layout {layout}: {samples} samples (+{tail} of tail) in {wall:.2f} s of wall "
+    print(f"lockstep, {n} corner(s), layout {layout}, streams {streams}: {samples} samples (+{tail} of tail) in {wall:.2f} s of wall "
           f"time = {out['samples_per_wall_s']:.0f} samples/s per corner ({out['real_time_factor']:.2f}x real time); "
           f"the whole run {total:.1f} s, {cpu:.1f} s of CPU = {out['cpu_s_per_simulated_s']:.2f} CPU s per "
           f"simulated s; {'no loss' if 'dropped (stamp gaps): none' in done.stdout else 'LOSS'}")
@@ -93,9 +134,10 @@ if __name__ == "__main__":
     parser.add_argument("corners", nargs="*", default=["fl", "fl,fr,rl,rr"])
     parser.add_argument("--layout", default="processes", choices=("processes", "composed"))
     parser.add_argument("--lockstep", action="store_true", help="the throughput in lockstep, as fast as it goes")
+    parser.add_argument("--streams", default="corner", choices=("corner", "vehicle"))
     options = parser.parse_args()
     for corners in options.corners:
         if options.lockstep:
-            lockstep(corners, options.duration, options.layout)
+            lockstep(corners, options.duration, options.layout, options.streams)
         else:
-            measure(corners, options.duration, options.layout)
+            measure(corners, options.duration, options.layout, options.streams)

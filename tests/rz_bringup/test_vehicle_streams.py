@@ -4,8 +4,9 @@
   ground truth, every one from the estimate's settling on estimated, the margins windows whole,
   no stamp gap anywhere; one process per role whatever the number of corners.
 * The same drive as the per-corner graph (same seed): R_z, its sigma, the margins and limits of
-  every corner equal sample for sample (the vehicle bag read through rz_bag.vehicle_split), and
-  the same alarm levels on /diagnostics, per corner and boundary.
+  every corner equal sample for sample (the vehicle bag read through rz_bag.vehicle_split), the
+  same alarm levels on /diagnostics, per corner and boundary, and the same ``rz analyze`` figures;
+  the block path over the bag's /joint_states equals what the live observer published.
 """
 
 from __future__ import annotations
@@ -18,11 +19,16 @@ import pytest
 from graph_helpers import lockstep_graph
 from rosbags.highlevel import AnyReader
 
+from rz_bag.columns import Undecodable, read_joint_states
+from rz_bag.reader import open_bag
 from rz_bag.series import load_series
+from rz_bringup.analyze import analysis_values, analyze_bag
 from rz_bringup.graph import VEHICLE_TOPICS
 from rz_bringup.summary import dropped_from_stamps
+from rz_model.config import scenario_from_parameters, scenario_to_parameters
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import CornerParams, SuspensionMode
+from rz_model.vehicle_observer import VehicleObserver
 
 pytestmark = pytest.mark.graph
 
@@ -71,8 +77,27 @@ def test_every_sample_of_every_corner_is_there(tmp_path: Path, corners: str) -> 
 
 def test_the_same_drive_as_the_per_corner_graph(tmp_path: Path) -> None:
     corners = "fl,fr,rl,rr"
-    per_corner = load_series(_drive(tmp_path, corners, 2.0))
-    vehicle = load_series(_drive(tmp_path, corners, 2.0, "--streams", "vehicle"))
+    bags = _drive(tmp_path, corners, 2.0), _drive(tmp_path, corners, 2.0, "--streams", "vehicle")
+    per_corner, vehicle = load_series(bags[0]), load_series(bags[1])
+    # rz analyze: the same figures from either layout's bag.
+    analyses = [analyze_bag(b) for b in bags]
+    assert set(analyses[1]["corners"]) == set(corners.split(","))
+    assert analyses[0]["corners"] == analyses[1]["corners"]
+    # The block path over the bag's /joint_states equals what the live vehicle observer published, per corner.
+    contents = open_bag(bags[1])
+    values, _ = analysis_values(contents, None, None, None, False)
+    values = {**scenario_to_parameters(scenario_from_parameters(values)), **values}  # every group, as a node has
+    observer = VehicleObserver.from_parameters(values, corners.split(","),
+                                               [f"{c}_suspension" for c in corners.split(",")])
+    blocks = [b for b in read_joint_states(contents, "/joint_states") if not isinstance(b, Undecodable)]
+    runs = [observer.run_block(*b) for b in blocks]
+    published = np.concatenate([r[0] for r in runs])
+    r_z, sigma = np.concatenate([r[1] for r in runs]), np.concatenate([r[2] for r in runs])
+    for i, c in enumerate(corners.split(",")):
+        live = vehicle[0][f"/{c}/normal_reaction"].values[:, 0]
+        np.testing.assert_allclose(r_z[published[:, i], i], live, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(sigma[published[:, i], i], vehicle[0][f"/{c}/normal_reaction_sigma"].values[:, 0],
+                                   rtol=1e-9, atol=1e-9)
     # Stamps from each drive's first sample (a drive's clock starts at the wall time it started).
     t0 = [int(s[0]["/fl/suspension/travel"].stamps_ns[0]) for s in (per_corner, vehicle)]
     for c in corners.split(","):

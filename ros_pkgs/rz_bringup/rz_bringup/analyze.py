@@ -31,6 +31,7 @@ from rz_bag.columns import Columns, JointStates, Undecodable, read_columns, read
 from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents, DamagedChunk, open_bag
 from rz_bag.scenario import bag_scenario
+from rz_bag.series import load_series
 from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_topics
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.config import build_group, load_parameters, parse_parameters, scenario_from_parameters
@@ -219,6 +220,10 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     scenario = scenario_from_parameters(values)
     estimator_params = build_group(EstimatorParams, "estimator", values)
     chosen = chosen_topics(contents, selection)
+    if not any("travel" in names for names in chosen.values()) and not selection.explicit():
+        vehicle = _vehicle_streams(contents)
+        if vehicle is not None:  # rz graph --streams vehicle: every corner in one message per stream
+            return _analyze_vehicle(bag, contents, vehicle, values, source, params, soil, estimator, assume_defaults)
     damaged: list[DamagedChunk] = []
     cols, travel = read_drive(  # one pass over the bag for every corner and role
         contents, {t for names in chosen.values() for role, t in names.items() if role != "travel"},
@@ -250,6 +255,55 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
                             "reason": d.reason} for d in sorted(unique, key=lambda d: (str(d.file), d.offset))],
         "topics": chosen,
         "corners": corners,
+    }
+
+
+def _vehicle_streams(contents: BagContents) -> list[str] | None:
+    """The corners of a vehicle-stream bag (``/joint_states`` with ``<corner>_suspension`` joints), or None."""
+    types = {t.name: t.type for t in contents.info.topics}
+    if types.get("/joint_states") != "sensor_msgs/msg/JointState":
+        return None
+    corners: list[str] = []
+    for block in read_joint_states(contents, "/joint_states")[:1]:
+        if not isinstance(block, Undecodable):
+            corners = [n.removesuffix("_suspension") for n in block.names if n.endswith("_suspension")]
+    return corners or None
+
+
+def _analyze_vehicle(bag: Path, contents: BagContents, corners: list[str], values: dict[str, Any], source: str,
+                     params: Path | None, soil: str | None, estimator: str | None,
+                     assume_defaults: bool) -> dict[str, Any]:
+    """:func:`analyze_bag` for a vehicle-stream bag: each corner's joint taken from ``/joint_states`` by name, its
+    ground truth and friction from the vehicle messages (:mod:`rz_bag.vehicle_split`), the same per-corner path."""
+    scenario = scenario_from_parameters(values)
+    travel = read_joint_states(contents, "/joint_states")
+    series, _ = load_series(contents, [t for t in ("/vehicle/ground_truth/normal_reaction", "/vehicle/peak_friction")
+                                       if t in {i.name for i in contents.info.topics}])
+    fields = {"ground_truth/normal_reaction": ("force_z",), "peak_friction": ("x", "y", "z")}
+    out = {}
+    for c in corners:
+        cols = {}
+        for topic, names in fields.items():
+            found = series.get(f"/{c}/{topic}")
+            if found is not None:
+                cols[f"/{c}/{topic}"] = Columns(found.topic, found.type, found.stamps_ns,
+                                                {n: found.values[:, i] for i, n in enumerate(names)})
+        own, _ = analysis_values(contents, params, soil, estimator, assume_defaults, corner=c)
+        out[c] = _corner(c, travel, f"{c}_suspension", cols, own, scenario_from_parameters(own),
+                         build_group(EstimatorParams, "estimator", own))
+    streams = {"travel": "/joint_states", "truth": "/vehicle/ground_truth/normal_reaction",
+               "friction": "/vehicle/peak_friction"}
+    return {
+        "bag": str(bag),
+        "scenario": {"mode": scenario.suspension.mode.value, "soil": scenario.soil.name,
+                     "speed_kph": scenario.speed * 3.6, "rate_hz": scenario.rate_hz,
+                     "estimator": build_group(EstimatorParams, "estimator", values).name, "source": source},
+        "read_with_rosbags": [str(f) for f in contents.files if f in contents.general],
+        "truncations": [{"file": str(t.file), "offset": t.offset, "messages_recovered": t.messages_recovered,
+                         "bytes_unread": t.bytes_unread, "reason": t.reason} for t in contents.truncations],
+        "damaged_chunks": [],
+        "topics": {c: dict(streams) for c in corners},
+        "corners": out,
     }
 
 
