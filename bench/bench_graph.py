@@ -89,8 +89,8 @@ def measure(corners: str, duration: float, layout: str = "processes", streams: s
         print(f"  {name:<28}{100 * used:6.1f} % of a core")
     print(f"  {'all nodes':<28}{100 * total:6.1f} % of a core ({100 * total / os.cpu_count():.1f} % of the machine)")
     print(f"  machine idle {100 * (i1 - i0) / (m1 - m0):.1f} % (target >= 33.3 %)")
-    print(f"  message ends per sample: {ends:.2f} ("
-          + ", ".join(f"{t} {v:.2f}" for t, v in sorted(per_topic.items(), key=lambda kv: -kv[1]) if v >= 0.01) + ")")
+    biggest = sorted(per_topic.items(), key=lambda kv: -kv[1])
+    print(f"  message ends per sample: {ends:.2f} (" + ", ".join(f"{t} {v:.2f}" for t, v in biggest if v >= 0.01) + ")")
     lost = [line.strip() for line in out.splitlines() if "dropped" in line]
     print("  " + "\n  ".join(line for line in out.splitlines() if "dropped" in line or "samples" in line))
     return {"corners": corners, "layout": layout, "streams": streams, "cpu": cpu, "cpu_total": total,
