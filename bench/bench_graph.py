@@ -122,7 +122,8 @@ def lockstep(corners: str, duration: float, layout: str = "processes", streams: 
            "real_time_factor": (samples + tail) / 1000.0 / wall, "run_wall_s": total,
            "cpu_s_per_simulated_s": cpu / (samples / 1000.0)}
     print(f"lockstep, {n} corner(s), layout {layout}, streams {streams}: {samples} samples (+{tail} of tail) in "
-          f"{wall:.2f} s of wall time = {out['samples_per_wall_s']:.0f} samples/s per corner ({out['real_time_factor']:.2f}x real time); "
+          f"{wall:.2f} s of wall time = {out['samples_per_wall_s']:.0f} samples/s per corner "
+          f"({out['real_time_factor']:.2f}x real time); "
           f"the whole run {total:.1f} s, {cpu:.1f} s of CPU = {out['cpu_s_per_simulated_s']:.2f} CPU s per "
           f"simulated s; {'no loss' if 'dropped (stamp gaps): none' in done.stdout else 'LOSS'}")
     return out
