@@ -7,8 +7,10 @@ analysis runs over a whole bag: one code path.
 from __future__ import annotations
 
 import math
+import sys
 from collections import deque
 from dataclasses import dataclass, field
+from operator import mul
 from typing import NamedTuple
 
 import numpy as np
@@ -33,6 +35,11 @@ class MonitorSample(NamedTuple):
     rates: tuple[float, float, float] = (0.0, 0.0, 0.0)  # the margins' least-squares rates [N/s]
 
 
+#: Before CPython 3.12 ``sum()`` of floats adds left to right, as :meth:`MarginRate.run` does (from 3.12 it
+#: compensates, so the slow loop keeps live and bulk rates equal to the last bit).
+_SEQUENTIAL_SUM = sys.version_info < (3, 12)
+
+
 class MarginRate:
     """The least-squares slope of a margin over its last ``n`` samples [N/s]; 0 until ``n`` have arrived.
 
@@ -54,6 +61,8 @@ class MarginRate:
         history.append(margin)
         if len(history) < self.n:
             return 0.0
+        if _SEQUENTIAL_SUM:  # the same additions, in run()'s order, at C speed
+            return float(sum(map(mul, self._weights, history)))
         slope = 0.0
         for w, x in zip(self._weights, history, strict=True):  # the order run() sums in (not sum(): from
             slope += w * x  # CPython 3.12 it compensates, and live and bulk rates would differ in the last bit)

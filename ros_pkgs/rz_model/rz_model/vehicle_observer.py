@@ -139,7 +139,7 @@ class VehicleObserver:
                                                   strict=True)):
             if isinstance(entry, Verdict):
                 pipeline.refuse(entry, now)
-                state[c] = CornerState.REFUSED
+                state[c] = _REFUSED
                 continue
             i, j = entry
             value = pipeline.estimate(stamp, position[i], 0.0 if j is None else effort[j], now)
@@ -166,14 +166,19 @@ class VehicleObserver:
                 np.stack([p.sigmas for p in parts], axis=1))
 
 
+_VALID, _IN_CONTACT, _FUSED = int(CornerState.VALID), int(CornerState.IN_CONTACT), int(CornerState.FUSED)
+_SETTLING, _REFUSED, _HAS_SIGMA = int(CornerState.SETTLING), int(CornerState.REFUSED), int(CornerState.HAS_SIGMA)
+
+
 def _state(pipeline: ObserverPipeline, value: float | None) -> int:
+    """The corner's state bits (plain ints: IntFlag operators cost microseconds per sample)."""
     if value is None:
-        return int(CornerState.REFUSED if pipeline.last_refused else CornerState.SETTLING)
-    bits = CornerState.VALID
+        return _REFUSED if pipeline.last_refused else _SETTLING
+    bits = _VALID
     if value > 0.0:
-        bits |= CornerState.IN_CONTACT
+        bits |= _IN_CONTACT
     if pipeline.observer.last_fused:
-        bits |= CornerState.FUSED
+        bits |= _FUSED
     if pipeline.last_sigma is not None:
-        bits |= CornerState.HAS_SIGMA
-    return int(bits)
+        bits |= _HAS_SIGMA
+    return bits
