@@ -42,10 +42,12 @@ from rz_bringup.graph import VEHICLE_TOPICS, corner_topics
 
 def _subscribers(env: dict[str, str], topics: list[str]) -> dict[str, int]:
     """Subscribers of each topic on the live graph of ``env``'s domain (waits until every topic has one)."""
+    # Polled for 3 s, the largest count kept: discovery reports a graph's endpoints one by one.
     code = ("import json, sys, time, rclpy\nrclpy.init()\nnode = rclpy.create_node('rz_bench_count')\n"
-            "topics = json.loads(sys.argv[1])\ncounts = {}\nend = time.monotonic() + 10\n"
-            "while time.monotonic() < end:\n    counts = {t: node.count_subscribers(t) for t in topics}\n"
-            "    if all(counts.values()):\n        break\n    time.sleep(0.2)\nprint(json.dumps(counts))\n")
+            "topics = json.loads(sys.argv[1])\ncounts = dict.fromkeys(topics, 0)\nend = time.monotonic() + 3\n"
+            "while time.monotonic() < end:\n"
+            "    counts = {t: max(counts[t], node.count_subscribers(t)) for t in topics}\n"
+            "    time.sleep(0.1)\nprint(json.dumps(counts))\n")
     done = subprocess.run([sys.executable, "-c", code, json.dumps(topics)], env=env, capture_output=True, text=True,
                           timeout=60, check=True)
     return {str(k): int(v) for k, v in json.loads(done.stdout.splitlines()[-1]).items()}

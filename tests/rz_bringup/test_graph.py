@@ -32,6 +32,7 @@ _ROW = re.compile(r"^\| `(?P<topic>[^`]+)` \| `(?P<type>[^`/]+)/(?P<name>[^`/]+)
 def documented_topics() -> dict[str, tuple[str, str]]:
     """README's Topics table: topic (``/<c>/`` kept) -> (type as a bag names it, reliability)."""
     section = README.read_text(encoding="utf-8").split("\n## Topics\n", 1)[1].split("\n## ", 1)[0]
+    section = section.split("\n### Vehicle streams", 1)[0]  # the per-corner layout's table only
     rows = {}
     for line in section.splitlines():
         if (row := _ROW.match(line)) is not None:

@@ -317,7 +317,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_report_parser(sub)
     add_bag_parser(sub)
 
-    node = sub.add_parser("node", help="run one node: corner_sim, observer, monitor, load_balance, recorder or bridge")
+    node = sub.add_parser("node", help="run one node: corner_sim, observer, monitor, load_balance, "
+                          "vehicle_observer, vehicle_monitor, recorder or bridge")
     node.add_argument("name", help="node executable")
     node.add_argument("ros_args", nargs=argparse.REMAINDER, help="--ros-args ... as for ros2 run")
     node.set_defaults(func=_node)
