@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from graph_helpers import lockstep_graph
+from graph_helpers import lockstep_graph, rz
 from rosbags.highlevel import AnyReader
 
 from rz_bag.columns import Undecodable, read_joint_states
@@ -123,3 +123,16 @@ def test_the_same_drive_as_the_per_corner_graph(tmp_path: Path) -> None:
     assert set(a) == set(b) and len(a) == 12
     for key in a:
         assert a[key] == b[key], key
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--corners", "fl,fl"], "--corners must be distinct lowercase names"),
+    (["--corners", "fl,front"], "--corners must be distinct lowercase names"),
+    (["--layout", "composed"], "--layout must be processes with --streams vehicle"),
+    (["--foxglove", "8765"], "--foxglove must be unset with --streams vehicle"),
+], ids=["repeated", "no-side", "composed", "bridge"])
+def test_what_vehicle_streams_do_not_take_is_refused_before_any_node_starts(tmp_path: Path, args: list[str],
+                                                                              message: str) -> None:
+    done = rz("graph", "--streams", "vehicle", "--duration", "1", "--bag", str(tmp_path / "bag"), *args, timeout=60)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert message in done.stderr and not (tmp_path / "bag").exists()

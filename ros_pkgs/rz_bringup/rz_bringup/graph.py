@@ -198,6 +198,10 @@ def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dic
                              f"a corner of --corners ({','.join(opts.corners)})")
     for overrides in [{}, *per_corner.values()]:  # the simulator's own checks, before any node starts
         merged = {**values, **overrides}
+        sensor_rate = float(merged.get("sensor.rate_hz", 0.0))
+        if opts.streams == "vehicle" and sensor_rate and sensor_rate != float(merged.get("rate_hz", 1000.0)):
+            raise ParameterError("sensor.rate_hz", sensor_rate, "0 (the plant's rate) with --streams vehicle: a "
+                                 "slower travel sensor runs with --streams corner for now")
         build_group(SensorParams, "sensor", merged).decimation(float(merged.get("rate_hz", 1000.0)))
         build_group(PlantParams, "plant", merged)
     if not opts.duration > 0:
