@@ -24,6 +24,7 @@ from rz_bag.reader import open_bag
 from rz_bag.series import load_series
 from rz_bringup.analyze import analysis_values, analyze_bag
 from rz_bringup.graph import VEHICLE_TOPICS
+from rz_bringup.report import load_report_data
 from rz_bringup.summary import dropped_from_stamps
 from rz_model.config import scenario_from_parameters, scenario_to_parameters
 from rz_model.observer import EstimatorParams, NormalReactionObserver
@@ -83,6 +84,12 @@ def test_the_same_drive_as_the_per_corner_graph(tmp_path: Path) -> None:
     analyses = [analyze_bag(b) for b in bags]
     assert set(analyses[1]["corners"]) == set(corners.split(","))
     assert analyses[0]["corners"] == analyses[1]["corners"]
+    # rz report's data: the same recorded and re-simulated series from either bag.
+    reports = [load_report_data(b, "rl") for b in bags]
+    assert reports[0].estimator_rms == reports[1].estimator_rms and np.isfinite(reports[0].estimator_rms)
+    for attr in ("recorded_ground", "recorded_friction"):
+        for a, b in zip(getattr(reports[0], attr), getattr(reports[1], attr), strict=True):
+            assert np.array_equal(a, b), attr
     # The block path over the bag's /joint_states equals what the live vehicle observer published, per corner.
     contents = open_bag(bags[1])
     values, _ = analysis_values(contents, None, None, None, False)
