@@ -11,6 +11,7 @@
   <exec_depend>rz_model</exec_depend>
   <exec_depend>rz_cdr</exec_depend>
   <exec_depend>rz_ros</exec_depend>
+  <exec_depend>rz_interfaces</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>

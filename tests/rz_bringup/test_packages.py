@@ -45,6 +45,8 @@ def test_executables_table() -> None:
     assert EXECUTABLES == {
         ("sim_publisher", "corner_sim"): "sim_publisher.corner_sim",
         ("rz_observer", "observer"): "rz_observer.observer_node",
+        ("rz_observer", "vehicle_observer"): "rz_observer.vehicle_observer_node",
+        ("rz_monitor", "vehicle_monitor"): "rz_monitor.vehicle_monitor_node",
         ("rz_monitor", "monitor"): "rz_monitor.monitor_node",
         ("rz_monitor", "load_balance"): "rz_monitor.load_balance_node",
         ("rz_bag", "recorder"): "rz_bag.recorder_node",
@@ -59,8 +61,8 @@ def test_unknown_executable_lists_the_known_ones() -> None:
         command_for(NodeSpec("turtlesim", "turtlesim_node"))
     assert str(err.value) == (
         "no runnable module for pkg 'turtlesim' exec 'turtlesim_node'; known: rz_bag/recorder, rz_bridge/bridge, "
-        "rz_bringup/composed, rz_monitor/load_balance, rz_monitor/monitor, rz_observer/observer, "
-        "sim_publisher/corner_sim")
+        "rz_bringup/composed, rz_monitor/load_balance, rz_monitor/monitor, rz_monitor/vehicle_monitor, "
+        "rz_observer/observer, rz_observer/vehicle_observer, sim_publisher/corner_sim")
 
 
 @pytest.mark.parametrize(
