@@ -24,6 +24,7 @@
   <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->
   <exec_depend>python3-distributed-pip</exec_depend>
 
+  <test_depend>rz_interfaces</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
   <test_depend>rz_cdr</test_depend>
   <test_depend>sensor_msgs</test_depend>

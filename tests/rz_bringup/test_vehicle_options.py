@@ -86,3 +86,21 @@ def test_a_bad_vehicle_file_or_option_is_refused_before_any_node_starts(tmp_path
                           (["--travel-topic", "{corner} travel"], "travel_topic must be a ROS topic name")):
         code, _, err = _vehicle("--params", str(good), *args)
         assert code == 2 and message in err, (args, err)
+
+
+def test_vehicle_streams_take_one_topic_and_only_a_corners_own_masses_and_mode() -> None:
+    from rz_bringup.vehicle import vehicle_section
+    from rz_model.errors import ParameterError
+
+    shared = {"rate_hz": 500.0, "soil.name": "dry_sand"}
+    corners = {"fl": {**shared, "joint_name": "fl_shock"},
+               "rr": {**shared, "joint_name": "rr_shock", "corner.sprung_mass": 1000.0, "suspension.mode": "active"}}
+    topic, section = vehicle_section(corners, shared)
+    assert topic == "/joint_states"
+    assert section == {"corners": ["fl", "rr"], "travel_topic": "/joint_states",
+                       "joint_names": ["fl_shock", "rr_shock"], "rr.corner.sprung_mass": 1000.0,
+                       "rr.suspension.mode": "active"}
+    with pytest.raises(ParameterError, match=r"/rr/\*\*: estimator.name must be shared by every corner"):
+        vehicle_section({**corners, "rr": {**corners["rr"], "estimator.name": "kalman"}}, shared)
+    with pytest.raises(ParameterError, match="travel_topic must be one JointState topic for every corner"):
+        vehicle_section({**corners, "fl": {**corners["fl"], "travel_topic": "/driver/fl"}}, shared)

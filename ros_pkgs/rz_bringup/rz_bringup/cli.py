@@ -58,7 +58,7 @@ def _vehicle(args: argparse.Namespace) -> int:
         params=Path(args.params), corners=corners_of(args.corners), record=Path(args.record) if args.record else None,
         duration=args.duration, travel_topic=args.travel_topic, joint=args.joint, rate_hz=args.rate,
         max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration, quiet=args.quiet,
-        domain_id=args.domain_id)
+        domain_id=args.domain_id, streams=args.streams)
     return run_vehicle(opts)
 
 
@@ -241,6 +241,10 @@ def build_parser() -> argparse.ArgumentParser:
     vehicle.add_argument("--max-bag-duration", "-d", type=float, default=600.0,
                          help="split the bag when a file spans more than this many seconds (default 600; "
                          "0: no splitting)")
+    vehicle.add_argument("--streams", choices=["corner", "vehicle"], default="corner",
+                         help="corner: an observer and monitor per corner on each corner's travel topic (default); "
+                         "vehicle: the vehicle observer and monitor on one JointState carrying every corner's joint "
+                         "(--travel-topic, default /joint_states), one process each (README \"On your vehicle\")")
     vehicle.add_argument("--quiet", "-q", action="store_true",
                          help="no live status line (by default one line a second on a terminal, every 10 s otherwise)")
     vehicle.add_argument("--domain-id", type=int, metavar="N",

@@ -48,7 +48,7 @@ from rz_model.errors import ParameterError
 from rz_model.load_balance import GEOMETRY, geometry_from_static
 from rz_model.param_yaml import dump_parameter_yaml
 
-__all__ = ["DEFAULT_RANGE", "DEFAULT_SPLIT_S", "VehicleOptions", "record_topics", "run_vehicle"]
+__all__ = ["DEFAULT_RANGE", "DEFAULT_SPLIT_S", "VehicleOptions", "record_topics", "run_vehicle", "vehicle_section"]
 
 DEFAULT_SPLIT_S = 600.0
 """A recording on the vehicle starts a new file every 10 minutes unless told otherwise."""
@@ -72,6 +72,7 @@ class VehicleOptions:
     max_bag_duration: float = DEFAULT_SPLIT_S
     quiet: bool = False  # no live status line
     domain_id: int | None = None  # ROS_DOMAIN_ID of every node, or keep the environment's
+    streams: str = "corner"  # "vehicle": every corner from one JointState, by the vehicle observer and monitor
 
 
 def record_topics(corner_params: dict[str, dict[str, Any]]) -> list[str]:
@@ -130,6 +131,38 @@ def _run_file(corner_params: dict[str, dict[str, Any]], shared: dict[str, Any]) 
     return dump_parameter_yaml(doc)
 
 
+#: What a vehicle-stream run records besides the driver's JointState topic.
+_VEHICLE_OUTPUTS = ("/vehicle/normal_reaction", "/vehicle/margins", "/vehicle/peak_friction", "/diagnostics")
+_PER_CORNER_GROUPS = ("corner.", "suspension.")  # what a corner may set for itself with vehicle streams
+_OWN_SETTINGS = ("joint_name", "travel_topic")
+
+
+def vehicle_section(corner_params: dict[str, dict[str, Any]], shared: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+    """``--streams vehicle``: the driver's one JointState topic, and the ``/vehicle/**`` section of the vehicle nodes.
+
+    Every corner reads the same topic (``travel_topic``, default ``/joint_states``); its joint
+    (``joint_name``) goes into ``joint_names``; a ``corner.*`` or ``suspension.*`` value of its own
+    becomes ``<corner>.<name>``. Anything else a corner sets for itself is refused: the vehicle
+    nodes share it.
+    """
+    topics = {c: travel_topic(v, c) if "travel_topic" in v else "/joint_states" for c, v in corner_params.items()}
+    if len(set(topics.values())) != 1:
+        raise ParameterError("travel_topic", sorted(set(topics.values())), "one JointState topic for every corner "
+                             "with --streams vehicle")
+    section: dict[str, Any] = {"corners": list(corner_params), "travel_topic": next(iter(topics.values())),
+                               "joint_names": [str(v.get("joint_name", f"{c}_suspension"))
+                                               for c, v in corner_params.items()]}
+    for corner, values in corner_params.items():
+        for key, value in values.items():
+            if key in _OWN_SETTINGS or (key in shared and shared[key] == value):
+                continue
+            if not key.startswith(_PER_CORNER_GROUPS):
+                raise ParameterError(f"{corner_section(corner)}: {key}", value, "shared by every corner with "
+                                     "--streams vehicle (in /**), or a corner.* or suspension.* value of its own")
+            section[f"{corner}.{key}"] = value
+    return section["travel_topic"], section
+
+
 def run_vehicle(opts: VehicleOptions, out: Any = None) -> int:
     """Run the vehicle's nodes until SIGINT, SIGTERM or ``opts.duration``; 0 if every node ended cleanly."""
     out = sys.stdout if out is None else out  # at call time, so that a redirected stdout is used
@@ -137,6 +170,12 @@ def run_vehicle(opts: VehicleOptions, out: Any = None) -> int:
     discovery = discovery_environment(os.environ, DEFAULT_RANGE, opts.domain_id)
     corner_params, shared = _corner_parameters(opts)
     text = _run_file(corner_params, shared)  # checks every corner before anything starts
+    vehicle = opts.streams == "vehicle"
+    if vehicle:  # the vehicle nodes read /** and their own /vehicle/** section
+        joint_states, section = vehicle_section(corner_params, shared)
+        text = dump_parameter_yaml({"/**": {"ros__parameters": nest(shared)},
+                                    "/vehicle/**": {"ros__parameters": nest(section)}})
+        corner_params = {c: {**v, "travel_topic": joint_states} for c, v in corner_params.items()}
     stamp = datetime.now(UTC).strftime("%Y_%m_%d-%H_%M_%S")
     work = (opts.record.parent / f".{opts.record.name}.run") if opts.record else Path(f".rz_vehicle_{stamp}.run")
     params_file = work / "params.yaml"
@@ -146,15 +185,18 @@ def run_vehicle(opts: VehicleOptions, out: Any = None) -> int:
     except OSError as err:
         raise ParameterError("--record", str(opts.record or work), f"a location where a directory can be written "
                              f"({work}: {err.strerror or err})") from err
+    topics = ([joint_states, *_VEHICLE_OUTPUTS] if vehicle else record_topics(corner_params))
     arguments = {"params_file": str(params_file.resolve()), "corners": ",".join(opts.corners),
                  "record": "true" if opts.record else "false",
-                 "record_topics": json.dumps(record_topics(corner_params)),
+                 "record_topics": json.dumps(topics),
                  "max_bag_size": str(int(opts.max_bag_size)), "max_bag_duration": repr(float(opts.max_bag_duration))}
     if opts.record:
         arguments["bag"] = str(opts.record)
-    specs = parse_launch(find_package_share("rz_bringup") / "launch" / "vehicle.launch.yaml", arguments,
-                         find_package_share)
-    if set(opts.corners) == set(CORNERS):  # the vehicle-level load-balance check needs all four corners
+    if vehicle:
+        del arguments["corners"]
+    launch = "vehicle_streams.launch.yaml" if vehicle else "vehicle.launch.yaml"
+    specs = parse_launch(find_package_share("rz_bringup") / "launch" / launch, arguments, find_package_share)
+    if not vehicle and set(opts.corners) == set(CORNERS):  # the load-balance check needs all four corners
         specs += load_balance_specs(params_file.resolve())
     # The listener joins the graph's domain first, so that it has met the nodes when they start.
     live = LiveStatus(opts.corners, out, discovery, duration=opts.duration or None, bag=opts.record,
