@@ -136,10 +136,56 @@ def test_the_same_drive_as_the_per_corner_graph(tmp_path: Path) -> None:
     (["--corners", "fl,fl"], "--corners must be distinct lowercase names"),
     (["--corners", "fl,front"], "--corners must be distinct lowercase names"),
     (["--layout", "composed"], "--layout must be processes with --streams vehicle"),
-    (["--foxglove", "8765"], "--foxglove must be unset with --streams vehicle"),
-], ids=["repeated", "no-side", "composed", "bridge"])
+], ids=["repeated", "no-side", "composed"])
 def test_what_vehicle_streams_do_not_take_is_refused_before_any_node_starts(tmp_path: Path, args: list[str],
                                                                               message: str) -> None:
     done = rz("graph", "--streams", "vehicle", "--duration", "1", "--bag", str(tmp_path / "bag"), *args, timeout=60)
     assert done.returncode == 2, done.stdout + done.stderr
     assert message in done.stderr and not (tmp_path / "bag").exists()
+
+
+def test_foxgloves_client_decodes_the_live_vehicle_streams(tmp_path: Path) -> None:
+    """The bridge serves WheelLoads with its ros2msg schema; Foxglove's own client decodes what the bag holds."""
+    import json
+    import socket
+    import subprocess
+    import time
+
+    from graph_helpers import RZ, ros_env
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    bag = tmp_path / "bridged"
+    graph = subprocess.Popen([RZ, "graph", "--streams", "vehicle", "--corners", "fl,fr", "--lockstep",
+                              "--real-time-factor", "0.25", "--duration", "4", "--bag", str(bag), "--foxglove",
+                              str(port), "--quiet"], env=ros_env(), stdout=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.2)
+        client = Path(__file__).resolve().parents[1] / "js" / "foxglove_client.js"
+        listen = subprocess.run(["node", str(client), "listen", f"ws://127.0.0.1:{port}", "2",
+                                 "/vehicle/normal_reaction"], capture_output=True, text=True, timeout=60)
+        out, _ = graph.communicate(timeout=300)
+    finally:
+        graph.kill()
+    assert graph.returncode == 0, out
+    events = [json.loads(line) for line in listen.stdout.splitlines()]
+    [channel] = [e for e in events if e["event"] == "channel" and e["topic"] == "/vehicle/normal_reaction"]
+    assert (channel["schemaName"], channel["schemaEncoding"]) == ("rz_interfaces/msg/WheelLoads", "ros2msg")
+    got = [e["value"] for e in events if e["event"] == "message"]
+    assert len(got) > 100, listen.stdout[-2000:]
+    with AnyReader([bag]) as reader:
+        recorded = {(m.header.stamp.sec, m.header.stamp.nanosec): m for c, _t, raw in reader.messages(
+            [c for c in reader.connections if c.topic == "/vehicle/normal_reaction"])
+            for m in [reader.deserialize(raw, c.msgtype)]}
+    for value in got:
+        m = recorded[(value["header"]["stamp"]["sec"], value["header"]["stamp"]["nanosec"])]
+        assert value["corner"] == list(m.corner)
+        decoded = value["normal_reaction"]
+        assert [decoded[str(i)] if isinstance(decoded, dict) else decoded[i] for i in range(2)] == \
+            m.normal_reaction.tolist()

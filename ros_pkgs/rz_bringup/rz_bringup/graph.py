@@ -187,8 +187,6 @@ def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dic
                                  "l and right ones in r (fl,fr,ml,mr,rl,rr)")
         if opts.layout != "processes":
             raise ParameterError("--layout", opts.layout, "processes with --streams vehicle (one process per role)")
-        if opts.foxglove is not None:
-            raise ParameterError("--foxglove", opts.foxglove, "unset with --streams vehicle (not yet bridged)")
     bad = [c for c in opts.corners if c not in CORNERS]
     if opts.streams == "corner" and (bad or not opts.corners):
         raise ParameterError("--corners", ",".join(opts.corners), "a comma-separated subset of fl,fr,rl,rr")
