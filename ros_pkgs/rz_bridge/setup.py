@@ -9,7 +9,7 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
-        ("share/" + package_name + "/layouts", ["layouts/rz_corners.json"]),
+        ("share/" + package_name + "/layouts", ["layouts/rz_corners.json", "layouts/rz_vehicle.json"]),
     ],
     install_requires=["setuptools"],
     zip_safe=True,

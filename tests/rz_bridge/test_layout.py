@@ -70,3 +70,26 @@ def test_each_corner_has_its_tab_with_rz_limits_margins_mu_and_diagnostics() -> 
         diagnostics = [panels[i] for i in ids if i.startswith("DiagnosticSummary!")]
         assert diagnostics == [{"topicToRender": "/diagnostics", "minLevel": 0, "pinnedIds": [],
                                 "hardwareIdFilter": c, "sortByLevel": True}]
+
+
+VEHICLE_LAYOUT = LAYOUT.with_name("rz_vehicle.json")
+VEHICLE_TYPES = {"/vehicle/normal_reaction": "rz_interfaces/WheelLoads",
+                 "/vehicle/ground_truth/normal_reaction": "rz_interfaces/WheelLoads",
+                 "/vehicle/margins": "rz_interfaces/WheelMargins", "/vehicle/peak_friction": "rz_interfaces/WheelFriction"}
+
+
+def test_the_vehicle_layout_plots_the_same_panels_from_the_vehicle_streams() -> None:
+    """rz_vehicle.json: the corner layout's panels, each path an element of a float64 array of a vehicle
+    topic, at the corner's index in the graph's corner order (fl, fr, rl, rr)."""
+    corner_layout, layout = json.loads(LAYOUT.read_text()), json.loads(VEHICLE_LAYOUT.read_text())
+    assert set(layout["configById"]) == set(corner_layout["configById"])
+    assert layout["layout"] == corner_layout["layout"]
+    for pid, cfg in layout["configById"].items():
+        if not pid.startswith("Plot!"):
+            continue
+        corner = pid.rsplit("_", 1)[1]
+        for path in cfg["paths"]:
+            topic, _, rest = path["value"].partition(".")
+            field, _, index = rest.partition("[")
+            assert topic in VEHICLE_TYPES and index == f"{CORNERS.index(corner)}]", path["value"]
+            assert _field_type(VEHICLE_TYPES[topic], [field]) == "sequence<double>", path["value"]
