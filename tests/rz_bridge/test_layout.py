@@ -75,7 +75,8 @@ def test_each_corner_has_its_tab_with_rz_limits_margins_mu_and_diagnostics() -> 
 VEHICLE_LAYOUT = LAYOUT.with_name("rz_vehicle.json")
 VEHICLE_TYPES = {"/vehicle/normal_reaction": "rz_interfaces/WheelLoads",
                  "/vehicle/ground_truth/normal_reaction": "rz_interfaces/WheelLoads",
-                 "/vehicle/margins": "rz_interfaces/WheelMargins", "/vehicle/peak_friction": "rz_interfaces/WheelFriction"}
+                 "/vehicle/margins": "rz_interfaces/WheelMargins",
+                 "/vehicle/peak_friction": "rz_interfaces/WheelFriction"}
 
 
 def test_the_vehicle_layout_plots_the_same_panels_from_the_vehicle_streams() -> None:
