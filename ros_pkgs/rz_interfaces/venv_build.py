@@ -21,6 +21,7 @@ Exit status 0 on success; otherwise cmake's output and status 1.
 from __future__ import annotations
 
 import argparse
+import re
 import shutil
 import subprocess
 import sys
@@ -28,28 +29,30 @@ import sysconfig
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-BUILDER_PYTHON = "/opt/python/cp311-cp311"
 SOURCES = ("CMakeLists.txt", "package.xml", "msg")
 
 
-def _include_dirs() -> dict[str, str]:
-    import numpy
-
-    return {f"{BUILDER_PYTHON}/include/python3.11": sysconfig.get_paths()["include"],
-            f"{BUILDER_PYTHON}/lib/python3.11/site-packages/numpy/_core/include": numpy.get_include()}
+# The wheel builder's interpreter (manylinux: /opt/python/cp311-cp311, or another version's), its
+# Python include directory and its numpy's.
+_BUILDER = re.compile(r"/opt/python/cp3\d+-cp3\d+(?P<rest>/include/python3\.\d+|"
+                      r"/lib/python3\.\d+/site-packages/numpy/_core/include)")
 
 
 def fix_exported_cmake(prefix: Path) -> int:
     """Point the wheels' exported CMake files at this interpreter's include directories; return how many changed."""
+    import numpy
+
+    here = {"include": sysconfig.get_paths()["include"], "numpy": numpy.get_include()}
+
+    def replace(match: re.Match[str]) -> str:
+        return here["numpy"] if "numpy" in match["rest"] else here["include"]
+
     changed = 0
-    replacements = _include_dirs()
     for path in (prefix / "share").glob("*/cmake/*.cmake"):
         text = path.read_text()
-        if BUILDER_PYTHON not in text:
+        if "/opt/python/" not in text:
             continue
-        new = text
-        for old, here in replacements.items():
-            new = new.replace(old, here)
+        new = _BUILDER.sub(replace, text)
         if new != text:
             path.write_text(new)
             changed += 1

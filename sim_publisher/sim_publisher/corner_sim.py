@@ -108,6 +108,8 @@ class CornerSim(Node):
         self._friction_every = max(1, round(rate / float(values["friction_rate_hz"])))
         self._with_effort = self.scenario.suspension.mode is not SuspensionMode.PASSIVE
         self.with_effort = self._with_effort
+        #: With ``streams: vehicle``, the simulation's publishers of every corner's streams (set by it).
+        self.vehicle_publishers: list[Publisher] = []
 
         per_corner = self.streams == "corner"  # else the simulation publishes every corner's samples together
         self._travel_pub = self.create_publisher(JointState, topics.TRAVEL, SAMPLE_QOS) if per_corner else None
@@ -151,7 +153,7 @@ class CornerSim(Node):
     def ready(self) -> bool:
         """``wait_for`` is met: each listed topic has its count of subscribers."""
         own = {p.topic_name: p for p in (self._travel_pub, self._truth_pub, self._state_pub, self._friction_pub,
-                                         self._imu_pub) if p is not None}
+                                         self._imu_pub, *self.vehicle_publishers) if p is not None}
         for entry in self.wait_for:
             topic, _, count = entry.rpartition(":")
             name = self.resolve_topic_name(topic)

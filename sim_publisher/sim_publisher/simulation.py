@@ -75,6 +75,8 @@ class Corner(Protocol):
     def streams(self) -> str:
         """``corner`` (its own topics) or ``vehicle`` (the simulation publishes every corner together)."""
 
+    vehicle_publishers: list[Any]  # set by the simulation with streams: vehicle
+
     @property
     def with_effort(self) -> bool:
         """Whether its travel carries the applied damper force."""
@@ -186,6 +188,8 @@ class Simulation:
         if self._vehicle is None and self._host is not None and self._host.streams == "vehicle":
             # At the first wake-up every corner's node exists: one publisher per stream for them all.
             self._vehicle = VehicleStreams(self._host, self.corners, self._host.with_effort)
+            for node in self.corners:  # wait_for counts the readers matched to these writers
+                node.vehicle_publishers = self._vehicle.publishers
         if self._done_at is not None:
             # Linger a moment so the last /clock and the writers' last samples leave before the process does.
             if now - self._done_at >= _LINGER:

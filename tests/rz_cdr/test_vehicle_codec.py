@@ -54,7 +54,7 @@ def _floats(rng: np.random.Generator, n: int) -> np.ndarray:
 
 @settings(max_examples=60, deadline=None)
 @given(_names, _frames, _stamps, st.integers(0, 2**32 - 1))
-def test_wheel_loads_bytes_equal_rclpys(corners: list[str], frame: str, stamp: tuple[int, int], seed: int) -> None:
+def test_wheel_loads_bytes_equal_rosbags(corners: list[str], frame: str, stamp: tuple[int, int], seed: int) -> None:
     from rclpy.serialization import deserialize_message
     from rz_interfaces.msg import WheelLoads
 
@@ -80,7 +80,7 @@ def test_wheel_loads_bytes_equal_rclpys(corners: list[str], frame: str, stamp: t
 
 @settings(max_examples=60, deadline=None)
 @given(_names, _frames, _stamps, st.integers(0, 2**32 - 1))
-def test_wheel_margins_bytes_equal_rclpys(corners: list[str], frame: str, stamp: tuple[int, int], seed: int) -> None:
+def test_wheel_margins_bytes_equal_rosbags(corners: list[str], frame: str, stamp: tuple[int, int], seed: int) -> None:
     from rclpy.serialization import deserialize_message
     from rz_interfaces.msg import WheelMargins
 
@@ -128,7 +128,7 @@ def test_wheel_friction_bytes_equal_rosbags(corners: list[str], frame: str, stam
 
 @settings(max_examples=60, deadline=None)
 @given(_names, _stamps, st.booleans(), st.integers(0, 2**32 - 1))
-def test_joint_states_bytes_equal_rclpys(names: list[str], stamp: tuple[int, int], with_effort: bool,
+def test_joint_states_bytes_equal_rosbags(names: list[str], stamp: tuple[int, int], with_effort: bool,
                                          seed: int) -> None:
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
@@ -156,3 +156,7 @@ def test_truncated_or_foreign_bytes_are_refused() -> None:
             decode_wheel_loads(data[:cut])
     with pytest.raises(CdrError):
         decode_wheel_margins(data)
+    bad_stamp = wheel_loads_encoder("base_link", ["fl"])(1, 1_000_000_000, np.ones(1), np.ones(1),
+                                                         np.ones(1, dtype=np.uint8))
+    with pytest.raises(CdrError, match="nanosec"):
+        decode_wheel_loads(bad_stamp)

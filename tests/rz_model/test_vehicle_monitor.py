@@ -107,12 +107,15 @@ def test_a_silent_corner_goes_stale_alone() -> None:
 
 
 def test_per_corner_overrides_and_no_balance_without_the_four_corners() -> None:
-    values = {**VALUES, "rl.corner.sprung_mass": 1500.0, "rr.corner.sprung_mass": None}
+    values = {**VALUES, "rl.corner.sprung_mass": 1500.0, "rr.corner.sprung_mass": 1500.0}
     vehicle = VehicleMonitor.from_parameters(values, CORNERS)
     static = [p.monitor.table.static_reaction for p in vehicle.pipelines]
-    assert static[0] == static[1] == static[3] < static[2]
+    assert static[0] == static[1] < static[2] == static[3]
     heavy = MonitorPipeline.from_parameters({**VALUES, "corner.sprung_mass": 1500.0})
     assert static[2] == heavy.monitor.table.static_reaction
+    # The load balance expects each corner's own static load (front and rear differ), not the shared one's.
+    assert vehicle.balance is not None
+    np.testing.assert_allclose(vehicle.balance.shares, static, rtol=1e-12)
     truck = VehicleMonitor.from_parameters(VALUES, ("fl", "fr", "ml", "mr", "rl", "rr"))
     assert truck.balance is None and len(truck.pipelines) == 6
     with pytest.raises(Exception, match=r"rl\.corner\.sprung_mass must be"):

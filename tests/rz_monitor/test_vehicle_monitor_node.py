@@ -51,6 +51,10 @@ def _friction(k: int) -> np.ndarray:
     return np.array([0.3 + 0.01 * c + 0.05 * (k // 100 % 2) for c in range(4)])
 
 
+DUPLICATE = 605  # this sample's stamp comes twice, the second time every corner refused (a repeated stamp)
+REFUSED_ALL = np.full(4, int(CornerState.REFUSED), dtype=np.uint8)
+
+
 def _oracle() -> list[Any]:
     vehicle = VehicleMonitor.from_parameters(scenario_to_parameters(Scenario()), CORNERS)
     out = []
@@ -58,9 +62,10 @@ def _oracle() -> list[Any]:
         sec, nanosec = _stamp(k)
         if k % 10 == 0:
             vehicle.friction(sec, nanosec, _friction(k))
-        window, _ = vehicle.reaction(sec, nanosec, LOADS[k], SIGMA, _state(k), k / 1000)
-        if window is not None:
-            out.append(window)
+        for state in [_state(k), REFUSED_ALL][:1 + (k == DUPLICATE)]:
+            window, _ = vehicle.reaction(sec, nanosec, LOADS[k], SIGMA, state, k / 1000)
+            if window is not None:
+                out.append(window)
     return out
 
 
@@ -91,10 +96,11 @@ def test_margins_per_window_equal_the_library_and_statuses_per_corner(peer: Peer
                                       maximum=_friction(k).tolist())
                     f.header.stamp.sec, f.header.stamp.nanosec = sec, nanosec
                     friction.publish(f)
-                msg = WheelLoads(corner=CORNERS, normal_reaction=LOADS[k].tolist(), sigma=SIGMA.tolist(),
-                                 state=_state(k).tolist())
-                msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
-                loads.publish(msg)
+                for state in [_state(k), REFUSED_ALL][:1 + (k == DUPLICATE)]:
+                    msg = WheelLoads(corner=CORNERS, normal_reaction=LOADS[k].tolist(), sigma=SIGMA.tolist(),
+                                     state=state.tolist())
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+                    loads.publish(msg)
                 yield 10**12 + k * MS, None
 
         step.feed(lambda _m: None, messages())

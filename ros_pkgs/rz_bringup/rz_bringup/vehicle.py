@@ -172,6 +172,8 @@ def run_vehicle(opts: VehicleOptions, out: Any = None) -> int:
     text = _run_file(corner_params, shared)  # checks every corner before anything starts
     vehicle = opts.streams == "vehicle"
     if vehicle:  # the vehicle nodes read /** and their own /vehicle/** section
+        if opts.rate_hz is not None:  # --rate: every corner's, so the vehicle nodes' shared one
+            shared = {**shared, "rate_hz": float(opts.rate_hz)}
         joint_states, section = vehicle_section(corner_params, shared)
         text = dump_parameter_yaml({"/**": {"ros__parameters": nest(shared)},
                                     "/vehicle/**": {"ros__parameters": nest(section)}})

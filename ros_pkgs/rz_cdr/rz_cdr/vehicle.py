@@ -171,6 +171,9 @@ class _Reader:
             raise CdrError(f"not a little-endian CDR message ({len(data)} bytes)")
         self.payload = memoryview(data)[4:]
         self.offset = 8
+        self.sec, self.nanosec = _STAMP.unpack_from(self.payload, 0)
+        if self.nanosec >= 1_000_000_000:
+            raise CdrError(f"stamp nanosec {self.nanosec} >= 1e9")
 
     def align(self, n: int) -> None:
         self.offset += (-self.offset) % n
@@ -214,7 +217,7 @@ def decode_wheel_loads(data: bytes) -> tuple[int, int, list[str], np.ndarray, np
     """(sec, nanosec, corners, r_z, sigma, state) of a serialized WheelLoads."""
     r = _Reader(data)
     try:
-        sec, nanosec = _STAMP.unpack_from(r.payload, 0)
+        sec, nanosec = r.sec, r.nanosec
         r.string()  # frame_id
         corners = r.strings()
         n = len(corners)
@@ -227,7 +230,7 @@ def decode_wheel_margins(data: bytes) -> tuple[int, int, list[str], np.ndarray, 
     """(sec, nanosec, corners, valid, margins (3, N), limits (3, N)) of a serialized WheelMargins."""
     r = _Reader(data)
     try:
-        sec, nanosec = _STAMP.unpack_from(r.payload, 0)
+        sec, nanosec = r.sec, r.nanosec
         r.string()
         corners = r.strings()
         n = len(corners)
@@ -242,7 +245,7 @@ def decode_wheel_friction(data: bytes) -> tuple[int, int, list[str], np.ndarray,
     """(sec, nanosec, corners, minimum, mean, maximum) of a serialized WheelFriction."""
     r = _Reader(data)
     try:
-        sec, nanosec = _STAMP.unpack_from(r.payload, 0)
+        sec, nanosec = r.sec, r.nanosec
         r.string()
         corners = r.strings()
         n = len(corners)

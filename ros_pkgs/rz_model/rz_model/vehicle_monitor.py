@@ -29,8 +29,8 @@ from rz_model.alarms import Level
 from rz_model.config import corner_values
 from rz_model.errors import ParameterError
 from rz_model.load_balance import CORNERS as BALANCE_CORNERS
+from rz_model.load_balance import GEOMETRY, LoadBalance, geometry_from_static
 from rz_model.load_balance import TASK as BALANCE_TASK
-from rz_model.load_balance import LoadBalance
 from rz_model.monitor_pipeline import MonitorPipeline
 from rz_model.vehicle_observer import CornerState
 
@@ -76,7 +76,8 @@ class VehicleMonitor:
     @classmethod
     def from_parameters(cls, values: Mapping[str, Any], corners: Sequence[str], now: float = 0.0) -> VehicleMonitor:
         """Build from a vehicle monitor's dotted parameters: shared, with ``<corner>.corner.*`` and
-        ``<corner>.suspension.*`` overrides; the load balance when the corners are exactly fl, fr, rl, rr."""
+        ``<corner>.suspension.*`` overrides; the load balance when the corners are exactly fl, fr, rl, rr,
+        its expected shares each corner's own R_z,s unless ``balance.vehicle_mass`` or a fraction is given."""
         pipelines = []
         for corner in corners:
             try:
@@ -86,8 +87,14 @@ class VehicleMonitor:
                     raise ParameterError(f"{corner}.{err.name}", err.value, err.allowed) from None
                 raise
         every = pipelines[0].every
-        balance = (LoadBalance.from_parameters(values, now) if sorted(corners) == sorted(BALANCE_CORNERS)
-                   else None)
+        balance = None
+        if sorted(corners) == sorted(BALANCE_CORNERS):
+            given = {k: values[k] for k in GEOMETRY if values.get(k)}
+            if not given:  # corners of their own masses: each expected share is its own R_z,s
+                static = {c: p.monitor.table.static_reaction for c, p in zip(corners, pipelines, strict=True)}
+                gravity = float(corner_values(values, BALANCE_CORNERS[0]).get("corner.gravity", 9.81))
+                given = geometry_from_static([static[c] for c in BALANCE_CORNERS], gravity)
+            balance = LoadBalance.from_parameters({**values, **given}, now)
         return cls(corners, pipelines, every, balance)
 
     def continue_from(self, previous: VehicleMonitor) -> None:

@@ -17,6 +17,7 @@ friction up to its stamp is in (:class:`rz_model.stamp_join.StampJoin`).
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Mapping
 from typing import Any
 
@@ -53,7 +54,8 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
 
     def __init__(self, namespace: str | None = None) -> None:
         self._join: StampJoin | None = None
-        self._held: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        # The samples the join holds, in arrival (= stamp) order, as StampJoin releases them.
+        self._held: deque[tuple[np.ndarray, np.ndarray, np.ndarray]] = deque()
         self._friction_publishers = False
         super().__init__("monitor", namespace or "vehicle", upstream=("observer/progress",))
         self._corners = [str(c) for c in self.declare_parameter(
@@ -72,8 +74,9 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
              "case since the previous one", Range(0.0, 1e5, low_open=True)),
             ("peak_friction_default", 0.0, "mu_px until peak_friction arrives; 0 = terrain.friction_mean if set, "
              "else the soil's Mohr-Coulomb value", PEAK_FRICTION_RANGE),
-            ("frame_id", "base_link", "frame of the published WheelMargins", None),
         ))
+        declare_settings(self, (("frame_id", "base_link", "frame of the published WheelMargins", None),),
+                         read_only=True)
         self._encode = wheel_margins_encoder(str(self.get_parameter("frame_id").value), self._corners)
         self.create_service(Trigger, "~/reset_alarms", self._reset_alarms)
         self.watch()
@@ -86,6 +89,7 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
 
     def on_activated(self) -> None:
         self._join = StampJoin() if self.lockstep.enabled else None
+        self._held.clear()
         self.while_active(self.create_subscription(WheelLoads, topics.NORMAL_REACTION, self._on_loads, SAMPLE_QOS,
                                                    raw=True), required=True)
         self._friction_sub = self.create_subscription(WheelFriction, topics.FRICTION, self._on_friction, WINDOW_QOS,
@@ -117,7 +121,7 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
         if corners != self._corners:
             return
         stamp = sec * _NS + nanosec
-        self._held[stamp] = (r_z, sigma, state)
+        self._held.append((r_z, sigma, state))
         if self._join is None:
             self._take([(stamp, 0.0)])
         else:
@@ -126,7 +130,7 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
     def _take(self, released: list[tuple[int, float]]) -> None:
         for stamp_ns, _ in released:
             sec, nanosec = divmod(stamp_ns, _NS)
-            window, changed = self.pipeline.reaction(sec, nanosec, *self._held.pop(stamp_ns), self.now())
+            window, changed = self.pipeline.reaction(sec, nanosec, *self._held.popleft(), self.now())
             if window is not None:
                 self._margins_pub.publish(self._encode(sec, nanosec, window.valid, window.margins, window.limits))
             if changed:
