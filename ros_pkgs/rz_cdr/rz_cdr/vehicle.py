@@ -213,42 +213,35 @@ class _Reader:
         return out
 
 
-def decode_wheel_loads(data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
-    """(sec, nanosec, corners, r_z, sigma, state) of a serialized WheelLoads."""
+def _decode(data: bytes, type_name: str, read: Callable[[_Reader, int], tuple[np.ndarray, ...]]
+            ) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """Header and corner names, then ``read(reader, corners)``'s arrays; CdrError for anything malformed."""
     r = _Reader(data)
     try:
-        sec, nanosec = r.sec, r.nanosec
         r.string()  # frame_id
         corners = r.strings()
-        n = len(corners)
-        return sec, nanosec, corners, r.array("<f8", 8, n), r.array("<f8", 8, n), r.array("u1", 1, n)
+        a, b, c = read(r, len(corners))
+        return r.sec, r.nanosec, corners, a, b, c
     except (struct.error, UnicodeDecodeError) as err:
-        raise CdrError(f"WheelLoads malformed: {err}") from None
+        raise CdrError(f"{type_name} malformed: {err}") from None
+
+
+def decode_wheel_loads(data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """(sec, nanosec, corners, r_z, sigma, state) of a serialized WheelLoads."""
+    return _decode(data, "WheelLoads", lambda r, n: (r.array("<f8", 8, n), r.array("<f8", 8, n),
+                                                     r.array("u1", 1, n)))
 
 
 def decode_wheel_margins(data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
     """(sec, nanosec, corners, valid, margins (3, N), limits (3, N)) of a serialized WheelMargins."""
-    r = _Reader(data)
-    try:
-        sec, nanosec = r.sec, r.nanosec
-        r.string()
-        corners = r.strings()
-        n = len(corners)
+    def read(r: _Reader, n: int) -> tuple[np.ndarray, ...]:
         valid = r.array("u1", 1, n).astype(bool)
         rows = [r.array("<f8", 8, n) for _ in range(6)]
-        return sec, nanosec, corners, valid, np.array(rows[:3]), np.array(rows[3:])
-    except (struct.error, UnicodeDecodeError) as err:
-        raise CdrError(f"WheelMargins malformed: {err}") from None
+        return valid, np.array(rows[:3]), np.array(rows[3:])
+
+    return _decode(data, "WheelMargins", read)
 
 
 def decode_wheel_friction(data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
     """(sec, nanosec, corners, minimum, mean, maximum) of a serialized WheelFriction."""
-    r = _Reader(data)
-    try:
-        sec, nanosec = r.sec, r.nanosec
-        r.string()
-        corners = r.strings()
-        n = len(corners)
-        return sec, nanosec, corners, r.array("<f8", 8, n), r.array("<f8", 8, n), r.array("<f8", 8, n)
-    except (struct.error, UnicodeDecodeError) as err:
-        raise CdrError(f"WheelFriction malformed: {err}") from None
+    return _decode(data, "WheelFriction", lambda r, n: tuple(r.array("<f8", 8, n) for _ in range(3)))

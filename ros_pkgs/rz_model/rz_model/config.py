@@ -23,9 +23,9 @@ it is to the nodes.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from rz_model.errors import ParameterError
 from rz_model.param_yaml import load_parameter_yaml
@@ -34,8 +34,8 @@ from rz_model.scenario import Scenario
 from rz_model.soils import soil_by_name
 from rz_model.terrain import TerrainParams
 
-__all__ = ["CORNER_OVERRIDES", "GROUPS", "build_group", "corner_values", "flatten", "load_parameters", "nest",
-           "parse_parameters", "scenario_from_parameters", "scenario_to_parameters"]
+__all__ = ["CORNER_OVERRIDES", "GROUPS", "build_for_corner", "build_group", "corner_values", "flatten",
+           "load_parameters", "nest", "parse_parameters", "scenario_from_parameters", "scenario_to_parameters"]
 
 GROUPS: dict[str, type] = {
     "corner": CornerParams,
@@ -46,6 +46,7 @@ GROUPS: dict[str, type] = {
     "terrain": TerrainParams,
 }
 _SCALARS = ("speed", "rate_hz")
+T = TypeVar("T")
 #: The groups a vehicle-level node takes per corner: ``<corner>.<group>.<field>`` over the shared ``<group>.<field>``.
 CORNER_OVERRIDES: tuple[str, ...] = ("corner", "suspension")
 
@@ -183,4 +184,14 @@ def corner_values(values: Mapping[str, Any], corner: str, groups: tuple[str, ...
         if value is not None and name.startswith(prefix) and name[len(prefix):].partition(".")[0] in groups:
             out[name[len(prefix):]] = value
     return out
+
+
+def build_for_corner(values: Mapping[str, Any], corner: str, build: Callable[[dict[str, Any]], T]) -> T:
+    """``build(corner_values(values, corner))``; a refused override is named as given (``rl.corner.sprung_mass``)."""
+    try:
+        return build(corner_values(values, corner))
+    except ParameterError as err:
+        if values.get(f"{corner}.{err.name}") is not None:
+            raise ParameterError(f"{corner}.{err.name}", err.value, err.allowed) from None
+        raise
 

@@ -26,8 +26,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from rz_model.alarms import Level
-from rz_model.config import corner_values
-from rz_model.errors import ParameterError
+from rz_model.config import build_for_corner, corner_values
 from rz_model.load_balance import CORNERS as BALANCE_CORNERS
 from rz_model.load_balance import GEOMETRY, LoadBalance, geometry_from_static
 from rz_model.load_balance import TASK as BALANCE_TASK
@@ -78,14 +77,7 @@ class VehicleMonitor:
         """Build from a vehicle monitor's dotted parameters: shared, with ``<corner>.corner.*`` and
         ``<corner>.suspension.*`` overrides; the load balance when the corners are exactly fl, fr, rl, rr,
         its expected shares each corner's own R_z,s unless ``balance.vehicle_mass`` or a fraction is given."""
-        pipelines = []
-        for corner in corners:
-            try:
-                pipelines.append(MonitorPipeline.from_parameters(corner_values(values, corner), now))
-            except ParameterError as err:
-                if values.get(f"{corner}.{err.name}") is not None:
-                    raise ParameterError(f"{corner}.{err.name}", err.value, err.allowed) from None
-                raise
+        pipelines = [build_for_corner(values, c, lambda v: MonitorPipeline.from_parameters(v, now)) for c in corners]
         every = pipelines[0].every
         balance = None
         if sorted(corners) == sorted(BALANCE_CORNERS):

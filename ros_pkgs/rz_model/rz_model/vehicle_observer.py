@@ -24,13 +24,14 @@ cost this object removes).
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from enum import IntFlag
 from typing import Any, NamedTuple
 
 import numpy as np
 
-from rz_model.config import corner_values
+from rz_model.config import build_for_corner
 from rz_model.errors import ParameterError
 from rz_model.input_guard import Verdict, joint_index
 from rz_model.observer_pipeline import ObserverPipeline
@@ -92,14 +93,8 @@ class VehicleObserver:
         (``<corner>.corner.*``, ``<corner>.suspension.*``: :func:`rz_model.config.corner_values`)."""
         if len(joints) != len(corners):
             raise ParameterError("joint_names", list(joints), f"one joint name per corner ({len(corners)})")
-        pipelines = []
-        for corner, joint in zip(corners, joints, strict=True):
-            try:
-                pipelines.append(ObserverPipeline.from_parameters(corner_values(values, corner), joint))
-            except ParameterError as err:
-                if values.get(f"{corner}.{err.name}") is not None:
-                    raise ParameterError(f"{corner}.{err.name}", err.value, err.allowed) from None
-                raise
+        pipelines = [build_for_corner(values, c, functools.partial(_pipeline, joint=j))
+                     for c, j in zip(corners, joints, strict=True)]
         try:
             return cls(corners, pipelines)
         except ValueError as err:
@@ -168,6 +163,10 @@ class VehicleObserver:
 
 _VALID, _IN_CONTACT, _FUSED = int(CornerState.VALID), int(CornerState.IN_CONTACT), int(CornerState.FUSED)
 _SETTLING, _REFUSED, _HAS_SIGMA = int(CornerState.SETTLING), int(CornerState.REFUSED), int(CornerState.HAS_SIGMA)
+
+
+def _pipeline(values: dict[str, Any], joint: str) -> ObserverPipeline:
+    return ObserverPipeline.from_parameters(values, joint)
 
 
 def _state(pipeline: ObserverPipeline, value: float | None) -> int:
