@@ -46,6 +46,7 @@ function listen(url, seconds, topics) {
     }
   });
   const finish = () => { client.close(); emit({ event: "done" }); process.exit(0); };
+  client.on("close", () => { emit({ event: "close" }); process.exit(0); }); // the server went away
   let started = false;
   client.on("message", ({ subscriptionId, timestamp, data }) => {
     const entry = readers.get(subscriptionId);

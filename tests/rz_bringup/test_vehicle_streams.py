@@ -147,6 +147,7 @@ def test_what_vehicle_streams_do_not_take_is_refused_before_any_node_starts(tmp_
 def test_foxgloves_client_decodes_the_live_vehicle_streams(tmp_path: Path) -> None:
     """The bridge serves WheelLoads with its ros2msg schema; Foxglove's own client decodes what the bag holds."""
     import json
+    import signal
     import socket
     import subprocess
     import time
@@ -157,8 +158,10 @@ def test_foxgloves_client_decodes_the_live_vehicle_streams(tmp_path: Path) -> No
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     bag = tmp_path / "bridged"
+    # The drive is far longer than the client needs, so a slow start cannot end it before the client has
+    # subscribed; SIGINT stops it once the client is done, and the bag is finalized all the same.
     graph = subprocess.Popen([RZ, "graph", "--streams", "vehicle", "--corners", "fl,fr", "--lockstep",
-                              "--real-time-factor", "0.25", "--duration", "4", "--bag", str(bag), "--foxglove",
+                              "--real-time-factor", "0.25", "--duration", "600", "--bag", str(bag), "--foxglove",
                               str(port), "--quiet"], env=ros_env(), stdout=subprocess.PIPE, text=True)
     try:
         deadline = time.monotonic() + 60
@@ -169,11 +172,13 @@ def test_foxgloves_client_decodes_the_live_vehicle_streams(tmp_path: Path) -> No
             time.sleep(0.2)
         client = Path(__file__).resolve().parents[1] / "js" / "foxglove_client.js"
         listen = subprocess.run(["node", str(client), "listen", f"ws://127.0.0.1:{port}", "2",
-                                 "/vehicle/normal_reaction"], capture_output=True, text=True, timeout=60)
-        out, _ = graph.communicate(timeout=300)
+                                 "/vehicle/normal_reaction"], capture_output=True, text=True, timeout=90)
+        running = graph.poll() is None
+        graph.send_signal(signal.SIGINT)
+        out, _ = graph.communicate(timeout=120)
     finally:
         graph.kill()
-    assert graph.returncode == 0, out
+    assert running and graph.returncode == 0, out
     events = [json.loads(line) for line in listen.stdout.splitlines()]
     [channel] = [e for e in events if e["event"] == "channel" and e["topic"] == "/vehicle/normal_reaction"]
     assert (channel["schemaName"], channel["schemaEncoding"]) == ("rz_interfaces/msg/WheelLoads", "ros2msg")
