@@ -1,4 +1,4 @@
-"""rz_bringup.composed: which roles one process hosts, and the refusal of an unknown one."""
+"""rz_bringup.composed: which roles one process hosts, and the refusal of an unknown role or streams."""
 
 from __future__ import annotations
 
@@ -31,3 +31,10 @@ def test_the_process_refuses_an_unknown_role_before_starting_ros() -> None:
                           capture_output=True, text=True, timeout=60, check=False)
     assert done.returncode == 2
     assert done.stderr.startswith("error: --roles") and "nope" in done.stderr
+
+
+def test_unknown_streams_are_refused_with_the_option_named() -> None:
+    done = subprocess.run([sys.executable, "-m", "rz_bringup.composed", "--streams", "axle"],
+                          capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 2
+    assert done.stderr.strip() == "error: --streams must be corner or vehicle, got 'axle'"

@@ -3,10 +3,11 @@
 * 1, 2, 4 and 8 corners (a four-axle truck): every sample of every corner in /joint_states and the
   ground truth, every one from the estimate's settling on estimated, the margins windows whole,
   no stamp gap anywhere; one process per role whatever the number of corners.
-* The same drive as the per-corner graph (same seed): R_z, its sigma, the margins and limits of
-  every corner equal sample for sample (the vehicle bag read through rz_bag.vehicle_split), the
-  same alarm levels on /diagnostics, per corner and boundary, and the same ``rz analyze`` figures;
-  the block path over the bag's /joint_states equals what the live observer published.
+* The same drive as the per-corner graph (same seed), and as the vehicle streams composed in one
+  process: R_z, its sigma, the margins and limits of every corner equal sample for sample (the
+  vehicle bag read through rz_bag.vehicle_split), the same alarm levels on /diagnostics, per
+  corner and boundary, and the same ``rz analyze`` figures; the block path over the bag's
+  /joint_states equals what the live observer published.
 """
 
 from __future__ import annotations
@@ -80,6 +81,14 @@ def test_the_same_drive_as_the_per_corner_graph(tmp_path: Path) -> None:
     corners = "fl,fr,rl,rr"
     bags = _drive(tmp_path, corners, 2.0), _drive(tmp_path, corners, 2.0, "--streams", "vehicle")
     per_corner, vehicle = load_series(bags[0]), load_series(bags[1])
+    # Composed, the vehicle streams are the same messages: every topic of the bag equal, sample for sample.
+    composed = load_series(_drive(tmp_path, corners, 2.0, "--streams", "vehicle", "--layout", "composed"))
+    assert set(composed[0]) == set(vehicle[0])
+    t0 = [int(s[0]["/fl/suspension/travel"].stamps_ns[0]) for s in (vehicle, composed)]
+    for name, a in vehicle[0].items():
+        b = composed[0][name]
+        assert (a.stamps_ns - t0[0]).tolist() == (b.stamps_ns - t0[1]).tolist(), name
+        assert a.values.tolist() == b.values.tolist(), name
     # rz analyze: the same figures from either layout's bag.
     analyses = [analyze_bag(b) for b in bags]
     assert set(analyses[1]["corners"]) == set(corners.split(","))
@@ -130,13 +139,13 @@ def test_the_same_drive_as_the_per_corner_graph(tmp_path: Path) -> None:
     assert set(a) == set(b) and len(a) == 12
     for key in a:
         assert a[key] == b[key], key
+    assert levels(composed[1]) == b
 
 
 @pytest.mark.parametrize(("args", "message"), [
     (["--corners", "fl,fl"], "--corners must be distinct lowercase names"),
     (["--corners", "fl,front"], "--corners must be distinct lowercase names"),
-    (["--layout", "composed"], "--layout must be processes with --streams vehicle"),
-], ids=["repeated", "no-side", "composed"])
+], ids=["repeated", "no-side"])
 def test_what_vehicle_streams_do_not_take_is_refused_before_any_node_starts(tmp_path: Path, args: list[str],
                                                                               message: str) -> None:
     done = rz("graph", "--streams", "vehicle", "--duration", "1", "--bag", str(tmp_path / "bag"), *args, timeout=60)

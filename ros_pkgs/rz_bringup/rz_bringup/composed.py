@@ -3,13 +3,16 @@
 ``python -m rz_bringup.composed --roles corner_sim,observer,monitor,recorder --corners fl,fr
 --ros-args ...`` builds, for each corner of ``--corners``, the simulator, the observer and the
 monitor named in ``--roles`` (each in its corner's namespace, with its usual node name), and one
-recorder. They are the same node classes as in their own processes, with the same topics, QoS
-and messages; what changes is the transport. A writer and a reader in one process are served by
-Fast DDS's intra-process delivery: a sample is handed to the reader's history in the publishing
-call, and the executor takes it next, with no shared-memory segment, no wake-up of another
-process and no context switch. At 4 corners x 1 kHz that halves the graph's CPU (README
-"Message budget"). The cost: one Python thread serves every node, so the graph uses at most one
-core, and a recorder that cannot create its bag stops the whole process before the first sample.
+recorder. With ``--streams vehicle`` (and the simulators' ``streams: vehicle``) the observer and
+the monitor are the vehicle's (``/vehicle/observer``, ``/vehicle/monitor``), built once for
+every corner, as in their own processes. They are the same node classes as in their own
+processes, with the same topics, QoS and messages; what changes is the transport. A writer and
+a reader in one process are served by Fast DDS's intra-process delivery: a sample is handed to
+the reader's history in the publishing call, and the executor takes it next, with no
+shared-memory segment, no wake-up of another process and no context switch. At 4 corners x
+1 kHz that halves the graph's CPU (README "Message budget"). The cost: one Python thread serves
+every node, so the graph uses at most one core, and a recorder that cannot create its bag stops
+the whole process before the first sample.
 
 Every ``-p`` and ``--params-file`` reaches every node; each node reads only the parameters it
 declares (the recorder's ``output`` and ``topics``, the simulator's ``wait_for``, ...).
@@ -29,12 +32,14 @@ from rz_bag.errors import BagError
 from rz_bag.recorder_node import Recorder
 from rz_model.errors import ModelError, ParameterError
 from rz_monitor.monitor_node import Monitor
+from rz_monitor.vehicle_monitor_node import VehicleMonitorNode
 from rz_observer.observer_node import Observer
+from rz_observer.vehicle_observer_node import VehicleObserverNode
 from rz_ros.spin import run_node
 from sim_publisher.corner_sim import CornerSim
 from sim_publisher.simulation import Simulation
 
-__all__ = ["CORNER_ROLES", "ROLES", "main", "roles_from_args"]
+__all__ = ["CORNER_ROLES", "ROLES", "STREAMS", "main", "roles_from_args"]
 
 CORNER_ROLES = ("corner_sim", "observer", "monitor")
 """The roles built once per corner, in the order they are created."""
@@ -42,36 +47,51 @@ CORNER_ROLES = ("corner_sim", "observer", "monitor")
 ROLES = (*CORNER_ROLES, "recorder")
 """Every role this process can host; ``recorder`` is built once, whatever the corners."""
 
+STREAMS = ("corner", "vehicle")
+"""``--streams``: each corner's observer and monitor, or the vehicle's one of each."""
+
 
 def roles_from_args(args: Sequence[str] | None) -> list[str]:
     """The ``--roles a,b`` program option (before ``--ros-args``), checked against :data:`ROLES`."""
+    return _options(args)[0]
+
+
+def _options(args: Sequence[str] | None) -> tuple[list[str], str]:
+    """``--roles`` (checked against :data:`ROLES`) and ``--streams`` (one of :data:`STREAMS`)."""
     argv = remove_ros_args(list(sys.argv if args is None else args))[1:]
     parser = argparse.ArgumentParser(add_help=False)
     parser.add_argument("--roles", default=",".join(ROLES))
+    parser.add_argument("--streams", default="corner")
     known, _ = parser.parse_known_args(argv)
     roles = [r.strip() for r in known.roles.split(",") if r.strip()]
     bad = [r for r in roles if r not in ROLES]
     if bad or not roles:
         raise ParameterError("--roles", known.roles, f"a comma-separated subset of {','.join(ROLES)}")
-    return roles
+    if known.streams not in STREAMS:
+        raise ParameterError("--streams", known.streams, " or ".join(STREAMS))
+    return roles, known.streams
 
 
 def main(args: list[str] | None = None) -> int:
     """Entry point: the nodes of ``--roles`` for every corner of ``--corners``, spun together."""
     try:
-        roles = roles_from_args(args)
+        roles, streams = _options(args)
     except ModelError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    recorder = ["recorder" in roles]
+    once = ["recorder"] if "recorder" in roles else []
     factories: dict[str, Callable[[str | None], Node]] = {
-        "corner_sim": Simulation(CornerSim).corner, "observer": Observer, "monitor": Monitor}
+        "corner_sim": Simulation(CornerSim).corner, "observer": Observer, "monitor": Monitor,
+        "recorder": lambda _c: Recorder()}
+    if streams == "vehicle":  # one observer and one monitor for every corner
+        once = [r for r in ("observer", "monitor") if r in roles] + once
+        factories.update(observer=lambda _c: VehicleObserverNode(), monitor=lambda _c: VehicleMonitorNode())
+    per_corner = [r for r in CORNER_ROLES if r in roles and r not in once]
 
     def build(corner: str | None) -> list[Node]:
-        nodes = [factories[r](corner) for r in CORNER_ROLES if r in roles]
-        if recorder[0]:  # one recorder for the process, built with the first corner
-            recorder[0] = False
-            nodes.append(Recorder())
+        nodes = [factories[r](corner) for r in per_corner]
+        nodes += [factories[r](corner) for r in once]  # built with the first corner, for the whole process
+        once.clear()
         return nodes
 
     def drive_over(nodes: Sequence[Node]) -> bool:  # the process ends with its simulators' drive

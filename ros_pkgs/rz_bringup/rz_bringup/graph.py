@@ -40,7 +40,8 @@ STREAMS = ("corner", "vehicle")
 #: What the graph publishes with ``--streams vehicle`` (one process per role, any number of corners).
 VEHICLE_TOPICS = ("/joint_states", "/vehicle/ground_truth/normal_reaction", "/vehicle/ground_truth/state",
                   "/vehicle/peak_friction", "/vehicle/normal_reaction", "/vehicle/margins", "/diagnostics")
-_VEHICLE_LAUNCH = "graph_vehicle.launch.yaml"
+#: ``--streams vehicle``: the launch file of each layout.
+_VEHICLE_LAUNCH = {"processes": "graph_vehicle.launch.yaml", "composed": "graph_vehicle_composed.launch.yaml"}
 # unsprung/imu exists only with accelerometer.enabled; the recorder subscribes to a topic once it has a publisher.
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
                   "unsprung/imu", "normal_reaction", "normal_reaction_sigma", "margins", "limits")
@@ -180,13 +181,10 @@ def lockstep_nodes(corners: tuple[str, ...], bridge: bool = False, streams: str 
 def _check(opts: GraphOptions, values: dict[str, Any], per_corner: dict[str, dict[str, Any]]) -> Scenario:
     if opts.streams not in STREAMS:
         raise ParameterError("--streams", opts.streams, " or ".join(STREAMS))
-    if opts.streams == "vehicle":
-        if not opts.corners or len(set(opts.corners)) != len(opts.corners) or not all(
-                c.isidentifier() and c.islower() and c[-1] in "lr" for c in opts.corners):
-            raise ParameterError("--corners", ",".join(opts.corners), "distinct lowercase names, left ones ending in "
-                                 "l and right ones in r (fl,fr,ml,mr,rl,rr)")
-        if opts.layout != "processes":
-            raise ParameterError("--layout", opts.layout, "processes with --streams vehicle (one process per role)")
+    if opts.streams == "vehicle" and (not opts.corners or len(set(opts.corners)) != len(opts.corners) or not all(
+            c.isidentifier() and c.islower() and c[-1] in "lr" for c in opts.corners)):
+        raise ParameterError("--corners", ",".join(opts.corners), "distinct lowercase names, left ones ending in "
+                             "l and right ones in r (fl,fr,ml,mr,rl,rr)")
     bad = [c for c in opts.corners if c not in CORNERS]
     if opts.streams == "corner" and (bad or not opts.corners):
         raise ParameterError("--corners", ",".join(opts.corners), "a comma-separated subset of fl,fr,rl,rr")
@@ -279,7 +277,7 @@ def run_graph(opts: GraphOptions, out: Any = None) -> int:
         arguments["lockstep_consumers"], arguments["lockstep_upstream"] = json.dumps(consumers), json.dumps(upstream)
     arguments["max_bag_size"] = str(int(opts.max_bag_size))
     arguments["max_bag_duration"] = repr(float(opts.max_bag_duration))
-    launch = _VEHICLE_LAUNCH if vehicle else LAYOUTS[opts.layout]
+    launch = (_VEHICLE_LAUNCH if vehicle else LAYOUTS)[opts.layout]
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / launch, arguments, find_package_share)
     if not vehicle and set(opts.corners) == set(CORNERS):  # the vehicle-level check needs all four corners
         specs += load_balance_specs(params_file.resolve(), lockstep, bool(values.get("use_sim_time")))
