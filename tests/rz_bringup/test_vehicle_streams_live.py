@@ -3,7 +3,8 @@
 The driver is the test's own node: one JointState per sample at 500 Hz of wall time carrying the
 four corners' joints (``<c>_shock``, the vehicle file's names) among a steering and two wheel
 joints, in an order that changes every second. Real time, so what a busy machine loses is
-counted, not ruled out. The bag is read back with rosbags.
+counted, not ruled out. The bag is read back with rosbags, and ``rz analyze`` re-runs it with each
+corner's own joint and mass.
 """
 
 from __future__ import annotations
@@ -99,3 +100,13 @@ def test_one_joint_states_topic_serves_every_corner(tmp_path: Path, peer: Peer) 
         counts = {c.topic: c.msgcount for c in reader.connections}
     assert counts["/joint_states"] >= 0.9 * published and counts["/vehicle/normal_reaction"] >= 0.8 * published
     assert counts["/vehicle/margins"] > 0 and counts["/diagnostics"] > 0
+    # rz analyze re-runs every corner on its own joint (<c>_shock) with its own mass, as the live observer did.
+    from rz_bringup.analyze import analyze_bag
+
+    analysed = analyze_bag(bag)["corners"]
+    assert set(analysed) == set(CORNERS), analysed.keys()
+    for i, c in enumerate(CORNERS):
+        live = [m.normal_reaction[i] for m in loads if m.state[i] & 1]
+        static = (SPRUNG[c] + UNSPRUNG) * G
+        mean = analysed[c]["r_z"]["mean_n"]
+        assert abs(mean - static) < 0.05 * static and abs(mean - sum(live) / len(live)) < 0.01 * static, (c, mean)

@@ -34,7 +34,7 @@ from rz_bag.scenario import bag_scenario
 from rz_bag.series import load_series
 from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_topics
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
-from rz_model.config import build_group, load_parameters, parse_parameters, scenario_from_parameters
+from rz_model.config import build_group, corner_values, load_parameters, parse_parameters, scenario_from_parameters
 from rz_model.coupling import static_normal_reaction
 from rz_model.fusion import FusionParams
 from rz_model.input_guard import InputLimits
@@ -221,9 +221,13 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     estimator_params = build_group(EstimatorParams, "estimator", values)
     chosen = chosen_topics(contents, selection)
     if not any("travel" in names for names in chosen.values()) and not selection.explicit():
-        vehicle = _vehicle_streams(contents)
-        if vehicle is not None:  # rz graph --streams vehicle: every corner in one message per stream
-            return _analyze_vehicle(bag, contents, vehicle, values, source, params, soil, estimator, assume_defaults)
+        # rz graph or rz vehicle --streams vehicle: every corner in one message per stream, and in the
+        # recorded /vehicle/** section (rz vehicle's) each corner's joint and own corner.*/suspension.* values.
+        of_vehicle, _ = analysis_values(contents, params, soil, estimator, assume_defaults, corner="vehicle")
+        vehicle = _vehicle_streams(contents, of_vehicle)
+        if vehicle is not None:
+            return _analyze_vehicle(bag, contents, vehicle, of_vehicle, values, source,
+                                    (params, soil, estimator, assume_defaults))
     damaged: list[DamagedChunk] = []
     cols, travel = read_drive(  # one pass over the bag for every corner and role
         contents, {t for names in chosen.values() for role, t in names.items() if role != "travel"},
@@ -258,40 +262,52 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
     }
 
 
-def _vehicle_streams(contents: BagContents) -> list[str] | None:
-    """The corners of a vehicle-stream bag (``/joint_states`` with ``<corner>_suspension`` joints), or None."""
+def _vehicle_streams(contents: BagContents, of_vehicle: dict[str, Any]) -> tuple[str, dict[str, str]] | None:
+    """A vehicle-stream bag's travel topic and each corner's joint in it, or None (not such a bag).
+
+    The vehicle nodes' recorded ``travel_topic``, ``corners`` and ``joint_names`` where the bag's
+    scenario has them (``rz vehicle --streams vehicle``), else ``/joint_states`` and every
+    ``<corner>_suspension`` joint of its first message (``rz graph --streams vehicle``).
+    """
+    topic = str(of_vehicle.get("travel_topic") or "/joint_states")
     types = {t.name: t.type for t in contents.info.topics}
-    if types.get("/joint_states") != "sensor_msgs/msg/JointState":
+    if types.get(topic) != "sensor_msgs/msg/JointState":
         return None
-    corners: list[str] = []
-    for block in read_joint_states(contents, "/joint_states")[:1]:
+    corners, joints = of_vehicle.get("corners"), of_vehicle.get("joint_names")
+    if corners and joints and len(corners) == len(joints):
+        return topic, {str(c): str(j) for c, j in zip(corners, joints, strict=True)}
+    found: dict[str, str] = {}
+    for block in read_joint_states(contents, topic)[:1]:
         if not isinstance(block, Undecodable):
-            corners = [n.removesuffix("_suspension") for n in block.names if n.endswith("_suspension")]
-    return corners or None
+            found = {n.removesuffix("_suspension"): n for n in block.names if n.endswith("_suspension")}
+    return (topic, found) if found else None
 
 
-def _analyze_vehicle(bag: Path, contents: BagContents, corners: list[str], values: dict[str, Any], source: str,
-                     params: Path | None, soil: str | None, estimator: str | None,
-                     assume_defaults: bool) -> dict[str, Any]:
-    """:func:`analyze_bag` for a vehicle-stream bag: each corner's joint taken from ``/joint_states`` by name, its
-    ground truth and friction from the vehicle messages (:mod:`rz_bag.vehicle_split`), the same per-corner path."""
+def _analyze_vehicle(bag: Path, contents: BagContents, vehicle: tuple[str, dict[str, str]], of_vehicle: dict[str, Any],
+                     values: dict[str, Any], source: str,
+                     options: tuple[Path | None, str | None, str | None, bool]) -> dict[str, Any]:
+    """:func:`analyze_bag` for a vehicle-stream bag: each corner's joint taken from the travel topic by name, with
+    its own ``corner.*`` and ``suspension.*`` values as the vehicle observer took them; its ground truth and
+    friction from the vehicle messages (:mod:`rz_bag.vehicle_split`); the same per-corner path."""
     scenario = scenario_from_parameters(values)
-    travel = read_joint_states(contents, "/joint_states")
+    topic, joints = vehicle
+    travel = read_joint_states(contents, topic)
     series, _ = load_series(contents, [t for t in ("/vehicle/ground_truth/normal_reaction", "/vehicle/peak_friction")
                                        if t in {i.name for i in contents.info.topics}])
     fields = {"ground_truth/normal_reaction": ("force_z",), "peak_friction": ("x", "y", "z")}
     out = {}
-    for c in corners:
+    for c, joint in joints.items():
         cols = {}
-        for topic, names in fields.items():
-            found = series.get(f"/{c}/{topic}")
+        for name, columns in fields.items():
+            found = series.get(f"/{c}/{name}")
             if found is not None:
-                cols[f"/{c}/{topic}"] = Columns(found.topic, found.type, found.stamps_ns,
-                                                {n: found.values[:, i] for i, n in enumerate(names)})
-        own, _ = analysis_values(contents, params, soil, estimator, assume_defaults, corner=c)
-        out[c] = _corner(c, travel, f"{c}_suspension", cols, own, scenario_from_parameters(own),
+                cols[f"/{c}/{name}"] = Columns(found.topic, found.type, found.stamps_ns,
+                                               {n: found.values[:, i] for i, n in enumerate(columns)})
+        own, _ = analysis_values(contents, *options, corner=c)
+        own = corner_values({**own, **{k: v for k, v in of_vehicle.items() if k.startswith(f"{c}.")}}, c)
+        out[c] = _corner(c, travel, joint, cols, own, scenario_from_parameters(own),
                          build_group(EstimatorParams, "estimator", own))
-    streams = {"travel": "/joint_states", "truth": "/vehicle/ground_truth/normal_reaction",
+    streams = {"travel": topic, "truth": "/vehicle/ground_truth/normal_reaction",
                "friction": "/vehicle/peak_friction"}
     return {
         "bag": str(bag),
@@ -302,7 +318,7 @@ def _analyze_vehicle(bag: Path, contents: BagContents, corners: list[str], value
         "truncations": [{"file": str(t.file), "offset": t.offset, "messages_recovered": t.messages_recovered,
                          "bytes_unread": t.bytes_unread, "reason": t.reason} for t in contents.truncations],
         "damaged_chunks": [],
-        "topics": {c: dict(streams) for c in corners},
+        "topics": {c: dict(streams) for c in joints},
         "corners": out,
     }
 
