@@ -24,6 +24,7 @@
   <exec_depend>python3-zstandard-pip</exec_depend>
 
   <test_depend>geometry_msgs</test_depend>
+  <test_depend>rz_interfaces</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>

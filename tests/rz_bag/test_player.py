@@ -20,7 +20,9 @@ import pytest
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from graph_helpers import COMPOSED, Peer, lockstep_graph, ros_env, stamp_ns
 from rosgraph_msgs.msg import Clock
+from rz_interfaces.msg import WheelLoads
 from scipy.stats import theilslopes
+from sensor_msgs.msg import JointState
 
 from rz_bag.reader import decode, open_bag
 from rz_ros.qos import CLOCK_QOS, SAMPLE_QOS, WINDOW_QOS
@@ -139,6 +141,26 @@ def recorded_after(bag: Path, topic: str, offset: float) -> list[Any]:
     contents = open_bag(bag)
     start = contents.info.starting_time_ns + round(offset * 1e9)
     return [decode(m.type, m.data) for m in contents.messages([topic]) if m.log_time_ns >= start]
+
+
+def test_a_vehicle_streams_bag_replays_with_its_own_message_types(tmp_path: Path, peer: Peer) -> None:
+    """/joint_states and rz_interfaces' WheelLoads come out as recorded, message for message."""
+    bag = tmp_path / "vehicle"
+    done = lockstep_graph(*COMPOSED, "--streams", "vehicle", "--corners", "fl,fr", "--duration", "2", "--mode",
+                          "active", "--bag", str(bag))
+    assert done.returncode == 0, done.stdout + done.stderr
+    peer.keep("/joint_states", JointState, SAMPLE_QOS)
+    peer.keep("/vehicle/normal_reaction", WheelLoads, SAMPLE_QOS)
+    replay(peer, str(bag), "--topics", "/joint_states", "/vehicle/normal_reaction", "--rate", "2",
+           "--wait-for-subscribers", "2")
+    travel = [(stamp_ns(m.header.stamp), list(m.name), list(m.position), list(m.effort))
+              for _, m in peer.received["/joint_states"]]
+    assert travel == [(stamp_ns(m.header.stamp), list(m.name), list(m.position), list(m.effort))
+                      for m in recorded(bag, "/joint_states")] and len(travel) == 2000
+    loads = [(stamp_ns(m.header.stamp), list(m.corner), list(m.normal_reaction), list(m.sigma), list(m.state))
+             for _, m in peer.received["/vehicle/normal_reaction"]]
+    assert loads == [(stamp_ns(m.header.stamp), list(m.corner), list(m.normal_reaction), list(m.sigma),
+                      list(m.state)) for m in recorded(bag, "/vehicle/normal_reaction")] and len(loads) == 2000
 
 
 @pytest.mark.parametrize("name", ["passive", "active"])
