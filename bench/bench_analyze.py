@@ -3,6 +3,10 @@
 The bag is written with the graph's own encoders and writer from a library simulation
 (travel and ground truth at 1 kHz, peak friction at 100 Hz), so it has the layout of a
 recorded drive without an hour of wall time. Usage: ``python bench/bench_analyze.py [seconds]``.
+
+``python bench/bench_analyze.py --bag BAG`` times the same paths on a recorded bag instead (any
+layout: a 4-corner drive of ``rz graph --streams vehicle`` or of per-corner streams), its samples
+counted over every corner.
 """
 
 from __future__ import annotations
@@ -62,31 +66,47 @@ def run(seconds: float = 3600.0) -> dict[str, Any]:
         start = time.perf_counter()
         count = write_bag(bag, seconds)
         write_s = time.perf_counter() - start
-        mcap_file = next(bag.glob("*.mcap"))
-        start = time.perf_counter()
+        result = run_bag(bag)
+        assert result["messages"] == count and result["samples"] == int(seconds * 1000)
+    return {**result, "write_s": write_s}
+
+
+def run_bag(bag: Path) -> dict[str, Any]:
+    """Time the mcap library's and rosbags' raw reads of ``bag`` and ``rz analyze`` of it, one after the other."""
+    mcap_files = sorted(bag.glob("*.mcap"))
+    start = time.perf_counter()
+    n = 0
+    for mcap_file in mcap_files:
         with mcap_file.open("rb") as f:
-            n = sum(1 for _ in make_reader(f).iter_messages())
-        mcap_s = time.perf_counter() - start
-        start = time.perf_counter()
-        with Reader(bag) as reader:
-            m = sum(1 for _ in reader.messages())
-        rosbags_s = time.perf_counter() - start
-        start = time.perf_counter()
-        result = analyze_bag(bag)
-        analyze_s = time.perf_counter() - start
-        samples = result["corners"]["fl"]["samples"]
-        assert n == m == count and samples == int(seconds * 1000)
+            n += sum(1 for _ in make_reader(f).iter_messages())
+    mcap_s = time.perf_counter() - start
+    start = time.perf_counter()
+    with Reader(bag) as reader:
+        m = sum(1 for _ in reader.messages())
+    rosbags_s = time.perf_counter() - start
+    start = time.perf_counter()
+    result = analyze_bag(bag)
+    analyze_s = time.perf_counter() - start
+    corners = result["corners"]
+    samples = sum(c["samples"] for c in corners.values())  # corner-samples
+    seconds = max(c["samples"] for c in corners.values()) / 1000.0
+    assert n == m
     paths = {}
     for name, wall in (("mcap_raw_read", mcap_s), ("rosbags_raw_read", rosbags_s), ("rz_analyze", analyze_s)):
-        paths[name] = {"wall_s": wall, "msg_per_s": count / wall, "samples_per_s": samples / wall,
+        paths[name] = {"wall_s": wall, "msg_per_s": n / wall, "samples_per_s": samples / wall,
                        "x_real_time": seconds / wall, "vs_mcap_raw_read": mcap_s / wall}
-    return {"simulated_s": seconds, "messages": count, "samples": samples, "write_s": write_s, "paths": paths}
+    return {"simulated_s": seconds, "messages": n, "samples": samples, "corners": len(corners), "paths": paths}
 
 
 def main() -> None:
-    seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 3600.0
-    result = run(seconds)
-    print(f"wrote {result['messages']} messages ({seconds:g} s of one corner) in {result['write_s']:.1f} s")
+    if sys.argv[1:2] == ["--bag"] and len(sys.argv) == 3:
+        result = run_bag(Path(sys.argv[2]))
+        print(f"{sys.argv[2]}: {result['messages']} messages, {result['corners']} corner(s), "
+              f"{result['samples']} corner-samples ({result['simulated_s']:g} s)")
+    else:
+        seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 3600.0
+        result = run(seconds)
+        print(f"wrote {result['messages']} messages ({seconds:g} s of one corner) in {result['write_s']:.1f} s")
     print(f"{'path':<28}{'wall s':>8}{'msg/s':>12}{'x real time':>13}{'vs mcap read':>14}")
     for name, r in result["paths"].items():
         print(f"{name.replace('_', ' '):<28}{r['wall_s']:>8.1f}{r['msg_per_s']:>12.0f}{r['x_real_time']:>13.0f}"
