@@ -2,9 +2,14 @@
 
 1. The floor: ``latency_nodes.py`` source -> sink (one hop) and source -> relay -> sink
    (two hops) at 1 kHz, EventsExecutor, the graph's sample QoS.
+   The floor runs twice: with a one-joint JointState (a corner's travel) and with four joints
+   (the size of a 4-corner ``/joint_states``).
 2. The graph: ``rz graph`` for 1 and 4 corners at 1 kHz with the same probe (the sink)
    subscribed to fl's travel (one hop), normal_reaction (two hops: sim -> observer) and
-   margins (three hops: sim -> observer -> monitor, 50 Hz).
+   margins (three hops: sim -> observer -> monitor, 50 Hz); with ``--streams vehicle``, to
+   ``/joint_states``, ``/vehicle/normal_reaction`` and ``/vehicle/margins``. "observer: added
+   hop" is, per sample, the R_z receipt minus the travel receipt; for vehicle streams its p99
+   is held against the raw one-hop p99 of the four-joint message (target 1.5x).
 
 Latency is the probe's receipt time minus the sample's stamp. Both senders release each
 sample when it is due (``publish_period`` 1 ms), so the figures include the same pacing.
@@ -98,15 +103,15 @@ class CpuWindow:
                 "total_percent": 100 * sum(used.values()), "machine_idle_percent": 100 * (i1 - i0) / (m1 - m0)}
 
 
-def raw_floor(duration: float, tmp: Path, settle: float = 4.0) -> dict[str, Any]:
-    """One- and two-hop latency, and CPU per message, of the minimal rclpy nodes."""
+def raw_floor(duration: float, tmp: Path, settle: float = 4.0, joints: int = 1) -> dict[str, Any]:
+    """One- and two-hop latency, and CPU per message, of the minimal rclpy nodes (a JointState of ``joints``)."""
     env = bench_env()
-    out = tmp / "raw.npz"
+    out = tmp / f"raw_{joints}.npz"
     sink = start_node("sink", env, f"output:={out}",
                       'topics:=["/raw/travel:sensor_msgs/msg/JointState", '
                       '"/raw/relayed:geometry_msgs/msg/WrenchStamped"]')
     relay = start_node("relay", env)
-    source = start_node("source", env, f"duration:={duration}", "wait_subscribers:=2")
+    source = start_node("source", env, f"duration:={duration}", "wait_subscribers:=2", f"joints:={joints}")
     window = CpuWindow()
     time.sleep(min(settle, duration / 2))
     window.begin({p.pid: n for p, n in ((source, "source"), (relay, "relay"), (sink, "sink"))})
@@ -123,8 +128,8 @@ def raw_floor(duration: float, tmp: Path, settle: float = 4.0) -> dict[str, Any]
     per_message = {"source_send_us": cpu["cpu_percent"]["source"] / 100 / rate * 1e6,
                    "relay_receive_and_send_us": cpu["cpu_percent"]["relay"] / 100 / rate * 1e6,
                    "sink_receive_us": cpu["cpu_percent"]["sink"] / 100 / (2 * rate) * 1e6}
-    return {"one_hop": stats(one), "two_hop": stats(two), "relay_added": stats(relay_added), "cpu": cpu,
-            "cpu_per_message": per_message}
+    return {"joints": joints, "one_hop": stats(one), "two_hop": stats(two), "relay_added": stats(relay_added),
+            "cpu": cpu, "cpu_per_message": per_message}
 
 
 def added(receipts: dict[str, tuple[np.ndarray, np.ndarray]], later: str, earlier: str) -> np.ndarray:
@@ -142,22 +147,30 @@ def target_ratio(corners: str) -> float:
 
 
 CPU_TARGET = 100.0  # % of one core, for the whole 4-corner graph with recording
+VEHICLE_ADDED_TARGET = 1.5  # vehicle streams: travel -> wheel loads p99 against the raw one hop of that size
+# The probe's topics: travel (one hop), R_z (two hops: sim -> observer), margins (three hops, a window's rate).
+PROBE = {"corner": {"travel_one_hop": "/fl/suspension/travel:sensor_msgs/msg/JointState",
+                    "normal_reaction_two_hops": "/fl/normal_reaction:geometry_msgs/msg/WrenchStamped",
+                    "margins_three_hops": "/fl/margins:geometry_msgs/msg/Vector3Stamped"},
+         "vehicle": {"travel_one_hop": "/joint_states:sensor_msgs/msg/JointState",
+                     "normal_reaction_two_hops": "/vehicle/normal_reaction:rz_interfaces/msg/WheelLoads",
+                     "margins_three_hops": "/vehicle/margins:rz_interfaces/msg/WheelMargins"}}
 
 
 def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.001,
-          layout: str = "processes", settle: float = 8.0) -> dict[str, Any]:
-    """Latency at the probe, CPU per process and loss of ``rz graph --layout`` (active, 1 kHz, recording)."""
+          layout: str = "processes", settle: float = 8.0, streams: str = "corner") -> dict[str, Any]:
+    """Latency at the probe, CPU per process and loss of ``rz graph --layout --streams`` (active, 1 kHz,
+    recording)."""
     env = bench_env()
-    tag = f"{corners.count(',') + 1}_{publish_period:g}_{layout}"
+    tag = f"{corners.count(',') + 1}_{publish_period:g}_{layout}_{streams}"
     out = tmp / f"graph_{tag}.npz"
     params = tmp / "params.yaml"
     params.write_text(f"/**:\n  ros__parameters:\n    publish_period: {publish_period}\n")
-    sink = start_node("sink", env, f"output:={out}", 'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
-                      '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", '
-                      '"/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
+    probe = PROBE[streams]
+    sink = start_node("sink", env, f"output:={out}", "topics:=" + json.dumps(list(probe.values())))
     bag = tmp / f"bag_{tag}"
     proc = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
-                             "--params", str(params), "--bag", str(bag), "--layout", layout],
+                             "--params", str(params), "--bag", str(bag), "--layout", layout, "--streams", streams],
                             env=env, stdout=subprocess.PIPE, text=True)
     started = time.monotonic()
     expected = 1 if layout == "composed" else 4  # the processes rz graph starts (the load balance aside)
@@ -173,32 +186,40 @@ def graph(corners: str, duration: float, tmp: Path, publish_period: float = 0.00
     summary, _ = proc.communicate(timeout=duration + 120)
     stop_processes(sink)
     delays = load_delays(str(out))
-    hops = {"travel_one_hop": "/fl/suspension/travel", "normal_reaction_two_hops": "/fl/normal_reaction",
-            "margins_three_hops": "/fl/margins"}
+    hops = {k: entry.partition(":")[0] for k, entry in probe.items()}
     dropped = [line.strip() for line in summary.splitlines() if "dropped" in line]
-    return {"corners": corners, "publish_period_s": publish_period, "layout": layout,
+    return {"corners": corners, "publish_period_s": publish_period, "layout": layout, "streams": streams,
             **{k: stats(_steady(*delays[t])) for k, t in hops.items()},
-            "observer_added": stats(added(load_receipts(str(out)), "/fl/normal_reaction", "/fl/suspension/travel")),
+            "observer_added": stats(added(load_receipts(str(out)), hops["normal_reaction_two_hops"],
+                                          hops["travel_one_hop"])),
             "cpu": cpu, "loss": dropped, "exit_status": proc.returncode}
 
 
 def run(quick: bool = False, duration: float | None = None) -> dict[str, Any]:
-    """The whole latency section: the floor, then 1 and 4 corners (``quick``: 1 corner, short: the figures
-    only show that the section runs)."""
+    """The whole latency section: the floors, then 1 and 4 corners (``quick``: 4 corners on vehicle streams,
+    short: the figures only show that the section runs)."""
     seconds = duration or (2.0 if quick else 20.0)
     settle = 2.0 if quick else 8.0
+    four = "fl,fr,rl,rr"
     with tempfile.TemporaryDirectory() as tmp:
-        result: dict[str, Any] = {"duration_s": seconds, "floor": raw_floor(seconds, Path(tmp), min(settle, 4.0))}
-        runs = [("fl", 0.001, "processes")] if quick else [
-            ("fl", 0.001, "processes"), ("fl", 0.001, "composed"), ("fl,fr,rl,rr", 0.001, "processes"),
-            ("fl,fr,rl,rr", 0.001, "composed"), ("fl,fr,rl,rr", 0.01, "processes")]
-        result["graph"] = [graph(c, seconds + settle if quick else seconds, Path(tmp), period, layout, settle)
-                           for c, period, layout in runs]
+        result: dict[str, Any] = {"duration_s": seconds, "floor": raw_floor(seconds, Path(tmp), min(settle, 4.0)),
+                                  "floor_vehicle": raw_floor(seconds, Path(tmp), min(settle, 4.0), joints=4)}
+        runs = [(four, 0.001, "processes", "vehicle")] if quick else [
+            ("fl", 0.001, "processes", "corner"), ("fl", 0.001, "composed", "corner"),
+            (four, 0.001, "processes", "corner"), (four, 0.001, "composed", "corner"),
+            (four, 0.01, "processes", "corner"), (four, 0.001, "processes", "vehicle"),
+            (four, 0.001, "composed", "vehicle")]
+        result["graph"] = [graph(c, seconds + settle if quick else seconds, Path(tmp), period, layout, settle, streams)
+                           for c, period, layout, streams in runs]
     floor = result["floor"]["two_hop"]["p99_ms"]
+    one_hop_4 = result["floor_vehicle"]["one_hop"]["p99_ms"]
     for g in result["graph"]:
         g["p99_ratio_to_raw_two_hop"] = g["normal_reaction_two_hops"]["p99_ms"] / floor
         g["target_ratio"] = target_ratio(g["corners"])
         g["meets_latency_target"] = g["p99_ratio_to_raw_two_hop"] <= g["target_ratio"]
+        if g["streams"] == "vehicle":  # the vehicle issue's target: the observer's added hop against one raw hop
+            g["added_p99_ratio_to_raw_one_hop"] = g["observer_added"]["p99_ms"] / one_hop_4
+            g["meets_added_target"] = g["added_p99_ratio_to_raw_one_hop"] <= VEHICLE_ADDED_TARGET
         if g["corners"].count(",") == 3:
             g["meets_cpu_target"] = g["cpu"]["total_percent"] <= CPU_TARGET
     return result
@@ -212,15 +233,24 @@ def report(result: dict[str, Any]) -> list[str]:
                     ("raw relay: added hop", f["relay_added"])):
         lines.append(f"| {name} | {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | {s['max_ms']:.2f} | "
                      f"{s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
+    v = result["floor_vehicle"]["one_hop"]
+    lines.append(f"| raw one hop, 4-joint JointState | {v['p50_ms']:.3f} | {v['p99_ms']:.3f} | {v['max_ms']:.2f} | "
+                 f"{v['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
     for g in result["graph"]:
         n = g["corners"].count(",") + 1
         for key, label in (("travel_one_hop", "travel"), ("normal_reaction_two_hops", "R_z"),
                            ("margins_three_hops", "margins"), ("observer_added", "observer: added hop")):
             s = g[key]
             lines.append(f"| {n} corner{'s' if n > 1 else ''}, {1e3 * g['publish_period_s']:g} ms wake, "
-                         f"{g.get('layout', 'processes')}: {label} "
+                         f"{g.get('layout', 'processes')}, {g.get('streams', 'corner')} streams: {label} "
                          f"| {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | {s['max_ms']:.2f} "
                          f"| {s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
+    for g in result["graph"]:
+        if "added_p99_ratio_to_raw_one_hop" in g:
+            lines.append(f"vehicle streams, {g['layout']}: travel -> wheel loads p99 "
+                         f"{g['observer_added']['p99_ms']:.3f} ms = {g['added_p99_ratio_to_raw_one_hop']:.2f}x the raw "
+                         f"one hop of a 4-joint JointState (target {VEHICLE_ADDED_TARGET:g}x); travel -> margins p99 "
+                         f"{g['margins_three_hops']['p99_ms']:.3f} ms")
     lines.append("")
     per = f["cpu_per_message"]
     lines.append(f"raw pair CPU per message: send {per['source_send_us']:.1f} us, "
@@ -228,7 +258,8 @@ def report(result: dict[str, Any]) -> list[str]:
     for g in result["graph"]:
         cpu = g["cpu"]
         parts = ", ".join(f"{k} {v:.0f} %" for k, v in sorted(cpu["cpu_percent"].items()))
-        lines.append(f"{g['corners']} ({1e3 * g['publish_period_s']:g} ms wake, {g.get('layout', 'processes')}): "
+        lines.append(f"{g['corners']} ({1e3 * g['publish_period_s']:g} ms wake, {g.get('layout', 'processes')}, "
+                     f"{g.get('streams', 'corner')} streams): "
                      f"{cpu['total_percent']:.0f} % of a core ({parts}); "
                      f"machine idle {cpu['machine_idle_percent']:.0f} %; " + "; ".join(g["loss"]))
     return lines

@@ -2,7 +2,8 @@
 
 ``python bench/latency_nodes.py ROLE --ros-args -p ...`` with ROLE:
 
-* ``source``: publishes a one-joint JointState on ``/raw/travel`` at ``rate_hz``, paced as
+* ``source``: publishes a JointState of ``joints`` joints (default 1; 4 is the size of a 4-corner
+  ``/joint_states``) on ``/raw/travel`` at ``rate_hz``, paced as
   ``corner_sim`` paces its samples (a wake-up every ``publish_period``, the due samples
   stamped on the grid t0 + k / rate_hz), for ``duration`` seconds;
 * ``relay``: republishes each ``/raw/travel`` sample as a WrenchStamped on ``/raw/relayed``,
@@ -29,7 +30,8 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from rz_bag.endpoints import message_class
-from rz_cdr.codec import decode_joint_state, encode_joint_state, encode_wrench_stamped
+from rz_cdr.codec import decode_joint_state, encode_wrench_stamped
+from rz_cdr.vehicle import joint_states_encoder
 from rz_ros.qos import SAMPLE_QOS
 from rz_ros.spin import run_node
 
@@ -45,6 +47,9 @@ class Source(Node):
         self.period = float(self.declare_parameter("publish_period", 0.001).value)
         self.total = int(float(self.declare_parameter("duration", 10.0).value) * self.rate)
         self.subscribers = int(self.declare_parameter("wait_subscribers", 1).value)
+        joints = int(self.declare_parameter("joints", 1).value)
+        encode = joint_states_encoder("", [f"joint_{i}" for i in range(joints)], True)
+        self.encode = lambda sec, nanosec, x: encode(sec, nanosec, [x] * joints, [0.0] * joints)
         self.publisher = self.create_publisher(JointState, "/raw/travel", SAMPLE_QOS)
         self.sent = 0
         self.start: float | None = None
@@ -59,7 +64,7 @@ class Source(Node):
         due = min(int((time.monotonic() - self.start) * self.rate) + 1, self.total)
         while self.sent < due:
             sec, nanosec = divmod(self.start_ns + int(self.sent * 1e9 / self.rate), 1_000_000_000)
-            self.publisher.publish(encode_joint_state(sec, nanosec, b"", b"raw", 0.001 * (self.sent % 7), 0.0))
+            self.publisher.publish(self.encode(sec, nanosec, 0.001 * (self.sent % 7)))
             self.sent += 1
         if self.sent >= self.total:
             self.finished = True

@@ -176,12 +176,16 @@ def _latency_lines(lat: dict[str, Any]) -> list[Line]:
              Line("latency", "raw rclpy two hops p99", raw, "ms", "x raw two-hop p99", 1.0, "")]
     for g in lat["graph"]:
         where = (f"{g['corners'].count(',') + 1} corner(s), {1e3 * g['publish_period_s']:g} ms wake, "
-                 f"{g.get('layout', 'processes')}")
+                 f"{g.get('layout', 'processes')}, {g.get('streams', 'corner')} streams")
         target = g.get("target_ratio", 1.5)
         for key, label in (("normal_reaction_two_hops", "R_z p99"), ("margins_three_hops", "margins p99")):
             value = g[key]["p99_ms"]
             verdict = ("PASS" if value / raw <= target else "MISS") if key == "normal_reaction_two_hops" else ""
             lines.append(Line("latency", f"{where}: {label}", value, "ms", "x raw two-hop p99", value / raw, verdict))
+        if "added_p99_ratio_to_raw_one_hop" in g:
+            lines.append(Line("latency", f"{where}: travel -> wheel loads p99", g["observer_added"]["p99_ms"], "ms",
+                              "x raw one hop p99, 4 joints", g["added_p99_ratio_to_raw_one_hop"],
+                              "PASS" if g["meets_added_target"] else "MISS"))
         cpu_verdict = "" if "meets_cpu_target" not in g else "PASS" if g["meets_cpu_target"] else "MISS"
         lines.append(Line("latency", f"{where}: CPU all nodes", g["cpu"]["total_percent"], "% of a core", "", None,
                           cpu_verdict))

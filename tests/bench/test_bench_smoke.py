@@ -107,11 +107,15 @@ def test_throughput_sections_carry_raw_values_and_ratios(result: dict[str, Any])
 
 def test_latency_has_the_floor_and_the_graph_side_by_side(result: dict[str, Any]) -> None:
     lat = result["sections"]["latency"]
-    assert lat["floor"]["one_hop"]["count"] > 0 and lat["floor"]["two_hop"]["count"] > 0
+    for floor in (lat["floor"], lat["floor_vehicle"]):
+        assert floor["one_hop"]["count"] > 0 and floor["two_hop"]["count"] > 0
+    assert (lat["floor"]["joints"], lat["floor_vehicle"]["joints"]) == (1, 4)
     (graph,) = lat["graph"]
-    assert graph["exit_status"] == 0 and graph["normal_reaction_two_hops"]["count"] > 0
-    assert graph["p99_ratio_to_raw_two_hop"] > 0 and set(graph["cpu"]["cpu_percent"]) >= {
-        "rz_observer.observer_node", "rz_monitor.monitor_node", "sim_publisher.corner_sim", "rz_bag.recorder_node"}
+    assert graph["exit_status"] == 0 and graph["streams"] == "vehicle"
+    assert graph["normal_reaction_two_hops"]["count"] > 0 and graph["observer_added"]["count"] > 0
+    assert graph["p99_ratio_to_raw_two_hop"] > 0 and graph["added_p99_ratio_to_raw_one_hop"] > 0
+    assert set(graph["cpu"]["cpu_percent"]) == {"rz_observer.vehicle_observer_node", "rz_monitor.vehicle_monitor_node",
+                                                "sim_publisher.corner_sim", "rz_bag.recorder_node"}
 
 
 def test_every_number_is_finite(result: dict[str, Any]) -> None:
