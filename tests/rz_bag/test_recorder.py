@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 from feed import feed_joint_states
-from graph_helpers import Diagnostics, Peer
+from graph_helpers import NS, Diagnostics, Lockstep, Peer
 from mcap.reader import make_reader
 
 from rz_bag.metadata import load_metadata
@@ -25,6 +25,7 @@ pytestmark = pytest.mark.node
 
 TOPICS = ["/a/x", "/a/y"]
 COUNT = 500
+MS = 1_000_000
 
 
 def recorder(output: Path, *params: str, env: dict[str, str] | None = None) -> subprocess.Popen[str]:
@@ -78,6 +79,40 @@ def test_recorder_finalizes_the_bag_on_signal(tmp_path: Path, signum: signal.Sig
         assert list(decoded.name) == [message.topic]  # type: ignore[attr-defined]
         positions[message.topic].append(float(decoded.position[0]))  # type: ignore[attr-defined]
     assert positions == {t: [float(i) for i in range(COUNT)] for t in TOPICS}
+
+
+def test_under_sim_time_what_came_before_the_first_clock_is_written_at_the_clocks_start(tmp_path: Path,
+                                                                                        peer: Peer) -> None:
+    """A message received before any /clock (the simulated time is 0) is not logged at time 0: it is held and
+    written at the clock's first time, so the bag starts there and spans what was simulated."""
+    from sensor_msgs.msg import JointState
+
+    from rz_ros.qos import SAMPLE_QOS
+
+    output = tmp_path / "rec"
+    rec = recorder(output, "-p", "use_sim_time:=true", env=peer.env)
+    start = 1_800_000_000 * NS  # a simulated clock on epoch time, as rz graph's
+    try:
+        publisher = peer.node.create_publisher(JointState, TOPICS[0], SAMPLE_QOS)
+        assert peer.spin_until(lambda: publisher.get_subscription_count() > 0, 30.0), "no subscription"
+        peer.spin_for(0.5)  # matched both ways
+        publisher.publish(JointState(name=["early"], position=[-1.0]))
+        peer.spin_for(0.5)
+        step = Lockstep(peer, "/clock", "/recorder")
+        step.ready(start)
+        step.feed(publisher.publish, (((start + k * MS), JointState(name=["late"], position=[float(k)]))
+                                      for k in range(1, 11)), every=1)
+        rec.send_signal(signal.SIGINT)
+        log, _ = rec.communicate(timeout=30)
+    finally:
+        rec.kill()
+    assert rec.returncode == 0 and "Traceback" not in log, log
+    messages = list(open_bag(output).messages())
+    names = [decode(m.type, m.data).name[0] for m in messages]  # type: ignore[attr-defined]
+    assert names == ["early"] + ["late"] * 10, names
+    assert messages[0].log_time_ns >= start and messages[-1].log_time_ns <= start + 10 * MS
+    info = load_metadata(output)
+    assert info.starting_time_ns >= start and info.duration_ns <= 10 * MS, (info.starting_time_ns, info.duration_ns)
 
 
 def test_unwritable_output_exits_non_zero_with_a_clear_error(tmp_path: Path) -> None:

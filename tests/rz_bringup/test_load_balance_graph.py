@@ -57,6 +57,11 @@ def _drive(tmp_path: Path, params: str | None = None) -> tuple[list[tuple[float,
             msg = reader.deserialize(raw, conn.msgtype)
             first = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
             break
+        # Log times follow the simulated clock, also for what came before its first /clock (the check's first
+        # status): no message at time 0, which would make the bag span decades and a player wait for them.
+        earliest = min(t for _, t, _ in reader.messages())
+        assert reader.start_time == earliest and earliest / 1e9 > first - DURATION, (earliest, first)
+        assert reader.duration < 2 * DURATION * 1e9, reader.duration
     assert statuses, "no vehicle: load balance status recorded"
     return statuses, first
 

@@ -15,7 +15,11 @@ In lockstep (``lockstep.enabled``) the recorder follows the progress of every no
 it records (``lockstep.upstream``, :mod:`rz_ros.lockstep`) and publishes its own once it has
 written what came before; it is ready for the first sample once every topic that has a
 publisher is subscribed and matched. Under ``use_sim_time`` a message's log time is its receive
-time on the node's (simulated) clock, as ``ros2 bag record --use-sim-time`` records it.
+time on the node's (simulated) clock, as ``ros2 bag record --use-sim-time`` records it. What
+arrives before the first ``/clock`` (the nodes' first ``/diagnostics``, the recorder's own among
+them) is held, up to ``EARLY_LIMIT`` messages, and written at the clock's first time: a log time
+of 0 among simulated epoch times would make the bag span 56 years and a player wait for them.
+Past the limit, or if no clock ever comes, they are written on the system clock, with a warning.
 
 If writing fails later (disk full, file size limit), the node logs one line (what, which
 file, why), reports ERROR ``recorder: bag`` on ``/diagnostics`` at once and every
@@ -51,6 +55,7 @@ from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
 
 _OK, _ERROR = int.from_bytes(DiagnosticStatus.OK), int.from_bytes(DiagnosticStatus.ERROR)
+EARLY_LIMIT = 10_000  # messages held under use_sim_time until the first /clock
 
 
 class Recorder(Node):
@@ -104,6 +109,7 @@ class Recorder(Node):
         # lockstep.upstream: the progress topics of the nodes whose topics are recorded
         lockstep = declare_lockstep(self, ["/clock"])
         self._follower = Follower(self, upstream_of(self), self._ready, lambda _now: None) if lockstep.enabled else None
+        self._early: list[tuple[int, bytes]] = []  # (channel, data) received before the simulated clock started
         if self.get_parameter("use_sim_time").value:
             clock = self.get_clock()
             self._now_ns: Callable[[], int] = lambda: clock.now().nanoseconds
@@ -120,6 +126,11 @@ class Recorder(Node):
         return self.declare_parameter(name, default, descriptor).value
 
     def _discover(self) -> None:
+        if self._early and self._now_ns() > 0:  # the clock started: what came before it goes in now
+            try:
+                self._flush_early(self._now_ns())
+            except BagError as err:
+                self._fail(str(err))
         for topic in list(self._pending):
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
@@ -151,10 +162,24 @@ class Recorder(Node):
         return inputs_matched(self, self._recorded)
 
     def _record(self, channel: int, data: bytes) -> None:
+        now = self._now_ns()
+        if now <= 0:  # the simulated clock has not started
+            if len(self._early) < EARLY_LIMIT:
+                self._early.append((channel, data))
+                return
+            self._log.warning(f"{EARLY_LIMIT} messages and no /clock yet: writing them on the system clock")
+            now = time.time_ns()
         try:
-            self._write(channel, self._now_ns(), data)
+            if self._early:
+                self._flush_early(now)
+            self._write(channel, now, data)
         except BagError as err:
             self._fail(str(err))
+
+    def _flush_early(self, now: int) -> None:
+        early, self._early = self._early, []
+        for channel, data in early:
+            self._write(channel, now, data)
 
     def _fail(self, reason: str) -> None:
         """Stop recording after a write error: log it once, report it, drop what follows."""
@@ -173,6 +198,14 @@ class Recorder(Node):
 
     def close(self) -> None:
         """Finalize the bag (idempotent); a bag that cannot be finalized sets exit code 1."""
+        if self._early:
+            now = self._now_ns()
+            if now <= 0:
+                self._log.warning(f"no /clock came: {len(self._early)} messages written on the system clock")
+            try:
+                self._flush_early(now if now > 0 else time.time_ns())
+            except BagError as err:
+                self._fail(str(err))
         try:
             info = self._writer.close()
         except BagError as err:
