@@ -13,8 +13,14 @@ Both count the **message ends per sample** (one publish plus one take per subscr
 recorded message, over the drive's samples): the subscribers of each topic are counted on the live
 graph (``count_subscribers``, by a node that subscribes to nothing), the messages from the bag.
 
+``--rz-vehicle``: ``rz vehicle`` (no simulator, recording) on a real vehicle's driver, played by
+``rz replay`` from a lockstep drive's bag (active, 1 kHz): with ``--streams vehicle`` one
+``/joint_states`` carrying every corner, with ``--streams corner`` one travel topic per corner.
+CPU of ``rz vehicle``'s processes over a steady window (the player is the driver, not counted),
+and the recorded messages against those played.
+
 Usage: ``python bench/bench_graph.py [duration] [corners ...] [--layout processes|composed] [--lockstep]
-[--streams corner|vehicle]``.
+[--streams corner|vehicle] [--rz-vehicle]``.
 """
 
 from __future__ import annotations
@@ -131,6 +137,68 @@ def lockstep(corners: str, duration: float, layout: str = "processes", streams: 
     return out
 
 
+TEMPLATE = Path(__file__).resolve().parents[1] / "ros_pkgs/rz_bringup/config/vehicle_template.yaml"
+
+
+def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: float = 4.0) -> dict[str, Any]:
+    """``rz vehicle --streams`` fed by ``rz replay`` of a lockstep drive: CPU per process, messages recorded."""
+    with tempfile.TemporaryDirectory() as tmp:
+        env = bench_env()
+        rz = str(Path(sys.executable).parent / "rz")
+        drive = f"{tmp}/drive"
+        subprocess.run([rz, "graph", "--lockstep", "--real-time-factor", "0", "--quiet", "--duration",
+                        str(duration), "--corners", corners, "--mode", "active", "--bag", drive, "--streams", streams],
+                       env=env, capture_output=True, text=True, check=True)
+        params = Path(tmp) / "vehicle.yaml"  # the template as it stands, with the drive's active suspension
+        params.write_text(TEMPLATE.read_text().replace("mode: passive", "mode: active"))
+        names = corners.split(",")
+        travel = ["/joint_states"] if streams == "vehicle" else [f"/{c}/suspension/travel" for c in names]
+        extra = ["--travel-topic", "/joint_states"] if streams == "vehicle" else []
+        proc = subprocess.Popen([rz, "vehicle", "--streams", streams, "--corners", corners, "--params", str(params),
+                                 "--record", f"{tmp}/rec", "--quiet", *extra], env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True)
+        time.sleep(8.0)  # start-up and discovery
+        kids = _children(proc.pid)
+        log = Path(tmp) / "player.log"
+        with log.open("w") as sink:  # the player starts once the observer and the recorder take its topic
+            player = subprocess.Popen([rz, "replay", drive, "--topics", *travel, "--wait-for-subscribers", "2",
+                                       "--wait-timeout", "30"], env=env, stdout=sink, stderr=subprocess.STDOUT)
+        time.sleep(settle)
+        t0, (m0, i0) = time.monotonic(), _machine()
+        c0 = {p: _cpu(p) for p in kids}
+        time.sleep(max(duration - 2 * settle, 2.0))
+        t1, (m1, i1) = time.monotonic(), _machine()
+        c1 = {p: _cpu(p) for p in kids}
+        try:
+            player.wait(timeout=duration + 60)
+        except subprocess.TimeoutExpired:
+            print(log.read_text()[-3000:])
+            raise
+        time.sleep(2.0)
+        proc.send_signal(2)
+        out, _ = proc.communicate(timeout=60)
+        played = {t: c for t, c in _counts(Path(drive)).items() if t in travel}
+        recorded = _counts(Path(tmp) / "rec")
+    wall = t1 - t0
+    cpu = {name: (c1[p] - c0[p]) / wall for p, name in kids.items()}
+    total = sum(cpu.values())
+    print(f"rz vehicle, corners {corners}, streams {streams}: steady window {wall:.1f} s")
+    for name, used in cpu.items():
+        print(f"  {name:<34}{100 * used:6.1f} % of a core")
+    print(f"  {'all nodes':<34}{100 * total:6.1f} % of a core; machine idle {100 * (i1 - i0) / (m1 - m0):.1f} %")
+    print(f"  played {played}; recorded " + ", ".join(f"{t} {n}" for t, n in sorted(recorded.items())))
+    if proc.returncode != 0:
+        print(f"  rz vehicle exited {proc.returncode}: {out[-1000:]}")
+    return {"corners": corners, "streams": streams, "cpu": cpu, "cpu_total": total, "played": played,
+            "recorded": recorded}
+
+
+def _counts(bag: Path) -> dict[str, int]:
+    """Messages per topic, from a bag's metadata."""
+    info = load_metadata(bag)
+    return {t.name: t.message_count for t in info.topics}
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("duration", nargs="?", type=float, default=20.0)
@@ -138,9 +206,12 @@ if __name__ == "__main__":
     parser.add_argument("--layout", default="processes", choices=("processes", "composed"))
     parser.add_argument("--lockstep", action="store_true", help="the throughput in lockstep, as fast as it goes")
     parser.add_argument("--streams", default="corner", choices=("corner", "vehicle"))
+    parser.add_argument("--rz-vehicle", action="store_true", help="rz vehicle (no simulator) fed by rz replay")
     options = parser.parse_args()
     for corners in options.corners:
-        if options.lockstep:
+        if options.rz_vehicle:
+            rz_vehicle(corners, options.duration, options.streams)
+        elif options.lockstep:
             lockstep(corners, options.duration, options.layout, options.streams)
         else:
             measure(corners, options.duration, options.layout, options.streams)
