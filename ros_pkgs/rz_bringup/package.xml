@@ -16,6 +16,7 @@
   <exec_depend>ament_index_python</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rz_ros</exec_depend>
+  <exec_depend>rz_cdr</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
@@ -26,7 +27,6 @@
 
   <test_depend>rz_interfaces</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
-  <test_depend>rz_cdr</test_depend>
   <test_depend>sensor_msgs</test_depend>
   <test_depend>geometry_msgs</test_depend>
   <test_depend>python3-psutil</test_depend>

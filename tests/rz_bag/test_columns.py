@@ -16,6 +16,7 @@ from rz_bag.metadata import TopicInfo
 from rz_bag.reader import decode, open_bag
 from rz_bag.writer import BagWriter
 from rz_cdr.codec import encode_imu_accel_z, encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+from rz_cdr.vehicle import joint_states_encoder
 
 pytestmark = pytest.mark.offline
 
@@ -176,6 +177,22 @@ def test_joint_states_of_the_graph_come_back_as_one_block_equal_to_the_generic_d
                        for k in range(2500)])
         blocks = read_joint_states(open_bag(bag), "/fl/suspension/travel")
         assert len(blocks) == 1 and blocks[0].effort.shape == (2500, 1 if effort else 0)
+        assert _as_generic(blocks[0]) == _rosbags(bag)
+        shutil.rmtree(bag)
+
+
+def test_a_vehicles_joint_states_come_back_as_one_block_equal_to_the_generic_decoder(tmp_path: Path) -> None:
+    """Four corners and a steering joint in a fixed order (as ros2_control's broadcaster sends them): one block."""
+    bag = tmp_path / "vehicle"
+    names = ["fl_suspension", "steering", "fr_suspension", "rl_suspension", "rr_suspension"]
+    rng = np.random.default_rng(2)
+    for effort in (True, False):
+        encode = joint_states_encoder("base_link", names, effort)
+        _written(bag, [encode(1000 + k // 1000, (k % 1000) * 1_000_000, rng.normal(size=5).tolist(),
+                              rng.normal(size=5).tolist() if effort else None) for k in range(2500)])
+        blocks = read_joint_states(open_bag(bag), "/fl/suspension/travel")
+        assert len(blocks) == 1 and blocks[0].position.shape == (2500, 5)
+        assert blocks[0].effort.shape == (2500, 5 if effort else 0) and list(blocks[0].names) == names
         assert _as_generic(blocks[0]) == _rosbags(bag)
         shutil.rmtree(bag)
 

@@ -355,19 +355,21 @@ def _uniform_joint_states(matrix: np.ndarray) -> JointStates | None:
     except CdrError:
         return None
     n_position, _, n_effort = layout.counts
-    if n_position != 1 or n_effort > 1:
+    if n_position < 1:
         return None
     length, pos = layout.length, layout.position
     eff = layout.effort if n_effort else None
     end = eff if eff is not None else length
-    for a, b in ((0, 4), (12, pos), (pos + 8, end), (end + 8 if eff is not None else end, length)):
+    for a, b in ((0, 4), (12, pos), (pos + 8 * n_position, end),
+                 (end + 8 * n_effort if eff is not None else end, length)):
         if not (matrix[:, a:b] == matrix[0, a:b]).all():
             return None
     count = matrix.shape[0]
     sec = matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
     nanosec = matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
-    return JointStates(sec, nanosec, layout.names, _doubles(matrix, pos)[:, None],
-                       _doubles(matrix, eff)[:, None] if eff is not None else np.zeros((count, 0)))
+    position = matrix[:, pos:pos + 8 * n_position].copy().view("<f8")
+    effort = matrix[:, eff:eff + 8 * n_effort].copy().view("<f8") if eff is not None else np.zeros((count, 0))
+    return JointStates(sec, nanosec, layout.names, position, effort)
 
 
 def _one_block(rows: list[tuple[int, int, list[float], list[float]]], names: tuple[str, ...]) -> JointStates:
@@ -407,9 +409,10 @@ def read_joint_states(contents: BagContents, topic: str, *, damaged: list[Damage
                       ) -> list[JointStates | Undecodable]:
     """Every message of a JointState topic, in order, as an observer judges them.
 
-    The graph's topics (one joint, the same names and lengths throughout) come back as one
-    block, gathered in bulk as :func:`read_columns` does; any other topic is decoded message
-    by message.  A message that does not decode is an :class:`Undecodable` in its place,
+    A topic whose messages differ only in their stamps and values (a corner's travel, or a
+    vehicle's ``/joint_states`` with its joints in a fixed order) comes back as one block,
+    gathered in bulk as :func:`read_columns` does; any other topic is decoded message by
+    message.  A message that does not decode is an :class:`Undecodable` in its place,
     not an error: the live observer refuses such a message and goes on, and so does analysis.
 
     Args:

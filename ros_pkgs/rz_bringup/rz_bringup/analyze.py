@@ -20,6 +20,7 @@ the defaults are another drive (passive, not the active one recorded, say), not 
 
 from __future__ import annotations
 
+import itertools
 import json
 import sys
 from pathlib import Path
@@ -33,6 +34,7 @@ from rz_bag.reader import BagContents, DamagedChunk, open_bag
 from rz_bag.scenario import bag_scenario
 from rz_bag.series import load_series
 from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_topics
+from rz_cdr.codec import CdrError, decode_joint_state
 from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.config import build_group, corner_values, load_parameters, parse_parameters, scenario_from_parameters
 from rz_model.coupling import static_normal_reaction
@@ -45,6 +47,8 @@ from rz_model.observer_pipeline import Estimates, ObserverPipeline
 from rz_model.reference_db import reference_warn_fractions
 from rz_model.scenario import Scenario
 from rz_model.spectrum import dominant_peaks
+
+_NAMES_FROM = 100  # a vehicle bag's joint names come from the first of its first messages that decodes
 
 __all__ = ["analysis_values", "analyze_bag", "observer_output", "observer_sigma_output", "print_summary", "write_json"]
 
@@ -277,9 +281,13 @@ def _vehicle_streams(contents: BagContents, of_vehicle: dict[str, Any]) -> tuple
     if corners and joints and len(corners) == len(joints):
         return topic, {str(c): str(j) for c, j in zip(corners, joints, strict=True)}
     found: dict[str, str] = {}
-    for block in read_joint_states(contents, topic)[:1]:
-        if not isinstance(block, Undecodable):
-            found = {n.removesuffix("_suspension"): n for n in block.names if n.endswith("_suspension")}
+    for message in itertools.islice(contents.messages([topic]), _NAMES_FROM):  # the first that decodes
+        try:
+            names = decode_joint_state(message.data)[2]
+        except CdrError:
+            continue
+        found = {n.removesuffix("_suspension"): n for n in names if n.endswith("_suspension")}
+        break
     return (topic, found) if found else None
 
 
