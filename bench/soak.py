@@ -12,7 +12,12 @@ latency probe of ``latency_nodes.py`` on fl's travel, normal_reaction and margin
 * Latency p50/p99 at the probe over the first and the last window (a fifth of the drive, at most 60 s);
   in real time only: in lockstep the stamps are simulated time.
 
-Usage: ``python bench/soak.py [--duration 600] [--corners fl,fr,rl,rr] [--lockstep] [--json FILE]``.
+``--streams vehicle`` runs the vehicle streams (one message per stream and sample for every corner,
+``rz graph --streams vehicle``), the probe on ``/joint_states``, ``/vehicle/normal_reaction`` and
+``/vehicle/margins``; every per-sample topic (``/joint_states``, both WheelLoads) must hold every sample.
+
+Usage: ``python bench/soak.py [--duration 600] [--corners fl,fr,rl,rr] [--lockstep] [--streams corner|vehicle]
+[--json FILE]``.
 Exit status 0 when no message was lost and no process grew by 5 % or more, else 1. In real time (the
 default) the figures say whether this machine sustains the graph; with ``--lockstep`` (paced at
 real time, never faster, or with ``--real-time-factor``: 0 = as fast as the nodes go) nothing can be
@@ -34,7 +39,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_latency import RZ, bench_env, start_node, stats, stop_processes
+from bench_latency import PROBE, RZ, bench_env, start_node, stats, stop_processes
 from latency_nodes import load_delays
 from procstat import children, resident_bytes
 
@@ -43,6 +48,7 @@ from rz_bag.reader import open_bag
 from rz_bringup.summary import dropped_from_stamps
 
 SAMPLE_TOPICS = ("suspension/travel", "ground_truth/normal_reaction")
+VEHICLE_SAMPLE_TOPICS = ("/joint_states", "/vehicle/ground_truth/normal_reaction", "/vehicle/normal_reaction")
 GROWTH_LIMIT = 0.05
 
 
@@ -56,10 +62,12 @@ def _memory(pids: dict[int, str]) -> dict[str, int]:
     return out
 
 
-def _loss(bag: Path, corners: list[str], expected: int) -> tuple[dict[str, int], dict[str, int]]:
+def _loss(bag: Path, corners: list[str], expected: int, streams: str = "corner") -> tuple[dict[str, int],
+                                                                                         dict[str, int]]:
     contents = open_bag(bag)
     topics = [t.name for t in contents.info.topics if t.name != "/diagnostics"]
-    columnar = [t for t in topics if not t.endswith("/ground_truth/state")]  # one joint per message only
+    # Per-corner topics in columns (one joint per message only); vehicle messages by their header stamps.
+    columnar = [] if streams == "vehicle" else [t for t in topics if not t.endswith("/ground_truth/state")]
     columns = read_columns(contents, columnar)
     stamps = {t: c.stamps_ns for t, c in columns.items()}
     others: dict[str, list[int]] = {t: [] for t in topics if t not in columnar}
@@ -68,27 +76,27 @@ def _loss(bag: Path, corners: list[str], expected: int) -> tuple[dict[str, int],
         others[msg.topic].append(sec * 1_000_000_000 + nanosec)
     stamps.update({t: np.array(v, dtype=np.int64) for t, v in others.items()})
     lost = {t: dropped_from_stamps(s) for t, s in stamps.items()}
-    for topic in [f"/{c}/{t}" for c in corners for t in SAMPLE_TOPICS]:
-        count = columns[topic].count if topic in columns else 0
+    every_sample = list(VEHICLE_SAMPLE_TOPICS) if streams == "vehicle" else [
+        f"/{c}/{t}" for c in corners for t in SAMPLE_TOPICS]
+    for topic in every_sample:
+        count = int(stamps[topic].size) if topic in stamps else 0
         lost[topic] = max(lost.get(topic, 0), expected - count)
     return lost, {t: int(s.size) for t, s in stamps.items()}
 
 
 def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, lockstep: bool = False,
-         real_time_factor: float = 1.0) -> dict[str, Any]:
+         real_time_factor: float = 1.0, streams: str = "corner") -> dict[str, Any]:
     """Run the soak and return its figures."""
     env = bench_env()
     probe_out = workdir / "probe.npz"
     probe = None if lockstep else start_node(
-        "sink", env, f"output:={probe_out}",
-        'topics:=["/fl/suspension/travel:sensor_msgs/msg/JointState", '
-        '"/fl/normal_reaction:geometry_msgs/msg/WrenchStamped", '
-        '"/fl/margins:geometry_msgs/msg/Vector3Stamped"]')
+        "sink", env, f"output:={probe_out}", "topics:=" + json.dumps(list(PROBE[streams].values())))
     bag = workdir / "bag"
     split = ["--max-bag-duration", str(split_s)] if split_s else []
     step = ["--lockstep", "--real-time-factor", f"{real_time_factor:g}"] if lockstep else []
     graph = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
-                              "--bag", str(bag), *split, *step], env=env, stdout=subprocess.PIPE, text=True)
+                              "--bag", str(bag), "--streams", streams, *split, *step], env=env,
+                             stdout=subprocess.PIPE, text=True)
     started = time.monotonic()
     # Resident memory of the graph's processes every 0.5 s while they all run (the probe stores every
     # delay it measures, so it grows: it is not among them): "start" is a fifth into that span, "end"
@@ -110,7 +118,7 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, loc
         samples = [dict.fromkeys(_memory(pids), -1)] * 3
     first, last = samples[len(samples) // 5], samples[-2]
     growth = {k: (last[k] - first[k]) / first[k] if first[k] > 0 and last[k] > 0 else float("inf") for k in first}
-    lost, counts = _loss(bag, corners.split(","), round(duration * 1000))
+    lost, counts = _loss(bag, corners.split(","), round(duration * 1000), streams)
     window = min(60.0, duration / 5)
     latency: dict[str, dict[str, dict[str, float]]] = {}
     # In lockstep the stamps are simulated time, paced by the slowest node: receipt minus stamp is no delay.
@@ -121,7 +129,8 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, loc
         t0, t1 = received.min() + 1.0, received.max()
         latency[topic] = {"start": stats(delay[(received >= t0) & (received < t0 + window)]),
                           "end": stats(delay[received >= t1 - window])}
-    return {"duration_s": duration, "corners": corners, "max_bag_duration_s": split_s, "lockstep": lockstep,
+    return {"duration_s": duration, "corners": corners, "streams": streams, "max_bag_duration_s": split_s,
+            "lockstep": lockstep,
             "wall_s": wall,
             "graph_exit_status": graph.returncode,
             "lost": lost, "lost_total": int(sum(lost.values())), "counts": counts,
@@ -134,7 +143,8 @@ def report(r: dict[str, Any]) -> list[str]:
     """The figures as lines."""
     split = f", bag split every {r['max_bag_duration_s']:g} s" if r["max_bag_duration_s"] else ""
     mode = " in lockstep" if r.get("lockstep") else " in real time"
-    lines = [f"soak: {r['corners']} at 1 kHz{mode} for {r['duration_s']:g} s{split} (wall {r['wall_s']:.0f} s), "
+    lines = [f"soak: {r['corners']} ({r.get('streams', 'corner')} streams) at 1 kHz{mode} for {r['duration_s']:g} s"
+             f"{split} (wall {r['wall_s']:.0f} s), "
              f"rz graph exit {r['graph_exit_status']}",
              f"messages lost: {r['lost_total']} of {sum(r['counts'].values())} recorded"
              + "".join(f"\n  {t}: {n}" for t, n in sorted(r["lost"].items()) if n)]
@@ -162,11 +172,12 @@ def main(argv: list[str] | None = None) -> int:
                         help="split the bag every this many seconds (bounds the recorder's index memory)")
     parser.add_argument("--lockstep", action="store_true", help="rz graph --lockstep")
     parser.add_argument("--real-time-factor", type=float, default=1.0, help="with --lockstep: the cap, 0 = none")
+    parser.add_argument("--streams", default="corner", choices=("corner", "vehicle"), help="rz graph --streams")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         result = soak(args.duration, args.corners, Path(tmp), args.max_bag_duration, args.lockstep,
-                      args.real_time_factor)
+                      args.real_time_factor, args.streams)
     print("\n".join(report(result)))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
