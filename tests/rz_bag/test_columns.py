@@ -181,20 +181,52 @@ def test_joint_states_of_the_graph_come_back_as_one_block_equal_to_the_generic_d
         shutil.rmtree(bag)
 
 
-def test_a_vehicles_joint_states_come_back_as_one_block_equal_to_the_generic_decoder(tmp_path: Path) -> None:
-    """Four corners and a steering joint in a fixed order (as ros2_control's broadcaster sends them): one block."""
+@pytest.mark.parametrize(("velocities", "efforts"), [(0, 5), (0, 0), (5, 5), (5, 2), (0, 7)])
+def test_a_vehicles_joint_states_are_decoded_in_bulk_equal_to_the_generic_decoder(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch, velocities: int, efforts: int) -> None:
+    """Four corners and a steering joint in a fixed order, with velocities as ros2_control's broadcaster sends
+    them and effort arrays of any length: one block from the bulk path (the one-by-one decoder is not called)."""
+    from rclpy.serialization import serialize_message
+    from sensor_msgs.msg import JointState
+
+    import rz_bag.columns
+
+    def one_by_one(_datas: object) -> None:
+        raise AssertionError("decoded one by one")
+
+    monkeypatch.setattr(rz_bag.columns, "_grouped", one_by_one)
     bag = tmp_path / "vehicle"
     names = ["fl_suspension", "steering", "fr_suspension", "rl_suspension", "rr_suspension"]
     rng = np.random.default_rng(2)
-    for effort in (True, False):
-        encode = joint_states_encoder("base_link", names, effort)
-        _written(bag, [encode(1000 + k // 1000, (k % 1000) * 1_000_000, rng.normal(size=5).tolist(),
-                              rng.normal(size=5).tolist() if effort else None) for k in range(2500)])
-        blocks = read_joint_states(open_bag(bag), "/fl/suspension/travel")
-        assert len(blocks) == 1 and blocks[0].position.shape == (2500, 5)
-        assert blocks[0].effort.shape == (2500, 5 if effort else 0) and list(blocks[0].names) == names
-        assert _as_generic(blocks[0]) == _rosbags(bag)
-        shutil.rmtree(bag)
+    datas = []
+    for k in range(2500):
+        msg = JointState(name=names, position=rng.normal(size=5).tolist(),
+                         velocity=rng.normal(size=velocities).tolist(), effort=rng.normal(size=efforts).tolist())
+        msg.header.stamp.sec, msg.header.stamp.nanosec = 1000 + k // 1000, (k % 1000) * 1_000_000
+        msg.header.frame_id = "base_link"
+        datas.append(serialize_message(msg))
+    _written(bag, datas)
+    blocks = read_joint_states(open_bag(bag), "/fl/suspension/travel")
+    assert len(blocks) == 1 and blocks[0].position.shape == (2500, 5)
+    assert blocks[0].effort.shape == (2500, efforts) and list(blocks[0].names) == names
+    assert _as_generic(blocks[0]) == _rosbags(bag)
+
+
+def test_a_message_size_changing_at_a_chunk_boundary_reads_one_by_one(tmp_path: Path) -> None:
+    """Two joints, then three (the driver added one), in small chunks: whichever message the chunk ends at, every
+    message comes back in order, equal to the generic decoder, instead of a failed bulk gather."""
+    two = joint_states_encoder("base", ["fl_suspension", "fr_suspension"], True)
+    three = joint_states_encoder("base", ["fl_suspension", "fr_suspension", "steering"], True)
+    for switch in range(100, 160, 4):
+        bag = tmp_path / f"switch_{switch}"
+        with BagWriter(bag, chunk_size=4096) as writer:
+            topic = writer.add_topic(TopicInfo("/fl/suspension/travel", "sensor_msgs/msg/JointState"))
+            for k in range(400):
+                encode, n = (two, 2) if k < switch else (three, 3)
+                writer.write(topic, k, encode(1, k, [0.001 * k] * n, [1.0] * n))
+        parts = read_joint_states(open_bag(bag), "/fl/suspension/travel")
+        flat = [row for p in parts if isinstance(p, JointStates) for row in _as_generic(p)]
+        assert flat == _rosbags(bag), switch
 
 
 def test_joint_states_of_mixed_layout_keep_every_message_in_order(tmp_path: Path) -> None:

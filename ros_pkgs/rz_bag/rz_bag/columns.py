@@ -354,14 +354,17 @@ def _uniform_joint_states(matrix: np.ndarray) -> JointStates | None:
         layout = joint_state_layout(first)
     except CdrError:
         return None
-    n_position, _, n_effort = layout.counts
+    n_position, n_velocity, n_effort = layout.counts
     if n_position < 1:
         return None
     length, pos = layout.length, layout.position
     eff = layout.effort if n_effort else None
-    end = eff if eff is not None else length
-    for a, b in ((0, 4), (12, pos), (pos + 8 * n_position, end),
-                 (end + 8 * n_effort if eff is not None else end, length)):
+    # The values that may differ: the stamp, and the position, velocity (ros2_control sends it) and effort arrays.
+    varying = [(4, 12), (pos, pos + 8 * n_position)]
+    varying += [(layout.velocity, layout.velocity + 8 * n_velocity)] if n_velocity else []
+    varying += [(eff, eff + 8 * n_effort)] if eff is not None else []
+    starts, ends = [0] + [b for _, b in varying], [a for a, _ in varying] + [length]
+    for a, b in zip(starts, ends, strict=True):
         if not (matrix[:, a:b] == matrix[0, a:b]).all():
             return None
     count = matrix.shape[0]
@@ -458,6 +461,8 @@ def _joint_states(contents: BagContents, wanted: frozenset[str], parts: dict[str
             type_name, blocks = parts.get(topic, (_JOINT_STATE, []))
             if type_name != _JOINT_STATE or not blocks:
                 out[topic] = []
+                continue
+            if len({b.shape[1] for b in blocks}) > 1:  # the message size changed between chunks: one by one
                 continue
             uniform = _uniform_joint_states(np.concatenate(blocks) if len(blocks) > 1 else blocks[0])
             if uniform is not None:
