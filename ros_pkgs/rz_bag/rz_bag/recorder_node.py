@@ -17,9 +17,11 @@ written what came before; it is ready for the first sample once every topic that
 publisher is subscribed and matched. Under ``use_sim_time`` a message's log time is its receive
 time on the node's (simulated) clock, as ``ros2 bag record --use-sim-time`` records it. What
 arrives before the first ``/clock`` (the nodes' first ``/diagnostics``, the recorder's own among
-them) is held, up to ``EARLY_LIMIT`` messages, and written at the clock's first time: a log time
-of 0 among simulated epoch times would make the bag span 56 years and a player wait for them.
-Past the limit, or if no clock ever comes, they are written on the system clock, with a warning.
+them) is held, up to ``EARLY_LIMIT`` messages, and written, in order, once the clock runs, at the
+simulated time the recorder then reads (the next message's, or its 0.1 s discovery check's while
+topics are pending): a log time of 0 among simulated epoch times would make the bag span 56
+years and a player wait for them. Past the limit, or if no clock ever comes, they are written on
+the system clock, with a warning.
 
 If writing fails later (disk full, file size limit), the node logs one line (what, which
 file, why), reports ERROR ``recorder: bag`` on ``/diagnostics`` at once and every
@@ -181,13 +183,14 @@ class Recorder(Node):
         for channel, data in early:
             self._write(channel, now, data)
 
-    def _fail(self, reason: str) -> None:
-        """Stop recording after a write error: log it once, report it, drop what follows."""
+    def _fail(self, reason: str, report: bool = True) -> None:
+        """Stop recording after a write error: log it once, report it (unless shutting down), drop what follows."""
         self._write = _drop
         self._failure = reason
         self.exit_code = 1
         self._log.error(f"recording stopped: {reason}")
-        self._diagnostics.publish()
+        if report:
+            self._diagnostics.publish()
 
     def _report(self) -> dict[str, StatusReport]:
         # Values are bare numbers (counts here); the bag's directory is text, so it is in the message.
@@ -205,7 +208,7 @@ class Recorder(Node):
             try:
                 self._flush_early(now if now > 0 else time.time_ns())
             except BagError as err:
-                self._fail(str(err))
+                self._fail(str(err), report=False)  # at shutdown the context may be gone: the bag comes first
         try:
             info = self._writer.close()
         except BagError as err:
