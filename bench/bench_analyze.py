@@ -89,7 +89,7 @@ def run_bag(bag: Path) -> dict[str, Any]:
     analyze_s = time.perf_counter() - start
     corners = result["corners"]
     samples = sum(c["samples"] for c in corners.values())  # corner-samples
-    seconds = max(c["samples"] for c in corners.values()) / 1000.0
+    seconds = max(c["samples"] for c in corners.values()) / float(result["scenario"]["rate_hz"])
     assert n == m
     paths = {}
     for name, wall in (("mcap_raw_read", mcap_s), ("rosbags_raw_read", rosbags_s), ("rz_analyze", analyze_s)):

@@ -174,6 +174,8 @@ def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: 
         except subprocess.TimeoutExpired:
             print(log.read_text()[-3000:])
             raise
+        if player.returncode != 0:  # it never played (no subscribers): the CPU window saw idle nodes
+            raise RuntimeError(f"rz replay exited {player.returncode}: {log.read_text()[-3000:]}")
         time.sleep(2.0)
         proc.send_signal(2)
         out, _ = proc.communicate(timeout=60)
@@ -186,7 +188,8 @@ def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: 
     for name, used in cpu.items():
         print(f"  {name:<34}{100 * used:6.1f} % of a core")
     print(f"  {'all nodes':<34}{100 * total:6.1f} % of a core; machine idle {100 * (i1 - i0) / (m1 - m0):.1f} %")
-    print(f"  played {played}; recorded " + ", ".join(f"{t} {n}" for t, n in sorted(recorded.items())))
+    print(f"  in the drive bag (played) {played}; recorded "
+          + ", ".join(f"{t} {n}" for t, n in sorted(recorded.items())))
     if proc.returncode != 0:
         print(f"  rz vehicle exited {proc.returncode}: {out[-1000:]}")
     return {"corners": corners, "streams": streams, "cpu": cpu, "cpu_total": total, "played": played,

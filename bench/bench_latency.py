@@ -8,8 +8,10 @@
    subscribed to fl's travel (one hop), normal_reaction (two hops: sim -> observer) and
    margins (three hops: sim -> observer -> monitor, 50 Hz); with ``--streams vehicle``, to
    ``/joint_states``, ``/vehicle/normal_reaction`` and ``/vehicle/margins``. "observer: added
-   hop" is, per sample, the R_z receipt minus the travel receipt; for vehicle streams its p99
-   is held against the raw one-hop p99 of the four-joint message (target 1.5x).
+   hop" is, per sample, the R_z receipt minus the travel receipt. For vehicle streams the
+   target holds the wheel loads' p99 (stamp to receipt) against the raw one-hop p99 of the
+   four-joint message, measured alike (1.5x), and the added hop is shown against the raw
+   relay's.
 
 Latency is the probe's receipt time minus the sample's stamp. Both senders release each
 sample when it is due (``publish_period`` 1 ms), so the figures include the same pacing.
@@ -147,7 +149,7 @@ def target_ratio(corners: str) -> float:
 
 
 CPU_TARGET = 100.0  # % of one core, for the whole 4-corner graph with recording
-VEHICLE_ADDED_TARGET = 1.5  # vehicle streams: travel -> wheel loads p99 against the raw one hop of that size
+VEHICLE_ADDED_TARGET = 1.5  # vehicle streams: stamp -> wheel loads p99 against the raw one hop of that size
 # The probe's topics: travel (one hop), R_z (two hops: sim -> observer), margins (three hops, a window's rate).
 PROBE = {"corner": {"travel_one_hop": "/fl/suspension/travel:sensor_msgs/msg/JointState",
                     "normal_reaction_two_hops": "/fl/normal_reaction:geometry_msgs/msg/WrenchStamped",
@@ -217,9 +219,14 @@ def run(quick: bool = False, duration: float | None = None) -> dict[str, Any]:
         g["p99_ratio_to_raw_two_hop"] = g["normal_reaction_two_hops"]["p99_ms"] / floor
         g["target_ratio"] = target_ratio(g["corners"])
         g["meets_latency_target"] = g["p99_ratio_to_raw_two_hop"] <= g["target_ratio"]
-        if g["streams"] == "vehicle":  # the vehicle issue's target: the observer's added hop against one raw hop
-            g["added_p99_ratio_to_raw_one_hop"] = g["observer_added"]["p99_ms"] / one_hop_4
-            g["meets_added_target"] = g["added_p99_ratio_to_raw_one_hop"] <= VEHICLE_ADDED_TARGET
+        if g["streams"] == "vehicle":
+            # The target: travel to wheel loads, from the sample's stamp to the WheelLoads' receipt (pacing and
+            # the travel hop included), against one raw hop of the same size measured alike (stamp to receipt).
+            g["wheel_loads_p99_ratio_to_raw_one_hop"] = g["normal_reaction_two_hops"]["p99_ms"] / one_hop_4
+            g["meets_wheel_loads_target"] = g["wheel_loads_p99_ratio_to_raw_one_hop"] <= VEHICLE_ADDED_TARGET
+            # Beside it, the observer's own hop (receipt to receipt) against the raw relay's added hop.
+            g["added_p99_ratio_to_raw_relay"] = (g["observer_added"]["p99_ms"]
+                                                 / result["floor_vehicle"]["relay_added"]["p99_ms"])
         if g["corners"].count(",") == 3:
             g["meets_cpu_target"] = g["cpu"]["total_percent"] <= CPU_TARGET
     return result
@@ -246,11 +253,13 @@ def report(result: dict[str, Any]) -> list[str]:
                          f"| {s['p50_ms']:.3f} | {s['p99_ms']:.3f} | {s['max_ms']:.2f} "
                          f"| {s['p99_ms'] / f['two_hop']['p99_ms']:.2f} |")
     for g in result["graph"]:
-        if "added_p99_ratio_to_raw_one_hop" in g:
-            lines.append(f"vehicle streams, {g['layout']}: travel -> wheel loads p99 "
-                         f"{g['observer_added']['p99_ms']:.3f} ms = {g['added_p99_ratio_to_raw_one_hop']:.2f}x the raw "
-                         f"one hop of a 4-joint JointState (target {VEHICLE_ADDED_TARGET:g}x); travel -> margins p99 "
-                         f"{g['margins_three_hops']['p99_ms']:.3f} ms")
+        if "wheel_loads_p99_ratio_to_raw_one_hop" in g:
+            lines.append(f"vehicle streams, {g['layout']}: stamp -> wheel loads p99 "
+                         f"{g['normal_reaction_two_hops']['p99_ms']:.3f} ms = "
+                         f"{g['wheel_loads_p99_ratio_to_raw_one_hop']:.2f}x the raw one hop of a 4-joint JointState "
+                         f"(target {VEHICLE_ADDED_TARGET:g}x); the observer's added hop p99 "
+                         f"{g['observer_added']['p99_ms']:.3f} ms = {g['added_p99_ratio_to_raw_relay']:.2f}x the raw "
+                         f"relay's; stamp -> margins p99 {g['margins_three_hops']['p99_ms']:.3f} ms")
     lines.append("")
     per = f["cpu_per_message"]
     lines.append(f"raw pair CPU per message: send {per['source_send_us']:.1f} us, "

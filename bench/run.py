@@ -182,10 +182,12 @@ def _latency_lines(lat: dict[str, Any]) -> list[Line]:
             value = g[key]["p99_ms"]
             verdict = ("PASS" if value / raw <= target else "MISS") if key == "normal_reaction_two_hops" else ""
             lines.append(Line("latency", f"{where}: {label}", value, "ms", "x raw two-hop p99", value / raw, verdict))
-        if "added_p99_ratio_to_raw_one_hop" in g:
-            lines.append(Line("latency", f"{where}: travel -> wheel loads p99", g["observer_added"]["p99_ms"], "ms",
-                              "x raw one hop p99, 4 joints", g["added_p99_ratio_to_raw_one_hop"],
-                              "PASS" if g["meets_added_target"] else "MISS"))
+        if "wheel_loads_p99_ratio_to_raw_one_hop" in g:
+            lines.append(Line("latency", f"{where}: stamp -> wheel loads p99", g["normal_reaction_two_hops"]["p99_ms"],
+                              "ms", "x raw one hop p99, 4 joints", g["wheel_loads_p99_ratio_to_raw_one_hop"],
+                              "PASS" if g["meets_wheel_loads_target"] else "MISS"))
+            lines.append(Line("latency", f"{where}: observer's added hop p99", g["observer_added"]["p99_ms"], "ms",
+                              "x raw relay's added hop p99", g["added_p99_ratio_to_raw_relay"], ""))
         cpu_verdict = "" if "meets_cpu_target" not in g else "PASS" if g["meets_cpu_target"] else "MISS"
         lines.append(Line("latency", f"{where}: CPU all nodes", g["cpu"]["total_percent"], "% of a core", "", None,
                           cpu_verdict))

@@ -113,7 +113,8 @@ def test_latency_has_the_floor_and_the_graph_side_by_side(result: dict[str, Any]
     (graph,) = lat["graph"]
     assert graph["exit_status"] == 0 and graph["streams"] == "vehicle"
     assert graph["normal_reaction_two_hops"]["count"] > 0 and graph["observer_added"]["count"] > 0
-    assert graph["p99_ratio_to_raw_two_hop"] > 0 and graph["added_p99_ratio_to_raw_one_hop"] > 0
+    assert graph["p99_ratio_to_raw_two_hop"] > 0 and graph["wheel_loads_p99_ratio_to_raw_one_hop"] > 0
+    assert graph["added_p99_ratio_to_raw_relay"] > 0
     assert set(graph["cpu"]["cpu_percent"]) == {"rz_observer.vehicle_observer_node", "rz_monitor.vehicle_monitor_node",
                                                 "sim_publisher.corner_sim", "rz_bag.recorder_node"}
 
