@@ -115,6 +115,35 @@ def test_under_sim_time_what_came_before_the_first_clock_is_written_at_the_clock
     assert info.starting_time_ns >= start and info.duration_ns <= 10 * MS, (info.starting_time_ns, info.duration_ns)
 
 
+def test_under_sim_time_with_no_clock_at_all_nothing_held_is_lost(tmp_path: Path, peer: Peer) -> None:
+    """No /clock ever comes: what was held is written at shutdown on the system clock, and the log says so."""
+    from sensor_msgs.msg import JointState
+
+    from rz_ros.qos import SAMPLE_QOS
+
+    output = tmp_path / "rec"
+    rec = subprocess.Popen([sys.executable, "-m", "rz_bag.recorder_node", "--ros-args", "-p", f"output:={output}",
+                            "-p", f"topics:=[{TOPICS[0]}]", "-p", "use_sim_time:=true"], env=peer.env,
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        publisher = peer.node.create_publisher(JointState, TOPICS[0], SAMPLE_QOS)
+        assert peer.spin_until(lambda: publisher.get_subscription_count() > 0, 30.0), "no subscription"
+        peer.spin_for(0.5)
+        before = time.time_ns()
+        for k in range(3):
+            publisher.publish(JointState(name=["held"], position=[float(k)]))
+        peer.spin_for(1.0)
+        rec.send_signal(signal.SIGINT)
+        log, _ = rec.communicate(timeout=30)
+    finally:
+        rec.kill()
+    assert rec.returncode == 0 and "Traceback" not in log, log
+    assert "no /clock came: 3 messages written on the system clock" in log, log
+    messages = list(open_bag(output).messages())
+    assert [decode(m.type, m.data).position[0] for m in messages] == [0.0, 1.0, 2.0]  # type: ignore[attr-defined]
+    assert all(before <= m.log_time_ns <= time.time_ns() for m in messages)
+
+
 def test_unwritable_output_exits_non_zero_with_a_clear_error(tmp_path: Path) -> None:
     (tmp_path / "plain_file").write_text("not a directory")
     output = tmp_path / "plain_file" / "bag"
