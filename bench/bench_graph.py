@@ -30,6 +30,7 @@ import json
 import os
 import re
 import resource
+import signal
 import subprocess
 import sys
 import tempfile
@@ -37,7 +38,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from bench_latency import bench_env
+from bench_latency import CpuWindow, bench_env
 from procstat import children as _children
 from procstat import cpu_seconds as _cpu
 from procstat import machine_times as _machine
@@ -61,8 +62,7 @@ def _subscribers(env: dict[str, str], topics: list[str]) -> dict[str, int]:
 
 def message_ends(bag: Path, subscribers: dict[str, int], samples: int) -> tuple[float, dict[str, float]]:
     """Message ends per sample: each recorded message's publish and its takes, over the drive's samples."""
-    info = load_metadata(bag)
-    per_topic = {t.name: t.message_count * (1 + subscribers.get(t.name, 1)) / samples for t in info.topics}
+    per_topic = {t: n * (1 + subscribers.get(t, 1)) / samples for t, n in _counts(bag).items()}
     return sum(per_topic.values()), per_topic
 
 
@@ -164,11 +164,10 @@ def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: 
             player = subprocess.Popen([rz, "replay", drive, "--topics", *travel, "--wait-for-subscribers", "2",
                                        "--wait-timeout", "30"], env=env, stdout=sink, stderr=subprocess.STDOUT)
         time.sleep(settle)
-        t0, (m0, i0) = time.monotonic(), _machine()
-        c0 = {p: _cpu(p) for p in kids}
+        window = CpuWindow()
+        window.begin(kids)
         time.sleep(max(duration - 2 * settle, 2.0))
-        t1, (m1, i1) = time.monotonic(), _machine()
-        c1 = {p: _cpu(p) for p in kids}
+        used = window.end()
         try:
             player.wait(timeout=duration + 60)
         except subprocess.TimeoutExpired:
@@ -177,17 +176,16 @@ def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: 
         if player.returncode != 0:  # it never played (no subscribers): the CPU window saw idle nodes
             raise RuntimeError(f"rz replay exited {player.returncode}: {log.read_text()[-3000:]}")
         time.sleep(2.0)
-        proc.send_signal(2)
+        proc.send_signal(signal.SIGINT)
         out, _ = proc.communicate(timeout=60)
         played = {t: c for t, c in _counts(Path(drive)).items() if t in travel}
         recorded = _counts(Path(tmp) / "rec")
-    wall = t1 - t0
-    cpu = {name: (c1[p] - c0[p]) / wall for p, name in kids.items()}
-    total = sum(cpu.values())
-    print(f"rz vehicle, corners {corners}, streams {streams}: steady window {wall:.1f} s")
-    for name, used in cpu.items():
-        print(f"  {name:<34}{100 * used:6.1f} % of a core")
-    print(f"  {'all nodes':<34}{100 * total:6.1f} % of a core; machine idle {100 * (i1 - i0) / (m1 - m0):.1f} %")
+    cpu = {name: percent / 100 for name, percent in used["cpu_percent"].items()}
+    total = used["total_percent"] / 100
+    print(f"rz vehicle, corners {corners}, streams {streams}: steady window {used['window_s']:.1f} s")
+    for name, share in cpu.items():
+        print(f"  {name:<34}{100 * share:6.1f} % of a core")
+    print(f"  {'all nodes':<34}{100 * total:6.1f} % of a core; machine idle {used['machine_idle_percent']:.1f} %")
     print(f"  in the drive bag (played) {played}; recorded "
           + ", ".join(f"{t} {n}" for t, n in sorted(recorded.items())))
     if proc.returncode != 0:

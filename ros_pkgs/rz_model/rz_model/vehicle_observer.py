@@ -93,7 +93,7 @@ class VehicleObserver:
         (``<corner>.corner.*``, ``<corner>.suspension.*``: :func:`rz_model.config.corner_values`)."""
         if len(joints) != len(corners):
             raise ParameterError("joint_names", list(joints), f"one joint name per corner ({len(corners)})")
-        pipelines = [build_for_corner(values, c, functools.partial(_pipeline, joint=j))
+        pipelines = [build_for_corner(values, c, functools.partial(ObserverPipeline.from_parameters, joint=j))
                      for c, j in zip(corners, joints, strict=True)]
         try:
             return cls(corners, pipelines)
@@ -163,10 +163,6 @@ class VehicleObserver:
 
 _VALID, _IN_CONTACT, _FUSED = int(CornerState.VALID), int(CornerState.IN_CONTACT), int(CornerState.FUSED)
 _SETTLING, _REFUSED, _HAS_SIGMA = int(CornerState.SETTLING), int(CornerState.REFUSED), int(CornerState.HAS_SIGMA)
-
-
-def _pipeline(values: dict[str, Any], joint: str) -> ObserverPipeline:
-    return ObserverPipeline.from_parameters(values, joint)
 
 
 def _state(pipeline: ObserverPipeline, value: float | None) -> int:
