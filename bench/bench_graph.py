@@ -38,7 +38,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from bench_latency import CpuWindow, bench_env
+from bench_latency import CpuWindow, bench_env, stop_processes
 from procstat import children as _children
 from procstat import cpu_seconds as _cpu
 from procstat import machine_times as _machine
@@ -157,27 +157,31 @@ def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: 
         proc = subprocess.Popen([rz, "vehicle", "--streams", streams, "--corners", corners, "--params", str(params),
                                  "--record", f"{tmp}/rec", "--quiet", *extra], env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True)
-        time.sleep(8.0)  # start-up and discovery
-        kids = _children(proc.pid)
-        log = Path(tmp) / "player.log"
-        with log.open("w") as sink:  # the player starts once the observer and the recorder take its topic
-            player = subprocess.Popen([rz, "replay", drive, "--topics", *travel, "--wait-for-subscribers", "2",
-                                       "--wait-timeout", "30"], env=env, stdout=sink, stderr=subprocess.STDOUT)
-        time.sleep(settle)
-        window = CpuWindow()
-        window.begin(kids)
-        time.sleep(max(duration - 2 * settle, 2.0))
-        used = window.end()
+        player: subprocess.Popen[bytes] | None = None
         try:
-            player.wait(timeout=duration + 60)
-        except subprocess.TimeoutExpired:
-            print(log.read_text()[-3000:])
-            raise
-        if player.returncode != 0:  # it never played (no subscribers): the CPU window saw idle nodes
-            raise RuntimeError(f"rz replay exited {player.returncode}: {log.read_text()[-3000:]}")
-        time.sleep(2.0)
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
+            time.sleep(8.0)  # start-up and discovery
+            kids = _children(proc.pid)
+            log = Path(tmp) / "player.log"
+            with log.open("w") as sink:  # the player starts once the observer and the recorder take its topic
+                player = subprocess.Popen([rz, "replay", drive, "--topics", *travel, "--wait-for-subscribers", "2",
+                                           "--wait-timeout", "30"], env=env, stdout=sink, stderr=subprocess.STDOUT)
+            time.sleep(settle)
+            window = CpuWindow()
+            window.begin(kids)
+            time.sleep(max(duration - 2 * settle, 2.0))
+            used = window.end()
+            try:
+                player.wait(timeout=duration + 60)
+            except subprocess.TimeoutExpired:
+                print(log.read_text()[-3000:])
+                raise
+            if player.returncode != 0:  # it never played (no subscribers): the CPU window saw idle nodes
+                raise RuntimeError(f"rz replay exited {player.returncode}: {log.read_text()[-3000:]}")
+            time.sleep(2.0)
+            proc.send_signal(signal.SIGINT)
+            out, _ = proc.communicate(timeout=60)
+        finally:  # an interrupted run leaves no node or player behind (they would play into other domains' tests)
+            stop_processes(*(p for p in (player, proc) if p is not None))
         played = {t: c for t, c in _counts(Path(drive)).items() if t in travel}
         recorded = _counts(Path(tmp) / "rec")
     cpu = {name: percent / 100 for name, percent in used["cpu_percent"].items()}
