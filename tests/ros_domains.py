@@ -8,6 +8,10 @@ domains by itself, and no other run that uses this module gets them meanwhile::
     child = lease_domain(run.domain + 1)
     child.release()                    # free again: the next lease may reuse it
 
+The lock directory is ``$RZ_DOMAIN_LOCK_DIR`` if set (a test of this module keeps its own,
+so the other workers of the same run cannot take a domain it freed), else
+``<tmp>/rz-ros-domains``, shared by every run on the machine.
+
 Domains are 1..232 (0 is everyone's default; FastDDS's port formula ends at 232);
 a search that passes 232 wraps around to 1.
 """
@@ -21,7 +25,7 @@ from pathlib import Path
 
 __all__ = ["LOCK_DIR", "MAX_DOMAIN", "DomainLease", "lease_domain"]
 
-LOCK_DIR = Path(tempfile.gettempdir()) / "rz-ros-domains"
+LOCK_DIR = Path(os.environ.get("RZ_DOMAIN_LOCK_DIR") or Path(tempfile.gettempdir()) / "rz-ros-domains")
 MAX_DOMAIN = 232
 
 

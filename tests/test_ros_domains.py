@@ -78,13 +78,13 @@ print(os.environ["ROS_DOMAIN_ID"], *children, again)
 """
 
 
-def test_a_run_starts_at_its_explicit_domain_and_skips_the_held_ones() -> None:
-    probe = lease_domain(150)  # the machine-wide lock directory, as real runs use it
-    explicit = probe.domain
-    blocker = lease_domain(explicit % MAX_DOMAIN + 1)  # another run's domain, just above
-    probe.release()
+def test_a_run_starts_at_its_explicit_domain_and_skips_the_held_ones(tmp_path: Path) -> None:
+    # A lock directory of its own: in the shared one, another worker of this run may take a domain
+    # between this test's probe and the child's lease (CI saw 155 where 153 was asked).
+    explicit = 150
+    blocker = lease_domain(explicit + 1, tmp_path)  # another run's domain, just above
     try:
-        env = {"PATH": "/usr/bin:/bin", "ROS_DOMAIN_ID": str(explicit)}
+        env = {"PATH": "/usr/bin:/bin", "ROS_DOMAIN_ID": str(explicit), "RZ_DOMAIN_LOCK_DIR": str(tmp_path)}
         out = subprocess.run([sys.executable, "-c", RUN, str(TESTS)], env=env, capture_output=True, text=True,
                              timeout=60, check=True).stdout.split()
         run, first, second, again = map(int, out)
