@@ -125,7 +125,8 @@ def simulate(cls: str, mode: str, seed: int, duration: float, case: Case = CASES
                     suspension=SuspensionParams(mode=mode), rate_hz=RATE_HZ)
     d = drive(base, duration, profile=terrain_for(base), plant=case.plant)
     tr = d.trajectory
-    sensor = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed, **case.sensor), RATE_HZ)
+    sensor = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed, **case.sensor), RATE_HZ,
+                          case.plant.travel_offset(NOMINAL))
     at, travel = sensor.sample(tr.travel)
     return Series(tr.normal_reaction[at], travel, None if mode == "passive" else tr.damper_force[at], case.rate_hz,
                   dataclasses.replace(base, rate_hz=case.rate_hz))

@@ -71,12 +71,22 @@ class Source(Node):
 
 
 class Relay(Node):
-    """One hop more: decode the travel, publish a wrench with the same stamp."""
+    """One hop more: decode the travel, publish a wrench with the same stamp.
+
+    It subscribes to the travel only once its own output has a subscriber, so a source that waits
+    for the relay as a subscriber knows the second hop is connected too (on a loaded machine the
+    sink's discovery of the relay can take longer than a short run).
+    """
 
     def __init__(self) -> None:
         super().__init__("latency_relay")
         self.publisher = self.create_publisher(WrenchStamped, "/raw/relayed", SAMPLE_QOS)
-        self.create_subscription(JointState, "/raw/travel", self._on, SAMPLE_QOS, raw=True)
+        self._connect = self.create_timer(0.05, self._when_heard)
+
+    def _when_heard(self) -> None:
+        if self.publisher.get_subscription_count() >= 1:
+            self._connect.cancel()
+            self.create_subscription(JointState, "/raw/travel", self._on, SAMPLE_QOS, raw=True)
 
     def _on(self, data: bytes) -> None:
         sec, nanosec, _, position, _, _ = decode_joint_state(data)

@@ -95,8 +95,9 @@ class CornerSim(Node):
         values = read_parameters(self)
         self.values = values
         self.scenario = scenario_from_parameters(values)
-        self.sensor = TravelSensor(build_group(SensorParams, "sensor", values), self.scenario.rate_hz)
         self.plant: PlantParams = build_group(PlantParams, "plant", values)
+        self.sensor = TravelSensor(build_group(SensorParams, "sensor", values), self.scenario.rate_hz,
+                                   self.plant.travel_offset(self.scenario.corner))
         self.corner = str(values["corner"])
         self.streams = str(values["streams"])
         if self.streams not in ("corner", "vehicle"):

@@ -105,7 +105,8 @@ def _accel_at(imu: Columns, stamps_ns: np.ndarray) -> np.ndarray:
 
 
 def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[str, Any], scenario: Scenario,
-             estimator: EstimatorParams, imu: Columns | None = None) -> tuple[np.ndarray, Estimates, dict[str, int]]:
+             estimator: EstimatorParams,
+             imu: Columns | None = None) -> tuple[np.ndarray, Estimates, dict[str, float | int]]:
     """Every message of a travel topic (:func:`~rz_bag.columns.read_joint_states`) through the observer's
     pipeline, as the live node takes them; with ``fusion.enabled``, paired with the ``imu`` samples by stamp.
 

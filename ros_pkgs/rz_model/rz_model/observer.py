@@ -41,6 +41,16 @@ with the load the corner carries, so the allowance scales with it.  Floor 0.003 
 sensor bias, drift, 500 and 200 Hz), as the values that put the most cases inside 93-97 %
 coverage of +-2 sigma; ``bench/bench_rough.py`` measures the coverage on evaluation seeds.
 
+**A payload the observer was not told about.** With the travel measured from the nominal-load
+ride height (as vehicles calibrate it), a payload shows as static deflection, and the Kalman
+estimators find the static load online (:mod:`rz_model.static_load`, ``static_load_window``
+10 s): its excess over the nominal, Delta R, enters eq 19 as a known input of
+``(m_u / (m_s + m_u)) Delta R`` on top of F_sd, which is what the body's extra weight adds to
+the wheel's acceleration beyond the ``(1 + m_u/m_s) K_s L`` the travel already gives.  Its
+1-sigma adds ``(m_u / m_s) sigma(Delta R)`` in quadrature (what an error in Delta R moves R_z
+by), and the model-error allowance scales with the dynamic load F - Delta R.  The
+differentiator estimators do not use it.
+
 The other estimators differentiate L (:mod:`rz_model.estimators`) and apply eq 15 or eq 19
 to the result: ``kalman_kinematic`` (white-jerk Kalman), ``super_twisting`` (Levant's
 sliding-mode differentiator) and ``finite_difference`` (the baseline); they give no sigma.
@@ -71,8 +81,10 @@ from rz_model.inverse import normal_reaction_active, normal_reaction_passive
 from rz_model.kalman import SteadyStateKalman, discretise
 from rz_model.kalman_bank import FlightModel, KalmanBank
 from rz_model.params import CornerParams, SuspensionMode, ValidatedParams, ranged
+from rz_model.static_load import StaticLoadEstimator
 
-__all__ = ["ESTIMATORS", "BlockEstimate", "EstimatorParams", "NormalReactionObserver", "StepEstimate"]
+__all__ = ["ESTIMATORS", "BlockEstimate", "EstimatorParams", "NormalReactionObserver", "StepEstimate",
+           "static_load_estimator"]
 
 ESTIMATORS = ("adaptive", "kalman", *DIFFERENTIATORS)
 
@@ -131,6 +143,14 @@ class EstimatorParams(ValidatedParams):
                                      "x the forgotten RMS of the dynamic load (adaptive)")
     model_error_window: float = ranged(1.0, 1e-3, 600.0, unit="s", doc="forgetting time of the dynamic load's RMS "
                                        "behind model_error_gain")
+    static_load_window: float = ranged(10.0, 0.0, 3600.0, unit="s", doc="forgetting time of the static load found "
+                                       "online from the travel (adaptive, kalman); 0 = the nominal R_z,s, no payload")
+    static_load_block: float = ranged(0.5, 1e-3, 60.0, low_open=True, unit="s", doc="block length of the static "
+                                      "load's batch-means variance")
+    payload_sigma: float = ranged(0.15, 0.0, 10.0, unit="1", doc="prior 1-sigma of the payload, x the nominal "
+                                  "sprung weight m_s g; 0 = the nominal static load, no payload")
+    static_load_converged: float = ranged(0.01, 0.0, 1.0, low_open=True, unit="1", doc="the static load counts as "
+                                          "converged once its 1-sigma is at most this x R_z,s")
     bandwidth_hz: float = ranged(30.0, 0.1, 1e4, unit="Hz", doc="pole radius of kalman_kinematic")
     jerk_bound: float = ranged(300.0, 1e-3, 1e9, unit="m/s^3", doc="|L'''| bound of super_twisting")
 
@@ -142,6 +162,13 @@ class EstimatorParams(ValidatedParams):
         if self.bank_max_noise < self.bank_min_noise:
             raise ParameterError("estimator.bank_max_noise", self.bank_max_noise,
                                  f">= estimator.bank_min_noise = {self.bank_min_noise:g}")
+
+
+def static_load_estimator(corner: CornerParams, rate_hz: float, estimator: EstimatorParams) -> StaticLoadEstimator:
+    """The static-load estimator the observer runs with ``estimator``'s ``static_load_*``, ``payload_sigma``
+    and ``noise_std`` (for analysis beside it: it sees the same samples, so it gives the same numbers)."""
+    return StaticLoadEstimator(corner, rate_hz, estimator.static_load_window, estimator.static_load_block,
+                               estimator.payload_sigma, estimator.noise_std, estimator.static_load_converged)
 
 
 class NormalReactionObserver:
@@ -182,6 +209,12 @@ class NormalReactionObserver:
                 estimator.name, self.dt, noise_std=estimator.noise_std, bandwidth_hz=estimator.bandwidth_hz,
                 jerk_bound=estimator.jerk_bound)
             self.settle_samples = self._differentiator.settle_samples
+        #: The static load found online (the Kalman estimators, ``static_load_window`` > 0), else None.
+        self.static_load = (static_load_estimator(corner, self.rate_hz, estimator)
+                            if estimator.static_load_window > 0.0 and self.has_sigma else None)
+        total = corner.sprung_mass + corner.unsprung_mass
+        self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R
+        self._payload_gain = corner.unsprung_mass / corner.sprung_mass  # d R_z / d Delta R at steady state
         self._load_forget = math.exp(-self.dt / estimator.model_error_window)
         self._floor_var = (estimator.model_error_floor * self.static_reaction) ** 2
         self._gain_sq = estimator.model_error_gain**2
@@ -273,9 +306,10 @@ class NormalReactionObserver:
     def reset(self, keep_bias: bool = True) -> None:
         """Restart the estimate (after a gap or a rate change).
 
-        ``keep_bias`` False forgets the fused filter's accelerometer bias too, for a restart after
-        an implausible estimate: the bias may be what went wrong (an absurd accelerometer sample
-        learnt into it), and a kept one would spoil every restart after it.
+        ``keep_bias`` False forgets the fused filter's accelerometer bias and the static load too, for a
+        restart after an implausible estimate: either may be what went wrong (an absurd sample learnt
+        into it), and a kept one would spoil every restart after it.  Otherwise the static load is
+        kept: a dropout does not change the payload.
         """
         if self._kalman is not None:
             self._kalman.reset()
@@ -288,6 +322,8 @@ class NormalReactionObserver:
                 self._fused.reset()
             else:
                 self._fused.forget_bias()
+        if self.static_load is not None and not keep_bias:
+            self.static_load.reset()
         self._load_ms = 0.0
         self._fused_load_ms = 0.0
         self._count = 0
@@ -327,19 +363,24 @@ class NormalReactionObserver:
     def _travel_step(self, travel: float, damper_force: float) -> tuple[float, float, bool]:
         """The travel estimator's unclamped estimate."""
         force = 0.0 if self._passive else damper_force
+        excess, static_var = 0.0, 0.0
+        if self.static_load is not None:
+            excess = self.static_load.step(travel, force)
+            static_var = (self._payload_gain * self.static_load.sigma) ** 2
         if self._bank is not None:
-            mean, variance = self._bank.step(travel, force)
+            mean, variance = self._bank.step(travel, force + self._payload_input * excess)
             self._count += 1
             lam = self._load_forget
-            self._load_ms = lam * self._load_ms + (1.0 - lam) * mean * mean
-            sigma = math.sqrt(variance + self._floor_var + self._gain_sq * self._load_ms)
+            load = mean - excess  # the dynamic load
+            self._load_ms = lam * self._load_ms + (1.0 - lam) * load * load
+            sigma = math.sqrt(variance + self._floor_var + self._gain_sq * self._load_ms + static_var)
             return self.static_reaction + mean, sigma, self._count > self.settle_samples
         if self._kalman is None:
             r_z, sigmas, trusted = self._travel_update(np.array([travel]), np.array([force]))
             return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
-        state = self._kalman.step(travel, force)
+        state = self._kalman.step(travel, force + self._payload_input * excess)
         self._count += 1
-        sigma = math.sqrt(self._kalman.covariance[2, 2] + self._floor_var)
+        sigma = math.sqrt(self._kalman.covariance[2, 2] + self._floor_var + static_var)
         return self.static_reaction + state[2], sigma, self._count > self.settle_samples
 
     def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
@@ -396,20 +437,25 @@ class NormalReactionObserver:
         index = self._count + np.arange(travel.size)
         self._count += travel.size
         trusted = index >= self.settle_samples
+        excess: np.ndarray | float = 0.0
+        static_var: np.ndarray | float = 0.0
+        if self.static_load is not None:
+            excess, static_sigma = self.static_load.update(travel, force)
+            static_var = (self._payload_gain * static_sigma) ** 2
         if self._bank is not None:
-            out = self._bank.update(travel, force)
+            out = self._bank.update(travel, force + self._payload_input * excess)
             lam = self._load_forget
             if travel.size:
                 from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
-                load_ms = lfilter([1.0 - lam], [1.0, -lam], out.mean**2, zi=[lam * self._load_ms])[0]
+                load_ms = lfilter([1.0 - lam], [1.0, -lam], (out.mean - excess) ** 2, zi=[lam * self._load_ms])[0]
                 self._load_ms = float(load_ms[-1])
             else:
                 load_ms = np.zeros(0)
-            sigma = np.sqrt(out.variance + self._floor_var + self._gain_sq * load_ms)
+            sigma = np.sqrt(out.variance + self._floor_var + self._gain_sq * load_ms + static_var)
             return self.static_reaction + out.mean, sigma, trusted
         if self._kalman is not None:
-            states = self._kalman.update(travel, force)
-            sigma = np.full(travel.size, math.sqrt(self._kalman.covariance[2, 2] + self._floor_var))
+            states = self._kalman.update(travel, force + self._payload_input * excess)
+            sigma = np.sqrt(np.full(travel.size, self._kalman.covariance[2, 2] + self._floor_var) + static_var)
             return self.static_reaction + states[:, 2], sigma, trusted
         assert self._differentiator is not None
         nan = np.full(travel.size, np.nan)

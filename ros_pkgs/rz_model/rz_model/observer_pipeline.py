@@ -292,11 +292,20 @@ class ObserverPipeline:
             return True
         return False
 
-    def status(self, now: float) -> tuple[Level, str, dict[str, int]]:
-        """(level, message, values) of the "travel input" status at ``now``."""
+    def status(self, now: float) -> tuple[Level, str, dict[str, float | int]]:
+        """(level, message, values) of the "travel input" status at ``now``.
+
+        With the static load found online (:mod:`rz_model.static_load`) the values carry it: the
+        estimated R_z,s and its 1-sigma [N], the payload [kg] and whether it has converged (1 or 0).
+        """
         level, message = self.health.status(now, self.settling)
-        return level, message, {**self.health.values(), "off-grid stamps": self.guard.jitter,
-                                "missing samples": self.guard.missing}
+        values: dict[str, float | int] = {**self.health.values(), "off-grid stamps": self.guard.jitter,
+                                          "missing samples": self.guard.missing}
+        static = self.observer.static_load
+        if static is not None:
+            values.update({"static load [N]": static.static_reaction, "static load 1-sigma [N]": static.sigma,
+                           "payload [kg]": static.payload, "static load converged": int(static.converged)})
+        return level, message, values
 
     # Whole blocks (rz analyze, sweeps, benchmarks).
 

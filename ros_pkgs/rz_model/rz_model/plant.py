@@ -7,10 +7,15 @@ the simulator only).  The defaults are the nominal plant: every scale 1, a symme
 no bump stops.
 
 * **Mismatch.** The true m_s, m_u, K_s and C_s are the nominal ones times the ``*_scale``
-  factors.  The true static load is then (m_s' + m_u') g, and the travel is measured from the
-  true plant's own static ride height (the sensor zeroed at rest; ``sensor.bias`` models a
-  zero error).  A controller keeps the nominal values: eq 20's gain is the nominal K_s, the
-  semi-active law of eq 16 uses the nominal K_s.
+  factors.  The true static load is then (m_s' + m_u') g.
+* **Travel zero** (``travel_zero``). ``nominal_load`` (the default) is how vehicles calibrate a
+  height sensor: once, at the nominal load, at rest.  The travel is then measured from the ride
+  height the true spring takes under the nominal sprung weight, so a payload shows as a static
+  deflection, ``(m_s' - m_s) g / K_s'`` (:meth:`PlantParams.travel_offset`).  ``true_ride_height``
+  zeroes the sensor at the true plant's own static ride height, loaded as it is: the static
+  load is then invisible in the travel.  ``sensor.bias`` models a zero error on top of either.
+* **Controllers** keep the nominal values: eq 20's gain is the nominal K_s, the semi-active law
+  of eq 16 uses the nominal K_s.
 * **Asymmetric damper** (passive mode): compression and rebound coefficients in the ratio
   1 : ``damper_rebound_ratio`` with their mean equal to the true C_s, so
   C_compression = 2 C_s / (1 + r) and C_rebound = r C_compression.  Compression is L' > 0.
@@ -29,7 +34,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import ClassVar
 
-from rz_model.params import CornerParams, ValidatedParams, ranged
+from rz_model.params import CornerParams, ValidatedParams, choice, ranged
 
 __all__ = ["PlantParams"]
 
@@ -49,6 +54,9 @@ class PlantParams(ValidatedParams):
     bump_stop_compression: float = ranged(0.0, 0.0, 1.0, unit="m", doc="compression travel limit, 0 = no stop")
     bump_stop_rebound: float = ranged(0.0, 0.0, 1.0, unit="m", doc="rebound travel limit (L < -limit), 0 = no stop")
     bump_stop_stiffness: float = ranged(5e5, 0.0, 1e8, low_open=True, unit="N/m", doc="stiffness of a bump stop")
+    travel_zero: str = choice("nominal_load", ("nominal_load", "true_ride_height"),
+                              doc="where the travel sensor reads 0: the ride height at the nominal load (as vehicles "
+                                  "calibrate it; a payload shows as static deflection) or the true plant's own")
 
     @property
     def nominal(self) -> bool:
@@ -62,6 +70,17 @@ class PlantParams(ValidatedParams):
             unsprung_mass=corner.unsprung_mass * self.unsprung_mass_scale,
             suspension_stiffness=corner.suspension_stiffness * self.stiffness_scale,
             suspension_damping=corner.suspension_damping * self.damping_scale)
+
+    def travel_offset(self, corner: CornerParams) -> float:
+        """L [m] the sensor reads with the true plant at rest: its static deflection beyond the zero.
+
+        ``(m_s' - m_s) g / K_s'`` with ``travel_zero`` nominal_load (compression positive: a payload
+        compresses the spring), 0 with true_ride_height.
+        """
+        if self.travel_zero == "true_ride_height":
+            return 0.0
+        true = self.true_corner(corner)
+        return (true.sprung_mass - corner.sprung_mass) * corner.gravity / true.suspension_stiffness
 
     def damper_coefficients(self, damping: float) -> tuple[float, float]:
         """(C_compression, C_rebound) [N s/m] of a passive damper whose mean coefficient is ``damping``."""

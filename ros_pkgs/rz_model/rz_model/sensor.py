@@ -69,13 +69,16 @@ class TravelSensor:
         params: The sensor's imperfections.
         plant_rate_hz: The rate of the travel it is given [Hz]: the drift's time step, and
             what ``params.rate_hz`` must divide.
+        zero_offset: What it reads with the plant at rest [m]: the true plant's static deflection
+            beyond the sensor's calibrated zero (:meth:`rz_model.plant.PlantParams.travel_offset`).
 
     Raises:
         ParameterError: ``params.rate_hz`` does not divide ``plant_rate_hz``.
     """
 
-    def __init__(self, params: SensorParams, plant_rate_hz: float = 1000.0) -> None:
+    def __init__(self, params: SensorParams, plant_rate_hz: float = 1000.0, zero_offset: float = 0.0) -> None:
         self.params = params
+        self.zero_offset = float(zero_offset)
         self.plant_rate_hz = float(plant_rate_hz)
         self.step = params.decimation(self.plant_rate_hz)
         self._rng = np.random.default_rng(params.seed)
@@ -91,7 +94,8 @@ class TravelSensor:
         (:meth:`sample` picks them); the others are what the sensor would have read then.
         """
         true = np.asarray(travel, dtype=float)
-        reading: np.ndarray = true + self.params.bias + self._rng.normal(0.0, self.params.noise_std, np.shape(true))
+        zero = self.zero_offset + self.params.bias
+        reading: np.ndarray = true + zero + self._rng.normal(0.0, self.params.noise_std, np.shape(true))
         if self.params.drift > 0.0 and true.size:
             steps = self._drift_rng.normal(0.0, self.params.drift / math.sqrt(self.plant_rate_hz), np.shape(true))
             walk = self._drift + np.cumsum(steps, axis=-1)

@@ -1,0 +1,175 @@
+"""The static load found online: a payload the observer was not told about, from the travel alone."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from rz_model.coupling import static_normal_reaction
+from rz_model.drive import drive
+from rz_model.errors import ParameterError
+from rz_model.input_guard import InputLimits
+from rz_model.observer import EstimatorParams
+from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
+from rz_model.params import CornerParams, SuspensionParams
+from rz_model.plant import PlantParams
+from rz_model.scenario import Scenario, terrain_for
+from rz_model.sensor import SensorParams, TravelSensor
+from rz_model.static_load import MIN_BLOCKS, StaticLoadEstimator
+from rz_model.terrain import TerrainParams
+
+pytestmark = pytest.mark.offline
+
+CORNER = CornerParams()
+R_ZS = static_normal_reaction(CORNER)
+RATE = 1000.0
+
+
+def _estimator(**kw: float) -> StaticLoadEstimator:
+    args = {"window": 10.0, "block": 0.5, "payload_sigma": 0.15, "noise_std": 5e-5, "converged_fraction": 0.01, **kw}
+    return StaticLoadEstimator(CORNER, RATE, **args)
+
+
+def _drive(cls: str, scale: float, seconds: float, seed: int = 101, mode: str = "passive",
+           zero: str = "nominal_load") -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(true R_z, measured travel, F_sd) of a corner whose sprung mass is ``scale`` x nominal."""
+    scenario = Scenario(terrain=TerrainParams(length=seconds * 40 / 3.6 + 100.0, terrain_class=cls, seed=seed),
+                        suspension=SuspensionParams(mode=mode), rate_hz=RATE)
+    plant = PlantParams(sprung_mass_scale=scale, travel_zero=zero)
+    tr = drive(scenario, seconds, profile=terrain_for(scenario), plant=plant).trajectory
+    travel = TravelSensor(SensorParams(seed=1000 + seed), RATE, plant.travel_offset(CORNER)).measure(tr.travel)
+    return tr.normal_reaction, travel, tr.damper_force
+
+
+def _true_excess(scale: float) -> float:
+    return (scale - 1.0) * CORNER.sprung_mass * CORNER.gravity
+
+
+def test_the_travel_zero_shows_a_payload_as_compression_and_the_true_zero_hides_it() -> None:
+    heavy = PlantParams(sprung_mass_scale=1.3)
+    stiff = PlantParams(sprung_mass_scale=1.3, stiffness_scale=1.25)
+    assert heavy.travel_offset(CORNER) == pytest.approx(0.3 * 1221.7 * 9.81 / 200e3)  # 18 mm, compression
+    assert stiff.travel_offset(CORNER) == pytest.approx(0.3 * 1221.7 * 9.81 / 250e3)  # the true spring's
+    assert PlantParams(sprung_mass_scale=0.8).travel_offset(CORNER) < 0.0  # lighter: the spring extends
+    assert PlantParams(stiffness_scale=1.2).travel_offset(CORNER) == 0.0  # calibrated on this spring at nominal
+    assert dataclasses.replace(heavy, travel_zero="true_ride_height").travel_offset(CORNER) == 0.0
+    with pytest.raises(ParameterError, match=r"plant\.travel_zero must be one of nominal_load, true_ride_height"):
+        PlantParams(travel_zero="ride_height")
+
+
+@pytest.mark.parametrize("field, value", [("static_load_window", -1.0), ("static_load_block", 0.0),
+                                          ("payload_sigma", 11.0), ("static_load_converged", 0.0)])
+def test_its_parameters_are_refused_with_their_name_and_range(field: str, value: float) -> None:
+    with pytest.raises(ParameterError, match=rf"estimator\.{field} must be in"):
+        EstimatorParams(**{field: value})
+
+
+def test_samples_one_by_one_equal_any_blocks_of_them() -> None:
+    _, travel, _ = _drive("D", 1.2, 15.0)
+    one = _estimator()
+    live = np.array([[one.step(x), one.sigma] for x in travel.tolist()])
+    block = _estimator()
+    parts, start = [], 0
+    for n in (1, 2, 497, 500, 501, 3, 9000, 4000, 496):  # across block closes and the end of the growing mean
+        parts.append(np.column_stack(block.update(travel[start:start + n])))
+        start += n
+    assert start == travel.size
+    np.testing.assert_allclose(np.concatenate(parts), live, rtol=1e-9, atol=1e-6)
+    assert (block.excess, block.sigma) == pytest.approx((one.excess, one.sigma), rel=1e-9)
+
+
+def test_an_absurd_sample_is_not_learnt_from_in_either_path() -> None:
+    _, travel, _ = _drive("C", 1.1, 4.0)
+    force = np.zeros(travel.size)
+    force[1200] = 1e308  # finite, absurd
+    travel = travel.copy()
+    travel[2500] = np.nan
+    clean = _estimator()
+    clean.update(np.delete(travel, [1200, 2500]))
+    for path in ("step", "update"):
+        est = _estimator()
+        if path == "step":
+            for x, f in zip(travel.tolist(), force.tolist(), strict=True):
+                est.step(x, f)
+        else:
+            est.update(travel, force)
+        assert (est.excess, est.sigma) == pytest.approx((clean.excess, clean.sigma), rel=1e-9)
+
+
+def test_the_prior_holds_until_enough_blocks_then_the_data_take_over() -> None:
+    est = _estimator()
+    block = round(0.5 * RATE)
+    for _ in range(MIN_BLOCKS * block - 1):
+        est.step(0.01)  # 2 kN of payload, at rest
+    assert est.excess == 0.0
+    assert est.sigma == pytest.approx(0.15 * 1221.7 * 9.81)
+    assert not est.converged
+    est.step(0.01)
+    assert est.excess == pytest.approx(2000.0, rel=1e-3) and est.converged
+
+
+@pytest.mark.parametrize("scale", [0.8, 1.0, 1.3])
+def test_at_rest_a_payload_is_found_within_two_seconds(scale: float) -> None:
+    offset = PlantParams(sprung_mass_scale=scale).travel_offset(CORNER)
+    travel = TravelSensor(SensorParams(seed=5), RATE, offset).measure(np.zeros(round(2.0 * RATE)))
+    est = _estimator()
+    for x in travel.tolist():
+        est.step(x)
+    truth = R_ZS + _true_excess(scale)
+    assert abs(est.static_reaction - truth) <= 0.02 * truth
+    assert est.converged
+    assert est.payload == pytest.approx((scale - 1.0) * 1221.7, abs=0.02 * truth / 9.81)
+
+
+@pytest.mark.parametrize("cls", ["C", "E"])
+@pytest.mark.parametrize("scale", [0.8, 1.3])
+def test_driving_a_payload_is_found_within_ten_seconds(cls: str, scale: float) -> None:
+    _, travel, _ = _drive(cls, scale, 10.0)
+    est = _estimator()
+    est.update(travel)
+    truth = R_ZS + _true_excess(scale)
+    assert abs(est.static_reaction - truth) <= 0.02 * truth
+    assert abs(est.static_reaction - truth) <= 4.0 * est.sigma  # and it knows about how well
+
+
+def test_the_observer_is_right_under_an_untold_payload_and_wrong_without_the_static_load() -> None:
+    truth, travel, _ = _drive("D", 1.3, 20.0)
+    stamps = grid_stamps(travel.size, RATE)
+
+    def rms(window: float) -> float:
+        pipeline = ObserverPipeline(CORNER, "passive", EstimatorParams(static_load_window=window), RATE,
+                                    InputLimits(), "fl_suspension")
+        out = pipeline.run(stamps, travel)
+        keep = out.published.copy()
+        keep[:round(10.0 * RATE)] = False  # after convergence
+        return float(np.sqrt(np.mean((out.r_z - truth)[keep] ** 2)))
+
+    with_static, without = rms(10.0), rms(0.0)
+    assert with_static < 0.02 * R_ZS  # the nominal corner's figure on class D is ~1.4 %
+    assert without > 2.0 * with_static  # the (1 + m_u/m_s) factor applied to the payload's deflection
+
+
+def test_a_payload_added_at_a_stop_is_followed() -> None:
+    _, before, _ = _drive("D", 1.0, 10.0, seed=7)
+    _, after, _ = _drive("D", 1.3, 40.0, seed=8)  # 30 % loaded at the stop, then on again
+    est = _estimator()
+    est.update(before)
+    assert abs(est.excess) <= 0.02 * R_ZS
+    est.update(after)
+    assert abs(est.excess - _true_excess(1.3)) <= 0.02 * R_ZS
+
+
+def test_the_travel_input_status_carries_the_static_load_and_the_payload() -> None:
+    _, travel, _ = _drive("C", 1.2, 12.0)
+    pipeline = ObserverPipeline(CORNER, "passive", EstimatorParams(), RATE, InputLimits(), "fl_suspension")
+    pipeline.run(grid_stamps(travel.size, RATE), travel)
+    _, _, values = pipeline.status(0.0)
+    truth = R_ZS + _true_excess(1.2)
+    assert abs(values["static load [N]"] - truth) <= 0.02 * truth
+    assert values["payload [kg]"] == pytest.approx(0.2 * 1221.7, abs=0.02 * truth / 9.81)
+    assert 0.0 < values["static load 1-sigma [N]"] <= 0.01 * R_ZS and values["static load converged"] == 1
+    plain = ObserverPipeline(CORNER, "passive", EstimatorParams(static_load_window=0.0), RATE, InputLimits(),
+                             "fl_suspension")
+    assert "static load [N]" not in plain.status(0.0)[2]  # off: nothing claimed
