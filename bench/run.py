@@ -5,7 +5,7 @@ and the table shows every figure as a raw value and as a ratio (to its reference
 its target), with PASS or MISS where the issue sets a target. The whole result is
 written as JSON to ``bench/results/<UTC time>.json`` and ``bench/results/latest.json``.
 
-Usage: ``python bench/run.py [--quick] [--sections accuracy,rough,alarms,fusion,simulation,analysis,latency]
+Usage: ``python bench/run.py [--quick] [--sections accuracy,rough,payload,alarms,fusion,simulation,analysis,latency]
 [--results-dir DIR]``. ``--quick`` runs a tiny version of each section (well under a
 minute) and is what the smoke test runs.
 
@@ -39,9 +39,10 @@ import bench_graph  # noqa: E402
 import bench_lockstep  # noqa: E402
 import bench_model  # noqa: E402
 import bench_observer  # noqa: E402
+import bench_payload  # noqa: E402
 import bench_rough  # noqa: E402
 
-SECTIONS = ("accuracy", "rough", "alarms", "fusion", "simulation", "analysis", "latency", "lockstep")
+SECTIONS = ("accuracy", "rough", "payload", "alarms", "fusion", "simulation", "analysis", "latency", "lockstep")
 LOCKSTEP_SECONDS = {False: 20.0, True: 1.0}  # simulated seconds of each lockstep drive
 ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; the README's hour is `bench_analyze.py 3600`
 
@@ -103,6 +104,27 @@ def _alarm_lines(ala: dict[str, Any]) -> list[Line]:
         lines.append(Line("alarms", f"{t['metric']}, {where} ({t['passing_rows']}/{t['rows']} pass)", value,
                           units[t["metric"]], f"target {t['op']} {t['target']:g}",
                           value / t["target"] if value is not None else None, t["verdict"]))
+    return lines
+
+
+def _payload_lines(pay: dict[str, Any]) -> list[Line]:
+    lines = []
+    for r in pay["payload"]:
+        where = f"{r['terrain_class']} {r['mode']} payload {100 * r['payload']:+.0f} %"
+        before, after, conv, v = r["before"], r["after"], r["convergence"], r["verdicts"]
+        lines.append(Line("payload", f"{where}: RMS after 10 s", after["rms_pct"], "% R_z,s", "x nominal (target 1.2)",
+                          after["ratio_nominal"], v["rms"]))
+        lines.append(Line("payload", f"{where}: RMS before (true zero, no static load)", before["rms_pct"], "% R_z,s",
+                          "x nominal", before["ratio_nominal"], ""))
+        lines.append(Line("payload", f"{where}: within 2 sigma", 100 * after["coverage"], "%", "target 93-97 %", None,
+                          v["coverage"]))
+        lines.append(Line("payload", f"{where}: static load within 2 %, driving", conv["driving_s"], "s",
+                          "target <= 10 s", None, v["driving"]))
+        lines.append(Line("payload", f"{where}: static load within 2 %, at rest", conv["at_rest_s"], "s",
+                          "target <= 2 s", None, v["at_rest"]))
+    c = pay["cpu"]
+    lines.append(Line("payload", "live path per sample with the static load", c["with_us"], "us", "x without",
+                      c["ratio"], ""))
     return lines
 
 
@@ -314,6 +336,10 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
             out = bench_rough.run(quick=quick)
             lines += _rough_lines(out)
             bench_rough.print_table(out)
+        elif section == "payload":
+            out = bench_payload.run(quick=quick)
+            lines += _payload_lines(out)
+            bench_payload.print_table(out)
         elif section == "alarms":
             out = bench_alarms.run(quick=quick)
             lines += _alarm_lines(out)

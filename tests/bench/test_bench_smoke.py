@@ -49,8 +49,8 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
-    assert set(result["sections"]) == {"accuracy", "rough", "alarms", "fusion", "simulation", "analysis", "latency",
-                                       "lockstep"}
+    assert set(result["sections"]) == {"accuracy", "rough", "payload", "alarms", "fusion", "simulation", "analysis",
+                                       "latency", "lockstep"}
     assert result["machine"]["python"] and result["command"]
 
 
@@ -72,6 +72,16 @@ def test_rough_ground_reports_ratios_coverage_and_cost(result: dict[str, Any]) -
     assert {r["case"] for r in rough["cases"]} >= {"nominal"}
     assert all(0.0 <= r["coverage"] <= 1.0 for r in rough["cases"])
     assert rough["cpu"]["kalman"]["us_per_sample"] > 0.0 and rough["cpu"]["adaptive"]["us_per_sample"] > 0.0
+
+
+def test_payload_reports_before_and_after_and_the_convergence(result: dict[str, Any]) -> None:
+    pay = result["sections"]["payload"]
+    assert pay["payload"], "no payload row"
+    for row in pay["payload"]:
+        assert set(row["verdicts"].values()) <= {"PASS", "MISS"}
+        for variant in ("before", "zero only", "after"):
+            assert row[variant]["ratio_nominal"] > 0.0 and 0.0 <= row[variant]["coverage"] <= 1.0
+    assert pay["cpu"]["with_us"] > 0.0 and pay["cpu"]["without_us"] > 0.0
 
 
 def test_accuracy_covers_the_grid_and_the_targets(result: dict[str, Any]) -> None:
