@@ -22,8 +22,6 @@ Usage: ``python bench/bench_payload.py [--quick] [--duration S] [--json FILE]``.
 
 from __future__ import annotations
 
-import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -134,17 +132,10 @@ def cpu_cost(samples: int) -> dict[str, float]:
     travel, force = series.travel.tolist(), series.force.tolist()
     out = {}
     for label, window in (("without_us", 0.0), ("with_us", 10.0)):
-        best = float("inf")
-        for _ in range(3):
-            obs = NormalReactionObserver(NOMINAL, "active", EstimatorParams(noise_std=bench_rough.NOISE_M,
-                                                                            static_load_window=window),
-                                         bench_rough.RATE_HZ)
-            step = obs.step_sigma
-            start = time.process_time()
-            for z, f in zip(travel, force, strict=True):
-                step(z, f)
-            best = min(best, (time.process_time() - start) / samples)
-        out[label] = 1e6 * best
+        estimator = EstimatorParams(noise_std=bench_rough.NOISE_M, static_load_window=window)
+        out[label] = 1e6 * bench_rough.best_step_seconds(
+            lambda e=estimator: NormalReactionObserver(NOMINAL, "active", e, bench_rough.RATE_HZ),  # type: ignore[misc]
+            travel, force)
     out["ratio"] = out["with_us"] / out["without_us"]
     return out
 
@@ -184,16 +175,7 @@ def print_table(result: dict[str, Any]) -> None:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--duration", type=float, default=None, help="simulated seconds per drive")
-    parser.add_argument("--json", default=None, help="write the result here")
-    args = parser.parse_args()
-    result = run(args.quick, args.duration)
-    print_table(result)
-    print(f"{result['wall_s']:.1f} s")
-    if args.json:
-        Path(args.json).write_text(json.dumps(result, indent=1), encoding="utf-8")
+    bench_rough.cli(__doc__ or "", run, print_table)
 
 
 if __name__ == "__main__":

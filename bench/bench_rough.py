@@ -55,7 +55,7 @@ if str(HERE) not in sys.path:
 
 import bench_observer  # noqa: E402
 
-__all__ = ["CASES", "EVALUATION_SEEDS", "TRAINING_SEEDS", "Case", "run"]
+__all__ = ["CASES", "EVALUATION_SEEDS", "TRAINING_SEEDS", "Case", "best_step_seconds", "cli", "run"]
 
 EVALUATION_SEEDS = (101, 102)
 TRAINING_SEEDS = (11, 12)
@@ -243,20 +243,27 @@ def flight_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ..
     return rows
 
 
+def best_step_seconds(make: Callable[[], NormalReactionObserver], travel: list[float], force: list[float]) -> float:
+    """CPU seconds per sample of ``step_sigma`` on a fresh observer, best of three (the least disturbed)."""
+    best = float("inf")
+    for _ in range(3):
+        step = make().step_sigma
+        start = time.process_time()
+        for z, f in zip(travel, force, strict=True):
+            step(z, f)
+        best = min(best, (time.process_time() - start) / len(travel))
+    return best
+
+
 def cpu_cost(samples: int = 20000) -> dict[str, Any]:
     """The live path's CPU per sample, ``kalman`` (before) and ``adaptive`` (after), back to back."""
     series = simulate("D", "active", EVALUATION_SEEDS[0], samples / RATE_HZ)
     travel, force = series.travel.tolist(), (series.force if series.force is not None else np.zeros(samples)).tolist()
     out: dict[str, Any] = {}
     for name in ("kalman", "adaptive"):
-        best = float("inf")
-        for _ in range(3):  # best of three: the least disturbed by the other processes on the machine
-            obs = NormalReactionObserver(NOMINAL, "active", EstimatorParams(name=name, noise_std=NOISE_M), RATE_HZ)
-            step = obs.step_sigma
-            start = time.process_time()
-            for z, f in zip(travel, force, strict=True):
-                step(z, f)
-            best = min(best, (time.process_time() - start) / samples)
+        estimator = EstimatorParams(name=name, noise_std=NOISE_M)
+        best = best_step_seconds(lambda e=estimator: NormalReactionObserver(NOMINAL, "active", e, RATE_HZ),  # type: ignore[misc]
+                                 travel, force)
         out[name] = {"us_per_sample": 1e6 * best, "core_pct_at_1khz": 100.0 * best * RATE_HZ}
     out["ratio"] = out["adaptive"]["us_per_sample"] / out["kalman"]["us_per_sample"]
     out["four_corners_core_pct"] = 4 * out["adaptive"]["core_pct_at_1khz"]
@@ -311,17 +318,22 @@ def print_table(result: dict[str, Any]) -> None:
           f"{c['four_corners_core_pct']:.0f} % of a core")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def cli(doc: str, run_it: Callable[..., dict[str, Any]], print_it: Callable[[dict[str, Any]], None]) -> None:
+    """The command line of a bench with ``run(quick, duration)`` and ``print_table(result)``."""
+    parser = argparse.ArgumentParser(description=doc.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--duration", type=float, default=None, help="simulated seconds per drive")
     parser.add_argument("--json", default=None, help="write the result here")
     args = parser.parse_args()
-    result = run(args.quick, args.duration)
-    print_table(result)
+    result = run_it(args.quick, args.duration)
+    print_it(result)
     print(f"{result['wall_s']:.1f} s")
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1), encoding="utf-8")
+
+
+def main() -> None:
+    cli(__doc__ or "", run, print_table)
 
 
 if __name__ == "__main__":
