@@ -98,7 +98,10 @@ def test_the_bulk_analysis_equals_the_pipeline_fed_one_message_at_a_time(faulty:
     assert stamps.tolist() == list(expected)
     assert np.allclose(r_z, list(expected.values()), rtol=1e-9, atol=0)
     fl = analyze_bag(faulty)["corners"]["fl"]
-    assert fl["input"] == pipeline.status(0.0)[2]
+    counts = pipeline.status(0.0)[2]
+    assert fl["input"].keys() == counts.keys()
+    for key, value in counts.items():  # counts exact; the static load's floats to rounding
+        assert fl["input"][key] == (value if isinstance(value, int) else pytest.approx(value, rel=1e-9, abs=1e-9)), key
 
 
 def test_other_parameters_change_the_reading(drive: Path, tmp_path: Path) -> None:

@@ -73,7 +73,10 @@ def test_the_live_observer_publishes_what_analyze_computes(tmp_path: Path, peer:
     extra = sorted(set(live.tolist()) - set(stamps.tolist()))
     assert not missing and not extra, f"{len(missing)} missing (first {missing[:3]}), {len(extra)} extra ({extra[:3]})"
     assert np.allclose([outputs[s] for s in stamps.tolist()], r_z, rtol=1e-9, atol=0)
-    assert counts == {k: str(v) for k, v in expected.items()}  # the same judgement of every message
+    assert counts.keys() == expected.keys()
+    for key, value in expected.items():  # the same judgement of every message; the static load to its 6 digits
+        assert counts[key] == str(value) if isinstance(value, int) else float(counts[key]) == pytest.approx(
+            value, rel=1e-5, abs=1e-6), key
     # Each estimate's 1-sigma, with the same stamps and values as analyze's pipeline gives.
     sigma_stamps, sigma = observer_sigma_output(bag)
     assert np.array_equal(sigma_stamps, stamps)

@@ -64,7 +64,10 @@ def test_bias_on_one_corner_and_a_500_hz_sensor(tmp_path: Path, peer: Peer) -> N
     assert len(travel["fr"]) == 1000  # 500 Hz for 2 s
     fl, fr = sorted(travel["fl"]), sorted(travel["fr"])
     assert set(np.diff(fl)) == {1_000_000} and set(np.diff(fr)) == {2_000_000}  # the sensor's own sample times
-    for corner, expected in (("fl", 0.0), ("fr", BIAS)):
+    # fr's 20 % more body shows as compression beyond the nominal-load zero (plant.travel_zero), plus its bias
+    payload = PlantParams(sprung_mass_scale=1.2).travel_offset(CornerParams())
+    assert payload == pytest.approx(0.2 * 1221.7 * 9.81 / 200e3)
+    for corner, expected in (("fl", 0.0), ("fr", BIAS + payload)):
         common = sorted(set(travel[corner]) & set(truth[corner]))
         assert len(common) >= 150
         offset = np.array([travel[corner][t] - truth[corner][t] for t in common])
