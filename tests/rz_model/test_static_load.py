@@ -7,10 +7,12 @@ import dataclasses
 import numpy as np
 import pytest
 
+from rz_model.alarms import AlarmParams
 from rz_model.coupling import static_normal_reaction
 from rz_model.drive import drive
 from rz_model.errors import ParameterError
 from rz_model.input_guard import InputLimits
+from rz_model.monitor_pipeline import MonitorPipeline
 from rz_model.observer import EstimatorParams
 from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
 from rz_model.params import CornerParams, SuspensionParams
@@ -28,7 +30,8 @@ RATE = 1000.0
 
 
 def _estimator(**kw: float) -> StaticLoadEstimator:
-    args = {"window": 10.0, "block": 0.5, "payload_sigma": 0.15, "noise_std": 5e-5, "converged_fraction": 0.01, **kw}
+    args = {"window": 10.0, "block": 0.5, "payload_sigma": 0.15, "force_noise": 200e3 * 5e-5,
+            "converged_fraction": 0.01, **kw}
     return StaticLoadEstimator(CORNER, RATE, **args)
 
 
@@ -173,3 +176,27 @@ def test_the_travel_input_status_carries_the_static_load_and_the_payload() -> No
     plain = ObserverPipeline(CORNER, "passive", EstimatorParams(static_load_window=0.0), RATE, InputLimits(),
                              "fl_suspension")
     assert "static load [N]" not in plain.status(0.0)[2]  # off: nothing claimed
+
+
+def test_the_monitor_limits_follow_a_payload_added_at_a_stop() -> None:
+    """The steering limit (0.2 R_z,s) and the contact-load floor of R_z^min follow the static load the R_z
+    estimates show, live and in a bulk run alike; with the static load off they stay at the nominal."""
+    before, _, _ = _drive("D", 1.0, 20.0, seed=7)
+    after, _, _ = _drive("D", 1.3, 40.0, seed=8)
+    r_z = np.concatenate([before, after])
+    stamps = grid_stamps(r_z.size, RATE)
+    scenario = Scenario(rate_hz=RATE)
+    bulk = MonitorPipeline(scenario, AlarmParams()).run(stamps, r_z)
+    steering = bulk["normal_reaction"] - bulk["steering_margin"]
+    at_stop, end = before.size - 1, r_z.size - 1
+    assert steering[at_stop] == pytest.approx(0.2 * R_ZS, rel=0.02)
+    assert steering[end] == pytest.approx(0.2 * (R_ZS + _true_excess(1.3)), rel=0.02)
+    live = MonitorPipeline(scenario, AlarmParams())
+    limits = []
+    for stamp, value in zip(stamps.tolist(), r_z.tolist(), strict=True):
+        live.reaction(*divmod(stamp, 1_000_000_000), value, stamp / 1e9)
+        limits.append(live.last.steering_limit)
+    np.testing.assert_allclose(limits, steering, rtol=1e-9)
+    assert live.report(stamps[-1] / 1e9)["steering"][2]["static load [N]"] == pytest.approx(steering[end] / 0.2)
+    fixed = MonitorPipeline(scenario, AlarmParams(), estimator=EstimatorParams(static_load_window=0.0)).run(stamps, r_z)
+    assert np.all(fixed["normal_reaction"] - fixed["steering_margin"] == pytest.approx(0.2 * R_ZS))

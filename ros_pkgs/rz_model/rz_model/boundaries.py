@@ -36,7 +36,7 @@ class Boundaries:
 
     bearing_capacity: np.ndarray
     minimum_reaction: np.ndarray
-    steering_limit: float
+    steering_limit: float | np.ndarray  # one value, or one per sample under a static load found online
 
 
 @dataclass(frozen=True)
@@ -84,10 +84,23 @@ class BoundaryTable:
         self.bearing = np.asarray(bearing_capacity(self.contact_length, self.sinkage, soil, tire))
         mass = corner.sprung_mass + corner.unsprung_mass
         self.resistance = np.asarray(motion_resistance(self.sinkage, soil, tire, traction, mass, corner.gravity))
-        self.contact_load = traction.contact_load_fraction * self.static_reaction
-        self.steering = max(steering_limit(self.static_reaction, traction), self.contact_load)
+        self._per_kg = corner.gravity * np.sin(traction.grade) + traction.longitudinal_acceleration
+        self.set_static_load(self.static_reaction)
         self._bearing_list: list[float] = self.bearing.tolist()
         self._resistance_list: list[float] = self.resistance.tolist()
+
+    def set_static_load(self, static_reaction: float) -> None:
+        """Use ``static_reaction`` [N] (R_z,s with a payload found online) for the limits that scale with it.
+
+        They are the steering limit (0.2 R_z,s), the contact load (``contact_load_fraction`` x R_z,s)
+        and the grade and inertia terms of R_mSigma (the payload's mass, (R_z,s' - R_z,s) / g, is
+        pulled up the grade and accelerated too).  The tabulated sinkage and W_s depend on the
+        instantaneous R_z only.  :attr:`static_reaction` stays the nominal R_z,s, the alarms' scale.
+        """
+        self.static_load = float(static_reaction)
+        self.contact_load = self.traction.contact_load_fraction * self.static_load
+        self.steering = max(steering_limit(self.static_load, self.traction), self.contact_load)
+        self._resistance_offset = float((self.static_load - self.static_reaction) / self.corner.gravity * self._per_kg)
 
     @property
     def max_load(self) -> float:
@@ -114,22 +127,32 @@ class BoundaryTable:
         i = min(int(pos), loads.size - 2)
         frac = pos - i
         w_s = self._bearing_list[i] * (1.0 - frac) + self._bearing_list[i + 1] * frac
-        r_m = self._resistance_list[i] * (1.0 - frac) + self._resistance_list[i + 1] * frac
+        r_m = self._resistance_list[i] * (1.0 - frac) + self._resistance_list[i + 1] * frac + self._resistance_offset
         return w_s, max(minimum_normal_reaction(r_m, peak_friction), self.contact_load)
 
-    def boundaries(self, normal_reaction: np.ndarray | float, peak_friction: np.ndarray | float) -> Boundaries:
+    def boundaries(self, normal_reaction: np.ndarray | float, peak_friction: np.ndarray | float,
+                   static_load: np.ndarray | None = None) -> Boundaries:
         """W_s and R_z^min at each sample; a lifted wheel (R_z <= 0) uses the zero-load entry.
 
         R_z^min is at least :attr:`contact_load`, so a wheel in the air has a negative traction margin.
+        ``static_load``: R_z,s at each sample (:meth:`set_static_load`'s, per sample); None: the one set.
         """
         r = np.asarray(normal_reaction, dtype=float)
         capacity = np.interp(r, self.loads, self.bearing)
         resistance = np.interp(r, self.loads, self.resistance)
+        contact: float | np.ndarray = self.contact_load
+        steering: float | np.ndarray = self.steering
+        if static_load is None:
+            resistance = resistance + self._resistance_offset
+        else:
+            loaded = np.asarray(static_load, dtype=float)
+            contact = self.traction.contact_load_fraction * loaded
+            steering = np.maximum(self.traction.steering_fraction * loaded, contact)  # steering_limit, per sample
+            resistance = resistance + (loaded - self.static_reaction) / self.corner.gravity * self._per_kg
         return Boundaries(
             bearing_capacity=capacity,
-            minimum_reaction=np.maximum(np.asarray(minimum_normal_reaction(resistance, peak_friction)),
-                                        self.contact_load),
-            steering_limit=self.steering)
+            minimum_reaction=np.maximum(np.asarray(minimum_normal_reaction(resistance, peak_friction)), contact),
+            steering_limit=steering)
 
     def static_boundaries(self, peak_friction: float) -> tuple[float, float]:
         """(W_s, R_z^min) [N] at the static load R_z,s, solved directly rather than interpolated."""

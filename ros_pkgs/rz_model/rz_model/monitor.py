@@ -139,11 +139,12 @@ class MarginMonitor:
                              (v_b, v_t, v_s))
 
     def run(self, normal_reaction: np.ndarray, peak_friction: np.ndarray,
-            sigma: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """Evaluate a whole series (``sigma``: each sample's own 1-sigma [N]); returns boundaries, margins, levels."""
+            sigma: np.ndarray | None = None, static_load: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """Evaluate a whole series (``sigma``: each sample's own 1-sigma [N]; ``static_load``: R_z,s at each
+        sample, None: the table's); returns boundaries, margins, levels."""
         r = np.asarray(normal_reaction, dtype=float)
         mu = np.broadcast_to(np.asarray(peak_friction, dtype=float), r.shape)
-        bounds = self.table.boundaries(r, mu)
+        bounds = self.table.boundaries(r, mu, static_load)
         m = margins_of(r, bounds)
         bearing = m.bearing
         if self.table.buried_load is not None:

@@ -27,6 +27,14 @@ Mohr-Coulomb value at R_z,s. :attr:`MonitorPipeline.friction_source` says which 
 :data:`FRICTION_SOURCES`), and the traction status's message carries it, so a vehicle without a
 friction estimator shows on ``/diagnostics`` what its traction limit rests on.
 
+The limits that scale with R_z,s (the steering limit, the contact load under both lower limits,
+the grade and inertia terms of R_mSigma) follow the static load as the R_z estimates show it:
+their forgotten mean (:class:`~rz_model.static_load.StaticLoadEstimator` over R_z - R_z,s, the
+observer's ``estimator.static_load_*`` and ``payload_sigma``), which by the vertical momentum
+balance is the wheel's true static load, payload included; before enough samples, the nominal.
+The static-load value in use is in every boundary's status.  It is computed from the R_z samples
+the monitor takes, in order, so a lockstep run, a real-time run and ``rz analyze`` agree.
+
 :meth:`MonitorPipeline.run` evaluates a whole recorded series, where a stamp step above
 ``stale_timeout`` is the silence that restarts the alarms: the same levels as feeding the
 samples one at a time with ``now`` = the stamp.
@@ -50,6 +58,7 @@ from rz_model.monitor import MarginMonitor, MonitorSample, WorstCase
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.params import Range
 from rz_model.scenario import Scenario, static_peak_friction
+from rz_model.static_load import StaticLoadEstimator
 
 __all__ = ["FRICTION_SOURCES", "PEAK_FRICTION_RANGE", "TASKS", "MonitorPipeline", "Window", "reaction_sigma"]
 
@@ -110,6 +119,14 @@ class MonitorPipeline:
                  estimator: EstimatorParams | None = None) -> None:
         table = BoundaryTable(scenario.corner, scenario.tire, scenario.soil, scenario.traction)
         self.sigma = reaction_sigma(scenario, alarm, estimator)
+        tuning = estimator or EstimatorParams()
+        #: The static load found from the R_z estimates (their forgotten mean), which the boundaries that
+        #: scale with R_z,s follow; None with ``estimator.static_load_window`` 0 (the nominal R_z,s).
+        self.static_load = (StaticLoadEstimator(scenario.corner, scenario.rate_hz, tuning.static_load_window,
+                                                tuning.static_load_block, tuning.payload_sigma,
+                                                tuning.model_error_floor * table.static_reaction,
+                                                tuning.static_load_converged)
+                            if tuning.static_load_window > 0.0 else None)
         self.monitor = MarginMonitor(table, alarm, scenario.rate_hz, self.sigma)
         if not 0.0 < margins_rate_hz <= scenario.rate_hz:
             raise ParameterError("margins_rate_hz", margins_rate_hz, f"in (0, rate_hz = {scenario.rate_hz:g}]")
@@ -206,6 +223,9 @@ class MonitorPipeline:
         if self._frictions:
             self._use_friction(sec * _NS + nanosec)
         before = self.last.levels if self.last is not None else None
+        if self.static_load is not None:
+            self.static_load.add(r_z - self.static_load.nominal)
+            self.monitor.table.set_static_load(self.static_load.static_reaction)
         sample = self.monitor.step(r_z, self.peak_friction, self._joined_sigma(sec, nanosec, sigma))
         self.last = sample
         self._window.add(sample)
@@ -257,6 +277,7 @@ class MonitorPipeline:
                 "sigma_fallbacks [-]": float(self.sigma_fallbacks),
                 "R_z [N]": s.normal_reaction, "W_s [N]": s.bearing_capacity, "R_z_min [N]": s.minimum_reaction,
                 "steering_limit [N]": s.steering_limit, "mu_px [-]": s.peak_friction,
+                "static load [N]": self.monitor.table.static_load,
                 "bearing_margin [N]": s.margins[0], "traction_margin [N]": s.margins[1],
                 "steering_margin [N]": s.margins[2]})
         return out
@@ -300,12 +321,18 @@ class MonitorPipeline:
                 at = np.searchsorted(f_stamps, stamps, side="right") - 1
                 mu = np.where(at >= 0, f[np.maximum(at, 0)], mu)
                 self.peak_friction, self.friction_seen = float(f[-1]), True
+        loaded: np.ndarray | None = None
+        if self.static_load is not None:  # it persists through silences: the payload does not change with them
+            loaded = self.static_load.nominal + np.asarray(self.static_load.add_block(r - self.static_load.nominal)[0])
+            if loaded.size:
+                self.monitor.table.set_static_load(float(loaded[-1]))
         timeout_ns = self.monitor.alarm_params.stale_timeout * _NS
         edges = [0, *(np.flatnonzero(np.diff(stamps) > timeout_ns) + 1).tolist(), r.size]
         parts = []
         for a, b in itertools.pairwise(edges):
             if a > 0:  # silence: the alarms restart from OK
                 self.monitor.restart()
-            parts.append(self.monitor.run(r[a:b], mu[a:b], None if band is None else band[a:b]))
+            parts.append(self.monitor.run(r[a:b], mu[a:b], None if band is None else band[a:b],
+                                          None if loaded is None else loaded[a:b]))
         out = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
         return {"stamps_ns": stamps, "normal_reaction": r, "peak_friction": mu, **out}

@@ -168,7 +168,8 @@ def static_load_estimator(corner: CornerParams, rate_hz: float, estimator: Estim
     """The static-load estimator the observer runs with ``estimator``'s ``static_load_*``, ``payload_sigma``
     and ``noise_std`` (for analysis beside it: it sees the same samples, so it gives the same numbers)."""
     return StaticLoadEstimator(corner, rate_hz, estimator.static_load_window, estimator.static_load_block,
-                               estimator.payload_sigma, estimator.noise_std, estimator.static_load_converged)
+                               estimator.payload_sigma, corner.suspension_stiffness * estimator.noise_std,
+                               estimator.static_load_converged)
 
 
 class NormalReactionObserver:

@@ -69,12 +69,13 @@ class StaticLoadEstimator:
         window: Forgetting time of the mean [s].
         block: Length of the batch-means blocks [s].
         payload_sigma: Prior 1-sigma of the payload, x the nominal sprung weight m_s g.
-        noise_std: The travel sensor's sigma_L [m] (the variance floor).
+        force_noise: The white noise of one sample of the force [N], the variance floor (the travel's:
+            K_s sigma_L).
         converged_fraction: Converged while the 1-sigma is at most this x the nominal R_z,s.
     """
 
     def __init__(self, corner: CornerParams, rate_hz: float, window: float, block: float, payload_sigma: float,
-                 noise_std: float, converged_fraction: float) -> None:
+                 force_noise: float, converged_fraction: float) -> None:
         self.stiffness = corner.suspension_stiffness
         self.nominal = static_normal_reaction(corner)
         self.gravity = corner.gravity
@@ -83,7 +84,7 @@ class StaticLoadEstimator:
         self._block_cap = max(1.0, window / (self._block / rate_hz))
         prior = payload_sigma * corner.sprung_mass * corner.gravity
         self._prior_precision = math.inf if prior == 0.0 else 1.0 / (prior * prior)
-        self._noise_var = (self.stiffness * noise_std) ** 2
+        self._noise_var = force_noise * force_noise
         self._converged_var = (converged_fraction * self.nominal) ** 2
         self._limit = FORCE_LIMIT * self.nominal
         self.reset()
@@ -126,7 +127,10 @@ class StaticLoadEstimator:
         from: no payload is ten times the corner's weight, and one absurd sample would spoil the mean
         for a whole window.
         """
-        s = self.stiffness * travel - damper_force
+        return self.add(self.stiffness * travel - damper_force)
+
+    def add(self, s: float) -> float:
+        """:meth:`step` given the force itself [N] whose mean is Delta R (for the monitor: R_z - R_z,s)."""
         if not abs(s) <= self._limit:
             return self.excess
         self._count += 1
@@ -171,14 +175,20 @@ class StaticLoadEstimator:
         s = self.stiffness * np.asarray(travel, dtype=float)
         if damper_force is not None:
             s = s - np.asarray(damper_force, dtype=float)
+        return self.add_block(s)
+
+    def add_block(self, s: np.ndarray) -> StaticLoad:
+        """:meth:`update` given the force of each sample [N] (:meth:`add` for a block)."""
+        s = np.asarray(s, dtype=float)
         n = s.size
         excess, sigma = np.zeros(n), np.zeros(n)
         if n == 0:
             return StaticLoad(excess, sigma)
-        if not np.all(np.abs(s) <= self._limit):  # some are not learnt from: one by one (rare)
-            force = np.zeros(n) if damper_force is None else np.asarray(damper_force, dtype=float)
-            for k, (x, f) in enumerate(zip(np.asarray(travel, dtype=float).tolist(), force.tolist(), strict=True)):
-                excess[k], sigma[k] = self.step(x, f), self.sigma
+        with np.errstate(invalid="ignore", over="ignore"):
+            learnt = np.abs(s) <= self._limit
+        if not np.all(learnt):  # some are not learnt from: one by one (rare)
+            for k, value in enumerate(s.tolist()):
+                excess[k], sigma[k] = self.add(value), self.sigma
             return StaticLoad(excess, sigma)
         mean, weights_sq = self._means(s)
         before = np.concatenate([[0.0], np.cumsum(s)])  # before[i]: the sum of s[:i]
