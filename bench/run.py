@@ -5,9 +5,9 @@ and the table shows every figure as a raw value and as a ratio (to its reference
 its target), with PASS or MISS where the issue sets a target. The whole result is
 written as JSON to ``bench/results/<UTC time>.json`` and ``bench/results/latest.json``.
 
-Usage: ``python bench/run.py [--quick] [--sections accuracy,rough,payload,alarms,fusion,simulation,analysis,latency]
-[--results-dir DIR]``. ``--quick`` runs a tiny version of each section (well under a
-minute) and is what the smoke test runs.
+Usage: ``python bench/run.py [--quick]
+[--sections accuracy,rough,payload,fig13,alarms,fusion,simulation,analysis,latency] [--results-dir DIR]``.
+``--quick`` runs a tiny version of each section (well under a minute) and is what the smoke test runs.
 
 The ``latency`` section is ``bench/bench_latency.py``'s ``run(quick: bool) -> dict`` when
 that module exists; otherwise it is skipped with a note.
@@ -34,6 +34,7 @@ if str(HERE) not in sys.path:  # the sibling bench modules, also when imported f
 
 import bench_alarms  # noqa: E402
 import bench_analyze  # noqa: E402
+import bench_fig13  # noqa: E402
 import bench_fusion  # noqa: E402
 import bench_graph  # noqa: E402
 import bench_lockstep  # noqa: E402
@@ -42,7 +43,8 @@ import bench_observer  # noqa: E402
 import bench_payload  # noqa: E402
 import bench_rough  # noqa: E402
 
-SECTIONS = ("accuracy", "rough", "payload", "alarms", "fusion", "simulation", "analysis", "latency", "lockstep")
+SECTIONS = ("accuracy", "rough", "payload", "fig13", "alarms", "fusion", "simulation", "analysis", "latency",
+            "lockstep")
 LOCKSTEP_SECONDS = {False: 20.0, True: 1.0}  # simulated seconds of each lockstep drive
 ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; the README's hour is `bench_analyze.py 3600`
 
@@ -125,6 +127,18 @@ def _payload_lines(pay: dict[str, Any]) -> list[Line]:
     c = pay["cpu"]
     lines.append(Line("payload", "live path per sample with the static load", c["with_us"], "us", "x without",
                       c["ratio"], ""))
+    return lines
+
+
+def _fig13_lines(fig: dict[str, Any]) -> list[Line]:
+    lines = [Line("fig13", "road roughness G_d(n0) calibrated on the passive 1.44 kN peak", fig["roughness_m3"],
+                  "m^3", "", None, "")]
+    for mode, key in (("passive", "passive"), ("semi_active", "variable"), ("active", "variable")):
+        for r, (f, a), v in zip(fig["peaks"][mode], fig["paper"][key], fig["verdicts"][mode], strict=False):
+            lines.append(Line("fig13", f"{mode} peak near the paper's {f:.2f} Hz: amplitude", r["amplitude_n"], "N",
+                              f"x paper's {a / 1e3:.2f} kN", r["amplitude_n"] / a, v["verdict"]))
+            lines.append(Line("fig13", f"{mode} peak near the paper's {f:.2f} Hz: frequency", r["frequency_hz"], "Hz",
+                              f"x paper's {f:.2f} Hz", r["frequency_hz"] / f, v["verdict"]))
     return lines
 
 
@@ -336,6 +350,10 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
             out = bench_rough.run(quick=quick)
             lines += _rough_lines(out)
             bench_rough.print_table(out)
+        elif section == "fig13":
+            out = bench_fig13.run(seeds=4 if quick else bench_fig13.SEEDS)
+            lines += _fig13_lines(out)
+            bench_fig13.print_table(out)
         elif section == "payload":
             out = bench_payload.run(quick=quick)
             lines += _payload_lines(out)

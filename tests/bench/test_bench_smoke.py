@@ -49,8 +49,8 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
-    assert set(result["sections"]) == {"accuracy", "rough", "payload", "alarms", "fusion", "simulation", "analysis",
-                                       "latency", "lockstep"}
+    assert set(result["sections"]) == {"accuracy", "rough", "payload", "fig13", "alarms", "fusion", "simulation",
+                                       "analysis", "latency", "lockstep"}
     assert result["machine"]["python"] and result["command"]
 
 
@@ -82,6 +82,14 @@ def test_payload_reports_before_and_after_and_the_convergence(result: dict[str, 
         for variant in ("before", "zero only", "after"):
             assert row[variant]["ratio_nominal"] > 0.0 and 0.0 <= row[variant]["coverage"] <= 1.0
     assert pay["cpu"]["with_us"] > 0.0 and pay["cpu"]["without_us"] > 0.0
+
+
+def test_fig13_calibrates_the_roughness_and_compares_every_peak(result: dict[str, Any]) -> None:
+    fig = result["sections"]["fig13"]
+    assert fig["roughness_m3"] > 0.0
+    assert fig["calibration"][-1]["passive_peak_n"] == pytest.approx(1440.0, rel=0.05)  # the one knob, calibrated
+    assert len(fig["peaks"]["passive"]) == 1 and len(fig["peaks"]["active"]) == 2
+    assert all(v["verdict"] in ("PASS", "MISS") for rows in fig["verdicts"].values() for v in rows)
 
 
 def test_accuracy_covers_the_grid_and_the_targets(result: dict[str, Any]) -> None:

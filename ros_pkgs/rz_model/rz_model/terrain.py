@@ -46,6 +46,8 @@ class TerrainParams(ValidatedParams):
     PREFIX: ClassVar[str] = "terrain"
 
     terrain_class: str = "E"
+    roughness: float = ranged(0.0, 0.0, 1.0, unit="m^3", doc="G_d(n0) in place of the class's geometric mean "
+                              "(a roughness between the classes); 0 = the class's")
     reference_frequency: float = ranged(0.1, 0.0, 10.0, low_open=True, unit="cycles/m", doc="n0 of ISO 8608")
     waviness: float = ranged(2.0, 0.5, 4.0, unit="1", doc="w, PSD slope exponent")
     min_frequency: float = ranged(0.05, 0.0, 100.0, low_open=True, unit="cycles/m", doc="lowest spatial frequency")
@@ -57,6 +59,11 @@ class TerrainParams(ValidatedParams):
                                   doc="mean peak friction mu_px; 0 derives it from the soil (Mohr-Coulomb)")
     friction_variation: float = ranged(0.2, 0.0, 0.95, unit="1", doc="relative half-range of mu_px")
     friction_height_correlation: float = ranged(0.8, 0.0, 1.0, unit="1", doc="rho between mu_px and height")
+
+    @property
+    def reference_psd(self) -> float:
+        """G_d(n0) [m^3]: ``roughness`` if set, else the class's geometric mean."""
+        return self.roughness or ISO_8608_CLASSES[self.terrain_class]
 
     def cross_check(self) -> None:
         if self.terrain_class not in ISO_8608_CLASSES:
@@ -150,8 +157,9 @@ def _sum_of_sinusoids(params: TerrainParams, rng: np.random.Generator) -> np.nda
     freq = np.arange(n_points // 2 + 1) / length
     band = (freq >= params.min_frequency) & (freq <= params.max_frequency)
     amplitude = np.zeros_like(freq)
-    amplitude[band] = np.sqrt(
-        2.0 * iso8608_psd(freq[band], params.terrain_class, params.reference_frequency, params.waviness) / length)
+    scale = params.reference_psd / ISO_8608_CLASSES[params.terrain_class]  # 1 unless roughness is set
+    amplitude[band] = np.sqrt(2.0 * scale * iso8608_psd(freq[band], params.terrain_class, params.reference_frequency,
+                                                        params.waviness) / length)
     phase = rng.uniform(0.0, 2.0 * np.pi, size=freq.size)
     spectrum = 0.5 * n_points * amplitude * np.exp(1j * phase)  # irfft scales by 1/N and doubles the one-sided terms
     return np.fft.irfft(spectrum, n_points)

@@ -1,0 +1,151 @@
+"""The paper's Fig. 13 checked: calibrate the road roughness once on the passive peak, then compare the rest.
+
+The paper's Fig. 13 is the amplitude spectrum of R_z over its 10 s simulation at 40 km/h (the
+0 Hz bin is the mean; the peaks sit on its 0.1 Hz grid): passive damping peaks at 0.80 Hz with
+1.44 kN; variable damping has two peaks, 2.10 Hz with 1.80 kN and 2.50 Hz with 1.34 kN.  The
+paper does not state its road's roughness, so it is the one knob calibrated here:
+
+1. For a roughness G_d(n0) (``terrain.roughness``), drive the passive corner (the true plant, the
+   paper's Table 1 and 2, unilateral contact) for 10 s on each of :data:`SEEDS` terrains; take the
+   single-sided amplitude spectrum of the true R_z (:func:`rz_model.spectrum.amplitude_spectrum`,
+   as the paper plots it) and its largest amplitude in :data:`PASSIVE_BAND`; the statistic is the
+   median over the seeds (one 10 s record's peak is itself random; the interquartile range is
+   printed beside it).
+2. The amplitude grows as sqrt(G_d) for a linear corner, so G_d* = G_d (1.44 kN / A)^2, refined
+   once at G_d* (the unilateral contact is not linear).
+3. At G_d*, the same for the semi-active and the active suspension: the two largest peaks in
+   :data:`VARIABLE_BAND` (median frequency and amplitude over the seeds), against the paper's.
+
+Target: within 15 % of the paper's amplitudes and frequencies.
+
+Usage: ``python bench/bench_fig13.py [--seeds N] [--json FILE]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.signal import find_peaks
+
+from rz_model.drive import drive
+from rz_model.params import SuspensionParams
+from rz_model.scenario import Scenario
+from rz_model.spectrum import amplitude_spectrum
+from rz_model.terrain import ISO_8608_CLASSES, TerrainParams
+
+__all__ = ["PAPER", "run"]
+
+SECONDS = 10.0
+SEEDS = 40
+PASSIVE_BAND = (0.3, 1.5)  # Hz: the whole corner's bounce on the soft soil
+VARIABLE_BAND = (1.0, 5.0)  # Hz: the wheel hop under a held body
+PAPER = {"passive": [(0.80, 1440.0)], "variable": [(2.10, 1800.0), (2.50, 1340.0)]}
+TARGET = 0.15
+
+
+def _spectra(mode: str, roughness: float, seeds: int) -> tuple[np.ndarray, np.ndarray]:
+    """(frequencies, amplitudes per seed) of the true R_z over 10 s."""
+    out = []
+    freq = np.zeros(0)
+    for seed in range(seeds):
+        terrain = TerrainParams(length=SECONDS * 40 / 3.6 + 100.0, seed=seed, roughness=roughness)
+        scenario = Scenario(terrain=terrain, suspension=SuspensionParams(mode=mode))
+        r_z = drive(scenario, SECONDS).trajectory.normal_reaction
+        freq, amp = amplitude_spectrum(r_z, scenario.rate_hz)
+        out.append(amp)
+    return freq, np.array(out)
+
+
+def _peaks(freq: np.ndarray, amp: np.ndarray, band: tuple[float, float], count: int) -> list[tuple[float, float]]:
+    """The ``count`` largest local maxima of one spectrum in ``band``: (frequency, amplitude), by frequency."""
+    keep = np.flatnonzero((freq >= band[0]) & (freq <= band[1]))
+    idx, _ = find_peaks(amp[keep])
+    idx = keep[idx] if idx.size else keep[[int(np.argmax(amp[keep]))]]
+    top = idx[np.argsort(amp[idx])[::-1][:count]]
+    return sorted((float(freq[i]), float(amp[i])) for i in top)
+
+
+def _summary(mode: str, roughness: float, seeds: int, band: tuple[float, float], count: int) -> list[dict[str, float]]:
+    """Per peak rank (by frequency): median and quartiles of frequency and amplitude over the seeds."""
+    freq, amps = _spectra(mode, roughness, seeds)
+    per_seed = [_peaks(freq, a, band, count) for a in amps]
+    per_seed = [p for p in per_seed if len(p) == count]
+    out = []
+    for k in range(count):
+        f = np.array([p[k][0] for p in per_seed])
+        a = np.array([p[k][1] for p in per_seed])
+        out.append({"frequency_hz": float(np.median(f)), "amplitude_n": float(np.median(a)),
+                    "amplitude_q1_n": float(np.percentile(a, 25)), "amplitude_q3_n": float(np.percentile(a, 75)),
+                    "frequency_q1_hz": float(np.percentile(f, 25)), "frequency_q3_hz": float(np.percentile(f, 75))})
+    return out
+
+
+def run(seeds: int = SEEDS) -> dict[str, Any]:
+    """Calibrate the roughness on the passive peak, then measure every mode at it (JSON-ready)."""
+    start = time.perf_counter()
+    target = PAPER["passive"][0][1]
+    g = ISO_8608_CLASSES["E"]
+    steps = []
+    for _ in range(3):  # the class-E start, its sqrt(G_d) scaling, one refinement
+        amp = _summary("passive", g, seeds, PASSIVE_BAND, 1)[0]["amplitude_n"]
+        steps.append({"roughness_m3": g, "passive_peak_n": amp})
+        g = g * (target / amp) ** 2
+    rows: dict[str, Any] = {"passive": _summary("passive", g, seeds, PASSIVE_BAND, 1)}
+    for mode in ("semi_active", "active"):
+        rows[mode] = _summary(mode, g, seeds, VARIABLE_BAND, 2)
+    classes = sorted(ISO_8608_CLASSES.items(), key=lambda kv: kv[1])
+    below = [c for c, v in classes if v <= g]
+    above = [c for c, v in classes if v > g]
+    result = {"seconds": SECONDS, "seeds": seeds, "calibration": steps, "roughness_m3": g,
+              "between_classes": [below[-1] if below else None, above[0] if above else None],
+              "peaks": rows, "paper": PAPER, "wall_s": time.perf_counter() - start}
+    result["verdicts"] = _verdicts(result)
+    return result
+
+
+def _verdicts(result: dict[str, Any]) -> dict[str, Any]:
+    out = {}
+    for mode, paper in (("passive", PAPER["passive"]), ("semi_active", PAPER["variable"]),
+                        ("active", PAPER["variable"])):
+        rows = result["peaks"][mode]
+        out[mode] = [{"frequency_error": r["frequency_hz"] / f - 1.0, "amplitude_error": r["amplitude_n"] / a - 1.0,
+                      "verdict": "PASS" if abs(r["frequency_hz"] / f - 1.0) <= TARGET
+                      and abs(r["amplitude_n"] / a - 1.0) <= TARGET else "MISS"}
+                     for r, (f, a) in zip(rows, paper, strict=False)]
+    return out
+
+
+def print_table(result: dict[str, Any]) -> None:
+    """The calibration and the peaks against the paper."""
+    for step in result["calibration"]:
+        print(f"roughness {step['roughness_m3']:.4g} m^3: passive peak {step['passive_peak_n']:.0f} N (median)")
+    lo, hi = result["between_classes"]
+    print(f"calibrated G_d(n0) = {result['roughness_m3']:.4g} m^3 (between classes {lo} and {hi})")
+    for mode, paper_key in (("passive", "passive"), ("semi_active", "variable"), ("active", "variable")):
+        for r, (f, a), v in zip(result["peaks"][mode], result["paper"][paper_key], result["verdicts"][mode],
+                                strict=False):
+            print(f"{mode:<12} {r['frequency_hz']:.2f} Hz ({r['frequency_q1_hz']:.2f}-{r['frequency_q3_hz']:.2f}) "
+                  f"{r['amplitude_n'] / 1e3:.2f} kN ({r['amplitude_q1_n'] / 1e3:.2f}-{r['amplitude_q3_n'] / 1e3:.2f}) "
+                  f"| paper {f:.2f} Hz {a / 1e3:.2f} kN | {100 * v['frequency_error']:+.0f} % Hz, "
+                  f"{100 * v['amplitude_error']:+.0f} % kN {v['verdict']}")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=SEEDS)
+    parser.add_argument("--json", default=None, help="write the result here")
+    args = parser.parse_args()
+    result = run(args.seeds)
+    print_table(result)
+    print(f"{result['wall_s']:.1f} s")
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=1), encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
