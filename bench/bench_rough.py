@@ -40,6 +40,7 @@ import numpy as np
 
 from rz_model.coupling import static_normal_reaction
 from rz_model.drive import drive
+from rz_model.errors import ParameterError
 from rz_model.input_guard import InputLimits
 from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
@@ -192,11 +193,17 @@ def case_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ...]
         for cls in classes:
             for mode in MODES:
                 errs, inside = [], []
-                for seed in seeds:
-                    series = simulate(cls, mode, seed, duration, case)
-                    e, s, _ = observe(series, mode, EstimatorParams(noise_std=NOISE_M))
-                    errs.append(e)
-                    inside.append(np.abs(e) <= 2.0 * s)
+                try:
+                    for seed in seeds:
+                        series = simulate(cls, mode, seed, duration, case)
+                        e, s, _ = observe(series, mode, EstimatorParams(noise_std=NOISE_M))
+                        errs.append(e)
+                        inside.append(np.abs(e) <= 2.0 * s)
+                except ParameterError as refused:  # the simulator refuses a plant it cannot run (it says why)
+                    rows.append({"case": case.name, "terrain_class": cls, "mode": mode, "refused": str(refused),
+                                 "rms_n": None, "rms_pct": None, "ratio_nominal": None, "coverage": None,
+                                 "mismatch_verdict": "", "coverage_verdict": ""})
+                    continue
                 rms = _rms(errs)
                 if case.name == "nominal":
                     nominal[(cls, mode)] = rms
@@ -304,6 +311,9 @@ def print_table(result: dict[str, Any]) -> None:
               f"{r['ratio_tuned']:>8.3f}{r['ratio_fixed']:>13.3f}{r['ratio_oracle']:>9.2f}  {r['verdict']}")
     print(f"{'case':<22}{'cls':<4}{'mode':<8}{'RMS %':>7}{'x nominal':>10}{'coverage':>9}")
     for r in result["cases"]:
+        if r.get("refused"):
+            print(f"{r['case']:<22}{r['terrain_class']:<4}{r['mode']:<8} refused: {r['refused']}")
+            continue
         ratio = "-" if r["ratio_nominal"] is None else f"{r['ratio_nominal']:.2f}"
         print(f"{r['case']:<22}{r['terrain_class']:<4}{r['mode']:<8}{r['rms_pct']:>7.2f}{ratio:>10}"
               f"{100 * r['coverage']:>8.1f}%  {r['mismatch_verdict']:<5}{r['coverage_verdict']}")

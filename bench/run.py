@@ -149,6 +149,9 @@ def _rough_lines(rough: dict[str, Any]) -> list[Line]:
                    "x oracle", r["ratio_oracle"], "") for r in rough["rms"]]
     for r in rough["cases"]:
         where = f"{r['case']}, {r['terrain_class']} {r['mode']}"
+        if r.get("refused"):
+            lines.append(Line("rough", f"{where}: refused by the simulator", None, "", r["refused"], None, ""))
+            continue
         if r["ratio_nominal"] is not None and r["case"] != "nominal":
             lines.append(Line("rough", f"{where}: RMS", r["rms_pct"], "% R_z,s", "x nominal", r["ratio_nominal"],
                               r["mismatch_verdict"]))

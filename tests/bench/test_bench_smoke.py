@@ -70,7 +70,7 @@ def test_rough_ground_reports_ratios_coverage_and_cost(result: dict[str, Any]) -
     for row in rough["rms"]:
         assert row["verdict"] in ("PASS", "MISS") and row["ratio_tuned"] > 0.0 and row["ratio_oracle"] > 0.0
     assert {r["case"] for r in rough["cases"]} >= {"nominal"}
-    assert all(0.0 <= r["coverage"] <= 1.0 for r in rough["cases"])
+    assert all(0.0 <= r["coverage"] <= 1.0 for r in rough["cases"] if not r.get("refused"))
     assert rough["cpu"]["kalman"]["us_per_sample"] > 0.0 and rough["cpu"]["adaptive"]["us_per_sample"] > 0.0
 
 

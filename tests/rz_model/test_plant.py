@@ -138,3 +138,14 @@ def test_plant_parameters_are_validated(field: str, value: float, message: str) 
 def test_contact_is_validated() -> None:
     with pytest.raises(ParameterError, match=r"corner.contact must be one of unilateral, linear, got 'rigid'"):
         CornerParams(contact="rigid")
+
+
+def test_an_active_plant_whose_spring_is_below_eq_20s_gain_is_refused_not_left_to_diverge() -> None:
+    """eq 20 with the nominal K_s on a softer true spring leaves the body a negative net stiffness: without a force
+    limit its travel grows without bound (1e91 m in 20 s on class D); the simulator refuses it, naming why."""
+    scenario = Scenario(suspension=SuspensionParams(mode="active"))
+    with pytest.raises(ParameterError, match=r"plant\.stiffness_scale must be >= 1 with suspension\.mode active"):
+        CornerModel(scenario.corner, scenario.suspension, scenario.rate_hz, PlantParams(stiffness_scale=0.9))
+    limited = SuspensionParams(mode="active", active_force_limit=20e3)  # bounded: allowed
+    CornerModel(scenario.corner, limited, scenario.rate_hz, PlantParams(stiffness_scale=0.9))
+    CornerModel(scenario.corner, scenario.suspension, scenario.rate_hz, PlantParams(stiffness_scale=1.1))

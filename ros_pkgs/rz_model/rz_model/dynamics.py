@@ -207,6 +207,12 @@ class CornerModel:
         self.has_stops = self.plant.bump_stop_compression > 0.0 or self.plant.bump_stop_rebound > 0.0
         if mode is SuspensionMode.SEMI_ACTIVE:
             self._check_explicit_damper()
+        if (mode is SuspensionMode.ACTIVE and suspension.active_force_limit == 0.0
+                and self.true_corner.suspension_stiffness < corner.suspension_stiffness):
+            raise ParameterError(  # eq 20 with the nominal gain leaves the body a negative net stiffness
+                "plant.stiffness_scale", self.plant.stiffness_scale,
+                ">= 1 with suspension.mode active and no suspension.active_force_limit: eq 20's gain, the nominal "
+                "K_s, exceeds the true spring and the body diverges (a force limit bounds it)")
         self._default = _Mode(True, 0, 0)
         self._feedback = self._linear_feedback(self._default)
         a_open, b_g, b_v, b_f = self._continuous()
