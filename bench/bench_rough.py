@@ -82,6 +82,7 @@ class Case:
     name: str
     plant: PlantParams = field(default_factory=PlantParams)
     sensor: dict[str, float] = field(default_factory=dict)  # SensorParams fields: bias, drift, rate_hz
+    corner: dict[str, float] = field(default_factory=dict)  # CornerParams fields both the plant and observer know
     targeted: bool = False  # the <= 1.5x nominal target applies (+-10 % mass and stiffness)
 
     @property
@@ -101,6 +102,7 @@ CASES = (
     Case("C_s +20 %", PlantParams(damping_scale=1.2)),
     Case("C_s -20 %", PlantParams(damping_scale=0.8)),
     Case("damper 1:2", PlantParams(damper_rebound_ratio=2.0)),
+    Case("damper 1:2, known", corner={"damping_rebound_ratio": 2.0}),
     Case("bump stops 40 mm", PlantParams(bump_stop_compression=0.04, bump_stop_rebound=0.04)),
     Case("bias 0.2 mm", sensor={"bias": 2e-4}),
     Case("drift 0.1 mm/sqrt(s)", sensor={"drift": 1e-4}),
@@ -122,7 +124,8 @@ class Series:
 
 def simulate(cls: str, mode: str, seed: int, duration: float, case: Case = CASES[0]) -> Series:
     """The drive of ``case`` on class ``cls`` terrain, seed ``seed``, with its sensed travel (1 kHz plant)."""
-    base = Scenario(terrain=TerrainParams(length=duration * 40 / 3.6 + 100.0, terrain_class=cls, seed=seed),
+    base = Scenario(corner=dataclasses.replace(NOMINAL, **case.corner),
+                    terrain=TerrainParams(length=duration * 40 / 3.6 + 100.0, terrain_class=cls, seed=seed),
                     suspension=SuspensionParams(mode=mode), rate_hz=RATE_HZ)
     d = drive(base, duration, profile=terrain_for(base), plant=case.plant)
     tr = d.trajectory
@@ -135,7 +138,7 @@ def simulate(cls: str, mode: str, seed: int, duration: float, case: Case = CASES
 
 def observe(series: Series, mode: str, estimator: EstimatorParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(error, sigma, kept) of the observer pipeline on the published samples after the warm-up."""
-    pipeline = ObserverPipeline(NOMINAL, mode, estimator, series.rate_hz, InputLimits(), "fl_suspension")
+    pipeline = ObserverPipeline(series.scenario.corner, mode, estimator, series.rate_hz, InputLimits(), "fl_suspension")
     out = pipeline.run(grid_stamps(series.truth.size, series.rate_hz), series.travel, series.force)
     keep = out.published.copy()
     keep[:round(WARM_UP_S * series.rate_hz)] = False

@@ -101,7 +101,7 @@ def test_the_mismatched_plant_matches_solve_ivp(case: str) -> None:
     if case.startswith("bump"):
         assert traj.travel.max() > 0.005 and traj.travel.min() < -0.003  # both stops were reached
     if case.startswith("damper"):
-        c_comp, c_reb = plant.damper_coefficients(NOMINAL.suspension_damping)
+        c_comp, c_reb = NOMINAL.damper_coefficients(plant.damper_rebound_ratio)
         assert (c_comp, c_reb) == pytest.approx((2 * 50e3 / 3, 4 * 50e3 / 3))
 
 

@@ -200,3 +200,42 @@ def test_the_monitor_limits_follow_a_payload_added_at_a_stop() -> None:
     assert live.report(stamps[-1] / 1e9)["steering"][2]["static load [N]"] == pytest.approx(steering[end] / 0.2)
     fixed = MonitorPipeline(scenario, AlarmParams(), estimator=EstimatorParams(static_load_window=0.0)).run(stamps, r_z)
     assert np.all(fixed["normal_reaction"] - fixed["steering_margin"] == pytest.approx(0.2 * R_ZS))
+
+
+def _asymmetric_drive(corner_ratio: float, plant_ratio: float) -> tuple[np.ndarray, np.ndarray, CornerParams]:
+    corner = CornerParams(damping_rebound_ratio=corner_ratio)
+    scenario = Scenario(corner=corner, terrain=TerrainParams(length=20.0 * 40 / 3.6 + 100.0, terrain_class="E",
+                                                              seed=101), rate_hz=RATE)
+    tr = drive(scenario, 20.0, profile=terrain_for(scenario), plant=PlantParams(damper_rebound_ratio=plant_ratio))
+    return tr.trajectory.normal_reaction, TravelSensor(SensorParams(seed=1101), RATE).measure(tr.trajectory.travel), \
+        corner
+
+
+def test_a_known_asymmetric_damper_costs_little_and_an_unknown_one_much() -> None:
+    """compression : rebound = 1 : 2 on class E: told (corner.damping_rebound_ratio), the observer applies the
+    remainder -(C_c - C_r)/2 |L'| as a known force; untold (the plant's own ratio), it misses it."""
+    def rms(corner_ratio: float, plant_ratio: float) -> float:
+        truth, travel, corner = _asymmetric_drive(corner_ratio, plant_ratio)
+        out = ObserverPipeline(corner, "passive", EstimatorParams(), RATE, InputLimits(), "fl_suspension").run(
+            grid_stamps(travel.size, RATE), travel)
+        keep = out.published.copy()
+        keep[:1000] = False
+        return float(np.sqrt(np.mean((out.r_z - truth)[keep] ** 2)))
+
+    nominal, known, unknown = rms(1.0, 1.0), rms(2.0, 1.0), rms(1.0, 2.0)
+    assert known <= 1.15 * nominal  # bench_rough: 1.02-1.10x on classes C-F
+    assert unknown >= 2.0 * nominal  # 1.9-3.6x
+
+
+def test_the_asymmetric_damper_path_equals_sample_by_sample() -> None:
+    _, travel, corner = _asymmetric_drive(2.0, 1.0)
+    travel = travel[:3000]
+    stamps = grid_stamps(travel.size, RATE)
+    block = ObserverPipeline(corner, "passive", EstimatorParams(), RATE, InputLimits(), "fl_suspension").run(
+        stamps, travel)
+    one = ObserverPipeline(corner, "passive", EstimatorParams(), RATE, InputLimits(), "fl_suspension")
+    live = [one.sample(int(s) // 1_000_000_000, int(s) % 1_000_000_000, ["fl_suspension"], [float(x)], [], 0.0)
+            for s, x in zip(stamps, travel, strict=True)]
+    published = np.array([v is not None for v in live])
+    assert np.array_equal(published, block.published)
+    np.testing.assert_allclose(np.array([v for v in live if v is not None]), block.r_z[block.published], rtol=1e-9)

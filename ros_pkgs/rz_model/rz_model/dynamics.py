@@ -201,7 +201,7 @@ class CornerModel:
         mode = suspension.mode
         self.linear = mode is SuspensionMode.PASSIVE or (
             mode is SuspensionMode.ACTIVE and suspension.active_force_limit == 0.0)
-        c_c, c_r = self.plant.damper_coefficients(self.true_corner.suspension_damping)
+        c_c, c_r = self.true_corner.damper_coefficients(self.plant.damper_rebound_ratio)
         self._damping = {0: self.true_corner.suspension_damping, 1: c_c, -1: c_r}
         self.asymmetric = mode is SuspensionMode.PASSIVE and c_c != c_r
         self.has_stops = self.plant.bump_stop_compression > 0.0 or self.plant.bump_stop_rebound > 0.0

@@ -213,6 +213,12 @@ class NormalReactionObserver:
         #: The static load found online (the Kalman estimators, ``static_load_window`` > 0), else None.
         self.static_load = (static_load_estimator(corner, self.rate_hz, estimator)
                             if estimator.static_load_window > 0.0 and self.has_sigma else None)
+        c_compression, c_rebound = corner.damper_coefficients()
+        #: An asymmetric passive damper's known remainder, -C_d |L'| with C_d = (C_c - C_r) / 2, is an applied
+        #: input; L' is this filter's (the symmetric model, run on the travel alone), None when symmetric.
+        self._asymmetry = 0.5 * (c_compression - c_rebound) if self._passive else 0.0
+        self._rate_filter = (self._force_kalman(estimator.force_process_noise)
+                             if self._asymmetry != 0.0 and self.has_sigma else None)
         total = corner.sprung_mass + corner.unsprung_mass
         self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R
         self._payload_gain = corner.unsprung_mass / corner.sprung_mass  # d R_z / d Delta R at steady state
@@ -302,6 +308,8 @@ class NormalReactionObserver:
             self._bank.predict(steps)
         if self._kalman is not None:
             self._kalman.predict(steps)
+        if self._rate_filter is not None:
+            self._rate_filter.predict(steps)
         return True
 
     def reset(self, keep_bias: bool = True) -> None:
@@ -318,6 +326,8 @@ class NormalReactionObserver:
             self._bank.reset()
         if self._differentiator is not None:
             self._differentiator.reset()
+        if self._rate_filter is not None:
+            self._rate_filter.reset()
         if self._fused is not None:
             if keep_bias:
                 self._fused.reset()
@@ -364,6 +374,8 @@ class NormalReactionObserver:
     def _travel_step(self, travel: float, damper_force: float) -> tuple[float, float, bool]:
         """The travel estimator's unclamped estimate."""
         force = 0.0 if self._passive else damper_force
+        if self._rate_filter is not None:  # the asymmetric damper's remainder, a known input
+            force = self._asymmetric_force(travel)
         excess, static_var = 0.0, 0.0
         if self.static_load is not None:
             excess = self.static_load.step(travel, force)
@@ -383,6 +395,14 @@ class NormalReactionObserver:
         self._count += 1
         sigma = math.sqrt(self._kalman.covariance[2, 2] + self._floor_var + static_var)
         return self.static_reaction + state[2], sigma, self._count > self.settle_samples
+
+    def _asymmetric_force(self, travel: float) -> float:
+        """-C_d |L'| [N] from the rate filter, which is driven by its own last such force (a nonlinear recurrence,
+        so blocks take it sample by sample too)."""
+        assert self._rate_filter is not None
+        force = -self._asymmetry * abs(self._rate_filter.step(travel, 0.0)[1])
+        self._rate_filter.last_input = force  # applied from this sample on, as F_sd is
+        return force
 
     def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
                accel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -438,6 +458,8 @@ class NormalReactionObserver:
         index = self._count + np.arange(travel.size)
         self._count += travel.size
         trusted = index >= self.settle_samples
+        if self._rate_filter is not None:  # the asymmetric damper's remainder, a known input (sample by sample)
+            force = np.array([self._asymmetric_force(z) for z in travel.tolist()])
         excess: np.ndarray | float = 0.0
         static_var: np.ndarray | float = 0.0
         if self.static_load is not None:

@@ -161,7 +161,10 @@ class CornerParams(ValidatedParams):
     sprung_mass: float = ranged(1221.7, 0.0, 1e6, low_open=True, unit="kg", doc="m_s, sprung mass")
     unsprung_mass: float = ranged(180.0, 0.0, 1e5, low_open=True, unit="kg", doc="m_u, unsprung mass")
     suspension_stiffness: float = ranged(200e3, 0.0, 1e8, low_open=True, unit="N/m", doc="K_s")
-    suspension_damping: float = ranged(50e3, 0.0, 1e7, unit="N s/m", doc="C_s of the passive damper")
+    suspension_damping: float = ranged(50e3, 0.0, 1e7, unit="N s/m", doc="C_s of the passive damper (the mean of "
+                                       "its compression and rebound coefficients)")
+    damping_rebound_ratio: float = ranged(1.0, 0.1, 10.0, unit="1", doc="C_rebound / C_compression of the passive "
+                                          "damper, whose mean is C_s; 1 = symmetric")
     tire_stiffness: float = ranged(397.45e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_t")
     tire_damping: float = ranged(3974.5, 0.0, 1e7, low_open=True, unit="N s/m", doc="C_t")
     ground_stiffness: float = ranged(34.667e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_g")
@@ -169,6 +172,16 @@ class CornerParams(ValidatedParams):
     gravity: float = ranged(9.81, 0.0, 100.0, low_open=True, unit="m/s^2", doc="g")
     contact: str = choice("unilateral", ("unilateral", "linear"),
                           doc="tire-ground contact: unilateral (lifts off) or linear (eq 5)")
+
+    def damper_coefficients(self, ratio: float = 1.0) -> tuple[float, float]:
+        """(C_compression, C_rebound) [N s/m] of the passive damper, mean C_s, in the ratio 1 :
+        ``damping_rebound_ratio`` x ``ratio`` (a plant's departure from it): C_c = 2 C_s / (1 + r), C_r = r C_c.
+
+        From a datasheet's two coefficients: C_s = (C_c + C_r) / 2 and ``damping_rebound_ratio`` = C_r / C_c.
+        """
+        r = self.damping_rebound_ratio * ratio
+        compression = 2.0 * self.suspension_damping / (1.0 + r)
+        return compression, r * compression
 
 
 @dataclass(frozen=True)

@@ -17,8 +17,9 @@ no bump stops.
 * **Controllers** keep the nominal values: eq 20's gain is the nominal K_s, the semi-active law
   of eq 16 uses the nominal K_s.
 * **Asymmetric damper** (passive mode): compression and rebound coefficients in the ratio
-  1 : ``damper_rebound_ratio`` with their mean equal to the true C_s, so
-  C_compression = 2 C_s / (1 + r) and C_rebound = r C_compression.  Compression is L' > 0.
+  1 : ``damper_rebound_ratio`` x ``corner.damping_rebound_ratio`` (the one the observer knows) with
+  their mean equal to the true C_s, so C_compression = 2 C_s / (1 + r) and C_rebound = r
+  C_compression (:meth:`~rz_model.params.CornerParams.damper_coefficients`).  Compression is L' > 0.
 * **Bump stops** at the travel limits: beyond ``bump_stop_compression`` (L > limit) or
   ``bump_stop_rebound`` (L < -limit) a spring of ``bump_stop_stiffness`` acts between the
   masses, in parallel with K_s.  A limit of 0 means no stop on that side.
@@ -82,7 +83,3 @@ class PlantParams(ValidatedParams):
         true = self.true_corner(corner)
         return (true.sprung_mass - corner.sprung_mass) * corner.gravity / true.suspension_stiffness
 
-    def damper_coefficients(self, damping: float) -> tuple[float, float]:
-        """(C_compression, C_rebound) [N s/m] of a passive damper whose mean coefficient is ``damping``."""
-        compression = 2.0 * damping / (1.0 + self.damper_rebound_ratio)
-        return compression, self.damper_rebound_ratio * compression
