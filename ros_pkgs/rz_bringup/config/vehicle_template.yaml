@@ -10,7 +10,8 @@
       sprung_mass: 1221.7              # MEASURE: m_s [kg], this corner's share of the body (scale, minus m_u)
       unsprung_mass: 180.0             # MEASURE or LOOK UP: m_u [kg], wheel, tire, hub, brake, half the links
       suspension_stiffness: 200000.0   # LOOK UP: K_s [N/m] at the wheel (spring rate x motion ratio^2)
-      suspension_damping: 50000.0      # LOOK UP: C_s [N s/m] at the wheel, passive damper
+      suspension_damping: 50000.0      # LOOK UP: C_s [N s/m] at the wheel, passive damper (compression and rebound: their mean)
+      damping_rebound_ratio: 1.0       # LOOK UP: C_rebound / C_compression of that damper (1 = symmetric)
       tire_stiffness: 397450.0         # LOOK UP: K_t [N/m] at your inflation pressure
       tire_damping: 3974.5             # C_t [N s/m]; about K_t / 100 if unknown
       ground_stiffness: 34667.0        # K_g [N/m] of the ground under the tire, in series with K_t
@@ -20,6 +21,8 @@
       mode: passive                    # passive, semi_active or active (then the driver sends F_sd as effort)
     estimator:
       noise_std: 5.0e-05               # MEASURE: sigma_L [m], travel noise at rest (std of a still recording)
+      payload_sigma: 0.15              # how far the payload may be from the nominal m_s, 1-sigma, x m_s g
+      # The travel's zero is the ride height at rest at the nominal load above (README "Payload and the static load").
     # Below: used by the limits only (the monitor), never by the R_z estimate.
     tire:
       diameter: 0.94                   # LOOK UP: D [m], unloaded
