@@ -45,9 +45,11 @@ def test_flight_crosses_the_traction_and_steering_limits_in_the_library() -> Non
     assert flying.mean() > 0.05
     stamps = T0_NS + np.arange(traj.z_s.size) * 1_000_000
     run = MonitorPipeline(SCENARIO, AlarmParams(), SCENARIO.rate_hz).run(stamps, traj.normal_reaction)
-    contact_load = TractionParams().contact_load_fraction * R_ZS
-    assert np.allclose(run["traction_margin"][flying], -contact_load)
-    assert np.allclose(run["steering_margin"][flying], -0.2 * R_ZS)
+    # Both limits scale with the static load in use, which follows the R_z estimates' forgotten mean (rz_model/
+    # static_load.py): in flight (R_z = 0) the steering margin is -0.2 of it and the traction margin -0.05 of it.
+    static = -run["steering_margin"][flying] / 0.2
+    assert np.allclose(static, R_ZS, rtol=0.03)  # no payload: the nominal, to the window's noise
+    assert np.allclose(run["traction_margin"][flying], -TractionParams().contact_load_fraction * static)
     for a, b in _flights(traj.in_contact, 50):  # a flight long enough to pass the on-delay: ERROR
         for boundary in ("traction", "steering"):
             assert run[f"{boundary}_level"][a + 10:b].min() == Level.ERROR, (boundary, a, b)
