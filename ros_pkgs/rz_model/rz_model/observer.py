@@ -51,6 +51,12 @@ the wheel's acceleration beyond the ``(1 + m_u/m_s) K_s L`` the travel already g
 by), and the model-error allowance scales with the dynamic load F - Delta R.  The
 differentiator estimators do not use it.
 
+**An asymmetric passive damper** (``corner.damping_rebound_ratio`` r = C_r / C_c, mean C_s): its
+force is ``-C_s L' - C_d |L'|`` with ``C_d = (C_c - C_r) / 2``; the model keeps C_s, and the Kalman
+estimators apply the remainder ``-C_d |L'|`` as a known F_sd, with L' from one more filter of the
+symmetric model (at ``force_process_noise``) that is driven by its own last such force.  That is a
+nonlinear recurrence, so a block then steps it sample by sample (~2 us a sample more).
+
 The other estimators differentiate L (:mod:`rz_model.estimators`) and apply eq 15 or eq 19
 to the result: ``kalman_kinematic`` (white-jerk Kalman), ``super_twisting`` (Levant's
 sliding-mode differentiator) and ``finite_difference`` (the baseline); they give no sigma.
