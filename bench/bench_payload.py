@@ -29,9 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from rz_model.observer import EstimatorParams, NormalReactionObserver, static_load_estimator
+from rz_model.observer import EstimatorParams, NormalReactionObserver
 from rz_model.plant import PlantParams
 from rz_model.sensor import SensorParams, TravelSensor
+from rz_model.static_load import StaticLoadEstimator
 
 HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:
@@ -83,14 +84,14 @@ def _convergence(cls: str, mode: str, payload: float, duration: float) -> dict[s
     times, at_settled = [], []
     for seed in bench_rough.EVALUATION_SEEDS:
         series = bench_rough.simulate(cls, mode, seed, duration, bench_rough.Case("payload", plant))
-        est = static_load_estimator(NOMINAL, series.rate_hz, estimator)
+        est = StaticLoadEstimator.from_estimator(NOMINAL, series.rate_hz, estimator)
         excess, _ = est.update(series.travel, series.force)
         error = R_ZS + np.asarray(excess) - truth
         times.append(_settled_time(error, TOLERANCE * truth, series.rate_hz))
         at_settled.append(float(error[round(SETTLED_S * series.rate_hz) - 1]))
     rest = TravelSensor(SensorParams(noise_std=bench_rough.NOISE_M, seed=7), bench_rough.RATE_HZ,
                         plant.travel_offset(NOMINAL)).measure(np.zeros(round(5.0 * bench_rough.RATE_HZ)))
-    standing = static_load_estimator(NOMINAL, bench_rough.RATE_HZ, estimator)
+    standing = StaticLoadEstimator.from_estimator(NOMINAL, bench_rough.RATE_HZ, estimator)
     rest_excess, _ = standing.update(rest)
     worst = None if any(t is None for t in times) else max(t for t in times if t is not None)
     return {"driving_s": worst, "at_rest_s": _settled_time(R_ZS + np.asarray(rest_excess) - truth,

@@ -11,6 +11,8 @@ Subpackage map, in the order data flows:
   observer's model (mass, stiffness and damping mismatch, asymmetric damper, bump stops) and
   the travel sensor (noise, quantisation, bias, drift, its own sample rate).
 * :mod:`rz_model.inverse`: R_z from the suspension travel (eqs 14-16, 19-20).
+* :mod:`rz_model.observer`, :mod:`rz_model.estimator_params`, :mod:`rz_model.static_load`: the
+  observer (Kalman estimators, their tuning) and the static load (payload) found online.
 * :mod:`rz_model.sinkage`, :mod:`rz_model.bearing`, :mod:`rz_model.traction`,
   :mod:`rz_model.boundaries`: the limits of R_z (eqs 6-13).
 * :mod:`rz_model.spectrum`: frequency-domain reading.

@@ -43,6 +43,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rz_model.coupling import static_normal_reaction
+from rz_model.estimator_params import EstimatorParams
 from rz_model.params import CornerParams
 
 __all__ = ["FORCE_LIMIT", "MIN_BLOCKS", "StaticLoad", "StaticLoadEstimator"]
@@ -88,6 +89,14 @@ class StaticLoadEstimator:
         self._converged_var = (converged_fraction * self.nominal) ** 2
         self._limit = FORCE_LIMIT * self.nominal
         self.reset()
+
+    @classmethod
+    def from_estimator(cls, corner: CornerParams, rate_hz: float, estimator: EstimatorParams) -> StaticLoadEstimator:
+        """The estimator the observer runs with ``estimator``'s ``static_load_*``, ``payload_sigma`` and
+        ``noise_std`` (the variance floor K_s sigma_L): for analysis beside it, on the same samples."""
+        return cls(corner, rate_hz, estimator.static_load_window, estimator.static_load_block,
+                   estimator.payload_sigma, corner.suspension_stiffness * estimator.noise_std,
+                   estimator.static_load_converged)
 
     def reset(self) -> None:
         """Forget everything: back to the prior (a new vehicle, or a reconfiguration)."""
