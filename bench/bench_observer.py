@@ -61,7 +61,7 @@ MAX_LAG_S = 0.05
 MIN_CROSSING_S = 0.02
 NOISE_FLOOR_M = 1e-8  # sigma the estimator assumes for a noiseless sensor: the same floor as `rz graph`
 
-TARGET_SETTING = {"estimator": "kalman", "noise_m": 5e-5, "rate_hz": 1000.0, "terrain_class": "D"}
+TARGET_SETTING = {"estimator": "adaptive", "noise_m": 5e-5, "rate_hz": 1000.0, "terrain_class": "D"}
 TARGETS = {  # issue 5: the default estimator at TARGET_SETTING
     "rms_pct": ("<=", 1.0), "p99_pct": ("<=", 3.0), "lag_ms": ("<=", 5.0),
     "recall": (">=", 0.99), "precision": (">=", 0.95), "delay_median_ms": ("<=", 10.0),
@@ -72,7 +72,7 @@ TARGETS = {  # issue 5: the default estimator at TARGET_SETTING
 class Grid:
     """The benchmark grid; :meth:`quick` is a tiny one for the smoke test."""
 
-    estimators: tuple[str, ...] = ("finite_difference", "kalman", "super_twisting")
+    estimators: tuple[str, ...] = ("finite_difference", "kalman", "adaptive", "super_twisting")
     noise_m: tuple[float, ...] = (0.0, 2e-5, 5e-5, 1e-4, 5e-4)
     rates_hz: tuple[float, ...] = (200.0, 500.0, 1000.0)
     modes: tuple[str, ...] = ("passive", "active")
@@ -347,7 +347,7 @@ def check_targets(rows: list[dict[str, Any]], oracle: list[dict[str, Any]]) -> l
             return next((r for r in rows if r["estimator"] == estimator and r["mode"] == mode
                          and r["terrain_class"] == cls and r["noise_m"] == s["noise_m"]
                          and r["rate_hz"] == s["rate_hz"]), None)
-        row, fd = find("kalman", s["terrain_class"]), find("finite_difference", s["terrain_class"])
+        row, fd = find(s["estimator"], s["terrain_class"]), find("finite_difference", s["terrain_class"])
         if row is None:
             continue
         orc = next((o for o in oracle if o["mode"] == mode), None)
@@ -364,7 +364,7 @@ def check_targets(rows: list[dict[str, Any]], oracle: list[dict[str, Any]]) -> l
                 entry["finite_difference"] = fd["alarms"]["all"][metric] if fd else None
                 if metric == "delay_median_ms":
                     entry["fresh_value"] = row["alarms"]["all"]["fresh_delay_median_ms"]
-                e_row = find("kalman", "E")
+                e_row = find(s["estimator"], "E")
                 if e_row is not None:
                     if metric == "delay_median_ms":
                         entry["class_e_fresh_value"] = e_row["alarms"]["all"]["fresh_delay_median_ms"]

@@ -65,30 +65,31 @@ def _accuracy_lines(acc: dict[str, Any]) -> list[Line]:
     lines: list[Line] = []
     units = {"rms_pct": "% R_z,s", "p99_pct": "% R_z,s", "lag_ms": "ms", "recall": "-", "precision": "-",
              "delay_median_ms": "ms"}
+    scored = bench_observer.TARGET_SETTING["estimator"]  # the default estimator
     for t in acc["targets"]:
-        name = f"{t['mode']} D kalman {t['metric']}"
+        name = f"{t['mode']} D {scored} {t['metric']}"
         target = f"target {t['op']} {t['target']:g}"
         value = t["value"]
         ratio = value / t["target"] if value is not None and t["target"] else None
         lines.append(Line("accuracy", name, value, units[t["metric"]], target, ratio, t["verdict"]))
         if t["metric"] in ("rms_pct", "p99_pct") and t.get("finite_difference") is not None:
             lines.append(Line("accuracy", f"{t['mode']} D finite_difference {t['metric']}", t["finite_difference"],
-                              units[t["metric"]], "x kalman", t["finite_difference"] / value, ""))
+                              units[t["metric"]], f"x {scored}", t["finite_difference"] / value, ""))
         if t.get("oracle") is not None:
             lines.append(Line("accuracy", f"{t['mode']} D oracle floor {t['metric']}", t["oracle"], units[t["metric"]],
-                              "kalman / oracle", value / t["oracle"] if t["oracle"] else None, ""))
+                              f"{scored} / oracle", value / t["oracle"] if t["oracle"] else None, ""))
         if t.get("fresh_value") is not None:
-            lines.append(Line("accuracy", f"{t['mode']} D kalman {t['metric']}, alarm not already on", t["fresh_value"],
-                              units[t["metric"]], target, t["fresh_value"] / t["target"], ""))
+            lines.append(Line("accuracy", f"{t['mode']} D {scored} {t['metric']}, alarm not already on",
+                              t["fresh_value"], units[t["metric"]], target, t["fresh_value"] / t["target"], ""))
         if "class_e_value" in t:
             e_value = t["class_e_value"]
             lines.append(Line("accuracy",
-                              f"{t['mode']} E kalman {t['metric']} ({t['class_e_true_crossings']} crossings)",
+                              f"{t['mode']} E {scored} {t['metric']} ({t['class_e_true_crossings']} crossings)",
                               e_value, units[t["metric"]], target,
                               e_value / t["target"] if e_value is not None and t["target"] else None,
                               t["class_e_verdict"]))
             if t.get("class_e_fresh_value") is not None:
-                lines.append(Line("accuracy", f"{t['mode']} E kalman {t['metric']}, alarm not already on",
+                lines.append(Line("accuracy", f"{t['mode']} E {scored} {t['metric']}, alarm not already on",
                                   t["class_e_fresh_value"], units[t["metric"]], target,
                                   t["class_e_fresh_value"] / t["target"], ""))
     lines.append(Line("accuracy", f"grid of {acc['config']['runs']} runs, {acc['config']['duration_s']:g} s each",

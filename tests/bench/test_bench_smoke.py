@@ -98,7 +98,7 @@ def test_accuracy_covers_the_grid_and_the_targets(result: dict[str, Any]) -> Non
     expected = (len(grid["estimators"]) * len(grid["noise_m"]) * len(grid["rates_hz"]) * len(grid["modes"])
                 * len(grid["terrain_classes"]) * len(grid["seeds"]))
     assert grid["runs"] == expected
-    assert {r["estimator"] for r in acc["rows"]} == {"finite_difference", "kalman", "super_twisting"}
+    assert {r["estimator"] for r in acc["rows"]} == {"finite_difference", "kalman", "adaptive", "super_twisting"}
     assert grid["tuning_seed"] not in grid["seeds"]
     for row in acc["rows"]:
         for key in ("rms_n", "p99_n", "rms_pct", "p99_pct", "lag_ms"):
