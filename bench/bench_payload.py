@@ -99,12 +99,12 @@ def _convergence(cls: str, mode: str, payload: float, duration: float) -> dict[s
             "error_at_10s_pct": [100 * e / truth for e in at_settled]}
 
 
-def payload_table(duration: float, classes: tuple[str, ...], payloads: tuple[float, ...],
-                  say: Any) -> list[dict[str, Any]]:
+def payload_table(duration: float, classes: tuple[str, ...], payloads: tuple[float, ...], say: Any,
+                  modes: tuple[str, ...] = bench_rough.MODES) -> list[dict[str, Any]]:
     """Per class, mode, payload and variant: RMS ratio to nominal, coverage; and the convergence (after only)."""
     rows = []
     for cls in classes:
-        for mode in bench_rough.MODES:
+        for mode in modes:
             nominal = {v: float(np.sqrt(np.mean(_scored(cls, mode, 0.0, v, duration)[0] ** 2))) for v in VARIANTS}
             for payload in payloads:
                 row: dict[str, Any] = {"terrain_class": cls, "mode": mode, "payload": payload}
@@ -152,7 +152,8 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
 
     result = {"config": {"duration_s": duration, "settled_s": SETTLED_S, "tolerance": TOLERANCE,
                          "evaluation_seeds": list(bench_rough.EVALUATION_SEEDS)},
-              "payload": payload_table(duration, ("D",) if quick else CLASSES, (0.3,) if quick else PAYLOADS, say),
+              "payload": payload_table(duration, ("D",) if quick else CLASSES, (0.3,) if quick else PAYLOADS, say,
+                                       ("passive",) if quick else bench_rough.MODES),
               "cpu": cpu_cost(2000 if quick else 20000)}
     result["wall_s"] = time.perf_counter() - start
     return result
