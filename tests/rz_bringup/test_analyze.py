@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -121,8 +122,12 @@ def test_cli_prints_and_writes_json(drive: Path, tmp_path: Path) -> None:
     done = rz_here("analyze", str(drive), "--json", str(out))
     assert done.returncode == 0, done.stderr
     assert "error vs truth" in done.stdout
+    # the static load on a line of its own, not among the refusals; a nominal corner carries no payload
+    assert re.search(r"static load: 137\d\d N \+- [\d.]+ \(1-sigma\), payload [+-]\d+\.\d kg, converged", done.stdout)
+    assert "input: static load" not in done.stdout
     data = json.loads(out.read_text())
     assert set(data["corners"]["fl"]) >= {"r_z", "excursions", "dominant", "error", "detection"}
+    assert abs(data["corners"]["fl"]["input"]["payload [kg]"]) < 0.02 * 1221.7
 
 
 def test_truncated_bag_is_analysed_as_far_as_it_can_be_read(drive: Path, tmp_path: Path) -> None:

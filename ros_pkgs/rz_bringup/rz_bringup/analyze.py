@@ -104,6 +104,10 @@ def _accel_at(imu: Columns, stamps_ns: np.ndarray) -> np.ndarray:
     return out
 
 
+#: The travel input status's static-load values (rz_model.observer_pipeline), printed on a line of their own.
+_STATIC_KEYS = ("static load [N]", "static load 1-sigma [N]", "payload [kg]", "static load converged")
+
+
 def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[str, Any], scenario: Scenario,
              estimator: EstimatorParams,
              imu: Columns | None = None) -> tuple[np.ndarray, Estimates, dict[str, float | int]]:
@@ -347,7 +351,7 @@ def print_summary(result: dict[str, Any], out: Any = None) -> None:
         print(f"  damaged chunk skipped: {d['file']} at byte {d['offset']} ({d['length']} bytes, "
               f"{d['start_s']:.3f}-{d['end_s']:.3f} s into the bag); {d['reason']}", file=out)
     for corner, c in result["corners"].items():
-        refused = {k: v for k, v in c["input"].items() if v and k not in ("accepted", "published")}
+        refused = {k: v for k, v in c["input"].items() if v and k not in ("accepted", "published", *_STATIC_KEYS)}
         if "r_z" not in c:
             print(f"  {corner}: 0/{c['samples']} samples estimated; input: {refused}", file=out)
             continue
@@ -357,6 +361,11 @@ def print_summary(result: dict[str, Any], out: Any = None) -> None:
               f"min {r['min_n']:.0f}, max {r['max_n']:.0f}", file=out)
         if refused:
             print("      input: " + ", ".join(f"{k} {v}" for k, v in refused.items()), file=out)
+        if "static load [N]" in c["input"]:
+            i = c["input"]
+            print(f"      static load: {i['static load [N]']:.0f} N +- {i['static load 1-sigma [N]']:.1f} (1-sigma), "
+                  f"payload {i['payload [kg]']:+.1f} kg, {'converged' if i['static load converged'] else 'converging'}",
+                  file=out)
         print("      beyond: "
               + ", ".join(f"{b} {e['time_s']:.3f} s in {e['count']}" for b, e in c["excursions"].items()),
               file=out)
