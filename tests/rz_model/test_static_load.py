@@ -239,3 +239,24 @@ def test_the_asymmetric_damper_path_equals_sample_by_sample() -> None:
     published = np.array([v is not None for v in live])
     assert np.array_equal(published, block.published)
     np.testing.assert_allclose(np.array([v for v in live if v is not None]), block.r_z[block.published], rtol=1e-9)
+
+
+def test_the_true_ride_height_zero_hides_the_payload_and_the_nominal_load_zero_shows_it() -> None:
+    """The documented difference (README "Payload and the static load"): zeroed at the true ride height, 20 % more
+    body reads no travel, so the observer keeps the nominal static load and misses the payload's weight in every
+    estimate; zeroed at the nominal-load ride height, as vehicles calibrate, it finds both."""
+    payload = _true_excess(1.2)
+    found = {}
+    for zero in ("true_ride_height", "nominal_load"):
+        truth, travel, _ = _drive("D", 1.2, 20.0, zero=zero)
+        pipeline = ObserverPipeline(CORNER, "passive", EstimatorParams(), RATE, InputLimits(), "fl_suspension")
+        out = pipeline.run(grid_stamps(travel.size, RATE), travel)
+        keep = out.published.copy()
+        keep[:round(10.0 * RATE)] = False
+        found[zero] = (float(np.mean((out.r_z - truth)[keep])), pipeline.status(0.0)[2]["static load [N]"])
+    bias, static = found["true_ride_height"]
+    assert bias == pytest.approx(-payload, rel=0.05)  # the whole payload's weight, missed
+    assert static == pytest.approx(R_ZS, abs=0.01 * R_ZS)
+    bias, static = found["nominal_load"]
+    assert abs(bias) < 0.01 * payload
+    assert static == pytest.approx(R_ZS + payload, rel=0.02)
