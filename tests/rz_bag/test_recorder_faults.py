@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import resource
 import signal
 import subprocess
@@ -163,7 +164,10 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
     finally:
         graph.kill()
     assert graph.returncode == 1 and f"rz bag repair {bag}" in out, out
-    assert "lockstep: /recorder made no progress for 2." in out, out
+    # It names the node it waited on, after at least lockstep.timeout; how much later it looked depends on the
+    # machine's load (fc27 read 3.0 s), so that is not asserted.
+    waited = re.search(r"lockstep: /recorder made no progress for (\d+\.\d) s", out)
+    assert waited is not None and float(waited.group(1)) >= 2.0, out
     assert not (bag / "metadata.yaml").exists()
     ran = (tmp_path / ".killed.run" / "params.yaml").read_text()  # the file every node read
     assert (bag / "params.yaml").read_text() == ran
