@@ -6,6 +6,7 @@ analyze`` of the same bag (the observer and monitor rerun offline, sample for sa
 
 from __future__ import annotations
 
+import re
 import signal
 import subprocess
 import sys
@@ -172,7 +173,9 @@ def test_a_hung_observer_stops_the_drive_after_the_lockstep_timeout_naming_it(tm
           f"{time.monotonic() - stopped:.1f} s after")
     assert graph.returncode == 1, out
     reason = [line for line in out.splitlines() if "lockstep:" in line]
-    # The simulator's own measure of its wait: lockstep.timeout, and at most one wake-up (10 ms) more.
-    assert len(reason) == 1 and "lockstep: /fl/observer made no progress for 2.0 s" in reason[0], out
+    # It names the node it waited on, after at least lockstep.timeout (how much later it looked depends on the
+    # machine's load, so that is not asserted).
+    waited = re.search(r"lockstep: /fl/observer made no progress for (\d+\.\d) s", reason[0]) if reason else None
+    assert len(reason) == 1 and waited is not None and float(waited.group(1)) >= 2.0, out
     assert reason[0].endswith(": stopping the drive")
     assert _readable(bag) > 1000

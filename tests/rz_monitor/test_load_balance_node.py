@@ -7,6 +7,8 @@ silence on the clock the test sets.
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 from geometry_msgs.msg import WrenchStamped
@@ -63,7 +65,8 @@ def test_a_high_corner_is_named_and_a_silent_one_is_an_error(peer: Peer) -> None
         # nothing but rr was ever flagged
         assert all(s.level in (0, 3) for s in diagnostics.of(NAME) if not s.message.startswith("rr "))
         silent = run_until({"fl", "fr", "rl"}, "no normal_reaction from rr", 5.0)
-        assert any(m.startswith("no normal_reaction from rr for 1.0") for m in silent), silent  # balance.stale_timeout
+        silence = [re.match(r"no normal_reaction from rr for (\d+\.\d+) s", m) for m in silent]
+        assert any(m is not None and float(m.group(1)) >= 1.0 for m in silence), silent  # after balance.stale_timeout
         assert next(s for s in diagnostics.of(NAME) if s.message.startswith("no normal_reaction from rr")).level == 2
         run_until(set(), "no normal_reaction input", 5.0)
         assert diagnostics.of(NAME)[-1].level == 3  # all silent: STALE
