@@ -112,8 +112,13 @@ def test_a_bulk_run_equals_the_samples_fed_one_at_a_time(events: list[tuple[str,
     got = Estimates.concatenate([bulk.run_block(sec[a:b], nanosec[a:b], (JOINT,), travel[a:b, None], effort[a:b])
                                  for a, b in itertools.pairwise(edges)])
     assert np.array_equal(got.published, expected.published)
-    assert np.allclose(got.r_z[got.published], expected.r_z[expected.published], rtol=1e-9, atol=0)
-    assert bulk.status(0.0) == live.status(0.0)  # every count, the off-grid stamps and the message
+    # rtol 1e-9, and 1 uN absolute: near 0 N the vectorised rounding (~2e-9 N, found by hypothesis on a
+    # kalman_kinematic estimate of -1.43 N) exceeds any relative bound
+    assert np.allclose(got.r_z[got.published], expected.r_z[expected.published], rtol=1e-9, atol=1e-6)
+    (bulk_level, bulk_text, bulk_values), (live_level, live_text, live_values) = bulk.status(0.0), live.status(0.0)
+    assert (bulk_level, bulk_text) == (live_level, live_text) and bulk_values.keys() == live_values.keys()
+    for key, value in live_values.items():  # every count and the off-grid stamps exactly; the static load's floats
+        assert bulk_values[key] == (value if isinstance(value, int) else pytest.approx(value, rel=1e-9, abs=1e-9)), key
     assert bulk.guard.last_ns == live.guard.last_ns and bulk.settling == live.settling
 
 
