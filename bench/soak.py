@@ -4,7 +4,7 @@ Runs ``rz graph`` (4 corners at 1 kHz, active, recording, default configuration)
 latency probe of ``latency_nodes.py`` on fl's travel, normal_reaction and margins.
 
 * Loss per recorded topic from the bag: stamp-grid gaps (every publisher stamps sample k at
-  t0 + k / rate; see README "Reliability" on why these stand in for sequence numbers), plus,
+  t0 + k / rate; see docs/reliability.md "Reliability" on why these stand in for sequence numbers), plus,
   for the sample-rate topics, the tail missing against the drive's length.
 * Resident memory of each graph process a fifth into the drive and shortly before it ends
   (sampled every 0.5 s). The recorder's grows with the bag: the MCAP summary written at the end holds one chunk

@@ -7,7 +7,7 @@
   deserialized only when read, so it never falls behind a 1 kHz topic.
 * :class:`Diagnostics` is the one ``/diagnostics`` listener: statuses as they arrived, and the
   level transitions per status name and hardware id.
-* :class:`Lockstep` drives a node under test through lockstep (README "Lockstep"): the test plays
+* :class:`Lockstep` drives a node under test through lockstep (docs/commands.md "Lockstep"): the test plays
   its upstream, publishes a stretch of input and the upstream progress, and waits until the node
   answers with its own, so that nothing the test sends can be lost and the node's clock is the
   one the test sets.

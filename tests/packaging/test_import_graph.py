@@ -9,7 +9,7 @@ from project_imports import REPO, Module, find_cycles, import_graph, is_ros, pac
 
 pytestmark = pytest.mark.offline
 
-# The dependency picture of the README: imports go only to a lower layer, never sideways or up.
+# The dependency picture of docs/index.md "Layout": imports go only to a lower layer, never sideways or up.
 LAYERS = {
     "rz_model": 0, "rz_cdr": 0,  # pure: numpy / stdlib, no ROS
     "rz_ros": 1,  # the rclpy glue

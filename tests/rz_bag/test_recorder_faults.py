@@ -1,7 +1,7 @@
 """The recorder under faults, as real processes: SIGKILL mid-write (alone and under rz graph), splitting
 under rz graph, a full disk. The graphs run in lockstep (the recorder is one of the consumers).
 
-Figures these tests print (run with -s) are the ones in README "Reliability".
+Figures these tests print (run with -s) are the ones in docs/reliability.md "Reliability".
 """
 
 from __future__ import annotations

@@ -14,7 +14,7 @@ pytestmark = pytest.mark.offline
 
 LAYOUT = Path(__file__).resolve().parents[2] / "ros_pkgs" / "rz_bridge" / "layouts" / "rz_corners.json"
 CORNERS = ("fl", "fr", "rl", "rr")
-TYPES = {  # the graph's topics (README "Topics")
+TYPES = {  # the graph's topics (docs/topics.md "Topics")
     "normal_reaction": "geometry_msgs/WrenchStamped", "ground_truth/normal_reaction": "geometry_msgs/WrenchStamped",
     "limits": "geometry_msgs/Vector3Stamped", "margins": "geometry_msgs/Vector3Stamped",
     "peak_friction": "geometry_msgs/Vector3Stamped",

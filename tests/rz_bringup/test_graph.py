@@ -25,20 +25,20 @@ from rz_model.params import CornerParams, SuspensionMode
 
 pytestmark = pytest.mark.graph
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+TOPICS_PAGE = Path(__file__).resolve().parents[2] / "docs" / "topics.md"
 _ROW = re.compile(r"^\| `(?P<topic>[^`]+)` \| `(?P<type>[^`/]+)/(?P<name>[^`/]+)` \|.*\| (?P<qos>[^|]+) \|$")
 
 
 def documented_topics() -> dict[str, tuple[str, str]]:
-    """README's Topics table: topic (``/<c>/`` kept) -> (type as a bag names it, reliability)."""
-    section = README.read_text(encoding="utf-8").split("\n## Topics\n", 1)[1].split("\n## ", 1)[0]
+    """docs/topics.md's Topics table: topic (``/<c>/`` kept) -> (type as a bag names it, reliability)."""
+    section = TOPICS_PAGE.read_text(encoding="utf-8").split("\n## Topics\n", 1)[1].split("\n## ", 1)[0]
     section = section.split("\n### Vehicle streams", 1)[0]  # the per-corner layout's table only
     rows = {}
     for line in section.splitlines():
         if (row := _ROW.match(line)) is not None:
             reliability = "best_effort" if row["qos"].startswith("best effort") else "reliable"
             rows[row["topic"]] = (f"{row['type']}/msg/{row['name']}", reliability)
-    assert "/diagnostics" in rows and "/<c>/normal_reaction" in rows, f"no Topics table parsed from {README}"
+    assert "/diagnostics" in rows and "/<c>/normal_reaction" in rows, f"no Topics table parsed from {TOPICS_PAGE}"
     return rows
 
 
@@ -78,7 +78,7 @@ def _check_bag(bag: Path, corners: list[str]) -> None:
     expected = {topic: msgtype for topic, (msgtype, _) in documented.items()}
     with AnyReader([bag]) as reader:
         found = {c.topic: c.msgtype for c in reader.connections}
-        assert found == expected  # the README's Topics table, topic and type
+        assert found == expected  # the docs' Topics table, topic and type
         counts = {c.topic: c.msgcount for c in reader.connections}
         for conn, _, raw in reader.messages([c for c in reader.connections if c.topic == "/diagnostics"]):
             reader.deserialize(raw, conn.msgtype)  # every message deserializes

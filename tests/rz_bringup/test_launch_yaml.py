@@ -62,8 +62,8 @@ def test_graph_launch_file_gives_the_nodes_rz_graph_starts(tmp_path: Path) -> No
     corners = ("--corners", "fl,fr")
     wait_for = ["suspension/travel:2", "ground_truth/normal_reaction:1", "ground_truth/state:1", "peak_friction:2",
                 "normal_reaction:2", "margins:1", "limits:1"]
-    clock = {"lockstep.enabled": False, "use_sim_time": False}  # real time unless asked (README "Lockstep")
-    managed = {"autostart": True, **clock}  # configure and activate themselves (README "Managed nodes")
+    clock = {"lockstep.enabled": False, "use_sim_time": False}  # real time unless asked (docs/commands.md "Lockstep")
+    managed = {"autostart": True, **clock}  # configure and activate themselves (docs/nodes.md "Managed nodes")
     assert specs == [
         NodeSpec("rz_monitor", "monitor", name="monitor", args=corners, params_files=(params,), params=managed,
                  output="screen"),

@@ -54,9 +54,9 @@ def test_static_bearing_capacity_is_plausible() -> None:
 
 
 def test_readme_prints_the_static_figures() -> None:
-    readme = (Path(__file__).parents[2] / "README.md").read_text(encoding="utf-8")
-    match = re.search(r"static W_s = ([0-9.]+) kN", readme)
-    assert match, "README must print the static W_s"
+    page = (Path(__file__).parents[2] / "docs" / "model.md").read_text(encoding="utf-8")
+    match = re.search(r"static W_s = ([0-9.]+) kN", page)
+    assert match, "docs/model.md must print the static W_s"
     assert float(match.group(1)) == pytest.approx(_static_capacity() / 1e3, abs=0.005)
 
 

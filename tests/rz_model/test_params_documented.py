@@ -1,4 +1,4 @@
-"""Every parameter the model's dataclasses declare is documented in the README (the guide: every
+"""Every parameter the model's dataclasses declare is documented in the docs (the guide: every
 parameter is), by its full dotted name in backticks, as the parameter tables write it."""
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ from rz_model.params import ValidatedParams
 
 pytestmark = pytest.mark.offline
 
-README = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+DOCS = "\n".join(p.read_text(encoding="utf-8") for p in (Path(__file__).resolve().parents[2] / "docs").glob("*.md"))
 
 
 def _parameter_classes() -> list[type[ValidatedParams]]:
@@ -33,5 +33,5 @@ def test_every_model_parameter_is_in_the_readme() -> None:
     assert len(classes) >= 10, [c.__name__ for c in classes]  # the walk found the parameter groups
     names = [f"{c.PREFIX}.{f.name}" if c.PREFIX else f.name for c in classes for f in dataclasses.fields(c)]
     assert "input.force_limit" in names and "fusion.accel_limit" in names
-    missing = [n for n in names if f"`{n}`" not in README]
-    assert not missing, f"not in README.md: {missing}"
+    missing = [n for n in names if f"`{n}`" not in DOCS]
+    assert not missing, f"not in docs/: {missing}"

@@ -1,6 +1,6 @@
 """Recorded topics as numpy time series: stamps and the numbers each message type carries.
 
-The graph's messages have fixed meanings (README, "Topics"), so each type maps to a
+The graph's messages have fixed meanings (docs/topics.md "Topics"), so each type maps to a
 small row of floats: JointState -> position, then velocity, then effort;
 WrenchStamped -> force.z; Vector3Stamped -> x, y, z.  DiagnosticArray is kept as
 (stamp, name, level, message) tuples.  A vehicle-stream topic (``rz graph --streams vehicle``)

@@ -1,7 +1,7 @@
 """A vehicle-stream message as the per-corner topics it stands for, so that every reader of bags takes both layouts.
 
 ``rz graph --streams vehicle`` records one message per stream and sample for the whole vehicle
-(README "Topics", with the migration table). :func:`corner_rows` turns one of them into the
+(docs/topics.md "Topics", with the migration table). :func:`corner_rows` turns one of them into the
 (per-corner topic, per-corner type, value row) triples the per-corner layout would have recorded,
 with the same rows :mod:`rz_bag.series` gives that layout:
 

@@ -1,7 +1,7 @@
 # Parameter template for your own vehicle: copy it, replace every value marked MEASURE or LOOK UP,
 # then `rz check-params my_vehicle.yaml` and `rz vehicle --params my_vehicle.yaml`.
 # The values below are the paper's corner (Table 1) and soil (Table 2), so the file is valid as it
-# stands, but they describe a 1.4 t corner, not yours. README "On your vehicle" says how to get each.
+# stands, but they describe a 1.4 t corner, not yours. docs/vehicle.md "On your vehicle" says how to get each.
 # Units are SI. rcl applies sections in file order: keep /** first, then /<corner>/**.
 /**:                                   # every corner
   ros__parameters:
@@ -22,13 +22,13 @@
     estimator:
       noise_std: 5.0e-05               # MEASURE: sigma_L [m], travel noise at rest (std of a still recording)
       payload_sigma: 0.15              # how far the payload may be from the nominal m_s, 1-sigma, x m_s g
-      # The travel's zero is the ride height at rest at the nominal load above (README "Payload and the static load").
+      # The travel's zero is the ride height at rest at the nominal load above (docs/vehicle.md "Payload and the static load").
     # Below: used by the limits only (the monitor), never by the R_z estimate.
     tire:
       diameter: 0.94                   # LOOK UP: D [m], unloaded
       width: 0.32                      # LOOK UP: b [m], section width
     soil:
-      name: norfolk_sandy_loam         # the ground you drive on, from the soil library (README "Soils")
+      name: norfolk_sandy_loam         # the ground you drive on, from the soil library (docs/model.md "Soil library")
     traction:
       steering_fraction: 0.2           # steering limit as a fraction of R_z,s
     peak_friction_default: 0.0         # mu_px without a peak_friction topic; 0 = the soil's Mohr-Coulomb value

@@ -1,6 +1,6 @@
 # The whole graph: corner_sim, observer and monitor for each corner, and the MCAP recorder.
 # Each role runs as one process hosting one node per corner (/fl/observer, /fr/observer, ...),
-# so that one wake-up serves all corners; see README "Message budget".
+# so that one wake-up serves all corners; see docs/topics.md "Message budget".
 #   ros2 launch rz_bringup graph.launch.yaml bag:=/tmp/drive corners:=fl,fr,rl,rr record_topics:='[...]'
 launch:
 - arg:

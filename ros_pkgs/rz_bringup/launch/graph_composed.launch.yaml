@@ -2,7 +2,7 @@
 # but in ONE process: rz_bringup's `composed` hosts corner_sim, observer and monitor for each
 # corner and the recorder on one executor, so every hop inside the graph is Fast DDS's
 # intra-process delivery (no shared memory, no wake-up of another process). This is what
-# `rz graph --layout composed` runs; see README "Message budget".
+# `rz graph --layout composed` runs; see docs/topics.md "Message budget".
 #   ros2 launch rz_bringup graph_composed.launch.yaml bag:=/tmp/drive corners:=fl,fr,rl,rr record_topics:='[...]'
 launch:
 - arg:

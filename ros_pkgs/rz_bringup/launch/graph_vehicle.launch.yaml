@@ -1,5 +1,5 @@
 # The whole graph with vehicle streams: one process per role for any number of corners, one message per
-# stream and sample for the whole vehicle (README "Topics"): the simulator publishes /joint_states and
+# stream and sample for the whole vehicle (docs/topics.md "Topics"): the simulator publishes /joint_states and
 # /vehicle/ground_truth/*, the observer /vehicle/normal_reaction, the monitor /vehicle/margins and, with
 # fl, fr, rl, rr, the load balance in its own step.
 #   ros2 launch rz_bringup graph_vehicle.launch.yaml bag:=/tmp/drive corners:=fl,fr,rl,rr

@@ -2,7 +2,7 @@
 # parameters) in ONE process: rz_bringup's `composed --streams vehicle` hosts the simulator of every
 # corner, the vehicle's observer and monitor (/vehicle/observer, /vehicle/monitor) and the recorder on
 # one executor, so every hop inside the graph is Fast DDS's intra-process delivery. This is what
-# `rz graph --streams vehicle --layout composed` runs; see README "Vehicle streams".
+# `rz graph --streams vehicle --layout composed` runs; see docs/topics.md "Vehicle streams".
 #   ros2 launch rz_bringup graph_vehicle_composed.launch.yaml bag:=/tmp/drive corners:='[fl, fr, rl, rr]'
 launch:
 - arg:

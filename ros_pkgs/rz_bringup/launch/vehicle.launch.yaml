@@ -1,7 +1,7 @@
 # A real vehicle: observer and monitor for each corner fed by the vehicle's own travel-sensor driver,
 # and (record:=true) the MCAP recorder, split every max_bag_duration seconds. No simulator.
 # Per-corner settings (travel_topic, joint_name, rate_hz, masses, ...) go in params_file under
-# /<corner>/** after the shared /** section: see config/vehicle_template.yaml and README "On your vehicle".
+# /<corner>/** after the shared /** section: see config/vehicle_template.yaml and docs/vehicle.md "On your vehicle".
 #   ros2 launch rz_bringup vehicle.launch.yaml params_file:=my_vehicle.yaml corners:=fl,fr,rl,rr record:=true
 launch:
 - arg:

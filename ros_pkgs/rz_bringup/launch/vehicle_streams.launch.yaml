@@ -2,7 +2,7 @@
 # joint_state_broadcaster on /joint_states): the vehicle observer and monitor in /vehicle, one process
 # each for every corner, and (record:=true) the MCAP recorder. No simulator. The corners, their joint
 # names, the travel topic and per-corner overrides (<c>.corner.*, <c>.suspension.*) are in params_file's
-# /vehicle/** section, which rz vehicle --streams vehicle writes from the vehicle file (README "On your vehicle").
+# /vehicle/** section, which rz vehicle --streams vehicle writes from the vehicle file (docs/vehicle.md "On your vehicle").
 #   ros2 launch rz_bringup vehicle_streams.launch.yaml params_file:=run.yaml record:=true
 launch:
 - arg:

@@ -199,7 +199,7 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--lockstep", action="store_true",
                        help="the simulator publishes a sample only once every node has finished with the ones "
                        "before it: nothing is lost at any CPU speed, the drive runs as fast as the slowest node "
-                       "(README \"Lockstep\")")
+                       "(docs/commands.md \"Lockstep\")")
     graph.add_argument("--max-bag-size", "-b", type=int, default=0,
                        help="split the bag when a file reaches this many bytes (default 0: no splitting)")
     graph.add_argument("--max-bag-duration", "-d", type=float, default=0.0,
@@ -209,11 +209,11 @@ def build_parser() -> argparse.ArgumentParser:
                        "the protocol has no authentication)")
     graph.add_argument("--layout", choices=["processes", "composed"], default="processes",
                        help="processes: one process per role (default); composed: every role in one process, "
-                       "about half the CPU at 4 corners, at most one core (README \"Message budget\")")
+                       "about half the CPU at 4 corners, at most one core (docs/topics.md \"Message budget\")")
     graph.add_argument("--streams", choices=["corner", "vehicle"], default="corner",
                        help="corner: each corner's topics in its namespace (default); vehicle: one message per "
                        "stream and sample for the whole vehicle (/joint_states, /vehicle/*), one process per "
-                       "role for any number of corners (README \"Topics\")")
+                       "role for any number of corners (docs/topics.md \"Topics\")")
     graph.add_argument("--quiet", "-q", action="store_true",
                        help="no live status line (by default one line a second on a terminal, every 10 s otherwise)")
     graph.add_argument("--domain-id", type=int, metavar="N",
@@ -244,7 +244,7 @@ def build_parser() -> argparse.ArgumentParser:
     vehicle.add_argument("--streams", choices=["corner", "vehicle"], default="corner",
                          help="corner: an observer and monitor per corner on each corner's travel topic (default); "
                          "vehicle: the vehicle observer and monitor on one JointState carrying every corner's joint "
-                         "(--travel-topic, default /joint_states), one process each (README \"On your vehicle\")")
+                         "(--travel-topic, default /joint_states), one process each (docs/vehicle.md \"On your vehicle\")")
     vehicle.add_argument("--quiet", "-q", action="store_true",
                          help="no live status line (by default one line a second on a terminal, every 10 s otherwise)")
     vehicle.add_argument("--domain-id", type=int, metavar="N",

@@ -10,7 +10,7 @@ processes, with the same topics, QoS and messages; what changes is the transport
 a reader in one process are served by Fast DDS's intra-process delivery: a sample is handed to
 the reader's history in the publishing call, and the executor takes it next, with no
 shared-memory segment, no wake-up of another process and no context switch. At 4 corners x
-1 kHz that halves the graph's CPU (README "Message budget"). The cost: one Python thread serves
+1 kHz that halves the graph's CPU (docs/topics.md "Message budget"). The cost: one Python thread serves
 every node, so the graph uses at most one core, and a recorder that cannot create its bag stops
 the whole process before the first sample.
 

@@ -34,7 +34,7 @@ __all__ = ["CORNERS", "LAYOUTS", "STREAMS", "VEHICLE_TOPICS", "GraphOptions", "c
 
 CORNERS = ("fl", "fr", "rl", "rr")
 LAYOUTS = {"processes": "graph.launch.yaml", "composed": "graph_composed.launch.yaml"}
-"""``--layout``: one process per role, or every role in one process (README "Message budget")."""
+"""``--layout``: one process per role, or every role in one process (docs/topics.md "Message budget")."""
 STREAMS = ("corner", "vehicle")
 """``--streams``: each corner's topics in its namespace, or one message per stream for the whole vehicle."""
 #: What the graph publishes with ``--streams vehicle`` (one process per role, any number of corners).
@@ -71,7 +71,7 @@ class GraphOptions:
     layout: str = "processes"  # a key of LAYOUTS
     quiet: bool = False  # no live status line
     domain_id: int | None = None  # ROS_DOMAIN_ID of every node, or keep the environment's
-    lockstep: bool = False  # the simulator waits for every consumer (README "Lockstep")
+    lockstep: bool = False  # the simulator waits for every consumer (docs/commands.md "Lockstep")
     streams: str = "corner"  # a value of STREAMS
 
 

@@ -34,7 +34,7 @@ ROLES: dict[str, tuple[str, str]] = {
     "friction": ("/{corner}/peak_friction", "geometry_msgs/msg/Vector3Stamped"),
     "imu": ("/{corner}/unsprung/imu", "sensor_msgs/msg/Imu"),
 }
-"""Each role the analysis reads: its default topic (the graph's, README "Topics") and the type it must have."""
+"""Each role the analysis reads: its default topic (the graph's, docs/topics.md "Topics") and the type it must have."""
 DEFAULT_CORNER = "fl"
 
 

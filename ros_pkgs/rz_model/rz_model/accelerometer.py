@@ -60,6 +60,7 @@ class AccelerometerParams(ValidatedParams):
     seed: int = 2
 
     def cross_check(self) -> None:
+        """Refuse an ``enabled`` that is not a boolean and a negative or non-integer ``seed``."""
         if not isinstance(self.enabled, bool):
             raise ParameterError("accelerometer.enabled", self.enabled, "true or false")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:

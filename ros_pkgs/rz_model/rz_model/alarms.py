@@ -77,7 +77,7 @@ def describe(boundary: str, level: Level, lead_time: float | None = None) -> str
 class AlarmParams(ValidatedParams):
     """Thresholds, confidence, look-ahead, hysteresis, delays, latch and staleness of the margin alarms.
 
-    The defaults and how they were measured are in the README (Alarms: policy).
+    The defaults and how they were measured are in docs/diagnostics.md "Alarm policy".
     """
 
     PREFIX: ClassVar[str] = "alarm"
@@ -104,6 +104,7 @@ class AlarmParams(ValidatedParams):
     latch: bool = False  # an ERROR stays until the reset service (~/reset_alarms) is called
 
     def cross_check(self) -> None:
+        """Refuse a ``latch`` that is not a boolean."""
         if not isinstance(self.latch, bool):
             raise ParameterError("alarm.latch", self.latch, "true or false")
 

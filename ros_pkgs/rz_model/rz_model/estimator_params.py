@@ -55,6 +55,7 @@ class EstimatorParams(ValidatedParams):
     jerk_bound: float = ranged(300.0, 1e-3, 1e9, unit="m/s^3", doc="|L'''| bound of super_twisting")
 
     def cross_check(self) -> None:
+        """Refuse an unknown estimator, a fractional bank size and a noise band whose ends are reversed."""
         if self.name not in ESTIMATORS:
             raise ParameterError("estimator.name", self.name, "one of " + ", ".join(ESTIMATORS))
         if self.bank_size != int(self.bank_size):

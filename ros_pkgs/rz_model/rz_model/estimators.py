@@ -78,14 +78,17 @@ class FiniteDifference:
         self.reset()
 
     def reset(self) -> None:
+        """Forget the history; the next sample starts a new estimate."""
         self._history: list[float] = []
         self._count = 0
 
     @property
     def samples_since_reset(self) -> int:
+        """Samples fed since the last reset."""
         return self._count
 
     def update(self, samples: np.ndarray) -> Derivatives:
+        """Backward differences of consecutive samples, continuing from the last call's last two samples."""
         x = np.asarray(samples, dtype=float)
         padded = np.concatenate([self._history, x])
         k = len(self._history)
@@ -122,13 +125,16 @@ class KalmanDifferentiator:
         self.settle_samples = self._filter.settle_samples
 
     def reset(self) -> None:
+        """Forget the filter's state; the next sample starts a new estimate."""
         self._filter.reset()
 
     @property
     def samples_since_reset(self) -> int:
+        """Samples fed since the last reset."""
         return self._filter.count
 
     def update(self, samples: np.ndarray) -> Derivatives:
+        """The Kalman filter's position, rate and acceleration at each sample."""
         out = self._filter.update(samples)
         return Derivatives(out[:, 0], out[:, 1], out[:, 2])
 
@@ -152,14 +158,17 @@ class SuperTwistingDifferentiator:
         self.reset()
 
     def reset(self) -> None:
+        """Forget the differentiator's state; the next sample starts a new estimate."""
         self._state: tuple[float, float, float] | None = None
         self._count = 0
 
     @property
     def samples_since_reset(self) -> int:
+        """Samples fed since the last reset."""
         return self._count
 
     def update(self, samples: np.ndarray) -> Derivatives:
+        """The super-twisting differentiator's estimates at each sample."""
         z = np.asarray(samples, dtype=float)
         out = np.empty((z.size, 3))
         if z.size == 0:

@@ -79,6 +79,7 @@ class FusionParams(ValidatedParams):
                                              doc="the same with an applied F_sd (semi-active, active)")
 
     def cross_check(self) -> None:
+        """Refuse an ``enabled`` that is not a boolean."""
         if not isinstance(self.enabled, bool):
             raise ParameterError("fusion.enabled", self.enabled, "true or false")
 

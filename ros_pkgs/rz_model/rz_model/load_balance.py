@@ -84,7 +84,7 @@ _BIN_NS = round(BIN * _NS)
 
 @dataclass(frozen=True)
 class BalanceParams(ValidatedParams):
-    """Window, vehicle geometry and thresholds of the load-balance check (README: Alarms on /diagnostics)."""
+    """Window, vehicle geometry and thresholds of the load-balance check (docs/diagnostics.md "Vehicle load balance")."""
 
     PREFIX: ClassVar[str] = "balance"
 
@@ -114,6 +114,7 @@ class BalanceParams(ValidatedParams):
                              "before it is judged")
 
     def cross_check(self) -> None:
+        """Refuse an ERROR threshold below the WARN threshold."""
         if self.error_sigmas < self.warn_sigmas:
             raise ParameterError("balance.error_sigmas", self.error_sigmas, f">= balance.warn_sigmas "
                                  f"({self.warn_sigmas:g})")

@@ -326,7 +326,8 @@ class ObserverPipeline:
         """Consecutive samples that share ``names`` and array lengths, as :meth:`sample` takes them one by one.
 
         Args:
-            sec, nanosec: Stamps, shape ``(N,)``.
+            sec: The stamps' seconds, shape ``(N,)``.
+            nanosec: The stamps' nanoseconds, shape ``(N,)``.
             names: The joint names of every sample.
             position: Positions, shape ``(N, P)``.
             effort: Efforts, shape ``(N, E)``.

@@ -57,7 +57,7 @@ def ros_scalar(text: str) -> ScalarValue:
     int64; else a double if ``strtod`` consumes it all without a range error (or it is one
     of ``.nan .inf +.inf -.inf`` in three cases); else the text itself.
 
-    Example:
+    Examples:
         >>> [ros_scalar(t) for t in ("5e-05", "0x10", "010", "on", "1_000", "~")]
         [5e-05, 16, 8, True, '1_000', '~']
     """
@@ -151,6 +151,7 @@ class ParameterYamlLoader(yaml.SafeLoader):
         return _SEQ_TAG if kind is yaml.SequenceNode else _MAP_TAG
 
     def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+        """Compose the next node as PyYAML does, but refuse an alias, as rcl's parser does."""
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()  # type: ignore[no-untyped-call]
             raise yaml.composer.ComposerError(None, None, "aliases are not supported in ROS parameter files "

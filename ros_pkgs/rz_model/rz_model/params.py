@@ -64,13 +64,15 @@ def ranged(default: float, low: float, high: float, *, low_open: bool = False, h
     """A numeric dataclass field with its allowed range, unit and description.
 
     Use it for the fields of a :class:`ValidatedParams` dataclass: the range is checked on
-    construction, and :func:`describe_ranges` (the README table, the ROS parameter
+    construction, and :func:`describe_ranges` (the docs' parameter tables, the ROS parameter
     descriptors) reads the range, unit and description back from the field's metadata.
 
     Args:
         default: The default value.
-        low, high: The ends of the allowed interval.
-        low_open, high_open: Whether that end is excluded.
+        low: The low end of the allowed interval.
+        high: The high end of the allowed interval.
+        low_open: Whether the low end is excluded.
+        high_open: Whether the high end is excluded.
         unit: SI unit, as shown to users (``"N s/m"``, ``"1"`` for dimensionless).
         doc: One-line description.
 
@@ -241,6 +243,7 @@ class SuspensionParams(ValidatedParams):
         super().__post_init__()
 
     def cross_check(self) -> None:
+        """Refuse a semi-active damping range whose maximum is below its minimum."""
         if self.semi_active_max_damping < self.semi_active_min_damping:
             raise ParameterError(
                 "suspension.semi_active_max_damping", self.semi_active_max_damping,

@@ -43,6 +43,7 @@ class SensorParams(ValidatedParams):
                             doc="sensor sample rate, 0 = the plant's rate_hz; must divide rate_hz")
 
     def cross_check(self) -> None:
+        """Refuse a negative or non-integer ``seed``."""
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ParameterError("sensor.seed", self.seed, "an integer >= 0")
 

@@ -66,6 +66,7 @@ class TerrainParams(ValidatedParams):
         return self.roughness or ISO_8608_CLASSES[self.terrain_class]
 
     def cross_check(self) -> None:
+        """Refuse an unknown ISO 8608 class, a negative or non-integer seed and a reversed frequency band."""
         if self.terrain_class not in ISO_8608_CLASSES:
             raise ParameterError("terrain.terrain_class", self.terrain_class, "one of " + ", ".join(ISO_8608_CLASSES))
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:

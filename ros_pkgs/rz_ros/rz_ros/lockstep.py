@@ -1,6 +1,6 @@
 """Lockstep: the simulator publishes a sample only once every consumer has finished with the ones before it.
 
-The protocol (README "Lockstep"), with ``lockstep.enabled`` true on every node of the graph:
+The protocol (docs/commands.md "Lockstep"), with ``lockstep.enabled`` true on every node of the graph:
 
 * The simulator publishes ``/clock`` (reliable) after each stretch of samples, with the stamp of
   the last one: how far the simulated world has got. Before the first sample it repeats the
@@ -58,7 +58,7 @@ _NS = 1_000_000_000
 
 @dataclass(frozen=True)
 class LockstepParams(ValidatedParams):
-    """Lockstep of a simulated graph (``rz graph --lockstep``): README "Lockstep"."""
+    """Lockstep of a simulated graph (``rz graph --lockstep``): docs/commands.md "Lockstep"."""
 
     PREFIX: ClassVar[str] = "lockstep"
 
