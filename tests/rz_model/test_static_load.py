@@ -242,9 +242,11 @@ def test_the_asymmetric_damper_path_equals_sample_by_sample() -> None:
 
 
 def test_the_true_ride_height_zero_hides_the_payload_and_the_nominal_load_zero_shows_it() -> None:
-    """The documented difference (docs/vehicle.md "Payload and the static load"): zeroed at the true ride height, 20 % more
-    body reads no travel, so the observer keeps the nominal static load and misses the payload's weight in every
-    estimate; zeroed at the nominal-load ride height, as vehicles calibrate, it finds both."""
+    """The documented difference (docs/vehicle.md "Payload and the static load").
+
+    Zeroed at the true ride height, 20 % more body reads no travel, so the observer keeps the nominal
+    static load and misses the payload's weight in every estimate; zeroed at the nominal-load ride
+    height, as vehicles calibrate, it finds both."""
     payload = _true_excess(1.2)
     found = {}
     for zero in ("true_ride_height", "nominal_load"):

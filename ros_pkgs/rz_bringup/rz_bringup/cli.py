@@ -244,7 +244,8 @@ def build_parser() -> argparse.ArgumentParser:
     vehicle.add_argument("--streams", choices=["corner", "vehicle"], default="corner",
                          help="corner: an observer and monitor per corner on each corner's travel topic (default); "
                          "vehicle: the vehicle observer and monitor on one JointState carrying every corner's joint "
-                         "(--travel-topic, default /joint_states), one process each (docs/vehicle.md \"On your vehicle\")")
+                         "(--travel-topic, default /joint_states), one process each "
+                         "(docs/vehicle.md \"On your vehicle\")")
     vehicle.add_argument("--quiet", "-q", action="store_true",
                          help="no live status line (by default one line a second on a terminal, every 10 s otherwise)")
     vehicle.add_argument("--domain-id", type=int, metavar="N",

@@ -84,7 +84,10 @@ _BIN_NS = round(BIN * _NS)
 
 @dataclass(frozen=True)
 class BalanceParams(ValidatedParams):
-    """Window, vehicle geometry and thresholds of the load-balance check (docs/diagnostics.md "Vehicle load balance")."""
+    """Window, vehicle geometry and thresholds of the load-balance check.
+
+    See docs/diagnostics.md "Vehicle load balance".
+    """
 
     PREFIX: ClassVar[str] = "balance"
 
