@@ -3,7 +3,9 @@
 Each section measures its figures in this run, beside their reference in the same run,
 and the table shows every figure as a raw value and as a ratio (to its reference, or to
 its target), with PASS or MISS where the issue sets a target. The whole result is
-written as JSON to ``bench/results/<UTC time>.json`` and ``bench/results/latest.json``.
+written as JSON to ``bench/results/<UTC time>.json``. The summary lines of the sections run
+are folded into ``latest.json`` (committed, ``bench/tables.py``), and a full-length run into the
+repository's ``bench/results`` rewrites the tables of ``docs/performance.md`` from it.
 
 Usage: ``python bench/run.py [--quick]
 [--sections accuracy,rough,payload,fig13,alarms,fusion,simulation,analysis,latency] [--results-dir DIR]``.
@@ -42,11 +44,12 @@ import bench_model  # noqa: E402
 import bench_observer  # noqa: E402
 import bench_payload  # noqa: E402
 import bench_rough  # noqa: E402
+import tables  # noqa: E402
 
 SECTIONS = ("accuracy", "rough", "payload", "fig13", "alarms", "fusion", "simulation", "analysis", "latency",
             "lockstep")
 LOCKSTEP_SECONDS = {False: 20.0, True: 1.0}  # simulated seconds of each lockstep drive
-ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; the README's hour is `bench_analyze.py 3600`
+ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; `bench_analyze.py 3600` runs an hour
 
 
 class Line(NamedTuple):
@@ -410,10 +413,15 @@ def main(argv: list[str] | None = None) -> int:
     result = _finite(run(args.quick, sections))
     args.results_dir.mkdir(parents=True, exist_ok=True)
     stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%dT%H-%M-%SZ")
-    text = json.dumps(result, indent=1)
-    (args.results_dir / f"{stamp}.json").write_text(text, encoding="utf-8")
-    (args.results_dir / "latest.json").write_text(text, encoding="utf-8")
+    (args.results_dir / f"{stamp}.json").write_text(json.dumps(result, indent=1), encoding="utf-8")
+    latest_path = args.results_dir / "latest.json"
+    previous = json.loads(latest_path.read_text(encoding="utf-8")) if latest_path.exists() else None
+    latest = tables.fold(result, previous, tables.commit())
+    latest_path.write_text(json.dumps(latest, indent=1) + "\n", encoding="utf-8")
     print(f"\nwrote {args.results_dir / (stamp + '.json')} and latest.json")
+    if not args.quick and args.results_dir.resolve() == tables.LATEST.parent:
+        missing = tables.write_page(latest)
+        print(f"rendered {tables.PAGE}" + (f"; no figures yet for {', '.join(missing)}" if missing else ""))
     return 0
 
 

@@ -1,6 +1,6 @@
 """Smoke test of ``bench/run.py --quick``: it runs, and its JSON has every section's figures, finite.
 
-Timings are not asserted; only that the runner produces what the README table is built from.
+Timings are not asserted; only that the runner produces what the performance page is rendered from.
 """
 
 from __future__ import annotations
@@ -43,9 +43,12 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     assert "PASS" in done.stdout or "MISS" in done.stdout  # the table carries verdicts
     stamped = [p for p in out.glob("*.json") if p.name != "latest.json"]
     assert len(stamped) == 1
-    latest = json.loads((out / "latest.json").read_text(encoding="utf-8"))
-    assert latest == json.loads(stamped[0].read_text(encoding="utf-8"))
-    return latest
+    full = json.loads(stamped[0].read_text(encoding="utf-8"))
+    latest = json.loads((out / "latest.json").read_text(encoding="utf-8"))  # what the performance page renders
+    assert set(latest["sections"]) == set(full["sections"])
+    for name, entry in latest["sections"].items():
+        assert entry["quick"] and entry["lines"] == [line for line in full["summary"] if line["section"] == name]
+    return full
 
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
