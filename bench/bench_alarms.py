@@ -2,8 +2,8 @@
 
 Classes C, D, E and F x passive and active, each drive simulated with the library's own
 drive (40 km/h, Norfolk sandy loam, the default corner, 1 kHz, sigma_L 0.05 mm), observed
-by the default estimator through :class:`~rz_model.observer_pipeline.ObserverPipeline` and
-monitored by :class:`~rz_model.monitor_pipeline.MonitorPipeline` with the default
+by the default estimator through :class:`~rz_model.pipelines.observer_pipeline.ObserverPipeline` and
+monitored by :class:`~rz_model.pipelines.monitor_pipeline.MonitorPipeline` with the default
 ``alarm.*`` and each estimate's own 1-sigma (as the live monitor joins it from
 ``normal_reaction_sigma``). The truth is the same monitor's margins over the true R_z. Per boundary
 (bearing, traction, steering) and case, pooled over the seeds:
@@ -36,18 +36,19 @@ from typing import Any
 
 import numpy as np
 
-from rz_model.alarms import BOUNDARIES, AlarmParams, Level
-from rz_model.coupling import static_normal_reaction
-from rz_model.drive import drive
-from rz_model.input_guard import InputLimits
-from rz_model.metrics import detection_quality, level_changes, significant, warning_leads
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
-from rz_model.params import CornerParams, SuspensionParams
-from rz_model.scenario import Scenario, terrain_for
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.terrain import TerrainParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import BOUNDARIES, AlarmParams
+from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario, terrain_for
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import TerrainParams
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
+from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
+from rz_model.reference.metrics import detection_quality, level_changes, significant, warning_leads
 
 __all__ = ["CONFIDENCES", "EVALUATION_SEEDS", "TARGETS", "TRAINING_SEEDS", "run"]
 

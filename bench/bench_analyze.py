@@ -25,11 +25,11 @@ from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
 from rz_bringup.analyze import analyze_bag
 from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
-from rz_model.drive import drive
-from rz_model.params import SuspensionParams
-from rz_model.scenario import Scenario
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.terrain import TerrainParams
+from rz_model.parameters.params import SuspensionParams
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import TerrainParams
 
 
 def write_bag(bag: Path, seconds: float) -> int:

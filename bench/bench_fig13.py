@@ -7,7 +7,7 @@ paper does not state its road's roughness, so it is the one knob calibrated here
 
 1. For a roughness G_d(n0) (``terrain.roughness``), drive the passive corner (the true plant, the
    paper's Table 1 and 2, unilateral contact) for 10 s on each of :data:`SEEDS` terrains; take the
-   single-sided amplitude spectrum of the true R_z (:func:`rz_model.spectrum.amplitude_spectrum`,
+   single-sided amplitude spectrum of the true R_z (:func:`rz_model.reference.spectrum.amplitude_spectrum`,
    as the paper plots it) and its largest amplitude in :data:`PASSIVE_BAND`; the statistic is the
    median over the seeds (one 10 s record's peak is itself random; the interquartile range is
    printed beside it).
@@ -32,11 +32,11 @@ from typing import Any
 import numpy as np
 from scipy.signal import find_peaks
 
-from rz_model.drive import drive
-from rz_model.params import SuspensionParams
-from rz_model.scenario import Scenario
-from rz_model.spectrum import amplitude_spectrum
-from rz_model.terrain import ISO_8608_CLASSES, TerrainParams
+from rz_model.parameters.params import SuspensionParams
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.terrain import ISO_8608_CLASSES, TerrainParams
+from rz_model.reference.spectrum import amplitude_spectrum
 
 __all__ = ["PAPER", "run"]
 

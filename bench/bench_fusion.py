@@ -4,9 +4,9 @@ For each terrain class C-F, damping mode and evaluation seed, one drive (40 km/h
 default corner, 1 kHz) is observed twice over the *same* travel samples (sigma_L 0.05 mm,
 noise seed 1000 + s): by the default observer on the travel alone, and by the same
 pipeline with ``fusion.enabled`` given the unsprung accelerometer
-(:class:`~rz_model.accelerometer.Accelerometer`: 100 ug/sqrt(Hz), a constant bias of
+(:class:`~rz_model.physics.accelerometer.Accelerometer`: 100 ug/sqrt(Hz), a constant bias of
 0.2 m/s^2, about 20 mg as from an uncalibrated MEMS part, noise seed 2000 + s). Both run
-through :class:`~rz_model.observer_pipeline.ObserverPipeline`, as the live node does.
+through :class:`~rz_model.pipelines.observer_pipeline.ObserverPipeline`, as the live node does.
 
 R_z error: RMS over the samples published after a warm-up of :data:`WARM_UP_S` (the fused
 filter learns the bias in its first 1.5 s; both are scored over the same samples), in N
@@ -31,17 +31,17 @@ from typing import Any
 import numpy as np
 from bench_observer import EVALUATION_SEEDS
 
-from rz_model.accelerometer import Accelerometer, AccelerometerParams
-from rz_model.coupling import static_normal_reaction
-from rz_model.drive import drive
-from rz_model.fusion import FusionParams
-from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
-from rz_model.params import CornerParams, SuspensionParams
-from rz_model.scenario import Scenario, terrain_for
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.terrain import TerrainParams
+from rz_model.estimation.fusion import FusionParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.accelerometer import Accelerometer, AccelerometerParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario, terrain_for
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import TerrainParams
+from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
 __all__ = ["BIAS", "TARGET", "WARM_UP_S", "run"]
 

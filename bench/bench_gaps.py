@@ -18,9 +18,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import bench_rough
 
-from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
 WARM_UP = 2000  # samples
 

@@ -16,12 +16,12 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from rz_model.conventions import paper_from_height
-from rz_model.drive import drive
-from rz_model.dynamics import CornerModel
-from rz_model.params import SuspensionParams
-from rz_model.scenario import Scenario, terrain_for
-from rz_model.terrain import TerrainParams
+from rz_model.parameters.conventions import paper_from_height
+from rz_model.parameters.params import SuspensionParams
+from rz_model.physics.drive import drive
+from rz_model.physics.dynamics import CornerModel
+from rz_model.physics.scenario import Scenario, terrain_for
+from rz_model.physics.terrain import TerrainParams
 
 __all__ = ["run"]
 

@@ -6,17 +6,17 @@ Norfolk sandy loam, the default corner), then every sensor noise and estimator i
 run over the same true travel. Per run:
 
 * R_z error over the samples the observer publishes (its pipeline,
-  :class:`~rz_model.observer_pipeline.ObserverPipeline`, as the live node runs it) after a
+  :class:`~rz_model.pipelines.observer_pipeline.ObserverPipeline`, as the live node runs it) after a
   1 s warm-up: RMS and 99th percentile of |error|, in N and in % of R_z,s;
 * lag: the shift of the estimate that maximises its correlation with the true R_z,
   refined to a fraction of a sample by a parabola through the peak;
-* alarm quality: the monitor's pipeline (:class:`~rz_model.monitor_pipeline.MonitorPipeline`)
+* alarm quality: the monitor's pipeline (:class:`~rz_model.pipelines.monitor_pipeline.MonitorPipeline`)
   runs over the published R_z (its ERROR level is the alarm) and over the true R_z (its
-  margins are the truth); :func:`~rz_model.metrics.detection_quality` scores each boundary
+  margins are the truth); :func:`~rz_model.reference.metrics.detection_quality` scores each boundary
   (bearing, traction, steering) for true crossings lasting at least 20 ms.
 
 Seeds: terrain seed s and sensor-noise seed 1000 + s for s in :data:`EVALUATION_SEEDS`.
-The default estimator was tuned on terrain seed 0 (``rz_model.observer``) and the
+The default estimator was tuned on terrain seed 0 (``rz_model.estimation.observer``) and the
 unit tests use seed 3, so neither appears here.
 
 A reference row, ``oracle``, is computed at the target setting only: a Kalman
@@ -39,19 +39,20 @@ from typing import Any
 
 import numpy as np
 
-from rz_model.alarms import BOUNDARIES, AlarmParams, Level
-from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
-from rz_model.drive import drive
-from rz_model.input_guard import InputLimits
-from rz_model.kalman import SteadyStateKalman, discretise
-from rz_model.metrics import detection_quality, runs
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
-from rz_model.params import CornerParams, SuspensionParams
-from rz_model.scenario import Scenario, static_contact_length, terrain_for
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.terrain import ISO_8608_CLASSES, TerrainParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.kalman import SteadyStateKalman, discretise
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import BOUNDARIES, AlarmParams
+from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario, static_contact_length, terrain_for
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import ISO_8608_CLASSES, TerrainParams
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
+from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
+from rz_model.reference.metrics import detection_quality, runs
 
 __all__ = ["EVALUATION_SEEDS", "TARGETS", "Grid", "run"]
 

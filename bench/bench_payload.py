@@ -29,10 +29,10 @@ from typing import Any
 
 import numpy as np
 
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.plant import PlantParams
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.static_load import StaticLoadEstimator
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.estimation.static_load import StaticLoadEstimator
+from rz_model.physics.plant import PlantParams
+from rz_model.physics.sensor import SensorParams, TravelSensor
 
 HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:

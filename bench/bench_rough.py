@@ -2,7 +2,7 @@
 mismatch, coverage of the published sigma, and the live path's CPU per sample.
 
 Each drive is the library's own (40 km/h, Norfolk sandy loam, 1 kHz, sigma_L 0.05 mm), observed
-through :class:`~rz_model.observer_pipeline.ObserverPipeline` as the live node runs it, scored on
+through :class:`~rz_model.pipelines.observer_pipeline.ObserverPipeline` as the live node runs it, scored on
 the samples it publishes after a 1 s warm-up. Figures, all measured side by side in one run:
 
 * **RMS** per class C-G x passive/active: the default ``adaptive`` estimator against (a) the
@@ -38,17 +38,17 @@ from typing import Any
 
 import numpy as np
 
-from rz_model.coupling import static_normal_reaction
-from rz_model.drive import drive
 from rz_model.errors import ParameterError
-from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
-from rz_model.params import CornerParams, SuspensionParams
-from rz_model.plant import PlantParams
-from rz_model.scenario import Scenario, terrain_for
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.terrain import TerrainParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.drive import drive
+from rz_model.physics.plant import PlantParams
+from rz_model.physics.scenario import Scenario, terrain_for
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import TerrainParams
+from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
 HERE = Path(__file__).resolve().parent
 if str(HERE) not in sys.path:

@@ -31,11 +31,11 @@ from rz_cdr.codec import (
     wrench_stamped_encoder,
 )
 from rz_model.config import load_parameters
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.observer_pipeline import ObserverPipeline
-from rz_model.scenario import terrain_for
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.stream import CornerStream
+from rz_model.physics.scenario import terrain_for
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.stream import CornerStream
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
+from rz_model.pipelines.observer_pipeline import ObserverPipeline
 
 BLOCK = 250
 

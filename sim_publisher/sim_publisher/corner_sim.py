@@ -19,16 +19,16 @@ from rclpy.publisher import Publisher
 from sensor_msgs.msg import Imu, JointState
 
 from rz_cdr.codec import encode_imu_accel_z, encode_vector3_stamped, joint_state_encoder, wrench_stamped_encoder
-from rz_model.accelerometer import Accelerometer, AccelerometerParams
 from rz_model.config import build_group, scenario_from_parameters
-from rz_model.conventions import height_from_paper
-from rz_model.dynamics import Trajectory
 from rz_model.errors import ParameterError
-from rz_model.params import Range, SuspensionMode
-from rz_model.plant import PlantParams
-from rz_model.scenario import corner_scenario, terrain_for
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.stream import CornerStream
+from rz_model.parameters.conventions import height_from_paper
+from rz_model.parameters.params import Range, SuspensionMode
+from rz_model.physics.accelerometer import Accelerometer, AccelerometerParams
+from rz_model.physics.dynamics import Trajectory
+from rz_model.physics.plant import PlantParams
+from rz_model.physics.scenario import corner_scenario, terrain_for
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.stream import CornerStream
 from rz_ros import topics
 from rz_ros.lockstep import LockstepParams, declare_lockstep
 from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings, read_parameters

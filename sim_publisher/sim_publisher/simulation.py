@@ -28,7 +28,7 @@ from rclpy.publisher import Publisher
 from rosgraph_msgs.msg import Clock
 
 from rz_model.errors import ParameterError
-from rz_model.scenario import Scenario
+from rz_model.physics.scenario import Scenario
 from rz_ros.lockstep import PROGRESS_QOS, LockstepParams
 from rz_ros.qos import CLOCK_QOS
 from rz_ros.stamps import set_stamp

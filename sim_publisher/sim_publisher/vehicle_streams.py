@@ -24,7 +24,7 @@ from rz_interfaces.msg import WheelFriction, WheelLoads
 from sensor_msgs.msg import JointState
 
 from rz_cdr.vehicle import joint_states_encoder, wheel_friction_encoder, wheel_loads_encoder
-from rz_model.vehicle_observer import CornerState
+from rz_model.pipelines.vehicle_observer import CornerState
 from rz_ros import topics
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from rz_model import params
+from rz_model import levels
 
 pytestmark = pytest.mark.offline
 
@@ -18,7 +18,7 @@ API_PAGE = Path(__file__).resolve().parents[2] / "docs" / "api.md"
 
 
 def _modules() -> list[str]:
-    library = str(Path(params.__file__).parent)  # the library, not the tests' rz_model folder on pytest's path
+    library = str(Path(levels.__file__).parent)  # the library, not the tests' rz_model folder on pytest's path
     return sorted(m.name for m in pkgutil.walk_packages([library], "rz_model.") if not m.ispkg)
 
 

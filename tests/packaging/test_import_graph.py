@@ -56,11 +56,13 @@ def _loose_files() -> dict[str, Path]:
 
 def test_private_name_finder(tmp_path: Path) -> None:
     sample = tmp_path / "sample.py"
-    sample.write_text("from rz_model.params import Range, _fmt\nimport rz_model.params\n"
+    sample.write_text("from rz_model.parameters.params import Range, _fmt\nimport rz_model.parameters.params\n"
                       "from rz_bag import writer as w\nfrom rz_bag._version import __version__\n"
-                      "x = rz_model.params._fmt(1.0), w._library(), w.BagWriter, rz_model.params.__all__\n")
+                      "x = (rz_model.parameters.params._fmt(1.0), w._library(), w.BagWriter,\n"
+                      "     rz_model.parameters.params.__all__)\n")
     assert sorted(what for _, what in private_uses(sample, "sample")) == [
-        "private module rz_bag._version", "rz_bag.writer._library", "rz_model.params._fmt", "rz_model.params._fmt"]
+        "private module rz_bag._version", "rz_bag.writer._library", "rz_model.parameters.params._fmt",
+        "rz_model.parameters.params._fmt"]
     assert list(private_uses(REPO / "ros_pkgs/rz_bag/rz_bag/writer.py", "rz_bag.writer")) == []  # its own package
 
 
@@ -123,3 +125,47 @@ def test_rz_bags_offline_modules_need_neither_rclpy_nor_rz_ros() -> None:
     reaching = _reaches_ros(modules) & bag
     assert reaching - online == set(), f"offline rz_bag modules that reach rclpy or rz_ros: {sorted(reaching - online)}"
     assert online <= reaching  # the split is real: the node side does need ROS
+
+
+# The rooms of rz_model, from the ground up (docs/api.md, rz_model/__init__.py): a module imports only from
+# its own floor and the floors below it, so physics never imports estimation and estimation never monitoring.
+FLOORS = {
+    "rz_model.errors": 1, "rz_model.levels": 1,
+    "rz_model.parameters": 2,
+    "rz_model.soil": 3,
+    "rz_model.physics": 4,
+    "rz_model.estimation": 5, "rz_model.config": 5,
+    "rz_model.monitoring": 6,
+    "rz_model.pipelines": 7,
+    "rz_model.reference": 8,
+}
+
+
+def _floor(module: str) -> int | None:
+    parts = module.split(".")
+    for n in (3, 2):
+        room = ".".join(parts[:n])
+        if room in FLOORS:
+            return FLOORS[room]
+    return None
+
+
+def test_every_rz_model_module_is_in_a_room() -> None:
+    model = [name for name, m in project_modules().items() if m.package == "rz_model" and name != "rz_model"]
+    assert len(model) >= 40, model
+    assert [name for name in model if _floor(name) is None] == []
+    assert {name.split(".")[1] for name in model} >= {"parameters", "soil", "physics", "estimation", "monitoring",
+                                                       "pipelines", "reference"}
+
+
+def test_inside_rz_model_imports_go_only_down_the_floors() -> None:
+    wrong = [f"{ref.where()}: {name} (floor {_floor(name)}) imports {ref.target} (floor {_floor(ref.target)})"
+             for name, module in project_modules().items() if module.package == "rz_model" and name != "rz_model"
+             for ref in module.imports if ref.top == "rz_model" and (_floor(ref.target) or 0) > (_floor(name) or 0)]
+    assert not wrong, "imports up a floor inside rz_model:\n" + "\n".join(wrong)
+
+
+def test_the_floor_check_catches_an_upward_import() -> None:
+    assert _floor("rz_model.physics.dynamics") == 4 and _floor("rz_model.estimation.observer") == 5
+    assert _floor("rz_model.levels") == 1 and _floor("rz_model.config") == 5
+    assert _floor("rz_model.physics.dynamics") < _floor("rz_model.monitoring.alarms")  # physics may not import it

@@ -17,11 +17,11 @@ from pathlib import Path
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
 from rz_cdr.codec import encode_joint_state, encode_wrench_stamped
-from rz_model.drive import drive
-from rz_model.params import SuspensionMode
-from rz_model.scenario import Scenario
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.terrain import TerrainParams
+from rz_model.parameters.params import SuspensionMode
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import TerrainParams
 
 T0_NS = 1_700_000_000 * 1_000_000_000
 MS = 1_000_000

@@ -23,10 +23,10 @@ from rz_bag.series import load_series
 from rz_bag.writer import BagWriter
 from rz_bringup.analyze import analyze_bag, observer_output
 from rz_bringup.topic_selection import TopicSelection
-from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline
-from rz_model.params import CornerParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.parameters.params import CornerParams
+from rz_model.pipelines.observer_pipeline import ObserverPipeline
 
 pytestmark = pytest.mark.graph
 

@@ -18,8 +18,8 @@ from pathlib import Path
 import pytest
 from cli_here import rz_here
 
-from rz_model.boundaries import BoundaryTable
 from rz_model.config import scenario_from_parameters
+from rz_model.monitoring.boundaries import BoundaryTable
 
 pytestmark = pytest.mark.offline
 

@@ -19,9 +19,9 @@ from rz_bag.series import load_series
 from rz_bringup.analyze import observer_output
 from rz_bringup.graph import corner_topics
 from rz_bringup.summary import dropped_from_stamps
-from rz_model.coupling import static_normal_reaction
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.params import CornerParams, SuspensionMode
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.parameters.params import CornerParams, SuspensionMode
+from rz_model.physics.coupling import static_normal_reaction
 
 pytestmark = pytest.mark.graph
 

@@ -16,8 +16,8 @@ from graph_helpers import Peer, stamp_ns
 from rz_bringup.launch_yaml import LaunchError, NodeSpec, parse_launch
 from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup
-from rz_model.coupling import static_normal_reaction
-from rz_model.params import CornerParams
+from rz_model.parameters.params import CornerParams
+from rz_model.physics.coupling import static_normal_reaction
 from rz_ros.qos import SAMPLE_QOS
 
 pytestmark = pytest.mark.graph

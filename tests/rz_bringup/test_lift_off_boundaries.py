@@ -17,14 +17,15 @@ from cli_here import rz_here
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
 from rz_cdr.codec import encode_joint_state, encode_wrench_stamped
-from rz_model.alarms import AlarmParams, Level
-from rz_model.coupling import static_normal_reaction
-from rz_model.drive import drive
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.params import CornerParams, TractionParams
-from rz_model.scenario import Scenario
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.terrain import TerrainParams
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import AlarmParams
+from rz_model.parameters.params import CornerParams, TractionParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import TerrainParams
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
 
 pytestmark = pytest.mark.offline
 

@@ -17,7 +17,7 @@ from rosbags.highlevel import AnyReader
 from rz_bringup.graph import load_balance_specs
 from rz_bringup.launch_yaml import NodeSpec
 from rz_bringup.packages import command_for, find_package_share
-from rz_model.load_balance import CORNERS
+from rz_model.monitoring.load_balance import CORNERS
 
 pytestmark = pytest.mark.graph
 

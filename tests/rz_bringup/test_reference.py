@@ -13,7 +13,7 @@ from graph_helpers import Diagnostics, Lockstep, Peer, node_process, ros_env
 from rz_bringup.reference_plots import plot
 from rz_bringup.sweep import run_sweep
 from rz_model.errors import ParameterError
-from rz_model.reference_db import ReferenceDb, interpolate_limits, query, warn_fractions
+from rz_model.reference.reference_db import ReferenceDb, interpolate_limits, query, warn_fractions
 
 pytestmark = pytest.mark.node
 
@@ -91,11 +91,11 @@ def test_reference_warn_margin_decides_the_steering_level(db_path: Path, peer: P
     """
     from geometry_msgs.msg import WrenchStamped
 
-    from rz_model.coupling import static_normal_reaction
-    from rz_model.params import SuspensionMode, SuspensionParams
-    from rz_model.reference_db import reference_warn_fractions
-    from rz_model.scenario import Scenario
-    from rz_model.soils import soil_by_name
+    from rz_model.parameters.params import SuspensionMode, SuspensionParams
+    from rz_model.physics.coupling import static_normal_reaction
+    from rz_model.physics.scenario import Scenario
+    from rz_model.reference.reference_db import reference_warn_fractions
+    from rz_model.soil.soils import soil_by_name
     from rz_ros.qos import SAMPLE_QOS
 
     scenario = Scenario(soil=soil_by_name("dry_sand"), speed=8.333,

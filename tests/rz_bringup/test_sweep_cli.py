@@ -14,7 +14,7 @@ import psutil
 import pytest
 from graph_helpers import rz
 
-from rz_model.reference_db import ReferenceDb
+from rz_model.reference.reference_db import ReferenceDb
 
 pytestmark = pytest.mark.offline
 

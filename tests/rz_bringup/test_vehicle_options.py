@@ -20,8 +20,8 @@ from rz_bringup.launch_yaml import parse_launch
 from rz_bringup.packages import find_package_share
 from rz_bringup.vehicle import DEFAULT_RANGE, DEFAULT_SPLIT_S, record_topics
 from rz_model.config import load_parameters
-from rz_model.load_balance import CORNERS as BALANCE_CORNERS
-from rz_model.load_balance import LoadBalance
+from rz_model.monitoring.load_balance import CORNERS as BALANCE_CORNERS
+from rz_model.monitoring.load_balance import LoadBalance
 
 pytestmark = pytest.mark.node
 

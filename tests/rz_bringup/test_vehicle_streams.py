@@ -28,9 +28,9 @@ from rz_bringup.graph import VEHICLE_TOPICS
 from rz_bringup.report import load_report_data
 from rz_bringup.summary import dropped_from_stamps
 from rz_model.config import scenario_from_parameters, scenario_to_parameters
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.params import CornerParams, SuspensionMode
-from rz_model.vehicle_observer import VehicleObserver
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.parameters.params import CornerParams, SuspensionMode
+from rz_model.pipelines.vehicle_observer import VehicleObserver
 
 pytestmark = pytest.mark.graph
 

@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from rz_model.alarms import AlarmParams, BoundaryAlarm, Level
 from rz_model.errors import ParameterError
-from rz_model.metrics import runs
-from rz_model.monitor import MarginRate
-from rz_model.monitor_pipeline import MonitorPipeline, reaction_sigma
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.params import CornerParams
-from rz_model.scenario import Scenario
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import AlarmParams, BoundaryAlarm
+from rz_model.monitoring.monitor import MarginRate
+from rz_model.parameters.params import CornerParams
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline, reaction_sigma
+from rz_model.reference.metrics import runs
 
 pytestmark = pytest.mark.offline
 

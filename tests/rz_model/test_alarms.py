@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rz_model.alarms import AlarmParams, BoundaryAlarm, Level, describe
-from rz_model.boundaries import BoundaryTable
-from rz_model.monitor import MarginMonitor, WorstCase
-from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import AlarmParams, BoundaryAlarm, describe
+from rz_model.monitoring.boundaries import BoundaryTable
+from rz_model.monitoring.monitor import MarginMonitor, WorstCase
+from rz_model.parameters.params import CornerParams, SoilParams, TireParams, TractionParams
 
 pytestmark = pytest.mark.offline
 

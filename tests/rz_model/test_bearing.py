@@ -8,11 +8,11 @@ from pathlib import Path
 
 import pytest
 
-from rz_model.bearing import bearing_capacity, terzaghi_factors
-from rz_model.boundaries import BoundaryTable
-from rz_model.coupling import static_normal_reaction
-from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
-from rz_model.sinkage import solve_sinkage
+from rz_model.monitoring.boundaries import BoundaryTable
+from rz_model.parameters.params import CornerParams, SoilParams, TireParams, TractionParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.soil.bearing import bearing_capacity, terzaghi_factors
+from rz_model.soil.sinkage import solve_sinkage
 
 pytestmark = pytest.mark.offline
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rz_model.boundaries import BoundaryTable, margins
-from rz_model.params import CornerParams, TireParams, TractionParams
-from rz_model.sinkage import solve_sinkage
-from rz_model.soils import SOILS, soil_by_name
-from rz_model.traction import compaction_resistance
+from rz_model.monitoring.boundaries import BoundaryTable, margins
+from rz_model.parameters.params import CornerParams, TireParams, TractionParams
+from rz_model.soil.sinkage import solve_sinkage
+from rz_model.soil.soils import SOILS, soil_by_name
+from rz_model.soil.traction import compaction_resistance
 
 pytestmark = pytest.mark.offline
 

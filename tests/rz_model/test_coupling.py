@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
-from rz_model.params import CornerParams
+from rz_model.parameters.params import CornerParams
+from rz_model.physics.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
 
 pytestmark = pytest.mark.offline
 

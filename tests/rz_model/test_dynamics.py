@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
-from rz_model.dynamics import CornerModel
 from rz_model.errors import NonPhysicalInputError, ParameterError
-from rz_model.params import CornerParams, SuspensionParams
+from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
+from rz_model.physics.dynamics import CornerModel
 
 pytestmark = pytest.mark.offline
 

@@ -9,20 +9,20 @@ import numpy as np
 import pytest
 from scipy.signal import welch
 
-from rz_model.accelerometer import STANDARD_GRAVITY, Accelerometer, AccelerometerParams, sample_sigma
-from rz_model.alarms import Level
-from rz_model.coupling import static_normal_reaction
-from rz_model.drive import drive
-from rz_model.dynamics import CornerModel
 from rz_model.errors import ParameterError
-from rz_model.fusion import FusedKalman, FusionParams, ImuPairing
-from rz_model.input_guard import Fault, InputLimits
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
-from rz_model.params import CornerParams, SuspensionMode, SuspensionParams
-from rz_model.scenario import Scenario
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.terrain import TerrainParams
+from rz_model.estimation.fusion import FusedKalman, FusionParams, ImuPairing
+from rz_model.estimation.input_guard import Fault, InputLimits
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.levels import Level
+from rz_model.parameters.params import CornerParams, SuspensionMode, SuspensionParams
+from rz_model.physics.accelerometer import STANDARD_GRAVITY, Accelerometer, AccelerometerParams, sample_sigma
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.drive import drive
+from rz_model.physics.dynamics import CornerModel
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import TerrainParams
+from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
 pytestmark = pytest.mark.offline
 

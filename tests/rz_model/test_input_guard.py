@@ -1,8 +1,8 @@
 """The observer's input rules: each bad sample is named, dropouts restart (short ones are bridged), and output
 stays believable.
 
-The rules are :mod:`rz_model.input_guard`'s; the property tests drive them through
-:class:`~rz_model.observer_pipeline.ObserverPipeline`, the object the node runs.
+The rules are :mod:`rz_model.estimation.input_guard`'s; the property tests drive them through
+:class:`~rz_model.pipelines.observer_pipeline.ObserverPipeline`, the object the node runs.
 """
 
 from __future__ import annotations
@@ -17,14 +17,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rz_model.alarms import Level
-from rz_model.drive import drive
 from rz_model.errors import ParameterError
-from rz_model.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.observer_pipeline import ObserverPipeline
-from rz_model.params import CornerParams, SuspensionMode
-from rz_model.scenario import Scenario
+from rz_model.estimation.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.levels import Level
+from rz_model.parameters.params import CornerParams, SuspensionMode
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.observer_pipeline import ObserverPipeline
 
 pytestmark = pytest.mark.offline
 

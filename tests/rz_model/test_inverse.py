@@ -9,12 +9,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
-from rz_model.drive import drive
-from rz_model.inverse import normal_reaction_active, normal_reaction_passive, required_damping
-from rz_model.params import CornerParams, SuspensionParams
-from rz_model.scenario import Scenario
-from rz_model.terrain import TerrainParams
+from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
+from rz_model.physics.drive import drive
+from rz_model.physics.inverse import normal_reaction_active, normal_reaction_passive, required_damping
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.terrain import TerrainParams
 
 pytestmark = pytest.mark.offline
 

@@ -10,17 +10,17 @@ import re
 import numpy as np
 import pytest
 
-from rz_model.alarms import Level
 from rz_model.config import scenario_to_parameters
 from rz_model.errors import ParameterError
-from rz_model.input_guard import InputLimits
-from rz_model.load_balance import CORNERS, BalanceParams, LoadBalance, expected_shares, geometry_from_static
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
-from rz_model.params import TractionParams
-from rz_model.scenario import Scenario, corner_scenario, terrain_for
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.stream import CornerStream
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.levels import Level
+from rz_model.monitoring.load_balance import CORNERS, BalanceParams, LoadBalance, expected_shares, geometry_from_static
+from rz_model.parameters.params import TractionParams
+from rz_model.physics.scenario import Scenario, corner_scenario, terrain_for
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.stream import CornerStream
+from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
 pytestmark = pytest.mark.offline
 

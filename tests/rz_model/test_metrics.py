@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rz_model.metrics import detection_quality, excursions, runs
+from rz_model.reference.metrics import detection_quality, excursions, runs
 
 pytestmark = pytest.mark.offline
 

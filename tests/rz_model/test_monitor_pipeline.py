@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.errors import ParameterError
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.scenario import Scenario
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import BOUNDARIES, AlarmParams
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
 
 pytestmark = pytest.mark.offline
 

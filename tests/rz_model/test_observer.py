@@ -7,13 +7,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rz_model.coupling import static_normal_reaction
-from rz_model.drive import drive
 from rz_model.errors import ParameterError
-from rz_model.observer import ESTIMATORS, EstimatorParams, NormalReactionObserver
-from rz_model.params import CornerParams, SuspensionParams
-from rz_model.scenario import Scenario
-from rz_model.terrain import TerrainParams
+from rz_model.estimation.observer import ESTIMATORS, EstimatorParams, NormalReactionObserver
+from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.terrain import TerrainParams
 
 pytestmark = pytest.mark.offline
 

@@ -14,14 +14,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from rz_model.alarms import Level
-from rz_model.drive import drive
-from rz_model.input_guard import Fault, InputLimits
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.observer_pipeline import Estimates, ObserverPipeline, grid_stamps
-from rz_model.params import CornerParams, SuspensionMode
-from rz_model.scenario import Scenario
-from rz_model.sensor import SensorParams, TravelSensor
+from rz_model.estimation.input_guard import Fault, InputLimits
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.levels import Level
+from rz_model.parameters.params import CornerParams, SuspensionMode
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.pipelines.observer_pipeline import Estimates, ObserverPipeline, grid_stamps
 
 pytestmark = pytest.mark.offline
 

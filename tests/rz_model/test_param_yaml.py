@@ -24,8 +24,8 @@ from hypothesis import strategies as st
 
 from rz_model.config import build_group, load_parameters, scenario_from_parameters
 from rz_model.errors import ParameterError
-from rz_model.observer import EstimatorParams
-from rz_model.param_yaml import dump_parameter_yaml, load_parameter_yaml, ros_scalar
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.parameters.param_yaml import dump_parameter_yaml, load_parameter_yaml, ros_scalar
 
 pytestmark = pytest.mark.offline
 

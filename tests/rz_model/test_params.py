@@ -8,9 +8,9 @@ import pytest
 
 from rz_model.config import load_parameters, scenario_from_parameters, scenario_to_parameters
 from rz_model.errors import ParameterError
-from rz_model.params import CornerParams, SoilParams, SuspensionMode, SuspensionParams, TireParams
-from rz_model.scenario import Scenario
-from rz_model.soils import SOILS, soil_by_name
+from rz_model.parameters.params import CornerParams, SoilParams, SuspensionMode, SuspensionParams, TireParams
+from rz_model.physics.scenario import Scenario
+from rz_model.soil.soils import SOILS, soil_by_name
 
 pytestmark = pytest.mark.offline
 

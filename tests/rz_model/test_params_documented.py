@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-import rz_model
-from rz_model.params import ValidatedParams
+from rz_model import levels
+from rz_model.parameters.params import ValidatedParams
 
 pytestmark = pytest.mark.offline
 
@@ -21,8 +21,9 @@ DOCS = "\n".join(p.read_text(encoding="utf-8") for p in (Path(__file__).resolve(
 
 def _parameter_classes() -> list[type[ValidatedParams]]:
     found: dict[str, type[ValidatedParams]] = {}
-    for module in pkgutil.iter_modules(rz_model.__path__):
-        for _, cls in inspect.getmembers(importlib.import_module(f"rz_model.{module.name}"), inspect.isclass):
+    library = str(Path(levels.__file__).parent)  # the library, not the tests' rz_model folder on pytest's path
+    for module in pkgutil.walk_packages([library], "rz_model."):
+        for _, cls in inspect.getmembers(importlib.import_module(module.name), inspect.isclass):
             if issubclass(cls, ValidatedParams) and cls is not ValidatedParams:
                 found[f"{cls.__module__}.{cls.__qualname__}"] = cls
     return list(found.values())

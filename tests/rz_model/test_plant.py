@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from rz_model.conventions import paper_from_height
-from rz_model.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
-from rz_model.drive import drive
-from rz_model.dynamics import CornerModel
 from rz_model.errors import ParameterError
-from rz_model.params import CornerParams, SuspensionParams
-from rz_model.plant import PlantParams
-from rz_model.scenario import Scenario, terrain_for
-from rz_model.terrain import TerrainParams
+from rz_model.parameters.conventions import paper_from_height
+from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.coupling import static_normal_reaction, tire_ground_damping, tire_ground_stiffness
+from rz_model.physics.drive import drive
+from rz_model.physics.dynamics import CornerModel
+from rz_model.physics.plant import PlantParams
+from rz_model.physics.scenario import Scenario, terrain_for
+from rz_model.physics.terrain import TerrainParams
 
 pytestmark = pytest.mark.offline
 

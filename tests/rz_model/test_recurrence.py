@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rz_model.recurrence import LinearRecurrence
+from rz_model.physics.recurrence import LinearRecurrence
 
 pytestmark = pytest.mark.offline
 

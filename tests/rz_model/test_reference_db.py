@@ -10,7 +10,8 @@ from typing import Any
 import pytest
 
 from rz_model.errors import ParameterError
-from rz_model.reference_db import (
+from rz_model.physics.scenario import Scenario
+from rz_model.reference.reference_db import (
     KEY_COLUMNS,
     NUMERIC_COLUMNS,
     RESULT_COLUMNS,
@@ -20,7 +21,6 @@ from rz_model.reference_db import (
     reference_warn_fractions,
     warn_fractions,
 )
-from rz_model.scenario import Scenario
 
 pytestmark = pytest.mark.offline
 

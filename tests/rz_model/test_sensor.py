@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rz_model.errors import ParameterError
-from rz_model.sensor import SensorParams, TravelSensor
+from rz_model.physics.sensor import SensorParams, TravelSensor
 
 pytestmark = pytest.mark.offline
 

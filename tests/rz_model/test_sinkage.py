@@ -7,9 +7,15 @@ import pytest
 from scipy.optimize import brentq
 
 from rz_model.errors import NonPhysicalInputError, SinkageError
-from rz_model.params import CornerParams, TireParams
-from rz_model.sinkage import contact_length, curved_portion_reaction, ground_pressure, solve_sinkage, solve_sinkage_grid
-from rz_model.soils import SOILS
+from rz_model.parameters.params import CornerParams, TireParams
+from rz_model.soil.sinkage import (
+    contact_length,
+    curved_portion_reaction,
+    ground_pressure,
+    solve_sinkage,
+    solve_sinkage_grid,
+)
+from rz_model.soil.soils import SOILS
 
 pytestmark = pytest.mark.offline
 

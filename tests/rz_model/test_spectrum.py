@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rz_model.drive import drive
-from rz_model.params import SuspensionParams
-from rz_model.scenario import Scenario
-from rz_model.spectrum import amplitude_spectrum, dominant_peaks
+from rz_model.parameters.params import SuspensionParams
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.reference.spectrum import amplitude_spectrum, dominant_peaks
 
 pytestmark = pytest.mark.offline
 

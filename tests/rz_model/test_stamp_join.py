@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rz_model.alarms import AlarmParams
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.scenario import Scenario
-from rz_model.stamp_join import StampJoin
+from rz_model.monitoring.alarms import AlarmParams
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
+from rz_model.pipelines.stamp_join import StampJoin
 
 pytestmark = pytest.mark.offline
 

@@ -7,20 +7,20 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rz_model.alarms import AlarmParams
-from rz_model.coupling import static_normal_reaction
-from rz_model.drive import drive
 from rz_model.errors import ParameterError
-from rz_model.input_guard import InputLimits
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline, grid_stamps
-from rz_model.params import CornerParams, SuspensionParams
-from rz_model.plant import PlantParams
-from rz_model.scenario import Scenario, terrain_for
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.static_load import MIN_BLOCKS, StaticLoadEstimator
-from rz_model.terrain import TerrainParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.estimation.static_load import MIN_BLOCKS, StaticLoadEstimator
+from rz_model.monitoring.alarms import AlarmParams
+from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.drive import drive
+from rz_model.physics.plant import PlantParams
+from rz_model.physics.scenario import Scenario, terrain_for
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import TerrainParams
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
+from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
 pytestmark = pytest.mark.offline
 

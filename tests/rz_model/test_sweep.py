@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from rz_model.errors import ParameterError
-from rz_model.sweep import evaluate, grid_points, scaled_scenario
+from rz_model.reference.sweep import evaluate, grid_points, scaled_scenario
 
 pytestmark = pytest.mark.offline
 

@@ -9,7 +9,7 @@ import pytest
 from scipy.signal import welch
 
 from rz_model.errors import ParameterError
-from rz_model.terrain import ISO_8608_CLASSES, TerrainParams, generate_terrain, iso8608_psd
+from rz_model.physics.terrain import ISO_8608_CLASSES, TerrainParams, generate_terrain, iso8608_psd
 
 pytestmark = pytest.mark.offline
 

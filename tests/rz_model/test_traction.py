@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from rz_model.coupling import static_normal_reaction
-from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
-from rz_model.traction import (
+from rz_model.parameters.params import CornerParams, SoilParams, TireParams, TractionParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.soil.traction import (
     compaction_resistance,
     minimum_normal_reaction,
     mohr_coulomb_peak_friction,

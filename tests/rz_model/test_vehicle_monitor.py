@@ -11,15 +11,16 @@ import dataclasses
 import numpy as np
 import pytest
 
-from rz_model.alarms import AlarmParams, Level
 from rz_model.config import scenario_to_parameters
-from rz_model.drive import drive
-from rz_model.load_balance import TASK, LoadBalance
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.params import CornerParams
-from rz_model.scenario import Scenario
-from rz_model.vehicle_monitor import VehicleMonitor
-from rz_model.vehicle_observer import CornerState
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import AlarmParams
+from rz_model.monitoring.load_balance import TASK, LoadBalance
+from rz_model.parameters.params import CornerParams
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
+from rz_model.pipelines.vehicle_monitor import VehicleMonitor
+from rz_model.pipelines.vehicle_observer import CornerState
 
 pytestmark = pytest.mark.offline
 

@@ -11,12 +11,12 @@ import pytest
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from graph_helpers import Diagnostics, Lockstep, Peer, node_process
 
-from rz_model.alarms import AlarmParams
-from rz_model.boundaries import BoundaryTable
-from rz_model.monitor import MarginMonitor
-from rz_model.monitor_pipeline import reaction_sigma
-from rz_model.params import CornerParams, SoilParams, TireParams, TractionParams
-from rz_model.scenario import Scenario
+from rz_model.monitoring.alarms import AlarmParams
+from rz_model.monitoring.boundaries import BoundaryTable
+from rz_model.monitoring.monitor import MarginMonitor
+from rz_model.parameters.params import CornerParams, SoilParams, TireParams, TractionParams
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.monitor_pipeline import reaction_sigma
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 
 pytestmark = pytest.mark.node

@@ -11,9 +11,9 @@ from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
 
-from rz_model.boundaries import BoundaryTable
-from rz_model.params import CornerParams, TireParams, TractionParams
-from rz_model.soils import soil_by_name
+from rz_model.monitoring.boundaries import BoundaryTable
+from rz_model.parameters.params import CornerParams, TireParams, TractionParams
+from rz_model.soil.soils import soil_by_name
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 
 pytestmark = pytest.mark.node

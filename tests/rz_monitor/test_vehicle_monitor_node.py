@@ -15,10 +15,10 @@ import pytest
 from graph_helpers import Diagnostics, Lockstep, Peer
 
 from rz_model.config import scenario_to_parameters
-from rz_model.drive import drive
-from rz_model.scenario import Scenario
-from rz_model.vehicle_monitor import VehicleMonitor
-from rz_model.vehicle_observer import CornerState
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.vehicle_monitor import VehicleMonitor
+from rz_model.pipelines.vehicle_observer import CornerState
 
 pytestmark = pytest.mark.node
 

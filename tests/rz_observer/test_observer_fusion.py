@@ -14,8 +14,8 @@ import pytest
 from graph_helpers import COMPOSED, lockstep_graph
 
 from rz_bag.series import load_series
-from rz_model.coupling import static_normal_reaction
-from rz_model.params import CornerParams
+from rz_model.parameters.params import CornerParams
+from rz_model.physics.coupling import static_normal_reaction
 
 pytestmark = pytest.mark.graph
 

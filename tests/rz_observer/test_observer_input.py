@@ -15,14 +15,14 @@ from hypothesis import strategies as st
 from sensor_msgs.msg import JointState
 
 from rz_cdr.codec import encode_joint_state
-from rz_model.drive import drive
-from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams, NormalReactionObserver
-from rz_model.observer_pipeline import ObserverPipeline
-from rz_model.params import CornerParams, SuspensionMode
-from rz_model.scenario import Scenario
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.terrain import TerrainParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.parameters.params import CornerParams, SuspensionMode
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.physics.terrain import TerrainParams
+from rz_model.pipelines.observer_pipeline import ObserverPipeline
 from rz_ros.qos import SAMPLE_QOS
 
 pytestmark = pytest.mark.node

@@ -18,14 +18,14 @@ import numpy as np
 import pytest
 from graph_helpers import Diagnostics, Lockstep, Peer, ros_env
 
-from rz_model.drive import drive
-from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline
-from rz_model.params import CornerParams
-from rz_model.scenario import Scenario
-from rz_model.sensor import SensorParams, TravelSensor
-from rz_model.vehicle_observer import CornerState, VehicleObserver
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.parameters.params import CornerParams
+from rz_model.physics.drive import drive
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.sensor import SensorParams, TravelSensor
+from rz_model.pipelines.observer_pipeline import ObserverPipeline
+from rz_model.pipelines.vehicle_observer import CornerState, VehicleObserver
 
 pytestmark = pytest.mark.node
 

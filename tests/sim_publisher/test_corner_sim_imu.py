@@ -14,7 +14,7 @@ import pytest
 from graph_helpers import Peer, node_process, ros_env
 from sensor_msgs.msg import Imu, JointState
 
-from rz_model.accelerometer import sample_sigma
+from rz_model.physics.accelerometer import sample_sigma
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 
 pytestmark = pytest.mark.node

@@ -18,10 +18,10 @@ from geometry_msgs.msg import WrenchStamped
 from graph_helpers import Peer, rz
 from sensor_msgs.msg import JointState
 
-from rz_model.coupling import static_normal_reaction
-from rz_model.param_yaml import dump_parameter_yaml
-from rz_model.params import CornerParams
-from rz_model.plant import PlantParams
+from rz_model.parameters.param_yaml import dump_parameter_yaml
+from rz_model.parameters.params import CornerParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.plant import PlantParams
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 
 pytestmark = pytest.mark.node

@@ -1,9 +1,9 @@
 """``rz analyze``: rerun the observer and the monitor over a recorded drive, offline, with any parameters.
 
-The live nodes' own pipelines run over the bag: :class:`~rz_model.observer_pipeline.ObserverPipeline`
+The live nodes' own pipelines run over the bag: :class:`~rz_model.pipelines.observer_pipeline.ObserverPipeline`
 takes every travel message as the observer node does (the same input checks, restarts and
 plausibility check, so a NaN, a dropout or a malformed message is refused or restarts the
-estimate exactly as live) and :class:`~rz_model.monitor_pipeline.MonitorPipeline` reads its
+estimate exactly as live) and :class:`~rz_model.pipelines.monitor_pipeline.MonitorPipeline` reads its
 output against the boundaries.  A bag can so be re-read as if it had been driven on another
 soil or with another estimator.
 
@@ -35,18 +35,19 @@ from rz_bag.scenario import bag_scenario
 from rz_bag.series import load_series
 from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_topics
 from rz_cdr.codec import CdrError, decode_joint_state
-from rz_model.alarms import BOUNDARIES, AlarmParams, Level
 from rz_model.config import build_group, corner_values, load_parameters, parse_parameters, scenario_from_parameters
-from rz_model.coupling import static_normal_reaction
-from rz_model.fusion import FusionParams
-from rz_model.input_guard import InputLimits
-from rz_model.metrics import detection_quality, excursions
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import Estimates, ObserverPipeline
-from rz_model.reference_db import reference_warn_fractions
-from rz_model.scenario import Scenario
-from rz_model.spectrum import dominant_peaks
+from rz_model.estimation.fusion import FusionParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import BOUNDARIES, AlarmParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
+from rz_model.pipelines.observer_pipeline import Estimates, ObserverPipeline
+from rz_model.reference.metrics import detection_quality, excursions
+from rz_model.reference.reference_db import reference_warn_fractions
+from rz_model.reference.spectrum import dominant_peaks
 
 _NAMES_FROM = 100  # a vehicle bag's joint names come from the first of its first messages that decodes
 
@@ -104,7 +105,7 @@ def _accel_at(imu: Columns, stamps_ns: np.ndarray) -> np.ndarray:
     return out
 
 
-#: The travel input status's static-load values (rz_model.observer_pipeline), printed on a line of their own.
+#: The travel input status's static-load values (rz_model.pipelines.observer_pipeline), printed on a line of their own.
 _STATIC_KEYS = ("static load [N]", "static load 1-sigma [N]", "payload [kg]", "static load converged")
 
 

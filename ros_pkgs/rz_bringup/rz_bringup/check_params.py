@@ -3,7 +3,7 @@
 The file is read as rcl reads it and each corner is checked as its observer and monitor check
 it (:func:`rz_bringup.vehicle_params.check_corner`); a bad value is refused with exit status 2
 and the parameter named. For a good file each corner's static figures are printed
-(:func:`rz_model.static_figures.static_figures`), before anything runs.
+(:func:`rz_model.reference.static_figures.static_figures`), before anything runs.
 """
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from rz_bringup.vehicle_params import CORNERS, check_corner, corner_section, corner_values, read_vehicle_file
-from rz_model.static_figures import static_figures
+from rz_model.reference.static_figures import static_figures
 
 __all__ = ["check_params"]
 

@@ -135,7 +135,7 @@ def _db(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from rz_bringup.reference_plots import plot
-    from rz_model.reference_db import ReferenceDb, interpolate_limits, query
+    from rz_model.reference.reference_db import ReferenceDb, interpolate_limits, query
 
     if not Path(args.db).is_file():
         print(f"rz: error: no database at {args.db}", file=sys.stderr)

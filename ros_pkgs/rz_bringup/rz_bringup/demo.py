@@ -6,12 +6,12 @@ import dataclasses
 
 import numpy as np
 
-from rz_model.boundaries import BoundaryTable, margins
-from rz_model.drive import drive
-from rz_model.inverse import normal_reaction_active
-from rz_model.params import SuspensionMode
-from rz_model.scenario import Scenario, terrain_for
-from rz_model.spectrum import dominant_peaks
+from rz_model.monitoring.boundaries import BoundaryTable, margins
+from rz_model.parameters.params import SuspensionMode
+from rz_model.physics.drive import drive
+from rz_model.physics.inverse import normal_reaction_active
+from rz_model.physics.scenario import Scenario, terrain_for
+from rz_model.reference.spectrum import dominant_peaks
 
 __all__ = ["run_demo"]
 

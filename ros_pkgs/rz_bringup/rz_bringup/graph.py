@@ -24,10 +24,10 @@ from rz_bringup.status_line import LEGEND
 from rz_bringup.summary import DriveSummary, summarise
 from rz_model.config import build_group, flatten, load_parameters, nest, scenario_from_parameters
 from rz_model.errors import ParameterError
-from rz_model.param_yaml import dump_parameter_yaml, load_parameter_yaml
-from rz_model.plant import PlantParams
-from rz_model.scenario import Scenario
-from rz_model.sensor import SensorParams
+from rz_model.parameters.param_yaml import dump_parameter_yaml, load_parameter_yaml
+from rz_model.physics.plant import PlantParams
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.sensor import SensorParams
 
 __all__ = ["CORNERS", "LAYOUTS", "STREAMS", "VEHICLE_TOPICS", "GraphOptions", "corner_topics", "load_balance_specs",
            "lockstep_nodes", "run_graph"]

@@ -1,4 +1,4 @@
-"""Plots of the reference-value database (:mod:`rz_model.reference_db`), for ``rz db plot``."""
+"""Plots of the reference-value database (:mod:`rz_model.reference.reference_db`), for ``rz db plot``."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rz_model.reference_db import ReferenceDb
+from rz_model.reference.reference_db import ReferenceDb
 
 __all__ = ["plot"]
 

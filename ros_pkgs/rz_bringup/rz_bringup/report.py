@@ -5,7 +5,7 @@ The bag holds one drive in one suspension mode.  What the paper compares
 needs the other mode too: it is simulated with the library from the bag's
 ``params.yaml`` (in the directory, else the copy in the MCAP) over the same terrain, and
 labelled "simulated" wherever it is shown.  The boundaries are recomputed with
-:class:`~rz_model.boundaries.BoundaryTable` from the recorded R_z and mu_px, as the monitor does.
+:class:`~rz_model.monitoring.boundaries.BoundaryTable` from the recorded R_z and mu_px, as the monitor does.
 """
 
 from __future__ import annotations
@@ -22,13 +22,13 @@ from rz_bag.reader import open_bag
 from rz_bag.scenario import bag_scenario
 from rz_bag.series import Series, load_series
 from rz_bringup.report_data import ReportData, Run
-from rz_model.boundaries import BoundaryTable
 from rz_model.config import parse_parameters, scenario_from_parameters
-from rz_model.drive import Drive, drive
-from rz_model.inverse import required_damping
-from rz_model.params import SuspensionMode
-from rz_model.scenario import Scenario, corner_scenario, static_peak_friction
-from rz_model.spectrum import dominant_peaks
+from rz_model.monitoring.boundaries import BoundaryTable
+from rz_model.parameters.params import SuspensionMode
+from rz_model.physics.drive import Drive, drive
+from rz_model.physics.inverse import required_damping
+from rz_model.physics.scenario import Scenario, corner_scenario, static_peak_friction
+from rz_model.reference.spectrum import dominant_peaks
 
 __all__ = ["load_report_data", "render_report"]
 

@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from rz_model.drive import Drive
-from rz_model.inverse import RequiredDamping
-from rz_model.scenario import Scenario
-from rz_model.spectrum import Peak
+from rz_model.physics.drive import Drive
+from rz_model.physics.inverse import RequiredDamping
+from rz_model.physics.scenario import Scenario
+from rz_model.reference.spectrum import Peak
 
 __all__ = ["ReportData", "Run"]
 

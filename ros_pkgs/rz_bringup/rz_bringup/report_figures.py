@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
-from rz_model.spectrum import amplitude_spectrum
+from rz_model.reference.spectrum import amplitude_spectrum
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -248,6 +248,7 @@ FIGURES: dict[str, tuple[Callable[[ReportData], Figure], str]] = {
         "in that mode (estimate and ground truth), else simulated with the library in active mode (with the "
         "params.yaml force limit; 0 = ideal).")),
     "fig13_reaction_spectrum": (reaction_spectrum,
-        ("Amplitude spectrum of the true R_z (bag ground truth, or simulated), 0-5 Hz, log scale; the dotted lines "
-        "are the two dominant peaks from rz_model.spectrum.dominant_peaks (Welch RMS-equivalent amplitude).")),
+        ("Amplitude spectrum of the true R_z (bag ground truth, or simulated), 0-5 Hz, log scale; the dotted "
+        "lines are the two dominant peaks from rz_model.reference.spectrum.dominant_peaks (Welch RMS-equivalent "
+        "amplitude).")),
 }

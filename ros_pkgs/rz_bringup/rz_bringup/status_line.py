@@ -20,8 +20,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import IO, NamedTuple
 
-from rz_model.alarms import BOUNDARIES, Level
-from rz_model.monitor_pipeline import TASKS
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import BOUNDARIES
+from rz_model.pipelines.monitor_pipeline import TASKS
 
 __all__ = ["LEGEND", "CornerState", "LiveState", "Reading", "StatusPrinter", "progress_bar", "status_line"]
 

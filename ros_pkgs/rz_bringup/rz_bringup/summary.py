@@ -9,10 +9,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rz_bag.series import DiagnosticEvent, Series
-from rz_model.alarms import BOUNDARIES, AlarmParams, Level
-from rz_model.coupling import static_normal_reaction
-from rz_model.monitor_pipeline import MonitorPipeline
-from rz_model.scenario import Scenario
+from rz_model.levels import Level
+from rz_model.monitoring.alarms import BOUNDARIES, AlarmParams
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.monitor_pipeline import MonitorPipeline
 
 __all__ = ["CornerSummary", "DriveSummary", "dropped_from_stamps", "summarise"]
 

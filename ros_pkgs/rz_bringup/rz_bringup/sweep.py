@@ -19,8 +19,8 @@ from tqdm import tqdm
 
 from rz_bag.scenario import code_version
 from rz_model.errors import ParameterError
-from rz_model.reference_db import ReferenceDb
-from rz_model.sweep import evaluate, grid_points
+from rz_model.reference.reference_db import ReferenceDb
+from rz_model.reference.sweep import evaluate, grid_points
 
 __all__ = ["filter_points", "run_sweep"]
 

@@ -43,10 +43,10 @@ from rz_bringup.vehicle_params import (
     travel_topic,
 )
 from rz_model.config import nest
-from rz_model.coupling import static_normal_reaction
 from rz_model.errors import ParameterError
-from rz_model.load_balance import GEOMETRY, geometry_from_static
-from rz_model.param_yaml import dump_parameter_yaml
+from rz_model.monitoring.load_balance import GEOMETRY, geometry_from_static
+from rz_model.parameters.param_yaml import dump_parameter_yaml
+from rz_model.physics.coupling import static_normal_reaction
 
 __all__ = ["DEFAULT_RANGE", "DEFAULT_SPLIT_S", "VehicleOptions", "record_topics", "run_vehicle", "vehicle_section"]
 
@@ -115,7 +115,7 @@ def _run_file(corner_params: dict[str, dict[str, Any]], shared: dict[str, Any]) 
     """The run's parameter file: ``/**`` as the user wrote it, then each corner's full, checked section.
 
     The load balance (``/vehicle``) reads ``/**`` only; with four corners and none of its
-    :data:`~rz_model.load_balance.GEOMETRY` given, ``/**`` gets the split of the corners' own
+    :data:`~rz_model.monitoring.load_balance.GEOMETRY` given, ``/**`` gets the split of the corners' own
     R_z,s, so that corners with masses of their own are not flagged for them.
     """
     scenarios = {corner: check_corner(values, corner) for corner, values in corner_params.items()}

@@ -28,18 +28,18 @@ from rclpy.exceptions import InvalidTopicNameException
 from rclpy.validate_topic_name import validate_topic_name
 
 from rz_bringup.node_parameters import declared_parameters
-from rz_model.alarms import AlarmParams
 from rz_model.config import GROUPS, build_group, flatten, scenario_from_parameters, scenario_to_parameters
-from rz_model.dynamics import RATE_RANGE
 from rz_model.errors import ParameterError
-from rz_model.fusion import FusionParams
-from rz_model.input_guard import InputLimits
-from rz_model.load_balance import BalanceParams
-from rz_model.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline
-from rz_model.param_yaml import load_parameter_yaml
-from rz_model.scenario import Scenario
+from rz_model.estimation.fusion import FusionParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.monitoring.alarms import AlarmParams
+from rz_model.monitoring.load_balance import BalanceParams
+from rz_model.parameters.param_yaml import load_parameter_yaml
+from rz_model.physics.dynamics import RATE_RANGE
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
+from rz_model.pipelines.observer_pipeline import ObserverPipeline
 
 __all__ = ["CORNERS", "check_corner", "corner_section", "corner_values", "corners_of", "placeholders",
            "read_vehicle_file", "travel_topic"]

@@ -1,24 +1,20 @@
-"""The corner model of the paper as a typed numpy library (no ROS imports).
+"""The corner model of the paper as a typed numpy library (no ROS imports), in rooms.
 
-Subpackage map, in the order data flows:
+Each room imports only from the floors below it (``tests/packaging/test_import_graph.py``):
 
-* :mod:`rz_model.params`, :mod:`rz_model.soils`, :mod:`rz_model.config`: parameters.
-* :mod:`rz_model.terrain`: ISO 8608 profile and peak friction.
-* :mod:`rz_model.dynamics`, :mod:`rz_model.scenario`, :mod:`rz_model.stream`,
-  :mod:`rz_model.drive`: forward model (eqs 1-5, 17-18), a run block by block or whole;
-  unilateral tire-ground contact by default (the wheel lifts off).
-* :mod:`rz_model.plant`, :mod:`rz_model.sensor`: the simulated plant's departures from the
-  observer's model (mass, stiffness and damping mismatch, asymmetric damper, bump stops) and
-  the travel sensor (noise, quantisation, bias, drift, its own sample rate).
-* :mod:`rz_model.inverse`: R_z from the suspension travel (eqs 14-16, 19-20).
-* :mod:`rz_model.observer`, :mod:`rz_model.estimator_params`, :mod:`rz_model.static_load`: the
-  observer (Kalman estimators, their tuning) and the static load (payload) found online.
-* :mod:`rz_model.sinkage`, :mod:`rz_model.bearing`, :mod:`rz_model.traction`,
-  :mod:`rz_model.boundaries`: the limits of R_z (eqs 6-13).
-* :mod:`rz_model.spectrum`: frequency-domain reading.
-* :mod:`rz_model.sweep`, :mod:`rz_model.reference_db`: reference values over a grid, and their database.
-
-Sign conventions are stated once, in :mod:`rz_model.conventions`.
+1. :mod:`rz_model.errors`, :mod:`rz_model.levels`: the error types and the diagnostic levels.
+2. :mod:`rz_model.parameters`: the validated dataclasses, the ``ros__parameters`` reader, the
+   sign conventions (stated once, in :mod:`rz_model.parameters.conventions`).
+3. :mod:`rz_model.soil`: sinkage (eqs 6-9), bearing capacity (eqs 10-11), traction (eqs 12-13),
+   the soil library (Table 2).
+4. :mod:`rz_model.physics`: the two-mass corner (eqs 1-5, 17-18) with unilateral contact, the
+   terrain (ISO 8608), the plant's departures from the model, the sensors, scenarios and drives,
+   and the inverse dynamics (eqs 14-16, 19-20).
+5. :mod:`rz_model.estimation`: the observer (estimators, the Kalman bank, fusion, the input
+   guard, the static load); and :mod:`rz_model.config`, a scenario from a parameter file.
+6. :mod:`rz_model.monitoring`: the boundaries of R_z, the alarms, the monitor, the load balance.
+7. :mod:`rz_model.pipelines`: one per-sample pipeline per role, and the vehicle-level steps.
+8. :mod:`rz_model.reference`: static figures, metrics, spectra, sweeps and the reference database.
 """
 
 __all__: list[str] = []

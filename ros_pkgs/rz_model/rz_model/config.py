@@ -16,7 +16,7 @@ The groups ``corner``, ``tire``, ``suspension``, ``soil``, ``traction`` and
 from the library and the other ``soil.*`` keys override its values.  Keys
 outside these groups belong to the nodes and are passed through.
 
-Files are read as rcl reads them (:mod:`rz_model.param_yaml`): ``5e-05`` is a number, as
+Files are read as rcl reads them (:mod:`rz_model.parameters.param_yaml`): ``5e-05`` is a number, as
 it is to the nodes.
 """
 
@@ -28,11 +28,11 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from rz_model.errors import ParameterError
-from rz_model.param_yaml import load_parameter_yaml
-from rz_model.params import CornerParams, SoilParams, SuspensionParams, TireParams, TractionParams
-from rz_model.scenario import Scenario
-from rz_model.soils import soil_by_name
-from rz_model.terrain import TerrainParams
+from rz_model.parameters.param_yaml import load_parameter_yaml
+from rz_model.parameters.params import CornerParams, SoilParams, SuspensionParams, TireParams, TractionParams
+from rz_model.physics.scenario import Scenario
+from rz_model.physics.terrain import TerrainParams
+from rz_model.soil.soils import soil_by_name
 
 __all__ = ["CORNER_OVERRIDES", "GROUPS", "build_for_corner", "build_group", "corner_values", "flatten",
            "load_parameters", "nest", "parse_parameters", "scenario_from_parameters", "scenario_to_parameters"]

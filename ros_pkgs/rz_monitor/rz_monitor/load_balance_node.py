@@ -1,7 +1,7 @@
 """load_balance: the vehicle-level sensor check over the four corners' R_z, on /diagnostics.
 
 The node decodes each corner's ``/<c>/normal_reaction`` and hands the sample to
-:class:`rz_model.load_balance.LoadBalance`, which keeps the windows, judges them and says
+:class:`rz_model.monitoring.load_balance.LoadBalance`, which keeps the windows, judges them and says
 when the diagnostics must go out.  Its status is ``vehicle: load balance`` (the node is named
 ``vehicle``, in the root namespace), ``hardware_id`` ``vehicle``.
 
@@ -20,8 +20,8 @@ from geometry_msgs.msg import WrenchStamped
 
 from rz_cdr.codec import CdrError, decode_wrench_z
 from rz_model.errors import ParameterError
-from rz_model.load_balance import CORNERS, TASK, BalanceParams, LoadBalance
-from rz_model.observer import EstimatorParams
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.monitoring.load_balance import CORNERS, TASK, BalanceParams, LoadBalance
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode

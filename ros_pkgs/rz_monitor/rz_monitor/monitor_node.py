@@ -1,14 +1,14 @@
 """monitor: compares each R_z sample with its live boundaries and raises margin alarms on /diagnostics.
 
 The node decodes each R_z, its 1-sigma and each peak-friction message and hands them to
-:class:`rz_model.monitor_pipeline.MonitorPipeline`, which gives the windows to publish and
+:class:`rz_model.pipelines.monitor_pipeline.MonitorPipeline`, which gives the windows to publish and
 says when the diagnostics must go out.
 
 A managed node (:mod:`rz_ros.lifecycle`): configure builds the pipeline and the publishers,
 activate subscribes; with ``autostart`` (the default) it starts active. In lockstep it follows
 its observer's progress (``observer/progress``) and judges the silence of R_z on it, and takes
 each R_z only once its sigma and the friction up to its stamp are in
-(:class:`rz_model.stamp_join.StampJoin`), so that the machine's load cannot reorder the join.
+(:class:`rz_model.pipelines.stamp_join.StampJoin`), so that the machine's load cannot reorder the join.
 """
 
 from __future__ import annotations
@@ -20,13 +20,13 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from std_srvs.srv import Trigger
 
 from rz_cdr.codec import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
-from rz_model.alarms import AlarmParams
 from rz_model.config import scenario_from_parameters
-from rz_model.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
-from rz_model.params import Range
-from rz_model.reference_db import reference_warn_fractions
-from rz_model.scenario import Scenario
-from rz_model.stamp_join import StampJoin
+from rz_model.monitoring.alarms import AlarmParams
+from rz_model.parameters.params import Range
+from rz_model.physics.scenario import Scenario
+from rz_model.pipelines.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
+from rz_model.pipelines.stamp_join import StampJoin
+from rz_model.reference.reference_db import reference_warn_fractions
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode

@@ -2,7 +2,7 @@
 
 The node decodes each ``normal_reaction`` (``rz_interfaces/msg/WheelLoads``, the vehicle observer's)
 and each ``peak_friction`` window (``WheelFriction``) in its namespace (``/vehicle``) and hands them to
-:class:`rz_model.vehicle_monitor.VehicleMonitor`. Every ``margins_rate_hz`` window goes out as one
+:class:`rz_model.pipelines.vehicle_monitor.VehicleMonitor`. Every ``margins_rate_hz`` window goes out as one
 ``margins`` (``WheelMargins``) for all corners. ``/diagnostics`` has one status per corner and
 boundary, named as the per-corner monitor names them (``monitor: bearing capacity``,
 ``monitor: traction``, ``monitor: steering``, ``hardware_id`` = the corner), and with the four
@@ -12,7 +12,7 @@ Parameters: ``corners`` (the order of every output), the shared scenario groups,
 ``balance.*``, ``estimator.*``, ``margins_rate_hz``, ``peak_friction_default``, and per corner
 ``<corner>.corner.*`` and ``<corner>.suspension.*``. Managed and in lockstep as
 :mod:`rz_monitor.monitor_node`: it follows ``observer/progress`` and takes each sample once the
-friction up to its stamp is in (:class:`rz_model.stamp_join.StampJoin`).
+friction up to its stamp is in (:class:`rz_model.pipelines.stamp_join.StampJoin`).
 """
 
 from __future__ import annotations
@@ -28,15 +28,15 @@ from std_srvs.srv import Trigger
 
 from rz_cdr.codec import CdrError
 from rz_cdr.vehicle import decode_wheel_friction, decode_wheel_loads, wheel_margins_encoder
-from rz_model.alarms import AlarmParams
 from rz_model.config import CORNER_OVERRIDES
 from rz_model.errors import ParameterError
-from rz_model.load_balance import BalanceParams
-from rz_model.monitor_pipeline import PEAK_FRICTION_RANGE
-from rz_model.observer import EstimatorParams
-from rz_model.params import Range
-from rz_model.stamp_join import StampJoin
-from rz_model.vehicle_monitor import VehicleMonitor
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.monitoring.alarms import AlarmParams
+from rz_model.monitoring.load_balance import BalanceParams
+from rz_model.parameters.params import Range
+from rz_model.pipelines.monitor_pipeline import PEAK_FRICTION_RANGE
+from rz_model.pipelines.stamp_join import StampJoin
+from rz_model.pipelines.vehicle_monitor import VehicleMonitor
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode

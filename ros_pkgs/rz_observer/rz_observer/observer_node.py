@@ -1,6 +1,6 @@
 """observer: turns each suspension-travel sample into an R_z estimate (eq 15 or 19).
 
-The node decodes each JointState and hands it to :class:`rz_model.observer_pipeline.ObserverPipeline`,
+The node decodes each JointState and hands it to :class:`rz_model.pipelines.observer_pipeline.ObserverPipeline`,
 which judges it (a refused sample is never estimated from, a dropout or rate change restarts
 the estimate), estimates, and returns only settled, plausible estimates, each published with
 its 1-sigma on ``normal_reaction_sigma`` under the same stamp. What was wrong is on
@@ -27,12 +27,12 @@ from rclpy.validate_topic_name import validate_topic_name
 from sensor_msgs.msg import Imu, JointState
 
 from rz_cdr.codec import CdrError, JointStateDecoder, decode_imu_accel_z, wrench_stamped_encoder
-from rz_model.alarms import Level
 from rz_model.errors import ParameterError
-from rz_model.fusion import FusionParams
-from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams
-from rz_model.observer_pipeline import ObserverPipeline
+from rz_model.estimation.fusion import FusionParams
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.levels import Level
+from rz_model.pipelines.observer_pipeline import ObserverPipeline
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode

@@ -2,7 +2,7 @@
 
 The node decodes each JointState of ``travel_topic`` (``/joint_states``, as ros2_control's
 joint_state_broadcaster publishes it: every joint of the vehicle, in its own order) and hands it
-to :class:`rz_model.vehicle_observer.VehicleObserver`, which finds each corner's joint by name and
+to :class:`rz_model.pipelines.vehicle_observer.VehicleObserver`, which finds each corner's joint by name and
 steps that corner's observer. Every sample with a valid stamp goes out on ``normal_reaction``
 (``rz_interfaces/msg/WheelLoads``, in the node's namespace, ``/vehicle`` by default): each corner's
 R_z, 1-sigma and state bits, at the sample's stamp; a corner without an estimate has its VALID bit
@@ -31,9 +31,9 @@ from rz_cdr.codec import CdrError, JointStateDecoder
 from rz_cdr.vehicle import wheel_loads_encoder
 from rz_model.config import CORNER_OVERRIDES
 from rz_model.errors import ParameterError
-from rz_model.input_guard import InputLimits
-from rz_model.observer import EstimatorParams
-from rz_model.vehicle_observer import VehicleObserver
+from rz_model.estimation.input_guard import InputLimits
+from rz_model.estimation.observer import EstimatorParams
+from rz_model.pipelines.vehicle_observer import VehicleObserver
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode

@@ -36,7 +36,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 
 from rz_model.config import build_group
-from rz_model.params import ValidatedParams, ranged
+from rz_model.parameters.params import ValidatedParams, ranged
 from rz_ros.parameters import declare_dataclass, read_parameters
 from rz_ros.stamps import set_stamp
 

@@ -29,11 +29,11 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from rz_model.config import GROUPS
-from rz_model.dynamics import RATE_RANGE
 from rz_model.errors import ModelError, ParameterError
-from rz_model.params import Range
-from rz_model.scenario import Scenario
-from rz_model.soils import soil_by_name
+from rz_model.parameters.params import Range
+from rz_model.physics.dynamics import RATE_RANGE
+from rz_model.physics.scenario import Scenario
+from rz_model.soil.soils import soil_by_name
 
 __all__ = ["declare_corner_overrides", "declare_dataclass", "declare_scenario", "declare_settings", "read_parameters",
            "watch_parameters"]

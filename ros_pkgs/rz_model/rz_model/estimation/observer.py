@@ -1,0 +1,437 @@
+"""The normal-reaction observer: R_z from the suspension travel as it arrives (eqs 15, 19), with its 1-sigma.
+
+Both Kalman estimators put the inverse dynamics inside a Kalman filter.  With
+F = R_z - R_z,s, eq 19 reads ``L'' = (F - (1 + m_u/m_s)(K_s L - F_sd)) / m_u`` (eq 15 with
+F_sd = -C_s L' for the passive damper), which is a linear model of the travel driven by the
+unknown tire force.  A filter's state is ``[L, L', F, F']`` with F'' white noise; it
+measures L, takes the applied F_sd as a known input, and needs neither the tire nor the
+ground stiffness.
+
+``adaptive`` (the default) serves every road class without tuning.  The one tuning knob of
+that filter, the PSD q of F'', wants ~1e9 on class C and ~3e11 on class G (the per-class best
+on training seeds 11 and 12; q follows the road's force spectrum, which grows ~3x per class).
+So ``bank_size`` (7) steady-state filters run side by side, q log-spaced from
+``bank_min_noise`` (1e9) to ``bank_max_noise`` (1e12), and are weighted by their innovation
+likelihoods over an exponentially forgotten window of ``bank_window`` (0.2 s)
+(multiple-model adaptive estimation, :mod:`rz_model.estimation.kalman_bank`).  Why a bank rather than
+one filter whose q adapts from its innovations (a covariance-matching or Sage-Husa filter):
+each member stays a fixed-gain linear recurrence, so a bag still runs vectorised and equals
+the live per-sample path to rounding; the weights are recomputed from a forgotten window
+each sample, so no member is locked out, and the mixture's variance is the sigma the filter
+knows, including the members' disagreement.  Its cost is ~7x the single filter per sample.
+
+A wheel in the air has R_z = 0, so F = -R_z,s and eq 19 then drives the travel with no
+unknown force at all: that hypothesis (:class:`~rz_model.estimation.kalman_bank.FlightModel`, a
+2-state filter with its own small acceleration noise ``flight_noise``) is weighed against the
+bank over a short window ``flight_window`` (10 ms), and the estimate moves to 0 N as soon as
+the travel shows it (about 3-5 ms after lift-off: the travel's departure, R_z,s / m_u x t^2 /
+2, needs that long to exceed sigma_L).  **The adaptive estimator never publishes R_z < 0**:
+a tire cannot pull, so the mean is clamped at 0 N, which can only shrink the error against a
+physical (unilateral) truth; the sigma is the unclamped mixture's, and the observer pipeline's
+plausibility check judges the unclamped mean (an absurd -1e9 N is refused, not published as
+0 N).  ``kalman``, the single
+filter at ``force_process_noise``, is kept as it was (no clamp), for comparison and for the
+paper's linear-plant identities.
+
+The published 1-sigma is ``sqrt(mixture variance + (model_error_floor R_z,s)^2 +
+model_error_gain^2 <F^2>)`` with <F^2> the dynamic load's mean square forgotten over
+``model_error_window`` (1 s): model error (masses, stiffness, damping, sensor rate) grows
+with the load the corner carries, so the allowance scales with it.  Floor 0.003 and gain
+0.04 were fitted on training seeds 11 and 12 only (classes C-F, both modes, nominal plant,
+sensor bias, drift, 500 and 200 Hz), as the values that put the most cases inside 93-97 %
+coverage of +-2 sigma; ``bench/bench_rough.py`` measures the coverage on evaluation seeds.
+
+**A payload the observer was not told about.** With the travel measured from the nominal-load
+ride height (as vehicles calibrate it), a payload shows as static deflection, and the Kalman
+estimators find the static load online (:mod:`rz_model.estimation.static_load`, ``static_load_window``
+10 s): its excess over the nominal, Delta R, enters eq 19 as a known input of
+``(m_u / (m_s + m_u)) Delta R`` on top of F_sd, which is what the body's extra weight adds to
+the wheel's acceleration beyond the ``(1 + m_u/m_s) K_s L`` the travel already gives.  Its
+1-sigma adds ``(m_u / m_s) sigma(Delta R)`` in quadrature (what an error in Delta R moves R_z
+by), and the model-error allowance scales with the dynamic load F - Delta R.  The
+differentiator estimators do not use it.
+
+**An asymmetric passive damper** (``corner.damping_rebound_ratio`` r = C_r / C_c, mean C_s): its
+force is ``-C_s L' - C_d |L'|`` with ``C_d = (C_c - C_r) / 2``; the model keeps C_s, and the Kalman
+estimators apply the remainder ``-C_d |L'|`` as a known F_sd, with L' from one more filter of the
+symmetric model (at ``force_process_noise``) that is driven by its own last such force.  That is a
+nonlinear recurrence, so a block then steps it sample by sample (~2 us a sample more).
+
+The other estimators differentiate L (:mod:`rz_model.estimation.estimators`) and apply eq 15 or eq 19
+to the result: ``kalman_kinematic`` (white-jerk Kalman), ``super_twisting`` (Levant's
+sliding-mode differentiator) and ``finite_difference`` (the baseline); they give no sigma.
+
+With ``fusion`` enabled (:mod:`rz_model.estimation.fusion`), an unsprung-mass accelerometer sample
+passed with the travel gives the fused estimate instead; a sample without one (or while
+the fused filter settles) gets the estimator's, which keeps running beside it.  The fused
+estimate is clamped at 0 N as the adaptive one is.  Its 1-sigma is the fused filter's plus
+``fusion.model_error_gain`` x the forgotten RMS of the fused dynamic load (0.009 with the passive
+damper, whose C_s L' the readout carries; 0.0015 with an applied F_sd), fitted on training seeds
+11 and 12 (classes C-F, 20 s) to 94-97 % coverage of +-2 sigma; ``bench/bench_fusion.py``
+measures it on the evaluation seeds.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from rz_model.estimation.estimator_params import ESTIMATORS, EstimatorParams
+from rz_model.estimation.estimators import make_differentiator
+from rz_model.estimation.fusion import FusedKalman, FusionParams
+from rz_model.estimation.kalman import SteadyStateKalman, discretise
+from rz_model.estimation.kalman_bank import FlightModel, KalmanBank
+from rz_model.estimation.static_load import StaticLoadEstimator
+from rz_model.parameters.params import CornerParams, SuspensionMode
+from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.inverse import normal_reaction_active, normal_reaction_passive
+
+__all__ = ["ESTIMATORS", "BlockEstimate", "EstimatorParams", "NormalReactionObserver", "StepEstimate"]
+
+
+
+def _unilateral(r_z: float) -> float:
+    """A unilateral contact's R_z: never below 0 N, and a NaN stays NaN (``max(0.0, nan)`` is 0.0);
+    ``np.maximum`` alike."""
+    return 0.0 if r_z < 0.0 else r_z
+
+
+class StepEstimate(NamedTuple):
+    """One sample's estimate: ``value`` [N] is what is published (clamped at 0 N by the estimators
+    that clamp), ``unclipped`` [N] the estimator's own number, which a plausibility check must judge
+    (an absurd negative estimate clamps to a believable 0 N); ``sigma`` [N] its 1-sigma (NaN: none);
+    ``trusted`` False while the estimator settles after a reset."""
+
+    value: float
+    unclipped: float
+    sigma: float
+    trusted: bool
+
+
+class BlockEstimate(NamedTuple):
+    """:class:`StepEstimate` for a block of consecutive samples, each field an array of shape ``(N,)``,
+    and ``fused``: whether each is the fused estimate (the pipeline uncounts those it estimates again)."""
+
+    value: np.ndarray
+    unclipped: np.ndarray
+    sigma: np.ndarray
+    trusted: np.ndarray
+    fused: np.ndarray  # bool
+
+
+class NormalReactionObserver:
+    """Streaming R_z estimate for one corner.
+
+    Args:
+        corner: Masses and suspension stiffness and damping (no tire or ground values are used).
+        mode: Suspension mode; passive uses eq 15 with the constant C_s, the
+            others eq 19 with the applied force.
+        estimator: Estimator choice and tuning.
+        rate_hz: Sample rate of the travel [Hz].
+        fusion: Accelerometer fusion; None or not enabled: the travel alone, exactly as without it.
+    """
+
+    def __init__(self, corner: CornerParams, mode: SuspensionMode, estimator: EstimatorParams,
+                 rate_hz: float, fusion: FusionParams | None = None) -> None:
+        self.corner = corner
+        self.mode = SuspensionMode.parse(mode)
+        self.estimator = estimator
+        self.rate_hz = float(rate_hz)
+        self.dt = 1.0 / self.rate_hz
+        self.static_reaction = static_normal_reaction(corner)
+        self._passive = self.mode is SuspensionMode.PASSIVE
+        self._kalman: SteadyStateKalman | None = None
+        self._bank: KalmanBank | None = None
+        self._differentiator = None
+        if estimator.name == "kalman":
+            self._kalman = self._force_kalman(estimator.force_process_noise)
+            self.settle_samples = self._kalman.settle_samples
+        elif estimator.name == "adaptive":
+            noises = np.geomspace(estimator.bank_min_noise, estimator.bank_max_noise, int(estimator.bank_size))
+            self._bank = KalmanBank([self._force_kalman(float(q)) for q in noises], estimator.noise_std**2,
+                                    math.exp(-self.dt / estimator.bank_window), component=2,
+                                    flight=self._flight_model() if estimator.flight_window > 0.0 else None)
+            self.settle_samples = self._bank.settle_samples
+        else:
+            self._differentiator = make_differentiator(
+                estimator.name, self.dt, noise_std=estimator.noise_std, bandwidth_hz=estimator.bandwidth_hz,
+                jerk_bound=estimator.jerk_bound)
+            self.settle_samples = self._differentiator.settle_samples
+        #: The static load found online (the Kalman estimators, ``static_load_window`` > 0), else None.
+        self.static_load = (StaticLoadEstimator.from_estimator(corner, self.rate_hz, estimator)
+                            if estimator.static_load_window > 0.0 and self.has_sigma else None)
+        c_compression, c_rebound = corner.damper_coefficients()
+        #: An asymmetric passive damper's known remainder, -C_d |L'| with C_d = (C_c - C_r) / 2, is an applied
+        #: input; L' is this filter's (the symmetric model, run on the travel alone), None when symmetric.
+        self._asymmetry = 0.5 * (c_compression - c_rebound) if self._passive else 0.0
+        self._rate_filter = (self._force_kalman(estimator.force_process_noise)
+                             if self._asymmetry != 0.0 and self.has_sigma else None)
+        total = corner.sprung_mass + corner.unsprung_mass
+        self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R
+        self._payload_gain = corner.unsprung_mass / corner.sprung_mass  # d R_z / d Delta R at steady state
+        self._load_forget = math.exp(-self.dt / estimator.model_error_window)
+        self._floor_var = (estimator.model_error_floor * self.static_reaction) ** 2
+        self._gain_sq = estimator.model_error_gain**2
+        self._load_ms = 0.0  # forgotten mean square of the dynamic load F, behind model_error_gain
+        self._count = 0
+        self._fused = (FusedKalman(corner, self.mode, fusion, estimator.noise_std, self.rate_hz)
+                       if fusion is not None and fusion.enabled else None)
+        self.fused_samples = 0  # estimates given by the fused filter since construction
+        gain = (fusion.model_error_gain if self._passive else fusion.model_error_gain_applied) if fusion else 0.0
+        self._fused_gain_sq = gain**2
+        self._fused_load_ms = 0.0  # forgotten mean square of the fused F, behind the fused allowance
+        self.last_fused = False  # whether the last estimate was the fused one
+
+    @property
+    def fused(self) -> FusedKalman | None:
+        """The accelerometer-fused filter, if fusion is enabled."""
+        return self._fused
+
+    def _force_kalman(self, process_noise: float) -> SteadyStateKalman:
+        c = self.corner
+        ratio = 1.0 + c.unsprung_mass / c.sprung_mass
+        c_s = c.suspension_damping if self._passive else 0.0
+        a = np.zeros((4, 4))
+        a[0, 1] = 1.0
+        a[1, 0] = -ratio * c.suspension_stiffness / c.unsprung_mass  # eq 19 solved for L''
+        a[1, 1] = -ratio * c_s / c.unsprung_mass  # eq 15's C_s L' term, passive only
+        a[1, 2] = 1.0 / c.unsprung_mass
+        a[2, 3] = 1.0
+        b = np.array([0.0, ratio / c.unsprung_mass, 0.0, 0.0])  # the applied F_sd
+        g = np.array([0.0, 0.0, 0.0, 1.0])
+        phi, gamma, qd = discretise(a, b, g, process_noise, self.dt)
+        return SteadyStateKalman(phi, gamma, qd, self.estimator.noise_std**2)
+
+    def _flight_model(self) -> FlightModel:
+        """The wheel in the air: R_z = 0, so F = -R_z,s and eq 19 drives the travel with no unknown force."""
+        c = self.corner
+        ratio = 1.0 + c.unsprung_mass / c.sprung_mass
+        c_s = c.suspension_damping if self._passive else 0.0
+        a = np.array([[0.0, 1.0], [-ratio * c.suspension_stiffness / c.unsprung_mass,  # eq 19 with R_z = 0
+                                   -ratio * c_s / c.unsprung_mass]])
+        b = np.array([0.0, ratio / c.unsprung_mass])
+        phi, gamma, qd = discretise(a, b, np.array([0.0, 1.0]), self.estimator.flight_noise, self.dt)
+        return FlightModel(SteadyStateKalman(phi, gamma, qd, self.estimator.noise_std**2),
+                           -self.static_reaction / ratio, -self.static_reaction,
+                           math.exp(-self.dt / self.estimator.flight_window))
+
+    @property
+    def force_sigma(self) -> float | None:
+        """The steady-state 1-sigma of F = R_z - R_z,s [N] of a kalman filter at ``force_process_noise``.
+
+        For ``kalman`` it is that filter's; for ``adaptive`` the filter of the same tuning, the
+        fixed value the alarms fall back on when no per-sample sigma arrives; None for the
+        differentiators.  With fusion, and the last estimate a fused one, it is the fused
+        filter's (:attr:`rz_model.estimation.fusion.FusedKalman.force_sigma`).  This is what the model
+        itself believes; the true error adds whatever the model leaves out.
+        """
+        if self._fused is not None and self.last_fused:
+            return self._fused.force_sigma
+        if self._kalman is None and self._bank is None:
+            return None
+        kalman = self._kalman or self._force_kalman(self.estimator.force_process_noise)
+        return float(np.sqrt(kalman.covariance[2, 2]))
+
+    @property
+    def has_sigma(self) -> bool:
+        """Whether this estimator gives a per-sample 1-sigma (``adaptive`` and ``kalman``)."""
+        return self._kalman is not None or self._bank is not None
+
+    @property
+    def samples_since_reset(self) -> int:
+        """Samples taken since the last reset."""
+        return self._count
+
+    def bridge(self, steps: int) -> bool:
+        """Predict through ``steps`` samples that never came (a short dropout), instead of restarting.
+
+        Returns:
+            Whether the estimator can: the Kalman estimators can; the differentiators and the fused
+            filter cannot, and the caller restarts instead.
+        """
+        if self._fused is not None or (self._bank is None and self._kalman is None):
+            return False
+        if self._bank is not None:
+            self._bank.predict(steps)
+        if self._kalman is not None:
+            self._kalman.predict(steps)
+        if self._rate_filter is not None:
+            self._rate_filter.predict(steps)
+        return True
+
+    def reset(self, keep_bias: bool = True) -> None:
+        """Restart the estimate (after a gap or a rate change).
+
+        ``keep_bias`` False forgets the fused filter's accelerometer bias and the static load too, for a
+        restart after an implausible estimate: either may be what went wrong (an absurd sample learnt
+        into it), and a kept one would spoil every restart after it.  Otherwise the static load is
+        kept: a dropout does not change the payload.
+        """
+        if self._kalman is not None:
+            self._kalman.reset()
+        if self._bank is not None:
+            self._bank.reset()
+        if self._differentiator is not None:
+            self._differentiator.reset()
+        if self._rate_filter is not None:
+            self._rate_filter.reset()
+        if self._fused is not None:
+            if keep_bias:
+                self._fused.reset()
+            else:
+                self._fused.forget_bias()
+        if self.static_load is not None and not keep_bias:
+            self.static_load.reset()
+        self._load_ms = 0.0
+        self._fused_load_ms = 0.0
+        self._count = 0
+
+    def step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> tuple[float, bool]:
+        """One sample in plain floats, for a live node; equal to :meth:`update` up to rounding.
+
+        ``accel`` is the accelerometer's f_z [m/s^2] of this sample (NaN: none), used only with fusion.
+
+        Returns:
+            (R_z [N], trusted).
+        """
+        r_z, _, trusted = self.step_sigma(travel, damper_force, accel)
+        return r_z, trusted
+
+    def step_sigma(self, travel: float, damper_force: float = 0.0,
+                   accel: float = math.nan) -> tuple[float, float, bool]:
+        """:meth:`step` with the estimate's 1-sigma [N] (NaN for the differentiators)."""
+        out = self.estimate_step(travel, damper_force, accel)
+        return out.value, out.sigma, out.trusted
+
+    def estimate_step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> StepEstimate:
+        """:meth:`step_sigma` with the unclamped estimate beside the published one."""
+        r_z, sigma, trusted = self._travel_step(travel, damper_force)
+        if self._fused is not None:
+            fused = self._fused.step(travel, 0.0 if self._passive else damper_force, accel)
+            self.last_fused = fused is not None
+            if fused is not None:
+                self.fused_samples += 1
+                lam = self._load_forget
+                self._fused_load_ms = lam * self._fused_load_ms + (1.0 - lam) * fused * fused
+                sigma = math.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * self._fused_load_ms)
+                raw = self.static_reaction + fused
+                return StepEstimate(_unilateral(raw), raw, sigma, True)
+        return StepEstimate(_unilateral(r_z) if self._bank is not None else r_z, r_z, sigma, trusted)
+
+    def _travel_step(self, travel: float, damper_force: float) -> tuple[float, float, bool]:
+        """The travel estimator's unclamped estimate."""
+        force = 0.0 if self._passive else damper_force
+        if self._rate_filter is not None:  # the asymmetric damper's remainder, a known input
+            force = self._asymmetric_force(travel)
+        excess, static_var = 0.0, 0.0
+        if self.static_load is not None:
+            excess = self.static_load.step(travel, force)
+            static_var = (self._payload_gain * self.static_load.sigma) ** 2
+        if self._bank is not None:
+            mean, variance = self._bank.step(travel, force + self._payload_input * excess)
+            self._count += 1
+            lam = self._load_forget
+            load = mean - excess  # the dynamic load
+            self._load_ms = lam * self._load_ms + (1.0 - lam) * load * load
+            sigma = math.sqrt(variance + self._floor_var + self._gain_sq * self._load_ms + static_var)
+            return self.static_reaction + mean, sigma, self._count > self.settle_samples
+        if self._kalman is None:
+            r_z, sigmas, trusted = self._travel_update(np.array([travel]), np.array([force]))
+            return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
+        state = self._kalman.step(travel, force + self._payload_input * excess)
+        self._count += 1
+        sigma = math.sqrt(self._kalman.covariance[2, 2] + self._floor_var + static_var)
+        return self.static_reaction + state[2], sigma, self._count > self.settle_samples
+
+    def _asymmetric_force(self, travel: float) -> float:
+        """-C_d |L'| [N] from the rate filter, which is driven by its own last such force (a nonlinear recurrence,
+        so blocks take it sample by sample too)."""
+        assert self._rate_filter is not None
+        force = -self._asymmetry * abs(self._rate_filter.step(travel, 0.0)[1])
+        self._rate_filter.last_input = force  # applied from this sample on, as F_sd is
+        return force
+
+    def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
+               accel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Estimate R_z at each of a block of consecutive samples.
+
+        Args:
+            travel: L [m].
+            damper_force: F_sd [N] applied from each sample on (ignored in passive mode).
+            accel: The accelerometer's f_z [m/s^2] at each sample, NaN where there is none
+                (used only with fusion; None: none at all).
+
+        Returns:
+            (R_z [N], trusted) where ``trusted`` is False while the estimator is
+            still settling after a reset.
+        """
+        r_z, _, trusted = self.update_sigma(travel, damper_force, accel)
+        return r_z, trusted
+
+    def update_sigma(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
+                     accel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`update` with each estimate's 1-sigma [N] (NaN for the differentiators)."""
+        out = self.estimate_block(travel, damper_force, accel)
+        return out.value, out.sigma, out.trusted
+
+    def estimate_block(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
+                       accel: np.ndarray | None = None) -> BlockEstimate:
+        """:meth:`update_sigma` with the unclamped estimates beside the published ones."""
+        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
+        travel = np.asarray(travel, dtype=float)
+        force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
+        r_z, sigma, trusted = self._travel_update(travel, force)
+        value = np.maximum(0.0, r_z) if self._bank is not None else r_z
+        if self._fused is None:
+            return BlockEstimate(value, r_z, sigma, trusted, np.zeros(travel.size, dtype=bool))
+        a = np.full(travel.size, math.nan) if accel is None else np.asarray(accel, dtype=float)
+        fused, ok = self._fused.update(travel, force, a)
+        if travel.size:
+            self.last_fused = bool(ok[-1])
+        self.fused_samples += int(ok.sum())
+        fused_sigma = np.zeros(travel.size)
+        if ok.any():  # the allowance's mean square runs over the fused samples only, as in step_sigma
+            lam = self._load_forget
+            with np.errstate(over="ignore"):  # an absurd accelerometer sample: refused as implausible downstream
+                load_ms = lfilter([1.0 - lam], [1.0, -lam], fused[ok] ** 2, zi=[lam * self._fused_load_ms])[0]
+            self._fused_load_ms = float(load_ms[-1])
+            fused_sigma[ok] = np.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * load_ms)
+        raw = self.static_reaction + fused
+        return BlockEstimate(np.where(ok, np.maximum(0.0, raw), value), np.where(ok, raw, r_z),
+                             np.where(ok, fused_sigma, sigma), trusted | ok, ok)
+
+    def _travel_update(self, travel: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The travel estimator's unclamped estimates."""
+        index = self._count + np.arange(travel.size)
+        self._count += travel.size
+        trusted = index >= self.settle_samples
+        if self._rate_filter is not None:  # the asymmetric damper's remainder, a known input (sample by sample)
+            force = np.array([self._asymmetric_force(z) for z in travel.tolist()])
+        excess: np.ndarray | float = 0.0
+        static_var: np.ndarray | float = 0.0
+        if self.static_load is not None:
+            excess, static_sigma = self.static_load.update(travel, force)
+            static_var = (self._payload_gain * static_sigma) ** 2
+        if self._bank is not None:
+            out = self._bank.update(travel, force + self._payload_input * excess)
+            lam = self._load_forget
+            if travel.size:
+                from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
+                load_ms = lfilter([1.0 - lam], [1.0, -lam], (out.mean - excess) ** 2, zi=[lam * self._load_ms])[0]
+                self._load_ms = float(load_ms[-1])
+            else:
+                load_ms = np.zeros(0)
+            sigma = np.sqrt(out.variance + self._floor_var + self._gain_sq * load_ms + static_var)
+            return self.static_reaction + out.mean, sigma, trusted
+        if self._kalman is not None:
+            states = self._kalman.update(travel, force + self._payload_input * excess)
+            sigma = np.sqrt(np.full(travel.size, self._kalman.covariance[2, 2] + self._floor_var) + static_var)
+            return self.static_reaction + states[:, 2], sigma, trusted
+        assert self._differentiator is not None
+        nan = np.full(travel.size, np.nan)
+        d = self._differentiator.update(travel)
+        if self._passive:
+            return normal_reaction_passive(self.corner, d.value, d.rate, d.accel), nan, trusted  # eq 15
+        return normal_reaction_active(self.corner, d.value, d.accel, force), nan, trusted  # eq 19

@@ -1,0 +1,3 @@
+"""Parameters: the validated dataclasses, the ``ros__parameters`` reader with rcl's number rules,
+and the sign conventions.
+"""

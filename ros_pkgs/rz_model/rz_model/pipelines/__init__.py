@@ -1,0 +1,1 @@
+"""The per-sample pipelines that the nodes, ``rz analyze``, the sweeps and the benchmarks all call."""

@@ -1,0 +1,1 @@
+"""Reference values: static figures, metrics, spectra, grid sweeps and the reference database."""
