@@ -17,7 +17,6 @@ from collections.abc import Mapping
 from typing import Any
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from std_srvs.srv import Trigger
 
 from rz_cdr.codec import CdrError, decode_vector3_stamped, decode_wrench_z, encode_vector3_stamped
 from rz_model.config import scenario_from_parameters
@@ -27,6 +26,7 @@ from rz_model.physics.scenario import Scenario
 from rz_model.pipelines.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
 from rz_model.pipelines.stamp_join import StampJoin
 from rz_model.reference.reference_db import reference_warn_fractions
+from rz_monitor.reset_service import offer_reset_alarms
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode
@@ -61,8 +61,7 @@ class Monitor(ManagedNode[MonitorPipeline]):
              "1-99 % R_z band for this soil, speed and mode", None),
         ))
         self._frame = f"{self.corner}_contact".encode()
-        # Releases latched ERRORs (alarm.latch); offered in every state, like the lifecycle services.
-        self.create_service(Trigger, "~/reset_alarms", self._reset_alarms)
+        offer_reset_alarms(self, lambda: self.configured, lambda: self.pipeline.release_latches())
         self.watch()  # a runtime change carries a live mu_px, the window and the silence over
 
     def build(self, values: Mapping[str, Any]) -> MonitorPipeline:
@@ -138,16 +137,6 @@ class Monitor(ManagedNode[MonitorPipeline]):
                 self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.limits))
             if changed:  # at the sample that changed a level: its values go out with it
                 self.diagnostics.publish()
-
-    def _reset_alarms(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        if not self.configured:
-            response.success = False
-            response.message = "unconfigured: no alarm to release"
-            return response
-        count = self.pipeline.release_latches()
-        response.success = True
-        response.message = f"released {count} latched alarm(s); each clears once its condition has cleared"
-        return response
 
     def on_clock(self, now: float) -> None:
         if self._join is not None:

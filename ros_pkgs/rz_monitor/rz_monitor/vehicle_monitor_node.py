@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor
 from rz_interfaces.msg import WheelFriction, WheelLoads, WheelMargins
-from std_srvs.srv import Trigger
 
 from rz_cdr.codec import CdrError
 from rz_cdr.vehicle import decode_wheel_friction, decode_wheel_loads, wheel_margins_encoder
@@ -37,6 +36,7 @@ from rz_model.parameters.params import Range
 from rz_model.pipelines.monitor_pipeline import PEAK_FRICTION_RANGE
 from rz_model.pipelines.stamp_join import StampJoin
 from rz_model.pipelines.vehicle_monitor import VehicleMonitor
+from rz_monitor.reset_service import offer_reset_alarms
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode
@@ -78,7 +78,7 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
         declare_settings(self, (("frame_id", "base_link", "frame of the published WheelMargins", None),),
                          read_only=True)
         self._encode = wheel_margins_encoder(str(self.get_parameter("frame_id").value), self._corners)
-        self.create_service(Trigger, "~/reset_alarms", self._reset_alarms)
+        offer_reset_alarms(self, lambda: self.configured, lambda: self.pipeline.release_latches())
         self.watch()
 
     def build(self, values: Mapping[str, Any]) -> VehicleMonitor:
@@ -135,15 +135,6 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
                 self._margins_pub.publish(self._encode(sec, nanosec, window.valid, window.margins, window.limits))
             if changed:
                 self.diagnostics.publish()
-
-    def _reset_alarms(self, _request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
-        if not self.configured:
-            response.success, response.message = False, "unconfigured: no alarm to release"
-            return response
-        count = self.pipeline.release_latches()
-        response.success = True
-        response.message = f"released {count} latched alarm(s); each clears once its condition has cleared"
-        return response
 
     def on_clock(self, now: float) -> None:
         if self._join is not None:
