@@ -61,7 +61,7 @@ lint: $(STAMP)
 # Prints the table, writes bench/results/<UTC time>.json, folds its figures into the committed
 # bench/results/latest.json and renders docs/performance.md's tables from it; about 40 min on 2 cores.
 bench: $(IFACE)
-	$(BIN)/python bench/run.py
+	$(BIN)/python -m bench.run
 
 clean:
 	rm -rf $(VENV) build install log

@@ -22,7 +22,7 @@ defaults were chosen on :data:`TRAINING_SEEDS` (``--seeds 11,12``), which are no
 A precision-recall curve over ``alarm.confidence`` (the other parameters at their defaults)
 is written as a PNG when matplotlib is installed.
 
-Usage: ``python bench/bench_alarms.py [--quick] [--duration S] [--seeds 101,102] [--png FILE]``.
+Usage: ``python -m bench.bench_alarms [--quick] [--duration S] [--seeds 101,102] [--png FILE]``.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.common import fmt, verdict
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams
 from rz_model.levels import Level
@@ -151,10 +152,6 @@ def run(quick: bool = False, seeds: tuple[int, ...] = EVALUATION_SEEDS, duration
             "wall_s": time.perf_counter() - start}
 
 
-def _verdict(value: float | None, op: str, limit: float) -> str:
-    if value is None:
-        return "n/a"
-    return "PASS" if (value >= limit if op == ">=" else value <= limit) else "MISS"
 
 
 def check_targets(rows: list[dict[str, Any]], default: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -164,13 +161,11 @@ def check_targets(rows: list[dict[str, Any]], default: list[dict[str, Any]]) -> 
         pool = default if metric == "changes_per_min" else rows
         values = [r[metric] for r in pool if r[metric] is not None]
         worst = (min(values) if op == ">=" else max(values)) if values else None
-        out.append({"metric": metric, "op": op, "target": limit, "worst": worst, "verdict": _verdict(worst, op, limit),
-                    "passing_rows": sum(_verdict(v, op, limit) == "PASS" for v in values), "rows": len(values)})
+        out.append({"metric": metric, "op": op, "target": limit, "worst": worst, "verdict": verdict(worst, op, limit),
+                    "passing_rows": sum(verdict(v, op, limit) == "PASS" for v in values), "rows": len(values)})
     return out
 
 
-def _fmt(x: float | None, spec: str = ".2f") -> str:
-    return "-" if x is None else format(x, spec)
 
 
 def print_table(result: dict[str, Any]) -> None:
@@ -179,16 +174,16 @@ def print_table(result: dict[str, Any]) -> None:
           f"{'d50 ms':>7}{'lead50 ms':>10}{'chg/min':>8}")
     for r in sorted(result["rows"], key=lambda r: (r["terrain_class"], r["mode"], BOUNDARIES.index(r["boundary"]))):
         print(f"{r['terrain_class']:<4}{r['mode']:<8}{r['boundary']:<10}{r['true_crossings']:>6}{r['alarms']:>7}"
-              f"{r['false_alarms']:>6}{_fmt(r['recall']):>7}{_fmt(r['precision']):>6}"
-              f"{_fmt(r['delay_median_ms'], '.1f'):>7}{_fmt(r['lead_median_ms'], '.0f'):>10}"
-              f"{_fmt(r['changes_per_min'], '.1f'):>8}")
+              f"{r['false_alarms']:>6}{fmt(r['recall']):>7}{fmt(r['precision']):>6}"
+              f"{fmt(r['delay_median_ms'], '.1f'):>7}{fmt(r['lead_median_ms'], '.0f'):>10}"
+              f"{fmt(r['changes_per_min'], '.1f'):>8}")
     for t in result["targets"]:
-        print(f"target {t['metric']} {t['op']} {t['target']:g}: worst {_fmt(t['worst'])} -> {t['verdict']} "
+        print(f"target {t['metric']} {t['op']} {t['target']:g}: worst {fmt(t['worst'])} -> {t['verdict']} "
               f"({t['passing_rows']}/{t['rows']} rows pass)")
     print("precision-recall over alarm.confidence (pooled over every case and boundary):")
     for p in result["pr_curve"]:
-        print(f"  confidence {p['confidence']:<6g} recall {_fmt(p['recall'], '.3f')} precision "
-              f"{_fmt(p['precision'], '.3f')} d50 {_fmt(p['delay_median_ms'], '.1f')} ms")
+        print(f"  confidence {p['confidence']:<6g} recall {fmt(p['recall'], '.3f')} precision "
+              f"{fmt(p['precision'], '.3f')} d50 {fmt(p['delay_median_ms'], '.1f')} ms")
 
 
 def plot_pr(result: dict[str, Any], path: Path) -> bool:

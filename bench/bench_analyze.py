@@ -2,9 +2,9 @@
 
 The bag is written with the graph's own encoders and writer from a library simulation
 (travel and ground truth at 1 kHz, peak friction at 100 Hz), so it has the layout of a
-recorded drive without an hour of wall time. Usage: ``python bench/bench_analyze.py [seconds]``.
+recorded drive without an hour of wall time. Usage: ``python -m bench.bench_analyze [seconds]``.
 
-``python bench/bench_analyze.py --bag BAG`` times the same paths on a recorded bag instead (any
+``python -m bench.bench_analyze --bag BAG`` times the same paths on a recorded bag instead (any
 layout: a 4-corner drive of ``rz graph --streams vehicle`` or of per-corner streams), its samples
 counted over every corner.
 """

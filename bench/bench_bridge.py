@@ -8,7 +8,7 @@ the same run. Latency = receipt minus the header stamp (the simulator stamps at 
 the same clock. Then the 4-corner graph again with the bridge and no client: the budget (a third
 of the two cores idle, no loss) must still hold.
 
-Usage: ``python bench/bench_bridge.py [duration_s]`` (needs ``make test-deps`` for the client);
+Usage: ``python -m bench.bench_bridge [duration_s]`` (needs ``make test-deps`` for the client);
 :func:`run` serves ``bench/run.py``.
 """
 
@@ -25,10 +25,9 @@ from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_latency import RZ, WARMUP, CpuWindow, bench_env, start_node, stats, stop_processes
-from latency_nodes import load_delays
-from procstat import children
+from bench.bench_latency import RZ, WARMUP, CpuWindow, bench_env, start_node, stats, stop_processes
+from bench.latency_nodes import load_delays
+from bench.procstat import children
 
 CLIENT = Path(__file__).resolve().parents[1] / "tests" / "js" / "foxglove_client.js"
 TRAVEL = "/fl/suspension/travel"

@@ -18,7 +18,7 @@ paper does not state its road's roughness, so it is the one knob calibrated here
 
 Target: within 15 % of the paper's amplitudes and frequencies.
 
-Usage: ``python bench/bench_fig13.py [--seeds N] [--json FILE]``.
+Usage: ``python -m bench.bench_fig13 [--seeds N] [--json FILE]``.
 """
 
 from __future__ import annotations

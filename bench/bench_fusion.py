@@ -17,7 +17,7 @@ CPU: the live per-sample path (one JointState's decoded values, and for fusion o
 accelerometer value, through the pipeline's pairing) in microseconds per sample, fused
 and not fused, on one core of this machine.
 
-Usage: ``python bench/bench_fusion.py [--quick] [--duration S]``.
+Usage: ``python -m bench.bench_fusion [--quick] [--duration S]``.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ import time
 from typing import Any
 
 import numpy as np
-from bench_observer import EVALUATION_SEEDS
 
+from bench.bench_observer import EVALUATION_SEEDS
 from rz_model.estimation.fusion import FusionParams
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams

@@ -5,19 +5,14 @@ Classes C, E and F, passive and active, evaluation seed 101 (``bench_rough.simul
 of 1-5 samples (random, seed 7); the observer pipeline runs over what is left three times:
 without the dropouts, with the default ``input.bridge_time`` (5 ms: bridged), and with
 ``bridge_time`` 0 (every dropout restarts). The figures count the published samples after a
-2 s warm-up. Usage: ``python bench/bench_gaps.py``.
+2 s warm-up. Usage: ``python -m bench.bench_gaps``.
 """
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import bench_rough
-
+from bench import bench_rough
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams
 from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps

@@ -19,7 +19,7 @@ graph (``count_subscribers``, by a node that subscribes to nothing), the message
 CPU of ``rz vehicle``'s processes over a steady window (the player is the driver, not counted),
 and the recorded messages against those played.
 
-Usage: ``python bench/bench_graph.py [duration] [corners ...] [--layout processes|composed] [--lockstep]
+Usage: ``python -m bench.bench_graph [duration] [corners ...] [--layout processes|composed] [--lockstep]
 [--streams corner|vehicle] [--rz-vehicle]``.
 """
 
@@ -38,11 +38,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from bench_latency import CpuWindow, bench_env, stop_processes
-from procstat import children as _children
-from procstat import cpu_seconds as _cpu
-from procstat import machine_times as _machine
-
+from bench.bench_latency import CpuWindow, bench_env, stop_processes
+from bench.procstat import children as _children
+from bench.procstat import cpu_seconds as _cpu
+from bench.procstat import machine_times as _machine
 from rz_bag.metadata import load_metadata
 from rz_bringup.graph import VEHICLE_TOPICS, corner_topics
 

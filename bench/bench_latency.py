@@ -17,7 +17,7 @@ Latency is the probe's receipt time minus the sample's stamp. Both senders relea
 sample when it is due (``publish_period`` 1 ms), so the figures include the same pacing.
 CPU per process comes from /proc over a steady window; loss from ``rz graph``'s summary.
 
-Usage: ``python bench/bench_latency.py [duration_s]``; :func:`run` serves ``bench/run.py``.
+Usage: ``python -m bench.bench_latency [duration_s]``; :func:`run` serves ``bench/run.py``.
 """
 
 from __future__ import annotations
@@ -34,9 +34,8 @@ from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from latency_nodes import load_delays, load_receipts
-from procstat import children, cpu_seconds, machine_times
+from bench.latency_nodes import load_delays, load_receipts
+from bench.procstat import children, cpu_seconds, machine_times
 
 HERE = Path(__file__).resolve().parent
 RZ = str(Path(sys.executable).parent / "rz")

@@ -7,7 +7,7 @@ estimates and sigmas, the same margins, and the same alarm transitions (level an
 sample that changed it); what differs is printed. In real time a busy machine may lose samples:
 the comparison then says so and stops at the loss.
 
-Usage: ``python bench/bench_lockstep.py [duration] [--corners fl,...] [--layout processes|composed]``.
+Usage: ``python -m bench.bench_lockstep [duration] [--corners fl,...] [--layout processes|composed]``.
 Exit status 0 when the bags agree, 1 otherwise.
 """
 
@@ -21,8 +21,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from bench_latency import bench_env
 
+from bench.bench_latency import bench_env
 from rz_bag.series import load_series
 from rz_bringup.summary import dropped_from_stamps
 

@@ -2,7 +2,7 @@
 
 Prints wall time and simulated seconds per wall second, side by side for each mode, and
 the batch path against the same scenarios run one by one (both measured in the same run).
-Run with ``python bench/bench_model.py [--quick]``; ``bench/run.py`` calls :func:`run`.
+Run with ``python -m bench.bench_model [--quick]``; ``bench/run.py`` calls :func:`run`.
 """
 
 from __future__ import annotations

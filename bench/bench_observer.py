@@ -24,7 +24,7 @@ filter that is *given* what the observer may not use (K_tg, C_tg, and the ISO 86
 road spectrum at the known speed and contact length). It is not deployable; it
 shows the floor that sensor noise puts under any causal linear estimator.
 
-Usage: ``python bench/bench_observer.py [--quick] [--duration S]``.
+Usage: ``python -m bench.bench_observer [--quick] [--duration S]``.
 """
 
 from __future__ import annotations
@@ -39,6 +39,7 @@ from typing import Any
 
 import numpy as np
 
+from bench.common import fmt, verdict
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.kalman import SteadyStateKalman, discretise
 from rz_model.estimation.observer import EstimatorParams
@@ -329,10 +330,6 @@ def aggregate(per_run: list[dict[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
-def _verdict(value: float | None, op: str, limit: float) -> str:
-    if value is None:
-        return "n/a"
-    return "PASS" if (value <= limit if op == "<=" else value >= limit) else "MISS"
 
 
 def check_targets(rows: list[dict[str, Any]], oracle: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -371,14 +368,12 @@ def check_targets(rows: list[dict[str, Any]], oracle: list[dict[str, Any]]) -> l
                         entry["class_e_fresh_value"] = e_row["alarms"]["all"]["fresh_delay_median_ms"]
                     entry["class_e_value"] = e_row["alarms"]["all"][metric]
                     entry["class_e_true_crossings"] = e_row["alarms"]["all"]["true_crossings"]
-                    entry["class_e_verdict"] = _verdict(entry["class_e_value"], op, limit)
-            entry["verdict"] = _verdict(entry["value"], op, limit)
+                    entry["class_e_verdict"] = verdict(entry["class_e_value"], op, limit)
+            entry["verdict"] = verdict(entry["value"], op, limit)
             out.append(entry)
     return out
 
 
-def _fmt(x: float | None, spec: str = ".2f") -> str:
-    return "-" if x is None else format(x, spec)
 
 
 def print_table(result: dict[str, Any]) -> None:
@@ -392,9 +387,9 @@ def print_table(result: dict[str, Any]) -> None:
         a = r["alarms"]["all"]
         k = ref.get((r["noise_m"], r["rate_hz"], r["mode"], r["terrain_class"]))
         print(f"{r['estimator']:<18}{r['noise_m'] * 1e3:>9.2f}{r['rate_hz']:>6.0f}{r['mode']:>8}{r['terrain_class']:>4}"
-              f"{r['rms_pct']:>8.2f}{r['p99_pct']:>8.2f}{r['lag_ms']:>8.1f}{_fmt(r['rms_pct'] / k if k else None):>9}"
-              f"{a['true_crossings']:>6}{_fmt(a['recall']):>7}{_fmt(a['precision']):>6}"
-              f"{_fmt(a['delay_median_ms'], '.1f'):>7}{_fmt(a['delay_p95_ms'], '.1f'):>7}")
+              f"{r['rms_pct']:>8.2f}{r['p99_pct']:>8.2f}{r['lag_ms']:>8.1f}{fmt(r['rms_pct'] / k if k else None):>9}"
+              f"{a['true_crossings']:>6}{fmt(a['recall']):>7}{fmt(a['precision']):>6}"
+              f"{fmt(a['delay_median_ms'], '.1f'):>7}{fmt(a['delay_p95_ms'], '.1f'):>7}")
 
 
 def main() -> None:

@@ -17,28 +17,24 @@ vehicle switched on loaded, standing). Targets (payload -20 % to +30 %, classes 
 10 s driving and 2 s at rest; RMS <= 1.2x nominal; coverage 93-97 %. Also the live path's cost
 per sample with and without the static load, back to back.
 
-Usage: ``python bench/bench_payload.py [--quick] [--duration S] [--json FILE]``.
+Usage: ``python -m bench.bench_payload [--quick] [--duration S] [--json FILE]``.
 """
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from bench import bench_rough
 from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
 from rz_model.estimation.static_load import StaticLoadEstimator
 from rz_model.physics.plant import PlantParams
 from rz_model.physics.sensor import SensorParams, TravelSensor
 
 HERE = Path(__file__).resolve().parent
-if str(HERE) not in sys.path:
-    sys.path.insert(0, str(HERE))
-
-import bench_rough  # noqa: E402
 
 __all__ = ["PAYLOADS", "run"]
 

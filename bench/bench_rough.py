@@ -21,7 +21,7 @@ the samples it publishes after a 1 s warm-up. Figures, all measured side by side
 Evaluation seeds (terrain s, sensor 1000 + s) are :data:`EVALUATION_SEEDS`; the per-class tuning
 and the model-error allowance of ``estimator.*`` were fitted on :data:`TRAINING_SEEDS`.
 
-Usage: ``python bench/bench_rough.py [--quick] [--duration S] [--json FILE]``.
+Usage: ``python -m bench.bench_rough [--quick] [--duration S] [--json FILE]``.
 """
 
 from __future__ import annotations
@@ -29,7 +29,6 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -38,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from bench import bench_observer
 from rz_model.errors import ParameterError
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
@@ -51,10 +51,6 @@ from rz_model.physics.terrain import TerrainParams
 from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
 HERE = Path(__file__).resolve().parent
-if str(HERE) not in sys.path:
-    sys.path.insert(0, str(HERE))
-
-import bench_observer  # noqa: E402
 
 __all__ = ["CASES", "EVALUATION_SEEDS", "TRAINING_SEEDS", "Case", "best_step_seconds", "cli", "run"]
 

@@ -10,7 +10,7 @@ For one corner at 1 kHz (active, the default configuration), on this machine:
 
 Compare with ``bench_latency.py``'s per-message cost of the raw rclpy nodes (send, relay,
 receive), measured on the same machine: what is left of a node's CPU beyond these is rclpy and
-the DDS transport. Usage: ``python bench/bench_stages.py [samples]``.
+the DDS transport. Usage: ``python -m bench.bench_stages [samples]``.
 """
 
 from __future__ import annotations

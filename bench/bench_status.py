@@ -1,6 +1,6 @@
 """CPU of rz graph's live status line: the rz process's own CPU during a drive, with and without it.
 
-    python bench/bench_status.py [seconds] [corners]   # default 35 s, fl,fr,rl,rr
+    python -m bench.bench_status [seconds] [corners]   # default 35 s, fl,fr,rl,rr
 
 Runs the drive three times: on a pseudo-terminal (the line rewritten once a second), through a
 pipe (a plain line every 10 s) and with --quiet. The rz process's own utime + stime (its
@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from procstat import children, cpu_seconds
+from bench.procstat import children, cpu_seconds
 
 RZ = str(Path(sys.executable).parent / "rz")
 WINDOW = 25.0

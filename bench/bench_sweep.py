@@ -1,6 +1,6 @@
 """Grid points per minute of ``rz sweep`` (10 s of 1 kHz simulation per point), with 1 and 2 workers.
 
-Usage: ``python bench/bench_sweep.py [points]``.
+Usage: ``python -m bench.bench_sweep [points]``.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Minimal rclpy nodes for the latency floor, and the probe that measures the graph the same way.
 
-``python bench/latency_nodes.py ROLE --ros-args -p ...`` with ROLE:
+``python -m bench.latency_nodes ROLE --ros-args -p ...`` with ROLE:
 
 * ``source``: publishes a JointState of ``joints`` joints (default 1; 4 is the size of a 4-corner
   ``/joint_states``) on ``/raw/travel`` at ``rate_hz``, paced as

@@ -7,7 +7,7 @@ written as JSON to ``bench/results/<UTC time>.json``. The summary lines of the s
 are folded into ``latest.json`` (committed, ``bench/tables.py``), and a full-length run into the
 repository's ``bench/results`` rewrites the tables of ``docs/performance.md`` from it.
 
-Usage: ``python bench/run.py [--quick]
+Usage: ``python -m bench.run [--quick]
 [--sections accuracy,rough,payload,fig13,alarms,fusion,simulation,analysis,latency] [--results-dir DIR]``.
 ``--quick`` runs a tiny version of each section (well under a minute) and is what the smoke test runs.
 
@@ -30,21 +30,21 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-if str(HERE) not in sys.path:  # the sibling bench modules, also when imported from elsewhere
-    sys.path.insert(0, str(HERE))
+from bench import (
+    bench_alarms,
+    bench_analyze,
+    bench_fig13,
+    bench_fusion,
+    bench_graph,
+    bench_lockstep,
+    bench_model,
+    bench_observer,
+    bench_payload,
+    bench_rough,
+    tables,
+)
 
-import bench_alarms  # noqa: E402
-import bench_analyze  # noqa: E402
-import bench_fig13  # noqa: E402
-import bench_fusion  # noqa: E402
-import bench_graph  # noqa: E402
-import bench_lockstep  # noqa: E402
-import bench_model  # noqa: E402
-import bench_observer  # noqa: E402
-import bench_payload  # noqa: E402
-import bench_rough  # noqa: E402
-import tables  # noqa: E402
+HERE = Path(__file__).resolve().parent
 
 SECTIONS = ("accuracy", "rough", "payload", "fig13", "alarms", "fusion", "simulation", "analysis", "latency",
             "lockstep")
@@ -269,7 +269,7 @@ def _lockstep_lines(lock: dict[str, Any]) -> list[Line]:
 def run_latency(quick: bool) -> dict[str, Any]:
     """``bench_latency.run(quick)`` if the module is there, else a note saying it was skipped."""
     try:
-        module = importlib.import_module("bench_latency")
+        module = importlib.import_module("bench.bench_latency")
     except ModuleNotFoundError as exc:
         if exc.name != "bench_latency":
             raise
@@ -388,7 +388,7 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
             out = run_latency(quick)
             lines += _latency_lines(out)
             if "skipped" not in out:
-                print("\n".join(importlib.import_module("bench_latency").report(out)))
+                print("\n".join(importlib.import_module("bench.bench_latency").report(out)))
         out["section_wall_s"] = time.perf_counter() - start
         result["sections"][section] = out
     result["summary"] = [line._asdict() for line in lines]

@@ -16,7 +16,7 @@ latency probe of ``latency_nodes.py`` on fl's travel, normal_reaction and margin
 ``rz graph --streams vehicle``), the probe on ``/joint_states``, ``/vehicle/normal_reaction`` and
 ``/vehicle/margins``; every per-sample topic (``/joint_states``, both WheelLoads) must hold every sample.
 
-Usage: ``python bench/soak.py [--duration 600] [--corners fl,fr,rl,rr] [--lockstep] [--streams corner|vehicle]
+Usage: ``python -m bench.soak [--duration 600] [--corners fl,fr,rl,rr] [--lockstep] [--streams corner|vehicle]
 [--json FILE]``.
 Exit status 0 when no message was lost and no process grew by 5 % or more, else 1. In real time (the
 default) the figures say whether this machine sustains the graph; with ``--lockstep`` (paced at
@@ -30,7 +30,6 @@ import argparse
 import json
 import struct
 import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -38,11 +37,9 @@ from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_latency import PROBE, RZ, bench_env, start_node, stats, stop_processes
-from latency_nodes import load_delays
-from procstat import children, resident_bytes
-
+from bench.bench_latency import PROBE, RZ, bench_env, start_node, stats, stop_processes
+from bench.latency_nodes import load_delays
+from bench.procstat import children, resident_bytes
 from rz_bag.columns import read_columns
 from rz_bag.reader import open_bag
 from rz_bringup.summary import dropped_from_stamps

@@ -17,7 +17,7 @@ from graph_helpers import ros_env
 
 pytestmark = pytest.mark.graph
 
-RUNNER = Path(__file__).resolve().parents[2] / "bench" / "run.py"
+ROOT = Path(__file__).resolve().parents[2]  # `python -m bench.run` runs from here
 
 
 def _numbers(obj: Any) -> list[float]:
@@ -37,7 +37,7 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     out = tmp_path_factory.mktemp("results")
     env = ros_env()
     env["RZ_BENCH_DOMAIN"] = env["ROS_DOMAIN_ID"]  # the latency section's processes stay in this test's domain
-    done = subprocess.run([sys.executable, str(RUNNER), "--quick", "--results-dir", str(out)], env=env,
+    done = subprocess.run([sys.executable, "-m", "bench.run", "--quick", "--results-dir", str(out)], env=env, cwd=ROOT,
                           capture_output=True, text=True, timeout=300, check=False)
     assert done.returncode == 0, done.stderr[-3000:]
     assert "PASS" in done.stdout or "MISS" in done.stdout  # the table carries verdicts

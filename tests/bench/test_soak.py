@@ -17,16 +17,16 @@ from graph_helpers import ros_env
 
 pytestmark = pytest.mark.graph
 
-SOAK = Path(__file__).resolve().parents[2] / "bench" / "soak.py"
+ROOT = Path(__file__).resolve().parents[2]  # `python -m bench.soak` runs from here
 
 
 def test_thirty_second_soak_loses_nothing_and_memory_stays_flat(tmp_path: Path) -> None:
     env = ros_env()
     env["RZ_BENCH_DOMAIN"] = env["ROS_DOMAIN_ID"]
     out = tmp_path / "soak.json"
-    done = subprocess.run([sys.executable, str(SOAK), "--duration", "30", "--corners", "fl", "--lockstep",
+    done = subprocess.run([sys.executable, "-m", "bench.soak", "--duration", "30", "--corners", "fl", "--lockstep",
                            "--real-time-factor", "0", "--json", str(out)],
-                          env=env,
+                          env=env, cwd=ROOT,
                           capture_output=True, text=True, timeout=400)
     print(done.stdout)
     assert out.exists(), f"soak.py wrote no figures (exit {done.returncode}):\n{done.stderr[-4000:]}"

@@ -1,0 +1,1 @@
+"""The benchmarks behind ``make bench``: a package, run from the repository root as ``python -m bench.run``."""
