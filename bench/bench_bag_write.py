@@ -13,6 +13,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from mcap.writer import CompressionType, Writer
@@ -37,38 +38,49 @@ def _payload() -> bytes:
 PAYLOAD = _payload()
 
 
-def bench_bag(root: Path, compression: str) -> tuple[float, float]:
+def bench_bag(root: Path, compression: str, n: int = N) -> tuple[float, float]:
     start = time.perf_counter()
     with BagWriter(root / f"bag_{compression}", compression=compression) as bag:
         channel = bag.add_topic(TopicInfo("/j", "sensor_msgs/msg/JointState", offered_qos_profiles=[QosProfile()]))
         write = bag.write
-        for i in range(N):
+        for i in range(n):
             write(channel, i, PAYLOAD)
         loop = time.perf_counter()
-    return N / (loop - start), N / (time.perf_counter() - start)
+    return n / (loop - start), n / (time.perf_counter() - start)
 
 
-def bench_mcap(root: Path) -> float:
+def bench_mcap(root: Path, n: int = N) -> float:
     start = time.perf_counter()
     with (root / "bare.mcap").open("wb") as out:
         writer = Writer(out, chunk_size=262_144, compression=CompressionType.ZSTD)
         writer.start("ros2", "bench")
         channel = writer.register_channel("/j", "cdr", writer.register_schema("s", "ros2msg", b""))
         add = writer.add_message
-        for i in range(N):
+        for i in range(n):
             add(channel, i, PAYLOAD, i, i)
         writer.finish()
-    return N / (time.perf_counter() - start)
+    return n / (time.perf_counter() - start)
+
+
+def run(n: int = N) -> dict[str, Any]:
+    """Messages per second: the bare mcap writer, and BagWriter with zstd and without compression."""
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        out: dict[str, Any] = {"messages": n, "payload_bytes": len(PAYLOAD), "bare_mcap_per_s": bench_mcap(root, n)}
+        for compression in ("zstd", "none"):
+            loop, total = bench_bag(root, compression, n)
+            out[f"bag_{compression}"] = {"loop_per_s": loop, "with_close_per_s": total}
+    return out
 
 
 def main() -> None:
     print(f"python {sys.version.split()[0]} on {platform.machine()}, {N:,} messages of {len(PAYLOAD)} bytes")
-    with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp)
-        print(f"bare mcap.writer.Writer (zstd)          : {bench_mcap(root):>9,.0f} msg/s")
-        for compression in ("zstd", "none"):
-            loop, total = bench_bag(root, compression)
-            print(f"BagWriter {compression:<4} write loop / with close: {loop:>9,.0f} / {total:,.0f} msg/s")
+    result = run()
+    print(f"bare mcap.writer.Writer (zstd)          : {result['bare_mcap_per_s']:>9,.0f} msg/s")
+    for compression in ("zstd", "none"):
+        r = result[f"bag_{compression}"]
+        print(f"BagWriter {compression:<4} write loop / with close: {r['loop_per_s']:>9,.0f} / "
+              f"{r['with_close_per_s']:,.0f} msg/s")
 
 
 if __name__ == "__main__":

@@ -10,6 +10,8 @@ without the dropouts, with the default ``input.bridge_time`` (5 ms: bridged), an
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from bench import bench_rough
@@ -35,22 +37,32 @@ def score(series: bench_rough.Series, mode: str, limits: InputLimits,
             float(counted.sum() / np.count_nonzero(keep_index >= WARM_UP)))
 
 
-def main() -> None:
+def run(duration: float = 40.0) -> dict[str, Any]:
+    """Per class and mode: RMS, coverage and share published without dropouts, bridged and restarted."""
     rng = np.random.default_rng(7)
-    print("class mode     lost (gaps)  | none: RMS, coverage, published | bridged | restarted")
+    rows = []
     for cls in ("C", "E", "F"):
         for mode in ("passive", "active"):
-            series = bench_rough.simulate(cls, mode, 101, 40.0)
+            series = bench_rough.simulate(cls, mode, 101, duration)
             n = series.truth.size
             starts = np.flatnonzero(rng.random(n) < 0.005)
             starts = starts[starts > WARM_UP + 100]
             dropped = np.unique(np.concatenate([s + np.arange(rng.integers(1, 6)) for s in starts]))
             dropped = dropped[dropped < n]
-            rows = [score(series, mode, InputLimits(), np.zeros(0, dtype=int)),
-                    score(series, mode, InputLimits(), dropped),
-                    score(series, mode, InputLimits(bridge_time=0.0), dropped)]
-            cells = " | ".join(f"{rms:6.1f} N {100 * cov:5.1f} % {100 * pub:5.1f} %" for rms, cov, pub in rows)
-            print(f"{cls}     {mode:<8} {dropped.size:4d} ({starts.size:3d})   | {cells}")
+            cases = {"none": score(series, mode, InputLimits(), np.zeros(0, dtype=int)),
+                     "bridged": score(series, mode, InputLimits(), dropped),
+                     "restarted": score(series, mode, InputLimits(bridge_time=0.0), dropped)}
+            rows.append({"terrain_class": cls, "mode": mode, "lost": int(dropped.size), "gaps": int(starts.size),
+                         **{k: {"rms_n": v[0], "coverage": v[1], "published": v[2]} for k, v in cases.items()}})
+    return {"duration_s": duration, "rows": rows}
+
+
+def main() -> None:
+    print("class mode     lost (gaps)  | none: RMS, coverage, published | bridged | restarted")
+    for r in run()["rows"]:
+        cells = " | ".join(f"{r[k]['rms_n']:6.1f} N {100 * r[k]['coverage']:5.1f} % {100 * r[k]['published']:5.1f} %"
+                           for k in ("none", "bridged", "restarted"))
+        print(f"{r['terrain_class']}     {r['mode']:<8} {r['lost']:4d} ({r['gaps']:3d})   | {cells}")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 from bench.procstat import children, cpu_seconds
 
@@ -77,15 +78,25 @@ def measure(mode: str, duration: float, corners: str) -> tuple[float, float]:
     return 100.0 * (cb - ca) / (tb - ta), series[-1][1]
 
 
+def run(duration: float = 35.0, corners: str = "fl,fr,rl,rr") -> dict[str, Any]:
+    """The rz process's CPU with the status line on a terminal, through a pipe, and with --quiet."""
+    if duration < WINDOW + 5.0:
+        raise ValueError(f"duration must be at least {WINDOW + 5.0:g} s, got {duration:g}")
+    modes = {}
+    for mode in ("tty", "pipe", "quiet"):
+        rate, total = measure(mode, duration, corners)
+        modes[mode] = {"percent_of_a_core": rate, "cpu_s": total}
+    return {"duration_s": duration, "corners": corners, "window_s": WINDOW, "modes": modes}
+
+
 def main() -> None:
     duration = float(sys.argv[1]) if len(sys.argv) > 1 else 35.0
     corners = sys.argv[2] if len(sys.argv) > 2 else "fl,fr,rl,rr"
-    if duration < WINDOW + 5.0:
-        raise SystemExit(f"duration must be at least {WINDOW + 5.0:g} s, got {duration:g}")
+    result = run(duration, corners)
     print(f"rz process CPU, corners {corners}, {duration:g} s drives (window: the {WINDOW:g} s before the sim ends)")
-    for mode in ("tty", "pipe", "quiet"):
-        rate, total = measure(mode, duration, corners)
-        print(f"  {mode:<6}{rate:6.2f} % of a core during the drive; {total:6.2f} s CPU over the whole run")
+    for mode, m in result["modes"].items():
+        print(f"  {mode:<6}{m['percent_of_a_core']:6.2f} % of a core during the drive; {m['cpu_s']:6.2f} s CPU over "
+              "the whole run")
 
 
 if __name__ == "__main__":

@@ -7,8 +7,9 @@ written as JSON to ``bench/results/<UTC time>.json``. The summary lines of the s
 are folded into ``latest.json`` (committed, ``bench/tables.py``), and a full-length run into the
 repository's ``bench/results`` rewrites the tables of ``docs/performance.md`` from it.
 
-Usage: ``python -m bench.run [--quick]
-[--sections accuracy,rough,payload,fig13,alarms,fusion,simulation,analysis,latency] [--results-dir DIR]``.
+Usage: ``python -m bench.run [--quick] [--sections NAME,...] [--results-dir DIR]``. The default
+sections are ``SECTIONS``; ``bench/extra.py``'s (soak, bridge, sweep, stages, status, gaps,
+bag_write) run only when named, or all with ``--sections extra``.
 ``--quick`` runs a tiny version of each section (well under a minute) and is what the smoke test runs.
 
 The ``latency`` section is ``bench/bench_latency.py``'s ``run(quick: bool) -> dict`` when
@@ -41,6 +42,7 @@ from bench import (
     bench_observer,
     bench_payload,
     bench_rough,
+    extra,
     tables,
 )
 
@@ -384,6 +386,9 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
         elif section == "lockstep":
             out = run_lockstep(quick)
             lines += _lockstep_lines(out)
+        elif section in extra.EXTRA_SECTIONS:
+            out = extra.run(section, quick)
+            lines += [Line(section, *row) for row in extra.lines(section, out)]
         else:
             out = run_latency(quick)
             lines += _latency_lines(out)
@@ -403,13 +408,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description="rz benchmarks: print a table, write JSON")
     parser.add_argument("--quick", action="store_true", help="a tiny version of every section")
     parser.add_argument("--sections", default=",".join(SECTIONS),
-                        help=f"comma-separated subset of {','.join(SECTIONS)}")
+                        help=f"comma-separated sections; default {','.join(SECTIONS)}; also "
+                             f"{','.join(extra.EXTRA_SECTIONS)}, or extra for all of those")
     parser.add_argument("--results-dir", type=Path, default=HERE / "results")
     args = parser.parse_args(argv)
-    sections = tuple(s for s in args.sections.split(",") if s)
-    unknown = [s for s in sections if s not in SECTIONS]
+    named = [s for s in args.sections.split(",") if s]
+    sections = tuple(x for s in named for x in (extra.EXTRA_SECTIONS if s == "extra" else (s,)))
+    allowed = (*SECTIONS, *extra.EXTRA_SECTIONS)
+    unknown = [s for s in sections if s not in allowed]
     if unknown:
-        parser.error(f"--sections: unknown {', '.join(unknown)}; allowed: {', '.join(SECTIONS)}")
+        parser.error(f"--sections: unknown {', '.join(unknown)}; allowed: {', '.join(allowed)}, or extra for "
+                     f"{', '.join(extra.EXTRA_SECTIONS)}")
     result = _finite(run(args.quick, sections))
     args.results_dir.mkdir(parents=True, exist_ok=True)
     stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%dT%H-%M-%SZ")
