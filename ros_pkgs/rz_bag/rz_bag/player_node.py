@@ -23,10 +23,9 @@ from __future__ import annotations
 
 import sys
 import time
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
@@ -38,6 +37,7 @@ from rz_bag.endpoints import message_class
 from rz_bag.errors import BagError
 from rz_bag.playback import PlaybackOptions, Schedule, ScheduledMessage, parse_remap
 from rz_bag.reader import open_bag
+from rz_ros.parameters import declare_value
 from rz_ros.qos import CLOCK_QOS
 from rz_ros.spin import run_node
 
@@ -76,20 +76,19 @@ class Player(Node):
         # Through Node: mypy names an inherited method after the subclass, which rclpy's
         # untyped_calls_exclude does not cover; this is the same logger object.
         self._log: RcutilsLogger = Node.get_logger(self)
-        path = self._declare("bag", Parameter.Type.STRING, "bag directory or .mcap file to play")
-        rate = self._declare("rate", 1.0, "bag seconds per wall second", _floats(1e-6, 1e6))
-        offset = self._declare("start_offset", 0.0, "bag seconds to skip from the start", _floats(0.0, 1e9))
-        topics = self._declare("topics", Parameter.Type.STRING_ARRAY, "topics to play; unset plays all")
-        remaps = self._declare("remaps", Parameter.Type.STRING_ARRAY, "'from:=to' output topic renames")
-        loop = self._declare("loop", False, "repeat the bag forever")
-        clock = self._declare("clock", False, "publish the bag time on /clock")
-        self._wait_count = int(self._declare("wait_for_subscribers", 0, "subscriptions each reliable output "
-                                             "topic needs before the first message", IntegerRange(
-                                                 from_value=0, to_value=1000, step=1)))
-        self._wait_timeout = float(self._declare("wait_timeout", 10.0, "seconds to wait for them at most",
-                                                 _floats(0.0, 3600.0)))
-        self._start_delay = float(self._declare("start_delay", 0.3, "seconds after the wait is met (only when "
-                                                "wait_for_subscribers > 0)", _floats(0.0, 60.0)))
+        path = declare_value(self, "bag", Parameter.Type.STRING, "bag directory or .mcap file to play")
+        rate = declare_value(self, "rate", 1.0, "bag seconds per wall second", (1e-6, 1e6))
+        offset = declare_value(self, "start_offset", 0.0, "bag seconds to skip from the start", (0.0, 1e9))
+        topics = declare_value(self, "topics", Parameter.Type.STRING_ARRAY, "topics to play; unset plays all")
+        remaps = declare_value(self, "remaps", Parameter.Type.STRING_ARRAY, "'from:=to' output topic renames")
+        loop = declare_value(self, "loop", False, "repeat the bag forever")
+        clock = declare_value(self, "clock", False, "publish the bag time on /clock")
+        self._wait_count = int(declare_value(self, "wait_for_subscribers", 0, "subscriptions each reliable output "
+                                             "topic needs before the first message", (0, 1000)))
+        self._wait_timeout = float(declare_value(self, "wait_timeout", 10.0, "seconds to wait for them at most",
+                                                 (0.0, 3600.0)))
+        self._start_delay = float(declare_value(self, "start_delay", 0.3, "seconds after the wait is met (only when "
+                                                "wait_for_subscribers > 0)", (0.0, 60.0)))
         if not path:
             raise BagError("parameter 'bag' is required: the bag directory or .mcap file to play")
         options = PlaybackOptions(rate=float(rate), start_offset=float(offset), topics=tuple(topics or ()),
@@ -114,14 +113,6 @@ class Player(Node):
         self._log.info(f"playing {path}: {', '.join(self._outputs) or 'nothing'} at rate {rate:g}")
         self._tick_timer = self.create_timer(_TICK_S, self._tick)
 
-    def _declare(self, name: str, default: object, description: str,
-                 value_range: FloatingPointRange | IntegerRange | None = None) -> Any:
-        descriptor = ParameterDescriptor(description=description, read_only=True)
-        if isinstance(value_range, FloatingPointRange):
-            descriptor.floating_point_range = [value_range]
-        elif isinstance(value_range, IntegerRange):
-            descriptor.integer_range = [value_range]
-        return self.declare_parameter(name, default, descriptor).value
 
     def _tick(self) -> None:
         now = time.monotonic()
@@ -169,10 +160,6 @@ class Player(Node):
                 self._log.warning(f"{publisher.topic_name}: not every message was acknowledged")
         self._log.info(f"played {self.published} messages")
         self.finished = True
-
-
-def _floats(low: float, high: float) -> FloatingPointRange:
-    return FloatingPointRange(from_value=low, to_value=high, step=0.0)
 
 
 def main(args: list[str] | None = None, overrides: Sequence[Parameter] = ()) -> int:

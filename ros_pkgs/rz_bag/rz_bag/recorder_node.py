@@ -35,10 +35,8 @@ import sys
 import time
 from collections.abc import Callable
 from functools import partial
-from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import NameValidationException, ParameterException
 from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
@@ -53,6 +51,7 @@ from rz_bag.scenario import MAX_SCENARIO_BYTES, code_version
 from rz_bag.writer import DEFAULT_CHUNK_SIZE, MAX_BAG_SIZE, MIN_BAG_SIZE, BagWriter
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
 from rz_ros.lockstep import Follower, declare_lockstep, inputs_matched, upstream_of
+from rz_ros.parameters import declare_value
 from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
 
@@ -65,23 +64,19 @@ class Recorder(Node):
 
     def __init__(self) -> None:
         super().__init__("recorder")
-        output = self._declare("output", Parameter.Type.STRING, "Bag directory to create; must not exist or be empty")
-        topics = self._declare("topics", Parameter.Type.STRING_ARRAY, "Absolute names of the topics to record")
-        compression = self._declare("compression", "zstd", "MCAP chunk compression: 'zstd' or 'none'")
-        chunk_size = self._declare(
-            "chunk_size",
-            DEFAULT_CHUNK_SIZE,
-            "MCAP chunk size in bytes; a killed recorder loses at most one chunk",
-            IntegerRange(from_value=4096, to_value=67_108_864, step=1),
-        )
-        max_size = self._declare(
-            "max_bag_size", 0, f"split the bag when a file reaches this many bytes; 0 = no splitting, "
-            f"else at least {MIN_BAG_SIZE}", IntegerRange(from_value=0, to_value=MAX_BAG_SIZE, step=1))
-        max_duration = self._declare(
-            "max_bag_duration", 0.0, "split the bag when a file spans more than this many seconds; 0 = no splitting",
-            FloatingPointRange(from_value=0.0, to_value=1e9, step=0.0))
-        scenario_file = self._declare("scenario_file", "", "parameter file the graph runs with, kept in the bag as "
-                                      "params.yaml (directory and MCAP); '' = none")
+        output = declare_value(self, "output", Parameter.Type.STRING,
+                               "Bag directory to create; must not exist or be empty")
+        topics = declare_value(self, "topics", Parameter.Type.STRING_ARRAY, "Absolute names of the topics to record")
+        compression = declare_value(self, "compression", "zstd", "MCAP chunk compression: 'zstd' or 'none'")
+        chunk_size = declare_value(self, "chunk_size", DEFAULT_CHUNK_SIZE,
+                                   "MCAP chunk size in bytes; a killed recorder loses at most one chunk",
+                                   (4096, 67_108_864))
+        max_size = declare_value(self, "max_bag_size", 0, "split the bag when a file reaches this many bytes; "
+                                 f"0 = no splitting, else at least {MIN_BAG_SIZE}", (0, MAX_BAG_SIZE))
+        max_duration = declare_value(self, "max_bag_duration", 0.0, "split the bag when a file spans more than this "
+                                     "many seconds; 0 = no splitting", (0.0, 1e9))
+        scenario_file = declare_value(self, "scenario_file", "", "parameter file the graph runs with, kept in the "
+                                      "bag as params.yaml (directory and MCAP); '' = none")
         if max_size and max_size < MIN_BAG_SIZE:
             raise BagError(f"max_bag_size must be 0 (no splitting) or in [{MIN_BAG_SIZE}, {MAX_BAG_SIZE}] bytes, "
                            f"got {max_size}")
@@ -118,14 +113,6 @@ class Recorder(Node):
         else:
             self._now_ns = time.time_ns  # receive time on the system clock, as rosbag2
 
-    def _declare(self, name: str, default: object, description: str,
-                 value_range: IntegerRange | FloatingPointRange | None = None) -> Any:
-        descriptor = ParameterDescriptor(description=description, read_only=True)
-        if isinstance(value_range, IntegerRange):
-            descriptor.integer_range = [value_range]
-        elif isinstance(value_range, FloatingPointRange):
-            descriptor.floating_point_range = [value_range]
-        return self.declare_parameter(name, default, descriptor).value
 
     def _discover(self) -> None:
         if self._early and self._now_ns() > 0:  # the clock started: what came before it goes in now

@@ -24,7 +24,6 @@ from functools import partial
 from typing import Any
 
 import foxglove
-from rcl_interfaces.msg import IntegerRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
@@ -38,6 +37,7 @@ from rz_bridge.address import DEFAULT_HOST, DEFAULT_PORT, Address, is_loopback
 from rz_bridge.demand import Demand
 from rz_bridge.errors import BridgeError
 from rz_ros.lockstep import Follower, declare_lockstep, upstream_of
+from rz_ros.parameters import declare_value
 from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
 
@@ -65,14 +65,14 @@ class Bridge(Node):
 
     def __init__(self) -> None:
         super().__init__("foxglove_bridge")
-        host = str(self._declare("host", DEFAULT_HOST, "address to listen on; the protocol has no authentication"))
-        port = int(self._declare("port", DEFAULT_PORT, "TCP port; 0 = any free port",
-                                 IntegerRange(from_value=0, to_value=65535, step=1)))
-        backlog = int(self._declare("message_backlog", 100_000, "messages buffered per client before the oldest is "
-                                    "dropped (about 10 MB of the graph's messages, foxglove_bridge's default buffer)",
-                                    IntegerRange(from_value=16, to_value=10_000_000, step=1)))
-        topics = self.declare_parameter("topics", Parameter.Type.STRING_ARRAY, ParameterDescriptor(
-            description="absolute names of the topics to serve; unset = every topic", read_only=True)).value
+        host = str(declare_value(self, "host", DEFAULT_HOST,
+                                 "address to listen on; the protocol has no authentication"))
+        port = int(declare_value(self, "port", DEFAULT_PORT, "TCP port; 0 = any free port", (0, 65535)))
+        backlog = int(declare_value(self, "message_backlog", 100_000, "messages buffered per client before the oldest "
+                                    "is dropped (about 10 MB of the graph's messages, foxglove_bridge's default "
+                                    "buffer)", (16, 10_000_000)))
+        topics = declare_value(self, "topics", Parameter.Type.STRING_ARRAY,
+                               "absolute names of the topics to serve; unset = every topic")
         self._only: set[str] | None = set(topics) if topics else None
         self._log: RcutilsLogger = Node.get_logger(self)
         self._demand = Demand()
@@ -101,11 +101,6 @@ class Bridge(Node):
         self._follower = (Follower(self, upstream_of(self), lambda: True, lambda _now: None)
                           if lockstep.enabled else None)
 
-    def _declare(self, name: str, default: object, description: str, value_range: IntegerRange | None = None) -> Any:
-        descriptor = ParameterDescriptor(description=description, read_only=True)
-        if value_range is not None:
-            descriptor.integer_range = [value_range]
-        return self.declare_parameter(name, default, descriptor).value
 
     def _tick(self) -> None:
         self._ticks += 1

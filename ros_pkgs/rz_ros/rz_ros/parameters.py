@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterable, Mapping
 from enum import Enum
 from typing import Any
 
-from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import (
     InvalidParameterTypeException,
     InvalidParameterValueException,
@@ -35,8 +35,8 @@ from rz_model.physics.dynamics import RATE_RANGE
 from rz_model.physics.scenario import Scenario
 from rz_model.soil.soils import soil_by_name
 
-__all__ = ["declare_corner_overrides", "declare_dataclass", "declare_scenario", "declare_settings", "read_parameters",
-           "watch_parameters"]
+__all__ = ["declare_corner_overrides", "declare_dataclass", "declare_scenario", "declare_settings", "declare_value",
+           "read_parameters", "watch_parameters"]
 
 
 def _plain(value: Any) -> Any:
@@ -65,6 +65,24 @@ def _override_of(exc: Exception) -> object:
         return float(text)
     except ValueError:
         return text
+
+
+def declare_value(node: Node, name: str, default: Any, description: str,
+                  value_range: tuple[float, float] | None = None, read_only: bool = True) -> Any:
+    """Declare one plain parameter and return its value; rclpy enforces ``value_range`` (an integer range for an
+    integer default, a floating-point one otherwise) and refuses a value outside it with the parameter's name.
+
+    ``default`` may be a ``Parameter.Type`` for a parameter that has no default (it then reads as None if unset).
+    """
+    descriptor = ParameterDescriptor(description=description, read_only=read_only)
+    if value_range is not None:
+        low, high = value_range
+        if isinstance(default, int) and not isinstance(default, bool):
+            descriptor.integer_range = [IntegerRange(from_value=int(low), to_value=int(high), step=1)]
+        else:
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
+    return node.declare_parameter(name, default, descriptor).value
 
 
 def declare_settings(node: Node, settings: Iterable[tuple[str, Any, str, Range | None]],
