@@ -11,7 +11,6 @@
   <exec_depend>rz_bag</exec_depend>
   <exec_depend>rz_ros</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <!-- no rosdep key in rosdistro: rosdep's pip convention python3-<pip name>-pip -->
   <exec_depend>python3-foxglove-sdk-pip</exec_depend>
 

@@ -10,6 +10,7 @@
   <exec_depend>rz_model</exec_depend>
   <exec_depend>rz_cdr</exec_depend>
   <exec_depend>rz_ros</exec_depend>
+  <exec_depend>rclpy</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>rz_interfaces</exec_depend>
@@ -18,7 +19,6 @@
 
   <test_depend>diagnostic_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>
-  <test_depend>rclpy</test_depend>
   <test_depend>rosgraph_msgs</test_depend>
 
   <export>

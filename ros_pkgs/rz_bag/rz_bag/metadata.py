@@ -15,13 +15,22 @@ shortened, so a hostile file gives a short, clear error.
 
 from __future__ import annotations
 
-import reprlib
 from dataclasses import dataclass, field
-from pathlib import Path, PurePosixPath, PureWindowsPath
+from pathlib import Path, PurePosixPath
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-import yaml
-
+from rz_bag.bag_yaml import (
+    as_map,
+    check_int,
+    dump_yaml,
+    field_int,
+    field_list,
+    field_map,
+    field_str,
+    safe_path,
+    safe_yaml,
+    show,
+)
 from rz_bag.errors import BagError, BagReadError
 
 if TYPE_CHECKING:
@@ -97,13 +106,13 @@ class QosProfile:
         ):
             value = getattr(self, name)
             if value not in allowed:
-                raise BagError(f"qos.{name} must be one of {', '.join(allowed)}, got {_show(value)}")
-        _check_int("qos.depth", self.depth, 0, 2**32 - 1)
+                raise BagError(f"qos.{name} must be one of {', '.join(allowed)}, got {show(value)}")
+        check_int("qos.depth", self.depth, 0, 2**32 - 1)
         for name in ("deadline_ns", "lifespan_ns", "liveliness_lease_duration_ns"):
-            _check_int(f"qos.{name}", getattr(self, name), 0, INFINITE_NS)
+            check_int(f"qos.{name}", getattr(self, name), 0, INFINITE_NS)
         if not isinstance(self.avoid_ros_namespace_conventions, bool):
             raise BagError(
-                f"qos.avoid_ros_namespace_conventions must be a bool, got {_show(self.avoid_ros_namespace_conventions)}"
+                f"qos.avoid_ros_namespace_conventions must be a bool, got {show(self.avoid_ros_namespace_conventions)}"
             )
 
 
@@ -205,43 +214,17 @@ def to_metadata_dict(info: BagInfo) -> dict[str, Any]:
 
 def dump_metadata_yaml(info: BagInfo) -> str:
     """Return the text of ``metadata.yaml``."""
-    return _dump({TOP_KEY: to_metadata_dict(info)})
+    return dump_yaml({TOP_KEY: to_metadata_dict(info)})
 
 
 def serialized_metadata(info: BagInfo) -> str:
     """Return the value of the MCAP ``rosbag2`` metadata record's ``serialized_metadata`` key."""
-    return _dump(to_metadata_dict(info))
+    return dump_yaml(to_metadata_dict(info))
 
 
 def qos_yaml_string(profiles: Sequence[QosProfile]) -> str:
     """Return the MCAP channel metadata value ``offered_qos_profiles`` (a YAML sequence as text)."""
-    return _dump([qos_to_dict(p) for p in profiles])
-
-
-class _Dumper(yaml.SafeDumper):
-    """yaml-cpp-like block style: sequences indented under their key, ``~`` for null, ``""``."""
-
-    def increase_indent(self, flow: bool = False, indentless: bool = False) -> None:
-        del indentless
-        super().increase_indent(flow, indentless=False)
-
-
-def _represent_none(dumper: yaml.SafeDumper, _: None) -> yaml.ScalarNode:
-    return dumper.represent_scalar("tag:yaml.org,2002:null", "~")
-
-
-def _represent_str(dumper: yaml.SafeDumper, value: str) -> yaml.ScalarNode:
-    if value == "":
-        return dumper.represent_scalar("tag:yaml.org,2002:str", value, style='"')
-    return dumper.represent_str(value)
-
-
-_Dumper.add_representer(type(None), _represent_none)
-_Dumper.add_representer(str, _represent_str)
-
-
-def _dump(data: object) -> str:
-    return str(yaml.dump(data, Dumper=_Dumper, sort_keys=False, default_flow_style=False, width=2**31 - 1))
+    return dump_yaml([qos_to_dict(p) for p in profiles])
 
 
 def _duration(ns: int) -> dict[str, int]:
@@ -283,20 +266,20 @@ def load_storage_layout(path: str | os.PathLike[str]) -> StorageLayout:
     version = data.get("version")
     if not isinstance(version, int) or isinstance(version, bool) or not 1 <= version <= METADATA_VERSION:
         raise BagReadError(f"bag metadata {file}: version must be an integer from 1 to {METADATA_VERSION}, "
-                           f"got {_show(version)}")
+                           f"got {show(version)}")
     try:
         if version == METADATA_VERSION:
             info = from_metadata_dict(data)
             return StorageLayout(version, info.storage_identifier, tuple(info.relative_file_paths),
                                  info.compression_mode, info)
         names = []
-        for i, entry in enumerate(_list(data, "relative_file_paths", "")):
+        for i, entry in enumerate(field_list(data, "relative_file_paths", "")):
             where = f"relative_file_paths[{i}]"
             if not isinstance(entry, str):
-                raise BagError(f"{where} must be a string, got {_show(entry)}")
-            names.append(_safe_path(PurePosixPath(entry.replace("\\", "/")).name, where))
+                raise BagError(f"{where} must be a string, got {show(entry)}")
+            names.append(safe_path(PurePosixPath(entry.replace("\\", "/")).name, where))
         mode = data.get("compression_mode", "")
-        return StorageLayout(version, _str(data, "storage_identifier", ""), tuple(names),
+        return StorageLayout(version, field_str(data, "storage_identifier", ""), tuple(names),
                              mode if isinstance(mode, str) else "", None)
     except BagError as err:
         raise BagReadError(f"bag metadata {file}: {err}") from err
@@ -337,7 +320,7 @@ def _load_document(file: Path) -> dict[str, Any]:
         text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as err:
         raise BagReadError(f"cannot read bag metadata {file}: {err}") from err
-    document = _safe_yaml(text, f"bag metadata {file}", BagReadError)
+    document = safe_yaml(text, f"bag metadata {file}", BagReadError)
     if not isinstance(document, dict) or not isinstance(document.get(TOP_KEY), dict):
         raise BagReadError(f"bag metadata {file} has no '{TOP_KEY}' map at the top")
     top: dict[str, Any] = document[TOP_KEY]
@@ -351,31 +334,32 @@ def from_metadata_dict(data: Mapping[str, Any]) -> BagInfo:
         BagError: A key is missing or has the wrong shape, the version is not 9, or a file
             path is absolute or contains ``..``.
     """
-    version = _int(data, "version", "")
+    version = field_int(data, "version", "")
     if version != METADATA_VERSION:
         raise BagError(f"version must be {METADATA_VERSION} (ROS 2 Jazzy), got {version}")
-    entries = _list(data, "topics_with_message_count", "")
+    entries = field_list(data, "topics_with_message_count", "")
     topics = [_topic(entry, f"topics_with_message_count[{i}]") for i, entry in enumerate(entries)]
-    paths = [_safe_path(p, f"relative_file_paths[{i}]") for i, p in enumerate(_list(data, "relative_file_paths", ""))]
-    files = [_file(entry, f"files[{i}]") for i, entry in enumerate(_list(data, "files", ""))]
+    listed = field_list(data, "relative_file_paths", "")
+    paths = [safe_path(p, f"relative_file_paths[{i}]") for i, p in enumerate(listed)]
+    files = [_file(entry, f"files[{i}]") for i, entry in enumerate(field_list(data, "files", ""))]
     custom = data.get("custom_data", None)
     if custom is not None and not (
         isinstance(custom, dict) and all(isinstance(k, str) and isinstance(v, str) for k, v in custom.items())
     ):
-        raise BagError(f"custom_data must be ~ or a map of strings, got {_show(custom)}")
+        raise BagError(f"custom_data must be ~ or a map of strings, got {show(custom)}")
     return BagInfo(
         version=version,
-        storage_identifier=_str(data, "storage_identifier", ""),
-        duration_ns=_int(_map(data, "duration", ""), "nanoseconds", "duration"),
-        starting_time_ns=_int(_map(data, "starting_time", ""), "nanoseconds_since_epoch", "starting_time"),
-        message_count=_int(data, "message_count", ""),
+        storage_identifier=field_str(data, "storage_identifier", ""),
+        duration_ns=field_int(field_map(data, "duration", ""), "nanoseconds", "duration"),
+        starting_time_ns=field_int(field_map(data, "starting_time", ""), "nanoseconds_since_epoch", "starting_time"),
+        message_count=field_int(data, "message_count", ""),
         topics=topics,
-        compression_format=_str(data, "compression_format", ""),
-        compression_mode=_str(data, "compression_mode", ""),
+        compression_format=field_str(data, "compression_format", ""),
+        compression_mode=field_str(data, "compression_mode", ""),
         relative_file_paths=paths,
         files=files,
         custom_data=custom,
-        ros_distro=_str(data, "ros_distro", ""),
+        ros_distro=field_str(data, "ros_distro", ""),
     )
 
 
@@ -387,12 +371,12 @@ def qos_from_dict(data: Mapping[str, Any], where: str = "qos") -> QosProfile:
     try:
         return QosProfile(
             history=history,  # type: ignore[arg-type]  # checked by QosProfile
-            depth=_int(data, "depth", where),
-            reliability=_str(data, "reliability", where),
-            durability=_str(data, "durability", where),
+            depth=field_int(data, "depth", where),
+            reliability=field_str(data, "reliability", where),
+            durability=field_str(data, "durability", where),
             deadline_ns=_duration_ns(data, "deadline", where),
             lifespan_ns=_duration_ns(data, "lifespan", where),
-            liveliness=_str(data, "liveliness", where),
+            liveliness=field_str(data, "liveliness", where),
             liveliness_lease_duration_ns=_duration_ns(data, "liveliness_lease_duration", where),
             avoid_ros_namespace_conventions=data.get("avoid_ros_namespace_conventions"),  # type: ignore[arg-type]
         )
@@ -402,19 +386,19 @@ def qos_from_dict(data: Mapping[str, Any], where: str = "qos") -> QosProfile:
 
 def _topic(entry: object, where: str) -> TopicInfo:
     if not isinstance(entry, dict):
-        raise BagError(f"{where} must be a map, got {_show(entry)}")
-    meta = _map(entry, "topic_metadata", where)
+        raise BagError(f"{where} must be a map, got {show(entry)}")
+    meta = field_map(entry, "topic_metadata", where)
     where_meta = f"{where}.topic_metadata"
     profiles = meta.get("offered_qos_profiles")
     if not isinstance(profiles, list):
-        raise BagError(f"{where_meta}.offered_qos_profiles must be a YAML sequence (v9), got {_show(profiles)}")
+        raise BagError(f"{where_meta}.offered_qos_profiles must be a YAML sequence (v9), got {show(profiles)}")
     return TopicInfo(
-        name=_str(meta, "name", where_meta),
-        type=_str(meta, "type", where_meta),
-        serialization_format=_str(meta, "serialization_format", where_meta),
+        name=field_str(meta, "name", where_meta),
+        type=field_str(meta, "type", where_meta),
+        serialization_format=field_str(meta, "serialization_format", where_meta),
         offered_qos_profiles=[_qos_entry(p, f"{where_meta}.offered_qos_profiles[{i}]") for i, p in enumerate(profiles)],
-        type_description_hash=_str(meta, "type_description_hash", where_meta),
-        message_count=_int(entry, "message_count", where),
+        type_description_hash=field_str(meta, "type_description_hash", where_meta),
+        message_count=field_int(entry, "message_count", where),
     )
 
 
@@ -426,103 +410,34 @@ def qos_from_yaml_string(text: str) -> list[QosProfile]:
     """
     if len(text) > MAX_METADATA_BYTES:
         raise BagError(f"offered_qos_profiles is longer than {MAX_METADATA_BYTES} characters")
-    profiles = _safe_yaml(text, "offered_qos_profiles", BagError)
+    profiles = safe_yaml(text, "offered_qos_profiles", BagError)
     if profiles is None:
         return []
     if not isinstance(profiles, list):
-        raise BagError(f"offered_qos_profiles must be a YAML sequence (v9), got {_show(profiles)}")
+        raise BagError(f"offered_qos_profiles must be a YAML sequence (v9), got {show(profiles)}")
     return [_qos_entry(p, f"offered_qos_profiles[{i}]") for i, p in enumerate(profiles)]
 
 
-_SafeLoader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-_SHORT = reprlib.Repr()
-_SHORT.maxstring, _SHORT.maxother, _SHORT.maxlevel = 80, 80, 3
-
-
-def _show(value: object) -> str:
-    """A short repr for error messages: a hostile value (huge, deeply nested, aliased) stays short."""
-    return _SHORT.repr(value)
-
-
-def _safe_yaml(text: str, what: str, error: type[BagError]) -> Any:
-    """Parse YAML with the safe loader; any tag that would build an object is an error."""
-    try:
-        return yaml.load(text, Loader=_SafeLoader)
-    except yaml.YAMLError as err:
-        raise error(f"{what} is not valid YAML (safe subset): {str(err)[:300]}") from err
-    except RecursionError:
-        raise error(f"{what} is nested too deeply") from None
-    except (ValueError, TypeError, OverflowError) as err:  # e.g. an integer of more than 4300 digits
-        raise error(f"{what} holds a value that cannot be read: {str(err)[:200]}") from None
 
 
 def _qos_entry(entry: object, where: str) -> QosProfile:
-    return qos_from_dict(_as_map(entry, where), where)
+    return qos_from_dict(as_map(entry, where), where)
 
 
 def _file(entry: object, where: str) -> FileInfo:
-    data = _as_map(entry, where)
+    data = as_map(entry, where)
     return FileInfo(
-        path=_safe_path(data.get("path"), f"{where}.path"),
-        starting_time_ns=_int(_map(data, "starting_time", where), "nanoseconds_since_epoch", f"{where}.starting_time"),
-        duration_ns=_int(_map(data, "duration", where), "nanoseconds", f"{where}.duration"),
-        message_count=_int(data, "message_count", where),
+        path=safe_path(data.get("path"), f"{where}.path"),
+        starting_time_ns=field_int(field_map(data, "starting_time", where), "nanoseconds_since_epoch",
+                                   f"{where}.starting_time"),
+        duration_ns=field_int(field_map(data, "duration", where), "nanoseconds", f"{where}.duration"),
+        message_count=field_int(data, "message_count", where),
     )
 
 
-def _safe_path(value: object, where: str) -> str:
-    """Accept only a relative path that stays inside the bag directory."""
-    if not isinstance(value, str) or not value or any(ord(c) < 32 for c in value):
-        raise BagError(f"{where} must be a non-empty relative path without control characters, got {_show(value)}")
-    posix, windows = PurePosixPath(value), PureWindowsPath(value)
-    if posix.is_absolute() or windows.is_absolute() or windows.drive or windows.root:
-        raise BagError(f"{where} must be relative to the bag directory, got absolute path {_show(value)}")
-    if ".." in posix.parts or ".." in windows.parts:
-        raise BagError(f"{where} must stay inside the bag directory, got {_show(value)}")
-    return value
-
-
 def _duration_ns(data: Mapping[str, Any], key: str, where: str) -> int:
-    value = _map(data, key, where)
-    ns = _int(value, "sec", f"{where}.{key}") * _NS + _int(value, "nsec", f"{where}.{key}")
+    value = field_map(data, key, where)
+    ns = field_int(value, "sec", f"{where}.{key}") * _NS + field_int(value, "nsec", f"{where}.{key}")
     return min(ns, INFINITE_NS)
 
 
-def _key(where: str, key: str) -> str:
-    return f"{where}.{key}" if where else key
-
-
-def _map(data: Mapping[str, Any], key: str, where: str) -> dict[str, Any]:
-    return _as_map(data.get(key), _key(where, key))
-
-
-def _as_map(value: object, where: str) -> dict[str, Any]:
-    if not isinstance(value, dict):
-        raise BagError(f"{where} must be a map, got {_show(value)}")
-    return value
-
-
-def _list(data: Mapping[str, Any], key: str, where: str) -> list[Any]:
-    value = data.get(key)
-    if not isinstance(value, list):
-        raise BagError(f"{_key(where, key)} must be a sequence, got {_show(value)}")
-    return value
-
-
-def _str(data: Mapping[str, Any], key: str, where: str) -> str:
-    value = data.get(key)
-    if not isinstance(value, str):
-        raise BagError(f"{_key(where, key)} must be a string, got {_show(value)}")
-    return value
-
-
-def _int(data: Mapping[str, Any], key: str, where: str) -> int:
-    value = data.get(key)
-    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
-        raise BagError(f"{_key(where, key)} must be a non-negative integer, got {_show(value)}")
-    return value
-
-
-def _check_int(name: str, value: object, low: int, high: int) -> None:
-    if not isinstance(value, int) or isinstance(value, bool) or not low <= value <= high:
-        raise BagError(f"{name} must be an integer in [{low}, {high}], got {_show(value)}")
