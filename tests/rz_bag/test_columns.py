@@ -194,7 +194,7 @@ def test_a_vehicles_joint_states_are_decoded_in_bulk_equal_to_the_generic_decode
     def one_by_one(_datas: object) -> None:
         raise AssertionError("decoded one by one")
 
-    monkeypatch.setattr(rz_bag.columns, "_grouped", one_by_one)
+    monkeypatch.setattr(rz_bag.columns, "grouped_joint_states", one_by_one)
     bag = tmp_path / "vehicle"
     names = ["fl_suspension", "steering", "fr_suspension", "rl_suspension", "rr_suspension"]
     rng = np.random.default_rng(2)

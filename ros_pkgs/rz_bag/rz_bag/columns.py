@@ -27,15 +27,15 @@ import struct
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from rz_bag.errors import BagReadError
+from rz_bag.joint_blocks import JointStates, Undecodable, grouped_joint_states, uniform_joint_states
 from rz_bag.reader import BagContents, DamagedChunk, damaged_chunk
 from rz_bag.storage import DAMAGE, BoundedFile, checked_summary, read_chunk, verified
 from rz_cdr.codec import (
-    CdrError,
     decode_joint_state,
     decode_vector3_stamped,
     decode_wrench_z,
@@ -331,83 +331,6 @@ def _columns(contents: BagContents, wanted: frozenset[str], joints: Mapping[str,
     return out
 
 
-class JointStates(NamedTuple):
-    """Consecutive JointState messages of one topic that share their names and array lengths."""
-
-    sec: np.ndarray  # int64, shape (N,)
-    nanosec: np.ndarray  # int64, shape (N,)
-    names: tuple[str, ...]
-    position: np.ndarray  # shape (N, P)
-    effort: np.ndarray  # shape (N, E)
-
-
-class Undecodable(NamedTuple):
-    """A message of a JointState topic that does not decode as one."""
-
-    reason: str
-
-
-def _uniform_joint_states(matrix: np.ndarray) -> JointStates | None:
-    """All rows as one block, if every byte but the stamp, the position and the effort is the same; else None."""
-    first = bytes(matrix[0])
-    try:
-        layout = joint_state_layout(first)
-    except CdrError:
-        return None
-    n_position, n_velocity, n_effort = layout.counts
-    if n_position < 1:
-        return None
-    length, pos = layout.length, layout.position
-    eff = layout.effort if n_effort else None
-    # The values that may differ: the stamp, and the position, velocity (ros2_control sends it) and effort arrays.
-    varying = [(4, 12), (pos, pos + 8 * n_position)]
-    varying += [(layout.velocity, layout.velocity + 8 * n_velocity)] if n_velocity else []
-    varying += [(eff, eff + 8 * n_effort)] if eff is not None else []
-    starts, ends = [0] + [b for _, b in varying], [a for a, _ in varying] + [length]
-    for a, b in zip(starts, ends, strict=True):
-        if not (matrix[:, a:b] == matrix[0, a:b]).all():
-            return None
-    count = matrix.shape[0]
-    sec = matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
-    nanosec = matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
-    position = matrix[:, pos:pos + 8 * n_position].copy().view("<f8")
-    effort = matrix[:, eff:eff + 8 * n_effort].copy().view("<f8") if eff is not None else np.zeros((count, 0))
-    return JointStates(sec, nanosec, layout.names, position, effort)
-
-
-def _one_block(rows: list[tuple[int, int, list[float], list[float]]], names: tuple[str, ...]) -> JointStates:
-    sec, nanosec, position, effort = zip(*rows, strict=True)
-    count = len(rows)
-    return JointStates(np.array(sec, dtype=np.int64), np.array(nanosec, dtype=np.int64), names,
-                       np.array(position, dtype=float).reshape(count, len(position[0])),
-                       np.array(effort, dtype=float).reshape(count, len(effort[0])))
-
-
-def _grouped(datas: list[bytes]) -> list[JointStates | Undecodable]:
-    """Message by message: runs of equal names and lengths become blocks; what does not decode is named."""
-    out: list[JointStates | Undecodable] = []
-    rows: list[tuple[int, int, list[float], list[float]]] = []
-    key: tuple[tuple[str, ...], int, int] | None = None
-    for data in datas:
-        try:
-            sec, nanosec, names, position, _, effort = decode_joint_state(data)
-        except CdrError as err:
-            if rows:
-                out.append(_one_block(rows, key[0]))  # type: ignore[index]
-            rows, key = [], None
-            out.append(Undecodable(str(err)))
-            continue
-        this = (tuple(names), len(position), len(effort))
-        if this != key and rows:
-            out.append(_one_block(rows, key[0]))  # type: ignore[index]
-            rows = []
-        key = this
-        rows.append((sec, nanosec, position, effort))
-    if rows:
-        out.append(_one_block(rows, key[0]))  # type: ignore[index]
-    return out
-
-
 def read_joint_states(contents: BagContents, topic: str, *, damaged: list[DamagedChunk] | None = None
                       ) -> list[JointStates | Undecodable]:
     """Every message of a JointState topic, in order, as an observer judges them.
@@ -464,7 +387,7 @@ def _joint_states(contents: BagContents, wanted: frozenset[str], parts: dict[str
                 continue
             if len({b.shape[1] for b in blocks}) > 1:  # the message size changed between chunks: one by one
                 continue
-            uniform = _uniform_joint_states(np.concatenate(blocks) if len(blocks) > 1 else blocks[0])
+            uniform = uniform_joint_states(np.concatenate(blocks) if len(blocks) > 1 else blocks[0])
             if uniform is not None:
                 out[topic] = [uniform]
         if damaged is not None:
@@ -481,6 +404,6 @@ def _joint_states(contents: BagContents, wanted: frozenset[str], parts: dict[str
             datas = raw.get(topic, [])
             uniform = None
             if datas and all(len(d) == len(datas[0]) for d in datas):
-                uniform = _uniform_joint_states(np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), -1))
-            out[topic] = [uniform] if uniform is not None else (_grouped(datas) if datas else [])
+                uniform = uniform_joint_states(np.frombuffer(b"".join(datas), dtype=np.uint8).reshape(len(datas), -1))
+            out[topic] = [uniform] if uniform is not None else (grouped_joint_states(datas) if datas else [])
     return out
