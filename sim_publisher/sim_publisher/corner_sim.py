@@ -7,9 +7,6 @@ lockstep, one gate), which calls :meth:`CornerSim.publish_sample` for each sampl
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
-import numpy as np
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.impl.rcutils_logger import RcutilsLogger
@@ -21,10 +18,8 @@ from sensor_msgs.msg import Imu, JointState
 from rz_cdr.codec import encode_imu_accel_z, encode_vector3_stamped, joint_state_encoder, wrench_stamped_encoder
 from rz_model.config import build_group, scenario_from_parameters
 from rz_model.errors import ParameterError
-from rz_model.parameters.conventions import height_from_paper
 from rz_model.parameters.params import Range, SuspensionMode
 from rz_model.physics.accelerometer import Accelerometer, AccelerometerParams
-from rz_model.physics.dynamics import Trajectory
 from rz_model.physics.plant import PlantParams
 from rz_model.physics.scenario import corner_scenario, terrain_for
 from rz_model.physics.sensor import SensorParams, TravelSensor
@@ -35,27 +30,11 @@ from rz_ros.parameters import declare_dataclass, declare_scenario, declare_setti
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.stamps import set_stamp
+from sim_publisher.corner_samples import CornerSamples
 from sim_publisher.simulation import Simulation
 from sim_publisher.vehicle_streams import SampleValues
 
 __all__ = ["CornerSim", "main"]
-
-_BLOCK = 250  # samples simulated and serialized at a time: small enough not to stall the 1 kHz stream
-
-
-class _Block(NamedTuple):
-    """A simulated block, waiting to be published sample by sample."""
-
-    first: int
-    length: int
-    trajectory: Trajectory
-    height: np.ndarray
-    measured: list[float | None]
-    truth: list[float]
-    effort: list[float] | list[None]
-    friction: list[float]
-    accel: list[float] | None
-
 
 class CornerSim(Node):
     """Publishes L, the applied damper force and the ground truth of one corner."""
@@ -123,11 +102,8 @@ class CornerSim(Node):
         self._encode_travel = joint_state_encoder(b"", f"{self.corner}_suspension".encode())
         self._encode_truth = wrench_stamped_encoder(self._frame)
         self._state_names = [f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"]
-        self._friction_window: list[float] = []
-        # The first block now, before any sample is due: its simulation loads what it needs (scipy.signal, ~2 s)
-        # while the graph is still starting, not in the middle of the first wake-ups.
-        self._queue: _Block | None = self._prepare_block()
-        self._queue_index = 0
+        self.samples = CornerSamples(self.stream, self.sensor, self._accelerometer, self._with_effort,
+                                     self._state_every, self._friction_every)
         self.start_ns = 0
         self.step_ns = round(1e9 / rate)
         #: Set by the simulation: the drive is over and the node may go (run_node's end), and its exit status.
@@ -168,100 +144,38 @@ class CornerSim(Node):
 
     def publish_sample(self, k: int) -> None:
         """Publish everything sample ``k`` (the next one) publishes, stamped ``start_ns + k * step_ns``."""
-        for publisher, message in self._sample_messages(self._next_block(k), self._queue_index):
-            publisher.publish(message)
-        self._queue_index += 1
+        sample = self.samples.next(k)
+        stamp_ns = self.start_ns + k * self.step_ns
+        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+        assert self._truth_pub and self._travel_pub and self._state_pub and self._friction_pub, "streams: corner"
+        # Sample-rate messages go out as serialized bytes: no message objects on the hot path. The friction
+        # window goes first: the monitor applies it from the R_z of its stamp on, and that R_z comes a hop later
+        # (through the observer). The accelerometer goes before the travel, so a fusing observer has the pair.
+        if sample.friction is not None:
+            self._friction_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *sample.friction))
+        self._publish_imu(sec, nanosec, sample.accel)
+        if sample.reading is not None:
+            self._travel_pub.publish(self._encode_travel(sec, nanosec, sample.reading, sample.effort))
+        self._truth_pub.publish(self._encode_truth(sec, nanosec, sample.truth))
+        if sample.state is not None:
+            msg = JointState(name=self._state_names)
+            set_stamp(msg.header.stamp, stamp_ns)
+            msg.position, msg.velocity, msg.effort = (list(values) for values in sample.state)
+            self._state_pub.publish(msg)
 
     def sample_values(self, k: int) -> SampleValues:
         """Sample ``k``'s values, for a simulation that publishes every corner together (``streams: vehicle``).
 
         The accelerometer, if enabled, is still published here, on this corner's own topic.
         """
-        b = self._next_block(k)
-        i = self._queue_index
-        self._queue_index += 1
-        stamp_ns = self.start_ns + k * self.step_ns
-        if b.accel is not None and self._imu_pub is not None and self._accelerometer is not None:
-            sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-            self._imu_pub.publish(encode_imu_accel_z(sec, nanosec, self._imu_frame, b.accel[i],
-                                                     self._accelerometer.variance))
-        friction = None
-        self._friction_window.append(b.friction[i])
-        if (k + 1) % self._friction_every == 0:
-            w = self._friction_window
-            friction = (min(w), sum(w) / len(w), max(w))
-            self._friction_window = []
-        state = None
-        if k % self._state_every == 0:
-            up, t = height_from_paper, b.trajectory
-            state = ((up(float(t.z_s[i])), up(float(t.z_u[i])), float(b.height[i])),
-                     (up(float(t.v_s[i])), up(float(t.v_u[i])), up(float(t.zg_dot[i]))),
-                     (up(float(t.a_s[i])), up(float(t.a_u[i])), 0.0))
-        return SampleValues(b.measured[i], b.effort[i], b.truth[i], friction, state)
+        sample = self.samples.next(k)
+        self._publish_imu(*divmod(self.start_ns + k * self.step_ns, 1_000_000_000), sample.accel)
+        return SampleValues(sample.reading, sample.effort, sample.truth, sample.friction, sample.state)
 
-    def _next_block(self, k: int) -> _Block:
-        if self._queue is None or self._queue_index >= self._queue.length:
-            self._queue = self._prepare_block()
-            self._queue_index = 0
-        assert self._queue.first + self._queue_index == k, "samples are published in order"
-        return self._queue
-
-    def _prepare_block(self) -> _Block:
-        """Simulate the next block; its messages are serialized one sample at a time, when due.
-
-        Serializing a whole 250-sample block at once took about 1 ms: a stall that every corner of
-        a process met on the same sample, since they share the stamp grid.
-        """
-        block = self.stream.next_block(_BLOCK)
-        traj = block.trajectory
-        # The sensor's samples only (every plant sample unless sensor.rate_hz is slower), stamped
-        # with their own sample times.
-        read_at, readings = self.sensor.sample(traj.travel, block.first_index)
-        measured: list[float | None] = [None] * traj.travel.size
-        for j, value in zip(read_at.tolist(), readings.tolist(), strict=True):
-            measured[j] = value
-        truth = traj.normal_reaction.tolist()
-        effort = traj.damper_force.tolist() if self._with_effort else [None] * len(truth)
-        accel = self._accelerometer.measure(traj.a_u).tolist() if self._accelerometer is not None else None
-        return _Block(block.first_index, len(truth), traj, block.height, measured, truth, effort,
-                      block.peak_friction.tolist(), accel)
-
-    def _sample_messages(self, b: _Block, i: int) -> list[tuple[Publisher, object]]:
-        """Everything sample ``i`` of block ``b`` publishes, serialized."""
-        k = b.first + i
-        stamp_ns = self.start_ns + k * self.step_ns
-        sec, nanosec = divmod(stamp_ns, 1_000_000_000)
-        assert self._truth_pub and self._travel_pub and self._state_pub and self._friction_pub, "streams: corner"
-        # Sample-rate messages go out as serialized bytes: no message objects on the hot path.
-        out: list[tuple[Publisher, object]] = [
-            (self._truth_pub, self._encode_truth(sec, nanosec, b.truth[i]))]
-        reading = b.measured[i]
-        if reading is not None:
-            out.insert(0, (self._travel_pub, self._encode_travel(sec, nanosec, reading, b.effort[i])))
-        if b.accel is not None and self._imu_pub is not None and self._accelerometer is not None:
-            # Before the travel sample, so an observer that fuses both has the pair when the travel arrives.
-            out.insert(0, (self._imu_pub, encode_imu_accel_z(
-                sec, nanosec, self._imu_frame, b.accel[i], self._accelerometer.variance)))
-        if k % self._state_every == 0:
-            out.append((self._state_pub, self._state_message(stamp_ns, b.trajectory, b.height, i)))
-        self._friction_window.append(b.friction[i])
-        if (k + 1) % self._friction_every == 0:
-            w = self._friction_window
-            # First of all: the monitor applies a window from the R_z of its stamp on, and that R_z comes a hop
-            # later (through the observer), so in real time too the window is in before the R_z it precedes.
-            out.insert(0, (self._friction_pub, encode_vector3_stamped(
-                sec, nanosec, self._frame, min(w), sum(w) / len(w), max(w))))
-            self._friction_window = []
-        return out
-
-    def _state_message(self, stamp_ns: int, traj: Trajectory, height: np.ndarray, i: int) -> JointState:
-        up = height_from_paper  # REP 103: heights and their rates are the negated paper displacements
-        msg = JointState(name=self._state_names)
-        set_stamp(msg.header.stamp, stamp_ns)
-        msg.position = [up(float(traj.z_s[i])), up(float(traj.z_u[i])), float(height[i])]
-        msg.velocity = [up(float(traj.v_s[i])), up(float(traj.v_u[i])), up(float(traj.zg_dot[i]))]
-        msg.effort = [up(float(traj.a_s[i])), up(float(traj.a_u[i])), 0.0]
-        return msg
+    def _publish_imu(self, sec: int, nanosec: int, accel: float | None) -> None:
+        if accel is not None and self._imu_pub is not None and self._accelerometer is not None:
+            variance = self._accelerometer.variance
+            self._imu_pub.publish(encode_imu_accel_z(sec, nanosec, self._imu_frame, accel, variance))
 
 
 def main(args: list[str] | None = None) -> int:
