@@ -22,9 +22,9 @@ from rz_bringup.packages import find_package_share
 from rz_bringup.processes import ProcessGroup, failed_nodes, supervise
 from rz_bringup.status_line import LEGEND
 from rz_bringup.summary import DriveSummary, summarise
-from rz_model.config import build_group, flatten, load_parameters, nest, scenario_from_parameters
+from rz_model.config import build_group, load_parameters, nest, parameter_sections, scenario_from_parameters
 from rz_model.errors import ParameterError
-from rz_model.parameters.param_yaml import dump_parameter_yaml, load_parameter_yaml
+from rz_model.parameters.param_yaml import dump_parameter_yaml
 from rz_model.physics.plant import PlantParams
 from rz_model.physics.scenario import Scenario
 from rz_model.physics.sensor import SensorParams
@@ -105,16 +105,15 @@ def _user_parameters(path: Path) -> tuple[dict[str, Any], dict[str, dict[str, An
     Returns:
         (the ``/**`` parameters; ``{corner: its simulator's dotted overrides}``).
     """
-    doc = load_parameter_yaml(Path(path).read_text(encoding="utf-8"), str(path))
+    sections = parameter_sections(Path(path).read_text(encoding="utf-8"), str(path), "--params")
     per_corner: dict[str, dict[str, Any]] = {}
     others = []
-    for key in doc or {}:
-        name = str(key)
+    for name, section in sections.items():
         parts = name.strip("/").split("/")
         if name in ("/**", "**"):
             continue
         if len(parts) == 2 and parts[0] in CORNERS and parts[1] == "corner_sim":
-            per_corner[parts[0]] = _section(doc, key, str(path))
+            per_corner[parts[0]] = section
         else:
             others.append(name)
     if others:
@@ -126,14 +125,6 @@ def _user_parameters(path: Path) -> tuple[dict[str, Any], dict[str, dict[str, An
                 allowed = "a simulator-only parameter: " + ", ".join(f"{g}.*" for g in _SIMULATOR_ONLY)
                 raise ParameterError(f"/{corner}/corner_sim: {name}", value, allowed)
     return load_parameters(path), per_corner
-
-
-def _section(doc: Any, key: Any, source: str) -> dict[str, Any]:
-    """The dotted parameters of one section of a loaded parameter file."""
-    body = doc[key]
-    if not isinstance(body, dict) or "ros__parameters" not in body:
-        raise ParameterError("--params", f"{source}: section {key!r}", "a map with a ros__parameters key")
-    return flatten(body["ros__parameters"] or {})
 
 
 def _parameters(opts: GraphOptions) -> tuple[dict[str, Any], dict[str, dict[str, Any]]]:

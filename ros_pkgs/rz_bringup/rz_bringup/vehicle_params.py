@@ -28,14 +28,13 @@ from rclpy.exceptions import InvalidTopicNameException
 from rclpy.validate_topic_name import validate_topic_name
 
 from rz_bringup.node_parameters import declared_parameters
-from rz_model.config import GROUPS, build_group, flatten, scenario_from_parameters, scenario_to_parameters
+from rz_model.config import GROUPS, build_group, parameter_sections, scenario_from_parameters, scenario_to_parameters
 from rz_model.errors import ParameterError
 from rz_model.estimation.fusion import FusionParams
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams
 from rz_model.monitoring.alarms import AlarmParams
 from rz_model.monitoring.load_balance import BalanceParams
-from rz_model.parameters.param_yaml import load_parameter_yaml
 from rz_model.physics.dynamics import RATE_RANGE
 from rz_model.physics.scenario import Scenario
 from rz_model.pipelines.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
@@ -66,18 +65,13 @@ def read_vehicle_file(path: Path) -> dict[str, dict[str, Any]]:
         text = Path(path).read_text(encoding="utf-8")
     except OSError as err:
         raise ParameterError("params_file", str(path), f"a readable file ({err.strerror or err})") from None
-    doc = load_parameter_yaml(text, str(path))
-    if not isinstance(doc, Mapping):
-        raise ParameterError("params_file", str(path), "a YAML map of sections to ros__parameters")
     allowed = ("/**", *(corner_section(c) for c in CORNERS))
     sections: dict[str, dict[str, Any]] = {}
-    for name, body in doc.items():
-        key = "/**" if str(name) in _SHARED else str(name)
+    for name, section in parameter_sections(text, str(path)).items():
+        key = "/**" if name in _SHARED else name
         if key not in allowed:
-            raise ParameterError(f"{path}: section", str(name), f"one of {', '.join(allowed)}")
-        if not isinstance(body, Mapping) or "ros__parameters" not in body:
-            raise ParameterError("params_file", f"{path}: section {name!r}", "a map with a ros__parameters key")
-        sections[key] = flatten(body["ros__parameters"] or {})
+            raise ParameterError(f"{path}: section", name, f"one of {', '.join(allowed)}")
+        sections[key] = section
     return sections
 
 

@@ -35,7 +35,8 @@ from rz_model.physics.terrain import TerrainParams
 from rz_model.soil.soils import soil_by_name
 
 __all__ = ["CORNER_OVERRIDES", "GROUPS", "build_for_corner", "build_group", "corner_values", "flatten",
-           "load_parameters", "nest", "parse_parameters", "scenario_from_parameters", "scenario_to_parameters"]
+           "load_parameters", "nest", "parameter_sections", "parse_parameters", "scenario_from_parameters",
+           "scenario_to_parameters"]
 
 GROUPS: dict[str, type] = {
     "corner": CornerParams,
@@ -88,6 +89,28 @@ def load_parameters(path: str | Path, node_name: str | None = None, corner: str 
     return parse_parameters(Path(path).read_text(encoding="utf-8"), str(path), node_name, corner)
 
 
+def parameter_sections(text: str, source: str, name: str = "params_file") -> dict[str, dict[str, Any]]:
+    """Every section of a ``ros__parameters`` file, by its key, as dotted parameters (rcl's number rules).
+
+    Args:
+        text: The file's text.
+        source: Names the file in errors.
+        name: The option or parameter the file came through, named in errors.
+
+    Raises:
+        ParameterError: If the text is not a YAML map of sections, or a section has no ``ros__parameters``.
+    """
+    doc = load_parameter_yaml(text, source)
+    if not isinstance(doc, Mapping):
+        raise ParameterError(name, source, "a YAML map of node names to ros__parameters")
+    sections: dict[str, dict[str, Any]] = {}
+    for section, body in doc.items():
+        if not isinstance(body, Mapping) or "ros__parameters" not in body:
+            raise ParameterError(name, f"{source}: section {section!r}", "a map with a ros__parameters key")
+        sections[str(section)] = flatten(body["ros__parameters"] or {})
+    return sections
+
+
 def parse_parameters(text: str, source: str, node_name: str | None = None,
                      corner: str | None = None) -> dict[str, Any]:
     """:func:`load_parameters` for a file's text (``source`` names it in errors).
@@ -95,17 +118,10 @@ def parse_parameters(text: str, source: str, node_name: str | None = None,
     Raises:
         ParameterError: If the text is not a ROS 2 parameter file.
     """
-    doc = load_parameter_yaml(text, source)
-    if not isinstance(doc, Mapping):
-        raise ParameterError("params_file", source, "a YAML map of node names to ros__parameters")
     merged: dict[str, Any] = {}
     of_corner: dict[str, Any] = {}
     specific: dict[str, Any] = {}
-    for section, body in doc.items():
-        if not isinstance(body, Mapping) or "ros__parameters" not in body:
-            raise ParameterError("params_file", f"{source}: section {section!r}", "a map with a ros__parameters key")
-        params = flatten(body["ros__parameters"] or {})
-        name = str(section)
+    for name, params in parameter_sections(text, source).items():
         if name in ("/**", "**"):
             merged.update(params)
         elif corner is not None and name.lstrip("/") == f"{corner}/**":
