@@ -48,6 +48,7 @@ GROUPS: dict[str, type] = {
 }
 _SCALARS = ("speed", "rate_hz")
 T = TypeVar("T")
+G = TypeVar("G")  # a parameter group's dataclass
 #: The groups a vehicle-level node takes per corner: ``<corner>.<group>.<field>`` over the shared ``<group>.<field>``.
 CORNER_OVERRIDES: tuple[str, ...] = ("corner", "suspension")
 
@@ -181,9 +182,15 @@ def scenario_to_parameters(scenario: Scenario) -> dict[str, Any]:
 
 
 
-def build_group(cls: type, prefix: str, values: Mapping[str, Any]) -> Any:
-    """Build the dataclass ``cls`` from the dotted parameters under ``prefix`` (missing fields keep defaults)."""
-    fields = {f.name: values[f"{prefix}.{f.name}"] for f in dataclasses.fields(cls) if f"{prefix}.{f.name}" in values}
+def build_group(cls: type[G], prefix: str, values: Mapping[str, Any]) -> G:
+    """The dataclass ``cls`` from the dotted parameters under ``prefix``; a field not given keeps its default.
+
+    Each value is checked by ``cls`` itself (its range and cross-field rules), so a bad one is refused
+    with its parameter name and allowed range. Other keys under ``prefix`` are left alone: a node's
+    parameter set may carry keys of the same group that belong to another node.
+    """
+    fields = {f.name: values[f"{prefix}.{f.name}"] for f in dataclasses.fields(cls)  # type: ignore[arg-type]
+              if f"{prefix}.{f.name}" in values}
     return cls(**fields)
 
 
