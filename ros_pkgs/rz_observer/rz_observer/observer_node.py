@@ -89,13 +89,8 @@ class Observer(ManagedNode[ObserverPipeline]):
             sec, nanosec, names, position, _, effort = self._decode(data)
         except CdrError as err:
             pipeline.malformed(str(err), now)
-        else:
-            if pipeline.pairing is None:  # the common case: one sample in, at most one estimate out
-                r_z = pipeline.sample(sec, nanosec, names, position, effort, now)
-                if r_z is not None:
-                    self._publish(sec, nanosec, r_z, pipeline.last_sigma)
-            else:  # with fusion a sample may wait for its accelerometer sample; earlier ones come out with it
-                self._publish_all(pipeline.travel_paired(sec, nanosec, names, position, effort, now))
+        else:  # the estimates due now: this sample's, or with fusion also earlier ones that waited for their f_z
+            self._publish_all(pipeline.travel_paired(sec, nanosec, names, position, effort, now))
         if pipeline.status_due(now):
             self.diagnostics.publish()
 

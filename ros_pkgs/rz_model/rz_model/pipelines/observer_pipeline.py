@@ -168,10 +168,11 @@ class ObserverPipeline:
 
     def travel_paired(self, sec: int, nanosec: int, names: Sequence[str], position: Sequence[float],
                       effort: Sequence[float], now: float) -> list[tuple[int, float, float | None]]:
-        """:meth:`sample` with fusion: the (stamp [ns], R_z [N], 1-sigma [N] or None) to publish now, in stamp order.
+        """:meth:`sample` as the live node takes it: the (stamp [ns], R_z [N], 1-sigma [N] or None) to publish now.
 
-        A sample may wait (up to ``fusion.hold``) for its accelerometer sample, so it may come
-        out with a later call of this or of :meth:`imu`.
+        Without fusion that is this sample's estimate, if any. With fusion a sample may wait (up to
+        ``fusion.hold``) for its accelerometer sample, so it may come out, in stamp order, with a
+        later call of this or of :meth:`imu`.
         """
         if self.pairing is None:
             r_z = self.sample(sec, nanosec, names, position, effort, now)
