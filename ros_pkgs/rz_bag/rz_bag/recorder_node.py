@@ -14,19 +14,14 @@ Without it (a standalone recorder) the bag carries no scenario.
 In lockstep (``lockstep.enabled``) the recorder follows the progress of every node whose topics
 it records (``lockstep.upstream``, :mod:`rz_ros.lockstep`) and publishes its own once it has
 written what came before; it is ready for the first sample once every topic that has a
-publisher is subscribed and matched. Under ``use_sim_time`` a message's log time is its receive
-time on the node's (simulated) clock, as ``ros2 bag record --use-sim-time`` records it. What
-arrives before the first ``/clock`` (the nodes' first ``/diagnostics``, the recorder's own among
-them) is held, up to ``EARLY_LIMIT`` messages, and written, in order, once the clock runs, at the
-simulated time the recorder then reads (the next message's, or its 0.1 s discovery check's while
-topics are pending): a log time of 0 among simulated epoch times would make the bag span 56
-years and a player wait for them. Past the limit, or if no clock ever comes, they are written on
-the system clock, with a warning.
+publisher is subscribed and matched.
 
-If writing fails later (disk full, file size limit), the node logs one line (what, which
-file, why), reports ERROR ``recorder: bag`` on ``/diagnostics`` at once and every
-``diagnostic_updater.period``, drops further messages, and keeps running so that nothing
-else in the graph is disturbed; it exits with status 1, leaving the bag for ``rz bag repair``.
+Under ``use_sim_time`` a message's log time is its receive time on the node's (simulated) clock,
+as ``ros2 bag record --use-sim-time`` records it; what arrives before the first ``/clock`` is held
+(:mod:`rz_bag.recording`). If writing fails later (disk full, file size limit), the node reports
+ERROR ``recorder: bag`` on ``/diagnostics`` at once and every ``diagnostic_updater.period``, and
+keeps running so that nothing else in the graph is disturbed; it exits with status 1, leaving the
+bag for ``rz bag repair``.
 """
 
 from __future__ import annotations
@@ -47,7 +42,8 @@ from rclpy.validate_full_topic_name import validate_full_topic_name
 from rz_bag.endpoints import message_class, offered_profile, subscription_qos
 from rz_bag.errors import BagError
 from rz_bag.metadata import TopicInfo
-from rz_bag.scenario import MAX_SCENARIO_BYTES, code_version
+from rz_bag.recording import Recording
+from rz_bag.scenario import code_version, read_scenario_file
 from rz_bag.writer import DEFAULT_CHUNK_SIZE, MAX_BAG_SIZE, MIN_BAG_SIZE, BagWriter
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
 from rz_ros.lockstep import Follower, declare_lockstep, inputs_matched, upstream_of
@@ -56,7 +52,6 @@ from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
 
 _OK, _ERROR = int.from_bytes(DiagnosticStatus.OK), int.from_bytes(DiagnosticStatus.ERROR)
-EARLY_LIMIT = 10_000  # messages held under use_sim_time until the first /clock
 
 
 class Recorder(Node):
@@ -89,13 +84,10 @@ class Recorder(Node):
                 validate_full_topic_name(topic)
             except NameValidationException as err:
                 raise BagError(f"parameter 'topics': {topic!r} is not an absolute topic name: {err}") from None
-        scenario = _read_scenario(str(scenario_file)) if scenario_file else None
+        scenario = read_scenario_file(str(scenario_file)) if scenario_file else None
         self._writer = BagWriter(str(output), chunk_size=int(chunk_size), compression=str(compression),
                                  max_bag_size=int(max_size), max_bag_duration_ns=round(float(max_duration) * 1e9),
                                  scenario=scenario, code_version=code_version() if scenario is not None else "")
-        self._write: Callable[[int, int, bytes], None] = self._writer.write
-        self._failure: str | None = None
-        self.exit_code = 0
         self._diagnostics = DiagnosticsPublisher(self, "", self._report)
         self._pending: list[str] = sorted(set(topics))
         self._recorded: list[Subscription] = []
@@ -106,20 +98,15 @@ class Recorder(Node):
         # lockstep.upstream: the progress topics of the nodes whose topics are recorded
         lockstep = declare_lockstep(self, ["/clock"])
         self._follower = Follower(self, upstream_of(self), self._ready, lambda _now: None) if lockstep.enabled else None
-        self._early: list[tuple[int, bytes]] = []  # (channel, data) received before the simulated clock started
-        if self.get_parameter("use_sim_time").value:
-            clock = self.get_clock()
-            self._now_ns: Callable[[], int] = lambda: clock.now().nanoseconds
-        else:
-            self._now_ns = time.time_ns  # receive time on the system clock, as rosbag2
+        clock = self.get_clock()
+        # Receive time on the node's clock: simulated under use_sim_time, else the system clock, as rosbag2.
+        now_ns: Callable[[], int] = ((lambda: clock.now().nanoseconds) if self.get_parameter("use_sim_time").value
+                                     else time.time_ns)
+        self._recording = Recording(self._writer, now_ns, self._log, self._diagnostics.publish)
 
 
     def _discover(self) -> None:
-        if self._early and self._now_ns() > 0:  # the clock started: what came before it goes in now
-            try:
-                self._flush_early(self._now_ns())
-            except BagError as err:
-                self._fail(str(err))
+        self._recording.check_clock()
         for topic in list(self._pending):
             publishers = self.get_publishers_info_by_topic(topic)
             if not publishers:
@@ -138,7 +125,7 @@ class Recorder(Node):
                 self._log.error(f"not recording {topic}: {err}")
                 continue
             qos = subscription_qos(offered)
-            self._recorded.append(self.create_subscription(cls, topic, partial(self._record, channel), qos,
+            self._recorded.append(self.create_subscription(cls, topic, partial(self._recording.record, channel), qos,
                                                                 raw=True))
             self._log.debug(f"subscribed to {topic} [{type_name}], {qos.reliability.name.lower()}")
         if not self._pending:
@@ -150,77 +137,21 @@ class Recorder(Node):
             return False
         return inputs_matched(self, self._recorded)
 
-    def _record(self, channel: int, data: bytes) -> None:
-        now = self._now_ns()
-        if now <= 0:  # the simulated clock has not started
-            if len(self._early) < EARLY_LIMIT:
-                self._early.append((channel, data))
-                return
-            self._log.warning(f"{EARLY_LIMIT} messages and no /clock yet: writing them on the system clock")
-            now = time.time_ns()
-        try:
-            if self._early:
-                self._flush_early(now)
-            self._write(channel, now, data)
-        except BagError as err:
-            self._fail(str(err))
-
-    def _flush_early(self, now: int) -> None:
-        early, self._early = self._early, []
-        for channel, data in early:
-            self._write(channel, now, data)
-
-    def _fail(self, reason: str, report: bool = True) -> None:
-        """Stop recording after a write error: log it once, report it (unless shutting down), drop what follows."""
-        self._write = _drop
-        self._failure = reason
-        self.exit_code = 1
-        self._log.error(f"recording stopped: {reason}")
-        if report:
-            self._diagnostics.publish()
-
     def _report(self) -> dict[str, StatusReport]:
         # Values are bare numbers (counts here); the bag's directory is text, so it is in the message.
-        if self._failure is not None:
-            return {"bag": (_ERROR, f"recording to {self._writer.directory} stopped: {self._failure}", {})}
+        if self._recording.failure is not None:
+            return {"bag": (_ERROR, f"recording to {self._writer.directory} stopped: {self._recording.failure}", {})}
         return {"bag": (_OK, f"recording to {self._writer.directory}", {
             "messages": self._writer.message_count, "files": len(self._writer.info().files)})}
 
+    @property
+    def exit_code(self) -> int:
+        """1 once the bag could not be written or finalized, else 0."""
+        return self._recording.exit_code
+
     def close(self) -> None:
         """Finalize the bag (idempotent); a bag that cannot be finalized sets exit code 1."""
-        if self._early:
-            now = self._now_ns()
-            if now <= 0:
-                self._log.warning(f"no /clock came: {len(self._early)} messages written on the system clock")
-            try:
-                self._flush_early(now if now > 0 else time.time_ns())
-            except BagError as err:
-                self._fail(str(err), report=False)  # at shutdown the context may be gone: the bag comes first
-        try:
-            info = self._writer.close()
-        except BagError as err:
-            if self._failure is None or "rz bag repair" in str(err):
-                self._log.error(str(err))
-            self.exit_code = 1
-            return
-        self._log.info(f"closed {self._writer.directory}: {info.message_count} messages")
-
-
-def _read_scenario(path: str) -> str:
-    try:
-        with open(path, "rb") as f:
-            data = f.read(MAX_SCENARIO_BYTES + 1)
-        if len(data) > MAX_SCENARIO_BYTES:
-            raise BagError(f"parameter 'scenario_file': {path} is larger than {MAX_SCENARIO_BYTES} bytes")
-        return data.decode("utf-8")
-    except OSError as err:
-        raise BagError(f"parameter 'scenario_file': cannot read {path}: {err.strerror or err}") from None
-    except UnicodeDecodeError as err:
-        raise BagError(f"parameter 'scenario_file': {path} is not UTF-8 text: {err}") from None
-
-
-def _drop(channel_id: int, log_time_ns: int, data: bytes, publish_time_ns: int | None = None) -> None:
-    """What recording becomes after a failure."""
+        self._recording.close()
 
 
 def main(args: list[str] | None = None) -> int:

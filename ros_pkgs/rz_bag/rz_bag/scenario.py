@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, NamedTuple
 
 from mcap.records import Attachment, Metadata
 
-from rz_bag.errors import BagReadError
+from rz_bag.errors import BagError, BagReadError
 from rz_bag.storage import BoundedFile, top_level_records
 
 if TYPE_CHECKING:
@@ -34,8 +34,19 @@ if TYPE_CHECKING:
 
     from rz_bag.reader import BagContents
 
-__all__ = ["MAX_SCENARIO_BYTES", "SCENARIO_FILENAME", "SCENARIO_MEDIA_TYPE", "SCENARIO_METADATA", "BagScenario",
-           "bag_scenario", "code_version", "embedded_scenario", "find_scenario", "scenario_metadata"]
+__all__ = [
+    "MAX_SCENARIO_BYTES",
+    "SCENARIO_FILENAME",
+    "SCENARIO_MEDIA_TYPE",
+    "SCENARIO_METADATA",
+    "BagScenario",
+    "bag_scenario",
+    "code_version",
+    "embedded_scenario",
+    "find_scenario",
+    "read_scenario_file",
+    "scenario_metadata",
+]
 
 SCENARIO_FILENAME = "params.yaml"
 SCENARIO_MEDIA_TYPE = "application/yaml"
@@ -141,3 +152,17 @@ def find_scenario(directory: Path, files: Iterable[Path]) -> BagScenario | None:
 def bag_scenario(contents: BagContents) -> BagScenario | None:
     """:func:`find_scenario` of an opened bag."""
     return find_scenario(contents.directory, contents.files)
+
+
+def read_scenario_file(path: str) -> str:
+    """The text of the parameter file the recorder keeps in the bag (``scenario_file``), read with a bound."""
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_SCENARIO_BYTES + 1)
+        if len(data) > MAX_SCENARIO_BYTES:
+            raise BagError(f"parameter 'scenario_file': {path} is larger than {MAX_SCENARIO_BYTES} bytes")
+        return data.decode("utf-8")
+    except OSError as err:
+        raise BagError(f"parameter 'scenario_file': cannot read {path}: {err.strerror or err}") from None
+    except UnicodeDecodeError as err:
+        raise BagError(f"parameter 'scenario_file': {path} is not UTF-8 text: {err}") from None
