@@ -1,4 +1,4 @@
-"""rclpy-side conversions for recording: offered QoS, subscription QoS, message classes.
+"""rclpy-side conversions for recording and playback: offered QoS, subscription and playback QoS, message classes.
 
 The subscription QoS is chosen from what the publishers offer:
 
@@ -10,6 +10,12 @@ The subscription QoS is chosen from what the publishers offer:
 * history: keep_last, depth :data:`RECORD_DEPTH` = 1000. At 1 kHz that is one second of
   messages, which absorbs the ~0.3 s delivery stalls DDS shows on this kind of host
   without dropping any.
+
+A replay publishes each topic with :func:`playback_qos` of its recorded offers: reliable if every
+recorded publisher was reliable (or nothing was recorded), else best effort; transient local if
+every one was, else volatile; keep last :data:`RELIABLE_DEPTH` = 1000 when reliable, so a
+subscriber that falls behind for up to a second at 1 kHz loses nothing, else the recorded depth
+(10 when the bag has none).
 """
 
 from __future__ import annotations
@@ -27,9 +33,10 @@ if TYPE_CHECKING:
 
     from rclpy.duration import Duration
 
-__all__ = ["RECORD_DEPTH", "message_class", "offered_profile", "subscription_qos"]
+__all__ = ["RECORD_DEPTH", "RELIABLE_DEPTH", "message_class", "offered_profile", "playback_qos", "subscription_qos"]
 
 RECORD_DEPTH = 1000
+RELIABLE_DEPTH = 1000  # keep-last depth of a reliable replayed topic
 
 
 def offered_profile(qos: QoSProfile) -> metadata.QosProfile:
@@ -76,3 +83,14 @@ def message_class(type_name: str) -> type:
 
 def _ns(duration: Duration) -> int:
     return min(max(int(duration.nanoseconds), 0), metadata.INFINITE_NS)
+
+
+def playback_qos(offered: Sequence[metadata.QosProfile]) -> QoSProfile:
+    """The publisher QoS that replays a topic recorded with these offered profiles (the module doc says how)."""
+    reliable = not offered or all(p.reliability == "reliable" for p in offered)
+    transient = bool(offered) and all(p.durability == "transient_local" for p in offered)
+    depth = RELIABLE_DEPTH if reliable else max((p.depth for p in offered), default=0) or 10
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)

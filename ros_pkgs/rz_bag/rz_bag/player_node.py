@@ -3,11 +3,7 @@
 The schedule comes from :mod:`rz_bag.playback`; a 2 ms timer publishes every message that is
 due (a few per wake-up at 1 kHz), as raw bytes, so nothing is deserialized.
 
-QoS per output topic, from the bag's offered profiles (:func:`playback_qos`): reliable if
-every recorded publisher was reliable (or nothing was recorded), else best effort;
-transient local if every one was, else volatile; keep last 1000 when reliable, so a
-subscriber that falls behind for up to a second at 1 kHz loses nothing, else the recorded
-depth (10 when the bag has none).
+QoS per output topic, from the bag's offered profiles: :func:`rz_bag.endpoints.playback_qos`.
 
 Start: with ``wait_for_subscribers`` N > 0, the first message goes out once every reliable
 output topic has at least N matched subscriptions, plus ``start_delay`` for the other side of
@@ -30,10 +26,10 @@ from rclpy.duration import Duration
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
-from rz_bag.endpoints import message_class
+from rz_bag.endpoints import message_class, playback_qos
 from rz_bag.errors import BagError
 from rz_bag.playback import PlaybackOptions, Schedule, ScheduledMessage, parse_remap
 from rz_bag.reader import open_bag
@@ -47,25 +43,12 @@ if TYPE_CHECKING:
     from rclpy.impl.rcutils_logger import RcutilsLogger
     from rclpy.publisher import Publisher
 
-    from rz_bag.metadata import QosProfile
 
-__all__ = ["RELIABLE_DEPTH", "Player", "main", "playback_qos"]
+__all__ = ["Player", "main"]
 
-RELIABLE_DEPTH = 1000
 _TICK_S = 0.002
 _CLOCK_PERIOD_S = 0.005
 _ACK_TIMEOUT_S = 5.0
-
-
-def playback_qos(offered: Sequence[QosProfile]) -> QoSProfile:
-    """The publisher QoS that replays a topic recorded with these offered profiles (see the module doc)."""
-    reliable = not offered or all(p.reliability == "reliable" for p in offered)
-    transient = bool(offered) and all(p.durability == "transient_local" for p in offered)
-    depth = RELIABLE_DEPTH if reliable else max((p.depth for p in offered), default=0) or 10
-    return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=depth,
-        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if transient else DurabilityPolicy.VOLATILE)
 
 
 class Player(Node):
