@@ -8,29 +8,28 @@ lockstep, one gate), which calls :meth:`CornerSim.publish_sample` for each sampl
 from __future__ import annotations
 
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.publisher import Publisher
 from sensor_msgs.msg import Imu, JointState
 
 from rz_cdr.codec import encode_imu_accel_z, encode_vector3_stamped, joint_state_encoder, wrench_stamped_encoder
 from rz_model.config import build_group, scenario_from_parameters
 from rz_model.errors import ParameterError
-from rz_model.parameters.params import Range, SuspensionMode
+from rz_model.parameters.params import SuspensionMode
 from rz_model.physics.accelerometer import Accelerometer, AccelerometerParams
 from rz_model.physics.plant import PlantParams
 from rz_model.physics.scenario import corner_scenario, terrain_for
 from rz_model.physics.sensor import SensorParams, TravelSensor
 from rz_model.physics.stream import CornerStream
 from rz_ros import topics
-from rz_ros.lockstep import LockstepParams, declare_lockstep
-from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings, read_parameters
+from rz_ros.lockstep import LockstepParams
+from rz_ros.parameters import declare_dataclass, read_parameters
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.stamps import set_stamp
 from sim_publisher.corner_samples import CornerSamples
+from sim_publisher.settings import declare_simulator
 from sim_publisher.simulation import Simulation
 from sim_publisher.vehicle_streams import SampleValues
 
@@ -44,33 +43,7 @@ class CornerSim(Node):
         # Through Node: mypy names an inherited method after the subclass, which rclpy's
         # untyped_calls_exclude does not cover; this is the same logger object.
         self.log: RcutilsLogger = Node.get_logger(self)
-        # A running simulation cannot change its scenario, so every parameter is read-only.
-        declare_scenario(self, read_only=True)
-        declare_dataclass(self, SensorParams(), "sensor", read_only=True)
-        declare_dataclass(self, PlantParams(), "plant", read_only=True)  # the true plant; the observer never sees it
-        self.lockstep: LockstepParams = declare_lockstep(self)
-        declare_settings(self, (
-            ("corner", topics.corner_from_namespace(self.get_namespace()), "corner name: fl, fr, rl or rr", None),
-            ("wheelbase", 3.0, "front-to-rear axle distance [m]; rear corners run on the front track",
-             Range(0.0, 20.0)),
-            ("real_time_factor", 1.0, "simulated seconds per wall second; 0 = as fast as possible (in lockstep: "
-             "as fast as the consumers allow)", Range(0.0, 100.0)),
-            ("publish_clock", False, "publish /clock with the sample time (always in lockstep)", None),
-            ("duration", 0.0, "stop after this many simulated seconds; 0 = run until stopped", Range(0.0, 1e7)),
-            ("publish_period", 0.01, "wall seconds between wake-ups; the due samples go out together",
-             Range(0.0, 1.0, low_open=True)),
-            ("ground_truth_state_rate_hz", 100.0, "rate of ground_truth/state [Hz]", Range(0.0, 1e5, low_open=True)),
-            ("friction_rate_hz", 100.0, "rate of peak_friction, each carrying its window's min/mean/max [Hz]",
-             Range(0.0, 1e5, low_open=True)),
-            ("start_delay", 0.3, "wall seconds to wait after wait_for is met", Range(0.0, 60.0)),
-            ("streams", "corner", "'corner': each corner's topics in its namespace; 'vehicle': every corner in one "
-             "message per stream (/joint_states, /vehicle/ground_truth/*, /vehicle/peak_friction)", None),
-        ), read_only=True)
-        for name, doc in (("wait_for", "'topic:count' entries; start once each topic has that many subscribers"),
-                          ("lockstep.consumers", "fully qualified names of the nodes the simulator waits for in "
-                           "lockstep, upstream first (each publishes <name>/progress)")):
-            self.declare_parameter(name, Parameter.Type.STRING_ARRAY,
-                                   ParameterDescriptor(description=doc, read_only=True))
+        self.lockstep: LockstepParams = declare_simulator(self)
         values = read_parameters(self)
         self.values = values
         self.scenario = scenario_from_parameters(values)
