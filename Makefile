@@ -50,8 +50,10 @@ $(JS_DIR)/node_modules/.installed: $(JS_DIR)/package.json $(JS_DIR)/package-lock
 
 # The docs site (docs/, mkdocs.yml) into build/site; --strict: a broken link or anchor, or a docstring
 # the API reference cannot read, fails the build.
+# No --quiet: it hides the warnings that --strict counts, and the build then passes with a broken anchor.
+MKDOCS_FLAGS := --strict
 docs: $(STAMP)
-	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build $(MKDOCS_FLAGS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check ros_pkgs sim_publisher tests bench
@@ -59,7 +61,7 @@ lint: $(STAMP)
 
 # Benchmarks (not part of the tests): accuracy grid, simulation and analysis throughput, latency.
 # Prints the table, writes bench/results/<UTC time>.json, folds its figures into the committed
-# bench/results/latest.json and renders docs/performance.md's tables from it; about 40 min on 2 cores.
+# bench/results/latest.json and renders docs/performance.md's tables from it; about 45 min on 2 cores.
 bench: $(IFACE)
 	$(BIN)/python -m bench.run
 
