@@ -43,7 +43,7 @@ from typing import ClassVar, NamedTuple
 
 import numpy as np
 
-from rz_model.levels import Level
+from rz_model.levels import Level, is_stale, silence
 from rz_model.parameters.params import ValidatedParams, ranged
 
 __all__ = ["Fault", "InputHealth", "InputLimits", "TravelInputGuard", "Verdict", "joint_index"]
@@ -322,13 +322,10 @@ class InputHealth:
         """(level, message) at ``now``."""
         fault = self.last_fault
         recent = fault is not None and now - fault[2] <= self.limits.fault_hold
-        since = None if self._last_accepted is None else now - self._last_accepted
-        if since is None or since > self.limits.stale_timeout:
+        if is_stale(self._last_accepted, now, self.limits.stale_timeout):
             if recent and fault is not None and fault[0] not in RESTARTS:
                 return Level.ERROR, f"all travel input refused: {fault[0].value}: {fault[1]}"
-            if since is None:
-                return Level.STALE, "no travel input yet"
-            return Level.STALE, f"no travel input for {since:.2f} s"
+            return Level.STALE, f"no travel input {silence(self._last_accepted, now)}"
         if recent and fault is not None:
             level = Level.ERROR if fault[0] is Fault.RATE_MISMATCH else Level.WARN
             return level, f"{fault[0].value}: {fault[1]}"

@@ -65,7 +65,7 @@ import numpy as np
 from rz_model.config import build_group
 from rz_model.errors import ParameterError
 from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
-from rz_model.levels import Level
+from rz_model.levels import Level, is_stale, silence
 from rz_model.parameters.params import CornerParams, SuspensionMode, TractionParams, ValidatedParams, ranged
 from rz_model.physics.coupling import static_normal_reaction
 
@@ -291,7 +291,7 @@ class LoadBalance:
     def stale_corners(self, now: float) -> list[int]:
         """The corners silent for more than ``stale_timeout`` (all of them before any input)."""
         timeout = self.params.stale_timeout
-        return [i for i, c in enumerate(self._corners) if now - self._heard(c) > timeout]
+        return [i for i, c in enumerate(self._corners) if is_stale(self._heard(c), now, timeout)]
 
     def _others_delivering(self, now: float) -> bool:
         """Whether some corner delivered within the last half ``stale_timeout``: a silent corner is then a fault,
@@ -358,11 +358,11 @@ class LoadBalance:
         stale = self.stale_corners(now)
         if stale:
             silent = ", ".join(CORNERS[i] for i in stale)
-            ages = [now - self._heard(self._corners[i]) for i in stale]
+            latest = max(self._heard(self._corners[i]) for i in stale)  # the silence of the shortest-silent one
             if not self._others_delivering(now):
-                silence = "yet" if self._first_input is None else f"for {min(ages):.2f} s"
-                return Level.STALE, f"no normal_reaction input {silence}", {}
-            return (Level.ERROR, f"no normal_reaction from {silent} for {min(ages):.2f} s: the load balance "
+                quiet = silence(None if self._first_input is None else latest, now)
+                return Level.STALE, f"no normal_reaction input {quiet}", {}
+            return (Level.ERROR, f"no normal_reaction from {silent} {silence(latest, now)}: the load balance "
                     "cannot be checked", {})
         values: dict[str, float] = {"sigma_w [N]": self.sigma, "window_filled [s]": self.fill}
         v = self.verdict

@@ -54,7 +54,7 @@ from rz_model.config import build_group, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
 from rz_model.estimation.static_load import StaticLoadEstimator
-from rz_model.levels import Level
+from rz_model.levels import Level, is_stale, silence
 from rz_model.monitoring.alarms import BOUNDARIES, AlarmParams, describe
 from rz_model.monitoring.boundaries import BoundaryTable
 from rz_model.monitoring.monitor import MarginMonitor, MonitorSample, WorstCase
@@ -246,7 +246,7 @@ class MonitorPipeline:
 
     def check_stale(self, now: float) -> bool:
         """Whether the input fell silent just now (more than ``stale_timeout``): then publish the diagnostics."""
-        if self.stale or now - self._last_input <= self.monitor.alarm_params.stale_timeout:
+        if self.stale or not is_stale(self._last_input, now, self.monitor.alarm_params.stale_timeout):
             return False
         self.stale = True
         self.monitor.restart()  # levels restart from OK when input returns
@@ -268,8 +268,8 @@ class MonitorPipeline:
         for i, boundary in enumerate(BOUNDARIES):
             suffix = f"; {source}" if boundary == "traction" else ""
             if self.stale or s is None:
-                silence = "yet" if s is None else f"for {now - self._last_input:.2f} s"
-                out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input {silence}" + suffix, {})
+                quiet = silence(None if s is None else self._last_input, now)
+                out[TASKS[boundary]] = (Level.STALE, f"no normal_reaction input {quiet}" + suffix, {})
                 continue
             alarm = self.monitor.alarms[boundary]
             lead = alarm.lead_time if alarm.predicting and s.levels[i] is Level.WARN else None
