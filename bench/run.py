@@ -273,7 +273,7 @@ def run_latency(quick: bool) -> dict[str, Any]:
     try:
         module = importlib.import_module("bench.bench_latency")
     except ModuleNotFoundError as exc:
-        if exc.name != "bench_latency":
+        if exc.name != "bench.bench_latency":
             raise
         return {"skipped": "latency: bench/bench_latency.py not present, section skipped"}
     return dict(module.run(quick=quick))
@@ -423,12 +423,17 @@ def main(argv: list[str] | None = None) -> int:
     args.results_dir.mkdir(parents=True, exist_ok=True)
     stamp = dt.datetime.now(dt.UTC).strftime("%Y-%m-%dT%H-%M-%SZ")
     (args.results_dir / f"{stamp}.json").write_text(json.dumps(result, indent=1), encoding="utf-8")
+    print(f"\nwrote {args.results_dir / (stamp + '.json')}")
+    repository = args.results_dir.resolve() == tables.LATEST.parent
+    if args.quick and repository:  # quick figures never replace the committed ones the page is rendered from
+        print(f"--quick: {tables.LATEST} and {tables.PAGE} left as they are")
+        return 0
     latest_path = args.results_dir / "latest.json"
     previous = json.loads(latest_path.read_text(encoding="utf-8")) if latest_path.exists() else None
     latest = tables.fold(result, previous, tables.commit())
     latest_path.write_text(json.dumps(latest, indent=1) + "\n", encoding="utf-8")
-    print(f"\nwrote {args.results_dir / (stamp + '.json')} and latest.json")
-    if not args.quick and args.results_dir.resolve() == tables.LATEST.parent:
+    print(f"wrote {latest_path}")
+    if repository:
         missing = tables.write_page(latest)
         print(f"rendered {tables.PAGE}" + (f"; no figures yet for {', '.join(missing)}" if missing else ""))
     return 0

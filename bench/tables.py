@@ -7,7 +7,7 @@ of one section (``--sections rough``) replaces that section and keeps the others
 
 ``docs/performance.md`` holds one generated block per section, between
 ``<!-- bench: SECTION -->`` and ``<!-- /bench -->``. This module rewrites those blocks, or checks
-them: ``python bench/tables.py --check`` exits 1 and names the sections whose block differs from
+them: ``python -m bench.tables --check`` exits 1 and names the sections whose block differs from
 the JSON, ``--write`` rewrites them. ``make bench`` writes them after its run.
 """
 
@@ -134,7 +134,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{args.page}: no generated block", file=sys.stderr)
         return 1
     if stale:
-        print(f"{args.page}: {', '.join(stale)} differ from {args.latest}; run `python bench/tables.py --write`",
+        print(f"{args.page}: {', '.join(stale)} differ from {args.latest}; run `python -m bench.tables --write`",
               file=sys.stderr)
         return 1
     print(f"{args.page}: {len(blocks)} sections agree with {args.latest}")
