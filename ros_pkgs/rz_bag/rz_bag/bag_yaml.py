@@ -41,7 +41,6 @@ def show(value: object) -> str:
     return _SHORT.repr(value)
 
 
-
 def safe_yaml(text: str, what: str, error: type[BagError]) -> Any:
     """Parse YAML with the safe loader; any tag that would build an object is an error."""
     try:
@@ -52,7 +51,6 @@ def safe_yaml(text: str, what: str, error: type[BagError]) -> Any:
         raise error(f"{what} is nested too deeply") from None
     except (ValueError, TypeError, OverflowError) as err:  # e.g. an integer of more than 4300 digits
         raise error(f"{what} holds a value that cannot be read: {str(err)[:200]}") from None
-
 
 
 def safe_path(value: object, where: str) -> str:
@@ -67,11 +65,9 @@ def safe_path(value: object, where: str) -> str:
     return value
 
 
-
 def field_key(where: str, key: str) -> str:
     """The dotted path of ``key`` inside ``where`` (just ``key`` at the top)."""
     return f"{where}.{key}" if where else key
-
 
 
 def field_map(data: Mapping[str, Any], key: str, where: str) -> dict[str, Any]:
@@ -79,13 +75,11 @@ def field_map(data: Mapping[str, Any], key: str, where: str) -> dict[str, Any]:
     return as_map(data.get(key), field_key(where, key))
 
 
-
 def as_map(value: object, where: str) -> dict[str, Any]:
     """``value`` if it is a map, or an error naming ``where``."""
     if not isinstance(value, dict):
         raise BagError(f"{where} must be a map, got {show(value)}")
     return value
-
 
 
 def field_list(data: Mapping[str, Any], key: str, where: str) -> list[Any]:
@@ -96,7 +90,6 @@ def field_list(data: Mapping[str, Any], key: str, where: str) -> list[Any]:
     return value
 
 
-
 def field_str(data: Mapping[str, Any], key: str, where: str) -> str:
     """The string at ``data[key]``, or an error naming its path."""
     value = data.get(key)
@@ -105,14 +98,12 @@ def field_str(data: Mapping[str, Any], key: str, where: str) -> str:
     return value
 
 
-
 def field_int(data: Mapping[str, Any], key: str, where: str) -> int:
     """The non-negative integer at ``data[key]``, or an error naming its path."""
     value = data.get(key)
     if not isinstance(value, int) or isinstance(value, bool) or value < 0:
         raise BagError(f"{field_key(where, key)} must be a non-negative integer, got {show(value)}")
     return value
-
 
 
 def check_int(name: str, value: object, low: int, high: int) -> None:

@@ -418,8 +418,6 @@ def qos_from_yaml_string(text: str) -> list[QosProfile]:
     return [_qos_entry(p, f"offered_qos_profiles[{i}]") for i, p in enumerate(profiles)]
 
 
-
-
 def _qos_entry(entry: object, where: str) -> QosProfile:
     return qos_from_dict(as_map(entry, where), where)
 
@@ -439,5 +437,3 @@ def _duration_ns(data: Mapping[str, Any], key: str, where: str) -> int:
     value = field_map(data, key, where)
     ns = field_int(value, "sec", f"{where}.{key}") * _NS + field_int(value, "nsec", f"{where}.{key}")
     return min(ns, INFINITE_NS)
-
-

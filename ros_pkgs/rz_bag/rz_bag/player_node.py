@@ -96,7 +96,6 @@ class Player(Node):
         self._log.info(f"playing {path}: {', '.join(self._outputs) or 'nothing'} at rate {rate:g}")
         self._tick_timer = self.create_timer(_TICK_S, self._tick)
 
-
     def _tick(self) -> None:
         now = time.monotonic()
         if self._t0 is None and not self._start(now):

@@ -104,7 +104,6 @@ class Recorder(Node):
                                      else time.time_ns)
         self._recording = Recording(self._writer, now_ns, self._log, self._diagnostics.publish)
 
-
     def _discover(self) -> None:
         self._recording.check_clock()
         for topic in list(self._pending):

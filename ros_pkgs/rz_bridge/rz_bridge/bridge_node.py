@@ -101,7 +101,6 @@ class Bridge(Node):
         self._follower = (Follower(self, upstream_of(self), lambda: True, lambda _now: None)
                           if lockstep.enabled else None)
 
-
     def _tick(self) -> None:
         self._ticks += 1
         if self._ticks % _DISCOVER_EVERY == 0:

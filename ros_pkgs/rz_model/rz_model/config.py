@@ -180,8 +180,6 @@ def scenario_to_parameters(scenario: Scenario) -> dict[str, Any]:
     return out
 
 
-
-
 def build_group(cls: type[G], prefix: str, values: Mapping[str, Any]) -> G:
     """The dataclass ``cls`` from the dotted parameters under ``prefix``; a field not given keeps its default.
 
@@ -217,4 +215,3 @@ def build_for_corner(values: Mapping[str, Any], corner: str, build: Callable[[di
         if values.get(f"{corner}.{err.name}") is not None:
             raise ParameterError(f"{corner}.{err.name}", err.value, err.allowed) from None
         raise
-

@@ -145,10 +145,6 @@ def equilibrium_state(ground0: np.ndarray | float) -> np.ndarray:
     return np.stack([g, g, zeros, zeros], axis=-1)
 
 
-
-
-
-
 class CornerModel:
     """The corner of Fig. 1 with one suspension control mode, discretised at ``rate_hz``.
 
@@ -218,7 +214,6 @@ class CornerModel:
                 "suspension.semi_active_max_damping", self.suspension.semi_active_max_damping,
                 f"in [0, {c_limit:.6g}] at rate_hz={self.rate_hz:g} (explicit damper update: C_max*dt/m_r <= 1)")
 
-
     def _continuous(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Matrices of x' = A x + b_g z_g + b_v z_g' + b_f F_sd in contact, no suspension damper (eqs 17-18)."""
         c = self.true_corner
@@ -234,10 +229,6 @@ class CornerModel:
         b_v = np.array([0.0, 0.0, 0.0, self.c_tg / m_u])
         b_f = np.array([0.0, 0.0, 1.0 / m_s, -1.0 / m_u])
         return a, b_g, b_v, b_f
-
-
-
-
 
     # -- simulation ---------------------------------------------------------------------------------------
     def simulate(self, ground: np.ndarray, initial_state: np.ndarray | None = None) -> Trajectory:
@@ -327,9 +318,6 @@ class CornerModel:
         first: np.ndarray = np.where(bad.any(axis=1), bad.argmax(axis=1), n)
         return first
 
-
-
-
     def _run_switching(self, b: int, k0: int, x0: np.ndarray, g_all: np.ndarray, s: np.ndarray, states: np.ndarray,
                        force: np.ndarray, contact: np.ndarray, stop_force: np.ndarray) -> np.ndarray:
         """Run ``b`` from sample ``k0`` on, piece by piece; fills the output rows and returns the final state."""
@@ -372,14 +360,6 @@ class CornerModel:
         clearance = 0.0 if mode.contact else y[4] - (self.static_deflection + y[1] - y[ZG])
         return np.array([y[0], y[1], y[2], y[3], max(clearance, 0.0)])
 
-
-
-
-
-
-
-
-
     def _outputs(self, states: np.ndarray, force: np.ndarray, contact: np.ndarray, stop_force: np.ndarray,
                  g: np.ndarray, s: np.ndarray, final: np.ndarray, batch_shape: tuple[int, ...]) -> Trajectory:
         c = self.true_corner
@@ -399,10 +379,6 @@ class CornerModel:
             a_s=shaped(a_s), a_u=shaped(a_u), z_g=shaped(g), zg_dot=shaped(s),
             damper_force=shaped(force), normal_reaction=shaped(r_z),
             final_state=final.reshape(*batch_shape, 5), in_contact=shaped(contact))
-
-
-
-
 
 
 def _discretise(a: np.ndarray, b_g: np.ndarray, b_v: np.ndarray, b_f: np.ndarray,

@@ -42,7 +42,6 @@ class Guard(NamedTuple):
     next: Piece
 
 
-
 class PiecewiseCorner:
     """The pieces of one corner's plant, their matrices and switching functions, built once and cached.
 
