@@ -279,21 +279,13 @@ def run_latency(quick: bool) -> dict[str, Any]:
     return dict(module.run(quick=quick))
 
 
-def _fmt(x: float | None) -> str:
-    if x is None:
-        return "-"
-    if abs(x) >= 1000:
-        return f"{x:,.0f}"
-    return f"{x:.3g}" if abs(x) < 10 else f"{x:.1f}"
-
-
 def print_summary(lines: list[Line]) -> None:
     """The table of every figure: raw value, what the ratio is against, the ratio, the verdict."""
     width = max(len(line.figure) for line in lines) + 2
     print(f"{'section':<11}{'figure':<{width}}{'value':>12} {'unit':<15}{'ratio':>9}  {'against':<18}{'verdict'}")
     for line in lines:
-        print(f"{line.section:<11}{line.figure:<{width}}{_fmt(line.value):>12} {line.unit:<15}"
-              f"{_fmt(line.ratio):>9}  {line.reference:<18}{line.verdict}")
+        print(f"{line.section:<11}{line.figure:<{width}}{tables.number(line.value):>12} {line.unit:<15}"
+              f"{tables.number(line.ratio):>9}  {line.reference:<18}{line.verdict}")
 
 
 def print_accuracy_detail(acc: dict[str, Any]) -> None:
@@ -311,9 +303,9 @@ def print_accuracy_detail(acc: dict[str, Any]) -> None:
             if b == "all":
                 continue
             print(f"{r['estimator']:<18}{r['mode']:>8}{b:>10}{a['true_crossings']:>6}{a['alarms']:>7}"
-                  f"{a['false_alarms']:>6}{_fmt(a['recall']):>7}{_fmt(a['precision']):>6}{_fmt(a['delay_median_ms']):>7}"
-                  f"{_fmt(a['delay_p95_ms']):>7}{a['already_alarmed']:>5}{_fmt(a['fresh_delay_median_ms']):>10}"
-                  f"{_fmt(a['fresh_delay_p95_ms']):>10}{_fmt(a['alarm_time_ratio']):>16}")
+                  f"{a['false_alarms']:>6}{tables.number(a['recall']):>7}{tables.number(a['precision']):>6}{tables.number(a['delay_median_ms']):>7}"
+                  f"{tables.number(a['delay_p95_ms']):>7}{a['already_alarmed']:>5}{tables.number(a['fresh_delay_median_ms']):>10}"
+                  f"{tables.number(a['fresh_delay_p95_ms']):>10}{tables.number(a['alarm_time_ratio']):>16}")
 
 
 def machine() -> dict[str, Any]:

@@ -54,7 +54,8 @@ def fold(result: dict[str, Any], previous: dict[str, Any] | None, revision: str)
     return {"format": FORMAT, "sections": sections}
 
 
-def _number(x: float | None) -> str:
+def number(x: float | None) -> str:
+    """A figure as the tables show it: thousands grouped, three significant digits below 10, ``-`` for none."""
     if x is None:
         return "-"
     if abs(x) >= 1000:
@@ -74,7 +75,7 @@ def render_section(entry: dict[str, Any]) -> str:
             f"{' (quick)' if entry['quick'] else ''}: {m['cpus']} cores {m['machine']}, {m['python']}, "
             f"numpy {m['numpy']}, rclpy {m['rclpy']}, nice {m['niceness']}.")
     rows = ["| figure | value | unit | ratio | against | verdict |", "|---|---:|---|---:|---|---|"]
-    rows += [f"| {_cell(line['figure'])} | {_number(line['value'])} | {_cell(line['unit'])} | {_number(line['ratio'])} "
+    rows += [f"| {_cell(line['figure'])} | {number(line['value'])} | {_cell(line['unit'])} | {number(line['ratio'])} "
              f"| {_cell(line['reference'])} | {line['verdict']} |" for line in entry["lines"]]
     return head + "\n\n" + "\n".join(rows) + "\n"
 
