@@ -1,4 +1,4 @@
-"""Alarm quality against ground truth (issue 14): confidence, look-ahead and chatter, per boundary and case.
+"""Alarm quality against ground truth: confidence, look-ahead and chatter, per boundary and case.
 
 Classes C, D, E and F x passive and active, each drive simulated with the library's own
 drive (40 km/h, Norfolk sandy loam, the default corner, 1 kHz, sigma_L 0.05 mm), observed

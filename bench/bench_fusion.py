@@ -1,4 +1,4 @@
-"""Accelerometer fusion (issue 13, part 5): R_z error fused and not fused, side by side, and the CPU it costs.
+"""Accelerometer fusion: R_z error fused and not fused, side by side, and the CPU it costs.
 
 For each terrain class C-F, damping mode and evaluation seed, one drive (40 km/h, the
 default corner, 1 kHz) is observed twice over the *same* travel samples (sigma_L 0.05 mm,

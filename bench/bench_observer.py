@@ -1,4 +1,4 @@
-"""Observer accuracy against ground truth (issue 5, part 1): R_z error, lag and alarm quality over a grid.
+"""Observer accuracy against ground truth: R_z error, lag and alarm quality over a grid.
 
 The grid is estimator x sigma_L x rate x damping mode x terrain class x seed. Each
 (mode, class, seed, rate) is simulated once with the library's own drive (40 km/h,
@@ -64,7 +64,7 @@ MIN_CROSSING_S = 0.02
 NOISE_FLOOR_M = 1e-8  # sigma the estimator assumes for a noiseless sensor: the same floor as `rz graph`
 
 TARGET_SETTING = {"estimator": "adaptive", "noise_m": 5e-5, "rate_hz": 1000.0, "terrain_class": "D"}
-TARGETS = {  # issue 5: the default estimator at TARGET_SETTING
+TARGETS = {  # the accuracy targets of the default estimator at TARGET_SETTING
     "rms_pct": ("<=", 1.0), "p99_pct": ("<=", 3.0), "lag_ms": ("<=", 5.0),
     "recall": (">=", 0.99), "precision": (">=", 0.95), "delay_median_ms": ("<=", 10.0),
 }

@@ -1,4 +1,4 @@
-"""The observer on rough ground (issue 13): one default tuning against a per-class tuned filter, plant
+"""The observer on rough ground: one default tuning against a per-class tuned filter, plant
 mismatch, coverage of the published sigma, and the live path's CPU per sample.
 
 Each drive is the library's own (40 km/h, Norfolk sandy loam, 1 kHz, sigma_L 0.05 mm), observed

@@ -1,4 +1,4 @@
-"""The alarm policy of issue 14: confidence, the predictive WARN, no chatter, the latch, and its parameters."""
+"""The alarm policy (docs/diagnostics.md "Alarm policy"): confidence, the predictive WARN, no chatter, the latch, and its parameters."""
 
 from __future__ import annotations
 
