@@ -1,4 +1,4 @@
-"""The alarm policy (docs/diagnostics.md "Alarm policy"): confidence, the predictive WARN, no chatter, the latch, and its parameters."""
+"""The alarm policy (docs/diagnostics.md "Alarm policy"): confidence, predictive WARN, no chatter, the latch."""
 
 from __future__ import annotations
 
