@@ -74,7 +74,7 @@ measures it on the evaluation seeds.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -315,7 +315,7 @@ class NormalReactionObserver:
                 self.fused_samples += 1
                 lam = self._load_forget
                 self._fused_load_ms = lam * self._fused_load_ms + (1.0 - lam) * fused * fused
-                sigma = math.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * self._fused_load_ms)
+                sigma = math.sqrt(self._fused_variance(self._fused_load_ms))
                 raw = self.static_reaction + fused
                 return StepEstimate(_unilateral(raw), raw, sigma, True)
         return StepEstimate(_unilateral(r_z) if self._bank is not None else r_z, r_z, sigma, trusted)
@@ -335,15 +335,26 @@ class NormalReactionObserver:
             lam = self._load_forget
             load = mean - excess  # the dynamic load
             self._load_ms = lam * self._load_ms + (1.0 - lam) * load * load
-            sigma = math.sqrt(variance + self._floor_var + self._gain_sq * self._load_ms + static_var)
+            sigma = math.sqrt(self._variance(variance, self._load_ms, static_var))
             return self.static_reaction + mean, sigma, self._count > self.settle_samples
         if self._kalman is None:
             r_z, sigmas, trusted = self._travel_update(np.array([travel]), np.array([force]))
             return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
         state = self._kalman.step(travel, force + self._payload_input * excess)
         self._count += 1
-        sigma = math.sqrt(self._kalman.covariance[2, 2] + self._floor_var + static_var)
+        sigma = math.sqrt(self._variance(self._kalman.covariance[2, 2], 0.0, static_var))
         return self.static_reaction + state[2], sigma, self._count > self.settle_samples
+
+    def _variance(self, estimate: float | np.ndarray, load_ms: float | np.ndarray,
+                  static_var: float | np.ndarray) -> Any:
+        """The published variance: the estimator's, the model-error allowance (floor, and the gain on the dynamic
+        load's forgotten mean square; no gain for the plain Kalman filter, which passes 0) and the static load's."""
+        return estimate + self._floor_var + self._gain_sq * load_ms + static_var  # float for a sample, else an array
+
+    def _fused_variance(self, load_ms: float | np.ndarray) -> Any:
+        """The fused estimate's variance: its filter's and its own allowance on the fused dynamic load."""
+        assert self._fused is not None
+        return self._fused.force_sigma**2 + self._fused_gain_sq * load_ms
 
     def _asymmetric_force(self, travel: float) -> float:
         """-C_d |L'| [N] from the rate filter, which is driven by its own last such force (a nonlinear recurrence,
@@ -397,7 +408,7 @@ class NormalReactionObserver:
             with np.errstate(over="ignore"):  # an absurd accelerometer sample: refused as implausible downstream
                 load_ms = lfilter([1.0 - lam], [1.0, -lam], fused[ok] ** 2, zi=[lam * self._fused_load_ms])[0]
             self._fused_load_ms = float(load_ms[-1])
-            fused_sigma[ok] = np.sqrt(self._fused.force_sigma**2 + self._fused_gain_sq * load_ms)
+            fused_sigma[ok] = np.sqrt(self._fused_variance(load_ms))
         raw = self.static_reaction + fused
         return BlockEstimate(np.where(ok, np.maximum(0.0, raw), value), np.where(ok, raw, r_z),
                              np.where(ok, fused_sigma, sigma), trusted | ok, ok)
@@ -423,11 +434,11 @@ class NormalReactionObserver:
                 self._load_ms = float(load_ms[-1])
             else:
                 load_ms = np.zeros(0)
-            sigma = np.sqrt(out.variance + self._floor_var + self._gain_sq * load_ms + static_var)
+            sigma = np.sqrt(self._variance(out.variance, load_ms, static_var))
             return self.static_reaction + out.mean, sigma, trusted
         if self._kalman is not None:
             states = self._kalman.update(travel, force + self._payload_input * excess)
-            sigma = np.sqrt(np.full(travel.size, self._kalman.covariance[2, 2] + self._floor_var) + static_var)
+            sigma = np.sqrt(self._variance(np.full(travel.size, self._kalman.covariance[2, 2]), 0.0, static_var))
             return self.static_reaction + states[:, 2], sigma, trusted
         assert self._differentiator is not None
         nan = np.full(travel.size, np.nan)
