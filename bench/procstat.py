@@ -27,6 +27,8 @@ def children(pid: int) -> dict[int, str]:
             cmd = [c.decode() for c in (proc / "cmdline").read_bytes().split(b"\0") if c]
         except (OSError, IndexError, ValueError):
             continue
+        if not cmd:  # exiting (a zombie has no command line): not a child to measure
+            continue
         module = next((c for c in cmd if c.startswith(("rz_", "sim_"))), None)
         script = next((i for i, c in enumerate(cmd) if c.endswith(".py")), None)
         if module is not None:
