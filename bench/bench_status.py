@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from bench.bench_latency import stop_processes
 from bench.procstat import children, cpu_seconds
 
 RZ = str(Path(sys.executable).parent / "rz")
@@ -56,21 +57,23 @@ def measure(mode: str, duration: float, corners: str) -> tuple[float, float]:
         series: list[tuple[float, float]] = []
         sim: int | None = None
         sim_end: float | None = None
-        while proc.poll() is None:
-            now = time.monotonic() - t0
-            try:
-                series.append((now, cpu_seconds(proc.pid)))
-            except OSError:
-                break
-            if sim is None:
-                sim = next((p for p, name in children(proc.pid).items() if name.startswith("sim_publisher")), None)
-            elif sim_end is None and sim not in children(proc.pid):
-                sim_end = now
-            _drain(out_fd)
-            time.sleep(0.25)
-        proc.wait()
-        if master is not None:
-            os.close(master)
+        try:  # a failure here must not leave the graph running (rz graph SIGINTs its nodes)
+            while proc.poll() is None:
+                now = time.monotonic() - t0
+                try:
+                    series.append((now, cpu_seconds(proc.pid)))
+                except OSError:
+                    break
+                if sim is None:
+                    sim = next((p for p, name in children(proc.pid).items() if name.startswith("sim_publisher")), None)
+                elif sim_end is None and sim not in children(proc.pid):
+                    sim_end = now
+                _drain(out_fd)
+                time.sleep(0.25)
+        finally:
+            stop_processes(proc)
+            if master is not None:
+                os.close(master)
     if sim_end is None:
         raise RuntimeError(f"{mode}: the simulator's end was not seen")
     window = [x for x in series if sim_end - WINDOW <= x[0] <= sim_end]
