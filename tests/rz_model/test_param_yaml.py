@@ -130,6 +130,16 @@ def test_noise_std_in_exponent_form_is_accepted(tmp_path: Path) -> None:
     assert scenario_from_parameters(values).speed == 10.0
 
 
+def test_a_misspelt_key_of_a_group_is_refused_with_its_name_and_the_keys_allowed() -> None:
+    """build_group is strict: ``estimator.noise_sdt`` would otherwise leave noise_std at its default, unseen."""
+    with pytest.raises(ParameterError) as err:
+        build_group(EstimatorParams, "estimator", {"estimator.noise_sdt": 1e-4, "estimator.noise_std": 5e-05})
+    assert err.value.name == "estimator.noise_sdt" and "noise_std" in err.value.allowed
+    values = {"estimator.noise_std": 5e-05, "estimatorx.y": 1, "corner.sprung_mass": 300.0, "rate_hz": 1000.0}
+    assert build_group(EstimatorParams, "estimator", values).noise_std == 5e-05  # other groups are not its business
+    assert build_group(EstimatorParams, "estimator", {"estimator.extra": 1}, others=("extra",)).noise_std > 0
+
+
 _LIBC = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
 _LIBC.strtoll.restype, _LIBC.strtod.restype = ctypes.c_longlong, ctypes.c_double
 _LIBC.strtoll.argtypes = [ctypes.c_char_p, ctypes.POINTER(ctypes.c_char_p), ctypes.c_int]

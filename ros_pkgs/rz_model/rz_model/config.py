@@ -180,15 +180,26 @@ def scenario_to_parameters(scenario: Scenario) -> dict[str, Any]:
     return out
 
 
-def build_group(cls: type[G], prefix: str, values: Mapping[str, Any]) -> G:
+def build_group(cls: type[G], prefix: str, values: Mapping[str, Any], others: tuple[str, ...] = ()) -> G:
     """The dataclass ``cls`` from the dotted parameters under ``prefix``; a field not given keeps its default.
 
-    Each value is checked by ``cls`` itself (its range and cross-field rules), so a bad one is refused
-    with its parameter name and allowed range. Other keys under ``prefix`` are left alone: a node's
-    parameter set may carry keys of the same group that belong to another node.
+    Strict: every key under ``prefix`` must be a field of ``cls`` or one of ``others`` (keys of the
+    group that the caller reads itself, such as ``lockstep.upstream``), so a misspelt parameter is
+    refused with its name and the keys allowed, never silently left at its default. Each value is
+    then checked by ``cls`` itself (its range and cross-field rules).
+
+    Raises:
+        ParameterError: An unknown key, or a value out of its range.
+        TypeError: ``cls`` is not a dataclass.
     """
-    fields = {f.name: values[f"{prefix}.{f.name}"] for f in dataclasses.fields(cls)  # type: ignore[arg-type]
-              if f"{prefix}.{f.name}" in values}
+    if not dataclasses.is_dataclass(cls):
+        raise TypeError(f"build_group needs a dataclass, got {cls!r}")
+    names = [f.name for f in dataclasses.fields(cls)]
+    head = f"{prefix}."
+    for key, value in values.items():
+        if key.startswith(head) and key[len(head):] not in names and key[len(head):] not in others:
+            raise ParameterError(key, value, f"one of the {prefix} parameters ({', '.join(sorted([*names, *others]))})")
+    fields = {name: values[head + name] for name in names if head + name in values}
     return cls(**fields)
 
 

@@ -83,7 +83,9 @@ def declare_lockstep(node: Node, upstream: Sequence[str] | None = None) -> Locks
     if upstream is not None:
         node.declare_parameter("lockstep.upstream", list(upstream), ParameterDescriptor(
             description="progress topics this node follows in lockstep (the slowest counts)", read_only=True))
-    params: LockstepParams = build_group(LockstepParams, "lockstep", read_parameters(node))
+    # lockstep.upstream (a consumer's) and lockstep.consumers (the simulator's) are read by their nodes
+    params: LockstepParams = build_group(LockstepParams, "lockstep", read_parameters(node),
+                                         others=("upstream", "consumers"))
     return params
 
 
