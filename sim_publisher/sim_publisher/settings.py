@@ -6,7 +6,6 @@ A running simulation cannot change its scenario, so every parameter is read-only
 
 from __future__ import annotations
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
@@ -15,7 +14,7 @@ from rz_model.physics.plant import PlantParams
 from rz_model.physics.sensor import SensorParams
 from rz_ros import topics
 from rz_ros.lockstep import LockstepParams, declare_lockstep
-from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings
+from rz_ros.parameters import declare_dataclass, declare_scenario, declare_settings, declare_value
 
 __all__ = ["declare_simulator"]
 
@@ -46,6 +45,5 @@ def declare_simulator(node: Node) -> LockstepParams:
     for name, doc in (("wait_for", "'topic:count' entries; start once each topic has that many subscribers"),
                       ("lockstep.consumers", "fully qualified names of the nodes the simulator waits for in "
                        "lockstep, upstream first (each publishes <name>/progress)")):
-        node.declare_parameter(name, Parameter.Type.STRING_ARRAY,
-                               ParameterDescriptor(description=doc, read_only=True))
+        declare_value(node, name, Parameter.Type.STRING_ARRAY, doc)
     return lockstep

@@ -22,13 +22,11 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rz_interfaces.msg import WheelFriction, WheelLoads, WheelMargins
 
 from rz_cdr.codec import CdrError
 from rz_cdr.vehicle import decode_wheel_friction, decode_wheel_loads, wheel_margins_encoder
 from rz_model.config import CORNER_OVERRIDES
-from rz_model.errors import ParameterError
 from rz_model.estimation.observer import EstimatorParams
 from rz_model.monitoring.alarms import AlarmParams
 from rz_model.monitoring.load_balance import BalanceParams
@@ -40,13 +38,18 @@ from rz_monitor.reset_service import offer_reset_alarms
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode
-from rz_ros.parameters import declare_corner_overrides, declare_dataclass, declare_scenario, declare_settings
+from rz_ros.parameters import (
+    declare_corner_overrides,
+    declare_corners,
+    declare_dataclass,
+    declare_scenario,
+    declare_settings,
+)
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
 
 _NS = 1_000_000_000
-DEFAULT_CORNERS = ["fl", "fr", "rl", "rr"]
 
 
 class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
@@ -58,12 +61,8 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
         self._held: deque[tuple[np.ndarray, np.ndarray, np.ndarray]] = deque()
         self._friction_publishers = False
         super().__init__("monitor", namespace or "vehicle", upstream=("observer/progress",))
-        self._corners = [str(c) for c in self.declare_parameter(
-            "corners", DEFAULT_CORNERS, ParameterDescriptor(description="the vehicle's corners, in the order of "
-                                                            "the WheelLoads taken and every output",
-                                                            read_only=True)).value]
-        if not self._corners or len(set(self._corners)) != len(self._corners):
-            raise ParameterError("corners", self._corners, "distinct corner names, at least one")
+        self._corners = declare_corners(self, "the vehicle's corners, in the order of the WheelLoads taken and every "
+                                        "output")
         declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain", "suspension"))
         declare_corner_overrides(self, self._corners, CORNER_OVERRIDES)
         declare_dataclass(self, AlarmParams(), "alarm")

@@ -21,7 +21,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import InvalidTopicNameException
 from rclpy.validate_topic_name import validate_topic_name
 from rz_interfaces.msg import WheelLoads
@@ -37,12 +36,17 @@ from rz_model.pipelines.vehicle_observer import VehicleObserver
 from rz_ros import topics
 from rz_ros.diagnostics import StatusReport
 from rz_ros.lifecycle import ManagedNode
-from rz_ros.parameters import declare_corner_overrides, declare_dataclass, declare_scenario, declare_settings
+from rz_ros.parameters import (
+    declare_corner_overrides,
+    declare_corners,
+    declare_dataclass,
+    declare_scenario,
+    declare_settings,
+    declare_value,
+)
 from rz_ros.qos import SAMPLE_QOS
 from rz_ros.spin import run_node
 from rz_ros.timers import steady_timer
-
-DEFAULT_CORNERS = ["fl", "fr", "rl", "rr"]
 
 
 class VehicleObserverNode(ManagedNode[VehicleObserver]):
@@ -50,14 +54,9 @@ class VehicleObserverNode(ManagedNode[VehicleObserver]):
 
     def __init__(self, namespace: str | None = None) -> None:
         super().__init__("observer", namespace or "vehicle")
-        read_only = ParameterDescriptor(read_only=True)
-        self._corners = [str(c) for c in self.declare_parameter(
-            "corners", DEFAULT_CORNERS, ParameterDescriptor(description="the vehicle's corners, in the order of "
-                                                            "every output", read_only=True)).value]
-        if not self._corners or len(set(self._corners)) != len(self._corners):
-            raise ParameterError("corners", self._corners, "distinct corner names, at least one")
-        read_only.description = "each corner's JointState entry, in the order of corners; empty: <corner>_suspension"
-        self.declare_parameter("joint_names", [f"{c}_suspension" for c in self._corners], read_only)
+        self._corners = declare_corners(self, "the vehicle's corners, in the order of every output")
+        declare_value(self, "joint_names", [f"{c}_suspension" for c in self._corners],
+                      "each corner's JointState entry, in the order of corners; empty: <corner>_suspension")
         declare_scenario(self, groups=("corner", "suspension"))
         declare_corner_overrides(self, self._corners, CORNER_OVERRIDES)
         declare_dataclass(self, EstimatorParams(), "estimator")

@@ -20,10 +20,10 @@ import math
 from collections.abc import Callable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.timer import Timer
 
+from rz_ros.parameters import declare_value
 from rz_ros.qos import DIAGNOSTICS_QOS
 from rz_ros.timers import steady_timer
 from rz_ros.topics import DIAGNOSTICS
@@ -67,13 +67,9 @@ class DiagnosticsPublisher:
         self._node = node
         self._report = report
         self.hardware_id = hardware_id
-        period = node.declare_parameter(
-            "diagnostic_updater.period", 1.0,
-            ParameterDescriptor(description="period of the /diagnostics publication [s]", read_only=True)).value
-        use_fqn = node.declare_parameter(
-            "diagnostic_updater.use_fqn", False,
-            ParameterDescriptor(description="prefix status names with the fully qualified node name",
-                                read_only=True)).value
+        period = declare_value(node, "diagnostic_updater.period", 1.0, "period of the /diagnostics publication [s]")
+        use_fqn = declare_value(node, "diagnostic_updater.use_fqn", False,
+                                "prefix status names with the fully qualified node name")
         self.prefix = node.get_fully_qualified_name() if use_fqn else node.get_name()
         self._period = float(period)
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, DIAGNOSTICS_QOS)

@@ -30,14 +30,13 @@ import time
 from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any, Generic, Protocol, Self, TypeVar
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from rclpy.timer import Timer
 
 from rz_model.errors import ModelError
 from rz_ros.diagnostics import DiagnosticsPublisher, Reports
 from rz_ros.lockstep import Follower, LockstepParams, declare_lockstep, inputs_matched, upstream_of
-from rz_ros.parameters import read_parameters, watch_parameters
+from rz_ros.parameters import declare_value, read_parameters, watch_parameters
 from rz_ros.topics import corner_from_namespace
 
 if TYPE_CHECKING:
@@ -79,9 +78,8 @@ class ManagedNode(LifecycleNode, Generic[P]):
 
     def __init__(self, name: str, corner: str | None, upstream: Sequence[str] = ("/clock",)) -> None:
         super().__init__(name, namespace=f"/{corner}" if corner else None)
-        self.autostart = bool(self.declare_parameter("autostart", True, ParameterDescriptor(
-            description="configure and activate at start-up; false waits unconfigured for a lifecycle manager",
-            read_only=True)).value)
+        self.autostart = bool(declare_value(self, "autostart", True, "configure and activate at start-up; false waits "
+                                            "unconfigured for a lifecycle manager"))
         self.lockstep: LockstepParams = declare_lockstep(self, upstream)
         self._follower: Follower | None = None
         self._inputs: list[Subscription] = []

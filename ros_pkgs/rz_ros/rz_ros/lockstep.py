@@ -30,14 +30,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
 
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
 from rz_model.config import build_group
 from rz_model.parameters.params import ValidatedParams, ranged
-from rz_ros.parameters import declare_dataclass, read_parameters
+from rz_ros.parameters import declare_dataclass, declare_value, read_parameters
 from rz_ros.stamps import set_stamp
 
 if TYPE_CHECKING:
@@ -81,8 +80,8 @@ def declare_lockstep(node: Node, upstream: Sequence[str] | None = None) -> Locks
     """
     declare_dataclass(node, LockstepParams(), "lockstep", read_only=True)
     if upstream is not None:
-        node.declare_parameter("lockstep.upstream", list(upstream), ParameterDescriptor(
-            description="progress topics this node follows in lockstep (the slowest counts)", read_only=True))
+        declare_value(node, "lockstep.upstream", list(upstream),
+                      "progress topics this node follows in lockstep (the slowest counts)")
     # lockstep.upstream (a consumer's) and lockstep.consumers (the simulator's) are read by their nodes
     params: LockstepParams = build_group(LockstepParams, "lockstep", read_parameters(node),
                                          others=("upstream", "consumers"))

@@ -35,7 +35,8 @@ from rz_model.physics.dynamics import RATE_RANGE
 from rz_model.physics.scenario import Scenario
 from rz_model.soil.soils import soil_by_name
 
-__all__ = ["declare_corner_overrides", "declare_dataclass", "declare_scenario", "declare_settings", "declare_value",
+__all__ = ["DEFAULT_CORNERS", "declare_corner_overrides", "declare_corners", "declare_dataclass", "declare_scenario",
+           "declare_settings", "declare_value",
            "read_parameters", "watch_parameters"]
 
 
@@ -83,6 +84,22 @@ def declare_value(node: Node, name: str, default: Any, description: str,
             descriptor.floating_point_range = [
                 FloatingPointRange(from_value=float(low), to_value=float(high), step=0.0)]
     return node.declare_parameter(name, default, descriptor).value
+
+
+#: A vehicle-level node's corners by default: a four-wheeled vehicle, front left first (REP 103: x forward, y left).
+DEFAULT_CORNERS: tuple[str, ...] = ("fl", "fr", "rl", "rr")
+
+
+def declare_corners(node: Node, description: str) -> list[str]:
+    """Declare a vehicle-level node's ``corners`` (read-only, default :data:`DEFAULT_CORNERS`) and return them.
+
+    Raises:
+        ParameterError: The list is empty or names a corner twice.
+    """
+    corners = [str(c) for c in declare_value(node, "corners", list(DEFAULT_CORNERS), description)]
+    if not corners or len(set(corners)) != len(corners):
+        raise ParameterError("corners", corners, "distinct corner names, at least one")
+    return corners
 
 
 def declare_settings(node: Node, settings: Iterable[tuple[str, Any, str, Range | None]],
