@@ -123,7 +123,7 @@ def payload_table(duration: float, classes: tuple[str, ...], payloads: tuple[flo
 
 
 def cpu_cost(samples: int) -> dict[str, float]:
-    """The live path (``step_sigma``) per sample [us], without and with the static load, best of three."""
+    """The live path (``step``) per sample [us], without and with the static load, best of three."""
     series = bench_rough.simulate("D", "active", bench_rough.EVALUATION_SEEDS[0], samples / bench_rough.RATE_HZ)
     assert series.force is not None
     travel, force = series.travel.tolist(), series.force.tolist()

@@ -15,7 +15,7 @@ the samples it publishes after a 1 s warm-up. Figures, all measured side by side
   The plant is unilateral (the wheel lifts off) in every case.
 * **Coverage**: the share of published samples whose true R_z lies within +-2 sigma, per case,
   class and mode (target 93-97 %).
-* **CPU**: the live per-sample path (``NormalReactionObserver.step_sigma``) of ``kalman`` and of
+* **CPU**: the live per-sample path (``NormalReactionObserver.step``) of ``kalman`` and of
   ``adaptive``, in us per sample and % of one core at 1 kHz, timed back to back.
 
 Evaluation seeds (terrain s, sensor 1000 + s) are :data:`EVALUATION_SEEDS`; the per-class tuning
@@ -250,10 +250,10 @@ def flight_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ..
 
 
 def best_step_seconds(make: Callable[[], NormalReactionObserver], travel: list[float], force: list[float]) -> float:
-    """CPU seconds per sample of ``step_sigma`` on a fresh observer, best of three (the least disturbed)."""
+    """CPU seconds per sample of ``step`` on a fresh observer, best of three (the least disturbed)."""
     best = float("inf")
     for _ in range(3):
-        step = make().step_sigma
+        step = make().step
         start = time.process_time()
         for z, f in zip(travel, force, strict=True):
             step(z, f)

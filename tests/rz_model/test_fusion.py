@@ -140,16 +140,16 @@ def test_vectorised_and_per_sample_paths_agree(mode: str) -> None:
     accel[4000:4100] = math.nan  # a long gap: the fused estimate restarts
     force = np.zeros_like(travel) if mode == "passive" else tr.damper_force
     block = NormalReactionObserver(CORNER, mode, EstimatorParams(), 1000.0, ON)
-    r_block, t_block = block.update(travel, force, accel)
+    whole = block.run(travel, force, accel)
     single = NormalReactionObserver(CORNER, mode, EstimatorParams(), 1000.0, ON)
     steps = [single.step(z, f, a) for z, f, a in zip(travel.tolist(), force.tolist(), accel.tolist(), strict=True)]
-    assert np.array_equal(t_block, [t for _, t in steps])
-    assert np.max(np.abs(r_block - np.array([r for r, _ in steps]))) < 1e-6  # N; measured ~1e-9
+    assert np.array_equal(whole.trusted, [s.trusted for s in steps])
+    assert np.max(np.abs(whole.value - np.array([s.value for s in steps]))) < 1e-6  # N; measured ~1e-9
     assert block.fused_samples == single.fused_samples
     # The same again in blocks of 100 (the vectorised path), with the gaps inside blocks.
     chunked = NormalReactionObserver(CORNER, mode, EstimatorParams(), 1000.0, ON)
-    parts = [chunked.update(travel[i:i + 100], force[i:i + 100], accel[i:i + 100])[0] for i in range(0, 6000, 100)]
-    assert np.max(np.abs(np.concatenate(parts) - r_block)) < 1e-6
+    parts = [chunked.run(travel[i:i + 100], force[i:i + 100], accel[i:i + 100]).value for i in range(0, 6000, 100)]
+    assert np.max(np.abs(np.concatenate(parts) - whole.value)) < 1e-6
 
 
 def test_without_fusion_nothing_changes_bit_for_bit() -> None:

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from rz_model.errors import ParameterError
 from rz_model.estimation.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
-from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver, StepEstimate
 from rz_model.levels import Level
 from rz_model.parameters.params import CornerParams, SuspensionMode
 from rz_model.physics.drive import drive
@@ -197,7 +197,7 @@ class _Run:
     since: int = 0  # samples the estimate has taken since its last restart ...
     sound: bool = True  # ... whether all of them were sound ...
     random: bool = False  # ... and whether any came from the random ones
-    expected: tuple[float, bool] | None = None  # a fresh estimate over exactly those samples
+    expected: StepEstimate | None = None  # a fresh estimate over exactly those samples
     published: list[int] = dataclasses.field(default_factory=list)
     reached: bool = False  # whether an estimate that had taken random samples was published
 
@@ -226,7 +226,8 @@ class _Run:
             # What the node would publish: finite, bounded, and built only from sound samples since the restart.
             assert math.isfinite(r_z) and abs(r_z - r_zs) <= 10.0 * r_zs
             assert self.since > pipeline.observer.settle_samples and self.sound
-            assert self.expected == (r_z, True)  # nothing from before the restart
+            assert self.expected is not None and self.expected.trusted  # nothing from before the restart ...
+            assert self.expected.value == r_z  # ... and exactly a fresh estimate's value
         assert all(b > a for a, b in itertools.pairwise(self.published))  # within a timeline, stamps only move forward
 
 
@@ -281,7 +282,7 @@ def test_the_estimate_after_a_dropout_restarts_clean() -> None:
     assert pipeline.health.counts == {Fault.GAP: 1} and pipeline.health.restarts == 1
     fresh = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
     expected = [fresh.step(float(travel[k]), float(force[k])) for k in range(1300, travel.size)]
-    assert after_gap == [r if trusted else None for r, trusted in expected]  # nothing of before the gap survives
+    assert after_gap == [e.value if e.trusted else None for e in expected]  # nothing of before the gap survives
     assert after_gap.count(None) == fresh.settle_samples  # it settles again before it is published
 
 

@@ -29,8 +29,8 @@ def _noisy_run(mode: str, seed: int = 3):
 
 
 def _rms_percent(observer: NormalReactionObserver, traj, travel) -> float:
-    r_z, trusted = observer.update(travel, traj.damper_force)
-    err = (r_z - traj.normal_reaction)[trusted]
+    out = observer.run(travel, traj.damper_force)
+    err = (out.value - traj.normal_reaction)[out.trusted]
     return float(100 * np.sqrt(np.mean(err**2)) / R_ZS)
 
 
@@ -49,8 +49,8 @@ def test_observer_does_not_use_tire_or_ground_stiffness() -> None:
     traj, travel = _noisy_run("active")
     soft = dataclasses.replace(CornerParams(), tire_stiffness=1e5, ground_stiffness=1e3, tire_damping=1.0,
                                ground_damping=1.0)
-    a = NormalReactionObserver(CornerParams(), "active", EstimatorParams(), 1000.0).update(travel, traj.damper_force)[0]
-    b = NormalReactionObserver(soft, "active", EstimatorParams(), 1000.0).update(travel, traj.damper_force)[0]
+    a = NormalReactionObserver(CornerParams(), "active", EstimatorParams(), 1000.0).run(travel, traj.damper_force).value
+    b = NormalReactionObserver(soft, "active", EstimatorParams(), 1000.0).run(travel, traj.damper_force).value
     assert np.array_equal(a, b)
 
 
@@ -58,19 +58,19 @@ def test_observer_does_not_use_tire_or_ground_stiffness() -> None:
 def test_live_blocks_give_the_offline_numbers(name: str) -> None:
     traj, travel = _noisy_run("semi_active")
     params = EstimatorParams(name=name)
-    offline, _ = NormalReactionObserver(CornerParams(), "semi_active", params, 1000.0).update(travel, traj.damper_force)
+    offline = NormalReactionObserver(CornerParams(), "semi_active", params, 1000.0).run(travel, traj.damper_force).value
     live = NormalReactionObserver(CornerParams(), "semi_active", params, 1000.0)
-    blocks = [live.update(travel[i:i + 5], traj.damper_force[i:i + 5])[0] for i in range(0, 4000, 5)]
+    blocks = [live.run(travel[i:i + 5], traj.damper_force[i:i + 5]).value for i in range(0, 4000, 5)]
     assert np.allclose(np.concatenate(blocks), offline[:4000], rtol=0, atol=1e-9 * R_ZS)
 
 
 def test_settling_flags_the_first_samples_after_reset() -> None:
     _traj, travel = _noisy_run("passive")
     observer = NormalReactionObserver(CornerParams(), "passive", EstimatorParams(), 1000.0)
-    _, trusted = observer.update(travel[:500])
+    trusted = observer.run(travel[:500]).trusted
     assert not trusted[: observer.settle_samples].any() and trusted[observer.settle_samples:].all()
     observer.reset()
-    _, trusted = observer.update(travel[500:510])
+    trusted = observer.run(travel[500:510]).trusted
     assert not trusted.any()
 
 
@@ -84,11 +84,10 @@ def test_unknown_estimator_is_refused() -> None:
 def test_single_sample_steps_equal_the_block_path(mode: str, name: str) -> None:
     traj, travel = _noisy_run(mode)
     params = EstimatorParams(name=name)
-    block, trusted_block = NormalReactionObserver(CornerParams(), mode, params, 1000.0).update(
-        travel[:3000], traj.damper_force[:3000])
+    block = NormalReactionObserver(CornerParams(), mode, params, 1000.0).run(travel[:3000], traj.damper_force[:3000])
     live = NormalReactionObserver(CornerParams(), mode, params, 1000.0)
     steps = [live.step(float(x), float(f)) for x, f in zip(travel[:3000], traj.damper_force[:3000], strict=False)]
     # The vectorised recurrence runs on a balanced state (a travel in m beside a force rate in N/s),
     # so it keeps to rounding of the sample-by-sample loop: 1e-9 of R_z,s is ~1e4 times that.
-    assert np.allclose([s[0] for s in steps], block, rtol=0, atol=1e-9 * R_ZS)
-    assert [s[1] for s in steps] == trusted_block.tolist()
+    assert np.allclose([s.value for s in steps], block.value, rtol=0, atol=1e-9 * R_ZS)
+    assert [s.trusted for s in steps] == block.trusted.tolist()

@@ -187,11 +187,11 @@ def test_a_restart_after_an_overflow_starts_afresh(at: int) -> None:
     observer = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
     static = observer.static_reaction
     for _ in range(at):
-        observer.estimate_step(0.0, 0.0)
-    overflowed = [observer.estimate_step(0.0, 1e308 if k == 0 else 0.0).unclipped for k in range(5)]
+        observer.step(0.0, 0.0)
+    overflowed = [observer.step(0.0, 1e308 if k == 0 else 0.0).unclipped for k in range(5)]
     assert not all(math.isfinite(v) for v in overflowed), overflowed
     observer.reset()
-    after = [observer.estimate_step(0.0, 0.0) for _ in range(2000)]
+    after = [observer.step(0.0, 0.0) for _ in range(2000)]
     settled = [e.value for e in after if e.trusted]
     assert len(settled) >= 2000 - observer.settle_samples
     assert all(abs(v - static) < 1.0 for v in settled), settled[:3]

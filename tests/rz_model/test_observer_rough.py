@@ -61,7 +61,8 @@ def test_through_a_lift_off_the_estimate_stays_finite_near_zero_and_settles_afte
     flight = np.flatnonzero(truth == 0.0)
     assert flight.size > 100 and flight[-1] < truth.size - 1500  # a real flight, landed well before the end
     observer = NormalReactionObserver(CORNER, "passive", EstimatorParams(), 1000.0)
-    r_z, sigma, _ = observer.update_sigma(travel)
+    out = observer.run(travel)
+    r_z, sigma = out.value, out.sigma
     assert np.isfinite(r_z).all() and np.isfinite(sigma).all() and (sigma > 0.0).all()
     assert (r_z >= 0.0).all()  # never a pulling tire
     # The travel cannot show the lift-off for the first few ms (R_z,s / m_u x t^2 / 2 < sigma_L): judged after 5 ms.
@@ -71,9 +72,9 @@ def test_through_a_lift_off_the_estimate_stays_finite_near_zero_and_settles_afte
     assert np.sqrt(np.mean((r_z - truth)[settled] ** 2)) < 0.03 * R_ZS
     # The live path gives the same numbers through flight and landing.
     live = NormalReactionObserver(CORNER, "passive", EstimatorParams(), 1000.0)
-    steps = np.array([live.step_sigma(float(z))[:2] for z in travel])
-    assert np.allclose(steps[:, 0], r_z, rtol=0, atol=1e-9 * R_ZS)
-    assert np.allclose(steps[:, 1], sigma, rtol=0, atol=1e-9 * R_ZS)
+    steps = [live.step(float(z)) for z in travel]
+    assert np.allclose([s.value for s in steps], r_z, rtol=0, atol=1e-9 * R_ZS)
+    assert np.allclose([s.sigma for s in steps], sigma, rtol=0, atol=1e-9 * R_ZS)
 
 
 @pytest.mark.parametrize("mode", ["passive", "active"])
@@ -82,12 +83,12 @@ def test_the_vectorised_bank_equals_its_per_sample_path(mode: str) -> None:
     traj = drive(scenario, 4.0).trajectory
     travel = traj.travel + np.random.default_rng(3).normal(scale=NOISE, size=traj.travel.size)
     block = NormalReactionObserver(CORNER, mode, EstimatorParams(), 1000.0)
-    r_z, sigma, trusted = block.update_sigma(travel, traj.damper_force)
+    out = block.run(travel, traj.damper_force)
     live = NormalReactionObserver(CORNER, mode, EstimatorParams(), 1000.0)
-    steps = [live.step_sigma(float(z), float(f)) for z, f in zip(travel, traj.damper_force, strict=True)]
-    assert np.allclose([s[0] for s in steps], r_z, rtol=0, atol=1e-9 * R_ZS)
-    assert np.allclose([s[1] for s in steps], sigma, rtol=0, atol=1e-9 * R_ZS)
-    assert [s[2] for s in steps] == trusted.tolist()
+    steps = [live.step(float(z), float(f)) for z, f in zip(travel, traj.damper_force, strict=True)]
+    assert np.allclose([s.value for s in steps], out.value, rtol=0, atol=1e-9 * R_ZS)
+    assert np.allclose([s.sigma for s in steps], out.sigma, rtol=0, atol=1e-9 * R_ZS)
+    assert [s.trusted for s in steps] == out.trusted.tolist()
 
 
 def _observed(cls: str, mode: str, seed: int, duration: float = 20.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -95,8 +96,8 @@ def _observed(cls: str, mode: str, seed: int, duration: float = 20.0) -> tuple[n
                         terrain=TerrainParams(terrain_class=cls, seed=seed, length=duration * 40 / 3.6 + 100.0))
     traj = drive(scenario, duration).trajectory
     travel = TravelSensor(SensorParams(noise_std=NOISE, seed=1000 + seed)).measure(traj.travel)
-    r_z, sigma, trusted = NormalReactionObserver(CORNER, mode, EstimatorParams(), 1000.0).update_sigma(
-        travel, traj.damper_force)
+    out = NormalReactionObserver(CORNER, mode, EstimatorParams(), 1000.0).run(travel, traj.damper_force)
+    r_z, sigma, trusted = out.value, out.sigma, out.trusted
     keep = trusted.copy()
     keep[:1000] = False
     return r_z[keep], sigma[keep], traj.normal_reaction[keep]

@@ -288,25 +288,18 @@ class NormalReactionObserver:
         self._fused_load_ms = 0.0
         self._count = 0
 
-    def step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> tuple[float, bool]:
-        """One sample in plain floats, for a live node; equal to :meth:`update` up to rounding.
+    def step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> StepEstimate:
+        """One sample in plain floats, for a live node; equal to :meth:`run` up to rounding.
 
-        ``accel`` is the accelerometer's f_z [m/s^2] of this sample (NaN: none), used only with fusion.
+        Args:
+            travel: L [m].
+            damper_force: F_sd [N] applied from this sample on (ignored in passive mode).
+            accel: The accelerometer's f_z [m/s^2] of this sample (NaN: none), used only with fusion.
 
         Returns:
-            (R_z [N], trusted).
+            The published R_z [N], the unclamped one, its 1-sigma [N] (NaN for the differentiators)
+            and whether it is trusted (False while the estimator settles after a reset).
         """
-        r_z, _, trusted = self.step_sigma(travel, damper_force, accel)
-        return r_z, trusted
-
-    def step_sigma(self, travel: float, damper_force: float = 0.0,
-                   accel: float = math.nan) -> tuple[float, float, bool]:
-        """:meth:`step` with the estimate's 1-sigma [N] (NaN for the differentiators)."""
-        out = self.estimate_step(travel, damper_force, accel)
-        return out.value, out.sigma, out.trusted
-
-    def estimate_step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> StepEstimate:
-        """:meth:`step_sigma` with the unclamped estimate beside the published one."""
         r_z, sigma, trusted = self._travel_step(travel, damper_force)
         if self._fused is not None:
             fused = self._fused.step(travel, 0.0 if self._passive else damper_force, accel)
@@ -338,7 +331,7 @@ class NormalReactionObserver:
             sigma = math.sqrt(self._variance(variance, self._load_ms, static_var))
             return self.static_reaction + mean, sigma, self._count > self.settle_samples
         if self._kalman is None:
-            r_z, sigmas, trusted = self._travel_update(np.array([travel]), np.array([force]))
+            r_z, sigmas, trusted = self._travel_run(np.array([travel]), np.array([force]))
             return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
         state = self._kalman.step(travel, force + self._payload_input * excess)
         self._count += 1
@@ -364,9 +357,9 @@ class NormalReactionObserver:
         self._rate_filter.last_input = force  # applied from this sample on, as F_sd is
         return force
 
-    def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
-               accel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Estimate R_z at each of a block of consecutive samples.
+    def run(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
+            accel: np.ndarray | None = None) -> BlockEstimate:
+        """Estimate R_z at each of a block of consecutive samples; equal to :meth:`step` on each up to rounding.
 
         Args:
             travel: L [m].
@@ -375,25 +368,14 @@ class NormalReactionObserver:
                 (used only with fusion; None: none at all).
 
         Returns:
-            (R_z [N], trusted) where ``trusted`` is False while the estimator is
-            still settling after a reset.
+            Per sample: the published R_z [N], the unclamped one, its 1-sigma [N] (NaN for the
+            differentiators), whether it is trusted (False while the estimator is still settling
+            after a reset) and whether it is the fused estimate.
         """
-        r_z, _, trusted = self.update_sigma(travel, damper_force, accel)
-        return r_z, trusted
-
-    def update_sigma(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
-                     accel: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """:meth:`update` with each estimate's 1-sigma [N] (NaN for the differentiators)."""
-        out = self.estimate_block(travel, damper_force, accel)
-        return out.value, out.sigma, out.trusted
-
-    def estimate_block(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
-                       accel: np.ndarray | None = None) -> BlockEstimate:
-        """:meth:`update_sigma` with the unclamped estimates beside the published ones."""
         from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         travel = np.asarray(travel, dtype=float)
         force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
-        r_z, sigma, trusted = self._travel_update(travel, force)
+        r_z, sigma, trusted = self._travel_run(travel, force)
         value = np.maximum(0.0, r_z) if self._bank is not None else r_z
         if self._fused is None:
             return BlockEstimate(value, r_z, sigma, trusted, np.zeros(travel.size, dtype=bool))
@@ -403,7 +385,7 @@ class NormalReactionObserver:
             self.last_fused = bool(ok[-1])
         self.fused_samples += int(ok.sum())
         fused_sigma = np.zeros(travel.size)
-        if ok.any():  # the allowance's mean square runs over the fused samples only, as in step_sigma
+        if ok.any():  # the allowance's mean square runs over the fused samples only, as in step
             lam = self._load_forget
             with np.errstate(over="ignore"):  # an absurd accelerometer sample: refused as implausible downstream
                 load_ms = lfilter([1.0 - lam], [1.0, -lam], fused[ok] ** 2, zi=[lam * self._fused_load_ms])[0]
@@ -413,7 +395,7 @@ class NormalReactionObserver:
         return BlockEstimate(np.where(ok, np.maximum(0.0, raw), value), np.where(ok, raw, r_z),
                              np.where(ok, fused_sigma, sigma), trusted | ok, ok)
 
-    def _travel_update(self, travel: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _travel_run(self, travel: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The travel estimator's unclamped estimates."""
         index = self._count + np.arange(travel.size)
         self._count += travel.size

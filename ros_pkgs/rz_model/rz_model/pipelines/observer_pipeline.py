@@ -248,10 +248,10 @@ class ObserverPipeline:
         elif verdict.fault is not None:  # bridged: counted and shown, and the estimate goes on
             self.health.fault(verdict, now)
             self._attention = True
-        r_z, unclipped, sigma, trusted = self.observer.estimate_step(travel, force, accel)
-        if not trusted:
+        out = self.observer.step(travel, force, accel)
+        if not out.trusted:
             return None
-        plausible = self.guard.check_estimate(unclipped, self.observer.static_reaction)  # not the 0 N clamp's
+        plausible = self.guard.check_estimate(out.unclipped, self.observer.static_reaction)  # not the 0 N clamp's
         if plausible.fault is not None:
             self.observer.reset(keep_bias=False)
             self.refuse(plausible, now)
@@ -259,8 +259,8 @@ class ObserverPipeline:
         self.health.published += 1
         if self._level is not Level.OK:
             self._attention = True
-        self.last_sigma = sigma if math.isfinite(sigma) else None
-        return r_z
+        self.last_sigma = out.sigma if math.isfinite(out.sigma) else None
+        return out.value
 
     def refuse(self, verdict: Verdict, now: float) -> None:
         """Count and report a refused sample (nothing is published for it)."""
@@ -394,7 +394,7 @@ class ObserverPipeline:
         static = self.observer.static_reaction
         bound = self.guard.limits.reaction_limit * static
         while start < stop:
-            values, unclipped, sigmas, trusted, fused = self.observer.estimate_block(
+            values, unclipped, sigmas, trusted, fused = self.observer.run(
                 travel[start:stop], force[start:stop], accel[start:stop])
             with np.errstate(invalid="ignore"):  # judged unclamped, as in _estimate
                 implausible = trusted & ~(np.abs(unclipped - static) <= bound)
