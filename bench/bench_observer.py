@@ -252,7 +252,7 @@ def run(quick: bool = False, grid: Grid | None = None, log: bool = True) -> dict
                         if (cls, noise, rate) == (TARGET_SETTING["terrain_class"], TARGET_SETTING["noise_m"],
                                                   TARGET_SETTING["rate_hz"]):
                             kf, readout = oracle_observer(sc, noise)
-                            r_or = r_zs + kf.update(travel) @ readout
+                            r_or = r_zs + kf.run(travel) @ readout
                             keep = np.zeros(truth.size, bool)
                             keep[warm:] = True  # its undriven body mode makes settle_samples meaningless
                             oracle.append({"mode": mode, "seed": seed,

@@ -81,14 +81,14 @@ def _convergence(cls: str, mode: str, payload: float, duration: float) -> dict[s
     for seed in bench_rough.EVALUATION_SEEDS:
         series = bench_rough.simulate(cls, mode, seed, duration, bench_rough.Case("payload", plant))
         est = StaticLoadEstimator.from_estimator(NOMINAL, series.rate_hz, estimator)
-        excess, _ = est.update(series.travel, series.force)
+        excess, _ = est.run(series.travel, series.force)
         error = R_ZS + np.asarray(excess) - truth
         times.append(_settled_time(error, TOLERANCE * truth, series.rate_hz))
         at_settled.append(float(error[round(SETTLED_S * series.rate_hz) - 1]))
     rest = TravelSensor(SensorParams(noise_std=bench_rough.NOISE_M, seed=7), bench_rough.RATE_HZ,
                         plant.travel_offset(NOMINAL)).measure(np.zeros(round(5.0 * bench_rough.RATE_HZ)))
     standing = StaticLoadEstimator.from_estimator(NOMINAL, bench_rough.RATE_HZ, estimator)
-    rest_excess, _ = standing.update(rest)
+    rest_excess, _ = standing.run(rest)
     worst = None if any(t is None for t in times) else max(t for t in times if t is not None)
     return {"driving_s": worst, "at_rest_s": _settled_time(R_ZS + np.asarray(rest_excess) - truth,
                                                            TOLERANCE * truth, bench_rough.RATE_HZ),

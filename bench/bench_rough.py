@@ -127,7 +127,7 @@ def simulate(cls: str, mode: str, seed: int, duration: float, case: Case = CASES
     tr = d.trajectory
     sensor = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed, **case.sensor), RATE_HZ,
                           case.plant.travel_offset(NOMINAL))
-    at, travel = sensor.sample(tr.travel)
+    at, travel = sensor.run(tr.travel)
     return Series(tr.normal_reaction[at], travel, None if mode == "passive" else tr.damper_force[at], case.rate_hz,
                   dataclasses.replace(base, rate_hz=case.rate_hz))
 
@@ -158,7 +158,7 @@ def tune(cls: str, mode: str, duration: float) -> float:
 
 def _oracle_rms(series: Series, noise: float) -> np.ndarray:
     kf, readout = bench_observer.oracle_observer(series.scenario, noise)
-    r = R_ZS + kf.update(series.travel) @ readout
+    r = R_ZS + kf.run(series.travel) @ readout
     return (r - series.truth)[round(WARM_UP_S * series.rate_hz):]
 
 

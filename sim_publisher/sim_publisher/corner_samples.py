@@ -97,7 +97,7 @@ class CornerSamples:
         block = self.stream.next_block(BLOCK)
         traj = block.trajectory
         # The sensor's samples only (every plant sample unless sensor.rate_hz is slower), at their own times.
-        read_at, readings = self.sensor.sample(traj.travel, block.first_index)
+        read_at, readings = self.sensor.run(traj.travel, block.first_index)
         measured: list[float | None] = [None] * traj.travel.size
         for j, value in zip(read_at.tolist(), readings.tolist(), strict=True):
             measured[j] = value

@@ -31,7 +31,7 @@ def _alarm(**kw: float | bool) -> tuple[BoundaryAlarm, AlarmParams]:
 
 def _levels(alarm: BoundaryAlarm, margins: np.ndarray) -> np.ndarray:
     rates = MarginRate(20, RATE).run(margins)
-    return np.array([alarm.update(float(m), float(v)) for m, v in zip(margins, rates, strict=True)])
+    return np.array([alarm.step(float(m), float(v)) for m, v in zip(margins, rates, strict=True)])
 
 
 def test_the_default_sigma_is_the_filter_and_the_model_allowance() -> None:
@@ -111,8 +111,8 @@ def test_a_latched_error_holds_until_released() -> None:
     alarm.restart()  # a silence keeps the latch
     assert alarm.level is Level.ERROR
     assert alarm.release() and not alarm.release()
-    assert alarm.update(3000.0) is Level.ERROR  # the off-delay counts afresh after the silence
-    assert [alarm.update(3000.0) for _ in range(100)][-1] is Level.OK
+    assert alarm.step(3000.0) is Level.ERROR  # the off-delay counts afresh after the silence
+    assert [alarm.step(3000.0) for _ in range(100)][-1] is Level.OK
     bulk, _ = _alarm(latch=True, clear_hold=0.1)
     assert (bulk.run(margins, MarginRate(20, RATE).run(margins))[160:] == Level.ERROR).all()
 

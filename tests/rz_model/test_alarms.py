@@ -15,7 +15,7 @@ pytestmark = pytest.mark.offline
 
 
 def _feed(alarm: BoundaryAlarm, margins: list[float]) -> list[Level]:
-    return [alarm.update(m) for m in margins]
+    return [alarm.step(m) for m in margins]
 
 
 def test_levels_follow_the_margin_with_debounce() -> None:
@@ -72,6 +72,6 @@ def test_run_fast_forward_equals_sample_by_sample(seed: int) -> None:
     margins = np.repeat(rng.normal(300.0, 400.0, size=400), rng.integers(1, 60, size=400))
     fast = BoundaryAlarm(warn_margin=200.0, hysteresis=30.0, raise_samples=3, clear_samples=25)
     slow = BoundaryAlarm(warn_margin=200.0, hysteresis=30.0, raise_samples=3, clear_samples=25)
-    expected = [int(slow.update(float(m))) for m in margins]
+    expected = [int(slow.step(float(m))) for m in margins]
     assert fast.run(margins).tolist() == expected
     assert len(set(expected)) == 3

@@ -129,7 +129,7 @@ def test_fused_beats_travel_alone_on_class_d(mode: str) -> None:
 def test_the_bias_is_learnt() -> None:
     _, travel, accel = _run("passive", bias=0.5)
     kf = FusedKalman(CORNER, SuspensionMode.PASSIVE, ON, 5e-5, 1000.0)
-    kf.update(travel, np.zeros_like(travel), accel)
+    kf.run(travel, np.zeros_like(travel), accel)
     assert kf.bias == pytest.approx(0.5, abs=0.01)
 
 

@@ -34,7 +34,7 @@ STATIC = 10_000.0  # R_z,s [N], the scale of input.force_limit
 
 def _guard() -> TravelInputGuard:
     guard = TravelInputGuard(InputLimits(), 1000.0, STATIC)
-    assert guard.check(1000 * MS, 0.0, 0.0).use
+    assert guard.step(1000 * MS, 0.0, 0.0).use
     return guard
 
 
@@ -75,67 +75,67 @@ def test_a_mode_that_needs_the_damper_force_refuses_a_sample_without_it() -> Non
 )
 def test_each_sample_fault_is_classified(stamp_ms: int, travel: float, force: float, fault: Fault | None,
                                          use: bool, restart: bool) -> None:
-    verdict = _guard().check(stamp_ms * MS, travel, force)
+    verdict = _guard().step(stamp_ms * MS, travel, force)
     assert (verdict.fault, verdict.use, verdict.restart) == (fault, use, restart)
     assert (fault is None) == (verdict.detail == "")
 
 
 def test_a_gap_names_the_missing_samples() -> None:
-    assert _guard().check(1051 * MS, 0.0, 0.0).detail.startswith("50 samples missing")
+    assert _guard().step(1051 * MS, 0.0, 0.0).detail.startswith("50 samples missing")
 
 
 def test_a_refused_sample_does_not_move_the_reference_stamp() -> None:
     guard = _guard()
-    assert guard.check(999 * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP
-    assert guard.check(1001 * MS, 0.0, 0.0).fault is None
+    assert guard.step(999 * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP
+    assert guard.step(1001 * MS, 0.0, 0.0).fault is None
 
 
 def test_a_slower_sender_is_a_rate_mismatch_not_a_string_of_gaps() -> None:
     guard = _guard()
-    faults = [guard.check((1000 + 2 * k) * MS, 0.0, 0.0).fault for k in range(1, 6)]
+    faults = [guard.step((1000 + 2 * k) * MS, 0.0, 0.0).fault for k in range(1, 6)]
     assert faults == [Fault.GAP] + [Fault.RATE_MISMATCH] * 4
-    assert "2.000 ms" in guard.check(1012 * MS, 0.0, 0.0).detail
-    assert guard.check(1013 * MS, 0.0, 0.0).fault is None  # the configured rate is back
+    assert "2.000 ms" in guard.step(1012 * MS, 0.0, 0.0).detail
+    assert guard.step(1013 * MS, 0.0, 0.0).fault is None  # the configured rate is back
 
 
 def test_a_faster_sender_is_a_rate_mismatch_from_its_second_step() -> None:
     guard = _guard()
-    assert guard.check(1000 * MS + 500_000, 0.0, 0.0) == Verdict(True, False, None, "")  # one off-grid step: jitter
-    verdict = guard.check(1001 * MS, 0.0, 0.0)
+    assert guard.step(1000 * MS + 500_000, 0.0, 0.0) == Verdict(True, False, None, "")  # one off-grid step: jitter
+    verdict = guard.step(1001 * MS, 0.0, 0.0)
     assert verdict.fault is Fault.RATE_MISMATCH and verdict.use and verdict.restart
 
 
 def test_a_jittered_stamp_is_neither_a_fault_nor_a_restart() -> None:
     guard = _guard()
-    assert guard.check(1001 * MS + 300_000, 0.0, 0.0).fault is None  # 1.3 ms late
-    assert guard.check(1002 * MS, 0.0, 0.0).fault is None  # and 0.7 ms after: the grid holds
-    assert guard.check(1003 * MS, 0.0, 0.0).fault is None and guard.jitter == 1
+    assert guard.step(1001 * MS + 300_000, 0.0, 0.0).fault is None  # 1.3 ms late
+    assert guard.step(1002 * MS, 0.0, 0.0).fault is None  # and 0.7 ms after: the grid holds
+    assert guard.step(1003 * MS, 0.0, 0.0).fault is None and guard.jitter == 1
 
 
 def test_a_sender_whose_clock_restarts_is_followed_after_a_restart() -> None:
     guard = _guard()
-    faults = [guard.check((500 + k) * MS, 0.0, 0.0).fault for k in range(12)]  # 500 s back, e.g. a looped bag
+    faults = [guard.step((500 + k) * MS, 0.0, 0.0).fault for k in range(12)]  # 500 s back, e.g. a looped bag
     assert faults == [Fault.BACKWARDS_STAMP] * 9 + [Fault.TIMELINE_RESET, None, None]
 
 
 def test_one_stamp_far_in_the_future_does_not_lock_the_input_out() -> None:
     guard = _guard()
-    assert guard.check(2**31 * 1_000_000_000 - 1, 0.0, 0.0).fault is Fault.GAP  # accepted as a long dropout
-    faults = [guard.check((1001 + k) * MS, 0.0, 0.0).fault for k in range(11)]
+    assert guard.step(2**31 * 1_000_000_000 - 1, 0.0, 0.0).fault is Fault.GAP  # accepted as a long dropout
+    faults = [guard.step((1001 + k) * MS, 0.0, 0.0).fault for k in range(11)]
     assert faults[:9] == [Fault.BACKWARDS_STAMP] * 9 and faults[9:] == [Fault.TIMELINE_RESET, None]
 
 
 def test_scattered_old_stamps_are_refused_without_a_resync() -> None:
     guard = _guard()
     for k in range(1, 40):
-        assert guard.check((1000 + k) * MS, 0.0, 0.0).fault is None
-        assert guard.check((900 + 3 * k) * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP  # no grid of their own
+        assert guard.step((1000 + k) * MS, 0.0, 0.0).fault is None
+        assert guard.step((900 + 3 * k) * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP  # no grid of their own
 
 
 def test_two_separate_dropouts_are_two_gaps() -> None:
     guard = _guard()
-    assert guard.check(1011 * MS, 0.0, 0.0).fault is Fault.GAP
-    assert guard.check(1041 * MS, 0.0, 0.0).fault is Fault.GAP
+    assert guard.step(1011 * MS, 0.0, 0.0).fault is Fault.GAP
+    assert guard.step(1041 * MS, 0.0, 0.0).fault is Fault.GAP
     assert guard.missing == 10 + 29  # the samples the two gaps left out, for the observer's status
 
 

@@ -56,7 +56,7 @@ def _feed(check: LoadBalance, stamps: np.ndarray, r_z: list[np.ndarray], t0: flo
         now = t0 + k / RATE
         for i in range(len(CORNERS)):
             value = float(r_z[i][k])
-            if math.isfinite(value) and check.reaction(i, stamp, value, now):
+            if math.isfinite(value) and check.step(i, stamp, value, now):
                 changes.append((now, check.report(now)[0]))
     return changes
 
@@ -159,7 +159,7 @@ def test_silent_corners_then_input_back() -> None:
     later = _constant([share] * 4, 1.5)
     for k in range(later[0].size):  # rr falls silent
         for i in range(3):
-            check.reaction(i, int(stamps[-1]) + 1_000_000 * (k + 1), float(later[1][i][k]), 5.0 + k / RATE)
+            check.step(i, int(stamps[-1]) + 1_000_000 * (k + 1), float(later[1][i][k]), 5.0 + k / RATE)
     assert check.check_stale(6.5)
     level, message, _ = check.report(6.5)
     assert level is Level.ERROR and message.startswith("no normal_reaction from rr for 1.5")
@@ -167,10 +167,10 @@ def test_silent_corners_then_input_back() -> None:
     assert check.report(8.0)[0] is Level.STALE
     assert check.report(8.0)[1].startswith("no normal_reaction input for ")
     assert not check.check_stale(8.1)
-    assert check.reaction(0, int(stamps[-1]) + 3_000_000_000, share, 8.2)  # back: publish at once
+    assert check.step(0, int(stamps[-1]) + 3_000_000_000, share, 8.2)  # back: publish at once
     assert check.report(8.2)[0] is Level.ERROR  # three corners still silent
     for i in range(1, 4):
-        check.reaction(i, int(stamps[-1]) + 3_000_000_000, share, 8.2)
+        check.step(i, int(stamps[-1]) + 3_000_000_000, share, 8.2)
     assert check.report(8.2)[0] is Level.OK
 
 
@@ -180,7 +180,7 @@ def test_a_corner_never_heard_counts_from_the_first_input() -> None:
     assert check.report(5.0)[0] is Level.STALE  # nothing yet: STALE, not ERROR
     for t in (5.0, 6.0, 6.5):
         for i in range(3):
-            check.reaction(i, round(t * 1e9), 13750.0, t)
+            check.step(i, round(t * 1e9), 13750.0, t)
     assert check.report(5.5)[0] is Level.OK  # rr has had 0.5 s since the drive began
     assert check.report(6.5)[0] is Level.ERROR
     assert check.report(6.5)[1].startswith("no normal_reaction from rr for 1.50 s")
@@ -192,10 +192,10 @@ def test_samples_held_up_in_transport_land_in_their_bins() -> None:
     check = _check(**{"balance.reaction_sigma": 1.0})
     for k, stamp in enumerate(stamps.tolist()):  # rr arrives in 0.5 s bursts; the others at once
         for i in range(3):
-            check.reaction(i, stamp, float(r_z[i][k]), k / RATE)
+            check.step(i, stamp, float(r_z[i][k]), k / RATE)
         if k % 500 == 499:
             for j in range(k - 499, k + 1):
-                check.reaction(3, int(stamps[j]), float(r_z[3][j]), k / RATE)
+                check.step(3, int(stamps[j]), float(r_z[3][j]), k / RATE)
     level, message, values = check.report(6.0)
     assert level is Level.OK and message.startswith("load balance ok")
     assert abs(values["rr_deviation [N]"]) < 10.0
@@ -230,7 +230,7 @@ def test_the_end_of_a_drive_is_stale_not_a_fault() -> None:
     check = _check()
     _feed(check, stamps, r_z)
     for i in range(3):  # rr stopped at 5.0 s, the others 50 ms later
-        check.reaction(i, int(stamps[-1]) + 50_000_000, share, 5.05)
+        check.step(i, int(stamps[-1]) + 50_000_000, share, 5.05)
     levels = set()
     for k in range(1, 60):
         now = 5.0 + 0.05 * k
@@ -249,7 +249,7 @@ def test_a_gap_in_a_corner_holds_the_verdict_until_it_has_left_the_window() -> N
         for i in range(len(CORNERS)):
             value = float(r_z[i][k])
             if math.isfinite(value):
-                check.reaction(i, stamp, value, k / RATE)
+                check.step(i, stamp, value, k / RATE)
         if check.verdict is not None and check.verdict is not last:
             judged.append(k / RATE)
         last = check.verdict

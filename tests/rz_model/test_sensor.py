@@ -50,7 +50,7 @@ def test_a_slower_sensor_reads_every_step_th_plant_sample(sensor_hz: float, step
     assert sensor.step == step
     travel = np.arange(250, dtype=float)
     first = 250 * 3 + 1  # a block that does not start on the sensor's grid
-    at, reading = sensor.sample(travel, first)
+    at, reading = sensor.run(travel, first)
     assert np.all((first + at) % step == 0)
     assert np.array_equal(reading, travel[at])
     assert at.size in (250 // step, 250 // step + 1)

@@ -76,7 +76,7 @@ def test_samples_one_by_one_equal_any_blocks_of_them() -> None:
     block = _estimator()
     parts, start = [], 0
     for n in (1, 2, 497, 500, 501, 3, 9000, 4000, 496):  # across block closes and the end of the growing mean
-        parts.append(np.column_stack(block.update(travel[start:start + n])))
+        parts.append(np.column_stack(block.run(travel[start:start + n])))
         start += n
     assert start == travel.size
     np.testing.assert_allclose(np.concatenate(parts), live, rtol=1e-9, atol=1e-6)
@@ -90,14 +90,14 @@ def test_an_absurd_sample_is_not_learnt_from_in_either_path() -> None:
     travel = travel.copy()
     travel[2500] = np.nan
     clean = _estimator()
-    clean.update(np.delete(travel, [1200, 2500]))
-    for path in ("step", "update"):
+    clean.run(np.delete(travel, [1200, 2500]))
+    for path in ("step", "run"):
         est = _estimator()
         if path == "step":
             for x, f in zip(travel.tolist(), force.tolist(), strict=True):
                 est.step(x, f)
         else:
-            est.update(travel, force)
+            est.run(travel, force)
         assert (est.excess, est.sigma) == pytest.approx((clean.excess, clean.sigma), rel=1e-9)
 
 
@@ -131,7 +131,7 @@ def test_at_rest_a_payload_is_found_within_two_seconds(scale: float) -> None:
 def test_driving_a_payload_is_found_within_ten_seconds(cls: str, scale: float) -> None:
     _, travel, _ = _drive(cls, scale, 10.0)
     est = _estimator()
-    est.update(travel)
+    est.run(travel)
     truth = R_ZS + _true_excess(scale)
     assert abs(est.static_reaction - truth) <= 0.02 * truth
     assert abs(est.static_reaction - truth) <= 4.0 * est.sigma  # and it knows about how well
@@ -158,9 +158,9 @@ def test_a_payload_added_at_a_stop_is_followed() -> None:
     _, before, _ = _drive("D", 1.0, 10.0, seed=7)
     _, after, _ = _drive("D", 1.3, 40.0, seed=8)  # 30 % loaded at the stop, then on again
     est = _estimator()
-    est.update(before)
+    est.run(before)
     assert abs(est.excess) <= 0.02 * R_ZS
-    est.update(after)
+    est.run(after)
     assert abs(est.excess - _true_excess(1.3)) <= 0.02 * R_ZS
 
 

@@ -69,7 +69,7 @@ def test_each_corner_equals_its_own_monitor_and_the_balance_its_own_check(gap: t
         for c, pipeline in enumerate(own):
             if state[c] & CornerState.VALID:
                 w, _ = pipeline.reaction(sec, nanosec, float(LOADS[k, c]), now, float(SIGMA[c]))
-                balance.reaction(c, sec * 10**9 + nanosec, float(LOADS[k, c]), now)
+                balance.step(c, sec * 10**9 + nanosec, float(LOADS[k, c]), now)
                 if w is not None:
                     own_windows[c].append((w.sec * 10**9 + w.nanosec, w.margins, w.limits))
             pipeline.check_stale(now)

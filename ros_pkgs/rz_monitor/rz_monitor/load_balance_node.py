@@ -71,7 +71,7 @@ class VehicleLoadBalance(ManagedNode[LoadBalance]):
             sec, nanosec, r_z = decode_wrench_z(data)
         except CdrError:
             return
-        if self.pipeline.reaction(corner, sec * _NS + nanosec, r_z, self.now()):
+        if self.pipeline.step(corner, sec * _NS + nanosec, r_z, self.now()):
             self.diagnostics.publish()
 
     def on_clock(self, now: float) -> None:

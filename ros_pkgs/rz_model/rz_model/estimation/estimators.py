@@ -18,7 +18,7 @@ Two robust alternatives:
   sliding-mode family of the paper's ref [9], with gains 1.1, 1.5, 2 and the
   jerk bound as its one parameter.
 
-All share :class:`Differentiator`: ``update`` takes a block of consecutive
+All share :class:`Differentiator`: ``run`` takes a block of consecutive
 samples and returns the filtered L, L' and L'' at each; ``reset`` restarts from
 a sample, as after a gap in the input.
 """
@@ -61,7 +61,7 @@ class Differentiator(Protocol):
     def reset(self) -> None:
         """Forget the past; the next sample starts a new estimate."""
 
-    def update(self, samples: np.ndarray) -> Derivatives:
+    def run(self, samples: np.ndarray) -> Derivatives:
         """Feed consecutive samples; return the estimates at each."""
 
     @property
@@ -87,7 +87,7 @@ class FiniteDifference:
         """Samples fed since the last reset."""
         return self._count
 
-    def update(self, samples: np.ndarray) -> Derivatives:
+    def run(self, samples: np.ndarray) -> Derivatives:
         """Backward differences of consecutive samples, continuing from the last call's last two samples."""
         x = np.asarray(samples, dtype=float)
         padded = np.concatenate([self._history, x])
@@ -133,9 +133,9 @@ class KalmanDifferentiator:
         """Samples fed since the last reset."""
         return self._filter.count
 
-    def update(self, samples: np.ndarray) -> Derivatives:
+    def run(self, samples: np.ndarray) -> Derivatives:
         """The Kalman filter's position, rate and acceleration at each sample."""
-        out = self._filter.update(samples)
+        out = self._filter.run(samples)
         return Derivatives(out[:, 0], out[:, 1], out[:, 2])
 
 
@@ -167,7 +167,7 @@ class SuperTwistingDifferentiator:
         """Samples fed since the last reset."""
         return self._count
 
-    def update(self, samples: np.ndarray) -> Derivatives:
+    def run(self, samples: np.ndarray) -> Derivatives:
         """The super-twisting differentiator's estimates at each sample."""
         z = np.asarray(samples, dtype=float)
         out = np.empty((z.size, 3))

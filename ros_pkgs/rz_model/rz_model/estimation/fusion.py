@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from collections import deque
 from dataclasses import dataclass
-from typing import ClassVar, Generic, TypeVar
+from typing import ClassVar, Generic, NamedTuple, TypeVar
 
 import numpy as np
 from scipy.linalg import expm, solve_discrete_are
@@ -48,7 +48,7 @@ from rz_model.parameters.params import CornerParams, SuspensionMode, ValidatedPa
 from rz_model.physics.accelerometer import STANDARD_GRAVITY, sample_sigma
 from rz_model.physics.recurrence import LinearRecurrence
 
-__all__ = ["FusedKalman", "FusionParams", "ImuPairing"]
+__all__ = ["FusedBlock", "FusedKalman", "FusionParams", "ImuPairing"]
 
 _VECTOR_THRESHOLD = 64  # blocks at least this long take the vectorised path
 ItemT = TypeVar("ItemT")
@@ -82,6 +82,15 @@ class FusionParams(ValidatedParams):
         """Refuse an ``enabled`` that is not a boolean."""
         if not isinstance(self.enabled, bool):
             raise ParameterError("fusion.enabled", self.enabled, "true or false")
+
+
+class FusedBlock(NamedTuple):
+    """The fused filter's estimate at each sample of a block (:meth:`FusedKalman.run`): ``force``, the fused
+    dynamic load F = R_z - R_z,s [N] (NaN where not ``ok``), and ``ok`` (bool), whether that sample has a
+    settled fused estimate (as :meth:`FusedKalman.step` returns a number rather than None)."""
+
+    force: np.ndarray
+    ok: np.ndarray
 
 
 class FusedKalman:
@@ -219,11 +228,11 @@ class FusedKalman:
         self._last_u, self._last_f = u, force
         self.count += 1
 
-    def update(self, travel: np.ndarray, force: np.ndarray, accel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def run(self, travel: np.ndarray, force: np.ndarray, accel: np.ndarray) -> FusedBlock:
         """A block of samples; the same as :meth:`step` sample by sample, up to rounding (~1e-12 of R_z).
 
         Returns:
-            (F [N], ok) where ``ok`` marks the samples with a settled fused estimate (F is NaN elsewhere).
+            F [N] at each sample, and which samples have a settled fused estimate (F is NaN elsewhere).
         """
         travel = np.asarray(travel, dtype=float)
         force = np.asarray(force, dtype=float)
@@ -233,7 +242,7 @@ class FusedKalman:
             values = [self.step(float(z), float(f), float(a))
                       for z, f, a in zip(travel.tolist(), force.tolist(), accel.tolist(), strict=True)]
             ok = np.array([v is not None for v in values], dtype=bool)
-            return np.array([math.nan if v is None else v for v in values], dtype=float), ok
+            return FusedBlock(np.array([math.nan if v is None else v for v in values], dtype=float), ok)
         u = accel - self._gravity
         start = 0
         out = np.empty((n, 3))
@@ -261,7 +270,7 @@ class FusedKalman:
         ok = (index > self._settle) & np.isfinite(values)
         if self.count > self.settle_samples and ok[-1]:
             self._bias_known = True
-        return np.where(ok, values, math.nan), ok
+        return FusedBlock(np.where(ok, values, math.nan), ok)
 
 
 class ImuPairing(Generic[ItemT]):

@@ -181,7 +181,7 @@ class TravelInputGuard:
     def _on_grid(self, step: int) -> bool:
         return abs(step - self._dt_ns) <= self._tolerance_ns
 
-    def check(self, stamp_ns: int, travel: float, force: float) -> Verdict:
+    def step(self, stamp_ns: int, travel: float, force: float) -> Verdict:
         """Judge one sample; an accepted one becomes the reference for the next stamp step."""
         if not (math.isfinite(travel) and math.isfinite(force)):
             return Verdict(False, False, Fault.NON_FINITE, f"travel {travel!r} m, damper force {force!r} N")
@@ -248,11 +248,11 @@ class TravelInputGuard:
                        f"stamp {stamp_ns / 1e9:.9f} s is {-step / 1e6:.3f} ms before the last")
 
     def clean(self, stamps_ns: np.ndarray, travel: np.ndarray, force: np.ndarray) -> np.ndarray:
-        """Per sample of a series: whether :meth:`check` accepts it without a fault once the one before it was accepted.
+        """Per sample of a series: whether :meth:`step` accepts it without a fault once the one before it was accepted.
 
         That holds for a finite travel within ``travel_limit``, a finite force within
         ``force_limit``, and a stamp step
-        from the previous sample on the configured interval: :meth:`check` then returns no fault
+        from the previous sample on the configured interval: :meth:`step` then returns no fault
         and leaves nothing but the new reference stamp behind.  The first sample is never clean
         (it has no previous one here).  This is the fast path of a bulk run: a stretch of clean
         samples after an accepted one is accepted whole, then :meth:`accept_clean` records it.
@@ -268,7 +268,7 @@ class TravelInputGuard:
         return result
 
     def accept_clean(self, last_ns: int) -> None:
-        """Record a stretch of clean samples (see :meth:`clean`) ending at ``last_ns``, as :meth:`check` would."""
+        """Record a stretch of clean samples (see :meth:`clean`) ending at ``last_ns``, as :meth:`step` would."""
         self.last_ns, self._off_step = int(last_ns), None
         self._behind = []
 

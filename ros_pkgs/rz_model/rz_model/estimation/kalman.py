@@ -95,7 +95,7 @@ class SteadyStateKalman:
         self.last_input = 0.0  # the input applied from the last sample on (it drives the next step)
         self.count = 0
 
-    def update(self, z: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
+    def run(self, z: np.ndarray, u: np.ndarray | None = None) -> np.ndarray:
         """Filter a block of measurements (and the inputs applied from each sample on).
 
         Returns:

@@ -30,7 +30,7 @@ import numpy as np
 
 from rz_model.estimation.kalman import SteadyStateKalman
 
-__all__ = ["BankOutput", "FlightModel", "KalmanBank"]
+__all__ = ["BankOutput", "BankStep", "FlightModel", "KalmanBank"]
 
 
 class FlightModel(NamedTuple):
@@ -46,8 +46,17 @@ class FlightModel(NamedTuple):
     forgetting: float
 
 
+class BankStep(NamedTuple):
+    """The bank's estimate of one component after one sample (:meth:`KalmanBank.step`): ``mean``, the
+    weighted mean of the members' posterior component, and ``variance``, its mixture variance, in the
+    component's unit and its square (for the observer's force component F: [N] and [N^2])."""
+
+    mean: float
+    variance: float
+
+
 class BankOutput(NamedTuple):
-    """The bank's estimate of one component at each sample of a block."""
+    """The bank's estimate of one component at each sample of a block (:meth:`KalmanBank.run`)."""
 
     mean: np.ndarray  # weighted mean of the members' posterior component
     variance: np.ndarray  # mixture variance of that component
@@ -158,13 +167,13 @@ class KalmanBank:
         for f in self._filters:
             f.predict(steps)
 
-    def update(self, z: np.ndarray, u: np.ndarray | None = None) -> BankOutput:
+    def run(self, z: np.ndarray, u: np.ndarray | None = None) -> BankOutput:
         """Filter a block; same numbers as :meth:`step` on each sample."""
         from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         z = np.asarray(z, dtype=float)
         self._unstack()
         fresh = self.members[0].state is None
-        states = [m.update(z, u) for m in self.members]
+        states = [m.run(z, u) for m in self.members]
         if z.size == 0:
             empty = np.empty(0)
             return BankOutput(empty, empty, np.empty((0, len(self.members))))
@@ -200,7 +209,7 @@ class KalmanBank:
         lam = fl.forgetting
         uf = (np.zeros_like(z) if u is None else np.asarray(u, dtype=float)) + fl.input_offset
         fresh = fl.filter.state is None
-        xf = fl.filter.update(z, uf)
+        xf = fl.filter.run(z, uf)
         ef = (z - xf[:, 0]) / (1.0 - fl.filter.gain[0])
         if fresh:
             ef[0] = 0.0
@@ -217,11 +226,11 @@ class KalmanBank:
         var = (1.0 - p) * (variance + (mean - out) ** 2) + p * (fl.value - out) ** 2
         return out, var
 
-    def step(self, z: float, u: float = 0.0) -> tuple[float, float]:
+    def step(self, z: float, u: float = 0.0) -> BankStep:
         """One sample (the live path): one matrix product, then the likelihoods and weights in plain floats.
 
         Returns:
-            (mean, mixture variance) of the component.
+            The mean and mixture variance of the component.
         """
         v, n = self._v, self._n
         fresh = False
@@ -254,7 +263,7 @@ class KalmanBank:
         variance = sum([a * (b + (c - mean) * (c - mean)) for a, b, c in zip(w, self._var, comps, strict=True)]) / total
         fl = self.flight
         if fl is None:
-            return mean, variance
+            return BankStep(mean, variance)
         lam_f = fl.forgetting
         self._short_ll = short = [lam_f * a - x * x - h for a, x, h in zip(self._short_ll, scaled, half_log_s,
                                                                             strict=False)]
@@ -267,4 +276,4 @@ class KalmanBank:
         p = 0.5 * (1.0 + math.tanh(0.5 * max(-700.0, min(700.0, flight_ll - contact_ll))))
         out_mean = (1.0 - p) * mean + p * fl.value
         d_mean, d_value = mean - out_mean, fl.value - out_mean
-        return out_mean, (1.0 - p) * (variance + d_mean * d_mean) + p * d_value * d_value
+        return BankStep(out_mean, (1.0 - p) * (variance + d_mean * d_mean) + p * d_value * d_value)

@@ -380,7 +380,7 @@ class NormalReactionObserver:
         if self._fused is None:
             return BlockEstimate(value, r_z, sigma, trusted, np.zeros(travel.size, dtype=bool))
         a = np.full(travel.size, math.nan) if accel is None else np.asarray(accel, dtype=float)
-        fused, ok = self._fused.update(travel, force, a)
+        fused, ok = self._fused.run(travel, force, a)
         if travel.size:
             self.last_fused = bool(ok[-1])
         self.fused_samples += int(ok.sum())
@@ -405,10 +405,10 @@ class NormalReactionObserver:
         excess: np.ndarray | float = 0.0
         static_var: np.ndarray | float = 0.0
         if self.static_load is not None:
-            excess, static_sigma = self.static_load.update(travel, force)
+            excess, static_sigma = self.static_load.run(travel, force)
             static_var = (self._payload_gain * static_sigma) ** 2
         if self._bank is not None:
-            out = self._bank.update(travel, force + self._payload_input * excess)
+            out = self._bank.run(travel, force + self._payload_input * excess)
             lam = self._load_forget
             if travel.size:
                 from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
@@ -419,12 +419,12 @@ class NormalReactionObserver:
             sigma = np.sqrt(self._variance(out.variance, load_ms, static_var))
             return self.static_reaction + out.mean, sigma, trusted
         if self._kalman is not None:
-            states = self._kalman.update(travel, force + self._payload_input * excess)
+            states = self._kalman.run(travel, force + self._payload_input * excess)
             sigma = np.sqrt(self._variance(np.full(travel.size, self._kalman.covariance[2, 2]), 0.0, static_var))
             return self.static_reaction + states[:, 2], sigma, trusted
         assert self._differentiator is not None
         nan = np.full(travel.size, np.nan)
-        d = self._differentiator.update(travel)
+        d = self._differentiator.run(travel)
         if self._passive:
             return normal_reaction_passive(self.corner, d.value, d.rate, d.accel), nan, trusted  # eq 15
         return normal_reaction_active(self.corner, d.value, d.accel, force), nan, trusted  # eq 19

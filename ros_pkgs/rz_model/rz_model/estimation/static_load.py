@@ -32,7 +32,7 @@ through the spring, which the travel already shows, but the model's ``(1 + m_u/m
 factor would otherwise scale it), so an error e in Delta R moves R_z by only (m_u/m_s) e.
 
 Every number is a plain float per sample (:meth:`StaticLoadEstimator.step`) or a block
-(:meth:`StaticLoadEstimator.update`); both give the same values to rounding.
+(:meth:`StaticLoadEstimator.run`); both give the same values to rounding.
 """
 
 from __future__ import annotations
@@ -179,7 +179,7 @@ class StaticLoadEstimator:
             precision = self._prior_precision + 1.0 / data
             self.excess, self.sigma = mean / data / precision, 1.0 / math.sqrt(precision)
 
-    def update(self, travel: np.ndarray, damper_force: np.ndarray | None = None) -> StaticLoad:
+    def run(self, travel: np.ndarray, damper_force: np.ndarray | None = None) -> StaticLoad:
         """:meth:`step` for a block of consecutive accepted samples: Delta R [N] and its 1-sigma at each."""
         s = self.stiffness * np.asarray(travel, dtype=float)
         if damper_force is not None:
@@ -187,7 +187,7 @@ class StaticLoadEstimator:
         return self.add_block(s)
 
     def add_block(self, s: np.ndarray) -> StaticLoad:
-        """:meth:`update` given the force of each sample [N] (:meth:`add` for a block)."""
+        """:meth:`run` given the force of each sample [N] (:meth:`add` for a block)."""
         s = np.asarray(s, dtype=float)
         n = s.size
         excess, sigma = np.zeros(n), np.zeros(n)

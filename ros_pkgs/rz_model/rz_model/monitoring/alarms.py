@@ -177,7 +177,7 @@ class BoundaryAlarm:
         self.error_margin = error_margin
         self.warn_margin = max(self.base_warn_margin, error_margin)
 
-    def update(self, margin: float, rate: float = 0.0, error_margin: float | None = None) -> Level:
+    def step(self, margin: float, rate: float = 0.0, error_margin: float | None = None) -> Level:
         """Feed one sample's margin [N] and its rate [N/s] (and its z sigma [N], if per sample); return the level."""
         if error_margin is not None:
             self.set_error_margin(error_margin)
@@ -207,11 +207,11 @@ class BoundaryAlarm:
     def run(self, margins: np.ndarray, rates: np.ndarray | None = None,
             error_margins: np.ndarray | None = None) -> np.ndarray:
         """Levels after each of a series of margins (and rates, and per-sample z sigma); the same as calling
-        :meth:`update` on each.
+        :meth:`step` on each.
 
         Samples where the candidate is OK whatever the level (:meth:`quiet`) can only hold OK
         or count down towards it, so such stretches are filled in one step; only the samples
-        near a threshold go through :meth:`update`.
+        near a threshold go through :meth:`step`.
         """
         m = np.asarray(margins, dtype=float)
         v = np.zeros_like(m) if rates is None else np.asarray(rates, dtype=float)
@@ -223,12 +223,12 @@ class BoundaryAlarm:
         position = 0
         for start, stop in zip(starts.tolist(), stops.tolist(), strict=True):
             for k in range(position, start):  # near a threshold: sample by sample
-                levels[k] = self.update(float(m[k]), float(v[k]), None if em is None else em[k])
+                levels[k] = self.step(float(m[k]), float(v[k]), None if em is None else em[k])
             self._quiet(levels, start, stop)
             position = stop
         for k in range(position, m.size):
-            levels[k] = self.update(float(m[k]), float(v[k]), None if em is None else em[k])
-        if em:  # the band of the last sample holds on, as after update()
+            levels[k] = self.step(float(m[k]), float(v[k]), None if em is None else em[k])
+        if em:  # the band of the last sample holds on, as after step()
             self.set_error_margin(em[-1])
         return levels
 

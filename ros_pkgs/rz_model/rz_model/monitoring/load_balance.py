@@ -268,7 +268,7 @@ class LoadBalance:
         for c in self._corners:
             c.bins = deque(c.bins, maxlen=2 * self.bins_per_window + 4)
 
-    def reaction(self, corner: int, stamp_ns: int, r_z: float, now: float) -> bool:
+    def step(self, corner: int, stamp_ns: int, r_z: float, now: float) -> bool:
         """Take one R_z sample [N] of corner ``corner`` (index into :data:`CORNERS`) at ``now``.
 
         Returns:

@@ -134,8 +134,8 @@ class MarginMonitor:
         (rate_b, alarm_b), (rate_t, alarm_t), (rate_s, alarm_s) = self._in_order
         v_b, v_t, v_s = rate_b.step(bearing), rate_t.step(traction), rate_s.step(steering)
         band = None if sigma is None else self.alarm_params.z * sigma
-        levels = (alarm_b.update(bearing, v_b, band), alarm_t.update(traction, v_t, band),
-                  alarm_s.update(steering, v_s, band))
+        levels = (alarm_b.step(bearing, v_b, band), alarm_t.step(traction, v_t, band),
+                  alarm_s.step(steering, v_s, band))
         return MonitorSample(normal_reaction, w_s, r_min, steer, peak_friction, (bearing, traction, steering), levels,
                              (v_b, v_t, v_s))
 

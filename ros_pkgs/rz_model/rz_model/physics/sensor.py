@@ -18,14 +18,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
 from rz_model.errors import ParameterError
 from rz_model.parameters.params import ValidatedParams, ranged
 
-__all__ = ["SensorParams", "TravelSensor"]
+__all__ = ["SensorParams", "SensorSamples", "TravelSensor"]
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,15 @@ class SensorParams(ValidatedParams):
         return step
 
 
+class SensorSamples(NamedTuple):
+    """The sensor's own samples in a stretch of plant samples (:meth:`TravelSensor.run`): ``at``, the plant
+    sample indices read (int, relative to the stretch's first sample), and ``reading``, the readings [m]
+    there."""
+
+    at: np.ndarray
+    reading: np.ndarray
+
+
 class TravelSensor:
     """The travel sensor of :class:`SensorParams` on a plant sampled at ``plant_rate_hz``.
 
@@ -92,7 +101,7 @@ class TravelSensor:
         Successive calls continue the drift, so they must keep the shape of the leading axes.
 
         At a slower sensor rate only every :attr:`step`-th entry is a real sample
-        (:meth:`sample` picks them); the others are what the sensor would have read then.
+        (:meth:`run` picks them); the others are what the sensor would have read then.
         """
         true = np.asarray(travel, dtype=float)
         zero = self.zero_offset + self.params.bias
@@ -106,7 +115,7 @@ class TravelSensor:
             reading = np.round(reading / self.params.resolution) * self.params.resolution
         return reading
 
-    def sample(self, travel: np.ndarray, first_index: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    def run(self, travel: np.ndarray, first_index: int = 0) -> SensorSamples:
         """The sensor's own samples in a stretch of plant samples.
 
         Args:
@@ -115,8 +124,8 @@ class TravelSensor:
                 samples at the plant indices that are multiples of :attr:`step`.
 
         Returns:
-            (the plant sample indices read, relative to ``travel[0]``; the readings [m]).
+            The plant sample indices read, relative to ``travel[0]``, and the readings [m].
         """
         reading = self.measure(travel)
         keep = np.flatnonzero((first_index + np.arange(reading.shape[-1])) % self.step == 0)
-        return keep, reading[..., keep]
+        return SensorSamples(keep, reading[..., keep])

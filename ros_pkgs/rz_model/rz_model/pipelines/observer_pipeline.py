@@ -234,7 +234,7 @@ class ObserverPipeline:
         """
         self.last_sigma = None
         self.last_refused = False
-        verdict = self.guard.check(stamp_ns, travel, force)
+        verdict = self.guard.step(stamp_ns, travel, force)
         if not verdict.use:
             self.refuse(verdict, now)
             return None

@@ -120,7 +120,7 @@ class VehicleMonitor:
                                                  sigmas[c] if bits & _HAS_SIGMA else None)
             changed |= level_changed
             if self.balance is not None and self._balance_index[c] >= 0:
-                changed |= self.balance.reaction(self._balance_index[c], stamp, values[c], now)
+                changed |= self.balance.step(self._balance_index[c], stamp, values[c], now)
         if not counted:  # no corner has a value (every estimate settling): no window counts this sample
             return None, changed
         self._count += 1
