@@ -75,7 +75,7 @@ def cpu_per_sample(samples: int = 20_000) -> dict[str, float]:
         plain = _pipeline(corner, "passive", False)
         start = time.perf_counter()
         for (sec, ns), z in zip(stamps, travel, strict=True):
-            plain.sample(sec, ns, names, [z], [], 0.0)
+            plain.step(sec, ns, names, [z], [], 0.0)
         best["not_fused_us"] = min(best["not_fused_us"], 1e6 * (time.perf_counter() - start) / samples)
         fused = _pipeline(corner, "passive", True)
         start = time.perf_counter()

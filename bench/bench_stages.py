@@ -3,9 +3,9 @@
 For one corner at 1 kHz (active, the default configuration), on this machine:
 
 * ``sim_block``: ``corner_sim`` simulating and serializing its next 250-sample block, per sample;
-* ``observer``: decode one travel message, ``ObserverPipeline.sample``, encode R_z and its sigma
+* ``observer``: decode one travel message, ``ObserverPipeline.step``, encode R_z and its sigma
   (the node's ``_on_travel`` less the publish calls);
-* ``monitor``: decode one R_z message and ``MonitorPipeline.reaction``, encoding its 50 Hz windows;
+* ``monitor``: decode one R_z message and ``MonitorPipeline.step``, encoding its 50 Hz windows;
 * ``recorder``: ``BagWriter.write`` of one message (zstd chunks), per message.
 
 Compare with ``bench_latency.py``'s per-message cost of the raw rclpy nodes (send, relay,
@@ -83,7 +83,7 @@ def run(samples: int = 20000) -> dict[str, float]:
     t0 = time.process_time()
     for k, data in enumerate(travel):
         sec, nanosec, names, position, _, effort = decode(data)
-        r_z = observer.sample(sec, nanosec, names, position, effort, k * 1e-3)
+        r_z = observer.step(sec, nanosec, names, position, effort, k * 1e-3)
         if r_z is not None:
             if observer.last_sigma is not None:
                 encode_estimate(sec, nanosec, observer.last_sigma)
@@ -95,7 +95,7 @@ def run(samples: int = 20000) -> dict[str, float]:
     t0 = time.process_time()
     for k, data in enumerate(estimates):
         sec, nanosec, r_z = decode_wrench_z(data)
-        window, _ = monitor.reaction(sec, nanosec, r_z, k * 1e-3)
+        window, _ = monitor.step(sec, nanosec, r_z, k * 1e-3)
         if window is not None:
             encode_vector3_stamped(sec, nanosec, b"fl_contact", *window.margins)
             encode_vector3_stamped(sec, nanosec, b"fl_contact", *window.limits)

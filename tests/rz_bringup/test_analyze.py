@@ -93,7 +93,7 @@ def test_the_bulk_analysis_equals_the_pipeline_fed_one_message_at_a_time(faulty:
             pipeline.malformed(str(err), 0.0)
             continue
         sec, nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
-        out = pipeline.sample(sec, nanosec, list(msg.name), msg.position.tolist(), msg.effort.tolist(), 0.0)
+        out = pipeline.step(sec, nanosec, list(msg.name), msg.position.tolist(), msg.effort.tolist(), 0.0)
         if out is not None:
             expected[sec * 1_000_000_000 + nanosec] = out
     assert stamps.tolist() == list(expected)

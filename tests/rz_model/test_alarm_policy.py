@@ -74,7 +74,7 @@ def test_a_ramp_towards_w_s_warns_lead_time_before_the_crossing() -> None:
     assert abs((crossing - warned) - params.lead_time * RATE) <= 1  # T before, within one sample
     live = MonitorPipeline(Scenario(), params, RATE, now=1.0)
     for k in range(warned + 1):
-        live.reaction(1, k * 1_000_000, float(r_z[k]), 1.0 + k / RATE)
+        live.step(1, k * 1_000_000, float(r_z[k]), 1.0 + k / RATE)
     level, message, _ = live.report(2.0)["bearing capacity"]
     assert level is Level.WARN and message.endswith("crossing expected within 0.10 s")
 
@@ -124,7 +124,7 @@ def test_the_pipeline_releases_its_latches() -> None:
     out = pipeline.run(stamps, r_z)
     assert out["bearing_level"][-1] == Level.ERROR
     assert pipeline.release_latches() == 1
-    pipeline.reaction(2, 600_000_000, R_ZS, 2.6)
+    pipeline.step(2, 600_000_000, R_ZS, 2.6)
     assert pipeline.last is not None and pipeline.last.levels[0] is Level.OK
 
 

@@ -206,7 +206,7 @@ class _Run:
         r_zs = pipeline.observer.static_reaction
         for stamp, travel, force, is_random in stream:
             before = (pipeline.health.accepted, pipeline.health.counts[Fault.TIMELINE_RESET], pipeline.guard.missing)
-            r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
+            r_z = pipeline.step(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
             if pipeline.health.accepted > before[0]:  # the sample was used
                 if pipeline.observer.samples_since_reset == 1:  # ... right after a restart
                     shadow.reset()
@@ -275,7 +275,7 @@ def test_the_estimate_after_a_dropout_restarts_clean() -> None:
         if 1000 <= k < 1300:  # a 0.3 s dropout
             continue
         stamp = (1000 + k) * MS
-        r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(travel[k])],
+        r_z = pipeline.step(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(travel[k])],
                               [float(force[k])], 0.0)
         if k >= 1300:
             after_gap.append(r_z)
@@ -303,7 +303,7 @@ def _drive_with_gaps(gaps: dict[int, int], limits: InputLimits, estimator: Estim
     if per_sample:
         for k in kept:
             stamp = (1000 + k) * MS
-            out = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(run.travel[k])],
+            out = pipeline.step(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(run.travel[k])],
                                   [float(run.damper_force[k])], 0.0)
             if out is not None:
                 r_z[k] = out

@@ -57,7 +57,7 @@ def test_a_bulk_run_equals_the_samples_fed_one_at_a_time(ahead: int) -> None:
             live.friction(*divmod(int(f_stamps[j]), 1_000_000_000), float(mu[j]))
             j += 1
         live.check_stale(stamp / 1e9)  # the node's timer, on the bag's clock
-        live.reaction(stamp // 1_000_000_000, stamp % 1_000_000_000, value, stamp / 1e9)
+        live.step(stamp // 1_000_000_000, stamp % 1_000_000_000, value, stamp / 1e9)
         if np.isfinite(value):
             levels.append(live.last.levels)
             margins.append(live.last.margins)
@@ -85,7 +85,7 @@ def test_a_silence_restarts_the_alarms_from_ok() -> None:
 def test_windows_carry_the_worst_case_and_the_closing_stamp() -> None:
     pipeline = MonitorPipeline(Scenario(), AlarmParams(), margins_rate_hz=100.0)
     values = [13751.0, 15000.0, 12000.0, 14000.0, 13000.0, 13500.0, 13600.0, 13700.0, 13800.0, 13900.0]
-    windows = [pipeline.reaction(7, k * MS, v, 0.0)[0] for k, v in enumerate(values)]
+    windows = [pipeline.step(7, k * MS, v, 0.0)[0] for k, v in enumerate(values)]
     assert windows[:9] == [None] * 9
     window = windows[9]
     assert (window.sec, window.nanosec) == (7, 9 * MS)
@@ -100,16 +100,16 @@ def test_stale_on_the_clock_passed_in_then_live_again() -> None:
     assert all(level is Level.STALE for level, _, _ in pipeline.report(10.1).values())
     assert pipeline.report(10.1)["traction"][1] == ("no normal_reaction input yet; mu_px from the soil "
                                                     "(Mohr-Coulomb at R_z,s), no peak_friction topic yet")
-    _, changed = pipeline.reaction(1, 0, 19000.0, 10.2)
+    _, changed = pipeline.step(1, 0, 19000.0, 10.2)
     assert changed and pipeline.report(10.2)["bearing capacity"][0] is Level.OK  # first sample: report at once
     for k in range(1, 10):
-        pipeline.reaction(1, k * MS, 19000.0, 10.2 + k * 1e-3)
+        pipeline.step(1, k * MS, 19000.0, 10.2 + k * 1e-3)
     assert pipeline.report(10.21)["bearing capacity"][0] is Level.ERROR
     assert not pipeline.check_stale(10.3) and pipeline.check_stale(10.5) and not pipeline.check_stale(10.6)
     assert pipeline.report(10.6)["bearing capacity"][:2] == (Level.STALE, "no normal_reaction input for 0.39 s")
     assert pipeline.monitor.levels == (Level.OK, Level.OK, Level.OK)  # the alarms restart from OK
-    assert pipeline.reaction(1, 0, np.nan, 10.7) == (None, False)  # a NaN is not input
-    assert pipeline.reaction(2, 0, 13751.0, 10.8)[1]
+    assert pipeline.step(1, 0, np.nan, 10.7) == (None, False)  # a NaN is not input
+    assert pipeline.step(2, 0, 13751.0, 10.8)[1]
 
 
 def test_measured_friction_survives_a_reconfiguration_and_bad_values_are_ignored() -> None:
@@ -117,10 +117,10 @@ def test_measured_friction_survives_a_reconfiguration_and_bad_values_are_ignored
     default = old.peak_friction
     for bad in (np.nan, 0.0, -1.0, np.inf):
         old.friction(1, 0, bad)
-    old.reaction(1, MS, 13751.0, 0.0)
+    old.step(1, MS, 13751.0, 0.0)
     assert old.peak_friction == default and not old.friction_seen
     old.friction(1, 2 * MS, 0.12)
-    old.reaction(1, 2 * MS, 13751.0, 0.0)
+    old.step(1, 2 * MS, 13751.0, 0.0)
     new = MonitorPipeline.from_parameters({"soil.name": "heavy_clay_40", "margins_rate_hz": 50.0,
                                            "peak_friction_default": 0.5})
     new.continue_from(old)
@@ -137,12 +137,12 @@ def test_the_traction_status_says_where_mu_px_comes_from() -> None:
     assert (soil.friction_source, parameter.friction_source, mean.friction_source) == ("soil", "parameter",
                                                                                        "parameter")
     assert (parameter.peak_friction, mean.peak_friction) == (0.4, 0.6)
-    soil.reaction(1, 0, 13751.0, 0.0)
+    soil.step(1, 0, 13751.0, 0.0)
     assert soil.report(0.0)["traction"][1].endswith("mu_px from the soil (Mohr-Coulomb at R_z,s), no peak_friction "
                                                     "topic yet")
     assert "mu_px" not in soil.report(0.0)["bearing capacity"][1]
     soil.friction(1, MS, 0.3)
-    soil.reaction(1, MS, 13751.0, 0.001)
+    soil.step(1, MS, 13751.0, 0.001)
     assert soil.friction_source == "topic"
     assert soil.report(0.0)["traction"][1].endswith("; mu_px from the peak_friction topic")
     assert float(soil.report(0.0)["traction"][2]["mu_px [-]"]) == 0.3

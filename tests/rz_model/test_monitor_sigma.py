@@ -40,7 +40,7 @@ def test_a_bulk_run_with_sigmas_equals_the_samples_joined_by_stamp_one_at_a_time
     for stamp, value, s in zip(stamps.tolist(), r_z.tolist(), sigma.tolist(), strict=True):
         sec, nanosec = divmod(stamp, 1_000_000_000)
         live.sigma_sample(sec, nanosec, s)  # the sigma topic, just before its R_z
-        live.reaction(sec, nanosec, value, stamp / 1e9)
+        live.step(sec, nanosec, value, stamp / 1e9)
         levels.append(live.last.levels)
     got = np.array(levels)
     for i, b in enumerate(("bearing", "traction", "steering")):
@@ -57,12 +57,12 @@ def test_a_missing_sigma_falls_back_to_the_fixed_value_and_counts_it() -> None:
     live = MonitorPipeline(Scenario(), AlarmParams(), now=stamps[0] / 1e9)
     sec, nanosec = divmod(int(stamps[0]), 1_000_000_000)
     live.sigma_sample(sec, nanosec + 1, 300.0)  # another stamp: no join
-    live.reaction(sec, nanosec, float(r_z[0]), stamps[0] / 1e9)
+    live.step(sec, nanosec, float(r_z[0]), stamps[0] / 1e9)
     assert live.sigma_fallbacks == 1 and live.last_sigma is None
     _, _, values = live.report(stamps[0] / 1e9)["steering"]
     assert values["sigma [N]"] == live.sigma and values["sigma_fallbacks [-]"] == 1.0  # the fixed one, counted
     live.sigma_sample(sec, nanosec + MS, 250.0)
-    live.reaction(sec, nanosec + MS, float(r_z[1]), stamps[1] / 1e9)
+    live.step(sec, nanosec + MS, float(r_z[1]), stamps[1] / 1e9)
     _, _, values = live.report(stamps[1] / 1e9)["steering"]
     assert values["sigma [N]"] == 250.0 and values["sigma_fallbacks [-]"] == 1.0
     # Bulk: a NaN sigma is a missing one, as live.

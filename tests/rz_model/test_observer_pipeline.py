@@ -92,7 +92,7 @@ def _one_at_a_time(pipeline: ObserverPipeline, sec: np.ndarray, nanosec: np.ndar
     published, values = [], []
     for i in range(sec.size):
         effort = [] if force is None else [float(force[i])]
-        out = pipeline.sample(int(sec[i]), int(nanosec[i]), [JOINT], [float(travel[i])], effort, 0.0)
+        out = pipeline.step(int(sec[i]), int(nanosec[i]), [JOINT], [float(travel[i])], effort, 0.0)
         published.append(out is not None)
         values.append(math.nan if out is None else out)
     return Estimates(np.array(published, dtype=bool), np.array(values))
@@ -150,7 +150,7 @@ def test_the_status_is_due_on_a_change_at_most_every_50_ms() -> None:
     pipeline.malformed("garbage", 1.0)
     assert pipeline.status_due(1.0)  # a fault changes the kind of fault: due at once
     assert pipeline.status(1.0)[:2] == (Level.ERROR, "all travel input refused: malformed message: garbage")
-    pipeline.sample(1, 0, ["fr_suspension"], [0.0], [0.0], 1.01)
+    pipeline.step(1, 0, ["fr_suspension"], [0.0], [0.0], 1.01)
     assert not pipeline.status_due(1.01)  # another kind of fault, 10 ms later: held back ...
     assert pipeline.status_due(1.06, poll=True)  # ... until the periodic check after 50 ms
     assert not pipeline.status_due(1.2)  # nothing happened since
@@ -158,7 +158,7 @@ def test_the_status_is_due_on_a_change_at_most_every_50_ms() -> None:
 
 def test_the_first_status_is_due_after_the_first_sample() -> None:
     pipeline = _pipeline()
-    assert pipeline.sample(1000, 0, [JOINT], [0.0], [0.0], 0.0) is None
+    assert pipeline.step(1000, 0, [JOINT], [0.0], [0.0], 0.0) is None
     assert not pipeline.status_due(0.0)  # accepted and settling: no fault, nothing to look at
     assert pipeline.status_due(0.0, poll=True) and pipeline.status(0.0)[:2] == (
         Level.OK, "estimate settling after a restart")
@@ -170,7 +170,7 @@ def test_a_reconfiguration_keeps_the_record_and_the_stamp_checks() -> None:
     new = _pipeline(estimator="finite_difference")
     new.continue_from(old)
     assert new.health.accepted == 300 and new.settling  # the record goes on; the estimate restarts
-    assert new.sample(1, 0, [JOINT], [0.0], [0.0], 0.0) is None
+    assert new.step(1, 0, [JOINT], [0.0], [0.0], 0.0) is None
     assert new.health.counts[Fault.BACKWARDS_STAMP] == 1  # the stamp before the last is still refused
     faster = ObserverPipeline(CornerParams(), "active", EstimatorParams(), 2000.0, InputLimits(), JOINT)
     faster.continue_from(old)
@@ -206,8 +206,8 @@ def _at_rest_with_one_force(path: str, force: float, at: int, values: dict[str, 
     forces = np.zeros(n)
     forces[at] = force
     stamps = 1_000_000_000_000 + np.arange(n, dtype=np.int64) * 1_000_000
-    if path == "sample":
-        out = [pipeline.sample(int(s) // 10**9, int(s) % 10**9, ["fl_suspension"], [0.0], [float(f)], 0.0)
+    if path == "step":
+        out = [pipeline.step(int(s) // 10**9, int(s) % 10**9, ["fl_suspension"], [0.0], [float(f)], 0.0)
                for s, f in zip(stamps, forces, strict=True)]
         return pipeline, [(k, v) for k, v in enumerate(out) if v is not None]
     block = pipeline.run(stamps, np.zeros(n), forces)
@@ -215,7 +215,7 @@ def _at_rest_with_one_force(path: str, force: float, at: int, values: dict[str, 
 
 
 @pytest.mark.parametrize("force", [-1e14, -1.4e6, 1.4e6, 1e14])
-@pytest.mark.parametrize("path", ["sample", "run"])
+@pytest.mark.parametrize("path", ["step", "run"])
 def test_a_damper_force_beyond_its_limit_is_refused(force: float, path: str) -> None:
     """|F_sd| above input.force_limit (100) x R_z,s (1.375 MN here) is no actuator's force: the sample is
     refused by name, and the estimate goes on through it (a one-sample dropout, bridged), live or block
@@ -229,7 +229,7 @@ def test_a_damper_force_beyond_its_limit_is_refused(force: float, path: str) -> 
 
 
 @pytest.mark.parametrize("force", [1e6, 3e6, 1e7, 1.3e7])  # each drives the estimate downwards
-@pytest.mark.parametrize("path", ["sample", "run"])
+@pytest.mark.parametrize("path", ["step", "run"])
 def test_an_absurd_estimate_is_judged_before_the_0_n_clamp(force: float, path: str) -> None:
     """With the force limit opened (input.force_limit 1000), an absurd F_sd drives the estimate far outside
     R_z,s +- 10 R_z,s. Downwards, the adaptive estimator's 0 N clamp would make it a believable lift-off,

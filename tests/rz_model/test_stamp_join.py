@@ -8,7 +8,7 @@ import pytest
 from rz_model.monitoring.alarms import AlarmParams
 from rz_model.physics.scenario import Scenario
 from rz_model.pipelines.monitor_pipeline import MonitorPipeline
-from rz_model.pipelines.stamp_join import StampJoin
+from rz_model.pipelines.stamp_join import Released, StampJoin
 
 pytestmark = pytest.mark.offline
 
@@ -51,9 +51,9 @@ def _live(seed: int, arrivals: list[tuple[str, int]], join: bool) -> list[tuple[
     stamp_join = StampJoin()
     windows = []
 
-    def take(samples: list[tuple[int, float]]) -> None:
+    def take(samples: list[Released]) -> None:
         for stamp, value in samples:
-            window, _ = pipeline.reaction(stamp // 10**9, stamp % 10**9, value, stamp * 1e-9)
+            window, _ = pipeline.step(stamp // 10**9, stamp % 10**9, value, stamp * 1e-9)
             assert window is not None
             windows.append((stamp, tuple(window.margins)))
 
@@ -67,8 +67,8 @@ def _live(seed: int, arrivals: list[tuple[str, int]], join: bool) -> list[tuple[
             if join:
                 take(stamp_join.sigma(int(stamps[i]), True, True))
         else:
-            take(stamp_join.reaction(int(stamps[i]), float(r_z[i]), True, True) if join
-                 else [(int(stamps[i]), float(r_z[i]))])
+            take(stamp_join.step(int(stamps[i]), float(r_z[i]), True, True) if join
+                 else [Released(int(stamps[i]), float(r_z[i]))])
     take(stamp_join.clock(int(stamps[-1]) + 2 * 10**9, True, True))  # the drive's end: the last samples go on
     return windows
 
@@ -102,7 +102,7 @@ def test_without_the_join_a_late_friction_window_changes_the_margins() -> None:
 
 def test_a_sample_whose_inputs_never_come_goes_on_after_the_flush_time() -> None:
     join = StampJoin(flush_after_s=1.0)
-    assert join.reaction(5 * MS, 1.0, True, True) == [] and join.held == 1
+    assert join.step(5 * MS, 1.0, True, True) == [] and join.held == 1
     assert join.clock(1004 * MS, True, True) == [] and join.held == 1
     assert join.clock(1005 * MS, True, True) == [(5 * MS, 1.0)] and join.flushed == 1
-    assert join.reaction(6 * MS, 2.0, False, False) == [(6 * MS, 2.0)]  # nothing to wait for: at once
+    assert join.step(6 * MS, 2.0, False, False) == [(6 * MS, 2.0)]  # nothing to wait for: at once

@@ -194,7 +194,7 @@ def test_the_monitor_limits_follow_a_payload_added_at_a_stop() -> None:
     live = MonitorPipeline(scenario, AlarmParams())
     limits = []
     for stamp, value in zip(stamps.tolist(), r_z.tolist(), strict=True):
-        live.reaction(*divmod(stamp, 1_000_000_000), value, stamp / 1e9)
+        live.step(*divmod(stamp, 1_000_000_000), value, stamp / 1e9)
         limits.append(live.last.steering_limit)
     np.testing.assert_allclose(limits, steering, rtol=1e-9)
     assert live.report(stamps[-1] / 1e9)["steering"][2]["static load [N]"] == pytest.approx(steering[end] / 0.2)
@@ -234,7 +234,7 @@ def test_the_asymmetric_damper_path_equals_sample_by_sample() -> None:
     block = ObserverPipeline(corner, "passive", EstimatorParams(), RATE, InputLimits(), "fl_suspension").run(
         stamps, travel)
     one = ObserverPipeline(corner, "passive", EstimatorParams(), RATE, InputLimits(), "fl_suspension")
-    live = [one.sample(int(s) // 1_000_000_000, int(s) % 1_000_000_000, ["fl_suspension"], [float(x)], [], 0.0)
+    live = [one.step(int(s) // 1_000_000_000, int(s) % 1_000_000_000, ["fl_suspension"], [float(x)], [], 0.0)
             for s, x in zip(stamps, travel, strict=True)]
     published = np.array([v is not None for v in live])
     assert np.array_equal(published, block.published)

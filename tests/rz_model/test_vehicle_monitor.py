@@ -63,12 +63,12 @@ def test_each_corner_equals_its_own_monitor_and_the_balance_its_own_check(gap: t
         sec, nanosec = _stamp(k)
         now = k / 1000
         state = np.array([_state(k, c, gap) for c in range(4)], dtype=np.uint8)
-        window, _ = vehicle.reaction(sec, nanosec, LOADS[k], SIGMA, state, now)
+        window, _ = vehicle.step(sec, nanosec, LOADS[k], SIGMA, state, now)
         if window is not None:
             vehicle_windows.append(window)
         for c, pipeline in enumerate(own):
             if state[c] & CornerState.VALID:
-                w, _ = pipeline.reaction(sec, nanosec, float(LOADS[k, c]), now, float(SIGMA[c]))
+                w, _ = pipeline.step(sec, nanosec, float(LOADS[k, c]), now, float(SIGMA[c]))
                 balance.step(c, sec * 10**9 + nanosec, float(LOADS[k, c]), now)
                 if w is not None:
                     own_windows[c].append((w.sec * 10**9 + w.nanosec, w.margins, w.limits))
@@ -100,7 +100,7 @@ def test_a_silent_corner_goes_stale_alone() -> None:
     stop = 1000 + round(2 * timeout * 1000)
     for k in range(stop):
         state = np.array([_state(k, c, (1000, stop)) for c in range(4)], dtype=np.uint8)
-        vehicle.reaction(*_stamp(k), LOADS[k], SIGMA, state, k / 1000)
+        vehicle.step(*_stamp(k), LOADS[k], SIGMA, state, k / 1000)
         vehicle.check_stale(k / 1000)
     report = vehicle.report(stop / 1000)
     levels = {hw: status[0] for (task, hw), status in report.items() if task == "traction"}

@@ -85,7 +85,7 @@ def _run_vehicle(extra: bool, shuffle: bool) -> list[tuple[np.ndarray, np.ndarra
         if shuffle and order is None:
             order = np.random.default_rng(k // 100)
         names, position, effort = _message(k, *_faults(k), extra, order)
-        est = vehicle.sample(1000 + k // 1000, (k % 1000) * MS, names, position, effort, now=k / 1000)
+        est = vehicle.step(1000 + k // 1000, (k % 1000) * MS, names, position, effort, now=k / 1000)
         assert est is not None and est.stamp_ns == (1000 + k // 1000) * 10**9 + (k % 1000) * MS
         out.append((est.r_z, est.sigma, est.state))
     return out
@@ -101,7 +101,7 @@ def _run_corners() -> dict[str, list[float | None]]:
             travel = math.nan if c in nan else float(SERIES[c][0][k])
             names = [] if c in missing else [f"{c}_suspension"]
             position = [0.0] if c in missing else [travel]  # a message with no name for this corner
-            value = pipeline.sample(1000 + k // 1000, (k % 1000) * MS, names or ["other"], position,
+            value = pipeline.step(1000 + k // 1000, (k % 1000) * MS, names or ["other"], position,
                                     [float(SERIES[c][1][k])], now=k / 1000)
             values.append(value)
         out[c] = values
@@ -139,7 +139,7 @@ def test_a_corners_fault_is_its_own() -> None:
     assert states[460, fr] & CornerState.SETTLING and (states[700:, fr] & CornerState.VALID).all()
     assert states[703, rl] & CornerState.VALID and states[1000, rl] & CornerState.SETTLING
     vehicle = VehicleObserver(CORNERS, [_pipeline(c) for c in CORNERS])
-    vehicle.sample(1, 0, ["fl_suspension"], [0.01], [0.0], now=0.0)
+    vehicle.step(1, 0, ["fl_suspension"], [0.01], [0.0], now=0.0)
     assert vehicle.pipelines[1].health.last_fault is not None
     assert vehicle.pipelines[1].health.last_fault[0] is Fault.WRONG_JOINT
 
@@ -163,7 +163,7 @@ def test_the_block_path_equals_the_sample_path_per_corner() -> None:
         sec, nanosec, names, position, effort)
     live = VehicleObserver(CORNERS, [_pipeline(c) for c in CORNERS])
     for i in range(COUNT):
-        est = live.sample(int(sec[i]), int(nanosec[i]), names, position[i].tolist(), effort[i].tolist(), 0.0)
+        est = live.step(int(sec[i]), int(nanosec[i]), names, position[i].tolist(), effort[i].tolist(), 0.0)
         assert est is not None
         valid = (est.state & CornerState.VALID) > 0
         assert valid.tolist() == published[i].tolist()
@@ -173,7 +173,7 @@ def test_the_block_path_equals_the_sample_path_per_corner() -> None:
 
 def test_a_stamp_no_corner_can_carry_gives_nothing_and_is_counted_by_each() -> None:
     vehicle = VehicleObserver(CORNERS, [_pipeline(c) for c in CORNERS])
-    assert vehicle.sample(1, 1_000_000_000, [f"{c}_suspension" for c in CORNERS], [0.0] * 4, [0.0] * 4, 0.0) is None
+    assert vehicle.step(1, 1_000_000_000, [f"{c}_suspension" for c in CORNERS], [0.0] * 4, [0.0] * 4, 0.0) is None
     assert all(p.health.last_fault is not None and p.health.last_fault[0] is Fault.MALFORMED
                for p in vehicle.pipelines)
 

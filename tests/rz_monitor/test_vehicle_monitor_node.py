@@ -63,7 +63,7 @@ def _oracle() -> list[Any]:
         if k % 10 == 0:
             vehicle.friction(sec, nanosec, _friction(k))
         for state in [_state(k), REFUSED_ALL][:1 + (k == DUPLICATE)]:
-            window, _ = vehicle.reaction(sec, nanosec, LOADS[k], SIGMA, state, k / 1000)
+            window, _ = vehicle.step(sec, nanosec, LOADS[k], SIGMA, state, k / 1000)
             if window is not None:
                 out.append(window)
     return out

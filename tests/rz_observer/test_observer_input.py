@@ -178,7 +178,7 @@ def _expected(carried: list[tuple[int, float, float] | None]) -> tuple[list[bool
         before = pipeline.health.accepted
         if c is not None:
             stamp, travel, force = c
-            r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
+            r_z = pipeline.step(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
             if r_z is not None:
                 published[stamp] = r_z
         used.append(pipeline.health.accepted > before)

@@ -70,7 +70,7 @@ def _oracle() -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     out = []
     for k in range(COUNT):
         names, position = _message(k)
-        est = vehicle.sample(*_stamp(k), names, position, [], now=0.0)
+        est = vehicle.step(*_stamp(k), names, position, [], now=0.0)
         assert est is not None
         out.append((est.r_z, est.sigma, est.state))
     return out

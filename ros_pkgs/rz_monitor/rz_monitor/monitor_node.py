@@ -24,7 +24,7 @@ from rz_model.monitoring.alarms import AlarmParams
 from rz_model.parameters.params import Range
 from rz_model.physics.scenario import Scenario
 from rz_model.pipelines.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
-from rz_model.pipelines.stamp_join import StampJoin
+from rz_model.pipelines.stamp_join import Released, StampJoin
 from rz_model.reference.reference_db import reference_warn_fractions
 from rz_monitor.reset_service import offer_reset_alarms
 from rz_ros import topics
@@ -113,9 +113,9 @@ class Monitor(ManagedNode[MonitorPipeline]):
         except CdrError:
             return
         if self._join is None:
-            self._take([(sec * _NS + nanosec, r_z)])
+            self._take([Released(sec * _NS + nanosec, r_z)])
         else:
-            self._take(self._join.reaction(sec * _NS + nanosec, r_z, *self._expected()))
+            self._take(self._join.step(sec * _NS + nanosec, r_z, *self._expected()))
 
     def _expected(self) -> tuple[bool, bool]:
         """Whether to wait for a sigma and a friction window: each once it has begun and while it has a publisher
@@ -128,10 +128,10 @@ class Monitor(ManagedNode[MonitorPipeline]):
         sigma, friction = self._sigma_sub.get_publisher_count(), self._friction_sub.get_publisher_count()
         self._side_publishers = (sigma > 0, friction > 0)
 
-    def _take(self, samples: list[tuple[int, float]]) -> None:
+    def _take(self, samples: list[Released]) -> None:
         for stamp_ns, r_z in samples:
             sec, nanosec = divmod(stamp_ns, _NS)
-            window, changed = self.pipeline.reaction(sec, nanosec, r_z, self.now())
+            window, changed = self.pipeline.step(sec, nanosec, r_z, self.now())
             if window is not None:
                 self._margins_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.margins))
                 self._limits_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *window.limits))

@@ -34,7 +34,7 @@ from rz_model.monitoring.alarms import AlarmParams
 from rz_model.monitoring.load_balance import BalanceParams
 from rz_model.parameters.params import Range
 from rz_model.pipelines.monitor_pipeline import PEAK_FRICTION_RANGE
-from rz_model.pipelines.stamp_join import StampJoin
+from rz_model.pipelines.stamp_join import Released, StampJoin
 from rz_model.pipelines.vehicle_monitor import VehicleMonitor
 from rz_monitor.reset_service import offer_reset_alarms
 from rz_ros import topics
@@ -123,14 +123,14 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
         stamp = sec * _NS + nanosec
         self._held.append((r_z, sigma, state))
         if self._join is None:
-            self._take([(stamp, 0.0)])
+            self._take([Released(stamp, 0.0)])
         else:
-            self._take(self._join.reaction(stamp, 0.0, False, self._expect_friction()))
+            self._take(self._join.step(stamp, 0.0, False, self._expect_friction()))
 
-    def _take(self, released: list[tuple[int, float]]) -> None:
+    def _take(self, released: list[Released]) -> None:
         for stamp_ns, _ in released:
             sec, nanosec = divmod(stamp_ns, _NS)
-            window, changed = self.pipeline.reaction(sec, nanosec, *self._held.popleft(), self.now())
+            window, changed = self.pipeline.step(sec, nanosec, *self._held.popleft(), self.now())
             if window is not None:
                 self._margins_pub.publish(self._encode(sec, nanosec, window.valid, window.margins, window.limits))
             if changed:

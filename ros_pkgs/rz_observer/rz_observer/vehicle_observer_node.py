@@ -96,7 +96,7 @@ class VehicleObserverNode(ManagedNode[VehicleObserver]):
         except CdrError as err:
             vehicle.malformed(str(err), now)
         else:
-            estimate = vehicle.sample(sec, nanosec, names, position, effort, now)
+            estimate = vehicle.step(sec, nanosec, names, position, effort, now)
             if estimate is not None:
                 self._publisher.publish(self._encode(sec, nanosec, estimate.r_z, estimate.sigma, estimate.state))
         self._poll(now, poll=False)

@@ -14,7 +14,7 @@ latched ERROR stays latched).
 The uncertainty sigma of R_z behind the alarms' confidence band is ``alarm.reaction_sigma``
 if set; otherwise each sample's own 1-sigma, as the observer publishes it on
 ``normal_reaction_sigma`` with the same stamp (:meth:`MonitorPipeline.sigma_sample` holds the
-latest few by stamp and :meth:`MonitorPipeline.reaction` joins them); for a sample whose
+latest few by stamp and :meth:`MonitorPipeline.step` joins them); for a sample whose
 sigma has not arrived, the fixed fallback :func:`reaction_sigma` (the kalman filter's
 steady-state sigma for the same corner, mode, rate and ``estimator.*`` tuning, with the
 model-error allowance added in quadrature), counted in the report (``sigma_fallbacks``).
@@ -61,7 +61,8 @@ from rz_model.monitoring.monitor import MarginMonitor, MonitorSample, WorstCase
 from rz_model.parameters.params import Range
 from rz_model.physics.scenario import Scenario, static_peak_friction
 
-__all__ = ["FRICTION_SOURCES", "PEAK_FRICTION_RANGE", "TASKS", "MonitorPipeline", "Window", "reaction_sigma"]
+__all__ = ["FRICTION_SOURCES", "PEAK_FRICTION_RANGE", "TASKS", "MonitorPipeline", "MonitorStep", "Window",
+           "reaction_sigma"]
 
 #: The diagnostics task of each boundary.
 TASKS = {"bearing": "bearing capacity", "traction": "traction", "steering": "steering"}
@@ -85,6 +86,15 @@ class Window(NamedTuple):
     nanosec: int
     margins: list[float]  # bearing, traction, steering [N]
     limits: list[float]  # W_s, R_z^min, steering limit at the worst samples [N]
+
+
+class MonitorStep(NamedTuple):
+    """What one R_z sample gives (:meth:`MonitorPipeline.step`): ``window``, the publishing window it closed
+    (margins and limits [N], stamped with this sample), or None; and ``status_due``, whether the diagnostics
+    must be published now (the first sample after silence, or a change of level)."""
+
+    window: Window | None
+    status_due: bool
 
 
 def reaction_sigma(scenario: Scenario, alarm: AlarmParams, estimator: EstimatorParams | None = None) -> float:
@@ -144,7 +154,7 @@ class MonitorPipeline:
         self._sigmas: OrderedDict[tuple[int, int], float] = OrderedDict()
         self.sigma_fallbacks = 0  # samples that took the fixed sigma because none arrived with their stamp
         self.last_sigma: float | None = None  # the per-sample sigma of the last sample, None if it fell back
-        #: Whether :meth:`reaction` closes the window after ``every`` samples; a vehicle monitor, which
+        #: Whether :meth:`step` closes the window after ``every`` samples; a vehicle monitor, which
         #: closes every corner's at once on its own count, sets it False and calls :meth:`take_window`.
         self.closes_windows = True
 
@@ -188,7 +198,7 @@ class MonitorPipeline:
             self.peak_friction, self.friction_seen = mu, True
 
     def sigma_sample(self, sec: int, nanosec: int, sigma: float) -> None:
-        """Take the 1-sigma [N] of the R_z stamped (sec, nanosec), for :meth:`reaction` to join by stamp.
+        """Take the 1-sigma [N] of the R_z stamped (sec, nanosec), for :meth:`step` to join by stamp.
 
         A non-finite or negative sigma is ignored; only the latest few are held.
         """
@@ -210,16 +220,15 @@ class MonitorPipeline:
         self.last_sigma = sigma
         return sigma
 
-    def reaction(self, sec: int, nanosec: int, r_z: float, now: float,
-                 sigma: float | None = None) -> tuple[Window | None, bool]:
+    def step(self, sec: int, nanosec: int, r_z: float, now: float, sigma: float | None = None) -> MonitorStep:
         """Take one R_z sample [N] at ``now``, with its 1-sigma [N] (None: the one held for its stamp, if any).
 
         Returns:
-            (the window to publish now, or None; whether to publish the diagnostics now).
+            The window to publish now, or None, and whether to publish the diagnostics now.
             A non-finite R_z is ignored.
         """
         if not math.isfinite(r_z):
-            return None, False
+            return MonitorStep(None, False)
         self._last_input = now
         if self._frictions:
             self._use_friction(sec * _NS + nanosec)
@@ -235,7 +244,7 @@ class MonitorPipeline:
             window = self.take_window(sec, nanosec)
         changed = self.stale or sample.levels != before
         self.stale = False
-        return window, changed
+        return MonitorStep(window, changed)
 
     def take_window(self, sec: int, nanosec: int) -> Window | None:
         """Close the window now, stamped (sec, nanosec); None if no sample fell in it."""
@@ -285,7 +294,7 @@ class MonitorPipeline:
 
     def run(self, stamps_ns: np.ndarray, r_z: np.ndarray, friction_stamps_ns: np.ndarray | None = None,
             friction: np.ndarray | None = None, sigma: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """Evaluate a recorded series; the levels equal :meth:`reaction` fed one sample at a time.
+        """Evaluate a recorded series; the levels equal :meth:`step` fed one sample at a time.
 
         Args:
             stamps_ns: Stamps of the R_z samples [ns], increasing.

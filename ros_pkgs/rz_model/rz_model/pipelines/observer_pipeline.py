@@ -52,7 +52,9 @@ _NS = 1_000_000_000
 
 
 class Estimates(NamedTuple):
-    """What the observer published for a series of samples, one entry per sample fed."""
+    """What the observer published for a series of samples, one entry per sample fed (for a vehicle,
+    :meth:`~rz_model.pipelines.vehicle_observer.VehicleObserver.run_block`, one row per sample and one column
+    per corner)."""
 
     published: np.ndarray  # bool: an R_z went out with this sample's stamp
     r_z: np.ndarray  # [N]; NaN where nothing was published
@@ -112,7 +114,7 @@ class ObserverPipeline:
         self._fault: Fault | None = None
         self._reported_at = -math.inf
         self._attention = False
-        #: The 1-sigma [N] of the R_z :meth:`sample` returned last, or None (none, or the estimator gives none).
+        #: The 1-sigma [N] of the R_z :meth:`step` returned last, or None (none, or the estimator gives none).
         self.last_sigma: float | None = None
         #: Whether the last sample was refused (rather than estimated, or withheld while settling).
         self.last_refused = False
@@ -147,8 +149,8 @@ class ObserverPipeline:
 
     # One sample at a time (the live node).
 
-    def sample(self, sec: int, nanosec: int, names: Sequence[str], position: Sequence[float],
-               effort: Sequence[float], now: float) -> float | None:
+    def step(self, sec: int, nanosec: int, names: Sequence[str], position: Sequence[float],
+             effort: Sequence[float], now: float) -> float | None:
         """Take one decoded JointState; return the R_z [N] to publish with its stamp, or None."""
         if nanosec >= _NS:
             self.refuse(_nanosec_verdict(nanosec), now)
@@ -168,14 +170,14 @@ class ObserverPipeline:
 
     def travel_paired(self, sec: int, nanosec: int, names: Sequence[str], position: Sequence[float],
                       effort: Sequence[float], now: float) -> list[tuple[int, float, float | None]]:
-        """:meth:`sample` as the live node takes it: the (stamp [ns], R_z [N], 1-sigma [N] or None) to publish now.
+        """:meth:`step` as the live node takes it: the (stamp [ns], R_z [N], 1-sigma [N] or None) to publish now.
 
         Without fusion that is this sample's estimate, if any. With fusion a sample may wait (up to
         ``fusion.hold``) for its accelerometer sample, so it may come out, in stamp order, with a
         later call of this or of :meth:`imu`.
         """
         if self.pairing is None:
-            r_z = self.sample(sec, nanosec, names, position, effort, now)
+            r_z = self.step(sec, nanosec, names, position, effort, now)
             return [] if r_z is None else [(sec * _NS + nanosec, r_z, self.last_sigma)]
         if nanosec >= _NS:
             self.refuse(_nanosec_verdict(nanosec), now)
@@ -324,7 +326,7 @@ class ObserverPipeline:
 
     def run_block(self, sec: np.ndarray, nanosec: np.ndarray, names: Sequence[str], position: np.ndarray,
                   effort: np.ndarray, now: float = 0.0, accel: np.ndarray | None = None) -> Estimates:
-        """Consecutive samples that share ``names`` and array lengths, as :meth:`sample` takes them one by one.
+        """Consecutive samples that share ``names`` and array lengths, as :meth:`step` takes them one by one.
 
         Args:
             sec: The stamps' seconds, shape ``(N,)``.
@@ -337,7 +339,7 @@ class ObserverPipeline:
                 (NaN where there is none); None: none.
 
         Returns:
-            Per sample, whether an R_z was published and its value: the same as :meth:`sample`
+            Per sample, whether an R_z was published and its value: the same as :meth:`step`
             sample for sample (up to the rounding of the vectorised filter, ~1e-12 relative).
         """
         sec = np.asarray(sec, dtype=np.int64)

@@ -22,13 +22,15 @@ latency to the margins.
 from __future__ import annotations
 
 from collections import deque
-from dataclasses import dataclass
+from typing import NamedTuple
 
-__all__ = ["StampJoin"]
+__all__ = ["Released", "StampJoin"]
 
 
-@dataclass(frozen=True)
-class _Held:
+class Released(NamedTuple):
+    """An R_z sample that goes on to the monitor (:class:`StampJoin`): ``stamp_ns``, its stamp [ns], and
+    ``r_z``, its R_z [N]; held until then."""
+
     stamp_ns: int
     r_z: float
 
@@ -39,7 +41,7 @@ class StampJoin:
     def __init__(self, flush_after_s: float = 1.0) -> None:
         """``flush_after_s``: simulated time [s] past a sample's stamp after which it goes on without them."""
         self.flush_after_ns = round(flush_after_s * 1e9)
-        self._held: deque[_Held] = deque()
+        self._held: deque[Released] = deque()
         self._sigmas: set[int] = set()  # stamps whose sigma arrived while their R_z is held or not yet in
         self.friction_ns: int | None = None  # the latest friction window's stamp
         self.sigma_seen = False  # whether a sigma has arrived
@@ -50,34 +52,33 @@ class StampJoin:
         """Samples waiting for their inputs."""
         return len(self._held)
 
-    def reaction(self, stamp_ns: int, r_z: float, sigma_expected: bool,
-                 friction_expected: bool) -> list[tuple[int, float]]:
+    def step(self, stamp_ns: int, r_z: float, sigma_expected: bool, friction_expected: bool) -> list[Released]:
         """Take one R_z sample; return the samples (stamp [ns], R_z [N]) that go on now, in stamp order."""
-        self._held.append(_Held(stamp_ns, r_z))
+        self._held.append(Released(stamp_ns, r_z))
         return self._release(sigma_expected, friction_expected)
 
-    def sigma(self, stamp_ns: int, sigma_expected: bool, friction_expected: bool) -> list[tuple[int, float]]:
+    def sigma(self, stamp_ns: int, sigma_expected: bool, friction_expected: bool) -> list[Released]:
         """The sigma of ``stamp_ns`` arrived (hand it to the pipeline before the samples released here)."""
         self._sigmas.add(stamp_ns)
         self.sigma_seen = True
         return self._release(sigma_expected, friction_expected)
 
-    def friction(self, stamp_ns: int, sigma_expected: bool, friction_expected: bool) -> list[tuple[int, float]]:
+    def friction(self, stamp_ns: int, sigma_expected: bool, friction_expected: bool) -> list[Released]:
         """A friction window stamped ``stamp_ns`` arrived (hand it to the pipeline first, as for the sigma)."""
         self.friction_ns = stamp_ns if self.friction_ns is None else max(self.friction_ns, stamp_ns)
         return self._release(sigma_expected, friction_expected)
 
-    def clock(self, now_ns: int, sigma_expected: bool, friction_expected: bool) -> list[tuple[int, float]]:
+    def clock(self, now_ns: int, sigma_expected: bool, friction_expected: bool) -> list[Released]:
         """The followed clock moved on to ``now_ns``: release what waited ``flush_after`` past its stamp."""
         out = self._release(sigma_expected, friction_expected)
         while self._held and self._held[0].stamp_ns <= now_ns - self.flush_after_ns:
             held = self._held.popleft()
             self.flushed += 1
-            out.append((held.stamp_ns, held.r_z))
+            out.append(held)
             self._sigmas.discard(held.stamp_ns)
         return out
 
-    def _release(self, sigma_expected: bool, friction_expected: bool) -> list[tuple[int, float]]:
+    def _release(self, sigma_expected: bool, friction_expected: bool) -> list[Released]:
         out = []
         while self._held:
             head = self._held[0]
@@ -86,8 +87,8 @@ class StampJoin:
             if friction_expected and (self.friction_ns is None or self.friction_ns < head.stamp_ns):
                 break
             self._held.popleft()
-            out.append((head.stamp_ns, head.r_z))
+            out.append(head)
         if out:  # R_z comes in stamp order: no sigma at or before the last one released is needed again
-            last = out[-1][0]
+            last = out[-1].stamp_ns
             self._sigmas = {s for s in self._sigmas if s > last}
         return out

@@ -33,7 +33,7 @@ from rz_model.monitoring.load_balance import TASK as BALANCE_TASK
 from rz_model.pipelines.monitor_pipeline import MonitorPipeline
 from rz_model.pipelines.vehicle_observer import CornerState
 
-__all__ = ["VehicleMonitor", "VehicleWindow"]
+__all__ = ["VehicleMonitor", "VehicleMonitorStep", "VehicleWindow"]
 
 _NS = 1_000_000_000
 _VALID, _HAS_SIGMA = int(CornerState.VALID), int(CornerState.HAS_SIGMA)
@@ -47,6 +47,15 @@ class VehicleWindow(NamedTuple):
     valid: np.ndarray  # [N] bool: the corner had a value in the window
     margins: np.ndarray  # (3, N): bearing, traction, steering [N]; 0 where not valid
     limits: np.ndarray  # (3, N): W_s, R_z^min, steering limit at the worst samples [N]; 0 where not valid
+
+
+class VehicleMonitorStep(NamedTuple):
+    """What one vehicle sample gives (:meth:`VehicleMonitor.step`): ``window``, every corner's publishing
+    window it closed (margins and limits [N], stamped with this sample), or None; and ``status_due``, whether
+    the diagnostics must be published now (some corner's level, or the load balance's, changed)."""
+
+    window: VehicleWindow | None
+    status_due: bool
 
 
 class VehicleMonitor:
@@ -104,9 +113,9 @@ class VehicleMonitor:
         for pipeline, mu in zip(self.pipelines, minimum.tolist(), strict=True):
             pipeline.friction(sec, nanosec, mu)
 
-    def reaction(self, sec: int, nanosec: int, r_z: np.ndarray, sigma: np.ndarray, state: np.ndarray,
-                 now: float) -> tuple[VehicleWindow | None, bool]:
-        """One vehicle sample; returns (the window to publish now, or None; whether to publish the diagnostics)."""
+    def step(self, sec: int, nanosec: int, r_z: np.ndarray, sigma: np.ndarray, state: np.ndarray,
+             now: float) -> VehicleMonitorStep:
+        """One vehicle sample; returns the window to publish now, or None, and whether to publish the diagnostics."""
         changed = False
         stamp = sec * _NS + nanosec
         values, sigmas, states = r_z.tolist(), sigma.tolist(), state.tolist()
@@ -116,18 +125,16 @@ class VehicleMonitor:
             if not bits & _VALID:
                 continue
             counted = True
-            _, level_changed = pipeline.reaction(sec, nanosec, values[c], now,
-                                                 sigmas[c] if bits & _HAS_SIGMA else None)
-            changed |= level_changed
+            changed |= pipeline.step(sec, nanosec, values[c], now, sigmas[c] if bits & _HAS_SIGMA else None).status_due
             if self.balance is not None and self._balance_index[c] >= 0:
                 changed |= self.balance.step(self._balance_index[c], stamp, values[c], now)
         if not counted:  # no corner has a value (every estimate settling): no window counts this sample
-            return None, changed
+            return VehicleMonitorStep(None, changed)
         self._count += 1
         if self._count < self.every:
-            return None, changed
+            return VehicleMonitorStep(None, changed)
         self._count = 0
-        return self.take_window(sec, nanosec), changed
+        return VehicleMonitorStep(self.take_window(sec, nanosec), changed)
 
     def take_window(self, sec: int, nanosec: int) -> VehicleWindow:
         """Close every corner's window now."""

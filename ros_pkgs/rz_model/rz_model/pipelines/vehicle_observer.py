@@ -34,7 +34,7 @@ import numpy as np
 from rz_model.config import build_for_corner
 from rz_model.errors import ParameterError
 from rz_model.estimation.input_guard import Verdict, joint_index
-from rz_model.pipelines.observer_pipeline import ObserverPipeline
+from rz_model.pipelines.observer_pipeline import Estimates, ObserverPipeline
 
 __all__ = ["CornerState", "VehicleEstimate", "VehicleObserver"]
 
@@ -118,12 +118,12 @@ class VehicleObserver:
             self._lookups[key] = found
         return found
 
-    def sample(self, sec: int, nanosec: int, names: Sequence[str], position: Sequence[float],
-               effort: Sequence[float], now: float) -> VehicleEstimate | None:
+    def step(self, sec: int, nanosec: int, names: Sequence[str], position: Sequence[float],
+             effort: Sequence[float], now: float) -> VehicleEstimate | None:
         """One decoded JointState: every corner's estimate at its stamp, or None for a stamp none can carry."""
         if nanosec >= _NS:
             for pipeline in self.pipelines:
-                pipeline.sample(sec, nanosec, names, position, effort, now)  # refused and counted
+                pipeline.step(sec, nanosec, names, position, effort, now)  # refused and counted
             return None
         stamp = sec * _NS + nanosec
         count = len(self.pipelines)
@@ -151,14 +151,14 @@ class VehicleObserver:
             pipeline.malformed(reason, now)
 
     def run_block(self, sec: np.ndarray, nanosec: np.ndarray, names: Sequence[str], position: np.ndarray,
-                  effort: np.ndarray, now: float = 0.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """A block of messages that share ``names`` and array lengths: (published, R_z, sigma), each ``(N, corners)``.
+                  effort: np.ndarray, now: float = 0.0) -> Estimates:
+        """A block of messages that share ``names`` and array lengths: published, R_z and sigma, each ``(N, corners)``.
 
-        Each corner's columns equal :meth:`sample`'s, sample for sample (its pipeline's block path).
+        Each corner's columns equal :meth:`step`'s, sample for sample (its pipeline's block path).
         """
         parts = [p.run_block(sec, nanosec, names, position, effort, now) for p in self.pipelines]
-        return (np.stack([p.published for p in parts], axis=1), np.stack([p.r_z for p in parts], axis=1),
-                np.stack([p.sigmas for p in parts], axis=1))
+        return Estimates(np.stack([p.published for p in parts], axis=1), np.stack([p.r_z for p in parts], axis=1),
+                         np.stack([p.sigmas for p in parts], axis=1))
 
 
 _VALID, _IN_CONTACT, _FUSED = int(CornerState.VALID), int(CornerState.IN_CONTACT), int(CornerState.FUSED)
