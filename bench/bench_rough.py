@@ -15,7 +15,7 @@ the samples it publishes after a 1 s warm-up. Figures, all measured side by side
   The plant is unilateral (the wheel lifts off) in every case.
 * **Coverage**: the share of published samples whose true R_z lies within +-2 sigma, per case,
   class and mode (target 93-97 %).
-* **CPU**: the live per-sample path (``NormalReactionObserver.step_sigma``) of ``kalman`` and of
+* **CPU**: the live per-sample path (``NormalReactionObserver.step``) of ``kalman`` and of
   ``adaptive``, in us per sample and % of one core at 1 kHz, timed back to back.
 
 Evaluation seeds (terrain s, sensor 1000 + s) are :data:`EVALUATION_SEEDS`; the per-class tuning
@@ -127,7 +127,7 @@ def simulate(cls: str, mode: str, seed: int, duration: float, case: Case = CASES
     tr = d.trajectory
     sensor = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed, **case.sensor), RATE_HZ,
                           case.plant.travel_offset(NOMINAL))
-    at, travel = sensor.sample(tr.travel)
+    at, travel = sensor.run(tr.travel)
     return Series(tr.normal_reaction[at], travel, None if mode == "passive" else tr.damper_force[at], case.rate_hz,
                   dataclasses.replace(base, rate_hz=case.rate_hz))
 
@@ -158,7 +158,7 @@ def tune(cls: str, mode: str, duration: float) -> float:
 
 def _oracle_rms(series: Series, noise: float) -> np.ndarray:
     kf, readout = bench_observer.oracle_observer(series.scenario, noise)
-    r = R_ZS + kf.update(series.travel) @ readout
+    r = R_ZS + kf.run(series.travel) @ readout
     return (r - series.truth)[round(WARM_UP_S * series.rate_hz):]
 
 
@@ -250,10 +250,10 @@ def flight_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ..
 
 
 def best_step_seconds(make: Callable[[], NormalReactionObserver], travel: list[float], force: list[float]) -> float:
-    """CPU seconds per sample of ``step_sigma`` on a fresh observer, best of three (the least disturbed)."""
+    """CPU seconds per sample of ``step`` on a fresh observer, best of three (the least disturbed)."""
     best = float("inf")
     for _ in range(3):
-        step = make().step_sigma
+        step = make().step
         start = time.process_time()
         for z, f in zip(travel, force, strict=True):
             step(z, f)

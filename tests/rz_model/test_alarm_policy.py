@@ -31,7 +31,7 @@ def _alarm(**kw: float | bool) -> tuple[BoundaryAlarm, AlarmParams]:
 
 def _levels(alarm: BoundaryAlarm, margins: np.ndarray) -> np.ndarray:
     rates = MarginRate(20, RATE).run(margins)
-    return np.array([alarm.update(float(m), float(v)) for m, v in zip(margins, rates, strict=True)])
+    return np.array([alarm.step(float(m), float(v)) for m, v in zip(margins, rates, strict=True)])
 
 
 def test_the_default_sigma_is_the_filter_and_the_model_allowance() -> None:
@@ -74,7 +74,7 @@ def test_a_ramp_towards_w_s_warns_lead_time_before_the_crossing() -> None:
     assert abs((crossing - warned) - params.lead_time * RATE) <= 1  # T before, within one sample
     live = MonitorPipeline(Scenario(), params, RATE, now=1.0)
     for k in range(warned + 1):
-        live.reaction(1, k * 1_000_000, float(r_z[k]), 1.0 + k / RATE)
+        live.step(1, k * 1_000_000, float(r_z[k]), 1.0 + k / RATE)
     level, message, _ = live.report(2.0)["bearing capacity"]
     assert level is Level.WARN and message.endswith("crossing expected within 0.10 s")
 
@@ -111,8 +111,8 @@ def test_a_latched_error_holds_until_released() -> None:
     alarm.restart()  # a silence keeps the latch
     assert alarm.level is Level.ERROR
     assert alarm.release() and not alarm.release()
-    assert alarm.update(3000.0) is Level.ERROR  # the off-delay counts afresh after the silence
-    assert [alarm.update(3000.0) for _ in range(100)][-1] is Level.OK
+    assert alarm.step(3000.0) is Level.ERROR  # the off-delay counts afresh after the silence
+    assert [alarm.step(3000.0) for _ in range(100)][-1] is Level.OK
     bulk, _ = _alarm(latch=True, clear_hold=0.1)
     assert (bulk.run(margins, MarginRate(20, RATE).run(margins))[160:] == Level.ERROR).all()
 
@@ -124,7 +124,7 @@ def test_the_pipeline_releases_its_latches() -> None:
     out = pipeline.run(stamps, r_z)
     assert out["bearing_level"][-1] == Level.ERROR
     assert pipeline.release_latches() == 1
-    pipeline.reaction(2, 600_000_000, R_ZS, 2.6)
+    pipeline.step(2, 600_000_000, R_ZS, 2.6)
     assert pipeline.last is not None and pipeline.last.levels[0] is Level.OK
 
 

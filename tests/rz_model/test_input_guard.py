@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 
 from rz_model.errors import ParameterError
 from rz_model.estimation.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
-from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver, StepEstimate
 from rz_model.levels import Level
 from rz_model.parameters.params import CornerParams, SuspensionMode
 from rz_model.physics.drive import drive
@@ -34,7 +34,7 @@ STATIC = 10_000.0  # R_z,s [N], the scale of input.force_limit
 
 def _guard() -> TravelInputGuard:
     guard = TravelInputGuard(InputLimits(), 1000.0, STATIC)
-    assert guard.check(1000 * MS, 0.0, 0.0).use
+    assert guard.step(1000 * MS, 0.0, 0.0).use
     return guard
 
 
@@ -75,67 +75,67 @@ def test_a_mode_that_needs_the_damper_force_refuses_a_sample_without_it() -> Non
 )
 def test_each_sample_fault_is_classified(stamp_ms: int, travel: float, force: float, fault: Fault | None,
                                          use: bool, restart: bool) -> None:
-    verdict = _guard().check(stamp_ms * MS, travel, force)
+    verdict = _guard().step(stamp_ms * MS, travel, force)
     assert (verdict.fault, verdict.use, verdict.restart) == (fault, use, restart)
     assert (fault is None) == (verdict.detail == "")
 
 
 def test_a_gap_names_the_missing_samples() -> None:
-    assert _guard().check(1051 * MS, 0.0, 0.0).detail.startswith("50 samples missing")
+    assert _guard().step(1051 * MS, 0.0, 0.0).detail.startswith("50 samples missing")
 
 
 def test_a_refused_sample_does_not_move_the_reference_stamp() -> None:
     guard = _guard()
-    assert guard.check(999 * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP
-    assert guard.check(1001 * MS, 0.0, 0.0).fault is None
+    assert guard.step(999 * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP
+    assert guard.step(1001 * MS, 0.0, 0.0).fault is None
 
 
 def test_a_slower_sender_is_a_rate_mismatch_not_a_string_of_gaps() -> None:
     guard = _guard()
-    faults = [guard.check((1000 + 2 * k) * MS, 0.0, 0.0).fault for k in range(1, 6)]
+    faults = [guard.step((1000 + 2 * k) * MS, 0.0, 0.0).fault for k in range(1, 6)]
     assert faults == [Fault.GAP] + [Fault.RATE_MISMATCH] * 4
-    assert "2.000 ms" in guard.check(1012 * MS, 0.0, 0.0).detail
-    assert guard.check(1013 * MS, 0.0, 0.0).fault is None  # the configured rate is back
+    assert "2.000 ms" in guard.step(1012 * MS, 0.0, 0.0).detail
+    assert guard.step(1013 * MS, 0.0, 0.0).fault is None  # the configured rate is back
 
 
 def test_a_faster_sender_is_a_rate_mismatch_from_its_second_step() -> None:
     guard = _guard()
-    assert guard.check(1000 * MS + 500_000, 0.0, 0.0) == Verdict(True, False, None, "")  # one off-grid step: jitter
-    verdict = guard.check(1001 * MS, 0.0, 0.0)
+    assert guard.step(1000 * MS + 500_000, 0.0, 0.0) == Verdict(True, False, None, "")  # one off-grid step: jitter
+    verdict = guard.step(1001 * MS, 0.0, 0.0)
     assert verdict.fault is Fault.RATE_MISMATCH and verdict.use and verdict.restart
 
 
 def test_a_jittered_stamp_is_neither_a_fault_nor_a_restart() -> None:
     guard = _guard()
-    assert guard.check(1001 * MS + 300_000, 0.0, 0.0).fault is None  # 1.3 ms late
-    assert guard.check(1002 * MS, 0.0, 0.0).fault is None  # and 0.7 ms after: the grid holds
-    assert guard.check(1003 * MS, 0.0, 0.0).fault is None and guard.jitter == 1
+    assert guard.step(1001 * MS + 300_000, 0.0, 0.0).fault is None  # 1.3 ms late
+    assert guard.step(1002 * MS, 0.0, 0.0).fault is None  # and 0.7 ms after: the grid holds
+    assert guard.step(1003 * MS, 0.0, 0.0).fault is None and guard.jitter == 1
 
 
 def test_a_sender_whose_clock_restarts_is_followed_after_a_restart() -> None:
     guard = _guard()
-    faults = [guard.check((500 + k) * MS, 0.0, 0.0).fault for k in range(12)]  # 500 s back, e.g. a looped bag
+    faults = [guard.step((500 + k) * MS, 0.0, 0.0).fault for k in range(12)]  # 500 s back, e.g. a looped bag
     assert faults == [Fault.BACKWARDS_STAMP] * 9 + [Fault.TIMELINE_RESET, None, None]
 
 
 def test_one_stamp_far_in_the_future_does_not_lock_the_input_out() -> None:
     guard = _guard()
-    assert guard.check(2**31 * 1_000_000_000 - 1, 0.0, 0.0).fault is Fault.GAP  # accepted as a long dropout
-    faults = [guard.check((1001 + k) * MS, 0.0, 0.0).fault for k in range(11)]
+    assert guard.step(2**31 * 1_000_000_000 - 1, 0.0, 0.0).fault is Fault.GAP  # accepted as a long dropout
+    faults = [guard.step((1001 + k) * MS, 0.0, 0.0).fault for k in range(11)]
     assert faults[:9] == [Fault.BACKWARDS_STAMP] * 9 and faults[9:] == [Fault.TIMELINE_RESET, None]
 
 
 def test_scattered_old_stamps_are_refused_without_a_resync() -> None:
     guard = _guard()
     for k in range(1, 40):
-        assert guard.check((1000 + k) * MS, 0.0, 0.0).fault is None
-        assert guard.check((900 + 3 * k) * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP  # no grid of their own
+        assert guard.step((1000 + k) * MS, 0.0, 0.0).fault is None
+        assert guard.step((900 + 3 * k) * MS, 0.0, 0.0).fault is Fault.BACKWARDS_STAMP  # no grid of their own
 
 
 def test_two_separate_dropouts_are_two_gaps() -> None:
     guard = _guard()
-    assert guard.check(1011 * MS, 0.0, 0.0).fault is Fault.GAP
-    assert guard.check(1041 * MS, 0.0, 0.0).fault is Fault.GAP
+    assert guard.step(1011 * MS, 0.0, 0.0).fault is Fault.GAP
+    assert guard.step(1041 * MS, 0.0, 0.0).fault is Fault.GAP
     assert guard.missing == 10 + 29  # the samples the two gaps left out, for the observer's status
 
 
@@ -197,7 +197,7 @@ class _Run:
     since: int = 0  # samples the estimate has taken since its last restart ...
     sound: bool = True  # ... whether all of them were sound ...
     random: bool = False  # ... and whether any came from the random ones
-    expected: tuple[float, bool] | None = None  # a fresh estimate over exactly those samples
+    expected: StepEstimate | None = None  # a fresh estimate over exactly those samples
     published: list[int] = dataclasses.field(default_factory=list)
     reached: bool = False  # whether an estimate that had taken random samples was published
 
@@ -206,7 +206,7 @@ class _Run:
         r_zs = pipeline.observer.static_reaction
         for stamp, travel, force, is_random in stream:
             before = (pipeline.health.accepted, pipeline.health.counts[Fault.TIMELINE_RESET], pipeline.guard.missing)
-            r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
+            r_z = pipeline.step(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [travel], [force], 0.0)
             if pipeline.health.accepted > before[0]:  # the sample was used
                 if pipeline.observer.samples_since_reset == 1:  # ... right after a restart
                     shadow.reset()
@@ -226,7 +226,8 @@ class _Run:
             # What the node would publish: finite, bounded, and built only from sound samples since the restart.
             assert math.isfinite(r_z) and abs(r_z - r_zs) <= 10.0 * r_zs
             assert self.since > pipeline.observer.settle_samples and self.sound
-            assert self.expected == (r_z, True)  # nothing from before the restart
+            assert self.expected is not None and self.expected.trusted  # nothing from before the restart ...
+            assert self.expected.value == r_z  # ... and exactly a fresh estimate's value
         assert all(b > a for a, b in itertools.pairwise(self.published))  # within a timeline, stamps only move forward
 
 
@@ -274,14 +275,14 @@ def test_the_estimate_after_a_dropout_restarts_clean() -> None:
         if 1000 <= k < 1300:  # a 0.3 s dropout
             continue
         stamp = (1000 + k) * MS
-        r_z = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(travel[k])],
+        r_z = pipeline.step(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(travel[k])],
                               [float(force[k])], 0.0)
         if k >= 1300:
             after_gap.append(r_z)
     assert pipeline.health.counts == {Fault.GAP: 1} and pipeline.health.restarts == 1
     fresh = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
     expected = [fresh.step(float(travel[k]), float(force[k])) for k in range(1300, travel.size)]
-    assert after_gap == [r if trusted else None for r, trusted in expected]  # nothing of before the gap survives
+    assert after_gap == [e.value if e.trusted else None for e in expected]  # nothing of before the gap survives
     assert after_gap.count(None) == fresh.settle_samples  # it settles again before it is published
 
 
@@ -302,7 +303,7 @@ def _drive_with_gaps(gaps: dict[int, int], limits: InputLimits, estimator: Estim
     if per_sample:
         for k in kept:
             stamp = (1000 + k) * MS
-            out = pipeline.sample(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(run.travel[k])],
+            out = pipeline.step(stamp // 1_000_000_000, stamp % 1_000_000_000, [JOINT], [float(run.travel[k])],
                                   [float(run.damper_force[k])], 0.0)
             if out is not None:
                 r_z[k] = out
