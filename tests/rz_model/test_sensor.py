@@ -47,7 +47,7 @@ def test_drift_is_a_random_walk_of_the_stated_density_and_continues_across_block
 @pytest.mark.parametrize(("sensor_hz", "step"), [(1000.0, 1), (500.0, 2), (200.0, 5), (0.0, 1)])
 def test_a_slower_sensor_reads_every_step_th_plant_sample(sensor_hz: float, step: int) -> None:
     sensor = TravelSensor(SensorParams(noise_std=0.0, rate_hz=sensor_hz), 1000.0)
-    assert sensor.step == step
+    assert sensor.decimation == step
     travel = np.arange(250, dtype=float)
     first = 250 * 3 + 1  # a block that does not start on the sensor's grid
     at, reading = sensor.run(travel, first)

@@ -40,7 +40,6 @@ from dataclasses import dataclass
 from typing import ClassVar, Generic, NamedTuple, TypeVar
 
 import numpy as np
-from scipy.linalg import expm, solve_discrete_are
 
 from rz_model.errors import ParameterError
 from rz_model.estimation.kalman import discretise
@@ -123,6 +122,8 @@ class FusedKalman:
         m[1, 5] = 1.0 / m_s  # eq 17: the applied F_sd on the sprung mass
         m[3, 4] = 1.0
         m[5, 6] = 1.0
+        from scipy.linalg import expm, solve_discrete_are  # here, not at import: only a fused observer needs them
+
         e = expm(m * self.dt)
         phi = e[:3, :3]
         ramp_u, ramp_f = e[:3, 4] / self.dt, e[:3, 6] / self.dt

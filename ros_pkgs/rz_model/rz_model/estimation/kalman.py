@@ -12,7 +12,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm, solve_discrete_are
 
 from rz_model.physics.recurrence import LinearRecurrence
 
@@ -28,6 +27,8 @@ def discretise(a: np.ndarray, b: np.ndarray, g: np.ndarray, q: float,
     Returns:
         (Phi, Gamma, Qd), the process-noise covariance by Van Loan's method.
     """
+    from scipy.linalg import expm  # here, not at import: nodes that never build a filter skip scipy.linalg
+
     n = a.shape[0]
     van_loan = np.zeros((2 * n, 2 * n))
     van_loan[:n, :n] = -a
@@ -54,6 +55,8 @@ class SteadyStateKalman:
     """
 
     def __init__(self, phi: np.ndarray, gamma: np.ndarray, qd: np.ndarray, r: float) -> None:
+        from scipy.linalg import solve_discrete_are  # here, not at import, as in discretise
+
         n = phi.shape[0]
         h = np.zeros((1, n))
         h[0, 0] = 1.0

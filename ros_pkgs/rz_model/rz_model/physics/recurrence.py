@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.linalg import matrix_balance, schur
 
 __all__ = ["LinearRecurrence"]
 
@@ -32,6 +31,8 @@ class LinearRecurrence:
     """
 
     def __init__(self, matrix: np.ndarray) -> None:
+        from scipy.linalg import matrix_balance, schur  # here, not at import: most nodes never build one
+
         self.matrix = np.asarray(matrix, dtype=float)
         balanced, (self._scale, _) = matrix_balance(self.matrix, permute=False, separate=True)
         self._tri, self._unitary = schur(balanced.astype(complex), output="complex")

@@ -90,7 +90,7 @@ class TravelSensor:
         self.params = params
         self.zero_offset = float(zero_offset)
         self.plant_rate_hz = float(plant_rate_hz)
-        self.step = params.decimation(self.plant_rate_hz)
+        self.decimation = params.decimation(self.plant_rate_hz)  # plant samples per sensor sample
         self._rng = np.random.default_rng(params.seed)
         self._drift_rng = np.random.default_rng(params.seed + 1)
         self._drift: np.ndarray | float = 0.0  # the drift at the last plant sample seen (per leading index)
@@ -100,7 +100,7 @@ class TravelSensor:
 
         Successive calls continue the drift, so they must keep the shape of the leading axes.
 
-        At a slower sensor rate only every :attr:`step`-th entry is a real sample
+        At a slower sensor rate only every :attr:`decimation`-th entry is a real sample
         (:meth:`run` picks them); the others are what the sensor would have read then.
         """
         true = np.asarray(travel, dtype=float)
@@ -121,11 +121,11 @@ class TravelSensor:
         Args:
             travel: True travel [m] at plant samples ``first_index``, ``first_index + 1``, ... (1-D).
             first_index: Plant sample index of ``travel[0]`` since the start; the sensor
-                samples at the plant indices that are multiples of :attr:`step`.
+                samples at the plant indices that are multiples of :attr:`decimation`.
 
         Returns:
             The plant sample indices read, relative to ``travel[0]``, and the readings [m].
         """
         reading = self.measure(travel)
-        keep = np.flatnonzero((first_index + np.arange(reading.shape[-1])) % self.step == 0)
+        keep = np.flatnonzero((first_index + np.arange(reading.shape[-1])) % self.decimation == 0)
         return SensorSamples(keep, reading[..., keep])

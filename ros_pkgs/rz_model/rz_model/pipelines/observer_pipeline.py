@@ -398,7 +398,7 @@ class ObserverPipeline:
         while start < stop:
             values, unclipped, sigmas, trusted, fused = self.observer.run(
                 travel[start:stop], force[start:stop], accel[start:stop])
-            with np.errstate(invalid="ignore"):  # judged unclamped, as in _estimate
+            with np.errstate(invalid="ignore"):  # judged unclamped, as in estimate
                 implausible = trusted & ~(np.abs(unclipped - static) <= bound)
             end = stop
             bad = np.flatnonzero(implausible)
