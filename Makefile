@@ -5,7 +5,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: run test test-deps lint docs bench bags clean
+.PHONY: run test test-prerequisites test-deps lint docs bench bags clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,15 +24,19 @@ $(IFACE): $(STAMP) $(IFACE_DIR)/CMakeLists.txt $(IFACE_DIR)/package.xml $(wildca
 run: $(IFACE)
 	$(BIN)/rz graph --mode active --duration 20
 
-# ruff and strict mypy first (their settings are in pyproject.toml), then the tests in two steps
-# (tests/README.md): every test but the realtime ones on three workers (the simulated graphs run in
-# lockstep, so a busy core only slows them down, and one test's waits are another's CPU), then the
-# realtime ones, whose behaviour is real time itself, one at a time. pytest lists the slowest tests (addopts);
-# PYTEST_ARGS adds options to both steps.
+# The prerequisites first, side by side (make -j: pip and npm, then ruff, mypy, the docs and the message
+# package build), then the tests in two steps (tests/README.md): every test but the realtime ones on three
+# workers (the simulated graphs run in lockstep, so a busy core only slows them down, and one test's waits
+# are another's CPU), then the realtime ones, whose behaviour is real time itself, on two workers (they
+# mostly wait on the wall clock, and assert bounds generous enough for a loaded machine). pytest lists the
+# slowest tests (addopts); PYTEST_ARGS adds options to both steps.
 PYTEST_ARGS ?=
-test: lint docs test-deps $(IFACE)
+test: test-prerequisites
 	$(BIN)/python -m pytest -n 3 --dist loadscope -m "not realtime" $(PYTEST_ARGS)
-	$(BIN)/python -m pytest -m realtime $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -n 2 --dist load -m realtime $(PYTEST_ARGS)
+
+test-prerequisites:
+	$(MAKE) --jobs=4 --output-sync=target lint docs test-deps $(IFACE)
 
 # What the tests need beyond Python: Foxglove's own protocol client and ROS 2 decoders from npm
 # (tests/js/package.json, pinned by its package-lock.json; needs node and npm), and a real browser
