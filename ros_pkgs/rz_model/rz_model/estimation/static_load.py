@@ -137,9 +137,9 @@ class StaticLoadEstimator:
         from: no payload is ten times the corner's weight, and one absurd sample would spoil the mean
         for a whole window.
         """
-        return self.add(self.stiffness * travel - damper_force)
+        return self.step_force(self.stiffness * travel - damper_force)
 
-    def add(self, s: float) -> float:
+    def step_force(self, s: float) -> float:
         """:meth:`step` given the force itself [N] whose mean is Delta R (for the monitor: R_z - R_z,s)."""
         if not abs(s) <= self._limit:
             return self.excess
@@ -185,10 +185,10 @@ class StaticLoadEstimator:
         s = self.stiffness * np.asarray(travel, dtype=float)
         if damper_force is not None:
             s = s - np.asarray(damper_force, dtype=float)
-        return self.add_block(s)
+        return self.run_force(s)
 
-    def add_block(self, s: np.ndarray) -> StaticLoad:
-        """:meth:`run` given the force of each sample [N] (:meth:`add` for a block)."""
+    def run_force(self, s: np.ndarray) -> StaticLoad:
+        """:meth:`run` given the force of each sample [N] (:meth:`step_force` for a block)."""
         s = np.asarray(s, dtype=float)
         n = s.size
         excess, sigma = np.zeros(n), np.zeros(n)
@@ -198,7 +198,7 @@ class StaticLoadEstimator:
             learnt = np.abs(s) <= self._limit
         if not np.all(learnt):  # some are not learnt from: one by one (rare)
             for k, value in enumerate(s.tolist()):
-                excess[k], sigma[k] = self.add(value), self.sigma
+                excess[k], sigma[k] = self.step_force(value), self.sigma
             return StaticLoad(excess, sigma)
         mean, weights_sq = self._means(s)
         before = np.concatenate([[0.0], np.cumsum(s)])  # before[i]: the sum of s[:i]

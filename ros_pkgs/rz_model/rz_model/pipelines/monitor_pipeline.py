@@ -234,7 +234,7 @@ class MonitorPipeline:
             self._use_friction(sec * _NS + nanosec)
         before = self.last.levels if self.last is not None else None
         if self.static_load is not None:
-            self.static_load.add(r_z - self.static_load.nominal)
+            self.static_load.step_force(r_z - self.static_load.nominal)
             self.monitor.table.set_static_load(self.static_load.static_reaction)
         sample = self.monitor.step(r_z, self.peak_friction, self._joined_sigma(sec, nanosec, sigma))
         self.last = sample
@@ -333,7 +333,7 @@ class MonitorPipeline:
                 self.peak_friction, self.friction_seen = float(f[-1]), True
         loaded: np.ndarray | None = None
         if self.static_load is not None:  # it persists through silences: the payload does not change with them
-            loaded = self.static_load.nominal + np.asarray(self.static_load.add_block(r - self.static_load.nominal)[0])
+            loaded = self.static_load.nominal + np.asarray(self.static_load.run_force(r - self.static_load.nominal)[0])
             if loaded.size:
                 self.monitor.table.set_static_load(float(loaded[-1]))
         timeout_ns = self.monitor.alarm_params.stale_timeout * _NS
