@@ -4,41 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["LinearRecurrence", "first_order"]
+__all__ = ["LinearRecurrence"]
 
 _CHUNK = 1 << 18  # samples x scenarios per block: bounds the complex temporaries to ~16 MB
-_LOOP = 1024  # samples x scenarios up to which a run steps sample by sample instead of through first_order
-
-
-def first_order(x: np.ndarray, pole: complex | float, previous: np.ndarray | complex | float) -> np.ndarray:
-    """``y[k] = x[k] + pole y[k-1]`` along axis 0, from ``y[-1] = previous``: every column of ``x`` at C speed.
-
-    The recurrence is the forward substitution of a unit lower-bidiagonal system, which LAPACK's
-    triangular banded solver (``?tbtrs``, from ``scipy.linalg``) does with the same arithmetic: for
-    real input the result equals the sample-by-sample loop and ``scipy.signal.lfilter([1], [1, -pole],
-    x, zi=pole previous)`` to the bit, for complex input to rounding.  Why not ``lfilter``: importing
-    ``scipy.signal`` costs about 1 s of CPU in every process that runs a block (``rz analyze``, the
-    summary of ``rz graph``), ``scipy.linalg`` a quarter of that.  A NaN propagates as in the loop.
-
-    Args:
-        x: Shape ``(N,)`` or ``(N, M)``, real or complex.
-        pole: The recurrence's coefficient.
-        previous: y[-1], a scalar or shape ``(M,)``.
-    """
-    from scipy.linalg import lapack  # here, not at import, as in LinearRecurrence
-
-    dtype = np.result_type(x, pole, previous, np.float64)
-    b = np.array(x, dtype=dtype, order="F", copy=True)
-    if b.shape[0] == 0:
-        return b
-    b[0] += pole * np.asarray(previous, dtype=dtype)
-    bands = np.empty((2, b.shape[0]), dtype=dtype, order="F")
-    bands[0], bands[1] = 1.0, -pole
-    solve = lapack.ztbtrs if np.iscomplexobj(b) else lapack.dtbtrs
-    out, info = solve(bands, b if b.ndim == 2 else b[:, None], uplo="L", diag="U", overwrite_b=1)
-    if info != 0:  # only a malformed call: a unit diagonal is never singular
-        raise ValueError(f"?tbtrs failed with info {info}")
-    return np.asarray(out if b.ndim == 2 else out[:, 0])
+_LOOP = 1024  # samples x scenarios up to which a run steps sample by sample instead of through lfilter
 
 
 class LinearRecurrence:
@@ -46,7 +15,7 @@ class LinearRecurrence:
 
     In Schur coordinates ``y = Q^H x`` (``A = Q T Q^H``, T upper triangular) the
     last coordinate is a scalar first-order recurrence and each one above it is
-    driven by those below, so the whole run is ``n`` :func:`first_order` passes, back to
+    driven by those below, so the whole run is ``n`` ``lfilter`` passes, back to
     front.  Unlike an eigenbasis this stays well conditioned for a defective A.  The state is
     first scaled by powers of two (``scipy.linalg.matrix_balance``), which is exact, so that
     components of very different magnitude (a travel in m beside a force rate in N/s) do not
@@ -55,7 +24,7 @@ class LinearRecurrence:
 
     A short run (at most ``_LOOP`` samples x scenarios: the live simulator's 250-sample blocks)
     steps the same triangular recurrence sample by sample instead, which is as fast there and
-    needs no LAPACK call; the two agree to rounding.
+    needs no ``scipy.signal`` (about 2 s of CPU to import); the two agree to rounding.
 
     Args:
         matrix: The n x n transition matrix A.
@@ -91,6 +60,8 @@ class LinearRecurrence:
                 block[:, k, :] = y
                 y = y @ step + f[:, k, :]
             return (block @ unitary.T).real * scale, (y @ unitary.T).real * scale
+        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
+
         chunk = max(4096, _CHUNK // n_batch)  # same temporaries whatever the batch size
         for start in range(0, n, chunk):
             stop = min(start + chunk, n)
@@ -100,7 +71,7 @@ class LinearRecurrence:
                 drive = f[:, :, i]
                 for j in range(i + 1, dim):
                     drive = drive + tri[i, j] * block[:, :, j]
-                nxt = first_order(drive.T, tri[i, i], y[:, i]).T
+                nxt, _ = lfilter([1.0], [1.0, -tri[i, i]], drive, axis=-1, zi=(tri[i, i] * y[:, i])[:, None])
                 block[:, 0, i] = y[:, i]
                 block[:, 1:, i] = nxt[:, :-1]
                 y[:, i] = nxt[:, -1]
