@@ -11,11 +11,13 @@ counted over every corner.
 
 from __future__ import annotations
 
+import math
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 import yaml
 from mcap.reader import make_reader
@@ -71,22 +73,42 @@ def run(seconds: float = 3600.0) -> dict[str, Any]:
     return {**result, "write_s": write_s}
 
 
+T = TypeVar("T")
+REPEATS = 2  # each path timed this often, the fastest kept: the first pass also pays imports and the page cache
+
+
+def _fastest(read: Callable[[], T]) -> tuple[T, float]:
+    """``read()``'s result and its fastest wall time [s] of :data:`REPEATS` passes."""
+    best = math.inf
+    for _ in range(REPEATS):
+        start = time.perf_counter()
+        out = read()
+        best = min(best, time.perf_counter() - start)
+    return out, best
+
+
 def run_bag(bag: Path) -> dict[str, Any]:
-    """Time the mcap library's and rosbags' raw reads of ``bag`` and ``rz analyze`` of it, one after the other."""
+    """Time the mcap library's and rosbags' raw reads of ``bag`` and ``rz analyze`` of it, the same way each.
+
+    Each is the fastest of :data:`REPEATS` passes, so that no path is charged for a cold start (the
+    analysis section alone, or first in a run, used to include scipy.signal's import, ~1 s).
+    """
     mcap_files = sorted(bag.glob("*.mcap"))
-    start = time.perf_counter()
-    n = 0
-    for mcap_file in mcap_files:
-        with mcap_file.open("rb") as f:
-            n += sum(1 for _ in make_reader(f).iter_messages())
-    mcap_s = time.perf_counter() - start
-    start = time.perf_counter()
-    with Reader(bag) as reader:
-        m = sum(1 for _ in reader.messages())
-    rosbags_s = time.perf_counter() - start
-    start = time.perf_counter()
-    result = analyze_bag(bag)
-    analyze_s = time.perf_counter() - start
+
+    def mcap_read() -> int:
+        count = 0
+        for mcap_file in mcap_files:
+            with mcap_file.open("rb") as f:
+                count += sum(1 for _ in make_reader(f).iter_messages())
+        return count
+
+    def rosbags_read() -> int:
+        with Reader(bag) as reader:
+            return sum(1 for _ in reader.messages())
+
+    n, mcap_s = _fastest(mcap_read)
+    m, rosbags_s = _fastest(rosbags_read)
+    result, analyze_s = _fastest(lambda: analyze_bag(bag))
     corners = result["corners"]
     samples = sum(c["samples"] for c in corners.values())  # corner-samples
     seconds = max(c["samples"] for c in corners.values()) / float(result["scenario"]["rate_hz"])
