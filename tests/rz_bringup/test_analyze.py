@@ -135,10 +135,16 @@ def test_truncated_bag_is_analysed_as_far_as_it_can_be_read(drive: Path, tmp_pat
     shutil.copytree(drive, cut)
     mcap = next(cut.glob("*.mcap"))
     data = mcap.read_bytes()
-    mcap.write_bytes(data[: len(data) * 2 // 3])
+    # Cut 5 bytes into the first top-level record past 2/3 of the file (its opcode and part of its length), so
+    # that a partial record is left whatever the layout: a cut at 2/3 itself may fall on a record boundary.
+    # MCAP: 8 magic bytes, then records of opcode (1 byte), length (uint64 LE) and content.
+    pos = 8
+    while pos < len(data) * 2 // 3:
+        pos += 9 + int.from_bytes(data[pos + 1:pos + 9], "little")
+    mcap.write_bytes(data[:pos + 5])
     (cut / "metadata.yaml").unlink()  # as after a crash: no metadata written
     result = analyze_bag(cut)
-    assert result["truncations"] and result["truncations"][0]["bytes_unread"] > 0
+    assert result["truncations"] and result["truncations"][0]["bytes_unread"] == 5
     fl = result["corners"]["fl"]
     assert 1000 < fl["samples"] < 5000
     done = rz_here("analyze", str(cut))
