@@ -11,18 +11,17 @@ counted over every corner.
 
 from __future__ import annotations
 
-import math
 import sys
 import tempfile
 import time
-from collections.abc import Callable
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import Any
 
 import yaml
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 
+from bench.common import fastest
 from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
 from rz_bringup.analyze import analyze_bag
@@ -73,18 +72,7 @@ def run(seconds: float = 3600.0) -> dict[str, Any]:
     return {**result, "write_s": write_s}
 
 
-T = TypeVar("T")
 REPEATS = 2  # each path timed this often, the fastest kept: the first pass also pays imports and the page cache
-
-
-def _fastest(read: Callable[[], T]) -> tuple[T, float]:
-    """``read()``'s result and its fastest wall time [s] of :data:`REPEATS` passes."""
-    best = math.inf
-    for _ in range(REPEATS):
-        start = time.perf_counter()
-        out = read()
-        best = min(best, time.perf_counter() - start)
-    return out, best
 
 
 def run_bag(bag: Path) -> dict[str, Any]:
@@ -106,9 +94,9 @@ def run_bag(bag: Path) -> dict[str, Any]:
         with Reader(bag) as reader:
             return sum(1 for _ in reader.messages())
 
-    n, mcap_s = _fastest(mcap_read)
-    m, rosbags_s = _fastest(rosbags_read)
-    result, analyze_s = _fastest(lambda: analyze_bag(bag))
+    n, mcap_s = fastest(mcap_read, REPEATS)
+    m, rosbags_s = fastest(rosbags_read, REPEATS)
+    result, analyze_s = fastest(lambda: analyze_bag(bag), REPEATS)
     corners = result["corners"]
     samples = sum(c["samples"] for c in corners.values())  # corner-samples
     seconds = max(c["samples"] for c in corners.values()) / float(result["scenario"]["rate_hz"])

@@ -1,8 +1,16 @@
-"""What the benchmark sections share: verdicts against a target, and number formatting for their tables."""
+"""What the benchmark sections share: verdicts against a target, number formatting for their tables, and the
+fastest of repeated timings."""
 
 from __future__ import annotations
 
-__all__ = ["fmt", "verdict"]
+import math
+import time
+from collections.abc import Callable
+from typing import TypeVar
+
+__all__ = ["fastest", "fmt", "verdict"]
+
+T = TypeVar("T")
 
 
 def verdict(value: float | None, op: str, limit: float) -> str:
@@ -15,3 +23,14 @@ def verdict(value: float | None, op: str, limit: float) -> str:
 def fmt(x: float | None, spec: str = ".2f") -> str:
     """``x`` formatted by ``spec``, or ``-`` when there is none."""
     return "-" if x is None else format(x, spec)
+
+
+def fastest(work: Callable[[], T], repeats: int = 2) -> tuple[T, float]:
+    """``work()``'s result and its fastest wall time [s] of ``repeats`` passes (the first also pays imports and
+    caches)."""
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        out = work()
+        best = min(best, time.perf_counter() - start)
+    return out, best

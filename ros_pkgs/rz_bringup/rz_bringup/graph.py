@@ -24,6 +24,7 @@ from rz_bringup.status_line import LEGEND
 from rz_bringup.summary import DriveSummary, summarise
 from rz_model.config import build_group, load_parameters, nest, parameter_sections, scenario_from_parameters
 from rz_model.errors import ParameterError
+from rz_model.monitoring.load_balance import CORNERS
 from rz_model.parameters.param_yaml import dump_parameter_yaml
 from rz_model.physics.plant import PlantParams
 from rz_model.physics.scenario import Scenario
@@ -32,7 +33,6 @@ from rz_model.physics.sensor import SensorParams
 __all__ = ["CORNERS", "LAYOUTS", "STREAMS", "VEHICLE_TOPICS", "GraphOptions", "corner_topics", "load_balance_specs",
            "lockstep_nodes", "run_graph"]
 
-CORNERS = ("fl", "fr", "rl", "rr")
 LAYOUTS = {"processes": "graph.launch.yaml", "composed": "graph_composed.launch.yaml"}
 """``--layout``: one process per role, or every role in one process (docs/topics.md "Message budget")."""
 STREAMS = ("corner", "vehicle")

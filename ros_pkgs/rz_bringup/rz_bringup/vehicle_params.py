@@ -34,7 +34,7 @@ from rz_model.estimation.fusion import FusionParams
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams
 from rz_model.monitoring.alarms import AlarmParams
-from rz_model.monitoring.load_balance import BalanceParams
+from rz_model.monitoring.load_balance import CORNERS, BalanceParams
 from rz_model.physics.dynamics import RATE_RANGE
 from rz_model.physics.scenario import Scenario
 from rz_model.pipelines.monitor_pipeline import PEAK_FRICTION_RANGE, MonitorPipeline
@@ -43,7 +43,6 @@ from rz_model.pipelines.observer_pipeline import ObserverPipeline
 __all__ = ["CORNERS", "check_corner", "corner_section", "corner_values", "corners_of", "placeholders",
            "read_vehicle_file", "travel_topic"]
 
-CORNERS = ("fl", "fr", "rl", "rr")
 _SHARED = ("/**", "**")
 _NODE_GROUPS: dict[str, type] = {**GROUPS, "alarm": AlarmParams, "estimator": EstimatorParams, "input": InputLimits,
                                  "balance": BalanceParams, "fusion": FusionParams}

@@ -30,12 +30,13 @@ from rclpy.parameter import Parameter
 
 from rz_model.config import GROUPS
 from rz_model.errors import ModelError, ParameterError
+from rz_model.monitoring.load_balance import CORNERS
 from rz_model.parameters.params import Range
 from rz_model.physics.dynamics import RATE_RANGE
 from rz_model.physics.scenario import Scenario
 from rz_model.soil.soils import soil_by_name
 
-__all__ = ["DEFAULT_CORNERS", "declare_corner_overrides", "declare_corners", "declare_dataclass", "declare_scenario",
+__all__ = ["declare_corner_overrides", "declare_corners", "declare_dataclass", "declare_scenario",
            "declare_settings", "declare_value",
            "read_parameters", "watch_parameters"]
 
@@ -86,17 +87,14 @@ def declare_value(node: Node, name: str, default: Any, description: str,
     return node.declare_parameter(name, default, descriptor).value
 
 
-#: A vehicle-level node's corners by default: a four-wheeled vehicle, front left first (REP 103: x forward, y left).
-DEFAULT_CORNERS: tuple[str, ...] = ("fl", "fr", "rl", "rr")
-
-
 def declare_corners(node: Node, description: str) -> list[str]:
-    """Declare a vehicle-level node's ``corners`` (read-only, default :data:`DEFAULT_CORNERS`) and return them.
+    """Declare a vehicle-level node's ``corners`` (read-only; by default the four of
+    :data:`rz_model.monitoring.load_balance.CORNERS`) and return them.
 
     Raises:
         ParameterError: The list is empty or names a corner twice.
     """
-    corners = [str(c) for c in declare_value(node, "corners", list(DEFAULT_CORNERS), description)]
+    corners = [str(c) for c in declare_value(node, "corners", list(CORNERS), description)]
     if not corners or len(set(corners)) != len(corners):
         raise ParameterError("corners", corners, "distinct corner names, at least one")
     return corners
