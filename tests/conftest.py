@@ -46,9 +46,19 @@ def peer() -> Iterator[graph_helpers.Peer]:
         node.close()
 
 
+def _schedule(item: pytest.Item) -> int:
+    """Longest first: whole graphs and ``long`` modules, then single nodes, then in-process tests."""
+    if item.get_closest_marker("long") or item.get_closest_marker("graph"):
+        return 0
+    return 1 if item.get_closest_marker("node") else 2
+
+
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
     for item in items:
         tiers = [m.name for m in item.iter_markers() if m.name in TIERS]
         if len(tiers) != 1:
             raise pytest.UsageError(f"{item.nodeid}: declare exactly one tier with pytestmark "
                                     f"(one of {', '.join(TIERS)}), found {tiers or 'none'}")
+    # xdist (--dist loadscope --no-loadscope-reorder) hands modules out in this order: the long ones first, so that
+    # the short ones fill the workers' last minutes instead of one worker finishing a long module alone.
+    items.sort(key=_schedule)

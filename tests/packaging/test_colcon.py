@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.offline
+pytestmark = [pytest.mark.offline, pytest.mark.long]  # colcon builds every package: first in line
 
 ROOT = Path(__file__).parents[2]
 BIN = Path(sys.executable).parent
