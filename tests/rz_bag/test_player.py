@@ -58,6 +58,7 @@ def replay(collector: Peer, *args: str, timeout: float = 60.0) -> float:
         out = proc.communicate()[0]
     elapsed = time.monotonic() - start
     assert proc.returncode == 0, out
+    assert "starting after" not in out, out  # it met its subscribers, rather than giving up waiting for them
     collector.spin_for(1.0)
     return elapsed
 
@@ -152,7 +153,7 @@ def test_a_vehicle_streams_bag_replays_with_its_own_message_types(tmp_path: Path
     peer.keep("/joint_states", JointState, SAMPLE_QOS)
     peer.keep("/vehicle/normal_reaction", WheelLoads, SAMPLE_QOS)
     replay(peer, str(bag), "--topics", "/joint_states", "/vehicle/normal_reaction", "--rate", "2",
-           "--wait-for-subscribers", "2")
+           "--wait-for-subscribers", "1")  # each output waits for one subscription
     travel = [(stamp_ns(m.header.stamp), list(m.name), list(m.position), list(m.effort))
               for _, m in peer.received["/joint_states"]]
     assert travel == [(stamp_ns(m.header.stamp), list(m.name), list(m.position), list(m.effort))

@@ -12,6 +12,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 from typing import NamedTuple
@@ -53,16 +54,24 @@ class Drives(NamedTuple):
 
 @pytest.fixture(scope="module")
 def drives(tmp_path_factory: pytest.TempPathFactory) -> Drives:
-    """The same 1-corner drive (active, class E, 2 s) quiet and beside three busy processes; 4 corners loaded (1 s)."""
+    """The same 1-corner drive (active, class E, 2 s) quiet and beside three busy processes; 4 corners loaded (1 s).
+
+    The two loaded drives run at the same time, beside the same three busy processes (each is then load to the
+    other as well), so that the busy processes take the machine from the rest of the suite only once."""
     tmp = tmp_path_factory.mktemp("lockstep")
     bags = Drives(tmp / "quiet", tmp / "loaded", tmp / "loaded_four")
     args = ("--mode", "active", "--terrain-class", "E")
-    for bag, corners, seconds, load in ((bags.quiet, "fl", 2, 0), (bags.loaded, "fl", 2, 3),
-                                        (bags.loaded_four, "fl,fr,rl,rr", 1, 3)):
-        with busy(load):
-            done = lockstep_graph(*args, "--duration", str(seconds), "--corners", corners, "--bag", str(bag))
-        assert done.returncode == 0, done.stdout + done.stderr
-        assert "dropped (stamp gaps): none" in done.stdout
+
+    def drive(bag: Path, corners: str, seconds: int, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
+        return lockstep_graph(*args, "--duration", str(seconds), "--corners", corners, "--bag", str(bag), env=env)
+
+    done = [drive(bags.quiet, "fl", 2, ros_env())]
+    loaded = [(bags.loaded, "fl", 2, ros_env()), (bags.loaded_four, "fl,fr,rl,rr", 1, ros_env())]
+    with busy(3), ThreadPoolExecutor(len(loaded)) as pool:
+        done += list(pool.map(lambda a: drive(*a), loaded))
+    for ran in done:
+        assert ran.returncode == 0, ran.stdout + ran.stderr
+        assert "dropped (stamp gaps): none" in ran.stdout
     return bags
 
 
