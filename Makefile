@@ -7,12 +7,15 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: run test test-prerequisites test-deps lint docs bench bags clean
 
-# uv installs what pip would (the same resolution from the same index), in a third of pip's time on a fresh
-# machine; pip stays in the venv for users who want it.
+# uv installs the same packages as pip (the same `pip freeze`) in about a third of pip's time on a fresh machine;
+# pip stays in the venv. --compile-bytecode, and compileall for our own sources, as pip does for what it installs:
+# with PYTHONDONTWRITEBYTECODE set (as on this machine and CI) no process would ever cache them, and every node
+# would compile numpy, scipy and rclpy again at each start (0.8 s of CPU against 0.4 s).
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet "uv>=0.8,<1"
-	$(BIN)/uv pip install --python $(BIN)/python --quiet -e ".[interfaces,docs,test]"
+	$(BIN)/uv pip install --python $(BIN)/python --quiet --compile-bytecode -e ".[interfaces,docs,test]"
+	$(BIN)/python -m compileall -q -j 0 ros_pkgs sim_publisher bench tests > /dev/null
 	touch $(STAMP)
 
 # Our message package (ament_cmake + rosidl), built into the venv with cmake from the ROS wheels:

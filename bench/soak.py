@@ -17,7 +17,7 @@ latency probe of ``latency_nodes.py`` on fl's travel, normal_reaction and margin
 ``/vehicle/margins``; every per-sample topic (``/joint_states``, both WheelLoads) must hold every sample.
 
 Usage: ``python -m bench.soak [--duration 600] [--corners fl,fr,rl,rr] [--lockstep] [--streams corner|vehicle]
-[--json FILE]``.
+[--layout processes|composed] [--max-bag-duration S] [--json FILE]``.
 Exit status 0 when no message was lost and no process grew by 5 % or more, else 1. In real time (the
 default) the figures say whether this machine sustains the graph; with ``--lockstep`` (paced at
 real time, never faster, or with ``--real-time-factor``: 0 = as fast as the nodes go) nothing can be
@@ -82,7 +82,7 @@ def _loss(bag: Path, corners: list[str], expected: int, streams: str = "corner")
 
 
 def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, lockstep: bool = False,
-         real_time_factor: float = 1.0, streams: str = "corner") -> dict[str, Any]:
+         real_time_factor: float = 1.0, streams: str = "corner", layout: str = "processes") -> dict[str, Any]:
     """Run the soak and return its figures."""
     env = bench_env()
     probe_out = workdir / "probe.npz"
@@ -92,7 +92,7 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, loc
     split = ["--max-bag-duration", str(split_s)] if split_s else []
     step = ["--lockstep", "--real-time-factor", f"{real_time_factor:g}"] if lockstep else []
     graph = subprocess.Popen([RZ, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
-                              "--bag", str(bag), "--streams", streams, *split, *step], env=env,
+                              "--bag", str(bag), "--streams", streams, "--layout", layout, *split, *step], env=env,
                              stdout=subprocess.PIPE, text=True)
     started = time.monotonic()
     # Resident memory of the graph's processes every 0.5 s while they all run (the probe stores every
@@ -126,7 +126,8 @@ def soak(duration: float, corners: str, workdir: Path, split_s: float = 0.0, loc
         t0, t1 = received.min() + 1.0, received.max()
         latency[topic] = {"start": stats(delay[(received >= t0) & (received < t0 + window)]),
                           "end": stats(delay[received >= t1 - window])}
-    return {"duration_s": duration, "corners": corners, "streams": streams, "max_bag_duration_s": split_s,
+    return {"duration_s": duration, "corners": corners, "streams": streams, "layout": layout,
+            "max_bag_duration_s": split_s,
             "lockstep": lockstep,
             "wall_s": wall,
             "graph_exit_status": graph.returncode,
@@ -140,7 +141,8 @@ def report(r: dict[str, Any]) -> list[str]:
     """The figures as lines."""
     split = f", bag split every {r['max_bag_duration_s']:g} s" if r["max_bag_duration_s"] else ""
     mode = " in lockstep" if r.get("lockstep") else " in real time"
-    lines = [f"soak: {r['corners']} ({r.get('streams', 'corner')} streams) at 1 kHz{mode} for {r['duration_s']:g} s"
+    lines = [f"soak: {r['corners']} ({r.get('streams', 'corner')} streams, {r.get('layout', 'processes')}) at 1 kHz"
+             f"{mode} for {r['duration_s']:g} s"
              f"{split} (wall {r['wall_s']:.0f} s), "
              f"rz graph exit {r['graph_exit_status']}",
              f"messages lost: {r['lost_total']} of {sum(r['counts'].values())} recorded"
@@ -170,11 +172,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lockstep", action="store_true", help="rz graph --lockstep")
     parser.add_argument("--real-time-factor", type=float, default=1.0, help="with --lockstep: the cap, 0 = none")
     parser.add_argument("--streams", default="corner", choices=("corner", "vehicle"), help="rz graph --streams")
+    parser.add_argument("--layout", default="processes", choices=("processes", "composed"), help="rz graph --layout")
     parser.add_argument("--json", type=Path, help="write the figures here")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         result = soak(args.duration, args.corners, Path(tmp), args.max_bag_duration, args.lockstep,
-                      args.real_time_factor, args.streams)
+                      args.real_time_factor, args.streams, args.layout)
     print("\n".join(report(result)))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
