@@ -19,6 +19,7 @@ import numpy as np
 
 from rz_bag.reader import BagContents, decode, open_bag
 from rz_bag.vehicle_split import corner_rows, is_vehicle_topic
+from rz_cdr.codec import CdrError, decode_joint_state, decode_vector3_stamped, decode_wrench_z
 
 __all__ = ["DiagnosticEvent", "Series", "load_series"]
 
@@ -65,6 +66,26 @@ def _row(type_name: str, msg: Any) -> list[float]:
     return []
 
 
+def _fast_row(type_name: str, data: bytes) -> tuple[int, list[float]] | None:
+    """(stamp [ns], row) of a per-corner message by rz_cdr's decoders, which read only what the row needs (several
+    times faster than a whole rosbags message); None for other types, or bytes they refuse (rosbags then decides)."""
+    try:
+        if type_name == "sensor_msgs/msg/JointState":
+            sec, nanosec, _names, position, velocity, effort = decode_joint_state(data)
+            row = [*position, *velocity, *effort]
+        elif type_name == "geometry_msgs/msg/WrenchStamped":
+            sec, nanosec, force_z = decode_wrench_z(data)
+            row = [force_z]
+        elif type_name == "geometry_msgs/msg/Vector3Stamped":
+            sec, nanosec, x, y, z = decode_vector3_stamped(data)
+            row = [x, y, z]
+        else:
+            return None
+    except CdrError:
+        return None
+    return sec * 1_000_000_000 + nanosec, row
+
+
 def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str] | None = None
                 ) -> tuple[dict[str, Series], list[DiagnosticEvent]]:
     """Read ``topics`` (default: all) of a bag into :class:`Series`, and the diagnostics events."""
@@ -75,6 +96,13 @@ def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str]
     types: dict[str, str] = {}
     events: list[DiagnosticEvent] = []
     for raw in contents.messages(topics):
+        fast = None if is_vehicle_topic(raw.topic, raw.type) else _fast_row(raw.type, raw.data)
+        if fast is not None:
+            types[raw.topic] = raw.type
+            stamps[raw.topic].append(fast[0])
+            logs[raw.topic].append(raw.log_time_ns)
+            rows[raw.topic].append(fast[1])
+            continue
         msg: Any = decode(raw.type, raw.data)  # a rosbags message of raw.type, its class built at run time
         if raw.type == "diagnostic_msgs/msg/DiagnosticArray":
             stamp = _stamp(msg.header)
@@ -95,10 +123,13 @@ def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str]
         rows[raw.topic].append(_row(raw.type, msg))
     series = {}
     for topic, type_name in types.items():
-        width = max((len(r) for r in rows[topic]), default=0)
-        values = np.full((len(rows[topic]), width), np.nan)
-        for i, r in enumerate(rows[topic]):
-            values[i, : len(r)] = r
+        widths = {len(r) for r in rows[topic]}
+        if len(widths) == 1:  # the graph's topics: one layout throughout
+            values = np.array(rows[topic], dtype=np.float64).reshape(len(rows[topic]), widths.pop())
+        else:  # rows of several lengths, NaN-padded to the longest
+            values = np.full((len(rows[topic]), max(widths, default=0)), np.nan)
+            for i, r in enumerate(rows[topic]):
+                values[i, : len(r)] = r
         series[topic] = Series(topic, type_name, np.asarray(stamps[topic], dtype=np.int64), values,
                                np.asarray(logs[topic], dtype=np.int64))
     return series, events
