@@ -1,9 +1,9 @@
 // A Foxglove WebSocket client built from Foxglove's own packages, for tests/rz_bridge.
 //
 //   node foxglove_client.js listen URL SECONDS TOPIC...   print every advertised channel, subscribe to
-//       TOPIC..., for SECONDS from the first message
-//       of the first TOPIC decode each message with @foxglove/rosmsg2-serialization using the advertised schema,
-//       one JSON line per event on stdout
+//       TOPIC..., for SECONDS from the first message of the first TOPIC and until every TOPIC has given one
+//       (a slow drive's 1 Hz topics come late; at most 60 s), decode each message with
+//       @foxglove/rosmsg2-serialization using the advertised schema, one JSON line per event on stdout
 //   node foxglove_client.js bench URL SECONDS OUT        subscribe to every channel, count messages per topic
 //       for SECONDS after a 1 s warm-up, and write to OUT (JSON) each stamped message's delay
 //       (receipt minus header stamp, read from the CDR bytes) for the topics of the fl corner
@@ -48,13 +48,21 @@ function listen(url, seconds, topics) {
   const finish = () => { client.close(); emit({ event: "done" }); process.exit(0); };
   client.on("close", () => { emit({ event: "close" }); process.exit(0); }); // the server went away
   let started = false;
+  let due = false; // SECONDS have passed since the first message of the first topic
+  const seen = new Set();
+  const finishWhenAllSeen = () => { if (due && seen.size === new Set(topics).size) finish(); };
   client.on("message", ({ subscriptionId, timestamp, data }) => {
     const entry = readers.get(subscriptionId);
     if (!entry) return;
-    if (!started && entry[0] === topics[0]) { started = true; setTimeout(finish, seconds * 1000); }
+    seen.add(entry[0]);
+    if (!started && entry[0] === topics[0]) {
+      started = true;
+      setTimeout(() => { due = true; finishWhenAllSeen(); }, seconds * 1000);
+    }
     const bytes = new Uint8Array(data.buffer, data.byteOffset, data.byteLength);
     emit({ event: "message", topic: entry[0], receive_ns: Number(timestamp), wall_ns: Date.now() * 1e6,
            value: entry[1].readMessage(bytes) });
+    finishWhenAllSeen();
   });
   setTimeout(finish, 60000); // no message at all: give up
 }

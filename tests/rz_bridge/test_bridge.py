@@ -106,7 +106,8 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
     try:
         _wait_listening(port, time.monotonic() + 60)
         url = f"ws://127.0.0.1:{port}"
-        listen = _node("listen", url, "4", "/fl/normal_reaction", "/diagnostics", timeout=60)
+        # 4 s from the first R_z, and until /diagnostics (1 Hz of simulated time) has come too, however slow the drive
+        listen = _node("listen", url, "4", "/fl/normal_reaction", "/diagnostics", timeout=90)
         listened = [json.loads(line) for line in listen.stdout.splitlines()]
         second = subprocess.run([RZ, "bridge", "--address", f"127.0.0.1:{port}"], env=env, capture_output=True,
                                 text=True, timeout=60)
