@@ -50,7 +50,8 @@ function listen(url, seconds, topics) {
   let started = false;
   let due = false; // SECONDS have passed since the first message of the first topic
   const seen = new Set();
-  const finishWhenAllSeen = () => { if (due && seen.size === new Set(topics).size) finish(); };
+  const topicCount = new Set(topics).size;
+  const finishWhenAllSeen = () => { if (due && seen.size === topicCount) finish(); };
   client.on("message", ({ subscriptionId, timestamp, data }) => {
     const entry = readers.get(subscriptionId);
     if (!entry) return;

@@ -96,31 +96,28 @@ def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str]
     types: dict[str, str] = {}
     events: list[DiagnosticEvent] = []
     for raw in contents.messages(topics):
-        fast = None if is_vehicle_topic(raw.topic, raw.type) else _fast_row(raw.type, raw.data)
-        if fast is not None:
-            types[raw.topic] = raw.type
-            stamps[raw.topic].append(fast[0])
-            logs[raw.topic].append(raw.log_time_ns)
-            rows[raw.topic].append(fast[1])
-            continue
-        msg: Any = decode(raw.type, raw.data)  # a rosbags message of raw.type, its class built at run time
-        if raw.type == "diagnostic_msgs/msg/DiagnosticArray":
-            stamp = _stamp(msg.header)
-            events.extend(DiagnosticEvent(stamp, s.name, s.hardware_id, int(s.level), s.message,
-                                          {kv.key: kv.value for kv in s.values}) for s in msg.status)
-            continue
-        if is_vehicle_topic(raw.topic, raw.type):  # the per-corner topics it stands for (rz_bag.vehicle_split)
-            stamp = _stamp(msg.header)
-            for topic, type_name, row in corner_rows(raw.topic, msg):
-                types[topic] = type_name
-                stamps[topic].append(stamp)
-                logs[topic].append(raw.log_time_ns)
-                rows[topic].append(row)
-            continue
+        vehicle = is_vehicle_topic(raw.topic, raw.type)
+        fast = None if vehicle else _fast_row(raw.type, raw.data)
+        if fast is None:
+            msg: Any = decode(raw.type, raw.data)  # a rosbags message of raw.type, its class built at run time
+            if raw.type == "diagnostic_msgs/msg/DiagnosticArray":
+                stamp = _stamp(msg.header)
+                events.extend(DiagnosticEvent(stamp, s.name, s.hardware_id, int(s.level), s.message,
+                                              {kv.key: kv.value for kv in s.values}) for s in msg.status)
+                continue
+            if vehicle:  # the per-corner topics it stands for (rz_bag.vehicle_split)
+                stamp = _stamp(msg.header)
+                for topic, type_name, row in corner_rows(raw.topic, msg):
+                    types[topic] = type_name
+                    stamps[topic].append(stamp)
+                    logs[topic].append(raw.log_time_ns)
+                    rows[topic].append(row)
+                continue
+            fast = _stamp(msg.header), _row(raw.type, msg)
         types[raw.topic] = raw.type
-        stamps[raw.topic].append(_stamp(msg.header))
+        stamps[raw.topic].append(fast[0])
         logs[raw.topic].append(raw.log_time_ns)
-        rows[raw.topic].append(_row(raw.type, msg))
+        rows[raw.topic].append(fast[1])
     series = {}
     for topic, type_name in types.items():
         widths = {len(r) for r in rows[topic]}
