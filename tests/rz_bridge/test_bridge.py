@@ -106,11 +106,13 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
     try:
         _wait_listening(port, time.monotonic() + 60)
         url = f"ws://127.0.0.1:{port}"
+        # First, while the drive surely runs: a second bridge on the taken port (a listen that waits long on a slow
+        # machine must not leave it to bind a port the ended drive has freed).
+        second = subprocess.run([RZ, "bridge", "--address", f"127.0.0.1:{port}"], env=env, capture_output=True,
+                                text=True, timeout=60)
         # 4 s from the first R_z, and until /diagnostics (1 Hz of simulated time) has come too, however slow the drive
         listen = _node("listen", url, "4", "/fl/normal_reaction", "/diagnostics", timeout=90)
         listened = [json.loads(line) for line in listen.stdout.splitlines()]
-        second = subprocess.run([RZ, "bridge", "--address", f"127.0.0.1:{port}"], env=env, capture_output=True,
-                                text=True, timeout=60)
         bridge = _bridge_process(graph)
         assert bridge is not None, "no bridge process under rz graph"
         before = _usage(bridge)
