@@ -67,7 +67,7 @@ class CornerSamples:
         self.stream, self.sensor, self.accelerometer = stream, sensor, accelerometer
         self.with_effort, self.state_every, self.friction_every = with_effort, state_every, friction_every
         self._window: list[float] = []
-        # The first block now: its simulation loads what it needs (scipy.signal, ~2 s) before any sample is due.
+        # The first block now: its simulation loads what it needs (scipy.linalg) before any sample is due.
         self._block = self._simulate()
         self._index = 0
 

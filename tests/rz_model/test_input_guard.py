@@ -282,7 +282,11 @@ def test_the_estimate_after_a_dropout_restarts_clean() -> None:
     assert pipeline.health.counts == {Fault.GAP: 1} and pipeline.health.restarts == 1
     fresh = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0)
     expected = [fresh.step(float(travel[k]), float(force[k])) for k in range(1300, travel.size)]
-    assert after_gap == [e.value if e.trusted else None for e in expected]  # nothing of before the gap survives
+    # Nothing of before the gap survives but the static load, which a dropout keeps (NormalReactionObserver.reset):
+    # at the nominal load its excess is about 1e-13 N, so the estimates equal a fresh observer's to rounding.
+    assert [v is None for v in after_gap] == [not e.trusted for e in expected]
+    assert np.allclose([v for v in after_gap if v is not None], [e.value for e in expected if e.trusted],
+                       rtol=1e-12, atol=0.0)
     assert after_gap.count(None) == fresh.settle_samples  # it settles again before it is published
 
 

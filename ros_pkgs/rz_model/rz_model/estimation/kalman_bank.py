@@ -10,9 +10,10 @@ linear recurrence; the weights are its softmax.  The estimate is the weighted me
 members' states and its variance the mixture's, ``sum w_i (P_i + (x_i - x)^2)``.
 
 Members never exchange state (no interaction, as in the IMM), so each is a linear
-recurrence and a block runs vectorised (:class:`~rz_model.physics.recurrence.LinearRecurrence`, one
-``lfilter`` per statistic).  :meth:`KalmanBank.step` does the same arithmetic one sample at a
-time: the members' (and the flight filter's) states are stacked into one vector, so that one
+recurrence and a block runs vectorised (:class:`~rz_model.physics.recurrence.LinearRecurrence`, and
+one :func:`~rz_model.physics.recurrence.first_order` per statistic).  :meth:`KalmanBank.step` does the
+same arithmetic one sample at a time: the members' (and the flight filter's) states are stacked into one
+vector, so that one
 matrix product gives every new state, every member's estimated component and every scaled
 innovation ``e_i / sqrt(2 S_i)``; the likelihoods and weights follow in plain floats.  Both
 paths agree to rounding.  Because the weights are recomputed from a forgotten window rather
@@ -29,6 +30,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rz_model.estimation.kalman import SteadyStateKalman
+from rz_model.physics.recurrence import first_order
 
 __all__ = ["BankOutput", "BankStep", "FlightModel", "KalmanBank"]
 
@@ -169,7 +171,6 @@ class KalmanBank:
 
     def run(self, z: np.ndarray, u: np.ndarray | None = None) -> BankOutput:
         """Filter a block; same numbers as :meth:`step` on each sample."""
-        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         z = np.asarray(z, dtype=float)
         self._unstack()
         fresh = self.members[0].state is None
@@ -188,7 +189,7 @@ class KalmanBank:
         ll = np.empty_like(e)
         ll[:held] = self._ll
         if held < z.size:
-            ll[held:] = lfilter([1.0], [1.0, -lam], gain[held:], axis=0, zi=(lam * np.asarray(self._ll))[None, :])[0]
+            ll[held:] = first_order(lam, gain[held:], np.asarray(self._ll))
         self._ll = ll[-1].tolist()
         top = ll.max(axis=1, keepdims=True)
         w = np.exp(ll - top)
@@ -203,7 +204,6 @@ class KalmanBank:
 
     def _flight_block(self, z: np.ndarray, u: np.ndarray | None, gain: np.ndarray, log_w: np.ndarray,
                       mean: np.ndarray, variance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         fl = self.flight
         assert fl is not None
         lam = fl.forgetting
@@ -213,9 +213,8 @@ class KalmanBank:
         ef = (z - xf[:, 0]) / (1.0 - fl.filter.gain[0])
         if fresh:
             ef[0] = 0.0
-        short = lfilter([1.0], [1.0, -lam], gain, axis=0, zi=(lam * np.asarray(self._short_ll))[None, :])[0]
-        flight_ll = lfilter([1.0], [1.0, -lam], -0.5 * ef * ef / self._flight_s - self._half_log_s[-1],
-                            zi=[lam * self._f_ll])[0]
+        short = first_order(lam, gain, np.asarray(self._short_ll))
+        flight_ll = first_order(lam, -0.5 * ef * ef / self._flight_s - self._half_log_s[-1], self._f_ll)
         self._short_ll = short[-1].tolist()
         self._f_ll = float(flight_ll[-1])
         contact = short + log_w

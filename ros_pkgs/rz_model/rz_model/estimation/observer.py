@@ -87,6 +87,7 @@ from rz_model.estimation.static_load import StaticLoadEstimator
 from rz_model.parameters.params import CornerParams, SuspensionMode
 from rz_model.physics.coupling import static_normal_reaction
 from rz_model.physics.inverse import normal_reaction_active, normal_reaction_passive
+from rz_model.physics.recurrence import first_order
 
 __all__ = ["ESTIMATORS", "BlockEstimate", "EstimatorParams", "NormalReactionObserver", "StepEstimate"]
 
@@ -372,7 +373,6 @@ class NormalReactionObserver:
             differentiators), whether it is trusted (False while the estimator is still settling
             after a reset) and whether it is the fused estimate.
         """
-        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         travel = np.asarray(travel, dtype=float)
         force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
         r_z, sigma, trusted = self._travel_run(travel, force)
@@ -388,7 +388,7 @@ class NormalReactionObserver:
         if ok.any():  # the allowance's mean square runs over the fused samples only, as in step
             lam = self._load_forget
             with np.errstate(over="ignore"):  # an absurd accelerometer sample: refused as implausible downstream
-                load_ms = lfilter([1.0 - lam], [1.0, -lam], fused[ok] ** 2, zi=[lam * self._fused_load_ms])[0]
+                load_ms = first_order(lam, fused[ok] ** 2, self._fused_load_ms, 1.0 - lam)
             self._fused_load_ms = float(load_ms[-1])
             fused_sigma[ok] = np.sqrt(self._fused_variance(load_ms))
         raw = self.static_reaction + fused
@@ -411,8 +411,7 @@ class NormalReactionObserver:
             out = self._bank.run(travel, force + self._payload_input * excess)
             lam = self._load_forget
             if travel.size:
-                from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
-                load_ms = lfilter([1.0 - lam], [1.0, -lam], (out.mean - excess) ** 2, zi=[lam * self._load_ms])[0]
+                load_ms = first_order(lam, (out.mean - excess) ** 2, self._load_ms, 1.0 - lam)
                 self._load_ms = float(load_ms[-1])
             else:
                 load_ms = np.zeros(0)

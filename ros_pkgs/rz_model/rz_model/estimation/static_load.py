@@ -45,6 +45,7 @@ import numpy as np
 from rz_model.estimation.estimator_params import EstimatorParams
 from rz_model.parameters.params import CornerParams
 from rz_model.physics.coupling import static_normal_reaction
+from rz_model.physics.recurrence import first_order
 
 __all__ = ["FORCE_LIMIT", "MIN_BLOCKS", "StaticLoad", "StaticLoadEstimator"]
 
@@ -218,7 +219,6 @@ class StaticLoadEstimator:
 
     def _means(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The forgotten mean of s and the sum of its squared weights after each sample of a block."""
-        from scipy.signal import lfilter  # here, not at import: scipy.signal takes ~2 s to load
         n = s.size
         counts = self._count + 1 + np.arange(n)
         growing = int(np.searchsorted(counts, self._cap, side="right"))  # samples with weight 1/count
@@ -230,7 +230,7 @@ class StaticLoadEstimator:
             w = 1.0 / self._cap
             m0 = float(mean[growing - 1]) if growing else self._mean
             q0 = float(weights_sq[growing - 1]) if growing else self._weights_sq
-            mean[growing:] = lfilter([w], [1.0, w - 1.0], s[growing:], zi=[(1.0 - w) * m0])[0]
+            mean[growing:] = first_order(1.0 - w, s[growing:], m0, w)
             a = (1.0 - w) ** 2
             steps = np.arange(1, n - growing + 1)
             weights_sq[growing:] = a**steps * q0 + w * w * (1.0 - a**steps) / (1.0 - a)
