@@ -8,7 +8,7 @@ directly.
 * :class:`LockstepGate` holds, in lockstep, the progress each consumer has reported (the
   index of the last sample it has finished with, -1 once it is ready for the first one) and
   lets the simulator run at most ``window`` samples ahead of the slowest. It names the
-  consumer it waits on, and says when one has made no progress for ``timeout`` seconds.
+  consumer it waits on (upstream first), and says when one has made no progress for ``timeout`` seconds.
 
 Sample ``k`` of a drive is stamped ``t0 + k / rate_hz``; :func:`sample_index` turns a stamp back
 into ``k``.
@@ -112,9 +112,20 @@ class LockstepGate:
         slowest = self.slowest
         return slowest is not None and slowest >= last
 
-    def waiting_on(self) -> tuple[str, int | None]:
-        """The first consumer (in the given order) at the slowest progress, and that progress."""
+    def waiting_on(self, last: int | None = None) -> tuple[str, int | None]:
+        """The consumer that holds the others up, and its progress.
+
+        With ``last`` (the last sample published): the first consumer, upstream first, that is not done
+        with it. A downstream consumer follows its upstream's progress, so when an upstream one stops,
+        those after it stop too, some further behind (a recorder still writing what came before): the
+        upstream one is the cause. Without ``last``, or if every consumer is done with it: the first at
+        the slowest progress.
+        """
         slowest = self.slowest
+        if last is not None:
+            for name, index in self.progress.items():
+                if index is None or index < last:
+                    return name, index
         for name, index in self.progress.items():
             if index is None or index == slowest:
                 return name, index

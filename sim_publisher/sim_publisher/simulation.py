@@ -224,7 +224,7 @@ class Simulation:
             self._finish(now, f"published {self.samples} samples and {self.sent - (self.samples or 0)} of tail, "
                          "every consumer has caught up; done")
         elif gate.stalled(now):
-            name, index = gate.waiting_on()
+            name, index = gate.waiting_on(self.sent - 1)
             done = "no sample" if index is None or index < 0 else f"sample {index}"
             self._stop(now, f"lockstep: {name} made no progress for {gate.waited(now):.1f} s (done with {done} of "
                        f"{self.sent} published): stopping the drive")

@@ -45,6 +45,20 @@ def test_the_gate_says_when_a_consumer_has_stalled_and_which() -> None:
     assert not gate.stalled(12.0) and gate.stalled(12.01)  # 2 s after the slowest last moved
     assert gate.waited(12.5) == pytest.approx(2.5)
     assert gate.waiting_on() == ("/fl/monitor", 99)
+    assert gate.waiting_on(149) == ("/fl/monitor", 99)  # the observer is done with the last sample published
+
+
+def test_a_stalled_upstream_consumer_is_named_before_the_ones_that_follow_it() -> None:
+    """The observer stops at 120; the recorder, which follows it, was still writing 99 and stops there too."""
+    gate = LockstepGate(["/fl/observer", "/fl/monitor", "/recorder"], window=50, timeout=2.0, now=0.0)
+    for name, index in (("/fl/observer", 120), ("/fl/monitor", 120), ("/recorder", 99)):
+        gate.report(name, index, 1.0)
+    assert gate.stalled(3.5) and gate.limit() == 150
+    assert gate.waiting_on() == ("/recorder", 99)  # the slowest
+    assert gate.waiting_on(149) == ("/fl/observer", 120)  # the cause: upstream, and not done with what went out
+    for name in ("/fl/observer", "/fl/monitor"):
+        gate.report(name, 149, 4.0)  # now the recorder alone has stopped
+    assert gate.waiting_on(149) == ("/recorder", 99)
 
 
 def test_the_window_and_the_sample_index() -> None:
