@@ -55,7 +55,7 @@ RATE = 1000.0
 
 
 def _run(tmp_path: Path, corners: str, layout: str = "processes") -> Path:
-    bag = tmp_path / "drive"
+    bag = tmp_path / f"drive_{layout}"
     # Seed 7 puts every corner over W_s within its first 1.2 s (by ground truth; seed 0 only after 3 s), by less
     # than the default ERROR band (z sigma, about 360 N); confidence 0.5 (ERROR at a negative margin) lets
     # /diagnostics show the crossing this test looks for.
@@ -82,7 +82,7 @@ def _check_bag(bag: Path, corners: list[str]) -> None:
         counts = {c.topic: c.msgcount for c in reader.connections}
         for conn, _, raw in reader.messages([c for c in reader.connections if c.topic == "/diagnostics"]):
             reader.deserialize(raw, conn.msgtype)  # every message deserializes
-    with (bag / "drive_0.mcap").open("rb") as f:
+    with (bag / f"{bag.name}_0.mcap").open("rb") as f:
         mcap = make_reader(f)
         summary = mcap.get_summary()
         assert {s.encoding for s in summary.schemas.values()} == {"ros2msg"}
@@ -139,8 +139,15 @@ def test_one_corner(tmp_path: Path) -> None:
     _check_bag(bag, ["fl"])
 
 
-def test_four_corners(tmp_path: Path) -> None:
-    bag = _run(tmp_path, "fl,fr,rl,rr")
+@pytest.fixture(scope="module")
+def four_corners(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """The same 4-corner drive in each layout: layout -> bag."""
+    where = tmp_path_factory.mktemp("four")
+    return {layout: _run(where, "fl,fr,rl,rr", layout) for layout in ("processes", "composed")}
+
+
+def test_four_corners(four_corners: dict[str, Path]) -> None:
+    bag = four_corners["processes"]
     _check_bag(bag, ["fl", "fr", "rl", "rr"])
     series, _ = load_series(bag, [f"/{c}/ground_truth/state" for c in ("fl", "fr", "rl")])
     ground = {c: series[f"/{c}/ground_truth/state"].values[:, 2] for c in ("fl", "fr", "rl")}
@@ -149,11 +156,19 @@ def test_four_corners(tmp_path: Path) -> None:
     assert not np.allclose(ground["fr"], ground["fl"], atol=1e-3)  # the right wheels have their own track
 
 
-def test_four_corners_in_one_process(tmp_path: Path) -> None:
+def test_four_corners_in_one_process(four_corners: dict[str, Path]) -> None:
     """``--layout composed``: every role in one process records the same bag as one process per role."""
-    bag = _run(tmp_path, "fl,fr,rl,rr", "composed")
+    bag = four_corners["composed"]
     _check_bag(bag, ["fl", "fr", "rl", "rr"])
-    logs = tmp_path / ".drive.run" / "logs"
+    # Every topic sample for sample, stamps counted from each drive's first (its clock starts at its wall time).
+    composed, processes = load_series(bag)[0], load_series(four_corners["processes"])[0]
+    assert set(composed) == set(processes)
+    t0 = [int(s["/fl/suspension/travel"].stamps_ns[0]) for s in (composed, processes)]
+    for name, a in composed.items():
+        b = processes[name]
+        assert (a.stamps_ns - t0[0]).tolist() == (b.stamps_ns - t0[1]).tolist(), name
+        assert a.values.tolist() == b.values.tolist(), name
+    logs = bag.parent / f".{bag.name}.run" / "logs"
     # One process ran the whole graph; the 4-corner load-balance check runs beside it, as in both layouts.
     assert sorted(p.name for p in logs.iterdir()) == ["composed.log", "vehicle.log"]
     text = (logs / "composed.log").read_text()
@@ -167,12 +182,14 @@ def test_topic_list_matches_the_documented_topics() -> None:
     assert set(DOCUMENTED) - set(DURING_A_DRIVE) == OPTIONAL
 
 
-@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
-def test_signal_leaves_a_finalized_bag(tmp_path: Path, signum: signal.Signals) -> None:
+@pytest.mark.parametrize(("signum", "layout"), [(signal.SIGINT, "processes"), (signal.SIGTERM, "composed")],
+                         ids=["SIGINT", "SIGTERM"])
+def test_signal_leaves_a_finalized_bag(tmp_path: Path, signum: signal.Signals, layout: str) -> None:
     bag = tmp_path / "drive"
     env = ros_env()
     proc = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0", "--duration", "60", "--bag",
-                             str(bag)], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                             str(bag), "--layout", layout], env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
     # Mid-drive: once the recorder reports 4 000 messages (over 1 s of the drive, travel a third of them).
     recording = wait_for_status(env, "recorder: bag", lambda values: int(values.get("messages", 0)) >= 4_000, 90.0)
     proc.send_signal(signum)

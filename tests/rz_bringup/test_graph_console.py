@@ -75,7 +75,7 @@ def _drive(tmp_path: Path, *extra: str) -> list[str]:
 
 
 def test_a_terminal_gets_one_status_line_rewritten_in_place(tmp_path: Path) -> None:
-    code, out = _under_pty(_drive(tmp_path), _env())
+    code, out = _under_pty(_drive(tmp_path, "--layout", "composed"), _env())  # the line is rz graph's, either layout
     assert code == 0, out
     assert "status: corner, samples used, -lost, alarm levels bearing/traction/steering" in out.partition("\r")[0]
     # Each frame: a carriage return, the line, erase to the end of the line (what is left of the one before).
@@ -98,7 +98,7 @@ def test_a_terminal_gets_one_status_line_rewritten_in_place(tmp_path: Path) -> N
 
 
 def test_quiet_prints_no_status_on_a_terminal(tmp_path: Path) -> None:
-    code, out = _under_pty(_drive(tmp_path, "--quiet", "--real-time-factor", "0"), _env())
+    code, out = _under_pty(_drive(tmp_path, "--quiet", "--real-time-factor", "0", "--layout", "composed"), _env())
     assert code == 0, out
     assert "\r" not in out and "\x1b[K" not in out
     assert "status:" not in out and not CORNER.search(out)

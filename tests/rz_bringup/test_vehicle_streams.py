@@ -2,7 +2,7 @@
 
 * 1, 2, 4 and 8 corners (a four-axle truck): every sample of every corner in /joint_states and the
   ground truth, every one from the estimate's settling on estimated, the margins windows whole,
-  no stamp gap anywhere; one process per role whatever the number of corners.
+  no stamp gap anywhere; one process per role whatever the number of corners (4 and 8; 1 and 2 composed).
 * The same drive as the per-corner graph (same seed), and as the vehicle streams composed in one
   process: R_z, its sigma, the margins and limits of every corner equal sample for sample (the
   vehicle bag read through rz_bag.vehicle_split), the same alarm levels on /diagnostics, per
@@ -40,20 +40,21 @@ VALID = 1
 
 
 def _drive(tmp_path: Path, corners: str, duration: float, *extra: str) -> Path:
-    bag = tmp_path / f"drive_{corners.replace(',', '_')}_{len(extra)}"
+    bag = tmp_path / "_".join(["drive", *corners.split(","), *(e.strip("-") for e in extra)])
     done = lockstep_graph("--duration", str(duration), "--bag", str(bag), "--corners", corners, "--mode", "active",
                           "--terrain-class", "E", "--seed", "7", *extra)
     assert done.returncode == 0, done.stdout + done.stderr
     return bag
 
 
-@pytest.mark.parametrize("corners", ["fl", "fl,fr", "fl,fr,rl,rr", "fl,fr,sl,sr,tl,tr,rl,rr"],
+@pytest.mark.parametrize(("corners", "layout"), [("fl", "composed"), ("fl,fr", "composed"),
+                                                ("fl,fr,rl,rr", "processes"), ("fl,fr,sl,sr,tl,tr,rl,rr", "processes")],
                          ids=["1", "2", "4", "8"])
-def test_every_sample_of_every_corner_is_there(tmp_path: Path, corners: str) -> None:
+def test_every_sample_of_every_corner_is_there(tmp_path: Path, corners: str, layout: str) -> None:
     duration = 1.5
     names = corners.split(",")
     samples = round(duration * RATE)
-    bag = _drive(tmp_path, corners, duration, "--streams", "vehicle")
+    bag = _drive(tmp_path, corners, duration, "--streams", "vehicle", "--layout", layout)
     with AnyReader([bag]) as reader:
         assert {c.topic for c in reader.connections} == set(VEHICLE_TOPICS)
         counts = {c.topic: c.msgcount for c in reader.connections}
@@ -79,7 +80,9 @@ def test_every_sample_of_every_corner_is_there(tmp_path: Path, corners: str) -> 
 
 def test_the_same_drive_as_the_per_corner_graph(tmp_path: Path) -> None:
     corners = "fl,fr,rl,rr"
-    bags = _drive(tmp_path, corners, 2.0), _drive(tmp_path, corners, 2.0, "--streams", "vehicle")
+    # The per-corner graph composed: its layouts record the same bag (test_graph.py's four corners).
+    bags = (_drive(tmp_path, corners, 2.0, "--layout", "composed"),
+            _drive(tmp_path, corners, 2.0, "--streams", "vehicle"))
     per_corner, vehicle = load_series(bags[0]), load_series(bags[1])
     # Composed, the vehicle streams are the same messages: every topic of the bag equal, sample for sample.
     composed = load_series(_drive(tmp_path, corners, 2.0, "--streams", "vehicle", "--layout", "composed"))
