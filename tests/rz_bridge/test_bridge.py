@@ -1,13 +1,12 @@
 """The live bridge with real clients: Foxglove's own ``@foxglove/ws-protocol`` client (run with node)
 against the bridge of a live 1-corner ``rz graph --foxglove --lockstep`` at 1 kHz, paced at a quarter of real
-time (``--real-time-factor 0.25``: 8 simulated seconds in 32 s of wall time, for the client, the second bridge
-and the connection cycles to happen in, at a quarter of the CPU of real time; 20 s of wall time was too short
-for them on a loaded machine).
+time (``--real-time-factor 0.25``, a quarter of the CPU of real time).
 
-One graph serves every test of the module (one start-up on a loaded machine): while it runs, the
-client listens and decodes with ``@foxglove/rosmsg2-serialization`` from the advertised schema, a
-second bridge tries the same port, and a client connects and disconnects 100 times. The bag the
-graph records (read with rosbags, an independent reader) is the oracle for the values and for loss.
+One graph serves every test of the module (one start-up on a loaded machine): while it runs, a
+second bridge tries the same port, the client listens and decodes with ``@foxglove/rosmsg2-serialization``
+from the advertised schema, and a client connects and disconnects 100 times. The drive is far longer than
+the clients need however slow the machine, and SIGINT ends it once they are done; the bag is finalized
+all the same. The bag (read with rosbags, an independent reader) is the oracle for the values and for loss.
 In lockstep the bridge is one of the consumers the simulator waits for, so neither the graph nor
 the bridge loses a sample however busy the machine; how fast a bridge relays in real time is a
 figure of ``bench/bench_bridge.py``.
@@ -18,6 +17,7 @@ from __future__ import annotations
 import itertools
 import json
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -36,7 +36,8 @@ pytestmark = pytest.mark.graph
 JS = Path(__file__).resolve().parents[1] / "js"
 CLIENT = JS / "foxglove_client.js"
 RZ = str(Path(sys.executable).parent / "rz")
-DURATION = 8.0  # simulated seconds of the drive: 32 s of wall time at a quarter of real time, or more
+DURATION = 3600.0  # simulated seconds the drive would last: SIGINT ends it once the clients are done
+WINDOW = 50  # lockstep.window in samples (0.05 s at 1 kHz): what the simulator may be ahead when stopped
 RATE = 1000.0  # Hz
 STEP_NS = round(1e9 / RATE)
 CYCLES = 100
@@ -119,8 +120,9 @@ def run(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Run]:
         cycles = _node("cycles", url, str(CYCLES), timeout=120)
         time.sleep(0.5)  # the last unsubscription reaches the node within a tick
         after = _usage(bridge)
-        assert graph.poll() is None, "the drive ended before the clients did: the checks below need a longer DURATION"
-        out, _ = graph.communicate(timeout=600)
+        assert graph.poll() is None, "the drive ended before the clients were done"
+        graph.send_signal(signal.SIGINT)
+        out, _ = graph.communicate(timeout=120)
     finally:
         if graph.poll() is None:
             graph.kill()
@@ -146,11 +148,12 @@ def test_graph_ran_whole_and_lost_nothing(run: Run) -> None:
     for topic in SAMPLE_TOPICS:  # reliable per-sample topics, through every client connect and disconnect
         stamps = [m.header.stamp.sec * 10**9 + m.header.stamp.nanosec for m in _bag(run.bag, topic)]
         travel = travel or stamps
-        # every sample from the first to the simulator's last, one period apart (the observer starts
-        # publishing after its warm-up, so its first stamp is later)
-        assert stamps[-1] == travel[-1], topic
+        # every sample from the first to the last, one period apart (the observer starts publishing after its
+        # warm-up, so its first stamp is later); stopped by SIGINT, a consumer may end up to the lockstep window
+        # before the simulator's last sample, never further
+        assert 0 <= travel[-1] - stamps[-1] <= WINDOW * STEP_NS, topic
         assert {b - a for a, b in itertools.pairwise(stamps)} == {STEP_NS}, topic
-    assert len(travel) == round(DURATION * RATE)
+        assert len(stamps) >= 100, topic  # at least what the listening client was sent (below)
 
 
 def test_channels_are_advertised_with_their_schemas(run: Run) -> None:
