@@ -60,7 +60,7 @@ def _drive(tmp_path: Path, streams: str, params: str | None = None,
         reactions = [c for c in reader.connections if c.topic in ("/rr/normal_reaction", "/vehicle/normal_reaction")]
         for conn, _, raw in reader.messages(reactions):
             msg = reader.deserialize(raw, conn.msgtype)
-            if conn.topic == "/rr/normal_reaction" or msg.state[list(msg.corner).index("rr")] & 1:  # rr's estimate
+            if conn.topic == "/rr/normal_reaction" or msg.state[list(msg.corner).index("rr")] & msg.VALID:  # rr's R_z
                 first = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
                 break
         # Log times follow the simulated clock, also for what came before its first /clock (the check's first
