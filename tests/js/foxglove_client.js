@@ -34,16 +34,32 @@ function listen(url, seconds, topics) {
   const wanted = new Set(topics);
   client.on("open", () => emit({ event: "open" }));
   client.on("error", (err) => emit({ event: "error", message: String(err && err.message) }));
+  const byChannel = new Map(); // channel id -> [topic, reader], to subscribe again
   client.on("advertise", (channels) => {
     for (const ch of channels) {
       emit({ event: "channel", topic: ch.topic, encoding: ch.encoding, schemaName: ch.schemaName,
              schemaEncoding: ch.schemaEncoding, schemaLength: ch.schema.length });
       if (wanted.has(ch.topic)) {
         wanted.delete(ch.topic);
-        const reader = new MessageReader(parse(ch.schema, { ros2: true }));
-        readers.set(client.subscribe(ch.id), [ch.topic, reader]);
+        const entry = [ch.topic, new MessageReader(parse(ch.schema, { ros2: true }))];
+        byChannel.set(ch.id, entry);
+        readers.set(client.subscribe(ch.id), entry);
       }
     }
+  });
+  // The SDK's server (foxglove-sdk 0.30, ConnectedClient::advertise_channels) sends an advertisement before it
+  // records the channel as advertised to this client, so a subscription that arrives in between is refused with
+  // "Unknown channel ID: N" and dropped. The channel is known a moment later: subscribe again, as a user would.
+  // At most 20 times a channel: one that stays unknown was withdrawn, and the listen ends without it.
+  const retries = new Map();
+  client.on("status", ({ message }) => {
+    const refused = /Unknown channel ID: (\d+)/.exec(String(message));
+    const id = refused ? Number(refused[1]) : undefined;
+    const entry = byChannel.get(id);
+    if (!entry || (retries.get(id) ?? 0) >= 20) return;
+    retries.set(id, (retries.get(id) ?? 0) + 1);
+    emit({ event: "resubscribe", topic: entry[0], message });
+    setTimeout(() => readers.set(client.subscribe(id), entry), 100);
   });
   const finish = () => { client.close(); emit({ event: "done" }); process.exit(0); };
   client.on("close", () => { emit({ event: "close" }); process.exit(0); }); // the server went away
