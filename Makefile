@@ -32,13 +32,13 @@ run: $(IFACE)
 # The prerequisites first, side by side (make -j: pip and npm, then ruff, mypy, the docs and the message
 # package build), then the tests in two steps (tests/README.md): every test but the realtime ones on three
 # workers (the simulated graphs run in lockstep, so a busy core only slows them down, and one test's waits
-# are another's CPU), then the realtime ones, whose behaviour is real time itself, on two workers (they
+# are another's CPU), then the realtime ones, whose behaviour is real time itself, on three workers (they
 # mostly wait on the wall clock, and assert bounds generous enough for a loaded machine). pytest lists the
 # slowest tests (addopts); PYTEST_ARGS adds options to both steps.
 PYTEST_ARGS ?=
 test: test-prerequisites
 	$(BIN)/python -m pytest -n 3 --dist loadscope --no-loadscope-reorder -m "not realtime" $(PYTEST_ARGS)
-	$(BIN)/python -m pytest -n 2 --dist load -m realtime $(PYTEST_ARGS)
+	$(BIN)/python -m pytest -n 3 --dist load -m realtime $(PYTEST_ARGS)
 
 test-prerequisites:
 	$(MAKE) --jobs=4 --output-sync=target lint docs test-deps $(IFACE)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 from ros_domains import lease_domain
@@ -44,6 +45,15 @@ def peer() -> Iterator[graph_helpers.Peer]:
         yield node
     finally:
         node.close()
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """``-m realtime`` (the suite's second step): a test file that never names the tier has no test to select, so it
+    is not imported. Importing every file costs each worker about 9 s of CPU (hypothesis, scipy.stats, ...)."""
+    if (config.getoption("markexpr", "") == "realtime" and collection_path.suffix == ".py"
+            and collection_path.name.startswith("test_")):
+        return "pytest.mark.realtime" not in collection_path.read_text(encoding="utf-8") or None
+    return None
 
 
 def _schedule(item: pytest.Item) -> int:

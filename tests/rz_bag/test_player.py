@@ -21,7 +21,6 @@ from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from graph_helpers import COMPOSED, Peer, lockstep_graph, ros_env, stamp_ns
 from rosgraph_msgs.msg import Clock
 from rz_interfaces.msg import WheelLoads
-from scipy.stats import theilslopes
 from sensor_msgs.msg import JointState
 
 from rz_bag.reader import decode, open_bag
@@ -78,6 +77,8 @@ def test_rate_two_plays_in_half_the_time(drive: Path, peer: Peer) -> None:
     wall_span = got[-1][0] - got[0][0]
     # Wall time of arrival against recorded time: a robust (Theil-Sen) slope, which a delivery
     # stall of a few messages cannot move, where the first-to-last span can.
+    from scipy.stats import theilslopes  # here: importing scipy.stats costs every collecting worker 1.3 s of CPU
+
     slope = theilslopes([t for t, _ in got], [(t - log[0]) / 1e9 for t in log])[0]
     print(f"rate 2: recorded span {recorded_span:.3f} s, replayed in {wall_span:.3f} s, slope {slope:.4f}")
     assert slope == pytest.approx(0.5, rel=0.05)
