@@ -3,6 +3,7 @@
 * 1, 2, 4 and 8 corners (a four-axle truck): every sample of every corner in /joint_states and the
   ground truth, every one from the estimate's settling on estimated, the margins windows whole,
   no stamp gap anywhere; one process per role whatever the number of corners (4 and 8; 1 and 2 composed).
+  The 4-corner drive is the one the next test compares: each drive runs once in the module.
 * The same drive as the per-corner graph (same seed), and as the vehicle streams composed in one
   process: R_z, its sigma, the margins and limits of every corner equal sample for sample (the
   vehicle bag read through rz_bag.vehicle_split), the same alarm levels on /diagnostics, per
@@ -12,6 +13,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -39,22 +41,34 @@ SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, Estimator
 VALID = 1
 
 
-def _drive(tmp_path: Path, corners: str, duration: float, *extra: str) -> Path:
-    bag = tmp_path / "_".join(["drive", *corners.split(","), *(e.strip("-") for e in extra)])
-    done = lockstep_graph("--duration", str(duration), "--bag", str(bag), "--corners", corners, "--mode", "active",
-                          "--terrain-class", "E", "--seed", "7", *extra)
-    assert done.returncode == 0, done.stdout + done.stderr
-    return bag
+Drive = Callable[..., Path]
 
 
-@pytest.mark.parametrize(("corners", "layout"), [("fl", "composed"), ("fl,fr", "composed"),
-                                                ("fl,fr,rl,rr", "processes"), ("fl,fr,sl,sr,tl,tr,rl,rr", "processes")],
-                         ids=["1", "2", "4", "8"])
-def test_every_sample_of_every_corner_is_there(tmp_path: Path, corners: str, layout: str) -> None:
-    duration = 1.5
+@pytest.fixture(scope="module")
+def drive(tmp_path_factory: pytest.TempPathFactory) -> Drive:
+    """``drive(corners, duration, *args)``: the bag of that lockstep drive, driven once in this module."""
+    where, bags = tmp_path_factory.mktemp("drives"), {}
+
+    def _drive(corners: str, duration: float, *extra: str) -> Path:
+        key = (corners, duration, *extra)
+        if key not in bags:
+            bag = where / "_".join(["drive", *corners.split(","), str(duration), *(e.strip("-") for e in extra)])
+            done = lockstep_graph("--duration", str(duration), "--bag", str(bag), "--corners", corners, "--mode",
+                                  "active", "--terrain-class", "E", "--seed", "7", *extra)
+            assert done.returncode == 0, done.stdout + done.stderr
+            bags[key] = bag
+        return bags[key]
+    return _drive
+
+
+# 4 corners: the drive in processes that test_the_same_drive_as_the_per_corner_graph compares, driven once.
+@pytest.mark.parametrize(("corners", "layout", "duration"), [
+    ("fl", "composed", 1.5), ("fl,fr", "composed", 1.5), ("fl,fr,rl,rr", "processes", 2.0),
+    ("fl,fr,sl,sr,tl,tr,rl,rr", "processes", 1.5)], ids=["1", "2", "4", "8"])
+def test_every_sample_of_every_corner_is_there(drive: Drive, corners: str, layout: str, duration: float) -> None:
     names = corners.split(",")
     samples = round(duration * RATE)
-    bag = _drive(tmp_path, corners, duration, "--streams", "vehicle", "--layout", layout)
+    bag = drive(corners, duration, "--streams", "vehicle", "--layout", layout)
     with AnyReader([bag]) as reader:
         assert {c.topic for c in reader.connections} == set(VEHICLE_TOPICS)
         counts = {c.topic: c.msgcount for c in reader.connections}
@@ -78,14 +92,14 @@ def test_every_sample_of_every_corner_is_there(tmp_path: Path, corners: str, lay
             assert dropped_from_stamps(series[f"/{c}/{topic}"].stamps_ns) == 0, (c, topic)
 
 
-def test_the_same_drive_as_the_per_corner_graph(tmp_path: Path) -> None:
+def test_the_same_drive_as_the_per_corner_graph(drive: Drive) -> None:
     corners = "fl,fr,rl,rr"
     # The per-corner graph composed: its layouts record the same bag (test_graph.py's four corners).
-    bags = (_drive(tmp_path, corners, 2.0, "--layout", "composed"),
-            _drive(tmp_path, corners, 2.0, "--streams", "vehicle"))
+    bags = (drive(corners, 2.0, "--layout", "composed"),
+            drive(corners, 2.0, "--streams", "vehicle", "--layout", "processes"))
     per_corner, vehicle = load_series(bags[0]), load_series(bags[1])
     # Composed, the vehicle streams are the same messages: every topic of the bag equal, sample for sample.
-    composed = load_series(_drive(tmp_path, corners, 2.0, "--streams", "vehicle", "--layout", "composed"))
+    composed = load_series(drive(corners, 2.0, "--streams", "vehicle", "--layout", "composed"))
     assert set(composed[0]) == set(vehicle[0])
     t0 = [int(s[0]["/fl/suspension/travel"].stamps_ns[0]) for s in (vehicle, composed)]
     for name, a in vehicle[0].items():
