@@ -8,7 +8,10 @@ Steps:
 
 1. The wheels' exported CMake files name the wheel builder's Python and numpy include directories
    (under ``/opt/python/cp311-cp311/``); cmake refuses a target whose include directory does not
-   exist, so they are pointed at this interpreter's own (rewritten in place, idempotent).
+   exist, so they are pointed at this interpreter's own (idempotent). Each changed file is replaced
+   by a new one, never written through: uv hard-links a venv's files to its cache, and a file
+   edited in place would point every later venv at this one's numpy. A file that already names
+   another venv's (so edited, by an older version of this script) is pointed at ours as well.
 2. cmake configures with the venv as ``CMAKE_PREFIX_PATH`` and ``CMAKE_INSTALL_PREFIX`` (ninja if
    found), builds and installs: the C and C++ type support libraries into ``<venv>/lib``, the
    Python message modules into the venv's site-packages, the .msg/.idl files and the ament index
@@ -21,6 +24,7 @@ Exit status 0 on success; otherwise cmake's output and status 1.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
 import subprocess
@@ -32,10 +36,9 @@ HERE = Path(__file__).resolve().parent
 SOURCES = ("CMakeLists.txt", "package.xml", "msg")
 
 
-# The wheel builder's interpreter (manylinux: /opt/python/cp311-cp311, or another version's), its
-# Python include directory and its numpy's.
-_BUILDER = re.compile(r"/opt/python/cp3\d+-cp3\d+(?P<rest>/include/python3\.\d+|"
-                      r"/lib/python3\.\d+/site-packages/numpy/_core/include)")
+# An include directory in an exported CMake file: a whole ";"- or quote-delimited absolute path that ends in a
+# Python include directory or numpy's: the wheel builder's (/opt/python/cp311-cp311/...), or another venv's.
+_INCLUDE = re.compile(r'(?<=[";])/[^";]*?(?P<kind>/include/python3\.\d+|/site-packages/numpy/_core/include)(?=[";])')
 
 
 def fix_exported_cmake(prefix: Path) -> int:
@@ -45,16 +48,17 @@ def fix_exported_cmake(prefix: Path) -> int:
     here = {"include": sysconfig.get_paths()["include"], "numpy": numpy.get_include()}
 
     def replace(match: re.Match[str]) -> str:
-        return here["numpy"] if "numpy" in match["rest"] else here["include"]
+        return here["numpy"] if "numpy" in match["kind"] else here["include"]
 
     changed = 0
     for path in (prefix / "share").glob("*/cmake/*.cmake"):
         text = path.read_text()
-        if "/opt/python/" not in text:
-            continue
-        new = _BUILDER.sub(replace, text)
+        new = _INCLUDE.sub(replace, text)
         if new != text:
-            path.write_text(new)
+            fresh = path.with_name(f".{path.name}.new")
+            fresh.write_text(new)
+            shutil.copymode(path, fresh)
+            os.replace(fresh, path)  # a new inode: the file uv's cache shares with other venvs stays as it was
             changed += 1
     return changed
 
