@@ -13,6 +13,11 @@ filter learns the bias in its first 1.5 s; both are scored over the same samples
 and in % of R_z,s. Seeds: :data:`bench_observer.EVALUATION_SEEDS`; the fusion's tuning
 comes from the sensor's data-sheet noise and was checked on seed 101's class D only.
 
+In flight (true R_z = 0; classes G and H, both modes, the same seeds and sensors): the share of
+in-flight samples whose estimate is within 3 % of R_z,s of 0 N, fused and on the travel alone
+(target :data:`FLIGHT_TARGET` fused, issue "Right on a real vehicle's parameters", item 5), and
+the share of them outside the fused +-2 sigma.
+
 CPU: the live per-sample path (one JointState's decoded values, and for fusion one
 accelerometer value, through the pipeline's pairing) in microseconds per sample, fused
 and not fused, on one core of this machine.
@@ -38,17 +43,19 @@ from rz_model.parameters.params import CornerParams, SuspensionParams
 from rz_model.physics.accelerometer import Accelerometer, AccelerometerParams
 from rz_model.physics.coupling import static_normal_reaction
 from rz_model.physics.drive import drive
-from rz_model.physics.scenario import Scenario, terrain_for
+from rz_model.physics.scenario import Scenario
 from rz_model.physics.sensor import SensorParams, TravelSensor
 from rz_model.physics.terrain import TerrainParams
 from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
-__all__ = ["BIAS", "TARGET", "WARM_UP_S", "run"]
+__all__ = ["BIAS", "FLIGHT_TARGET", "TARGET", "WARM_UP_S", "flight", "run"]
 
 WARM_UP_S = 2.0
 BIAS = 0.2  # m/s^2
 NOISE_M = 5e-5
 TARGET = ("D", 0.3)  # class D, at most 0.3 % of R_z,s RMS fused
+FLIGHT_TARGET = 0.99  # in flight, the share of fused estimates within 3 % of R_z,s of 0 N
+FLIGHT_BAND = 0.03  # of R_z,s
 _JOINT = "fl_suspension"
 
 
@@ -88,6 +95,46 @@ def cpu_per_sample(samples: int = 20_000) -> dict[str, float]:
     return out
 
 
+def _observed(corner: CornerParams, cls: str, mode: str, seed: int, duration: float
+              ) -> tuple[np.ndarray, Any, Any, ObserverPipeline]:
+    """One drive observed on the travel alone and fused: (true R_z, travel-only run, fused run, fused pipeline)."""
+    base = Scenario(terrain=TerrainParams(length=duration * 40 / 3.6 + 100.0, terrain_class=cls, seed=seed),
+                    suspension=SuspensionParams(mode=mode))
+    tr = drive(base, duration).trajectory
+    stamps = grid_stamps(tr.normal_reaction.size, 1000.0)
+    travel = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed)).measure(tr.travel)
+    accel = Accelerometer(AccelerometerParams(bias=BIAS, seed=2000 + seed), 1000.0, corner.gravity).measure(tr.a_u)
+    force = None if mode == "passive" else tr.damper_force
+    plain = _pipeline(corner, mode, False).run(stamps, travel, force)
+    fused_pipe = _pipeline(corner, mode, True)
+    return tr.normal_reaction, plain, fused_pipe.run(stamps, travel, force, accel=accel), fused_pipe
+
+
+def flight(classes: tuple[str, ...], seeds: tuple[int, ...], duration: float) -> list[dict[str, Any]]:
+    """Per class and mode: in-flight samples (true R_z = 0, after the warm-up) within FLIGHT_BAND x R_z,s of 0 N."""
+    corner = CornerParams()
+    band = FLIGHT_BAND * static_normal_reaction(corner)
+    rows = []
+    for cls in classes:
+        for mode in ("passive", "active"):
+            fused_in, plain_in, outside, flights = [], [], [], 0
+            for seed in seeds:
+                truth, plain, fused, _ = _observed(corner, cls, mode, seed, duration)
+                air = plain.published & fused.published & (truth == 0.0)
+                air[:round(WARM_UP_S * 1000)] = False
+                flights += int(np.count_nonzero(np.diff(air.astype(np.int8)) == 1)) + int(air[0])
+                fused_in.append(np.abs(fused.r_z[air]) <= band)
+                plain_in.append(np.abs(plain.r_z[air]) <= band)
+                outside.append(np.abs(fused.r_z[air]) > 2.0 * fused.sigma[air])
+            f, t, o = np.concatenate(fused_in), np.concatenate(plain_in), np.concatenate(outside)
+            rows.append({"terrain_class": cls, "mode": mode, "seeds": list(seeds), "flights": flights,
+                         "flight_samples": int(f.size),
+                         "fused_within": float(f.mean()) if f.size else None,
+                         "travel_only_within": float(t.mean()) if t.size else None,
+                         "fused_outside_2_sigma": float(o.mean()) if o.size else None})
+    return rows
+
+
 def run(quick: bool = False, duration_s: float | None = None, log: bool = True) -> dict[str, Any]:
     """Fused and not fused per (class, mode), mean over seeds; the class-D target; the CPU per sample."""
     started = time.perf_counter()
@@ -96,24 +143,11 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
     duration = duration_s or (5.0 if quick else 60.0)
     corner = CornerParams()
     r_zs = static_normal_reaction(corner)
-    base = Scenario(terrain=TerrainParams(length=duration * 40 / 3.6 + 100.0))
     per_run = []
     for cls in classes:
         for seed in seeds:
-            terrain = dataclasses.replace(base.terrain, terrain_class=cls, seed=seed)
-            profile = terrain_for(dataclasses.replace(base, terrain=terrain))
             for mode in ("passive", "active"):
-                sc = dataclasses.replace(base, terrain=terrain, suspension=SuspensionParams(mode=mode))
-                tr = drive(sc, duration, profile=profile).trajectory
-                truth = tr.normal_reaction
-                stamps = grid_stamps(truth.size, 1000.0)
-                travel = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed)).measure(tr.travel)
-                accel = Accelerometer(AccelerometerParams(bias=BIAS, seed=2000 + seed), 1000.0,
-                                      corner.gravity).measure(tr.a_u)
-                force = None if mode == "passive" else tr.damper_force
-                plain = _pipeline(corner, mode, False).run(stamps, travel, force)
-                fused_pipe = _pipeline(corner, mode, True)
-                fused = fused_pipe.run(stamps, travel, force, accel=accel)
+                truth, plain, fused, fused_pipe = _observed(corner, cls, mode, seed, duration)
                 keep = plain.published & fused.published
                 keep[:round(WARM_UP_S * 1000)] = False
                 row = {"terrain_class": cls, "mode": mode, "seed": seed,
@@ -143,7 +177,9 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
                 "verdict": "PASS" if r["fused_rms_pct"] <= TARGET[1] else "MISS"}
                for r in rows if r["terrain_class"] == TARGET[0]]
     cpu = cpu_per_sample(5_000 if quick else 20_000)
-    return {"config": {"classes": list(classes), "seeds": list(seeds), "duration_s": duration, "noise_m": NOISE_M,
+    flights = flight(("G",) if quick else ("G", "H"), seeds, duration)
+    return {"flight": flights,
+            "config": {"classes": list(classes), "seeds": list(seeds), "duration_s": duration, "noise_m": NOISE_M,
                        "rate_hz": 1000.0, "accel_bias_m_s2": BIAS, "accel": dataclasses.asdict(AccelerometerParams()),
                        "fusion": dataclasses.asdict(FusionParams(enabled=True)), "warm_up_s": WARM_UP_S,
                        "static_reaction_n": r_zs},
@@ -157,6 +193,12 @@ def print_table(result: dict[str, Any]) -> None:
     for r in result["rows"]:
         print(f"{r['terrain_class']:<5}{r['mode']:<9}{r['not_fused_rms_pct']:>12.3f}{r['fused_rms_pct']:>9.3f}"
               f"{r['fused_rms_n']:>9.1f}{r['ratio']:>10.3f}{100 * r['fused_coverage']:>10.1f}%")
+    for r in result["flight"]:
+        if r["flight_samples"]:
+            print(f"in flight {r['terrain_class']} {r['mode']}: {r['flights']} flights, {r['flight_samples']} samples, "
+                  f"within 3 % of R_z,s: fused {100 * r['fused_within']:.1f} %, travel only "
+                  f"{100 * r['travel_only_within']:.1f} %; outside the fused 2 sigma "
+                  f"{100 * r['fused_outside_2_sigma']:.1f} %")
     cpu = result["cpu"]
     print(f"CPU per sample: not fused {cpu['not_fused_us']:.1f} us, fused {cpu['fused_us']:.1f} us "
           f"({cpu['ratio']:.2f}x)")

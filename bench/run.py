@@ -189,6 +189,13 @@ def _fusion_lines(fus: dict[str, Any]) -> list[Line]:
                               r["fused_rms_pct"] / t["target"], t["verdict"]))
         lines.append(Line("fusion", name if r["terrain_class"] != bench_fusion.TARGET[0] else f"{name} vs not fused",
                           r["fused_rms_pct"], "% R_z,s", f"x not fused ({r['not_fused_rms_pct']:.2f})", r["ratio"], ""))
+    for f in fus["flight"]:
+        if f["flight_samples"]:
+            lines.append(Line("fusion", f"in flight {f['mode']} {f['terrain_class']}: fused within 3 % R_z,s",
+                              100.0 * f["fused_within"], "% of samples",
+                              f"x travel ({100 * f['travel_only_within']:.1f})",
+                              f["fused_within"] / f["travel_only_within"] if f["travel_only_within"] else None,
+                              "PASS" if f["fused_within"] >= bench_fusion.FLIGHT_TARGET else "MISS"))
     cpu = fus["cpu"]
     lines.append(Line("fusion", "CPU per sample, fused (live path)", cpu["fused_us"], "us",
                       f"x not fused ({cpu['not_fused_us']:.1f})", cpu["ratio"], ""))

@@ -154,4 +154,8 @@ def test_fusion_has_fused_and_not_fused_side_by_side(result: dict[str, Any]) -> 
         assert r["ratio"] == pytest.approx(r["fused_rms_n"] / r["not_fused_rms_n"])
     assert {t["mode"] for t in fus["targets"]} == {"passive", "active"}
     assert fus["cpu"]["fused_us"] > 0.0 and fus["cpu"]["not_fused_us"] > 0.0
+    assert {(f["terrain_class"], f["mode"]) for f in fus["flight"]} == {("G", "passive"), ("G", "active")}
+    for f in fus["flight"]:
+        shares = (f["fused_within"], f["travel_only_within"], f["fused_outside_2_sigma"])
+        assert all(x is None for x in shares) if f["flight_samples"] == 0 else all(0.0 <= x <= 1.0 for x in shares)
     assert any(line["section"] == "fusion" and line["verdict"] in ("PASS", "MISS") for line in result["summary"])
