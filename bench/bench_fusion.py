@@ -16,7 +16,11 @@ comes from the sensor's data-sheet noise and was checked on seed 101's class D o
 In flight (true R_z = 0; classes G and H, both modes, the same seeds and sensors): the share of
 in-flight samples whose estimate is within 3 % of R_z,s of 0 N, fused and on the travel alone
 (target :data:`FLIGHT_TARGET` fused, issue "Right on a real vehicle's parameters", item 5), and
-the share of them outside the fused +-2 sigma.
+the share of them outside the fused +-2 sigma; beside them, the share of the drive left unpublished
+and the largest |L|. The ideal active plant (no force or stroke limit) swings the wheel by up to
+0.9 m on class G and 2 m on H: the input guard refuses |L| above ``input.travel_limit`` (0.5 m),
+and the estimate restarts after each refusal, so its active in-flight share there measures the
+plant's missing bump stop as much as the fusion.
 
 CPU: the live per-sample path (one JointState's decoded values, and for fusion one
 accelerometer value, through the pipeline's pairing) in microseconds per sample, fused
@@ -96,8 +100,9 @@ def cpu_per_sample(samples: int = 20_000) -> dict[str, float]:
 
 
 def _observed(corner: CornerParams, cls: str, mode: str, seed: int, duration: float
-              ) -> tuple[np.ndarray, Any, Any, ObserverPipeline]:
-    """One drive observed on the travel alone and fused: (true R_z, travel-only run, fused run, fused pipeline)."""
+              ) -> tuple[Any, Any, Any, ObserverPipeline]:
+    """One drive observed on the travel alone and fused: (its trajectory, travel-only run, fused run, fused
+    pipeline)."""
     base = Scenario(terrain=TerrainParams(length=duration * 40 / 3.6 + 100.0, terrain_class=cls, seed=seed),
                     suspension=SuspensionParams(mode=mode))
     tr = drive(base, duration).trajectory
@@ -107,7 +112,7 @@ def _observed(corner: CornerParams, cls: str, mode: str, seed: int, duration: fl
     force = None if mode == "passive" else tr.damper_force
     plain = _pipeline(corner, mode, False).run(stamps, travel, force)
     fused_pipe = _pipeline(corner, mode, True)
-    return tr.normal_reaction, plain, fused_pipe.run(stamps, travel, force, accel=accel), fused_pipe
+    return tr, plain, fused_pipe.run(stamps, travel, force, accel=accel), fused_pipe
 
 
 def flight(classes: tuple[str, ...], seeds: tuple[int, ...], duration: float) -> list[dict[str, Any]]:
@@ -117,11 +122,16 @@ def flight(classes: tuple[str, ...], seeds: tuple[int, ...], duration: float) ->
     rows = []
     for cls in classes:
         for mode in ("passive", "active"):
-            fused_in, plain_in, outside, flights = [], [], [], 0
+            fused_in, plain_in, outside, flights, refused, travel_max = [], [], [], 0, [], 0.0
             for seed in seeds:
-                truth, plain, fused, _ = _observed(corner, cls, mode, seed, duration)
-                air = plain.published & fused.published & (truth == 0.0)
-                air[:round(WARM_UP_S * 1000)] = False
+                tr, plain, fused, _ = _observed(corner, cls, mode, seed, duration)
+                truth = tr.normal_reaction
+                scored = np.arange(truth.size) >= round(WARM_UP_S * 1000)
+                air = plain.published & fused.published & (truth == 0.0) & scored
+                # The input guard refuses a travel beyond input.travel_limit (0.5 m), and the estimate restarts
+                # after each refusal: the ideal active plant (no force or stroke limit) exceeds it on G and H.
+                refused.append(~fused.published[scored])
+                travel_max = max(travel_max, float(np.max(np.abs(tr.travel))))
                 flights += int(np.count_nonzero(np.diff(air.astype(np.int8)) == 1)) + int(air[0])
                 fused_in.append(np.abs(fused.r_z[air]) <= band)
                 plain_in.append(np.abs(plain.r_z[air]) <= band)
@@ -131,7 +141,8 @@ def flight(classes: tuple[str, ...], seeds: tuple[int, ...], duration: float) ->
                          "flight_samples": int(f.size),
                          "fused_within": float(f.mean()) if f.size else None,
                          "travel_only_within": float(t.mean()) if t.size else None,
-                         "fused_outside_2_sigma": float(o.mean()) if o.size else None})
+                         "fused_outside_2_sigma": float(o.mean()) if o.size else None,
+                         "unpublished": float(np.concatenate(refused).mean()), "travel_max_m": travel_max})
     return rows
 
 
@@ -147,7 +158,8 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
     for cls in classes:
         for seed in seeds:
             for mode in ("passive", "active"):
-                truth, plain, fused, fused_pipe = _observed(corner, cls, mode, seed, duration)
+                tr, plain, fused, fused_pipe = _observed(corner, cls, mode, seed, duration)
+                truth = tr.normal_reaction
                 keep = plain.published & fused.published
                 keep[:round(WARM_UP_S * 1000)] = False
                 row = {"terrain_class": cls, "mode": mode, "seed": seed,
@@ -198,7 +210,8 @@ def print_table(result: dict[str, Any]) -> None:
             print(f"in flight {r['terrain_class']} {r['mode']}: {r['flights']} flights, {r['flight_samples']} samples, "
                   f"within 3 % of R_z,s: fused {100 * r['fused_within']:.1f} %, travel only "
                   f"{100 * r['travel_only_within']:.1f} %; outside the fused 2 sigma "
-                  f"{100 * r['fused_outside_2_sigma']:.1f} %")
+                  f"{100 * r['fused_outside_2_sigma']:.1f} %; {100 * r['unpublished']:.1f} % of the drive "
+                  f"unpublished, |L| up to {r['travel_max_m']:.2f} m")
     cpu = result["cpu"]
     print(f"CPU per sample: not fused {cpu['not_fused_us']:.1f} us, fused {cpu['fused_us']:.1f} us "
           f"({cpu['ratio']:.2f}x)")

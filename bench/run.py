@@ -196,6 +196,10 @@ def _fusion_lines(fus: dict[str, Any]) -> list[Line]:
                               f"x travel ({100 * f['travel_only_within']:.1f})",
                               f["fused_within"] / f["travel_only_within"] if f["travel_only_within"] else None,
                               "PASS" if f["fused_within"] >= bench_fusion.FLIGHT_TARGET else "MISS"))
+            if f["unpublished"] > 0.0:  # the guard's refusals of |L| > input.travel_limit, and the restarts after
+                lines.append(Line("fusion", f"  {f['mode']} {f['terrain_class']}: drive unpublished, |L| up to "
+                                  f"{f['travel_max_m']:.2f} m", 100.0 * f["unpublished"], "% of samples", "", None,
+                                  ""))
     cpu = fus["cpu"]
     lines.append(Line("fusion", "CPU per sample, fused (live path)", cpu["fused_us"], "us",
                       f"x not fused ({cpu['not_fused_us']:.1f})", cpu["ratio"], ""))
