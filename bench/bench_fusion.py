@@ -14,9 +14,10 @@ and in % of R_z,s. Seeds: :data:`bench_observer.EVALUATION_SEEDS`; the fusion's 
 comes from the sensor's data-sheet noise and was checked on seed 101's class D only.
 
 In flight (true R_z = 0; classes G and H, both modes, the same seeds and sensors): the share of
-in-flight samples whose estimate is within 3 % of R_z,s of 0 N, fused and on the travel alone
-(target :data:`FLIGHT_TARGET` fused, issue "Right on a real vehicle's parameters", item 5), and
-the share of them outside the fused +-2 sigma; beside them, the share of the drive left unpublished
+in-flight samples published with an estimate within 3 % of R_z,s of 0 N (an unpublished one is a
+miss), fused and on the travel alone (target :data:`bench.common.FLIGHT_TARGET` fused, issue
+"Right on a real vehicle's parameters", item 5), the share of the published ones outside the fused
++-2 sigma; beside them, the share of in-flight samples published, of the drive left unpublished,
 and the largest |L|. The ideal active plant (no force or stroke limit) swings the wheel by up to
 0.9 m on class G and 2 m on H: the input guard refuses |L| above ``input.travel_limit`` (0.5 m),
 and the estimate restarts after each refusal, so its active in-flight share there measures the
@@ -40,6 +41,7 @@ from typing import Any
 import numpy as np
 
 from bench.bench_observer import EVALUATION_SEEDS
+from bench.common import FLIGHT_BAND, flight_starts, fmt
 from rz_model.estimation.fusion import FusionParams
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams
@@ -52,14 +54,12 @@ from rz_model.physics.sensor import SensorParams, TravelSensor
 from rz_model.physics.terrain import TerrainParams
 from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
-__all__ = ["BIAS", "FLIGHT_TARGET", "TARGET", "WARM_UP_S", "flight", "run"]
+__all__ = ["BIAS", "TARGET", "WARM_UP_S", "flight", "run"]
 
 WARM_UP_S = 2.0
 BIAS = 0.2  # m/s^2
 NOISE_M = 5e-5
 TARGET = ("D", 0.3)  # class D, at most 0.3 % of R_z,s RMS fused
-FLIGHT_TARGET = 0.99  # in flight, the share of fused estimates within 3 % of R_z,s of 0 N
-FLIGHT_BAND = 0.03  # of R_z,s
 _JOINT = "fl_suspension"
 
 
@@ -116,32 +116,37 @@ def _observed(corner: CornerParams, cls: str, mode: str, seed: int, duration: fl
 
 
 def flight(classes: tuple[str, ...], seeds: tuple[int, ...], duration: float) -> list[dict[str, Any]]:
-    """Per class and mode: in-flight samples (true R_z = 0, after the warm-up) within FLIGHT_BAND x R_z,s of 0 N."""
+    """Per class and mode: the share of in-flight samples (true R_z = 0, after the warm-up) published within
+    FLIGHT_BAND x R_z,s of 0 N (an unpublished one is a miss), fused and on the travel alone."""
     corner = CornerParams()
     band = FLIGHT_BAND * static_normal_reaction(corner)
     rows = []
     for cls in classes:
         for mode in ("passive", "active"):
-            fused_in, plain_in, outside, flights, refused, travel_max = [], [], [], 0, [], 0.0
+            fused_in, plain_in, outside, published, flights, refused, travel_max = [], [], [], [], 0, [], 0.0
             for seed in seeds:
                 tr, plain, fused, _ = _observed(corner, cls, mode, seed, duration)
                 truth = tr.normal_reaction
                 scored = np.arange(truth.size) >= round(WARM_UP_S * 1000)
-                air = plain.published & fused.published & (truth == 0.0) & scored
+                air = (truth == 0.0) & scored  # every in-flight sample after the warm-up, published or not
+                flights += int(flight_starts(air).size)
                 # The input guard refuses a travel beyond input.travel_limit (0.5 m), and the estimate restarts
                 # after each refusal: the ideal active plant (no force or stroke limit) exceeds it on G and H.
+                # A sample left unpublished counts as outside the band.
                 refused.append(~fused.published[scored])
                 travel_max = max(travel_max, float(np.max(np.abs(tr.travel))))
-                flights += int(np.count_nonzero(np.diff(air.astype(np.int8)) == 1)) + int(air[0])
-                fused_in.append(np.abs(fused.r_z[air]) <= band)
-                plain_in.append(np.abs(plain.r_z[air]) <= band)
-                outside.append(np.abs(fused.r_z[air]) > 2.0 * fused.sigma[air])
-            f, t, o = np.concatenate(fused_in), np.concatenate(plain_in), np.concatenate(outside)
+                fused_in.append(fused.published[air] & (np.abs(np.nan_to_num(fused.r_z[air], nan=np.inf)) <= band))
+                plain_in.append(plain.published[air] & (np.abs(np.nan_to_num(plain.r_z[air], nan=np.inf)) <= band))
+                both = air & fused.published
+                outside.append(np.abs(fused.r_z[both]) > 2.0 * fused.sigma[both])
+                published.append(fused.published[air])
+            f, t, o, p = (np.concatenate(x) for x in (fused_in, plain_in, outside, published))
             rows.append({"terrain_class": cls, "mode": mode, "seeds": list(seeds), "flights": flights,
                          "flight_samples": int(f.size),
                          "fused_within": float(f.mean()) if f.size else None,
                          "travel_only_within": float(t.mean()) if t.size else None,
                          "fused_outside_2_sigma": float(o.mean()) if o.size else None,
+                         "flight_published": float(p.mean()) if p.size else None,
                          "unpublished": float(np.concatenate(refused).mean()), "travel_max_m": travel_max})
     return rows
 
@@ -207,11 +212,13 @@ def print_table(result: dict[str, Any]) -> None:
               f"{r['fused_rms_n']:>9.1f}{r['ratio']:>10.3f}{100 * r['fused_coverage']:>10.1f}%")
     for r in result["flight"]:
         if r["flight_samples"]:
+            pct = {k: fmt(None if r[k] is None else 100.0 * r[k], ".1f") for k in
+                   ("fused_within", "travel_only_within", "fused_outside_2_sigma", "flight_published", "unpublished")}
             print(f"in flight {r['terrain_class']} {r['mode']}: {r['flights']} flights, {r['flight_samples']} samples, "
-                  f"within 3 % of R_z,s: fused {100 * r['fused_within']:.1f} %, travel only "
-                  f"{100 * r['travel_only_within']:.1f} %; outside the fused 2 sigma "
-                  f"{100 * r['fused_outside_2_sigma']:.1f} %; {100 * r['unpublished']:.1f} % of the drive "
-                  f"unpublished, |L| up to {r['travel_max_m']:.2f} m")
+                  f"within 3 % of R_z,s: fused {pct['fused_within']} %, travel only {pct['travel_only_within']} %; "
+                  f"{pct['flight_published']} % of them published, {pct['fused_outside_2_sigma']} % of those outside "
+                  f"the fused 2 sigma; {pct['unpublished']} % of the drive unpublished, |L| up to "
+                  f"{r['travel_max_m']:.2f} m")
     cpu = result["cpu"]
     print(f"CPU per sample: not fused {cpu['not_fused_us']:.1f} us, fused {cpu['fused_us']:.1f} us "
           f"({cpu['ratio']:.2f}x)")

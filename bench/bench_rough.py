@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from bench import bench_observer
+from bench.common import FLIGHT_BAND, flight_starts
 from rz_model.errors import ParameterError
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
@@ -234,13 +235,12 @@ def flight_table(duration: float, classes: tuple[str, ...], seeds: tuple[int, ..
                 airborne = series.truth[keep] == 0.0
                 estimate = err[airborne]  # truth 0: the error is the estimate
                 late = np.zeros(airborne.size, dtype=bool)
-                starts = np.flatnonzero(np.diff(np.concatenate([[False], airborne]).astype(np.int8)) == 1)
-                for k in starts.tolist():
+                for k in flight_starts(airborne).tolist():
                     stop = k + int(np.argmin(airborne[k:])) if not airborne[k:].all() else airborne.size
                     late[k + 5:stop] = True
                     flights += 1
-                within.append(np.abs(estimate) <= 0.03 * R_ZS)
-                after.append(np.abs(err[late]) <= 0.03 * R_ZS)
+                within.append(np.abs(estimate) <= FLIGHT_BAND * R_ZS)
+                after.append(np.abs(err[late]) <= FLIGHT_BAND * R_ZS)
                 samples += int(airborne.sum())
             w, a = np.concatenate(within), np.concatenate(after)
             rows.append({"terrain_class": cls, "mode": mode, "flights": flights, "flight_samples": samples,

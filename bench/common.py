@@ -8,9 +8,19 @@ import time
 from collections.abc import Callable
 from typing import TypeVar
 
-__all__ = ["fastest", "fmt", "verdict"]
+import numpy as np
+
+__all__ = ["FLIGHT_BAND", "FLIGHT_TARGET", "fastest", "flight_starts", "fmt", "verdict"]
 
 T = TypeVar("T")
+
+FLIGHT_BAND = 0.03  # in flight (true R_z = 0), an estimate within this x R_z,s of 0 N counts as right
+FLIGHT_TARGET = 0.99  # the share of in-flight samples that must be (issue "Right on a real vehicle's parameters")
+
+
+def flight_starts(airborne: np.ndarray) -> np.ndarray:
+    """The indices where each flight (a run of True in ``airborne``) begins."""
+    return np.flatnonzero(np.diff(np.concatenate([[False], airborne]).astype(np.int8)) == 1)
 
 
 def verdict(value: float | None, op: str, limit: float) -> str:

@@ -45,6 +45,7 @@ from bench import (
     extra,
     tables,
 )
+from bench.common import FLIGHT_TARGET
 
 HERE = Path(__file__).resolve().parent
 
@@ -167,7 +168,7 @@ def _rough_lines(rough: dict[str, Any]) -> list[Line]:
         if r["within"] is not None:
             lines.append(Line("rough", f"{r['terrain_class']} {r['mode']} in flight within 3 % R_z,s of 0 N",
                               100 * r["within"], "%", "target >= 99 %", None,
-                              "PASS" if r["within"] >= 0.99 else "MISS"))
+                              "PASS" if r["within"] >= FLIGHT_TARGET else "MISS"))
     c = rough["cpu"]
     lines.append(Line("rough", "live path per sample, kalman (before)", c["kalman"]["us_per_sample"], "us", "", None,
                       ""))
@@ -195,7 +196,7 @@ def _fusion_lines(fus: dict[str, Any]) -> list[Line]:
                               100.0 * f["fused_within"], "% of samples",
                               f"x travel ({100 * f['travel_only_within']:.1f})",
                               f["fused_within"] / f["travel_only_within"] if f["travel_only_within"] else None,
-                              "PASS" if f["fused_within"] >= bench_fusion.FLIGHT_TARGET else "MISS"))
+                              "PASS" if f["fused_within"] >= FLIGHT_TARGET else "MISS"))
             if f["unpublished"] > 0.0:  # the guard's refusals of |L| > input.travel_limit, and the restarts after
                 lines.append(Line("fusion", f"  {f['mode']} {f['terrain_class']}: drive unpublished, |L| up to "
                                   f"{f['travel_max_m']:.2f} m", 100.0 * f["unpublished"], "% of samples", "", None,

@@ -30,6 +30,7 @@ import shutil
 import subprocess
 import sys
 import sysconfig
+import tempfile
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
@@ -38,7 +39,9 @@ SOURCES = ("CMakeLists.txt", "package.xml", "msg")
 
 # An include directory in an exported CMake file: a whole ";"- or quote-delimited absolute path that ends in a
 # Python include directory or numpy's: the wheel builder's (/opt/python/cp311-cp311/...), or another venv's.
-_INCLUDE = re.compile(r'(?<=[";])/[^";]*?(?P<kind>/include/python3\.\d+|/site-packages/numpy/_core/include)(?=[";])')
+# (numpy 2's _core; a free-threaded python3.13t is not matched: the wheels are cp311.)
+_INCLUDE = re.compile(r'(?<=[";])/[^";\n]*?(?P<kind>/include/python3\.\d+|/site-packages/numpy/_core/include)'
+                      r'(?=[";])')
 
 
 def fix_exported_cmake(prefix: Path) -> int:
@@ -55,10 +58,15 @@ def fix_exported_cmake(prefix: Path) -> int:
         text = path.read_text()
         new = _INCLUDE.sub(replace, text)
         if new != text:
-            fresh = path.with_name(f".{path.name}.new")
-            fresh.write_text(new)
-            shutil.copymode(path, fresh)
-            os.replace(fresh, path)  # a new inode: the file uv's cache shares with other venvs stays as it was
+            handle, name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+            try:
+                with os.fdopen(handle, "w") as fresh:
+                    fresh.write(new)
+                shutil.copymode(path, name)
+                os.replace(name, path)  # a new inode: the file uv's cache shares with other venvs stays as it was
+            finally:
+                if os.path.exists(name):
+                    os.unlink(name)
             changed += 1
     return changed
 

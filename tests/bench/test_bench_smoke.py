@@ -158,5 +158,7 @@ def test_fusion_has_fused_and_not_fused_side_by_side(result: dict[str, Any]) -> 
     for f in fus["flight"]:
         shares = (f["fused_within"], f["travel_only_within"], f["fused_outside_2_sigma"])
         assert all(x is None for x in shares) if f["flight_samples"] == 0 else all(0.0 <= x <= 1.0 for x in shares)
-        assert 0.0 <= f["unpublished"] <= 1.0 and f["travel_max_m"] > 0.0
+        assert 0.0 <= f["unpublished"] <= 1.0 and f["travel_max_m"] > 0.0 and f["flights"] <= f["flight_samples"]
+    [passive] = [f for f in fus["flight"] if f["mode"] == "passive"]
+    assert passive["flights"] > 0 and passive["fused_within"] is not None  # the quick drive does leave the ground
     assert any(line["section"] == "fusion" and line["verdict"] in ("PASS", "MISS") for line in result["summary"])

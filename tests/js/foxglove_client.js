@@ -50,7 +50,7 @@ function listen(url, seconds, topics) {
   // The SDK's server (foxglove-sdk 0.30, ConnectedClient::advertise_channels) sends an advertisement before it
   // records the channel as advertised to this client, so a subscription that arrives in between is refused with
   // "Unknown channel ID: N" and dropped. The channel is known a moment later: subscribe again, as a user would.
-  // At most 20 times a channel: one that stays unknown was withdrawn, and the listen ends without it.
+  // At most 20 times a channel: one that stays unknown was withdrawn; the listen then ends at its 60 s cap.
   const retries = new Map();
   client.on("status", ({ message }) => {
     const refused = /Unknown channel ID: (\d+)/.exec(String(message));

@@ -18,7 +18,9 @@ SCRIPT = Path(__file__).resolve().parents[2] / "ros_pkgs" / "rz_interfaces" / "v
 # As the wheels ship it (the manylinux builder's paths), and as an older venv_build.py left it in uv's cache
 # (another venv's numpy); the ${_IMPORT_PREFIX} entry is the package's own and must stay.
 EXPORT = ('set_target_properties(std_msgs::std_msgs__rosidl_generator_py PROPERTIES\n'
-          '  INTERFACE_INCLUDE_DIRECTORIES "${_IMPORT_PREFIX}/include/std_msgs;{python};{numpy}"\n)\n')
+          '  INTERFACE_INCLUDE_DIRECTORIES "${_IMPORT_PREFIX}/include/std_msgs;{python};{numpy}"\n)\n'
+          '# the two-entry form the wheels export for the generator_py target itself\n'
+          'set_target_properties(std_msgs::x PROPERTIES\n  INTERFACE_INCLUDE_DIRECTORIES "{python};{numpy}"\n)\n')
 
 
 def _script() -> ModuleType:
@@ -52,4 +54,5 @@ def test_exported_include_directories_become_this_interpreters(tmp_path: Path, p
     assert installed.read_text() == _export(sysconfig.get_paths()["include"], numpy.get_include())
     assert cache.read_text() == _export(python, numpy_include)  # the cache's copy untouched
     assert installed.stat().st_nlink == 1 and cache.stat().st_nlink == 1
+    assert [p.name for p in installed.parent.iterdir()] == [installed.name]  # no temporary file left
     assert fix(tmp_path / "venv") == 0  # idempotent
