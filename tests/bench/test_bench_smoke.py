@@ -156,8 +156,10 @@ def test_fusion_has_fused_and_not_fused_side_by_side(result: dict[str, Any]) -> 
     assert fus["cpu"]["fused_us"] > 0.0 and fus["cpu"]["not_fused_us"] > 0.0
     assert {(f["terrain_class"], f["mode"]) for f in fus["flight"]} == {("G", "passive"), ("G", "active")}
     for f in fus["flight"]:
-        shares = (f["fused_within"], f["travel_only_within"], f["fused_outside_2_sigma"])
+        shares = (f["fused_within"], f["travel_only_within"], f["flight_published"])
         assert all(x is None for x in shares) if f["flight_samples"] == 0 else all(0.0 <= x <= 1.0 for x in shares)
+        # outside the fused 2 sigma: a share of the published in-flight samples, none when none was published
+        assert (f["fused_outside_2_sigma"] is None) == (not f["flight_published"])
         assert 0.0 <= f["unpublished"] <= 1.0 and f["travel_max_m"] > 0.0 and f["flights"] <= f["flight_samples"]
     [passive] = [f for f in fus["flight"] if f["mode"] == "passive"]
     assert passive["flights"] > 0 and passive["fused_within"] is not None  # the quick drive does leave the ground
