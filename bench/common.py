@@ -15,7 +15,7 @@ __all__ = ["FLIGHT_BAND", "FLIGHT_TARGET", "fastest", "flight_starts", "fmt", "v
 T = TypeVar("T")
 
 FLIGHT_BAND = 0.03  # in flight (true R_z = 0), an estimate within this x R_z,s of 0 N counts as right
-FLIGHT_TARGET = 0.99  # the share of in-flight samples that must be (issue "Right on a real vehicle's parameters")
+FLIGHT_TARGET = 0.99  # the share of in-flight samples that must be within the band (issue 22, item 5)
 
 
 def flight_starts(airborne: np.ndarray) -> np.ndarray:

@@ -13,8 +13,7 @@ Members never exchange state (no interaction, as in the IMM), so each is a linea
 recurrence and a block runs vectorised (:class:`~rz_model.physics.recurrence.LinearRecurrence`, and
 one :func:`~rz_model.physics.recurrence.first_order` per statistic).  :meth:`KalmanBank.step` does the
 same arithmetic one sample at a time: the members' (and the flight filter's) states are stacked into one
-vector, so that one
-matrix product gives every new state, every member's estimated component and every scaled
+vector, so that one matrix product gives every new state, every member's estimated component and every scaled
 innovation ``e_i / sqrt(2 S_i)``; the likelihoods and weights follow in plain floats.  Both
 paths agree to rounding.  Because the weights are recomputed from a forgotten window rather
 than multiplied up, no member is ever locked out.
