@@ -145,11 +145,15 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
 
     Before, the bag of a killed recorder had no params.yaml and rz analyze silently took the
     defaults: "passive", and an "error" of 297 % of R_z,s for an active drive. In lockstep the
-    simulator waits for the dead recorder for lockstep.timeout (2 s here), then stops the drive.
+    simulator waits for the dead recorder for lockstep.timeout (6 s here), then stops the drive.
+
+    The timeout is above the stall a killed reader can cause its writers (docs/reliability.md, "a reader
+    SIGKILLed while it holds its shared-memory port"): with 2 s, the observer, stalled 2.9 s in Fast DDS's
+    shared-memory transport, was the node named in a CI run, and in 1 of 6 runs here.
     """
     bag, duration = tmp_path / "killed", 8
     params = tmp_path / "timeout.yaml"
-    params.write_text("/**:\n  ros__parameters:\n    lockstep: {timeout: 2.0}\n")
+    params.write_text("/**:\n  ros__parameters:\n    lockstep: {timeout: 6.0}\n")
     graph = subprocess.Popen([RZ, "graph", "--lockstep", "--duration", str(duration), "--bag", str(bag), "--mode",
                               "active", "--params", str(params)],
                              env=ros_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -167,7 +171,7 @@ def test_sigkilled_recorder_under_rz_graph_leaves_a_bag_that_analyses_as_driven(
     # It names the node it waited on, after at least lockstep.timeout; how much later it looked depends on the
     # machine's load (fc27 read 3.0 s), so that is not asserted.
     waited = re.search(r"lockstep: /recorder made no progress for (\d+\.\d) s", out)
-    assert waited is not None and float(waited.group(1)) >= 2.0, out
+    assert waited is not None and float(waited.group(1)) >= 6.0, out
     assert not (bag / "metadata.yaml").exists()
     ran = (tmp_path / ".killed.run" / "params.yaml").read_text()  # the file every node read
     assert (bag / "params.yaml").read_text() == ran
