@@ -81,6 +81,7 @@ import numpy as np
 from rz_model.estimation.estimator_params import ESTIMATORS, EstimatorParams
 from rz_model.estimation.estimators import make_differentiator
 from rz_model.estimation.fusion import FusedKalman, FusionParams
+from rz_model.estimation.identification import IdentificationParams, Identified, SuspensionIdentifier, SuspensionInput
 from rz_model.estimation.kalman import SteadyStateKalman, discretise
 from rz_model.estimation.kalman_bank import FlightModel, KalmanBank
 from rz_model.estimation.static_load import StaticLoadEstimator
@@ -132,10 +133,13 @@ class NormalReactionObserver:
         estimator: Estimator choice and tuning.
         rate_hz: Sample rate of the travel [Hz].
         fusion: Accelerometer fusion; None or not enabled: the travel alone, exactly as without it.
+        identification: Online identification from a body accelerometer
+            (:mod:`rz_model.estimation.identification`); None or not enabled: the nominal suspension.
     """
 
     def __init__(self, corner: CornerParams, mode: SuspensionMode, estimator: EstimatorParams,
-                 rate_hz: float, fusion: FusionParams | None = None) -> None:
+                 rate_hz: float, fusion: FusionParams | None = None,
+                 identification: IdentificationParams | None = None) -> None:
         self.corner = corner
         self.mode = SuspensionMode.parse(mode)
         self.estimator = estimator
@@ -164,11 +168,14 @@ class NormalReactionObserver:
         self.static_load = (StaticLoadEstimator.from_estimator(corner, self.rate_hz, estimator)
                             if estimator.static_load_window > 0.0 and self.has_sigma else None)
         c_compression, c_rebound = corner.damper_coefficients()
-        #: An asymmetric passive damper's known remainder, -C_d |L'| with C_d = (C_c - C_r) / 2, is an applied
-        #: input; L' is this filter's (the symmetric model, run on the travel alone), None when symmetric.
-        self._asymmetry = 0.5 * (c_compression - c_rebound) if self._passive else 0.0
-        self._rate_filter = (self._force_kalman(estimator.force_process_noise)
-                             if self._asymmetry != 0.0 and self.has_sigma else None)
+        # An asymmetric passive damper's known remainder, -C_d |L'| with C_d = (C_c - C_r) / 2, and the identified
+        # suspension's departure from the nominal are an applied input; None: neither (F_sd as it comes).
+        asymmetry = 0.5 * (c_compression - c_rebound) if self._passive else 0.0
+        identifier = (SuspensionIdentifier(corner, self.mode, identification, self.rate_hz)
+                      if identification is not None and identification.enabled and self.has_sigma else None)
+        self._input = (SuspensionInput(self._force_kalman(estimator.force_process_noise), self._passive, asymmetry,
+                                       identifier)
+                       if (asymmetry != 0.0 or identifier is not None) and self.has_sigma else None)
         total = corner.sprung_mass + corner.unsprung_mass
         self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R
         self._payload_gain = corner.unsprung_mass / corner.sprung_mass  # d R_z / d Delta R at steady state
@@ -184,6 +191,11 @@ class NormalReactionObserver:
         self._fused_gain_sq = gain**2
         self._fused_load_ms = 0.0  # forgotten mean square of the fused F, behind the fused allowance
         self.last_fused = False  # whether the last estimate was the fused one
+
+    @property
+    def identified(self) -> Identified | None:
+        """The suspension identified online so far, or None without identification."""
+        return None if self._input is None or self._input.identifier is None else self._input.identifier.result
 
     @property
     def fused(self) -> FusedKalman | None:
@@ -258,14 +270,15 @@ class NormalReactionObserver:
             self._bank.predict(steps)
         if self._kalman is not None:
             self._kalman.predict(steps)
-        if self._rate_filter is not None:
-            self._rate_filter.predict(steps)
+        if self._input is not None:
+            self._input.predict(steps)
         return True
 
     def reset(self, keep_bias: bool = True) -> None:
         """Restart the estimate (after a gap or a rate change).
 
-        ``keep_bias`` False forgets the fused filter's accelerometer bias and the static load too, for a
+        ``keep_bias`` False forgets the fused filter's accelerometer bias, the static load and the identified
+        suspension too, for a
         restart after an implausible estimate: either may be what went wrong (an absurd sample learnt
         into it), and a kept one would spoil every restart after it.  Otherwise the static load is
         kept: a dropout does not change the payload.
@@ -276,8 +289,8 @@ class NormalReactionObserver:
             self._bank.reset()
         if self._differentiator is not None:
             self._differentiator.reset()
-        if self._rate_filter is not None:
-            self._rate_filter.reset()
+        if self._input is not None:
+            self._input.reset(forget=not keep_bias)
         if self._fused is not None:
             if keep_bias:
                 self._fused.reset()
@@ -289,19 +302,21 @@ class NormalReactionObserver:
         self._fused_load_ms = 0.0
         self._count = 0
 
-    def step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan) -> StepEstimate:
+    def step(self, travel: float, damper_force: float = 0.0, accel: float = math.nan,
+             body_accel: float = math.nan) -> StepEstimate:
         """One sample in plain floats, for a live node; equal to :meth:`run` up to rounding.
 
         Args:
             travel: L [m].
             damper_force: F_sd [N] applied from this sample on (ignored in passive mode).
             accel: The accelerometer's f_z [m/s^2] of this sample (NaN: none), used only with fusion.
+            body_accel: The body accelerometer's f_z [m/s^2] (NaN: none), used only with identification.
 
         Returns:
             The published R_z [N], the unclamped one, its 1-sigma [N] (NaN for the differentiators)
             and whether it is trusted (False while the estimator settles after a reset).
         """
-        r_z, sigma, trusted = self._travel_step(travel, damper_force)
+        r_z, sigma, trusted = self._travel_step(travel, damper_force, body_accel)
         if self._fused is not None:
             fused = self._fused.step(travel, 0.0 if self._passive else damper_force, accel)
             self.last_fused = fused is not None
@@ -314,11 +329,11 @@ class NormalReactionObserver:
                 return StepEstimate(_unilateral(raw), raw, sigma, True)
         return StepEstimate(_unilateral(r_z) if self._bank is not None else r_z, r_z, sigma, trusted)
 
-    def _travel_step(self, travel: float, damper_force: float) -> tuple[float, float, bool]:
+    def _travel_step(self, travel: float, damper_force: float, body_accel: float) -> tuple[float, float, bool]:
         """The travel estimator's unclamped estimate."""
         force = 0.0 if self._passive else damper_force
-        if self._rate_filter is not None:  # the asymmetric damper's remainder, a known input
-            force = self._asymmetric_force(travel)
+        if self._input is not None:  # the asymmetric damper's remainder and the identified departure, known
+            force = self._input.step(travel, damper_force, body_accel)
         excess, static_var = 0.0, 0.0
         if self.static_load is not None:
             excess = self.static_load.step(travel, force)
@@ -332,7 +347,7 @@ class NormalReactionObserver:
             sigma = math.sqrt(self._variance(variance, self._load_ms, static_var))
             return self.static_reaction + mean, sigma, self._count > self.settle_samples
         if self._kalman is None:
-            r_z, sigmas, trusted = self._travel_run(np.array([travel]), np.array([force]))
+            r_z, sigmas, trusted = self._travel_run(np.array([travel]), np.array([force]), None)
             return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
         state = self._kalman.step(travel, force + self._payload_input * excess)
         self._count += 1
@@ -350,16 +365,8 @@ class NormalReactionObserver:
         assert self._fused is not None
         return self._fused.force_sigma**2 + self._fused_gain_sq * load_ms
 
-    def _asymmetric_force(self, travel: float) -> float:
-        """-C_d |L'| [N] from the rate filter, which is driven by its own last such force (a nonlinear recurrence,
-        so blocks take it sample by sample too)."""
-        assert self._rate_filter is not None
-        force = -self._asymmetry * abs(self._rate_filter.step(travel, 0.0)[1])
-        self._rate_filter.last_input = force  # applied from this sample on, as F_sd is
-        return force
-
     def run(self, travel: np.ndarray, damper_force: np.ndarray | None = None,
-            accel: np.ndarray | None = None) -> BlockEstimate:
+            accel: np.ndarray | None = None, body_accel: np.ndarray | None = None) -> BlockEstimate:
         """Estimate R_z at each of a block of consecutive samples; equal to :meth:`step` on each up to rounding.
 
         Args:
@@ -367,6 +374,8 @@ class NormalReactionObserver:
             damper_force: F_sd [N] applied from each sample on (ignored in passive mode).
             accel: The accelerometer's f_z [m/s^2] at each sample, NaN where there is none
                 (used only with fusion; None: none at all).
+            body_accel: The body accelerometer's f_z [m/s^2] at each sample, NaN where there is none
+                (used only with identification; None: none at all).
 
         Returns:
             Per sample: the published R_z [N], the unclamped one, its 1-sigma [N] (NaN for the
@@ -375,7 +384,7 @@ class NormalReactionObserver:
         """
         travel = np.asarray(travel, dtype=float)
         force = np.zeros_like(travel) if (damper_force is None or self._passive) else np.asarray(damper_force, float)
-        r_z, sigma, trusted = self._travel_run(travel, force)
+        r_z, sigma, trusted = self._travel_run(travel, force, body_accel)
         value = np.maximum(0.0, r_z) if self._bank is not None else r_z
         if self._fused is None:
             return BlockEstimate(value, r_z, sigma, trusted, np.zeros(travel.size, dtype=bool))
@@ -395,13 +404,16 @@ class NormalReactionObserver:
         return BlockEstimate(np.where(ok, np.maximum(0.0, raw), value), np.where(ok, raw, r_z),
                              np.where(ok, fused_sigma, sigma), trusted | ok, ok)
 
-    def _travel_run(self, travel: np.ndarray, force: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def _travel_run(self, travel: np.ndarray, force: np.ndarray,
+                    body_accel: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The travel estimator's unclamped estimates."""
         index = self._count + np.arange(travel.size)
         self._count += travel.size
         trusted = index >= self.settle_samples
-        if self._rate_filter is not None:  # the asymmetric damper's remainder, a known input (sample by sample)
-            force = np.array([self._asymmetric_force(z) for z in travel.tolist()])
+        if self._input is not None:  # the known remainder and departure: a nonlinear recurrence, sample by sample
+            body = [math.nan] * travel.size if body_accel is None else np.asarray(body_accel, float).tolist()
+            step = self._input.step
+            force = np.array([step(z, f, a) for z, f, a in zip(travel.tolist(), force.tolist(), body, strict=True)])
         excess: np.ndarray | float = 0.0
         static_var: np.ndarray | float = 0.0
         if self.static_load is not None:
