@@ -40,9 +40,11 @@ import numpy as np
 from bench import bench_observer
 from bench.common import FLIGHT_BAND, flight_starts
 from rz_model.errors import ParameterError
+from rz_model.estimation.identification import IdentificationParams
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
 from rz_model.parameters.params import CornerParams, SuspensionParams
+from rz_model.physics.accelerometer import Accelerometer, BodyAccelerometerParams
 from rz_model.physics.coupling import static_normal_reaction
 from rz_model.physics.drive import drive
 from rz_model.physics.plant import PlantParams
@@ -117,6 +119,7 @@ class Series:
     force: np.ndarray | None
     rate_hz: float
     scenario: Scenario
+    body_accel: np.ndarray  # a body accelerometer's f_z at the sensor's samples (100 ug/sqrt(Hz), seed 2000 + s)
 
 
 def simulate(cls: str, mode: str, seed: int, duration: float, case: Case = CASES[0]) -> Series:
@@ -129,14 +132,19 @@ def simulate(cls: str, mode: str, seed: int, duration: float, case: Case = CASES
     sensor = TravelSensor(SensorParams(noise_std=NOISE_M, seed=1000 + seed, **case.sensor), RATE_HZ,
                           case.plant.travel_offset(NOMINAL))
     at, travel = sensor.run(tr.travel)
+    body = Accelerometer(BodyAccelerometerParams(seed=2000 + seed), RATE_HZ, NOMINAL.gravity).measure(tr.a_s[at])
     return Series(tr.normal_reaction[at], travel, None if mode == "passive" else tr.damper_force[at], case.rate_hz,
-                  dataclasses.replace(base, rate_hz=case.rate_hz))
+                  dataclasses.replace(base, rate_hz=case.rate_hz), body)
 
 
-def observe(series: Series, mode: str, estimator: EstimatorParams) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(error, sigma, kept) of the observer pipeline on the published samples after the warm-up."""
-    pipeline = ObserverPipeline(series.scenario.corner, mode, estimator, series.rate_hz, InputLimits(), "fl_suspension")
-    out = pipeline.run(grid_stamps(series.truth.size, series.rate_hz), series.travel, series.force)
+def observe(series: Series, mode: str, estimator: EstimatorParams,
+            identification: IdentificationParams | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(error, sigma, kept) of the observer pipeline on the published samples after the warm-up (with
+    ``identification``, from the series' body accelerometer too)."""
+    pipeline = ObserverPipeline(series.scenario.corner, mode, estimator, series.rate_hz, InputLimits(), "fl_suspension",
+                                identification=identification)
+    out = pipeline.run(grid_stamps(series.truth.size, series.rate_hz), series.travel, series.force,
+                       body_accel=series.body_accel)
     keep = out.published.copy()
     keep[:round(WARM_UP_S * series.rate_hz)] = False
     return (out.r_z - series.truth)[keep], out.sigmas[keep], keep

@@ -37,6 +37,7 @@ from bench import (
     bench_fig13,
     bench_fusion,
     bench_graph,
+    bench_identification,
     bench_lockstep,
     bench_model,
     bench_observer,
@@ -49,8 +50,8 @@ from bench.common import FLIGHT_TARGET
 
 HERE = Path(__file__).resolve().parent
 
-SECTIONS = ("accuracy", "rough", "payload", "fig13", "alarms", "fusion", "simulation", "analysis", "latency",
-            "lockstep")
+SECTIONS = ("accuracy", "rough", "payload", "identification", "fig13", "alarms", "fusion", "simulation", "analysis",
+            "latency", "lockstep")
 LOCKSTEP_SECONDS = {False: 20.0, True: 1.0}  # simulated seconds of each lockstep drive
 ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; `bench_analyze.py 3600` runs an hour
 
@@ -371,6 +372,10 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
             out = bench_payload.run(quick=quick)
             lines += _payload_lines(out)
             bench_payload.print_table(out)
+        elif section == "identification":
+            out = bench_identification.run(quick=quick)
+            lines += [Line(section, *row) for row in bench_identification.summary(out)]
+            bench_identification.print_table(out)
         elif section == "alarms":
             out = bench_alarms.run(quick=quick)
             lines += _alarm_lines(out)

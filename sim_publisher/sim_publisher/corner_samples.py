@@ -36,6 +36,7 @@ class CornerSample(NamedTuple):
     friction: tuple[float, float, float] | None  # (min, mean, max) mu_px of the window this sample closes
     state: State | None  # (heights, rates, accelerations) of the sprung mass, the unsprung mass and the ground
     accel: float | None  # the unsprung accelerometer's f_z [m/s^2], None without one
+    body_accel: float | None = None  # the body accelerometer's f_z [m/s^2], None without one
 
 
 class _Block(NamedTuple):
@@ -48,6 +49,7 @@ class _Block(NamedTuple):
     effort: list[float] | list[None]
     friction: list[float]
     accel: list[float] | None
+    body_accel: list[float] | None
 
 
 class CornerSamples:
@@ -57,14 +59,17 @@ class CornerSamples:
         stream: The corner's simulation, block by block.
         sensor: The travel sensor that reads it.
         accelerometer: The unsprung-mass accelerometer, or None.
+        body_accelerometer: The body (sprung-side) accelerometer, or None.
         with_effort: Whether the suspension applies a force the driver reports (semi-active, active).
         state_every: Samples between ground-truth states.
         friction_every: Samples per peak-friction window.
     """
 
     def __init__(self, stream: CornerStream, sensor: TravelSensor, accelerometer: Accelerometer | None,
-                 with_effort: bool, state_every: int, friction_every: int) -> None:
+                 with_effort: bool, state_every: int, friction_every: int,
+                 body_accelerometer: Accelerometer | None = None) -> None:
         self.stream, self.sensor, self.accelerometer = stream, sensor, accelerometer
+        self.body_accelerometer = body_accelerometer
         self.with_effort, self.state_every, self.friction_every = with_effort, state_every, friction_every
         self._window: list[float] = []
         # The first block now: its simulation loads what it needs (scipy.linalg) before any sample is due.
@@ -91,7 +96,8 @@ class CornerSamples:
                      (up(float(t.v_s[i])), up(float(t.v_u[i])), up(float(t.zg_dot[i]))),
                      (up(float(t.a_s[i])), up(float(t.a_u[i])), 0.0))
         return CornerSample(b.measured[i], b.effort[i], b.truth[i], friction, state,
-                            None if b.accel is None else b.accel[i])
+                            None if b.accel is None else b.accel[i],
+                            None if b.body_accel is None else b.body_accel[i])
 
     def _simulate(self) -> _Block:
         block = self.stream.next_block(BLOCK)
@@ -104,5 +110,6 @@ class CornerSamples:
         truth = traj.normal_reaction.tolist()
         effort = traj.damper_force.tolist() if self.with_effort else [None] * len(truth)
         accel = self.accelerometer.measure(traj.a_u).tolist() if self.accelerometer is not None else None
+        body = self.body_accelerometer.measure(traj.a_s).tolist() if self.body_accelerometer is not None else None
         return _Block(block.first_index, len(truth), traj, block.height, measured, truth, effort,
-                      block.peak_friction.tolist(), accel)
+                      block.peak_friction.tolist(), accel, body)

@@ -17,7 +17,7 @@ from rz_cdr.codec import encode_imu_accel_z, encode_vector3_stamped, joint_state
 from rz_model.config import build_group, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.parameters.params import SuspensionMode
-from rz_model.physics.accelerometer import Accelerometer, AccelerometerParams
+from rz_model.physics.accelerometer import Accelerometer, AccelerometerParams, BodyAccelerometerParams
 from rz_model.physics.plant import PlantParams
 from rz_model.physics.scenario import corner_scenario, terrain_for
 from rz_model.physics.sensor import SensorParams, TravelSensor
@@ -76,7 +76,7 @@ class CornerSim(Node):
         self._encode_truth = wrench_stamped_encoder(self._frame)
         self._state_names = [f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"]
         self.samples = CornerSamples(self.stream, self.sensor, self._accelerometer, self._with_effort,
-                                     self._state_every, self._friction_every)
+                                     self._state_every, self._friction_every, self._body_accelerometer)
         self.start_ns = 0
         self.step_ns = round(1e9 / rate)
         #: Set by the simulation: the drive is over and the node may go (run_node's end), and its exit status.
@@ -84,17 +84,25 @@ class CornerSim(Node):
         self.exit_code = 0
 
     def _init_accelerometer(self) -> None:
-        """The optional unsprung-mass accelerometer: sensor_msgs/Imu on unsprung/imu at the sample rate.
+        """The optional accelerometers, sensor_msgs/Imu at the sample rate: the unsprung mass' on unsprung/imu
+        (frame ``<corner>_unsprung``, the wheel carrier) and the body's on body/imu (``<corner>_body``, the
+        sprung side above the corner).
 
-        Frame ``<corner>_unsprung`` (the wheel carrier, REP 103 axes, z up); only
-        linear_acceleration.z is measured (specific force, +g at rest), the rest is marked unknown.
+        REP 103 axes, z up; only linear_acceleration.z is measured (specific force, +g at rest), the rest
+        is marked unknown.
         """
         declare_dataclass(self, AccelerometerParams(), "accelerometer", read_only=True)
-        params: AccelerometerParams = build_group(AccelerometerParams, "accelerometer", read_parameters(self))
-        self._accelerometer = (Accelerometer(params, self.scenario.rate_hz, self.scenario.corner.gravity)
-                               if params.enabled else None)
+        declare_dataclass(self, BodyAccelerometerParams(), "body_accelerometer", read_only=True)
+        values = read_parameters(self)
+        params: AccelerometerParams = build_group(AccelerometerParams, "accelerometer", values)
+        body: BodyAccelerometerParams = build_group(BodyAccelerometerParams, "body_accelerometer", values)
+        rate, gravity = self.scenario.rate_hz, self.scenario.corner.gravity
+        self._accelerometer = Accelerometer(params, rate, gravity) if params.enabled else None
+        self._body_accelerometer = Accelerometer(body, rate, gravity) if body.enabled else None
         self._imu_pub = self.create_publisher(Imu, topics.UNSPRUNG_IMU, SAMPLE_QOS) if params.enabled else None
+        self._body_pub = self.create_publisher(Imu, topics.BODY_IMU, SAMPLE_QOS) if body.enabled else None
         self._imu_frame = f"{self.corner}_unsprung".encode()
+        self._body_frame = f"{self.corner}_body".encode()
 
     def _stream(self, wheelbase: float) -> CornerStream:
         scenario, offset = corner_scenario(self.scenario, self.corner, wheelbase)
@@ -103,7 +111,7 @@ class CornerSim(Node):
     def ready(self) -> bool:
         """``wait_for`` is met: each listed topic has its count of subscribers."""
         own = {p.topic_name: p for p in (self._travel_pub, self._truth_pub, self._state_pub, self._friction_pub,
-                                         self._imu_pub, *self.vehicle_publishers) if p is not None}
+                                         self._imu_pub, self._body_pub, *self.vehicle_publishers) if p is not None}
         for entry in self.wait_for:
             topic, _, count = entry.rpartition(":")
             name = self.resolve_topic_name(topic)
@@ -126,7 +134,7 @@ class CornerSim(Node):
         # (through the observer). The accelerometer goes before the travel, so a fusing observer has the pair.
         if sample.friction is not None:
             self._friction_pub.publish(encode_vector3_stamped(sec, nanosec, self._frame, *sample.friction))
-        self._publish_imu(sec, nanosec, sample.accel)
+        self._publish_imu(sec, nanosec, sample.accel, sample.body_accel)
         if sample.reading is not None:
             self._travel_pub.publish(self._encode_travel(sec, nanosec, sample.reading, sample.effort))
         self._truth_pub.publish(self._encode_truth(sec, nanosec, sample.truth))
@@ -139,16 +147,19 @@ class CornerSim(Node):
     def sample_values(self, k: int) -> SampleValues:
         """Sample ``k``'s values, for a simulation that publishes every corner together (``streams: vehicle``).
 
-        The accelerometer, if enabled, is still published here, on this corner's own topic.
+        The accelerometers, if enabled, are still published here, on this corner's own topics.
         """
         sample = self.samples.next(k)
-        self._publish_imu(*divmod(self.start_ns + k * self.step_ns, 1_000_000_000), sample.accel)
+        self._publish_imu(*divmod(self.start_ns + k * self.step_ns, 1_000_000_000), sample.accel, sample.body_accel)
         return SampleValues(sample.reading, sample.effort, sample.truth, sample.friction, sample.state)
 
-    def _publish_imu(self, sec: int, nanosec: int, accel: float | None) -> None:
+    def _publish_imu(self, sec: int, nanosec: int, accel: float | None, body: float | None) -> None:
         if accel is not None and self._imu_pub is not None and self._accelerometer is not None:
             variance = self._accelerometer.variance
             self._imu_pub.publish(encode_imu_accel_z(sec, nanosec, self._imu_frame, accel, variance))
+        if body is not None and self._body_pub is not None and self._body_accelerometer is not None:
+            variance = self._body_accelerometer.variance
+            self._body_pub.publish(encode_imu_accel_z(sec, nanosec, self._body_frame, body, variance))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -52,8 +52,8 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
-    assert set(result["sections"]) == {"accuracy", "rough", "payload", "fig13", "alarms", "fusion", "simulation",
-                                       "analysis", "latency", "lockstep"}
+    assert set(result["sections"]) == {"accuracy", "rough", "payload", "identification", "fig13", "alarms", "fusion",
+                                       "simulation", "analysis", "latency", "lockstep"}
     assert result["machine"]["python"] and result["command"]
 
 
@@ -85,6 +85,17 @@ def test_payload_reports_before_and_after_and_the_convergence(result: dict[str, 
         for variant in ("before", "zero only", "after"):
             assert row[variant]["ratio_nominal"] > 0.0 and 0.0 <= row[variant]["coverage"] <= 1.0
     assert pay["cpu"]["with_us"] > 0.0 and pay["cpu"]["without_us"] > 0.0
+
+
+def test_identification_reports_before_and_after_and_the_values_against_time(result: dict[str, Any]) -> None:
+    ident = result["sections"]["identification"]
+    rows = [r for r in ident["identification"] if not r.get("refused")]
+    assert rows, "no identification row"
+    for row in rows:
+        assert row["identified_ratio"] > 0.0 and row["untold_ratio"] > 0.0 and 0.0 <= row["coverage"] <= 1.0
+        assert [c["t_s"] for c in row["checkpoints"]] == sorted(c["t_s"] for c in row["checkpoints"])
+        assert row["checkpoints"][-1]["t_s"] == ident["config"]["duration_s"]  # the drive's end is a checkpoint
+    assert ident["cpu"]["with_us"] > 0.0 and ident["cpu"]["without_us"] > 0.0
 
 
 def test_fig13_calibrates_the_roughness_and_compares_every_peak(result: dict[str, Any]) -> None:

@@ -43,8 +43,9 @@ def documented_topics() -> dict[str, tuple[str, str]]:
 
 
 DOCUMENTED = documented_topics()
-# Not recorded: /clock (publish_clock, lockstep) and the lockstep progress; only with accelerometer.enabled
-OPTIONAL = {"/clock", "/<node>/progress", "/<c>/unsprung/imu"}
+# Not recorded: /clock (publish_clock, lockstep) and the lockstep progress; only with accelerometer.enabled and
+# body_accelerometer.enabled
+OPTIONAL = {"/clock", "/<node>/progress", "/<c>/unsprung/imu", "/<c>/body/imu"}
 DURING_A_DRIVE = {t: v for t, v in DOCUMENTED.items() if t not in OPTIONAL}
 CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DURING_A_DRIVE if t.startswith("/<c>/")]
 RECORDED_CORNER_TOPICS = [t.removeprefix("/<c>/") for t in DOCUMENTED if t.startswith("/<c>/")]

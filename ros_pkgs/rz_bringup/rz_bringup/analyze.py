@@ -37,6 +37,7 @@ from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_top
 from rz_cdr.codec import CdrError, decode_joint_state
 from rz_model.config import build_group, corner_values, load_parameters, parse_parameters, scenario_from_parameters
 from rz_model.estimation.fusion import FusionParams
+from rz_model.estimation.identification import IdentificationParams
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams
 from rz_model.levels import Level
@@ -110,18 +111,22 @@ _STATIC_KEYS = ("static load [N]", "static load 1-sigma [N]", "payload [kg]", "s
 
 
 def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[str, Any], scenario: Scenario,
-             estimator: EstimatorParams,
-             imu: Columns | None = None) -> tuple[np.ndarray, Estimates, dict[str, float | int]]:
+             estimator: EstimatorParams, imu: Columns | None = None,
+             body_imu: Columns | None = None) -> tuple[np.ndarray, Estimates, dict[str, float | int], dict[str, Any]]:
     """Every message of a travel topic (:func:`~rz_bag.columns.read_joint_states`) through the observer's
-    pipeline, as the live node takes them; with ``fusion.enabled``, paired with the ``imu`` samples by stamp.
+    pipeline, as the live node takes them; with ``fusion.enabled``, paired with the ``imu`` samples by stamp,
+    with ``identification.enabled`` with the ``body_imu`` samples.
 
     Returns:
         (each message's stamp [ns], -1 for one that does not decode; what was published for
-        each; the input's counts, as the node's status lists them).
+        each; the input's counts, as the node's status lists them; the suspension identification's
+        values at the end, as its status lists them, empty without identification).
     """
     fusion = build_group(FusionParams, "fusion", values) if values.get("fusion.enabled") is True else None
+    identification = (build_group(IdentificationParams, "identification", values)
+                      if values.get("identification.enabled") is True else None)
     pipeline = ObserverPipeline(scenario.corner, scenario.suspension.mode, estimator, scenario.rate_hz,
-                                build_group(InputLimits, "input", values), joint, fusion)
+                                build_group(InputLimits, "input", values), joint, fusion, identification)
     stamps: list[np.ndarray] = []
     parts: list[Estimates] = []
     for block in blocks:
@@ -133,9 +138,12 @@ def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[s
             at = block.sec * 1_000_000_000 + block.nanosec
             stamps.append(at)
             accel = _accel_at(imu, at) if fusion is not None and imu is not None else None
-            parts.append(pipeline.run_block(*block, accel=accel))
+            body = _accel_at(body_imu, at) if identification is not None and body_imu is not None else None
+            parts.append(pipeline.run_block(*block, accel=accel, body_accel=body))
     counts = pipeline.status(0.0)[2]
-    return (np.concatenate(stamps) if stamps else np.zeros(0, dtype=np.int64)), Estimates.concatenate(parts), counts
+    identified = pipeline.identification_status(0.0)[2] if identification is not None else {}
+    return ((np.concatenate(stamps) if stamps else np.zeros(0, dtype=np.int64)), Estimates.concatenate(parts), counts,
+            identified)
 
 
 def observer_output(bag: Path, corner: str = "fl", params: Path | None = None, soil: str | None = None,
@@ -161,20 +169,26 @@ def _observed(bag: Path, corner: str, params: Path | None, soil: str | None, est
     values, _ = analysis_values(contents, params, soil, estimator, assume_defaults)
     imu_topic = ROLES["imu"][0].replace(CORNER, corner)
     imu = read_columns(contents, [imu_topic]).get(imu_topic) if values.get("fusion.enabled") is True else None
-    stamps, estimates, _ = _observe(read_joint_states(contents, f"/{corner}/suspension/travel"),
-                                    str(values.get("joint_name") or f"{corner}_suspension"), values,
-                                    scenario_from_parameters(values), build_group(EstimatorParams, "estimator", values),
-                                    imu)
+    body_topic = ROLES["body_imu"][0].replace(CORNER, corner)
+    body = (read_columns(contents, [body_topic]).get(body_topic) if values.get("identification.enabled") is True
+            else None)
+    stamps, estimates, _, _ = _observe(read_joint_states(contents, f"/{corner}/suspension/travel"),
+                                       str(values.get("joint_name") or f"{corner}_suspension"), values,
+                                       scenario_from_parameters(values),
+                                       build_group(EstimatorParams, "estimator", values), imu, body)
     return stamps, estimates
 
 
 def _corner(corner: str, travel: list[JointStates | Undecodable], joint: str, cols: dict[str, Columns],
             values: dict[str, Any], scenario: Scenario, estimator: EstimatorParams) -> dict[str, Any]:
-    all_stamps, estimates, counts = _observe(travel, joint, values, scenario, estimator,
-                                             cols.get(ROLES["imu"][0].replace(CORNER, corner)))
+    all_stamps, estimates, counts, identified = _observe(travel, joint, values, scenario, estimator,
+                                                         cols.get(ROLES["imu"][0].replace(CORNER, corner)),
+                                                         cols.get(ROLES["body_imu"][0].replace(CORNER, corner)))
     stamps, r_z = all_stamps[estimates.published], estimates.r_z[estimates.published]
     sigma = estimates.sigmas[estimates.published]  # what the live observer publishes beside each R_z
     out: dict[str, Any] = {"samples": int(all_stamps.size), "estimated": int(r_z.size), "input": counts}
+    if identified:
+        out["identification"] = identified
     if not r_z.size:
         return out
     truth = cols.get(f"/{corner}/ground_truth/normal_reaction")
@@ -366,6 +380,13 @@ def print_summary(result: dict[str, Any], out: Any = None) -> None:
             i = c["input"]
             print(f"      static load: {i['static load [N]']:.0f} N +- {i['static load 1-sigma [N]']:.1f} (1-sigma), "
                   f"payload {i['payload [kg]']:+.1f} kg, {'converged' if i['static load converged'] else 'converging'}",
+                  file=out)
+        if "identification" in c:
+            i = c["identification"]
+            names = [k for k in i if f"{k} 1-sigma" in i]
+            print("      identified: " + ", ".join(f"{k} {i[k]:.6g} +- {i[f'{k} 1-sigma']:.3g}" for k in names)
+                  + f" (1-sigma, SI); {i['samples learnt']} samples learnt, "
+                  + ("converged, in use" if i["converged"] else "not converged: the nominal suspension used"),
                   file=out)
         print("      beyond: "
               + ", ".join(f"{b} {e['time_s']:.3f} s in {e['count']}" for b, e in c["excursions"].items()),

@@ -42,9 +42,10 @@ VEHICLE_TOPICS = ("/joint_states", "/vehicle/ground_truth/normal_reaction", "/ve
                   "/vehicle/peak_friction", "/vehicle/normal_reaction", "/vehicle/margins", "/diagnostics")
 #: ``--streams vehicle``: the launch file of each layout.
 _VEHICLE_LAUNCH = {"processes": "graph_vehicle.launch.yaml", "composed": "graph_vehicle_composed.launch.yaml"}
-# unsprung/imu exists only with accelerometer.enabled; the recorder subscribes to a topic once it has a publisher.
+# unsprung/imu and body/imu exist only with accelerometer.enabled and body_accelerometer.enabled; the recorder
+# subscribes to a topic once it has a publisher.
 _CORNER_TOPICS = ("suspension/travel", "ground_truth/normal_reaction", "ground_truth/state", "peak_friction",
-                  "unsprung/imu", "normal_reaction", "normal_reaction_sigma", "margins", "limits")
+                  "unsprung/imu", "body/imu", "normal_reaction", "normal_reaction_sigma", "margins", "limits")
 _STARTUP_ALLOWANCE = 30.0  # wall seconds for processes to start and discover each other
 _DRAIN = 2.0  # wall seconds between the last sample and the shutdown
 _LOCKSTEP_DRAIN = 0.2  # the same in lockstep, where every node has caught up when the simulator ends

@@ -33,6 +33,7 @@ ROLES: dict[str, tuple[str, str]] = {
     "truth": ("/{corner}/ground_truth/normal_reaction", "geometry_msgs/msg/WrenchStamped"),
     "friction": ("/{corner}/peak_friction", "geometry_msgs/msg/Vector3Stamped"),
     "imu": ("/{corner}/unsprung/imu", "sensor_msgs/msg/Imu"),
+    "body_imu": ("/{corner}/body/imu", "sensor_msgs/msg/Imu"),
 }
 """Each role the analysis reads: its default topic (the graph's, docs/topics.md "Topics") and the type it must have."""
 DEFAULT_CORNER = "fl"
@@ -43,7 +44,7 @@ class TopicSelection:
     """Which topics of a bag the analysis reads, for which corners.
 
     Attributes:
-        topics: Role (``travel``, ``truth``, ``friction``, ``imu``) -> topic; roles not given keep their
+        topics: Role (``travel``, ``truth``, ``friction``, ``imu``, ``body_imu``) -> topic; roles not given keep their
             default (:data:`ROLES`). ``{corner}`` in a name stands for the corner.
         corner: Analyse only this corner. Without it, the corners are those whose travel topic is
             in the bag, if the travel topic has ``{corner}`` in it; else the one corner is ``fl``.

@@ -14,6 +14,10 @@ With ``fusion.enabled`` (read-only, off by default) it also subscribes to the un
 accelerometer (``unsprung/imu``, sensor_msgs/Imu), pairs it with the travel by stamp and
 publishes the fused estimate; while the accelerometer is missing it estimates from the
 travel alone and says so on ``/diagnostics`` as "observer: accelerometer input".
+
+With ``identification.enabled`` (read-only, off by default) it subscribes to the body accelerometer
+(``body/imu``), pairs it the same way, identifies the suspension online and uses it once converged;
+"observer: suspension identification" on ``/diagnostics`` carries the values and their 1-sigmas.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from sensor_msgs.msg import Imu, JointState
 from rz_cdr.codec import CdrError, JointStateDecoder, decode_imu_accel_z, wrench_stamped_encoder
 from rz_model.errors import ParameterError
 from rz_model.estimation.fusion import FusionParams
+from rz_model.estimation.identification import IdentificationParams
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams
 from rz_model.levels import Level
@@ -51,6 +56,7 @@ class Observer(ManagedNode[ObserverPipeline]):
         declare_dataclass(self, EstimatorParams(), "estimator")
         declare_dataclass(self, InputLimits(), "input")
         declare_dataclass(self, FusionParams(), "fusion", read_only=True)  # its subscription is made once
+        declare_dataclass(self, IdentificationParams(), "identification", read_only=True)  # alike
         declare_settings(self, (
             ("joint_name", f"{self.corner}_suspension", "JointState entry carrying the travel", None),
             ("travel_topic", topics.TRAVEL, "JointState topic of the travel sensor; a relative name is in the "
@@ -60,6 +66,7 @@ class Observer(ManagedNode[ObserverPipeline]):
         self._encode = wrench_stamped_encoder(str(self.get_parameter("frame_id").value).encode())
         self._decode = JointStateDecoder()
         self._accel_level: Level | None = None
+        self._body_level: Level | None = None
         self._travel_topic = str(self.get_parameter("travel_topic").value)
         try:
             validate_topic_name(self._travel_topic)
@@ -78,6 +85,9 @@ class Observer(ManagedNode[ObserverPipeline]):
         # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
         if self.pipeline.fusion is not None:  # first, so that a wake-up takes the accelerometer before the travel
             self.while_active(self.create_subscription(Imu, topics.UNSPRUNG_IMU, self._on_imu, SAMPLE_QOS, raw=True))
+        if self.pipeline.identification is not None:
+            self.while_active(self.create_subscription(Imu, topics.BODY_IMU, self._on_body_imu, SAMPLE_QOS,
+                                                       raw=True))
         self.while_active(self.create_subscription(JointState, self._travel_topic, self._on_travel, SAMPLE_QOS,
                                                    raw=True), required=True)
         self.while_active(steady_timer(self, 0.25, self._poll))  # staleness and the end of a fault's hold
@@ -102,6 +112,14 @@ class Observer(ManagedNode[ObserverPipeline]):
             return
         self._publish_all(self.pipeline.imu(sec, nanosec, accel_z, self.now()))
 
+    def _on_body_imu(self, data: bytes) -> None:
+        try:
+            sec, nanosec, accel_z, _ = decode_imu_accel_z(data)
+        except CdrError:
+            self.pipeline.body_imu_malformed()
+            return
+        self._publish_all(self.pipeline.body_imu(sec, nanosec, accel_z, self.now()))
+
     def _publish_all(self, estimates: list[tuple[int, float, float | None]]) -> None:
         for stamp, r_z, sigma in estimates:
             self._publish(*divmod(stamp, 1_000_000_000), r_z, sigma)
@@ -121,6 +139,10 @@ class Observer(ManagedNode[ObserverPipeline]):
             level = self.pipeline.accelerometer_status(now)[0]
             due = due or level is not self._accel_level
             self._accel_level = level
+        if self.pipeline.identification is not None:
+            level = self.pipeline.identification_status(now)[0]
+            due = due or level is not self._body_level
+            self._body_level = level
         if due:
             self.diagnostics.publish()
 
@@ -129,6 +151,8 @@ class Observer(ManagedNode[ObserverPipeline]):
         out: dict[str, StatusReport] = {"travel input": self.pipeline.status(now)}
         if self.pipeline.fusion is not None:
             out["accelerometer input"] = self.pipeline.accelerometer_status(now)
+        if self.pipeline.identification is not None:
+            out["suspension identification"] = self.pipeline.identification_status(now)
         return out
 
 

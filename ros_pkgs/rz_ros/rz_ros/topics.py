@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 __all__ = [
-    "CLOCK", "DIAGNOSTICS", "FRICTION", "JOINT_STATES",
+    "BODY_IMU", "CLOCK", "DIAGNOSTICS", "FRICTION", "JOINT_STATES",
     "LIMITS", "MARGINS", "NORMAL_REACTION", "NORMAL_REACTION_SIGMA", "TRAVEL",
     "TRUE_NORMAL_REACTION", "TRUE_STATE", "UNSPRUNG_IMU", "corner_from_namespace",
 ]
@@ -12,6 +12,7 @@ TRAVEL = "suspension/travel"
 TRUE_NORMAL_REACTION = "ground_truth/normal_reaction"
 TRUE_STATE = "ground_truth/state"
 UNSPRUNG_IMU = "unsprung/imu"
+BODY_IMU = "body/imu"
 FRICTION = "peak_friction"
 NORMAL_REACTION = "normal_reaction"
 NORMAL_REACTION_SIGMA = "normal_reaction_sigma"

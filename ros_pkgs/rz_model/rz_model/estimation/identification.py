@@ -74,6 +74,8 @@ class IdentificationParams(ValidatedParams):
                               "1-sigma is at most this fraction of its value")
     accel_limit: float = ranged(200.0, 1.0, 1e5, unit="m/s^2", doc="|f_z| of a body accelerometer sample above "
                                 "which it is refused")
+    hold: float = ranged(0.3, 0.0, 1.0, unit="s", doc="how long a travel sample waits for its body accelerometer "
+                         "sample before it is estimated without")
 
     def cross_check(self) -> None:
         """Refuse an ``enabled`` that is not a boolean."""
@@ -89,6 +91,7 @@ class Identified(NamedTuple):
     sigmas: tuple[float, ...]  # inf before the first solve
     converged: bool
     learnt: int  # samples learnt from since the start
+    refused: int  # body accelerometer samples refused (beyond ``accel_limit``)
 
 
 class SuspensionIdentifier:
@@ -255,7 +258,7 @@ class SuspensionIdentifier:
     def result(self) -> Identified:
         """The current estimates and their 1-sigmas."""
         return Identified(self.names, tuple(self.theta.tolist()), tuple(self.sigma.tolist()), self.converged,
-                          self.learnt)
+                          self.learnt, self.refused)
 
     def departure(self) -> tuple[float, float, float]:
         """(K_s' - K_s, C_s' - C_s, C_d') [N/m, N s/m, N s/m] to apply: the identified ones once converged,

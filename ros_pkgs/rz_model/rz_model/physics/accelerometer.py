@@ -33,7 +33,7 @@ import numpy as np
 from rz_model.errors import ParameterError
 from rz_model.parameters.params import ValidatedParams, ranged
 
-__all__ = ["STANDARD_GRAVITY", "Accelerometer", "AccelerometerParams", "sample_sigma"]
+__all__ = ["STANDARD_GRAVITY", "Accelerometer", "AccelerometerParams", "BodyAccelerometerParams", "sample_sigma"]
 
 STANDARD_GRAVITY = 9.80665
 """g_n [m/s^2]: what the unit "g" (and ug) of a data sheet means."""
@@ -62,13 +62,24 @@ class AccelerometerParams(ValidatedParams):
     def cross_check(self) -> None:
         """Refuse an ``enabled`` that is not a boolean and a negative or non-integer ``seed``."""
         if not isinstance(self.enabled, bool):
-            raise ParameterError("accelerometer.enabled", self.enabled, "true or false")
+            raise ParameterError(self._qualified("enabled"), self.enabled, "true or false")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ParameterError("accelerometer.seed", self.seed, "an integer >= 0")
+            raise ParameterError(self._qualified("seed"), self.seed, "an integer >= 0")
+
+
+@dataclass(frozen=True)
+class BodyAccelerometerParams(AccelerometerParams):
+    """The simulated body accelerometer (off by default): the same sensor on the sprung side, above the corner,
+    reading ``g - z_s''``; its own noise seed."""
+
+    PREFIX: ClassVar[str] = "body_accelerometer"
+
+    seed: int = 3
 
 
 class Accelerometer:
-    """Specific force along REP 103 z of the unsprung mass, with seeded white noise and a constant bias.
+    """Specific force along REP 103 z of a mass (the unsprung, or the sprung above the corner), with seeded
+    white noise and a constant bias.
 
     Args:
         params: Noise density, bias and seed.
@@ -89,7 +100,7 @@ class Accelerometer:
         return self.sigma**2
 
     def measure(self, unsprung_acceleration: np.ndarray) -> np.ndarray:
-        """``f_z`` [m/s^2] for the true ``z_u''`` [m/s^2] (paper coordinates, down positive)."""
+        """``f_z`` [m/s^2] for the true ``z_u''`` (or ``z_s''``) [m/s^2] (paper coordinates, down positive)."""
         a = np.asarray(unsprung_acceleration, dtype=float)
         noise = self._rng.normal(0.0, self.sigma, np.shape(a)) if self.sigma > 0.0 else np.zeros(np.shape(a))
         reading: np.ndarray = self.gravity - a + self.params.bias + noise

@@ -27,60 +27,41 @@ accelerometer's (:class:`~rz_model.estimation.fusion.ImuPairing`: :meth:`Observe
 and :meth:`ObserverPipeline.imu`), or given the accelerometer series aligned with the travel
 (:meth:`ObserverPipeline.run`'s ``accel``); a sample without one is estimated from the travel
 alone, and :meth:`ObserverPipeline.accelerometer_status` says which is in use.
+
+With ``identification`` enabled, each travel sample is paired the same way with the body
+accelerometer's (:meth:`ObserverPipeline.body_imu`, or :meth:`ObserverPipeline.run`'s ``body_accel``),
+and :meth:`ObserverPipeline.identification_status` reports what was identified
+(:mod:`rz_model.estimation.identification`).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
 from rz_model.config import build_group
 from rz_model.estimation.fusion import FusionParams, ImuPairing
+from rz_model.estimation.identification import IdentificationParams
 from rz_model.estimation.input_guard import Fault, InputHealth, InputLimits, TravelInputGuard, Verdict, joint_index
 from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
 from rz_model.levels import Level
 from rz_model.parameters.params import CornerParams, SuspensionMode
+from rz_model.pipelines.estimates import Estimates, grid_stamps
+from rz_model.pipelines.input_status import accelerometer_status, identification_status
 
 __all__ = ["STATUS_MIN_INTERVAL", "Estimates", "ObserverPipeline", "grid_stamps"]
 
 #: Shortest time between two immediate status publications [s].
 STATUS_MIN_INTERVAL = 0.05
 _NS = 1_000_000_000
-
-
-class Estimates(NamedTuple):
-    """What the observer published for a series of samples, one entry per sample fed (for a vehicle,
-    :meth:`~rz_model.pipelines.vehicle_observer.VehicleObserver.run_block`, one row per sample and one column
-    per corner)."""
-
-    published: np.ndarray  # bool: an R_z went out with this sample's stamp
-    r_z: np.ndarray  # [N]; NaN where nothing was published
-    sigma: np.ndarray | None = None  # its 1-sigma [N]; NaN where none was published (None: not given)
-
-    @property
-    def sigmas(self) -> np.ndarray:
-        """``sigma``, NaN throughout where it was not given."""
-        return np.full(self.r_z.shape, np.nan) if self.sigma is None else self.sigma
-
-    @classmethod
-    def concatenate(cls, parts: Sequence[Estimates]) -> Estimates:
-        """The estimates of consecutive series, as one."""
-        if not parts:
-            return cls(np.zeros(0, dtype=bool), np.zeros(0), np.zeros(0))
-        return cls(np.concatenate([p.published for p in parts]), np.concatenate([p.r_z for p in parts]),
-                   np.concatenate([p.sigmas for p in parts]))
+_Item = tuple[int, float, float]  # a travel sample waiting for its accelerometers: stamp [ns], L [m], F_sd [N]
 
 
 def _nanosec_verdict(nanosec: int) -> Verdict:
     return Verdict(False, False, Fault.MALFORMED, f"stamp nanosec {nanosec} >= 1e9")
-
-
-def grid_stamps(count: int, rate_hz: float, start_ns: int = _NS) -> np.ndarray:
-    """Stamps [ns] of ``count`` samples on the grid of ``rate_hz``, from ``start_ns``: for simulated series."""
-    return start_ns + np.round(np.arange(count) * (1e9 / rate_hz)).astype(np.int64)
 
 
 class ObserverPipeline:
@@ -94,18 +75,28 @@ class ObserverPipeline:
         limits: What is accepted as a sample and as an estimate.
         joint: The JointState entry that carries this corner's travel.
         fusion: Accelerometer fusion; None or not enabled: the travel alone.
+        identification: Suspension identification from a body accelerometer; None or not enabled: none.
     """
 
     def __init__(self, corner: CornerParams, mode: SuspensionMode | str, estimator: EstimatorParams,
-                 rate_hz: float, limits: InputLimits, joint: str, fusion: FusionParams | None = None) -> None:
-        self.observer = NormalReactionObserver(corner, SuspensionMode.parse(mode), estimator, rate_hz, fusion)
+                 rate_hz: float, limits: InputLimits, joint: str, fusion: FusionParams | None = None,
+                 identification: IdentificationParams | None = None) -> None:
+        self.observer = NormalReactionObserver(corner, SuspensionMode.parse(mode), estimator, rate_hz, fusion,
+                                               identification)
         self.fusion = fusion if fusion is not None and fusion.enabled else None
         self.accel_limit = math.inf if self.fusion is None else self.fusion.accel_limit  # |f_z| [m/s^2]
-        self.pairing: ImuPairing[tuple[int, float, float]] | None = (
+        self.pairing: ImuPairing[_Item] | None = (
             ImuPairing(rate_hz, round(self.fusion.hold * rate_hz)) if self.fusion is not None else None)
+        self.identification = identification if identification is not None and identification.enabled else None
+        self.body_pairing: ImuPairing[tuple[_Item, float]] | None = (
+            ImuPairing(rate_hz, round(self.identification.hold * rate_hz)) if self.identification is not None
+            else None)
         self.imu_received = 0
         self.imu_refused = 0
-        self._imu_at = -math.inf
+        self.imu_at = -math.inf  # the caller's clock when an accelerometer sample last came
+        self.body_received = 0
+        self.body_malformed = 0  # body accelerometer messages that did not decode, or with a bad stamp
+        self.body_at = -math.inf  # and a body accelerometer sample
         self.guard = TravelInputGuard(limits, self.observer.rate_hz, self.observer.static_reaction)
         self.health = InputHealth(limits)
         self.joint = joint
@@ -124,12 +115,14 @@ class ObserverPipeline:
         """Build from the node's dotted parameters.
 
         These are ``corner.*``, ``suspension.mode``, ``estimator.*``, ``input.*`` and ``rate_hz``,
-        and ``fusion.*`` if given.
+        and ``fusion.*`` and ``identification.*`` if given.
         """
         fusion = build_group(FusionParams, "fusion", values) if "fusion.enabled" in values else None
+        identification = (build_group(IdentificationParams, "identification", values)
+                          if "identification.enabled" in values else None)
         return cls(build_group(CornerParams, "corner", values), SuspensionMode.parse(values["suspension.mode"]),
                    build_group(EstimatorParams, "estimator", values), float(values["rate_hz"]),
-                   build_group(InputLimits, "input", values), joint, fusion)
+                   build_group(InputLimits, "input", values), joint, fusion, identification)
 
     def continue_from(self, previous: ObserverPipeline) -> None:
         """Take over after a reconfiguration: the input's record, and the stamp checks if the rate is unchanged.
@@ -144,8 +137,12 @@ class ObserverPipeline:
         self._level, self._fault, self._reported_at = previous._level, previous._fault, previous._reported_at
         if self.pairing is not None and previous.pairing is not None:  # travel samples waiting for their f_z
             self.pairing = previous.pairing
+        if self.body_pairing is not None and previous.body_pairing is not None:
+            self.body_pairing = previous.body_pairing
         self.imu_received, self.imu_refused = previous.imu_received, previous.imu_refused
-        self._imu_at = previous._imu_at
+        self.imu_at = previous.imu_at
+        self.body_received, self.body_at = previous.body_received, previous.body_at
+        self.body_malformed = previous.body_malformed
 
     # One sample at a time (the live node).
 
@@ -176,7 +173,7 @@ class ObserverPipeline:
         ``fusion.hold``) for its accelerometer sample, so it may come out, in stamp order, with a
         later call of this or of :meth:`imu`.
         """
-        if self.pairing is None:
+        if self.pairing is None and self.body_pairing is None:
             r_z = self.step(sec, nanosec, names, position, effort, now)
             return [] if r_z is None else [(sec * _NS + nanosec, r_z, self.last_sigma)]
         if nanosec >= _NS:
@@ -188,7 +185,8 @@ class ObserverPipeline:
             return []
         i, j = index
         stamp = sec * _NS + nanosec
-        return self._paired(self.pairing.travel(stamp, (stamp, position[i], 0.0 if j is None else effort[j])), now)
+        item = (stamp, position[i], 0.0 if j is None else effort[j])
+        return self._paired(self.pairing.travel(stamp, item) if self.pairing is not None else [(item, math.nan)], now)
 
     def imu(self, sec: int, nanosec: int, accel_z: float, now: float) -> list[tuple[int, float, float | None]]:
         """One accelerometer sample (f_z [m/s^2] along REP 103 z); returns the (stamp, R_z, sigma) released."""
@@ -198,37 +196,57 @@ class ObserverPipeline:
             self.imu_refused += 1
             return []
         self.imu_received += 1
-        self._imu_at = now
+        self.imu_at = now
         return self._paired(self.pairing.imu(sec * _NS + nanosec, accel_z), now)
 
     def imu_malformed(self) -> None:
         """An accelerometer message that could not be decoded."""
         self.imu_refused += 1
 
-    def _paired(self, released: list[tuple[tuple[int, float, float], float]],
-                now: float) -> list[tuple[int, float, float | None]]:
+    def body_imu(self, sec: int, nanosec: int, accel_z: float, now: float) -> list[tuple[int, float, float | None]]:
+        """One body accelerometer sample (f_z [m/s^2], REP 103 z); returns the (stamp, R_z, sigma) released.
+
+        An absurd one (beyond ``identification.accel_limit``, NaN) still releases its travel sample, with none.
+        """
+        if self.body_pairing is None:
+            return []
+        if nanosec >= _NS:
+            self.body_malformed += 1
+            return []
+        self.body_received += 1
+        self.body_at = now
+        return self._estimates(self.body_pairing.imu(sec * _NS + nanosec, accel_z), now)
+
+    def body_imu_malformed(self) -> None:
+        """A body accelerometer message that could not be decoded."""
+        self.body_malformed += 1
+
+    def _paired(self, released: list[tuple[_Item, float]], now: float) -> list[tuple[int, float, float | None]]:
+        """Travel samples that have their unsprung f_z (or NaN), on to wait for the body's, if identifying."""
+        if self.body_pairing is None:
+            return self._estimates([(pair, math.nan) for pair in released], now)
+        waiting = self.body_pairing
+        return self._estimates([out for pair in released for out in waiting.travel(pair[0][0], pair)], now)
+
+    def _estimates(self, released: list[tuple[tuple[_Item, float], float]],
+                   now: float) -> list[tuple[int, float, float | None]]:
         out = []
-        for (stamp, travel, force), accel in released:
-            r_z = self.estimate(stamp, travel, force, now, accel)
+        for ((stamp, travel, force), accel), body in released:
+            r_z = self.estimate(stamp, travel, force, now, accel, body)
             if r_z is not None:
                 out.append((stamp, r_z, self.last_sigma))
         return out
 
+    def identification_status(self, now: float) -> tuple[Level, str, dict[str, float | int]]:
+        """The "suspension identification" status (:func:`rz_model.pipelines.input_status.identification_status`)."""
+        return identification_status(self, now)
+
     def accelerometer_status(self, now: float) -> tuple[Level, str, dict[str, int]]:
-        """(level, message, values) of the "accelerometer input" status: OK while fusing, WARN on travel alone."""
-        values = {"accelerometer samples": self.imu_received, "refused": self.imu_refused,
-                  "fused estimates": self.observer.fused_samples,
-                  "unpaired travel samples": 0 if self.pairing is None else self.pairing.unpaired}
-        silent = now - self._imu_at
-        if self.observer.last_fused:
-            return Level.OK, "fusing the accelerometer", values
-        if silent > 0.5:
-            heard = "never heard" if math.isinf(silent) else f"silent for {silent:.1f} s"
-            return Level.WARN, f"accelerometer {heard}: estimating from the travel alone", values
-        return Level.OK, "accelerometer heard, fused estimate settling: travel alone meanwhile", values
+        """The "accelerometer input" status (:func:`rz_model.pipelines.input_status.accelerometer_status`)."""
+        return accelerometer_status(self, now)
 
     def estimate(self, stamp_ns: int, travel: float, force: float, now: float,
-                 accel: float = math.nan) -> float | None:
+                 accel: float = math.nan, body_accel: float = math.nan) -> float | None:
         """One sample's values, its joint already found: the R_z [N] to publish at ``stamp_ns``, or None.
 
         None with :attr:`last_refused` set: the sample was refused; without: the estimate is withheld
@@ -250,7 +268,7 @@ class ObserverPipeline:
         elif verdict.fault is not None:  # bridged: counted and shown, and the estimate goes on
             self.health.fault(verdict, now)
             self._attention = True
-        out = self.observer.step(travel, force, accel)
+        out = self.observer.step(travel, force, accel, body_accel)
         if not out.trusted:
             return None
         plausible = self.guard.check_estimate(out.unclipped, self.observer.static_reaction)  # not the 0 N clamp's
@@ -313,19 +331,21 @@ class ObserverPipeline:
     # Whole blocks (rz analyze, sweeps, benchmarks).
 
     def run(self, stamps_ns: np.ndarray, travel: np.ndarray, force: np.ndarray | None = None,
-            now: float = 0.0, accel: np.ndarray | None = None) -> Estimates:
+            now: float = 0.0, accel: np.ndarray | None = None, body_accel: np.ndarray | None = None) -> Estimates:
         """:meth:`run_block` for one joint's series: the JointStates carry only ``joint`` (and F_sd if given).
 
-        ``accel``: the accelerometer's f_z at each travel sample (NaN where none), for fusion.
+        ``accel``: the accelerometer's f_z at each travel sample (NaN where none), for fusion; ``body_accel``
+        the body accelerometer's, for identification.
         """
         stamps = np.asarray(stamps_ns, dtype=np.int64)
         sec, nanosec = np.divmod(stamps, _NS)
         position = np.asarray(travel, dtype=float)[:, None]
         effort = np.zeros((stamps.size, 0)) if force is None else np.asarray(force, dtype=float)[:, None]
-        return self.run_block(sec, nanosec, (self.joint,), position, effort, now, accel)
+        return self.run_block(sec, nanosec, (self.joint,), position, effort, now, accel, body_accel)
 
     def run_block(self, sec: np.ndarray, nanosec: np.ndarray, names: Sequence[str], position: np.ndarray,
-                  effort: np.ndarray, now: float = 0.0, accel: np.ndarray | None = None) -> Estimates:
+                  effort: np.ndarray, now: float = 0.0, accel: np.ndarray | None = None,
+                  body_accel: np.ndarray | None = None) -> Estimates:
         """Consecutive samples that share ``names`` and array lengths, as :meth:`step` takes them one by one.
 
         Args:
@@ -337,6 +357,7 @@ class ObserverPipeline:
             now: The clock value recorded for the whole block.
             accel: With fusion, the accelerometer's f_z paired with each sample, shape ``(N,)``
                 (NaN where there is none); None: none.
+            body_accel: With identification, the body accelerometer's f_z paired with each sample, alike.
 
         Returns:
             Per sample, whether an R_z was published and its value: the same as :meth:`step`
@@ -364,7 +385,13 @@ class ObserverPipeline:
                 acc = np.where(absurd, math.nan, acc)
             self.imu_received += int(np.isfinite(acc).sum())
             if np.isfinite(acc).any():
-                self._imu_at = now
+                self.imu_at = now
+        body = (np.full(count, math.nan) if body_accel is None or self.identification is None
+                else np.asarray(body_accel, dtype=float))
+        if body_accel is not None and self.identification is not None:
+            self.body_received += int(np.isfinite(body).sum())
+            if np.isfinite(body).any():
+                self.body_at = now
         stamps = sec * _NS + nanosec
         off_range = nanosec >= _NS
         clean = self.guard.clean(stamps, travel, force) & ~off_range
@@ -375,7 +402,8 @@ class ObserverPipeline:
             if off_range[k]:
                 self.refuse(_nanosec_verdict(int(nanosec[k])), now)
             else:
-                out = self.estimate(stamp_list[k], float(travel[k]), float(force[k]), now, float(acc[k]))
+                out = self.estimate(stamp_list[k], float(travel[k]), float(force[k]), now, float(acc[k]),
+                                    float(body[k]))
                 if out is not None:
                     published[k], r_z[k] = True, out
                     sigma[k] = np.nan if self.last_sigma is None else self.last_sigma
@@ -383,21 +411,21 @@ class ObserverPipeline:
             if k < count and clean[k] and self.guard.last_ns == stamp_list[k - 1]:
                 after = int(np.searchsorted(slow, k))
                 stop = int(slow[after]) if after < slow.size else count
-                self._clean_run(travel, force, k, stop, published, r_z, sigma, now, acc)
+                self._clean_run(travel, force, k, stop, published, r_z, sigma, now, acc, body)
                 self.guard.accept_clean(stamp_list[stop - 1])
                 k = stop
         return Estimates(published, r_z, sigma)
 
     def _clean_run(self, travel: np.ndarray, force: np.ndarray, start: int, stop: int,
                    published: np.ndarray, r_z: np.ndarray, sigma: np.ndarray, now: float,
-                   accel: np.ndarray) -> None:
+                   accel: np.ndarray, body: np.ndarray) -> None:
         """Samples [start, stop) that the guard accepts without a fault: vectorised estimate and plausibility."""
         self.health.accept(now, stop - start)
         static = self.observer.static_reaction
         bound = self.guard.limits.reaction_limit * static
         while start < stop:
             values, unclipped, sigmas, trusted, fused = self.observer.run(
-                travel[start:stop], force[start:stop], accel[start:stop])
+                travel[start:stop], force[start:stop], accel[start:stop], body[start:stop])
             with np.errstate(invalid="ignore"):  # judged unclamped, as in estimate
                 implausible = trusted & ~(np.abs(unclipped - static) <= bound)
             end = stop
