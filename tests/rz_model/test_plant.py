@@ -149,3 +149,31 @@ def test_an_active_plant_whose_spring_is_below_eq_20s_gain_is_refused_not_left_t
     limited = SuspensionParams(mode="active", active_force_limit=20e3)  # bounded: allowed
     CornerModel(scenario.corner, limited, scenario.rate_hz, PlantParams(stiffness_scale=0.9))
     CornerModel(scenario.corner, scenario.suspension, scenario.rate_hz, PlantParams(stiffness_scale=1.1))
+
+
+MISMATCH = {  # the plant cases of the mismatch tables (bench/bench_rough.py CASES, bench/bench_identification.py)
+    "m_s +10 %": PlantParams(sprung_mass_scale=1.1), "m_s -10 %": PlantParams(sprung_mass_scale=0.9),
+    "m_u +10 %": PlantParams(unsprung_mass_scale=1.1), "m_u -10 %": PlantParams(unsprung_mass_scale=0.9),
+    "K_s +10 %": PlantParams(stiffness_scale=1.1), "K_s -10 %": PlantParams(stiffness_scale=0.9),
+    "C_s +20 %": PlantParams(damping_scale=1.2), "C_s -20 %": PlantParams(damping_scale=0.8),
+    "damper 1:2": PlantParams(damper_rebound_ratio=2.0),
+    "bump stops 40 mm": PlantParams(bump_stop_compression=0.04, bump_stop_rebound=0.04),
+}
+
+
+@pytest.mark.parametrize("name", list(MISMATCH))
+@pytest.mark.parametrize("limit", [0.0, 20e3], ids=["ideal actuator", "20 kN limit"])
+def test_the_active_plant_stays_bounded_or_is_refused_in_every_mismatch_case(name: str, limit: float) -> None:
+    """Class E, 20 s, active: each case either runs with a physical trajectory (finite, |L| under 0.5 m, R_z >= 0)
+    or is refused with its reason; none diverges silently."""
+    scenario = Scenario(terrain=TerrainParams(length=20 * 40 / 3.6 + 100.0, terrain_class="E", seed=5),
+                        suspension=SuspensionParams(mode="active", active_force_limit=limit))
+    try:
+        tr = drive(scenario, 20.0, profile=terrain_for(scenario), plant=MISMATCH[name]).trajectory
+    except ParameterError as refused:
+        assert limit == 0.0 and name == "K_s -10 %", refused  # the one refused case, and only without a limit
+        assert "the body diverges" in str(refused)
+        return
+    for values in (tr.travel, tr.normal_reaction, tr.damper_force):
+        assert np.all(np.isfinite(values))
+    assert np.max(np.abs(tr.travel)) < 0.5 and np.min(tr.normal_reaction) >= 0.0
