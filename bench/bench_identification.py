@@ -15,11 +15,17 @@ Targets (issue 22): the identified values within 3 % of the plant's; with identi
 spring +-10 % or the damper 1:2 mis-set, R_z within 1.2x nominal after 30 s on class D; the active
 spring +-10 % within 1.5x nominal. Also the live path's cost per sample with and without identification.
 
+**Declared tolerances** (``corner.*_tolerance``, :mod:`rz_model.estimation.tolerance`): on class D, with
+:data:`TOLERANCES` declared (10 % on m_s, m_u and K_s, 20 % on C_s), each mismatch case of the rough
+section that lies within them (at their edge, or the nominal plant) gives its +-2 sigma coverage and
+mean sigma after ``SETTLED_S``, without and with identification (target 93-97 % in every row).
+
 Usage: ``python -m bench.bench_identification [--quick] [--duration S] [--json FILE]``.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import Any
 
@@ -34,7 +40,7 @@ from rz_model.parameters.params import SuspensionMode
 from rz_model.physics.plant import PlantParams
 from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
-__all__ = ["CASES", "run", "summary"]
+__all__ = ["CASES", "TOLERANCES", "run", "summary"]
 
 CASES = (
     bench_rough.Case("K_s +10 %", PlantParams(stiffness_scale=1.1)),
@@ -52,6 +58,10 @@ RMS_TARGET = {"passive": 1.2, "active": 1.2}
 ACTIVE_SPRING_TARGET = 1.5  # item 4: the active spring +-10 %
 COVERAGE_TARGET = (0.93, 0.97)
 ON = IdentificationParams(enabled=True)
+TOLERANCES = {"sprung_mass_tolerance": 0.1, "unsprung_mass_tolerance": 0.1, "suspension_stiffness_tolerance": 0.1,
+              "suspension_damping_tolerance": 0.2}
+WITHIN = ("nominal", "m_s +10 %", "m_s -10 %", "m_u +10 %", "m_u -10 %", "K_s +10 %", "K_s -10 %", "C_s +20 %",
+          "C_s -20 %")  # the rough section's cases within TOLERANCES
 ESTIMATOR = EstimatorParams(noise_std=bench_rough.NOISE_M)
 
 
@@ -143,6 +153,40 @@ def identification_table(duration: float, classes: tuple[str, ...], seeds: tuple
     return rows
 
 
+def tolerance_table(duration: float, seeds: tuple[int, ...], names: tuple[str, ...], modes: tuple[str, ...],
+                    say: Any) -> list[dict[str, Any]]:
+    """Class D, :data:`TOLERANCES` declared: per case and mode, the coverage and mean sigma after ``SETTLED_S``,
+    without and with identification."""
+    rows = []
+    cases = [c for c in bench_rough.CASES if c.name in names]
+    for case in cases:
+        for mode in modes:
+            row: dict[str, Any] = {"case": case.name, "mode": mode}
+            try:
+                runs = [bench_rough.simulate("D", mode, seed, duration, case) for seed in seeds]
+            except ParameterError as refused:
+                rows.append({**row, "refused": str(refused)})
+                continue
+            for label, identification in (("not_identified", None), ("identified", ON)):
+                inside, sigmas, errors = [], [], []
+                for series in runs:
+                    corner = dataclasses.replace(series.scenario.corner, **TOLERANCES)
+                    declared = dataclasses.replace(series, scenario=dataclasses.replace(series.scenario, corner=corner))
+                    err, sig, keep = bench_rough.observe(declared, mode, ESTIMATOR, identification)
+                    late = np.flatnonzero(keep) >= round(SETTLED_S * series.rate_hz)
+                    inside.append(np.abs(err[late]) <= 2.0 * sig[late])
+                    sigmas.append(sig[late])
+                    errors.append(err[late])
+                coverage = float(np.mean(np.concatenate(inside)))
+                lo, hi = COVERAGE_TARGET
+                row[label] = {"coverage": coverage, "sigma_pct": 100 * float(np.mean(np.concatenate(sigmas))) /
+                              bench_rough.R_ZS, "rms_pct": 100 * _rms(errors) / bench_rough.R_ZS,
+                              "verdict": "PASS" if lo <= coverage <= hi else "MISS"}
+            rows.append(row)
+        say(f"  identification: tolerances, {case.name} done")
+    return rows
+
+
 def cpu_cost(samples: int) -> dict[str, float]:
     """The live path (``step`` with a body sample) per sample [us], without and with identification, best of three."""
     series = bench_rough.simulate("D", "passive", bench_rough.EVALUATION_SEEDS[0], samples / bench_rough.RATE_HZ)
@@ -178,7 +222,10 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
               "identification": identification_table(duration, ("D",) if quick else CLASSES, seeds,
                                                      CASES[:1] if quick else CASES,
                                                      ("active",) if quick else bench_rough.MODES, say),
+              "tolerances": tolerance_table(duration, seeds, WITHIN[5:6] if quick else WITHIN,
+                                            ("active",) if quick else bench_rough.MODES, say),
               "cpu": cpu_cost(2000 if quick else 20000)}
+    result["config"]["tolerances"] = TOLERANCES
     result["wall_s"] = time.perf_counter() - start
     return result
 
@@ -202,6 +249,15 @@ def summary(result: dict[str, Any]) -> list[tuple[str, float | None, str, str, f
             lines.append((f"{where}: worst identified value at 30 s", 100 * r["worst_value_error_at_settled"], "%",
                           "of the plant's (target 3 %)", r["worst_value_error_at_settled"] / VALUE_TARGET,
                           v["values"]))
+    for r in result["tolerances"]:
+        where = f"{r['case']}, D {r['mode']}, tolerances declared"
+        if r.get("refused"):
+            lines.append((f"{where}: refused by the simulator", None, "", r["refused"], None, ""))
+            continue
+        for label in ("not_identified", "identified"):
+            x = r[label]
+            lines.append((f"{where}: within 2 sigma, {label.replace('_', ' ')}", 100 * x["coverage"], "%",
+                          "target 93-97 %", None, x["verdict"]))
     c = result["cpu"]
     lines.append(("live path per sample with identification", c["with_us"], "us", "x without", c["ratio"], ""))
     return lines
@@ -219,6 +275,16 @@ def print_table(result: dict[str, Any]) -> None:
         print(f"{r['case']:<12}{r['terrain_class']:<4}{r['mode']:<8}{r['nominal_pct']:>10.2f}{r['untold_ratio']:>9.2f}"
               f"{r['identified_ratio']:>9.2f}{100 * r['coverage']:>5.1f}%  {track}  "
               + " ".join(f"{k} {x}" for k, x in r["verdicts"].items() if x))
+    print(f"declared tolerances {result['config']['tolerances']}, class D, after {SETTLED_S:g} s: "
+          "coverage (mean sigma)")
+    for r in result["tolerances"]:
+        if r.get("refused"):
+            print(f"  {r['case']:<12}{r['mode']:<8} refused")
+            continue
+        cells = "  ".join(f"{label} {100 * r[label]['coverage']:.1f} % ({r[label]['sigma_pct']:.2f} %, RMS "
+                          f"{r[label]['rms_pct']:.2f} %) {r[label]['verdict']}" for label in ("not_identified",
+                                                                                            "identified"))
+        print(f"  {r['case']:<12}{r['mode']:<8}{cells}")
     c = result["cpu"]
     print(f"live path per sample: {c['without_us']:.1f} us without identification, {c['with_us']:.1f} us with "
           f"({c['ratio']:.2f}x)")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from functools import cache
 
@@ -183,3 +184,49 @@ def test_its_parameters_are_refused_with_their_name_and_range(field: str, value:
         IdentificationParams(**{field: value})
     with pytest.raises(ParameterError, match=r"identification\.enabled.*true or false"):
         IdentificationParams(enabled="yes")  # type: ignore[arg-type]
+
+
+DECLARED = {"sprung_mass_tolerance": 0.1, "unsprung_mass_tolerance": 0.1, "suspension_stiffness_tolerance": 0.1,
+            "suspension_damping_tolerance": 0.2}
+
+
+def _with_tolerances(mode: str, data: tuple[np.ndarray, ...], identification: IdentificationParams | None,
+                     **tolerances: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(estimate, sigma, truth) after 30 s, the observer's corner with these tolerances declared."""
+    truth, travel, force, body = data
+    corner = dataclasses.replace(CORNER, **tolerances)
+    out = NormalReactionObserver(corner, SuspensionMode(mode), EstimatorParams(noise_std=NOISE), RATE,
+                                 identification=identification).run(travel, force, body_accel=body)
+    start = round(30.0 * RATE)
+    return out.value[start:], out.sigma[start:], truth[start:]
+
+
+def test_declared_tolerances_widen_the_sigma_and_change_no_estimate() -> None:
+    """Active, class D, the true spring 10 % stiffer than told: declaring the spring's 10 % tolerance takes the
+    +-2 sigma coverage from about 45 % to about 80 % (at the tolerance's edge a normal 2-sigma bound covers less
+    than 95 %); the estimate itself is the same to the bit."""
+    data = _drive("D", "active", PlantParams(stiffness_scale=1.1), 40.0)
+    plain, plain_sigma, truth = _with_tolerances("active", data, None)
+    told, told_sigma, _ = _with_tolerances("active", data, None, **DECLARED)
+    np.testing.assert_array_equal(told, plain)
+    assert np.all(told_sigma >= plain_sigma) and np.mean(told_sigma) > 1.5 * np.mean(plain_sigma)
+    before = np.mean(np.abs(plain - truth) <= 2.0 * plain_sigma)
+    after = np.mean(np.abs(told - truth) <= 2.0 * told_sigma)
+    print(f"K_s +10 % active: coverage {100 * before:.1f} % undeclared, {100 * after:.1f} % with 10 % declared")
+    assert before < 0.6 and after > 0.75
+
+
+def test_what_identification_learnt_no_longer_counts_as_unknown() -> None:
+    """Identified and applied, the spring's and damper's share of the sigma is their identified 1-sigma: the
+    sigma shrinks back near the undeclared one, and the identified estimate is covered."""
+    data = _drive("D", "active", PlantParams(stiffness_scale=1.1), 40.0)  # active: the spring's share dominates
+    _, declared_sigma, _ = _with_tolerances("active", data, None, **DECLARED)
+    value, learnt_sigma, truth = _with_tolerances("active", data, ON, **DECLARED)
+    assert np.mean(learnt_sigma) < 0.7 * np.mean(declared_sigma)
+    assert 0.93 <= np.mean(np.abs(value - truth) <= 2.0 * learnt_sigma) <= 0.99
+
+
+@pytest.mark.parametrize("field", list(DECLARED))
+def test_tolerances_are_refused_with_their_name_and_range(field: str) -> None:
+    with pytest.raises(ParameterError, match=rf"corner\.{field} must be in \[0, 1\], got 1.5"):
+        CornerParams(**{field: 1.5})

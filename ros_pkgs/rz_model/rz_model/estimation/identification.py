@@ -49,6 +49,7 @@ import numpy as np
 
 from rz_model.errors import ParameterError
 from rz_model.estimation.kalman import SteadyStateKalman
+from rz_model.estimation.tolerance import ToleranceVariance
 from rz_model.parameters.params import CornerParams, SuspensionMode, ValidatedParams, ranged
 
 __all__ = ["IdentificationParams", "Identified", "SuspensionIdentifier", "SuspensionInput"]
@@ -284,14 +285,18 @@ class SuspensionInput:
         passive: Whether F_sd is the passive damper (not applied).
         asymmetry: The nominal C_d = (C_c - C_r) / 2 [N s/m] (passive; 0 otherwise).
         identifier: The online identification, or None.
+        tolerance: What the declared tolerances add to R_z's variance (:attr:`variance`), or None.
     """
 
     def __init__(self, rate_filter: SteadyStateKalman, passive: bool, asymmetry: float,
-                 identifier: SuspensionIdentifier | None) -> None:
+                 identifier: SuspensionIdentifier | None, tolerance: ToleranceVariance | None = None) -> None:
         self.filter = rate_filter
         self.passive = passive
         self.asymmetry = asymmetry
         self.identifier = identifier
+        self.tolerance = tolerance
+        #: The tolerances' variance [N^2] of the last sample's R_z (0 without tolerances).
+        self.variance = 0.0
 
     def step(self, travel: float, applied: float, body_accel: float = math.nan) -> float:
         """The input [N] to apply from this sample on: F_sd (0 if passive) plus the known departure."""
@@ -306,7 +311,17 @@ class SuspensionInput:
         if stiffness or damping:  # (skipped at the nominal values: 0 x an overflowed state would be NaN)
             force -= stiffness * state[0] + damping * state[1]
         self.filter.last_input = force  # applied from this sample on, as F_sd is
+        if self.tolerance is not None:
+            self.variance = self.tolerance.variance(state, force, self._learnt())
         return force
+
+    def _learnt(self) -> tuple[float, float] | None:
+        """The identified relative 1-sigmas of (K_s, C_s) while they are applied, else None."""
+        ident = self.identifier
+        if ident is None or not ident.converged:
+            return None
+        relative = ident.sigma / np.abs(ident.theta)
+        return float(relative[1]), (float(max(relative[2], relative[3])) if ident.passive else 0.0)
 
     def predict(self, steps: int) -> None:
         """Carry the filter over samples that never came (the identification sees a gap)."""

@@ -85,6 +85,7 @@ from rz_model.estimation.identification import IdentificationParams, Identified,
 from rz_model.estimation.kalman import SteadyStateKalman, discretise
 from rz_model.estimation.kalman_bank import FlightModel, KalmanBank
 from rz_model.estimation.static_load import StaticLoadEstimator
+from rz_model.estimation.tolerance import Tolerances, ToleranceVariance
 from rz_model.parameters.params import CornerParams, SuspensionMode
 from rz_model.physics.coupling import static_normal_reaction
 from rz_model.physics.inverse import normal_reaction_active, normal_reaction_passive
@@ -173,9 +174,12 @@ class NormalReactionObserver:
         asymmetry = 0.5 * (c_compression - c_rebound) if self._passive else 0.0
         identifier = (SuspensionIdentifier(corner, self.mode, identification, self.rate_hz)
                       if identification is not None and identification.enabled and self.has_sigma else None)
+        tolerance = (ToleranceVariance(corner, self._passive, estimator.static_load_window > 0.0)
+                     if Tolerances.of(corner).any else None)  # the declared tolerances, in the sigma
         self._input = (SuspensionInput(self._force_kalman(estimator.force_process_noise), self._passive, asymmetry,
-                                       identifier)
-                       if (asymmetry != 0.0 or identifier is not None) and self.has_sigma else None)
+                                       identifier, tolerance)
+                       if (asymmetry != 0.0 or identifier is not None or tolerance is not None) and self.has_sigma
+                       else None)
         total = corner.sprung_mass + corner.unsprung_mass
         self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R
         self._payload_gain = corner.unsprung_mass / corner.sprung_mass  # d R_z / d Delta R at steady state
@@ -334,10 +338,10 @@ class NormalReactionObserver:
         force = 0.0 if self._passive else damper_force
         if self._input is not None:  # the asymmetric damper's remainder and the identified departure, known
             force = self._input.step(travel, damper_force, body_accel)
-        excess, static_var = 0.0, 0.0
+        excess, static_var = 0.0, 0.0 if self._input is None else self._input.variance
         if self.static_load is not None:
             excess = self.static_load.step(travel, force)
-            static_var = (self._payload_gain * self.static_load.sigma) ** 2
+            static_var += (self._payload_gain * self.static_load.sigma) ** 2
         if self._bank is not None:
             mean, variance = self._bank.step(travel, force + self._payload_input * excess)
             self._count += 1
@@ -412,13 +416,17 @@ class NormalReactionObserver:
         trusted = index >= self.settle_samples
         if self._input is not None:  # the known remainder and departure: a nonlinear recurrence, sample by sample
             body = [math.nan] * travel.size if body_accel is None else np.asarray(body_accel, float).tolist()
-            step = self._input.step
-            force = np.array([step(z, f, a) for z, f, a in zip(travel.tolist(), force.tolist(), body, strict=True)])
+            known = self._input
+            forces, variances = [], []
+            for z, f, a in zip(travel.tolist(), force.tolist(), body, strict=True):
+                forces.append(known.step(z, f, a))
+                variances.append(known.variance)
+            force = np.array(forces)
         excess: np.ndarray | float = 0.0
-        static_var: np.ndarray | float = 0.0
+        static_var: np.ndarray | float = 0.0 if self._input is None else np.array(variances)
         if self.static_load is not None:
             excess, static_sigma = self.static_load.run(travel, force)
-            static_var = (self._payload_gain * static_sigma) ** 2
+            static_var = static_var + (self._payload_gain * static_sigma) ** 2
         if self._bank is not None:
             out = self._bank.run(travel, force + self._payload_input * excess)
             lam = self._load_forget

@@ -167,6 +167,11 @@ class CornerParams(ValidatedParams):
                                        "its compression and rebound coefficients)")
     damping_rebound_ratio: float = ranged(1.0, 0.1, 10.0, unit="1", doc="C_rebound / C_compression of the passive "
                                           "damper, whose mean is C_s; 1 = symmetric")
+    sprung_mass_tolerance: float = ranged(0.0, 0.0, 1.0, unit="1", doc="+- tolerance of m_s (95 %, a fraction), "
+                                          "in the published sigma; 0 = known exactly")
+    unsprung_mass_tolerance: float = ranged(0.0, 0.0, 1.0, unit="1", doc="+- tolerance of m_u, alike")
+    suspension_stiffness_tolerance: float = ranged(0.0, 0.0, 1.0, unit="1", doc="+- tolerance of K_s, alike")
+    suspension_damping_tolerance: float = ranged(0.0, 0.0, 1.0, unit="1", doc="+- tolerance of C_s, alike")
     tire_stiffness: float = ranged(397.45e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_t")
     tire_damping: float = ranged(3974.5, 0.0, 1e7, low_open=True, unit="N s/m", doc="C_t")
     ground_stiffness: float = ranged(34.667e3, 0.0, 1e9, low_open=True, unit="N/m", doc="K_g")
