@@ -55,11 +55,13 @@ differentiator estimators do not use it.
 force is ``-C_s L' - C_d |L'|`` with ``C_d = (C_c - C_r) / 2``; the model keeps C_s, and the Kalman
 estimators apply the remainder ``-C_d |L'|`` as a known F_sd, with L' from one more filter of the
 symmetric model (at ``force_process_noise``) that is driven by its own last such force.  That is a
-nonlinear recurrence, so a block then steps it sample by sample (~2 us a sample more).
+nonlinear recurrence, so a block then steps it sample by sample (~2 us a sample more).  The same
+filter applies the suspension identified from a body accelerometer
+(:mod:`rz_model.estimation.identification`) and gives the declared tolerances' share of the sigma
+(:mod:`rz_model.estimation.tolerance`).
 
-The other estimators differentiate L (:mod:`rz_model.estimation.estimators`) and apply eq 15 or eq 19
-to the result: ``kalman_kinematic`` (white-jerk Kalman), ``super_twisting`` (Levant's
-sliding-mode differentiator) and ``finite_difference`` (the baseline); they give no sigma.
+The other estimators differentiate L (:mod:`rz_model.estimation.estimators`), apply eq 15 or 19 and give
+no sigma: ``kalman_kinematic``, ``super_twisting`` (Levant's) and ``finite_difference`` (the baseline).
 
 With ``fusion`` enabled (:mod:`rz_model.estimation.fusion`), an unsprung-mass accelerometer sample
 passed with the travel gives the fused estimate instead; a sample without one (or while
