@@ -11,6 +11,7 @@ import pytest
 
 from rz_model.errors import ParameterError
 from rz_model.estimation.identification import IdentificationParams, SuspensionIdentifier
+from rz_model.estimation.input_guard import Fault
 from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
 from rz_model.parameters.params import CornerParams, SuspensionMode, SuspensionParams
 from rz_model.physics.accelerometer import Accelerometer, AccelerometerParams
@@ -20,6 +21,7 @@ from rz_model.physics.plant import PlantParams
 from rz_model.physics.scenario import Scenario, terrain_for
 from rz_model.physics.sensor import SensorParams, TravelSensor
 from rz_model.physics.terrain import TerrainParams
+from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
 pytestmark = pytest.mark.offline
 
@@ -230,3 +232,31 @@ def test_what_identification_learnt_no_longer_counts_as_unknown() -> None:
 def test_tolerances_are_refused_with_their_name_and_range(field: str) -> None:
     with pytest.raises(ParameterError, match=rf"corner\.{field} must be in \[0, 1\], got 1.5"):
         CornerParams(**{field: 1.5})
+
+
+def test_after_an_implausible_restart_the_block_path_still_equals_the_live_one() -> None:
+    """An absurd F_sd (1e7 N, the force limit opened) at 9 s makes the estimate implausible: the restart forgets
+    what was identified. The block path runs the samples after it again; it then gives what the live path gives,
+    sample for sample, with the same identification and the same count of refused body samples."""
+    _, travel, force, body = _drive("D", "active", PlantParams(stiffness_scale=1.1), 12.0)
+    force, body = force.copy(), body.copy()
+    force[9000] = 1e7
+    body[9500:9510] = 1e6  # absurd body samples after the restart, refused (and counted once) in either path
+    values = {"suspension.mode": "active", "rate_hz": RATE, "input.force_limit": 1000.0,
+              "estimator.noise_std": NOISE, "identification.enabled": True}
+    stamps = grid_stamps(travel.size, RATE)
+    block = ObserverPipeline.from_parameters(values, "fl_suspension")
+    out = block.run(stamps, travel, force, body_accel=body)
+    live = ObserverPipeline.from_parameters(values, "fl_suspension")
+    one = [live.estimate(int(s), float(z), float(f), 0.0, body_accel=float(a))
+           for s, z, f, a in zip(stamps, travel, force, body, strict=True)]
+    assert block.health.counts[Fault.IMPLAUSIBLE_ESTIMATE] == live.health.counts[Fault.IMPLAUSIBLE_ESTIMATE] == 1
+    published = np.array([v is not None for v in one])
+    np.testing.assert_array_equal(out.published, published)
+    np.testing.assert_allclose(out.r_z[published], np.array([v for v in one if v is not None]), rtol=0.0,
+                               atol=1e-6 * R_ZS)
+    assert block.observer.identified == live.observer.identified
+    assert live.observer.identified is not None and live.observer.identified.refused == 10
+    counted = "body accelerometer samples"  # body_imu() counts them live; estimate() is called directly here
+    assert ({k: v for k, v in block.identification_status(0.0)[2].items() if k != counted}
+            == {k: v for k, v in live.identification_status(0.0)[2].items() if k != counted})

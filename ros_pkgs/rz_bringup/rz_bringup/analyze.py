@@ -141,7 +141,8 @@ def _observe(blocks: list[JointStates | Undecodable], joint: str, values: dict[s
             body = _accel_at(body_imu, at) if identification is not None and body_imu is not None else None
             parts.append(pipeline.run_block(*block, accel=accel, body_accel=body))
     counts = pipeline.status(0.0)[2]
-    identified = pipeline.identification_status(0.0)[2] if identification is not None else {}
+    identified = {k: (v if np.isfinite(v) else None)  # a 1-sigma before the first solve is inf: JSON has no inf
+                  for k, v in (pipeline.identification_status(0.0)[2] if identification is not None else {}).items()}
     return ((np.concatenate(stamps) if stamps else np.zeros(0, dtype=np.int64)), Estimates.concatenate(parts), counts,
             identified)
 
@@ -384,7 +385,8 @@ def print_summary(result: dict[str, Any], out: Any = None) -> None:
         if "identification" in c:
             i = c["identification"]
             names = [k for k in i if f"{k} 1-sigma" in i]
-            print("      identified: " + ", ".join(f"{k} {i[k]:.6g} +- {i[f'{k} 1-sigma']:.3g}" for k in names)
+            sigma = {k: "-" if i[f"{k} 1-sigma"] is None else f"{i[f'{k} 1-sigma']:.3g}" for k in names}
+            print("      identified: " + ", ".join(f"{k} {i[k]:.6g} +- {sigma[k]}" for k in names)
                   + f" (1-sigma, SI); {i['samples learnt']} samples learnt, "
                   + ("converged, in use" if i["converged"] else "not converged: the nominal suspension used"),
                   file=out)

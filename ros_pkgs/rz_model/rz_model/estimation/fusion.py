@@ -285,11 +285,14 @@ class ImuPairing(Generic[ItemT]):
     Args:
         rate_hz: Sample rate of both streams [Hz].
         hold_samples: How many travel samples may wait for their accelerometer sample.
+        late_samples: How late, at most, travel samples reach this pairing (an earlier pairing's hold):
+            accelerometer samples are kept that much longer.
     """
 
-    def __init__(self, rate_hz: float, hold_samples: int) -> None:
+    def __init__(self, rate_hz: float, hold_samples: int, late_samples: int = 0) -> None:
         self.tolerance_ns = round(0.5e9 / float(rate_hz))
         self.hold_samples = max(0, int(hold_samples))
+        self._capacity = 4 * (self.hold_samples + max(0, int(late_samples))) + 16
         self._travel: deque[tuple[int, ItemT]] = deque()
         self._imu: deque[tuple[int, float]] = deque()
         self.present = True
@@ -327,6 +330,6 @@ class ImuPairing(Generic[ItemT]):
             else:
                 break
             self._travel.popleft()
-        if len(self._imu) > 4 * self.hold_samples + 16:  # the travel stream stopped: bound the buffer
+        if len(self._imu) > self._capacity:  # the travel stream stopped: bound the buffer
             self._imu.popleft()
         return out

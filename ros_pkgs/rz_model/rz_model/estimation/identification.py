@@ -29,8 +29,10 @@ squares with forgetting ``window``, in information form, solved every ``update``
   its value; until then the observer keeps the nominal values.
 
 What it cannot see: a bump stop's force (not in the equation; its samples bias the fit while the
-stop is touched), and with ``travel_zero`` true_ride_height the nominal weight is not at L = 0, so
-K_s' and the damping come out scaled by m_s / m_s'.
+stop is touched); with ``travel_zero`` true_ride_height the nominal weight is not at L = 0, so
+K_s' and the damping come out scaled by m_s / m_s'; and a body accelerometer's zero-g offset b,
+which the equation has no term for, scales every value by about 1 - b/g (-2 % for 20 mg): calibrate
+the offset.
 
 :class:`SuspensionInput` turns the result into what the travel estimators can use: eq 19's known
 input beyond F_sd, ``-(K_s' - K_s) L - (C_s' - C_s) L' - C_d' |L'|`` (C_s the mean damping, C_d half
@@ -153,9 +155,11 @@ class SuspensionIdentifier:
         self._moment = 0.0
 
     def forget(self) -> None:
-        """Back to the nominal values, nothing learnt (after an implausible estimate)."""
+        """Back to the nominal values, nothing learnt, the solve count from 0 (after an implausible estimate:
+        the pipeline's block path then runs the samples after it again, as the live path takes them)."""
         self._clear_sums()
         self._window.clear()
+        self._count = 0
         self.theta, self.sigma, self.converged, self.learnt = self.nominal.copy(), np.full(self._n, math.inf), False, 0
         self._departure = self._nominal_departure()
 
@@ -170,8 +174,8 @@ class SuspensionIdentifier:
         (NaN: none, which breaks the L' fit like a gap)."""
         self._count += 1
         if not abs(body_accel) <= self.params.accel_limit or not math.isfinite(travel):
-            if not math.isnan(body_accel):
-                self.refused += 1
+            if not math.isnan(body_accel) and not abs(body_accel) <= self.params.accel_limit:
+                self.refused += 1  # an absurd body sample (inf included); NaN is none
             self.gap()
         else:
             self._slide(travel, applied, body_accel)
@@ -316,12 +320,12 @@ class SuspensionInput:
         return force
 
     def _learnt(self) -> tuple[float, float] | None:
-        """The identified relative 1-sigmas of (K_s, C_s) while they are applied, else None."""
+        """The identified 1-sigmas of (K_s, C_s) [N/m, N s/m] while they are applied, else None."""
         ident = self.identifier
         if ident is None or not ident.converged:
             return None
-        relative = ident.sigma / np.abs(ident.theta)
-        return float(relative[1]), (float(max(relative[2], relative[3])) if ident.passive else 0.0)
+        damping = 0.5 * float(np.hypot(ident.sigma[2], ident.sigma[3])) if ident.passive else 0.0  # of the mean
+        return float(ident.sigma[1]), damping
 
     def predict(self, steps: int) -> None:
         """Carry the filter over samples that never came (the identification sees a gap)."""

@@ -201,7 +201,12 @@ class NormalReactionObserver:
     @property
     def identified(self) -> Identified | None:
         """The suspension identified online so far, or None without identification."""
-        return None if self._input is None or self._input.identifier is None else self._input.identifier.result
+        return None if self.identifier is None else self.identifier.result
+
+    @property
+    def identifier(self) -> SuspensionIdentifier | None:
+        """The online identification, if enabled (and the estimator a Kalman one, which can apply it)."""
+        return None if self._input is None else self._input.identifier
 
     @property
     def fused(self) -> FusedKalman | None:
@@ -238,13 +243,9 @@ class NormalReactionObserver:
 
     @property
     def force_sigma(self) -> float | None:
-        """The steady-state 1-sigma of F = R_z - R_z,s [N] of a kalman filter at ``force_process_noise``.
-
-        For ``kalman`` it is that filter's; for ``adaptive`` the filter of the same tuning, the
-        fixed value the alarms fall back on when no per-sample sigma arrives; None for the
-        differentiators.  With fusion, and the last estimate a fused one, it is the fused
-        filter's (:attr:`rz_model.estimation.fusion.FusedKalman.force_sigma`).  This is what the model
-        itself believes; the true error adds whatever the model leaves out.
+        """The steady-state 1-sigma of F = R_z - R_z,s [N] of a kalman filter at ``force_process_noise``: that
+        filter's for ``kalman``, for ``adaptive`` the fixed value the alarms fall back on without a per-sample
+        sigma, None for the differentiators; the fused filter's after a fused estimate.  What the model believes.
         """
         if self._fused is not None and self.last_fused:
             return self._fused.force_sigma

@@ -15,10 +15,11 @@ errs by ``dR/dp`` times that error, to first order, with L'' from the travel (no
 
 L, L' and L'' are those of a filter of the nominal model run on the travel. The errors of different
 parameters are taken as independent, so their variances add.  Once the suspension is identified
-(:mod:`rz_model.estimation.identification`), K_s and C_s take the identification's own relative
-1-sigma instead of their tolerance's: what it has learnt and applies no longer counts as unknown
-(m_s keeps its tolerance: the observer applies the static load found from the travel, not the
-identified mass).
+(:mod:`rz_model.estimation.identification`), K_s and C_s take the identification's own 1-sigma
+instead of their tolerance's: what it has learnt and applies no longer counts as unknown (m_s keeps
+its tolerance: the observer applies the static load found from the travel, not the identified
+mass).  The fused estimate's sigma (:mod:`rz_model.estimation.fusion`) leaves them out: its
+readout's sensitivities are others, not modelled here.
 """
 
 from __future__ import annotations
@@ -69,15 +70,15 @@ class ToleranceVariance:
 
     def variance(self, state: list[float], applied: float, learnt: tuple[float, float] | None = None) -> float:
         """For the filter state ``[L, L', F, F']`` and the input applied beyond the model's damper [N];
-        ``learnt``: the identified relative 1-sigmas of (K_s, C_s), once identified and applied."""
+        ``learnt``: the identified 1-sigmas of (K_s, C_s) [N/m, N s/m], once identified and applied."""
         travel, rate, force = state[0], state[1], state[2]
         m_s, m_u = self._m_s, self._m_u
         suspension = self._k * travel + self._c * rate - applied  # S = K_s L - F_sd, F_sd = -C_s L' + applied
         accel = (force - self._ratio * suspension) / m_u  # L'' of the model, eq 19
         t = self.tolerances
-        stiffness, damping = learnt if learnt is not None else (t.stiffness, t.damping)
-        terms = (stiffness * self._k * self._ratio * travel,
-                 damping * self._c * self._ratio * rate,
+        stiffness, damping = learnt if learnt is not None else (t.stiffness * self._k, t.damping * self._c)
+        terms = (stiffness * self._ratio * travel,
+                 damping * self._ratio * rate * (self._c > 0.0),
                  t.unsprung_mass * m_u * (accel + suspension / m_s + self._g),
                  t.sprung_mass * m_s * (self._static - m_u / (m_s * m_s) * suspension))
         return sum(x * x for x in terms)

@@ -44,6 +44,9 @@ def identification_status(pipeline: ObserverPipeline, now: float) -> tuple[Level
     1-sigma (inf before the first solve)."""
     result = pipeline.observer.identified
     if result is None:
+        if pipeline.identification is not None:  # enabled, but a differentiator has no model to apply it to
+            return (Level.WARN, f"identification off: estimator {pipeline.observer.estimator.name} has no model to "
+                    "apply it to (adaptive and kalman do)", {})
         return Level.OK, "identification off", {}
     values: dict[str, float | int] = {
         "body accelerometer samples": pipeline.body_received, "refused": result.refused + pipeline.body_malformed,

@@ -88,15 +88,16 @@ class ObserverPipeline:
         self.pairing: ImuPairing[_Item] | None = (
             ImuPairing(rate_hz, round(self.fusion.hold * rate_hz)) if self.fusion is not None else None)
         self.identification = identification if identification is not None and identification.enabled else None
+        late = 0 if self.fusion is None else round(self.fusion.hold * rate_hz)  # released that late by fusion's
         self.body_pairing: ImuPairing[tuple[_Item, float]] | None = (
-            ImuPairing(rate_hz, round(self.identification.hold * rate_hz)) if self.identification is not None
+            ImuPairing(rate_hz, round(self.identification.hold * rate_hz), late) if self.identification is not None
             else None)
         self.imu_received = 0
         self.imu_refused = 0
         self.imu_at = -math.inf  # the caller's clock when an accelerometer sample last came
-        self.body_received = 0
+        self.body_received, self.body_at = 0, -math.inf  # usable body samples, and when one last came
         self.body_malformed = 0  # body accelerometer messages that did not decode, or with a bad stamp
-        self.body_at = -math.inf  # and a body accelerometer sample
+        self.identification_limit = math.inf if self.identification is None else self.identification.accel_limit
         self.guard = TravelInputGuard(limits, self.observer.rate_hz, self.observer.static_reaction)
         self.health = InputHealth(limits)
         self.joint = joint
@@ -213,8 +214,9 @@ class ObserverPipeline:
         if nanosec >= _NS:
             self.body_malformed += 1
             return []
-        self.body_received += 1
-        self.body_at = now
+        if abs(accel_z) <= self.identification_limit:  # an absurd one is the identification's to refuse and count
+            self.body_received += 1
+            self.body_at = now
         return self._estimates(self.body_pairing.imu(sec * _NS + nanosec, accel_z), now)
 
     def body_imu_malformed(self) -> None:
@@ -389,8 +391,9 @@ class ObserverPipeline:
         body = (np.full(count, math.nan) if body_accel is None or self.identification is None
                 else np.asarray(body_accel, dtype=float))
         if body_accel is not None and self.identification is not None:
-            self.body_received += int(np.isfinite(body).sum())
-            if np.isfinite(body).any():
+            usable = np.abs(body) <= self.identification_limit  # as body_imu counts them
+            self.body_received += int(usable.sum())
+            if usable.any():
                 self.body_at = now
         stamps = sec * _NS + nanosec
         off_range = nanosec >= _NS
@@ -443,6 +446,10 @@ class ObserverPipeline:
                 return
             # The samples after the refused one were estimated, and are estimated again after the restart.
             self.observer.fused_samples -= int(fused[end - start + 1:].sum())
+            identifier = self.observer.identifier
+            if identifier is not None:  # and their absurd body samples, counted again too
+                again = body[end + 1:stop]
+                identifier.refused -= int(np.sum(~np.isnan(again) & ~(np.abs(again) <= self.identification_limit)))
             self.observer.reset(keep_bias=False)
             self.refuse(self.guard.check_estimate(float(unclipped[end - start]), static), now)
             start = end + 1
