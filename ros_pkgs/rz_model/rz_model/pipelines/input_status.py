@@ -8,14 +8,29 @@
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
+from rz_model.estimation.fusion import ImuPairing
+from rz_model.estimation.identification import IdentificationParams
+from rz_model.estimation.observer import NormalReactionObserver
 from rz_model.levels import Level
 
-if TYPE_CHECKING:
-    from rz_model.pipelines.observer_pipeline import ObserverPipeline
+__all__ = ["SILENT_AFTER", "SensorInputs", "accelerometer_status", "identification_status"]
 
-__all__ = ["SILENT_AFTER", "accelerometer_status", "identification_status"]
+
+class SensorInputs(Protocol):
+    """What the statuses read of a pipeline (:class:`rz_model.pipelines.observer_pipeline.ObserverPipeline`)."""
+
+    observer: NormalReactionObserver
+    identification: IdentificationParams | None
+    pairing: ImuPairing[Any] | None
+    body_pairing: ImuPairing[Any] | None
+    imu_received: int
+    imu_refused: int
+    imu_at: float
+    body_received: int
+    body_malformed: int
+    body_at: float
 
 #: An accelerometer unheard for this long [s] counts as silent.
 SILENT_AFTER = 0.5
@@ -25,7 +40,7 @@ def _silence(since: float) -> str:
     return "never heard" if math.isinf(since) else f"silent for {since:.1f} s"
 
 
-def accelerometer_status(pipeline: ObserverPipeline, now: float) -> tuple[Level, str, dict[str, int]]:
+def accelerometer_status(pipeline: SensorInputs, now: float) -> tuple[Level, str, dict[str, int]]:
     """(level, message, values) of the "accelerometer input" status."""
     observer = pipeline.observer
     values = {"accelerometer samples": pipeline.imu_received, "refused": pipeline.imu_refused,
@@ -39,7 +54,7 @@ def accelerometer_status(pipeline: ObserverPipeline, now: float) -> tuple[Level,
     return Level.OK, "accelerometer heard, fused estimate settling: travel alone meanwhile", values
 
 
-def identification_status(pipeline: ObserverPipeline, now: float) -> tuple[Level, str, dict[str, float | int]]:
+def identification_status(pipeline: SensorInputs, now: float) -> tuple[Level, str, dict[str, float | int]]:
     """(level, message, values) of the "suspension identification" status: the values are SI, each with its
     1-sigma (inf before the first solve)."""
     result = pipeline.observer.identified
