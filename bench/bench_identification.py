@@ -51,7 +51,7 @@ CASES = (
 )
 CLASSES = ("C", "D", "E")
 DURATION_S = 60.0
-SETTLED_S = 30.0
+SETTLED_S = 30.0  # or half the drive, if shorter (--quick)
 CHECKPOINTS_S = (5.0, 10.0, 20.0, 30.0, 60.0)
 VALUE_TARGET = 0.03
 RMS_TARGET = {"passive": 1.2, "active": 1.2}
@@ -63,6 +63,11 @@ TOLERANCES = {"sprung_mass_tolerance": 0.1, "unsprung_mass_tolerance": 0.1, "sus
 WITHIN = ("nominal", "m_s +10 %", "m_s -10 %", "m_u +10 %", "m_u -10 %", "K_s +10 %", "K_s -10 %", "C_s +20 %",
           "C_s -20 %")  # the rough section's cases within TOLERANCES
 ESTIMATOR = EstimatorParams(noise_std=bench_rough.NOISE_M)
+
+
+def _settled(series: bench_rough.Series) -> int:
+    """The first sample scored: ``SETTLED_S`` into the drive, or half-way through a shorter one."""
+    return round(min(SETTLED_S, 0.5 * series.truth.size / series.rate_hz) * series.rate_hz)
 
 
 def _truth(plant: PlantParams) -> dict[str, float]:
@@ -96,14 +101,14 @@ def _identified(series: bench_rough.Series, mode: str, plant: PlantParams,
     published = np.concatenate([p.published for p in parts])
     r_z, sigma = np.concatenate([p.r_z for p in parts]), np.concatenate([p.sigmas for p in parts])
     keep = published.copy()
-    keep[:round(SETTLED_S * series.rate_hz)] = False
+    keep[:_settled(series)] = False
     return (r_z - series.truth[:r_z.size])[keep], sigma[keep], states
 
 
 def _scored(series: bench_rough.Series, mode: str) -> np.ndarray:
     """The error of a run without identification on the published samples after ``SETTLED_S``."""
     err, _, keep = bench_rough.observe(series, mode, ESTIMATOR)
-    return err[np.flatnonzero(keep) >= round(SETTLED_S * series.rate_hz)]
+    return err[np.flatnonzero(keep) >= _settled(series)]
 
 
 def _rms(errors: list[np.ndarray]) -> float:
@@ -173,7 +178,7 @@ def tolerance_table(duration: float, seeds: tuple[int, ...], names: tuple[str, .
                     corner = dataclasses.replace(series.scenario.corner, **TOLERANCES)
                     declared = dataclasses.replace(series, scenario=dataclasses.replace(series.scenario, corner=corner))
                     err, sig, keep = bench_rough.observe(declared, mode, ESTIMATOR, identification)
-                    late = np.flatnonzero(keep) >= round(SETTLED_S * series.rate_hz)
+                    late = np.flatnonzero(keep) >= _settled(series)
                     inside.append(np.abs(err[late]) <= 2.0 * sig[late])
                     sigmas.append(sig[late])
                     errors.append(err[late])
@@ -209,14 +214,15 @@ def cpu_cost(samples: int) -> dict[str, float]:
 def run(quick: bool = False, duration_s: float | None = None, log: bool = True) -> dict[str, Any]:
     """Every table of this benchmark (JSON-ready)."""
     start = time.perf_counter()
-    duration = duration_s or (32.0 if quick else DURATION_S)
+    duration = duration_s or (8.0 if quick else DURATION_S)
 
     def say(text: str) -> None:
         if log:
             print(text, flush=True)
 
     seeds = bench_rough.EVALUATION_SEEDS[:1] if quick else bench_rough.EVALUATION_SEEDS
-    result = {"config": {"duration_s": duration, "settled_s": SETTLED_S, "evaluation_seeds": list(seeds),
+    result = {"config": {"duration_s": duration, "settled_s": min(SETTLED_S, 0.5 * duration),
+                         "evaluation_seeds": list(seeds),
                          "identification": {k: getattr(ON, k) for k in ("window", "rate_window", "min_rate", "update",
                                                                         "converged")}},
               "identification": identification_table(duration, ("D",) if quick else CLASSES, seeds,
@@ -233,20 +239,21 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True) 
 def summary(result: dict[str, Any]) -> list[tuple[str, float | None, str, str, float | None, str]]:
     """The section's summary lines: (figure, value, unit, against, ratio, verdict)."""
     lines: list[tuple[str, float | None, str, str, float | None, str]] = []
+    after = f"{result['config']['settled_s']:g} s"
     for r in result["identification"]:
         where = f"{r['case']}, {r['terrain_class']} {r['mode']}"
         if r.get("refused"):
             lines.append((f"{where}: refused by the simulator", None, "", r["refused"], None, ""))
             continue
         v = r["verdicts"]
-        lines.append((f"{where}: RMS after 30 s, identified", r["identified_pct"], "% R_z,s",
+        lines.append((f"{where}: RMS after {after}, identified", r["identified_pct"], "% R_z,s",
                       f"x nominal (target {r['rms_target']:g} on class D)", r["identified_ratio"], v["rms"]))
-        lines.append((f"{where}: RMS after 30 s, not identified", r["untold_pct"], "% R_z,s", "x nominal",
+        lines.append((f"{where}: RMS after {after}, not identified", r["untold_pct"], "% R_z,s", "x nominal",
                       r["untold_ratio"], ""))
         lines.append((f"{where}: within 2 sigma, identified", 100 * r["coverage"], "%", "target 93-97 %", None,
                       v["coverage"]))
         if r["worst_value_error_at_settled"] is not None:
-            lines.append((f"{where}: worst identified value at 30 s", 100 * r["worst_value_error_at_settled"], "%",
+            lines.append((f"{where}: worst identified value at {after}", 100 * r["worst_value_error_at_settled"], "%",
                           "of the plant's (target 3 %)", r["worst_value_error_at_settled"] / VALUE_TARGET,
                           v["values"]))
     for r in result["tolerances"]:
@@ -275,7 +282,7 @@ def print_table(result: dict[str, Any]) -> None:
         print(f"{r['case']:<12}{r['terrain_class']:<4}{r['mode']:<8}{r['nominal_pct']:>10.2f}{r['untold_ratio']:>9.2f}"
               f"{r['identified_ratio']:>9.2f}{100 * r['coverage']:>5.1f}%  {track}  "
               + " ".join(f"{k} {x}" for k, x in r["verdicts"].items() if x))
-    print(f"declared tolerances {result['config']['tolerances']}, class D, after {SETTLED_S:g} s: "
+    print(f"declared tolerances {result['config']['tolerances']}, class D, after {result['config']['settled_s']:g} s: "
           "coverage (mean sigma)")
     for r in result["tolerances"]:
         if r.get("refused"):

@@ -14,7 +14,7 @@ from graph_helpers import COMPOSED, lockstep_graph
 from rosbags.highlevel import AnyReader
 
 from rz_bag.series import load_series
-from rz_bringup.analyze import observer_output
+from rz_bringup.analyze import analyze_bag, observer_output
 from rz_model.parameters.params import CornerParams
 from rz_model.physics.coupling import static_normal_reaction
 
@@ -61,16 +61,16 @@ def test_a_stiffer_spring_is_identified_live_and_used_and_rz_analyze_agrees(tmp_
     assert a.size >= 0.99 * est.count and np.median(np.abs(r_z[a] - est.values[b, 0])) < 1e-6
     off = tmp_path / "off.yaml"
     off.write_text("/**:\n  ros__parameters:\n    identification: {enabled: false}\n")
-    nominal = rz_here("analyze", str(bag), "--params", str(off), "--json", str(tmp_path / "off.json"))
-    assert nominal.returncode == 0, nominal.stderr
-    without = json.loads((tmp_path / "off.json").read_text())["corners"]["fl"]
+    without = analyze_bag(bag, params=off)["corners"]["fl"]  # the same bag without identification
     assert "identification" not in without
     print(f"R_z RMS after 3 s: {100 * live / R_ZS:.2f} % of R_z,s identified live; the whole drive without "
           f"identification {without['error']['rms_percent']:.2f} %")
     assert live < 0.02 * R_ZS  # the nominal plant's figure on class D is about 1.2 %
     assert without["error"]["rms_percent"] > 2.0 * 100 * live / R_ZS
-    told = rz_here("analyze", str(bag))
+    told = rz_here("analyze", str(bag), "--json", str(tmp_path / "told.json"))
     assert told.returncode == 0 and "identified: sprung_mass" in told.stdout and "converged, in use" in told.stdout
+    written = json.loads((tmp_path / "told.json").read_text())["corners"]["fl"]["identification"]
+    assert written["converged"] == 1 and written["suspension_stiffness"] == pytest.approx(220e3, rel=0.01)
 
 
 def test_without_a_body_accelerometer_the_nominal_suspension_and_a_warning(tmp_path: Path) -> None:
