@@ -62,6 +62,12 @@ def _observe(mode: str, data: tuple[np.ndarray, ...], identification: Identifica
     return 100.0 * float(np.sqrt(np.mean((out.value - truth)[start:] ** 2))) / R_ZS, observer
 
 
+@cache
+def _nominal_rms(mode: str) -> float:
+    """The nominal plant's R_z RMS after 30 s, observed without identification: the reference of the ratios."""
+    return _observe(mode, _drive("D", mode, PlantParams(), 40.0), None)[0]
+
+
 @pytest.mark.parametrize(("mode", "plant"), [
     ("passive", PlantParams(stiffness_scale=1.1)),
     ("passive", PlantParams(stiffness_scale=0.9)),
@@ -73,7 +79,7 @@ def test_a_mis_set_suspension_is_identified_within_3_percent_and_r_z_is_within_1
     """Class D, 40 s: after 30 s the identified values are within 3 % of the plant's, and R_z is within 1.2x the
     nominal plant's RMS (the issue's targets) and better than without identification (1.06-1.1x nominal for the
     passive spring, 2.6x for the damper, 3.5x for the active spring)."""
-    nominal, _ = _observe(mode, _drive("D", mode, PlantParams(), 40.0), None)
+    nominal = _nominal_rms(mode)
     data = _drive("D", mode, plant, 40.0)
     told, observer = _observe(mode, data, ON)
     untold, _ = _observe(mode, data, None)
@@ -89,7 +95,7 @@ def test_a_mis_set_suspension_is_identified_within_3_percent_and_r_z_is_within_1
 
 
 def test_the_nominal_plant_is_not_made_worse() -> None:
-    nominal, _ = _observe("passive", _drive("D", "passive", PlantParams(), 40.0), None)
+    nominal = _nominal_rms("passive")
     told, observer = _observe("passive", _drive("D", "passive", PlantParams(), 40.0), ON)
     assert observer.identified is not None and observer.identified.converged
     assert told <= 1.02 * nominal
