@@ -70,7 +70,7 @@ lint: $(STAMP)
 
 # Benchmarks (not part of the tests): accuracy grid, simulation and analysis throughput, latency.
 # Prints the table, writes bench/results/<UTC time>.json, folds its figures into the committed
-# bench/results/latest.json and renders docs/performance.md's tables from it; about 45 min on 2 cores.
+# bench/results/latest.json and renders docs/performance.md's tables from it; about 48 min on 2 cores.
 bench: $(IFACE)
 	$(BIN)/python -m bench.run
 
