@@ -130,6 +130,8 @@ class SuspensionIdentifier:
         self._window: deque[tuple[float, float, float]] = deque(maxlen=2 * h + 1)
         self._n = count
         self._departure = self._nominal_departure()
+        #: The 1-sigmas of (K_s, C_s) [N/m, N s/m] the observer applies with the departure; None until converged.
+        self.applied_sigmas: tuple[float, float] | None = None
         self.theta = self.nominal.copy()
         self.sigma = np.full(count, math.inf)
         self.converged = False
@@ -162,6 +164,7 @@ class SuspensionIdentifier:
         self._count = 0
         self.theta, self.sigma, self.converged, self.learnt = self.nominal.copy(), np.full(self._n, math.inf), False, 0
         self._departure = self._nominal_departure()
+        self.applied_sigmas = None
 
     def gap(self) -> None:
         """The travel stream broke: the fit of L' starts again; what was learnt stays."""
@@ -258,6 +261,8 @@ class SuspensionIdentifier:
         self.sigma = sigma * self.nominal
         self.converged = bool(np.all(self.sigma <= self.params.converged * np.abs(self.theta)))
         self._departure = self._departure_of(self.theta) if self.converged else self._nominal_departure()
+        damping = 0.5 * float(np.hypot(self.sigma[2], self.sigma[3])) if self.passive else 0.0  # of the mean C_s
+        self.applied_sigmas = (float(self.sigma[1]), damping) if self.converged else None
 
     @property
     def result(self) -> Identified:
@@ -316,16 +321,9 @@ class SuspensionInput:
             force -= stiffness * state[0] + damping * state[1]
         self.filter.last_input = force  # applied from this sample on, as F_sd is
         if self.tolerance is not None:
-            self.variance = self.tolerance.variance(state, force, self._learnt())
+            learnt = None if self.identifier is None else self.identifier.applied_sigmas
+            self.variance = self.tolerance.variance(state, force, learnt)
         return force
-
-    def _learnt(self) -> tuple[float, float] | None:
-        """The identified 1-sigmas of (K_s, C_s) [N/m, N s/m] while they are applied, else None."""
-        ident = self.identifier
-        if ident is None or not ident.converged:
-            return None
-        damping = 0.5 * float(np.hypot(ident.sigma[2], ident.sigma[3])) if ident.passive else 0.0  # of the mean
-        return float(ident.sigma[1]), damping
 
     def predict(self, steps: int) -> None:
         """Carry the filter over samples that never came (the identification sees a gap)."""

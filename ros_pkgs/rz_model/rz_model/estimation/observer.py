@@ -426,7 +426,8 @@ class NormalReactionObserver:
                 variances.append(known.variance)
             force = np.array(forces)
         excess: np.ndarray | float = 0.0
-        static_var: np.ndarray | float = 0.0 if self._input is None else np.array(variances)
+        static_var: np.ndarray | float = (np.array(variances) if self._input is not None
+                                          and self._input.tolerance is not None else 0.0)
         if self.static_load is not None:
             excess, static_sigma = self.static_load.run(travel, force)
             static_var = static_var + (self._payload_gain * static_sigma) ** 2
