@@ -7,15 +7,20 @@ STAMP  := $(VENV)/.installed
 
 .PHONY: run test test-prerequisites test-deps lint docs bench bags clean
 
-# uv installs the same packages as pip (the same `pip freeze`) in about a third of pip's time on a fresh machine;
-# pip stays in the venv. --compile-bytecode, and compileall for our own sources, as pip does for what it installs:
-# with PYTHONDONTWRITEBYTECODE set (as on this machine and CI) no process would ever cache them, and every node
-# would compile numpy, scipy and rclpy again at each start (0.8 s of CPU against 0.4 s).
+# Python caches the bytecode of what it imports (__pycache__), once, for every later process: PYTHONDONTWRITEBYTECODE
+# (set on this machine and CI) is not passed to what make runs, or every node would compile numpy and rclpy again
+# at each start (0.8 s of CPU against 0.4 s). Lazily, only what is imported: compiling the whole venv up front
+# (uv --compile-bytecode) took 41 s of CPU, most of it for packages no process imports twice.
+unexport PYTHONDONTWRITEBYTECODE
+
+# uv installs the same packages as pip (the same `pip freeze`) in about a third of pip's time on a fresh machine.
+# The venv is made without pip (ensurepip takes 6 s) and uv put in by the interpreter's own pip if it has one
+# (`pip --python`), else by an ensurepip'ed one; uv then adds pip, so that the venv has it either way.
 $(STAMP): pyproject.toml
-	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet "uv>=0.8,<1"
-	$(BIN)/uv pip install --python $(BIN)/python --quiet --compile-bytecode -e ".[interfaces,docs,test]"
-	$(BIN)/python -m compileall -q -j 0 ros_pkgs sim_publisher bench tests > /dev/null
+	$(PYTHON) -m venv --without-pip $(VENV)
+	$(PYTHON) -m pip --python $(BIN)/python install --quiet "uv>=0.8,<1" \
+	  || { $(BIN)/python -m ensurepip --default-pip && $(BIN)/python -m pip install --quiet "uv>=0.8,<1"; }
+	$(BIN)/uv pip install --python $(BIN)/python --quiet pip -e ".[interfaces,docs,test]"
 	touch $(STAMP)
 
 # Our message package (ament_cmake + rosidl), built into the venv with cmake from the ROS wheels:
