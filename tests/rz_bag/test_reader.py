@@ -196,3 +196,29 @@ def test_repair_leaves_out_a_chunk_failing_its_crc(tmp_path: Path) -> None:
     assert [d.offset for d in report.damaged_chunks] == [offset] and len(lost) > 20
     kept = [m for m in written if (m.topic, m.log_time_ns) not in lost]
     assert list(open_bag(tmp_path / "fixed").messages()) == kept and report.messages == len(kept)
+
+
+@pytest.mark.parametrize("mutation", ["another channel's message", "outside the chunk", "a schema record"])
+def test_a_message_index_that_does_not_check_out_falls_back_to_the_records(tmp_path: Path, mutation: str) -> None:
+    """Messages are found through each chunk's MessageIndex; an entry that points anywhere but at a message of its own
+    channel inside the chunk makes the reader parse the chunk's records instead: the same messages either way."""
+    written = write_bag(tmp_path / "b", 200)
+    file = next((tmp_path / "b").glob("*.mcap"))
+    with file.open("rb") as f:
+        summary = make_reader(f).get_summary()
+    assert summary is not None
+    index = sorted(summary.chunk_indexes, key=lambda i: i.message_start_time)[1]
+    ids = {ch.topic: cid for cid, ch in summary.channels.items()}
+    data = bytearray(file.read_bytes())
+
+    def pairs(cid: int) -> int:  # the first (log time, offset) pair of a channel's MessageIndex in the chunk
+        return index.message_index_offsets[cid] + 15
+
+    first_y = int.from_bytes(data[pairs(ids["/a/y"]) + 8:pairs(ids["/a/y"]) + 16], "little")
+    target = {"another channel's message": first_y, "outside the chunk": 10**9, "a schema record": 0}[mutation]
+    at = pairs(ids["/a/x"]) + 8
+    data[at:at + 8] = target.to_bytes(8, "little")
+    file.write_bytes(bytes(data))
+    bag = open_bag(tmp_path / "b")
+    assert list(bag.messages()) == written
+    assert list(bag.messages(["/a/x"])) == [m for m in written if m.topic == "/a/x"]

@@ -51,3 +51,75 @@ def test_every_per_corner_topic_reads_as_rosbags_reads_it(name: str) -> None:
             assert np.isfinite(got.values).all()
     assert seen == set(series) and len(seen) >= 7  # travel, truth, state, R_z, friction, margins, limits
     assert events  # the diagnostics, read by rosbags as before
+
+
+def test_topics_read_in_bulk_and_message_by_message_as_rosbags_reads_them(tmp_path: Path,
+                                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """Fixed-layout topics are read as byte matrices; a topic whose messages change length, or keep their length but
+    change their names, and a topic of another type are read message by message: each as rosbags reads the files and
+    rclpy deserializes them."""
+    from geometry_msgs.msg import Vector3Stamped, WrenchStamped
+    from rclpy.serialization import deserialize_message, serialize_message
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import String
+
+    from rz_bag.metadata import QosProfile, TopicInfo
+    from rz_bag.writer import BagWriter
+
+    types = {"/fl/suspension/travel": "sensor_msgs/msg/JointState", "/fl/normal_reaction": "geometry_msgs/msg/"
+             "WrenchStamped", "/fl/v": "geometry_msgs/msg/Vector3Stamped", "/grows": "sensor_msgs/msg/JointState",
+             "/renamed": "sensor_msgs/msg/JointState", "/note": "std_msgs/msg/String"}
+    bag = tmp_path / "mixed"
+    with BagWriter(bag, chunk_size=2048) as writer:
+        offered = [QosProfile()]
+        channels = {t: writer.add_topic(TopicInfo(t, ty, offered_qos_profiles=offered)) for t, ty in types.items()}
+        for i in range(300):
+            stamp = {"sec": 1 + i // 1000, "nanosec": (i % 1000) * 1_000_000}
+            msgs = {"/fl/suspension/travel": JointState(name=["fl_suspension"], position=[i * 1e-4], velocity=[0.5],
+                                                        effort=[-2.0 * i]),
+                    "/fl/normal_reaction": WrenchStamped(),
+                    "/fl/v": Vector3Stamped(),
+                    "/grows": JointState(name=["a"] * (1 + i // 100), position=[float(i)] * (1 + i // 100)),
+                    "/renamed": JointState(name=["ab" if i % 2 else "cd"], position=[float(i)]),
+                    "/note": String(data=f"n{i}")}
+            msgs["/fl/normal_reaction"].wrench.force.z = 1000.0 + i
+            msgs["/fl/v"].vector.x, msgs["/fl/v"].vector.z = float(i), -float(i)
+            for k, (topic, msg) in enumerate(msgs.items()):
+                if topic != "/note":
+                    msg.header.stamp.sec, msg.header.stamp.nanosec = stamp["sec"], stamp["nanosec"]
+                    msg.header.frame_id = "fl_wheel"
+                writer.write(channels[topic], 10_000 + 10 * i + k, serialize_message(msg))
+    import rz_bag.series
+
+    gathered: list[set[str]] = []  # the topics each load_series got as byte matrices
+
+    def spy(*args: Any) -> Any:
+        matrices = chunk_matrices(*args)
+        gathered.append(set(matrices or ()))
+        return matrices
+
+    chunk_matrices = rz_bag.series.chunk_matrices
+    monkeypatch.setattr(rz_bag.series, "chunk_matrices", spy)
+    series, _ = load_series(bag)  # /grows changes length within a chunk: all message by message
+    fixed = ["/fl/suspension/travel", "/fl/normal_reaction", "/fl/v", "/renamed"]
+    subset, _ = load_series(bag, fixed)  # three in bulk; /renamed's names differ: message by message
+    assert gathered == [set(), set(fixed)]
+    with AnyReader([bag]) as reader:
+        expected = {}
+        for conn in reader.connections:
+            if conn.topic == "/note":
+                continue
+            kind = {"sensor_msgs/msg/JointState": JointState, "geometry_msgs/msg/WrenchStamped": WrenchStamped,
+                    "geometry_msgs/msg/Vector3Stamped": Vector3Stamped}[conn.msgtype]
+            # rosbags reads the files; rclpy deserializes (rosbags refuses rclpy's trailing padding)
+            rows = [(deserialize_message(raw, kind), log) for _, log, raw in reader.messages([conn])]
+            expected[conn.topic] = ([m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec for m, _ in rows],
+                                    [log for _, log in rows], [_row(m) for m, _ in rows])
+    assert set(series) == set(expected) and set(subset) == set(fixed)  # a String has no header: no time series
+    for result in (series, subset):
+        for topic, got in result.items():
+            stamps, logs, rows = expected[topic]
+            width = max(len(r) for r in rows)
+            padded = [r + [np.nan] * (width - len(r)) for r in rows]  # /grows: NaN-padded to its longest
+            assert got.stamps_ns.tolist() == stamps and got.log_times_ns.tolist() == logs, topic
+            np.testing.assert_array_equal(got.values, np.array(padded), err_msg=topic)

@@ -47,8 +47,8 @@ if TYPE_CHECKING:
     from collections.abc import Mapping
     from pathlib import Path
 
-__all__ = ["Columns", "JointStates", "Undecodable", "read_columns", "read_drive", "read_joint_state_topics",
-           "read_joint_states"]
+__all__ = ["Columns", "JointStates", "Undecodable", "chunk_matrices", "read_columns", "read_drive",
+           "read_joint_state_topics", "read_joint_states"]
 
 _JOINT_STATE = "sensor_msgs/msg/JointState"
 _WRENCH = "geometry_msgs/msg/WrenchStamped"
@@ -166,7 +166,8 @@ def _one_by_one(topic: str, type_name: str, datas: list[bytes], joint: str | Non
     return stamps, fields
 
 
-def _chunk_columns(file: Path, topics: frozenset[str], damaged: list[DamagedChunk]
+def _chunk_columns(file: Path, topics: frozenset[str], damaged: list[DamagedChunk],
+                   log_times: dict[str, list[np.ndarray]] | None = None
                    ) -> dict[str, tuple[str, list[np.ndarray]]] | None:
     """Per topic, its message payloads as byte matrices, gathered chunk by chunk with the MCAP message indexes.
 
@@ -176,23 +177,25 @@ def _chunk_columns(file: Path, topics: frozenset[str], damaged: list[DamagedChun
     ``damaged`` and skipped.  Returns None where this does not apply (no usable summary, an
     unknown compression, varying lengths, a chunk without message index, anything else
     malformed); the caller then reads message by message, which reports damage properly.
+    With ``log_times``, each block's log times [ns] are appended there, per topic, beside it.
     """
     with BoundedFile(file) as stream:
         try:
-            return _gather(file, stream, topics, damaged)
+            return _gather(file, stream, topics, damaged, log_times)
         except DAMAGE:
             return None
 
 
-def _gather(file: Path, stream: BoundedFile, topics: frozenset[str], damaged: list[DamagedChunk]
-            ) -> dict[str, tuple[str, list[np.ndarray]]] | None:
+def _gather(file: Path, stream: BoundedFile, topics: frozenset[str], damaged: list[DamagedChunk],
+            log_times: dict[str, list[np.ndarray]] | None) -> dict[str, tuple[str, list[np.ndarray]]] | None:
     summary = checked_summary(stream)
     if summary is None or not summary.chunk_indexes:
         return None
     wanted = {cid: ch.topic for cid, ch in summary.channels.items() if ch.topic in topics}
     types = {cid: summary.schemas[ch.schema_id].name for cid, ch in summary.channels.items() if cid in wanted}
     parts: dict[str, tuple[str, list[np.ndarray]]] = {t: (types[c], []) for c, t in wanted.items()}
-    for index in sorted(summary.chunk_indexes, key=lambda i: i.message_start_time):
+    # In the order rz_bag.reader visits them (by start time, then by place in the file).
+    for index in sorted(summary.chunk_indexes, key=lambda i: (i.message_start_time, i.chunk_start_offset)):
         if index.compression not in ("zstd", "") or not index.message_index_offsets:
             return None
         if not set(index.message_index_offsets) & set(wanted):
@@ -223,6 +226,9 @@ def _gather(file: Path, stream: BoundedFile, topics: frozenset[str], damaged: li
             if at.max() + 31 + size > chunk.size:
                 return None
             parts[wanted[cid]][1].append(chunk[(at + 31)[:, None] + np.arange(size)])
+            if log_times is not None:  # after the opcode, length, channel id and sequence
+                log_times.setdefault(wanted[cid], []).append(chunk[(at + 15)[:, None] + np.arange(8)].copy().view("<u8")
+                                                             [:, 0].astype(np.int64))
     return parts
 
 
@@ -238,12 +244,13 @@ def _raw_messages(contents: BagContents, topics: frozenset[str], damaged: list[D
         yield msg.topic, msg.type, msg.data
 
 
-def _all_chunk_columns(contents: BagContents, topics: frozenset[str], damaged: list[DamagedChunk]
+def _all_chunk_columns(contents: BagContents, topics: frozenset[str], damaged: list[DamagedChunk],
+                       log_times: dict[str, list[np.ndarray]] | None = None
                        ) -> dict[str, tuple[str, list[np.ndarray]]] | None:
     """:func:`_chunk_columns` over every file of the bag, in file order (a split bag's files follow in time)."""
     merged: dict[str, tuple[str, list[np.ndarray]]] = {}
     for file in contents.files:
-        parts = _chunk_columns(file, topics, damaged)
+        parts = _chunk_columns(file, topics, damaged, log_times)
         if parts is None:
             return None
         for topic, (type_name, blocks) in parts.items():
@@ -270,6 +277,29 @@ def _fast_parts(contents: BagContents, wanted: frozenset[str], damaged: list[Dam
         raise BagReadError(f"damaged chunk at byte {first.offset} of {first.file}: {first.reason}; "
                            "`rz analyze` skips it and says so")
     return parts, found
+
+
+def chunk_matrices(contents: BagContents, topics: Iterable[str]
+                   ) -> dict[str, tuple[str, np.ndarray, np.ndarray]] | None:
+    """Per topic of ``topics`` whose messages all have one length: its type, its payloads as one byte matrix (a row per
+    message, in the order :meth:`BagContents.messages` yields them) and their log times [ns].
+
+    None where the fast path does not apply (see :func:`_chunk_columns`) or a chunk is damaged: the caller then reads
+    message by message, which reports the damage. A topic of several lengths is left out.
+    """
+    if contents.truncations or contents.sequential or contents.general:
+        return None
+    found: list[DamagedChunk] = []
+    logs: dict[str, list[np.ndarray]] = {}
+    parts = _all_chunk_columns(contents, frozenset(topics), found, logs)
+    if parts is None or found:
+        return None
+    out = {}
+    for topic, (type_name, blocks) in parts.items():
+        if blocks and len({b.shape[1] for b in blocks}) == 1:
+            out[topic] = (type_name, np.concatenate(blocks) if len(blocks) > 1 else blocks[0],
+                          np.concatenate(logs[topic]))
+    return out
 
 
 def read_columns(contents: BagContents, topics: Iterable[str], *, joints: Mapping[str, str] | None = None,

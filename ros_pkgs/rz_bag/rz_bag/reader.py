@@ -54,11 +54,12 @@ from rz_bag.storage import (
     checked_summary,
     chunk_records,
     read_chunk,
+    verified,
 )
 
 if TYPE_CHECKING:
     import os
-    from collections.abc import Iterable, Iterator
+    from collections.abc import Iterable, Iterator, Mapping
 
 
 __all__ = ["STORAGES", "BagContents", "DamagedChunk", "RawMessage", "Truncation", "damaged_chunk", "decode", "open_bag",
@@ -68,6 +69,9 @@ __all__ = ["STORAGES", "BagContents", "DamagedChunk", "RawMessage", "Truncation"
 STORAGES = ("mcap", "sqlite3")
 _ENCAPSULATION = 4  # CDR header: representation id (2 bytes), options (2 bytes)
 _INDEX = re.compile(r"_(\d+)\.(mcap|db3)$")
+_MESSAGE_INDEX = struct.Struct("<BQHI")  # MessageIndex: opcode 0x07, record length, channel id, length of its pairs
+_MESSAGE = struct.Struct("<BQHIQ")  # Message: opcode 0x05, record length, channel id, sequence, log time
+_MESSAGE_DATA = 31  # the data's offset in a Message record (the publish time after the log time)
 
 
 class DamagedChunk(NamedTuple):
@@ -248,7 +252,9 @@ def _indexed(file: Path, topics: frozenset[str] | None,
             while pending and pending[0][0] < index.message_start_time:
                 yield heapq.heappop(pending)[2]
             try:
-                records = chunk_records(read_chunk(stream, index))
+                chunk = read_chunk(stream, index)
+                found = _by_index(stream, index, verified(chunk), channels)
+                records = chunk_records(chunk) if found is None else []
             except DAMAGE as err:
                 if damaged is None:
                     raise BagReadError(f"damaged chunk at byte {index.chunk_start_offset} of {file}: "
@@ -256,13 +262,48 @@ def _indexed(file: Path, topics: frozenset[str] | None,
                                        "`rz analyze` skips it") from err
                 damaged.append(damaged_chunk(file, index, err))
                 continue
-            for record in records:
-                if isinstance(record, Message) and record.channel_id in channels:
-                    message = RawMessage(channels[record.channel_id].topic, types[record.channel_id],
-                                         record.log_time, record.data)
-                    heapq.heappush(pending, (record.log_time, next(order), message))
+            if found is None:
+                found = [(r.channel_id, r.log_time, r.data) for r in records
+                         if isinstance(r, Message) and r.channel_id in channels]
+            for cid, log_time, data in found:
+                heapq.heappush(pending, (log_time, next(order), RawMessage(channels[cid].topic, types[cid], log_time,
+                                                                           data)))
         while pending:
             yield heapq.heappop(pending)[2]
+
+
+def _by_index(stream: BoundedFile, index: ChunkIndex, records: bytes, channels: Mapping[int, object]
+              ) -> list[tuple[int, int, bytes]] | None:
+    """(channel id, log time, data) of the ``channels``' messages in one chunk's ``records``, in record order, found
+    through the chunk's MessageIndex records instead of parsing every record (several times faster when other topics
+    share the chunk); None when the chunk has no index for them or the index does not check out (the caller then
+    parses the records, which says what is wrong)."""
+    wanted = [(cid, offset) for cid, offset in index.message_index_offsets.items() if cid in channels]
+    if not wanted:
+        return None
+    starts: list[tuple[int, int]] = []
+    for cid, offset in wanted:
+        stream.seek(offset)
+        head = stream.read(_MESSAGE_INDEX.size)
+        if len(head) != _MESSAGE_INDEX.size:
+            return None
+        opcode, _, channel, length = _MESSAGE_INDEX.unpack(head)
+        pairs = stream.read(length) if opcode == 0x07 and channel == cid and length % 16 == 0 else b""
+        if len(pairs) != length or opcode != 0x07:
+            return None
+        starts += [(at, cid) for _, at in struct.iter_unpack("<QQ", pairs)]
+    starts.sort()
+    found = []
+    end = 0
+    for at, indexed in starts:
+        if at < end or at + _MESSAGE_DATA > len(records):
+            return None  # overlapping or outside the chunk
+        opcode, length, cid, _, log_time = _MESSAGE.unpack_from(records, at)
+        end = at + 9 + length
+        if opcode != 0x05 or cid != indexed or length < _MESSAGE_DATA - 9 or end > len(records):
+            return None
+        found.append((cid, log_time, records[at + _MESSAGE_DATA:end]))
+    return found
 
 
 def damaged_chunk(file: Path, index: ChunkIndex, err: BaseException) -> DamagedChunk:

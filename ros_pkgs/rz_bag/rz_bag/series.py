@@ -2,9 +2,12 @@
 
 The graph's messages have fixed meanings (docs/topics.md "Topics"), so each type maps to a
 small row of floats: JointState -> position, then velocity, then effort;
-WrenchStamped -> force.z; Vector3Stamped -> x, y, z.  DiagnosticArray is kept as
-(stamp, name, level, message) tuples.  A vehicle-stream topic (``rz graph --streams vehicle``)
-becomes the per-corner series it stands for (:mod:`rz_bag.vehicle_split`).
+WrenchStamped -> force.z; Vector3Stamped -> x, y, z; any other type with a header -> its stamp alone.
+DiagnosticArray is kept as (stamp, name, level, message) tuples; a type without a header is left out.
+Topics of the first three types whose messages share one layout (the graph's always do) are read as byte
+matrices, several times faster than message by message (:func:`rz_bag.columns.chunk_matrices`), with the
+same result. A vehicle-stream topic (``rz graph --streams vehicle``) becomes the per-corner series it
+stands for (:mod:`rz_bag.vehicle_split`).
 """
 
 from __future__ import annotations
@@ -17,9 +20,18 @@ from typing import Any
 
 import numpy as np
 
+from rz_bag.columns import chunk_matrices
 from rz_bag.reader import BagContents, decode, open_bag
+from rz_bag.storage import DAMAGE, BoundedFile, checked_summary
 from rz_bag.vehicle_split import corner_rows, is_vehicle_topic
-from rz_cdr.codec import CdrError, decode_joint_state, decode_vector3_stamped, decode_wrench_z
+from rz_cdr.codec import (
+    CdrError,
+    decode_joint_state,
+    decode_vector3_stamped,
+    decode_wrench_z,
+    joint_state_layout,
+    stamped_double_offset,
+)
 
 __all__ = ["DiagnosticEvent", "Series", "load_series"]
 
@@ -50,6 +62,9 @@ class DiagnosticEvent:
     level: int
     message: str
     values: dict[str, str]
+
+
+_ROW_TYPES = ("sensor_msgs/msg/JointState", "geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Vector3Stamped")
 
 
 def _stamp(header: Any) -> int:
@@ -86,10 +101,76 @@ def _fast_row(type_name: str, data: bytes) -> tuple[int, list[float]] | None:
     return sec * 1_000_000_000 + nanosec, row
 
 
+def _matrix_values(type_name: str, matrix: np.ndarray) -> np.ndarray | None:
+    """The rows :func:`_fast_row` gives, for every message of one byte matrix at once; None unless every message shares
+    the first one's encapsulation, frame and (a JointState) names and counts, and the first one decodes."""
+    first = bytes(matrix[0])
+    fixed = [slice(0, 4)]
+    try:
+        if type_name == "sensor_msgs/msg/JointState":
+            layout = joint_state_layout(first)
+            fixed += [slice(12, layout.count_offsets[0] + 4), *(slice(o, o + 4) for o in layout.count_offsets[1:])]
+            blocks = [(start, n) for start, n in zip((layout.position, layout.velocity, layout.effort), layout.counts,
+                                                     strict=True) if n]
+        elif type_name in ("geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Vector3Stamped"):
+            wrench = type_name == "geometry_msgs/msg/WrenchStamped"
+            (decode_wrench_z if wrench else decode_vector3_stamped)(first)
+            start = stamped_double_offset(first, 2 if wrench else 0)
+            fixed.append(slice(12, start))
+            blocks = [(start, 1 if wrench else 3)]
+        else:
+            return None
+    except CdrError:
+        return None
+    if not all((matrix[:, f] == matrix[0, f]).all() for f in fixed):
+        return None
+    columns = [matrix[:, start:start + 8 * n].copy().view("<f8") for start, n in blocks]
+    return np.hstack(columns) if columns else np.empty((matrix.shape[0], 0))
+
+
+def _bulk_series(contents: BagContents, topics: Iterable[str] | None) -> dict[str, Series]:
+    """The per-corner topics of :func:`_fast_row`'s types read as byte matrices (many times faster than message by
+    message), where the bag allows it: exactly what the message-by-message path gives, or left out for it."""
+    wanted = None if topics is None else set(topics)
+    candidates = [t.name for t in contents.info.topics if (wanted is None or t.name in wanted)
+                  and t.type in _ROW_TYPES and not is_vehicle_topic(t.name, t.type)]
+    matrices = chunk_matrices(contents, candidates) if candidates else None
+    out = {}
+    for topic, (type_name, matrix, log_times) in (matrices or {}).items():
+        values = _matrix_values(type_name, matrix) if type_name in _ROW_TYPES else None
+        if values is None or (np.diff(log_times) < 0).any():  # out of log-time order: as the reader orders them
+            continue
+        stamps = (matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64) * 1_000_000_000
+                  + matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64))
+        out[topic] = Series(topic, type_name, stamps, values, log_times)
+    return out
+
+
+def _file_topics(contents: BagContents) -> set[str] | None:
+    """Every topic a channel of the bag's files names, from their summaries (None if one has none)."""
+    topics: set[str] = set()
+    for file in contents.files:
+        with BoundedFile(file) as stream:
+            try:
+                summary = checked_summary(stream)
+            except DAMAGE:
+                return None
+        if summary is None:
+            return None
+        topics |= {ch.topic for ch in summary.channels.values()}
+    return topics
+
+
 def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str] | None = None
                 ) -> tuple[dict[str, Series], list[DiagnosticEvent]]:
     """Read ``topics`` (default: all) of a bag into :class:`Series`, and the diagnostics events."""
     contents = bag if isinstance(bag, BagContents) else open_bag(bag)
+    bulk = _bulk_series(contents, topics)
+    rest = (_file_topics(contents) if topics is None else set(topics)) if bulk else None
+    if rest is None:
+        bulk = {}
+    else:  # the rest message by message: every other topic the bag's files hold, or the rest of those asked for
+        topics = sorted(rest - bulk.keys())
     stamps: dict[str, list[int]] = defaultdict(list)
     logs: dict[str, list[int]] = defaultdict(list)
     rows: dict[str, list[list[float]]] = defaultdict(list)
@@ -113,12 +194,14 @@ def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str]
                     logs[topic].append(raw.log_time_ns)
                     rows[topic].append(row)
                 continue
+            if not hasattr(msg, "header"):  # no stamp to put it on the time axis (a String, a TFMessage): left out
+                continue
             fast = _stamp(msg.header), _row(raw.type, msg)
         types[raw.topic] = raw.type
         stamps[raw.topic].append(fast[0])
         logs[raw.topic].append(raw.log_time_ns)
         rows[raw.topic].append(fast[1])
-    series = {}
+    series = bulk
     for topic, type_name in types.items():
         widths = {len(r) for r in rows[topic]}
         if len(widths) == 1:  # the graph's topics: one layout throughout
