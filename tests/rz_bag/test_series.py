@@ -123,3 +123,68 @@ def test_topics_read_in_bulk_and_message_by_message_as_rosbags_reads_them(tmp_pa
             padded = [r + [np.nan] * (width - len(r)) for r in rows]  # /grows: NaN-padded to its longest
             assert got.stamps_ns.tolist() == stamps and got.log_times_ns.tolist() == logs, topic
             np.testing.assert_array_equal(got.values, np.array(padded), err_msg=topic)
+
+
+def test_vehicle_streams_split_in_bulk_as_message_by_message(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A vehicle-stream bag (rclpy-serialized, a /joint_states with a joint of another kind, corners invalid or without
+    a sigma in some samples) splits into the same per-corner series in bulk as message by message."""
+    from rclpy.serialization import serialize_message
+    from rz_interfaces.msg import WheelFriction, WheelLoads, WheelMargins
+    from sensor_msgs.msg import JointState
+
+    from rz_bag.metadata import QosProfile, TopicInfo
+    from rz_bag.writer import BagWriter
+
+    corners = ["fl", "fr"]
+    types = {"/joint_states": "sensor_msgs/msg/JointState", "/vehicle/ground_truth/state": "sensor_msgs/msg/JointState",
+             "/vehicle/normal_reaction": "rz_interfaces/msg/WheelLoads",
+             "/vehicle/ground_truth/normal_reaction": "rz_interfaces/msg/WheelLoads",
+             "/vehicle/peak_friction": "rz_interfaces/msg/WheelFriction",
+             "/vehicle/margins": "rz_interfaces/msg/WheelMargins"}
+    bag = tmp_path / "vehicle"
+    with BagWriter(bag, chunk_size=4096) as writer:
+        offered = [QosProfile()]
+        channels = {t: writer.add_topic(TopicInfo(t, ty, offered_qos_profiles=offered)) for t, ty in types.items()}
+        for i in range(400):
+            k = np.arange(2) + i
+            msgs = {"/joint_states": JointState(name=["fl_suspension", "steer", "fr_suspension"],
+                                                position=[1e-4 * i, 0.1, -1e-4 * i], effort=[3.0, 0.0, float(i)]),
+                    "/vehicle/ground_truth/state": JointState(
+                        name=[f"{c}_{p}" for c in corners for p in ("sprung", "unsprung", "ground")],
+                        position=[float(i + j) for j in range(6)], velocity=[-float(i)] * 6, effort=[0.5 * i] * 6),
+                    "/vehicle/normal_reaction": WheelLoads(corner=corners, normal_reaction=1e3 + k, sigma=0.1 * k,
+                                                           state=[(i % 3 != 0) | 32 * (i % 5 != 1), 1 | 32]),
+                    "/vehicle/ground_truth/normal_reaction": WheelLoads(corner=corners, normal_reaction=2e3 + k,
+                                                                        sigma=[0.0, 0.0], state=[0, 0]),
+                    "/vehicle/peak_friction": WheelFriction(corner=corners, minimum=0.1 * k, mean=0.2 * k,
+                                                            maximum=0.3 * k),
+                    "/vehicle/margins": WheelMargins(corner=corners, valid=[i >= 50, i % 2 == 0], bearing_margin=k,
+                                                     traction_margin=-k, steering_margin=2 * k,
+                                                     bearing_capacity=3 * k, traction_limit=4 * k,
+                                                     steering_limit=5 * k)}
+            for j, (topic, msg) in enumerate(msgs.items()):
+                msg.header.stamp.sec, msg.header.stamp.nanosec = i // 1000, (i % 1000) * 1_000_000
+                writer.write(channels[topic], 10_000 + 10 * i + j, serialize_message(msg))
+    import rz_bag.series
+
+    split: list[str] = []  # the vehicle topics split in bulk
+    corner_columns = rz_bag.series.corner_columns
+
+    def spy(topic: str, *args: Any) -> Any:
+        found = corner_columns(topic, *args)
+        split.extend([topic] if found is not None else [])
+        return found
+
+    monkeypatch.setattr(rz_bag.series, "corner_columns", spy)
+    bulk, events = load_series(bag)
+    assert sorted(split) == sorted(types)
+    oracle, oracle_events = load_series(bag, by_message=True)
+    assert list(bulk) == list(oracle) and events == oracle_events == []
+    assert {"/fl/suspension/travel", "/fr/normal_reaction_sigma", "/fr/margins", "/fl/limits"} <= set(bulk)
+    assert bulk["/fl/normal_reaction"].count == 266 and bulk["/fl/margins"].count == 350  # only where valid
+    for topic, got in bulk.items():
+        want = oracle[topic]
+        assert got.type == want.type, topic
+        np.testing.assert_array_equal(got.stamps_ns, want.stamps_ns, err_msg=topic)
+        np.testing.assert_array_equal(got.log_times_ns, want.log_times_ns, err_msg=topic)
+        np.testing.assert_array_equal(got.values, want.values, err_msg=topic)

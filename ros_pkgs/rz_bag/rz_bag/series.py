@@ -23,7 +23,7 @@ import numpy as np
 from rz_bag.columns import chunk_matrices
 from rz_bag.reader import BagContents, decode, open_bag
 from rz_bag.storage import DAMAGE, BoundedFile, checked_summary
-from rz_bag.vehicle_split import corner_rows, is_vehicle_topic
+from rz_bag.vehicle_split import corner_columns, corner_rows, is_vehicle_topic
 from rz_cdr.codec import (
     CdrError,
     decode_joint_state,
@@ -128,22 +128,33 @@ def _matrix_values(type_name: str, matrix: np.ndarray) -> np.ndarray | None:
     return np.hstack(columns) if columns else np.empty((matrix.shape[0], 0))
 
 
-def _bulk_series(contents: BagContents, topics: Iterable[str] | None) -> dict[str, Series]:
-    """The per-corner topics of :func:`_fast_row`'s types read as byte matrices (many times faster than message by
-    message), where the bag allows it: exactly what the message-by-message path gives, or left out for it."""
+def _bulk_series(contents: BagContents, topics: Iterable[str] | None) -> tuple[dict[str, Series], set[str]]:
+    """The topics of :func:`_fast_row`'s types and the vehicle streams read as byte matrices (several times faster than
+    message by message), where the bag allows it: the series, exactly as message by message, and the topics read."""
     wanted = None if topics is None else set(topics)
     candidates = [t.name for t in contents.info.topics if (wanted is None or t.name in wanted)
-                  and t.type in _ROW_TYPES and not is_vehicle_topic(t.name, t.type)]
+                  and (t.type in _ROW_TYPES or is_vehicle_topic(t.name, t.type))]
     matrices = chunk_matrices(contents, candidates) if candidates else None
-    out = {}
+    out: dict[str, Series] = {}
+    read: set[str] = set()
     for topic, (type_name, matrix, log_times) in (matrices or {}).items():
-        values = _matrix_values(type_name, matrix) if type_name in _ROW_TYPES else None
-        if values is None or (np.diff(log_times) < 0).any():  # out of log-time order: as the reader orders them
+        if (np.diff(log_times) < 0).any():  # out of log-time order: message by message, as the reader orders them
             continue
         stamps = (matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64) * 1_000_000_000
                   + matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64))
-        out[topic] = Series(topic, type_name, stamps, values, log_times)
-    return out
+        if is_vehicle_topic(topic, type_name):
+            split = corner_columns(topic, type_name, matrix)
+            if split is None or any(t in out for t, *_ in split):
+                continue
+            for corner_topic, corner_type, keep, values in split:
+                out[corner_topic] = Series(corner_topic, corner_type, stamps if keep is None else stamps[keep], values,
+                                           log_times if keep is None else log_times[keep])
+        elif type_name in _ROW_TYPES and (rows := _matrix_values(type_name, matrix)) is not None and topic not in out:
+            out[topic] = Series(topic, type_name, stamps, rows, log_times)
+        else:
+            continue
+        read.add(topic)
+    return out, read
 
 
 def _file_topics(contents: BagContents) -> set[str] | None:
@@ -161,16 +172,22 @@ def _file_topics(contents: BagContents) -> set[str] | None:
     return topics
 
 
-def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str] | None = None
+def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str] | None = None, *,
+                by_message: bool = False
                 ) -> tuple[dict[str, Series], list[DiagnosticEvent]]:
-    """Read ``topics`` (default: all) of a bag into :class:`Series`, and the diagnostics events."""
+    """Read ``topics`` (default: all) of a bag into :class:`Series` (by topic, in name order), and the diagnostics
+    events.
+
+    ``by_message`` reads every message one by one (the oracle of the byte-matrix path, which gives the same).
+    """
     contents = bag if isinstance(bag, BagContents) else open_bag(bag)
-    bulk = _bulk_series(contents, topics)
-    rest = (_file_topics(contents) if topics is None else set(topics)) if bulk else None
+    asked = None if topics is None else list(topics)
+    bulk, read = ({}, set()) if by_message else _bulk_series(contents, asked)
+    rest = (_file_topics(contents) if asked is None else set(asked)) if read else None
     if rest is None:
         bulk = {}
     else:  # the rest message by message: every other topic the bag's files hold, or the rest of those asked for
-        topics = sorted(rest - bulk.keys())
+        topics = sorted(rest - read)
     stamps: dict[str, list[int]] = defaultdict(list)
     logs: dict[str, list[int]] = defaultdict(list)
     rows: dict[str, list[list[float]]] = defaultdict(list)
@@ -201,6 +218,8 @@ def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str]
         stamps[raw.topic].append(fast[0])
         logs[raw.topic].append(raw.log_time_ns)
         rows[raw.topic].append(fast[1])
+    if types.keys() & bulk.keys():  # a per-corner topic both recorded and split from a vehicle stream: in log order
+        return load_series(contents, asked, by_message=True)
     series = bulk
     for topic, type_name in types.items():
         widths = {len(r) for r in rows[topic]}
@@ -212,4 +231,4 @@ def load_series(bag: str | os.PathLike[str] | BagContents, topics: Iterable[str]
                 values[i, : len(r)] = r
         series[topic] = Series(topic, type_name, np.asarray(stamps[topic], dtype=np.int64), values,
                                np.asarray(logs[topic], dtype=np.int64))
-    return series, events
+    return {t: series[t] for t in sorted(series)}, events

@@ -25,7 +25,12 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["VEHICLE_TYPES", "corner_rows", "is_vehicle_topic"]
+import numpy as np
+
+from rz_cdr.codec import CdrError
+from rz_cdr.vehicle import WHEEL_ARRAYS, array_layout
+
+__all__ = ["VEHICLE_TYPES", "corner_columns", "corner_rows", "is_vehicle_topic"]
 
 _WRENCH, _VECTOR, _JOINTS = "geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Vector3Stamped", \
     "sensor_msgs/msg/JointState"
@@ -89,3 +94,74 @@ def corner_rows(topic: str, msg: Any) -> list[tuple[str, str, list[float]]]:
                                                       float(msg.steering_limit[i])]))
         return out
     return []
+
+
+def corner_columns(topic: str, type_name: str, matrix: np.ndarray
+                   ) -> list[tuple[str, str, np.ndarray | None, np.ndarray]] | None:
+    """:func:`corner_rows` of every message of a vehicle-stream topic at once, from its payloads as a byte matrix (a row
+    per message): (per-corner topic, type, the messages that give it a row (a mask; None: all), the rows).
+
+    None unless every message has the first one's encapsulation, frame, names and counts (so the same layout; the
+    padding may differ, as rclpy leaves it), the first one decodes, and no per-corner topic comes twice: the caller
+    then splits message by message.
+    """
+    try:
+        names, arrays, spans = array_layout(bytes(matrix[0]), type_name)
+    except CdrError:
+        return None
+    fixed = np.zeros(matrix.shape[1], dtype=bool)
+    for a, b in [(0, 4), *spans]:
+        fixed[a:b] = True
+    if not (matrix[:, fixed] == matrix[0, fixed]).all():
+        return None
+    kinds = ("position", "velocity", "effort") if type_name == _JOINTS else [n for n, _ in WHEEL_ARRAYS[type_name]]
+    starts = {kind: at for kind, (at, _) in zip(kinds, arrays, strict=True)}
+    counts = {kind: n for kind, (_, n) in zip(kinds, arrays, strict=True)}
+
+    def f8(array: str, i: int) -> np.ndarray:
+        at = starts[array] + 8 * i
+        return matrix[:, at:at + 8].copy().view("<f8")[:, 0]
+
+    def u1(array: str, i: int) -> np.ndarray:
+        return matrix[:, starts[array] + i]
+
+    out: list[tuple[str, str, np.ndarray | None, np.ndarray]] = []
+    if topic == "/joint_states":
+        for i, name in enumerate(names):
+            if name.endswith("_suspension") and i < counts["position"]:
+                columns = [f8("position", i)] + ([f8("effort", i)] if i < counts["effort"] else [])
+                corner = name[:-len("_suspension")]
+                out.append((f"/{corner}/suspension/travel", _JOINTS, None, np.column_stack(columns)))
+    elif topic == "/vehicle/ground_truth/state":
+        by_corner: dict[str, list[int]] = {}
+        for i, name in enumerate(names):
+            corner, _, part = name.rpartition("_")
+            if part in ("sprung", "unsprung", "ground"):
+                by_corner.setdefault(corner, []).append(i)
+        if any(i >= min(counts.values()) for idx in by_corner.values() for i in idx):
+            return None  # an array shorter than the names: message by message, which says so
+        for corner, idx in by_corner.items():
+            columns = [f8(array, i) for array in ("position", "velocity", "effort") for i in idx]
+            out.append((f"/{corner}/ground_truth/state", _JOINTS, None, np.column_stack(columns)))
+    elif topic == "/vehicle/ground_truth/normal_reaction":
+        out = [(f"/{c}/ground_truth/normal_reaction", _WRENCH, None, f8("normal_reaction", i)[:, None])
+               for i, c in enumerate(names)]
+    elif topic == "/vehicle/normal_reaction":
+        for i, c in enumerate(names):
+            state = u1("state", i)
+            for bit, name, array in ((_HAS_SIGMA, "normal_reaction_sigma", "sigma"),
+                                     (_VALID, "normal_reaction", "normal_reaction")):
+                if (keep := (state & bit) != 0).any():
+                    out.append((f"/{c}/{name}", _WRENCH, keep, f8(array, i)[keep][:, None]))
+    elif topic == "/vehicle/peak_friction":
+        out = [(f"/{c}/peak_friction", _VECTOR, None,
+                np.column_stack([f8(a, i) for a in ("minimum", "mean", "maximum")])) for i, c in enumerate(names)]
+    elif topic == "/vehicle/margins":
+        for i, c in enumerate(names):
+            if (keep := u1("valid", i) != 0).any():
+                for name, three in (("margins", ("bearing_margin", "traction_margin", "steering_margin")),
+                                    ("limits", ("bearing_capacity", "traction_limit", "steering_limit"))):
+                    out.append((f"/{c}/{name}", _VECTOR, keep, np.column_stack([f8(a, i)[keep] for a in three])))
+    if len({t for t, *_ in out}) != len(out):
+        return None
+    return out

@@ -18,8 +18,8 @@ import numpy as np
 
 from rz_cdr.codec import CdrError
 
-__all__ = ["decode_wheel_friction", "decode_wheel_loads", "decode_wheel_margins", "joint_states_encoder",
-           "wheel_friction_encoder", "wheel_loads_encoder", "wheel_margins_encoder"]
+__all__ = ["WHEEL_ARRAYS", "array_layout", "decode_wheel_friction", "decode_wheel_loads", "decode_wheel_margins",
+           "joint_states_encoder", "wheel_friction_encoder", "wheel_loads_encoder", "wheel_margins_encoder"]
 
 _HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
 _U32 = struct.Struct("<I")
@@ -171,6 +171,7 @@ class _Reader:
             raise CdrError(f"not a little-endian CDR message ({len(data)} bytes)")
         self.payload = memoryview(data)[4:]
         self.offset = 8
+        self.spans: list[tuple[int, int]] = []  # payload bytes that are lengths, counts and characters
         self.sec, self.nanosec = _STAMP.unpack_from(self.payload, 0)
         if self.nanosec >= 1_000_000_000:
             raise CdrError(f"stamp nanosec {self.nanosec} >= 1e9")
@@ -181,6 +182,7 @@ class _Reader:
     def u32(self) -> int:
         self.align(4)
         (value,) = _U32.unpack_from(self.payload, self.offset)
+        self.spans.append((self.offset, self.offset + 4))
         self.offset += 4
         return int(value)
 
@@ -190,6 +192,7 @@ class _Reader:
         if length == 0 or end > len(self.payload):
             raise CdrError(f"string of length {length} at {self.offset} is malformed")
         text = bytes(self.payload[self.offset:end - 1]).decode("utf-8")
+        self.spans.append((self.offset, end))
         self.offset = end
         return text
 
@@ -224,6 +227,49 @@ def _decode(data: bytes, type_name: str, read: Callable[[_Reader, int], tuple[np
         return r.sec, r.nanosec, corners, a, b, c
     except (struct.error, UnicodeDecodeError) as err:
         raise CdrError(f"{type_name} malformed: {err}") from None
+
+
+#: Per vehicle message type, its per-corner arrays after the corner names, in order, as (name, numpy dtype).
+WHEEL_ARRAYS: dict[str, tuple[tuple[str, str], ...]] = {
+    "rz_interfaces/msg/WheelLoads": (("normal_reaction", "<f8"), ("sigma", "<f8"), ("state", "u1")),
+    "rz_interfaces/msg/WheelFriction": (("minimum", "<f8"), ("mean", "<f8"), ("maximum", "<f8")),
+    "rz_interfaces/msg/WheelMargins": (("valid", "u1"), ("bearing_margin", "<f8"), ("traction_margin", "<f8"),
+                                       ("steering_margin", "<f8"), ("bearing_capacity", "<f8"),
+                                       ("traction_limit", "<f8"), ("steering_limit", "<f8"))}
+
+
+_JOINT_ARRAYS = (("position", "<f8"), ("velocity", "<f8"), ("effort", "<f8"))
+
+
+def array_layout(data: bytes, type_name: str) -> tuple[list[str], list[tuple[int, int]], list[tuple[int, int]]]:
+    """The layout of one serialized JointState or message of a :data:`WHEEL_ARRAYS` type, for bulk decoding.
+
+    Returns:
+        The names (joints, or corners); per array in order (position, velocity, effort; or the type's), the byte offset
+        in ``data`` (encapsulation header included) of its first element and its length; and the spans of ``data``
+        that hold the frame id, the names and every count. Every message of a topic with the same bytes there has
+        this layout (padding, the stamp and the elements may differ).
+
+    Raises:
+        CdrError: The bytes are not such a message.
+    """
+    r = _Reader(data)
+    arrays = []
+    try:
+        r.string()  # frame_id
+        names = r.strings()
+        for _, dtype in _JOINT_ARRAYS if type_name == "sensor_msgs/msg/JointState" else WHEEL_ARRAYS[type_name]:
+            size = np.dtype(dtype).itemsize
+            count = r.u32()
+            r.offset -= 4  # read again, as array() does
+            r.spans.pop()
+            r.array(dtype, size, count)
+            arrays.append((4 + r.offset - size * count, count))
+    except (struct.error, UnicodeDecodeError) as err:
+        raise CdrError(f"{type_name} malformed: {err}") from None
+    if type_name != "sensor_msgs/msg/JointState" and any(n != len(names) for _, n in arrays):
+        raise CdrError(f"{type_name}: arrays of {[n for _, n in arrays]} for {len(names)} corners")
+    return names, arrays, [(4 + a, 4 + b) for a, b in r.spans]
 
 
 def decode_wheel_loads(data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
