@@ -25,6 +25,7 @@
   <test_depend>geometry_msgs</test_depend>
   <test_depend>rz_interfaces</test_depend>
   <test_depend>sensor_msgs</test_depend>
+  <test_depend>std_msgs</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-scipy</test_depend>
 
