@@ -8,6 +8,7 @@ their masses and suspension modes; faults are put on one corner while the others
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -41,6 +42,7 @@ def _pipeline(c: str) -> ObserverPipeline:
     return ObserverPipeline(_corner(c), MODES[c], EstimatorParams(), 1000.0, InputLimits(), f"{c}_suspension")
 
 
+@functools.cache  # at first use, not at import: every xdist worker imports the file
 def _series() -> dict[str, tuple[np.ndarray, np.ndarray]]:
     """Each corner's measured travel [m] and damper force [N] on its own seed."""
     out = {}
@@ -54,13 +56,12 @@ def _series() -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return out
 
 
-SERIES = _series()
 
 
 def _message(k: int, missing: set[str], nan: set[str], extra: bool, order: np.random.Generator | None
              ) -> tuple[list[str], list[float], list[float]]:
     """Sample k as a vehicle driver publishes it: every present corner's joint, maybe extra joints, in some order."""
-    joints = [(f"{c}_suspension", float(SERIES[c][0][k]) if c not in nan else math.nan, float(SERIES[c][1][k]))
+    joints = [(f"{c}_suspension", float(_series()[c][0][k]) if c not in nan else math.nan, float(_series()[c][1][k]))
               for c in CORNERS if c not in missing]
     if extra:
         joints += [(f"{c}_wheel", 3.0 * k, -1.0) for c in CORNERS] + [("steering", 0.1, 0.0)]
@@ -91,6 +92,7 @@ def _run_vehicle(extra: bool, shuffle: bool) -> list[tuple[np.ndarray, np.ndarra
     return out
 
 
+@functools.cache
 def _run_corners() -> dict[str, list[float | None]]:
     out = {}
     for c in CORNERS:
@@ -98,17 +100,16 @@ def _run_corners() -> dict[str, list[float | None]]:
         values: list[float | None] = []
         for k in range(COUNT):
             missing, nan = _faults(k)
-            travel = math.nan if c in nan else float(SERIES[c][0][k])
+            travel = math.nan if c in nan else float(_series()[c][0][k])
             names = [] if c in missing else [f"{c}_suspension"]
             position = [0.0] if c in missing else [travel]  # a message with no name for this corner
             value = pipeline.step(1000 + k // 1000, (k % 1000) * MS, names or ["other"], position,
-                                    [float(SERIES[c][1][k])], now=k / 1000)
+                                    [float(_series()[c][1][k])], now=k / 1000)
             values.append(value)
         out[c] = values
     return out
 
 
-ORACLE = _run_corners()
 
 
 @pytest.mark.parametrize(("extra", "shuffle"), [(False, False), (True, True)], ids=["own-joints", "extra-shuffled"])
@@ -116,12 +117,12 @@ def test_every_corner_equals_its_own_observer_through_faults_on_others(extra: bo
     got = _run_vehicle(extra, shuffle)
     for c_index, c in enumerate(CORNERS):
         for k, (r_z, _sigma, state) in enumerate(got):
-            expected = ORACLE[c][k]
+            expected = _run_corners()[c][k]
             if expected is None:
                 assert not state[c_index] & CornerState.VALID and r_z[c_index] == 0.0, (c, k)
             else:
                 assert state[c_index] & CornerState.VALID and r_z[c_index] == expected, (c, k, r_z[c_index], expected)
-    published = {c: sum(v is not None for v in ORACLE[c]) for c in CORNERS}
+    published = {c: sum(v is not None for v in _run_corners()[c]) for c in CORNERS}
     assert all(n > COUNT // 2 for n in published.values()), published
 
 
@@ -155,8 +156,8 @@ def test_sigma_and_state_bits_follow_the_estimate() -> None:
 
 def test_the_block_path_equals_the_sample_path_per_corner() -> None:
     names = [f"{c}_suspension" for c in CORNERS] + ["steering"]
-    position = np.column_stack([SERIES[c][0] for c in CORNERS] + [np.zeros(COUNT)])
-    effort = np.column_stack([SERIES[c][1] for c in CORNERS] + [np.zeros(COUNT)])
+    position = np.column_stack([_series()[c][0] for c in CORNERS] + [np.zeros(COUNT)])
+    effort = np.column_stack([_series()[c][1] for c in CORNERS] + [np.zeros(COUNT)])
     k = np.arange(COUNT)
     sec, nanosec = 1000 + k // 1000, (k % 1000) * MS
     published, r_z, sigma = VehicleObserver(CORNERS, [_pipeline(c) for c in CORNERS]).run_block(
