@@ -288,8 +288,11 @@ def _by_index(stream: BoundedFile, index: ChunkIndex, records: bytes, channels: 
         if len(head) != _MESSAGE_INDEX.size:
             return None
         opcode, _, channel, length = _MESSAGE_INDEX.unpack(head)
-        pairs = stream.read(length) if opcode == 0x07 and channel == cid and length % 16 == 0 else b""
-        if len(pairs) != length or opcode != 0x07:
+        # 16 bytes per message; no more messages than the chunk's bytes can hold (a bounded read)
+        if opcode != 0x07 or channel != cid or length % 16 or length > 16 * (len(records) // _MESSAGE_DATA):
+            return None
+        pairs = stream.read(length)
+        if len(pairs) != length:
             return None
         starts += [(at, cid) for _, at in struct.iter_unpack("<QQ", pairs)]
     starts.sort()
