@@ -22,7 +22,7 @@ With ``identification.enabled`` (read-only, off by default) it subscribes to the
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 from geometry_msgs.msg import WrenchStamped
@@ -84,10 +84,11 @@ class Observer(ManagedNode[ObserverPipeline]):
     def on_activated(self) -> None:
         # Raw in, raw out: decoding and encoding the fixed layouts ourselves is several times cheaper.
         if self.pipeline.fusion is not None:  # first, so that a wake-up takes the accelerometer before the travel
-            self.while_active(self.create_subscription(Imu, topics.UNSPRUNG_IMU, self._on_imu, SAMPLE_QOS, raw=True))
+            on_imu = self._imu_callback(self.pipeline.imu, self.pipeline.imu_malformed)
+            self.while_active(self.create_subscription(Imu, topics.UNSPRUNG_IMU, on_imu, SAMPLE_QOS, raw=True))
         if self.pipeline.identification is not None:
-            self.while_active(self.create_subscription(Imu, topics.BODY_IMU, self._on_body_imu, SAMPLE_QOS,
-                                                       raw=True))
+            on_body = self._imu_callback(self.pipeline.body_imu, self.pipeline.body_imu_malformed)
+            self.while_active(self.create_subscription(Imu, topics.BODY_IMU, on_body, SAMPLE_QOS, raw=True))
         self.while_active(self.create_subscription(JointState, self._travel_topic, self._on_travel, SAMPLE_QOS,
                                                    raw=True), required=True)
         self.while_active(steady_timer(self, 0.25, self._poll))  # staleness and the end of a fault's hold
@@ -104,21 +105,18 @@ class Observer(ManagedNode[ObserverPipeline]):
         if pipeline.status_due(now):
             self.diagnostics.publish()
 
-    def _on_imu(self, data: bytes) -> None:
-        try:
-            sec, nanosec, accel_z, _ = decode_imu_accel_z(data)
-        except CdrError:
-            self.pipeline.imu_malformed()
-            return
-        self._publish_all(self.pipeline.imu(sec, nanosec, accel_z, self.now()))
-
-    def _on_body_imu(self, data: bytes) -> None:
-        try:
-            sec, nanosec, accel_z, _ = decode_imu_accel_z(data)
-        except CdrError:
-            self.pipeline.body_imu_malformed()
-            return
-        self._publish_all(self.pipeline.body_imu(sec, nanosec, accel_z, self.now()))
+    def _imu_callback(self, take: Callable[[int, int, float, float], list[tuple[int, float, float | None]]],
+                      malformed: Callable[[], None]) -> Callable[[bytes], None]:
+        """A raw Imu subscription's callback: f_z decoded and given to ``take`` (the unsprung or the body
+        accelerometer's pipeline input), or the message counted as ``malformed``."""
+        def on_imu(data: bytes) -> None:
+            try:
+                sec, nanosec, accel_z, _ = decode_imu_accel_z(data)
+            except CdrError:
+                malformed()
+                return
+            self._publish_all(take(sec, nanosec, accel_z, self.now()))
+        return on_imu
 
     def _publish_all(self, estimates: list[tuple[int, float, float | None]]) -> None:
         for stamp, r_z, sigma in estimates:
