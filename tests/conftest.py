@@ -13,17 +13,22 @@ no tier, or two, is a collection error.
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 from ros_domains import lease_domain
 
+from rz_bringup.blas import one_blas_thread
+
 # Before any rclpy import: every test process and every child it starts inherits these.
 RUN_DOMAIN = lease_domain(int(os.environ.get("ROS_DOMAIN_ID") or 100 + os.getpid() % 130))
 os.environ["ROS_DOMAIN_ID"] = str(RUN_DOMAIN.domain)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
+if not one_blas_thread():  # as the rz command runs: 22 % less CPU over the suite (rz_bringup.blas)
+    warnings.warn("numpy was imported before tests/conftest.py: this process keeps its BLAS thread pool", stacklevel=1)
 
 import graph_helpers  # noqa: E402 - reads the run's domain
 

@@ -6,11 +6,15 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from rz_bag.errors import BagError
-from rz_bridge.errors import BridgeError
-from rz_bringup.topic_selection import topic_option
-from rz_model.config import load_parameters, scenario_from_parameters
-from rz_model.errors import ModelError
+from rz_bringup.blas import one_blas_thread
+
+one_blas_thread()  # before numpy loads, here and in every node `rz graph` starts (rz_bringup.blas)
+
+from rz_bag.errors import BagError  # noqa: E402
+from rz_bridge.errors import BridgeError  # noqa: E402
+from rz_bringup.topic_selection import topic_option  # noqa: E402
+from rz_model.config import load_parameters, scenario_from_parameters  # noqa: E402
+from rz_model.errors import ModelError  # noqa: E402
 
 __all__ = ["main"]
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import multiprocessing
-import os
 import signal
 import sys
 from collections.abc import Mapping
@@ -18,6 +17,7 @@ import yaml
 from tqdm import tqdm
 
 from rz_bag.scenario import code_version
+from rz_bringup.blas import one_blas_thread
 from rz_model.errors import ParameterError
 from rz_model.reference.reference_db import ReferenceDb
 from rz_model.reference.sweep import evaluate, grid_points
@@ -38,8 +38,7 @@ def _local_pool(workers: int) -> ProcessPoolExecutor:
     which otherwise spin on every core and stop the workers from scaling; the workers are
     spawned so that they start with the limit in their environment.
     """
-    for name in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        os.environ.setdefault(name, "1")
+    one_blas_thread()
     return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
                                initializer=_die_with_parent)
 
