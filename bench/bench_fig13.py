@@ -18,6 +18,10 @@ paper does not state its road's roughness, so it is the one knob calibrated here
 
 Target: within 15 % of the paper's amplitudes and frequencies.
 
+4. Why the amplitudes cannot all match: the ratio of the active corner's first held-body peak to
+   the passive peak, at G_d* and at G_d*/4 (the roughness leaves it as it is), and at other road
+   slopes w (ISO 8608's is 2), against the paper's 1.80 / 1.44 = 1.25.
+
 Usage: ``python -m bench.bench_fig13 [--seeds N] [--json FILE]``.
 """
 
@@ -30,51 +34,41 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from rz_model.parameters.params import SuspensionParams
 from rz_model.physics.drive import drive
 from rz_model.physics.scenario import Scenario
 from rz_model.physics.terrain import ISO_8608_CLASSES, TerrainParams
-from rz_model.reference.spectrum import amplitude_spectrum
+from rz_model.reference.spectrum import FIG13_BANDS, FIG13_SECONDS, PAPER_FIG13, spectrum_peaks
 
 __all__ = ["PAPER", "run"]
 
-SECONDS = 10.0
+SECONDS = FIG13_SECONDS
 SEEDS = 40
-PASSIVE_BAND = (0.3, 1.5)  # Hz: the whole corner's bounce on the soft soil
-VARIABLE_BAND = (1.0, 5.0)  # Hz: the wheel hop under a held body
-PAPER = {"passive": [(0.80, 1440.0)], "variable": [(2.10, 1800.0), (2.50, 1340.0)]}
+PASSIVE_BAND = FIG13_BANDS["passive"]
+VARIABLE_BAND = FIG13_BANDS["variable"]
+PAPER = {key: [(p.frequency, p.amplitude) for p in peaks] for key, peaks in PAPER_FIG13.items()}
 TARGET = 0.15
+#: ISO 8608's slope w is 2; the others show how the ratio of the held-body peak to the passive one follows it.
+WAVINESS = (2.0, 1.5, 1.0, 0.5)
 
 
-def _spectra(mode: str, roughness: float, seeds: int) -> tuple[np.ndarray, np.ndarray]:
-    """(frequencies, amplitudes per seed) of the true R_z over 10 s."""
+def _peaks_per_seed(mode: str, roughness: float, seeds: int, band: tuple[float, float], count: int,
+                    waviness: float = 2.0) -> list[list[tuple[float, float]]]:
+    """Per seed: the ``count`` largest peaks in ``band`` of the true R_z's amplitude spectrum over 10 s."""
     out = []
-    freq = np.zeros(0)
     for seed in range(seeds):
-        terrain = TerrainParams(length=SECONDS * 40 / 3.6 + 100.0, seed=seed, roughness=roughness)
+        terrain = TerrainParams(length=SECONDS * 40 / 3.6 + 100.0, seed=seed, roughness=roughness, waviness=waviness)
         scenario = Scenario(terrain=terrain, suspension=SuspensionParams(mode=mode))
         r_z = drive(scenario, SECONDS).trajectory.normal_reaction
-        freq, amp = amplitude_spectrum(r_z, scenario.rate_hz)
-        out.append(amp)
-    return freq, np.array(out)
+        out.append([(p.frequency, p.amplitude) for p in spectrum_peaks(r_z, scenario.rate_hz, band, count)])
+    return out
 
 
-def _peaks(freq: np.ndarray, amp: np.ndarray, band: tuple[float, float], count: int) -> list[tuple[float, float]]:
-    """The ``count`` largest local maxima of one spectrum in ``band``: (frequency, amplitude), by frequency."""
-    keep = np.flatnonzero((freq >= band[0]) & (freq <= band[1]))
-    idx, _ = find_peaks(amp[keep])
-    idx = keep[idx] if idx.size else keep[[int(np.argmax(amp[keep]))]]
-    top = idx[np.argsort(amp[idx])[::-1][:count]]
-    return sorted((float(freq[i]), float(amp[i])) for i in top)
-
-
-def _summary(mode: str, roughness: float, seeds: int, band: tuple[float, float], count: int) -> list[dict[str, float]]:
+def _summary(mode: str, roughness: float, seeds: int, band: tuple[float, float], count: int,
+             waviness: float = 2.0) -> list[dict[str, float]]:
     """Per peak rank (by frequency): median and quartiles of frequency and amplitude over the seeds."""
-    freq, amps = _spectra(mode, roughness, seeds)
-    per_seed = [_peaks(freq, a, band, count) for a in amps]
-    per_seed = [p for p in per_seed if len(p) == count]
+    per_seed = [p for p in _peaks_per_seed(mode, roughness, seeds, band, count, waviness) if len(p) == count]
     out = []
     for k in range(count):
         f = np.array([p[k][0] for p in per_seed])
@@ -103,9 +97,34 @@ def run(seeds: int = SEEDS) -> dict[str, Any]:
     above = [c for c, v in classes if v > g]
     result = {"seconds": SECONDS, "seeds": seeds, "calibration": steps, "roughness_m3": g,
               "between_classes": [below[-1] if below else None, above[0] if above else None],
-              "peaks": rows, "paper": PAPER, "wall_s": time.perf_counter() - start}
+              "peaks": rows, "paper": PAPER, "why": _why(g, seeds, rows), "wall_s": time.perf_counter() - start}
     result["verdicts"] = _verdicts(result)
     return result
+
+
+def _held_ratio(roughness: float, seeds: int, waviness: float) -> float:
+    """The active corner's first held-body peak over the passive peak (medians over the seeds)."""
+    held = _summary("active", roughness, seeds, VARIABLE_BAND, 2, waviness)[0]["amplitude_n"]
+    return held / _summary("passive", roughness, seeds, PASSIVE_BAND, 1, waviness)[0]["amplitude_n"]
+
+
+def _why(roughness: float, seeds: int, rows: dict[str, Any]) -> dict[str, Any]:
+    """Why one knob cannot match every peak: the ratio of the held-body peak to the passive one.
+
+    The roughness scales both peaks alike (sqrt(G_d) for a linear corner), so it leaves the ratio as it is;
+    the road's slope w moves it, because the two peaks lie a factor of about 3 apart in frequency.
+    """
+    paper = PAPER["variable"][0][1] / PAPER["passive"][0][1]
+    calibrated = rows["active"][0]["amplitude_n"] / rows["passive"][0]["amplitude_n"]
+    slopes = [{"waviness": w, "ratio": calibrated if w == 2.0 else _held_ratio(roughness, seeds, w)}
+              for w in WAVINESS]
+    ratios = np.array([r["ratio"] for r in slopes])
+    order = np.argsort(ratios)  # the ratio falls as w grows; interpolated where it crosses the paper's
+    inside = ratios.min() <= paper <= ratios.max()
+    matching = float(np.interp(paper, ratios[order], np.array(WAVINESS)[order])) if inside else None
+    quarter = _held_ratio(roughness / 4, seeds, 2.0)
+    return {"paper_ratio": paper, "ratio": calibrated, "ratio_quarter_roughness": quarter, "waviness": slopes,
+            "matching_waviness": matching}
 
 
 def _verdicts(result: dict[str, Any]) -> dict[str, Any]:
@@ -113,10 +132,14 @@ def _verdicts(result: dict[str, Any]) -> dict[str, Any]:
     for mode, paper in (("passive", PAPER["passive"]), ("semi_active", PAPER["variable"]),
                         ("active", PAPER["variable"])):
         rows = result["peaks"][mode]
-        out[mode] = [{"frequency_error": r["frequency_hz"] / f - 1.0, "amplitude_error": r["amplitude_n"] / a - 1.0,
-                      "verdict": "PASS" if abs(r["frequency_hz"] / f - 1.0) <= TARGET
-                      and abs(r["amplitude_n"] / a - 1.0) <= TARGET else "MISS"}
-                     for r, (f, a) in zip(rows, paper, strict=False)]
+        out[mode] = []
+        for r, (f, a) in zip(rows, paper, strict=False):
+            freq_ok, amp_ok = abs(r["frequency_hz"] / f - 1.0) <= TARGET, abs(r["amplitude_n"] / a - 1.0) <= TARGET
+            out[mode].append({"frequency_error": r["frequency_hz"] / f - 1.0,
+                              "amplitude_error": r["amplitude_n"] / a - 1.0,
+                              "frequency_verdict": "PASS" if freq_ok else "MISS",
+                              "amplitude_verdict": "PASS" if amp_ok else "MISS",
+                              "verdict": "PASS" if freq_ok and amp_ok else "MISS"})
     return out
 
 
@@ -135,6 +158,17 @@ def print_table(result: dict[str, Any]) -> None:
                   f"{100 * v['amplitude_error']:+.0f} % kN {v['verdict']}")
 
 
+def print_why(result: dict[str, Any]) -> None:
+    """The ratio of the held-body peak to the passive one, against the paper's."""
+    why = result["why"]
+    print(f"held-body / passive peak: {why['ratio']:.2f} (a quarter of the roughness: "
+          f"{why['ratio_quarter_roughness']:.2f}); the paper's {why['paper_ratio']:.2f}")
+    for row in why["waviness"]:
+        print(f"  road slope w = {row['waviness']:g}: {row['ratio']:.2f}")
+    match = why["matching_waviness"]
+    print(f"  the paper's ratio at w = {match:.2f}" if match is not None else "  the paper's ratio at none of these")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--seeds", type=int, default=SEEDS)
@@ -142,6 +176,7 @@ def main() -> None:
     args = parser.parse_args()
     result = run(args.seeds)
     print_table(result)
+    print_why(result)
     print(f"{result['wall_s']:.1f} s")
     if args.json:
         Path(args.json).write_text(json.dumps(result, indent=1), encoding="utf-8")

@@ -144,9 +144,20 @@ def _fig13_lines(fig: dict[str, Any]) -> list[Line]:
     for mode, key in (("passive", "passive"), ("semi_active", "variable"), ("active", "variable")):
         for r, (f, a), v in zip(fig["peaks"][mode], fig["paper"][key], fig["verdicts"][mode], strict=False):
             lines.append(Line("fig13", f"{mode} peak near the paper's {f:.2f} Hz: amplitude", r["amplitude_n"], "N",
-                              f"x paper's {a / 1e3:.2f} kN", r["amplitude_n"] / a, v["verdict"]))
+                              f"x paper's {a / 1e3:.2f} kN", r["amplitude_n"] / a, v["amplitude_verdict"]))
             lines.append(Line("fig13", f"{mode} peak near the paper's {f:.2f} Hz: frequency", r["frequency_hz"], "Hz",
-                              f"x paper's {f:.2f} Hz", r["frequency_hz"] / f, v["verdict"]))
+                              f"x paper's {f:.2f} Hz", r["frequency_hz"] / f, v["frequency_verdict"]))
+    why = fig["why"]
+    against = f"x paper's {why['paper_ratio']:.2f}"
+    lines.append(Line("fig13", "active first peak / passive peak, at the calibrated roughness", why["ratio"], "-",
+                      against, why["ratio"] / why["paper_ratio"], ""))
+    lines.append(Line("fig13", "active first peak / passive peak, at a quarter of that roughness",
+                      why["ratio_quarter_roughness"], "-", against, why["ratio_quarter_roughness"] / why["paper_ratio"],
+                      ""))
+    lines += [Line("fig13", f"active first peak / passive peak, road slope w = {row['waviness']:g}",
+                   row["ratio"], "-", against, row["ratio"] / why["paper_ratio"], "") for row in why["waviness"]]
+    lines.append(Line("fig13", "road slope w (ISO 8608: 2, allowed 0.5-4) at which that ratio is the paper's",
+                      why["matching_waviness"], "-", "", None, ""))
     return lines
 
 
@@ -368,6 +379,7 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
             out = bench_fig13.run(seeds=4 if quick else bench_fig13.SEEDS)
             lines += _fig13_lines(out)
             bench_fig13.print_table(out)
+            bench_fig13.print_why(out)
         elif section == "payload":
             out = bench_payload.run(quick=quick)
             lines += _payload_lines(out)

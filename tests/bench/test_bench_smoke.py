@@ -104,6 +104,11 @@ def test_fig13_calibrates_the_roughness_and_compares_every_peak(result: dict[str
     assert fig["calibration"][-1]["passive_peak_n"] == pytest.approx(1440.0, rel=0.05)  # the one knob, calibrated
     assert len(fig["peaks"]["passive"]) == 1 and len(fig["peaks"]["active"]) == 2
     assert all(v["verdict"] in ("PASS", "MISS") for rows in fig["verdicts"].values() for v in rows)
+    why = fig["why"]  # the ratio that one knob cannot move, and the road slope that moves it
+    assert why["paper_ratio"] == pytest.approx(1800.0 / 1440.0)
+    assert why["ratio_quarter_roughness"] == pytest.approx(why["ratio"], rel=0.1)
+    ratios = [row["ratio"] for row in why["waviness"]]
+    assert [row["waviness"] for row in why["waviness"]] == [2.0, 1.5, 1.0, 0.5] and ratios == sorted(ratios)
 
 
 def test_accuracy_covers_the_grid_and_the_targets(result: dict[str, Any]) -> None:

@@ -103,6 +103,23 @@ def test_html_embeds_every_image_and_the_summary_table(report: list[Path]) -> No
     assert rms is not None and 0.0 < float(rms.group(1)) < 2000.0
 
 
+def test_the_summary_reads_the_first_ten_seconds_as_the_paper_and_gives_the_papers_peaks(drive: Path,
+                                                                                       report: list[Path]) -> None:
+    page = report[-1].read_text(encoding="utf-8")
+    assert "read as the paper's fig 13" in page
+    assert "0.80 Hz: 1.44 kN" in page and "2.10 Hz: 1.80 kN; 2.50 Hz: 1.34 kN" in page  # the paper's, section 3
+    data = load_report_data(drive)
+    truth = data.variable.truth[:10_000]  # the recorded active run; the 4 s drive is shorter than the paper's 10 s
+    amp = 2.0 * np.abs(np.fft.rfft(truth)) / truth.size  # the oracle: the amplitude spectrum, by hand
+    freq = np.fft.rfftfreq(truth.size, 1.0 / data.rate_hz)
+    band = np.flatnonzero((freq >= 1.0) & (freq <= 5.0))
+    local = [i for i in band if amp[i] > amp[i - 1] and amp[i] >= amp[i + 1]]
+    top = sorted(sorted(local, key=lambda i: amp[i])[-2:])
+    assert [p.frequency for p in data.variable.paper_peaks] == pytest.approx(freq[top])
+    assert [p.amplitude for p in data.variable.paper_peaks] == pytest.approx(amp[top], rel=1e-9)
+    assert len(data.passive.paper_peaks) == 1 and 0.3 <= data.passive.paper_peaks[0].frequency <= 1.5
+
+
 def test_parser_registers_report() -> None:
     parser = argparse.ArgumentParser(prog="rz")
     add_report_parser(parser.add_subparsers(dest="command", required=True))

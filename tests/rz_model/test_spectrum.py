@@ -8,7 +8,7 @@ import pytest
 from rz_model.parameters.params import SuspensionParams
 from rz_model.physics.drive import drive
 from rz_model.physics.scenario import Scenario
-from rz_model.reference.spectrum import amplitude_spectrum, dominant_peaks
+from rz_model.reference.spectrum import FIG13_BANDS, PAPER_FIG13, amplitude_spectrum, dominant_peaks, spectrum_peaks
 
 pytestmark = pytest.mark.offline
 
@@ -27,3 +27,19 @@ def test_amplitude_spectrum_reads_a_sinusoid() -> None:
     i = int(np.argmax(amp[1:])) + 1
     assert freq[i] == pytest.approx(0.8)
     assert amp[i] == pytest.approx(1440.0, rel=1e-6)
+
+
+def test_spectrum_peaks_reads_two_sinusoids_in_a_band_as_the_paper_does() -> None:
+    t = np.arange(10_000) / 1000.0  # the paper's 10 s record: 0.1 Hz bins
+    r_z = 13751.0 + 1800.0 * np.sin(2 * np.pi * 2.1 * t) + 1340.0 * np.cos(2 * np.pi * 2.5 * t) \
+        + 900.0 * np.sin(2 * np.pi * 0.8 * t)
+    peaks = spectrum_peaks(r_z, 1000.0, FIG13_BANDS["variable"], count=2)
+    assert [p.frequency for p in peaks] == pytest.approx([2.1, 2.5])
+    assert [p.amplitude for p in peaks] == pytest.approx([1800.0, 1340.0], rel=1e-9)
+    assert spectrum_peaks(r_z, 1000.0, FIG13_BANDS["passive"], count=1)[0] == pytest.approx((0.8, 900.0))
+    assert [tuple(p) for p in PAPER_FIG13["variable"]] == [(2.1, 1800.0), (2.5, 1340.0)]
+
+
+def test_spectrum_peaks_refuses_a_band_the_record_does_not_reach() -> None:
+    with pytest.raises(ValueError, match="lies in"):
+        spectrum_peaks(np.ones(100), 1000.0, (0.1, 0.2), count=1)

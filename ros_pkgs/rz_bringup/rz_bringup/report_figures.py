@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
-from rz_model.reference.spectrum import amplitude_spectrum
+from rz_model.reference.spectrum import PAPER_FIG13, amplitude_spectrum
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -210,6 +210,9 @@ def reaction_spectrum(data: ReportData) -> Figure:
             ax.annotate(f"{peak.frequency:.2f} Hz\n{peak.amplitude / 1e3:.2f} kN", (peak.frequency, 1.0),
                         xycoords=("data", "axes fraction"), xytext=(4, -14 - 26 * rank - 56 * (run is data.variable)),
                         textcoords="offset points", color=_colour(run), fontsize="small", va="top")
+        paper = PAPER_FIG13[run.paper_key]
+        ax.plot([p.frequency for p in paper], [p.amplitude / 1e3 for p in paper], ls="none", marker="x", ms=8,
+                mew=2, color=_colour(run), label=f"the paper's fig 13, {run.paper_key} (its 10 s record)")
     ax.set_xlim(0.0, SPECTRUM_MAX_HZ)
     ax.set_yscale("log")
     ax.set_ylim(bottom=1e-2)
@@ -250,5 +253,7 @@ FIGURES: dict[str, tuple[Callable[[ReportData], Figure], str]] = {
     "fig13_reaction_spectrum": (reaction_spectrum,
         ("Amplitude spectrum of the true R_z (bag ground truth, or simulated), 0-5 Hz, log scale; the dotted "
         "lines are the two dominant peaks from rz_model.reference.spectrum.dominant_peaks (Welch RMS-equivalent "
-        "amplitude).")),
+        "amplitude); the crosses are the peaks the paper reads off its fig 13. An amplitude spectrum's peaks fall "
+        "as 1/sqrt(record length) on a random road and grow as sqrt(roughness): the summary table reads the first "
+        "10 s as the paper does, and docs/performance.md (fig13) compares at a roughness calibrated on the paper.")),
 }
