@@ -7,20 +7,21 @@ paper does not state its road's roughness, so it is the one knob calibrated here
 
 1. For a roughness G_d(n0) (``terrain.roughness``), drive the passive corner (the true plant, the
    paper's Table 1 and 2, unilateral contact) for 10 s on each of :data:`SEEDS` terrains; take the
-   single-sided amplitude spectrum of the true R_z (:func:`rz_model.reference.spectrum.amplitude_spectrum`,
-   as the paper plots it) and its largest amplitude in :data:`PASSIVE_BAND`; the statistic is the
-   median over the seeds (one 10 s record's peak is itself random; the interquartile range is
-   printed beside it).
+   single-sided amplitude spectrum of the true R_z, as the paper plots it, and its largest maximum
+   in 0.3-1.5 Hz (:func:`rz_model.reference.spectrum.fig13_reading`); the statistic is the median
+   over the seeds (one 10 s record's peak is itself random; the interquartile range is printed
+   beside it).
 2. The amplitude grows as sqrt(G_d) for a linear corner, so G_d* = G_d (1.44 kN / A)^2, refined
    once at G_d* (the unilateral contact is not linear).
 3. At G_d*, the same for the semi-active and the active suspension: the two largest peaks in
-   :data:`VARIABLE_BAND` (median frequency and amplitude over the seeds), against the paper's.
-
-Target: within 15 % of the paper's amplitudes and frequencies.
+   1-5 Hz (median frequency and amplitude over the seeds), against the paper's.
 
 4. Why the amplitudes cannot all match: the ratio of the active corner's first held-body peak to
-   the passive peak, at G_d* and at G_d*/4 (the roughness leaves it as it is), and at other road
-   slopes w (ISO 8608's is 2), against the paper's 1.80 / 1.44 = 1.25.
+   the passive peak, at G_d* and at G_d*/4 (a check that the roughness leaves it as it is: the
+   corner is linear while the wheel stays on the ground), and at every road slope w of
+   :data:`WAVINESS` (ISO 8608's is 2), against the paper's 1.80 / 1.44 = 1.25.
+
+Target: within 15 % of the paper's amplitudes and frequencies.
 
 Usage: ``python -m bench.bench_fig13 [--seeds N] [--json FILE]``.
 """
@@ -35,40 +36,40 @@ from typing import Any
 
 import numpy as np
 
+from bench.common import Line
 from rz_model.parameters.params import SuspensionParams
 from rz_model.physics.drive import drive
 from rz_model.physics.scenario import Scenario
 from rz_model.physics.terrain import ISO_8608_CLASSES, TerrainParams
-from rz_model.reference.spectrum import FIG13_BANDS, FIG13_SECONDS, PAPER_FIG13, spectrum_peaks
+from rz_model.reference.spectrum import FIG13_SECONDS, PAPER_FIG13, fig13_reading, paper_curve
 
-__all__ = ["PAPER", "run"]
+__all__ = ["PAPER", "print_table", "print_why", "run", "summary_lines"]
 
 SECONDS = FIG13_SECONDS
 SEEDS = 40
-PASSIVE_BAND = FIG13_BANDS["passive"]
-VARIABLE_BAND = FIG13_BANDS["variable"]
 PAPER = {key: [(p.frequency, p.amplitude) for p in peaks] for key, peaks in PAPER_FIG13.items()}
 TARGET = 0.15
-#: ISO 8608's slope w is 2; the others show how the ratio of the held-body peak to the passive one follows it.
-WAVINESS = (2.0, 1.5, 1.0, 0.5)
+#: Road slopes w besides ISO 8608's 2, over the terrain model's whole range (0.5-4): how the ratio of the
+#: held-body peak to the passive one follows the slope.
+WAVINESS = (4.0, 3.0, 1.5, 1.0, 0.5)
+MODES = ("passive", "semi_active", "active")
 
 
-def _peaks_per_seed(mode: str, roughness: float, seeds: int, band: tuple[float, float], count: int,
-                    waviness: float = 2.0) -> list[list[tuple[float, float]]]:
-    """Per seed: the ``count`` largest peaks in ``band`` of the true R_z's amplitude spectrum over 10 s."""
+def _peaks_per_seed(mode: str, roughness: float, seeds: int, waviness: float) -> list[list[tuple[float, float]]]:
+    """Per seed: the true R_z of a 10 s drive read as the paper reads its Fig. 13 (the mode's band and count)."""
     out = []
     for seed in range(seeds):
         terrain = TerrainParams(length=SECONDS * 40 / 3.6 + 100.0, seed=seed, roughness=roughness, waviness=waviness)
         scenario = Scenario(terrain=terrain, suspension=SuspensionParams(mode=mode))
         r_z = drive(scenario, SECONDS).trajectory.normal_reaction
-        out.append([(p.frequency, p.amplitude) for p in spectrum_peaks(r_z, scenario.rate_hz, band, count)])
+        out.append([(p.frequency, p.amplitude) for p in fig13_reading(r_z, scenario.rate_hz, mode)[1]])
     return out
 
 
-def _summary(mode: str, roughness: float, seeds: int, band: tuple[float, float], count: int,
-             waviness: float = 2.0) -> list[dict[str, float]]:
+def _summary(mode: str, roughness: float, seeds: int, waviness: float = 2.0) -> list[dict[str, float]]:
     """Per peak rank (by frequency): median and quartiles of frequency and amplitude over the seeds."""
-    per_seed = [p for p in _peaks_per_seed(mode, roughness, seeds, band, count, waviness) if len(p) == count]
+    count = len(PAPER[paper_curve(mode)])
+    per_seed = [p for p in _peaks_per_seed(mode, roughness, seeds, waviness) if len(p) == count]
     out = []
     for k in range(count):
         f = np.array([p[k][0] for p in per_seed])
@@ -86,12 +87,10 @@ def run(seeds: int = SEEDS) -> dict[str, Any]:
     g = ISO_8608_CLASSES["E"]
     steps = []
     for _ in range(3):  # the class-E start, its sqrt(G_d) scaling, one refinement
-        amp = _summary("passive", g, seeds, PASSIVE_BAND, 1)[0]["amplitude_n"]
+        amp = _summary("passive", g, seeds)[0]["amplitude_n"]
         steps.append({"roughness_m3": g, "passive_peak_n": amp})
         g = g * (target / amp) ** 2
-    rows: dict[str, Any] = {"passive": _summary("passive", g, seeds, PASSIVE_BAND, 1)}
-    for mode in ("semi_active", "active"):
-        rows[mode] = _summary(mode, g, seeds, VARIABLE_BAND, 2)
+    rows: dict[str, Any] = {mode: _summary(mode, g, seeds) for mode in MODES}
     classes = sorted(ISO_8608_CLASSES.items(), key=lambda kv: kv[1])
     below = [c for c, v in classes if v <= g]
     above = [c for c, v in classes if v > g]
@@ -104,8 +103,8 @@ def run(seeds: int = SEEDS) -> dict[str, Any]:
 
 def _held_ratio(roughness: float, seeds: int, waviness: float) -> float:
     """The active corner's first held-body peak over the passive peak (medians over the seeds)."""
-    held = _summary("active", roughness, seeds, VARIABLE_BAND, 2, waviness)[0]["amplitude_n"]
-    return held / _summary("passive", roughness, seeds, PASSIVE_BAND, 1, waviness)[0]["amplitude_n"]
+    held = _summary("active", roughness, seeds, waviness)[0]["amplitude_n"]
+    return held / _summary("passive", roughness, seeds, waviness)[0]["amplitude_n"]
 
 
 def _why(roughness: float, seeds: int, rows: dict[str, Any]) -> dict[str, Any]:
@@ -116,12 +115,14 @@ def _why(roughness: float, seeds: int, rows: dict[str, Any]) -> dict[str, Any]:
     """
     paper = PAPER["variable"][0][1] / PAPER["passive"][0][1]
     calibrated = rows["active"][0]["amplitude_n"] / rows["passive"][0]["amplitude_n"]
-    slopes = [{"waviness": w, "ratio": calibrated if w == 2.0 else _held_ratio(roughness, seeds, w)}
-              for w in WAVINESS]
+    slopes = sorted([{"waviness": 2.0, "ratio": calibrated}]
+                    + [{"waviness": w, "ratio": _held_ratio(roughness, seeds, w)} for w in WAVINESS],
+                    key=lambda row: -row["waviness"])
     ratios = np.array([r["ratio"] for r in slopes])
     order = np.argsort(ratios)  # the ratio falls as w grows; interpolated where it crosses the paper's
     inside = ratios.min() <= paper <= ratios.max()
-    matching = float(np.interp(paper, ratios[order], np.array(WAVINESS)[order])) if inside else None
+    matching = float(np.interp(paper, ratios[order], np.array([r["waviness"] for r in slopes])[order])) \
+        if inside else None
     quarter = _held_ratio(roughness / 4, seeds, 2.0)
     return {"paper_ratio": paper, "ratio": calibrated, "ratio_quarter_roughness": quarter, "waviness": slopes,
             "matching_waviness": matching}
@@ -129,9 +130,8 @@ def _why(roughness: float, seeds: int, rows: dict[str, Any]) -> dict[str, Any]:
 
 def _verdicts(result: dict[str, Any]) -> dict[str, Any]:
     out = {}
-    for mode, paper in (("passive", PAPER["passive"]), ("semi_active", PAPER["variable"]),
-                        ("active", PAPER["variable"])):
-        rows = result["peaks"][mode]
+    for mode in MODES:
+        paper, rows = PAPER[paper_curve(mode)], result["peaks"][mode]
         out[mode] = []
         for r, (f, a) in zip(rows, paper, strict=False):
             freq_ok, amp_ok = abs(r["frequency_hz"] / f - 1.0) <= TARGET, abs(r["amplitude_n"] / a - 1.0) <= TARGET
@@ -149,8 +149,8 @@ def print_table(result: dict[str, Any]) -> None:
         print(f"roughness {step['roughness_m3']:.4g} m^3: passive peak {step['passive_peak_n']:.0f} N (median)")
     lo, hi = result["between_classes"]
     print(f"calibrated G_d(n0) = {result['roughness_m3']:.4g} m^3 (between classes {lo} and {hi})")
-    for mode, paper_key in (("passive", "passive"), ("semi_active", "variable"), ("active", "variable")):
-        for r, (f, a), v in zip(result["peaks"][mode], result["paper"][paper_key], result["verdicts"][mode],
+    for mode in MODES:
+        for r, (f, a), v in zip(result["peaks"][mode], result["paper"][paper_curve(mode)], result["verdicts"][mode],
                                 strict=False):
             print(f"{mode:<12} {r['frequency_hz']:.2f} Hz ({r['frequency_q1_hz']:.2f}-{r['frequency_q3_hz']:.2f}) "
                   f"{r['amplitude_n'] / 1e3:.2f} kN ({r['amplitude_q1_n'] / 1e3:.2f}-{r['amplitude_q3_n'] / 1e3:.2f}) "
@@ -166,7 +166,35 @@ def print_why(result: dict[str, Any]) -> None:
     for row in why["waviness"]:
         print(f"  road slope w = {row['waviness']:g}: {row['ratio']:.2f}")
     match = why["matching_waviness"]
-    print(f"  the paper's ratio at w = {match:.2f}" if match is not None else "  the paper's ratio at none of these")
+    print(f"  the paper's ratio at w = {match:.2f}" if match is not None else
+          f"  the paper's ratio at no slope in {min(WAVINESS):g}-{max(WAVINESS):g}")
+
+
+def summary_lines(fig: dict[str, Any]) -> list[Line]:
+    """The section's lines of the summary table."""
+    lines = [Line("fig13", "road roughness G_d(n0) calibrated on the passive 1.44 kN peak", fig["roughness_m3"],
+                  "m^3", "", None, "")]
+    for mode in MODES:
+        for r, (f, a), v in zip(fig["peaks"][mode], fig["paper"][paper_curve(mode)], fig["verdicts"][mode],
+                                strict=False):
+            lines.append(Line("fig13", f"{mode} peak near the paper's {f:.2f} Hz: amplitude", r["amplitude_n"], "N",
+                              f"x paper's {a / 1e3:.2f} kN", r["amplitude_n"] / a, v["amplitude_verdict"]))
+            lines.append(Line("fig13", f"{mode} peak near the paper's {f:.2f} Hz: frequency", r["frequency_hz"], "Hz",
+                              f"x paper's {f:.2f} Hz", r["frequency_hz"] / f, v["frequency_verdict"]))
+    why = fig["why"]
+    against = f"x paper's {why['paper_ratio']:.2f}"
+    lines.append(Line("fig13", "active first peak / passive peak, at the calibrated roughness (road slope w = 2)",
+                      why["ratio"], "-", against, why["ratio"] / why["paper_ratio"], ""))
+    lines.append(Line("fig13", "active first peak / passive peak, at a quarter of that roughness (linear: the same)",
+                      why["ratio_quarter_roughness"], "-", against, why["ratio_quarter_roughness"] / why["paper_ratio"],
+                      ""))
+    lines += [Line("fig13", f"active first peak / passive peak, road slope w = {row['waviness']:g}", row["ratio"], "-",
+                   against, row["ratio"] / why["paper_ratio"], "") for row in why["waviness"] if row["waviness"] != 2.0]
+    span = f"{min(WAVINESS):g}-{max(WAVINESS):g}"
+    match = why["matching_waviness"]
+    lines.append(Line("fig13", f"road slope w in {span} at which that ratio is the paper's"
+                      + ("" if match is not None else f": none in {span}"), match, "-", "", None, ""))
+    return lines
 
 
 def main() -> None:

@@ -1,21 +1,33 @@
-"""What the benchmark sections share: verdicts against a target, number formatting for their tables, and the
-fastest of repeated timings."""
+"""What the benchmark sections share: a line of the summary table, verdicts against a target, number formatting
+for their tables, and the fastest of repeated timings."""
 
 from __future__ import annotations
 
 import math
 import time
 from collections.abc import Callable
-from typing import TypeVar
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 
-__all__ = ["FLIGHT_BAND", "FLIGHT_TARGET", "fastest", "flight_starts", "fmt", "verdict"]
+__all__ = ["FLIGHT_BAND", "FLIGHT_TARGET", "Line", "fastest", "flight_starts", "fmt", "verdict"]
 
 T = TypeVar("T")
 
 FLIGHT_BAND = 0.03  # in flight (true R_z = 0), an estimate within this x R_z,s of 0 N counts as right
 FLIGHT_TARGET = 0.99  # the share of in-flight samples that must be within the band (issue 22, item 5)
+
+
+class Line(NamedTuple):
+    """One line of the summary table."""
+
+    section: str
+    figure: str
+    value: float | None
+    unit: str
+    reference: str  # what the ratio is taken against
+    ratio: float | None
+    verdict: str  # PASS, MISS, n/a or "" (no target)
 
 
 def flight_starts(airborne: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ import platform
 import sys
 import time
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
@@ -46,7 +46,7 @@ from bench import (
     extra,
     tables,
 )
-from bench.common import FLIGHT_TARGET
+from bench.common import FLIGHT_TARGET, Line
 
 HERE = Path(__file__).resolve().parent
 
@@ -54,18 +54,6 @@ SECTIONS = ("accuracy", "rough", "payload", "identification", "fig13", "alarms",
             "latency", "lockstep")
 LOCKSTEP_SECONDS = {False: 20.0, True: 1.0}  # simulated seconds of each lockstep drive
 ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; `bench_analyze.py 3600` runs an hour
-
-
-class Line(NamedTuple):
-    """One line of the summary table."""
-
-    section: str
-    figure: str
-    value: float | None
-    unit: str
-    reference: str  # what the ratio is taken against
-    ratio: float | None
-    verdict: str  # PASS, MISS, n/a or "" (no target)
 
 
 def _accuracy_lines(acc: dict[str, Any]) -> list[Line]:
@@ -135,29 +123,6 @@ def _payload_lines(pay: dict[str, Any]) -> list[Line]:
     c = pay["cpu"]
     lines.append(Line("payload", "live path per sample with the static load", c["with_us"], "us", "x without",
                       c["ratio"], ""))
-    return lines
-
-
-def _fig13_lines(fig: dict[str, Any]) -> list[Line]:
-    lines = [Line("fig13", "road roughness G_d(n0) calibrated on the passive 1.44 kN peak", fig["roughness_m3"],
-                  "m^3", "", None, "")]
-    for mode, key in (("passive", "passive"), ("semi_active", "variable"), ("active", "variable")):
-        for r, (f, a), v in zip(fig["peaks"][mode], fig["paper"][key], fig["verdicts"][mode], strict=False):
-            lines.append(Line("fig13", f"{mode} peak near the paper's {f:.2f} Hz: amplitude", r["amplitude_n"], "N",
-                              f"x paper's {a / 1e3:.2f} kN", r["amplitude_n"] / a, v["amplitude_verdict"]))
-            lines.append(Line("fig13", f"{mode} peak near the paper's {f:.2f} Hz: frequency", r["frequency_hz"], "Hz",
-                              f"x paper's {f:.2f} Hz", r["frequency_hz"] / f, v["frequency_verdict"]))
-    why = fig["why"]
-    against = f"x paper's {why['paper_ratio']:.2f}"
-    lines.append(Line("fig13", "active first peak / passive peak, at the calibrated roughness", why["ratio"], "-",
-                      against, why["ratio"] / why["paper_ratio"], ""))
-    lines.append(Line("fig13", "active first peak / passive peak, at a quarter of that roughness",
-                      why["ratio_quarter_roughness"], "-", against, why["ratio_quarter_roughness"] / why["paper_ratio"],
-                      ""))
-    lines += [Line("fig13", f"active first peak / passive peak, road slope w = {row['waviness']:g}",
-                   row["ratio"], "-", against, row["ratio"] / why["paper_ratio"], "") for row in why["waviness"]]
-    lines.append(Line("fig13", "road slope w (ISO 8608: 2, allowed 0.5-4) at which that ratio is the paper's",
-                      why["matching_waviness"], "-", "", None, ""))
     return lines
 
 
@@ -377,7 +342,7 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
             bench_rough.print_table(out)
         elif section == "fig13":
             out = bench_fig13.run(seeds=4 if quick else bench_fig13.SEEDS)
-            lines += _fig13_lines(out)
+            lines += bench_fig13.summary_lines(out)
             bench_fig13.print_table(out)
             bench_fig13.print_why(out)
         elif section == "payload":

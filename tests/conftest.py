@@ -27,7 +27,7 @@ RUN_DOMAIN = lease_domain(int(os.environ.get("ROS_DOMAIN_ID") or 100 + os.getpid
 os.environ["ROS_DOMAIN_ID"] = str(RUN_DOMAIN.domain)
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
-if not one_blas_thread():  # as the rz command runs: 22 % less CPU over the suite (rz_bringup.blas)
+if not one_blas_thread():  # as the rz command runs: 22 % less CPU in the first step (tests/README.md)
     warnings.warn("numpy was imported before tests/conftest.py: this process keeps its BLAS thread pool", stacklevel=1)
 
 import graph_helpers  # noqa: E402 - reads the run's domain

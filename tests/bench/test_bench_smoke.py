@@ -108,7 +108,7 @@ def test_fig13_calibrates_the_roughness_and_compares_every_peak(result: dict[str
     assert why["paper_ratio"] == pytest.approx(1800.0 / 1440.0)
     assert why["ratio_quarter_roughness"] == pytest.approx(why["ratio"], rel=0.1)
     ratios = [row["ratio"] for row in why["waviness"]]
-    assert [row["waviness"] for row in why["waviness"]] == [2.0, 1.5, 1.0, 0.5] and ratios == sorted(ratios)
+    assert [row["waviness"] for row in why["waviness"]] == [4.0, 3.0, 2.0, 1.5, 1.0, 0.5] and ratios == sorted(ratios)
 
 
 def test_accuracy_covers_the_grid_and_the_targets(result: dict[str, Any]) -> None:

@@ -30,7 +30,8 @@ def _probe(**env: str) -> list[str]:
     return done.stdout.split()
 
 
-@pytest.mark.skipif(not os.path.isdir("/proc/self/task"), reason="counts threads in /proc")
+@pytest.mark.skipif(not os.path.isdir("/proc/self/task") or (os.cpu_count() or 1) < 2,
+                    reason="counts threads in /proc; on one core BLAS makes no pool anyway")
 def test_the_rz_command_loads_numpy_and_scipy_with_no_blas_pool() -> None:
     threads, setting, child = _probe()
     assert (int(threads), setting, child) == (1, "1", "1")  # one thread: no pool in numpy's OpenBLAS nor scipy's

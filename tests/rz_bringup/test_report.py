@@ -109,7 +109,7 @@ def test_the_summary_reads_the_first_ten_seconds_as_the_paper_and_gives_the_pape
     assert "read as the paper's fig 13" in page
     assert "0.80 Hz: 1.44 kN" in page and "2.10 Hz: 1.80 kN; 2.50 Hz: 1.34 kN" in page  # the paper's, section 3
     data = load_report_data(drive)
-    truth = data.variable.truth[:10_000]  # the recorded active run; the 4 s drive is shorter than the paper's 10 s
+    truth = data.variable.truth  # the recorded active run, read whole: the 4 s drive is shorter than the paper's 10 s
     amp = 2.0 * np.abs(np.fft.rfft(truth)) / truth.size  # the oracle: the amplitude spectrum, by hand
     freq = np.fft.rfftfreq(truth.size, 1.0 / data.rate_hz)
     band = np.flatnonzero((freq >= 1.0) & (freq <= 5.0))
@@ -117,7 +117,7 @@ def test_the_summary_reads_the_first_ten_seconds_as_the_paper_and_gives_the_pape
     top = sorted(sorted(local, key=lambda i: amp[i])[-2:])
     assert [p.frequency for p in data.variable.paper_peaks] == pytest.approx(freq[top])
     assert [p.amplitude for p in data.variable.paper_peaks] == pytest.approx(amp[top], rel=1e-9)
-    assert len(data.passive.paper_peaks) == 1 and 0.3 <= data.passive.paper_peaks[0].frequency <= 1.5
+    assert data.variable.paper_seconds == 4.0 and "(4 s)" in page  # shorter than the paper's 10 s, and says so
 
 
 def test_parser_registers_report() -> None:

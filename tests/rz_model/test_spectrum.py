@@ -8,7 +8,14 @@ import pytest
 from rz_model.parameters.params import SuspensionParams
 from rz_model.physics.drive import drive
 from rz_model.physics.scenario import Scenario
-from rz_model.reference.spectrum import FIG13_BANDS, PAPER_FIG13, amplitude_spectrum, dominant_peaks, spectrum_peaks
+from rz_model.reference.spectrum import (
+    FIG13_BANDS,
+    PAPER_FIG13,
+    amplitude_spectrum,
+    dominant_peaks,
+    fig13_reading,
+    spectrum_peaks,
+)
 
 pytestmark = pytest.mark.offline
 
@@ -40,6 +47,25 @@ def test_spectrum_peaks_reads_two_sinusoids_in_a_band_as_the_paper_does() -> Non
     assert [tuple(p) for p in PAPER_FIG13["variable"]] == [(2.1, 1800.0), (2.5, 1340.0)]
 
 
-def test_spectrum_peaks_refuses_a_band_the_record_does_not_reach() -> None:
-    with pytest.raises(ValueError, match="lies in"):
-        spectrum_peaks(np.ones(100), 1000.0, (0.1, 0.2), count=1)
+def test_a_peak_on_the_bands_edge_counts_and_a_band_the_record_misses_gives_none() -> None:
+    t = np.arange(10_000) / 1000.0
+    r_z = 1000.0 * np.sin(2 * np.pi * 1.0 * t) + 100.0 * np.sin(2 * np.pi * 3.0 * t)
+    assert spectrum_peaks(r_z, 1000.0, (1.0, 5.0), count=1) == [pytest.approx((1.0, 1000.0))]
+    assert spectrum_peaks(np.ones(100), 1000.0, (0.1, 0.2), count=1) == []  # bins 10 Hz apart
+    for count, band in ((0, (1.0, 5.0)), (1, (5.0, 1.0))):
+        with pytest.raises(ValueError, match="must be"):
+            spectrum_peaks(r_z, 1000.0, band, count)
+
+
+def test_fig13_reading_reads_the_first_ten_seconds_in_the_modes_band() -> None:
+    t = np.arange(20_000) / 1000.0
+    first = t < 10.0  # 2.1 Hz in the first 10 s, 3.7 Hz after: only the first is read
+    r_z = 13751.0 + np.where(first, 1800.0 * np.sin(2 * np.pi * 2.1 * t), 5000.0 * np.sin(2 * np.pi * 3.7 * t)) \
+        + np.where(first, 900.0 * np.sin(2 * np.pi * 0.8 * t), 0.0)
+    seconds, peaks = fig13_reading(r_z, 1000.0, "active")
+    assert seconds == 10.0 and len(peaks) == 2 and peaks[0] == pytest.approx((2.1, 1800.0))
+    assert peaks[1].amplitude < 1e-6  # the 3.7 Hz of the second half is not in the reading
+    seconds, peaks = fig13_reading(r_z, 1000.0, "passive")
+    assert len(peaks) == 1 and peaks[0] == pytest.approx((0.8, 900.0))
+    seconds, peaks = fig13_reading(r_z[:4000], 1000.0, "semi_active")  # shorter than 10 s: the whole record
+    assert seconds == 4.0 and peaks and 2.0 <= peaks[0].frequency <= 2.25  # 0.25 Hz bins around the 2.1 Hz

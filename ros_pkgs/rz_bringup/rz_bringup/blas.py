@@ -2,8 +2,8 @@
 
 Every matrix the model multiplies or factors is small (a corner's state is at most a few
 entries: expm, Schur, Riccati, the batched recurrences), and a BLAS thread pool gains nothing
-on it: the pool's threads wake and spin on every call. Measured on 2 cores (OpenBLAS 0.3.31,
-numpy 2.4, scipy 1.17): ``rz analyze`` of a 20 s 4-corner bag took 3.4 s and 5.0 CPU-s with
+on it: the pool's threads wake and spin on every call. Measured by hand on 2 cores (2026-12-25,
+OpenBLAS 0.3.31, numpy 2.4, scipy 1.17): ``rz analyze`` of a 20 s 4-corner bag took 3.4 s and 5.0 CPU-s with
 the default pool, 2.6 s and 2.6 CPU-s with one thread; the quick rough-ground benchmark 3.9 s
 and 7.7 CPU-s against 1.4 s and 1.4 CPU-s.
 

@@ -28,7 +28,7 @@ from rz_model.parameters.params import SuspensionMode
 from rz_model.physics.drive import Drive, drive
 from rz_model.physics.inverse import required_damping
 from rz_model.physics.scenario import Scenario, corner_scenario, static_peak_friction
-from rz_model.reference.spectrum import FIG13_BANDS, FIG13_SECONDS, PAPER_FIG13, Peak, dominant_peaks, spectrum_peaks
+from rz_model.reference.spectrum import PAPER_FIG13, Peak, dominant_peaks, fig13_reading, paper_curve
 
 __all__ = ["load_report_data", "render_report"]
 
@@ -106,8 +106,7 @@ def load_report_data(bag: Path, corner: str | None = None) -> ReportData:
     other_mode = SuspensionMode.ACTIVE if mode is SuspensionMode.PASSIVE else SuspensionMode.PASSIVE
     other_scenario = _with_mode(scenario, other_mode)
     other = _simulated_run(other_scenario, table, drive(other_scenario, duration, offset), mu_time, mu)
-    recorded, other = (dataclasses.replace(r, peaks=tuple(dominant_peaks(r.truth, rate, count=2)),
-                                           paper_peaks=_paper_reading(r, rate)) for r in (recorded, other))
+    recorded, other = (_with_peaks(r, rate) for r in (recorded, other))
     passive, variable = (recorded, other) if mode is SuspensionMode.PASSIVE else (other, recorded)
 
     active = dataclasses.replace(scenario, suspension=dataclasses.replace(
@@ -130,13 +129,11 @@ def load_report_data(bag: Path, corner: str | None = None) -> ReportData:
         replay_error=float(np.max(np.abs(profile.trajectory.normal_reaction[: truth.count] - truth.values[:, 0]))))
 
 
-def _paper_reading(run: Run, rate_hz: float) -> tuple[Peak, ...]:
-    """The first 10 s of the run's true R_z, read as the paper reads its fig 13 (the whole run if shorter)."""
-    first = run.truth[: round(FIG13_SECONDS * rate_hz)]
-    try:
-        return tuple(spectrum_peaks(first, rate_hz, FIG13_BANDS[run.paper_key], len(PAPER_FIG13[run.paper_key])))
-    except ValueError:  # a record too short to reach the band: no reading
-        return ()
+def _with_peaks(run: Run, rate_hz: float) -> Run:
+    """The run with the dominant peaks of its true R_z and the paper's reading of it (fig 13)."""
+    seconds, paper = fig13_reading(run.truth, rate_hz, run.mode)
+    return dataclasses.replace(run, peaks=tuple(dominant_peaks(run.truth, rate_hz, count=2)), paper_peaks=tuple(paper),
+                               paper_seconds=seconds)
 
 
 def _peak_text(peaks: tuple[Peak, ...]) -> str:
@@ -154,8 +151,9 @@ def _run_rows(data: ReportData) -> list[tuple[str, ...]]:
             html.escape(run.label) + ("" if run.simulated else " estimate"),
             f"{r.mean() / 1e3:.3f}", f"{r.std() / 1e3:.3f}", f"{r.min() / 1e3:.3f}", f"{r.max() / 1e3:.3f}",
             f"{np.sum(r > run.bearing) * dt:.3f}", f"{np.sum(r < run.minimum) * dt:.3f}",
-            f"{np.sum(r < data.steering_limit) * dt:.3f}", _peak_text(run.peaks), _peak_text(run.paper_peaks) or "-",
-            _peak_text(PAPER_FIG13[run.paper_key])))
+            f"{np.sum(r < data.steering_limit) * dt:.3f}", _peak_text(run.peaks),
+            f"{_peak_text(run.paper_peaks) or 'none in the band'} ({run.paper_seconds:g} s)",
+            _peak_text(PAPER_FIG13[paper_curve(run.mode)])))
     return rows
 
 
@@ -163,7 +161,8 @@ def summary_html(data: ReportData) -> str:
     """The summary tables as HTML."""
     head = ("run", "mean [kN]", "std [kN]", "min [kN]", "max [kN]", "time above W_s [s]",
             "time below R_z^min [s]", "time below 0.2 R_z,s [s]", "dominant peaks of true R_z",
-            "first 10 s of true R_z, read as the paper's fig 13", "the paper's fig 13")
+            "true R_z read as the paper's fig 13 (its first 10 s; amplitudes compare at 10 s only)",
+            "the paper's fig 13")
     rows = "".join("<tr>" + "".join(f"<td>{c}</td>" for c in row) + "</tr>" for row in _run_rows(data))
     statics = [
         ("static normal reaction R_z,s", f"{data.static_reaction / 1e3:.3f} kN"),

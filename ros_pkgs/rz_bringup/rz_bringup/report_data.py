@@ -36,9 +36,9 @@ class Run:
         bearing: W_s at each ``r_z`` sample [N].
         minimum: R_z^min at each ``r_z`` sample, from the recorded mu_px [N].
         peaks: The two dominant spectral peaks of ``truth`` (fig 13).
-        paper_peaks: ``truth``'s first 10 s read as the paper reads its fig 13
-            (:func:`rz_model.reference.spectrum.spectrum_peaks`), one peak for each of the paper's in this run's
-            :data:`~rz_model.reference.spectrum.FIG13_BANDS` band.
+        paper_peaks: ``truth`` read as the paper reads its fig 13
+            (:func:`rz_model.reference.spectrum.fig13_reading`): its first 10 s, one peak for each of the paper's.
+        paper_seconds: The length of that reading [s]: the drive's, if under 10 s.
     """
 
     mode: str
@@ -54,16 +54,12 @@ class Run:
     minimum: np.ndarray
     peaks: tuple[Peak, ...] = ()
     paper_peaks: tuple[Peak, ...] = ()
+    paper_seconds: float = 0.0
 
     @property
     def label(self) -> str:
         """Legend label: the mode and where it comes from."""
         return f"{self.mode.replace('_', '-')} ({'simulated' if self.simulated else 'recorded'})"
-
-    @property
-    def paper_key(self) -> str:
-        """Which of the paper's fig 13 curves this run compares with: ``passive`` or ``variable``."""
-        return "passive" if self.mode == "passive" else "variable"
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib.figure import Figure
 
-from rz_model.reference.spectrum import PAPER_FIG13, amplitude_spectrum
+from rz_model.reference.spectrum import PAPER_FIG13, amplitude_spectrum, paper_curve
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -210,9 +210,10 @@ def reaction_spectrum(data: ReportData) -> Figure:
             ax.annotate(f"{peak.frequency:.2f} Hz\n{peak.amplitude / 1e3:.2f} kN", (peak.frequency, 1.0),
                         xycoords=("data", "axes fraction"), xytext=(4, -14 - 26 * rank - 56 * (run is data.variable)),
                         textcoords="offset points", color=_colour(run), fontsize="small", va="top")
-        paper = PAPER_FIG13[run.paper_key]
+        curve = paper_curve(run.mode)
+        paper = PAPER_FIG13[curve]
         ax.plot([p.frequency for p in paper], [p.amplitude / 1e3 for p in paper], ls="none", marker="x", ms=8,
-                mew=2, color=_colour(run), label=f"the paper's fig 13, {run.paper_key} (its 10 s record)")
+                mew=2, color=_colour(run), label=f"the paper's fig 13, {curve} (its 10 s record)")
     ax.set_xlim(0.0, SPECTRUM_MAX_HZ)
     ax.set_yscale("log")
     ax.set_ylim(bottom=1e-2)

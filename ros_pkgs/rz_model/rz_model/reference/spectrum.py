@@ -12,7 +12,7 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = ["FIG13_BANDS", "FIG13_SECONDS", "PAPER_FIG13", "Peak", "amplitude_spectrum", "dominant_peaks",
-           "spectrum_peaks"]
+           "fig13_reading", "paper_curve", "spectrum_peaks"]
 
 
 class Peak(NamedTuple):
@@ -72,28 +72,55 @@ def dominant_peaks(signal: np.ndarray, rate_hz: float, count: int = 2, min_frequ
     freq, psd = welch(x - x.mean(), fs=rate_hz, nperseg=nperseg)
     keep = freq >= min_frequency
     freq, psd = freq[keep], psd[keep]
-    idx, _ = find_peaks(psd)
-    if idx.size == 0:
-        idx = np.array([int(np.argmax(psd))])
-    idx = idx[np.argsort(psd[idx])[::-1][:count]]
+    idx = _strongest(psd, find_peaks(psd)[0], np.arange(psd.size), count)
     df = freq[1] - freq[0]
     return [Peak(float(freq[i]), float(np.sqrt(2.0 * psd[i] * df))) for i in idx]
+
+
+def _strongest(values: np.ndarray, peaks: np.ndarray, candidates: np.ndarray, count: int) -> np.ndarray:
+    """The ``count`` largest of ``peaks`` (indices of local maxima of ``values``), strongest first; with no
+    peak, the largest of ``candidates``."""
+    if peaks.size == 0:
+        peaks = candidates[[int(np.argmax(values[candidates]))]]
+    return peaks[np.argsort(values[peaks])[::-1][:count]]
+
+
+def paper_curve(mode: str) -> str:
+    """Which of :data:`PAPER_FIG13`'s curves a suspension mode compares with: ``passive``, else ``variable``
+    (semi-active and active damping, which the paper holds the sprung mass still with)."""
+    return "passive" if mode == "passive" else "variable"
 
 
 def spectrum_peaks(signal: np.ndarray, rate_hz: float, band: tuple[float, float], count: int) -> list[Peak]:
     """The ``count`` largest local maxima of :func:`amplitude_spectrum` in ``band`` [Hz], by frequency.
 
-    This is how the paper reads its Fig. 13; give it a record of :data:`FIG13_SECONDS` to compare
-    amplitudes with :data:`PAPER_FIG13`. With no local maximum in the band (a band at a spectrum's
-    edge), its largest bin.
+    This is how the paper reads its Fig. 13 (:func:`fig13_reading` applies it to the paper's record
+    length and bands). A bin at the band's edge counts when it is a maximum of the whole spectrum;
+    with no maximum in the band, its largest bin. A record whose bins miss the band gives none.
+
+    Raises:
+        ValueError: ``count`` below 1, or a band whose low end is not below its high end.
     """
+    if count < 1 or not band[0] < band[1]:
+        raise ValueError(f"count {count} must be >= 1 and band {band} must run from low to high")
     freq, amp = amplitude_spectrum(signal, rate_hz)
-    keep = np.flatnonzero((freq >= band[0]) & (freq <= band[1]))
-    if keep.size == 0:
-        raise ValueError(f"no frequency of a {len(signal)}-sample record at {rate_hz} Hz lies in {band} Hz")
+    inside = (freq >= band[0]) & (freq <= band[1])
+    if not inside.any():
+        return []
     from scipy.signal import find_peaks  # here, not at import: scipy.signal takes ~2 s to load
 
-    idx, _ = find_peaks(amp[keep])
-    idx = keep[idx] if idx.size else keep[[int(np.argmax(amp[keep]))]]
-    top = idx[np.argsort(amp[idx])[::-1][:count]]
+    maxima = find_peaks(amp)[0]
+    top = _strongest(amp, maxima[inside[maxima]], np.flatnonzero(inside), count)
     return sorted(Peak(float(freq[i]), float(amp[i])) for i in top)
+
+
+def fig13_reading(truth: np.ndarray, rate_hz: float, mode: str) -> tuple[float, list[Peak]]:
+    """A drive's true R_z read as the paper reads its Fig. 13: its first :data:`FIG13_SECONDS` (the whole
+    record if shorter), in the band of the mode's curve, one peak for each of the paper's.
+
+    Returns:
+        (the seconds read, the peaks by frequency): compare amplitudes with the paper's only at 10 s.
+    """
+    first = np.asarray(truth, dtype=float)[: round(FIG13_SECONDS * rate_hz)]
+    curve = paper_curve(mode)
+    return first.size / rate_hz, spectrum_peaks(first, rate_hz, FIG13_BANDS[curve], len(PAPER_FIG13[curve]))
