@@ -150,7 +150,7 @@ class ParameterYamlLoader(yaml.SafeLoader):
             return _RCL_SCALAR
         return _SEQ_TAG if kind is yaml.SequenceNode else _MAP_TAG
 
-    def compose_node(self, parent: yaml.Node | None, index: int) -> yaml.Node | None:
+    def compose_node(self, parent: yaml.Node | None, index: yaml.Node | int | None) -> yaml.Node:
         """Compose the next node as PyYAML does, but refuse an alias, as rcl's parser does."""
         if self.check_event(yaml.AliasEvent):
             event = self.peek_event()  # type: ignore[no-untyped-call]
