@@ -42,6 +42,7 @@ from rz_cdr.codec import (
     joint_state_layout,
     stamped_double_offset,
 )
+from rz_cdr.matrix import doubles, header_stamps, joint_state_spans
 
 if TYPE_CHECKING:
     from collections.abc import Mapping
@@ -75,14 +76,8 @@ class Columns:
         return int(self.stamps_ns.size)
 
 
-def _stamps(matrix: np.ndarray) -> np.ndarray:
-    sec = matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
-    nanosec = matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
-    return sec * 1_000_000_000 + nanosec
-
-
 def _doubles(matrix: np.ndarray, offset: int) -> np.ndarray:
-    return matrix[:, offset:offset + 8].copy().view("<f8")[:, 0]
+    return doubles(matrix, offset)[:, 0]
 
 
 def _joint_index(topic: str, names: tuple[str, ...] | list[str], positions: int, joint: str | None) -> int | None:
@@ -119,8 +114,7 @@ def _bulk(topic: str, type_name: str, datas: list[bytes], matrix: np.ndarray | N
     if type_name == _JOINT_STATE:
         layout = joint_state_layout(first)
         # The frame, the names and the three counts (the stamp and the values aside) fix the layout: all equal.
-        fixed = [slice(12, layout.count_offsets[0] + 4), *(slice(o, o + 4) for o in layout.count_offsets[1:])]
-        if not all((matrix[:, f] == matrix[0, f]).all() for f in fixed):
+        if not all((matrix[:, f] == matrix[0, f]).all() for f in joint_state_spans(layout)):
             return None
         i = _joint_index(topic, layout.names, layout.counts[0], joint)
         if i is None and joint is not None:
@@ -128,14 +122,14 @@ def _bulk(topic: str, type_name: str, datas: list[bytes], matrix: np.ndarray | N
         nan = np.full(count, np.nan)
         position = _doubles(matrix, layout.position + 8 * i) if i is not None else nan
         effort = _doubles(matrix, layout.effort + 8 * i) if i is not None and i < layout.counts[2] else nan
-        return _stamps(matrix), {"position": position, "effort": effort}
+        return header_stamps(matrix), {"position": position, "effort": effort}
     names = _COLUMNS[type_name]
     fields = {n: _doubles(matrix, stamped_double_offset(first, i + _FIRST_DOUBLE[type_name]))
               for i, n in enumerate(names)}
     if type_name == _IMU:  # an acceleration marked unknown is no value, as decode_imu_accel_z refuses it
         unknown = _doubles(matrix, stamped_double_offset(first, _IMU_ACCEL_COVARIANCE)) == -1.0
         fields["accel_z"] = np.where(unknown, np.nan, fields["accel_z"])
-    return _stamps(matrix), fields
+    return header_stamps(matrix), fields
 
 
 def _one_by_one(topic: str, type_name: str, datas: list[bytes], joint: str | None = None

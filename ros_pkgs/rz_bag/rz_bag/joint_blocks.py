@@ -14,6 +14,7 @@ from typing import NamedTuple
 import numpy as np
 
 from rz_cdr.codec import CdrError, decode_joint_state, joint_state_layout
+from rz_cdr.matrix import doubles, stamp_parts
 
 __all__ = ["JointStates", "Undecodable", "grouped_joint_states", "uniform_joint_states"]
 
@@ -55,10 +56,9 @@ def uniform_joint_states(matrix: np.ndarray) -> JointStates | None:
         if not (matrix[:, a:b] == matrix[0, a:b]).all():
             return None
     count = matrix.shape[0]
-    sec = matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64)
-    nanosec = matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64)
-    position = matrix[:, pos:pos + 8 * n_position].copy().view("<f8")
-    effort = matrix[:, eff:eff + 8 * n_effort].copy().view("<f8") if eff is not None else np.zeros((count, 0))
+    sec, nanosec = stamp_parts(matrix)
+    position = doubles(matrix, pos, n_position)
+    effort = doubles(matrix, eff, n_effort) if eff is not None else np.zeros((count, 0))
     return JointStates(sec, nanosec, layout.names, position, effort)
 
 

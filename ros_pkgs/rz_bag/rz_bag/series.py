@@ -32,6 +32,7 @@ from rz_cdr.codec import (
     joint_state_layout,
     stamped_double_offset,
 )
+from rz_cdr.matrix import doubles, header_stamps, joint_state_spans
 
 __all__ = ["DiagnosticEvent", "Series", "load_series"]
 
@@ -109,7 +110,7 @@ def _matrix_values(type_name: str, matrix: np.ndarray) -> np.ndarray | None:
     try:
         if type_name == "sensor_msgs/msg/JointState":
             layout = joint_state_layout(first)
-            fixed += [slice(12, layout.count_offsets[0] + 4), *(slice(o, o + 4) for o in layout.count_offsets[1:])]
+            fixed += joint_state_spans(layout)
             blocks = [(start, n) for start, n in zip((layout.position, layout.velocity, layout.effort), layout.counts,
                                                      strict=True) if n]
         elif type_name in ("geometry_msgs/msg/WrenchStamped", "geometry_msgs/msg/Vector3Stamped"):
@@ -124,7 +125,7 @@ def _matrix_values(type_name: str, matrix: np.ndarray) -> np.ndarray | None:
         return None
     if not all((matrix[:, f] == matrix[0, f]).all() for f in fixed):
         return None
-    columns = [matrix[:, start:start + 8 * n].copy().view("<f8") for start, n in blocks]
+    columns = [doubles(matrix, start, n) for start, n in blocks]
     return np.hstack(columns) if columns else np.empty((matrix.shape[0], 0))
 
 
@@ -140,8 +141,7 @@ def _bulk_series(contents: BagContents, topics: Iterable[str] | None) -> tuple[d
     for topic, (type_name, matrix, log_times) in (matrices or {}).items():
         if (np.diff(log_times) < 0).any():  # out of log-time order: message by message, as the reader orders them
             continue
-        stamps = (matrix[:, 4:8].copy().view("<i4")[:, 0].astype(np.int64) * 1_000_000_000
-                  + matrix[:, 8:12].copy().view("<u4")[:, 0].astype(np.int64))
+        stamps = header_stamps(matrix)
         if is_vehicle_topic(topic, type_name):
             split = corner_columns(topic, type_name, matrix)
             if split is None or any(t in out for t, *_ in split):

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from rz_cdr.codec import CdrError
+from rz_cdr.matrix import doubles
 from rz_cdr.vehicle import WHEEL_ARRAYS, array_layout
 
 __all__ = ["VEHICLE_TYPES", "corner_columns", "corner_rows", "is_vehicle_topic"]
@@ -119,8 +120,7 @@ def corner_columns(topic: str, type_name: str, matrix: np.ndarray
     counts = {kind: n for kind, (_, n) in zip(kinds, arrays, strict=True)}
 
     def f8(array: str, i: int) -> np.ndarray:
-        at = starts[array] + 8 * i
-        return matrix[:, at:at + 8].copy().view("<f8")[:, 0]
+        return doubles(matrix, starts[array] + 8 * i)[:, 0]
 
     def u1(array: str, i: int) -> np.ndarray:
         return matrix[:, starts[array] + i]
