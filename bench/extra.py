@@ -2,7 +2,7 @@
 
 They measure what one 40-minute run cannot hold or should not share a machine with: a long soak,
 the Foxglove bridge, the sweep's scaling, the cost of each node's own work, the live status line,
-dropouts bridged against restarts, and the bag writer. ``--sections extra`` runs them all.
+dropouts bridged against restarts, the bag writer, and the corner axis's cost. ``--sections extra`` runs them all.
 Each returns its figures as a dict, and :func:`lines` turns them into the summary table's lines.
 """
 
@@ -13,12 +13,13 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import bench_bag_write, bench_bridge, bench_gaps, bench_stages, bench_status, bench_sweep, soak
+from bench import (bench_bag_write, bench_bridge, bench_corner_axis, bench_gaps, bench_stages, bench_status,
+                   bench_sweep, soak)
 from bench.common import verdict
 
 __all__ = ["EXTRA_SECTIONS", "lines", "run"]
 
-EXTRA_SECTIONS = ("soak", "bridge", "sweep", "stages", "status", "gaps", "bag_write")
+EXTRA_SECTIONS = ("soak", "bridge", "sweep", "stages", "status", "gaps", "bag_write", "corner_axis")
 MEMORY_TARGET = 2.0  # % growth of each node's resident memory over the soak
 
 
@@ -37,6 +38,7 @@ RUNNERS: dict[str, Callable[[bool], dict[str, Any]]] = {
     "status": lambda quick: bench_status.run(30.0 if quick else 35.0, "fl" if quick else "fl,fr,rl,rr"),
     "gaps": lambda quick: bench_gaps.run(6.0 if quick else 40.0),
     "bag_write": lambda quick: bench_bag_write.run(20_000 if quick else bench_bag_write.N),
+    "corner_axis": lambda quick: bench_corner_axis.run(1000 if quick else 20000),
 }
 
 
@@ -116,9 +118,18 @@ def _bag_write_rows(r: dict[str, Any]) -> list[Row]:
     return rows
 
 
+def _corner_axis_rows(r: dict[str, Any]) -> list[Row]:
+    rows: list[Row] = []
+    for corners, c in r.items():
+        rows.append((f"{corners} corner(s): per-corner bank steps", c["per_corner_us"], "us per sample", "", None, ""))
+        rows.append((f"{corners} corner(s): array floor", c["array_floor_us"], "us per sample", "x per-corner steps",
+                     c["array_floor_us"] / c["per_corner_us"], ""))
+    return rows
+
+
 ROWS: dict[str, Callable[[dict[str, Any]], list[Row]]] = {
     "soak": _soak_rows, "bridge": _bridge_rows, "sweep": _sweep_rows, "stages": _stages_rows,
-    "status": _status_rows, "gaps": _gaps_rows, "bag_write": _bag_write_rows,
+    "status": _status_rows, "gaps": _gaps_rows, "bag_write": _bag_write_rows, "corner_axis": _corner_axis_rows,
 }
 
 

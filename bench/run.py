@@ -8,8 +8,8 @@ are folded into ``latest.json`` (committed, ``bench/tables.py``), and a full-len
 repository's ``bench/results`` rewrites the tables of ``docs/performance.md`` from it.
 
 Usage: ``python -m bench.run [--quick] [--sections NAME,...] [--results-dir DIR]``. The default
-sections are ``SECTIONS``; ``bench/extra.py``'s (soak, bridge, sweep, stages, status, gaps,
-bag_write) run only when named, or all with ``--sections extra``.
+sections are ``SECTIONS``; ``bench/extra.py``'s (soak, bridge, sweep, stages, status, gaps, bag_write,
+corner_axis) run only when named, or all with ``--sections extra``.
 ``--quick`` runs a tiny version of each section (well under a minute) and is what the smoke test runs.
 
 The ``latency`` section is ``bench/bench_latency.py``'s ``run(quick: bool) -> dict`` when
