@@ -13,8 +13,16 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from bench import (bench_bag_write, bench_bridge, bench_corner_axis, bench_gaps, bench_stages, bench_status,
-                   bench_sweep, soak)
+from bench import (
+    bench_bag_write,
+    bench_bridge,
+    bench_corner_axis,
+    bench_gaps,
+    bench_stages,
+    bench_status,
+    bench_sweep,
+    soak,
+)
 from bench.common import verdict
 
 __all__ = ["EXTRA_SECTIONS", "lines", "run"]

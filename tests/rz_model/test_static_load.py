@@ -10,12 +10,13 @@ import pytest
 from rz_model.errors import ParameterError
 from rz_model.estimation.input_guard import InputLimits
 from rz_model.estimation.observer import EstimatorParams
-from rz_model.estimation.static_load import MIN_BLOCKS, StaticLoadEstimator
+from rz_model.estimation.static_load import StaticLoadEstimator
 from rz_model.monitoring.alarms import AlarmParams
 from rz_model.parameters.params import CornerParams, SuspensionParams
 from rz_model.physics.coupling import static_normal_reaction
 from rz_model.physics.drive import drive
 from rz_model.physics.plant import PlantParams
+from rz_model.physics.recurrence import first_order
 from rz_model.physics.scenario import Scenario, terrain_for
 from rz_model.physics.sensor import SensorParams, TravelSensor
 from rz_model.physics.terrain import TerrainParams
@@ -30,7 +31,7 @@ RATE = 1000.0
 
 
 def _estimator(**kw: float) -> StaticLoadEstimator:
-    args = {"window": 10.0, "block": 0.5, "payload_sigma": 0.15, "force_noise": 200e3 * 5e-5,
+    args = {"window": 10.0, "settle": 1.5, "payload_sigma": 0.15, "force_noise": 200e3 * 5e-5,
             "converged_fraction": 0.01, **kw}
     return StaticLoadEstimator(CORNER, RATE, **args)
 
@@ -62,7 +63,7 @@ def test_the_travel_zero_shows_a_payload_as_compression_and_the_true_zero_hides_
         PlantParams(travel_zero="ride_height")
 
 
-@pytest.mark.parametrize("field, value", [("static_load_window", -1.0), ("static_load_block", 0.0),
+@pytest.mark.parametrize("field, value", [("static_load_window", -1.0), ("static_load_settle", 0.0),
                                           ("payload_sigma", 11.0), ("static_load_converged", 0.0)])
 def test_its_parameters_are_refused_with_their_name_and_range(field: str, value: float) -> None:
     with pytest.raises(ParameterError, match=rf"estimator\.{field} must be in"):
@@ -101,10 +102,9 @@ def test_an_absurd_sample_is_not_learnt_from_in_either_path() -> None:
         assert (est.excess, est.sigma) == pytest.approx((clean.excess, clean.sigma), rel=1e-9)
 
 
-def test_the_prior_holds_until_enough_blocks_then_the_data_take_over() -> None:
+def test_the_prior_holds_until_the_settling_travel_is_in_then_the_data_take_over() -> None:
     est = _estimator()
-    block = round(0.5 * RATE)
-    for _ in range(MIN_BLOCKS * block - 1):
+    for _ in range(round(1.5 * RATE) - 1):  # estimator.static_load_settle
         est.step(0.01)  # 2 kN of payload, at rest
     assert est.excess == 0.0
     assert est.sigma == pytest.approx(0.15 * 1221.7 * 9.81)
@@ -135,6 +135,54 @@ def test_driving_a_payload_is_found_within_ten_seconds(cls: str, scale: float) -
     truth = R_ZS + _true_excess(scale)
     assert abs(est.static_reaction - truth) <= 0.02 * truth
     assert abs(est.static_reaction - truth) <= 4.0 * est.sigma  # and it knows about how well
+
+
+def test_its_sigma_is_the_spread_of_its_error_when_the_force_departs_as_a_momentum_derivative() -> None:
+    """An oracle of Newton's law for the body, not the simulator: s = Delta R + d/dt(m v) with v a bounded random
+    body velocity (Ornstein-Uhlenbeck, 0.3 m/s, 0.3 s), plus the sensor's white noise, and Delta R drawn from the
+    prior. The posterior's 2-sigma holds the error about 95 % of the time, and its sigma is the error's RMS,
+    where batch means of s took the departures as independent and claimed several times more."""
+    mass, speed, tau = 1221.7, 0.3, 0.3
+    prior = 0.15 * mass * 9.81
+    a = np.exp(-1.0 / (tau * RATE))
+    inside, err_sq, sigma_sq = [], [], []
+    for seed in range(60):
+        rng = np.random.default_rng(seed)
+        shocks = rng.normal(0.0, speed * np.sqrt(1.0 - a * a), round(20.0 * RATE))
+        shocks[0] = rng.normal(0.0, speed)
+        v = first_order(a, shocks, 0.0)
+        excess = rng.normal(0.0, prior)
+        s = excess + mass * np.diff(np.concatenate([[0.0], v])) * RATE + rng.normal(0.0, 10.0, v.size)
+        est = _estimator()
+        out, sigma = est.run_force(s)
+        at = np.arange(round(3.0 * RATE), v.size, 500)
+        error = np.asarray(out)[at] - excess
+        inside.append(np.abs(error) <= 2.0 * np.asarray(sigma)[at])
+        err_sq.append(error**2)
+        sigma_sq.append(np.asarray(sigma)[at] ** 2)
+    coverage = float(np.mean(np.concatenate(inside)))
+    ratio = float(np.sqrt(np.mean(np.concatenate(err_sq)) / np.mean(np.concatenate(sigma_sq))))
+    assert 0.90 <= coverage <= 0.99, coverage
+    assert 0.7 <= ratio <= 1.3, ratio
+
+
+@pytest.mark.parametrize("seed", [101, 103])
+def test_under_a_saturating_active_actuator_a_payload_is_found_within_ten_seconds(seed: int) -> None:
+    """A 10 kN actuator saturates in about half the samples of class E: the body swings, and a payload of -20 % is
+    still found within 2 % from 10 s on (batch means erred by 2.8 and 3.8 % after 10 s on these seeds, and held
+    the estimate near the prior for 22 and 16 s)."""
+    scale, seconds, noise = 0.8, 30.0, 5e-5
+    scenario = Scenario(terrain=TerrainParams(length=seconds * 40 / 3.6 + 100.0, terrain_class="E", seed=seed),
+                        suspension=SuspensionParams(mode="active", active_force_limit=10e3), rate_hz=RATE)
+    plant = PlantParams(sprung_mass_scale=scale)
+    tr = drive(scenario, seconds, profile=terrain_for(scenario), plant=plant).trajectory
+    travel = TravelSensor(SensorParams(seed=1000 + seed, noise_std=noise), RATE,
+                          plant.travel_offset(CORNER)).measure(tr.travel)
+    assert np.mean(np.abs(tr.damper_force) >= 0.999 * 10e3) > 0.3  # it does saturate
+    excess, _ = _estimator(force_noise=200e3 * noise).run(travel, tr.damper_force)
+    truth = R_ZS + _true_excess(scale)
+    error = np.abs(R_ZS + np.asarray(excess) - truth)
+    assert np.all(error[round(10.0 * RATE):] <= 0.02 * truth), float(error[round(10.0 * RATE):].max() / truth)
 
 
 def test_the_observer_is_right_under_an_untold_payload_and_wrong_without_the_static_load() -> None:

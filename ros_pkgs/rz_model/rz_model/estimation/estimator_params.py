@@ -45,8 +45,8 @@ class EstimatorParams(ValidatedParams):
                                        "behind model_error_gain")
     static_load_window: float = ranged(10.0, 0.0, 3600.0, unit="s", doc="forgetting time of the static load found "
                                        "online from the travel (adaptive, kalman); 0 = the nominal R_z,s, no payload")
-    static_load_block: float = ranged(0.5, 1e-3, 60.0, low_open=True, unit="s", doc="block length of the static "
-                                      "load's batch-means variance")
+    static_load_settle: float = ranged(1.5, 1e-3, 60.0, low_open=True, unit="s", doc="travel before the static "
+                                       "load's data count (before: its prior, the nominal load)")
     payload_sigma: float = ranged(0.15, 0.0, 10.0, unit="1", doc="prior 1-sigma of the payload, x the nominal "
                                   "sprung weight m_s g; 0 = the nominal static load, no payload")
     static_load_converged: float = ranged(0.01, 0.0, 1.0, low_open=True, unit="1", doc="the static load counts as "

@@ -14,14 +14,22 @@ active actuator's dynamic force average out.  :class:`StaticLoadEstimator` forge
 
 * the mean of s: an expanding mean (weights 1/k) until ``window`` seconds of samples, then an
   exponentially forgotten one (weight dt / ``window``);
-* its variance: s is correlated over the suspension's own periods, so its samples are grouped in
-  blocks of ``block`` seconds whose means are nearly independent (batch means).  The forgotten
-  variance of the block means, times the block length and the sum of the squared sample weights,
-  is the variance of the mean; it is at least the sensor noise's own, (K_s sigma_L)^2 times that
-  sum, so a still, quantised sensor never claims zero;
+* its variance: s is not white.  Newton's law for the body (eqs 3-4) makes its departure from the mean
+  a time derivative, ``s - Delta R = d/dt (m_s z_s' - C_s L)`` (with C_s only for the passive damper,
+  whose force the travel does not carry), of a quantity that stays bounded while the vehicle drives.  So
+  the integral of s's departures, ``P = sum (s - mean) dt``, wanders about a level (the body's
+  momentum), and a weighted mean of s errs by the newest and the oldest weights times P's departure
+  from its own mean (summation by parts): a variance ``(w_new^2 + w_old^2) var(P)``, which falls as
+  1 / T^2 over a window T, not as 1 / T.  ``var(P)`` is P's forgotten variance over a quarter of the
+  mean's window (:data:`DRIFT_WINDOW`), unbiased by its weights.  Grouping s in blocks and taking their
+  means as independent (batch means, as this estimated before) overstated the variance several times,
+  since a block's mean is a momentum difference that the next block's cancels; under a saturating active
+  actuator, whose body swings, that held the estimate at the prior for over 20 s.  The white sensor
+  noise's share, (K_s sigma_L)^2 times the sum of the squared weights, is the floor, so a still,
+  quantised sensor never claims zero;
 * a prior: Delta R = 0 with 1-sigma ``payload_sigma`` x m_s g (the nominal vehicle, as well as
   the user knows it); the estimate is the precision-weighted mean of prior and data.  Until
-  :data:`MIN_BLOCKS` blocks are in, it is the prior's.
+  ``settle`` seconds of samples are in (P must have swung), it is the prior's.
 
 What it cannot tell apart: a zero error of the sensor (``sensor.bias``) is a payload of K_s x bias;
 an asymmetric damper's mean force ("jacking") and a grade's load transfer shift the mean too.
@@ -47,12 +55,13 @@ from rz_model.parameters.params import CornerParams
 from rz_model.physics.coupling import static_normal_reaction
 from rz_model.physics.recurrence import first_order
 
-__all__ = ["FORCE_LIMIT", "MIN_BLOCKS", "StaticLoad", "StaticLoadEstimator"]
+__all__ = ["FORCE_LIMIT", "StaticLoad", "StaticLoadEstimator"]
 
-#: Blocks of travel before the data count: a variance from fewer is too rough to weigh them by.
-MIN_BLOCKS = 3
 #: |K_s L - F_sd| beyond this x R_z,s is not learnt from.
 FORCE_LIMIT = 10.0
+#: P's statistics forget this many times faster than the mean: after a payload change the lagging mean makes P
+#: ramp, and that ramp must leave P's variance soon after the mean has caught up (else the prior holds it back).
+DRIFT_WINDOW = 4.0
 
 
 class StaticLoad(NamedTuple):
@@ -69,21 +78,21 @@ class StaticLoadEstimator:
         corner: The nominal corner (K_s, m_s, g, and R_z,s for the converged test).
         rate_hz: The travel's sample rate [Hz].
         window: Forgetting time of the mean [s].
-        block: Length of the batch-means blocks [s].
+        settle: Travel before the data count [s]: a variance from less is too rough to weigh them by.
         payload_sigma: Prior 1-sigma of the payload, x the nominal sprung weight m_s g.
         force_noise: The white noise of one sample of the force [N], the variance floor (the travel's:
             K_s sigma_L).
         converged_fraction: Converged while the 1-sigma is at most this x the nominal R_z,s.
     """
 
-    def __init__(self, corner: CornerParams, rate_hz: float, window: float, block: float, payload_sigma: float,
+    def __init__(self, corner: CornerParams, rate_hz: float, window: float, settle: float, payload_sigma: float,
                  force_noise: float, converged_fraction: float) -> None:
         self.stiffness = corner.suspension_stiffness
         self.nominal = static_normal_reaction(corner)
         self.gravity = corner.gravity
         self._cap = max(1.0, window * rate_hz)  # samples: 1 / the forgotten weight
-        self._block = max(1, round(block * rate_hz))
-        self._block_cap = max(1.0, window / (self._block / rate_hz))
+        self._settle = max(2, round(settle * rate_hz))  # samples; two at least, for a variance
+        self._drift_cap = max(1.0, self._cap / DRIFT_WINDOW)
         prior = payload_sigma * corner.sprung_mass * corner.gravity
         self._prior_precision = math.inf if prior == 0.0 else 1.0 / (prior * prior)
         self._noise_var = force_noise * force_noise
@@ -95,7 +104,7 @@ class StaticLoadEstimator:
     def from_estimator(cls, corner: CornerParams, rate_hz: float, estimator: EstimatorParams) -> StaticLoadEstimator:
         """The estimator the observer runs with ``estimator``'s ``static_load_*``, ``payload_sigma`` and
         ``noise_std`` (the variance floor K_s sigma_L): for analysis beside it, on the same samples."""
-        return cls(corner, rate_hz, estimator.static_load_window, estimator.static_load_block,
+        return cls(corner, rate_hz, estimator.static_load_window, estimator.static_load_settle,
                    estimator.payload_sigma, corner.suspension_stiffness * estimator.noise_std,
                    estimator.static_load_converged)
 
@@ -104,12 +113,11 @@ class StaticLoadEstimator:
         self._count = 0  # samples taken
         self._mean = 0.0  # the forgotten mean of s
         self._weights_sq = 0.0  # the sum of the squared normalised weights behind it
-        self._block_sum = 0.0
-        self._block_fill = 0
-        self._blocks = 0
-        self._block_mean = 0.0  # forgotten mean and variance of the block means
-        self._block_var = 0.0
-        self._block_weights_sq = 0.0
+        self._oldest = 0.0  # the oldest sample's weight in it
+        self._drift = 0.0  # P: the sum of each sample's departure from the mean before it [N]
+        self._drift_mean = 0.0  # P's forgotten mean, the sum of its squared weights, and its variance
+        self._drift_wsq = 0.0
+        self._drift_var = 0.0
         self.excess, self.sigma = 0.0, self._prior_sigma()
 
     def _prior_sigma(self) -> float:
@@ -145,30 +153,25 @@ class StaticLoadEstimator:
             return self.excess
         self._count += 1
         w = 1.0 / min(self._count, self._cap)
+        self._drift += s - self._mean
         self._mean += w * (s - self._mean)
         self._weights_sq = (1.0 - w) * (1.0 - w) * self._weights_sq + w * w
-        self._block_sum += s
-        self._block_fill += 1
-        if self._block_fill == self._block:
-            self._close_block(self._block_sum / self._block)
-            self._block_sum, self._block_fill = 0.0, 0
+        self._oldest = 1.0 if self._count == 1 else self._oldest * (1.0 - w)
+        wp = 1.0 / min(self._count, self._drift_cap)
+        delta = self._drift - self._drift_mean
+        self._drift_mean += wp * delta
+        self._drift_wsq = (1.0 - wp) * (1.0 - wp) * self._drift_wsq + wp * wp
+        self._drift_var = (1.0 - wp) * (self._drift_var + wp * delta * delta)
         self._posterior(self._mean, self._weights_sq)
         return self.excess
 
-    def _close_block(self, b: float) -> None:
-        self._blocks += 1
-        w = 1.0 / min(self._blocks, self._block_cap)
-        delta = b - self._block_mean
-        self._block_mean += w * delta
-        self._block_var = (1.0 - w) * (self._block_var + w * delta * delta)
-        self._block_weights_sq = (1.0 - w) * (1.0 - w) * self._block_weights_sq + w * w
-
     def _data_variance(self, weights_sq: float) -> float:
-        """The variance of the mean of s, from the block means (inf before two blocks)."""
-        if self._blocks < MIN_BLOCKS:
+        """The variance of the mean of s, from P's (inf until ``settle`` of samples)."""
+        if self._count < self._settle:
             return math.inf
-        unbiased = self._block_var / (1.0 - self._block_weights_sq)
-        return max(unbiased * self._block, self._noise_var) * weights_sq
+        w = 1.0 / min(self._count, self._cap)
+        drift = self._drift_var / (1.0 - self._drift_wsq) * (w * w + self._oldest * self._oldest)
+        return max(drift, self._noise_var * weights_sq)
 
     def _posterior(self, mean: float, weights_sq: float) -> None:
         data = self._data_variance(weights_sq)
@@ -200,55 +203,76 @@ class StaticLoadEstimator:
             for k, value in enumerate(s.tolist()):
                 excess[k], sigma[k] = self.step_force(value), self.sigma
             return StaticLoad(excess, sigma)
-        mean, weights_sq = self._means(s)
-        before = np.concatenate([[0.0], np.cumsum(s)])  # before[i]: the sum of s[:i]
-        # Blocks close at these samples; a closing sample already sees the new block statistics, as in step.
-        closes = np.flatnonzero((self._block_fill + 1 + np.arange(n)) % self._block == 0).tolist()
-        open_from, segment = 0, 0  # the first sample of the open block, of the segment under one set of statistics
-        for close in closes:
-            self._posterior_into(mean, weights_sq, excess, sigma, segment, close)
-            self._close_block((self._block_sum + before[close + 1] - before[open_from]) / self._block)
-            self._block_sum, open_from, segment = 0.0, close + 1, close
-        self._posterior_into(mean, weights_sq, excess, sigma, segment, n)
-        self._block_sum += float(before[n] - before[open_from])
-        self._block_fill = (self._block_fill + n) % self._block
+        counts = self._count + 1 + np.arange(n)
+        mean, weights_sq = _forgotten(s, self._count, self._cap, self._mean, self._weights_sq)
+        w = 1.0 / np.minimum(counts, self._cap)
+        growing = int(np.searchsorted(counts, self._cap, side="right"))  # samples with weight 1/count
+        oldest = np.empty(n)  # the oldest sample's weight: 1/k, then shrinking by 1 - w a sample
+        oldest[:growing] = 1.0 / counts[:growing]
+        o0 = float(oldest[growing - 1]) if growing else self._oldest
+        oldest[growing:] = o0 * (1.0 - 1.0 / self._cap) ** np.arange(1, n - growing + 1)
+        drift = self._drift + np.cumsum(s - np.concatenate([[self._mean], mean[:-1]]))
+        drift_mean, drift_wsq = _forgotten(drift, self._count, self._drift_cap, self._drift_mean, self._drift_wsq)
+        drift_var = _forgotten_variance(drift, drift_mean, self._count, self._drift_cap, self._drift_mean,
+                                        self._drift_var)
+        with np.errstate(divide="ignore", invalid="ignore"):  # the first sample's 1 - sum w^2 is 0: not yet used
+            data = np.maximum(drift_var / (1.0 - drift_wsq) * (w * w + oldest * oldest), self._noise_var * weights_sq)
+        data[counts < self._settle] = math.inf
+        self._posterior_into(mean, data, excess, sigma)
         self._count += n
-        self._mean, self._weights_sq = float(mean[-1]), float(weights_sq[-1])
+        self._mean, self._weights_sq, self._oldest = float(mean[-1]), float(weights_sq[-1]), float(oldest[-1])
+        self._drift, self._drift_mean, self._drift_wsq = float(drift[-1]), float(drift_mean[-1]), float(drift_wsq[-1])
+        self._drift_var = float(drift_var[-1])
         self.excess, self.sigma = float(excess[-1]), float(sigma[-1])
         return StaticLoad(excess, sigma)
 
-    def _means(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The forgotten mean of s and the sum of its squared weights after each sample of a block."""
-        n = s.size
-        counts = self._count + 1 + np.arange(n)
-        growing = int(np.searchsorted(counts, self._cap, side="right"))  # samples with weight 1/count
-        mean, weights_sq = np.empty(n), np.empty(n)
-        if growing:
-            mean[:growing] = (self._count * self._mean + np.cumsum(s[:growing])) / counts[:growing]
-            weights_sq[:growing] = 1.0 / counts[:growing]  # the plain mean's
-        if growing < n:
-            w = 1.0 / self._cap
-            m0 = float(mean[growing - 1]) if growing else self._mean
-            q0 = float(weights_sq[growing - 1]) if growing else self._weights_sq
-            mean[growing:] = first_order(1.0 - w, s[growing:], m0, w)
-            a = (1.0 - w) ** 2
-            steps = np.arange(1, n - growing + 1)
-            weights_sq[growing:] = a**steps * q0 + w * w * (1.0 - a**steps) / (1.0 - a)
-        return mean, weights_sq
-
-    def _posterior_into(self, mean: np.ndarray, weights_sq: np.ndarray, excess: np.ndarray, sigma: np.ndarray,
-                        start: int, stop: int) -> None:
-        """:meth:`_posterior` for samples [start, stop), under the block statistics as they are now."""
-        if start >= stop:
-            return
+    def _posterior_into(self, mean: np.ndarray, data: np.ndarray, excess: np.ndarray, sigma: np.ndarray) -> None:
+        """:meth:`_posterior` for each sample of a block, given the variance of its mean (inf: the prior's)."""
         if math.isinf(self._prior_precision):
-            excess[start:stop], sigma[start:stop] = 0.0, 0.0
+            excess[:], sigma[:] = 0.0, 0.0
             return
-        if self._blocks < MIN_BLOCKS:
-            excess[start:stop], sigma[start:stop] = 0.0, self._prior_sigma()
-            return
-        unbiased = self._block_var / (1.0 - self._block_weights_sq)
-        data = max(unbiased * self._block, self._noise_var) * weights_sq[start:stop]
         precision = self._prior_precision + 1.0 / data
-        excess[start:stop] = mean[start:stop] / data / precision
-        sigma[start:stop] = 1.0 / np.sqrt(precision)
+        excess[:] = np.where(np.isinf(data), 0.0, mean / data / precision)
+        sigma[:] = 1.0 / np.sqrt(precision)
+
+
+def _forgotten(x: np.ndarray, count: int, cap: float, mean0: float, wsq0: float) -> tuple[np.ndarray, np.ndarray]:
+    """The mean of x with weights 1/k up to ``cap`` samples, then 1/cap, after each sample of a block that follows
+    ``count`` samples (whose mean and sum of squared normalised weights were ``mean0`` and ``wsq0``): the means and
+    those sums."""
+    n = x.size
+    counts = count + 1 + np.arange(n)
+    growing = int(np.searchsorted(counts, cap, side="right"))  # samples with weight 1/count
+    mean, weights_sq = np.empty(n), np.empty(n)
+    if growing:
+        mean[:growing] = (count * mean0 + np.cumsum(x[:growing])) / counts[:growing]
+        weights_sq[:growing] = 1.0 / counts[:growing]  # the plain mean's
+    if growing < n:
+        w = 1.0 / cap
+        m0 = float(mean[growing - 1]) if growing else mean0
+        q0 = float(weights_sq[growing - 1]) if growing else wsq0
+        mean[growing:] = first_order(1.0 - w, x[growing:], m0, w)
+        a = (1.0 - w) ** 2
+        steps = np.arange(1, n - growing + 1)
+        weights_sq[growing:] = a**steps * q0 + w * w * (1.0 - a**steps) / (1.0 - a)
+    return mean, weights_sq
+
+
+def _forgotten_variance(x: np.ndarray, mean: np.ndarray, count: int, cap: float, mean0: float,
+                        var0: float) -> np.ndarray:
+    """The variance of x with the weights of :func:`_forgotten` (whose ``mean`` it takes), after each sample:
+    ``v_k = (1 - w)(v_(k-1) + w (x_k - mean_(k-1))^2)``; with w = 1/k that is
+    ``k v_k = (k-1) v_(k-1) + (k-1)/k d^2``."""
+    n = x.size
+    counts = count + 1 + np.arange(n)
+    growing = int(np.searchsorted(counts, cap, side="right"))
+    delta = x - np.concatenate([[mean0], mean[:-1]])
+    var = np.empty(n)
+    if growing:
+        k = counts[:growing]
+        var[:growing] = (count * var0 + np.cumsum((k - 1) / k * delta[:growing] ** 2)) / k
+    if growing < n:
+        w = 1.0 / cap
+        v0 = float(var[growing - 1]) if growing else var0
+        var[growing:] = first_order(1.0 - w, delta[growing:] ** 2, v0, (1.0 - w) * w)
+    return var

@@ -134,7 +134,7 @@ class MonitorPipeline:
         #: The static load found from the R_z estimates (their forgotten mean), which the boundaries that
         #: scale with R_z,s follow; None with ``estimator.static_load_window`` 0 (the nominal R_z,s).
         self.static_load = (StaticLoadEstimator(scenario.corner, scenario.rate_hz, tuning.static_load_window,
-                                                tuning.static_load_block, tuning.payload_sigma,
+                                                tuning.static_load_settle, tuning.payload_sigma,
                                                 tuning.model_error_floor * table.static_reaction,
                                                 tuning.static_load_converged)
                             if tuning.static_load_window > 0.0 else None)
