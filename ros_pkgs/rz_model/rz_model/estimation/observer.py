@@ -44,9 +44,11 @@ coverage of +-2 sigma; ``bench/bench_rough.py`` measures the coverage on evaluat
 **A payload the observer was not told about.** With the travel measured from the nominal-load
 ride height (as vehicles calibrate it), a payload shows as static deflection, and the Kalman
 estimators find the static load online (:mod:`rz_model.estimation.static_load`, ``static_load_window``
-10 s): its excess over the nominal, Delta R, enters eq 19 as a known input of
-``(m_u / (m_s + m_u)) Delta R`` on top of F_sd, which is what the body's extra weight adds to
-the wheel's acceleration beyond the ``(1 + m_u/m_s) K_s L`` the travel already gives.  Its
+10 s): its excess over the nominal, Delta R, enters eq 19 as a known input on top of F_sd, what the
+body's extra mass changes in the wheel's acceleration: at rest ``(m_u / (m_s + m_u)) Delta R``, and
+while the suspension force S = K_s L - F_sd swings, that times ``(S + m_s g) / (m_s g + Delta R)``,
+since the heavier body moves less under S (``_payload_force``; under a saturating actuator S stays
+large, and the first form alone cost 1.24x the nominal RMS on class E at -20 %).  Its
 1-sigma adds ``(m_u / m_s) sigma(Delta R)`` in quadrature (what an error in Delta R moves R_z
 by), and the model-error allowance scales with the dynamic load F - Delta R.  The
 differentiator estimators do not use it.
@@ -183,7 +185,8 @@ class NormalReactionObserver:
                        if (asymmetry != 0.0 or identifier is not None or tolerance is not None) and self.has_sigma
                        else None)
         total = corner.sprung_mass + corner.unsprung_mass
-        self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R
+        self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R, at rest
+        self._sprung_weight = corner.sprung_mass * corner.gravity
         self._payload_gain = corner.unsprung_mass / corner.sprung_mass  # d R_z / d Delta R at steady state
         self._load_forget = math.exp(-self.dt / estimator.model_error_window)
         self._floor_var = (estimator.model_error_floor * self.static_reaction) ** 2
@@ -346,7 +349,7 @@ class NormalReactionObserver:
             excess = self.static_load.step(travel, force)
             static_var += (self._payload_gain * self.static_load.sigma) ** 2
         if self._bank is not None:
-            mean, variance = self._bank.step(travel, force + self._payload_input * excess)
+            mean, variance = self._bank.step(travel, force + self._payload_force(excess, travel, force))
             self._count += 1
             lam = self._load_forget
             load = mean - excess  # the dynamic load
@@ -356,10 +359,26 @@ class NormalReactionObserver:
         if self._kalman is None:
             r_z, sigmas, trusted = self._travel_run(np.array([travel]), np.array([force]), None)
             return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
-        state = self._kalman.step(travel, force + self._payload_input * excess)
+        state = self._kalman.step(travel, force + self._payload_force(excess, travel, force))
         self._count += 1
         sigma = math.sqrt(self._variance(self._kalman.covariance[2, 2], 0.0, static_var))
         return self.static_reaction + state[2], sigma, self._count > self.settle_samples
+
+    def _payload_force(self, excess: Any, travel: Any, force: Any) -> Any:
+        """Eq 19's known input for a payload Delta R = ``excess`` (float for a sample, else arrays).
+
+        With the sprung mass m_s' = m_s + Delta m the wheel's equation reads ``m_u L'' = F - (1 + m_u/m_s') S +
+        (m_u/m_s') Delta m g`` (S = K_s L - F_sd, F = R_z less the nominal R_z,s), which is the model's
+        ``(1 + m_u/m_s)`` form plus ``(m_u/m_s')(Delta m/m_s)(S + m_s g)``: as the model's input, whose gain is
+        ``(1 + m_u/m_s) / m_u``, that is ``(m_u/(m_s+m_u)) Delta R (S + m_s g) / (m_s g + Delta R)``.  At rest
+        (S = 0) it is the static share; while a saturated actuator leaves S large, its dynamic share matters.
+        The body's weight is taken as at least a tenth of the nominal (no estimate comes near that).
+        """
+        weight = self._sprung_weight
+        suspension = self.corner.suspension_stiffness * travel - force
+        if isinstance(excess, np.ndarray):
+            return self._payload_input * excess * (suspension + weight) / np.maximum(weight + excess, 0.1 * weight)
+        return self._payload_input * excess * (suspension + weight) / max(weight + excess, 0.1 * weight)
 
     def _variance(self, estimate: float | np.ndarray, load_ms: float | np.ndarray,
                   static_var: float | np.ndarray) -> Any:
@@ -432,7 +451,7 @@ class NormalReactionObserver:
             excess, static_sigma = self.static_load.run(travel, force)
             static_var = static_var + (self._payload_gain * static_sigma) ** 2
         if self._bank is not None:
-            out = self._bank.run(travel, force + self._payload_input * excess)
+            out = self._bank.run(travel, force + self._payload_force(excess, travel, force))
             lam = self._load_forget
             if travel.size:
                 load_ms = first_order(lam, (out.mean - excess) ** 2, self._load_ms, 1.0 - lam)
@@ -442,7 +461,7 @@ class NormalReactionObserver:
             sigma = np.sqrt(self._variance(out.variance, load_ms, static_var))
             return self.static_reaction + out.mean, sigma, trusted
         if self._kalman is not None:
-            states = self._kalman.run(travel, force + self._payload_input * excess)
+            states = self._kalman.run(travel, force + self._payload_force(excess, travel, force))
             sigma = np.sqrt(self._variance(np.full(travel.size, self._kalman.covariance[2, 2]), 0.0, static_var))
             return self.static_reaction + states[:, 2], sigma, trusted
         assert self._differentiator is not None
