@@ -49,7 +49,12 @@ def test_flight_crosses_the_traction_and_steering_limits_in_the_library() -> Non
     # Both limits scale with the static load in use, which follows the R_z estimates' forgotten mean (rz_model/
     # static_load.py): in flight (R_z = 0) the steering margin is -0.2 of it and the traction margin -0.05 of it.
     static = -run["steering_margin"][flying] / 0.2
-    assert np.allclose(static, R_ZS, rtol=0.03)  # no payload: the nominal, to the window's noise
+    fresh = MonitorPipeline(SCENARIO, AlarmParams(), SCENARIO.rate_hz).static_load
+    assert fresh is not None
+    _, sigma = fresh.run_force(traj.normal_reaction - R_ZS)  # the 1-sigma the static load claims at each sample
+    # No payload: the nominal, to what the estimate itself claims (class H moves the vehicle's vertical momentum
+    # by metres per second over a drive of seconds, so the mean of R_z wanders by a few % of R_z,s)
+    assert np.all(np.abs(static - R_ZS) <= 3.0 * np.asarray(sigma)[flying])
     assert np.allclose(run["traction_margin"][flying], -TractionParams().contact_load_fraction * static)
     for a, b in _flights(traj.in_contact, 50):  # a flight long enough to pass the on-delay: ERROR
         for boundary in ("traction", "steering"):
