@@ -55,7 +55,7 @@ from rz_model.physics.sensor import SensorParams, TravelSensor
 from rz_model.physics.terrain import TerrainParams
 from rz_model.pipelines.observer_pipeline import ObserverPipeline, grid_stamps
 
-__all__ = ["BIAS", "REALISTIC_FORCE_LIMIT", "TARGET", "WARM_UP_S", "flight", "run"]
+__all__ = ["BIAS", "REALISTIC_FORCE_LIMIT", "TARGET", "WARM_UP_S", "actuator_name", "flight", "run"]
 
 WARM_UP_S = 2.0
 BIAS = 0.2  # m/s^2
@@ -208,11 +208,11 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True,
     cpu = cpu_per_sample(5_000 if quick else 20_000)
     flight_classes = ("G",) if quick else ("G", "H")
     flights = flight(flight_classes, seeds, duration, active_force_limit)
-    # Beside the default actuator's, the active plant's flights with a realistic one (unless one was given).
-    realistic = (flight(flight_classes, seeds, duration, REALISTIC_FORCE_LIMIT, ("active",))
-                 if active_force_limit is None and SuspensionParams().active_force_limit != REALISTIC_FORCE_LIMIT
-                 else [])
-    return {"flight": flights, "flight_realistic_actuator": realistic,
+    # Beside the default actuator's, the active plant's flights with the other one (unless one was given): the
+    # paper's ideal actuator beside a limited default, a realistic one beside the ideal.
+    other = 0.0 if SuspensionParams().active_force_limit > 0.0 else REALISTIC_FORCE_LIMIT
+    beside = (flight(flight_classes, seeds, duration, other, ("active",)) if active_force_limit is None else [])
+    return {"flight": flights, "flight_other_actuator": {"active_force_limit_n": other, "flight": beside},
             "config": {"classes": list(classes), "seeds": list(seeds), "duration_s": duration, "noise_m": NOISE_M,
                        "rate_hz": 1000.0, "accel_bias_m_s2": BIAS, "accel": dataclasses.asdict(AccelerometerParams()),
                        "fusion": dataclasses.asdict(FusionParams(enabled=True)), "warm_up_s": WARM_UP_S,
@@ -223,15 +223,20 @@ def run(quick: bool = False, duration_s: float | None = None, log: bool = True,
             "wall_s": time.perf_counter() - started}
 
 
+def actuator_name(force_limit: float) -> str:
+    """How a table names the active plant's actuator of ``force_limit`` [N] (0: eq 20's, unlimited)."""
+    return "the ideal actuator" if force_limit == 0.0 else f"a {force_limit / 1e3:g} kN actuator"
+
+
 def print_table(result: dict[str, Any]) -> None:
     """One line per (class, mode): not fused, fused, their ratio; then the CPU per sample."""
     print(f"{'cls':<5}{'mode':<9}{'not fused %':>12}{'fused %':>9}{'fused N':>9}{'fused/not':>10}{'in 2 sigma':>11}")
     for r in result["rows"]:
         print(f"{r['terrain_class']:<5}{r['mode']:<9}{r['not_fused_rms_pct']:>12.3f}{r['fused_rms_pct']:>9.3f}"
               f"{r['fused_rms_n']:>9.1f}{r['ratio']:>10.3f}{100 * r['fused_coverage']:>10.1f}%")
-    realistic = f", a {REALISTIC_FORCE_LIMIT / 1e3:g} kN actuator"
+    other = result["flight_other_actuator"]
     for r, actuator in [*((r, "") for r in result["flight"]),
-                        *((r, realistic) for r in result.get("flight_realistic_actuator", []))]:
+                        *((r, ", " + actuator_name(other["active_force_limit_n"])) for r in other["flight"])]:
         if r["flight_samples"]:
             pct = {k: fmt(None if r[k] is None else 100.0 * r[k], ".1f") for k in
                    ("fused_within", "travel_only_within", "fused_outside_2_sigma", "flight_published", "unpublished")}

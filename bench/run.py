@@ -178,14 +178,14 @@ def _fusion_lines(fus: dict[str, Any]) -> list[Line]:
                 lines.append(Line("fusion", f"  {f['mode']} {f['terrain_class']}: drive unpublished, |L| up to "
                                   f"{f['travel_max_m']:.2f} m", 100.0 * f["unpublished"], "% of samples", "", None,
                                   ""))
-    for f in fus.get("flight_realistic_actuator", []):
+    other = fus["flight_other_actuator"]
+    for f in other["flight"]:  # for comparison: no verdict, the target is the default plant's
         if f["flight_samples"]:
-            kn = bench_fusion.REALISTIC_FORCE_LIMIT / 1e3
-            name = f"in flight {f['mode']} {f['terrain_class']}, a {kn:g} kN actuator: fused within 3 % R_z,s"
+            actuator = bench_fusion.actuator_name(other["active_force_limit_n"])
+            name = f"in flight {f['mode']} {f['terrain_class']}, {actuator}: fused within 3 % R_z,s"
             lines.append(Line("fusion", name, 100.0 * f["fused_within"], "% of samples",
                               f"x travel ({100 * f['travel_only_within']:.1f})",
-                              f["fused_within"] / f["travel_only_within"] if f["travel_only_within"] else None,
-                              "PASS" if f["fused_within"] >= FLIGHT_TARGET else "MISS"))
+                              f["fused_within"] / f["travel_only_within"] if f["travel_only_within"] else None, ""))
     cpu = fus["cpu"]
     lines.append(Line("fusion", "CPU per sample, fused (live path)", cpu["fused_us"], "us",
                       f"x not fused ({cpu['not_fused_us']:.1f})", cpu["ratio"], ""))

@@ -179,7 +179,9 @@ def test_fusion_has_fused_and_not_fused_side_by_side(result: dict[str, Any]) -> 
         assert 0.0 <= f["unpublished"] <= 1.0 and f["travel_max_m"] > 0.0 and f["flights"] <= f["flight_samples"]
     [passive] = [f for f in fus["flight"] if f["mode"] == "passive"]
     assert passive["flights"] > 0 and passive["fused_within"] is not None  # the quick drive does leave the ground
-    # The active plant's flights again with a realistic actuator, beside the default (ideal) one's.
-    assert [(f["terrain_class"], f["mode"]) for f in fus["flight_realistic_actuator"]] == [("G", "active")]
-    assert any("kN actuator" in line["figure"] for line in result["summary"] if line["section"] == "fusion")
+    # The active plant's flights again with the other actuator (the ideal beside a limited default, or the reverse).
+    other = fus["flight_other_actuator"]
+    assert [(f["terrain_class"], f["mode"]) for f in other["flight"]] == [("G", "active")]
+    assert (other["active_force_limit_n"] == 0.0) == (fus["config"]["active_force_limit_n"] > 0.0)
+    assert any("actuator" in line["figure"] for line in result["summary"] if line["section"] == "fusion")
     assert any(line["section"] == "fusion" and line["verdict"] in ("PASS", "MISS") for line in result["summary"])

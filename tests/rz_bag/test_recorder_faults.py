@@ -205,8 +205,10 @@ def test_full_disk_stops_only_the_recording_and_alarms_go_on(tmp_path: Path, pee
     bag, limit = tmp_path / "full", 300_000
     diagnostics = Diagnostics(peer)
     # confidence 0.5: ERROR as soon as the margin is negative, so the 8 s drive raises several after the failure
+    # (with the paper's ideal actuator, whose wheel hop crosses W_s early)
     params = tmp_path / "alarm.yaml"
-    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
+    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n"
+                      "    suspension: {active_force_limit: 0.0}\n")
     graph = subprocess.Popen([RZ, "graph", "--lockstep", "--real-time-factor", "0", "--duration", "8", "--bag",
                               str(bag), "--mode", "active", "--params", str(params)], env=peer.env,
                              stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -35,9 +35,11 @@ pytestmark = pytest.mark.graph
 def drive(tmp_path_factory: pytest.TempPathFactory) -> Path:
     bag = tmp_path_factory.mktemp("analyze") / "drive"
     # The 5 s drive's W_s crossings are shallower than the default ERROR band (z sigma, about 360 N), where
-    # ERROR rightly stays off; confidence 0.5 (ERROR at a negative margin) keeps them scorable here.
+    # ERROR rightly stays off; confidence 0.5 (ERROR at a negative margin) keeps them scorable here. The paper's
+    # ideal actuator (eq 20 unlimited), whose held-still wheel hops at 2.1 Hz and crosses W_s within the 5 s.
     params = bag.parent / "alarm.yaml"
-    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
+    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n"
+                      "    suspension: {active_force_limit: 0.0}\n")
     done = lockstep_graph(*COMPOSED, "--duration", "5", "--mode", "active", "--bag", str(bag), "--params", str(params))
     assert done.returncode == 0, done.stdout + done.stderr
     return bag

@@ -59,9 +59,11 @@ def _run(tmp_path: Path, corners: str, layout: str = "processes") -> Path:
     bag = tmp_path / f"drive_{layout}"
     # Seed 7 puts every corner over W_s within its first 1.2 s (by ground truth; seed 0 only after 3 s), by less
     # than the default ERROR band (z sigma, about 360 N); confidence 0.5 (ERROR at a negative margin) lets
-    # /diagnostics show the crossing this test looks for.
+    # /diagnostics show the crossing this test looks for. The paper's ideal actuator (eq 20 unlimited): its wheel
+    # hop crosses early; the default 10 kN one crosses on seed 7 only after 4.4 s.
     params = tmp_path / "alarm.yaml"
-    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n")
+    params.write_text("/**:\n  ros__parameters:\n    alarm: {confidence: 0.5}\n"
+                      "    suspension: {active_force_limit: 0.0}\n")
     done = lockstep_graph("--duration", str(DURATION), "--bag", str(bag), "--corners", corners, "--mode", "active",
                  "--terrain-class", "E", "--seed", "7", "--params", str(params), "--layout", layout)
     assert done.returncode == 0, done.stdout + done.stderr

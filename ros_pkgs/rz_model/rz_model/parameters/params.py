@@ -231,7 +231,8 @@ class SuspensionMode(StrEnum):
 class SuspensionParams(ValidatedParams):
     """Suspension control: passive, semi-active (eq 16) or active (eq 20).
 
-    ``active_force_limit`` of 0 means the ideal actuator of eq 20 without limit.
+    ``active_force_limit``: the active actuator's |F_sd| limit, 10 kN by default (about a production active
+    suspension's per wheel, docs/model.md); 0 is the paper's ideal actuator, eq 20 without limit.
     """
 
     PREFIX: ClassVar[str] = "suspension"
@@ -241,7 +242,8 @@ class SuspensionParams(ValidatedParams):
     semi_active_max_damping: float = ranged(50e3, 0.0, 1e7, unit="N s/m", doc="C_max of the semi-active damper")
     semi_active_velocity_deadband: float = ranged(
         1e-3, 0.0, 10.0, unit="m/s", doc="|L'| below which the semi-active damper stays at C_min")
-    active_force_limit: float = ranged(0.0, 0.0, 1e7, unit="N", doc="|F_sd| limit of the active actuator, 0 = none")
+    active_force_limit: float = ranged(10e3, 0.0, 1e7, unit="N",
+                                       doc="|F_sd| limit of the active actuator, 0 = none (eq 20's ideal actuator)")
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "mode", SuspensionMode.parse(self.mode))
