@@ -86,4 +86,4 @@ clean:
 bags: $(IFACE)
 	rm -rf bags/samples/passive bags/samples/active
 	$(BIN)/rz graph --mode passive --duration 10 --bag bags/samples/passive
-	$(BIN)/rz graph --mode active --duration 10 --bag bags/samples/active
+	$(BIN)/rz graph --mode active --duration 10 --bag bags/samples/active --params bags/ideal_actuator.yaml

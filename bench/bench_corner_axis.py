@@ -7,9 +7,10 @@ floats.  The alternative steps every corner of a sample in one call, as numpy op
 
 * ``per_corner_us``: the library's bank step, called once per corner (what ``VehicleObserver`` does);
 * ``array_floor_us``: the fewest numpy operations that arithmetic needs over the corner axis (one batched matrix
-  product, the likelihood updates, the weights, the mixture and the flight test), with the bank's own shapes
-  (7 members of 4 states, a 2-state flight filter), and none of the bookkeeping a real implementation adds
-  (restarts, fresh rows, a subset of corners refused).  It is a lower bound on what an array step costs.
+  product, the likelihood updates, the weights, the mixture and the flight test), with the bank's shapes
+  (7 members of 4 states, a 2-state flight filter) and stand-in numbers (the cost of an operation does not
+  depend on them), and none of the bookkeeping a real implementation adds (restarts, fresh rows, a subset
+  of corners refused).  It is a lower bound on what an array step costs.
 
 Each numpy call costs about 1 us on small arrays whatever their size, so the array step costs nearly the same
 at 1 and at 8 corners, and the per-corner step grows with the corners.  Usage:
@@ -18,7 +19,6 @@ at 1 and at 8 corners, and the per-corner step grows with the corners.  Usage:
 
 from __future__ import annotations
 
-import math
 import sys
 import time
 from typing import Any
@@ -26,8 +26,9 @@ from typing import Any
 import numpy as np
 
 from rz_bringup.blas import one_blas_thread
-from rz_model.estimation.kalman import SteadyStateKalman, discretise
-from rz_model.estimation.kalman_bank import FlightModel, KalmanBank
+from rz_model.estimation.kalman_bank import KalmanBank
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.parameters.params import CornerParams, SuspensionMode
 
 CORNERS = (1, 4, 8)
 MEMBERS = 7
@@ -35,17 +36,10 @@ RATE_HZ = 1000.0
 
 
 def _bank() -> KalmanBank:
-    """A bank of the observer's shape: 7 filters of [L, L', F, F'] with F'' white, and a flight filter."""
-    m_s, m_u, k_s = 400.0, 45.0, 3.0e4
-    ratio = 1.0 + m_u / m_s
-    a = np.zeros((4, 4))
-    a[0, 1], a[1, 0], a[1, 2], a[2, 3] = 1.0, -ratio * k_s / m_u, 1.0 / m_u, 1.0
-    b, g, dt, r = np.array([0.0, ratio / m_u, 0.0, 0.0]), np.array([0.0, 0.0, 0.0, 1.0]), 1.0 / RATE_HZ, 25e-10
-    members = [SteadyStateKalman(*discretise(a, b, g, float(q), dt), r) for q in np.geomspace(1e9, 1e12, MEMBERS)]
-    fa = np.array([[0.0, 1.0], [-ratio * k_s / m_u, 0.0]])
-    flight = SteadyStateKalman(*discretise(fa, b[:2], np.array([0.0, 1.0]), 1.0, dt), r)
-    return KalmanBank(members, r, math.exp(-dt / 0.2), 2, FlightModel(flight, -4000.0 / ratio, -4000.0,
-                                                                       math.exp(-dt / 0.01)))
+    """The default observer's own bank (active, 1 kHz): 7 filters of [L, L', F, F'] and a flight filter."""
+    bank = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), RATE_HZ).bank
+    assert bank is not None  # the default estimator is the adaptive bank
+    return bank
 
 
 def _per_corner(corners: int, z: list[list[float]]) -> float:

@@ -18,10 +18,12 @@ in-flight samples published with an estimate within 3 % of R_z,s of 0 N (an unpu
 miss), fused and on the travel alone (target :data:`bench.common.FLIGHT_TARGET` fused, issue
 "Right on a real vehicle's parameters", item 5), the share of the published ones outside the fused
 +-2 sigma; beside them, the share of in-flight samples published, of the drive left unpublished,
-and the largest |L|. The ideal active plant (no force or stroke limit) swings the wheel by up to
-0.9 m on class G and 2 m on H: the input guard refuses |L| above ``input.travel_limit`` (0.5 m),
-and the estimate restarts after each refusal, so its active in-flight share there measures the
-plant's missing bump stop as much as the fusion.
+and the largest |L|. The default active plant has a 10 kN actuator; the active flights are run
+again with the other actuator for comparison (the paper's ideal one, beside a limited default). The
+ideal active plant (no force or stroke limit) swings the wheel by up to 0.9 m on class G and 2 m on
+H: the input guard refuses |L| above ``input.travel_limit`` (0.5 m), and the estimate restarts after
+each refusal, so its active in-flight share there measures the plant's missing bump stop as much as
+the fusion.
 
 CPU: the live per-sample path (one JointState's decoded values, and for fusion one
 accelerometer value, through the pipeline's pairing) in microseconds per sample, fused

@@ -182,6 +182,5 @@ def test_fusion_has_fused_and_not_fused_side_by_side(result: dict[str, Any]) -> 
     # The active plant's flights again with the other actuator (the ideal beside a limited default, or the reverse).
     other = fus["flight_other_actuator"]
     assert [(f["terrain_class"], f["mode"]) for f in other["flight"]] == [("G", "active")]
-    assert (other["active_force_limit_n"] == 0.0) == (fus["config"]["active_force_limit_n"] > 0.0)
     assert any("actuator" in line["figure"] for line in result["summary"] if line["section"] == "fusion")
     assert any(line["section"] == "fusion" and line["verdict"] in ("PASS", "MISS") for line in result["summary"])

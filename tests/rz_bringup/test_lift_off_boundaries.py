@@ -55,6 +55,7 @@ def test_flight_crosses_the_traction_and_steering_limits_in_the_library() -> Non
     # No payload: the nominal, to what the estimate itself claims (class H moves the vehicle's vertical momentum
     # by metres per second over a drive of seconds, so the mean of R_z wanders by a few % of R_z,s)
     assert np.all(np.abs(static - R_ZS) <= 3.0 * np.asarray(sigma)[flying])
+    assert np.allclose(static, R_ZS, rtol=0.12)  # and never far: the first estimates (1.5 s) err by up to 11 %
     assert np.allclose(run["traction_margin"][flying], -TractionParams().contact_load_fraction * static)
     for a, b in _flights(traj.in_contact, 50):  # a flight long enough to pass the on-delay: ERROR
         for boundary in ("traction", "steering"):

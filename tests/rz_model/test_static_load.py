@@ -137,25 +137,27 @@ def test_driving_a_payload_is_found_within_ten_seconds(cls: str, scale: float) -
     assert abs(est.static_reaction - truth) <= 4.0 * est.sigma  # and it knows about how well
 
 
-def test_its_sigma_is_the_spread_of_its_error_when_the_force_departs_as_a_momentum_derivative() -> None:
+@pytest.mark.parametrize("tau", [0.3, 1.0])
+def test_its_sigma_is_the_spread_of_its_error_when_the_force_departs_as_a_momentum_derivative(tau: float) -> None:
     """An oracle of Newton's law for the body, not the simulator: s = Delta R + d/dt(m v) with v a bounded random
-    body velocity (Ornstein-Uhlenbeck, 0.3 m/s, 0.3 s), plus the sensor's white noise, and Delta R drawn from the
-    prior. The posterior's 2-sigma holds the error about 95 % of the time, and its sigma is the error's RMS,
-    where batch means of s took the departures as independent and claimed several times more."""
-    mass, speed, tau = 1221.7, 0.3, 0.3
+    body velocity (Ornstein-Uhlenbeck, 0.3 m/s, correlation time ``tau``), plus the sensor's white noise, and
+    Delta R drawn from the prior. The posterior's 2-sigma holds the error about 95 % of the time, and its sigma is
+    the error's RMS, where batch means of s took the departures as independent and claimed about 3x more.
+    Slower body motion is claimed too small (1.5 s: 88 %, 3 s: 82 %; the module's docstring)."""
+    mass, speed = 1221.7, 0.3
     prior = 0.15 * mass * 9.81
     a = np.exp(-1.0 / (tau * RATE))
     inside, err_sq, sigma_sq = [], [], []
     for seed in range(60):
         rng = np.random.default_rng(seed)
-        shocks = rng.normal(0.0, speed * np.sqrt(1.0 - a * a), round(20.0 * RATE))
-        shocks[0] = rng.normal(0.0, speed)
+        shocks = rng.normal(0.0, speed * np.sqrt(1.0 - a * a), round(20.0 * RATE) + 1)
+        shocks[0] = rng.normal(0.0, speed)  # v starts in its stationary spread: no start-up impulse in s
         v = first_order(a, shocks, 0.0)
         excess = rng.normal(0.0, prior)
-        s = excess + mass * np.diff(np.concatenate([[0.0], v])) * RATE + rng.normal(0.0, 10.0, v.size)
+        s = excess + mass * np.diff(v) * RATE + rng.normal(0.0, 10.0, v.size - 1)
         est = _estimator()
         out, sigma = est.run_force(s)
-        at = np.arange(round(3.0 * RATE), v.size, 500)
+        at = np.arange(round(3.0 * RATE), s.size, 500)
         error = np.asarray(out)[at] - excess
         inside.append(np.abs(error) <= 2.0 * np.asarray(sigma)[at])
         err_sq.append(error**2)

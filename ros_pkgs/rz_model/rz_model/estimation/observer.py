@@ -187,7 +187,9 @@ class NormalReactionObserver:
         total = corner.sprung_mass + corner.unsprung_mass
         self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R, at rest
         self._sprung_weight = corner.sprung_mass * corner.gravity
-        self._payload_gain = corner.unsprung_mass / corner.sprung_mass  # d R_z / d Delta R at steady state
+        # d R_z / d Delta R at rest; while S swings it varies by (S + m_s g) / (m_s g + Delta R) about this, which
+        # the sigma does not follow (the static load's share of it is small)
+        self._payload_gain = corner.unsprung_mass / corner.sprung_mass
         self._load_forget = math.exp(-self.dt / estimator.model_error_window)
         self._floor_var = (estimator.model_error_floor * self.static_reaction) ** 2
         self._gain_sq = estimator.model_error_gain**2
@@ -210,6 +212,11 @@ class NormalReactionObserver:
     def identifier(self) -> SuspensionIdentifier | None:
         """The online identification, if enabled (and the estimator a Kalman one, which can apply it)."""
         return None if self._input is None else self._input.identifier
+
+    @property
+    def bank(self) -> KalmanBank | None:
+        """The adaptive estimator's bank of filters, or None (another estimator)."""
+        return self._bank
 
     @property
     def fused(self) -> FusedKalman | None:
@@ -371,8 +378,11 @@ class NormalReactionObserver:
         (m_u/m_s') Delta m g`` (S = K_s L - F_sd, F = R_z less the nominal R_z,s), which is the model's
         ``(1 + m_u/m_s)`` form plus ``(m_u/m_s')(Delta m/m_s)(S + m_s g)``: as the model's input, whose gain is
         ``(1 + m_u/m_s) / m_u``, that is ``(m_u/(m_s+m_u)) Delta R (S + m_s g) / (m_s g + Delta R)``.  At rest
-        (S = 0) it is the static share; while a saturated actuator leaves S large, its dynamic share matters.
-        The body's weight is taken as at least a tenth of the nominal (no estimate comes near that).
+        S = Delta R (the travel shows the payload's deflection) and it is the static share
+        ``(m_u/(m_s+m_u)) Delta R``; while a saturated actuator leaves S large, its dynamic share matters.  The
+        passive damper's force C_s L', which the model carries inside (not as an input), is not in S: its
+        share, of the same order as K_s L's in passive mode, is left out.  The body's weight is taken as at least
+        a tenth of the nominal (no estimate comes near that).
         """
         weight = self._sprung_weight
         suspension = self.corner.suspension_stiffness * travel - force

@@ -14,19 +14,23 @@ active actuator's dynamic force average out.  :class:`StaticLoadEstimator` forge
 
 * the mean of s: an expanding mean (weights 1/k) until ``window`` seconds of samples, then an
   exponentially forgotten one (weight dt / ``window``);
-* its variance: s is not white.  Newton's law for the body (eqs 3-4) makes its departure from the mean
-  a time derivative, ``s - Delta R = d/dt (m_s z_s' - C_s L)`` (with C_s only for the passive damper,
-  whose force the travel does not carry), of a quantity that stays bounded while the vehicle drives.  So
-  the integral of s's departures, ``P = sum (s - mean) dt``, wanders about a level (the body's
-  momentum), and a weighted mean of s errs by the newest and the oldest weights times P's departure
-  from its own mean (summation by parts): a variance ``(w_new^2 + w_old^2) var(P)``, which falls as
-  1 / T^2 over a window T, not as 1 / T.  ``var(P)`` is P's forgotten variance over a quarter of the
-  mean's window (:data:`DRIFT_WINDOW`), unbiased by its weights.  Grouping s in blocks and taking their
-  means as independent (batch means, as this estimated before) overstated the variance several times,
-  since a block's mean is a momentum difference that the next block's cancels; under a saturating active
+* its variance: s is not white.  Newton's law for the body (eq 17, in the library's axes, z down) makes
+  its departure a time derivative, ``s - Delta R = -d/dt (m_s' z_s' + C_s L)`` (m_s' the true sprung
+  mass; C_s only for the passive damper, whose force s does not carry), of a quantity that stays bounded
+  while the vehicle drives.  So the sum of s's departures from the running mean, ``P_k = sum_j (s_j -
+  mean_(j-1))`` (a force summed over samples [N]), wanders about a level: the body's momentum per
+  sample, less what the running mean has not yet caught up.  By summation by parts a weighted mean of s
+  errs by about its newest and oldest weights times P's departure from its own mean (exactly so for
+  equal weights): a variance ``(w_new^2 + w_old^2) var(P)``, which falls as 1 / T^2 over a window T, not
+  as 1 / T.  ``var(P)`` is P's forgotten variance over a quarter of the mean's window
+  (:data:`DRIFT_FRACTION`), with the unbiasing of white samples.  Grouping s in blocks and taking their
+  means as independent (batch means, as this estimated before) overstated the variance about 3x, since
+  a block's mean is a momentum difference that the next block's cancels; under a saturating active
   actuator, whose body swings, that held the estimate at the prior for over 20 s.  The white sensor
   noise's share, (K_s sigma_L)^2 times the sum of the squared weights, is the floor, so a still,
-  quantised sensor never claims zero;
+  quantised sensor never claims zero.  What it claims too little for: body motion slower than P's window
+  can show (an Ornstein-Uhlenbeck body velocity with a correlation time of 0.3 and 1 s: 97 and 92 % of
+  the errors within 2 sigma; 1.5 and 3 s: 88 and 82 %, ``tests/rz_model/test_static_load.py``);
 * a prior: Delta R = 0 with 1-sigma ``payload_sigma`` x m_s g (the nominal vehicle, as well as
   the user knows it); the estimate is the precision-weighted mean of prior and data.  Until
   ``settle`` seconds of samples are in (P must have swung), it is the prior's.
@@ -34,10 +38,11 @@ active actuator's dynamic force average out.  :class:`StaticLoadEstimator` forge
 What it cannot tell apart: a zero error of the sensor (``sensor.bias``) is a payload of K_s x bias;
 an asymmetric damper's mean force ("jacking") and a grade's load transfer shift the mean too.
 
-The observer uses Delta R as a known input (:mod:`rz_model.estimation.observer`): the payload adds
-``(m_u / m_s) Delta R`` to eq 19's m_u L'' (the body's extra weight pushes the wheel down
+The observer uses Delta R as a known input (:mod:`rz_model.estimation.observer`): at rest the payload
+adds ``(m_u / m_s) Delta R`` to eq 19's m_u L'' (the body's extra weight pushes the wheel down
 through the spring, which the travel already shows, but the model's ``(1 + m_u/m_s)`` inertia
-factor would otherwise scale it), so an error e in Delta R moves R_z by only (m_u/m_s) e.
+factor would otherwise scale it), and while the suspension force swings, that scaled by the heavier
+body's smaller response to it; an error e in Delta R moves R_z by about (m_u/m_s) e.
 
 Every number is a plain float per sample (:meth:`StaticLoadEstimator.step`) or a block
 (:meth:`StaticLoadEstimator.run`); both give the same values to rounding.
@@ -59,9 +64,9 @@ __all__ = ["FORCE_LIMIT", "StaticLoad", "StaticLoadEstimator"]
 
 #: |K_s L - F_sd| beyond this x R_z,s is not learnt from.
 FORCE_LIMIT = 10.0
-#: P's statistics forget this many times faster than the mean: after a payload change the lagging mean makes P
-#: ramp, and that ramp must leave P's variance soon after the mean has caught up (else the prior holds it back).
-DRIFT_WINDOW = 4.0
+#: P's forgetting time as a fraction of the mean's: after a payload change the lagging mean makes P ramp, and that
+#: ramp must leave P's variance soon after the mean has caught up (else the prior holds the estimate back).
+DRIFT_FRACTION = 0.25
 
 
 class StaticLoad(NamedTuple):
@@ -92,7 +97,7 @@ class StaticLoadEstimator:
         self.gravity = corner.gravity
         self._cap = max(1.0, window * rate_hz)  # samples: 1 / the forgotten weight
         self._settle = max(2, round(settle * rate_hz))  # samples; two at least, for a variance
-        self._drift_cap = max(1.0, self._cap / DRIFT_WINDOW)
+        self._drift_cap = max(1.0, self._cap * DRIFT_FRACTION)
         prior = payload_sigma * corner.sprung_mass * corner.gravity
         self._prior_precision = math.inf if prior == 0.0 else 1.0 / (prior * prior)
         self._noise_var = force_noise * force_noise
@@ -179,6 +184,8 @@ class StaticLoadEstimator:
             self.excess, self.sigma = 0.0, 0.0
         elif math.isinf(data):
             self.excess, self.sigma = 0.0, self._prior_sigma()
+        elif data <= 0.0:  # no noise floor (force_noise 0) and a constant force: the data alone
+            self.excess, self.sigma = mean, 0.0
         else:
             precision = self._prior_precision + 1.0 / data
             self.excess, self.sigma = mean / data / precision, 1.0 / math.sqrt(precision)
@@ -231,9 +238,10 @@ class StaticLoadEstimator:
         if math.isinf(self._prior_precision):
             excess[:], sigma[:] = 0.0, 0.0
             return
-        precision = self._prior_precision + 1.0 / data
-        excess[:] = np.where(np.isinf(data), 0.0, mean / data / precision)
-        sigma[:] = 1.0 / np.sqrt(precision)
+        with np.errstate(divide="ignore", invalid="ignore"):  # data 0 (no noise floor, a constant force): the data
+            precision = self._prior_precision + 1.0 / data
+            excess[:] = np.where(np.isinf(data), 0.0, np.where(data > 0.0, mean / data / precision, mean))
+            sigma[:] = np.where(data > 0.0, 1.0 / np.sqrt(precision), 0.0)
 
 
 def _forgotten(x: np.ndarray, count: int, cap: float, mean0: float, wsq0: float) -> tuple[np.ndarray, np.ndarray]:

@@ -7,9 +7,10 @@ each sample interval ``z_g' = (z_g[k+1] - z_g[k]) / dt`` is constant and the
 linear modes are integrated without discretisation error:
 
 * ``passive``: damper force ``F_sd = -C_s L'`` folded into the system matrix.
-* ``active``: the actuator ``F_sd = K_s L`` of eq 20, also folded in, so the sprung mass is
-  held exactly still; with ``suspension.active_force_limit`` it is eq 20 until its demand reaches
-  the limit, then the limit, each a linear piece, switched where the demand crosses the limit.
+* ``active``: the actuator ``F_sd = K_s L`` of eq 20, also folded in, up to ``suspension.active_force_limit``
+  (10 kN by default): eq 20 until its demand reaches the limit, then the limit, each a linear piece,
+  switched where the demand crosses the limit.  With the limit 0 (the paper's ideal actuator) the sprung
+  mass is held exactly still.
 
 Both run as vectorised linear recurrences (:mod:`rz_model.physics.recurrence`), for one
 scenario or a batch sharing the same parameters.  The nonlinear mode, ``semi_active`` with the
