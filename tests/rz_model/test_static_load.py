@@ -187,24 +187,27 @@ def test_under_a_saturating_active_actuator_a_payload_is_found_within_ten_second
     assert np.all(error[round(10.0 * RATE):] <= 0.02 * truth), float(error[round(10.0 * RATE):].max() / truth)
 
 
-def test_under_a_saturating_actuator_a_light_body_costs_the_observer_little() -> None:
-    """-20 % of sprung mass and a 10 kN actuator on class E: the suspension force S stays large while the actuator
-    saturates, and the payload's input scales with S + m_s g (the lighter body moves more under S), so the R_z
-    error after 10 s stays near the nominal vehicle's (the static share of the payload alone cost 1.24x)."""
+@pytest.mark.parametrize("mode, loaded, bound", [("active", 0.8, 1.12), ("passive", 1.3, 1.03)])
+def test_a_payload_costs_the_observer_little_while_the_suspension_force_swings(mode: str, loaded: float,
+                                                                                bound: float) -> None:
+    """Class E: the payload's input scales with S + m_s g, S the whole suspension force (the other body moves more
+    or less under S), so the R_z error after 10 s stays near the nominal vehicle's. Active, -20 % with a saturating
+    10 kN actuator, S stays large (the static share alone cost 1.31x); passive, +30 %, S holds the damper's
+    C_s L' (without it, 1.07x)."""
     rms = {}
-    for scale in (1.0, 0.8):
+    for scale in (1.0, loaded):
         scenario = Scenario(terrain=TerrainParams(length=30.0 * 40 / 3.6 + 100.0, terrain_class="E", seed=101),
-                            suspension=SuspensionParams(mode="active", active_force_limit=10e3), rate_hz=RATE)
+                            suspension=SuspensionParams(mode=mode, active_force_limit=10e3), rate_hz=RATE)
         plant = PlantParams(sprung_mass_scale=scale)
         tr = drive(scenario, 30.0, profile=terrain_for(scenario), plant=plant).trajectory
         travel = TravelSensor(SensorParams(seed=1101, noise_std=5e-5), RATE,
                               plant.travel_offset(CORNER)).measure(tr.travel)
-        pipeline = ObserverPipeline(CORNER, "active", EstimatorParams(noise_std=5e-5), RATE, InputLimits(),
+        pipeline = ObserverPipeline(CORNER, mode, EstimatorParams(noise_std=5e-5), RATE, InputLimits(),
                                     "fl_suspension")
-        out = pipeline.run(grid_stamps(travel.size, RATE), travel, tr.damper_force)
+        out = pipeline.run(grid_stamps(travel.size, RATE), travel, tr.damper_force if mode == "active" else None)
         late = out.published & (np.arange(travel.size) >= round(10.0 * RATE))
         rms[scale] = float(np.sqrt(np.mean((out.r_z[late] - tr.normal_reaction[late]) ** 2)))
-    assert rms[0.8] <= 1.12 * rms[1.0], rms
+    assert rms[loaded] <= bound * rms[1.0], rms
 
 
 def test_the_observer_is_right_under_an_untold_payload_and_wrong_without_the_static_load() -> None:

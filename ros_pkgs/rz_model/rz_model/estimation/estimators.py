@@ -138,6 +138,14 @@ class KalmanDifferentiator:
         out = self._filter.run(samples)
         return Derivatives(out[:, 0], out[:, 1], out[:, 2])
 
+    def step(self, sample: float) -> float:
+        """One sample in plain floats (as :meth:`run` gives it, to rounding): the rate after it."""
+        return self._filter.step(sample)[1]
+
+    def predict(self, steps: int) -> None:
+        """Carry the state over ``steps`` samples that never came."""
+        self._filter.predict(steps)
+
 
 class SuperTwistingDifferentiator:
     """Levant's second-order robust exact differentiator, explicit Euler at ``dt``.

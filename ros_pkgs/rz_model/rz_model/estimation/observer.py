@@ -46,9 +46,10 @@ ride height (as vehicles calibrate it), a payload shows as static deflection, an
 estimators find the static load online (:mod:`rz_model.estimation.static_load`, ``static_load_window``
 10 s): its excess over the nominal, Delta R, enters eq 19 as a known input on top of F_sd, what the
 body's extra mass changes in the wheel's acceleration: at rest ``(m_u / (m_s + m_u)) Delta R``, and
-while the suspension force S = K_s L - F_sd swings, that times ``(S + m_s g) / (m_s g + Delta R)``,
-since the heavier body moves less under S (``_payload_force``; under a saturating actuator S stays
-large, and the first form alone cost 1.24x the nominal RMS on class E at -20 %).  Its
+while the suspension force S = K_s L - F_sd swings (passive: K_s L + C_s L', L' from a kinematic
+filter of the travel), that times ``(S + m_s g) / (m_s g + Delta R)``, since the heavier body moves
+less under S (``_payload_force``; class E, seed 101, the at-rest form alone cost 1.31x the nominal RMS
+at -20 % under a saturating 10 kN actuator, and 1.07x passive at +30 %; now 1.01x and 0.99x).  Its
 1-sigma adds ``(m_u / m_s) sigma(Delta R)`` in quadrature (what an error in Delta R moves R_z
 by), and the model-error allowance scales with the dynamic load F - Delta R.  The
 differentiator estimators do not use it.
@@ -83,7 +84,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from rz_model.estimation.estimator_params import ESTIMATORS, EstimatorParams
-from rz_model.estimation.estimators import make_differentiator
+from rz_model.estimation.estimators import KalmanDifferentiator, make_differentiator
 from rz_model.estimation.fusion import FusedKalman, FusionParams
 from rz_model.estimation.identification import IdentificationParams, Identified, SuspensionIdentifier, SuspensionInput
 from rz_model.estimation.kalman import SteadyStateKalman, discretise
@@ -184,6 +185,9 @@ class NormalReactionObserver:
                                        identifier, tolerance)
                        if (asymmetry != 0.0 or identifier is not None or tolerance is not None) and self.has_sigma
                        else None)
+        # The passive damper's C_s L' in the payload's input (_payload_force): L' from a kinematic filter of L.
+        self._travel_rate = (KalmanDifferentiator(self.dt, estimator.noise_std, estimator.bandwidth_hz)
+                             if self._passive and self.static_load is not None else None)
         total = corner.sprung_mass + corner.unsprung_mass
         self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R, at rest
         self._sprung_weight = corner.sprung_mass * corner.gravity
@@ -289,6 +293,8 @@ class NormalReactionObserver:
             self._kalman.predict(steps)
         if self._input is not None:
             self._input.predict(steps)
+        if self._travel_rate is not None:
+            self._travel_rate.predict(steps)
         return True
 
     def reset(self, keep_bias: bool = True) -> None:
@@ -306,6 +312,8 @@ class NormalReactionObserver:
             self._bank.reset()
         if self._differentiator is not None:
             self._differentiator.reset()
+        if self._travel_rate is not None:
+            self._travel_rate.reset()
         if self._input is not None:
             self._input.reset(forget=not keep_bias)
         if self._fused is not None:
@@ -352,11 +360,14 @@ class NormalReactionObserver:
         if self._input is not None:  # the asymmetric damper's remainder and the identified departure, known
             force = self._input.step(travel, damper_force, body_accel)
         excess, static_var = 0.0, 0.0 if self._input is None else self._input.variance
+        rate = 0.0
         if self.static_load is not None:
             excess = self.static_load.step(travel, force)
             static_var += (self._payload_gain * self.static_load.sigma) ** 2
+            if self._travel_rate is not None:
+                rate = self._travel_rate.step(travel)
         if self._bank is not None:
-            mean, variance = self._bank.step(travel, force + self._payload_force(excess, travel, force))
+            mean, variance = self._bank.step(travel, force + self._payload_force(excess, travel, force, rate))
             self._count += 1
             lam = self._load_forget
             load = mean - excess  # the dynamic load
@@ -366,12 +377,12 @@ class NormalReactionObserver:
         if self._kalman is None:
             r_z, sigmas, trusted = self._travel_run(np.array([travel]), np.array([force]), None)
             return float(r_z[0]), float(sigmas[0]), bool(trusted[0])
-        state = self._kalman.step(travel, force + self._payload_force(excess, travel, force))
+        state = self._kalman.step(travel, force + self._payload_force(excess, travel, force, rate))
         self._count += 1
         sigma = math.sqrt(self._variance(self._kalman.covariance[2, 2], 0.0, static_var))
         return self.static_reaction + state[2], sigma, self._count > self.settle_samples
 
-    def _payload_force(self, excess: Any, travel: Any, force: Any) -> Any:
+    def _payload_force(self, excess: Any, travel: Any, force: Any, rate: Any = 0.0) -> Any:
         """Eq 19's known input for a payload Delta R = ``excess`` (float for a sample, else arrays).
 
         With the sprung mass m_s' = m_s + Delta m the wheel's equation reads ``m_u L'' = F - (1 + m_u/m_s') S +
@@ -380,12 +391,14 @@ class NormalReactionObserver:
         ``(1 + m_u/m_s) / m_u``, that is ``(m_u/(m_s+m_u)) Delta R (S + m_s g) / (m_s g + Delta R)``.  At rest
         S = Delta R (the travel shows the payload's deflection) and it is the static share
         ``(m_u/(m_s+m_u)) Delta R``; while a saturated actuator leaves S large, its dynamic share matters.  The
-        passive damper's force C_s L', which the model carries inside (not as an input), is not in S: its
-        share, of the same order as K_s L's in passive mode, is left out.  The body's weight is taken as at least
-        a tenth of the nominal (no estimate comes near that).
+        passive damper's force C_s L', which the model carries inside (not as an input), is part of S too:
+        ``rate`` is L' from a kinematic filter of the travel (passive only).  The body's weight is taken as at
+        least a tenth of the nominal (no estimate comes near that).
         """
         weight = self._sprung_weight
         suspension = self.corner.suspension_stiffness * travel - force
+        if self._passive:
+            suspension = suspension + self.corner.suspension_damping * rate
         if isinstance(excess, np.ndarray):
             return self._payload_input * excess * (suspension + weight) / np.maximum(weight + excess, 0.1 * weight)
         return self._payload_input * excess * (suspension + weight) / max(weight + excess, 0.1 * weight)
@@ -457,11 +470,14 @@ class NormalReactionObserver:
         excess: np.ndarray | float = 0.0
         static_var: np.ndarray | float = (np.array(variances) if self._input is not None
                                           and self._input.tolerance is not None else 0.0)
+        rate: np.ndarray | float = 0.0
         if self.static_load is not None:
             excess, static_sigma = self.static_load.run(travel, force)
             static_var = static_var + (self._payload_gain * static_sigma) ** 2
+            if self._travel_rate is not None:
+                rate = self._travel_rate.run(travel).rate
         if self._bank is not None:
-            out = self._bank.run(travel, force + self._payload_force(excess, travel, force))
+            out = self._bank.run(travel, force + self._payload_force(excess, travel, force, rate))
             lam = self._load_forget
             if travel.size:
                 load_ms = first_order(lam, (out.mean - excess) ** 2, self._load_ms, 1.0 - lam)
@@ -471,7 +487,7 @@ class NormalReactionObserver:
             sigma = np.sqrt(self._variance(out.variance, load_ms, static_var))
             return self.static_reaction + out.mean, sigma, trusted
         if self._kalman is not None:
-            states = self._kalman.run(travel, force + self._payload_force(excess, travel, force))
+            states = self._kalman.run(travel, force + self._payload_force(excess, travel, force, rate))
             sigma = np.sqrt(self._variance(np.full(travel.size, self._kalman.covariance[2, 2]), 0.0, static_var))
             return self.static_reaction + states[:, 2], sigma, trusted
         assert self._differentiator is not None
