@@ -185,8 +185,10 @@ class NormalReactionObserver:
                                        identifier, tolerance)
                        if (asymmetry != 0.0 or identifier is not None or tolerance is not None) and self.has_sigma
                        else None)
-        # The passive damper's C_s L' in the payload's input (_payload_force): L' from a kinematic filter of L.
-        self._travel_rate = (KalmanDifferentiator(self.dt, estimator.noise_std, estimator.bandwidth_hz)
+        # The passive damper's C_s L' in the payload's input (_payload_force): L' from a kinematic filter of L, at
+        # estimator.bandwidth_hz or a fifth of the rate if that is lower (a slow sensor is not refused for it).
+        self._travel_rate = (KalmanDifferentiator(self.dt, estimator.noise_std,
+                                                  min(estimator.bandwidth_hz, 0.2 * self.rate_hz))
                              if self._passive and self.static_load is not None else None)
         total = corner.sprung_mass + corner.unsprung_mass
         self._payload_input = corner.unsprung_mass / total  # eq 19's applied input per N of Delta R, at rest
