@@ -147,7 +147,9 @@ def target_ratio(corners: str) -> float:
     return 1.5 if corners.count(",") == 0 else 3.0
 
 
-CPU_TARGET = 100.0  # % of one core, for the whole 4-corner graph with recording
+#: % of one core for the whole 4-corner graph with recording, by layout: the vehicle-vector issue's budget
+#: (at most one core in separate processes, half a core composed).
+CPU_TARGET = {"processes": 100.0, "composed": 50.0}
 VEHICLE_ADDED_TARGET = 1.5  # vehicle streams: stamp -> wheel loads p99 against the raw one hop of that size
 # The probe's topics: travel (one hop), R_z (two hops: sim -> observer), margins (three hops, a window's rate).
 PROBE = {"corner": {"travel_one_hop": "/fl/suspension/travel:sensor_msgs/msg/JointState",
@@ -227,7 +229,8 @@ def run(quick: bool = False, duration: float | None = None) -> dict[str, Any]:
             g["added_p99_ratio_to_raw_relay"] = (g["observer_added"]["p99_ms"]
                                                  / result["floor_vehicle"]["relay_added"]["p99_ms"])
         if g["corners"].count(",") == 3:
-            g["meets_cpu_target"] = g["cpu"]["total_percent"] <= CPU_TARGET
+            g["cpu_target_percent"] = CPU_TARGET[g["layout"]]
+            g["meets_cpu_target"] = g["cpu"]["total_percent"] <= CPU_TARGET[g["layout"]]
     return result
 
 

@@ -231,7 +231,8 @@ def _latency_lines(lat: dict[str, Any]) -> list[Line]:
             lines.append(Line("latency", f"{where}: observer's added hop p99", g["observer_added"]["p99_ms"], "ms",
                               "x raw relay's added hop p99", g["added_p99_ratio_to_raw_relay"], ""))
         cpu_verdict = "" if "meets_cpu_target" not in g else "PASS" if g["meets_cpu_target"] else "MISS"
-        lines.append(Line("latency", f"{where}: CPU all nodes", g["cpu"]["total_percent"], "% of a core", "", None,
+        target = f"target <= {g['cpu_target_percent']:g} %" if "cpu_target_percent" in g else ""
+        lines.append(Line("latency", f"{where}: CPU all nodes", g["cpu"]["total_percent"], "% of a core", target, None,
                           cpu_verdict))
         lost = [entry for entry in g["loss"] if not entry.endswith("none")]
         counted = g["exit_status"] == 0 and bool(g["loss"])  # no summary means nothing was counted

@@ -152,6 +152,8 @@ def test_latency_has_the_floor_and_the_graph_side_by_side(result: dict[str, Any]
     assert graph["normal_reaction_two_hops"]["count"] > 0 and graph["observer_added"]["count"] > 0
     assert graph["p99_ratio_to_raw_two_hop"] > 0 and graph["wheel_loads_p99_ratio_to_raw_one_hop"] > 0
     assert graph["added_p99_ratio_to_raw_relay"] > 0
+    assert graph["cpu_target_percent"] == 100.0  # processes; composed is held to 50 %
+    assert graph["meets_cpu_target"] == (graph["cpu"]["total_percent"] <= 100.0)
     assert set(graph["cpu"]["cpu_percent"]) == {"rz_observer.vehicle_observer_node", "rz_monitor.vehicle_monitor_node",
                                                 "sim_publisher.corner_sim", "rz_bag.recorder_node"}
 
