@@ -20,6 +20,7 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
 from rz_cdr.codec import CdrError, decode_joint_state
 from rz_cdr.vehicle import (
+    WheelLoadsDecoder,
     decode_wheel_friction,
     decode_wheel_loads,
     decode_wheel_margins,
@@ -160,3 +161,32 @@ def test_truncated_or_foreign_bytes_are_refused() -> None:
                                                          np.ones(1, dtype=np.uint8))
     with pytest.raises(CdrError, match="nanosec"):
         decode_wheel_loads(bad_stamp)
+
+
+def _outcome(decode: Any, data: bytes) -> Any:
+    """What ``decode`` gives for ``data``, with arrays as lists of their bits; or the error's type."""
+    try:
+        sec, nanosec, corners, r_z, sigma, state = decode(data)
+    except CdrError as err:
+        return type(err)
+    return (sec, nanosec, corners, r_z.tobytes(), sigma.tobytes(), state.dtype.str, state.tolist())
+
+
+def test_a_stream_decoder_gives_what_decode_wheel_loads_gives_message_by_message() -> None:
+    """Same layouts with new stamps and values, other frames and corners (some of the same length: only the
+    names differ), truncations, a flipped header, and a nanosec out of range at a known layout."""
+    rng = np.random.default_rng(5)
+    stream: list[bytes] = []
+    for frame, corners in (("base_link", ["fl", "fr", "rl", "rr"]), ("base_link", ["fl", "fr", "rl", "rx"]),
+                           ("base_lynx", ["fl", "fr", "rl", "rx"]), ("b", ["fl"]), ("base_link", ["fl", "frr"]),
+                           ("base_link", ["fl", "fr", "rl", "rr"])):
+        encode = wheel_loads_encoder(frame, corners)
+        n = len(corners)
+        for k in range(6):
+            data = encode(k, 1000 * k, _floats(rng, n), np.abs(_floats(rng, n)), rng.integers(0, 64, n).astype(np.uint8))
+            stream += [data, data[:-1], b"\x00\x00" + data[2:]]
+        stream.append(encode(1, 1_000_000_000, np.ones(n), np.ones(n), np.ones(n, dtype=np.uint8)))
+    decoder = WheelLoadsDecoder()
+    for data in stream:
+        assert _outcome(decoder, data) == _outcome(decode_wheel_loads, data)
+    assert decoder.fast_reads >= 6 * 5  # the fixed-offset path did serve the repeated layouts

@@ -18,7 +18,7 @@ import numpy as np
 
 from rz_cdr.codec import CdrError
 
-__all__ = ["WHEEL_ARRAYS", "array_layout", "decode_wheel_friction", "decode_wheel_loads", "decode_wheel_margins",
+__all__ = ["WHEEL_ARRAYS", "WheelLoadsDecoder", "array_layout", "decode_wheel_friction", "decode_wheel_loads", "decode_wheel_margins",
            "joint_states_encoder", "wheel_friction_encoder", "wheel_loads_encoder", "wheel_margins_encoder"]
 
 _HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
@@ -276,6 +276,46 @@ def decode_wheel_loads(data: bytes) -> tuple[int, int, list[str], np.ndarray, np
     """(sec, nanosec, corners, r_z, sigma, state) of a serialized WheelLoads."""
     return _decode(data, "WheelLoads", lambda r, n: (r.array("<f8", 8, n), r.array("<f8", 8, n),
                                                      r.array("u1", 1, n)))
+
+
+class WheelLoadsDecoder:
+    """:func:`decode_wheel_loads` for a stream, reading a message of the last one's layout at fixed offsets.
+
+    An observer's WheelLoads differ only in the stamp and the numbers. A message of the same length whose
+    encapsulation header, bytes from the frame id to the first array, and the two later counts (with
+    their padding) equal the last fully decoded one's is read with three precompiled unpacks (about a
+    twentieth of a full decode here); any other is decoded in full, and its layout becomes the reference.
+    Same results as :func:`decode_wheel_loads` for every input, valid or not.
+    """
+
+    def __init__(self) -> None:
+        self._length = -1
+        self._checks: tuple[tuple[int, int, bytes], ...] = ()
+        self._corners: tuple[str, ...] = ()
+        self._arrays: tuple[tuple[struct.Struct, int], ...] = ()
+        self.fast_reads = 0  # messages read at the reference layout's offsets
+
+    def __call__(self, data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:
+        if len(data) == self._length and all(data[a:b] == ref for a, b, ref in self._checks):
+            sec, nanosec = _STAMP.unpack_from(data, 4)
+            if nanosec < 1_000_000_000:
+                self.fast_reads += 1
+                (r_z, r_at), (sigma, s_at), (state, t_at) = self._arrays
+                return (sec, nanosec, list(self._corners), np.array(r_z.unpack_from(data, r_at)),
+                        np.array(sigma.unpack_from(data, s_at)), np.array(state.unpack_from(data, t_at), np.uint8))
+        decoded = decode_wheel_loads(data)  # raises CdrError for anything that is not a WheelLoads
+        corners, arrays, _ = array_layout(data, "rz_interfaces/msg/WheelLoads")
+        (r_at, n), (s_at, _), (t_at, _) = arrays
+        # What fixes the layout: the header, everything from the frame id to the first element, and the bytes
+        # between the arrays (a count and its padding).
+        self._checks = ((0, 4, bytes(data[:4])), (12, r_at, bytes(data[12:r_at])),
+                        (r_at + 8 * n, s_at, bytes(data[r_at + 8 * n:s_at])),
+                        (s_at + 8 * n, t_at, bytes(data[s_at + 8 * n:t_at])))
+        self._length = len(data)
+        self._corners = tuple(corners)
+        self._arrays = ((struct.Struct(f"<{n}d"), r_at), (struct.Struct(f"<{n}d"), s_at),
+                        (struct.Struct(f"<{n}B"), t_at))
+        return decoded
 
 
 def decode_wheel_margins(data: bytes) -> tuple[int, int, list[str], np.ndarray, np.ndarray, np.ndarray]:

@@ -25,7 +25,7 @@ import numpy as np
 from rz_interfaces.msg import WheelFriction, WheelLoads, WheelMargins
 
 from rz_cdr.codec import CdrError
-from rz_cdr.vehicle import decode_wheel_friction, decode_wheel_loads, wheel_margins_encoder
+from rz_cdr.vehicle import WheelLoadsDecoder, decode_wheel_friction, wheel_margins_encoder
 from rz_model.config import CORNER_OVERRIDES
 from rz_model.estimation.observer import EstimatorParams
 from rz_model.monitoring.alarms import AlarmParams
@@ -77,6 +77,7 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
         declare_settings(self, (("frame_id", "base_link", "frame of the published WheelMargins", None),),
                          read_only=True)
         self._encode = wheel_margins_encoder(str(self.get_parameter("frame_id").value), self._corners)
+        self._decode = WheelLoadsDecoder()
         offer_reset_alarms(self, lambda: self.configured, lambda: self.pipeline.release_latches())
         self.watch()
 
@@ -114,7 +115,7 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
 
     def _on_loads(self, data: bytes) -> None:
         try:
-            sec, nanosec, corners, r_z, sigma, state = decode_wheel_loads(data)
+            sec, nanosec, corners, r_z, sigma, state = self._decode(data)
         except CdrError:
             return
         if corners != self._corners:

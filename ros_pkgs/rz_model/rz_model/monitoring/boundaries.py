@@ -88,6 +88,10 @@ class BoundaryTable:
         self.set_static_load(self.static_reaction)
         self._bearing_list: list[float] = self.bearing.tolist()
         self._resistance_list: list[float] = self.resistance.tolist()
+        # The scalar path's constants as plain floats (the same values: numpy's float64 arithmetic is IEEE's too).
+        self._step = float(self.loads[1] - self.loads[0])
+        self._max_load = float(self.loads[-1])
+        self._last_index = points - 2
 
     def set_static_load(self, static_reaction: float) -> None:
         """Use ``static_reaction`` [N] (R_z,s with a payload found online) for the limits that scale with it.
@@ -121,13 +125,12 @@ class BoundaryTable:
 
     def at(self, normal_reaction: float, peak_friction: float) -> tuple[float, float]:
         """(W_s, R_z^min) [N] at one sample: the scalar fast path of :meth:`boundaries`, same interpolation."""
-        loads = self.loads
-        step = loads[1] - loads[0]
-        pos = min(max(normal_reaction, 0.0), self.max_load) / step
-        i = min(int(pos), loads.size - 2)
+        pos = min(max(normal_reaction, 0.0), self._max_load) / self._step
+        i = min(int(pos), self._last_index)
         frac = pos - i
-        w_s = self._bearing_list[i] * (1.0 - frac) + self._bearing_list[i + 1] * frac
-        r_m = self._resistance_list[i] * (1.0 - frac) + self._resistance_list[i + 1] * frac + self._resistance_offset
+        bearing, resistance = self._bearing_list, self._resistance_list
+        w_s = bearing[i] * (1.0 - frac) + bearing[i + 1] * frac
+        r_m = resistance[i] * (1.0 - frac) + resistance[i + 1] * frac + self._resistance_offset
         return w_s, max(minimum_normal_reaction(r_m, peak_friction), self.contact_load)
 
     def boundaries(self, normal_reaction: np.ndarray | float, peak_friction: np.ndarray | float,

@@ -110,6 +110,7 @@ class MarginMonitor:
         n = math.ceil(alarm.rate_window * rate_hz)
         self.rates = {b: MarginRate(n, rate_hz) for b in BOUNDARIES}
         self._in_order = tuple((self.rates[b], self.alarms[b]) for b in BOUNDARIES)  # the live path's
+        self._z = alarm.z  # the confidence's quantile, once (the live path's)
 
     def restart(self) -> None:
         """After silence: the alarms restart (a latched ERROR stays) and the rates forget their history."""
@@ -133,7 +134,7 @@ class MarginMonitor:
         traction, steering = normal_reaction - r_min, normal_reaction - steer
         (rate_b, alarm_b), (rate_t, alarm_t), (rate_s, alarm_s) = self._in_order
         v_b, v_t, v_s = rate_b.step(bearing), rate_t.step(traction), rate_s.step(steering)
-        band = None if sigma is None else self.alarm_params.z * sigma
+        band = None if sigma is None else self._z * sigma
         levels = (alarm_b.step(bearing, v_b, band), alarm_t.step(traction, v_t, band),
                   alarm_s.step(steering, v_s, band))
         return MonitorSample(normal_reaction, w_s, r_min, steer, peak_friction, (bearing, traction, steering), levels,
