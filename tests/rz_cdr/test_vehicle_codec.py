@@ -183,7 +183,8 @@ def test_a_stream_decoder_gives_what_decode_wheel_loads_gives_message_by_message
         encode = wheel_loads_encoder(frame, corners)
         n = len(corners)
         for k in range(6):
-            data = encode(k, 1000 * k, _floats(rng, n), np.abs(_floats(rng, n)), rng.integers(0, 64, n).astype(np.uint8))
+            state = rng.integers(0, 64, n).astype(np.uint8)
+            data = encode(k, 1000 * k, _floats(rng, n), np.abs(_floats(rng, n)), state)
             stream += [data, data[:-1], b"\x00\x00" + data[2:]]
         stream.append(encode(1, 1_000_000_000, np.ones(n), np.ones(n), np.ones(n, dtype=np.uint8)))
     decoder = WheelLoadsDecoder()
