@@ -19,7 +19,8 @@ import numpy as np
 from rz_cdr.codec import CdrError
 
 __all__ = ["WHEEL_ARRAYS", "WheelLoadsDecoder", "array_layout", "decode_wheel_friction", "decode_wheel_loads",
-           "decode_wheel_margins", "joint_states_encoder", "wheel_friction_encoder", "wheel_loads_encoder", "wheel_margins_encoder"]
+           "decode_wheel_margins", "joint_states_encoder", "wheel_friction_encoder", "wheel_loads_encoder",
+           "wheel_margins_encoder"]
 
 _HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
 _U32 = struct.Struct("<I")
