@@ -9,8 +9,9 @@ loses nothing by construction: the samples per second of wall time the drive ran
 simulator's own log line), and the CPU seconds the whole run took (every process, start-up and
 summary included) per simulated second.
 
-Both count the **message ends per sample** (one publish plus one take per subscriber, for every
-recorded message, over the drive's samples): the subscribers of each topic are counted on the live
+Both count the **message ends per sample** (one publish plus one take per DDS subscriber, for every
+recorded message, over the drive's samples; a topic no DDS reader takes is not written, as
+``rz_ros.local_bus`` does in a composed process): the subscribers of each topic are counted on the live
 graph (``count_subscribers``, by a node that subscribes to nothing), the messages from the bag.
 
 ``--rz-vehicle``: ``rz vehicle`` (no simulator, recording) on a real vehicle's driver, played by
@@ -60,8 +61,13 @@ def _subscribers(env: dict[str, str], topics: list[str]) -> dict[str, int]:
 
 
 def message_ends(bag: Path, subscribers: dict[str, int], samples: int) -> tuple[float, dict[str, float]]:
-    """Message ends per sample: each recorded message's publish and its takes, over the drive's samples."""
-    per_topic = {t: n * (1 + subscribers.get(t, 1)) / samples for t, n in _counts(bag).items()}
+    """Message ends per sample: each recorded message's publish and its takes, over the drive's samples.
+
+    These are the middleware's ends. A data topic with no DDS subscriber (in a composed process the
+    recorder and the nodes take it in process, :mod:`rz_ros.local_bus`) is not written to DDS at all: 0.
+    """
+    per_topic = {t: n * (subscribers.get(t, 1) + (1 if subscribers.get(t, 1) else 0)) / samples
+                 for t, n in _counts(bag).items()}
     return sum(per_topic.values()), per_topic
 
 

@@ -7,6 +7,8 @@ lockstep, one gate), which calls :meth:`CornerSim.publish_sample` for each sampl
 
 from __future__ import annotations
 
+from typing import Any
+
 from geometry_msgs.msg import Vector3Stamped, WrenchStamped
 from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.node import Node
@@ -22,7 +24,7 @@ from rz_model.physics.plant import PlantParams
 from rz_model.physics.scenario import corner_scenario, terrain_for
 from rz_model.physics.sensor import SensorParams, TravelSensor
 from rz_model.physics.stream import CornerStream
-from rz_ros import topics
+from rz_ros import local_bus, topics
 from rz_ros.lockstep import LockstepParams
 from rz_ros.parameters import declare_dataclass, read_parameters
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
@@ -65,11 +67,12 @@ class CornerSim(Node):
         self.vehicle_publishers: list[Publisher] = []
 
         per_corner = self.streams == "corner"  # else the simulation publishes every corner's samples together
-        self._travel_pub = self.create_publisher(JointState, topics.TRAVEL, SAMPLE_QOS) if per_corner else None
-        self._truth_pub = (self.create_publisher(WrenchStamped, topics.TRUE_NORMAL_REACTION, SAMPLE_QOS)
+        # Data publishers: in a composed process they serve its subscriptions directly (rz_ros.local_bus).
+        self._travel_pub = self._data_publisher(JointState, topics.TRAVEL, SAMPLE_QOS) if per_corner else None
+        self._truth_pub = (self._data_publisher(WrenchStamped, topics.TRUE_NORMAL_REACTION, SAMPLE_QOS)
                            if per_corner else None)
-        self._state_pub = self.create_publisher(JointState, topics.TRUE_STATE, WINDOW_QOS) if per_corner else None
-        self._friction_pub = self.create_publisher(Vector3Stamped, topics.FRICTION, WINDOW_QOS) if per_corner else None
+        self._state_pub = self._data_publisher(JointState, topics.TRUE_STATE, WINDOW_QOS) if per_corner else None
+        self._friction_pub = self._data_publisher(Vector3Stamped, topics.FRICTION, WINDOW_QOS) if per_corner else None
         self._init_accelerometer()
         self._frame = f"{self.corner}_contact".encode()
         self._encode_travel = joint_state_encoder(b"", f"{self.corner}_suspension".encode())
@@ -99,10 +102,13 @@ class CornerSim(Node):
         rate, gravity = self.scenario.rate_hz, self.scenario.corner.gravity
         self._accelerometer = Accelerometer(params, rate, gravity) if params.enabled else None
         self._body_accelerometer = Accelerometer(body, rate, gravity) if body.enabled else None
-        self._imu_pub = self.create_publisher(Imu, topics.UNSPRUNG_IMU, SAMPLE_QOS) if params.enabled else None
-        self._body_pub = self.create_publisher(Imu, topics.BODY_IMU, SAMPLE_QOS) if body.enabled else None
+        self._imu_pub = self._data_publisher(Imu, topics.UNSPRUNG_IMU, SAMPLE_QOS) if params.enabled else None
+        self._body_pub = self._data_publisher(Imu, topics.BODY_IMU, SAMPLE_QOS) if body.enabled else None
         self._imu_frame = f"{self.corner}_unsprung".encode()
         self._body_frame = f"{self.corner}_body".encode()
+
+    def _data_publisher(self, msg_type: Any, topic: str, qos: Any) -> Any:
+        return local_bus.wrap(self.create_publisher(msg_type, topic, qos))
 
     def _stream(self, wheelbase: float) -> CornerStream:
         scenario, offset = corner_scenario(self.scenario, self.corner, wheelbase)
@@ -118,7 +124,7 @@ class CornerSim(Node):
             # On our own topics, readers matched to our writer (the graph can list a subscription
             # before its reader is matched, and what is published meanwhile never reaches it);
             # on others' topics (an observer's output), the graph's count.
-            found = own[name].get_subscription_count() if name in own else self.count_subscribers(name)
+            found = own[name].get_subscription_count() if name in own else local_bus.count_subscribers(self, name)
             if found < int(count):
                 return False
         return True

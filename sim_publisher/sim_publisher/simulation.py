@@ -180,16 +180,23 @@ class Simulation:
         if self._gate.report(consumer, index, time.monotonic()) and self._start_wall is not None:
             self.tick()  # the slowest moved on: release the next samples now, not at the next wake-up
 
+    def prepare(self) -> None:
+        """With ``streams: vehicle``, the publishers of every corner's streams, once every corner's node is built.
+
+        The first wake-up calls it; a composed process calls it before its other nodes subscribe, so that they
+        find these publishers in process (:mod:`rz_ros.local_bus`).
+        """
+        if self._vehicle is None and self._host is not None and self._host.streams == "vehicle":
+            self._vehicle = VehicleStreams(self._host, self.corners, self._host.with_effort)
+            for node in self.corners:  # wait_for counts the readers matched to these writers
+                node.vehicle_publishers = self._vehicle.publishers
+
     # The wake-up.
 
     def tick(self) -> None:
         """Publish what is due; start, end or stop the drive when it is time."""
         now = time.monotonic()
-        if self._vehicle is None and self._host is not None and self._host.streams == "vehicle":
-            # At the first wake-up every corner's node exists: one publisher per stream for them all.
-            self._vehicle = VehicleStreams(self._host, self.corners, self._host.with_effort)
-            for node in self.corners:  # wait_for counts the readers matched to these writers
-                node.vehicle_publishers = self._vehicle.publishers
+        self.prepare()  # at the first wake-up every corner's node exists
         if self._done_at is not None:
             # Linger a moment so the last /clock and the writers' last samples leave before the process does.
             if now - self._done_at >= _LINGER:

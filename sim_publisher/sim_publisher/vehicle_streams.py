@@ -25,7 +25,7 @@ from sensor_msgs.msg import JointState
 
 from rz_cdr.vehicle import joint_states_encoder, wheel_friction_encoder, wheel_loads_encoder
 from rz_model.pipelines.vehicle_observer import CornerState
-from rz_ros import topics
+from rz_ros import local_bus, topics
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 
 __all__ = ["TOPICS", "SampleValues", "VehicleStreams"]
@@ -55,10 +55,12 @@ class VehicleStreams:
     def __init__(self, host: Any, corners: Sequence[Any], with_effort: bool) -> None:
         self.corners = list(corners)
         names = [c.corner for c in self.corners]
-        self._travel = host.create_publisher(JointState, topics.JOINT_STATES, SAMPLE_QOS)
-        self._truth = host.create_publisher(WheelLoads, "/vehicle/ground_truth/normal_reaction", SAMPLE_QOS)
-        self._state = host.create_publisher(JointState, "/vehicle/ground_truth/state", WINDOW_QOS)
-        self._friction = host.create_publisher(WheelFriction, "/vehicle/peak_friction", WINDOW_QOS)
+        # Data publishers: in a composed process they serve its subscriptions directly (rz_ros.local_bus).
+        self._travel = local_bus.wrap(host.create_publisher(JointState, topics.JOINT_STATES, SAMPLE_QOS))
+        self._truth = local_bus.wrap(host.create_publisher(WheelLoads, "/vehicle/ground_truth/normal_reaction",
+                                                           SAMPLE_QOS))
+        self._state = local_bus.wrap(host.create_publisher(JointState, "/vehicle/ground_truth/state", WINDOW_QOS))
+        self._friction = local_bus.wrap(host.create_publisher(WheelFriction, "/vehicle/peak_friction", WINDOW_QOS))
         self.publishers = [self._travel, self._truth, self._state, self._friction]
         self._with_effort = with_effort
         self._travel_names = [f"{c}_suspension" for c in names]

@@ -45,6 +45,7 @@ from rz_bag.metadata import TopicInfo
 from rz_bag.recording import Recording
 from rz_bag.scenario import code_version, read_scenario_file
 from rz_bag.writer import DEFAULT_CHUNK_SIZE, MAX_BAG_SIZE, MIN_BAG_SIZE, BagWriter
+from rz_ros import local_bus
 from rz_ros.diagnostics import DiagnosticsPublisher, StatusReport
 from rz_ros.lockstep import Follower, declare_lockstep, inputs_matched, upstream_of
 from rz_ros.parameters import declare_value
@@ -90,7 +91,7 @@ class Recorder(Node):
                                  scenario=scenario, code_version=code_version() if scenario is not None else "")
         self._diagnostics = DiagnosticsPublisher(self, "", self._report)
         self._pending: list[str] = sorted(set(topics))
-        self._recorded: list[Subscription] = []
+        self._recorded: list[Subscription | local_bus.LocalSubscription] = []
         # Node.get_logger, not self.get_logger: mypy's untyped_calls_exclude misses inherited methods.
         self._log: RcutilsLogger = Node.get_logger(self)
         self._log.info(f"recording {', '.join(self._pending)} to {self._writer.directory}")
@@ -124,8 +125,10 @@ class Recorder(Node):
                 self._log.error(f"not recording {topic}: {err}")
                 continue
             qos = subscription_qos(offered)
-            self._recorded.append(self.create_subscription(cls, topic, partial(self._recording.record, channel), qos,
-                                                                raw=True))
+            record = partial(self._recording.record, channel)
+            # In a composed process its own data topics come straight from their publishers (rz_ros.local_bus).
+            self._recorded.append(local_bus.subscription(self, topic, record)
+                                  or self.create_subscription(cls, topic, record, qos, raw=True))
             self._log.debug(f"subscribed to {topic} [{type_name}], {qos.reliability.name.lower()}")
         if not self._pending:
             self._timer.cancel()

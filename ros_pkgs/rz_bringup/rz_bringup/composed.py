@@ -6,13 +6,14 @@ monitor named in ``--roles`` (each in its corner's namespace, with its usual nod
 recorder. With ``--streams vehicle`` (and the simulators' ``streams: vehicle``) the observer and
 the monitor are the vehicle's (``/vehicle/observer``, ``/vehicle/monitor``), built once for
 every corner, as in their own processes. They are the same node classes as in their own
-processes, with the same topics, QoS and messages; what changes is the transport. A writer and
-a reader in one process are served by Fast DDS's intra-process delivery: a sample is handed to
-the reader's history in the publishing call, and the executor takes it next, with no
-shared-memory segment, no wake-up of another process and no context switch. At 4 corners x
-1 kHz that halves the graph's CPU (docs/topics.md "Message budget"). The cost: one Python thread serves
-every node, so the graph uses at most one core, and a recorder that cannot create its bag stops
-the whole process before the first sample.
+processes, with the same topics, QoS and messages; what changes is the transport. The process
+installs an in-process bus (:mod:`rz_ros.local_bus`, as rclcpp's intra-process delivery): each data
+topic's messages go from its publisher straight to the callbacks of this process's subscriptions,
+inside the publishing call, and to DDS only while a reader in another process is matched (a probe,
+a bridge, a vehicle stack). The simulator's vehicle publishers are made before the other nodes
+subscribe (:meth:`~sim_publisher.simulation.Simulation.prepare`), so that they find them. The cost:
+one Python thread serves every node, so the graph uses at most one core, and a recorder that
+cannot create its bag stops the whole process before the first sample.
 
 Every ``-p`` and ``--params-file`` reaches every node; each node reads only the parameters it
 declares (the recorder's ``output`` and ``topics``, the simulator's ``wait_for``, ...).
@@ -35,6 +36,7 @@ from rz_monitor.monitor_node import Monitor
 from rz_monitor.vehicle_monitor_node import VehicleMonitorNode
 from rz_observer.observer_node import Observer
 from rz_observer.vehicle_observer_node import VehicleObserverNode
+from rz_ros import local_bus
 from rz_ros.spin import run_node
 from sim_publisher.corner_sim import CornerSim
 from sim_publisher.simulation import Simulation
@@ -80,8 +82,9 @@ def main(args: list[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     once = ["recorder"] if "recorder" in roles else []
+    simulation = Simulation(CornerSim)
     factories: dict[str, Callable[[str | None], Node]] = {
-        "corner_sim": Simulation(CornerSim).corner, "observer": Observer, "monitor": Monitor,
+        "corner_sim": simulation.corner, "observer": Observer, "monitor": Monitor,
         "recorder": lambda _c: Recorder()}
     if streams == "vehicle":  # one observer and one monitor for every corner
         once = [r for r in ("observer", "monitor") if r in roles] + once
@@ -98,9 +101,10 @@ def main(args: list[str] | None = None) -> int:
         sims = [n for n in nodes if isinstance(n, CornerSim)]
         return bool(sims) and all(n.finished for n in sims)
 
+    local_bus.install()  # the nodes of this process hand their data topics to one another directly
     # A bag that cannot be created exits 1, as the recorder's own process does.
     return run_node(build, args, startup_errors=(ModelError, BagError, ParameterException), startup_status=1,
-                    done=drive_over)
+                    done=drive_over, prepare=simulation.prepare)
 
 
 if __name__ == "__main__":

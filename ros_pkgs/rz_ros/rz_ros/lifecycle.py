@@ -34,7 +34,9 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from rclpy.timer import Timer
 
 from rz_model.errors import ModelError
+from rz_ros import local_bus
 from rz_ros.diagnostics import DiagnosticsPublisher, Reports
+from rz_ros.local_bus import LocalPublisher, LocalSubscription
 from rz_ros.lockstep import Follower, LockstepParams, declare_lockstep, inputs_matched, upstream_of
 from rz_ros.parameters import declare_value, read_parameters, watch_parameters
 from rz_ros.topics import corner_from_namespace
@@ -82,13 +84,13 @@ class ManagedNode(LifecycleNode, Generic[P]):
                                             "unconfigured for a lifecycle manager"))
         self.lockstep: LockstepParams = declare_lockstep(self, upstream)
         self._follower: Follower | None = None
-        self._inputs: list[Subscription] = []
-        self._required: list[Subscription] = []
+        self._inputs: list[Subscription | LocalSubscription] = []
+        self._required: list[Subscription | LocalSubscription] = []
         self._pipeline: P | None = None
         self.corner = corner_from_namespace(self.get_namespace())
         self.diagnostics = DiagnosticsPublisher(self, self.corner, self.report, periodic=False)
-        self._configured: list[LifecyclePublisher] = []
-        self._active: list[Subscription | Timer] = []
+        self._configured: list[Any] = []  # the data publishers (LifecyclePublisher, or in process LocalPublisher)
+        self._active: list[Subscription | LocalSubscription | Timer] = []
         self.configure_error: str | None = None
         self._starting = False
         self._finalized = False
@@ -140,13 +142,24 @@ class ManagedNode(LifecycleNode, Generic[P]):
         watch_parameters(self, self.build, self._apply)
 
     def create_data_publisher(self, msg_type: type, topic: str, qos: QoSProfile) -> LifecyclePublisher:
-        """A lifecycle publisher (silent unless active), destroyed on cleanup and shutdown."""
-        publisher: LifecyclePublisher = self.create_lifecycle_publisher(  # type: ignore[no-untyped-call]
-            msg_type, topic, qos)
+        """A lifecycle publisher (silent unless active), destroyed on cleanup and shutdown; in a composed process
+        it also serves that process's subscriptions directly (:mod:`rz_ros.local_bus`)."""
+        publisher: LifecyclePublisher = local_bus.wrap(self.create_lifecycle_publisher(  # type: ignore[no-untyped-call]
+            msg_type, topic, qos))
         self._configured.append(publisher)
         return publisher
 
-    def while_active(self, entity: Subscription | Timer, required: bool = False) -> None:
+    def create_subscription(self, msg_type: Any, topic: str, callback: Any, qos_profile: Any,
+                            **kwargs: Any) -> Any:
+        """As rclpy's; in a composed process a raw subscription to that process's own data topic is served in
+        process (:func:`rz_ros.local_bus.subscription`), with no DDS reader."""
+        if kwargs.get("raw"):
+            local = local_bus.subscription(self, topic, callback)
+            if local is not None:
+                return local
+        return super().create_subscription(msg_type, topic, callback, qos_profile, **kwargs)
+
+    def while_active(self, entity: Subscription | LocalSubscription | Timer, required: bool = False) -> None:
         """Destroy ``entity`` (a subscription or a timer) on deactivate and shutdown.
 
         A subscription is a data input: in lockstep the node is ready for the first sample once
@@ -230,6 +243,8 @@ class ManagedNode(LifecycleNode, Generic[P]):
         for entity in self._active:
             if isinstance(entity, Timer):
                 self.destroy_timer(entity)
+            elif isinstance(entity, LocalSubscription):
+                entity.destroy()
             else:
                 self.destroy_subscription(entity)
         self._active.clear()
@@ -240,6 +255,9 @@ class ManagedNode(LifecycleNode, Generic[P]):
 
     def _unbuild(self) -> None:
         for publisher in self._configured:
+            if isinstance(publisher, LocalPublisher):
+                publisher.release()
+                publisher = publisher.inner
             self.destroy_lifecycle_publisher(publisher)
         self._configured.clear()
         self._pipeline = None

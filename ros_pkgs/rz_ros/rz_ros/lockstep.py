@@ -36,6 +36,7 @@ from rosgraph_msgs.msg import Clock
 
 from rz_model.config import build_group
 from rz_model.parameters.params import ValidatedParams, ranged
+from rz_ros.local_bus import LocalSubscription
 from rz_ros.parameters import declare_dataclass, declare_value, read_parameters
 from rz_ros.stamps import set_stamp
 
@@ -93,8 +94,12 @@ def upstream_of(node: Node) -> list[str]:
     return [str(t) for t in node.get_parameter("lockstep.upstream").value]
 
 
-def inputs_matched(node: Node, subscriptions: Sequence[Subscription], required: Sequence[Subscription] = ()) -> bool:
-    """Every subscription is matched to every publisher the graph shows on its topic; a required one to one at least."""
+def inputs_matched(node: Node, subscriptions: Sequence[Subscription | LocalSubscription],
+                   required: Sequence[Subscription | LocalSubscription] = ()) -> bool:
+    """Every subscription is matched to every publisher the graph shows on its topic; a required one to one at least.
+
+    An in-process subscription (:mod:`rz_ros.local_bus`) is matched to its topic's in-process publishers, which
+    the graph shows too."""
     for sub in subscriptions:
         matched = sub.get_publisher_count()
         if matched < (1 if sub in required else 0) or matched < node.count_publishers(sub.topic_name):

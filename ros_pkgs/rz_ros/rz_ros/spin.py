@@ -51,7 +51,8 @@ def _all_finished(nodes: Sequence[Node]) -> bool:
 
 def run_node(factory: Callable[[str | None], Node | Sequence[Node]], args: Sequence[str] | None = None,
              startup_errors: tuple[type[Exception], ...] = (ModelError,), startup_status: int = 2,
-             done: Callable[[Sequence[Node]], bool] | None = None) -> int:
+             done: Callable[[Sequence[Node]], bool] | None = None,
+             prepare: Callable[[], None] | None = None) -> int:
     """Create the node once per corner of ``--corners`` (or once) and spin until SIGINT, SIGTERM or shutdown.
 
     ``factory`` may build several nodes for a corner (``rz_bringup.composed`` hosts every role
@@ -67,6 +68,7 @@ def run_node(factory: Callable[[str | None], Node | Sequence[Node]], args: Seque
         startup_status: Exit status for those.
         done: Says, given the nodes, when the process has finished its work; by default once every
             node has a true ``finished`` (a simulator at the end of its drive, a finalized managed node).
+        prepare: Called once every node is built, before the managed ones start (configure, activate).
 
     Returns:
         The process exit code: 0, the largest ``exit_code`` of the nodes, or
@@ -81,6 +83,8 @@ def run_node(factory: Callable[[str | None], Node | Sequence[Node]], args: Seque
         return startup_status
     nodes = [n for b in built for n in ([b] if isinstance(b, Node) else b)]
     finished = done or _all_finished
+    if prepare is not None:
+        prepare()
     refused = [n for n in nodes if isinstance(n, ManagedNode) and not n.start()]
     if refused:
         print(f"error: {refused[0].configure_error or 'configure failed'}", file=sys.stderr)
