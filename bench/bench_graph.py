@@ -146,8 +146,9 @@ def lockstep(corners: str, duration: float, layout: str = "processes", streams: 
 TEMPLATE = Path(__file__).resolve().parents[1] / "ros_pkgs/rz_bringup/config/vehicle_template.yaml"
 
 
-def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: float = 4.0) -> dict[str, Any]:
-    """``rz vehicle --streams`` fed by ``rz replay`` of a lockstep drive: CPU per process, messages recorded."""
+def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: float = 4.0,
+               layout: str = "processes") -> dict[str, Any]:
+    """``rz vehicle --streams --layout`` fed by ``rz replay`` of a lockstep drive: CPU per process, messages recorded."""
     with tempfile.TemporaryDirectory() as tmp:
         env = bench_env()
         rz = str(Path(sys.executable).parent / "rz")
@@ -160,8 +161,8 @@ def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: 
         names = corners.split(",")
         travel = ["/joint_states"] if streams == "vehicle" else [f"/{c}/suspension/travel" for c in names]
         extra = ["--travel-topic", "/joint_states"] if streams == "vehicle" else []
-        proc = subprocess.Popen([rz, "vehicle", "--streams", streams, "--corners", corners, "--params", str(params),
-                                 "--record", f"{tmp}/rec", "--quiet", *extra], env=env, stdout=subprocess.PIPE,
+        proc = subprocess.Popen([rz, "vehicle", "--streams", streams, "--layout", layout, "--corners", corners,
+                                 "--params", str(params), "--record", f"{tmp}/rec", "--quiet", *extra], env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True)
         player: subprocess.Popen[bytes] | None = None
         try:
@@ -192,7 +193,7 @@ def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: 
         recorded = _counts(Path(tmp) / "rec")
     cpu = {name: percent / 100 for name, percent in used["cpu_percent"].items()}
     total = used["total_percent"] / 100
-    print(f"rz vehicle, corners {corners}, streams {streams}: steady window {used['window_s']:.1f} s")
+    print(f"rz vehicle, corners {corners}, streams {streams}, layout {layout}: steady window {used['window_s']:.1f} s")
     for name, share in cpu.items():
         print(f"  {name:<34}{100 * share:6.1f} % of a core")
     print(f"  {'all nodes':<34}{100 * total:6.1f} % of a core; machine idle {used['machine_idle_percent']:.1f} %")
@@ -200,8 +201,8 @@ def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: 
           + ", ".join(f"{t} {n}" for t, n in sorted(recorded.items())))
     if proc.returncode != 0:
         print(f"  rz vehicle exited {proc.returncode}: {out[-1000:]}")
-    return {"corners": corners, "streams": streams, "cpu": cpu, "cpu_total": total, "played": played,
-            "recorded": recorded}
+    return {"corners": corners, "streams": streams, "layout": layout, "cpu": cpu, "cpu_total": total,
+            "played": played, "recorded": recorded}
 
 
 def _counts(bag: Path) -> dict[str, int]:
@@ -221,7 +222,7 @@ if __name__ == "__main__":
     options = parser.parse_args()
     for corners in options.corners:
         if options.rz_vehicle:
-            rz_vehicle(corners, options.duration, options.streams)
+            rz_vehicle(corners, options.duration, options.streams, layout=options.layout)
         elif options.lockstep:
             lockstep(corners, options.duration, options.layout, options.streams)
         else:

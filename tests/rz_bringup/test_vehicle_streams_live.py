@@ -1,5 +1,7 @@
 """rz vehicle --streams vehicle: a vehicle whose driver publishes one /joint_states for every corner, no simulator.
 
+In separate processes and composed in one (``--layout composed``), the same checks.
+
 The driver is the test's own node: one JointState per sample at 500 Hz of wall time carrying the
 four corners' joints (``<c>_shock``, the vehicle file's names) among a steering and two wheel
 joints, in an order that changes every second. Real time, so what a busy machine loses is
@@ -48,15 +50,16 @@ def _travel(k: int, c: int) -> float:
     return 0.002 * math.sin(2.0 * math.pi * 1.5 * k / RATE + c)
 
 
-def test_one_joint_states_topic_serves_every_corner(tmp_path: Path, peer: Peer) -> None:
+@pytest.mark.parametrize("layout", ["processes", "composed"])
+def test_one_joint_states_topic_serves_every_corner(tmp_path: Path, peer: Peer, layout: str) -> None:
     from rz_interfaces.msg import WheelLoads
 
     params = tmp_path / "my_vehicle.yaml"
     params.write_text(PARAMS)
     bag = tmp_path / "drive"
     proc = subprocess.Popen(
-        [str(Path(sys.executable).parent / "rz"), "vehicle", "--streams", "vehicle", "--params", str(params),
-         "--record", str(bag)], env=peer.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        [str(Path(sys.executable).parent / "rz"), "vehicle", "--streams", "vehicle", "--layout", layout, "--params",
+         str(params), "--record", str(bag)], env=peer.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     published = 0
     try:
         publisher = peer.node.create_publisher(JointState, "/joint_states", SAMPLE_QOS)
@@ -84,7 +87,10 @@ def test_one_joint_states_topic_serves_every_corner(tmp_path: Path, peer: Peer) 
         out, _ = proc.communicate(timeout=90)
     print(out)
     assert running and proc.returncode == 0, out
-    assert "rz vehicle: 3 nodes" in out, out  # the vehicle observer, the vehicle monitor, the recorder
+    # the vehicle observer, the vehicle monitor, the recorder; composed, in one process (R_z handed over in process,
+    # and to this test's reader over DDS)
+    assert ("rz vehicle: 3 nodes" if layout == "processes" else "rz vehicle: 1 process (observer, monitor, recorder)"
+            ) in out, out
     loads: list[Any] = peer.messages("/vehicle/normal_reaction")
     assert len(loads) > 0.8 * published, (len(loads), published)
     for i, c in enumerate(CORNERS):  # each corner around its own static load, the rear ones lighter

@@ -62,7 +62,7 @@ def _vehicle(args: argparse.Namespace) -> int:
         params=Path(args.params), corners=corners_of(args.corners), record=Path(args.record) if args.record else None,
         duration=args.duration, travel_topic=args.travel_topic, joint=args.joint, rate_hz=args.rate,
         max_bag_size=args.max_bag_size, max_bag_duration=args.max_bag_duration, quiet=args.quiet,
-        domain_id=args.domain_id, streams=args.streams)
+        domain_id=args.domain_id, streams=args.streams, layout=args.layout)
     return run_vehicle(opts)
 
 
@@ -250,6 +250,10 @@ def build_parser() -> argparse.ArgumentParser:
                          "vehicle: the vehicle observer and monitor on one JointState carrying every corner's joint "
                          "(--travel-topic, default /joint_states), one process each "
                          "(docs/vehicle.md \"On your vehicle\")")
+    vehicle.add_argument("--layout", choices=["processes", "composed"], default="processes",
+                         help="processes: one process per role (default); composed: the observer, the monitor and "
+                         "the recorder in one process, R_z and the margins handed over in process "
+                         "(docs/topics.md \"Message budget\")")
     vehicle.add_argument("--quiet", "-q", action="store_true",
                          help="no live status line (by default one line a second on a terminal, every 10 s otherwise)")
     vehicle.add_argument("--domain-id", type=int, metavar="N",

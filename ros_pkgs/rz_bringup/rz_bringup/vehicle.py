@@ -3,7 +3,8 @@
 No simulator: the observer of each corner subscribes to the driver's travel topic. The run's
 parameter file (the user's ``/**`` and ``/<corner>/**`` sections, with the command-line options
 written into each corner's section) goes to ``vehicle.launch.yaml``, and the nodes run on the
-same process runner as ``rz graph``. It runs until SIGINT or SIGTERM (or ``--duration`` wall
+same process runner as ``rz graph``; with ``--layout composed`` every role runs in one process
+(``vehicle_composed.launch.yaml``), its own data topics handed over in process. It runs until SIGINT or SIGTERM (or ``--duration`` wall
 seconds), then stops every node the way ``ros2 launch`` does, which finalizes the bag.
 
 Discovery (:mod:`rz_bringup.discovery`): a vehicle's computers often share one graph (the
@@ -74,6 +75,7 @@ class VehicleOptions:
     quiet: bool = False  # no live status line
     domain_id: int | None = None  # ROS_DOMAIN_ID of every node, or keep the environment's
     streams: str = "corner"  # "vehicle": every corner from one JointState, by the vehicle observer and monitor
+    layout: str = "processes"  # "composed": every role in one process (vehicle_composed.launch.yaml)
 
 
 def record_topics(corner_params: dict[str, dict[str, Any]]) -> list[str]:
@@ -197,9 +199,15 @@ def run_vehicle(opts: VehicleOptions, out: Any = None) -> int:
                  "max_bag_size": str(int(opts.max_bag_size)), "max_bag_duration": repr(float(opts.max_bag_duration))}
     if opts.record:
         arguments["bag"] = str(opts.record)
-    if vehicle:
-        del arguments["corners"]
-    launch = "vehicle_streams.launch.yaml" if vehicle else "vehicle.launch.yaml"
+    if opts.layout == "composed":  # one process: the recorder is a role of it
+        roles = "observer,monitor" + (",recorder" if opts.record else "")
+        arguments = {**{k: v for k, v in arguments.items() if k != "record"}, "roles": roles,
+                     "streams": opts.streams}
+        launch = "vehicle_composed.launch.yaml"
+    else:
+        if vehicle:
+            del arguments["corners"]
+        launch = "vehicle_streams.launch.yaml" if vehicle else "vehicle.launch.yaml"
     specs = parse_launch(find_package_share("rz_bringup") / "launch" / launch, arguments, find_package_share)
     if not vehicle and set(opts.corners) == set(CORNERS):  # the load-balance check needs all four corners
         specs += load_balance_specs(params_file.resolve())
@@ -207,7 +215,9 @@ def run_vehicle(opts: VehicleOptions, out: Any = None) -> int:
     live = LiveStatus(opts.corners, out, discovery, duration=opts.duration or None, bag=opts.record,
                       quiet=opts.quiet)
     until = f"{opts.duration:g} s" if opts.duration else "until Ctrl-C"
-    print(f"rz vehicle: {len(specs)} nodes, corners {','.join(opts.corners)}, {until}"
+    hosted = (f"1 process ({arguments['roles'].replace(',', ', ')})" if opts.layout == "composed"
+              else f"{len(specs)} nodes")
+    print(f"rz vehicle: {hosted}, corners {','.join(opts.corners)}, {until}"
           f"{f' -> {opts.record}' if opts.record else ', not recording'}; logs in {work / 'logs'}", file=out)
     for corner, values in corner_params.items():
         print(f"  {corner}: travel {travel_topic(values, corner)} joint "
