@@ -148,7 +148,8 @@ TEMPLATE = Path(__file__).resolve().parents[1] / "ros_pkgs/rz_bringup/config/veh
 
 def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: float = 4.0,
                layout: str = "processes") -> dict[str, Any]:
-    """``rz vehicle --streams --layout`` fed by ``rz replay`` of a lockstep drive: CPU per process, messages recorded."""
+    """``rz vehicle --streams --layout`` fed by ``rz replay`` of a lockstep drive: CPU per process, messages
+    recorded."""
     with tempfile.TemporaryDirectory() as tmp:
         env = bench_env()
         rz = str(Path(sys.executable).parent / "rz")
@@ -162,8 +163,8 @@ def rz_vehicle(corners: str, duration: float, streams: str = "vehicle", settle: 
         travel = ["/joint_states"] if streams == "vehicle" else [f"/{c}/suspension/travel" for c in names]
         extra = ["--travel-topic", "/joint_states"] if streams == "vehicle" else []
         proc = subprocess.Popen([rz, "vehicle", "--streams", streams, "--layout", layout, "--corners", corners,
-                                 "--params", str(params), "--record", f"{tmp}/rec", "--quiet", *extra], env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True)
+                                 "--params", str(params), "--record", f"{tmp}/rec", "--quiet", *extra], env=env,
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         player: subprocess.Popen[bytes] | None = None
         try:
             time.sleep(8.0)  # start-up and discovery

@@ -4,8 +4,9 @@ No simulator: the observer of each corner subscribes to the driver's travel topi
 parameter file (the user's ``/**`` and ``/<corner>/**`` sections, with the command-line options
 written into each corner's section) goes to ``vehicle.launch.yaml``, and the nodes run on the
 same process runner as ``rz graph``; with ``--layout composed`` every role runs in one process
-(``vehicle_composed.launch.yaml``), its own data topics handed over in process. It runs until SIGINT or SIGTERM (or ``--duration`` wall
-seconds), then stops every node the way ``ros2 launch`` does, which finalizes the bag.
+(``vehicle_composed.launch.yaml``), its own data topics handed over in process. It runs until
+SIGINT or SIGTERM (or ``--duration`` wall seconds), then stops every node the way ``ros2 launch``
+does, which finalizes the bag.
 
 Discovery (:mod:`rz_bringup.discovery`): a vehicle's computers often share one graph (the
 driver on one, the observer on another), so unless ``ROS_AUTOMATIC_DISCOVERY_RANGE`` is set
