@@ -208,6 +208,10 @@ def _analysis_lines(ana: dict[str, Any]) -> list[Line]:
             for name, r in ana["paths"].items()]
 
 
+#: % of one core for ``rz vehicle`` (no simulator, recording) at 4 corners x 1 kHz (the vehicle-vector issue's).
+RZ_VEHICLE_CPU = 50.0
+
+
 def _latency_lines(lat: dict[str, Any]) -> list[Line]:
     if "skipped" in lat:
         return [Line("latency", lat["skipped"], None, "", "", None, "")]
@@ -238,6 +242,14 @@ def _latency_lines(lat: dict[str, Any]) -> list[Line]:
         counted = g["exit_status"] == 0 and bool(g["loss"])  # no summary means nothing was counted
         lines.append(Line("latency", f"{where}: messages lost", float(len(lost)), "topics with loss", "", None,
                           "PASS" if counted and not lost else "MISS"))
+    for v in lat.get("rz_vehicle", []):
+        where = f"rz vehicle, 4 corners, {v['layout']}, {v['streams']} streams"
+        cpu = 100.0 * v["cpu_total"]
+        lines.append(Line("latency", f"{where}: CPU all nodes", cpu, "% of a core", f"target <= {RZ_VEHICLE_CPU:g} %",
+                          None, "PASS" if cpu <= RZ_VEHICLE_CPU else "MISS"))
+        played, recorded = sum(v["played"].values()), sum(v["recorded"].get(t, 0) for t in v["played"])
+        lines.append(Line("latency", f"{where}: travel recorded", float(recorded), "messages", f"of {played} played",
+                          recorded / played if played else None, "PASS" if played and recorded == played else "MISS"))
     return lines
 
 
@@ -274,7 +286,13 @@ def run_latency(quick: bool) -> dict[str, Any]:
         if exc.name != "bench.bench_latency":
             raise
         return {"skipped": "latency: bench/bench_latency.py not present, section skipped"}
-    return dict(module.run(quick=quick))
+    result = dict(module.run(quick=quick))
+    if not quick:  # rz vehicle on a real vehicle's driver (rz replay), 4 corners, recording, both layouts
+        from bench.bench_graph import rz_vehicle
+
+        result["rz_vehicle"] = [rz_vehicle("fl,fr,rl,rr", 20.0, "vehicle", layout=layout)
+                                for layout in ("processes", "composed")]
+    return result
 
 
 def print_summary(lines: list[Line]) -> None:
