@@ -75,11 +75,32 @@ class CornerSamples:
         # The first block now: its simulation loads what it needs (scipy.linalg) before any sample is due.
         self._block = self._simulate()
         self._index = 0
+        self._next: _Block | None = None  # the block after, simulated ahead (prefetch)
+
+    @property
+    def remaining(self) -> int:
+        """Samples left in the current block (0: the next sample needs the next block)."""
+        return self._block.length - self._index
+
+    @property
+    def prefetched(self) -> bool:
+        """Whether the next block is already simulated."""
+        return self._next is not None
+
+    def prefetch(self) -> None:
+        """Simulate the next block now, ahead of the sample that needs it (the same blocks, so the same samples).
+
+        A simulator of several corners calls it for one corner per wake-up, so that their blocks, which
+        fall due at the same sample, are not all simulated in the wake-up that publishes it.
+        """
+        if self._next is None:
+            self._next = self._simulate()
 
     def next(self, k: int) -> CornerSample:
         """Sample ``k``, which must be the one after the last."""
         if self._index >= self._block.length:
-            self._block, self._index = self._simulate(), 0
+            self._block, self._index = self._next or self._simulate(), 0
+            self._next = None
         b, i = self._block, self._index
         if b.first + i != k:
             raise ValueError(f"sample {k} asked for, sample {b.first + i} is next: samples go in order")

@@ -32,6 +32,7 @@ from rz_model.physics.scenario import Scenario
 from rz_ros.lockstep import PROGRESS_QOS, LockstepParams
 from rz_ros.qos import CLOCK_QOS
 from rz_ros.stamps import set_stamp
+from sim_publisher.corner_samples import BLOCK, CornerSamples
 from sim_publisher.schedule import LockstepGate, Pace, sample_index, window_samples
 from sim_publisher.vehicle_streams import VehicleStreams
 
@@ -76,6 +77,7 @@ class Corner(Protocol):
         """``corner`` (its own topics) or ``vehicle`` (the simulation publishes every corner together)."""
 
     vehicle_publishers: list[Any]  # set by the simulation with streams: vehicle
+    samples: CornerSamples  # its drive, sample by sample
 
     @property
     def with_effort(self) -> bool:
@@ -110,6 +112,7 @@ _LINGER = 0.3  # wall seconds between the last sample and the node's exit
 _MAX_BURST = 200
 _ASK_AGAIN = 0.5  # wall seconds without progress before the lockstep /clock is published again
 _DEPTH = 1000  # the sample topics' history (rz_ros.qos.SAMPLE_QOS)
+_PREFETCH = BLOCK // 2  # samples left in a corner's block from which its next one may be simulated ahead
 
 
 class Simulation:
@@ -170,6 +173,19 @@ class Simulation:
         # On the steady clock: the wake-up follows the wall even when the node follows /clock (rz_ros.timers).
         host.create_timer(self._period, self.tick, clock=RosClock(clock_type=ClockType.STEADY_TIME))
 
+    def _prefetch_one(self) -> None:
+        """After a wake-up's samples: simulate one corner's next block if its current one is near its end.
+
+        Every corner's blocks fall due at the same sample; simulated there, all at once, they held that
+        wake-up's samples back by several milliseconds (4 corners, active: about 14 ms here). One corner
+        per wake-up, ahead of time, spreads that work over as many wake-ups as there are corners.
+        """
+        if len(self.corners) < 2:
+            return
+        due = [n.samples for n in self.corners if not n.samples.prefetched and n.samples.remaining <= _PREFETCH]
+        if due:
+            min(due, key=lambda s: s.remaining).prefetch()
+
     # The consumers' progress (lockstep).
 
     def _on_progress(self, consumer: str, msg: Clock) -> None:
@@ -221,6 +237,7 @@ class Simulation:
                 self._publish_clock(self.sent - 1)
         if count > 0 and (gate is None or self.sent % self._clock_every):
             self._publish_clock(self.sent - 1)  # once per wake-up (publish_clock), or the stretch's last (lockstep)
+        self._prefetch_one()
         total = self.pace.total
         over = total is not None and self.sent >= total
         if gate is None:
