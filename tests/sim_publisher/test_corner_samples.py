@@ -51,3 +51,18 @@ def test_a_sample_out_of_order_is_refused() -> None:
     samples.next(0)
     with pytest.raises(ValueError, match="sample 5 asked for, sample 1 is next"):
         samples.next(5)
+
+
+def test_a_block_simulated_ahead_gives_the_same_samples() -> None:
+    """prefetch() (the simulator's, one corner per wake-up) simulates the same blocks, only earlier."""
+    plain, ahead = _samples(), _samples()
+    expected = [plain.next(k) for k in range(3 * BLOCK + 11)]
+    got = []
+    for k in range(3 * BLOCK + 11):
+        got.append(ahead.next(k))
+        if ahead.remaining == BLOCK // 2 or ahead.remaining == 1:  # ahead from mid-block, or just before the end
+            ahead.prefetch()
+            assert ahead.prefetched
+            ahead.prefetch()  # a second call simulates nothing more
+    assert got == expected
+    assert not ahead.prefetched or ahead.remaining > 0
