@@ -8,12 +8,11 @@ this process or in another, and at 1 kHz those ends were most of a composed grap
 ``rz_bringup.composed`` does):
 
 * a **data publisher** (one passed through :func:`wrap`: the simulator's sample and window
-  topics, every managed node's :meth:`~rz_ros.lifecycle.ManagedNode.create_data_publisher`) hands
-  each serialized message to the in-process subscriptions of its topic, inside its ``publish``
-  call, in subscription order; and it writes the message to DDS only while a reader there is
-  matched (``get_subscription_count()``: the middleware's matched readers, which the in-process
-  subscriptions are not), so another process, a bag recorder, a bridge or a probe, gets every
-  message as before;
+  topics, every managed node's :meth:`~rz_ros.lifecycle.ManagedNode.create_data_publisher`) writes
+  each message to DDS only while a reader there is matched (``get_subscription_count()``: the
+  middleware's matched readers, which the in-process subscriptions are not), so another process,
+  a bag recorder, a bridge or a probe, gets every message as before; and then hands it to the
+  in-process subscriptions of its topic, inside its ``publish`` call, in subscription order;
 * a **raw subscription** (:func:`subscription`) on a topic whose every publisher the graph shows is
   such a data publisher of this process is served by them and creates no DDS reader. On any other
   topic (a vehicle's own ``/joint_states``, ``/diagnostics``, ``/clock``, lockstep progress) it is
@@ -78,15 +77,19 @@ class LocalPublisher:
         self._subs = bus.subscriptions.setdefault(self.topic_name, [])  # the live list: new subscriptions join it
 
     def publish(self, msg: Any) -> None:
-        """In process first, then on DDS if a reader there is matched; silent while a lifecycle node is inactive."""
+        """On DDS if a reader there is matched, then in process; silent while a lifecycle node is inactive.
+
+        DDS first: what the in-process callbacks publish in turn (an estimate from this travel) then
+        reaches a reader elsewhere after the message it came from, as across processes.
+        """
         if self._lifecycle is not None and not self._lifecycle.is_activated:
             return
+        if self.inner.get_subscription_count() > 0:
+            self.inner.publish(msg)
         if self._subs:
             data = msg if isinstance(msg, bytes) else serialize_message(msg)
             for sub in tuple(self._subs):  # a callback may unsubscribe (deactivate) another
                 sub.callback(data)
-        if self.inner.get_subscription_count() > 0:
-            self.inner.publish(msg)
 
     def get_subscription_count(self) -> int:
         """Matched readers: the in-process subscriptions and the DDS ones."""
