@@ -60,14 +60,20 @@ def _subscribers(env: dict[str, str], topics: list[str]) -> dict[str, int]:
     return {str(k): int(v) for k, v in json.loads(done.stdout.splitlines()[-1]).items()}
 
 
-def message_ends(bag: Path, subscribers: dict[str, int], samples: int) -> tuple[float, dict[str, float]]:
+def message_ends(bag: Path, subscribers: dict[str, int], samples: int,
+                 layout: str = "processes") -> tuple[float, dict[str, float]]:
     """Message ends per sample: each recorded message's publish and its takes, over the drive's samples.
 
-    These are the middleware's ends. A data topic with no DDS subscriber (in a composed process the
-    recorder and the nodes take it in process, :mod:`rz_ros.local_bus`) is not written to DDS at all: 0.
+    These are the middleware's ends. Composed, a data topic with no DDS subscriber (the recorder and
+    the nodes of the process take it in process, :mod:`rz_ros.local_bus`) is not written at all: 0.
+    In separate processes every publish is a write, whatever the count found.
     """
-    per_topic = {t: n * (subscribers.get(t, 1) + (1 if subscribers.get(t, 1) else 0)) / samples
-                 for t, n in _counts(bag).items()}
+    def ends(topic: str, n: int) -> float:
+        readers = subscribers.get(topic, 1)
+        writes = 1 if readers or layout != "composed" else 0
+        return n * (writes + readers) / samples
+
+    per_topic = {t: ends(t, n) for t, n in _counts(bag).items()}
     return sum(per_topic.values()), per_topic
 
 
@@ -91,7 +97,7 @@ def measure(corners: str, duration: float, layout: str = "processes", streams: s
         topics = vehicle_topics(names) if streams == "vehicle" else corner_topics(names)
         subscribers = _subscribers(env, [t for t in topics if "imu" not in t])
         out, _ = proc.communicate(timeout=120)
-        ends, per_topic = message_ends(Path(tmp) / "bag", subscribers, round(duration * 1000))
+        ends, per_topic = message_ends(Path(tmp) / "bag", subscribers, round(duration * 1000), layout)
     wall = t1 - t0
     print(f"corners {corners}, layout {layout}, streams {streams}: steady window {wall:.1f} s")
     total = 0.0

@@ -24,6 +24,7 @@ import importlib
 import json
 import math
 import platform
+import subprocess
 import sys
 import time
 from pathlib import Path
@@ -244,6 +245,9 @@ def _latency_lines(lat: dict[str, Any]) -> list[Line]:
                           "PASS" if counted and not lost else "MISS"))
     for v in lat.get("rz_vehicle", []):
         where = f"rz vehicle, 4 corners, {v['layout']}, {v['streams']} streams"
+        if "error" in v:
+            lines.append(Line("latency", f"{where}: did not run ({v['error'][-80:]})", None, "", "", None, "MISS"))
+            continue
         cpu = 100.0 * v["cpu_total"]
         lines.append(Line("latency", f"{where}: CPU all nodes", cpu, "% of a core", f"target <= {RZ_VEHICLE_CPU:g} %",
                           None, "PASS" if cpu <= RZ_VEHICLE_CPU else "MISS"))
@@ -290,8 +294,12 @@ def run_latency(quick: bool) -> dict[str, Any]:
     if not quick:  # rz vehicle on a real vehicle's driver (rz replay), 4 corners, recording, both layouts
         from bench.bench_graph import rz_vehicle
 
-        result["rz_vehicle"] = [rz_vehicle("fl,fr,rl,rr", 20.0, "vehicle", layout=layout)
-                                for layout in ("processes", "composed")]
+        result["rz_vehicle"] = []
+        for layout in ("processes", "composed"):
+            try:
+                result["rz_vehicle"].append(rz_vehicle("fl,fr,rl,rr", 20.0, "vehicle", layout=layout))
+            except (RuntimeError, subprocess.SubprocessError) as err:  # the graphs' figures above still stand
+                result["rz_vehicle"].append({"layout": layout, "streams": "vehicle", "error": str(err)[-500:]})
     return result
 
 

@@ -2,7 +2,8 @@
 
 While the composed vehicle graph drives (in lockstep, paced at real time), an outside node counts
 no DDS reader on ``/joint_states`` or ``/vehicle/normal_reaction``: the observer, the monitor and the
-recorder take them in process. The bag still holds every sample of both, with no stamp gap.
+recorder take them in process. The bag still holds every sample of both, with no stamp gap, and every
+margins window the monitor (in process too) closes from the estimates' settling on.
 (The same drive's bag equals the processes' sample for sample: ``test_vehicle_streams.py``.)
 """
 
@@ -16,8 +17,12 @@ import pytest
 from graph_helpers import RZ, Peer, ros_env
 
 from rz_bag.metadata import load_metadata
+from rz_model.estimation.observer import EstimatorParams, NormalReactionObserver
+from rz_model.parameters.params import CornerParams, SuspensionMode
 
 pytestmark = pytest.mark.graph
+
+SETTLE = NormalReactionObserver(CornerParams(), SuspensionMode.ACTIVE, EstimatorParams(), 1000.0).settle_samples
 
 
 def test_a_composed_graph_takes_its_own_data_topics_in_process(tmp_path: Path) -> None:
@@ -45,6 +50,9 @@ def test_a_composed_graph_takes_its_own_data_topics_in_process(tmp_path: Path) -
     assert graph.returncode == 0, out
     assert seen == {"/joint_states": 0, "/vehicle/normal_reaction": 0}, out
     counts = {t.name: t.message_count for t in load_metadata(bag).topics}
-    assert counts["/joint_states"] == counts["/vehicle/ground_truth/normal_reaction"] == round(1000 * duration)
-    assert counts["/vehicle/normal_reaction"] > 0.9 * round(1000 * duration)  # all but the estimate's settling
+    samples = round(1000 * duration)
+    assert counts["/joint_states"] == counts["/vehicle/ground_truth/normal_reaction"] == samples
+    assert counts["/vehicle/normal_reaction"] == samples  # one WheelLoads per sample, whatever each corner's state
+    # The monitor took them in process too: every margins window from the estimates' settling on.
+    assert counts["/vehicle/margins"] == (samples - SETTLE - 1) // 20
     assert "dropped (stamp gaps): none" in out

@@ -57,12 +57,12 @@ def test_a_block_simulated_ahead_gives_the_same_samples() -> None:
     """prefetch() (the simulator's, one corner per wake-up) simulates the same blocks, only earlier."""
     plain, ahead = _samples(), _samples()
     expected = [plain.next(k) for k in range(3 * BLOCK + 11)]
-    got = []
+    got, ahead_at = [], []
     for k in range(3 * BLOCK + 11):
         got.append(ahead.next(k))
-        if ahead.remaining == BLOCK // 2 or ahead.remaining == 1:  # ahead from mid-block, or just before the end
+        if ahead.remaining in (BLOCK // 2, 1) and not ahead.prefetched:  # mid-block, or just before the end
             ahead.prefetch()
-            assert ahead.prefetched
             ahead.prefetch()  # a second call simulates nothing more
+            ahead_at.append(ahead.remaining)
     assert got == expected
-    assert not ahead.prefetched or ahead.remaining > 0
+    assert ahead_at == [BLOCK // 2] * 3  # the next block was simulated ahead in every block

@@ -114,6 +114,8 @@ def _check(opts: VehicleOptions) -> None:
         raise ParameterError("--max-bag-duration", opts.max_bag_duration, "0 (no splitting) or (0, 1e9] s")
     if opts.record is not None and opts.record.exists():
         raise ParameterError("--record", str(opts.record), "a directory that does not exist yet")
+    if opts.layout not in ("processes", "composed"):
+        raise ParameterError("--layout", opts.layout, "processes or composed")
 
 
 def _run_file(corner_params: dict[str, dict[str, Any]], shared: dict[str, Any]) -> str:
@@ -216,8 +218,10 @@ def run_vehicle(opts: VehicleOptions, out: Any = None) -> int:
     live = LiveStatus(opts.corners, out, discovery, duration=opts.duration or None, bag=opts.record,
                       quiet=opts.quiet)
     until = f"{opts.duration:g} s" if opts.duration else "until Ctrl-C"
-    hosted = (f"1 process ({arguments['roles'].replace(',', ', ')})" if opts.layout == "composed"
-              else f"{len(specs)} nodes")
+    hosted = f"{len(specs)} nodes"
+    if opts.layout == "composed":  # the one process, and the load-balance node's own with four corners
+        hosted = f"1 process ({arguments['roles'].replace(',', ', ')})" + (
+            f" and {len(specs) - 1} node{'s' if len(specs) > 2 else ''}" if len(specs) > 1 else "")
     print(f"rz vehicle: {hosted}, corners {','.join(opts.corners)}, {until}"
           f"{f' -> {opts.record}' if opts.record else ', not recording'}; logs in {work / 'logs'}", file=out)
     for corner, values in corner_params.items():

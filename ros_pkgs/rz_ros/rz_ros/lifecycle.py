@@ -141,11 +141,11 @@ class ManagedNode(LifecycleNode, Generic[P]):
         """Validate runtime parameter changes in every state; apply them while configured."""
         watch_parameters(self, self.build, self._apply)
 
-    def create_data_publisher(self, msg_type: type, topic: str, qos: QoSProfile) -> LifecyclePublisher:
+    def create_data_publisher(self, msg_type: type, topic: str, qos: QoSProfile) -> LifecyclePublisher | LocalPublisher:
         """A lifecycle publisher (silent unless active), destroyed on cleanup and shutdown; in a composed process
         it also serves that process's subscriptions directly (:mod:`rz_ros.local_bus`)."""
-        publisher: LifecyclePublisher = local_bus.wrap(self.create_lifecycle_publisher(  # type: ignore[no-untyped-call]
-            msg_type, topic, qos))
+        publisher: LifecyclePublisher | LocalPublisher = local_bus.wrap(
+            self.create_lifecycle_publisher(msg_type, topic, qos))  # type: ignore[no-untyped-call]
         self._configured.append(publisher)
         return publisher
 

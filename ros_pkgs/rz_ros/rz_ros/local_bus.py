@@ -23,7 +23,10 @@ active. What changes: a subscriber's callback runs inside the publisher's call (
 node waits for it, as a single-threaded executor would have run it next anyway), delivery is
 lossless whatever the QoS depth, and a publisher in another process that appears on such a
 topic after the subscription was made is not heard by it (a composed process is meant to own its
-data topics). A lifecycle publisher stays silent while its node is inactive, in process as on DDS.
+data topics); in lockstep such a subscription is then never matched to every publisher the graph
+shows, so the drive does not start and stops at ``lockstep.start_timeout``, naming the node. An
+exception in a subscriber's callback unwinds through the publisher's call (the process ends, as it
+would have in the executor). A lifecycle publisher stays silent while its node is inactive, in process as on DDS.
 
 Without a bus (one process per role) :func:`wrap` returns the publisher itself and
 :func:`subscription` returns None: nothing changes.
@@ -88,8 +91,9 @@ class LocalPublisher:
             self.inner.publish(msg)
         if self._subs:
             data = msg if isinstance(msg, bytes) else serialize_message(msg)
-            for sub in tuple(self._subs):  # a callback may unsubscribe (deactivate) another
-                sub.callback(data)
+            for sub in tuple(self._subs):
+                if sub in self._subs:  # not one an earlier callback has just unsubscribed (deactivated)
+                    sub.callback(data)
 
     def get_subscription_count(self) -> int:
         """Matched readers: the in-process subscriptions and the DDS ones."""
