@@ -31,11 +31,21 @@ EXTRA_SECTIONS = ("soak", "bridge", "sweep", "stages", "status", "gaps", "bag_wr
 MEMORY_TARGET = 2.0  # % growth of each node's resident memory over the soak
 
 
+#: The soaks: 4 corners on vehicle streams (one message per stream and sample), the bag split every 60 s,
+#: composed and in separate processes.
+SOAK_LAYOUTS = ("composed", "processes")
+
+
 def _soak(quick: bool) -> dict[str, Any]:
-    with tempfile.TemporaryDirectory() as tmp:
-        if quick:  # one corner in lockstep: a check that it runs, not a soak
-            return soak.soak(20.0, "fl", Path(tmp), lockstep=True, real_time_factor=0.0)
-        return soak.soak(600.0, "fl,fr,rl,rr", Path(tmp))
+    runs = []
+    for layout in SOAK_LAYOUTS[:1] if quick else SOAK_LAYOUTS:
+        with tempfile.TemporaryDirectory() as tmp:
+            if quick:  # one corner in lockstep: a check that it runs, not a soak
+                run_ = soak.soak(20.0, "fl", Path(tmp), lockstep=True, real_time_factor=0.0, layout=layout)
+            else:
+                run_ = soak.soak(600.0, "fl,fr,rl,rr", Path(tmp), split_s=60.0, streams="vehicle", layout=layout)
+        runs.append({"layout": layout, **run_})
+    return {"runs": runs}
 
 
 RUNNERS: dict[str, Callable[[bool], dict[str, Any]]] = {
@@ -58,18 +68,21 @@ def run(section: str, quick: bool) -> dict[str, Any]:
 Row = tuple[str, float | None, str, str, float | None, str]  # figure, value, unit, reference, ratio, verdict
 
 
-def _soak_rows(r: dict[str, Any]) -> list[Row]:
-    recorded = sum(r["counts"].values())
-    growth = 100.0 * r["memory_growth_max"]
-    rows: list[Row] = [
-        ("messages lost", float(r["lost_total"]), "messages", f"of {recorded} recorded", None,
-         "PASS" if r["lost_total"] == 0 else "MISS"),
-        ("memory growth, worst node", growth, "%", f"target <= {MEMORY_TARGET:g} %", growth / MEMORY_TARGET,
-         verdict(growth, "<=", MEMORY_TARGET))]
-    rows += [(f"memory growth {name}", 100.0 * g, "%", "", None, "") for name, g in r["memory_growth"].items()]
-    for topic, s in r["latency"].items():
-        rows.append((f"{topic} p99, last window", s["end"]["p99_ms"], "ms", "x first window",
-                     s["end"]["p99_ms"] / s["start"]["p99_ms"] if s["start"]["p99_ms"] else None, ""))
+def _soak_rows(result: dict[str, Any]) -> list[Row]:
+    rows: list[Row] = []
+    for r in result["runs"]:
+        at = f"{r['layout']}: "
+        recorded = sum(r["counts"].values())
+        growth = 100.0 * r["memory_growth_max"]
+        rows += [
+            (f"{at}messages lost", float(r["lost_total"]), "messages", f"of {recorded} recorded", None,
+             "PASS" if r["lost_total"] == 0 else "MISS"),
+            (f"{at}memory growth, worst node", growth, "%", f"target <= {MEMORY_TARGET:g} %", growth / MEMORY_TARGET,
+             verdict(growth, "<=", MEMORY_TARGET))]
+        rows += [(f"{at}memory growth {name}", 100.0 * g, "%", "", None, "") for name, g in r["memory_growth"].items()]
+        for topic, s in r["latency"].items():
+            rows.append((f"{at}{topic} p99, last window", s["end"]["p99_ms"], "ms", "x first window",
+                         s["end"]["p99_ms"] / s["start"]["p99_ms"] if s["start"]["p99_ms"] else None, ""))
     return rows
 
 
