@@ -89,7 +89,7 @@ class ManagedNode(LifecycleNode, Generic[P]):
         self._pipeline: P | None = None
         self.corner = corner_from_namespace(self.get_namespace())
         self.diagnostics = DiagnosticsPublisher(self, self.corner, self.report, periodic=False)
-        self._configured: list[Any] = []  # the data publishers (LifecyclePublisher, or in process LocalPublisher)
+        self._configured: list[LifecyclePublisher | LocalPublisher] = []  # the data publishers
         self._active: list[Subscription | LocalSubscription | Timer] = []
         self.configure_error: str | None = None
         self._starting = False

@@ -41,8 +41,8 @@ from rclpy.lifecycle import LifecyclePublisher
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 
-__all__ = ["LocalBus", "LocalPublisher", "LocalSubscription", "count_subscribers", "install", "installed",
-           "subscription", "uninstall", "wrap"]
+__all__ = ["LocalBus", "LocalPublisher", "LocalSubscription", "count_subscribers", "install", "subscription",
+           "uninstall", "wrap"]
 
 
 class LocalSubscription:
@@ -144,11 +144,6 @@ def uninstall() -> None:
     """Remove the process's bus (tests)."""
     global _BUS
     _BUS = None
-
-
-def installed() -> LocalBus | None:
-    """The process's bus, or None."""
-    return _BUS
 
 
 def wrap(publisher: Any) -> Any:
