@@ -13,7 +13,8 @@ two guarantees whatever the file holds:
   :class:`~rz_bag.errors.BagReadError`.
 
 :func:`checked_summary` returns a finished file's summary only once its chunk index points
-inside the file; :func:`verified` decompresses one chunk and checks its CRC, :func:`chunk_records`
+inside the file (inside :func:`summaries_read_once`, it reads each file's summary once: an analysis
+opens one bag many times); :func:`verified` decompresses one chunk and checks its CRC, :func:`chunk_records`
 also splits it into records. :func:`read_header` says which library wrote a file: the reader
 takes the fast path only for :data:`WRITER_LIBRARY`'s own files (see :mod:`rz_bag.reader`).
 :func:`top_level_records` finds the attachments and metadata records of a file, finished or cut short.
@@ -21,10 +22,13 @@ takes the fast path only for :data:`WRITER_LIBRARY`'s own files (see :mod:`rz_ba
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 import struct
 import zlib
+from collections.abc import Iterator
+from contextvars import ContextVar
 from typing import IO, TYPE_CHECKING, Self, cast
 
 import zstandard
@@ -42,7 +46,7 @@ if TYPE_CHECKING:
     from mcap.summary import Summary
 
 __all__ = ["DAMAGE", "MAGIC", "MAX_CHUNK_BYTES", "WRITER_LIBRARY", "BoundedFile", "checked_summary", "chunk_records",
-           "decompressed", "read_chunk", "read_header", "top_level_records", "verified"]
+           "decompressed", "read_chunk", "read_header", "summaries_read_once", "top_level_records", "verified"]
 
 MAGIC = b"\x89MCAP0\r\n"
 #: Largest uncompressed chunk accepted (the recorder writes at most 64 MiB plus one message).
@@ -70,7 +74,10 @@ class BoundedFile:
 
     def __init__(self, path: Path) -> None:
         self._raw = io.FileIO(path, "rb")
-        self.size = os.fstat(self._raw.fileno()).st_size
+        st = os.fstat(self._raw.fileno())
+        self.size = st.st_size
+        #: The file's identity as opened: device, inode, size and modification time.
+        self.identity = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
 
     def __enter__(self) -> Self:
         return self
@@ -99,12 +106,35 @@ class BoundedFile:
         self._raw.close()
 
 
+_SUMMARIES: ContextVar[dict[tuple[int, int, int, int], Summary | None] | None] = ContextVar("summaries", default=None)
+
+
+@contextlib.contextmanager
+def summaries_read_once() -> Iterator[None]:
+    """Within this context, :func:`checked_summary` reads each file's summary once (by the file's
+    identity: a file written to since is read again). A malformed summary is not kept: it raises each time."""
+    token = _SUMMARIES.set({})
+    try:
+        yield
+    finally:
+        _SUMMARIES.reset(token)
+
+
 def checked_summary(stream: BoundedFile) -> Summary | None:
     """The summary of a finished file, or None if it has none or it points outside the file.
 
     Raises:
         One of :data:`DAMAGE` if the footer or summary records are malformed.
     """
+    kept = _SUMMARIES.get()
+    if kept is None:
+        return _checked_summary(stream)
+    if stream.identity not in kept:
+        kept[stream.identity] = _checked_summary(stream)
+    return kept[stream.identity]
+
+
+def _checked_summary(stream: BoundedFile) -> Summary | None:
     stream.seek(0)
     summary = make_reader(cast("IO[bytes]", stream)).get_summary()  # it only reads, seeks and tells
     if summary is None:

@@ -33,6 +33,7 @@ from rz_bag.errors import BagReadError
 from rz_bag.reader import BagContents, DamagedChunk, open_bag
 from rz_bag.scenario import bag_scenario
 from rz_bag.series import load_series
+from rz_bag.storage import summaries_read_once
 from rz_bringup.topic_selection import CORNER, ROLES, TopicSelection, chosen_topics
 from rz_cdr.codec import CdrError, decode_joint_state
 from rz_model.config import build_group, corner_values, load_parameters, parse_parameters, scenario_from_parameters
@@ -167,6 +168,12 @@ def observer_sigma_output(bag: Path, corner: str = "fl", params: Path | None = N
 def _observed(bag: Path, corner: str, params: Path | None, soil: str | None, estimator: str | None,
               assume_defaults: bool) -> tuple[np.ndarray, Estimates]:
     """What ``corner``'s observer publishes for the bag: from its own travel topic, or a vehicle bag's joint."""
+    with summaries_read_once():
+        return _observed_once(bag, corner, params, soil, estimator, assume_defaults)
+
+
+def _observed_once(bag: Path, corner: str, params: Path | None, soil: str | None, estimator: str | None,
+                   assume_defaults: bool) -> tuple[np.ndarray, Estimates]:
     contents = open_bag(bag)
     values, _ = analysis_values(contents, params, soil, estimator, assume_defaults)
     travel = f"/{corner}/suspension/travel"
@@ -247,6 +254,12 @@ def analyze_bag(bag: Path, params: Path | None = None, soil: str | None = None,
         BagReadError: The bag cannot be read, the selected topics are missing or of the wrong
             type, or the bag has no scenario and neither ``params`` nor ``assume_defaults`` is given.
     """
+    with summaries_read_once():  # the bag is opened once per stream and corner: its summaries are read once
+        return _analyze_bag(bag, params, soil, estimator, topics, assume_defaults)
+
+
+def _analyze_bag(bag: Path, params: Path | None, soil: str | None, estimator: str | None,
+                 topics: TopicSelection | None, assume_defaults: bool) -> dict[str, Any]:
     selection = topics or TopicSelection()
     contents = open_bag(bag)
     values, source = analysis_values(contents, params, soil, estimator, assume_defaults)
