@@ -75,3 +75,30 @@ def test_run_fast_forward_equals_sample_by_sample(seed: int) -> None:
     expected = [int(slow.step(float(m))) for m in margins]
     assert fast.run(margins).tolist() == expected
     assert len(set(expected)) == 3
+
+
+@pytest.mark.parametrize(("seed", "latch"), [(3, False), (4, True), (5, False)])
+def test_run_equals_step_with_rates_bands_look_ahead_min_on_and_latch(seed: int, latch: bool) -> None:
+    rng = np.random.default_rng(seed)
+    n = 400
+    margins = np.repeat(rng.normal(300.0, 400.0, size=n), rng.integers(1, 60, size=n))
+    rates = np.repeat(rng.normal(0.0, 4000.0, size=n), rng.integers(1, 60, size=n))[:margins.size]
+    rates = np.pad(rates, (0, margins.size - rates.size))
+    bands = np.abs(np.repeat(rng.normal(150.0, 120.0, size=n), rng.integers(1, 60, size=n)))[:margins.size]
+    bands = np.pad(bands, (0, margins.size - bands.size), constant_values=100.0)
+
+    def alarm() -> BoundaryAlarm:
+        return BoundaryAlarm(warn_margin=200.0, hysteresis=30.0, raise_samples=3, clear_samples=25,
+                             error_margin=80.0, lead_time=0.05, min_on_samples=40, latch=latch)
+
+    fast, slow = alarm(), alarm()
+    expected = [int(slow.step(float(m), float(r), float(b))) for m, r, b in zip(margins, rates, bands, strict=True)]
+    half = margins.size // 2  # two blocks: the state carries over
+    got = np.concatenate([fast.run(margins[:half], rates[:half], bands[:half]),
+                          fast.run(margins[half:], rates[half:], bands[half:])])
+    assert got.tolist() == expected
+    assert len(set(expected)) == 3
+    state = ("level", "predicting", "_up", "_down", "_on", "_latched", "error_margin", "warn_margin")
+    assert [getattr(fast, k) for k in state] == [getattr(slow, k) for k in state]
+    if latch:
+        assert fast.release() and slow.release()

@@ -25,6 +25,7 @@ STALE is decided by the caller (no input).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from statistics import NormalDist
 from typing import ClassVar
@@ -110,6 +111,9 @@ class AlarmParams(ValidatedParams):
         return fraction * static_reaction
 
 
+_LEVELS = tuple(Level)  # by value
+
+
 class BoundaryAlarm:
     """The level of one boundary, updated sample by sample.
 
@@ -153,20 +157,6 @@ class BoundaryAlarm:
                    params.z * sigma if sigma > 0.0 else 0.0, params.lead_time,
                    math.ceil(params.min_on_time * rate_hz), params.latch)
 
-    def _candidate(self, margin: float, rate: float) -> Level:
-        h = self.hysteresis
-        level = self.level
-        self.predicting = False
-        if margin < -self.error_margin or (level is Level.ERROR and margin < h - self.error_margin):
-            return Level.ERROR
-        held = level >= Level.WARN
-        if margin < self.warn_margin or (held and margin < self.warn_margin + h):
-            return Level.WARN
-        if rate < 0.0 and margin + rate * self.lead_time < (h if held else 0.0):  # crossing expected within T
-            self.predicting = True
-            return Level.WARN
-        return Level.OK
-
     def _enter(self, level: Level) -> None:
         self.level = level
         self._up = self._down = self._on = 0
@@ -179,22 +169,7 @@ class BoundaryAlarm:
 
     def step(self, margin: float, rate: float = 0.0, error_margin: float | None = None) -> Level:
         """Feed one sample's margin [N] and its rate [N/s] (and its z sigma [N], if per sample); return the level."""
-        if error_margin is not None:
-            self.set_error_margin(error_margin)
-        candidate = self._candidate(margin, rate)
-        self._on += 1
-        if candidate > self.level:
-            self._up += 1
-            self._down = 0
-            if self._up >= self.raise_samples:
-                self._enter(candidate)
-        elif candidate < self.level:
-            self._down += 1
-            self._up = 0
-            if self._down >= self.clear_samples and self._on >= self.min_on_samples and not self._latched:
-                self._enter(candidate)
-        else:
-            self._up = self._down = 0
+        self._steps((margin,), (rate,), None if error_margin is None else (error_margin,))
         return self.level
 
     def quiet(self, margins: np.ndarray, rates: np.ndarray, error_margins: np.ndarray | None = None) -> np.ndarray:
@@ -221,16 +196,63 @@ class BoundaryAlarm:
         edges = np.flatnonzero(np.diff(np.concatenate([[False], quiet, [False]]).view(np.int8)))
         starts, stops = edges[0::2], edges[1::2]
         position = 0
-        for start, stop in zip(starts.tolist(), stops.tolist(), strict=True):
-            for k in range(position, start):  # near a threshold: sample by sample
-                levels[k] = self.step(float(m[k]), float(v[k]), None if em is None else em[k])
-            self._quiet(levels, start, stop)
+        for start, stop in [*zip(starts.tolist(), stops.tolist(), strict=True), (m.size, m.size)]:
+            if position < start:  # near a threshold: sample by sample
+                levels[position:start] = self._steps(m[position:start].tolist(), v[position:start].tolist(),
+                                                     None if em is None else em[position:start])
+            if start < stop:
+                self._quiet(levels, start, stop)
             position = stop
-        for k in range(position, m.size):
-            levels[k] = self.step(float(m[k]), float(v[k]), None if em is None else em[k])
         if em:  # the band of the last sample holds on, as after step()
             self.set_error_margin(em[-1])
         return levels
+
+    def _steps(self, margins: Sequence[float], rates: Sequence[float], bands: Sequence[float] | None) -> list[int]:
+        """The levels after each sample, one at a time: the candidate level from the margin (with the
+        hysteresis, the band z sigma, and the look-ahead on the rate), then the on- and off-delays, the
+        minimum on-time and the latch. The one implementation of :meth:`step` and of :meth:`run`'s samples
+        near a threshold (most of a bulk run's time), on local plain floats and ints."""
+        base, error_margin, warn_margin = self.base_warn_margin, self.error_margin, self.warn_margin
+        h, lead, latch = self.hysteresis, self.lead_time, self.latch
+        raise_samples, clear_samples, min_on = self.raise_samples, self.clear_samples, self.min_on_samples
+        level, up, down, on, latched = int(self.level), self._up, self._down, self._on, self._latched
+        predicting = self.predicting
+        out = []
+        for i, margin in enumerate(margins):
+            if bands is not None:
+                error_margin = bands[i]
+                warn_margin = error_margin if error_margin > base else base  # max(base, error_margin)
+            predicting = False
+            if margin < -error_margin or (level == 2 and margin < h - error_margin):
+                candidate = 2
+            else:
+                held = level >= 1
+                rate = rates[i]
+                if margin < warn_margin or (held and margin < warn_margin + h):
+                    candidate = 1
+                elif rate < 0.0 and margin + rate * lead < (h if held else 0.0):
+                    predicting = True
+                    candidate = 1
+                else:
+                    candidate = 0
+            on += 1
+            if candidate > level:
+                up += 1
+                down = 0
+                if up >= raise_samples:
+                    level, up, down, on, latched = candidate, 0, 0, 0, latch and candidate == 2
+            elif candidate < level:
+                down += 1
+                up = 0
+                if down >= clear_samples and on >= min_on and not latched:
+                    level, up, down, on, latched = candidate, 0, 0, 0, latch and candidate == 2
+            else:
+                up = down = 0
+            out.append(level)
+        self.error_margin, self.warn_margin = error_margin, warn_margin
+        self.level, self._up, self._down, self._on, self._latched = _LEVELS[level], up, down, on, latched
+        self.predicting = predicting
+        return out
 
     def _quiet(self, levels: np.ndarray, start: int, stop: int) -> None:
         """A stretch where the candidate is OK throughout."""
