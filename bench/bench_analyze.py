@@ -1,8 +1,12 @@
-"""Throughput of ``rz analyze`` on one hour of 1 kHz single-corner data, beside raw reads of the same bag.
+"""Throughput of ``rz analyze`` on 1 kHz data, beside raw reads of the same bag: one corner, and four corners
+on the vehicle streams.
 
-The bag is written with the graph's own encoders and writer from a library simulation
-(travel and ground truth at 1 kHz, peak friction at 100 Hz), so it has the layout of a
-recorded drive without an hour of wall time. Usage: ``python -m bench.bench_analyze [seconds]``.
+Each bag is written with the graph's own encoders and writer from library simulations (travel and
+ground truth at 1 kHz, peak friction at 100 Hz), so it has the layout of a recorded drive without
+its wall time: the per-corner topics of one corner (``/fl/suspension/travel``, ...), or the vehicle
+streams of four (``/joint_states`` with every corner's joint, ``/vehicle/ground_truth/normal_reaction``,
+``/vehicle/peak_friction``), as ``rz graph --streams vehicle`` records them. Usage:
+``python -m bench.bench_analyze [seconds] [--corners 4]``.
 
 ``python -m bench.bench_analyze --bag BAG`` times the same paths on a recorded bag instead (any
 layout: a 4-corner drive of ``rz graph --streams vehicle`` or of per-corner streams), its samples
@@ -17,6 +21,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
@@ -26,11 +31,13 @@ from rz_bag.metadata import TopicInfo
 from rz_bag.writer import BagWriter
 from rz_bringup.analyze import analyze_bag
 from rz_cdr.codec import encode_joint_state, encode_vector3_stamped, encode_wrench_stamped
+from rz_cdr.vehicle import joint_states_encoder, wheel_friction_encoder, wheel_loads_encoder
 from rz_model.parameters.params import SuspensionParams
 from rz_model.physics.drive import drive
 from rz_model.physics.scenario import Scenario
 from rz_model.physics.sensor import SensorParams, TravelSensor
 from rz_model.physics.terrain import TerrainParams
+from rz_model.pipelines.vehicle_observer import CornerState
 
 
 def write_bag(bag: Path, seconds: float) -> int:
@@ -60,15 +67,55 @@ def write_bag(bag: Path, seconds: float) -> int:
     return count
 
 
-def run(seconds: float = 3600.0) -> dict[str, Any]:
-    """Write a bag of ``seconds`` of one corner, then time the raw reads and ``rz analyze`` on it, in one run."""
+VEHICLE_CORNERS = ("fl", "fr", "rl", "rr")
+TOUCHING, FLYING = int(CornerState.VALID | CornerState.IN_CONTACT), int(CornerState.VALID)  # the truth's state
+
+
+def write_vehicle_bag(bag: Path, seconds: float, corners: tuple[str, ...] = VEHICLE_CORNERS) -> int:
+    """``seconds`` of ``corners`` (each its own road, seeds 0, 1, ...) on the vehicle streams, as
+    ``rz graph --streams vehicle`` records them: one message per stream and sample for every corner."""
+    runs = [drive(Scenario(suspension=SuspensionParams(mode="active"),
+                           terrain=TerrainParams(length=seconds * 40 / 3.6 + 100.0, seed=i)), seconds)
+            for i in range(len(corners))]
+    travel = np.array([TravelSensor(SensorParams()).measure(r.trajectory.travel) for r in runs]).T
+    force = np.array([r.trajectory.damper_force for r in runs]).T
+    truth = np.array([r.trajectory.normal_reaction for r in runs]).T
+    mu = np.array([r.peak_friction for r in runs]).T
+    encode_travel = joint_states_encoder("", [f"{c}_suspension" for c in corners], True)
+    encode_truth = wheel_loads_encoder("base_link", corners)
+    encode_friction = wheel_friction_encoder("base_link", corners)
+    zeros = np.zeros(len(corners))
+    t0 = 1_800_000_000_000_000_000
+    with BagWriter(bag) as writer:
+        ch_travel = writer.add_topic(TopicInfo("/joint_states", "sensor_msgs/msg/JointState"))
+        ch_truth = writer.add_topic(TopicInfo("/vehicle/ground_truth/normal_reaction", "rz_interfaces/msg/WheelLoads"))
+        ch_mu = writer.add_topic(TopicInfo("/vehicle/peak_friction", "rz_interfaces/msg/WheelFriction"))
+        for k in range(truth.shape[0]):
+            ns = t0 + k * 1_000_000
+            sec, nanosec = divmod(ns, 1_000_000_000)
+            if (k + 1) % 10 == 0:  # published first among its sample's messages, as the simulator does
+                w = mu[k - 9:k + 1]
+                writer.write(ch_mu, ns, encode_friction(sec, nanosec, w.min(axis=0), w.mean(axis=0), w.max(axis=0)))
+            writer.write(ch_travel, ns, encode_travel(sec, nanosec, travel[k].tolist(), force[k].tolist()))
+            writer.write(ch_truth, ns, encode_truth(sec, nanosec, truth[k], zeros,
+                                                    np.where(truth[k] > 0.0, TOUCHING, FLYING).astype(np.uint8)))
+        count = writer.message_count
+    params = {"/**": {"ros__parameters": {"suspension": {"mode": "active"}}}}
+    (bag / "params.yaml").write_text(yaml.safe_dump(params))
+    return count
+
+
+def run(seconds: float = 3600.0, corners: int = 1) -> dict[str, Any]:
+    """Write a bag of ``seconds`` of one corner (or of ``corners`` on the vehicle streams), then time the raw
+    reads and ``rz analyze`` on it, in one run."""
     with tempfile.TemporaryDirectory() as tmp:
         bag = Path(tmp) / "drive"
         start = time.perf_counter()
-        count = write_bag(bag, seconds)
+        count = write_bag(bag, seconds) if corners == 1 else write_vehicle_bag(bag, seconds, VEHICLE_CORNERS[:corners])
         write_s = time.perf_counter() - start
         result = run_bag(bag)
-        assert result["messages"] == count and result["samples"] == int(seconds * 1000)
+        assert result["messages"] == count and result["samples"] == int(seconds * 1000) * corners
+        assert result["corners"] == corners
     return {**result, "write_s": write_s}
 
 
@@ -114,9 +161,16 @@ def main() -> None:
         print(f"{sys.argv[2]}: {result['messages']} messages, {result['corners']} corner(s), "
               f"{result['samples']} corner-samples ({result['simulated_s']:g} s)")
     else:
-        seconds = float(sys.argv[1]) if len(sys.argv) > 1 else 3600.0
-        result = run(seconds)
-        print(f"wrote {result['messages']} messages ({seconds:g} s of one corner) in {result['write_s']:.1f} s")
+        args = sys.argv[1:]
+        corners = 1
+        if "--corners" in args:
+            i = args.index("--corners")
+            corners = int(args[i + 1])
+            del args[i:i + 2]
+        seconds = float(args[0]) if args else 3600.0
+        result = run(seconds, corners)
+        print(f"wrote {result['messages']} messages ({seconds:g} s of {corners} corner(s)) "
+              f"in {result['write_s']:.1f} s")
     print(f"{'path':<28}{'wall s':>8}{'msg/s':>12}{'x real time':>13}{'vs mcap read':>14}")
     for name, r in result["paths"].items():
         print(f"{name.replace('_', ' '):<28}{r['wall_s']:>8.1f}{r['msg_per_s']:>12.0f}{r['x_real_time']:>13.0f}"

@@ -47,7 +47,7 @@ from bench import (
     extra,
     tables,
 )
-from bench.common import FLIGHT_TARGET, Line
+from bench.common import FLIGHT_TARGET, Line, verdict
 
 HERE = Path(__file__).resolve().parent
 
@@ -203,10 +203,23 @@ def _simulation_lines(sim: dict[str, Any]) -> list[Line]:
     return lines
 
 
+#: ``rz analyze`` of a 4-corner bag against the mcap library's raw read of it (the vehicle-vector issue's).
+ANALYZE_4_CORNERS = 10.0
+
+
 def _analysis_lines(ana: dict[str, Any]) -> list[Line]:
-    return [Line("analysis", f"{name.replace('_', ' ')}, {ana['simulated_s']:g} s bag", r["samples_per_s"],
-                 "samples/s", "x mcap raw read", r["vs_mcap_raw_read"], "")
-            for name, r in ana["paths"].items()]
+    """One corner's bag, then the 4-corner vehicle-streams bag (``ana["vehicle"]``), each path against the
+    mcap raw read of the same bag."""
+    lines = []
+    for bag, what in ((ana, f"{ana['simulated_s']:g} s bag"),
+                      (ana["vehicle"], f"4 corners, vehicle streams, {ana['vehicle']['simulated_s']:g} s bag")):
+        for name, r in bag["paths"].items():
+            target = bag is not ana and name == "rz_analyze"
+            lines.append(Line("analysis", f"{name.replace('_', ' ')}, {what}", r["samples_per_s"], "corner-samples/s",
+                              f"x mcap raw read{f' (target {ANALYZE_4_CORNERS:g})' if target else ''}",
+                              r["vs_mcap_raw_read"],
+                              verdict(r["vs_mcap_raw_read"], ">=", ANALYZE_4_CORNERS) if target else ""))
+    return lines
 
 
 #: % of one core for ``rz vehicle`` (no simulator, recording) at 4 corners x 1 kHz (the vehicle-vector issue's).
@@ -403,6 +416,7 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
             lines += _simulation_lines(out)
         elif section == "analysis":
             out = bench_analyze.run(ANALYSIS_SECONDS[quick])
+            out["vehicle"] = bench_analyze.run(ANALYSIS_SECONDS[quick], corners=4)
             lines += _analysis_lines(out)
         elif section == "lockstep":
             out = run_lockstep(quick)

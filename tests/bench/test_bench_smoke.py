@@ -137,9 +137,15 @@ def test_throughput_sections_carry_raw_values_and_ratios(result: dict[str, Any])
         assert r["wall_s"] > 0.0 and r["sim_s_per_wall_s"] > 0.0
     for r in sim["batch"].values():
         assert r["speedup"] > 0.0
-    paths = result["sections"]["analysis"]["paths"]
-    assert paths["mcap_raw_read"]["vs_mcap_raw_read"] == pytest.approx(1.0)
-    assert paths["rz_analyze"]["samples_per_s"] > 0.0
+    analysis = result["sections"]["analysis"]
+    for bag, corners in ((analysis, 1), (analysis["vehicle"], 4)):
+        assert bag["corners"] == corners and bag["samples"] == corners * round(bag["simulated_s"] * 1000)
+        paths = bag["paths"]
+        assert paths["mcap_raw_read"]["vs_mcap_raw_read"] == pytest.approx(1.0)
+        assert paths["rz_analyze"]["samples_per_s"] > 0.0
+    rows = [line for line in result["summary"] if line["section"] == "analysis" and line["verdict"]]
+    assert [r["figure"] for r in rows] == ["rz analyze, 4 corners, vehicle streams, 5 s bag"]
+    assert rows[0]["verdict"] == ("PASS" if rows[0]["ratio"] >= 10.0 else "MISS")
 
 
 def test_latency_has_the_floor_and_the_graph_side_by_side(result: dict[str, Any]) -> None:
