@@ -82,8 +82,11 @@ bench: $(IFACE)
 clean:
 	rm -rf $(VENV) build install log
 
-# The sample bags in bags/samples/: 10 s of one corner on Norfolk sandy loam at 40 km/h, passive and active.
+# The sample bags in bags/samples/: 10 s on Norfolk sandy loam at 40 km/h: one corner passive and active,
+# and four corners passive on the vehicle streams (in lockstep, so that no sample is lost on a busy machine).
 bags: $(IFACE)
-	rm -rf bags/samples/passive bags/samples/active
+	rm -rf bags/samples/passive bags/samples/active bags/samples/vehicle
 	$(BIN)/rz graph --mode passive --duration 10 --bag bags/samples/passive
 	$(BIN)/rz graph --mode active --duration 10 --bag bags/samples/active --params bags/ideal_actuator.yaml
+	$(BIN)/rz graph --mode passive --duration 10 --corners fl,fr,rl,rr --streams vehicle --lockstep \
+		--bag bags/samples/vehicle

@@ -54,7 +54,7 @@ def test_rewritten_sample_reads_as_the_original(converted: dict[tuple[str, str],
     assert rewritten.info.storage_identifier == storage
     want = {t.name: t for t in original.info.topics}
     got = {t.name: t for t in rewritten.info.topics}
-    assert set(got) == set(want) and len(want) == 8
+    assert set(got) == set(want) and len(want) == 9  # the graph's topics, normal_reaction_sigma among them
     for topic, info in want.items():
         assert (got[topic].type, got[topic].message_count) == (info.type, info.message_count)
         assert [(q.reliability, q.durability) for q in got[topic].offered_qos_profiles] == \

@@ -7,6 +7,7 @@ import json
 import re
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -162,6 +163,45 @@ def test_sample_bags_analyse(name: str) -> None:
     assert fl["error"]["rms_percent"] < 4.0
     peak = fl["dominant"][0]["frequency_hz"]
     assert (0.5 < peak < 1.1) if name == "passive" else (1.7 < peak < 2.6)
+
+
+def test_the_vehicle_sample_bag_analyses_every_corner() -> None:
+    result = analyze_bag(Path(__file__).parents[2] / "bags" / "samples" / "vehicle")
+    assert set(result["corners"]) == {"fl", "fr", "rl", "rr"}
+    assert {t["travel"] for t in result["topics"].values()} == {"/joint_states"}
+    for c in result["corners"].values():
+        assert c["samples"] == 10000 and c["error"]["rms_percent"] < 4.0
+        assert 0.5 < c["dominant"][0]["frequency_hz"] < 1.1  # passive: the body mode
+    rms = [c["error"]["rms_n"] for c in result["corners"].values()]
+    assert len(set(rms)) == 4  # each corner on its own road
+
+
+LEGACY = Path(__file__).parents[1] / "data" / "legacy_samples"
+
+
+def _same(got: Any, want: Any, where: str = "") -> None:
+    """Equal JSON trees, floats to 1e-9 relative."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and set(got) == set(want), where
+        for k in want:
+            _same(got[k], want[k], f"{where}/{k}")
+    elif isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), where
+        for i, (g, w) in enumerate(zip(got, want, strict=True)):
+            _same(g, w, f"{where}[{i}]")
+    elif isinstance(want, float):
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-9), where
+    else:
+        assert got == want, where
+
+
+@pytest.mark.parametrize("name", ["passive", "active"])
+def test_the_per_corner_bags_of_before_the_vehicle_streams_analyse_to_the_same_figures(name: str) -> None:
+    want = json.loads((LEGACY / "figures.json").read_text())[name]
+    result = analyze_bag(LEGACY / name)
+    assert result["topics"]["fl"]["travel"] == "/fl/suspension/travel"  # the per-corner layout
+    _same({**result["scenario"], "source": None}, want["scenario"], "scenario")
+    _same(result["corners"], want["corners"], "corners")
 
 
 def test_the_mcap_copy_of_the_scenario_is_used_when_the_directory_has_none(drive: Path, tmp_path: Path) -> None:

@@ -1,6 +1,7 @@
 /**:
   ros__parameters:
     suspension:
+      active_force_limit: 0.0
       mode: active
     estimator:
       noise_std: 5.0e-05

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 15680014226
+    nanoseconds: 12406911835
   starting_time:
-    nanoseconds_since_epoch: 1797307623563615642
-  message_count: 32898
+    nanoseconds_since_epoch: 1798193611500517241
+  message_count: 42626
   topics_with_message_count:
     - topic_metadata:
         name: /diagnostics
@@ -27,13 +27,6 @@ rosbag2_bagfile_information:
               sec: 9223372036
               nsec: 854775807
             avoid_ros_namespace_conventions: false
-        type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-      message_count: 50
-    - topic_metadata:
-        name: /fl/normal_reaction
-        type: geometry_msgs/msg/WrenchStamped
-        serialization_format: cdr
-        offered_qos_profiles:
           - history: unknown
             depth: 0
             reliability: reliable
@@ -49,8 +42,8 @@ rosbag2_bagfile_information:
               sec: 9223372036
               nsec: 854775807
             avoid_ros_namespace_conventions: false
-        type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
-      message_count: 9862
+        type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
+      message_count: 44
     - topic_metadata:
         name: /fl/ground_truth/normal_reaction
         type: geometry_msgs/msg/WrenchStamped
@@ -116,7 +109,7 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a
-      message_count: 493
+      message_count: 490
     - topic_metadata:
         name: /fl/margins
         type: geometry_msgs/msg/Vector3Stamped
@@ -138,7 +131,51 @@ rosbag2_bagfile_information:
               nsec: 854775807
             avoid_ros_namespace_conventions: false
         type_description_hash: RIHS01_d4829622288cbb443886e7ea94ea5671a3b1be6bab4ad04224432a65f7d7887a
-      message_count: 493
+      message_count: 490
+    - topic_metadata:
+        name: /fl/normal_reaction
+        type: geometry_msgs/msg/WrenchStamped
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: unknown
+            depth: 0
+            reliability: reliable
+            durability: volatile
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: automatic
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+      message_count: 9801
+    - topic_metadata:
+        name: /fl/normal_reaction_sigma
+        type: geometry_msgs/msg/WrenchStamped
+        serialization_format: cdr
+        offered_qos_profiles:
+          - history: unknown
+            depth: 0
+            reliability: reliable
+            durability: volatile
+            deadline:
+              sec: 9223372036
+              nsec: 854775807
+            lifespan:
+              sec: 9223372036
+              nsec: 854775807
+            liveliness: automatic
+            liveliness_lease_duration:
+              sec: 9223372036
+              nsec: 854775807
+            avoid_ros_namespace_conventions: false
+        type_description_hash: RIHS01_8dc3deaf06b2ab281f9f9a742a8961c328ca7cec16e3fd6586d3a5c83fa78f77
+      message_count: 9801
     - topic_metadata:
         name: /fl/peak_friction
         type: geometry_msgs/msg/Vector3Stamped
@@ -190,9 +227,9 @@ rosbag2_bagfile_information:
   files:
     - path: passive_0.mcap
       starting_time:
-        nanoseconds_since_epoch: 1797307623563615642
+        nanoseconds_since_epoch: 1798193611500517241
       duration:
-        nanoseconds: 15680014226
-      message_count: 32898
+        nanoseconds: 12406911835
+      message_count: 42626
   custom_data: ~
   ros_distro: jazzy

@@ -1,0 +1,8 @@
+/**:
+  ros__parameters:
+    suspension:
+      mode: active
+    estimator:
+      noise_std: 5.0e-05
+    duration: 10.0
+    real_time_factor: 1.0
