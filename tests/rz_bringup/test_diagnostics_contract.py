@@ -1,7 +1,8 @@
-"""What a consumer of /diagnostics relies on, checked on a fresh two-corner graph read back with rosbags.
+"""What a consumer of /diagnostics relies on, checked on fresh two-corner graphs read back with rosbags.
 
-* The shipped aggregator configuration parses, and every status the graph publishes lands in
-  exactly one of its analyzers, in its own corner's group. The matcher follows
+* The shipped aggregator configurations parse (``diagnostic_aggregator.yaml`` for the per-corner
+  streams, ``diagnostic_aggregator_vehicle.yaml`` for the vehicle streams), and every status each
+  graph publishes lands in exactly one of its configuration's analyzers, in its own corner's group. The matcher follows
   diagnostic_aggregator's documented GenericAnalyzer rules (``regex``: whole-name regular
   expression; ``expected`` and ``name``: exact name; ``startswith`` and ``find_and_remove_prefix``:
   name prefix; ``contains``: substring; a string or a list of strings each); it is not the
@@ -25,7 +26,8 @@ from rosbags.highlevel import AnyReader
 
 from rz_bringup.packages import find_package_share
 
-CONFIG = Path(__file__).resolve().parents[2] / "ros_pkgs" / "rz_bringup" / "config" / "diagnostic_aggregator.yaml"
+CONFIGS = Path(__file__).resolve().parents[2] / "ros_pkgs" / "rz_bringup" / "config"
+CONFIG = {"corner": CONFIGS / "diagnostic_aggregator.yaml", "vehicle": CONFIGS / "diagnostic_aggregator_vehicle.yaml"}
 MATCHERS = ("regex", "expected", "name", "startswith", "find_and_remove_prefix", "contains")
 UNIT_KEY = re.compile(r"^\S.* \[[^\]]+\]$")  # "<quantity> [<unit>]"
 
@@ -72,22 +74,31 @@ def matches(leaf: Leaf, name: str) -> bool:
             or any(p in name for p in r.get("contains", [])))
 
 
-@pytest.fixture(scope="module")
-def leaves() -> list[Leaf]:
-    doc = yaml.safe_load(CONFIG.read_text(encoding="utf-8"))
+@pytest.fixture(scope="module", params=["corner", "vehicle"])
+def streams(request: pytest.FixtureRequest) -> str:
+    return str(request.param)
+
+
+def _config_leaves(streams: str) -> list[Leaf]:
+    doc = yaml.safe_load(CONFIG[streams].read_text(encoding="utf-8"))
     params = doc["analyzers"]["ros__parameters"]  # the aggregator node is named "analyzers"
-    assert (find_package_share("rz_bringup") / "config" / CONFIG.name).is_file(), "not installed with the package"
+    assert (find_package_share("rz_bringup") / "config" / CONFIG[streams].name).is_file(), "not installed"
     return list(_leaves(params, str(params["path"])))
 
 
 @pytest.fixture(scope="module")
-def statuses(tmp_path_factory: pytest.TempPathFactory) -> list[Status]:
+def leaves(streams: str) -> list[Leaf]:
+    return _config_leaves(streams)
+
+
+@pytest.fixture(scope="module")
+def statuses(tmp_path_factory: pytest.TempPathFactory, streams: str) -> list[Status]:
     """Every status of a 3 s two-corner graph, with fully qualified names as the aggregator needs."""
     work = tmp_path_factory.mktemp("contract")
     params = work / "fqn.yaml"
     params.write_text("/**:\n  ros__parameters:\n    diagnostic_updater:\n      use_fqn: true\n")
     done = lockstep_graph(*COMPOSED, "--corners", "fl,fr", "--duration", "3", "--bag", str(work / "bag"),
-                          "--params", str(params))
+                          "--params", str(params), "--streams", streams)
     assert done.returncode == 0, done.stdout + done.stderr
     out: list[Status] = []
     with AnyReader([work / "bag"]) as reader:
@@ -99,25 +110,36 @@ def statuses(tmp_path_factory: pytest.TempPathFactory) -> list[Status]:
     return out
 
 
-def test_the_aggregator_yaml_groups_each_corner_the_recorder_and_the_vehicle(leaves: list[Leaf]) -> None:
+@pytest.mark.parametrize(("layout", "balance"), [("corner", "/vehicle: load balance"),
+                                                  ("vehicle", "/vehicle/monitor: load balance")])
+def test_the_aggregator_yaml_groups_each_corner_the_recorder_and_the_vehicle(layout: str, balance: str) -> None:
+    leaves = _config_leaves(layout)
     groups = {leaf.path.split("/")[1] for leaf in leaves}
     assert groups == {"fl", "fr", "rl", "rr", "recorder", "vehicle"}
-    assert [leaf.path for leaf in leaves if matches(leaf, "/vehicle: load balance")] == ["rz/vehicle"]
+    assert [leaf.path for leaf in leaves if matches(leaf, balance)] == ["rz/vehicle"]
     for corner in ("fl", "fr", "rl", "rr"):
         assert {leaf.path for leaf in leaves if leaf.path.startswith(f"rz/{corner}/")} == {
             f"rz/{corner}/{part}" for part in ("observer input", "bearing", "traction", "steering")}
 
 
 def test_every_published_status_matches_exactly_one_analyzer_of_its_corner(
-        leaves: list[Leaf], statuses: list[Status]) -> None:
+        leaves: list[Leaf], statuses: list[Status], streams: str) -> None:
     published = {(s.name, s.hardware_id) for s in statuses}
+    assert len({name for name, _ in published}) == len(published)  # no name repeats: the aggregator keys on it
     roles = {name.split(": ")[0] for name, _ in published}
-    assert roles == {"/fl/observer", "/fr/observer", "/fl/monitor", "/fr/monitor", "/recorder"}, roles
+    nodes = ({"/fl/observer", "/fr/observer", "/fl/monitor", "/fr/monitor"} if streams == "corner"
+             else {"/vehicle/observer", "/vehicle/monitor"})
+    assert roles == {*nodes, "/recorder"}, roles
     for name, hardware_id in sorted(published):
         hits = [leaf.path for leaf in leaves if matches(leaf, name)]
         assert len(hits) == 1, f"{name!r} matches {hits}"
         assert hits[0].split("/")[1] == (hardware_id or "recorder"), (name, hardware_id, hits)
-        assert name.startswith(f"/{hardware_id}/") if hardware_id else name == "/recorder: bag"
+        if not hardware_id:
+            assert name == "/recorder: bag"
+        elif streams == "corner":
+            assert name.startswith(f"/{hardware_id}/")
+        else:
+            assert name.split(": ", 1)[1].startswith(f"{hardware_id} ")
 
 
 def test_the_matcher_follows_the_documented_rules() -> None:

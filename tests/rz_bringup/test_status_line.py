@@ -42,6 +42,17 @@ def test_the_statuses_become_samples_losses_and_levels_per_corner() -> None:
     assert state.drive_time(1000.0) == 12.0
 
 
+def test_a_vehicle_nodes_fully_qualified_names_carry_the_corner_and_read_the_same() -> None:
+    state = LiveState(("fl", "rr"))
+    state.update(Reading("/vehicle/observer: rr travel input", "rr", WARN, {"accepted": "900", "missing samples": "3"}))
+    state.update(Reading("/vehicle/monitor: rr bearing capacity", "rr", ERROR, {}))
+    state.update(Reading("/vehicle/monitor: fl steering", "fl", WARN, {}))
+    state.update(Reading("/vehicle/monitor: load balance", "vehicle", WARN, {}))
+    rr = state.per_corner["rr"]
+    assert (rr.samples, rr.lost, rr.input_level, rr.alarms) == (900, 3, WARN, {"bearing": ERROR})
+    assert state.per_corner["fl"].alarms == {"steering": WARN} and state.balance == WARN
+
+
 def test_a_status_of_another_corner_or_node_is_ignored() -> None:
     state = _state()
     state.update(_input("fr", 99))  # not a corner of this graph

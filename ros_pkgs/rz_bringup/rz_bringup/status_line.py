@@ -76,6 +76,8 @@ class LiveState:
     def update(self, reading: Reading) -> None:
         """Take one status; names are ``"<node>: <task>"`` (diagnostic_updater's contract)."""
         task = reading.name.rsplit(": ", 1)[-1]
+        if reading.hardware_id:  # a vehicle node's task under use_fqn: "<corner> <task>"
+            task = task.removeprefix(f"{reading.hardware_id} ")
         corner = self.per_corner.get(reading.hardware_id)
         if task == _BALANCE:
             self.balance = reading.level

@@ -5,8 +5,10 @@ and each ``peak_friction`` window (``WheelFriction``) in its namespace (``/vehic
 :class:`rz_model.pipelines.vehicle_monitor.VehicleMonitor`. Every ``margins_rate_hz`` window goes out as one
 ``margins`` (``WheelMargins``) for all corners. ``/diagnostics`` has one status per corner and
 boundary, named as the per-corner monitor names them (``monitor: bearing capacity``,
-``monitor: traction``, ``monitor: steering``, ``hardware_id`` = the corner), and with the four
-corners fl, fr, rl, rr ``monitor: load balance`` (``hardware_id`` = vehicle).
+``monitor: traction``, ``monitor: steering``, ``hardware_id`` = the corner; with
+``diagnostic_updater.use_fqn`` the corner also leads the task, ``/vehicle/monitor: fl bearing capacity``, so
+that no name repeats), and with the four corners fl, fr, rl, rr ``monitor: load balance``
+(``hardware_id`` = vehicle).
 
 Parameters: ``corners`` (the order of every output), the shared scenario groups, ``alarm.*``,
 ``balance.*``, ``estimator.*``, ``margins_rate_hz``, ``peak_friction_default``, and per corner

@@ -7,7 +7,8 @@ steps that corner's observer. Every sample with a valid stamp goes out on ``norm
 (``rz_interfaces/msg/WheelLoads``, in the node's namespace, ``/vehicle`` by default): each corner's
 R_z, 1-sigma and state bits, at the sample's stamp; a corner without an estimate has its VALID bit
 clear and zeros. ``/diagnostics`` has one "observer: travel input" status per corner
-(``hardware_id`` = the corner), as the per-corner observers publish it.
+(``hardware_id`` = the corner), as the per-corner observers publish it (with ``diagnostic_updater.use_fqn``
+the corner also leads the task, ``/vehicle/observer: fl travel input``, so that no name repeats).
 
 Parameters: ``corners``, ``joint_names`` (default ``<corner>_suspension``), ``travel_topic`` and
 ``frame_id``; the shared ``corner.*``, ``suspension.*``, ``estimator.*``, ``input.*`` and

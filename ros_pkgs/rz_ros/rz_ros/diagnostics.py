@@ -2,7 +2,11 @@
 
 * Status name ``"<node name>: <task>"`` (the bare node name, or the fully
   qualified one when ``diagnostic_updater.use_fqn`` is true, as in the C++
-  updater); ``hardware_id`` is the corner.
+  updater); ``hardware_id`` is the corner. A vehicle-level node reports the same task for
+  every corner: the bare names repeat, as the per-corner nodes' do, and with ``use_fqn``
+  each such task also gets its corner in front (``/vehicle/monitor: fl bearing capacity``),
+  so that every name on the graph is unique, as a consumer keyed on the name alone
+  (diagnostic_aggregator) needs.
 * Levels OK, WARN, ERROR, STALE as one-byte values.
 * Every task is published periodically (``diagnostic_updater.period``, default
   1 s) and, unlike the stock updater, at once whenever any task's level
@@ -17,7 +21,8 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections import Counter
+from collections.abc import Callable, Iterable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -71,6 +76,7 @@ class DiagnosticsPublisher:
         use_fqn = declare_value(node, "diagnostic_updater.use_fqn", False,
                                 "prefix status names with the fully qualified node name")
         self.prefix = node.get_fully_qualified_name() if use_fqn else node.get_name()
+        self._use_fqn = bool(use_fqn)
         self._period = float(period)
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, DIAGNOSTICS_QOS)
         if periodic:
@@ -89,13 +95,20 @@ class DiagnosticsPublisher:
         self._send({task: (int.from_bytes(DiagnosticStatus.STALE), "inactive (lifecycle)", {})
                     for task in self._report()})
 
+    def names(self, tasks: Iterable[str | tuple[str, str]]) -> list[tuple[str, str]]:
+        """(status name, hardware_id) of each task, in order (module docstring)."""
+        pairs = [(task, self.hardware_id) if isinstance(task, str) else task for task in tasks]
+        seen = Counter(name for name, _ in pairs)
+        return [(f"{self.prefix}: {hw} {name}" if self._use_fqn and seen[name] > 1 else f"{self.prefix}: {name}", hw)
+                for name, hw in pairs]
+
     def _send(self, statuses: Mapping[str | tuple[str, str], StatusReport]) -> None:
         msg = DiagnosticArray()
         msg.header.stamp = self._node.get_clock().now().to_msg()
-        for task, (level, message, values) in statuses.items():
-            name, hardware_id = (task, self.hardware_id) if isinstance(task, str) else task
+        for (name, hardware_id), (level, message, values) in zip(self.names(statuses), statuses.values(),
+                                                                 strict=True):
             msg.status.append(DiagnosticStatus(
-                level=bytes([level]), name=f"{self.prefix}: {name}", message=message,
+                level=bytes([level]), name=name, message=message,
                 hardware_id=hardware_id,
                 values=_key_values(values)))
         self._publisher.publish(msg)
