@@ -13,7 +13,7 @@ from rz_model.physics.recurrence import LinearRecurrence, first_order
 pytestmark = pytest.mark.offline
 
 
-@pytest.mark.parametrize("samples", [1, 250, 1024, 5000])
+@pytest.mark.parametrize("samples", [1, 64, 65, 250, 1024, 5000])  # a batch of 2: 64 is the last stepped
 def test_every_length_equals_a_plain_loop(samples: int) -> None:
     rng = np.random.default_rng(7)
     a = np.array([[0.99, 0.01, 0.0, 0.0], [-0.2, 0.97, 0.03, 0.0], [0.0, 0.0, 0.5, 0.2], [0.0, 0.0, -0.3, 0.6]])

@@ -73,7 +73,9 @@ def first_order(pole: Any, x: np.ndarray, before: Any, gain: float = 1.0) -> np.
 
 
 _CHUNK = 1 << 18  # samples x scenarios per block: bounds the complex temporaries to ~16 MB
-_LOOP = 1024  # samples x scenarios up to which a run steps sample by sample instead of through first_order
+# Samples x scenarios up to which a run steps sample by sample instead of through first_order: about 3 us a
+# sample here, against about 0.45 ms for the vectorised passes of a 5-state run whatever its length.
+_LOOP = 128
 
 
 class LinearRecurrence:
@@ -88,9 +90,9 @@ class LinearRecurrence:
     lose the small ones to the rounding of the large: for the observer's Kalman filter this
     takes the difference to a sample-by-sample loop from ~1e-7 to ~1e-13 of R_z.
 
-    A short run (at most ``_LOOP`` samples x scenarios: the live simulator's 250-sample blocks)
-    steps the same triangular recurrence sample by sample instead, which is as fast there; the two
-    agree to rounding.
+    A short run (at most ``_LOOP`` samples x scenarios: the pieces of a switching plant between two
+    switches) steps ``x[k+1] = A x[k] + u[k]`` sample by sample in real arithmetic instead, which is
+    faster there; the two agree to rounding (about 1e-13 of the state).
 
     Args:
         matrix: The n x n transition matrix A.
@@ -116,16 +118,15 @@ class LinearRecurrence:
         tri, unitary = self._tri, self._unitary
         n_batch, n, dim = forcing.shape
         states = np.empty((n_batch, n, dim))
+        if n * n_batch <= _LOOP:
+            x = np.array(x0, dtype=float)
+            step = self.matrix.T
+            for k in range(n):
+                states[:, k, :] = x
+                x = x @ step + forcing[:, k, :]
+            return states, x
         scale = self._scale
         y = (np.asarray(x0, dtype=float) / scale) @ unitary.conj()
-        if n * n_batch <= _LOOP:
-            f = (np.asarray(forcing) / scale) @ unitary.conj()
-            block = np.empty((n_batch, n, dim), dtype=complex)
-            step = tri.T
-            for k in range(n):
-                block[:, k, :] = y
-                y = y @ step + f[:, k, :]
-            return (block @ unitary.T).real * scale, (y @ unitary.T).real * scale
         chunk = max(4096, _CHUNK // n_batch)  # same temporaries whatever the batch size
         for start in range(0, n, chunk):
             stop = min(start + chunk, n)
