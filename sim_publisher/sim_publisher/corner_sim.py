@@ -16,6 +16,7 @@ from rclpy.publisher import Publisher
 from sensor_msgs.msg import Imu, JointState
 
 from rz_cdr.codec import encode_imu_accel_z, encode_vector3_stamped, joint_state_encoder, wrench_stamped_encoder
+from rz_cdr.vehicle import joint_states_encoder
 from rz_model.config import build_group, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.parameters.params import SuspensionMode
@@ -29,7 +30,6 @@ from rz_ros.lockstep import LockstepParams
 from rz_ros.parameters import declare_dataclass, read_parameters
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 from rz_ros.spin import run_node
-from rz_ros.stamps import set_stamp
 from sim_publisher.corner_samples import CornerSamples
 from sim_publisher.settings import declare_simulator
 from sim_publisher.simulation import Simulation
@@ -77,7 +77,8 @@ class CornerSim(Node):
         self._frame = f"{self.corner}_contact".encode()
         self._encode_travel = joint_state_encoder(b"", f"{self.corner}_suspension".encode())
         self._encode_truth = wrench_stamped_encoder(self._frame)
-        self._state_names = [f"{self.corner}_sprung", f"{self.corner}_unsprung", f"{self.corner}_ground"]
+        self._encode_state = joint_states_encoder("", [f"{self.corner}_{part}" for part in ("sprung", "unsprung",
+                                                                                           "ground")], True, True)
         self.samples = CornerSamples(self.stream, self.sensor, self._accelerometer, self._with_effort,
                                      self._state_every, self._friction_every, self._body_accelerometer)
         self.start_ns = 0
@@ -145,10 +146,8 @@ class CornerSim(Node):
             self._travel_pub.publish(self._encode_travel(sec, nanosec, sample.reading, sample.effort))
         self._truth_pub.publish(self._encode_truth(sec, nanosec, sample.truth))
         if sample.state is not None:
-            msg = JointState(name=self._state_names)
-            set_stamp(msg.header.stamp, stamp_ns)
-            msg.position, msg.velocity, msg.effort = (list(values) for values in sample.state)
-            self._state_pub.publish(msg)
+            position, velocity, effort = sample.state
+            self._state_pub.publish(self._encode_state(sec, nanosec, position, effort, velocity))
 
     def sample_values(self, k: int) -> SampleValues:
         """Sample ``k``'s values, for a simulation that publishes every corner together (``streams: vehicle``).

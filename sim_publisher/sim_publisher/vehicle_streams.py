@@ -67,6 +67,8 @@ class VehicleStreams:
         self._encode_travel = joint_states_encoder("", self._travel_names, with_effort)
         self._encode_truth = wheel_loads_encoder("base_link", names)
         self._encode_friction = wheel_friction_encoder("base_link", names)
+        self._encode_state = joint_states_encoder("", [f"{c}_{part}" for c in names
+                                                       for part in ("sprung", "unsprung", "ground")], True, True)
         self._zeros = np.zeros(len(names))
 
     def publish(self, k: int) -> None:
@@ -91,11 +93,7 @@ class VehicleStreams:
             position = [x for p in parts for x in p[0]]
             velocity = [x for p in parts for x in p[1]]
             effort_ = [x for p in parts for x in p[2]]
-            msg = JointState(name=[f"{c.corner}_{part}" for c in self.corners
-                                   for part in ("sprung", "unsprung", "ground")],
-                             position=position, velocity=velocity, effort=effort_)
-            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
-            self._state.publish(msg)
+            self._state.publish(self._encode_state(sec, nanosec, position, effort_, velocity))
 
     def _some(self, sec: int, nanosec: int, values: list[SampleValues]) -> JointState:
         picked = [(n, v) for n, v in zip(self._travel_names, values, strict=True) if v.reading is not None]

@@ -128,26 +128,28 @@ def test_wheel_friction_bytes_equal_rosbags(corners: list[str], frame: str, stam
 
 
 @settings(max_examples=60, deadline=None)
-@given(_names, _stamps, st.booleans(), st.integers(0, 2**32 - 1))
+@given(_names, _stamps, st.booleans(), st.booleans(), st.integers(0, 2**32 - 1))
 def test_joint_states_bytes_equal_rosbags(names: list[str], stamp: tuple[int, int], with_effort: bool,
-                                         seed: int) -> None:
+                                         with_velocity: bool, seed: int) -> None:
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
     rng = np.random.default_rng(seed)
     position, effort = _floats(rng, len(names)).tolist(), _floats(rng, len(names)).tolist()
-    data = joint_states_encoder("", names, with_effort)(*stamp, position, effort)
+    velocity = _floats(rng, len(names)).tolist()
+    data = joint_states_encoder("", names, with_effort, with_velocity)(*stamp, position, effort, velocity)
+    want_velocity = velocity if with_velocity else []
     t = STORE.types
     theirs = t["sensor_msgs/msg/JointState"](
         header=t["std_msgs/msg/Header"](stamp=t["builtin_interfaces/msg/Time"](sec=stamp[0], nanosec=stamp[1]),
                                         frame_id=""),
-        name=names, position=np.array(position), velocity=np.zeros(0),
+        name=names, position=np.array(position), velocity=np.array(want_velocity, dtype=float),
         effort=np.array(effort if with_effort else [], dtype=float))
     assert data == bytes(STORE.serialize_cdr(theirs, "sensor_msgs/msg/JointState"))
     back = deserialize_message(data, JointState)
     assert list(back.name) == names and list(back.position) == position
-    assert list(back.effort) == (effort if with_effort else [])
-    assert decode_joint_state(data) == (*stamp, names, position, [], effort if with_effort else [])
+    assert list(back.velocity) == want_velocity and list(back.effort) == (effort if with_effort else [])
+    assert decode_joint_state(data) == (*stamp, names, position, want_velocity, effort if with_effort else [])
 
 
 def test_truncated_or_foreign_bytes_are_refused() -> None:

@@ -13,14 +13,15 @@ from __future__ import annotations
 
 import struct
 from collections.abc import Callable, Sequence
+from typing import Protocol
 
 import numpy as np
 
 from rz_cdr.codec import CdrError
 
-__all__ = ["WHEEL_ARRAYS", "WheelLoadsDecoder", "array_layout", "decode_wheel_friction", "decode_wheel_loads",
-           "decode_wheel_margins", "joint_states_encoder", "wheel_friction_encoder", "wheel_loads_encoder",
-           "wheel_margins_encoder"]
+__all__ = ["WHEEL_ARRAYS", "JointStatesEncode", "WheelLoadsDecoder", "array_layout", "decode_wheel_friction",
+           "decode_wheel_loads", "decode_wheel_margins", "joint_states_encoder", "wheel_friction_encoder",
+           "wheel_loads_encoder", "wheel_margins_encoder"]
 
 _HEADER = b"\x00\x01\x00\x00"  # CDR_LE, no options
 _U32 = struct.Struct("<I")
@@ -143,9 +144,17 @@ def wheel_friction_encoder(frame_id: str, corners: Sequence[str]
     return encode
 
 
-def joint_states_encoder(frame_id: str, names: Sequence[str], with_effort: bool
-                         ) -> Callable[[int, int, Sequence[float], Sequence[float] | None], bytes]:
-    """``encode(sec, nanosec, position, effort)``: a JointState of these joints (no velocity; effort if asked)."""
+class JointStatesEncode(Protocol):
+    """The encoder :func:`joint_states_encoder` returns."""
+
+    def __call__(self, sec: int, nanosec: int, position: Sequence[float], effort: Sequence[float] | None = None,
+                 velocity: Sequence[float] | None = None) -> bytes: ...
+
+
+def joint_states_encoder(frame_id: str, names: Sequence[str], with_effort: bool, with_velocity: bool = False
+                         ) -> JointStatesEncode:
+    """``encode(sec, nanosec, position, effort, velocity=None)``: a JointState of these joints, with an effort and
+    a velocity per joint if asked (else those sequences are empty)."""
     n = len(names)
     w = _Writer()
     _header_tail(w, frame_id)
@@ -153,14 +162,19 @@ def joint_states_encoder(frame_id: str, names: Sequence[str], with_effort: bool
     w.count(n, 8)
     before_position = w.take()
     w.size += 8 * n
-    w.count(0, 8)  # velocity: empty
+    v = n if with_velocity else 0
+    w.count(v, 8)
+    before_velocity = w.take()
+    w.size += 8 * v
     m = n if with_effort else 0
     w.count(m, 8)
     before_effort = w.take()
-    pack = struct.Struct(f"<iI{len(before_position)}s{n}d{len(before_effort)}s{m}d").pack
+    pack = struct.Struct(f"<iI{len(before_position)}s{n}d{len(before_velocity)}s{v}d{len(before_effort)}s{m}d").pack
 
-    def encode(sec: int, nanosec: int, position: Sequence[float], effort: Sequence[float] | None = None) -> bytes:
-        return _HEADER + pack(sec, nanosec, before_position, *position, before_effort,
+    def encode(sec: int, nanosec: int, position: Sequence[float], effort: Sequence[float] | None = None,
+               velocity: Sequence[float] | None = None) -> bytes:
+        return _HEADER + pack(sec, nanosec, before_position, *position, before_velocity,
+                              *(velocity if with_velocity and velocity is not None else ()), before_effort,
                               *(effort if with_effort and effort is not None else ()))
 
     return encode
