@@ -175,3 +175,36 @@ def test_block_by_block_equals_one_run_through_lift_offs(mode: str) -> None:
     assert np.array_equal(np.concatenate([p.in_contact for p in parts]), whole.in_contact)
     batch = model.simulate(np.stack([ground, ground[::-1]]))
     assert np.abs(batch.normal_reaction[0] - whole.normal_reaction).max() <= 1e-6 * R_ZS
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_a_switch_is_located_where_a_bracketing_solver_puts_it(seed: int) -> None:
+    """PiecewiseCorner.crossing (Newton's method, from the secant) against scipy's brentq on the same
+    switching function along the exact solution: the same time to 1e-12 s, and the state there."""
+    from scipy.optimize import brentq
+
+    from rz_model.physics.matrix_exp import expm
+    from rz_model.physics.pieces import ONE, ZG, Guard, Piece, PiecewiseCorner
+
+    model = CornerModel(CornerParams(), SuspensionParams(mode="active"), 1000.0)
+    pieces: PiecewiseCorner = model._pieces  # the piece machinery itself
+    rng = np.random.default_rng(seed)
+    mode = Piece(contact=True, damper=0, stop=0, force=int(rng.integers(-1, 2)))
+    m = pieces.matrix(mode)
+    y = np.array([*rng.normal(0.0, 0.02, 2), *rng.normal(0.0, 0.5, 2), 0.01, 0.0, rng.normal(0.0, 0.2), 0.0, 1.0])
+    left = float(rng.uniform(2e-4, 1e-3))
+    end = expm(m * left) @ y
+    w = rng.normal(size=9)
+    w[ZG] = w[ONE] = 0.0
+    start, finish = float(w @ y), float(w @ end)
+    sign = 1.0 if finish > start else -1.0
+    w[ONE] = -0.5 * (start + finish)  # crossed half-way in value: inside the interval
+    guard = Guard(w, sign, 1e-13, mode)
+    tau, state = pieces.crossing(m, y, guard, left, expm(m * left) @ y)
+
+    def excess(t: float) -> float:
+        return sign * float(w @ (expm(m * t) @ y)) - guard.eps
+
+    want = brentq(excess, 0.0, left, xtol=1e-15, rtol=1e-15)
+    assert 0.0 < tau <= left and abs(tau - want) < 1e-12
+    assert np.allclose(state, expm(m * tau) @ y, rtol=1e-12, atol=1e-15)

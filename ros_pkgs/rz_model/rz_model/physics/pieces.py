@@ -6,11 +6,13 @@ the model). Each piece is integrated exactly over an interval with one augmented
 with the ground linear and the force held: the augmented state is
 ``y = [z_s, z_u, v_s, v_u, delta_t, z_g, z_g', F_sd, 1]``.
 A switch is located inside its sample interval by root finding on the switching function along
-the exact solution (to 1e-12 s), after which the interval is finished in the new piece.
+the exact solution (to 1e-12 s, :meth:`PiecewiseCorner.crossing`), after which the interval is finished in
+the new piece.
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -249,12 +251,12 @@ class PiecewiseCorner:
             if not crossed:
                 return end, mode
             m = self.matrix(mode)
-            best, first = left, crossed[0]
+            best, first, at = left, crossed[0], end
             for gd in crossed:
-                tau = self.crossing(m, y, gd, left)
+                tau, state = self.crossing(m, y, gd, left, end)
                 if tau < best:
-                    best, first = tau, gd
-            y = expm(m * best) @ y if best > 0.0 else y.copy()
+                    best, first, at = tau, gd, state
+            y = at.copy()
             left -= best
             mode = self.settle(self.enter(first.next, y), y)
             if left <= 0.0:
@@ -262,13 +264,43 @@ class PiecewiseCorner:
         return expm(self.matrix(mode) * left) @ y, mode
 
     @staticmethod
-    def crossing(m: np.ndarray, y: np.ndarray, guard: Guard, left: float) -> float:
-        """The time [s] in (0, left] at which ``guard`` is crossed along y(t) = exp(m t) y (crossed at ``left``)."""
-        def excess(tau: float) -> float:
-            return guard.sign * float(guard.w @ (expm(m * tau) @ y)) - guard.eps
-        from scipy.optimize import brentq  # here: scipy.optimize is needed only where a wheel leaves the ground
+    def crossing(m: np.ndarray, y: np.ndarray, guard: Guard, left: float, end: np.ndarray
+                 ) -> tuple[float, np.ndarray]:
+        """The time [s] in [0, left] at which ``guard`` is crossed along y(t) = exp(m t) y, and the state there.
 
-        return 0.0 if excess(0.0) >= 0.0 else float(brentq(excess, 0.0, left, xtol=1e-12, rtol=1e-12))
+        ``end`` is y(left), where the guard is crossed. The root is found by Newton's method on the
+        switching function, whose derivative along the solution is w . m y(t), from the secant of its
+        two ends, and kept inside the bracket, where a step that would leave it bisects instead; it
+        stops once a Newton step is below 1e-13 s (that iterate is returned) or the bracket is narrower
+        than 1e-12 s (its crossed end is). Each iterate costs one matrix exponential; a root typically
+        takes three, where a bracketing solver without the derivative took about seven.
+        """
+        w = guard.sign * guard.w
+        f_lo = float(w @ y) - guard.eps
+        if f_lo >= 0.0:
+            return 0.0, y.copy()
+        f_hi = float(w @ end) - guard.eps
+        lo, hi, at = 0.0, left, end
+        tau = left * f_lo / (f_lo - f_hi) if f_hi > f_lo else 0.5 * left
+        for _ in range(_NEWTON_STEPS):
+            x = expm(m * tau) @ y
+            f = float(w @ x) - guard.eps
+            if f >= 0.0:
+                hi, at = tau, x
+            else:
+                lo = tau
+            slope = float(w @ (m @ x))
+            step = -f / slope if slope != 0.0 else math.inf
+            if abs(step) < 1e-13:  # Newton's own estimate of the distance to the root
+                return tau, x
+            if hi - lo < 1e-12:
+                return hi, at
+            nxt = tau + step
+            tau = nxt if lo < nxt < hi else 0.5 * (lo + hi)
+        return hi, at
+
+
+_NEWTON_STEPS = 60  # the bisection fallback alone narrows a 1 ms bracket below 1e-12 s in 30
 
 
 def with_constant(w: np.ndarray, constant: float) -> np.ndarray:
