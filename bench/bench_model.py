@@ -1,7 +1,9 @@
 """Benchmark of the forward model: one simulated hour of one corner at 1 kHz, and batches.
 
 Prints wall time and simulated seconds per wall second, side by side for each mode, and
-the batch path against the same scenarios run one by one (both measured in the same run).
+the batch path against the same scenarios run one by one (both measured in the same run). Then the
+live simulator's way: the same corner in blocks of ``sim_publisher.corner_samples.BLOCK`` samples, as
+``corner_sim`` simulates it while it publishes (each block starts from the last one's state).
 Run with ``python -m bench.bench_model [--quick]``; ``bench/run.py`` calls :func:`run`.
 """
 
@@ -21,7 +23,9 @@ from rz_model.parameters.params import SuspensionParams
 from rz_model.physics.drive import drive
 from rz_model.physics.dynamics import CornerModel
 from rz_model.physics.scenario import Scenario, terrain_for
+from rz_model.physics.stream import CornerStream
 from rz_model.physics.terrain import TerrainParams
+from sim_publisher.corner_samples import BLOCK
 
 __all__ = ["run"]
 
@@ -44,12 +48,20 @@ def run(quick: bool = False) -> dict[str, Any]:
     base = Scenario(terrain=TerrainParams(length=seconds * 40 / 3.6 + 100.0))
     terrain_s, profile = _timed(lambda: terrain_for(base))
     out: dict[str, Any] = {"simulated_s": seconds, "rate_hz": base.rate_hz, "terrain_generation_s": terrain_s,
-                           "one_corner": {}, "batch": {}}
+                           "one_corner": {}, "batch": {}, "live_blocks": {}}
     for mode in ("passive", "active", "semi_active"):
         scenario = dataclasses.replace(base, suspension=SuspensionParams(mode=mode))
         wall, result = _timed(lambda scenario=scenario: drive(scenario, seconds, profile=profile))
         assert result.trajectory.normal_reaction.size == int(seconds * base.rate_hz)
         out["one_corner"][mode] = {"wall_s": wall, "sim_s_per_wall_s": seconds / wall}
+    live_s = 10.0 if quick else 120.0
+    for mode in ("passive", "active", "semi_active"):
+        scenario = dataclasses.replace(base, suspension=SuspensionParams(mode=mode))
+        stream = CornerStream(scenario, profile)
+        blocks = round(live_s * base.rate_hz / BLOCK)
+        wall, _ = _timed(lambda stream=stream, blocks=blocks: [stream.next_block(BLOCK) for _ in range(blocks)])
+        out["live_blocks"][mode] = {"block": BLOCK, "simulated_s": live_s, "wall_s": wall,
+                                    "sim_s_per_wall_s": live_s / wall, "cpu_percent_per_corner": 100.0 * wall / live_s}
     batch, each = 16, seconds / 16  # 16 scenarios sharing the simulated time
     n = int(each * base.rate_hz)
     grounds = np.empty((batch, n + 1))

@@ -200,6 +200,9 @@ def _simulation_lines(sim: dict[str, Any]) -> list[Line]:
     for mode, r in sim["batch"].items():
         lines.append(Line("simulation", f"batch {r['scenarios']} x {r['each_s']:g} s {mode}", r["sim_s_per_wall_s"],
                           "sim s / wall s", "x one-by-one", r["speedup"], ""))
+    for mode, r in sim["live_blocks"].items():
+        lines.append(Line("simulation", f"one corner {mode}, live blocks of {r['block']} samples",
+                          r["cpu_percent_per_corner"], "% of a core", "x real time", r["sim_s_per_wall_s"], ""))
     return lines
 
 

@@ -137,6 +137,9 @@ def test_throughput_sections_carry_raw_values_and_ratios(result: dict[str, Any])
         assert r["wall_s"] > 0.0 and r["sim_s_per_wall_s"] > 0.0
     for r in sim["batch"].values():
         assert r["speedup"] > 0.0
+    assert set(sim["live_blocks"]) == {"passive", "active", "semi_active"}
+    for r in sim["live_blocks"].values():
+        assert r["block"] == 250 and r["cpu_percent_per_corner"] == pytest.approx(100.0 / r["sim_s_per_wall_s"])
     analysis = result["sections"]["analysis"]
     for bag, corners in ((analysis, 1), (analysis["vehicle"], 4)):
         assert bag["corners"] == corners and bag["samples"] == corners * round(bag["simulated_s"] * 1000)
