@@ -23,7 +23,7 @@ import numpy as np
 from rz_interfaces.msg import WheelFriction, WheelLoads
 from sensor_msgs.msg import JointState
 
-from rz_cdr.vehicle import joint_states_encoder, wheel_friction_encoder, wheel_loads_encoder
+from rz_cdr.vehicle import JointStatesEncode, joint_states_encoder, wheel_friction_encoder, wheel_loads_encoder
 from rz_model.pipelines.vehicle_observer import CornerState
 from rz_ros import local_bus, topics
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
@@ -37,6 +37,12 @@ TOPICS = {topics.JOINT_STATES: "sensor_msgs/msg/JointState",
           "/vehicle/peak_friction": "rz_interfaces/msg/WheelFriction"}
 _TOUCHING = int(CornerState.VALID | CornerState.IN_CONTACT)
 _FLYING = int(CornerState.VALID)
+
+
+def _state_encoder(corners: Sequence[str]) -> JointStatesEncode:
+    """The ground-truth state's JointState of these corners: ``<corner>_sprung``, ``_unsprung``, ``_ground``."""
+    return joint_states_encoder("", [f"{c}_{part}" for c in corners for part in ("sprung", "unsprung", "ground")],
+                                True, True)
 
 
 class SampleValues(NamedTuple):
@@ -67,8 +73,7 @@ class VehicleStreams:
         self._encode_travel = joint_states_encoder("", self._travel_names, with_effort)
         self._encode_truth = wheel_loads_encoder("base_link", names)
         self._encode_friction = wheel_friction_encoder("base_link", names)
-        self._encode_state = joint_states_encoder("", [f"{c}_{part}" for c in names
-                                                       for part in ("sprung", "unsprung", "ground")], True, True)
+        self._encode_state = _state_encoder(names)
         self._zeros = np.zeros(len(names))
 
     def publish(self, k: int) -> None:
@@ -89,11 +94,12 @@ class VehicleStreams:
         state = np.where(truth > 0.0, _TOUCHING, _FLYING).astype(np.uint8)
         self._truth.publish(self._encode_truth(sec, nanosec, truth, self._zeros, state))
         if values[0].state is not None:
-            parts = [v.state for v in values if v.state is not None]
-            position = [x for p in parts for x in p[0]]
-            velocity = [x for p in parts for x in p[1]]
-            effort_ = [x for p in parts for x in p[2]]
-            self._state.publish(self._encode_state(sec, nanosec, position, effort_, velocity))
+            have = [(c.corner, v.state) for c, v in zip(self.corners, values, strict=True) if v.state is not None]
+            position = [x for _, p in have for x in p[0]]
+            velocity = [x for _, p in have for x in p[1]]
+            effort_ = [x for _, p in have for x in p[2]]
+            encode = self._encode_state if len(have) == len(values) else _state_encoder([c for c, _ in have])
+            self._state.publish(encode(sec, nanosec, position, effort_, velocity))
 
     def _some(self, sec: int, nanosec: int, values: list[SampleValues]) -> JointState:
         picked = [(n, v) for n, v in zip(self._travel_names, values, strict=True) if v.reading is not None]

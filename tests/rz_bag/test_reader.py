@@ -224,7 +224,8 @@ def test_a_message_index_that_does_not_check_out_falls_back_to_the_records(tmp_p
     assert list(bag.messages(["/a/x"])) == [m for m in written if m.topic == "/a/x"]
 
 
-def test_summaries_are_read_once_per_file_inside_the_context_and_again_once_the_file_changes(tmp_path: Path) -> None:
+def test_summaries_are_read_once_per_file_inside_the_context_and_again_once_the_file_changes(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from rz_bag import storage
     from rz_bag.storage import BoundedFile, checked_summary, summaries_read_once
 
@@ -232,31 +233,30 @@ def test_summaries_are_read_once_per_file_inside_the_context_and_again_once_the_
     write_bag(bag, 20)
     file = next(bag.glob("*.mcap"))
     reads = []
-    real = storage._checked_summary
+    real = storage.make_reader  # the summary is read through mcap's reader, once per read
 
-    def counted(stream: BoundedFile) -> object:
-        reads.append(stream.identity)
-        return real(stream)
+    def counted(stream: object, *args: object, **kwargs: object) -> object:
+        reads.append(stream)
+        return real(stream, *args, **kwargs)  # type: ignore[arg-type]
 
-    storage._checked_summary = counted  # type: ignore[assignment]
-    try:
-        with BoundedFile(file) as a:
-            checked_summary(a)
-        with BoundedFile(file) as a:
-            checked_summary(a)
-        assert len(reads) == 2  # outside the context: every call reads
-        with summaries_read_once():
-            for _ in range(3):
-                with BoundedFile(file) as a:
-                    first = checked_summary(a)
-            assert len(reads) == 3 and first is not None
-            n = len(open_bag(bag).info.topics)
-            assert len(reads) == 3 and n == len(TOPICS)  # the reader's own read is the kept one
-            data = file.read_bytes()
-            file.write_bytes(data[:-40])  # cut short: the footer is gone, the identity differs
-            for _ in range(2):
-                with BoundedFile(file) as a, pytest.raises(storage.DAMAGE):
-                    checked_summary(a)
-            assert len(reads) == 5  # read again, and a malformed summary is not kept
-    finally:
-        storage._checked_summary = real  # type: ignore[assignment]
+    monkeypatch.setattr(storage, "make_reader", counted)
+    with BoundedFile(file) as a:
+        checked_summary(a)
+    with BoundedFile(file) as a:
+        checked_summary(a)
+    assert len(reads) == 2  # outside the context: every call reads
+    with summaries_read_once():
+        for _ in range(3):
+            with BoundedFile(file) as a:
+                first = checked_summary(a)
+        assert len(reads) == 3 and first is not None
+        with summaries_read_once(), BoundedFile(file) as a:  # nested: the same record
+            assert checked_summary(a) is first
+        n = len(open_bag(bag).info.topics)
+        assert len(reads) == 3 and n == len(TOPICS)  # the reader's own read is the kept one
+        data = file.read_bytes()
+        file.write_bytes(data[:-40])  # cut short: the footer is gone, the identity differs
+        for _ in range(2):
+            with BoundedFile(file) as a, pytest.raises(storage.DAMAGE):
+                checked_summary(a)
+        assert len(reads) == 5  # read again, and a malformed summary is not kept

@@ -102,3 +102,67 @@ def test_run_equals_step_with_rates_bands_look_ahead_min_on_and_latch(seed: int,
     assert [getattr(fast, k) for k in state] == [getattr(slow, k) for k in state]
     if latch:
         assert fast.release() and slow.release()
+
+
+class _Reference:
+    """The oracle: BoundaryAlarm's rules written out plainly, one sample at a time (its code before step()
+    and run() shared one implementation)."""
+
+    def __init__(self, warn: float, h: float, raise_n: int, clear_n: int, band: float, lead: float, min_on: int,
+                 latch: bool) -> None:
+        self.base, self.band, self.warn, self.h, self.lead = warn, band, max(warn, band), h, lead
+        self.raise_n, self.clear_n, self.min_on, self.latch = max(1, raise_n), max(1, clear_n), max(0, min_on), latch
+        self.level, self.up, self.down, self.on, self.latched, self.predicting = 0, 0, 0, 0, False, False
+
+    def _enter(self, level: int) -> None:
+        self.level, self.up, self.down, self.on, self.latched = level, 0, 0, 0, self.latch and level == 2
+
+    def step(self, margin: float, rate: float, band: float | None) -> int:
+        if band is not None:
+            self.band, self.warn = band, max(self.base, band)
+        self.predicting = False
+        held = self.level >= 1
+        if margin < -self.band or (self.level == 2 and margin < self.h - self.band):
+            candidate = 2
+        elif margin < self.warn or (held and margin < self.warn + self.h):
+            candidate = 1
+        elif rate < 0.0 and margin + rate * self.lead < (self.h if held else 0.0):
+            self.predicting, candidate = True, 1
+        else:
+            candidate = 0
+        self.on += 1
+        if candidate > self.level:
+            self.up, self.down = self.up + 1, 0
+            if self.up >= self.raise_n:
+                self._enter(candidate)
+        elif candidate < self.level:
+            self.down, self.up = self.down + 1, 0
+            if self.down >= self.clear_n and self.on >= self.min_on and not self.latched:
+                self._enter(candidate)
+        else:
+            self.up = self.down = 0
+        return self.level
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_step_and_run_follow_the_rules_written_out_plainly(seed: int) -> None:
+    rng = np.random.default_rng(100 + seed)
+    n = 300
+    margins = np.repeat(rng.normal(300.0, 400.0, size=n), rng.integers(1, 40, size=n))
+    rates = rng.normal(0.0, 4000.0, size=margins.size)
+    bands = np.abs(rng.normal(150.0, 120.0, size=margins.size))
+    bands[::97] = np.nan  # a band the alarm cannot use: max() keeps the base WARN margin
+    args = (200.0, 30.0, 1 + seed % 4, 1 + 3 * seed, 80.0, 0.05 * (seed % 3), 7 * seed, seed % 2 == 1)
+    per_sample = None if seed % 3 == 0 else bands
+    oracle = _Reference(*args)
+    want = [oracle.step(float(m), float(r), None if per_sample is None else float(b))
+            for m, r, b in zip(margins, rates, bands, strict=True)]
+    stepped, ran = BoundaryAlarm(*args), BoundaryAlarm(*args)
+    got = [int(stepped.step(float(m), float(r), None if per_sample is None else float(b)))
+           for m, r, b in zip(margins, rates, bands, strict=True)]
+    assert got == want and ran.run(margins, rates, per_sample).tolist() == want
+    assert {0, 2} <= set(want) and (args[-1] or 1 in want)  # every level seen (WARN, unless an early latch)
+    if args[-1]:
+        assert want[-1] == 2  # a latched ERROR holds on
+    for alarm in (stepped, ran):
+        assert (int(alarm.level), alarm.predicting) == (oracle.level, oracle.predicting)

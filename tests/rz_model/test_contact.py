@@ -177,7 +177,7 @@ def test_block_by_block_equals_one_run_through_lift_offs(mode: str) -> None:
     assert np.abs(batch.normal_reaction[0] - whole.normal_reaction).max() <= 1e-6 * R_ZS
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", range(40))
 def test_a_switch_is_located_where_a_bracketing_solver_puts_it(seed: int) -> None:
     """PiecewiseCorner.crossing (Newton's method, from the secant) against scipy's brentq on the same
     switching function along the exact solution: the same time to 1e-12 s, and the state there."""
@@ -208,3 +208,4 @@ def test_a_switch_is_located_where_a_bracketing_solver_puts_it(seed: int) -> Non
     want = brentq(excess, 0.0, left, xtol=1e-15, rtol=1e-15)
     assert 0.0 < tau <= left and abs(tau - want) < 1e-12
     assert np.allclose(state, expm(m * tau) @ y, rtol=1e-12, atol=1e-15)
+    assert sign * float(w @ state) - guard.eps >= 0.0  # the guard is crossed there: the switch is taken

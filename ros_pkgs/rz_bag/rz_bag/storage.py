@@ -76,8 +76,8 @@ class BoundedFile:
         self._raw = io.FileIO(path, "rb")
         st = os.fstat(self._raw.fileno())
         self.size = st.st_size
-        #: The file's identity as opened: device, inode, size and modification time.
-        self.identity = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+        #: The file's identity as opened: device, inode, size, and modification and change times.
+        self.identity = (st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
 
     def __enter__(self) -> Self:
         return self
@@ -106,14 +106,15 @@ class BoundedFile:
         self._raw.close()
 
 
-_SUMMARIES: ContextVar[dict[tuple[int, int, int, int], Summary | None] | None] = ContextVar("summaries", default=None)
+_SUMMARIES: ContextVar[dict[tuple[int, ...], Summary | None] | None] = ContextVar("summaries", default=None)
 
 
 @contextlib.contextmanager
 def summaries_read_once() -> Iterator[None]:
     """Within this context, :func:`checked_summary` reads each file's summary once (by the file's
-    identity: a file written to since is read again). A malformed summary is not kept: it raises each time."""
-    token = _SUMMARIES.set({})
+    identity: a file written to since is read again). A malformed summary is not kept: it raises each time.
+    A context inside another keeps the outer one's summaries."""
+    token = _SUMMARIES.set(_SUMMARIES.get() if _SUMMARIES.get() is not None else {})
     try:
         yield
     finally:

@@ -4,8 +4,8 @@
 # (the aggregator node is named "analyzers"; it reads /diagnostics and publishes /diagnostics_agg).
 #
 # One vehicle node reports every corner, so its bare names repeat once per corner ("monitor: bearing
-# capacity", hardware_id fl, fr, ...). With diagnostic_updater.use_fqn: true each such task also carries
-# its corner: "/vehicle/monitor: fl bearing capacity", "/vehicle/observer: fl travel input"; the load
+# capacity", hardware_id fl, fr, ...). With diagnostic_updater.use_fqn: true each corner's task also carries
+# its corner, whatever the number of corners: "/vehicle/monitor: fl bearing capacity", "/vehicle/observer: fl travel input"; the load
 # balance, one per vehicle, stays "/vehicle/monitor: load balance". The aggregator matches names only,
 # so run the nodes with that setting (`rz graph --params`, or the launch files' params_file).
 #

@@ -65,6 +65,7 @@ class VehicleMonitorNode(ManagedNode[VehicleMonitor]):
         super().__init__("monitor", namespace or "vehicle", upstream=("observer/progress",))
         self._corners = declare_corners(self, "the vehicle's corners, in the order of the WheelLoads taken and every "
                                         "output")
+        self.diagnostics.corners = frozenset(self._corners)  # each corner's statuses: named apart with use_fqn
         declare_scenario(self, groups=("corner", "tire", "soil", "traction", "terrain", "suspension"))
         declare_corner_overrides(self, self._corners, CORNER_OVERRIDES)
         declare_dataclass(self, AlarmParams(), "alarm")

@@ -67,6 +67,7 @@ class VehicleObserverNode(ManagedNode[VehicleObserver]):
     def __init__(self, namespace: str | None = None) -> None:
         super().__init__("observer", namespace or "vehicle")
         self._corners = declare_corners(self, "the vehicle's corners, in the order of every output")
+        self.diagnostics.corners = frozenset(self._corners)  # each corner's statuses: named apart with use_fqn
         declare_value(self, "joint_names", [f"{c}_suspension" for c in self._corners],
                       "each corner's JointState entry, in the order of corners; empty: <corner>_suspension")
         declare_scenario(self, groups=("corner", "suspension"))

@@ -3,10 +3,11 @@
 * Status name ``"<node name>: <task>"`` (the bare node name, or the fully
   qualified one when ``diagnostic_updater.use_fqn`` is true, as in the C++
   updater); ``hardware_id`` is the corner. A vehicle-level node reports the same task for
-  every corner: the bare names repeat, as the per-corner nodes' do, and with ``use_fqn``
-  each such task also gets its corner in front (``/vehicle/monitor: fl bearing capacity``),
-  so that every name on the graph is unique, as a consumer keyed on the name alone
-  (diagnostic_aggregator) needs.
+  every corner (its :attr:`DiagnosticsPublisher.corners`): the bare names repeat, as the
+  per-corner nodes' do, and with ``use_fqn`` each corner's task also gets its corner in front
+  (``/vehicle/monitor: fl bearing capacity``, whatever the number of corners), so that every
+  name on the graph is unique, as a consumer keyed on the name alone (diagnostic_aggregator)
+  needs; a task of the vehicle itself (the load balance) keeps its name.
 * Levels OK, WARN, ERROR, STALE as one-byte values.
 * Every task is published periodically (``diagnostic_updater.period``, default
   1 s) and, unlike the stock updater, at once whenever any task's level
@@ -21,7 +22,6 @@
 from __future__ import annotations
 
 import math
-from collections import Counter
 from collections.abc import Callable, Iterable, Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -77,6 +77,9 @@ class DiagnosticsPublisher:
                                 "prefix status names with the fully qualified node name")
         self.prefix = node.get_fully_qualified_name() if use_fqn else node.get_name()
         self._use_fqn = bool(use_fqn)
+        #: The corners a vehicle-level node reports on, as the hardware_ids of its ``(task, hardware_id)``
+        #: tasks; with ``use_fqn`` their tasks are named ``"<corner> <task>"`` (module docstring).
+        self.corners: frozenset[str] = frozenset()
         self._period = float(period)
         self._publisher = node.create_publisher(DiagnosticArray, DIAGNOSTICS, DIAGNOSTICS_QOS)
         if periodic:
@@ -98,9 +101,8 @@ class DiagnosticsPublisher:
     def names(self, tasks: Iterable[str | tuple[str, str]]) -> list[tuple[str, str]]:
         """(status name, hardware_id) of each task, in order (module docstring)."""
         pairs = [(task, self.hardware_id) if isinstance(task, str) else task for task in tasks]
-        seen = Counter(name for name, _ in pairs)
-        return [(f"{self.prefix}: {hw} {name}" if self._use_fqn and seen[name] > 1 else f"{self.prefix}: {name}", hw)
-                for name, hw in pairs]
+        return [(f"{self.prefix}: {hw} {name}" if self._use_fqn and hw in self.corners else f"{self.prefix}: {name}",
+                 hw) for name, hw in pairs]
 
     def _send(self, statuses: Mapping[str | tuple[str, str], StatusReport]) -> None:
         msg = DiagnosticArray()

@@ -111,7 +111,7 @@ class AlarmParams(ValidatedParams):
         return fraction * static_reaction
 
 
-_LEVELS = tuple(Level)  # by value
+_LEVELS = tuple(sorted(Level))  # indexed by value
 
 
 class BoundaryAlarm:

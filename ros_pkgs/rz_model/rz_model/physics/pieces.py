@@ -270,18 +270,24 @@ class PiecewiseCorner:
 
         ``end`` is y(left), where the guard is crossed. The root is found by Newton's method on the
         switching function, whose derivative along the solution is w . m y(t), from the secant of its
-        two ends, and kept inside the bracket, where a step that would leave it bisects instead; it
-        stops once a Newton step is below 1e-13 s (that iterate is returned) or the bracket is narrower
-        than 1e-12 s (its crossed end is). Each iterate costs one matrix exponential; a root typically
-        takes three, where a bracketing solver without the derivative took about seven.
+        two ends, inside the bracket [lo, hi] with the guard not crossed at lo and crossed at hi: a
+        step that would leave the bracket, or that is not at most half the step before, bisects
+        instead (as Numerical Recipes' rtsafe does). The result is
+        always a time at which the guard is crossed, within 1e-12 s of the root: the first crossed
+        iterate to which Newton's step is below 1e-13 s, or the crossed end of a bracket narrower than
+        1e-12 s. Each iterate costs one matrix exponential; a root typically takes three, where a
+        bracketing solver without the derivative took about seven.
         """
         w = guard.sign * guard.w
         f_lo = float(w @ y) - guard.eps
         if f_lo >= 0.0:
             return 0.0, y.copy()
         f_hi = float(w @ end) - guard.eps
+        if not f_hi >= 0.0:  # not crossed at the end after all: the caller's test and this one agree
+            return left, end
         lo, hi, at = 0.0, left, end
-        tau = left * f_lo / (f_lo - f_hi) if f_hi > f_lo else 0.5 * left
+        tau = left * f_lo / (f_lo - f_hi)
+        last = left  # the last step's length
         for _ in range(_NEWTON_STEPS):
             x = expm(m * tau) @ y
             f = float(w @ x) - guard.eps
@@ -291,12 +297,16 @@ class PiecewiseCorner:
                 lo = tau
             slope = float(w @ (m @ x))
             step = -f / slope if slope != 0.0 else math.inf
-            if abs(step) < 1e-13:  # Newton's own estimate of the distance to the root
+            if f >= 0.0 and abs(step) < 1e-13:  # Newton's own estimate of the distance to the root
                 return tau, x
             if hi - lo < 1e-12:
                 return hi, at
-            nxt = tau + step
-            tau = nxt if lo < nxt < hi else 0.5 * (lo + hi)
+            if f < 0.0 and abs(step) < 1e-13:
+                step = 1e-13  # just past the root, from the side not crossed
+            if lo < tau + step < hi and abs(step) <= 0.5 * last:
+                tau, last = tau + step, abs(step)
+            else:  # out of the bracket, or converging too slowly: bisect
+                tau, last = 0.5 * (lo + hi), 0.5 * (hi - lo)
         return hi, at
 
 
