@@ -58,8 +58,18 @@ def test_rz_vehicle_estimates_alarms_and_records_the_drivers_topic(tmp_path: Pat
         assert peer.spin_until(lambda: proc.poll() is not None or all(p.get_subscription_count() >= 2
                                                                       for p in publishers.values()), 90.0)
         assert proc.poll() is None, proc.communicate()[0]
+        # ... and the recorder to every observer's output, or a loaded machine loses the first estimates
+        # from the bag (the live count and the bag's are compared below).
+        outputs = {f"/{c}/{t}" for c in CORNERS for t in ("normal_reaction", "normal_reaction_sigma")}
+
+        def recorded() -> set[str]:
+            if ("recorder", "/") not in peer.node.get_node_names_and_namespaces():
+                return set()
+            return {t for t, _ in peer.node.get_subscriber_names_and_types_by_node("recorder", "/")}
+
+        assert peer.spin_until(lambda: proc.poll() is not None or outputs <= recorded(), 60.0), recorded()
         children = _children_environ(proc.pid)
-        peer.spin_for(2.0)  # DDS matching lags the graph: let the observers' readers match the writers
+        peer.spin_for(2.0)  # DDS matching lags the graph: let the readers match the writers
         start_ns = time.time_ns()
         start = time.monotonic()
         # 5 s of 500 Hz samples, stamped on a grid, published as they fall due.
