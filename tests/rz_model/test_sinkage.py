@@ -63,9 +63,16 @@ def test_zero_load_touches_without_sinking() -> None:
 
 
 @pytest.mark.parametrize("soil_name", sorted(SOILS))
-def test_the_grid_bisection_is_brents_root_to_a_few_ulp(soil_name: str) -> None:
-    """The boundary table's grid solve against scipy's brentq on eq 7 written from the module's own terms."""
+def test_the_grid_bisection_is_brents_root_to_the_rounding_of_eq_7(soil_name: str) -> None:
+    """The boundary table's grid solve against scipy's brentq on eq 7 written from the module's own terms.
+
+    The two evaluate eq 7 differently: the grid with numpy's array powers (within 4 ulp where numpy
+    dispatches them to AVX-512, else about 1), brentq with scalar ones. A relative error e in the
+    pressure term p ~ z^n moves the root by about e / n, so the roots agree to a few ulp over
+    min(n, 1): on an AVX-512 machine up to 6.8 eps / n (heavy clay, n = 0.13: 1.2e-14), without it 3.4.
+    """
     soil, radius = SOILS[soil_name], 0.5 * TIRE.diameter
+    rel = 16 * np.finfo(float).eps / min(soil.n, 1.0)
     loads = np.linspace(0.0, 4 * 13751.0, 801)
     grid = solve_sinkage_grid(loads, soil, TIRE, K_T)
     buried = None
@@ -81,7 +88,7 @@ def test_the_grid_bisection_is_brents_root_to_a_few_ulp(soil_name: str) -> None:
             buried = i
             break
         z = brentq(eq7, 0.0, radius, xtol=1e-300, rtol=1e-15, maxiter=500)
-        assert grid.sinkage[i] == pytest.approx(z, rel=1e-14, abs=0.0), load
+        assert grid.sinkage[i] == pytest.approx(z, rel=rel, abs=0.0), load
         assert grid.contact_length[i] == length
     assert grid.buried == (loads.size if buried is None else buried)
     assert grid.sinkage[0] == 0.0 and grid.contact_length[0] == 0.0
