@@ -114,7 +114,58 @@ def measure(corners: str, duration: float, layout: str = "processes", streams: s
     lost = [line.strip() for line in out.splitlines() if "dropped" in line]
     print("  " + "\n  ".join(line for line in out.splitlines() if "dropped" in line or "samples" in line))
     return {"corners": corners, "layout": layout, "streams": streams, "cpu": cpu, "cpu_total": total,
-            "message_ends_per_sample": ends, "lost": lost}
+            "message_ends_per_sample": ends, "message_ends": per_topic, "lost": lost, "exit_status": proc.returncode,
+            "idle": (i1 - i0) / (m1 - m0)}
+
+
+FOUR, EIGHT = "fl,fr,rl,rr", "fl,fr,sl,sr,tl,tr,rl,rr"  # a car, and a four-axle truck
+#: The issue's budget for the whole 4-corner graph with the simulator and recording, % of one core, by layout.
+CPU_TARGET = {"processes": 100.0, "composed": 50.0}
+ENDS_TARGET = 8.0  # message ends per vehicle sample, whatever the number of corners
+GROWTH_TARGET = 1.25  # the 8-corner graph's CPU against the 4-corner one's
+EIGHT_SECONDS = 60.0  # the truck runs this long, and loses nothing
+
+
+def run_section(quick: bool) -> dict[str, Any]:
+    """``make bench``'s graph section: :func:`measure` (no probe: the graph alone) for 4 corners on the corner
+    streams (the per-corner code) and the vehicle streams, and 8 corners on the vehicle streams, in both layouts;
+    quick: 4 corners on the vehicle streams in separate processes, short."""
+    if quick:
+        return {"runs": [measure(FOUR, 12.0, "processes", "vehicle")]}
+    runs = [(FOUR, 20.0, layout, streams) for streams in ("corner", "vehicle") for layout in ("processes", "composed")]
+    runs += [(EIGHT, EIGHT_SECONDS, layout, "vehicle") for layout in ("processes", "composed")]
+    return {"runs": [measure(corners, seconds, layout, streams) for corners, seconds, layout, streams in runs]}
+
+
+def section_rows(result: dict[str, Any]) -> list[tuple[str, float | None, str, str, float | None, str]]:
+    """The section's summary rows (figure, value, unit, reference, ratio, verdict)."""
+    rows: list[tuple[str, float | None, str, str, float | None, str]] = []
+    four = {r["layout"]: r for r in result["runs"] if r["corners"] == FOUR and r["streams"] == "vehicle"}
+    for r in result["runs"]:
+        n, layout, vehicle = r["corners"].count(",") + 1, r["layout"], r["streams"] == "vehicle"
+        where = f"{n} corners, {layout}, {r['streams']} streams"
+        cpu = 100.0 * r["cpu_total"]
+        if n == 4 and vehicle:
+            target = CPU_TARGET[layout]
+            rows.append((f"{where}: CPU all nodes", cpu, "% of a core", f"target <= {target:g} %", None,
+                         "PASS" if cpu <= target else "MISS"))
+        else:
+            rows.append((f"{where}: CPU all nodes", cpu, "% of a core", "", None, ""))
+        for name, used in sorted(r["cpu"].items()):
+            rows.append((f"{where}: CPU {name}", 100.0 * used, "% of a core", "", None, ""))
+        ends = r["message_ends_per_sample"]
+        rows.append((f"{where}: message ends per sample", ends, "publish + takes", f"target <= {ENDS_TARGET:g}"
+                     if vehicle else "", None, ("PASS" if ends <= ENDS_TARGET else "MISS") if vehicle else ""))
+        lost = [entry for entry in r["lost"] if not entry.endswith("none")]
+        counted = r["exit_status"] == 0 and bool(r["lost"])  # no summary line: nothing was counted
+        rows.append((f"{where}: messages lost", float(len(lost)), "topics with loss", "", None,
+                     "PASS" if counted and not lost else "MISS"))
+        if n == 8 and layout in four:
+            ratio = r["cpu_total"] / four[layout]["cpu_total"]
+            verdict = "PASS" if ratio <= GROWTH_TARGET else "MISS"
+            rows.append((f"{where}: CPU against 4 corners", cpu, "% of a core",
+                         f"x 4 corners (target {GROWTH_TARGET:g})", ratio, verdict))
+    return rows
 
 
 def lockstep(corners: str, duration: float, layout: str = "processes", streams: str = "corner") -> dict[str, float]:

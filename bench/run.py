@@ -52,7 +52,7 @@ from bench.common import FLIGHT_TARGET, Line, verdict
 HERE = Path(__file__).resolve().parent
 
 SECTIONS = ("accuracy", "rough", "payload", "identification", "fig13", "alarms", "fusion", "simulation", "analysis",
-            "latency", "lockstep")
+            "latency", "graph", "lockstep")
 LOCKSTEP_SECONDS = {False: 20.0, True: 1.0}  # simulated seconds of each lockstep drive
 ANALYSIS_SECONDS = {False: 300.0, True: 5.0}  # one corner at 1 kHz; `bench_analyze.py 3600` runs an hour
 
@@ -421,6 +421,9 @@ def run(quick: bool, sections: tuple[str, ...]) -> dict[str, Any]:
             out = bench_analyze.run(ANALYSIS_SECONDS[quick])
             out["vehicle"] = bench_analyze.run(ANALYSIS_SECONDS[quick], corners=4)
             lines += _analysis_lines(out)
+        elif section == "graph":
+            out = bench_graph.run_section(quick)
+            lines += [Line(section, *row) for row in bench_graph.section_rows(out)]
         elif section == "lockstep":
             out = run_lockstep(quick)
             lines += _lockstep_lines(out)

@@ -53,7 +53,7 @@ def result(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 
 def test_every_section_is_present(result: dict[str, Any]) -> None:
     assert set(result["sections"]) == {"accuracy", "rough", "payload", "identification", "fig13", "alarms", "fusion",
-                                       "simulation", "analysis", "latency", "lockstep"}
+                                       "simulation", "analysis", "latency", "graph", "lockstep"}
     assert result["machine"]["python"] and result["command"]
 
 
@@ -165,6 +165,23 @@ def test_latency_has_the_floor_and_the_graph_side_by_side(result: dict[str, Any]
     assert graph["meets_cpu_target"] == (graph["cpu"]["total_percent"] <= 100.0)
     assert set(graph["cpu"]["cpu_percent"]) == {"rz_observer.vehicle_observer_node", "rz_monitor.vehicle_monitor_node",
                                                 "sim_publisher.corner_sim", "rz_bag.recorder_node"}
+
+
+def test_the_graph_section_counts_the_message_ends_and_the_cpu_of_each_process(result: dict[str, Any]) -> None:
+    (run,) = result["sections"]["graph"]["runs"]
+    assert (run["corners"], run["layout"], run["streams"], run["exit_status"]) == ("fl,fr,rl,rr", "processes",
+                                                                                   "vehicle", 0)
+    assert set(run["cpu"]) == {"rz_observer.vehicle_observer_node", "rz_monitor.vehicle_monitor_node",
+                               "sim_publisher.corner_sim", "rz_bag.recorder_node"}
+    # every sample's /joint_states: one publish and at least the observer's and the recorder's takes
+    assert run["message_ends"]["/joint_states"] >= 3.0 and run["message_ends_per_sample"] > 3.0
+    rows = {line["figure"]: line for line in result["summary"] if line["section"] == "graph"}
+    ends = rows["4 corners, processes, vehicle streams: message ends per sample"]
+    assert ends["verdict"] == ("PASS" if ends["value"] <= 8.0 else "MISS")
+    cpu = rows["4 corners, processes, vehicle streams: CPU all nodes"]
+    assert cpu["value"] == pytest.approx(100.0 * run["cpu_total"])
+    assert cpu["verdict"] == ("PASS" if cpu["value"] <= 100.0 else "MISS")
+    assert rows["4 corners, processes, vehicle streams: messages lost"]["verdict"] in ("PASS", "MISS")
 
 
 def test_every_number_is_finite(result: dict[str, Any]) -> None:
