@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
 from rz_model.errors import NonPhysicalInputError, SinkageError
-from rz_model.parameters.params import CornerParams, TireParams
+from rz_model.parameters.params import CornerParams, SoilParams, TireParams
 from rz_model.soil.sinkage import (
     contact_length,
     curved_portion_reaction,
@@ -62,17 +64,34 @@ def test_zero_load_touches_without_sinking() -> None:
     assert (state.sinkage, state.contact_length) == (0.0, 0.0)
 
 
+def _condition(z: float, load: float, deflection: float, length: float, soil: SoilParams) -> float:
+    """How much a relative rounding of eq 7's terms moves its root z, relatively: the sum of the terms'
+    magnitudes over z |dF/dz|. Large for a low exponent n (the flat term ~ z^n: 1/n) and where eq 8's
+    bracket cancels, (3 - n)(z + delta)^1.5 against (3 - n) delta^1.5 for z << delta (heavy clay: ~95)."""
+    n, modulus, d = soil.n, ground_pressure(1.0, soil, TIRE), TIRE.diameter
+    total = z + deflection
+    curved = length * modulus * math.sqrt(d) * total ** (n - 1.0) / 3.0
+    size = (ground_pressure(z, soil, TIRE) * length * TIRE.width + load
+            + curved * ((3.0 - n) * total**1.5 + (3.0 - n) * deflection**1.5 + 3.0 * z * math.sqrt(deflection)))
+
+    def reaction(x: float) -> float:
+        return ground_pressure(x, soil, TIRE) * length * TIRE.width + curved_portion_reaction(x, deflection, length,
+                                                                                               soil, TIRE)
+
+    h = 1e-5 * z
+    return size / (z * (reaction(z + h) - reaction(z - h)) / (2.0 * h))
+
+
 @pytest.mark.parametrize("soil_name", sorted(SOILS))
 def test_the_grid_bisection_is_brents_root_to_the_rounding_of_eq_7(soil_name: str) -> None:
     """The boundary table's grid solve against scipy's brentq on eq 7 written from the module's own terms.
 
-    The two evaluate eq 7 differently: the grid with numpy's array powers (within 4 ulp where numpy
-    dispatches them to AVX-512, else about 1), brentq with scalar ones. A relative error e in the
-    pressure term p ~ z^n moves the root by about e / n, so the roots agree to a few ulp over
-    min(n, 1): on an AVX-512 machine up to 6.8 eps / n (heavy clay, n = 0.13: 1.2e-14), without it 3.4.
+    The two evaluate eq 7 differently, the grid with numpy's array powers (within a few ulp, and not
+    the same bits where numpy dispatches them to AVX-512), brentq with scalar ones, so the roots agree
+    to a few eps times eq 7's condition at the root (:func:`_condition`): measured at most 1.24 eps x the
+    condition on every soil, with AVX-512 or without (heavy clay 25 there: 0.65, 1.2e-14 relative).
     """
     soil, radius = SOILS[soil_name], 0.5 * TIRE.diameter
-    rel = 16 * np.finfo(float).eps / min(soil.n, 1.0)
     loads = np.linspace(0.0, 4 * 13751.0, 801)
     grid = solve_sinkage_grid(loads, soil, TIRE, K_T)
     buried = None
@@ -88,6 +107,7 @@ def test_the_grid_bisection_is_brents_root_to_the_rounding_of_eq_7(soil_name: st
             buried = i
             break
         z = brentq(eq7, 0.0, radius, xtol=1e-300, rtol=1e-15, maxiter=500)
+        rel = 4.0 * np.finfo(float).eps * _condition(z, load, deflection, length, soil)
         assert grid.sinkage[i] == pytest.approx(z, rel=rel, abs=0.0), load
         assert grid.contact_length[i] == length
     assert grid.buried == (loads.size if buried is None else buried)

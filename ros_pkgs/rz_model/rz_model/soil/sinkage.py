@@ -158,8 +158,9 @@ def solve_sinkage_grid(loads: np.ndarray, soil: SoilParams, tire: TireParams, ti
 
     Each bracket is halved until it is two adjacent doubles: :func:`solve_sinkage` is this for one load,
     and agrees with ``scipy.optimize.brentq`` (rtol 1e-15) to the rounding of eq 7 on every soil of the table:
-    a few ulp over the exponent n (numpy's array powers differ from scalar ones in the last bits, most where
-    numpy uses AVX-512; heavy clay, n = 0.13, gave 1.2e-14 there, 3e-15 without). 801 loads
+    about eps times the root's condition, which a low exponent n and eq 8's cancelling bracket (z << delta)
+    raise to ~95 on heavy clay (numpy's array powers differ from scalar ones in the last bits, most where
+    numpy uses AVX-512: 1.2e-14 there, 3e-15 without). 801 loads
     take about 15 ms, 5 times less than one bracketed solve per load, and no ``scipy.optimize`` (0.6 s of
     CPU to import, in every node that builds a :class:`~rz_model.monitoring.boundaries.BoundaryTable`).
 
