@@ -40,6 +40,7 @@ from pathlib import Path
 from typing import Any
 
 from bench.bench_latency import CpuWindow, bench_env, stop_processes
+from bench.common import verdict
 from bench.procstat import children as _children
 from bench.procstat import cpu_seconds as _cpu
 from bench.procstat import machine_times as _machine
@@ -48,7 +49,7 @@ from rz_bringup.graph import corner_topics, vehicle_topics
 
 
 def _subscribers(env: dict[str, str], topics: list[str]) -> dict[str, int]:
-    """Subscribers of each topic on the live graph of ``env``'s domain (waits until every topic has one)."""
+    """Subscribers of each topic on the live graph of ``env``'s domain; a topic not discovered in 3 s counts 0."""
     # Polled for 3 s, the largest count kept: discovery reports a graph's endpoints one by one.
     code = ("import json, sys, time, rclpy\nrclpy.init()\nnode = rclpy.create_node('rz_bench_count')\n"
             "topics = json.loads(sys.argv[1])\ncounts = dict.fromkeys(topics, 0)\nend = time.monotonic() + 3\n"
@@ -77,26 +78,40 @@ def message_ends(bag: Path, subscribers: dict[str, int], samples: int,
     return sum(per_topic.values()), per_topic
 
 
-def measure(corners: str, duration: float, layout: str = "processes", streams: str = "corner") -> dict[str, Any]:
-    """One real-time drive: CPU per process over a steady window, the machine's idle share, loss, message ends."""
+def lost_topics(summary_lines: list[str]) -> list[str]:
+    """The topics with a stamp gap in ``rz graph``'s "dropped (stamp gaps): /t n, ..." lines ("none": none)."""
+    out = []
+    for line in summary_lines:
+        listed = line.partition(":")[2].strip()
+        if listed and listed != "none":
+            out += [entry.rpartition(" ")[0] or entry for entry in listed.split(", ")]
+    return out
+
+
+def measure(corners: str, duration: float, layout: str = "processes", streams: str = "corner",
+            settle: float = 8.0) -> dict[str, Any]:
+    """One real-time drive: CPU per process over a steady window (from ``settle`` s after the start to 2 s
+    before the end), the machine's idle share, loss, message ends and the DDS readers they were counted from."""
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                   ROS_DOMAIN_ID=os.environ.get("ROS_DOMAIN_ID", "61"))
+        env = bench_env()
         rz = str(Path(sys.executable).parent / "rz")
         proc = subprocess.Popen([rz, "graph", "--duration", str(duration), "--corners", corners, "--mode", "active",
                                  "--bag", f"{tmp}/bag", "--layout", layout, "--streams", streams, "--quiet"],
                                 env=env, stdout=subprocess.PIPE, text=True)
-        time.sleep(8.0)
-        kids = _children(proc.pid)
-        t0, (m0, i0) = time.monotonic(), _machine()
-        c0 = {p: _cpu(p) for p in kids}
-        time.sleep(max(duration - 10.0, 2.0))
-        t1, (m1, i1) = time.monotonic(), _machine()
-        c1 = {p: _cpu(p) for p in kids}
-        names = tuple(corners.split(","))
-        topics = vehicle_topics(names) if streams == "vehicle" else corner_topics(names)
-        subscribers = _subscribers(env, [t for t in topics if "imu" not in t])
-        out, _ = proc.communicate(timeout=120)
+        try:
+            time.sleep(settle)
+            kids = _children(proc.pid)
+            t0, (m0, i0) = time.monotonic(), _machine()
+            c0 = {p: _cpu(p) for p in kids}
+            time.sleep(max(duration - settle - 2.0, 2.0))
+            t1, (m1, i1) = time.monotonic(), _machine()
+            c1 = {p: _cpu(p) for p in kids}
+            names = tuple(corners.split(","))
+            topics = vehicle_topics(names) if streams == "vehicle" else corner_topics(names)
+            subscribers = _subscribers(env, [t for t in topics if "imu" not in t])
+            out, _ = proc.communicate(timeout=120)
+        finally:  # an interrupted run leaves no node behind
+            stop_processes(proc)
         ends, per_topic = message_ends(Path(tmp) / "bag", subscribers, round(duration * 1000), layout)
     wall = t1 - t0
     print(f"corners {corners}, layout {layout}, streams {streams}: steady window {wall:.1f} s")
@@ -114,8 +129,8 @@ def measure(corners: str, duration: float, layout: str = "processes", streams: s
     lost = [line.strip() for line in out.splitlines() if "dropped" in line]
     print("  " + "\n  ".join(line for line in out.splitlines() if "dropped" in line or "samples" in line))
     return {"corners": corners, "layout": layout, "streams": streams, "cpu": cpu, "cpu_total": total,
-            "message_ends_per_sample": ends, "message_ends": per_topic, "lost": lost, "exit_status": proc.returncode,
-            "idle": (i1 - i0) / (m1 - m0)}
+            "message_ends_per_sample": ends, "message_ends": per_topic, "subscribers": subscribers, "lost": lost,
+            "exit_status": proc.returncode, "idle": (i1 - i0) / (m1 - m0)}
 
 
 FOUR, EIGHT = "fl,fr,rl,rr", "fl,fr,sl,sr,tl,tr,rl,rr"  # a car, and a four-axle truck
@@ -123,7 +138,7 @@ FOUR, EIGHT = "fl,fr,rl,rr", "fl,fr,sl,sr,tl,tr,rl,rr"  # a car, and a four-axle
 CPU_TARGET = {"processes": 100.0, "composed": 50.0}
 ENDS_TARGET = 8.0  # message ends per vehicle sample, whatever the number of corners
 GROWTH_TARGET = 1.25  # the 8-corner graph's CPU against the 4-corner one's
-EIGHT_SECONDS = 60.0  # the truck runs this long, and loses nothing
+EIGHT_SECONDS = 60.0  # how long the truck runs: the issue's loss target is over 60 s
 
 
 def run_section(quick: bool) -> dict[str, Any]:
@@ -131,10 +146,17 @@ def run_section(quick: bool) -> dict[str, Any]:
     streams (the per-corner code) and the vehicle streams, and 8 corners on the vehicle streams, in both layouts;
     quick: 4 corners on the vehicle streams in separate processes, short."""
     if quick:
-        return {"runs": [measure(FOUR, 12.0, "processes", "vehicle")]}
+        return {"runs": [measure(FOUR, 8.0, "processes", "vehicle", settle=4.0)]}
     runs = [(FOUR, 20.0, layout, streams) for streams in ("corner", "vehicle") for layout in ("processes", "composed")]
     runs += [(EIGHT, EIGHT_SECONDS, layout, "vehicle") for layout in ("processes", "composed")]
     return {"runs": [measure(corners, seconds, layout, streams) for corners, seconds, layout, streams in runs]}
+
+
+def _counted(run: dict[str, Any]) -> bool:
+    """Whether the run's message ends were counted in full: in separate processes every recorded topic has a DDS
+    reader (the recorder at least), so a topic found with none was not discovered in time."""
+    return run["layout"] == "composed" or all(count > 0 for topic, count in run["subscribers"].items()
+                                              if topic in run["message_ends"])
 
 
 def section_rows(result: dict[str, Any]) -> list[tuple[str, float | None, str, str, float | None, str]]:
@@ -148,23 +170,24 @@ def section_rows(result: dict[str, Any]) -> list[tuple[str, float | None, str, s
         if n == 4 and vehicle:
             target = CPU_TARGET[layout]
             rows.append((f"{where}: CPU all nodes", cpu, "% of a core", f"target <= {target:g} %", None,
-                         "PASS" if cpu <= target else "MISS"))
+                         verdict(cpu, "<=", target)))
         else:
             rows.append((f"{where}: CPU all nodes", cpu, "% of a core", "", None, ""))
         for name, used in sorted(r["cpu"].items()):
             rows.append((f"{where}: CPU {name}", 100.0 * used, "% of a core", "", None, ""))
-        ends = r["message_ends_per_sample"]
-        rows.append((f"{where}: message ends per sample", ends, "publish + takes", f"target <= {ENDS_TARGET:g}"
-                     if vehicle else "", None, ("PASS" if ends <= ENDS_TARGET else "MISS") if vehicle else ""))
-        lost = [entry for entry in r["lost"] if not entry.endswith("none")]
+        ends = r["message_ends_per_sample"] if _counted(r) else None  # a reader not found: not counted
+        if vehicle:
+            rows.append((f"{where}: message ends per sample", ends, "publish + takes", f"target <= {ENDS_TARGET:g}",
+                         None, verdict(ends, "<=", ENDS_TARGET)))
+        else:
+            rows.append((f"{where}: message ends per sample", ends, "publish + takes", "", None, ""))
         counted = r["exit_status"] == 0 and bool(r["lost"])  # no summary line: nothing was counted
-        rows.append((f"{where}: messages lost", float(len(lost)), "topics with loss", "", None,
-                     "PASS" if counted and not lost else "MISS"))
-        if n == 8 and layout in four:
+        rows.append((f"{where}: messages lost", float(len(lost_topics(r["lost"]))), "topics with loss", "", None,
+                     "PASS" if counted and not lost_topics(r["lost"]) else "MISS"))
+        if n == 8 and vehicle and layout in four:
             ratio = r["cpu_total"] / four[layout]["cpu_total"]
-            verdict = "PASS" if ratio <= GROWTH_TARGET else "MISS"
             rows.append((f"{where}: CPU against 4 corners", cpu, "% of a core",
-                         f"x 4 corners (target {GROWTH_TARGET:g})", ratio, verdict))
+                         f"x 4 corners (target {GROWTH_TARGET:g})", ratio, verdict(ratio, "<=", GROWTH_TARGET)))
     return rows
 
 

@@ -255,7 +255,7 @@ def _latency_lines(lat: dict[str, Any]) -> list[Line]:
         target = f"target <= {g['cpu_target_percent']:g} %" if "cpu_target_percent" in g else ""
         lines.append(Line("latency", f"{where}: CPU all nodes", g["cpu"]["total_percent"], "% of a core", target, None,
                           cpu_verdict))
-        lost = [entry for entry in g["loss"] if not entry.endswith("none")]
+        lost = bench_graph.lost_topics(g["loss"])
         counted = g["exit_status"] == 0 and bool(g["loss"])  # no summary means nothing was counted
         lines.append(Line("latency", f"{where}: messages lost", float(len(lost)), "topics with loss", "", None,
                           "PASS" if counted and not lost else "MISS"))

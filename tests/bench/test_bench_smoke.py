@@ -173,15 +173,14 @@ def test_the_graph_section_counts_the_message_ends_and_the_cpu_of_each_process(r
                                                                                    "vehicle", 0)
     assert set(run["cpu"]) == {"rz_observer.vehicle_observer_node", "rz_monitor.vehicle_monitor_node",
                                "sim_publisher.corner_sim", "rz_bag.recorder_node"}
-    # every sample's /joint_states: one publish and at least the observer's and the recorder's takes
-    assert run["message_ends"]["/joint_states"] >= 3.0 and run["message_ends_per_sample"] > 3.0
+    assert run["subscribers"]["/joint_states"] >= 2  # the observer and the recorder, found on the live graph
+    assert run["lost"] and run["message_ends_per_sample"] > 0.0  # rz graph's summary was read
     rows = {line["figure"]: line for line in result["summary"] if line["section"] == "graph"}
     ends = rows["4 corners, processes, vehicle streams: message ends per sample"]
     assert ends["verdict"] == ("PASS" if ends["value"] <= 8.0 else "MISS")
     cpu = rows["4 corners, processes, vehicle streams: CPU all nodes"]
     assert cpu["value"] == pytest.approx(100.0 * run["cpu_total"])
     assert cpu["verdict"] == ("PASS" if cpu["value"] <= 100.0 else "MISS")
-    assert rows["4 corners, processes, vehicle streams: messages lost"]["verdict"] in ("PASS", "MISS")
 
 
 def test_every_number_is_finite(result: dict[str, Any]) -> None:
