@@ -16,7 +16,6 @@ from rclpy.publisher import Publisher
 from sensor_msgs.msg import Imu, JointState
 
 from rz_cdr.codec import encode_imu_accel_z, encode_vector3_stamped, joint_state_encoder, wrench_stamped_encoder
-from rz_cdr.vehicle import joint_states_encoder
 from rz_model.config import build_group, scenario_from_parameters
 from rz_model.errors import ParameterError
 from rz_model.parameters.params import SuspensionMode
@@ -33,7 +32,7 @@ from rz_ros.spin import run_node
 from sim_publisher.corner_samples import CornerSamples
 from sim_publisher.settings import declare_simulator
 from sim_publisher.simulation import Simulation
-from sim_publisher.vehicle_streams import SampleValues
+from sim_publisher.vehicle_streams import SampleValues, state_encoder
 
 __all__ = ["CornerSim", "main"]
 
@@ -77,8 +76,7 @@ class CornerSim(Node):
         self._frame = f"{self.corner}_contact".encode()
         self._encode_travel = joint_state_encoder(b"", f"{self.corner}_suspension".encode())
         self._encode_truth = wrench_stamped_encoder(self._frame)
-        self._encode_state = joint_states_encoder("", [f"{self.corner}_{part}" for part in ("sprung", "unsprung",
-                                                                                           "ground")], True, True)
+        self._encode_state = state_encoder([self.corner])
         self.samples = CornerSamples(self.stream, self.sensor, self._accelerometer, self._with_effort,
                                      self._state_every, self._friction_every, self._body_accelerometer)
         self.start_ns = 0

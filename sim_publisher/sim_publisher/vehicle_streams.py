@@ -28,7 +28,7 @@ from rz_model.pipelines.vehicle_observer import CornerState
 from rz_ros import local_bus, topics
 from rz_ros.qos import SAMPLE_QOS, WINDOW_QOS
 
-__all__ = ["TOPICS", "SampleValues", "VehicleStreams"]
+__all__ = ["TOPICS", "SampleValues", "VehicleStreams", "state_encoder"]
 
 #: The vehicle streams' topics and types.
 TOPICS = {topics.JOINT_STATES: "sensor_msgs/msg/JointState",
@@ -39,7 +39,7 @@ _TOUCHING = int(CornerState.VALID | CornerState.IN_CONTACT)
 _FLYING = int(CornerState.VALID)
 
 
-def _state_encoder(corners: Sequence[str]) -> JointStatesEncode:
+def state_encoder(corners: Sequence[str]) -> JointStatesEncode:
     """The ground-truth state's JointState of these corners: ``<corner>_sprung``, ``_unsprung``, ``_ground``."""
     return joint_states_encoder("", [f"{c}_{part}" for c in corners for part in ("sprung", "unsprung", "ground")],
                                 True, True)
@@ -73,7 +73,7 @@ class VehicleStreams:
         self._encode_travel = joint_states_encoder("", self._travel_names, with_effort)
         self._encode_truth = wheel_loads_encoder("base_link", names)
         self._encode_friction = wheel_friction_encoder("base_link", names)
-        self._encode_state = _state_encoder(names)
+        self._encode_state = state_encoder(names)
         self._zeros = np.zeros(len(names))
 
     def publish(self, k: int) -> None:
@@ -98,7 +98,7 @@ class VehicleStreams:
             position = [x for _, p in have for x in p[0]]
             velocity = [x for _, p in have for x in p[1]]
             effort_ = [x for _, p in have for x in p[2]]
-            encode = self._encode_state if len(have) == len(values) else _state_encoder([c for c, _ in have])
+            encode = self._encode_state if len(have) == len(values) else state_encoder([c for c, _ in have])
             self._state.publish(encode(sec, nanosec, position, effort_, velocity))
 
     def _some(self, sec: int, nanosec: int, values: list[SampleValues]) -> JointState:

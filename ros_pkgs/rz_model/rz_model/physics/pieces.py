@@ -46,6 +46,9 @@ class Guard(NamedTuple):
     next: Piece
 
 
+_NEWTON_STEPS = 60  # the bisection fallback alone narrows a 1 ms bracket below 1e-12 s in 30
+
+
 class PiecewiseCorner:
     """The pieces of one corner's plant, their matrices and switching functions, built once and cached.
 
@@ -309,8 +312,6 @@ class PiecewiseCorner:
                 tau, last = 0.5 * (lo + hi), 0.5 * (hi - lo)
         return hi, at
 
-
-_NEWTON_STEPS = 60  # the bisection fallback alone narrows a 1 ms bracket below 1e-12 s in 30
 
 
 def with_constant(w: np.ndarray, constant: float) -> np.ndarray:
